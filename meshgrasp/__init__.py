@@ -1,0 +1,54 @@
+"""meshgrasp: analytic grasp sampling and evaluation on triangle meshes.
+
+The public names below are imported lazily, on first use, so ``import meshgrasp`` stays
+cheap and has no side effects (no trimesh, fcl, rerun or coacd import until needed).
+"""
+
+from __future__ import annotations
+
+import importlib
+from typing import TYPE_CHECKING, Any
+
+__version__ = "0.1.0"
+
+# public name -> module that defines it
+_EXPORTS = {
+    "wrench_matrix": "meshgrasp.wrench",
+    "is_force_closure": "meshgrasp.closure",
+    "is_force_closure_exact": "meshgrasp.closure_exact",
+    "epsilon_quality": "meshgrasp.quality",
+    "volume_quality": "meshgrasp.quality",
+    "load_object": "meshgrasp.objects",
+    "GraspObject": "meshgrasp.objects",
+    "sample_contacts": "meshgrasp.sampling",
+    "sample_antipodal_grasps": "meshgrasp.sampling",
+    "sample_contact_sets": "meshgrasp.sampling",
+    "ParallelJawGripper": "meshgrasp.grippers",
+    "Grasps": "meshgrasp.grasps",
+    "ContactSets": "meshgrasp.grasps",
+}
+
+__all__ = sorted(_EXPORTS) + ["__version__"]
+
+if TYPE_CHECKING:  # pragma: no cover
+    from meshgrasp.closure import is_force_closure
+    from meshgrasp.closure_exact import is_force_closure_exact
+    from meshgrasp.grasps import ContactSets, Grasps
+    from meshgrasp.grippers import ParallelJawGripper
+    from meshgrasp.objects import GraspObject, load_object
+    from meshgrasp.quality import epsilon_quality, volume_quality
+    from meshgrasp.sampling import sample_antipodal_grasps, sample_contact_sets, sample_contacts
+    from meshgrasp.wrench import wrench_matrix
+
+
+def __getattr__(name: str) -> Any:
+    module = _EXPORTS.get(name)
+    if module is None:
+        raise AttributeError(f"module 'meshgrasp' has no attribute {name!r}")
+    value = getattr(importlib.import_module(module), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return __all__

@@ -1,0 +1,119 @@
+"""Frozen result containers for scored grasp candidates.
+
+``Grasps`` holds parallel-jaw grasps, ``ContactSets`` holds n-finger contact sets. Both are
+columns of equal length: ``len``, integer/slice/boolean/fancy indexing and ``sorted_best_first``
+return new containers over the same columns.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import Any, Self
+
+import numpy as np
+
+
+class _Columns:
+    """Shared behaviour: every dataclass field is an array with one row per grasp."""
+
+    def _columns(self) -> dict[str, np.ndarray]:
+        return {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}  # type: ignore[arg-type]
+
+    def __post_init__(self) -> None:
+        lengths = {name: len(col) for name, col in self._columns().items()}
+        if len(set(lengths.values())) > 1:
+            raise ValueError(f"all columns must have the same length, got {lengths}")
+
+    def __len__(self) -> int:
+        return len(self.epsilon)  # type: ignore[attr-defined]
+
+    def __getitem__(self, index: Any) -> Self:
+        if isinstance(index, int | np.integer):
+            index = slice(int(index), int(index) + 1 if index != -1 else None)
+        return type(self)(**{name: col[index] for name, col in self._columns().items()})
+
+    def sorted_best_first(self) -> Self:
+        """The same grasps ordered by epsilon, largest first (a stable sort)."""
+        order = np.argsort(-np.asarray(self.epsilon), kind="stable")  # type: ignore[attr-defined]
+        return self[order]
+
+    @classmethod
+    def concatenate(cls, parts: list[Self]) -> Self:
+        """Join containers of the same type, keeping their order."""
+        if not parts:
+            raise ValueError("parts must hold at least one container")
+        names = [f.name for f in dataclasses.fields(cls)]  # type: ignore[arg-type]
+        return cls(**{n: np.concatenate([getattr(p, n) for p in parts]) for n in names})
+
+    def __eq__(self, other: object) -> bool:
+        if type(other) is not type(self):
+            return NotImplemented
+        return all(np.array_equal(a, b) for a, b in
+                   zip(self._columns().values(), other._columns().values(), strict=True))
+
+    __hash__ = None  # type: ignore[assignment]
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class Grasps(_Columns):
+    """Scored parallel-jaw grasps on one object.
+
+    Attributes
+    ----------
+    poses : (n, 4, 4) float64
+        Object-from-gripper transforms, metres (the gripper frame convention is documented
+        on :class:`meshgrasp.ParallelJawGripper`).
+    widths : (n,) float64, metres
+        Distance between the two contacts along the closing axis.
+    contacts : (n, 2, 3) float64, metres
+        The two contact points in the object frame.
+    normals : (n, 2, 3) float64
+        Unit surface normals at the contacts, pointing INTO the object.
+    force_closure : (n,) bool
+        Verdict of the linearized force-closure test (two soft-finger contacts).
+    epsilon : (n,) float64
+        Ferrari–Canny epsilon quality (0 when not force closure).
+    """
+
+    poses: np.ndarray
+    widths: np.ndarray
+    contacts: np.ndarray
+    normals: np.ndarray
+    force_closure: np.ndarray
+    epsilon: np.ndarray
+
+    @classmethod
+    def empty(cls) -> Grasps:
+        """A container with no grasps (right shapes and dtypes)."""
+        return cls(poses=np.zeros((0, 4, 4)), widths=np.zeros(0), contacts=np.zeros((0, 2, 3)),
+                   normals=np.zeros((0, 2, 3)), force_closure=np.zeros(0, dtype=bool),
+                   epsilon=np.zeros(0))
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class ContactSets(_Columns):
+    """Scored n-finger contact sets on one object.
+
+    Attributes
+    ----------
+    contacts : (n, k, 3) float64, metres
+        The k contact points of each set, object frame.
+    normals : (n, k, 3) float64
+        Unit inward surface normals at the contacts.
+    force_closure : (n,) bool
+        Verdict of the force-closure test under the set's contact model.
+    epsilon : (n,) float64
+        Ferrari–Canny epsilon quality (0 when not force closure).
+    """
+
+    contacts: np.ndarray
+    normals: np.ndarray
+    force_closure: np.ndarray
+    epsilon: np.ndarray
+
+    @classmethod
+    def empty(cls, num_contacts: int) -> ContactSets:
+        """A container with no sets of ``num_contacts`` contacts."""
+        return cls(contacts=np.zeros((0, num_contacts, 3)),
+                   normals=np.zeros((0, num_contacts, 3)),
+                   force_closure=np.zeros(0, dtype=bool), epsilon=np.zeros(0))
