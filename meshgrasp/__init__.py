@@ -28,7 +28,22 @@ _EXPORTS = {
     "ContactSets": "meshgrasp.grasps",
 }
 
-__all__ = sorted(_EXPORTS) + ["__version__"]
+__all__ = [
+    "ContactSets",
+    "GraspObject",
+    "Grasps",
+    "ParallelJawGripper",
+    "__version__",
+    "epsilon_quality",
+    "is_force_closure",
+    "is_force_closure_exact",
+    "load_object",
+    "sample_antipodal_grasps",
+    "sample_contact_sets",
+    "sample_contacts",
+    "volume_quality",
+    "wrench_matrix",
+]
 
 if TYPE_CHECKING:  # pragma: no cover
     from meshgrasp.closure import is_force_closure
