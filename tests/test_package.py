@@ -1,0 +1,65 @@
+"""The package itself: cheap import, every public name resolves, containers behave."""
+
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+import meshgrasp
+from meshgrasp.grasps import ContactSets, Grasps
+
+
+def test_import_loads_no_heavy_dependency():
+    code = ("import sys, meshgrasp; "
+            "heavy = {'trimesh', 'fcl', 'rerun', 'coacd', 'clarabel', 'highspy', 'h5py', 'scipy'}; "
+            "print(sorted(heavy & set(sys.modules)))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "[]"
+
+
+@pytest.mark.parametrize("name", [n for n in meshgrasp.__all__ if n != "__version__"])
+def test_every_public_name_resolves(name):
+    assert getattr(meshgrasp, name) is not None
+
+
+def test_unknown_name_raises_attribute_error():
+    with pytest.raises(AttributeError, match="no_such_thing"):
+        meshgrasp.no_such_thing  # noqa: B018
+
+
+def _grasps(n):
+    rng = np.random.default_rng(0)
+    return Grasps(poses=np.tile(np.eye(4), (n, 1, 1)), widths=rng.random(n),
+                  contacts=rng.random((n, 2, 3)), normals=rng.random((n, 2, 3)),
+                  force_closure=rng.random(n) > 0.5, epsilon=rng.random(n))
+
+
+def test_grasps_index_slice_and_mask_keep_rows_aligned():
+    g = _grasps(6)
+    assert len(g[2]) == 1 and g[2].widths[0] == g.widths[2]
+    assert len(g[-1]) == 1 and g[-1].epsilon[0] == g.epsilon[-1]
+    assert np.array_equal(g[1:4].contacts, g.contacts[1:4])
+    sub = g[g.force_closure]
+    assert np.all(sub.force_closure) and len(sub) == int(g.force_closure.sum())
+
+
+def test_sorted_best_first_orders_epsilon_descending():
+    g = _grasps(10).sorted_best_first()
+    assert np.all(np.diff(g.epsilon) <= 0)
+
+
+def test_concatenate_round_trips_a_split():
+    g = _grasps(7)
+    assert Grasps.concatenate([g[:3], g[3:]]) == g
+
+
+def test_columns_of_unequal_length_are_rejected():
+    with pytest.raises(ValueError, match="same length"):
+        ContactSets(contacts=np.zeros((2, 3, 3)), normals=np.zeros((2, 3, 3)),
+                    force_closure=np.zeros(3, bool), epsilon=np.zeros(2))
+
+
+def test_empty_containers_have_zero_rows_and_right_shapes():
+    assert len(Grasps.empty()) == 0 and Grasps.empty().poses.shape == (0, 4, 4)
+    assert ContactSets.empty(4).contacts.shape == (0, 4, 3)
