@@ -1,0 +1,246 @@
+"""Grasp files: one HDF5 file per object, in the layout of ACRONYM's grasp files.
+
+ACRONYM (Eppner et al., 2021, github.com/NVlabs/acronym) stores one object's grasps as
+``grasps/transforms`` ``(n, 4, 4)`` with per-metric arrays under ``grasps/qualities/...``,
+and the object as ``object/file`` and ``object/scale`` datasets, so its loaders
+(``h5py.File(p)["grasps/transforms"][()]``, ``["object/file"][()]``) read our files. Layout
+written here (every entry a dataset unless marked attr):
+
+===================================  =============================================
+``grasps/transforms``                (n, 4, 4) float64, object-from-gripper poses
+``grasps/widths``                    (n,) float64, metres
+``grasps/contacts``                  (n, k, 3) float64, metres (k = 2 for jaw grasps)
+``grasps/normals``                   (n, k, 3) float64, unit, pointing INTO the object
+``grasps/qualities/force_closure``   (n,) bool
+``grasps/qualities/epsilon``         (n,) float64, Ferrari-Canny epsilon
+``grasps`` attr ``kind``             ``"parallel_jaw"`` or ``"contact_sets"``
+``object/file``                      str, the mesh file (``""`` for an in-memory mesh)
+``object/scale``                     float, source units to metres
+``object/com``                       (3,) float64, metres (ACRONYM's name; hard link
+                                     ``object/center_of_mass`` to the same data)
+``object/characteristic_length``     float, metres
+``object/name``                      str
+``object/friction``                  float (only when the params hold ``friction``)
+``object/watertight``                bool
+``gripper/type``                     str (``"none"`` for contact sets)
+``gripper/max_width``                float, metres (jaw grippers)
+``gripper/geometry``                 str, JSON of ``gripper.to_dict()``
+``meta/params``                      str, JSON of the generation parameters
+``meta/meshgrasp_version``           str
+===================================  =============================================
+
+Contact sets (n-finger grasps, no gripper pose) have no ``transforms`` or ``widths``.
+Files are written to a temporary name in the same folder and renamed when complete
+(``os.replace``), so a file that exists is whole. Files written from the same inputs are
+byte-identical (h5py does not record creation times by default).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import dataclasses
+import json
+import os
+import pathlib
+import tempfile
+from typing import Any
+
+import numpy as np
+
+from meshgrasp.grasps import ContactSets, Grasps
+
+__all__ = ["GraspFile", "write_grasp_file", "read_grasp_file"]
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class GraspFile:
+    """The contents of one grasp file.
+
+    Attributes
+    ----------
+    grasps : Grasps or ContactSets
+        The scored grasps, in file order.
+    object_info : dict
+        ``file``, ``scale``, ``center_of_mass`` ((3,) array), ``characteristic_length``,
+        ``name``, ``watertight`` and, when stored, ``friction``.
+    gripper : dict
+        ``type``, ``max_width`` (jaw grippers) and ``geometry`` (the gripper's ``to_dict()``).
+    params : dict
+        The generation parameters stored with the file, plus ``meshgrasp_version``.
+    """
+
+    grasps: Grasps | ContactSets
+    object_info: dict
+    gripper: dict
+    params: dict
+
+
+def _gripper_dict(gripper: Any) -> dict:
+    """JSON-able description of ``gripper`` (None, a dict, or an object with to_dict)."""
+    if gripper is None:
+        return {"type": "none"}
+    if isinstance(gripper, dict):
+        d = dict(gripper)
+        return {"type": str(d.get("type", "custom")), "geometry": d,
+                **({"max_width": float(d["max_width"])} if "max_width" in d else {})}
+    geometry = gripper.to_dict() if hasattr(gripper, "to_dict") else {}
+    out = {"type": type(gripper).__name__, "geometry": geometry}
+    if getattr(gripper, "max_width", None) is not None:
+        out["max_width"] = float(gripper.max_width)
+    return out
+
+
+def _write(f: Any, grasps: Grasps | ContactSets, obj: Any, gripper: dict,
+           params: dict) -> None:
+    from meshgrasp import __version__
+
+    g = f.create_group("grasps")
+    if isinstance(grasps, Grasps):
+        g.attrs["kind"] = "parallel_jaw"
+        g.create_dataset("transforms", data=np.asarray(grasps.poses, dtype=np.float64))
+        g.create_dataset("widths", data=np.asarray(grasps.widths, dtype=np.float64))
+    else:
+        g.attrs["kind"] = "contact_sets"
+    g.create_dataset("contacts", data=np.asarray(grasps.contacts, dtype=np.float64))
+    g.create_dataset("normals", data=np.asarray(grasps.normals, dtype=np.float64))
+    q = g.create_group("qualities")
+    q.create_dataset("force_closure", data=np.asarray(grasps.force_closure, dtype=bool))
+    q.create_dataset("epsilon", data=np.asarray(grasps.epsilon, dtype=np.float64))
+
+    o = f.create_group("object")
+    o["file"] = "" if obj.source is None else str(obj.source)
+    o["scale"] = float(obj.scale)
+    o["com"] = np.asarray(obj.center_of_mass, dtype=np.float64)
+    o["center_of_mass"] = o["com"]  # hard link: our name and ACRONYM's, one dataset
+    o["characteristic_length"] = float(obj.characteristic_length)
+    o["name"] = str(obj.name)
+    o["watertight"] = bool(getattr(obj, "watertight", True))
+    if params.get("friction") is not None:
+        o["friction"] = float(params["friction"])
+
+    gr = f.create_group("gripper")
+    gr["type"] = gripper["type"]
+    if "max_width" in gripper:
+        gr["max_width"] = gripper["max_width"]
+    gr["geometry"] = json.dumps(gripper.get("geometry", {}), sort_keys=True)
+
+    m = f.create_group("meta")
+    m["params"] = json.dumps(params, sort_keys=True, default=_json_default)
+    m["meshgrasp_version"] = __version__
+
+
+def _json_default(value: Any) -> Any:
+    if isinstance(value, np.generic):
+        return value.item()
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    if isinstance(value, pathlib.PurePath):
+        return str(value)
+    raise TypeError(f"params value of type {type(value).__name__} is not JSON-able")
+
+
+def write_grasp_file(path: str | os.PathLike, grasps: Grasps | ContactSets, *, obj: Any,
+                     gripper: Any = None, params: dict | None = None) -> pathlib.Path:
+    """Write one object's grasps to an HDF5 file in ACRONYM's layout, atomically.
+
+    Parameters
+    ----------
+    path : path-like
+        Destination file (conventionally ``.h5``). Its folder must exist.
+    grasps : Grasps or ContactSets
+        The scored grasps (written in the given order).
+    obj : GraspObject
+        The object they belong to (``source``, ``scale``, ``center_of_mass``,
+        ``characteristic_length``, ``name`` and ``watertight`` are read).
+    gripper : ParallelJawGripper, dict or None
+        The gripper (``to_dict()`` is stored); None for contact sets.
+    params : dict, optional
+        JSON-able generation parameters, stored as ``meta/params``; a ``friction`` entry is
+        also stored as ACRONYM's ``object/friction``.
+
+    Returns
+    -------
+    pathlib.Path
+        ``path``, which exists only once the file is complete.
+    """
+    import h5py
+
+    if not isinstance(grasps, Grasps | ContactSets):
+        raise ValueError(f"grasps must be Grasps or ContactSets, got {type(grasps).__name__}")
+    path = pathlib.Path(path)
+    params = dict(params or {})
+    gripper_info = _gripper_dict(gripper)
+    json.dumps(params, default=_json_default)  # fail before touching the disk
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    os.close(fd)
+    try:
+        with h5py.File(tmp, "w") as f:
+            _write(f, grasps, obj, gripper_info, params)
+        with open(tmp, "rb+") as fh:  # on disk before the rename makes it visible
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        with contextlib.suppress(OSError):
+            os.unlink(tmp)
+        raise
+    return path
+
+
+def _text(value: Any) -> str:
+    return value.decode("utf-8") if isinstance(value, bytes) else str(value)
+
+
+def read_grasp_file(path: str | os.PathLike) -> GraspFile:
+    """Read a grasp file written by :func:`write_grasp_file`.
+
+    Parameters
+    ----------
+    path : path-like
+        The HDF5 file.
+
+    Returns
+    -------
+    GraspFile
+        Grasps (``Grasps`` for jaw grasps, ``ContactSets`` for contact sets), object,
+        gripper and parameters.
+
+    Raises
+    ------
+    FileNotFoundError
+        When ``path`` does not exist.
+    ValueError
+        When the file lacks the ``grasps`` group or its qualities.
+    """
+    import h5py
+
+    path = pathlib.Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"no grasp file at {path}")
+    with h5py.File(path, "r") as f:
+        if "grasps/qualities/epsilon" not in f or "grasps/contacts" not in f:
+            raise ValueError(f"{path} is not a meshgrasp grasp file (no grasps/qualities)")
+        g = f["grasps"]
+        kind = _text(g.attrs.get("kind", "parallel_jaw"))
+        common = {"contacts": g["contacts"][()], "normals": g["normals"][()],
+                  "force_closure": g["qualities/force_closure"][()].astype(bool),
+                  "epsilon": g["qualities/epsilon"][()]}
+        if kind == "parallel_jaw":
+            grasps: Grasps | ContactSets = Grasps(poses=g["transforms"][()],
+                                                  widths=g["widths"][()], **common)
+        else:
+            grasps = ContactSets(**common)
+        o = f["object"]
+        info = {"file": _text(o["file"][()]), "scale": float(o["scale"][()]),
+                "center_of_mass": o["com"][()],
+                "characteristic_length": float(o["characteristic_length"][()]),
+                "name": _text(o["name"][()]), "watertight": bool(o["watertight"][()])}
+        if "friction" in o:
+            info["friction"] = float(o["friction"][()])
+        gr = f["gripper"]
+        gripper = {"type": _text(gr["type"][()]),
+                   "geometry": json.loads(_text(gr["geometry"][()]))}
+        if "max_width" in gr:
+            gripper["max_width"] = float(gr["max_width"][()])
+        params = json.loads(_text(f["meta/params"][()]))
+        params["meshgrasp_version"] = _text(f["meta/meshgrasp_version"][()])
+    return GraspFile(grasps=grasps, object_info=info, gripper=gripper, params=params)
