@@ -63,6 +63,241 @@ class GraspObject:
 
 
 def load_object(source: Any, *, scale: float = 1.0, decompose: bool = False,
-                cache_dir: Any = None, **decompose_options: Any) -> GraspObject:
-    """Load, validate and repair a mesh; see the objects issue for the full contract."""
-    raise NotImplementedError("load_object is being written")
+                cache_dir: Any = None, decompose_options: dict[str, Any] | None = None,
+                name: str | None = None) -> GraspObject:
+    """Load, validate and repair a mesh, and build what grasp sampling needs.
+
+    Parameters
+    ----------
+    source : str, os.PathLike, trimesh.Trimesh or trimesh.Scene
+        A mesh file in any format trimesh reads (OBJ, STL, PLY, OFF, GLB, ...; a scene is
+        concatenated into one mesh), or an in-memory mesh (never modified: it is copied).
+    scale : float
+        Factor from the source's units to metres, applied to the vertices at load.
+    decompose : bool
+        Decompose into convex parts with CoACD (:func:`meshgrasp.decompose.decompose`,
+        cached on disk); otherwise the convex hull is the single part.
+    cache_dir : str or os.PathLike, optional
+        Where decompositions are cached (see :func:`meshgrasp.decompose.decompose`).
+    decompose_options : dict, optional
+        Keyword arguments passed to :func:`meshgrasp.decompose.decompose` (``seed``,
+        ``threshold``, ...).
+    name : str, optional
+        A short name; defaults to the file stem, or ``"mesh"``.
+
+    Returns
+    -------
+    GraspObject
+
+    Raises
+    ------
+    FileNotFoundError
+        When ``source`` is a path that does not exist.
+    ValueError
+        When the file cannot be read as a mesh, or the mesh is empty, has non-finite
+        vertices, out-of-range face indices, or no surface area. Checked before any native
+        library (manifold, CoACD, fcl) sees the mesh.
+
+    Notes
+    -----
+    Repairs, in order: the geometry is kept without its visuals, so vertices split at UV
+    seams or by per-face normals merge; degenerate and duplicate faces are dropped;
+    several overlapping or touching closed bodies (VHACD output, PyBullet's random URDF
+    objects) are united with manifold3d so that no internal face remains; winding is made
+    consistent and outward (a closed mesh with negative volume is inverted). An open mesh
+    is kept with a logged warning; its centre of mass is then the area centroid of the
+    surface (``center_of_mass_method="surface"``).
+    """
+    from meshgrasp._checks import check_positive
+
+    scale = check_positive("scale", scale)
+    if decompose_options is not None and not isinstance(decompose_options, dict):
+        raise ValueError("decompose_options must be a dict of keyword arguments, got "
+                         f"{type(decompose_options).__name__}")
+    vertices, faces, src, default_name = _read_source(source)
+    vertices, faces = _validate(vertices, faces)
+    mesh = _repair(vertices * scale, faces)
+    watertight = bool(mesh.is_watertight)
+    if watertight and mesh.volume > 0:
+        com = np.asarray(mesh.center_mass, dtype=np.float64)
+        method = "volume"
+    else:
+        if watertight:
+            logger.warning("mesh %s is closed but encloses no volume; using the surface "
+                           "centroid as its centre of mass", default_name)
+        else:
+            logger.warning("mesh %s is not watertight (open or non-manifold): the centre of "
+                           "mass is the surface centroid, and collision treats the convex "
+                           "parts as its solid", default_name)
+        watertight = False
+        com = _surface_centroid(mesh)
+        method = "surface"
+    length = float(np.max(np.linalg.norm(mesh.vertices - com, axis=1)))
+    parts = _parts(mesh, decompose, cache_dir, decompose_options or {})
+    from meshgrasp.collision import ObjectCollision
+
+    collision = ObjectCollision(mesh, parts, solid="contains" if watertight else "parts")
+    return GraspObject(mesh=mesh, center_of_mass=com, characteristic_length=length,
+                       parts=parts, collision=collision, scale=scale, source=src,
+                       name=name if name is not None else default_name,
+                       watertight=watertight, center_of_mass_method=method)
+
+
+def _read_source(source: Any) -> tuple[np.ndarray, np.ndarray, str | None, str]:
+    """Raw (vertices, faces) of the source, unprocessed, plus its path and name."""
+    import os
+    import pathlib
+
+    import trimesh
+
+    if isinstance(source, trimesh.Trimesh):
+        return (np.array(source.vertices, dtype=np.float64),
+                np.array(source.faces, dtype=np.int64), None, "mesh")
+    if isinstance(source, trimesh.Scene):
+        return (*_scene_arrays(source), None, "mesh")
+    if not isinstance(source, str | os.PathLike):
+        raise ValueError("source must be a path or a trimesh.Trimesh / trimesh.Scene, got "
+                         f"{type(source).__name__}")
+    path = pathlib.Path(source)
+    if not path.is_file():
+        raise FileNotFoundError(f"mesh file not found: {str(path)!r}")
+    try:
+        # process=False keeps NaN vertices and broken faces for _validate to report.
+        loaded = trimesh.load(str(path), process=False)
+    except Exception as exc:  # trimesh raises many types on unreadable files
+        raise ValueError(f"could not read a mesh from {str(path)!r}: {exc}") from exc
+    if isinstance(loaded, trimesh.Scene):
+        vertices, faces = _scene_arrays(loaded)
+    elif isinstance(loaded, trimesh.Trimesh):
+        vertices = np.array(loaded.vertices, dtype=np.float64)
+        faces = np.array(loaded.faces, dtype=np.int64)
+    else:
+        raise ValueError(f"{str(path)!r} holds a {type(loaded).__name__}, not a triangle mesh")
+    return vertices, faces, str(path), path.stem
+
+
+def _scene_arrays(scene: Any) -> tuple[np.ndarray, np.ndarray]:
+    """Concatenate a scene's triangle meshes, each placed by its scene-graph transform."""
+    import trimesh
+
+    vs, fs, offset = [], [], 0
+    for node in scene.graph.nodes_geometry:
+        transform, geom_name = scene.graph[node]
+        geom = scene.geometry[geom_name]
+        if not isinstance(geom, trimesh.Trimesh) or len(geom.faces) == 0:
+            continue
+        v = np.asarray(geom.vertices, dtype=np.float64)
+        v = v @ np.asarray(transform[:3, :3]).T + np.asarray(transform[:3, 3])
+        vs.append(v)
+        fs.append(np.asarray(geom.faces, dtype=np.int64) + offset)
+        offset += len(v)
+    if not vs:
+        return np.zeros((0, 3)), np.zeros((0, 3), dtype=np.int64)
+    return np.vstack(vs), np.vstack(fs)
+
+
+def _validate(vertices: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Raise ValueError for input no native library may see; return float64/int64 arrays."""
+    vertices = np.asarray(vertices, dtype=np.float64).reshape(-1, 3)
+    faces = np.asarray(faces, dtype=np.int64)
+    if len(faces) == 0 or len(vertices) == 0:
+        raise ValueError(f"the mesh is empty: {len(vertices)} vertices, {len(faces)} faces")
+    if faces.ndim != 2 or faces.shape[1] != 3:
+        raise ValueError(f"faces must be triangles (n, 3), got shape {faces.shape}")
+    if faces.min() < 0 or faces.max() >= len(vertices):
+        raise ValueError(f"face indices must lie in [0, {len(vertices)}), got "
+                         f"[{faces.min()}, {faces.max()}]")
+    used = np.unique(faces)
+    bad = ~np.isfinite(vertices[used]).all(axis=1)
+    if bad.any():
+        raise ValueError(f"the mesh has {int(bad.sum())} vertices with NaN or infinite "
+                         "coordinates")
+    tri = vertices[faces]
+    area = 0.5 * np.linalg.norm(np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]), axis=1)
+    if not np.isfinite(area).all() or not area.sum() > 0:
+        raise ValueError(f"the mesh has no surface area (all {len(faces)} faces are "
+                         "degenerate)")
+    return vertices, faces
+
+
+def _repair(vertices: np.ndarray, faces: np.ndarray) -> trimesh.Trimesh:
+    """Merge seams, drop degenerate faces, unite overlapping bodies, fix the winding."""
+    import trimesh
+
+    # Geometry only: without UVs and normals, vertices split at seams merge by position.
+    mesh = trimesh.Trimesh(vertices, faces, process=False)
+    mesh.merge_vertices(merge_tex=True, merge_norm=True)
+    mesh.update_faces(mesh.nondegenerate_faces())
+    mesh.update_faces(mesh.unique_faces())
+    mesh.remove_unreferenced_vertices()
+    if len(mesh.faces) == 0:
+        raise ValueError("the mesh has no surface area after merging duplicate vertices")
+    trimesh.repair.fix_normals(mesh, multibody=True)
+    if mesh.body_count > 1:
+        mesh = _unite_bodies(mesh)
+    if mesh.is_watertight and mesh.volume < 0:
+        mesh.invert()
+    return mesh
+
+
+def _unite_bodies(mesh: trimesh.Trimesh) -> trimesh.Trimesh:
+    """Boolean union of a mesh's bodies when some of them overlap or touch."""
+    import trimesh
+
+    bodies = mesh.split(only_watertight=False)
+    if len(bodies) < 2:
+        return mesh
+    bounds = np.array([b.bounds for b in bodies])
+    # Pairwise AABB overlap (with a hair of slack so touching bodies count).
+    slack = 1e-9 * float(np.ptp(mesh.vertices, axis=0).max())
+    lo, hi = bounds[:, 0] - slack, bounds[:, 1] + slack
+    overlap = np.all((lo[:, None] <= hi[None]) & (hi[:, None] >= lo[None]), axis=2)
+    np.fill_diagonal(overlap, False)
+    if not overlap.any():
+        return mesh
+    if not all(b.is_watertight for b in bodies):
+        logger.warning("mesh has %d overlapping bodies that are not all closed; kept as is "
+                       "(contacts may be sampled on internal faces)", len(bodies))
+        return mesh
+    for b in bodies:
+        if b.volume < 0:
+            b.invert()
+    try:
+        united = trimesh.boolean.union(bodies, engine="manifold")
+    except Exception as exc:  # manifold3d missing or failing: keep the pieces
+        logger.warning("could not unite the mesh's %d overlapping bodies (%s); kept as is "
+                       "(contacts may be sampled on internal faces)", len(bodies), exc)
+        return mesh
+    if not isinstance(united, trimesh.Trimesh) or len(united.faces) == 0 \
+            or not united.is_watertight:
+        logger.warning("the union of the mesh's %d bodies was not a closed mesh; kept the "
+                       "pieces as is", len(bodies))
+        return mesh
+    logger.info("united %d overlapping bodies into %d", len(bodies), united.body_count)
+    return united
+
+
+def _surface_centroid(mesh: trimesh.Trimesh) -> np.ndarray:
+    """Area-weighted centroid of the triangles, (3,) metres."""
+    area = mesh.area_faces
+    return np.asarray((mesh.triangles_center * area[:, None]).sum(axis=0) / area.sum(),
+                      dtype=np.float64)
+
+
+def _parts(mesh: trimesh.Trimesh, decompose: bool, cache_dir: Any,
+           options: dict[str, Any]) -> tuple[trimesh.Trimesh, ...]:
+    if decompose:
+        from meshgrasp.decompose import decompose as run_decompose
+
+        return run_decompose(mesh, cache_dir=cache_dir, **options)
+    if options:
+        raise ValueError("decompose_options given but decompose=False")
+    try:
+        hull = mesh.convex_hull
+    except Exception as exc:  # qhull fails on flat input
+        logger.warning("no convex hull for this mesh (%s); it has no convex parts", exc)
+        return ()
+    if len(hull.faces) == 0 or not hull.volume > 0:
+        logger.warning("the mesh's convex hull is flat; it has no convex parts")
+        return ()
+    return (hull,)

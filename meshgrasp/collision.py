@@ -1,0 +1,346 @@
+"""Collision checks between a rigid object and a gripper body, with python-fcl.
+
+The object's surface is one fcl BVH, built once; its convex parts are fcl convex shapes.
+A gripper body is a few fcl pieces (boxes, convex hulls, or a mesh BVH) in its own frame.
+``ObjectCollision.in_collision(body, poses)`` answers, for many poses at once, whether the
+body touches or penetrates the object, including when the body lies entirely inside the
+object or encloses it (which a surface-against-surface test misses).
+
+How "solid" is decided (``ObjectCollision(..., solid=...)``):
+
+``"contains"`` (the default for a watertight mesh) is exact for any shape, convex or not:
+a piece that does not cross the object's surface is either entirely inside, entirely
+outside, or encloses the object; one reference point of the piece tested against the
+object (ray parity, ``trimesh.Trimesh.contains``) and one vertex of each connected body of
+the object tested against the piece decide which.
+
+``"parts"`` (the fallback for an open mesh, whose inside is undefined) tests each piece
+against the convex parts as solids. Without a decomposition the only part is the convex
+hull, which is conservative: a body in a concavity of the object (between a mug's handle
+and its wall) counts as a collision. With ``decompose=True`` the parts follow the object.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import logging
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+
+from meshgrasp._checks import as_float_array
+
+logger = logging.getLogger(__name__)
+
+# Corners of the unit cube [-1, 1]^3, scaled by half extents to get a box's corners.
+_CUBE = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)], dtype=float)
+
+
+def _fcl():
+    import fcl
+
+    return fcl
+
+
+def _bvh(vertices: np.ndarray, faces: np.ndarray) -> Any:
+    fcl = _fcl()
+    model = fcl.BVHModel()
+    model.beginModel(len(vertices), len(faces))
+    model.addSubModel(np.asarray(vertices, dtype=np.float64), np.asarray(faces, dtype=np.int32))
+    model.endModel()
+    return model
+
+
+def _convex(mesh: Any) -> Any:
+    """fcl.Convex of a convex trimesh (its vertices and triangles)."""
+    fcl = _fcl()
+    faces = np.asarray(mesh.faces, dtype=np.int64)
+    flat = np.column_stack([np.full(len(faces), 3), faces]).ravel()
+    return fcl.Convex(np.asarray(mesh.vertices, dtype=np.float64), len(faces), flat.tolist())
+
+
+def _set_pose(obj: Any, pose: np.ndarray) -> None:
+    fcl = _fcl()
+    obj.setTransform(fcl.Transform(pose[:3, :3], pose[:3, 3]))
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class BodyPiece:
+    """One fcl-ready piece of a gripper body.
+
+    Attributes
+    ----------
+    geometry : fcl.CollisionGeometry
+        ``fcl.Box``, ``fcl.Convex`` or ``fcl.BVHModel``, in the piece frame.
+    transform : (4, 4) float64
+        Body-from-piece transform.
+    kind : {"box", "convex", "mesh"}
+        Box and convex pieces are solids for fcl; a mesh piece is a surface.
+    lower, upper : (3,) float64, metres
+        Axis-aligned bounds of the piece in the piece frame.
+    reference : (3,) float64
+        A point inside the piece (piece frame), used for the inside-the-object test.
+    halfspaces : (f, 4) float64 or None
+        ``a . x + b <= 0`` inside, for box and convex pieces (piece frame).
+    mesh : trimesh.Trimesh or None
+        The piece's surface, for mesh pieces (its ``contains`` decides enclosure).
+    """
+
+    geometry: Any
+    transform: np.ndarray
+    kind: str
+    lower: np.ndarray
+    upper: np.ndarray
+    reference: np.ndarray
+    halfspaces: np.ndarray | None = None
+    mesh: Any = None
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class GripperBody:
+    """A rigid body made of fcl-ready pieces, in its own frame.
+
+    Build one with :func:`body_from_boxes` or :func:`body_from_mesh`. A body holds no
+    poses: :meth:`ObjectCollision.in_collision` places it.
+
+    Attributes
+    ----------
+    pieces : tuple of BodyPiece
+    """
+
+    pieces: tuple[BodyPiece, ...]
+
+    def __len__(self) -> int:
+        return len(self.pieces)
+
+
+def body_from_boxes(extents: Any, transforms: Any) -> GripperBody:
+    """A body made of boxes (fast fcl primitives, solids).
+
+    Parameters
+    ----------
+    extents : (m, 3) float64, metres
+        Full side lengths of each box.
+    transforms : (m, 4, 4) float64
+        Body-from-box transforms (box centred at its frame's origin).
+
+    Returns
+    -------
+    GripperBody
+    """
+    fcl = _fcl()
+    ext = as_float_array("extents", extents, ndim=(2,), last=(3,))
+    tfs = as_float_array("transforms", transforms, ndim=(3,))
+    if tfs.shape[1:] != (4, 4) or len(tfs) != len(ext):
+        raise ValueError(f"transforms must have shape ({len(ext)}, 4, 4), got {tfs.shape}")
+    if len(ext) == 0:
+        raise ValueError("extents must describe at least one box, got 0")
+    if np.any(ext <= 0):
+        raise ValueError("extents must be > 0 (full side lengths in metres)")
+    pieces = []
+    for e, tf in zip(ext, tfs, strict=True):
+        half = e / 2.0
+        planes = np.zeros((6, 4))
+        planes[:3, :3] = np.eye(3)
+        planes[3:, :3] = -np.eye(3)
+        planes[:, 3] = -np.concatenate([half, half])
+        pieces.append(BodyPiece(geometry=fcl.Box(*e), transform=tf.copy(), kind="box",
+                                lower=-half, upper=half.copy(), reference=np.zeros(3),
+                                halfspaces=planes))
+    return GripperBody(tuple(pieces))
+
+
+def body_from_mesh(mesh: Any, *, convex: bool | None = None) -> GripperBody:
+    """A body from a mesh in the body frame, one piece per connected component.
+
+    A component that is convex (or every component when ``convex=True``) becomes an fcl
+    convex solid of its hull; a non-convex one (``convex=False`` forces this) keeps its
+    surface as a BVH, and its enclosure of the object is tested with ray parity.
+
+    Parameters
+    ----------
+    mesh : trimesh.Trimesh
+        Gripper geometry in metres, body frame.
+    convex : bool or None
+        None: decide per component (its volume within 1 % of its hull's).
+
+    Returns
+    -------
+    GripperBody
+    """
+    import trimesh
+
+    if not isinstance(mesh, trimesh.Trimesh):
+        raise ValueError(f"mesh must be a trimesh.Trimesh, got {type(mesh).__name__}")
+    if len(mesh.faces) == 0:
+        raise ValueError("mesh has no faces")
+    as_float_array("mesh.vertices", mesh.vertices)
+    components = mesh.split(only_watertight=False) if mesh.body_count > 1 else [mesh]
+    pieces = []
+    for comp in components:
+        hull = comp.convex_hull
+        is_convex = convex
+        if is_convex is None:
+            is_convex = bool(comp.is_watertight and hull.volume > 0
+                             and abs(comp.volume - hull.volume) <= 0.01 * hull.volume)
+        lo, hi = comp.bounds
+        if is_convex:
+            normals = hull.face_normals
+            offsets = -np.einsum("ij,ij->i", normals, hull.triangles[:, 0])
+            planes = np.column_stack([normals, offsets])
+            pieces.append(BodyPiece(geometry=_convex(hull), transform=np.eye(4), kind="convex",
+                                    lower=lo.copy(), upper=hi.copy(),
+                                    reference=hull.vertices.mean(axis=0), halfspaces=planes))
+        else:
+            pieces.append(BodyPiece(geometry=_bvh(comp.vertices, comp.faces),
+                                    transform=np.eye(4), kind="mesh", lower=lo.copy(),
+                                    upper=hi.copy(), reference=np.asarray(comp.vertices[0]),
+                                    mesh=comp))
+    return GripperBody(tuple(pieces))
+
+
+def _aabbs(poses: np.ndarray, lower: np.ndarray, upper: np.ndarray):
+    """World AABBs (n, 3), (n, 3) of a local box [lower, upper] at each pose."""
+    centre = (lower + upper) / 2.0
+    half = (upper - lower) / 2.0
+    c = poses[:, :3, :3] @ centre + poses[:, :3, 3]
+    h = np.abs(poses[:, :3, :3]) @ half
+    return c - h, c + h
+
+
+class ObjectCollision:
+    """python-fcl geometry of an object: surface BVH and convex parts, built once.
+
+    Parameters
+    ----------
+    mesh : trimesh.Trimesh
+        The object's surface (metres, object frame).
+    parts : sequence of trimesh.Trimesh
+        Convex parts (the convex hull when not decomposed); may be empty.
+    solid : {"auto", "contains", "parts"}
+        How bodies entirely inside the object, or enclosing it, are found (module
+        docstring). "auto": "contains" for a watertight mesh, else "parts".
+
+    Notes
+    -----
+    Not thread-safe: queries move the body's fcl objects. Use one instance per thread.
+    """
+
+    def __init__(self, mesh: Any, parts: Sequence[Any] = (), *, solid: str = "auto"):
+        fcl = _fcl()
+        if solid not in ("auto", "contains", "parts"):
+            raise ValueError(f"solid must be 'auto', 'contains' or 'parts', got {solid!r}")
+        if solid == "auto":
+            solid = "contains" if mesh.is_watertight else "parts"
+        if solid == "contains" and not mesh.is_watertight:
+            raise ValueError("solid='contains' needs a watertight mesh")
+        self.mesh = mesh
+        self.solid = solid
+        self._surface = fcl.CollisionObject(_bvh(mesh.vertices, mesh.faces), fcl.Transform())
+        self._lower, self._upper = (np.asarray(b, dtype=float) for b in mesh.bounds)
+        self.parts = tuple(parts)
+        self._parts = [fcl.CollisionObject(_convex(p), fcl.Transform()) for p in self.parts]
+        self._part_bounds = (np.array([p.bounds for p in self.parts]) if self.parts
+                             else np.zeros((0, 2, 3)))
+        # One vertex per connected body of the object: a piece that does not cross the
+        # surface encloses that body exactly when it contains this vertex.
+        self._body_vertices = _one_vertex_per_body(mesh)
+        self._request = fcl.CollisionRequest()
+
+    def in_collision(self, body: GripperBody, poses: Any) -> np.ndarray:
+        """Whether ``body`` at each pose touches, penetrates, encloses or sits inside the object.
+
+        Parameters
+        ----------
+        body : GripperBody
+        poses : (n, 4, 4) float64 or (4, 4)
+            Object-from-body transforms (metres).
+
+        Returns
+        -------
+        (n,) bool
+            ``(1,)`` for a single ``(4, 4)`` pose.
+        """
+        if not isinstance(body, GripperBody):
+            raise ValueError(f"body must be a GripperBody, got {type(body).__name__}")
+        poses = as_float_array("poses", poses, ndim=(2, 3))
+        if poses.ndim == 2:
+            poses = poses[None]
+        if poses.shape[1:] != (4, 4):
+            raise ValueError(f"poses must have shape (n, 4, 4), got {poses.shape}")
+        n = len(poses)
+        hit = np.zeros(n, dtype=bool)
+        if n == 0:
+            return hit
+        fcl = _fcl()
+        request = self._request
+        piece_poses = []
+        for piece in body.pieces:
+            world = poses @ piece.transform
+            piece_poses.append(world)
+            lo, hi = _aabbs(world, piece.lower, piece.upper)
+            near = np.all(lo <= self._upper, axis=1) & np.all(hi >= self._lower, axis=1)
+            todo = np.flatnonzero(near & ~hit)
+            if len(todo) == 0:
+                continue
+            obj = fcl.CollisionObject(piece.geometry, fcl.Transform())
+            surface = self._surface
+            collide = fcl.collide
+            if self.solid == "parts" and self._parts:
+                pb = self._part_bounds
+                part_near = (np.all(lo[todo, None] <= pb[None, :, 1], axis=2)
+                             & np.all(hi[todo, None] >= pb[None, :, 0], axis=2))
+            for k, i in enumerate(todo):
+                pose = world[i]
+                obj.setTransform(fcl.Transform(pose[:3, :3], pose[:3, 3]))
+                if collide(obj, surface, request) > 0:
+                    hit[i] = True
+                elif self.solid == "parts" and self._parts:
+                    for j in np.flatnonzero(part_near[k]):
+                        if collide(obj, self._parts[j], request) > 0:
+                            hit[i] = True
+                            break
+        if self.solid == "contains":
+            self._solid_contains(body, piece_poses, hit)
+        return hit
+
+    def _solid_contains(self, body: GripperBody, piece_poses: list[np.ndarray],
+                        hit: np.ndarray) -> None:
+        """Mark poses whose pieces (not crossing the surface) are inside or enclose it."""
+        for piece, world in zip(body.pieces, piece_poses, strict=True):
+            todo = np.flatnonzero(~hit)
+            if len(todo) == 0:
+                return
+            w = world[todo]
+            ref = w[:, :3, :3] @ piece.reference + w[:, :3, 3]
+            inside = self.mesh.contains(ref)
+            hit[todo[inside]] = True
+            todo = todo[~inside]
+            if len(todo) == 0:
+                return
+            w = world[todo]
+            # object vertices in the piece frame: R^T (v - t)
+            local = np.einsum("nji,nkj->nki", w[:, :3, :3],
+                              self._body_vertices[None] - w[:, None, :3, 3])
+            if piece.halfspaces is not None:
+                a, b = piece.halfspaces[:, :3], piece.halfspaces[:, 3]
+                enclosed = np.all(local @ a.T + b <= 0, axis=2).any(axis=1)
+            elif piece.mesh is not None and piece.mesh.is_watertight:
+                flat = piece.mesh.contains(local.reshape(-1, 3))
+                enclosed = flat.reshape(len(todo), -1).any(axis=1)
+            else:
+                continue
+            hit[todo[enclosed]] = True
+
+
+def _one_vertex_per_body(mesh: Any) -> np.ndarray:
+    """(b, 3): one vertex of each connected body of ``mesh``."""
+    import trimesh
+
+    if len(mesh.faces) == 0:
+        return np.zeros((0, 3))
+    groups = trimesh.graph.connected_components(mesh.face_adjacency, nodes=np.arange(
+        len(mesh.faces)), min_len=1)
+    firsts = [mesh.faces[g[0], 0] for g in groups]
+    return np.asarray(mesh.vertices[firsts], dtype=float)
