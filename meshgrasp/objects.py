@@ -18,6 +18,9 @@ if TYPE_CHECKING:  # pragma: no cover
 
 logger = logging.getLogger(__name__)
 
+#: Most pieces a mesh may have for load_object to try uniting them (VHACD gives tens).
+_MAX_PIECES = 256
+
 
 @dataclasses.dataclass(frozen=True, eq=False)
 class GraspObject:
@@ -224,56 +227,101 @@ def _repair(vertices: np.ndarray, faces: np.ndarray) -> trimesh.Trimesh:
     """Merge seams, drop degenerate faces, unite overlapping bodies, fix the winding."""
     import trimesh
 
-    # Geometry only: without UVs and normals, vertices split at seams merge by position.
-    mesh = trimesh.Trimesh(vertices, faces, process=False)
-    mesh.merge_vertices(merge_tex=True, merge_norm=True)
-    mesh.update_faces(mesh.nondegenerate_faces())
+    mesh = _merged(vertices, faces)
+    if not (mesh.is_watertight and mesh.body_count == 1):
+        mesh = _unite_bodies(mesh, vertices, faces)
     mesh.update_faces(mesh.unique_faces())
     mesh.remove_unreferenced_vertices()
-    if len(mesh.faces) == 0:
-        raise ValueError("the mesh has no surface area after merging duplicate vertices")
     trimesh.repair.fix_normals(mesh, multibody=True)
-    if mesh.body_count > 1:
-        mesh = _unite_bodies(mesh)
     if mesh.is_watertight and mesh.volume < 0:
         mesh.invert()
     return mesh
 
 
-def _unite_bodies(mesh: trimesh.Trimesh) -> trimesh.Trimesh:
-    """Boolean union of a mesh's bodies when some of them overlap or touch."""
+def _merged(vertices: np.ndarray, faces: np.ndarray) -> trimesh.Trimesh:
+    """Geometry only, vertices merged by position (so UV seams close), no degenerate faces."""
     import trimesh
 
-    bodies = mesh.split(only_watertight=False)
-    if len(bodies) < 2:
-        return mesh
-    bounds = np.array([b.bounds for b in bodies])
-    # Pairwise AABB overlap (with a hair of slack so touching bodies count).
+    mesh = trimesh.Trimesh(vertices, faces, process=False)
+    mesh.merge_vertices(merge_tex=True, merge_norm=True)
+    mesh.update_faces(mesh.nondegenerate_faces())
+    mesh.remove_unreferenced_vertices()
+    if len(mesh.faces) == 0:
+        raise ValueError("the mesh has no surface area after merging duplicate vertices")
+    return mesh
+
+
+def _unite_bodies(mesh: trimesh.Trimesh, vertices: np.ndarray,
+                  faces: np.ndarray) -> trimesh.Trimesh:
+    """Boolean union of the mesh's closed pieces when some of them overlap or touch.
+
+    The pieces are looked for two ways: the connected components of the source's own
+    vertex indices (concatenated VHACD hulls keep their own vertices, even where they
+    touch), then the edge-connected bodies of the merged mesh. The first way that gives
+    several closed pieces is used.
+    """
+    import trimesh
+
+    candidates = []
+    labels = trimesh.graph.connected_component_labels(
+        trimesh.graph.face_adjacency(faces), node_count=len(faces))
+    # Many index components are UV islands of one open surface, not pieces: skip those.
+    if 0 < labels.max() < _MAX_PIECES:
+        candidates.append([_merged(vertices, faces[labels == k])
+                           for k in range(labels.max() + 1)
+                           if _has_area(vertices, faces[labels == k])])
+    candidates.append(list(mesh.split(only_watertight=False)))
+    for pieces in candidates:
+        if len(pieces) > 1 and all(p.is_watertight for p in pieces):
+            break
+    else:
+        return mesh  # open or non-manifold in a way a union cannot repair
+    bounds = np.array([p.bounds for p in pieces])
     slack = 1e-9 * float(np.ptp(mesh.vertices, axis=0).max())
     lo, hi = bounds[:, 0] - slack, bounds[:, 1] + slack
     overlap = np.all((lo[:, None] <= hi[None]) & (hi[:, None] >= lo[None]), axis=2)
     np.fill_diagonal(overlap, False)
     if not overlap.any():
         return mesh
-    if not all(b.is_watertight for b in bodies):
-        logger.warning("mesh has %d overlapping bodies that are not all closed; kept as is "
-                       "(contacts may be sampled on internal faces)", len(bodies))
-        return mesh
-    for b in bodies:
-        if b.volume < 0:
-            b.invert()
     try:
-        united = trimesh.boolean.union(bodies, engine="manifold")
+        united = _manifold_union(pieces)
     except Exception as exc:  # manifold3d missing or failing: keep the pieces
-        logger.warning("could not unite the mesh's %d overlapping bodies (%s); kept as is "
-                       "(contacts may be sampled on internal faces)", len(bodies), exc)
+        logger.warning("could not unite the mesh's %d overlapping pieces (%s); kept as is "
+                       "(contacts may be sampled on internal faces)", len(pieces), exc)
         return mesh
-    if not isinstance(united, trimesh.Trimesh) or len(united.faces) == 0 \
-            or not united.is_watertight:
-        logger.warning("the union of the mesh's %d bodies was not a closed mesh; kept the "
-                       "pieces as is", len(bodies))
-        return mesh
-    logger.info("united %d overlapping bodies into %d", len(bodies), united.body_count)
+    logger.info("united %d overlapping pieces into %d bodies", len(pieces), united.body_count)
+    return united
+
+
+def _has_area(vertices: np.ndarray, faces: np.ndarray) -> bool:
+    tri = vertices[faces]
+    return bool(np.linalg.norm(np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]),
+                               axis=1).sum() > 0)
+
+
+def _manifold_union(pieces: list[trimesh.Trimesh]) -> trimesh.Trimesh:
+    """Union of closed meshes with manifold3d in double precision (trimesh's engine
+    rounds to float32). Raises RuntimeError when manifold rejects a piece."""
+    import manifold3d
+    import trimesh
+
+    solids = []
+    for p in pieces:
+        if p.volume < 0:
+            p = p.copy()
+            p.invert()
+        solid = manifold3d.Manifold(manifold3d.Mesh64(
+            vert_properties=np.ascontiguousarray(p.vertices, dtype=np.float64),
+            tri_verts=np.ascontiguousarray(p.faces, dtype=np.uint64)))
+        if solid.status() != manifold3d.Error.NoError:
+            raise RuntimeError(f"manifold3d rejected a piece: {solid.status()}")
+        solids.append(solid)
+    out = manifold3d.Manifold.batch_boolean(solids, manifold3d.OpType.Add).to_mesh64()
+    united = trimesh.Trimesh(np.array(out.vert_properties[:, :3], dtype=np.float64),
+                             np.array(out.tri_verts, dtype=np.int64), process=False)
+    united.merge_vertices()
+    if len(united.faces) == 0 or not united.is_watertight:
+        raise RuntimeError("the union is not a closed mesh")
     return united
 
 

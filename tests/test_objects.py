@@ -1,0 +1,271 @@
+"""load_object: validation, repairs, mass properties, formats."""
+
+from __future__ import annotations
+
+import logging
+import subprocess
+import sys
+import textwrap
+
+import numpy as np
+import pytest
+import trimesh
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from meshgrasp.objects import GraspObject, load_object
+from meshgrasp.tolerances import SURFACE_TOL
+
+
+def _box(extents=(0.1, 0.2, 0.3), centre=(0.0, 0.0, 0.0)) -> trimesh.Trimesh:
+    m = trimesh.creation.box(extents)
+    m.apply_translation(centre)
+    return m
+
+
+def _strictly_inside_box(points, extents, centre, margin):
+    half = np.asarray(extents) / 2.0 - margin
+    return np.all(np.abs(np.asarray(points) - centre) < half, axis=1)
+
+
+# --- primitives with known answers ------------------------------------------------------
+
+def test_box_mass_properties_are_analytic():
+    obj = load_object(_box(centre=(0.01, -0.02, 0.03)))
+    assert isinstance(obj, GraspObject)
+    np.testing.assert_allclose(obj.center_of_mass, [0.01, -0.02, 0.03], atol=1e-12)
+    assert obj.characteristic_length == pytest.approx(0.5 * np.sqrt(0.1**2 + 0.2**2 + 0.3**2))
+    assert obj.watertight and obj.center_of_mass_method == "volume"
+    assert obj.mesh.volume == pytest.approx(0.1 * 0.2 * 0.3)
+    assert len(obj.parts) == 1 and obj.parts[0].volume == pytest.approx(obj.mesh.volume)
+    assert obj.scale == 1.0 and obj.source is None and obj.name == "mesh"
+
+
+def test_sphere_and_cylinder_centre_and_length():
+    sphere = load_object(trimesh.creation.icosphere(subdivisions=3, radius=0.05))
+    np.testing.assert_allclose(sphere.center_of_mass, 0.0, atol=1e-9)
+    assert sphere.characteristic_length == pytest.approx(0.05)
+    cyl = load_object(trimesh.creation.cylinder(radius=0.03, height=0.1, sections=48))
+    np.testing.assert_allclose(cyl.center_of_mass, 0.0, atol=1e-9)
+    assert cyl.characteristic_length == pytest.approx(np.hypot(0.03, 0.05))
+
+
+def test_caller_mesh_is_not_mutated():
+    mesh = _box()
+    mesh.invert()
+    before_v, before_f = mesh.vertices.copy(), mesh.faces.copy()
+    obj = load_object(mesh, scale=2.0)
+    np.testing.assert_array_equal(mesh.vertices, before_v)
+    np.testing.assert_array_equal(mesh.faces, before_f)
+    assert obj.mesh is not mesh
+
+
+# --- repairs ----------------------------------------------------------------------------
+
+def test_inverted_winding_is_fixed_outward():
+    mesh = _box()
+    mesh.invert()
+    assert mesh.volume < 0
+    obj = load_object(mesh)
+    assert obj.mesh.volume == pytest.approx(0.1 * 0.2 * 0.3)
+    # outward: each face normal points away from the centre
+    d = obj.mesh.triangles_center - obj.center_of_mass
+    assert np.all(np.einsum("ij,ij->i", d, obj.mesh.face_normals) > 0)
+
+
+def test_partly_flipped_faces_are_made_consistent():
+    mesh = trimesh.creation.icosphere(subdivisions=2, radius=0.05)
+    faces = mesh.faces.copy()
+    faces[::3] = faces[::3, ::-1]
+    obj = load_object(trimesh.Trimesh(mesh.vertices, faces, process=False))
+    d = obj.mesh.triangles_center - obj.center_of_mass
+    assert np.all(np.einsum("ij,ij->i", d, obj.mesh.face_normals) > 0)
+    assert obj.watertight
+
+
+def test_overlapping_convex_pieces_are_united_without_internal_faces():
+    ext_a, cen_a = (0.1, 0.04, 0.04), np.array([0.0, 0.0, 0.0])
+    ext_b, cen_b = (0.04, 0.1, 0.04), np.array([0.03, 0.03, 0.0])
+    pieces = trimesh.util.concatenate([_box(ext_a, cen_a), _box(ext_b, cen_b)])
+    assert pieces.body_count == 2
+    obj = load_object(pieces)
+    assert obj.watertight and obj.mesh.body_count == 1
+    # no face lies strictly inside either original box (an internal face would)
+    c = obj.mesh.triangles_center
+    margin = 1e-6
+    assert not _strictly_inside_box(c, ext_a, cen_a, margin).any()
+    assert not _strictly_inside_box(c, ext_b, cen_b, margin).any()
+    # volume of the union, by inclusion-exclusion (overlap 0.02 x 0.04 x 0.04... computed)
+    lo = np.maximum(cen_a - np.divide(ext_a, 2), cen_b - np.divide(ext_b, 2))
+    hi = np.minimum(cen_a + np.divide(ext_a, 2), cen_b + np.divide(ext_b, 2))
+    overlap = np.prod(hi - lo)
+    assert obj.mesh.volume == pytest.approx(np.prod(ext_a) + np.prod(ext_b) - overlap)
+
+
+def test_touching_pieces_are_united():
+    a = _box((0.05, 0.05, 0.05), (0.0, 0.0, 0.0))
+    b = _box((0.05, 0.05, 0.05), (0.05, 0.0, 0.0))
+    obj = load_object(trimesh.util.concatenate([a, b]))
+    assert obj.mesh.body_count == 1 and obj.watertight
+    # the shared square at x = 0.025 is gone
+    c = obj.mesh.triangles_center
+    assert not np.any(np.isclose(c[:, 0], 0.025) & (np.abs(c[:, 1]) < 0.024))
+    assert obj.mesh.volume == pytest.approx(2 * 0.05**3)
+
+
+def test_disjoint_bodies_are_kept_apart():
+    a = _box((0.02, 0.02, 0.02), (0.0, 0.0, 0.0))
+    b = _box((0.02, 0.02, 0.02), (0.1, 0.0, 0.0))
+    obj = load_object(trimesh.util.concatenate([a, b]))
+    assert obj.mesh.body_count == 2
+    np.testing.assert_allclose(obj.center_of_mass, [0.05, 0.0, 0.0], atol=1e-12)
+
+
+def test_uv_seams_are_merged_and_mesh_is_watertight(tmp_path):
+    box = _box()
+    box.unmerge_vertices()  # 36 vertices: every face has its own corners, as at UV seams
+    uv = np.random.default_rng(0).random((len(box.vertices), 2))
+    box.visual = trimesh.visual.TextureVisuals(uv=uv)
+    assert not box.is_watertight
+    path = tmp_path / "seams.obj"
+    box.export(path)
+    obj = load_object(path)
+    assert obj.watertight
+    assert len(obj.mesh.vertices) == 8
+    assert obj.mesh.volume == pytest.approx(0.1 * 0.2 * 0.3)
+    # in memory, too
+    assert load_object(box).watertight
+
+
+def test_open_mesh_warns_and_uses_surface_centroid(caplog):
+    box = _box((0.1, 0.1, 0.1))
+    keep = np.ones(len(box.faces), dtype=bool)
+    top = np.flatnonzero(box.face_normals[:, 2] > 0.5)
+    keep[top] = False  # remove the top (+z) face: an open box
+    open_box = trimesh.Trimesh(box.vertices, box.faces[keep], process=False)
+    with caplog.at_level(logging.WARNING, logger="meshgrasp.objects"):
+        obj = load_object(open_box)
+    assert any("not watertight" in r.getMessage() for r in caplog.records)
+    assert not obj.watertight and obj.center_of_mass_method == "surface"
+    # five unit faces: the bottom at z=-0.05, four walls centred at z=0 -> z = -0.01
+    np.testing.assert_allclose(obj.center_of_mass, [0.0, 0.0, -0.01], atol=1e-12)
+    assert obj.collision.solid == "parts"
+
+
+def test_scale_is_applied_and_recorded():
+    mm = _box((100.0, 200.0, 300.0), (10.0, 0.0, 0.0))
+    obj = load_object(mm, scale=0.001)
+    assert obj.scale == 0.001
+    np.testing.assert_allclose(obj.mesh.extents, [0.1, 0.2, 0.3])
+    np.testing.assert_allclose(obj.center_of_mass, [0.01, 0.0, 0.0], atol=1e-12)
+    with pytest.raises(ValueError, match="scale"):
+        load_object(mm, scale=0.0)
+
+
+def test_scene_is_concatenated_with_its_transforms():
+    scene = trimesh.Scene()
+    scene.add_geometry(_box((0.02, 0.02, 0.02)), transform=trimesh.transformations
+                       .translation_matrix([0.1, 0.0, 0.0]))
+    scene.add_geometry(_box((0.02, 0.02, 0.02)))
+    obj = load_object(scene)
+    assert obj.mesh.body_count == 2
+    np.testing.assert_allclose(obj.center_of_mass, [0.05, 0.0, 0.0], atol=1e-12)
+
+
+@pytest.mark.parametrize("ext", ["obj", "stl", "ply", "off", "glb"])
+def test_every_format_trimesh_reads_loads(tmp_path, ext):
+    path = tmp_path / f"thing.{ext}"
+    _box().export(path)
+    obj = load_object(path)
+    assert obj.mesh.volume == pytest.approx(0.1 * 0.2 * 0.3)
+    assert obj.source == str(path) and obj.name == "thing"
+    assert load_object(path, name="other").name == "other"
+
+
+# --- broken input -----------------------------------------------------------------------
+
+def test_empty_mesh_raises():
+    with pytest.raises(ValueError, match="empty"):
+        load_object(trimesh.Trimesh())
+
+
+def test_nan_vertices_raise():
+    box = _box()
+    v = box.vertices.copy()
+    v[3] = np.nan
+    with pytest.raises(ValueError, match="NaN"):
+        load_object(trimesh.Trimesh(v, box.faces, process=False))
+
+
+def test_zero_area_mesh_raises():
+    v = np.array([[0.0, 0, 0], [1, 0, 0], [2, 0, 0], [3, 0, 0]])
+    f = np.array([[0, 1, 2], [1, 2, 3]])
+    with pytest.raises(ValueError, match="no surface area"):
+        load_object(trimesh.Trimesh(v, f, process=False))
+
+
+def test_empty_and_garbage_files_raise_value_error(tmp_path):
+    empty = tmp_path / "empty.obj"
+    empty.write_text("")
+    with pytest.raises(ValueError):
+        load_object(empty)
+    garbage = tmp_path / "garbage.stl"
+    garbage.write_bytes(np.random.default_rng(1).bytes(1000))
+    with pytest.raises(ValueError):
+        load_object(garbage)
+    text = tmp_path / "notes.ply"
+    text.write_text("this is not a mesh\n")
+    with pytest.raises(ValueError):
+        load_object(text)
+
+
+def test_missing_file_names_the_path(tmp_path):
+    missing = tmp_path / "nope.obj"
+    with pytest.raises(FileNotFoundError, match="nope.obj"):
+        load_object(missing)
+
+
+def test_bad_source_type_and_options_raise():
+    with pytest.raises(ValueError, match="source"):
+        load_object(42)
+    with pytest.raises(ValueError, match="decompose_options"):
+        load_object(_box(), decompose_options={"seed": 1})
+
+
+def test_broken_meshes_never_reach_native_code(tmp_path):
+    """With decompose=True (CoACD aborts on such input), each raises ValueError in a child
+    process that then exits normally."""
+    script = textwrap.dedent(f"""
+        import numpy as np, trimesh
+        from meshgrasp.objects import load_object
+        box = trimesh.creation.box((1, 1, 1))
+        v = box.vertices.copy(); v[0] = np.nan
+        cases = [trimesh.Trimesh(),
+                 trimesh.Trimesh(v, box.faces, process=False),
+                 trimesh.Trimesh(np.zeros((3, 3)), [[0, 1, 2]], process=False)]
+        for mesh in cases:
+            try:
+                load_object(mesh, decompose=True, cache_dir={str(tmp_path)!r})
+            except ValueError:
+                print("ValueError")
+    """)
+    done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
+                          timeout=60)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.split() == ["ValueError"] * 3
+
+
+# --- properties -------------------------------------------------------------------------
+
+@settings(max_examples=15, deadline=None)
+@given(ext=st.tuples(*[st.floats(0.01, 0.5)] * 3),
+       offset=st.tuples(*[st.floats(-1.0, 1.0)] * 3),
+       scale=st.floats(0.001, 10.0))
+def test_box_properties_follow_scale_and_offset(ext, offset, scale):
+    obj = load_object(_box(ext, offset), scale=scale)
+    np.testing.assert_allclose(obj.center_of_mass, np.multiply(offset, scale),
+                               atol=1e-9 * scale)
+    assert obj.characteristic_length == pytest.approx(0.5 * scale * np.linalg.norm(ext))
+    # every vertex lies within the characteristic length of the centre of mass
+    d = np.linalg.norm(obj.mesh.vertices - obj.center_of_mass, axis=1)
+    assert d.max() <= obj.characteristic_length * (1 + SURFACE_TOL)
