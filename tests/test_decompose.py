@@ -1,0 +1,148 @@
+"""CoACD decomposition: convex parts, determinism, the on-disk cache."""
+
+from __future__ import annotations
+
+import logging
+import time
+
+import coacd
+import numpy as np
+import pytest
+import trimesh
+
+from meshgrasp import decompose as dec
+from meshgrasp.objects import load_object
+
+# The fastest settings that still split the L-shape: keeps these tests to a few seconds.
+FAST = {"resolution": 200, "mcts_iterations": 20, "mcts_nodes": 5,
+        "preprocess_resolution": 20, "mcts_max_depth": 1}
+
+
+@pytest.fixture(scope="module")
+def l_shape() -> trimesh.Trimesh:
+    """An L made of two bars: concave, 2 convex parts, volume 7.2e-5 m^3."""
+    a = trimesh.creation.box((0.1, 0.02, 0.02))
+    b = trimesh.creation.box((0.02, 0.1, 0.02))
+    b.apply_translation((0.04, 0.04, 0.0))
+    return load_object(trimesh.util.concatenate([a, b])).mesh
+
+
+@pytest.fixture()
+def count_runs(monkeypatch):
+    """Count calls of coacd.run_coacd (still running it)."""
+    calls = []
+    real = coacd.run_coacd
+
+    def counting(*args, **kwargs):
+        calls.append(kwargs)
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(coacd, "run_coacd", counting)
+    return calls
+
+
+def test_parts_are_convex_and_fill_the_concave_mesh(l_shape, tmp_path):
+    parts = dec.decompose(l_shape, cache_dir=tmp_path, **FAST)
+    assert len(parts) >= 2
+    assert all(p.is_convex and p.is_watertight for p in parts)
+    total = sum(p.volume for p in parts)
+    assert total == pytest.approx(l_shape.volume, rel=0.1)
+    # a point in the L's notch (inside its hull, outside the L) is in no part
+    notch = np.array([[0.0, 0.03, 0.0]])
+    assert l_shape.convex_hull.contains(notch)[0]
+    assert not any(p.contains(notch)[0] for p in parts)
+
+
+def test_same_seed_same_parts(l_shape):
+    one = dec.decompose(l_shape, cache_dir=False, seed=3, **FAST)
+    two = dec.decompose(l_shape, cache_dir=False, seed=3, **FAST)
+    assert len(one) == len(two)
+    for a, b in zip(one, two, strict=True):
+        np.testing.assert_array_equal(a.vertices, b.vertices)
+        np.testing.assert_array_equal(a.faces, b.faces)
+
+
+def test_second_call_reads_the_cache_and_is_faster(l_shape, tmp_path, monkeypatch):
+    # default settings: slow enough (~0.1 s) for the timing ratio to mean something
+    t0 = time.perf_counter()
+    first = dec.decompose(l_shape, cache_dir=tmp_path)
+    t_first = time.perf_counter() - t0
+
+    def must_not_run(*args, **kwargs):
+        raise AssertionError("CoACD ran although the result was cached")
+
+    monkeypatch.setattr(coacd, "run_coacd", must_not_run)
+    t0 = time.perf_counter()
+    second = dec.decompose(l_shape, cache_dir=tmp_path)
+    t_second = time.perf_counter() - t0
+    assert t_second < t_first / 3
+    assert len(first) == len(second)
+    for a, b in zip(first, second, strict=True):
+        np.testing.assert_array_equal(a.vertices, b.vertices)
+        np.testing.assert_array_equal(a.faces, b.faces)
+    assert len(list(tmp_path.glob("*.npz"))) == 1
+    assert not list(tmp_path.glob("*.tmp"))  # written atomically, no leftovers
+
+
+def test_changed_parameters_or_mesh_miss_the_cache(l_shape, tmp_path, count_runs):
+    dec.decompose(l_shape, cache_dir=tmp_path, **FAST)
+    dec.decompose(l_shape, cache_dir=tmp_path, **FAST)
+    assert len(count_runs) == 1
+    dec.decompose(l_shape, cache_dir=tmp_path, **{**FAST, "threshold": 0.2})
+    dec.decompose(l_shape, cache_dir=tmp_path, seed=1, **FAST)
+    moved = l_shape.copy()
+    moved.apply_translation((0.001, 0.0, 0.0))
+    dec.decompose(moved, cache_dir=tmp_path, **FAST)
+    assert len(count_runs) == 4
+    assert len(list(tmp_path.glob("*.npz"))) == 4
+
+
+def test_cache_key_depends_on_coacd_version(l_shape, monkeypatch):
+    params = {"seed": 0}
+    key = dec.cache_key(l_shape.vertices, l_shape.faces, params)
+    assert key == dec.cache_key(l_shape.vertices.copy(), l_shape.faces.copy(), dict(params))
+    monkeypatch.setattr(dec, "coacd_version", lambda: "999.0")
+    assert dec.cache_key(l_shape.vertices, l_shape.faces, params) != key
+
+
+def test_environment_variable_moves_the_cache(l_shape, tmp_path, monkeypatch):
+    monkeypatch.setenv("MESHGRASP_CACHE_DIR", str(tmp_path / "env"))
+    assert dec.default_cache_dir() == tmp_path / "env"
+    dec.decompose(l_shape, **FAST)
+    assert len(list((tmp_path / "env").glob("*.npz"))) == 1
+    monkeypatch.delenv("MESHGRASP_CACHE_DIR")
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "xdg"))
+    assert dec.default_cache_dir() == tmp_path / "xdg" / "meshgrasp" / "coacd"
+
+
+def test_damaged_cache_file_is_recomputed(l_shape, tmp_path, count_runs, caplog):
+    dec.decompose(l_shape, cache_dir=tmp_path, **FAST)
+    (path,) = tmp_path.glob("*.npz")
+    path.write_bytes(b"not an npz")
+    with caplog.at_level(logging.WARNING, logger="meshgrasp.decompose"):
+        parts = dec.decompose(l_shape, cache_dir=tmp_path, **FAST)
+    assert len(parts) >= 2 and len(count_runs) == 2
+    assert any("unreadable" in r.getMessage() for r in caplog.records)
+
+
+def test_load_object_decompose_uses_the_parts_and_the_cache(l_shape, tmp_path, count_runs):
+    obj = load_object(l_shape, decompose=True, cache_dir=tmp_path, decompose_options=FAST)
+    assert len(obj.parts) >= 2 and all(p.is_convex for p in obj.parts)
+    again = load_object(l_shape, decompose=True, cache_dir=tmp_path, decompose_options=FAST)
+    assert len(again.parts) == len(obj.parts) and len(count_runs) == 1
+
+
+def test_invalid_input_raises_before_coacd(tmp_path):
+    box = trimesh.creation.box((1.0, 1.0, 1.0))
+    v = box.vertices.copy()
+    v[0] = np.nan
+    with pytest.raises(ValueError, match="NaN"):
+        dec.decompose(trimesh.Trimesh(v, box.faces, process=False), cache_dir=tmp_path)
+    with pytest.raises(ValueError, match="empty"):
+        dec.decompose(trimesh.Trimesh(), cache_dir=tmp_path)
+    with pytest.raises(ValueError, match="threshold"):
+        dec.decompose(box, cache_dir=tmp_path, threshold=-1.0)
+    with pytest.raises(ValueError, match="preprocess_mode"):
+        dec.decompose(box, cache_dir=tmp_path, preprocess_mode="sometimes")
+    with pytest.raises(ValueError, match="mesh"):
+        dec.decompose("box.obj", cache_dir=tmp_path)
