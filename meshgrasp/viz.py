@@ -1,0 +1,749 @@
+"""Visual inspection in rerun: objects, contacts, friction cones and scored grasps.
+
+Every function takes ``recording=`` (a ``rerun.RecordingStream``; rerun's global one when
+omitted) and none starts a viewer: :func:`open_recording` is the one place that chooses
+where the data goes (a file, a spawned viewer, a running viewer).
+
+Entity layout (object frame = rerun's ``world``; right-handed, metres, ``+z`` up, declared
+once on ``world`` by :func:`log_world`)::
+
+    world                        ViewCoordinates RIGHT_HAND_Z_UP (static)
+    world/object                 TransformAxes3D: the object frame's axes
+    world/object/mesh            the surface (static)
+    world/object/parts/part_NNN  convex parts (static; hidden by the default blueprint)
+    world/object/center_of_mass  one point
+    world/contacts/...           log_contacts: points, normals, cones, cone_edges
+    world/grasps/eps_NN          gripper mesh drawn at every grasp of epsilon bin NN
+    world/grasps/failures        gripper mesh at every grasp that is not force closure
+    world/grasps/contacts        both contacts of every grasp, in its grasp colour
+    world/selected               Transform3D over the ``grasp`` timeline: grasp i
+    world/selected/gripper       the gripper (static geometry, colour over ``grasp``)
+    world/selected_contacts/...  grasp i's contacts, normals and friction cones
+    scores/epsilon               Scalars over the ``grasp`` timeline
+    summary                      TextDocument (markdown)
+
+The ``grasp`` timeline is a sequence: index ``i`` is the i-th best grasp (epsilon largest
+first, a stable sort; failures, epsilon 0, come last).
+
+Colormap
+--------
+Grasps are coloured by epsilon on viridis (dark purple = low, yellow = high), sampled at
+the nine control points listed in :data:`VIRIDIS` and interpolated linearly. Epsilon is
+normalised by ``epsilon_max`` (the largest epsilon shown unless given) and binned into
+:data:`NUM_BINS` equal bins; every grasp of a bin gets the colour of the bin centre (one
+gripper mesh per bin is what lets rerun draw thousands of grippers as instances of one
+mesh). Grasps that are not force closure get :data:`FAILURE_COLOR` (red).
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+import pathlib
+import sys
+from collections.abc import Mapping
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from meshgrasp._checks import as_float_array, check_int, check_positive
+
+if TYPE_CHECKING:  # pragma: no cover
+    import rerun as rr
+    import rerun.blueprint as rrb
+    import trimesh
+
+    from meshgrasp.grasps import ContactSets, Grasps
+    from meshgrasp.objects import GraspObject
+
+logger = logging.getLogger(__name__)
+
+#: The timeline along which grasps are stepped, best first.
+GRASP_TIMELINE = "grasp"
+
+#: viridis (matplotlib's default colormap, by van der Walt and Smith, CC0) at
+#: t = 0, 1/8, ..., 1; values read from matplotlib's ``_cm_listed.py``.
+VIRIDIS = np.array([
+    [0.267004, 0.004874, 0.329415],
+    [0.278826, 0.175490, 0.483397],
+    [0.229739, 0.322361, 0.545706],
+    [0.172719, 0.448791, 0.557885],
+    [0.127568, 0.566949, 0.550556],
+    [0.157851, 0.683765, 0.501686],
+    [0.369214, 0.788888, 0.382914],
+    [0.678489, 0.863742, 0.189503],
+    [0.993248, 0.906157, 0.143936],
+])
+
+#: Camera distance from the look target, in radii of the framed sphere.
+_EYE_DISTANCE = 2.4
+
+#: Number of epsilon colour bins (one gripper mesh entity per bin).
+NUM_BINS = 16
+
+#: RGBA colour of grasps that are not force closure.
+FAILURE_COLOR = (214, 39, 40, 255)
+
+OBJECT_COLOR = (190, 190, 200, 255)
+CONTACT_COLOR = (255, 140, 0, 255)
+CONE_COLOR = (255, 165, 0, 90)
+EDGE_COLOR = (255, 210, 120, 255)
+_PART_PALETTE = np.array([[31, 119, 180], [255, 127, 14], [44, 160, 44], [148, 103, 189],
+                          [140, 86, 75], [227, 119, 194], [188, 189, 34], [23, 190, 207]])
+
+
+class ViewerUnavailableError(RuntimeError):
+    """No viewer can be spawned here (no display, or no ``rerun`` executable)."""
+
+
+# ---------------------------------------------------------------------------- colours
+def colormap(t: Any) -> np.ndarray:
+    """Viridis colours for values in [0, 1] (clipped).
+
+    Parameters
+    ----------
+    t : (n,) float
+
+    Returns
+    -------
+    (n, 4) uint8 RGBA
+    """
+    t = np.clip(np.asarray(t, dtype=np.float64), 0.0, 1.0)
+    x = np.linspace(0.0, 1.0, len(VIRIDIS))
+    rgb = np.stack([np.interp(t, x, VIRIDIS[:, c]) for c in range(3)], axis=-1)
+    rgba = np.concatenate([np.round(rgb * 255), np.full(t.shape + (1,), 255.0)], axis=-1)
+    return rgba.astype(np.uint8)
+
+
+def epsilon_bins(epsilon: Any, force_closure: Any, *,
+                 epsilon_max: float | None = None) -> np.ndarray:
+    """The colour bin of each grasp: 0..NUM_BINS-1, or -1 for a failure.
+
+    Parameters
+    ----------
+    epsilon : (n,) float
+    force_closure : (n,) bool
+    epsilon_max : float, optional
+        Epsilon that maps to the top of the colormap; default the largest epsilon among the
+        force-closure grasps (1 when there is none).
+    """
+    eps = np.asarray(epsilon, dtype=np.float64)
+    fc = np.asarray(force_closure, dtype=bool)
+    if epsilon_max is None:
+        top = float(eps[fc].max()) if fc.any() else 0.0
+        epsilon_max = top if top > 0 else 1.0
+    t = np.clip(eps / epsilon_max, 0.0, 1.0)
+    bins = np.minimum((t * NUM_BINS).astype(np.int64), NUM_BINS - 1)
+    return np.where(fc, bins, -1)
+
+
+def bin_colors() -> np.ndarray:
+    """(NUM_BINS, 4) uint8: the colour of each epsilon bin (the colormap at its centre)."""
+    return colormap((np.arange(NUM_BINS) + 0.5) / NUM_BINS)
+
+
+def epsilon_colors(epsilon: Any, force_closure: Any, *,
+                   epsilon_max: float | None = None) -> np.ndarray:
+    """(n, 4) uint8 RGBA colour of each grasp, as drawn (binned viridis, failures red)."""
+    bins = epsilon_bins(epsilon, force_closure, epsilon_max=epsilon_max)
+    table = np.vstack([bin_colors(), np.asarray(FAILURE_COLOR, dtype=np.uint8)])
+    return table[bins]  # bin -1 picks the last row: the failure colour
+
+
+# ---------------------------------------------------------------------------- recordings
+def _rr() -> Any:
+    try:
+        import rerun
+    except ImportError as exc:  # pragma: no cover - rerun-sdk is a dependency
+        raise ImportError("meshgrasp.viz needs rerun-sdk: pip install rerun-sdk") from exc
+    return rerun
+
+
+def has_display() -> bool:
+    """Whether a viewer window could open here (a display on Linux; always elsewhere)."""
+    if sys.platform.startswith("linux"):
+        return bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
+    return True
+
+
+def open_recording(*, save: str | os.PathLike[str] | None = None, spawn: bool = False,
+                   connect: str | None = None, application_id: str = "meshgrasp",
+                   recording_id: str | None = None) -> rr.RecordingStream:
+    """A new recording stream sending to a file, a spawned viewer or a running viewer.
+
+    Exactly one of ``save``, ``spawn`` and ``connect`` may be given; with none the stream
+    buffers in memory (useful for tests or to call ``.save()`` yourself later).
+
+    Parameters
+    ----------
+    save : path, optional
+        Write an ``.rrd`` file (open it with ``rerun FILE.rrd``).
+    spawn : bool
+        Start a viewer process and stream to it.
+    connect : str, optional
+        Stream to a running viewer, e.g. ``rerun+http://127.0.0.1:9876/proxy``.
+    application_id : str
+        rerun's application id (recordings with one id share blueprints in the viewer).
+    recording_id : str, optional
+        rerun's recording id (random when None).
+
+    Raises
+    ------
+    ValueError
+        More than one destination, or a malformed ``connect`` URL.
+    ViewerUnavailableError
+        ``spawn=True`` where no viewer window can open (no display) or no ``rerun``
+        executable is found. Checked before spawning, so it never hangs.
+    """
+    chosen = [name for name, v in (("save", save), ("spawn", spawn), ("connect", connect))
+              if v not in (None, False)]
+    if len(chosen) > 1:
+        raise ValueError(f"give at most one of save, spawn and connect, got {chosen}")
+    if connect is not None and not str(connect).startswith(("rerun://", "rerun+http://",
+                                                            "rerun+https://")):
+        raise ValueError("connect must be a rerun URL such as "
+                         f"rerun+http://127.0.0.1:9876/proxy, got {connect!r}")
+    if spawn:
+        _check_can_spawn()
+    rerun = _rr()
+    rec = rerun.RecordingStream(application_id, recording_id=recording_id)
+    if save is not None:
+        path = pathlib.Path(save)
+        if not path.parent.is_dir():
+            raise ValueError(f"save: folder {str(path.parent)!r} does not exist")
+        rec.save(path)
+    elif spawn:
+        rec.spawn()
+    elif connect is not None:
+        rec.connect_grpc(str(connect))
+    return rec
+
+
+def _check_can_spawn() -> None:
+    import shutil
+
+    if not has_display():
+        raise ViewerUnavailableError(
+            "cannot spawn the rerun viewer: no display ($DISPLAY and $WAYLAND_DISPLAY are "
+            "unset). Save to a file instead (--save FILE.rrd) and open it where there is a "
+            "screen with `rerun FILE.rrd`, or stream to a viewer elsewhere (--connect URL).")
+    if shutil.which("rerun") is None and shutil.which("rerun", path=os.path.dirname(
+            sys.executable)) is None:
+        raise ViewerUnavailableError(
+            "cannot spawn the rerun viewer: no `rerun` executable on PATH (it comes with "
+            "rerun-sdk: pip install rerun-sdk)")
+
+
+def _stream(recording: rr.RecordingStream | None) -> Any:
+    if recording is not None:
+        return recording
+    rerun = _rr()
+    rec = rerun.get_global_data_recording()
+    if rec is None:
+        raise ValueError("recording is None and there is no global rerun recording; pass "
+                         "recording=meshgrasp.viz.open_recording(...) or call rr.init first")
+    return rec
+
+
+# ---------------------------------------------------------------------------- geometry
+def _tangents(normals: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Two unit tangents per unit normal, a deterministic function of the normal."""
+    helper = np.where(np.abs(normals[:, :1]) < 0.9, [[1.0, 0.0, 0.0]], [[0.0, 1.0, 0.0]])
+    t1 = np.cross(normals, helper)
+    t1 /= np.linalg.norm(t1, axis=1, keepdims=True)
+    return t1, np.cross(normals, t1)
+
+
+def cone_meshes(points: np.ndarray, normals: np.ndarray, friction: float, height: float,
+                *, segments: int = 24) -> tuple[np.ndarray, np.ndarray]:
+    """Triangles of the true Coulomb cones, drawn outside the surface.
+
+    Cone k has its apex at ``points[k]``, its axis along ``-normals[k]`` (out of the
+    object) and half-angle ``atan(friction)``: the lines of action of every force a finger
+    may push with (a force pushes from inside the cone towards the apex).
+
+    Returns
+    -------
+    vertices : (k * (segments + 1), 3) float64, metres
+    triangles : (k * segments, 3) uint32
+    """
+    k = len(points)
+    t1, t2 = _tangents(normals)
+    theta = 2 * np.pi * np.arange(segments) / segments
+    ring = (np.cos(theta)[None, :, None] * t1[:, None, :]
+            + np.sin(theta)[None, :, None] * t2[:, None, :])
+    rim = (points - height * normals)[:, None, :] + friction * height * ring
+    vertices = np.concatenate([points[:, None, :], rim], axis=1).reshape(-1, 3)
+    base = (np.arange(k) * (segments + 1))[:, None]
+    j = np.arange(segments)[None, :]
+    tri = np.stack([np.broadcast_to(base, (k, segments)), base + 1 + j,
+                    base + 1 + (j + 1) % segments], axis=-1)
+    return vertices, tri.reshape(-1, 3).astype(np.uint32)
+
+
+def cone_edges(points: np.ndarray, normals: np.ndarray, friction: float, height: float,
+               num_edges: int) -> np.ndarray:
+    """Line segments along the linearized cone edges, (k * num_edges, 2, 3), metres.
+
+    Edge j follows ``d_j = n + mu (cos(2 pi j/m) t1 + sin(2 pi j/m) t2)`` (DESIGN.md),
+    drawn from ``p - height * d_j`` (on the true cone's rim: the pyramid is inscribed) to
+    the contact ``p``. The tangents are this module's own; the pyramid's rotation about n
+    may differ from the one the wrench code uses.
+    """
+    t1, t2 = _tangents(normals)
+    theta = 2 * np.pi * np.arange(num_edges) / num_edges
+    d = (normals[:, None, :] + friction * (np.cos(theta)[None, :, None] * t1[:, None, :]
+                                           + np.sin(theta)[None, :, None] * t2[:, None, :]))
+    start = points[:, None, :] - height * d
+    end = np.broadcast_to(points[:, None, :], start.shape)
+    return np.stack([start, end], axis=2).reshape(-1, 2, 3)
+
+
+def _quaternions_xyzw(rotations: np.ndarray) -> np.ndarray:
+    from scipy.spatial.transform import Rotation
+
+    return Rotation.from_matrix(rotations).as_quat()  # scipy's order is xyzw, as rerun's
+
+
+def _mesh3d(rerun: Any, mesh: trimesh.Trimesh, color: Any = None) -> Any:
+    return rerun.Mesh3D(vertex_positions=np.asarray(mesh.vertices, dtype=np.float32),
+                        triangle_indices=np.asarray(mesh.faces, dtype=np.uint32),
+                        vertex_normals=np.asarray(mesh.vertex_normals, dtype=np.float32),
+                        albedo_factor=color)
+
+
+# ---------------------------------------------------------------------------- logging
+def log_world(*, recording: rr.RecordingStream | None = None, entity: str = "world") -> None:
+    """Declare the world frame once: right-handed, metres, ``+z`` up (static)."""
+    rerun = _rr()
+    _stream(recording).log(entity, rerun.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
+
+
+def log_object(obj: GraspObject, *, recording: rr.RecordingStream | None = None,
+               entity: str = "world/object") -> None:
+    """Log an object: its mesh, convex parts, centre of mass and axes (all static).
+
+    Parameters
+    ----------
+    obj : GraspObject
+        As returned by :func:`meshgrasp.load_object`.
+    recording : rerun.RecordingStream, optional
+    entity : str
+        Root entity path; children are ``mesh``, ``parts/part_NNN``, ``center_of_mass``.
+    """
+    rerun = _rr()
+    rec = _stream(recording)
+    length = float(obj.characteristic_length)
+    rec.log(entity, rerun.TransformAxes3D(axis_length=0.5 * length), static=True)
+    rec.log(f"{entity}/mesh", _mesh3d(rerun, obj.mesh, OBJECT_COLOR), static=True)
+    for i, part in enumerate(obj.parts):
+        rgb = _PART_PALETTE[i % len(_PART_PALETTE)]
+        rec.log(f"{entity}/parts/part_{i:03d}", _mesh3d(rerun, part, (*rgb, 110)),
+                static=True)
+    rec.log(f"{entity}/center_of_mass",
+            rerun.Points3D([obj.center_of_mass], radii=0.02 * length,
+                           colors=[(20, 20, 20)], labels=["centre of mass"]), static=True)
+
+
+def log_contacts(points: Any, normals: Any, *, friction: float | None = None,
+                 num_edges: int | None = None, length: float = 0.02,
+                 recording: rr.RecordingStream | None = None,
+                 entity: str = "world/contacts") -> None:
+    """Log contact points, inward normals and friction cones (static).
+
+    Parameters
+    ----------
+    points : (k, 3) float, metres
+    normals : (k, 3) float
+        Unit normals pointing INTO the object; drawn as arrows that end at the contact.
+    friction : float, optional
+        Coulomb coefficient mu; when given, the true cones (half-angle atan(mu)) are drawn
+        as translucent meshes at ``entity/cones``.
+    num_edges : int, optional
+        With ``friction``: also draw the linearized cone's edges (``entity/cone_edges``).
+    length : float, metres
+        Arrow length and cone height.
+    recording : rerun.RecordingStream, optional
+    entity : str
+    """
+    p = as_float_array("points", points, ndim=(2,), last=(3,))
+    n = as_float_array("normals", normals, ndim=(2,), last=(3,))
+    if p.shape != n.shape:
+        raise ValueError(f"points and normals must have the same shape, got {p.shape} "
+                         f"and {n.shape}")
+    length = check_positive("length", length)
+    if friction is not None:
+        friction = check_positive("friction", friction, allow_zero=True)
+    if num_edges is not None:
+        num_edges = check_int("num_edges", num_edges, minimum=3)
+    norms = np.linalg.norm(n, axis=1, keepdims=True)
+    if np.any(norms == 0):
+        raise ValueError("normals must be non-zero")
+    n = n / norms
+    _log_contact_geometry(_rr(), _stream(recording), entity, p, n, friction=friction,
+                          num_edges=num_edges, length=length, static=True)
+
+
+def _log_contact_geometry(rerun: Any, rec: Any, entity: str, p: np.ndarray, n: np.ndarray,
+                          *, friction: float | None, num_edges: int | None, length: float,
+                          static: bool) -> None:
+    rec.log(f"{entity}/points", rerun.Points3D(p, radii=0.08 * length, colors=CONTACT_COLOR),
+            static=static)
+    rec.log(f"{entity}/normals",
+            rerun.Arrows3D(origins=p - length * n, vectors=length * n, colors=CONTACT_COLOR,
+                           radii=0.03 * length), static=static)
+    if friction is not None:
+        vertices, triangles = cone_meshes(p, n, friction, length)
+        rec.log(f"{entity}/cones",
+                rerun.Mesh3D(vertex_positions=vertices, triangle_indices=triangles,
+                             albedo_factor=CONE_COLOR), static=static)
+        if num_edges is not None:
+            rec.log(f"{entity}/cone_edges",
+                    rerun.LineStrips3D(cone_edges(p, n, friction, length, num_edges),
+                                       colors=EDGE_COLOR, radii=0.01 * length),
+                    static=static)
+
+
+def _check_grasps(grasps: Any, *, sets: bool = False) -> None:
+    from meshgrasp.grasps import ContactSets, Grasps
+
+    kinds = (Grasps, ContactSets) if sets else (Grasps,)
+    if not isinstance(grasps, kinds):
+        names = " or ".join(f"meshgrasp.{k.__name__}" for k in kinds)
+        raise ValueError(f"grasps must be a {names}, got {type(grasps).__name__}")
+
+
+def log_grasps(grasps: Grasps, gripper: Any, *, friction: float | None = None,
+               epsilon_max: float | None = None, length: float = 0.02, crowd_alpha: int = 40,
+               recording: rr.RecordingStream | None = None, entity: str = "world") -> None:
+    """Log the gripper at every grasp pose, coloured by epsilon, and step through them.
+
+    The crowd: one gripper mesh per colour bin (``world/grasps/eps_NN``) and one for the
+    failures (``world/grasps/failures``), each drawn at its grasps' poses through
+    ``InstancePoses3D`` (static); the contacts of every grasp at ``world/grasps/contacts``.
+    The step-through: ``world/selected`` carries grasp i's pose on the ``grasp``
+    timeline (best first), ``world/selected/gripper`` the gripper in grasp i's colour and
+    ``world/selected_contacts`` its two contacts, normals and friction cones.
+
+    Parameters
+    ----------
+    grasps : Grasps
+        Any order; drawn sorted best first.
+    gripper : ParallelJawGripper
+        Anything with ``.mesh(width=None) -> trimesh.Trimesh`` in the gripper frame (the
+        pose convention of :mod:`meshgrasp.grippers`: poses are object-from-gripper).
+    friction : float, optional
+        Draw the selected grasp's friction cones with this coefficient.
+    epsilon_max : float, optional
+        Epsilon at the top of the colormap (default: the largest epsilon shown).
+    length : float, metres
+        Arrow length / cone height of the selected contacts, and contact point size.
+    crowd_alpha : int
+        Opacity 0-255 of the crowd of grippers (translucent so the object shows through);
+        the selected grasp's gripper is opaque.
+    recording : rerun.RecordingStream, optional
+    entity : str
+        The world entity under which ``grasps``, ``selected`` and ``selected_contacts`` go.
+    """
+    _check_grasps(grasps)
+    length = check_positive("length", length)
+    crowd_alpha = check_int("crowd_alpha", crowd_alpha, minimum=0)
+    if crowd_alpha > 255:
+        raise ValueError(f"crowd_alpha must be <= 255, got {crowd_alpha}")
+    if friction is not None:
+        friction = check_positive("friction", friction, allow_zero=True)
+    rerun = _rr()
+    rec = _stream(recording)
+    g = grasps.sorted_best_first()
+    count = len(g)
+    mesh = gripper.mesh()
+    poses = np.asarray(g.poses, dtype=np.float64)
+    translations = poses[:, :3, 3]
+    quats = _quaternions_xyzw(poses[:, :3, :3]) if count else np.zeros((0, 4))
+    bins = epsilon_bins(g.epsilon, g.force_closure, epsilon_max=epsilon_max)
+    table = np.vstack([bin_colors(), np.asarray(FAILURE_COLOR, dtype=np.uint8)])
+    colors = table[bins]
+
+    # The crowd: the mesh is logged once per bin (its colour is the mesh's albedo); the
+    # poses of the bin's grasps are its instances.
+    for b in range(-1, NUM_BINS):
+        sel = np.flatnonzero(bins == b)
+        if len(sel) == 0:
+            continue
+        path = f"{entity}/grasps/failures" if b < 0 else f"{entity}/grasps/eps_{b:02d}"
+        color = table[b].copy()
+        color[3] = crowd_alpha
+        rec.log(path, _mesh3d(rerun, mesh, color), static=True)
+        rec.log(path, rerun.InstancePoses3D(translations=translations[sel],
+                                            quaternions=quats[sel]), static=True)
+    if count:
+        rec.log(f"{entity}/grasps/contacts",
+                rerun.Points3D(g.contacts.reshape(-1, 3), colors=np.repeat(colors, 2, axis=0),
+                               radii=0.06 * length), static=True)
+    if count == 0:
+        return
+
+    # The step-through, one row per grasp on the grasp timeline (columns, not a loop).
+    index = [rerun.TimeColumn(GRASP_TIMELINE, sequence=np.arange(count))]
+    rec.send_columns(f"{entity}/selected", indexes=index,
+                     columns=rerun.Transform3D.columns(translation=translations,
+                                                       quaternion=quats))
+    # No static colour here: a static component would hide the per-grasp colours.
+    rec.log(f"{entity}/selected/gripper", _mesh3d(rerun, mesh), static=True)
+    rec.send_columns(f"{entity}/selected/gripper", indexes=index,
+                     columns=rerun.Mesh3D.columns(albedo_factor=colors))
+    _log_selected_contacts(rerun, rec, f"{entity}/selected_contacts", index, g.contacts,
+                           g.normals, friction=friction, length=length)
+
+
+def _log_selected_contacts(rerun: Any, rec: Any, base: str, index: list[Any],
+                           contacts: np.ndarray, normals: np.ndarray, *,
+                           friction: float | None, length: float) -> None:
+    """Grasp i's k contacts, normals and cones as row i of columns on the grasp timeline."""
+    count, k = contacts.shape[:2]
+    p = contacts.reshape(-1, 3)
+    n = normals.reshape(-1, 3)
+    n = n / np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-300)
+    per_row = np.full(count, k)
+    rec.send_columns(f"{base}/points", indexes=index,
+                     columns=rerun.Points3D.columns(positions=p).partition(per_row))
+    rec.log(f"{base}/points", rerun.Points3D.from_fields(radii=0.1 * length,
+                                                         colors=CONTACT_COLOR), static=True)
+    rec.send_columns(f"{base}/normals", indexes=index,
+                     columns=rerun.Arrows3D.columns(origins=p - length * n,
+                                                    vectors=length * n).partition(per_row))
+    rec.log(f"{base}/normals", rerun.Arrows3D.from_fields(colors=CONTACT_COLOR,
+                                                          radii=0.03 * length), static=True)
+    if friction is not None:
+        vertices, triangles = cone_meshes(p, n, friction, length)
+        per_v, per_t = k * (len(vertices) // len(p)), k * (len(triangles) // len(p))
+        # Triangle indices are per row: row i indexes its own vertices from 0.
+        local = triangles.reshape(count, per_t, 3) - (np.arange(count) * per_v)[:, None, None]
+        cols = [*rerun.Mesh3D.columns(vertex_positions=vertices).partition(
+                    np.full(count, per_v)),
+                *rerun.Mesh3D.columns(triangle_indices=local.reshape(-1, 3).astype(
+                    np.uint32)).partition(np.full(count, per_t))]
+        rec.send_columns(f"{base}/cones", indexes=index, columns=cols)
+        rec.log(f"{base}/cones", rerun.Mesh3D.from_fields(albedo_factor=CONE_COLOR),
+                static=True)
+
+
+def log_contact_sets(sets: ContactSets, *, friction: float | None = None,
+                     epsilon_max: float | None = None, length: float = 0.02,
+                     recording: rr.RecordingStream | None = None,
+                     entity: str = "world") -> None:
+    """Log n-finger contact sets: every set's contacts, and a step-through, best first.
+
+    ``world/contact_sets/points`` holds the contacts of every set in its epsilon colour
+    (static); ``world/selected_contacts`` holds set i's contacts, normals and cones on the
+    ``grasp`` timeline, as :func:`log_grasps` does for jaw grasps.
+
+    Parameters
+    ----------
+    sets : ContactSets
+    friction, epsilon_max, length, recording, entity
+        As for :func:`log_grasps`.
+    """
+    from meshgrasp.grasps import ContactSets
+
+    if not isinstance(sets, ContactSets):
+        raise ValueError(f"sets must be a meshgrasp.ContactSets, got {type(sets).__name__}")
+    length = check_positive("length", length)
+    if friction is not None:
+        friction = check_positive("friction", friction, allow_zero=True)
+    rerun = _rr()
+    rec = _stream(recording)
+    g = sets.sorted_best_first()
+    if len(g) == 0:
+        return
+    k = g.contacts.shape[1]
+    colors = epsilon_colors(g.epsilon, g.force_closure, epsilon_max=epsilon_max)
+    rec.log(f"{entity}/contact_sets/points",
+            rerun.Points3D(g.contacts.reshape(-1, 3), colors=np.repeat(colors, k, axis=0),
+                           radii=0.06 * length), static=True)
+    index = [rerun.TimeColumn(GRASP_TIMELINE, sequence=np.arange(len(g)))]
+    _log_selected_contacts(rerun, rec, f"{entity}/selected_contacts", index, g.contacts,
+                           g.normals, friction=friction, length=length)
+
+
+def summary_markdown(grasps: Grasps | ContactSets, summary: Mapping[str, Any] | None = None, *,
+                     shown: int | None = None) -> str:
+    """The summary panel's markdown: parameters, counts and epsilon quantiles."""
+    eps = np.asarray(grasps.epsilon, dtype=np.float64)
+    fc = np.asarray(grasps.force_closure, dtype=bool)
+    lines = ["# meshgrasp grasps", ""]
+    if summary:
+        lines += ["| parameter | value |", "|---|---|"]
+        lines += [f"| {k} | {_fmt(v)} |" for k, v in summary.items()]
+        lines.append("")
+    n = len(grasps)
+    lines += ["## Counts", "", f"- grasps: {n}",
+              f"- force closure: {int(fc.sum())} ({100.0 * fc.mean() if n else 0.0:.1f} %)",
+              f"- not force closure: {int(n - fc.sum())}"]
+    if shown is not None and shown < n:
+        lines.append(f"- shown: the best {shown}")
+    lines.append("")
+    if fc.any():
+        q = np.quantile(eps[fc], [0.0, 0.25, 0.5, 0.75, 1.0])
+        lines += ["## Epsilon (force-closure grasps)", "",
+                  "| min | 25 % | median | 75 % | max |", "|---|---|---|---|---|",
+                  "| " + " | ".join(f"{v:.4g}" for v in q) + " |", ""]
+    lines += ["Colours: viridis by epsilon (purple low, yellow high); red: not force closure.",
+              "Step through grasps best first on the `grasp` timeline."]
+    return "\n".join(lines)
+
+
+def _fmt(value: Any) -> str:
+    if isinstance(value, float | np.floating):
+        return f"{float(value):.6g}"
+    if isinstance(value, np.ndarray):
+        return np.array2string(value, precision=4, separator=", ")
+    return str(value).replace("|", "\\|").replace("\n", " ")
+
+
+def log_scores(grasps: Grasps | ContactSets, summary: Mapping[str, Any] | None = None, *,
+               recording: rr.RecordingStream | None = None, shown: int | None = None,
+               entity: str = "scores", summary_entity: str = "summary") -> None:
+    """Log epsilon over the ``grasp`` timeline (best first) and the summary text.
+
+    Parameters
+    ----------
+    grasps : Grasps or ContactSets
+        Any order; sorted best first (stable) so that row i of ``scores/epsilon`` is the
+        grasp drawn at ``world/selected`` at index i.
+    summary : mapping, optional
+        Parameters to list in the summary panel (object, sampler settings, ...).
+    recording : rerun.RecordingStream, optional
+    shown : int, optional
+        Plot only the best ``shown`` grasps (the scene shows no more); the summary still
+        counts them all.
+    """
+    _check_grasps(grasps, sets=True)
+    rerun = _rr()
+    rec = _stream(recording)
+    g = grasps.sorted_best_first()
+    plotted = g if shown is None else g[:shown]
+    rec.log(f"{entity}/epsilon", rerun.SeriesLines(names="epsilon", colors=(68, 1, 84)),
+            static=True)
+    if len(plotted):
+        eps = np.asarray(plotted.epsilon, dtype=np.float64)
+        rec.send_columns(f"{entity}/epsilon",
+                         indexes=[rerun.TimeColumn(GRASP_TIMELINE, sequence=np.arange(len(eps)))],
+                         columns=rerun.Scalars.columns(scalars=eps))
+    rec.log(summary_entity, rerun.TextDocument(summary_markdown(g, summary, shown=shown),
+                                               media_type=rerun.MediaType.MARKDOWN),
+            static=True)
+
+
+def default_blueprint(center: Any = None, radius: float | None = None) -> rrb.Blueprint:
+    """The default layout: the 3D world, the epsilon plot, the summary; panels collapsed.
+
+    Parameters
+    ----------
+    center : (3,) float, metres, optional
+        Where the 3D camera looks (the object's centre of mass).
+    radius : float, metres, optional
+        Radius of the sphere around ``center`` to frame (object and grippers).
+
+    The convex parts start hidden (toggle ``world/object/parts`` in the blueprint panel).
+    """
+    import rerun.blueprint as rrb
+
+    eye = None
+    if center is not None and radius is not None:
+        c = np.asarray(center, dtype=np.float64)
+        # Orbit eye in front, to the side and above, far enough to see the whole sphere.
+        direction = np.array([0.55, -0.7, 0.45])
+        eye = rrb.EyeControls3D(kind=rrb.Eye3DKind.Orbital,
+                                position=c + _EYE_DISTANCE * radius * direction
+                                / np.linalg.norm(direction),
+                                look_target=c, eye_up=(0.0, 0.0, 1.0))
+    view3d = rrb.Spatial3DView(origin="world", name="grasps", eye_controls=eye,
+                               overrides={"world/object/parts": rrb.EntityBehavior(
+                                   visible=False)})
+    return rrb.Blueprint(
+        rrb.Horizontal(
+            view3d,
+            rrb.Vertical(rrb.TimeSeriesView(origin="scores", name="epsilon, best first"),
+                         rrb.TextDocumentView(origin="summary", name="summary"),
+                         row_shares=[1, 1]),
+            column_shares=[3, 1]),
+        rrb.BlueprintPanel(state="collapsed"),
+        rrb.SelectionPanel(state="collapsed"),
+        rrb.TimePanel(timeline=GRASP_TIMELINE, state="collapsed", play_state="paused"))
+
+
+def _scene_radius(obj: GraspObject, grasps: Grasps, gripper: Any) -> float:
+    """Radius about the centre of mass that holds the object and the grasp centres, plus
+    half the gripper's size (its palm reaches out that far)."""
+    c = np.asarray(obj.center_of_mass, dtype=np.float64)
+    r = float(obj.characteristic_length)
+    if len(grasps):
+        r = max(r, float(np.linalg.norm(grasps.poses[:, :3, 3] - c, axis=1).max()))
+        lo, hi = gripper.mesh().bounds
+        r += 0.5 * float(np.linalg.norm(hi - lo))
+    return r
+
+
+def log_grasp_scene(obj: GraspObject, grasps: Grasps | ContactSets, gripper: Any, *,
+                    summary: Mapping[str, Any] | None = None, max_grasps: int | None = None,
+                    friction: float | None = None, epsilon_max: float | None = None,
+                    recording: rr.RecordingStream | None = None,
+                    blueprint: bool = True) -> None:
+    """Log everything about one object's grasps, with the default blueprint.
+
+    Parameters
+    ----------
+    obj : GraspObject
+    grasps : Grasps or ContactSets
+        Jaw grasps (drawn with the gripper) or n-finger contact sets (contacts only).
+    gripper : ParallelJawGripper or None
+        The gripper of jaw grasps (unused for contact sets).
+    summary : mapping, optional
+        Extra parameters for the summary panel (sampler settings, ...); the object's name,
+        source, scale and size are added.
+    max_grasps : int, optional
+        Show only the best ``max_grasps`` grasps (all when None); the summary counts all.
+    friction : float, optional
+        Friction coefficient for the selected grasp's cones (none drawn when None).
+    epsilon_max : float, optional
+        Epsilon at the top of the colormap (default: the largest shown).
+    recording : rerun.RecordingStream, optional
+    blueprint : bool
+        Send :func:`default_blueprint` (made the default and active one).
+    """
+    _check_grasps(grasps, sets=True)
+    from meshgrasp.grasps import ContactSets
+
+    jaw = not isinstance(grasps, ContactSets)
+    if jaw and gripper is None:
+        raise ValueError("gripper is required to draw parallel-jaw grasps")
+    if max_grasps is not None:
+        max_grasps = check_int("max_grasps", max_grasps, minimum=0)
+    rec = _stream(recording)
+    info: dict[str, Any] = {"object": obj.name, "source": obj.source, "scale": obj.scale,
+                            "watertight": obj.watertight,
+                            "characteristic length (m)": float(obj.characteristic_length),
+                            "centre of mass (m)": np.asarray(obj.center_of_mass)}
+    if friction is not None:
+        info["friction"] = friction
+    info.update(summary or {})
+    g = grasps.sorted_best_first()
+    shown = g if max_grasps is None else g[:max_grasps]
+    length = 0.3 * float(obj.characteristic_length)
+    if blueprint:
+        radius = (_scene_radius(obj, shown, gripper) if jaw
+                  else 1.3 * float(obj.characteristic_length))
+        rec.send_blueprint(default_blueprint(obj.center_of_mass, radius),
+                           make_active=True, make_default=True)
+    log_world(recording=rec)
+    log_object(obj, recording=rec)
+    if jaw:
+        log_grasps(shown, gripper, friction=friction, epsilon_max=epsilon_max, length=length,
+                   recording=rec)
+    else:
+        log_contact_sets(shown, friction=friction, epsilon_max=epsilon_max, length=length,
+                         recording=rec)
+    log_scores(g, info, recording=rec, shown=None if max_grasps is None else len(shown))
+    if max_grasps is not None and len(g) > len(shown):
+        logger.info("showing the best %d of %d grasps", len(shown), len(g))
