@@ -1,0 +1,225 @@
+"""Wrench matrices of grasps: contact models and linearized friction cones.
+
+A wrench matrix has one column per generator of the contact wrench cones; force closure
+and the Ferrari–Canny epsilon are properties of its columns (chapter 3, eqs. 3.18, 3.25,
+3.37). Conventions (see ``DESIGN.md``):
+
+* normals point INTO the object (the direction a finger pushes);
+* cone edge ``j`` of a contact with normal ``n`` and friction ``mu`` is
+  ``d_j = n + mu * (cos(2 pi j / m) t1 + sin(2 pi j / m) t2)`` (unit normal component,
+  inscribed in the true cone, so a linearized verdict of closure is conservative);
+* a column is ``[d ; (p - c) x d / rho]`` with ``c`` the reference point and ``rho`` the
+  characteristic length;
+* soft finger (torsional coefficient ``gamma``, metres, ``|tau_n| <= gamma f_n``): the
+  products of the edges with the two torsion extremes, ``[d_j ; ((p - c) x d_j +/- gamma n)
+  / rho]``;
+* planar: two edges ``n + mu t`` and ``n - mu t`` with ``t = (-n_y, n_x)`` (``n`` turned
+  a quarter turn anticlockwise) and the moment ``(p - c) x d`` as a scalar (eq. 3.37);
+* frictionless: one column ``[n ; (p - c) x n / rho]`` (eq. 3.25).
+
+Column order is contact-major: contact ``i`` owns the contiguous columns
+``i * g ... (i + 1) * g - 1`` where ``g`` is the number of generators per contact:
+
+* all friction zero: ``g = 1`` (``2`` with torsion: ``+gamma`` then ``-gamma``);
+* otherwise spatial ``g = m`` edges ``j = 0 .. m-1`` (soft finger: ``2 m``, first the ``m``
+  edges with ``+gamma``, then the ``m`` edges with ``-gamma``); planar ``g = 2``
+  (``n + mu t``, then ``n - mu t``).
+
+When some but not all friction coefficients are zero, every contact keeps ``g`` columns
+(a frictionless contact's columns are then copies of its normal wrench), so the column
+count never depends on the values of ``friction``, only on whether all of them are zero.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from meshgrasp._checks import as_float_array, check_int, check_positive
+from meshgrasp.tolerances import NORMAL_ZERO_TOL
+
+__all__ = ["wrench_matrix", "tangent_basis", "cone_edges"]
+
+
+def tangent_basis(normals: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Two unit tangents ``t1, t2`` with ``(t1, t2, n)`` a right-handed orthonormal frame.
+
+    A deterministic, branch-free function of ``n`` (Duff et al., "Building an Orthonormal
+    Basis, Revisited", JCGT 6(1), 2017), so the same normal always gets the same edges.
+
+    Parameters
+    ----------
+    normals : (..., 3) float64
+        Unit vectors.
+
+    Returns
+    -------
+    t1, t2 : (..., 3) float64
+    """
+    nx, ny, nz = normals[..., 0], normals[..., 1], normals[..., 2]
+    sign = np.where(nz >= 0.0, 1.0, -1.0)
+    a = -1.0 / (sign + nz)
+    b = nx * ny * a
+    t1 = np.stack([1.0 + sign * nx * nx * a, sign * b, -sign * nx], axis=-1)
+    t2 = np.stack([b, sign + ny * ny * a, -ny], axis=-1)
+    return t1, t2
+
+
+def cone_edges(normals: np.ndarray, friction: np.ndarray, num_edges: int) -> np.ndarray:
+    """Edges of the linearized (inscribed) Coulomb pyramids.
+
+    Parameters
+    ----------
+    normals : (..., 3) float64
+        Unit inward normals.
+    friction : (...) float64
+        Friction coefficient per contact (broadcast against ``normals[..., 0]``).
+    num_edges : int
+        Edges per pyramid, ``m``.
+
+    Returns
+    -------
+    (..., m, 3) float64
+        ``d_j = n + mu (cos(2 pi j / m) t1 + sin(2 pi j / m) t2)``.
+    """
+    t1, t2 = tangent_basis(normals)
+    phi = 2.0 * np.pi * np.arange(num_edges) / num_edges
+    mu = np.asarray(friction)[..., None, None]
+    tangential = (np.cos(phi)[:, None] * t1[..., None, :]
+                  + np.sin(phi)[:, None] * t2[..., None, :])
+    return normals[..., None, :] + mu * tangential
+
+
+def _validate(points, normals, friction, num_edges, torsion, center, characteristic_length):
+    pts = as_float_array("points", points, ndim=(2, 3), last=(2, 3))
+    nrm = as_float_array("normals", normals, ndim=(2, 3), last=(2, 3))
+    if nrm.shape != pts.shape:
+        raise ValueError(f"normals must have the same shape as points {pts.shape}, "
+                         f"got {nrm.shape}")
+    if pts.shape[-2] < 1:
+        raise ValueError(f"points must hold at least one contact, got shape {pts.shape}")
+    length = np.linalg.norm(nrm, axis=-1, keepdims=True)
+    if np.any(length < NORMAL_ZERO_TOL):
+        raise ValueError("normals must be nonzero vectors; got a (near) zero normal")
+    nrm = nrm / length
+    dim = pts.shape[-1]
+    lead = pts.shape[:-1]  # (n,) or (b, n)
+
+    mu = as_float_array("friction", friction)
+    if mu.ndim > len(lead) or mu.shape != lead[len(lead) - mu.ndim:]:
+        raise ValueError(f"friction must be a scalar or have shape {lead[-1:]} or {lead}, "
+                         f"got shape {mu.shape}")
+    if np.any(mu < 0):
+        raise ValueError("friction must be >= 0 (Coulomb coefficient), got a negative value")
+    mu = np.broadcast_to(mu, lead)
+
+    m = check_int("num_edges", num_edges, minimum=3)
+    gamma = check_positive("torsion", torsion, allow_zero=True)
+    if dim == 2 and gamma > 0:
+        raise ValueError("torsion must be 0 for planar (n, 2) contacts: the soft-finger "
+                         "model is spatial only")
+
+    if center is None:
+        c = np.zeros(dim)
+    else:
+        c = as_float_array("center", center, ndim=(1, 2), last=(dim,))
+        if c.ndim == 2 and (pts.ndim != 3 or c.shape[0] != pts.shape[0]):
+            raise ValueError(f"center must have shape ({dim},) or (b, {dim}) matching the "
+                             f"batch of points {pts.shape}, got {c.shape}")
+    rho = as_float_array("characteristic_length", characteristic_length, ndim=(0, 1))
+    if np.any(rho <= 0):
+        raise ValueError("characteristic_length must be > 0")
+    if rho.ndim == 1 and (pts.ndim != 3 or rho.shape[0] != pts.shape[0]):
+        raise ValueError(f"characteristic_length must be a scalar or one per grasp (b,), "
+                         f"got shape {rho.shape} for points {pts.shape}")
+    return pts, nrm, mu, m, gamma, c, rho
+
+
+def wrench_matrix(points, normals, *, friction=0.0, num_edges=8, torsion=0.0, center=None,
+                  characteristic_length=1.0) -> np.ndarray:
+    """Wrench matrix of a grasp (or a batch of grasps): columns are contact wrenches.
+
+    Parameters
+    ----------
+    points : (n, 3) or (n, 2) or (b, n, 3) or (b, n, 2) float64, metres
+        Contact points.
+    normals : same shape as ``points``
+        Contact normals pointing INTO the object; normalized here.
+    friction : float or (n,) or (b, n) float64
+        Coulomb coefficient ``mu >= 0`` per contact. All zero: the frictionless model.
+    num_edges : int
+        Edges ``m >= 3`` of each linearized spatial cone (planar cones have two edges and
+        ignore it).
+    torsion : float, metres
+        Soft-finger torsional coefficient ``gamma >= 0`` (``|tau_n| <= gamma f_n``);
+        spatial only.
+    center : (d,) or (b, d) float64, metres, optional
+        Reference point for torques; ``None`` means the origin.
+    characteristic_length : float or (b,) float64, metres
+        Torques are divided by it so that forces and torques share units.
+
+    Returns
+    -------
+    W : (6, K) or (3, K) or (b, 6, K) or (b, 3, K) float64
+        ``K = n * g`` columns, contact-major (see the module docstring for ``g`` and the
+        order within a contact).
+
+    Raises
+    ------
+    ValueError
+        Naming the parameter: non-finite or mis-shaped ``points``/``normals``/``center``,
+        a zero normal, negative ``friction``, ``num_edges < 3``, negative ``torsion`` (or
+        ``torsion > 0`` with planar contacts), ``characteristic_length <= 0``.
+    """
+    pts, nrm, mu, m, gamma, c, rho = _validate(points, normals, friction, num_edges, torsion,
+                                               center, characteristic_length)
+    batched = pts.ndim == 3
+    if not batched:
+        pts, nrm, mu = pts[None], nrm[None], mu[None]
+        c = c[None]
+    elif c.ndim == 1:
+        c = c[None]
+    b, n, dim = pts.shape
+    rho = np.broadcast_to(rho, (b,))[:, None, None]
+    r = pts - c[:, None, :]  # (b, n, dim) lever arms
+    frictionless = not np.any(mu > 0)
+
+    # Each wrench row is built as a (b, n, g) array written straight into the output, so
+    # the result is contiguous without a transposing copy.
+    if dim == 2:
+        if frictionless:
+            d = [nrm[..., k, None] for k in range(2)]  # each (b, n, 1)
+        else:
+            mt = mu * nrm[..., 0]  # mu * t_y, with t = (-n_y, n_x)
+            ms = mu * nrm[..., 1]  # -mu * t_x
+            d = [np.stack([nrm[..., 0] - ms, nrm[..., 0] + ms], axis=-1),
+                 np.stack([nrm[..., 1] + mt, nrm[..., 1] - mt], axis=-1)]
+        g = d[0].shape[-1]
+        out = np.empty((b, 3, n, g))
+        out[:, 0], out[:, 1] = d
+        out[:, 2] = (r[..., 0, None] * d[1] - r[..., 1, None] * d[0]) / rho
+    else:
+        if frictionless:
+            d = [nrm[..., k, None] for k in range(3)]  # each (b, n, 1)
+        else:
+            t1, t2 = tangent_basis(nrm)
+            phi = 2.0 * np.pi * np.arange(m) / m
+            cphi, sphi = np.cos(phi), np.sin(phi)
+            d = [nrm[..., k, None] + mu[..., None] * (t1[..., k, None] * cphi
+                                                       + t2[..., k, None] * sphi)
+                 for k in range(3)]
+        e = d[0].shape[-1]
+        g = 2 * e if gamma > 0 else e
+        out = np.empty((b, 6, n, g))
+        rx, ry, rz = (r[..., k, None] for k in range(3))
+        moment = [ry * d[2] - rz * d[1], rz * d[0] - rx * d[2], rx * d[1] - ry * d[0]]
+        for k in range(3):
+            out[:, k, :, :e] = d[k]
+            if gamma > 0:
+                out[:, k, :, e:] = d[k]
+                twist = gamma * nrm[..., k, None]
+                out[:, 3 + k, :, :e] = (moment[k] + twist) / rho
+                out[:, 3 + k, :, e:] = (moment[k] - twist) / rho
+            else:
+                out[:, 3 + k] = moment[k] / rho
+    W = out.reshape(b, out.shape[1], n * g)
+    return W if batched else W[0]
