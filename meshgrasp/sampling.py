@@ -1,0 +1,595 @@
+"""Grasp candidates on a mesh: surface contacts, antipodal parallel-jaw grasps, contact sets.
+
+Three samplers, each a pure function of a :class:`~meshgrasp.objects.GraspObject`, its
+parameters and a random generator (same seed, same output):
+
+- :func:`sample_contacts`: area-weighted surface points with inward unit normals.
+- :func:`sample_antipodal_grasps`: parallel-jaw grasps. A surface point is sampled, rays
+  are cast inside its friction cone (into the object) to find the opposite contact where
+  the ray leaves the object, pairs that fit the gripper opening and whose axis lies inside
+  both friction cones are kept, the gripper is placed at several approach angles about
+  the axis, poses where the fully open gripper collides with the object are dropped, and
+  the rest are scored with two soft-finger contacts (force closure and epsilon, batched).
+- :func:`sample_contact_sets`: n-finger contact sets (3-5 point contacts with friction, or
+  7+ frictionless contacts), chosen so that random sets are likely to close, scored and
+  returned best first.
+
+Statics (wrench matrices, closure, epsilon) come from :mod:`meshgrasp.wrench`,
+:mod:`meshgrasp.closure` and :mod:`meshgrasp.quality`; collision from the object's
+:class:`~meshgrasp.collision.ObjectCollision`.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import logging
+import math
+import time
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from meshgrasp._checks import check_int, check_positive
+from meshgrasp.grasps import ContactSets, Grasps
+
+if TYPE_CHECKING:  # pragma: no cover
+    import trimesh
+
+    from meshgrasp.grippers import ParallelJawGripper
+    from meshgrasp.objects import GraspObject
+
+logger = logging.getLogger(__name__)
+
+#: Ray origins start this far inside the surface (relative to the characteristic length) so
+#: that float32 ray engines (embree) never report the starting face itself.
+_RAY_OFFSET = 1e-5
+
+#: Radius of the assumed pad contact patch, as a fraction of the finger (pad) width, for the
+#: default torsion (see :func:`default_torsion`).
+PATCH_RADIUS_FRACTION = 0.25
+
+#: Random vertices tried per pool by the frictionless contact-set sampler.
+_VERTEX_TRIES = 8
+
+
+@dataclasses.dataclass(frozen=True)
+class SamplingStats:
+    """Counts and per-stage seconds of one :func:`sample_antipodal_grasps` call.
+
+    Attributes
+    ----------
+    surface_samples : int
+        Surface points drawn (first contacts).
+    rays_cast : int
+        Rays cast into the object (``rays_per_sample`` per surface point).
+    antipodal_pairs : int
+        Contact pairs whose width fits the opening and whose axis lies in both cones.
+    candidates : int
+        Gripper poses tried (``approach_angles`` per antipodal pair): "candidates tried".
+    collision_free : int
+        Poses where the fully open gripper does not touch the object.
+    force_closure : int
+        Collision-free poses (before truncation to ``count``) in force closure.
+    returned : int
+        Grasps returned (at most ``count``).
+    rounds : int
+        Sampling rounds (batches of surface points).
+    seconds : dict of str to float
+        Wall time per stage: ``sample`` (surface points and ray directions), ``rays``,
+        ``pairs`` (filters and poses), ``collision``, ``scoring``, ``total``.
+    ray_engine : str
+        The trimesh ray intersector used (``ray_pyembree`` when embreex is importable,
+        else ``ray_triangle``).
+    """
+
+    surface_samples: int
+    rays_cast: int
+    antipodal_pairs: int
+    candidates: int
+    collision_free: int
+    force_closure: int
+    returned: int
+    rounds: int
+    seconds: dict[str, float]
+    ray_engine: str
+
+    def to_dict(self) -> dict[str, Any]:
+        """A JSON-able copy."""
+        return dataclasses.asdict(self)
+
+
+# ---------------------------------------------------------------------------- helpers
+def _perpendicular(v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Two unit vectors ``u, w`` with ``(u, w, v)`` right-handed, for unit rows ``v (n, 3)``.
+
+    A deterministic function of ``v`` (picks the world axis least aligned with it).
+    """
+    axis = np.zeros_like(v)
+    axis[np.arange(len(v)), np.argmin(np.abs(v), axis=1)] = 1.0
+    u = np.cross(axis, v)
+    u /= np.linalg.norm(u, axis=1, keepdims=True)
+    w = np.cross(v, u)
+    return u, w
+
+
+def _sample_surface(mesh: trimesh.Trimesh, count: int,
+                    rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Area-weighted points, inward face normals and face indices."""
+    areas = mesh.area_faces
+    cdf = np.cumsum(areas)
+    faces = np.searchsorted(cdf, rng.random(count) * cdf[-1], side="right")
+    faces = np.minimum(faces, len(areas) - 1)
+    uv = rng.random((count, 2))
+    flip = uv.sum(axis=1) > 1.0
+    uv[flip] = 1.0 - uv[flip]
+    tri = mesh.triangles[faces]
+    points = tri[:, 0] + uv[:, :1] * (tri[:, 1] - tri[:, 0]) + uv[:, 1:] * (tri[:, 2] - tri[:, 0])
+    normals = -mesh.face_normals[faces]
+    return points, normals, faces
+
+
+def _cone_directions(normals: np.ndarray, half_angle: float, per: int,
+                     rng: np.random.Generator) -> np.ndarray:
+    """``per`` unit directions per normal, uniform in solid angle within the cone."""
+    n = len(normals)
+    cos_t = 1.0 - rng.random((n, per)) * (1.0 - math.cos(half_angle))
+    sin_t = np.sqrt(np.maximum(0.0, 1.0 - cos_t**2))
+    phi = rng.random((n, per)) * (2.0 * math.pi)
+    u, w = _perpendicular(normals)
+    return (cos_t[..., None] * normals[:, None, :]
+            + (sin_t * np.cos(phi))[..., None] * u[:, None, :]
+            + (sin_t * np.sin(phi))[..., None] * w[:, None, :])
+
+
+def ray_engine_name(mesh: trimesh.Trimesh) -> str:
+    """Name of the trimesh ray module ``mesh.ray`` uses (``ray_pyembree`` or ``ray_triangle``)."""
+    return type(mesh.ray).__module__.rsplit(".", 1)[-1]
+
+
+def _cast_exit_rays(mesh: trimesh.Trimesh, origins: np.ndarray, directions: np.ndarray,
+                    min_distance: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """First hit of each ray and whether the ray leaves the object there.
+
+    Returns
+    -------
+    ok : (r,) bool
+        The ray hit a face from inside (an exit), beyond ``min_distance``.
+    points : (r, 3) float64
+        The hit, recomputed in float64 on the hit face's plane (embree works in float32).
+    normals : (r, 3) float64
+        Inward unit normal of the hit face.
+    """
+    r = len(origins)
+    ok = np.zeros(r, dtype=bool)
+    points = np.zeros((r, 3))
+    normals = np.zeros((r, 3))
+    tri, ray, _ = mesh.ray.intersects_id(origins, directions, multiple_hits=False,
+                                         return_locations=True)
+    if len(tri) == 0:
+        return ok, points, normals
+    tri = np.asarray(tri, dtype=np.int64)
+    ray = np.asarray(ray, dtype=np.int64)
+    out = mesh.face_normals[tri]
+    d = directions[ray]
+    o = origins[ray]
+    along = np.einsum("ij,ij->i", d, out)
+    exiting = along > 0.0
+    v0 = mesh.triangles[tri, 0]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = np.einsum("ij,ij->i", v0 - o, out) / along
+    good = exiting & np.isfinite(t) & (t > min_distance)
+    ray, t, out, d, o = ray[good], t[good], out[good], d[good], o[good]
+    ok[ray] = True
+    points[ray] = o + t[:, None] * d
+    normals[ray] = -out
+    return ok, points, normals
+
+
+def _poses(p1: np.ndarray, p2: np.ndarray, angles: np.ndarray) -> np.ndarray:
+    """Object-from-gripper poses: x from p1 to p2, origin midway, z at each approach angle.
+
+    ``p1, p2 (n, 3)``, ``angles (n, a)`` -> ``(n, a, 4, 4)``.
+    """
+    x = p2 - p1
+    x /= np.linalg.norm(x, axis=1, keepdims=True)
+    u, w = _perpendicular(x)
+    c, s = np.cos(angles)[..., None], np.sin(angles)[..., None]
+    z = c * u[:, None, :] + s * w[:, None, :]
+    xb = np.broadcast_to(x[:, None, :], z.shape)
+    y = np.cross(z, xb)
+    poses = np.zeros(angles.shape + (4, 4))
+    poses[..., :3, 0] = xb
+    poses[..., :3, 1] = y
+    poses[..., :3, 2] = z
+    poses[..., :3, 3] = ((p1 + p2) / 2)[:, None, :]
+    poses[..., 3, 3] = 1.0
+    return poses
+
+
+def default_torsion(gripper: ParallelJawGripper, friction: float) -> float:
+    """Default torsional coefficient gamma (metres) of a soft finger pad.
+
+    A circular patch of radius ``a`` under uniform pressure resists a twisting moment of at
+    most ``(2/3) * mu * a * f_n`` before it slips (Howe & Cutkosky, "Practical force-motion
+    models for sliding manipulation", IJRR 1996), so ``gamma = (2/3) * mu * a``. The patch
+    radius is taken as ``PATCH_RADIUS_FRACTION * finger_width`` (a quarter of the pad width:
+    5 mm for the default 20 mm pad, giving gamma = 1.67 mm at mu = 0.5).
+    """
+    return (2.0 / 3.0) * friction * PATCH_RADIUS_FRACTION * gripper.finger_width
+
+
+def _score(obj: GraspObject, contacts: np.ndarray, normals: np.ndarray, *, friction: float,
+           num_edges: int, torsion: float) -> tuple[np.ndarray, np.ndarray]:
+    """Force-closure verdicts and epsilon for a batch of contact sets ``(b, k, 3)``."""
+    from meshgrasp.closure import is_force_closure
+    from meshgrasp.quality import epsilon_quality
+    from meshgrasp.wrench import wrench_matrix
+
+    if len(contacts) == 0:
+        return np.zeros(0, dtype=bool), np.zeros(0)
+    w = wrench_matrix(contacts, normals, friction=friction, num_edges=num_edges,
+                      torsion=torsion, center=obj.center_of_mass,
+                      characteristic_length=obj.characteristic_length)
+    closure = np.asarray(is_force_closure(w), dtype=bool).reshape(len(contacts))
+    epsilon = np.asarray(epsilon_quality(w), dtype=np.float64).reshape(len(contacts))
+    return closure, epsilon
+
+
+# ---------------------------------------------------------------------------- public
+def sample_contacts(obj: GraspObject, count: int, *,
+                    rng: np.random.Generator | int | None = None
+                    ) -> tuple[np.ndarray, np.ndarray]:
+    """Area-weighted random points on the object's surface with inward unit normals.
+
+    Parameters
+    ----------
+    obj : GraspObject
+        The object (its ``mesh`` is sampled).
+    count : int
+        Number of points, >= 0.
+    rng : numpy.random.Generator or int or None
+        Random generator or seed.
+
+    Returns
+    -------
+    points : (count, 3) float64, metres
+        Points on the mesh faces (uniform in area).
+    normals : (count, 3) float64
+        Unit normals pointing INTO the object. These are the **face** normals of the
+        triangles the points lie on (not interpolated vertex normals): they are the exact
+        normals of the surface being grasped, flat within each face, and agree with the
+        normals of the ray hits used by the antipodal sampler.
+    """
+    count = check_int("count", count, minimum=0)
+    gen = np.random.default_rng(rng)
+    points, normals, _ = _sample_surface(obj.mesh, count, gen)
+    return points, normals
+
+
+def sample_antipodal_grasps(obj: GraspObject, gripper: ParallelJawGripper, count: int, *,
+                            friction: float = 0.5, torsion: float | None = None,
+                            num_edges: int = 8, approach_angles: int = 8,
+                            rays_per_sample: int = 4, max_samples: int | None = None,
+                            batch_size: int | None = None,
+                            rng: np.random.Generator | int | None = None,
+                            return_stats: bool = False
+                            ) -> Grasps | tuple[Grasps, SamplingStats]:
+    """Sample collision-free parallel-jaw grasps and score them with two soft fingers.
+
+    Parameters
+    ----------
+    obj : GraspObject
+        The object (mesh, centre of mass, characteristic length, collision geometry).
+    gripper : ParallelJawGripper
+        The gripper; poses follow its convention (``x`` closes from contact 0 to contact 1,
+        ``z`` approaches, origin midway between the contacts).
+    count : int
+        Number of **collision-free, scored grasps wanted** (>= 1). Sampling proceeds in
+        rounds of surface points until ``count`` grasps are found or ``max_samples``
+        surface points were drawn; fewer may be returned (see the stats). Grasps are
+        returned in sampling order, not sorted (use ``Grasps.sorted_best_first``).
+    friction : float
+        Coulomb friction coefficient mu, > 0; the cone half-angle is ``atan(mu)``.
+    torsion : float or None, metres
+        Soft-finger torsional coefficient gamma (``|tau_n| <= gamma * f_n``), > 0. None
+        uses :func:`default_torsion` (``(2/3) * mu * finger_width / 4``, 1.67 mm for the
+        default gripper at mu = 0.5).
+    num_edges : int
+        Edges of each linearized friction cone (>= 3).
+    approach_angles : int
+        Gripper orientations about each contact axis (>= 1), equally spaced, starting at a
+        random angle per pair.
+    rays_per_sample : int
+        Rays cast inside the friction cone of each surface point (>= 1); the valid ray
+        whose exit lies deepest inside the second cone is kept (one pair per point).
+    max_samples : int, optional
+        Most surface points to draw; default ``max(2000, 200 * count)``.
+    batch_size : int, optional
+        Surface points per round; default ``clip(4 * count, 256, 4096)``. Results depend
+        on it (it fixes the order of random draws); keep it for reproducibility.
+    rng : numpy.random.Generator or int or None
+        Random generator or seed: the same seed gives the same grasps.
+    return_stats : bool
+        Also return a :class:`SamplingStats`.
+
+    Returns
+    -------
+    grasps : Grasps
+        ``contacts[:, 0]`` at ``x = -w/2`` and ``contacts[:, 1]`` at ``x = +w/2`` in the
+        gripper frame; ``widths`` the distance between them; inward ``normals``.
+    stats : SamplingStats
+        Only with ``return_stats=True``.
+    """
+    count = check_int("count", count, minimum=1)
+    mu = check_positive("friction", friction)
+    num_edges = check_int("num_edges", num_edges, minimum=3)
+    approach_angles = check_int("approach_angles", approach_angles, minimum=1)
+    rays_per_sample = check_int("rays_per_sample", rays_per_sample, minimum=1)
+    gamma = default_torsion(gripper, mu) if torsion is None else check_positive("torsion",
+                                                                                torsion)
+    max_samples = (max(2000, 200 * count) if max_samples is None
+                   else check_int("max_samples", max_samples, minimum=1))
+    batch_size = (int(np.clip(4 * count, 256, 4096)) if batch_size is None
+                  else check_int("batch_size", batch_size, minimum=1))
+    gen = np.random.default_rng(rng)
+
+    mesh = obj.mesh
+    engine = ray_engine_name(mesh)
+    logger.info("antipodal sampling on %s: ray engine %s", obj.name, engine)
+    size = float(obj.characteristic_length)
+    offset = _RAY_OFFSET * size
+    cos_cone = 1.0 / math.sqrt(1.0 + mu * mu)
+    half_angle = math.atan(mu)
+    body = gripper.body()
+    seconds = dict.fromkeys(("sample", "rays", "pairs", "collision", "scoring"), 0.0)
+    n_samples = n_pairs = n_candidates = n_free = n_closure = rounds = 0
+    kept: list[Grasps] = []
+    found = 0
+    t_start = time.perf_counter()
+    while found < count and n_samples < max_samples:
+        rounds += 1
+        b = min(batch_size, max_samples - n_samples)
+        n_samples += b
+        t0 = time.perf_counter()
+        p1, n1, _ = _sample_surface(mesh, b, gen)
+        dirs = _cone_directions(n1, half_angle, rays_per_sample, gen)
+        offsets = gen.random(b) * (2.0 * math.pi)
+        t1 = time.perf_counter()
+        origins = np.repeat(p1 + offset * n1, rays_per_sample, axis=0)
+        ok, p2, n2 = _cast_exit_rays(mesh, origins, dirs.reshape(-1, 3), 2.0 * offset)
+        t2 = time.perf_counter()
+
+        p1r = np.repeat(p1, rays_per_sample, axis=0)
+        n1r = np.repeat(n1, rays_per_sample, axis=0)
+        axis = p2 - p1r
+        width = np.linalg.norm(axis, axis=1)
+        axis /= np.where(width > 0, width, 1.0)[:, None]
+        in1 = np.einsum("ij,ij->i", axis, n1r)
+        in2 = -np.einsum("ij,ij->i", axis, n2)
+        valid = (ok & (width >= gripper.min_width) & (width <= gripper.max_width)
+                 & (width > 0) & (in1 >= cos_cone) & (in2 >= cos_cone))
+        # One pair per surface point: the valid ray deepest inside the second cone.
+        score = np.where(valid, in2, -np.inf).reshape(b, rays_per_sample)
+        best = np.argmax(score, axis=1)
+        has = np.isfinite(score[np.arange(b), best])
+        pick = np.flatnonzero(has) * rays_per_sample + best[has]
+        pair_p1, pair_p2 = p1r[pick], p2[pick]
+        pair_n1, pair_n2 = n1r[pick], n2[pick]
+        pair_w = width[pick]
+        m = len(pick)
+        n_pairs += m
+        angles = (offsets[has][:, None]
+                  + (2.0 * math.pi / approach_angles) * np.arange(approach_angles)[None, :])
+        poses = _poses(pair_p1, pair_p2, angles).reshape(-1, 4, 4)
+        n_candidates += len(poses)
+        t3 = time.perf_counter()
+
+        collides = np.asarray(obj.collision.in_collision(body, poses), dtype=bool)
+        free = ~collides
+        n_free += int(free.sum())
+        t4 = time.perf_counter()
+
+        free_pair = free.reshape(m, approach_angles)
+        pose_pair = np.repeat(np.arange(m), approach_angles)[free]
+        # The score depends on the contacts only, not the approach: score each pair once.
+        scored = np.flatnonzero(free_pair.any(axis=1))
+        keep_pose = np.flatnonzero(free)
+        need = count - found
+        if len(keep_pose) > need:
+            keep_pose = keep_pose[:need]
+            pose_pair = pose_pair[:need]
+            scored = np.unique(pose_pair)
+        contacts = np.stack([pair_p1[scored], pair_p2[scored]], axis=1)
+        normals = np.stack([pair_n1[scored], pair_n2[scored]], axis=1)
+        closure, eps = _score(obj, contacts, normals, friction=mu, num_edges=num_edges,
+                              torsion=gamma)
+        slot = np.searchsorted(scored, pose_pair)
+        grasps = Grasps(poses=poses[keep_pose], widths=pair_w[pose_pair],
+                        contacts=contacts[slot], normals=normals[slot],
+                        force_closure=closure[slot], epsilon=eps[slot])
+        n_closure += int(grasps.force_closure.sum())
+        kept.append(grasps)
+        found += len(grasps)
+        t5 = time.perf_counter()
+        seconds["sample"] += t1 - t0
+        seconds["rays"] += t2 - t1
+        seconds["pairs"] += t3 - t2
+        seconds["collision"] += t4 - t3
+        seconds["scoring"] += t5 - t4
+    seconds["total"] = time.perf_counter() - t_start
+    result = Grasps.concatenate(kept) if kept else Grasps.empty()
+    if len(result) < count:
+        logger.warning("found %d of %d grasps after %d surface samples (max_samples)",
+                       len(result), count, n_samples)
+    if not return_stats:
+        return result
+    stats = SamplingStats(surface_samples=n_samples, rays_cast=n_samples * rays_per_sample,
+                          antipodal_pairs=n_pairs, candidates=n_candidates,
+                          collision_free=n_free, force_closure=n_closure,
+                          returned=len(result), rounds=rounds, seconds=seconds,
+                          ray_engine=engine)
+    return result, stats
+
+
+def _li_three_contact(contacts: np.ndarray, normals: np.ndarray, friction: float,
+                      num_edges: int) -> np.ndarray | None:
+    """Li et al.'s three-contact verdicts from :mod:`meshgrasp.theorems`, if available."""
+    try:
+        from meshgrasp import theorems
+    except ImportError:
+        return None
+    fn = getattr(theorems, "li_three_contact_closure", None)
+    if fn is None:
+        return None
+    return np.asarray(fn(contacts, normals, friction=friction, num_edges=num_edges),
+                      dtype=bool).reshape(len(contacts))
+
+
+def _greedy_opposing(points: np.ndarray, normals: np.ndarray, k: int, center: np.ndarray,
+                     length: float, rng: np.random.Generator) -> np.ndarray:
+    """Pick ``k`` of the ``m`` pool contacts of each set so that their wrenches cancel.
+
+    ``points, normals (s, m, 3)`` -> indices ``(s, k)``. Each contact is represented by its
+    unit frictionless wrench ``u = [n ; (p - c) x n / rho]`` (normalised). The first
+    contact is the pool's first; each next one minimises ``|sum of chosen u + u_j|`` plus
+    a small random jitter. A set whose wrenches sum to zero has the strictly positive
+    combination ``x = 1`` with ``W x = 0``: exactly what closure asks for, so cancelling
+    sets are likely to close (and spread over the object, to balance torques).
+    """
+    s, m, _ = points.shape
+    u = np.concatenate([normals, np.cross(points - center, normals) / length], axis=2)
+    u /= np.linalg.norm(u, axis=2, keepdims=True)
+    idx = np.zeros((s, k), dtype=np.int64)
+    used = np.zeros((s, m), dtype=bool)
+    used[:, 0] = True
+    total = u[:, 0].copy()
+    rows = np.arange(s)
+    for j in range(1, k):
+        cost = np.linalg.norm(total[:, None, :] + u, axis=2) + 0.1 * rng.random((s, m))
+        cost[used] = np.inf
+        pick = np.argmin(cost, axis=1)
+        idx[:, j] = pick
+        used[rows, pick] = True
+        total += u[rows, pick]
+    return idx
+
+
+def _vertex_sets(points: np.ndarray, normals: np.ndarray, k: int, center: np.ndarray,
+                 length: float, greedy: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+    """Frictionless sets from random vertices of the pool's balance polytope.
+
+    For each pool of ``m`` contacts with frictionless wrenches ``U (6, m)``, a vertex of
+    ``{x >= 0 : U x = 0, sum(x) = 1}`` (7 equality rows) has at most 7 nonzero weights
+    (Caratheodory): those contacts balance with strictly positive forces, which with rank
+    6 is form closure. A random cost picks a random vertex (dual simplex returns a
+    vertex). The support is padded to ``k`` with the greedy picks; a pool whose polytope
+    is empty (no balancing subset) keeps its greedy set.
+    """
+    from scipy.optimize import linprog
+
+    s, m, _ = points.shape
+    u = np.concatenate([normals, np.cross(points - center, normals) / length], axis=2)
+    a_eq = np.zeros((7, m))
+    a_eq[6] = 1.0
+    b_eq = np.zeros(7)
+    b_eq[6] = 1.0
+    out = greedy.copy()
+    for i in range(s):
+        a_eq[:6] = u[i].T
+        # Flat faces make low-rank balancing subsets common (two opposite contacts on one
+        # line): draw other random vertices until the support spans the wrench space.
+        for _ in range(_VERTEX_TRIES):
+            res = linprog(rng.random(m), A_eq=a_eq, b_eq=b_eq, bounds=(0, None),
+                          method="highs-ds")
+            if res.status != 0:
+                break
+            support = np.flatnonzero(res.x > 1e-9)
+            if len(support) <= k and np.linalg.matrix_rank(u[i, support]) == 6:
+                chosen = set(support.tolist())
+                rest = [j for j in greedy[i] if j not in chosen]
+                out[i] = np.concatenate([support, rest[:k - len(support)]])
+                break
+    return out
+
+
+def sample_contact_sets(obj: GraspObject, num_contacts: int, count: int, *, friction: float,
+                        num_edges: int = 8, torsion: float = 0.0, pool_factor: int = 4,
+                        rng: np.random.Generator | int | None = None) -> ContactSets:
+    """Random n-finger contact sets, scored, best first.
+
+    Parameters
+    ----------
+    obj : GraspObject
+        The object.
+    num_contacts : int
+        Contacts per set: with friction > 0, fingertip grasps (3-5 typical; >= 3, or >= 2
+        with torsion > 0); with ``friction=0`` frictionless fixtures, >= 7 (fewer
+        frictionless contacts can never be in form closure in 3-D).
+    count : int
+        Number of sets sampled, scored and returned (>= 1): the result holds exactly
+        ``count`` sets, closure or not, sorted by epsilon, largest first.
+    friction : float
+        Coulomb coefficient, >= 0 (0: frictionless point contacts, form closure).
+    num_edges : int
+        Edges per linearized friction cone (>= 3).
+    torsion : float, metres
+        Soft-finger torsional coefficient (>= 0; 0: point contacts).
+    pool_factor : int
+        Each set is chosen from ``pool_factor * num_contacts`` random surface contacts.
+    rng : numpy.random.Generator or int or None
+        Random generator or seed.
+
+    Notes
+    -----
+    Uniformly random contact sets rarely close (all contacts on one side of the object,
+    normals that do not oppose). Each set is drawn instead from its own pool of
+    ``pool_factor * num_contacts`` area-weighted surface contacts: the first is random,
+    each next one is the pool contact whose unit frictionless wrench
+    ``[n ; (p - c) x n / rho]`` best cancels the sum of those chosen so far, with a small
+    random jitter (see ``_greedy_opposing``): wrenches that sum to zero balance with equal
+    positive forces, which is what closure asks for.
+
+    For frictionless sets (``friction=0``) the greedy set is then replaced, where
+    possible, by the support of a random vertex of the pool's balance polytope
+    ``{x >= 0 : U x = 0, sum(x) = 1}`` (an LP, HiGHS dual simplex): at most 7 contacts
+    that balance with strictly positive forces, kept when they span the wrench space
+    (form closure), padded to ``num_contacts`` with greedy picks (``_vertex_sets``).
+
+    Sets are then scored with the same wrench matrix, LP closure test and epsilon as
+    everything else. For three frictional point contacts the verdict comes from Li et
+    al.'s theorem (``meshgrasp.theorems``) when that module provides it, and is checked
+    against the LP on the sampled sets.
+    """
+    num_contacts = check_int("num_contacts", num_contacts, minimum=1)
+    count = check_int("count", count, minimum=1)
+    mu = check_positive("friction", friction, allow_zero=True)
+    num_edges = check_int("num_edges", num_edges, minimum=3)
+    gamma = check_positive("torsion", torsion, allow_zero=True)
+    pool_factor = check_int("pool_factor", pool_factor, minimum=1)
+    if mu == 0.0 and num_contacts < 7:
+        raise ValueError(f"num_contacts must be >= 7 for frictionless contacts (friction=0): "
+                         f"fewer can never be in form closure, got {num_contacts}")
+    if mu > 0.0 and num_contacts < (2 if gamma > 0 else 3):
+        raise ValueError(f"num_contacts must be >= 3 for point contacts with friction "
+                         f"(>= 2 with torsion > 0), got {num_contacts}")
+    gen = np.random.default_rng(rng)
+    m = max(num_contacts, pool_factor * num_contacts)
+    pts, nrm, _ = _sample_surface(obj.mesh, count * m, gen)
+    pts, nrm = pts.reshape(count, m, 3), nrm.reshape(count, m, 3)
+    idx = _greedy_opposing(pts, nrm, num_contacts, np.asarray(obj.center_of_mass),
+                           float(obj.characteristic_length), gen)
+    if mu == 0.0:
+        idx = _vertex_sets(pts, nrm, num_contacts, np.asarray(obj.center_of_mass),
+                           float(obj.characteristic_length), idx, gen)
+    rows = np.arange(count)[:, None]
+    contacts, normals = pts[rows, idx], nrm[rows, idx]
+
+    closure, eps = _score(obj, contacts, normals, friction=mu, num_edges=num_edges,
+                          torsion=gamma)
+    if num_contacts == 3 and mu > 0 and gamma == 0:
+        li = _li_three_contact(contacts, normals, mu, num_edges)
+        if li is not None and not np.array_equal(li, closure):
+            logger.warning("Li et al.'s three-contact test disagrees with the LP on %d of %d "
+                           "sets; keeping the LP verdicts", int((li != closure).sum()), count)
+    sets = ContactSets(contacts=contacts, normals=normals, force_closure=closure, epsilon=eps)
+    return sets.sorted_best_first()
