@@ -261,6 +261,12 @@ class ObjectCollision:
         -------
         (n,) bool
             ``(1,)`` for a single ``(4, 4)`` pose.
+
+        Notes
+        -----
+        Per pose, the object is moved into the body's frame (one fcl transform, however
+        many pieces the body has) and each piece whose world AABB meets the object's is
+        tested against the surface BVH; a vectorised AABB test skips the rest.
         """
         if not isinstance(body, GripperBody):
             raise ValueError(f"body must be a GripperBody, got {type(body).__name__}")
@@ -274,33 +280,48 @@ class ObjectCollision:
         if n == 0:
             return hit
         fcl = _fcl()
-        request = self._request
-        piece_poses = []
-        for piece in body.pieces:
-            world = poses @ piece.transform
-            piece_poses.append(world)
+        m = len(body.pieces)
+        piece_poses = [poses @ piece.transform for piece in body.pieces]
+        near = np.zeros((n, m), dtype=bool)
+        bounds = []
+        for j, (piece, world) in enumerate(zip(body.pieces, piece_poses, strict=True)):
             lo, hi = _aabbs(world, piece.lower, piece.upper)
-            near = np.all(lo <= self._upper, axis=1) & np.all(hi >= self._lower, axis=1)
-            todo = np.flatnonzero(near & ~hit)
-            if len(todo) == 0:
-                continue
-            obj = fcl.CollisionObject(piece.geometry, fcl.Transform())
-            surface = self._surface
-            collide = fcl.collide
-            if self.solid == "parts" and self._parts:
-                pb = self._part_bounds
-                part_near = (np.all(lo[todo, None] <= pb[None, :, 1], axis=2)
-                             & np.all(hi[todo, None] >= pb[None, :, 0], axis=2))
-            for k, i in enumerate(todo):
-                pose = world[i]
-                obj.setTransform(fcl.Transform(pose[:3, :3], pose[:3, 3]))
-                if collide(obj, surface, request) > 0:
+            bounds.append((lo, hi))
+            near[:, j] = np.all(lo <= self._upper, axis=1) & np.all(hi >= self._lower, axis=1)
+        use_parts = self.solid == "parts" and len(self._parts) > 0
+        if use_parts:
+            pb = self._part_bounds
+            # (n, m, p): piece j at pose i overlaps part k's AABB
+            part_near = np.stack(
+                [np.all(lo[:, None] <= pb[None, :, 1], axis=2)
+                 & np.all(hi[:, None] >= pb[None, :, 0], axis=2) for lo, hi in bounds], axis=1)
+        # The object in the body frame: inverse poses, computed for all poses at once.
+        rot_inv = np.ascontiguousarray(np.transpose(poses[:, :3, :3], (0, 2, 1)))
+        trans_inv = -np.einsum("nij,nj->ni", rot_inv, poses[:, :3, 3])
+        pieces = [fcl.CollisionObject(p.geometry, fcl.Transform(p.transform[:3, :3],
+                                                                 p.transform[:3, 3]))
+                  for p in body.pieces]
+        surface = self._surface
+        collide = fcl.collide
+        request = self._request
+        for i in np.flatnonzero(near.any(axis=1)):
+            surface.setRotation(rot_inv[i])
+            surface.setTranslation(trans_inv[i])
+            row = near[i]
+            for j in range(m):
+                if row[j] and collide(pieces[j], surface, request) > 0:
                     hit[i] = True
-                elif self.solid == "parts" and self._parts:
-                    for j in np.flatnonzero(part_near[k]):
-                        if collide(obj, self._parts[j], request) > 0:
-                            hit[i] = True
-                            break
+                    break
+            if hit[i] or not use_parts:
+                continue
+            for k in np.flatnonzero(part_near[i].any(axis=0)):
+                part = self._parts[k]
+                part.setRotation(rot_inv[i])
+                part.setTranslation(trans_inv[i])
+                if any(part_near[i, j, k] and collide(pieces[j], part, request) > 0
+                       for j in range(m)):
+                    hit[i] = True
+                    break
         if self.solid == "contains":
             self._solid_contains(body, piece_poses, hit)
         return hit
