@@ -1,15 +1,44 @@
-"""``meshgrasp export``: not written yet."""
+"""``meshgrasp export``: every grasp of a dataset as one Parquet table."""
 
 from __future__ import annotations
 
 import argparse
 
+HELP = "write every grasp of a dataset folder to one Parquet file"
+
+DESCRIPTION = """\
+Write every grasp of a dataset folder (made by `meshgrasp generate`) to one Parquet
+table, one row per grasp, for pandas, polars or DuckDB. Needs pyarrow
+(pip install 'meshgrasp[parquet]').
+
+Columns: object (the object's key), grasp (index in its file), scale, friction,
+force_closure, epsilon, contacts and normals (k*3 floats, row-major), and for
+parallel-jaw grasps pose (16 floats: the row-major 4x4 object-from-gripper transform)
+and width (metres).
+
+Examples:
+  meshgrasp export data/ --parquet data/grasps.parquet
+  python -c "import pandas; print(pandas.read_parquet('data/grasps.parquet').describe())"
+  duckdb -c "SELECT object, avg(epsilon) FROM 'data/grasps.parquet' GROUP BY object"
+"""
+
 
 def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     """Register ``export`` and its options."""
-    return subparsers.add_parser("export", help="(not available yet)")
+    p = subparsers.add_parser("export", help=HELP, description=DESCRIPTION,
+                              formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("dir", metavar="DIR", help="dataset folder written by `meshgrasp generate`")
+    p.add_argument("--parquet", required=True, metavar="FILE", help="Parquet file to write")
+    return p
 
 
 def run(args: argparse.Namespace) -> int:
-    """Run ``export``; returns the exit status."""
-    raise NotImplementedError("meshgrasp export is not written yet")
+    """Export the dataset; returns the exit status."""
+    import pyarrow.parquet as pq
+
+    from meshgrasp.dataset import export_parquet
+
+    path = export_parquet(args.dir, args.parquet)
+    meta = pq.read_metadata(path)
+    print(f"wrote {meta.num_rows} grasps to {path}")
+    return 0
