@@ -1,0 +1,137 @@
+"""Grasp quality from the wrench matrix: Ferrari–Canny epsilon and hull volume.
+
+Epsilon (Ferrari and Canny, "Planning optimal grasps", ICRA 1992; the L1 metric) is the
+radius of the largest origin-centred ball inside conv(columns of W). For a force-closure
+grasp it is read at once from the hull's facet equations: qhull gives every facet as
+``a . w + b = 0`` with unit outward ``a``, so the distance from the origin to the facet
+hyperplane is ``-b`` and epsilon is ``min(-b)`` — never one optimisation per facet.
+
+Closure is decided FIRST, by :mod:`meshgrasp.closure` (cheap certificates, then an LP only
+where needed), so a grasp that is not force closure never builds a hull. Degenerate sets
+(rank < d) are not force closure: 0.0, silently. A hull that qhull cannot build for a
+closure grasp (it should not happen: closure implies a full-dimensional hull) is NaN with
+a logged warning, never a silent 0.
+
+Qhull options: scipy's defaults. Their facet equations are in the input coordinates (a
+test checks the residuals); options that rescale the input (``QbB``, ``Qbb`` with ``Qt``)
+change the offsets and are not used.
+"""
+
+from __future__ import annotations
+
+import logging
+
+import numpy as np
+
+from meshgrasp.closure import as_wrench_batch, decide
+from meshgrasp.tolerances import EPSILON_TOL, RANK_TOL
+
+__all__ = ["epsilon_quality", "volume_quality", "hull_distance"]
+
+logger = logging.getLogger(__name__)
+
+
+def _hull(points: np.ndarray):
+    """scipy ConvexHull of ``points (K, d)``, or None when qhull refuses (never prints)."""
+    from scipy.spatial import ConvexHull, QhullError
+
+    try:
+        return ConvexHull(points)
+    except (QhullError, ValueError):
+        return None
+
+
+def _hull_epsilon(W: np.ndarray) -> float:
+    hull = _hull(W.T)
+    if hull is None:
+        logger.warning("qhull could not build the hull of a force-closure wrench set "
+                       "(shape %s); epsilon is NaN", W.shape)
+        return float("nan")
+    return float(max(0.0, -hull.equations[:, -1].max()))
+
+
+def hull_distance(W: np.ndarray) -> float:
+    """Euclidean distance from the origin to conv(columns of ``W (d, K)``).
+
+    The QP ``min ||W x||^2, x >= 0, sum x = 1`` by Clarabel; the distance is ``||W x*||``
+    (evaluated from the solution, not the objective, to keep its accuracy).
+    """
+    import clarabel
+    from scipy import sparse
+
+    d, K = W.shape
+    P = sparse.csc_matrix(np.triu(2.0 * W.T @ W))
+    A = sparse.csc_matrix(np.vstack([np.ones((1, K)), -np.eye(K)]))
+    b = np.zeros(K + 1)
+    b[0] = 1.0
+    settings = clarabel.DefaultSettings()
+    settings.verbose = False
+    settings.tol_gap_abs = settings.tol_gap_rel = 1e-12
+    settings.tol_feas = 1e-12
+    solver = clarabel.DefaultSolver(P, np.zeros(K), A, b,
+                                    [clarabel.ZeroConeT(1), clarabel.NonnegativeConeT(K)],
+                                    settings)
+    sol = solver.solve()
+    x = np.clip(np.asarray(sol.x), 0.0, None)
+    x /= x.sum()
+    return float(np.linalg.norm(W @ x))
+
+
+def epsilon_quality(W, *, signed: bool = False):
+    """Ferrari–Canny epsilon (L1) of a grasp or a batch.
+
+    Parameters
+    ----------
+    W : (d, K) or (b, d, K) float64
+        Wrench matrix (dimensionless columns, see :func:`meshgrasp.wrench_matrix`).
+    signed : bool
+        When True, a grasp that is not force closure scores minus the Euclidean distance
+        from the origin to conv(W) (a continuous score for near misses; 0 exactly when
+        the origin is on the hull, within ``EPSILON_TOL``).
+
+    Returns
+    -------
+    float or (b,) float64
+        The radius of the largest origin-centred ball inside the hull for force-closure
+        grasps, else 0.0 (or the signed distance). NaN only if qhull fails on a closure
+        grasp (logged).
+
+    Raises
+    ------
+    ValueError
+        ``W`` not 2- or 3-dimensional or not finite.
+    """
+    Wb, batched = as_wrench_batch(W)
+    closure = decide(Wb)
+    out = np.zeros(Wb.shape[0])
+    for i in np.flatnonzero(closure):
+        out[i] = _hull_epsilon(Wb[i])
+    if signed:
+        for i in np.flatnonzero(~closure):
+            dist = hull_distance(Wb[i])
+            out[i] = -dist if dist > EPSILON_TOL else 0.0
+    return out if batched else float(out[0])
+
+
+def volume_quality(W):
+    """Volume of conv(columns of W), in (dimensionless wrench units)^d.
+
+    Parameters
+    ----------
+    W : (d, K) or (b, d, K) float64
+
+    Returns
+    -------
+    float or (b,) float64
+        0.0 for a flat (rank-deficient) set, whether or not it is force closure.
+    """
+    Wb, batched = as_wrench_batch(W)
+    out = np.zeros(Wb.shape[0])
+    d, K = Wb.shape[1:]
+    if K > d:
+        s = np.linalg.svd(Wb - Wb.mean(axis=-1, keepdims=True), compute_uv=False)
+        full = s[:, -1] > RANK_TOL * np.maximum(1.0, s[:, 0])
+        for i in np.flatnonzero(full):
+            hull = _hull(Wb[i].T)
+            out[i] = hull.volume if hull is not None else 0.0
+    return out if batched else float(out[0])
