@@ -179,9 +179,8 @@ class ParallelJawGripper:
         right = trimesh.Trimesh(np.asarray(g.finger_vertices, dtype=np.float64),
                                 np.asarray(g.finger_faces, dtype=np.int64), process=False)
         left = right.copy()
-        # Mirror in x for the other finger; a reflection flips the winding, so flip it back.
+        # Mirror in x for the other finger (trimesh re-orients the faces of a reflection).
         left.apply_transform(np.diag([-1.0, 1.0, 1.0, 1.0]))
-        left.invert()
         right.apply_translation([w / 2, 0.0, 0.0])
         left.apply_translation([-w / 2, 0.0, 0.0])
         pieces = [left, right]
