@@ -28,7 +28,7 @@ first, a stable sort; failures, epsilon 0, come last).
 Colormap
 --------
 Grasps are coloured by epsilon on viridis (dark purple = low, yellow = high), sampled at
-the nine control points listed in :data:`VIRIDIS` and interpolated linearly. Epsilon is
+the 17 control points listed in :data:`VIRIDIS` and interpolated linearly. Epsilon is
 normalised by ``epsilon_max`` (the largest epsilon shown unless given) and binned into
 :data:`NUM_BINS` equal bins; every grasp of a bin gets the colour of the bin centre (one
 gripper mesh per bin is what lets rerun draw thousands of grippers as instances of one
@@ -62,16 +62,24 @@ logger = logging.getLogger(__name__)
 GRASP_TIMELINE = "grasp"
 
 #: viridis (matplotlib's default colormap, by van der Walt and Smith, CC0) at
-#: t = 0, 1/8, ..., 1; values read from matplotlib's ``_cm_listed.py``.
+#: t = 0, 1/16, ..., 1; values read from matplotlib's ``_cm_listed.py``.
 VIRIDIS = np.array([
     [0.267004, 0.004874, 0.329415],
+    [0.282327, 0.094955, 0.417331],
     [0.278826, 0.175490, 0.483397],
+    [0.258965, 0.251537, 0.524736],
     [0.229739, 0.322361, 0.545706],
+    [0.199430, 0.387607, 0.554642],
     [0.172719, 0.448791, 0.557885],
+    [0.149039, 0.508051, 0.557250],
     [0.127568, 0.566949, 0.550556],
+    [0.120638, 0.625828, 0.533488],
     [0.157851, 0.683765, 0.501686],
+    [0.246070, 0.738910, 0.452024],
     [0.369214, 0.788888, 0.382914],
+    [0.515992, 0.831158, 0.294279],
     [0.678489, 0.863742, 0.189503],
+    [0.845561, 0.887322, 0.099702],
     [0.993248, 0.906157, 0.143936],
 ])
 

@@ -1,15 +1,240 @@
-"""``meshgrasp view``: not written yet."""
+"""``meshgrasp view``: look at an object's grasps in the rerun viewer (live or saved)."""
 
 from __future__ import annotations
 
 import argparse
+import os
+import sys
+from pathlib import Path
+from typing import Any
+
+HELP = "look at grasps in rerun: a mesh (sampled now), a grasp file or a dataset folder"
+
+DESCRIPTION = """\
+Show an object and its grasps in the rerun viewer: the mesh, its centre of mass and axes,
+the gripper drawn at every grasp pose coloured by epsilon (viridis: purple low, yellow
+high; red: not force closure), and a `grasp` timeline that steps through the grasps best
+first with each grasp's contacts, inward normals and friction cones. A plot shows epsilon
+along the timeline and a panel summarises the parameters and counts.
+
+SOURCE is one of
+  a mesh file (.obj, .stl, .ply, ...)  grasps are sampled and scored first
+                                       (--count, --friction, --seed, --gripper)
+  a grasp file (.h5)                   written by `meshgrasp sample --out`
+  a dataset folder                     written by `meshgrasp generate`; its first object,
+                                       or the one named by --object
+
+Where the recording goes:
+  --save FILE.rrd      write a file; open it later with `rerun FILE.rrd`
+  --spawn              start a viewer window (needs a display)
+  --connect URL        stream to a running viewer (start one with `rerun`; its URL is
+                       rerun+http://127.0.0.1:9876/proxy by default)
+With none of these, a viewer is spawned when there is a display; otherwise the
+recording is saved to SOURCE_STEM.rrd in the current folder, and the path is printed.
+
+Examples:
+  meshgrasp view assets/mug.obj --save mug.rrd && rerun mug.rrd
+  meshgrasp view mug_grasps.h5 --max-grasps 50 --spawn
+  meshgrasp view data/ --object mug --connect rerun+http://127.0.0.1:9876/proxy
+"""
+
+MESH_SUFFIXES = {".obj", ".stl", ".ply", ".off", ".glb", ".gltf", ".dae", ".3mf"}
+GRASP_FILE_SUFFIXES = {".h5", ".hdf5"}
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     """Register ``view`` and its options."""
-    return subparsers.add_parser("view", help="(not available yet)")
+    p = subparsers.add_parser("view", help=HELP, description=DESCRIPTION,
+                              formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("source", type=Path, metavar="SOURCE",
+                   help="mesh file, grasp file (.h5) or dataset folder")
+    out = p.add_mutually_exclusive_group()
+    out.add_argument("--save", type=Path, metavar="FILE.rrd", default=None,
+                     help="write the recording to this file")
+    out.add_argument("--spawn", action="store_true", help="open a viewer window")
+    out.add_argument("--connect", metavar="URL", default=None,
+                     help="stream to a running viewer, e.g. rerun+http://127.0.0.1:9876/proxy")
+    p.add_argument("--max-grasps", type=int, default=100, metavar="N",
+                   help="show the best N grasps (default 100; 0 for all)")
+    p.add_argument("--object", default=None, metavar="NAME",
+                   help="dataset folder: the object to show (file stem or object name)")
+    p.add_argument("--mesh", type=Path, default=None, metavar="FILE",
+                   help="grasp file or dataset: the object's mesh, when the stored path "
+                        "does not resolve here")
+    sampling = p.add_argument_group("sampling (when SOURCE is a mesh)")
+    sampling.add_argument("--count", type=int, default=200, metavar="N",
+                          help="grasps to sample (default 200)")
+    sampling.add_argument("--friction", type=float, default=None, metavar="MU",
+                          help="Coulomb friction (default 0.5, or the file's); also sizes "
+                               "the drawn friction cones")
+    sampling.add_argument("--seed", type=int, default=0, metavar="S",
+                          help="random seed (default 0)")
+    sampling.add_argument("--scale", type=float, default=1.0,
+                          help="mesh units to metres (default 1)")
+    sampling.add_argument("--gripper", default=None, metavar="SPEC",
+                          help="gripper preset (panda, robotiq-2f85), JSON object or JSON "
+                               "file (default panda)")
+    return p
+
+
+def _check_can_spawn_or_none(spawn: bool) -> str | None:
+    """An error message when --spawn cannot work here, before any slow work."""
+    if not spawn:
+        return None
+    from meshgrasp import viz
+
+    try:
+        viz._check_can_spawn()
+    except viz.ViewerUnavailableError as exc:
+        return str(exc)
+    return None
+
+
+def _from_mesh(args: argparse.Namespace) -> tuple[Any, Any, Any, dict[str, Any], float]:
+    from meshgrasp.grippers import gripper_from_spec
+    from meshgrasp.objects import load_object
+    from meshgrasp.sampling import sample_antipodal_grasps
+
+    friction = 0.5 if args.friction is None else args.friction
+    obj = load_object(args.source, scale=args.scale)
+    gripper = gripper_from_spec(args.gripper)
+    grasps, stats = sample_antipodal_grasps(obj, gripper, args.count, friction=friction,
+                                            rng=args.seed, return_stats=True)
+    summary = {"sampled now": f"count={args.count} seed={args.seed}",
+               "candidates tried": stats.candidates,
+               "collision free": stats.collision_free,
+               "sampling seconds": round(stats.seconds.get("total", float("nan")), 3)}
+    return obj, grasps, gripper, summary, friction
+
+
+def _resolve_mesh(stored: str, grasp_file: Path, override: Path | None) -> Path:
+    if override is not None:
+        return override
+    candidates = []
+    if stored:
+        p = Path(stored)
+        candidates += [p, grasp_file.parent / p, grasp_file.parent / p.name]
+    for c in candidates:
+        if c.is_file():
+            return c
+    raise FileNotFoundError(f"the object mesh of {grasp_file} ({stored or 'not stored'}) is "
+                            "not found from here; pass it with --mesh FILE")
+
+
+def _from_grasp_file(path: Path, args: argparse.Namespace
+                     ) -> tuple[Any, Any, Any, dict[str, Any], float | None]:
+    from meshgrasp.graspfile import read_grasp_file
+    from meshgrasp.grippers import ParallelJawGripper
+    from meshgrasp.objects import load_object
+
+    gf = read_grasp_file(path)
+    info = gf.object_info
+    mesh = _resolve_mesh(info.get("file", ""), path, args.mesh)
+    obj = load_object(mesh, scale=float(info.get("scale", 1.0)),
+                      name=info.get("name") or None)
+    geometry = gf.gripper.get("geometry") or {}
+    gripper = None
+    if gf.gripper.get("type") != "none":
+        gripper = (ParallelJawGripper.from_dict(geometry) if geometry
+                   else ParallelJawGripper(max_width=gf.gripper.get("max_width", 0.08)))
+    friction = args.friction
+    if friction is None:
+        friction = info.get("friction", gf.params.get("friction"))
+    summary = {"grasp file": str(path)}
+    summary.update({f"param {k}": v for k, v in sorted(gf.params.items())
+                    if isinstance(v, int | float | str | bool)})
+    return obj, gf.grasps, gripper, summary, friction
+
+
+def _dataset_grasp_file(folder: Path, name: str | None) -> Path:
+    """The grasp file of one object in a dataset folder (the first, or the named one)."""
+    files = sorted(p for p in folder.rglob("*") if p.suffix.lower() in GRASP_FILE_SUFFIXES)
+    if not files:
+        raise ValueError(f"source: no grasp files (.h5) under the folder {folder}")
+    if name is None:
+        return files[0]
+    for f in files:
+        if f.stem == name or f.stem.removesuffix("_grasps") == name:
+            return f
+    from meshgrasp.graspfile import read_grasp_file
+
+    for f in files:  # slower: the name stored in the file
+        if read_grasp_file(f).object_info.get("name") == name:
+            return f
+    stems = ", ".join(f.stem for f in files[:10])
+    raise ValueError(f"object: no object named {name!r} in {folder} (have: {stems}"
+                     f"{', ...' if len(files) > 10 else ''})")
+
+
+def _load(args: argparse.Namespace) -> tuple[Any, Any, Any, dict[str, Any], float | None]:
+    source: Path = args.source
+    if not source.exists():
+        raise FileNotFoundError(f"source: no such file or folder: {source}")
+    if source.is_dir():
+        return _from_grasp_file(_dataset_grasp_file(source, args.object), args)
+    suffix = source.suffix.lower()
+    if suffix in GRASP_FILE_SUFFIXES:
+        return _from_grasp_file(source, args)
+    if suffix in MESH_SUFFIXES:
+        return _from_mesh(args)
+    raise ValueError(f"source: {source} is neither a mesh ({', '.join(sorted(MESH_SUFFIXES))})"
+                     ", a grasp file (.h5) nor a dataset folder")
+
+
+def _validate(args: argparse.Namespace) -> None:
+    if args.max_grasps < 0:
+        raise ValueError(f"--max-grasps must be >= 0, got {args.max_grasps}")
+    if args.count < 1:
+        raise ValueError(f"--count must be >= 1, got {args.count}")
+    if args.friction is not None and not args.friction > 0:
+        raise ValueError(f"--friction must be > 0, got {args.friction}")
+    if args.save is not None and args.save.suffix != ".rrd":
+        raise ValueError(f"--save must name an .rrd file, got {args.save}")
 
 
 def run(args: argparse.Namespace) -> int:
-    """Run ``view``; returns the exit status."""
-    raise NotImplementedError("meshgrasp view is not written yet")
+    """Load or sample the grasps, log them to rerun, and report where they went."""
+    from meshgrasp import viz
+
+    _validate(args)
+    save, spawn, connect = args.save, args.spawn, args.connect
+    if save is None and not spawn and connect is None:
+        if viz.has_display():
+            spawn = True
+        else:
+            save = Path.cwd() / f"{args.source.resolve().stem}.rrd"
+    problem = _check_can_spawn_or_none(spawn)
+    if problem is not None:  # before sampling: fail fast, never hang
+        print(f"meshgrasp view: {problem}", file=sys.stderr)
+        return 1
+
+    obj, grasps, gripper, summary, friction = _load(args)
+    try:
+        rec = viz.open_recording(save=save, spawn=spawn, connect=connect)
+    except viz.ViewerUnavailableError as exc:
+        print(f"meshgrasp view: {exc}", file=sys.stderr)
+        return 1
+    except RuntimeError as exc:  # rerun's own errors (a bad URL, a failed spawn)
+        print(f"meshgrasp view: could not open the recording: {exc}", file=sys.stderr)
+        return 1
+    viz.log_grasp_scene(obj, grasps, gripper, summary=summary, friction=friction,
+                        max_grasps=args.max_grasps or None, recording=rec)
+    try:
+        # A viewer that cannot be reached shows up here: say so instead of losing data.
+        rec.flush(timeout_sec=30.0)
+    except RuntimeError as exc:
+        print(f"meshgrasp view: the recording did not reach the viewer: {exc}",
+              file=sys.stderr)
+        return 1
+    finally:
+        rec.disconnect()
+    shown = len(grasps) if not args.max_grasps else min(args.max_grasps, len(grasps))
+    what = f"{obj.name}: {shown} of {len(grasps)} grasps"
+    if save is not None:
+        shown_path = os.path.relpath(save) if not Path(save).is_absolute() else str(save)
+        print(f"saved {what} to {shown_path}\nopen it with: rerun {shown_path}")
+    elif spawn:
+        print(f"sent {what} to a new viewer window")
+    else:
+        print(f"sent {what} to the viewer at {connect}")
+    return 0

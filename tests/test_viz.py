@@ -1,0 +1,353 @@
+"""meshgrasp.viz and ``meshgrasp view``: recordings saved to .rrd and read back with rerun's
+own reader (``rerun.chunk.RrdReader``), no viewer."""
+
+from __future__ import annotations
+
+import os
+import pathlib
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+rr = pytest.importorskip("rerun")
+
+from meshgrasp import viz  # noqa: E402
+from meshgrasp.cli import main  # noqa: E402
+from meshgrasp.grasps import ContactSets, Grasps  # noqa: E402
+from meshgrasp.grippers import ParallelJawGripper  # noqa: E402
+from meshgrasp.objects import load_object  # noqa: E402
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+BOX = ROOT / "assets" / "box.obj"  # 6 x 4 x 10 cm, centred at the origin
+
+
+# ---------------------------------------------------------------------------- helpers
+def read_rrd(path: pathlib.Path) -> dict[str, list]:
+    """Entity path -> record batches of its chunks, via rerun's RRD reader."""
+    store = rr.chunk.RrdReader(path).stream().collect()
+    out: dict[str, list] = {}
+    for chunk in store.stream():
+        out.setdefault(chunk.entity_path, []).append(chunk.to_record_batch())
+    return out
+
+
+def column(batches: list, name: str) -> list:
+    """Every row of component column ``name`` (e.g. ``"Mesh3D:albedo_factor"``)."""
+    rows: list = []
+    for b in batches:
+        if name in b.schema.names:
+            rows += b.column(name).to_pylist()
+    return rows
+
+
+def rgba(packed: int) -> tuple[int, int, int, int]:
+    """rerun stores colours as 0xRRGGBBAA."""
+    return ((packed >> 24) & 255, (packed >> 16) & 255, (packed >> 8) & 255, packed & 255)
+
+
+@pytest.fixture(scope="module")
+def box():
+    return load_object(BOX)
+
+
+@pytest.fixture(scope="module")
+def gripper():
+    return ParallelJawGripper()
+
+
+# Top grasps on the box: approach -z, close along x across its 6 cm; each at its own centre
+# so that a grasp can be found again by its translation.
+EPSILON = np.array([0.05, 0.20, 0.0, 0.10, 0.15, 0.0, 0.01])
+
+
+def top_grasps(epsilon: np.ndarray = EPSILON) -> Grasps:
+    n = len(epsilon)
+    poses = np.tile(np.eye(4), (n, 1, 1))
+    poses[:, :3, :3] = np.diag([1.0, -1.0, -1.0])
+    poses[:, 1, 3] = np.linspace(-0.015, 0.015, n)
+    poses[:, 2, 3] = np.linspace(0.0, 0.03, n)
+    x = np.array([1.0, 0.0, 0.0])
+    centres = poses[:, :3, 3]
+    contacts = np.stack([centres - 0.03 * x, centres + 0.03 * x], axis=1)
+    normals = np.broadcast_to(np.stack([x, -x]), (n, 2, 3)).copy()
+    return Grasps(poses=poses, widths=np.full(n, 0.06), contacts=contacts, normals=normals,
+                  force_closure=epsilon > 0, epsilon=epsilon.astype(float))
+
+
+@pytest.fixture(scope="module")
+def scene(box, gripper, tmp_path_factory):
+    path = tmp_path_factory.mktemp("viz") / "scene.rrd"
+    rec = viz.open_recording(save=path)
+    viz.log_grasp_scene(box, top_grasps(), gripper, friction=0.5,
+                        summary={"sampler": "by hand"}, recording=rec)
+    rec.flush()
+    rec.disconnect()
+    return path, read_rrd(path)
+
+
+def instances_by_entity(data: dict[str, list]) -> dict[str, np.ndarray]:
+    out = {}
+    for path, batches in data.items():
+        if path.startswith("/world/grasps/") and path != "/world/grasps/contacts":
+            (rows,) = column(batches, "InstancePoses3D:translations")
+            out[path] = np.asarray(rows)
+    return out
+
+
+# ---------------------------------------------------------------------------- recordings
+def test_saved_recording_holds_the_expected_entities(scene):
+    path, data = scene
+    expected = {"/world", "/world/object", "/world/object/mesh",
+                "/world/object/parts/part_000", "/world/object/center_of_mass",
+                "/world/grasps/failures", "/world/grasps/contacts", "/world/selected",
+                "/world/selected/gripper", "/world/selected_contacts/points",
+                "/world/selected_contacts/normals", "/world/selected_contacts/cones",
+                "/scores/epsilon", "/summary"}
+    assert expected <= set(data)
+    assert column(data["/world"], "ViewCoordinates:xyz")  # the up axis, declared once
+    assert len(rr.chunk.RrdReader(path).blueprints()) == 1  # the default layout went along
+
+
+def test_every_grasp_is_drawn_once_with_the_gripper_geometry(scene, gripper):
+    _, data = scene
+    counts = {p: len(t) for p, t in instances_by_entity(data).items()}
+    assert sum(counts.values()) == len(EPSILON)
+    assert counts["/world/grasps/failures"] == int((EPSILON == 0).sum())
+    (vertices,) = column(data["/world/grasps/failures"], "Mesh3D:vertex_positions")
+    np.testing.assert_allclose(np.asarray(vertices), gripper.mesh().vertices, atol=1e-6)
+
+
+def test_epsilon_over_the_grasp_timeline_is_best_first(scene):
+    _, data = scene
+    batches = data["/scores/epsilon"]
+    values = np.concatenate([np.asarray(v) for v in column(batches, "Scalars:scalars")])
+    steps = np.asarray(column(batches, "grasp"))
+    np.testing.assert_allclose(values[np.argsort(steps)], np.sort(EPSILON)[::-1])
+    np.testing.assert_array_equal(np.sort(steps), np.arange(len(EPSILON)))
+
+
+def test_selected_pose_at_step_i_is_the_ith_best_grasp(scene):
+    _, data = scene
+    batches = [b for b in data["/world/selected"] if "grasp" in b.schema.names]
+    steps = np.asarray(column(batches, "grasp"))
+    translations = np.asarray([row[0] for row in column(batches, "Transform3D:translation")])
+    best_first = top_grasps().sorted_best_first()
+    np.testing.assert_allclose(translations[np.argsort(steps)], best_first.poses[:, :3, 3],
+                               atol=1e-6)
+    points = column(data["/world/selected_contacts/points"], "Points3D:positions")
+    assert [len(p) for p in points] == [2] * len(EPSILON)
+
+
+def test_colours_follow_epsilon(scene):
+    _, data = scene
+    grasps = top_grasps()
+    where = {}
+    for path, translations in instances_by_entity(data).items():
+        (albedo,) = column(data[path], "Mesh3D:albedo_factor")
+        colour = rgba(albedo[0])[:3]
+        if path.endswith("failures"):
+            assert colour == viz.FAILURE_COLOR[:3]
+        else:
+            b = int(path.rsplit("_", 1)[1])
+            assert colour == tuple(viz.bin_colors()[b, :3])
+        for t in translations:
+            i = int(np.argmin(np.linalg.norm(grasps.poses[:, :3, 3] - t, axis=1)))
+            where[i] = path
+    assert where[int(np.argmax(EPSILON))] == f"/world/grasps/eps_{viz.NUM_BINS - 1:02d}"
+    assert {where[i] for i in np.flatnonzero(EPSILON == 0)} == {"/world/grasps/failures"}
+    # Among force-closure grasps a larger epsilon never lands in a lower bin.
+    fc = np.flatnonzero(EPSILON > 0)
+    order = fc[np.argsort(EPSILON[fc])]
+    bins = [int(where[i].rsplit("_", 1)[1]) for i in order]
+    assert bins == sorted(bins) and bins[0] < bins[-1]
+    # The step-through gripper: best grasp in the top colour, the last one a failure.
+    batches = [b for b in data["/world/selected/gripper"] if "grasp" in b.schema.names]
+    colours = [rgba(r[0]) for r in column(batches, "Mesh3D:albedo_factor")]
+    assert colours[0][:3] == tuple(viz.bin_colors()[-1, :3])
+    assert colours[-1] == viz.FAILURE_COLOR
+
+
+def test_summary_counts_and_quantiles(box, gripper):
+    text = viz.summary_markdown(top_grasps(), {"object": "box"})
+    assert "grasps: 7" in text and "force closure: 5" in text and "not force closure: 2" in text
+    assert "| 0.01 | 0.05 | 0.1 | 0.15 | 0.2 |" in text  # min, quartiles, max of the 5
+
+
+def test_max_grasps_shows_the_best_and_counts_all(box, gripper, tmp_path):
+    path = tmp_path / "best3.rrd"
+    rec = viz.open_recording(save=path)
+    viz.log_grasp_scene(box, top_grasps(), gripper, max_grasps=3, recording=rec)
+    rec.flush()
+    rec.disconnect()
+    data = read_rrd(path)
+    assert sum(len(t) for t in instances_by_entity(data).values()) == 3
+    assert "/world/selected_contacts/cones" not in data  # no friction given, no cones
+    (text,) = column(data["/summary"], "TextDocument:text")
+    assert "grasps: 7" in text[0] and "shown: the best 3" in text[0]
+
+
+def test_contact_sets_are_logged_without_a_gripper(box, tmp_path):
+    sets = ContactSets(contacts=np.array([[[0.03, 0, 0], [-0.03, 0, 0], [0, 0.02, 0]]] * 2),
+                       normals=np.array([[[-1.0, 0, 0], [1, 0, 0], [0, -1, 0]]] * 2),
+                       force_closure=np.array([True, False]), epsilon=np.array([0.1, 0.0]))
+    path = tmp_path / "sets.rrd"
+    rec = viz.open_recording(save=path)
+    viz.log_grasp_scene(box, sets, None, friction=0.4, recording=rec)
+    rec.flush()
+    rec.disconnect()
+    data = read_rrd(path)
+    (points,) = column(data["/world/contact_sets/points"], "Points3D:positions")
+    assert len(points) == 6
+    assert [len(p) for p in column(data["/world/selected_contacts/points"],
+                                   "Points3D:positions")] == [3, 3]
+
+
+# ---------------------------------------------------------------------------- geometry
+@settings(max_examples=25, deadline=None)
+@given(st.floats(0.05, 1.5), st.lists(st.floats(-1, 1), min_size=3, max_size=3).filter(
+    lambda v: np.linalg.norm(v) > 0.1))
+def test_cone_mesh_is_the_true_cone_outside_the_surface(mu, normal):
+    n = np.asarray(normal) / np.linalg.norm(normal)
+    p = np.array([[0.01, -0.02, 0.03]])
+    vertices, triangles = viz.cone_meshes(p, n[None], mu, 0.05, segments=12)
+    assert vertices.shape == (13, 3) and triangles.shape == (12, 3)
+    np.testing.assert_allclose(vertices[0], p[0])
+    rim = vertices[1:] - p[0]
+    along = rim @ -n  # the cone opens out of the object, along -n
+    np.testing.assert_allclose(along, 0.05, atol=1e-12)
+    radial = np.linalg.norm(rim - np.outer(along, -n), axis=1)
+    np.testing.assert_allclose(radial / along, mu, rtol=1e-9)  # half-angle atan(mu)
+    edges = viz.cone_edges(p, n[None], mu, 0.05, 6)
+    np.testing.assert_allclose(edges[:, 1], np.repeat(p, 6, axis=0))  # end at the contact
+    e = edges[:, 0] - p[0]
+    np.testing.assert_allclose(e @ -n, 0.05, atol=1e-12)  # inscribed: on the rim circle
+    np.testing.assert_allclose(np.linalg.norm(e - np.outer(e @ -n, -n), axis=1), mu * 0.05)
+
+
+def test_log_contacts_draws_arrows_that_end_at_the_contacts(tmp_path):
+    p = np.array([[0.0, 0.0, 0.05], [0.03, 0.0, 0.0]])
+    n = np.array([[0.0, 0.0, -2.0], [-1.0, 0.0, 0.0]])  # inward, not unit: normalised
+    path = tmp_path / "contacts.rrd"
+    rec = viz.open_recording(save=path)
+    viz.log_contacts(p, n, friction=0.5, num_edges=8, length=0.01, recording=rec)
+    rec.flush()
+    rec.disconnect()
+    data = read_rrd(path)
+    (origins,) = column(data["/world/contacts/normals"], "Arrows3D:origins")
+    (vectors,) = column(data["/world/contacts/normals"], "Arrows3D:vectors")
+    np.testing.assert_allclose(np.add(origins, vectors), p, atol=1e-7)
+    np.testing.assert_allclose(np.asarray(vectors), 0.01 * n / np.linalg.norm(n, axis=1)[:, None],
+                               atol=1e-7)
+    (strips,) = column(data["/world/contacts/cone_edges"], "LineStrips3D:strips")
+    assert len(strips) == 16
+    assert "/world/contacts/cones" in data
+
+
+def test_colormap_is_viridis_and_bins_are_monotone():
+    ends = viz.colormap([0.0, 1.0])
+    np.testing.assert_array_equal(ends[:, :3], [[68, 1, 84], [253, 231, 37]])
+    bins = viz.epsilon_bins([0.0, 0.05, 0.1, 0.2, 0.3], [True, True, True, True, False],
+                            epsilon_max=0.2)
+    np.testing.assert_array_equal(bins, [0, 4, 8, 15, -1])
+    colours = viz.epsilon_colors([0.2, 0.0], [True, False])
+    np.testing.assert_array_equal(colours[1], viz.FAILURE_COLOR)
+    mpl = pytest.importorskip("matplotlib")
+    t = np.linspace(0, 1, 33)
+    np.testing.assert_allclose(viz.colormap(t)[:, :3] / 255,
+                               mpl.colormaps["viridis"](t)[:, :3], atol=0.02)
+
+
+# ---------------------------------------------------------------------------- recordings
+def test_open_recording_refuses_bad_destinations(monkeypatch):
+    with pytest.raises(ValueError, match="at most one"):
+        viz.open_recording(save="x.rrd", connect="rerun+http://127.0.0.1:9876/proxy")
+    with pytest.raises(ValueError, match="connect must be a rerun URL"):
+        viz.open_recording(connect="localhost:9876")
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    monkeypatch.setattr(sys, "platform", "linux")
+    with pytest.raises(viz.ViewerUnavailableError, match="no display"):
+        viz.open_recording(spawn=True)
+
+
+def test_log_functions_validate_their_inputs(box, gripper):
+    rec = viz.open_recording()
+    with pytest.raises(ValueError, match="grasps must be"):
+        viz.log_grasps(np.zeros((3, 4, 4)), gripper, recording=rec)
+    with pytest.raises(ValueError, match="same shape"):
+        viz.log_contacts(np.zeros((2, 3)), np.ones((3, 3)), recording=rec)
+    with pytest.raises(ValueError, match="gripper is required"):
+        viz.log_grasp_scene(box, top_grasps(), None, recording=rec)
+
+
+# ---------------------------------------------------------------------------- command line
+def headless(monkeypatch):
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    monkeypatch.setattr(sys, "platform", "linux")
+
+
+def test_view_mesh_save_runs_headless(tmp_path, monkeypatch, capsys):
+    headless(monkeypatch)
+    out = tmp_path / "out.rrd"
+    assert main(["view", str(BOX), "--save", str(out), "--count", "20", "--seed", "1"]) == 0
+    assert "rerun " + str(out) in capsys.readouterr().out
+    data = read_rrd(out)
+    drawn = sum(len(t) for t in instances_by_entity(data).values())
+    assert 0 < drawn <= 20
+    steps = column(data["/scores/epsilon"], "grasp")
+    assert len(steps) == drawn
+
+
+def test_view_without_flag_and_display_saves_next_to_you(tmp_path, monkeypatch, capsys,
+                                                         box, gripper):
+    from meshgrasp.graspfile import write_grasp_file
+
+    headless(monkeypatch)
+    grasp_file = write_grasp_file(tmp_path / "box_grasps.h5", top_grasps(), obj=box,
+                                  gripper=gripper, params={"friction": 0.5})
+    monkeypatch.chdir(tmp_path)
+    assert main(["view", str(grasp_file)]) == 0
+    out = capsys.readouterr().out
+    assert "box_grasps.rrd" in out and "open it with: rerun" in out
+    data = read_rrd(tmp_path / "box_grasps.rrd")
+    values = np.concatenate([np.asarray(v) for v in column(data["/scores/epsilon"],
+                                                           "Scalars:scalars")])
+    np.testing.assert_allclose(np.sort(values), np.sort(EPSILON))
+    assert "/world/selected_contacts/cones" in data  # the file's friction sizes the cones
+
+
+def test_view_dataset_folder_picks_the_named_object(tmp_path, monkeypatch, box, gripper):
+    from meshgrasp.graspfile import write_grasp_file
+
+    headless(monkeypatch)
+    (tmp_path / "data" / "grasps").mkdir(parents=True)
+    write_grasp_file(tmp_path / "data" / "grasps" / "a.h5", top_grasps()[:2], obj=box,
+                     gripper=gripper)
+    write_grasp_file(tmp_path / "data" / "grasps" / "box.h5", top_grasps(), obj=box,
+                     gripper=gripper)
+    out = tmp_path / "b.rrd"
+    assert main(["view", str(tmp_path / "data"), "--object", "box", "--save", str(out)]) == 0
+    assert len(column(read_rrd(out)["/scores/epsilon"], "grasp")) == len(EPSILON)
+    assert main(["view", str(tmp_path / "data"), "--object", "nope", "--save", str(out)]) == 2
+
+
+def test_view_spawn_without_display_says_so_and_fails(monkeypatch, capsys):
+    headless(monkeypatch)
+    assert main(["view", str(BOX), "--spawn"]) == 1
+    assert "no display" in capsys.readouterr().err
+
+
+def test_python_m_meshgrasp_view_saves_in_a_subprocess(tmp_path):
+    env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}
+    env["PYTHONPATH"] = str(ROOT) + os.pathsep + env.get("PYTHONPATH", "")
+    out = tmp_path / "sub.rrd"
+    proc = subprocess.run([sys.executable, "-m", "meshgrasp", "view", str(BOX), "--save",
+                           str(out), "--count", "10"], env=env, capture_output=True,
+                          text=True, timeout=60)
+    assert proc.returncode == 0, proc.stderr
+    assert out.is_file() and "/world/object/mesh" in read_rrd(out)
