@@ -1,15 +1,190 @@
-"""``meshgrasp sample``: not written yet."""
+"""``meshgrasp sample``: sample and score parallel-jaw grasps on one mesh."""
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
+import json
+import time
+from pathlib import Path
+from typing import Any
+
+HELP = "sample collision-free antipodal grasps on a mesh and score them (closure, epsilon)"
+
+DESCRIPTION = """\
+Sample parallel-jaw grasps on a mesh and score them.
+
+For each random surface point, rays are cast inside its friction cone to find the
+opposite contact; pairs that fit the gripper's opening and whose axis lies inside both
+friction cones become grasp axes; the gripper is placed at --approach-angles orientations
+about each axis; poses where the fully open gripper touches the object are dropped; the
+rest are scored with two soft-finger contacts: force closure (linearized cones) and the
+Ferrari-Canny epsilon quality (torques divided by the object's characteristic length).
+
+Units are metres (use --scale for meshes in other units, e.g. --scale 0.001 for mm).
+
+Gripper pose convention (object-from-gripper, as in the output file): +z approaches,
+x closes (contact 0 at x = -w/2, contact 1 at x = +w/2), origin midway between the
+contacts. The default gripper approximates a Franka Panda hand (8 cm opening).
+
+Prints a summary: candidates tried (poses), collision-free, force closure, epsilon
+quantiles and seconds per stage. With --out the grasps are written best first to an
+HDF5 file in ACRONYM's layout (grasps/transforms, grasps/qualities/..., object/,
+gripper/, meta/); read it with meshgrasp.graspfile.read_grasp_file. A name ending in
+.npz writes a plain numpy archive instead (arrays named like the Grasps fields).
+
+Examples:
+  meshgrasp sample assets/mug.obj
+  meshgrasp sample assets/mug.obj --count 1000 --friction 0.3 --seed 1 --out mug.h5
+  meshgrasp sample part.stl --scale 0.001 --gripper robotiq-2f85 --rrd part.rrd
+  meshgrasp sample box.obj --gripper '{"max_width": 0.05, "finger_length": 0.03}'
+"""
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     """Register ``sample`` and its options."""
-    return subparsers.add_parser("sample", help="(not available yet)")
+    p = subparsers.add_parser("sample", help=HELP, description=DESCRIPTION,
+                              formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("mesh", type=Path, metavar="MESH",
+                   help="mesh file (OBJ, STL, PLY, OFF, GLB, ...), metres unless --scale")
+    p.add_argument("--count", type=int, default=500, metavar="N",
+                   help="collision-free grasps wanted (default 500); sampling stops when "
+                        "found or after 200*N surface points")
+    p.add_argument("--gripper", default=None, metavar="SPEC",
+                   help="gripper: a preset (panda [default], robotiq-2f85), a JSON object "
+                        "of ParallelJawGripper fields (metres), or a JSON file")
+    p.add_argument("--max-width", type=float, default=None, metavar="M",
+                   help="override the gripper's largest opening, metres")
+    p.add_argument("--friction", type=float, default=0.5, metavar="MU",
+                   help="Coulomb friction coefficient (default 0.5)")
+    p.add_argument("--torsion", type=float, default=None, metavar="G",
+                   help="soft-finger torsional coefficient gamma, metres (default: "
+                        "(2/3)*MU*finger_width/4, 1.67 mm for the panda at MU 0.5)")
+    p.add_argument("--num-edges", type=int, default=8, metavar="M",
+                   help="edges of each linearized friction cone (default 8)")
+    p.add_argument("--approach-angles", type=int, default=8, metavar="A",
+                   help="gripper orientations tried about each contact axis (default 8)")
+    p.add_argument("--seed", type=int, default=0, metavar="S",
+                   help="random seed: the same seed gives the same grasps (default 0)")
+    p.add_argument("--scale", type=float, default=1.0, metavar="S",
+                   help="factor from the mesh's units to metres (default 1)")
+    p.add_argument("--decompose", action="store_true",
+                   help="convex decomposition with CoACD (cached on disk): tighter solid "
+                        "checks for open meshes")
+    p.add_argument("--out", type=Path, default=None, metavar="FILE",
+                   help="write the grasps, best first (.h5 HDF5, or .npz)")
+    p.add_argument("--rrd", type=Path, default=None, metavar="FILE",
+                   help="also save a rerun recording of the object and its grasps")
+    p.add_argument("--json", action="store_true", help="print the summary as JSON")
+    return p
+
+
+def _quantiles(values: Any) -> dict[str, float]:
+    import numpy as np
+
+    values = np.asarray(values, dtype=np.float64)
+    if len(values) == 0:
+        return {}
+    qs = np.nanquantile(values, [0.0, 0.25, 0.5, 0.75, 1.0])
+    return dict(zip(("min", "q25", "median", "q75", "max"), map(float, qs), strict=True))
+
+
+def _write(path: Path, grasps: Any, obj: Any, gripper: Any, params: dict[str, Any]) -> Path:
+    import numpy as np
+
+    if path.suffix.lower() == ".npz":
+        np.savez(path, **{f.name: getattr(grasps, f.name) for f in dataclasses.fields(grasps)},
+                 gripper=json.dumps(gripper.to_dict()), params=json.dumps(params))
+        return path
+    from meshgrasp.graspfile import write_grasp_file
+
+    return write_grasp_file(path, grasps, obj=obj, gripper=gripper, params=params)
+
+
+def summary_text(summary: dict[str, Any]) -> str:
+    """The human-readable summary printed by ``meshgrasp sample``."""
+    c = summary["counts"]
+    lines = [f"object        {summary['object']}  ({summary['faces']} faces, "
+             f"{'watertight' if summary['watertight'] else 'open'}, "
+             f"size {summary['characteristic_length']:.4g} m)",
+             f"gripper       max width {summary['gripper']['max_width']:.4g} m, friction "
+             f"{summary['friction']:g}, torsion {summary['torsion']:.4g} m, "
+             f"{summary['num_edges']} cone edges, ray engine {summary['ray_engine']}",
+             f"surface points {c['surface_samples']}, antipodal pairs {c['antipodal_pairs']}",
+             f"candidates tried {c['candidates']}, collision-free {c['collision_free']}, "
+             f"returned {c['returned']}, force closure {c['force_closure_returned']} "
+             f"({100.0 * c['force_closure_returned'] / max(c['returned'], 1):.1f} %)"]
+    q = summary["epsilon"]
+    if q:
+        lines.append("epsilon       " + "  ".join(f"{k} {v:.4g}" for k, v in q.items()))
+    lines.append("seconds       " + "  ".join(f"{k} {v:.3f}" for k, v in
+                                              summary["seconds"].items()))
+    if summary.get("out"):
+        lines.append(f"wrote         {summary['out']}")
+    if summary.get("rrd"):
+        lines.append(f"recording     {summary['rrd']}")
+    return "\n".join(lines)
 
 
 def run(args: argparse.Namespace) -> int:
-    """Run ``sample``; returns the exit status."""
-    raise NotImplementedError("meshgrasp sample is not written yet")
+    """Sample, score, print the summary and write the outputs; returns the exit status."""
+    import numpy as np
+
+    from meshgrasp.grippers import gripper_from_spec
+    from meshgrasp.objects import load_object
+    from meshgrasp.sampling import default_torsion, sample_antipodal_grasps
+
+    if not args.mesh.is_file():
+        raise FileNotFoundError(f"MESH: no such file: {args.mesh}")
+    gripper = gripper_from_spec(args.gripper)
+    if args.max_width is not None:
+        gripper = dataclasses.replace(gripper, max_width=args.max_width)
+    t0 = time.perf_counter()
+    obj = load_object(args.mesh, scale=args.scale, decompose=args.decompose)
+    t_load = time.perf_counter() - t0
+    torsion = args.torsion
+    grasps, stats = sample_antipodal_grasps(
+        obj, gripper, args.count, friction=args.friction, torsion=torsion,
+        num_edges=args.num_edges, approach_angles=args.approach_angles, rng=args.seed,
+        return_stats=True)
+    if torsion is None:
+        torsion = default_torsion(gripper, args.friction)
+    grasps = grasps.sorted_best_first()
+    params = {"count": args.count, "friction": args.friction, "torsion": torsion,
+              "num_edges": args.num_edges, "approach_angles": args.approach_angles,
+              "seed": args.seed, "scale": args.scale, "decompose": args.decompose}
+    seconds = {"load": t_load, **stats.seconds}
+    summary: dict[str, Any] = {
+        "object": obj.name, "faces": int(len(obj.mesh.faces)), "watertight": obj.watertight,
+        "characteristic_length": float(obj.characteristic_length),
+        "gripper": gripper.to_dict(), "friction": args.friction, "torsion": torsion,
+        "num_edges": args.num_edges, "ray_engine": stats.ray_engine,
+        "counts": {"surface_samples": stats.surface_samples,
+                   "antipodal_pairs": stats.antipodal_pairs, "candidates": stats.candidates,
+                   "collision_free": stats.collision_free, "returned": stats.returned,
+                   "force_closure_returned": int(np.sum(grasps.force_closure))},
+        "epsilon": _quantiles(grasps.epsilon), "seconds": seconds}
+    if args.out is not None:
+        t1 = time.perf_counter()
+        summary["out"] = str(_write(args.out, grasps, obj, gripper, params))
+        seconds["write"] = time.perf_counter() - t1
+    if args.rrd is not None:
+        summary["rrd"] = str(_record(args.rrd, obj, grasps, gripper, params, args.friction))
+    print(json.dumps(summary, indent=2, default=str) if args.json else summary_text(summary))
+    return 0
+
+
+def _record(path: Path, obj: Any, grasps: Any, gripper: Any, params: dict[str, Any],
+            friction: float) -> Path:
+    """Save a rerun recording of the object and its grasps (needs meshgrasp.viz)."""
+    try:
+        from meshgrasp import viz
+    except ImportError as exc:
+        raise ValueError(f"--rrd needs meshgrasp.viz and rerun-sdk ({exc})") from exc
+    recording = viz.open_recording(save=path)
+    viz.log_grasp_scene(obj, grasps, gripper, summary=params, friction=friction,
+                        recording=recording)
+    flush = getattr(recording, "flush", None)
+    if flush is not None:
+        flush()
+    return path
