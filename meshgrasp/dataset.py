@@ -293,10 +293,14 @@ class _ObjectTimeout(BaseException):
     """Raised by the SIGALRM handler (a BaseException: library code must not swallow it)."""
 
 
-def _limit_threads() -> None:
-    """Worker initializer: one OpenMP/BLAS thread per worker process."""
+def _init_worker() -> None:
+    """Process-pool initializer: one OpenMP/BLAS thread, then the imports (so that import
+    time is not charged to the first object's stages or its timeout)."""
     for var in _THREAD_VARS:
         os.environ[var] = "1"
+    import meshgrasp.graspfile  # noqa: F401
+    import meshgrasp.objects  # noqa: F401
+    import meshgrasp.sampling  # noqa: F401
 
 
 def _file_params(spec: ObjectSpec, params: dict) -> dict:
@@ -309,8 +313,11 @@ def _run_object(task: _Task, work: Callable[[_Task, float], dict] | None = None)
 
     ``work`` replaces :func:`_generate_object` (tests inject slow or crashing work).
     """
-    for var in _THREAD_VARS:
-        os.environ.setdefault(var, "1")
+    import multiprocessing
+
+    if multiprocessing.parent_process() is not None:  # a worker (Dask's too), not the user's
+        for var in _THREAD_VARS:
+            os.environ.setdefault(var, "1")
     start = time.perf_counter()
     use_alarm = (task.timeout is not None and hasattr(signal, "setitimer")
                  and threading.current_thread() is threading.main_thread())
@@ -362,9 +369,6 @@ def _generate_object(task: _Task, start: float) -> dict:
             obj, gripper, params["grasps_per_object"], friction=spec.friction, rng=rng,
             return_stats=True, **options)
         stats = sampling_stats.to_dict()
-        for stage, s in stats.get("seconds", {}).items():
-            if stage != "total":
-                seconds[stage] = float(s)
     else:
         from meshgrasp.sampling import sample_contact_sets
 
@@ -380,7 +384,7 @@ def _generate_object(task: _Task, start: float) -> dict:
     seconds["total"] = time.perf_counter() - start
     return {"key": spec.key, "status": "done", "num_grasps": len(grasps),
             "num_force_closure": int(np.count_nonzero(grasps.force_closure)),
-            "seconds": seconds, "stats": {k: v for k, v in stats.items() if k != "seconds"}}
+            "seconds": seconds, "sampler_stats": stats}
 
 
 def _failure(spec: ObjectSpec, status: str, error_type: str, message: str,
@@ -411,7 +415,7 @@ def _process_pool(workers: int, max_tasks_per_child: int | None) -> cf.Executor:
 
     return cf.ProcessPoolExecutor(max_workers=workers,
                                   mp_context=multiprocessing.get_context("spawn"),
-                                  initializer=_limit_threads,
+                                  initializer=_init_worker,
                                   max_tasks_per_child=max_tasks_per_child)
 
 
@@ -621,7 +625,9 @@ class DatasetSummary:
     seconds : float
         Wall time of the run.
     stage_seconds : dict of str to float
-        Summed per-stage worker seconds (load, sampling and its stages, write).
+        Worker seconds summed over the objects generated: ``load``, ``sampling`` (the
+        sampler call), ``write``, ``total``, and the sampler's own stages as
+        ``sampling/<stage>`` (antipodal: sample, rays, pairs, collision, scoring).
     failures : tuple of dict
         The failures of this run (key, status, error_type, message).
     """
@@ -839,7 +845,10 @@ def generate(objects: Any, out_dir: str | os.PathLike, *, grasps_per_object: int
             counts["done"] += 1
             counts["grasps"] += result["num_grasps"]
             counts["fc"] += result["num_force_closure"]
-            for stage, s in result["seconds"].items():
+            sampler_seconds = (result.get("sampler_stats") or {}).get("seconds", {})
+            stages = {**result["seconds"], **{f"sampling/{k}": v for k, v in
+                                               sampler_seconds.items() if k != "total"}}
+            for stage, s in stages.items():
                 stage_seconds[stage] = stage_seconds.get(stage, 0.0) + s
             for k in ("error_type", "message"):
                 entry.pop(k, None)

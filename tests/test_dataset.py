@@ -1,0 +1,303 @@
+"""Datasets over object sets: objects, seeds, parallel identical output, resume, failures,
+crashes, timeouts, load and Parquet export."""
+
+from __future__ import annotations
+
+import functools
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import h5py
+import numpy as np
+import pytest
+import trimesh
+
+from meshgrasp import dataset
+from meshgrasp.graspfile import read_grasp_file
+
+REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+GOOD = ("box", "cylinder", "sphere")
+GRASPS = 4  # per object: small, the point is the plumbing
+
+
+def _write_objects(folder):
+    folder.mkdir()
+    trimesh.creation.box(extents=(0.04, 0.03, 0.05)).export(folder / "box.obj")
+    trimesh.creation.cylinder(radius=0.02, height=0.05, sections=12).export(folder /
+                                                                           "cylinder.obj")
+    trimesh.creation.icosphere(subdivisions=1, radius=0.025).export(folder / "sphere.stl")
+    # Broken objects: NaN vertices, and an empty file.
+    (folder / "nan.obj").write_text("v 0 0 0\nv nan 0 0\nv 0 1 0\nv 0 0 1\n"
+                                    "f 1 2 3\nf 1 3 4\nf 1 4 2\nf 2 4 3\n")
+    (folder / "empty.obj").write_text("")
+    return folder
+
+
+def _files(out):
+    return {p.name: p.read_bytes() for p in sorted((out / "grasps").glob("*.h5"))}
+
+
+@pytest.fixture(scope="module")
+def objects(tmp_path_factory):
+    return _write_objects(tmp_path_factory.mktemp("objs") / "objects")
+
+
+@pytest.fixture(scope="module")
+def reference(objects, tmp_path_factory):
+    """One worker process over good and broken objects."""
+    out = tmp_path_factory.mktemp("ref") / "data"
+    summary = dataset.generate(objects, out, grasps_per_object=GRASPS, workers=1, seed=7,
+                               progress=False)
+    return out, summary
+
+
+# ------------------------------------------------------------------------------ objects
+def test_folders_globs_and_manifests_resolve_with_per_object_scale_and_friction(tmp_path,
+                                                                                objects):
+    by_folder = dataset.resolve_objects(objects, scale=0.5, friction=0.3)
+    assert [s.key for s in by_folder] == ["box", "cylinder", "empty", "nan", "sphere"]
+    assert {s.scale for s in by_folder} == {0.5} and {s.friction for s in by_folder} == {0.3}
+    by_glob = dataset.resolve_objects(str(objects / "*.obj"))
+    assert [s.key for s in by_glob] == ["box", "cylinder", "empty", "nan"]
+    (tmp_path / "m.json").write_text(json.dumps(
+        [str(objects / "box.obj"), {"file": str(objects / "sphere.stl"), "scale": 2,
+                                    "friction": 0.9, "key": "ball"}]))
+    (tmp_path / "m.csv").write_text(f"file,scale,friction\n{objects / 'box.obj'},,\n"
+                                    f"{objects / 'sphere.stl'},2,0.9\n")
+    (tmp_path / "m.txt").write_text(f"# objects\n{objects / 'box.obj'}\n\n")
+    js = {s.key: s for s in dataset.resolve_objects(tmp_path / "m.json", scale=3)}
+    assert (js["box"].scale, js["box"].friction) == (3, 0.5)
+    assert (js["ball"].scale, js["ball"].friction) == (2, 0.9)
+    cs = {s.key: s for s in dataset.resolve_objects(tmp_path / "m.csv")}
+    assert (cs["box"].scale, cs["sphere"].scale, cs["sphere"].friction) == (1, 2, 0.9)
+    assert [s.key for s in dataset.resolve_objects(tmp_path / "m.txt")] == ["box"]
+
+
+def test_bad_object_arguments_raise_clear_errors(tmp_path, objects):
+    with pytest.raises(FileNotFoundError, match="no such file"):
+        dataset.resolve_objects(tmp_path / "missing.obj")
+    with pytest.raises(ValueError, match="matches no mesh"):
+        dataset.resolve_objects(str(tmp_path / "*.obj"))
+    (tmp_path / "other").mkdir()
+    (tmp_path / "other" / "box.obj").write_text("")
+    with pytest.raises(ValueError, match="share the key 'box'"):
+        dataset.resolve_objects([objects / "box.obj", tmp_path / "other" / "box.obj"])
+    (tmp_path / "bad.csv").write_text("path\nx.obj\n")
+    with pytest.raises(ValueError, match="'file' column"):
+        dataset.resolve_objects(tmp_path / "bad.csv")
+    with pytest.raises(ValueError, match="scale must be finite and > 0"):
+        dataset.resolve_objects(objects, scale=0)
+
+
+def test_object_seeds_depend_on_seed_and_key_only():
+    a = np.random.default_rng(dataset.object_seed(3, "mug")).random(4)
+    np.testing.assert_array_equal(a, np.random.default_rng(dataset.object_seed(3, "mug")).random(4))
+    assert not np.array_equal(a, np.random.default_rng(dataset.object_seed(3, "cup")).random(4))
+    assert not np.array_equal(a, np.random.default_rng(dataset.object_seed(4, "mug")).random(4))
+
+
+# --------------------------------------------------------------------------- generation
+def test_broken_objects_land_in_failures_while_the_rest_complete(reference):
+    out, summary = reference
+    assert summary.done == len(GOOD) and summary.failed == 2
+    assert sorted(_files(out)) == ["box.h5", "cylinder.h5", "sphere.h5"]
+    failures = [json.loads(ln) for ln in (out / "failures.jsonl").read_text().splitlines()]
+    assert sorted(f["key"] for f in failures) == ["empty", "nan"]
+    assert all(f["status"] == "failed" and f["error_type"] and f["message"] for f in failures)
+    manifest = json.loads((out / "manifest.json").read_text())
+    status = {e["key"]: e["status"] for e in manifest["objects"]}
+    assert status == {"box": "done", "cylinder": "done", "sphere": "done", "empty": "failed",
+                      "nan": "failed"}
+    assert manifest["seed"] == 7 and manifest["params"]["grasps_per_object"] == GRASPS
+    assert "numpy" in manifest["versions"] and "h5py" in manifest["versions"]
+
+
+def test_files_read_back_with_h5py_in_acronyms_layout(reference, objects):
+    out, _ = reference
+    with h5py.File(out / "grasps" / "box.h5", "r") as f:
+        n = f["grasps/transforms"].shape[0]
+        assert n >= 1 and f["grasps/transforms"].shape == (n, 4, 4)
+        assert f["grasps/qualities/force_closure"].shape == (n,)
+        assert f["grasps/qualities/epsilon"].shape == (n,)
+        assert f["grasps/widths"].shape == (n,) and f["grasps/contacts"].shape == (n, 2, 3)
+        assert f["object/file"][()].decode() == str((objects / "box.obj").resolve())
+        assert f["object/scale"][()] == 1.0
+        assert f["object/friction"][()] == 0.5
+        assert f["gripper/type"][()].decode() == "ParallelJawGripper"
+
+
+def test_two_workers_write_identical_files(reference, objects, tmp_path):
+    out, _ = reference
+    summary = dataset.generate(objects, tmp_path / "d2", grasps_per_object=GRASPS, workers=2,
+                               seed=7, progress=False)
+    assert summary.done == len(GOOD)
+    assert _files(tmp_path / "d2") == _files(out)
+
+
+def test_resume_skips_finished_objects_and_retries_failed_ones(reference, tmp_path, objects):
+    out = tmp_path / "d"
+    first = dataset.generate([objects / "box.obj", objects / "empty.obj"], out,
+                             grasps_per_object=GRASPS, seed=7, executor="serial",
+                             progress=False)
+    assert (first.done, first.failed) == (1, 1)
+    box = (out / "grasps" / "box.h5").stat().st_mtime_ns
+    again = dataset.generate(objects, out, grasps_per_object=GRASPS, seed=7, executor="serial",
+                             progress=False)
+    assert (again.skipped, again.done, again.failed) == (1, 2, 2)
+    assert (out / "grasps" / "box.h5").stat().st_mtime_ns == box
+    assert _files(out) == _files(reference[0])
+
+
+def test_killed_run_resumes_to_the_same_result(reference, objects, tmp_path):
+    out = tmp_path / "killed"
+    # A last object (keys run in order) big enough to be in flight when the first is done.
+    trimesh.creation.icosphere(subdivisions=5, radius=0.03).export(tmp_path / "zz_big.obj")
+    cmd = [sys.executable, "-m", "meshgrasp", "generate", str(objects), str(tmp_path /
+           "zz_big.obj"), "--out", str(out), "--grasps-per-object", str(GRASPS), "--seed", "7",
+           "--workers", "1", "--no-progress"]
+    proc = subprocess.Popen(cmd, cwd=REPO, start_new_session=True, stdout=subprocess.DEVNULL,
+                            stderr=subprocess.DEVNULL)
+    try:
+        deadline = time.monotonic() + 60
+        while not (out / "grasps" / "box.h5").exists():
+            assert proc.poll() is None and time.monotonic() < deadline
+            time.sleep(0.01)
+    finally:
+        os.killpg(proc.pid, signal.SIGKILL)  # the run and its worker processes
+        proc.wait()
+    assert not (out / "grasps" / "zz_big.h5").exists()
+    summary = dataset.generate([objects, tmp_path / "zz_big.obj"], out,
+                               grasps_per_object=GRASPS, seed=7, executor="serial",
+                               progress=False)
+    assert summary.skipped >= 1 and summary.skipped + summary.done == len(GOOD) + 1
+    files = _files(out)
+    assert "zz_big.h5" in files
+    del files["zz_big.h5"]
+    assert files == _files(reference[0])
+    assert not list((out / "grasps").glob(".*"))
+
+
+def test_resume_with_other_parameters_is_refused_unless_overwrite(tmp_path, objects):
+    out = tmp_path / "d"
+    dataset.generate(objects / "box.obj", out, grasps_per_object=2, executor="serial",
+                     progress=False)
+    with pytest.raises(ValueError, match="grasps_per_object: 2 -> 3"):
+        dataset.generate(objects / "box.obj", out, grasps_per_object=3, executor="serial",
+                         progress=False)
+    with pytest.raises(ValueError, match="friction"):
+        dataset.generate(objects / "box.obj", out, grasps_per_object=2, friction=0.3,
+                         executor="serial", progress=False)
+    summary = dataset.generate(objects / "box.obj", out, grasps_per_object=3, overwrite=True,
+                               executor="serial", progress=False)
+    assert summary.done == 1
+    assert read_grasp_file(out / "grasps" / "box.h5").params["grasps_per_object"] == 3
+
+
+def test_contact_set_sampler_writes_contact_sets(tmp_path, objects):
+    out = tmp_path / "c"
+    summary = dataset.generate(objects / "box.obj", out, grasps_per_object=3,
+                               sampler="contacts", executor="serial", progress=False)
+    assert summary.done == 1 and summary.grasps == 3
+    g = read_grasp_file(out / "grasps" / "box.h5").grasps
+    assert g.contacts.shape == (3, 3, 3)
+
+
+# ------------------------------------------------------------- crashes and timeouts
+def _tasks(keys, timeout=None):
+    return [dataset._Task(spec=dataset.ObjectSpec(key=k, file=k, scale=1.0, friction=0.5),
+                          params={}, out_path="", timeout=timeout) for k in keys]
+
+
+def _crash_on_c(task, start):
+    if task.spec.key == "c":
+        os.abort()  # what CoACD does on bad input: SIGABRT kills the worker
+    time.sleep(0.05)
+    return {"key": task.spec.key, "status": "done"}
+
+
+def _sleep_forever(task, start):
+    if task.spec.key == "slow":
+        time.sleep(60)
+    return {"key": task.spec.key, "status": "done"}
+
+
+def _sleep_deaf(task, start):
+    if task.spec.key == "slow":
+        signal.pthread_sigmask(signal.SIG_BLOCK, [signal.SIGALRM])  # like a hung native call
+        time.sleep(60)
+    return {"key": task.spec.key, "status": "done"}
+
+
+def _collect(tasks, fn, workers=2):
+    results = []
+    dataset._run_tasks(tasks, executor="process", workers=workers, scheduler=None,
+                       max_tasks_per_child=None, on_result=results.append,
+                       fn=functools.partial(dataset._run_object, work=fn))
+    return {r["key"]: r for r in results}, len(results)
+
+
+def test_a_worker_that_dies_fails_only_its_object():
+    results, count = _collect(_tasks("abcdef"), _crash_on_c)
+    assert count == 6
+    assert {k for k, r in results.items() if r["status"] == "done"} == set("abdef")
+    assert results["c"]["status"] == "crashed" and results["c"]["error_type"] == "WorkerCrash"
+
+
+def test_timeout_in_python_code_stops_the_object_not_the_run():
+    t0 = time.monotonic()
+    results, _ = _collect(_tasks(["a", "slow", "b"], timeout=1.0), _sleep_forever)
+    assert time.monotonic() - t0 < 30
+    assert results["slow"]["status"] == "timeout"
+    assert results["a"]["status"] == results["b"]["status"] == "done"
+
+
+def test_timeout_backstop_kills_a_worker_deaf_to_signals():
+    results, _ = _collect(_tasks(["slow", "a", "b", "c"], timeout=0.5), _sleep_deaf)
+    assert results["slow"]["status"] == "timeout"
+    assert "killed" in results["slow"]["message"]
+    assert all(results[k]["status"] == "done" for k in "abc")
+
+
+# ---------------------------------------------------------------------- load, export
+def test_load_and_parquet_export_round_trip_every_grasp(reference, tmp_path):
+    import pyarrow.parquet as pq
+
+    out, _ = reference
+    table = dataset.load(out)
+    path = dataset.export_parquet(out, tmp_path / "all.parquet")
+    pt = pq.read_table(path).to_pydict()
+    expected = {key: read_grasp_file(out / "grasps" / f"{key}.h5").grasps for key in GOOD}
+    assert len(table["epsilon"]) == len(pt["epsilon"]) == sum(map(len, expected.values()))
+    rows = 0
+    for key, g in expected.items():
+        sel = np.flatnonzero(table["object"] == key)
+        np.testing.assert_array_equal(table["pose"][sel], g.poses)
+        np.testing.assert_array_equal(table["grasp"][sel], np.arange(len(g)))
+        psel = [i for i, o in enumerate(pt["object"]) if o == key]
+        np.testing.assert_array_equal(np.array([pt["pose"][i] for i in psel]),
+                                      g.poses.reshape(len(g), 16))
+        np.testing.assert_array_equal(np.array([pt["contacts"][i] for i in psel]),
+                                      g.contacts.reshape(len(g), 6))
+        np.testing.assert_array_equal([pt["epsilon"][i] for i in psel], g.epsilon)
+        np.testing.assert_array_equal([pt["force_closure"][i] for i in psel], g.force_closure)
+        np.testing.assert_array_equal([pt["width"][i] for i in psel], g.widths)
+        rows += len(psel)
+    assert rows == len(pt["epsilon"])
+
+
+def test_cli_generate_and_export(tmp_path, objects, capsys):
+    from meshgrasp.cli import main
+
+    out = tmp_path / "cli"
+    status = main(["generate", str(objects / "box.obj"), str(objects / "nan.obj"), "--out",
+                   str(out), "--grasps-per-object", "2", "--executor", "serial",
+                   "--no-progress"])
+    assert status == 1  # one object failed
+    text = capsys.readouterr().out
+    assert "generated               1" in text and "failed                  1" in text
+    assert main(["export", str(out), "--parquet", str(tmp_path / "g.parquet")]) == 0
+    assert "grasps to" in capsys.readouterr().out
