@@ -23,6 +23,7 @@ and its wall) counts as a collision. With ``decompose=True`` the parts follow th
 from __future__ import annotations
 
 import dataclasses
+import functools
 import logging
 from collections.abc import Sequence
 from typing import Any
@@ -71,30 +72,49 @@ class BodyPiece:
 
     Attributes
     ----------
-    geometry : fcl.CollisionGeometry
-        ``fcl.Box``, ``fcl.Convex`` or ``fcl.BVHModel``, in the piece frame.
+    kind : {"box", "convex", "mesh"}
+        Box and convex pieces are solids for fcl; a mesh piece is a surface (BVH).
+    shape : (3,) float64 or trimesh.Trimesh
+        Box extents (metres), or the convex hull / surface mesh in the piece frame.
     transform : (4, 4) float64
         Body-from-piece transform.
-    kind : {"box", "convex", "mesh"}
-        Box and convex pieces are solids for fcl; a mesh piece is a surface.
     lower, upper : (3,) float64, metres
         Axis-aligned bounds of the piece in the piece frame.
     reference : (3,) float64
         A point inside the piece (piece frame), used for the inside-the-object test.
     halfspaces : (f, 4) float64 or None
         ``a . x + b <= 0`` inside, for box and convex pieces (piece frame).
-    mesh : trimesh.Trimesh or None
-        The piece's surface, for mesh pieces (its ``contains`` decides enclosure).
+
+    Notes
+    -----
+    ``geometry`` (the fcl object) is built on first use and left out of pickles, so
+    bodies travel to worker processes.
     """
 
-    geometry: Any
-    transform: np.ndarray
     kind: str
+    shape: Any
+    transform: np.ndarray
     lower: np.ndarray
     upper: np.ndarray
     reference: np.ndarray
     halfspaces: np.ndarray | None = None
-    mesh: Any = None
+
+    @functools.cached_property
+    def geometry(self) -> Any:
+        """The fcl collision geometry (``fcl.Box``, ``fcl.Convex`` or ``fcl.BVHModel``)."""
+        if self.kind == "box":
+            return _fcl().Box(*np.asarray(self.shape, dtype=float))
+        if self.kind == "convex":
+            return _convex(self.shape)
+        return _bvh(self.shape.vertices, self.shape.faces)
+
+    @property
+    def mesh(self) -> Any:
+        """The surface of a mesh piece (None for boxes and convex pieces)."""
+        return self.shape if self.kind == "mesh" else None
+
+    def __getstate__(self) -> dict[str, Any]:
+        return {k: v for k, v in self.__dict__.items() if k != "geometry"}
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -129,7 +149,6 @@ def body_from_boxes(extents: Any, transforms: Any) -> GripperBody:
     -------
     GripperBody
     """
-    fcl = _fcl()
     ext = as_float_array("extents", extents, ndim=(2,), last=(3,))
     tfs = as_float_array("transforms", transforms, ndim=(3,))
     if tfs.shape[1:] != (4, 4) or len(tfs) != len(ext):
@@ -145,7 +164,7 @@ def body_from_boxes(extents: Any, transforms: Any) -> GripperBody:
         planes[:3, :3] = np.eye(3)
         planes[3:, :3] = -np.eye(3)
         planes[:, 3] = -np.concatenate([half, half])
-        pieces.append(BodyPiece(geometry=fcl.Box(*e), transform=tf.copy(), kind="box",
+        pieces.append(BodyPiece(kind="box", shape=e.copy(), transform=tf.copy(),
                                 lower=-half, upper=half.copy(), reference=np.zeros(3),
                                 halfspaces=planes))
     return GripperBody(tuple(pieces))
@@ -189,14 +208,13 @@ def body_from_mesh(mesh: Any, *, convex: bool | None = None) -> GripperBody:
             normals = hull.face_normals
             offsets = -np.einsum("ij,ij->i", normals, hull.triangles[:, 0])
             planes = np.column_stack([normals, offsets])
-            pieces.append(BodyPiece(geometry=_convex(hull), transform=np.eye(4), kind="convex",
+            pieces.append(BodyPiece(kind="convex", shape=hull, transform=np.eye(4),
                                     lower=lo.copy(), upper=hi.copy(),
                                     reference=hull.vertices.mean(axis=0), halfspaces=planes))
         else:
-            pieces.append(BodyPiece(geometry=_bvh(comp.vertices, comp.faces),
-                                    transform=np.eye(4), kind="mesh", lower=lo.copy(),
-                                    upper=hi.copy(), reference=np.asarray(comp.vertices[0]),
-                                    mesh=comp))
+            pieces.append(BodyPiece(kind="mesh", shape=comp, transform=np.eye(4),
+                                    lower=lo.copy(), upper=hi.copy(),
+                                    reference=np.asarray(comp.vertices[0], dtype=float)))
     return GripperBody(tuple(pieces))
 
 
@@ -237,16 +255,32 @@ class ObjectCollision:
             raise ValueError("solid='contains' needs a watertight mesh")
         self.mesh = mesh
         self.solid = solid
+        self.parts = tuple(parts)
         self._surface = fcl.CollisionObject(_bvh(mesh.vertices, mesh.faces), fcl.Transform())
         self._lower, self._upper = (np.asarray(b, dtype=float) for b in mesh.bounds)
-        self.parts = tuple(parts)
-        self._parts = [fcl.CollisionObject(_convex(p), fcl.Transform()) for p in self.parts]
         self._part_bounds = (np.array([p.bounds for p in self.parts]) if self.parts
                              else np.zeros((0, 2, 3)))
         # One vertex per connected body of the object: a piece that does not cross the
         # surface encloses that body exactly when it contains this vertex.
         self._body_vertices = _one_vertex_per_body(mesh)
         self._request = fcl.CollisionRequest()
+
+    @functools.cached_property
+    def _parts(self) -> list[Any]:
+        """fcl convex objects of the parts, built on first use (only "parts" needs them)."""
+        fcl = _fcl()
+        return [fcl.CollisionObject(_convex(p), fcl.Transform()) for p in self.parts]
+
+    def __getstate__(self) -> dict[str, Any]:
+        # fcl objects do not pickle: rebuild them from the meshes on the other side.
+        return {"mesh": self.mesh, "parts": self.parts, "solid": self.solid}
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__init__(state["mesh"], state["parts"], solid=state["solid"])
+
+    def __repr__(self) -> str:
+        return (f"ObjectCollision({len(self.mesh.faces)} faces, {len(self.parts)} parts, "
+                f"solid={self.solid!r})")
 
     def in_collision(self, body: GripperBody, poses: Any) -> np.ndarray:
         """Whether ``body`` at each pose touches, penetrates, encloses or sits inside the object.

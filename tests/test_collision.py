@@ -219,3 +219,16 @@ def test_bad_arguments_raise(cube, gripper):
         ObjectCollision(cube.mesh, cube.parts, solid="maybe")
     with pytest.raises(ValueError, match="mesh"):
         body_from_mesh(np.eye(3))
+
+
+def test_objects_and_bodies_survive_pickling(torus, gripper):
+    """Worker processes receive objects by pickle; fcl geometry is rebuilt there."""
+    import pickle
+
+    obj2 = pickle.loads(pickle.dumps(torus))
+    body2 = pickle.loads(pickle.dumps(gripper))
+    mesh_body = pickle.loads(pickle.dumps(body_from_mesh(_gripper_mesh(EXTENTS, OFFSETS))))
+    poses = _random_poses(100, seed=6, spread=0.1)
+    expected = torus.collision.in_collision(gripper, poses)
+    np.testing.assert_array_equal(obj2.collision.in_collision(body2, poses), expected)
+    np.testing.assert_array_equal(obj2.collision.in_collision(mesh_body, poses), expected)

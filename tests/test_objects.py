@@ -269,3 +269,26 @@ def test_box_properties_follow_scale_and_offset(ext, offset, scale):
     # every vertex lies within the characteristic length of the centre of mass
     d = np.linalg.norm(obj.mesh.vertices - obj.center_of_mass, axis=1)
     assert d.max() <= obj.characteristic_length * (1 + SURFACE_TOL)
+
+
+def test_vhacd_style_file_of_overlapping_hulls_is_united(tmp_path):
+    """An OBJ with one object per convex hull (VHACD, PyBullet's random_urdfs)."""
+    scene = trimesh.Scene()
+    scene.add_geometry(_box((0.1, 0.04, 0.04)), geom_name="hull_0")
+    scene.add_geometry(_box((0.04, 0.1, 0.04), (0.03, 0.03, 0.0)), geom_name="hull_1")
+    scene.add_geometry(trimesh.creation.icosphere(radius=0.03).apply_translation(
+        (-0.05, 0.0, 0.0)), geom_name="hull_2")
+    path = tmp_path / "vhacd.obj"
+    scene.export(path)
+    obj = load_object(path)
+    assert obj.watertight and obj.mesh.body_count == 1
+    c = obj.mesh.triangles_center
+    assert not _strictly_inside_box(c, (0.1, 0.04, 0.04), np.zeros(3), 1e-6).any()
+    assert not (np.linalg.norm(c - [-0.05, 0.0, 0.0], axis=1) < 0.029).any()
+
+
+def test_point_cloud_file_is_not_a_mesh(tmp_path):
+    path = tmp_path / "cloud.ply"
+    trimesh.PointCloud(np.random.default_rng(0).random((20, 3))).export(path)
+    with pytest.raises(ValueError, match="PointCloud|empty"):
+        load_object(path)
