@@ -31,11 +31,10 @@ from typing import Any
 import numpy as np
 
 from meshgrasp._checks import as_float_array
+from meshgrasp.tolerances import POSE_ORTHONORMAL_TOL
 
 logger = logging.getLogger(__name__)
 
-# Corners of the unit cube [-1, 1]^3, scaled by half extents to get a box's corners.
-_CUBE = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)], dtype=float)
 
 
 def _fcl():
@@ -309,6 +308,11 @@ class ObjectCollision:
             poses = poses[None]
         if poses.shape[1:] != (4, 4):
             raise ValueError(f"poses must have shape (n, 4, 4), got {poses.shape}")
+        rot = poses[:, :3, :3]
+        err = np.abs(np.einsum("nji,njk->nik", rot, rot) - np.eye(3)).max(initial=0.0)
+        if err > POSE_ORTHONORMAL_TOL or np.any(np.linalg.det(rot) < 0):
+            raise ValueError("poses must be rigid transforms (orthonormal rotation, det +1); "
+                             f"largest deviation of R^T R from I is {err:.3g}")
         n = len(poses)
         hit = np.zeros(n, dtype=bool)
         if n == 0:

@@ -31,3 +31,7 @@ SURFACE_TOL = 1e-6
 
 #: Normals shorter than this are zero (invalid input).
 NORMAL_ZERO_TOL = 1e-12
+
+#: (added by objects/collision) A pose's rotation counts as orthonormal when every entry
+#: of ``R^T R - I`` is below this; collision checks invert poses by transposing.
+POSE_ORTHONORMAL_TOL = 1e-6

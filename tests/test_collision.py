@@ -232,3 +232,12 @@ def test_objects_and_bodies_survive_pickling(torus, gripper):
     expected = torus.collision.in_collision(gripper, poses)
     np.testing.assert_array_equal(obj2.collision.in_collision(body2, poses), expected)
     np.testing.assert_array_equal(obj2.collision.in_collision(mesh_body, poses), expected)
+
+
+def test_non_rigid_poses_raise(cube, gripper):
+    scaled = np.diag([2.0, 1.0, 1.0, 1.0])
+    with pytest.raises(ValueError, match="rigid"):
+        cube.collision.in_collision(gripper, scaled)
+    mirrored = np.diag([-1.0, 1.0, 1.0, 1.0])
+    with pytest.raises(ValueError, match="rigid"):
+        cube.collision.in_collision(gripper, mirrored)
