@@ -1,0 +1,101 @@
+"""is_force_closure: methods, certificates, degenerate sets, batching, validation."""
+
+import numpy as np
+import pytest
+from scipy.optimize import linprog
+
+from meshgrasp.closure import METHODS, closure_margin, decide, is_force_closure
+from meshgrasp.tolerances import CLOSURE_MARGIN
+from meshgrasp.wrench import wrench_matrix
+
+
+def _random_grasps(rng, b, n, *, torsion=0.0, num_edges=6, noise=0.4):
+    p = rng.normal(size=(b, n, 3))
+    p /= np.linalg.norm(p, axis=-1, keepdims=True)
+    normals = -p + noise * rng.normal(size=p.shape)
+    mu = rng.uniform(0.2, 1.0, size=(b, n))
+    return wrench_matrix(p, normals, friction=mu, num_edges=num_edges, torsion=torsion)
+
+
+def _textbook_lp(W):
+    """max t s.t. W x = 0, sum x = 1, x >= t, x >= 0 (scipy.optimize.linprog)."""
+    d, K = W.shape
+    res = linprog(np.r_[np.zeros(K), -1.0],
+                  A_ub=np.hstack([-np.eye(K), np.ones((K, 1))]), b_ub=np.zeros(K),
+                  A_eq=np.hstack([np.vstack([W, np.ones(K)]), np.zeros((d + 1, 1))]),
+                  b_eq=np.r_[np.zeros(d), 1.0],
+                  bounds=[(0, None)] * K + [(None, None)], method="highs")
+    return res.status == 0 and -res.fun > CLOSURE_MARGIN and np.linalg.matrix_rank(W) == d
+
+
+def test_simple_planar_sets_from_fig_3_5():
+    # eq. 3.11: columns (1,0), (0,1), (-1,1) do not positively span R^2; (-1,-1) does.
+    assert not is_force_closure([[1, 0, -1], [0, 1, 1]])
+    assert is_force_closure([[1, 0, -1], [0, 1, -1]])
+
+
+@pytest.mark.parametrize("method", METHODS)
+def test_methods_agree_with_textbook_linprog_on_random_grasps(method):
+    rng = np.random.default_rng(10)
+    W = np.concatenate([_random_grasps(rng, 40, 3), _random_grasps(rng, 40, 4)[..., :18]])
+    expected = np.array([_textbook_lp(w) for w in W])
+    assert 0.1 < expected.mean() < 0.9  # both verdicts are exercised
+    np.testing.assert_array_equal(is_force_closure(W, method=method), expected)
+
+
+def test_certificates_give_the_solver_verdict():
+    rng = np.random.default_rng(11)
+    W = np.concatenate([_random_grasps(rng, 60, 2, torsion=0.05), _random_grasps(rng, 60, 4)
+                        [..., :12 * 2]])
+    np.testing.assert_array_equal(decide(W, certificates=True), decide(W, certificates=False))
+
+
+def test_batched_equals_one_by_one():
+    rng = np.random.default_rng(12)
+    W = _random_grasps(rng, 30, 3)
+    batch = is_force_closure(W)
+    assert batch.dtype == bool and batch.shape == (30,)
+    assert [is_force_closure(w) for w in W] == batch.tolist()
+    assert isinstance(is_force_closure(W[0]), bool)
+
+
+@pytest.mark.parametrize("method", METHODS)
+def test_degenerate_sets_are_false_silently(method, capfd):
+    rng = np.random.default_rng(13)
+    p = rng.normal(size=(2, 3))
+    hard_pair = wrench_matrix(p, -p, friction=0.8)  # two hard contacts: rank 5
+    same = wrench_matrix(np.zeros((4, 3)), -np.eye(3)[[0, 1, 2, 0]], friction=0.5)
+    flat = np.zeros((6, 20))
+    few = rng.normal(size=(6, 6))  # K = d columns never positively span
+    for W in (hard_pair, same, flat, few):
+        assert is_force_closure(W, method=method) is False
+    out, err = capfd.readouterr()
+    assert out == "" and err == ""
+
+
+def test_boundary_case_is_not_closure_for_every_method():
+    # Origin on a facet: columns (1,0), (-1,0), (0,1) -> null vector (1,1,0) not positive.
+    W = np.array([[1.0, -1.0, 0.0, 0.5], [0.0, 0.0, 1.0, 1.0]])
+    assert [is_force_closure(W, method=m) for m in METHODS] == [False] * 3
+    assert closure_margin(W) == pytest.approx(0.0, abs=1e-9)
+
+
+def test_closure_margin_sign_matches_verdict():
+    rng = np.random.default_rng(14)
+    W = _random_grasps(rng, 40, 3)
+    t = closure_margin(W)
+    verdict = is_force_closure(W)
+    far = np.abs(t) > 1e-6
+    np.testing.assert_array_equal((t > 0)[far], verdict[far])
+
+
+@pytest.mark.parametrize("bad", [np.full((6, 8), np.nan), np.array([[np.inf, 0, 0, 1]]),
+                                 np.zeros(5), np.zeros((2, 2, 2, 2))])
+def test_bad_wrench_matrix_raises(bad):
+    with pytest.raises(ValueError, match="W"):
+        is_force_closure(bad)
+
+
+def test_unknown_method_raises():
+    with pytest.raises(ValueError, match="method"):
+        is_force_closure(np.eye(3), method="simplex")
