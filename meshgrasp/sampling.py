@@ -141,9 +141,16 @@ def _cone_directions(normals: np.ndarray, half_angle: float, per: int,
             + (sin_t * np.sin(phi))[..., None] * w[:, None, :])
 
 
+def _ray_intersector(mesh: trimesh.Trimesh) -> Any:
+    """trimesh's ray intersector of ``mesh``: embree (``ray_pyembree``) when embreex is
+    importable, else the pure-numpy ``ray_triangle`` (about 1000x slower). Cached on the
+    mesh, so the acceleration structure is built once per object."""
+    return mesh.ray
+
+
 def ray_engine_name(mesh: trimesh.Trimesh) -> str:
-    """Name of the trimesh ray module ``mesh.ray`` uses (``ray_pyembree`` or ``ray_triangle``)."""
-    return type(mesh.ray).__module__.rsplit(".", 1)[-1]
+    """Name of the trimesh ray module used for ``mesh`` (``ray_pyembree`` or ``ray_triangle``)."""
+    return type(_ray_intersector(mesh)).__module__.rsplit(".", 1)[-1]
 
 
 def _cast_exit_rays(mesh: trimesh.Trimesh, origins: np.ndarray, directions: np.ndarray,
@@ -163,8 +170,8 @@ def _cast_exit_rays(mesh: trimesh.Trimesh, origins: np.ndarray, directions: np.n
     ok = np.zeros(r, dtype=bool)
     points = np.zeros((r, 3))
     normals = np.zeros((r, 3))
-    tri, ray, _ = mesh.ray.intersects_id(origins, directions, multiple_hits=False,
-                                         return_locations=True)
+    tri, ray, _ = _ray_intersector(mesh).intersects_id(
+        origins, directions, multiple_hits=False, return_locations=True)
     if len(tri) == 0:
         return ok, points, normals
     tri = np.asarray(tri, dtype=np.int64)
@@ -431,17 +438,19 @@ def sample_antipodal_grasps(obj: GraspObject, gripper: ParallelJawGripper, count
     return result, stats
 
 
-def _li_three_contact(contacts: np.ndarray, normals: np.ndarray, friction: float,
-                      num_edges: int) -> np.ndarray | None:
-    """Li et al.'s three-contact verdicts from :mod:`meshgrasp.theorems`, if available."""
+def _li_candidates(contacts: np.ndarray, normals: np.ndarray,
+                   friction: float) -> np.ndarray | None:
+    """Sets that Li et al.'s theorem (true cones) does not rule out; None if unavailable.
+
+    The linearized pyramids are inscribed in the true cones, so a set that is not force
+    closure with the true cones is not with the pyramids either: rejecting those without
+    an LP leaves the linearized verdict unchanged.
+    """
     try:
-        from meshgrasp import theorems
+        from meshgrasp.theorems import li_closure
     except ImportError:
         return None
-    fn = getattr(theorems, "li_three_contact_closure", None)
-    if fn is None:
-        return None
-    return np.asarray(fn(contacts, normals, friction=friction, num_edges=num_edges),
+    return np.asarray(li_closure(contacts, normals, friction=friction),
                       dtype=bool).reshape(len(contacts))
 
 
@@ -556,9 +565,11 @@ def sample_contact_sets(obj: GraspObject, num_contacts: int, count: int, *, fric
     (form closure), padded to ``num_contacts`` with greedy picks (``_vertex_sets``).
 
     Sets are then scored with the same wrench matrix, LP closure test and epsilon as
-    everything else. For three frictional point contacts the verdict comes from Li et
-    al.'s theorem (``meshgrasp.theorems``) when that module provides it, and is checked
-    against the LP on the sampled sets.
+    everything else. For three frictional point contacts, Li et al.'s theorem
+    (:func:`meshgrasp.theorems.li_closure`, about the true cones) is a fast path: a set it
+    finds not closure is not closure with the inscribed pyramids either, so it gets
+    ``False`` and epsilon 0 without an LP or a hull; the others are scored as usual. The
+    verdicts are therefore identical to the LP's.
     """
     num_contacts = check_int("num_contacts", num_contacts, minimum=1)
     count = check_int("count", count, minimum=1)
@@ -584,12 +595,15 @@ def sample_contact_sets(obj: GraspObject, num_contacts: int, count: int, *, fric
     rows = np.arange(count)[:, None]
     contacts, normals = pts[rows, idx], nrm[rows, idx]
 
-    closure, eps = _score(obj, contacts, normals, friction=mu, num_edges=num_edges,
-                          torsion=gamma)
+    todo = None
     if num_contacts == 3 and mu > 0 and gamma == 0:
-        li = _li_three_contact(contacts, normals, mu, num_edges)
-        if li is not None and not np.array_equal(li, closure):
-            logger.warning("Li et al.'s three-contact test disagrees with the LP on %d of %d "
-                           "sets; keeping the LP verdicts", int((li != closure).sum()), count)
+        todo = _li_candidates(contacts, normals, mu)
+    if todo is None:
+        closure, eps = _score(obj, contacts, normals, friction=mu, num_edges=num_edges,
+                              torsion=gamma)
+    else:
+        closure, eps = np.zeros(count, dtype=bool), np.zeros(count)
+        closure[todo], eps[todo] = _score(obj, contacts[todo], normals[todo], friction=mu,
+                                          num_edges=num_edges, torsion=gamma)
     sets = ContactSets(contacts=contacts, normals=normals, force_closure=closure, epsilon=eps)
     return sets.sorted_best_first()
