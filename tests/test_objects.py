@@ -292,3 +292,34 @@ def test_point_cloud_file_is_not_a_mesh(tmp_path):
     trimesh.PointCloud(np.random.default_rng(0).random((20, 3))).export(path)
     with pytest.raises(ValueError, match="PointCloud|empty"):
         load_object(path)
+
+
+def test_nan_in_a_file_raises(tmp_path):
+    path = tmp_path / "nan.obj"
+    path.write_text("v 0 0 0\nv 1 0 0\nv nan 1 0\nv 0 0 1\nf 1 2 3\nf 1 2 4\nf 1 3 4\nf 2 3 4\n")
+    with pytest.raises(ValueError, match="NaN"):
+        load_object(path)
+
+
+def test_zero_area_file_raises(tmp_path):
+    path = tmp_path / "flat.obj"
+    path.write_text("v 0 0 0\nv 1 0 0\nv 2 0 0\nf 1 2 3\n")
+    with pytest.raises(ValueError, match="no surface area|empty"):
+        load_object(path)
+
+
+@settings(max_examples=10, deadline=None)
+@given(ext_a=st.tuples(*[st.floats(0.02, 0.1)] * 3), ext_b=st.tuples(*[st.floats(0.02, 0.1)] * 3),
+       frac=st.tuples(*[st.floats(-0.45, 0.45)] * 3))
+def test_any_two_overlapping_boxes_unite_to_their_union(ext_a, ext_b, frac):
+    ext_a, ext_b = np.array(ext_a), np.array(ext_b)
+    cen_b = np.array(frac) * (ext_a + ext_b)  # |offset| < half the sum: they overlap
+    obj = load_object(trimesh.util.concatenate([_box(ext_a), _box(ext_b, cen_b)]))
+    lo = np.maximum(-ext_a / 2, cen_b - ext_b / 2)
+    hi = np.minimum(ext_a / 2, cen_b + ext_b / 2)
+    union = np.prod(ext_a) + np.prod(ext_b) - np.prod(np.clip(hi - lo, 0, None))
+    assert obj.watertight and obj.mesh.body_count == 1
+    assert obj.mesh.volume == pytest.approx(union, rel=1e-9)
+    c = obj.mesh.triangles_center
+    assert not _strictly_inside_box(c, ext_a, np.zeros(3), 1e-9).any()
+    assert not _strictly_inside_box(c, ext_b, cen_b, 1e-9).any()
