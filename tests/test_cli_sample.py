@@ -1,0 +1,97 @@
+"""``meshgrasp sample`` on primitives written to temporary files."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+import trimesh
+
+from meshgrasp.cli import main
+
+
+@pytest.fixture(scope="module")
+def box_file(tmp_path_factory):
+    path = tmp_path_factory.mktemp("meshes") / "box.obj"
+    trimesh.creation.box(extents=[0.05, 0.04, 0.1]).export(path)
+    return path
+
+
+def test_sample_prints_its_summary_and_writes_an_hdf5_file(box_file, tmp_path, capsys):
+    from meshgrasp.graspfile import read_grasp_file
+
+    out = tmp_path / "box.h5"
+    assert main(["sample", str(box_file), "--count", "20", "--seed", "1",
+                 "--out", str(out)]) == 0
+    text = capsys.readouterr().out
+    for words in ("candidates tried", "collision-free", "force closure", "epsilon",
+                  "median", "seconds", "collision", "scoring", str(out)):
+        assert words in text
+    f = read_grasp_file(out)
+    assert len(f.grasps) == 20
+    assert np.all(np.diff(f.grasps.epsilon) <= 0)  # written best first
+    assert f.gripper["max_width"] == pytest.approx(0.08)
+    assert f.params["seed"] == 1 and f.params["friction"] == 0.5
+
+
+def test_json_summary_counts_and_same_seed_same_file(box_file, tmp_path, capsys):
+    a, b = tmp_path / "a.npz", tmp_path / "b.npz"
+    args = ["sample", str(box_file), "--count", "15", "--friction", "0.4", "--num-edges",
+            "6", "--torsion", "0.002", "--max-width", "0.07", "--json"]
+    assert main(args + ["--out", str(a)]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    counts = summary["counts"]
+    assert counts["returned"] == 15
+    assert counts["candidates"] >= counts["collision_free"] >= counts["returned"]
+    assert summary["torsion"] == 0.002 and summary["gripper"]["max_width"] == 0.07
+    assert set(summary["epsilon"]) == {"min", "q25", "median", "q75", "max"}
+    assert main(args + ["--out", str(b)]) == 0
+    with np.load(a) as fa, np.load(b) as fb:
+        np.testing.assert_array_equal(fa["poses"], fb["poses"])
+        assert fa["widths"].max() <= 0.07
+        assert json.loads(str(fa["gripper"]))["max_width"] == 0.07
+
+
+def test_gripper_option_takes_presets_and_json(box_file, capsys):
+    assert main(["sample", str(box_file), "--count", "5", "--gripper", "robotiq-2f85",
+                 "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["gripper"]["max_width"] == 0.085
+    assert main(["sample", str(box_file), "--count", "5", "--gripper",
+                 '{"max_width": 0.06}', "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["gripper"]["max_width"] == 0.06
+
+
+@pytest.mark.parametrize("extra, name", [
+    (["--friction", "0"], "friction"),
+    (["--count", "0"], "count"),
+    (["--num-edges", "2"], "num_edges"),
+    (["--max-width", "-1"], "max_width"),
+    (["--gripper", "nope"], "gripper"),
+    (["--scale", "0"], "scale"),
+])
+def test_bad_options_exit_2_naming_them(box_file, capsys, extra, name):
+    assert main(["sample", str(box_file), *extra]) == 2
+    err = capsys.readouterr().err
+    assert "error" in err and name in err
+
+
+def test_missing_mesh_exits_2(tmp_path, capsys):
+    assert main(["sample", str(tmp_path / "none.obj")]) == 2
+    assert "no such file" in capsys.readouterr().err
+
+
+def test_rrd_option_saves_a_recording(box_file, tmp_path, capsys):
+    pytest.importorskip("rerun")
+    rrd = tmp_path / "box.rrd"
+    assert main(["sample", str(box_file), "--count", "5", "--rrd", str(rrd)]) == 0
+    assert rrd.is_file() and rrd.stat().st_size > 0
+    assert str(rrd) in capsys.readouterr().out
+
+
+def test_help_teaches_units_defaults_and_an_example(capsys):
+    with pytest.raises(SystemExit):
+        main(["sample", "--help"])
+    text = capsys.readouterr().out
+    for words in ("metres", "default 0.5", "Example", "--count", "approaches", "seed"):
+        assert words in text
