@@ -84,13 +84,16 @@ VIRIDIS = np.array([
 ])
 
 #: Camera distance from the look target, in radii of the framed sphere.
-_EYE_DISTANCE = 2.4
+_EYE_DISTANCE = 2.0
 
 #: Number of epsilon colour bins (one gripper mesh entity per bin).
 NUM_BINS = 16
 
 #: RGBA colour of grasps that are not force closure.
 FAILURE_COLOR = (214, 39, 40, 255)
+
+#: Opacity of the step-through gripper (the crowd's is ``crowd_alpha`` of :func:`log_grasps`).
+SELECTED_ALPHA = 210
 
 OBJECT_COLOR = (190, 190, 200, 255)
 CONTACT_COLOR = (255, 140, 0, 255)
@@ -235,11 +238,13 @@ def _check_can_spawn() -> None:
             "cannot spawn the rerun viewer: no display ($DISPLAY and $WAYLAND_DISPLAY are "
             "unset). Save to a file instead (--save FILE.rrd) and open it where there is a "
             "screen with `rerun FILE.rrd`, or stream to a viewer elsewhere (--connect URL).")
-    if shutil.which("rerun") is None and shutil.which("rerun", path=os.path.dirname(
-            sys.executable)) is None:
-        raise ViewerUnavailableError(
-            "cannot spawn the rerun viewer: no `rerun` executable on PATH (it comes with "
-            "rerun-sdk: pip install rerun-sdk)")
+    if shutil.which("rerun") is None:
+        # rerun-sdk's spawn looks on PATH only; a virtualenv's bin folder may not be on it.
+        here = os.path.dirname(sys.executable)
+        hint = (f" (there is one in {here}: activate the virtualenv or add it to PATH)"
+                if shutil.which("rerun", path=here) else " (it comes with rerun-sdk)")
+        raise ViewerUnavailableError("cannot spawn the rerun viewer: no `rerun` executable "
+                                     f"on PATH{hint}")
 
 
 def _stream(recording: rr.RecordingStream | None) -> Any:
@@ -350,7 +355,8 @@ def log_object(obj: GraspObject, *, recording: rr.RecordingStream | None = None,
                 static=True)
     rec.log(f"{entity}/center_of_mass",
             rerun.Points3D([obj.center_of_mass], radii=0.02 * length,
-                           colors=[(20, 20, 20)], labels=["centre of mass"]), static=True)
+                           colors=[(20, 20, 20)], labels=["centre of mass"],
+                           show_labels=False), static=True)
 
 
 def log_contacts(points: Any, normals: Any, *, friction: float | None = None,
@@ -422,7 +428,7 @@ def _check_grasps(grasps: Any, *, sets: bool = False) -> None:
 
 
 def log_grasps(grasps: Grasps, gripper: Any, *, friction: float | None = None,
-               epsilon_max: float | None = None, length: float = 0.02, crowd_alpha: int = 40,
+               epsilon_max: float | None = None, length: float = 0.02, crowd_alpha: int = 25,
                recording: rr.RecordingStream | None = None, entity: str = "world") -> None:
     """Log the gripper at every grasp pose, coloured by epsilon, and step through them.
 
@@ -487,7 +493,7 @@ def log_grasps(grasps: Grasps, gripper: Any, *, friction: float | None = None,
     if count:
         rec.log(f"{entity}/grasps/contacts",
                 rerun.Points3D(g.contacts.reshape(-1, 3), colors=np.repeat(colors, 2, axis=0),
-                               radii=0.06 * length), static=True)
+                               radii=0.12 * length), static=True)
     if count == 0:
         return
 
@@ -498,8 +504,10 @@ def log_grasps(grasps: Grasps, gripper: Any, *, friction: float | None = None,
                                                        quaternion=quats))
     # No static colour here: a static component would hide the per-grasp colours.
     rec.log(f"{entity}/selected/gripper", _mesh3d(rerun, mesh), static=True)
+    selected = colors.copy()
+    selected[:, 3] = SELECTED_ALPHA  # see-through enough to show the contacts and cones
     rec.send_columns(f"{entity}/selected/gripper", indexes=index,
-                     columns=rerun.Mesh3D.columns(albedo_factor=colors))
+                     columns=rerun.Mesh3D.columns(albedo_factor=selected))
     _log_selected_contacts(rerun, rec, f"{entity}/selected_contacts", index, g.contacts,
                            g.normals, friction=friction, length=length)
 
@@ -568,7 +576,7 @@ def log_contact_sets(sets: ContactSets, *, friction: float | None = None,
     colors = epsilon_colors(g.epsilon, g.force_closure, epsilon_max=epsilon_max)
     rec.log(f"{entity}/contact_sets/points",
             rerun.Points3D(g.contacts.reshape(-1, 3), colors=np.repeat(colors, k, axis=0),
-                           radii=0.06 * length), static=True)
+                           radii=0.12 * length), static=True)
     index = [rerun.TimeColumn(GRASP_TIMELINE, sequence=np.arange(len(g)))]
     _log_selected_contacts(rerun, rec, f"{entity}/selected_contacts", index, g.contacts,
                            g.normals, friction=friction, length=length)
@@ -643,7 +651,9 @@ def log_scores(grasps: Grasps | ContactSets, summary: Mapping[str, Any] | None =
             static=True)
 
 
-def default_blueprint(center: Any = None, radius: float | None = None) -> rrb.Blueprint:
+def default_blueprint(center: Any = None, radius: float | None = None, *,
+                      num_grasps: int | None = None,
+                      epsilon_max: float | None = None) -> rrb.Blueprint:
     """The default layout: the 3D world, the epsilon plot, the summary; panels collapsed.
 
     Parameters
@@ -652,6 +662,10 @@ def default_blueprint(center: Any = None, radius: float | None = None) -> rrb.Bl
         Where the 3D camera looks (the object's centre of mass).
     radius : float, metres, optional
         Radius of the sphere around ``center`` to frame (object and grippers).
+    num_grasps : int, optional
+        Length of the ``grasp`` timeline: the plot's x range (else rerun's automatic one).
+    epsilon_max : float, optional
+        Top of the plot's y range (from 0; else rerun's automatic one).
 
     The convex parts start hidden (toggle ``world/object/parts`` in the blueprint panel).
     """
@@ -666,14 +680,21 @@ def default_blueprint(center: Any = None, radius: float | None = None) -> rrb.Bl
                                 position=c + _EYE_DISTANCE * radius * direction
                                 / np.linalg.norm(direction),
                                 look_target=c, eye_up=(0.0, 0.0, 1.0))
+    plot: dict[str, Any] = {}
+    if num_grasps:
+        plot["axis_x"] = rrb.TimeAxis(view_range=_rr().TimeRange(
+            start=_rr().TimeRangeBoundary.absolute(seq=0),
+            end=_rr().TimeRangeBoundary.absolute(seq=max(num_grasps - 1, 1))))
+    if epsilon_max is not None and epsilon_max > 0:
+        plot["axis_y"] = rrb.ScalarAxis(range=(0.0, 1.05 * float(epsilon_max)))
     view3d = rrb.Spatial3DView(origin="world", name="grasps", eye_controls=eye,
                                overrides={"world/object/parts": rrb.EntityBehavior(
                                    visible=False)})
     return rrb.Blueprint(
         rrb.Horizontal(
             view3d,
-            rrb.Vertical(rrb.TimeSeriesView(origin="scores", name="epsilon, best first"),
-                         rrb.TextDocumentView(origin="summary", name="summary"),
+            rrb.Vertical(rrb.TextDocumentView(origin="summary", name="summary"),
+                         rrb.TimeSeriesView(origin="scores", name="epsilon, best first", **plot),
                          row_shares=[1, 1]),
             column_shares=[3, 1]),
         rrb.BlueprintPanel(state="collapsed"),
@@ -742,7 +763,9 @@ def log_grasp_scene(obj: GraspObject, grasps: Grasps | ContactSets, gripper: Any
     if blueprint:
         radius = (_scene_radius(obj, shown, gripper) if jaw
                   else 1.3 * float(obj.characteristic_length))
-        rec.send_blueprint(default_blueprint(obj.center_of_mass, radius),
+        top = float(np.max(shown.epsilon)) if len(shown) else None
+        rec.send_blueprint(default_blueprint(obj.center_of_mass, radius,
+                                             num_grasps=len(shown), epsilon_max=top),
                            make_active=True, make_default=True)
     log_world(recording=rec)
     log_object(obj, recording=rec)

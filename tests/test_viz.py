@@ -168,7 +168,7 @@ def test_colours_follow_epsilon(scene):
     batches = [b for b in data["/world/selected/gripper"] if "grasp" in b.schema.names]
     colours = [rgba(r[0]) for r in column(batches, "Mesh3D:albedo_factor")]
     assert colours[0][:3] == tuple(viz.bin_colors()[-1, :3])
-    assert colours[-1] == viz.FAILURE_COLOR
+    assert colours[-1][:3] == viz.FAILURE_COLOR[:3]
 
 
 def test_summary_counts_and_quantiles(box, gripper):
@@ -271,6 +271,10 @@ def test_open_recording_refuses_bad_destinations(monkeypatch):
     monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
     monkeypatch.setattr(sys, "platform", "linux")
     with pytest.raises(viz.ViewerUnavailableError, match="no display"):
+        viz.open_recording(spawn=True)
+    monkeypatch.setenv("DISPLAY", ":0")
+    monkeypatch.setenv("PATH", "")
+    with pytest.raises(viz.ViewerUnavailableError, match="no `rerun` executable"):
         viz.open_recording(spawn=True)
 
 
