@@ -298,9 +298,18 @@ def _init_worker() -> None:
     time is not charged to the first object's stages or its timeout)."""
     for var in _THREAD_VARS:
         os.environ[var] = "1"
-    import meshgrasp.graspfile  # noqa: F401
-    import meshgrasp.objects  # noqa: F401
-    import meshgrasp.sampling  # noqa: F401
+    try:  # warm up: the lazy imports of loading, sampling, scoring and writing
+        import trimesh
+
+        import meshgrasp.graspfile  # noqa: F401
+        from meshgrasp.grippers import ParallelJawGripper
+        from meshgrasp.objects import load_object
+        from meshgrasp.sampling import sample_antipodal_grasps
+
+        box = load_object(trimesh.creation.box(extents=(0.04, 0.04, 0.04)))
+        sample_antipodal_grasps(box, ParallelJawGripper(), 1, rng=0)
+    except Exception:  # noqa: BLE001 - never let warm-up break the pool; objects will tell
+        logger.debug("worker warm-up failed", exc_info=True)
 
 
 def _file_params(spec: ObjectSpec, params: dict) -> dict:
@@ -315,9 +324,37 @@ def _run_object(task: _Task, work: Callable[[_Task, float], dict] | None = None)
     """
     import multiprocessing
 
+    package_logger = logging.getLogger("meshgrasp")
     if multiprocessing.parent_process() is not None:  # a worker (Dask's too), not the user's
         for var in _THREAD_VARS:
             os.environ.setdefault(var, "1")
+        if not package_logger.handlers:  # no stray stderr lines: warnings go to the manifest
+            package_logger.addHandler(logging.NullHandler())
+    collector = _Collector()
+    package_logger.addHandler(collector)
+    try:
+        result = _run_object_timed(task, work)
+    finally:
+        package_logger.removeHandler(collector)
+    if collector.messages:
+        result["warnings"] = collector.messages[:20]
+    return result
+
+
+class _Collector(logging.Handler):
+    """Keeps the warnings logged while one object runs (they go into its manifest entry)."""
+
+    def __init__(self) -> None:
+        super().__init__(level=logging.WARNING)
+        self.messages: list[str] = []
+        self.thread = threading.get_ident()  # Dask runs other objects in other threads
+
+    def emit(self, record: logging.LogRecord) -> None:
+        if record.thread == self.thread:
+            self.messages.append(record.getMessage())
+
+
+def _run_object_timed(task: _Task, work: Callable[[_Task, float], dict] | None) -> dict:
     start = time.perf_counter()
     use_alarm = (task.timeout is not None and hasattr(signal, "setitimer")
                  and threading.current_thread() is threading.main_thread())
@@ -630,6 +667,9 @@ class DatasetSummary:
         ``sampling/<stage>`` (antipodal: sample, rays, pairs, collision, scoring).
     failures : tuple of dict
         The failures of this run (key, status, error_type, message).
+    warned : int
+        Objects generated with warnings (e.g. an open mesh); the messages are in their
+        manifest entries.
     """
 
     out_dir: pathlib.Path
@@ -644,6 +684,7 @@ class DatasetSummary:
     seconds: float
     stage_seconds: dict
     failures: tuple
+    warned: int = 0
 
     @property
     def grasps_per_second(self) -> float:
@@ -656,6 +697,7 @@ class DatasetSummary:
         rows = [("objects", f"{self.objects}"), ("generated", f"{self.done}"),
                 ("already done (skipped)", f"{self.skipped}"), ("failed", f"{self.failed}"),
                 ("timed out", f"{self.timeouts}"), ("worker crashed", f"{self.crashed}"),
+                ("with warnings", f"{self.warned}"),
                 ("grasps written", f"{self.grasps}"), ("force closure", f"{fc:.1%}"),
                 ("wall time", f"{self.seconds:.1f} s"),
                 ("grasps per second", f"{self.grasps_per_second:.1f}")]
@@ -675,7 +717,7 @@ def generate(objects: Any, out_dir: str | os.PathLike, *, grasps_per_object: int
              friction: float = 0.5, gripper: Any = None, contacts_per_set: int = 3,
              sampler_options: dict | None = None, decompose: bool = False,
              decompose_options: dict | None = None, timeout: float | None = None,
-             overwrite: bool = False, max_tasks_per_child: int | None = 20,
+             overwrite: bool = False, max_tasks_per_child: int | None = 100,
              progress: bool = True) -> DatasetSummary:
     """Sample and score grasps on every object and write a dataset folder.
 
@@ -828,7 +870,8 @@ def generate(objects: Any, out_dir: str | os.PathLike, *, grasps_per_object: int
         failures_path.unlink(missing_ok=True)
     write_manifest()
 
-    counts = {"done": 0, "failed": 0, "timeout": 0, "crashed": 0, "grasps": 0, "fc": 0}
+    counts = {"done": 0, "failed": 0, "timeout": 0, "crashed": 0, "grasps": 0, "fc": 0,
+              "warned": 0}
     stage_seconds: dict[str, float] = {}
     failures: list[dict] = []
     started = time.perf_counter()
@@ -839,19 +882,21 @@ def generate(objects: Any, out_dir: str | os.PathLike, *, grasps_per_object: int
     def on_result(result: dict) -> None:
         key = result["key"]
         entry = entries[key]
+        for stale in ("error_type", "message", "warnings", "num_grasps", "num_force_closure",
+                      "sampler_stats", "seconds"):  # from an earlier attempt
+            entry.pop(stale, None)
         entry.update({k: v for k, v in result.items() if k not in ("key", "traceback")})
         status = result["status"]
         if status == "done":
             counts["done"] += 1
             counts["grasps"] += result["num_grasps"]
             counts["fc"] += result["num_force_closure"]
+            counts["warned"] += bool(result.get("warnings"))
             sampler_seconds = (result.get("sampler_stats") or {}).get("seconds", {})
             stages = {**result["seconds"], **{f"sampling/{k}": v for k, v in
                                                sampler_seconds.items() if k != "total"}}
             for stage, s in stages.items():
                 stage_seconds[stage] = stage_seconds.get(stage, 0.0) + s
-            for k in ("error_type", "message"):
-                entry.pop(k, None)
         else:
             counts[status] += 1
             record = {"key": key, "file": entry["file"], "status": status,
@@ -879,7 +924,8 @@ def generate(objects: Any, out_dir: str | os.PathLike, *, grasps_per_object: int
                           failed=counts["failed"], timeouts=counts["timeout"],
                           crashed=counts["crashed"], grasps=counts["grasps"],
                           force_closure=counts["fc"], seconds=time.perf_counter() - started,
-                          stage_seconds=stage_seconds, failures=tuple(failures))
+                          stage_seconds=stage_seconds, failures=tuple(failures),
+                          warned=counts["warned"])
 
 
 def _progress_bar(total: int, enabled: bool) -> Any:
