@@ -53,12 +53,20 @@ def _hull_epsilon(W: np.ndarray) -> float:
 def hull_distance(W: np.ndarray) -> float:
     """Euclidean distance from the origin to conv(columns of ``W (d, K)``).
 
-    The QP ``min ||W x||^2, x >= 0, sum x = 1`` by Clarabel; the distance is ``||W x*||``
-    (evaluated from the solution, not the objective, to keep its accuracy).
+    0.0 when the origin is in the (closed) hull, decided by the closure LP (``t* >= 0``
+    means some convex combination of the columns is zero); otherwise the QP
+    ``min ||W x||^2, x >= 0, sum x = 1`` by Clarabel, polished on the face it finds (the
+    equality-constrained least squares on the support of ``x``). The distance is
+    ``||W x||`` of the best feasible ``x``, never the square root of an objective.
     """
     import clarabel
     from scipy import sparse
 
+    from meshgrasp.closure import _solve_highs_t
+
+    x_lp = _solve_highs_t(W)
+    if x_lp is not None and x_lp.min() / x_lp.sum() >= -EPSILON_TOL:
+        return 0.0
     d, K = W.shape
     P = sparse.csc_matrix(np.triu(2.0 * W.T @ W))
     A = sparse.csc_matrix(np.vstack([np.ones((1, K)), -np.eye(K)]))
@@ -66,15 +74,23 @@ def hull_distance(W: np.ndarray) -> float:
     b[0] = 1.0
     settings = clarabel.DefaultSettings()
     settings.verbose = False
-    settings.tol_gap_abs = settings.tol_gap_rel = 1e-12
-    settings.tol_feas = 1e-12
     solver = clarabel.DefaultSolver(P, np.zeros(K), A, b,
                                     [clarabel.ZeroConeT(1), clarabel.NonnegativeConeT(K)],
                                     settings)
-    sol = solver.solve()
-    x = np.clip(np.asarray(sol.x), 0.0, None)
-    x /= x.sum()
-    return float(np.linalg.norm(W @ x))
+    x = np.clip(np.nan_to_num(np.asarray(solver.solve().x)), 0.0, None)
+    x = x / x.sum() if x.sum() > 0 else np.full(K, 1.0 / K)
+    best = float(np.linalg.norm(W @ x))
+    support = np.flatnonzero(x > 1e-6 * x.max())
+    Ws = W[:, support]
+    kkt = np.zeros((support.size + 1, support.size + 1))
+    kkt[:-1, :-1] = 2.0 * Ws.T @ Ws
+    kkt[:-1, -1] = kkt[-1, :-1] = 1.0
+    rhs = np.zeros(support.size + 1)
+    rhs[-1] = 1.0
+    z = np.linalg.lstsq(kkt, rhs, rcond=None)[0][:-1]
+    if np.all(z >= 0) and abs(z.sum() - 1.0) < 1e-9:
+        best = min(best, float(np.linalg.norm(Ws @ z)))
+    return best
 
 
 def epsilon_quality(W, *, signed: bool = False):
