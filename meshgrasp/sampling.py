@@ -68,8 +68,11 @@ class SamplingStats:
         Gripper poses tried (``approach_angles`` per antipodal pair): "candidates tried".
     collision_free : int
         Poses where the fully open gripper does not touch the object.
+    scored_pairs : int
+        Contact pairs scored (wrench matrix, closure, epsilon): each pair is scored once
+        for all its collision-free approach angles.
     force_closure : int
-        Collision-free poses (before truncation to ``count``) in force closure.
+        Returned grasps in force closure.
     returned : int
         Grasps returned (at most ``count``).
     rounds : int
@@ -87,6 +90,7 @@ class SamplingStats:
     antipodal_pairs: int
     candidates: int
     collision_free: int
+    scored_pairs: int
     force_closure: int
     returned: int
     rounds: int
@@ -349,7 +353,7 @@ def sample_antipodal_grasps(obj: GraspObject, gripper: ParallelJawGripper, count
     half_angle = math.atan(mu)
     body = gripper.body()
     seconds = dict.fromkeys(("sample", "rays", "pairs", "collision", "scoring"), 0.0)
-    n_samples = n_pairs = n_candidates = n_free = n_closure = rounds = 0
+    n_samples = n_pairs = n_candidates = n_free = n_closure = n_scored = rounds = 0
     kept: list[Grasps] = []
     found = 0
     t_start = time.perf_counter()
@@ -410,6 +414,7 @@ def sample_antipodal_grasps(obj: GraspObject, gripper: ParallelJawGripper, count
         normals = np.stack([pair_n1[scored], pair_n2[scored]], axis=1)
         closure, eps = _score(obj, contacts, normals, friction=mu, num_edges=num_edges,
                               torsion=gamma)
+        n_scored += len(scored)
         slot = np.searchsorted(scored, pose_pair)
         grasps = Grasps(poses=poses[keep_pose], widths=pair_w[pose_pair],
                         contacts=contacts[slot], normals=normals[slot],
@@ -432,7 +437,8 @@ def sample_antipodal_grasps(obj: GraspObject, gripper: ParallelJawGripper, count
         return result
     stats = SamplingStats(surface_samples=n_samples, rays_cast=n_samples * rays_per_sample,
                           antipodal_pairs=n_pairs, candidates=n_candidates,
-                          collision_free=n_free, force_closure=n_closure,
+                          collision_free=n_free, scored_pairs=n_scored,
+                          force_closure=n_closure,
                           returned=len(result), rounds=rounds, seconds=seconds,
                           ray_engine=engine)
     return result, stats

@@ -237,6 +237,8 @@ def test_stats_count_every_stage(sampled):
     assert stats.rays_cast == stats.surface_samples * 4
     assert stats.candidates == stats.antipodal_pairs * 8
     assert stats.candidates >= stats.collision_free >= stats.returned >= stats.force_closure
+    assert stats.force_closure == int(g.force_closure.sum())
+    assert 0 < stats.scored_pairs <= min(stats.returned, stats.antipodal_pairs)
     assert stats.ray_engine in ("ray_pyembree", "ray_triangle")
     assert set(stats.seconds) == {"sample", "rays", "pairs", "collision", "scoring", "total"}
     assert all(v >= 0 for v in stats.seconds.values())
