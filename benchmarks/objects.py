@@ -184,7 +184,10 @@ def main() -> None:
     (RESULTS / f"{stem}.md").write_text(md)
     plot(args.set, runs, RESULTS / f"{stem}.png")
     if args.commit_copy:
-        (ROOT / "benchmarks" / "objects_results.md").write_text(md)
+        # Every set measured so far (results/objects_*.md), PyBullet's first; its plot.
+        parts = sorted(RESULTS.glob("objects_*.md"), key=lambda q: "pybullet" not in q.name)
+        (ROOT / "benchmarks" / "objects_results.md").write_text(
+            "\n".join(q.read_text().replace("# Object-set", "## Object-set") for q in parts))
         shutil.copy(RESULTS / f"{stem}.png", ROOT / "benchmarks" / "objects_plot.png")
     print(md)
 

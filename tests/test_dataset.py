@@ -3,6 +3,7 @@ crashes, timeouts, load and Parquet export."""
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import json
 import os
@@ -232,6 +233,14 @@ def _sleep_deaf(task, start):
     return {"key": task.spec.key, "status": "done"}
 
 
+def _killed_once(task, start):
+    marker = f"{task.out_path}.{task.spec.key}"
+    if task.spec.key == "b" and not os.path.exists(marker):
+        open(marker, "w").close()
+        os.kill(os.getpid(), signal.SIGKILL)  # a worker killed from outside, once
+    return {"key": task.spec.key, "status": "done"}
+
+
 def _collect(tasks, fn, workers=2):
     results = []
     dataset._run_tasks(tasks, executor="process", workers=workers, scheduler=None,
@@ -245,6 +254,13 @@ def test_a_worker_that_dies_fails_only_its_object():
     assert count == 6
     assert {k for k, r in results.items() if r["status"] == "done"} == set("abdef")
     assert results["c"]["status"] == "crashed" and results["c"]["error_type"] == "WorkerCrash"
+
+
+def test_objects_in_flight_when_a_worker_is_killed_are_retried(tmp_path):
+    tasks = [dataclasses.replace(t, out_path=str(tmp_path / "m")) for t in _tasks("abcd")]
+    results, count = _collect(tasks, _killed_once)
+    assert count == 4 and all(r["status"] == "done" for r in results.values())
+    assert (tmp_path / "m.b").exists()  # it did die once
 
 
 def test_timeout_in_python_code_stops_the_object_not_the_run():
