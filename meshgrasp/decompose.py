@@ -8,17 +8,22 @@ a gigabyte on a 4k-triangle mesh; the defaults here trade a coarser fit for spee
 ==========================  ========  =======  ==========================================
 parameter                   CoACD     here     why
 ==========================  ========  =======  ==========================================
-threshold (concavity)       0.05      0.08     a few % of the size is enough for grasping
-preprocess_resolution       50        40       manifold remeshing voxels; coarse is fine
-resolution (samples)        2000      1000     concavity estimate from fewer samples
-mcts_nodes                  20        15       fewer cutting planes tried per step
-mcts_iterations             150       80       the main cost: halves the tree search
-mcts_max_depth              3         2        shallower look-ahead
+threshold (concavity)       0.05      0.1      10 % of the size: parts for collision and
+                                               display, not for a tight volume
+preprocess_resolution       50        30       manifold remeshing voxels; coarse is fine
+resolution (samples)        2000      500      concavity estimated from fewer samples
+mcts_nodes                  20        10       fewer cutting planes tried per step
+mcts_iterations             150       50       the main cost: a third of the tree search
+mcts_max_depth              3         2        shallower look-ahead (depth 1 was slower:
+                                               worse cuts, many more parts)
 max_convex_hull             -1        32       caps the parts (collision cost grows with
                                                their number)
 ==========================  ========  =======  ==========================================
 
-Measured here (2 shared cores): a 4096-triangle torus in ~2 s, 7 parts.
+Measured here (2 cores shared with other jobs, so +/- 50 %): a 5120-triangle torus in
+~2 s (8 parts), a 3036-triangle thin-walled mug with a handle in ~3.5 s (16 parts).
+Finer settings (threshold 0.08, resolution 1000, 80 iterations of 15 nodes) took 20 s on
+the same mug; CoACD's own defaults take about a minute on such meshes.
 
 Results are cached as ``.npz`` files keyed by a SHA-256 of the mesh's vertex and face
 bytes, every parameter and the CoACD version, so a second call with the same input does
@@ -48,13 +53,13 @@ logger = logging.getLogger(__name__)
 _CACHE_FORMAT = 1
 
 DEFAULTS: dict[str, Any] = {
-    "threshold": 0.08,
+    "threshold": 0.1,
     "max_convex_hull": 32,
     "preprocess_mode": "auto",
-    "preprocess_resolution": 40,
-    "resolution": 1000,
-    "mcts_nodes": 15,
-    "mcts_iterations": 80,
+    "preprocess_resolution": 30,
+    "resolution": 500,
+    "mcts_nodes": 10,
+    "mcts_iterations": 50,
     "mcts_max_depth": 2,
     "pca": False,
     "merge": True,
