@@ -1,0 +1,135 @@
+"""Hypothesis properties of the statics core (wrench matrices, closure, epsilon)."""
+
+import numpy as np
+from hypothesis import HealthCheck, assume, given, settings
+from hypothesis import strategies as st
+
+from meshgrasp.closure import METHODS, closure_margin, decide, is_force_closure
+from meshgrasp.closure_exact import exact_cone_margin, is_force_closure_exact
+from meshgrasp.quality import epsilon_quality
+from meshgrasp.wrench import wrench_matrix
+
+SETTINGS = settings(max_examples=25, deadline=None,
+                    suppress_health_check=[HealthCheck.too_slow])
+
+seeds = st.integers(min_value=0, max_value=2**32 - 1)
+frictions = st.floats(min_value=0.1, max_value=1.2)
+
+
+def _contacts(seed, n, dim=3, noise=0.4):
+    rng = np.random.default_rng(seed)
+    p = rng.normal(size=(n, dim))
+    p /= np.linalg.norm(p, axis=-1, keepdims=True)
+    return p, -p + noise * rng.normal(size=p.shape)
+
+
+def _rotation(seed, dim):
+    q, r = np.linalg.qr(np.random.default_rng(seed).normal(size=(dim, dim)))
+    q = q * np.sign(np.diag(r))
+    if np.linalg.det(q) < 0:
+        q[:, 0] = -q[:, 0]
+    return q
+
+
+@SETTINGS
+@given(seed=seeds, n=st.integers(2, 4), mu=frictions, m=st.sampled_from([3, 4, 8]),
+       soft=st.booleans())
+def test_linearized_closure_implies_exact_closure(seed, n, mu, m, soft):
+    p, normals = _contacts(seed, n)
+    gamma = 0.05 if soft else 0.0
+    W = wrench_matrix(p, normals, friction=mu, num_edges=m, torsion=gamma)
+    if is_force_closure(W):
+        # Inscribed pyramids: a strictly positive combination of edges is strictly inside
+        # the true cones, so the exact test can never answer no.
+        assert exact_cone_margin(p, normals, friction=mu, torsion=gamma) > 0
+        if closure_margin(W) > 1e-4:
+            assert is_force_closure_exact(p, normals, friction=mu, torsion=gamma)
+
+
+@SETTINGS
+@given(seed=seeds, n=st.integers(3, 4), mu=frictions, factor=st.floats(1.0, 2.0))
+def test_epsilon_never_decreases_with_friction(seed, n, mu, factor):
+    p, normals = _contacts(seed, n)
+    low = epsilon_quality(wrench_matrix(p, normals, friction=mu, num_edges=4))
+    high = epsilon_quality(wrench_matrix(p, normals, friction=mu * factor, num_edges=4))
+    assert high >= low - 1e-12
+
+
+@SETTINGS
+@given(seed=seeds, n=st.integers(3, 4), mu=frictions, m=st.sampled_from([3, 4, 6]))
+def test_epsilon_never_decreases_when_num_edges_doubles(seed, n, mu, m):
+    p, normals = _contacts(seed, n)
+    coarse = epsilon_quality(wrench_matrix(p, normals, friction=mu, num_edges=m))
+    fine = epsilon_quality(wrench_matrix(p, normals, friction=mu, num_edges=2 * m))
+    assert fine >= coarse - 1e-12
+
+
+@settings(max_examples=8, deadline=None)
+@given(seed=seeds, mu=frictions)
+def test_epsilon_converges_as_num_edges_grows(seed, mu):
+    # The m-edge pyramid contains the true cone of friction mu cos(pi / m), which contains
+    # the 2m-edge pyramid of that friction: eps_2m(mu cos(pi/m)) <= eps_m(mu) <= eps_2m(mu).
+    # The gap therefore closes as cos(pi / m) -> 1.
+    p, normals = _contacts(seed, 3, noise=0.2)
+    eps = [epsilon_quality(wrench_matrix(p, normals, friction=mu, num_edges=m))
+           for m in (4, 8, 16)]
+    assert eps[0] <= eps[1] + 1e-12 <= eps[2] + 2e-12
+    shrunk = epsilon_quality(wrench_matrix(p, normals, friction=mu * np.cos(np.pi / 8),
+                                           num_edges=16))
+    assert shrunk <= eps[1] + 1e-12
+    assert eps[2] - eps[1] <= eps[2] - shrunk + 1e-12
+
+
+@SETTINGS
+@given(seed=seeds, n=st.integers(2, 4), mu=frictions, offset=st.floats(-3, 3))
+def test_planar_epsilon_and_verdict_invariant_under_rigid_motion(seed, n, mu, offset):
+    p, normals = _contacts(seed, n, dim=2)
+    c = np.array([0.1, -0.2])
+    R = _rotation(seed + 1, 2)
+    shift = np.array([offset, 2.0 * offset])
+    before = wrench_matrix(p, normals, friction=mu, center=c)
+    after = wrench_matrix(p @ R.T + shift, normals @ R.T, friction=mu, center=R @ c + shift)
+    assert is_force_closure(before) == is_force_closure(after)
+    np.testing.assert_allclose(epsilon_quality(after), epsilon_quality(before), atol=1e-10)
+
+
+@SETTINGS
+@given(seed=seeds, n=st.integers(7, 10), offset=st.floats(-3, 3))
+def test_frictionless_epsilon_and_verdict_invariant_under_rigid_motion(seed, n, offset):
+    p, normals = _contacts(seed, n, noise=1.0)
+    c = np.array([0.1, -0.2, 0.3])
+    R = _rotation(seed + 1, 3)
+    shift = offset * np.array([1.0, -0.5, 2.0])
+    before = wrench_matrix(p, normals, center=c)
+    after = wrench_matrix(p @ R.T + shift, normals @ R.T, center=R @ c + shift)
+    assert is_force_closure(before) == is_force_closure(after)
+    np.testing.assert_allclose(epsilon_quality(after), epsilon_quality(before), atol=1e-10)
+
+
+@SETTINGS
+@given(seed=seeds, n=st.integers(2, 5), mu=frictions, m=st.sampled_from([3, 4, 6]),
+       soft=st.booleans())
+def test_epsilon_positive_exactly_when_closure_and_all_methods_agree(seed, n, mu, m, soft):
+    p, normals = _contacts(seed, n)
+    W = wrench_matrix(p, normals, friction=mu, num_edges=m, torsion=0.05 if soft else 0.0)
+    verdicts = [is_force_closure(W, method=method) for method in METHODS]
+    assume(abs(closure_margin(W)) > 1e-7)  # off the boundary, where solvers may differ
+    assert verdicts == [verdicts[0]] * len(METHODS)
+    assert (epsilon_quality(W) > 0) == verdicts[0]
+    signed = epsilon_quality(W, signed=True)
+    # Not closure: minus the distance to the hull, 0 when the origin is on a (possibly
+    # flat) hull, e.g. two hard contacts squeezing.
+    assert (signed > 0) == verdicts[0] and (verdicts[0] or signed <= 0)
+
+
+@settings(max_examples=10, deadline=None)
+@given(seed=seeds, b=st.integers(1, 12), n=st.integers(2, 4), mu=frictions)
+def test_batched_equals_one_by_one(seed, b, n, mu):
+    rng = np.random.default_rng(seed)
+    p = rng.normal(size=(b, n, 3))
+    normals = -p + 0.4 * rng.normal(size=p.shape)
+    W = wrench_matrix(p, normals, friction=mu, num_edges=4)
+    assert [is_force_closure(w) for w in W] == list(decide(W))
+    np.testing.assert_allclose(epsilon_quality(W), [epsilon_quality(w) for w in W])
+    one = [is_force_closure_exact(p[k], normals[k], friction=mu) for k in range(b)]
+    assert one == list(is_force_closure_exact(p, normals, friction=mu))
