@@ -275,7 +275,7 @@ class ObjectCollision:
         return {"mesh": self.mesh, "parts": self.parts, "solid": self.solid}
 
     def __setstate__(self, state: dict[str, Any]) -> None:
-        self.__init__(state["mesh"], state["parts"], solid=state["solid"])
+        ObjectCollision.__init__(self, state["mesh"], state["parts"], solid=state["solid"])
 
     def __repr__(self) -> str:
         return (f"ObjectCollision({len(self.mesh.faces)} faces, {len(self.parts)} parts, "

@@ -241,3 +241,15 @@ def test_non_rigid_poses_raise(cube, gripper):
     mirrored = np.diag([-1.0, 1.0, 1.0, 1.0])
     with pytest.raises(ValueError, match="rigid"):
         cube.collision.in_collision(gripper, mirrored)
+
+
+def test_enclosing_one_of_several_bodies_collides():
+    a = trimesh.creation.box((0.02, 0.02, 0.02))
+    b = trimesh.creation.box((0.02, 0.02, 0.02))
+    b.apply_translation((0.2, 0.0, 0.0))
+    obj = load_object(trimesh.util.concatenate([a, b]))
+    assert obj.mesh.body_count == 2 and obj.collision.solid == "contains"
+    cage = _box_body(0.05)
+    result = obj.collision.in_collision(cage, np.stack([_pose((0.2, 0.0, 0.0)),
+                                                        _pose((0.1, 0.0, 0.0))]))
+    assert result.tolist() == [True, False]
