@@ -173,8 +173,9 @@ def body_from_mesh(mesh: Any, *, convex: bool | None = None) -> GripperBody:
     """A body from a mesh in the body frame, one piece per connected component.
 
     A component that is convex (or every component when ``convex=True``) becomes an fcl
-    convex solid of its hull; a non-convex one (``convex=False`` forces this) keeps its
-    surface as a BVH, and its enclosure of the object is tested with ray parity.
+    convex solid of its hull; a non-convex or flat one (``convex=False`` forces this)
+    keeps its surface as a BVH, and its enclosure of the object is tested with ray parity
+    (when that surface is closed).
 
     Parameters
     ----------
@@ -197,13 +198,19 @@ def body_from_mesh(mesh: Any, *, convex: bool | None = None) -> GripperBody:
     components = mesh.split(only_watertight=False) if mesh.body_count > 1 else [mesh]
     pieces = []
     for comp in components:
-        hull = comp.convex_hull
-        is_convex = convex
-        if is_convex is None:
-            is_convex = bool(comp.is_watertight and hull.volume > 0
+        try:
+            hull = comp.convex_hull
+        except Exception:  # qhull fails on a flat component: keep its surface
+            hull = None
+        if hull is None or not hull.volume > 0:
+            is_convex = False
+        elif convex is None:
+            is_convex = bool(comp.is_watertight
                              and abs(comp.volume - hull.volume) <= 0.01 * hull.volume)
+        else:
+            is_convex = convex
         lo, hi = comp.bounds
-        if is_convex:
+        if is_convex and hull is not None:
             normals = hull.face_normals
             offsets = -np.einsum("ij,ij->i", normals, hull.triangles[:, 0])
             planes = np.column_stack([normals, offsets])

@@ -253,3 +253,13 @@ def test_enclosing_one_of_several_bodies_collides():
     result = obj.collision.in_collision(cage, np.stack([_pose((0.2, 0.0, 0.0)),
                                                         _pose((0.1, 0.0, 0.0))]))
     assert result.tolist() == [True, False]
+
+
+def test_flat_body_piece_is_kept_as_a_surface(cube):
+    plate = trimesh.Trimesh([[0, 0, 0], [0.3, 0, 0], [0, 0.3, 0], [0.3, 0.3, 0]],
+                            [[0, 1, 2], [1, 3, 2]], process=False)
+    body = body_from_mesh(plate, convex=True)
+    assert [p.kind for p in body.pieces] == ["mesh"]
+    hits = cube.collision.in_collision(body, np.stack([_pose((-0.1, -0.1, 0.0)),
+                                                       _pose((-0.1, -0.1, 0.2))]))
+    assert hits.tolist() == [True, False]
