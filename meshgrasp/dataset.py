@@ -9,10 +9,12 @@ Dataset folder
 ::
 
     DIR/manifest.json      parameters, package versions, seed, objects and their status
-                           (rewritten atomically each time an object finishes)
+                           (rewritten atomically, at most every 2 s and at the end)
     DIR/failures.jsonl     one JSON line per failed attempt: key, file, status
                            ("failed", "timeout", "crashed"), error_type, message
     DIR/grasps/KEY.h5      one grasp file per finished object ("/" in KEY becomes "__")
+    DIR/.lock              while a run goes on (one run per folder; a stale lock left by
+                           a killed run is taken over)
 
 Objects
 -------
@@ -71,6 +73,7 @@ cluster object, or None for a local cluster of ``workers`` single-threaded proce
 from __future__ import annotations
 
 import concurrent.futures as cf
+import contextlib
 import csv
 import dataclasses
 import datetime
@@ -88,7 +91,7 @@ import threading
 import time
 import traceback
 from collections import deque
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Callable, Iterable, Iterator, Sequence
 from typing import Any
 
 # numpy and the meshing stack are imported inside functions: a spawned worker imports this
@@ -102,6 +105,7 @@ __all__ = ["ObjectSpec", "DatasetSummary", "resolve_objects", "object_seed", "ge
 MESH_SUFFIXES = (".obj", ".stl", ".ply", ".off", ".glb", ".gltf")
 MANIFEST_SUFFIXES = (".json", ".csv", ".txt")
 FORMAT = "meshgrasp-dataset/1"
+MANIFEST_INTERVAL = 2.0  # seconds between manifest rewrites while a run goes on
 SAMPLERS = ("antipodal", "contacts")
 EXECUTORS = ("process", "dask", "serial")
 _THREAD_VARS = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
@@ -814,6 +818,56 @@ def generate(objects: Any, out_dir: str | os.PathLike, *, grasps_per_object: int
     out = pathlib.Path(out_dir)
     grasp_dir = out / "grasps"
     grasp_dir.mkdir(parents=True, exist_ok=True)
+    with _folder_lock(out):
+        return _generate_locked(specs, out, params, workers=workers, executor=executor,
+                                scheduler=scheduler, timeout=timeout, overwrite=overwrite,
+                                max_tasks_per_child=max_tasks_per_child, progress=progress)
+
+
+@contextlib.contextmanager
+def _folder_lock(out: pathlib.Path) -> Iterator[None]:
+    """One run per dataset folder: ``DIR/.lock`` holds the running process's id."""
+    lock = out / ".lock"
+    for _ in range(2):
+        try:
+            fd = os.open(lock, os.O_CREAT | os.O_EXCL | os.O_WRONLY)
+        except FileExistsError:
+            try:
+                pid = int(lock.read_text().strip() or 0)
+            except (OSError, ValueError):
+                pid = 0
+            if pid and _alive(pid):
+                raise ValueError(f"{out} is in use by another generate run (process {pid}); "
+                                 f"if it is gone, delete {lock}") from None
+            lock.unlink(missing_ok=True)  # left by a killed run
+            continue
+        with os.fdopen(fd, "w") as fh:
+            fh.write(str(os.getpid()))
+        break
+    else:
+        raise ValueError(f"could not lock {out}; delete {lock} if no run uses the folder")
+    try:
+        yield
+    finally:
+        lock.unlink(missing_ok=True)
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
+def _generate_locked(specs: list[ObjectSpec], out: pathlib.Path, params: dict, *,
+                     workers: int, executor: str, scheduler: Any, timeout: float | None,
+                     overwrite: bool, max_tasks_per_child: int | None,
+                     progress: bool) -> DatasetSummary:
+    seed = params["seed"]
+    grasp_dir = out / "grasps"
     for stale in grasp_dir.glob(".*.tmp"):  # left by a killed run: never a finished file
         stale.unlink(missing_ok=True)
     old = _read_manifest(out)
@@ -860,10 +914,17 @@ def generate(objects: Any, out_dir: str | os.PathLike, *, grasps_per_object: int
                         "started": _now()},
                 "objects": []}
 
-    def write_manifest() -> None:
+    last_write = [0.0]
+
+    def write_manifest(force: bool = True) -> None:
+        # Throttled while running: a big manifest rewritten per object would cost more
+        # than the objects; it is a record, the grasp files are the truth on resume.
+        if not force and time.monotonic() - last_write[0] < MANIFEST_INTERVAL:
+            return
         manifest["updated"] = _now()
         manifest["objects"] = [entries[k] for k in sorted(entries)]
         _atomic_write_text(out / "manifest.json", json.dumps(manifest, indent=1) + "\n")
+        last_write[0] = time.monotonic()
 
     failures_path = out / "failures.jsonl"
     if overwrite:
@@ -907,7 +968,7 @@ def generate(objects: Any, out_dir: str | os.PathLike, *, grasps_per_object: int
                 fh.write(json.dumps(record) + "\n")
             logger.warning("%s %s: %s: %s", key, status, result["error_type"],
                            result["message"])
-        write_manifest()
+        write_manifest(force=False)
         if bar is not None:
             elapsed = time.perf_counter() - started
             bar.set_postfix_str(f"{counts['grasps'] / max(elapsed, 1e-9):.0f} grasps/s, "
@@ -918,6 +979,7 @@ def generate(objects: Any, out_dir: str | os.PathLike, *, grasps_per_object: int
         _run_tasks(tasks, executor=executor, workers=workers, scheduler=scheduler,
                    max_tasks_per_child=max_tasks_per_child, on_result=on_result)
     finally:
+        write_manifest()
         if bar is not None:
             bar.close()
     return DatasetSummary(out_dir=out, objects=len(specs), done=counts["done"], skipped=skipped,

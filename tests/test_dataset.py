@@ -198,6 +198,21 @@ def test_resume_with_other_parameters_is_refused_unless_overwrite(tmp_path, obje
     assert read_grasp_file(out / "grasps" / "box.h5").params["grasps_per_object"] == 3
 
 
+def test_a_folder_in_use_is_refused_and_a_stale_lock_taken_over(tmp_path, objects):
+    out = tmp_path / "d"
+    out.mkdir()
+    (out / ".lock").write_text(str(os.getpid()))  # alive: this process
+    with pytest.raises(ValueError, match="in use by another generate run"):
+        dataset.generate(objects / "box.obj", out, grasps_per_object=2, executor="serial",
+                         progress=False)
+    dead = subprocess.Popen([sys.executable, "-c", "pass"])
+    dead.wait()
+    (out / ".lock").write_text(str(dead.pid))
+    summary = dataset.generate(objects / "box.obj", out, grasps_per_object=2,
+                               executor="serial", progress=False)
+    assert summary.done == 1 and not (out / ".lock").exists()
+
+
 def test_contact_set_sampler_writes_contact_sets(tmp_path, objects):
     out = tmp_path / "c"
     summary = dataset.generate(objects / "box.obj", out, grasps_per_object=3,
