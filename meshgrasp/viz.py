@@ -639,8 +639,8 @@ def log_scores(grasps: Grasps | ContactSets, summary: Mapping[str, Any] | None =
     rec = _stream(recording)
     g = grasps.sorted_best_first()
     plotted = g if shown is None else g[:shown]
-    rec.log(f"{entity}/epsilon", rerun.SeriesLines(names="epsilon", colors=(68, 1, 84)),
-            static=True)
+    rec.log(f"{entity}/epsilon",
+            rerun.SeriesLines(names="epsilon", colors=(255, 190, 60), widths=2.0), static=True)
     if len(plotted):
         eps = np.asarray(plotted.epsilon, dtype=np.float64)
         rec.send_columns(f"{entity}/epsilon",
