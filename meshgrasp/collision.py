@@ -349,10 +349,12 @@ class ObjectCollision:
         surface = self._surface
         collide = fcl.collide
         request = self._request
-        for i in np.flatnonzero(near.any(axis=1)):
+        # Python lists: cheaper to index in this per-pose loop than numpy scalars.
+        near_rows = near.tolist()
+        for i in np.flatnonzero(near.any(axis=1)).tolist():
             surface.setRotation(rot_inv[i])
             surface.setTranslation(trans_inv[i])
-            row = near[i]
+            row = near_rows[i]
             for j in range(m):
                 if row[j] and collide(pieces[j], surface, request) > 0:
                     hit[i] = True
