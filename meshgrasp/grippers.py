@@ -194,7 +194,9 @@ class ParallelJawGripper:
         """Collision geometry at opening ``width`` (fully open when None), gripper frame."""
         import trimesh
 
-        return trimesh.util.concatenate(self.parts(width))
+        mesh = trimesh.util.concatenate(self.parts(width))
+        assert isinstance(mesh, trimesh.Trimesh)  # concatenating Trimesh gives a Trimesh
+        return mesh
 
     def body(self, width: float | None = None) -> GripperBody:
         """The fcl-ready rigid body at opening ``width`` (fully open when None)."""
@@ -314,7 +316,7 @@ def _as_tuples(a: np.ndarray) -> tuple[tuple[Any, ...], ...]:
 
 
 #: Named presets for the CLI's ``--gripper`` option.
-PRESETS: dict[str, dict[str, float]] = {
+PRESETS: dict[str, dict[str, Any]] = {
     "panda": {},  # the defaults (Franka Emika Panda hand, see the module docstring)
     "robotiq-2f85": {  # Robotiq 2F-85 datasheet: 85 mm stroke; pads ~22 mm wide
         "max_width": 0.085, "finger_length": 0.04, "finger_width": 0.022,

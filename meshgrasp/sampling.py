@@ -25,7 +25,7 @@ import dataclasses
 import logging
 import math
 import time
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, Literal, overload
 
 import numpy as np
 
@@ -275,6 +275,26 @@ def sample_contacts(obj: GraspObject, count: int, *,
     gen = np.random.default_rng(rng)
     points, normals, _ = _sample_surface(obj.mesh, count, gen)
     return points, normals
+
+
+@overload
+def sample_antipodal_grasps(obj: GraspObject, gripper: ParallelJawGripper, count: int, *,
+                            friction: float = ..., torsion: float | None = ...,
+                            num_edges: int = ..., approach_angles: int = ...,
+                            rays_per_sample: int = ..., max_samples: int | None = ...,
+                            batch_size: int | None = ...,
+                            rng: np.random.Generator | int | None = ...,
+                            return_stats: Literal[False] = ...) -> Grasps: ...
+
+
+@overload
+def sample_antipodal_grasps(obj: GraspObject, gripper: ParallelJawGripper, count: int, *,
+                            friction: float = ..., torsion: float | None = ...,
+                            num_edges: int = ..., approach_angles: int = ...,
+                            rays_per_sample: int = ..., max_samples: int | None = ...,
+                            batch_size: int | None = ...,
+                            rng: np.random.Generator | int | None = ...,
+                            return_stats: Literal[True]) -> tuple[Grasps, SamplingStats]: ...
 
 
 def sample_antipodal_grasps(obj: GraspObject, gripper: ParallelJawGripper, count: int, *,
