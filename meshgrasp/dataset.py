@@ -219,8 +219,8 @@ def resolve_objects(objects: str | os.PathLike | Iterable[str | os.PathLike], *,
     """
     if isinstance(objects, str | os.PathLike):
         objects = [objects]
-    default_scale = 1.0 if scale is None else _number("scale", scale, "scale")
-    default_friction = _number("friction", friction, "friction")
+    default_scale = 1.0 if scale is None else float(_number("scale", scale, "scale") or 0)
+    default_friction = float(_number("friction", friction, "friction") or 0)
     specs: list[ObjectSpec] = []
 
     def add(path: pathlib.Path, key: str, s: float | None, f: float | None) -> None:
@@ -368,7 +368,7 @@ def _run_object_timed(task: _Task, work: Callable[[_Task, float], dict] | None) 
             raise _ObjectTimeout
 
         old_handler = signal.signal(signal.SIGALRM, on_alarm)
-        signal.setitimer(signal.ITIMER_REAL, float(task.timeout))
+        signal.setitimer(signal.ITIMER_REAL, float(task.timeout or 0))
     try:
         return (work or _generate_object)(task, start)
     except _ObjectTimeout:
@@ -406,9 +406,10 @@ def _generate_object(task: _Task, start: float) -> dict:
         from meshgrasp.sampling import sample_antipodal_grasps
 
         gripper: Any = ParallelJawGripper.from_dict(params["gripper"])
-        grasps, sampling_stats = sample_antipodal_grasps(
+        sampled: Any = sample_antipodal_grasps(
             obj, gripper, params["grasps_per_object"], friction=spec.friction, rng=rng,
             return_stats=True, **options)
+        grasps, sampling_stats = sampled
         stats = sampling_stats.to_dict()
     else:
         from meshgrasp.sampling import sample_contact_sets
@@ -430,7 +431,8 @@ def _generate_object(task: _Task, start: float) -> dict:
 
 def _failure(spec: ObjectSpec, status: str, error_type: str, message: str,
              start: float | None = None, tb: str | None = None) -> dict:
-    out = {"key": spec.key, "status": status, "error_type": error_type, "message": message}
+    out: dict[str, Any] = {"key": spec.key, "status": status, "error_type": error_type,
+                           "message": message}
     if start is not None:
         out["seconds"] = {"total": time.perf_counter() - start}
     if tb:
@@ -1034,6 +1036,7 @@ def load(out_dir: str | os.PathLike, *, format: str = "numpy") -> Any:
     import numpy as np
 
     from meshgrasp.graspfile import read_grasp_file
+    from meshgrasp.grasps import Grasps
 
     if format not in ("numpy", "pandas"):
         raise ValueError(f"format must be 'numpy' or 'pandas', got {format!r}")
@@ -1047,7 +1050,7 @@ def load(out_dir: str | os.PathLike, *, format: str = "numpy") -> Any:
                 "friction": np.full(n, gf.object_info.get("friction", np.nan)),
                 "force_closure": g.force_closure, "epsilon": g.epsilon,
                 "contacts": g.contacts, "normals": g.normals}
-        if hasattr(g, "poses"):
+        if isinstance(g, Grasps):
             cols["pose"], cols["width"] = g.poses, g.widths
         for name, col in cols.items():
             parts.setdefault(name, []).append(col)
