@@ -355,3 +355,34 @@ def test_python_m_meshgrasp_view_saves_in_a_subprocess(tmp_path):
                           text=True, timeout=60)
     assert proc.returncode == 0, proc.stderr
     assert out.is_file() and "/world/object/mesh" in read_rrd(out)
+
+
+def test_view_connect_streams_to_a_running_proxy(tmp_path, monkeypatch, capsys):
+    import shutil
+    import socket
+    import time
+
+    rerun_exe = shutil.which("rerun") or shutil.which("rerun", path=os.path.dirname(
+        sys.executable))
+    if rerun_exe is None:
+        pytest.skip("no rerun executable")
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    proxy = subprocess.Popen([rerun_exe, "--serve-grpc", "--port", str(port)],
+                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        deadline = time.monotonic() + 10
+        while time.monotonic() < deadline:
+            with socket.socket() as s:
+                if s.connect_ex(("127.0.0.1", port)) == 0:
+                    break
+            time.sleep(0.05)
+        url = f"rerun+http://127.0.0.1:{port}/proxy"
+        assert main(["view", str(BOX), "--count", "5", "--connect", url]) == 0
+        assert f"to the viewer at {url}" in capsys.readouterr().out
+    finally:
+        proxy.terminate()
+        proxy.wait(timeout=10)
+    assert main(["view", str(BOX), "--connect", "localhost:9876"]) == 2  # not a rerun URL
+    assert "rerun URL" in capsys.readouterr().err

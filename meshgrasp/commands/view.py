@@ -188,6 +188,10 @@ def _validate(args: argparse.Namespace) -> None:
         raise ValueError(f"--count must be >= 1, got {args.count}")
     if args.friction is not None and not args.friction > 0:
         raise ValueError(f"--friction must be > 0, got {args.friction}")
+    if args.connect is not None and not args.connect.startswith(
+            ("rerun://", "rerun+http://", "rerun+https://")):
+        raise ValueError("--connect must be a rerun URL such as "
+                         f"rerun+http://127.0.0.1:9876/proxy, got {args.connect!r}")
     if args.save is not None and args.save.suffix != ".rrd":
         raise ValueError(f"--save must name an .rrd file, got {args.save}")
 
