@@ -744,8 +744,7 @@ def log_grasp_scene(obj: GraspObject, grasps: Grasps | ContactSets, gripper: Any
     _check_grasps(grasps, sets=True)
     from meshgrasp.grasps import ContactSets
 
-    jaw = not isinstance(grasps, ContactSets)
-    if jaw and gripper is None:
+    if not isinstance(grasps, ContactSets) and gripper is None:
         raise ValueError("gripper is required to draw parallel-jaw grasps")
     if max_grasps is not None:
         max_grasps = check_int("max_grasps", max_grasps, minimum=0)
@@ -761,20 +760,21 @@ def log_grasp_scene(obj: GraspObject, grasps: Grasps | ContactSets, gripper: Any
     shown = g if max_grasps is None else g[:max_grasps]
     length = 0.3 * float(obj.characteristic_length)
     if blueprint:
-        radius = (_scene_radius(obj, shown, gripper) if jaw
-                  else 1.3 * float(obj.characteristic_length))
-        top = float(np.max(shown.epsilon)) if len(shown) else None
+        radius = (1.3 * float(obj.characteristic_length) if isinstance(shown, ContactSets)
+                  else _scene_radius(obj, shown, gripper))
+        top = epsilon_max if epsilon_max is not None else (
+            float(np.max(shown.epsilon)) if len(shown) else None)
         rec.send_blueprint(default_blueprint(obj.center_of_mass, radius,
                                              num_grasps=len(shown), epsilon_max=top),
                            make_active=True, make_default=True)
     log_world(recording=rec)
     log_object(obj, recording=rec)
-    if jaw:
-        log_grasps(shown, gripper, friction=friction, epsilon_max=epsilon_max, length=length,
-                   recording=rec)
-    else:
+    if isinstance(shown, ContactSets):
         log_contact_sets(shown, friction=friction, epsilon_max=epsilon_max, length=length,
                          recording=rec)
+    else:
+        log_grasps(shown, gripper, friction=friction, epsilon_max=epsilon_max, length=length,
+                   recording=rec)
     log_scores(g, info, recording=rec, shown=None if max_grasps is None else len(shown))
     if max_grasps is not None and len(g) > len(shown):
         logger.info("showing the best %d of %d grasps", len(shown), len(g))

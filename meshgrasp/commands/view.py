@@ -140,7 +140,7 @@ def _from_grasp_file(path: Path, args: argparse.Namespace
     friction = args.friction
     if friction is None:
         friction = info.get("friction", gf.params.get("friction"))
-    summary = {"grasp file": str(path)}
+    summary: dict[str, Any] = {"grasp file": str(path)}
     summary.update({f"param {k}": v for k, v in sorted(gf.params.items())
                     if isinstance(v, int | float | str | bool)})
     return obj, gf.grasps, gripper, summary, friction
