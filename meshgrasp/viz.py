@@ -429,14 +429,16 @@ def _check_grasps(grasps: Any, *, sets: bool = False) -> None:
 
 def log_grasps(grasps: Grasps, gripper: Any, *, friction: float | None = None,
                epsilon_max: float | None = None, length: float = 0.02, crowd_alpha: int = 25,
-               recording: rr.RecordingStream | None = None, entity: str = "world") -> None:
-    """Log the gripper at every grasp pose, coloured by epsilon, and step through them.
+               max_drawn: int | None = None, recording: rr.RecordingStream | None = None,
+               entity: str = "world") -> None:
+    """Log the gripper at the grasp poses, coloured by epsilon, and step through them.
 
-    The crowd: one gripper mesh per colour bin (``world/grasps/eps_NN``) and one for the
-    failures (``world/grasps/failures``), each drawn at its grasps' poses through
-    ``InstancePoses3D`` (static); the contacts of every grasp at ``world/grasps/contacts``.
-    The step-through: ``world/selected`` carries grasp i's pose on the ``grasp``
-    timeline (best first), ``world/selected/gripper`` the gripper in grasp i's colour and
+    The crowd (the best ``max_drawn`` grasps, all when None): one gripper mesh per colour
+    bin (``world/grasps/eps_NN``) and one for the failures (``world/grasps/failures``),
+    each drawn at its grasps' poses through ``InstancePoses3D`` (static); their contacts
+    at ``world/grasps/contacts``. The step-through (every grasp): ``world/selected``
+    carries grasp i's pose on the ``grasp`` timeline (best first),
+    ``world/selected/gripper`` the gripper in grasp i's colour and
     ``world/selected_contacts`` its two contacts, normals and friction cones.
 
     Parameters
@@ -454,7 +456,9 @@ def log_grasps(grasps: Grasps, gripper: Any, *, friction: float | None = None,
         Arrow length / cone height of the selected contacts, and contact point size.
     crowd_alpha : int
         Opacity 0-255 of the crowd of grippers (translucent so the object shows through);
-        the selected grasp's gripper is opaque.
+        the selected grasp's gripper is more opaque (:data:`SELECTED_ALPHA`).
+    max_drawn : int, optional
+        Draw only the best ``max_drawn`` grasps together (the step-through has them all).
     recording : rerun.RecordingStream, optional
     entity : str
         The world entity under which ``grasps``, ``selected`` and ``selected_contacts`` go.
@@ -464,6 +468,8 @@ def log_grasps(grasps: Grasps, gripper: Any, *, friction: float | None = None,
     crowd_alpha = check_int("crowd_alpha", crowd_alpha, minimum=0)
     if crowd_alpha > 255:
         raise ValueError(f"crowd_alpha must be <= 255, got {crowd_alpha}")
+    if max_drawn is not None:
+        max_drawn = check_int("max_drawn", max_drawn, minimum=0)
     if friction is not None:
         friction = check_positive("friction", friction, allow_zero=True)
     rerun = _rr()
@@ -480,8 +486,9 @@ def log_grasps(grasps: Grasps, gripper: Any, *, friction: float | None = None,
 
     # The crowd: the mesh is logged once per bin (its colour is the mesh's albedo); the
     # poses of the bin's grasps are its instances.
+    drawn = count if max_drawn is None else min(count, max_drawn)
     for b in range(-1, NUM_BINS):
-        sel = np.flatnonzero(bins == b)
+        sel = np.flatnonzero(bins[:drawn] == b)
         if len(sel) == 0:
             continue
         path = f"{entity}/grasps/failures" if b < 0 else f"{entity}/grasps/eps_{b:02d}"
@@ -490,9 +497,10 @@ def log_grasps(grasps: Grasps, gripper: Any, *, friction: float | None = None,
         rec.log(path, _mesh3d(rerun, mesh, color), static=True)
         rec.log(path, rerun.InstancePoses3D(translations=translations[sel],
                                             quaternions=quats[sel]), static=True)
-    if count:
+    if drawn:
         rec.log(f"{entity}/grasps/contacts",
-                rerun.Points3D(g.contacts.reshape(-1, 3), colors=np.repeat(colors, 2, axis=0),
+                rerun.Points3D(g.contacts[:drawn].reshape(-1, 3),
+                               colors=np.repeat(colors[:drawn], 2, axis=0),
                                radii=0.12 * length), static=True)
     if count == 0:
         return
@@ -546,18 +554,19 @@ def _log_selected_contacts(rerun: Any, rec: Any, base: str, index: list[Any],
 
 def log_contact_sets(sets: ContactSets, *, friction: float | None = None,
                      epsilon_max: float | None = None, length: float = 0.02,
-                     recording: rr.RecordingStream | None = None,
+                     max_drawn: int | None = None, recording: rr.RecordingStream | None = None,
                      entity: str = "world") -> None:
-    """Log n-finger contact sets: every set's contacts, and a step-through, best first.
+    """Log n-finger contact sets: the sets' contacts, and a step-through, best first.
 
-    ``world/contact_sets/points`` holds the contacts of every set in its epsilon colour
-    (static); ``world/selected_contacts`` holds set i's contacts, normals and cones on the
-    ``grasp`` timeline, as :func:`log_grasps` does for jaw grasps.
+    ``world/contact_sets/points`` holds the contacts of the best ``max_drawn`` sets in
+    their epsilon colours (static); ``world/selected_contacts`` holds set i's contacts,
+    normals and cones on the ``grasp`` timeline for every set, as :func:`log_grasps` does
+    for jaw grasps.
 
     Parameters
     ----------
     sets : ContactSets
-    friction, epsilon_max, length, recording, entity
+    friction, epsilon_max, length, max_drawn, recording, entity
         As for :func:`log_grasps`.
     """
     from meshgrasp.grasps import ContactSets
@@ -567,6 +576,8 @@ def log_contact_sets(sets: ContactSets, *, friction: float | None = None,
     length = check_positive("length", length)
     if friction is not None:
         friction = check_positive("friction", friction, allow_zero=True)
+    if max_drawn is not None:
+        max_drawn = check_int("max_drawn", max_drawn, minimum=0)
     rerun = _rr()
     rec = _stream(recording)
     g = sets.sorted_best_first()
@@ -574,16 +585,19 @@ def log_contact_sets(sets: ContactSets, *, friction: float | None = None,
         return
     k = g.contacts.shape[1]
     colors = epsilon_colors(g.epsilon, g.force_closure, epsilon_max=epsilon_max)
-    rec.log(f"{entity}/contact_sets/points",
-            rerun.Points3D(g.contacts.reshape(-1, 3), colors=np.repeat(colors, k, axis=0),
-                           radii=0.12 * length), static=True)
+    drawn = g if max_drawn is None else g[:max_drawn]
+    if len(drawn):
+        rec.log(f"{entity}/contact_sets/points",
+                rerun.Points3D(drawn.contacts.reshape(-1, 3),
+                               colors=np.repeat(colors[:len(drawn)], k, axis=0),
+                               radii=0.12 * length), static=True)
     index = [rerun.TimeColumn(GRASP_TIMELINE, sequence=np.arange(len(g)))]
     _log_selected_contacts(rerun, rec, f"{entity}/selected_contacts", index, g.contacts,
                            g.normals, friction=friction, length=length)
 
 
 def summary_markdown(grasps: Grasps | ContactSets, summary: Mapping[str, Any] | None = None, *,
-                     shown: int | None = None) -> str:
+                     drawn: int | None = None) -> str:
     """The summary panel's markdown: parameters, counts and epsilon quantiles."""
     eps = np.asarray(grasps.epsilon, dtype=np.float64)
     fc = np.asarray(grasps.force_closure, dtype=bool)
@@ -596,8 +610,8 @@ def summary_markdown(grasps: Grasps | ContactSets, summary: Mapping[str, Any] | 
     lines += ["## Counts", "", f"- grasps: {n}",
               f"- force closure: {int(fc.sum())} ({100.0 * fc.mean() if n else 0.0:.1f} %)",
               f"- not force closure: {int(n - fc.sum())}"]
-    if shown is not None and shown < n:
-        lines.append(f"- shown: the best {shown}")
+    if drawn is not None and drawn < n:
+        lines.append(f"- drawn together: the best {drawn} (the `grasp` timeline has all)")
     lines.append("")
     if fc.any():
         q = np.quantile(eps[fc], [0.0, 0.25, 0.5, 0.75, 1.0])
@@ -618,7 +632,7 @@ def _fmt(value: Any) -> str:
 
 
 def log_scores(grasps: Grasps | ContactSets, summary: Mapping[str, Any] | None = None, *,
-               recording: rr.RecordingStream | None = None, shown: int | None = None,
+               recording: rr.RecordingStream | None = None, drawn: int | None = None,
                entity: str = "scores", summary_entity: str = "summary") -> None:
     """Log epsilon over the ``grasp`` timeline (best first) and the summary text.
 
@@ -630,15 +644,14 @@ def log_scores(grasps: Grasps | ContactSets, summary: Mapping[str, Any] | None =
     summary : mapping, optional
         Parameters to list in the summary panel (object, sampler settings, ...).
     recording : rerun.RecordingStream, optional
-    shown : int, optional
-        Plot only the best ``shown`` grasps (the scene shows no more); the summary still
-        counts them all.
+    drawn : int, optional
+        How many of the best grasps the 3D view draws together (noted in the summary).
     """
     _check_grasps(grasps, sets=True)
     rerun = _rr()
     rec = _stream(recording)
     g = grasps.sorted_best_first()
-    plotted = g if shown is None else g[:shown]
+    plotted = g
     rec.log(f"{entity}/epsilon",
             rerun.SeriesLines(names="epsilon", colors=(255, 190, 60), widths=2.0), static=True)
     if len(plotted):
@@ -646,7 +659,7 @@ def log_scores(grasps: Grasps | ContactSets, summary: Mapping[str, Any] | None =
         rec.send_columns(f"{entity}/epsilon",
                          indexes=[rerun.TimeColumn(GRASP_TIMELINE, sequence=np.arange(len(eps)))],
                          columns=rerun.Scalars.columns(scalars=eps))
-    rec.log(summary_entity, rerun.TextDocument(summary_markdown(g, summary, shown=shown),
+    rec.log(summary_entity, rerun.TextDocument(summary_markdown(g, summary, drawn=drawn),
                                                media_type=rerun.MediaType.MARKDOWN),
             static=True)
 
@@ -732,7 +745,8 @@ def log_grasp_scene(obj: GraspObject, grasps: Grasps | ContactSets, gripper: Any
         Extra parameters for the summary panel (sampler settings, ...); the object's name,
         source, scale and size are added.
     max_grasps : int, optional
-        Show only the best ``max_grasps`` grasps (all when None); the summary counts all.
+        Draw only the best ``max_grasps`` grasps together in the 3D view (all when None);
+        the ``grasp`` timeline, the plot and the summary cover every grasp.
     friction : float, optional
         Friction coefficient for the selected grasp's cones (none drawn when None).
     epsilon_max : float, optional
@@ -757,24 +771,24 @@ def log_grasp_scene(obj: GraspObject, grasps: Grasps | ContactSets, gripper: Any
         info["friction"] = friction
     info.update(summary or {})
     g = grasps.sorted_best_first()
-    shown = g if max_grasps is None else g[:max_grasps]
+    shown = g if max_grasps is None else g[:max_grasps]  # drawn together
     length = 0.3 * float(obj.characteristic_length)
     if blueprint:
         radius = (1.3 * float(obj.characteristic_length) if isinstance(shown, ContactSets)
                   else _scene_radius(obj, shown, gripper))
         top = epsilon_max if epsilon_max is not None else (
-            float(np.max(shown.epsilon)) if len(shown) else None)
+            float(np.max(g.epsilon)) if len(g) else None)
         rec.send_blueprint(default_blueprint(obj.center_of_mass, radius,
-                                             num_grasps=len(shown), epsilon_max=top),
+                                             num_grasps=len(g), epsilon_max=top),
                            make_active=True, make_default=True)
     log_world(recording=rec)
     log_object(obj, recording=rec)
-    if isinstance(shown, ContactSets):
-        log_contact_sets(shown, friction=friction, epsilon_max=epsilon_max, length=length,
-                         recording=rec)
+    if isinstance(g, ContactSets):
+        log_contact_sets(g, friction=friction, epsilon_max=epsilon_max, length=length,
+                         max_drawn=max_grasps, recording=rec)
     else:
-        log_grasps(shown, gripper, friction=friction, epsilon_max=epsilon_max, length=length,
-                   recording=rec)
-    log_scores(g, info, recording=rec, shown=None if max_grasps is None else len(shown))
+        log_grasps(g, gripper, friction=friction, epsilon_max=epsilon_max, length=length,
+                   max_drawn=max_grasps, recording=rec)
+    log_scores(g, info, recording=rec, drawn=None if max_grasps is None else len(shown))
     if max_grasps is not None and len(g) > len(shown):
-        logger.info("showing the best %d of %d grasps", len(shown), len(g))
+        logger.info("drawing the best %d of %d grasps together", len(shown), len(g))

@@ -177,17 +177,21 @@ def test_summary_counts_and_quantiles(box, gripper):
     assert "| 0.01 | 0.05 | 0.1 | 0.15 | 0.2 |" in text  # min, quartiles, max of the 5
 
 
-def test_max_grasps_shows_the_best_and_counts_all(box, gripper, tmp_path):
+def test_max_grasps_draws_the_best_and_steps_through_all(box, gripper, tmp_path):
     path = tmp_path / "best3.rrd"
     rec = viz.open_recording(save=path)
     viz.log_grasp_scene(box, top_grasps(), gripper, max_grasps=3, recording=rec)
     rec.flush()
     rec.disconnect()
     data = read_rrd(path)
-    assert sum(len(t) for t in instances_by_entity(data).values()) == 3
+    drawn = np.concatenate(list(instances_by_entity(data).values()))
+    best3 = top_grasps().sorted_best_first().poses[:3, :3, 3]
+    np.testing.assert_allclose(np.sort(drawn, axis=0), np.sort(best3, axis=0), atol=1e-6)
+    assert len(column(data["/scores/epsilon"], "grasp")) == len(EPSILON)
+    assert len(column(data["/world/selected"], "grasp")) == len(EPSILON)
     assert "/world/selected_contacts/cones" not in data  # no friction given, no cones
     (text,) = column(data["/summary"], "TextDocument:text")
-    assert "grasps: 7" in text[0] and "shown: the best 3" in text[0]
+    assert "grasps: 7" in text[0] and "drawn together: the best 3" in text[0]
 
 
 def test_contact_sets_are_logged_without_a_gripper(box, tmp_path):

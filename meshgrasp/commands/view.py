@@ -34,7 +34,7 @@ recording is saved to SOURCE_STEM.rrd in the current folder, and the path is pri
 
 Examples:
   meshgrasp view assets/mug.obj --save mug.rrd && rerun mug.rrd
-  meshgrasp view mug_grasps.h5 --max-grasps 50 --spawn
+  meshgrasp view mug_grasps.h5 --max-grasps 20 --spawn
   meshgrasp view data/ --object mug --connect rerun+http://127.0.0.1:9876/proxy
 """
 
@@ -54,8 +54,9 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
     out.add_argument("--spawn", action="store_true", help="open a viewer window")
     out.add_argument("--connect", metavar="URL", default=None,
                      help="stream to a running viewer, e.g. rerun+http://127.0.0.1:9876/proxy")
-    p.add_argument("--max-grasps", type=int, default=100, metavar="N",
-                   help="show the best N grasps (default 100; 0 for all)")
+    p.add_argument("--max-grasps", type=int, default=50, metavar="N",
+                   help="draw the best N grippers together (default 50; 0 for all); the "
+                        "grasp timeline steps through every grasp")
     p.add_argument("--object", default=None, metavar="NAME",
                    help="dataset folder: the object to show (file stem or object name)")
     p.add_argument("--mesh", type=Path, default=None, metavar="FILE",
@@ -232,8 +233,8 @@ def run(args: argparse.Namespace) -> int:
         return 1
     finally:
         rec.disconnect()
-    shown = len(grasps) if not args.max_grasps else min(args.max_grasps, len(grasps))
-    what = f"{obj.name}: {shown} of {len(grasps)} grasps"
+    drawn = len(grasps) if not args.max_grasps else min(args.max_grasps, len(grasps))
+    what = f"{obj.name}: {len(grasps)} grasps ({drawn} drawn together)"
     if save is not None:
         shown_path = os.path.relpath(save) if not Path(save).is_absolute() else str(save)
         print(f"saved {what} to {shown_path}\nopen it with: rerun {shown_path}")
