@@ -260,11 +260,11 @@ def _stream(recording: rr.RecordingStream | None) -> Any:
 
 # ---------------------------------------------------------------------------- geometry
 def _tangents(normals: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Two unit tangents per unit normal, a deterministic function of the normal."""
-    helper = np.where(np.abs(normals[:, :1]) < 0.9, [[1.0, 0.0, 0.0]], [[0.0, 1.0, 0.0]])
-    t1 = np.cross(normals, helper)
-    t1 /= np.linalg.norm(t1, axis=1, keepdims=True)
-    return t1, np.cross(normals, t1)
+    """Two unit tangents per unit normal: the statics code's own basis, so that drawn
+    pyramid edges are the ones the wrench matrix uses."""
+    from meshgrasp.wrench import tangent_basis
+
+    return tangent_basis(normals)
 
 
 def cone_meshes(points: np.ndarray, normals: np.ndarray, friction: float, height: float,
@@ -298,15 +298,14 @@ def cone_edges(points: np.ndarray, normals: np.ndarray, friction: float, height:
                num_edges: int) -> np.ndarray:
     """Line segments along the linearized cone edges, (k * num_edges, 2, 3), metres.
 
-    Edge j follows ``d_j = n + mu (cos(2 pi j/m) t1 + sin(2 pi j/m) t2)`` (DESIGN.md),
-    drawn from ``p - height * d_j`` (on the true cone's rim: the pyramid is inscribed) to
-    the contact ``p``. The tangents are this module's own; the pyramid's rotation about n
-    may differ from the one the wrench code uses.
+    Edge j is :func:`meshgrasp.wrench.cone_edges`'s
+    ``d_j = n + mu (cos(2 pi j/m) t1 + sin(2 pi j/m) t2)`` (the edges the wrench matrix
+    uses), drawn from ``p - height * d_j`` (on the true cone's rim: the pyramid is
+    inscribed) to the contact ``p``.
     """
-    t1, t2 = _tangents(normals)
-    theta = 2 * np.pi * np.arange(num_edges) / num_edges
-    d = (normals[:, None, :] + friction * (np.cos(theta)[None, :, None] * t1[:, None, :]
-                                           + np.sin(theta)[None, :, None] * t2[:, None, :]))
+    from meshgrasp.wrench import cone_edges as edge_directions
+
+    d = edge_directions(normals, np.full(len(normals), friction), num_edges)
     start = points[:, None, :] - height * d
     end = np.broadcast_to(points[:, None, :], start.shape)
     return np.stack([start, end], axis=2).reshape(-1, 2, 3)
