@@ -394,3 +394,20 @@ def test_view_connect_streams_to_a_running_proxy(tmp_path, monkeypatch, capsys):
         proxy.wait(timeout=10)
     assert main(["view", str(BOX), "--connect", "localhost:9876"]) == 2  # not a rerun URL
     assert "rerun URL" in capsys.readouterr().err
+
+
+def test_view_npz_archive_needs_and_uses_the_mesh(tmp_path, monkeypatch, gripper):
+    import dataclasses
+    import json
+
+    headless(monkeypatch)
+    g = top_grasps()
+    archive = tmp_path / "box.npz"
+    np.savez(archive, **{f.name: getattr(g, f.name) for f in dataclasses.fields(g)},
+             gripper=json.dumps(gripper.to_dict()), params=json.dumps({"friction": 0.5}))
+    out = tmp_path / "npz.rrd"
+    assert main(["view", str(archive), "--save", str(out)]) == 2  # no --mesh: told to give it
+    assert main(["view", str(archive), "--mesh", str(BOX), "--save", str(out)]) == 0
+    values = np.concatenate([np.asarray(v) for v in column(read_rrd(out)["/scores/epsilon"],
+                                                           "Scalars:scalars")])
+    np.testing.assert_allclose(values, np.sort(EPSILON)[::-1])

@@ -21,6 +21,8 @@ SOURCE is one of
   a mesh file (.obj, .stl, .ply, ...)  grasps are sampled and scored first
                                        (--count, --friction, --seed, --gripper)
   a grasp file (.h5)                   written by `meshgrasp sample --out`
+  a grasp archive (.npz)               written by `meshgrasp sample --out X.npz`; it
+                                       stores no mesh path: give --mesh FILE
   a dataset folder                     written by `meshgrasp generate`; its first object,
                                        or the one named by --object
 
@@ -147,6 +149,37 @@ def _from_grasp_file(path: Path, args: argparse.Namespace
     return obj, gf.grasps, gripper, summary, friction
 
 
+def _from_npz(path: Path, args: argparse.Namespace
+              ) -> tuple[Any, Any, Any, dict[str, Any], float | None]:
+    import dataclasses
+    import json
+
+    import numpy as np
+
+    from meshgrasp.grasps import Grasps
+    from meshgrasp.grippers import ParallelJawGripper
+    from meshgrasp.objects import load_object
+
+    if args.mesh is None:
+        raise ValueError(f"source: {path} (.npz) stores no mesh path; give the object's mesh "
+                         "with --mesh FILE")
+    with np.load(path) as data:
+        names = [f.name for f in dataclasses.fields(Grasps)]
+        missing = [n for n in names if n not in data]
+        if missing:
+            raise ValueError(f"source: {path} lacks the Grasps arrays {missing}")
+        grasps = Grasps(**{n: data[n] for n in names})
+        gripper_json = str(data["gripper"]) if "gripper" in data else "{}"
+        params = json.loads(str(data["params"])) if "params" in data else {}
+    gripper = ParallelJawGripper.from_dict(json.loads(gripper_json) or {})
+    obj = load_object(args.mesh, scale=float(params.get("scale", 1.0)))
+    friction = args.friction if args.friction is not None else params.get("friction")
+    summary: dict[str, Any] = {"grasp archive": str(path)}
+    summary.update({f"param {k}": v for k, v in sorted(params.items())
+                    if isinstance(v, int | float | str | bool)})
+    return obj, grasps, gripper, summary, friction
+
+
 def _dataset_grasp_file(folder: Path, name: str | None) -> Path:
     """The grasp file of one object in a dataset folder (the first, or the named one)."""
     files = sorted(p for p in folder.rglob("*") if p.suffix.lower() in GRASP_FILE_SUFFIXES)
@@ -176,10 +209,12 @@ def _load(args: argparse.Namespace) -> tuple[Any, Any, Any, dict[str, Any], floa
     suffix = source.suffix.lower()
     if suffix in GRASP_FILE_SUFFIXES:
         return _from_grasp_file(source, args)
+    if suffix == ".npz":
+        return _from_npz(source, args)
     if suffix in MESH_SUFFIXES:
         return _from_mesh(args)
     raise ValueError(f"source: {source} is neither a mesh ({', '.join(sorted(MESH_SUFFIXES))})"
-                     ", a grasp file (.h5) nor a dataset folder")
+                     ", a grasp file (.h5, .npz) nor a dataset folder")
 
 
 def _validate(args: argparse.Namespace) -> None:
