@@ -13,9 +13,10 @@ once on ``world`` by :func:`log_world`)::
     world/object/parts/part_NNN  convex parts (static; hidden by the default blueprint)
     world/object/center_of_mass  one point
     world/contacts/...           log_contacts: points, normals, cones, cone_edges
-    world/grasps/eps_NN          gripper mesh drawn at every grasp of epsilon bin NN
-    world/grasps/failures        gripper mesh at every grasp that is not force closure
-    world/grasps/contacts        both contacts of every grasp, in its grasp colour
+    world/grasps/eps_NN          gripper mesh drawn at each drawn grasp of epsilon bin NN
+    world/grasps/failures        gripper mesh at each drawn grasp that is not force closure
+    world/grasps/contacts        both contacts of each drawn grasp, in its grasp colour
+    world/contact_sets/points    (contact sets instead of jaw grasps) their contacts
     world/selected               Transform3D over the ``grasp`` timeline: grasp i
     world/selected/gripper       the gripper (static geometry, colour over ``grasp``)
     world/selected_contacts/...  grasp i's contacts, normals and friction cones
@@ -23,7 +24,8 @@ once on ``world`` by :func:`log_world`)::
     summary                      TextDocument (markdown)
 
 The ``grasp`` timeline is a sequence: index ``i`` is the i-th best grasp (epsilon largest
-first, a stable sort; failures, epsilon 0, come last).
+first, a stable sort; failures, epsilon 0, come last). It covers every grasp; the "drawn"
+crowd may be limited to the best few (``max_grasps`` of :func:`log_grasp_scene`).
 
 Colormap
 --------
