@@ -48,8 +48,13 @@ __all__ = ["is_force_closure", "closure_margin", "reduced_row_echelon", "METHODS
 #: Accepted values of ``method``.
 METHODS = ("lp", "clarabel", "rref")
 
+# Iterations of the cheap certificates (an LP costs ~0.2 ms per grasp). Batches of at
+# least _LARGE_BATCH grasps run them vectorised; smaller ones grasp by grasp.
 _PROJECTION_STEPS = 30  # alternating projections tried for a closure certificate
 _GILBERT_STEPS = 40  # minimum-norm-point iterations for a separating direction
+_SINGLE_PROJECTION_STEPS = 5
+_SINGLE_GILBERT_STEPS = 8
+_LARGE_BATCH = 32
 
 
 # ----------------------------------------------------------------------------- input
@@ -127,7 +132,7 @@ def _closure_certificate(spec: _Spectrum) -> np.ndarray:
         live, xp, sub = live[keep], xp[keep], sub.take(keep)
         # Alternating projections between null(W) and {x >= a small positive floor}:
         # lift the weights that went negative and project again.
-        floor = 0.1 * np.abs(xp).mean(axis=-1, keepdims=True)
+        floor = 0.3 * np.abs(xp).mean(axis=-1, keepdims=True)
         x = np.maximum(xp, floor)
     return proven
 
@@ -144,16 +149,18 @@ def _separation_certificate(W: np.ndarray) -> np.ndarray:
     c = W.mean(axis=-1)
     live = np.arange(b)
     Wl = W
-    for step in range(_GILBERT_STEPS + 1):
+    steps = _GILBERT_STEPS
+    for step in range(steps + 1):
         proj = np.einsum("bd,bdk->bk", c, Wl)
         j = proj.argmin(axis=-1)
-        ok = np.take_along_axis(proj, j[:, None], axis=-1)[:, 0] >= 0.0
+        rows = np.arange(len(j))
+        ok = proj[rows, j] >= 0.0
         proven[live[ok]] = True
-        if step == _GILBERT_STEPS or ok.all():
+        if step == steps or ok.all():
             break
         keep = ~ok
         live, Wl, c, j = live[keep], Wl[keep], c[keep], j[keep]
-        w = np.take_along_axis(Wl, j[:, None, None], axis=-1)[..., 0]
+        w = Wl[np.arange(len(j)), :, j]
         delta = w - c
         dd = np.einsum("bd,bd->b", delta, delta)
         with np.errstate(divide="ignore", invalid="ignore"):
@@ -359,12 +366,62 @@ _SOLVERS = {"lp": _solve_highs_t, "clarabel": _solve_clarabel_t, "rref": _solve_
 
 # ------------------------------------------------------------------------- public
 
+def _certified_one(W: np.ndarray, Vt: np.ndarray, smin: float, x: np.ndarray) -> float:
+    """Single-matrix version of :meth:`_Spectrum.certified_margin`."""
+    xp = x - Vt.T @ (Vt @ x)
+    slack = float(np.linalg.norm(W @ xp)) / smin
+    total = float(xp.sum()) + np.sqrt(xp.size) * slack
+    if not total > 0:
+        return -np.inf
+    return (float(xp.min()) - slack) / total
+
+
+def _decide_one(W: np.ndarray, method: str, certificates: bool) -> bool:
+    """One grasp, with plain 2-D numpy: the batched machinery's overhead dominates here.
+
+    Same rank test, certificates and final check as the batched path.
+    """
+    d, K = W.shape
+    if K <= d:
+        return False
+    _, s, Vt = np.linalg.svd(W, full_matrices=False)
+    smin = float(s[-1])
+    if not smin > RANK_TOL * max(1.0, float(s[0])):
+        return False
+    if certificates:
+        x = np.ones(K)
+        for _ in range(_SINGLE_PROJECTION_STEPS):
+            xp = x - Vt.T @ (Vt @ x)
+            if _certified_one(W, Vt, smin, xp) > CLOSURE_MARGIN:
+                return True
+            x = np.maximum(xp, 0.3 * np.abs(xp).mean())
+        c = W.mean(axis=1)
+        for _ in range(_SINGLE_GILBERT_STEPS):
+            proj = c @ W
+            j = int(proj.argmin())
+            if proj[j] >= 0.0:
+                return False
+            delta = W[:, j] - c
+            dd = float(delta @ delta)
+            if not dd > 0:
+                break
+            c = c + min(1.0, max(0.0, -float(c @ delta) / dd)) * delta
+    x = _SOLVERS[method](W)
+    if x is None or not np.all(np.isfinite(x)):
+        return False
+    return _certified_one(W, Vt, smin, x) > CLOSURE_MARGIN
+
+
 def decide(Wb: np.ndarray, method: str = "lp", *, certificates: bool = True) -> np.ndarray:
     """Force-closure verdicts for a validated batch ``(b, d, K)`` (no input checks).
 
-    Used by :mod:`meshgrasp.quality`; users call :func:`is_force_closure`.
+    Used by :mod:`meshgrasp.quality`; users call :func:`is_force_closure`. Small batches
+    go grasp by grasp (:func:`_decide_one`), large ones through the vectorised
+    certificates; the verdicts are the same.
     """
     b = Wb.shape[0]
+    if b < _LARGE_BATCH:
+        return np.array([_decide_one(W, method, certificates) for W in Wb], dtype=bool)
     spec = _Spectrum(Wb)
     verdict = np.zeros(b, dtype=bool)
     todo = np.flatnonzero(spec.full)

@@ -50,12 +50,17 @@ def test_certificates_give_the_solver_verdict():
     np.testing.assert_array_equal(decide(W, certificates=True), decide(W, certificates=False))
 
 
-def test_batched_equals_one_by_one():
+@pytest.mark.parametrize("method", METHODS)
+def test_batched_equals_one_by_one(method):
+    # 60 grasps take the vectorised path, single ones the grasp-by-grasp path.
     rng = np.random.default_rng(12)
-    W = _random_grasps(rng, 30, 3)
-    batch = is_force_closure(W)
-    assert batch.dtype == bool and batch.shape == (30,)
-    assert [is_force_closure(w) for w in W] == batch.tolist()
+    W = _random_grasps(rng, 60, 3)
+    W[:5] = 0.0  # degenerate members of a batch
+    W[5:10, :, 9:] = W[5:10, :, :9]  # duplicated contacts
+    batch = is_force_closure(W, method=method)
+    assert batch.dtype == bool and batch.shape == (60,)
+    assert 0 < batch.sum() < 50
+    assert [is_force_closure(w, method=method) for w in W] == batch.tolist()
     assert isinstance(is_force_closure(W[0]), bool)
 
 
