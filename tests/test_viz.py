@@ -377,8 +377,11 @@ def test_view_connect_streams_to_a_running_proxy(tmp_path, monkeypatch, capsys):
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
         port = s.getsockname()[1]
+    # Its own process group: the `rerun` script starts the viewer binary as a child, and
+    # both must go at the end.
     proxy = subprocess.Popen([rerun_exe, "--serve-grpc", "--port", str(port)],
-                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                             start_new_session=True)
     try:
         deadline = time.monotonic() + 10
         while time.monotonic() < deadline:
@@ -390,7 +393,9 @@ def test_view_connect_streams_to_a_running_proxy(tmp_path, monkeypatch, capsys):
         assert main(["view", str(BOX), "--count", "5", "--connect", url]) == 0
         assert f"to the viewer at {url}" in capsys.readouterr().out
     finally:
-        proxy.terminate()
+        import signal
+
+        os.killpg(proxy.pid, signal.SIGTERM)
         proxy.wait(timeout=10)
     assert main(["view", str(BOX), "--connect", "localhost:9876"]) == 2  # not a rerun URL
     assert "rerun URL" in capsys.readouterr().err
