@@ -406,10 +406,10 @@ def _decide_one(W: np.ndarray, method: str, certificates: bool) -> bool:
             if not dd > 0:
                 break
             c = c + min(1.0, max(0.0, -float(c @ delta) / dd)) * delta
-    x = _SOLVERS[method](W)
-    if x is None or not np.all(np.isfinite(x)):
+    sol = _SOLVERS[method](W)
+    if sol is None or not np.all(np.isfinite(sol)):
         return False
-    return _certified_one(W, Vt, smin, x) > CLOSURE_MARGIN
+    return _certified_one(W, Vt, smin, sol) > CLOSURE_MARGIN
 
 
 def decide(Wb: np.ndarray, method: str = "lp", *, certificates: bool = True) -> np.ndarray:

@@ -94,10 +94,10 @@ def _solve_one(r: np.ndarray, n: np.ndarray, mu: np.ndarray, gamma: float,
             count += 2
     cones.append(clarabel.NonnegativeConeT(count))
     # Second-order cones: (mu f_n - s, f_t1, f_t2).
-    for i in np.flatnonzero(mu > 0):
-        row({int(fn[i]): -float(mu[i]), S: 1.0})
-        row({int(fn[i]) + 1: -1.0})
-        row({int(fn[i]) + 2: -1.0})
+    for j in np.flatnonzero(mu > 0):
+        row({int(fn[j]): -float(mu[j]), S: 1.0})
+        row({int(fn[j]) + 1: -1.0})
+        row({int(fn[j]) + 2: -1.0})
         cones.append(clarabel.SecondOrderConeT(3))
 
     A = sparse.csc_matrix(np.array(rows))

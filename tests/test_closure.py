@@ -5,6 +5,7 @@ import pytest
 from scipy.optimize import linprog
 
 from meshgrasp.closure import METHODS, closure_margin, decide, is_force_closure
+from meshgrasp.closure_exact import is_force_closure_exact
 from meshgrasp.tolerances import CLOSURE_MARGIN
 from meshgrasp.wrench import wrench_matrix
 
@@ -104,3 +105,51 @@ def test_bad_wrench_matrix_raises(bad):
 def test_unknown_method_raises():
     with pytest.raises(ValueError, match="method"):
         is_force_closure(np.eye(3), method="simplex")
+
+
+# ------------------------------------------------------------- exact (true-cone) test
+
+def test_exact_two_soft_fingers_squeezing_close_and_hard_ones_do_not():
+    p = np.array([[0.0, 0, 0.05], [0.0, 0, -0.05]])
+    n = np.array([[0.0, 0, -1], [0.0, 0, 1]])
+    assert is_force_closure_exact(p, n, friction=0.5, torsion=0.005)
+    assert not is_force_closure_exact(p, n, friction=0.5)  # no torsion about the line
+    assert not is_force_closure_exact(p, n, friction=0.0, torsion=0.005)
+
+
+def test_exact_frictionless_matches_the_lp_verdict():
+    # mu = 0: each cone is its normal ray, so the exact and linearized tests coincide.
+    rng = np.random.default_rng(15)
+    p = rng.normal(size=(40, 8, 3))
+    n = -p + rng.normal(size=p.shape)
+    exact = is_force_closure_exact(p, n, friction=0.0)
+    assert 0 < exact.sum() < 40
+    np.testing.assert_array_equal(exact, is_force_closure(wrench_matrix(p, n)))
+
+
+def test_exact_planar_contacts_use_the_planar_cones():
+    p, n = [[-1.0, 0], [1.0, 0]], [[1.0, 0.2], [-1.0, 0.1]]
+    assert is_force_closure_exact(p, n, friction=0.5)
+    assert not is_force_closure_exact(p, n, friction=0.05)
+
+
+def test_exact_verdict_does_not_depend_on_center_or_length():
+    rng = np.random.default_rng(16)
+    p = rng.normal(size=(12, 3, 3))
+    n = -p + 0.5 * rng.normal(size=p.shape)
+    base = is_force_closure_exact(p, n, friction=0.6)
+    moved = is_force_closure_exact(p, n, friction=0.6, center=[0.3, -0.2, 0.1],
+                                   characteristic_length=7.0)
+    np.testing.assert_array_equal(base, moved)
+
+
+@pytest.mark.parametrize(("kwargs", "name"), [
+    (dict(friction=-0.5), "friction"),
+    (dict(friction=[0.5, 0.5, 0.5]), "friction"),
+    (dict(friction=0.5, torsion=-1.0), "torsion"),
+    (dict(friction=0.5, center=[0.0, np.nan, 0.0]), "center"),
+    (dict(friction=0.5, characteristic_length=-1.0), "characteristic_length"),
+])
+def test_exact_bad_input_raises_naming_the_parameter(kwargs, name):
+    with pytest.raises(ValueError, match=name):
+        is_force_closure_exact(np.zeros((2, 3)), np.ones((2, 3)), **kwargs)
