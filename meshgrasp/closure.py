@@ -30,7 +30,10 @@ verdict by construction:
   ``c . w_j = 0``, i.e. ``rank(W) < d``). Candidates: Gilbert's minimum-norm-point
   iterates over conv(W), starting from the column mean.
 
-Only the grasps neither certificate settles go to the solver. The analytic theorems of
+Only the grasps neither certificate settles go to the solver. Batches of at least
+``_LARGE_BATCH`` grasps run the certificates vectorised (more iterations); smaller ones go
+grasp by grasp with plain 2-D numpy (fewer iterations), since numpy's per-call overhead
+dominates there. Either way the final verdict is the certified one above. The theorems of
 :mod:`meshgrasp.theorems` are NOT used here: they take contact geometry, not ``W``.
 """
 

@@ -135,3 +135,11 @@ def test_bad_wrench_matrix_raises(func):
         func(np.full((6, 8), np.nan))
     with pytest.raises(ValueError, match="W"):
         func(np.zeros(4))
+
+
+def test_qhull_failures_are_caught_silently(capfd):
+    flat = np.zeros((12, 6))
+    flat[:, :3] = np.random.default_rng(45).normal(size=(12, 3))
+    assert quality._hull(flat) is None  # QH6154-style flat input: no exception
+    out, err = capfd.readouterr()
+    assert out == "" and err == ""
