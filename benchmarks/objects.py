@@ -79,6 +79,7 @@ def run_once(files: list[pathlib.Path], scale: float, workers: int, grasps: int,
     return {
         "workers": workers, "wall_s": wall, "objects": len(files), "done": summary.done,
         "failed": summary.failed + summary.timeouts + summary.crashed,
+        "warned": summary.warned,
         "failures": [f"{f['key']}: {f['error_type']}: {f['message'][:80]}"
                      for f in summary.failures],
         "grasps": summary.grasps, "grasps_per_s": summary.grasps / wall,
@@ -97,17 +98,19 @@ def run_once(files: list[pathlib.Path], scale: float, workers: int, grasps: int,
 def markdown(setname: str, args: argparse.Namespace, runs: list[dict]) -> str:
     base = runs[0]
     lines = [f"# Object-set benchmark: `{setname}`", "",
-             f"`python benchmarks/objects.py --set {setname} --limit {args.limit} "
-             f"--workers {args.workers} --grasps-per-object {args.grasps_per_object}`  ",
+             f"`python benchmarks/objects.py --set {setname}"
+             + (f" --limit {args.limit}" if args.limit else "")
+             + f" --workers {args.workers} --grasps-per-object {args.grasps_per_object}`  ",
              f"{platform.machine()}, {os.cpu_count()} cores (shared with other work: timings "
              f"are noisy), Python {platform.python_version()}, "
              f"{time.strftime('%Y-%m-%d')}. Wall time includes starting the worker pool.", "",
-             "| workers | objects done / failed | grasps | wall s | scored grasps/s | "
-             "speed-up | parallel efficiency | force closure |",
+             "| workers | objects done / failed (with warnings) | grasps | wall s | "
+             "scored grasps/s | speed-up | parallel efficiency | force closure |",
              "|---:|---:|---:|---:|---:|---:|---:|---:|"]
     for r in runs:
         speedup = base["wall_s"] / r["wall_s"]
-        lines.append(f"| {r['workers']} | {r['done']} / {r['failed']} | {r['grasps']} | "
+        lines.append(f"| {r['workers']} | {r['done']} / {r['failed']} ({r['warned']}) | "
+                     f"{r['grasps']} | "
                      f"{r['wall_s']:.1f} | {r['grasps_per_s']:.0f} | {speedup:.2f}x | "
                      f"{speedup / r['workers']:.0%} | {r['force_closure_fraction']:.1%} |")
     lines += ["", "Per-stage worker time per object (ms, mean over objects):", "",
@@ -188,7 +191,9 @@ def main() -> None:
         parts = sorted(RESULTS.glob("objects_*.md"), key=lambda q: "pybullet" not in q.name)
         (ROOT / "benchmarks" / "objects_results.md").write_text(
             "\n".join(q.read_text().replace("# Object-set", "## Object-set") for q in parts))
-        shutil.copy(RESULTS / f"{stem}.png", ROOT / "benchmarks" / "objects_plot.png")
+        png = RESULTS / "objects_pybullet-random.png"  # the public set's plot when measured
+        shutil.copy(png if png.exists() else RESULTS / f"{stem}.png",
+                    ROOT / "benchmarks" / "objects_plot.png")
     print(md)
 
 
