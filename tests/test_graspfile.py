@@ -7,6 +7,8 @@ import types
 import h5py
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from meshgrasp import graspfile
 from meshgrasp.graspfile import read_grasp_file, write_grasp_file
@@ -120,3 +122,19 @@ def test_bad_inputs_raise_clear_errors(tmp_path):
         f["x"] = 1
     with pytest.raises(ValueError, match="not a meshgrasp grasp file"):
         read_grasp_file(tmp_path / "other.h5")
+
+
+@settings(max_examples=15, deadline=None)
+@given(n=st.integers(0, 12), k=st.integers(2, 5), seed=st.integers(0, 2**32 - 1),
+       jaw=st.booleans())
+def test_any_grasps_round_trip_bit_for_bit(tmp_path_factory, n, k, seed, jaw):
+    rng = np.random.default_rng(seed)
+    if jaw:
+        g = _grasps(n, seed)
+    else:
+        g = ContactSets(contacts=rng.normal(size=(n, k, 3)) * 1e3,
+                        normals=rng.normal(size=(n, k, 3)),
+                        force_closure=rng.uniform(size=n) > 0.5,
+                        epsilon=rng.uniform(size=n) * 1e-12)
+    path = tmp_path_factory.mktemp("h") / "g.h5"
+    assert read_grasp_file(write_grasp_file(path, g, obj=_obj())).grasps == g
