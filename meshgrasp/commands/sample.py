@@ -176,15 +176,14 @@ def run(args: argparse.Namespace) -> int:
 
 def _record(path: Path, obj: Any, grasps: Any, gripper: Any, params: dict[str, Any],
             friction: float) -> Path:
-    """Save a rerun recording of the object and its grasps (needs meshgrasp.viz)."""
-    try:
-        from meshgrasp import viz
-    except ImportError as exc:
-        raise ValueError(f"--rrd needs meshgrasp.viz and rerun-sdk ({exc})") from exc
+    """Save a rerun recording of the object and its grasps (the best 50 drawn together)."""
+    from meshgrasp import viz
+
     recording = viz.open_recording(save=path)
-    viz.log_grasp_scene(obj, grasps, gripper, summary=params, friction=friction,
-                        recording=recording)
-    flush = getattr(recording, "flush", None)
-    if flush is not None:
-        flush()
+    try:
+        viz.log_grasp_scene(obj, grasps, gripper, summary=params, friction=friction,
+                            max_grasps=50, recording=recording)
+        recording.flush(timeout_sec=30.0)
+    finally:
+        recording.disconnect()
     return path
