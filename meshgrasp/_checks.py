@@ -41,15 +41,20 @@ def as_float_array(name: str, value: object, *, ndim: Sequence[int] | None = Non
     return arr
 
 
-def check_positive(name: str, value: float, *, allow_zero: bool = False) -> float:
-    """Return ``value`` as a float, raising ``ValueError`` unless it is finite and > 0."""
+def check_positive(name: str, value: float, *, allow_zero: bool = False,
+                   unit: str = "") -> float:
+    """Return ``value`` as a float, raising ``ValueError`` unless it is finite and > 0.
+
+    ``allow_zero`` accepts 0 too; ``unit`` (e.g. ``"metres"``) is named in the message.
+    """
     try:
         v = float(value)
     except (TypeError, ValueError) as exc:
         raise ValueError(f"{name} must be a number, got {value!r}") from exc
     if not np.isfinite(v) or v < 0 or (v == 0 and not allow_zero):
         bound = ">= 0" if allow_zero else "> 0"
-        raise ValueError(f"{name} must be finite and {bound}, got {value!r}")
+        unit_text = f" ({unit})" if unit else ""
+        raise ValueError(f"{name} must be finite and {bound}{unit_text}, got {value!r}")
     return v
 
 

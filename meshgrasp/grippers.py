@@ -33,10 +33,11 @@ housing of roughly 200 mm x 60 mm across, 60 mm deep (bounding box of the hand b
 from __future__ import annotations
 
 import dataclasses
-import math
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
+
+from meshgrasp._checks import check_positive
 
 if TYPE_CHECKING:  # pragma: no cover
     import trimesh
@@ -45,17 +46,6 @@ if TYPE_CHECKING:  # pragma: no cover
 
 _BOX_FIELDS = ("max_width", "min_width", "finger_length", "finger_width", "finger_thickness",
                "contact_depth", "palm_length", "palm_width", "palm_depth")
-
-
-def _check_size(name: str, value: Any, *, allow_zero: bool = False) -> float:
-    try:
-        v = float(value)
-    except (TypeError, ValueError) as exc:
-        raise ValueError(f"{name} must be a number, got {value!r}") from exc
-    if not math.isfinite(v) or v < 0 or (v == 0 and not allow_zero):
-        bound = ">= 0" if allow_zero else "> 0"
-        raise ValueError(f"{name} must be finite and {bound} (metres), got {value!r}")
-    return v
 
 
 def _translation(x: float, y: float, z: float) -> np.ndarray:
@@ -119,7 +109,7 @@ class ParallelJawGripper:
 
     def __post_init__(self) -> None:
         for name in _BOX_FIELDS:
-            value = _check_size(name, getattr(self, name),
+            value = check_positive(name, getattr(self, name), unit="metres",
                                 allow_zero=name in ("min_width", "contact_depth"))
             object.__setattr__(self, name, value)
         if not self.max_width > self.min_width:
@@ -134,7 +124,7 @@ class ParallelJawGripper:
         """Return the opening to use: ``max_width`` for None, else ``width`` validated."""
         if width is None:
             return self.max_width
-        w = _check_size("width", width, allow_zero=True)
+        w = check_positive("width", width, allow_zero=True, unit="metres")
         if not self.min_width <= w <= self.max_width:
             raise ValueError(f"width must lie in [min_width, max_width] = [{self.min_width}, "
                              f"{self.max_width}], got {width!r}")
