@@ -7,15 +7,24 @@ that is one second-order-cone program per grasp, solved by Clarabel:
 
     maximize s  over contact forces (f_n, f_t1, f_t2, tau) per contact
     subject to  G f = 0,   sum_i f_n,i = 1,
-                ||(f_t1, f_t2)|| <= mu_i f_n,i - s          (mu_i > 0; else f_t = 0)
-                |tau_i| <= gamma f_n,i - s                   (gamma > 0; else tau = 0)
+                ||(f_t1, f_t2)|| <= mu_i (f_n,i - s)        (mu_i > 0; else f_t = 0)
+                |tau_i| <= gamma (f_n,i - s)                 (gamma > 0; else tau = 0)
                 f_n,i >= s,
 
-and the grasp is force closure when ``rank(G) = 6`` and ``s* > EXACT_CONE_MARGIN``
-(``meshgrasp.tolerances``): every contact force is that far inside its cone, relative to
-the total normal force. A frictionless contact's cone is its normal ray (strict interior:
-``f_n > 0``). Because the linearized pyramids are inscribed in these cones, a linearized
-verdict of closure implies this one (away from the margins).
+i.e. ``s`` is the normal force that could be taken off every contact with its force still
+in its cone (``f_i - s n_i`` in cone ``i``), relative to the total normal force. The grasp
+is force closure when ``rank(G) = 6`` and ``s* > EXACT_CONE_MARGIN``
+(``meshgrasp.tolerances``). A frictionless contact's cone is its normal ray (strict
+interior: ``f_n > 0``). The margin is measured along the normal, not across the cone, so it
+does not shrink with ``mu`` or ``gamma``: the verdict never gets worse as friction grows
+(an earlier ``mu f_n - s`` form called a frictionless closure grasp not closure once
+``mu = 1e-6`` was added). Because the linearized pyramids are inscribed in these cones, a
+linearized LP optimum ``t*`` gives ``s* >= t*``: linearized closure implies this one
+whenever ``t* > EXACT_CONE_MARGIN``.
+
+The solver's word is not taken: its forces are projected onto ``null(G)`` and the margin
+is recomputed from the projected forces, less a bound on the projection's round-off, so
+``s > EXACT_CONE_MARGIN`` is a checked certificate even for tiny ``mu`` or ``gamma``.
 
 Planar contacts ``(n, 2)`` are answered by the linearized test: a planar cone has exactly
 the two edges ``n +/- mu t``, so there the linearization is exact.
@@ -54,8 +63,10 @@ def _solve_one(r: np.ndarray, n: np.ndarray, mu: np.ndarray, gamma: float,
     active[mu <= 0, 1:3] = False
     active[:, 3] = gamma > 0
     Ga = G[:, active.ravel()]
-    sv = np.linalg.svd(Ga, compute_uv=False)
-    if sv.size < 6 or sv[-1] <= RANK_TOL * max(1.0, sv[0]):
+    if Ga.shape[1] < 6:
+        return -np.inf
+    _, sv, Vt = np.linalg.svd(Ga, full_matrices=False)
+    if sv[-1] <= RANK_TOL * max(1.0, sv[0]):
         return -np.inf
 
     nv = 4 * k + 1  # forces, then s
@@ -89,13 +100,13 @@ def _solve_one(r: np.ndarray, n: np.ndarray, mu: np.ndarray, gamma: float,
         row({int(fn[i]): -1.0, S: 1.0})
         count += 1
         if gamma > 0:
-            row({int(fn[i]): -gamma, int(fn[i]) + 3: 1.0, S: 1.0})
-            row({int(fn[i]): -gamma, int(fn[i]) + 3: -1.0, S: 1.0})
+            row({int(fn[i]): -gamma, int(fn[i]) + 3: 1.0, S: gamma})
+            row({int(fn[i]): -gamma, int(fn[i]) + 3: -1.0, S: gamma})
             count += 2
     cones.append(clarabel.NonnegativeConeT(count))
     # Second-order cones: (mu f_n - s, f_t1, f_t2).
     for j in np.flatnonzero(mu > 0):
-        row({int(fn[j]): -float(mu[j]), S: 1.0})
+        row({int(fn[j]): -float(mu[j]), S: float(mu[j])})
         row({int(fn[j]) + 1: -1.0})
         row({int(fn[j]) + 2: -1.0})
         cones.append(clarabel.SecondOrderConeT(3))
@@ -110,12 +121,44 @@ def _solve_one(r: np.ndarray, n: np.ndarray, mu: np.ndarray, gamma: float,
     sol = solver.solve()
     if str(sol.status) not in ("Solved", "AlmostSolved"):
         return -np.inf
-    return float(sol.x[S])
+    x = np.asarray(sol.x)
+    if not np.all(np.isfinite(x)):
+        return -np.inf
+    return _certified_margin(x[:S].reshape(k, 4), active, Ga, sv, Vt, mu, gamma)
+
+
+def _certified_margin(f: np.ndarray, active: np.ndarray, Ga: np.ndarray, sv: np.ndarray,
+                      Vt: np.ndarray, mu: np.ndarray, gamma: float) -> float:
+    """A proven lower bound on ``s*`` from the solver's forces ``f (k, 4)``.
+
+    The active components are projected onto ``null(Ga)``; the projection's residual
+    ``r`` moves them by at most ``|r| / s_min`` from an exact null vector, which is
+    charged against every contact's margin (divided by ``mu`` or ``gamma`` where the
+    margin is read through them) and against the total normal force.
+    """
+    fa = f[active]
+    fa = fa - Vt.T @ (Vt @ fa)
+    slack = float(np.linalg.norm(Ga @ fa)) / float(sv[-1])
+    g = np.zeros_like(f)
+    g[active] = fa
+    fn = g[:, 0]
+    margins = [fn - slack]
+    rough = mu > 0
+    if rough.any():
+        ft = np.linalg.norm(g[rough, 1:3], axis=1)
+        margins.append(np.full_like(fn, np.inf))
+        margins[-1][rough] = fn[rough] - (ft + slack) / mu[rough] - slack
+    if gamma > 0:
+        margins.append(fn - (np.abs(g[:, 3]) + slack) / gamma - slack)
+    total = float(fn.sum()) + fn.size * slack
+    if not total > 0:
+        return -np.inf
+    return float(np.min(margins)) / total
 
 
 def exact_cone_margin(points, normals, *, friction, torsion=0.0, center=None,
                       characteristic_length=1.0):
-    """The SOCP optimum ``s*`` (module docstring); ``-inf`` when ``rank(G) < 6``.
+    """The certified SOCP optimum ``s*`` (module docstring); ``-inf`` when ``rank(G) < 6``.
 
     Same parameters as :func:`is_force_closure_exact` (spatial only); returns a float or
     ``(b,)`` float64.
