@@ -367,6 +367,16 @@ def _solve_rref(W: np.ndarray) -> np.ndarray | None:
 _SOLVERS = {"lp": _solve_highs_t, "clarabel": _solve_clarabel_t, "rref": _solve_rref}
 
 
+def _solve(method: str, W: np.ndarray) -> np.ndarray | None:
+    """Run a solver on ``W`` scaled to unit max entry (same null space, same ``x``).
+
+    The solvers' tolerances are absolute: Clarabel gave up on a closure grasp with
+    ``W`` scaled by 1e9. The certificate is still checked against the unscaled ``W``.
+    """
+    scale = float(np.abs(W).max())
+    return _SOLVERS[method](W / scale if scale > 0 else W)
+
+
 # ------------------------------------------------------------------------- public
 
 def _certified_one(W: np.ndarray, Vt: np.ndarray, smin: float, x: np.ndarray) -> float:
@@ -409,7 +419,7 @@ def _decide_one(W: np.ndarray, method: str, certificates: bool) -> bool:
             if not dd > 0:
                 break
             c = c + min(1.0, max(0.0, -float(c @ delta) / dd)) * delta
-    sol = _SOLVERS[method](W)
+    sol = _solve(method, W)
     if sol is None or not np.all(np.isfinite(sol)):
         return False
     return _certified_one(W, Vt, smin, sol) > CLOSURE_MARGIN
@@ -439,11 +449,10 @@ def decide(Wb: np.ndarray, method: str = "lp", *, certificates: bool = True) -> 
         todo = todo[rest][~no]
     if todo.size == 0:
         return verdict
-    solve = _SOLVERS[method]
     xs = np.zeros((todo.size, Wb.shape[2]))
     found = np.zeros(todo.size, dtype=bool)
     for k, i in enumerate(todo):
-        x = solve(Wb[i])
+        x = _solve(method, Wb[i])
         if x is not None and np.all(np.isfinite(x)):
             xs[k], found[k] = x, True
     t = spec.take(todo).certified_margin(xs)
