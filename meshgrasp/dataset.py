@@ -1,7 +1,8 @@
-"""Grasp datasets over object sets: parallel, resumable generation and one-table loading.
+"""Grasp datasets over object sets: resumable generation and one-table loading.
 
-:func:`generate` samples and scores grasps on every object of a set and writes one HDF5
-file per object in ACRONYM's layout (:mod:`meshgrasp.graspfile`); :func:`load` and
+:func:`generate` samples and scores grasps on every object of a set
+(:mod:`meshgrasp.objectsets`) on an executor (:mod:`meshgrasp.executors`) and writes one
+HDF5 file per object in ACRONYM's layout (:mod:`meshgrasp.graspfile`); :func:`load` and
 :func:`export_parquet` turn a dataset folder into one table.
 
 Dataset folder
@@ -15,25 +16,6 @@ Dataset folder
     DIR/grasps/KEY.h5      one grasp file per finished object ("/" in KEY becomes "__")
     DIR/.lock              while a run goes on (one run per folder; a stale lock left by
                            a killed run is taken over)
-
-Objects
--------
-``objects`` items (mixed freely) are mesh files, folders (every mesh file below them,
-recursively: .obj .stl .ply .off .glb .gltf), glob patterns (``"meshes/**/*.obj"``), or
-manifest files:
-
-- ``.json``: a list (or ``{"objects": [...]}``) of paths or of objects
-  ``{"file": PATH, "scale": S, "friction": MU, "key": NAME}`` (all but ``file`` optional);
-- ``.csv``: a header row with a ``file`` column and optional ``scale``, ``friction``,
-  ``key`` columns (empty cells take the defaults);
-- ``.txt``: one path per line, ``#`` comments and blank lines ignored.
-
-Relative paths in a manifest are relative to the manifest's folder. A per-object scale or
-friction wins over the ``scale``/``friction`` arguments, which apply to every other object.
-
-Each object has a KEY that names it in the dataset: its path relative to the folder or
-glob root it was found under (for a single file or a manifest entry: the file name), without
-the suffix, or the manifest's ``key``. Keys must be unique.
 
 Reproducibility
 ---------------
@@ -49,50 +31,33 @@ A finished object is one whose grasp file exists (files are written atomically).
 including objects that failed before; it refuses (``ValueError``) when an existing file
 was made with other parameters, unless ``overwrite=True``, which regenerates everything.
 A bad object (unreadable or broken mesh, an exception in sampling) is recorded in
-``failures.jsonl`` and the manifest and never stops the run. With the process executor a
-worker that dies (a native abort, a segfault, the OOM killer) breaks the pool: the pool is
-recreated and the objects that were in flight are retried one at a time in a fresh pool, so
-only the object that kills its worker again is marked ``"crashed"``. ``timeout`` (seconds
-per object) is enforced inside the worker with ``SIGALRM`` (process and serial executors),
-and, as a backstop for native code that never returns to Python, by the parent, which kills
-the pool's workers ``max(5, timeout / 2)`` seconds after the deadline; with Dask the parent
-stops waiting (the task is cancelled; a running thread cannot be killed). Killing the main
-process loses at most the objects in flight.
-
-Executors
----------
-``"process"`` (default): ``concurrent.futures.ProcessPoolExecutor`` with the ``spawn``
-context, ``max_tasks_per_child`` tasks per worker process and ``OMP_NUM_THREADS=1`` (also
-OpenBLAS and MKL) in every worker, so CoACD and BLAS do not oversubscribe the cores.
-``"dask"``: ``distributed.Client(scheduler).get_executor()`` (``pip install
-meshgrasp[dask]``); ``scheduler`` is an address (``"tcp://host:8786"``), a ``Client`` or a
-cluster object, or None for a local cluster of ``workers`` single-threaded processes.
-``"serial"``: in this process, one object after the other (debugging, profiling).
+``failures.jsonl`` and the manifest and never stops the run; so is an object whose worker
+dies (``"crashed"``) or that runs out of time (``timeout`` seconds per object, enforced in
+the worker and by the parent: see :mod:`meshgrasp.executors`). Killing the main process
+loses at most the objects in flight.
 """
 
 from __future__ import annotations
 
-import concurrent.futures as cf
 import contextlib
-import csv
 import dataclasses
 import datetime
-import glob
 import hashlib
 import json
 import logging
 import os
 import pathlib
-import signal
 import struct
 import sys
 import tempfile
 import threading
 import time
 import traceback
-from collections import deque
-from collections.abc import Callable, Iterable, Iterator, Sequence
+from collections.abc import Callable, Iterator
 from typing import Any
+
+from meshgrasp import executors
+from meshgrasp.objectsets import ObjectSpec, resolve_objects
 
 # numpy and the meshing stack are imported inside functions: a spawned worker imports this
 # module first and must set its thread-count variables before numpy/OpenMP start.
@@ -102,178 +67,9 @@ logger = logging.getLogger(__name__)
 __all__ = ["ObjectSpec", "DatasetSummary", "resolve_objects", "object_seed", "generate",
            "load", "export_parquet"]
 
-MESH_SUFFIXES = (".obj", ".stl", ".ply", ".off", ".glb", ".gltf")
-MANIFEST_SUFFIXES = (".json", ".csv", ".txt")
 FORMAT = "meshgrasp-dataset/1"
 MANIFEST_INTERVAL = 2.0  # seconds between manifest rewrites while a run goes on
 SAMPLERS = ("antipodal", "contacts")
-EXECUTORS = ("process", "dask", "serial")
-_THREAD_VARS = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
-# Output-affecting parameters: a resumed run must match them (workers, executor, timeout
-# and progress do not change any file).
-_PARAM_KEYS = ("sampler", "grasps_per_object", "seed", "gripper", "decompose",
-               "decompose_options", "sampler_options", "contacts_per_set")
-
-
-# ------------------------------------------------------------------------------ objects
-@dataclasses.dataclass(frozen=True)
-class ObjectSpec:
-    """One object of a dataset.
-
-    Attributes
-    ----------
-    key : str
-        Unique name in the dataset (see the module docstring); names the output file.
-    file : str
-        Absolute path of the mesh file.
-    scale : float
-        Source units to metres.
-    friction : float
-        Coulomb friction coefficient used to score its grasps.
-    """
-
-    key: str
-    file: str
-    scale: float
-    friction: float
-
-    @property
-    def output_name(self) -> str:
-        """File name of its grasp file under ``DIR/grasps/``."""
-        return self.key.replace("/", "__") + ".h5"
-
-
-def _is_glob(text: str) -> bool:
-    return any(c in text for c in "*?[")
-
-
-def _key_of(path: pathlib.Path, root: pathlib.Path | None) -> str:
-    rel = path.relative_to(root) if root is not None else pathlib.Path(path.name)
-    return rel.with_suffix("").as_posix()
-
-
-def _number(name: str, value: Any, where: str) -> float | None:
-    if value is None or (isinstance(value, str) and not value.strip()):
-        return None
-    try:
-        v = float(value)
-    except (TypeError, ValueError) as exc:
-        raise ValueError(f"{where}: {name} must be a number, got {value!r}") from exc
-    if not v == v or v < 0 or v == float("inf") or (name == "scale" and v == 0):
-        raise ValueError(f"{where}: {name} must be finite and "
-                         f"{'> 0' if name == 'scale' else '>= 0'}, got {value!r}")
-    return v
-
-
-def _manifest_entries(path: pathlib.Path) -> list[dict[str, Any]]:
-    """Entries ``{"file", "scale"?, "friction"?, "key"?}`` of an object manifest file."""
-    suffix = path.suffix.lower()
-    if suffix == ".json":
-        data = json.loads(path.read_text())
-        if isinstance(data, dict):
-            data = data.get("objects")
-        if not isinstance(data, list):
-            raise ValueError(f"{path}: a JSON object manifest must be a list of objects "
-                             "or {\"objects\": [...]}")
-        entries = [{"file": e} if isinstance(e, str) else e for e in data]
-    elif suffix == ".csv":
-        with open(path, newline="") as fh:
-            reader = csv.DictReader(fh)
-            if reader.fieldnames is None or "file" not in reader.fieldnames:
-                raise ValueError(f"{path}: a CSV object manifest needs a header row with a "
-                                 "'file' column")
-            entries = [dict(row) for row in reader]
-    else:
-        lines = (ln.split("#", 1)[0].strip() for ln in path.read_text().splitlines())
-        entries = [{"file": ln} for ln in lines if ln]
-    for i, e in enumerate(entries):
-        if not isinstance(e, dict) or not e.get("file"):
-            raise ValueError(f"{path}: entry {i} has no 'file'")
-    return entries
-
-
-def resolve_objects(objects: str | os.PathLike | Iterable[str | os.PathLike], *,
-                    scale: float | None = None, friction: float = 0.5) -> list[ObjectSpec]:
-    """Expand files, folders, globs and manifest files into object specs, sorted by key.
-
-    Parameters
-    ----------
-    objects : path-like or iterable of path-like
-        See the module docstring for what each item may be.
-    scale : float, optional
-        Scale for objects without their own (default 1.0: files are in metres).
-    friction : float
-        Friction for objects without their own.
-
-    Returns
-    -------
-    list of ObjectSpec
-
-    Raises
-    ------
-    FileNotFoundError
-        A named file or folder does not exist.
-    ValueError
-        A glob or folder matches no mesh, a manifest is malformed, or two objects share a
-        key or an output file.
-    """
-    if isinstance(objects, str | os.PathLike):
-        objects = [objects]
-    default_scale = 1.0 if scale is None else float(_number("scale", scale, "scale") or 0)
-    default_friction = float(_number("friction", friction, "friction") or 0)
-    specs: list[ObjectSpec] = []
-
-    def add(path: pathlib.Path, key: str, s: float | None, f: float | None) -> None:
-        specs.append(ObjectSpec(key=key, file=str(path.resolve()),
-                                scale=default_scale if s is None else s,
-                                friction=default_friction if f is None else f))
-
-    for item in objects:
-        text = os.fspath(item)
-        path = pathlib.Path(text)
-        if _is_glob(text):
-            prefix = text[:min(text.find(c) for c in "*?[" if c in text)]
-            root = pathlib.Path(prefix) if prefix.endswith(os.sep) else pathlib.Path(
-                prefix).parent
-            found = sorted(pathlib.Path(p) for p in glob.glob(text, recursive=True)
-                           if pathlib.Path(p).suffix.lower() in MESH_SUFFIXES
-                           and pathlib.Path(p).is_file())
-            if not found:
-                raise ValueError(f"objects: the pattern {text!r} matches no mesh file")
-            for p in found:
-                add(p, _key_of(p, root), None, None)
-        elif path.is_dir():
-            found = sorted(p for p in path.rglob("*")
-                           if p.suffix.lower() in MESH_SUFFIXES and p.is_file())
-            if not found:
-                raise ValueError(f"objects: the folder {text!r} holds no mesh file "
-                                 f"({', '.join(MESH_SUFFIXES)})")
-            for p in found:
-                add(p, _key_of(p, path), None, None)
-        elif not path.exists():
-            raise FileNotFoundError(f"objects: no such file or folder: {text}")
-        elif path.suffix.lower() in MANIFEST_SUFFIXES:
-            for i, e in enumerate(_manifest_entries(path)):
-                where = f"{path} entry {i}"
-                p = pathlib.Path(e["file"])
-                p = p if p.is_absolute() else path.parent / p
-                if not p.is_file():
-                    raise FileNotFoundError(f"{where}: no such file: {p}")
-                key = str(e["key"]) if e.get("key") else _key_of(p, None)
-                add(p, key, _number("scale", e.get("scale"), where),
-                    _number("friction", e.get("friction"), where))
-        else:
-            add(path, _key_of(path, None), None, None)
-
-    for attr in ("key", "output_name"):
-        seen: dict[str, str] = {}
-        for spec in specs:
-            other = seen.setdefault(getattr(spec, attr), spec.file)
-            if other != spec.file:
-                raise ValueError(f"objects: {other} and {spec.file} share the {attr} "
-                                 f"{getattr(spec, attr)!r}; give them keys in a manifest")
-    unique = {s.key: s for s in specs}  # the same file named twice counts once
-    return sorted(unique.values(), key=lambda s: s.key)
 
 
 def object_seed(seed: int, key: str) -> Any:
@@ -288,32 +84,23 @@ def object_seed(seed: int, key: str) -> Any:
 @dataclasses.dataclass(frozen=True)
 class _Task:
     spec: ObjectSpec
-    params: dict  # _PARAM_KEYS plus the object's entries: what the file records
+    params: dict  # generate's output parameters; with the object's, what its file records
     out_path: str
     timeout: float | None
 
 
-class _ObjectTimeout(BaseException):
-    """Raised by the SIGALRM handler (a BaseException: library code must not swallow it)."""
+def _warm_up() -> None:
+    """Run once per pool worker: the lazy imports of loading, sampling, scoring and
+    writing, so that import time is not charged to the first object or its timeout."""
+    import trimesh
 
+    import meshgrasp.graspfile  # noqa: F401
+    from meshgrasp.grippers import ParallelJawGripper
+    from meshgrasp.objects import load_object
+    from meshgrasp.sampling import sample_antipodal_grasps
 
-def _init_worker() -> None:
-    """Process-pool initializer: one OpenMP/BLAS thread, then the imports (so that import
-    time is not charged to the first object's stages or its timeout)."""
-    for var in _THREAD_VARS:
-        os.environ[var] = "1"
-    try:  # warm up: the lazy imports of loading, sampling, scoring and writing
-        import trimesh
-
-        import meshgrasp.graspfile  # noqa: F401
-        from meshgrasp.grippers import ParallelJawGripper
-        from meshgrasp.objects import load_object
-        from meshgrasp.sampling import sample_antipodal_grasps
-
-        box = load_object(trimesh.creation.box(extents=(0.04, 0.04, 0.04)))
-        sample_antipodal_grasps(box, ParallelJawGripper(), 1, rng=0)
-    except Exception:  # noqa: BLE001 - never let warm-up break the pool; objects will tell
-        logger.debug("worker warm-up failed", exc_info=True)
+    box = load_object(trimesh.creation.box(extents=(0.04, 0.04, 0.04)))
+    sample_antipodal_grasps(box, ParallelJawGripper(), 1, rng=0)
 
 
 def _file_params(spec: ObjectSpec, params: dict) -> dict:
@@ -326,18 +113,23 @@ def _run_object(task: _Task, work: Callable[[_Task, float], dict] | None = None)
 
     ``work`` replaces :func:`_generate_object` (tests inject slow or crashing work).
     """
-    import multiprocessing
-
     package_logger = logging.getLogger("meshgrasp")
-    if multiprocessing.parent_process() is not None:  # a worker (Dask's too), not the user's
-        for var in _THREAD_VARS:
-            os.environ.setdefault(var, "1")
-        if not package_logger.handlers:  # no stray stderr lines: warnings go to the manifest
-            package_logger.addHandler(logging.NullHandler())
+    if executors.prepare_worker() and not package_logger.handlers:
+        # No stray stderr lines from workers: warnings go to the manifest.
+        package_logger.addHandler(logging.NullHandler())
     collector = _Collector()
     package_logger.addHandler(collector)
+    start = time.perf_counter()
     try:
-        result = _run_object_timed(task, work)
+        with executors.time_limit(task.timeout):
+            result = (work or _generate_object)(task, start)
+    except executors.TaskTimeout:
+        result = _failure(task.spec.key, "timeout", "TimeoutError",
+                          f"object took more than {task.timeout:g} s", start)
+    except Exception as exc:  # a bad object is a value, never the end of the run
+        logger.debug("object %s failed", task.spec.key, exc_info=True)
+        result = _failure(task.spec.key, "failed", type(exc).__name__, str(exc) or repr(exc),
+                          start, tb=traceback.format_exc(limit=-3))
     finally:
         package_logger.removeHandler(collector)
     if collector.messages:
@@ -356,32 +148,6 @@ class _Collector(logging.Handler):
     def emit(self, record: logging.LogRecord) -> None:
         if record.thread == self.thread:
             self.messages.append(record.getMessage())
-
-
-def _run_object_timed(task: _Task, work: Callable[[_Task, float], dict] | None) -> dict:
-    start = time.perf_counter()
-    use_alarm = (task.timeout is not None and hasattr(signal, "setitimer")
-                 and threading.current_thread() is threading.main_thread())
-    old_handler = None
-    if use_alarm:
-        def on_alarm(signum: int, frame: Any) -> None:
-            raise _ObjectTimeout
-
-        old_handler = signal.signal(signal.SIGALRM, on_alarm)
-        signal.setitimer(signal.ITIMER_REAL, float(task.timeout or 0))
-    try:
-        return (work or _generate_object)(task, start)
-    except _ObjectTimeout:
-        return _failure(task.spec, "timeout", "TimeoutError",
-                        f"object took more than {task.timeout:g} s", start)
-    except Exception as exc:  # a bad object is a value, never the end of the run
-        logger.debug("object %s failed", task.spec.key, exc_info=True)
-        return _failure(task.spec, "failed", type(exc).__name__, str(exc) or repr(exc), start,
-                        tb=traceback.format_exc(limit=-3))
-    finally:
-        if use_alarm:
-            signal.setitimer(signal.ITIMER_REAL, 0.0)
-            signal.signal(signal.SIGALRM, old_handler)
 
 
 def _generate_object(task: _Task, start: float) -> dict:
@@ -429,9 +195,9 @@ def _generate_object(task: _Task, start: float) -> dict:
             "seconds": seconds, "sampler_stats": stats}
 
 
-def _failure(spec: ObjectSpec, status: str, error_type: str, message: str,
+def _failure(key: str, status: str, error_type: str, message: str,
              start: float | None = None, tb: str | None = None) -> dict:
-    out: dict[str, Any] = {"key": spec.key, "status": status, "error_type": error_type,
+    out: dict[str, Any] = {"key": key, "status": status, "error_type": error_type,
                            "message": message}
     if start is not None:
         out["seconds"] = {"total": time.perf_counter() - start}
@@ -440,158 +206,23 @@ def _failure(spec: ObjectSpec, status: str, error_type: str, message: str,
     return out
 
 
-# --------------------------------------------------------------------------- executors
-class _SerialExecutor(cf.Executor):
-    """Runs each task at submission, in this process (no isolation)."""
-
-    def submit(self, fn: Callable, /, *args: Any, **kwargs: Any) -> cf.Future:
-        fut: cf.Future = cf.Future()
-        try:
-            fut.set_result(fn(*args, **kwargs))
-        except BaseException as exc:  # noqa: BLE001 - handed to the caller like a pool would
-            fut.set_exception(exc)
-        return fut
-
-
-def _process_pool(workers: int, max_tasks_per_child: int | None) -> cf.Executor:
-    import multiprocessing
-
-    return cf.ProcessPoolExecutor(max_workers=workers,
-                                  mp_context=multiprocessing.get_context("spawn"),
-                                  initializer=_init_worker,
-                                  max_tasks_per_child=max_tasks_per_child)
-
-
-def _kill_pool(pool: cf.Executor) -> None:
-    """Kill a process pool's workers (a hung native call ignores everything else)."""
-    for proc in list((getattr(pool, "_processes", None) or {}).values()):
-        try:
-            proc.kill()
-        except Exception:  # noqa: BLE001 - already gone
-            pass
-    pool.shutdown(wait=False, cancel_futures=True)
-
-
-def _dask_client(scheduler: Any, workers: int) -> tuple[Any, list[Any]]:
-    """A distributed Client for ``scheduler`` and what to close afterwards."""
-    try:
-        import distributed
-    except ImportError as exc:  # pragma: no cover - depends on the environment
-        raise ImportError("executor='dask' needs Dask distributed: "
-                          "pip install 'meshgrasp[dask]'") from exc
-    if isinstance(scheduler, distributed.Client):
-        return scheduler, []
-    if scheduler is None:
-        cluster = distributed.LocalCluster(n_workers=workers, threads_per_worker=1,
-                                           processes=True, dashboard_address=None)
-        client = distributed.Client(cluster)
-        return client, [client, cluster]
-    client = distributed.Client(scheduler)
-    return client, [client]
-
-
-def _run_tasks(tasks: Sequence[_Task], *, executor: str, workers: int, scheduler: Any,
-               max_tasks_per_child: int | None, on_result: Callable[[dict], None],
-               fn: Callable[[_Task], dict] = _run_object) -> None:
-    """Run ``fn`` on every task and hand each result (done or failure) to ``on_result``, once.
-
-    ``fn`` must be picklable (a module-level function) for the process and Dask executors.
-    """
-    queue: deque[_Task] = deque(tasks)
-    suspects: deque[_Task] = deque()  # in flight when a worker died: retried one by one
-    closers: list[Any] = []
-    if executor == "dask":
-        client, closers = _dask_client(scheduler, workers)
-        slots = max(1, sum(client.nthreads().values()))
-
-        def make() -> cf.Executor:
-            return client.get_executor()
-    elif executor == "process":
-        slots = workers
-
-        def make() -> cf.Executor:
-            return _process_pool(workers, max_tasks_per_child)
-    else:
-        slots = 1
-
-        def make() -> cf.Executor:
-            return _SerialExecutor()
-
-    pool = make()
-    inflight: dict[cf.Future, tuple[_Task, float, bool]] = {}
-
-    def submit(task: _Task, isolated: bool) -> None:
-        inflight[pool.submit(fn, task)] = (task, time.monotonic(), isolated)
-
-    try:
-        while queue or suspects or inflight:
-            if suspects:
-                if not inflight:
-                    submit(suspects.popleft(), True)
-            else:
-                while queue and len(inflight) < slots:
-                    submit(queue.popleft(), False)
-            done, _ = cf.wait(list(inflight), timeout=0.5, return_when=cf.FIRST_COMPLETED)
-            broken = killed = False
-            for fut in done:
-                task, _, isolated = inflight.pop(fut)
-                try:
-                    on_result(fut.result())
-                except cf.process.BrokenProcessPool:
-                    broken = True
-                    if isolated:
-                        on_result(_failure(task.spec, "crashed", "WorkerCrash",
-                                           "the worker process died while on this object "
-                                           "(a native abort, segfault or out of memory), "
-                                           "also when retried alone"))
-                    else:
-                        suspects.append(task)
-                except cf.CancelledError:
-                    queue.appendleft(task)
-                except Exception as exc:  # noqa: BLE001 - e.g. dask's KilledWorker
-                    crashed = type(exc).__name__ == "KilledWorker"
-                    on_result(_failure(task.spec, "crashed" if crashed else "failed",
-                                       "WorkerCrash" if crashed else type(exc).__name__,
-                                       str(exc) or repr(exc)))
-            now = time.monotonic()
-            for fut, (task, started, _) in list(inflight.items()):
-                limit = task.timeout
-                if limit is None or now - started < limit + max(5.0, limit / 2):
-                    continue
-                del inflight[fut]
-                on_result(_failure(task.spec, "timeout", "TimeoutError",
-                                   f"object took more than {limit:g} s (worker killed)"))
-                if executor == "process":
-                    killed = True
-                else:
-                    fut.cancel()
-            if broken or killed:
-                # The pool is gone. After a crash, whoever was in flight is a suspect and
-                # is retried alone; after a timeout kill the others are innocent.
-                others = [task for task, _, _ in inflight.values()]
-                if broken:
-                    suspects.extend(others)
-                else:
-                    queue.extendleft(reversed(others))
-                inflight.clear()
-                _kill_pool(pool)
-                pool = make()
-    finally:
-        if executor == "process":
-            if inflight:
-                _kill_pool(pool)
-            else:
-                pool.shutdown(wait=True)
-        for c in closers:
-            c.close()
+def _as_result(task: _Task, outcome: dict | executors.TaskFailure) -> dict:
+    """An object's result dict from what the executor handed back."""
+    if isinstance(outcome, executors.TaskFailure):
+        return _failure(task.spec.key, outcome.status, outcome.error_type, outcome.message)
+    return outcome
 
 
 # ----------------------------------------------------------------------------- manifest
-def _atomic_write_text(path: pathlib.Path, text: str) -> None:
+@contextlib.contextmanager
+def _atomic_path(path: pathlib.Path) -> Iterator[str]:
+    """A temporary file name beside ``path``, renamed to ``path`` when the block ends
+    without an error (and deleted when it fails), so a file that exists is whole."""
+    path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    os.close(fd)
     try:
-        with os.fdopen(fd, "w") as fh:
-            fh.write(text)
+        yield tmp
         os.replace(tmp, path)
     except BaseException:
         pathlib.Path(tmp).unlink(missing_ok=True)
@@ -730,7 +361,8 @@ def generate(objects: Any, out_dir: str | os.PathLike, *, grasps_per_object: int
     Parameters
     ----------
     objects : path-like or iterable of path-like
-        Mesh files, folders, glob patterns and manifest files (module docstring).
+        Mesh files, folders, glob patterns and manifest files
+        (:mod:`meshgrasp.objectsets`).
     out_dir : path-like
         The dataset folder (created if missing; resumed if it holds a dataset).
     grasps_per_object : int
@@ -742,7 +374,7 @@ def generate(objects: Any, out_dir: str | os.PathLike, *, grasps_per_object: int
     workers : int
         Worker processes (process executor; local Dask cluster size).
     executor : {"process", "dask", "serial"}
-        Where objects run (module docstring).
+        Where objects run (:mod:`meshgrasp.executors`).
     scheduler : str, distributed.Client, cluster or None
         Dask only: the scheduler address or client; None starts a local cluster.
     seed : int
@@ -762,7 +394,8 @@ def generate(objects: Any, out_dir: str | os.PathLike, *, grasps_per_object: int
     decompose_options : dict, optional
         Passed to :func:`meshgrasp.load_object`.
     timeout : float, optional
-        Seconds allowed per object (module docstring); None: no limit.
+        Seconds allowed per object, enforced in the worker with a backstop in the parent
+        (:mod:`meshgrasp.executors`); None: no limit.
     overwrite : bool
         Regenerate every object even when the folder holds files made with other
         parameters (their files are deleted first).
@@ -789,8 +422,8 @@ def generate(objects: Any, out_dir: str | os.PathLike, *, grasps_per_object: int
     contacts_per_set = check_int("contacts_per_set", contacts_per_set, minimum=1)
     if sampler not in SAMPLERS:
         raise ValueError(f"sampler must be one of {SAMPLERS}, got {sampler!r}")
-    if executor not in EXECUTORS:
-        raise ValueError(f"executor must be one of {EXECUTORS}, got {executor!r}")
+    if executor not in executors.EXECUTORS:
+        raise ValueError(f"executor must be one of {executors.EXECUTORS}, got {executor!r}")
     if scheduler is not None and executor != "dask":
         raise ValueError("scheduler is only used with executor='dask'")
     if timeout is not None:
@@ -806,6 +439,8 @@ def generate(objects: Any, out_dir: str | os.PathLike, *, grasps_per_object: int
         elif isinstance(gripper, dict):
             gripper = ParallelJawGripper.from_dict(gripper)
         gripper_dict = gripper.to_dict()
+    # Output-affecting parameters: a resumed run must match them (workers, executor,
+    # timeout and progress do not change any file).
     params = {"sampler": sampler, "grasps_per_object": grasps_per_object, "seed": seed,
               "gripper": gripper_dict, "decompose": bool(decompose),
               "decompose_options": dict(decompose_options or {}),
@@ -868,7 +503,6 @@ def _generate_locked(specs: list[ObjectSpec], out: pathlib.Path, params: dict, *
                      workers: int, executor: str, scheduler: Any, timeout: float | None,
                      overwrite: bool, max_tasks_per_child: int | None,
                      progress: bool) -> DatasetSummary:
-    seed = params["seed"]
     grasp_dir = out / "grasps"
     for stale in grasp_dir.glob(".*.tmp"):  # left by a killed run: never a finished file
         stale.unlink(missing_ok=True)
@@ -909,7 +543,7 @@ def _generate_locked(specs: list[ObjectSpec], out: pathlib.Path, params: dict, *
                          f"{', '.join(mismatched[:5])}{' ...' if len(mismatched) > 5 else ''}; "
                          "pass overwrite=True (--overwrite) to regenerate them")
 
-    manifest = {"format": FORMAT, "params": params, "seed": seed,
+    manifest = {"format": FORMAT, "params": params, "seed": params["seed"],
                 "created": (old or {}).get("created", _now()) if not overwrite else _now(),
                 "updated": _now(), "versions": _versions(),
                 "run": {"workers": workers, "executor": executor, "timeout": timeout,
@@ -925,7 +559,8 @@ def _generate_locked(specs: list[ObjectSpec], out: pathlib.Path, params: dict, *
             return
         manifest["updated"] = _now()
         manifest["objects"] = [entries[k] for k in sorted(entries)]
-        _atomic_write_text(out / "manifest.json", json.dumps(manifest, indent=1) + "\n")
+        with _atomic_path(out / "manifest.json") as tmp:
+            pathlib.Path(tmp).write_text(json.dumps(manifest, indent=1) + "\n")
         last_write[0] = time.monotonic()
 
     failures_path = out / "failures.jsonl"
@@ -978,8 +613,11 @@ def _generate_locked(specs: list[ObjectSpec], out: pathlib.Path, params: dict, *
             bar.update(1)
 
     try:
-        _run_tasks(tasks, executor=executor, workers=workers, scheduler=scheduler,
-                   max_tasks_per_child=max_tasks_per_child, on_result=on_result)
+        executors.run_tasks(tasks, _run_object,
+                            on_result=lambda task, outcome: on_result(_as_result(task, outcome)),
+                            executor=executor, workers=workers, scheduler=scheduler,
+                            max_tasks_per_child=max_tasks_per_child, timeout=timeout,
+                            warmup=_warm_up)
     finally:
         write_manifest()
         if bar is not None:
@@ -1013,33 +651,34 @@ def _finished_files(out_dir: pathlib.Path) -> list[tuple[str, pathlib.Path]]:
     return found
 
 
-def load(out_dir: str | os.PathLike, *, format: str = "numpy") -> Any:
+def load(out_dir: str | os.PathLike) -> dict[str, Any]:
     """Every grasp of a dataset as one table, objects in key order, grasps in file order.
 
     Parameters
     ----------
     out_dir : path-like
         A folder written by :func:`generate`.
-    format : {"numpy", "pandas"}
-        ``"numpy"``: a dict of numpy columns (no extra dependency). ``"pandas"``: a
-        ``pandas.DataFrame`` (pandas must be installed) with ``pose``, ``contacts`` and
-        ``normals`` as flattened per-row arrays.
 
     Returns
     -------
-    dict of str to numpy.ndarray, or pandas.DataFrame
+    dict of str to numpy.ndarray
         Columns, N = total grasps: ``object`` (N,) str (the key), ``grasp`` (N,) int (index
         in its file), ``scale`` (N,) and ``friction`` (N,) float, ``force_closure`` (N,) bool,
         ``epsilon`` (N,) float, ``contacts`` (N, k, 3), ``normals`` (N, k, 3) and, for jaw
         grasps, ``pose`` (N, 4, 4) (object from gripper) and ``width`` (N,), metres.
+
+    Notes
+    -----
+    A pandas ``DataFrame`` takes one-dimensional columns only: flatten the others to one
+    array per row, ``pandas.DataFrame({k: list(v) if v.ndim > 1 else v for k, v in
+    load(DIR).items()})``, or read the Parquet table of :func:`export_parquet`
+    (``pandas.read_parquet(FILE)``; polars and DuckDB read it too).
     """
     import numpy as np
 
     from meshgrasp.graspfile import read_grasp_file
     from meshgrasp.grasps import Grasps
 
-    if format not in ("numpy", "pandas"):
-        raise ValueError(f"format must be 'numpy' or 'pandas', got {format!r}")
     out = pathlib.Path(out_dir)
     parts: dict[str, list[np.ndarray]] = {}
     for key, path in _finished_files(out):
@@ -1058,15 +697,7 @@ def load(out_dir: str | os.PathLike, *, format: str = "numpy") -> Any:
         raise ValueError(f"{out} holds no finished grasp files")
     table = {name: np.concatenate(cols) for name, cols in parts.items()}
     table["object"] = table["object"].astype(str)
-    if format == "numpy":
-        return table
-    try:
-        import pandas as pd
-    except ImportError as exc:
-        raise ImportError("format='pandas' needs pandas: pip install pandas") from exc
-    n = len(table["epsilon"])
-    return pd.DataFrame({k: (list(v.reshape(n, -1)) if v.ndim > 1 else v)
-                         for k, v in table.items()})
+    return table
 
 
 def export_parquet(out_dir: str | os.PathLike, path: str | os.PathLike) -> pathlib.Path:
@@ -1100,13 +731,6 @@ def export_parquet(out_dir: str | os.PathLike, path: str | os.PathLike) -> pathl
         else:
             arrays[name] = pa.array(col)
     path = pathlib.Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    os.close(fd)
-    try:
+    with _atomic_path(path) as tmp:
         pq.write_table(pa.table(arrays), tmp)
-        os.replace(tmp, path)
-    except BaseException:
-        pathlib.Path(tmp).unlink(missing_ok=True)
-        raise
     return path

@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 import trimesh
 
-from meshgrasp import dataset
+from meshgrasp import dataset, executors, objectsets
 from meshgrasp.graspfile import read_grasp_file
 
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -59,10 +59,10 @@ def reference(objects, tmp_path_factory):
 # ------------------------------------------------------------------------------ objects
 def test_folders_globs_and_manifests_resolve_with_per_object_scale_and_friction(tmp_path,
                                                                                 objects):
-    by_folder = dataset.resolve_objects(objects, scale=0.5, friction=0.3)
+    by_folder = objectsets.resolve_objects(objects, scale=0.5, friction=0.3)
     assert [s.key for s in by_folder] == ["box", "cylinder", "empty", "nan", "sphere"]
     assert {s.scale for s in by_folder} == {0.5} and {s.friction for s in by_folder} == {0.3}
-    by_glob = dataset.resolve_objects(str(objects / "*.obj"))
+    by_glob = objectsets.resolve_objects(str(objects / "*.obj"))
     assert [s.key for s in by_glob] == ["box", "cylinder", "empty", "nan"]
     (tmp_path / "m.json").write_text(json.dumps(
         [str(objects / "box.obj"), {"file": str(objects / "sphere.stl"), "scale": 2,
@@ -70,28 +70,28 @@ def test_folders_globs_and_manifests_resolve_with_per_object_scale_and_friction(
     (tmp_path / "m.csv").write_text(f"file,scale,friction\n{objects / 'box.obj'},,\n"
                                     f"{objects / 'sphere.stl'},2,0.9\n")
     (tmp_path / "m.txt").write_text(f"# objects\n{objects / 'box.obj'}\n\n")
-    js = {s.key: s for s in dataset.resolve_objects(tmp_path / "m.json", scale=3)}
+    js = {s.key: s for s in objectsets.resolve_objects(tmp_path / "m.json", scale=3)}
     assert (js["box"].scale, js["box"].friction) == (3, 0.5)
     assert (js["ball"].scale, js["ball"].friction) == (2, 0.9)
-    cs = {s.key: s for s in dataset.resolve_objects(tmp_path / "m.csv")}
+    cs = {s.key: s for s in objectsets.resolve_objects(tmp_path / "m.csv")}
     assert (cs["box"].scale, cs["sphere"].scale, cs["sphere"].friction) == (1, 2, 0.9)
-    assert [s.key for s in dataset.resolve_objects(tmp_path / "m.txt")] == ["box"]
+    assert [s.key for s in objectsets.resolve_objects(tmp_path / "m.txt")] == ["box"]
 
 
 def test_bad_object_arguments_raise_clear_errors(tmp_path, objects):
     with pytest.raises(FileNotFoundError, match="no such file"):
-        dataset.resolve_objects(tmp_path / "missing.obj")
+        objectsets.resolve_objects(tmp_path / "missing.obj")
     with pytest.raises(ValueError, match="matches no mesh"):
-        dataset.resolve_objects(str(tmp_path / "*.obj"))
+        objectsets.resolve_objects(str(tmp_path / "*.obj"))
     (tmp_path / "other").mkdir()
     (tmp_path / "other" / "box.obj").write_text("")
     with pytest.raises(ValueError, match="share the key 'box'"):
-        dataset.resolve_objects([objects / "box.obj", tmp_path / "other" / "box.obj"])
+        objectsets.resolve_objects([objects / "box.obj", tmp_path / "other" / "box.obj"])
     (tmp_path / "bad.csv").write_text("path\nx.obj\n")
     with pytest.raises(ValueError, match="'file' column"):
-        dataset.resolve_objects(tmp_path / "bad.csv")
+        objectsets.resolve_objects(tmp_path / "bad.csv")
     with pytest.raises(ValueError, match="scale must be finite and > 0"):
-        dataset.resolve_objects(objects, scale=0)
+        objectsets.resolve_objects(objects, scale=0)
 
 
 def test_object_seeds_depend_on_seed_and_key_only():
@@ -224,7 +224,7 @@ def test_contact_set_sampler_writes_contact_sets(tmp_path, objects):
 
 # ------------------------------------------------------------- crashes and timeouts
 def _tasks(keys, timeout=None):
-    return [dataset._Task(spec=dataset.ObjectSpec(key=k, file=k, scale=1.0, friction=0.5),
+    return [dataset._Task(spec=objectsets.ObjectSpec(key=k, file=k, scale=1.0, friction=0.5),
                           params={}, out_path="", timeout=timeout) for k in keys]
 
 
@@ -257,10 +257,11 @@ def _killed_once(task, start):
 
 
 def _collect(tasks, fn, workers=2):
+    """Run ``fn`` as the objects' work on a process pool: {key: result}, result count."""
     results = []
-    dataset._run_tasks(tasks, executor="process", workers=workers, scheduler=None,
-                       max_tasks_per_child=None, on_result=results.append,
-                       fn=functools.partial(dataset._run_object, work=fn))
+    executors.run_tasks(tasks, functools.partial(dataset._run_object, work=fn),
+                        on_result=lambda task, r: results.append(dataset._as_result(task, r)),
+                        executor="process", workers=workers, timeout=tasks[0].timeout)
     return {r["key"]: r for r in results}, len(results)
 
 

@@ -1,0 +1,302 @@
+"""Running independent tasks on a local process pool, a Dask cluster or in this process.
+
+:func:`run_tasks` runs one picklable function on every task behind the
+``concurrent.futures`` interface and hands each task's outcome to a callback exactly once:
+the function's return value, or a :class:`TaskFailure` when the task never returned one.
+
+Executors
+---------
+``"process"`` (default): ``concurrent.futures.ProcessPoolExecutor`` with the ``spawn``
+context, ``max_tasks_per_child`` tasks per worker process and ``OMP_NUM_THREADS=1`` (also
+OpenBLAS and MKL) in every worker, so OpenMP code (CoACD) and BLAS do not oversubscribe the
+cores; an optional ``warmup`` function runs once per worker, before its first task, so
+import time is not charged to a task or its timeout.
+``"dask"``: ``distributed.Client(scheduler).get_executor()`` (``pip install
+meshgrasp[dask]``); ``scheduler`` is an address (``"tcp://host:8786"``), a ``Client`` or a
+cluster object, or None for a local cluster of ``workers`` single-threaded processes.
+``"serial"``: in this process, one task after the other (debugging, profiling).
+
+Crashes and timeouts
+--------------------
+A worker process that dies (a native abort, a segfault, the OOM killer) breaks a process
+pool: the pool is recreated and the tasks that were in flight are retried one at a time in
+a fresh pool, so only the task that kills its worker again fails, as ``"crashed"``. Dask
+retries a task whose worker died on other workers itself
+(``distributed.scheduler.allowed-failures``) and then raises ``KilledWorker``, also a
+``"crashed"`` failure. ``timeout`` (seconds per task) is meant to be enforced inside the
+task with :func:`time_limit`; as a backstop for native code that never returns to Python,
+the parent gives up on a task ``max(5, timeout / 2)`` seconds after its deadline: it kills
+the process pool's workers (the other tasks in flight are resubmitted) or, with Dask,
+cancels the task (a running thread cannot be killed).
+"""
+
+from __future__ import annotations
+
+import concurrent.futures as cf
+import contextlib
+import dataclasses
+import logging
+import multiprocessing
+import os
+import signal
+import threading
+import time
+from collections import deque
+from collections.abc import Callable, Iterator, Sequence
+from typing import Any
+
+# No numpy here: a spawned worker imports this module before it limits its threads.
+
+logger = logging.getLogger(__name__)
+
+__all__ = ["EXECUTORS", "TaskFailure", "TaskTimeout", "run_tasks", "time_limit",
+           "prepare_worker"]
+
+EXECUTORS = ("process", "dask", "serial")
+THREAD_VARS = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
+
+
+@dataclasses.dataclass(frozen=True)
+class TaskFailure:
+    """Why a task gave no result.
+
+    Attributes
+    ----------
+    status : {"crashed", "timeout", "failed"}
+        Its worker died (also when retried alone), it outran the backstop, or the executor
+        raised (e.g. the function raised, or could not be pickled).
+    error_type : str
+        ``"WorkerCrash"``, ``"TimeoutError"`` or the exception's class name.
+    message : str
+        What happened, for people.
+    """
+
+    status: str
+    error_type: str
+    message: str
+
+
+class TaskTimeout(BaseException):
+    """Raised inside a task by :func:`time_limit` (a BaseException: library code that
+    catches ``Exception`` must not swallow it)."""
+
+
+@contextlib.contextmanager
+def time_limit(seconds: float | None) -> Iterator[None]:
+    """Raise :class:`TaskTimeout` in the block after ``seconds`` (SIGALRM).
+
+    Only in the main thread of a process on a platform with ``signal.setitimer`` (process
+    and serial executors); elsewhere (Dask's worker threads) and for None it does nothing.
+    """
+    if (seconds is None or not hasattr(signal, "setitimer")
+            or threading.current_thread() is not threading.main_thread()):
+        yield
+        return
+
+    def on_alarm(signum: int, frame: Any) -> None:
+        raise TaskTimeout
+
+    old_handler = signal.signal(signal.SIGALRM, on_alarm)
+    signal.setitimer(signal.ITIMER_REAL, float(seconds))
+    try:
+        yield
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0.0)
+        signal.signal(signal.SIGALRM, old_handler)
+
+
+def prepare_worker() -> bool:
+    """In a worker process (a pool's or Dask's), one OpenMP/BLAS thread unless set.
+
+    Returns
+    -------
+    bool
+        Whether this is a worker process (not the user's).
+    """
+    if multiprocessing.parent_process() is None:
+        return False
+    for var in THREAD_VARS:
+        os.environ.setdefault(var, "1")
+    return True
+
+
+def _init_worker(warmup: Callable[[], Any] | None) -> None:
+    """Process-pool initializer: one OpenMP/BLAS thread, then ``warmup``."""
+    for var in THREAD_VARS:
+        os.environ[var] = "1"
+    if warmup is None:
+        return
+    try:
+        warmup()
+    except Exception:  # noqa: BLE001 - never let warm-up break the pool; tasks will tell
+        logger.debug("worker warm-up failed", exc_info=True)
+
+
+class _SerialExecutor(cf.Executor):
+    """Runs each task at submission, in this process (no isolation)."""
+
+    def submit(self, fn: Callable, /, *args: Any, **kwargs: Any) -> cf.Future:
+        fut: cf.Future = cf.Future()
+        try:
+            fut.set_result(fn(*args, **kwargs))
+        except BaseException as exc:  # noqa: BLE001 - handed to the caller like a pool would
+            fut.set_exception(exc)
+        return fut
+
+
+def _process_pool(workers: int, max_tasks_per_child: int | None,
+                  warmup: Callable[[], Any] | None) -> cf.Executor:
+    return cf.ProcessPoolExecutor(max_workers=workers,
+                                  mp_context=multiprocessing.get_context("spawn"),
+                                  initializer=_init_worker, initargs=(warmup,),
+                                  max_tasks_per_child=max_tasks_per_child)
+
+
+def _kill_pool(pool: cf.Executor) -> None:
+    """Kill a process pool's workers (a hung native call ignores everything else)."""
+    for proc in list((getattr(pool, "_processes", None) or {}).values()):
+        with contextlib.suppress(Exception):  # already gone
+            proc.kill()
+    pool.shutdown(wait=False, cancel_futures=True)
+
+
+def _dask_client(scheduler: Any, workers: int) -> tuple[Any, list[Any]]:
+    """A distributed Client for ``scheduler`` and what to close afterwards."""
+    try:
+        import distributed
+    except ImportError as exc:  # pragma: no cover - depends on the environment
+        raise ImportError("executor='dask' needs Dask distributed: "
+                          "pip install 'meshgrasp[dask]'") from exc
+    if isinstance(scheduler, distributed.Client):
+        return scheduler, []
+    if scheduler is None:
+        cluster = distributed.LocalCluster(n_workers=workers, threads_per_worker=1,
+                                           processes=True, dashboard_address=None)
+        client = distributed.Client(cluster)
+        return client, [client, cluster]
+    client = distributed.Client(scheduler)
+    return client, [client]
+
+
+_CRASHED_ALONE = ("the worker process died while on this task (a native abort, segfault or "
+                  "out of memory), also when retried alone")
+
+
+def run_tasks(tasks: Sequence[Any], fn: Callable[[Any], Any], *,
+              on_result: Callable[[Any, Any], None], executor: str = "process",
+              workers: int = 1, scheduler: Any = None, max_tasks_per_child: int | None = None,
+              timeout: float | None = None, warmup: Callable[[], Any] | None = None) -> None:
+    """Run ``fn(task)`` for every task; call ``on_result(task, outcome)`` once per task.
+
+    Parameters
+    ----------
+    tasks : sequence
+        Picklable task arguments, submitted in this order.
+    fn : callable
+        Picklable (a module-level function or a ``functools.partial`` of one) for the
+        process and Dask executors.
+    on_result : callable
+        Called in this thread with the task and ``fn``'s return value, or a
+        :class:`TaskFailure` when there is none, as outcomes arrive.
+    executor : {"process", "dask", "serial"}
+        Where tasks run (module docstring).
+    workers : int
+        Worker processes (process pool; local Dask cluster size).
+    scheduler : str, distributed.Client, cluster or None
+        Dask only: the scheduler to use; None starts a local cluster.
+    max_tasks_per_child : int or None
+        Tasks a pool worker runs before it is replaced (process executor).
+    timeout : float or None
+        Seconds a task may take; the parent's backstop (module docstring). None: no limit.
+    warmup : callable, optional
+        Picklable; run once in every pool worker before its first task.
+    """
+    if executor not in EXECUTORS:
+        raise ValueError(f"executor must be one of {EXECUTORS}, got {executor!r}")
+    queue: deque[Any] = deque(tasks)
+    suspects: deque[Any] = deque()  # in flight when a worker died: retried one by one
+    closers: list[Any] = []
+    if executor == "dask":
+        client, closers = _dask_client(scheduler, workers)
+        slots = max(1, sum(client.nthreads().values()))
+
+        def make() -> cf.Executor:
+            return client.get_executor()
+    elif executor == "process":
+        slots = workers
+
+        def make() -> cf.Executor:
+            return _process_pool(workers, max_tasks_per_child, warmup)
+    else:
+        slots = 1
+
+        def make() -> cf.Executor:
+            return _SerialExecutor()
+
+    grace = None if timeout is None else timeout + max(5.0, timeout / 2)
+    pool = make()
+    inflight: dict[cf.Future, tuple[Any, float, bool]] = {}
+
+    def submit(task: Any, isolated: bool) -> None:
+        inflight[pool.submit(fn, task)] = (task, time.monotonic(), isolated)
+
+    try:
+        while queue or suspects or inflight:
+            if suspects:
+                if not inflight:
+                    submit(suspects.popleft(), True)
+            else:
+                while queue and len(inflight) < slots:
+                    submit(queue.popleft(), False)
+            done, _ = cf.wait(list(inflight), timeout=0.5, return_when=cf.FIRST_COMPLETED)
+            broken = killed = False
+            for fut in done:
+                task, _, isolated = inflight.pop(fut)
+                try:
+                    outcome = fut.result()
+                except cf.process.BrokenProcessPool:
+                    broken = True
+                    if not isolated:
+                        suspects.append(task)
+                        continue
+                    outcome = TaskFailure("crashed", "WorkerCrash", _CRASHED_ALONE)
+                except cf.CancelledError:  # cancelled outside this loop (e.g. by Dask)
+                    queue.appendleft(task)
+                    continue
+                except Exception as exc:  # noqa: BLE001 - e.g. dask's KilledWorker
+                    if type(exc).__name__ == "KilledWorker":
+                        outcome = TaskFailure("crashed", "WorkerCrash", str(exc) or repr(exc))
+                    else:
+                        outcome = TaskFailure("failed", type(exc).__name__,
+                                              str(exc) or repr(exc))
+                on_result(task, outcome)
+            now = time.monotonic()
+            for fut, (task, started, _) in list(inflight.items()):
+                if grace is None or now - started < grace:
+                    continue
+                del inflight[fut]
+                on_result(task, TaskFailure("timeout", "TimeoutError",
+                                            f"took more than {timeout:g} s (worker killed)"))
+                if executor == "process":
+                    killed = True
+                else:
+                    fut.cancel()
+            if broken or killed:
+                # The pool is gone. After a crash, whoever was in flight is a suspect and
+                # is retried alone; after a timeout kill the others are innocent.
+                others = [task for task, _, _ in inflight.values()]
+                if broken:
+                    suspects.extend(others)
+                else:
+                    queue.extendleft(reversed(others))
+                inflight.clear()
+                _kill_pool(pool)
+                pool = make()
+    finally:
+        if executor == "process":
+            if inflight:
+                _kill_pool(pool)
+            else:
+                pool.shutdown(wait=True)
+        for c in closers:
+            c.close()
