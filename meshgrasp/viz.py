@@ -86,7 +86,7 @@ VIRIDIS = np.array([
 ])
 
 #: Camera distance from the look target, in radii of the framed sphere.
-_EYE_DISTANCE = 2.0
+_EYE_DISTANCE = 2.6
 
 #: Number of epsilon colour bins (one gripper mesh entity per bin).
 NUM_BINS = 16
@@ -94,8 +94,18 @@ NUM_BINS = 16
 #: RGBA colour of grasps that are not force closure.
 FAILURE_COLOR = (214, 39, 40, 255)
 
-#: Opacity of the step-through gripper (the crowd's is ``crowd_alpha`` of :func:`log_grasps`).
-SELECTED_ALPHA = 210
+#: Opacity of the step-through gripper when it is a mesh (``from_mesh`` grippers).
+SELECTED_ALPHA = 90
+
+#: Opacity of the crowd's palm outlines (its finger outlines are opaque).
+CROWD_PALM_ALPHA = 60
+
+#: Line widths in UI points (screen space, so thin at any zoom): crowd finger outlines,
+#: crowd palm outlines, contact axes, the step-through gripper's outlines.
+OUTLINE_WIDTH = 1.0
+PALM_WIDTH = 0.5
+AXIS_WIDTH = 2.5
+SELECTED_OUTLINE_WIDTH = 1.0
 
 OBJECT_COLOR = (190, 190, 200, 255)
 CONTACT_COLOR = (255, 140, 0, 255)
@@ -428,19 +438,99 @@ def _check_grasps(grasps: Any, *, sets: bool = False) -> None:
         raise ValueError(f"grasps must be a {names}, got {type(grasps).__name__}")
 
 
+def gripper_boxes(gripper: Any, widths: Any) -> tuple[np.ndarray, np.ndarray] | None:
+    """The boxes a gripper is made of, closed to each grasp's width, or None when the
+    gripper is not made of boxes.
+
+    A :class:`~meshgrasp.grippers.ParallelJawGripper` with the default box geometry gives
+    its own ``boxes(w)`` (finger at -x, finger at +x, palm) at ``w = width`` clipped to its
+    opening range. One built with ``from_mesh`` gives None (its ``boxes()`` are only the
+    bounding boxes of its meshes, not its geometry): it is drawn as its mesh, fully open.
+    So does a duck-typed gripper with ``mesh()`` only.
+
+    Parameters
+    ----------
+    gripper : ParallelJawGripper
+    widths : (n,) float, metres
+
+    Returns
+    -------
+    extents : (m, 3) float64, metres
+    transforms : (n, m, 4, 4) float64
+        Gripper-from-box transforms of each grasp's boxes.
+    """
+    boxes = getattr(gripper, "boxes", None)
+    to_dict = getattr(gripper, "to_dict", None)
+    lo, hi = getattr(gripper, "min_width", None), getattr(gripper, "max_width", None)
+    if boxes is None or lo is None or hi is None or (
+            to_dict is not None and "finger_mesh" in to_dict()):
+        return None
+    # Box fingers translate along x with the opening and the palm stays: every box
+    # transform is affine in the width, so two calls give them all (no call per grasp).
+    extents, t_lo = boxes(lo)
+    _, t_hi = boxes(hi)
+    w = np.clip(np.asarray(widths, dtype=np.float64), lo, hi)
+    s = ((w - lo) / (hi - lo))[:, None, None, None]
+    transforms = (1.0 - s) * np.asarray(t_lo)[None] + s * np.asarray(t_hi)[None]
+    return np.asarray(extents, dtype=np.float64), transforms
+
+
+def _posed_boxes(poses: np.ndarray, extents: np.ndarray,
+                 transforms: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Centres, xyzw quaternions and half sizes, (n * m, .), of m boxes given per grasp by
+    gripper-from-box ``transforms`` (n, m, 4, 4) at object-from-gripper ``poses``."""
+    world = poses[:, None] @ transforms  # (n, m, 4, 4): object-from-box
+    centers = world[..., :3, 3].reshape(-1, 3)
+    quats = _quaternions_xyzw(world[..., :3, :3].reshape(-1, 3, 3))
+    half = np.tile(0.5 * extents, (len(poses), 1))
+    return centers, quats, half
+
+
+def contact_axes(contacts: np.ndarray, overhang: float) -> np.ndarray:
+    """Each grasp's contact axis: the segment from contact 0 to contact 1, extended by
+    ``overhang`` metres beyond each contact (so that it shows outside an opaque object).
+
+    Parameters
+    ----------
+    contacts : (n, 2, 3) float, metres
+    overhang : float, metres
+
+    Returns
+    -------
+    (n, 2, 3) float64, metres
+    """
+    c = np.asarray(contacts, dtype=np.float64)
+    axis = c[:, 1] - c[:, 0]
+    u = axis / np.maximum(np.linalg.norm(axis, axis=1, keepdims=True), 1e-300)
+    return np.stack([c[:, 0] - overhang * u, c[:, 1] + overhang * u], axis=1)
+
+
 def log_grasps(grasps: Grasps, gripper: Any, *, friction: float | None = None,
-               epsilon_max: float | None = None, length: float = 0.02, crowd_alpha: int = 25,
+               epsilon_max: float | None = None, length: float = 0.02, crowd_alpha: int = 20,
                max_drawn: int | None = None, recording: rr.RecordingStream | None = None,
                entity: str = "world") -> None:
     """Log the gripper at the grasp poses, coloured by epsilon, and step through them.
 
-    The crowd (the best ``max_drawn`` grasps, all when None): one gripper mesh per colour
-    bin (``world/grasps/eps_NN``) and one for the failures (``world/grasps/failures``),
-    each drawn at its grasps' poses through ``InstancePoses3D`` (static); their contacts
-    at ``world/grasps/contacts``. The step-through (every grasp): ``world/selected``
-    carries grasp i's pose on the ``grasp`` timeline (best first),
-    ``world/selected/gripper`` the gripper in grasp i's colour and
-    ``world/selected_contacts`` its two contacts, normals and friction cones.
+    The crowd (the best ``max_drawn`` grasps, all when None; static):
+
+    - a gripper made of boxes (:func:`gripper_boxes`) is drawn as the wireframe outlines of
+      its own boxes, closed to each grasp's width (its pads on the contacts): one
+      ``Boxes3D`` batch for the fingers (``world/grasps/fingers``, 2 boxes per grasp,
+      best first) and one, faint and hidden by the default blueprint, for the rest of the
+      hand (``world/grasps/palms``). A gripper made of meshes (``from_mesh``) is drawn as
+      its mesh, fully open and nearly transparent (``crowd_alpha``): one mesh per colour
+      bin (``world/grasps/eps_NN``, ``world/grasps/failures``) at its grasps' poses
+      through ``InstancePoses3D``.
+    - ``world/grasps/axes``: each grasp's contact axis, a line through its two contacts
+      (:func:`contact_axes`), in its colour.
+    - ``world/grasps/contacts``: both contacts of each grasp, in its colour.
+
+    The step-through (every grasp, on the ``grasp`` timeline, best first):
+    ``world/selected`` carries grasp i's pose; a box gripper's fingers
+    (``world/selected/fingers``, filled see-through, closed to grasp i's width) and the
+    rest of its hand (``world/selected/palm``, outlines) are drawn in grasp i's colour, a
+    mesh gripper as its mesh (``world/selected/gripper``); ``world/selected_contacts``
+    holds its contact axis, two contacts, inward normals and friction cones.
 
     Parameters
     ----------
@@ -454,13 +544,14 @@ def log_grasps(grasps: Grasps, gripper: Any, *, friction: float | None = None,
     epsilon_max : float, optional
         Epsilon at the top of the colormap (default: the largest epsilon shown).
     length : float, metres
-        Arrow length / cone height of the selected contacts, and contact point size.
+        Arrow length / cone height of the selected contacts, contact point size, and twice
+        the contact axes' overhang beyond the contacts.
     crowd_alpha : int
-        Opacity 0-255 of the crowd of grippers (translucent so the object shows through);
-        the selected grasp's gripper is more opaque (:data:`SELECTED_ALPHA`).
+        Opacity 0-255 of the crowd of gripper meshes (mesh grippers only; box grippers are
+        drawn as outlines).
     max_drawn : int, optional
         Draw only the best ``max_drawn`` grasps together (the step-through has them all).
-    recording : rerun.RecordingStream, optional
+    recording : rr.RecordingStream, optional
     entity : str
         The world entity under which ``grasps``, ``selected`` and ``selected_contacts`` go.
     """
@@ -477,28 +568,52 @@ def log_grasps(grasps: Grasps, gripper: Any, *, friction: float | None = None,
     rec = _stream(recording)
     g = grasps.sorted_best_first()
     count = len(g)
-    mesh = gripper.mesh()
     poses = np.asarray(g.poses, dtype=np.float64)
     translations = poses[:, :3, 3]
     quats = _quaternions_xyzw(poses[:, :3, :3]) if count else np.zeros((0, 4))
     bins = epsilon_bins(g.epsilon, g.force_closure, epsilon_max=epsilon_max)
     table = np.vstack([bin_colors(), np.asarray(FAILURE_COLOR, dtype=np.uint8)])
     colors = table[bins]
+    boxes = gripper_boxes(gripper, g.widths)
+    mesh = gripper.mesh() if boxes is None else None
 
-    # The crowd: the mesh is logged once per bin (its colour is the mesh's albedo); the
-    # poses of the bin's grasps are its instances.
     drawn = count if max_drawn is None else min(count, max_drawn)
-    for b in range(-1, NUM_BINS):
-        sel = np.flatnonzero(bins[:drawn] == b)
-        if len(sel) == 0:
-            continue
-        path = f"{entity}/grasps/failures" if b < 0 else f"{entity}/grasps/eps_{b:02d}"
-        color = table[b].copy()
-        color[3] = crowd_alpha
-        rec.log(path, _mesh3d(rerun, mesh, color), static=True)
-        rec.log(path, rerun.InstancePoses3D(translations=translations[sel],
-                                            quaternions=quats[sel]), static=True)
+    if drawn and boxes is not None:
+        # Fingers (the first two boxes) apart from the rest of the hand: palms are big next
+        # to most objects, so they are drawn faint and start hidden.
+        extents, transforms = boxes
+        for path, pick, alpha, width in (
+                (f"{entity}/grasps/fingers", slice(0, 2), 255, OUTLINE_WIDTH),
+                (f"{entity}/grasps/palms", slice(2, None), CROWD_PALM_ALPHA, PALM_WIDTH)):
+            m = len(extents[pick])
+            if m == 0:
+                continue
+            centers, box_quats, half = _posed_boxes(poses[:drawn], extents[pick],
+                                                    transforms[:drawn, pick])
+            box_colors = np.repeat(colors[:drawn], m, axis=0)
+            box_colors[:, 3] = alpha
+            rec.log(path, rerun.Boxes3D(centers=centers, half_sizes=half,
+                                        quaternions=box_quats, colors=box_colors,
+                                        radii=rerun.Radius.ui_points(width),
+                                        fill_mode="MajorWireframe"), static=True)
+    elif drawn:
+        # A mesh gripper: the mesh logged once per bin (its colour is the mesh's albedo),
+        # the poses of the bin's grasps its instances.
+        for b in range(-1, NUM_BINS):
+            sel = np.flatnonzero(bins[:drawn] == b)
+            if len(sel) == 0:
+                continue
+            path = f"{entity}/grasps/failures" if b < 0 else f"{entity}/grasps/eps_{b:02d}"
+            color = table[b].copy()
+            color[3] = crowd_alpha
+            rec.log(path, _mesh3d(rerun, mesh, color), static=True)
+            rec.log(path, rerun.InstancePoses3D(translations=translations[sel],
+                                                quaternions=quats[sel]), static=True)
     if drawn:
+        rec.log(f"{entity}/grasps/axes",
+                rerun.LineStrips3D(contact_axes(g.contacts[:drawn], 0.5 * length),
+                                   colors=colors[:drawn],
+                                   radii=rerun.Radius.ui_points(AXIS_WIDTH)), static=True)
         rec.log(f"{entity}/grasps/contacts",
                 rerun.Points3D(g.contacts[:drawn].reshape(-1, 3),
                                colors=np.repeat(colors[:drawn], 2, axis=0),
@@ -507,16 +622,43 @@ def log_grasps(grasps: Grasps, gripper: Any, *, friction: float | None = None,
         return
 
     # The step-through, one row per grasp on the grasp timeline (columns, not a loop).
+    # No static colours on these entities: a static component would hide the per-grasp ones.
     index = [rerun.TimeColumn(GRASP_TIMELINE, sequence=np.arange(count))]
     rec.send_columns(f"{entity}/selected", indexes=index,
                      columns=rerun.Transform3D.columns(translation=translations,
                                                        quaternion=quats))
-    # No static colour here: a static component would hide the per-grasp colours.
-    rec.log(f"{entity}/selected/gripper", _mesh3d(rerun, mesh), static=True)
-    selected = colors.copy()
-    selected[:, 3] = SELECTED_ALPHA  # see-through enough to show the contacts and cones
-    rec.send_columns(f"{entity}/selected/gripper", indexes=index,
-                     columns=rerun.Mesh3D.columns(albedo_factor=selected))
+    if boxes is not None:
+        extents, transforms = boxes
+        for path, pick, fill in ((f"{entity}/selected/fingers", slice(0, 2),
+                                  "TransparentFillMajorWireframe"),
+                                 (f"{entity}/selected/palm", slice(2, None),
+                                  "MajorWireframe")):
+            m = len(extents[pick])
+            if m == 0:
+                continue
+            t = transforms[:, pick]
+            rec.log(path, rerun.Boxes3D.from_fields(
+                half_sizes=0.5 * extents[pick],
+                quaternions=_quaternions_xyzw(t[0, :, :3, :3]),
+                radii=rerun.Radius.ui_points(SELECTED_OUTLINE_WIDTH), fill_mode=fill),
+                static=True)
+            rec.send_columns(path, indexes=index, columns=rerun.Boxes3D.columns(
+                centers=t[:, :, :3, 3].reshape(-1, 3),
+                colors=np.repeat(colors, m, axis=0)).partition(np.full(count, m)))
+    else:
+        rec.log(f"{entity}/selected/gripper", _mesh3d(rerun, mesh), static=True)
+        selected = colors.copy()
+        selected[:, 3] = SELECTED_ALPHA  # see-through enough to show the contacts and cones
+        rec.send_columns(f"{entity}/selected/gripper", indexes=index,
+                         columns=rerun.Mesh3D.columns(albedo_factor=selected))
+    rec.send_columns(f"{entity}/selected_contacts/axis", indexes=index,
+                     columns=rerun.LineStrips3D.columns(
+                         strips=contact_axes(g.contacts, 0.5 * length)).partition(
+                             np.ones(count, dtype=np.int64)))
+    rec.log(f"{entity}/selected_contacts/axis",
+            rerun.LineStrips3D.from_fields(colors=CONTACT_COLOR,
+                                           radii=rerun.Radius.ui_points(AXIS_WIDTH)),
+            static=True)
     _log_selected_contacts(rerun, rec, f"{entity}/selected_contacts", index, g.contacts,
                            g.normals, friction=friction, length=length)
 
@@ -673,9 +815,11 @@ def default_blueprint(center: Any = None, radius: float | None = None, *,
     Parameters
     ----------
     center : (3,) float, metres, optional
-        Where the 3D camera looks (the object's centre of mass).
+        Where the 3D camera looks (:func:`log_grasp_scene`: the object's bounding-box
+        centre).
     radius : float, metres, optional
-        Radius of the sphere around ``center`` to frame (object and grippers).
+        Radius of the sphere around ``center`` to frame (:func:`log_grasp_scene`: the
+        object's bounding sphere, so that the object fills most of the view).
     num_grasps : int, optional
         Length of the ``grasp`` timeline: the plot's x range (else rerun's automatic one).
     epsilon_max : float, optional
@@ -701,9 +845,10 @@ def default_blueprint(center: Any = None, radius: float | None = None, *,
             end=_rr().TimeRangeBoundary.absolute(seq=max(num_grasps - 1, 1))))
     if epsilon_max is not None and epsilon_max > 0:
         plot["axis_y"] = rrb.ScalarAxis(range=(0.0, 1.05 * float(epsilon_max)))
+    hidden = rrb.EntityBehavior(visible=False)
     view3d = rrb.Spatial3DView(origin="world", name="grasps", eye_controls=eye,
-                               overrides={"world/object/parts": rrb.EntityBehavior(
-                                   visible=False)})
+                               overrides={"world/object/parts": hidden,
+                                          "world/grasps/palms": hidden})
     return rrb.Blueprint(
         rrb.Horizontal(
             view3d,
@@ -716,16 +861,14 @@ def default_blueprint(center: Any = None, radius: float | None = None, *,
         rrb.TimePanel(timeline=GRASP_TIMELINE, state="collapsed", play_state="paused"))
 
 
-def _scene_radius(obj: GraspObject, grasps: Grasps, gripper: Any) -> float:
-    """Radius about the centre of mass that holds the object and the grasp centres, plus
-    half the gripper's size (its palm reaches out that far)."""
-    c = np.asarray(obj.center_of_mass, dtype=np.float64)
-    r = float(obj.characteristic_length)
-    if len(grasps):
-        r = max(r, float(np.linalg.norm(grasps.poses[:, :3, 3] - c, axis=1).max()))
-        lo, hi = gripper.mesh().bounds
-        r += 0.5 * float(np.linalg.norm(hi - lo))
-    return r
+def _object_frame(obj: GraspObject) -> tuple[np.ndarray, float]:
+    """Centre and radius of the object's bounding sphere (about its bounding-box centre):
+    what the default camera frames. The grippers reach out past it; the object is what
+    the grasps are read against."""
+    vertices = np.asarray(obj.mesh.vertices, dtype=np.float64)
+    lo, hi = vertices.min(axis=0), vertices.max(axis=0)
+    c = 0.5 * (lo + hi)
+    return c, float(np.linalg.norm(vertices - c, axis=1).max())
 
 
 def log_grasp_scene(obj: GraspObject, grasps: Grasps | ContactSets, gripper: Any, *,
@@ -775,11 +918,10 @@ def log_grasp_scene(obj: GraspObject, grasps: Grasps | ContactSets, gripper: Any
     shown = g if max_grasps is None else g[:max_grasps]  # drawn together
     length = 0.3 * float(obj.characteristic_length)
     if blueprint:
-        radius = (1.3 * float(obj.characteristic_length) if isinstance(shown, ContactSets)
-                  else _scene_radius(obj, shown, gripper))
+        center, radius = _object_frame(obj)
         top = epsilon_max if epsilon_max is not None else (
             float(np.max(g.epsilon)) if len(g) else None)
-        rec.send_blueprint(default_blueprint(obj.center_of_mass, radius,
+        rec.send_blueprint(default_blueprint(center, radius,
                                              num_grasps=len(g), epsilon_max=top),
                            make_active=True, make_default=True)
     log_world(recording=rec)

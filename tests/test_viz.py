@@ -90,12 +90,39 @@ def scene(box, gripper, tmp_path_factory):
 
 
 def instances_by_entity(data: dict[str, list]) -> dict[str, np.ndarray]:
+    """Mesh-gripper crowd: bin entity path -> the instance translations drawn there."""
     out = {}
     for path, batches in data.items():
-        if path.startswith("/world/grasps/") and path != "/world/grasps/contacts":
+        if path.startswith("/world/grasps/") and column(batches,
+                                                        "InstancePoses3D:translations"):
             (rows,) = column(batches, "InstancePoses3D:translations")
             out[path] = np.asarray(rows)
     return out
+
+
+def finger_boxes(data: dict[str, list]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Box-gripper crowd: centres (d, 2, 3), half sizes (d, 2, 3), RGBA (d, 2, 4) of the
+    two finger boxes of each drawn grasp."""
+    batches = data["/world/grasps/fingers"]
+    ((centers,), (half,)) = column(batches, "Boxes3D:centers"), column(batches,
+                                                                       "Boxes3D:half_sizes")
+    (colours,) = column(batches, "Boxes3D:colors")
+    return (np.asarray(centers).reshape(-1, 2, 3), np.asarray(half).reshape(-1, 2, 3),
+            np.asarray([rgba(c) for c in colours]).reshape(-1, 2, 4))
+
+
+def which_grasp(finger_centres: np.ndarray, grasps: Grasps, gripper) -> np.ndarray:
+    """Index into ``grasps`` of each drawn grasp, found from where its fingers are: their
+    midpoint is the grasp frame's point (0, 0, finger z) whatever the width."""
+    z = gripper.contact_depth - gripper.finger_length / 2
+    expected = grasps.poses[:, :3, 3] + z * grasps.poses[:, :3, 2]
+    mid = finger_centres.mean(axis=1)
+    return np.argmin(np.linalg.norm(mid[:, None] - expected[None], axis=2), axis=1)
+
+
+def axes_midpoints(data: dict[str, list]) -> np.ndarray:
+    (strips,) = column(data["/world/grasps/axes"], "LineStrips3D:strips")
+    return np.asarray([np.mean(s, axis=0) for s in strips])
 
 
 # ---------------------------------------------------------------------------- recordings
@@ -103,8 +130,10 @@ def test_saved_recording_holds_the_expected_entities(scene):
     path, data = scene
     expected = {"/world", "/world/object", "/world/object/mesh",
                 "/world/object/parts/part_000", "/world/object/center_of_mass",
-                "/world/grasps/failures", "/world/grasps/contacts", "/world/selected",
-                "/world/selected/gripper", "/world/selected_contacts/points",
+                "/world/grasps/fingers", "/world/grasps/palms", "/world/grasps/axes",
+                "/world/grasps/contacts", "/world/selected", "/world/selected/fingers",
+                "/world/selected/palm", "/world/selected_contacts/axis",
+                "/world/selected_contacts/points",
                 "/world/selected_contacts/normals", "/world/selected_contacts/cones",
                 "/scores/epsilon", "/summary"}
     assert expected <= set(data)
@@ -112,13 +141,85 @@ def test_saved_recording_holds_the_expected_entities(scene):
     assert len(rr.chunk.RrdReader(path).blueprints()) == 1  # the default layout went along
 
 
-def test_every_grasp_is_drawn_once_with_the_gripper_geometry(scene, gripper):
+def test_every_grasp_is_drawn_once_with_the_gripper_boxes_at_its_width(scene, gripper):
     _, data = scene
-    counts = {p: len(t) for p, t in instances_by_entity(data).items()}
-    assert sum(counts.values()) == len(EPSILON)
-    assert counts["/world/grasps/failures"] == int((EPSILON == 0).sum())
+    grasps = top_grasps()
+    centres, half, _ = finger_boxes(data)
+    assert len(centres) == len(EPSILON)
+    idx = which_grasp(centres, grasps, gripper)
+    assert sorted(idx) == list(range(len(EPSILON)))  # each grasp once
+    (palms,) = column(data["/world/grasps/palms"], "Boxes3D:centers")
+    (palm_half,) = column(data["/world/grasps/palms"], "Boxes3D:half_sizes")
+    for k, i in enumerate(idx):
+        # Back in the gripper frame the boxes are the gripper's own, closed to the width.
+        extents, transforms = gripper.boxes(grasps.widths[i])
+        inv = np.linalg.inv(grasps.poses[i])
+        local = centres[k] @ inv[:3, :3].T + inv[:3, 3]
+        np.testing.assert_allclose(local, transforms[:2, :3, 3], atol=1e-6)
+        np.testing.assert_allclose(half[k], extents[:2] / 2, atol=1e-6)
+        palm = np.asarray(palms[k]) @ inv[:3, :3].T + inv[:3, 3]
+        np.testing.assert_allclose(palm, transforms[2, :3, 3], atol=1e-6)
+        np.testing.assert_allclose(palm_half[k], extents[2] / 2, atol=1e-6)
+    # The contact axes pass through both contacts of each grasp.
+    (strips,) = column(data["/world/grasps/axes"], "LineStrips3D:strips")
+    for strip in strips:
+        a, b = np.asarray(strip)
+        i = int(np.argmin(np.linalg.norm(grasps.poses[:, :3, 3] - (a + b) / 2, axis=1)))
+        for c in grasps.contacts[i]:
+            t = (c - a) @ (b - a) / np.dot(b - a, b - a)
+            assert 0 < t < 1
+            np.testing.assert_allclose(a + t * (b - a), c, atol=1e-6)
+
+
+def test_gripper_boxes_are_none_for_a_mesh_gripper_and_exact_at_any_width(gripper):
+    import trimesh
+
+    widths = np.array([0.0, 0.013, 0.06, 0.08, 0.5])  # the last one clipped to 0.08
+    extents, transforms = viz.gripper_boxes(gripper, widths)
+    for w, t in zip(np.minimum(widths, 0.08), transforms, strict=True):
+        np.testing.assert_allclose(t, gripper.boxes(w)[1], atol=1e-12)
+    np.testing.assert_allclose(extents, gripper.boxes()[0])
+    finger = trimesh.creation.box(extents=(0.01, 0.02, 0.04))
+    finger.apply_translation((0.005, 0.0, 0.0))
+    assert viz.gripper_boxes(ParallelJawGripper.from_mesh(finger, max_width=0.08),
+                             widths) is None
+
+
+def test_a_mesh_gripper_is_drawn_as_its_mesh_coloured_by_epsilon(box, tmp_path):
+    import trimesh
+
+    finger = trimesh.creation.box(extents=(0.01, 0.02, 0.04))
+    finger.apply_translation((0.005, 0.0, 0.0))
+    meshy = ParallelJawGripper.from_mesh(finger, max_width=0.08)
+    path = tmp_path / "mesh.rrd"
+    rec = viz.open_recording(save=path)
+    viz.log_grasp_scene(box, top_grasps(), meshy, friction=0.5, recording=rec)
+    rec.flush()
+    rec.disconnect()
+    data = read_rrd(path)
+    assert "/world/grasps/fingers" not in data and "/world/selected/gripper" in data
+    grasps = top_grasps()
+    by_entity = instances_by_entity(data)
+    assert sum(len(t) for t in by_entity.values()) == len(EPSILON)
+    assert len(by_entity["/world/grasps/failures"]) == int((EPSILON == 0).sum())
     (vertices,) = column(data["/world/grasps/failures"], "Mesh3D:vertex_positions")
-    np.testing.assert_allclose(np.asarray(vertices), gripper.mesh().vertices, atol=1e-6)
+    np.testing.assert_allclose(np.asarray(vertices), meshy.mesh().vertices, atol=1e-6)
+    where = {}
+    for path_, translations in by_entity.items():
+        (albedo,) = column(data[path_], "Mesh3D:albedo_factor")
+        colour = rgba(albedo[0])[:3]
+        if path_.endswith("failures"):
+            assert colour == viz.FAILURE_COLOR[:3]
+        else:
+            assert colour == tuple(viz.bin_colors()[int(path_.rsplit("_", 1)[1]), :3])
+        for t in translations:
+            where[int(np.argmin(np.linalg.norm(grasps.poses[:, :3, 3] - t, axis=1)))] = path_
+    assert where[int(np.argmax(EPSILON))] == f"/world/grasps/eps_{viz.NUM_BINS - 1:02d}"
+    assert {where[i] for i in np.flatnonzero(EPSILON == 0)} == {"/world/grasps/failures"}
+    batches = [b for b in data["/world/selected/gripper"] if "grasp" in b.schema.names]
+    colours = [rgba(r[0]) for r in column(batches, "Mesh3D:albedo_factor")]
+    assert colours[0][:3] == tuple(viz.bin_colors()[-1, :3])
+    assert colours[-1][:3] == viz.FAILURE_COLOR[:3]
 
 
 def test_epsilon_over_the_grasp_timeline_is_best_first(scene):
@@ -142,33 +243,61 @@ def test_selected_pose_at_step_i_is_the_ith_best_grasp(scene):
     assert [len(p) for p in points] == [2] * len(EPSILON)
 
 
-def test_colours_follow_epsilon(scene):
+def _bin_of(colour) -> int:
+    """The epsilon bin of a drawn colour, -1 for the failure colour."""
+    if tuple(colour[:3]) == viz.FAILURE_COLOR[:3]:
+        return -1
+    (b,) = np.flatnonzero((viz.bin_colors()[:, :3] == np.asarray(colour[:3])).all(axis=1))
+    return int(b)
+
+
+def test_colours_follow_epsilon(scene, gripper):
     _, data = scene
     grasps = top_grasps()
-    where = {}
-    for path, translations in instances_by_entity(data).items():
-        (albedo,) = column(data[path], "Mesh3D:albedo_factor")
-        colour = rgba(albedo[0])[:3]
-        if path.endswith("failures"):
-            assert colour == viz.FAILURE_COLOR[:3]
-        else:
-            b = int(path.rsplit("_", 1)[1])
-            assert colour == tuple(viz.bin_colors()[b, :3])
-        for t in translations:
-            i = int(np.argmin(np.linalg.norm(grasps.poses[:, :3, 3] - t, axis=1)))
-            where[i] = path
-    assert where[int(np.argmax(EPSILON))] == f"/world/grasps/eps_{viz.NUM_BINS - 1:02d}"
-    assert {where[i] for i in np.flatnonzero(EPSILON == 0)} == {"/world/grasps/failures"}
+    centres, _, colours = finger_boxes(data)
+    assert (colours[:, 0] == colours[:, 1]).all()  # both fingers of a grasp alike
+    assert (colours[:, :, 3] == 255).all()  # the fingers are drawn opaque
+    where = {int(i): _bin_of(c) for i, c in zip(which_grasp(centres, grasps, gripper),
+                                                 colours[:, 0], strict=True)}
+    assert where[int(np.argmax(EPSILON))] == viz.NUM_BINS - 1
+    assert {where[i] for i in np.flatnonzero(EPSILON == 0)} == {-1}  # failures: red
+    assert all(where[i] >= 0 for i in np.flatnonzero(EPSILON > 0))
     # Among force-closure grasps a larger epsilon never lands in a lower bin.
     fc = np.flatnonzero(EPSILON > 0)
-    order = fc[np.argsort(EPSILON[fc])]
-    bins = [int(where[i].rsplit("_", 1)[1]) for i in order]
+    bins = [where[i] for i in fc[np.argsort(EPSILON[fc])]]
     assert bins == sorted(bins) and bins[0] < bins[-1]
+    # The contact axes and contacts carry their grasp's colour.
+    (axis_colours,) = column(data["/world/grasps/axes"], "LineStrips3D:colors")
+    for mid, c in zip(axes_midpoints(data), axis_colours, strict=True):
+        i = int(np.argmin(np.linalg.norm(grasps.poses[:, :3, 3] - mid, axis=1)))
+        assert _bin_of(rgba(c)) == where[i]
+    # The palms are the grasp's colour, faint.
+    (palm_colours,) = column(data["/world/grasps/palms"], "Boxes3D:colors")
+    assert {rgba(c)[3] for c in palm_colours} == {viz.CROWD_PALM_ALPHA}
     # The step-through gripper: best grasp in the top colour, the last one a failure.
-    batches = [b for b in data["/world/selected/gripper"] if "grasp" in b.schema.names]
-    colours = [rgba(r[0]) for r in column(batches, "Mesh3D:albedo_factor")]
-    assert colours[0][:3] == tuple(viz.bin_colors()[-1, :3])
-    assert colours[-1][:3] == viz.FAILURE_COLOR[:3]
+    batches = [b for b in data["/world/selected/fingers"] if "grasp" in b.schema.names]
+    steps = column(batches, "grasp")
+    rows = [[rgba(c) for c in r] for r in column(batches, "Boxes3D:colors")]
+    rows = [rows[j] for j in np.argsort(steps)]
+    assert all(len(r) == 2 for r in rows)
+    expected = viz.epsilon_colors(np.sort(EPSILON)[::-1], np.sort(EPSILON)[::-1] > 0)
+    assert [r[0][:3] for r in rows] == [tuple(c[:3]) for c in expected]
+    assert rows[0][0][:3] == tuple(viz.bin_colors()[-1, :3])
+    assert rows[-1][0][:3] == viz.FAILURE_COLOR[:3]
+
+
+def test_selected_fingers_close_on_each_grasp_width(scene, gripper):
+    _, data = scene
+    batches = [b for b in data["/world/selected/fingers"] if "grasp" in b.schema.names]
+    steps = np.asarray(column(batches, "grasp"))
+    centres = [np.asarray(r) for r in column(batches, "Boxes3D:centers")]
+    best_first = top_grasps().sorted_best_first()
+    for j, step in enumerate(steps):
+        np.testing.assert_allclose(centres[j], gripper.boxes(best_first.widths[step])[1][:2,
+                                                                                         :3, 3],
+                                   atol=1e-6)
+    axes = column(data["/world/selected_contacts/axis"], "LineStrips3D:strips")
+    assert len(axes) == len(EPSILON)
 
 
 def test_summary_counts_and_quantiles(box, gripper):
@@ -184,9 +313,12 @@ def test_max_grasps_draws_the_best_and_steps_through_all(box, gripper, tmp_path)
     rec.flush()
     rec.disconnect()
     data = read_rrd(path)
-    drawn = np.concatenate(list(instances_by_entity(data).values()))
+    drawn = axes_midpoints(data)
     best3 = top_grasps().sorted_best_first().poses[:3, :3, 3]
     np.testing.assert_allclose(np.sort(drawn, axis=0), np.sort(best3, axis=0), atol=1e-6)
+    centres, _, _ = finger_boxes(data)
+    assert sorted(which_grasp(centres, top_grasps(), gripper)) == sorted(
+        np.argsort(-EPSILON, kind="stable")[:3])
     assert len(column(data["/scores/epsilon"], "grasp")) == len(EPSILON)
     assert len(column(data["/world/selected"], "grasp")) == len(EPSILON)
     assert "/world/selected_contacts/cones" not in data  # no friction given, no cones
@@ -309,8 +441,8 @@ def test_view_mesh_save_runs_headless(tmp_path, monkeypatch, capsys):
     assert main(["view", str(BOX), "--save", str(out), "--count", "20", "--seed", "1"]) == 0
     assert "rerun " + str(out) in capsys.readouterr().out
     data = read_rrd(out)
-    drawn = sum(len(t) for t in instances_by_entity(data).values())
-    assert 0 < drawn <= 20
+    drawn = len(finger_boxes(data)[0])
+    assert 0 < drawn <= 20 and len(axes_midpoints(data)) == drawn
     steps = column(data["/scores/epsilon"], "grasp")
     assert len(steps) == drawn
 
