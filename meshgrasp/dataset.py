@@ -573,7 +573,7 @@ def _generate_locked(specs: list[ObjectSpec], out: pathlib.Path, params: dict, *
     stage_seconds: dict[str, float] = {}
     failures: list[dict] = []
     started = time.perf_counter()
-    bar = _progress_bar(len(tasks), progress)
+    bar = _progress_bar(len(specs), skipped, progress)
     if skipped:
         logger.info("%d of %d objects already done in %s", skipped, len(specs), out)
 
@@ -630,12 +630,15 @@ def _generate_locked(specs: list[ObjectSpec], out: pathlib.Path, params: dict, *
                           warned=counts["warned"])
 
 
-def _progress_bar(total: int, enabled: bool) -> Any:
+def _progress_bar(total: int, done: int, enabled: bool) -> Any:
+    """A tqdm bar on stderr: objects done of ``total`` (``done`` before this run, which
+    tqdm leaves out of the rate and ETA), objects per second, elapsed and ETA."""
     if not enabled:
         return None
     from tqdm import tqdm
 
-    return tqdm(total=total, unit="obj", file=sys.stderr, desc="objects", dynamic_ncols=True)
+    return tqdm(total=total, initial=done, unit="obj", file=sys.stderr, desc="objects",
+                dynamic_ncols=True)
 
 
 # -------------------------------------------------------------------------------- load

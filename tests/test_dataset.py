@@ -7,6 +7,7 @@ import dataclasses
 import functools
 import json
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -220,6 +221,19 @@ def test_contact_set_sampler_writes_contact_sets(tmp_path, objects):
     assert summary.done == 1 and summary.grasps == 3
     g = read_grasp_file(out / "grasps" / "box.h5").grasps
     assert g.contacts.shape == (3, 3, 3)
+
+
+def test_progress_bar_on_stderr_shows_objects_done_grasps_per_second_and_eta(tmp_path, objects,
+                                                                             capsys):
+    dataset.generate([objects / "box.obj", objects / "sphere.stl"], tmp_path / "p",
+                     grasps_per_object=2, executor="serial", progress=True)
+    captured = capsys.readouterr()
+    assert captured.out == ""
+    lines = captured.err.replace("\r", "\n").splitlines()
+    # Objects done of all, [elapsed<ETA, rate, grasps/s]: " 2/2 [00:00<00:00, 3.1obj/s, 9 ..."
+    # (intermediate states are drawn at most every 0.1 s: only the last one is certain).
+    bar = re.compile(r" 2/2 \[\d+:\d+<\d+:\d+, +[\d.]+obj/s, \d+ grasps/s, 0 failed\]")
+    assert any(map(bar.search, lines)), captured.err
 
 
 # ------------------------------------------------------------- crashes and timeouts

@@ -14,7 +14,9 @@ table, one row per grasp, for pandas, polars or DuckDB. Needs pyarrow
 Columns: object (the object's key), grasp (index in its file), scale, friction,
 force_closure, epsilon, contacts and normals (k*3 floats, row-major), and for
 parallel-jaw grasps pose (16 floats: the row-major 4x4 object-from-gripper transform)
-and width (metres).
+and width (metres). Only finished objects have rows (failed or unfinished ones have no
+file), so a dataset can be exported while `meshgrasp generate` still runs on it. The same
+table as numpy columns, in Python: meshgrasp.dataset.load(DIR).
 
 Examples:
   meshgrasp export data/ --parquet data/grasps.parquet

@@ -21,12 +21,19 @@ quoted glob patterns ('meshes/**/*.obj'), or manifest files: a .json list of pat
 {"file": ..., "scale": ..., "friction": ..., "key": ...}, a .csv with a 'file' column and
 optional 'scale', 'friction', 'key' columns, or a .txt with one path per line. Paths in a
 manifest are relative to it; a manifest's per-object scale/friction wins over --scale and
---friction, which set it for every other object.
+--friction, which set it for every other object. An object's KEY is its path below the
+folder or glob root it was found under (else its file name), without the suffix, or the
+manifest's 'key'; keys must be unique.
 
-A bad object never stops the run: it is recorded and the rest go on. Run the same command
-again to resume: finished objects (their file exists) are skipped, the rest (failed ones
-too) are done. The output is the same whatever --workers, the executor or interruptions:
-each object's random generator comes from --seed and the object's key.
+A bad object never stops the run: it is recorded and the rest go on. Stop the run at any
+time (Ctrl-C, kill): only the objects in flight are lost. Run the same command again to
+resume: finished objects (their file exists) are skipped, the rest (failed ones too) are
+done; other parameters on an existing DIR are refused unless --overwrite. The output is
+the same whatever --workers, the executor or interruptions: each object's random
+generator comes from --seed and the object's key.
+
+A progress bar on stderr shows objects done, grasps per second and the ETA; a summary
+table follows at the end. Exit status 1 when any object failed.
 
 Examples:
   meshgrasp generate assets/ --out data/ --grasps-per-object 200 --workers 2
