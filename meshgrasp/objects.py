@@ -51,6 +51,13 @@ class GraspObject:
         surface (area) centroid.
     center_of_mass_method : {"volume", "surface"}
         How ``center_of_mass`` was computed.
+    repairs : tuple of str
+        What load_object changed, in order: ``"merged_vertices"`` (seams),
+        ``"dropped_degenerate_faces"``, ``"closed_open_pieces"`` (open convex pieces
+        replaced by their hulls), ``"united_pieces"`` (manifold3d union),
+        ``"removed_internal_faces"`` (the union was impossible: faces with solid on both
+        sides removed, the mesh left open), ``"dropped_duplicate_faces"``,
+        ``"fixed_winding"``. Empty for a clean mesh.
     """
 
     mesh: trimesh.Trimesh
@@ -63,6 +70,7 @@ class GraspObject:
     name: str = "mesh"
     watertight: bool = True
     center_of_mass_method: str = "volume"
+    repairs: tuple[str, ...] = ()
 
 
 def load_object(source: Any, *, scale: float = 1.0, decompose: bool = False,
@@ -103,13 +111,20 @@ def load_object(source: Any, *, scale: float = 1.0, decompose: bool = False,
 
     Notes
     -----
-    Repairs, in order: the geometry is kept without its visuals, so vertices split at UV
-    seams or by per-face normals merge; degenerate and duplicate faces are dropped;
-    several overlapping or touching closed bodies (VHACD output, PyBullet's random URDF
-    objects) are united with manifold3d so that no internal face remains; winding is made
-    consistent and outward (a closed mesh with negative volume is inverted). An open mesh
-    is kept with a logged warning; its centre of mass is then the area centroid of the
-    surface (``center_of_mass_method="surface"``).
+    Repairs, in order (each one that changes the mesh is named in ``repairs``): the
+    geometry is kept without its visuals, so vertices split at UV seams or by per-face
+    normals merge; degenerate faces are dropped. A mesh of several overlapping or touching
+    pieces (VHACD output, PyBullet's random URDF objects) is united with manifold3d in
+    double precision so that no internal face remains: each convex piece (within
+    ``tolerances.CONVEX_PIECE_TOL``) is replaced by its convex hull, the same solid and
+    always a valid manifold, which also closes a convex piece with missing or degenerate
+    faces; a closed non-convex piece is used as it is. When some pieces bound no solid (open
+    and not convex) or the union fails, faces with solid on both sides are removed instead,
+    with a warning: the mesh is then open, never silently left with internal faces. Last,
+    duplicate faces are dropped and the winding is made consistent and outward (a closed
+    mesh with negative volume is inverted). An open mesh is kept with a logged warning; its
+    centre of mass is then the area centroid of the surface
+    (``center_of_mass_method="surface"``).
     """
     from meshgrasp._checks import check_positive
 
@@ -119,7 +134,8 @@ def load_object(source: Any, *, scale: float = 1.0, decompose: bool = False,
                          f"{type(decompose_options).__name__}")
     vertices, faces, src, default_name = _read_source(source)
     vertices, faces = _validate(vertices, faces)
-    mesh = _repair(vertices * scale, faces)
+    repairs: list[str] = []
+    mesh = _repair(vertices * scale, faces, repairs)
     watertight = bool(mesh.is_watertight)
     if watertight and mesh.volume > 0:
         com = np.asarray(mesh.center_mass, dtype=np.float64)
@@ -143,7 +159,8 @@ def load_object(source: Any, *, scale: float = 1.0, decompose: bool = False,
     return GraspObject(mesh=mesh, center_of_mass=com, characteristic_length=length,
                        parts=parts, collision=collision, scale=scale, source=src,
                        name=name if name is not None else default_name,
-                       watertight=watertight, center_of_mass_method=method)
+                       watertight=watertight, center_of_mass_method=method,
+                       repairs=tuple(repairs))
 
 
 def _read_source(source: Any) -> tuple[np.ndarray, np.ndarray, str | None, str]:
@@ -223,44 +240,148 @@ def _validate(vertices: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray, np.n
     return vertices, faces
 
 
-def _repair(vertices: np.ndarray, faces: np.ndarray) -> trimesh.Trimesh:
-    """Merge seams, drop degenerate faces, unite overlapping bodies, fix the winding."""
+def _repair(vertices: np.ndarray, faces: np.ndarray,
+            repairs: list[str]) -> trimesh.Trimesh:
+    """Merge seams, drop degenerate faces, unite overlapping bodies, fix the winding.
+
+    Appends the name of each repair that changed the mesh to ``repairs``.
+    """
     import trimesh
 
-    mesh = _merged(vertices, faces)
+    mesh = _merged(vertices, faces, repairs)
     if not (mesh.is_watertight and mesh.body_count == 1):
-        mesh = _unite_bodies(mesh, vertices, faces)
-    mesh.update_faces(mesh.unique_faces())
+        mesh = _unite_bodies(mesh, vertices, faces, repairs)
+    unique = mesh.unique_faces()
+    if not unique.all():
+        repairs.append("dropped_duplicate_faces")
+        mesh.update_faces(unique)
     mesh.remove_unreferenced_vertices()
+    before = mesh.faces.copy()
     trimesh.repair.fix_normals(mesh, multibody=True)
     if mesh.is_watertight and mesh.volume < 0:
         mesh.invert()
+    if mesh.faces.shape != before.shape or not np.array_equal(mesh.faces, before):
+        repairs.append("fixed_winding")
     return mesh
 
 
-def _merged(vertices: np.ndarray, faces: np.ndarray) -> trimesh.Trimesh:
+def _merged(vertices: np.ndarray, faces: np.ndarray,
+            repairs: list[str] | None = None) -> trimesh.Trimesh:
     """Geometry only, vertices merged by position (so UV seams close), no degenerate faces."""
     import trimesh
 
     mesh = trimesh.Trimesh(vertices, faces, process=False)
+    count = len(mesh.vertices)
     mesh.merge_vertices(merge_tex=True, merge_norm=True)
-    mesh.update_faces(mesh.nondegenerate_faces())
+    if repairs is not None and len(mesh.vertices) < count:
+        repairs.append("merged_vertices")
+    keep = mesh.nondegenerate_faces()
+    if not keep.all():
+        if repairs is not None:
+            repairs.append("dropped_degenerate_faces")
+        mesh.update_faces(keep)
     mesh.remove_unreferenced_vertices()
     if len(mesh.faces) == 0:
         raise ValueError("the mesh has no surface area after merging duplicate vertices")
     return mesh
 
 
-def _unite_bodies(mesh: trimesh.Trimesh, vertices: np.ndarray,
-                  faces: np.ndarray) -> trimesh.Trimesh:
-    """Boolean union of the mesh's closed pieces when some of them overlap or touch.
+@dataclasses.dataclass(frozen=True)
+class _Solid:
+    """A closed piece ready for the union: its mesh, and its halfspaces when convex."""
+
+    mesh: trimesh.Trimesh
+    planes: np.ndarray | None  # (m, 4) outward unit normals and offsets; None: not convex
+    closed_by_hull: bool  # an open piece whose hull stands in for it
+
+
+def _hull(points: np.ndarray) -> tuple[trimesh.Trimesh, np.ndarray] | None:
+    """Convex hull of points as an outward closed mesh and its (m, 4) facet planes
+    ``n . x + d <= 0``; None when the points span no volume."""
+    import trimesh
+    from scipy.spatial import ConvexHull
+
+    try:
+        hull = ConvexHull(points)
+    except Exception:  # qhull raises on flat or too few points
+        return None
+    if not hull.volume > 0:
+        return None
+    planes = np.asarray(hull.equations, dtype=np.float64)
+    simplices = np.array(hull.simplices, dtype=np.int64)
+    tri = points[simplices]
+    cross = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+    flip = np.einsum("ij,ij->i", cross, planes[:, :3]) < 0  # qhull's order is arbitrary
+    simplices[flip] = simplices[flip][:, ::-1]
+    used, inverse = np.unique(simplices, return_inverse=True)
+    mesh = trimesh.Trimesh(points[used], inverse.reshape(-1, 3), process=False)
+    return mesh, planes
+
+
+def _solid_piece(piece: trimesh.Trimesh) -> _Solid | None:
+    """The solid a piece bounds, or None when it bounds none.
+
+    A convex piece (every vertex and face centroid within ``CONVEX_PIECE_TOL`` of its
+    hull's boundary) is replaced by its hull, closed or not, if its area covers
+    ``OPEN_PIECE_MIN_COVERAGE`` of the hull's; a closed non-convex piece is kept exact;
+    an open non-convex piece bounds nothing.
+    """
+    from meshgrasp.tolerances import CONVEX_PIECE_TOL, OPEN_PIECE_MIN_COVERAGE
+
+    vertices = np.asarray(piece.vertices, dtype=np.float64)
+    found = _hull(vertices)
+    if found is not None:
+        hull, planes = found
+        points = np.vstack([vertices, piece.triangles_center])
+        # how deep inside the hull each point lies (0 on its boundary)
+        depth = -(points @ planes[:, :3].T + planes[:, 3]).max(axis=1)
+        size = float(np.ptp(hull.vertices, axis=0).max())
+        if depth.max() <= CONVEX_PIECE_TOL * size:
+            closed = bool(piece.is_watertight)
+            if closed or piece.area >= OPEN_PIECE_MIN_COVERAGE * hull.area:
+                return _Solid(hull, planes, not closed)
+    if piece.is_watertight and abs(piece.volume) > 0:
+        if piece.volume < 0:
+            piece = piece.copy()
+            piece.invert()
+        return _Solid(piece, None, False)
+    return None
+
+
+def _grown(solid: _Solid, step: float) -> _Solid:
+    """A convex solid with every facet moved ``step`` outward (unchanged if not convex,
+    or if qhull cannot intersect the moved halfspaces)."""
+    from scipy.spatial import HalfspaceIntersection
+
+    if solid.planes is None:
+        return solid
+    planes = solid.planes.copy()
+    planes[:, 3] -= step
+    try:
+        corners = HalfspaceIntersection(planes, solid.mesh.vertices.mean(axis=0)).intersections
+    except Exception:  # qhull precision trouble: keep the piece as it is
+        return solid
+    found = _hull(np.asarray(corners, dtype=np.float64))
+    if found is None:
+        return solid
+    return _Solid(found[0], found[1], solid.closed_by_hull)
+
+
+def _unite_bodies(mesh: trimesh.Trimesh, vertices: np.ndarray, faces: np.ndarray,
+                  repairs: list[str]) -> trimesh.Trimesh:
+    """Boolean union of the mesh's pieces when some of them overlap or touch.
 
     The pieces are looked for two ways: the connected components of the source's own
     vertex indices (concatenated VHACD hulls keep their own vertices, even where they
     touch), then the edge-connected bodies of the merged mesh. The first way that gives
-    several closed pieces is used.
+    several pieces that each bound a solid (:func:`_solid_piece`) is used, and the solids
+    are united with manifold3d. When no way gives only solids, or the union fails, faces
+    with solid on both sides are removed instead (``"removed_internal_faces"``, a warning):
+    the mesh is then open, never left with internal faces.
     """
     import trimesh
+
+    from meshgrasp.tolerances import INTERNAL_FACE_PROBE
 
     candidates = []
     labels = trimesh.graph.connected_component_labels(
@@ -271,26 +392,102 @@ def _unite_bodies(mesh: trimesh.Trimesh, vertices: np.ndarray,
                            for k in range(labels.max() + 1)
                            if _has_area(vertices, faces[labels == k])])
     candidates.append(list(mesh.split(only_watertight=False)))
+    candidates = [c for c in candidates if len(c) > 1]
+    if not candidates:
+        return mesh  # one open or non-manifold body: kept, with a warning by the caller
+    solids = []
     for pieces in candidates:
-        if len(pieces) > 1 and all(p.is_watertight for p in pieces):
+        solids = [_solid_piece(p) for p in pieces]
+        if all(s is not None for s in solids):
             break
     else:
-        return mesh  # open or non-manifold in a way a union cannot repair
+        # Pieces that bound no solid (open patches) cannot be united; what lies inside
+        # the pieces that do is removed.
+        kept = [s for s in solids if s is not None]
+        if not kept:
+            return mesh
+        return _remove_internal_faces(mesh, kept, repairs, f"{len(solids) - len(kept)} of "
+                                      f"its {len(solids)} pieces bound no solid")
+    solid_list = [s for s in solids if s is not None]
+    # Pieces closer than this are united: VHACD pieces meant to touch lie a little apart.
+    step = INTERNAL_FACE_PROBE * float(np.ptp(mesh.vertices, axis=0).max())
+    if not _any_overlap([s.mesh for s in solid_list], step):
+        return mesh
+    try:
+        united = _manifold_union([s.mesh for s in solid_list])
+        # Slits narrower than ``step`` between pieces have internal walls: grow the convex
+        # pieces by half of it (a few micrometres on a hand-sized object) and unite again.
+        if _internal_faces(united, solid_list).any():
+            solid_list = [_grown(s, 0.5 * step) for s in solid_list]
+            united = _manifold_union([s.mesh for s in solid_list])
+            repairs.append("closed_gaps")
+    except Exception as exc:  # manifold3d missing or failing
+        return _remove_internal_faces(mesh, solid_list, repairs, f"the union failed: {exc}")
+    if any(s.closed_by_hull for s in solid_list):
+        repairs.append("closed_open_pieces")
+    repairs.append("united_pieces")
+    logger.info("united %d overlapping pieces into %d bodies", len(solid_list),
+                united.body_count)
+    return united
+
+
+def _any_overlap(pieces: list[trimesh.Trimesh], slack: float) -> bool:
+    """Whether any two pieces' bounding boxes overlap or lie within ``slack`` (metres)."""
     bounds = np.array([p.bounds for p in pieces])
-    slack = 1e-9 * float(np.ptp(mesh.vertices, axis=0).max())
     lo, hi = bounds[:, 0] - slack, bounds[:, 1] + slack
     overlap = np.all((lo[:, None] <= hi[None]) & (hi[:, None] >= lo[None]), axis=2)
     np.fill_diagonal(overlap, False)
-    if not overlap.any():
-        return mesh
-    try:
-        united = _manifold_union(pieces)
-    except Exception as exc:  # manifold3d missing or failing: keep the pieces
-        logger.warning("could not unite the mesh's %d overlapping pieces (%s); kept as is "
-                       "(contacts may be sampled on internal faces)", len(pieces), exc)
-        return mesh
-    logger.info("united %d overlapping pieces into %d bodies", len(pieces), united.body_count)
-    return united
+    return bool(overlap.any())
+
+
+def _inside_solids(points: np.ndarray, solids: list[_Solid]) -> np.ndarray:
+    """(n,) bool: points strictly inside at least one solid."""
+    inside = np.zeros(len(points), dtype=bool)
+    for s in solids:
+        lo, hi = s.mesh.bounds
+        todo = np.flatnonzero(~inside & np.all((points > lo) & (points < hi), axis=1))
+        if len(todo) == 0:
+            continue
+        if s.planes is not None:
+            hit = (points[todo] @ s.planes[:, :3].T + s.planes[:, 3]).max(axis=1) < 0
+        else:
+            hit = np.asarray(s.mesh.contains(points[todo]), dtype=bool)
+        inside[todo[hit]] = True
+    return inside
+
+
+def _internal_faces(mesh: trimesh.Trimesh, solids: list[_Solid]) -> np.ndarray:
+    """(f,) bool: faces of ``mesh`` with solid on both sides (internal, not surface).
+
+    Probed ``INTERNAL_FACE_PROBE`` (relative to the mesh's largest extent) on either side
+    of each face centroid along the face normal, so the winding does not matter; a face
+    inside a piece and a face shared by two touching pieces are both internal.
+    """
+    from meshgrasp.tolerances import INTERNAL_FACE_PROBE
+
+    step = INTERNAL_FACE_PROBE * float(np.ptp(mesh.vertices, axis=0).max())
+    c = np.asarray(mesh.triangles_center, dtype=np.float64)
+    n = np.asarray(mesh.face_normals, dtype=np.float64)
+    out = _inside_solids(c + step * n, solids)
+    out[out] = _inside_solids(c[out] - step * n[out], solids)
+    return out
+
+
+def _remove_internal_faces(mesh: trimesh.Trimesh, solids: list[_Solid], repairs: list[str],
+                           reason: str) -> trimesh.Trimesh:
+    """The mesh without its internal faces (open where pieces meet), with a warning."""
+    internal = _internal_faces(mesh, solids)
+    if internal.all():  # cannot happen for a bounded union; keep a surface regardless
+        internal[:] = False
+    logger.warning("could not unite the mesh's overlapping pieces (%s); removed %d faces "
+                   "that lie inside the pieces instead (the mesh is open where pieces meet)",
+                   reason, int(internal.sum()))
+    if internal.any():
+        mesh = mesh.copy()
+        mesh.update_faces(~internal)
+        mesh.remove_unreferenced_vertices()
+        repairs.append("removed_internal_faces")
+    return mesh
 
 
 def _has_area(vertices: np.ndarray, faces: np.ndarray) -> bool:
@@ -300,28 +497,37 @@ def _has_area(vertices: np.ndarray, faces: np.ndarray) -> bool:
 
 
 def _manifold_union(pieces: list[trimesh.Trimesh]) -> trimesh.Trimesh:
-    """Union of closed meshes with manifold3d in double precision (trimesh's engine
-    rounds to float32). Raises RuntimeError when manifold rejects a piece."""
+    """Union of closed, outward meshes with manifold3d in double precision (trimesh's
+    engine rounds to float32). Raises RuntimeError when manifold rejects a piece or the
+    result is not a closed mesh whose volume lies between the largest piece's and the sum.
+
+    The result keeps manifold's own vertex indexing: where united bodies touch only along
+    an edge or at a vertex, manifold keeps separate vertices so the surface stays
+    2-manifold; merging them by position would make those edges non-manifold.
+    """
     import manifold3d
     import trimesh
 
     solids = []
     for p in pieces:
-        if p.volume < 0:
-            p = p.copy()
-            p.invert()
         solid = manifold3d.Manifold(manifold3d.Mesh64(
             vert_properties=np.ascontiguousarray(p.vertices, dtype=np.float64),
             tri_verts=np.ascontiguousarray(p.faces, dtype=np.uint64)))
         if solid.status() != manifold3d.Error.NoError:
             raise RuntimeError(f"manifold3d rejected a piece: {solid.status()}")
         solids.append(solid)
-    out = manifold3d.Manifold.batch_boolean(solids, manifold3d.OpType.Add).to_mesh64()
-    united = trimesh.Trimesh(np.array(out.vert_properties[:, :3], dtype=np.float64),
-                             np.array(out.tri_verts, dtype=np.int64), process=False)
-    united.merge_vertices()
+    out = manifold3d.Manifold.batch_boolean(solids, manifold3d.OpType.Add)
+    if out.status() != manifold3d.Error.NoError:
+        raise RuntimeError(f"manifold3d union failed: {out.status()}")
+    out_mesh = out.to_mesh64()
+    united = trimesh.Trimesh(np.array(out_mesh.vert_properties[:, :3], dtype=np.float64),
+                             np.array(out_mesh.tri_verts, dtype=np.int64), process=False)
     if len(united.faces) == 0 or not united.is_watertight:
         raise RuntimeError("the union is not a closed mesh")
+    volumes = [p.volume for p in pieces]
+    if not max(volumes) * (1 - 1e-6) <= united.volume <= sum(volumes) * (1 + 1e-6):
+        raise RuntimeError(f"the union's volume {united.volume:.3g} is outside "
+                           f"[{max(volumes):.3g}, {sum(volumes):.3g}]")
     return united
 
 

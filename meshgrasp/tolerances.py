@@ -35,3 +35,22 @@ NORMAL_ZERO_TOL = 1e-12
 #: (added by objects/collision) A pose's rotation counts as orthonormal when every entry
 #: of ``R^T R - I`` is below this; collision checks invert poses by transposing.
 POSE_ORTHONORMAL_TOL = 1e-6
+
+#: (added by objects) A mesh piece counts as convex when every vertex and face centroid
+#: lies within this distance of its convex hull's boundary, relative to the piece's largest
+#: extent; load_object then replaces it by its hull (the same solid, always a valid
+#: manifold) before uniting pieces. OBJ files written with six significant digits deviate by
+#: about 1e-6: PyBullet's random_urdfs reach 6e-7 over their 9,602 VHACD pieces.
+CONVEX_PIECE_TOL = 1e-5
+
+#: (added by objects) An open convex piece is closed by its hull only when its area is at
+#: least this fraction of the hull's: a convex solid with a few missing or degenerate faces,
+#: not a patch of an open surface (a hemisphere covers 2/3 of its hull).
+OPEN_PIECE_MIN_COVERAGE = 0.9
+
+#: (added by objects) A face is internal when points this far on both sides of its centroid
+#: (relative to the mesh's largest extent) lie inside the pieces' solid; slits narrower than
+#: this between united pieces are closed by growing the convex pieces by half of it. VHACD
+#: pieces lie a little apart: in PyBullet's random_urdfs, slits under 1e-4 cover 12 % of
+#: the plain union's area on average, slits between 1e-4 and 1e-3 only 0.2 % more.
+INTERNAL_FACE_PROBE = 1e-4
