@@ -86,7 +86,7 @@ VIRIDIS = np.array([
 ])
 
 #: Camera distance from the look target, in radii of the framed sphere.
-_EYE_DISTANCE = 2.6
+_EYE_DISTANCE = 2.3
 
 #: Number of epsilon colour bins (one gripper mesh entity per bin).
 NUM_BINS = 16
@@ -97,14 +97,21 @@ FAILURE_COLOR = (214, 39, 40, 255)
 #: Opacity of the step-through gripper when it is a mesh (``from_mesh`` grippers).
 SELECTED_ALPHA = 90
 
-#: Opacity of the crowd's palm outlines (its finger outlines are opaque).
+#: Opacity of the step-through gripper's palm outline (its fingers are opaque).
+SELECTED_PALM_ALPHA = 150
+
+#: Opacity of the crowd's finger outlines when at most :data:`CROWD_FEW` grasps are drawn
+#: (fainter for more, see :func:`crowd_finger_alpha`), and of its palm outlines: the
+#: contact axes, opaque, stand out in front of them.
+CROWD_FINGER_ALPHA = 120
+CROWD_FEW = 20
 CROWD_PALM_ALPHA = 60
 
 #: Line widths in UI points (screen space, so thin at any zoom): crowd finger outlines,
 #: crowd palm outlines, contact axes, the step-through gripper's outlines.
-OUTLINE_WIDTH = 1.0
+OUTLINE_WIDTH = 0.6
 PALM_WIDTH = 0.5
-AXIS_WIDTH = 2.5
+AXIS_WIDTH = 3.0
 SELECTED_OUTLINE_WIDTH = 1.0
 
 OBJECT_COLOR = (190, 190, 200, 255)
@@ -486,6 +493,14 @@ def _posed_boxes(poses: np.ndarray, extents: np.ndarray,
     return centers, quats, half
 
 
+def crowd_finger_alpha(drawn: int) -> int:
+    """Opacity of the crowd's finger outlines for ``drawn`` grasps drawn together:
+    :data:`CROWD_FINGER_ALPHA` up to :data:`CROWD_FEW` grasps, then falling as
+    ``1 / sqrt(drawn)`` (a crowd twice as dense is about as bright), never below 30."""
+    scale = np.sqrt(CROWD_FEW / max(int(drawn), CROWD_FEW))
+    return int(max(30, round(CROWD_FINGER_ALPHA * scale)))
+
+
 def contact_axes(contacts: np.ndarray, overhang: float) -> np.ndarray:
     """Each grasp's contact axis: the segment from contact 0 to contact 1, extended by
     ``overhang`` metres beyond each contact (so that it shows outside an opaque object).
@@ -583,7 +598,8 @@ def log_grasps(grasps: Grasps, gripper: Any, *, friction: float | None = None,
         # to most objects, so they are drawn faint and start hidden.
         extents, transforms = boxes
         for path, pick, alpha, width in (
-                (f"{entity}/grasps/fingers", slice(0, 2), 255, OUTLINE_WIDTH),
+                (f"{entity}/grasps/fingers", slice(0, 2), crowd_finger_alpha(drawn),
+                 OUTLINE_WIDTH),
                 (f"{entity}/grasps/palms", slice(2, None), CROWD_PALM_ALPHA, PALM_WIDTH)):
             m = len(extents[pick])
             if m == 0:
@@ -629,10 +645,10 @@ def log_grasps(grasps: Grasps, gripper: Any, *, friction: float | None = None,
                                                        quaternion=quats))
     if boxes is not None:
         extents, transforms = boxes
-        for path, pick, fill in ((f"{entity}/selected/fingers", slice(0, 2),
-                                  "TransparentFillMajorWireframe"),
-                                 (f"{entity}/selected/palm", slice(2, None),
-                                  "MajorWireframe")):
+        for path, pick, fill, alpha in ((f"{entity}/selected/fingers", slice(0, 2),
+                                         "TransparentFillMajorWireframe", 255),
+                                        (f"{entity}/selected/palm", slice(2, None),
+                                         "MajorWireframe", SELECTED_PALM_ALPHA)):
             m = len(extents[pick])
             if m == 0:
                 continue
@@ -642,9 +658,11 @@ def log_grasps(grasps: Grasps, gripper: Any, *, friction: float | None = None,
                 quaternions=_quaternions_xyzw(t[0, :, :3, :3]),
                 radii=rerun.Radius.ui_points(SELECTED_OUTLINE_WIDTH), fill_mode=fill),
                 static=True)
+            box_colors = np.repeat(colors, m, axis=0)
+            box_colors[:, 3] = alpha
             rec.send_columns(path, indexes=index, columns=rerun.Boxes3D.columns(
                 centers=t[:, :, :3, 3].reshape(-1, 3),
-                colors=np.repeat(colors, m, axis=0)).partition(np.full(count, m)))
+                colors=box_colors).partition(np.full(count, m)))
     else:
         rec.log(f"{entity}/selected/gripper", _mesh3d(rerun, mesh), static=True)
         selected = colors.copy()

@@ -256,7 +256,7 @@ def test_colours_follow_epsilon(scene, gripper):
     grasps = top_grasps()
     centres, _, colours = finger_boxes(data)
     assert (colours[:, 0] == colours[:, 1]).all()  # both fingers of a grasp alike
-    assert (colours[:, :, 3] == 255).all()  # the fingers are drawn opaque
+    assert (colours[:, :, 3] == viz.crowd_finger_alpha(len(EPSILON))).all()
     where = {int(i): _bin_of(c) for i, c in zip(which_grasp(centres, grasps, gripper),
                                                  colours[:, 0], strict=True)}
     assert where[int(np.argmax(EPSILON))] == viz.NUM_BINS - 1
@@ -284,6 +284,13 @@ def test_colours_follow_epsilon(scene, gripper):
     assert [r[0][:3] for r in rows] == [tuple(c[:3]) for c in expected]
     assert rows[0][0][:3] == tuple(viz.bin_colors()[-1, :3])
     assert rows[-1][0][:3] == viz.FAILURE_COLOR[:3]
+
+
+def test_crowd_fingers_fade_as_the_crowd_grows():
+    alphas = [viz.crowd_finger_alpha(n) for n in (1, viz.CROWD_FEW, 4 * viz.CROWD_FEW, 10**6)]
+    assert alphas[0] == alphas[1] == viz.CROWD_FINGER_ALPHA
+    assert alphas[2] == round(viz.CROWD_FINGER_ALPHA / 2)  # 1 / sqrt(4)
+    assert alphas[3] == 30  # the floor
 
 
 def test_selected_fingers_close_on_each_grasp_width(scene, gripper):
