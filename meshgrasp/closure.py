@@ -280,37 +280,55 @@ def _solve_clarabel_t(W: np.ndarray) -> np.ndarray | None:
     return z[:K] + z[K]
 
 
-def reduced_row_echelon(A: np.ndarray, *, tol: float = RREF_PIVOT_TOL
-                        ) -> tuple[np.ndarray, list[int]]:
-    """Gauss–Jordan reduced row echelon form with partial (row) pivoting.
+def reduced_row_echelon(A: np.ndarray, *, tol: float = RREF_PIVOT_TOL,
+                        column_pivoting: bool = False) -> tuple[np.ndarray, list[int]]:
+    """Gauss–Jordan reduced row echelon form with partial (row) or complete pivoting.
 
-    Columns are scanned left to right; a column whose largest remaining entry is below
-    ``tol * max(1, max|A|)`` gets no pivot (it joins ``S``). Permuting the pivot columns
-    to the front gives the chapter's ``[I S]`` (eq. 3.23).
+    Default (the textbook form): columns are scanned left to right; a column whose largest
+    remaining entry is below ``tol * max(1, max|A|)`` gets no pivot (it joins ``S``).
+    With ``column_pivoting``, each step takes the largest remaining entry of any column
+    not yet pivoted, so nearly parallel columns (the edges of a cone with tiny friction)
+    are not chosen as a basis, which made ``S`` blow up to ~1e6. Either way, permuting the
+    pivot columns to the front gives the chapter's ``[I S]`` (eq. 3.23).
 
     Parameters
     ----------
     A : (m, n) float64
+    tol : float
+        Relative pivot threshold.
+    column_pivoting : bool
+        Choose the pivot column by magnitude instead of left to right.
 
     Returns
     -------
     R : (m, n) float64
-        The reduced row echelon form (zero rows last).
+        The reduced row echelon form (zero rows last); row ``i`` has a 1 in column
+        ``pivots[i]``.
     pivots : list of int
-        Pivot column of each nonzero row, in order.
+        Pivot column of each nonzero row, in order (increasing unless
+        ``column_pivoting``).
     """
     R = np.array(A, dtype=np.float64, copy=True)
     m, n = R.shape
     thresh = tol * max(1.0, float(np.abs(R).max(initial=0.0)))
     pivots: list[int] = []
     row = 0
-    for col in range(n):
+    for step in range(n):
         if row == m:
             break
-        p = row + int(np.argmax(np.abs(R[row:, col])))
-        if abs(R[p, col]) <= thresh:
-            R[row:, col] = 0.0
-            continue
+        if column_pivoting:
+            sub = np.abs(R[row:])
+            sub[:, pivots] = -1.0
+            flat = int(np.argmax(sub))
+            p, col = row + flat // n, flat % n
+            if abs(R[p, col]) <= thresh:
+                break
+        else:
+            col = step
+            p = row + int(np.argmax(np.abs(R[row:, col])))
+            if abs(R[p, col]) <= thresh:
+                R[row:, col] = 0.0
+                continue
         if p != row:
             R[[row, p]] = R[[p, row]]
         R[row] /= R[row, col]
@@ -330,7 +348,7 @@ def _solve_rref(W: np.ndarray) -> np.ndarray | None:
     null vector ``x`` of ``W`` (``x_B = -S w``, ``x_N = w``) for the common certificate.
     """
     d, K = W.shape
-    R, piv = reduced_row_echelon(W)
+    R, piv = reduced_row_echelon(W, column_pivoting=True)
     if len(piv) < d:
         return None
     free = [j for j in range(K) if j not in set(piv)]
