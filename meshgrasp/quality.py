@@ -12,7 +12,8 @@ where needed), so a grasp that is not force closure never builds a hull. Degener
 closure grasp (it should not happen: closure implies a full-dimensional hull) is NaN with
 a logged warning, never a silent 0.
 
-Qhull options: scipy's defaults. Their facet equations are in the input coordinates (a
+Qhull options: scipy's defaults (``Qx Qt`` in 6-D), retried once with ``Q12`` when qhull
+refuses (see :func:`_hull`). Their facet equations are in the input coordinates (a
 test checks the residuals); options that rescale the input (``QbB``, ``Qbb`` with ``Qt``)
 change the offsets and are not used.
 """
@@ -32,13 +33,21 @@ logger = logging.getLogger(__name__)
 
 
 def _hull(points: np.ndarray):
-    """scipy ConvexHull of ``points (K, d)``, or None when qhull refuses (never prints)."""
+    """scipy ConvexHull of ``points (K, d)``, or None when qhull refuses (never prints).
+
+    A refusal is retried once with ``Q12``: finely linearized cones (two soft fingers at
+    64 edges, 256 points in 6-D) can trip qhull's QH6271 "wide merge due to dupridge"
+    topology check on a full-dimensional closure hull; ``Q12`` allows the merge and the
+    offsets agree with a joggled (``QJ``) hull to 1e-7. Flat input still fails (QH6154).
+    """
     from scipy.spatial import ConvexHull, QhullError
 
-    try:
-        return ConvexHull(points)
-    except (QhullError, ValueError):
-        return None
+    for options in (None, "Q12"):
+        try:
+            return ConvexHull(points, qhull_options=options)
+        except (QhullError, ValueError):
+            continue
+    return None
 
 
 def _hull_epsilon(W: np.ndarray) -> float:
@@ -56,11 +65,13 @@ def hull_distance(W: np.ndarray) -> float:
     0.0 when the origin is in the (closed) hull, decided by the closure LP (``t* >= 0``
     means some convex combination of the columns is zero); otherwise the QP
     ``min ||W x||^2, x >= 0, sum x = 1`` by Clarabel, polished on the face it finds (the
-    equality-constrained least squares on the support of ``x``). The distance is
-    ``||W x||`` of the best feasible ``x``, never the square root of an objective.
+    equality-constrained least squares on the support of ``x``) and cross-checked by an
+    exact active-set NNLS on the lifted columns ``(w_j, 1)``. The distance is ``||W x||``
+    of the best feasible ``x``, never the square root of an objective.
     """
     import clarabel
     from scipy import sparse
+    from scipy.optimize import nnls
 
     from meshgrasp.closure import _solve_highs_t
 
@@ -90,6 +101,16 @@ def hull_distance(W: np.ndarray) -> float:
     z = np.linalg.lstsq(kkt, rhs, rcond=None)[0][:-1]
     if np.all(z >= 0) and abs(z.sum() - 1.0) < 1e-9:
         best = min(best, float(np.linalg.norm(Ws @ z)))
+    # Clarabel's gap tolerance is absolute on ||W x||^2, so small distances came out up to
+    # 1e-3 relative too large (and the polish fails when the support is too wide). Active
+    # set, exact: the nearest point of the cone of lifted columns (w_j, 1) to (0, 1) is
+    # s (h, 1) with h the nearest point of conv(W), so NNLS on [W; 1] x ~ (0, 1) gives it.
+    try:
+        y = nnls(np.vstack([W, np.ones((1, K))]), np.r_[np.zeros(d), 1.0])[0]
+    except RuntimeError:  # iteration limit: keep the QP's answer
+        y = np.zeros(K)
+    if y.sum() > 0:
+        best = min(best, float(np.linalg.norm(W @ (y / y.sum()))))
     return best
 
 
