@@ -4,7 +4,8 @@ The reference side never imports meshgrasp's closure or quality code: wrench col
 built one contact at a time from DESIGN.md's formulas, closure is the textbook LP
 (``max t`` s.t. ``W x = 0``, ``1'x = 1``, ``x >= t``) through ``scipy.optimize.linprog``
 plus a rank check, and epsilon is ``min(-offset)`` over ``scipy.spatial.ConvexHull``
-facets (triangulated, ``Qt``, unlike quality.py's defaults). The reference answers "yes",
+facets (plain ``Qt``, without the ``Qx`` pre-merging quality.py gets from scipy's 6-D
+defaults; joggled ``QJ`` where qhull refuses). The reference answers "yes",
 "no" or "edge" (within its safety margins); meshgrasp must never say closure where the
 reference says "no", must say closure where it says "yes", and must match its epsilon to
 1e-6 relative. The families are the adversarial ones of the audit: duplicate, collinear,
@@ -96,7 +97,15 @@ def ref_verdict(W):
 
 
 def ref_epsilon(W):
-    return float(-ConvexHull(W.T, qhull_options="Qt").equations[:, -1].max())
+    """min(-offset) over the facets of a triangulated hull; a joggled hull (QJ, offsets
+    perturbed ~1e-8 relative) where qhull refuses the exact one."""
+    from scipy.spatial import QhullError
+
+    try:
+        hull = ConvexHull(W.T, qhull_options="Qt")
+    except QhullError:
+        hull = ConvexHull(W.T, qhull_options="QJ")
+    return float(-hull.equations[:, -1].max())
 
 
 # ------------------------------------------------------------------------- families
@@ -490,3 +499,113 @@ def test_exact_margin_is_certified_not_the_solvers_word():
     # optimum: f_n = 1/2 each, no tangential force or torsion, so s* = 1/2
     assert exact_cone_margin(p, n, friction=0.3, torsion=0.01) == pytest.approx(0.5, abs=1e-6)
     assert EXACT_CONE_MARGIN < 1e-6
+
+
+# ------------------------------------------------------------------ near the boundary
+
+def _boundary_set(rng, d, delta):
+    """d + 1 columns whose only null direction is (1, .., 1, delta, 1): closure iff
+    delta > 0, the origin exactly on a facet at delta = 0."""
+    B = rng.normal(size=(d, d))
+    return np.c_[B, -B[:, :d - 1].sum(axis=1) - delta * B[:, d - 1]]
+
+
+@pytest.mark.parametrize("d", [3, 6])
+def test_no_closure_claimed_on_or_just_outside_the_boundary(d, capfd):
+    rng = np.random.default_rng(46)
+    for _ in range(4):
+        state = rng.bit_generator.state
+        for delta in (-1e-3, -1e-9, -1e-15, 0.0, 1e-4):
+            rng.bit_generator.state = state  # same B for every delta
+            W = _boundary_set(rng, d, delta)
+            for scale in (1e-3, 1.0, 1e4):
+                verdicts = [is_force_closure(scale * W, method=m) for m in METHODS]
+                batch = is_force_closure(np.repeat(scale * W[None], 32, axis=0))
+                expected = delta > 0
+                assert verdicts == [expected] * 3 and (batch == expected).all(), delta
+                if not expected:
+                    assert epsilon_quality(scale * W) == 0.0
+        rng.bit_generator.state = state
+        rng.normal(size=(d, d))  # next B
+    out, err = capfd.readouterr()
+    assert out == "" and err == ""
+
+
+def test_nguyen_boundary_line_on_or_outside_the_cone_edge_is_not_closure():
+    for mu in (1e-6, 0.1, 0.5, 10.0):
+        alpha = np.arctan(mu)
+        for delta in (1e-3, 1e-9, 1e-13, 0.0):
+            n1 = [np.cos(alpha + delta), np.sin(alpha + delta)]
+            W = ref_wrench([[-1.0, 0], [1.0, 0]], [n1, [-1.0, 0]], mu)
+            assert not any(is_force_closure(W, method=m) for m in METHODS), (mu, delta)
+        inside = [np.cos(0.5 * alpha), np.sin(0.5 * alpha)]
+        W = ref_wrench([[-1.0, 0], [1.0, 0]], [inside, [-1.0, 0]], mu)
+        assert is_force_closure(W)
+
+
+def test_closure_and_epsilon_match_reference_at_64_edges():
+    rng = np.random.default_rng(47)
+    seen = set()
+    for k in (3, 4) * 4:  # verdicts: cheap
+        p, n = _sphere(rng, k, 0.3)
+        W = ref_wrench(p, n, 0.5, 64)
+        np.testing.assert_allclose(wrench_matrix(p, n, friction=0.5, num_edges=64), W,
+                                   atol=1e-12)
+        ref = ref_verdict(W)
+        seen.add(ref)
+        if ref != "edge":
+            assert [is_force_closure(W, method=m) for m in METHODS] == [ref == "yes"] * 3
+    assert {"yes", "no"} <= seen
+    # epsilon: one soft pair (a 256-point hull in 6-D costs ~1-2 s per qhull call).
+    # Regression: qhull's defaults refused this closure hull (QH6271, dupridge) and
+    # epsilon was NaN with a logged warning.
+    p, n = _sphere(np.random.default_rng(50), 2, 0.1)
+    W = ref_wrench(p, n, 0.5, 64, 0.02)
+    assert ref_verdict(W) == "yes"
+    assert epsilon_quality(W) == pytest.approx(ref_epsilon(W), rel=EPS_RTOL)
+
+
+def test_rref_method_agrees_on_frictionless_closures_with_tiny_friction():
+    # Regression: the rref method pivoted left to right, took two nearly identical edges of
+    # one mu = 1e-6 cone as basis columns, got |S| ~ 1e6 and a null vector too lopsided to
+    # certify: 3 of these 12 clear closures (t* ~ 5e-3) were called not closure.
+    rng = np.random.default_rng(49)
+    checked = 0
+    while checked < 12:
+        p, n = _box(rng, 9)
+        if ref_verdict(ref_wrench(p, n)) != "yes":
+            continue
+        checked += 1
+        W = ref_wrench(p, n, 1e-6, 4)
+        assert ref_verdict(W) == "yes"
+        assert [is_force_closure(W, method=m) for m in METHODS] == [True] * 3
+
+
+def _nearest_point(W):
+    """Nearest point of conv(W) to the origin: the nearest point of the cone of lifted
+    columns (w, 1) to (0, 1) is s (h, 1) with h the answer (scipy's active-set NNLS)."""
+    from scipy.optimize import nnls
+
+    d, K = W.shape
+    x = nnls(np.vstack([W, np.ones((1, K))]), np.r_[np.zeros(d), 1.0])[0]
+    return W @ (x / x.sum())
+
+
+def test_signed_epsilon_is_minus_the_distance_to_the_hull_with_a_duality_certificate():
+    # Any unit u bounds the distance from below by min_j u . w_j; u along the nearest point
+    # closes the gap. Clarabel alone was up to 1e-3 relative too far on small distances.
+    rng = np.random.default_rng(48)
+    checked = 0
+    while checked < 25:
+        k = int(rng.integers(2, 6))
+        p, n = _sphere(rng, k, 0.6)
+        W = ref_wrench(p, n, rng.uniform(0.1, 0.8), int(rng.choice([4, 8])),
+                       float(rng.choice([0.0, 0.03])))
+        if ref_verdict(W) != "no" or ref_tstar(W) > -1e-6:
+            continue
+        checked += 1
+        h = _nearest_point(W)
+        lower = float(((h / np.linalg.norm(h)) @ W).min())
+        signed = epsilon_quality(W, signed=True)
+        assert -signed >= lower - 1e-12
+        assert -signed <= lower + 1e-9 * max(1.0, lower)
