@@ -1,11 +1,14 @@
 """Logging many grasps to rerun: batched (meshgrasp.viz) vs one rr.log call per grasp.
 
-The batched path draws the gripper at every pose as instances of one mesh per colour bin
-(``InstancePoses3D``) and sends the per-grasp step-through and the epsilon plot as columns
-(``send_columns``). The naive baseline does what a first script does: for each grasp, set
-the ``grasp`` time and log its transform, its gripper mesh (coloured) and its epsilon, one
-``rr.log`` call per item. Both write to a saved .rrd file; the times are those of the
-logging calls (what the caller waits for) and, separately, of the final flush to disk.
+The batched path draws the default (box) gripper at every pose as one ``Boxes3D`` batch of
+wireframe finger boxes (and one of palm boxes) plus one batch of contact axes, and sends the
+per-grasp step-through and the epsilon plot as columns (``send_columns``). A gripper built
+from meshes (``ParallelJawGripper.from_mesh``) is drawn as instances of one mesh per colour
+bin (``InstancePoses3D``); that path is timed too. The naive baseline does what a first
+script does: for each grasp, set the ``grasp`` time and log its transform, its gripper
+mesh (coloured) and its epsilon, one ``rr.log`` call per item. All write to a saved .rrd
+file; the times are those of the logging calls (what the caller waits for) and,
+separately, of the final flush to disk.
 
     python benchmarks/viz.py            # 10,000 grasps batched, 1,000 naive
     python benchmarks/viz.py --quick    # 2,000 batched, 200 naive
@@ -99,11 +102,18 @@ def main() -> None:
     m = args.naive or (200 if args.quick else 1000)
 
     import rerun as rr
+    import trimesh
 
     from meshgrasp.grippers import ParallelJawGripper
 
     rng = np.random.default_rng(0)
     gripper = ParallelJawGripper()
+    # The same finger as a mesh: the from_mesh gripper path (instanced meshes per bin).
+    finger = trimesh.creation.box(extents=(gripper.finger_thickness, gripper.finger_width,
+                                           gripper.finger_length))
+    finger.apply_translation((gripper.finger_thickness / 2, 0.0,
+                              gripper.contact_depth - gripper.finger_length / 2))
+    mesh_gripper = ParallelJawGripper.from_mesh(finger, max_width=gripper.max_width)
     many, few = synthetic_grasps(n, rng), synthetic_grasps(m, rng)
     with tempfile.TemporaryDirectory() as tmp:
         folder = pathlib.Path(tmp)
@@ -111,6 +121,8 @@ def main() -> None:
                    key=lambda r: r["log_s"])
         fast_few = min((batched(few, gripper, folder / f"bf{i}.rrd")
                         for i in range(args.repeats)), key=lambda r: r["log_s"])
+        meshy = min((batched(many, mesh_gripper, folder / f"m{i}.rrd")
+                     for i in range(args.repeats)), key=lambda r: r["log_s"])
         slow = min((naive(few, gripper, folder / f"n{i}.rrd") for i in range(args.repeats)),
                    key=lambda r: r["log_s"])
 
@@ -118,6 +130,7 @@ def main() -> None:
     per_slow = slow["log_s"] / m
     rows = [("batched (meshgrasp.viz)", n, fast),
             ("batched (meshgrasp.viz)", m, fast_few),
+            ("batched, mesh gripper (from_mesh)", n, meshy),
             ("naive: rr.log per grasp", m, slow)]
     print(f"rerun-sdk {rr.__version__}, python {platform.python_version()}, "
           f"best of {args.repeats}\n")
@@ -134,6 +147,7 @@ def main() -> None:
     (out / "viz.json").write_text(json.dumps({
         "rerun": rr.__version__, "repeats": args.repeats,
         "batched": {"grasps": n, **fast}, "batched_subset": {"grasps": m, **fast_few},
+        "batched_mesh_gripper": {"grasps": n, **meshy},
         "naive": {"grasps": m, **slow},
         "per_grasp_ratio": per_slow / per_fast}, indent=2))
 

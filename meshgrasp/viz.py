@@ -98,7 +98,7 @@ FAILURE_COLOR = (214, 39, 40, 255)
 SELECTED_ALPHA = 90
 
 #: Opacity of the step-through gripper's palm outline (its fingers are opaque).
-SELECTED_PALM_ALPHA = 150
+SELECTED_PALM_ALPHA = 110
 
 #: Opacity of the crowd's finger outlines when at most :data:`CROWD_FEW` grasps are drawn
 #: (fainter for more, see :func:`crowd_finger_alpha`), and of its palm outlines: the
@@ -107,8 +107,9 @@ CROWD_FINGER_ALPHA = 120
 CROWD_FEW = 20
 CROWD_PALM_ALPHA = 60
 
-#: Line widths in UI points (screen space, so thin at any zoom): crowd finger outlines,
-#: crowd palm outlines, contact axes, the step-through gripper's outlines.
+#: Line widths in UI points (screen space, so thin at any zoom): crowd finger outlines
+#: (and the step-through palm's), crowd palm outlines, contact axes, the step-through
+#: fingers' outlines.
 OUTLINE_WIDTH = 0.6
 PALM_WIDTH = 0.5
 AXIS_WIDTH = 3.0
@@ -482,15 +483,21 @@ def gripper_boxes(gripper: Any, widths: Any) -> tuple[np.ndarray, np.ndarray] | 
     return np.asarray(extents, dtype=np.float64), transforms
 
 
-def _posed_boxes(poses: np.ndarray, extents: np.ndarray,
+def _posed_boxes(poses: np.ndarray, quats: np.ndarray, extents: np.ndarray,
                  transforms: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Centres, xyzw quaternions and half sizes, (n * m, .), of m boxes given per grasp by
-    gripper-from-box ``transforms`` (n, m, 4, 4) at object-from-gripper ``poses``."""
-    world = poses[:, None] @ transforms  # (n, m, 4, 4): object-from-box
-    centers = world[..., :3, 3].reshape(-1, 3)
-    quats = _quaternions_xyzw(world[..., :3, :3].reshape(-1, 3, 3))
+    gripper-from-box ``transforms`` (n, m, 4, 4) at object-from-gripper ``poses`` (whose
+    xyzw quaternions are ``quats``, (n, 4))."""
+    m = transforms.shape[1]
+    centers = (np.einsum("nij,nmj->nmi", poses[:, :3, :3], transforms[:, :, :3, 3])
+               + poses[:, None, :3, 3]).reshape(-1, 3)
+    if np.allclose(transforms[:, :, :3, :3], np.eye(3)):
+        box_quats = np.repeat(quats, m, axis=0)  # axis-aligned boxes: the grasp's rotation
+    else:
+        box_quats = _quaternions_xyzw((poses[:, None, :3, :3] @ transforms[:, :, :3, :3])
+                                      .reshape(-1, 3, 3))
     half = np.tile(0.5 * extents, (len(poses), 1))
-    return centers, quats, half
+    return centers, box_quats, half
 
 
 def crowd_finger_alpha(drawn: int) -> int:
@@ -604,8 +611,8 @@ def log_grasps(grasps: Grasps, gripper: Any, *, friction: float | None = None,
             m = len(extents[pick])
             if m == 0:
                 continue
-            centers, box_quats, half = _posed_boxes(poses[:drawn], extents[pick],
-                                                    transforms[:drawn, pick])
+            centers, box_quats, half = _posed_boxes(poses[:drawn], quats[:drawn],
+                                                    extents[pick], transforms[:drawn, pick])
             box_colors = np.repeat(colors[:drawn], m, axis=0)
             box_colors[:, 3] = alpha
             rec.log(path, rerun.Boxes3D(centers=centers, half_sizes=half,
@@ -645,10 +652,11 @@ def log_grasps(grasps: Grasps, gripper: Any, *, friction: float | None = None,
                                                        quaternion=quats))
     if boxes is not None:
         extents, transforms = boxes
-        for path, pick, fill, alpha in ((f"{entity}/selected/fingers", slice(0, 2),
-                                         "TransparentFillMajorWireframe", 255),
-                                        (f"{entity}/selected/palm", slice(2, None),
-                                         "MajorWireframe", SELECTED_PALM_ALPHA)):
+        for path, pick, fill, alpha, width in (
+                (f"{entity}/selected/fingers", slice(0, 2), "TransparentFillMajorWireframe",
+                 255, SELECTED_OUTLINE_WIDTH),
+                (f"{entity}/selected/palm", slice(2, None), "MajorWireframe",
+                 SELECTED_PALM_ALPHA, OUTLINE_WIDTH)):
             m = len(extents[pick])
             if m == 0:
                 continue
@@ -656,7 +664,7 @@ def log_grasps(grasps: Grasps, gripper: Any, *, friction: float | None = None,
             rec.log(path, rerun.Boxes3D.from_fields(
                 half_sizes=0.5 * extents[pick],
                 quaternions=_quaternions_xyzw(t[0, :, :3, :3]),
-                radii=rerun.Radius.ui_points(SELECTED_OUTLINE_WIDTH), fill_mode=fill),
+                radii=rerun.Radius.ui_points(width), fill_mode=fill),
                 static=True)
             box_colors = np.repeat(colors, m, axis=0)
             box_colors[:, 3] = alpha

@@ -11,11 +11,13 @@ from typing import Any
 HELP = "look at grasps in rerun: a mesh (sampled now), a grasp file or a dataset folder"
 
 DESCRIPTION = """\
-Show an object and its grasps in the rerun viewer: the mesh, its centre of mass and axes,
-the gripper drawn at every grasp pose coloured by epsilon (viridis: purple low, yellow
-high; red: not force closure), and a `grasp` timeline that steps through the grasps best
-first with each grasp's contacts, inward normals and friction cones. A plot shows epsilon
-along the timeline and a panel summarises the parameters and counts.
+Show an object and its grasps in the rerun viewer: the mesh, its centre of mass and axes;
+at every drawn grasp the outlines of the gripper's fingers (closed to the grasp's width)
+and its contact axis, a line through its two contacts, coloured by epsilon (viridis:
+purple low, yellow high; red: not force closure); and a `grasp` timeline that steps
+through the grasps best first, drawing each one's gripper with its contacts, inward
+normals and friction cones. A plot shows epsilon along the timeline and a panel
+summarises the parameters and counts.
 
 SOURCE is one of
   a mesh file (.obj, .stl, .ply, ...)  grasps are sampled and scored first
@@ -57,7 +59,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
     out.add_argument("--connect", metavar="URL", default=None,
                      help="stream to a running viewer, e.g. rerun+http://127.0.0.1:9876/proxy")
     p.add_argument("--max-grasps", type=int, default=50, metavar="N",
-                   help="draw the best N grippers together (default 50; 0 for all); the "
+                   help="draw the best N grasps together (default 50; 0 for all); the "
                         "grasp timeline steps through every grasp")
     p.add_argument("--object", default=None, metavar="NAME",
                    help="dataset folder: the object to show (file stem or object name)")
