@@ -55,8 +55,10 @@ class GraspObject:
         What load_object changed, in order: ``"merged_vertices"`` (seams),
         ``"dropped_degenerate_faces"``, ``"closed_open_pieces"`` (open convex pieces
         replaced by their hulls), ``"united_pieces"`` (manifold3d union),
-        ``"removed_internal_faces"`` (the union was impossible: faces with solid on both
-        sides removed, the mesh left open), ``"dropped_duplicate_faces"``,
+        ``"closed_gaps"`` (slits narrower than ``tolerances.INTERNAL_FACE_PROBE`` between
+        pieces closed by growing the convex pieces by half of it),
+        ``"removed_internal_faces"`` (the union was impossible: the parts of faces inside
+        other pieces cut away, the mesh left open), ``"dropped_duplicate_faces"``,
         ``"fixed_winding"``. Empty for a clean mesh.
     """
 
@@ -118,9 +120,12 @@ def load_object(source: Any, *, scale: float = 1.0, decompose: bool = False,
     double precision so that no internal face remains: each convex piece (within
     ``tolerances.CONVEX_PIECE_TOL``) is replaced by its convex hull, the same solid and
     always a valid manifold, which also closes a convex piece with missing or degenerate
-    faces; a closed non-convex piece is used as it is. When some pieces bound no solid (open
-    and not convex) or the union fails, faces with solid on both sides are removed instead,
-    with a warning: the mesh is then open, never silently left with internal faces. Last,
+    faces; a closed non-convex piece is used as it is. Slits between pieces narrower than
+    ``tolerances.INTERNAL_FACE_PROBE`` (VHACD pieces meant to touch lie a little apart) are
+    closed by growing the convex pieces by half that width and uniting again. When some
+    pieces bound no solid (open and not convex) or the union fails, the parts of faces
+    inside other pieces are cut away instead, with a warning: the mesh is then open, never
+    silently left with internal faces. Last,
     duplicate faces are dropped and the winding is made consistent and outward (a closed
     mesh with negative volume is inverted). An open mesh is kept with a logged warning; its
     centre of mass is then the area centroid of the surface
@@ -375,17 +380,14 @@ def _unite_bodies(mesh: trimesh.Trimesh, vertices: np.ndarray, faces: np.ndarray
     vertex indices (concatenated VHACD hulls keep their own vertices, even where they
     touch), then the edge-connected bodies of the merged mesh. The first way that gives
     several pieces that each bound a solid (:func:`_solid_piece`) is used, and the solids
-    are united with manifold3d. When no way gives only solids, or the union fails, faces
-    with solid on both sides are removed instead (``"removed_internal_faces"``, a warning):
+    are united with manifold3d. When no way gives only solids, or the union fails, the parts
+    of faces inside other pieces are cut away instead (``"removed_internal_faces"``, a warning):
     the mesh is then open, never left with internal faces.
     """
-    import trimesh
-
     from meshgrasp.tolerances import INTERNAL_FACE_PROBE
 
     candidates = []
-    labels = trimesh.graph.connected_component_labels(
-        trimesh.graph.face_adjacency(faces), node_count=len(faces))
+    labels = _index_components(faces, len(vertices))
     # Many index components are UV islands of one open surface, not pieces: skip those.
     if 0 < labels.max() < _MAX_PIECES:
         candidates.append([_merged(vertices, faces[labels == k])
@@ -395,22 +397,22 @@ def _unite_bodies(mesh: trimesh.Trimesh, vertices: np.ndarray, faces: np.ndarray
     candidates = [c for c in candidates if len(c) > 1]
     if not candidates:
         return mesh  # one open or non-manifold body: kept, with a warning by the caller
-    solids = []
+    # Pieces closer than this are united: VHACD pieces meant to touch lie a little apart.
+    step = INTERNAL_FACE_PROBE * float(np.ptp(mesh.vertices, axis=0).max())
+    solids: list[_Solid | None] = []
     for pieces in candidates:
         solids = [_solid_piece(p) for p in pieces]
         if all(s is not None for s in solids):
             break
     else:
         # Pieces that bound no solid (open patches) cannot be united; what lies inside
-        # the pieces that do is removed.
-        kept = [s for s in solids if s is not None]
-        if not kept:
+        # the pieces that do is cut away.
+        if all(s is None for s in solids):
             return mesh
-        return _remove_internal_faces(mesh, kept, repairs, f"{len(solids) - len(kept)} of "
-                                      f"its {len(solids)} pieces bound no solid")
+        missing = sum(s is None for s in solids)
+        return _remove_internal_faces(pieces, solids, step, repairs,
+                                      f"{missing} of its {len(solids)} pieces bound no solid")
     solid_list = [s for s in solids if s is not None]
-    # Pieces closer than this are united: VHACD pieces meant to touch lie a little apart.
-    step = INTERNAL_FACE_PROBE * float(np.ptp(mesh.vertices, axis=0).max())
     if not _any_overlap([s.mesh for s in solid_list], step):
         return mesh
     try:
@@ -418,11 +420,11 @@ def _unite_bodies(mesh: trimesh.Trimesh, vertices: np.ndarray, faces: np.ndarray
         # Slits narrower than ``step`` between pieces have internal walls: grow the convex
         # pieces by half of it (a few micrometres on a hand-sized object) and unite again.
         if _internal_faces(united, solid_list).any():
-            solid_list = [_grown(s, 0.5 * step) for s in solid_list]
-            united = _manifold_union([s.mesh for s in solid_list])
+            grown = [_grown(s, 0.5 * step) for s in solid_list]
+            united = _manifold_union([s.mesh for s in grown])
             repairs.append("closed_gaps")
     except Exception as exc:  # manifold3d missing or failing
-        return _remove_internal_faces(mesh, solid_list, repairs, f"the union failed: {exc}")
+        return _remove_internal_faces(pieces, solids, step, repairs, f"the union failed: {exc}")
     if any(s.closed_by_hull for s in solid_list):
         repairs.append("closed_open_pieces")
     repairs.append("united_pieces")
@@ -473,21 +475,99 @@ def _internal_faces(mesh: trimesh.Trimesh, solids: list[_Solid]) -> np.ndarray:
     return out
 
 
-def _remove_internal_faces(mesh: trimesh.Trimesh, solids: list[_Solid], repairs: list[str],
-                           reason: str) -> trimesh.Trimesh:
-    """The mesh without its internal faces (open where pieces meet), with a warning."""
-    internal = _internal_faces(mesh, solids)
-    if internal.all():  # cannot happen for a bounded union; keep a surface regardless
-        internal[:] = False
-    logger.warning("could not unite the mesh's overlapping pieces (%s); removed %d faces "
-                   "that lie inside the pieces instead (the mesh is open where pieces meet)",
-                   reason, int(internal.sum()))
-    if internal.any():
-        mesh = mesh.copy()
-        mesh.update_faces(~internal)
-        mesh.remove_unreferenced_vertices()
-        repairs.append("removed_internal_faces")
+def _remove_internal_faces(pieces: list[trimesh.Trimesh], solids: list[_Solid | None],
+                           step: float, repairs: list[str], reason: str) -> trimesh.Trimesh:
+    """The pieces' surfaces without what lies inside another piece's solid, with a warning.
+
+    Each piece's triangles are cut exactly by every other convex solid's facet planes
+    (moved out by ``step / 2``, so faces where pieces touch go too) and the parts inside are
+    dropped; against a non-convex solid, triangles whose centroid lies inside are dropped.
+    The result is open where pieces meet.
+    """
+    import trimesh
+
+    half = 0.5 * step
+    out = []
+    for i, piece in enumerate(pieces):
+        vertices = np.asarray(piece.vertices, dtype=np.float64)
+        faces = np.asarray(piece.faces, dtype=np.int64)
+        lo, hi = piece.bounds
+        for j, solid in enumerate(solids):
+            if j == i or solid is None or len(faces) == 0:
+                continue
+            s_lo, s_hi = solid.mesh.bounds
+            if np.any(s_lo - half > hi) or np.any(s_hi + half < lo):
+                continue
+            if solid.planes is not None:
+                vertices, faces = _cut_away_convex(vertices, faces, solid.planes, half)
+            else:
+                keep = ~np.asarray(solid.mesh.contains(vertices[faces].mean(axis=1)), bool)
+                faces = faces[keep]
+        if len(faces):
+            out.append(trimesh.Trimesh(vertices, faces, process=False))
+    if not out:  # cannot happen for bounded pieces; keep a surface regardless
+        out = list(pieces)
+    mesh = trimesh.util.concatenate(out)
+    mesh.merge_vertices()
+    mesh.update_faces(mesh.nondegenerate_faces())
+    mesh.remove_unreferenced_vertices()
+    logger.warning("could not unite the mesh's overlapping pieces (%s); cut away the parts "
+                   "of faces inside other pieces instead (the mesh is open where pieces "
+                   "meet)", reason)
+    repairs.append("removed_internal_faces")
     return mesh
+
+
+def _cut_away_convex(vertices: np.ndarray, faces: np.ndarray, planes: np.ndarray,
+                     margin: float) -> tuple[np.ndarray, np.ndarray]:
+    """Triangles minus the convex solid ``n . x + d <= margin`` (every facet), split exactly.
+
+    Peels the triangles plane by plane: what lies outside a plane is kept, what lies
+    inside goes on to the next plane; what is inside all of them is inside the solid.
+    """
+    from trimesh.intersections import slice_faces_plane
+
+    kept_v, kept_f, offset = [], [], 0
+    planes = np.unique(np.round(planes, 12), axis=0)
+    for normal, d in zip(planes[:, :3], planes[:, 3], strict=True):
+        if len(faces) == 0:
+            break
+        origin = -(d - margin) * normal  # a point on the moved plane
+        side = (vertices[faces] - origin) @ normal
+        if np.all(side <= 0):
+            continue  # every triangle inside this plane: nothing to keep here
+        if np.all(side >= 0):
+            kept_v.append(vertices)
+            kept_f.append(faces + offset)
+            offset += len(vertices)
+            faces = faces[:0]
+            break
+        v_out, f_out = slice_faces_plane(vertices, faces, normal, origin)[:2]
+        if len(f_out):
+            kept_v.append(v_out)
+            kept_f.append(np.asarray(f_out, dtype=np.int64) + offset)
+            offset += len(v_out)
+        vertices, faces = slice_faces_plane(vertices, faces, -normal, origin)[:2]
+        vertices = np.asarray(vertices, dtype=np.float64)
+        faces = np.asarray(faces, dtype=np.int64)
+    if not kept_f:
+        return np.zeros((0, 3)), np.zeros((0, 3), dtype=np.int64)
+    return np.vstack(kept_v), np.vstack(kept_f)
+
+
+def _index_components(faces: np.ndarray, count: int) -> np.ndarray:
+    """(f,) int: the face's connected component over shared vertex indices (robust to
+    duplicate and degenerate faces, which break edge adjacency)."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    rows = faces[:, [0, 1, 2]].ravel()
+    cols = faces[:, [1, 2, 0]].ravel()
+    graph = coo_matrix((np.ones(len(rows)), (rows, cols)), shape=(count, count))
+    _, vertex_labels = connected_components(graph, directed=False)
+    # renumber the components that have faces as 0..k-1
+    _, labels = np.unique(vertex_labels[faces[:, 0]], return_inverse=True)
+    return labels.ravel()
 
 
 def _has_area(vertices: np.ndarray, faces: np.ndarray) -> bool:
