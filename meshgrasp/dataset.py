@@ -499,57 +499,108 @@ def _alive(pid: int) -> bool:
     return True
 
 
-def _generate_locked(specs: list[ObjectSpec], out: pathlib.Path, params: dict, *,
-                     workers: int, executor: str, scheduler: Any, timeout: float | None,
-                     overwrite: bool, max_tasks_per_child: int | None,
-                     progress: bool) -> DatasetSummary:
-    grasp_dir = out / "grasps"
-    for stale in grasp_dir.glob(".*.tmp"):  # left by a killed run: never a finished file
-        stale.unlink(missing_ok=True)
-    old = _read_manifest(out)
-    if old is not None and not overwrite and old.get("params") != params:
-        raise ValueError(
-            f"{out} holds a dataset made with other parameters "
-            f"({'; '.join(_differences(old.get('params', {}), params))}); "
-            "pass overwrite=True (--overwrite) to regenerate it, or use another folder")
+def _plan(specs: list[ObjectSpec], out: pathlib.Path, params: dict, entries: dict[str, dict],
+          timeout: float | None) -> tuple[dict[str, dict], list[_Task], int]:
+    """Manifest entries of ``specs`` and the tasks still to run.
 
-    entries: dict[str, dict] = {}
-    if old is not None and not overwrite:
-        entries = {e["key"]: e for e in old.get("objects", [])}
+    An object whose grasp file exists is done (``ValueError`` when a file was made with
+    other parameters); the others are pending. ``entries`` (from an earlier manifest) keep
+    the records of done objects. Returns the entries, the tasks and the count done.
+    """
+    planned: dict[str, dict] = dict(entries)
     tasks: list[_Task] = []
     mismatched: list[str] = []
-    skipped = 0
     for spec in specs:
-        path = grasp_dir / spec.output_name
+        path = out / "grasps" / spec.output_name
         entry = {"key": spec.key, "file": spec.file, "scale": spec.scale,
                  "friction": spec.friction, "output": f"grasps/{spec.output_name}"}
-        previous = entries.get(spec.key, {})
-        if path.exists() and overwrite:
-            path.unlink()
-        if path.exists():
-            stored = _stored_params(path)
-            expected = _file_params(spec, params)
-            stored = {k: v for k, v in stored.items() if k in expected}
-            if stored != expected:
-                mismatched.append(f"{spec.key} ({'; '.join(_differences(stored, expected))})")
-                continue
-            skipped += 1
-            entries[spec.key] = {**previous, **entry, "status": "done"}
-        else:
-            entries[spec.key] = {**entry, "status": "pending"}
+        if not path.exists():
+            planned[spec.key] = {**entry, "status": "pending"}
             tasks.append(_Task(spec=spec, params=params, out_path=str(path), timeout=timeout))
+            continue
+        expected = _file_params(spec, params)
+        stored = {k: v for k, v in _stored_params(path).items() if k in expected}
+        if stored != expected:
+            mismatched.append(f"{spec.key} ({'; '.join(_differences(stored, expected))})")
+        planned[spec.key] = {**entries.get(spec.key, {}), **entry, "status": "done"}
     if mismatched:
         raise ValueError(f"{out} holds grasp files made with other parameters: "
                          f"{', '.join(mismatched[:5])}{' ...' if len(mismatched) > 5 else ''}; "
                          "pass overwrite=True (--overwrite) to regenerate them")
+    return planned, tasks, len(specs) - len(tasks)
+
+
+def _updated_entry(entry: dict, result: dict) -> dict:
+    """An object's manifest entry after an attempt: the attempt's result replaces the
+    result fields of any earlier one."""
+    stale = ("error_type", "message", "warnings", "num_grasps", "num_force_closure",
+             "sampler_stats", "seconds")
+    kept = {k: v for k, v in entry.items() if k not in stale}
+    return {**kept, **{k: v for k, v in result.items() if k not in ("key", "traceback")}}
+
+
+class _Tally:
+    """Counts of a run, from the objects' results as they arrive."""
+
+    def __init__(self) -> None:
+        self.counts = {"done": 0, "failed": 0, "timeout": 0, "crashed": 0}
+        self.grasps = self.force_closure = self.warned = 0
+        self.stage_seconds: dict[str, float] = {}
+        self.failures: list[dict] = []
+
+    def add(self, result: dict, record: dict | None) -> None:
+        """Count ``result``; ``record`` is its failure record (None when done)."""
+        self.counts[result["status"]] += 1
+        if record is not None:
+            self.failures.append(record)
+            return
+        self.grasps += result["num_grasps"]
+        self.force_closure += result["num_force_closure"]
+        self.warned += bool(result.get("warnings"))
+        sampler_seconds = (result.get("sampler_stats") or {}).get("seconds", {})
+        stages = {**result["seconds"], **{f"sampling/{k}": v for k, v in
+                                           sampler_seconds.items() if k != "total"}}
+        for stage, s in stages.items():
+            self.stage_seconds[stage] = self.stage_seconds.get(stage, 0.0) + s
+
+    def summary(self, out: pathlib.Path, objects: int, skipped: int,
+                seconds: float) -> DatasetSummary:
+        c = self.counts
+        return DatasetSummary(out_dir=out, objects=objects, done=c["done"], skipped=skipped,
+                              failed=c["failed"], timeouts=c["timeout"], crashed=c["crashed"],
+                              grasps=self.grasps, force_closure=self.force_closure,
+                              seconds=seconds, stage_seconds=self.stage_seconds,
+                              failures=tuple(self.failures), warned=self.warned)
+
+
+def _generate_locked(specs: list[ObjectSpec], out: pathlib.Path, params: dict, *,
+                     workers: int, executor: str, scheduler: Any, timeout: float | None,
+                     overwrite: bool, max_tasks_per_child: int | None,
+                     progress: bool) -> DatasetSummary:
+    for stale in (out / "grasps").glob(".*.tmp"):  # left by a killed run: never finished
+        stale.unlink(missing_ok=True)
+    old = _read_manifest(out)
+    failures_path = out / "failures.jsonl"
+    if overwrite:
+        old = None
+        failures_path.unlink(missing_ok=True)
+        for spec in specs:
+            (out / "grasps" / spec.output_name).unlink(missing_ok=True)
+    elif old is not None and old.get("params") != params:
+        raise ValueError(
+            f"{out} holds a dataset made with other parameters "
+            f"({'; '.join(_differences(old.get('params', {}), params))}); "
+            "pass overwrite=True (--overwrite) to regenerate it, or use another folder")
+    entries, tasks, skipped = _plan(specs, out, params,
+                                    {e["key"]: e for e in (old or {}).get("objects", [])},
+                                    timeout)
 
     manifest = {"format": FORMAT, "params": params, "seed": params["seed"],
-                "created": (old or {}).get("created", _now()) if not overwrite else _now(),
-                "updated": _now(), "versions": _versions(),
+                "created": (old or {}).get("created", _now()), "updated": _now(),
+                "versions": _versions(),
                 "run": {"workers": workers, "executor": executor, "timeout": timeout,
                         "started": _now()},
                 "objects": []}
-
     last_write = [0.0]
 
     def write_manifest(force: bool = True) -> None:
@@ -563,71 +614,44 @@ def _generate_locked(specs: list[ObjectSpec], out: pathlib.Path, params: dict, *
             pathlib.Path(tmp).write_text(json.dumps(manifest, indent=1) + "\n")
         last_write[0] = time.monotonic()
 
-    failures_path = out / "failures.jsonl"
-    if overwrite:
-        failures_path.unlink(missing_ok=True)
     write_manifest()
-
-    counts = {"done": 0, "failed": 0, "timeout": 0, "crashed": 0, "grasps": 0, "fc": 0,
-              "warned": 0}
-    stage_seconds: dict[str, float] = {}
-    failures: list[dict] = []
+    tally = _Tally()
     started = time.perf_counter()
     bar = _progress_bar(len(specs), skipped, progress)
     if skipped:
         logger.info("%d of %d objects already done in %s", skipped, len(specs), out)
 
-    def on_result(result: dict) -> None:
-        key = result["key"]
-        entry = entries[key]
-        for stale in ("error_type", "message", "warnings", "num_grasps", "num_force_closure",
-                      "sampler_stats", "seconds"):  # from an earlier attempt
-            entry.pop(stale, None)
-        entry.update({k: v for k, v in result.items() if k not in ("key", "traceback")})
-        status = result["status"]
-        if status == "done":
-            counts["done"] += 1
-            counts["grasps"] += result["num_grasps"]
-            counts["fc"] += result["num_force_closure"]
-            counts["warned"] += bool(result.get("warnings"))
-            sampler_seconds = (result.get("sampler_stats") or {}).get("seconds", {})
-            stages = {**result["seconds"], **{f"sampling/{k}": v for k, v in
-                                               sampler_seconds.items() if k != "total"}}
-            for stage, s in stages.items():
-                stage_seconds[stage] = stage_seconds.get(stage, 0.0) + s
-        else:
-            counts[status] += 1
-            record = {"key": key, "file": entry["file"], "status": status,
+    def on_result(task: _Task, outcome: dict | executors.TaskFailure) -> None:
+        result = _as_result(task, outcome)
+        key, status = result["key"], result["status"]
+        entries[key] = _updated_entry(entries[key], result)
+        record = None
+        if status != "done":
+            record = {"key": key, "file": task.spec.file, "status": status,
                       "error_type": result["error_type"], "message": result["message"],
                       "time": _now()}
-            failures.append(record)
             with open(failures_path, "a") as fh:
                 fh.write(json.dumps(record) + "\n")
             logger.warning("%s %s: %s: %s", key, status, result["error_type"],
                            result["message"])
+        tally.add(result, record)
         write_manifest(force=False)
         if bar is not None:
-            elapsed = time.perf_counter() - started
-            bar.set_postfix_str(f"{counts['grasps'] / max(elapsed, 1e-9):.0f} grasps/s, "
-                                f"{len(failures)} failed", refresh=False)
+            rate = tally.grasps / max(time.perf_counter() - started, 1e-9)
+            bar.set_postfix_str(f"{rate:.0f} grasps/s, {len(tally.failures)} failed",
+                                refresh=False)
             bar.update(1)
 
     try:
-        executors.run_tasks(tasks, _run_object,
-                            on_result=lambda task, outcome: on_result(_as_result(task, outcome)),
-                            executor=executor, workers=workers, scheduler=scheduler,
+        executors.run_tasks(tasks, _run_object, on_result=on_result, executor=executor,
+                            workers=workers, scheduler=scheduler,
                             max_tasks_per_child=max_tasks_per_child, timeout=timeout,
                             warmup=_warm_up)
     finally:
         write_manifest()
         if bar is not None:
             bar.close()
-    return DatasetSummary(out_dir=out, objects=len(specs), done=counts["done"], skipped=skipped,
-                          failed=counts["failed"], timeouts=counts["timeout"],
-                          crashed=counts["crashed"], grasps=counts["grasps"],
-                          force_closure=counts["fc"], seconds=time.perf_counter() - started,
-                          stage_seconds=stage_seconds, failures=tuple(failures),
-                          warned=counts["warned"])
+    return tally.summary(out, len(specs), skipped, time.perf_counter() - started)
 
 
 def _progress_bar(total: int, done: int, enabled: bool) -> Any:

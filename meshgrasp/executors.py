@@ -170,8 +170,9 @@ def _dask_client(scheduler: Any, workers: int) -> tuple[Any, list[Any]]:
     if isinstance(scheduler, distributed.Client):
         return scheduler, []
     if scheduler is None:
+        # The scheduler always serves HTTP: on a random port, not 8787 (maybe taken).
         cluster = distributed.LocalCluster(n_workers=workers, threads_per_worker=1,
-                                           processes=True, dashboard_address=None)
+                                           processes=True, dashboard_address=":0")
         client = distributed.Client(cluster)
         return client, [client, cluster]
     client = distributed.Client(scheduler)

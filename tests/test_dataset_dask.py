@@ -23,10 +23,11 @@ def _files(out):
 @pytest.fixture(scope="module")
 def cluster():
     # No retries of a task whose worker died (Dask's default is 3, each one a dead worker
-    # and a restart): the first death is the KilledWorker the run must survive.
+    # and a restart): the first death is the KilledWorker the run must survive. HTTP on a
+    # random port: 8787 may be another test run's.
     with dask.config.set({"distributed.scheduler.allowed-failures": 0}), \
             distributed.LocalCluster(n_workers=2, processes=True, threads_per_worker=1,
-                                     dashboard_address=None) as c:
+                                     dashboard_address=":0") as c:
         yield c
 
 
