@@ -13,13 +13,19 @@ once on ``world`` by :func:`log_world`)::
     world/object/parts/part_NNN  convex parts (static; hidden by the default blueprint)
     world/object/center_of_mass  one point
     world/contacts/...           log_contacts: points, normals, cones, cone_edges
-    world/grasps/eps_NN          gripper mesh drawn at each drawn grasp of epsilon bin NN
-    world/grasps/failures        gripper mesh at each drawn grasp that is not force closure
+    world/grasps/fingers         box gripper: finger-box outlines of each drawn grasp,
+                                 closed to its width (one Boxes3D batch)
+    world/grasps/palms           box gripper: palm-box outlines (faint; hidden by default)
+    world/grasps/eps_NN          mesh gripper: its mesh at each drawn grasp of epsilon bin NN
+    world/grasps/failures        mesh gripper: its mesh at each drawn non-closure grasp
+    world/grasps/axes            each drawn grasp's contact axis, in its grasp colour
     world/grasps/contacts        both contacts of each drawn grasp, in its grasp colour
     world/contact_sets/points    (contact sets instead of jaw grasps) their contacts
     world/selected               Transform3D over the ``grasp`` timeline: grasp i
-    world/selected/gripper       the gripper (static geometry, colour over ``grasp``)
-    world/selected_contacts/...  grasp i's contacts, normals and friction cones
+    world/selected/fingers       box gripper: grasp i's fingers (see-through, solid edges)
+    world/selected/palm          box gripper: its palm outline (faint)
+    world/selected/gripper       mesh gripper: its mesh (colour over ``grasp``)
+    world/selected_contacts/...  grasp i's contact axis, contacts, normals, friction cones
     scores/epsilon               Scalars over the ``grasp`` timeline
     summary                      TextDocument (markdown)
 
@@ -33,8 +39,15 @@ Grasps are coloured by epsilon on viridis (dark purple = low, yellow = high), sa
 the 17 control points listed in :data:`VIRIDIS` and interpolated linearly. Epsilon is
 normalised by ``epsilon_max`` (the largest epsilon shown unless given) and binned into
 :data:`NUM_BINS` equal bins; every grasp of a bin gets the colour of the bin centre (one
-gripper mesh per bin is what lets rerun draw thousands of grippers as instances of one
-mesh). Grasps that are not force closure get :data:`FAILURE_COLOR` (red).
+gripper mesh per bin is what lets rerun draw thousands of mesh grippers as instances of
+one mesh). Grasps that are not force closure get :data:`FAILURE_COLOR` (red).
+
+Legibility
+----------
+A Panda-like palm (20 x 6 x 6 cm) is bigger than many objects, so the crowd is drawn as
+outlines, not filled meshes: the fingers' boxes closed on the contacts and a contact axis
+per grasp, the palms faint and hidden by default. The default camera frames the object's
+bounding sphere, not the grippers.
 """
 
 from __future__ import annotations
@@ -851,7 +864,8 @@ def default_blueprint(center: Any = None, radius: float | None = None, *,
     epsilon_max : float, optional
         Top of the plot's y range (from 0; else rerun's automatic one).
 
-    The convex parts start hidden (toggle ``world/object/parts`` in the blueprint panel).
+    The convex parts and the crowd's palms start hidden (toggle ``world/object/parts`` and
+    ``world/grasps/palms`` in the blueprint panel).
     """
     import rerun.blueprint as rrb
 
