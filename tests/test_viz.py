@@ -138,7 +138,16 @@ def test_saved_recording_holds_the_expected_entities(scene):
                 "/scores/epsilon", "/summary"}
     assert expected <= set(data)
     assert column(data["/world"], "ViewCoordinates:xyz")  # the up axis, declared once
-    assert len(rr.chunk.RrdReader(path).blueprints()) == 1  # the default layout went along
+    reader = rr.chunk.RrdReader(path)
+    (blueprint,) = reader.blueprints()  # the default layout went along
+    hidden = set()
+    for chunk in reader.stream(store=blueprint).collect().stream():
+        b = chunk.to_record_batch()
+        if "EntityBehavior:visible" in b.schema.names and \
+                b.column("EntityBehavior:visible").to_pylist() == [[False]]:
+            hidden.add(str(chunk.entity_path).split("/overrides", 1)[1])
+    # It hides the convex parts and the crowd's palms, and nothing else.
+    assert hidden == {"/world/object/parts/visualizers", "/world/grasps/palms/visualizers"}
 
 
 def test_every_grasp_is_drawn_once_with_the_gripper_boxes_at_its_width(scene, gripper):
