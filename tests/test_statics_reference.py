@@ -311,9 +311,14 @@ def test_closure_and_epsilon_agree_with_the_reference(name, capfd):
             assert eps == pytest.approx(ref_epsilon(W), rel=EPS_RTOL)
         else:
             assert eps == 0.0 or verdicts[0]
-        if case["points"].shape[1] == 3 and ref == "yes":
-            # Inscribed pyramids: linearized closure implies true-cone closure.
-            assert _exact(case), name
+        if case["points"].shape[1] == 3:
+            exact = _exact(case)
+            if ref == "yes":  # inscribed pyramids: linearized closure => true-cone closure
+                assert exact, name
+            if exact:  # the circumscribed 16-edge pyramid contains the true cone
+                outer = _refw(dict(case, mu=np.asarray(case["mu"]) / np.cos(np.pi / 16),
+                                   m=16))
+                assert ref_verdict(outer) != "no", name
     assert "yes" in seen or "no" in seen
     out, err = capfd.readouterr()
     assert out == "" and err == ""
@@ -359,6 +364,22 @@ def test_batches_mixing_degenerate_members_equal_one_by_one(capfd):
                                       [epsilon_quality(w) for w in W])
     out, err = capfd.readouterr()
     assert out == "" and err == ""
+
+
+def test_exact_batch_mixing_degenerate_members_equals_one_by_one():
+    rng = np.random.default_rng(51)
+    p, n = _sphere(rng, 3, 0.3)
+    p = np.repeat(p[None], 6, axis=0)
+    n = np.repeat(n[None], 6, axis=0)
+    p[1, 2], n[1, 2] = p[1, 0], n[1, 0]  # duplicate contact
+    p[2] = np.linspace(-1, 1, 3)[:, None] * [1.0, 2.0, 0.5]  # collinear
+    p[3, :, 2], n[3, :, 2] = 0.0, 0.0  # coplanar, in-plane normals (Li: can close)
+    n[4] = [0.0, 0.0, 1.0]  # one direction only
+    mu = rng.uniform(0.3, 0.9, size=(6, 3))
+    batch = is_force_closure_exact(p, n, friction=mu)
+    assert batch.tolist() == [is_force_closure_exact(p[k], n[k], friction=mu[k])
+                              for k in range(6)]
+    assert not batch[1] and not batch[2] and not batch[4]
 
 
 def test_scale_of_the_object_changes_nothing_when_rho_follows_it():
