@@ -507,7 +507,10 @@ def _remove_internal_faces(pieces: list[trimesh.Trimesh], solids: list[_Solid | 
             out.append(trimesh.Trimesh(vertices, faces, process=False))
     if not out:  # cannot happen for bounded pieces; keep a surface regardless
         out = list(pieces)
-    mesh = trimesh.util.concatenate(out)
+    offsets = np.cumsum([0] + [len(m.vertices) for m in out[:-1]])
+    mesh = trimesh.Trimesh(np.vstack([m.vertices for m in out]),
+                           np.vstack([m.faces + o for m, o in zip(out, offsets, strict=True)]),
+                           process=False)
     mesh.merge_vertices()
     mesh.update_faces(mesh.nondegenerate_faces())
     mesh.remove_unreferenced_vertices()

@@ -366,7 +366,7 @@ def test_pieces_touching_along_an_edge_unite_watertight(caplog):
     them by position made that edge non-manifold (the 65 random_urdfs that warned)."""
     a = _box((0.04, 0.04, 0.04))
     b = _box((0.04, 0.04, 0.04), (0.04, 0.04, 0.0))
-    c = _box((0.02, 0.06, 0.02), (0.01, 0.0, 0.0))  # overlaps a
+    c = _box((0.02, 0.06, 0.02), (-0.01, 0.0, 0.0))  # overlaps a, away from b
     with caplog.at_level(logging.WARNING, logger="meshgrasp.objects"):
         obj = load_object(trimesh.util.concatenate([a, b, c]))
     assert not caplog.records
