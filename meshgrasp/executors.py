@@ -28,6 +28,17 @@ task with :func:`time_limit`; as a backstop for native code that never returns t
 the parent gives up on a task ``max(5, timeout / 2)`` seconds after its deadline: it kills
 the process pool's workers (the other tasks in flight are resubmitted) or, with Dask,
 cancels the task (a running thread cannot be killed).
+
+A task's clock starts when a worker starts running it, not when it is submitted: in a
+process pool each task first posts its id and start time on a pipe the workers inherit
+through the pool initializer, and the parent reads the pipe in its wait loop. A task whose
+worker is still starting (spawning, importing, warming up: seconds on a loaded machine) or
+is still busy has no clock running. The post is one small write to a pipe (atomic, no lock,
+no feeder thread), so it reaches the parent even if native code holding the GIL follows and
+even if a worker is killed at any moment. With Dask the clock starts at submission (Dask
+says nothing to the client when a task starts); at most as many tasks as the cluster has
+threads are submitted, so this is only a worker's pick-up time, but a worker that is still
+starting is charged to the task.
 """
 
 from __future__ import annotations
@@ -35,6 +46,7 @@ from __future__ import annotations
 import concurrent.futures as cf
 import contextlib
 import dataclasses
+import itertools
 import logging
 import multiprocessing
 import os
@@ -120,10 +132,16 @@ def prepare_worker() -> bool:
     return True
 
 
-def _init_worker(warmup: Callable[[], Any] | None) -> None:
-    """Process-pool initializer: one OpenMP/BLAS thread, then ``warmup``."""
+# In a pool worker: where tasks report that they start (set by the pool initializer).
+_started_pipe: list[Any] = []
+
+
+def _init_worker(warmup: Callable[[], Any] | None, started: Any = None) -> None:
+    """Process-pool initializer: one OpenMP/BLAS thread, the start pipe, then ``warmup``."""
     for var in THREAD_VARS:
         os.environ[var] = "1"
+    if started is not None:
+        _started_pipe[:] = [started]
     if warmup is None:
         return
     try:
@@ -144,11 +162,23 @@ class _SerialExecutor(cf.Executor):
         return fut
 
 
+def _run_reporting_start(task_id: int, fn: Callable[[Any], Any], task: Any) -> Any:
+    """In a pool worker: post ``(task_id, time.time())`` to the parent, then ``fn(task)``.
+
+    The arguments are unpickled (and ``fn``'s module imported) before this runs, so the
+    task's clock does not include them.
+    """
+    for pipe in _started_pipe:
+        with contextlib.suppress(OSError):  # parent gone: nobody is timing us
+            pipe.send((task_id, time.time()))
+    return fn(task)
+
+
 def _process_pool(workers: int, max_tasks_per_child: int | None,
-                  warmup: Callable[[], Any] | None) -> cf.Executor:
+                  warmup: Callable[[], Any] | None, started: Any) -> cf.Executor:
     return cf.ProcessPoolExecutor(max_workers=workers,
                                   mp_context=multiprocessing.get_context("spawn"),
-                                  initializer=_init_worker, initargs=(warmup,),
+                                  initializer=_init_worker, initargs=(warmup, started),
                                   max_tasks_per_child=max_tasks_per_child)
 
 
@@ -177,6 +207,35 @@ def _dask_client(scheduler: Any, workers: int) -> tuple[Any, list[Any]]:
         return client, [client, cluster]
     client = distributed.Client(scheduler)
     return client, [client]
+
+
+def _backstop_after(timeout: float) -> float:
+    """Seconds after a task starts at which the parent gives up on it."""
+    return timeout + max(5.0, timeout / 2)
+
+
+@dataclasses.dataclass
+class _Flight:
+    """A task in flight: ``started`` (``time.monotonic()``) is None until it starts."""
+
+    task: Any
+    task_id: int
+    isolated: bool
+    submitted: float
+    started: float | None = None
+
+
+def _read_starts(reader: Any, flights: Sequence[_Flight]) -> None:
+    """Start the clocks of the tasks whose start a worker posted on ``reader``."""
+    by_id = {f.task_id: f for f in flights}
+    now, wall = time.monotonic(), time.time()
+    while reader.poll(0):
+        task_id, posted = reader.recv()
+        flight = by_id.get(task_id)  # None: finished, or from a pool killed since
+        if flight is not None and flight.started is None:
+            # Back-dated by the time the post waited for this loop, but never to before
+            # submission (a wall clock that jumps moves a clock by no more than that).
+            flight.started = max(flight.submitted, now - max(0.0, wall - posted))
 
 
 _CRASHED_ALONE = ("the worker process died while on this task (a native abort, segfault or "
@@ -217,6 +276,7 @@ def run_tasks(tasks: Sequence[Any], fn: Callable[[Any], Any], *,
     queue: deque[Any] = deque(tasks)
     suspects: deque[Any] = deque()  # in flight when a worker died: retried one by one
     closers: list[Any] = []
+    starts: Any = None  # the pipe on which pool workers post the tasks they start
     if executor == "dask":
         client, closers = _dask_client(scheduler, workers)
         slots = max(1, sum(client.nthreads().values()))
@@ -225,21 +285,32 @@ def run_tasks(tasks: Sequence[Any], fn: Callable[[Any], Any], *,
             return client.get_executor()
     elif executor == "process":
         slots = workers
+        # One pipe for the whole run: a new pool's workers inherit it too, and posts from a
+        # killed pool name tasks that are no longer in flight.
+        starts, started = multiprocessing.get_context("spawn").Pipe(duplex=False)
+        closers = [started, starts]
 
         def make() -> cf.Executor:
-            return _process_pool(workers, max_tasks_per_child, warmup)
+            return _process_pool(workers, max_tasks_per_child, warmup, started)
     else:
         slots = 1
 
         def make() -> cf.Executor:
             return _SerialExecutor()
 
-    grace = None if timeout is None else timeout + max(5.0, timeout / 2)
+    backstop = None if timeout is None else _backstop_after(timeout)
     pool = make()
-    inflight: dict[cf.Future, tuple[Any, float, bool]] = {}
+    inflight: dict[cf.Future, _Flight] = {}
+    task_ids = itertools.count()
 
     def submit(task: Any, isolated: bool) -> None:
-        inflight[pool.submit(fn, task)] = (task, time.monotonic(), isolated)
+        now = time.monotonic()
+        task_id = next(task_ids)
+        if starts is None:  # Dask, serial: no start report, the clock runs from now
+            fut, started_at = pool.submit(fn, task), now
+        else:
+            fut, started_at = pool.submit(_run_reporting_start, task_id, fn, task), None
+        inflight[fut] = _Flight(task, task_id, isolated, now, started_at)
 
     try:
         while queue or suspects or inflight:
@@ -252,12 +323,13 @@ def run_tasks(tasks: Sequence[Any], fn: Callable[[Any], Any], *,
             done, _ = cf.wait(list(inflight), timeout=0.5, return_when=cf.FIRST_COMPLETED)
             broken = killed = False
             for fut in done:
-                task, _, isolated = inflight.pop(fut)
+                flight = inflight.pop(fut)
+                task = flight.task
                 try:
                     outcome = fut.result()
                 except cf.process.BrokenProcessPool:
                     broken = True
-                    if not isolated:
+                    if not flight.isolated:
                         suspects.append(task)
                         continue
                     outcome = TaskFailure("crashed", "WorkerCrash", _CRASHED_ALONE)
@@ -271,13 +343,15 @@ def run_tasks(tasks: Sequence[Any], fn: Callable[[Any], Any], *,
                         outcome = TaskFailure("failed", type(exc).__name__,
                                               str(exc) or repr(exc))
                 on_result(task, outcome)
+            if starts is not None:
+                _read_starts(starts, list(inflight.values()))
             now = time.monotonic()
-            for fut, (task, started, _) in list(inflight.items()):
-                if grace is None or now - started < grace:
+            for fut, flight in list(inflight.items()):
+                if backstop is None or flight.started is None or now - flight.started < backstop:
                     continue
                 del inflight[fut]
-                on_result(task, TaskFailure("timeout", "TimeoutError",
-                                            f"took more than {timeout:g} s (worker killed)"))
+                on_result(flight.task, TaskFailure(
+                    "timeout", "TimeoutError", f"took more than {timeout:g} s (worker killed)"))
                 if executor == "process":
                     killed = True
                 else:
@@ -285,7 +359,7 @@ def run_tasks(tasks: Sequence[Any], fn: Callable[[Any], Any], *,
             if broken or killed:
                 # The pool is gone. After a crash, whoever was in flight is a suspect and
                 # is retried alone; after a timeout kill the others are innocent.
-                others = [task for task, _, _ in inflight.values()]
+                others = [flight.task for flight in inflight.values()]
                 if broken:
                     suspects.extend(others)
                 else:

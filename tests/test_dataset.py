@@ -270,12 +270,25 @@ def _killed_once(task, start):
     return {"key": task.spec.key, "status": "done"}
 
 
-def _collect(tasks, fn, workers=2):
+def _instant(task, start):
+    return {"key": task.spec.key, "status": "done"}
+
+
+# Longer than the parent's backstop for a 0.5 s timeout (0.5 s + 5 s grace).
+SLOW_START = executors._backstop_after(0.5) + 0.5
+
+
+def _slow_start():
+    time.sleep(SLOW_START)  # a worker that spawns and imports slowly, as on a loaded machine
+
+
+def _collect(tasks, fn, workers=2, warmup=None):
     """Run ``fn`` as the objects' work on a process pool: {key: result}, result count."""
     results = []
     executors.run_tasks(tasks, functools.partial(dataset._run_object, work=fn),
                         on_result=lambda task, r: results.append(dataset._as_result(task, r)),
-                        executor="process", workers=workers, timeout=tasks[0].timeout)
+                        executor="process", workers=workers, timeout=tasks[0].timeout,
+                        warmup=warmup)
     return {r["key"]: r for r in results}, len(results)
 
 
@@ -306,6 +319,15 @@ def test_timeout_backstop_kills_a_worker_deaf_to_signals():
     assert results["slow"]["status"] == "timeout"
     assert "killed" in results["slow"]["message"]
     assert all(results[k]["status"] == "done" for k in "abc")
+
+
+def test_a_slow_worker_start_does_not_time_out_innocent_objects():
+    # A task's clock starts when a worker starts it: workers that take longer to start than
+    # the backstop (here with a 0.5 s timeout) are no reason to fail instant objects.
+    t0 = time.monotonic()
+    results, count = _collect(_tasks("abc", timeout=0.5), _instant, warmup=_slow_start)
+    assert time.monotonic() - t0 > SLOW_START  # the tasks did wait for their workers
+    assert count == 3 and all(r["status"] == "done" for r in results.values()), results
 
 
 # ---------------------------------------------------------------------- load, export
