@@ -385,14 +385,17 @@ def _solve_rref(W: np.ndarray) -> np.ndarray | None:
 _SOLVERS = {"lp": _solve_highs_t, "clarabel": _solve_clarabel_t, "rref": _solve_rref}
 
 
-def _solve(method: str, W: np.ndarray) -> np.ndarray | None:
-    """Run a solver on ``W`` scaled to unit max entry (same null space, same ``x``).
+def _solve(method: str, Vt: np.ndarray) -> np.ndarray | None:
+    """Run a solver on the orthonormal rows ``Vt (d, K)`` of ``W``'s thin SVD.
 
-    The solvers' tolerances are absolute: Clarabel gave up on a closure grasp with
-    ``W`` scaled by 1e9. The certificate is still checked against the unscaled ``W``.
+    ``Vt = S^-1 U^T W`` is row-equivalent to a full-rank ``W``: the same null space, the
+    same LP and the same reduced row echelon form, but with every singular value 1. The
+    solvers' tolerances are absolute, so on ``W`` itself they failed both ways: Clarabel
+    gave up on a closure grasp with ``W`` scaled by 1e9, and HiGHS on ``W / max|W|`` (a
+    near-collinear grasp, s_min / s_max ~ 2e-7) returned an ``x`` off the null space by
+    more than the certificate tolerates. The certificate is still checked against ``W``.
     """
-    scale = float(np.abs(W).max())
-    return _SOLVERS[method](W / scale if scale > 0 else W)
+    return _SOLVERS[method](Vt)
 
 
 # ------------------------------------------------------------------------- public
@@ -437,7 +440,7 @@ def _decide_one(W: np.ndarray, method: str, certificates: bool) -> bool:
             if not dd > 0:
                 break
             c = c + min(1.0, max(0.0, -float(c @ delta) / dd)) * delta
-    sol = _solve(method, W)
+    sol = _solve(method, Vt)
     if sol is None or not np.all(np.isfinite(sol)):
         return False
     return _certified_one(W, Vt, smin, sol) > CLOSURE_MARGIN
@@ -470,7 +473,7 @@ def decide(Wb: np.ndarray, method: str = "lp", *, certificates: bool = True) -> 
     xs = np.zeros((todo.size, Wb.shape[2]))
     found = np.zeros(todo.size, dtype=bool)
     for k, i in enumerate(todo):
-        x = _solve(method, Wb[i])
+        x = _solve(method, spec.Vt[i])
         if x is not None and np.all(np.isfinite(x)):
             xs[k], found[k] = x, True
     t = spec.take(todo).certified_margin(xs)
