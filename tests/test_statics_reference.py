@@ -324,6 +324,30 @@ def test_closure_and_epsilon_agree_with_the_reference(name, capfd):
     assert out == "" and err == ""
 
 
+@pytest.mark.parametrize("name", ["collinear_hard", "coplanar_inplane", "duplicate"])
+def test_nearly_degenerate_families_agree_with_the_reference(name, capfd):
+    # Degenerate families moved off degeneracy by 1e-9 .. 1e-6: full rank but badly
+    # conditioned (s_min / s_max down to ~1e-7). Regression: HiGHS fed W / max|W| returned
+    # an x off the null space by more than the certificate allows, and method="lp" called
+    # a clear closure (t* = 7e-3) not closure while "clarabel" and "rref" agreed with it.
+    rng = np.random.default_rng(52)
+    seen = set()
+    for noise in (1e-9, 1e-6):
+        for case in _family(name, rng, 20):
+            case = dict(case, points=case["points"] + noise * rng.normal(size=(len(
+                case["points"]), 3)), normals=case["normals"] + noise * rng.normal(
+                size=(len(case["normals"]), 3)))
+            W = _refw(case)
+            ref = ref_verdict(W)
+            seen.add(ref)
+            verdicts = [is_force_closure(W, method=m) for m in METHODS]
+            if ref != "edge":
+                assert verdicts == [ref == "yes"] * 3, (noise, ref, verdicts)
+    assert "yes" in seen and "no" in seen
+    out, err = capfd.readouterr()
+    assert out == "" and err == ""
+
+
 EXPECTED_NEVER_CLOSURE = ["all_same_or_two_hard", "collinear_hard", "one_face"]
 
 
