@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import dataclasses
 import logging
+from collections.abc import Iterator
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -386,25 +387,28 @@ def _unite_bodies(mesh: trimesh.Trimesh, vertices: np.ndarray, faces: np.ndarray
     """
     from meshgrasp.tolerances import INTERNAL_FACE_PROBE
 
-    candidates = []
     labels = _index_components(faces, len(vertices))
-    # Many index components are UV islands of one open surface, not pieces: skip those.
-    if 0 < labels.max() < _MAX_PIECES:
-        candidates.append([_merged(vertices, faces[labels == k])
-                           for k in range(labels.max() + 1)
-                           if _has_area(vertices, faces[labels == k])])
-    candidates.append(list(mesh.split(only_watertight=False)))
-    candidates = [c for c in candidates if len(c) > 1]
-    if not candidates:
-        return mesh  # one open or non-manifold body: kept, with a warning by the caller
+
+    def candidates() -> Iterator[list[trimesh.Trimesh]]:
+        # Many index components are UV islands of one open surface, not pieces: skip those.
+        if 0 < labels.max() < _MAX_PIECES:
+            yield [_merged(vertices, faces[labels == k]) for k in range(labels.max() + 1)
+                   if _has_area(vertices, faces[labels == k])]
+        yield list(mesh.split(only_watertight=False))
+
     # Pieces closer than this are united: VHACD pieces meant to touch lie a little apart.
     step = INTERNAL_FACE_PROBE * float(np.ptp(mesh.vertices, axis=0).max())
     solids: list[_Solid | None] = []
-    for pieces in candidates:
-        solids = [_solid_piece(p) for p in pieces]
+    pieces: list[trimesh.Trimesh] = []
+    for found in candidates():
+        if len(found) < 2:
+            continue
+        pieces, solids = found, [_solid_piece(p) for p in found]
         if all(s is not None for s in solids):
             break
     else:
+        if len(pieces) < 2:
+            return mesh  # one open or non-manifold body: kept, with a warning by the caller
         # Pieces that bound no solid (open patches) cannot be united; what lies inside
         # the pieces that do is cut away.
         if all(s is None for s in solids):
@@ -459,20 +463,23 @@ def _inside_solids(points: np.ndarray, solids: list[_Solid]) -> np.ndarray:
 
 
 def _internal_faces(mesh: trimesh.Trimesh, solids: list[_Solid]) -> np.ndarray:
-    """(f,) bool: faces of ``mesh`` with solid on both sides (internal, not surface).
+    """(f,) bool: faces of ``mesh`` with solid on both sides somewhere (internal walls).
 
     Probed ``INTERNAL_FACE_PROBE`` (relative to the mesh's largest extent) on either side
-    of each face centroid along the face normal, so the winding does not matter; a face
-    inside a piece and a face shared by two touching pieces are both internal.
+    of four points of each face (its centroid and the midpoints between the centroid and
+    each corner) along the face normal, so the winding does not matter and a face only
+    partly inside is found too.
     """
     from meshgrasp.tolerances import INTERNAL_FACE_PROBE
 
     step = INTERNAL_FACE_PROBE * float(np.ptp(mesh.vertices, axis=0).max())
-    c = np.asarray(mesh.triangles_center, dtype=np.float64)
-    n = np.asarray(mesh.face_normals, dtype=np.float64)
-    out = _inside_solids(c + step * n, solids)
-    out[out] = _inside_solids(c[out] - step * n[out], solids)
-    return out
+    tri = np.asarray(mesh.triangles, dtype=np.float64)
+    centre = tri.mean(axis=1, keepdims=True)
+    points = np.concatenate([centre, 0.5 * (centre + tri)], axis=1).reshape(-1, 3)
+    n = np.repeat(np.asarray(mesh.face_normals, dtype=np.float64), 4, axis=0)
+    both = _inside_solids(points + step * n, solids)
+    both[both] = _inside_solids(points[both] - step * n[both], solids)
+    return np.asarray(both.reshape(-1, 4).any(axis=1), dtype=bool)
 
 
 def _remove_internal_faces(pieces: list[trimesh.Trimesh], solids: list[_Solid | None],
@@ -607,9 +614,9 @@ def _manifold_union(pieces: list[trimesh.Trimesh]) -> trimesh.Trimesh:
                              np.array(out_mesh.tri_verts, dtype=np.int64), process=False)
     if len(united.faces) == 0 or not united.is_watertight:
         raise RuntimeError("the union is not a closed mesh")
-    volumes = [p.volume for p in pieces]
-    if not max(volumes) * (1 - 1e-6) <= united.volume <= sum(volumes) * (1 + 1e-6):
-        raise RuntimeError(f"the union's volume {united.volume:.3g} is outside "
+    volumes = [s.volume() for s in solids]
+    if not max(volumes) * (1 - 1e-6) <= out.volume() <= sum(volumes) * (1 + 1e-6):
+        raise RuntimeError(f"the union's volume {out.volume():.3g} is outside "
                            f"[{max(volumes):.3g}, {sum(volumes):.3g}]")
     return united
 
