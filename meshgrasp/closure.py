@@ -533,7 +533,7 @@ def closure_margin(W) -> float | np.ndarray:
     spec = _Spectrum(Wb)
     out = np.full(Wb.shape[0], -np.inf)
     for i in np.flatnonzero(spec.full):
-        x = _solve_highs_t(Wb[i])
+        x = _solve("lp", spec.Vt[i])  # same LP, well conditioned (see _solve)
         if x is not None:
             out[i] = x.min() / x.sum()
     return out if batched else float(out[0])
