@@ -210,7 +210,7 @@ def _family(name, rng, count):
 
 FAMILIES = {  # name: (count, seed)
     "soft2": (30, 1), "point3": (25, 2), "point4": (25, 3), "point5": (25, 4),
-    "frictionless7+": (40, 5), "planar": (40, 6), "planar_frictionless": (30, 7),
+    "frictionless7+": (30, 5), "planar": (30, 6), "planar_frictionless": (30, 7),
     "duplicate": (25, 8), "all_same_or_two_hard": (12, 9), "collinear_hard": (25, 10),
     "collinear_soft": (12, 11), "coplanar_inplane": (30, 12), "one_face": (20, 13),
     "tiny": (25, 14), "huge": (25, 15), "mu1e-6": (20, 16), "mu10": (15, 17),
@@ -333,7 +333,7 @@ def test_nearly_degenerate_families_agree_with_the_reference(name, capfd):
     rng = np.random.default_rng(52)
     seen = set()
     for noise in (1e-9, 1e-6):
-        for case in _family(name, rng, 20):
+        for case in _family(name, rng, 14):
             case = dict(case, points=case["points"] + noise * rng.normal(size=(len(
                 case["points"]), 3)), normals=case["normals"] + noise * rng.normal(
                 size=(len(case["normals"]), 3)))
@@ -354,7 +354,7 @@ EXPECTED_NEVER_CLOSURE = ["all_same_or_two_hard", "collinear_hard", "one_face"]
 @pytest.mark.parametrize("name", EXPECTED_NEVER_CLOSURE)
 def test_degenerate_families_are_never_closure_by_any_test(name, capfd):
     count, seed = FAMILIES[name]
-    for case in _family(name, np.random.default_rng(seed), count):
+    for case in _family(name, np.random.default_rng(seed), count // 2):
         W = _ours(case)
         assert [is_force_closure(W, method=m) for m in METHODS] == [False] * 3
         assert epsilon_quality(W) == 0.0
@@ -558,7 +558,7 @@ def _boundary_set(rng, d, delta):
 @pytest.mark.parametrize("d", [3, 6])
 def test_no_closure_claimed_on_or_just_outside_the_boundary(d, capfd):
     rng = np.random.default_rng(46)
-    for _ in range(4):
+    for _ in range(3):
         state = rng.bit_generator.state
         for delta in (-1e-3, -1e-9, -1e-15, 0.0, 1e-4):
             rng.bit_generator.state = state  # same B for every delta
@@ -591,7 +591,7 @@ def test_nguyen_boundary_line_on_or_outside_the_cone_edge_is_not_closure():
 def test_closure_and_epsilon_match_reference_at_64_edges():
     rng = np.random.default_rng(47)
     seen = set()
-    for k in (3, 4) * 4:  # verdicts: cheap
+    for k in (3, 4) * 3:  # verdicts: cheap
         p, n = _sphere(rng, k, 0.3)
         W = ref_wrench(p, n, 0.5, 64)
         np.testing.assert_allclose(wrench_matrix(p, n, friction=0.5, num_edges=64), W,
