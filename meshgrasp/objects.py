@@ -420,12 +420,16 @@ def _unite_bodies(mesh: trimesh.Trimesh, vertices: np.ndarray, faces: np.ndarray
     if not _any_overlap([s.mesh for s in solid_list], step):
         return mesh
     try:
-        united = _manifold_union([s.mesh for s in solid_list])
         # Slits narrower than ``step`` between pieces have internal walls: grow the convex
-        # pieces by half of it (a few micrometres on a hand-sized object) and unite again.
-        if _internal_faces(united, solid_list).any():
-            grown = [_grown(s, 0.5 * step) for s in solid_list]
-            united = _manifold_union([s.mesh for s in grown])
+        # pieces by half of it (a few micrometres on a hand-sized object) before the union.
+        near = _near_faces(solid_list, step)
+        united = None
+        if near != "slits":
+            united = _manifold_union([s.mesh for s in solid_list])
+            if near == "contact" and _internal_faces(united, solid_list).any():
+                united = None  # faces within a hair of each other that manifold kept apart
+        if united is None:
+            united = _manifold_union([_grown(s, 0.5 * step).mesh for s in solid_list])
             repairs.append("closed_gaps")
     except Exception as exc:  # manifold3d missing or failing
         return _remove_internal_faces(pieces, solids, step, repairs, f"the union failed: {exc}")
@@ -446,20 +450,53 @@ def _any_overlap(pieces: list[trimesh.Trimesh], slack: float) -> bool:
     return bool(overlap.any())
 
 
-def _inside_solids(points: np.ndarray, solids: list[_Solid]) -> np.ndarray:
-    """(n,) bool: points strictly inside at least one solid."""
+def _inside_solids(points: np.ndarray, solids: list[_Solid],
+                   margin: float = 0.0) -> np.ndarray:
+    """(n,) bool: points strictly inside at least one solid (convex solids grown by
+    ``margin`` metres)."""
     inside = np.zeros(len(points), dtype=bool)
     for s in solids:
         lo, hi = s.mesh.bounds
-        todo = np.flatnonzero(~inside & np.all((points > lo) & (points < hi), axis=1))
+        todo = np.flatnonzero(~inside & np.all((points > lo - margin)
+                                               & (points < hi + margin), axis=1))
         if len(todo) == 0:
             continue
         if s.planes is not None:
-            hit = (points[todo] @ s.planes[:, :3].T + s.planes[:, 3]).max(axis=1) < 0
+            hit = (points[todo] @ s.planes[:, :3].T + s.planes[:, 3]).max(axis=1) < margin
         else:
             hit = np.asarray(s.mesh.contains(points[todo]), dtype=bool)
         inside[todo[hit]] = True
     return inside
+
+
+def _near_faces(solids: list[_Solid], step: float) -> str:
+    """How the pieces' faces meet: ``"slits"`` when a face lies more than a hair
+    (``1e-9 * step``) outside the other pieces but within ``step`` of one, facing it (the
+    wall of a slit, internal once the pieces are united); ``"contact"`` when faces only
+    touch or cross other pieces; ``"apart"`` otherwise.
+
+    Probed at four points of each face (its centroid and the midpoints between the centroid
+    and each corner), ``step`` (metres) along the outward normal.
+    """
+    result = "apart"
+    for i, solid in enumerate(solids):
+        lo, hi = solid.mesh.bounds
+        others = [o for j, o in enumerate(solids) if j != i
+                  and np.all(o.mesh.bounds[0] - step <= hi)
+                  and np.all(o.mesh.bounds[1] + step >= lo)]
+        if not others:
+            continue
+        tri = np.asarray(solid.mesh.triangles, dtype=np.float64)
+        centre = tri.mean(axis=1, keepdims=True)
+        points = np.concatenate([centre, 0.5 * (centre + tri)], axis=1).reshape(-1, 3)
+        normals = np.repeat(np.asarray(solid.mesh.face_normals, dtype=np.float64), 4, axis=0)
+        facing = _inside_solids(points + step * normals, others)
+        if not facing.any():
+            continue
+        result = "contact"
+        if not _inside_solids(points[facing], others, margin=1e-9 * step).all():
+            return "slits"
+    return result
 
 
 def _internal_faces(mesh: trimesh.Trimesh, solids: list[_Solid]) -> np.ndarray:
