@@ -347,8 +347,9 @@ def run_tasks(tasks: Sequence[Any], fn: Callable[[Any], Any], *,
                 _read_starts(starts, list(inflight.values()))
             now = time.monotonic()
             for fut, flight in list(inflight.items()):
-                if backstop is None or flight.started is None or now - flight.started < backstop:
-                    continue
+                if (backstop is None or flight.started is None or fut.done()
+                        or now - flight.started < backstop):
+                    continue  # a future done since the wait is handled next time round
                 del inflight[fut]
                 on_result(flight.task, TaskFailure(
                     "timeout", "TimeoutError", f"took more than {timeout:g} s (worker killed)"))

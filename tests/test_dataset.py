@@ -270,25 +270,12 @@ def _killed_once(task, start):
     return {"key": task.spec.key, "status": "done"}
 
 
-def _instant(task, start):
-    return {"key": task.spec.key, "status": "done"}
-
-
-# Longer than the parent's backstop for a 0.5 s timeout (0.5 s + 5 s grace).
-SLOW_START = executors._backstop_after(0.5) + 0.5
-
-
-def _slow_start():
-    time.sleep(SLOW_START)  # a worker that spawns and imports slowly, as on a loaded machine
-
-
-def _collect(tasks, fn, workers=2, warmup=None):
+def _collect(tasks, fn, workers=2):
     """Run ``fn`` as the objects' work on a process pool: {key: result}, result count."""
     results = []
     executors.run_tasks(tasks, functools.partial(dataset._run_object, work=fn),
                         on_result=lambda task, r: results.append(dataset._as_result(task, r)),
-                        executor="process", workers=workers, timeout=tasks[0].timeout,
-                        warmup=warmup)
+                        executor="process", workers=workers, timeout=tasks[0].timeout)
     return {r["key"]: r for r in results}, len(results)
 
 
@@ -321,13 +308,19 @@ def test_timeout_backstop_kills_a_worker_deaf_to_signals():
     assert all(results[k]["status"] == "done" for k in "abc")
 
 
-def test_a_slow_worker_start_does_not_time_out_innocent_objects():
-    # A task's clock starts when a worker starts it: workers that take longer to start than
-    # the backstop (here with a 0.5 s timeout) are no reason to fail instant objects.
+def test_a_slow_worker_start_does_not_time_out_innocent_tasks():
+    # A task's clock starts when a worker starts it: workers that take longer to start
+    # (spawn, imports, warm-up: seconds on a loaded machine) than the parent's backstop
+    # for a 0.5 s timeout are no reason to fail instant tasks. Stdlib functions as the
+    # work and warm-up: no test-module imports in the workers.
+    slow_start = executors._backstop_after(0.5) + 0.5
+    outcomes = {}
     t0 = time.monotonic()
-    results, count = _collect(_tasks("abc", timeout=0.5), _instant, warmup=_slow_start)
-    assert time.monotonic() - t0 > SLOW_START  # the tasks did wait for their workers
-    assert count == 3 and all(r["status"] == "done" for r in results.values()), results
+    executors.run_tasks([1, -2, 3], abs, on_result=outcomes.__setitem__, executor="process",
+                        workers=2, timeout=0.5,
+                        warmup=functools.partial(time.sleep, slow_start))
+    assert time.monotonic() - t0 > slow_start  # the tasks did wait for their workers
+    assert outcomes == {1: 1, -2: 2, 3: 3}
 
 
 # ---------------------------------------------------------------------- load, export
