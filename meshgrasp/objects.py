@@ -355,19 +355,22 @@ def _solid_piece(piece: trimesh.Trimesh) -> _Solid | None:
 
 
 def _grown(solid: _Solid, step: float) -> _Solid:
-    """A convex solid with every facet moved ``step`` outward (unchanged if not convex,
-    or if qhull cannot intersect the moved halfspaces)."""
-    from scipy.spatial import HalfspaceIntersection
+    """A convex solid grown by at least ``step`` (metres) in every direction and at most
+    ``1.26 * step``: the hull of its vertices plus a small icosahedron (a Minkowski sum,
+    so sharp corners do not shoot out as they would if the facets were moved). A
+    non-convex solid is returned unchanged."""
+    import trimesh
 
     if solid.planes is None:
         return solid
-    planes = solid.planes.copy()
-    planes[:, 3] -= step
-    try:
-        corners = HalfspaceIntersection(planes, solid.mesh.vertices.mean(axis=0)).intersections
-    except Exception:  # qhull precision trouble: keep the piece as it is
-        return solid
-    found = _hull(np.asarray(corners, dtype=np.float64))
+    ico = trimesh.creation.icosahedron()
+    directions = ico.vertices / np.linalg.norm(ico.vertices, axis=1, keepdims=True)
+    # the icosahedron's inradius over its circumradius (0.795): its support in any direction
+    inradius = float(np.abs(np.einsum("ij,ij->i", ico.face_normals,
+                                      directions[ico.faces[:, 0]])).min())
+    points = (solid.mesh.vertices[:, None, :]
+              + (step / inradius) * directions[None]).reshape(-1, 3)
+    found = _hull(points)
     if found is None:
         return solid
     return _Solid(found[0], found[1], solid.closed_by_hull)
@@ -421,7 +424,7 @@ def _unite_bodies(mesh: trimesh.Trimesh, vertices: np.ndarray, faces: np.ndarray
         return mesh
     try:
         # Slits narrower than ``step`` between pieces have internal walls: grow the convex
-        # pieces by half of it (a few micrometres on a hand-sized object) before the union.
+        # pieces by half of it (micrometres on a hand-sized object) before the union.
         near = _near_faces(solid_list, step)
         united = None
         if near != "slits":
