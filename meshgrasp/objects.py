@@ -1,13 +1,15 @@
 """Graspable objects: a validated, repaired mesh in metres with its mass properties.
 
-``load_object`` turns a mesh file or a ``trimesh.Trimesh`` into a :class:`GraspObject`.
+``load_object`` turns a mesh file or a ``trimesh.Trimesh`` into a :class:`GraspObject`:
+it reads the source, validates it, scales it, has :func:`meshgrasp.repair.repair_mesh`
+repair it, and computes the centre of mass, characteristic length, convex parts and
+collision geometry.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import logging
-from collections.abc import Iterator
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -18,9 +20,6 @@ if TYPE_CHECKING:  # pragma: no cover
     from meshgrasp.collision import ObjectCollision
 
 logger = logging.getLogger(__name__)
-
-#: Most pieces a mesh may have for load_object to try uniting them (VHACD gives tens).
-_MAX_PIECES = 256
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -53,9 +52,10 @@ class GraspObject:
     center_of_mass_method : {"volume", "surface"}
         How ``center_of_mass`` was computed.
     repairs : tuple of str
-        What load_object changed, in order: ``"merged_vertices"`` (seams),
-        ``"dropped_degenerate_faces"``, ``"closed_open_pieces"`` (open convex pieces
-        replaced by their hulls), ``"united_pieces"`` (manifold3d union),
+        What load_object changed, in order (see :mod:`meshgrasp.repair`):
+        ``"merged_vertices"`` (seams), ``"dropped_degenerate_faces"``,
+        ``"closed_open_pieces"`` (open convex pieces replaced by their hulls),
+        ``"united_pieces"`` (manifold3d union),
         ``"closed_gaps"`` (slits narrower than ``tolerances.INTERNAL_FACE_PROBE`` between
         pieces closed by growing the convex pieces by half of it),
         ``"removed_internal_faces"`` (the union was impossible: the parts of faces inside
@@ -114,23 +114,15 @@ def load_object(source: Any, *, scale: float = 1.0, decompose: bool = False,
 
     Notes
     -----
-    Repairs, in order (each one that changes the mesh is named in ``repairs``): the
-    geometry is kept without its visuals, so vertices split at UV seams or by per-face
-    normals merge; degenerate faces are dropped. A mesh of several overlapping or touching
-    pieces (VHACD output, PyBullet's random URDF objects) is united with manifold3d in
-    double precision so that no internal face remains: each convex piece (within
-    ``tolerances.CONVEX_PIECE_TOL``) is replaced by its convex hull, the same solid and
-    always a valid manifold, which also closes a convex piece with missing or degenerate
-    faces; a closed non-convex piece is used as it is. Slits between pieces narrower than
-    ``tolerances.INTERNAL_FACE_PROBE`` (VHACD pieces meant to touch lie a little apart) are
-    closed by growing the convex pieces by half that width and uniting again. When some
-    pieces bound no solid (open and not convex) or the union fails, the parts of faces
-    inside other pieces are cut away instead, with a warning: the mesh is then open, never
-    silently left with internal faces. Last,
-    duplicate faces are dropped and the winding is made consistent and outward (a closed
-    mesh with negative volume is inverted). An open mesh is kept with a logged warning; its
-    centre of mass is then the area centroid of the surface
-    (``center_of_mass_method="surface"``).
+    The scaled mesh is repaired by :func:`meshgrasp.repair.repair_mesh` (each repair that
+    changes it is named in ``repairs``): seams merged and degenerate faces dropped;
+    overlapping or touching pieces (VHACD output, PyBullet's random URDF objects) united
+    with manifold3d so that no internal face remains, slits narrower than
+    ``tolerances.INTERNAL_FACE_PROBE`` between them closed; where a union is impossible the
+    parts of faces inside other pieces cut away instead, with a warning (the mesh is then
+    open, never silently left with internal faces); duplicate faces dropped and the winding
+    made consistent and outward. An open mesh is kept with a logged warning; its centre of
+    mass is then the area centroid of the surface (``center_of_mass_method="surface"``).
     """
     from meshgrasp._checks import check_positive
 
@@ -140,8 +132,9 @@ def load_object(source: Any, *, scale: float = 1.0, decompose: bool = False,
                          f"{type(decompose_options).__name__}")
     vertices, faces, src, default_name = _read_source(source)
     vertices, faces = _validate(vertices, faces)
-    repairs: list[str] = []
-    mesh = _repair(vertices * scale, faces, repairs)
+    from meshgrasp.repair import repair_mesh
+
+    mesh, repairs = repair_mesh(vertices * scale, faces)
     watertight = bool(mesh.is_watertight)
     if watertight and mesh.volume > 0:
         com = np.asarray(mesh.center_mass, dtype=np.float64)
@@ -166,7 +159,7 @@ def load_object(source: Any, *, scale: float = 1.0, decompose: bool = False,
                        parts=parts, collision=collision, scale=scale, source=src,
                        name=name if name is not None else default_name,
                        watertight=watertight, center_of_mass_method=method,
-                       repairs=tuple(repairs))
+                       repairs=repairs)
 
 
 def _read_source(source: Any) -> tuple[np.ndarray, np.ndarray, str | None, str]:
@@ -245,420 +238,6 @@ def _validate(vertices: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray, np.n
                          "degenerate)")
     return vertices, faces
 
-
-def _repair(vertices: np.ndarray, faces: np.ndarray,
-            repairs: list[str]) -> trimesh.Trimesh:
-    """Merge seams, drop degenerate faces, unite overlapping bodies, fix the winding.
-
-    Appends the name of each repair that changed the mesh to ``repairs``.
-    """
-    import trimesh
-
-    mesh = _merged(vertices, faces, repairs)
-    if not (mesh.is_watertight and mesh.body_count == 1):
-        mesh = _unite_bodies(mesh, vertices, faces, repairs)
-    unique = mesh.unique_faces()
-    if not unique.all():
-        repairs.append("dropped_duplicate_faces")
-        mesh.update_faces(unique)
-    mesh.remove_unreferenced_vertices()
-    before = mesh.faces.copy()
-    trimesh.repair.fix_normals(mesh, multibody=True)
-    if mesh.is_watertight and mesh.volume < 0:
-        mesh.invert()
-    if mesh.faces.shape != before.shape or not np.array_equal(mesh.faces, before):
-        repairs.append("fixed_winding")
-    return mesh
-
-
-def _merged(vertices: np.ndarray, faces: np.ndarray,
-            repairs: list[str] | None = None) -> trimesh.Trimesh:
-    """Geometry only, vertices merged by position (so UV seams close), no degenerate faces."""
-    import trimesh
-
-    mesh = trimesh.Trimesh(vertices, faces, process=False)
-    count = len(mesh.vertices)
-    mesh.merge_vertices(merge_tex=True, merge_norm=True)
-    if repairs is not None and len(mesh.vertices) < count:
-        repairs.append("merged_vertices")
-    keep = mesh.nondegenerate_faces()
-    if not keep.all():
-        if repairs is not None:
-            repairs.append("dropped_degenerate_faces")
-        mesh.update_faces(keep)
-    mesh.remove_unreferenced_vertices()
-    if len(mesh.faces) == 0:
-        raise ValueError("the mesh has no surface area after merging duplicate vertices")
-    return mesh
-
-
-@dataclasses.dataclass(frozen=True)
-class _Solid:
-    """A closed piece ready for the union: its mesh, and its halfspaces when convex."""
-
-    mesh: trimesh.Trimesh
-    planes: np.ndarray | None  # (m, 4) outward unit normals and offsets; None: not convex
-    closed_by_hull: bool  # an open piece whose hull stands in for it
-
-
-def _hull(points: np.ndarray) -> tuple[trimesh.Trimesh, np.ndarray] | None:
-    """Convex hull of points as an outward closed mesh and its (m, 4) facet planes
-    ``n . x + d <= 0``; None when the points span no volume."""
-    import trimesh
-    from scipy.spatial import ConvexHull
-
-    try:
-        hull = ConvexHull(points)
-    except Exception:  # qhull raises on flat or too few points
-        return None
-    if not hull.volume > 0:
-        return None
-    planes = np.asarray(hull.equations, dtype=np.float64)
-    simplices = np.array(hull.simplices, dtype=np.int64)
-    tri = points[simplices]
-    cross = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
-    flip = np.einsum("ij,ij->i", cross, planes[:, :3]) < 0  # qhull's order is arbitrary
-    simplices[flip] = simplices[flip][:, ::-1]
-    used, inverse = np.unique(simplices, return_inverse=True)
-    mesh = trimesh.Trimesh(points[used], inverse.reshape(-1, 3), process=False)
-    return mesh, planes
-
-
-def _solid_piece(piece: trimesh.Trimesh) -> _Solid | None:
-    """The solid a piece bounds, or None when it bounds none.
-
-    A convex piece (every vertex and face centroid within ``CONVEX_PIECE_TOL`` of its
-    hull's boundary) is replaced by its hull, closed or not, if its area covers
-    ``OPEN_PIECE_MIN_COVERAGE`` of the hull's; a closed non-convex piece is kept exact;
-    an open non-convex piece bounds nothing.
-    """
-    from meshgrasp.tolerances import CONVEX_PIECE_TOL, OPEN_PIECE_MIN_COVERAGE
-
-    vertices = np.asarray(piece.vertices, dtype=np.float64)
-    found = _hull(vertices)
-    if found is not None:
-        hull, planes = found
-        points = np.vstack([vertices, piece.triangles_center])
-        # how deep inside the hull each point lies (0 on its boundary)
-        depth = -(points @ planes[:, :3].T + planes[:, 3]).max(axis=1)
-        size = float(np.ptp(hull.vertices, axis=0).max())
-        if depth.max() <= CONVEX_PIECE_TOL * size:
-            closed = bool(piece.is_watertight)
-            if closed or piece.area >= OPEN_PIECE_MIN_COVERAGE * hull.area:
-                return _Solid(hull, planes, not closed)
-    if piece.is_watertight and abs(piece.volume) > 0:
-        if piece.volume < 0:
-            piece = piece.copy()
-            piece.invert()
-        return _Solid(piece, None, False)
-    return None
-
-
-def _grown(solid: _Solid, step: float) -> _Solid:
-    """A convex solid grown by at least ``step`` (metres) in every direction and at most
-    ``1.26 * step``: the hull of its vertices plus a small icosahedron (a Minkowski sum,
-    so sharp corners do not shoot out as they would if the facets were moved). A
-    non-convex solid is returned unchanged."""
-    import trimesh
-
-    if solid.planes is None:
-        return solid
-    ico = trimesh.creation.icosahedron()
-    directions = ico.vertices / np.linalg.norm(ico.vertices, axis=1, keepdims=True)
-    # the icosahedron's inradius over its circumradius (0.795): its support in any direction
-    inradius = float(np.abs(np.einsum("ij,ij->i", ico.face_normals,
-                                      directions[ico.faces[:, 0]])).min())
-    points = (solid.mesh.vertices[:, None, :]
-              + (step / inradius) * directions[None]).reshape(-1, 3)
-    found = _hull(points)
-    if found is None:
-        return solid
-    return _Solid(found[0], found[1], solid.closed_by_hull)
-
-
-def _unite_bodies(mesh: trimesh.Trimesh, vertices: np.ndarray, faces: np.ndarray,
-                  repairs: list[str]) -> trimesh.Trimesh:
-    """Boolean union of the mesh's pieces when some of them overlap or touch.
-
-    The pieces are looked for two ways: the connected components of the source's own
-    vertex indices (concatenated VHACD hulls keep their own vertices, even where they
-    touch), then the edge-connected bodies of the merged mesh. The first way that gives
-    several pieces that each bound a solid (:func:`_solid_piece`) is used, and the solids
-    are united with manifold3d. When no way gives only solids, or the union fails, the parts
-    of faces inside other pieces are cut away instead (``"removed_internal_faces"``, a warning):
-    the mesh is then open, never left with internal faces.
-    """
-    from meshgrasp.tolerances import INTERNAL_FACE_PROBE
-
-    labels = _index_components(faces, len(vertices))
-
-    def candidates() -> Iterator[list[trimesh.Trimesh]]:
-        # Many index components are UV islands of one open surface, not pieces: skip those.
-        if 0 < labels.max() < _MAX_PIECES:
-            yield [_merged(vertices, faces[labels == k]) for k in range(labels.max() + 1)
-                   if _has_area(vertices, faces[labels == k])]
-        yield list(mesh.split(only_watertight=False))
-
-    # Pieces closer than this are united: VHACD pieces meant to touch lie a little apart.
-    step = INTERNAL_FACE_PROBE * float(np.ptp(mesh.vertices, axis=0).max())
-    solids: list[_Solid | None] = []
-    pieces: list[trimesh.Trimesh] = []
-    for found in candidates():
-        if len(found) < 2:
-            continue
-        pieces, solids = found, [_solid_piece(p) for p in found]
-        if all(s is not None for s in solids):
-            break
-    else:
-        if len(pieces) < 2:
-            return mesh  # one open or non-manifold body: kept, with a warning by the caller
-        # Pieces that bound no solid (open patches) cannot be united; what lies inside
-        # the pieces that do is cut away.
-        if all(s is None for s in solids):
-            return mesh
-        missing = sum(s is None for s in solids)
-        return _remove_internal_faces(pieces, solids, step, repairs,
-                                      f"{missing} of its {len(solids)} pieces bound no solid")
-    solid_list = [s for s in solids if s is not None]
-    if not _any_overlap([s.mesh for s in solid_list], step):
-        return mesh
-    try:
-        # Slits narrower than ``step`` between pieces have internal walls: grow the convex
-        # pieces by half of it (micrometres on a hand-sized object) before the union.
-        near = _near_faces(solid_list, step)
-        united = None
-        if near != "slits":
-            united = _manifold_union([s.mesh for s in solid_list])
-            if near == "contact" and _internal_faces(united, solid_list).any():
-                united = None  # faces within a hair of each other that manifold kept apart
-        if united is None:
-            united = _manifold_union([_grown(s, 0.5 * step).mesh for s in solid_list])
-            repairs.append("closed_gaps")
-    except Exception as exc:  # manifold3d missing or failing
-        return _remove_internal_faces(pieces, solids, step, repairs, f"the union failed: {exc}")
-    if any(s.closed_by_hull for s in solid_list):
-        repairs.append("closed_open_pieces")
-    repairs.append("united_pieces")
-    logger.info("united %d overlapping pieces into %d bodies", len(solid_list),
-                united.body_count)
-    return united
-
-
-def _any_overlap(pieces: list[trimesh.Trimesh], slack: float) -> bool:
-    """Whether any two pieces' bounding boxes overlap or lie within ``slack`` (metres)."""
-    bounds = np.array([p.bounds for p in pieces])
-    lo, hi = bounds[:, 0] - slack, bounds[:, 1] + slack
-    overlap = np.all((lo[:, None] <= hi[None]) & (hi[:, None] >= lo[None]), axis=2)
-    np.fill_diagonal(overlap, False)
-    return bool(overlap.any())
-
-
-def _inside_solids(points: np.ndarray, solids: list[_Solid],
-                   margin: float = 0.0) -> np.ndarray:
-    """(n,) bool: points strictly inside at least one solid (convex solids grown by
-    ``margin`` metres)."""
-    inside = np.zeros(len(points), dtype=bool)
-    for s in solids:
-        lo, hi = s.mesh.bounds
-        todo = np.flatnonzero(~inside & np.all((points > lo - margin)
-                                               & (points < hi + margin), axis=1))
-        if len(todo) == 0:
-            continue
-        if s.planes is not None:
-            hit = (points[todo] @ s.planes[:, :3].T + s.planes[:, 3]).max(axis=1) < margin
-        else:
-            hit = np.asarray(s.mesh.contains(points[todo]), dtype=bool)
-        inside[todo[hit]] = True
-    return inside
-
-
-def _near_faces(solids: list[_Solid], step: float) -> str:
-    """How the pieces' faces meet: ``"slits"`` when a face lies more than a hair
-    (``1e-9 * step``) outside the other pieces but within ``step`` of one, facing it (the
-    wall of a slit, internal once the pieces are united); ``"contact"`` when faces only
-    touch or cross other pieces; ``"apart"`` otherwise.
-
-    Probed at four points of each face (its centroid and the midpoints between the centroid
-    and each corner), ``step`` (metres) along the outward normal.
-    """
-    result = "apart"
-    for i, solid in enumerate(solids):
-        lo, hi = solid.mesh.bounds
-        others = [o for j, o in enumerate(solids) if j != i
-                  and np.all(o.mesh.bounds[0] - step <= hi)
-                  and np.all(o.mesh.bounds[1] + step >= lo)]
-        if not others:
-            continue
-        tri = np.asarray(solid.mesh.triangles, dtype=np.float64)
-        centre = tri.mean(axis=1, keepdims=True)
-        points = np.concatenate([centre, 0.5 * (centre + tri)], axis=1).reshape(-1, 3)
-        normals = np.repeat(np.asarray(solid.mesh.face_normals, dtype=np.float64), 4, axis=0)
-        facing = _inside_solids(points + step * normals, others)
-        if not facing.any():
-            continue
-        result = "contact"
-        if not _inside_solids(points[facing], others, margin=1e-9 * step).all():
-            return "slits"
-    return result
-
-
-def _internal_faces(mesh: trimesh.Trimesh, solids: list[_Solid]) -> np.ndarray:
-    """(f,) bool: faces of ``mesh`` with solid on both sides somewhere (internal walls).
-
-    Probed ``INTERNAL_FACE_PROBE`` (relative to the mesh's largest extent) on either side
-    of four points of each face (its centroid and the midpoints between the centroid and
-    each corner) along the face normal, so the winding does not matter and a face only
-    partly inside is found too.
-    """
-    from meshgrasp.tolerances import INTERNAL_FACE_PROBE
-
-    step = INTERNAL_FACE_PROBE * float(np.ptp(mesh.vertices, axis=0).max())
-    tri = np.asarray(mesh.triangles, dtype=np.float64)
-    centre = tri.mean(axis=1, keepdims=True)
-    points = np.concatenate([centre, 0.5 * (centre + tri)], axis=1).reshape(-1, 3)
-    n = np.repeat(np.asarray(mesh.face_normals, dtype=np.float64), 4, axis=0)
-    both = _inside_solids(points + step * n, solids)
-    both[both] = _inside_solids(points[both] - step * n[both], solids)
-    return np.asarray(both.reshape(-1, 4).any(axis=1), dtype=bool)
-
-
-def _remove_internal_faces(pieces: list[trimesh.Trimesh], solids: list[_Solid | None],
-                           step: float, repairs: list[str], reason: str) -> trimesh.Trimesh:
-    """The pieces' surfaces without what lies inside another piece's solid, with a warning.
-
-    Each piece's triangles are cut exactly by every other convex solid's facet planes
-    (moved out by ``step / 2``, so faces where pieces touch go too) and the parts inside are
-    dropped; against a non-convex solid, triangles whose centroid lies inside are dropped.
-    The result is open where pieces meet.
-    """
-    import trimesh
-
-    half = 0.5 * step
-    out = []
-    for i, piece in enumerate(pieces):
-        vertices = np.asarray(piece.vertices, dtype=np.float64)
-        faces = np.asarray(piece.faces, dtype=np.int64)
-        lo, hi = piece.bounds
-        for j, solid in enumerate(solids):
-            if j == i or solid is None or len(faces) == 0:
-                continue
-            s_lo, s_hi = solid.mesh.bounds
-            if np.any(s_lo - half > hi) or np.any(s_hi + half < lo):
-                continue
-            if solid.planes is not None:
-                vertices, faces = _cut_away_convex(vertices, faces, solid.planes, half)
-            else:
-                keep = ~np.asarray(solid.mesh.contains(vertices[faces].mean(axis=1)), bool)
-                faces = faces[keep]
-        if len(faces):
-            out.append(trimesh.Trimesh(vertices, faces, process=False))
-    if not out:  # cannot happen for bounded pieces; keep a surface regardless
-        out = list(pieces)
-    offsets = np.cumsum([0] + [len(m.vertices) for m in out[:-1]])
-    mesh = trimesh.Trimesh(np.vstack([m.vertices for m in out]),
-                           np.vstack([m.faces + o for m, o in zip(out, offsets, strict=True)]),
-                           process=False)
-    mesh.merge_vertices()
-    mesh.update_faces(mesh.nondegenerate_faces())
-    mesh.remove_unreferenced_vertices()
-    logger.warning("could not unite the mesh's overlapping pieces (%s); cut away the parts "
-                   "of faces inside other pieces instead (the mesh is open where pieces "
-                   "meet)", reason)
-    repairs.append("removed_internal_faces")
-    return mesh
-
-
-def _cut_away_convex(vertices: np.ndarray, faces: np.ndarray, planes: np.ndarray,
-                     margin: float) -> tuple[np.ndarray, np.ndarray]:
-    """Triangles minus the convex solid ``n . x + d <= margin`` (every facet), split exactly.
-
-    Peels the triangles plane by plane: what lies outside a plane is kept, what lies
-    inside goes on to the next plane; what is inside all of them is inside the solid.
-    """
-    from trimesh.intersections import slice_faces_plane
-
-    kept_v, kept_f, offset = [], [], 0
-    planes = np.unique(np.round(planes, 12), axis=0)
-    for normal, d in zip(planes[:, :3], planes[:, 3], strict=True):
-        if len(faces) == 0:
-            break
-        origin = -(d - margin) * normal  # a point on the moved plane
-        side = (vertices[faces] - origin) @ normal
-        if np.all(side <= 0):
-            continue  # every triangle inside this plane: nothing to keep here
-        if np.all(side >= 0):
-            kept_v.append(vertices)
-            kept_f.append(faces + offset)
-            offset += len(vertices)
-            faces = faces[:0]
-            break
-        v_out, f_out = slice_faces_plane(vertices, faces, normal, origin)[:2]
-        if len(f_out):
-            kept_v.append(v_out)
-            kept_f.append(np.asarray(f_out, dtype=np.int64) + offset)
-            offset += len(v_out)
-        vertices, faces = slice_faces_plane(vertices, faces, -normal, origin)[:2]
-        vertices = np.asarray(vertices, dtype=np.float64)
-        faces = np.asarray(faces, dtype=np.int64)
-    if not kept_f:
-        return np.zeros((0, 3)), np.zeros((0, 3), dtype=np.int64)
-    return np.vstack(kept_v), np.vstack(kept_f)
-
-
-def _index_components(faces: np.ndarray, count: int) -> np.ndarray:
-    """(f,) int: the face's connected component over shared vertex indices (robust to
-    duplicate and degenerate faces, which break edge adjacency)."""
-    from scipy.sparse import coo_matrix
-    from scipy.sparse.csgraph import connected_components
-
-    rows = faces[:, [0, 1, 2]].ravel()
-    cols = faces[:, [1, 2, 0]].ravel()
-    graph = coo_matrix((np.ones(len(rows)), (rows, cols)), shape=(count, count))
-    _, vertex_labels = connected_components(graph, directed=False)
-    # renumber the components that have faces as 0..k-1
-    _, labels = np.unique(vertex_labels[faces[:, 0]], return_inverse=True)
-    return labels.ravel()
-
-
-def _has_area(vertices: np.ndarray, faces: np.ndarray) -> bool:
-    tri = vertices[faces]
-    return bool(np.linalg.norm(np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]),
-                               axis=1).sum() > 0)
-
-
-def _manifold_union(pieces: list[trimesh.Trimesh]) -> trimesh.Trimesh:
-    """Union of closed, outward meshes with manifold3d in double precision (trimesh's
-    engine rounds to float32). Raises RuntimeError when manifold rejects a piece or the
-    result is not a closed mesh whose volume lies between the largest piece's and the sum.
-
-    The result keeps manifold's own vertex indexing: where united bodies touch only along
-    an edge or at a vertex, manifold keeps separate vertices so the surface stays
-    2-manifold; merging them by position would make those edges non-manifold.
-    """
-    import manifold3d
-    import trimesh
-
-    solids = []
-    for p in pieces:
-        solid = manifold3d.Manifold(manifold3d.Mesh64(
-            vert_properties=np.ascontiguousarray(p.vertices, dtype=np.float64),
-            tri_verts=np.ascontiguousarray(p.faces, dtype=np.uint64)))
-        if solid.status() != manifold3d.Error.NoError:
-            raise RuntimeError(f"manifold3d rejected a piece: {solid.status()}")
-        solids.append(solid)
-    out = manifold3d.Manifold.batch_boolean(solids, manifold3d.OpType.Add)
-    if out.status() != manifold3d.Error.NoError:
-        raise RuntimeError(f"manifold3d union failed: {out.status()}")
-    out_mesh = out.to_mesh64()
-    united = trimesh.Trimesh(np.array(out_mesh.vert_properties[:, :3], dtype=np.float64),
-                             np.array(out_mesh.tri_verts, dtype=np.int64), process=False)
-    if len(united.faces) == 0 or not united.is_watertight:
-        raise RuntimeError("the union is not a closed mesh")
-    volumes = [s.volume() for s in solids]
-    if not max(volumes) * (1 - 1e-6) <= out.volume() <= sum(volumes) * (1 + 1e-6):
-        raise RuntimeError(f"the union's volume {out.volume():.3g} is outside "
-                           f"[{max(volumes):.3g}, {sum(volumes):.3g}]")
-    return united
 
 
 def _surface_centroid(mesh: trimesh.Trimesh) -> np.ndarray:

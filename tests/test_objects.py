@@ -143,7 +143,7 @@ def test_open_mesh_warns_and_uses_surface_centroid(caplog):
     top = np.flatnonzero(box.face_normals[:, 2] > 0.5)
     keep[top] = False  # remove the top (+z) face: an open box
     open_box = trimesh.Trimesh(box.vertices, box.faces[keep], process=False)
-    with caplog.at_level(logging.WARNING, logger="meshgrasp.objects"):
+    with caplog.at_level(logging.WARNING, logger="meshgrasp"):
         obj = load_object(open_box)
     assert any("not watertight" in r.getMessage() for r in caplog.records)
     assert not obj.watertight and obj.center_of_mass_method == "surface"
@@ -367,7 +367,7 @@ def test_pieces_touching_along_an_edge_unite_watertight(caplog):
     a = _box((0.04, 0.04, 0.04))
     b = _box((0.04, 0.04, 0.04), (0.04, 0.04, 0.0))
     c = _box((0.02, 0.06, 0.02), (-0.01, 0.0, 0.0))  # overlaps a, away from b
-    with caplog.at_level(logging.WARNING, logger="meshgrasp.objects"):
+    with caplog.at_level(logging.WARNING, logger="meshgrasp"):
         obj = load_object(trimesh.util.concatenate([a, b, c]))
     assert not caplog.records
     assert obj.watertight and "united_pieces" in obj.repairs
@@ -455,7 +455,7 @@ def test_open_non_convex_piece_falls_back_to_removing_internal_faces(caplog):
     keep = ring.face_normals[:, 2] < 0.5  # no top: open, and not convex
     open_ring = trimesh.Trimesh(ring.vertices, ring.faces[keep], process=False)
     ext, centre = (0.03, 0.03, 0.03), np.array([0.03, 0.0, 0.0])  # straddles the wall
-    with caplog.at_level(logging.WARNING, logger="meshgrasp.objects"):
+    with caplog.at_level(logging.WARNING, logger="meshgrasp"):
         obj = load_object(trimesh.util.concatenate([open_ring, _box(ext, centre)]))
     assert any("could not unite" in r.getMessage() for r in caplog.records)
     assert "removed_internal_faces" in obj.repairs and not obj.watertight
@@ -465,15 +465,15 @@ def test_open_non_convex_piece_falls_back_to_removing_internal_faces(caplog):
 
 
 def test_failed_union_removes_internal_faces_with_a_warning(monkeypatch, caplog):
-    import meshgrasp.objects as objects
+    import meshgrasp.repair as repair
 
     def fail(pieces):
         raise RuntimeError("simulated manifold failure")
 
-    monkeypatch.setattr(objects, "_manifold_union", fail)
+    monkeypatch.setattr(repair, "_manifold_union", fail)
     a = _box((0.1, 0.04, 0.04))
     b = _box((0.04, 0.1, 0.04), (0.03, 0.03, 0.0))
-    with caplog.at_level(logging.WARNING, logger="meshgrasp.objects"):
+    with caplog.at_level(logging.WARNING, logger="meshgrasp"):
         obj = load_object(trimesh.util.concatenate([a, b]))
     assert any("simulated manifold failure" in r.getMessage() for r in caplog.records)
     assert "removed_internal_faces" in obj.repairs and "united_pieces" not in obj.repairs
