@@ -46,7 +46,8 @@ import numpy as np
 from meshgrasp._checks import as_float_array
 from meshgrasp.tolerances import CLOSURE_MARGIN, RANK_TOL, RREF_PIVOT_TOL
 
-__all__ = ["is_force_closure", "closure_margin", "reduced_row_echelon", "METHODS"]
+__all__ = ["is_force_closure", "closure_margin", "reduced_row_echelon", "balancing_support",
+           "METHODS"]
 
 #: Accepted values of ``method``.
 METHODS = ("lp", "clarabel", "rref")
@@ -537,3 +538,47 @@ def closure_margin(W) -> float | np.ndarray:
         if x is not None:
             out[i] = x.min() / x.sum()
     return out if batched else float(out[0])
+
+
+def balancing_support(W: np.ndarray, rng: np.random.Generator, *, max_size: int,
+                      tries: int = 8) -> np.ndarray | None:
+    """Columns of ``W`` that balance with strictly positive weights and span ``R^d``.
+
+    A vertex of the balance polytope ``{x >= 0 : W x = 0, sum(x) = 1}`` has at most
+    ``d + 1`` nonzero weights (Caratheodory): those columns balance with positive weights,
+    so when they also have rank ``d`` they are force closure on their own. A random cost
+    picks a random vertex (dual simplex returns vertices); up to ``tries`` vertices are
+    drawn until one has rank ``d`` and at most ``max_size`` columns.
+
+    Parameters
+    ----------
+    W : (d, K) float64
+        Wrench matrix (validated by the caller).
+    rng : numpy.random.Generator
+        Source of the random costs.
+    max_size : int
+        Largest support accepted.
+    tries : int
+        Vertices drawn at most.
+
+    Returns
+    -------
+    (s,) int or None
+        Column indices of the support, or None when the polytope is empty (no subset
+        balances) or no drawn vertex qualified.
+    """
+    from scipy.optimize import linprog
+
+    d, K = W.shape
+    a_eq = np.vstack([W, np.ones((1, K))])
+    b_eq = np.zeros(d + 1)
+    b_eq[d] = 1.0
+    for _ in range(tries):
+        res = linprog(rng.random(K), A_eq=a_eq, b_eq=b_eq, bounds=(0, None),
+                      method="highs-ds")
+        if res.status != 0:
+            return None
+        support = np.flatnonzero(res.x > 1e-9 * res.x.max())
+        if len(support) <= max_size and np.linalg.matrix_rank(W[:, support]) == d:
+            return support
+    return None

@@ -27,7 +27,7 @@ import numpy as np
 from meshgrasp.closure import as_wrench_batch, decide
 from meshgrasp.tolerances import EPSILON_TOL, RANK_TOL
 
-__all__ = ["epsilon_quality", "volume_quality", "hull_distance"]
+__all__ = ["epsilon_quality", "volume_quality", "hull_distance", "closure_and_epsilon"]
 
 logger = logging.getLogger(__name__)
 
@@ -114,6 +114,31 @@ def hull_distance(W: np.ndarray) -> float:
     return best
 
 
+def closure_and_epsilon(W) -> tuple[np.ndarray, np.ndarray]:
+    """Force-closure verdicts and epsilon of a batch, deciding closure once.
+
+    Scorers that need both call this instead of :func:`meshgrasp.is_force_closure` then
+    :func:`epsilon_quality`, which would decide closure twice.
+
+    Parameters
+    ----------
+    W : (b, d, K) float64
+        A batch of wrench matrices.
+
+    Returns
+    -------
+    force_closure : (b,) bool
+    epsilon : (b,) float64
+        As :func:`epsilon_quality` (unsigned).
+    """
+    Wb, _ = as_wrench_batch(W)
+    closure = decide(Wb)
+    out = np.zeros(Wb.shape[0])
+    for i in np.flatnonzero(closure):
+        out[i] = _hull_epsilon(Wb[i])
+    return closure, out
+
+
 def epsilon_quality(W, *, signed: bool = False):
     """Ferrari–Canny epsilon (L1) of a grasp or a batch.
 
@@ -139,10 +164,7 @@ def epsilon_quality(W, *, signed: bool = False):
         ``W`` not 2- or 3-dimensional or not finite.
     """
     Wb, batched = as_wrench_batch(W)
-    closure = decide(Wb)
-    out = np.zeros(Wb.shape[0])
-    for i in np.flatnonzero(closure):
-        out[i] = _hull_epsilon(Wb[i])
+    closure, out = closure_and_epsilon(Wb)
     if signed:
         for i in np.flatnonzero(~closure):
             dist = hull_distance(Wb[i])

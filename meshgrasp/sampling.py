@@ -30,7 +30,10 @@ from typing import TYPE_CHECKING, Any, Literal, overload
 import numpy as np
 
 from meshgrasp._checks import check_int, check_positive
+from meshgrasp.closure import balancing_support
 from meshgrasp.grasps import ContactSets, Grasps
+from meshgrasp.quality import closure_and_epsilon
+from meshgrasp.wrench import wrench_matrix
 
 if TYPE_CHECKING:  # pragma: no cover
     import trimesh
@@ -232,18 +235,12 @@ def default_torsion(gripper: ParallelJawGripper, friction: float) -> float:
 def _score(obj: GraspObject, contacts: np.ndarray, normals: np.ndarray, *, friction: float,
            num_edges: int, torsion: float) -> tuple[np.ndarray, np.ndarray]:
     """Force-closure verdicts and epsilon for a batch of contact sets ``(b, k, 3)``."""
-    from meshgrasp.closure import is_force_closure
-    from meshgrasp.quality import epsilon_quality
-    from meshgrasp.wrench import wrench_matrix
-
     if len(contacts) == 0:
         return np.zeros(0, dtype=bool), np.zeros(0)
     w = wrench_matrix(contacts, normals, friction=friction, num_edges=num_edges,
                       torsion=torsion, center=obj.center_of_mass,
                       characteristic_length=obj.characteristic_length)
-    closure = np.asarray(is_force_closure(w), dtype=bool).reshape(len(contacts))
-    epsilon = np.asarray(epsilon_quality(w), dtype=np.float64).reshape(len(contacts))
-    return closure, epsilon
+    return closure_and_epsilon(w)
 
 
 # ---------------------------------------------------------------------------- public
@@ -511,39 +508,22 @@ def _greedy_opposing(points: np.ndarray, normals: np.ndarray, k: int, center: np
 
 def _vertex_sets(points: np.ndarray, normals: np.ndarray, k: int, center: np.ndarray,
                  length: float, greedy: np.ndarray, rng: np.random.Generator) -> np.ndarray:
-    """Frictionless sets from random vertices of the pool's balance polytope.
+    """Frictionless sets from random vertices of each pool's balance polytope.
 
-    For each pool of ``m`` contacts with frictionless wrenches ``U (6, m)``, a vertex of
-    ``{x >= 0 : U x = 0, sum(x) = 1}`` (7 equality rows) has at most 7 nonzero weights
-    (Caratheodory): those contacts balance with strictly positive forces, which with rank
-    6 is form closure. A random cost picks a random vertex (dual simplex returns a
-    vertex). The support is padded to ``k`` with the greedy picks; a pool whose polytope
-    is empty (no balancing subset) keeps its greedy set.
+    The contacts of a balancing support (:func:`meshgrasp.closure.balancing_support`) of
+    the pool's frictionless wrenches are form closure by themselves; the support is padded
+    to ``k`` with the greedy picks. A pool with no balancing subset keeps its greedy set.
+    Flat faces make low-rank supports common (two opposite contacts on one line), hence
+    several random vertices per pool.
     """
-    from scipy.optimize import linprog
-
-    s, m, _ = points.shape
-    u = np.concatenate([normals, np.cross(points - center, normals) / length], axis=2)
-    a_eq = np.zeros((7, m))
-    a_eq[6] = 1.0
-    b_eq = np.zeros(7)
-    b_eq[6] = 1.0
+    W = wrench_matrix(points, normals, center=center, characteristic_length=length)
     out = greedy.copy()
-    for i in range(s):
-        a_eq[:6] = u[i].T
-        # Flat faces make low-rank balancing subsets common (two opposite contacts on one
-        # line): draw other random vertices until the support spans the wrench space.
-        for _ in range(_VERTEX_TRIES):
-            res = linprog(rng.random(m), A_eq=a_eq, b_eq=b_eq, bounds=(0, None),
-                          method="highs-ds")
-            if res.status != 0:
-                break
-            support = np.flatnonzero(res.x > 1e-9)
-            if len(support) <= k and np.linalg.matrix_rank(u[i, support]) == 6:
-                chosen = set(support.tolist())
-                rest = [j for j in greedy[i] if j not in chosen]
-                out[i] = np.concatenate([support, rest[:k - len(support)]])
-                break
+    for i in range(points.shape[0]):
+        support = balancing_support(W[i], rng, max_size=k, tries=_VERTEX_TRIES)
+        if support is not None:
+            chosen = set(support.tolist())
+            rest = [j for j in greedy[i] if j not in chosen]
+            out[i] = np.concatenate([support, rest[:k - len(support)]])
     return out
 
 
