@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from scipy.optimize import linprog
 
-from meshgrasp.closure import METHODS, closure_margin, decide, is_force_closure
+from meshgrasp.closure import METHODS, balancing_support, closure_margin, decide, is_force_closure
 from meshgrasp.closure_exact import is_force_closure_exact
 from meshgrasp.tolerances import CLOSURE_MARGIN
 from meshgrasp.wrench import wrench_matrix
@@ -153,3 +153,23 @@ def test_exact_verdict_does_not_depend_on_center_or_length():
 def test_exact_bad_input_raises_naming_the_parameter(kwargs, name):
     with pytest.raises(ValueError, match=name):
         is_force_closure_exact(np.zeros((2, 3)), np.ones((2, 3)), **kwargs)
+
+
+def test_balancing_support_is_a_force_closure_subset_of_at_most_d_plus_one_columns():
+    rng = np.random.default_rng(3)
+    # frictionless contacts all round a ball: some 7-subset is form closure
+    normals = rng.normal(size=(40, 3))
+    normals /= np.linalg.norm(normals, axis=1, keepdims=True)
+    points = -normals * 0.05  # on a sphere, pushing inwards ...
+    points += rng.normal(scale=0.01, size=points.shape)  # ... off-centre, so torques vary
+    W = wrench_matrix(points, normals, characteristic_length=0.05)
+    support = balancing_support(W, rng, max_size=7)
+    assert support is not None and len(support) <= 7
+    assert is_force_closure(W[:, support])
+
+
+def test_balancing_support_is_none_when_nothing_balances():
+    # every normal has a positive z component: no positive combination cancels the force
+    W = wrench_matrix(np.random.default_rng(0).normal(size=(12, 3)),
+                      np.tile([0.1, 0.0, 1.0], (12, 1)))
+    assert balancing_support(W, np.random.default_rng(0), max_size=7) is None
