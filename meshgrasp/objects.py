@@ -151,6 +151,7 @@ def load_object(source: Any, *, scale: float = 1.0, decompose: bool = False,
         com = _surface_centroid(mesh)
         method = "surface"
     length = float(np.max(np.linalg.norm(mesh.vertices - com, axis=1)))
+    _warn_if_units_look_wrong(mesh.extents, default_name, scale)
     parts = _parts(mesh, decompose, cache_dir, decompose_options or {})
     from meshgrasp.collision import ObjectCollision
 
@@ -160,6 +161,27 @@ def load_object(source: Any, *, scale: float = 1.0, decompose: bool = False,
                        name=name if name is not None else default_name,
                        watertight=watertight, center_of_mass_method=method,
                        repairs=repairs)
+
+
+# Graspable objects are millimetres to metres across; outside this range (in metres) the
+# source's units were most likely not metres.
+_PLAUSIBLE_SIZE = (0.005, 2.0)
+
+
+def _warn_if_units_look_wrong(extents: np.ndarray, name: str, scale: float) -> None:
+    """Log a warning, with the ``scale`` to use, when the object's size looks like mm or cm."""
+    size = float(np.max(extents))
+    low, high = _PLAUSIBLE_SIZE
+    if low <= size <= high:
+        return
+    hint = ""
+    for factor, unit in ((0.001, "millimetres"), (0.01, "centimetres"), (0.0254, "inches")):
+        if size > high and low <= size * factor <= high:
+            hint = (f"; if its units are {unit}, load it with scale={scale * factor:g} "
+                    f"(--scale {scale * factor:g})")
+            break
+    logger.warning("mesh %s is %.4g m across after scale=%g, an unusual size for a grasped "
+                   "object%s", name, size, scale, hint)
 
 
 def _read_source(source: Any) -> tuple[np.ndarray, np.ndarray, str | None, str]:

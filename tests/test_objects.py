@@ -228,3 +228,16 @@ def test_zero_area_file_raises(tmp_path):
     path.write_text("v 0 0 0\nv 1 0 0\nv 2 0 0\nf 1 2 3\n")
     with pytest.raises(ValueError, match="no surface area|empty"):
         load_object(path)
+
+
+def test_a_mesh_in_millimetres_warns_with_the_scale_to_use(caplog):
+    cube_mm = trimesh.creation.box(extents=(50.0, 50.0, 50.0))
+    with caplog.at_level("WARNING", logger="meshgrasp"):
+        load_object(cube_mm)
+    assert "scale=0.001" in caplog.text and "millimetres" in caplog.text
+
+
+def test_a_mesh_in_metres_loads_without_a_units_warning(caplog):
+    with caplog.at_level("WARNING", logger="meshgrasp"):
+        load_object(trimesh.creation.box(extents=(0.05, 0.05, 0.05)))
+    assert "unusual size" not in caplog.text
