@@ -353,6 +353,9 @@ def main(argv=None):
                                                   if not isinstance(v, list)}, indent=1))
     for name, ok in targets.items():
         print(f"[{'met' if ok else 'MISSED'}] {name}")
+    if args.quick:
+        print("(--quick: a smoke test with fewer grasps per row, a 200-grasp batch and 2,000 "
+              "assembly pairs; the targets are judged on the full run)")
 
     machine = dict(platform=platform.platform(), processor=platform.processor(),
                    python=platform.python_version(), cpus=os.cpu_count(),
