@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import logging
-import time
 
 import coacd
 import numpy as np
@@ -62,20 +61,15 @@ def test_same_seed_same_parts(l_shape):
         np.testing.assert_array_equal(a.faces, b.faces)
 
 
-def test_second_call_reads_the_cache_and_is_faster(l_shape, tmp_path, monkeypatch):
-    # default settings: slow enough (~0.1 s) for the timing ratio to mean something
-    t0 = time.perf_counter()
+def test_second_call_reads_the_cache_without_running_coacd(l_shape, tmp_path, monkeypatch):
+    # "much faster" is shown by the cause, not a timing: CoACD does not run at all
     first = dec.decompose(l_shape, cache_dir=tmp_path)
-    t_first = time.perf_counter() - t0
 
     def must_not_run(*args, **kwargs):
         raise AssertionError("CoACD ran although the result was cached")
 
     monkeypatch.setattr(coacd, "run_coacd", must_not_run)
-    t0 = time.perf_counter()
     second = dec.decompose(l_shape, cache_dir=tmp_path)
-    t_second = time.perf_counter() - t0
-    assert t_second < t_first / 3
     assert len(first) == len(second)
     for a, b in zip(first, second, strict=True):
         np.testing.assert_array_equal(a.vertices, b.vertices)
