@@ -109,7 +109,7 @@ def _validate(points, normals, friction, num_edges, torsion, center, characteris
         raise ValueError(f"friction must be a scalar or have shape {lead[-1:]} or {lead}, "
                          f"got shape {mu.shape}")
     if np.any(mu < 0):
-        raise ValueError("friction must be >= 0 (Coulomb coefficient), got a negative value")
+        raise ValueError(f"friction must be finite and >= 0, got {float(mu.min())!r}")
     mu = np.broadcast_to(mu, lead)
 
     m = check_int("num_edges", num_edges, minimum=3)
