@@ -45,11 +45,11 @@ import datetime
 import hashlib
 import json
 import logging
+import math
 import os
 import pathlib
 import struct
 import sys
-import tempfile
 import threading
 import time
 import traceback
@@ -217,16 +217,13 @@ def _as_result(task: _Task, outcome: dict | executors.TaskFailure) -> dict:
 @contextlib.contextmanager
 def _atomic_path(path: pathlib.Path) -> Iterator[str]:
     """A temporary file name beside ``path``, renamed to ``path`` when the block ends
-    without an error (and deleted when it fails), so a file that exists is whole."""
+    without an error (and deleted when it fails), so a file that exists is whole; its
+    folder is created if missing."""
+    from meshgrasp.graspfile import atomic_path  # imports numpy: not at module level
+
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    os.close(fd)
-    try:
+    with atomic_path(path) as tmp:  # the normal mode of a new file, not mkstemp's 0600
         yield tmp
-        os.replace(tmp, path)
-    except BaseException:
-        pathlib.Path(tmp).unlink(missing_ok=True)
-        raise
 
 
 def _versions() -> dict[str, str]:
@@ -307,6 +304,10 @@ class DatasetSummary:
     warned : int
         Objects generated with warnings (e.g. an open mesh); the messages are in their
         manifest entries.
+    dataset_grasps, dataset_force_closure : int or None
+        Grasps, and of those in force closure, in the files of every finished object of
+        the set (this run's and earlier runs'); None when the manifest lacks an earlier
+        object's counts.
     """
 
     out_dir: pathlib.Path
@@ -322,6 +323,8 @@ class DatasetSummary:
     stage_seconds: dict
     failures: tuple
     warned: int = 0
+    dataset_grasps: int | None = None
+    dataset_force_closure: int | None = None
 
     @property
     def grasps_per_second(self) -> float:
@@ -329,15 +332,25 @@ class DatasetSummary:
         return self.grasps / self.seconds if self.seconds > 0 else 0.0
 
     def table(self) -> str:
-        """A plain-text summary table."""
-        fc = self.force_closure / self.grasps if self.grasps else 0.0
+        """A plain-text summary table.
+
+        Rates of this run read ``n/a`` when it had nothing to rate (a resumed run with
+        nothing left to do), not a misleading 0; a resumed run also shows the dataset's
+        totals.
+        """
         rows = [("objects", f"{self.objects}"), ("generated", f"{self.done}"),
                 ("already done (skipped)", f"{self.skipped}"), ("failed", f"{self.failed}"),
                 ("timed out", f"{self.timeouts}"), ("worker crashed", f"{self.crashed}"),
                 ("with warnings", f"{self.warned}"),
-                ("grasps written", f"{self.grasps}"), ("force closure", f"{fc:.1%}"),
+                ("grasps written", f"{self.grasps}"),
+                ("force closure", _percent(self.force_closure, self.grasps)),
                 ("wall time", f"{self.seconds:.1f} s"),
-                ("grasps per second", f"{self.grasps_per_second:.1f}")]
+                ("grasps per second", f"{self.grasps_per_second:.1f}" if self.done
+                 else "n/a (no object generated in this run)")]
+        if self.skipped and self.dataset_grasps is not None:
+            rows += [("dataset grasps", f"{self.dataset_grasps} (finished objects)"),
+                     ("dataset force closure",
+                      _percent(self.dataset_force_closure or 0, self.dataset_grasps))]
         width = max(len(r[0]) for r in rows)
         lines = [f"{name:<{width}}  {value}" for name, value in rows]
         lines += [f"  {f['status']}: {f['key']}: {f['error_type']}: {f['message']}"
@@ -345,6 +358,10 @@ class DatasetSummary:
         if len(self.failures) > 20:
             lines.append(f"  ... and {len(self.failures) - 20} more in failures.jsonl")
         return "\n".join(lines)
+
+
+def _percent(part: int, whole: int) -> str:
+    return f"{part / whole:.1%}" if whole else "n/a (no grasps)"
 
 
 # ---------------------------------------------------------------------------- generate
@@ -430,6 +447,12 @@ def generate(objects: Any, out_dir: str | os.PathLike, *, grasps_per_object: int
         timeout = check_positive("timeout", timeout)
     if max_tasks_per_child is not None:
         max_tasks_per_child = check_int("max_tasks_per_child", max_tasks_per_child, minimum=1)
+    if scale is not None:
+        scale = check_positive("scale", scale)
+    # The sampler's rules, checked here once: a bad value must stop the run before it
+    # starts, not fail on every object.
+    sampler_options = _check_sampler_options(sampler, sampler_options)
+    friction = _check_friction(sampler, friction, contacts_per_set, sampler_options)
     gripper_dict = None
     if sampler == "antipodal":
         from meshgrasp.grippers import ParallelJawGripper
@@ -444,13 +467,19 @@ def generate(objects: Any, out_dir: str | os.PathLike, *, grasps_per_object: int
     params = {"sampler": sampler, "grasps_per_object": grasps_per_object, "seed": seed,
               "gripper": gripper_dict, "decompose": bool(decompose),
               "decompose_options": dict(decompose_options or {}),
-              "sampler_options": dict(sampler_options or {}),
+              "sampler_options": sampler_options,
               "contacts_per_set": contacts_per_set if sampler == "contacts" else None}
     # Round-trip through JSON so comparisons with stored params see the same types.
     params = json.loads(json.dumps(params))
     specs = resolve_objects(objects, scale=scale, friction=friction)
     if not specs:
         raise ValueError("objects: no objects given")
+    for spec in specs:  # a manifest's own friction must follow the same rules
+        if spec.friction != friction:
+            try:
+                _check_friction(sampler, spec.friction, contacts_per_set, sampler_options)
+            except ValueError as exc:
+                raise ValueError(f"objects: {spec.key} ({spec.file}): {exc}") from None
 
     out = pathlib.Path(out_dir)
     grasp_dir = out / "grasps"
@@ -461,13 +490,62 @@ def generate(objects: Any, out_dir: str | os.PathLike, *, grasps_per_object: int
                                 max_tasks_per_child=max_tasks_per_child, progress=progress)
 
 
+# Arguments generate passes to each sampler itself (not allowed in sampler_options).
+_SAMPLER_OWN_ARGS = {"antipodal": {"obj", "gripper", "count", "friction", "rng", "return_stats"},
+                     "contacts": {"obj", "num_contacts", "count", "friction", "rng"}}
+
+
+def _check_sampler_options(sampler: str, options: dict | None) -> dict:
+    """``options`` checked against the sampler's signature (names; ``num_edges`` and
+    ``torsion`` values), as a new dict."""
+    import inspect
+
+    from meshgrasp._checks import check_int, check_positive
+    from meshgrasp.sampling import sample_antipodal_grasps, sample_contact_sets
+
+    options = dict(options or {})
+    function = sample_antipodal_grasps if sampler == "antipodal" else sample_contact_sets
+    allowed = set(inspect.signature(function).parameters) - _SAMPLER_OWN_ARGS[sampler]
+    unknown = sorted(set(options) - allowed)
+    if unknown:
+        raise ValueError(f"sampler_options: {', '.join(map(repr, unknown))} not accepted by "
+                         f"the {sampler} sampler (accepted: {', '.join(sorted(allowed))})")
+    if "num_edges" in options:
+        check_int("num_edges", options["num_edges"], minimum=3)
+    if options.get("torsion") is not None:
+        check_positive("torsion", options["torsion"], allow_zero=sampler == "contacts")
+    return options
+
+
+def _check_friction(sampler: str, friction: Any, contacts_per_set: int,
+                    sampler_options: dict) -> float:
+    """``friction`` as a float, checked against the sampler's rules: the antipodal sampler
+    needs friction cones (> 0); the contacts sampler takes 0 (frictionless fixtures) with
+    at least 7 contacts, else at least 3 (2 with torsion), as
+    :func:`meshgrasp.sampling.sample_contact_sets` requires."""
+    from meshgrasp._checks import check_positive
+
+    if sampler == "antipodal":
+        return check_positive("friction", friction)
+    mu = check_positive("friction", friction, allow_zero=True)
+    if mu == 0.0 and contacts_per_set < 7:
+        raise ValueError(f"contacts_per_set must be >= 7 for frictionless contacts "
+                         f"(friction=0): fewer can never be in form closure, "
+                         f"got {contacts_per_set}")
+    torsion = sampler_options.get("torsion") or 0.0
+    if mu > 0.0 and contacts_per_set < (2 if torsion > 0 else 3):
+        raise ValueError(f"contacts_per_set must be >= 3 for point contacts with friction "
+                         f"(>= 2 with torsion > 0), got {contacts_per_set}")
+    return mu
+
+
 @contextlib.contextmanager
 def _folder_lock(out: pathlib.Path) -> Iterator[None]:
     """One run per dataset folder: ``DIR/.lock`` holds the running process's id."""
     lock = out / ".lock"
     for _ in range(2):
         try:
-            fd = os.open(lock, os.O_CREAT | os.O_EXCL | os.O_WRONLY)
+            fd = os.open(lock, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o666)
         except FileExistsError:
             try:
                 pid = int(lock.read_text().strip() or 0)
@@ -563,14 +641,21 @@ class _Tally:
         for stage, s in stages.items():
             self.stage_seconds[stage] = self.stage_seconds.get(stage, 0.0) + s
 
-    def summary(self, out: pathlib.Path, objects: int, skipped: int,
-                seconds: float) -> DatasetSummary:
+    def summary(self, out: pathlib.Path, objects: int, skipped: int, seconds: float,
+                finished: list[dict]) -> DatasetSummary:
+        """The run's summary; ``finished`` are the manifest entries of the set's finished
+        objects (their counts give the dataset totals)."""
         c = self.counts
+        totals: list[int | None] = [None, None]
+        if all("num_grasps" in e and "num_force_closure" in e for e in finished):
+            totals = [sum(e["num_grasps"] for e in finished),
+                      sum(e["num_force_closure"] for e in finished)]
         return DatasetSummary(out_dir=out, objects=objects, done=c["done"], skipped=skipped,
                               failed=c["failed"], timeouts=c["timeout"], crashed=c["crashed"],
                               grasps=self.grasps, force_closure=self.force_closure,
                               seconds=seconds, stage_seconds=self.stage_seconds,
-                              failures=tuple(self.failures), warned=self.warned)
+                              failures=tuple(self.failures), warned=self.warned,
+                              dataset_grasps=totals[0], dataset_force_closure=totals[1])
 
 
 def _generate_locked(specs: list[ObjectSpec], out: pathlib.Path, params: dict, *,
@@ -651,7 +736,8 @@ def _generate_locked(specs: list[ObjectSpec], out: pathlib.Path, params: dict, *
         write_manifest()
         if bar is not None:
             bar.close()
-    return tally.summary(out, len(specs), skipped, time.perf_counter() - started)
+    finished = [entries[s.key] for s in specs if entries[s.key].get("status") == "done"]
+    return tally.summary(out, len(specs), skipped, time.perf_counter() - started, finished)
 
 
 def _progress_bar(total: int, done: int, enabled: bool) -> Any:
@@ -693,6 +779,13 @@ def load(out_dir: str | os.PathLike) -> dict[str, Any]:
         in its file), ``scale`` (N,) and ``friction`` (N,) float, ``force_closure`` (N,) bool,
         ``epsilon`` (N,) float, ``contacts`` (N, k, 3), ``normals`` (N, k, 3) and, for jaw
         grasps, ``pose`` (N, 4, 4) (object from gripper) and ``width`` (N,), metres.
+        A dataset with no grasps yet (no finished object, or none with grasps) gives the
+        same columns with N = 0.
+
+    Raises
+    ------
+    FileNotFoundError
+        ``out_dir`` holds no dataset (no ``manifest.json``).
 
     Notes
     -----
@@ -720,10 +813,25 @@ def load(out_dir: str | os.PathLike) -> dict[str, Any]:
             cols["pose"], cols["width"] = g.poses, g.widths
         for name, col in cols.items():
             parts.setdefault(name, []).append(col)
-    if not parts:
-        raise ValueError(f"{out} holds no finished grasp files")
+    if not parts:  # nothing finished yet (or every object failed): no rows, same columns
+        return _empty_table(_read_manifest(out)["params"])
     table = {name: np.concatenate(cols) for name, cols in parts.items()}
     table["object"] = table["object"].astype(str)
+    return table
+
+
+def _empty_table(params: dict) -> dict[str, Any]:
+    """The columns of :func:`load` with no rows, shaped by the dataset's parameters."""
+    import numpy as np
+
+    jaw = params["sampler"] == "antipodal"
+    k = 2 if jaw else int(params["contacts_per_set"])
+    table = {"object": np.array([], dtype=str), "grasp": np.arange(0),
+             "scale": np.zeros(0), "friction": np.zeros(0),
+             "force_closure": np.zeros(0, dtype=bool), "epsilon": np.zeros(0),
+             "contacts": np.zeros((0, k, 3)), "normals": np.zeros((0, k, 3))}
+    if jaw:
+        table["pose"], table["width"] = np.zeros((0, 4, 4)), np.zeros(0)
     return table
 
 
@@ -732,7 +840,8 @@ def export_parquet(out_dir: str | os.PathLike, path: str | os.PathLike) -> pathl
 
     Columns are those of :func:`load`; ``pose`` (row-major 4 x 4), ``contacts`` and
     ``normals`` (k x 3, row-major) are fixed-size lists of float64 (``pose`` has 16).
-    Needs pyarrow (``pip install 'meshgrasp[parquet]'``). Written atomically.
+    A dataset with no grasps gives a file with these columns and no rows. Needs pyarrow
+    (``pip install 'meshgrasp[parquet]'``). Written atomically.
 
     Returns
     -------
@@ -752,7 +861,7 @@ def export_parquet(out_dir: str | os.PathLike, path: str | os.PathLike) -> pathl
         if name == "object":
             arrays[name] = pa.array(col.tolist(), type=pa.string()).dictionary_encode()
         elif col.ndim > 1:
-            flat = col.reshape(n, -1)
+            flat = col.reshape(n, math.prod(col.shape[1:]))  # not -1: n may be 0
             arrays[name] = pa.FixedSizeListArray.from_arrays(
                 pa.array(flat.ravel(), type=pa.float64()), flat.shape[1])
         else:

@@ -31,8 +31,9 @@ written here (every entry a dataset unless marked attr):
 
 Contact sets (n-finger grasps, no gripper pose) have no ``transforms`` or ``widths``.
 Files are written to a temporary name in the same folder and renamed when complete
-(``os.replace``), so a file that exists is whole. Files written from the same inputs are
-byte-identical (h5py does not record creation times by default).
+(``os.replace``), so a file that exists is whole; it gets the mode of any new file
+(``0o666`` less the umask). Files written from the same inputs are byte-identical (h5py
+does not record creation times by default).
 """
 
 from __future__ import annotations
@@ -42,7 +43,8 @@ import dataclasses
 import json
 import os
 import pathlib
-import tempfile
+import secrets
+from collections.abc import Iterator
 from typing import Any
 
 import numpy as np
@@ -171,19 +173,55 @@ def write_grasp_file(path: str | os.PathLike, grasps: Grasps | ContactSets, *, o
     params = dict(params or {})
     gripper_info = _gripper_dict(gripper)
     json.dumps(params, default=_json_default)  # fail before touching the disk
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    os.close(fd)
-    try:
+    with atomic_path(path, fsync=True) as tmp:
         with h5py.File(tmp, "w") as f:
             _write(f, grasps, obj, gripper_info, params)
-        with open(tmp, "rb+") as fh:  # on disk before the rename makes it visible
-            os.fsync(fh.fileno())
+    return path
+
+
+def _new_temp_file(path: pathlib.Path) -> str:
+    """Create an empty, uniquely named hidden file ``.NAME.XXXXXXXX.tmp`` beside ``path``.
+
+    It is created with mode ``0o666`` so that the kernel applies the umask (or the folder's
+    default ACL) as for any new file: ``tempfile.mkstemp`` makes 0600 files, which the
+    rename would keep, and reading the umask means setting it (``os.umask``), which races
+    other threads of the process.
+    """
+    for _ in range(100):
+        tmp = path.parent / f".{path.name}.{secrets.token_hex(4)}.tmp"
+        try:
+            os.close(os.open(tmp, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o666))
+        except FileExistsError:
+            continue
+        return str(tmp)
+    raise FileExistsError(f"could not create a temporary file beside {path}")
+
+
+@contextlib.contextmanager
+def atomic_path(path: str | os.PathLike, *, fsync: bool = False) -> Iterator[str]:
+    """A temporary file name beside ``path`` (an existing empty file), renamed to ``path``
+    when the block ends without an error and deleted when it fails, so a file that exists
+    is whole. The file has the normal mode of a new file (``0o666`` less the umask).
+
+    Parameters
+    ----------
+    path : path-like
+        The destination; its folder must exist.
+    fsync : bool
+        Flush the file to disk before the rename makes it visible.
+    """
+    path = pathlib.Path(path)
+    tmp = _new_temp_file(path)
+    try:
+        yield tmp
+        if fsync:
+            with open(tmp, "rb+") as fh:
+                os.fsync(fh.fileno())
         os.replace(tmp, path)
     except BaseException:
         with contextlib.suppress(OSError):
             os.unlink(tmp)
         raise
-    return path
 
 
 def _text(value: Any) -> str:

@@ -81,16 +81,21 @@ def _key_of(path: pathlib.Path, root: pathlib.Path | None) -> str:
     return rel.with_suffix("").as_posix()
 
 
-def _number(name: str, value: Any, where: str) -> float | None:
-    """``value`` as a checked scale (> 0) or friction (>= 0); None when missing or blank."""
+def _number(name: str, value: Any, where: str = "") -> float | None:
+    """``value`` as a checked scale (> 0) or friction (>= 0); None when missing or blank.
+
+    ``where`` (a manifest entry) prefixes the message; the arguments of
+    :func:`resolve_objects` have none, so the message names the parameter once.
+    """
     if value is None or (isinstance(value, str) and not value.strip()):
         return None
+    prefix = f"{where}: " if where else ""
     try:
         v = float(value)
     except (TypeError, ValueError) as exc:
-        raise ValueError(f"{where}: {name} must be a number, got {value!r}") from exc
+        raise ValueError(f"{prefix}{name} must be a number, got {value!r}") from exc
     if not math.isfinite(v) or v < 0 or (name == "scale" and v == 0):
-        raise ValueError(f"{where}: {name} must be finite and "
+        raise ValueError(f"{prefix}{name} must be finite and "
                          f"{'> 0' if name == 'scale' else '>= 0'}, got {value!r}")
     return v
 
@@ -185,8 +190,8 @@ def resolve_objects(objects: str | os.PathLike | Iterable[str | os.PathLike], *,
     """
     if isinstance(objects, str | os.PathLike):
         objects = [objects]
-    default_scale = 1.0 if scale is None else _number("scale", scale, "scale")
-    default_friction = _number("friction", friction, "friction")
+    default_scale = 1.0 if scale is None else _number("scale", scale)
+    default_friction = _number("friction", friction)
     if default_scale is None or default_friction is None:
         raise ValueError(f"scale and friction must be numbers, got {scale!r}, {friction!r}")
     specs = [ObjectSpec(key=key, file=str(p.resolve()),

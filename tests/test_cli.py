@@ -60,3 +60,74 @@ def test_evaluate_reports_bad_parameter_in_one_line(tmp_path, capsys):
 def test_evaluate_missing_file_is_a_clear_error(tmp_path, capsys):
     assert main(["evaluate", str(tmp_path / "nope.json")]) == 2
     assert "no such grasp file" in capsys.readouterr().err
+
+
+@pytest.fixture(scope="module")
+def mesh(tmp_path_factory):
+    import trimesh
+
+    path = tmp_path_factory.mktemp("cli") / "box.obj"
+    trimesh.creation.box(extents=[0.05, 0.04, 0.1]).export(path)
+    return str(path)
+
+
+FRICTION_ANTIPODAL = "friction must be finite and > 0, got "
+
+
+@pytest.mark.parametrize("args, message", [
+    (["sample", "MESH", "--friction", "-1"], FRICTION_ANTIPODAL + "-1.0"),
+    (["sample", "MESH", "--friction", "0"], FRICTION_ANTIPODAL + "0.0"),
+    (["generate", "MESH", "--friction", "-1"], FRICTION_ANTIPODAL + "-1.0"),
+    (["generate", "MESH", "--friction", "0"], FRICTION_ANTIPODAL + "0.0"),
+    (["view", "MESH", "--friction", "-1"], FRICTION_ANTIPODAL + "-1.0"),
+    (["evaluate", "--friction", "-1"], "friction must be finite and >= 0, got -1.0"),
+    (["generate", "MESH", "--sampler", "contacts", "--friction", "-1"],
+     "friction must be finite and >= 0, got -1.0"),
+    (["generate", "MESH", "--sampler", "contacts", "--friction", "0"],
+     "contacts_per_set must be >= 7 for frictionless contacts (friction=0): fewer can never "
+     "be in form closure, got 3"),
+    (["sample", "MESH", "--count", "0"], "count must be >= 1, got 0"),
+    (["view", "MESH", "--count", "0"], "count must be >= 1, got 0"),
+    (["generate", "MESH", "--grasps-per-object", "0"], "grasps_per_object must be >= 1, got 0"),
+    (["sample", "MESH", "--num-edges", "2"], "num_edges must be >= 3, got 2"),
+    (["evaluate", "--num-edges", "2"], "num_edges must be >= 3, got 2"),
+    (["sample", "MESH", "--scale", "0"], "scale must be finite and > 0, got 0.0"),
+    (["generate", "MESH", "--scale", "0"], "scale must be finite and > 0, got 0.0"),
+    (["view", "MESH", "--scale", "0"], "scale must be finite and > 0, got 0.0"),
+    (["generate", "MESH", "--workers", "0"], "workers must be >= 1, got 0"),
+    (["sample", "MESH", "--seed", "-1"], "seed must be >= 0, got -1"),
+    (["view", "MESH", "--max-grasps", "-1"], "max_grasps must be >= 0, got -1"),
+])
+def test_bad_values_are_one_line_naming_the_parameter_and_value(mesh, tmp_path, capsys, args,
+                                                                message):
+    out = tmp_path / "data"
+    argv = [mesh if a == "MESH" else a for a in args]
+    if args[0] == "generate":
+        argv += ["--out", str(out), "--executor", "serial", "--no-progress"]
+    assert main(argv) == 2
+    assert capsys.readouterr().err == f"meshgrasp {args[0]}: error: {message}\n"
+    assert not out.exists()  # generate refused before any work
+
+
+def _options(parser):
+    return [a for a in parser._actions if a.option_strings and a.nargs != 0]
+
+
+@pytest.mark.parametrize("name", COMMANDS)
+def test_help_placeholders_name_one_thing_each(name):
+    from meshgrasp.cli import build_parser
+
+    sub = next(a for a in build_parser()._actions if a.dest == "command").choices[name]
+    metavars = [a.metavar or a.dest.upper() for a in _options(sub)]
+    assert len(metavars) == len(set(metavars)), sorted(metavars)
+
+
+def test_export_help_examples_say_what_they_need(capsys):
+    with pytest.raises(SystemExit):
+        main(["export", "--help"])
+    text = capsys.readouterr().out
+    assert "import pyarrow.parquet" in text  # pyarrow: what export itself needs
+    lines = text.splitlines()
+    pandas_line = next(i for i, ln in enumerate(lines) if "import pandas" in ln)
+    assert "need pandas" in lines[pandas_line - 1] and "not meshgrasp dependencies" in \
+        lines[pandas_line - 1]

@@ -95,3 +95,19 @@ def test_help_teaches_units_defaults_and_an_example(capsys):
     text = capsys.readouterr().out
     for words in ("metres", "default 0.5", "Example", "--count", "approaches", "seed"):
         assert words in text
+
+
+def test_summary_names_the_characteristic_length_extents_and_what_each_total_covers(
+        box_file, capsys):
+    assert main(["sample", str(box_file), "--count", "3", "--json"]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["extents"] == pytest.approx([0.05, 0.04, 0.1])
+    seconds = summary["seconds"]
+    assert {"load", "sampler_total", "total"} <= set(seconds)
+    assert seconds["total"] >= seconds["load"] + seconds["sampler_total"]
+    assert main(["sample", str(box_file), "--count", "3"]) == 0
+    text = capsys.readouterr().out
+    rho = f"{summary['characteristic_length']:.3g}"
+    assert f"characteristic length {rho} m, extents 0.05 x 0.04 x 0.1 m)" in text
+    assert " size " not in text
+    assert "sampler total" in text and "load" in text

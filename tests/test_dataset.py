@@ -9,6 +9,7 @@ import json
 import os
 import re
 import signal
+import stat
 import subprocess
 import sys
 import time
@@ -362,3 +363,145 @@ def test_cli_generate_and_export(tmp_path, objects, capsys):
     assert "generated               1" in text and "failed                  1" in text
     assert main(["export", str(out), "--parquet", str(tmp_path / "g.parquet")]) == 0
     assert "grasps to" in capsys.readouterr().out
+
+
+# ---------------------------------------------------------- parameters, modes, summaries
+@pytest.mark.parametrize("kwargs, message", [
+    ({"friction": 0}, "friction must be finite and > 0, got 0"),
+    ({"friction": -1.0}, "friction must be finite and > 0, got -1.0"),
+    ({"sampler": "contacts", "friction": -1.0}, "friction must be finite and >= 0, got -1.0"),
+    ({"sampler": "contacts", "friction": 0, "contacts_per_set": 6},
+     "contacts_per_set must be >= 7 for frictionless contacts"),
+    ({"sampler": "contacts", "contacts_per_set": 2},
+     r"contacts_per_set must be >= 3 for point contacts with friction"),
+    ({"grasps_per_object": 0}, "grasps_per_object must be >= 1, got 0"),
+    ({"workers": 0}, "workers must be >= 1, got 0"),
+    ({"scale": 0.0}, "scale must be finite and > 0, got 0.0"),
+    ({"sampler_options": {"num_edges": 2}}, "num_edges must be >= 3, got 2"),
+    ({"sampler_options": {"nope": 1}}, "sampler_options: 'nope' not accepted"),
+    ({"sampler_options": {"count": 3}}, "sampler_options: 'count' not accepted"),
+])
+def test_bad_parameters_are_refused_before_any_work(tmp_path, objects, kwargs, message):
+    out = tmp_path / "d"
+    with pytest.raises(ValueError, match=f"^{message}"):
+        dataset.generate(objects / "box.obj", out, executor="serial", progress=False,
+                         **kwargs)
+    assert not out.exists()  # nothing written, nothing sampled
+
+
+def test_frictionless_contact_sets_with_seven_contacts_are_accepted(tmp_path, objects):
+    # The contacts sampler's own rule: friction 0 is a frictionless fixture of >= 7 contacts.
+    summary = dataset.generate(objects / "nan.obj", tmp_path / "d", sampler="contacts",
+                               friction=0.0, contacts_per_set=7, executor="serial",
+                               progress=False)
+    assert summary.failed == 1  # at load (NaN vertices): the parameters were accepted
+    assert "friction" not in summary.failures[0]["message"]
+
+
+def test_a_manifest_friction_the_sampler_refuses_stops_the_run_naming_the_object(tmp_path,
+                                                                                 objects):
+    manifest = tmp_path / "m.json"
+    manifest.write_text(json.dumps([str(objects / "box.obj"),
+                                    {"file": str(objects / "sphere.stl"), "friction": 0}]))
+    with pytest.raises(ValueError, match=r"^objects: sphere \(.*sphere.stl\): friction must "
+                                         r"be finite and > 0, got 0.0$"):
+        dataset.generate(manifest, tmp_path / "d", executor="serial", progress=False)
+    assert not (tmp_path / "d").exists()
+
+
+def test_resolve_objects_names_a_bad_default_once():
+    with pytest.raises(ValueError, match=r"^friction must be finite and >= 0, got -1$"):
+        objectsets.resolve_objects([], friction=-1)
+    with pytest.raises(ValueError, match=r"^scale must be finite and > 0, got 0$"):
+        objectsets.resolve_objects([], scale=0)
+
+
+@pytest.fixture
+def umask_027():
+    old = os.umask(0o027)
+    yield 0o640  # the mode of a new file under this umask
+    os.umask(old)
+
+
+def test_outputs_have_the_mode_of_a_new_file(tmp_path, objects, umask_027):
+    out = tmp_path / "d"
+    dataset.generate([objects / "box.obj", objects / "nan.obj"], out, grasps_per_object=2,
+                     executor="serial", progress=False)
+    parquet = dataset.export_parquet(out, tmp_path / "all.parquet")
+    for path in (out / "manifest.json", out / "failures.jsonl", out / "grasps" / "box.h5",
+                 parquet):
+        assert stat.S_IMODE(path.stat().st_mode) == umask_027, path
+
+
+def _empty_dataset(tmp_path, objects, **kwargs):
+    """A dataset whose finished object has no grasps: a box too big for the gripper."""
+    big = tmp_path / "big.obj"
+    trimesh.creation.box(extents=(0.3, 0.3, 0.3)).export(big)
+    out = tmp_path / "empty"
+    summary = dataset.generate([big, objects / "nan.obj"], out, grasps_per_object=1,
+                               executor="serial", progress=False, **kwargs)
+    assert (summary.done, summary.grasps) == (1, 0)
+    return out
+
+
+def test_export_of_a_dataset_without_grasps_writes_the_columns_and_no_rows(
+        tmp_path, objects, reference, capsys):
+    import pyarrow.parquet as pq
+
+    full = pq.read_schema(dataset.export_parquet(reference[0], tmp_path / "full.parquet"))
+    out = _empty_dataset(tmp_path, objects)
+    table = dataset.load(out)
+    assert table["pose"].shape == (0, 4, 4) and table["contacts"].shape == (0, 2, 3)
+    from meshgrasp.cli import main
+
+    assert main(["export", str(out), "--parquet", str(tmp_path / "e.parquet")]) == 0
+    assert capsys.readouterr().out.startswith("wrote 0 grasps to ")
+    empty = pq.read_table(tmp_path / "e.parquet")
+    assert empty.num_rows == 0 and empty.schema.equals(full)
+
+
+def test_a_dataset_with_no_finished_object_loads_and_exports_empty(tmp_path, objects):
+    import pyarrow.parquet as pq
+
+    out = tmp_path / "failed"
+    dataset.generate(objects / "nan.obj", out, sampler="contacts", contacts_per_set=4,
+                     executor="serial", progress=False)
+    table = dataset.load(out)
+    assert table["contacts"].shape == (0, 4, 3) and "pose" not in table
+    schema = pq.read_schema(dataset.export_parquet(out, tmp_path / "f.parquet"))
+    assert schema.field("contacts").type.list_size == 12 and "pose" not in schema.names
+
+
+def _summary(**fields):
+    base = dict(out_dir=None, objects=3, done=0, skipped=3, failed=0, timeouts=0, crashed=0,
+                grasps=0, force_closure=0, seconds=0.2, stage_seconds={}, failures=())
+    return dataset.DatasetSummary(**{**base, **fields})
+
+
+def _row(table, name):
+    return next(m[1] for ln in table.splitlines() if (m := re.match(rf"{name}  +(.*)$", ln)))
+
+
+def test_summary_says_n_a_for_rates_of_a_run_with_nothing_to_rate():
+    resumed = _summary(dataset_grasps=40, dataset_force_closure=30).table()
+    assert _row(resumed, "force closure").startswith("n/a")
+    assert _row(resumed, "grasps per second").startswith("n/a")
+    assert _row(resumed, "dataset grasps").startswith("40")
+    assert _row(resumed, "dataset force closure") == "75.0%"
+    ran = _summary(done=2, skipped=0, grasps=8, force_closure=6, seconds=2.0).table()
+    assert _row(ran, "force closure") == "75.0%" and _row(ran, "grasps per second") == "4.0"
+    assert "dataset grasps" not in ran
+
+
+def test_a_resumed_run_with_nothing_left_reports_the_dataset_not_zeros(tmp_path, objects):
+    out = tmp_path / "d"
+    first = dataset.generate(objects / "box.obj", out, grasps_per_object=3, executor="serial",
+                             progress=False)
+    again = dataset.generate(objects / "box.obj", out, grasps_per_object=3, executor="serial",
+                             progress=False)
+    assert (again.done, again.skipped, again.grasps) == (0, 1, 0)
+    assert (again.dataset_grasps, again.dataset_force_closure) == (first.grasps,
+                                                                  first.force_closure)
+    text = again.table()
+    assert _row(text, "force closure").startswith("n/a")
+    assert _row(text, "grasps per second").startswith("n/a")

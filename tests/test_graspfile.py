@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import os
+import pathlib
+import stat
 import types
 
 import h5py
@@ -138,3 +141,25 @@ def test_any_grasps_round_trip_bit_for_bit(tmp_path_factory, n, k, seed, jaw):
                         epsilon=rng.uniform(size=n) * 1e-12)
     path = tmp_path_factory.mktemp("h") / "g.h5"
     assert read_grasp_file(write_grasp_file(path, g, obj=_obj())).grasps == g
+
+
+@pytest.mark.parametrize("umask", [0o022, 0o027, 0o077])
+def test_written_file_has_the_mode_of_a_new_file_under_the_umask(tmp_path, umask):
+    # mkstemp's 0600 would survive the rename; a new file gets 0o666 less the umask.
+    old = os.umask(umask)
+    try:
+        path = write_grasp_file(tmp_path / "a.h5", _grasps(2), obj=_obj())
+        with graspfile.atomic_path(tmp_path / "b.txt") as tmp:
+            pathlib.Path(tmp).write_text("x")
+    finally:
+        os.umask(old)
+    assert stat.S_IMODE(path.stat().st_mode) == 0o666 & ~umask
+    assert stat.S_IMODE((tmp_path / "b.txt").stat().st_mode) == 0o666 & ~umask
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a.h5", "b.txt"]  # no temporaries
+
+
+def test_atomic_path_removes_its_temporary_when_the_block_fails(tmp_path):
+    with pytest.raises(RuntimeError, match="boom"), graspfile.atomic_path(tmp_path / "x") as tmp:
+        pathlib.Path(tmp).write_text("half")
+        raise RuntimeError("boom")
+    assert not list(tmp_path.iterdir())

@@ -564,3 +564,33 @@ def test_view_npz_archive_needs_and_uses_the_mesh(tmp_path, monkeypatch, gripper
     values = np.concatenate([np.asarray(v) for v in column(read_rrd(out)["/scores/epsilon"],
                                                            "Scalars:scalars")])
     np.testing.assert_allclose(values, np.sort(EPSILON)[::-1])
+
+
+def test_view_dataset_folder_without_object_says_which_is_shown_and_how_to_pick(
+        tmp_path, monkeypatch, capsys, box, gripper):
+    from meshgrasp.graspfile import write_grasp_file
+
+    headless(monkeypatch)
+    grasps = tmp_path / "data" / "grasps"
+    grasps.mkdir(parents=True)
+    for stem in ("a", "box", "shelf__mug"):  # a key "shelf/mug" names shelf__mug.h5
+        write_grasp_file(grasps / f"{stem}.h5", top_grasps()[:2], obj=box, gripper=gripper)
+    out = tmp_path / "v.rrd"
+    assert main(["view", str(tmp_path / "data"), "--save", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "showing object a, the first of 3" in text
+    assert "2 others" in text and "--object NAME" in text and "--object box" in text
+    assert main(["view", str(tmp_path / "data"), "--object", "shelf/mug", "--save",
+                 str(out)]) == 0
+    assert "showing" not in capsys.readouterr().out  # named: no note
+
+
+def test_view_dataset_folder_with_one_object_says_it_is_the_only_one(
+        tmp_path, monkeypatch, capsys, box, gripper):
+    from meshgrasp.graspfile import write_grasp_file
+
+    headless(monkeypatch)
+    (tmp_path / "data").mkdir()
+    write_grasp_file(tmp_path / "data" / "box.h5", top_grasps()[:2], obj=box, gripper=gripper)
+    assert main(["view", str(tmp_path / "data"), "--save", str(tmp_path / "v.rrd")]) == 0
+    assert "showing object box, the only one in" in capsys.readouterr().out

@@ -37,9 +37,12 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
                               formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("file", nargs="?", type=Path, default=None,
                    help="grasp JSON file (default: the bundled example)")
-    p.add_argument("--friction", type=float, default=None, help="override mu")
-    p.add_argument("--torsion", type=float, default=None, help="override gamma, metres")
-    p.add_argument("--num-edges", type=int, default=None, help="override cone edges")
+    p.add_argument("--friction", type=float, default=None, metavar="MU",
+                   help="override mu (>= 0)")
+    p.add_argument("--torsion", type=float, default=None, metavar="GAMMA",
+                   help="override gamma, metres (>= 0)")
+    p.add_argument("--num-edges", type=int, default=None, metavar="EDGES",
+                   help="override cone edges (>= 3)")
     p.add_argument("--json", action="store_true", help="print the result as JSON")
     return p
 

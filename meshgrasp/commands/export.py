@@ -8,8 +8,9 @@ HELP = "write every grasp of a dataset folder to one Parquet file"
 
 DESCRIPTION = """\
 Write every grasp of a dataset folder (made by `meshgrasp generate`) to one Parquet
-table, one row per grasp, for pandas, polars or DuckDB. Needs pyarrow
-(pip install 'meshgrasp[parquet]').
+table, one row per grasp, for pyarrow, pandas, polars or DuckDB. Needs pyarrow
+(pip install 'meshgrasp[parquet]'); pandas, polars and DuckDB are not meshgrasp
+dependencies. A dataset with no grasps yet gives a file with the same columns and no rows.
 
 Columns: object (the object's key), grasp (index in its file), scale, friction,
 force_closure, epsilon, contacts and normals (k*3 floats, row-major), and for
@@ -20,6 +21,8 @@ table as numpy columns, in Python: meshgrasp.dataset.load(DIR).
 
 Examples:
   meshgrasp export data/ --parquet data/grasps.parquet
+  python -c "import pyarrow.parquet as pq; print(pq.read_table('data/grasps.parquet'))"
+  # these two need pandas or DuckDB installed (not meshgrasp dependencies):
   python -c "import pandas; print(pandas.read_parquet('data/grasps.parquet').describe())"
   duckdb -c "SELECT object, avg(epsilon) FROM 'data/grasps.parquet' GROUP BY object"
 """
@@ -42,5 +45,6 @@ def run(args: argparse.Namespace) -> int:
 
     path = export_parquet(args.dir, args.parquet)
     meta = pq.read_metadata(path)
-    print(f"wrote {meta.num_rows} grasps to {path}")
+    note = " (the dataset has no grasps yet: the columns, no rows)" if not meta.num_rows else ""
+    print(f"wrote {meta.num_rows} grasps to {path}{note}")
     return 0

@@ -58,11 +58,12 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
     p.add_argument("--sampler", choices=("antipodal", "contacts"), default="antipodal",
                    help="antipodal: parallel-jaw grasps; contacts: n-finger contact sets "
                    "(default: antipodal)")
-    p.add_argument("--contacts", type=int, default=3, metavar="K",
-                   help="contacts per set with --sampler contacts (default: 3)")
+    p.add_argument("--contacts", type=int, default=3, metavar="CONTACTS",
+                   help="contacts per set with --sampler contacts (default: 3; >= 7 with "
+                   "--friction 0, frictionless fixtures)")
     p.add_argument("--gripper", default=None, metavar="SPEC",
                    help="gripper preset name, JSON object or JSON file (default: panda)")
-    p.add_argument("--workers", type=int, default=1, metavar="K",
+    p.add_argument("--workers", type=int, default=1, metavar="WORKERS",
                    help="worker processes (default: 1)")
     p.add_argument("--executor", choices=("process", "dask", "serial"), default="process",
                    help="process: a local process pool; dask: a Dask cluster (pip install "
@@ -70,11 +71,13 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
     p.add_argument("--scheduler", default=None, metavar="ADDRESS",
                    help="Dask scheduler address, e.g. tcp://host:8786 (default: a local "
                    "cluster of --workers processes)")
-    p.add_argument("--seed", type=int, default=0, metavar="S", help="global seed (default: 0)")
-    p.add_argument("--scale", type=float, default=None, metavar="S",
+    p.add_argument("--seed", type=int, default=0, metavar="SEED",
+                   help="global seed (default: 0)")
+    p.add_argument("--scale", type=float, default=None, metavar="FACTOR",
                    help="source units to metres, e.g. 0.001 for millimetres (default: 1)")
     p.add_argument("--friction", type=float, default=0.5, metavar="MU",
-                   help="Coulomb friction coefficient (default: 0.5)")
+                   help="Coulomb friction coefficient, > 0 (0 only with --sampler contacts"
+                   " and --contacts 7 or more) (default: 0.5)")
     p.add_argument("--decompose", action="store_true",
                    help="convex decomposition with CoACD at load (cached on disk)")
     p.add_argument("--timeout", type=float, default=None, metavar="SECONDS",

@@ -27,11 +27,13 @@ Gripper pose convention (object-from-gripper, as in the output file): +z approac
 x closes (contact 0 at x = -w/2, contact 1 at x = +w/2), origin midway between the
 contacts. The default gripper approximates a Franka Panda hand (8 cm opening).
 
-Prints a summary: candidates tried (poses), collision-free, force closure, epsilon
-quantiles and seconds per stage. With --out the grasps are written best first to an
-HDF5 file in ACRONYM's layout (grasps/transforms, grasps/qualities/..., object/,
-gripper/, meta/); read it with meshgrasp.graspfile.read_grasp_file. A name ending in
-.npz writes a plain numpy archive instead (arrays named like the Grasps fields).
+Prints a summary: the object (faces, characteristic length, bounding-box extents),
+candidates tried (poses), collision-free, force closure, epsilon quantiles and seconds
+per stage (load, the sampler's stages and its total, write, and the total of them all).
+With --out the grasps are written best first to an HDF5 file in ACRONYM's layout
+(grasps/transforms, grasps/qualities/..., object/, gripper/, meta/); read it with
+meshgrasp.graspfile.read_grasp_file. A name ending in .npz writes a plain numpy archive
+instead (arrays named like the Grasps fields).
 
 Examples:
   meshgrasp sample assets/mug.obj
@@ -53,27 +55,27 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
     p.add_argument("--gripper", default=None, metavar="SPEC",
                    help="gripper: a preset (panda [default], robotiq-2f85), a JSON object "
                         "of ParallelJawGripper fields (metres), or a JSON file")
-    p.add_argument("--max-width", type=float, default=None, metavar="M",
+    p.add_argument("--max-width", type=float, default=None, metavar="METRES",
                    help="override the gripper's largest opening, metres")
     p.add_argument("--friction", type=float, default=0.5, metavar="MU",
                    help="Coulomb friction coefficient (default 0.5)")
-    p.add_argument("--torsion", type=float, default=None, metavar="G",
+    p.add_argument("--torsion", type=float, default=None, metavar="GAMMA",
                    help="soft-finger torsional coefficient gamma, metres (default: "
                         "(2/3)*MU*finger_width/4, 1.67 mm for the panda at MU 0.5)")
-    p.add_argument("--num-edges", type=int, default=8, metavar="M",
+    p.add_argument("--num-edges", type=int, default=8, metavar="EDGES",
                    help="edges of each linearized friction cone (default 8)")
-    p.add_argument("--approach-angles", type=int, default=8, metavar="A",
+    p.add_argument("--approach-angles", type=int, default=8, metavar="ANGLES",
                    help="gripper orientations tried about each contact axis (default 8)")
-    p.add_argument("--seed", type=int, default=0, metavar="S",
+    p.add_argument("--seed", type=int, default=0, metavar="SEED",
                    help="random seed: the same seed gives the same grasps (default 0)")
-    p.add_argument("--scale", type=float, default=1.0, metavar="S",
+    p.add_argument("--scale", type=float, default=1.0, metavar="FACTOR",
                    help="factor from the mesh's units to metres (default 1)")
     p.add_argument("--decompose", action="store_true",
                    help="convex decomposition with CoACD (cached on disk): tighter solid "
                         "checks for open meshes")
     p.add_argument("--out", type=Path, default=None, metavar="FILE",
                    help="write the grasps, best first (.h5 HDF5, or .npz)")
-    p.add_argument("--rrd", type=Path, default=None, metavar="FILE",
+    p.add_argument("--rrd", type=Path, default=None, metavar="FILE.rrd",
                    help="also save a rerun recording of the object and its grasps")
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
     return p
@@ -104,9 +106,10 @@ def _write(path: Path, grasps: Any, obj: Any, gripper: Any, params: dict[str, An
 def summary_text(summary: dict[str, Any]) -> str:
     """The human-readable summary printed by ``meshgrasp sample``."""
     c = summary["counts"]
+    extents = " x ".join(f"{e:.3g}" for e in summary["extents"])
     lines = [f"object        {summary['object']}  ({summary['faces']} faces, "
-             f"{'watertight' if summary['watertight'] else 'open'}, "
-             f"size {summary['characteristic_length']:.4g} m)",
+             f"{'watertight' if summary['watertight'] else 'open'}, characteristic length "
+             f"{summary['characteristic_length']:.3g} m, extents {extents} m)",
              f"gripper       max width {summary['gripper']['max_width']:.4g} m, friction "
              f"{summary['friction']:g}, torsion {summary['torsion']:.4g} m, "
              f"{summary['num_edges']} cone edges, ray engine {summary['ray_engine']}",
@@ -117,7 +120,7 @@ def summary_text(summary: dict[str, Any]) -> str:
     q = summary["epsilon"]
     if q:
         lines.append("epsilon       " + "  ".join(f"{k} {v:.4g}" for k, v in q.items()))
-    lines.append("seconds       " + "  ".join(f"{k} {v:.3f}" for k, v in
+    lines.append("seconds       " + "  ".join(f"{k.replace('_', ' ')} {v:.3f}" for k, v in
                                               summary["seconds"].items()))
     if summary.get("out"):
         lines.append(f"wrote         {summary['out']}")
@@ -130,12 +133,14 @@ def run(args: argparse.Namespace) -> int:
     """Sample, score, print the summary and write the outputs; returns the exit status."""
     import numpy as np
 
+    from meshgrasp._checks import check_int
     from meshgrasp.grippers import gripper_from_spec
     from meshgrasp.objects import load_object
     from meshgrasp.sampling import default_torsion, sample_antipodal_grasps
 
     if not args.mesh.is_file():
         raise FileNotFoundError(f"MESH: no such file: {args.mesh}")
+    check_int("seed", args.seed, minimum=0)  # numpy's own message names no parameter
     gripper = gripper_from_spec(args.gripper)
     if args.max_width is not None:
         gripper = dataclasses.replace(gripper, max_width=args.max_width)
@@ -153,10 +158,14 @@ def run(args: argparse.Namespace) -> int:
     params = {"count": args.count, "friction": args.friction, "torsion": torsion,
               "num_edges": args.num_edges, "approach_angles": args.approach_angles,
               "seed": args.seed, "scale": args.scale, "decompose": args.decompose}
-    seconds = {"load": t_load, **stats.seconds}
+    # The sampler's own "total" leaves out load and write: name it so, and add a total
+    # of every stage once the outputs are written.
+    seconds = {"load": t_load, **{("sampler_total" if k == "total" else k): v
+                                  for k, v in stats.seconds.items()}}
     summary: dict[str, Any] = {
         "object": obj.name, "faces": int(len(obj.mesh.faces)), "watertight": obj.watertight,
         "characteristic_length": float(obj.characteristic_length),
+        "extents": [float(e) for e in obj.mesh.extents],  # bounding box x, y, z, metres
         "gripper": gripper.to_dict(), "friction": args.friction, "torsion": torsion,
         "num_edges": args.num_edges, "ray_engine": stats.ray_engine,
         "counts": {"surface_samples": stats.surface_samples,
@@ -168,6 +177,7 @@ def run(args: argparse.Namespace) -> int:
         t1 = time.perf_counter()
         summary["out"] = str(_write(args.out, grasps, obj, gripper, params))
         seconds["write"] = time.perf_counter() - t1
+    seconds["total"] = time.perf_counter() - t0
     if args.rrd is not None:
         summary["rrd"] = str(_record(args.rrd, obj, grasps, gripper, params, args.friction))
     print(json.dumps(summary, indent=2, default=str) if args.json else summary_text(summary))

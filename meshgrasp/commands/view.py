@@ -25,8 +25,9 @@ SOURCE is one of
   a grasp file (.h5)                   written by `meshgrasp sample --out`
   a grasp archive (.npz)               written by `meshgrasp sample --out X.npz`; it
                                        stores no mesh path: give --mesh FILE
-  a dataset folder                     written by `meshgrasp generate`; its first object,
-                                       or the one named by --object
+  a dataset folder                     written by `meshgrasp generate`; the object
+                                       named by --object (default: the first, named
+                                       in the output)
 
 Where the recording goes:
   --save FILE.rrd      write a file; open it later with `rerun FILE.rrd`
@@ -58,11 +59,12 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
     out.add_argument("--spawn", action="store_true", help="open a viewer window")
     out.add_argument("--connect", metavar="URL", default=None,
                      help="stream to a running viewer, e.g. rerun+http://127.0.0.1:9876/proxy")
-    p.add_argument("--max-grasps", type=int, default=50, metavar="N",
-                   help="draw the best N grasps together (default 50; 0 for all); the "
+    p.add_argument("--max-grasps", type=int, default=50, metavar="DRAWN",
+                   help="draw the best DRAWN grasps together (default 50; 0 for all); the "
                         "grasp timeline steps through every grasp")
     p.add_argument("--object", default=None, metavar="NAME",
-                   help="dataset folder: the object to show (file stem or object name)")
+                   help="dataset folder: the object to show (its key, file stem or "
+                        "object name)")
     p.add_argument("--mesh", type=Path, default=None, metavar="FILE",
                    help="grasp file or dataset: the object's mesh, when the stored path "
                         "does not resolve here")
@@ -72,9 +74,9 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
     sampling.add_argument("--friction", type=float, default=None, metavar="MU",
                           help="Coulomb friction (default 0.5, or the file's); also sizes "
                                "the drawn friction cones")
-    sampling.add_argument("--seed", type=int, default=0, metavar="S",
+    sampling.add_argument("--seed", type=int, default=0, metavar="SEED",
                           help="random seed (default 0)")
-    sampling.add_argument("--scale", type=float, default=1.0,
+    sampling.add_argument("--scale", type=float, default=1.0, metavar="FACTOR",
                           help="mesh units to metres (default 1)")
     sampling.add_argument("--gripper", default=None, metavar="SPEC",
                           help="gripper preset (panda, robotiq-2f85), JSON object or JSON "
@@ -183,14 +185,17 @@ def _from_npz(path: Path, args: argparse.Namespace
 
 
 def _dataset_grasp_file(folder: Path, name: str | None) -> Path:
-    """The grasp file of one object in a dataset folder (the first, or the named one)."""
+    """The grasp file of one object in a dataset folder (the named one, or the first:
+    then which one it is, and how to pick another, is printed)."""
     files = sorted(p for p in folder.rglob("*") if p.suffix.lower() in GRASP_FILE_SUFFIXES)
     if not files:
         raise ValueError(f"source: no grasp files (.h5) under the folder {folder}")
     if name is None:
+        print(_first_object_note(folder, files))
         return files[0]
+    stem = name.replace("/", "__")  # a dataset key names its file so
     for f in files:
-        if f.stem == name or f.stem.removesuffix("_grasps") == name:
+        if f.stem in (name, stem) or f.stem.removesuffix("_grasps") == name:
             return f
     from meshgrasp.graspfile import read_grasp_file
 
@@ -200,6 +205,17 @@ def _dataset_grasp_file(folder: Path, name: str | None) -> Path:
     stems = ", ".join(f.stem for f in files[:10])
     raise ValueError(f"object: no object named {name!r} in {folder} (have: {stems}"
                      f"{', ...' if len(files) > 10 else ''})")
+
+
+def _first_object_note(folder: Path, files: list[Path]) -> str:
+    """Which object of a dataset folder is shown without --object, and the others."""
+    shown = files[0].stem
+    if len(files) == 1:
+        return f"showing object {shown}, the only one in {folder}"
+    others = len(files) - 1
+    return (f"showing object {shown}, the first of {len(files)} in {folder} ({others} "
+            f"other{'s' if others > 1 else ''}: pick one with --object NAME, "
+            f"e.g. --object {files[1].stem})")
 
 
 def _load(args: argparse.Namespace) -> tuple[Any, Any, Any, dict[str, Any], float | None]:
@@ -220,18 +236,22 @@ def _load(args: argparse.Namespace) -> tuple[Any, Any, Any, dict[str, Any], floa
 
 
 def _validate(args: argparse.Namespace) -> None:
-    if args.max_grasps < 0:
-        raise ValueError(f"--max-grasps must be >= 0, got {args.max_grasps}")
-    if args.count < 1:
-        raise ValueError(f"--count must be >= 1, got {args.count}")
-    if args.friction is not None and not args.friction > 0:
-        raise ValueError(f"--friction must be > 0, got {args.friction}")
+    """Refuse bad options before any slow work, in the library's words (the parameter and
+    the value: the sampler and the loader say the same)."""
+    from meshgrasp._checks import check_int, check_positive
+
+    check_int("max_grasps", args.max_grasps, minimum=0)
+    check_int("count", args.count, minimum=1)
+    check_int("seed", args.seed, minimum=0)
+    check_positive("scale", args.scale)
+    if args.friction is not None:  # sampling and the drawn cones need friction > 0
+        check_positive("friction", args.friction)
     if args.connect is not None and not args.connect.startswith(
             ("rerun://", "rerun+http://", "rerun+https://")):
-        raise ValueError("--connect must be a rerun URL such as "
+        raise ValueError("connect must be a rerun URL such as "
                          f"rerun+http://127.0.0.1:9876/proxy, got {args.connect!r}")
     if args.save is not None and args.save.suffix != ".rrd":
-        raise ValueError(f"--save must name an .rrd file, got {args.save}")
+        raise ValueError(f"save must name an .rrd file, got {str(args.save)!r}")
 
 
 def run(args: argparse.Namespace) -> int:
