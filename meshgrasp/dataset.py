@@ -343,14 +343,16 @@ class DatasetSummary:
                 ("timed out", f"{self.timeouts}"), ("worker crashed", f"{self.crashed}"),
                 ("with warnings", f"{self.warned}"),
                 ("grasps written", f"{self.grasps}"),
-                ("force closure", _percent(self.force_closure, self.grasps)),
+                ("force closure", _percent(self.force_closure, self.grasps,
+                                           "n/a (no grasps written in this run)")),
                 ("wall time", f"{self.seconds:.1f} s"),
                 ("grasps per second", f"{self.grasps_per_second:.1f}" if self.done
                  else "n/a (no object generated in this run)")]
         if self.skipped and self.dataset_grasps is not None:
             rows += [("dataset grasps", f"{self.dataset_grasps} (finished objects)"),
                      ("dataset force closure",
-                      _percent(self.dataset_force_closure or 0, self.dataset_grasps))]
+                      _percent(self.dataset_force_closure or 0, self.dataset_grasps,
+                               "n/a (no grasps)"))]
         width = max(len(r[0]) for r in rows)
         lines = [f"{name:<{width}}  {value}" for name, value in rows]
         lines += [f"  {f['status']}: {f['key']}: {f['error_type']}: {f['message']}"
@@ -360,8 +362,8 @@ class DatasetSummary:
         return "\n".join(lines)
 
 
-def _percent(part: int, whole: int) -> str:
-    return f"{part / whole:.1%}" if whole else "n/a (no grasps)"
+def _percent(part: int, whole: int, none: str) -> str:
+    return f"{part / whole:.1%}" if whole else none
 
 
 # ---------------------------------------------------------------------------- generate
@@ -752,7 +754,8 @@ def _progress_bar(total: int, done: int, enabled: bool) -> Any:
 
 
 # -------------------------------------------------------------------------------- load
-def _finished_files(out_dir: pathlib.Path) -> list[tuple[str, pathlib.Path]]:
+def _finished_files(out_dir: pathlib.Path) -> tuple[dict, list[tuple[str, pathlib.Path]]]:
+    """The dataset's manifest and ``(key, grasp file)`` of its finished objects."""
     manifest = _read_manifest(out_dir)
     if manifest is None:
         raise FileNotFoundError(f"{out_dir} holds no dataset (no manifest.json)")
@@ -761,7 +764,7 @@ def _finished_files(out_dir: pathlib.Path) -> list[tuple[str, pathlib.Path]]:
         path = out_dir / entry["output"]
         if path.is_file():  # files are atomic: one that exists is finished
             found.append((entry["key"], path))
-    return found
+    return manifest, found
 
 
 def load(out_dir: str | os.PathLike) -> dict[str, Any]:
@@ -801,7 +804,8 @@ def load(out_dir: str | os.PathLike) -> dict[str, Any]:
 
     out = pathlib.Path(out_dir)
     parts: dict[str, list[np.ndarray]] = {}
-    for key, path in _finished_files(out):
+    manifest, finished = _finished_files(out)
+    for key, path in finished:
         gf = read_grasp_file(path)
         g, n = gf.grasps, len(gf.grasps)
         cols = {"object": np.full(n, key, dtype=object), "grasp": np.arange(n),
@@ -814,7 +818,7 @@ def load(out_dir: str | os.PathLike) -> dict[str, Any]:
         for name, col in cols.items():
             parts.setdefault(name, []).append(col)
     if not parts:  # nothing finished yet (or every object failed): no rows, same columns
-        return _empty_table(_read_manifest(out)["params"])
+        return _empty_table(manifest["params"])
     table = {name: np.concatenate(cols) for name, cols in parts.items()}
     table["object"] = table["object"].astype(str)
     return table
