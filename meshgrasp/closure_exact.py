@@ -35,7 +35,7 @@ from __future__ import annotations
 import numpy as np
 
 from meshgrasp.tolerances import EXACT_CONE_MARGIN, RANK_TOL
-from meshgrasp.wrench import _validate, tangent_basis
+from meshgrasp.wrench import tangent_basis, validate_contacts
 
 __all__ = ["is_force_closure_exact", "exact_cone_margin"]
 
@@ -163,8 +163,8 @@ def exact_cone_margin(points, normals, *, friction, torsion=0.0, center=None,
     Same parameters as :func:`is_force_closure_exact` (spatial only); returns a float or
     ``(b,)`` float64.
     """
-    pts, nrm, mu, _, gamma, c, rho = _validate(points, normals, friction, 8, torsion, center,
-                                               characteristic_length)
+    pts, nrm, mu, _, gamma, c, rho = validate_contacts(
+        points, normals, friction, 8, torsion, center, characteristic_length)
     if pts.shape[-1] != 3:
         raise ValueError("points must be spatial (n, 3) for exact_cone_margin")
     batched = pts.ndim == 3

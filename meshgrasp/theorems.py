@@ -20,38 +20,25 @@ from __future__ import annotations
 
 import numpy as np
 
-from meshgrasp._checks import as_float_array, check_int, check_positive
-from meshgrasp.tolerances import NORMAL_ZERO_TOL, RANK_TOL
-from meshgrasp.wrench import tangent_basis
+from meshgrasp._checks import check_int, check_positive
+from meshgrasp.tolerances import RANK_TOL
+from meshgrasp.wrench import tangent_basis, validate_contacts
 
 __all__ = ["nguyen_closure", "li_closure", "two_soft_finger_closure", "inside_cone",
            "inside_pyramid"]
 
 
 def _contacts(points, normals, friction, n: int, dim: int):
-    pts = as_float_array("points", points, ndim=(2, 3), last=(dim,))
-    nrm = as_float_array("normals", normals, ndim=(2, 3), last=(dim,))
-    if nrm.shape != pts.shape:
-        raise ValueError(f"normals must have the same shape as points {pts.shape}, "
-                         f"got {nrm.shape}")
+    """Validated ``(b, n, dim)`` points, unit normals, ``(b, n)`` friction, and batched."""
+    pts, nrm, mu, *_ = validate_contacts(points, normals, friction, 3, 0.0, None, 1.0)
+    if pts.shape[-1] != dim:
+        raise ValueError(f"points must have last axis of size {dim}, got shape {pts.shape}")
     if pts.shape[-2] != n:
         raise ValueError(f"points must hold exactly {n} contacts, got shape {pts.shape}")
-    length = np.linalg.norm(nrm, axis=-1, keepdims=True)
-    if np.any(length < NORMAL_ZERO_TOL):
-        raise ValueError("normals must be nonzero vectors; got a (near) zero normal")
     batched = pts.ndim == 3
     if not batched:
-        pts, nrm = pts[None], nrm[None]
-    mu = as_float_array("friction", friction)
-    lead = pts.shape[:-1]
-    allowed = [(), (n,)] + ([lead] if batched else [])
-    if mu.shape not in allowed:
-        raise ValueError(f"friction must be a scalar or have shape ({n},) or (b, {n}), "
-                         f"got shape {mu.shape}")
-    if np.any(mu < 0):
-        raise ValueError("friction must be >= 0 (Coulomb coefficient), got a negative value")
-    mu = np.broadcast_to(mu, lead)
-    return pts, nrm / length.reshape(nrm.shape[:-1] + (1,)), mu, batched
+        pts, nrm, mu = pts[None], nrm[None], mu[None]
+    return pts, nrm, mu, batched
 
 
 def inside_cone(v: np.ndarray, n: np.ndarray, mu: np.ndarray) -> np.ndarray:

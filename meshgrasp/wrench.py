@@ -89,7 +89,13 @@ def cone_edges(normals: np.ndarray, friction: np.ndarray, num_edges: int) -> np.
     return normals[..., None, :] + mu * tangential
 
 
-def _validate(points, normals, friction, num_edges, torsion, center, characteristic_length):
+def validate_contacts(points, normals, friction, num_edges, torsion, center,
+                      characteristic_length):
+    """Check the contact arguments of the statics entry points; normals come back unit.
+
+    Returns ``(points, normals, friction broadcast to (n,) or (b, n), num_edges, torsion,
+    center, characteristic_length)``; raises ``ValueError`` naming the parameter.
+    """
     pts = as_float_array("points", points, ndim=(2, 3), last=(2, 3))
     nrm = as_float_array("normals", normals, ndim=(2, 3), last=(2, 3))
     if nrm.shape != pts.shape:
@@ -170,8 +176,8 @@ def wrench_matrix(points, normals, *, friction=0.0, num_edges=8, torsion=0.0, ce
         a zero normal, negative ``friction``, ``num_edges < 3``, negative ``torsion`` (or
         ``torsion > 0`` with planar contacts), ``characteristic_length <= 0``.
     """
-    pts, nrm, mu, m, gamma, c, rho = _validate(points, normals, friction, num_edges, torsion,
-                                               center, characteristic_length)
+    pts, nrm, mu, m, gamma, c, rho = validate_contacts(
+        points, normals, friction, num_edges, torsion, center, characteristic_length)
     batched = pts.ndim == 3
     if not batched:
         pts, nrm, mu = pts[None], nrm[None], mu[None]
