@@ -642,6 +642,7 @@ def log_grasps(grasps: Grasps, gripper: Any, *, friction: float | None = None,
             path = f"{entity}/grasps/failures" if b < 0 else f"{entity}/grasps/eps_{b:02d}"
             color = table[b].copy()
             color[3] = crowd_alpha
+            assert mesh is not None  # no boxes: a gripper built from meshes
             rec.log(path, _mesh3d(rerun, mesh, color), static=True)
             rec.log(path, rerun.InstancePoses3D(translations=translations[sel],
                                                 quaternions=quats[sel]), static=True)
@@ -685,6 +686,7 @@ def log_grasps(grasps: Grasps, gripper: Any, *, friction: float | None = None,
                 centers=t[:, :, :3, 3].reshape(-1, 3),
                 colors=box_colors).partition(np.full(count, m)))
     else:
+        assert mesh is not None  # no boxes: a gripper built from meshes
         rec.log(f"{entity}/selected/gripper", _mesh3d(rerun, mesh), static=True)
         selected = colors.copy()
         selected[:, 3] = SELECTED_ALPHA  # see-through enough to show the contacts and cones
