@@ -229,28 +229,18 @@ class ParallelJawGripper:
         The box fields (finger_length, ...) are set to the bounding boxes of the meshes for
         display and JSON; :meth:`mesh` and :meth:`body` use the meshes themselves.
         """
-        fv = np.asarray(getattr(finger, "vertices", None), dtype=np.float64)
-        ff = np.asarray(getattr(finger, "faces", None), dtype=np.int64)
-        if fv.ndim != 2 or fv.shape[1:] != (3,) or len(ff) == 0 or not np.isfinite(fv).all():
-            raise ValueError("finger must be a non-empty trimesh.Trimesh with finite vertices")
+        fv, ff = _mesh_arrays("finger", finger)
         if fv[:, 0].min() < -1e-9:
             raise ValueError("finger must lie on the x >= 0 side of the plane x = 0 (its pad "
                              f"face at x = 0), got min x = {fv[:, 0].min():.6g}")
-        pv = pf = None
-        if palm is not None:
-            pva = np.asarray(getattr(palm, "vertices", None), dtype=np.float64)
-            pfa = np.asarray(getattr(palm, "faces", None), dtype=np.int64)
-            if pva.ndim != 2 or pva.shape[1:] != (3,) or len(pfa) == 0 \
-                    or not np.isfinite(pva).all():
-                raise ValueError("palm must be a non-empty trimesh.Trimesh with finite vertices")
-            pv, pf = _as_tuples(pva), _as_tuples(pfa)
         lo, hi = fv.min(axis=0), fv.max(axis=0)
         size = np.maximum(hi - lo, 1e-9)
+        pv = pf = None
+        psize = size
         if palm is not None:
-            plo, phi = np.asarray(pv).min(axis=0), np.asarray(pv).max(axis=0)
-            psize = np.maximum(phi - plo, 1e-9)
-        else:
-            psize = size
+            pva, pfa = _mesh_arrays("palm", palm)
+            pv, pf = _as_tuples(pva), _as_tuples(pfa)
+            psize = np.maximum(pva.max(axis=0) - pva.min(axis=0), 1e-9)
         return cls(max_width=max_width, min_width=min_width,
                    finger_length=float(size[2]), finger_width=float(size[1]),
                    finger_thickness=float(size[0]),
@@ -303,6 +293,15 @@ class ParallelJawGripper:
 
 def _as_tuples(a: np.ndarray) -> tuple[tuple[Any, ...], ...]:
     return tuple(tuple(row) for row in a.tolist())
+
+
+def _mesh_arrays(name: str, mesh: Any) -> tuple[np.ndarray, np.ndarray]:
+    """``(vertices (v, 3) float64, faces (f, 3) int64)`` of a user mesh, validated."""
+    v = np.asarray(getattr(mesh, "vertices", None), dtype=np.float64)
+    f = np.asarray(getattr(mesh, "faces", None), dtype=np.int64)
+    if v.ndim != 2 or v.shape[1:] != (3,) or len(f) == 0 or not np.isfinite(v).all():
+        raise ValueError(f"{name} must be a non-empty trimesh.Trimesh with finite vertices")
+    return v, f
 
 
 #: Named presets for the CLI's ``--gripper`` option.
