@@ -590,14 +590,14 @@ def sample_contact_sets(obj: GraspObject, num_contacts: int, count: int, *, fric
         raise ValueError(f"num_contacts must be >= 3 for point contacts with friction "
                          f"(>= 2 with torsion > 0), got {num_contacts}")
     gen = np.random.default_rng(rng)
-    m = max(num_contacts, pool_factor * num_contacts)
+    m = pool_factor * num_contacts  # pool_factor >= 1, so m >= num_contacts
+    center = np.asarray(obj.center_of_mass)
+    length = float(obj.characteristic_length)
     pts, nrm, _ = _sample_surface(obj.mesh, count * m, gen)
     pts, nrm = pts.reshape(count, m, 3), nrm.reshape(count, m, 3)
-    idx = _greedy_opposing(pts, nrm, num_contacts, np.asarray(obj.center_of_mass),
-                           float(obj.characteristic_length), gen)
+    idx = _greedy_opposing(pts, nrm, num_contacts, center, length, gen)
     if mu == 0.0:
-        idx = _vertex_sets(pts, nrm, num_contacts, np.asarray(obj.center_of_mass),
-                           float(obj.characteristic_length), idx, gen)
+        idx = _vertex_sets(pts, nrm, num_contacts, center, length, idx, gen)
     rows = np.arange(count)[:, None]
     contacts, normals = pts[rows, idx], nrm[rows, idx]
 
