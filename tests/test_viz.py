@@ -531,11 +531,15 @@ def test_view_connect_streams_to_a_running_proxy(tmp_path, monkeypatch, capsys):
                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
                              start_new_session=True)
     try:
-        deadline = time.monotonic() + 10
-        while time.monotonic() < deadline:
+        # A generous wait, and a clear failure if the proxy never listens: on a loaded
+        # 2-core machine the viewer binary can take well over 10 s to start.
+        deadline = time.monotonic() + 60
+        while True:
             with socket.socket() as s:
                 if s.connect_ex(("127.0.0.1", port)) == 0:
                     break
+            assert proxy.poll() is None, "the rerun proxy exited before it listened"
+            assert time.monotonic() < deadline, f"no rerun proxy on port {port} after 60 s"
             time.sleep(0.05)
         url = f"rerun+http://127.0.0.1:{port}/proxy"
         assert main(["view", str(BOX), "--count", "5", "--connect", url]) == 0
