@@ -343,8 +343,10 @@ def test_opposing_pools_close_more_often_than_uniform_sets(cylinder):
 
 def test_contact_sets_are_seeded(box):
     a = sample_contact_sets(box, 3, 10, friction=0.4, rng=9)
-    b = sample_contact_sets(box, 3, 10, friction=0.4, rng=9)
+    b = sample_contact_sets(box, 3, 10, friction=0.4, rng=np.random.default_rng(9))
+    c = sample_contact_sets(box, 3, 10, friction=0.4, rng=10)
     assert a == b
+    assert not np.array_equal(a.contacts, c.contacts)  # the seed is really used
 
 
 @pytest.mark.parametrize("name", ["box", "cylinder"])
