@@ -207,6 +207,8 @@ def wrench_matrix(points, normals, *, friction=0.0, num_edges=8, torsion=0.0, ce
         if frictionless:
             d = [nrm[..., k, None] for k in range(3)]  # each (b, n, 1)
         else:
+            # cone_edges' formula, one component at a time: the (b, n, m, 3) edges sliced
+            # per component made this 2-4x slower (test_wrench compares the two).
             t1, t2 = tangent_basis(nrm)
             phi = 2.0 * np.pi * np.arange(m) / m
             cphi, sphi = np.cos(phi), np.sin(phi)
