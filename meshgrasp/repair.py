@@ -231,8 +231,8 @@ def _unite_bodies(mesh: trimesh.Trimesh, vertices: np.ndarray, faces: np.ndarray
     def candidates() -> Iterator[list[trimesh.Trimesh]]:
         # Many index components are UV islands of one open surface, not pieces: skip those.
         if 0 < labels.max() < _MAX_PIECES:
-            yield [_merged(vertices, faces[labels == k]) for k in range(labels.max() + 1)
-                   if _has_area(vertices, faces[labels == k])]
+            groups = (faces[labels == k] for k in range(labels.max() + 1))
+            yield [_merged(vertices, f) for f in groups if _has_area(vertices, f)]
         yield list(mesh.split(only_watertight=False))
 
     # Pieces closer than this are united: VHACD pieces meant to touch lie a little apart.
