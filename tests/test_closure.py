@@ -92,6 +92,7 @@ def test_closure_margin_sign_matches_verdict():
     t = closure_margin(W)
     verdict = is_force_closure(W)
     far = np.abs(t) > 1e-6
+    assert 0 < verdict[far].sum() < far.sum() > 30  # both signs, most grasps off the boundary
     np.testing.assert_array_equal((t > 0)[far], verdict[far])
 
 
