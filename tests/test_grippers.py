@@ -127,6 +127,12 @@ def test_from_mesh_round_trips_and_validates():
     bad = trimesh.creation.box(extents=[0.01, 0.01, 0.01])  # straddles x = 0
     with pytest.raises(ValueError, match="finger"):
         ParallelJawGripper.from_mesh(bad, max_width=0.05)
+    finger = trimesh.creation.box(extents=[0.01, 0.01, 0.01])
+    finger.apply_translation([0.005, 0.0, 0.0])
+    nan_palm = trimesh.Trimesh([[0, 0, 0], [np.nan, 0, 0], [0, 1, 0]], [[0, 1, 2]],
+                               process=False)
+    with pytest.raises(ValueError, match="palm"):
+        ParallelJawGripper.from_mesh(finger, nan_palm, max_width=0.05)
 
 
 def test_body_has_one_piece_per_box_and_collides_like_its_mesh():
