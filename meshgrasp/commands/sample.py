@@ -51,7 +51,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
                    help="mesh file (OBJ, STL, PLY, OFF, GLB, ...), metres unless --scale")
     p.add_argument("--count", type=int, default=500, metavar="N",
                    help="collision-free grasps wanted (default 500); sampling stops when "
-                        "found or after 200*N surface points")
+                        "found or after max(2000, 200*N) surface points")
     p.add_argument("--gripper", default=None, metavar="SPEC",
                    help="gripper: a preset (panda [default], robotiq-2f85), a JSON object "
                         "of ParallelJawGripper fields (metres), or a JSON file")
