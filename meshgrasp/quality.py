@@ -68,6 +68,16 @@ def hull_distance(W: np.ndarray) -> float:
     equality-constrained least squares on the support of ``x``) and cross-checked by an
     exact active-set NNLS on the lifted columns ``(w_j, 1)``. The distance is ``||W x||``
     of the best feasible ``x``, never the square root of an objective.
+
+    Parameters
+    ----------
+    W : (d, K) float64
+        One wrench matrix (dimensionless columns), validated by the caller.
+
+    Returns
+    -------
+    float
+        The distance, in the dimensionless wrench units of ``W``; >= 0.
     """
     import clarabel
     from scipy import sparse
