@@ -160,8 +160,21 @@ def exact_cone_margin(points, normals, *, friction, torsion=0.0, center=None,
                       characteristic_length=1.0):
     """The certified SOCP optimum ``s*`` (module docstring); ``-inf`` when ``rank(G) < 6``.
 
-    Same parameters as :func:`is_force_closure_exact` (spatial only); returns a float or
-    ``(b,)`` float64.
+    Parameters
+    ----------
+    points, normals, friction, torsion, center, characteristic_length
+        As :func:`is_force_closure_exact`, spatial only: ``points`` (n, 3) or (b, n, 3)
+        float64, metres.
+
+    Returns
+    -------
+    float or (b,) float64
+        ``s*``, dimensionless (a fraction of the total normal force): > 0 inside closure.
+
+    Raises
+    ------
+    ValueError
+        As :func:`is_force_closure_exact`, or planar (n, 2) contacts.
     """
     pts, nrm, mu, _, gamma, c, rho = validate_contacts(
         points, normals, friction, 8, torsion, center, characteristic_length)
