@@ -145,6 +145,10 @@ class ParallelJawGripper:
         w = self.check_width(width)
         if self._meshes is not None:
             return self._mesh_boxes(w)
+        return self._box_geometry(w)
+
+    def _box_geometry(self, w: float) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`boxes` of the default box geometry at a validated opening ``w``."""
         t, fl = self.finger_thickness, self.finger_length
         finger_z = self.contact_depth - fl / 2
         base_z = self.contact_depth - fl
@@ -158,11 +162,14 @@ class ParallelJawGripper:
 
     def parts(self, width: float | None = None) -> list[trimesh.Trimesh]:
         """The gripper's pieces (fingers, then palm) as meshes in the gripper frame."""
+        return self._parts(self.check_width(width))
+
+    def _parts(self, w: float) -> list[trimesh.Trimesh]:
+        """:meth:`parts` at a validated opening ``w``."""
         import trimesh
 
-        w = self.check_width(width)
         if self._meshes is None:
-            extents, transforms = self.boxes(w)
+            extents, transforms = self._box_geometry(w)
             return [trimesh.creation.box(extents=e, transform=tf)
                     for e, tf in zip(extents, transforms, strict=True)]
         g = self._meshes
@@ -199,7 +206,7 @@ class ParallelJawGripper:
 
     def _mesh_boxes(self, w: float) -> tuple[np.ndarray, np.ndarray]:
         extents, transforms = [], []
-        for piece in self.parts(w):
+        for piece in self._parts(w):
             lo, hi = piece.bounds
             extents.append(hi - lo)
             transforms.append(_translation(*((lo + hi) / 2)))
