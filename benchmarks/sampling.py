@@ -50,17 +50,15 @@ STAGES = ("sample", "rays", "pairs", "collision", "scoring")
 
 def make_objects(folder: pathlib.Path, quick: bool) -> dict[str, pathlib.Path]:
     """Mesh files to benchmark (written to ``folder`` where they are made here)."""
+    mug = trimesh.load(ROOT / "assets" / "mug.obj", force="mesh")
     made = {
         "icosphere-5k": trimesh.creation.icosphere(subdivisions=4, radius=0.035),
-        "mug-5k": trimesh.remesh.subdivide(*(lambda m: (m.vertices, m.faces))(
-            trimesh.load(ROOT / "assets" / "mug.obj", force="mesh"))),
+        "mug-5k": trimesh.Trimesh(*trimesh.remesh.subdivide(mug.vertices, mug.faces)),
         "box-prim": trimesh.creation.box(extents=[0.05, 0.04, 0.1]),
         "cylinder-prim": trimesh.creation.cylinder(radius=0.03, height=0.1, sections=64),
     }
     files = {}
     for name, m in made.items():
-        if isinstance(m, tuple):
-            m = trimesh.Trimesh(*m)
         path = folder / f"{name}.obj"
         m.export(path)
         files[name] = path
@@ -74,8 +72,8 @@ def candidate_poses(obj, gripper, count: int, rng: np.random.Generator) -> np.nd
     """The sampler's candidate poses (every approach angle, before the collision filter)."""
     p1, n1, _ = sampling._sample_surface(obj.mesh, count, rng)
     dirs = sampling._cone_directions(n1, np.arctan(0.5), 1, rng)[:, 0]
-    size = obj.characteristic_length
-    ok, p2, _ = sampling._cast_exit_rays(obj.mesh, p1 + 1e-5 * size * n1, dirs, 2e-5 * size)
+    offset = sampling._RAY_OFFSET * obj.characteristic_length  # as the sampler does
+    ok, p2, _ = sampling._cast_exit_rays(obj.mesh, p1 + offset * n1, dirs, 2.0 * offset)
     width = np.linalg.norm(p2 - p1, axis=1)
     keep = ok & (width > 0) & (width <= gripper.max_width)
     angles = rng.random((int(keep.sum()), 1)) * 2 * np.pi + np.arange(8) * (np.pi / 4)
