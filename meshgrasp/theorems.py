@@ -41,6 +41,16 @@ def _contacts(points, normals, friction, n: int, dim: int):
     return pts, nrm, mu, batched
 
 
+def _line(pts: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Unit direction ``e (b, d)`` from contact 0 to contact 1 of ``pts (b, 2, d)``, their
+    distance ``(b,)`` (metres) and ``ok (b,)``: False where the contacts coincide."""
+    delta = pts[:, 1] - pts[:, 0]
+    dist = np.linalg.norm(delta, axis=-1)
+    ok = dist > RANK_TOL * np.maximum(1.0, np.abs(pts).max(axis=(1, 2)))
+    e = delta / np.where(ok, dist, 1.0)[:, None]
+    return e, dist, ok
+
+
 def inside_cone(v: np.ndarray, n: np.ndarray, mu: np.ndarray) -> np.ndarray:
     """True where unit ``v`` is strictly inside the Coulomb cone (unit axis ``n``, ``mu``).
 
@@ -92,11 +102,7 @@ def nguyen_closure(points, normals, *, friction):
     bool or (b,) bool
     """
     pts, nrm, mu, batched = _contacts(points, normals, friction, 2, 2)
-    delta = pts[:, 1] - pts[:, 0]
-    dist = np.linalg.norm(delta, axis=-1)
-    scale = np.maximum(1.0, np.abs(pts).max(axis=(1, 2)))
-    ok = dist > RANK_TOL * scale
-    e = delta / np.where(ok, dist, 1.0)[:, None]
+    e, _, ok = _line(pts)
     squeeze = inside_cone(e, nrm[:, 0], mu[:, 0]) & inside_cone(-e, nrm[:, 1], mu[:, 1])
     spread = inside_cone(-e, nrm[:, 0], mu[:, 0]) & inside_cone(e, nrm[:, 1], mu[:, 1])
     out = ok & (mu[:, 0] > 0) & (mu[:, 1] > 0) & (squeeze | spread)
@@ -137,7 +143,8 @@ def li_closure(points, normals, *, friction):
     w = pts[:, 2] - pts[:, 0]
     cross = np.cross(u, w)
     area = np.linalg.norm(cross, axis=-1)
-    scale = np.maximum(np.linalg.norm(u, axis=-1), np.linalg.norm(w, axis=-1))
+    len_u = np.linalg.norm(u, axis=-1)
+    scale = np.maximum(len_u, np.linalg.norm(w, axis=-1))
     ok = area > RANK_TOL * np.maximum(scale * scale, 1e-300)
     nu = cross / np.where(ok, area, 1.0)[:, None]
 
@@ -149,7 +156,7 @@ def li_closure(points, normals, *, friction):
     n_s = nrm - s[..., None] * nu[:, None, :]
     len_s = np.sqrt(np.maximum(1.0 - s * s, 0.0))
     mu_s = np.sqrt(np.maximum(len_s ** 2 - cos_a ** 2, 0.0)) / cos_a
-    e1 = u / np.where(np.linalg.norm(u, axis=-1) > 0, np.linalg.norm(u, axis=-1), 1.0)[:, None]
+    e1 = u / np.where(len_u > 0, len_u, 1.0)[:, None]
     e2 = np.cross(nu, e1)
     rel = pts - pts[:, :1]
     q = np.stack([np.einsum("bid,bd->bi", rel, e1), np.einsum("bid,bd->bi", rel, e2)], -1)
@@ -204,10 +211,7 @@ def two_soft_finger_closure(points, normals, *, friction, torsion, num_edges=Non
     gamma = check_positive("torsion", torsion, allow_zero=True)
     if num_edges is not None:
         num_edges = check_int("num_edges", num_edges, minimum=3)
-    delta = pts[:, 1] - pts[:, 0]
-    dist = np.linalg.norm(delta, axis=-1)
-    ok = dist > RANK_TOL * np.maximum(1.0, np.abs(pts).max(axis=(1, 2)))
-    e = delta / np.where(ok, dist, 1.0)[:, None]
+    e, dist, ok = _line(pts)
     n1, n2, mu1, mu2 = nrm[:, 0], nrm[:, 1], mu[:, 0], mu[:, 1]
 
     if num_edges is None:
