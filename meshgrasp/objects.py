@@ -37,7 +37,8 @@ class GraspObject:
         Largest distance from ``center_of_mass`` to a mesh vertex (GraspIt!'s convention);
         torques in wrench matrices are divided by it.
     parts : tuple of trimesh.Trimesh
-        Convex parts (CoACD output when decomposed, else the convex hull).
+        Convex parts (CoACD output when decomposed, else the convex hull; empty, with a
+        logged warning, when the hull is flat).
     collision : ObjectCollision
         python-fcl geometry of the surface and the parts, built once.
     scale : float
@@ -261,7 +262,6 @@ def _validate(vertices: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray, np.n
     return vertices, faces
 
 
-
 def _surface_centroid(mesh: trimesh.Trimesh) -> np.ndarray:
     """Area-weighted centroid of the triangles, (3,) metres."""
     area = mesh.area_faces
@@ -271,6 +271,7 @@ def _surface_centroid(mesh: trimesh.Trimesh) -> np.ndarray:
 
 def _parts(mesh: trimesh.Trimesh, decompose: bool, cache_dir: Any,
            options: dict[str, Any]) -> tuple[trimesh.Trimesh, ...]:
+    """CoACD parts when ``decompose``, else the convex hull (none when it is flat)."""
     if decompose:
         from meshgrasp.decompose import decompose as run_decompose
 
