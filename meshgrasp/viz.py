@@ -243,10 +243,8 @@ def open_recording(*, save: str | os.PathLike[str] | None = None, spawn: bool = 
               if v not in (None, False)]
     if len(chosen) > 1:
         raise ValueError(f"give at most one of save, spawn and connect, got {chosen}")
-    if connect is not None and not str(connect).startswith(("rerun://", "rerun+http://",
-                                                            "rerun+https://")):
-        raise ValueError("connect must be a rerun URL such as "
-                         f"rerun+http://127.0.0.1:9876/proxy, got {connect!r}")
+    if connect is not None:
+        _check_connect_url(connect)
     if spawn:
         _check_can_spawn()
     rerun = _rr()
@@ -261,6 +259,14 @@ def open_recording(*, save: str | os.PathLike[str] | None = None, spawn: bool = 
     elif connect is not None:
         rec.connect_grpc(str(connect))
     return rec
+
+
+def _check_connect_url(connect: str) -> None:
+    """Raise ``ValueError`` unless ``connect`` is a rerun URL (``rerun://``, ``rerun+http://``
+    or ``rerun+https://``)."""
+    if not str(connect).startswith(("rerun://", "rerun+http://", "rerun+https://")):
+        raise ValueError("connect must be a rerun URL such as "
+                         f"rerun+http://127.0.0.1:9876/proxy, got {connect!r}")
 
 
 def _check_can_spawn() -> None:

@@ -246,10 +246,10 @@ def _validate(args: argparse.Namespace) -> None:
     check_positive("scale", args.scale)
     if args.friction is not None:  # sampling and the drawn cones need friction > 0
         check_positive("friction", args.friction)
-    if args.connect is not None and not args.connect.startswith(
-            ("rerun://", "rerun+http://", "rerun+https://")):
-        raise ValueError("connect must be a rerun URL such as "
-                         f"rerun+http://127.0.0.1:9876/proxy, got {args.connect!r}")
+    if args.connect is not None:
+        from meshgrasp import viz
+
+        viz._check_connect_url(args.connect)
     if args.save is not None and args.save.suffix != ".rrd":
         raise ValueError(f"save must name an .rrd file, got {str(args.save)!r}")
 
