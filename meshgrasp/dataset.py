@@ -847,6 +847,13 @@ def export_parquet(out_dir: str | os.PathLike, path: str | os.PathLike) -> pathl
     A dataset with no grasps gives a file with these columns and no rows. Needs pyarrow
     (``pip install 'meshgrasp[parquet]'``). Written atomically.
 
+    Parameters
+    ----------
+    out_dir : path-like
+        A folder written by :func:`generate`.
+    path : path-like
+        The Parquet file to write (its folder is created if missing).
+
     Returns
     -------
     pathlib.Path
