@@ -36,7 +36,6 @@ from meshgrasp.tolerances import POSE_ORTHONORMAL_TOL
 logger = logging.getLogger(__name__)
 
 
-
 def _fcl():
     import fcl
 
@@ -224,8 +223,9 @@ def body_from_mesh(mesh: Any, *, convex: bool | None = None) -> GripperBody:
     return GripperBody(tuple(pieces))
 
 
-def _aabbs(poses: np.ndarray, lower: np.ndarray, upper: np.ndarray):
-    """World AABBs (n, 3), (n, 3) of a local box [lower, upper] at each pose."""
+def _aabbs(poses: np.ndarray, lower: np.ndarray,
+           upper: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """World AABBs (n, 3), (n, 3), metres, of a local box [lower, upper] at each pose."""
     centre = (lower + upper) / 2.0
     half = (upper - lower) / 2.0
     c = poses[:, :3, :3] @ centre + poses[:, :3, 3]
@@ -294,6 +294,7 @@ class ObjectCollision:
         Parameters
         ----------
         body : GripperBody
+            The body to place, described in its own frame.
         poses : (n, 4, 4) float64 or (4, 4)
             Object-from-body transforms (metres).
 
