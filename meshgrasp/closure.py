@@ -44,7 +44,7 @@ import threading
 import numpy as np
 
 from meshgrasp._checks import as_float_array
-from meshgrasp.tolerances import CLOSURE_MARGIN, RANK_TOL, RREF_PIVOT_TOL
+from meshgrasp.tolerances import CLOSURE_MARGIN, RANK_TOL, RREF_PIVOT_TOL, VERTEX_SUPPORT_TOL
 
 __all__ = ["is_force_closure", "closure_margin", "reduced_row_echelon", "balancing_support",
            "METHODS"]
@@ -578,7 +578,7 @@ def balancing_support(W: np.ndarray, rng: np.random.Generator, *, max_size: int,
                       method="highs-ds")
         if res.status != 0:
             return None
-        support = np.flatnonzero(res.x > 1e-9 * res.x.max())
+        support = np.flatnonzero(res.x > VERTEX_SUPPORT_TOL * res.x.max())
         if len(support) <= max_size and np.linalg.matrix_rank(W[:, support]) == d:
             return support
     return None

@@ -25,7 +25,7 @@ import logging
 import numpy as np
 
 from meshgrasp.closure import as_wrench_batch, decide
-from meshgrasp.tolerances import EPSILON_TOL, RANK_TOL
+from meshgrasp.tolerances import EPSILON_TOL, POLISH_SUM_TOL, QP_SUPPORT_TOL, RANK_TOL
 
 __all__ = ["epsilon_quality", "volume_quality", "hull_distance", "closure_and_epsilon"]
 
@@ -101,7 +101,7 @@ def hull_distance(W: np.ndarray) -> float:
     x = np.clip(np.nan_to_num(np.asarray(solver.solve().x)), 0.0, None)
     x = x / x.sum() if x.sum() > 0 else np.full(K, 1.0 / K)
     best = float(np.linalg.norm(W @ x))
-    support = np.flatnonzero(x > 1e-6 * x.max())
+    support = np.flatnonzero(x > QP_SUPPORT_TOL * x.max())
     Ws = W[:, support]
     kkt = np.zeros((support.size + 1, support.size + 1))
     kkt[:-1, :-1] = 2.0 * Ws.T @ Ws
@@ -109,7 +109,7 @@ def hull_distance(W: np.ndarray) -> float:
     rhs = np.zeros(support.size + 1)
     rhs[-1] = 1.0
     z = np.linalg.lstsq(kkt, rhs, rcond=None)[0][:-1]
-    if np.all(z >= 0) and abs(z.sum() - 1.0) < 1e-9:
+    if np.all(z >= 0) and abs(z.sum() - 1.0) < POLISH_SUM_TOL:
         best = min(best, float(np.linalg.norm(Ws @ z)))
     # Clarabel's gap tolerance is absolute on ||W x||^2, so small distances came out up to
     # 1e-3 relative too large (and the polish fails when the support is too wide). Active

@@ -54,3 +54,16 @@ OPEN_PIECE_MIN_COVERAGE = 0.9
 #: pieces lie a little apart: in PyBullet's random_urdfs, slits under 1e-4 cover 12 % of
 #: the plain union's area on average, slits between 1e-4 and 1e-3 only 0.2 % more.
 INTERNAL_FACE_PROBE = 1e-4
+
+#: (added in the statics review; the values were bare numbers before) Weights below this
+#: fraction of the largest are zero when reading the support of an LP vertex: dual simplex
+#: leaves exact zeros up to round-off (closure.balancing_support).
+VERTEX_SUPPORT_TOL = 1e-9
+
+#: (added in the statics review) The same for Clarabel's interior-point QP solution, whose
+#: weights approach zero only to about the solver's tolerance (quality.hull_distance).
+QP_SUPPORT_TOL = 1e-6
+
+#: (added in the statics review) hull_distance's polished weights count as a convex
+#: combination when they sum to one within this.
+POLISH_SUM_TOL = 1e-9
