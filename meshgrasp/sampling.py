@@ -33,6 +33,7 @@ from meshgrasp._checks import check_int, check_positive
 from meshgrasp.closure import balancing_support
 from meshgrasp.grasps import ContactSets, Grasps
 from meshgrasp.quality import closure_and_epsilon
+from meshgrasp.theorems import li_closure
 from meshgrasp.wrench import wrench_matrix
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -461,18 +462,13 @@ def sample_antipodal_grasps(obj: GraspObject, gripper: ParallelJawGripper, count
     return result, stats
 
 
-def _li_candidates(contacts: np.ndarray, normals: np.ndarray,
-                   friction: float) -> np.ndarray | None:
-    """Sets that Li et al.'s theorem (true cones) does not rule out; None if unavailable.
+def _li_candidates(contacts: np.ndarray, normals: np.ndarray, friction: float) -> np.ndarray:
+    """(s,) bool: the sets ``(s, 3, 3)`` that Li et al.'s theorem (true cones) does not rule out.
 
     The linearized pyramids are inscribed in the true cones, so a set that is not force
     closure with the true cones is not with the pyramids either: rejecting those without
     an LP leaves the linearized verdict unchanged.
     """
-    try:
-        from meshgrasp.theorems import li_closure
-    except ImportError:
-        return None
     return np.asarray(li_closure(contacts, normals, friction=friction),
                       dtype=bool).reshape(len(contacts))
 
@@ -601,7 +597,7 @@ def sample_contact_sets(obj: GraspObject, num_contacts: int, count: int, *, fric
     rows = np.arange(count)[:, None]
     contacts, normals = pts[rows, idx], nrm[rows, idx]
 
-    todo = None
+    todo: np.ndarray | None = None  # None: every set goes to the LP
     if num_contacts == 3 and mu > 0 and gamma == 0:
         todo = _li_candidates(contacts, normals, mu)
     if todo is None:
