@@ -188,7 +188,15 @@ def bin_colors() -> np.ndarray:
 
 def epsilon_colors(epsilon: Any, force_closure: Any, *,
                    epsilon_max: float | None = None) -> np.ndarray:
-    """(n, 4) uint8 RGBA colour of each grasp, as drawn (binned viridis, failures red)."""
+    """(n, 4) uint8 RGBA colour of each grasp, as drawn (binned viridis, failures red).
+
+    Parameters
+    ----------
+    epsilon : (n,) float
+    force_closure : (n,) bool
+    epsilon_max : float, optional
+        As for :func:`epsilon_bins`.
+    """
     bins = epsilon_bins(epsilon, force_closure, epsilon_max=epsilon_max)
     table = np.vstack([bin_colors(), np.asarray(FAILURE_COLOR, dtype=np.uint8)])
     return table[bins]  # bin -1 picks the last row: the failure colour
@@ -314,6 +322,19 @@ def cone_meshes(points: np.ndarray, normals: np.ndarray, friction: float, height
     object) and half-angle ``atan(friction)``: the lines of action of every force a finger
     may push with (a force pushes from inside the cone towards the apex).
 
+    Parameters
+    ----------
+    points : (k, 3) float64, metres
+        Contact points.
+    normals : (k, 3) float64
+        Unit normals pointing INTO the object.
+    friction : float
+        Coulomb coefficient mu (>= 0).
+    height : float, metres
+        Distance from apex to rim along the axis.
+    segments : int
+        Triangles per cone.
+
     Returns
     -------
     vertices : (k * (segments + 1), 3) float64, metres
@@ -341,6 +362,19 @@ def cone_edges(points: np.ndarray, normals: np.ndarray, friction: float, height:
     ``d_j = n + mu (cos(2 pi j/m) t1 + sin(2 pi j/m) t2)`` (the edges the wrench matrix
     uses), drawn from ``p - height * d_j`` (on the true cone's rim: the pyramid is
     inscribed) to the contact ``p``.
+
+    Parameters
+    ----------
+    points : (k, 3) float64, metres
+        Contact points.
+    normals : (k, 3) float64
+        Unit normals pointing INTO the object.
+    friction : float
+        Coulomb coefficient mu (>= 0).
+    height : float, metres
+        Length scale of the drawn edges (the true cone's height).
+    num_edges : int
+        Edges m of each linearized cone (>= 3).
     """
     from meshgrasp.wrench import cone_edges as edge_directions
 
