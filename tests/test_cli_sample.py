@@ -82,11 +82,15 @@ def test_missing_mesh_exits_2(tmp_path, capsys):
 
 
 def test_rrd_option_saves_a_recording(box_file, tmp_path, capsys):
-    pytest.importorskip("rerun")
+    rr = pytest.importorskip("rerun")
     rrd = tmp_path / "box.rrd"
     assert main(["sample", str(box_file), "--count", "5", "--rrd", str(rrd)]) == 0
     assert rrd.is_file() and rrd.stat().st_size > 0
     assert str(rrd) in capsys.readouterr().out
+    # A recording of this object and its grasps, not just some bytes.
+    entities = {c.entity_path for c in rr.chunk.RrdReader(rrd).stream().collect().stream()}
+    assert {"/world/object/mesh", "/world/grasps/fingers", "/world/selected",
+            "/scores/epsilon"} <= entities
 
 
 def test_help_teaches_units_defaults_and_an_example(capsys):
