@@ -89,6 +89,7 @@ def _number(name: str, value: Any, where: str = "") -> float | None:
     """
     if value is None or (isinstance(value, str) and not value.strip()):
         return None
+    # The rule and wording of _checks.check_positive, which is not imported: it needs numpy.
     prefix = f"{where}: " if where else ""
     try:
         v = float(value)
