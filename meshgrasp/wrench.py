@@ -93,8 +93,27 @@ def validate_contacts(points, normals, friction, num_edges, torsion, center,
                       characteristic_length):
     """Check the contact arguments of the statics entry points; normals come back unit.
 
-    Returns ``(points, normals, friction broadcast to (n,) or (b, n), num_edges, torsion,
-    center, characteristic_length)``; raises ``ValueError`` naming the parameter.
+    Parameters
+    ----------
+    points, normals, friction, num_edges, torsion, center, characteristic_length
+        As :func:`wrench_matrix`.
+
+    Returns
+    -------
+    points : (n, d) or (b, n, d) float64, metres
+    normals : same shape, unit
+    friction : (n,) or (b, n) float64
+        Broadcast from the input.
+    num_edges : int
+    torsion : float, metres
+    center : (d,) or (b, d) float64, metres
+        The origin when ``center`` is None.
+    characteristic_length : () or (b,) float64, metres
+
+    Raises
+    ------
+    ValueError
+        Naming the parameter, as listed in :func:`wrench_matrix`.
     """
     pts = as_float_array("points", points, ndim=(2, 3), last=(2, 3))
     nrm = as_float_array("normals", normals, ndim=(2, 3), last=(2, 3))
