@@ -24,7 +24,7 @@ import logging
 
 import numpy as np
 
-from meshgrasp.closure import as_wrench_batch, decide
+from meshgrasp.closure import _solve_highs_t, as_wrench_batch, decide
 from meshgrasp.tolerances import EPSILON_TOL, POLISH_SUM_TOL, QP_SUPPORT_TOL, RANK_TOL
 
 __all__ = ["epsilon_quality", "volume_quality", "hull_distance", "closure_and_epsilon"]
@@ -82,8 +82,6 @@ def hull_distance(W: np.ndarray) -> float:
     import clarabel
     from scipy import sparse
     from scipy.optimize import nnls
-
-    from meshgrasp.closure import _solve_highs_t
 
     x_lp = _solve_highs_t(W)
     if x_lp is not None and x_lp.min() / x_lp.sum() >= -EPSILON_TOL:
