@@ -122,7 +122,8 @@ def _perpendicular(v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 def _sample_surface(mesh: trimesh.Trimesh, count: int,
                     rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Area-weighted points, inward face normals and face indices."""
+    """Area-weighted surface points ``(count, 3)`` metres, inward unit face normals
+    ``(count, 3)`` and face indices ``(count,)``."""
     areas = mesh.area_faces
     cdf = np.cumsum(areas)
     faces = np.searchsorted(cdf, rng.random(count) * cdf[-1], side="right")
@@ -138,7 +139,8 @@ def _sample_surface(mesh: trimesh.Trimesh, count: int,
 
 def _cone_directions(normals: np.ndarray, half_angle: float, per: int,
                      rng: np.random.Generator) -> np.ndarray:
-    """``per`` unit directions per normal, uniform in solid angle within the cone."""
+    """``(n, per, 3)`` unit directions, ``per`` per normal of ``normals (n, 3)``, uniform in
+    solid angle within the cone of ``half_angle`` radians about it."""
     n = len(normals)
     cos_t = 1.0 - rng.random((n, per)) * (1.0 - math.cos(half_angle))
     sin_t = np.sqrt(np.maximum(0.0, 1.0 - cos_t**2))
