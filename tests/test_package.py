@@ -45,8 +45,14 @@ def test_grasps_index_slice_and_mask_keep_rows_aligned():
 
 
 def test_sorted_best_first_orders_epsilon_descending():
-    g = _grasps(10).sorted_best_first()
-    assert np.all(np.diff(g.epsilon) <= 0)
+    g = _grasps(10)
+    s = g.sorted_best_first()
+    assert np.all(np.diff(s.epsilon) <= 0)
+    # every column moves with its epsilon: the rows are reordered, not just one column
+    row_of = {e: i for i, e in enumerate(g.epsilon.tolist())}
+    order = [row_of[e] for e in s.epsilon.tolist()]
+    assert sorted(order) == list(range(10))
+    assert s == g[np.array(order)]
 
 
 def test_concatenate_round_trips_a_split():
