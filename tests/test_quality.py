@@ -118,6 +118,7 @@ def test_batched_equals_one_by_one():
     for signed in (False, True):
         batch = epsilon_quality(W, signed=signed)
         assert batch.shape == (12,)
+        assert 0 < np.count_nonzero(batch > 0) < 12  # closure and non-closure members
         np.testing.assert_allclose(batch, [epsilon_quality(w, signed=signed) for w in W])
     np.testing.assert_allclose(volume_quality(W), [volume_quality(w) for w in W])
     assert isinstance(epsilon_quality(W[0]), float)
