@@ -153,14 +153,13 @@ def _separation_certificate(W: np.ndarray) -> np.ndarray:
     c = W.mean(axis=-1)
     live = np.arange(b)
     Wl = W
-    steps = _GILBERT_STEPS
-    for step in range(steps + 1):
+    for step in range(_GILBERT_STEPS + 1):
         proj = np.einsum("bd,bdk->bk", c, Wl)
         j = proj.argmin(axis=-1)
         rows = np.arange(len(j))
         ok = proj[rows, j] >= 0.0
         proven[live[ok]] = True
-        if step == steps or ok.all():
+        if step == _GILBERT_STEPS or ok.all():
             break
         keep = ~ok
         live, Wl, c, j = live[keep], Wl[keep], c[keep], j[keep]
