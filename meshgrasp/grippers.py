@@ -294,8 +294,8 @@ class ParallelJawGripper:
                                    np.asarray(m["faces"], dtype=np.int64), process=False)
 
         return cls.from_mesh(_mesh(finger), None if palm is None else _mesh(palm),
-                             max_width=d.get("max_width", 0.08),
-                             min_width=d.get("min_width", 0.0))
+                             max_width=d.get("max_width", cls.max_width),
+                             min_width=d.get("min_width", cls.min_width))
 
 
 def _as_tuples(a: np.ndarray) -> tuple[tuple[Any, ...], ...]:
