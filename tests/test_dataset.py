@@ -233,7 +233,8 @@ def test_progress_bar_on_stderr_shows_objects_done_grasps_per_second_and_eta(tmp
     lines = captured.err.replace("\r", "\n").splitlines()
     # Objects done of all, [elapsed<ETA, rate, grasps/s]: " 2/2 [00:00<00:00, 3.1obj/s, 9 ..."
     # (intermediate states are drawn at most every 0.1 s: only the last one is certain).
-    bar = re.compile(r" 2/2 \[\d+:\d+<\d+:\d+, +[\d.]+obj/s, \d+ grasps/s, 0 failed\]")
+    # tqdm writes a rate under 1 obj/s (a loaded machine) as its inverse, "1.50s/obj".
+    bar = re.compile(r" 2/2 \[\d+:\d+<\d+:\d+, +[\d.]+(obj/s|s/obj), \d+ grasps/s, 0 failed\]")
     assert any(map(bar.search, lines)), captured.err
 
 
