@@ -104,7 +104,7 @@ def _solve_one(r: np.ndarray, n: np.ndarray, mu: np.ndarray, gamma: float,
             row({int(fn[i]): -gamma, int(fn[i]) + 3: -1.0, S: gamma})
             count += 2
     cones.append(clarabel.NonnegativeConeT(count))
-    # Second-order cones: (mu f_n - s, f_t1, f_t2).
+    # Second-order cones: (mu (f_n - s), f_t1, f_t2).
     for j in np.flatnonzero(mu > 0):
         row({int(fn[j]): -float(mu[j]), S: float(mu[j])})
         row({int(fn[j]) + 1: -1.0})
