@@ -29,7 +29,11 @@ class _Columns:
 
     def __getitem__(self, index: Any) -> Self:
         if isinstance(index, int | np.integer):
-            index = slice(int(index), int(index) + 1 if index != -1 else None)
+            # an integer keeps the container (one row); out of range is an error, as in numpy
+            n, i = len(self), int(index)
+            if not -n <= i < n:
+                raise IndexError(f"grasp index {i} is out of range for {n} grasps")
+            index = slice(i % n, i % n + 1)
         return type(self)(**{name: col[index] for name, col in self._columns().items()})
 
     def sorted_best_first(self) -> Self:

@@ -44,6 +44,15 @@ def test_grasps_index_slice_and_mask_keep_rows_aligned():
     assert np.all(sub.force_closure) and len(sub) == int(g.force_closure.sum())
 
 
+def test_integer_index_out_of_range_raises_index_error():
+    g = _grasps(3)
+    assert g[-3].widths[0] == g.widths[0]
+    with pytest.raises(IndexError, match="out of range"):
+        g[3]
+    with pytest.raises(IndexError, match="out of range"):
+        g[-4]
+
+
 def test_sorted_best_first_orders_epsilon_descending():
     g = _grasps(10)
     s = g.sorted_best_first()
