@@ -190,7 +190,8 @@ def volume_quality(W):
     Returns
     -------
     float or (b,) float64
-        0.0 for a flat (rank-deficient) set, whether or not it is force closure.
+        0.0 for a flat (rank-deficient) set, whether or not it is force closure; NaN
+        (logged) only if qhull fails on a full-dimensional set.
     """
     Wb, batched = as_wrench_batch(W)
     out = np.zeros(Wb.shape[0])
@@ -200,5 +201,9 @@ def volume_quality(W):
         full = s[:, -1] > RANK_TOL * np.maximum(1.0, s[:, 0])
         for i in np.flatnonzero(full):
             hull = _hull(Wb[i].T)
-            out[i] = hull.volume if hull is not None else 0.0
+            if hull is None:
+                # a full-dimensional set whose hull qhull refuses: say so, never a silent 0
+                logger.warning("qhull could not build the hull of a full-rank wrench set "
+                               "(shape %s); volume is NaN", Wb[i].shape)
+            out[i] = hull.volume if hull is not None else np.nan
     return out if batched else float(out[0])
