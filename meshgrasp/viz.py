@@ -198,8 +198,13 @@ def epsilon_colors(epsilon: Any, force_closure: Any, *,
         As for :func:`epsilon_bins`.
     """
     bins = epsilon_bins(epsilon, force_closure, epsilon_max=epsilon_max)
-    table = np.vstack([bin_colors(), np.asarray(FAILURE_COLOR, dtype=np.uint8)])
-    return table[bins]  # bin -1 picks the last row: the failure colour
+    return _color_table()[bins]
+
+
+def _color_table() -> np.ndarray:
+    """(NUM_BINS + 1, 4) uint8: the bins' colours, then the failure colour, so that bin -1
+    picks the last row."""
+    return np.vstack([bin_colors(), np.asarray(FAILURE_COLOR, dtype=np.uint8)])
 
 
 # ---------------------------------------------------------------------------- recordings
@@ -647,7 +652,7 @@ def log_grasps(grasps: Grasps, gripper: Any, *, friction: float | None = None,
     translations = poses[:, :3, 3]
     quats = _quaternions_xyzw(poses[:, :3, :3]) if count else np.zeros((0, 4))
     bins = epsilon_bins(g.epsilon, g.force_closure, epsilon_max=epsilon_max)
-    table = np.vstack([bin_colors(), np.asarray(FAILURE_COLOR, dtype=np.uint8)])
+    table = _color_table()
     colors = table[bins]
     boxes = gripper_boxes(gripper, g.widths)
     mesh = gripper.mesh() if boxes is None else None
