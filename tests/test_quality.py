@@ -144,3 +144,14 @@ def test_qhull_failures_are_caught_silently(capfd):
     assert quality._hull(flat) is None  # QH6154-style flat input: no exception
     out, err = capfd.readouterr()
     assert out == "" and err == ""
+
+
+def test_volume_is_nan_not_zero_when_qhull_refuses_a_full_rank_set(monkeypatch, caplog):
+    from meshgrasp import quality
+
+    W = np.random.default_rng(0).normal(size=(6, 20))
+    assert quality.volume_quality(W) > 0
+    monkeypatch.setattr(quality, "_hull", lambda points: None)
+    with caplog.at_level("WARNING", logger="meshgrasp.quality"):
+        assert np.isnan(quality.volume_quality(W))
+    assert "volume is NaN" in caplog.text
