@@ -1,7 +1,7 @@
 """Visual inspection in rerun: objects, contacts, friction cones and scored grasps.
 
-Every function takes ``recording=`` (a ``rerun.RecordingStream``; rerun's global one when
-omitted) and none starts a viewer: :func:`open_recording` is the one place that chooses
+Every ``log_*`` function takes ``recording=`` (a ``rerun.RecordingStream``; rerun's global
+one when omitted) and none starts a viewer: :func:`open_recording` is the one place that chooses
 where the data goes (a file, a spawned viewer, a running viewer).
 
 Entity layout (object frame = rerun's ``world``; right-handed, metres, ``+z`` up, declared
