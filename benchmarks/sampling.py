@@ -1,7 +1,8 @@
 """Antipodal sampling: per-stage time, scored grasps per second, collision vs trimesh.
 
-For each object (the bundled assets, trimesh primitives, and ~5k-triangle meshes: an
-icosphere with 5,120 faces and the bundled mug subdivided once, 5,680 faces):
+For each object (the bundled assets, trimesh primitives, ~5k-triangle meshes: an
+icosphere with 5,120 faces and the bundled mug subdivided once, 5,680 faces; and, where
+installed, the first objects of PyBullet's random_urdfs set):
 
 * per-stage seconds: load (``load_object`` from a file), decompose (CoACD, cold cache, with
   ``--decompose``), then the sampler's own stages: sample (surface points and ray
@@ -65,6 +66,31 @@ def make_objects(folder: pathlib.Path, quick: bool) -> dict[str, pathlib.Path]:
     if not quick:
         for path in sorted((ROOT / "assets").glob("*.obj")):
             files[f"assets/{path.stem}"] = path
+        files.update(pybullet_objects(folder, PYBULLET_COUNT))
+    return files
+
+
+PYBULLET_COUNT = 5  # the first objects of the public set, when it is installed
+PYBULLET_SCALE = 0.015  # the scale in every random_urdfs/NNN/NNN.urdf
+
+
+def pybullet_objects(folder: pathlib.Path, count: int) -> dict[str, pathlib.Path]:
+    """The first ``count`` of PyBullet's random_urdfs objects, in metres, if installed.
+
+    ``pip install -e '.[objectsets]'`` installs them (pybullet_data); without it, none.
+    """
+    try:
+        import pybullet_data
+    except ImportError:
+        return {}
+    source = pathlib.Path(pybullet_data.getDataPath()) / "random_urdfs"
+    files = {}
+    for path in sorted(source.glob("*/*.obj"))[:count]:
+        mesh = trimesh.load(path, force="mesh")
+        mesh.apply_scale(PYBULLET_SCALE)
+        out = folder / f"pybullet-{path.stem}.obj"
+        mesh.export(out)
+        files[f"pybullet/{path.stem}"] = out
     return files
 
 
@@ -82,7 +108,9 @@ def candidate_poses(obj, gripper, count: int, rng: np.random.Generator) -> np.nd
 
 def collision_vs_trimesh(obj, gripper, poses: np.ndarray) -> dict:
     body = gripper.body()
-    obj.collision.in_collision(body, poses[:10])  # warm-up
+    # warm-up on every pose: the fcl geometry is built lazily on first use, as trimesh's
+    # manager builds its BVH in add_object, before either clock starts
+    obj.collision.in_collision(body, poses)
     t0 = time.perf_counter()
     ours = obj.collision.in_collision(body, poses)
     t_ours = time.perf_counter() - t0
