@@ -45,7 +45,8 @@ def synthetic_grasps(n: int, rng: np.random.Generator):
     return Grasps(poses=poses, widths=np.full(n, 0.05),
                   contacts=np.stack([c - 0.025 * x, c + 0.025 * x], axis=1),
                   normals=np.stack([x, -x], axis=1), force_closure=fc,
-                  epsilon=np.where(fc, rng.uniform(0.0, 0.2, n), 0.0))
+                  epsilon=np.where(fc, rng.uniform(0.0, 0.2, n), 0.0),
+                  tcp_offsets=np.zeros(n))
 
 
 def batched(grasps, gripper, path: pathlib.Path) -> dict[str, float]:
@@ -111,9 +112,10 @@ def main() -> None:
     # The same finger as a mesh: the from_mesh gripper path (instanced meshes per bin).
     finger = trimesh.creation.box(extents=(gripper.finger_thickness, gripper.finger_width,
                                            gripper.finger_length))
-    finger.apply_translation((gripper.finger_thickness / 2, 0.0,
-                              gripper.contact_depth - gripper.finger_length / 2))
-    mesh_gripper = ParallelJawGripper.from_mesh(finger, max_width=gripper.max_width)
+    finger.apply_translation((gripper.finger_thickness / 2, 0.0, gripper.tcp_offset
+                              + gripper.contact_depth - gripper.finger_length / 2))
+    mesh_gripper = ParallelJawGripper.from_mesh(finger, max_width=gripper.max_width,
+                                                tcp_offset=gripper.tcp_offset)
     many, few = synthetic_grasps(n, rng), synthetic_grasps(m, rng)
     with tempfile.TemporaryDirectory() as tmp:
         folder = pathlib.Path(tmp)

@@ -781,7 +781,7 @@ def load(out_dir: str | os.PathLike) -> dict[str, Any]:
         Columns, N = total grasps: ``object`` (N,) str (the key), ``grasp`` (N,) int (index
         in its file), ``scale`` (N,) and ``friction`` (N,) float, ``force_closure`` (N,) bool,
         ``epsilon`` (N,) float, ``contacts`` (N, k, 3), ``normals`` (N, k, 3) and, for jaw
-        grasps, ``pose`` (N, 4, 4) (object from gripper) and ``width`` (N,), metres.
+        grasps, ``pose`` (N, 4, 4) (object from gripper base) and ``width`` (N,), metres.
         A dataset with no grasps yet (no finished object, or none with grasps) gives the
         same columns with N = 0.
 

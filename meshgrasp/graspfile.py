@@ -7,7 +7,8 @@ and the object as ``object/file`` and ``object/scale`` datasets, so its loaders
 written here (every entry a dataset unless marked attr):
 
 ===================================  =============================================
-``grasps/transforms``                (n, 4, 4) float64, object-from-gripper poses
+``grasps/transforms``                (n, 4, 4) float64, object-from-gripper-BASE poses
+                                     (ACRONYM's frame; TCP at ``gripper/tcp_offset``)
 ``grasps/widths``                    (n,) float64, metres
 ``grasps/contacts``                  (n, k, 3) float64, metres (k = 2 for jaw grasps)
 ``grasps/normals``                   (n, k, 3) float64, unit, pointing INTO the object
@@ -24,6 +25,8 @@ written here (every entry a dataset unless marked attr):
 ``object/watertight``                bool
 ``gripper/type``                     str (``"none"`` for contact sets)
 ``gripper/max_width``                float, metres (jaw grippers)
+``gripper/tcp_offset``               float, metres: base origin to grasp centre along
+                                     +z (jaw grippers; a file without it is centred, 0)
 ``gripper/geometry``                 str, JSON of ``gripper.to_dict()``
 ``meta/params``                      str, JSON of the generation parameters
 ``meta/meshgrasp_version``           str
@@ -66,7 +69,8 @@ class GraspFile:
         ``file``, ``scale``, ``center_of_mass`` ((3,) array), ``characteristic_length``,
         ``name``, ``watertight`` and, when stored, ``friction``.
     gripper : dict
-        ``type``, ``max_width`` (jaw grippers) and ``geometry`` (the gripper's ``to_dict()``).
+        ``type``, ``max_width`` and ``tcp_offset`` (jaw grippers) and ``geometry`` (the
+        gripper's ``to_dict()``).
     params : dict
         The generation parameters stored with the file, plus ``meshgrasp_version``.
     """
@@ -84,12 +88,27 @@ def _gripper_dict(gripper: Any) -> dict:
     if isinstance(gripper, dict):
         d = dict(gripper)
         return {"type": str(d.get("type", "custom")), "geometry": d,
-                **({"max_width": float(d["max_width"])} if "max_width" in d else {})}
+                **({"max_width": float(d["max_width"])} if "max_width" in d else {}),
+                **({"tcp_offset": float(d["tcp_offset"])} if "tcp_offset" in d else {})}
     geometry = gripper.to_dict() if hasattr(gripper, "to_dict") else {}
     out = {"type": type(gripper).__name__, "geometry": geometry}
     if getattr(gripper, "max_width", None) is not None:
         out["max_width"] = float(gripper.max_width)
+    if getattr(gripper, "tcp_offset", None) is not None:
+        out["tcp_offset"] = float(gripper.tcp_offset)
     return out
+
+
+def _with_tcp_offset(gripper: dict, grasps: Grasps) -> dict:
+    """``gripper`` with the ``tcp_offset`` of the grasps (one file, one offset)."""
+    offsets = np.unique(np.asarray(grasps.tcp_offsets, dtype=np.float64))
+    tcp = gripper.get("tcp_offset", offsets[0] if len(offsets) else None)
+    if tcp is None:  # no grasps and a gripper without one: nothing to record
+        return gripper
+    if len(offsets) and np.abs(offsets - tcp).max() > 1e-12:
+        raise ValueError(f"grasps.tcp_offsets must all equal the gripper's tcp_offset "
+                         f"({tcp} m), got {offsets[:3].tolist()}")
+    return {**gripper, "tcp_offset": float(tcp)}
 
 
 def _write(f: Any, grasps: Grasps | ContactSets, obj: Any, gripper: dict,
@@ -124,6 +143,8 @@ def _write(f: Any, grasps: Grasps | ContactSets, obj: Any, gripper: dict,
     gr["type"] = gripper["type"]
     if "max_width" in gripper:
         gr["max_width"] = gripper["max_width"]
+    if "tcp_offset" in gripper:
+        gr["tcp_offset"] = gripper["tcp_offset"]
     gr["geometry"] = json.dumps(gripper.get("geometry", {}), sort_keys=True)
 
     m = f.create_group("meta")
@@ -172,6 +193,8 @@ def write_grasp_file(path: str | os.PathLike, grasps: Grasps | ContactSets, *, o
     path = pathlib.Path(path)
     params = dict(params or {})
     gripper_info = _gripper_dict(gripper)
+    if isinstance(grasps, Grasps):
+        gripper_info = _with_tcp_offset(gripper_info, grasps)
     json.dumps(params, default=_json_default)  # fail before touching the disk
     with atomic_path(path, fsync=True) as tmp:
         with h5py.File(tmp, "w") as f:
@@ -262,9 +285,13 @@ def read_grasp_file(path: str | os.PathLike) -> GraspFile:
         common = {"contacts": g["contacts"][()], "normals": g["normals"][()],
                   "force_closure": g["qualities/force_closure"][()].astype(bool),
                   "epsilon": g["qualities/epsilon"][()]}
+        # files written before the base frame hold centred poses: offset 0
+        tcp = float(f["gripper/tcp_offset"][()]) if "gripper/tcp_offset" in f else 0.0
         if kind == "parallel_jaw":
-            grasps: Grasps | ContactSets = Grasps(poses=g["transforms"][()],
-                                                  widths=g["widths"][()], **common)
+            poses = g["transforms"][()]
+            grasps: Grasps | ContactSets = Grasps(
+                poses=poses, widths=g["widths"][()], **common,
+                tcp_offsets=np.full(len(poses), tcp))
         else:
             grasps = ContactSets(**common)
         o = f["object"]
@@ -279,6 +306,9 @@ def read_grasp_file(path: str | os.PathLike) -> GraspFile:
                    "geometry": json.loads(_text(gr["geometry"][()]))}
         if "max_width" in gr:
             gripper["max_width"] = float(gr["max_width"][()])
+        if kind == "parallel_jaw":
+            gripper["tcp_offset"] = tcp
+            gripper["geometry"].setdefault("tcp_offset", tcp)
         params = json.loads(_text(f["meta/params"][()]))
         params["meshgrasp_version"] = _text(f["meta/meshgrasp_version"][()])
     return GraspFile(grasps=grasps, object_info=info, gripper=gripper, params=params)

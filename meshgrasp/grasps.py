@@ -65,8 +65,9 @@ class Grasps(_Columns):
     Attributes
     ----------
     poses : (n, 4, 4) float64
-        Object-from-gripper transforms, metres (the gripper frame convention is documented
-        on :class:`meshgrasp.ParallelJawGripper`).
+        Object-from-gripper-BASE transforms, metres, as ACRONYM and GraspGen store them
+        (``+z`` approach, ``x`` closing; the convention is documented in
+        :mod:`meshgrasp.grippers`). The grasp centre is at ``tcp_offsets`` along ``+z``.
     widths : (n,) float64, metres
         Distance between the two contacts along the closing axis.
     contacts : (n, 2, 3) float64, metres
@@ -77,6 +78,9 @@ class Grasps(_Columns):
         Verdict of the linearized force-closure test (two soft-finger contacts).
     epsilon : (n,) float64
         Ferrari–Canny epsilon quality (0 when not force closure).
+    tcp_offsets : (n,) float64, metres
+        The gripper's ``tcp_offset`` for each grasp: base origin to grasp centre along the
+        pose's ``+z`` (one value per row, so grasps of different grippers concatenate).
     """
 
     poses: np.ndarray
@@ -85,13 +89,22 @@ class Grasps(_Columns):
     normals: np.ndarray
     force_closure: np.ndarray
     epsilon: np.ndarray
+    tcp_offsets: np.ndarray
+
+    @property
+    def tcp_poses(self) -> np.ndarray:
+        """(n, 4, 4) float64: object-from-TCP frames, ``poses @ translate(0, 0, tcp_offset)``
+        (origin midway between the contacts; see :func:`meshgrasp.grippers.tcp_poses`)."""
+        from meshgrasp.grippers import tcp_poses
+
+        return tcp_poses(self.poses, self.tcp_offsets)
 
     @classmethod
     def empty(cls) -> Grasps:
         """A container with no grasps (right shapes and dtypes)."""
         return cls(poses=np.zeros((0, 4, 4)), widths=np.zeros(0), contacts=np.zeros((0, 2, 3)),
                    normals=np.zeros((0, 2, 3)), force_closure=np.zeros(0, dtype=bool),
-                   epsilon=np.zeros(0))
+                   epsilon=np.zeros(0), tcp_offsets=np.zeros(0))
 
 
 @dataclasses.dataclass(frozen=True, eq=False)

@@ -1,33 +1,49 @@
-"""Parallel-jaw gripper geometry: finger and palm boxes (or user meshes) in the gripper frame.
+"""Parallel-jaw gripper geometry: finger and palm boxes (or user meshes) in the BASE frame.
 
 Pose convention (every module reads it from here)
 -------------------------------------------------
-A grasp pose is the 4x4 transform **object-from-gripper**: it maps points given in the
-gripper frame into the object frame. In the gripper frame:
+A grasp pose is the 4x4 transform **object-from-gripper-base**: it maps points given in
+the gripper's base frame into the object frame, as ACRONYM (Eppner et al., 2021) and
+GraspGen (Murali et al., 2025) store their grasps. In the base frame:
 
 - ``+z`` is the **approach** direction: the hand moves along ``+z`` towards the object; the
-  fingers point along ``+z`` and the palm sits behind them at negative ``z``.
+  fingers point along ``+z`` and the palm sits behind them (smaller ``z``).
 - ``x`` is the **closing** axis: the two fingers sit at ``x = -w/2`` and ``x = +w/2`` (their
   inner faces, ``w`` the opening) and close towards ``x = 0``.
 - ``y = z x x`` completes a right-handed frame (the finger pads' width lies along ``y``).
-- The **origin is the grasp centre**: midway between the two inner finger faces, at
-  ``contact_depth`` behind the fingertips along ``-z``. A sampled grasp puts its two contacts
-  on the gripper's ``x`` axis at ``x = -w/2`` (contact 0) and ``x = +w/2`` (contact 1).
+- The **origin is the gripper's base** (for the Franka hand, its flange, ``panda_hand``).
+  The **grasp centre** (tool centre point, TCP) lies at ``(0, 0, tcp_offset)``: midway
+  between the two inner finger faces, ``contact_depth`` behind the fingertips. A sampled
+  grasp puts its two contacts at ``(-w/2, 0, tcp_offset)`` (contact 0) and
+  ``(+w/2, 0, tcp_offset)`` (contact 1).
 
-Box geometry at opening ``w`` (all boxes axis-aligned in the gripper frame)::
+The centred (TCP) frame is ``pose @ translate(0, 0, tcp_offset)``: :func:`tcp_poses` and
+:func:`base_poses` convert (``Grasps.tcp_poses`` applies it to sampled grasps).
+
+Box geometry at opening ``w`` (all boxes axis-aligned in the base frame)::
 
         x = -w/2    x = +w/2
-      |  finger |  .  | finger |   fingertips at z = +contact_depth
-      |         | (0) |        |   grasp centre at the origin
-      +---------+-----+--------+   finger base at z = contact_depth - finger_length
-      |          palm          |   palm: z in [base - palm_depth, base]
+      |  finger |     | finger |   fingertips at z = tcp_offset + contact_depth
+      |         | (+) |        |   grasp centre (TCP) at z = tcp_offset
+      +---------+-----+--------+   finger base at z = tip - finger_length
+      |          palm          |   palm: z in [finger base - palm_depth, finger base]
+      |      (base origin)     |
       +------------------------+
 
-The default dimensions approximate the Franka Emika Panda hand: an 80 mm maximum opening
-(Franka's datasheet: 2 x 40 mm finger stroke), fingers 45 mm long beyond the hand body
-(franka_description: the finger joint sits 58.4 mm and the TCP 103.4 mm in front of the hand
-flange, 103.4 - 58.4 = 45 mm), about 20 mm wide and 10 mm thick at the pads, and a hand
-housing of roughly 200 mm x 60 mm across, 60 mm deep (bounding box of the hand body).
+The default dimensions are the Franka Emika Panda hand as ACRONYM models it:
+
+- ``tcp_offset = 0.1034``: franka_description puts the TCP (``panda_hand_tcp``) 103.4 mm in
+  front of the hand flange. GraspGen's ``franka_panda.yaml`` gives ``depth: 0.10527``
+  (1.9 mm deeper); ACRONYM's marker fingers span z = 0.066 to 0.1122 m, which both
+  values lie within.
+- fingertips at z = 0.1122 m (ACRONYM's ``create_gripper_marker``; franka_description's
+  finger joint at 58.4 mm plus a 53.8 mm finger), so ``contact_depth = 0.0088``.
+- an 80 mm maximum opening (Franka's datasheet: 2 x 40 mm finger stroke; ACRONYM's marker
+  puts the finger lines at x = +-0.041).
+- finger and hand boxes sized to the bounding boxes of the pieces of ACRONYM's
+  ``franka_gripper_collision_mesh.stl`` (measured, not copied): each finger 26.5 mm along
+  x, 21 mm along y, exposed 46.2 mm beyond the hand body (z 0.066 to 0.1122); the hand
+  body 204.5 mm x 63.3 mm, z from -0.0259 to 0.066 m (``palm_depth = 0.0919``).
 """
 
 from __future__ import annotations
@@ -45,7 +61,7 @@ if TYPE_CHECKING:  # pragma: no cover
     from meshgrasp.collision import GripperBody
 
 _BOX_FIELDS = ("max_width", "min_width", "finger_length", "finger_width", "finger_thickness",
-               "contact_depth", "palm_length", "palm_width", "palm_depth")
+               "contact_depth", "palm_length", "palm_width", "palm_depth", "tcp_offset")
 
 
 def _translation(x: float, y: float, z: float) -> np.ndarray:
@@ -66,10 +82,12 @@ class _MeshGeometry:
 
 @dataclasses.dataclass(frozen=True)
 class ParallelJawGripper:
-    """A two-finger parallel-jaw gripper described by boxes (or meshes) in its own frame.
+    """A two-finger parallel-jaw gripper described by boxes (or meshes) in its base frame.
 
     See the module docstring for the pose convention: ``+z`` approaches, ``x`` closes, the
-    origin is the grasp centre between the finger pads, poses are object-from-gripper.
+    origin is the gripper's base, the grasp centre between the finger pads lies at
+    ``(0, 0, tcp_offset)``, poses are object-from-base. The defaults are the Franka hand
+    as ACRONYM models it (module docstring).
 
     Parameters
     ----------
@@ -78,17 +96,20 @@ class ParallelJawGripper:
     min_width : float, metres
         Smallest opening (fingers fully closed). Default 0.0; ``0 <= min_width < max_width``.
     finger_length : float, metres
-        Finger extent along the approach axis ``z``. Default 0.045.
+        Finger extent along the approach axis ``z`` (beyond the palm). Default 0.0462.
     finger_width : float, metres
-        Finger extent along ``y`` (the pad width). Default 0.02.
+        Finger extent along ``y`` (the pad width). Default 0.021.
     finger_thickness : float, metres
-        Finger extent along the closing axis ``x``. Default 0.01.
+        Finger extent along the closing axis ``x``. Default 0.0265.
     contact_depth : float, metres
         Distance from the fingertips back to the grasp centre along ``-z``: how deep the
-        object reaches between the pads. Default 0.02; must be <= ``finger_length``.
+        object reaches between the pads. Default 0.0088; must be <= ``finger_length``.
     palm_length, palm_width, palm_depth : float, metres
         Palm box extents along ``x``, ``y`` and ``z``; the palm sits directly behind the
-        finger bases. Defaults 0.2, 0.06, 0.06.
+        finger bases. Defaults 0.2045, 0.0633, 0.0919.
+    tcp_offset : float, metres
+        Distance along ``+z`` from the base frame's origin to the grasp centre (TCP),
+        >= 0 (0: the base frame is the centred frame). Default 0.1034.
 
     Notes
     -----
@@ -98,19 +119,20 @@ class ParallelJawGripper:
 
     max_width: float = 0.08
     min_width: float = 0.0
-    finger_length: float = 0.045
-    finger_width: float = 0.02
-    finger_thickness: float = 0.01
-    contact_depth: float = 0.02
-    palm_length: float = 0.2
-    palm_width: float = 0.06
-    palm_depth: float = 0.06
+    finger_length: float = 0.0462
+    finger_width: float = 0.021
+    finger_thickness: float = 0.0265
+    contact_depth: float = 0.0088
+    palm_length: float = 0.2045
+    palm_width: float = 0.0633
+    palm_depth: float = 0.0919
+    tcp_offset: float = 0.1034
     _meshes: _MeshGeometry | None = dataclasses.field(default=None, repr=False)
 
     def __post_init__(self) -> None:
         for name in _BOX_FIELDS:
             value = check_positive(name, getattr(self, name), unit="metres",
-                                allow_zero=name in ("min_width", "contact_depth"))
+                                allow_zero=name in ("min_width", "contact_depth", "tcp_offset"))
             object.__setattr__(self, name, value)
         if not self.max_width > self.min_width:
             raise ValueError(f"max_width must be > min_width, got max_width={self.max_width} "
@@ -139,7 +161,7 @@ class ParallelJawGripper:
             Box side lengths along the box's own x, y, z (m = 3: finger at -x, finger at
             +x, palm).
         transforms : (m, 4, 4) float64
-            Gripper-from-box transforms (box centres; rotation identity for the default
+            Base-from-box transforms (box centres; rotation identity for the default
             boxes).
         """
         w = self.check_width(width)
@@ -150,8 +172,9 @@ class ParallelJawGripper:
     def _box_geometry(self, w: float) -> tuple[np.ndarray, np.ndarray]:
         """:meth:`boxes` of the default box geometry at a validated opening ``w``."""
         t, fl = self.finger_thickness, self.finger_length
-        finger_z = self.contact_depth - fl / 2
-        base_z = self.contact_depth - fl
+        tip_z = self.tcp_offset + self.contact_depth
+        finger_z = tip_z - fl / 2
+        base_z = tip_z - fl
         extents = np.array([[t, self.finger_width, fl],
                             [t, self.finger_width, fl],
                             [self.palm_length, self.palm_width, self.palm_depth]])
@@ -161,7 +184,7 @@ class ParallelJawGripper:
         return extents, transforms
 
     def parts(self, width: float | None = None) -> list[trimesh.Trimesh]:
-        """The gripper's pieces (fingers, then palm) as meshes in the gripper frame."""
+        """The gripper's pieces (fingers, then palm) as meshes in the base frame."""
         return self._parts(self.check_width(width))
 
     def _parts(self, w: float) -> list[trimesh.Trimesh]:
@@ -188,7 +211,7 @@ class ParallelJawGripper:
         return pieces
 
     def mesh(self, width: float | None = None) -> trimesh.Trimesh:
-        """Collision geometry at opening ``width`` (fully open when None), gripper frame."""
+        """Collision geometry at opening ``width`` (fully open when None), base frame."""
         import trimesh
 
         mesh = trimesh.util.concatenate(self.parts(width))
@@ -215,21 +238,25 @@ class ParallelJawGripper:
     # ------------------------------------------------------------------ construction
     @classmethod
     def from_mesh(cls, finger: trimesh.Trimesh, palm: trimesh.Trimesh | None = None, *,
-                  max_width: float, min_width: float = 0.0) -> ParallelJawGripper:
+                  max_width: float, tcp_offset: float,
+                  min_width: float = 0.0) -> ParallelJawGripper:
         """A gripper whose collision geometry is a user's finger mesh (and palm mesh).
 
         Parameters
         ----------
         finger : trimesh.Trimesh
-            The ``+x`` finger at zero opening, in the gripper frame: its inner (pad) face
-            lies in the plane ``x = 0`` with the finger on the ``x >= 0`` side, and the
-            grasp centre (where the contact is) at the origin. At opening ``w`` it is moved
-            to ``x + w/2``; the other finger is its mirror image in ``x``, moved to
+            The ``+x`` finger at zero opening, in the base frame: its inner (pad) face
+            lies in the plane ``x = 0`` with the finger on the ``x >= 0`` side; the grasp
+            centre (where the contact is) is ``(0, 0, tcp_offset)``. At opening ``w`` it is
+            moved to ``x + w/2``; the other finger is its mirror image in ``x``, moved to
             ``-x - w/2``.
         palm : trimesh.Trimesh, optional
-            The rest of the hand in the gripper frame; it does not move with the opening.
+            The rest of the hand in the base frame; it does not move with the opening.
         max_width, min_width : float, metres
             The opening range.
+        tcp_offset : float, metres
+            Base origin to grasp centre along ``+z`` (>= 0; 0 when the meshes are given in
+            the centred frame).
 
         Notes
         -----
@@ -248,12 +275,13 @@ class ParallelJawGripper:
             pva, pfa = _mesh_arrays("palm", palm)
             pv, pf = _as_tuples(pva), _as_tuples(pfa)
             psize = np.maximum(pva.max(axis=0) - pva.min(axis=0), 1e-9)
+        tcp = check_positive("tcp_offset", tcp_offset, unit="metres", allow_zero=True)
         return cls(max_width=max_width, min_width=min_width,
                    finger_length=float(size[2]), finger_width=float(size[1]),
                    finger_thickness=float(size[0]),
-                   contact_depth=float(min(max(hi[2], 0.0), size[2])),
+                   contact_depth=float(min(max(hi[2] - tcp, 0.0), size[2])),
                    palm_length=float(psize[0]), palm_width=float(psize[1]),
-                   palm_depth=float(psize[2]),
+                   palm_depth=float(psize[2]), tcp_offset=tcp,
                    _meshes=_MeshGeometry(_as_tuples(fv), _as_tuples(ff), pv, pf))
 
     def to_dict(self) -> dict[str, Any]:
@@ -295,7 +323,8 @@ class ParallelJawGripper:
 
         return cls.from_mesh(_mesh(finger), None if palm is None else _mesh(palm),
                              max_width=d.get("max_width", cls.max_width),
-                             min_width=d.get("min_width", cls.min_width))
+                             min_width=d.get("min_width", cls.min_width),
+                             tcp_offset=d.get("tcp_offset", cls.tcp_offset))
 
 
 def _as_tuples(a: np.ndarray) -> tuple[tuple[Any, ...], ...]:
@@ -314,10 +343,12 @@ def _mesh_arrays(name: str, mesh: Any) -> tuple[np.ndarray, np.ndarray]:
 #: Named presets for the CLI's ``--gripper`` option.
 PRESETS: dict[str, dict[str, Any]] = {
     "panda": {},  # the defaults (Franka Emika Panda hand, see the module docstring)
-    "robotiq-2f85": {  # Robotiq 2F-85 datasheet: 85 mm stroke; pads ~22 mm wide
+    # Robotiq 2F-85 datasheet: 85 mm stroke; pads ~22 mm wide. TCP: GraspGen's
+    # robotiq_2f_85.yaml puts the pad contact points 0.1303 m along +z from the base.
+    "robotiq-2f85": {
         "max_width": 0.085, "finger_length": 0.04, "finger_width": 0.022,
         "finger_thickness": 0.012, "contact_depth": 0.015, "palm_length": 0.15,
-        "palm_width": 0.07, "palm_depth": 0.08},
+        "palm_width": 0.07, "palm_depth": 0.08, "tcp_offset": 0.1303},
 }
 
 
@@ -347,3 +378,59 @@ def gripper_from_spec(spec: str | dict[str, Any] | None) -> ParallelJawGripper:
     except json.JSONDecodeError as exc:
         raise ValueError(f"gripper is not valid JSON: {exc}") from exc
     return ParallelJawGripper.from_dict(d)
+
+
+def _offsets(tcp_offset: Any, n: int) -> np.ndarray:
+    off = np.asarray(tcp_offset, dtype=np.float64)
+    if off.ndim > 1 or (off.ndim == 1 and len(off) != n) or not np.isfinite(off).all():
+        raise ValueError(f"tcp_offset must be a finite float or an ({n},) array, got shape "
+                         f"{off.shape}")
+    return np.broadcast_to(off, (n,))
+
+
+def tcp_poses(poses: Any, tcp_offset: Any) -> np.ndarray:
+    """Object-from-TCP (centred) frames of object-from-base ``poses``.
+
+    ``tcp = pose @ translate(0, 0, tcp_offset)``: same rotation, origin moved by
+    ``tcp_offset`` along the pose's ``+z`` (approach) axis, to the grasp centre.
+
+    Parameters
+    ----------
+    poses : (n, 4, 4) or (4, 4) float64
+        Object-from-base transforms, metres.
+    tcp_offset : float or (n,) float64, metres
+        The gripper's ``tcp_offset`` (one per pose, or one for all).
+
+    Returns
+    -------
+    (n, 4, 4) or (4, 4) float64
+        Object-from-TCP transforms (the shape of ``poses``).
+    """
+    p = np.asarray(poses, dtype=np.float64)
+    if p.shape[-2:] != (4, 4) or p.ndim not in (2, 3):
+        raise ValueError(f"poses must have shape (n, 4, 4) or (4, 4), got {p.shape}")
+    flat = p.reshape(-1, 4, 4)
+    off = _offsets(tcp_offset, len(flat))
+    out = flat.copy()
+    out[:, :3, 3] += off[:, None] * flat[:, :3, 2]
+    return out.reshape(p.shape)
+
+
+def base_poses(tcp: Any, tcp_offset: Any) -> np.ndarray:
+    """Object-from-base transforms of object-from-TCP frames ``tcp`` (inverse of
+    :func:`tcp_poses`): ``base = tcp @ translate(0, 0, -tcp_offset)``.
+
+    Parameters
+    ----------
+    tcp : (n, 4, 4) or (4, 4) float64
+        Object-from-TCP transforms, metres.
+    tcp_offset : float or (n,) float64, metres
+
+    Returns
+    -------
+    (n, 4, 4) or (4, 4) float64
+    """
+    off = np.asarray(tcp_offset, dtype=np.float64)
+    if not np.isfinite(off).all():
+        raise ValueError("tcp_offset must be finite")
+    return tcp_poses(tcp, -off)

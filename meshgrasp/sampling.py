@@ -180,8 +180,12 @@ def _cast_exit_rays(mesh: trimesh.Trimesh, origins: np.ndarray, directions: np.n
     ok = np.zeros(r, dtype=bool)
     points = np.zeros((r, 3))
     normals = np.zeros((r, 3))
-    tri, ray, _ = _ray_intersector(mesh).intersects_id(
-        origins, directions, multiple_hits=False, return_locations=True)
+    intersector = _ray_intersector(mesh)
+    # trimesh's numpy engine counts the starting face just behind the origin as the first
+    # hit (its tolerance): take every hit and keep the nearest exit beyond min_distance.
+    every = type(intersector).__module__.endswith("ray_triangle")
+    tri, ray, _ = intersector.intersects_id(
+        origins, directions, multiple_hits=every, return_locations=True)
     if len(tri) == 0:
         return ok, points, normals
     tri = np.asarray(tri, dtype=np.int64)
@@ -195,6 +199,13 @@ def _cast_exit_rays(mesh: trimesh.Trimesh, origins: np.ndarray, directions: np.n
     with np.errstate(divide="ignore", invalid="ignore"):
         t = np.einsum("ij,ij->i", v0 - o, out) / along
     good = exiting & np.isfinite(t) & (t > min_distance)
+    if every:
+        hits = np.flatnonzero(good)
+        hits = hits[np.lexsort((t[hits], ray[hits]))]
+        first = np.ones(len(hits), dtype=bool)
+        first[1:] = ray[hits][1:] != ray[hits][:-1]
+        good = np.zeros_like(good)
+        good[hits[first]] = True
     ray, t, out, d, o = ray[good], t[good], out[good], d[good], o[good]
     ok[ray] = True
     points[ray] = o + t[:, None] * d
@@ -202,10 +213,12 @@ def _cast_exit_rays(mesh: trimesh.Trimesh, origins: np.ndarray, directions: np.n
     return ok, points, normals
 
 
-def _poses(p1: np.ndarray, p2: np.ndarray, angles: np.ndarray) -> np.ndarray:
-    """Object-from-gripper poses: x from p1 to p2, origin midway, z at each approach angle.
+def _poses(p1: np.ndarray, p2: np.ndarray, angles: np.ndarray,
+           tcp_offset: float) -> np.ndarray:
+    """Object-from-gripper-base poses: x from p1 to p2, z at each approach angle, the grasp
+    centre (``tcp_offset`` along +z from the base origin) midway between p1 and p2.
 
-    ``p1, p2 (n, 3)``, ``angles (n, a)`` -> ``(n, a, 4, 4)``.
+    ``p1, p2 (n, 3)``, ``angles (n, a)``, ``tcp_offset`` metres -> ``(n, a, 4, 4)``.
     """
     x = p2 - p1
     x /= np.linalg.norm(x, axis=1, keepdims=True)
@@ -218,7 +231,7 @@ def _poses(p1: np.ndarray, p2: np.ndarray, angles: np.ndarray) -> np.ndarray:
     poses[..., :3, 0] = xb
     poses[..., :3, 1] = y
     poses[..., :3, 2] = z
-    poses[..., :3, 3] = ((p1 + p2) / 2)[:, None, :]
+    poses[..., :3, 3] = ((p1 + p2) / 2)[:, None, :] - tcp_offset * z
     poses[..., 3, 3] = 1.0
     return poses
 
@@ -230,7 +243,7 @@ def default_torsion(gripper: ParallelJawGripper, friction: float) -> float:
     most ``(2/3) * mu * a * f_n`` before it slips (Howe & Cutkosky, "Practical force-motion
     models for sliding manipulation", IJRR 1996), so ``gamma = (2/3) * mu * a``. The patch
     radius is taken as ``PATCH_RADIUS_FRACTION * finger_width`` (a quarter of the pad width:
-    5 mm for the default 20 mm pad, giving gamma = 1.67 mm at mu = 0.5).
+    5.25 mm for the default 21 mm pad, giving gamma = 1.75 mm at mu = 0.5).
     """
     return (2.0 / 3.0) * friction * PATCH_RADIUS_FRACTION * gripper.finger_width
 
@@ -312,8 +325,9 @@ def sample_antipodal_grasps(obj: GraspObject, gripper: ParallelJawGripper, count
     obj : GraspObject
         The object (mesh, centre of mass, characteristic length, collision geometry).
     gripper : ParallelJawGripper
-        The gripper; poses follow its convention (``x`` closes from contact 0 to contact 1,
-        ``z`` approaches, origin midway between the contacts).
+        The gripper; poses follow its convention (object-from-base; ``x`` closes from
+        contact 0 to contact 1, ``z`` approaches, the grasp centre ``tcp_offset`` along
+        ``+z`` from the base origin lies midway between the contacts).
     count : int
         Number of **collision-free, scored grasps wanted** (>= 1). Sampling proceeds in
         rounds of surface points until ``count`` grasps are found or ``max_samples``
@@ -323,7 +337,7 @@ def sample_antipodal_grasps(obj: GraspObject, gripper: ParallelJawGripper, count
         Coulomb friction coefficient mu, > 0; the cone half-angle is ``atan(mu)``.
     torsion : float or None, metres
         Soft-finger torsional coefficient gamma (``|tau_n| <= gamma * f_n``), > 0. None
-        uses :func:`default_torsion` (``(2/3) * mu * finger_width / 4``, 1.67 mm for the
+        uses :func:`default_torsion` (``(2/3) * mu * finger_width / 4``, 1.75 mm for the
         default gripper at mu = 0.5).
     num_edges : int
         Edges of each linearized friction cone (>= 3).
@@ -346,8 +360,9 @@ def sample_antipodal_grasps(obj: GraspObject, gripper: ParallelJawGripper, count
     Returns
     -------
     grasps : Grasps
-        ``contacts[:, 0]`` at ``x = -w/2`` and ``contacts[:, 1]`` at ``x = +w/2`` in the
-        gripper frame; ``widths`` the distance between them; inward ``normals``.
+        ``contacts[:, 0]`` at ``(-w/2, 0, tcp_offset)`` and ``contacts[:, 1]`` at
+        ``(+w/2, 0, tcp_offset)`` in the gripper's base frame; ``widths`` the distance
+        between them; inward ``normals``; ``tcp_offsets`` the gripper's offset.
     stats : SamplingStats
         Only with ``return_stats=True``.
     """
@@ -411,7 +426,7 @@ def sample_antipodal_grasps(obj: GraspObject, gripper: ParallelJawGripper, count
         n_pairs += m
         angles = (offsets[has][:, None]
                   + (2.0 * math.pi / approach_angles) * np.arange(approach_angles)[None, :])
-        poses = _poses(pair_p1, pair_p2, angles).reshape(-1, 4, 4)
+        poses = _poses(pair_p1, pair_p2, angles, gripper.tcp_offset).reshape(-1, 4, 4)
         n_candidates += len(poses)
         t3 = time.perf_counter()
 
@@ -438,7 +453,8 @@ def sample_antipodal_grasps(obj: GraspObject, gripper: ParallelJawGripper, count
         slot = np.searchsorted(scored, pose_pair)
         grasps = Grasps(poses=poses[keep_pose], widths=pair_w[pose_pair],
                         contacts=contacts[slot], normals=normals[slot],
-                        force_closure=closure[slot], epsilon=eps[slot])
+                        force_closure=closure[slot], epsilon=eps[slot],
+                        tcp_offsets=np.full(len(keep_pose), gripper.tcp_offset))
         n_closure += int(grasps.force_closure.sum())
         kept.append(grasps)
         found += len(grasps)

@@ -26,9 +26,10 @@ def _obj(source="/data/mug.obj"):
 
 class _Gripper:
     max_width = 0.08
+    tcp_offset = 0.1
 
     def to_dict(self):
-        return {"max_width": 0.08, "finger_length": 0.05}
+        return {"max_width": 0.08, "finger_length": 0.05, "tcp_offset": 0.1}
 
 
 def _grasps(n, seed=0):
@@ -37,7 +38,7 @@ def _grasps(n, seed=0):
     poses[:, :3, 3] = rng.normal(size=(n, 3))
     return Grasps(poses=poses, widths=rng.uniform(0, 0.08, n), contacts=rng.normal(size=(n, 2, 3)),
                   normals=rng.normal(size=(n, 2, 3)), force_closure=rng.uniform(size=n) > 0.5,
-                  epsilon=rng.uniform(size=n))
+                  epsilon=rng.uniform(size=n), tcp_offsets=np.full(n, 0.1))
 
 
 def test_jaw_grasps_round_trip_exactly(tmp_path):
@@ -50,8 +51,9 @@ def test_jaw_grasps_round_trip_exactly(tmp_path):
     assert back.object_info["scale"] == 0.015
     np.testing.assert_array_equal(back.object_info["center_of_mass"], [0.1, 0, 0])
     assert back.object_info["friction"] == 0.4
-    assert back.gripper == {"type": "_Gripper", "max_width": 0.08,
-                            "geometry": {"max_width": 0.08, "finger_length": 0.05}}
+    assert back.gripper == {"type": "_Gripper", "max_width": 0.08, "tcp_offset": 0.1,
+                            "geometry": {"max_width": 0.08, "finger_length": 0.05,
+                                         "tcp_offset": 0.1}}
     assert back.params["seed"] == 3 and back.params["meshgrasp_version"]
 
 

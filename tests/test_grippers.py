@@ -21,13 +21,19 @@ def _finger_faces(g: ParallelJawGripper, width: float | None = None) -> tuple[fl
     return left, right
 
 
-def test_defaults_are_an_8cm_panda_like_hand():
+def test_defaults_are_the_franka_hand_as_acronym_models_it():
     g = ParallelJawGripper()
     assert g.max_width == 0.08 and g.min_width == 0.0
+    assert g.tcp_offset == pytest.approx(0.1034)  # franka_description's panda_hand_tcp
     extents, transforms = g.boxes()
     assert extents.shape == (3, 3) and transforms.shape == (3, 4, 4)
-    np.testing.assert_allclose(extents[0], [0.01, 0.02, 0.045])
+    np.testing.assert_allclose(extents[0], [0.0265, 0.021, 0.0462])
     np.testing.assert_allclose(transforms[:, :3, :3], np.broadcast_to(np.eye(3), (3, 3, 3)))
+    lo, hi = g.mesh().bounds
+    # ACRONYM's marker: fingertips at z = 0.1122, hand body up to z = 0.066
+    assert hi[2] == pytest.approx(0.1122)
+    assert g.parts()[2].bounds[1, 2] == pytest.approx(0.066)
+    assert lo[2] == pytest.approx(-0.0259)
 
 
 @settings(max_examples=25, deadline=None)
@@ -44,17 +50,40 @@ def test_fully_open_when_width_is_none():
     np.testing.assert_allclose(g.mesh().bounds, g.mesh(0.06).bounds)
 
 
-def test_fingers_point_along_plus_z_with_tips_at_contact_depth_and_palm_behind():
-    g = ParallelJawGripper()
+@pytest.mark.parametrize("tcp", [0.0, 0.05, 0.1034])
+def test_fingers_point_along_plus_z_with_tips_at_contact_depth_beyond_the_tcp(tcp):
+    g = ParallelJawGripper(tcp_offset=tcp)
     lo, hi = (np.asarray(b) for b in g.parts()[0].bounds)
-    assert hi[2] == pytest.approx(g.contact_depth)
-    assert lo[2] == pytest.approx(g.contact_depth - g.finger_length)
+    assert hi[2] == pytest.approx(tcp + g.contact_depth)
+    assert lo[2] == pytest.approx(tcp + g.contact_depth - g.finger_length)
     palm_lo, palm_hi = g.parts()[2].bounds
     assert palm_hi[2] == pytest.approx(lo[2])
     assert palm_lo[2] == pytest.approx(lo[2] - g.palm_depth)
-    # the grasp centre (origin) lies between the pads, outside every box
+    # the grasp centre (0, 0, tcp_offset) lies between the pads, outside every box
     mesh = g.mesh()
-    assert not mesh.contains([[0.0, 0.0, 0.0]])[0]
+    assert not mesh.contains([[0.0, 0.0, tcp]])[0]
+
+
+def test_tcp_poses_move_the_origin_along_the_approach_and_base_poses_invert_it():
+    from scipy.spatial.transform import Rotation
+
+    from meshgrasp.grippers import base_poses, tcp_poses
+
+    rng = np.random.default_rng(0)
+    poses = np.tile(np.eye(4), (5, 1, 1))
+    poses[:, :3, :3] = Rotation.random(5, random_state=rng).as_matrix()
+    poses[:, :3, 3] = rng.normal(size=(5, 3))
+    shift = np.eye(4)
+    shift[2, 3] = 0.1034
+    np.testing.assert_allclose(tcp_poses(poses, 0.1034), poses @ shift, atol=1e-15)
+    np.testing.assert_allclose(tcp_poses(poses[0], 0.1034), poses[0] @ shift, atol=1e-15)
+    offsets = rng.uniform(0, 0.2, 5)
+    np.testing.assert_allclose(base_poses(tcp_poses(poses, offsets), offsets), poses,
+                               atol=1e-15)
+    with pytest.raises(ValueError, match="tcp_offset"):
+        tcp_poses(poses, np.zeros(4))
+    with pytest.raises(ValueError, match="poses"):
+        tcp_poses(np.eye(3), 0.1)
 
 
 def test_mesh_volume_is_the_sum_of_the_boxes():
@@ -74,6 +103,7 @@ def test_mesh_volume_is_the_sum_of_the_boxes():
     ({"finger_thickness": float("nan")}, "finger_thickness"),
     ({"palm_depth": "big"}, "palm_depth"),
     ({"contact_depth": 0.05}, "contact_depth"),
+    ({"tcp_offset": -0.01}, "tcp_offset"),
 ])
 def test_bad_parameters_raise_value_error_naming_them(kwargs, name):
     with pytest.raises(ValueError, match=name):
@@ -101,11 +131,12 @@ def test_from_dict_rejects_unknown_keys_and_types():
 
 
 def _mesh_gripper() -> ParallelJawGripper:
+    # base frame, TCP at z = 0.1: pad face at x = 0, tip at z = 0.12
     finger = trimesh.creation.box(extents=[0.008, 0.02, 0.04])
-    finger.apply_translation([0.004, 0.0, 0.0])  # pad face at x = 0, tip at z = 0.02
+    finger.apply_translation([0.004, 0.0, 0.1])
     palm = trimesh.creation.box(extents=[0.12, 0.05, 0.03])
-    palm.apply_translation([0.0, 0.0, -0.035])
-    return ParallelJawGripper.from_mesh(finger, palm, max_width=0.07)
+    palm.apply_translation([0.0, 0.0, 0.065])
+    return ParallelJawGripper.from_mesh(finger, palm, max_width=0.07, tcp_offset=0.1)
 
 
 def test_from_mesh_mirrors_the_finger_and_opens_it():
@@ -114,9 +145,9 @@ def test_from_mesh_mirrors_the_finger_and_opens_it():
     assert left.bounds[1, 0] == pytest.approx(-0.025)
     assert right.bounds[0, 0] == pytest.approx(0.025)
     assert left.volume == pytest.approx(right.volume) and left.volume > 0  # winding kept
-    assert palm.bounds[1, 2] == pytest.approx(-0.02)
+    assert palm.bounds[1, 2] == pytest.approx(0.08)
     assert _finger_faces(g, 0.05) == pytest.approx((-0.025, 0.025))
-    assert g.contact_depth == pytest.approx(0.02)
+    assert g.contact_depth == pytest.approx(0.02) and g.tcp_offset == 0.1
 
 
 def test_from_mesh_round_trips_and_validates():
@@ -126,13 +157,13 @@ def test_from_mesh_round_trips_and_validates():
     np.testing.assert_allclose(again.mesh(0.03).bounds, g.mesh(0.03).bounds)
     bad = trimesh.creation.box(extents=[0.01, 0.01, 0.01])  # straddles x = 0
     with pytest.raises(ValueError, match="finger"):
-        ParallelJawGripper.from_mesh(bad, max_width=0.05)
+        ParallelJawGripper.from_mesh(bad, max_width=0.05, tcp_offset=0.0)
     finger = trimesh.creation.box(extents=[0.01, 0.01, 0.01])
     finger.apply_translation([0.005, 0.0, 0.0])
     nan_palm = trimesh.Trimesh([[0, 0, 0], [np.nan, 0, 0], [0, 1, 0]], [[0, 1, 2]],
                                process=False)
     with pytest.raises(ValueError, match="palm"):
-        ParallelJawGripper.from_mesh(finger, nan_palm, max_width=0.05)
+        ParallelJawGripper.from_mesh(finger, nan_palm, max_width=0.05, tcp_offset=0.0)
 
 
 def test_body_has_one_piece_per_box_and_collides_like_its_mesh():
@@ -146,8 +177,9 @@ def test_body_has_one_piece_per_box_and_collides_like_its_mesh():
     far = np.eye(4)
     far[2, 3] = -1.0
     centred = np.eye(4)  # the block sits between the open fingers, clear of the palm
-    deep = np.eye(4)
-    deep[2, 3] = 0.02  # the gripper advanced: the block reaches the palm
+    centred[2, 3] = -g.tcp_offset  # (base frame: the grasp centre at the block's)
+    deep = centred.copy()
+    deep[2, 3] += 0.03  # the gripper advanced: the block reaches the palm
     inside = np.eye(4)
     inside[:3, 3] = [0.0, 0.0, 0.0]
     hits = coll.in_collision(g.body(), np.stack([far, centred, deep]))

@@ -32,7 +32,8 @@ def _grasps(n):
     rng = np.random.default_rng(0)
     return Grasps(poses=np.tile(np.eye(4), (n, 1, 1)), widths=rng.random(n),
                   contacts=rng.random((n, 2, 3)), normals=rng.random((n, 2, 3)),
-                  force_closure=rng.random(n) > 0.5, epsilon=rng.random(n))
+                  force_closure=rng.random(n) > 0.5, epsilon=rng.random(n),
+                  tcp_offsets=np.full(n, 0.1034))
 
 
 def test_grasps_index_slice_and_mask_keep_rows_aligned():

@@ -105,7 +105,7 @@ def test_contacts_are_seeded(box):
 def test_sphere_grasps_pass_through_the_centre(sphere):
     mu = 0.05
     # long fingers: a chord through the centre puts the palm 4 cm behind it, clear of the
-    # 3 cm sphere (the default palm, 2.5 cm behind, would hit it)
+    # 3 cm sphere (the default palm, 3.7 cm behind, would hit it)
     gripper = ParallelJawGripper(finger_length=0.07, contact_depth=0.03)
     g = sample_antipodal_grasps(sphere, gripper, 30, friction=mu, rng=3)
     assert len(g) == 30
@@ -159,10 +159,13 @@ def test_widths_fit_the_gripper_and_poses_follow_the_convention(sampled, name):
     np.testing.assert_allclose(rot @ np.swapaxes(rot, 1, 2),
                                np.broadcast_to(np.eye(3), rot.shape), atol=1e-12)
     np.testing.assert_allclose(np.linalg.det(rot), 1.0, atol=1e-12)
-    # contact 0 at x = -w/2 and contact 1 at x = +w/2 of the gripper frame
+    # contact 0 at (-w/2, 0, tcp_offset) and contact 1 at (+w/2, 0, tcp_offset) of the
+    # gripper's base frame
+    np.testing.assert_array_equal(g.tcp_offsets, GRIPPER.tcp_offset)
     for sign, k in ((-1.0, 0), (1.0, 1)):
         local = np.zeros((len(g), 4))
         local[:, 0] = sign * g.widths / 2
+        local[:, 2] = GRIPPER.tcp_offset
         local[:, 3] = 1.0
         world = np.einsum("nij,nj->ni", g.poses, local)[:, :3]
         np.testing.assert_allclose(world, g.contacts[:, k], atol=1e-12)
@@ -227,7 +230,7 @@ def test_explicit_torsion_and_edges_are_used(box):
 
 def test_default_torsion_follows_the_uniform_patch_formula():
     # (2/3) mu a with a = finger_width / 4
-    assert default_torsion(GRIPPER, 0.5) == pytest.approx(2 / 3 * 0.5 * 0.005)
+    assert default_torsion(GRIPPER, 0.5) == pytest.approx(2 / 3 * 0.5 * 0.021 / 4)
 
 
 def test_stats_count_every_stage(sampled):
@@ -379,3 +382,20 @@ def test_contact_set_bad_parameters_raise(box, kwargs, name):
     k, count = args.pop("num_contacts"), args.pop("count")
     with pytest.raises(ValueError, match=name):
         sample_contact_sets(box, k, count, **args)
+
+
+@pytest.mark.parametrize("tcp", [0.0, 0.05])
+def test_the_tcp_offset_moves_the_poses_and_nothing_else(objects, sampled, tcp):
+    # the same hand described from another base origin: the same grasps, same seed
+    import dataclasses
+
+    moved = dataclasses.replace(GRIPPER, tcp_offset=tcp)
+    for name, obj in objects.items():
+        g, _ = sampled[name]
+        h = sample_antipodal_grasps(obj, moved, 40, rng=7)
+        np.testing.assert_array_equal(h.contacts, g.contacts)
+        np.testing.assert_array_equal(h.widths, g.widths)
+        np.testing.assert_array_equal(h.epsilon, g.epsilon)
+        np.testing.assert_allclose(h.tcp_poses, g.tcp_poses, atol=1e-15)
+        shift = (GRIPPER.tcp_offset - tcp) * g.poses[:, :3, 2]
+        np.testing.assert_allclose(h.poses[:, :3, 3] - g.poses[:, :3, 3], shift, atol=1e-15)

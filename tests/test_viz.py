@@ -18,7 +18,7 @@ rr = pytest.importorskip("rerun")
 from meshgrasp import viz  # noqa: E402
 from meshgrasp.cli import main  # noqa: E402
 from meshgrasp.grasps import ContactSets, Grasps  # noqa: E402
-from meshgrasp.grippers import ParallelJawGripper  # noqa: E402
+from meshgrasp.grippers import ParallelJawGripper, base_poses  # noqa: E402
 from meshgrasp.objects import load_object  # noqa: E402
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
@@ -60,7 +60,9 @@ def gripper():
 
 
 # Top grasps on the box: approach -z, close along x across its 6 cm; each at its own centre
-# so that a grasp can be found again by its translation.
+# so that a grasp can be found again by its translation. Poses are in the default gripper's
+# base frame (its grasp centre TCP_OFFSET along the approach).
+TCP_OFFSET = ParallelJawGripper().tcp_offset
 EPSILON = np.array([0.05, 0.20, 0.0, 0.10, 0.15, 0.0, 0.01])
 
 
@@ -74,8 +76,9 @@ def top_grasps(epsilon: np.ndarray = EPSILON) -> Grasps:
     centres = poses[:, :3, 3]
     contacts = np.stack([centres - 0.03 * x, centres + 0.03 * x], axis=1)
     normals = np.broadcast_to(np.stack([x, -x]), (n, 2, 3)).copy()
-    return Grasps(poses=poses, widths=np.full(n, 0.06), contacts=contacts, normals=normals,
-                  force_closure=epsilon > 0, epsilon=epsilon.astype(float))
+    return Grasps(poses=base_poses(poses, TCP_OFFSET), widths=np.full(n, 0.06),
+                  contacts=contacts, normals=normals, force_closure=epsilon > 0,
+                  epsilon=epsilon.astype(float), tcp_offsets=np.full(n, TCP_OFFSET))
 
 
 @pytest.fixture(scope="module")
@@ -113,8 +116,8 @@ def finger_boxes(data: dict[str, list]) -> tuple[np.ndarray, np.ndarray, np.ndar
 
 def which_grasp(finger_centres: np.ndarray, grasps: Grasps, gripper) -> np.ndarray:
     """Index into ``grasps`` of each drawn grasp, found from where its fingers are: their
-    midpoint is the grasp frame's point (0, 0, finger z) whatever the width."""
-    z = gripper.contact_depth - gripper.finger_length / 2
+    midpoint is the base frame's point (0, 0, finger z) whatever the width."""
+    z = gripper.tcp_offset + gripper.contact_depth - gripper.finger_length / 2
     expected = grasps.poses[:, :3, 3] + z * grasps.poses[:, :3, 2]
     mid = finger_centres.mean(axis=1)
     return np.argmin(np.linalg.norm(mid[:, None] - expected[None], axis=2), axis=1)
@@ -173,7 +176,7 @@ def test_every_grasp_is_drawn_once_with_the_gripper_boxes_at_its_width(scene, gr
     (strips,) = column(data["/world/grasps/axes"], "LineStrips3D:strips")
     for strip in strips:
         a, b = np.asarray(strip)
-        i = int(np.argmin(np.linalg.norm(grasps.poses[:, :3, 3] - (a + b) / 2, axis=1)))
+        i = int(np.argmin(np.linalg.norm(grasps.tcp_poses[:, :3, 3] - (a + b) / 2, axis=1)))
         for c in grasps.contacts[i]:
             t = (c - a) @ (b - a) / np.dot(b - a, b - a)
             assert 0 < t < 1
@@ -189,17 +192,17 @@ def test_gripper_boxes_are_none_for_a_mesh_gripper_and_exact_at_any_width(grippe
         np.testing.assert_allclose(t, gripper.boxes(w)[1], atol=1e-12)
     np.testing.assert_allclose(extents, gripper.boxes()[0])
     finger = trimesh.creation.box(extents=(0.01, 0.02, 0.04))
-    finger.apply_translation((0.005, 0.0, 0.0))
-    assert viz.gripper_boxes(ParallelJawGripper.from_mesh(finger, max_width=0.08),
-                             widths) is None
+    finger.apply_translation((0.005, 0.0, TCP_OFFSET))
+    meshy = ParallelJawGripper.from_mesh(finger, max_width=0.08, tcp_offset=TCP_OFFSET)
+    assert viz.gripper_boxes(meshy, widths) is None
 
 
 def test_a_mesh_gripper_is_drawn_as_its_mesh_coloured_by_epsilon(box, tmp_path):
     import trimesh
 
     finger = trimesh.creation.box(extents=(0.01, 0.02, 0.04))
-    finger.apply_translation((0.005, 0.0, 0.0))
-    meshy = ParallelJawGripper.from_mesh(finger, max_width=0.08)
+    finger.apply_translation((0.005, 0.0, TCP_OFFSET))
+    meshy = ParallelJawGripper.from_mesh(finger, max_width=0.08, tcp_offset=TCP_OFFSET)
     path = tmp_path / "mesh.rrd"
     rec = viz.open_recording(save=path)
     viz.log_grasp_scene(box, top_grasps(), meshy, friction=0.5, recording=rec)
@@ -278,7 +281,7 @@ def test_colours_follow_epsilon(scene, gripper):
     # The contact axes and contacts carry their grasp's colour.
     (axis_colours,) = column(data["/world/grasps/axes"], "LineStrips3D:colors")
     for mid, c in zip(axes_midpoints(data), axis_colours, strict=True):
-        i = int(np.argmin(np.linalg.norm(grasps.poses[:, :3, 3] - mid, axis=1)))
+        i = int(np.argmin(np.linalg.norm(grasps.tcp_poses[:, :3, 3] - mid, axis=1)))
         assert _bin_of(rgba(c)) == where[i]
     # The palms are the grasp's colour, faint.
     (palm_colours,) = column(data["/world/grasps/palms"], "Boxes3D:colors")
@@ -330,7 +333,7 @@ def test_max_grasps_draws_the_best_and_steps_through_all(box, gripper, tmp_path)
     rec.disconnect()
     data = read_rrd(path)
     drawn = axes_midpoints(data)
-    best3 = top_grasps().sorted_best_first().poses[:3, :3, 3]
+    best3 = top_grasps().sorted_best_first().tcp_poses[:3, :3, 3]
     np.testing.assert_allclose(np.sort(drawn, axis=0), np.sort(best3, axis=0), atol=1e-6)
     centres, _, _ = finger_boxes(data)
     assert sorted(which_grasp(centres, top_grasps(), gripper)) == sorted(

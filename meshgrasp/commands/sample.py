@@ -61,7 +61,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
                    help="Coulomb friction coefficient (default 0.5)")
     p.add_argument("--torsion", type=float, default=None, metavar="GAMMA",
                    help="soft-finger torsional coefficient gamma, metres (default: "
-                        "(2/3)*MU*finger_width/4, 1.67 mm for the panda at MU 0.5)")
+                        "(2/3)*MU*finger_width/4, 1.75 mm for the panda at MU 0.5)")
     p.add_argument("--num-edges", type=int, default=8, metavar="EDGES",
                    help="edges of each linearized friction cone (default 8)")
     p.add_argument("--approach-angles", type=int, default=8, metavar="ANGLES",

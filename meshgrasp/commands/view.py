@@ -143,7 +143,8 @@ def _from_grasp_file(path: Path, args: argparse.Namespace
     gripper = None
     if gf.gripper.get("type") != "none":
         gripper = (ParallelJawGripper.from_dict(geometry) if geometry
-                   else ParallelJawGripper(max_width=gf.gripper.get("max_width", 0.08)))
+                   else ParallelJawGripper(max_width=gf.gripper.get("max_width", 0.08),
+                                           tcp_offset=gf.gripper.get("tcp_offset", 0.0)))
     friction = args.friction
     if friction is None:
         friction = info.get("friction", gf.params.get("friction"))
@@ -169,13 +170,21 @@ def _from_npz(path: Path, args: argparse.Namespace
                          "with --mesh FILE")
     with np.load(path) as data:
         names = [f.name for f in dataclasses.fields(Grasps)]
-        missing = [n for n in names if n not in data]
+        columns = {n: data[n] for n in names if n in data}
+        # archives written before the base frame hold centred poses (offset 0)
+        old = "tcp_offsets" not in columns and "poses" in columns
+        if old:
+            columns["tcp_offsets"] = np.zeros(len(columns["poses"]))
+        missing = [n for n in names if n not in columns]
         if missing:
             raise ValueError(f"source: {path} lacks the Grasps arrays {missing}")
-        grasps = Grasps(**{n: data[n] for n in names})
+        grasps = Grasps(**columns)
         gripper_json = str(data["gripper"]) if "gripper" in data else "{}"
         params = json.loads(str(data["params"])) if "params" in data else {}
-    gripper = ParallelJawGripper.from_dict(json.loads(gripper_json) or {})
+    geometry = json.loads(gripper_json) or {}
+    if old:
+        geometry.setdefault("tcp_offset", 0.0)
+    gripper = ParallelJawGripper.from_dict(geometry)
     obj = load_object(args.mesh, scale=float(params.get("scale", 1.0)))
     friction = args.friction if args.friction is not None else params.get("friction")
     summary: dict[str, Any] = {"grasp archive": str(path)}
