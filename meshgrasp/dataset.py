@@ -9,7 +9,11 @@ Dataset folder
 --------------
 ::
 
-    DIR/manifest.json      parameters, package versions, seed, objects and their status
+    DIR/manifest.json      parameters, package versions, seed, objects and their status,
+                           the mesh root the files' ``object/file`` are relative to
+                           (``mesh_root``, and ``mesh_root_relative`` to DIR) and the
+                           source of ``object_in_gripper`` (``analytic:force_closure``
+                           unless a physics check ran)
                            (rewritten atomically, at most every 2 s and at the end)
     DIR/failures.jsonl     one JSON line per failed attempt: key, file, status
                            ("failed", "timeout", "crashed"), error_type, message
@@ -68,6 +72,8 @@ __all__ = ["ObjectSpec", "DatasetSummary", "resolve_objects", "object_seed", "ge
            "load", "export_parquet"]
 
 FORMAT = "meshgrasp-dataset/1"
+# graspfile.SUCCESS_ANALYTIC (graspfile imports numpy: not at module level here)
+_SUCCESS_ANALYTIC = "analytic:force_closure"
 MANIFEST_INTERVAL = 2.0  # seconds between manifest rewrites while a run goes on
 SAMPLERS = ("antipodal", "contacts")
 
@@ -104,7 +110,9 @@ def _warm_up() -> None:
 
 
 def _file_params(spec: ObjectSpec, params: dict) -> dict:
-    return {**params, "key": spec.key, "file": spec.file, "scale": spec.scale,
+    # the mesh relative to the dataset's mesh root: a dataset moved with its meshes
+    # still resumes and loads
+    return {**params, "key": spec.key, "mesh_file": spec.mesh_file, "scale": spec.scale,
             "friction": spec.friction}
 
 
@@ -367,14 +375,15 @@ def _percent(part: int, whole: int, none: str) -> str:
 
 
 # ---------------------------------------------------------------------------- generate
-def generate(objects: Any, out_dir: str | os.PathLike, *, grasps_per_object: int = 100,
+def generate(objects: Any, out_dir: str | os.PathLike, *, grasps_per_object: int = 200,
              sampler: str = "antipodal", workers: int = 1, executor: str = "process",
              scheduler: Any = None, seed: int = 0, scale: float | None = None,
              friction: float = 0.5, gripper: Any = None, contacts_per_set: int = 3,
              sampler_options: dict | None = None, decompose: bool = False,
              decompose_options: dict | None = None, timeout: float | None = None,
              overwrite: bool = False, max_tasks_per_child: int | None = 100,
-             progress: bool = True) -> DatasetSummary:
+             progress: bool = True, mesh_root: str | os.PathLike | None = None,
+             density: float | None = None) -> DatasetSummary:
     """Sample and score grasps on every object and write a dataset folder.
 
     Parameters
@@ -422,6 +431,15 @@ def generate(objects: Any, out_dir: str | os.PathLike, *, grasps_per_object: int
         Objects a worker process handles before it is replaced (process executor).
     progress : bool
         Show a tqdm progress bar on stderr.
+    mesh_root : path-like, optional
+        The folder every grasp file's ``object/file`` is relative to (ACRONYM's
+        ``load_mesh(f, mesh_root_dir=ROOT)``); default: the folder the objects were found
+        under (a folder, glob root or manifest folder; the common folder of several).
+        Recorded in the manifest as ``mesh_root`` and, relative to ``out_dir``,
+        ``mesh_root_relative``.
+    density : float, optional
+        Object density, kg/m^3, stored with each file's volume as ACRONYM's
+        ``object/density``, ``object/mass`` and ``object/inertia``; None stores none.
 
     Returns
     -------
@@ -451,6 +469,8 @@ def generate(objects: Any, out_dir: str | os.PathLike, *, grasps_per_object: int
         max_tasks_per_child = check_int("max_tasks_per_child", max_tasks_per_child, minimum=1)
     if scale is not None:
         scale = check_positive("scale", scale)
+    if density is not None:
+        density = check_positive("density", density)
     # The sampler's rules, checked here once: a bad value must stop the run before it
     # starts, not fail on every object.
     sampler_options = _check_sampler_options(sampler, sampler_options)
@@ -471,11 +491,22 @@ def generate(objects: Any, out_dir: str | os.PathLike, *, grasps_per_object: int
               "decompose_options": dict(decompose_options or {}),
               "sampler_options": sampler_options,
               "contacts_per_set": contacts_per_set if sampler == "contacts" else None}
+    if density is not None:
+        params["density"] = density
     # Round-trip through JSON so comparisons with stored params see the same types.
     params = json.loads(json.dumps(params))
     specs = resolve_objects(objects, scale=scale, friction=friction)
     if not specs:
         raise ValueError("objects: no objects given")
+    if mesh_root is not None:
+        root = pathlib.Path(mesh_root)
+        if not root.is_dir():
+            raise ValueError(f"mesh_root must be an existing folder, got {mesh_root!r}")
+        root = root.resolve()
+    else:
+        root = pathlib.Path(os.path.commonpath([s.root or os.path.dirname(s.file)
+                                                for s in specs]))
+    specs = [dataclasses.replace(s, root=str(root)) for s in specs]
     for spec in specs:  # a manifest's own friction must follow the same rules
         if spec.friction != friction:
             try:
@@ -592,7 +623,8 @@ def _plan(specs: list[ObjectSpec], out: pathlib.Path, params: dict, entries: dic
     mismatched: list[str] = []
     for spec in specs:
         path = out / "grasps" / spec.output_name
-        entry = {"key": spec.key, "file": spec.file, "scale": spec.scale,
+        entry = {"key": spec.key, "file": spec.file, "mesh_file": spec.mesh_file,
+                 "scale": spec.scale,
                  "friction": spec.friction, "output": f"grasps/{spec.output_name}"}
         if not path.exists():
             planned[spec.key] = {**entry, "status": "pending"}
@@ -682,7 +714,12 @@ def _generate_locked(specs: list[ObjectSpec], out: pathlib.Path, params: dict, *
                                     {e["key"]: e for e in (old or {}).get("objects", [])},
                                     timeout)
 
+    mesh_root = pathlib.Path(specs[0].root)
     manifest = {"format": FORMAT, "params": params, "seed": params["seed"],
+                "mesh_root": str(mesh_root),
+                "mesh_root_relative": pathlib.Path(
+                    os.path.relpath(mesh_root, out.resolve())).as_posix(),
+                "object_in_gripper": params.get("success_source", _SUCCESS_ANALYTIC),
                 "created": (old or {}).get("created", _now()), "updated": _now(),
                 "versions": _versions(),
                 "run": {"workers": workers, "executor": executor, "timeout": timeout,
@@ -881,3 +918,29 @@ def export_parquet(out_dir: str | os.PathLike, path: str | os.PathLike) -> pathl
     with _atomic_path(path) as tmp:
         pq.write_table(pa.table(arrays), tmp)
     return path
+
+
+def mesh_roots(out_dir: str | os.PathLike) -> list[pathlib.Path]:
+    """Folders to find a dataset's meshes under (``object/file`` is relative to them).
+
+    The manifest's ``mesh_root_relative`` resolved against ``out_dir`` first (a dataset
+    moved together with its meshes), then its absolute ``mesh_root``; those that exist.
+    Empty when ``out_dir`` has no manifest or the manifest records no mesh root.
+    """
+    out = pathlib.Path(out_dir)
+    try:
+        manifest = _read_manifest(out)
+    except ValueError:
+        return []
+    if manifest is None:
+        return []
+    roots = []
+    if manifest.get("mesh_root_relative"):
+        roots.append((out / manifest["mesh_root_relative"]).resolve())
+    if manifest.get("mesh_root"):
+        roots.append(pathlib.Path(manifest["mesh_root"]))
+    seen: list[pathlib.Path] = []
+    for r in roots:
+        if r.is_dir() and r not in seen:
+            seen.append(r)
+    return seen

@@ -14,14 +14,26 @@ written here (every entry a dataset unless marked attr):
 ``grasps/normals``                   (n, k, 3) float64, unit, pointing INTO the object
 ``grasps/qualities/force_closure``   (n,) bool
 ``grasps/qualities/epsilon``         (n,) float64, Ferrari-Canny epsilon
+``grasps/qualities/flex/``           (n,) int64 0/1, the success label ACRONYM's
+``object_in_gripper``                ``load_grasps`` reads. NOT a FleX simulation: the
+                                     physics check's result when it ran, else force
+                                     closure; attr ``source`` names which
+                                     (``"mujoco:<protocol>"``, ``"analytic:force_closure"``)
 ``grasps`` attr ``kind``             ``"parallel_jaw"`` or ``"contact_sets"``
-``object/file``                      str, the mesh file (``""`` for an in-memory mesh)
+``object/file``                      str, the mesh file relative to the dataset's mesh
+                                     root (``load_mesh(f, mesh_root_dir=ROOT)`` joins
+                                     them); as given for a single file; ``""`` in memory
 ``object/scale``                     float, source units to metres
 ``object/com``                       (3,) float64, metres (ACRONYM's name; hard link
                                      ``object/center_of_mass`` to the same data)
 ``object/characteristic_length``     float, metres
 ``object/name``                      str
 ``object/friction``                  float (only when the params hold ``friction``)
+``object/volume``                    float, m^3 (watertight meshes only)
+``object/density``                   float, kg/m^3 (only when the params hold ``density``)
+``object/mass``                      float, kg (volume x density)
+``object/inertia``                   (3, 3) float64, kg m^2, about ``object/com``, axes of
+                                     the object frame (density given, watertight)
 ``object/watertight``                bool
 ``gripper/type``                     str (``"none"`` for contact sets)
 ``gripper/max_width``                float, metres (jaw grippers)
@@ -54,7 +66,10 @@ import numpy as np
 
 from meshgrasp.grasps import ContactSets, Grasps
 
-__all__ = ["GraspFile", "write_grasp_file", "read_grasp_file"]
+__all__ = ["GraspFile", "write_grasp_file", "read_grasp_file", "SUCCESS_ANALYTIC"]
+
+#: ``source`` of ``grasps/qualities/flex/object_in_gripper`` when it holds force closure.
+SUCCESS_ANALYTIC = "analytic:force_closure"
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -67,18 +82,25 @@ class GraspFile:
         The scored grasps, in file order.
     object_info : dict
         ``file``, ``scale``, ``center_of_mass`` ((3,) array), ``characteristic_length``,
-        ``name``, ``watertight`` and, when stored, ``friction``.
+        ``name``, ``watertight`` and, when stored, ``friction``, ``volume``, ``density``,
+        ``mass`` and ``inertia`` ((3, 3) array).
     gripper : dict
         ``type``, ``max_width`` and ``tcp_offset`` (jaw grippers) and ``geometry`` (the
         gripper's ``to_dict()``).
     params : dict
         The generation parameters stored with the file, plus ``meshgrasp_version``.
+    success : (n,) bool or None
+        ``grasps/qualities/flex/object_in_gripper`` (None in files written before it).
+    success_source : str or None
+        Its ``source`` attribute (``"analytic:force_closure"`` or ``"mujoco:<protocol>"``).
     """
 
     grasps: Grasps | ContactSets
     object_info: dict
     gripper: dict
     params: dict
+    success: np.ndarray | None = None
+    success_source: str | None = None
 
 
 def _gripper_dict(gripper: Any) -> dict:
@@ -112,7 +134,7 @@ def _with_tcp_offset(gripper: dict, grasps: Grasps) -> dict:
 
 
 def _write(f: Any, grasps: Grasps | ContactSets, obj: Any, gripper: dict,
-           params: dict) -> None:
+           params: dict, success: tuple[np.ndarray, str] | None) -> None:
     from meshgrasp import __version__
 
     g = f.create_group("grasps")
@@ -127,9 +149,16 @@ def _write(f: Any, grasps: Grasps | ContactSets, obj: Any, gripper: dict,
     q = g.create_group("qualities")
     q.create_dataset("force_closure", data=np.asarray(grasps.force_closure, dtype=bool))
     q.create_dataset("epsilon", data=np.asarray(grasps.epsilon, dtype=np.float64))
+    labels, source = success or (grasps.force_closure, SUCCESS_ANALYTIC)
+    flex = q.create_group("flex").create_dataset(  # ACRONYM's int64 0/1
+        "object_in_gripper", data=np.asarray(labels, dtype=bool).astype(np.int64))
+    flex.attrs["source"] = source
 
     o = f.create_group("object")
-    o["file"] = "" if obj.source is None else str(obj.source)
+    if "mesh_file" in params:  # relative to the dataset's mesh root
+        o["file"] = str(params["mesh_file"])
+    else:
+        o["file"] = "" if obj.source is None else str(obj.source)
     o["scale"] = float(obj.scale)
     o["com"] = np.asarray(obj.center_of_mass, dtype=np.float64)
     o["center_of_mass"] = o["com"]  # hard link: our name and ACRONYM's, one dataset
@@ -138,6 +167,7 @@ def _write(f: Any, grasps: Grasps | ContactSets, obj: Any, gripper: dict,
     o["watertight"] = bool(getattr(obj, "watertight", True))
     if params.get("friction") is not None:
         o["friction"] = float(params["friction"])
+    _write_mass(o, obj, params.get("density"))
 
     gr = f.create_group("gripper")
     gr["type"] = gripper["type"]
@@ -152,6 +182,21 @@ def _write(f: Any, grasps: Grasps | ContactSets, obj: Any, gripper: dict,
     m["meshgrasp_version"] = __version__
 
 
+def _write_mass(o: Any, obj: Any, density: float | None) -> None:
+    """ACRONYM's ``object/volume``, ``density``, ``mass``, ``inertia`` where they exist."""
+    mesh = getattr(obj, "mesh", None)
+    watertight = bool(getattr(obj, "watertight", False)) and mesh is not None
+    if watertight:
+        o["volume"] = float(mesh.volume)
+    if density is None:
+        return
+    o["density"] = float(density)
+    if watertight:
+        o["mass"] = float(mesh.volume) * float(density)
+        # trimesh's moment_inertia is for unit density, about the centre of mass
+        o["inertia"] = np.asarray(mesh.moment_inertia, dtype=np.float64) * float(density)
+
+
 def _json_default(value: Any) -> Any:
     if isinstance(value, np.generic):
         return value.item()
@@ -163,7 +208,9 @@ def _json_default(value: Any) -> Any:
 
 
 def write_grasp_file(path: str | os.PathLike, grasps: Grasps | ContactSets, *, obj: Any,
-                     gripper: Any = None, params: dict | None = None) -> pathlib.Path:
+                     gripper: Any = None, params: dict | None = None,
+                     success: Any = None, success_source: str | None = None
+                     ) -> pathlib.Path:
     """Write one object's grasps to an HDF5 file in ACRONYM's layout, atomically.
 
     Parameters
@@ -179,7 +226,15 @@ def write_grasp_file(path: str | os.PathLike, grasps: Grasps | ContactSets, *, o
         The gripper (``to_dict()`` is stored); None for contact sets.
     params : dict, optional
         JSON-able generation parameters, stored as ``meta/params``; a ``friction`` entry is
-        also stored as ACRONYM's ``object/friction``.
+        also stored as ACRONYM's ``object/friction``, a ``density`` (kg/m^3) gives
+        ``object/density``, ``mass`` and ``inertia``, a ``mesh_file`` (the mesh relative to
+        the dataset's mesh root) is ``object/file``.
+    success : (n,) bool, optional
+        The success label for ``grasps/qualities/flex/object_in_gripper`` (e.g. the
+        physics check's verdicts); default ``grasps.force_closure``.
+    success_source : str, optional
+        What ``success`` is, stored as the label's ``source`` attribute: required with
+        ``success`` (e.g. ``"mujoco:shake"``); default :data:`SUCCESS_ANALYTIC`.
 
     Returns
     -------
@@ -193,12 +248,24 @@ def write_grasp_file(path: str | os.PathLike, grasps: Grasps | ContactSets, *, o
     path = pathlib.Path(path)
     params = dict(params or {})
     gripper_info = _gripper_dict(gripper)
+    labels = None
+    if success is not None:
+        labels = np.asarray(success)
+        if labels.shape != (len(grasps),) or labels.dtype.kind not in "bi":
+            raise ValueError(f"success must be ({len(grasps)},) bool, got "
+                             f"{labels.dtype} {labels.shape}")
+        if not success_source or not isinstance(success_source, str):
+            raise ValueError("success_source must name the label's source (for example "
+                             f"'mujoco:shake'), got {success_source!r}")
+        labels = (labels.astype(bool), success_source)
+    elif success_source is not None:
+        raise ValueError("success_source given without success")
     if isinstance(grasps, Grasps):
         gripper_info = _with_tcp_offset(gripper_info, grasps)
     json.dumps(params, default=_json_default)  # fail before touching the disk
     with atomic_path(path, fsync=True) as tmp:
         with h5py.File(tmp, "w") as f:
-            _write(f, grasps, obj, gripper_info, params)
+            _write(f, grasps, obj, gripper_info, params, labels)
     return path
 
 
@@ -301,6 +368,16 @@ def read_grasp_file(path: str | os.PathLike) -> GraspFile:
                 "name": _text(o["name"][()]), "watertight": bool(o["watertight"][()])}
         if "friction" in o:
             info["friction"] = float(o["friction"][()])
+        for name in ("volume", "density", "mass"):
+            if name in o:
+                info[name] = float(o[name][()])
+        if "inertia" in o:
+            info["inertia"] = o["inertia"][()]
+        success = source = None
+        if "qualities/flex/object_in_gripper" in g:
+            flex = g["qualities/flex/object_in_gripper"]
+            success = flex[()].astype(bool)
+            source = _text(flex.attrs.get("source", ""))
         gr = f["gripper"]
         gripper = {"type": _text(gr["type"][()]),
                    "geometry": json.loads(_text(gr["geometry"][()]))}
@@ -311,4 +388,5 @@ def read_grasp_file(path: str | os.PathLike) -> GraspFile:
             gripper["geometry"].setdefault("tcp_offset", tcp)
         params = json.loads(_text(f["meta/params"][()]))
         params["meshgrasp_version"] = _text(f["meta/meshgrasp_version"][()])
-    return GraspFile(grasps=grasps, object_info=info, gripper=gripper, params=params)
+    return GraspFile(grasps=grasps, object_info=info, gripper=gripper, params=params,
+                     success=success, success_source=source)

@@ -53,12 +53,24 @@ class ObjectSpec:
         Source units to metres.
     friction : float
         Coulomb friction coefficient used to score its grasps.
+    root : str
+        Absolute folder its file is stored relative to (``mesh_file``): the folder, glob
+        root or manifest folder it was found under (a single file: its folder); a dataset
+        sets it to the dataset's mesh root.
     """
 
     key: str
     file: str
     scale: float
     friction: float
+    root: str = ""
+
+    @property
+    def mesh_file(self) -> str:
+        """``file`` relative to ``root`` (POSIX separators); ``file`` when no root."""
+        if not self.root:
+            return self.file
+        return pathlib.Path(os.path.relpath(self.file, self.root)).as_posix()
 
     @property
     def output_name(self) -> str:
@@ -128,8 +140,9 @@ def _manifest_entries(path: pathlib.Path) -> list[dict[str, Any]]:
     return entries
 
 
-def _found(item: str) -> list[tuple[pathlib.Path, str, float | None, float | None]]:
-    """``(path, key, scale or None, friction or None)`` for one ``objects`` item."""
+def _found(item: str) -> list[tuple[pathlib.Path, str, float | None, float | None,
+                                    pathlib.Path]]:
+    """``(path, key, scale or None, friction or None, root)`` for one ``objects`` item."""
     path = pathlib.Path(item)
     if _is_glob(item):
         root = _glob_root(item)
@@ -138,18 +151,18 @@ def _found(item: str) -> list[tuple[pathlib.Path, str, float | None, float | Non
                        and pathlib.Path(p).is_file())
         if not found:
             raise ValueError(f"objects: the pattern {item!r} matches no mesh file")
-        return [(p, _key_of(p, root), None, None) for p in found]
+        return [(p, _key_of(p, root), None, None, root) for p in found]
     if path.is_dir():
         found = sorted(p for p in path.rglob("*")
                        if p.suffix.lower() in MESH_SUFFIXES and p.is_file())
         if not found:
             raise ValueError(f"objects: the folder {item!r} holds no mesh file "
                              f"({', '.join(MESH_SUFFIXES)})")
-        return [(p, _key_of(p, path), None, None) for p in found]
+        return [(p, _key_of(p, path), None, None, path) for p in found]
     if not path.exists():
         raise FileNotFoundError(f"objects: no such file or folder: {item}")
     if path.suffix.lower() not in MANIFEST_SUFFIXES:
-        return [(path, _key_of(path, None), None, None)]
+        return [(path, _key_of(path, None), None, None, path.parent)]
     out = []
     for i, e in enumerate(_manifest_entries(path)):
         where = f"{path} entry {i}"
@@ -159,7 +172,7 @@ def _found(item: str) -> list[tuple[pathlib.Path, str, float | None, float | Non
             raise FileNotFoundError(f"{where}: no such file: {p}")
         key = str(e["key"]) if e.get("key") else _key_of(p, None)
         out.append((p, key, _number("scale", e.get("scale"), where),
-                    _number("friction", e.get("friction"), where)))
+                    _number("friction", e.get("friction"), where), path.parent))
     return out
 
 
@@ -197,8 +210,9 @@ def resolve_objects(objects: str | os.PathLike | Iterable[str | os.PathLike], *,
         raise ValueError(f"scale and friction must be numbers, got {scale!r}, {friction!r}")
     specs = [ObjectSpec(key=key, file=str(p.resolve()),
                         scale=default_scale if s is None else s,
-                        friction=default_friction if f is None else f)
-             for item in objects for p, key, s, f in _found(os.fspath(item))]
+                        friction=default_friction if f is None else f,
+                        root=str(root.resolve()))
+             for item in objects for p, key, s, f, root in _found(os.fspath(item))]
     for attr in ("key", "output_name"):
         seen: dict[str, str] = {}
         for spec in specs:

@@ -127,7 +127,11 @@ def test_files_read_back_with_h5py_in_acronyms_layout(reference, objects):
         assert f["grasps/qualities/force_closure"].shape == (n,)
         assert f["grasps/qualities/epsilon"].shape == (n,)
         assert f["grasps/widths"].shape == (n,) and f["grasps/contacts"].shape == (n, 2, 3)
-        assert f["object/file"][()].decode() == str((objects / "box.obj").resolve())
+        # relative to the mesh root (the folder the objects were found under)
+        assert f["object/file"][()].decode() == "box.obj"
+        manifest = json.loads((out / "manifest.json").read_text())
+        assert manifest["mesh_root"] == str(objects.resolve())
+        assert manifest["object_in_gripper"] == "analytic:force_closure"
         assert f["object/scale"][()] == 1.0
         assert f["object/friction"][()] == 0.5
         assert f["gripper/type"][()].decode() == "ParallelJawGripper"
@@ -161,7 +165,7 @@ def test_killed_run_resumes_to_the_same_result(reference, objects, tmp_path):
     trimesh.creation.icosphere(subdivisions=5, radius=0.03).export(tmp_path / "zz_big.obj")
     cmd = [sys.executable, "-m", "meshgrasp", "generate", str(objects), str(tmp_path /
            "zz_big.obj"), "--out", str(out), "--grasps-per-object", str(GRASPS), "--seed", "7",
-           "--workers", "1", "--no-progress"]
+           "--workers", "1", "--no-progress", "--mesh-root", str(objects)]
     proc = subprocess.Popen(cmd, cwd=REPO, start_new_session=True, stdout=subprocess.DEVNULL,
                             stderr=subprocess.DEVNULL)
     try:
@@ -175,7 +179,7 @@ def test_killed_run_resumes_to_the_same_result(reference, objects, tmp_path):
     assert not (out / "grasps" / "zz_big.h5").exists()
     summary = dataset.generate([objects, tmp_path / "zz_big.obj"], out,
                                grasps_per_object=GRASPS, seed=7, executor="serial",
-                               progress=False)
+                               progress=False, mesh_root=objects)
     assert summary.skipped >= 1 and summary.skipped + summary.done == len(GOOD) + 1
     files = _files(out)
     assert "zz_big.h5" in files

@@ -5,15 +5,23 @@ from __future__ import annotations
 import argparse
 import sys
 
+from meshgrasp.commands.sample import DEFAULT_COUNT
+
 HELP = "sample and score grasps on every object of a set: one HDF5 file per object"
 
 DESCRIPTION = """\
 Sample and score grasps on every object of a set and write a dataset folder:
 
-  DIR/grasps/KEY.h5     one file per object, in ACRONYM's HDF5 layout
-                        (grasps/transforms (n,4,4), grasps/qualities/{force_closure,epsilon},
-                        grasps/widths, grasps/contacts, object/file, object/scale, gripper/...)
-  DIR/manifest.json     parameters, package versions, seed, every object and its status
+  DIR/grasps/KEY.h5     one file per object, in ACRONYM's HDF5 layout, read by ACRONYM's
+                        load_grasps / load_mesh(f, mesh_root_dir=ROOT) as they are:
+                        grasps/transforms (n,4,4) object-from-gripper-BASE (gripper/tcp_offset
+                        along +z to the grasp centre), grasps/qualities/flex/object_in_gripper
+                        (force closure, or the physics check: NOT a FleX simulation),
+                        grasps/qualities/{force_closure,epsilon}, grasps/widths,
+                        grasps/contacts, object/file (relative to the mesh root),
+                        object/scale, gripper/...
+  DIR/manifest.json     parameters, package versions, seed, every object and its status,
+                        mesh_root (and mesh_root_relative to DIR)
   DIR/failures.jsonl    every object that failed and why (bad mesh, timeout, worker crash)
 
 OBJECTS are mesh files (.obj .stl .ply .off .glb .gltf), folders (searched recursively),
@@ -52,9 +60,10 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
                    help="mesh files, folders, glob patterns or manifest files")
     p.add_argument("--out", required=True, metavar="DIR", help="dataset folder (resumed if "
                    "it exists)")
-    p.add_argument("--grasps-per-object", type=int, default=100, metavar="N",
+    p.add_argument("--grasps-per-object", type=int, default=DEFAULT_COUNT, metavar="N",
                    help="collision-free grasps wanted per object (antipodal; fewer when an "
-                   "object has fewer) or contact sets per object (default: 100)")
+                   f"object has fewer) or contact sets per object (default: {DEFAULT_COUNT},"
+                   " as sample --count and view --count)")
     p.add_argument("--sampler", choices=("antipodal", "contacts"), default="antipodal",
                    help="antipodal: parallel-jaw grasps; contacts: n-finger contact sets "
                    "(default: antipodal)")
@@ -63,6 +72,22 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
                    "--friction 0, frictionless fixtures)")
     p.add_argument("--gripper", default=None, metavar="SPEC",
                    help="gripper preset name, JSON object or JSON file (default: panda)")
+    p.add_argument("--max-width", type=float, default=None, metavar="METRES",
+                   help="override the gripper's largest opening, metres (antipodal)")
+    p.add_argument("--torsion", type=float, default=None, metavar="GAMMA",
+                   help="soft-finger torsional coefficient gamma, metres (default: "
+                   "(2/3)*MU*finger_width/4 for antipodal grasps, 0 for contact sets)")
+    p.add_argument("--num-edges", type=int, default=None, metavar="EDGES",
+                   help="edges of each linearized friction cone (default 8)")
+    p.add_argument("--approach-angles", type=int, default=None, metavar="ANGLES",
+                   help="gripper orientations tried about each contact axis (antipodal; "
+                   "default 8)")
+    p.add_argument("--mesh-root", default=None, metavar="ROOT",
+                   help="folder the files' object/file paths are relative to (ACRONYM's "
+                   "mesh_root_dir; default: the folder the objects were found under)")
+    p.add_argument("--density", type=float, default=None, metavar="KG_M3",
+                   help="object density, kg/m^3: stores object/density, mass and inertia "
+                   "(ACRONYM's keys) with each file (default: none stored)")
     p.add_argument("--workers", type=int, default=1, metavar="WORKERS",
                    help="worker processes (default: 1)")
     p.add_argument("--executor", choices=("process", "dask", "serial"), default="process",
@@ -94,14 +119,29 @@ def run(args: argparse.Namespace) -> int:
     from meshgrasp.dataset import generate
 
     gripper = None
-    if args.sampler == "antipodal" and args.gripper is not None:
+    jaw_only = {"--max-width": args.max_width, "--approach-angles": args.approach_angles}
+    if args.sampler != "antipodal":
+        given = [name for name, value in jaw_only.items() if value is not None]
+        if given:
+            raise ValueError(f"{', '.join(given)}: only with --sampler antipodal")
+    elif args.gripper is not None or args.max_width is not None:
+        import dataclasses
+
         from meshgrasp.grippers import gripper_from_spec
 
         gripper = gripper_from_spec(args.gripper)
+        if args.max_width is not None:
+            gripper = dataclasses.replace(gripper, max_width=args.max_width)
+    options = {name: value for name, value in (("torsion", args.torsion),
+                                               ("num_edges", args.num_edges),
+                                               ("approach_angles", args.approach_angles))
+               if value is not None}
     summary = generate(args.objects, args.out, grasps_per_object=args.grasps_per_object,
                        sampler=args.sampler, contacts_per_set=args.contacts, gripper=gripper,
                        workers=args.workers, executor=args.executor, scheduler=args.scheduler,
                        seed=args.seed, scale=args.scale, friction=args.friction,
+                       sampler_options=options or None, mesh_root=args.mesh_root,
+                       density=args.density,
                        decompose=args.decompose, timeout=args.timeout,
                        overwrite=args.overwrite, progress=not args.no_progress)
     print(summary.table())

@@ -9,6 +9,10 @@ import time
 from pathlib import Path
 from typing import Any
 
+#: Grasps wanted by default, the same for ``sample --count``, ``view --count`` and
+#: ``generate --grasps-per-object``.
+DEFAULT_COUNT = 200
+
 HELP = "sample collision-free antipodal grasps on a mesh and score them (closure, epsilon)"
 
 DESCRIPTION = """\
@@ -49,8 +53,9 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
                               formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("mesh", type=Path, metavar="MESH",
                    help="mesh file (OBJ, STL, PLY, OFF, GLB, ...), metres unless --scale")
-    p.add_argument("--count", type=int, default=500, metavar="N",
-                   help="collision-free grasps wanted (default 500); sampling stops when "
+    p.add_argument("--count", type=int, default=DEFAULT_COUNT, metavar="N",
+                   help=f"collision-free grasps wanted (default {DEFAULT_COUNT}, as view "
+                        "--count and generate --grasps-per-object); sampling stops when "
                         "found or after max(2000, 200*N) surface points")
     p.add_argument("--gripper", default=None, metavar="SPEC",
                    help="gripper: a preset (panda [default], robotiq-2f85), a JSON object "

@@ -8,6 +8,8 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from meshgrasp.commands.sample import DEFAULT_COUNT
+
 HELP = "look at grasps in rerun: a mesh (sampled now), a grasp file or a dataset folder"
 
 DESCRIPTION = """\
@@ -69,8 +71,9 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
                    help="grasp file or dataset: the object's mesh, when the stored path "
                         "does not resolve here")
     sampling = p.add_argument_group("sampling (when SOURCE is a mesh)")
-    sampling.add_argument("--count", type=int, default=200, metavar="N",
-                          help="grasps to sample (default 200)")
+    sampling.add_argument("--count", type=int, default=DEFAULT_COUNT, metavar="N",
+                          help=f"grasps to sample (default {DEFAULT_COUNT}, as sample "
+                               "--count and generate --grasps-per-object)")
     sampling.add_argument("--friction", type=float, default=None, metavar="MU",
                           help="Coulomb friction (default 0.5, or the file's); also sizes "
                                "the drawn friction cones")
@@ -117,9 +120,14 @@ def _from_mesh(args: argparse.Namespace) -> tuple[Any, Any, Any, dict[str, Any],
 def _resolve_mesh(stored: str, grasp_file: Path, override: Path | None) -> Path:
     if override is not None:
         return override
+    from meshgrasp.dataset import mesh_roots
+
     candidates = []
     if stored:
         p = Path(stored)
+        # a dataset's files name their mesh relative to its mesh root (DIR/grasps/KEY.h5)
+        roots = mesh_roots(grasp_file.parent.parent)
+        candidates += [r / p for r in roots]
         candidates += [p, grasp_file.parent / p, grasp_file.parent / p.name]
     for c in candidates:
         if c.is_file():
