@@ -72,6 +72,11 @@ __all__ = ["ObjectSpec", "DatasetSummary", "resolve_objects", "object_seed", "ge
            "load", "export_parquet"]
 
 FORMAT = "meshgrasp-dataset/1"
+#: What ``pose`` / ``grasps/transforms`` map, written into exported tables.
+FRAME = ("object-from-gripper-base 4x4 (row-major in tables): +z approach, x closing, "
+         "y = z cross x; the grasp centre at tcp_offset along +z (ACRONYM/GraspGen)")
+UNITS = ("metres, kg; epsilon dimensionless (unit total normal force, torques divided by "
+         "the object's characteristic length)")
 # graspfile.SUCCESS_ANALYTIC (graspfile imports numpy: not at module level here)
 _SUCCESS_ANALYTIC = "analytic:force_closure"
 MANIFEST_INTERVAL = 2.0  # seconds between manifest rewrites while a run goes on
@@ -816,9 +821,13 @@ def load(out_dir: str | os.PathLike) -> dict[str, Any]:
     -------
     dict of str to numpy.ndarray
         Columns, N = total grasps: ``object`` (N,) str (the key), ``grasp`` (N,) int (index
-        in its file), ``scale`` (N,) and ``friction`` (N,) float, ``force_closure`` (N,) bool,
-        ``epsilon`` (N,) float, ``contacts`` (N, k, 3), ``normals`` (N, k, 3) and, for jaw
-        grasps, ``pose`` (N, 4, 4) (object from gripper base) and ``width`` (N,), metres.
+        in its file), ``pair`` (N,) int (the contact pair's index in its object, in order of
+        first appearance: the approach angles of one pair share it, and its epsilon),
+        ``scale`` (N,) and ``friction`` (N,) float, ``force_closure`` (N,) bool,
+        ``object_in_gripper`` (N,) bool (the files' success label: force closure unless a
+        physics check ran), ``epsilon`` (N,) float, ``contacts`` (N, k, 3), ``normals``
+        (N, k, 3) and, for jaw grasps, ``pose`` (N, 4, 4) (object from gripper BASE;
+        ``tcp_offset`` (N,) along its +z to the grasp centre) and ``width`` (N,), metres.
         A dataset with no grasps yet (no finished object, or none with grasps) gives the
         same columns with N = 0.
 
@@ -845,13 +854,16 @@ def load(out_dir: str | os.PathLike) -> dict[str, Any]:
     for key, path in finished:
         gf = read_grasp_file(path)
         g, n = gf.grasps, len(gf.grasps)
+        success = g.force_closure if gf.success is None else gf.success
         cols = {"object": np.full(n, key, dtype=object), "grasp": np.arange(n),
+                "pair": contact_pair_ids(g.contacts),
                 "scale": np.full(n, gf.object_info["scale"]),
                 "friction": np.full(n, gf.object_info.get("friction", np.nan)),
-                "force_closure": g.force_closure, "epsilon": g.epsilon,
-                "contacts": g.contacts, "normals": g.normals}
+                "force_closure": g.force_closure, "object_in_gripper": success,
+                "epsilon": g.epsilon, "contacts": g.contacts, "normals": g.normals}
         if isinstance(g, Grasps):
             cols["pose"], cols["width"] = g.poses, g.widths
+            cols["tcp_offset"] = g.tcp_offsets
         for name, col in cols.items():
             parts.setdefault(name, []).append(col)
     if not parts:  # nothing finished yet (or every object failed): no rows, same columns
@@ -861,6 +873,49 @@ def load(out_dir: str | os.PathLike) -> dict[str, Any]:
     return table
 
 
+def contact_pair_ids(contacts: Any) -> Any:
+    """(n,) int64: the index of each row's contact set among the distinct sets of
+    ``contacts (n, k, 3)``, numbered in order of first appearance (the approach angles of
+    one antipodal pair get the same id)."""
+    import numpy as np
+
+    c = np.ascontiguousarray(contacts, dtype=np.float64)
+    if len(c) == 0:
+        return np.zeros(0, dtype=np.int64)
+    c = c.reshape(len(c), -1)
+    _, first, inverse = np.unique(c, axis=0, return_index=True, return_inverse=True)
+    # np.unique numbers the sets in sorted order; renumber them by first appearance
+    order = np.argsort(first, kind="stable")
+    rank = np.empty_like(order)
+    rank[order] = np.arange(len(order))
+    return rank[inverse.ravel()].astype(np.int64)
+
+
+def filter_rows(table: dict[str, Any], *, only_closure: bool = False,
+                min_epsilon: float | None = None) -> dict[str, Any]:
+    """The rows of a :func:`load` table that pass the export filters.
+
+    Parameters
+    ----------
+    table : dict of str to numpy.ndarray
+    only_closure : bool
+        Keep force-closure grasps only.
+    min_epsilon : float, optional
+        Keep grasps with ``epsilon >= min_epsilon`` only (>= 0).
+    """
+    import numpy as np
+
+    from meshgrasp._checks import check_positive
+
+    keep = np.ones(len(table["epsilon"]), dtype=bool)
+    if only_closure:
+        keep &= np.asarray(table["force_closure"], dtype=bool)
+    if min_epsilon is not None:
+        keep &= np.asarray(table["epsilon"]) >= check_positive("min_epsilon", min_epsilon,
+                                                                allow_zero=True)
+    return {name: col[keep] for name, col in table.items()}
+
+
 def _empty_table(params: dict) -> dict[str, Any]:
     """The columns of :func:`load` with no rows, shaped by the dataset's parameters."""
     import numpy as np
@@ -868,21 +923,30 @@ def _empty_table(params: dict) -> dict[str, Any]:
     jaw = params["sampler"] == "antipodal"
     k = 2 if jaw else int(params["contacts_per_set"])
     table = {"object": np.array([], dtype=str), "grasp": np.arange(0),
-             "scale": np.zeros(0), "friction": np.zeros(0),
-             "force_closure": np.zeros(0, dtype=bool), "epsilon": np.zeros(0),
+             "pair": np.arange(0), "scale": np.zeros(0), "friction": np.zeros(0),
+             "force_closure": np.zeros(0, dtype=bool),
+             "object_in_gripper": np.zeros(0, dtype=bool), "epsilon": np.zeros(0),
              "contacts": np.zeros((0, k, 3)), "normals": np.zeros((0, k, 3))}
     if jaw:
         table["pose"], table["width"] = np.zeros((0, 4, 4)), np.zeros(0)
+        table["tcp_offset"] = np.zeros(0)
     return table
 
 
-def export_parquet(out_dir: str | os.PathLike, path: str | os.PathLike) -> pathlib.Path:
+def export_parquet(out_dir: str | os.PathLike, path: str | os.PathLike, *,
+                   only_closure: bool = False,
+                   min_epsilon: float | None = None) -> pathlib.Path:
     """Write every grasp of a dataset to one Parquet file (for pandas, polars, DuckDB).
 
     Columns are those of :func:`load`; ``pose`` (row-major 4 x 4), ``contacts`` and
-    ``normals`` (k x 3, row-major) are fixed-size lists of float64 (``pose`` has 16).
-    A dataset with no grasps gives a file with these columns and no rows. Needs pyarrow
-    (``pip install 'meshgrasp[parquet]'``). Written atomically.
+    ``normals`` (k x 3, row-major) are fixed-size lists of float64 (``pose`` has 16;
+    DuckDB reads them as ``DOUBLE[16]`` arrays). The file's key-value metadata holds
+    ``meshgrasp:frame`` (what ``pose`` maps), ``meshgrasp:units``, ``meshgrasp:gripper``
+    (JSON), ``meshgrasp:mesh_root`` (the folder the meshes were found under),
+    ``meshgrasp:object_in_gripper`` (the success label's source) and
+    ``meshgrasp:params`` (JSON). A dataset with no grasps gives a file with these
+    columns and no rows. Needs pyarrow (``pip install 'meshgrasp[parquet]'``). Written
+    atomically.
 
     Parameters
     ----------
@@ -890,6 +954,8 @@ def export_parquet(out_dir: str | os.PathLike, path: str | os.PathLike) -> pathl
         A folder written by :func:`generate`.
     path : path-like
         The Parquet file to write (its folder is created if missing).
+    only_closure, min_epsilon
+        Row filters (:func:`filter_rows`).
 
     Returns
     -------
@@ -902,7 +968,7 @@ def export_parquet(out_dir: str | os.PathLike, path: str | os.PathLike) -> pathl
     except ImportError as exc:  # pragma: no cover - depends on the environment
         raise ImportError("export_parquet needs pyarrow: pip install 'meshgrasp[parquet]'") \
             from exc
-    table = load(out_dir)
+    table = filter_rows(load(out_dir), only_closure=only_closure, min_epsilon=min_epsilon)
     n = len(table["epsilon"])
     arrays = {}
     for name, col in table.items():
@@ -914,9 +980,17 @@ def export_parquet(out_dir: str | os.PathLike, path: str | os.PathLike) -> pathl
                 pa.array(flat.ravel(), type=pa.float64()), flat.shape[1])
         else:
             arrays[name] = pa.array(col)
+    manifest = _read_manifest(pathlib.Path(out_dir)) or {}
+    params = manifest.get("params", {})
+    metadata = {"meshgrasp:frame": FRAME, "meshgrasp:units": UNITS,
+                "meshgrasp:gripper": json.dumps(params.get("gripper"), sort_keys=True),
+                "meshgrasp:mesh_root": str(manifest.get("mesh_root", "")),
+                "meshgrasp:object_in_gripper": str(manifest.get("object_in_gripper",
+                                                                _SUCCESS_ANALYTIC)),
+                "meshgrasp:params": json.dumps(params, sort_keys=True)}
     path = pathlib.Path(path)
     with _atomic_path(path) as tmp:
-        pq.write_table(pa.table(arrays), tmp)
+        pq.write_table(pa.table(arrays).replace_schema_metadata(metadata), tmp)
     return path
 
 

@@ -1,30 +1,54 @@
-"""``meshgrasp export``: every grasp of a dataset as one Parquet table."""
+"""``meshgrasp export``: a dataset as one Parquet table, GraspGen JSON or GraspNet arrays."""
 
 from __future__ import annotations
 
 import argparse
 
-HELP = "write every grasp of a dataset folder to one Parquet file"
+HELP = "export a dataset folder: one Parquet table, GraspGen JSON or GraspNet arrays"
 
 DESCRIPTION = """\
-Write every grasp of a dataset folder (made by `meshgrasp generate`) to one Parquet
-table, one row per grasp, for pyarrow, pandas, polars or DuckDB. Needs pyarrow
-(pip install 'meshgrasp[parquet]'); pandas, polars and DuckDB are not meshgrasp
-dependencies. A dataset with no grasps yet gives a file with the same columns and no rows.
+Export the grasps of a dataset folder (made by `meshgrasp generate`). One flag per format;
+give one or more. Only finished objects are exported (failed or unfinished ones have no
+file), so a dataset can be exported while `meshgrasp generate` still runs on it.
 
-Columns: object (the object's key), grasp (index in its file), scale, friction,
-force_closure, epsilon, contacts and normals (k*3 floats, row-major), and for
-parallel-jaw grasps pose (16 floats: the row-major 4x4 object-from-gripper transform)
-and width (metres). Only finished objects have rows (failed or unfinished ones have no
-file), so a dataset can be exported while `meshgrasp generate` still runs on it. The same
-table as numpy columns, in Python: meshgrasp.dataset.load(DIR).
+--parquet FILE    one table, one row per grasp, for pyarrow, pandas, polars or DuckDB
+                  (needs pyarrow: pip install 'meshgrasp[parquet]'). Columns: object (the
+                  key), grasp (index in its file), pair (the contact pair's index in its
+                  object: the approach angles of one pair share it and its epsilon),
+                  scale, friction, force_closure, object_in_gripper (the success label),
+                  epsilon, contacts and normals (k*3 floats, row-major), and for
+                  parallel-jaw grasps pose (16 floats: the row-major 4x4
+                  object-from-gripper-BASE transform, ACRONYM's frame), tcp_offset (base
+                  origin to grasp centre along the pose's +z, metres) and width (metres).
+                  The file's key-value metadata holds the frame, units, gripper, mesh root
+                  and label source (meshgrasp:frame, meshgrasp:units, ...). Parquet has
+                  no fixed-size list type: DuckDB reads pose as DOUBLE[] with 16 values
+                  per row; cast it with pose::DOUBLE[16].
+--graspgen DIR    GraspGen's per-object JSON (DIR/KEY.json): object.file (relative to the
+                  dataset's mesh root), object.scale, grasps.transforms (object-from-
+                  gripper-base, GraspGen's frame too), grasps.object_in_gripper,
+                  grasps.contact_locations (n x 2 x 3).
+--graspnet DIR    GraspNet-1Billion's (n, 17) grasp arrays (DIR/KEY.npy, read by
+                  graspnetAPI.GraspGroup(path)): score (= epsilon), width, height, depth,
+                  rotation (9), translation (3), object_id; GraspNet's frame: approach
+                  along x, width along y, origin at the grasp centre, so rotation =
+                  [z, x, y] of our pose and translation = pose origin + tcp_offset * z.
+                  DIR/objects.json maps object ids to keys and mesh files.
+
+--only-closure and --min-epsilon E keep only force-closure grasps / grasps with
+epsilon >= E, in every format. The same table as numpy columns, in Python:
+meshgrasp.dataset.load(DIR). docs/interop.md has the frames and a training recipe.
 
 Examples:
   meshgrasp export data/ --parquet data/grasps.parquet
+  meshgrasp export data/ --graspgen data/graspgen --graspnet data/graspnet --only-closure
   python -c "import pyarrow.parquet as pq; print(pq.read_table('data/grasps.parquet'))"
-  # these two need pandas or DuckDB installed (not meshgrasp dependencies):
+  # these need pandas or DuckDB (not meshgrasp dependencies): pip install pandas duckdb
   python -c "import pandas; print(pandas.read_parquet('data/grasps.parquet').describe())"
-  duckdb -c "SELECT object, avg(epsilon) FROM 'data/grasps.parquet' GROUP BY object"
+  python -c "import duckdb; duckdb.sql(\\"SELECT object, count(DISTINCT pair) AS pairs, \
+avg(epsilon) AS eps FROM 'data/grasps.parquet' GROUP BY object\\").show()"
+  python -c "import duckdb; duckdb.sql(\\"SELECT pose::DOUBLE[16] AS pose, width \
+FROM 'data/grasps.parquet' WHERE force_closure LIMIT 3\\").show()"
 """
 
 
@@ -33,18 +57,42 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
     p = subparsers.add_parser("export", help=HELP, description=DESCRIPTION,
                               formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("dir", metavar="DIR", help="dataset folder written by `meshgrasp generate`")
-    p.add_argument("--parquet", required=True, metavar="FILE", help="Parquet file to write")
+    p.add_argument("--parquet", default=None, metavar="FILE", help="Parquet file to write")
+    p.add_argument("--graspgen", default=None, metavar="GRASPGEN_DIR",
+                   help="folder for GraspGen's per-object JSON files")
+    p.add_argument("--graspnet", default=None, metavar="GRASPNET_DIR",
+                   help="folder for GraspNet's (n, 17) grasp arrays (.npy)")
+    p.add_argument("--only-closure", action="store_true",
+                   help="export force-closure grasps only")
+    p.add_argument("--min-epsilon", type=float, default=None, metavar="E",
+                   help="export grasps with epsilon >= E only")
     return p
 
 
 def run(args: argparse.Namespace) -> int:
     """Export the dataset; returns the exit status."""
-    import pyarrow.parquet as pq
+    if args.parquet is None and args.graspgen is None and args.graspnet is None:
+        raise ValueError("give at least one of --parquet FILE, --graspgen DIR, "
+                         "--graspnet DIR")
+    filters = {"only_closure": args.only_closure, "min_epsilon": args.min_epsilon}
+    if args.parquet is not None:
+        import pyarrow.parquet as pq
 
-    from meshgrasp.dataset import export_parquet
+        from meshgrasp.dataset import export_parquet
 
-    path = export_parquet(args.dir, args.parquet)
-    meta = pq.read_metadata(path)
-    note = " (the dataset has no grasps yet: the columns, no rows)" if not meta.num_rows else ""
-    print(f"wrote {meta.num_rows} grasps to {path}{note}")
+        path = export_parquet(args.dir, args.parquet, **filters)
+        meta = pq.read_metadata(path)
+        note = (" (no grasps to export: the columns, no rows)" if not meta.num_rows
+                else "")
+        print(f"wrote {meta.num_rows} grasps to {path}{note}")
+    if args.graspgen is not None:
+        from meshgrasp.exports import export_graspgen
+
+        files = export_graspgen(args.dir, args.graspgen, **filters)
+        print(f"wrote {len(files)} GraspGen files to {args.graspgen}")
+    if args.graspnet is not None:
+        from meshgrasp.exports import export_graspnet
+
+        files = export_graspnet(args.dir, args.graspnet, **filters)
+        print(f"wrote {len(files)} GraspNet arrays to {args.graspnet}")
     return 0

@@ -1,0 +1,220 @@
+"""Dataset exports in the formats of GraspGen and GraspNet-1Billion.
+
+Both read a dataset folder written by :func:`meshgrasp.dataset.generate` (its finished
+objects) and write one file per object; ``only_closure`` and ``min_epsilon`` filter the
+grasps as :func:`meshgrasp.dataset.filter_rows` does.
+
+GraspGen (Murali et al., 2025; github.com/NVlabs/GraspGen, docs/GRASP_DATASET_FORMAT.md)
+-----------------------------------------------------------------------------------------
+``OUT/KEY.json`` per object (``"/"`` in KEY becomes ``"__"``)::
+
+    {"object": {"file": <mesh path relative to the mesh root>, "scale": <float>},
+     "grasps": {"transforms": (n, 4, 4) object-from-gripper-BASE (as our files),
+                "object_in_gripper": (n,) bool, the success label,
+                "contact_locations": (n, 2, 3) the two contacts, metres, object frame},
+     "meshgrasp": {frame, tcp_offset, epsilon, force_closure, widths, label source}}
+
+GraspGen's base frame is ours (``+z`` approach, ``x`` closing, the TCP ``depth`` along
+``+z``: ``tcp_offset``), so the transforms are copied unchanged. Its loader joins the
+object root with ``object.file`` and applies ``object.scale``: give it the dataset's mesh
+root (manifest ``mesh_root``) as the object root.
+
+GraspNet-1Billion (Fang et al., 2020; github.com/graspnet/graspnetAPI)
+------------------------------------------------------------------------
+``OUT/KEY.npy`` per object, ``(n, 17)`` float64, ``graspnetAPI.GraspGroup(path)`` reads
+it: ``[score, width, height, depth, rotation (9, row-major), translation (3),
+object_id]``, and ``OUT/objects.json`` maps each ``object_id`` to its key, mesh file and
+scale. GraspNet's gripper frame has the approach along ``x`` and the closing (width)
+along ``y``, its origin at the grasp centre, the fingertips ``depth`` beyond it along
+``x``. From ours (object-from-base ``T``, columns ``x_T, y_T, z_T``, origin ``t_T``)::
+
+    rotation    = [z_T, x_T, y_T]          (columns: approach, closing, pad normal)
+    translation = t_T + tcp_offset * z_T   (the grasp centre, midway between contacts)
+    width       = the distance between the two contacts, metres
+    depth       = the gripper's contact_depth (fingertips beyond the centre), metres
+    height      = the gripper's finger_width (pad extent along GraspNet's z), metres
+    score       = epsilon (Ferrari-Canny, larger is better; 0 when not force closure)
+
+``rotation = R_T @ P`` with ``P = [[0, 1, 0], [0, 0, 1], [1, 0, 0]]`` (a cyclic
+permutation, det +1), so the two frames are the same hand.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import pathlib
+from typing import Any
+
+import numpy as np
+
+__all__ = ["export_graspgen", "export_graspnet", "graspnet_array", "GRASPNET_FROM_BASE"]
+
+#: Base-from-GraspNet rotation: GraspNet's x (approach) is our z, its y (closing) our x.
+GRASPNET_FROM_BASE = np.array([[0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [1.0, 0.0, 0.0]])
+
+
+def graspnet_array(poses: Any, tcp_offsets: Any, widths: Any, scores: Any, *,
+                   depth: float, height: float, object_id: int) -> np.ndarray:
+    """GraspNet's 17-float grasp rows of object-from-base ``poses``.
+
+    Parameters
+    ----------
+    poses : (n, 4, 4) float64
+        Object-from-gripper-base transforms (our convention).
+    tcp_offsets : (n,) float64, metres
+    widths : (n,) float64, metres
+    scores : (n,) float64
+    depth, height : float, metres
+        The gripper's ``contact_depth`` and ``finger_width``.
+    object_id : int
+
+    Returns
+    -------
+    (n, 17) float64
+        ``[score, width, height, depth, rotation (9, row-major), translation (3),
+        object_id]`` (module docstring).
+    """
+    from meshgrasp.grippers import tcp_poses
+
+    p = np.asarray(poses, dtype=np.float64).reshape(-1, 4, 4)
+    n = len(p)
+    centred = tcp_poses(p, tcp_offsets)
+    out = np.empty((n, 17))
+    out[:, 0] = scores
+    out[:, 1] = widths
+    out[:, 2] = height
+    out[:, 3] = depth
+    out[:, 4:13] = (centred[:, :3, :3] @ GRASPNET_FROM_BASE).reshape(n, 9)
+    out[:, 13:16] = centred[:, :3, 3]
+    out[:, 16] = object_id
+    return out
+
+
+def _objects(out_dir: Any, only_closure: bool,
+             min_epsilon: float | None) -> list[tuple[str, Any, np.ndarray]]:
+    """``(key, GraspFile, kept rows)`` of each finished jaw-grasp object, by key."""
+    from meshgrasp.dataset import _finished_files, filter_rows
+    from meshgrasp.graspfile import read_grasp_file
+    from meshgrasp.grasps import Grasps
+
+    out = []
+    _, finished = _finished_files(pathlib.Path(out_dir))
+    for key, path in sorted(finished):
+        gf = read_grasp_file(path)
+        if not isinstance(gf.grasps, Grasps):
+            raise ValueError(f"{path} holds contact sets, not parallel-jaw grasps: GraspGen "
+                             "and GraspNet exports need gripper poses")
+        g = gf.grasps
+        rows = filter_rows({"epsilon": g.epsilon, "force_closure": g.force_closure,
+                            "index": np.arange(len(g))},
+                           only_closure=only_closure, min_epsilon=min_epsilon)["index"]
+        out.append((key, gf, rows))
+    return out
+
+
+def _file_name(key: str, suffix: str) -> str:
+    return key.replace("/", "__") + suffix
+
+
+def _prepare(dest: Any) -> pathlib.Path:
+    folder = pathlib.Path(dest)
+    if folder.exists() and not folder.is_dir():
+        raise ValueError(f"the export destination must be a folder, got the file {dest}")
+    folder.mkdir(parents=True, exist_ok=True)
+    return folder
+
+
+def _write_text(path: pathlib.Path, text: str) -> None:
+    from meshgrasp.graspfile import atomic_path
+
+    with atomic_path(path) as tmp, open(tmp, "w") as fh:
+        fh.write(text)
+
+
+def export_graspgen(out_dir: str | os.PathLike, dest: str | os.PathLike, *,
+                    only_closure: bool = False,
+                    min_epsilon: float | None = None) -> list[pathlib.Path]:
+    """Write GraspGen's per-object grasp JSON files (module docstring) into ``dest``.
+
+    Parameters
+    ----------
+    out_dir : path-like
+        A dataset folder (:func:`meshgrasp.dataset.generate`).
+    dest : path-like
+        Output folder (created if missing).
+    only_closure, min_epsilon
+        Grasp filters.
+
+    Returns
+    -------
+    list of pathlib.Path
+        The files written, one per finished object, in key order.
+    """
+    folder = _prepare(dest)
+    written = []
+    for key, gf, rows in _objects(out_dir, only_closure, min_epsilon):
+        g = gf.grasps[rows]
+        success = (g.force_closure if gf.success is None else gf.success[rows]).astype(bool)
+        doc = {"object": {"file": gf.object_info["file"],
+                          "scale": float(gf.object_info["scale"])},
+               "grasps": {"transforms": g.poses.tolist(),
+                          "object_in_gripper": success.tolist(),
+                          "contact_locations": g.contacts.tolist()},
+               "meshgrasp": {"key": key, "frame": "object-from-gripper-base",
+                             "tcp_offset": float(gf.gripper.get("tcp_offset", 0.0)),
+                             "object_in_gripper_source": gf.success_source
+                             or "analytic:force_closure",
+                             "epsilon": g.epsilon.tolist(),
+                             "force_closure": g.force_closure.tolist(),
+                             "widths": g.widths.tolist(),
+                             "gripper": gf.gripper.get("geometry", {})}}
+        path = folder / _file_name(key, ".json")
+        _write_text(path, json.dumps(doc))
+        written.append(path)
+    return written
+
+
+def export_graspnet(out_dir: str | os.PathLike, dest: str | os.PathLike, *,
+                    only_closure: bool = False,
+                    min_epsilon: float | None = None) -> list[pathlib.Path]:
+    """Write GraspNet's ``(n, 17)`` grasp arrays (module docstring) into ``dest``.
+
+    Parameters
+    ----------
+    out_dir : path-like
+        A dataset folder (:func:`meshgrasp.dataset.generate`).
+    dest : path-like
+        Output folder (created if missing); also gets ``objects.json`` (object ids).
+    only_closure, min_epsilon
+        Grasp filters.
+
+    Returns
+    -------
+    list of pathlib.Path
+        The ``.npy`` files written, one per finished object, in key order (object id =
+        position in this list).
+    """
+    from meshgrasp.graspfile import atomic_path
+    from meshgrasp.grippers import ParallelJawGripper
+
+    folder = _prepare(dest)
+    written, ids = [], []
+    for object_id, (key, gf, rows) in enumerate(_objects(out_dir, only_closure,
+                                                         min_epsilon)):
+        g = gf.grasps[rows]
+        gripper = ParallelJawGripper.from_dict(gf.gripper.get("geometry") or {})
+        arr = graspnet_array(g.poses, g.tcp_offsets, g.widths, g.epsilon,
+                             depth=gripper.contact_depth, height=gripper.finger_width,
+                             object_id=object_id)
+        path = folder / _file_name(key, ".npy")
+        with atomic_path(path) as tmp, open(tmp, "wb") as fh:
+            np.save(fh, arr)
+        written.append(path)
+        ids.append({"object_id": object_id, "key": key, "file": gf.object_info["file"],
+                    "scale": float(gf.object_info["scale"]), "grasps": path.name})
+    _write_text(folder / "objects.json", json.dumps({
+        "format": "graspnet-1billion grasp arrays (n, 17): score, width, height, depth, "
+                  "rotation (9), translation (3), object_id; approach along x, width "
+                  "along y", "score": "epsilon", "objects": ids}, indent=1))
+    return written
