@@ -327,6 +327,33 @@ class ParallelJawGripper:
                              tcp_offset=d.get("tcp_offset", cls.tcp_offset))
 
 
+def fork_marker(gripper: ParallelJawGripper) -> np.ndarray:
+    """The gripper as a fork of four line segments in its base frame, as ACRONYM draws
+    grasps (its ``create_gripper_marker``: for the Franka hand a stem from the base
+    origin to z = 0.066, a crossbar at z = 0.066 between x = -0.041 and +0.041, and two
+    fingers there up to z = 0.1122 m).
+
+    The stem runs from the origin to the top of the palm, the crossbar spans the open
+    fingers' centre lines (``x = +-(max_width/2 + 1 mm)``), the fingers run from the
+    palm's top to the fingertips. A grasp's two contacts lie between the fingers, at
+    ``z = tcp_offset``.
+
+    Returns
+    -------
+    (4, 2, 3) float64, metres
+        Segments (stem, crossbar, -x finger, +x finger), each from its first point to its
+        second.
+    """
+    extents, transforms = gripper.boxes()
+    tip = gripper.tcp_offset + gripper.contact_depth
+    palm_top = float(transforms[2, 2, 3] + extents[2, 2] / 2)
+    x = gripper.max_width / 2 + 0.001
+    return np.array([[[0.0, 0.0, 0.0], [0.0, 0.0, palm_top]],
+                     [[-x, 0.0, palm_top], [x, 0.0, palm_top]],
+                     [[-x, 0.0, palm_top], [-x, 0.0, tip]],
+                     [[x, 0.0, palm_top], [x, 0.0, tip]]])
+
+
 def _as_tuples(a: np.ndarray) -> tuple[tuple[Any, ...], ...]:
     return tuple(tuple(row) for row in a.tolist())
 

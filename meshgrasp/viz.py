@@ -749,6 +749,44 @@ def log_grasps(grasps: Grasps, gripper: Any, *, friction: float | None = None,
                            g.normals, friction=friction, length=length)
 
 
+def log_fork_markers(poses: Any, gripper: Any, *, colors: Any = None,
+                     width: float = AXIS_WIDTH, recording: rr.RecordingStream | None = None,
+                     entity: str = "world/markers") -> None:
+    """Log ACRONYM-style fork markers (:func:`meshgrasp.grippers.fork_marker`) at
+    object-from-gripper-base ``poses``: one ``LineStrips3D`` batch, 2 strips per pose
+    (the stem, and the crossbar with both fingers as one U), static.
+
+    Parameters
+    ----------
+    poses : (n, 4, 4) float64
+        Object-from-gripper-base transforms (``Grasps.poses``, ``grasps/transforms``).
+    gripper : ParallelJawGripper
+    colors : (n, 4) uint8, optional
+        One RGBA colour per pose.
+    width : float
+        Line width, UI points.
+    recording : rr.RecordingStream, optional
+    entity : str
+    """
+    from meshgrasp.grippers import fork_marker
+
+    rerun = _rr()
+    rec = _stream(recording)
+    p = as_float_array("poses", poses, ndim=(3,))
+    if p.shape[1:] != (4, 4):
+        raise ValueError(f"poses must have shape (n, 4, 4), got {p.shape}")
+    seg = fork_marker(gripper)
+    stem = seg[0]
+    fork = np.stack([seg[2, 1], seg[2, 0], seg[3, 0], seg[3, 1]])  # finger, bar, finger
+    local = [stem, fork]
+    strips = [np.einsum("nij,kj->nki", p[:, :3, :3], pts) + p[:, None, :3, 3] for pts in local]
+    flat = [s for i in range(len(p)) for s in (strips[0][i], strips[1][i])]
+    kwargs: dict[str, Any] = {"radii": rerun.Radius.ui_points(width)}
+    if colors is not None:
+        kwargs["colors"] = np.repeat(np.asarray(colors, dtype=np.uint8), 2, axis=0)
+    rec.log(entity, rerun.LineStrips3D(flat, **kwargs), static=True)
+
+
 def _log_selected_contacts(rerun: Any, rec: Any, base: str, index: list[Any],
                            contacts: np.ndarray, normals: np.ndarray, *,
                            friction: float | None, length: float) -> None:

@@ -163,3 +163,41 @@ def test_a_franka_hand_at_each_stored_pose_misses_the_object(moved, key):
     centred = poses.copy()
     centred[:, :3, 3] += 0.1034 * poses[:, :3, 2]
     assert obj.collision.in_collision(hand, centred).mean() > 0.9
+
+
+def test_the_default_fork_marker_is_acronyms_franka_marker():
+    from meshgrasp.grippers import ParallelJawGripper, fork_marker
+
+    seg = fork_marker(ParallelJawGripper())
+    np.testing.assert_allclose(seg[0], [[0, 0, 0], [0, 0, MARKER_Z[0]]], atol=1e-12)
+    np.testing.assert_allclose(seg[1], [[-MARKER_X, 0, MARKER_Z[0]], [MARKER_X, 0, MARKER_Z[0]]],
+                               atol=1e-12)
+    for k, sign in ((2, -1), (3, 1)):
+        np.testing.assert_allclose(seg[k], [[sign * MARKER_X, 0, MARKER_Z[0]],
+                                            [sign * MARKER_X, 0, MARKER_Z[1]]], atol=1e-12)
+
+
+def test_fork_markers_are_logged_at_the_poses(tmp_path):
+    rr = pytest.importorskip("rerun")
+    from scipy.spatial.transform import Rotation
+
+    from meshgrasp import viz
+    from meshgrasp.grippers import ParallelJawGripper
+
+    poses = np.tile(np.eye(4), (3, 1, 1))
+    poses[:, :3, :3] = Rotation.random(3, random_state=1).as_matrix()
+    poses[:, :3, 3] = [[0, 0, 0], [0.1, 0, 0], [0, 0.2, 0.1]]
+    rec = viz.open_recording(save=tmp_path / "m.rrd")
+    viz.log_fork_markers(poses, ParallelJawGripper(), colors=np.full((3, 4), 200),
+                         recording=rec)
+    rec.flush()
+    rec.disconnect()
+    store = rr.chunk.RrdReader(tmp_path / "m.rrd").stream().collect()
+    strips = [s for chunk in store.stream() if chunk.entity_path == "/world/markers"
+              for s in chunk.to_record_batch().column("LineStrips3D:strips").to_pylist()[0]]
+    assert len(strips) == 6
+    for i in range(3):
+        stem, fork = np.asarray(strips[2 * i]), np.asarray(strips[2 * i + 1])
+        np.testing.assert_allclose(stem[0], poses[i, :3, 3], atol=1e-6)
+        tip = poses[i] @ [MARKER_X, 0, MARKER_Z[1], 1]
+        np.testing.assert_allclose(fork[-1], tip[:3], atol=1e-6)
