@@ -544,7 +544,7 @@ def gripper_boxes(gripper: Any, widths: Any) -> tuple[np.ndarray, np.ndarray] | 
 def _posed_boxes(poses: np.ndarray, quats: np.ndarray, extents: np.ndarray,
                  transforms: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Centres, xyzw quaternions and half sizes, (n * m, .), of m boxes given per grasp by
-    gripper-from-box ``transforms`` (n, m, 4, 4) at object-from-gripper ``poses`` (whose
+    base-from-box ``transforms`` (n, m, 4, 4) at object-from-gripper-base ``poses`` (whose
     xyzw quaternions are ``quats``, (n, 4))."""
     m = transforms.shape[1]
     centers = (np.einsum("nij,nmj->nmi", poses[:, :3, :3], transforms[:, :, :3, 3])
@@ -617,8 +617,8 @@ def log_grasps(grasps: Grasps, gripper: Any, *, friction: float | None = None,
     grasps : Grasps
         Any order; drawn sorted best first.
     gripper : ParallelJawGripper
-        Anything with ``.mesh(width=None) -> trimesh.Trimesh`` in the gripper frame (the
-        pose convention of :mod:`meshgrasp.grippers`: poses are object-from-gripper).
+        Anything with ``.mesh(width=None) -> trimesh.Trimesh`` in the base frame (the
+        pose convention of :mod:`meshgrasp.grippers`: poses are object-from-base).
     friction : float, optional
         Draw the selected grasp's friction cones with this coefficient.
     epsilon_max : float, optional

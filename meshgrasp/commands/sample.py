@@ -27,9 +27,11 @@ Ferrari-Canny epsilon quality (torques divided by the object's characteristic le
 
 Units are metres (use --scale for meshes in other units, e.g. --scale 0.001 for mm).
 
-Gripper pose convention (object-from-gripper, as in the output file): +z approaches,
-x closes (contact 0 at x = -w/2, contact 1 at x = +w/2), origin midway between the
-contacts. The default gripper approximates a Franka Panda hand (8 cm opening).
+Gripper pose convention (as in the output file's grasps/transforms, ACRONYM's and
+GraspGen's): object-from-gripper-BASE, +z approaches, x closes; the grasp centre is
+gripper/tcp_offset along +z from the base origin (contact 0 at (-w/2, 0, tcp_offset),
+contact 1 at (+w/2, 0, tcp_offset)). The default gripper is the Franka Panda hand as
+ACRONYM models it (8 cm opening, tcp_offset 0.1034 m).
 
 Prints a summary: the object (faces, characteristic length, bounding-box extents),
 candidates tried (poses), collision-free, force closure, epsilon quantiles and seconds
