@@ -69,7 +69,7 @@ from meshgrasp.objectsets import ObjectSpec, resolve_objects
 logger = logging.getLogger(__name__)
 
 __all__ = ["ObjectSpec", "DatasetSummary", "resolve_objects", "object_seed", "generate",
-           "load", "export_parquet"]
+           "load", "export_parquet", "filter_rows", "contact_pair_ids", "mesh_roots"]
 
 FORMAT = "meshgrasp-dataset/1"
 #: What ``pose`` / ``grasps/transforms`` map, written into exported tables.
