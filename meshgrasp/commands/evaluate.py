@@ -1,4 +1,5 @@
-"""``meshgrasp evaluate``: score one grasp given as contact points and normals."""
+"""``meshgrasp evaluate``: score one grasp given as contact points and normals, or a file of
+gripper poses closed on a mesh (:func:`meshgrasp.poseeval.evaluate_poses`)."""
 
 from __future__ import annotations
 
@@ -8,7 +9,8 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
-HELP = "score one grasp (contacts and normals in a JSON file): verdict and epsilon"
+HELP = ("score one grasp (contacts and normals in a JSON file), or a file of gripper poses "
+        "on a mesh (--poses FILE --mesh MESH): closure, epsilon, GraspNet's friction metric")
 
 DESCRIPTION = """\
 Score one grasp: build its wrench matrix, decide force closure (linearized cones, and
@@ -25,9 +27,26 @@ The grasp is a JSON file with:
 Options given on the command line override the file. Without FILE, the bundled example
 (three fingertips on a 10 cm cube) is scored.
 
-Example:
+Poses (--poses FILE --mesh MESH): each gripper pose (object-from-gripper, the gripper's
+base frame: +z approaches, x closes, metres) is closed on the mesh: the fully open gripper
+is checked for collision (flagged, not scored), each finger's pad closes along x until it
+touches, the pad points within the patch tolerance of the first touch form its contact
+patch, and the patches are scored: force closure and epsilon at --friction (default 0.5),
+and the smallest friction coefficient of GraspNet's grid 0.2, 0.4, ..., 1.2 at which the
+grasp is force closure. Prints the success rate at each grid coefficient (of all poses:
+collisions and misses fail), GraspNet-style average precision when the file carries
+scores, and the agreement with the file's labels when it carries labels.
+FILE: an ACRONYM or meshgrasp .h5 (grasps/transforms), a GraspGen .json
+(grasps.transforms), a GraspNet (n, 17) .npy array (object frame), or an .npz with
+poses/transforms. The mesh's scale defaults to the one the file records (ACRONYM and
+GraspGen store object/scale), the gripper to the one the file stores, else the default.
+See docs/evaluate.md.
+
+Examples:
   meshgrasp evaluate
   meshgrasp evaluate my_grasp.json --friction 0.3 --num-edges 16
+  meshgrasp evaluate --poses mug.h5 --mesh assets/mug.obj
+  meshgrasp evaluate --poses predictions.npy --mesh mug.obj --pad point --json
 """
 
 
@@ -38,12 +57,37 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
     p.add_argument("file", nargs="?", type=Path, default=None,
                    help="grasp JSON file (default: the bundled example)")
     p.add_argument("--friction", type=float, default=None, metavar="MU",
-                   help="override mu (>= 0)")
+                   help="override mu (>= 0); with --poses the coefficient of the closure "
+                        "and epsilon columns (> 0, default 0.5)")
     p.add_argument("--torsion", type=float, default=None, metavar="GAMMA",
-                   help="override gamma, metres (>= 0)")
+                   help="override gamma, metres (>= 0); with --poses the torsion of "
+                        "single-point patches (default (2/3)*mu*finger_width/4 at each mu)")
     p.add_argument("--num-edges", type=int, default=None, metavar="EDGES",
-                   help="override cone edges (>= 3)")
+                   help="override cone edges (>= 3; default 8)")
     p.add_argument("--json", action="store_true", help="print the result as JSON")
+    g = p.add_argument_group("poses on a mesh")
+    g.add_argument("--poses", type=Path, default=None, metavar="FILE",
+                   help="a file of gripper poses (.h5, .json, .npy, .npz; see above)")
+    g.add_argument("--mesh", type=Path, default=None, metavar="MESH",
+                   help="the object's mesh (default: the file the poses name, if it exists)")
+    g.add_argument("--scale", type=float, default=None, metavar="FACTOR",
+                   help="mesh units to metres (default: the file's object scale, else 1)")
+    g.add_argument("--gripper", default=None, metavar="SPEC",
+                   help="gripper preset, JSON object or JSON file (default: the file's "
+                        "gripper, else panda)")
+    g.add_argument("--pad", choices=("finger", "point"), default="finger",
+                   help="finger: each finger's whole inner face closes (default); point: "
+                        "one closing line through the grasp centre (Dex-Net, GraspNet and "
+                        "the antipodal sampler's contact model)")
+    g.add_argument("--object-id", type=int, default=None, metavar="ID",
+                   help="GraspNet arrays: evaluate the rows of this object id only")
+    g.add_argument("--top-k", type=int, default=50, metavar="K",
+                   help="ranks averaged by the average precision (default 50, GraspNet's)")
+    g.add_argument("--no-epsilon", action="store_true",
+                   help="skip epsilon (one convex hull per closure grasp, the slow part)")
+    g.add_argument("--out", type=Path, default=None, metavar="FILE.npz",
+                   help="write the per-pose results (collides, contact, widths, "
+                        "force_closure, epsilon, min_friction, ...) to an .npz file")
     return p
 
 
@@ -61,6 +105,15 @@ def _read_grasp(path: Path | None) -> dict[str, Any]:
 
 def run(args: argparse.Namespace) -> int:
     """Score the grasp and print the verdict; returns the exit status."""
+    if args.poses is not None:
+        if args.file is not None:
+            raise ValueError("give either FILE (one contact grasp) or --poses FILE, not both")
+        from meshgrasp.commands._evaluate_poses import run_poses
+
+        return run_poses(args)
+    for name in ("mesh", "scale", "gripper", "object_id", "out"):
+        if getattr(args, name) is not None:
+            raise ValueError(f"--{name.replace('_', '-')} needs --poses")
     import numpy as np
 
     from meshgrasp import (

@@ -1,0 +1,152 @@
+"""``meshgrasp evaluate --poses FILE --mesh MESH``: close the jaws, print the table."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import pathlib
+import time
+from typing import Any
+
+import numpy as np
+
+
+def _mesh_path(args: argparse.Namespace, object_file: str | None) -> pathlib.Path:
+    if args.mesh is not None:
+        if not args.mesh.is_file():
+            raise FileNotFoundError(f"--mesh: no such file: {args.mesh}")
+        return args.mesh
+    if object_file:
+        for candidate in (pathlib.Path(object_file), args.poses.parent / object_file):
+            if candidate.is_file():
+                return candidate
+    named = f" (the file names {object_file!r}, not found)" if object_file else ""
+    raise ValueError(f"--mesh: give the object's mesh{named}")
+
+
+def summary(result: Any, pose_file: Any, *, top_k: int) -> dict[str, Any]:
+    """The JSON-able summary of a :class:`~meshgrasp.poseeval.PoseEvaluation`."""
+    from meshgrasp.poseeval import average_precision
+
+    n = len(result)
+    rates = result.success_rates()
+    out: dict[str, Any] = {
+        "poses": n, "collides": int(result.collides.sum()),
+        "no_contact": int((~result.collides & ~result.contact).sum()),
+        "scored": int(result.scored.sum()),
+        "friction": result.friction,
+        "force_closure": int(result.force_closure.sum()),
+        "success_rate": {f"{mu:g}": rate for mu, rate in rates.items()},
+    }
+    eps = result.epsilon[result.force_closure]
+    eps = eps[np.isfinite(eps)]
+    if len(eps):
+        out["epsilon_closure"] = dict(zip(("min", "median", "max"),
+                                          map(float, np.quantile(eps, [0, 0.5, 1])),
+                                          strict=True))
+    if pose_file.scores is not None:
+        per, ap = average_precision(pose_file.scores, result.min_friction,
+                                    friction_grid=result.friction_grid, top_k=top_k)
+        out["average_precision"] = {"top_k": top_k, "mean": ap,
+                                    **{f"{mu:g}": float(v)
+                                       for mu, v in zip(result.friction_grid, per,
+                                                        strict=True)}}
+    if pose_file.labels is not None:
+        labels = pose_file.labels
+        out["labels"] = {"source": pose_file.label_name, "positive": int(labels.sum()),
+                         "agreement": float(np.mean(labels == result.force_closure)) if n
+                         else float("nan"),
+                         "closure_of_positives": float(result.force_closure[labels].mean())
+                         if labels.any() else float("nan"),
+                         "closure_of_negatives": float(result.force_closure[~labels].mean())
+                         if (~labels).any() else float("nan")}
+    return out
+
+
+def table(s: dict[str, Any]) -> str:
+    """The human-readable table printed by ``meshgrasp evaluate --poses``."""
+    n = max(s["poses"], 1)
+    lines = [f"poses         {s['poses']} from {s['file']} ({s['format']})",
+             f"object        {s['object']} ({s['faces']} faces, scale {s['scale']:g})",
+             f"gripper       max width {s['max_width']:.4g} m, pad {s['pad']} "
+             f"({s['pad_points']} points per finger)",
+             f"open gripper  collides {s['collides']} ({100 * s['collides'] / n:.1f} %), "
+             f"closes on nothing {s['no_contact']} ({100 * s['no_contact'] / n:.1f} %), "
+             f"scored {s['scored']}"]
+    mus = list(s["success_rate"])
+    lines.append("friction      " + "".join(f"{mu:>8s}" for mu in mus))
+    lines.append("success %     " + "".join(f"{100 * v:8.1f}"
+                                            for v in s["success_rate"].values()))
+    if "average_precision" in s:
+        ap = s["average_precision"]
+        lines.append("AP %          " + "".join(f"{100 * ap[mu]:8.1f}" for mu in mus)
+                     + f"   mean AP {100 * ap['mean']:.1f} % (top {ap['top_k']}, by score)")
+    eps = s.get("epsilon_closure")
+    eps_text = (f", epsilon median {eps['median']:.4g} (min {eps['min']:.3g}, max "
+                f"{eps['max']:.3g})" if eps else "")
+    lines.append(f"at mu {s['friction']:g}      force closure {s['force_closure']} "
+                 f"({100 * s['force_closure'] / n:.1f} %){eps_text}")
+    if "labels" in s:
+        lab = s["labels"]
+        lines.append(f"labels        {lab['source']}: {lab['positive']} positive; closure "
+                     f"agrees with the label on {100 * lab['agreement']:.1f} % (closure of "
+                     f"positives {100 * lab['closure_of_positives']:.1f} %, of negatives "
+                     f"{100 * lab['closure_of_negatives']:.1f} %)")
+    sec = s["seconds"]
+    rate = s["poses"] / sec["evaluate"] if sec["evaluate"] > 0 else float("inf")
+    lines.append("seconds       " + "  ".join(f"{k} {v:.3f}" for k, v in sec.items())
+                 + f"  ({rate:.0f} poses/s)")
+    if s.get("out"):
+        lines.append(f"wrote         {s['out']}")
+    return "\n".join(lines)
+
+
+def run_poses(args: argparse.Namespace) -> int:
+    """Evaluate the poses of ``args.poses`` on ``args.mesh``; print the table."""
+    from meshgrasp._checks import check_int, check_positive
+    from meshgrasp.grippers import ParallelJawGripper, gripper_from_spec
+    from meshgrasp.objects import load_object
+    from meshgrasp.poseeval import evaluate_poses
+    from meshgrasp.posefiles import read_poses
+
+    top_k = check_int("top_k", args.top_k, minimum=1)
+    friction = check_positive("friction", 0.5 if args.friction is None else args.friction)
+    t0 = time.perf_counter()
+    given = None if args.gripper is None else gripper_from_spec(args.gripper)
+    # GraspNet arrays are placed with the given gripper (or the default); the other
+    # formats may store their own gripper, used unless --gripper overrides it.
+    pose_file = read_poses(args.poses, gripper=given, object_id=args.object_id)
+    if given is not None:
+        gripper = given
+    elif pose_file.gripper:
+        gripper = ParallelJawGripper.from_dict(pose_file.gripper)
+    else:
+        gripper = ParallelJawGripper()
+    t1 = time.perf_counter()
+    mesh = _mesh_path(args, pose_file.object_file)
+    scale = args.scale if args.scale is not None else (pose_file.object_scale or 1.0)
+    obj = load_object(mesh, scale=scale)
+    t2 = time.perf_counter()
+    result = evaluate_poses(obj, gripper, pose_file.poses, friction=friction,
+                            torsion=args.torsion,
+                            num_edges=8 if args.num_edges is None else args.num_edges,
+                            epsilon=not args.no_epsilon, pad=args.pad)
+    t3 = time.perf_counter()
+    s = summary(result, pose_file, top_k=top_k)
+    s.update(file=str(args.poses), format=pose_file.format, object=obj.name,
+             faces=int(len(obj.mesh.faces)), scale=float(scale), mesh=str(mesh),
+             max_width=gripper.max_width, pad=args.pad, pad_points=len(result.jaws.grid),
+             seconds={"read": t1 - t0, "load": t2 - t1, "evaluate": t3 - t2})
+    if args.out is not None:
+        np.savez(args.out, poses=result.poses, collides=result.collides,
+                 contact=result.contact, widths=result.widths, contacts=result.contacts,
+                 normals=result.normals, force_closure=result.force_closure,
+                 epsilon=result.epsilon, min_friction=result.min_friction,
+                 friction_grid=np.asarray(result.friction_grid),
+                 patch_sizes=result.jaws.patch_sizes)
+        s["out"] = str(args.out)
+    if args.json:
+        print(json.dumps(s, indent=2))
+    else:
+        print(table(s))
+    return 0

@@ -1,0 +1,295 @@
+"""Read gripper poses from the files grasp datasets and networks write.
+
+:func:`read_poses` returns object-from-gripper-base transforms ``(n, 4, 4)`` (``+z``
+approaches, ``x`` closes, metres), the frame :func:`meshgrasp.poseeval.evaluate_poses`
+takes, with the scores and labels the file carries. Formats, chosen by the file's suffix
+and contents:
+
+``.h5`` / ``.hdf5`` (ACRONYM, and meshgrasp's own grasp files)
+    ``grasps/transforms (n, 4, 4)``; labels from ``grasps/qualities/flex/object_in_gripper``
+    (ACRONYM's physics label) or ``grasps/qualities/force_closure`` (meshgrasp's); scores
+    from ``grasps/scores`` or ``grasps/confidence``; ``object/file``, ``object/scale``,
+    and the gripper from ``gripper/geometry`` (JSON) where stored.
+``.json`` (GraspGen)
+    ``{"object": {"file", "scale"}, "grasps": {"transforms", "object_in_gripper"}}`` with
+    optional ``grasps.scores`` or ``grasps.confidence``.
+``.npy``
+    A GraspNet-1Billion grasp array ``(n, 17)`` (``score, width, height, depth, rotation
+    (9, row-major), translation (3), object_id``), or poses ``(n, 4, 4)``.
+``.npz``
+    ``poses`` or ``transforms (n, 4, 4)`` (or GraspNet's ``grasp_group_array``), with
+    optional ``scores`` / ``score`` / ``confidence`` and ``labels`` / ``force_closure`` /
+    ``object_in_gripper``, and a ``gripper`` JSON string (``meshgrasp sample --out x.npz``).
+
+GraspNet's frame
+----------------
+A GraspNet grasp's rotation has the **approach along its x** axis, the **width along y**
+and the height along z; its translation lies ``depth`` behind the fingertips along the
+approach (graspnetAPI's collision model puts the fingers from ``-depth_base`` to
+``depth`` along x). The same grasp in the gripper's base frame: ``R = R_gn P`` with
+``P`` taking our ``x, y, z`` to GraspNet's ``y, z, x``, and the origin placed so that our
+gripper's fingertips (``z = tip``) lie where GraspNet's are:
+``origin = t + (depth - tip) * approach``. The arrays are taken to be in the object's
+frame (GraspNet's own predictions are in the camera frame: transform them first).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import os
+import pathlib
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from meshgrasp.jaws import as_poses
+
+if TYPE_CHECKING:  # pragma: no cover
+    from meshgrasp.grippers import ParallelJawGripper
+
+__all__ = ["PoseFile", "read_poses", "poses_from_graspnet", "GRASPNET_AXES"]
+
+#: Columns: our gripper axes x (closing), y, z (approach) in GraspNet's gripper frame.
+GRASPNET_AXES = np.array([[0.0, 0.0, 1.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
+
+_SCORE_KEYS = ("scores", "score", "confidence")
+_LABEL_KEYS = ("labels", "force_closure", "object_in_gripper")
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class PoseFile:
+    """Poses read from a file.
+
+    Attributes
+    ----------
+    poses : (n, 4, 4) float64
+        Object-from-gripper-base transforms, metres.
+    scores : (n,) float64 or None
+        Confidence per pose (higher is better), when the file carries one.
+    labels : (n,) bool or None
+        A success label per pose, when the file carries one.
+    label_name : str or None
+        Where the labels came from (the key).
+    format : str
+        ``"acronym-h5"``, ``"graspgen-json"``, ``"graspnet-npy"``, ``"poses-npy"``,
+        ``"npz"``.
+    object_file : str or None
+        The mesh the file names (as stored).
+    object_scale : float or None
+        Mesh units to metres, as stored.
+    gripper : dict or None
+        The gripper's ``to_dict()`` when the file stores it.
+    """
+
+    poses: np.ndarray
+    scores: np.ndarray | None = None
+    labels: np.ndarray | None = None
+    label_name: str | None = None
+    format: str = ""
+    object_file: str | None = None
+    object_scale: float | None = None
+    gripper: dict | None = None
+
+    def __len__(self) -> int:
+        return len(self.poses)
+
+
+def poses_from_graspnet(array: object, gripper: ParallelJawGripper) -> np.ndarray:
+    """Base-frame poses ``(n, 4, 4)`` of GraspNet-1Billion grasp rows ``(n, 17)``.
+
+    Parameters
+    ----------
+    array : (n, 17) float
+        GraspNet grasp arrays (module docstring), in the object's frame, metres.
+    gripper : ParallelJawGripper
+        The gripper placed at each grasp: its fingertips go where GraspNet's are.
+
+    Returns
+    -------
+    (n, 4, 4) float64
+    """
+    from meshgrasp.jaws import pad_grid
+
+    a = np.asarray(array, dtype=np.float64)
+    if a.ndim != 2 or a.shape[1] != 17:
+        raise ValueError(f"GraspNet grasps must have shape (n, 17), got {a.shape}")
+    rot = a[:, 4:13].reshape(-1, 3, 3)
+    tip = pad_grid(gripper).tip
+    out = np.zeros((len(a), 4, 4))
+    out[:, :3, :3] = rot @ GRASPNET_AXES
+    out[:, :3, 3] = a[:, 13:16] + (a[:, 3] - tip)[:, None] * rot[:, :, 0]
+    out[:, 3, 3] = 1.0
+    return as_poses(out, "GraspNet rotation")
+
+
+def _vector(name: str, value: Any, n: int, dtype: Any) -> np.ndarray:
+    arr = np.asarray(value)
+    if arr.shape != (n,):
+        raise ValueError(f"{name} must have one value per pose ({n},), got shape {arr.shape}")
+    return arr.astype(dtype)
+
+
+def _first(container: Any, keys: tuple[str, ...]) -> tuple[str | None, Any]:
+    for key in keys:
+        if key in container:
+            return key, container[key]
+    return None, None
+
+
+def read_poses(path: str | os.PathLike, *, gripper: ParallelJawGripper | None = None,
+               object_id: int | None = None) -> PoseFile:
+    """Read the poses of one file (formats in the module docstring).
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The file.
+    gripper : ParallelJawGripper, optional
+        Needed for GraspNet arrays (their depth is measured from the fingertips); default
+        the file's own gripper, else ``ParallelJawGripper()``.
+    object_id : int, optional
+        GraspNet arrays only: keep the rows of this object id.
+
+    Returns
+    -------
+    PoseFile
+
+    Raises
+    ------
+    FileNotFoundError
+        No such file.
+    ValueError
+        The file is not one of the formats, or its arrays have the wrong shapes.
+    """
+    p = pathlib.Path(path)
+    if not p.is_file():
+        raise FileNotFoundError(f"poses: no such file: {p}")
+    suffix = p.suffix.lower()
+    if suffix in (".h5", ".hdf5"):
+        result = _read_h5(p)
+    elif suffix == ".json":
+        result = _read_json(p)
+    elif suffix == ".npy":
+        result = _read_npy(p, gripper, object_id)
+    elif suffix == ".npz":
+        result = _read_npz(p, gripper, object_id)
+    else:
+        raise ValueError(f"poses: {p.name}: unknown format {suffix!r} (expected .h5, .json, "
+                         ".npy or .npz)")
+    if object_id is not None and result.format not in ("graspnet-npy", "graspnet-npz"):
+        raise ValueError("object_id only applies to GraspNet arrays")
+    return result
+
+
+def _read_h5(p: pathlib.Path) -> PoseFile:
+    import h5py
+
+    try:
+        f = h5py.File(p, "r")
+    except OSError as exc:
+        raise ValueError(f"poses: {p} is not a readable HDF5 file ({exc})") from exc
+    with f:
+        if "grasps/transforms" not in f:
+            raise ValueError(f"poses: {p} has no grasps/transforms dataset (not an ACRONYM "
+                             "or meshgrasp grasp file)")
+        poses = as_poses(f["grasps/transforms"][()], "grasps/transforms")
+        n = len(poses)
+        labels = label_name = None
+        for key in ("grasps/qualities/flex/object_in_gripper",
+                    "grasps/qualities/force_closure"):
+            if key in f:
+                labels, label_name = _vector(key, f[key][()], n, bool), key
+                break
+        scores = None
+        for key in ("grasps/scores", "grasps/confidence"):
+            if key in f:
+                scores = _vector(key, f[key][()], n, np.float64)
+                break
+        obj_file = _text(f["object/file"][()]) if "object/file" in f else None
+        scale = float(f["object/scale"][()]) if "object/scale" in f else None
+        grip = (json.loads(_text(f["gripper/geometry"][()])) if "gripper/geometry" in f
+                else None)
+    return PoseFile(poses=poses, scores=scores, labels=labels, label_name=label_name,
+                    format="acronym-h5", object_file=obj_file, object_scale=scale,
+                    gripper=grip or None)
+
+
+def _text(value: Any) -> str:
+    return value.decode() if isinstance(value, bytes) else str(value)
+
+
+def _read_json(p: pathlib.Path) -> PoseFile:
+    try:
+        d = json.loads(p.read_text())
+    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+        raise ValueError(f"poses: {p} is not valid JSON ({exc})") from exc
+    if not isinstance(d, dict) or not isinstance(d.get("grasps"), dict) \
+            or "transforms" not in d["grasps"]:
+        hint = (" (a contact-point grasp: give it as `meshgrasp evaluate FILE`)"
+                if isinstance(d, dict) and "points" in d else "")
+        raise ValueError(f"poses: {p} is not a GraspGen grasp file: it needs "
+                         f"grasps.transforms{hint}")
+    g = d["grasps"]
+    poses = as_poses(g["transforms"], "grasps.transforms")
+    n = len(poses)
+    labels = (_vector("grasps.object_in_gripper", g["object_in_gripper"], n, bool)
+              if "object_in_gripper" in g else None)
+    key, value = _first(g, _SCORE_KEYS)
+    scores = None if key is None else _vector(f"grasps.{key}", value, n, np.float64)
+    o = d.get("object") if isinstance(d.get("object"), dict) else {}
+    return PoseFile(poses=poses, scores=scores, labels=labels,
+                    label_name="grasps.object_in_gripper" if labels is not None else None,
+                    format="graspgen-json", object_file=o.get("file"),
+                    object_scale=None if o.get("scale") is None else float(o["scale"]))
+
+
+def _graspnet(a: np.ndarray, gripper: ParallelJawGripper | None, object_id: int | None,
+              fmt: str) -> PoseFile:
+    from meshgrasp.grippers import ParallelJawGripper
+
+    if object_id is not None:
+        a = a[a[:, 16] == object_id]
+        if len(a) == 0:
+            raise ValueError(f"object_id: no grasps of object {object_id} in the file")
+    poses = poses_from_graspnet(a, gripper or ParallelJawGripper())
+    return PoseFile(poses=poses, scores=a[:, 0].astype(np.float64), format=fmt)
+
+
+def _read_npy(p: pathlib.Path, gripper: ParallelJawGripper | None,
+              object_id: int | None) -> PoseFile:
+    try:
+        a = np.load(p, allow_pickle=False)
+    except ValueError as exc:
+        raise ValueError(f"poses: {p} is not a plain numpy array ({exc})") from exc
+    if a.ndim == 2 and a.shape[1] == 17:
+        return _graspnet(a, gripper, object_id, "graspnet-npy")
+    if a.shape[-2:] == (4, 4):
+        return PoseFile(poses=as_poses(a), format="poses-npy")
+    raise ValueError(f"poses: {p} must hold GraspNet grasps (n, 17) or poses (n, 4, 4), got "
+                     f"shape {a.shape}")
+
+
+def _read_npz(p: pathlib.Path, gripper: ParallelJawGripper | None,
+              object_id: int | None) -> PoseFile:
+    try:
+        z = np.load(p, allow_pickle=False)
+    except ValueError as exc:
+        raise ValueError(f"poses: {p} is not a numpy .npz archive ({exc})") from exc
+    with z:
+        if "grasp_group_array" in z:
+            return _graspnet(np.asarray(z["grasp_group_array"]), gripper, object_id,
+                             "graspnet-npz")
+        key, value = _first(z, ("poses", "transforms"))
+        if key is None:
+            raise ValueError(f"poses: {p} has no 'poses' or 'transforms' array (keys: "
+                             f"{', '.join(z.files)})")
+        poses = as_poses(value, key)
+        n = len(poses)
+        skey, svalue = _first(z, _SCORE_KEYS)
+        lkey, lvalue = _first(z, _LABEL_KEYS)
+        grip = json.loads(str(z["gripper"])) if "gripper" in z else None
+        return PoseFile(poses=poses,
+                        scores=None if skey is None else _vector(skey, svalue, n, np.float64),
+                        labels=None if lkey is None else _vector(lkey, lvalue, n, bool),
+                        label_name=lkey, format="npz", gripper=grip)
