@@ -87,6 +87,8 @@ class SamplingStats:
     ray_engine : str
         The trimesh ray intersector used (``ray_pyembree`` when embreex is importable,
         else ``ray_triangle``).
+    negatives : int
+        Returned grasps drawn by the negatives' source (``negatives=``; 0 without it).
     """
 
     surface_samples: int
@@ -100,6 +102,7 @@ class SamplingStats:
     rounds: int
     seconds: dict[str, float]
     ray_engine: str
+    negatives: int = 0
 
     def to_dict(self) -> dict[str, Any]:
         """A JSON-able copy."""
@@ -295,7 +298,7 @@ def sample_antipodal_grasps(obj: GraspObject, gripper: ParallelJawGripper, count
                             friction: float = ..., torsion: float | None = ...,
                             num_edges: int = ..., approach_angles: int = ...,
                             rays_per_sample: int = ..., max_samples: int | None = ...,
-                            batch_size: int | None = ...,
+                            batch_size: int | None = ..., negatives: float = ...,
                             rng: np.random.Generator | int | None = ...,
                             return_stats: Literal[False] = ...) -> Grasps: ...
 
@@ -305,7 +308,7 @@ def sample_antipodal_grasps(obj: GraspObject, gripper: ParallelJawGripper, count
                             friction: float = ..., torsion: float | None = ...,
                             num_edges: int = ..., approach_angles: int = ...,
                             rays_per_sample: int = ..., max_samples: int | None = ...,
-                            batch_size: int | None = ...,
+                            batch_size: int | None = ..., negatives: float = ...,
                             rng: np.random.Generator | int | None = ...,
                             return_stats: Literal[True]) -> tuple[Grasps, SamplingStats]: ...
 
@@ -314,7 +317,7 @@ def sample_antipodal_grasps(obj: GraspObject, gripper: ParallelJawGripper, count
                             friction: float = 0.5, torsion: float | None = None,
                             num_edges: int = 8, approach_angles: int = 8,
                             rays_per_sample: int = 4, max_samples: int | None = None,
-                            batch_size: int | None = None,
+                            batch_size: int | None = None, negatives: float = 0.0,
                             rng: np.random.Generator | int | None = None,
                             return_stats: bool = False
                             ) -> Grasps | tuple[Grasps, SamplingStats]:
@@ -352,6 +355,13 @@ def sample_antipodal_grasps(obj: GraspObject, gripper: ParallelJawGripper, count
     batch_size : int, optional
         Surface points per round; default ``clip(4 * count, 256, 4096)``. Results depend
         on it (it fixes the order of random draws); keep it for reproducibility.
+    negatives : float
+        Fraction of the returned grasps, in ``[0, 1]``, that are at least negatives:
+        ``ceil(negatives * count)`` of the ``count`` grasps are collision-free poses that
+        fail, drawn ACRONYM-style (approach along the surface normal at a random roll and
+        standoff, the jaws closed on the mesh; :mod:`meshgrasp.negatives`) after the
+        antipodal grasps, and labelled like them (``force_closure`` False, ``epsilon``
+        0). Default 0: only antipodal grasps, exactly as without the option.
     rng : numpy.random.Generator or int or None
         Random generator or seed: the same seed gives the same grasps.
     return_stats : bool
@@ -362,12 +372,17 @@ def sample_antipodal_grasps(obj: GraspObject, gripper: ParallelJawGripper, count
     grasps : Grasps
         ``contacts[:, 0]`` at ``(-w/2, 0, tcp_offset)`` and ``contacts[:, 1]`` at
         ``(+w/2, 0, tcp_offset)`` in the gripper's base frame; ``widths`` the distance
-        between them; inward ``normals``; ``tcp_offsets`` the gripper's offset.
+        between them; inward ``normals``; ``tcp_offsets`` the gripper's offset. Negatives
+        (``negatives > 0``) come last; their contacts are each finger's first touch and
+        their width the opening at contact.
     stats : SamplingStats
         Only with ``return_stats=True``.
     """
     count = check_int("count", count, minimum=1)
     mu = check_positive("friction", friction)
+    from meshgrasp.negatives import check_fraction
+
+    num_negatives = math.ceil(check_fraction("negatives", negatives) * count)
     num_edges = check_int("num_edges", num_edges, minimum=3)
     approach_angles = check_int("approach_angles", approach_angles, minimum=1)
     rays_per_sample = check_int("rays_per_sample", rays_per_sample, minimum=1)
@@ -392,7 +407,8 @@ def sample_antipodal_grasps(obj: GraspObject, gripper: ParallelJawGripper, count
     kept: list[Grasps] = []
     found = 0
     t_start = time.perf_counter()
-    while found < count and n_samples < max_samples:
+    antipodal = count - num_negatives  # the rest come from the negatives' source below
+    while found < antipodal and n_samples < max_samples:
         rounds += 1
         b = min(batch_size, max_samples - n_samples)
         n_samples += b
@@ -440,7 +456,7 @@ def sample_antipodal_grasps(obj: GraspObject, gripper: ParallelJawGripper, count
         # The score depends on the contacts only, not the approach: score each pair once.
         scored = np.flatnonzero(free_pair.any(axis=1))
         keep_pose = np.flatnonzero(free)
-        need = count - found
+        need = antipodal - found
         if len(keep_pose) > need:
             keep_pose = keep_pose[:need]
             pose_pair = pose_pair[:need]
@@ -464,6 +480,14 @@ def sample_antipodal_grasps(obj: GraspObject, gripper: ParallelJawGripper, count
         seconds["pairs"] += t3 - t2
         seconds["collision"] += t4 - t3
         seconds["scoring"] += t5 - t4
+    if num_negatives:
+        from meshgrasp.negatives import sample_negative_grasps
+
+        t5 = time.perf_counter()
+        negative = sample_negative_grasps(obj, gripper, num_negatives, friction=mu,
+                                          torsion=gamma, num_edges=num_edges, rng=gen)
+        kept.append(negative)
+        seconds["negatives"] = time.perf_counter() - t5
     seconds["total"] = time.perf_counter() - t_start
     result = Grasps.concatenate(kept) if kept else Grasps.empty()
     if len(result) < count:
@@ -476,7 +500,8 @@ def sample_antipodal_grasps(obj: GraspObject, gripper: ParallelJawGripper, count
                           collision_free=n_free, scored_pairs=n_scored,
                           force_closure=n_closure,
                           returned=len(result), rounds=rounds, seconds=seconds,
-                          ray_engine=engine)
+                          ray_engine=engine,
+                          negatives=len(negative) if num_negatives else 0)
     return result, stats
 
 

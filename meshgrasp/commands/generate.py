@@ -103,6 +103,10 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
     p.add_argument("--friction", type=float, default=0.5, metavar="MU",
                    help="Coulomb friction coefficient, > 0 (0 only with --sampler contacts"
                    " and --contacts 7 or more) (default: 0.5)")
+    p.add_argument("--negatives", type=float, default=0.0, metavar="FRACTION",
+                   help="antipodal sampler: at least this fraction of each object's grasps "
+                   "are collision-free poses that fail, drawn ACRONYM-style and labelled "
+                   "like the rest (default: 0)")
     p.add_argument("--decompose", action="store_true",
                    help="convex decomposition with CoACD at load (cached on disk)")
     p.add_argument("--timeout", type=float, default=None, metavar="SECONDS",
@@ -136,6 +140,12 @@ def run(args: argparse.Namespace) -> int:
                                                ("num_edges", args.num_edges),
                                                ("approach_angles", args.approach_angles))
                if value is not None}
+    if args.negatives:  # 0 keeps the parameters (and resumed datasets) as before
+        from meshgrasp.negatives import check_fraction
+
+        if args.sampler != "antipodal":
+            raise ValueError("--negatives needs --sampler antipodal")
+        options["negatives"] = check_fraction("negatives", args.negatives)
     summary = generate(args.objects, args.out, grasps_per_object=args.grasps_per_object,
                        sampler=args.sampler, contacts_per_set=args.contacts, gripper=gripper,
                        workers=args.workers, executor=args.executor, scheduler=args.scheduler,

@@ -73,6 +73,11 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
                    help="edges of each linearized friction cone (default 8)")
     p.add_argument("--approach-angles", type=int, default=8, metavar="ANGLES",
                    help="gripper orientations tried about each contact axis (default 8)")
+    p.add_argument("--negatives", type=float, default=0.0, metavar="FRACTION",
+                   help="at least this fraction of the returned grasps are negatives: "
+                        "collision-free poses that fail (approach along the surface normal, "
+                        "random roll and standoff, jaws closed on the mesh), labelled like "
+                        "the rest (default 0)")
     p.add_argument("--seed", type=int, default=0, metavar="SEED",
                    help="random seed: the same seed gives the same grasps (default 0)")
     p.add_argument("--scale", type=float, default=1.0, metavar="FACTOR",
@@ -123,7 +128,8 @@ def summary_text(summary: dict[str, Any]) -> str:
              f"surface points {c['surface_samples']}, antipodal pairs {c['antipodal_pairs']}",
              f"candidates tried {c['candidates']}, collision-free {c['collision_free']}, "
              f"returned {c['returned']}, force closure {c['force_closure_returned']} "
-             f"({100.0 * c['force_closure_returned'] / max(c['returned'], 1):.1f} %)"]
+             f"({100.0 * c['force_closure_returned'] / max(c['returned'], 1):.1f} %)"
+             + (f", negatives drawn {c['negatives']}" if c.get("negatives") else "")]
     q = summary["epsilon"]
     if q:
         lines.append("epsilon       " + "  ".join(f"{k} {v:.4g}" for k, v in q.items()))
@@ -158,13 +164,14 @@ def run(args: argparse.Namespace) -> int:
     grasps, stats = sample_antipodal_grasps(
         obj, gripper, args.count, friction=args.friction, torsion=torsion,
         num_edges=args.num_edges, approach_angles=args.approach_angles, rng=args.seed,
-        return_stats=True)
+        negatives=args.negatives, return_stats=True)
     if torsion is None:
         torsion = default_torsion(gripper, args.friction)
     grasps = grasps.sorted_best_first()
     params = {"count": args.count, "friction": args.friction, "torsion": torsion,
               "num_edges": args.num_edges, "approach_angles": args.approach_angles,
-              "seed": args.seed, "scale": args.scale, "decompose": args.decompose}
+              "seed": args.seed, "scale": args.scale, "decompose": args.decompose,
+              "negatives": args.negatives}
     # The sampler's own "total" leaves out load and write: name it so, and add a total
     # of every stage once the outputs are written.
     seconds = {"load": t_load, **{("sampler_total" if k == "total" else k): v
@@ -178,7 +185,8 @@ def run(args: argparse.Namespace) -> int:
         "counts": {"surface_samples": stats.surface_samples,
                    "antipodal_pairs": stats.antipodal_pairs, "candidates": stats.candidates,
                    "collision_free": stats.collision_free, "returned": stats.returned,
-                   "force_closure_returned": int(np.sum(grasps.force_closure))},
+                   "force_closure_returned": int(np.sum(grasps.force_closure)),
+                   "negatives": stats.negatives},
         "epsilon": _quantiles(grasps.epsilon), "seconds": seconds}
     if args.out is not None:
         t1 = time.perf_counter()

@@ -1,0 +1,139 @@
+"""Negative grasps: collision-free gripper poses that fail, from a broader candidate source.
+
+The antipodal sampler proposes only contact pairs inside each other's friction cones, so
+almost all of its grasps are force closure (1-2 % are not). Networks trained to tell good
+grasps from bad (GraspGen's discriminator, ACRONYM-style classifiers) need failures that
+look like real attempts. :func:`sample_negative_grasps` draws them the way ACRONYM draws
+its candidates:
+
+1. a surface point ``p`` (area-weighted) with inward normal ``n``;
+2. the gripper approaching along the normal (its ``+z`` is ``n``), at a uniformly random
+   roll about it, and a random standoff: the fingertips at ``p + s n`` with ``s`` uniform
+   in ``[0, L]`` (``L`` the pad length, fingertip to finger base), so the surface enters
+   between the fingers by anything from nothing to the whole finger;
+3. the jaws closed on the mesh from that pose (:func:`meshgrasp.jaws.close_jaws`, whole
+   pads) and the patches scored (:func:`meshgrasp.poseeval.evaluate_poses`).
+
+A candidate is kept as a negative when its open gripper is collision-free, both fingers
+touch, and it is **not** force closure at the sampler's friction and torsion, both with
+its contact patches and with two soft fingers at its first-touch points (the sampler's
+contact model): whichever of the two a reader re-scores it with, it fails. Negatives are
+labelled like the sampler's own failures: ``force_closure`` False, ``epsilon`` 0, their
+first-touch points and normals as ``contacts`` and ``normals``, and the width at contact.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from meshgrasp.grasps import Grasps
+from meshgrasp.jaws import pad_grid
+
+if TYPE_CHECKING:  # pragma: no cover
+    from meshgrasp.grippers import ParallelJawGripper
+    from meshgrasp.objects import GraspObject
+
+__all__ = ["check_fraction", "normal_approach_poses", "sample_negative_grasps"]
+
+logger = logging.getLogger(__name__)
+
+
+def check_fraction(name: str, value: object) -> float:
+    """``value`` as a float in ``[0, 1]``, else ``ValueError`` naming ``name``."""
+    from meshgrasp._checks import check_positive
+
+    v = check_positive(name, value, allow_zero=True)  # type: ignore[arg-type]
+    if v > 1.0:
+        raise ValueError(f"{name} must be a fraction in [0, 1], got {value!r}")
+    return v
+
+
+def normal_approach_poses(obj: GraspObject, gripper: ParallelJawGripper, count: int,
+                          rng: np.random.Generator) -> np.ndarray:
+    """ACRONYM-style candidate poses ``(count, 4, 4)`` (module docstring, steps 1-2).
+
+    Poses are object-from-gripper in the frame of ``gripper.boxes()`` (the base frame),
+    metres.
+    """
+    from meshgrasp.sampling import _perpendicular, _sample_surface
+
+    grid = pad_grid(gripper)
+    length = grid.tip - float(grid.uv[:, 1].min())
+    p, n, _ = _sample_surface(obj.mesh, count, rng)
+    roll = rng.random(count) * (2.0 * math.pi)
+    standoff = rng.random(count) * length
+    u, w = _perpendicular(n)
+    x = np.cos(roll)[:, None] * u + np.sin(roll)[:, None] * w
+    poses = np.zeros((count, 4, 4))
+    poses[:, :3, 0] = x
+    poses[:, :3, 1] = np.cross(n, x)
+    poses[:, :3, 2] = n
+    poses[:, :3, 3] = p + (standoff - grid.tip)[:, None] * n
+    poses[:, 3, 3] = 1.0
+    return poses
+
+
+def sample_negative_grasps(obj: GraspObject, gripper: ParallelJawGripper, count: int, *,
+                           friction: float, torsion: float, num_edges: int,
+                           rng: np.random.Generator,
+                           max_candidates: int | None = None) -> Grasps:
+    """Up to ``count`` negative grasps (module docstring), in sampling order.
+
+    Parameters
+    ----------
+    obj : GraspObject
+    gripper : ParallelJawGripper
+    count : int
+        Negatives wanted (>= 0).
+    friction : float
+        Coulomb coefficient they must fail at (> 0).
+    torsion : float, metres
+        Soft-finger torsion of the sampler (single-point patches and the two-contact
+        check).
+    num_edges : int
+        Cone edges.
+    rng : numpy.random.Generator
+    max_candidates : int, optional
+        Most candidate poses drawn; default ``max(2000, 200 * count)``. Fewer negatives
+        than ``count`` are returned (with a logged warning) when they run out.
+
+    Returns
+    -------
+    Grasps
+        ``force_closure`` False and ``epsilon`` 0 throughout.
+    """
+    from meshgrasp.poseeval import evaluate_poses
+    from meshgrasp.sampling import _score
+
+    if count <= 0:
+        return Grasps.empty()
+    budget = max(2000, 200 * count) if max_candidates is None else max_candidates
+    batch = int(np.clip(4 * count, 64, 2048))
+    kept: list[Grasps] = []
+    found = drawn = 0
+    while found < count and drawn < budget:
+        b = min(batch, budget - drawn)
+        drawn += b
+        poses = normal_approach_poses(obj, gripper, b, rng)
+        result = evaluate_poses(obj, gripper, poses, friction=friction, torsion=torsion,
+                                num_edges=num_edges, epsilon=False)
+        cand = np.flatnonzero(result.scored & ~result.force_closure)
+        if len(cand):
+            closure_point, _ = _score(obj, result.contacts[cand], result.normals[cand],
+                                      friction=friction, num_edges=num_edges, torsion=torsion)
+            cand = cand[~closure_point][:count - found]
+        if len(cand) == 0:
+            continue
+        kept.append(Grasps(poses=poses[cand], widths=result.widths[cand],
+                           contacts=result.contacts[cand], normals=result.normals[cand],
+                           force_closure=np.zeros(len(cand), dtype=bool),
+                           epsilon=np.zeros(len(cand))))
+        found += len(cand)
+    if found < count:
+        logger.warning("found %d of %d negative grasps after %d candidate poses", found,
+                       count, drawn)
+    return Grasps.concatenate(kept) if kept else Grasps.empty()
