@@ -121,13 +121,12 @@ class PadGrid:
 
 
 def tcp_offset(gripper: ParallelJawGripper) -> float:
-    """``z`` of the grasp centre (TCP) in the gripper's frame, metres.
+    """``z`` of the grasp centre (TCP) in the gripper's base frame, metres.
 
-    The one place this module converts between the gripper's base frame and its centred
-    (TCP) frame: ``ParallelJawGripper.tcp_offset`` where the gripper has it, else 0 (a
-    gripper whose frame is centred on the TCP).
+    The one place the jaws read the base-to-TCP conversion: ``gripper.tcp_offset``
+    (:func:`meshgrasp.grippers.tcp_poses` applies the same offset to poses).
     """
-    return float(getattr(gripper, "tcp_offset", 0.0))
+    return float(gripper.tcp_offset)
 
 
 def pad_grid(gripper: ParallelJawGripper, spacing: float = PAD_SPACING,

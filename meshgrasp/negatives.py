@@ -31,7 +31,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from meshgrasp.grasps import Grasps
-from meshgrasp.jaws import pad_grid
+from meshgrasp.jaws import pad_grid, tcp_offset
 
 if TYPE_CHECKING:  # pragma: no cover
     from meshgrasp.grippers import ParallelJawGripper
@@ -131,7 +131,8 @@ def sample_negative_grasps(obj: GraspObject, gripper: ParallelJawGripper, count:
         kept.append(Grasps(poses=poses[cand], widths=result.widths[cand],
                            contacts=result.contacts[cand], normals=result.normals[cand],
                            force_closure=np.zeros(len(cand), dtype=bool),
-                           epsilon=np.zeros(len(cand))))
+                           epsilon=np.zeros(len(cand)),
+                           tcp_offsets=np.full(len(cand), tcp_offset(gripper))))
         found += len(cand)
     if found < count:
         logger.warning("found %d of %d negative grasps after %d candidate poses", found,

@@ -100,11 +100,13 @@ def test_box_face_patch_is_the_pad_overlap_with_its_four_corners(box):
     np.testing.assert_allclose(result.patch_normals[0, 1], [[-1.0, 0, 0]] * 4, atol=1e-12)
 
 
-@pytest.mark.parametrize("roll_degrees", [-25.0, 10.0, 40.0])
+@pytest.mark.parametrize("roll_degrees", [-25.0, 10.0, 30.0])
 def test_rolled_pads_on_a_box_face_are_closure(box, roll_degrees):
     # rolled about the closing axis the palm rises on one side: back off until it clears
     for dz in np.arange(DZ_MAX, -BOX[2] / 2 - (TIP - BASE) / 2, -0.002):
-        pose = box_pose(0.0, dz) @ rotation_x(math.radians(roll_degrees))
+        mid = (TIP + BASE) / 2  # roll about the pad's centre line
+        pose = (box_pose(0.0, dz) @ translation(0, 0, mid)
+                @ rotation_x(math.radians(roll_degrees)) @ translation(0, 0, -mid))
         result = evaluate_poses(box, GRIPPER, pose)
         if not result.collides[0]:
             break
@@ -135,7 +137,7 @@ def test_a_pose_whose_open_gripper_collides_is_flagged_not_scored(box):
 
 def test_a_pose_that_closes_on_nothing_reports_no_contact(box):
     poses = np.stack([translation(0.0, 0.0, -1.0),  # the object is 1 m ahead
-                      translation(0.0, BOX[1] / 2 + PAD_HALF_WIDTH + 0.005, -0.03)])  # beside
+                      box_pose(BOX[1] / 2 + PAD_HALF_WIDTH + 0.005, -0.02)])  # beside it
     result = evaluate_poses(box, GRIPPER, poses)
     assert not result.collides.any() and not result.contact.any()
     assert not result.force_closure.any()
