@@ -26,6 +26,9 @@ _EXPORTS = {
     "ParallelJawGripper": "meshgrasp.grippers",
     "Grasps": "meshgrasp.grasps",
     "ContactSets": "meshgrasp.grasps",
+    "evaluate_poses": "meshgrasp.poseeval",
+    "close_jaws": "meshgrasp.jaws",
+    "read_poses": "meshgrasp.posefiles",
 }
 
 __all__ = [
@@ -34,10 +37,13 @@ __all__ = [
     "Grasps",
     "ParallelJawGripper",
     "__version__",
+    "close_jaws",
     "epsilon_quality",
+    "evaluate_poses",
     "is_force_closure",
     "is_force_closure_exact",
     "load_object",
+    "read_poses",
     "sample_antipodal_grasps",
     "sample_contact_sets",
     "sample_contacts",
@@ -50,7 +56,10 @@ if TYPE_CHECKING:  # pragma: no cover
     from meshgrasp.closure_exact import is_force_closure_exact
     from meshgrasp.grasps import ContactSets, Grasps
     from meshgrasp.grippers import ParallelJawGripper
+    from meshgrasp.jaws import close_jaws
     from meshgrasp.objects import GraspObject, load_object
+    from meshgrasp.poseeval import evaluate_poses
+    from meshgrasp.posefiles import read_poses
     from meshgrasp.quality import epsilon_quality, volume_quality
     from meshgrasp.sampling import sample_antipodal_grasps, sample_contact_sets, sample_contacts
     from meshgrasp.wrench import wrench_matrix
