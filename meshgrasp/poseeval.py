@@ -46,7 +46,7 @@ from __future__ import annotations
 import dataclasses
 import logging
 from collections.abc import Callable, Sequence
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -72,6 +72,10 @@ GRASPNET_FRICTIONS = (0.2, 0.4, 0.6, 0.8, 1.0, 1.2)
 
 #: GraspNet-1Billion's precision is averaged over the top 1 ... 50 grasps.
 GRASPNET_TOP_K = 50
+
+#: Poses closed and scored at once: bounds the memory of the pad rays (about 30 MB per
+#: chunk for the Franka hand's 136 pad points per finger).
+_CHUNK = 2048
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -255,6 +259,35 @@ def evaluate_poses(obj: GraspObject, gripper: ParallelJawGripper, poses: object,
     grid = tuple(sorted(check_positive("friction_grid", v) for v in friction_grid))
     if not grid:
         raise ValueError("friction_grid must hold at least one coefficient")
+    options = dict(mu=mu, torsion=torsion, num_edges=num_edges, grid=grid, epsilon=epsilon,
+                   pad=pad, pad_spacing=pad_spacing, patch_tolerance=patch_tolerance)
+    if len(poses) <= _CHUNK:
+        return _evaluate(obj, gripper, poses, **options)
+    parts = [_evaluate(obj, gripper, poses[i:i + _CHUNK], **options)
+             for i in range(0, len(poses), _CHUNK)]
+    return _concatenate(parts)
+
+
+def _concatenate(parts: list) -> Any:
+    """Join results of consecutive chunks (array fields along the first axis)."""
+    first = parts[0]
+    values = {}
+    for f in dataclasses.fields(first):
+        v = getattr(first, f.name)
+        if isinstance(v, np.ndarray):
+            values[f.name] = np.concatenate([getattr(p, f.name) for p in parts])
+        elif isinstance(v, JawClosure):
+            values[f.name] = _concatenate([getattr(p, f.name) for p in parts])
+        else:
+            values[f.name] = v
+    return type(first)(**values)
+
+
+def _evaluate(obj: GraspObject, gripper: ParallelJawGripper, poses: np.ndarray, *,
+              mu: float, torsion: float | None, num_edges: int, grid: tuple[float, ...],
+              epsilon: bool, pad: str | tuple[float, float], pad_spacing: float,
+              patch_tolerance: float) -> PoseEvaluation:
+    """:func:`evaluate_poses` on validated arguments, one chunk of poses."""
     jaws = close_jaws(obj, gripper, poses, pad=pad, pad_spacing=pad_spacing,
                       patch_tolerance=patch_tolerance)
     n = len(poses)

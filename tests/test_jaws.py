@@ -251,3 +251,28 @@ def test_bad_parameters_are_named(box, kwargs, message):
 
 def test_as_poses_takes_one_pose():
     assert as_poses(np.eye(4)).shape == (1, 4, 4)
+
+
+def test_chunked_evaluation_equals_one_batch(mug, monkeypatch):
+    from meshgrasp import poseeval
+
+    grasps = sample_antipodal_grasps(mug, GRIPPER, 20, negatives=0.4, rng=6)
+    whole = evaluate_poses(mug, GRIPPER, grasps.poses)
+    monkeypatch.setattr(poseeval, "_CHUNK", 7)
+    chunked = evaluate_poses(mug, GRIPPER, grasps.poses)
+    for name in ("collides", "contact", "force_closure", "min_friction", "widths",
+                 "epsilon", "contacts"):
+        np.testing.assert_array_equal(getattr(chunked, name), getattr(whole, name))
+    np.testing.assert_array_equal(chunked.jaws.patch, whole.jaws.patch)
+    assert chunked.jaws.grid is not None and len(chunked) == len(whole) == 20
+
+
+def test_a_gripper_from_meshes_closes_with_its_fingers_bounding_boxes(box):
+    extents, transforms = GRIPPER.boxes()
+    finger = trimesh.creation.box(extents=extents[1])
+    finger.apply_translation([extents[1][0] / 2, 0.0, transforms[1, 2, 3]])
+    meshed = ParallelJawGripper.from_mesh(finger, max_width=GRIPPER.max_width,
+                                          tcp_offset=GRIPPER.tcp_offset)
+    np.testing.assert_allclose(pad_grid(meshed).points, GRID.points, atol=1e-12)
+    result = evaluate_poses(box, meshed, box_pose(0.0, -0.01))
+    assert result.force_closure[0]
