@@ -276,3 +276,37 @@ def test_a_gripper_from_meshes_closes_with_its_fingers_bounding_boxes(box):
     np.testing.assert_allclose(pad_grid(meshed).points, GRID.points, atol=1e-12)
     result = evaluate_poses(box, meshed, box_pose(0.0, -0.01))
     assert result.force_closure[0]
+
+
+def _moved(obj, grasps, move):
+    mesh = obj.mesh.copy()
+    mesh.apply_transform(move)
+    return evaluate_poses(load_object(mesh), GRIPPER, move @ grasps.poses)
+
+
+def test_verdicts_do_not_depend_on_where_the_object_is(mug):
+    grasps = sample_antipodal_grasps(mug, GRIPPER, 30, negatives=0.3, rng=8)
+    here = evaluate_poses(mug, GRIPPER, grasps.poses)
+    assert here.force_closure.any() and not here.force_closure.all()
+    # moved: the same contacts and the same cone edges, so the same everything
+    there = _moved(mug, grasps, translation(0.3, -0.2, 0.1))
+    np.testing.assert_array_equal(there.collides, here.collides)
+    np.testing.assert_array_equal(there.jaws.patch, here.jaws.patch)
+    np.testing.assert_array_equal(there.force_closure, here.force_closure)
+    np.testing.assert_array_equal(there.min_friction, here.min_friction)
+    np.testing.assert_allclose(there.epsilon, here.epsilon, rtol=1e-6, atol=1e-9)
+    # turned: the same jaw geometry; the linearized cones' edges turn with their tangent
+    # basis (a function of the normal, not of the frame), so the minimum friction may move
+    # by the linearization's few per cent: at most one grid step
+    rng = np.random.default_rng(0)
+    q, _ = np.linalg.qr(rng.normal(size=(3, 3)))
+    turn = np.eye(4)
+    turn[:3, :3] = q * np.sign(np.linalg.det(q))
+    there = _moved(mug, grasps, turn)
+    np.testing.assert_array_equal(there.collides, here.collides)
+    np.testing.assert_array_equal(there.jaws.patch_sizes, here.jaws.patch_sizes)
+    np.testing.assert_allclose(there.widths, here.widths, atol=1e-9)
+    grid = np.array([*GRASPNET_FRICTIONS, np.inf])
+    step = np.abs(np.searchsorted(grid, there.min_friction)
+                  - np.searchsorted(grid, here.min_friction))
+    assert step.max() <= 1
