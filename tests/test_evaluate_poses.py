@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import pathlib
 
 import h5py
 import numpy as np
@@ -206,3 +207,24 @@ def test_evaluate_poses_errors_are_one_line(tmp_path, args, message, capsys):
     assert main(["evaluate", *args]) == 2
     err = capsys.readouterr().err
     assert message in err and "Traceback" not in err
+
+
+def test_evaluate_poses_finds_a_dataset_files_mesh_through_its_mesh_root(tmp_path, capsys):
+    meshes = tmp_path / "meshes"
+    meshes.mkdir()
+    trimesh.creation.box(extents=BOX).export(meshes / "crate.obj")
+    out = tmp_path / "data"
+    assert main(["generate", str(meshes), "--out", str(out), "--grasps-per-object", "10",
+                 "--executor", "serial", "--no-progress"]) == 0
+    capsys.readouterr()
+    with h5py.File(out / "grasps" / "crate.h5") as f:
+        assert f["object/file"][()].decode() == "crate.obj"  # relative to the mesh root
+    assert main(["evaluate", "--poses", str(out / "grasps" / "crate.h5"), "--json",
+                 "--no-epsilon"]) == 0
+    s = json.loads(capsys.readouterr().out)
+    assert pathlib.Path(s["mesh"]).resolve() == (meshes / "crate.obj").resolve()
+    elsewhere = tmp_path / "elsewhere.h5"
+    elsewhere.write_bytes((out / "grasps" / "crate.h5").read_bytes())
+    assert main(["evaluate", "--poses", str(elsewhere), "--mesh-root", str(meshes),
+                 "--json", "--no-epsilon"]) == 0
+    assert json.loads(capsys.readouterr().out)["poses"] == 10

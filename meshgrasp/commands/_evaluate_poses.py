@@ -12,12 +12,19 @@ import numpy as np
 
 
 def _mesh_path(args: argparse.Namespace, object_file: str | None) -> pathlib.Path:
+    """``--mesh``, else the file the poses name: as stored, under ``--mesh-root``, next to
+    the pose file, or under the mesh roots of the dataset the pose file belongs to
+    (``DIR/grasps/KEY.h5`` with ``DIR/manifest.json``)."""
     if args.mesh is not None:
         if not args.mesh.is_file():
             raise FileNotFoundError(f"--mesh: no such file: {args.mesh}")
         return args.mesh
     if object_file:
-        for candidate in (pathlib.Path(object_file), args.poses.parent / object_file):
+        from meshgrasp.dataset import mesh_roots
+
+        roots = [args.mesh_root] if args.mesh_root is not None else []
+        roots += [args.poses.parent, *mesh_roots(args.poses.parent.parent)]
+        for candidate in (pathlib.Path(object_file), *(r / object_file for r in roots)):
             if candidate.is_file():
                 return candidate
     named = f" (the file names {object_file!r}, not found)" if object_file else ""

@@ -70,6 +70,9 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
                    help="a file of gripper poses (.h5, .json, .npy, .npz; see above)")
     g.add_argument("--mesh", type=Path, default=None, metavar="MESH",
                    help="the object's mesh (default: the file the poses name, if it exists)")
+    g.add_argument("--mesh-root", type=Path, default=None, metavar="DIR",
+                   help="folder the file's relative object/file is under (default: the "
+                        "pose file's folder, or its dataset's mesh root)")
     g.add_argument("--scale", type=float, default=None, metavar="FACTOR",
                    help="mesh units to metres (default: the file's object scale, else 1)")
     g.add_argument("--gripper", default=None, metavar="SPEC",
@@ -111,7 +114,7 @@ def run(args: argparse.Namespace) -> int:
         from meshgrasp.commands._evaluate_poses import run_poses
 
         return run_poses(args)
-    for name in ("mesh", "scale", "gripper", "object_id", "out"):
+    for name in ("mesh", "mesh_root", "scale", "gripper", "object_id", "out"):
         if getattr(args, name) is not None:
             raise ValueError(f"--{name.replace('_', '-')} needs --poses")
     import numpy as np
