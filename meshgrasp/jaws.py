@@ -75,7 +75,7 @@ __all__ = ["PAD_COMPLIANCE", "PAD_SPACING", "PadGrid", "JawClosure", "pad_grid",
 PAD_COMPLIANCE = 5e-4
 
 #: Default distance between neighbouring pad sample points, metres (the grid's resolution:
-#: 8 x 17 points on the default 20 x 45 mm pad).
+#: 8 x 17 points on the Franka hand's 21 x 46 mm finger pad).
 PAD_SPACING = 3e-3
 
 #: Pad directions whose extremes summarise a patch: the diagonals (+-y, +-z) of the pad.
@@ -176,8 +176,7 @@ def pad_grid(gripper: ParallelJawGripper, spacing: float = PAD_SPACING,
     else:
         raise ValueError(f"pad must be 'finger', 'point' or (width, length) in metres, "
                          f"got {pad!r}")
-    counts = [int(math.ceil((h - low) / spacing - 1e-9)) + 1 for low, h in zip(lo, hi,
-                                                                                strict=True)]
+    counts = [int(math.ceil((h - low) / spacing)) + 1 for low, h in zip(lo, hi, strict=True)]
     ys = np.linspace(lo[0], hi[0], counts[0])
     zs = np.linspace(lo[1], hi[1], counts[1])
     yy, zz = np.meshgrid(ys, zs, indexing="ij")
