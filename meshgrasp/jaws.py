@@ -181,8 +181,8 @@ def pad_grid(gripper: ParallelJawGripper, spacing: float = PAD_SPACING,
     zs = np.linspace(lo[1], hi[1], counts[1])
     yy, zz = np.meshgrid(ys, zs, indexing="ij")
     uv = np.column_stack([yy.ravel(), zz.ravel()])
-    iy, iz = np.meshgrid(np.arange(counts[0]), np.arange(counts[1]), indexing="ij")
-    iy, iz = iy.ravel(), iz.ravel()
+    iy, iz = (a.ravel() for a in np.meshgrid(np.arange(counts[0]), np.arange(counts[1]),
+                                             indexing="ij"))
     border = np.column_stack([iy == 0, iy == counts[0] - 1, iz == 0, iz == counts[1] - 1])
     points = np.zeros((2, len(uv), 3))
     points[:, :, 0] = inner[:, None]
@@ -376,10 +376,10 @@ def _cast_pads(obj: GraspObject, grid: PadGrid,
     flat_o = (np.matmul(grid.points.reshape(1, 2 * g, 3), rot_t)
               + trans[:, None, :]).reshape(-1, 3)
     x_axis = rot[:, :, 0]
-    flat_d = np.empty((m, 2, g, 3))
-    flat_d[:, 0] = x_axis[:, None, :]
-    flat_d[:, 1] = -x_axis[:, None, :]
-    flat_d = flat_d.reshape(-1, 3)
+    d_grid = np.empty((m, 2, g, 3))
+    d_grid[:, 0] = x_axis[:, None, :]
+    d_grid[:, 1] = -x_axis[:, None, :]
+    flat_d = d_grid.reshape(-1, 3)
     mesh = obj.mesh
     tri, ray = _ray_intersector(mesh).intersects_id(flat_o, flat_d, multiple_hits=False,
                                                     return_locations=False)

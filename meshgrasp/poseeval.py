@@ -44,6 +44,7 @@ bisection over the grid (three closure tests for six values), seeded by the verd
 from __future__ import annotations
 
 import dataclasses
+import functools
 import logging
 from collections.abc import Callable, Sequence
 from typing import TYPE_CHECKING, Any
@@ -259,13 +260,12 @@ def evaluate_poses(obj: GraspObject, gripper: ParallelJawGripper, poses: object,
     grid = tuple(sorted(check_positive("friction_grid", v) for v in friction_grid))
     if not grid:
         raise ValueError("friction_grid must hold at least one coefficient")
-    options = dict(mu=mu, torsion=torsion, num_edges=num_edges, grid=grid, epsilon=epsilon,
-                   pad=pad, pad_spacing=pad_spacing, patch_tolerance=patch_tolerance)
+    run = functools.partial(_evaluate, obj, gripper, mu=mu, torsion=torsion,
+                            num_edges=num_edges, grid=grid, epsilon=epsilon, pad=pad,
+                            pad_spacing=pad_spacing, patch_tolerance=patch_tolerance)
     if len(poses) <= _CHUNK:
-        return _evaluate(obj, gripper, poses, **options)
-    parts = [_evaluate(obj, gripper, poses[i:i + _CHUNK], **options)
-             for i in range(0, len(poses), _CHUNK)]
-    return _concatenate(parts)
+        return run(poses)
+    return _concatenate([run(poses[i:i + _CHUNK]) for i in range(0, len(poses), _CHUNK)])
 
 
 def _concatenate(parts: list) -> Any:

@@ -237,7 +237,7 @@ def _read_json(p: pathlib.Path) -> PoseFile:
               if "object_in_gripper" in g else None)
     key, value = _first(g, _SCORE_KEYS)
     scores = None if key is None else _vector(f"grasps.{key}", value, n, np.float64)
-    o = d.get("object") if isinstance(d.get("object"), dict) else {}
+    o: dict[str, Any] = d["object"] if isinstance(d.get("object"), dict) else {}
     return PoseFile(poses=poses, scores=scores, labels=labels,
                     label_name="grasps.object_in_gripper" if labels is not None else None,
                     format="graspgen-json", object_file=o.get("file"),
