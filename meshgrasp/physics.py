@@ -1,0 +1,452 @@
+"""Physics check of parallel-jaw grasps in MuJoCo: does the closing gripper hold the object?
+
+:func:`simulate_grasps` runs one trial per grasp: the gripper is placed at the grasp pose,
+fully open, around the floating object; its coupled fingers close with a force limit; then a
+protocol (:mod:`meshgrasp.physics_protocols`: ``shake``, ``tug``, ``six-directions``)
+moves the hand and loads the object. The result says per grasp whether the object stayed
+in the hand, how far it drifted and turned relative to the hand, when it was lost, and how
+many contacts each finger had at the end. The scene is :mod:`meshgrasp.physics_scene`.
+
+Needs the optional ``mujoco`` package: ``pip install 'meshgrasp[physics]'``. See
+docs/physics.md for the protocols, the defaults and the label-stability study.
+
+Defaults
+--------
+- ``force_limit = 70 N`` per finger: the Franka hand's continuous grasp force
+  (Franka Emika datasheet: 70 N continuous, 140 N maximum).
+- ``mass = 0.2 kg``: the object's mass (its density follows from the mesh volume).
+- ``friction = 0.5``: Coulomb coefficient at the finger pads (the analytic default).
+- ``pose_noise = (0.0005, 0.5 deg)``: each trial's grasp pose is perturbed by a random
+  translation (standard deviation 0.5 mm per axis) and rotation (0.5 deg per axis) drawn
+  from ``rng``, so a label that hinges on a sub-millimetre placement shows up as unstable
+  across seeds instead of being hidden. Pass ``pose_noise=(0, 0)`` for exact poses.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import logging
+from collections.abc import Callable
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from meshgrasp.physics_protocols import PROTOCOLS, Protocol, make_protocol
+from meshgrasp.physics_scene import Scene, SimOptions, build_scene, import_mujoco
+
+if TYPE_CHECKING:  # pragma: no cover
+    from meshgrasp.grasps import Grasps
+    from meshgrasp.grippers import ParallelJawGripper
+    from meshgrasp.objects import GraspObject
+
+__all__ = ["PhysicsResults", "SimOptions", "simulate_grasps", "PROTOCOLS", "FORCE_LIMIT"]
+
+logger = logging.getLogger(__name__)
+
+#: Franka hand continuous grasp force, N per finger (datasheet: 70 N continuous).
+FORCE_LIMIT = 70.0
+#: Default object mass, kg.
+MASS = 0.2
+#: Default pose noise: translation std (m) and rotation std (rad) per axis.
+POSE_NOISE = (0.0005, np.radians(0.5))
+#: Seconds after the fingers could have travelled their full stroke before the grasp is
+#: taken as closed (the contact forces settle).
+CLOSE_SETTLE = 0.1
+#: Seconds between the checks for a lost object (and frames of a recorded trial).
+CHECK_INTERVAL = 0.02
+
+
+def _tcp_offset(gripper: ParallelJawGripper) -> float:
+    """Distance (m) along the gripper's +z from its pose origin to the grasp centre.
+
+    The one place that knows the pose frame: poses are object-from-gripper-BASE with the
+    grasp centre at ``tcp_offset`` along +z (the decided frame; grippers without the field
+    yet have their origin at the grasp centre).
+    """
+    return float(getattr(gripper, "tcp_offset", 0.0))
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class PhysicsResults:
+    """Per-grasp outcome of :func:`simulate_grasps` (all arrays have one row per grasp).
+
+    Attributes
+    ----------
+    held : (n,) bool
+        The object stayed in the hand (both fingers touch it at the end, drift and rotation
+        under the protocol's thresholds at the end of every segment).
+    drift : (n,) float64, metres
+        Largest displacement of the object's centre of mass relative to the hand, from the
+        closed grasp to the end of a segment (NaN when the fingers closed on nothing).
+    rotation : (n,) float64, radians
+        Largest rotation angle of the object relative to the hand, likewise.
+    time_of_loss : (n,) float64, seconds
+        Simulated time (from the start of the trial, summed over segments) when a
+        threshold was first passed; NaN when held.
+    contacts : (n, 2) int64
+        Contact points between the object and the left (-x) and right (+x) finger at the
+        end of the trial (of the last segment).
+    protocol : str
+        The protocol's name.
+    """
+
+    held: np.ndarray
+    drift: np.ndarray
+    rotation: np.ndarray
+    time_of_loss: np.ndarray
+    contacts: np.ndarray
+    protocol: str
+
+    def __len__(self) -> int:
+        return len(self.held)
+
+    @property
+    def source(self) -> str:
+        """The label's source name, ``"mujoco:<protocol>"``."""
+        return f"mujoco:{self.protocol}"
+
+
+@dataclasses.dataclass
+class Trajectory:
+    """A recorded trial: poses over simulated time (see :func:`replay_grasp`).
+
+    Attributes
+    ----------
+    times : (f,) float64, seconds
+    object_poses : (f, 4, 4) float64
+        World-from-object (the world is the object's frame at the start).
+    hand_poses : (f, 4, 4) float64
+        World-from-hand (the gripper's pose frame).
+    opening : (f,) float64, metres
+        Distance between the finger pads.
+    """
+
+    times: list[float] = dataclasses.field(default_factory=list)
+    object_poses: list[np.ndarray] = dataclasses.field(default_factory=list)
+    hand_poses: list[np.ndarray] = dataclasses.field(default_factory=list)
+    opening: list[float] = dataclasses.field(default_factory=list)
+
+
+def _quat_wxyz(r: np.ndarray) -> np.ndarray:
+    """MuJoCo quaternions (w, x, y, z) of rotation matrices (..., 3, 3)."""
+    from scipy.spatial.transform import Rotation
+
+    q = Rotation.from_matrix(r).as_quat()
+    return np.concatenate([q[..., 3:], q[..., :3]], axis=-1)
+
+
+def _rotvecs_to_matrices(v: np.ndarray) -> np.ndarray:
+    from scipy.spatial.transform import Rotation
+
+    return Rotation.from_rotvec(v).as_matrix()
+
+
+def _noisy_poses(poses: np.ndarray, noise: tuple[float, float],
+                 rng: np.random.Generator) -> np.ndarray:
+    """``poses @ delta`` with a random small motion ``delta`` in the gripper frame."""
+    n = len(poses)
+    draws = rng.standard_normal((n, 6))
+    delta = np.tile(np.eye(4), (n, 1, 1))
+    delta[:, :3, :3] = _rotvecs_to_matrices(draws[:, 3:] * noise[1])
+    delta[:, :3, 3] = draws[:, :3] * noise[0]
+    return poses @ delta
+
+
+class _Trial:
+    """Runs trials on one compiled scene (one MjData reused)."""
+
+    def __init__(self, scene: Scene, protocol: Protocol, tcp_offset: float,
+                 close_time: float) -> None:
+        mujoco = import_mujoco()
+        self.mj = mujoco
+        self.scene = scene
+        self.model = scene.model
+        self.data = mujoco.MjData(self.model)
+        self.protocol = protocol
+        self.tcp = np.array([0.0, 0.0, tcp_offset])
+        self.dt = float(self.model.opt.timestep)
+        self.close_steps = max(1, int(round(close_time / self.dt)))
+        self.check = max(1, int(round(CHECK_INTERVAL / self.dt)))
+        self.weight = scene.mass * 9.81
+
+    # -------------------------------------------------------------- state helpers
+    def _place(self, hand: np.ndarray) -> None:
+        m, d, s = self.model, self.data, self.scene
+        self.mj.mj_resetData(m, d)
+        d.qpos[s.object_qpos:s.object_qpos + 7] = (0, 0, 0, 1, 0, 0, 0)
+        q = _quat_wxyz(hand[:3, :3])
+        d.qpos[s.hand_qpos:s.hand_qpos + 3] = hand[:3, 3]
+        d.qpos[s.hand_qpos + 3:s.hand_qpos + 7] = q
+        d.mocap_pos[0] = hand[:3, 3]
+        d.mocap_quat[0] = q
+        d.ctrl[:] = self.model.actuator_ctrlrange[:, 1]  # fully closed: push to the limit
+        self.mj.mj_forward(m, d)
+
+    def _relative(self) -> tuple[np.ndarray, np.ndarray]:
+        """Object centre of mass (3,) and rotation (3, 3) in the hand frame."""
+        d, s = self.data, self.scene
+        rh = d.xmat[s.hand_body].reshape(3, 3)
+        ro = d.xmat[s.object_body].reshape(3, 3)
+        p = rh.T @ (d.xipos[s.object_body] - d.xpos[s.hand_body])
+        return p, rh.T @ ro
+
+    def _contacts(self) -> np.ndarray:
+        d, s = self.data, self.scene
+        n = d.ncon
+        counts = np.zeros(2, dtype=np.int64)
+        if n == 0:
+            return counts
+        g1 = np.asarray(d.contact.geom1[:n])
+        g2 = np.asarray(d.contact.geom2[:n])
+        on_object = np.isin(g1, s.object_geoms) | np.isin(g2, s.object_geoms)
+        for k, geom in enumerate(s.finger_geoms):
+            counts[k] = int(np.count_nonzero(on_object & ((g1 == geom) | (g2 == geom))))
+        return counts
+
+    def _pose(self, body: int) -> np.ndarray:
+        t = np.eye(4)
+        t[:3, :3] = self.data.xmat[body].reshape(3, 3)
+        t[:3, 3] = self.data.xpos[body]
+        return t
+
+    def _record(self, trajectory: Trajectory | None) -> None:
+        if trajectory is None:
+            return
+        d, s = self.data, self.scene
+        trajectory.times.append(float(d.time))
+        trajectory.object_poses.append(self._pose(s.object_body))
+        trajectory.hand_poses.append(self._pose(s.hand_body))
+        q = d.qpos[s.finger_qpos]
+        trajectory.opening.append(float(s.open_width - q.sum()))
+
+    # -------------------------------------------------------------- one trial
+    def run(self, hand: np.ndarray,
+            trajectory: Trajectory | None = None) -> tuple[bool, float, float, float,
+                                                           np.ndarray]:
+        """Simulate one grasp; ``hand`` (4, 4) world-from-hand. Returns held, drift,
+        rotation, time of loss, contacts (2,)."""
+        m, d, s = self.model, self.data, self.scene
+        mj = self.mj
+        self._place(hand)
+        self._record(trajectory)
+        for _ in range(0, self.close_steps, self.check):
+            mj.mj_step(m, d, nstep=self.check)
+            self._record(trajectory)
+        contacts = self._contacts()
+        if (contacts == 0).any():  # a finger closed on nothing
+            return False, np.nan, np.nan, float(d.time), contacts
+        p_ref, r_ref = self._relative()
+        closed = _snapshot(d)
+        hand_pos = d.mocap_pos[0].copy()
+        hand_rot = hand[:3, :3]
+        centre = hand_pos + hand_rot @ self.tcp
+        weight = self.weight
+        elapsed = float(d.time)
+        worst_drift, worst_rot, loss = 0.0, 0.0, np.nan
+        pr = self.protocol
+        for index, seg in enumerate(pr.segments):
+            if index:
+                _restore(d, closed)
+                mj.mj_forward(m, d)
+            # Mocap path of the segment: rotate about the grasp centre, then translate.
+            rots = hand_rot @ _rotvecs_to_matrices(seg.rotation) @ hand_rot.T
+            shift = seg.translation @ hand_rot.T if seg.hand_frame else seg.translation
+            positions = centre + shift - np.einsum("sij,j->si", rots, hand_rot @ self.tcp)
+            quats = _quat_wxyz(rots @ hand_rot)
+            loads = seg.load * weight
+            xfrc = d.xfrc_applied[s.object_body]
+            lost_here = False
+            for step in range(len(seg)):
+                d.mocap_pos[0] = positions[step]
+                d.mocap_quat[0] = quats[step]
+                xfrc[:3] = loads[step]
+                mj.mj_step(m, d)
+                if (step + 1) % self.check == 0 or step == len(seg) - 1:
+                    self._record(trajectory)
+                    p, r = self._relative()
+                    drift = float(np.linalg.norm(p - p_ref))
+                    angle = _angle(r_ref.T @ r)
+                    if drift > pr.max_drift or angle > pr.max_rotation:
+                        worst_drift = max(worst_drift, drift)
+                        worst_rot = max(worst_rot, angle)
+                        loss = elapsed + (step + 1) * self.dt if np.isnan(loss) else loss
+                        lost_here = True
+                        break
+            if not lost_here:
+                p, r = self._relative()
+                worst_drift = max(worst_drift, float(np.linalg.norm(p - p_ref)))
+                worst_rot = max(worst_rot, _angle(r_ref.T @ r))
+            elapsed += len(seg) * self.dt
+            xfrc[:] = 0.0
+            if lost_here:
+                break
+        contacts = self._contacts()
+        held = bool(np.isnan(loss) and (contacts > 0).all())
+        if not held and np.isnan(loss):
+            loss = elapsed
+        return held, worst_drift, worst_rot, loss, contacts
+
+
+def _angle(r: np.ndarray) -> float:
+    return float(np.arccos(np.clip((np.trace(r) - 1) / 2, -1.0, 1.0)))
+
+
+def _snapshot(d: Any) -> dict[str, np.ndarray | float]:
+    return {"qpos": d.qpos.copy(), "qvel": d.qvel.copy(), "act": d.act.copy(),
+            "ctrl": d.ctrl.copy(), "mocap_pos": d.mocap_pos.copy(),
+            "mocap_quat": d.mocap_quat.copy(), "qacc_warmstart": d.qacc_warmstart.copy(),
+            "time": float(d.time)}
+
+
+def _restore(d: Any, snap: dict[str, Any]) -> None:
+    for key in ("qpos", "qvel", "act", "ctrl", "mocap_pos", "mocap_quat", "qacc_warmstart"):
+        getattr(d, key)[:] = snap[key]
+    d.time = snap["time"]
+    d.xfrc_applied[:] = 0.0
+
+
+def _check_inputs(obj: Any, gripper: Any, grasps: Any, protocol: str, friction: float,
+                  mass: float, force_limit: float, pose_noise: Any,
+                  options: SimOptions | None) -> tuple[np.ndarray, tuple[float, float],
+                                                       SimOptions]:
+    from meshgrasp._checks import check_positive
+    from meshgrasp.grasps import Grasps
+    from meshgrasp.grippers import ParallelJawGripper
+    from meshgrasp.objects import GraspObject
+
+    if not isinstance(obj, GraspObject):
+        raise ValueError(f"obj must be a GraspObject (meshgrasp.load_object), got "
+                         f"{type(obj).__name__}")
+    if not isinstance(gripper, ParallelJawGripper):
+        raise ValueError(f"gripper must be a ParallelJawGripper, got {type(gripper).__name__}")
+    if isinstance(grasps, Grasps):
+        poses = np.asarray(grasps.poses, dtype=np.float64)
+    else:
+        poses = np.asarray(grasps, dtype=np.float64)
+    if poses.ndim == 2:
+        poses = poses[None]
+    if poses.ndim != 3 or poses.shape[1:] != (4, 4) or not np.isfinite(poses).all():
+        raise ValueError(f"grasps must be Grasps or (n, 4, 4) finite poses, got shape "
+                         f"{poses.shape}")
+    if protocol not in PROTOCOLS:
+        raise ValueError(f"protocol must be one of {PROTOCOLS}, got {protocol!r}")
+    check_positive("friction", friction)
+    check_positive("mass", mass, unit="kg")
+    check_positive("force_limit", force_limit, unit="N")
+    try:
+        noise = (float(pose_noise[0]), float(pose_noise[1]))
+    except (TypeError, IndexError, ValueError):
+        raise ValueError("pose_noise must be (translation std in metres, rotation std in "
+                         f"radians), got {pose_noise!r}") from None
+    if not all(np.isfinite(noise)) or min(noise) < 0:
+        raise ValueError(f"pose_noise must be finite and >= 0, got {pose_noise!r}")
+    if options is None:
+        options = SimOptions()
+    elif not isinstance(options, SimOptions):
+        raise ValueError(f"options must be a SimOptions, got {type(options).__name__}")
+    return poses, noise, options
+
+
+def simulate_grasps(obj: GraspObject, gripper: ParallelJawGripper,
+                    grasps: Grasps | np.ndarray, *, protocol: str = "shake",
+                    friction: float = 0.5, mass: float = MASS,
+                    force_limit: float = FORCE_LIMIT,
+                    pose_noise: tuple[float, float] = POSE_NOISE,
+                    rng: int | np.random.Generator | None = None,
+                    options: SimOptions | None = None,
+                    progress: Callable[[int], None] | None = None) -> PhysicsResults:
+    """Simulate each grasp in MuJoCo and report whether the object stays in the hand.
+
+    Parameters
+    ----------
+    obj : GraspObject
+        The object (its convex parts are its collision geometry).
+    gripper : ParallelJawGripper
+        The gripper (its collision boxes at full opening; mesh grippers use their
+        bounding boxes).
+    grasps : Grasps or (n, 4, 4) float64
+        Grasp poses, object-from-gripper (the frame of ``Grasps.poses``).
+    protocol : {"shake", "tug", "six-directions"}
+        What happens after closing (:mod:`meshgrasp.physics_protocols`).
+    friction : float
+        Coulomb friction coefficient between the fingers (and palm) and the object, > 0.
+    mass : float, kg
+        The object's mass; its inertia is the mesh's at the density that gives it.
+    force_limit : float, N
+        Squeezing force of each finger (default 70 N, the Franka hand's continuous force).
+    pose_noise : (float, float)
+        Standard deviations of the per-axis translation (metres) and rotation (radians)
+        added to each pose, drawn from ``rng``.
+    rng : int, numpy.random.Generator or None
+        Seed or generator of the pose noise; the same seed gives the same results.
+    options : SimOptions, optional
+        Time step, solver and contact settings (defaults: :class:`SimOptions`).
+    progress : callable, optional
+        Called with the number of grasps finished after each grasp.
+
+    Returns
+    -------
+    PhysicsResults
+
+    Raises
+    ------
+    ValueError
+        Bad parameters, or an object without convex parts of positive volume.
+    ImportError
+        When ``mujoco`` is not installed (``pip install 'meshgrasp[physics]'``).
+    """
+    poses, noise, options = _check_inputs(obj, gripper, grasps, protocol, friction, mass,
+                                          force_limit, pose_noise, options)
+    generator = np.random.default_rng(rng)
+    trial = make_trial(obj, gripper, protocol=protocol, friction=friction, mass=mass,
+                       force_limit=force_limit, options=options)
+    n = len(poses)
+    held = np.zeros(n, dtype=bool)
+    drift = np.full(n, np.nan)
+    rotation = np.full(n, np.nan)
+    loss = np.full(n, np.nan)
+    contacts = np.zeros((n, 2), dtype=np.int64)
+    noisy = _noisy_poses(poses, noise, generator) if n and max(noise) > 0 else poses
+    for i in range(n):
+        held[i], drift[i], rotation[i], loss[i], contacts[i] = trial.run(noisy[i])
+        if progress is not None:
+            progress(i + 1)
+    return PhysicsResults(held=held, drift=drift, rotation=rotation, time_of_loss=loss,
+                          contacts=contacts, protocol=protocol)
+
+
+def make_trial(obj: GraspObject, gripper: ParallelJawGripper, *, protocol: str,
+               friction: float, mass: float, force_limit: float,
+               options: SimOptions) -> _Trial:
+    """The compiled scene and protocol of ``obj`` (inputs already validated)."""
+    scene = build_scene(obj, gripper, friction=friction, mass=mass, force_limit=force_limit,
+                        options=options)
+    stroke = (gripper.max_width - gripper.min_width) / 2
+    from meshgrasp.physics_scene import CLOSING_SPEED
+
+    close_time = stroke / CLOSING_SPEED + CLOSE_SETTLE
+    return _Trial(scene, make_protocol(protocol, options.timestep), _tcp_offset(gripper),
+                  close_time)
+
+
+def replay_grasp(obj: GraspObject, gripper: ParallelJawGripper, pose: np.ndarray, *,
+                 protocol: str = "shake", friction: float = 0.5, mass: float = MASS,
+                 force_limit: float = FORCE_LIMIT,
+                 options: SimOptions | None = None) -> tuple[PhysicsResults, Trajectory]:
+    """Simulate one grasp at its exact pose (no noise) and record the trial.
+
+    Returns the one-row result and the :class:`Trajectory` (a frame every
+    ``CHECK_INTERVAL`` seconds), e.g. for :func:`meshgrasp.physics_viz.log_trial`.
+    """
+    poses, _, options = _check_inputs(obj, gripper, pose, protocol, friction, mass,
+                                      force_limit, (0.0, 0.0), options)
+    if len(poses) != 1:
+        raise ValueError(f"pose must be one (4, 4) pose, got shape {poses.shape}")
+    trial = make_trial(obj, gripper, protocol=protocol, friction=friction, mass=mass,
+                       force_limit=force_limit, options=options)
+    trajectory = Trajectory()
+    held, drift, rot, loss, contacts = trial.run(poses[0], trajectory)
+    result = PhysicsResults(held=np.array([held]), drift=np.array([drift]),
+                            rotation=np.array([rot]), time_of_loss=np.array([loss]),
+                            contacts=contacts[None], protocol=protocol)
+    return result, trajectory
