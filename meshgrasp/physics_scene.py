@@ -87,7 +87,9 @@ class SimOptions:
     iterations : int
         Solver iterations per step.
     impratio : float
-        Ratio of frictional to normal constraint impedance (> 1 makes friction harder).
+        Ratio of frictional to normal constraint impedance; 10 (MuJoCo recommends > 1 with
+        elliptic cones): with 1, soft friction lets a held object creep (a bar held 12 cm
+        from its centre of mass turned 10 deg in 2 s at 70 N).
     torsional_friction : float, metres
         MuJoCo's torsional friction coefficient (condim 4: soft-finger contacts, like the
         analytic model's). Default 0.002 m.
@@ -100,7 +102,7 @@ class SimOptions:
     solver: str = "Newton"
     cone: str = "elliptic"
     iterations: int = 50
-    impratio: float = 1.0
+    impratio: float = 10.0
     torsional_friction: float = 0.002
     multiccd: bool = True
 
