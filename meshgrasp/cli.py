@@ -15,7 +15,7 @@ from collections.abc import Sequence
 
 from meshgrasp import __version__
 
-COMMANDS = ("evaluate", "sample", "view", "generate", "export")
+COMMANDS = ("evaluate", "sample", "view", "generate", "export", "simulate")
 
 DESCRIPTION = """\
 Analytic grasp sampling and evaluation on triangle meshes.

@@ -199,9 +199,27 @@ def _generate_object(task: _Task, start: float) -> dict:
                                      rng=rng, **options)
     seconds["sampling"] = time.perf_counter() - t
     t = time.perf_counter()
-    write_grasp_file(task.out_path, grasps, obj=obj, gripper=gripper,
-                     params=_file_params(spec, params))
-    seconds["write"] = time.perf_counter() - t
+    if params.get("physics"):  # label a hidden copy, then rename: no file without labels
+        from meshgrasp.physics_labels import simulate_and_label
+
+        out = pathlib.Path(task.out_path)
+        staging = out.with_name(f".{out.name}.physics.h5")
+        try:
+            write_grasp_file(staging, grasps, obj=obj, gripper=gripper,
+                             params=_file_params(spec, params))
+            seconds["write"] = time.perf_counter() - t
+            t = time.perf_counter()
+            stats["num_held"] = simulate_and_label(
+                staging, obj, gripper, grasps, protocol=params["physics"],
+                seed=params["seed"], key=spec.key, friction=spec.friction)
+            seconds["physics"] = time.perf_counter() - t
+            os.replace(staging, out)
+        finally:
+            staging.unlink(missing_ok=True)
+    else:
+        write_grasp_file(task.out_path, grasps, obj=obj, gripper=gripper,
+                         params=_file_params(spec, params))
+        seconds["write"] = time.perf_counter() - t
     seconds["total"] = time.perf_counter() - start
     return {"key": spec.key, "status": "done", "num_grasps": len(grasps),
             "num_force_closure": int(np.count_nonzero(grasps.force_closure)),
@@ -388,7 +406,8 @@ def generate(objects: Any, out_dir: str | os.PathLike, *, grasps_per_object: int
              decompose_options: dict | None = None, timeout: float | None = None,
              overwrite: bool = False, max_tasks_per_child: int | None = 100,
              progress: bool = True, mesh_root: str | os.PathLike | None = None,
-             density: float | None = None) -> DatasetSummary:
+             density: float | None = None,
+             physics: str | None = None) -> DatasetSummary:
     """Sample and score grasps on every object and write a dataset folder.
 
     Parameters
@@ -445,6 +464,9 @@ def generate(objects: Any, out_dir: str | os.PathLike, *, grasps_per_object: int
     density : float, optional
         Object density, kg/m^3, stored with each file's volume as ACRONYM's
         ``object/density``, ``object/mass`` and ``object/inertia``; None stores none.
+    physics : str, optional
+        A protocol of :func:`meshgrasp.physics.simulate_grasps` (``"shake"``, ...): label
+        every grasp in MuJoCo as well (:mod:`meshgrasp.physics_labels`; antipodal only).
 
     Returns
     -------
@@ -498,6 +520,16 @@ def generate(objects: Any, out_dir: str | os.PathLike, *, grasps_per_object: int
               "contacts_per_set": contacts_per_set if sampler == "contacts" else None}
     if density is not None:
         params["density"] = density
+    if physics is not None:  # only then a key: older datasets keep matching
+        from meshgrasp.physics_protocols import PROTOCOLS
+        from meshgrasp.physics_scene import import_mujoco
+
+        if physics not in PROTOCOLS:
+            raise ValueError(f"physics must be one of {PROTOCOLS}, got {physics!r}")
+        if sampler != "antipodal":
+            raise ValueError("physics needs sampler='antipodal' (jaw grasps)")
+        import_mujoco()
+        params["physics"] = physics
     # Round-trip through JSON so comparisons with stored params see the same types.
     params = json.loads(json.dumps(params))
     specs = resolve_objects(objects, scale=scale, friction=friction)

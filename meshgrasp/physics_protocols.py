@@ -141,7 +141,8 @@ def tug(dt: float) -> Protocol:
             parts.append((np.outer(sign * bump, axis), np.zeros((len(t), 3)),
                           np.zeros((len(t), 3))))
     parts.append(_still(len(_steps(0.1, dt)), zero, zero))
-    return Protocol("tug", (_stack(parts, hand_frame=True),), max_drift=0.02, max_rotation=np.radians(15))
+    return Protocol("tug", (_stack(parts, hand_frame=True),), max_drift=0.02,
+                    max_rotation=np.radians(15))
 
 
 def six_directions(dt: float, k: float = 1.0) -> Protocol:

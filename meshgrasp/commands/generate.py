@@ -115,6 +115,11 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
                    help="regenerate everything, even if DIR holds grasps made with other "
                    "parameters")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--physics", action="store_true",
+                   help="also label every grasp in MuJoCo (pip install 'meshgrasp[physics]';"
+                   " see `meshgrasp simulate --help`)")
+    p.add_argument("--protocol", choices=("shake", "tug", "six-directions"), default="shake",
+                   help="physics protocol with --physics (default: shake)")
     return p
 
 
@@ -153,7 +158,8 @@ def run(args: argparse.Namespace) -> int:
                        sampler_options=options or None, mesh_root=args.mesh_root,
                        density=args.density,
                        decompose=args.decompose, timeout=args.timeout,
-                       overwrite=args.overwrite, progress=not args.no_progress)
+                       overwrite=args.overwrite, progress=not args.no_progress,
+                       physics=args.protocol if args.physics else None)
     print(summary.table())
     print(f"dataset: {summary.out_dir}")
     if summary.failures:

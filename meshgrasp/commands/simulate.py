@@ -1,0 +1,141 @@
+"""``meshgrasp simulate``: physics labels (MuJoCo) for existing grasp files, resumable."""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import pathlib
+import sys
+from typing import Any
+
+HELP = "simulate grasps in MuJoCo and add held/slipped labels to grasp files"
+
+DESCRIPTION = """\
+Simulate every grasp of a dataset folder (DIR/grasps/**/*.h5) or of one grasp file in
+MuJoCo (pip install 'meshgrasp[physics]') and add the labels to each file, beside the
+analytic scores:
+
+  grasps/qualities/flex/object_in_gripper   1 = held (where ACRONYM's loader reads it),
+                                            attr source = "mujoco:<protocol>"
+  grasps/qualities/physics_{held,drift,rotation,time_of_loss,contacts}
+
+Each file is rewritten atomically. Run the same command again to resume: files that
+already hold labels made with the same settings are skipped. A file whose object cannot
+be loaded or simulated is reported and the others go on (exit status 1).
+
+Protocols (docs/physics.md): shake (ACRONYM: close, lift, shake), tug (GraspDataGen:
+tugs along the hand's axes), six-directions (DexGraspBench: a push of m g along +-x, +-y,
++-z of the object).
+
+Examples:
+  meshgrasp generate assets/ --out data/ --grasps-per-object 50
+  meshgrasp simulate data/ --workers 2
+  meshgrasp simulate data/grasps/mug.h5 --protocol six-directions
+"""
+
+
+def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
+    """Register ``simulate`` and its options."""
+    from meshgrasp.physics_protocols import PROTOCOLS
+
+    p = subparsers.add_parser("simulate", help=HELP, description=DESCRIPTION,
+                              formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("source", metavar="DATASET_OR_GRASPFILE",
+                   help="a dataset folder (from generate) or one grasp file (.h5)")
+    p.add_argument("--protocol", choices=PROTOCOLS, default="shake",
+                   help="what happens after the fingers close (default: shake)")
+    p.add_argument("--workers", type=int, default=1, metavar="WORKERS",
+                   help="worker processes (default: 1)")
+    p.add_argument("--seed", type=int, default=0, metavar="SEED",
+                   help="global seed of the pose noise (default: 0)")
+    p.add_argument("--mass", type=float, default=None, metavar="KG",
+                   help="object mass in kg (default: 0.2)")
+    p.add_argument("--force-limit", type=float, default=None, metavar="N",
+                   help="squeezing force per finger in N (default: 70, Franka hand)")
+    p.add_argument("--mesh-root", default=None, metavar="DIR",
+                   help="folder that relative object paths in the files are relative to")
+    p.add_argument("--overwrite", action="store_true",
+                   help="simulate again even where labels with the same settings exist")
+    return p
+
+
+@dataclasses.dataclass(frozen=True)
+class _Task:
+    path: str
+    key: str
+    options: dict
+
+
+def _label(task: _Task) -> dict:
+    """Label one file; failures are returned as values (a broken object never stops a run)."""
+    import traceback
+
+    from meshgrasp.physics_labels import label_grasp_file
+
+    try:
+        return {"key": task.key, **label_grasp_file(task.path, key=task.key, **task.options)}
+    except Exception as exc:
+        return {"key": task.key, "status": "failed", "error_type": type(exc).__name__,
+                "message": str(exc) or repr(exc), "traceback": traceback.format_exc(limit=-3)}
+
+
+def find_grasp_files(source: Any) -> list[tuple[pathlib.Path, str]]:
+    """``(file, key)`` of a grasp file, or of every ``.h5`` under a dataset's ``grasps/``
+    folder (else under the folder itself); keys are the paths below it without suffix."""
+    src = pathlib.Path(source)
+    if src.is_file():
+        return [(src, src.stem)]
+    if not src.is_dir():
+        raise FileNotFoundError(f"no dataset folder or grasp file at {src}")
+    root = src / "grasps" if (src / "grasps").is_dir() else src
+    files = sorted(p for p in root.rglob("*.h5") if not p.name.startswith("."))
+    if not files:
+        raise ValueError(f"source: no grasp files (.h5) under {root}")
+    return [(p, p.relative_to(root).with_suffix("").as_posix()) for p in files]
+
+
+def run(args: argparse.Namespace) -> int:
+    """Label the files and print a summary; 0 when every file succeeded, else 1."""
+    from meshgrasp import executors
+    from meshgrasp._checks import check_int, check_positive
+
+    workers = check_int("workers", args.workers, minimum=1)
+    seed = check_int("seed", args.seed, minimum=0)
+    if args.mass is not None:
+        check_positive("mass", args.mass, unit="kg")
+    if args.force_limit is not None:
+        check_positive("force_limit", args.force_limit, unit="N")
+    from meshgrasp.physics_scene import import_mujoco
+
+    import_mujoco()  # the install hint before any work
+    files = find_grasp_files(args.source)
+    options = {"protocol": args.protocol, "seed": seed, "mass": args.mass,
+               "force_limit": args.force_limit, "mesh_root": args.mesh_root,
+               "overwrite": bool(args.overwrite)}
+    tasks = [_Task(str(path), key, options) for path, key in files]
+    results: list[dict] = []
+
+    def on_result(task: _Task, outcome: Any) -> None:
+        if isinstance(outcome, executors.TaskFailure):
+            outcome = {"key": task.key, "status": outcome.status,
+                       "error_type": outcome.error_type, "message": outcome.message}
+        results.append(outcome)
+        if outcome["status"] not in ("done", "skipped"):
+            print(f"{task.key}: {outcome['status']}: {outcome.get('error_type')}: "
+                  f"{outcome.get('message')}", file=sys.stderr)
+
+    executor = "serial" if workers == 1 else "process"
+    executors.run_tasks(tasks, _label, on_result=on_result, executor=executor,
+                        workers=workers)
+    done = [r for r in results if r["status"] == "done"]
+    skipped = [r for r in results if r["status"] == "skipped"]
+    failed = [r for r in results if r["status"] not in ("done", "skipped")]
+    grasps = sum(r["num_grasps"] for r in done + skipped)
+    held = sum(r["num_held"] for r in done + skipped)
+    seconds = sum(r["seconds"] for r in done)
+    simulated = sum(r["num_grasps"] for r in done)
+    rate = f"{simulated / seconds:.1f} grasps/s" if seconds > 0 else "-"
+    print(f"files: {len(done)} simulated, {len(skipped)} skipped, {len(failed)} failed; "
+          f"grasps: {grasps}, held: {held} ({100 * held / max(grasps, 1):.0f}%); "
+          f"protocol {args.protocol}; {rate}")
+    return 0 if not failed else 1

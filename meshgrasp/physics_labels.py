@@ -1,0 +1,207 @@
+"""Physics labels in grasp files: written beside the analytic scores, and the files labelled.
+
+Layout added to a grasp file (:mod:`meshgrasp.graspfile`) by :func:`write_physics_labels`:
+
+=============================================  ==========================================
+``grasps/qualities/flex/object_in_gripper``    (n,) int64, 1 = held; where ACRONYM's
+                                               loader reads its FleX label; attr
+                                               ``source`` = ``"mujoco:<protocol>"``
+``grasps/qualities/physics_held``              (n,) bool
+``grasps/qualities/physics_drift``             (n,) float64, metres
+``grasps/qualities/physics_rotation``          (n,) float64, radians
+``grasps/qualities/physics_time_of_loss``      (n,) float64, seconds (NaN: held)
+``grasps/qualities/physics_contacts``          (n, 2) int64, per finger at the end
+``grasps/qualities`` attr ``physics_params``   JSON of the settings (protocol, friction,
+                                               mass, force limit, noise, seed, solver)
+=============================================  ==========================================
+
+The file is rewritten atomically (a copy beside it gets the labels, then replaces it), so an
+interrupted run leaves each file either with its old contents or with all the new labels.
+:func:`label_grasp_file` labels one file and skips a file that already holds labels made
+with the same settings (what makes ``meshgrasp simulate`` resumable).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import pathlib
+import shutil
+from typing import Any
+
+import numpy as np
+
+from meshgrasp.physics import PhysicsResults
+
+LABEL = "grasps/qualities/flex/object_in_gripper"
+COLUMNS = ("held", "drift", "rotation", "time_of_loss", "contacts")
+
+
+def write_physics_labels(path: str | os.PathLike, results: PhysicsResults,
+                         params: dict[str, Any]) -> pathlib.Path:
+    """Add (or replace) the physics labels of ``results`` in the grasp file ``path``.
+
+    Parameters
+    ----------
+    path : path-like
+        A grasp file of parallel-jaw grasps with as many grasps as ``results`` has rows.
+    results : PhysicsResults
+    params : dict
+        JSON-able settings stored as the ``physics_params`` attribute.
+    """
+    import h5py
+
+    from meshgrasp.graspfile import atomic_path
+
+    path = pathlib.Path(path)
+    text = json.dumps(params, sort_keys=True)
+    with atomic_path(path, fsync=True) as tmp:
+        shutil.copyfile(path, tmp)
+        with h5py.File(tmp, "r+") as f:
+            n = len(f["grasps/qualities/epsilon"])
+            if n != len(results):
+                raise ValueError(f"results has {len(results)} rows but {path} holds {n} "
+                                 "grasps")
+            q = f["grasps/qualities"]
+            for name in [LABEL, *(f"grasps/qualities/physics_{c}" for c in COLUMNS)]:
+                if name in f:
+                    del f[name]
+            label = f.create_dataset(LABEL, data=results.held.astype(np.int64))
+            label.attrs["source"] = results.source
+            for column in COLUMNS:
+                q.create_dataset(f"physics_{column}", data=getattr(results, column))
+            q.attrs["physics_params"] = text
+    return path
+
+
+def read_physics_labels(path: str | os.PathLike) -> tuple[PhysicsResults, dict] | None:
+    """The physics labels stored in ``path`` and their settings, or None when it has none."""
+    import h5py
+
+    with h5py.File(path, "r") as f:
+        q = f["grasps/qualities"]
+        if "physics_held" not in q or "physics_params" not in q.attrs:
+            return None
+        params = json.loads(q.attrs["physics_params"])
+        columns = {c: q[f"physics_{c}"][()] for c in COLUMNS}
+    columns["held"] = columns["held"].astype(bool)
+    return PhysicsResults(protocol=params.get("protocol", ""), **columns), params
+
+
+def _object_path(stored: str, grasp_file: pathlib.Path, mesh_root: Any) -> pathlib.Path:
+    """Where the object's mesh is: absolute, or relative to ``mesh_root``, the grasp file's
+    folder, the dataset folder above ``grasps/``, or the working directory."""
+    p = pathlib.Path(stored)
+    if p.is_absolute():
+        return p
+    roots = [pathlib.Path(mesh_root)] if mesh_root is not None else []
+    roots += [grasp_file.parent, *grasp_file.parents[1:3], pathlib.Path.cwd()]
+    for root in roots:
+        if (root / p).is_file():
+            return root / p
+    return p
+
+
+def label_grasp_file(path: str | os.PathLike, *, protocol: str = "shake",
+                     seed: int = 0, key: str | None = None, mass: float | None = None,
+                     force_limit: float | None = None, friction: float | None = None,
+                     mesh_root: Any = None, overwrite: bool = False) -> dict[str, Any]:
+    """Simulate every grasp of one grasp file and store the labels in it.
+
+    Parameters
+    ----------
+    path : path-like
+        The grasp file (parallel-jaw grasps).
+    protocol : str
+        :func:`meshgrasp.physics.simulate_grasps`'s protocol.
+    seed : int
+        Global seed; the file's generator derives from it and ``key``
+        (:func:`meshgrasp.dataset.object_seed`).
+    key : str, optional
+        The object's key (default: the file's stem).
+    mass, force_limit : float, optional
+        Defaults of :func:`meshgrasp.physics.simulate_grasps`.
+    friction : float, optional
+        Default: the file's ``object/friction``, else 0.5.
+    mesh_root : path-like, optional
+        Folder that relative object paths in the file are relative to.
+    overwrite : bool
+        Simulate again even when the file holds labels made with the same settings.
+
+    Returns
+    -------
+    dict
+        ``status`` (``"done"`` or ``"skipped"``), ``num_grasps``, ``num_held``, ``seconds``.
+    """
+    import time
+
+    from meshgrasp import physics
+    from meshgrasp.dataset import object_seed
+    from meshgrasp.graspfile import read_grasp_file
+    from meshgrasp.grasps import Grasps
+    from meshgrasp.grippers import ParallelJawGripper
+    from meshgrasp.objects import load_object
+
+    start = time.perf_counter()
+    path = pathlib.Path(path)
+    content = read_grasp_file(path)
+    if not isinstance(content.grasps, Grasps):
+        raise ValueError(f"{path} holds contact sets; the physics check needs jaw grasps")
+    key = path.stem if key is None else key
+    info = content.object_info
+    if friction is None:
+        friction = float(info.get("friction", 0.5))
+    params = label_params(protocol=protocol, seed=seed, key=key, friction=friction,
+                          mass=mass, force_limit=force_limit)
+    existing = read_physics_labels(path)
+    if existing is not None and existing[1] == json.loads(json.dumps(params)) and not overwrite:
+        return {"status": "skipped", "num_grasps": len(content.grasps),
+                "num_held": int(existing[0].held.sum()),
+                "seconds": time.perf_counter() - start}
+    stored = content.params
+    if not info["file"]:
+        raise ValueError(f"{path} names no object file (an in-memory mesh); cannot simulate")
+    obj = load_object(_object_path(info["file"], path, mesh_root), scale=info["scale"],
+                      decompose=bool(stored.get("decompose", False)),
+                      decompose_options=stored.get("decompose_options") or None,
+                      name=info.get("name"))
+    gripper = ParallelJawGripper.from_dict(content.gripper["geometry"])
+    rng = np.random.default_rng(object_seed(int(seed), key))
+    results = physics.simulate_grasps(obj, gripper, content.grasps, protocol=protocol,
+                                      friction=friction, mass=params["mass"],
+                                      force_limit=params["force_limit"], rng=rng)
+    write_physics_labels(path, results, params)
+    return {"status": "done", "num_grasps": len(results), "num_held": int(results.held.sum()),
+            "seconds": time.perf_counter() - start}
+
+
+def label_params(*, protocol: str, seed: int, key: str, friction: float,
+                 mass: float | None = None, force_limit: float | None = None) -> dict:
+    """The settings stored with a file's labels (defaults filled in, JSON types)."""
+    import dataclasses
+
+    from meshgrasp import physics
+    from meshgrasp.physics_scene import SimOptions
+
+    params = {"protocol": protocol, "seed": int(seed), "key": key, "friction": float(friction),
+              "mass": physics.MASS if mass is None else float(mass),
+              "force_limit": physics.FORCE_LIMIT if force_limit is None else float(force_limit),
+              "pose_noise": [float(v) for v in physics.POSE_NOISE],
+              "options": dataclasses.asdict(SimOptions())}
+    return json.loads(json.dumps(params))
+
+
+def simulate_and_label(path: str | os.PathLike, obj: Any, gripper: Any, grasps: Any, *,
+                       protocol: str, seed: int, key: str, friction: float) -> int:
+    """Simulate ``grasps`` of a loaded object and store the labels in ``path`` (as
+    :func:`label_grasp_file` would, same settings); returns the number held."""
+    from meshgrasp import physics
+    from meshgrasp.dataset import object_seed
+
+    params = label_params(protocol=protocol, seed=seed, key=key, friction=friction)
+    results = physics.simulate_grasps(obj, gripper, grasps, protocol=protocol,
+                                      friction=friction, mass=params["mass"],
+                                      force_limit=params["force_limit"],
+                                      rng=np.random.default_rng(object_seed(seed, key)))
+    write_physics_labels(path, results, params)
+    return int(results.held.sum())

@@ -1,0 +1,81 @@
+"""Physics labels in grasp files: `generate --physics` and `meshgrasp simulate`."""
+
+from __future__ import annotations
+
+import h5py
+import numpy as np
+import pytest
+import trimesh
+
+pytest.importorskip("mujoco")
+
+from meshgrasp.cli import main  # noqa: E402
+from meshgrasp.dataset import generate  # noqa: E402
+from meshgrasp.physics_labels import LABEL, read_physics_labels  # noqa: E402
+
+
+@pytest.fixture()
+def objects(tmp_path):
+    folder = tmp_path / "meshes"
+    folder.mkdir()
+    trimesh.creation.box(extents=(0.04, 0.05, 0.06)).export(folder / "box.obj")
+    trimesh.creation.cylinder(radius=0.02, height=0.08, sections=24).export(
+        folder / "can.obj")
+    (folder / "broken.obj").write_text("this is not a mesh\n")
+    return folder
+
+
+def _labels(path):
+    with h5py.File(path, "r") as f:
+        return f[LABEL][()], f[LABEL].attrs["source"]
+
+
+def test_generate_with_physics_labels_every_good_object_and_a_broken_one_fails_alone(
+        objects, tmp_path):
+    out = tmp_path / "data"
+    summary = generate([objects], out, grasps_per_object=4, executor="serial",
+                       progress=False, physics="shake")
+    assert [f["key"] for f in summary.failures] == ["broken"]
+    for key in ("box", "can"):
+        label, source = _labels(out / "grasps" / f"{key}.h5")
+        assert source == "mujoco:shake"
+        assert label.dtype == np.int64 and len(label) == 4 and set(label) <= {0, 1}
+        results, params = read_physics_labels(out / "grasps" / f"{key}.h5")
+        np.testing.assert_array_equal(results.held, label.astype(bool))
+        assert params["protocol"] == "shake" and params["key"] == key
+    assert not list((out / "grasps").glob(".*"))  # no staging file left behind
+
+
+def test_simulate_adds_labels_and_resumes(objects, tmp_path, capsys):
+    out = tmp_path / "data"
+    generate([objects / "box.obj", objects / "can.obj"], out, grasps_per_object=3,
+             executor="serial", progress=False)
+    assert read_physics_labels(out / "grasps" / "box.h5") is None
+    assert main(["simulate", str(out), "--protocol", "tug"]) == 0
+    assert "2 simulated, 0 skipped" in capsys.readouterr().out
+    first, _ = read_physics_labels(out / "grasps" / "box.h5")
+    assert _labels(out / "grasps" / "box.h5")[1] == "mujoco:tug"
+    assert main(["simulate", str(out), "--protocol", "tug"]) == 0  # nothing left to do
+    assert "0 simulated, 2 skipped" in capsys.readouterr().out
+    assert main(["simulate", str(out / "grasps" / "box.h5"), "--protocol", "shake"]) == 0
+    assert "1 simulated" in capsys.readouterr().out
+    assert _labels(out / "grasps" / "box.h5")[1] == "mujoco:shake"  # replaced, not added
+    assert len(first) == 3
+
+
+def test_simulate_reports_a_file_whose_object_is_gone(objects, tmp_path, capsys):
+    out = tmp_path / "data"
+    mesh = tmp_path / "gone.obj"
+    trimesh.creation.box(extents=(0.04, 0.05, 0.06)).export(mesh)
+    generate([mesh, objects / "box.obj"], out, grasps_per_object=2, executor="serial",
+             progress=False)
+    mesh.unlink()
+    assert main(["simulate", str(out)]) == 1
+    captured = capsys.readouterr()
+    assert "1 simulated, 0 skipped, 1 failed" in captured.out
+    assert "gone" in captured.err
+
+
+def test_simulate_refuses_a_missing_source(tmp_path, capsys):
+    assert main(["simulate", str(tmp_path / "nothing")]) == 2
+    assert "no dataset folder or grasp file" in capsys.readouterr().err
