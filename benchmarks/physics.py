@@ -82,6 +82,25 @@ def _objects(folder: pathlib.Path, pybullet: int, quick: bool) -> dict[str, path
     return files
 
 
+def _decompose_in_child(path: str) -> None:
+    load_object(path, decompose=True)  # fills the CoACD cache
+
+
+def _load(path: pathlib.Path):
+    """The object decomposed with CoACD, or None when CoACD aborts on it (a native
+    assertion kills the process: it runs first in a child, which fills the cache)."""
+    import multiprocessing
+
+    child = multiprocessing.get_context("spawn").Process(target=_decompose_in_child,
+                                                         args=(str(path),))
+    child.start()
+    child.join()
+    if child.exitcode != 0:
+        print(f"{path.name}: CoACD failed (exit code {child.exitcode}); skipped", flush=True)
+        return None
+    return load_object(path, decompose=True)  # from the cache
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--grasps", type=int, default=40)
@@ -90,13 +109,16 @@ def main() -> None:
     ap.add_argument("--quick", action="store_true")
     args = ap.parse_args()
     gripper = ParallelJawGripper()
-    rows, sims = [], {}
+    rows, sims, skipped = [], {}, []
     t_analytic = t_physics = 0.0
     n_total = 0
     with tempfile.TemporaryDirectory() as tmp:
         files = _objects(pathlib.Path(tmp), args.pybullet, args.quick)
         for i, (name, path) in enumerate(files.items()):
-            obj = load_object(path, decompose=True)  # CoACD, cached in the default folder
+            obj = _load(path)  # CoACD, cached in the default folder
+            if obj is None:
+                skipped.append(name)
+                continue
             c = time.process_time()
             grasps = sample_antipodal_grasps(obj, gripper, args.grasps, rng=i)
             t_analytic += time.process_time() - c
@@ -144,7 +166,8 @@ def main() -> None:
         stability[label] = float((held_v == base).mean())
         print(f"stability {label:16s}: {100 * stability[label]:.1f}% of {len(base)} labels "
               "unchanged", flush=True)
-    _write(rows, overall, rate, analytic_rate, protocol_rates, stability, len(base), args)
+    _write(rows, overall, rate, analytic_rate, protocol_rates, stability, len(base), args,
+           skipped)
     _plot(rows, sims, stability)
 
 
@@ -152,7 +175,8 @@ def _fmt(v: float, digits: int = 2) -> str:
     return "-" if not np.isfinite(v) else f"{v:.{digits}f}"
 
 
-def _write(rows, overall, rate, analytic_rate, protocol_rates, stability, n_stab, args):
+def _write(rows, overall, rate, analytic_rate, protocol_rates, stability, n_stab, args,
+           skipped):
     lines = ["# Physics check: speed, agreement, stability", "",
              "`python benchmarks/physics.py` (MuJoCo "
              f"{__import__('mujoco').__version__}, CPU; one process on a shared 2-core "
@@ -186,6 +210,8 @@ def _write(rows, overall, rate, analytic_rate, protocol_rates, stability, n_stab
     lines += [f"| **all** | {o['n']} | | {_fmt(o['held'])} | {_fmt(o['fc'])} | "
               f"{_fmt(o['accuracy'])} | {_fmt(o['precision'])} | {_fmt(o['recall'])} | "
               f"{_fmt(o['auc'])} | {rate:.1f} |", "",
+              *([f"Skipped (CoACD aborted on them): {', '.join(skipped)}.", ""]
+                if skipped else []),
               "## Label stability", "",
               f"Share of {n_stab} shake labels (the first objects above) unchanged when one "
               "setting changes from the default; the default is kept only where every "

@@ -70,6 +70,9 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
     p.add_argument("--mesh", type=Path, default=None, metavar="FILE",
                    help="grasp file or dataset: the object's mesh, when the stored path "
                         "does not resolve here")
+    p.add_argument("--replay", type=int, default=None, metavar="INDEX",
+                   help="also simulate grasp INDEX in MuJoCo (shake protocol) and log the "
+                   "trial on the sim_time timeline (pip install 'meshgrasp[physics]')")
     sampling = p.add_argument_group("sampling (when SOURCE is a mesh)")
     sampling.add_argument("--count", type=int, default=DEFAULT_COUNT, metavar="N",
                           help=f"grasps to sample (default {DEFAULT_COUNT}, as sample "
@@ -271,6 +274,26 @@ def _validate(args: argparse.Namespace) -> None:
         raise ValueError(f"save must name an .rrd file, got {str(args.save)!r}")
 
 
+def _log_physics(args: argparse.Namespace, obj: Any, grasps: Any, gripper: Any,
+                 friction: float, rec: Any) -> None:
+    """Replay grasp ``--replay`` in MuJoCo; colour the crowd by stored physics labels."""
+    from meshgrasp.physics import replay_grasp
+    from meshgrasp.physics_viz import log_physics_labels, log_trial
+
+    if not -len(grasps) <= args.replay < len(grasps):
+        raise ValueError(f"--replay: grasp index {args.replay} is out of range for "
+                         f"{len(grasps)} grasps")
+    result, trajectory = replay_grasp(obj, gripper, grasps.poses[args.replay],
+                                      friction=friction)
+    log_trial(obj, gripper, trajectory, result, recording=rec)
+    if args.source.suffix == ".h5":
+        from meshgrasp.physics_labels import read_physics_labels
+
+        stored = read_physics_labels(args.source)
+        if stored is not None and len(stored[0]) == len(grasps):
+            log_physics_labels(grasps, stored[0], recording=rec)
+
+
 def run(args: argparse.Namespace) -> int:
     """Load or sample the grasps, log them to rerun, and report where they went."""
     from meshgrasp import viz
@@ -298,6 +321,8 @@ def run(args: argparse.Namespace) -> int:
         return 1
     viz.log_grasp_scene(obj, grasps, gripper, summary=summary, friction=friction,
                         max_grasps=args.max_grasps or None, recording=rec)
+    if args.replay is not None:
+        _log_physics(args, obj, grasps, gripper, friction, rec)
     try:
         # A viewer that cannot be reached shows up here: say so instead of losing data.
         rec.flush(timeout_sec=30.0)
