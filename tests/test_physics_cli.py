@@ -79,3 +79,19 @@ def test_simulate_reports_a_file_whose_object_is_gone(objects, tmp_path, capsys)
 def test_simulate_refuses_a_missing_source(tmp_path, capsys):
     assert main(["simulate", str(tmp_path / "nothing")]) == 2
     assert "no dataset folder or grasp file" in capsys.readouterr().err
+
+
+def test_view_replay_logs_the_trial_and_the_labelled_crowd(objects, tmp_path):
+    import rerun as rr
+
+    out = tmp_path / "data"
+    generate([objects / "box.obj"], out, grasps_per_object=3, executor="serial",
+             progress=False, physics="shake")
+    rrd = tmp_path / "replay.rrd"
+    assert main(["view", str(out / "grasps" / "box.h5"), "--replay", "1",
+                 "--save", str(rrd)]) == 0
+    store = rr.chunk.RrdReader(rrd).stream().collect()
+    entities = {chunk.entity_path for chunk in store.stream()}
+    assert {"/world/trial/object", "/world/trial/hand/boxes", "/world/physics/axes"} <= entities
+    assert main(["view", str(out / "grasps" / "box.h5"), "--replay", "7",
+                 "--save", str(rrd)]) == 2
