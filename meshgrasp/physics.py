@@ -397,6 +397,7 @@ def simulate_grasps(obj: GraspObject, gripper: ParallelJawGripper,
     """
     poses, noise, options = _check_inputs(obj, gripper, grasps, protocol, friction, mass,
                                           force_limit, pose_noise, options)
+    _warn_if_hull_only(obj)
     generator = np.random.default_rng(rng)
     trial = make_trial(obj, gripper, protocol=protocol, friction=friction, mass=mass,
                        force_limit=force_limit, options=options)
@@ -413,6 +414,16 @@ def simulate_grasps(obj: GraspObject, gripper: ParallelJawGripper,
             progress(i + 1)
     return PhysicsResults(held=held, drift=drift, rotation=rotation, time_of_loss=loss,
                           contacts=contacts, protocol=protocol)
+
+
+def _warn_if_hull_only(obj: GraspObject) -> None:
+    """A non-convex object whose only part is its hull collides as the hull: say so."""
+    if len(obj.parts) == 1 and obj.watertight and obj.mesh.volume > 0:
+        ratio = obj.mesh.volume / obj.parts[0].volume
+        if ratio < 0.9:
+            logger.warning("object %s fills only %.0f%% of its convex hull, its only convex "
+                           "part: grasps into its cavities start inside the hull and fail; "
+                           "load it with decompose=True (--decompose)", obj.name, 100 * ratio)
 
 
 def make_trial(obj: GraspObject, gripper: ParallelJawGripper, *, protocol: str,

@@ -168,7 +168,14 @@ def test_bad_poses_and_options_are_named(box):
         SimOptions(timestep=0.0)
 
 
-def test_flat_object_is_refused(caplog):
+def test_flat_object_is_refused():
     flat = load_object(trimesh.Trimesh([[0, 0, 0], [0.05, 0, 0], [0, 0.05, 0]], [[0, 1, 2]]))
     with pytest.raises(ValueError, match="convex parts"):
         simulate_grasps(flat, GRIPPER, _top_down())
+
+
+def test_non_convex_object_without_parts_gets_a_warning(caplog):
+    ring = load_object(trimesh.creation.annulus(r_min=0.02, r_max=0.03, height=0.02))
+    with caplog.at_level("WARNING", logger="meshgrasp.physics"):
+        simulate_grasps(ring, GRIPPER, _top_down(x=0.3))
+    assert "decompose=True" in caplog.text
