@@ -57,13 +57,10 @@ CHECK_INTERVAL = 0.02
 
 
 def _tcp_offset(gripper: ParallelJawGripper) -> float:
-    """Distance (m) along the gripper's +z from its pose origin to the grasp centre.
-
-    The one place that knows the pose frame: poses are object-from-gripper-BASE with the
-    grasp centre at ``tcp_offset`` along +z (the decided frame; grippers without the field
-    yet have their origin at the grasp centre).
-    """
-    return float(getattr(gripper, "tcp_offset", 0.0))
+    """Distance (m) along the gripper's +z from its pose origin (the base) to the grasp
+    centre, about which the shake protocol turns the hand. The one place that knows the
+    pose frame: poses are object-from-gripper-BASE, the geometry is in the base frame."""
+    return float(gripper.tcp_offset)
 
 
 @dataclasses.dataclass(frozen=True, eq=False)

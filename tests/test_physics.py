@@ -31,7 +31,7 @@ def _top_down(x: float = 0.0, y: float = 0.0, z: float = 0.0, yaw: float = 0.0) 
     pose = np.eye(4)
     pose[:3, :3] = rz @ np.diag([1.0, -1.0, -1.0])
     pose[:3, 3] = (x, y, z)
-    tcp = getattr(GRIPPER, "tcp_offset", 0.0)  # poses are of the gripper base
+    tcp = GRIPPER.tcp_offset  # poses are of the gripper base
     pose[:3, 3] -= pose[:3, 2] * tcp
     return pose
 
