@@ -146,6 +146,14 @@ def main() -> None:
     print(f"physics (shake): {rate:.1f} grasps per CPU second; analytic sampling+scoring "
           f"{analytic_rate:.1f}; ratio analytic/physics {analytic_rate / rate:.1f}; goal "
           f"{GOAL:.0f}/s: {rate / GOAL:.2f}x")
+    weak = {}  # the earlier trial squeezed with 20 N per finger
+    for protocol in ("shake", "six-directions"):
+        held_w = np.concatenate([simulate_grasps(o, gripper, g, protocol=protocol,
+                                                 force_limit=20.0, rng=0).held
+                                 for o, g, _ in sims.values()])
+        weak[protocol] = agreement(fc, held_w, eps)
+        print(f"20 N, {protocol}: held {weak[protocol]['held']:.2f}, accuracy "
+              f"{weak[protocol]['accuracy']:.2f}, AUC {weak[protocol]['auc']:.2f}", flush=True)
     protocol_rates = {}
     for protocol in ("tug", "six-directions"):
         count, cpu = 0, 0.0
@@ -167,7 +175,7 @@ def main() -> None:
         print(f"stability {label:16s}: {100 * stability[label]:.1f}% of {len(base)} labels "
               "unchanged", flush=True)
     _write(rows, overall, rate, analytic_rate, protocol_rates, stability, len(base), args,
-           skipped)
+           skipped, weak)
     _plot(rows, sims, stability)
 
 
@@ -176,7 +184,7 @@ def _fmt(v: float, digits: int = 2) -> str:
 
 
 def _write(rows, overall, rate, analytic_rate, protocol_rates, stability, n_stab, args,
-           skipped):
+           skipped, weak):
     lines = ["# Physics check: speed, agreement, stability", "",
              "`python benchmarks/physics.py` (MuJoCo "
              f"{__import__('mujoco').__version__}, CPU; one process on a shared 2-core "
@@ -212,12 +220,26 @@ def _write(rows, overall, rate, analytic_rate, protocol_rates, stability, n_stab
               f"{_fmt(o['auc'])} | {rate:.1f} |", "",
               *([f"Skipped (CoACD aborted on them): {', '.join(skipped)}.", ""]
                 if skipped else []),
+              "At the Franka hand's 70 N nearly every force-closure grasp holds a 0.2 kg "
+              "object. With 20 N per finger (the force of the issue's earlier trial), over "
+              "all the grasps above:", "",
+              "| 20 N per finger | held | accuracy | precision | recall | epsilon AUC |",
+              "|---|---|---|---|---|---|",
+              *(f"| {p} | {_fmt(w['held'])} | {_fmt(w['accuracy'])} | "
+                f"{_fmt(w['precision'])} | {_fmt(w['recall'])} | {_fmt(w['auc'])} |"
+                for p, w in weak.items()), "",
               "## Label stability", "",
               f"Share of {n_stab} shake labels (the first objects above) unchanged when one "
               "setting changes from the default; the default is kept only where every "
               "change of seed, time step (down to a quarter), solver and iterations keeps "
               ">= 95 %.", "", "| change | labels unchanged |", "|---|---|"]
     lines += [f"| {k} | {100 * v:.1f} % |" for k, v in stability.items()]
+    lines += ["", (
+        "The last two rows change the contact model, not a numerical setting: pyramidal "
+        "cones made squeezed fingers chatter (contacts lost and regained) and one contact "
+        "point per convex pair gives a flat pad no resistance to turning about its "
+        "normal, so the defaults fix elliptic cones and multiccd; the labels are not "
+        "meant to survive those changes.")]
     lines += ["", "![agreement and stability](physics_plot.png)", ""]
     (ROOT / "benchmarks" / "physics_results.md").write_text("\n".join(lines))
 
@@ -237,20 +259,20 @@ def _plot(rows, sims, stability):
     axes[0].set_ylabel("share of grasps")
     axes[0].legend(fontsize=8)
     axes[0].set_title("analytic vs physics labels per object")
-    for name, (_, grasps, res) in list(sims.items())[:7]:
+    for name, (_, grasps, res) in sims.items():
         held, eps = res.held, grasps.epsilon
         if held.all() or not held.any():
             continue
         order = np.argsort(-eps)
         tpr = np.concatenate([[0], np.cumsum(held[order]) / held.sum()])
         fpr = np.concatenate([[0], np.cumsum(~held[order]) / (~held).sum()])
-        axes[1].plot(fpr, tpr, label=name.split("/")[-1])
+        axes[1].plot(fpr, tpr, lw=1, label=name.split("/")[-1])
     axes[1].plot([], [], " ", label="(objects with both labels)")
     axes[1].plot([0, 1], [0, 1], "k--", lw=0.8)
     axes[1].set_xlabel("false positive rate")
     axes[1].set_ylabel("true positive rate")
     axes[1].set_title("epsilon as a score of held (ROC)")
-    axes[1].legend(fontsize=7)
+    axes[1].legend(fontsize=5, ncol=2)
     keys = list(stability)
     axes[2].barh(keys, [100 * stability[k] for k in keys])
     axes[2].axvline(95, color="r", ls="--", lw=1)
