@@ -530,6 +530,7 @@ def generate(objects: Any, out_dir: str | os.PathLike, *, grasps_per_object: int
             raise ValueError("physics needs sampler='antipodal' (jaw grasps)")
         import_mujoco()
         params["physics"] = physics
+        params["success_source"] = f"mujoco:{physics}"  # the manifest's object_in_gripper
     # Round-trip through JSON so comparisons with stored params see the same types.
     params = json.loads(json.dumps(params))
     specs = resolve_objects(objects, scale=scale, friction=friction)

@@ -89,13 +89,20 @@ def read_physics_labels(path: str | os.PathLike) -> tuple[PhysicsResults, dict] 
 
 
 def _object_path(stored: str, grasp_file: pathlib.Path, mesh_root: Any) -> pathlib.Path:
-    """Where the object's mesh is: absolute, or relative to ``mesh_root``, the grasp file's
-    folder, the dataset folder above ``grasps/``, or the working directory."""
+    """Where the object's mesh is: absolute, or relative to ``mesh_root``, the mesh root of
+    the dataset the file is in (:func:`meshgrasp.dataset.mesh_roots`), the grasp file's
+    folder, or the working directory."""
+    from meshgrasp.dataset import mesh_roots
+
     p = pathlib.Path(stored)
     if p.is_absolute():
         return p
     roots = [pathlib.Path(mesh_root)] if mesh_root is not None else []
-    roots += [grasp_file.parent, *grasp_file.parents[1:3], pathlib.Path.cwd()]
+    for folder in grasp_file.resolve().parents:
+        if (folder / "manifest.json").is_file():
+            roots += mesh_roots(folder)
+            break
+    roots += [grasp_file.parent, pathlib.Path.cwd()]
     for root in roots:
         if (root / p).is_file():
             return root / p

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import json
+
 import h5py
 import numpy as np
 import pytest
@@ -44,6 +46,8 @@ def test_generate_with_physics_labels_every_good_object_and_a_broken_one_fails_a
         np.testing.assert_array_equal(results.held, label.astype(bool))
         assert params["protocol"] == "shake" and params["key"] == key
     assert not list((out / "grasps").glob(".*"))  # no staging file left behind
+    manifest = json.loads((out / "manifest.json").read_text())
+    assert manifest["object_in_gripper"] == "mujoco:shake"
 
 
 def test_simulate_adds_labels_and_resumes(objects, tmp_path, capsys):
