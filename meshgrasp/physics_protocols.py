@@ -101,8 +101,8 @@ def _shake_wave(t: np.ndarray, period: float, cycles: int) -> np.ndarray:
 
 
 def _stack(parts: list[tuple[np.ndarray, ...]], hand_frame: bool = False) -> Segment:
-    return Segment(*(np.concatenate([p[i] for p in parts]) for i in range(3)),
-                   hand_frame=hand_frame)
+    translation, rotation, load = (np.concatenate([p[i] for p in parts]) for i in range(3))
+    return Segment(translation, rotation, load, hand_frame=hand_frame)
 
 
 def _still(n: int, start: np.ndarray, load: np.ndarray) -> tuple[np.ndarray, ...]:
@@ -112,7 +112,7 @@ def _still(n: int, start: np.ndarray, load: np.ndarray) -> tuple[np.ndarray, ...
 def shake(dt: float) -> Protocol:
     """ACRONYM-style close, lift and shake (see the module docstring)."""
     down = np.array([0.0, 0.0, -1.0])
-    parts = []
+    parts: list[tuple[np.ndarray, ...]] = []
     t = _steps(0.25, dt)
     s = t / 0.25
     lift = 0.05 * (s - np.sin(2 * np.pi * s) / (2 * np.pi))  # zero velocity at both ends
@@ -135,7 +135,7 @@ def tug(dt: float) -> Protocol:
     t = _steps(0.15, dt)
     bump = 0.02 * np.sin(np.pi * t / 0.15) ** 2
     zero = np.zeros(3)
-    parts = []
+    parts: list[tuple[np.ndarray, ...]] = []
     for axis in np.eye(3):
         for sign in (1.0, -1.0):
             parts.append((np.outer(sign * bump, axis), np.zeros((len(t), 3)),
