@@ -6,9 +6,11 @@ could touch, and an inconsistent winding turns normals (and friction cones) inwa
 :func:`repair_mesh` is the pipeline, run by :func:`meshgrasp.objects.load_object`; each step
 that changes the mesh names itself in the returned ``repairs``:
 
-1. **Merge seams** (``"merged_vertices"``, ``"dropped_degenerate_faces"``). Only the
-   geometry is kept; vertices that files split at UV seams or for per-face normals are
-   merged by position, so a closed surface is seen as closed, and zero-area faces go.
+1. **Merge seams** (``"merged_vertices"``, ``"dropped_degenerate_faces"``,
+   ``"dropped_duplicate_faces"``). Only the geometry is kept; vertices that files split at
+   UV seams or for per-face normals are merged by position, so a closed surface is seen as
+   closed, zero-area faces go, and so do repeated faces (the same three vertices in either
+   winding: they give an edge three or four faces and would split one body into pieces).
 2. **Find the pieces** of a mesh that is not one closed body. Concatenated convex hulls
    (VHACD output, PyBullet's random URDF objects) keep their own vertices even where they
    touch, so the connected components over the source's vertex *indices* are tried first
@@ -40,9 +42,9 @@ that changes the mesh names itself in the returned ``repairs``:
    when some pieces bound no solid or the union fails: the parts of faces inside other
    pieces are cut away (exactly, by the facet planes of convex pieces). The mesh is then
    open where pieces meet, but never silently left with internal faces.
-7. **Fix the winding** (``"dropped_duplicate_faces"``, ``"fixed_winding"``): duplicate
-   faces are dropped and the winding made consistent and outward (a closed mesh with
-   negative volume is inverted).
+7. **Fix the winding** (``"fixed_winding"``): duplicate faces a union or cut left are
+   dropped and the winding made consistent and outward (a closed mesh with negative
+   volume is inverted).
 """
 
 from __future__ import annotations
@@ -96,8 +98,9 @@ def repair_mesh(vertices: np.ndarray,
     if not (mesh.is_watertight and mesh.body_count == 1):
         mesh = _unite_bodies(mesh, vertices, faces, repairs)
     unique = mesh.unique_faces()
-    if not unique.all():
-        repairs.append("dropped_duplicate_faces")
+    if not unique.all():  # a union or a cut can leave repeats again
+        if "dropped_duplicate_faces" not in repairs:
+            repairs.append("dropped_duplicate_faces")
         mesh.update_faces(unique)
     mesh.remove_unreferenced_vertices()
     before = mesh.faces.copy()
@@ -124,6 +127,13 @@ def _merged(vertices: np.ndarray, faces: np.ndarray,
         if repairs is not None:
             repairs.append("dropped_degenerate_faces")
         mesh.update_faces(keep)
+    # A repeated face (same vertices, either winding) gives its edges three or four faces,
+    # which splits one body into many "pieces" that bound no solid: keep the first copy.
+    unique = mesh.unique_faces()
+    if not unique.all():
+        if repairs is not None:
+            repairs.append("dropped_duplicate_faces")
+        mesh.update_faces(unique)
     mesh.remove_unreferenced_vertices()
     if len(mesh.faces) == 0:
         raise ValueError("the mesh has no surface area after merging duplicate vertices")

@@ -343,3 +343,23 @@ def test_random_convex_pieces_leave_no_internal_face(seed, count):
     obj = load_object(trimesh.util.concatenate(hulls))
     assert obj.watertight
     _assert_no_internal_contacts(obj, [_planes(h.vertices) for h in hulls])
+
+
+# --- duplicate faces (issue 8) ------------------------------------------------------------
+
+@pytest.mark.parametrize("winding", ["same", "reversed"])
+def test_repeated_faces_go_before_pieces_are_united(winding, caplog):
+    """A 5 cm box with 4 of its 12 faces repeated (either winding): the repeats broke edge
+    adjacency into 9 'pieces', the union fell back to cutting, and the box came out open
+    with 14 faces and its centre of mass 1 mm off."""
+    box = _box((0.05, 0.05, 0.05))
+    extra = box.faces[:4] if winding == "same" else box.faces[:4, ::-1]
+    messy = trimesh.Trimesh(box.vertices, np.vstack([box.faces, extra]), process=False)
+    with caplog.at_level(logging.WARNING, logger="meshgrasp"):
+        obj = load_object(messy)
+    assert not caplog.records
+    assert obj.watertight and len(obj.mesh.faces) == 12
+    assert "dropped_duplicate_faces" in obj.repairs
+    assert "removed_internal_faces" not in obj.repairs
+    np.testing.assert_allclose(obj.center_of_mass, 0.0, atol=1e-15)
+    assert obj.mesh.volume == pytest.approx(0.05**3, rel=1e-12)
