@@ -25,12 +25,19 @@ Measured here (2 cores shared with other jobs, so +/- 50 %): a 5120-triangle tor
 Finer settings (threshold 0.08, resolution 1000, 80 iterations of 15 nodes) took 20 s on
 the same mug; CoACD's own defaults take about a minute on such meshes.
 
+CoACD runs in a child process (``_coacd_child.py``): its C++ asserts abort the process
+they run in (SIGABRT) on meshes it cannot handle, and here that ends the child only and
+becomes a :class:`DecompositionError` naming the assertion. The child costs a Python start
+and the numpy and CoACD imports, about 0.2 s per decomposition run (cache hits start none).
+
 Results are cached as ``.npz`` files keyed by a SHA-256 of the mesh's vertex and face
 bytes, every parameter and the CoACD version, so a second call with the same input does
 not run CoACD. The folder is, in order: the ``cache_dir`` argument, the environment
 variable ``MESHGRASP_CACHE_DIR``, ``$XDG_CACHE_HOME/meshgrasp/coacd``,
 ``~/.cache/meshgrasp/coacd``. Files are written to a temporary name and renamed, so a
-cache file that exists is complete.
+cache file that exists is complete; one that is unreadable or inconsistent (part counts
+that do not add up, a face index outside its part, NaN vertices) is ignored with a
+warning, recomputed and replaced.
 """
 
 from __future__ import annotations
@@ -122,8 +129,9 @@ def decompose(mesh: Any, *, cache_dir: Any = None, seed: int = 0,
     ----------
     mesh : trimesh.Trimesh
         A validated mesh (finite vertices, non-empty; :func:`meshgrasp.load_object`
-        checks this). CoACD aborts the process on an empty or NaN mesh, so this function
-        checks again before calling it.
+        checks this). CoACD aborts on an empty or NaN mesh, so this function checks again
+        before calling it; CoACD runs in a child process, so an abort on any other mesh
+        is a :class:`DecompositionError`, never the end of the caller's process.
     cache_dir : str, os.PathLike, False or None
         Cache folder; None for :func:`default_cache_dir`, False to neither read nor write.
     seed : int
@@ -137,6 +145,14 @@ extrude, extrude_margin, apx_mode
     -------
     tuple of trimesh.Trimesh
         Convex parts, metres, in the mesh's frame.
+
+    Raises
+    ------
+    ValueError
+        For an invalid mesh or parameter.
+    DecompositionError
+        (a ``ValueError``) When CoACD aborts, raises or gives no parts:
+        ``convex decomposition failed: ... (try without --decompose)``.
     """
     import trimesh
 
@@ -190,37 +206,146 @@ extrude, extrude_margin, apx_mode
     return tuple(trimesh.Trimesh(v, f, process=False) for v, f in raw)
 
 
+class DecompositionError(ValueError):
+    """CoACD failed on a mesh: it aborted (a native assertion), raised, or gave no parts.
+
+    A ``ValueError``: the mesh is one CoACD cannot decompose, and the command line prints
+    the message as one line (exit status 2); ``generate`` records it for that object.
+    """
+
+
+#: The script that runs CoACD in a child process (see :func:`_run_coacd`).
+_CHILD_SCRIPT = pathlib.Path(__file__).with_name("_coacd_child.py")
+
+
 def _run_coacd(vertices: np.ndarray, faces: np.ndarray,
                params: dict[str, Any]) -> list[tuple[np.ndarray, np.ndarray]]:
-    try:
-        import coacd
-    except ImportError as exc:  # pragma: no cover - coacd is a dependency
-        raise ImportError("convex decomposition needs CoACD: pip install coacd") from exc
-    # "error" is a valid spdlog level for coacd; an invalid level aborts the process.
-    coacd.set_log_level("error")
-    cmesh = coacd.Mesh(vertices, faces.astype(np.int32))
-    result = coacd.run_coacd(cmesh, **params)
-    parts = [(np.asarray(v, dtype=np.float64), np.asarray(f, dtype=np.int64))
-             for v, f in result if len(f) > 0]
-    if not parts:
-        raise ValueError("CoACD returned no convex parts for this mesh")
-    logger.info("CoACD: %d parts from %d triangles", len(parts), len(faces))
-    return parts
+    """CoACD's parts of the mesh, run in a child process so that a native abort (CoACD's
+    C++ asserts call ``abort()``) ends the child, not the caller; the child's exit status
+    and last stderr line become a :class:`DecompositionError`. The child costs a Python
+    start and the numpy and CoACD imports (about 0.2 s), small beside CoACD itself."""
+    import importlib.util
+    import subprocess
+    import sys
+
+    if importlib.util.find_spec("coacd") is None:  # pragma: no cover - coacd is a dependency
+        raise ImportError("convex decomposition needs CoACD: pip install coacd")
+    if not sys.executable:  # pragma: no cover - embedded interpreters
+        raise DecompositionError("convex decomposition failed: no Python interpreter to run "
+                                 "CoACD in (try without --decompose)")
+    env = dict(os.environ)
+    # the child imports numpy and coacd from where this process does
+    env["PYTHONPATH"] = os.pathsep.join(p for p in sys.path if p)
+    with tempfile.TemporaryDirectory(prefix="meshgrasp-coacd-") as folder:
+        np.savez(pathlib.Path(folder) / "input.npz",
+                 vertices=np.ascontiguousarray(vertices, dtype=np.float64),
+                 faces=np.ascontiguousarray(faces, dtype=np.int64),
+                 params=np.array(json.dumps(params)))
+        # -P: the script's own folder (meshgrasp/) must not shadow top-level modules
+        done = subprocess.run([sys.executable, "-P", str(_CHILD_SCRIPT), folder],
+                              stdin=subprocess.DEVNULL, capture_output=True, env=env,
+                              check=False)
+        if done.returncode != 0:
+            raise DecompositionError(_failure_message(done.returncode, done.stderr))
+        try:
+            with np.load(pathlib.Path(folder) / "output.npz", allow_pickle=False) as data:
+                found = _checked_parts(data)
+        except (OSError, ValueError, KeyError) as exc:
+            found = f"its output could not be read ({exc})"
+    if isinstance(found, str):
+        if found == "no parts":
+            found = "CoACD returned no convex parts for this mesh"
+        raise DecompositionError(f"convex decomposition failed: {found} "
+                                 "(try without --decompose)")
+    logger.info("CoACD: %d parts from %d triangles", len(found), len(faces))
+    return found
+
+
+def _failure_message(returncode: int, stderr: bytes) -> str:
+    """``convex decomposition failed: ...`` from the child's exit status and stderr."""
+    import re
+    import signal
+
+    lines = [line.strip() for line in stderr.decode(errors="replace").splitlines()
+             if line.strip()]
+    detail = lines[-1] if lines else ""
+    if detail.startswith("what():") and len(lines) > 1:  # an uncaught C++ exception
+        detail = f"{lines[-2]}: {detail[len('what():'):].strip()}"
+    # glibc's assertion line carries the whole C++ signature: keep file:line and the test
+    assertion = re.search(r"([^\s/:]+:\d+):.*\b(Assertion\b.*)", detail)
+    if assertion:
+        detail = f"{assertion.group(1)}: {assertion.group(2)}"
+    if len(detail) > 300:
+        detail = detail[:297] + "..."
+    if returncode < 0:
+        try:
+            name = signal.Signals(-returncode).name
+        except ValueError:
+            name = f"signal {-returncode}"
+        what = f"CoACD crashed ({name}{': ' + detail if detail else ''})"
+        if -returncode == signal.SIGKILL:
+            what += ", perhaps out of memory"
+    elif returncode == 1 and detail:
+        what = f"CoACD raised {detail}"
+    else:
+        what = f"CoACD exited with status {returncode}{': ' + detail if detail else ''}"
+    return f"convex decomposition failed: {what} (try without --decompose)"
+
+
+def _checked_parts(data: Any) -> list[tuple[np.ndarray, np.ndarray]] | str:
+    """Parts from an npz of stacked ``vertices``, ``faces``, ``vertex_counts`` and
+    ``face_counts`` (the cache and the child's output), or what is wrong with it.
+
+    Every part needs finite vertices, at least one face and face indices into its own
+    vertices; the counts must add up to the stacked arrays. Returns the string
+    ``"no parts"`` when the file holds none.
+    """
+    vertices = np.asarray(data["vertices"])
+    faces = np.asarray(data["faces"])
+    vcount = np.asarray(data["vertex_counts"])
+    fcount = np.asarray(data["face_counts"])
+    if vertices.dtype.kind != "f" or vertices.ndim != 2 or vertices.shape[1] != 3:
+        return f"vertices are {vertices.dtype} {vertices.shape}, not (n, 3) floats"
+    if faces.dtype.kind not in "iu" or faces.ndim != 2 or faces.shape[1] != 3:
+        return f"faces are {faces.dtype} {faces.shape}, not (f, 3) integers"
+    for name, count in (("vertex_counts", vcount), ("face_counts", fcount)):
+        if count.dtype.kind not in "iu" or count.ndim != 1 or (count < 0).any():
+            return f"{name} is not a list of counts"
+    if len(vcount) != len(fcount):
+        return f"{len(vcount)} vertex counts but {len(fcount)} face counts"
+    if len(vcount) == 0:
+        return "no parts"
+    if vcount.sum() != len(vertices) or fcount.sum() != len(faces):
+        return (f"the counts add up to {int(vcount.sum())} vertices and {int(fcount.sum())} "
+                f"faces, the arrays hold {len(vertices)} and {len(faces)}")
+    if (fcount == 0).any():
+        return "a part has no faces"
+    if not np.isfinite(vertices).all():
+        return "NaN or infinite vertices"
+    # each part's face indices must lie in [0, its vertex count)
+    limit = np.repeat(vcount, fcount)[:, None]
+    if faces.min() < 0 or (faces >= limit).any():
+        return "a face index outside its part's vertices"
+    vertices = vertices.astype(np.float64, copy=False)
+    faces = faces.astype(np.int64, copy=False)
+    return list(zip(np.split(vertices, np.cumsum(vcount)[:-1]),
+                    np.split(faces, np.cumsum(fcount)[:-1]), strict=True))
 
 
 def _read_cache(path: pathlib.Path) -> list[tuple[np.ndarray, np.ndarray]] | None:
+    """The cached parts, or None when there is no file or it is corrupt (with a warning;
+    the caller recomputes and overwrites it)."""
     if not path.is_file():
         return None
     try:
         with np.load(path, allow_pickle=False) as data:
-            vertices, faces = data["vertices"], data["faces"]
-            vcount, fcount = data["vertex_counts"], data["face_counts"]
+            found = _checked_parts(data)
     except Exception as exc:  # a damaged cache file is recomputed, not fatal
-        logger.warning("ignoring unreadable CoACD cache file %s (%s)", path, exc)
+        found = f"unreadable: {exc}"
+    if isinstance(found, str):
+        logger.warning("ignoring corrupt CoACD cache file %s (%s); recomputing it", path, found)
         return None
-    vsplit = np.cumsum(vcount)[:-1]
-    fsplit = np.cumsum(fcount)[:-1]
-    return list(zip(np.split(vertices, vsplit), np.split(faces, fsplit), strict=True))
+    return found
 
 
 def _write_cache(path: pathlib.Path, parts: list[tuple[np.ndarray, np.ndarray]]) -> None:

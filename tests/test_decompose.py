@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import logging
 
-import coacd
 import numpy as np
 import pytest
 import trimesh
@@ -28,15 +27,15 @@ def l_shape() -> trimesh.Trimesh:
 
 @pytest.fixture()
 def count_runs(monkeypatch):
-    """Count calls of coacd.run_coacd (still running it)."""
+    """Count CoACD runs (each starts a child process; still running it)."""
     calls = []
-    real = coacd.run_coacd
+    real = dec._run_coacd
 
-    def counting(*args, **kwargs):
-        calls.append(kwargs)
-        return real(*args, **kwargs)
+    def counting(vertices, faces, params):
+        calls.append(params)
+        return real(vertices, faces, params)
 
-    monkeypatch.setattr(coacd, "run_coacd", counting)
+    monkeypatch.setattr(dec, "_run_coacd", counting)
     return calls
 
 
@@ -68,7 +67,7 @@ def test_second_call_reads_the_cache_without_running_coacd(l_shape, tmp_path, mo
     def must_not_run(*args, **kwargs):
         raise AssertionError("CoACD ran although the result was cached")
 
-    monkeypatch.setattr(coacd, "run_coacd", must_not_run)
+    monkeypatch.setattr(dec, "_run_coacd", must_not_run)
     second = dec.decompose(l_shape, cache_dir=tmp_path)
     assert len(first) == len(second)
     for a, b in zip(first, second, strict=True):
@@ -140,3 +139,100 @@ def test_invalid_input_raises_before_coacd(tmp_path):
         dec.decompose(box, cache_dir=tmp_path, preprocess_mode="sometimes")
     with pytest.raises(ValueError, match="mesh"):
         dec.decompose("box.obj", cache_dir=tmp_path)
+
+
+# --- CoACD aborts are contained (issue 8) -------------------------------------------------
+
+def _pybullet_file(name):
+    data = pytest.importorskip("pybullet_data", reason="pip install 'meshgrasp[objectsets]'")
+    import pathlib
+
+    path = pathlib.Path(data.getDataPath()) / name
+    if not path.is_file():
+        pytest.skip(f"pybullet_data has no {name}")
+    return path
+
+
+def _aborting_child(tmp_path, max_faces=-1):
+    """A stand-in for the CoACD child script that really aborts (SIGABRT) when the mesh
+    has more than ``max_faces`` faces, and runs the real child otherwise."""
+    script = tmp_path / "aborting_child.py"
+    script.write_text(
+        "import os, runpy, sys\n"
+        "import numpy as np\n"
+        "with np.load(os.path.join(sys.argv[1], 'input.npz')) as data:\n"
+        "    faces = len(data['faces'])\n"
+        f"if faces > {max_faces}:\n"
+        "    sys.stderr.write(\"python: mesh.cpp:12: void f(): Assertion `x' failed.\\n\")\n"
+        "    sys.stderr.flush()\n"
+        "    os.abort()\n"
+        f"runpy.run_path({str(dec._CHILD_SCRIPT)!r}, run_name='__main__')\n")
+    return script
+
+
+def test_a_real_coacd_abort_is_an_error_not_the_end_of_the_process():
+    """CoACD aborts (SIGABRT, a C++ assertion) on NaN vertices: in its child process."""
+    box = trimesh.creation.box((0.05, 0.05, 0.05))
+    vertices = box.vertices.copy()
+    vertices[0] = np.nan
+    with pytest.raises(dec.DecompositionError) as info:
+        dec._run_coacd(vertices, box.faces, {**dec.DEFAULTS, **FAST, "seed": 0})
+    message = str(info.value)
+    assert message.startswith("convex decomposition failed: CoACD crashed (SIGABRT")
+    assert "Assertion" in message and message.endswith("(try without --decompose)")
+    assert len(message) < 400  # the assertion's file and test, not its C++ signature
+    assert isinstance(info.value, ValueError)
+
+
+def test_an_abort_in_the_child_reaches_load_object_as_a_value_error(tmp_path, monkeypatch):
+    monkeypatch.setattr(dec, "_CHILD_SCRIPT", _aborting_child(tmp_path))
+    box = trimesh.creation.box((0.05, 0.05, 0.05))
+    with pytest.raises(ValueError, match=r"convex decomposition failed: CoACD crashed "
+                       r"\(SIGABRT: mesh.cpp:12: Assertion `x' failed.\) "
+                       r"\(try without --decompose\)"):
+        load_object(box, decompose=True, cache_dir=tmp_path / "cache")
+    assert not list((tmp_path / "cache").glob("*.npz"))  # no cache entry for a failure
+
+
+def test_a_python_error_in_the_child_is_reported(tmp_path, monkeypatch):
+    script = tmp_path / "raising_child.py"
+    script.write_text("raise SystemExit('RuntimeError: CoACD did not like it')\n")
+    monkeypatch.setattr(dec, "_CHILD_SCRIPT", script)
+    with pytest.raises(dec.DecompositionError,
+                       match="failed: CoACD raised RuntimeError: CoACD did not like it"):
+        dec.decompose(trimesh.creation.box((0.05, 0.05, 0.05)), cache_dir=False)
+
+
+def test_teddy_that_aborts_coacd_gives_exit_2_and_our_message(tmp_path, monkeypatch, capsys):
+    """`meshgrasp sample teddy2_VHACD_CHs.obj --scale 0.1 --decompose` died with exit 134."""
+    from meshgrasp.cli import main
+
+    teddy = _pybullet_file("teddy2_VHACD_CHs.obj")
+    monkeypatch.setenv("MESHGRASP_CACHE_DIR", str(tmp_path))
+    status = main(["sample", str(teddy), "--scale", "0.1", "--decompose", "--count", "2"])
+    err = capsys.readouterr().err
+    assert status == 2
+    assert "meshgrasp sample: error: convex decomposition failed: CoACD crashed (SIGABRT" in err
+    assert "(try without --decompose)" in err
+
+
+def test_generate_records_the_abort_for_that_object_alone(tmp_path, monkeypatch):
+    import json
+
+    from meshgrasp.dataset import generate
+
+    monkeypatch.setattr(dec, "_CHILD_SCRIPT", _aborting_child(tmp_path, max_faces=12))
+    monkeypatch.setenv("MESHGRASP_CACHE_DIR", str(tmp_path / "cache"))
+    objects = tmp_path / "objects"
+    objects.mkdir()
+    trimesh.creation.box((0.04, 0.04, 0.04)).export(objects / "box.stl")  # 12 faces: runs
+    trimesh.creation.icosphere(1, radius=0.02).export(objects / "ball.stl")  # 80: aborts
+    summary = generate(objects, tmp_path / "out", grasps_per_object=2, executor="serial",
+                       decompose=True, decompose_options=FAST, progress=False)
+    lines = (tmp_path / "out" / "failures.jsonl").read_text().splitlines()
+    failures = [json.loads(line) for line in lines]
+    assert [f["key"] for f in failures] == ["ball"]
+    assert failures[0]["message"].startswith("convex decomposition failed: CoACD crashed "
+                                             "(SIGABRT")
+    assert len(summary.failures) == 1
+    assert (tmp_path / "out" / "grasps" / "box.h5").is_file()
