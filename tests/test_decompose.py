@@ -236,3 +236,72 @@ def test_generate_records_the_abort_for_that_object_alone(tmp_path, monkeypatch)
                                              "(SIGABRT")
     assert len(summary.failures) == 1
     assert (tmp_path / "out" / "grasps" / "box.h5").is_file()
+
+
+# --- a corrupt cache file is recomputed and replaced (issue 8) ----------------------------
+
+def _corrupt_counts(d):
+    d["vertex_counts"] = d["vertex_counts"] + 1  # add up to more vertices than stored
+
+
+def _corrupt_count_lengths(d):
+    d["face_counts"] = d["face_counts"][:-1]
+
+
+def _corrupt_index_into_the_next_part(d):
+    d["faces"][0, 0] = d["vertex_counts"][0]  # in range of the stack, not of its part
+
+
+def _corrupt_index_out_of_range(d):
+    d["faces"][-1, 2] = 10**6
+
+
+def _corrupt_negative_index(d):
+    d["faces"][1, 1] = -1
+
+
+def _corrupt_nan_vertex(d):
+    d["vertices"][3, 1] = np.nan
+
+
+
+def _corrupt_empty_part(d):
+    d["face_counts"][1] += d["face_counts"][0]  # the counts still add up
+    d["face_counts"][0] = 0
+
+
+def _corrupt_missing_key(d):
+    del d["face_counts"]
+
+
+def _corrupt_shape(d):
+    d["vertices"] = d["vertices"][:, :2]
+
+
+@pytest.mark.parametrize("corrupt", [
+    _corrupt_counts, _corrupt_count_lengths, _corrupt_index_into_the_next_part,
+    _corrupt_index_out_of_range, _corrupt_negative_index, _corrupt_nan_vertex,
+    _corrupt_empty_part, _corrupt_missing_key, _corrupt_shape], ids=lambda f: f.__name__[len("_corrupt_"):])
+def test_corrupt_cache_file_is_recomputed_and_replaced(corrupt, l_shape, tmp_path,
+                                                       count_runs, caplog):
+    first = dec.decompose(l_shape, cache_dir=tmp_path, **FAST)
+    (path,) = tmp_path.glob("*.npz")
+    with np.load(path) as data:
+        arrays = {k: data[k].copy() for k in data.files}
+    corrupt(arrays)
+    with open(path, "wb") as fh:
+        np.savez(fh, **arrays)
+    with caplog.at_level(logging.WARNING, logger="meshgrasp.decompose"):
+        again = load_object(l_shape, decompose=True, cache_dir=tmp_path,
+                            decompose_options=FAST).parts
+    assert len(count_runs) == 2
+    assert any("corrupt CoACD cache file" in r.getMessage() for r in caplog.records)
+    assert len(again) == len(first)
+    for a, b in zip(first, again, strict=True):
+        np.testing.assert_array_equal(a.vertices, b.vertices)
+    # the file was replaced by a sound one: the next call reads it, silently
+    caplog.clear()
+    with caplog.at_level(logging.WARNING, logger="meshgrasp.decompose"):
+        dec.decompose(l_shape, cache_dir=tmp_path, **FAST)
+    assert len(count_runs) == 2 and not caplog.records
+    assert [p.name for p in tmp_path.iterdir()] == [path.name]  # no temporary leftovers
