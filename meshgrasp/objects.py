@@ -132,7 +132,7 @@ def load_object(source: Any, *, scale: float = 1.0, decompose: bool = False,
         raise ValueError("decompose_options must be a dict of keyword arguments, got "
                          f"{type(decompose_options).__name__}")
     vertices, faces, src, default_name = _read_source(source)
-    vertices, faces = _validate(vertices, faces)
+    vertices, faces = _validate(vertices, faces, scale=scale)
     from meshgrasp.repair import repair_mesh
 
     mesh, repairs = repair_mesh(vertices * scale, faces)
@@ -238,8 +238,14 @@ def _scene_arrays(scene: Any) -> tuple[np.ndarray, np.ndarray]:
     return np.vstack(vs), np.vstack(fs)
 
 
-def _validate(vertices: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Raise ValueError for input no native library may see; return float64/int64 arrays."""
+def _validate(vertices: np.ndarray, faces: np.ndarray,
+              scale: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
+    """Raise ValueError for input no native library may see, or that trimesh's absolute
+    tolerances cannot handle at ``scale``; return float64/int64 arrays."""
+    from trimesh.constants import tol
+
+    from meshgrasp.tolerances import NORMALLESS_AREA_MAX
+
     vertices = np.asarray(vertices, dtype=np.float64).reshape(-1, 3)
     faces = np.asarray(faces, dtype=np.int64)
     if len(faces) == 0 or len(vertices) == 0:
@@ -255,10 +261,29 @@ def _validate(vertices: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray, np.n
         raise ValueError(f"the mesh has {int(bad.sum())} vertices with NaN or infinite "
                          "coordinates")
     tri = vertices[faces]
-    area = 0.5 * np.linalg.norm(np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]), axis=1)
-    if not np.isfinite(area).all() or not area.sum() > 0:
+    with np.errstate(over="ignore", invalid="ignore"):
+        cross = np.linalg.norm(np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]), axis=1)
+    if not np.isfinite(cross).all():
+        raise ValueError(f"the mesh's coordinates are too large (up to "
+                         f"{float(np.abs(vertices[used]).max()):.3g}): its face areas "
+                         "overflow")
+    area = 0.5 * cross
+    if not area.sum() > 0:
         raise ValueError(f"the mesh has no surface area (all {len(faces)} faces are "
                          "degenerate)")
+    # trimesh gives a face no normal when its edge cross product is under tol.zero
+    # (triangles under 5e-14 m^2): rays and inside tests then pass through it.
+    with np.errstate(over="ignore", under="ignore"):
+        normalless = (area > 0) & (cross * scale**2 <= tol.zero)
+        share = float(area[normalless].sum() / area.sum())
+    if share > NORMALLESS_AREA_MAX:
+        size = float(np.ptp(vertices[used], axis=0).max()) * scale
+        raise ValueError(
+            f"the mesh's triangles are too small: {int(normalless.sum())} of its "
+            f"{len(faces)} faces ({100 * share:.3g} % of its area) are under "
+            f"{0.5 * tol.zero:.2g} m^2 after scale={scale:g}, where trimesh gives a face no "
+            f"normal and rays pass through it (the mesh is {size:.3g} m across); if its "
+            "units are not metres, give the scale that converts them")
     return vertices, faces
 
 

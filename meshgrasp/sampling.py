@@ -123,6 +123,23 @@ def _perpendicular(v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return u, w
 
 
+def _face_normals(mesh: trimesh.Trimesh, faces: np.ndarray) -> np.ndarray:
+    """Outward unit normals ``(k, 3)`` of the faces with indices ``faces (k,)``.
+
+    Computed scale-free: trimesh zeroes a face normal whose edge cross product is below
+    1e-13 (triangles under ~5e-14 m^2, as on micrometre meshes), so the edges are divided
+    by their largest component before the cross product here. Zero-area faces (which
+    :func:`meshgrasp.repair.repair_mesh` drops) would give NaN.
+    """
+    tri = np.asarray(mesh.triangles[faces], dtype=np.float64)
+    e1 = tri[:, 1] - tri[:, 0]
+    e2 = tri[:, 2] - tri[:, 0]
+    size = np.maximum(np.abs(e1).max(axis=1), np.abs(e2).max(axis=1))[:, None]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        cross = np.cross(e1 / size, e2 / size)
+        return cross / np.linalg.norm(cross, axis=1, keepdims=True)
+
+
 def _sample_surface(mesh: trimesh.Trimesh, count: int,
                     rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Area-weighted surface points ``(count, 3)`` metres, inward unit face normals
@@ -136,7 +153,7 @@ def _sample_surface(mesh: trimesh.Trimesh, count: int,
     uv[flip] = 1.0 - uv[flip]
     tri = mesh.triangles[faces]
     points = tri[:, 0] + uv[:, :1] * (tri[:, 1] - tri[:, 0]) + uv[:, 1:] * (tri[:, 2] - tri[:, 0])
-    normals = -mesh.face_normals[faces]
+    normals = -_face_normals(mesh, faces)
     return points, normals, faces
 
 
@@ -193,7 +210,7 @@ def _cast_exit_rays(mesh: trimesh.Trimesh, origins: np.ndarray, directions: np.n
         return ok, points, normals
     tri = np.asarray(tri, dtype=np.int64)
     ray = np.asarray(ray, dtype=np.int64)
-    out = mesh.face_normals[tri]
+    out = _face_normals(mesh, tri)
     d = directions[ray]
     o = origins[ray]
     along = np.einsum("ij,ij->i", d, out)

@@ -48,6 +48,12 @@ CONVEX_PIECE_TOL = 1e-5
 #: not a patch of an open surface (a hemisphere covers 2/3 of its hull).
 OPEN_PIECE_MIN_COVERAGE = 0.9
 
+#: (added by meshes) load_object refuses a mesh when faces that trimesh gives no normal
+#: (edge cross product under its absolute ``tol.zero``, 1e-13: triangles under 5e-14 m^2,
+#: as on finely tessellated micrometre meshes) carry more than this fraction of its area:
+#: rays and inside tests pass through them. A few slivers on a real object carry ~1e-9.
+NORMALLESS_AREA_MAX = 1e-6
+
 #: (added by objects) A face is internal when points this far on both sides of its centroid
 #: (relative to the mesh's largest extent) lie inside the pieces' solid; slits narrower than
 #: this between united pieces are closed by growing the convex pieces by half of it. VHACD

@@ -241,3 +241,61 @@ def test_a_mesh_in_metres_loads_without_a_units_warning(caplog):
     with caplog.at_level("WARNING", logger="meshgrasp"):
         load_object(trimesh.creation.box(extents=(0.05, 0.05, 0.05)))
     assert "unusual size" not in caplog.text
+
+
+# --- micrometre meshes (issue 8) ----------------------------------------------------------
+
+def _micro_gripper():
+    from meshgrasp.grippers import ParallelJawGripper
+
+    return ParallelJawGripper(max_width=2e-5, finger_length=1e-5, finger_width=5e-6,
+                              finger_thickness=2e-6, contact_depth=4e-6, palm_length=4e-5,
+                              palm_width=1.5e-5, palm_depth=1e-5)
+
+
+def test_a_10_micrometre_box_samples_unit_inward_normals(caplog):
+    from meshgrasp.sampling import sample_antipodal_grasps, sample_contacts
+
+    with caplog.at_level(logging.ERROR):  # its size draws a units warning, rightly
+        obj = load_object(_box((1e-5, 1e-5, 1e-5)))
+    assert obj.watertight and obj.mesh.volume == pytest.approx(1e-15, rel=1e-9)
+    points, normals = sample_contacts(obj, 200, rng=0)
+    np.testing.assert_allclose(np.linalg.norm(normals, axis=1), 1.0, rtol=1e-12)
+    # the inward normal of a box face is minus the axis the point lies farthest along
+    axis = np.argmax(np.abs(points), axis=1)
+    expected = np.zeros_like(points)
+    expected[np.arange(len(points)), axis] = -np.sign(points[np.arange(len(points)), axis])
+    np.testing.assert_allclose(normals, expected, atol=1e-9)
+    grasps = sample_antipodal_grasps(obj, _micro_gripper(), 5, rng=0)
+    assert len(grasps) == 5
+    np.testing.assert_allclose(np.linalg.norm(grasps.normals, axis=2), 1.0, rtol=1e-12)
+    # opposite faces 10 um apart, the axis inside both friction cones (mu = 0.5)
+    assert np.all((grasps.widths > 1e-5 * (1 - 1e-6))
+                  & (grasps.widths < 1e-5 * np.sqrt(1 + 0.5**2)))
+
+
+def test_a_finely_tessellated_micrometre_mesh_is_refused_clearly():
+    """12,288 triangles of 4.9e-14 m^2 on a 10 um box: trimesh gives every one a zero
+    normal, so sample_contacts returned zero normals and every ray passed through."""
+    box = _box((1e-5, 1e-5, 1e-5))
+    for _ in range(5):
+        box = box.subdivide()
+    assert not np.linalg.norm(box.face_normals, axis=1).any()
+    with pytest.raises(ValueError, match=r"triangles are too small: 12288 of its 12288 "
+                       r"faces .* 1e-05 m across.*scale"):
+        load_object(box)
+    # in millimetres, the same file loads
+    assert load_object(box, scale=1000.0).watertight
+
+
+@pytest.mark.parametrize("size", [1e-9, 1e-6, 1.0, 1e6, 1e9])
+def test_sampler_face_normals_are_unit_at_any_scale(size):
+    from meshgrasp.sampling import _face_normals
+
+    rng = np.random.default_rng(0)
+    mesh = trimesh.Trimesh(rng.normal(size=(30, 3)) * size,
+                           np.arange(30).reshape(10, 3), process=False)
+    normals = _face_normals(mesh, np.arange(10))
+    np.testing.assert_allclose(np.linalg.norm(normals, axis=1), 1.0, rtol=1e-12)
+    unit = trimesh.Trimesh(mesh.vertices / size, mesh.faces, process=False).face_normals
+    np.testing.assert_allclose(normals, unit, atol=1e-9)
