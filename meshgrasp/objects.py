@@ -207,7 +207,8 @@ def _read_source(source: Any) -> tuple[np.ndarray, np.ndarray, str | None, str]:
         # process=False keeps NaN vertices and broken faces for _validate to report.
         loaded = trimesh.load(str(path), process=False)
     except Exception as exc:  # trimesh raises many types on unreadable files
-        raise ValueError(f"could not read a mesh from {str(path)!r}: {exc}") from exc
+        raise ValueError(f"could not read {str(path)!r} as a mesh: "
+                         f"{_load_failure(exc, path.suffix)}") from exc
     if isinstance(loaded, trimesh.Scene):
         vertices, faces = _scene_arrays(loaded)
     elif isinstance(loaded, trimesh.Trimesh):
@@ -216,6 +217,27 @@ def _read_source(source: Any) -> tuple[np.ndarray, np.ndarray, str | None, str]:
     else:
         raise ValueError(f"{str(path)!r} holds a {type(loaded).__name__}, not a triangle mesh")
     return vertices, faces, str(path), path.stem
+
+
+def _load_failure(exc: Exception, suffix: str) -> str:
+    """Why trimesh could not load a file, in words (its exceptions name its internals)."""
+    import re
+
+    kind = suffix.lstrip(".").upper() if suffix else "mesh"
+    text = str(exc).strip()
+    if isinstance(exc, ImportError):
+        found = (re.search(r"No module named '([\w.]+)'", text)
+                 or re.search(r"pip install ([\w.-]+)", text))
+        name = exc.name or (found.group(1) if found else None)
+        # trimesh asks charset_normalizer (or chardet) for the encoding of text that is not
+        # UTF-8: bytes that are no text at all end there
+        if name in ("charset_normalizer", "chardet"):
+            return f"its bytes are neither UTF-8 text nor {kind} data trimesh can parse"
+        if name:
+            return f"reading {kind} files needs the Python package {name!r} (pip install {name})"
+    if "not supported" in text:
+        return f"trimesh does not read {suffix or 'files without a suffix'}"
+    return f"it is not a valid {kind} file ({type(exc).__name__}{': ' + text if text else ''})"
 
 
 def _scene_arrays(scene: Any) -> tuple[np.ndarray, np.ndarray]:
@@ -303,12 +325,18 @@ def _parts(mesh: trimesh.Trimesh, decompose: bool, cache_dir: Any,
         return run_decompose(mesh, cache_dir=cache_dir, **options)
     if options:
         raise ValueError("decompose_options given but decompose=False")
-    try:
-        hull = mesh.convex_hull
-    except Exception as exc:  # qhull fails on flat input
-        logger.warning("no convex hull for this mesh (%s); it has no convex parts", exc)
-        return ()
-    if len(hull.faces) == 0 or not hull.volume > 0:
-        logger.warning("the mesh's convex hull is flat; it has no convex parts")
+    # trimesh divides by the zero volume of a flat hull (a RuntimeWarning): that is the
+    # answer "flat" here, not a warning for the user
+    with np.errstate(divide="ignore", invalid="ignore"):
+        try:
+            hull = mesh.convex_hull
+            flat = len(hull.faces) == 0 or not hull.volume > 0
+        except Exception as exc:  # qhull fails on flat input
+            logger.debug("no convex hull: %s", exc)
+            flat = True
+    if flat:
+        logger.warning("the mesh is flat (its convex hull has no volume): it has no convex "
+                       "parts, so collision checks see only its surface, and antipodal "
+                       "grasps, which need two opposite faces, cannot be found on it")
         return ()
     return (hull,)

@@ -299,3 +299,52 @@ def test_sampler_face_normals_are_unit_at_any_scale(size):
     np.testing.assert_allclose(np.linalg.norm(normals, axis=1), 1.0, rtol=1e-12)
     unit = trimesh.Trimesh(mesh.vertices / size, mesh.faces, process=False).face_normals
     np.testing.assert_allclose(normals, unit, atol=1e-9)
+
+
+# --- unreadable files and flat meshes (issue 8) -------------------------------------------
+
+@pytest.mark.parametrize("ext", ["obj", "stl", "off", "ply", "glb"])
+def test_random_bytes_are_named_as_no_mesh_not_as_a_missing_module(tmp_path, ext):
+    """Random bytes ended in "No module named 'charset_normalizer'" (trimesh looking for
+    the text encoding of bytes that are no text)."""
+    path = tmp_path / f"noise.{ext}"
+    path.write_bytes(np.random.default_rng(7).bytes(3000))
+    with pytest.raises(ValueError) as info:
+        load_object(path)
+    message = str(info.value)
+    assert message.startswith(f"could not read {str(path)!r} as a mesh: ")
+    assert "charset_normalizer" not in message and "module" not in message
+    assert ext.upper() in message
+
+
+def _flat_square(centre_vertex: bool) -> trimesh.Trimesh:
+    v = [[0.0, 0, 0], [0.05, 0, 0], [0.05, 0.05, 0], [0, 0.05, 0]]
+    f = [[0, 1, 2], [0, 2, 3]]
+    if centre_vertex:
+        v.append([0.02, 0.03, 0.0])
+        f = [[0, 1, 4], [1, 2, 4], [2, 3, 4], [3, 0, 4]]
+    return trimesh.Trimesh(np.array(v), np.array(f), process=False)
+
+
+@pytest.mark.parametrize("centre_vertex", [False, True])
+def test_flat_plane_loads_open_with_its_limits_stated_and_no_warning(centre_vertex, caplog):
+    """trimesh's hull of a flat mesh divides by its zero volume: a RuntimeWarning leaked.
+    Open meshes load (with a logged warning); so does a flat one, with what it lacks."""
+    import warnings
+
+    from meshgrasp.grippers import ParallelJawGripper
+    from meshgrasp.sampling import sample_antipodal_grasps, sample_contacts
+
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        with caplog.at_level(logging.WARNING, logger="meshgrasp"):
+            obj = load_object(_flat_square(centre_vertex))
+        _, normals = sample_contacts(obj, 20, rng=0)
+        grasps = sample_antipodal_grasps(obj, ParallelJawGripper(), 2, rng=0,
+                                         max_samples=200)
+    assert not [str(w.message) for w in caught]
+    assert not obj.watertight and obj.parts == () and obj.center_of_mass_method == "surface"
+    messages = " ".join(r.getMessage() for r in caplog.records)
+    assert "flat" in messages and "antipodal grasps" in messages
+    np.testing.assert_allclose(np.abs(normals), [[0.0, 0.0, 1.0]] * 20)
+    assert len(grasps) == 0
