@@ -281,7 +281,8 @@ def _corrupt_shape(d):
 @pytest.mark.parametrize("corrupt", [
     _corrupt_counts, _corrupt_count_lengths, _corrupt_index_into_the_next_part,
     _corrupt_index_out_of_range, _corrupt_negative_index, _corrupt_nan_vertex,
-    _corrupt_empty_part, _corrupt_missing_key, _corrupt_shape], ids=lambda f: f.__name__[len("_corrupt_"):])
+    _corrupt_empty_part, _corrupt_missing_key, _corrupt_shape],
+    ids=lambda f: f.__name__[len("_corrupt_"):])
 def test_corrupt_cache_file_is_recomputed_and_replaced(corrupt, l_shape, tmp_path,
                                                        count_runs, caplog):
     first = dec.decompose(l_shape, cache_dir=tmp_path, **FAST)
