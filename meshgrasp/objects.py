@@ -278,10 +278,12 @@ def _validate(vertices: np.ndarray, faces: np.ndarray,
         raise ValueError(f"face indices must lie in [0, {len(vertices)}), got "
                          f"[{faces.min()}, {faces.max()}]")
     used = np.unique(faces)
-    bad = ~np.isfinite(vertices[used]).all(axis=1)
-    if bad.any():
-        raise ValueError(f"the mesh has {int(bad.sum())} vertices with NaN or infinite "
-                         "coordinates")
+    finite = np.isfinite(vertices).all(axis=1)
+    if not finite[used].all():
+        raise ValueError(f"the mesh has {int((~finite[used]).sum())} vertices with NaN or "
+                         "infinite coordinates")
+    if not finite.all():  # unused NaN vertices: dropped, so that no later step sees them
+        vertices, faces = vertices[used], np.searchsorted(used, faces)
     tri = vertices[faces]
     with np.errstate(over="ignore", invalid="ignore"):
         cross = np.linalg.norm(np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]), axis=1)

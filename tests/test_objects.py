@@ -348,3 +348,13 @@ def test_flat_plane_loads_open_with_its_limits_stated_and_no_warning(centre_vert
     assert "flat" in messages and "antipodal grasps" in messages
     np.testing.assert_allclose(np.abs(normals), [[0.0, 0.0, 1.0]] * 20)
     assert len(grasps) == 0
+
+
+def test_an_unused_nan_vertex_is_dropped_not_passed_on():
+    """An unreferenced NaN vertex passed the check and reached trimesh's vertex merge (a
+    RuntimeWarning: invalid value encountered in cast)."""
+    box = _box((0.05, 0.05, 0.05))
+    vertices = np.vstack([box.vertices, [[np.nan, np.inf, 0.0]]])
+    obj = load_object(trimesh.Trimesh(vertices, box.faces, process=False))
+    assert obj.watertight and len(obj.mesh.vertices) == 8
+    assert obj.mesh.volume == pytest.approx(0.05**3, rel=1e-12)
