@@ -29,7 +29,11 @@ that changes the mesh names itself in the returned ``repairs``:
    where bodies touch only along an edge or at a vertex it keeps separate vertices, and
    merging them by position would make that edge non-manifold (the random URDF objects
    that stayed open). A union that is not closed, or whose volume is not between the
-   largest piece's and the sum, counts as failed.
+   largest piece's and the sum, counts as failed. A union with slivers by trimesh's
+   absolute tolerances (a height under ``tol.merge``, or no normal), as where pieces a
+   hair out of line meet, is simplified by manifold3d, moving its surfaces by less than
+   ``tolerances.UNION_SLIVER_TOL`` of the extent: slivers let rays through, and trimesh
+   drops them when the mesh is loaded again, which opened it.
 5. **Close slits** (``"closed_gaps"``). VHACD pieces meant to share a face sit a little
    apart; the union keeps the slit's two walls, internal faces a hair apart. Before the
    union the faces are probed ``tolerances.INTERNAL_FACE_PROBE`` (relative to the largest
@@ -514,5 +518,50 @@ def _manifold_union(pieces: list[trimesh.Trimesh]) -> trimesh.Trimesh:
     if not max(volumes) * (1 - 1e-6) <= out.volume() <= sum(volumes) * (1 + 1e-6):
         raise RuntimeError(f"the union's volume {out.volume():.3g} is outside "
                            f"[{max(volumes):.3g}, {sum(volumes):.3g}]")
+    if _has_slivers(united):
+        united = _without_slivers(united)
     return united
 
+
+def _has_slivers(mesh: trimesh.Trimesh) -> bool:
+    """Whether some face is a sliver by trimesh's absolute tolerances: a height under
+    ``tol.merge`` (trimesh drops it when the mesh is loaded again, opening the surface) or
+    an edge cross product under ``tol.zero`` (trimesh gives it no normal: rays pass)."""
+    from trimesh.constants import tol
+
+    return bool(not mesh.nondegenerate_faces(height=tol.merge).all()
+                or (np.linalg.norm(mesh.triangles_cross, axis=1) <= tol.zero).any())
+
+
+def _without_slivers(united: trimesh.Trimesh) -> trimesh.Trimesh:
+    """The union simplified by manifold3d (still a closed manifold, surfaces moved by less
+    than ``tolerances.UNION_SLIVER_TOL`` of the extent, and at least trimesh's
+    ``tol.merge``), which collapses the slivers where nearly coplanar or grown pieces
+    meet; the least simplification that removes them is kept, the union as it was when
+    simplifying opens it.
+
+    The union is read into a fresh manifold: one that remembers the pieces it came from
+    keeps the edges between their faces, slivers included.
+    """
+    import manifold3d
+    import trimesh
+    from trimesh.constants import tol
+
+    from meshgrasp.tolerances import UNION_SLIVER_TOL
+
+    solid = manifold3d.Manifold(manifold3d.Mesh64(
+        vert_properties=np.ascontiguousarray(united.vertices, dtype=np.float64),
+        tri_verts=np.ascontiguousarray(united.faces, dtype=np.uint64)))
+    if solid.status() != manifold3d.Error.NoError:
+        return united
+    extent = float(np.ptp(united.vertices, axis=0).max())
+    for factor in (0.01, 0.1, 1.0):
+        out = solid.simplify(max(tol.merge, factor * UNION_SLIVER_TOL * extent)).to_mesh64()
+        mesh = trimesh.Trimesh(np.array(out.vert_properties[:, :3], dtype=np.float64),
+                               np.array(out.tri_verts, dtype=np.int64), process=False)
+        if len(mesh.faces) == 0 or not mesh.is_watertight:
+            break
+        united = mesh
+        if not _has_slivers(mesh):
+            break
+    return united

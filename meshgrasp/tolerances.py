@@ -61,6 +61,13 @@ NORMALLESS_AREA_MAX = 1e-6
 #: the plain union's area on average, slits between 1e-4 and 1e-3 only 0.2 % more.
 INTERNAL_FACE_PROBE = 1e-4
 
+#: (added by meshes) A union whose faces include slivers by trimesh's absolute tolerances
+#: (height under 1e-8 m, or no normal) is simplified by manifold3d, moving its surfaces by
+#: at most this fraction of its largest extent (1 % and 10 % of it are tried first; the
+#: slit closing grows pieces by 5e-5): two bars jittered by 1e-7 left up to 36 slivers on
+#: a 6 cm L, and loading its mesh again opened it.
+UNION_SLIVER_TOL = 1e-5
+
 #: (added in the statics review; the values were bare numbers before) Weights below this
 #: fraction of the largest are zero when reading the support of an LP vertex: dual simplex
 #: leaves exact zeros up to round-off (closure.balancing_support).

@@ -363,3 +363,27 @@ def test_repeated_faces_go_before_pieces_are_united(winding, caplog):
     assert "removed_internal_faces" not in obj.repairs
     np.testing.assert_allclose(obj.center_of_mass, 0.0, atol=1e-15)
     assert obj.mesh.volume == pytest.approx(0.05**3, rel=1e-12)
+
+
+def test_united_pieces_a_hair_out_of_line_leave_no_slivers_and_reload_closed():
+    """Two overlapping bars whose vertices are jittered by 1e-7 of the extent (float
+    noise of a file): the union kept up to 36 slivers (heights under 1e-8 m, no trimesh
+    normal) that let rays through, and loading its own mesh again came out open."""
+    from trimesh.constants import tol
+
+    a = _box((0.06, 0.02, 0.02))
+    b = _box((0.02, 0.06, 0.02), (0.02, 0.02, 0.0))
+    both = trimesh.util.concatenate([a, b])
+    for seed in (122, 125):
+        rng = np.random.default_rng(seed)
+        jittered = trimesh.Trimesh(both.vertices + rng.normal(scale=6e-9, size=(16, 3)),
+                                   both.faces, process=False)
+        obj = load_object(jittered)
+        assert obj.watertight and "united_pieces" in obj.repairs
+        assert obj.mesh.nondegenerate_faces(height=tol.merge).all()
+        assert np.linalg.norm(obj.mesh.face_normals, axis=1).min() > 0.5
+        union = 2 * 0.06 * 0.02**2 - 0.02**3
+        assert obj.mesh.volume == pytest.approx(union, rel=1e-4)
+        again = load_object(obj.mesh)
+        assert again.watertight and again.mesh.volume == pytest.approx(obj.mesh.volume,
+                                                                       rel=1e-9)
