@@ -9,8 +9,11 @@ that changes the mesh names itself in the returned ``repairs``:
 1. **Merge seams** (``"merged_vertices"``, ``"dropped_degenerate_faces"``,
    ``"dropped_duplicate_faces"``). Only the geometry is kept; vertices that files split at
    UV seams or for per-face normals are merged by position, so a closed surface is seen as
-   closed, zero-area faces go, and so do repeated faces (the same three vertices in either
-   winding: they give an edge three or four faces and would split one body into pieces).
+   closed, and zero-area faces go (a sliver thinner than trimesh's merge tolerance whose
+   corners stayed apart stays when dropping it would open a closed surface). Repeated
+   faces (the same three vertices in either winding) give an edge three or four faces
+   and would split one body into pieces: one copy is kept, and none when an edge of it
+   has two other faces (the wall two closed bodies share, inside their union).
 2. **Find the pieces** of a mesh that is not one closed body. Concatenated convex hulls
    (VHACD output, PyBullet's random URDF objects) keep their own vertices even where they
    touch, so the connected components over the source's vertex *indices* are tried first
@@ -33,7 +36,8 @@ that changes the mesh names itself in the returned ``repairs``:
    absolute tolerances (a height under ``tol.merge``, or no normal), as where pieces a
    hair out of line meet, is simplified by manifold3d, moving its surfaces by less than
    ``tolerances.UNION_SLIVER_TOL`` of the extent: slivers let rays through, and trimesh
-   drops them when the mesh is loaded again, which opened it.
+   drops them when the mesh is loaded again, which opened it. Enclosed cavities of the
+   union are filled: no finger reaches their walls.
 5. **Close slits** (``"closed_gaps"``). VHACD pieces meant to share a face sit a little
    apart; the union keeps the slit's two walls, internal faces a hair apart. Before the
    union the faces are probed ``tolerances.INTERNAL_FACE_PROBE`` (relative to the largest
@@ -118,7 +122,8 @@ def repair_mesh(vertices: np.ndarray,
 
 def _merged(vertices: np.ndarray, faces: np.ndarray,
             repairs: list[str] | None = None) -> trimesh.Trimesh:
-    """Geometry only, vertices merged by position (so UV seams close), no degenerate faces."""
+    """Geometry only, vertices merged by position (so UV seams close), no degenerate or
+    repeated faces (module docstring, step 1)."""
     import trimesh
 
     mesh = trimesh.Trimesh(vertices, faces, process=False)
@@ -128,20 +133,48 @@ def _merged(vertices: np.ndarray, faces: np.ndarray,
         repairs.append("merged_vertices")
     keep = mesh.nondegenerate_faces()
     if not keep.all():
+        # A sliver thinner than trimesh's merge tolerance whose corners stayed apart is
+        # still part of the surface: dropping it would open a closed mesh (a union of
+        # pieces a hair out of line has such slivers, and loading it again opened it).
+        f = np.asarray(mesh.faces)
+        collapsed = (f[:, 0] == f[:, 1]) | (f[:, 1] == f[:, 2]) | (f[:, 2] == f[:, 0])
+        if (~keep & ~collapsed).any() and trimesh.Trimesh(
+                mesh.vertices, f[~collapsed], process=False).is_watertight:
+            keep = ~collapsed
+    if not keep.all():
         if repairs is not None:
             repairs.append("dropped_degenerate_faces")
         mesh.update_faces(keep)
     # A repeated face (same vertices, either winding) gives its edges three or four faces,
-    # which splits one body into many "pieces" that bound no solid: keep the first copy.
-    unique = mesh.unique_faces()
-    if not unique.all():
+    # which splits one body into many "pieces" that bound no solid.
+    if not mesh.unique_faces().all():
         if repairs is not None:
             repairs.append("dropped_duplicate_faces")
-        mesh.update_faces(unique)
+        mesh.update_faces(_once(np.asarray(mesh.faces)))
     mesh.remove_unreferenced_vertices()
     if len(mesh.faces) == 0:
         raise ValueError("the mesh has no surface area after merging duplicate vertices")
     return mesh
+
+
+def _once(faces: np.ndarray) -> np.ndarray:
+    """(f,) bool: the faces to keep of ``faces (f, 3)`` with repeated faces (the same three
+    vertices, either winding). One copy of each is kept, and it goes too when one of its
+    edges has two other faces besides it: then the copies were the wall between two
+    closed bodies that share it (which is inside their union), or the fin left where a
+    sliver's vertices were merged, not a face of the surface."""
+    key = np.sort(faces, axis=1)
+    _, first, inverse, counts = np.unique(key, axis=0, return_index=True,
+                                          return_inverse=True, return_counts=True)
+    keep = np.zeros(len(faces), dtype=bool)
+    keep[first] = True
+    repeated = counts[inverse.ravel()] > 1
+    kept = np.flatnonzero(keep)
+    edges = np.sort(faces[kept][:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2), axis=1)
+    _, edge_of, edge_count = np.unique(edges, axis=0, return_inverse=True, return_counts=True)
+    crowded = (edge_count[edge_of.ravel()].reshape(-1, 3) > 2).any(axis=1)
+    keep[kept[crowded & repeated[kept]]] = False
+    return keep
 
 
 @dataclasses.dataclass(frozen=True)
@@ -518,9 +551,30 @@ def _manifold_union(pieces: list[trimesh.Trimesh]) -> trimesh.Trimesh:
     if not max(volumes) * (1 - 1e-6) <= out.volume() <= sum(volumes) * (1 + 1e-6):
         raise RuntimeError(f"the union's volume {out.volume():.3g} is outside "
                            f"[{max(volumes):.3g}, {sum(volumes):.3g}]")
+    united = _without_cavities(united)
     if _has_slivers(united):
         united = _without_slivers(united)
     return united
+
+
+def _without_cavities(united: trimesh.Trimesh) -> trimesh.Trimesh:
+    """The union without the walls of enclosed cavities (components of negative volume):
+    no finger reaches them, and winding fixes would turn them into solids inside the
+    body. The cavity is filled: the centre of mass is the filled solid's."""
+    import trimesh
+
+    faces = np.asarray(united.faces)
+    labels = trimesh.graph.connected_component_labels(united.face_adjacency,
+                                                      node_count=len(faces))
+    tri = np.asarray(united.triangles)
+    signed = np.einsum("ij,ij->i", tri[:, 0], np.cross(tri[:, 1], tri[:, 2])) / 6.0
+    volume = np.bincount(labels, weights=signed)
+    if (volume > 0).all():
+        return united
+    logger.info("filled %d enclosed cavities of the union", int((volume <= 0).sum()))
+    mesh = trimesh.Trimesh(united.vertices, faces[volume[labels] > 0], process=False)
+    mesh.remove_unreferenced_vertices()
+    return mesh
 
 
 def _has_slivers(mesh: trimesh.Trimesh) -> bool:

@@ -387,3 +387,63 @@ def test_united_pieces_a_hair_out_of_line_leave_no_slivers_and_reload_closed():
         again = load_object(obj.mesh)
         assert again.watertight and again.mesh.volume == pytest.approx(obj.mesh.volume,
                                                                        rel=1e-9)
+
+
+def test_a_sliver_whose_corners_stay_apart_is_kept_so_the_mesh_stays_closed():
+    """A face thinner than trimesh's merge tolerance (1e-8 m) closing a T-junction: trimesh
+    calls it degenerate, and dropping it opened the box."""
+    box = _box((0.05, 0.05, 0.05))
+    v, f = np.array(box.vertices), np.array(box.faces)
+    edges = {}
+    for i, face in enumerate(f):
+        for k in range(3):
+            edges[(face[k], face[(k + 1) % 3])] = (i, face[(k + 2) % 3])
+    (a, b), (f1, _) = next(iter(edges.items()))
+    f2, d = edges[(b, a)]
+    mid = 0.5 * (v[a] + v[b]) + 5e-9 * (0.5 * (v[a] + v[b]) / np.linalg.norm(v[a] + v[b]))
+    m = len(v)
+    faces = np.vstack([np.delete(f, f2, axis=0), [[b, m, d], [m, a, d], [b, a, m]]])
+    closed = trimesh.Trimesh(np.vstack([v, mid]), faces, process=False)
+    assert closed.is_watertight and not closed.nondegenerate_faces().all()
+    obj = load_object(closed)
+    assert obj.watertight and len(obj.mesh.faces) == 14
+    assert obj.mesh.volume == pytest.approx(0.05**3, rel=1e-6)
+
+
+def test_the_wall_two_closed_bodies_share_goes_with_both_its_copies():
+    """Two cubes sharing the vertices and the two triangles of a face (as a voxel or FEM
+    export writes them): the shared wall is inside their union."""
+    cube = _box((0.05, 0.05, 0.05), (0.025, 0.0, 0.0))
+    v = np.vstack([cube.vertices, cube.vertices - [0.05, 0.0, 0.0]])
+    left = np.array(cube.faces) + len(cube.vertices)
+    # the left cube's +x face is the right cube's -x face: reuse its vertices and triangles
+    index = {tuple(np.round(p, 9)): i for i, p in enumerate(v[:8])}
+    remap = np.array([index.get(tuple(np.round(p, 9)), i) for i, p in enumerate(v)])
+    left = remap[left]
+    wall = np.isclose(cube.triangles_center[:, 0], 0.0)
+    left_wall = np.isclose(v[left].mean(axis=1)[:, 0], 0.0)
+    assert wall.sum() == left_wall.sum() == 2
+    left[left_wall] = cube.faces[wall][:, ::-1]  # the same two triangles, facing left
+    faces = np.vstack([cube.faces, left])
+    assert trimesh.Trimesh(v, faces, process=False).unique_faces().sum() == 22
+    obj = load_object(trimesh.Trimesh(v, faces, process=False))
+    assert obj.watertight and obj.mesh.body_count == 1
+    assert obj.mesh.volume == pytest.approx(2 * 0.05**3, rel=1e-12)
+    assert not np.isclose(obj.mesh.triangles_center[:, 0], 0.0).any()  # no wall inside
+
+
+def test_an_enclosed_cavity_of_the_union_is_filled_not_turned_into_a_solid():
+    """Six overlapping slabs enclose a void: manifold's union has the cavity's walls, and
+    the winding fix turned them into a solid cube inside the box."""
+    slabs = []
+    for axis in range(3):
+        ext = [0.1, 0.1, 0.1]
+        ext[axis] = 0.01
+        for side in (-1, 1):
+            centre = [0.0, 0.0, 0.0]
+            centre[axis] = side * 0.045
+            slabs.append(_box(ext, centre))
+    obj = load_object(trimesh.util.concatenate(slabs))
+    assert obj.watertight and obj.mesh.body_count == 1 and "united_pieces" in obj.repairs
+    assert obj.mesh.volume == pytest.approx(0.1**3, rel=1e-9)
+    assert np.abs(obj.mesh.vertices).max(axis=1).min() == pytest.approx(0.05)  # outside only
