@@ -266,8 +266,6 @@ def _validate(vertices: np.ndarray, faces: np.ndarray,
     tolerances cannot handle at ``scale``; return float64/int64 arrays."""
     from trimesh.constants import tol
 
-    from meshgrasp.tolerances import NORMALLESS_AREA_MAX
-
     vertices = np.asarray(vertices, dtype=np.float64).reshape(-1, 3)
     faces = np.asarray(faces, dtype=np.int64)
     if len(faces) == 0 or len(vertices) == 0:
@@ -284,30 +282,26 @@ def _validate(vertices: np.ndarray, faces: np.ndarray,
                          "infinite coordinates")
     if not finite.all():  # unused NaN vertices: dropped, so that no later step sees them
         vertices, faces = vertices[used], np.searchsorted(used, faces)
+        used = np.arange(len(vertices))
+    # trimesh merges vertices on a tol.merge grid of int64 (overflow past ~9e10 m)
+    largest = float(np.abs(vertices[used]).max()) * scale
+    limit = 0.1 * float(np.iinfo(np.int64).max) * tol.merge
+    if not largest < limit:
+        raise ValueError(f"the mesh's coordinates are too large: up to {largest:.3g} m after "
+                         f"scale={scale:g}, beyond the {limit:.2g} m trimesh can merge "
+                         "vertices at; if its units are not metres, give the scale that "
+                         "converts them")
     tri = vertices[faces]
-    with np.errstate(over="ignore", invalid="ignore"):
-        cross = np.linalg.norm(np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]), axis=1)
-    if not np.isfinite(cross).all():
-        raise ValueError(f"the mesh's coordinates are too large (up to "
-                         f"{float(np.abs(vertices[used]).max()):.3g}): its face areas "
-                         "overflow")
+    cross = np.linalg.norm(np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]), axis=1)
     area = 0.5 * cross
     if not area.sum() > 0:
         raise ValueError(f"the mesh has no surface area (all {len(faces)} faces are "
                          "degenerate)")
-    # trimesh gives a face no normal when its edge cross product is under tol.zero
-    # (triangles under 5e-14 m^2): rays and inside tests then pass through it.
+    from meshgrasp.repair import check_face_sizes
+
+    size = float(np.ptp(vertices[used], axis=0).max()) * scale
     with np.errstate(over="ignore", under="ignore"):
-        normalless = (area > 0) & (cross * scale**2 <= tol.zero)
-        share = float(area[normalless].sum() / area.sum())
-    if share > NORMALLESS_AREA_MAX:
-        size = float(np.ptp(vertices[used], axis=0).max()) * scale
-        raise ValueError(
-            f"the mesh's triangles are too small: {int(normalless.sum())} of its "
-            f"{len(faces)} faces ({100 * share:.3g} % of its area) are under "
-            f"{0.5 * tol.zero:.2g} m^2 after scale={scale:g}, where trimesh gives a face no "
-            f"normal and rays pass through it (the mesh is {size:.3g} m across); if its "
-            "units are not metres, give the scale that converts them")
+        check_face_sizes(cross * scale**2, size, f"after scale={scale:g}")
     return vertices, faces
 
 

@@ -97,7 +97,8 @@ def repair_mesh(vertices: np.ndarray,
     Raises
     ------
     ValueError
-        When no face is left after merging duplicate vertices.
+        When no face is left after merging duplicate vertices, or uniting the pieces left
+        faces too small for trimesh (:func:`check_face_sizes`).
     """
     import trimesh
 
@@ -105,6 +106,9 @@ def repair_mesh(vertices: np.ndarray,
     mesh = _merged(vertices, faces, repairs)
     if not (mesh.is_watertight and mesh.body_count == 1):
         mesh = _unite_bodies(mesh, vertices, faces, repairs)
+        # a union or a cut makes new faces, small ones where pieces meet
+        check_face_sizes(np.linalg.norm(mesh.triangles_cross, axis=1),
+                         float(np.ptp(mesh.vertices, axis=0).max()), "after uniting its pieces")
     unique = mesh.unique_faces()
     if not unique.all():  # a union or a cut can leave repeats again
         if "dropped_duplicate_faces" not in repairs:
@@ -118,6 +122,37 @@ def repair_mesh(vertices: np.ndarray,
     if mesh.faces.shape != before.shape or not np.array_equal(mesh.faces, before):
         repairs.append("fixed_winding")
     return mesh, tuple(repairs)
+
+
+def check_face_sizes(cross: np.ndarray, size: float, when: str) -> None:
+    """Raise ValueError when faces that trimesh gives no normal carry more than
+    ``tolerances.NORMALLESS_AREA_MAX`` of the area: rays and inside tests pass through them.
+
+    trimesh's threshold is absolute (an edge cross product under its ``tol.zero``, 1e-13:
+    triangles under 5e-14 m^2), so finely tessellated micrometre meshes hit it.
+
+    Parameters
+    ----------
+    cross : (f,) float64, m^2
+        Norms of the faces' edge cross products (twice their areas), in metres.
+    size : float, metres
+        The mesh's largest extent, for the message.
+    when : str
+        When the faces were measured (``"after scale=1"``), for the message.
+    """
+    from trimesh.constants import tol
+
+    from meshgrasp.tolerances import NORMALLESS_AREA_MAX
+
+    normalless = (cross > 0) & (cross <= tol.zero)
+    share = float(cross[normalless].sum() / cross.sum())
+    if share > NORMALLESS_AREA_MAX:
+        raise ValueError(
+            f"the mesh's triangles are too small: {int(normalless.sum())} of its {len(cross)} "
+            f"faces ({100 * share:.3g} % of its area) are under {0.5 * tol.zero:.2g} m^2 "
+            f"{when}, where trimesh gives a face no normal and rays pass through it (the "
+            f"mesh is {size:.3g} m across); if its units are not metres, give the scale "
+            "that converts them")
 
 
 def _merged(vertices: np.ndarray, faces: np.ndarray,
@@ -153,7 +188,12 @@ def _merged(vertices: np.ndarray, faces: np.ndarray,
         mesh.update_faces(_once(np.asarray(mesh.faces)))
     mesh.remove_unreferenced_vertices()
     if len(mesh.faces) == 0:
-        raise ValueError("the mesh has no surface area after merging duplicate vertices")
+        from trimesh.constants import tol
+
+        size = float(np.ptp(vertices[np.unique(faces)], axis=0).max())
+        raise ValueError("the mesh has no surface area after merging duplicate vertices "
+                         f"(trimesh merges vertices closer than {tol.merge:g} m and drops "
+                         f"faces thinner than that; the mesh is {size:.3g} m across)")
     return mesh
 
 

@@ -447,3 +447,20 @@ def test_an_enclosed_cavity_of_the_union_is_filled_not_turned_into_a_solid():
     assert obj.watertight and obj.mesh.body_count == 1 and "united_pieces" in obj.repairs
     assert obj.mesh.volume == pytest.approx(0.1**3, rel=1e-9)
     assert np.abs(obj.mesh.vertices).max(axis=1).min() == pytest.approx(0.05)  # outside only
+
+
+def test_a_union_that_leaves_faces_too_small_for_trimesh_is_refused_clearly():
+    """Two overlapping 20 um spheres: the union cuts their triangles into pieces under
+    5e-14 m^2 where they cross, which trimesh gives no normal (rays pass through)."""
+    a = trimesh.creation.icosphere(1, radius=1e-5)
+    assert np.linalg.norm(a.face_normals, axis=1).min() > 0.5
+    b = a.copy()
+    b.apply_translation((3e-6, 2e-6, 1e-6))
+    with pytest.raises(ValueError, match=r"triangles are too small: \d+ of its \d+ faces .* "
+                       r"after uniting its pieces"):
+        repair_mesh(np.vstack([a.vertices, b.vertices]),
+                    np.vstack([a.faces, b.faces + len(a.vertices)]))
+    # the same pair a hundred times larger unites
+    mesh, repairs = repair_mesh(100 * np.vstack([a.vertices, b.vertices]),
+                                np.vstack([a.faces, b.faces + len(a.vertices)]))
+    assert mesh.is_watertight and "united_pieces" in repairs
