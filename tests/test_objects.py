@@ -358,3 +358,11 @@ def test_an_unused_nan_vertex_is_dropped_not_passed_on():
     obj = load_object(trimesh.Trimesh(vertices, box.faces, process=False))
     assert obj.watertight and len(obj.mesh.vertices) == 8
     assert obj.mesh.volume == pytest.approx(0.05**3, rel=1e-12)
+
+
+def test_coordinates_beyond_trimeshs_merge_grid_are_refused_with_the_scale():
+    """trimesh merges vertices on a 1e-8 m grid of 64-bit integers: at 1e11 m the cast
+    overflowed (a RuntimeWarning) instead of an answer."""
+    with pytest.raises(ValueError, match=r"coordinates are too large: up to 5e\+10 m after "
+                       r"scale=1e\+12.*scale"):
+        load_object(_box((0.1, 0.1, 0.1)), scale=1e12)
