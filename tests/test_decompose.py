@@ -143,16 +143,6 @@ def test_invalid_input_raises_before_coacd(tmp_path):
 
 # --- CoACD aborts are contained (issue 8) -------------------------------------------------
 
-def _pybullet_file(name):
-    data = pytest.importorskip("pybullet_data", reason="pip install 'meshgrasp[objectsets]'")
-    import pathlib
-
-    path = pathlib.Path(data.getDataPath()) / name
-    if not path.is_file():
-        pytest.skip(f"pybullet_data has no {name}")
-    return path
-
-
 def _aborting_child(tmp_path, max_faces=-1):
     """A stand-in for the CoACD child script that really aborts (SIGABRT) when the mesh
     has more than ``max_faces`` faces, and runs the real child otherwise."""
@@ -203,17 +193,61 @@ def test_a_python_error_in_the_child_is_reported(tmp_path, monkeypatch):
         dec.decompose(trimesh.creation.box((0.05, 0.05, 0.05)), cache_dir=False)
 
 
-def test_teddy_that_aborts_coacd_gives_exit_2_and_our_message(tmp_path, monkeypatch, capsys):
+def _jittered_bars():
+    """Two overlapping bars, their corners moved by ~6e-9 m (float noise of a file)."""
+    a = trimesh.creation.box((0.06, 0.02, 0.02))
+    b = trimesh.creation.box((0.02, 0.06, 0.02))
+    b.apply_translation((0.02, 0.02, 0.0))
+    both = trimesh.util.concatenate([a, b])
+    jitter = np.random.default_rng(0).normal(scale=6e-9, size=both.vertices.shape)
+    return trimesh.Trimesh(both.vertices + jitter, both.faces, process=False)
+
+
+def _raw_union(mesh):
+    """manifold3d's union of the two bars as it comes: closed, with slivers where the
+    bars' faces a hair out of line meet."""
+    import manifold3d
+
+    solids = [manifold3d.Manifold(manifold3d.Mesh64(
+        vert_properties=np.ascontiguousarray(mesh.vertices[k:k + 8]),
+        tri_verts=np.ascontiguousarray(mesh.faces[12 * (k // 8):12 * (k // 8) + 12] - k,
+                                       dtype=np.uint64))) for k in (0, 8)]
+    out = manifold3d.Manifold.batch_boolean(solids, manifold3d.OpType.Add).to_mesh64()
+    return trimesh.Trimesh(np.array(out.vert_properties[:, :3]),
+                           np.array(out.tri_verts, dtype=np.int64), process=False)
+
+
+def test_a_closed_mesh_with_slivers_that_aborts_coacd_is_a_decomposition_error():
+    """A valid closed mesh on which CoACD's triangle intersection asserts (SIGABRT), as
+    on PyBullet's teddy2_VHACD_CHs.obj at scale 0.1 before repair removed the slivers."""
+    union = _raw_union(_jittered_bars())
+    assert union.is_watertight and np.isfinite(union.vertices).all() and union.volume > 0
+    with pytest.raises(dec.DecompositionError,
+                       match=r"^convex decomposition failed: CoACD crashed \(SIGABRT: "
+                             r"intersection\.h:\d+: Assertion `d0 != d\d' failed\.\) "
+                             r"\(try without --decompose\)$"):
+        dec.decompose(union, cache_dir=False, **FAST)
+    # load_object's repair leaves no slivers there, and CoACD decomposes the same bars
+    obj = load_object(_jittered_bars(), decompose=True, cache_dir=False,
+                      decompose_options=FAST)
+    assert len(obj.parts) >= 2
+
+
+def test_sample_reports_an_abort_with_exit_2_and_our_message(tmp_path, monkeypatch,
+                                                             capsys):
     """`meshgrasp sample teddy2_VHACD_CHs.obj --scale 0.1 --decompose` died with exit 134."""
     from meshgrasp.cli import main
 
-    teddy = _pybullet_file("teddy2_VHACD_CHs.obj")
-    monkeypatch.setenv("MESHGRASP_CACHE_DIR", str(tmp_path))
-    status = main(["sample", str(teddy), "--scale", "0.1", "--decompose", "--count", "2"])
+    monkeypatch.setattr(dec, "_CHILD_SCRIPT", _aborting_child(tmp_path))
+    monkeypatch.setenv("MESHGRASP_CACHE_DIR", str(tmp_path / "cache"))
+    path = tmp_path / "box.stl"
+    trimesh.creation.box((0.04, 0.04, 0.04)).export(path)
+    status = main(["sample", str(path), "--decompose", "--count", "2"])
     err = capsys.readouterr().err
     assert status == 2
-    assert "meshgrasp sample: error: convex decomposition failed: CoACD crashed (SIGABRT" in err
-    assert "(try without --decompose)" in err
+    assert err.startswith("meshgrasp sample: error: convex decomposition failed: CoACD "
+                          "crashed (SIGABRT: mesh.cpp:12: Assertion `x' failed.) "
+                          "(try without --decompose)")
 
 
 def test_generate_records_the_abort_for_that_object_alone(tmp_path, monkeypatch):
@@ -278,16 +312,25 @@ def _corrupt_shape(d):
     d["vertices"] = d["vertices"][:, :2]
 
 
+@pytest.fixture(scope="module")
+def sound_cache(l_shape, tmp_path_factory):
+    """The L's parts and the sound cache file they were written to (computed once)."""
+    folder = tmp_path_factory.mktemp("sound_cache")
+    parts = dec.decompose(l_shape, cache_dir=folder, **FAST)
+    (path,) = folder.glob("*.npz")
+    return parts, path
+
+
 @pytest.mark.parametrize("corrupt", [
     _corrupt_counts, _corrupt_count_lengths, _corrupt_index_into_the_next_part,
     _corrupt_index_out_of_range, _corrupt_negative_index, _corrupt_nan_vertex,
     _corrupt_empty_part, _corrupt_missing_key, _corrupt_shape],
     ids=lambda f: f.__name__[len("_corrupt_"):])
-def test_corrupt_cache_file_is_recomputed_and_replaced(corrupt, l_shape, tmp_path,
-                                                       count_runs, caplog):
-    first = dec.decompose(l_shape, cache_dir=tmp_path, **FAST)
-    (path,) = tmp_path.glob("*.npz")
-    with np.load(path) as data:
+def test_corrupt_cache_file_is_recomputed_and_replaced(corrupt, l_shape, sound_cache,
+                                                       tmp_path, count_runs, caplog):
+    first, sound = sound_cache
+    path = tmp_path / sound.name
+    with np.load(sound) as data:
         arrays = {k: data[k].copy() for k in data.files}
     corrupt(arrays)
     with open(path, "wb") as fh:
@@ -295,7 +338,7 @@ def test_corrupt_cache_file_is_recomputed_and_replaced(corrupt, l_shape, tmp_pat
     with caplog.at_level(logging.WARNING, logger="meshgrasp.decompose"):
         again = load_object(l_shape, decompose=True, cache_dir=tmp_path,
                             decompose_options=FAST).parts
-    assert len(count_runs) == 2
+    assert len(count_runs) == 1
     assert any("corrupt CoACD cache file" in r.getMessage() for r in caplog.records)
     assert len(again) == len(first)
     for a, b in zip(first, again, strict=True):
@@ -304,5 +347,5 @@ def test_corrupt_cache_file_is_recomputed_and_replaced(corrupt, l_shape, tmp_pat
     caplog.clear()
     with caplog.at_level(logging.WARNING, logger="meshgrasp.decompose"):
         dec.decompose(l_shape, cache_dir=tmp_path, **FAST)
-    assert len(count_runs) == 2 and not caplog.records
+    assert len(count_runs) == 1 and not caplog.records
     assert [p.name for p in tmp_path.iterdir()] == [path.name]  # no temporary leftovers
