@@ -55,13 +55,14 @@ class GraspObject:
     repairs : tuple of str
         What load_object changed, in order (see :mod:`meshgrasp.repair`):
         ``"merged_vertices"`` (seams), ``"dropped_degenerate_faces"``,
+        ``"dropped_duplicate_faces"`` (repeated faces, before pieces are looked for),
         ``"closed_open_pieces"`` (open convex pieces replaced by their hulls),
         ``"united_pieces"`` (manifold3d union),
         ``"closed_gaps"`` (slits narrower than ``tolerances.INTERNAL_FACE_PROBE`` between
         pieces closed by growing the convex pieces by half of it),
         ``"removed_internal_faces"`` (the union was impossible: the parts of faces inside
-        other pieces cut away, the mesh left open), ``"dropped_duplicate_faces"``,
-        ``"fixed_winding"``. Empty for a clean mesh.
+        other pieces cut away, the mesh left open), ``"fixed_winding"``. Empty for a
+        clean mesh.
     """
 
     mesh: trimesh.Trimesh
@@ -111,7 +112,11 @@ def load_object(source: Any, *, scale: float = 1.0, decompose: bool = False,
     ValueError
         When the file cannot be read as a mesh, or the mesh is empty, has non-finite
         vertices, out-of-range face indices, or no surface area. Checked before any native
-        library (manifold, CoACD, fcl) sees the mesh.
+        library (manifold, CoACD, fcl) sees the mesh. Also when trimesh's absolute
+        tolerances cannot handle it at ``scale`` (coordinates beyond ~1e10 m; triangles
+        under 5e-14 m^2, which trimesh gives no normal, over more than
+        ``tolerances.NORMALLESS_AREA_MAX`` of the area), and when CoACD fails on it
+        (:class:`meshgrasp.decompose.DecompositionError`).
 
     Notes
     -----
