@@ -349,3 +349,23 @@ def test_corrupt_cache_file_is_recomputed_and_replaced(corrupt, l_shape, sound_c
         dec.decompose(l_shape, cache_dir=tmp_path, **FAST)
     assert len(count_runs) == 1 and not caplog.records
     assert [p.name for p in tmp_path.iterdir()] == [path.name]  # no temporary leftovers
+
+
+def test_a_time_limit_stops_coacd_and_its_child(tmp_path, monkeypatch):
+    """In-process CoACD could not be interrupted (the alarm waited for the native call);
+    in a child process the wait is, and the child is killed and reaped."""
+    import os
+
+    from meshgrasp.executors import TaskTimeout, time_limit
+
+    script = tmp_path / "slow_child.py"
+    script.write_text("import os, sys, time\n"
+                      f"open({str(tmp_path / 'pid')!r}, 'w').write(str(os.getpid()))\n"
+                      "time.sleep(60)\n")
+    monkeypatch.setattr(dec, "_CHILD_SCRIPT", script)
+    box = trimesh.creation.box((0.05, 0.05, 0.05))
+    with pytest.raises(TaskTimeout), time_limit(3.0):  # the child starts well within it
+        dec.decompose(box, cache_dir=False)
+    pid = int((tmp_path / "pid").read_text())
+    with pytest.raises(ProcessLookupError):
+        os.kill(pid, 0)
