@@ -109,11 +109,11 @@ def repair_mesh(vertices: np.ndarray,
         # a union or a cut makes new faces, small ones where pieces meet
         check_face_sizes(np.linalg.norm(mesh.triangles_cross, axis=1),
                          float(np.ptp(mesh.vertices, axis=0).max()), "after uniting its pieces")
-    unique = mesh.unique_faces()
-    if not unique.all():  # a union or a cut can leave repeats again
-        if "dropped_duplicate_faces" not in repairs:
-            repairs.append("dropped_duplicate_faces")
-        mesh.update_faces(unique)
+        unique = mesh.unique_faces()
+        if not unique.all():  # a cut can leave repeats again (_merged dropped the rest)
+            if "dropped_duplicate_faces" not in repairs:
+                repairs.append("dropped_duplicate_faces")
+            mesh.update_faces(unique)
     mesh.remove_unreferenced_vertices()
     before = mesh.faces.copy()
     trimesh.repair.fix_normals(mesh, multibody=True)
