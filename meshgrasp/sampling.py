@@ -128,8 +128,8 @@ def _face_normals(mesh: trimesh.Trimesh, faces: np.ndarray) -> np.ndarray:
 
     Computed scale-free: trimesh zeroes a face normal whose edge cross product is below
     1e-13 (triangles under ~5e-14 m^2, as on micrometre meshes), so the edges are divided
-    by their largest component before the cross product here. Zero-area faces (which
-    :func:`meshgrasp.repair.repair_mesh` drops) would give NaN.
+    by their largest component before the cross product here. A zero-area face gives NaN
+    (it is never sampled, its weight being zero, and a NaN ray hit counts as no exit).
     """
     tri = np.asarray(mesh.triangles[faces], dtype=np.float64)
     e1 = tri[:, 1] - tri[:, 0]
