@@ -1,6 +1,7 @@
 """Collision checks between a rigid object and a gripper body, with python-fcl.
 
-The object's surface is one fcl BVH, built once; its convex parts are fcl convex shapes.
+The object's surface is one fcl BVH, built once on the first query (not at load: it takes
+about a second per 300k faces); its convex parts are fcl convex shapes.
 A gripper body is a few fcl pieces (boxes, convex hulls, or a mesh BVH) in its own frame.
 ``ObjectCollision.in_collision(body, poses)`` answers, for many poses at once, whether the
 body touches or penetrates the object, including when the body lies entirely inside the
@@ -234,7 +235,7 @@ def _aabbs(poses: np.ndarray, lower: np.ndarray,
 
 
 class ObjectCollision:
-    """python-fcl geometry of an object: surface BVH and convex parts, built once.
+    """python-fcl geometry of an object: surface BVH and convex parts, built on first use.
 
     Parameters
     ----------
@@ -249,6 +250,7 @@ class ObjectCollision:
     Notes
     -----
     Not thread-safe: queries move the body's fcl objects. Use one instance per thread.
+    The fcl geometry is built by the first :meth:`in_collision`, not here.
     """
 
     def __init__(self, mesh: Any, parts: Sequence[Any] = (), *, solid: str = "auto"):
@@ -262,14 +264,22 @@ class ObjectCollision:
         self.mesh = mesh
         self.solid = solid
         self.parts = tuple(parts)
-        self._surface = fcl.CollisionObject(_bvh(mesh.vertices, mesh.faces), fcl.Transform())
         self._lower, self._upper = (np.asarray(b, dtype=float) for b in mesh.bounds)
         self._part_bounds = (np.array([p.bounds for p in self.parts]) if self.parts
                              else np.zeros((0, 2, 3)))
-        # One vertex per connected body of the object: a piece that does not cross the
-        # surface encloses that body exactly when it contains this vertex.
-        self._body_vertices = _one_vertex_per_body(mesh)
         self._request = fcl.CollisionRequest()
+
+    @functools.cached_property
+    def _surface(self) -> Any:
+        """fcl BVH of the surface, built on the first query (about 1 s per 300k faces)."""
+        fcl = _fcl()
+        return fcl.CollisionObject(_bvh(self.mesh.vertices, self.mesh.faces), fcl.Transform())
+
+    @functools.cached_property
+    def _body_vertices(self) -> np.ndarray:
+        """One vertex per connected body of the object, found on first use: a piece that
+        does not cross the surface encloses that body exactly when it contains this vertex."""
+        return _one_vertex_per_body(self.mesh)
 
     @functools.cached_property
     def _parts(self) -> list[Any]:
