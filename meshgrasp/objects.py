@@ -2,13 +2,16 @@
 
 ``load_object`` turns a mesh file or a ``trimesh.Trimesh`` into a :class:`GraspObject`:
 it reads the source, validates it, scales it, has :func:`meshgrasp.repair.repair_mesh`
-repair it, and computes the centre of mass, characteristic length, convex parts and
-collision geometry.
+repair it, and computes the centre of mass and characteristic length. The convex parts
+(the hull, unless decomposed) and the collision geometry are made on first use: a
+million-face scan then loads in about the time trimesh takes to read it and check it is
+watertight (benchmarks/load.py).
 """
 
 from __future__ import annotations
 
 import dataclasses
+import functools
 import logging
 from typing import TYPE_CHECKING, Any
 
@@ -38,9 +41,13 @@ class GraspObject:
         torques in wrench matrices are divided by it.
     parts : tuple of trimesh.Trimesh
         Convex parts (CoACD output when decomposed, else the convex hull; empty, with a
-        logged warning, when the hull is flat).
+        logged warning, when the hull is flat). The hull is computed on first access
+        (seconds for a million faces) and kept.
     collision : ObjectCollision
-        python-fcl geometry of the surface and the parts, built once.
+        python-fcl geometry of the surface (and, for an open mesh, of the parts), made on
+        first access and kept; its fcl BVH is built by the first query. A watertight mesh
+        decides "inside" by ray parity (``solid="contains"``), so its collision geometry
+        holds no parts and needs no hull.
     scale : float
         Factor applied to the source's coordinates at load time (source units to metres).
     source : str or None
@@ -62,19 +69,38 @@ class GraspObject:
         ``"removed_internal_faces"`` (the union was impossible: the parts of faces inside
         other pieces cut away, the mesh left open), ``"dropped_duplicate_faces"``,
         ``"fixed_winding"``. Empty for a clean mesh.
+    decomposition : tuple of trimesh.Trimesh or None
+        The CoACD parts when the object was decomposed (``load_object(decompose=True)``),
+        else None (the parts are then the convex hull).
     """
 
     mesh: trimesh.Trimesh
     center_of_mass: np.ndarray
     characteristic_length: float
-    parts: tuple[trimesh.Trimesh, ...]
-    collision: ObjectCollision
     scale: float = 1.0
     source: str | None = None
     name: str = "mesh"
     watertight: bool = True
     center_of_mass_method: str = "volume"
     repairs: tuple[str, ...] = ()
+    decomposition: tuple[trimesh.Trimesh, ...] | None = dataclasses.field(default=None,
+                                                                           repr=False)
+
+    @functools.cached_property
+    def parts(self) -> tuple[trimesh.Trimesh, ...]:
+        """Convex parts: ``decomposition`` when given, else the convex hull (see above)."""
+        if self.decomposition is not None:
+            return tuple(self.decomposition)
+        return _hull_parts(self.mesh)
+
+    @functools.cached_property
+    def collision(self) -> ObjectCollision:
+        """python-fcl geometry of the object (see above)."""
+        from meshgrasp.collision import ObjectCollision
+
+        if self.watertight:
+            return ObjectCollision(self.mesh, (), solid="contains")
+        return ObjectCollision(self.mesh, self.parts, solid="parts")
 
 
 def load_object(source: Any, *, scale: float = 1.0, decompose: bool = False,
@@ -131,6 +157,8 @@ def load_object(source: Any, *, scale: float = 1.0, decompose: bool = False,
     if decompose_options is not None and not isinstance(decompose_options, dict):
         raise ValueError("decompose_options must be a dict of keyword arguments, got "
                          f"{type(decompose_options).__name__}")
+    if decompose_options and not decompose:
+        raise ValueError("decompose_options given but decompose=False")
     vertices, faces, src, default_name = _read_source(source)
     vertices, faces = _validate(vertices, faces)
     from meshgrasp.repair import repair_mesh
@@ -153,15 +181,16 @@ def load_object(source: Any, *, scale: float = 1.0, decompose: bool = False,
         method = "surface"
     length = float(np.max(np.linalg.norm(mesh.vertices - com, axis=1)))
     _warn_if_units_look_wrong(mesh.extents, default_name, scale)
-    parts = _parts(mesh, decompose, cache_dir, decompose_options or {})
-    from meshgrasp.collision import ObjectCollision
+    decomposition = None
+    if decompose:
+        from meshgrasp.decompose import decompose as run_decompose
 
-    collision = ObjectCollision(mesh, parts, solid="contains" if watertight else "parts")
+        decomposition = run_decompose(mesh, cache_dir=cache_dir, **(decompose_options or {}))
     return GraspObject(mesh=mesh, center_of_mass=com, characteristic_length=length,
-                       parts=parts, collision=collision, scale=scale, source=src,
+                       scale=scale, source=src,
                        name=name if name is not None else default_name,
                        watertight=watertight, center_of_mass_method=method,
-                       repairs=repairs)
+                       repairs=repairs, decomposition=decomposition)
 
 
 # Graspable objects are millimetres to metres across; outside this range (in metres) the
@@ -269,15 +298,8 @@ def _surface_centroid(mesh: trimesh.Trimesh) -> np.ndarray:
                       dtype=np.float64)
 
 
-def _parts(mesh: trimesh.Trimesh, decompose: bool, cache_dir: Any,
-           options: dict[str, Any]) -> tuple[trimesh.Trimesh, ...]:
-    """CoACD parts when ``decompose``, else the convex hull (none when it is flat)."""
-    if decompose:
-        from meshgrasp.decompose import decompose as run_decompose
-
-        return run_decompose(mesh, cache_dir=cache_dir, **options)
-    if options:
-        raise ValueError("decompose_options given but decompose=False")
+def _hull_parts(mesh: trimesh.Trimesh) -> tuple[trimesh.Trimesh, ...]:
+    """The convex hull as the only part (none, with a warning, when it is flat)."""
     try:
         hull = mesh.convex_hull
     except Exception as exc:  # qhull fails on flat input

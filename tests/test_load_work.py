@@ -58,3 +58,25 @@ def test_pickled_collision_builds_its_bvh_on_first_use(monkeypatch):
 @pytest.fixture
 def clean_obj():
     return load_object(_torus())
+
+
+def test_convex_hull_is_computed_when_parts_are_first_asked_for(monkeypatch):
+    hull = _counting(monkeypatch, trimesh.convex, "convex_hull")
+    obj = load_object(_torus())
+    assert hull == []
+    obj.collision.in_collision(ParallelJawGripper().body(), np.eye(4))
+    assert hull == []  # a watertight mesh's collision check needs no hull
+    parts = obj.parts
+    assert len(hull) == 1 and len(parts) == 1
+    assert obj.parts is parts and len(hull) == 1
+    assert parts[0].volume == pytest.approx(obj.mesh.convex_hull.volume)
+
+
+def test_open_mesh_collision_uses_the_hull_computed_once(monkeypatch):
+    box = trimesh.creation.box((0.05, 0.05, 0.05))
+    open_box = trimesh.Trimesh(box.vertices, box.faces[2:], process=False)
+    hull = _counting(monkeypatch, trimesh.convex, "convex_hull")
+    obj = load_object(open_box)
+    assert not obj.watertight and obj.collision.solid == "parts"
+    assert obj.collision.parts == obj.parts and len(obj.parts) == 1
+    assert len(hull) == 1
