@@ -161,11 +161,12 @@ def load_object(source: Any, *, scale: float = 1.0, decompose: bool = False,
         raise ValueError("decompose_options given but decompose=False")
     vertices, faces, src, default_name = _read_source(source)
     vertices, faces = _validate(vertices, faces)
-    from meshgrasp.repair import repair_mesh
+    from meshgrasp.repair import _repair_mesh
 
-    mesh, repairs = repair_mesh(vertices * scale, faces)
-    watertight = bool(mesh.is_watertight)
-    if watertight and mesh.volume > 0:
+    mesh, repairs, clean = _repair_mesh(vertices * scale if scale != 1.0 else vertices, faces)
+    if clean is not None:  # the fast path found the volume and centre of mass already
+        watertight, com, method = True, clean.center_of_mass, "volume"
+    elif (watertight := bool(mesh.is_watertight)) and mesh.volume > 0:
         com = np.asarray(mesh.center_mass, dtype=np.float64)
         method = "volume"
     else:
@@ -240,8 +241,9 @@ def _read_source(source: Any) -> tuple[np.ndarray, np.ndarray, str | None, str]:
     if isinstance(loaded, trimesh.Scene):
         vertices, faces = _scene_arrays(loaded)
     elif isinstance(loaded, trimesh.Trimesh):
-        vertices = np.array(loaded.vertices, dtype=np.float64)
-        faces = np.array(loaded.faces, dtype=np.int64)
+        # the arrays of a mesh read here are ours: no copy (a large scan holds enough)
+        vertices = np.asarray(loaded.vertices, dtype=np.float64)
+        faces = np.asarray(loaded.faces, dtype=np.int64)
     else:
         raise ValueError(f"{str(path)!r} holds a {type(loaded).__name__}, not a triangle mesh")
     return vertices, faces, str(path), path.stem
@@ -267,6 +269,10 @@ def _scene_arrays(scene: Any) -> tuple[np.ndarray, np.ndarray]:
     return np.vstack(vs), np.vstack(fs)
 
 
+#: Faces per block in _validate's area check (bounds its temporaries to a few MB).
+_FACE_BLOCK = 1 << 16
+
+
 def _validate(vertices: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Raise ValueError for input no native library may see; return float64/int64 arrays."""
     vertices = np.asarray(vertices, dtype=np.float64).reshape(-1, 3)
@@ -278,14 +284,22 @@ def _validate(vertices: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray, np.n
     if faces.min() < 0 or faces.max() >= len(vertices):
         raise ValueError(f"face indices must lie in [0, {len(vertices)}), got "
                          f"[{faces.min()}, {faces.max()}]")
-    used = np.unique(faces)
-    bad = ~np.isfinite(vertices[used]).all(axis=1)
+    used = np.zeros(len(vertices), dtype=bool)
+    used[faces] = True  # a mask, not np.unique: no sort of every index
+    bad = used & ~np.isfinite(vertices).all(axis=1)
     if bad.any():
         raise ValueError(f"the mesh has {int(bad.sum())} vertices with NaN or infinite "
                          "coordinates")
-    tri = vertices[faces]
-    area = 0.5 * np.linalg.norm(np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]), axis=1)
-    if not np.isfinite(area).all() or not area.sum() > 0:
+    total = 0.0
+    for start in range(0, len(faces), _FACE_BLOCK):  # blocks: no (f, 3, 3) temporaries
+        tri = vertices[faces[start:start + _FACE_BLOCK]]
+        area = 0.5 * np.linalg.norm(np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]),
+                                    axis=1)
+        if not np.isfinite(area).all():
+            total = np.nan
+            break
+        total += float(area.sum())
+    if not total > 0:
         raise ValueError(f"the mesh has no surface area (all {len(faces)} faces are "
                          "degenerate)")
     return vertices, faces

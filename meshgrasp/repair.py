@@ -43,6 +43,16 @@ that changes the mesh names itself in the returned ``repairs``:
 7. **Fix the winding** (``"dropped_duplicate_faces"``, ``"fixed_winding"``): duplicate
    faces are dropped and the winding made consistent and outward (a closed mesh with
    negative volume is inverted).
+
+**Fast path.** Most meshes, and nearly all large scans, are already clean: closed, wound
+consistently and outward, one body or several bodies apart. After step 1 such a mesh is
+recognised from one sort of its directed edges (each must appear once, opposite its
+twin), the connected bodies across those edges and each body's signed volume (above
+``tolerances.CLEAN_BODY_MIN_VOLUME`` of its extent cubed, so round-off cannot decide its
+sign); several bodies must also have been left alone by step 1 and lie apart by more
+than the probe width. Steps 2-7 would change nothing there, so they are skipped; the
+volume and centre of mass found on the way are handed to
+:func:`meshgrasp.objects.load_object`, which then needs no mass properties of its own.
 """
 
 from __future__ import annotations
@@ -61,6 +71,10 @@ logger = logging.getLogger(__name__)
 
 #: Most pieces a mesh may have for repair_mesh to try uniting them (VHACD gives tens).
 _MAX_PIECES = 256
+
+#: Faces per block in per-face passes over large meshes (bounds the (block, 3, 3)
+#: temporaries to a few MB).
+_FACE_BLOCK = 1 << 16
 
 
 def repair_mesh(vertices: np.ndarray,
@@ -89,10 +103,29 @@ def repair_mesh(vertices: np.ndarray,
     ValueError
         When no face is left after merging duplicate vertices.
     """
+    mesh, repairs, _ = _repair_mesh(vertices, faces)
+    return mesh, repairs
+
+
+@dataclasses.dataclass(frozen=True)
+class _CleanSolid:
+    """What the fast path (:func:`_clean_solid`) found about a clean closed mesh."""
+
+    volume: float  # m^3, > 0
+    center_of_mass: np.ndarray  # (3,) float64, metres: the volume centroid
+    bodies: int  # connected bodies (across edges)
+
+
+def _repair_mesh(vertices: np.ndarray, faces: np.ndarray
+                 ) -> tuple[trimesh.Trimesh, tuple[str, ...], _CleanSolid | None]:
+    """:func:`repair_mesh`, plus the fast path's findings (None when it did not apply)."""
     import trimesh
 
     repairs: list[str] = []
     mesh = _merged(vertices, faces, repairs)
+    clean = _clean_solid(mesh, several_bodies=not repairs)
+    if clean is not None:
+        return mesh, tuple(repairs), clean
     if not (mesh.is_watertight and mesh.body_count == 1):
         mesh = _unite_bodies(mesh, vertices, faces, repairs)
     unique = mesh.unique_faces()
@@ -106,7 +139,102 @@ def repair_mesh(vertices: np.ndarray,
         mesh.invert()
     if mesh.faces.shape != before.shape or not np.array_equal(mesh.faces, before):
         repairs.append("fixed_winding")
-    return mesh, tuple(repairs)
+    return mesh, tuple(repairs), None
+
+
+def _clean_solid(mesh: trimesh.Trimesh, several_bodies: bool) -> _CleanSolid | None:
+    """The fast path's test: whether steps 2-7 of :func:`repair_mesh` would leave the
+    merged ``mesh`` exactly as it is, and if so its volume and centre of mass.
+
+    True when every face has three distinct corners, every directed edge appears once and
+    its reverse once (closed, 2-manifold at edges, consistently wound: trimesh's
+    ``is_watertight`` and ``is_winding_consistent``), every body connected across edges
+    has a volume above ``CLEAN_BODY_MIN_VOLUME`` times its largest extent cubed (outward,
+    and not by round-off), and, for several bodies, ``several_bodies`` (step 1 changed
+    nothing, so the source's pieces are these bodies) and no two bodies' bounding boxes
+    within the probe width of each other (no union to do). A duplicate face cannot pass:
+    with its twin it would be a closed body of zero volume. Seeds trimesh's cached
+    ``is_watertight`` and ``is_winding_consistent`` of ``mesh`` when true.
+    """
+    from meshgrasp.tolerances import CLEAN_BODY_MIN_VOLUME
+
+    vertices = np.asarray(mesh.vertices, dtype=np.float64)
+    faces = np.asarray(mesh.faces, dtype=np.int64)
+    if len(faces) < 4 or np.any((faces[:, 0] == faces[:, 1]) | (faces[:, 1] == faces[:, 2])
+                                | (faces[:, 2] == faces[:, 0])):
+        return None
+    found = _edge_bodies(faces, len(vertices))
+    if found is None:
+        return None
+    count, labels = found
+    if count > 1 and not several_bodies:
+        return None
+    bounds = _body_bounds(vertices, faces, labels, count)
+    origin = 0.5 * (vertices.min(axis=0) + vertices.max(axis=0))  # keeps round-off small
+    volume6 = np.zeros(count)
+    moment = np.zeros(3)
+    for start in range(0, len(faces), _FACE_BLOCK):
+        block = slice(start, start + _FACE_BLOCK)
+        tri = vertices[faces[block]] - origin
+        # six times each tetrahedron (origin, a, b, c)'s signed volume: a . (b x c)
+        det = np.einsum("ij,ij->i", tri[:, 0], np.cross(tri[:, 1], tri[:, 2]))
+        volume6 += np.bincount(labels[block], weights=det, minlength=count)
+        moment += det @ tri.sum(axis=1)  # its centroid is (a + b + c) / 4
+    extent = np.ptp(bounds, axis=1).max(axis=1)
+    if not np.all(volume6 / 6.0 > CLEAN_BODY_MIN_VOLUME * extent**3):
+        return None
+    if count > 1 and _boxes_overlap(bounds, _probe_step(mesh)):
+        return None
+    total = float(volume6.sum())
+    mesh._cache["is_watertight"] = True  # what trimesh would find, found already
+    mesh._cache["is_winding_consistent"] = True
+    return _CleanSolid(volume=total / 6.0, center_of_mass=origin + moment / (4.0 * total),
+                       bodies=int(count))
+
+
+def _edge_bodies(faces: np.ndarray, count: int) -> tuple[int, np.ndarray] | None:
+    """(number of bodies, (f,) body of each face) across shared edges, or None unless each
+    directed edge appears exactly once and its reverse exactly once (``count`` vertices):
+    every edge in exactly two faces, which run it in opposite directions."""
+    from scipy.sparse import csr_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    src = faces.ravel()
+    dst = faces[:, [1, 2, 0]].ravel()  # edge k runs src[k] -> dst[k]; face k // 3
+    forward = src < dst
+    key = np.minimum(src, dst) * count + np.maximum(src, dst)  # the undirected edge
+    order = np.argsort(key)
+    key = key[order]
+    # Closed and 2-manifold at edges: every edge exactly twice, so the sorted keys pair up.
+    if len(key) % 2 or not np.array_equal(key[0::2], key[1::2]) \
+            or np.any(key[1:-1:2] == key[2::2]):
+        return None
+    forward = forward[order]
+    if np.any(forward[0::2] == forward[1::2]):
+        return None  # the two faces of an edge run it the same way: inconsistent winding
+    del key, forward
+    n = len(faces)
+    across = np.empty(3 * n, dtype=np.int64)  # the face across each edge
+    across[order[0::2]] = order[1::2] // 3
+    across[order[1::2]] = order[0::2] // 3
+    graph = csr_matrix((np.ones(3 * n), across, np.arange(0, 3 * n + 1, 3)),
+                       shape=(n, n))
+    bodies, labels = connected_components(graph, directed=False)
+    return int(bodies), labels
+
+
+def _body_bounds(vertices: np.ndarray, faces: np.ndarray, labels: np.ndarray,
+                 count: int) -> np.ndarray:
+    """(count, 2, 3) bounding box of each body's vertices, metres (every vertex used)."""
+    if count == 1:
+        return np.stack([vertices.min(axis=0), vertices.max(axis=0)])[None]
+    body = np.empty(len(vertices), dtype=np.int64)
+    body[faces.ravel()] = np.repeat(labels, 3)
+    order = np.argsort(body, kind="stable")
+    starts = np.searchsorted(body[order], np.arange(count))
+    points = vertices[order]
+    return np.stack([np.minimum.reduceat(points, starts), np.maximum.reduceat(points, starts)],
+                    axis=1)
 
 
 def _merged(vertices: np.ndarray, faces: np.ndarray,
@@ -119,7 +247,7 @@ def _merged(vertices: np.ndarray, faces: np.ndarray,
     mesh.merge_vertices(merge_tex=True, merge_norm=True)
     if repairs is not None and len(mesh.vertices) < count:
         repairs.append("merged_vertices")
-    keep = mesh.nondegenerate_faces()
+    keep = _nondegenerate(mesh)
     if not keep.all():
         if repairs is not None:
             repairs.append("dropped_degenerate_faces")
@@ -128,6 +256,18 @@ def _merged(vertices: np.ndarray, faces: np.ndarray,
     if len(mesh.faces) == 0:
         raise ValueError("the mesh has no surface area after merging duplicate vertices")
     return mesh
+
+
+def _nondegenerate(mesh: trimesh.Trimesh) -> np.ndarray:
+    """(f,) bool: ``mesh.nondegenerate_faces()``, computed in blocks of faces so that no
+    (f, 3, 3) array of triangles is made or cached (a large scan's would be twice its size)."""
+    from trimesh.constants import tol
+    from trimesh.triangles import nondegenerate
+
+    vertices = np.asarray(mesh.vertices, dtype=np.float64)
+    faces = np.asarray(mesh.faces, dtype=np.int64)
+    return np.concatenate([nondegenerate(vertices[faces[i:i + _FACE_BLOCK]], height=tol.merge)
+                           for i in range(0, len(faces), _FACE_BLOCK)] or [np.zeros(0, bool)])
 
 
 @dataclasses.dataclass(frozen=True)
@@ -282,7 +422,11 @@ def _unite_bodies(mesh: trimesh.Trimesh, vertices: np.ndarray, faces: np.ndarray
 
 def _any_overlap(pieces: list[trimesh.Trimesh], slack: float) -> bool:
     """Whether any two pieces' bounding boxes overlap or lie within ``slack`` (metres)."""
-    bounds = np.array([p.bounds for p in pieces])
+    return _boxes_overlap(np.array([p.bounds for p in pieces]), slack)
+
+
+def _boxes_overlap(bounds: np.ndarray, slack: float) -> bool:
+    """Whether any two of the (k, 2, 3) boxes overlap or lie within ``slack`` (metres)."""
     lo, hi = bounds[:, 0] - slack, bounds[:, 1] + slack
     overlap = np.all((lo[:, None] <= hi[None]) & (hi[:, None] >= lo[None]), axis=2)
     np.fill_diagonal(overlap, False)

@@ -55,6 +55,12 @@ OPEN_PIECE_MIN_COVERAGE = 0.9
 #: the plain union's area on average, slits between 1e-4 and 1e-3 only 0.2 % more.
 INTERNAL_FACE_PROBE = 1e-4
 
+#: (added by largemesh) repair_mesh's fast path takes a closed, consistently wound mesh as
+#: clean only when each body's volume exceeds this fraction of its largest extent cubed; a
+#: smaller volume's sign could be round-off (trimesh sums it in another order), so such a
+#: mesh takes the full repair instead. A 1 m rod 1 mm thick has 8e-7.
+CLEAN_BODY_MIN_VOLUME = 1e-9
+
 #: (added in the statics review; the values were bare numbers before) Weights below this
 #: fraction of the largest are zero when reading the support of an LP vertex: dual simplex
 #: leaves exact zeros up to round-off (closure.balancing_support).

@@ -4,9 +4,13 @@ nothing (behaviour, not timing: calls are counted with monkeypatched wrappers)."
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 import pytest
 import trimesh
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 import meshgrasp.collision as collision
 from meshgrasp.collision import ObjectCollision
@@ -80,3 +84,198 @@ def test_open_mesh_collision_uses_the_hull_computed_once(monkeypatch):
     assert not obj.watertight and obj.collision.solid == "parts"
     assert obj.collision.parts == obj.parts and len(obj.parts) == 1
     assert len(hull) == 1
+
+
+# --- the fast path through repair ---------------------------------------------------------
+
+import meshgrasp.repair as repair  # noqa: E402
+
+
+def _box(extents=(0.04, 0.05, 0.06), centre=(0.0, 0.0, 0.0)):
+    m = trimesh.creation.box(extents)
+    m.apply_translation(centre)
+    return m
+
+
+def _cat(*meshes):
+    return trimesh.util.concatenate(list(meshes))
+
+
+def _sphere(radius=0.03, centre=(0.0, 0.0, 0.0), subdivisions=2):
+    m = trimesh.creation.icosphere(subdivisions=subdivisions, radius=radius)
+    m.apply_translation(centre)
+    return m
+
+
+def _inverted(mesh):
+    mesh = mesh.copy()
+    mesh.invert()
+    return mesh
+
+
+def _with_duplicate_pair(mesh):
+    """The mesh plus a separate face and its reverse: closed and consistently wound by
+    edges, but a body of no volume."""
+    v = np.vstack([mesh.vertices, [[0.2, 0.0, 0.0], [0.21, 0.0, 0.0], [0.2, 0.01, 0.0]]])
+    n = len(mesh.vertices)
+    f = np.vstack([mesh.faces, [[n, n + 1, n + 2], [n, n + 2, n + 1]]])
+    return trimesh.Trimesh(v, f, process=False)
+
+
+def _pinched():
+    """Two tetrahedra-like boxes sharing one corner vertex index (touching at a point)."""
+    a = _box((0.02, 0.02, 0.02), (0.01, 0.01, 0.01))
+    b = _box((0.02, 0.02, 0.02), (-0.01, -0.01, -0.01))
+    mesh = _cat(a, b)
+    mesh.merge_vertices()
+    return trimesh.Trimesh(mesh.vertices, mesh.faces, process=False)
+
+
+CLEAN = {
+    "box": lambda: _box(),
+    "torus": _torus,
+    "sphere": lambda: _sphere(subdivisions=3),
+    "two spheres apart": lambda: _cat(_sphere(), _sphere(centre=(0.1, 0.0, 0.0))),
+    "300 small boxes apart": lambda: _cat(*[_box((0.004,) * 3, (0.01 * (i % 20), 0.01 * (i // 20),
+                                                                0.0)) for i in range(300)]),
+    "far from the origin": lambda: _box(centre=(1e3, -2e3, 5e2)),
+}
+NOT_CLEAN = {
+    "inverted box": lambda: _inverted(_box()),
+    "one inverted sphere of two": lambda: _cat(_sphere(), _inverted(_sphere(centre=(0.1, 0, 0)))),
+    "open box": lambda: trimesh.Trimesh(_box().vertices, _box().faces[2:], process=False),
+    "overlapping boxes": lambda: _cat(_box(), _box(centre=(0.02, 0.0, 0.0))),
+    "sphere in a sphere": lambda: _cat(_sphere(0.03), _sphere(0.01)),
+    "boxes a hair apart": lambda: _cat(_box(), _box(centre=(0.04 + 1e-7, 0.0, 0.0))),
+    "duplicate face pair": lambda: _with_duplicate_pair(_box()),
+    "pinched at a vertex": _pinched,
+    "seams of two bodies": lambda: _unmerged(_cat(_box(), _box(centre=(0.1, 0.0, 0.0)))),
+    "flipped faces": lambda: _flip_some(_sphere(subdivisions=3)),
+}
+
+
+def _unmerged(mesh):
+    mesh = mesh.copy()
+    mesh.unmerge_vertices()
+    return mesh
+
+
+def _flip_some(mesh):
+    faces = mesh.faces.copy()
+    faces[::7] = faces[::7, ::-1]
+    return trimesh.Trimesh(mesh.vertices, faces, process=False)
+
+
+def _full_repair(monkeypatch, mesh):
+    """repair_mesh with the fast path switched off."""
+    with monkeypatch.context() as m:
+        m.setattr(repair, "_clean_solid", lambda *args, **kwargs: None)
+        return repair.repair_mesh(np.array(mesh.vertices), np.array(mesh.faces))
+
+
+@pytest.mark.parametrize("name", sorted(CLEAN))
+def test_clean_mesh_takes_the_fast_path_with_the_full_repairs_result(monkeypatch, name):
+    mesh = CLEAN[name]()
+    expected, expected_repairs = _full_repair(monkeypatch, mesh)
+    got, repairs, clean = repair._repair_mesh(np.array(mesh.vertices), np.array(mesh.faces))
+    assert clean is not None and repairs == expected_repairs == ()
+    np.testing.assert_array_equal(got.vertices, expected.vertices)
+    np.testing.assert_array_equal(got.faces, expected.faces)
+    size = float(np.ptp(expected.vertices, axis=0).max())
+    assert clean.volume == pytest.approx(expected.volume, rel=1e-12)
+    np.testing.assert_allclose(clean.center_of_mass, expected.center_mass, rtol=0,
+                               atol=1e-12 * (size + np.abs(expected.center_mass).max()))
+    assert clean.bodies == len(expected.split(only_watertight=False))
+    # the flags seeded into trimesh's cache are what trimesh finds itself
+    fresh = trimesh.Trimesh(np.array(got.vertices), np.array(got.faces), process=False)
+    assert got.is_watertight == fresh.is_watertight
+    assert got.is_winding_consistent == fresh.is_winding_consistent
+
+
+@pytest.mark.parametrize("name", sorted(NOT_CLEAN))
+def test_mesh_that_needs_repair_takes_the_full_path(monkeypatch, name):
+    mesh = NOT_CLEAN[name]()
+    with warnings.catch_warnings():
+        # the full repair of the zero-volume pair divides by its volume inside trimesh
+        warnings.simplefilter("ignore", RuntimeWarning)
+        expected, expected_repairs = _full_repair(monkeypatch, mesh)
+        got, repairs, clean = repair._repair_mesh(np.array(mesh.vertices),
+                                                  np.array(mesh.faces))
+    assert clean is None
+    assert repairs == expected_repairs
+    np.testing.assert_array_equal(got.faces, expected.faces)
+
+
+def test_expected_repairs_of_the_meshes_that_are_not_clean(monkeypatch):
+    """The full path changes the NOT_CLEAN meshes (the fast path was right to step aside)
+    but for those it only has to look at: an open box stays open, and two bodies sharing
+    a vertex are one vertex-connected closed body to it (the fast path steps aside because
+    the two bodies across edges touch)."""
+    unchanged = []
+    for name in sorted(NOT_CLEAN):
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)  # as above
+            _, repairs = _full_repair(monkeypatch, NOT_CLEAN[name]())
+        if not repairs:
+            unchanged.append(name)
+    assert unchanged == ["open box", "pinched at a vertex"]
+
+
+def test_clean_mesh_load_runs_no_repair_step_and_no_trimesh_mass_properties(monkeypatch):
+    mesh = _torus()
+    counts = {name: _counting(monkeypatch, owner, name) for owner, name in [
+        (trimesh.repair, "fix_normals"), (repair, "_unite_bodies"),
+        (trimesh.triangles, "mass_properties"), (trimesh.graph, "is_watertight"),
+        (trimesh.grouping, "merge_vertices"), (repair, "_edge_bodies"),
+        (trimesh.convex, "convex_hull"), (collision, "_bvh")]}
+    obj = load_object(mesh)
+    assert obj.repairs == () and obj.watertight and obj.center_of_mass_method == "volume"
+    assert obj.collision.solid == "contains"  # checks is_watertight: seeded, not recomputed
+    assert {k: len(v) for k, v in counts.items()} == {
+        "fix_normals": 0, "_unite_bodies": 0, "mass_properties": 0, "is_watertight": 0,
+        "merge_vertices": 1, "_edge_bodies": 1, "convex_hull": 0, "_bvh": 0}
+
+
+def test_fast_path_mass_properties_match_trimesh():
+    mesh = _cat(_torus(), _sphere(centre=(0.2, 0.05, 0.0)))
+    obj = load_object(mesh)
+    ref = trimesh.Trimesh(obj.mesh.vertices, obj.mesh.faces, process=False)
+    np.testing.assert_allclose(obj.center_of_mass, ref.center_mass, atol=1e-15)
+    assert obj.characteristic_length == pytest.approx(
+        np.linalg.norm(ref.vertices - ref.center_mass, axis=1).max(), rel=1e-14)
+
+
+
+@settings(max_examples=25, deadline=None)
+@given(seed=st.integers(0, 2**31 - 1), scale=st.floats(1e-3, 1e3),
+       count=st.integers(1, 4), spacing=st.floats(0.05, 0.3))
+def test_property_fast_path_equals_full_repair(seed, scale, count, spacing):
+    """Randomly rotated, moved and scaled clean bodies: the fast path's mesh and repairs are
+    the full repair's, and its centre of mass is trimesh's."""
+    from scipy.spatial.transform import Rotation
+
+    rng = np.random.default_rng(seed)
+    shapes = [_torus, lambda: _sphere(subdivisions=2), lambda: _box()]
+    bodies = []
+    for i in range(count):
+        body = shapes[rng.integers(len(shapes))]()
+        pose = np.eye(4)
+        pose[:3, :3] = Rotation.random(random_state=int(rng.integers(2**31))).as_matrix()
+        pose[:3, 3] = (i * spacing, 0.0, 0.0)
+        body.apply_transform(pose)
+        bodies.append(body)
+    mesh = _cat(*bodies)
+    vertices, faces = np.array(mesh.vertices) * scale, np.array(mesh.faces)
+    with pytest.MonkeyPatch.context() as m:
+        m.setattr(repair, "_clean_solid", lambda *args, **kwargs: None)
+        expected, expected_repairs = repair.repair_mesh(vertices, faces)
+    got, repairs, clean = repair._repair_mesh(vertices, faces)
+    assert repairs == expected_repairs
+    np.testing.assert_array_equal(got.faces, expected.faces)
+    np.testing.assert_array_equal(got.vertices, expected.vertices)
+    if clean is not None:
+        size = float(np.ptp(vertices, axis=0).max())
+        np.testing.assert_allclose(clean.center_of_mass, expected.center_mass, rtol=0,
+                                   atol=1e-12 * size)
+    else:  # bodies closer than the spacing they need apart
+        assert count > 1 and spacing < 0.15
