@@ -173,9 +173,11 @@ def _generate_object(task: _Task, start: float) -> dict:
     rng = np.random.default_rng(object_seed(params["seed"], spec.key))
     seconds: dict[str, float] = {}
     t = time.perf_counter()
+    # the size warning checks the object against this run's gripper (contact sets: none)
+    width = params["gripper"]["max_width"] if params["sampler"] == "antipodal" else None
     obj = load_object(spec.file, scale=spec.scale, decompose=params["decompose"],
                       decompose_options=params["decompose_options"] or None,
-                      name=spec.key.rsplit("/", 1)[-1])
+                      name=spec.key.rsplit("/", 1)[-1], gripper_width=width)
     seconds["load"] = time.perf_counter() - t
     options = dict(params["sampler_options"] or {})
     stats: dict[str, Any] = {}

@@ -158,7 +158,8 @@ def run(args: argparse.Namespace) -> int:
     if args.max_width is not None:
         gripper = dataclasses.replace(gripper, max_width=args.max_width)
     t0 = time.perf_counter()
-    obj = load_object(args.mesh, scale=args.scale, decompose=args.decompose)
+    obj = load_object(args.mesh, scale=args.scale, decompose=args.decompose,
+                      gripper_width=gripper.max_width)
     t_load = time.perf_counter() - t0
     torsion = args.torsion
     grasps, stats = sample_antipodal_grasps(
