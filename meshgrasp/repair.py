@@ -225,10 +225,10 @@ def _edge_bodies(faces: np.ndarray, count: int) -> tuple[int, np.ndarray] | None
 
 def _body_bounds(vertices: np.ndarray, faces: np.ndarray, labels: np.ndarray,
                  count: int) -> np.ndarray:
-    """(count, 2, 3) bounding box of each body's vertices, metres (every vertex used)."""
+    """(count, 2, 3) bounding box of each body's vertices, metres."""
     if count == 1:
         return np.stack([vertices.min(axis=0), vertices.max(axis=0)])[None]
-    body = np.empty(len(vertices), dtype=np.int64)
+    body = np.full(len(vertices), -1, dtype=np.int64)  # -1: unused, sorted out first
     body[faces.ravel()] = np.repeat(labels, 3)
     order = np.argsort(body, kind="stable")
     starts = np.searchsorted(body[order], np.arange(count))
@@ -428,9 +428,13 @@ def _any_overlap(pieces: list[trimesh.Trimesh], slack: float) -> bool:
 def _boxes_overlap(bounds: np.ndarray, slack: float) -> bool:
     """Whether any two of the (k, 2, 3) boxes overlap or lie within ``slack`` (metres)."""
     lo, hi = bounds[:, 0] - slack, bounds[:, 1] + slack
-    overlap = np.all((lo[:, None] <= hi[None]) & (hi[:, None] >= lo[None]), axis=2)
-    np.fill_diagonal(overlap, False)
-    return bool(overlap.any())
+    for start in range(0, len(lo), 256):  # rows in blocks: thousands of bodies stay small
+        rows = slice(start, start + 256)
+        overlap = np.all((lo[rows, None] <= hi[None]) & (hi[rows, None] >= lo[None]), axis=2)
+        overlap[np.arange(overlap.shape[0]), np.arange(start, start + overlap.shape[0])] = False
+        if overlap.any():
+            return True
+    return False
 
 
 def _inside_solids(points: np.ndarray, solids: list[_Solid],

@@ -151,6 +151,9 @@ NOT_CLEAN = {
     "pinched at a vertex": _pinched,
     "seams of two bodies": lambda: _unmerged(_cat(_box(), _box(centre=(0.1, 0.0, 0.0)))),
     "flipped faces": lambda: _flip_some(_sphere(subdivisions=3)),
+    "300 boxes, the last two overlapping": lambda: _cat(*[
+        _box((0.004,) * 3, (0.01 * (i % 20), 0.01 * (i // 20), 0.0)) for i in range(299)],
+        _box((0.004,) * 3, (0.18 + 0.002, 0.14, 0.0))),
 }
 
 
