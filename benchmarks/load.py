@@ -43,15 +43,16 @@ import trimesh  # noqa: E402
 from meshgrasp.objects import load_object  # noqa: E402
 
 # (name, constructor): tori of 2 * major * minor faces (14 cm across, 4 cm thick), and the
-# icospheres (20 * 4**k faces, 10 cm across) the issue measured.
+# icospheres the issue measured (20 * 4**k faces; 7 cm across, within the default
+# gripper's 8 cm opening, so no size warning).
 MESHES = [
     ("torus-10k", lambda: _torus(100, 50)),
     ("torus-30k", lambda: _torus(173, 87)),
     ("torus-100k", lambda: _torus(316, 158)),
     ("torus-300k", lambda: _torus(548, 274)),
-    ("icosphere-327k", lambda: trimesh.creation.icosphere(subdivisions=7, radius=0.05)),
+    ("icosphere-327k", lambda: trimesh.creation.icosphere(subdivisions=7, radius=0.035)),
     ("torus-1M", lambda: _torus(1000, 500)),
-    ("icosphere-1.3M", lambda: trimesh.creation.icosphere(subdivisions=8, radius=0.05)),
+    ("icosphere-1.3M", lambda: trimesh.creation.icosphere(subdivisions=8, radius=0.035)),
 ]
 QUICK = ("torus-10k", "torus-100k")
 
