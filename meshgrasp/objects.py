@@ -2,13 +2,16 @@
 
 ``load_object`` turns a mesh file or a ``trimesh.Trimesh`` into a :class:`GraspObject`:
 it reads the source, validates it, scales it, has :func:`meshgrasp.repair.repair_mesh`
-repair it, and computes the centre of mass, characteristic length, convex parts and
-collision geometry.
+repair it, and computes the centre of mass and characteristic length. The convex parts
+(the hull, unless decomposed) and the collision geometry are made on first use: a
+million-face scan then loads in about the time trimesh takes to read it and check it is
+watertight (benchmarks/load.py).
 """
 
 from __future__ import annotations
 
 import dataclasses
+import functools
 import logging
 from typing import TYPE_CHECKING, Any
 
@@ -38,9 +41,13 @@ class GraspObject:
         torques in wrench matrices are divided by it.
     parts : tuple of trimesh.Trimesh
         Convex parts (CoACD output when decomposed, else the convex hull; empty, with a
-        logged warning, when the hull is flat).
+        logged warning, when the hull is flat). The hull is computed on first access
+        (seconds for a million faces) and kept.
     collision : ObjectCollision
-        python-fcl geometry of the surface and the parts, built once.
+        python-fcl geometry of the surface (and, for an open mesh, of the parts), made on
+        first access and kept; its fcl BVH is built by the first query. A watertight mesh
+        decides "inside" by ray parity (``solid="contains"``), so its collision geometry
+        holds no parts and needs no hull.
     scale : float
         Factor applied to the source's coordinates at load time (source units to metres).
     source : str or None
@@ -61,26 +68,45 @@ class GraspObject:
         ``"closed_gaps"`` (slits narrower than ``tolerances.INTERNAL_FACE_PROBE`` between
         pieces closed by growing the convex pieces by half of it),
         ``"removed_internal_faces"`` (the union was impossible: the parts of faces inside
-        other pieces cut away, the mesh left open), ``"fixed_winding"``. Empty for a
-        clean mesh.
+        other pieces cut away, the mesh left open), ``"dropped_duplicate_faces"``,
+        ``"fixed_winding"``. Empty for a clean mesh.
+    decomposition : tuple of trimesh.Trimesh or None
+        The CoACD parts when the object was decomposed (``load_object(decompose=True)``),
+        else None (the parts are then the convex hull).
     """
 
     mesh: trimesh.Trimesh
     center_of_mass: np.ndarray
     characteristic_length: float
-    parts: tuple[trimesh.Trimesh, ...]
-    collision: ObjectCollision
     scale: float = 1.0
     source: str | None = None
     name: str = "mesh"
     watertight: bool = True
     center_of_mass_method: str = "volume"
     repairs: tuple[str, ...] = ()
+    decomposition: tuple[trimesh.Trimesh, ...] | None = dataclasses.field(default=None,
+                                                                           repr=False)
+
+    @functools.cached_property
+    def parts(self) -> tuple[trimesh.Trimesh, ...]:
+        """Convex parts: ``decomposition`` when given, else the convex hull (see above)."""
+        if self.decomposition is not None:
+            return tuple(self.decomposition)
+        return _hull_parts(self.mesh)
+
+    @functools.cached_property
+    def collision(self) -> ObjectCollision:
+        """python-fcl geometry of the object (see above)."""
+        from meshgrasp.collision import ObjectCollision
+
+        if self.watertight:
+            return ObjectCollision(self.mesh, (), solid="contains")
+        return ObjectCollision(self.mesh, self.parts, solid="parts")
 
 
 def load_object(source: Any, *, scale: float = 1.0, decompose: bool = False,
                 cache_dir: Any = None, decompose_options: dict[str, Any] | None = None,
-                name: str | None = None) -> GraspObject:
+                name: str | None = None, gripper_width: float | None = None) -> GraspObject:
     """Load, validate and repair a mesh, and build what grasp sampling needs.
 
     Parameters
@@ -100,6 +126,9 @@ def load_object(source: Any, *, scale: float = 1.0, decompose: bool = False,
         ``threshold``, ...).
     name : str, optional
         A short name; defaults to the file stem, or ``"mesh"``.
+    gripper_width : float, metres, optional
+        Largest opening of the gripper the object is meant for, used only by the size
+        warning (:func:`size_hint`); default the default ``ParallelJawGripper``'s (0.08).
 
     Returns
     -------
@@ -129,20 +158,29 @@ def load_object(source: Any, *, scale: float = 1.0, decompose: bool = False,
     open, never silently left with internal faces); duplicate faces dropped and the winding
     made consistent and outward. An open mesh is kept with a logged warning; its centre of
     mass is then the area centroid of the surface (``center_of_mass_method="surface"``).
+    A mesh that is already clean skips those steps (the repair's fast path), and its volume
+    and centre of mass come from that check. An object whose size does not suit a
+    parallel-jaw gripper of opening ``gripper_width`` gets a logged warning naming the
+    scale to use (:func:`size_hint`).
     """
     from meshgrasp._checks import check_positive
 
     scale = check_positive("scale", scale)
+    if gripper_width is not None:
+        gripper_width = check_positive("gripper_width", gripper_width, unit="metres")
     if decompose_options is not None and not isinstance(decompose_options, dict):
         raise ValueError("decompose_options must be a dict of keyword arguments, got "
                          f"{type(decompose_options).__name__}")
+    if decompose_options and not decompose:
+        raise ValueError("decompose_options given but decompose=False")
     vertices, faces, src, default_name = _read_source(source)
     vertices, faces = _validate(vertices, faces, scale=scale)
-    from meshgrasp.repair import repair_mesh
+    from meshgrasp.repair import _repair_mesh
 
-    mesh, repairs = repair_mesh(vertices * scale, faces)
-    watertight = bool(mesh.is_watertight)
-    if watertight and mesh.volume > 0:
+    mesh, repairs, clean = _repair_mesh(vertices * scale if scale != 1.0 else vertices, faces)
+    if clean is not None:  # the fast path found the volume and centre of mass already
+        watertight, com, method = True, clean.center_of_mass, "volume"
+    elif (watertight := bool(mesh.is_watertight)) and mesh.volume > 0:
         com = np.asarray(mesh.center_mass, dtype=np.float64)
         method = "volume"
     else:
@@ -157,37 +195,151 @@ def load_object(source: Any, *, scale: float = 1.0, decompose: bool = False,
         com = _surface_centroid(mesh)
         method = "surface"
     length = float(np.max(np.linalg.norm(mesh.vertices - com, axis=1)))
-    _warn_if_units_look_wrong(mesh.extents, default_name, scale)
-    parts = _parts(mesh, decompose, cache_dir, decompose_options or {})
-    from meshgrasp.collision import ObjectCollision
+    hint = size_hint(mesh.vertices, scale=scale, gripper_width=gripper_width)
+    if hint is not None:
+        logger.warning("mesh %s is %s", default_name, hint)
+    decomposition = None
+    if decompose:
+        from meshgrasp.decompose import decompose as run_decompose
 
-    collision = ObjectCollision(mesh, parts, solid="contains" if watertight else "parts")
+        decomposition = run_decompose(mesh, cache_dir=cache_dir, **(decompose_options or {}))
     return GraspObject(mesh=mesh, center_of_mass=com, characteristic_length=length,
-                       parts=parts, collision=collision, scale=scale, source=src,
+                       scale=scale, source=src,
                        name=name if name is not None else default_name,
                        watertight=watertight, center_of_mass_method=method,
-                       repairs=repairs)
+                       repairs=repairs, decomposition=decomposition)
 
 
-# Graspable objects are millimetres to metres across; outside this range (in metres) the
-# source's units were most likely not metres.
-_PLAUSIBLE_SIZE = (0.005, 2.0)
+# What a parallel-jaw gripper can hold (the rule the size hint applies): an object whose
+# largest extent lies in _GRASPABLE_SIZE (metres: a screw or a marble up to a pan or a
+# bottle) and whose narrowest width fits the gripper's opening. Outside it, the source's
+# units were most likely not metres.
+_GRASPABLE_SIZE = (0.005, 0.5)
+# Among the scales that bring an object into that range, the hint prefers the one that
+# makes it nearest (as a ratio) to a hand-sized object, this large across (metres).
+_TYPICAL_SIZE = 0.1
+# Source units to metres, tried before plain powers of ten (in this order when equally good).
+_UNIT_FACTORS = ((0.001, "millimetres"), (0.01, "centimetres"), (0.0254, "inches"),
+                 (10.0, None), (100.0, None), (1000.0, None))
+# At most this many vertices, then hull corners, go into narrowest_width (a hull of a
+# million vertices takes seconds; the difference body of n corners has n**2 points).
+_WIDTH_POINTS = 4096
+_WIDTH_CORNERS = 256
 
 
-def _warn_if_units_look_wrong(extents: np.ndarray, name: str, scale: float) -> None:
-    """Log a warning, with the ``scale`` to use, when the object's size looks like mm or cm."""
-    size = float(np.max(extents))
-    low, high = _PLAUSIBLE_SIZE
-    if low <= size <= high:
-        return
-    hint = ""
-    for factor, unit in ((0.001, "millimetres"), (0.01, "centimetres"), (0.0254, "inches")):
-        if size > high and low <= size * factor <= high:
-            hint = (f"; if its units are {unit}, load it with scale={scale * factor:g} "
-                    f"(--scale {scale * factor:g})")
-            break
-    logger.warning("mesh %s is %.4g m across after scale=%g, an unusual size for a grasped "
-                   "object%s", name, size, scale, hint)
+def _default_gripper_width() -> float:
+    from meshgrasp.grippers import ParallelJawGripper
+
+    return float(ParallelJawGripper().max_width)
+
+
+def size_hint(vertices: np.ndarray, *, scale: float = 1.0,
+              gripper_width: float | None = None) -> str | None:
+    """Why an object's size looks wrong for a parallel-jaw gripper, and the scale to use.
+
+    The rule: a parallel-jaw gripper holds an object whose largest extent lies between
+    0.005 and 0.5 m and whose narrowest width (see :func:`narrowest_width`) is at most
+    its opening ``gripper_width``. An object larger or smaller than that range most likely
+    is not in metres: the hint suggests the factor that brings it into the range, a
+    standard unit (millimetres 0.001, centimetres 0.01, inches 0.0254, or 10, 100, 1000)
+    when one does, else a power of ten, the one that makes it nearest 0.1 m across when
+    several do. Wider than the opening in every direction (at any size) is said too: no
+    grasp then closes across the whole object, only across thinner parts if it has any.
+
+    Parameters
+    ----------
+    vertices : (n, 3) float64, metres
+        The object's vertices after ``scale``.
+    scale : float
+        The scale already applied; the suggested scale replaces it (it applies to the
+        source's own coordinates).
+    gripper_width : float, metres, optional
+        The gripper's largest opening; default the default ``ParallelJawGripper``'s.
+
+    Returns
+    -------
+    str or None
+        The warning's text, or None when the object fits the gripper.
+    """
+    opening = _default_gripper_width() if gripper_width is None else float(gripper_width)
+    vertices = np.asarray(vertices, dtype=np.float64)
+    extents = np.ptp(vertices, axis=0)
+    size = float(extents.max())
+    low, high = _GRASPABLE_SIZE
+    plausible = low <= size <= high
+    if plausible and float(extents.min()) <= opening:
+        return None  # the width across one axis already fits
+    width = narrowest_width(vertices)
+    if plausible and width <= opening:
+        return None
+    text = f"{size:.4g} m across after scale={scale:g}"
+    wide = (f"wider than the gripper's {opening:g} m opening in every direction (narrowest "
+            f"width {width:.3g} m)")
+    if plausible:
+        return (f"{text} and {wide}: no grasp can close across it, only across thinner parts "
+                "if it has any")
+    # the factor applies to the source's own coordinates, whatever scale was given
+    factor, unit = _suggested_factor(size / scale, width / scale, opening)
+    units = f"if its units are {unit}, " if unit is not None else ""
+    text += (f", an unusual size for a grasped object (a parallel-jaw gripper holds objects "
+             f"{low:g} to {high:g} m across); {units}load it with scale={factor:g} "
+             f"(--scale {factor:g})")
+    if width > opening:
+        text += f"; at scale={scale:g} it is also {wide}"
+    return text
+
+
+def _suggested_factor(size: float, width: float, opening: float) -> tuple[float, str | None]:
+    """The factor that brings an object ``size`` m across and ``width`` m narrow into the
+    gripper's range (see :func:`size_hint`), with its unit's name (None for others)."""
+    low, high = _GRASPABLE_SIZE
+
+    def fits(factor: float) -> bool:
+        return low <= size * factor <= high and width * factor <= opening
+
+    def distance(factor: float) -> float:
+        return abs(float(np.log(size * factor / _TYPICAL_SIZE)))
+
+    standard = [(f, unit) for f, unit in _UNIT_FACTORS if fits(f)]
+    if standard:
+        return min(standard, key=lambda fu: distance(fu[0]))
+    powers = [10.0**k for k in range(-12, 13)]
+    fitting = [f for f in powers if fits(f)]
+    if fitting:
+        return min(fitting, key=distance), None
+    # A narrow opening leaves no power of ten in range: the largest whose width fits.
+    narrow = [f for f in powers if width * f <= opening]
+    return (max(narrow) if narrow else min(powers)), None
+
+
+def narrowest_width(vertices: np.ndarray) -> float:
+    """Narrowest width of a point set, metres: the thinnest slab that holds it.
+
+    The width of a convex body across direction ``u`` is its extent along ``u``, which is
+    the support of its difference body ``K - K`` along ``u``; so the narrowest width is the
+    distance from the origin to the nearest facet of the convex hull of the pairwise
+    differences of the hull's corners (exact, with qhull, whether the thinnest slab rests on
+    a facet, as for a box, or on two edges, as for a tetrahedron). Large sets are thinned
+    first, to at most 4,096 points (spread evenly, each axis's extremes kept) and then 256
+    hull corners: the hull of a subset lies inside the whole's, so the result is then a
+    lower bound, never more than the true width. 0 for a flat set.
+    """
+    from scipy.spatial import ConvexHull
+
+    points = np.asarray(vertices, dtype=np.float64)
+    if len(points) > _WIDTH_POINTS:
+        keep = np.concatenate([np.linspace(0, len(points) - 1, _WIDTH_POINTS).astype(np.int64),
+                               points.argmin(axis=0), points.argmax(axis=0)])
+        points = points[np.unique(keep)]
+    try:
+        corners = points[ConvexHull(points).vertices]
+        if len(corners) > _WIDTH_CORNERS:
+            corners = corners[np.linspace(0, len(corners) - 1, _WIDTH_CORNERS).astype(np.int64)]
+        differences = (corners[:, None, :] - corners[None, :, :]).reshape(-1, 3)
+        offsets = ConvexHull(differences).equations[:, 3]  # n . x + d <= 0, |n| = 1
+    except Exception:  # qhull refuses flat (or too few) points
+        return 0.0
+    return max(0.0, float(-offsets.max()))
 
 
 def _read_source(source: Any) -> tuple[np.ndarray, np.ndarray, str | None, str]:
@@ -217,8 +369,9 @@ def _read_source(source: Any) -> tuple[np.ndarray, np.ndarray, str | None, str]:
     if isinstance(loaded, trimesh.Scene):
         vertices, faces = _scene_arrays(loaded)
     elif isinstance(loaded, trimesh.Trimesh):
-        vertices = np.array(loaded.vertices, dtype=np.float64)
-        faces = np.array(loaded.faces, dtype=np.int64)
+        # the arrays of a mesh read here are ours: no copy (a large scan holds enough)
+        vertices = np.asarray(loaded.vertices, dtype=np.float64)
+        faces = np.asarray(loaded.faces, dtype=np.int64)
     else:
         raise ValueError(f"{str(path)!r} holds a {type(loaded).__name__}, not a triangle mesh")
     return vertices, faces, str(path), path.stem
@@ -265,6 +418,10 @@ def _scene_arrays(scene: Any) -> tuple[np.ndarray, np.ndarray]:
     return np.vstack(vs), np.vstack(fs)
 
 
+#: Faces per block in _validate's area check (bounds its temporaries to a few MB).
+_FACE_BLOCK = 1 << 16
+
+
 def _validate(vertices: np.ndarray, faces: np.ndarray,
               scale: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
     """Raise ValueError for input no native library may see, or that trimesh's absolute
@@ -280,14 +437,16 @@ def _validate(vertices: np.ndarray, faces: np.ndarray,
     if faces.min() < 0 or faces.max() >= len(vertices):
         raise ValueError(f"face indices must lie in [0, {len(vertices)}), got "
                          f"[{faces.min()}, {faces.max()}]")
-    used = np.unique(faces)
+    used = np.zeros(len(vertices), dtype=bool)
+    used[faces] = True  # a mask, not np.unique: no sort of every index
     finite = np.isfinite(vertices).all(axis=1)
     if not finite[used].all():
-        raise ValueError(f"the mesh has {int((~finite[used]).sum())} vertices with NaN or "
+        raise ValueError(f"the mesh has {int((used & ~finite).sum())} vertices with NaN or "
                          "infinite coordinates")
     if not finite.all():  # unused NaN vertices: dropped, so that no later step sees them
-        vertices, faces = vertices[used], np.searchsorted(used, faces)
-        used = np.arange(len(vertices))
+        keep = np.flatnonzero(used)
+        vertices, faces = vertices[keep], np.searchsorted(keep, faces)
+        used = np.ones(len(vertices), dtype=bool)
     # trimesh merges vertices on a tol.merge grid of int64 (overflow past ~9e10 m)
     largest = float(np.abs(vertices[used]).max()) * scale
     limit = 0.1 * float(np.iinfo(np.int64).max) * tol.merge
@@ -296,10 +455,12 @@ def _validate(vertices: np.ndarray, faces: np.ndarray,
                          f"scale={scale:g}, beyond the {limit:.2g} m trimesh can merge "
                          "vertices at; if its units are not metres, give the scale that "
                          "converts them")
-    tri = vertices[faces]
-    cross = np.linalg.norm(np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]), axis=1)
-    area = 0.5 * cross
-    if not area.sum() > 0:
+    cross = np.empty(len(faces))
+    for start in range(0, len(faces), _FACE_BLOCK):  # blocks: no (f, 3, 3) temporaries
+        tri = vertices[faces[start:start + _FACE_BLOCK]]
+        cross[start:start + len(tri)] = np.linalg.norm(
+            np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]), axis=1)
+    if not 0.5 * float(cross.sum()) > 0:
         raise ValueError(f"the mesh has no surface area (all {len(faces)} faces are "
                          "degenerate)")
     from meshgrasp.repair import check_face_sizes
@@ -317,15 +478,8 @@ def _surface_centroid(mesh: trimesh.Trimesh) -> np.ndarray:
                       dtype=np.float64)
 
 
-def _parts(mesh: trimesh.Trimesh, decompose: bool, cache_dir: Any,
-           options: dict[str, Any]) -> tuple[trimesh.Trimesh, ...]:
-    """CoACD parts when ``decompose``, else the convex hull (none when it is flat)."""
-    if decompose:
-        from meshgrasp.decompose import decompose as run_decompose
-
-        return run_decompose(mesh, cache_dir=cache_dir, **options)
-    if options:
-        raise ValueError("decompose_options given but decompose=False")
+def _hull_parts(mesh: trimesh.Trimesh) -> tuple[trimesh.Trimesh, ...]:
+    """The convex hull as the only part (none, with a warning, when it is flat)."""
     # trimesh divides by the zero volume of a flat hull (a RuntimeWarning): that is the
     # answer "flat" here, not a warning for the user
     with np.errstate(divide="ignore", invalid="ignore"):
