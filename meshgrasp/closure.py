@@ -11,29 +11,30 @@ and calls the grasp force closure when ``rank(W) = d`` and ``t* > CLOSURE_MARGIN
 positive anyway, and when the grasp is not closure ``t* <= 0`` either way, so the verdict is
 the textbook one and the LP is always feasible when ``null(W)`` is not orthogonal to ``1``.
 
-Semantics of the tolerance. A claim of closure is never taken from a solver's word: the
-solver's ``x`` is projected onto ``null(W)`` (through the SVD used for the rank test) and
-the grasp is closure only when the projected vector, widened by a rigorous bound on the
-projection's residual, still has every weight above ``CLOSURE_MARGIN`` times its sum.
-So a closure verdict is a checked certificate; grasps within about the solvers' feasibility
-tolerance (1e-7) of the boundary may be called not closure by one method and (rarely)
-closure by another; everywhere else the three methods agree.
+Semantics of the tolerance. A claim of closure is never taken from a solver's word, nor
+from any floating-point number as if it were exact: a candidate ``x`` proves closure only
+when ``(min x - delta) / (sum x + sqrt(K) delta) > CLOSURE_MARGIN``, where ``delta``
+bounds the distance from ``x`` to an exact null vector of ``W`` (its residual ``|W x|``
+plus that product's rounding error, over a lower bound on ``W``'s smallest singular
+value). So a closure verdict is a checked certificate; grasps within about the solvers'
+feasibility tolerance (1e-7) of the boundary may be called not closure by one method and
+(rarely) closure by another; everywhere else the three methods agree. The rank test is
+relative (``s_min > RANK_TOL s_max``), and ``W`` is rescaled by a power of two where its
+magnitude would under- or overflow, so ``c W`` gets the verdict of ``W`` for any
+``c > 0``.
 
-Fast certificates settle most grasps of a batch before any LP, and give the identical
-verdict by construction:
-
-* closure: the all-ones vector projected onto ``null(W)`` (and a few alternating
-  projections from it) is a feasible point of the LP above; when it certifies
-  ``t > CLOSURE_MARGIN`` the LP optimum does too;
-* not closure: a direction ``c`` with ``c . w_j >= 0`` for every column proves that no
-  strictly positive null combination exists (``sum_j x_j c . w_j = 0`` would force every
-  ``c . w_j = 0``, i.e. ``rank(W) < d``). Candidates: Gilbert's minimum-norm-point
-  iterates over conv(W), starting from the column mean.
-
-Only the grasps neither certificate settles go to the solver. Batches of at least
-``_LARGE_BATCH`` grasps run the certificates vectorised (more iterations); smaller ones go
-grasp by grasp with plain 2-D numpy (fewer iterations), since numpy's per-call overhead
-dominates there. Either way the final verdict is the certified one above. The theorems of
+The verdict of a full-rank grasp is: closure exactly when one of a fixed list of
+candidates certifies, the all-ones vector projected onto ``null(W)`` and
+``_PROJECTION_STEPS - 1`` alternating projections from it, then the solver's optimum.
+Each candidate is computed from its own grasp with batch-independent arithmetic (stacked
+``matmul``, row-wise reductions), and candidates are skipped only where a rigorous
+refutation shows that none can certify: a direction ``c`` with ``c . w_j`` bounded below
+(weak duality gives ``t* <= CLOSURE_MARGIN / 2``, checked with its rounding error), from
+Gilbert's minimum-norm-point iterates over conv(W) or from the t-LP's duals. So a grasp
+gets the same verdict alone and in a batch of any size, whichever candidates were
+actually computed. Batches of at least ``_LARGE_BATCH`` grasps try all projections and
+refutations vectorised before any LP; smaller ones go to the LP sooner, since numpy's
+per-call overhead dominates there (see :func:`decide`). The theorems of
 :mod:`meshgrasp.theorems` are NOT used here: they take contact geometry, not ``W``.
 """
 
@@ -52,13 +53,27 @@ __all__ = ["is_force_closure", "closure_margin", "reduced_row_echelon", "balanci
 #: Accepted values of ``method``.
 METHODS = ("lp", "clarabel", "rref")
 
-# Iterations of the cheap certificates (an LP costs ~0.2 ms per grasp). Batches of at
-# least _LARGE_BATCH grasps run them vectorised; smaller ones grasp by grasp.
-_PROJECTION_STEPS = 30  # alternating projections tried for a closure certificate
-_GILBERT_STEPS = 40  # minimum-norm-point iterations for a separating direction
-_SINGLE_PROJECTION_STEPS = 5
-_SINGLE_GILBERT_STEPS = 8
+# Iterations of the cheap certificates (an LP costs ~0.2 ms per grasp). The projections
+# are closure candidates: with the solver's optimum they define the verdict (module
+# docstring), so their number is the same for every batch size. Refutations only save
+# work, so their number may differ.
+_PROJECTION_STEPS = 30  # alternating projections: the closure candidates (decide)
+_GILBERT_STEPS = 40  # minimum-norm-point iterations refuting closure (large batches)
+_LAZY_PROJECTION_STEPS = 5  # batches under _LARGE_BATCH grasps: projections before the LP
+_LAZY_GILBERT_STEPS = 8  # ... and Gilbert iterations (plain 2-D numpy, grasp by grasp)
 _LARGE_BATCH = 32
+
+_EPS = float(np.finfo(np.float64).eps)
+_TINY = float(np.finfo(np.float64).tiny)
+# The computed singular values of W are those of W + E with ||E|| <= p eps s_max, p a
+# small multiple of the matrix size (LAPACK's backward stability; Weyl's inequality then
+# bounds the error of s_min). This is p / (d + K), generous.
+_SVD_SLACK = 8.0
+
+
+def _dot_error(n: int) -> float:
+    """Relative error bound of an ``n``-term float64 dot product (Higham's ``gamma_n``)."""
+    return (n + 2) * _EPS / (1.0 - (n + 2) * _EPS)
 
 
 # ----------------------------------------------------------------------------- input
@@ -73,103 +88,272 @@ def as_wrench_batch(W: object, name: str = "W") -> tuple[np.ndarray, bool]:
     return arr, True
 
 
+def unit_scale(Wb: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``Wb (b, d, K)`` scaled per grasp by a power of two to ``max|W|`` in [0.5, 1).
+
+    Every verdict is invariant under positive scaling of ``W`` and epsilon scales with it;
+    a power of two scales exactly, so ``W`` and ``2^k W`` get the same verdict bit for bit,
+    and ``W`` of any magnitude (1e-300 to 1e300) stays away from underflow and overflow.
+
+    Returns
+    -------
+    scaled : (b, d, K) float64
+    exponent : (b,) int
+        ``Wb = ldexp(scaled, exponent)``.
+    """
+    top = np.abs(Wb).max(axis=(1, 2), initial=0.0)
+    _, exponent = np.frexp(top)  # top = f 2^e with f in [0.5, 1); 0 gives e = 0
+    return np.ldexp(Wb, -exponent[:, None, None]), exponent
+
+
 # ------------------------------------------------------------------ linear algebra
+#
+# Products are stacked ``np.matmul`` (the same kernel on every slice) and reductions run
+# along each grasp's own row, so a grasp's numbers do not depend on the batch it is in
+# or on its size (tests check this bit for bit).
+
+
+def _dot(A: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """``A (b, m, n) @ x (b, n) -> (b, m)`` per grasp."""
+    return np.matmul(A, x[..., None])[..., 0]
 
 class _Spectrum:
-    """Thin SVD of a batch, the rank verdict, and the null-space projector it gives."""
+    """Thin SVD of a (unit-scaled) batch, the rank verdict, and what the certificates use.
+
+    Attributes (``b`` grasps, ``r = min(d, K)``): ``W (b, d, K)``; ``full (b,)``
+    the rank verdict; ``U (b, d, r)``, ``s (b, r)``, ``Vt (b, r, K)``;
+    ``inv_smin (b,)``, ``1 / s_min`` rounded up from a lower bound on ``s_min``.
+    """
+
+    __slots__ = ("W", "full", "U", "s", "Vt", "inv_smin", "_WT", "_row_err", "_col_abs")
 
     def __init__(self, W: np.ndarray):
         b, d, K = W.shape
+        r = min(d, K)
         self.W = W
-        self.full = np.zeros(b, dtype=bool)
-        self.Vt = np.zeros((b, min(d, K), K))
-        self.smin = np.zeros(b)
+        self._WT = self._row_err = self._col_abs = None
         if K <= d:  # K columns can never positively span R^d
+            self.full = np.zeros(b, dtype=bool)
+            self.U, self.s = np.zeros((b, d, r)), np.zeros((b, r))
+            self.Vt = np.zeros((b, r, K))
+            self.inv_smin = np.zeros(b)
             return
-        _, s, Vt = np.linalg.svd(W, full_matrices=False)
-        self.Vt = Vt
-        self.smin = s[:, -1]
-        self.full = s[:, -1] > RANK_TOL * np.maximum(1.0, s[:, 0])
+        if b == 1:  # the same gufunc loop on one matrix, without the stacked-call overhead
+            U, s, Vt = np.linalg.svd(W[0], full_matrices=False)
+            self.U, self.s, self.Vt = U[None], s[None], Vt[None]
+        else:
+            self.U, self.s, self.Vt = np.linalg.svd(W, full_matrices=False)
+        s = self.s
+        # The rank tolerance is relative to W's own scale (s_max), so the verdict does not
+        # change when W is scaled. smin is a lower bound on the float W's true s_min.
+        smin = s[:, -1] - _SVD_SLACK * (d + K) * _EPS * s[:, 0]
+        self.full = (s[:, -1] > RANK_TOL * s[:, 0]) & (smin > 0)
+        self.inv_smin = (1.0 + 8.0 * _EPS) / np.where(self.full, smin, 1.0)
 
-    def take(self, idx: np.ndarray) -> _Spectrum:
+    def take(self, idx: np.ndarray, names: tuple[str, ...] = __slots__) -> _Spectrum:
+        """The grasps ``idx``; only the attributes ``names`` are copied (the rest None)."""
         out = object.__new__(_Spectrum)
-        out.W, out.full = self.W[idx], self.full[idx]
-        out.Vt, out.smin = self.Vt[idx], self.smin[idx]
+        for name in self.__slots__:
+            value = getattr(self, name) if name in names else None
+            setattr(out, name, None if value is None else value[idx])
         return out
+
+    @property
+    def WT(self) -> np.ndarray:
+        """``(b, K, d)`` the transposes of ``W``, contiguous (computed when first needed)."""
+        if self._WT is None:
+            self._WT = np.ascontiguousarray(self.W.transpose(0, 2, 1))
+        return self._WT
+
+    @property
+    def row_err(self) -> np.ndarray:
+        """``(b,)`` ``gamma_K || sum_j |W_ij| ||``: the rounding error bound of ``|W x|``
+        per unit of ``max|x|`` (computed once, when first needed)."""
+        if self._row_err is None:
+            K = self.W.shape[2]
+            self._row_err = _dot_error(K) * np.sqrt((np.abs(self.W).sum(axis=-1) ** 2)
+                                                    .sum(axis=-1))
+        return self._row_err
+
+    @property
+    def col_abs(self) -> np.ndarray:
+        """``(b, K)`` ``sum_i |W_ij|`` (computed once, when first needed)."""
+        if self._col_abs is None:
+            self._col_abs = np.abs(self.W).sum(axis=1)
+        return self._col_abs
 
     def project(self, x: np.ndarray) -> np.ndarray:
         """Orthogonal projection of ``x (b, K)`` onto ``null(W)`` (full-rank rows only)."""
-        coef = np.einsum("bdk,bk->bd", self.Vt, x)
-        return x - np.einsum("bdk,bd->bk", self.Vt, coef)
+        return x - np.matmul(_dot(self.Vt, x)[:, None, :], self.Vt)[:, 0]
 
-    def certified_margin(self, x: np.ndarray) -> np.ndarray:
-        """A proven lower bound on ``t*`` from a candidate ``x (b, K)``.
+    def certifies(self, x: np.ndarray) -> np.ndarray:
+        """True where the candidate ``x (b, K)`` proves ``t* > CLOSURE_MARGIN``.
 
-        ``x`` is projected onto ``null(W)``; the projection's round-off residual ``r``
-        moves the true null vector by at most ``|r| / s_min``, which is charged against
-        the smallest weight and the sum.
+        ``x`` is within ``delta = |W x| / s_min`` of an exact null vector ``z`` of ``W``
+        (the part of ``x`` in the row space is moved by ``W`` at least ``s_min``), so
+        ``t* >= min z / sum z >= (min x - delta) / (sum x + sqrt(K) delta)``. ``|W x|`` is
+        bounded by the computed product plus its rounding error (``gamma_K max|x|
+        || sum_j |W_ij| ||``, plus underflow) and ``s_min`` from below, so a round-off
+        residual is never divided as if it were exact; the margin is widened by the
+        rounding of this test itself. Scale-free: ``x`` of any magnitude gives the same
+        answer, except that one in the underflow range certifies nothing.
         """
         K = x.shape[-1]
-        xp = self.project(x)
-        resid = np.linalg.norm(np.einsum("bdk,bk->bd", self.W, xp), axis=-1)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            slack = resid / self.smin
-            total = xp.sum(axis=-1) + np.sqrt(K) * slack
-            t = (xp.min(axis=-1) - slack) / total
-        return np.where(self.full & (total > 0) & np.isfinite(t), t, -np.inf)
+        r = _dot(self.W, x)
+        delta = ((np.sqrt((r * r).sum(axis=-1)) + self.row_err * np.abs(x).max(axis=-1)
+                  + K * _TINY) * self.inv_smin)
+        m = CLOSURE_MARGIN * (1.0 + (K + 8) * _EPS) / (1.0 - 4.0 * _EPS)
+        # (min x - delta) / (sum x + sqrt(K) delta) > m, with the denominator positive
+        return self.full & (x.min(axis=-1) - (1.0 + m * np.sqrt(K)) * delta
+                            > m * x.sum(axis=-1))
 
 
-def _closure_certificate(spec: _Spectrum) -> np.ndarray:
-    """True where a cheap feasible point proves closure (identical to the LP verdict)."""
+_PROJECTOR = ("W", "full", "Vt", "inv_smin", "_row_err")  # what the loop below reads
+
+
+def _closure_certificate(spec: _Spectrum, steps: int, x: np.ndarray | None = None
+                         ) -> tuple[np.ndarray, np.ndarray]:
+    """Projection candidates: True where one proves ``t* > CLOSURE_MARGIN``.
+
+    Candidate ``k`` is the ``k``-th iterate of alternating projections between ``null(W)``
+    and ``{x >= a positive floor}``, started from the all-ones vector, each checked by the
+    rigorous :meth:`_Spectrum.certifies`. Every iterate is a function of its own grasp
+    only (batch-independent arithmetic).
+
+    Parameters
+    ----------
+    spec : _Spectrum
+        The grasps (all full rank).
+    steps : int
+        Candidates tried.
+    x : (b, K) float64, optional
+        Iterates returned by an earlier call, to try the next ``steps`` candidates.
+
+    Returns
+    -------
+    proven : (b,) bool
+    x : (b, K) float64
+        Each grasp's next iterate (meaningless for the proven ones).
+    """
     b, _, K = spec.W.shape
     proven = np.zeros(b, dtype=bool)
-    live = np.flatnonzero(spec.full)
-    sub = spec.take(live)
-    x = np.ones((live.size, K))
-    for _ in range(_PROJECTION_STEPS):
-        if live.size == 0:
-            break
-        xp = sub.project(x)
-        ok = sub.certified_margin(xp) > CLOSURE_MARGIN
-        proven[live[ok]] = True
-        keep = ~ok
-        live, xp, sub = live[keep], xp[keep], sub.take(keep)
-        # Alternating projections between null(W) and {x >= a small positive floor}:
-        # lift the weights that went negative and project again.
-        floor = 0.3 * np.abs(xp).mean(axis=-1, keepdims=True)
-        x = np.maximum(xp, floor)
-    return proven
-
-
-def _separation_certificate(W: np.ndarray) -> np.ndarray:
-    """True where a direction ``c`` with ``c . w_j >= 0`` for all ``j`` proves non-closure.
-
-    ``c`` runs through Gilbert's minimum-norm-point iterations (Frank–Wolfe with exact line
-    search over conv(W), starting from the column mean): when the origin is outside the
-    hull, ``c`` approaches the nearest hull point, which separates it.
-    """
-    b = W.shape[0]
-    proven = np.zeros(b, dtype=bool)
-    c = W.mean(axis=-1)
+    state = np.ones((b, K)) if x is None else x.copy()
     live = np.arange(b)
-    Wl = W
-    for step in range(_GILBERT_STEPS + 1):
-        proj = np.einsum("bd,bdk->bk", c, Wl)
-        j = proj.argmin(axis=-1)
-        rows = np.arange(len(j))
-        ok = proj[rows, j] >= 0.0
-        proven[live[ok]] = True
-        if step == _GILBERT_STEPS or ok.all():
+    sub, x = spec, state
+    for _ in range(steps):
+        xp = sub.project(x)
+        # certifies() needs min x > 0: skip it (the costly part) when no row has that
+        if xp.min(axis=-1).max() > 0:
+            ok = sub.certifies(xp)
+            if ok.any():
+                proven[live[ok]] = True
+                keep = ~ok
+                if not keep.any():
+                    return proven, state
+                live, xp, sub = live[keep], xp[keep], sub.take(keep, _PROJECTOR)
+        # Lift the weights below 0.3 times their mean magnitude and rescale (so round-off
+        # never shrinks into subnormals: it then looked like a positive null vector),
+        # project again. An all-zero projection restarts from a constant vector.
+        scale = np.abs(xp).sum(axis=-1, keepdims=True)
+        x = np.maximum(xp / np.maximum(scale, _TINY), 0.3 / K)
+    state[live] = x
+    return proven, state
+
+
+def _refutation_bound(a: np.ndarray, top: np.ndarray, col_abs: np.ndarray, d: int
+                      ) -> np.ndarray:
+    """True where the computed ``a = c . W (..., K)`` (``top = max|c|``) proves
+    ``t* <= CLOSURE_MARGIN / 2`` (:func:`_refutes`)."""
+    K = a.shape[-1]
+    a = a - (_dot_error(d) * top * col_abs + d * _TINY)
+    delta = np.maximum(0.0, -a.min(axis=-1))
+    total = a.sum(axis=-1) - _dot_error(K) * np.abs(a).sum(axis=-1)
+    return (total > 0) & (delta * (1.0 + 4.0 * _EPS) <= 0.5 * CLOSURE_MARGIN * total)
+
+
+def _refutes(c: np.ndarray, spec: _Spectrum | _Columns) -> np.ndarray:
+    """True where ``c (b, d)`` proves ``t* <= CLOSURE_MARGIN / 2`` (so no candidate can
+    certify closure).
+
+    For any ``x`` with ``W x = 0``, ``sum(x) = 1`` and ``x >= t >= 0``, writing
+    ``a_j = c . w_j`` and ``delta = max(0, -min_j a_j)``: ``0 = sum_j x_j a_j =
+    sum_j (x_j - t) a_j + t sum_j a_j >= -delta + t sum_j a_j``, so
+    ``t* <= delta / sum_j a_j`` when that sum is positive (weak duality; ``delta = 0`` is
+    a separating direction, ``t* <= 0``). Each computed ``a_j`` is lowered by its
+    rounding error bound (``gamma_d max|c| sum_i |W_ij|``, plus underflow) and the sum by
+    its own, so any nonzero ``c``, however it was found and in whatever arithmetic, gives
+    a valid bound.
+    """
+    top = np.abs(c).max(axis=-1, keepdims=True)
+    a = _dot(spec.WT, c)
+    return (top[:, 0] > 0) & _refutation_bound(a, top, spec.col_abs, spec.W.shape[1])
+
+
+def _gilbert_refutes_one(W: np.ndarray, steps: int) -> bool:
+    """:func:`_separation_certificate` for one grasp ``W (d, K)`` in plain 2-D numpy.
+
+    A refutation is a proof whatever arithmetic found ``c``, so this cheaper loop gives
+    the same verdicts as the batched one (only, sometimes, after more work).
+    """
+    c = W.mean(axis=1)
+    d = W.shape[0]
+    for step in range(steps + 1):
+        proj = c @ W
+        j = int(proj.argmin())
+        if proj[j] >= 0:  # worth the rigorous check
+            top = float(np.abs(c).max())
+            if top > 0 and _refutation_bound(proj, top, np.abs(W).sum(axis=0), d):
+                return True
+        if step == steps:
+            return False
+        delta = W[:, j] - c
+        dd = float(delta @ delta)
+        if not dd > 0:
+            return False
+        c = c + min(1.0, max(0.0, -float(c @ delta) / dd)) * delta
+    return False
+
+
+class _Columns:
+    """The part of a :class:`_Spectrum` that :func:`_refutes` reads, cheap to subset."""
+
+    __slots__ = ("W", "WT", "col_abs")
+
+    def __init__(self, W: np.ndarray, WT: np.ndarray, col_abs: np.ndarray):
+        self.W, self.WT, self.col_abs = W, WT, col_abs
+
+    def take(self, idx: np.ndarray) -> _Columns:
+        return _Columns(self.W[idx], self.WT[idx], self.col_abs[idx])
+
+
+def _separation_certificate(spec: _Columns, steps: int) -> np.ndarray:
+    """True where a direction ``c`` proves that no candidate can certify (:func:`_refutes`).
+
+    The directions tried are Gilbert's minimum-norm-point iterates (Frank–Wolfe with exact
+    line search over conv(W), starting from the column mean): when the origin is outside
+    the hull, they approach the nearest hull point, which separates it.
+    """
+    b = spec.W.shape[0]
+    proven = np.zeros(b, dtype=bool)
+    c = spec.W.mean(axis=-1)
+    live = np.arange(b)
+    sub = spec
+    for step in range(steps + 1):
+        ok = _refutes(c, sub)
+        if ok.any():
+            proven[live[ok]] = True
+            keep = ~ok
+            if not keep.any():
+                break
+            live, c, sub = live[keep], c[keep], sub.take(keep)
+        if step == steps:
             break
-        keep = ~ok
-        live, Wl, c, j = live[keep], Wl[keep], c[keep], j[keep]
-        w = Wl[np.arange(len(j)), :, j]
-        delta = w - c
-        dd = np.einsum("bd,bd->b", delta, delta)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            lam = np.clip(-np.einsum("bd,bd->b", c, delta) / dd, 0.0, 1.0)
-        lam = np.where(dd > 0, lam, 0.0)
-        c = c + lam[:, None] * delta
+        j = _dot(sub.WT, c).argmin(axis=-1)
+        delta = sub.W[np.arange(len(j)), :, j] - c
+        dd = (delta * delta).sum(axis=-1)
+        num = -(c * delta).sum(axis=-1)
+        lam = np.divide(num, dd, out=np.zeros_like(dd), where=dd > 0)
+        c = c + np.clip(lam, 0.0, 1.0)[:, None] * delta
     return proven
 
 
@@ -231,6 +415,16 @@ def _t_lp_matrix(W: np.ndarray) -> np.ndarray:
 
 def _solve_highs_t(W: np.ndarray) -> np.ndarray | None:
     """``x`` maximizing ``t`` (HiGHS), or ``None`` when the LP has no optimum."""
+    return _solve_highs_t_dual(W)[0]
+
+
+def _solve_highs_t_dual(W: np.ndarray) -> tuple[np.ndarray | None, np.ndarray | None]:
+    """The t-LP's ``x`` and the duals ``c (d,)`` of its ``W x = 0`` rows, or ``None``s.
+
+    At the optimum ``c . w_j >= -t*`` for every column (dual feasibility), so when
+    ``t* < 0``, ``c`` is a separating direction, and it refutes closure near the
+    boundary too (:func:`_refutes`).
+    """
     d, K = W.shape
     nc, nr, cost, lo, up, rhs, start, index, integ = _lp_structure(d, K)
     A = _t_lp_matrix(W)
@@ -239,9 +433,11 @@ def _solve_highs_t(W: np.ndarray) -> np.ndarray | None:
                 A.T.ravel(), integ)
     h.run()
     if h.getModelStatus().name != "kOptimal":
-        return None
-    sol = np.asarray(h.getSolution().col_value)
-    return sol[:K] + sol[K]
+        return None, None
+    sol = h.getSolution()
+    x = np.asarray(sol.col_value)
+    c = np.asarray(sol.row_dual)[:d] if sol.dual_valid else None
+    return x[:K] + x[K], c
 
 
 def _solve_clarabel_t(W: np.ndarray) -> np.ndarray | None:
@@ -400,84 +596,94 @@ def _solve(method: str, Vt: np.ndarray) -> np.ndarray | None:
 
 # ------------------------------------------------------------------------- public
 
-def _certified_one(W: np.ndarray, Vt: np.ndarray, smin: float, x: np.ndarray) -> float:
-    """Single-matrix version of :meth:`_Spectrum.certified_margin`."""
-    xp = x - Vt.T @ (Vt @ x)
-    slack = float(np.linalg.norm(W @ xp)) / smin
-    total = float(xp.sum()) + np.sqrt(xp.size) * slack
-    if not total > 0:
-        return -np.inf
-    return (float(xp.min()) - slack) / total
+def _solver_candidates(method: str, spec: _Spectrum, todo: np.ndarray, *,
+                       duals: bool) -> tuple[np.ndarray, np.ndarray]:
+    """Solver optima for the grasps ``todo`` of ``spec``, and their refutations.
 
-
-def _decide_one(W: np.ndarray, method: str, certificates: bool) -> bool:
-    """One grasp, with plain 2-D numpy: the batched machinery's overhead dominates here.
-
-    Same rank test, certificates and final check as the batched path.
+    Returns ``x (n, K)`` (zero where a solve failed, which certifies nothing) and, with
+    ``duals``, True where the t-LP's duals refute closure (:func:`_refutes`; for methods
+    other than ``"lp"`` the t-LP is solved for them only where the optimum does not
+    certify). The duals ``c`` belong to ``Vt = S^-1 U^T W``: ``c . v_j = (U S^-1 c) . w_j``,
+    and the refutation is checked on ``W`` itself.
     """
-    d, K = W.shape
-    if K <= d:
-        return False
-    _, s, Vt = np.linalg.svd(W, full_matrices=False)
-    smin = float(s[-1])
-    if not smin > RANK_TOL * max(1.0, float(s[0])):
-        return False
-    if certificates:
-        x = np.ones(K)
-        for _ in range(_SINGLE_PROJECTION_STEPS):
-            xp = x - Vt.T @ (Vt @ x)
-            if _certified_one(W, Vt, smin, xp) > CLOSURE_MARGIN:
-                return True
-            x = np.maximum(xp, 0.3 * np.abs(xp).mean())
-        c = W.mean(axis=1)
-        for _ in range(_SINGLE_GILBERT_STEPS):
-            proj = c @ W
-            j = int(proj.argmin())
-            if proj[j] >= 0.0:
-                return False
-            delta = W[:, j] - c
-            dd = float(delta @ delta)
-            if not dd > 0:
-                break
-            c = c + min(1.0, max(0.0, -float(c @ delta) / dd)) * delta
-    sol = _solve(method, Vt)
-    if sol is None or not np.all(np.isfinite(sol)):
-        return False
-    return _certified_one(W, Vt, smin, sol) > CLOSURE_MARGIN
+    K = spec.W.shape[2]
+    xs = np.zeros((todo.size, K))
+    refuted = np.zeros(todo.size, dtype=bool)
+    lp_dual = duals and method == "lp"
+    for k, i in enumerate(todo):
+        x, c = _solve_highs_t_dual(spec.Vt[i]) if lp_dual else (_solve(method, spec.Vt[i]), None)
+        if x is not None and np.all(np.isfinite(x)):
+            xs[k] = x
+        if not duals or (x is not None and x.min() > 0):  # may certify: no refutation
+            continue
+        if c is None and not lp_dual:
+            c = _solve_highs_t_dual(spec.Vt[i])[1]
+        if c is not None and np.all(np.isfinite(c)):
+            cw = spec.U[i] @ (c / spec.s[i])
+            top = float(np.abs(cw).max())
+            refuted[k] = top > 0 and bool(_refutation_bound(
+                cw @ spec.W[i], top, np.abs(spec.W[i]).sum(axis=0), spec.W.shape[1]))
+    return xs, refuted
 
 
 def decide(Wb: np.ndarray, method: str = "lp", *, certificates: bool = True) -> np.ndarray:
     """Force-closure verdicts for a validated batch ``(b, d, K)`` (no input checks).
 
-    Used by :mod:`meshgrasp.quality`; users call :func:`is_force_closure`. Small batches
-    go grasp by grasp (:func:`_decide_one`), large ones through the vectorised
-    certificates; the verdicts are the same.
+    Used by :mod:`meshgrasp.quality`; users call :func:`is_force_closure`.
+
+    With ``certificates``, a full-rank grasp is closure exactly when one of a fixed list of
+    candidates certifies ``t* > CLOSURE_MARGIN`` (:meth:`_Spectrum.certifies`): the
+    ``_PROJECTION_STEPS`` iterates of :func:`_closure_certificate` and the solver's
+    optimum. Each candidate is computed from its own grasp with batch-independent
+    arithmetic, and a candidate is skipped only where a rigorous proof of
+    ``t* <= CLOSURE_MARGIN / 2`` (:func:`_refutes`) shows it cannot certify, so the
+    verdict of a grasp does not depend on the batch it is in. Batches of at least
+    ``_LARGE_BATCH`` grasps try every projection first and refute with
+    ``_GILBERT_STEPS`` Gilbert iterations (steps are cheap there); smaller ones try
+    ``_LAZY_PROJECTION_STEPS`` projections and ``_LAZY_GILBERT_STEPS`` Gilbert steps, then
+    the solver, then the t-LP's duals as a refutation, and only the grasps still
+    undecided get the remaining projections (one LP costs less than numpy's per-step
+    overhead there). Without ``certificates``: the solver's optimum only.
     """
     b = Wb.shape[0]
-    if b < _LARGE_BATCH:
-        return np.array([_decide_one(W, method, certificates) for W in Wb], dtype=bool)
+    top = np.abs(Wb).max(axis=(1, 2), initial=0.0)
+    if not (2.0**-256 < top.min() and top.max() < 2.0**256):
+        Wb, _ = unit_scale(Wb)  # else scaling by 2^k would change no bit of any verdict
     spec = _Spectrum(Wb)
     verdict = np.zeros(b, dtype=bool)
     todo = np.flatnonzero(spec.full)
     if todo.size == 0:
         return verdict
-    if certificates:
-        sub = spec.take(todo)
-        yes = _closure_certificate(sub)
-        verdict[todo[yes]] = True
-        rest = ~yes
-        no = _separation_certificate(sub.W[rest])
-        todo = todo[rest][~no]
-    if todo.size == 0:
+    if not certificates:
+        xs, _ = _solver_candidates(method, spec, todo, duals=False)
+        verdict[todo] = spec.take(todo, _PROJECTOR).certifies(xs)
         return verdict
-    xs = np.zeros((todo.size, Wb.shape[2]))
-    found = np.zeros(todo.size, dtype=bool)
-    for k, i in enumerate(todo):
-        x = _solve(method, spec.Vt[i])
-        if x is not None and np.all(np.isfinite(x)):
-            xs[k], found[k] = x, True
-    t = spec.take(todo).certified_margin(xs)
-    verdict[todo] = found & (t > CLOSURE_MARGIN)
+    eager = b >= _LARGE_BATCH
+    sub = spec if todo.size == b else spec.take(todo)
+    yes, state = _closure_certificate(sub, _PROJECTION_STEPS if eager else
+                                      _LAZY_PROJECTION_STEPS)
+    verdict[todo[yes]] = True
+    rest = np.flatnonzero(~yes)
+    if eager:
+        no = _separation_certificate(_Columns(sub.W[rest], sub.WT[rest], sub.col_abs[rest]),
+                                     _GILBERT_STEPS)
+    else:
+        no = np.fromiter((_gilbert_refutes_one(sub.W[i], _LAZY_GILBERT_STEPS) for i in rest),
+                         dtype=bool, count=rest.size)
+    rest = rest[~no]
+    if rest.size == 0:
+        return verdict
+    xs, refuted = _solver_candidates(method, sub, rest, duals=not eager)
+    yes = (sub if rest.size == todo.size else sub.take(rest, _PROJECTOR)).certifies(xs)
+    verdict[todo[rest[yes]]] = True
+    if eager:
+        return verdict
+    # Lazy: the projections not yet tried, where nothing proved they cannot certify.
+    rest = rest[~yes & ~refuted]
+    if rest.size and _PROJECTION_STEPS > _LAZY_PROJECTION_STEPS:
+        more, _ = _closure_certificate(sub.take(rest, _PROJECTOR),
+                                       _PROJECTION_STEPS - _LAZY_PROJECTION_STEPS, state[rest])
+        verdict[todo[rest[more]]] = True
     return verdict
 
 
@@ -530,7 +736,7 @@ def closure_margin(W) -> float | np.ndarray:
     float or (b,) float64
     """
     Wb, batched = as_wrench_batch(W)
-    spec = _Spectrum(Wb)
+    spec = _Spectrum(unit_scale(Wb)[0])
     out = np.full(Wb.shape[0], -np.inf)
     for i in np.flatnonzero(spec.full):
         x = _solve("lp", spec.Vt[i])  # same LP, well conditioned (see _solve)
