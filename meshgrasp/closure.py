@@ -189,23 +189,26 @@ class _Spectrum:
     def certifies(self, x: np.ndarray) -> np.ndarray:
         """True where the candidate ``x (b, K)`` proves ``t* > CLOSURE_MARGIN``.
 
-        ``x`` is within ``delta = |W x| / s_min`` of an exact null vector ``z`` of ``W``
-        (the part of ``x`` in the row space is moved by ``W`` at least ``s_min``), so
-        ``t* >= min z / sum z >= (min x - delta) / (sum x + sqrt(K) delta)``. ``|W x|`` is
-        bounded by the computed product plus its rounding error (``gamma_K max|x|
+        ``y = x / max|x|`` (the same direction at unit scale, so nothing below underflows)
+        is within ``delta = |W y| / s_min`` of an exact null vector ``z`` of ``W`` (the
+        part of ``y`` in the row space is moved by ``W`` at least ``s_min``), so
+        ``t* >= min z / sum z >= (min y - delta) / (sum y + sqrt(K) delta)``. ``|W y|`` is
+        bounded by the computed product plus its rounding error (``gamma_K
         || sum_j |W_ij| ||``, plus underflow) and ``s_min`` from below, so a round-off
         residual is never divided as if it were exact; the margin is widened by the
-        rounding of this test itself. Scale-free: ``x`` of any magnitude gives the same
-        answer, except that one in the underflow range certifies nothing.
+        rounding of this test itself.
         """
-        K = x.shape[-1]
-        r = _dot(self.W, x)
-        delta = ((np.sqrt((r * r).sum(axis=-1)) + self.row_err * np.abs(x).max(axis=-1)
+        d, K = self.W.shape[1:]
+        top = np.abs(x).max(axis=-1)
+        ok = self.full & (top > 0) & (top < np.inf)
+        y = x / np.where(ok, top, 1.0)[:, None]
+        r = _dot(self.W, y)
+        # the squares of a residual below ~1e-154 underflow: sqrt(d * tiny) covers them
+        delta = ((np.sqrt((r * r).sum(axis=-1)) + np.sqrt(d * _TINY) + self.row_err
                   + K * _TINY) * self.inv_smin)
         m = CLOSURE_MARGIN * (1.0 + (K + 8) * _EPS) / (1.0 - 4.0 * _EPS)
-        # (min x - delta) / (sum x + sqrt(K) delta) > m, with the denominator positive
-        return self.full & (x.min(axis=-1) - (1.0 + m * np.sqrt(K)) * delta
-                            > m * x.sum(axis=-1))
+        # (min y - delta) / (sum y + sqrt(K) delta) > m, with the denominator positive
+        return ok & (y.min(axis=-1) - (1.0 + m * np.sqrt(K)) * delta > m * y.sum(axis=-1))
 
 
 _PROJECTOR = ("W", "full", "Vt", "inv_smin", "_row_err")  # what the loop below reads
