@@ -186,6 +186,19 @@ class _Spectrum:
         """Orthogonal projection of ``x (b, K)`` onto ``null(W)`` (full-rank rows only)."""
         return x - np.matmul(_dot(self.Vt, x)[:, None, :], self.Vt)[:, 0]
 
+    def _unit_residual(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``y = x / max|x|``, where that is usable, and ``delta``: ``y`` is within
+        ``delta`` of an exact null vector of ``W`` (:meth:`certifies`)."""
+        d, K = self.W.shape[1:]
+        top = np.abs(x).max(axis=-1)
+        ok = self.full & (top > 0) & (top < np.inf)
+        y = x / np.where(ok, top, 1.0)[:, None]
+        r = _dot(self.W, y)
+        # the squares of a residual below ~1e-154 underflow: sqrt(d * tiny) covers them
+        delta = ((np.sqrt((r * r).sum(axis=-1)) + np.sqrt(d * _TINY) + self.row_err
+                  + K * _TINY) * self.inv_smin)
+        return y, ok, delta
+
     def certifies(self, x: np.ndarray) -> np.ndarray:
         """True where the candidate ``x (b, K)`` proves ``t* > CLOSURE_MARGIN``.
 
@@ -198,17 +211,20 @@ class _Spectrum:
         residual is never divided as if it were exact; the margin is widened by the
         rounding of this test itself.
         """
-        d, K = self.W.shape[1:]
-        top = np.abs(x).max(axis=-1)
-        ok = self.full & (top > 0) & (top < np.inf)
-        y = x / np.where(ok, top, 1.0)[:, None]
-        r = _dot(self.W, y)
-        # the squares of a residual below ~1e-154 underflow: sqrt(d * tiny) covers them
-        delta = ((np.sqrt((r * r).sum(axis=-1)) + np.sqrt(d * _TINY) + self.row_err
-                  + K * _TINY) * self.inv_smin)
+        K = self.W.shape[2]
+        y, ok, delta = self._unit_residual(x)
         m = CLOSURE_MARGIN * (1.0 + (K + 8) * _EPS) / (1.0 - 4.0 * _EPS)
         # (min y - delta) / (sum y + sqrt(K) delta) > m, with the denominator positive
         return ok & (y.min(axis=-1) - (1.0 + m * np.sqrt(K)) * delta > m * y.sum(axis=-1))
+
+    def certified_t(self, x: np.ndarray) -> np.ndarray:
+        """The proven lower bound on ``t*`` of :meth:`certifies` itself, ``(b,)``; ``-inf``
+        where it is not positive."""
+        K = self.W.shape[2]
+        y, ok, delta = self._unit_residual(x)
+        lo = (y.min(axis=-1) - delta) * (1.0 - 2.0 * _EPS)
+        hi = (y.sum(axis=-1) + np.sqrt(K) * delta) * (1.0 + (K + 4) * _EPS)
+        return np.divide(lo, hi, out=np.full(lo.shape, -np.inf), where=ok & (lo > 0))
 
 
 _PROJECTOR = ("W", "full", "Vt", "inv_smin", "_row_err")  # what the loop below reads
@@ -746,6 +762,25 @@ def closure_margin(W) -> float | np.ndarray:
         if x is not None:
             out[i] = x.min() / x.sum()
     return out if batched else float(out[0])
+
+
+def certified_lp_margin(W: np.ndarray) -> float:
+    """A proven lower bound on the LP optimum ``t*`` of one validated ``W (d, K)``.
+
+    The t-LP's optimum (HiGHS, on the orthonormal rows of ``W``'s SVD), checked like every
+    closure certificate here (rank, residual, rounding): a positive value proves that the
+    columns positively span ``R^d``, whatever its size. ``-inf`` where nothing is proven.
+    Used by :mod:`meshgrasp.closure_exact`, whose pyramids are inscribed in its cones.
+    """
+    top = np.abs(W).max(initial=0.0)
+    Wb = unit_scale(W[None])[0] if not 2.0**-256 < top < 2.0**256 else W[None]
+    spec = _Spectrum(Wb)
+    if not spec.full[0]:
+        return -np.inf
+    x = _solve_highs_t(spec.Vt[0])
+    if x is None or not np.all(np.isfinite(x)):
+        return -np.inf
+    return float(spec.certified_t(x[None])[0])
 
 
 def balancing_support(W: np.ndarray, rng: np.random.Generator, *, max_size: int,

@@ -22,8 +22,16 @@ EPSILON_TOL = 1e-9
 RREF_PIVOT_TOL = 1e-10
 
 #: Second-order-cone margin: contact forces must lie this far inside each true Coulomb
-#: cone (relative to their normal component) for the exact test to claim closure.
-EXACT_CONE_MARGIN = 1e-7
+#: cone (relative to their normal component) for the exact test to claim closure. The
+#: margin is certified (rounding included), so it needs no more room than CLOSURE_MARGIN;
+#: it must not exceed 3 CLOSURE_MARGIN, since a linearized LP margin t* proves s* >= 3 t*
+#: and linearized closure must imply exact closure (it was 1e-7 before issue 8).
+EXACT_CONE_MARGIN = 1e-9
+
+#: (issue 8) The exact test tries a second proof (inscribed pyramids) unless the SOCP
+#: solver's own optimum is below minus this: its tolerances are 1e-10 on a well-scaled
+#: problem, so such a grasp is clearly not closure.
+EXACT_REFUTED_MARGIN = 1e-5
 
 #: A contact counts as on the surface when it is this close, relative to the object's
 #: characteristic length.

@@ -40,10 +40,11 @@ def test_linearized_closure_implies_exact_closure(seed, n, mu, m, soft):
     W = wrench_matrix(p, normals, friction=mu, num_edges=m, torsion=gamma)
     if is_force_closure(W):
         # Inscribed pyramids: a strictly positive combination of edges is strictly inside
-        # the true cones, so the exact test can never answer no.
-        assert exact_cone_margin(p, normals, friction=mu, torsion=gamma) > 0
-        if closure_margin(W) > 1e-4:
-            assert is_force_closure_exact(p, normals, friction=mu, torsion=gamma)
+        # the true cones, so the exact test can never answer no, and s* >= m t* (m
+        # columns per contact: every f_i - m t* n_i lies in its pyramid).
+        s = exact_cone_margin(p, normals, friction=mu, torsion=gamma)
+        assert s >= W.shape[1] // n * closure_margin(W) * (1 - 1e-6)
+        assert is_force_closure_exact(p, normals, friction=mu, torsion=gamma)
 
 
 @SETTINGS
