@@ -15,6 +15,8 @@ def as_float_array(name: str, value: object, *, ndim: Sequence[int] | None = Non
                    last: Sequence[int] | None = None) -> np.ndarray:
     """Return ``value`` as a float64 array, checking its rank, last axis and finiteness.
 
+    Complex values are refused (converting them would silently drop the imaginary part).
+
     Parameters
     ----------
     name : str
@@ -26,6 +28,8 @@ def as_float_array(name: str, value: object, *, ndim: Sequence[int] | None = Non
     last : sequence of int, optional
         Allowed sizes of the last axis.
     """
+    if np.iscomplexobj(value):  # np.asarray(..., float64) would drop the imaginary part
+        raise ValueError(f"{name} must be real, got complex values")
     try:
         arr = np.asarray(value, dtype=np.float64)
     except (TypeError, ValueError) as exc:
@@ -47,6 +51,8 @@ def check_positive(name: str, value: float, *, allow_zero: bool = False,
 
     ``allow_zero`` accepts 0 too; ``unit`` (e.g. ``"metres"``) is named in the message.
     """
+    if np.iscomplexobj(value):
+        raise ValueError(f"{name} must be real, got {value!r}")
     try:
         v = float(value)
     except (TypeError, ValueError) as exc:
@@ -56,6 +62,14 @@ def check_positive(name: str, value: float, *, allow_zero: bool = False,
         unit_text = f" ({unit})" if unit else ""
         raise ValueError(f"{name} must be finite and {bound}{unit_text}, got {value!r}")
     return v
+
+
+def check_bool(name: str, value: object) -> bool:
+    """Return ``value`` as a bool, raising ``ValueError`` unless it is ``True`` or
+    ``False`` (Python's or numpy's): ``"yes"``, ``1`` or ``None`` are refused."""
+    if not isinstance(value, bool | np.bool_):
+        raise ValueError(f"{name} must be True or False, got {value!r}")
+    return bool(value)
 
 
 def check_int(name: str, value: object, *, minimum: int) -> int:

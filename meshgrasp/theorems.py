@@ -46,7 +46,7 @@ def _line(pts: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     distance ``(b,)`` (metres) and ``ok (b,)``: False where the contacts coincide."""
     delta = pts[:, 1] - pts[:, 0]
     dist = np.linalg.norm(delta, axis=-1)
-    ok = dist > RANK_TOL * np.maximum(1.0, np.abs(pts).max(axis=(1, 2)))
+    ok = dist > RANK_TOL * np.abs(pts).max(axis=(1, 2))  # relative: any object size
     e = delta / np.where(ok, dist, 1.0)[:, None]
     return e, dist, ok
 

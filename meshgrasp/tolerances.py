@@ -5,8 +5,12 @@ Wrench matrices are dimensionless after torques are divided by the characteristi
 so these tolerances are relative to unit-scale columns.
 """
 
-#: Singular values below ``RANK_TOL * max(1, largest singular value)`` count as zero when
-#: deciding the rank of a wrench matrix (rank < wrench dimension: not force closure).
+import numpy as np
+
+#: Singular values below ``RANK_TOL * largest singular value`` count as zero when deciding
+#: the rank of a wrench matrix (rank < wrench dimension: not force closure). Relative, so
+#: W and c W get the same verdict (issue 8: it was floored at RANK_TOL absolute, and W
+#: scaled by 1e-9 read as rank-deficient).
 RANK_TOL = 1e-9
 
 #: The LP for a strictly positive null combination maximises the smallest weight ``t``
@@ -37,8 +41,11 @@ EXACT_REFUTED_MARGIN = 1e-5
 #: characteristic length.
 SURFACE_TOL = 1e-6
 
-#: Normals shorter than this are zero (invalid input).
-NORMAL_ZERO_TOL = 1e-12
+#: Normals whose largest component is below this are zero (invalid input). Normals are
+#: normalised scale-free (largest component first), so any normal float length works;
+#: this only refuses zero and subnormal vectors, whose direction is not accurate
+#: (issue 8: it was 1e-12 on the length, and lengths above ~1e154 overflowed to zero).
+NORMAL_ZERO_TOL = float(np.finfo(np.float64).tiny)
 
 #: (added by objects/collision) A pose's rotation counts as orthonormal when every entry
 #: of ``R^T R - I`` is below this; collision checks invert poses by transposing.

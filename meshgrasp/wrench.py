@@ -122,10 +122,13 @@ def validate_contacts(points, normals, friction, num_edges, torsion, center,
                          f"got {nrm.shape}")
     if pts.shape[-2] < 1:
         raise ValueError(f"points must hold at least one contact, got shape {pts.shape}")
-    length = np.linalg.norm(nrm, axis=-1, keepdims=True)
-    if np.any(length < NORMAL_ZERO_TOL):
-        raise ValueError("normals must be nonzero vectors; got a (near) zero normal")
-    nrm = nrm / length
+    # Scale-free: divide by the largest component first, so |n| neither overflows (normals
+    # longer than ~1e154 became zero) nor underflows; only the direction matters.
+    top = np.abs(nrm).max(axis=-1, keepdims=True)
+    if np.any(top < NORMAL_ZERO_TOL):
+        raise ValueError("normals must be nonzero vectors; got a zero (or subnormal) normal")
+    nrm = nrm / top
+    nrm = nrm / np.linalg.norm(nrm, axis=-1, keepdims=True)
     dim = pts.shape[-1]
     lead = pts.shape[:-1]  # (n,) or (b, n)
 
@@ -153,9 +156,22 @@ def validate_contacts(points, normals, friction, num_edges, torsion, center,
     rho = as_float_array("characteristic_length", characteristic_length, ndim=(0, 1))
     if np.any(rho <= 0):
         raise ValueError("characteristic_length must be > 0")
+    if np.any(rho < np.finfo(np.float64).tiny):  # 1e-310 gave inf in W
+        raise ValueError(f"characteristic_length must be at least "
+                         f"{np.finfo(np.float64).tiny:.3g} (a normal float), got "
+                         f"{float(rho.min())!r}")
     if rho.ndim == 1 and (pts.ndim != 3 or rho.shape[0] != pts.shape[0]):
         raise ValueError(f"characteristic_length must be a scalar or one per grasp (b,), "
                          f"got shape {rho.shape} for points {pts.shape}")
+    with np.errstate(over="ignore", invalid="ignore"):
+        lever = np.abs(pts - (c[:, None, :] if c.ndim == 2 else c)).max(axis=-1)
+        arm = lever / (rho[:, None] if rho.ndim == 1 else rho)
+    if not np.all(np.isfinite(lever)):
+        raise ValueError("points and center must not be so far apart that their difference "
+                         "overflows")
+    if not np.all(arm * (1.0 + mu.max(initial=0.0)) + gamma / rho.min() < 1e300):
+        raise ValueError(f"characteristic_length {float(rho.min())!r} is too small for these "
+                         f"lever arms (up to {float(lever.max()):.3g} m): torques overflow")
     return pts, nrm, mu, m, gamma, c, rho
 
 
@@ -191,9 +207,12 @@ def wrench_matrix(points, normals, *, friction=0.0, num_edges=8, torsion=0.0, ce
     Raises
     ------
     ValueError
-        Naming the parameter: non-finite or mis-shaped ``points``/``normals``/``center``,
-        a zero normal, negative ``friction``, ``num_edges < 3``, negative ``torsion`` (or
-        ``torsion > 0`` with planar contacts), ``characteristic_length <= 0``.
+        Naming the parameter: non-finite, complex or mis-shaped ``points``/``normals``/
+        ``center``, a zero (or subnormal) normal, negative ``friction``, ``num_edges < 3``,
+        negative ``torsion`` (or ``torsion > 0`` with planar contacts),
+        ``characteristic_length <= 0`` or subnormal, or so small for the lever arms that
+        torques would overflow. Normals of any other length are fine: they are
+        normalised scale-free.
     """
     pts, nrm, mu, m, gamma, c, rho = validate_contacts(
         points, normals, friction, num_edges, torsion, center, characteristic_length)
