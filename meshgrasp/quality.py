@@ -16,6 +16,12 @@ Qhull options: scipy's defaults (``Qx Qt`` in 6-D), retried once with ``Q12`` wh
 refuses (see :func:`_hull`). Their facet equations are in the input coordinates (a
 test checks the residuals); options that rescale the input (``QbB``, ``Qbb`` with ``Qt``)
 change the offsets and are not used.
+
+Every function works on ``W`` scaled per grasp by a power of two to unit size
+(:func:`meshgrasp.closure.unit_scale`, exact) and scales its answer back, so ``c W`` has
+``c`` times the epsilon and distance of ``W`` (``c^d`` its volume) for any ``c > 0``,
+from 1e-300 to 1e300 (W * 1e100 gave NaN before). One-row ``W`` (``d = 1``) has the
+interval ``[min, max]`` as its hull, without qhull.
 """
 
 from __future__ import annotations
@@ -24,8 +30,9 @@ import logging
 
 import numpy as np
 
-from meshgrasp.closure import _solve_highs_t, as_wrench_batch, decide
-from meshgrasp.tolerances import EPSILON_TOL, POLISH_SUM_TOL, QP_SUPPORT_TOL, RANK_TOL
+from meshgrasp._checks import check_bool
+from meshgrasp.closure import as_wrench_batch, decide, unit_scale
+from meshgrasp.tolerances import EPSILON_TOL, RANK_TOL
 
 __all__ = ["epsilon_quality", "volume_quality", "hull_distance", "closure_and_epsilon"]
 
@@ -51,6 +58,9 @@ def _hull(points: np.ndarray):
 
 
 def _hull_epsilon(W: np.ndarray) -> float:
+    """Epsilon of one force-closure ``W (d, K)`` at unit scale (:func:`unit_scale`)."""
+    if W.shape[0] == 1:  # qhull has no 1-D hulls: conv(W) is the interval [min, max]
+        return float(min(W.max(), -W.min()))
     hull = _hull(W.T)
     if hull is None:
         logger.warning("qhull could not build the hull of a force-closure wrench set "
@@ -59,67 +69,73 @@ def _hull_epsilon(W: np.ndarray) -> float:
     return float(max(0.0, -hull.equations[:, -1].max()))
 
 
-def hull_distance(W: np.ndarray) -> float:
+def _distance(W: np.ndarray) -> float:
+    """Distance from the origin to conv(``W (d, K)``) at unit scale (:func:`hull_distance`)."""
+    from scipy.optimize import nnls
+
+    d, K = W.shape
+    if K == 0:
+        return float("inf")  # the distance to the empty set
+    A = np.vstack([W, np.ones((1, K))])
+    b = np.r_[np.zeros(d), 1.0]
+    y = None
+    for maxiter in (None, 50 * (K + 1)):  # scipy's default is 3 K iterations
+        try:
+            y = nnls(A, b, maxiter=maxiter)[0]
+            break
+        except RuntimeError:
+            continue
+    if y is None or not y.sum() > 0:
+        logger.warning("NNLS found no nearest point of a wrench set (shape %s); the "
+                       "distance is NaN", W.shape)
+        return float("nan")
+    return float(np.linalg.norm(W @ (y / y.sum())))
+
+
+def hull_distance(W) -> float:
     """Euclidean distance from the origin to conv(columns of ``W (d, K)``).
 
-    0.0 when the origin is in the (closed) hull, decided by the closure LP (``t* >= 0``
-    means some convex combination of the columns is zero); otherwise the QP
-    ``min ||W x||^2, x >= 0, sum x = 1`` by Clarabel, polished on the face it finds (the
-    equality-constrained least squares on the support of ``x``) and cross-checked by an
-    exact active-set NNLS on the lifted columns ``(w_j, 1)``. The distance is ``||W x||``
-    of the best feasible ``x``, never the square root of an objective.
+    One exact method: the nearest point of the cone of lifted columns ``(w_j, 1)`` to
+    ``(0, 1)`` is ``s (h, 1)`` with ``h`` the nearest point of conv(W) (for fixed ``h``
+    the best ``s`` is ``1 / (1 + |h|^2)``, leaving ``|h|^2 / (1 + |h|^2)``, increasing in
+    ``|h|``), so scipy's active-set NNLS (Lawson and Hanson) on ``[W; 1] x ~ (0, 1)``
+    finds ``h = W x / sum(x)`` exactly, up to rounding, on ``W`` scaled to unit size. It
+    replaced a Clarabel QP polished on its support and cross-checked by this same NNLS:
+    the QP's absolute gap tolerance made small distances up to 1e-3 relative too large,
+    the polish failed on wide supports, and NNLS alone agreed with the best of the three
+    to 5e-14 on random sets, 18x faster. The distance is ``||W x||`` of the weights found,
+    never the square root of an objective.
 
     Parameters
     ----------
     W : (d, K) float64
-        One wrench matrix (dimensionless columns), validated by the caller.
+        One wrench matrix (dimensionless columns).
 
     Returns
     -------
     float
-        The distance, in the dimensionless wrench units of ``W``; >= 0.
-    """
-    import clarabel
-    from scipy import sparse
-    from scipy.optimize import nnls
+        The distance, in the units of ``W``; within rounding of 0 when the origin is in
+        the (closed) hull; ``inf`` for ``K = 0`` (no columns, an empty hull).
 
-    x_lp = _solve_highs_t(W)
-    if x_lp is not None and x_lp.min() / x_lp.sum() >= -EPSILON_TOL:
-        return 0.0
-    d, K = W.shape
-    P = sparse.csc_matrix(np.triu(2.0 * W.T @ W))
-    A = sparse.csc_matrix(np.vstack([np.ones((1, K)), -np.eye(K)]))
-    b = np.zeros(K + 1)
-    b[0] = 1.0
-    settings = clarabel.DefaultSettings()
-    settings.verbose = False
-    solver = clarabel.DefaultSolver(P, np.zeros(K), A, b,
-                                    [clarabel.ZeroConeT(1), clarabel.NonnegativeConeT(K)],
-                                    settings)
-    x = np.clip(np.nan_to_num(np.asarray(solver.solve().x)), 0.0, None)
-    x = x / x.sum() if x.sum() > 0 else np.full(K, 1.0 / K)
-    best = float(np.linalg.norm(W @ x))
-    support = np.flatnonzero(x > QP_SUPPORT_TOL * x.max())
-    Ws = W[:, support]
-    kkt = np.zeros((support.size + 1, support.size + 1))
-    kkt[:-1, :-1] = 2.0 * Ws.T @ Ws
-    kkt[:-1, -1] = kkt[-1, :-1] = 1.0
-    rhs = np.zeros(support.size + 1)
-    rhs[-1] = 1.0
-    z = np.linalg.lstsq(kkt, rhs, rcond=None)[0][:-1]
-    if np.all(z >= 0) and abs(z.sum() - 1.0) < POLISH_SUM_TOL:
-        best = min(best, float(np.linalg.norm(Ws @ z)))
-    # Clarabel's gap tolerance is absolute on ||W x||^2, so small distances came out up to
-    # 1e-3 relative too large (and the polish fails when the support is too wide). Active
-    # set, exact: the nearest point of the cone of lifted columns (w_j, 1) to (0, 1) is
-    # s (h, 1) with h the nearest point of conv(W), so NNLS on [W; 1] x ~ (0, 1) gives it.
-    try:
-        y = nnls(np.vstack([W, np.ones((1, K))]), np.r_[np.zeros(d), 1.0])[0]
-    except RuntimeError:  # iteration limit: keep the QP's answer
-        y = np.zeros(K)
-    if y.sum() > 0:
-        best = min(best, float(np.linalg.norm(W @ (y / y.sum()))))
-    return best
+    Raises
+    ------
+    ValueError
+        ``W`` not 2-dimensional or not finite.
+    """
+    Wb, batched = as_wrench_batch(W)
+    if batched:
+        raise ValueError(f"W must be one (d, K) wrench matrix, got shape {Wb.shape}")
+    Ws, exponent = unit_scale(Wb)
+    return float(np.ldexp(_distance(Ws[0]), exponent[0]))
+
+
+def _closure_and_epsilon(Ws: np.ndarray, exponent: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`closure_and_epsilon` of a unit-scaled batch (``ldexp(Ws, exponent)`` is W)."""
+    closure = decide(Ws)
+    out = np.zeros(Ws.shape[0])
+    for i in np.flatnonzero(closure):
+        out[i] = np.ldexp(_hull_epsilon(Ws[i]), exponent[i])
+    return closure, out
 
 
 def closure_and_epsilon(W) -> tuple[np.ndarray, np.ndarray]:
@@ -140,11 +156,7 @@ def closure_and_epsilon(W) -> tuple[np.ndarray, np.ndarray]:
         As :func:`epsilon_quality` (unsigned).
     """
     Wb, _ = as_wrench_batch(W)
-    closure = decide(Wb)
-    out = np.zeros(Wb.shape[0])
-    for i in np.flatnonzero(closure):
-        out[i] = _hull_epsilon(Wb[i])
-    return closure, out
+    return _closure_and_epsilon(*unit_scale(Wb))
 
 
 def epsilon_quality(W, *, signed: bool = False):
@@ -156,27 +168,30 @@ def epsilon_quality(W, *, signed: bool = False):
         Wrench matrix (dimensionless columns, see :func:`meshgrasp.wrench_matrix`).
     signed : bool
         When True, a grasp that is not force closure scores minus the Euclidean distance
-        from the origin to conv(W) (a continuous score for near misses; 0 exactly when
-        the origin is on the hull, within ``EPSILON_TOL``).
+        from the origin to conv(W) (:func:`hull_distance`; a continuous score for near
+        misses; 0 exactly when the origin is on the hull, within ``EPSILON_TOL`` of W's
+        scale; ``-inf`` for a W with no columns).
 
     Returns
     -------
     float or (b,) float64
         The radius of the largest origin-centred ball inside the hull for force-closure
-        grasps, else 0.0 (or the signed distance). NaN only if qhull fails on a closure
-        grasp (logged).
+        grasps, else 0.0 (or the signed distance). Scales with ``W``. NaN only if qhull
+        fails on a closure grasp (logged).
 
     Raises
     ------
     ValueError
-        ``W`` not 2- or 3-dimensional or not finite.
+        ``W`` not 2- or 3-dimensional, complex or not finite; ``signed`` not a bool.
     """
+    signed = check_bool("signed", signed)
     Wb, batched = as_wrench_batch(W)
-    closure, out = closure_and_epsilon(Wb)
+    Ws, exponent = unit_scale(Wb)
+    closure, out = _closure_and_epsilon(Ws, exponent)
     if signed:
         for i in np.flatnonzero(~closure):
-            dist = hull_distance(Wb[i])
-            out[i] = -dist if dist > EPSILON_TOL else 0.0
+            dist = _distance(Ws[i])
+            out[i] = -np.ldexp(dist, exponent[i]) if dist > EPSILON_TOL else 0.0
     return out if batched else float(out[0])
 
 
@@ -191,19 +206,27 @@ def volume_quality(W):
     -------
     float or (b,) float64
         0.0 for a flat (rank-deficient) set, whether or not it is force closure; NaN
-        (logged) only if qhull fails on a full-dimensional set.
+        (logged) only if qhull fails on a full-dimensional set. For ``d = 1`` the length
+        of the interval. Scales with ``W``: as ``c^d``.
     """
     Wb, batched = as_wrench_batch(W)
+    Ws, exponent = unit_scale(Wb)
     out = np.zeros(Wb.shape[0])
     d, K = Wb.shape[1:]
     if K > d:
-        s = np.linalg.svd(Wb - Wb.mean(axis=-1, keepdims=True), compute_uv=False)
-        full = s[:, -1] > RANK_TOL * np.maximum(1.0, s[:, 0])
+        s = np.linalg.svd(Ws - Ws.mean(axis=-1, keepdims=True), compute_uv=False)
+        full = s[:, -1] > RANK_TOL * s[:, 0]  # relative: W's scale does not matter
         for i in np.flatnonzero(full):
-            hull = _hull(Wb[i].T)
+            if d == 1:
+                out[i] = np.ldexp(Ws[i].max() - Ws[i].min(), exponent[i])
+                continue
+            hull = _hull(Ws[i].T)
             if hull is None:
                 # a full-dimensional set whose hull qhull refuses: say so, never a silent 0
                 logger.warning("qhull could not build the hull of a full-rank wrench set "
                                "(shape %s); volume is NaN", Wb[i].shape)
-            out[i] = hull.volume if hull is not None else np.nan
+                out[i] = np.nan
+                continue
+            with np.errstate(over="ignore"):  # (1e100)^6 is not a float: inf
+                out[i] = np.ldexp(hull.volume, d * int(exponent[i]))
     return out if batched else float(out[0])

@@ -155,3 +155,77 @@ def test_volume_is_nan_not_zero_when_qhull_refuses_a_full_rank_set(monkeypatch, 
     with caplog.at_level("WARNING", logger="meshgrasp.quality"):
         assert np.isnan(quality.volume_quality(W))
     assert "volume is NaN" in caplog.text
+
+
+# ------------------------------------------------------------- hull_distance (issue 8)
+
+def _three_method_distance(W):
+    """hull_distance before issue 8, kept as the reference its replacement was checked
+    against: the closure LP for 0, a Clarabel QP polished on its support, and NNLS on
+    the lifted columns, the best of the three."""
+    import clarabel
+    from scipy import sparse
+    from scipy.optimize import linprog, nnls
+
+    d, K = W.shape
+    res = linprog(np.r_[np.zeros(K), -1.0], A_ub=np.hstack([-np.eye(K), np.ones((K, 1))]),
+                  b_ub=np.zeros(K), A_eq=np.hstack([np.vstack([W, np.ones(K)]),
+                                                    np.zeros((d + 1, 1))]),
+                  b_eq=np.r_[np.zeros(d), 1.0], bounds=[(None, None)] * (K + 1),
+                  method="highs")
+    if res.status == 0 and -res.fun >= -1e-9:
+        return 0.0
+    P = sparse.csc_matrix(np.triu(2.0 * W.T @ W))
+    A = sparse.csc_matrix(np.vstack([np.ones((1, K)), -np.eye(K)]))
+    settings = clarabel.DefaultSettings()
+    settings.verbose = False
+    x = np.asarray(clarabel.DefaultSolver(P, np.zeros(K), A, np.r_[1.0, np.zeros(K)],
+                                          [clarabel.ZeroConeT(1),
+                                           clarabel.NonnegativeConeT(K)],
+                                          settings).solve().x)
+    x = np.clip(np.nan_to_num(x), 0.0, None)
+    x = x / x.sum() if x.sum() > 0 else np.full(K, 1.0 / K)
+    best = float(np.linalg.norm(W @ x))
+    support = np.flatnonzero(x > 1e-6 * x.max())
+    Ws = W[:, support]
+    kkt = np.zeros((support.size + 1, support.size + 1))
+    kkt[:-1, :-1] = 2.0 * Ws.T @ Ws
+    kkt[:-1, -1] = kkt[-1, :-1] = 1.0
+    z = np.linalg.lstsq(kkt, np.r_[np.zeros(support.size), 1.0], rcond=None)[0][:-1]
+    if np.all(z >= 0) and abs(z.sum() - 1.0) < 1e-9:
+        best = min(best, float(np.linalg.norm(Ws @ z)))
+    y = nnls(np.vstack([W, np.ones((1, K))]), np.r_[np.zeros(d), 1.0])[0]
+    return min(best, float(np.linalg.norm(W @ (y / y.sum()))))
+
+
+def _non_closure_sets(rng, count):
+    out = []
+    while len(out) < count:
+        k = int(rng.integers(2, 6))
+        p = rng.normal(size=(k, 3))
+        W = wrench_matrix(p, -p + rng.uniform(0.3, 1.5) * rng.normal(size=p.shape),
+                          friction=rng.uniform(0.1, 1.0), num_edges=int(rng.choice([4, 8])))
+        if not is_force_closure(W):
+            out.append(W)
+    return out
+
+
+def test_hull_distance_equals_the_three_method_distance_it_replaced():
+    rng = np.random.default_rng(49)
+    for W in _non_closure_sets(rng, 40):
+        old, new = _three_method_distance(W), hull_distance(W)
+        assert new == pytest.approx(old, rel=1e-12, abs=1e-12)
+
+
+def test_hull_distance_point_is_optimal_by_its_own_supporting_hyperplane():
+    # h is the nearest point of conv(W) iff h . w_j >= |h|^2 for every column j.
+    from scipy.optimize import nnls
+
+    rng = np.random.default_rng(50)
+    for W in _non_closure_sets(rng, 25):
+        dist = hull_distance(W)
+        x = nnls(np.vstack([W, np.ones((1, W.shape[1]))]), np.r_[np.zeros(6), 1.0])[0]
+        h = W @ (x / x.sum())
+        assert np.linalg.norm(h) == pytest.approx(dist, rel=1e-12)
+        if dist > 1e-9:
+            assert (h @ W).min() >= dist**2 * (1 - 1e-9)

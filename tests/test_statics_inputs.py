@@ -1,0 +1,175 @@
+"""Extreme and malformed statics input: a right answer or a ValueError naming the
+parameter (issue 8, statics validation)."""
+
+import numpy as np
+import pytest
+
+from meshgrasp.closure import METHODS, closure_margin, is_force_closure
+from meshgrasp.closure_exact import exact_cone_margin, is_force_closure_exact
+from meshgrasp.quality import closure_and_epsilon, epsilon_quality, hull_distance, volume_quality
+from meshgrasp.theorems import li_closure, nguyen_closure
+from meshgrasp.wrench import wrench_matrix
+
+
+def _closure_grasp():
+    rng = np.random.default_rng(42)
+    while True:
+        p = rng.normal(size=(4, 3))
+        p /= np.linalg.norm(p, axis=1, keepdims=True)
+        n = -p + 0.3 * rng.normal(size=p.shape)
+        W = wrench_matrix(0.05 * p, n, friction=0.7, num_edges=6, characteristic_length=0.05)
+        if closure_margin(W) > 1e-3:
+            return 0.05 * p, n, W
+
+
+# ------------------------------------------------------------------- wrench inputs
+
+@pytest.mark.parametrize("length", [1e160, 1e300, 1.0, 1e-150, 1e-300])
+def test_normals_of_any_length_give_the_unit_normal_wrench(length):
+    # Normals longer than ~1e154 overflowed |n| to inf, hence a zero normal and a wrong W
+    # (only a RuntimeWarning); the direction is all that matters.
+    p, n, W = _closure_grasp()
+    n_unit = n / np.linalg.norm(n, axis=1, keepdims=True)
+    got = wrench_matrix(p, n_unit * length, friction=0.7, num_edges=6,
+                        characteristic_length=0.05)
+    np.testing.assert_allclose(got, W, rtol=1e-13, atol=1e-15)
+    assert is_force_closure_exact(p, n_unit * length, friction=0.7)
+
+
+@pytest.mark.parametrize("normal", [[0.0, 0.0, 0.0], [0.0, 5e-324, 0.0]])
+def test_a_zero_or_subnormal_normal_is_rejected(normal):
+    with pytest.raises(ValueError, match="normals"):
+        wrench_matrix([[0.0, 0, 0]], [normal], friction=0.5)
+
+
+@pytest.mark.parametrize("rho", [1e-310, 5e-324])
+def test_a_subnormal_characteristic_length_is_rejected(rho):
+    # rho = 1e-310 gave inf in W.
+    with pytest.raises(ValueError, match="characteristic_length"):
+        wrench_matrix([[0.01, 0, 0]], [[0, 0, 1.0]], friction=0.5, characteristic_length=rho)
+
+
+def test_torques_that_overflow_name_the_characteristic_length():
+    with pytest.raises(ValueError, match="characteristic_length"):
+        wrench_matrix([[1e10, 0, 0]], [[0, 0, 1.0]], friction=0.5, characteristic_length=1e-300)
+
+
+def test_a_tiny_normal_length_scale_still_works():
+    p, n, W = _closure_grasp()
+    got = wrench_matrix(p * 1e-200, n, friction=0.7, num_edges=6,
+                        characteristic_length=0.05 * 1e-200)
+    np.testing.assert_allclose(got, W, rtol=1e-12, atol=1e-14)
+
+
+@pytest.mark.parametrize("name", ["points", "normals", "friction", "center",
+                                  "characteristic_length"])
+def test_complex_input_is_rejected_naming_the_parameter(name):
+    # complex values were silently truncated to their real parts
+    kwargs = dict(points=np.zeros((2, 3)), normals=np.ones((2, 3)), friction=0.5,
+                  center=np.zeros(3), characteristic_length=1.0)
+    kwargs[name] = np.asarray(kwargs[name]) + 1j
+    with pytest.raises(ValueError, match=f"{name} must be real"):
+        wrench_matrix(**kwargs)
+
+
+def test_complex_wrench_matrix_is_rejected():
+    W = _closure_grasp()[2]
+    for func in (is_force_closure, epsilon_quality, volume_quality, closure_margin):
+        with pytest.raises(ValueError, match="W must be real"):
+            func(W + 0j)
+    with pytest.raises(ValueError, match="points must be real"):
+        nguyen_closure(np.zeros((2, 2)) + 1j, np.ones((2, 2)), friction=0.5)
+
+
+# --------------------------------------------------------------- wrench matrices
+
+def test_empty_wrench_set_scores_minus_infinity_signed():
+    # epsilon_quality(np.zeros((6, 0)), signed=True) raised ZeroDivisionError; the
+    # distance from the origin to an empty hull is infinite.
+    assert epsilon_quality(np.zeros((6, 0))) == 0.0
+    assert epsilon_quality(np.zeros((6, 0)), signed=True) == -np.inf
+    assert hull_distance(np.zeros((6, 0))) == np.inf
+    assert not is_force_closure(np.zeros((6, 0)))
+    np.testing.assert_array_equal(epsilon_quality(np.zeros((3, 6, 0)), signed=True),
+                                  [-np.inf] * 3)
+
+
+def test_one_row_wrench_matrix_has_an_interval_hull():
+    # A one-row W gave NaN (qhull has no 1-D hulls): conv is the interval [min, max].
+    W = np.array([[2.0, -0.5, 1.0]])
+    assert is_force_closure(W)
+    assert epsilon_quality(W) == 0.5
+    assert volume_quality(W) == 2.5
+    off = np.array([[2.0, 0.5, 1.0]])
+    assert not is_force_closure(off)
+    assert epsilon_quality(off) == 0.0
+    assert epsilon_quality(off, signed=True) == -0.5
+    assert hull_distance(np.array([[-3.0, -1.0]])) == 1.0
+    np.testing.assert_array_equal(closure_and_epsilon(np.stack([W, off]))[1], [0.5, 0.0])
+
+
+@pytest.mark.parametrize("signed", ["yes", 1, 0, None, np.array([True])])
+def test_signed_must_be_a_bool(signed):
+    with pytest.raises(ValueError, match="signed"):
+        epsilon_quality(_closure_grasp()[2], signed=signed)
+
+
+def test_numpy_bool_is_a_bool():
+    W = _closure_grasp()[2]
+    assert epsilon_quality(W, signed=np.True_) == epsilon_quality(W)
+
+
+@pytest.mark.parametrize("scale", [1e-300, 1e-100, 1e-9, 1e9, 1e100, 1e300])
+def test_scaled_wrench_matrix_scales_epsilon_and_keeps_the_verdict(scale):
+    # W * 1e-9 read as rank-deficient (absolute rank tolerance); W * 1e100 gave NaN.
+    W = _closure_grasp()[2]
+    eps = epsilon_quality(W)
+    for method in METHODS:
+        assert is_force_closure(scale * W, method=method)
+    assert closure_margin(scale * W) == pytest.approx(closure_margin(W), rel=1e-9)
+    assert epsilon_quality(scale * W) == pytest.approx(scale * eps, rel=1e-9)
+    off = W.copy()
+    off[0] += 3.0  # every force pushes along +x: not closure, the origin well outside
+    dist = hull_distance(off)
+    assert dist > 0.1
+    assert hull_distance(scale * off) == pytest.approx(scale * dist, rel=1e-9)
+    assert epsilon_quality(scale * off, signed=True) == pytest.approx(-scale * dist, rel=1e-9)
+
+
+@pytest.mark.parametrize("scale", [1e-100, 1e-9, 1e9, 1e40])
+def test_scaled_volume_scales_by_the_power_d(scale):
+    W = _closure_grasp()[2]
+    assert volume_quality(scale * W) == pytest.approx(scale**6 * volume_quality(W), rel=1e-9)
+
+
+def test_exact_and_theorem_verdicts_survive_extreme_object_scales():
+    p, n, _ = _closure_grasp()
+    base = exact_cone_margin(p, n, friction=0.7)
+    for scale in (1e-12, 1e12):
+        assert exact_cone_margin(scale * p, n, friction=0.7) == pytest.approx(base, abs=1e-9)
+    # a 2 mm pinch scaled down to 2e-15 m was "coincident contacts" (absolute tolerance)
+    pair, squeeze = np.array([[-1e-3, 0.0], [1e-3, 0.0]]), np.array([[1.0, 0.1], [-1.0, 0.0]])
+    for scale in (1e-12, 1.0, 1e12):
+        assert nguyen_closure(scale * pair, squeeze, friction=0.3)
+    tri = 1e-3 * np.array([[1.0, 0.0, 0.0], [-0.5, 0.8, 0.0], [-0.5, -0.8, 0.0]])
+    inward = -tri / np.linalg.norm(tri, axis=1, keepdims=True)
+    for scale in (1e-12, 1.0, 1e12):
+        assert li_closure(scale * tri, inward, friction=0.5)
+
+
+@pytest.mark.parametrize("scale", [1e-300, 1e-9, 1e100, 1e200, 1e300])
+def test_a_scaled_batch_scales_every_score(scale):
+    # W * 1e100 gave NaN epsilon for some grasps and NaN volume for most; from 1e200 on,
+    # overflow warnings, a LAPACK error printed and LinAlgError in the signed epsilon.
+    rng = np.random.default_rng(0)
+    p = rng.normal(size=(60, 4, 3))
+    W = wrench_matrix(p, -p + 0.5 * rng.normal(size=p.shape), friction=0.6, num_edges=4)
+    eps, signed, vol = (epsilon_quality(W), epsilon_quality(W, signed=True),
+                        volume_quality(W))
+    assert 0 < (eps > 0).sum() < 60
+    np.testing.assert_allclose(epsilon_quality(scale * W), scale * eps, rtol=1e-9)
+    np.testing.assert_allclose(epsilon_quality(scale * W, signed=True), scale * signed,
+                               rtol=1e-9)
+    with np.errstate(over="ignore", under="ignore"):
+        expected = vol * np.float64(scale) ** 6
+    np.testing.assert_allclose(volume_quality(scale * W), expected, rtol=1e-9)
