@@ -93,11 +93,3 @@ CLEAN_BODY_MIN_VOLUME = 1e-9
 #: fraction of the largest are zero when reading the support of an LP vertex: dual simplex
 #: leaves exact zeros up to round-off (closure.balancing_support).
 VERTEX_SUPPORT_TOL = 1e-9
-
-#: (added in the statics review) The same for Clarabel's interior-point QP solution, whose
-#: weights approach zero only to about the solver's tolerance (quality.hull_distance).
-QP_SUPPORT_TOL = 1e-6
-
-#: (added in the statics review) hull_distance's polished weights count as a convex
-#: combination when they sum to one within this.
-POLISH_SUM_TOL = 1e-9
