@@ -40,6 +40,7 @@ per-call overhead dominates there (see :func:`decide`). The theorems of
 
 from __future__ import annotations
 
+import math
 import threading
 
 import numpy as np
@@ -125,30 +126,46 @@ class _Spectrum:
     ``inv_smin (b,)``, ``1 / s_min`` rounded up from a lower bound on ``s_min``.
     """
 
-    __slots__ = ("W", "full", "U", "s", "Vt", "inv_smin", "_WT", "_row_err", "_col_abs")
+    __slots__ = ("W", "full", "U", "s", "Vt", "inv_smin", "delta_floor", "_WT", "_col_abs")
 
     def __init__(self, W: np.ndarray):
         b, d, K = W.shape
         r = min(d, K)
         self.W = W
-        self._WT = self._row_err = self._col_abs = None
+        self._WT = self._col_abs = None
         if K <= d:  # K columns can never positively span R^d
             self.full = np.zeros(b, dtype=bool)
             self.U, self.s = np.zeros((b, d, r)), np.zeros((b, r))
             self.Vt = np.zeros((b, r, K))
-            self.inv_smin = np.zeros(b)
+            self.inv_smin = self.delta_floor = np.zeros(b)
             return
+        # The rank tolerance is relative to W's own scale (s_max), so the verdict does not
+        # change when W is scaled. smin is a lower bound on the float W's true s_min.
+        slack = _SVD_SLACK * (d + K) * _EPS
         if b == 1:  # the same gufunc loop on one matrix, without the stacked-call overhead
             U, s, Vt = np.linalg.svd(W[0], full_matrices=False)
             self.U, self.s, self.Vt = U[None], s[None], Vt[None]
+            top, low = float(s[0]), float(s[-1])
+            smin = low - slack * top
+            full = low > RANK_TOL * top and smin > 0
+            self.full = np.array([full])
+            self.inv_smin = np.array([(1.0 + 8.0 * _EPS) / smin if full else 1.0])
+            frob = math.sqrt(float(s @ s))
         else:
             self.U, self.s, self.Vt = np.linalg.svd(W, full_matrices=False)
-        s = self.s
-        # The rank tolerance is relative to W's own scale (s_max), so the verdict does not
-        # change when W is scaled. smin is a lower bound on the float W's true s_min.
-        smin = s[:, -1] - _SVD_SLACK * (d + K) * _EPS * s[:, 0]
-        self.full = (s[:, -1] > RANK_TOL * s[:, 0]) & (smin > 0)
-        self.inv_smin = (1.0 + 8.0 * _EPS) / np.where(self.full, smin, 1.0)
+            s = self.s
+            smin = s[:, -1] - slack * s[:, 0]
+            self.full = (s[:, -1] > RANK_TOL * s[:, 0]) & (smin > 0)
+            self.inv_smin = (1.0 + 8.0 * _EPS) / np.where(self.full, smin, 1.0)
+            frob = np.sqrt((s * s).sum(axis=-1))
+        # What |W y| may exceed its computed value by, for max|y| <= 1: the rounding bound
+        # gamma_K || sum_j |W_ij| || <= gamma_K sqrt(K) ||W||_F (||W||_F from s, with room
+        # for its own error), underflow in the product, and sqrt(d tiny) for the squares
+        # of a residual below ~1e-154, which underflow.
+        self.delta_floor = (_dot_error(K) * math.sqrt(K) * (1.0 + slack) * frob
+                            + math.sqrt(d * _TINY) + K * _TINY)
+        if b == 1:
+            self.delta_floor = np.array([self.delta_floor])
 
     def take(self, idx: np.ndarray, names: tuple[str, ...] = __slots__) -> _Spectrum:
         """The grasps ``idx``; only the attributes ``names`` are copied (the rest None)."""
@@ -166,16 +183,6 @@ class _Spectrum:
         return self._WT
 
     @property
-    def row_err(self) -> np.ndarray:
-        """``(b,)`` ``gamma_K || sum_j |W_ij| ||``: the rounding error bound of ``|W x|``
-        per unit of ``max|x|`` (computed once, when first needed)."""
-        if self._row_err is None:
-            K = self.W.shape[2]
-            self._row_err = _dot_error(K) * np.sqrt((np.abs(self.W).sum(axis=-1) ** 2)
-                                                    .sum(axis=-1))
-        return self._row_err
-
-    @property
     def col_abs(self) -> np.ndarray:
         """``(b, K)`` ``sum_i |W_ij|`` (computed once, when first needed)."""
         if self._col_abs is None:
@@ -186,18 +193,13 @@ class _Spectrum:
         """Orthogonal projection of ``x (b, K)`` onto ``null(W)`` (full-rank rows only)."""
         return x - np.matmul(_dot(self.Vt, x)[:, None, :], self.Vt)[:, 0]
 
-    def _unit_residual(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """``y = x / max|x|``, where that is usable, and ``delta``: ``y`` is within
-        ``delta`` of an exact null vector of ``W`` (:meth:`certifies`)."""
-        d, K = self.W.shape[1:]
-        top = np.abs(x).max(axis=-1)
-        ok = self.full & (top > 0) & (top < np.inf)
-        y = x / np.where(ok, top, 1.0)[:, None]
+    def _unit_residual(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``y = x / max|x|`` and ``delta``: ``y`` is within ``delta`` of an exact null
+        vector of ``W`` (:meth:`certifies`). ``x`` must be finite."""
+        top = np.abs(x).max(axis=-1, keepdims=True)
+        y = x / np.maximum(top, _TINY)  # a zero x stays zero and certifies nothing
         r = _dot(self.W, y)
-        # the squares of a residual below ~1e-154 underflow: sqrt(d * tiny) covers them
-        delta = ((np.sqrt((r * r).sum(axis=-1)) + np.sqrt(d * _TINY) + self.row_err
-                  + K * _TINY) * self.inv_smin)
-        return y, ok, delta
+        return y, (np.sqrt((r * r).sum(axis=-1)) + self.delta_floor) * self.inv_smin
 
     def certifies(self, x: np.ndarray) -> np.ndarray:
         """True where the candidate ``x (b, K)`` proves ``t* > CLOSURE_MARGIN``.
@@ -212,22 +214,23 @@ class _Spectrum:
         rounding of this test itself.
         """
         K = self.W.shape[2]
-        y, ok, delta = self._unit_residual(x)
+        y, delta = self._unit_residual(x)
         m = CLOSURE_MARGIN * (1.0 + (K + 8) * _EPS) / (1.0 - 4.0 * _EPS)
         # (min y - delta) / (sum y + sqrt(K) delta) > m, with the denominator positive
-        return ok & (y.min(axis=-1) - (1.0 + m * np.sqrt(K)) * delta > m * y.sum(axis=-1))
+        return self.full & (y.min(axis=-1) - (1.0 + m * np.sqrt(K)) * delta
+                            > m * y.sum(axis=-1))
 
     def certified_t(self, x: np.ndarray) -> np.ndarray:
         """The proven lower bound on ``t*`` of :meth:`certifies` itself, ``(b,)``; ``-inf``
         where it is not positive."""
         K = self.W.shape[2]
-        y, ok, delta = self._unit_residual(x)
+        y, delta = self._unit_residual(x)
         lo = (y.min(axis=-1) - delta) * (1.0 - 2.0 * _EPS)
         hi = (y.sum(axis=-1) + np.sqrt(K) * delta) * (1.0 + (K + 4) * _EPS)
-        return np.divide(lo, hi, out=np.full(lo.shape, -np.inf), where=ok & (lo > 0))
+        return np.divide(lo, hi, out=np.full(lo.shape, -np.inf), where=self.full & (lo > 0))
 
 
-_PROJECTOR = ("W", "full", "Vt", "inv_smin", "_row_err")  # what the loop below reads
+_PROJECTOR = ("W", "full", "Vt", "inv_smin", "delta_floor")  # what the loop below reads
 
 
 def _closure_certificate(spec: _Spectrum, steps: int, x: np.ndarray | None = None
@@ -264,19 +267,25 @@ def _closure_certificate(spec: _Spectrum, steps: int, x: np.ndarray | None = Non
         # certifies() needs min x > 0: skip it (the costly part) when no row has that
         if xp.min(axis=-1).max() > 0:
             ok = sub.certifies(xp)
-            if ok.any():
+            hits = np.count_nonzero(ok)
+            if hits:
                 proven[live[ok]] = True
-                keep = ~ok
-                if not keep.any():
+                if hits == live.size:
                     return proven, state
+                keep = ~ok
                 live, xp, sub = live[keep], xp[keep], sub.take(keep, _PROJECTOR)
-        # Lift the weights below 0.3 times their mean magnitude and rescale (so round-off
-        # never shrinks into subnormals: it then looked like a positive null vector),
-        # project again. An all-zero projection restarts from a constant vector.
-        scale = np.abs(xp).sum(axis=-1, keepdims=True)
-        x = np.maximum(xp / np.maximum(scale, _TINY), 0.3 / K)
+        x = _lift(xp)
     state[live] = x
     return proven, state
+
+
+def _lift(xp: np.ndarray) -> np.ndarray:
+    """The next alternating-projection iterate from ``xp (b, K)``: lift the weights below
+    0.3 times their mean magnitude and rescale (so round-off never shrinks into
+    subnormals: it then looked like a positive null vector). An all-zero projection
+    restarts from a constant vector."""
+    scale = np.abs(xp).sum(axis=-1, keepdims=True)
+    return np.maximum(xp / np.maximum(scale, _TINY), 0.3 / xp.shape[-1])
 
 
 def _refutation_bound(a: np.ndarray, top: np.ndarray, col_abs: np.ndarray, d: int
@@ -352,22 +361,31 @@ def _separation_certificate(spec: _Columns, steps: int) -> np.ndarray:
     line search over conv(W), starting from the column mean): when the origin is outside
     the hull, they approach the nearest hull point, which separates it.
     """
-    b = spec.W.shape[0]
+    b, d, _ = spec.W.shape
     proven = np.zeros(b, dtype=bool)
     c = spec.W.mean(axis=-1)
     live = np.arange(b)
     sub = spec
     for step in range(steps + 1):
-        ok = _refutes(c, sub)
-        if ok.any():
-            proven[live[ok]] = True
-            keep = ~ok
-            if not keep.any():
-                break
-            live, c, sub = live[keep], c[keep], sub.take(keep)
+        a = _dot(sub.WT, c)
+        # The rigorous check (_refutes) only where it can pass: every c . w_j >= 0 (a
+        # refutation with a small negative c . w_j is left to the LP's duals).
+        maybe = np.nonzero(a.min(axis=-1) >= 0)[0]
+        if maybe.size:
+            cm = c[maybe]
+            top = np.abs(cm).max(axis=-1, keepdims=True)
+            ok = np.zeros(live.size, dtype=bool)
+            ok[maybe] = (top[:, 0] > 0) & _refutation_bound(a[maybe], top,
+                                                            sub.col_abs[maybe], d)
+            if ok.any():
+                proven[live[ok]] = True
+                keep = ~ok
+                if not keep.any():
+                    break
+                live, c, a, sub = live[keep], c[keep], a[keep], sub.take(keep)
         if step == steps:
             break
-        j = _dot(sub.WT, c).argmin(axis=-1)
+        j = a.argmin(axis=-1)
         delta = sub.W[np.arange(len(j)), :, j] - c
         dd = (delta * delta).sum(axis=-1)
         num = -(c * delta).sum(axis=-1)
@@ -645,6 +663,26 @@ def _solver_candidates(method: str, spec: _Spectrum, todo: np.ndarray, *,
     return xs, refuted
 
 
+def _decide_one(spec: _Spectrum, method: str) -> bool:
+    """:func:`decide`'s lazy order for one grasp (``spec`` of one full-rank grasp), with
+    the same candidate arithmetic and none of the batch bookkeeping."""
+    x = np.ones((1, spec.W.shape[2]))
+    for _ in range(_LAZY_PROJECTION_STEPS):
+        xp = spec.project(x)
+        if xp.min() > 0 and spec.certifies(xp)[0]:
+            return True
+        x = _lift(xp)
+    if _gilbert_refutes_one(spec.W[0], _LAZY_GILBERT_STEPS):
+        return False
+    xs, refuted = _solver_candidates(method, spec, np.zeros(1, dtype=np.intp), duals=True)
+    if spec.certifies(xs)[0]:
+        return True
+    if refuted[0]:
+        return False
+    more, _ = _closure_certificate(spec, _PROJECTION_STEPS - _LAZY_PROJECTION_STEPS, x)
+    return bool(more[0])
+
+
 def decide(Wb: np.ndarray, method: str = "lp", *, certificates: bool = True) -> np.ndarray:
     """Force-closure verdicts for a validated batch ``(b, d, K)`` (no input checks).
 
@@ -665,12 +703,14 @@ def decide(Wb: np.ndarray, method: str = "lp", *, certificates: bool = True) -> 
     overhead there). Without ``certificates``: the solver's optimum only.
     """
     b = Wb.shape[0]
-    top = np.abs(Wb).max(axis=(1, 2), initial=0.0)
+    top = np.abs(Wb).max(axis=(1, 2), initial=0.0) if b > 1 else np.abs(Wb).max(initial=0.0)
     if not (2.0**-256 < top.min() and top.max() < 2.0**256):
         Wb, _ = unit_scale(Wb)  # else scaling by 2^k would change no bit of any verdict
     spec = _Spectrum(Wb)
+    if b == 1 and certificates:
+        return np.array([bool(spec.full[0]) and _decide_one(spec, method)])
     verdict = np.zeros(b, dtype=bool)
-    todo = np.flatnonzero(spec.full)
+    todo = np.nonzero(spec.full)[0]
     if todo.size == 0:
         return verdict
     if not certificates:
@@ -682,7 +722,9 @@ def decide(Wb: np.ndarray, method: str = "lp", *, certificates: bool = True) -> 
     yes, state = _closure_certificate(sub, _PROJECTION_STEPS if eager else
                                       _LAZY_PROJECTION_STEPS)
     verdict[todo[yes]] = True
-    rest = np.flatnonzero(~yes)
+    rest = np.nonzero(~yes)[0]
+    if rest.size == 0:
+        return verdict
     if eager:
         no = _separation_certificate(_Columns(sub.W[rest], sub.WT[rest], sub.col_abs[rest]),
                                      _GILBERT_STEPS)
