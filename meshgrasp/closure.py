@@ -700,7 +700,8 @@ def decide(Wb: np.ndarray, method: str = "lp", *, certificates: bool = True) -> 
     ``_LAZY_PROJECTION_STEPS`` projections and ``_LAZY_GILBERT_STEPS`` Gilbert steps, then
     the solver, then the t-LP's duals as a refutation, and only the grasps still
     undecided get the remaining projections (one LP costs less than numpy's per-step
-    overhead there). Without ``certificates``: the solver's optimum only.
+    overhead there; one grasp alone goes through :func:`_decide_one`, the same order
+    without the batch bookkeeping). Without ``certificates``: the solver's optimum only.
     """
     b = Wb.shape[0]
     top = np.abs(Wb).max(axis=(1, 2), initial=0.0) if b > 1 else np.abs(Wb).max(initial=0.0)
@@ -772,7 +773,7 @@ def is_force_closure(W, *, method: str = "lp"):
     Raises
     ------
     ValueError
-        ``W`` not 2- or 3-dimensional or not finite; unknown ``method``.
+        ``W`` not 2- or 3-dimensional, complex or not finite; unknown ``method``.
     """
     if method not in METHODS:
         raise ValueError(f"method must be one of {METHODS}, got {method!r}")

@@ -122,13 +122,19 @@ def validate_contacts(points, normals, friction, num_edges, torsion, center,
                          f"got {nrm.shape}")
     if pts.shape[-2] < 1:
         raise ValueError(f"points must hold at least one contact, got shape {pts.shape}")
-    # Scale-free: divide by the largest component first, so |n| neither overflows (normals
-    # longer than ~1e154 became zero) nor underflows; only the direction matters.
-    top = np.abs(nrm).max(axis=-1, keepdims=True)
-    if np.any(top < NORMAL_ZERO_TOL):
-        raise ValueError("normals must be nonzero vectors; got a zero (or subnormal) normal")
-    nrm = nrm / top
-    nrm = nrm / np.linalg.norm(nrm, axis=-1, keepdims=True)
+    with np.errstate(over="ignore", under="ignore"):
+        length = np.linalg.norm(nrm, axis=-1, keepdims=True)
+    if not np.all((length > 1e-150) & (length < 1e150)):
+        # Scale-free: divide by the largest component first, so |n| neither overflows
+        # (normals longer than ~1e154 became zero) nor underflows; only the direction
+        # matters.
+        top = np.abs(nrm).max(axis=-1, keepdims=True)
+        if np.any(top < NORMAL_ZERO_TOL):
+            raise ValueError("normals must be nonzero vectors; got a zero (or subnormal) "
+                             "normal")
+        nrm = nrm / top
+        length = np.linalg.norm(nrm, axis=-1, keepdims=True)
+    nrm = nrm / length
     dim = pts.shape[-1]
     lead = pts.shape[:-1]  # (n,) or (b, n)
 
@@ -163,15 +169,20 @@ def validate_contacts(points, normals, friction, num_edges, torsion, center,
     if rho.ndim == 1 and (pts.ndim != 3 or rho.shape[0] != pts.shape[0]):
         raise ValueError(f"characteristic_length must be a scalar or one per grasp (b,), "
                          f"got shape {rho.shape} for points {pts.shape}")
-    with np.errstate(over="ignore", invalid="ignore"):
-        lever = np.abs(pts - (c[:, None, :] if c.ndim == 2 else c)).max(axis=-1)
-        arm = lever / (rho[:, None] if rho.ndim == 1 else rho)
-    if not np.all(np.isfinite(lever)):
-        raise ValueError("points and center must not be so far apart that their difference "
-                         "overflows")
-    if not np.all(arm * (1.0 + mu.max(initial=0.0)) + gamma / rho.min() < 1e300):
-        raise ValueError(f"characteristic_length {float(rho.min())!r} is too small for these "
-                         f"lever arms (up to {float(lever.max()):.3g} m): torques overflow")
+    # Torques must not overflow: a cheap bound first, the exact lever arms only if it fails.
+    reach = float(np.abs(pts).max()) + float(np.abs(c).max())
+    scale = (1.0 + float(mu.max(initial=0.0))) / float(rho.min())
+    if not reach * scale + gamma / float(rho.min()) < 1e300:
+        with np.errstate(over="ignore", invalid="ignore"):
+            lever = np.abs(pts - (c[:, None, :] if c.ndim == 2 else c)).max(axis=-1)
+            arm = lever / (rho[:, None] if rho.ndim == 1 else rho)
+        if not np.all(np.isfinite(lever)):
+            raise ValueError("points and center must not be so far apart that their "
+                             "difference overflows")
+        if not np.all(arm * (1.0 + float(mu.max(initial=0.0))) + gamma / rho.min() < 1e300):
+            raise ValueError(f"characteristic_length {float(rho.min())!r} is too small for "
+                             f"these lever arms (up to {float(lever.max()):.3g} m): torques "
+                             f"overflow")
     return pts, nrm, mu, m, gamma, c, rho
 
 
