@@ -14,6 +14,7 @@ import sys
 from collections.abc import Sequence
 
 from meshgrasp import __version__
+from meshgrasp.termination import EXIT_SIGINT, EXIT_SIGTERM, Terminated, sigterm_raises
 
 COMMANDS = ("evaluate", "sample", "view", "generate", "export", "simulate")
 
@@ -55,12 +56,18 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = parser.parse_args(argv)
     level = [logging.WARNING, logging.INFO, logging.DEBUG][min(args.verbose, 2)]
     logging.basicConfig(level=level, format="%(levelname)s %(name)s: %(message)s")
+    # A resumable command says how to go on after Ctrl-C or kill.
+    resume = getattr(importlib.import_module(f"meshgrasp.commands.{args.command}"),
+                     "RESUME_HINT", "")
     try:
-        return int(args._run(args) or 0)
+        with sigterm_raises():
+            return int(args._run(args) or 0)
     except (ValueError, FileNotFoundError) as exc:
         # Bad input is the user's to fix: one clear line, no traceback.
         print(f"meshgrasp {args.command}: error: {exc}", file=sys.stderr)
         return 2
-    except KeyboardInterrupt:
-        print(f"meshgrasp {args.command}: interrupted", file=sys.stderr)
-        return 130
+    except KeyboardInterrupt as exc:
+        terminated = isinstance(exc, Terminated)
+        print(f"meshgrasp {args.command}: {'terminated (SIGTERM)' if terminated else 'interrupted'}"
+              f"{'; ' + resume if resume else ''}", file=sys.stderr)
+        return EXIT_SIGTERM if terminated else EXIT_SIGINT

@@ -57,6 +57,8 @@ from collections import deque
 from collections.abc import Callable, Iterator, Sequence
 from typing import Any
 
+from meshgrasp.termination import sigterm_raises
+
 # No numpy here: a spawned worker imports this module before it limits its threads.
 
 logger = logging.getLogger(__name__)
@@ -183,11 +185,16 @@ def _process_pool(workers: int, max_tasks_per_child: int | None,
 
 
 def _kill_pool(pool: cf.Executor) -> None:
-    """Kill a process pool's workers (a hung native call ignores everything else)."""
-    for proc in list((getattr(pool, "_processes", None) or {}).values()):
+    """Kill a process pool's workers (a hung native call ignores everything else) and
+    reap them, so none outlives this process."""
+    procs = list((getattr(pool, "_processes", None) or {}).values())
+    for proc in procs:
         with contextlib.suppress(Exception):  # already gone
             proc.kill()
     pool.shutdown(wait=False, cancel_futures=True)
+    for proc in procs:
+        with contextlib.suppress(Exception):
+            proc.join(timeout=5)
 
 
 def _dask_client(scheduler: Any, workers: int) -> tuple[Any, list[Any]]:
@@ -270,9 +277,25 @@ def run_tasks(tasks: Sequence[Any], fn: Callable[[Any], Any], *,
         Seconds a task may take; the parent's backstop (module docstring). None: no limit.
     warmup : callable, optional
         Picklable; run once in every pool worker before its first task.
+
+    Notes
+    -----
+    Ctrl-C (``KeyboardInterrupt``) and, called from the main thread, SIGTERM
+    (:mod:`meshgrasp.termination`) stop the run: the pool's workers are killed and reaped,
+    the tasks in flight get no outcome, and the exception propagates.
     """
     if executor not in EXECUTORS:
         raise ValueError(f"executor must be one of {EXECUTORS}, got {executor!r}")
+    with sigterm_raises():
+        _run_tasks(tasks, fn, on_result=on_result, executor=executor, workers=workers,
+                   scheduler=scheduler, max_tasks_per_child=max_tasks_per_child,
+                   timeout=timeout, warmup=warmup)
+
+
+def _run_tasks(tasks: Sequence[Any], fn: Callable[[Any], Any], *,
+               on_result: Callable[[Any, Any], None], executor: str, workers: int,
+               scheduler: Any, max_tasks_per_child: int | None, timeout: float | None,
+               warmup: Callable[[], Any] | None) -> None:
     queue: deque[Any] = deque(tasks)
     suspects: deque[Any] = deque()  # in flight when a worker died: retried one by one
     closers: list[Any] = []

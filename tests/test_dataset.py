@@ -3,6 +3,7 @@ crashes, timeouts, load and Parquet export."""
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import functools
 import json
@@ -186,6 +187,71 @@ def test_killed_run_resumes_to_the_same_result(reference, objects, tmp_path):
     del files["zz_big.h5"]
     assert files == _files(reference[0])
     assert not list((out / "grasps").glob(".*"))
+
+
+def _children(pid):
+    """Pids of the live processes whose parent is ``pid`` (from /proc)."""
+    found = []
+    for name in os.listdir("/proc"):
+        if name.isdigit() and _alive(int(name)):
+            with open(f"/proc/{name}/stat") as fh:
+                if int(fh.read().rsplit(")", 1)[1].split()[1]) == pid:
+                    found.append(int(name))
+    return found
+
+
+def _alive(pid):
+    """Whether ``pid`` runs (a zombie, dead but not reaped, does not)."""
+    try:
+        with open(f"/proc/{pid}/stat") as fh:
+            return fh.read().rsplit(")", 1)[1].split()[0] != "Z"
+    except OSError:
+        return False
+
+
+@pytest.mark.skipif(not os.path.isdir("/proc/self"), reason="reads /proc")
+def test_sigterm_stops_the_run_like_ctrl_c_and_leaves_no_process_behind(reference, objects,
+                                                                         tmp_path):
+    out = tmp_path / "termed"
+    trimesh.creation.icosphere(subdivisions=5, radius=0.03).export(tmp_path / "zz_big.obj")
+    cmd = [sys.executable, "-m", "meshgrasp", "generate", str(objects), str(tmp_path /
+           "zz_big.obj"), "--out", str(out), "--grasps-per-object", str(GRASPS), "--seed", "7",
+           "--workers", "2", "--no-progress"]
+    # Files, not pipes: a process left behind would hold a pipe open.
+    with open(tmp_path / "stderr", "w") as err:
+        proc = subprocess.Popen(cmd, cwd=REPO, stdout=subprocess.DEVNULL, stderr=err,
+                                start_new_session=True)
+    try:
+        deadline = time.monotonic() + 60
+        while not (out / "grasps" / "box.h5").exists():
+            assert proc.poll() is None and time.monotonic() < deadline
+            time.sleep(0.01)
+        children = _children(proc.pid)  # pool workers and the resource tracker
+        assert children
+        grandchildren = [g for c in children for g in _children(c)]
+        finished = {p.name: p.read_bytes() for p in (out / "grasps").glob("*.h5")}
+        proc.send_signal(signal.SIGTERM)
+        assert proc.wait(timeout=30) == 143
+        deadline = time.monotonic() + 10
+        while any(map(_alive, children + grandchildren)) and time.monotonic() < deadline:
+            time.sleep(0.05)
+        assert not [p for p in children + grandchildren if _alive(p)]
+    finally:
+        with contextlib.suppress(ProcessLookupError):
+            os.killpg(proc.pid, signal.SIGKILL)
+    stderr = (tmp_path / "stderr").read_text()
+    assert "terminated (SIGTERM); run the same command again to resume" in stderr, stderr
+    assert "leaked" not in stderr and "Traceback" not in stderr, stderr
+    assert not (out / ".lock").exists()
+    for name, data in finished.items():  # nothing finished is lost
+        assert (out / "grasps" / name).read_bytes() == data
+    summary = dataset.generate([objects, tmp_path / "zz_big.obj"], out,
+                               grasps_per_object=GRASPS, seed=7, executor="serial",
+                               progress=False)
+    assert summary.skipped >= len(finished)
+    files = _files(out)
+    del files["zz_big.h5"]
+    assert files == _files(reference[0])
 
 
 def test_resume_with_other_parameters_is_refused_unless_overwrite(tmp_path, objects):

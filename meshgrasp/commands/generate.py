@@ -7,6 +7,8 @@ import sys
 
 from meshgrasp.commands.sample import DEFAULT_COUNT
 
+RESUME_HINT = "run the same command again to resume (finished objects are kept)"
+
 HELP = "sample and score grasps on every object of a set: one HDF5 file per object"
 
 DESCRIPTION = """\
