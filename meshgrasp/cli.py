@@ -10,6 +10,7 @@ from __future__ import annotations
 import argparse
 import importlib
 import logging
+import re
 import sys
 from collections.abc import Sequence
 
@@ -46,8 +47,55 @@ def build_parser() -> argparse.ArgumentParser:
     for name in COMMANDS:
         module = importlib.import_module(f"meshgrasp.commands.{name}")
         command_parser = module.add_parser(sub)
-        command_parser.set_defaults(_run=module.run)
+        command_parser.set_defaults(_run=module.run, _parser=command_parser)
     return parser
+
+
+def cli_words(message: str, parser: argparse.ArgumentParser, args: argparse.Namespace,
+              aliases: dict[str, str] | None = None) -> str:
+    """A library message in the command line's words: parameter names become options.
+
+    The library names its parameters (``approach_angles must be >= 1``,
+    ``pass overwrite=True``); on the command line the same words name ``--approach-angles``
+    and ``--overwrite``. A name is replaced where the message starts with it, or a
+    parenthesis or ``"; "`` does, followed by ``:``, `` must`` or `` is`` (deeper in a
+    message a name may mean something else, e.g. a manifest's own friction); and in
+    ``name=value``. A name whose option was left at a default of None is not replaced:
+    the value came from elsewhere (a file). ``aliases`` maps library names to the
+    command's option destinations where they differ (``contacts_per_set`` -> ``contacts``).
+    """
+    names: dict[str, tuple[str, bool]] = {}  # library name -> (shown as, is a flag)
+    for action in parser._actions:
+        if action.dest in ("help", "_run", "_parser") or action.dest == argparse.SUPPRESS:
+            continue
+        if action.option_strings:
+            if getattr(args, action.dest, None) is None:
+                continue
+            shown = max(action.option_strings, key=len)
+        else:
+            shown = action.metavar if isinstance(action.metavar, str) else action.dest.upper()
+        names[action.dest] = (shown, action.nargs == 0)
+    for name, dest in (aliases or {}).items():
+        if dest in names:
+            names[name] = names[dest]
+    if not names:
+        return message
+    alternatives = "|".join(map(re.escape, sorted(names, key=len, reverse=True)))
+
+    def option(m: re.Match) -> str:
+        return names[m.group("name")][0]
+
+    def assignment(m: re.Match) -> str:
+        shown, flag = names[m.group("name")]
+        value = m.group("value")
+        if flag:
+            return shown if value == "True" else m.group(0)
+        return f"{shown} {value}"
+
+    message = re.sub(rf"(?:^|(?<=\()|(?<=; ))(?P<name>{alternatives})(?=:| must\b| is\b)",
+                     option, message)
+    return re.sub(rf"(?<![\w.-])(?P<name>{alternatives})=(?P<value>[^\s,;:)]+)", assignment,
+                  message)
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -62,9 +110,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         with sigterm_raises():
             return int(args._run(args) or 0)
-    except (ValueError, FileNotFoundError) as exc:
-        # Bad input is the user's to fix: one clear line, no traceback.
-        print(f"meshgrasp {args.command}: error: {exc}", file=sys.stderr)
+    except (ValueError, OSError) as exc:
+        # Bad input, or an input or output the system refuses (missing, unreadable,
+        # unwritable, a full disk): the user's to fix: one clear line, no traceback.
+        logging.debug("%s failed", args.command, exc_info=True)
+        aliases = getattr(importlib.import_module(f"meshgrasp.commands.{args.command}"),
+                          "CLI_NAMES", None)
+        print(f"meshgrasp {args.command}: error: "
+              f"{cli_words(str(exc), args._parser, args, aliases)}", file=sys.stderr)
         return 2
     except KeyboardInterrupt as exc:
         terminated = isinstance(exc, Terminated)

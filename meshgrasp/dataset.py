@@ -62,6 +62,7 @@ from typing import Any
 
 from meshgrasp import executors
 from meshgrasp.objectsets import ObjectSpec, resolve_objects
+from meshgrasp.outputs import check_output_file, check_output_folder
 
 # numpy and the meshing stack are imported inside functions: a spawned worker imports this
 # module first and must set its thread-count variables before numpy/OpenMP start.
@@ -554,7 +555,8 @@ def generate(objects: Any, out_dir: str | os.PathLike, *, grasps_per_object: int
             except ValueError as exc:
                 raise ValueError(f"objects: {spec.key} ({spec.file}): {exc}") from None
 
-    out = pathlib.Path(out_dir)
+    # Absolute: tasks carry their output paths to workers that may run elsewhere (Dask).
+    out = check_output_folder("out_dir", out_dir).absolute()
     grasp_dir = out / "grasps"
     grasp_dir.mkdir(parents=True, exist_ok=True)
     with _folder_lock(out):
@@ -678,7 +680,7 @@ def _plan(specs: list[ObjectSpec], out: pathlib.Path, params: dict, entries: dic
     if mismatched:
         raise ValueError(f"{out} holds grasp files made with other parameters: "
                          f"{', '.join(mismatched[:5])}{' ...' if len(mismatched) > 5 else ''}; "
-                         "pass overwrite=True (--overwrite) to regenerate them")
+                         "pass overwrite=True to regenerate them")
     return planned, tasks, len(specs) - len(tasks)
 
 
@@ -749,7 +751,7 @@ def _generate_locked(specs: list[ObjectSpec], out: pathlib.Path, params: dict, *
         raise ValueError(
             f"{out} holds a dataset made with other parameters "
             f"({'; '.join(_differences(old.get('params', {}), params))}); "
-            "pass overwrite=True (--overwrite) to regenerate it, or use another folder")
+            "pass overwrite=True to regenerate it, or use another folder")
     entries, tasks, skipped = _plan(specs, out, params,
                                     {e["key"]: e for e in (old or {}).get("objects", [])},
                                     timeout)
@@ -1003,6 +1005,7 @@ def export_parquet(out_dir: str | os.PathLike, path: str | os.PathLike, *,
     except ImportError as exc:  # pragma: no cover - depends on the environment
         raise ImportError("export_parquet needs pyarrow: pip install 'meshgrasp[parquet]'") \
             from exc
+    path = check_output_file("path", path)  # before the dataset is read
     table = filter_rows(load(out_dir), only_closure=only_closure, min_epsilon=min_epsilon)
     n = len(table["epsilon"])
     arrays = {}
@@ -1023,7 +1026,6 @@ def export_parquet(out_dir: str | os.PathLike, path: str | os.PathLike, *,
                 "meshgrasp:object_in_gripper": str(manifest.get("object_in_gripper",
                                                                 _SUCCESS_ANALYTIC)),
                 "meshgrasp:params": json.dumps(params, sort_keys=True)}
-    path = pathlib.Path(path)
     with _atomic_path(path) as tmp:
         pq.write_table(pa.table(arrays).replace_schema_metadata(metadata), tmp)
     return path

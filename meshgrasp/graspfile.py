@@ -283,8 +283,26 @@ def _new_temp_file(path: pathlib.Path) -> str:
             os.close(os.open(tmp, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o666))
         except FileExistsError:
             continue
+        except OSError as exc:  # the error names the destination, not our temporary name
+            raise _cannot_write(path, exc) from None
         return str(tmp)
     raise FileExistsError(f"could not create a temporary file beside {path}")
+
+
+def _cannot_write(path: pathlib.Path, exc: OSError) -> OSError:
+    """``exc`` (same class and errno) with a message about ``path`` itself."""
+    folder = path.parent if str(path.parent) else pathlib.Path(".")
+    if isinstance(exc, FileNotFoundError):
+        why = f"the folder {folder} does not exist"
+    elif isinstance(exc, NotADirectoryError):
+        why = f"{folder} is not a folder"
+    elif isinstance(exc, PermissionError):
+        why = f"no permission to write in the folder {folder}"
+    else:
+        why = exc.strerror or str(exc)
+    error = type(exc)(f"cannot write {path}: {why}")
+    error.errno = exc.errno
+    return error
 
 
 @contextlib.contextmanager
@@ -299,6 +317,12 @@ def atomic_path(path: str | os.PathLike, *, fsync: bool = False) -> Iterator[str
         The destination; its folder must exist.
     fsync : bool
         Flush the file to disk before the rename makes it visible.
+
+    Raises
+    ------
+    OSError
+        The folder is missing or cannot be written (the message names ``path``, not the
+        temporary name).
     """
     path = pathlib.Path(path)
     tmp = _new_temp_file(path)
@@ -307,7 +331,10 @@ def atomic_path(path: str | os.PathLike, *, fsync: bool = False) -> Iterator[str
         if fsync:
             with open(tmp, "rb+") as fh:
                 os.fsync(fh.fileno())
-        os.replace(tmp, path)
+        try:
+            os.replace(tmp, path)
+        except OSError as exc:  # e.g. path is a folder
+            raise _cannot_write(path, exc) from None
     except BaseException:
         with contextlib.suppress(OSError):
             os.unlink(tmp)

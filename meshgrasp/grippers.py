@@ -310,7 +310,7 @@ class ParallelJawGripper:
         palm = d.pop("palm_mesh", None)
         unknown = set(d) - set(_BOX_FIELDS)
         if unknown:
-            raise ValueError(f"unknown gripper parameters: {sorted(unknown)}")
+            raise ValueError(_unknown_keys_message(sorted(unknown), _BOX_FIELDS))
         if finger is None:
             if palm is not None:
                 raise ValueError("palm_mesh given without finger_mesh")
@@ -352,6 +352,18 @@ def fork_marker(gripper: ParallelJawGripper) -> np.ndarray:
                      [[-x, 0.0, palm_top], [x, 0.0, palm_top]],
                      [[-x, 0.0, palm_top], [-x, 0.0, tip]],
                      [[x, 0.0, palm_top], [x, 0.0, tip]]])
+
+
+def _unknown_keys_message(unknown: list[str], known: tuple[str, ...]) -> str:
+    """``unknown gripper parameters: ...`` with the near match of each, and what is known."""
+    import difflib
+
+    hints = []
+    for key in unknown:
+        near = difflib.get_close_matches(key, known, n=1, cutoff=0.6)
+        hints.append(f"{key!r} (did you mean {near[0]!r}?)" if near else repr(key))
+    return (f"unknown gripper parameters: {', '.join(hints)}; known: "
+            f"{', '.join(known)}, finger_mesh, palm_mesh")
 
 
 def _as_tuples(a: np.ndarray) -> tuple[tuple[Any, ...], ...]:
@@ -397,8 +409,12 @@ def gripper_from_spec(spec: str | dict[str, Any] | None) -> ParallelJawGripper:
     if not text.startswith("{"):
         path = pathlib.Path(text)
         if not path.is_file():
+            import difflib
+
+            near = difflib.get_close_matches(text, list(PRESETS), n=1, cutoff=0.6)
             raise ValueError(f"gripper must be a preset ({', '.join(PRESETS)}), a JSON object "
-                             f"or a JSON file, got {spec!r}")
+                             f"or a JSON file, got {spec!r}"
+                             + (f" (did you mean {near[0]!r}?)" if near else ""))
         text = path.read_text()
     try:
         d = json.loads(text)

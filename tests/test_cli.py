@@ -55,6 +55,7 @@ def test_evaluate_reports_bad_parameter_in_one_line(tmp_path, capsys):
     assert main(["evaluate", str(grasp)]) == 2
     err = capsys.readouterr().err
     assert "friction" in err and "Traceback" not in err
+    assert "--friction" not in err  # the file's friction, not the option's
 
 
 def test_evaluate_missing_file_is_a_clear_error(tmp_path, capsys):
@@ -71,7 +72,7 @@ def mesh(tmp_path_factory):
     return str(path)
 
 
-FRICTION_ANTIPODAL = "friction must be finite and > 0, got "
+FRICTION_ANTIPODAL = "--friction must be finite and > 0, got "
 
 
 @pytest.mark.parametrize("args, message", [
@@ -80,23 +81,30 @@ FRICTION_ANTIPODAL = "friction must be finite and > 0, got "
     (["generate", "MESH", "--friction", "-1"], FRICTION_ANTIPODAL + "-1.0"),
     (["generate", "MESH", "--friction", "0"], FRICTION_ANTIPODAL + "0.0"),
     (["view", "MESH", "--friction", "-1"], FRICTION_ANTIPODAL + "-1.0"),
-    (["evaluate", "--friction", "-1"], "friction must be finite and >= 0, got -1.0"),
+    (["evaluate", "--friction", "-1"], "--friction must be finite and >= 0, got -1.0"),
     (["generate", "MESH", "--sampler", "contacts", "--friction", "-1"],
-     "friction must be finite and >= 0, got -1.0"),
+     "--friction must be finite and >= 0, got -1.0"),
     (["generate", "MESH", "--sampler", "contacts", "--friction", "0"],
-     "contacts_per_set must be >= 7 for frictionless contacts (friction=0): fewer can never "
+     "--contacts must be >= 7 for frictionless contacts (--friction 0): fewer can never "
      "be in form closure, got 3"),
-    (["sample", "MESH", "--count", "0"], "count must be >= 1, got 0"),
-    (["view", "MESH", "--count", "0"], "count must be >= 1, got 0"),
-    (["generate", "MESH", "--grasps-per-object", "0"], "grasps_per_object must be >= 1, got 0"),
-    (["sample", "MESH", "--num-edges", "2"], "num_edges must be >= 3, got 2"),
-    (["evaluate", "--num-edges", "2"], "num_edges must be >= 3, got 2"),
-    (["sample", "MESH", "--scale", "0"], "scale must be finite and > 0, got 0.0"),
-    (["generate", "MESH", "--scale", "0"], "scale must be finite and > 0, got 0.0"),
-    (["view", "MESH", "--scale", "0"], "scale must be finite and > 0, got 0.0"),
-    (["generate", "MESH", "--workers", "0"], "workers must be >= 1, got 0"),
-    (["sample", "MESH", "--seed", "-1"], "seed must be >= 0, got -1"),
-    (["view", "MESH", "--max-grasps", "-1"], "max_grasps must be >= 0, got -1"),
+    (["sample", "MESH", "--count", "0"], "--count must be >= 1, got 0"),
+    (["view", "MESH", "--count", "0"], "--count must be >= 1, got 0"),
+    (["generate", "MESH", "--grasps-per-object", "0"],
+     "--grasps-per-object must be >= 1, got 0"),
+    (["sample", "MESH", "--num-edges", "2"], "--num-edges must be >= 3, got 2"),
+    (["sample", "MESH", "--approach-angles", "0"], "--approach-angles must be >= 1, got 0"),
+    (["evaluate", "--num-edges", "2"], "--num-edges must be >= 3, got 2"),
+    (["sample", "MESH", "--scale", "0"], "--scale must be finite and > 0, got 0.0"),
+    (["generate", "MESH", "--scale", "0"], "--scale must be finite and > 0, got 0.0"),
+    (["view", "MESH", "--scale", "0"], "--scale must be finite and > 0, got 0.0"),
+    (["generate", "MESH", "--workers", "0"], "--workers must be >= 1, got 0"),
+    (["sample", "MESH", "--seed", "-1"], "--seed must be >= 0, got -1"),
+    (["view", "MESH", "--max-grasps", "-1"], "--max-grasps must be >= 0, got -1"),
+    (["sample", "MESH", "--gripper", "pandas"],
+     "--gripper must be a preset (panda, robotiq-2f85), a JSON object or a JSON file, got "
+     "'pandas' (did you mean 'panda'?)"),
+    (["sample", "MESH", "--gripper", '{"max_widht": 0.05}'],
+     "unknown gripper parameters: 'max_widht' (did you mean 'max_width'?); known: "),
 ])
 def test_bad_values_are_one_line_naming_the_parameter_and_value(mesh, tmp_path, capsys, args,
                                                                 message):
@@ -105,7 +113,11 @@ def test_bad_values_are_one_line_naming_the_parameter_and_value(mesh, tmp_path, 
     if args[0] == "generate":
         argv += ["--out", str(out), "--executor", "serial", "--no-progress"]
     assert main(argv) == 2
-    assert capsys.readouterr().err == f"meshgrasp {args[0]}: error: {message}\n"
+    err = capsys.readouterr().err
+    if message.endswith(": "):  # a list follows
+        assert err.startswith(f"meshgrasp {args[0]}: error: {message}") and err.count("\n") == 1
+    else:
+        assert err == f"meshgrasp {args[0]}: error: {message}\n"
     assert not out.exists()  # generate refused before any work
 
 

@@ -63,17 +63,17 @@ def test_gripper_option_takes_presets_and_json(box_file, capsys):
 
 
 @pytest.mark.parametrize("extra, name", [
-    (["--friction", "0"], "friction"),
-    (["--count", "0"], "count"),
-    (["--num-edges", "2"], "num_edges"),
-    (["--max-width", "-1"], "max_width"),
-    (["--gripper", "nope"], "gripper"),
-    (["--scale", "0"], "scale"),
+    (["--friction", "0"], "--friction"),
+    (["--count", "0"], "--count"),
+    (["--num-edges", "2"], "--num-edges"),
+    (["--max-width", "-1"], "--max-width"),
+    (["--gripper", "nope"], "--gripper"),
+    (["--scale", "0"], "--scale"),
 ])
 def test_bad_options_exit_2_naming_them(box_file, capsys, extra, name):
     assert main(["sample", str(box_file), *extra]) == 2
     err = capsys.readouterr().err
-    assert "error" in err and name in err
+    assert f"error: {name} " in err  # the option, as it was typed
 
 
 def test_missing_mesh_exits_2(tmp_path, capsys):

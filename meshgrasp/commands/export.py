@@ -4,6 +4,10 @@ from __future__ import annotations
 
 import argparse
 
+# Library parameter names -> this command's option destinations, for error messages
+# (meshgrasp.cli.cli_words).
+CLI_NAMES = {"path": "parquet", "out_dir": "dir"}
+
 HELP = "export a dataset folder: one Parquet table, GraspGen JSON or GraspNet arrays"
 
 DESCRIPTION = """\

@@ -9,6 +9,10 @@ from meshgrasp.commands.sample import DEFAULT_COUNT
 
 RESUME_HINT = "run the same command again to resume (finished objects are kept)"
 
+# Library parameter names -> this command's option destinations, for error messages
+# (meshgrasp.cli.cli_words).
+CLI_NAMES = {"contacts_per_set": "contacts", "out_dir": "out"}
+
 HELP = "sample and score grasps on every object of a set: one HDF5 file per object"
 
 DESCRIPTION = """\

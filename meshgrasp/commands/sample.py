@@ -13,6 +13,10 @@ from typing import Any
 #: ``generate --grasps-per-object``.
 DEFAULT_COUNT = 200
 
+# Library parameter names -> this command's option destinations, for error messages
+# (meshgrasp.cli.cli_words).
+CLI_NAMES = {"save": "rrd"}
+
 HELP = "sample collision-free antipodal grasps on a mesh and score them (closure, epsilon)"
 
 DESCRIPTION = """\
@@ -106,12 +110,15 @@ def _quantiles(values: Any) -> dict[str, float]:
 def _write(path: Path, grasps: Any, obj: Any, gripper: Any, params: dict[str, Any]) -> Path:
     import numpy as np
 
-    if path.suffix.lower() == ".npz":
-        np.savez(path, **{f.name: getattr(grasps, f.name) for f in dataclasses.fields(grasps)},
-                 gripper=json.dumps(gripper.to_dict()), params=json.dumps(params))
-        return path
-    from meshgrasp.graspfile import write_grasp_file
+    from meshgrasp.graspfile import atomic_path, write_grasp_file
 
+    path.parent.mkdir(parents=True, exist_ok=True)  # checked writable before sampling
+    if path.suffix.lower() == ".npz":
+        with atomic_path(path) as tmp, open(tmp, "wb") as fh:  # a file object: no ".npz" added
+            np.savez(fh, **{f.name: getattr(grasps, f.name)
+                            for f in dataclasses.fields(grasps)},
+                     gripper=json.dumps(gripper.to_dict()), params=json.dumps(params))
+        return path
     return write_grasp_file(path, grasps, obj=obj, gripper=gripper, params=params)
 
 
@@ -149,10 +156,14 @@ def run(args: argparse.Namespace) -> int:
     from meshgrasp._checks import check_int
     from meshgrasp.grippers import gripper_from_spec
     from meshgrasp.objects import load_object
+    from meshgrasp.outputs import check_output_file
     from meshgrasp.sampling import default_torsion, sample_antipodal_grasps
 
     if not args.mesh.is_file():
         raise FileNotFoundError(f"MESH: no such file: {args.mesh}")
+    for name in ("out", "rrd"):  # before sampling: a result that cannot be written is lost
+        if getattr(args, name) is not None:
+            check_output_file(name, getattr(args, name))
     check_int("seed", args.seed, minimum=0)  # numpy's own message names no parameter
     gripper = gripper_from_spec(args.gripper)
     if args.max_width is not None:
@@ -205,6 +216,7 @@ def _record(path: Path, obj: Any, grasps: Any, gripper: Any, params: dict[str, A
     """Save a rerun recording of the object and its grasps (the best 50 drawn together)."""
     from meshgrasp import viz
 
+    path.parent.mkdir(parents=True, exist_ok=True)  # checked writable before sampling
     recording = viz.open_recording(save=path)
     try:
         viz.log_grasp_scene(obj, grasps, gripper, summary=params, friction=friction,

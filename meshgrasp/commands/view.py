@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import shlex
 import sys
 from pathlib import Path
 from typing import Any
@@ -272,6 +273,21 @@ def _validate(args: argparse.Namespace) -> None:
         viz._check_connect_url(args.connect)
     if args.save is not None and args.save.suffix != ".rrd":
         raise ValueError(f"save must name an .rrd file, got {str(args.save)!r}")
+    if args.save is not None:
+        from meshgrasp.outputs import check_output_file
+
+        check_output_file("save", args.save)
+
+
+def _fresh_path(path: Path) -> Path:
+    """``path``, or ``STEM-2.rrd``, ``STEM-3.rrd``, ... if it exists: a recording saved
+    without --save never replaces an earlier one."""
+    n = 2
+    fresh = path
+    while fresh.exists():
+        fresh = path.with_name(f"{path.stem}-{n}{path.suffix}")
+        n += 1
+    return fresh
 
 
 def _log_physics(args: argparse.Namespace, obj: Any, grasps: Any, gripper: Any,
@@ -300,17 +316,23 @@ def run(args: argparse.Namespace) -> int:
 
     _validate(args)
     save, spawn, connect = args.save, args.spawn, args.connect
+    kept = None  # an earlier recording at the default path, left as it is
     if save is None and not spawn and connect is None:
         if viz.has_display():
             spawn = True
         else:
-            save = Path.cwd() / f"{args.source.resolve().stem}.rrd"
+            wanted = Path.cwd() / f"{args.source.resolve().stem}.rrd"
+            save = _fresh_path(wanted)
+            if save != wanted:
+                kept = wanted
     problem = _check_can_spawn_or_none(spawn)
     if problem is not None:  # before sampling: fail fast, never hang
         print(f"meshgrasp view: {problem}", file=sys.stderr)
         return 1
 
     obj, grasps, gripper, summary, friction = _load(args)
+    if save is not None:
+        Path(save).parent.mkdir(parents=True, exist_ok=True)  # checked writable above
     try:
         rec = viz.open_recording(save=save, spawn=spawn, connect=connect)
     except viz.ViewerUnavailableError as exc:
@@ -336,7 +358,9 @@ def run(args: argparse.Namespace) -> int:
     what = f"{obj.name}: {len(grasps)} grasps ({drawn} drawn together)"
     if save is not None:
         shown_path = os.path.relpath(save) if not Path(save).is_absolute() else str(save)
-        print(f"saved {what} to {shown_path}\nopen it with: rerun {shown_path}")
+        note = f" ({kept.name} exists and was kept)" if kept is not None else ""
+        print(f"saved {what} to {shown_path}{note}\n"
+              f"open it with: rerun {shlex.quote(shown_path)}")
     elif spawn:
         print(f"sent {what} to a new viewer window")
     else:
