@@ -12,6 +12,11 @@ manifest files:
 
 Relative paths in a manifest are relative to the manifest's folder. A per-object scale or
 friction wins over the ``scale``/``friction`` arguments, which apply to every other object.
+A manifest entry whose file does not exist is still an object of the set (a warning is
+logged): it fails alone when it is generated, like any broken object. Messages name an
+entry as a person counts: ``entry N`` of a JSON list (the first is 1), ``row N`` of a CSV
+file as a spreadsheet numbers it (the header is row 1, the first object row 2), ``line
+N`` of a text file (every line counted, comments and blank ones too).
 
 Each object has a KEY that names it in a dataset: its path relative to the folder or glob
 root it was found under (for a single file or a manifest entry: the file name), without the
@@ -25,6 +30,7 @@ import csv
 import dataclasses
 import glob
 import json
+import logging
 import math
 import os
 import pathlib
@@ -34,6 +40,8 @@ from typing import Any
 # No numpy here: a spawned dataset worker imports this module before it limits its threads.
 
 __all__ = ["ObjectSpec", "resolve_objects", "MESH_SUFFIXES", "MANIFEST_SUFFIXES"]
+
+logger = logging.getLogger(__name__)
 
 MESH_SUFFIXES = (".obj", ".stl", ".ply", ".off", ".glb", ".gltf")
 MANIFEST_SUFFIXES = (".json", ".csv", ".txt")
@@ -113,8 +121,9 @@ def _number(name: str, value: Any, where: str = "") -> float | None:
     return v
 
 
-def _manifest_entries(path: pathlib.Path) -> list[dict[str, Any]]:
-    """Entries ``{"file", "scale"?, "friction"?, "key"?}`` of an object manifest file."""
+def _manifest_entries(path: pathlib.Path) -> list[tuple[str, dict[str, Any]]]:
+    """``(where, entry)`` for each entry ``{"file", "scale"?, "friction"?, "key"?}`` of an
+    object manifest file; ``where`` names it as a person counts (module docstring)."""
     suffix = path.suffix.lower()
     if suffix == ".json":
         data = json.loads(path.read_text())
@@ -123,20 +132,23 @@ def _manifest_entries(path: pathlib.Path) -> list[dict[str, Any]]:
         if not isinstance(data, list):
             raise ValueError(f"{path}: a JSON object manifest must be a list of objects "
                              "or {\"objects\": [...]}")
-        entries = [{"file": e} if isinstance(e, str) else e for e in data]
+        entries = [(f"{path} entry {i}", {"file": e} if isinstance(e, str) else e)
+                   for i, e in enumerate(data, start=1)]
     elif suffix == ".csv":
         with open(path, newline="") as fh:
             reader = csv.DictReader(fh)
             if reader.fieldnames is None or "file" not in reader.fieldnames:
                 raise ValueError(f"{path}: a CSV object manifest needs a header row with a "
                                  "'file' column")
-            entries = [dict(row) for row in reader]
+            # Row numbers as a spreadsheet shows them: the header is row 1.
+            entries = [(f"{path} row {i}", dict(row)) for i, row in enumerate(reader, start=2)]
     else:
         lines = (ln.split("#", 1)[0].strip() for ln in path.read_text().splitlines())
-        entries = [{"file": ln} for ln in lines if ln]
-    for i, e in enumerate(entries):
+        entries = [(f"{path} line {i}", {"file": ln})
+                   for i, ln in enumerate(lines, start=1) if ln]
+    for where, e in entries:
         if not isinstance(e, dict) or not e.get("file"):
-            raise ValueError(f"{path}: entry {i} has no 'file'")
+            raise ValueError(f"{where} has no 'file'")
     return entries
 
 
@@ -164,12 +176,14 @@ def _found(item: str) -> list[tuple[pathlib.Path, str, float | None, float | Non
     if path.suffix.lower() not in MANIFEST_SUFFIXES:
         return [(path, _key_of(path, None), None, None, path.parent)]
     out = []
-    for i, e in enumerate(_manifest_entries(path)):
-        where = f"{path} entry {i}"
+    for where, e in _manifest_entries(path):
         p = pathlib.Path(e["file"])
         p = p if p.is_absolute() else path.parent / p
         if not p.is_file():
-            raise FileNotFoundError(f"{where}: no such file: {p}")
+            # An object of the set, not a typo on the command line: it fails alone when
+            # its turn comes (failures.jsonl), the others go on.
+            logger.warning("%s: no such file: %s (that object will fail; the others go on)",
+                           where, p)
         key = str(e["key"]) if e.get("key") else _key_of(p, None)
         out.append((p, key, _number("scale", e.get("scale"), where),
                     _number("friction", e.get("friction"), where), path.parent))
@@ -197,7 +211,8 @@ def resolve_objects(objects: str | os.PathLike | Iterable[str | os.PathLike], *,
     Raises
     ------
     FileNotFoundError
-        A named file or folder does not exist.
+        An item of ``objects`` does not exist (a manifest entry whose file is missing
+        does not raise: it is an object that will fail, see the module docstring).
     ValueError
         A glob or folder matches no mesh, a manifest is malformed, ``scale`` or
         ``friction`` is out of range, or two objects share a key or an output file.

@@ -97,6 +97,35 @@ def test_bad_object_arguments_raise_clear_errors(tmp_path, objects):
         objectsets.resolve_objects(objects, scale=0)
 
 
+def test_a_manifest_entry_whose_file_is_missing_fails_alone(tmp_path, objects, caplog):
+    manifest = tmp_path / "m.csv"
+    manifest.write_text(f"file,scale\n{objects / 'box.obj'},\n{tmp_path / 'gone.obj'},\n"
+                        f"{objects / 'sphere.stl'},\n")
+    summary = dataset.generate(manifest, tmp_path / "d", grasps_per_object=2,
+                               executor="serial", progress=False)
+    assert (summary.done, summary.failed) == (2, 1)
+    assert f"m.csv row 3: no such file: {tmp_path / 'gone.obj'}" in caplog.text
+    (failure,) = map(json.loads, (tmp_path / "d" / "failures.jsonl").read_text().splitlines())
+    assert (failure["key"], failure["error_type"]) == ("gone", "FileNotFoundError")
+    assert sorted(_files(tmp_path / "d")) == ["box.h5", "sphere.h5"]
+
+
+@pytest.mark.parametrize("name, text, where", [
+    ("m.json", '["a.obj", {"scale": 2}]', "m.json entry 2 has no 'file'"),
+    ("m.csv", "file,scale\na.obj,1\nb.obj,-1\n", "m.csv row 3: scale must be"),
+    ("m.txt", "# objects\n\na.obj\nb.obj\n", "m.txt line 4: no such file"),
+])
+def test_manifest_entries_are_numbered_as_a_person_counts(tmp_path, caplog, name, text,
+                                                          where):
+    (tmp_path / name).write_text(text)
+    try:
+        objectsets.resolve_objects(tmp_path / name)
+    except ValueError as exc:
+        assert where in str(exc)
+    else:
+        assert where in caplog.text
+
+
 def test_object_seeds_depend_on_seed_and_key_only():
     a = np.random.default_rng(dataset.object_seed(3, "mug")).random(4)
     np.testing.assert_array_equal(a, np.random.default_rng(dataset.object_seed(3, "mug")).random(4))
