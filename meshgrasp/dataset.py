@@ -9,12 +9,14 @@ Dataset folder
 --------------
 ::
 
-    DIR/manifest.json      parameters, package versions, seed, objects and their status,
-                           the mesh root the files' ``object/file`` are relative to
-                           (``mesh_root``, and ``mesh_root_relative`` to DIR) and the
-                           source of ``object_in_gripper`` (``analytic:force_closure``
-                           unless a physics check ran)
-                           (rewritten atomically, at most every 2 s and at the end)
+    DIR/manifest.json      parameters, package versions, seed, objects and their status
+                           ("done", "no_grasps": finished, its file holds no grasp,
+                           "pending", or a failure's status below), the mesh root the
+                           files' ``object/file`` are relative to (``mesh_root``, and
+                           ``mesh_root_relative`` to DIR) and the source of
+                           ``object_in_gripper`` (``analytic:force_closure`` unless a
+                           physics check ran) (rewritten atomically, at most every 2 s
+                           and at the end)
     DIR/failures.jsonl     one JSON line per failed attempt: key, file, status
                            ("failed", "timeout", "crashed"), error_type, message
     DIR/grasps/KEY.h5      one grasp file per finished object ("/" in KEY becomes "__")
@@ -82,6 +84,7 @@ UNITS = ("metres, kg; epsilon dimensionless (unit total normal force, torques di
 _SUCCESS_ANALYTIC = "analytic:force_closure"
 MANIFEST_INTERVAL = 2.0  # seconds between manifest rewrites while a run goes on
 SAMPLERS = ("antipodal", "contacts")
+FINISHED = ("done", "no_grasps")  # statuses of an object whose grasp file exists
 
 
 def object_seed(seed: int, key: str) -> Any:
@@ -224,7 +227,10 @@ def _generate_object(task: _Task, start: float) -> dict:
                          params=_file_params(spec, params))
         seconds["write"] = time.perf_counter() - t
     seconds["total"] = time.perf_counter() - start
-    return {"key": spec.key, "status": "done", "num_grasps": len(grasps),
+    # No grasp is a finished object (its file is written and resumes as done), but a
+    # status of its own: nothing to train on, and often an object too big for the gripper.
+    return {"key": spec.key, "status": "done" if len(grasps) else "no_grasps",
+            "num_grasps": len(grasps),
             "num_force_closure": int(np.count_nonzero(grasps.force_closure)),
             "seconds": seconds, "sampler_stats": stats}
 
@@ -293,12 +299,14 @@ def _read_manifest(out_dir: pathlib.Path) -> dict | None:
     return data
 
 
-def _stored_params(path: pathlib.Path) -> dict:
+def _stored(path: pathlib.Path) -> tuple[dict, int]:
+    """The parameters a grasp file was made with and how many grasps it holds."""
     import h5py
 
     with h5py.File(path, "r") as f:
         raw = f["meta/params"][()]
-    return json.loads(raw.decode() if isinstance(raw, bytes) else raw)
+        count = len(f["grasps/qualities/epsilon"])
+    return json.loads(raw.decode() if isinstance(raw, bytes) else raw), count
 
 
 def _differences(old: dict, new: dict) -> list[str]:
@@ -318,7 +326,11 @@ class DatasetSummary:
     objects : int
         Objects requested.
     done : int
-        Objects generated in this run.
+        Objects generated in this run with at least one grasp.
+    no_grasps : int
+        Objects generated in this run that have no grasp (status ``"no_grasps"``: the
+        sampler found none, e.g. an object wider than the gripper opens; their files are
+        written, with no grasps, and a resumed run skips them).
     skipped : int
         Objects already finished before this run (resumed).
     failed, timeouts, crashed : int
@@ -335,6 +347,8 @@ class DatasetSummary:
         ``sampling/<stage>`` (antipodal: sample, rays, pairs, collision, scoring).
     failures : tuple of dict
         The failures of this run (key, status, error_type, message).
+    no_grasp_keys : tuple of str
+        The keys of this run's objects without grasps.
     warned : int
         Objects generated with warnings (e.g. an open mesh); the messages are in their
         manifest entries.
@@ -357,6 +371,8 @@ class DatasetSummary:
     stage_seconds: dict
     failures: tuple
     warned: int = 0
+    no_grasps: int = 0
+    no_grasp_keys: tuple = ()
     dataset_grasps: int | None = None
     dataset_force_closure: int | None = None
 
@@ -373,6 +389,7 @@ class DatasetSummary:
         totals.
         """
         rows = [("objects", f"{self.objects}"), ("generated", f"{self.done}"),
+                ("no grasps", f"{self.no_grasps}"),
                 ("already done (skipped)", f"{self.skipped}"), ("failed", f"{self.failed}"),
                 ("timed out", f"{self.timeouts}"), ("worker crashed", f"{self.crashed}"),
                 ("with warnings", f"{self.warned}"),
@@ -380,7 +397,8 @@ class DatasetSummary:
                 ("force closure", _percent(self.force_closure, self.grasps,
                                            "n/a (no grasps written in this run)")),
                 ("wall time", f"{self.seconds:.1f} s"),
-                ("grasps per second", f"{self.grasps_per_second:.1f}" if self.done
+                ("grasps per second", f"{self.grasps_per_second:.1f}"
+                 if self.done or self.no_grasps
                  else "n/a (no object generated in this run)")]
         if self.skipped and self.dataset_grasps is not None:
             rows += [("dataset grasps", f"{self.dataset_grasps} (finished objects)"),
@@ -389,6 +407,10 @@ class DatasetSummary:
                                "n/a (no grasps)"))]
         width = max(len(r[0]) for r in rows)
         lines = [f"{name:<{width}}  {value}" for name, value in rows]
+        lines += [f"  no grasps: {key}" for key in self.no_grasp_keys[:20]]
+        if len(self.no_grasp_keys) > 20:
+            lines.append(f"  ... and {len(self.no_grasp_keys) - 20} more without grasps "
+                         "(status no_grasps in manifest.json)")
         lines += [f"  {f['status']}: {f['key']}: {f['error_type']}: {f['message']}"
                   for f in self.failures[:20]]
         if len(self.failures) > 20:
@@ -656,9 +678,10 @@ def _plan(specs: list[ObjectSpec], out: pathlib.Path, params: dict, entries: dic
           timeout: float | None) -> tuple[dict[str, dict], list[_Task], int]:
     """Manifest entries of ``specs`` and the tasks still to run.
 
-    An object whose grasp file exists is done (``ValueError`` when a file was made with
-    other parameters); the others are pending. ``entries`` (from an earlier manifest) keep
-    the records of done objects. Returns the entries, the tasks and the count done.
+    An object whose grasp file exists is finished, "done" or "no_grasps" (``ValueError``
+    when a file was made with other parameters); the others are pending. ``entries`` (from
+    an earlier manifest) keep the records of finished objects. Returns the entries, the
+    tasks and the count finished.
     """
     planned: dict[str, dict] = dict(entries)
     tasks: list[_Task] = []
@@ -673,10 +696,12 @@ def _plan(specs: list[ObjectSpec], out: pathlib.Path, params: dict, entries: dic
             tasks.append(_Task(spec=spec, params=params, out_path=str(path), timeout=timeout))
             continue
         expected = _file_params(spec, params)
-        stored = {k: v for k, v in _stored_params(path).items() if k in expected}
+        stored_params, count = _stored(path)
+        stored = {k: v for k, v in stored_params.items() if k in expected}
         if stored != expected:
             mismatched.append(f"{spec.key} ({'; '.join(_differences(stored, expected))})")
-        planned[spec.key] = {**entries.get(spec.key, {}), **entry, "status": "done"}
+        planned[spec.key] = {**entries.get(spec.key, {}), **entry,
+                             "status": "done" if count else "no_grasps"}
     if mismatched:
         raise ValueError(f"{out} holds grasp files made with other parameters: "
                          f"{', '.join(mismatched[:5])}{' ...' if len(mismatched) > 5 else ''}; "
@@ -697,7 +722,8 @@ class _Tally:
     """Counts of a run, from the objects' results as they arrive."""
 
     def __init__(self) -> None:
-        self.counts = {"done": 0, "failed": 0, "timeout": 0, "crashed": 0}
+        self.counts = {"done": 0, "no_grasps": 0, "failed": 0, "timeout": 0, "crashed": 0}
+        self.no_grasp_keys: list[str] = []
         self.grasps = self.force_closure = self.warned = 0
         self.stage_seconds: dict[str, float] = {}
         self.failures: list[dict] = []
@@ -708,6 +734,8 @@ class _Tally:
         if record is not None:
             self.failures.append(record)
             return
+        if result["status"] == "no_grasps":
+            self.no_grasp_keys.append(result["key"])
         self.grasps += result["num_grasps"]
         self.force_closure += result["num_force_closure"]
         self.warned += bool(result.get("warnings"))
@@ -726,7 +754,9 @@ class _Tally:
         if all("num_grasps" in e and "num_force_closure" in e for e in finished):
             totals = [sum(e["num_grasps"] for e in finished),
                       sum(e["num_force_closure"] for e in finished)]
-        return DatasetSummary(out_dir=out, objects=objects, done=c["done"], skipped=skipped,
+        return DatasetSummary(out_dir=out, objects=objects, done=c["done"],
+                              no_grasps=c["no_grasps"], no_grasp_keys=tuple(self.no_grasp_keys),
+                              skipped=skipped,
                               failed=c["failed"], timeouts=c["timeout"], crashed=c["crashed"],
                               grasps=self.grasps, force_closure=self.force_closure,
                               seconds=seconds, stage_seconds=self.stage_seconds,
@@ -792,7 +822,7 @@ def _generate_locked(specs: list[ObjectSpec], out: pathlib.Path, params: dict, *
         key, status = result["key"], result["status"]
         entries[key] = _updated_entry(entries[key], result)
         record = None
-        if status != "done":
+        if status not in FINISHED:
             record = {"key": key, "file": task.spec.file, "status": status,
                       "error_type": result["error_type"], "message": result["message"],
                       "time": _now()}
@@ -817,7 +847,7 @@ def _generate_locked(specs: list[ObjectSpec], out: pathlib.Path, params: dict, *
         write_manifest()
         if bar is not None:
             bar.close()
-    finished = [entries[s.key] for s in specs if entries[s.key].get("status") == "done"]
+    finished = [entries[s.key] for s in specs if entries[s.key].get("status") in FINISHED]
     return tally.summary(out, len(specs), skipped, time.perf_counter() - started, finished)
 
 

@@ -143,3 +143,14 @@ def test_export_help_examples_say_what_they_need(capsys):
     pandas_line = next(i for i, ln in enumerate(lines) if "import pandas" in ln)
     assert "need pandas" in lines[pandas_line - 1] and "not meshgrasp dependencies" in \
         lines[pandas_line - 1]
+
+
+def test_generate_says_to_pass_the_option_not_a_python_keyword(mesh, tmp_path, capsys):
+    argv = ["generate", mesh, "--out", str(tmp_path / "d"), "--executor", "serial",
+            "--no-progress", "--grasps-per-object"]
+    assert main([*argv, "2"]) == 0
+    capsys.readouterr()
+    assert main([*argv, "3"]) == 2
+    err = capsys.readouterr().err
+    assert "(--grasps-per-object: 2 -> 3); pass --overwrite to regenerate it" in err, err
+    assert "=True" not in err and "grasps_per_object" not in err

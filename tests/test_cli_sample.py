@@ -115,3 +115,14 @@ def test_summary_names_the_characteristic_length_extents_and_what_each_total_cov
     assert f"characteristic length {rho} m, extents 0.05 x 0.04 x 0.1 m)" in text
     assert " size " not in text
     assert "sampler total" in text and "load" in text
+
+
+def test_no_grasps_found_exits_3_and_still_writes_the_file(tmp_path, capsys):
+    from meshgrasp.graspfile import read_grasp_file
+
+    big = tmp_path / "big.obj"  # wider than the gripper opens, every way
+    trimesh.creation.box(extents=[0.3, 0.3, 0.3]).export(big)
+    out = tmp_path / "big.h5"
+    assert main(["sample", str(big), "--count", "5", "--out", str(out)]) == 3
+    assert "no grasps found on big (exit status 3)" in capsys.readouterr().err
+    assert len(read_grasp_file(out).grasps) == 0

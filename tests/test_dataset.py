@@ -540,8 +540,30 @@ def _empty_dataset(tmp_path, objects, **kwargs):
     out = tmp_path / "empty"
     summary = dataset.generate([big, objects / "nan.obj"], out, grasps_per_object=1,
                                executor="serial", progress=False, **kwargs)
-    assert (summary.done, summary.grasps) == (1, 0)
+    assert (summary.done, summary.no_grasps, summary.grasps) == (0, 1, 0)
     return out
+
+
+def test_an_object_without_grasps_is_finished_with_a_status_of_its_own(tmp_path, objects,
+                                                                      capsys):
+    from meshgrasp.cli import main
+
+    out = _empty_dataset(tmp_path, objects)
+    status = {e["key"]: e["status"] for e in
+              json.loads((out / "manifest.json").read_text())["objects"]}
+    assert status == {"big": "no_grasps", "nan": "failed"}
+    again = dataset.generate([tmp_path / "big.obj", objects / "box.obj"], out,
+                             grasps_per_object=1, executor="serial", progress=False)
+    assert (again.skipped, again.done, again.no_grasps) == (1, 1, 0)  # big resumed as is
+    status = {e["key"]: e["status"] for e in
+              json.loads((out / "manifest.json").read_text())["objects"]}
+    assert status["big"] == "no_grasps" and status["box"] == "done"
+    assert main(["generate", str(tmp_path / "big.obj"), "--out", str(tmp_path / "cli"),
+                 "--grasps-per-object", "1", "--executor", "serial", "--no-progress"]) == 3
+    captured = capsys.readouterr()
+    assert _row(captured.out, "no grasps") == "1" and _row(captured.out, "generated") == "0"
+    assert "  no grasps: big" in captured.out.splitlines()
+    assert "no object of the set has any grasp" in captured.err
 
 
 def test_export_of_a_dataset_without_grasps_writes_the_columns_and_no_rows(

@@ -47,7 +47,11 @@ the same whatever --workers, the executor or interruptions: each object's random
 generator comes from --seed and the object's key.
 
 A progress bar on stderr shows objects done, grasps per second and the ETA; a summary
-table follows at the end. Exit status 1 when any object failed.
+table follows at the end. An object on which the sampler finds no grasp (too big for the
+gripper, say) is finished with status "no grasps" (no_grasps in manifest.json), not
+"generated". Exit status: 0 when every object finished, 1 when any object failed, timed
+out or crashed its worker, 3 when none failed but no object has a grasp (see the README's
+"Exit codes").
 
 Examples:
   meshgrasp generate assets/ --out data/ --grasps-per-object 200 --workers 2
@@ -130,7 +134,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
 
 
 def run(args: argparse.Namespace) -> int:
-    """Generate the dataset and print its summary; 0 when every object succeeded, else 1."""
+    """Generate the dataset and print its summary; the exit status (module DESCRIPTION)."""
     from meshgrasp.dataset import generate
 
     gripper = None
@@ -170,4 +174,9 @@ def run(args: argparse.Namespace) -> int:
     print(f"dataset: {summary.out_dir}")
     if summary.failures:
         print(f"failures: {summary.out_dir / 'failures.jsonl'}", file=sys.stderr)
-    return 0 if not summary.failures else 1
+        return 1
+    if summary.dataset_grasps == 0:
+        print(f"meshgrasp generate: no object of the set has any grasp (status no_grasps in "
+              f"{summary.out_dir / 'manifest.json'})", file=sys.stderr)
+        return 3
+    return 0

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
+import sys
 import time
 from pathlib import Path
 from typing import Any
@@ -44,6 +45,9 @@ With --out the grasps are written best first to an HDF5 file in ACRONYM's layout
 (grasps/transforms, grasps/qualities/..., object/, gripper/, meta/); read it with
 meshgrasp.graspfile.read_grasp_file. A name ending in .npz writes a plain numpy archive
 instead (arrays named like the Grasps fields).
+
+Exit status 0 when grasps were found, 3 when none were (the summary and any --out file
+are still written: a file with no grasps), 2 for bad options or unwritable outputs.
 
 Examples:
   meshgrasp sample assets/mug.obj
@@ -208,6 +212,12 @@ def run(args: argparse.Namespace) -> int:
     if args.rrd is not None:
         summary["rrd"] = str(_record(args.rrd, obj, grasps, gripper, params, args.friction))
     print(json.dumps(summary, indent=2, default=str) if args.json else summary_text(summary))
+    if not len(grasps):
+        print(f"meshgrasp sample: no grasps found on {obj.name} (exit status 3): "
+              f"{stats.antipodal_pairs} antipodal pairs fit the gripper's opening "
+              f"({gripper.max_width:g} m), {stats.collision_free} poses were collision-free",
+              file=sys.stderr)
+        return 3
     return 0
 
 
