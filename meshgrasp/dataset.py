@@ -41,6 +41,16 @@ A bad object (unreadable or broken mesh, an exception in sampling) is recorded i
 dies (``"crashed"``) or that runs out of time (``timeout`` seconds per object, enforced in
 the worker and by the parent: see :mod:`meshgrasp.executors`). Killing the main process
 loses at most the objects in flight.
+
+On a Dask cluster
+-----------------
+The workers read the meshes and write the grasp files themselves, so the output folder
+and the meshes must be on a filesystem every worker sees at the same path (NFS, a
+cluster filesystem, or one machine); paths are made absolute before they are sent, so a
+relative ``out_dir`` means the same folder on every worker. The run follows the cluster
+as it grows and shrinks, waits while no worker is connected (see
+:mod:`meshgrasp.executors`), and ``manifest.json``'s ``run.workers`` records the most
+workers that were connected at once (the pool's size for the process executor).
 """
 
 from __future__ import annotations
@@ -794,8 +804,9 @@ def _generate_locked(specs: list[ObjectSpec], out: pathlib.Path, params: dict, *
                 "object_in_gripper": params.get("success_source", _SUCCESS_ANALYTIC),
                 "created": (old or {}).get("created", _now()), "updated": _now(),
                 "versions": _versions(),
-                "run": {"workers": workers, "executor": executor, "timeout": timeout,
-                        "started": _now()},
+                # workers: the pool's size, or the most Dask workers connected at once
+                "run": {"workers": workers if executor != "dask" else 0,
+                        "executor": executor, "timeout": timeout, "started": _now()},
                 "objects": []}
     last_write = [0.0]
 
@@ -833,22 +844,46 @@ def _generate_locked(specs: list[ObjectSpec], out: pathlib.Path, params: dict, *
         tally.add(result, record)
         write_manifest(force=False)
         if bar is not None:
-            rate = tally.grasps / max(time.perf_counter() - started, 1e-9)
-            bar.set_postfix_str(f"{rate:.0f} grasps/s, {len(tally.failures)} failed",
-                                refresh=False)
+            show_postfix(refresh=False)
             bar.update(1)
 
+    connected = [0]  # Dask: workers connected now
+
+    def show_postfix(refresh: bool) -> None:
+        rate = tally.grasps / max(time.perf_counter() - started, 1e-9)
+        cluster = f", {connected[0]} workers" if executor == "dask" else ""
+        bar.set_postfix_str(f"{rate:.0f} grasps/s, {len(tally.failures)} failed{cluster}",
+                            refresh=refresh)
+
+    def on_workers(count: int) -> None:
+        connected[0] = count
+        run = manifest["run"]
+        run["workers"] = max(run["workers"], count) if executor == "dask" else count
+        if bar is not None:
+            show_postfix(refresh=True)
+
     try:
-        executors.run_tasks(tasks, _run_object, on_result=on_result, executor=executor,
-                            workers=workers, scheduler=scheduler,
-                            max_tasks_per_child=max_tasks_per_child, timeout=timeout,
-                            warmup=_warm_up)
+        # Log lines (a lost cluster, a bad object) go above the bar, not through it.
+        with _logging_above(bar):
+            executors.run_tasks(tasks, _run_object, on_result=on_result, executor=executor,
+                                workers=workers, scheduler=scheduler,
+                                max_tasks_per_child=max_tasks_per_child, timeout=timeout,
+                                warmup=_warm_up, on_workers=on_workers)
     finally:
         write_manifest()
         if bar is not None:
             bar.close()
     finished = [entries[s.key] for s in specs if entries[s.key].get("status") in FINISHED]
     return tally.summary(out, len(specs), skipped, time.perf_counter() - started, finished)
+
+
+def _logging_above(bar: Any) -> Any:
+    """While ``bar`` is shown, the root logger's console lines are written above it."""
+    if bar is None:
+        return contextlib.nullcontext()
+    from tqdm.contrib.logging import logging_redirect_tqdm
+
+    return logging_redirect_tqdm()
 
 
 def _progress_bar(total: int, done: int, enabled: bool) -> Any:

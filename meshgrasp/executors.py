@@ -16,6 +16,20 @@ meshgrasp[dask]``); ``scheduler`` is an address (``"tcp://host:8786"``), a ``Cli
 cluster object, or None for a local cluster of ``workers`` single-threaded processes.
 ``"serial"``: in this process, one task after the other (debugging, profiling).
 
+A Dask cluster
+--------------
+Tasks run on workers that may be other machines, started in other folders: whatever a
+task names (files it reads or writes) must be an absolute path on a filesystem every
+worker sees at that path. The run follows the cluster: it keeps as many tasks in flight as
+the connected workers have threads, polled about once a second, so a worker that joins
+later gets work and a cluster that shrinks is not flooded. When no worker is connected it
+says so once (a warning) and waits, with the clocks of the tasks in flight stopped, until
+a worker connects again, or raises :class:`NoWorkerError` once no worker has been
+connected for ``timeout`` seconds (when a timeout is set). The scheduler's address and
+dashboard link are logged once (INFO); ``distributed``'s own INFO messages are silenced
+while the run goes on (shown at DEBUG level, ``meshgrasp -vv``). ``on_workers`` hears the
+number of connected workers whenever it changes.
+
 Crashes and timeouts
 --------------------
 A worker process that dies (a native abort, a segfault, the OOM killer) breaks a process
@@ -36,9 +50,10 @@ worker is still starting (spawning, importing, warming up: seconds on a loaded m
 is still busy has no clock running. The post is one small write to a pipe (atomic, no lock,
 no feeder thread), so it reaches the parent even if native code holding the GIL follows and
 even if a worker is killed at any moment. With Dask the clock starts at submission (Dask
-says nothing to the client when a task starts); at most as many tasks as the cluster has
-threads are submitted, so this is only a worker's pick-up time, but a worker that is still
-starting is charged to the task.
+says nothing to the client when a task starts); at most as many tasks as the connected
+workers have threads are in flight, so this is only a worker's pick-up time, but a worker
+that is still starting is charged to the task. While no worker is connected the clocks of
+the tasks in flight stop; they start again from zero when one connects.
 """
 
 from __future__ import annotations
@@ -48,6 +63,7 @@ import contextlib
 import dataclasses
 import itertools
 import logging
+import math
 import multiprocessing
 import os
 import signal
@@ -63,8 +79,8 @@ from meshgrasp.termination import sigterm_raises
 
 logger = logging.getLogger(__name__)
 
-__all__ = ["EXECUTORS", "TaskFailure", "TaskTimeout", "run_tasks", "time_limit",
-           "prepare_worker"]
+__all__ = ["EXECUTORS", "TaskFailure", "TaskTimeout", "NoWorkerError", "run_tasks",
+           "time_limit", "prepare_worker"]
 
 EXECUTORS = ("process", "dask", "serial")
 THREAD_VARS = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
@@ -88,6 +104,10 @@ class TaskFailure:
     status: str
     error_type: str
     message: str
+
+
+class NoWorkerError(ConnectionError):
+    """No Dask worker was connected to the scheduler for longer than the run's timeout."""
 
 
 class TaskTimeout(BaseException):
@@ -216,6 +236,79 @@ def _dask_client(scheduler: Any, workers: int) -> tuple[Any, list[Any]]:
     return client, [client]
 
 
+@contextlib.contextmanager
+def _quiet_distributed() -> Iterator[None]:
+    """``distributed``'s INFO messages (dozens per local cluster) silenced in the block,
+    unless the root logger is at DEBUG; its level is restored afterwards."""
+    with contextlib.suppress(ImportError):
+        import distributed  # noqa: F401 - its import sets its loggers' levels: first
+    log = logging.getLogger("distributed")
+    if logging.getLogger().getEffectiveLevel() <= logging.DEBUG:
+        yield
+        return
+    old = log.level
+    log.setLevel(max(old, logging.WARNING))
+    try:
+        yield
+    finally:
+        log.setLevel(old)
+
+
+class _DaskWatch:
+    """Follows a Dask cluster: the threads of its connected workers (how many tasks to keep
+    in flight), said once when the last worker goes and when one is back."""
+
+    POLL = 1.0  # seconds between polls of the scheduler
+
+    def __init__(self, client: Any, timeout: float | None,
+                 on_workers: Callable[[int], None] | None) -> None:
+        self.client, self.timeout, self.on_workers = client, timeout, on_workers
+        self.address = getattr(client.scheduler, "address", "?")
+        self.workers: int | None = None
+        self.threads = 0
+        self.polled = -math.inf
+        self.alone_since: float | None = None
+        dashboard = None
+        with contextlib.suppress(Exception):  # no dashboard (bokeh missing, disabled)
+            dashboard = client.dashboard_link
+        logger.info("Dask scheduler %s%s", self.address,
+                    f", dashboard {dashboard}" if dashboard else "")
+
+    def slots(self, now: float) -> int:
+        """Tasks to keep in flight now (0 while no worker is connected)."""
+        if now - self.polled >= self.POLL:
+            self.polled = now
+            nthreads = self.client.nthreads()
+            self._seen(len(nthreads), sum(nthreads.values()), now)
+        if (self.workers == 0 and self.timeout is not None and self.alone_since is not None
+                and now - self.alone_since > self.timeout):
+            raise NoWorkerError(
+                f"no Dask worker has been connected to {self.address} for "
+                f"{now - self.alone_since:.0f} s (timeout={self.timeout:g}); stopped, the "
+                "finished tasks are kept")
+        return self.threads
+
+    def _seen(self, workers: int, threads: int, now: float) -> None:
+        previous, self.workers, self.threads = self.workers, workers, threads
+        if workers == previous:
+            return
+        if workers == 0:
+            self.alone_since = now
+            logger.warning("no worker is connected to the Dask scheduler at %s; waiting for "
+                           "one%s", self.address,
+                           "" if self.timeout is None else
+                           f" (at most {self.timeout:g} s, the timeout)")
+        elif previous == 0:
+            self.alone_since = None
+            logger.warning("%d Dask worker%s connected again; going on", workers,
+                           "s" if workers > 1 else "")
+        else:
+            logger.info("Dask cluster: %d worker%s, %d threads", workers,
+                        "s" if workers > 1 else "", threads)
+        if self.on_workers is not None:
+            self.on_workers(workers)
+
+
 def _backstop_after(timeout: float) -> float:
     """Seconds after a task starts at which the parent gives up on it."""
     return timeout + max(5.0, timeout / 2)
@@ -252,7 +345,8 @@ _CRASHED_ALONE = ("the worker process died while on this task (a native abort, s
 def run_tasks(tasks: Sequence[Any], fn: Callable[[Any], Any], *,
               on_result: Callable[[Any, Any], None], executor: str = "process",
               workers: int = 1, scheduler: Any = None, max_tasks_per_child: int | None = None,
-              timeout: float | None = None, warmup: Callable[[], Any] | None = None) -> None:
+              timeout: float | None = None, warmup: Callable[[], Any] | None = None,
+              on_workers: Callable[[int], None] | None = None) -> None:
     """Run ``fn(task)`` for every task; call ``on_result(task, outcome)`` once per task.
 
     Parameters
@@ -277,6 +371,15 @@ def run_tasks(tasks: Sequence[Any], fn: Callable[[Any], Any], *,
         Seconds a task may take; the parent's backstop (module docstring). None: no limit.
     warmup : callable, optional
         Picklable; run once in every pool worker before its first task.
+    on_workers : callable, optional
+        Called in this thread with the number of workers: once at the start for the
+        process pool (``workers``) and serial (1) executors; with Dask, whenever the
+        number of connected workers changes (module docstring).
+
+    Raises
+    ------
+    NoWorkerError
+        Dask only: no worker was connected for ``timeout`` seconds.
 
     Notes
     -----
@@ -286,23 +389,27 @@ def run_tasks(tasks: Sequence[Any], fn: Callable[[Any], Any], *,
     """
     if executor not in EXECUTORS:
         raise ValueError(f"executor must be one of {EXECUTORS}, got {executor!r}")
-    with sigterm_raises():
+    quiet = _quiet_distributed() if executor == "dask" else contextlib.nullcontext()
+    with sigterm_raises(), quiet:
         _run_tasks(tasks, fn, on_result=on_result, executor=executor, workers=workers,
                    scheduler=scheduler, max_tasks_per_child=max_tasks_per_child,
-                   timeout=timeout, warmup=warmup)
+                   timeout=timeout, warmup=warmup, on_workers=on_workers)
 
 
 def _run_tasks(tasks: Sequence[Any], fn: Callable[[Any], Any], *,
                on_result: Callable[[Any, Any], None], executor: str, workers: int,
                scheduler: Any, max_tasks_per_child: int | None, timeout: float | None,
-               warmup: Callable[[], Any] | None) -> None:
+               warmup: Callable[[], Any] | None,
+               on_workers: Callable[[int], None] | None) -> None:
     queue: deque[Any] = deque(tasks)
     suspects: deque[Any] = deque()  # in flight when a worker died: retried one by one
     closers: list[Any] = []
     starts: Any = None  # the pipe on which pool workers post the tasks they start
+    watch: _DaskWatch | None = None
     if executor == "dask":
         client, closers = _dask_client(scheduler, workers)
-        slots = max(1, sum(client.nthreads().values()))
+        watch = _DaskWatch(client, timeout, on_workers)
+        slots = 0  # from the watch, every time round
 
         def make() -> cf.Executor:
             return client.get_executor()
@@ -321,6 +428,8 @@ def _run_tasks(tasks: Sequence[Any], fn: Callable[[Any], Any], *,
         def make() -> cf.Executor:
             return _SerialExecutor()
 
+    if watch is None and on_workers is not None:
+        on_workers(slots)
     backstop = None if timeout is None else _backstop_after(timeout)
     pool = make()
     inflight: dict[cf.Future, _Flight] = {}
@@ -337,12 +446,23 @@ def _run_tasks(tasks: Sequence[Any], fn: Callable[[Any], Any], *,
 
     try:
         while queue or suspects or inflight:
+            if watch is not None:
+                now = time.monotonic()
+                slots = watch.slots(now)
+                for flight in inflight.values():
+                    if slots == 0:
+                        flight.started = None  # no worker to run it: its clock stops
+                    elif flight.started is None:
+                        flight.started = now
             if suspects:
                 if not inflight:
                     submit(suspects.popleft(), True)
             else:
                 while queue and len(inflight) < slots:
                     submit(queue.popleft(), False)
+            if not inflight:  # a cluster with no worker: wait for one
+                time.sleep(0.5)
+                continue
             done, _ = cf.wait(list(inflight), timeout=0.5, return_when=cf.FIRST_COMPLETED)
             broken = killed = False
             for fut in done:

@@ -46,6 +46,11 @@ done; other parameters on an existing DIR are refused unless --overwrite. The ou
 the same whatever --workers, the executor or interruptions: each object's random
 generator comes from --seed and the object's key.
 
+With --executor dask the workers read the meshes and write the files themselves: DIR and
+the meshes must be on a filesystem every worker sees at the same path. The scheduler's
+dashboard link is printed once; the run follows the cluster as workers join and leave,
+and waits (saying so) while none is connected, at most --timeout seconds if given.
+
 A progress bar on stderr shows objects done, grasps per second and the ETA; a summary
 table follows at the end. An object on which the sampler finds no grasp (too big for the
 gripper, say) is finished with status "no grasps" (no_grasps in manifest.json), not
@@ -57,7 +62,7 @@ Examples:
   meshgrasp generate assets/ --out data/ --grasps-per-object 200 --workers 2
   meshgrasp generate objects.csv --out data/ --friction 0.4 --timeout 120
   meshgrasp generate 'meshes/**/*.obj' --out data/ --scale 0.001      (meshes in mm)
-  meshgrasp generate assets/ --out data/ --executor dask --scheduler tcp://head:8786
+  meshgrasp generate assets/ --out /shared/data/ --executor dask --scheduler tcp://head:8786
   meshgrasp export data/ --parquet data/grasps.parquet
 """
 
@@ -120,7 +125,8 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
     p.add_argument("--decompose", action="store_true",
                    help="convex decomposition with CoACD at load (cached on disk)")
     p.add_argument("--timeout", type=float, default=None, metavar="SECONDS",
-                   help="time allowed per object; a slower object is recorded as a timeout")
+                   help="time allowed per object; a slower object is recorded as a timeout "
+                   "(with dask, also the longest wait while no worker is connected)")
     p.add_argument("--overwrite", action="store_true",
                    help="regenerate everything, even if DIR holds grasps made with other "
                    "parameters")
@@ -135,7 +141,13 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
 
 def run(args: argparse.Namespace) -> int:
     """Generate the dataset and print its summary; the exit status (module DESCRIPTION)."""
+    import logging
+
     from meshgrasp.dataset import generate
+
+    if args.executor == "dask":  # the scheduler, its dashboard link and the cluster's size
+        logging.getLogger("meshgrasp.executors").setLevel(
+            min(logging.INFO, logging.getLogger().getEffectiveLevel()))
 
     gripper = None
     jaw_only = {"--max-width": args.max_width, "--approach-angles": args.approach_angles}
