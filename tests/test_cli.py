@@ -154,3 +154,16 @@ def test_generate_says_to_pass_the_option_not_a_python_keyword(mesh, tmp_path, c
     err = capsys.readouterr().err
     assert "(--grasps-per-object: 2 -> 3); pass --overwrite to regenerate it" in err, err
     assert "=True" not in err and "grasps_per_object" not in err
+
+
+def test_the_readme_states_every_exit_status_the_commands_use():
+    import pathlib
+    import re
+
+    from meshgrasp.termination import EXIT_SIGINT, EXIT_SIGTERM
+
+    readme = (pathlib.Path(__file__).parents[1] / "README.md").read_text()
+    section = readme.split("## Exit codes", 1)[1].split("\n## ", 1)[0]
+    stated = {int(code) for row in re.findall(r"^\| ([\d, ]+) \|", section, re.M)
+              for code in row.split(",")}
+    assert stated == {0, 1, 2, 3, EXIT_SIGINT, EXIT_SIGTERM}
