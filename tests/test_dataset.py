@@ -239,8 +239,13 @@ def _alive(pid):
 
 
 @pytest.mark.skipif(not os.path.isdir("/proc/self"), reason="reads /proc")
+@pytest.mark.parametrize("how, status, said", [
+    ("kill", 143, "terminated (SIGTERM)"),  # kill PID: SIGTERM to the main process only
+    ("ctrl-c", 130, "interrupted"),  # a terminal's Ctrl-C: SIGINT to the process group
+])
 def test_sigterm_stops_the_run_like_ctrl_c_and_leaves_no_process_behind(reference, objects,
-                                                                         tmp_path):
+                                                                         tmp_path, how,
+                                                                         status, said):
     out = tmp_path / "termed"
     trimesh.creation.icosphere(subdivisions=5, radius=0.03).export(tmp_path / "zz_big.obj")
     cmd = [sys.executable, "-m", "meshgrasp", "generate", str(objects), str(tmp_path /
@@ -259,8 +264,11 @@ def test_sigterm_stops_the_run_like_ctrl_c_and_leaves_no_process_behind(referenc
         assert children
         grandchildren = [g for c in children for g in _children(c)]
         finished = {p.name: p.read_bytes() for p in (out / "grasps").glob("*.h5")}
-        proc.send_signal(signal.SIGTERM)
-        assert proc.wait(timeout=30) == 143
+        if how == "kill":
+            proc.send_signal(signal.SIGTERM)
+        else:
+            os.killpg(proc.pid, signal.SIGINT)
+        assert proc.wait(timeout=30) == status
         deadline = time.monotonic() + 10
         while any(map(_alive, children + grandchildren)) and time.monotonic() < deadline:
             time.sleep(0.05)
@@ -269,7 +277,7 @@ def test_sigterm_stops_the_run_like_ctrl_c_and_leaves_no_process_behind(referenc
         with contextlib.suppress(ProcessLookupError):
             os.killpg(proc.pid, signal.SIGKILL)
     stderr = (tmp_path / "stderr").read_text()
-    assert "terminated (SIGTERM); run the same command again to resume" in stderr, stderr
+    assert f"{said}; run the same command again to resume" in stderr, stderr
     assert "leaked" not in stderr and "Traceback" not in stderr, stderr
     assert not (out / ".lock").exists()
     for name, data in finished.items():  # nothing finished is lost
