@@ -88,6 +88,8 @@ def cli_words(message: str, parser: argparse.ArgumentParser, args: argparse.Name
     def assignment(m: re.Match) -> str:
         shown, flag = names[m.group("name")]
         value = m.group("value")
+        if len(value) > 1 and value[0] == value[-1] and value[0] in "'\"":
+            value = value[1:-1]  # executor='dask' -> --executor dask
         if flag:
             return shown if value == "True" else m.group(0)
         return f"{shown} {value}"

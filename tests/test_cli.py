@@ -100,6 +100,8 @@ FRICTION_ANTIPODAL = "--friction must be finite and > 0, got "
     (["generate", "MESH", "--workers", "0"], "--workers must be >= 1, got 0"),
     (["sample", "MESH", "--seed", "-1"], "--seed must be >= 0, got -1"),
     (["view", "MESH", "--max-grasps", "-1"], "--max-grasps must be >= 0, got -1"),
+    (["generate", "MESH", "--scheduler", "tcp://127.0.0.1:1"],
+     "--scheduler is only used with --executor dask"),
     (["sample", "MESH", "--gripper", "pandas"],
      "--gripper must be a preset (panda, robotiq-2f85), a JSON object or a JSON file, got "
      "'pandas' (did you mean 'panda'?)"),
