@@ -250,7 +250,7 @@ def test_sigterm_stops_the_run_like_ctrl_c_and_leaves_no_process_behind(referenc
     trimesh.creation.icosphere(subdivisions=5, radius=0.03).export(tmp_path / "zz_big.obj")
     cmd = [sys.executable, "-m", "meshgrasp", "generate", str(objects), str(tmp_path /
            "zz_big.obj"), "--out", str(out), "--grasps-per-object", str(GRASPS), "--seed", "7",
-           "--workers", "2", "--no-progress"]
+           "--workers", "2", "--no-progress", "--mesh-root", str(objects)]
     # Files, not pipes: a process left behind would hold a pipe open.
     with open(tmp_path / "stderr", "w") as err:
         proc = subprocess.Popen(cmd, cwd=REPO, stdout=subprocess.DEVNULL, stderr=err,
@@ -284,7 +284,7 @@ def test_sigterm_stops_the_run_like_ctrl_c_and_leaves_no_process_behind(referenc
         assert (out / "grasps" / name).read_bytes() == data
     summary = dataset.generate([objects, tmp_path / "zz_big.obj"], out,
                                grasps_per_object=GRASPS, seed=7, executor="serial",
-                               progress=False)
+                               progress=False, mesh_root=objects)
     assert summary.skipped >= len(finished)
     files = _files(out)
     del files["zz_big.h5"]
