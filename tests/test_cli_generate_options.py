@@ -58,5 +58,5 @@ def test_jaw_options_with_the_contacts_sampler_are_refused(tmp_path, capsys, opt
 def test_a_bad_num_edges_is_refused_before_the_run(tmp_path, capsys):
     status = main(["generate", str(ROOT / "assets" / "box.obj"), "--out", str(tmp_path / "d"),
                    "--no-progress", "--num-edges", "2"])
-    assert status != 0 and "num_edges" in capsys.readouterr().err
+    assert status != 0 and "--num-edges" in capsys.readouterr().err
     assert not (tmp_path / "d" / "grasps" / "box.h5").exists()

@@ -199,7 +199,7 @@ def test_evaluate_poses_reads_the_mesh_and_labels_from_a_sampled_file(tmp_path, 
     (["--poses", "P"], "--mesh: give the object's mesh"),
     (["--mesh", "assets/box.obj"], "--mesh needs --poses"),
     (["--poses", "P", "--mesh", "assets/box.obj", "--friction", "0"], "friction must be"),
-    (["--poses", "P", "--mesh", "assets/box.obj", "--top-k", "0"], "top_k must be"),
+    (["--poses", "P", "--mesh", "assets/box.obj", "--top-k", "0"], "--top-k must be"),
 ])
 def test_evaluate_poses_errors_are_one_line(tmp_path, args, message, capsys):
     np.save(tmp_path / "p.npy", np.eye(4)[None])
