@@ -160,6 +160,9 @@ _started_pipe: list[Any] = []
 
 def _init_worker(warmup: Callable[[], Any] | None, started: Any = None) -> None:
     """Process-pool initializer: one OpenMP/BLAS thread, the start pipe, then ``warmup``."""
+    # Ctrl-C reaches the whole process group: the parent stops the run and kills its
+    # workers, so a worker must not print a KeyboardInterrupt traceback of its own.
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
     for var in THREAD_VARS:
         os.environ[var] = "1"
     if started is not None:

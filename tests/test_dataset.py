@@ -291,6 +291,29 @@ def test_sigterm_stops_the_run_like_ctrl_c_and_leaves_no_process_behind(referenc
     assert files == _files(reference[0])
 
 
+@pytest.mark.skipif(not os.path.isdir("/proc/self"), reason="reads /proc")
+def test_ctrl_c_while_a_pool_worker_warms_up_prints_no_traceback_of_its_own(tmp_path):
+    code = ("import functools, time\nfrom meshgrasp import executors\ntry:\n"
+            "    executors.run_tasks([1], abs, on_result=print, workers=1,\n"
+            "                        warmup=functools.partial(time.sleep, 60))\n"
+            "except KeyboardInterrupt:\n    print('stopped')\n")
+    with open(tmp_path / "stderr", "w") as err:
+        proc = subprocess.Popen([sys.executable, "-c", code], cwd=REPO, stderr=err,
+                                stdout=subprocess.PIPE, text=True, start_new_session=True)
+    try:
+        deadline = time.monotonic() + 60
+        while not _children(proc.pid) and time.monotonic() < deadline:
+            time.sleep(0.05)
+        time.sleep(3)  # the worker is in its warm-up now (spawned, imported, initialising)
+        os.killpg(proc.pid, signal.SIGINT)  # what a terminal's Ctrl-C does
+        out, _ = proc.communicate(timeout=30)
+    finally:
+        with contextlib.suppress(ProcessLookupError):
+            os.killpg(proc.pid, signal.SIGKILL)
+    assert out.strip() == "stopped"
+    assert "Traceback" not in (tmp_path / "stderr").read_text()
+
+
 def test_resume_with_other_parameters_is_refused_unless_overwrite(tmp_path, objects):
     out = tmp_path / "d"
     dataset.generate(objects / "box.obj", out, grasps_per_object=2, executor="serial",
