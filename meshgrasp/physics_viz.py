@@ -61,12 +61,13 @@ def log_trial(obj: GraspObject, gripper: ParallelJawGripper, trajectory: Traject
     entity : str
         Root entity; children ``object`` (mesh, moved per frame) and ``hand`` (boxes).
     """
-    from meshgrasp import viz
+    from meshgrasp.viz.colors import OBJECT_COLOR
+    from meshgrasp.viz.recording import rerun_sdk, stream
+    from meshgrasp.viz.writers import mesh3d
 
-    rerun = viz._rr()
-    rec = viz._stream(recording)
-    rec.log(f"{entity}/object/mesh", viz._mesh3d(rerun, obj.mesh, viz.OBJECT_COLOR),
-            static=True)
+    rerun = rerun_sdk()
+    rec = stream(recording)
+    rec.log(f"{entity}/object/mesh", mesh3d(rerun, obj.mesh, OBJECT_COLOR), static=True)
     end_color = GRIPPER_COLOR
     if result is not None:
         end_color = HELD_COLOR if bool(result.held[0]) else LOST_COLOR
@@ -99,12 +100,12 @@ def log_physics_labels(grasps: Grasps, results: PhysicsResults, *,
     recording : rerun.RecordingStream, optional
     entity : str
     """
-    from meshgrasp import viz
+    from meshgrasp.viz.recording import rerun_sdk, stream
 
     if len(grasps) != len(results):
         raise ValueError(f"results has {len(results)} rows for {len(grasps)} grasps")
-    rerun = viz._rr()
-    rec = viz._stream(recording)
+    rerun = rerun_sdk()
+    rec = stream(recording)
     colors = physics_colors(results.held)
     contacts = np.asarray(grasps.contacts, dtype=np.float64)
     rec.log(f"{entity}/axes", rerun.LineStrips3D(contacts, colors=colors), static=True)

@@ -98,7 +98,7 @@ def _check_can_spawn_or_none(spawn: bool) -> str | None:
     from meshgrasp import viz
 
     try:
-        viz._check_can_spawn()
+        viz.check_can_spawn()
     except viz.ViewerUnavailableError as exc:
         return str(exc)
     return None
@@ -270,7 +270,7 @@ def _validate(args: argparse.Namespace) -> None:
     if args.connect is not None:
         from meshgrasp import viz
 
-        viz._check_connect_url(args.connect)
+        viz.check_connect_url(args.connect)
     if args.save is not None and args.save.suffix != ".rrd":
         raise ValueError(f"save must name an .rrd file, got {str(args.save)!r}")
     if args.save is not None:

@@ -1,0 +1,171 @@
+"""Rerun-free geometry of what is drawn: cones, cone edges, contact axes, gripper boxes.
+
+Pure numpy functions over batched arrays (metres), testable without a recording.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from meshgrasp.wrench import cone_edges as edge_directions
+from meshgrasp.wrench import tangent_basis
+
+__all__ = [
+    "cone_meshes", "cone_edges", "quaternions_xyzw", "gripper_boxes", "posed_boxes",
+    "contact_axes",
+]
+
+
+
+def cone_meshes(points: np.ndarray, normals: np.ndarray, friction: float, height: float,
+                *, segments: int = 24) -> tuple[np.ndarray, np.ndarray]:
+    """Triangles of the true Coulomb cones, drawn outside the surface.
+
+    Cone k has its apex at ``points[k]``, its axis along ``-normals[k]`` (out of the
+    object) and half-angle ``atan(friction)``: the lines of action of every force a finger
+    may push with (a force pushes from inside the cone towards the apex).
+
+    Parameters
+    ----------
+    points : (k, 3) float64, metres
+        Contact points.
+    normals : (k, 3) float64
+        Unit normals pointing INTO the object.
+    friction : float
+        Coulomb coefficient mu (>= 0).
+    height : float, metres
+        Distance from apex to rim along the axis.
+    segments : int
+        Triangles per cone.
+
+    Returns
+    -------
+    vertices : (k * (segments + 1), 3) float64, metres
+    triangles : (k * segments, 3) uint32
+    """
+    k = len(points)
+    # the statics code's own tangent basis: drawn pyramid edges are the wrench matrix's
+    t1, t2 = tangent_basis(normals)
+    theta = 2 * np.pi * np.arange(segments) / segments
+    ring = (np.cos(theta)[None, :, None] * t1[:, None, :]
+            + np.sin(theta)[None, :, None] * t2[:, None, :])
+    rim = (points - height * normals)[:, None, :] + friction * height * ring
+    vertices = np.concatenate([points[:, None, :], rim], axis=1).reshape(-1, 3)
+    base = (np.arange(k) * (segments + 1))[:, None]
+    j = np.arange(segments)[None, :]
+    tri = np.stack([np.broadcast_to(base, (k, segments)), base + 1 + j,
+                    base + 1 + (j + 1) % segments], axis=-1)
+    return vertices, tri.reshape(-1, 3).astype(np.uint32)
+
+
+def cone_edges(points: np.ndarray, normals: np.ndarray, friction: float, height: float,
+               num_edges: int) -> np.ndarray:
+    """Line segments along the linearized cone edges, (k * num_edges, 2, 3), metres.
+
+    Edge j is :func:`meshgrasp.wrench.cone_edges`'s
+    ``d_j = n + mu (cos(2 pi j/m) t1 + sin(2 pi j/m) t2)`` (the edges the wrench matrix
+    uses), drawn from ``p - height * d_j`` (on the true cone's rim: the pyramid is
+    inscribed) to the contact ``p``.
+
+    Parameters
+    ----------
+    points : (k, 3) float64, metres
+        Contact points.
+    normals : (k, 3) float64
+        Unit normals pointing INTO the object.
+    friction : float
+        Coulomb coefficient mu (>= 0).
+    height : float, metres
+        Length scale of the drawn edges (the true cone's height).
+    num_edges : int
+        Edges m of each linearized cone (>= 3).
+    """
+    d = edge_directions(normals, np.full(len(normals), friction), num_edges)
+    start = points[:, None, :] - height * d
+    end = np.broadcast_to(points[:, None, :], start.shape)
+    return np.stack([start, end], axis=2).reshape(-1, 2, 3)
+
+
+def quaternions_xyzw(rotations: np.ndarray) -> np.ndarray:
+    from scipy.spatial.transform import Rotation
+
+    return Rotation.from_matrix(rotations).as_quat()  # scipy's order is xyzw, as rerun's
+
+
+
+def gripper_boxes(gripper: Any, widths: Any) -> tuple[np.ndarray, np.ndarray] | None:
+    """The boxes a gripper is made of, closed to each grasp's width, or None when the
+    gripper is not made of boxes.
+
+    A :class:`~meshgrasp.grippers.ParallelJawGripper` with the default box geometry gives
+    its own ``boxes(w)`` (finger at -x, finger at +x, palm) at ``w = width`` clipped to its
+    opening range. One built with ``from_mesh`` gives None (its ``boxes()`` are only the
+    bounding boxes of its meshes, not its geometry): it is drawn as its mesh, fully open.
+    So does a duck-typed gripper with ``mesh()`` only.
+
+    Parameters
+    ----------
+    gripper : ParallelJawGripper
+    widths : (n,) float, metres
+
+    Returns
+    -------
+    extents : (m, 3) float64, metres
+    transforms : (n, m, 4, 4) float64
+        Gripper-from-box transforms of each grasp's boxes.
+    """
+    boxes = getattr(gripper, "boxes", None)
+    to_dict = getattr(gripper, "to_dict", None)
+    lo, hi = getattr(gripper, "min_width", None), getattr(gripper, "max_width", None)
+    if boxes is None or lo is None or hi is None or (
+            to_dict is not None and "finger_mesh" in to_dict()):
+        return None
+    # Box fingers translate along x with the opening and the palm stays: every box
+    # transform is affine in the width, so two calls give them all (no call per grasp).
+    extents, t_lo = boxes(lo)
+    _, t_hi = boxes(hi)
+    w = np.clip(np.asarray(widths, dtype=np.float64), lo, hi)
+    s = ((w - lo) / (hi - lo))[:, None, None, None]
+    transforms = (1.0 - s) * np.asarray(t_lo)[None] + s * np.asarray(t_hi)[None]
+    return np.asarray(extents, dtype=np.float64), transforms
+
+
+def posed_boxes(poses: np.ndarray, quats: np.ndarray, extents: np.ndarray,
+                 transforms: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Centres, xyzw quaternions and half sizes, (n * m, .), of m boxes given per grasp by
+    base-from-box ``transforms`` (n, m, 4, 4) at object-from-gripper-base ``poses`` (whose
+    xyzw quaternions are ``quats``, (n, 4))."""
+    m = transforms.shape[1]
+    centers = (np.einsum("nij,nmj->nmi", poses[:, :3, :3], transforms[:, :, :3, 3])
+               + poses[:, None, :3, 3]).reshape(-1, 3)
+    if np.allclose(transforms[:, :, :3, :3], np.eye(3)):
+        box_quats = np.repeat(quats, m, axis=0)  # axis-aligned boxes: the grasp's rotation
+    else:
+        box_quats = quaternions_xyzw((poses[:, None, :3, :3] @ transforms[:, :, :3, :3])
+                                      .reshape(-1, 3, 3))
+    half = np.tile(0.5 * extents, (len(poses), 1))
+    return centers, box_quats, half
+
+
+
+def contact_axes(contacts: np.ndarray, overhang: float) -> np.ndarray:
+    """Each grasp's contact axis: the segment from contact 0 to contact 1, extended by
+    ``overhang`` metres beyond each contact (so that it shows outside an opaque object).
+
+    Parameters
+    ----------
+    contacts : (n, 2, 3) float, metres
+    overhang : float, metres
+
+    Returns
+    -------
+    (n, 2, 3) float64, metres
+    """
+    c = np.asarray(contacts, dtype=np.float64)
+    axis = c[:, 1] - c[:, 0]
+    u = axis / np.maximum(np.linalg.norm(axis, axis=1, keepdims=True), 1e-300)
+    return np.stack([c[:, 0] - overhang * u, c[:, 1] + overhang * u], axis=1)
+
+
