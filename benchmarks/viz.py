@@ -52,14 +52,13 @@ def synthetic_grasps(n: int, rng: np.random.Generator):
 def batched(grasps, gripper, path: pathlib.Path) -> dict[str, float]:
     from meshgrasp import viz
 
-    rec = viz.open_recording(save=path)
-    t0 = time.perf_counter()
-    viz.log_grasps(grasps, gripper, friction=0.5, recording=rec)
-    viz.log_scores(grasps, {"benchmark": "batched"}, recording=rec)
-    t1 = time.perf_counter()
-    rec.flush()
-    t2 = time.perf_counter()
-    rec.disconnect()
+    with viz.open_recording(save=path) as rec:
+        t0 = time.perf_counter()
+        viz.log_grasps(grasps, gripper, friction=0.5, recording=rec)
+        viz.log_scores(grasps, {"benchmark": "batched"}, recording=rec)
+        t1 = time.perf_counter()
+        rec.flush()
+        t2 = time.perf_counter()
     return {"log_s": t1 - t0, "flush_s": t2 - t1, "bytes": path.stat().st_size}
 
 
@@ -68,26 +67,25 @@ def naive(grasps, gripper, path: pathlib.Path) -> dict[str, float]:
 
     from meshgrasp import viz
 
-    rec = viz.open_recording(save=path)
-    mesh = gripper.mesh()
-    vertices = np.asarray(mesh.vertices, dtype=np.float32)
-    faces = np.asarray(mesh.faces, dtype=np.uint32)
-    normals = np.asarray(mesh.vertex_normals, dtype=np.float32)
-    colors = viz.epsilon_colors(grasps.epsilon, grasps.force_closure)
-    t0 = time.perf_counter()
-    for i in range(len(grasps)):
-        rec.set_time(viz.GRASP_TIMELINE, sequence=i)
-        pose = grasps.poses[i]
-        rec.log(f"world/grasps/g{i}", rr.Transform3D(translation=pose[:3, 3],
-                                                     mat3x3=pose[:3, :3]), static=True)
-        rec.log(f"world/grasps/g{i}/gripper",
-                rr.Mesh3D(vertex_positions=vertices, triangle_indices=faces,
-                          vertex_normals=normals, albedo_factor=colors[i]), static=True)
-        rec.log("scores/epsilon", rr.Scalars(grasps.epsilon[i]))
-    t1 = time.perf_counter()
-    rec.flush()
-    t2 = time.perf_counter()
-    rec.disconnect()
+    with viz.open_recording(save=path) as rec:
+        mesh = gripper.mesh()
+        vertices = np.asarray(mesh.vertices, dtype=np.float32)
+        faces = np.asarray(mesh.faces, dtype=np.uint32)
+        normals = np.asarray(mesh.vertex_normals, dtype=np.float32)
+        colors = viz.epsilon_colors(grasps.epsilon, grasps.force_closure)
+        t0 = time.perf_counter()
+        for i in range(len(grasps)):
+            rec.set_time(viz.GRASP_TIMELINE, sequence=i)
+            pose = grasps.poses[i]
+            rec.log(f"world/grasps/g{i}", rr.Transform3D(translation=pose[:3, 3],
+                                                         mat3x3=pose[:3, :3]), static=True)
+            rec.log(f"world/grasps/g{i}/gripper",
+                    rr.Mesh3D(vertex_positions=vertices, triangle_indices=faces,
+                              vertex_normals=normals, albedo_factor=colors[i]), static=True)
+            rec.log("scores/epsilon", rr.Scalars(grasps.epsilon[i]))
+        t1 = time.perf_counter()
+        rec.flush()
+        t2 = time.perf_counter()
     return {"log_s": t1 - t0, "flush_s": t2 - t1, "bytes": path.stat().st_size}
 
 

@@ -44,23 +44,21 @@ def main() -> None:
     keep = first[np.linspace(0, len(first) - 1, min(24, len(first))).astype(int)]
     colors = np.where(success[keep, None] == 1, [40, 170, 90, 255], [220, 50, 50, 255])
     out = ROOT / "docs" / "images" / "fork_markers.rrd"
-    rec = viz.open_recording(save=out)
-    viz.log_world(recording=rec)
-    viz.log_object(obj, recording=rec)
-    viz.log_fork_markers(transforms[keep], gripper, colors=colors, width=1.5, recording=rec)
-    rec.log("world/contacts", rr.Points3D(contacts[keep].reshape(-1, 3), radii=0.0015,
-                                          colors=np.repeat(colors, 2, axis=0)), static=True)
-    c = obj.mesh.bounds.mean(axis=0)
-    eye = rrb.EyeControls3D(kind=rrb.Eye3DKind.Orbital, position=c + [0.14, -0.2, 0.12],
-                            look_target=c, eye_up=(0.0, 0.0, 1.0))
-    rec.send_blueprint(rrb.Blueprint(
-        rrb.Spatial3DView(origin="world", name="stored poses, ACRONYM fork markers",
-                          eye_controls=eye,
-                          overrides={"world/object/parts": rrb.EntityBehavior(visible=False)}),
-        rrb.BlueprintPanel(state="collapsed"), rrb.SelectionPanel(state="collapsed"),
-        rrb.TimePanel(state="collapsed")), make_active=True, make_default=True)
-    rec.flush()
-    rec.disconnect()
+    with viz.open_recording(save=out) as rec:
+        viz.log_world(recording=rec)
+        viz.log_object(obj, recording=rec)
+        viz.log_fork_markers(transforms[keep], gripper, colors=colors, width=1.5, recording=rec)
+        rec.log("world/contacts", rr.Points3D(contacts[keep].reshape(-1, 3), radii=0.0015,
+                                              colors=np.repeat(colors, 2, axis=0)), static=True)
+        c = obj.mesh.bounds.mean(axis=0)
+        eye = rrb.EyeControls3D(kind=rrb.Eye3DKind.Orbital, position=c + [0.14, -0.2, 0.12],
+                                look_target=c, eye_up=(0.0, 0.0, 1.0))
+        rec.send_blueprint(rrb.Blueprint(
+            rrb.Spatial3DView(origin="world", name="stored poses, ACRONYM fork markers",
+                              eye_controls=eye,
+                              overrides={"world/object/parts": rrb.EntityBehavior(visible=False)}),
+            rrb.BlueprintPanel(state="collapsed"), rrb.SelectionPanel(state="collapsed"),
+            rrb.TimePanel(state="collapsed")), make_active=True, make_default=True)
     print(out)
 
 

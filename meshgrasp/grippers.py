@@ -141,6 +141,12 @@ class ParallelJawGripper:
             raise ValueError(f"contact_depth must be <= finger_length, got contact_depth="
                              f"{self.contact_depth} and finger_length={self.finger_length}")
 
+    @property
+    def has_meshes(self) -> bool:
+        """Whether the geometry is user meshes (:meth:`from_mesh`): :meth:`boxes` are then
+        only their bounding boxes, not the gripper's shape."""
+        return self._meshes is not None
+
     # ------------------------------------------------------------------ geometry
     def check_width(self, width: float | None) -> float:
         """Return the opening to use: ``max_width`` for None, else ``width`` validated."""

@@ -187,11 +187,9 @@ def test_fork_markers_are_logged_at_the_poses(tmp_path):
     poses = np.tile(np.eye(4), (3, 1, 1))
     poses[:, :3, :3] = Rotation.random(3, random_state=1).as_matrix()
     poses[:, :3, 3] = [[0, 0, 0], [0.1, 0, 0], [0, 0.2, 0.1]]
-    rec = viz.open_recording(save=tmp_path / "m.rrd")
-    viz.log_fork_markers(poses, ParallelJawGripper(), colors=np.full((3, 4), 200),
-                         recording=rec)
-    rec.flush()
-    rec.disconnect()
+    with viz.open_recording(save=tmp_path / "m.rrd") as rec:
+        viz.log_fork_markers(poses, ParallelJawGripper(), colors=np.full((3, 4), 200),
+                             recording=rec)
     store = rr.chunk.RrdReader(tmp_path / "m.rrd").stream().collect()
     strips = [s for chunk in store.stream() if chunk.entity_path == "/world/markers"
               for s in chunk.to_record_batch().column("LineStrips3D:strips").to_pylist()[0]]

@@ -84,11 +84,9 @@ def top_grasps(epsilon: np.ndarray = EPSILON) -> Grasps:
 @pytest.fixture(scope="module")
 def scene(box, gripper, tmp_path_factory):
     path = tmp_path_factory.mktemp("viz") / "scene.rrd"
-    rec = viz.open_recording(save=path)
-    viz.log_grasp_scene(box, top_grasps(), gripper, friction=0.5,
-                        summary={"sampler": "by hand"}, recording=rec)
-    rec.flush()
-    rec.disconnect()
+    with viz.open_recording(save=path) as rec:
+        viz.log_grasp_scene(box, top_grasps(), gripper, friction=0.5,
+                            summary={"sampler": "by hand"}, recording=rec)
     return path, read_rrd(path)
 
 
@@ -194,6 +192,7 @@ def test_gripper_boxes_are_none_for_a_mesh_gripper_and_exact_at_any_width(grippe
     finger = trimesh.creation.box(extents=(0.01, 0.02, 0.04))
     finger.apply_translation((0.005, 0.0, TCP_OFFSET))
     meshy = ParallelJawGripper.from_mesh(finger, max_width=0.08, tcp_offset=TCP_OFFSET)
+    assert meshy.has_meshes and not gripper.has_meshes
     assert viz.gripper_boxes(meshy, widths) is None
 
 
@@ -204,10 +203,8 @@ def test_a_mesh_gripper_is_drawn_as_its_mesh_coloured_by_epsilon(box, tmp_path):
     finger.apply_translation((0.005, 0.0, TCP_OFFSET))
     meshy = ParallelJawGripper.from_mesh(finger, max_width=0.08, tcp_offset=TCP_OFFSET)
     path = tmp_path / "mesh.rrd"
-    rec = viz.open_recording(save=path)
-    viz.log_grasp_scene(box, top_grasps(), meshy, friction=0.5, recording=rec)
-    rec.flush()
-    rec.disconnect()
+    with viz.open_recording(save=path) as rec:
+        viz.log_grasp_scene(box, top_grasps(), meshy, friction=0.5, recording=rec)
     data = read_rrd(path)
     assert "/world/grasps/fingers" not in data and "/world/selected/gripper" in data
     grasps = top_grasps()
@@ -327,10 +324,8 @@ def test_summary_counts_and_quantiles(box, gripper):
 
 def test_max_grasps_draws_the_best_and_steps_through_all(box, gripper, tmp_path):
     path = tmp_path / "best3.rrd"
-    rec = viz.open_recording(save=path)
-    viz.log_grasp_scene(box, top_grasps(), gripper, max_grasps=3, recording=rec)
-    rec.flush()
-    rec.disconnect()
+    with viz.open_recording(save=path) as rec:
+        viz.log_grasp_scene(box, top_grasps(), gripper, max_grasps=3, recording=rec)
     data = read_rrd(path)
     drawn = axes_midpoints(data)
     best3 = top_grasps().sorted_best_first().tcp_poses[:3, :3, 3]
@@ -350,10 +345,8 @@ def test_contact_sets_are_logged_without_a_gripper(box, tmp_path):
                        normals=np.array([[[-1.0, 0, 0], [1, 0, 0], [0, -1, 0]]] * 2),
                        force_closure=np.array([True, False]), epsilon=np.array([0.1, 0.0]))
     path = tmp_path / "sets.rrd"
-    rec = viz.open_recording(save=path)
-    viz.log_grasp_scene(box, sets, None, friction=0.4, recording=rec)
-    rec.flush()
-    rec.disconnect()
+    with viz.open_recording(save=path) as rec:
+        viz.log_grasp_scene(box, sets, None, friction=0.4, recording=rec)
     data = read_rrd(path)
     (points,) = column(data["/world/contact_sets/points"], "Points3D:positions")
     assert len(points) == 6
@@ -376,7 +369,7 @@ def test_cone_mesh_is_the_true_cone_outside_the_surface(mu, normal):
     np.testing.assert_allclose(along, 0.05, atol=1e-12)
     radial = np.linalg.norm(rim - np.outer(along, -n), axis=1)
     np.testing.assert_allclose(radial / along, mu, rtol=1e-9)  # half-angle atan(mu)
-    edges = viz.cone_edges(p, n[None], mu, 0.05, 6)
+    edges = viz.cone_edge_segments(p, n[None], mu, 0.05, 6)
     np.testing.assert_allclose(edges[:, 1], np.repeat(p, 6, axis=0))  # end at the contact
     e = edges[:, 0] - p[0]
     np.testing.assert_allclose(e @ -n, 0.05, atol=1e-12)  # inscribed: on the rim circle
@@ -391,10 +384,8 @@ def test_log_contacts_draws_arrows_that_end_at_the_contacts(tmp_path):
     p = np.array([[0.0, 0.0, 0.05], [0.03, 0.0, 0.0]])
     n = np.array([[0.0, 0.0, -2.0], [-1.0, 0.0, 0.0]])  # inward, not unit: normalised
     path = tmp_path / "contacts.rrd"
-    rec = viz.open_recording(save=path)
-    viz.log_contacts(p, n, friction=0.5, num_edges=8, length=0.01, recording=rec)
-    rec.flush()
-    rec.disconnect()
+    with viz.open_recording(save=path) as rec:
+        viz.log_contacts(p, n, friction=0.5, num_edges=8, length=0.01, recording=rec)
     data = read_rrd(path)
     (origins,) = column(data["/world/contacts/normals"], "Arrows3D:origins")
     (vectors,) = column(data["/world/contacts/normals"], "Arrows3D:vectors")
@@ -435,6 +426,19 @@ def test_open_recording_refuses_bad_destinations(monkeypatch):
     monkeypatch.setenv("PATH", "")
     with pytest.raises(viz.ViewerUnavailableError, match="no `rerun` executable"):
         viz.open_recording(spawn=True)
+
+
+def test_open_recording_flushes_at_the_end_of_its_block_even_after_an_error(box, tmp_path):
+    path = tmp_path / "partial.rrd"
+    with pytest.raises(KeyError, match="boom"):
+        with viz.open_recording(save=path) as rec:
+            viz.log_object(box, recording=rec)
+            raise KeyError("boom")
+    assert "/world/object/mesh" in read_rrd(path)  # what was logged before is kept
+    with pytest.raises(ValueError, match="flush_timeout"):
+        viz.open_recording(flush_timeout=0)
+    with pytest.raises(ValueError, match="save: folder"):
+        viz.open_recording(save=tmp_path / "missing" / "x.rrd")
 
 
 def test_log_functions_validate_their_inputs(box, gripper):

@@ -227,11 +227,7 @@ def _record(path: Path, obj: Any, grasps: Any, gripper: Any, params: dict[str, A
     from meshgrasp import viz
 
     path.parent.mkdir(parents=True, exist_ok=True)  # checked writable before sampling
-    recording = viz.open_recording(save=path)
-    try:
+    with viz.open_recording(save=path) as recording:
         viz.log_grasp_scene(obj, grasps, gripper, summary=params, friction=friction,
                             max_grasps=50, recording=recording)
-        recording.flush(timeout_sec=30.0)
-    finally:
-        recording.disconnect()
     return path

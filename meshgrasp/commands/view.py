@@ -334,26 +334,25 @@ def run(args: argparse.Namespace) -> int:
     if save is not None:
         Path(save).parent.mkdir(parents=True, exist_ok=True)  # checked writable above
     try:
-        rec = viz.open_recording(save=save, spawn=spawn, connect=connect)
+        recording = viz.open_recording(save=save, spawn=spawn, connect=connect)
     except viz.ViewerUnavailableError as exc:
         print(f"meshgrasp view: {exc}", file=sys.stderr)
         return 1
     except RuntimeError as exc:  # rerun's own errors (a bad URL, a failed spawn)
         print(f"meshgrasp view: could not open the recording: {exc}", file=sys.stderr)
         return 1
-    viz.log_grasp_scene(obj, grasps, gripper, summary=summary, friction=friction,
-                        max_grasps=args.max_grasps or None, recording=rec)
-    if args.replay is not None:
-        _log_physics(args, obj, grasps, gripper, friction, rec)
     try:
-        # A viewer that cannot be reached shows up here: say so instead of losing data.
-        rec.flush(timeout_sec=30.0)
+        # A viewer that cannot be reached shows up at the end of the block (its flush):
+        # say so instead of losing data.
+        with recording as rec:
+            viz.log_grasp_scene(obj, grasps, gripper, summary=summary, friction=friction,
+                                max_grasps=args.max_grasps or None, recording=rec)
+            if args.replay is not None:
+                _log_physics(args, obj, grasps, gripper, friction, rec)
     except RuntimeError as exc:
         print(f"meshgrasp view: the recording did not reach the viewer: {exc}",
               file=sys.stderr)
         return 1
-    finally:
-        rec.disconnect()
     drawn = len(grasps) if not args.max_grasps else min(args.max_grasps, len(grasps))
     what = f"{obj.name}: {len(grasps)} grasps ({drawn} drawn together)"
     if save is not None:

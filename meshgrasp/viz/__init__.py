@@ -76,9 +76,10 @@ from meshgrasp.viz.colors import (
     epsilon_bins,
     epsilon_colors,
 )
-from meshgrasp.viz.geometry import cone_edges, cone_meshes, contact_axes, gripper_boxes
+from meshgrasp.viz.geometry import cone_edge_segments, cone_meshes, contact_axes, gripper_boxes
 from meshgrasp.viz.recording import (
     GRASP_TIMELINE,
+    OpenRecording,
     ViewerUnavailableError,
     check_can_spawn,
     check_connect_url,
@@ -98,9 +99,9 @@ from meshgrasp.viz.writers import (
 __all__ = [
     "AXIS_WIDTH", "CONE_COLOR", "CONTACT_COLOR", "CROWD_FEW", "CROWD_FINGER_ALPHA",
     "CROWD_PALM_ALPHA", "EDGE_COLOR", "FAILURE_COLOR", "GRASP_TIMELINE", "NUM_BINS",
-    "OBJECT_COLOR", "SELECTED_ALPHA", "SELECTED_PALM_ALPHA", "VIRIDIS",
+    "OBJECT_COLOR", "OpenRecording", "SELECTED_ALPHA", "SELECTED_PALM_ALPHA", "VIRIDIS",
     "ViewerUnavailableError", "bin_colors", "check_can_spawn", "check_connect_url",
-    "colormap", "cone_edges", "cone_meshes",
+    "colormap", "cone_edge_segments", "cone_meshes",
     "contact_axes", "crowd_finger_alpha", "default_blueprint", "epsilon_bins",
     "epsilon_colors", "gripper_boxes", "has_display", "log_contact_sets", "log_contacts",
     "log_fork_markers", "log_grasp_scene", "log_grasps", "log_object", "log_scores",

@@ -13,7 +13,7 @@ from meshgrasp.wrench import cone_edges as edge_directions
 from meshgrasp.wrench import tangent_basis
 
 __all__ = [
-    "cone_meshes", "cone_edges", "quaternions_xyzw", "gripper_boxes", "posed_boxes",
+    "cone_meshes", "cone_edge_segments", "quaternions_xyzw", "gripper_boxes", "posed_boxes",
     "contact_axes",
 ]
 
@@ -60,13 +60,13 @@ def cone_meshes(points: np.ndarray, normals: np.ndarray, friction: float, height
     return vertices, tri.reshape(-1, 3).astype(np.uint32)
 
 
-def cone_edges(points: np.ndarray, normals: np.ndarray, friction: float, height: float,
-               num_edges: int) -> np.ndarray:
+def cone_edge_segments(points: np.ndarray, normals: np.ndarray, friction: float,
+                       height: float, num_edges: int) -> np.ndarray:
     """Line segments along the linearized cone edges, (k * num_edges, 2, 3), metres.
 
-    Edge j is :func:`meshgrasp.wrench.cone_edges`'s
-    ``d_j = n + mu (cos(2 pi j/m) t1 + sin(2 pi j/m) t2)`` (the edges the wrench matrix
-    uses), drawn from ``p - height * d_j`` (on the true cone's rim: the pyramid is
+    Segments to draw along the edge DIRECTIONS of :func:`meshgrasp.wrench.cone_edges`:
+    edge j, ``d_j = n + mu (cos(2 pi j/m) t1 + sin(2 pi j/m) t2)`` (the edges the wrench
+    matrix uses), is drawn from ``p - height * d_j`` (on the true cone's rim: the pyramid is
     inscribed) to the contact ``p``.
 
     Parameters
@@ -117,10 +117,8 @@ def gripper_boxes(gripper: Any, widths: Any) -> tuple[np.ndarray, np.ndarray] | 
         Gripper-from-box transforms of each grasp's boxes.
     """
     boxes = getattr(gripper, "boxes", None)
-    to_dict = getattr(gripper, "to_dict", None)
     lo, hi = getattr(gripper, "min_width", None), getattr(gripper, "max_width", None)
-    if boxes is None or lo is None or hi is None or (
-            to_dict is not None and "finger_mesh" in to_dict()):
+    if boxes is None or lo is None or hi is None or getattr(gripper, "has_meshes", False):
         return None
     # Box fingers translate along x with the opening and the palm stays: every box
     # transform is affine in the width, so two calls give them all (no call per grasp).

@@ -3,15 +3,21 @@ that decide before anything slow whether a viewer can be reached."""
 
 from __future__ import annotations
 
+import logging
 import os
 import pathlib
 import sys
 from typing import TYPE_CHECKING, Any
 
+from meshgrasp._checks import check_positive
+
 if TYPE_CHECKING:  # pragma: no cover
     import rerun as rr
 
+logger = logging.getLogger(__name__)
+
 __all__ = [
+    "OpenRecording",
     "GRASP_TIMELINE", "ViewerUnavailableError", "rerun_sdk", "has_display", "open_recording",
     "stream",
 ]
@@ -41,13 +47,58 @@ def has_display() -> bool:
     return True
 
 
+class OpenRecording:
+    """A recording stream from :func:`open_recording`, to use in a ``with`` block.
+
+    ``with open_recording(save="x.rrd") as rec:`` gives the ``rerun.RecordingStream``;
+    leaving the block flushes it (so that a viewer that cannot be reached raises there,
+    ``RuntimeError``, instead of losing data silently) and disconnects it, also when the
+    block raised (then a failing flush does not hide the first error). Outside a ``with``
+    block it stands for its stream: the ``log_*`` writers take it as ``recording=`` and
+    other attributes (``flush``, ``disconnect``, ``log``, ...) are the stream's.
+
+    Attributes
+    ----------
+    stream : rerun.RecordingStream
+    flush_timeout : float, seconds
+        How long leaving the ``with`` block waits for the data to go out.
+    """
+
+    def __init__(self, stream: rr.RecordingStream, flush_timeout: float = 30.0) -> None:
+        self.stream = stream
+        self.flush_timeout = flush_timeout
+
+    def __enter__(self) -> rr.RecordingStream:
+        return self.stream
+
+    def __exit__(self, exc_type: Any, exc: Any, tb: Any) -> None:
+        try:
+            if exc_type is None:
+                self.stream.flush(timeout_sec=self.flush_timeout)
+            else:
+                try:
+                    self.stream.flush(timeout_sec=self.flush_timeout)
+                except RuntimeError:  # the block's own error is the one to see
+                    logger.warning("could not flush the recording after an error",
+                                   exc_info=True)
+        finally:
+            self.stream.disconnect()
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self.stream, name)
+
+
 def open_recording(*, save: str | os.PathLike[str] | None = None, spawn: bool = False,
                    connect: str | None = None, application_id: str = "meshgrasp",
-                   recording_id: str | None = None) -> rr.RecordingStream:
-    """A new recording stream sending to a file, a spawned viewer or a running viewer.
+                   recording_id: str | None = None,
+                   flush_timeout: float = 30.0) -> OpenRecording:
+    """A new recording sending to a file, a spawned viewer or a running viewer.
 
-    Exactly one of ``save``, ``spawn`` and ``connect`` may be given; with none the stream
-    buffers in memory (useful for tests or to call ``.save()`` yourself later).
+    Use it as a context manager: ``with open_recording(save="x.rrd") as rec: ...`` logs
+    to ``rec`` and flushes and disconnects at the end (:class:`OpenRecording`). Exactly
+    one of ``save``, ``spawn`` and ``connect`` may be given; with none the stream buffers
+    in memory (useful for tests or to call ``.save()`` yourself later). Errors about the
+    destination are raised here, before anything is logged.
 
     Parameters
     ----------
@@ -61,11 +112,14 @@ def open_recording(*, save: str | os.PathLike[str] | None = None, spawn: bool = 
         rerun's application id (recordings with one id share blueprints in the viewer).
     recording_id : str, optional
         rerun's recording id (random when None).
+    flush_timeout : float, seconds
+        How long the end of the ``with`` block waits for the data to go out.
 
     Raises
     ------
     ValueError
-        More than one destination, or a malformed ``connect`` URL.
+        More than one destination, a malformed ``connect`` URL, or a ``save`` folder that
+        does not exist.
     ViewerUnavailableError
         ``spawn=True`` where no viewer window can open (no display) or no ``rerun``
         executable is found. Checked before spawning, so it never hangs.
@@ -78,18 +132,21 @@ def open_recording(*, save: str | os.PathLike[str] | None = None, spawn: bool = 
         check_connect_url(connect)
     if spawn:
         check_can_spawn()
-    rerun = rerun_sdk()
-    rec = rerun.RecordingStream(application_id, recording_id=recording_id)
+    flush_timeout = check_positive("flush_timeout", flush_timeout, unit="seconds")
+    path = None
     if save is not None:
         path = pathlib.Path(save)
         if not path.parent.is_dir():
             raise ValueError(f"save: folder {str(path.parent)!r} does not exist")
+    rerun = rerun_sdk()
+    rec = rerun.RecordingStream(application_id, recording_id=recording_id)
+    if path is not None:
         rec.save(path)
     elif spawn:
         rec.spawn()
     elif connect is not None:
         rec.connect_grpc(str(connect))
-    return rec
+    return OpenRecording(rec, flush_timeout)
 
 
 def check_connect_url(connect: str) -> None:
@@ -119,8 +176,11 @@ def check_can_spawn() -> None:
                                      f"on PATH{hint}")
 
 
-def stream(recording: rr.RecordingStream | None) -> Any:
-    """``recording``, or rerun's global recording when None (an error when there is none)."""
+def stream(recording: rr.RecordingStream | OpenRecording | None) -> Any:
+    """The stream of ``recording`` (a stream or an :class:`OpenRecording`), or rerun's
+    global recording when None (an error when there is none)."""
+    if isinstance(recording, OpenRecording):
+        return recording.stream
     if recording is not None:
         return recording
     rerun = rerun_sdk()

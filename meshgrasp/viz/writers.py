@@ -33,7 +33,7 @@ from meshgrasp.viz.colors import (
     epsilon_colors,
 )
 from meshgrasp.viz.geometry import (
-    cone_edges,
+    cone_edge_segments,
     cone_meshes,
     contact_axes,
     gripper_boxes,
@@ -148,7 +148,7 @@ def _log_contact_geometry(rerun: Any, rec: Any, entity: str, p: np.ndarray, n: n
                              albedo_factor=CONE_COLOR), static=static)
         if num_edges is not None:
             rec.log(f"{entity}/cone_edges",
-                    rerun.LineStrips3D(cone_edges(p, n, friction, length, num_edges),
+                    rerun.LineStrips3D(cone_edge_segments(p, n, friction, length, num_edges),
                                        colors=EDGE_COLOR, radii=0.01 * length),
                     static=static)
 
