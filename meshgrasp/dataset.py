@@ -82,7 +82,8 @@ from meshgrasp.outputs import check_output_file, check_output_folder
 logger = logging.getLogger(__name__)
 
 __all__ = ["ObjectSpec", "DatasetSummary", "resolve_objects", "object_seed", "generate",
-           "load", "export_parquet", "filter_rows", "contact_pair_ids", "mesh_roots"]
+           "load", "export_parquet", "filter_rows", "contact_pair_ids", "mesh_roots",
+           "grasp_files"]
 
 FORMAT = "meshgrasp-dataset/1"
 #: What ``pose`` / ``grasps/transforms`` map, written into exported tables.
@@ -909,6 +910,17 @@ def _finished_files(out_dir: pathlib.Path) -> tuple[dict, list[tuple[str, pathli
         if path.is_file():  # files are atomic: one that exists is finished
             found.append((entry["key"], path))
     return manifest, found
+
+
+def grasp_files(out_dir: str | os.PathLike) -> list[tuple[str, pathlib.Path]]:
+    """``(key, grasp file)`` of a dataset's finished objects, in the manifest's (key) order.
+
+    Raises
+    ------
+    FileNotFoundError
+        When ``out_dir`` holds no dataset (no manifest.json).
+    """
+    return _finished_files(pathlib.Path(out_dir))[1]
 
 
 def load(out_dir: str | os.PathLike) -> dict[str, Any]:

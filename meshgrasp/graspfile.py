@@ -66,7 +66,8 @@ import numpy as np
 
 from meshgrasp.grasps import ContactSets, Grasps
 
-__all__ = ["GraspFile", "write_grasp_file", "read_grasp_file", "SUCCESS_ANALYTIC"]
+__all__ = ["GraspFile", "write_grasp_file", "read_grasp_file", "read_qualities",
+           "SUCCESS_ANALYTIC"]
 
 #: ``source`` of ``grasps/qualities/flex/object_in_gripper`` when it holds force closure.
 SUCCESS_ANALYTIC = "analytic:force_closure"
@@ -417,3 +418,41 @@ def read_grasp_file(path: str | os.PathLike) -> GraspFile:
         params["meshgrasp_version"] = _text(f["meta/meshgrasp_version"][()])
     return GraspFile(grasps=grasps, object_info=info, gripper=gripper, params=params,
                      success=success, success_source=source)
+
+
+def read_qualities(path: str | os.PathLike) -> tuple[dict[str, np.ndarray], dict[str, str]]:
+    """Every per-grasp column under ``grasps/qualities`` of a grasp file, whoever wrote it
+    (``epsilon``, ``force_closure``, ``flex/object_in_gripper``, ``physics_*``,
+    ``robust_*``, ...).
+
+    Parameters
+    ----------
+    path : path-like
+        A grasp file (:func:`write_grasp_file`).
+
+    Returns
+    -------
+    columns : dict of str to (n,) numpy.ndarray
+        Keyed by the path below ``grasps/qualities`` (``"flex/object_in_gripper"``); only
+        one-dimensional datasets of one value per grasp.
+    sources : dict of str to str
+        The ``source`` attribute of the columns that have one.
+    """
+    import h5py
+
+    columns: dict[str, np.ndarray] = {}
+    sources: dict[str, str] = {}
+    with h5py.File(path, "r") as f:
+        if "grasps/qualities/epsilon" not in f:
+            raise ValueError(f"{path} is not a meshgrasp grasp file (no grasps/qualities)")
+        q = f["grasps/qualities"]
+        n = q["epsilon"].shape[0]
+
+        def visit(name: str, item: Any) -> None:
+            if isinstance(item, h5py.Dataset) and item.shape == (n,):
+                columns[name] = item[()]
+                if "source" in item.attrs:
+                    sources[name] = _text(item.attrs["source"])
+
+        q.visititems(visit)
+    return columns, sources

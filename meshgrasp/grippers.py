@@ -352,7 +352,9 @@ def fork_marker(gripper: ParallelJawGripper) -> np.ndarray:
     """
     extents, transforms = gripper.boxes()
     tip = gripper.tcp_offset + gripper.contact_depth
-    palm_top = float(transforms[2, 2, 3] + extents[2, 2] / 2)
+    # a mesh gripper without a palm: the stem ends where the fingers start
+    palm_top = (float(transforms[2, 2, 3] + extents[2, 2] / 2) if len(extents) > 2
+                else tip - gripper.finger_length)
     x = gripper.max_width / 2 + 0.001
     return np.array([[[0.0, 0.0, 0.0], [0.0, 0.0, palm_top]],
                      [[-x, 0.0, palm_top], [x, 0.0, palm_top]],

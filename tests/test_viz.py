@@ -18,7 +18,7 @@ rr = pytest.importorskip("rerun")
 from meshgrasp import viz  # noqa: E402
 from meshgrasp.cli import main  # noqa: E402
 from meshgrasp.grasps import ContactSets, Grasps  # noqa: E402
-from meshgrasp.grippers import ParallelJawGripper, base_poses  # noqa: E402
+from meshgrasp.grippers import ParallelJawGripper, base_poses, fork_marker  # noqa: E402
 from meshgrasp.objects import load_object  # noqa: E402
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
@@ -90,40 +90,36 @@ def scene(box, gripper, tmp_path_factory):
     return path, read_rrd(path)
 
 
-def instances_by_entity(data: dict[str, list]) -> dict[str, np.ndarray]:
-    """Mesh-gripper crowd: bin entity path -> the instance translations drawn there."""
-    out = {}
-    for path, batches in data.items():
-        if path.startswith("/world/grasps/") and column(batches,
-                                                        "InstancePoses3D:translations"):
-            (rows,) = column(batches, "InstancePoses3D:translations")
-            out[path] = np.asarray(rows)
-    return out
+def forks(data: dict[str, list]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The crowd: stems (d, 2, 3), U strips (d, 4, 3) and RGBA (d, 2, 4) of each drawn
+    grasp's fork (two strips per grasp: stem, then fingers and crossbar)."""
+    batches = data["/world/grasps/forks"]
+    (strips,) = column(batches, "LineStrips3D:strips")
+    (colours,) = column(batches, "LineStrips3D:colors")
+    stems = np.asarray(strips[0::2])
+    us = np.asarray(strips[1::2])
+    return stems, us, np.asarray([rgba(c) for c in colours]).reshape(-1, 2, 4)
 
 
-def finger_boxes(data: dict[str, list]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Box-gripper crowd: centres (d, 2, 3), half sizes (d, 2, 3), RGBA (d, 2, 4) of the
-    two finger boxes of each drawn grasp."""
-    batches = data["/world/grasps/fingers"]
-    ((centers,), (half,)) = column(batches, "Boxes3D:centers"), column(batches,
-                                                                       "Boxes3D:half_sizes")
-    (colours,) = column(batches, "Boxes3D:colors")
-    return (np.asarray(centers).reshape(-1, 2, 3), np.asarray(half).reshape(-1, 2, 3),
-            np.asarray([rgba(c) for c in colours]).reshape(-1, 2, 4))
+def which_grasp(stems: np.ndarray, grasps: Grasps) -> np.ndarray:
+    """Index into ``grasps`` of each drawn fork: its stem starts at the pose's origin."""
+    start = stems[:, 0]
+    return np.argmin(np.linalg.norm(start[:, None] - grasps.poses[None, :, :3, 3], axis=2),
+                     axis=1)
 
 
-def which_grasp(finger_centres: np.ndarray, grasps: Grasps, gripper) -> np.ndarray:
-    """Index into ``grasps`` of each drawn grasp, found from where its fingers are: their
-    midpoint is the base frame's point (0, 0, finger z) whatever the width."""
-    z = gripper.tcp_offset + gripper.contact_depth - gripper.finger_length / 2
-    expected = grasps.poses[:, :3, 3] + z * grasps.poses[:, :3, 2]
-    mid = finger_centres.mean(axis=1)
-    return np.argmin(np.linalg.norm(mid[:, None] - expected[None], axis=2), axis=1)
+def timeline_rows(batches: list, name: str, timeline: str = "grasp") -> list:
+    """Rows of component ``name`` on ``timeline``, sorted by their step."""
+    batches = [b for b in batches if timeline in b.schema.names]
+    steps = column(batches, timeline)
+    rows = column(batches, name)
+    return [rows[j] for j in np.argsort(steps, kind="stable")]
 
 
-def axes_midpoints(data: dict[str, list]) -> np.ndarray:
-    (strips,) = column(data["/world/grasps/axes"], "LineStrips3D:strips")
-    return np.asarray([np.mean(s, axis=0) for s in strips])
+def in_frame(points: np.ndarray, pose: np.ndarray) -> np.ndarray:
+    """Object-frame points back in the frame ``pose`` maps from."""
+    inv = np.linalg.inv(pose)
+    return points @ inv[:3, :3].T + inv[:3, 3]
 
 
 # ---------------------------------------------------------------------------- recordings
@@ -131,13 +127,15 @@ def test_saved_recording_holds_the_expected_entities(scene):
     path, data = scene
     expected = {"/world", "/world/object", "/world/object/mesh",
                 "/world/object/parts/part_000", "/world/object/center_of_mass",
-                "/world/grasps/fingers", "/world/grasps/palms", "/world/grasps/axes",
-                "/world/grasps/contacts", "/world/selected", "/world/selected/fingers",
-                "/world/selected/palm", "/world/selected_contacts/axis",
-                "/world/selected_contacts/points",
+                "/world/grasps/forks", "/world/grasps/contacts", "/world/selected",
+                "/world/selected/fork", "/world/selected/fingers", "/world/selected/palm",
+                "/world/selected_contacts/axis", "/world/selected_contacts/points",
                 "/world/selected_contacts/normals", "/world/selected_contacts/cones",
-                "/scores/epsilon", "/summary"}
+                "/legend/bar", "/legend/labels", "/legend/text", "/scores/epsilon",
+                "/summary"}
     assert expected <= set(data)
+    assert not any(p.startswith(("/world/grasps/fingers", "/world/grasps/palms"))
+                   for p in data)  # the crowd is forks only
     assert column(data["/world"], "ViewCoordinates:xyz")  # the up axis, declared once
     reader = rr.chunk.RrdReader(path)
     (blueprint,) = reader.blueprints()  # the default layout went along
@@ -147,38 +145,34 @@ def test_saved_recording_holds_the_expected_entities(scene):
         if "EntityBehavior:visible" in b.schema.names and \
                 b.column("EntityBehavior:visible").to_pylist() == [[False]]:
             hidden.add(str(chunk.entity_path).split("/overrides", 1)[1])
-    # It hides the convex parts and the crowd's palms, and nothing else.
-    assert hidden == {"/world/object/parts/visualizers", "/world/grasps/palms/visualizers"}
+    assert hidden == {"/world/object/parts/visualizers"}  # the convex parts, nothing else
 
 
-def test_every_grasp_is_drawn_once_with_the_gripper_boxes_at_its_width(scene, gripper):
+def test_every_grasp_is_drawn_once_as_a_fork_in_the_gripper_dimensions(scene, gripper):
     _, data = scene
     grasps = top_grasps()
-    centres, half, _ = finger_boxes(data)
-    assert len(centres) == len(EPSILON)
-    idx = which_grasp(centres, grasps, gripper)
+    stems, us, _ = forks(data)
+    assert len(stems) == len(EPSILON)
+    idx = which_grasp(stems, grasps)
     assert sorted(idx) == list(range(len(EPSILON)))  # each grasp once
-    (palms,) = column(data["/world/grasps/palms"], "Boxes3D:centers")
-    (palm_half,) = column(data["/world/grasps/palms"], "Boxes3D:half_sizes")
+    seg = fork_marker(gripper)
+    palm_top, tip = seg[0, 1, 2], seg[2, 1, 2]
     for k, i in enumerate(idx):
-        # Back in the gripper frame the boxes are the gripper's own, closed to the width.
-        extents, transforms = gripper.boxes(grasps.widths[i])
-        inv = np.linalg.inv(grasps.poses[i])
-        local = centres[k] @ inv[:3, :3].T + inv[:3, 3]
-        np.testing.assert_allclose(local, transforms[:2, :3, 3], atol=1e-6)
-        np.testing.assert_allclose(half[k], extents[:2] / 2, atol=1e-6)
-        palm = np.asarray(palms[k]) @ inv[:3, :3].T + inv[:3, 3]
-        np.testing.assert_allclose(palm, transforms[2, :3, 3], atol=1e-6)
-        np.testing.assert_allclose(palm_half[k], extents[2] / 2, atol=1e-6)
-    # The contact axes pass through both contacts of each grasp.
-    (strips,) = column(data["/world/grasps/axes"], "LineStrips3D:strips")
-    for strip in strips:
-        a, b = np.asarray(strip)
-        i = int(np.argmin(np.linalg.norm(grasps.tcp_poses[:, :3, 3] - (a + b) / 2, axis=1)))
-        for c in grasps.contacts[i]:
-            t = (c - a) @ (b - a) / np.dot(b - a, b - a)
-            assert 0 < t < 1
-            np.testing.assert_allclose(a + t * (b - a), c, atol=1e-6)
+        # Back in the base frame: the stem from the origin to the palm, the fingers from
+        # the palm to the fingertips at x = +-w/2 (the contacts), joined by the crossbar.
+        stem = in_frame(stems[k], grasps.poses[i])
+        np.testing.assert_allclose(stem, [[0, 0, 0], [0, 0, palm_top]], atol=1e-6)
+        u = in_frame(us[k], grasps.poses[i])
+        w = grasps.widths[i] / 2
+        np.testing.assert_allclose(u, [[-w, 0, tip], [-w, 0, palm_top], [w, 0, palm_top],
+                                       [w, 0, tip]], atol=1e-6)
+        # The two contacts lie on the two finger lines, between palm and fingertips.
+        for c, finger in zip(grasps.contacts[i], (u[:2], u[2:]), strict=True):
+            local = in_frame(c[None], grasps.poses[i])[0]
+            assert palm_top < local[2] < tip
+            np.testing.assert_allclose(local[:2], finger[0, :2], atol=1e-6)
+    (contacts,) = column(data["/world/grasps/contacts"], "Points3D:positions")
+    assert len(contacts) == 2 * len(EPSILON)
 
 
 def test_gripper_boxes_are_none_for_a_mesh_gripper_and_exact_at_any_width(gripper):
@@ -196,7 +190,7 @@ def test_gripper_boxes_are_none_for_a_mesh_gripper_and_exact_at_any_width(grippe
     assert viz.gripper_boxes(meshy, widths) is None
 
 
-def test_a_mesh_gripper_is_drawn_as_its_mesh_coloured_by_epsilon(box, tmp_path):
+def test_a_mesh_gripper_crowd_is_forks_and_its_selected_grasp_its_mesh(box, tmp_path):
     import trimesh
 
     finger = trimesh.creation.box(extents=(0.01, 0.02, 0.04))
@@ -206,29 +200,15 @@ def test_a_mesh_gripper_is_drawn_as_its_mesh_coloured_by_epsilon(box, tmp_path):
     with viz.open_recording(save=path) as rec:
         viz.log_grasp_scene(box, top_grasps(), meshy, friction=0.5, recording=rec)
     data = read_rrd(path)
-    assert "/world/grasps/fingers" not in data and "/world/selected/gripper" in data
-    grasps = top_grasps()
-    by_entity = instances_by_entity(data)
-    assert sum(len(t) for t in by_entity.values()) == len(EPSILON)
-    assert len(by_entity["/world/grasps/failures"]) == int((EPSILON == 0).sum())
-    (vertices,) = column(data["/world/grasps/failures"], "Mesh3D:vertex_positions")
+    assert "/world/selected/fingers" not in data and "/world/selected/gripper" in data
+    assert len(forks(data)[0]) == len(EPSILON)
+    (vertices,) = column(data["/world/selected/gripper"], "Mesh3D:vertex_positions")
     np.testing.assert_allclose(np.asarray(vertices), meshy.mesh().vertices, atol=1e-6)
-    where = {}
-    for path_, translations in by_entity.items():
-        (albedo,) = column(data[path_], "Mesh3D:albedo_factor")
-        colour = rgba(albedo[0])[:3]
-        if path_.endswith("failures"):
-            assert colour == viz.FAILURE_COLOR[:3]
-        else:
-            assert colour == tuple(viz.bin_colors()[int(path_.rsplit("_", 1)[1]), :3])
-        for t in translations:
-            where[int(np.argmin(np.linalg.norm(grasps.poses[:, :3, 3] - t, axis=1)))] = path_
-    assert where[int(np.argmax(EPSILON))] == f"/world/grasps/eps_{viz.NUM_BINS - 1:02d}"
-    assert {where[i] for i in np.flatnonzero(EPSILON == 0)} == {"/world/grasps/failures"}
-    batches = [b for b in data["/world/selected/gripper"] if "grasp" in b.schema.names]
-    colours = [rgba(r[0]) for r in column(batches, "Mesh3D:albedo_factor")]
+    colours = [rgba(r[0]) for r in timeline_rows(data["/world/selected/gripper"],
+                                                  "Mesh3D:albedo_factor")]
     assert colours[0][:3] == tuple(viz.bin_colors()[-1, :3])
     assert colours[-1][:3] == viz.FAILURE_COLOR[:3]
+    assert {c[3] for c in colours} == {viz.SELECTED_ALPHA}
 
 
 def test_epsilon_over_the_grasp_timeline_is_best_first(scene):
@@ -242,12 +222,10 @@ def test_epsilon_over_the_grasp_timeline_is_best_first(scene):
 
 def test_selected_pose_at_step_i_is_the_ith_best_grasp(scene):
     _, data = scene
-    batches = [b for b in data["/world/selected"] if "grasp" in b.schema.names]
-    steps = np.asarray(column(batches, "grasp"))
-    translations = np.asarray([row[0] for row in column(batches, "Transform3D:translation")])
+    translations = np.asarray([r[0] for r in timeline_rows(data["/world/selected"],
+                                                           "Transform3D:translation")])
     best_first = top_grasps().sorted_best_first()
-    np.testing.assert_allclose(translations[np.argsort(steps)], best_first.poses[:, :3, 3],
-                               atol=1e-6)
+    np.testing.assert_allclose(translations, best_first.poses[:, :3, 3], atol=1e-6)
     points = column(data["/world/selected_contacts/points"], "Points3D:positions")
     assert [len(p) for p in points] == [2] * len(EPSILON)
 
@@ -260,87 +238,108 @@ def _bin_of(colour) -> int:
     return int(b)
 
 
-def test_colours_follow_epsilon(scene, gripper):
+def test_colours_follow_epsilon_over_all_grasps(scene):
     _, data = scene
     grasps = top_grasps()
-    centres, _, colours = finger_boxes(data)
-    assert (colours[:, 0] == colours[:, 1]).all()  # both fingers of a grasp alike
-    assert (colours[:, :, 3] == viz.crowd_finger_alpha(len(EPSILON))).all()
-    where = {int(i): _bin_of(c) for i, c in zip(which_grasp(centres, grasps, gripper),
-                                                 colours[:, 0], strict=True)}
+    stems, _, colours = forks(data)
+    assert (colours[:, 0] == colours[:, 1]).all()  # stem and fingers of a grasp alike
+    assert (colours[:, :, 3] == viz.crowd_alpha(len(EPSILON))).all()
+    idx = which_grasp(stems, grasps)
+    expected = viz.epsilon_colors(EPSILON, EPSILON > 0)  # the colours the metric gives
+    np.testing.assert_array_equal(colours[:, 0, :3], expected[idx, :3])
+    where = {int(i): _bin_of(c) for i, c in zip(idx, colours[:, 0], strict=True)}
     assert where[int(np.argmax(EPSILON))] == viz.NUM_BINS - 1
     assert {where[i] for i in np.flatnonzero(EPSILON == 0)} == {-1}  # failures: red
-    assert all(where[i] >= 0 for i in np.flatnonzero(EPSILON > 0))
-    # Among force-closure grasps a larger epsilon never lands in a lower bin.
     fc = np.flatnonzero(EPSILON > 0)
     bins = [where[i] for i in fc[np.argsort(EPSILON[fc])]]
     assert bins == sorted(bins) and bins[0] < bins[-1]
-    # The contact axes and contacts carry their grasp's colour.
-    (axis_colours,) = column(data["/world/grasps/axes"], "LineStrips3D:colors")
-    for mid, c in zip(axes_midpoints(data), axis_colours, strict=True):
-        i = int(np.argmin(np.linalg.norm(grasps.tcp_poses[:, :3, 3] - mid, axis=1)))
-        assert _bin_of(rgba(c)) == where[i]
-    # The palms are the grasp's colour, faint.
-    (palm_colours,) = column(data["/world/grasps/palms"], "Boxes3D:colors")
-    assert {rgba(c)[3] for c in palm_colours} == {viz.CROWD_PALM_ALPHA}
-    # The step-through gripper: best grasp in the top colour, the last one a failure.
-    batches = [b for b in data["/world/selected/fingers"] if "grasp" in b.schema.names]
-    steps = column(batches, "grasp")
-    rows = [[rgba(c) for c in r] for r in column(batches, "Boxes3D:colors")]
-    rows = [rows[j] for j in np.argsort(steps)]
-    assert all(len(r) == 2 for r in rows)
-    expected = viz.epsilon_colors(np.sort(EPSILON)[::-1], np.sort(EPSILON)[::-1] > 0)
+    # The step-through: grasp i's fork and fingers in its colour, best first.
+    best = np.sort(EPSILON)[::-1]
+    expected = viz.epsilon_colors(best, best > 0)
+    rows = [[rgba(c) for c in r] for r in timeline_rows(data["/world/selected/fingers"],
+                                                        "Boxes3D:colors")]
     assert [r[0][:3] for r in rows] == [tuple(c[:3]) for c in expected]
-    assert rows[0][0][:3] == tuple(viz.bin_colors()[-1, :3])
-    assert rows[-1][0][:3] == viz.FAILURE_COLOR[:3]
+    fork_rows = [[rgba(c) for c in r] for r in timeline_rows(data["/world/selected/fork"],
+                                                             "LineStrips3D:colors")]
+    assert [r[0][:3] for r in fork_rows] == [tuple(c[:3]) for c in expected]
+    palms = [[rgba(c) for c in r] for r in timeline_rows(data["/world/selected/palm"],
+                                                         "Boxes3D:colors")]
+    assert {r[0][3] for r in palms} == {viz.SELECTED_PALM_ALPHA}  # faint
 
 
-def test_crowd_fingers_fade_as_the_crowd_grows():
-    alphas = [viz.crowd_finger_alpha(n) for n in (1, viz.CROWD_FEW, 4 * viz.CROWD_FEW, 10**6)]
-    assert alphas[0] == alphas[1] == viz.CROWD_FINGER_ALPHA
-    assert alphas[2] == round(viz.CROWD_FINGER_ALPHA / 2)  # 1 / sqrt(4)
-    assert alphas[3] == 30  # the floor
+def test_crowd_fades_as_it_grows():
+    alphas = [viz.crowd_alpha(n) for n in (1, viz.CROWD_FEW, 4 * viz.CROWD_FEW, 10**6)]
+    assert alphas[0] == alphas[1] == viz.CROWD_ALPHA
+    assert alphas[2] == round(viz.CROWD_ALPHA / 2)  # 1 / sqrt(4)
+    assert alphas[3] == viz.CROWD_MIN_ALPHA  # the floor
 
 
 def test_selected_fingers_close_on_each_grasp_width(scene, gripper):
     _, data = scene
-    batches = [b for b in data["/world/selected/fingers"] if "grasp" in b.schema.names]
-    steps = np.asarray(column(batches, "grasp"))
-    centres = [np.asarray(r) for r in column(batches, "Boxes3D:centers")]
+    centres = [np.asarray(r) for r in timeline_rows(data["/world/selected/fingers"],
+                                                    "Boxes3D:centers")]
     best_first = top_grasps().sorted_best_first()
-    for j, step in enumerate(steps):
-        np.testing.assert_allclose(centres[j], gripper.boxes(best_first.widths[step])[1][:2,
-                                                                                         :3, 3],
+    for j, c in enumerate(centres):
+        np.testing.assert_allclose(c, gripper.boxes(best_first.widths[j])[1][:2, :3, 3],
                                    atol=1e-6)
     axes = column(data["/world/selected_contacts/axis"], "LineStrips3D:strips")
     assert len(axes) == len(EPSILON)
 
 
-def test_summary_counts_and_quantiles(box, gripper):
+def test_summary_counts_quantiles_and_legend(box, gripper):
     text = viz.summary_markdown(top_grasps(), {"object": "box"})
     assert "grasps: 7" in text and "force closure: 5" in text and "not force closure: 2" in text
     assert "| 0.01 | 0.05 | 0.1 | 0.15 | 0.2 |" in text  # min, quartiles, max of the 5
+    assert "epsilon: purple 0 to yellow 0.2, over all 7 grasps; red: not force closure (2)" \
+        in text
 
 
-def test_max_grasps_draws_the_best_and_steps_through_all(box, gripper, tmp_path):
-    path = tmp_path / "best3.rrd"
-    with viz.open_recording(save=path) as rec:
-        viz.log_grasp_scene(box, top_grasps(), gripper, max_grasps=3, recording=rec)
-    data = read_rrd(path)
-    drawn = axes_midpoints(data)
-    best3 = top_grasps().sorted_best_first().tcp_poses[:3, :3, 3]
-    np.testing.assert_allclose(np.sort(drawn, axis=0), np.sort(best3, axis=0), atol=1e-6)
-    centres, _, _ = finger_boxes(data)
-    assert sorted(which_grasp(centres, top_grasps(), gripper)) == sorted(
-        np.argsort(-EPSILON, kind="stable")[:3])
-    assert len(column(data["/scores/epsilon"], "grasp")) == len(EPSILON)
-    assert len(column(data["/world/selected"], "grasp")) == len(EPSILON)
-    assert "/world/selected_contacts/cones" not in data  # no friction given, no cones
-    (text,) = column(data["/summary"], "TextDocument:text")
-    assert "grasps: 7" in text[0] and "drawn together: the best 3" in text[0]
+def test_legend_names_the_metric_its_range_and_red(scene):
+    _, data = scene
+    (text,) = column(data["/legend/text"], "TextDocument:text")
+    assert text[0] == ("epsilon: purple 0 to yellow 0.2, over all 7 grasps; red: not force "
+                       "closure (2)")
+    (labels,) = column(data["/legend/labels"], "Points2D:labels")
+    assert labels == ["0", "0.2", "red"]
+    (bar,) = column(data["/legend/bar"], "Image:buffer")
+    assert len(bar) > 0
 
 
-def test_contact_sets_are_logged_without_a_gripper(box, tmp_path):
+def test_max_grasps_spreads_over_the_ranking_unless_best(box, gripper, tmp_path):
+    ranked = np.argsort(-EPSILON, kind="stable")
+    for best, expected in ((False, ranked[[0, 3, 6]]), (True, ranked[:3])):
+        path = tmp_path / f"three_{best}.rrd"
+        with viz.open_recording(save=path) as rec:
+            viz.log_grasp_scene(box, top_grasps(), gripper, max_grasps=3, best=best,
+                                recording=rec)
+        data = read_rrd(path)
+        drawn = which_grasp(forks(data)[0], top_grasps())
+        assert sorted(drawn) == sorted(expected)
+        assert len(column(data["/scores/epsilon"], "grasp")) == len(EPSILON)
+        assert len(column(data["/world/selected"], "grasp")) == len(EPSILON)
+        assert "/world/selected_contacts/cones" not in data  # no friction given, no cones
+        (text,) = column(data["/summary"], "TextDocument:text")
+        assert "grasps: 7" in text[0]
+        assert ("the best 3" if best else "spread over the ranking") in text[0]
+    assert EPSILON[ranked[6]] == 0  # the spread shows a failure
+
+
+def test_default_camera_frames_the_object_and_the_drawn_forks(box, gripper):
+    grasps = top_grasps()
+    centre, radius = viz.scene_frame(box, grasps, gripper)
+    stems, us = viz.fork_points(gripper, grasps.widths)
+    from meshgrasp.viz.geometry import posed
+
+    points = np.concatenate([posed(grasps.poses, stems).reshape(-1, 3),
+                             posed(grasps.poses, us).reshape(-1, 3), box.mesh.vertices])
+    assert (np.linalg.norm(points - centre, axis=1) <= radius + 1e-9).all()
+    # tight: some point is on the sphere, and the forks reach past the object's sphere
+    assert np.isclose(np.linalg.norm(points - centre, axis=1).max(), radius)
+    assert radius > np.linalg.norm(box.mesh.vertices - box.mesh.bounds.mean(axis=0),
+                                   axis=1).max()
+
+
+def test_contact_sets_are_linked_and_drawn_over_a_faded_object(box, tmp_path):
     sets = ContactSets(contacts=np.array([[[0.03, 0, 0], [-0.03, 0, 0], [0, 0.02, 0]]] * 2),
                        normals=np.array([[[-1.0, 0, 0], [1, 0, 0], [0, -1, 0]]] * 2),
                        force_closure=np.array([True, False]), epsilon=np.array([0.1, 0.0]))
@@ -350,8 +349,18 @@ def test_contact_sets_are_logged_without_a_gripper(box, tmp_path):
     data = read_rrd(path)
     (points,) = column(data["/world/contact_sets/points"], "Points3D:positions")
     assert len(points) == 6
+    (links,) = column(data["/world/contact_sets/links"], "LineStrips3D:strips")
+    assert len(links) == 2  # one closed triangle per set
+    np.testing.assert_allclose(links[0], np.vstack([sets.contacts[0], sets.contacts[0][:1]]))
+    (link_colours,) = column(data["/world/contact_sets/links"], "LineStrips3D:colors")
+    assert rgba(link_colours[1])[:3] == viz.FAILURE_COLOR[:3]
     assert [len(p) for p in column(data["/world/selected_contacts/points"],
                                    "Points3D:positions")] == [3, 3]
+    assert [len(s) for s in column(data["/world/selected_contacts/links"],
+                                   "LineStrips3D:strips")] == [1, 1]
+    assert len(column(data["/world/selected_contacts/cones"], "Mesh3D:vertex_positions")) == 2
+    (albedo,) = column(data["/world/object/mesh"], "Mesh3D:albedo_factor")
+    assert rgba(albedo[0])[3] < 255  # the object see-through: contacts behind it show
 
 
 # ---------------------------------------------------------------------------- geometry
@@ -464,8 +473,8 @@ def test_view_mesh_save_runs_headless(tmp_path, monkeypatch, capsys):
     assert main(["view", str(BOX), "--save", str(out), "--count", "20", "--seed", "1"]) == 0
     assert "rerun " + str(out) in capsys.readouterr().out
     data = read_rrd(out)
-    drawn = len(finger_boxes(data)[0])
-    assert 0 < drawn <= 20 and len(axes_midpoints(data)) == drawn
+    drawn = len(forks(data)[0])
+    assert 0 < drawn <= 20
     steps = column(data["/scores/epsilon"], "grasp")
     assert len(steps) == drawn
 
@@ -577,7 +586,7 @@ def test_view_npz_archive_needs_and_uses_the_mesh(tmp_path, monkeypatch, gripper
     np.testing.assert_allclose(values, np.sort(EPSILON)[::-1])
 
 
-def test_view_dataset_folder_without_object_says_which_is_shown_and_how_to_pick(
+def test_view_dataset_folder_of_grasp_files_finds_objects_by_key_or_stem(
         tmp_path, monkeypatch, capsys, box, gripper):
     from meshgrasp.graspfile import write_grasp_file
 
@@ -587,21 +596,6 @@ def test_view_dataset_folder_without_object_says_which_is_shown_and_how_to_pick(
     for stem in ("a", "box", "shelf__mug"):  # a key "shelf/mug" names shelf__mug.h5
         write_grasp_file(grasps / f"{stem}.h5", top_grasps()[:2], obj=box, gripper=gripper)
     out = tmp_path / "v.rrd"
-    assert main(["view", str(tmp_path / "data"), "--save", str(out)]) == 0
-    text = capsys.readouterr().out
-    assert "showing object a, the first of 3" in text
-    assert "2 others" in text and "--object NAME" in text and "--object box" in text
     assert main(["view", str(tmp_path / "data"), "--object", "shelf/mug", "--save",
                  str(out)]) == 0
-    assert "showing" not in capsys.readouterr().out  # named: no note
-
-
-def test_view_dataset_folder_with_one_object_says_it_is_the_only_one(
-        tmp_path, monkeypatch, capsys, box, gripper):
-    from meshgrasp.graspfile import write_grasp_file
-
-    headless(monkeypatch)
-    (tmp_path / "data").mkdir()
-    write_grasp_file(tmp_path / "data" / "box.h5", top_grasps()[:2], obj=box, gripper=gripper)
-    assert main(["view", str(tmp_path / "data"), "--save", str(tmp_path / "v.rrd")]) == 0
-    assert "showing object box, the only one in" in capsys.readouterr().out
+    assert "box: 2 grasps" in capsys.readouterr().out

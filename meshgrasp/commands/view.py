@@ -7,7 +7,7 @@ import os
 import shlex
 import sys
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 from meshgrasp.commands.sample import DEFAULT_COUNT
 
@@ -15,12 +15,13 @@ HELP = "look at grasps in rerun: a mesh (sampled now), a grasp file or a dataset
 
 DESCRIPTION = """\
 Show an object and its grasps in the rerun viewer: the mesh, its centre of mass and axes;
-at every drawn grasp the outlines of the gripper's fingers (closed to the grasp's width)
-and its contact axis, a line through its two contacts, coloured by epsilon (viridis:
-purple low, yellow high; red: not force closure); and a `grasp` timeline that steps
-through the grasps best first, drawing each one's gripper with its contacts, inward
-normals and friction cones. A plot shows epsilon along the timeline and a panel
-summarises the parameters and counts.
+each drawn grasp as a line fork in the gripper's own dimensions (stem, crossbar, two
+fingers closed on its contacts), coloured by a metric over all the object's grasps
+(--color-by; epsilon by default: viridis purple low to yellow high, red not force
+closure), with a legend naming the metric, its range and what red means; and a `grasp`
+timeline that steps through the grasps best first, drawing each one's fork, fingers,
+contacts, inward normals and friction cones. A plot shows the scores along the timeline
+and a panel summarises the parameters and counts.
 
 SOURCE is one of
   a mesh file (.obj, .stl, .ply, ...)  grasps are sampled and scored first
@@ -28,9 +29,10 @@ SOURCE is one of
   a grasp file (.h5)                   written by `meshgrasp sample --out`
   a grasp archive (.npz)               written by `meshgrasp sample --out X.npz`; it
                                        stores no mesh path: give --mesh FILE
-  a dataset folder                     written by `meshgrasp generate`; the object
-                                       named by --object (default: the first, named
-                                       in the output)
+  a dataset folder                     written by `meshgrasp generate`: every object on
+                                       an `object` timeline (--save ALL.rrd), a contact
+                                       sheet (--sheet SHEET.png), or one object
+                                       (--object NAME)
 
 Where the recording goes:
   --save FILE.rrd      write a file; open it later with `rerun FILE.rrd`
@@ -42,9 +44,24 @@ recording is saved to SOURCE_STEM.rrd in the current folder, and the path is pri
 
 Examples:
   meshgrasp view assets/mug.obj --save mug.rrd && rerun mug.rrd
-  meshgrasp view mug_grasps.h5 --max-grasps 20 --spawn
+  meshgrasp view mug_grasps.h5 --max-grasps 20 --best --spawn
+  meshgrasp view mug_grasps.h5 --color-by physics_held --save mug.rrd
+  meshgrasp view data/ --save all.rrd          # every object, on the object timeline
+  meshgrasp view data/ --sheet sheet.png       # a contact sheet, headless
   meshgrasp view data/ --object mug --connect rerun+http://127.0.0.1:9876/proxy
 """
+
+class _Loaded(NamedTuple):
+    """One object's grasps, ready to log."""
+
+    obj: Any
+    grasps: Any
+    gripper: Any
+    summary: dict[str, Any]
+    friction: float | None
+    metrics: dict[str, Any] | None = None
+    sources: dict[str, str] | None = None
+
 
 MESH_SUFFIXES = {".obj", ".stl", ".ply", ".off", ".glb", ".gltf", ".dae", ".3mf"}
 GRASP_FILE_SUFFIXES = {".h5", ".hdf5"}
@@ -62,9 +79,20 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
     out.add_argument("--spawn", action="store_true", help="open a viewer window")
     out.add_argument("--connect", metavar="URL", default=None,
                      help="stream to a running viewer, e.g. rerun+http://127.0.0.1:9876/proxy")
-    p.add_argument("--max-grasps", type=int, default=50, metavar="DRAWN",
-                   help="draw the best DRAWN grasps together (default 50; 0 for all); the "
-                        "grasp timeline steps through every grasp")
+    p.add_argument("--max-grasps", type=_count_or_all, default=50, metavar="N",
+                   help="draw N grasps together (default 50; 'all' for every grasp): "
+                        "spread over the whole ranking (best, worst and between, failures "
+                        "included) unless --best; the grasp timeline has every grasp")
+    p.add_argument("--best", action="store_true",
+                   help="draw the best N grasps instead of a spread over the ranking")
+    p.add_argument("--color-by", default="epsilon", metavar="METRIC",
+                   help="colour grasps by epsilon (default), force_closure, physics (the "
+                        "simulation's label) or any column stored under "
+                        "grasps/qualities of the grasp file (physics_drift, "
+                        "robust_epsilon, ...)")
+    p.add_argument("--sheet", type=Path, default=None, metavar="FILE.png",
+                   help="dataset folder: render a contact sheet (a grid of objects with "
+                        "their forks) to this PNG instead of a recording")
     p.add_argument("--object", default=None, metavar="NAME",
                    help="dataset folder: the object to show (its key, file stem or "
                         "object name)")
@@ -91,6 +119,19 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
     return p
 
 
+def _count_or_all(text: str) -> int | None:
+    """--max-grasps: a count >= 1, or 'all' (0 is read as all too, as before)."""
+    if text.strip().lower() == "all":
+        return None
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a count or 'all', got {text!r}") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"max_grasps must be >= 0 or 'all', got {value}")
+    return value or None
+
+
 def _check_can_spawn_or_none(spawn: bool) -> str | None:
     """An error message when --spawn cannot work here, before any slow work."""
     if not spawn:
@@ -104,7 +145,7 @@ def _check_can_spawn_or_none(spawn: bool) -> str | None:
     return None
 
 
-def _from_mesh(args: argparse.Namespace) -> tuple[Any, Any, Any, dict[str, Any], float]:
+def _from_mesh(args: argparse.Namespace) -> _Loaded:
     from meshgrasp.grippers import gripper_from_spec
     from meshgrasp.objects import load_object
     from meshgrasp.sampling import sample_antipodal_grasps
@@ -118,56 +159,31 @@ def _from_mesh(args: argparse.Namespace) -> tuple[Any, Any, Any, dict[str, Any],
                "candidates tried": stats.candidates,
                "collision free": stats.collision_free,
                "sampling seconds": round(stats.seconds.get("total", float("nan")), 3)}
-    return obj, grasps, gripper, summary, friction
+    return _Loaded(obj, grasps, gripper, summary, friction)
 
 
-def _resolve_mesh(stored: str, grasp_file: Path, override: Path | None) -> Path:
-    if override is not None:
-        return override
-    from meshgrasp.dataset import mesh_roots
-
-    candidates = []
-    if stored:
-        p = Path(stored)
-        # a dataset's files name their mesh relative to its mesh root (DIR/grasps/KEY.h5)
-        roots = mesh_roots(grasp_file.parent.parent)
-        candidates += [r / p for r in roots]
-        candidates += [p, grasp_file.parent / p, grasp_file.parent / p.name]
-    for c in candidates:
-        if c.is_file():
-            return c
-    raise FileNotFoundError(f"the object mesh of {grasp_file} ({stored or 'not stored'}) is "
-                            "not found from here; pass it with --mesh FILE")
-
-
-def _from_grasp_file(path: Path, args: argparse.Namespace
-                     ) -> tuple[Any, Any, Any, dict[str, Any], float | None]:
-    from meshgrasp.graspfile import read_grasp_file
-    from meshgrasp.grippers import ParallelJawGripper
+def _from_grasp_file(path: Path, args: argparse.Namespace) -> _Loaded:
+    from meshgrasp.graspfile import read_grasp_file, read_qualities
     from meshgrasp.objects import load_object
+    from meshgrasp.viz.datasets import find_mesh, gripper_of
 
     gf = read_grasp_file(path)
     info = gf.object_info
-    mesh = _resolve_mesh(info.get("file", ""), path, args.mesh)
+    mesh = find_mesh(info.get("file", ""), path, args.mesh)
     obj = load_object(mesh, scale=float(info.get("scale", 1.0)),
                       name=info.get("name") or None)
-    geometry = gf.gripper.get("geometry") or {}
-    gripper = None
-    if gf.gripper.get("type") != "none":
-        gripper = (ParallelJawGripper.from_dict(geometry) if geometry
-                   else ParallelJawGripper(max_width=gf.gripper.get("max_width", 0.08),
-                                           tcp_offset=gf.gripper.get("tcp_offset", 0.0)))
+    gripper = gripper_of(gf.gripper)
     friction = args.friction
     if friction is None:
         friction = info.get("friction", gf.params.get("friction"))
     summary: dict[str, Any] = {"grasp file": str(path)}
     summary.update({f"param {k}": v for k, v in sorted(gf.params.items())
                     if isinstance(v, int | float | str | bool)})
-    return obj, gf.grasps, gripper, summary, friction
+    metrics, sources = read_qualities(path)
+    return _Loaded(obj, gf.grasps, gripper, summary, friction, metrics, sources)
 
 
-def _from_npz(path: Path, args: argparse.Namespace
-              ) -> tuple[Any, Any, Any, dict[str, Any], float | None]:
+def _from_npz(path: Path, args: argparse.Namespace) -> _Loaded:
     import dataclasses
     import json
 
@@ -202,47 +218,32 @@ def _from_npz(path: Path, args: argparse.Namespace
     summary: dict[str, Any] = {"grasp archive": str(path)}
     summary.update({f"param {k}": v for k, v in sorted(params.items())
                     if isinstance(v, int | float | str | bool)})
-    return obj, grasps, gripper, summary, friction
+    return _Loaded(obj, grasps, gripper, summary, friction)
 
 
-def _dataset_grasp_file(folder: Path, name: str | None) -> Path:
-    """The grasp file of one object in a dataset folder (the named one, or the first:
-    then which one it is, and how to pick another, is printed)."""
-    files = sorted(p for p in folder.rglob("*") if p.suffix.lower() in GRASP_FILE_SUFFIXES)
-    if not files:
-        raise ValueError(f"source: no grasp files (.h5) under the folder {folder}")
-    if name is None:
-        print(_first_object_note(folder, files))
-        return files[0]
-    stem = name.replace("/", "__")  # a dataset key names its file so
-    for f in files:
-        if f.stem in (name, stem) or f.stem.removesuffix("_grasps") == name:
-            return f
+def _dataset_grasp_file(folder: Path, name: str) -> Path:
+    """The grasp file of the object ``name`` of a dataset folder (its key, file stem or
+    stored object name)."""
     from meshgrasp.graspfile import read_grasp_file
+    from meshgrasp.viz.datasets import dataset_objects
 
-    for f in files:  # slower: the name stored in the file
+    entries = dataset_objects(folder)
+    if not entries:
+        raise ValueError(f"source: the dataset {folder} has no finished objects")
+    stem = name.replace("/", "__")  # a dataset key names its file so
+    for key, f in entries:
+        if name in (key, f.stem) or f.stem in (stem, f"{stem}_grasps"):
+            return f
+    for _, f in entries:  # slower: the name stored in the file
         if read_grasp_file(f).object_info.get("name") == name:
             return f
-    stems = ", ".join(f.stem for f in files[:10])
-    raise ValueError(f"object: no object named {name!r} in {folder} (have: {stems}"
-                     f"{', ...' if len(files) > 10 else ''})")
+    keys = ", ".join(k for k, _ in entries[:10])
+    raise ValueError(f"object: no object named {name!r} in {folder} (have: {keys}"
+                     f"{', ...' if len(entries) > 10 else ''})")
 
 
-def _first_object_note(folder: Path, files: list[Path]) -> str:
-    """Which object of a dataset folder is shown without --object, and the others."""
-    shown = files[0].stem
-    if len(files) == 1:
-        return f"showing object {shown}, the only one in {folder}"
-    others = len(files) - 1
-    return (f"showing object {shown}, the first of {len(files)} in {folder} ({others} "
-            f"other{'s' if others > 1 else ''}: pick one with --object NAME, "
-            f"e.g. --object {files[1].stem})")
-
-
-def _load(args: argparse.Namespace) -> tuple[Any, Any, Any, dict[str, Any], float | None]:
+def _load(args: argparse.Namespace) -> _Loaded:
     source: Path = args.source
-    if not source.exists():
-        raise FileNotFoundError(f"source: no such file or folder: {source}")
     if source.is_dir():
         return _from_grasp_file(_dataset_grasp_file(source, args.object), args)
     suffix = source.suffix.lower()
@@ -261,7 +262,8 @@ def _validate(args: argparse.Namespace) -> None:
     the value: the sampler and the loader say the same)."""
     from meshgrasp._checks import check_int, check_positive
 
-    check_int("max_grasps", args.max_grasps, minimum=0)
+    if not args.source.exists():
+        raise FileNotFoundError(f"source: no such file or folder: {args.source}")
     check_int("count", args.count, minimum=1)
     check_int("seed", args.seed, minimum=0)
     check_positive("scale", args.scale)
@@ -277,6 +279,14 @@ def _validate(args: argparse.Namespace) -> None:
         from meshgrasp.outputs import check_output_file
 
         check_output_file("save", args.save)
+    if args.sheet is not None:
+        if not args.source.is_dir() or args.object is not None:
+            raise ValueError("sheet: a contact sheet is of a whole dataset folder (no "
+                             "--object)")
+        if args.sheet.suffix.lower() != ".png":
+            raise ValueError(f"sheet must name a .png file, got {str(args.sheet)!r}")
+        if args.save or args.spawn or args.connect:
+            raise ValueError("sheet: give --sheet alone (it writes a PNG, not a recording)")
 
 
 def _fresh_path(path: Path) -> Path:
@@ -310,11 +320,29 @@ def _log_physics(args: argparse.Namespace, obj: Any, grasps: Any, gripper: Any,
             log_physics_labels(grasps, stored[0], recording=rec)
 
 
+def _sheet(args: argparse.Namespace) -> int:
+    from meshgrasp.viz.sheet import contact_sheet
+
+    result = contact_sheet(args.source, args.sheet, max_grasps=args.max_grasps,
+                           best=args.best, color_by=args.color_by)
+    for key, error in result["skipped"]:
+        print(f"meshgrasp view: skipped {key}: {error}", file=sys.stderr)
+    print(f"saved a contact sheet of {result['objects']} objects to {args.sheet}")
+    return 0
+
+
+def _shown(path: Path) -> str:
+    return os.path.relpath(path) if not Path(path).is_absolute() else str(path)
+
+
 def run(args: argparse.Namespace) -> int:
     """Load or sample the grasps, log them to rerun, and report where they went."""
     from meshgrasp import viz
 
     _validate(args)
+    if args.sheet is not None:
+        return _sheet(args)
+    whole = args.source.is_dir() and args.object is None
     save, spawn, connect = args.save, args.spawn, args.connect
     kept = None  # an earlier recording at the default path, left as it is
     if save is None and not spawn and connect is None:
@@ -330,7 +358,7 @@ def run(args: argparse.Namespace) -> int:
         print(f"meshgrasp view: {problem}", file=sys.stderr)
         return 1
 
-    obj, grasps, gripper, summary, friction = _load(args)
+    loaded = None if whole else _load(args)
     if save is not None:
         Path(save).parent.mkdir(parents=True, exist_ok=True)  # checked writable above
     try:
@@ -345,21 +373,37 @@ def run(args: argparse.Namespace) -> int:
         # A viewer that cannot be reached shows up at the end of the block (its flush):
         # say so instead of losing data.
         with recording as rec:
-            viz.log_grasp_scene(obj, grasps, gripper, summary=summary, friction=friction,
-                                max_grasps=args.max_grasps or None, recording=rec)
-            if args.replay is not None:
-                _log_physics(args, obj, grasps, gripper, friction, rec)
+            if loaded is None:
+                from meshgrasp.viz.datasets import log_dataset
+
+                result = log_dataset(args.source, max_grasps=args.max_grasps,
+                                     best=args.best, color_by=args.color_by, recording=rec)
+            else:
+                viz.log_grasp_scene(loaded.obj, loaded.grasps, loaded.gripper,
+                                    summary=loaded.summary, friction=loaded.friction,
+                                    max_grasps=args.max_grasps, best=args.best,
+                                    color_by=args.color_by, metrics=loaded.metrics,
+                                    metric_sources=loaded.sources, recording=rec)
+                if args.replay is not None:
+                    _log_physics(args, loaded.obj, loaded.grasps, loaded.gripper,
+                                 loaded.friction, rec)
     except RuntimeError as exc:
         print(f"meshgrasp view: the recording did not reach the viewer: {exc}",
               file=sys.stderr)
         return 1
-    drawn = len(grasps) if not args.max_grasps else min(args.max_grasps, len(grasps))
-    what = f"{obj.name}: {len(grasps)} grasps ({drawn} drawn together)"
+    if loaded is None:
+        for key, error in result["skipped"]:
+            print(f"meshgrasp view: skipped {key}: {error}", file=sys.stderr)
+        what = (f"{result['objects']} objects of {args.source} on the object timeline "
+                f"({result['seconds_per_object'] * 1e3:.1f} ms per object)")
+    else:
+        n = len(loaded.grasps)
+        drawn = n if args.max_grasps is None else min(args.max_grasps, n)
+        what = f"{loaded.obj.name}: {n} grasps ({drawn} drawn together)"
     if save is not None:
-        shown_path = os.path.relpath(save) if not Path(save).is_absolute() else str(save)
         note = f" ({kept.name} exists and was kept)" if kept is not None else ""
-        print(f"saved {what} to {shown_path}{note}\n"
-              f"open it with: rerun {shlex.quote(shown_path)}")
+        print(f"saved {what} to {_shown(save)}{note}\n"
+              f"open it with: rerun {shlex.quote(_shown(save))}")
     elif spawn:
         print(f"sent {what} to a new viewer window")
     else:

@@ -1,7 +1,7 @@
-"""Colours of the viewer: viridis, the epsilon bins, the failure red, and the line styles.
+"""Colours and line styles of the viewer: viridis, the colour bins, red, green and grey.
 
-Pure numpy, no rerun: :func:`epsilon_colors` is what a test compares a recording's colours
-against.
+Pure numpy, no rerun: :func:`epsilon_colors` and :class:`meshgrasp.viz.scales.ColorScale`
+are what a test compares a recording's colours against.
 """
 
 from __future__ import annotations
@@ -11,14 +11,15 @@ from typing import Any
 import numpy as np
 
 __all__ = [
-    "VIRIDIS", "NUM_BINS", "FAILURE_COLOR", "SELECTED_ALPHA", "SELECTED_PALM_ALPHA",
-    "CROWD_FINGER_ALPHA", "CROWD_FEW", "CROWD_PALM_ALPHA", "OUTLINE_WIDTH", "PALM_WIDTH",
-    "AXIS_WIDTH", "SELECTED_OUTLINE_WIDTH", "OBJECT_COLOR", "CONTACT_COLOR", "CONE_COLOR",
-    "EDGE_COLOR", "PART_PALETTE", "colormap", "epsilon_bins", "bin_colors", "epsilon_colors",
-    "color_table", "crowd_finger_alpha",
+    "VIRIDIS", "NUM_BINS", "FAILURE_COLOR", "SUCCESS_COLOR", "MISSING_COLOR",
+    "SELECTED_ALPHA", "SELECTED_PALM_ALPHA", "CROWD_ALPHA", "CROWD_FEW", "CROWD_MIN_ALPHA",
+    "FORK_WIDTH", "SELECTED_FORK_WIDTH", "OUTLINE_WIDTH", "PALM_WIDTH", "AXIS_WIDTH",
+    "SELECTED_OUTLINE_WIDTH", "LINK_WIDTH", "OBJECT_COLOR", "FADED_OBJECT_COLOR",
+    "CONTACT_COLOR", "CONE_COLOR", "EDGE_COLOR", "PART_PALETTE", "colormap", "epsilon_bins",
+    "bin_colors", "epsilon_colors", "color_table", "crowd_alpha",
 ]
 
-
+#: viridis (matplotlib's default colormap, by van der Walt and Smith, CC0) at
 #: t = 0, 1/16, ..., 1; values read from matplotlib's ``_cm_listed.py``.
 VIRIDIS = np.array([
     [0.267004, 0.004874, 0.329415],
@@ -40,41 +41,49 @@ VIRIDIS = np.array([
     [0.993248, 0.906157, 0.143936],
 ])
 
-#: Camera distance from the look target, in radii of the framed sphere.
-
-#: Number of epsilon colour bins (one gripper mesh entity per bin).
+#: Number of colour bins of a continuous metric: a grasp gets its bin centre's colour, so
+#: that colours can be compared exactly and the legend is a short table.
 NUM_BINS = 16
 
-#: RGBA colour of grasps that are not force closure.
+#: RGBA: grasps that fail (not force closure, or a false label), grasps that succeed on a
+#: yes/no metric, and grasps with no value of the metric (NaN).
 FAILURE_COLOR = (214, 39, 40, 255)
+SUCCESS_COLOR = (44, 160, 44, 255)
+MISSING_COLOR = (150, 150, 150, 255)
 
 #: Opacity of the step-through gripper when it is a mesh (``from_mesh`` grippers).
 SELECTED_ALPHA = 90
 
-#: Opacity of the step-through gripper's palm outline (its fingers are opaque).
-SELECTED_PALM_ALPHA = 110
+#: Opacity of the step-through gripper's palm outline: faint, so that a palm bigger than
+#: the object does not dominate the view (its fingers are opaque).
+SELECTED_PALM_ALPHA = 45
 
-#: Opacity of the crowd's finger outlines when at most :data:`CROWD_FEW` grasps are drawn
-#: (fainter for more, see :func:`crowd_finger_alpha`), and of its palm outlines: the
-#: contact axes, opaque, stand out in front of them.
-CROWD_FINGER_ALPHA = 120
-CROWD_FEW = 20
-CROWD_PALM_ALPHA = 60
+#: Opacity of the crowd's fork markers: :data:`CROWD_ALPHA` up to :data:`CROWD_FEW`
+#: forks, then fainter as more are drawn (:func:`crowd_alpha`), never below
+#: :data:`CROWD_MIN_ALPHA`.
+CROWD_ALPHA = 255
+CROWD_FEW = 30
+CROWD_MIN_ALPHA = 70
 
-#: Line widths in UI points (screen space, so thin at any zoom): crowd finger outlines
-#: (and the step-through palm's), crowd palm outlines, contact axes, the step-through
-#: fingers' outlines.
+#: Line widths in UI points (screen space, so thin at any zoom): the crowd's forks, the
+#: selected grasp's fork, the selected fingers' outlines and palm outline, contact axes,
+#: the links between the contacts of a contact set.
+FORK_WIDTH = 1.2
+SELECTED_FORK_WIDTH = 2.5
 OUTLINE_WIDTH = 0.6
 PALM_WIDTH = 0.5
 AXIS_WIDTH = 3.0
 SELECTED_OUTLINE_WIDTH = 1.0
+LINK_WIDTH = 1.0
 
 OBJECT_COLOR = (190, 190, 200, 255)
+#: The object when contact sets are shown: see-through, so that contacts behind it show.
+FADED_OBJECT_COLOR = (190, 190, 200, 110)
 CONTACT_COLOR = (255, 140, 0, 255)
 CONE_COLOR = (255, 165, 0, 90)
 EDGE_COLOR = (255, 210, 120, 255)
 PART_PALETTE = np.array([[31, 119, 180], [255, 127, 14], [44, 160, 44], [148, 103, 189],
-                          [140, 86, 75], [227, 119, 194], [188, 189, 34], [23, 190, 207]])
+                         [140, 86, 75], [227, 119, 194], [188, 189, 34], [23, 190, 207]])
 
 
 def colormap(t: Any) -> np.ndarray:
@@ -138,16 +147,16 @@ def epsilon_colors(epsilon: Any, force_closure: Any, *,
 
 
 def color_table() -> np.ndarray:
-    """(NUM_BINS + 1, 4) uint8: the bins' colours, then the failure colour, so that bin -1
-    picks the last row."""
-    return np.vstack([bin_colors(), np.asarray(FAILURE_COLOR, dtype=np.uint8)])
+    """(NUM_BINS + 3, 4) uint8: the bins' colours, then success green, missing grey and
+    failure red, so that bin -3, -2 and -1 pick the last three rows."""
+    return np.vstack([bin_colors(), np.asarray([SUCCESS_COLOR, MISSING_COLOR, FAILURE_COLOR],
+                                               dtype=np.uint8)])
 
 
-
-def crowd_finger_alpha(drawn: int) -> int:
-    """Opacity of the crowd's finger outlines for ``drawn`` grasps drawn together:
-    :data:`CROWD_FINGER_ALPHA` up to :data:`CROWD_FEW` grasps, then falling as
-    ``1 / sqrt(drawn)`` (a crowd twice as dense is about as bright), never below 30."""
+def crowd_alpha(drawn: int) -> int:
+    """Opacity of the crowd's forks for ``drawn`` grasps drawn together:
+    :data:`CROWD_ALPHA` up to :data:`CROWD_FEW` grasps, then falling as
+    ``1 / sqrt(drawn)`` (a crowd twice as dense is about as bright), never below
+    :data:`CROWD_MIN_ALPHA`."""
     scale = np.sqrt(CROWD_FEW / max(int(drawn), CROWD_FEW))
-    return int(max(30, round(CROWD_FINGER_ALPHA * scale)))
-
+    return int(max(CROWD_MIN_ALPHA, round(CROWD_ALPHA * scale)))

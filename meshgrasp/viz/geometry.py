@@ -9,12 +9,14 @@ from typing import Any
 
 import numpy as np
 
+from meshgrasp.grippers import fork_marker
 from meshgrasp.wrench import cone_edges as edge_directions
 from meshgrasp.wrench import tangent_basis
 
 __all__ = [
-    "cone_meshes", "cone_edge_segments", "quaternions_xyzw", "gripper_boxes", "posed_boxes",
-    "contact_axes",
+    "cone_meshes", "cone_edge_segments", "quaternions_xyzw", "gripper_boxes",
+    "contact_axes", "fork_points", "posed", "drawn_indices", "set_links", "links_per_set",
+    "bounding_sphere",
 ]
 
 
@@ -130,24 +132,6 @@ def gripper_boxes(gripper: Any, widths: Any) -> tuple[np.ndarray, np.ndarray] | 
     return np.asarray(extents, dtype=np.float64), transforms
 
 
-def posed_boxes(poses: np.ndarray, quats: np.ndarray, extents: np.ndarray,
-                 transforms: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Centres, xyzw quaternions and half sizes, (n * m, .), of m boxes given per grasp by
-    base-from-box ``transforms`` (n, m, 4, 4) at object-from-gripper-base ``poses`` (whose
-    xyzw quaternions are ``quats``, (n, 4))."""
-    m = transforms.shape[1]
-    centers = (np.einsum("nij,nmj->nmi", poses[:, :3, :3], transforms[:, :, :3, 3])
-               + poses[:, None, :3, 3]).reshape(-1, 3)
-    if np.allclose(transforms[:, :, :3, :3], np.eye(3)):
-        box_quats = np.repeat(quats, m, axis=0)  # axis-aligned boxes: the grasp's rotation
-    else:
-        box_quats = quaternions_xyzw((poses[:, None, :3, :3] @ transforms[:, :, :3, :3])
-                                      .reshape(-1, 3, 3))
-    half = np.tile(0.5 * extents, (len(poses), 1))
-    return centers, box_quats, half
-
-
-
 def contact_axes(contacts: np.ndarray, overhang: float) -> np.ndarray:
     """Each grasp's contact axis: the segment from contact 0 to contact 1, extended by
     ``overhang`` metres beyond each contact (so that it shows outside an opaque object).
@@ -167,3 +151,100 @@ def contact_axes(contacts: np.ndarray, overhang: float) -> np.ndarray:
     return np.stack([c[:, 0] - overhang * u, c[:, 1] + overhang * u], axis=1)
 
 
+
+
+def fork_points(gripper: Any, widths: Any) -> tuple[np.ndarray, np.ndarray]:
+    """The fork marker of each grasp in the gripper's base frame, closed to its width.
+
+    ACRONYM's and GraspGen's line fork (:func:`meshgrasp.grippers.fork_marker`: a stem
+    from the base origin to the top of the palm, a crossbar there, two fingers up to the
+    fingertips), in the gripper's own dimensions, but with its fingers at the grasp's
+    width, ``x = +-w/2``: they pass through the two contacts (at ``z = tcp_offset``).
+
+    Parameters
+    ----------
+    gripper : ParallelJawGripper
+    widths : (n,) float, metres
+        Clipped to the gripper's opening range.
+
+    Returns
+    -------
+    stems : (n, 2, 3) float64, metres
+        Base origin, then the top of the palm.
+    forks : (n, 4, 3) float64, metres
+        One strip: -x fingertip, -x finger base, +x finger base, +x fingertip.
+    """
+    seg = fork_marker(gripper)
+    palm_top, tip = float(seg[0, 1, 2]), float(seg[2, 1, 2])
+    w = np.clip(np.asarray(widths, dtype=np.float64), gripper.min_width, gripper.max_width)
+    n = len(w)
+    stems = np.zeros((n, 2, 3))
+    stems[:, 1, 2] = palm_top
+    forks = np.zeros((n, 4, 3))
+    forks[:, :, 0] = np.outer(0.5 * w, [-1.0, -1.0, 1.0, 1.0])
+    forks[:, :, 2] = [tip, palm_top, palm_top, tip]
+    return stems, forks
+
+
+def posed(poses: np.ndarray, points: np.ndarray) -> np.ndarray:
+    """Points given per pose in its local frame, (n, k, 3), moved by ``poses`` (n, 4, 4)
+    to the object frame."""
+    return np.einsum("nij,nkj->nki", poses[:, :3, :3], points) + poses[:, None, :3, 3]
+
+
+def drawn_indices(count: int, max_grasps: int | None, *, best: bool = False) -> np.ndarray:
+    """Which of ``count`` grasps, ranked best first, to draw together.
+
+    All when ``max_grasps`` is None or at least ``count``; else the best ``max_grasps``
+    (``best=True``) or ``max_grasps`` spread evenly over the whole ranking: the best, the
+    worst and those between, so that failures (ranked last) are in view too.
+
+    Returns
+    -------
+    (m,) int64, increasing
+    """
+    if max_grasps is None or max_grasps >= count:
+        return np.arange(count)
+    if best or max_grasps <= 1:
+        return np.arange(max_grasps)
+    return np.unique(np.round(np.linspace(0, count - 1, max_grasps)).astype(np.int64))
+
+
+def set_links(contacts: np.ndarray) -> np.ndarray:
+    """Lines linking the contacts of each contact set, as strips.
+
+    Two contacts: the segment between them; three: the closed triangle; more: a star from
+    the set's centroid to each contact (a polygon through unordered points could cross
+    itself).
+
+    Parameters
+    ----------
+    contacts : (n, k, 3) float, metres
+
+    Returns
+    -------
+    (m, p, 3) float64, metres
+        ``m = n`` strips of ``p = 2`` (k = 2) or ``4`` (k = 3) points, else ``m = n k``
+        strips of 2 points, set by set.
+    """
+    c = np.asarray(contacts, dtype=np.float64)
+    n, k = c.shape[:2]
+    if k <= 2:
+        return c
+    if k == 3:
+        return np.concatenate([c, c[:, :1]], axis=1)
+    centre = np.broadcast_to(c.mean(axis=1, keepdims=True), c.shape)
+    return np.stack([centre, c], axis=2).reshape(n * k, 2, 3)
+
+
+def links_per_set(num_contacts: int) -> int:
+    """How many strips :func:`set_links` gives per set of ``num_contacts`` contacts."""
+    return 1 if num_contacts <= 3 else num_contacts
+
+
+def bounding_sphere(points: np.ndarray) -> tuple[np.ndarray, float]:
+    """Centre (of the bounding box) and radius of a sphere holding ``points`` (m, 3)."""
+    p = np.asarray(points, dtype=np.float64).reshape(-1, 3)
+    lo, hi = p.min(axis=0), p.max(axis=0)
+    c = 0.5 * (lo + hi)
+    return c, float(np.linalg.norm(p - c, axis=1).max())

@@ -1,4 +1,4 @@
-"""One object's whole scene: the scores plot, the summary panel and the default blueprint."""
+"""One object's whole scene: grasps, legend, scores plot, summary and default blueprint."""
 
 from __future__ import annotations
 
@@ -10,8 +10,13 @@ import numpy as np
 
 from meshgrasp._checks import check_int
 from meshgrasp.grasps import ContactSets, Grasps
+from meshgrasp.viz.colors import FADED_OBJECT_COLOR, OBJECT_COLOR
+from meshgrasp.viz.contact_sets import log_contact_sets
+from meshgrasp.viz.geometry import bounding_sphere, drawn_indices, fork_points, posed
+from meshgrasp.viz.jaw_grasps import log_grasps
 from meshgrasp.viz.recording import GRASP_TIMELINE, rerun_sdk, stream
-from meshgrasp.viz.writers import check_grasps, log_contact_sets, log_grasps, log_object, log_world
+from meshgrasp.viz.scales import ColorScale, best_first_order, color_scale
+from meshgrasp.viz.writers import check_grasps, log_legend, log_object, log_world
 
 if TYPE_CHECKING:  # pragma: no cover
     import rerun as rr
@@ -20,40 +25,47 @@ if TYPE_CHECKING:  # pragma: no cover
     from meshgrasp.objects import GraspObject
 
 __all__ = [
-    "summary_markdown", "log_scores", "default_blueprint", "log_grasp_scene",
+    "EYE_DISTANCE", "EYE_DIRECTION", "summary_markdown", "log_scores", "default_blueprint",
+    "scene_frame", "log_grasp_scene",
 ]
-
 
 logger = logging.getLogger(__name__)
 
 #: Camera distance from the look target, in radii of the framed sphere.
-_EYE_DISTANCE = 2.3
+EYE_DISTANCE = 2.3
+
+#: Orbit eye direction from the look target: in front, to the side and above.
+EYE_DIRECTION = np.array([0.55, -0.7, 0.45])
 
 
 def summary_markdown(grasps: Grasps | ContactSets, summary: Mapping[str, Any] | None = None, *,
-                     drawn: int | None = None) -> str:
-    """The summary panel's markdown: parameters, counts and epsilon quantiles."""
+                     drawn: int | None = None, best: bool = False,
+                     scale: ColorScale | None = None) -> str:
+    """The summary panel's markdown: the colour legend, parameters, counts, epsilon
+    quantiles."""
     eps = np.asarray(grasps.epsilon, dtype=np.float64)
     fc = np.asarray(grasps.force_closure, dtype=bool)
-    lines = ["# meshgrasp grasps", ""]
-    if summary:
-        lines += ["| parameter | value |", "|---|---|"]
-        lines += [f"| {k} | {_fmt(v)} |" for k, v in summary.items()]
-        lines.append("")
+    if scale is None:
+        scale = color_scale("epsilon", epsilon=eps, force_closure=fc)
+    lines = ["# meshgrasp grasps", "", f"**Colour**: {scale.legend()}.", ""]
     n = len(grasps)
     lines += ["## Counts", "", f"- grasps: {n}",
               f"- force closure: {int(fc.sum())} ({100.0 * fc.mean() if n else 0.0:.1f} %)",
               f"- not force closure: {int(n - fc.sum())}"]
     if drawn is not None and drawn < n:
-        lines.append(f"- drawn together: the best {drawn} (the `grasp` timeline has all)")
+        which = "the best" if best else "spread over the ranking (best, worst, between):"
+        lines.append(f"- drawn together: {which} {drawn} (the `grasp` timeline has all)")
     lines.append("")
     if fc.any():
         q = np.quantile(eps[fc], [0.0, 0.25, 0.5, 0.75, 1.0])
         lines += ["## Epsilon (force-closure grasps)", "",
                   "| min | 25 % | median | 75 % | max |", "|---|---|---|---|---|",
                   "| " + " | ".join(f"{v:.4g}" for v in q) + " |", ""]
-    lines += ["Colours: viridis by epsilon (purple low, yellow high); red: not force closure.",
-              "Step through grasps best first on the `grasp` timeline."]
+    if summary:
+        lines += ["## Parameters", "", "| parameter | value |", "|---|---|"]
+        lines += [f"| {k} | {_fmt(v)} |" for k, v in summary.items()]
+        lines.append("")
+    lines += ["Step through the grasps best first (by epsilon) on the `grasp` timeline."]
     return "\n".join(lines)
 
 
@@ -67,8 +79,9 @@ def _fmt(value: Any) -> str:
 
 def log_scores(grasps: Grasps | ContactSets, summary: Mapping[str, Any] | None = None, *,
                recording: rr.RecordingStream | None = None, drawn: int | None = None,
+               best: bool = False, scale: ColorScale | None = None,
                entity: str = "scores", summary_entity: str = "summary") -> None:
-    """Log epsilon over the ``grasp`` timeline (best first) and the summary text.
+    """Log epsilon (and the colour metric) over the ``grasp`` timeline, and the summary.
 
     Parameters
     ----------
@@ -79,93 +92,124 @@ def log_scores(grasps: Grasps | ContactSets, summary: Mapping[str, Any] | None =
         Parameters to list in the summary panel (object, sampler settings, ...).
     recording : rerun.RecordingStream, optional
     drawn : int, optional
-        How many of the best grasps the 3D view draws together (noted in the summary).
+        How many grasps the 3D view draws together (noted in the summary).
+    best : bool
+        Whether those are the best ones (else spread over the ranking).
+    scale : ColorScale, optional
+        The colour metric, in the order of ``grasps``; plotted as ``scores/<name>`` too
+        when it is not epsilon, and named in the summary.
     """
     check_grasps(grasps, sets=True)
     rerun = rerun_sdk()
     rec = stream(recording)
-    g = grasps.sorted_best_first()
-    plotted = g
+    order = best_first_order(grasps.epsilon)
+    g = grasps[order]
+    index = [rerun.TimeColumn(GRASP_TIMELINE, sequence=np.arange(len(g)))]
     rec.log(f"{entity}/epsilon",
             rerun.SeriesLines(names="epsilon", colors=(255, 190, 60), widths=2.0), static=True)
-    if len(plotted):
-        eps = np.asarray(plotted.epsilon, dtype=np.float64)
-        rec.send_columns(f"{entity}/epsilon",
-                         indexes=[rerun.TimeColumn(GRASP_TIMELINE, sequence=np.arange(len(eps)))],
-                         columns=rerun.Scalars.columns(scalars=eps))
-    rec.log(summary_entity, rerun.TextDocument(summary_markdown(g, summary, drawn=drawn),
-                                               media_type=rerun.MediaType.MARKDOWN),
-            static=True)
+    if len(g):
+        rec.send_columns(f"{entity}/epsilon", indexes=index,
+                         columns=rerun.Scalars.columns(
+                             scalars=np.asarray(g.epsilon, dtype=np.float64)))
+    if scale is not None and scale.name != "epsilon" and len(g):
+        path = f"{entity}/{scale.name.replace('/', '_')}"
+        rec.log(path, rerun.SeriesLines(names=scale.name, colors=(120, 200, 255), widths=1.5),
+                static=True)
+        rec.send_columns(path, indexes=index,
+                         columns=rerun.Scalars.columns(scalars=scale.values[order]))
+    rec.log(summary_entity, rerun.TextDocument(
+        summary_markdown(grasps, summary, drawn=drawn, best=best, scale=scale),
+        media_type=rerun.MediaType.MARKDOWN), static=True)
 
 
 def default_blueprint(center: Any = None, radius: float | None = None, *,
-                      num_grasps: int | None = None,
-                      epsilon_max: float | None = None) -> rrb.Blueprint:
-    """The default layout: the 3D world, the epsilon plot, the summary; panels collapsed.
+                      num_grasps: int | None = None, epsilon_max: float | None = None,
+                      legend: str | None = None, timeline: str = GRASP_TIMELINE
+                      ) -> rrb.Blueprint:
+    """The default layout: the 3D world; the legend, the summary and the plot beside it.
 
     Parameters
     ----------
     center : (3,) float, metres, optional
-        Where the 3D camera looks (:func:`log_grasp_scene`: the object's bounding-box
-        centre).
+        Where the 3D camera looks (:func:`log_grasp_scene`: :func:`scene_frame`).
     radius : float, metres, optional
-        Radius of the sphere around ``center`` to frame (:func:`log_grasp_scene`: the
-        object's bounding sphere, so that the object fills most of the view).
+        Radius of the sphere around ``center`` to frame (the object and the drawn forks).
     num_grasps : int, optional
         Length of the ``grasp`` timeline: the plot's x range (else rerun's automatic one).
     epsilon_max : float, optional
         Top of the plot's y range (from 0; else rerun's automatic one).
+    legend : str, optional
+        Name of the legend panel (the colour bar at ``legend``): the colour metric and its
+        range. No legend panel when None.
+    timeline : str
+        The timeline the time panel shows (``object`` for a whole dataset).
 
-    The convex parts and the crowd's palms start hidden (toggle ``world/object/parts`` and
-    ``world/grasps/palms`` in the blueprint panel).
+    The convex parts start hidden (toggle ``world/object/parts`` in the blueprint panel).
     """
     import rerun.blueprint as rrb
 
     eye = None
     if center is not None and radius is not None:
         c = np.asarray(center, dtype=np.float64)
-        # Orbit eye in front, to the side and above, far enough to see the whole sphere.
-        direction = np.array([0.55, -0.7, 0.45])
         eye = rrb.EyeControls3D(kind=rrb.Eye3DKind.Orbital,
-                                position=c + _EYE_DISTANCE * radius * direction
-                                / np.linalg.norm(direction),
+                                position=c + EYE_DISTANCE * radius * EYE_DIRECTION
+                                / np.linalg.norm(EYE_DIRECTION),
                                 look_target=c, eye_up=(0.0, 0.0, 1.0))
+    rerun = rerun_sdk()
     plot: dict[str, Any] = {}
     if num_grasps:
-        plot["axis_x"] = rrb.TimeAxis(view_range=rerun_sdk().TimeRange(
-            start=rerun_sdk().TimeRangeBoundary.absolute(seq=0),
-            end=rerun_sdk().TimeRangeBoundary.absolute(seq=max(num_grasps - 1, 1))))
+        plot["axis_x"] = rrb.TimeAxis(view_range=rerun.TimeRange(
+            start=rerun.TimeRangeBoundary.absolute(seq=0),
+            end=rerun.TimeRangeBoundary.absolute(seq=max(num_grasps - 1, 1))))
     if epsilon_max is not None and epsilon_max > 0:
         plot["axis_y"] = rrb.ScalarAxis(range=(0.0, 1.05 * float(epsilon_max)))
     hidden = rrb.EntityBehavior(visible=False)
     view3d = rrb.Spatial3DView(origin="world", name="grasps", eye_controls=eye,
-                               overrides={"world/object/parts": hidden,
-                                          "world/grasps/palms": hidden})
+                               overrides={"world/object/parts": hidden})
+    side: list[Any] = []
+    shares: list[float] = []
+    if legend is not None:
+        side.append(rrb.Spatial2DView(origin="legend", name=legend,
+                                      contents=["legend/bar", "legend/labels"]))
+        shares.append(0.35)
+    side += [rrb.TextDocumentView(origin="summary", name="summary"),
+             rrb.TimeSeriesView(origin="scores", name="scores, best first", **plot)]
+    shares += [1.0, 1.0]
     return rrb.Blueprint(
-        rrb.Horizontal(
-            view3d,
-            rrb.Vertical(rrb.TextDocumentView(origin="summary", name="summary"),
-                         rrb.TimeSeriesView(origin="scores", name="epsilon, best first", **plot),
-                         row_shares=[1, 1]),
-            column_shares=[3, 1]),
+        rrb.Horizontal(view3d, rrb.Vertical(*side, row_shares=shares), column_shares=[3, 1]),
         rrb.BlueprintPanel(state="collapsed"),
         rrb.SelectionPanel(state="collapsed"),
-        rrb.TimePanel(timeline=GRASP_TIMELINE, state="collapsed", play_state="paused"))
+        rrb.TimePanel(timeline=timeline, state="collapsed", play_state="paused"))
 
 
-def _object_frame(obj: GraspObject) -> tuple[np.ndarray, float]:
-    """Centre and radius of the object's bounding sphere (about its bounding-box centre):
-    what the default camera frames. The grippers reach out past it; the object is what
-    the grasps are read against."""
-    vertices = np.asarray(obj.mesh.vertices, dtype=np.float64)
-    lo, hi = vertices.min(axis=0), vertices.max(axis=0)
-    c = 0.5 * (lo + hi)
-    return c, float(np.linalg.norm(vertices - c, axis=1).max())
+def scene_frame(obj: GraspObject, grasps: Grasps | ContactSets, gripper: Any = None, *,
+                max_grasps: int | None = None, best: bool = False
+                ) -> tuple[np.ndarray, float]:
+    """Centre and radius of the sphere the default camera frames: the object's vertices
+    and the forks drawn together (for jaw grasps; their stems reach out past the object).
+
+    Returns
+    -------
+    center : (3,) float64, metres
+    radius : float, metres
+    """
+    points = [np.asarray(obj.mesh.vertices, dtype=np.float64)]
+    if isinstance(grasps, Grasps) and gripper is not None and len(grasps):
+        g = grasps[best_first_order(grasps.epsilon)]
+        pick = drawn_indices(len(g), max_grasps, best=best)
+        stems, forks = fork_points(gripper, g.widths[pick])
+        p = np.asarray(g.poses, dtype=np.float64)[pick]
+        points += [posed(p, stems).reshape(-1, 3), posed(p, forks).reshape(-1, 3)]
+    return bounding_sphere(np.concatenate(points))
 
 
 def log_grasp_scene(obj: GraspObject, grasps: Grasps | ContactSets, gripper: Any, *,
                     summary: Mapping[str, Any] | None = None, max_grasps: int | None = None,
-                    friction: float | None = None, epsilon_max: float | None = None,
+                    best: bool = False, friction: float | None = None,
+                    color_by: str | ColorScale = "epsilon",
+                    metrics: Mapping[str, Any] | None = None,
+                    metric_sources: Mapping[str, str] | None = None,
+                    epsilon_max: float | None = None,
                     recording: rr.RecordingStream | None = None,
                     blueprint: bool = True) -> None:
     """Log everything about one object's grasps, with the default blueprint.
@@ -174,28 +218,45 @@ def log_grasp_scene(obj: GraspObject, grasps: Grasps | ContactSets, gripper: Any
     ----------
     obj : GraspObject
     grasps : Grasps or ContactSets
-        Jaw grasps (drawn with the gripper) or n-finger contact sets (contacts only).
+        Jaw grasps (drawn as forks) or n-finger contact sets (contacts, linked).
     gripper : ParallelJawGripper or None
         The gripper of jaw grasps (unused for contact sets).
     summary : mapping, optional
         Extra parameters for the summary panel (sampler settings, ...); the object's name,
         source, scale and size are added.
     max_grasps : int, optional
-        Draw only the best ``max_grasps`` grasps together in the 3D view (all when None);
-        the ``grasp`` timeline, the plot and the summary cover every grasp.
+        How many grasps to draw together (all when None): spread over the whole ranking
+        (best, worst and between, failures included) unless ``best``. The ``grasp``
+        timeline, the plot and the summary cover every grasp.
+    best : bool
+        Draw the best ``max_grasps`` instead.
     friction : float, optional
         Friction coefficient for the selected grasp's cones (none drawn when None).
+    color_by : str or ColorScale
+        The metric that colours the grasps: ``epsilon``, ``force_closure``, ``physics`` or
+        a key of ``metrics`` (:func:`~meshgrasp.viz.scales.color_scale`), over all grasps;
+        or a ready scale, one value per grasp in the order of ``grasps``.
+    metrics : mapping of str to (n,) array, optional
+        Stored per-grasp columns (:func:`meshgrasp.graspfile.read_qualities`), in the
+        order of ``grasps``.
+    metric_sources : mapping of str to str, optional
+        The columns' ``source`` attributes (shown in the legend).
     epsilon_max : float, optional
-        Epsilon at the top of the colormap (default: the largest shown).
+        With ``color_by="epsilon"``: epsilon at the top of the colormap (default the
+        largest).
     recording : rerun.RecordingStream, optional
     blueprint : bool
         Send :func:`default_blueprint` (made the default and active one).
     """
     check_grasps(grasps, sets=True)
-    if not isinstance(grasps, ContactSets) and gripper is None:
+    sets = isinstance(grasps, ContactSets)
+    if not sets and gripper is None:
         raise ValueError("gripper is required to draw parallel-jaw grasps")
     if max_grasps is not None:
         max_grasps = check_int("max_grasps", max_grasps, minimum=0)
+    scale = color_by if isinstance(color_by, ColorScale) else color_scale(
+        str(color_by), epsilon=grasps.epsilon, force_closure=grasps.force_closure,
+        metrics=metrics, sources=metric_sources, epsilon_max=epsilon_max)
     rec = stream(recording)
     info: dict[str, Any] = {"object": obj.name, "source": obj.source, "scale": obj.scale,
                             "watertight": obj.watertight,
@@ -204,24 +265,26 @@ def log_grasp_scene(obj: GraspObject, grasps: Grasps | ContactSets, gripper: Any
     if friction is not None:
         info["friction"] = friction
     info.update(summary or {})
-    g = grasps.sorted_best_first()
-    shown = g if max_grasps is None else g[:max_grasps]  # drawn together
+    n = len(grasps)
+    drawn = len(drawn_indices(n, max_grasps, best=best))
     length = 0.3 * float(obj.characteristic_length)
     if blueprint:
-        center, radius = _object_frame(obj)
+        center, radius = scene_frame(obj, grasps, gripper, max_grasps=max_grasps, best=best)
         top = epsilon_max if epsilon_max is not None else (
-            float(np.max(g.epsilon)) if len(g) else None)
-        rec.send_blueprint(default_blueprint(center, radius,
-                                             num_grasps=len(g), epsilon_max=top),
+            float(np.max(grasps.epsilon)) if n else None)
+        rec.send_blueprint(default_blueprint(center, radius, num_grasps=n, epsilon_max=top,
+                                             legend=scale.legend()),
                            make_active=True, make_default=True)
     log_world(recording=rec)
-    log_object(obj, recording=rec)
-    if isinstance(g, ContactSets):
-        log_contact_sets(g, friction=friction, epsilon_max=epsilon_max, length=length,
-                         max_drawn=max_grasps, recording=rec)
+    # Contact sets: the object see-through, so that the contacts behind it show.
+    log_object(obj, recording=rec, color=FADED_OBJECT_COLOR if sets else OBJECT_COLOR)
+    if isinstance(grasps, ContactSets):
+        log_contact_sets(grasps, scale=scale, friction=friction, length=length,
+                         max_grasps=max_grasps, best=best, recording=rec)
     else:
-        log_grasps(g, gripper, friction=friction, epsilon_max=epsilon_max, length=length,
-                   max_drawn=max_grasps, recording=rec)
-    log_scores(g, info, recording=rec, drawn=None if max_grasps is None else len(shown))
-    if max_grasps is not None and len(g) > len(shown):
-        logger.info("drawing the best %d of %d grasps together", len(shown), len(g))
+        log_grasps(grasps, gripper, scale=scale, friction=friction, length=length,
+                   max_grasps=max_grasps, best=best, recording=rec)
+    log_legend(scale, recording=rec)
+    log_scores(grasps, info, recording=rec, drawn=drawn, best=best, scale=scale)
+    if drawn < n:
+        logger.info("drawing %d of %d grasps together", drawn, n)

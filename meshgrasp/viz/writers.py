@@ -1,7 +1,9 @@
-"""The ``log_*`` writers: object, contacts, jaw grasps, fork markers and contact sets.
+"""The basic ``log_*`` writers: world frame, object, contacts, fork markers, legend.
 
-Every writer takes ``recording=`` (a ``rerun.RecordingStream``; rerun's global one when
-omitted) and logs under the entity paths listed in :mod:`meshgrasp.viz`.
+Every writer takes ``recording=`` (a ``rerun.RecordingStream`` or an
+:class:`~meshgrasp.viz.recording.OpenRecording`; rerun's global one when omitted) and logs
+under the entity paths listed in :mod:`meshgrasp.viz`. Jaw grasps and contact sets have
+their own modules (:mod:`~meshgrasp.viz.jaw_grasps`, :mod:`~meshgrasp.viz.contact_sets`).
 """
 
 from __future__ import annotations
@@ -17,30 +19,13 @@ from meshgrasp.viz.colors import (
     AXIS_WIDTH,
     CONE_COLOR,
     CONTACT_COLOR,
-    CROWD_PALM_ALPHA,
     EDGE_COLOR,
-    NUM_BINS,
     OBJECT_COLOR,
-    OUTLINE_WIDTH,
-    PALM_WIDTH,
     PART_PALETTE,
-    SELECTED_ALPHA,
-    SELECTED_OUTLINE_WIDTH,
-    SELECTED_PALM_ALPHA,
-    color_table,
-    crowd_finger_alpha,
-    epsilon_bins,
-    epsilon_colors,
 )
-from meshgrasp.viz.geometry import (
-    cone_edge_segments,
-    cone_meshes,
-    contact_axes,
-    gripper_boxes,
-    posed_boxes,
-    quaternions_xyzw,
-)
-from meshgrasp.viz.recording import GRASP_TIMELINE, rerun_sdk, stream
+from meshgrasp.viz.geometry import cone_edge_segments, cone_meshes
+from meshgrasp.viz.recording import rerun_sdk, stream
+from meshgrasp.viz.scales import ColorScale
 
 if TYPE_CHECKING:  # pragma: no cover
     import rerun as rr
@@ -49,12 +34,13 @@ if TYPE_CHECKING:  # pragma: no cover
     from meshgrasp.objects import GraspObject
 
 __all__ = [
-    "check_grasps", "mesh3d", "log_world", "log_object", "log_contacts", "log_grasps",
-    "log_fork_markers", "log_contact_sets",
+    "check_grasps", "mesh3d", "log_world", "log_object", "log_contacts", "log_fork_markers",
+    "log_selected_contacts", "log_legend",
 ]
 
 
 def mesh3d(rerun: Any, mesh: trimesh.Trimesh, color: Any = None) -> Any:
+    """A ``rerun.Mesh3D`` of a trimesh (float32 vertices and normals, one albedo)."""
     return rerun.Mesh3D(vertex_positions=np.asarray(mesh.vertices, dtype=np.float32),
                         triangle_indices=np.asarray(mesh.faces, dtype=np.uint32),
                         vertex_normals=np.asarray(mesh.vertex_normals, dtype=np.float32),
@@ -68,7 +54,7 @@ def log_world(*, recording: rr.RecordingStream | None = None, entity: str = "wor
 
 
 def log_object(obj: GraspObject, *, recording: rr.RecordingStream | None = None,
-               entity: str = "world/object") -> None:
+               entity: str = "world/object", color: Any = OBJECT_COLOR) -> None:
     """Log an object: its mesh, convex parts, centre of mass and axes (all static).
 
     Parameters
@@ -78,12 +64,14 @@ def log_object(obj: GraspObject, *, recording: rr.RecordingStream | None = None,
     recording : rerun.RecordingStream, optional
     entity : str
         Root entity path; children are ``mesh``, ``parts/part_NNN``, ``center_of_mass``.
+    color : (4,) uint8 RGBA
+        The mesh's colour (see-through when its alpha is below 255).
     """
     rerun = rerun_sdk()
     rec = stream(recording)
     length = float(obj.characteristic_length)
     rec.log(entity, rerun.TransformAxes3D(axis_length=0.5 * length), static=True)
-    rec.log(f"{entity}/mesh", mesh3d(rerun, obj.mesh, OBJECT_COLOR), static=True)
+    rec.log(f"{entity}/mesh", mesh3d(rerun, obj.mesh, color), static=True)
     for i, part in enumerate(obj.parts):
         rgb = PART_PALETTE[i % len(PART_PALETTE)]
         rec.log(f"{entity}/parts/part_{i:03d}", mesh3d(rerun, part, (*rgb, 110)),
@@ -154,175 +142,13 @@ def _log_contact_geometry(rerun: Any, rec: Any, entity: str, p: np.ndarray, n: n
 
 
 def check_grasps(grasps: Any, *, sets: bool = False) -> None:
+    """Raise ``ValueError`` unless ``grasps`` is a Grasps (or, with ``sets``, a
+    ContactSets)."""
     kinds = (Grasps, ContactSets) if sets else (Grasps,)
     if not isinstance(grasps, kinds):
         names = " or ".join(f"meshgrasp.{k.__name__}" for k in kinds)
         raise ValueError(f"grasps must be a {names}, got {type(grasps).__name__}")
 
-
-
-def log_grasps(grasps: Grasps, gripper: Any, *, friction: float | None = None,
-               epsilon_max: float | None = None, length: float = 0.02, crowd_alpha: int = 20,
-               max_drawn: int | None = None, recording: rr.RecordingStream | None = None,
-               entity: str = "world") -> None:
-    """Log the gripper at the grasp poses, coloured by epsilon, and step through them.
-
-    The crowd (the best ``max_drawn`` grasps, all when None; static):
-
-    - a gripper made of boxes (:func:`gripper_boxes`) is drawn as the wireframe outlines of
-      its own boxes, closed to each grasp's width (its pads on the contacts): one
-      ``Boxes3D`` batch for the fingers (``world/grasps/fingers``, 2 boxes per grasp,
-      best first) and one, faint and hidden by the default blueprint, for the rest of the
-      hand (``world/grasps/palms``). A gripper made of meshes (``from_mesh``) is drawn as
-      its mesh, fully open and nearly transparent (``crowd_alpha``): one mesh per colour
-      bin (``world/grasps/eps_NN``, ``world/grasps/failures``) at its grasps' poses
-      through ``InstancePoses3D``.
-    - ``world/grasps/axes``: each grasp's contact axis, a line through its two contacts
-      (:func:`contact_axes`), in its colour.
-    - ``world/grasps/contacts``: both contacts of each grasp, in its colour.
-
-    The step-through (every grasp, on the ``grasp`` timeline, best first):
-    ``world/selected`` carries grasp i's pose; a box gripper's fingers
-    (``world/selected/fingers``, filled see-through, closed to grasp i's width) and the
-    rest of its hand (``world/selected/palm``, outlines) are drawn in grasp i's colour, a
-    mesh gripper as its mesh (``world/selected/gripper``); ``world/selected_contacts``
-    holds its contact axis, two contacts, inward normals and friction cones.
-
-    Parameters
-    ----------
-    grasps : Grasps
-        Any order; drawn sorted best first.
-    gripper : ParallelJawGripper
-        Anything with ``.mesh(width=None) -> trimesh.Trimesh`` in the base frame (the
-        pose convention of :mod:`meshgrasp.grippers`: poses are object-from-base).
-    friction : float, optional
-        Draw the selected grasp's friction cones with this coefficient.
-    epsilon_max : float, optional
-        Epsilon at the top of the colormap (default: the largest epsilon shown).
-    length : float, metres
-        Arrow length / cone height of the selected contacts, contact point size, and twice
-        the contact axes' overhang beyond the contacts.
-    crowd_alpha : int
-        Opacity 0-255 of the crowd of gripper meshes (mesh grippers only; box grippers are
-        drawn as outlines).
-    max_drawn : int, optional
-        Draw only the best ``max_drawn`` grasps together (the step-through has them all).
-    recording : rr.RecordingStream, optional
-    entity : str
-        The world entity under which ``grasps``, ``selected`` and ``selected_contacts`` go.
-    """
-    check_grasps(grasps)
-    length = check_positive("length", length)
-    crowd_alpha = check_int("crowd_alpha", crowd_alpha, minimum=0)
-    if crowd_alpha > 255:
-        raise ValueError(f"crowd_alpha must be <= 255, got {crowd_alpha}")
-    if max_drawn is not None:
-        max_drawn = check_int("max_drawn", max_drawn, minimum=0)
-    if friction is not None:
-        friction = check_positive("friction", friction, allow_zero=True)
-    rerun = rerun_sdk()
-    rec = stream(recording)
-    g = grasps.sorted_best_first()
-    count = len(g)
-    poses = np.asarray(g.poses, dtype=np.float64)
-    translations = poses[:, :3, 3]
-    quats = quaternions_xyzw(poses[:, :3, :3]) if count else np.zeros((0, 4))
-    bins = epsilon_bins(g.epsilon, g.force_closure, epsilon_max=epsilon_max)
-    table = color_table()
-    colors = table[bins]
-    boxes = gripper_boxes(gripper, g.widths)
-    mesh = gripper.mesh() if boxes is None else None
-
-    drawn = count if max_drawn is None else min(count, max_drawn)
-    if drawn and boxes is not None:
-        # Fingers (the first two boxes) apart from the rest of the hand: palms are big next
-        # to most objects, so they are drawn faint and start hidden.
-        extents, transforms = boxes
-        for path, pick, alpha, width in (
-                (f"{entity}/grasps/fingers", slice(0, 2), crowd_finger_alpha(drawn),
-                 OUTLINE_WIDTH),
-                (f"{entity}/grasps/palms", slice(2, None), CROWD_PALM_ALPHA, PALM_WIDTH)):
-            m = len(extents[pick])
-            if m == 0:
-                continue
-            centers, box_quats, half = posed_boxes(poses[:drawn], quats[:drawn],
-                                                    extents[pick], transforms[:drawn, pick])
-            box_colors = np.repeat(colors[:drawn], m, axis=0)
-            box_colors[:, 3] = alpha
-            rec.log(path, rerun.Boxes3D(centers=centers, half_sizes=half,
-                                        quaternions=box_quats, colors=box_colors,
-                                        radii=rerun.Radius.ui_points(width),
-                                        fill_mode="MajorWireframe"), static=True)
-    elif drawn:
-        # A mesh gripper: the mesh logged once per bin (its colour is the mesh's albedo),
-        # the poses of the bin's grasps its instances.
-        for b in range(-1, NUM_BINS):
-            sel = np.flatnonzero(bins[:drawn] == b)
-            if len(sel) == 0:
-                continue
-            path = f"{entity}/grasps/failures" if b < 0 else f"{entity}/grasps/eps_{b:02d}"
-            color = table[b].copy()
-            color[3] = crowd_alpha
-            assert mesh is not None  # no boxes: a gripper built from meshes
-            rec.log(path, mesh3d(rerun, mesh, color), static=True)
-            rec.log(path, rerun.InstancePoses3D(translations=translations[sel],
-                                                quaternions=quats[sel]), static=True)
-    if drawn:
-        rec.log(f"{entity}/grasps/axes",
-                rerun.LineStrips3D(contact_axes(g.contacts[:drawn], 0.5 * length),
-                                   colors=colors[:drawn],
-                                   radii=rerun.Radius.ui_points(AXIS_WIDTH)), static=True)
-        rec.log(f"{entity}/grasps/contacts",
-                rerun.Points3D(g.contacts[:drawn].reshape(-1, 3),
-                               colors=np.repeat(colors[:drawn], 2, axis=0),
-                               radii=0.12 * length), static=True)
-    if count == 0:
-        return
-
-    # The step-through, one row per grasp on the grasp timeline (columns, not a loop).
-    # No static colours on these entities: a static component would hide the per-grasp ones.
-    index = [rerun.TimeColumn(GRASP_TIMELINE, sequence=np.arange(count))]
-    rec.send_columns(f"{entity}/selected", indexes=index,
-                     columns=rerun.Transform3D.columns(translation=translations,
-                                                       quaternion=quats))
-    if boxes is not None:
-        extents, transforms = boxes
-        for path, pick, fill, alpha, width in (
-                (f"{entity}/selected/fingers", slice(0, 2), "TransparentFillMajorWireframe",
-                 255, SELECTED_OUTLINE_WIDTH),
-                (f"{entity}/selected/palm", slice(2, None), "MajorWireframe",
-                 SELECTED_PALM_ALPHA, OUTLINE_WIDTH)):
-            m = len(extents[pick])
-            if m == 0:
-                continue
-            t = transforms[:, pick]
-            rec.log(path, rerun.Boxes3D.from_fields(
-                half_sizes=0.5 * extents[pick],
-                quaternions=quaternions_xyzw(t[0, :, :3, :3]),
-                radii=rerun.Radius.ui_points(width), fill_mode=fill),
-                static=True)
-            box_colors = np.repeat(colors, m, axis=0)
-            box_colors[:, 3] = alpha
-            rec.send_columns(path, indexes=index, columns=rerun.Boxes3D.columns(
-                centers=t[:, :, :3, 3].reshape(-1, 3),
-                colors=box_colors).partition(np.full(count, m)))
-    else:
-        assert mesh is not None  # no boxes: a gripper built from meshes
-        rec.log(f"{entity}/selected/gripper", mesh3d(rerun, mesh), static=True)
-        selected = colors.copy()
-        selected[:, 3] = SELECTED_ALPHA  # see-through enough to show the contacts and cones
-        rec.send_columns(f"{entity}/selected/gripper", indexes=index,
-                         columns=rerun.Mesh3D.columns(albedo_factor=selected))
-    rec.send_columns(f"{entity}/selected_contacts/axis", indexes=index,
-                     columns=rerun.LineStrips3D.columns(
-                         strips=contact_axes(g.contacts, 0.5 * length)).partition(
-                             np.ones(count, dtype=np.int64)))
-    rec.log(f"{entity}/selected_contacts/axis",
-            rerun.LineStrips3D.from_fields(colors=CONTACT_COLOR,
-                                           radii=rerun.Radius.ui_points(AXIS_WIDTH)),
-            static=True)
-    _log_selected_contacts(rerun, rec, f"{entity}/selected_contacts", index, g.contacts,
-                           g.normals, friction=friction, length=length)
 
 
 def log_fork_markers(poses: Any, gripper: Any, *, colors: Any = None,
@@ -361,7 +187,7 @@ def log_fork_markers(poses: Any, gripper: Any, *, colors: Any = None,
     rec.log(entity, rerun.LineStrips3D(flat, **kwargs), static=True)
 
 
-def _log_selected_contacts(rerun: Any, rec: Any, base: str, index: list[Any],
+def log_selected_contacts(rerun: Any, rec: Any, base: str, index: list[Any],
                            contacts: np.ndarray, normals: np.ndarray, *,
                            friction: float | None, length: float) -> None:
     """Grasp i's k contacts, normals and cones as row i of columns on the grasp timeline."""
@@ -393,45 +219,34 @@ def _log_selected_contacts(rerun: Any, rec: Any, base: str, index: list[Any],
                 static=True)
 
 
-def log_contact_sets(sets: ContactSets, *, friction: float | None = None,
-                     epsilon_max: float | None = None, length: float = 0.02,
-                     max_drawn: int | None = None, recording: rr.RecordingStream | None = None,
-                     entity: str = "world") -> None:
-    """Log n-finger contact sets: the sets' contacts, and a step-through, best first.
-
-    ``world/contact_sets/points`` holds the contacts of the best ``max_drawn`` sets in
-    their epsilon colours (static); ``world/selected_contacts`` holds set i's contacts,
-    normals and cones on the ``grasp`` timeline for every set, as :func:`log_grasps` does
-    for jaw grasps.
+def log_legend(scale: ColorScale, *, recording: rr.RecordingStream | None = None,
+               entity: str = "legend") -> None:
+    """Log a colour scale's legend: its colour bar as an image (``legend/bar``), the range
+    at its ends and the red meaning as labels (``legend/labels``), and the one-line text
+    (``legend/text``, a TextDocument), all static.
 
     Parameters
     ----------
-    sets : ContactSets
-    friction, epsilon_max, length, max_drawn, recording, entity
-        As for :func:`log_grasps`.
+    scale : ColorScale
+    recording : rr.RecordingStream, optional
+    entity : str
     """
-    if not isinstance(sets, ContactSets):
-        raise ValueError(f"sets must be a meshgrasp.ContactSets, got {type(sets).__name__}")
-    length = check_positive("length", length)
-    if friction is not None:
-        friction = check_positive("friction", friction, allow_zero=True)
-    if max_drawn is not None:
-        max_drawn = check_int("max_drawn", max_drawn, minimum=0)
     rerun = rerun_sdk()
     rec = stream(recording)
-    g = sets.sorted_best_first()
-    if len(g) == 0:
-        return
-    k = g.contacts.shape[1]
-    colors = epsilon_colors(g.epsilon, g.force_closure, epsilon_max=epsilon_max)
-    drawn = g if max_drawn is None else g[:max_drawn]
-    if len(drawn):
-        rec.log(f"{entity}/contact_sets/points",
-                rerun.Points3D(drawn.contacts.reshape(-1, 3),
-                               colors=np.repeat(colors[:len(drawn)], k, axis=0),
-                               radii=0.12 * length), static=True)
-    index = [rerun.TimeColumn(GRASP_TIMELINE, sequence=np.arange(len(g)))]
-    _log_selected_contacts(rerun, rec, f"{entity}/selected_contacts", index, g.contacts,
-                           g.normals, friction=friction, length=length)
-
-
+    bar = scale.colorbar()
+    h, w = bar.shape[:2]
+    rec.log(f"{entity}/bar", rerun.Image(bar), static=True)
+    if scale.binary:
+        labels = ["yes", scale.red_meaning or "no"]
+        xs = [w * 0.25, w * 0.75]
+    else:
+        labels = [f"{scale.lo:.3g}", f"{scale.hi:.3g}"]
+        xs = [0.0, w * (7 / 8 if scale.red_meaning else 1.0)]
+        if scale.red_meaning:
+            labels.append("red")
+            xs.append(w * 15 / 16)
+    rec.log(f"{entity}/labels",
+            rerun.Points2D(np.column_stack([xs, np.full(len(xs), h * 1.5)]), radii=0.5,
+                           colors=[(230, 230, 230)], labels=labels, show_labels=True),
+            static=True)
+    rec.log(f"{entity}/text", rerun.TextDocument(scale.legend()), static=True)

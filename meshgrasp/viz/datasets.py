@@ -1,0 +1,320 @@
+"""A whole dataset in one recording: an ``object`` timeline that steps through its objects.
+
+At step ``i`` of the ``object`` timeline the 3D view holds object i's mesh and its drawn
+grasps (forks, or linked contacts for contact sets) coloured by one metric over all of that
+object's grasps; the plot holds per-object scores (grasps, force-closure fraction, best
+epsilon) over the whole timeline, and the summary names the object and its legend.
+
+Each object is drawn under ``world/scene`` with a transform that centres it and scales its
+bounding sphere (object and forks) to radius 1, so that one default camera frames every
+object, small or large (hover shows the object's own metres).
+
+Entity layout::
+
+    world/scene                   Transform3D per object: (x - centre) / radius
+    world/scene/object/mesh       the object's mesh
+    world/scene/grasps/forks      its drawn forks (jaw grasps)
+    world/scene/grasps/contacts   their contacts
+    world/scene/contact_sets/...  points and links (contact sets)
+    scores/...                    grasps, force closure (fraction), best epsilon
+    summary                       the object's key, counts and legend
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import logging
+import os
+import pathlib
+import time
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from meshgrasp.dataset import grasp_files, mesh_roots
+from meshgrasp.graspfile import read_grasp_file, read_qualities
+from meshgrasp.grasps import ContactSets, Grasps
+from meshgrasp.grippers import ParallelJawGripper
+from meshgrasp.viz.colors import FORK_WIDTH, LINK_WIDTH, OBJECT_COLOR, crowd_alpha
+from meshgrasp.viz.geometry import (
+    bounding_sphere,
+    drawn_indices,
+    fork_points,
+    links_per_set,
+    posed,
+    set_links,
+)
+from meshgrasp.viz.recording import rerun_sdk, stream
+from meshgrasp.viz.scales import ColorScale, best_first_order, color_scale
+from meshgrasp.viz.scene import EYE_DIRECTION, EYE_DISTANCE
+
+if TYPE_CHECKING:  # pragma: no cover
+    import rerun as rr
+    import rerun.blueprint as rrb
+    import trimesh
+
+__all__ = ["OBJECT_TIMELINE", "DatasetObject", "find_mesh", "gripper_of", "read_object",
+           "dataset_objects", "log_dataset", "dataset_blueprint"]
+
+logger = logging.getLogger(__name__)
+
+#: The timeline along which a dataset's objects are stepped, in key order.
+OBJECT_TIMELINE = "object"
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class DatasetObject:
+    """One object of a dataset, read for drawing.
+
+    Attributes
+    ----------
+    key : str
+    mesh : trimesh.Trimesh
+        In metres (the stored scale applied).
+    grasps : Grasps or ContactSets
+        Sorted best first.
+    gripper : ParallelJawGripper or None
+    scale : ColorScale
+        The colour metric over all of its grasps, in the order of ``grasps``.
+    """
+
+    key: str
+    mesh: trimesh.Trimesh
+    grasps: Grasps | ContactSets
+    gripper: ParallelJawGripper | None
+    scale: ColorScale
+
+
+def find_mesh(stored: str, grasp_file: str | os.PathLike,
+              override: str | os.PathLike | None = None) -> pathlib.Path:
+    """The mesh of a grasp file: ``override`` when given, else its stored path resolved
+    against the dataset's mesh roots (:func:`meshgrasp.dataset.mesh_roots`; a dataset's
+    files live at ``DIR/grasps/KEY.h5``), as given, or beside the file.
+
+    Raises
+    ------
+    FileNotFoundError
+        When none of those is a file (the message says to pass the mesh).
+    """
+    if override is not None:
+        return pathlib.Path(override)
+    grasp_file = pathlib.Path(grasp_file)
+    candidates: list[pathlib.Path] = []
+    if stored:
+        p = pathlib.Path(stored)
+        candidates += [r / p for r in mesh_roots(grasp_file.parent.parent)]
+        candidates += [p, grasp_file.parent / p, grasp_file.parent / p.name]
+    for c in candidates:
+        if c.is_file():
+            return c
+    raise FileNotFoundError(f"the object mesh of {grasp_file} ({stored or 'not stored'}) is "
+                            "not found from here; pass it with --mesh FILE")
+
+
+def gripper_of(stored: dict[str, Any]) -> ParallelJawGripper | None:
+    """The gripper stored in a grasp file (``GraspFile.gripper``), None for contact sets."""
+    if stored.get("type") == "none":
+        return None
+    geometry = stored.get("geometry") or {}
+    if geometry:
+        return ParallelJawGripper.from_dict(geometry)
+    return ParallelJawGripper(max_width=stored.get("max_width", ParallelJawGripper.max_width),
+                              tcp_offset=stored.get("tcp_offset", 0.0))
+
+
+def read_object(key: str, path: str | os.PathLike, *, color_by: str = "epsilon",
+                mesh: str | os.PathLike | None = None) -> DatasetObject:
+    """Read one dataset object for drawing: its grasps, gripper, mesh and colour scale.
+
+    The mesh is read with trimesh as stored (no repair, no convex decomposition: fast),
+    scaled to metres by the file's ``object/scale``.
+    """
+    import trimesh
+
+    gf = read_grasp_file(path)
+    order = best_first_order(gf.grasps.epsilon)
+    grasps = gf.grasps[order]
+    metrics, sources = ({}, {}) if color_by in ("epsilon", "force_closure") else \
+        read_qualities(path)
+    scale = color_scale(color_by, epsilon=gf.grasps.epsilon,
+                        force_closure=gf.grasps.force_closure, metrics=metrics,
+                        sources=sources).take(order)
+    mesh_path = find_mesh(gf.object_info.get("file", ""), path, mesh)
+    m = trimesh.load(mesh_path, force="mesh", process=False)
+    m.apply_scale(float(gf.object_info.get("scale", 1.0)))
+    return DatasetObject(key, m, grasps, gripper_of(gf.gripper), scale)
+
+
+def dataset_objects(folder: str | os.PathLike) -> list[tuple[str, pathlib.Path]]:
+    """``(key, grasp file)`` of every finished object of a dataset folder, in key order
+    (:func:`meshgrasp.dataset.grasp_files`); a folder without a manifest, of grasp files
+    copied together, gives its ``.h5`` files (keys: their stems), in name order."""
+    folder = pathlib.Path(folder)
+    if (folder / "manifest.json").is_file():
+        return grasp_files(folder)
+    files = sorted(p for p in folder.rglob("*") if p.suffix.lower() in (".h5", ".hdf5"))
+    return [(p.stem, p) for p in files]
+
+
+def _drawn_points(obj: DatasetObject, pick: np.ndarray
+                  ) -> tuple[list[np.ndarray], np.ndarray, np.ndarray]:
+    """Strips to draw (forks, or set links), the points to frame, and the contacts."""
+    g = obj.grasps
+    contacts = np.asarray(g.contacts, dtype=np.float64)[pick]
+    if isinstance(g, Grasps) and obj.gripper is not None:
+        p = np.asarray(g.poses, dtype=np.float64)[pick]
+        stems, forks = fork_points(obj.gripper, g.widths[pick])
+        s, f = posed(p, stems), posed(p, forks)
+        strips = [x for pair in zip(s, f, strict=True) for x in pair]
+        frame = np.concatenate([s.reshape(-1, 3), f.reshape(-1, 3)])
+    else:
+        strips = list(set_links(contacts)) if len(contacts) else []
+        frame = contacts.reshape(-1, 3)
+    return strips, frame, contacts
+
+
+def log_dataset(folder: str | os.PathLike, *, max_grasps: int | None = 50, best: bool = False,
+                color_by: str = "epsilon", recording: rr.RecordingStream | None = None,
+                blueprint: bool = True) -> dict[str, Any]:
+    """Log every object of a dataset on the ``object`` timeline (see the module docstring).
+
+    An object that cannot be read (a missing mesh, a broken file) is skipped with a
+    warning and listed in the result; the others are logged.
+
+    Parameters
+    ----------
+    folder : path-like
+        A dataset folder written by :func:`meshgrasp.generate`.
+    max_grasps : int, optional
+        Grasps drawn per object (all when None): spread over its ranking unless ``best``.
+    best : bool
+        Draw each object's best ``max_grasps``.
+    color_by : str
+        The colour metric (:func:`~meshgrasp.viz.scales.color_scale`), over each object's
+        grasps.
+    recording : rerun.RecordingStream, optional
+    blueprint : bool
+        Send :func:`dataset_blueprint`.
+
+    Returns
+    -------
+    dict
+        ``objects`` (logged), ``skipped`` (list of ``(key, error)``), ``seconds`` (total)
+        and ``seconds_per_object``.
+    """
+    rerun = rerun_sdk()
+    rec = stream(recording)
+    t0 = time.perf_counter()
+    entries = dataset_objects(folder)
+    if not entries:
+        raise ValueError(f"source: the dataset {folder} has no finished objects")
+    if blueprint:
+        rec.send_blueprint(dataset_blueprint(len(entries)), make_active=True,
+                           make_default=True)
+    rec.log("world", rerun.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
+    rec.log("world/scene/grasps/forks", rerun.LineStrips3D.from_fields(
+        radii=rerun.Radius.ui_points(FORK_WIDTH)), static=True)
+    rec.log("world/scene/contact_sets/links", rerun.LineStrips3D.from_fields(
+        radii=rerun.Radius.ui_points(LINK_WIDTH)), static=True)
+    steps, counts, fractions, bests = [], [], [], []
+    skipped: list[tuple[str, str]] = []
+    for i, (key, path) in enumerate(entries):
+        try:
+            obj = read_object(key, path, color_by=color_by)
+        except (OSError, ValueError, KeyError) as exc:
+            logger.warning("skipping %s: %s", key, exc)
+            skipped.append((key, f"{type(exc).__name__}: {exc}"))
+            continue
+        rec.set_time(OBJECT_TIMELINE, sequence=i)
+        _log_one(rerun, rec, obj, max_grasps=max_grasps, best=best)
+        g = obj.grasps
+        n = len(g)
+        steps.append(i)
+        counts.append(n)
+        fractions.append(float(np.mean(g.force_closure)) if n else 0.0)
+        bests.append(float(np.max(g.epsilon)) if n else 0.0)
+    rec.reset_time()
+    if steps:
+        index = [rerun.TimeColumn(OBJECT_TIMELINE, sequence=np.asarray(steps))]
+        for name, values, color in (("grasps", counts, (150, 150, 150)),
+                                    ("force_closure_fraction", fractions, (44, 160, 44)),
+                                    ("best_epsilon", bests, (255, 190, 60))):
+            rec.log(f"scores/{name}", rerun.SeriesLines(names=name, colors=color),
+                    static=True)
+            rec.send_columns(f"scores/{name}", indexes=index, columns=rerun.Scalars.columns(
+                scalars=np.asarray(values, dtype=np.float64)))
+    seconds = time.perf_counter() - t0
+    return {"objects": len(steps), "skipped": skipped, "seconds": seconds,
+            "seconds_per_object": seconds / max(len(entries), 1)}
+
+
+def _log_one(rerun: Any, rec: Any, obj: DatasetObject, *, max_grasps: int | None,
+             best: bool) -> None:
+    """Object ``obj`` at the current ``object`` step (not static: the next one replaces
+    it)."""
+    g = obj.grasps
+    pick = drawn_indices(len(g), max_grasps, best=best)
+    strips, frame, contacts = _drawn_points(obj, pick)
+    vertices = np.asarray(obj.mesh.vertices, dtype=np.float64)
+    centre, radius = bounding_sphere(np.concatenate([vertices, frame]))
+    radius = radius if radius > 0 else 1.0
+    rec.log("world/scene", rerun.Transform3D(translation=-centre / radius,
+                                             scale=1.0 / radius))
+    rec.log("world/scene/object/mesh", rerun.Mesh3D(
+        vertex_positions=vertices.astype(np.float32),
+        triangle_indices=np.asarray(obj.mesh.faces, dtype=np.uint32),
+        vertex_normals=np.asarray(obj.mesh.vertex_normals, dtype=np.float32),
+        albedo_factor=OBJECT_COLOR))
+    colors = obj.scale.colors()[pick]
+    faded = colors.copy()
+    faded[:, 3] = crowd_alpha(len(pick))
+    k = contacts.shape[1] if contacts.ndim == 3 else 2
+    point_radius = 0.01 * radius
+    if isinstance(g, Grasps):
+        rec.log("world/scene/grasps/forks", rerun.LineStrips3D(
+            strips, colors=np.repeat(faded, 2, axis=0)))
+        rec.log("world/scene/grasps/contacts", rerun.Points3D(
+            contacts.reshape(-1, 3), colors=np.repeat(colors, k, axis=0), radii=point_radius))
+    else:
+        rec.log("world/scene/contact_sets/links", rerun.LineStrips3D(
+            strips, colors=np.repeat(faded, links_per_set(k), axis=0)))
+        rec.log("world/scene/contact_sets/points", rerun.Points3D(
+            contacts.reshape(-1, 3), colors=np.repeat(colors, k, axis=0), radii=point_radius))
+    n = len(g)
+    fc = int(np.sum(g.force_closure))
+    drawn = len(pick)
+    text = "\n".join([
+        f"# {obj.key}", "",
+        f"- grasps: {n}; force closure: {fc} ({100.0 * fc / n if n else 0.0:.1f} %)",
+        f"- best epsilon: {float(np.max(g.epsilon)) if n else 0.0:.4g}",
+        f"- drawn: {drawn}" + ("" if drawn == n else
+                               (" best" if best else " spread over the ranking")),
+        "", f"**Colour**: {obj.scale.legend()}."])
+    rec.log("summary", rerun.TextDocument(text, media_type=rerun.MediaType.MARKDOWN))
+
+
+def dataset_blueprint(num_objects: int) -> rrb.Blueprint:
+    """The dataset layout: the 3D view (every object scaled to the unit sphere), the
+    summary and the per-object scores; the time panel on the ``object`` timeline."""
+    import rerun.blueprint as rrb
+
+    rerun = rerun_sdk()
+    eye = rrb.EyeControls3D(kind=rrb.Eye3DKind.Orbital,
+                            position=EYE_DISTANCE * EYE_DIRECTION
+                            / np.linalg.norm(EYE_DIRECTION),
+                            look_target=(0.0, 0.0, 0.0), eye_up=(0.0, 0.0, 1.0))
+    plot = rrb.TimeSeriesView(
+        origin="scores", name="per object", contents=["scores/force_closure_fraction"],
+        axis_x=rrb.TimeAxis(view_range=rerun.TimeRange(
+            start=rerun.TimeRangeBoundary.absolute(seq=0),
+            end=rerun.TimeRangeBoundary.absolute(seq=max(num_objects - 1, 1)))),
+        axis_y=rrb.ScalarAxis(range=(0.0, 1.05)))
+    return rrb.Blueprint(
+        rrb.Horizontal(
+            rrb.Spatial3DView(origin="world", name="dataset", eye_controls=eye),
+            rrb.Vertical(rrb.TextDocumentView(origin="summary", name="object"), plot,
+                         row_shares=[1, 1]),
+            column_shares=[3, 1]),
+        rrb.BlueprintPanel(state="collapsed"),
+        rrb.SelectionPanel(state="collapsed"),
+        rrb.TimePanel(timeline=OBJECT_TIMELINE, state="expanded", play_state="paused"))
