@@ -1,22 +1,30 @@
-"""Logging many grasps to rerun: batched (meshgrasp.viz) vs one rr.log call per grasp.
+"""Logging many grasps to rerun: batched (meshgrasp.viz) vs one rr.log call per grasp; and
+a whole dataset on the ``object`` timeline vs one scene per object.
 
-The batched path draws the default (box) gripper at every pose as one ``Boxes3D`` batch of
-wireframe finger boxes (and one of palm boxes) plus one batch of contact axes, and sends the
-per-grasp step-through and the epsilon plot as columns (``send_columns``). A gripper built
-from meshes (``ParallelJawGripper.from_mesh``) is drawn as instances of one mesh per colour
-bin (``InstancePoses3D``); that path is timed too. The naive baseline does what a first
-script does: for each grasp, set the ``grasp`` time and log its transform, its gripper
-mesh (coloured) and its epsilon, one ``rr.log`` call per item. All write to a saved .rrd
-file; the times are those of the logging calls (what the caller waits for) and,
-separately, of the final flush to disk.
+The batched path draws every grasp as a fork marker (one ``LineStrips3D`` batch, two
+strips per grasp) plus one batch of contacts, and sends the per-grasp step-through (pose,
+fork, finger boxes, palm, contact axis, contacts, normals, cones) and the epsilon plot as
+columns (``send_columns``). A gripper built from meshes (``ParallelJawGripper.from_mesh``)
+gets the same forks and its mesh for the step-through; that path is timed too. The naive
+baseline does what a first script does: for each grasp, set the ``grasp`` time and log its
+transform, its gripper mesh (coloured) and its epsilon, one ``rr.log`` call per item. All
+write to a saved .rrd file; the times are those of the logging calls (what the caller
+waits for) and, separately, of the final flush to disk.
 
-    python benchmarks/viz.py            # 10,000 grasps batched, 1,000 naive
-    python benchmarks/viz.py --quick    # 2,000 batched, 200 naive
+The dataset part writes a synthetic dataset (the bundled objects cycled, 200 grasps each,
+a manifest) and times :func:`meshgrasp.viz.datasets.log_dataset` per object against the
+baseline of one :func:`meshgrasp.viz.log_grasp_scene` recording per object (what stepping
+through a dataset object by object with ``meshgrasp view DIR --object KEY`` costs).
+
+    python benchmarks/viz.py                      # 10,000 grasps batched, 1,000 naive
+    python benchmarks/viz.py --quick              # 2,000 batched, 200 naive
+    python benchmarks/viz.py --dataset 1000       # also a 1,000-object dataset
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import pathlib
 import platform
@@ -89,6 +97,65 @@ def naive(grasps, gripper, path: pathlib.Path) -> dict[str, float]:
     return {"log_s": t1 - t0, "flush_s": t2 - t1, "bytes": path.stat().st_size}
 
 
+def synthetic_dataset(folder: pathlib.Path, count: int, grasps: int = 200) -> list[str]:
+    """A dataset folder of ``count`` objects: the bundled meshes cycled, each with
+    ``grasps`` synthetic grasps about its centre, written as grasp files with a manifest."""
+    from meshgrasp.dataset import FORMAT
+    from meshgrasp.graspfile import write_grasp_file
+    from meshgrasp.grippers import ParallelJawGripper
+    from meshgrasp.objects import load_object
+
+    rng = np.random.default_rng(1)
+    meshes = sorted((ROOT / "assets").glob("*.obj"))
+    objects = [load_object(m) for m in meshes]
+    gripper = ParallelJawGripper()
+    (folder / "grasps").mkdir(parents=True)
+    entries = []
+    for i in range(count):
+        obj = objects[i % len(objects)]
+        g = dataclasses.replace(synthetic_grasps(grasps, rng),
+                                tcp_offsets=np.full(grasps, gripper.tcp_offset))
+        key = f"{obj.name}_{i:04d}"
+        write_grasp_file(folder / "grasps" / f"{key}.h5", g, obj=obj, gripper=gripper)
+        entries.append({"key": key, "output": f"grasps/{key}.h5"})
+    (folder / "manifest.json").write_text(json.dumps({"format": FORMAT, "objects": entries}))
+    return [e["key"] for e in entries]
+
+
+def dataset_timing(count: int, baseline: int) -> dict[str, float]:
+    """Seconds per object: log_dataset over ``count`` objects vs one log_grasp_scene
+    recording per object over the first ``baseline`` (load_object, sample-free)."""
+    from meshgrasp import viz
+    from meshgrasp.graspfile import read_grasp_file
+    from meshgrasp.objects import load_object
+    from meshgrasp.viz.datasets import find_mesh, gripper_of, log_dataset
+
+    with tempfile.TemporaryDirectory() as tmp:
+        folder = pathlib.Path(tmp) / "data"
+        t0 = time.perf_counter()
+        keys = synthetic_dataset(folder, count)
+        written = time.perf_counter() - t0
+        with viz.open_recording(save=pathlib.Path(tmp) / "warm.rrd") as rec:
+            log_dataset(folder, recording=rec)  # warm: imports, first mesh loads
+        t0 = time.perf_counter()
+        with viz.open_recording(save=pathlib.Path(tmp) / "all.rrd") as rec:
+            result = log_dataset(folder, recording=rec)
+        whole = time.perf_counter() - t0
+        size = (pathlib.Path(tmp) / "all.rrd").stat().st_size
+        t0 = time.perf_counter()
+        for key in keys[:baseline]:
+            path = folder / "grasps" / f"{key}.h5"
+            gf = read_grasp_file(path)
+            obj = load_object(find_mesh(gf.object_info["file"], path))
+            with viz.open_recording(save=pathlib.Path(tmp) / "one.rrd") as rec:
+                viz.log_grasp_scene(obj, gf.grasps, gripper_of(gf.gripper), max_grasps=50,
+                                    recording=rec)
+        one = (time.perf_counter() - t0) / baseline
+    return {"objects": result["objects"], "write_s": written, "dataset_s": whole,
+            "per_object_s": whole / count, "per_object_baseline_s": one,
+            "file_mb": size / 1e6}
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -96,6 +163,8 @@ def main() -> None:
     parser.add_argument("--grasps", type=int, default=None, help="batched grasps")
     parser.add_argument("--naive", type=int, default=None, help="naive subset size")
     parser.add_argument("--repeats", type=int, default=3, help="best of this many runs")
+    parser.add_argument("--dataset", type=int, default=0, metavar="N",
+                        help="also time a synthetic dataset of N objects (0: skip)")
     args = parser.parse_args()
     n = args.grasps or (2000 if args.quick else 10_000)
     m = args.naive or (200 if args.quick else 1000)
@@ -142,6 +211,14 @@ def main() -> None:
     print(f"\nper-grasp ratio naive / batched ({m} vs {n} grasps): "
           f"{per_slow / per_fast:.0f}x; at equal size ({m} grasps): "
           f"{slow['log_s'] / fast_few['log_s']:.1f}x")
+    data = None
+    if args.dataset:
+        data = dataset_timing(args.dataset, baseline=min(args.dataset, 50))
+        print(f"\ndataset of {data['objects']} objects (200 grasps each, 50 drawn): "
+              f"{data['dataset_s']:.2f} s, {1e3 * data['per_object_s']:.1f} ms per object "
+              f"({data['file_mb']:.1f} MB); one log_grasp_scene recording per object: "
+              f"{1e3 * data['per_object_baseline_s']:.1f} ms per object; ratio "
+              f"{data['per_object_baseline_s'] / data['per_object_s']:.1f}x")
     out = ROOT / "benchmarks" / "results"
     out.mkdir(parents=True, exist_ok=True)
     (out / "viz.json").write_text(json.dumps({
@@ -149,7 +226,7 @@ def main() -> None:
         "batched": {"grasps": n, **fast}, "batched_subset": {"grasps": m, **fast_few},
         "batched_mesh_gripper": {"grasps": n, **meshy},
         "naive": {"grasps": m, **slow},
-        "per_grasp_ratio": per_slow / per_fast}, indent=2))
+        "per_grasp_ratio": per_slow / per_fast, "dataset": data}, indent=2))
 
 
 if __name__ == "__main__":

@@ -91,7 +91,7 @@ def scene(box, gripper, tmp_path_factory):
 
 
 def forks(data: dict[str, list]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The crowd: stems (d, 2, 3), U strips (d, 4, 3) and RGBA (d, 2, 4) of each drawn
+    """The crowd: stems (d, 4, 3), U strips (d, 4, 3) and RGBA (d, 2, 4) of each drawn
     grasp's fork (two strips per grasp: stem, then fingers and crossbar)."""
     batches = data["/world/grasps/forks"]
     (strips,) = column(batches, "LineStrips3D:strips")
@@ -161,7 +161,8 @@ def test_every_grasp_is_drawn_once_as_a_fork_in_the_gripper_dimensions(scene, gr
         # Back in the base frame: the stem from the origin to the palm, the fingers from
         # the palm to the fingertips at x = +-w/2 (the contacts), joined by the crossbar.
         stem = in_frame(stems[k], grasps.poses[i])
-        np.testing.assert_allclose(stem, [[0, 0, 0], [0, 0, palm_top]], atol=1e-6)
+        np.testing.assert_allclose(stem[[0, -1]], [[0, 0, 0], [0, 0, palm_top]], atol=1e-6)
+        np.testing.assert_allclose(stem[:, :2], 0, atol=1e-6)  # a straight stem
         u = in_frame(us[k], grasps.poses[i])
         w = grasps.widths[i] / 2
         np.testing.assert_allclose(u, [[-w, 0, tip], [-w, 0, palm_top], [w, 0, palm_top],

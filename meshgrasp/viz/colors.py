@@ -13,7 +13,7 @@ import numpy as np
 __all__ = [
     "VIRIDIS", "NUM_BINS", "FAILURE_COLOR", "SUCCESS_COLOR", "MISSING_COLOR",
     "SELECTED_ALPHA", "SELECTED_PALM_ALPHA", "CROWD_ALPHA", "CROWD_FEW", "CROWD_MIN_ALPHA",
-    "FORK_WIDTH", "SELECTED_FORK_WIDTH", "OUTLINE_WIDTH", "PALM_WIDTH", "AXIS_WIDTH",
+    "FORK_WIDTH", "STEM_WIDTH", "SELECTED_FORK_WIDTH", "OUTLINE_WIDTH", "PALM_WIDTH", "AXIS_WIDTH",
     "SELECTED_OUTLINE_WIDTH", "LINK_WIDTH", "OBJECT_COLOR", "FADED_OBJECT_COLOR",
     "CONTACT_COLOR", "CONE_COLOR", "EDGE_COLOR", "PART_PALETTE", "colormap", "epsilon_bins",
     "bin_colors", "epsilon_colors", "color_table", "crowd_alpha",
@@ -65,10 +65,12 @@ CROWD_ALPHA = 255
 CROWD_FEW = 30
 CROWD_MIN_ALPHA = 70
 
-#: Line widths in UI points (screen space, so thin at any zoom): the crowd's forks, the
+#: Line widths in UI points (screen space, so thin at any zoom): the crowd's forks (their
+#: fingers and crossbar; the stems thinner, so that the crowd reads by its fingers), the
 #: selected grasp's fork, the selected fingers' outlines and palm outline, contact axes,
 #: the links between the contacts of a contact set.
-FORK_WIDTH = 1.2
+FORK_WIDTH = 1.4
+STEM_WIDTH = 0.7
 SELECTED_FORK_WIDTH = 2.5
 OUTLINE_WIDTH = 0.6
 PALM_WIDTH = 0.5

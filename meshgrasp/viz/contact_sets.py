@@ -67,7 +67,7 @@ def log_contact_sets(sets: ContactSets, *, scale: ColorScale | None = None,
         rec.log(f"{entity}/contact_sets/points",
                 rerun.Points3D(g.contacts[pick].reshape(-1, 3),
                                colors=np.repeat(colors[pick], k, axis=0),
-                               radii=0.1 * length), static=True)
+                               radii=0.05 * length), static=True)
         faded = colors[pick].copy()
         faded[:, 3] = crowd_alpha(len(pick))
         rec.log(f"{entity}/contact_sets/links",

@@ -35,11 +35,18 @@ from meshgrasp.dataset import grasp_files, mesh_roots
 from meshgrasp.graspfile import read_grasp_file, read_qualities
 from meshgrasp.grasps import ContactSets, Grasps
 from meshgrasp.grippers import ParallelJawGripper
-from meshgrasp.viz.colors import FORK_WIDTH, LINK_WIDTH, OBJECT_COLOR, crowd_alpha
+from meshgrasp.viz.colors import (
+    FORK_WIDTH,
+    LINK_WIDTH,
+    OBJECT_COLOR,
+    STEM_WIDTH,
+    crowd_alpha,
+)
 from meshgrasp.viz.geometry import (
     bounding_sphere,
     drawn_indices,
     fork_points,
+    fork_strips,
     links_per_set,
     posed,
     set_links,
@@ -157,7 +164,7 @@ def dataset_objects(folder: str | os.PathLike) -> list[tuple[str, pathlib.Path]]
 
 
 def _drawn_points(obj: DatasetObject, pick: np.ndarray
-                  ) -> tuple[list[np.ndarray], np.ndarray, np.ndarray]:
+                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Strips to draw (forks, or set links), the points to frame, and the contacts."""
     g = obj.grasps
     contacts = np.asarray(g.contacts, dtype=np.float64)[pick]
@@ -165,10 +172,10 @@ def _drawn_points(obj: DatasetObject, pick: np.ndarray
         p = np.asarray(g.poses, dtype=np.float64)[pick]
         stems, forks = fork_points(obj.gripper, g.widths[pick])
         s, f = posed(p, stems), posed(p, forks)
-        strips = [x for pair in zip(s, f, strict=True) for x in pair]
+        strips = fork_strips(s, f)
         frame = np.concatenate([s.reshape(-1, 3), f.reshape(-1, 3)])
     else:
-        strips = list(set_links(contacts)) if len(contacts) else []
+        strips = set_links(contacts)
         frame = contacts.reshape(-1, 3)
     return strips, frame, contacts
 
@@ -212,8 +219,6 @@ def log_dataset(folder: str | os.PathLike, *, max_grasps: int | None = 50, best:
         rec.send_blueprint(dataset_blueprint(len(entries)), make_active=True,
                            make_default=True)
     rec.log("world", rerun.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
-    rec.log("world/scene/grasps/forks", rerun.LineStrips3D.from_fields(
-        radii=rerun.Radius.ui_points(FORK_WIDTH)), static=True)
     rec.log("world/scene/contact_sets/links", rerun.LineStrips3D.from_fields(
         radii=rerun.Radius.ui_points(LINK_WIDTH)), static=True)
     steps, counts, fractions, bests = [], [], [], []
@@ -272,7 +277,8 @@ def _log_one(rerun: Any, rec: Any, obj: DatasetObject, *, max_grasps: int | None
     point_radius = 0.01 * radius
     if isinstance(g, Grasps):
         rec.log("world/scene/grasps/forks", rerun.LineStrips3D(
-            strips, colors=np.repeat(faded, 2, axis=0)))
+            strips, colors=np.repeat(faded, 2, axis=0),
+            radii=rerun.Radius.ui_points(np.tile([STEM_WIDTH, FORK_WIDTH], len(pick)))))
         rec.log("world/scene/grasps/contacts", rerun.Points3D(
             contacts.reshape(-1, 3), colors=np.repeat(colors, k, axis=0), radii=point_radius))
     else:

@@ -15,8 +15,8 @@ from meshgrasp.wrench import tangent_basis
 
 __all__ = [
     "cone_meshes", "cone_edge_segments", "quaternions_xyzw", "gripper_boxes",
-    "contact_axes", "fork_points", "posed", "drawn_indices", "set_links", "links_per_set",
-    "bounding_sphere",
+    "contact_axes", "fork_points", "fork_strips", "posed", "drawn_indices", "set_links",
+    "links_per_set", "bounding_sphere",
 ]
 
 
@@ -169,8 +169,9 @@ def fork_points(gripper: Any, widths: Any) -> tuple[np.ndarray, np.ndarray]:
 
     Returns
     -------
-    stems : (n, 2, 3) float64, metres
-        Base origin, then the top of the palm.
+    stems : (n, 4, 3) float64, metres
+        From the base origin to the top of the palm, in four evenly spaced points (four
+        like ``forks``: strips of one length go to rerun as one array, fast).
     forks : (n, 4, 3) float64, metres
         One strip: -x fingertip, -x finger base, +x finger base, +x fingertip.
     """
@@ -178,12 +179,17 @@ def fork_points(gripper: Any, widths: Any) -> tuple[np.ndarray, np.ndarray]:
     palm_top, tip = float(seg[0, 1, 2]), float(seg[2, 1, 2])
     w = np.clip(np.asarray(widths, dtype=np.float64), gripper.min_width, gripper.max_width)
     n = len(w)
-    stems = np.zeros((n, 2, 3))
-    stems[:, 1, 2] = palm_top
+    stems = np.zeros((n, 4, 3))
+    stems[:, :, 2] = palm_top * np.linspace(0.0, 1.0, 4)
     forks = np.zeros((n, 4, 3))
     forks[:, :, 0] = np.outer(0.5 * w, [-1.0, -1.0, 1.0, 1.0])
     forks[:, :, 2] = [tip, palm_top, palm_top, tip]
     return stems, forks
+
+
+def fork_strips(stems: np.ndarray, forks: np.ndarray) -> np.ndarray:
+    """(2n, 4, 3): each grasp's stem then its fork, interleaved, as one strip array."""
+    return np.stack([stems, forks], axis=1).reshape(-1, 4, 3)
 
 
 def posed(poses: np.ndarray, points: np.ndarray) -> np.ndarray:

@@ -17,12 +17,14 @@ from meshgrasp.viz.colors import (
     SELECTED_FORK_WIDTH,
     SELECTED_OUTLINE_WIDTH,
     SELECTED_PALM_ALPHA,
+    STEM_WIDTH,
     crowd_alpha,
 )
 from meshgrasp.viz.geometry import (
     contact_axes,
     drawn_indices,
     fork_points,
+    fork_strips,
     gripper_boxes,
     posed,
     quaternions_xyzw,
@@ -108,11 +110,12 @@ def log_grasps(grasps: Grasps, gripper: Any, *, scale: ColorScale | None = None,
         crowd = colors[pick].copy()
         crowd[:, 3] = crowd_alpha(len(pick))
         p = poses[pick]
-        strips = [s for pair in zip(posed(p, stems[pick]), posed(p, forks[pick]), strict=True)
-                  for s in pair]
+        strips = fork_strips(posed(p, stems[pick]), posed(p, forks[pick]))
         rec.log(f"{entity}/grasps/forks",
                 rerun.LineStrips3D(strips, colors=np.repeat(crowd, 2, axis=0),
-                                   radii=rerun.Radius.ui_points(FORK_WIDTH)), static=True)
+                                   radii=rerun.Radius.ui_points(
+                                       np.tile([STEM_WIDTH, FORK_WIDTH], len(pick)))),
+                static=True)
         rec.log(f"{entity}/grasps/contacts",
                 rerun.Points3D(g.contacts[pick].reshape(-1, 3),
                                colors=np.repeat(colors[pick], 2, axis=0),
@@ -134,7 +137,7 @@ def _log_step_through(rerun: Any, rec: Any, entity: str, g: Grasps, gripper: Any
                      columns=rerun.Transform3D.columns(
                          translation=poses[:, :3, 3],
                          quaternion=quaternions_xyzw(poses[:, :3, :3])))
-    strips = [s for pair in zip(stems, forks, strict=True) for s in pair]
+    strips = fork_strips(stems, forks)
     rec.send_columns(f"{entity}/selected/fork", indexes=index,
                      columns=rerun.LineStrips3D.columns(
                          strips=strips, colors=np.repeat(colors, 2, axis=0)).partition(

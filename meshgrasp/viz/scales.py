@@ -113,6 +113,10 @@ class ColorScale:
             text += f"; red: {self.red_meaning} ({int(self.red.sum())})"
         return text
 
+    def title(self) -> str:
+        """A short name for the legend panel: the metric and what red means."""
+        return self.name + (f" (red: {self.red_meaning})" if self.red_meaning else "")
+
     def key_text(self) -> str:
         """The legend without numbers: the metric and what the colours mean."""
         if self.binary:

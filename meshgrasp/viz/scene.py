@@ -16,7 +16,7 @@ from meshgrasp.viz.geometry import bounding_sphere, drawn_indices, fork_points, 
 from meshgrasp.viz.jaw_grasps import log_grasps
 from meshgrasp.viz.recording import GRASP_TIMELINE, rerun_sdk, stream
 from meshgrasp.viz.scales import ColorScale, best_first_order, color_scale
-from meshgrasp.viz.writers import check_grasps, log_legend, log_object, log_world
+from meshgrasp.viz.writers import LEGEND_BAR, check_grasps, log_legend, log_object, log_world
 
 if TYPE_CHECKING:  # pragma: no cover
     import rerun as rr
@@ -169,8 +169,12 @@ def default_blueprint(center: Any = None, radius: float | None = None, *,
     side: list[Any] = []
     shares: list[float] = []
     if legend is not None:
-        side.append(rrb.Spatial2DView(origin="legend", name=legend,
-                                      contents=["legend/bar", "legend/labels"]))
+        # the bar (LEGEND_BAR pixels) with room for its labels above and below
+        w, h = LEGEND_BAR
+        side.append(rrb.Spatial2DView(
+            origin="legend", name=legend, contents=["legend/bar", "legend/labels"],
+            visual_bounds=rrb.VisualBounds2D(x_range=(-0.12 * w, 1.12 * w),
+                                             y_range=(-2.2 * h, 3.2 * h))))
         shares.append(0.35)
     side += [rrb.TextDocumentView(origin="summary", name="summary"),
              rrb.TimeSeriesView(origin="scores", name="scores, best first", **plot)]
@@ -273,7 +277,7 @@ def log_grasp_scene(obj: GraspObject, grasps: Grasps | ContactSets, gripper: Any
         top = epsilon_max if epsilon_max is not None else (
             float(np.max(grasps.epsilon)) if n else None)
         rec.send_blueprint(default_blueprint(center, radius, num_grasps=n, epsilon_max=top,
-                                             legend=scale.legend()),
+                                             legend=scale.title()),
                            make_active=True, make_default=True)
     log_world(recording=rec)
     # Contact sets: the object see-through, so that the contacts behind it show.

@@ -35,6 +35,9 @@ __all__ = ["cluster_vertices", "contact_sheet"]
 #: Faces above which a thumbnail's mesh is reduced by vertex clustering.
 SHEET_MAX_FACES = 4000
 
+#: Half the side of a thumbnail's box, in radii of the object's bounding sphere.
+SHEET_ZOOM = 1.5
+
 #: Elevation and azimuth of the thumbnails' camera, degrees (the rerun view's direction).
 _ELEVATION, _AZIMUTH = 25.0, -52.0
 
@@ -100,21 +103,22 @@ def _draw(ax: Any, obj: DatasetObject, max_grasps: int | None, best: bool) -> No
         p = np.asarray(g.poses, dtype=np.float64)[pick]
         stems, forks = fork_points(obj.gripper, g.widths[pick])
         s, k = posed(p, stems), posed(p, forks)
-        segments = np.concatenate([s, k[:, 0:2], k[:, 1:3], k[:, 2:4]], axis=0)
+        segments = np.concatenate([s[:, [0, -1]], k[:, 0:2], k[:, 1:3], k[:, 2:4]], axis=0)
         seg_colors = np.tile(colors, (4, 1))
     else:
         links = set_links(np.asarray(g.contacts, dtype=np.float64)[pick])
         segments = np.concatenate([links[:, j:j + 2] for j in range(links.shape[1] - 1)])
         per = len(links) // max(len(pick), 1)
         seg_colors = np.tile(np.repeat(colors, per, axis=0), (links.shape[1] - 1, 1))
-    centre, radius = bounding_sphere(np.concatenate([v, segments.reshape(-1, 3)])
-                                     if len(segments) else v)
+    # Framed on the object (the forks reach past it and are cut at the cell's edge): a
+    # thumbnail is read by its object first.
+    centre, radius = bounding_sphere(v)
     ax.add_collection3d(Poly3DCollection(v[f], facecolors=_shaded(v, f), linewidths=0))
     if len(segments):
-        ax.add_collection3d(Line3DCollection(segments, colors=seg_colors, linewidths=0.7))
-    r = radius if radius > 0 else 1.0
+        ax.add_collection3d(Line3DCollection(segments, colors=seg_colors, linewidths=0.6))
+    r = SHEET_ZOOM * (radius if radius > 0 else 1.0)
     for c, setter in zip(centre, (ax.set_xlim, ax.set_ylim, ax.set_zlim), strict=True):
-        setter(c - 0.75 * r, c + 0.75 * r)
+        setter(c - r, c + r)
     ax.set_box_aspect((1.0, 1.0, 1.0))
     ax.view_init(elev=_ELEVATION, azim=_AZIMUTH)
     ax.set_axis_off()
@@ -185,19 +189,20 @@ def contact_sheet(folder: str | os.PathLike, path: str | os.PathLike, *,
         raise ValueError(f"source: no object of {folder} could be read ({skipped[0][1]})")
     cols = columns or min(8, math.ceil(math.sqrt(len(objects))))
     rows = math.ceil(len(objects) / cols)
-    legend = 0.35
+    legend = 0.45
     fig = Figure(figsize=(cols * cell_inches, rows * cell_inches + legend), dpi=dpi)
     FigureCanvasAgg(fig)
     bottom = legend / (rows * cell_inches + legend)
     for i, obj in enumerate(objects):
         r, c = divmod(i, cols)
         height = (1.0 - bottom) / rows
-        ax = fig.add_axes((c / cols, 1.0 - (r + 1) * height, 1.0 / cols, height * 0.97),
+        ax = fig.add_axes((c / cols, 1.0 - (r + 1) * height, 1.0 / cols, height * 0.86),
                           projection="3d")
         _draw(ax, obj, max_grasps, best)
     drawn = "all" if max_grasps is None else (f"best {max_grasps}" if best else
                                               f"{max_grasps} spread over the ranking")
-    fig.text(0.01, bottom * 0.35, f"Forks per object: {drawn}. Colour: "
-             f"{objects[0].scale.key_text()}, over each object's grasps.", fontsize=8)
+    fig.text(0.01, bottom * 0.55, f"Forks per object: {drawn}. Colour: "
+             f"{objects[0].scale.key_text()},", fontsize=7)
+    fig.text(0.01, bottom * 0.15, "over each object's grasps.", fontsize=7)
     fig.savefig(path, dpi=dpi, facecolor="white")
     return {"path": path, "objects": len(objects), "skipped": skipped}

@@ -34,9 +34,12 @@ if TYPE_CHECKING:  # pragma: no cover
     from meshgrasp.objects import GraspObject
 
 __all__ = [
-    "check_grasps", "mesh3d", "log_world", "log_object", "log_contacts", "log_fork_markers",
-    "log_selected_contacts", "log_legend",
+    "LEGEND_BAR", "check_grasps", "mesh3d", "log_world", "log_object", "log_contacts",
+    "log_fork_markers", "log_selected_contacts", "log_legend",
 ]
+
+#: Width and height, pixels, of the legend's colour bar.
+LEGEND_BAR = (256, 14)
 
 
 def mesh3d(rerun: Any, mesh: trimesh.Trimesh, color: Any = None) -> Any:
@@ -233,20 +236,20 @@ def log_legend(scale: ColorScale, *, recording: rr.RecordingStream | None = None
     """
     rerun = rerun_sdk()
     rec = stream(recording)
-    bar = scale.colorbar()
+    bar = scale.colorbar(*LEGEND_BAR)
     h, w = bar.shape[:2]
     rec.log(f"{entity}/bar", rerun.Image(bar), static=True)
+    below, above = h * 1.9, -h * 0.9
     if scale.binary:
-        labels = ["yes", scale.red_meaning or "no"]
-        xs = [w * 0.25, w * 0.75]
+        labels, xy = ["yes", scale.red_meaning or "no"], [(w * 0.25, below), (w * 0.75, below)]
     else:
-        labels = [f"{scale.lo:.3g}", f"{scale.hi:.3g}"]
-        xs = [0.0, w * (7 / 8 if scale.red_meaning else 1.0)]
-        if scale.red_meaning:
-            labels.append("red")
-            xs.append(w * 15 / 16)
+        top = w * (7 / 8 if scale.red_meaning else 1.0)
+        labels, xy = [f"{scale.lo:.3g}", f"{scale.hi:.3g}"], [(0.0, below), (top, below)]
+        if scale.red_meaning:  # above the red end, clear of the range's labels
+            labels.append("red")  # what red means: the panel's title and legend/text
+            xy.append((w * 15 / 16, above))
     rec.log(f"{entity}/labels",
-            rerun.Points2D(np.column_stack([xs, np.full(len(xs), h * 1.5)]), radii=0.5,
+            rerun.Points2D(np.asarray(xy, dtype=np.float64), radii=0.5,
                            colors=[(230, 230, 230)], labels=labels, show_labels=True),
             static=True)
     rec.log(f"{entity}/text", rerun.TextDocument(scale.legend()), static=True)
