@@ -3,7 +3,7 @@
 Starts a headless rerun viewer (Mesa's software Vulkan driver: ``apt-get install -y
 mesa-vulkan-drivers``), opens each recording through rerun's experimental viewer client,
 waits until the start-up notices are gone, optionally steps a timeline, and saves a PNG
-reduced to 256 colours (Pillow) to stay small.
+reduced to 256 colours (Pillow, fast octree) to stay small.
 
     python docs/make_view_images.py OUT.png REC.rrd [--time grasp=3] [--size 1280x800]
 """
@@ -58,7 +58,9 @@ def screenshot(recording: pathlib.Path, out: pathlib.Path, *, size: str = "1280x
         raw = out.with_suffix(".raw.png")
         client.save_screenshot(str(raw))
         with Image.open(raw) as im:
-            im.convert("RGB").quantize(256).save(out, optimize=True)
+            # fast octree keeps small distinct patches (the colour bar) that median cut merges
+            im.convert("RGB").quantize(256, method=Image.Quantize.FASTOCTREE).save(
+                out, optimize=True)
         raw.unlink()
     finally:
         os.killpg(viewer.pid, signal.SIGTERM)

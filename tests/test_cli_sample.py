@@ -89,7 +89,7 @@ def test_rrd_option_saves_a_recording(box_file, tmp_path, capsys):
     assert str(rrd) in capsys.readouterr().out
     # A recording of this object and its grasps, not just some bytes.
     entities = {c.entity_path for c in rr.chunk.RrdReader(rrd).stream().collect().stream()}
-    assert {"/world/object/mesh", "/world/grasps/fingers", "/world/selected",
+    assert {"/world/object/mesh", "/world/grasps/forks", "/world/selected",
             "/scores/epsilon"} <= entities
 
 

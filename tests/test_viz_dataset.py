@@ -223,3 +223,17 @@ def test_vertex_clustering_reduces_a_mesh_and_keeps_its_extent():
     assert len(f) < len(sphere.faces) / 5
     assert f.max() < len(v) and (f[:, 0] != f[:, 1]).all()
     np.testing.assert_allclose(v.min(axis=0), sphere.vertices.min(axis=0), atol=0.1)
+
+
+def test_view_max_grasps_all_and_best_pick_what_is_drawn(tmp_path, monkeypatch, box, capsys):
+    headless(monkeypatch)
+    g = top_grasps()
+    path = write_grasp_file(tmp_path / "box.h5", g, obj=box, gripper=ParallelJawGripper())
+    out = tmp_path / "v.rrd"
+    assert main(["view", str(path), "--max-grasps", "all", "--save", str(out)]) == 0
+    assert sorted(which_grasp(forks(read_rrd(out))[0], g)) == list(range(len(EPSILON)))
+    assert main(["view", str(path), "--max-grasps", "2", "--best", "--save", str(out)]) == 0
+    drawn = which_grasp(forks(read_rrd(out))[0], g)
+    assert sorted(drawn) == sorted(np.argsort(-EPSILON, kind="stable")[:2])
+    assert main(["view", str(path), "--max-grasps", "many", "--save", str(out)]) == 2
+    assert "max_grasps must be a count or 'all', got 'many'" in capsys.readouterr().err

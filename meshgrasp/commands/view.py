@@ -79,12 +79,12 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
     out.add_argument("--spawn", action="store_true", help="open a viewer window")
     out.add_argument("--connect", metavar="URL", default=None,
                      help="stream to a running viewer, e.g. rerun+http://127.0.0.1:9876/proxy")
-    p.add_argument("--max-grasps", type=_count_or_all, default=50, metavar="N",
-                   help="draw N grasps together (default 50; 'all' for every grasp): "
+    p.add_argument("--max-grasps", default="50", metavar="DRAWN",
+                   help="draw DRAWN grasps together (default 50; 'all' for every grasp): "
                         "spread over the whole ranking (best, worst and between, failures "
                         "included) unless --best; the grasp timeline has every grasp")
     p.add_argument("--best", action="store_true",
-                   help="draw the best N grasps instead of a spread over the ranking")
+                   help="draw the best DRAWN grasps instead of a spread over the ranking")
     p.add_argument("--color-by", default="epsilon", metavar="METRIC",
                    help="colour grasps by epsilon (default), force_closure, physics (the "
                         "simulation's label) or any column stored under "
@@ -119,17 +119,17 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
     return p
 
 
-def _count_or_all(text: str) -> int | None:
-    """--max-grasps: a count >= 1, or 'all' (0 is read as all too, as before)."""
-    if text.strip().lower() == "all":
+def _max_grasps(text: str | int | None) -> int | None:
+    """--max-grasps: a count (0 read as all, as before), or 'all'; None means all."""
+    from meshgrasp._checks import check_int
+
+    if text is None or (isinstance(text, str) and text.strip().lower() == "all"):
         return None
     try:
         value = int(text)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a count or 'all', got {text!r}") from None
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"max_grasps must be >= 0 or 'all', got {value}")
-    return value or None
+        raise ValueError(f"max_grasps must be a count or 'all', got {text!r}") from None
+    return check_int("max_grasps", value, minimum=0) or None
 
 
 def _check_can_spawn_or_none(spawn: bool) -> str | None:
@@ -262,6 +262,7 @@ def _validate(args: argparse.Namespace) -> None:
     the value: the sampler and the loader say the same)."""
     from meshgrasp._checks import check_int, check_positive
 
+    args.max_grasps = _max_grasps(args.max_grasps)
     if not args.source.exists():
         raise FileNotFoundError(f"source: no such file or folder: {args.source}")
     check_int("count", args.count, minimum=1)

@@ -323,4 +323,4 @@ def dataset_blueprint(num_objects: int) -> rrb.Blueprint:
             column_shares=[3, 1]),
         rrb.BlueprintPanel(state="collapsed"),
         rrb.SelectionPanel(state="collapsed"),
-        rrb.TimePanel(timeline=OBJECT_TIMELINE, state="expanded", play_state="paused"))
+        rrb.TimePanel(timeline=OBJECT_TIMELINE, state="collapsed", play_state="paused"))

@@ -32,7 +32,7 @@ __all__ = [
 logger = logging.getLogger(__name__)
 
 #: Camera distance from the look target, in radii of the framed sphere.
-EYE_DISTANCE = 2.3
+EYE_DISTANCE = 1.9
 
 #: Orbit eye direction from the look target: in front, to the side and above.
 EYE_DIRECTION = np.array([0.55, -0.7, 0.45])
