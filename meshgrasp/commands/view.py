@@ -280,6 +280,8 @@ def _validate(args: argparse.Namespace) -> None:
         from meshgrasp.outputs import check_output_file
 
         check_output_file("save", args.save)
+    if args.replay is not None and args.source.is_dir() and args.object is None:
+        raise ValueError("replay: a grasp index is of one object; give --object NAME")
     if args.sheet is not None:
         if not args.source.is_dir() or args.object is not None:
             raise ValueError("sheet: a contact sheet is of a whole dataset folder (no "
@@ -387,7 +389,7 @@ def run(args: argparse.Namespace) -> int:
                                     metric_sources=loaded.sources, recording=rec)
                 if args.replay is not None:
                     _log_physics(args, loaded.obj, loaded.grasps, loaded.gripper,
-                                 loaded.friction, rec)
+                                 0.5 if loaded.friction is None else loaded.friction, rec)
     except RuntimeError as exc:
         print(f"meshgrasp view: the recording did not reach the viewer: {exc}",
               file=sys.stderr)

@@ -148,6 +148,8 @@ def read_object(key: str, path: str | os.PathLike, *, color_by: str = "epsilon",
                         sources=sources).take(order)
     mesh_path = find_mesh(gf.object_info.get("file", ""), path, mesh)
     m = trimesh.load(mesh_path, force="mesh", process=False)
+    if not isinstance(m, trimesh.Trimesh):
+        raise ValueError(f"object {key}: {mesh_path} holds no triangle mesh")
     m.apply_scale(float(gf.object_info.get("scale", 1.0)))
     return DatasetObject(key, m, grasps, gripper_of(gf.gripper), scale)
 
