@@ -90,6 +90,10 @@ def test_physics_reads_the_simulation_label_and_unknown_metrics_are_named():
                         sources={label: "mujoco:shake"})
     assert s.name == label and s.binary and s.source == "mujoco:shake"
     assert s.legend().startswith("flex/object_in_gripper (mujoco:shake): green yes (4 of 7)")
+    s = viz.color_scale("physics", epsilon=EPSILON, force_closure=fc,
+                        metrics={"physics_held": held.astype(bool)},
+                        sources={label: "mujoco:tug"})
+    assert s.name == "physics_held" and s.source == "mujoco:tug"  # the simulation's columns
     with pytest.raises(ValueError, match="physics labels"):  # an analytic label is not one
         viz.color_scale("physics", epsilon=EPSILON, force_closure=fc, metrics={label: held},
                         sources={label: "analytic:force_closure"})
@@ -148,7 +152,8 @@ def test_view_color_by_a_stored_column_colours_forks_by_it(tmp_path, monkeypatch
         np.testing.assert_array_equal(colours[:, 0, :3], expected[idx, :3])
         (text,) = column(data["/legend/text"], "TextDocument:text")
         assert text[0].startswith(name)
-        assert f"/scores/{name}" in data  # plotted beside epsilon
+        # a continuous metric is plotted beside epsilon, a yes/no one is not
+        assert (f"/scores/{name}" in data) == (name == "physics_drift")
     assert main(["view", str(path), "--color-by", "nope", "--save",
                  str(tmp_path / "x.rrd")]) == 2
     assert "no metric 'nope'" in capsys.readouterr().err
@@ -177,6 +182,10 @@ def test_view_dataset_steps_through_every_object_on_the_object_timeline(data_dir
         expected = obj.scale.colors()[pick]
         got = np.asarray([rgba(c) for c in colours[0::2]])
         np.testing.assert_array_equal(got[:, :3], expected[:, :3])
+    legends = [b for b in data["/legend/text"] if OBJECT_TIMELINE in b.schema.names]
+    assert [t[0].split(":")[0] for t in column(legends, "TextDocument:text")] == \
+        ["epsilon"] * 3  # each object's own colour bar and range
+    assert len(column(data["/legend/bar"], OBJECT_TIMELINE)) == 3
     fractions = column(data["/scores/force_closure_fraction"], "Scalars:scalars")
     assert len(np.concatenate(fractions)) == 3
     # each object scaled into the unit sphere the camera frames

@@ -56,7 +56,7 @@ SELECTED_ALPHA = 90
 
 #: Opacity of the step-through gripper's palm outline: faint, so that a palm bigger than
 #: the object does not dominate the view (its fingers are opaque).
-SELECTED_PALM_ALPHA = 45
+SELECTED_PALM_ALPHA = 30
 
 #: Opacity of the crowd's fork markers: :data:`CROWD_ALPHA` up to :data:`CROWD_FEW`
 #: forks, then fainter as more are drawn (:func:`crowd_alpha`), never below

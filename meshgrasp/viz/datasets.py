@@ -16,6 +16,7 @@ Entity layout::
     world/scene/grasps/forks      its drawn forks (jaw grasps)
     world/scene/grasps/contacts   their contacts
     world/scene/contact_sets/...  points and links (contact sets)
+    legend/bar, legend/labels     the object's colour bar and its range (per object)
     scores/...                    grasps, force closure (fraction), best epsilon
     summary                       the object's key, counts and legend
 """
@@ -53,7 +54,8 @@ from meshgrasp.viz.geometry import (
 )
 from meshgrasp.viz.recording import rerun_sdk, stream
 from meshgrasp.viz.scales import ColorScale, best_first_order, color_scale
-from meshgrasp.viz.scene import EYE_DIRECTION, EYE_DISTANCE
+from meshgrasp.viz.scene import EYE_DIRECTION, EYE_DISTANCE, legend_view
+from meshgrasp.viz.writers import log_legend
 
 if TYPE_CHECKING:  # pragma: no cover
     import rerun as rr
@@ -217,14 +219,12 @@ def log_dataset(folder: str | os.PathLike, *, max_grasps: int | None = 50, best:
     entries = dataset_objects(folder)
     if not entries:
         raise ValueError(f"source: the dataset {folder} has no finished objects")
-    if blueprint:
-        rec.send_blueprint(dataset_blueprint(len(entries)), make_active=True,
-                           make_default=True)
     rec.log("world", rerun.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
     rec.log("world/scene/contact_sets/links", rerun.LineStrips3D.from_fields(
         radii=rerun.Radius.ui_points(LINK_WIDTH)), static=True)
     steps, counts, fractions, bests = [], [], [], []
     skipped: list[tuple[str, str]] = []
+    title = ""
     for i, (key, path) in enumerate(entries):
         try:
             obj = read_object(key, path, color_by=color_by)
@@ -234,6 +234,8 @@ def log_dataset(folder: str | os.PathLike, *, max_grasps: int | None = 50, best:
             continue
         rec.set_time(OBJECT_TIMELINE, sequence=i)
         _log_one(rerun, rec, obj, max_grasps=max_grasps, best=best)
+        log_legend(obj.scale, recording=rec, static=False)
+        title = title or obj.scale.title()
         g = obj.grasps
         n = len(g)
         steps.append(i)
@@ -241,6 +243,9 @@ def log_dataset(folder: str | os.PathLike, *, max_grasps: int | None = 50, best:
         fractions.append(float(np.mean(g.force_closure)) if n else 0.0)
         bests.append(float(np.max(g.epsilon)) if n else 0.0)
     rec.reset_time()
+    if blueprint:
+        rec.send_blueprint(dataset_blueprint(len(entries), legend=title), make_active=True,
+                           make_default=True)
     if steps:
         index = [rerun.TimeColumn(OBJECT_TIMELINE, sequence=np.asarray(steps))]
         for name, values, color in (("grasps", counts, (150, 150, 150)),
@@ -301,9 +306,10 @@ def _log_one(rerun: Any, rec: Any, obj: DatasetObject, *, max_grasps: int | None
     rec.log("summary", rerun.TextDocument(text, media_type=rerun.MediaType.MARKDOWN))
 
 
-def dataset_blueprint(num_objects: int) -> rrb.Blueprint:
-    """The dataset layout: the 3D view (every object scaled to the unit sphere), the
-    summary and the per-object scores; the time panel on the ``object`` timeline."""
+def dataset_blueprint(num_objects: int, legend: str | None = None) -> rrb.Blueprint:
+    """The dataset layout: the 3D view (every object scaled to the unit sphere); the
+    legend (titled ``legend``; none when None), the summary and the per-object scores;
+    the time panel on the ``object`` timeline."""
     import rerun.blueprint as rrb
 
     rerun = rerun_sdk()
@@ -320,8 +326,9 @@ def dataset_blueprint(num_objects: int) -> rrb.Blueprint:
     return rrb.Blueprint(
         rrb.Horizontal(
             rrb.Spatial3DView(origin="world", name="dataset", eye_controls=eye),
-            rrb.Vertical(rrb.TextDocumentView(origin="summary", name="object"), plot,
-                         row_shares=[1, 1]),
+            rrb.Vertical(*([legend_view(legend)] if legend else []),
+                         rrb.TextDocumentView(origin="summary", name="object"), plot,
+                         row_shares=[0.35, 1, 1] if legend else [1, 1]),
             column_shares=[3, 1]),
         rrb.BlueprintPanel(state="collapsed"),
         rrb.SelectionPanel(state="collapsed"),

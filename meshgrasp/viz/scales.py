@@ -203,6 +203,9 @@ def color_scale(name: str, *, epsilon: Any, force_closure: Any,
     if raw.dtype.kind not in "biuf":
         raise ValueError(f"color_by: {name!r} is not numeric (dtype {raw.dtype})")
     source = sources.get(name, "")
+    label_source = sources.get("flex/object_in_gripper", "")
+    if not source and name.startswith("physics_") and label_source.startswith("mujoco"):
+        source = label_source  # the simulation wrote its columns and the label together
     if _is_yes_no(raw):
         values = raw.astype(np.float64)
         return ColorScale(name, values, 0.0, 1.0, True, np.zeros(n, dtype=bool), "no",

@@ -26,6 +26,7 @@ if TYPE_CHECKING:  # pragma: no cover
 
 __all__ = [
     "EYE_DISTANCE", "EYE_DIRECTION", "summary_markdown", "log_scores", "default_blueprint",
+    "legend_view",
     "scene_frame", "log_grasp_scene",
 ]
 
@@ -97,7 +98,7 @@ def log_scores(grasps: Grasps | ContactSets, summary: Mapping[str, Any] | None =
         Whether those are the best ones (else spread over the ranking).
     scale : ColorScale, optional
         The colour metric, in the order of ``grasps``; plotted as ``scores/<name>`` too
-        when it is not epsilon, and named in the summary.
+        when it is neither epsilon nor a yes/no metric, and named in the summary.
     """
     check_grasps(grasps, sets=True)
     rerun = rerun_sdk()
@@ -111,7 +112,9 @@ def log_scores(grasps: Grasps | ContactSets, summary: Mapping[str, Any] | None =
         rec.send_columns(f"{entity}/epsilon", indexes=index,
                          columns=rerun.Scalars.columns(
                              scalars=np.asarray(g.epsilon, dtype=np.float64)))
-    if scale is not None and scale.name != "epsilon" and len(g):
+    # A yes/no metric is not plotted (its counts are in the legend): 0/1 steps next to
+    # epsilon's range would read as noise.
+    if scale is not None and scale.name != "epsilon" and not scale.binary and len(g):
         path = f"{entity}/{scale.name.replace('/', '_')}"
         rec.log(path, rerun.SeriesLines(names=scale.name, colors=(120, 200, 255), widths=1.5),
                 static=True)
@@ -169,12 +172,7 @@ def default_blueprint(center: Any = None, radius: float | None = None, *,
     side: list[Any] = []
     shares: list[float] = []
     if legend is not None:
-        # the bar (LEGEND_BAR pixels) with room for its labels above and below
-        w, h = LEGEND_BAR
-        side.append(rrb.Spatial2DView(
-            origin="legend", name=legend, contents=["legend/bar", "legend/labels"],
-            visual_bounds=rrb.VisualBounds2D(x_range=(-0.12 * w, 1.12 * w),
-                                             y_range=(-2.2 * h, 3.2 * h))))
+        side.append(legend_view(legend))
         shares.append(0.35)
     side += [rrb.TextDocumentView(origin="summary", name="summary"),
              rrb.TimeSeriesView(origin="scores", name="scores, best first", **plot)]
@@ -184,6 +182,18 @@ def default_blueprint(center: Any = None, radius: float | None = None, *,
         rrb.BlueprintPanel(state="collapsed"),
         rrb.SelectionPanel(state="collapsed"),
         rrb.TimePanel(timeline=timeline, state="collapsed", play_state="paused"))
+
+
+def legend_view(name: str) -> Any:
+    """The legend panel: the colour bar (:data:`~meshgrasp.viz.writers.LEGEND_BAR` pixels
+    at ``legend/bar``) with room for its labels above and below, titled ``name``."""
+    import rerun.blueprint as rrb
+
+    w, h = LEGEND_BAR
+    return rrb.Spatial2DView(
+        origin="legend", name=name, contents=["legend/bar", "legend/labels"],
+        visual_bounds=rrb.VisualBounds2D(x_range=(-0.12 * w, 1.12 * w),
+                                         y_range=(-2.2 * h, 3.2 * h)))
 
 
 def scene_frame(obj: GraspObject, grasps: Grasps | ContactSets, gripper: Any = None, *,
@@ -276,6 +286,8 @@ def log_grasp_scene(obj: GraspObject, grasps: Grasps | ContactSets, gripper: Any
         center, radius = scene_frame(obj, grasps, gripper, max_grasps=max_grasps, best=best)
         top = epsilon_max if epsilon_max is not None else (
             float(np.max(grasps.epsilon)) if n else None)
+        if top is not None and scale.name != "epsilon" and not scale.binary:
+            top = max(top, scale.hi)  # the plot holds the colour metric too
         rec.send_blueprint(default_blueprint(center, radius, num_grasps=n, epsilon_max=top,
                                              legend=scale.title()),
                            make_active=True, make_default=True)

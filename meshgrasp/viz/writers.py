@@ -223,22 +223,24 @@ def log_selected_contacts(rerun: Any, rec: Any, base: str, index: list[Any],
 
 
 def log_legend(scale: ColorScale, *, recording: rr.RecordingStream | None = None,
-               entity: str = "legend") -> None:
+               entity: str = "legend", static: bool = True) -> None:
     """Log a colour scale's legend: its colour bar as an image (``legend/bar``), the range
     at its ends and the red meaning as labels (``legend/labels``), and the one-line text
-    (``legend/text``, a TextDocument), all static.
+    (``legend/text``, a TextDocument), static unless ``static=False`` (then at the
+    recording's current time, e.g. one object of a dataset).
 
     Parameters
     ----------
     scale : ColorScale
     recording : rr.RecordingStream, optional
     entity : str
+    static : bool
     """
     rerun = rerun_sdk()
     rec = stream(recording)
     bar = scale.colorbar(*LEGEND_BAR)
     h, w = bar.shape[:2]
-    rec.log(f"{entity}/bar", rerun.Image(bar), static=True)
+    rec.log(f"{entity}/bar", rerun.Image(bar), static=static)
     below, above = h * 1.9, -h * 0.9
     if scale.binary:
         labels, xy = ["yes", scale.red_meaning or "no"], [(w * 0.25, below), (w * 0.75, below)]
@@ -251,5 +253,5 @@ def log_legend(scale: ColorScale, *, recording: rr.RecordingStream | None = None
     rec.log(f"{entity}/labels",
             rerun.Points2D(np.asarray(xy, dtype=np.float64), radii=0.5,
                            colors=[(230, 230, 230)], labels=labels, show_labels=True),
-            static=True)
-    rec.log(f"{entity}/text", rerun.TextDocument(scale.legend()), static=True)
+            static=static)
+    rec.log(f"{entity}/text", rerun.TextDocument(scale.legend()), static=static)
