@@ -244,5 +244,8 @@ def test_view_max_grasps_all_and_best_pick_what_is_drawn(tmp_path, monkeypatch, 
     assert main(["view", str(path), "--max-grasps", "2", "--best", "--save", str(out)]) == 0
     drawn = which_grasp(forks(read_rrd(out))[0], g)
     assert sorted(drawn) == sorted(np.argsort(-EPSILON, kind="stable")[:2])
+    assert main(["view", str(path), "--max-grasps", "0", "--save", str(out)]) == 0
+    data = read_rrd(out)  # 0 is none, as in the library ('all' is all)
+    assert "/world/grasps/forks" not in data and "/world/selected" in data
     assert main(["view", str(path), "--max-grasps", "many", "--save", str(out)]) == 2
     assert "max_grasps must be a count or 'all', got 'many'" in capsys.readouterr().err

@@ -80,7 +80,8 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
     out.add_argument("--connect", metavar="URL", default=None,
                      help="stream to a running viewer, e.g. rerun+http://127.0.0.1:9876/proxy")
     p.add_argument("--max-grasps", default="50", metavar="DRAWN",
-                   help="draw DRAWN grasps together (default 50; 'all' for every grasp): "
+                   help="draw DRAWN grasps together (default 50; 'all' for every grasp, "
+                        "0 for none): "
                         "spread over the whole ranking (best, worst and between, failures "
                         "included) unless --best; the grasp timeline has every grasp")
     p.add_argument("--best", action="store_true",
@@ -120,7 +121,8 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
 
 
 def _max_grasps(text: str | int | None) -> int | None:
-    """--max-grasps: a count (0 read as all, as before), or 'all'; None means all."""
+    """--max-grasps: a count (0: none drawn together, only the step-through), or 'all'
+    (None, as in the library: the one way to say all)."""
     from meshgrasp._checks import check_int
 
     if text is None or (isinstance(text, str) and text.strip().lower() == "all"):
@@ -129,7 +131,7 @@ def _max_grasps(text: str | int | None) -> int | None:
         value = int(text)
     except ValueError:
         raise ValueError(f"max_grasps must be a count or 'all', got {text!r}") from None
-    return check_int("max_grasps", value, minimum=0) or None
+    return check_int("max_grasps", value, minimum=0)
 
 
 def _check_can_spawn_or_none(spawn: bool) -> str | None:
