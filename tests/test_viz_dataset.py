@@ -248,4 +248,4 @@ def test_view_max_grasps_all_and_best_pick_what_is_drawn(tmp_path, monkeypatch, 
     data = read_rrd(out)  # 0 is none, as in the library ('all' is all)
     assert "/world/grasps/forks" not in data and "/world/selected" in data
     assert main(["view", str(path), "--max-grasps", "many", "--save", str(out)]) == 2
-    assert "max_grasps must be a count or 'all', got 'many'" in capsys.readouterr().err
+    assert "--max-grasps must be a count or 'all', got 'many'" in capsys.readouterr().err

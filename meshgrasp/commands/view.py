@@ -292,6 +292,9 @@ def _validate(args: argparse.Namespace) -> None:
             raise ValueError(f"sheet must name a .png file, got {str(args.sheet)!r}")
         if args.save or args.spawn or args.connect:
             raise ValueError("sheet: give --sheet alone (it writes a PNG, not a recording)")
+        from meshgrasp.outputs import check_output_file
+
+        check_output_file("sheet", args.sheet)
 
 
 def _fresh_path(path: Path) -> Path:
@@ -328,6 +331,7 @@ def _log_physics(args: argparse.Namespace, obj: Any, grasps: Any, gripper: Any,
 def _sheet(args: argparse.Namespace) -> int:
     from meshgrasp.viz.sheet import contact_sheet
 
+    args.sheet.parent.mkdir(parents=True, exist_ok=True)  # checked writable above
     result = contact_sheet(args.source, args.sheet, max_grasps=args.max_grasps,
                            best=args.best, color_by=args.color_by)
     for key, error in result["skipped"]:
