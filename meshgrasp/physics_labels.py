@@ -212,3 +212,72 @@ def simulate_and_label(path: str | os.PathLike, obj: Any, gripper: Any, grasps: 
                                       rng=np.random.default_rng(object_seed(seed, key)))
     write_physics_labels(path, results, params)
     return int(results.held.sum())
+
+
+def dataset_folder(source: str | os.PathLike) -> pathlib.Path | None:
+    """The dataset folder (the one holding ``manifest.json``) that ``source``, a dataset
+    folder or a grasp file under its ``grasps/`` folder, belongs to; None otherwise."""
+    src = pathlib.Path(source).resolve()
+    if src.is_dir():
+        return src if (src / "manifest.json").is_file() else None
+    for folder in src.parents:
+        if folder.name == "grasps" and (folder.parent / "manifest.json").is_file():
+            return folder.parent
+    return None
+
+
+def update_manifest(folder: str | os.PathLike) -> dict[str, Any]:
+    """Record in ``DIR/manifest.json`` where each finished object's success label comes from.
+
+    Each done object's entry gets ``object_in_gripper`` (its file's label source:
+    ``"mujoco:<protocol>"`` or ``"analytic:force_closure"``) and, when the file holds
+    physics labels, ``num_held``; the manifest's own ``object_in_gripper`` becomes the one
+    source they share, or ``"mixed"`` when they differ (some files not simulated, or
+    simulated with different protocols). The manifest is rewritten atomically; the
+    generation parameters (``params``) are left as they are, so ``generate`` still resumes.
+
+    Parameters
+    ----------
+    folder : path-like
+        A dataset folder (from :func:`meshgrasp.dataset.generate`).
+
+    Returns
+    -------
+    dict
+        The manifest written.
+
+    Raises
+    ------
+    FileNotFoundError
+        When ``folder`` holds no ``manifest.json``.
+    """
+    import h5py
+
+    from meshgrasp.dataset import _SUCCESS_ANALYTIC, _atomic_path, _now, _read_manifest
+
+    folder = pathlib.Path(folder)
+    manifest = _read_manifest(folder)
+    if manifest is None:
+        raise FileNotFoundError(f"{folder} holds no dataset (no manifest.json)")
+    sources = set()
+    for entry in manifest.get("objects", []):
+        path = folder / str(entry.get("output", ""))
+        if entry.get("status") != "done" or not entry.get("output") or not path.is_file():
+            continue
+        with h5py.File(path, "r") as f:
+            source = str(f[LABEL].attrs.get("source", _SUCCESS_ANALYTIC)) if LABEL in f \
+                else _SUCCESS_ANALYTIC
+            held = f["grasps/qualities/physics_held"][()] \
+                if "grasps/qualities/physics_held" in f else None
+        entry["object_in_gripper"] = source
+        if held is not None:
+            entry["num_held"] = int(np.count_nonzero(held))
+        else:
+            entry.pop("num_held", None)
+        sources.add(source)
+    if sources:
+        manifest["object_in_gripper"] = sources.pop() if len(sources) == 1 else "mixed"
+    manifest["updated"] = _now()
+    with _atomic_path(folder / "manifest.json") as tmp:
+        pathlib.Path(tmp).write_text(json.dumps(manifest, indent=1) + "\n")
+    return manifest

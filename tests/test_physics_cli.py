@@ -99,3 +99,84 @@ def test_view_replay_logs_the_trial_and_the_labelled_crowd(objects, tmp_path):
     assert {"/world/trial/object", "/world/trial/hand/boxes", "/world/physics/axes"} <= entities
     assert main(["view", str(out / "grasps" / "box.h5"), "--replay", "7",
                  "--save", str(rrd)]) == 2
+
+
+def _manifest(out):
+    return json.loads((out / "manifest.json").read_text())
+
+
+def test_simulate_updates_the_dataset_manifest_label_source(objects, tmp_path):
+    out = tmp_path / "data"
+    generate([objects / "box.obj", objects / "can.obj"], out, grasps_per_object=3,
+             executor="serial", progress=False)
+    before = _manifest(out)
+    assert before["object_in_gripper"] == "analytic:force_closure"
+    assert main(["simulate", str(out), "--protocol", "tug"]) == 0
+    after = _manifest(out)
+    assert after["object_in_gripper"] == "mujoco:tug"
+    assert after["params"] == before["params"]  # generate still resumes on the folder
+    for entry in after["objects"]:
+        label, source = _labels(out / entry["output"])
+        assert entry["object_in_gripper"] == source == "mujoco:tug"
+        assert entry["num_held"] == int(label.sum())
+    assert not (out / ".lock").exists()
+    assert not [p.name for p in out.iterdir() if p.name.startswith(".")]  # no staging file
+    generate([objects / "box.obj", objects / "can.obj"], out, grasps_per_object=3,
+             executor="serial", progress=False)  # resumes: nothing to redo, no refusal
+
+
+def test_simulating_one_file_of_a_dataset_makes_its_manifest_mixed(objects, tmp_path):
+    out = tmp_path / "data"
+    generate([objects / "box.obj", objects / "can.obj"], out, grasps_per_object=2,
+             executor="serial", progress=False)
+    assert main(["simulate", str(out / "grasps" / "box.h5")]) == 0
+    manifest = _manifest(out)
+    assert manifest["object_in_gripper"] == "mixed"
+    by_key = {e["key"]: e for e in manifest["objects"]}
+    assert by_key["box"]["object_in_gripper"] == "mujoco:shake"
+    assert by_key["can"]["object_in_gripper"] == "analytic:force_closure"
+    assert "num_held" not in by_key["can"]
+    assert main(["simulate", str(out)]) == 0  # the rest: one source again
+    assert _manifest(out)["object_in_gripper"] == "mujoco:shake"
+
+
+def test_a_failed_manifest_write_leaves_the_old_manifest_whole(objects, tmp_path,
+                                                                 monkeypatch):
+    from meshgrasp import physics_labels
+
+    out = tmp_path / "data"
+    generate([objects / "box.obj"], out, grasps_per_object=2, executor="serial",
+             progress=False)
+    old = (out / "manifest.json").read_text()
+
+    def broken_dumps(*args, **kwargs):
+        raise OSError("disk full")
+
+    monkeypatch.setattr(physics_labels.json, "dumps", broken_dumps)
+    with pytest.raises(OSError, match="disk full"):
+        physics_labels.update_manifest(out)
+    assert (out / "manifest.json").read_text() == old
+    assert sorted(p.name for p in out.iterdir()) == ["grasps", "manifest.json"]
+
+
+def test_simulate_refuses_a_dataset_a_running_generate_holds(objects, tmp_path, capsys):
+    import os
+
+    out = tmp_path / "data"
+    generate([objects / "box.obj"], out, grasps_per_object=2, executor="serial",
+             progress=False)
+    (out / ".lock").write_text(str(os.getpid()))  # a live process holds the folder
+    assert main(["simulate", str(out)]) == 2
+    assert "in use" in capsys.readouterr().err
+    assert read_physics_labels(out / "grasps" / "box.h5") is None
+    assert _manifest(out)["object_in_gripper"] == "analytic:force_closure"
+
+
+def test_simulate_outside_a_dataset_leaves_no_manifest(objects, tmp_path):
+    out = tmp_path / "data"
+    generate([objects / "box.obj"], out, grasps_per_object=2, executor="serial",
+             progress=False)
+    loose = tmp_path / "loose.h5"
+    (out / "grasps" / "box.h5").rename(loose)
+    assert main(["simulate", str(loose), "--mesh-root", str(objects)]) == 0
+    assert not (tmp_path / "manifest.json").exists()

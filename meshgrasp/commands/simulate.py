@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 import dataclasses
 import pathlib
 import sys
@@ -20,8 +21,12 @@ analytic scores:
   grasps/qualities/physics_{held,drift,rotation,time_of_loss,contacts}
 
 Each file is rewritten atomically. Run the same command again to resume: files that
-already hold labels made with the same settings are skipped. A file whose object cannot
-be loaded or simulated is reported and the others go on (exit status 1).
+already hold labels made with the same settings are skipped. When the files belong to a
+dataset folder, its manifest.json is then rewritten atomically too: object_in_gripper
+names the labels' source ("mujoco:<protocol>", or "mixed" while some files hold other
+labels), per object as well, with each object's num_held; the folder is locked against a
+generate run meanwhile. A file whose object cannot be loaded or simulated is reported and
+the others go on (exit status 1).
 
 Protocols (docs/physics.md): shake (ACRONYM: close, lift, shake), tug (GraspDataGen:
 tugs along the hand's axes), six-directions (DexGraspBench: a push of m g along +-x, +-y,
@@ -98,6 +103,8 @@ def run(args: argparse.Namespace) -> int:
     """Label the files and print a summary; 0 when every file succeeded, else 1."""
     from meshgrasp import executors
     from meshgrasp._checks import check_int, check_positive
+    from meshgrasp.dataset import _folder_lock
+    from meshgrasp.physics_labels import dataset_folder, update_manifest
 
     workers = check_int("workers", args.workers, minimum=1)
     seed = check_int("seed", args.seed, minimum=0)
@@ -125,8 +132,12 @@ def run(args: argparse.Namespace) -> int:
                   f"{outcome.get('message')}", file=sys.stderr)
 
     executor = "serial" if workers == 1 else "process"
-    executors.run_tasks(tasks, _label, on_result=on_result, executor=executor,
-                        workers=workers)
+    folder = dataset_folder(args.source)
+    with _folder_lock(folder) if folder is not None else contextlib.nullcontext():
+        executors.run_tasks(tasks, _label, on_result=on_result, executor=executor,
+                            workers=workers)
+        if folder is not None:
+            update_manifest(folder)
     done = [r for r in results if r["status"] == "done"]
     skipped = [r for r in results if r["status"] == "skipped"]
     failed = [r for r in results if r["status"] not in ("done", "skipped")]
