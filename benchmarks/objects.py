@@ -15,6 +15,16 @@ benchmarks/objects_results.md and benchmarks/objects_plot.png (``--commit-copy``
 
   python benchmarks/objects.py --set pybullet-random --limit 200 --workers 2
   python benchmarks/objects.py --quick
+  python benchmarks/objects.py --set assets --negatives 0.3 --commit-copy
+
+``--negatives FRACTION`` generates with ACRONYM-style negatives (``generate(...,
+sampler_options={"negatives": FRACTION})``, the CLI's ``--negatives``) and reports the
+negative fraction per object (grasps that are not force closure, whatever their source)
+beside the share drawn from the negatives' source, the objects with at least 25 %
+negatives among those with 20+ grasps (issue 10's bar) and those with at least 5
+negatives (GraspGen drops objects with fewer from discriminator training). Its results
+go to ``objects_<set>_negatives.*`` and, with ``--commit-copy``, to the set's own section
+of objects_results.md (the other sections are kept).
 """
 
 from __future__ import annotations
@@ -56,13 +66,22 @@ def object_set(name: str, limit: int | None) -> tuple[list[pathlib.Path], float]
     return (files[:limit] if limit else files), scale
 
 
+GRASPGEN_MIN_NEGATIVES = 5  # GraspGen's discriminator data drops objects with fewer
+
+
+def negatives_mark(setname: str) -> tuple[str, str]:
+    """The markers of a set's negatives section in objects_results.md."""
+    return f"<!-- negatives:{setname} -->", f"<!-- /negatives:{setname} -->"
+
+
 def run_once(files: list[pathlib.Path], scale: float, workers: int, grasps: int,
-             work: pathlib.Path) -> dict:
+             work: pathlib.Path, negatives: float = 0.0) -> dict:
     out = work / f"w{workers}"
     shutil.rmtree(out, ignore_errors=True)
     t0 = time.perf_counter()
+    options = {"negatives": negatives} if negatives else None
     summary = dataset.generate(files, out, grasps_per_object=grasps, workers=workers,
-                               scale=scale, seed=0, progress=False)
+                               scale=scale, seed=0, progress=False, sampler_options=options)
     wall = time.perf_counter() - t0
     manifest = json.loads((out / "manifest.json").read_text())
     done = [e for e in manifest["objects"] if e["status"] == "done"]
@@ -92,7 +111,66 @@ def run_once(files: list[pathlib.Path], scale: float, workers: int, grasps: int,
         "epsilon_quantiles": {q: float(np.quantile(table["epsilon"], q / 100))
                               for q in (5, 25, 50, 75, 95)} if len(table["epsilon"]) else {},
         "epsilon": table["epsilon"].tolist(),
+        "negatives_per_object": [
+            {"key": e["key"], "grasps": e["num_grasps"],
+             "negatives": e["num_grasps"] - e["num_force_closure"],
+             "from_negatives_source": int((e.get("sampler_stats") or {}).get("negatives", 0))}
+            for e in done],
+        "negatives_total": sum(e["num_grasps"] - e["num_force_closure"] for e in done),
     }
+
+
+def negatives_markdown(setname: str, args: argparse.Namespace, run: dict,
+                       baseline: dict) -> str:
+    """The negative fraction per object (not force closure, whatever the source), with
+    and without ``--negatives`` (the baseline, same objects, same process)."""
+    rows = run["negatives_per_object"]
+    before = {r["key"]: r for r in baseline["negatives_per_object"]}
+    frac = np.array([r["negatives"] / r["grasps"] for r in rows if r["grasps"]])
+    base = np.array([r["negatives"] / r["grasps"] for r in before.values() if r["grasps"]])
+    big = [r for r in rows if r["grasps"] >= 20]
+    lines = [f"## Negatives: `{setname}`, `--negatives {args.negatives}`", "",
+             f"`python benchmarks/objects.py --set {setname}"
+             + (f" --limit {args.limit}" if args.limit else "")
+             + f" --grasps-per-object {args.grasps_per_object} --negatives {args.negatives}`"
+             f" ({time.strftime('%Y-%m-%d')}). A negative is a grasp whose label is not "
+             "force closure, from either source; 'from the negatives source' counts the "
+             "ACRONYM-style candidates (`meshgrasp.negatives`).", ""]
+    if len(frac):
+        lines += [f"- {len(rows)} objects, {sum(r['grasps'] for r in rows)} grasps; negative "
+                  f"fraction per object min / median / max: {frac.min():.1%} / "
+                  f"{np.median(frac):.1%} / {frac.max():.1%} (without `--negatives`, same "
+                  f"objects and seed: {base.min():.1%} / {np.median(base):.1%} / "
+                  f"{base.max():.1%}; pooled {run['negatives_total'] / run['grasps']:.1%} vs "
+                  f"{baseline['negatives_total'] / max(baseline['grasps'], 1):.1%})",
+                  f"- objects with 20+ grasps at >= 25 % negatives: "
+                  f"{sum(r['negatives'] >= 0.25 * r['grasps'] for r in big)} of {len(big)}",
+                  f"- objects with >= {GRASPGEN_MIN_NEGATIVES} negatives (kept by GraspGen's "
+                  f"discriminator data): "
+                  f"{sum(r['negatives'] >= GRASPGEN_MIN_NEGATIVES for r in rows)} of "
+                  f"{len(rows)}", ""]
+    if len(rows) <= 40:
+        lines += ["| object | grasps | negatives | negative fraction | from the negatives "
+                  "source | without `--negatives` |", "|---|---:|---:|---:|---:|---:|"]
+        for r in rows:
+            b = before.get(r["key"])
+            was = f"{b['negatives'] / max(b['grasps'], 1):.1%} of {b['grasps']}" if b else "-"
+            lines.append(f"| {r['key']} | {r['grasps']} | {r['negatives']} | "
+                         f"{r['negatives'] / max(r['grasps'], 1):.1%} | "
+                         f"{r['from_negatives_source']} | {was} |")
+    return "\n".join(lines) + "\n"
+
+
+def splice(path: pathlib.Path, mark: tuple[str, str], text: str) -> None:
+    """Replace the marked section of ``path`` with ``text`` (append it when absent)."""
+    old = path.read_text() if path.exists() else ""
+    block = f"{mark[0]}\n{text}{mark[1]}\n"
+    if mark[0] in old and mark[1] in old:
+        head, rest = old.split(mark[0], 1)
+        tail = rest.split(mark[1], 1)[1].lstrip("\n")
+        path.write_text(head + block + ("\n" + tail if tail else ""))
+    else:
+        path.write_text(old.rstrip("\n") + "\n\n" + block if old else block)
 
 
 def markdown(setname: str, args: argparse.Namespace, runs: list[dict]) -> str:
@@ -168,6 +246,9 @@ def main() -> None:
     parser.add_argument("--workers", type=int, default=2, help="the parallel run's workers")
     parser.add_argument("--grasps-per-object", type=int, default=100)
     parser.add_argument("--quick", action="store_true", help="a short run (assets, 20 grasps)")
+    parser.add_argument("--negatives", type=float, default=0.0, metavar="FRACTION",
+                        help="generate with ACRONYM-style negatives and report the negative "
+                        "fraction per object (one run, 1 worker)")
     parser.add_argument("--commit-copy", action="store_true",
                         help="also write benchmarks/objects_results.md and objects_plot.png")
     args = parser.parse_args()
@@ -176,6 +257,22 @@ def main() -> None:
         args.limit = args.limit or 5
     files, scale = object_set(args.set, args.limit)
     RESULTS.mkdir(parents=True, exist_ok=True)
+    if args.negatives:
+        with tempfile.TemporaryDirectory(prefix="meshgrasp-bench-") as tmp:
+            baseline = run_once(files, scale, 1, args.grasps_per_object, pathlib.Path(tmp))
+            run = run_once(files, scale, 1, args.grasps_per_object, pathlib.Path(tmp),
+                           negatives=args.negatives)
+        md = negatives_markdown(args.set, args, run, baseline)
+        stem = f"objects_{args.set}_negatives"
+        (RESULTS / f"{stem}.json").write_text(json.dumps(
+            {"set": args.set, "limit": args.limit, "negatives": args.negatives,
+             "grasps_per_object": args.grasps_per_object,
+             "negatives_per_object": run["negatives_per_object"]}, indent=1))
+        (RESULTS / f"{stem}.md").write_text(md)
+        if args.commit_copy:
+            splice(ROOT / "benchmarks" / "objects_results.md", negatives_mark(args.set), md)
+        print(md)
+        return
     with tempfile.TemporaryDirectory(prefix="meshgrasp-bench-") as tmp:
         runs = [run_once(files, scale, w, args.grasps_per_object, pathlib.Path(tmp))
                 for w in sorted({1, args.workers})]
@@ -188,9 +285,18 @@ def main() -> None:
     plot(args.set, runs, RESULTS / f"{stem}.png")
     if args.commit_copy:
         # Every set measured so far (results/objects_*.md), PyBullet's first; its plot.
-        parts = sorted(RESULTS.glob("objects_*.md"), key=lambda q: "pybullet" not in q.name)
-        (ROOT / "benchmarks" / "objects_results.md").write_text(
+        parts = sorted((q for q in RESULTS.glob("objects_*.md")
+                        if not q.stem.endswith("_negatives")),
+                       key=lambda q: "pybullet" not in q.name)
+        summary = ROOT / "benchmarks" / "objects_results.md"
+        kept = summary.read_text() if summary.exists() else ""  # the negatives section
+        summary.write_text(
             "\n".join(q.read_text().replace("# Object-set", "## Object-set") for q in parts))
+        for name in ("pybullet-random", "assets"):  # the negatives sections, kept
+            mark = negatives_mark(name)
+            if mark[0] in kept and mark[1] in kept:
+                section = kept.split(mark[0], 1)[1].split(mark[1], 1)[0]
+                splice(summary, mark, section.lstrip("\n"))
         png = RESULTS / "objects_pybullet-random.png"  # the public set's plot when measured
         shutil.copy(png if png.exists() else RESULTS / f"{stem}.png",
                     ROOT / "benchmarks" / "objects_plot.png")
