@@ -1,6 +1,7 @@
 """Physics check benchmark: speed, agreement with the analytic labels, label stability.
 
 Run:  python benchmarks/physics.py [--grasps 40] [--pybullet 30] [--quick]
+      python benchmarks/physics.py --poseeval-only [--pose-grasps 16]   (section 4 only)
 
 1. Speed: shake-protocol trials per CPU second (per core: one process, one thread) on the
    bundled assets and the first ``--pybullet`` of PyBullet's random_urdfs objects (when
@@ -11,6 +12,13 @@ Run:  python benchmarks/physics.py [--grasps 40] [--pybullet 30] [--quick]
 3. Stability: the share of labels that stay the same when the seed (pose noise), the time
    step, the solver, its iterations, the cone or impratio change; the time step checked
    against a four times finer one.
+4. Pose evaluation vs physics: the sampler's grasps plus ACRONYM-style negatives
+   (``negatives=0.3``) re-evaluated from their poses by
+   :func:`meshgrasp.poseeval.evaluate_poses` with the point model (``pad="point"``) and
+   the patch model (whole pads, the default) at several patch tolerances, each verdict at
+   mu 0.5 read as a prediction of *held*, per object and overall, by grasp source and by
+   how far the pads are tilted against the surface. ``--poseeval-only`` runs this section
+   alone and replaces it in the results file, keeping the other sections.
 
 Writes benchmarks/physics_results.md and benchmarks/physics_plot.png. Objects are
 decomposed with CoACD (cached), so non-convex objects collide as they are shaped.
@@ -32,14 +40,21 @@ ROOT = pathlib.Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from meshgrasp.grippers import ParallelJawGripper  # noqa: E402
+from meshgrasp.jaws import PAD_COMPLIANCE  # noqa: E402
 from meshgrasp.objects import load_object  # noqa: E402
 from meshgrasp.physics import SimOptions, simulate_grasps  # noqa: E402
+from meshgrasp.poseeval import evaluate_poses  # noqa: E402
 from meshgrasp.sampling import sample_antipodal_grasps  # noqa: E402
 
 sys.path.insert(0, str(ROOT / "benchmarks"))
 from sampling import pybullet_objects  # noqa: E402
 
 GOAL = 40.0  # grasps per second per core, issue 11
+PATCH_TOLERANCES = (0.0005, 0.001, 0.002, 0.004, 0.008)  # metres, the patch model's sweep
+SETTLED_TOLERANCE = 0.004  # a 46 mm pad tilted 5 degrees: 46 mm * sin(5 deg) = 4.0 mm
+POSE_NEGATIVES = 0.3  # share of ACRONYM-style negatives among the pose-evaluation grasps
+TILT_BINS = (0.0, 2.0, 5.0, 15.0, 90.0)  # degrees between the closing axis and the normal
+POSE_MARK = ("<!-- poseeval -->", "<!-- /poseeval -->")
 VARIANTS = {  # label-stability study: each changes one setting from the default
     "seed 1": ({}, 1),
     "seed 2": ({}, 2),
@@ -63,14 +78,15 @@ def roc_auc(scores: np.ndarray, labels: np.ndarray) -> float:
     return float((ranks[labels].sum() - n1 * (n1 + 1) / 2) / (n1 * n0))
 
 
-def agreement(fc: np.ndarray, held: np.ndarray, eps: np.ndarray) -> dict[str, float]:
+def agreement(fc: np.ndarray, held: np.ndarray, eps: np.ndarray | None = None
+              ) -> dict[str, float]:
     tp = int((fc & held).sum())
     return {"n": len(held), "held": float(held.mean()) if len(held) else float("nan"),
             "fc": float(fc.mean()) if len(fc) else float("nan"),
             "accuracy": float((fc == held).mean()) if len(held) else float("nan"),
             "precision": tp / fc.sum() if fc.sum() else float("nan"),
             "recall": tp / held.sum() if held.sum() else float("nan"),
-            "auc": roc_auc(eps, held)}
+            "auc": roc_auc(eps, held) if eps is not None else float("nan")}
 
 
 def _objects(folder: pathlib.Path, pybullet: int, quick: bool) -> dict[str, pathlib.Path]:
@@ -101,19 +117,184 @@ def _load(path: pathlib.Path):
     return load_object(path, decompose=True)  # from the cache
 
 
+def _tilt_degrees(grasps) -> np.ndarray:
+    """(n,) the larger of the two angles between the closing axis and a contact normal:
+    how far a flat pad is tilted against the surface at the sampled contact."""
+    axis = grasps.poses[:, :3, 0]
+    cos = np.abs(np.einsum("nj,nkj->nk", axis, grasps.normals)).min(axis=1)
+    return np.degrees(np.arccos(np.clip(cos, 0.0, 1.0)))
+
+
+def _balanced(a: dict[str, float], fc: np.ndarray, held: np.ndarray) -> float:
+    """Balanced accuracy (mean of the recall of held and of slipped grasps); NaN with one
+    class only."""
+    if held.all() or not held.any():
+        return float("nan")
+    return (a["recall"] + float((~fc & ~held).sum() / (~held).sum())) / 2
+
+
+def pose_agreement(files: dict[str, pathlib.Path], gripper: ParallelJawGripper,
+                   count: int) -> tuple[list[dict], dict[str, np.ndarray]]:
+    """Section 4: per object, ``count`` sampler grasps (``POSE_NEGATIVES`` of them
+    ACRONYM-style negatives) simulated (shake) and re-evaluated from their poses with the
+    point model and the patch model at each of ``PATCH_TOLERANCES``. Returns per-object
+    rows and the pooled per-grasp arrays."""
+    models = {"point": {"pad": "point"},
+              **{_patch(t): {"patch_tolerance": t} for t in PATCH_TOLERANCES}}
+    rows: list[dict] = []
+    pooled: dict[str, list] = {k: [] for k in ("held", "negative", "tilt", "sampler",
+                                               *models)}
+    for i, (name, path) in enumerate(files.items()):
+        obj = _load(path)
+        if obj is None:
+            continue
+        grasps, stats = sample_antipodal_grasps(obj, gripper, count, rng=i,
+                                                negatives=POSE_NEGATIVES, return_stats=True)
+        if len(grasps) == 0:
+            continue
+        held = simulate_grasps(obj, gripper, grasps, rng=0).held
+        negative = np.arange(len(grasps)) >= len(grasps) - stats.negatives
+        row: dict = {"name": name, "n": len(grasps), "negatives": int(negative.sum()),
+                     "held": float(held.mean())}
+        verdicts = {"sampler": grasps.force_closure}
+        for model, kwargs in models.items():
+            verdicts[model] = evaluate_poses(obj, gripper, grasps.poses, friction=0.5,
+                                             epsilon=False, **kwargs).force_closure
+        for model, fc in verdicts.items():
+            row[model] = agreement(fc, held)
+            pooled[model].append(fc)
+        pooled["held"].append(held)
+        pooled["negative"].append(negative)
+        pooled["tilt"].append(_tilt_degrees(grasps))
+        rows.append(row)
+        print(f"poses {name:26s} {len(grasps):3d} grasps ({row['negatives']} negatives) held "
+              f"{row['held']:.2f} accuracy point {row['point']['accuracy']:.2f} patch "
+              f"{row[_patch(PAD_COMPLIANCE)]['accuracy']:.2f} patch 4 mm "
+              f"{row[_patch(SETTLED_TOLERANCE)]['accuracy']:.2f}", flush=True)
+    return rows, {k: np.concatenate(v) for k, v in pooled.items()}
+
+
+def _patch(tolerance: float) -> str:
+    return f"patch {1000 * tolerance:g} mm"
+
+
+def _pose_section(rows: list[dict], pooled: dict[str, np.ndarray], count: int) -> list[str]:
+    held, negative, tilt = pooled["held"], pooled["negative"], pooled["tilt"]
+    shown = ("point", _patch(PAD_COMPLIANCE), _patch(SETTLED_TOLERANCE))
+    lines = [POSE_MARK[0], "## Pose evaluation vs physics: point and patch models", "",
+             f"`python benchmarks/physics.py --poseeval-only --pose-grasps {count}`. Per "
+             f"object {count} grasps from the antipodal sampler, {POSE_NEGATIVES:.0%} of them "
+             "(rounded up) ACRONYM-style negatives (`negatives=0.3`: approach along a "
+             "surface normal, jaws closed until they touch, kept when not force closure "
+             "with either model at first touch), so both labels occur. Each grasp "
+             "simulated (shake, the defaults above) and re-evaluated from its pose with "
+             "`evaluate_poses(..., friction=0.5)`: **point** = `pad=\"point\"` (the "
+             "closing line through the grasp centre: the sampler's, Dex-Net's and "
+             "GraspNet's model), **patch 0.5 mm** = whole pads with the default "
+             "`patch_tolerance` (pad points within 0.5 mm of the first touch), **patch 4 "
+             "mm** = whole pads with `patch_tolerance=0.004` (the pad settled flat over a "
+             "tilt of up to 5 degrees across its 46 mm). Force closure read as a "
+             "prediction of *held*: accuracy / precision / recall ('-' where undefined: no "
+             "predicted or no held grasp).", "",
+             "| object | grasps | negatives | held | " + " | ".join(
+                 f"{m} {k}" for m in shown for k in ("acc", "prec", "rec")) + " |",
+             "|---|---|---|---|" + "---|" * 9]
+
+    def cells(a: dict) -> str:
+        return f"{_fmt(a['accuracy'])} | {_fmt(a['precision'])} | {_fmt(a['recall'])}"
+
+    for r in rows:
+        lines.append(f"| {r['name']} | {r['n']} | {r['negatives']} | {_fmt(r['held'])} | "
+                     + " | ".join(cells(r[m]) for m in shown) + " |")
+    overall = {m: agreement(pooled[m], held) for m in ("sampler", *shown)}
+    lines += [f"| **all ({len(rows)} objects)** | {len(held)} | {int(negative.sum())} | "
+              f"{_fmt(float(held.mean()))} | "
+              + " | ".join(cells(overall[m]) for m in shown) + " |", "",
+              "Per-object accuracy, mean over objects: " + ", ".join(
+                  f"{m} {_fmt(np.mean([r[m]['accuracy'] for r in rows]))}" for m in shown)
+              + "; objects where point is more accurate than patch 0.5 mm: "
+              f"{sum(r['point']['accuracy'] > r[shown[1]]['accuracy'] for r in rows)}, "
+              f"less: {sum(r['point']['accuracy'] < r[shown[1]]['accuracy'] for r in rows)}"
+              "; than patch 4 mm: "
+              f"{sum(r['point']['accuracy'] > r[shown[2]]['accuracy'] for r in rows)}, "
+              f"less: {sum(r['point']['accuracy'] < r[shown[2]]['accuracy'] for r in rows)}."
+              f" Predicting *held* for every grasp scores accuracy {_fmt(float(held.mean()))}"
+              " (balanced accuracy 0.50): accuracy alone rewards saying closure.", "",
+              "Overall, by grasp source, and for the sampler's antipodal grasps by pad tilt "
+              "(the larger angle between the closing axis and a sampled contact normal; the "
+              "sampler allows up to atan(0.5) = 26.6 degrees). 'closure': share predicted "
+              "closure; 'acc': accuracy against *held*; 'bal': balanced accuracy (mean "
+              "recall of held and of slipped grasps; '-' with one class):", "",
+              "| grasps | n | held | sampler label closure | " + " | ".join(
+                  f"{m} {k}" for m in shown for k in ("closure", "acc", "bal")) + " |",
+              "|---|---|---|---|" + "---|" * 9]
+    groups = {"all": np.ones_like(held), "antipodal (sampler)": ~negative,
+              "negatives": negative}
+    for lo, hi in zip(TILT_BINS[:-1], TILT_BINS[1:], strict=True):
+        groups[f"antipodal, tilt {lo:g}-{hi:g} deg"] = ~negative & (tilt >= lo) & (tilt < hi)
+    for label, sel in groups.items():
+        if not sel.any():
+            continue
+        h = held[sel]
+        a = {m: agreement(pooled[m][sel], h) for m in ("sampler", *shown)}
+        lines.append(f"| {label} | {int(sel.sum())} | {_fmt(a['point']['held'])} | "
+                     f"{_fmt(a['sampler']['fc'])} | " + " | ".join(
+                         f"{_fmt(a[m]['fc'])} | {_fmt(a[m]['accuracy'])} | "
+                         f"{_fmt(_balanced(a[m], pooled[m][sel], h))}" for m in shown) + " |")
+    lines += ["", "The patch model's tolerance, all grasps (and the negatives alone):", "",
+              "| patch_tolerance | closure | accuracy | balanced accuracy | precision | "
+              "recall | negatives: closure | negatives: accuracy |",
+              "|---|---|---|---|---|---|---|---|"]
+    for t in PATCH_TOLERANCES:
+        fc = pooled[_patch(t)]
+        a, n = agreement(fc, held), agreement(fc[negative], held[negative])
+        lines.append(f"| {1000 * t:g} mm | {_fmt(a['fc'])} | {_fmt(a['accuracy'])} | "
+                     f"{_fmt(_balanced(a, fc, held))} | {_fmt(a['precision'])} | "
+                     f"{_fmt(a['recall'])} | {_fmt(n['fc'])} | {_fmt(n['accuracy'])} |")
+    lines += ["", POSE_MARK[1]]
+    return lines
+
+
+def _splice_pose_section(section: list[str]) -> None:
+    """Replace (or insert before the plot) the pose-evaluation section of the results."""
+    path = ROOT / "benchmarks" / "physics_results.md"
+    text = path.read_text() if path.exists() else ""
+    block = "\n".join(section)
+    if POSE_MARK[0] in text and POSE_MARK[1] in text:
+        head, rest = text.split(POSE_MARK[0], 1)
+        text = head + block + rest.split(POSE_MARK[1], 1)[1]
+    elif "![agreement and stability]" in text:
+        head, tail = text.split("![agreement and stability]", 1)
+        text = head + block + "\n\n![agreement and stability]" + tail
+    else:
+        text = text + "\n" + block + "\n"
+    path.write_text(text)
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--grasps", type=int, default=40)
     ap.add_argument("--pybullet", type=int, default=30)
     ap.add_argument("--stability-objects", type=int, default=7)
     ap.add_argument("--quick", action="store_true")
+    ap.add_argument("--pose-grasps", type=int, default=16,
+                    help="grasps per object for the pose-evaluation section")
+    ap.add_argument("--poseeval-only", action="store_true",
+                    help="run only the pose-evaluation section and replace it in the results")
     args = ap.parse_args()
     gripper = ParallelJawGripper()
+    if args.poseeval_only:
+        with tempfile.TemporaryDirectory() as tmp:
+            files = _objects(pathlib.Path(tmp), args.pybullet, args.quick)
+            pose_rows, pooled = pose_agreement(files, gripper, args.pose_grasps)
+        _splice_pose_section(_pose_section(pose_rows, pooled, args.pose_grasps))
+        return
     rows, sims, skipped = [], {}, []
     t_analytic = t_physics = 0.0
     n_total = 0
     with tempfile.TemporaryDirectory() as tmp:
         files = _objects(pathlib.Path(tmp), args.pybullet, args.quick)
+        pose_rows, pooled = pose_agreement(files, gripper, args.pose_grasps)
         for i, (name, path) in enumerate(files.items()):
             obj = _load(path)  # CoACD, cached in the default folder
             if obj is None:
@@ -176,6 +357,7 @@ def main() -> None:
               "unchanged", flush=True)
     _write(rows, overall, rate, analytic_rate, protocol_rates, stability, len(base), args,
            skipped, weak)
+    _splice_pose_section(_pose_section(pose_rows, pooled, args.pose_grasps))
     _plot(rows, sims, stability)
 
 
