@@ -873,6 +873,12 @@ def _generate_locked(specs: list[ObjectSpec], out: pathlib.Path, params: dict, *
         write_manifest()
         if bar is not None:
             bar.close()
+    if old is not None and old.get("object_in_gripper") not in (
+            None, manifest["object_in_gripper"]):
+        # `meshgrasp simulate` relabelled files this run kept: name each file's source
+        from meshgrasp.physics_labels import update_manifest
+
+        update_manifest(out)
     finished = [entries[s.key] for s in specs if entries[s.key].get("status") in FINISHED]
     return tally.summary(out, len(specs), skipped, time.perf_counter() - started, finished)
 

@@ -229,12 +229,13 @@ def dataset_folder(source: str | os.PathLike) -> pathlib.Path | None:
 def update_manifest(folder: str | os.PathLike) -> dict[str, Any]:
     """Record in ``DIR/manifest.json`` where each finished object's success label comes from.
 
-    Each done object's entry gets ``object_in_gripper`` (its file's label source:
+    Each finished object's entry gets ``object_in_gripper`` (its file's label source:
     ``"mujoco:<protocol>"`` or ``"analytic:force_closure"``) and, when the file holds
     physics labels, ``num_held``; the manifest's own ``object_in_gripper`` becomes the one
     source they share, or ``"mixed"`` when they differ (some files not simulated, or
-    simulated with different protocols). The manifest is rewritten atomically; the
-    generation parameters (``params``) are left as they are, so ``generate`` still resumes.
+    simulated with different protocols); files without grasps do not count. The manifest
+    is rewritten atomically; the generation parameters (``params``) are left as they are,
+    so ``generate`` still resumes.
 
     Parameters
     ----------
@@ -253,7 +254,8 @@ def update_manifest(folder: str | os.PathLike) -> dict[str, Any]:
     """
     import h5py
 
-    from meshgrasp.dataset import _SUCCESS_ANALYTIC, _atomic_path, _now, _read_manifest
+    from meshgrasp.dataset import _SUCCESS_ANALYTIC as ANALYTIC
+    from meshgrasp.dataset import FINISHED, _atomic_path, _now, _read_manifest
 
     folder = pathlib.Path(folder)
     manifest = _read_manifest(folder)
@@ -262,19 +264,21 @@ def update_manifest(folder: str | os.PathLike) -> dict[str, Any]:
     sources = set()
     for entry in manifest.get("objects", []):
         path = folder / str(entry.get("output", ""))
-        if entry.get("status") != "done" or not entry.get("output") or not path.is_file():
+        if entry.get("status") not in FINISHED or not entry.get("output") \
+                or not path.is_file():
             continue
         with h5py.File(path, "r") as f:
-            source = str(f[LABEL].attrs.get("source", _SUCCESS_ANALYTIC)) if LABEL in f \
-                else _SUCCESS_ANALYTIC
+            source = str(f[LABEL].attrs.get("source", ANALYTIC)) if LABEL in f else ANALYTIC
             held = f["grasps/qualities/physics_held"][()] \
                 if "grasps/qualities/physics_held" in f else None
+            empty = len(f["grasps/qualities/epsilon"]) == 0
         entry["object_in_gripper"] = source
         if held is not None:
             entry["num_held"] = int(np.count_nonzero(held))
         else:
             entry.pop("num_held", None)
-        sources.add(source)
+        if not empty:  # a file without grasps has no labels to disagree with
+            sources.add(source)
     if sources:
         manifest["object_in_gripper"] = sources.pop() if len(sources) == 1 else "mixed"
     manifest["updated"] = _now()

@@ -180,3 +180,32 @@ def test_simulate_outside_a_dataset_leaves_no_manifest(objects, tmp_path):
     (out / "grasps" / "box.h5").rename(loose)
     assert main(["simulate", str(loose), "--mesh-root", str(objects)]) == 0
     assert not (tmp_path / "manifest.json").exists()
+
+
+def test_generate_resuming_after_simulate_keeps_the_label_sources(objects, tmp_path):
+    out = tmp_path / "data"
+    generate([objects / "box.obj"], out, grasps_per_object=2, executor="serial",
+             progress=False)
+    assert main(["simulate", str(out)]) == 0
+    generate([objects / "box.obj", objects / "can.obj"], out, grasps_per_object=2,
+             executor="serial", progress=False)  # resumes: the can is new, analytic
+    manifest = _manifest(out)
+    assert manifest["object_in_gripper"] == "mixed"
+    by_key = {e["key"]: e for e in manifest["objects"]}
+    assert by_key["box"]["object_in_gripper"] == "mujoco:shake"
+    assert by_key["can"]["object_in_gripper"] == "analytic:force_closure"
+
+
+def test_a_file_without_grasps_does_not_make_the_manifest_mixed(objects, tmp_path):
+    out = tmp_path / "data"
+    wide = tmp_path / "wide.obj"
+    trimesh.creation.box(extents=(0.3, 0.3, 0.3)).export(wide)  # wider than the opening
+    generate([objects / "box.obj", wide], out, grasps_per_object=2, executor="serial",
+             progress=False)
+    status = {e["key"]: e["status"] for e in _manifest(out)["objects"]}
+    assert status == {"box": "done", "wide": "no_grasps"}
+    assert main(["simulate", str(out / "grasps" / "box.h5")]) == 0
+    manifest = _manifest(out)
+    assert manifest["object_in_gripper"] == "mujoco:shake"
+    assert {e["key"]: e["object_in_gripper"] for e in manifest["objects"]} == {
+        "box": "mujoco:shake", "wide": "analytic:force_closure"}
