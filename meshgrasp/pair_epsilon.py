@@ -1,0 +1,483 @@
+"""Exact Ferrari–Canny epsilon of two soft-finger contacts, read from the wrench set's structure.
+
+The general path (:func:`meshgrasp.quality.closure_and_epsilon`) builds the 6-D convex hull
+of the ``4 m`` wrench columns with qhull, about 2-5 ms per grasp at ``m = 8``. Two soft
+fingers are not a general point cloud, and their hull's facets can be listed directly.
+
+Structure
+---------
+Contact ``i``'s ``2 m`` columns are ``a_ij +/- t_i`` with ``a_ij = [d_j ; r_i x d_j / rho]``
+and ``t_i = [0 ; gamma n_i / rho]`` (:mod:`meshgrasp.wrench`). The ``d_j`` are the vertices
+of a regular m-gon and ``d -> [d ; r_i x d / rho]`` is linear, so contact ``i``'s set
+``P_i`` is a prism (m-gon x segment) spanning a 3-D affine subspace of ``R^6``. A facet
+``F`` of ``conv(P_1 u P_2)`` meets each prism in a face, and ``dim F = 5`` needs
+``dim(F n P_1) + dim(F n P_2) >= 4``. The families with a new facet are
+
+* ``(3, 1)``: all of ``P_1`` and an edge of ``P_2`` (``3 m`` candidates), and ``(1, 3)``;
+* ``(2, 2)``: a 2-face of each prism (``(m + 2)^2`` candidates).
+
+(``(3, 2)``, ``(2, 3)`` and ``(3, 3)`` add none: when all of ``P_1`` lies on a facet, the
+quotient by ``P_1``'s directions maps the 2-face to a polygon or segment in a plane with
+``P_1``'s image point, and one of its edges already spans the facet with ``P_1``; a
+``(3, 3)`` facet would make the whole set flat. For ``m = 8`` that is 148 of the 169
+candidates; ``tests/test_pair_epsilon.py`` checks the facet sets against qhull.) A
+candidate is a facet exactly when its face pair spans 5-D and every column lies on one
+side. Epsilon is the smallest facet offset when the origin is strictly inside.
+
+Each family is a 3-D or 4-D cross product in a quotient space: with ``Q_i`` an orthonormal
+basis of ``R^6`` whose first three columns span ``P_i``'s directions, a ``(3, 1)``
+candidate's normal is ``q_k x q_l`` for the edge's end points projected on the last three
+columns (``P_1`` projects to a point), and a ``(2, 2)`` candidate's is the 4-D cross
+product of three vertices of the second face in the coordinates ``(perp, g_A . par - h_A)``
+of the first face ``A`` (its in-prism normal ``g_A`` and offset ``h_A``). All of it is
+dense, batched, small linear algebra; no hull is built.
+
+Numerics and fallback
+---------------------
+Each cross product takes one factor from local coordinates and the others as projected
+differences of columns, so short cone edges and thin torsion segments keep their relative
+accuracy. A candidate's conditioning ``kappa`` is the cross product's norm over the
+product of its factors' lengths (a product of sines), and its offset and support values
+carry the error bound ``err = PAIR_ERROR_FACTOR * eps_machine * scale / kappa`` (``scale``:
+the largest local coordinate; the factor is about 4x the worst error measured against
+exact rational arithmetic). A candidate with ``kappa < PAIR_RANK_TOL`` spans only 4-D
+within rounding (parallel torsion axes make ``m^2`` side-side pairs so on every antipodal
+grasp between parallel faces): it is no facet and is dropped. A candidate supports the set
+when every column is on one side to within ``err``; epsilon is the smallest offset among
+the supporting candidates with ``err <= PAIR_RELIABLE_TOL * scale`` (trusted ones). Then
+
+* a trusted facet with the origin more than ``EPSILON_TOL`` outside proves non-closure
+  (epsilon 0);
+* otherwise, when a supporting untrusted candidate might undercut the answer (its offset
+  minus its error bound is not above it), no trusted facet is found, or every column lies
+  on one candidate hyperplane (a flat set), the grasp goes to qhull
+  (``quality.closure_and_epsilon``);
+* otherwise the inscribed ball of radius epsilon proves an LP margin
+  ``t* >= lam / (K (1 + lam))``, ``lam = epsilon / |mean column|``: at or above
+  ``PAIR_LP_SAFE_MARGIN`` the grasp is closure; below it :func:`meshgrasp.closure.decide`
+  gives the verdict, as on the general path, and epsilon is the facet answer where it
+  says closure.
+
+Inputs outside the model (``torsion = 0``, a frictionless contact, coincident contacts)
+go to qhull too. Every grasp that leaves the fast path is counted (:class:`PairReport`)
+and logged at debug level, by reason.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import logging
+
+import numpy as np
+
+from meshgrasp.tolerances import (
+    EPSILON_TOL,
+    PAIR_ERROR_FACTOR,
+    PAIR_LP_SAFE_MARGIN,
+    PAIR_RANK_TOL,
+    PAIR_RELIABLE_TOL,
+    SURFACE_TOL,
+)
+from meshgrasp.wrench import wrench_matrix
+
+__all__ = ["pair_closure_and_epsilon", "pair_facets", "PairReport"]
+
+logger = logging.getLogger(__name__)
+
+_EPS = float(np.finfo(np.float64).eps)
+# Candidate grasps x candidates x columns entries per chunk of the batched support test.
+_CHUNK_ENTRIES = 1 << 21
+
+
+
+@dataclasses.dataclass(frozen=True)
+class PairReport:
+    """Where the grasps of one :func:`pair_closure_and_epsilon` call were decided.
+
+    Attributes
+    ----------
+    grasps : int
+    fast : int
+        Verdict and epsilon from the facets alone.
+    boundary : int
+        Epsilon from the facets, verdict from :func:`meshgrasp.closure.decide` (the facet
+        answer was too close to zero to imply it).
+    fallback : dict of str to int
+        Grasps sent to qhull, by reason: ``model`` (torsion 0 or a frictionless contact),
+        ``coincident`` contacts, ``flat`` (all columns on one candidate hyperplane),
+        ``no_facet`` (no well-conditioned facet), ``ambiguous`` (a poorly conditioned
+        candidate might be the nearest facet).
+    """
+
+    grasps: int
+    fast: int
+    boundary: int
+    fallback: dict[str, int]
+
+
+# --------------------------------------------------------------------- combinatorics
+
+def _prism_faces(m: int) -> tuple[np.ndarray, np.ndarray]:
+    """Edges ``(3m, 2)`` and 2-faces ``(m + 2, 3)`` (three spread vertices each) of a prism.
+
+    Vertex ``j`` is the m-gon's vertex ``j`` on the ``+gamma`` side, ``m + j`` on the
+    ``-gamma`` side (the column order of :func:`meshgrasp.wrench_matrix` within a contact).
+    """
+    j = np.arange(m)
+    k = (j + 1) % m
+    edges = np.concatenate([np.stack([j, k], 1), np.stack([m + j, m + k], 1),
+                            np.stack([j, m + j], 1)])
+    cap = np.array([0, m // 3, (2 * m) // 3])
+    faces = np.concatenate([cap[None], m + cap[None], np.stack([j, k, m + j], 1)])
+    return edges, faces
+
+
+def _cross4(x: np.ndarray, y: np.ndarray, z: np.ndarray) -> np.ndarray:
+    """Generalized cross product of three 4-vectors (``(..., 4)`` each): orthogonal to all."""
+    p01 = x[..., 0] * y[..., 1] - x[..., 1] * y[..., 0]
+    p02 = x[..., 0] * y[..., 2] - x[..., 2] * y[..., 0]
+    p03 = x[..., 0] * y[..., 3] - x[..., 3] * y[..., 0]
+    p12 = x[..., 1] * y[..., 2] - x[..., 2] * y[..., 1]
+    p13 = x[..., 1] * y[..., 3] - x[..., 3] * y[..., 1]
+    p23 = x[..., 2] * y[..., 3] - x[..., 3] * y[..., 2]
+    z0, z1, z2, z3 = z[..., 0], z[..., 1], z[..., 2], z[..., 3]
+    return np.stack([z1 * p23 - z2 * p13 + z3 * p12,
+                     -(z0 * p23 - z2 * p03 + z3 * p02),
+                     z0 * p13 - z1 * p03 + z3 * p01,
+                     -(z0 * p12 - z1 * p02 + z2 * p01)], axis=-1)
+
+
+# ------------------------------------------------------------------------- geometry
+
+def _frames(W: np.ndarray, m: int):
+    """Per-contact orthonormal frames and the local coordinates of every column.
+
+    Returns
+    -------
+    cols : (b, 4m, 6) float64
+        The columns.
+    X : (b, 2, 4m, 6) float64
+        ``(w - c_i) @ Q_i``: coordinates 0-2 along contact ``i``'s prism directions, 3-5
+        across them (``P_i``'s own columns have zeros there, up to rounding).
+    Xo : (b, 2, 6) float64
+        The same for the origin.
+    Q : (b, 2, 6, 6) float64
+        Orthonormal bases, the first three columns spanning the prism's directions.
+    scale : (b,) float64
+        The largest coordinate norm: the error bounds' unit.
+    """
+    b = W.shape[0]
+    cols = np.swapaxes(W, 1, 2)  # (b, 4m, 6)
+    V = cols.reshape(b, 2, 2, m, 6)  # contact, +/- gamma, edge j
+    c = V.mean(axis=(2, 3))  # (b, 2, 6) the prism centres
+    phi = 2.0 * np.pi * np.arange(m) / m
+    top = V[:, :, 0] - c[:, :, None, :]
+    e1 = (2.0 / m) * np.einsum("j,bijd->bid", np.cos(phi), top)  # mu L t1
+    e2 = (2.0 / m) * np.einsum("j,bijd->bid", np.sin(phi), top)  # mu L t2
+    e3 = 0.5 * (V[:, :, 0] - V[:, :, 1]).mean(axis=2)  # t_i
+    Q, _ = np.linalg.qr(np.stack([e1, e2, e3], axis=-1), mode="complete")  # (b, 2, 6, 6)
+    X = np.einsum("bikd,bide->bike", cols[:, None] - c[:, :, None], Q)
+    Xo = -np.einsum("bid,bide->bie", c, Q)
+    scale = np.maximum(np.linalg.norm(X, axis=-1).max(axis=(1, 2)),
+                       np.linalg.norm(Xo, axis=-1).max(axis=1))
+    return cols, X, Xo, Q, scale
+
+
+@dataclasses.dataclass
+class _Candidates:
+    """Every candidate hyperplane of a batch, as unit normals in local coordinates.
+
+    ``s_max`` / ``s_min``: the largest / smallest signed distance of a column from the
+    hyperplane, ``offset``: the origin's distance with the normal as computed (positive
+    on the side ``s <= 0``), ``kappa``: conditioning (the cross product's norm over the
+    product of its factors' lengths before projection). Shapes ``(b, C)`` with
+    ``C = 3m + 3m + (m + 2)^2``, families in that order.
+    """
+
+    s_max: np.ndarray
+    s_min: np.ndarray
+    offset: np.ndarray
+    kappa: np.ndarray
+    normals: list  # per family, the local-coordinate unit normals (for pair_facets)
+    face_normals: np.ndarray | None  # (b, m + 2, 3) g_A, in P_1's prism coordinates
+
+
+def _candidates(cols: np.ndarray, X: np.ndarray, Xo: np.ndarray, Q: np.ndarray, m: int,
+                keep_normals: bool) -> _Candidates:
+    b = X.shape[0]
+    edges, faces = _prism_faces(m)
+    tiny = np.finfo(np.float64).tiny
+    s_max, s_min, offset, kappa, normals = [], [], [], [], []
+
+    def finish(length, lengths, s_other, own_max, own_min, off_raw, unit=None):
+        """Normalize by the cross product's norm; the own prism's columns give own_*."""
+        inv = 1.0 / np.maximum(length, tiny)
+        kappa.append((length / np.maximum(lengths, tiny)).reshape(b, -1))
+        s_max.append((np.maximum(s_other.max(axis=-1), own_max) * inv).reshape(b, -1))
+        s_min.append((np.minimum(s_other.min(axis=-1), own_min) * inv).reshape(b, -1))
+        offset.append((-off_raw * inv).reshape(b, -1))
+        normals.append(None if unit is None else unit * inv[..., None])
+
+    # Cross products take one factor from the local coordinates (error ~ eps * |w - c|)
+    # and the others as projected differences of columns (error ~ eps * their length),
+    # so short edges and thin torsion segments keep their relative accuracy.
+    radius = np.linalg.norm(X, axis=-1)  # (b, 2, 4m): |w - c_i|
+    halves = (slice(0, 2 * m), slice(2 * m, 4 * m))
+    # (3, 1) and (1, 3): all of P_i (on the hyperplane: s = 0 there), an edge of the
+    # other prism, in P_i's 3-D quotient.
+    for i in (0, 1):
+        other = halves[1 - i]
+        q = X[:, i, other, 3:]  # (b, 2m, 3)
+        diff = cols[:, other][:, edges[:, 1]] - cols[:, other][:, edges[:, 0]]  # (b, 3m, 6)
+        z = np.cross(q[:, edges[:, 0]], np.einsum("bcd,bde->bce", diff, Q[:, i, :, 3:]))
+        finish(np.linalg.norm(z, axis=-1),
+               radius[:, i, other][:, edges[:, 0]] * np.linalg.norm(diff, axis=-1),
+               np.matmul(z, np.swapaxes(q, 1, 2)), 0.0, 0.0,
+               np.einsum("bcd,bd->bc", z, Xo[:, i, 3:]), z if keep_normals else None)
+
+    # (2, 2): a 2-face A of P_1 and a 2-face B of P_2, in A's 4-D quotient with
+    # coordinates (across P_1 ; along A's in-prism outward normal g_A, from A). The 4-D
+    # cross product of (x, y, z) = (B's first vertex, B's two edges) splits into parts
+    # that do not depend on A: zeta = (x_a C1 + y_a C2 + z_a C3 ; -det(x_p, y_p, z_p))
+    # with C1 = y_p x z_p, C2 = z_p x x_p, C3 = x_p x y_p.
+    def face_steps(v):  # (b, 2m, 6) -> the two spanning differences of each 2-face
+        return np.stack([v[:, faces[:, 1]] - v[:, faces[:, 0]],
+                         v[:, faces[:, 2]] - v[:, faces[:, 0]]], axis=2)  # (b, F, 2, 6)
+
+    steps1 = np.einsum("bfkd,bde->bfke", face_steps(cols[:, halves[0]]), Q[:, 0, :, :3])
+    g = np.cross(steps1[:, :, 0], steps1[:, :, 1])  # (b, A, 3)
+    g /= np.linalg.norm(g, axis=-1, keepdims=True)
+    ra = X[:, 0, faces[:, 0], :3]  # a vertex of each face, prism coordinates
+    g *= np.where(np.einsum("bfd,bfd->bf", g, ra) < 0, -1.0, 1.0)[..., None]  # outward
+    h = np.einsum("bfd,bfd->bf", g, ra)
+    along = np.einsum("bfd,bkd->bfk", g, X[:, 0, :, :3]) - h[..., None]  # (b, A, 4m)
+    diff2 = face_steps(cols[:, halves[1]])  # (b, B, 2, 6)
+    local2 = np.einsum("bfkd,bde->bfke", diff2, Q[:, 0])  # (b, B, 2, 6)
+    xp = X[:, 0, 2 * m + faces[:, 0], 3:]  # (b, B, 3)
+    yp, zp = local2[:, :, 0, 3:], local2[:, :, 1, 3:]
+    c1, c2, c3 = np.cross(yp, zp), np.cross(zp, xp), np.cross(xp, yp)  # (b, B, 3)
+    zeta_a = -np.einsum("bfd,bfd->bf", xp, c1)[:, None, :]  # (b, 1, B)
+    xa = along[:, :, 2 * m + faces[:, 0]]  # (b, A, B)
+    ya = np.einsum("bad,bfd->baf", g, local2[:, :, 0, :3])
+    za = np.einsum("bad,bfd->baf", g, local2[:, :, 1, :3])
+    zeta_p = (xa[..., None] * c1[:, None] + ya[..., None] * c2[:, None]
+              + za[..., None] * c3[:, None])  # (b, A, B, 3)
+    length = np.sqrt(np.einsum("...d,...d->...", zeta_p, zeta_p) + zeta_a * zeta_a)
+    q2 = X[:, 0, halves[1], 3:]  # (b, 2m, 3) P_2 across P_1
+    s_other = (np.matmul(zeta_p, np.swapaxes(q2, 1, 2)[:, None])
+               + zeta_a[..., None] * along[:, :, None, halves[1]])  # (b, A, B, 2m)
+    # P_1's columns lie across A at zero and along it at along <= 0 (0 on A).
+    own = zeta_a * along[:, :, : 2 * m].min(axis=-1)[..., None]  # (b, A, B)
+    along_o = np.einsum("bfd,bd->bf", g, Xo[:, 0, :3]) - h  # (b, A)
+    off_raw = (np.einsum("nabd,nd->nab", zeta_p, Xo[:, 0, 3:])
+               + zeta_a * along_o[..., None])
+    lengths = (radius[:, 0, 2 * m + faces[:, 0]]
+               * np.prod(np.linalg.norm(diff2, axis=-1), axis=-1))[:, None, :]
+    unit = (np.concatenate([zeta_p, np.broadcast_to(zeta_a[..., None], zeta_p.shape[:-1]
+                                                    + (1,))], axis=-1).reshape(b, -1, 4)
+            if keep_normals else None)
+    finish(length, lengths, s_other, np.maximum(own, 0.0), np.minimum(own, 0.0), off_raw)
+    if keep_normals:
+        normals[-1] = unit / np.maximum(length.reshape(b, -1), tiny)[..., None]
+    return _Candidates(np.concatenate(s_max, 1), np.concatenate(s_min, 1),
+                       np.concatenate(offset, 1), np.concatenate(kappa, 1), normals,
+                       g if keep_normals else None)
+
+
+# ------------------------------------------------------------------------ decisions
+
+# Per-grasp outcome codes; those from _FLAT on go to the general path.
+_FAST_YES, _FAST_NO, _BOUNDARY, _FLAT, _NO_FACET, _AMBIGUOUS, _MODEL, _COINCIDENT = range(1, 9)
+_REASON_CODES = {"model": _MODEL, "coincident": _COINCIDENT, "flat": _FLAT,
+                 "no_facet": _NO_FACET, "ambiguous": _AMBIGUOUS}
+
+
+def _classify(W: np.ndarray, m: int) -> tuple[np.ndarray, np.ndarray]:
+    """Facet answer ``(b,)`` (the smallest well-conditioned facet offset, signed) and an
+    outcome code ``(b,)`` per grasp, for a batch ``(b, 6, 4m)`` of two-soft-contact sets."""
+    b, _, K = W.shape
+    eps = np.zeros(b)
+    code = np.zeros(b, dtype=np.int8)
+    n_cand = 6 * m + (m + 2) ** 2
+    step = max(1, _CHUNK_ENTRIES // (n_cand * K))
+    for lo in range(0, b, step):
+        sl = slice(lo, min(b, lo + step))
+        eps[sl], code[sl] = _classify_chunk(W[sl], m)
+    return eps, code
+
+
+def _supporting(cand: _Candidates, scale: np.ndarray):
+    """Orientation, error bounds and support flags of every candidate, ``(b, C)`` each."""
+    tiny = np.finfo(np.float64).tiny
+    err = PAIR_ERROR_FACTOR * _EPS * scale[:, None] / np.maximum(cand.kappa, tiny)
+    usable = cand.kappa >= PAIR_RANK_TOL
+    below = usable & (cand.s_max <= err)  # every column on the side s <= 0
+    above = usable & (cand.s_min >= -err)  # every column on the side s >= 0
+    offset = np.where(below, cand.offset, -cand.offset)  # origin's distance, inner side +
+    reliable = err <= PAIR_RELIABLE_TOL * scale[:, None]
+    return below, above, offset, err, reliable
+
+
+def _classify_chunk(W: np.ndarray, m: int) -> tuple[np.ndarray, np.ndarray]:
+    cols, X, Xo, Q, scale = _frames(W, m)
+    cand = _candidates(cols, X, Xo, Q, m, keep_normals=False)
+    below, above, offset, err, reliable = _supporting(cand, scale)
+    support = below | above
+    eps = np.where(support & reliable, offset, np.inf).min(axis=1)
+    code = np.full(len(W), _BOUNDARY, dtype=np.int8)
+    # LP margin implied by the inscribed ball (module docstring of closure): a convex
+    # combination of the columns equal to -lam * mean with lam = eps / |mean| gives weights
+    # >= lam / (K (1 + lam)), so t* is at least that.
+    lam = np.maximum(eps, 0.0) / np.linalg.norm(W.mean(axis=2), axis=1)
+    with np.errstate(invalid="ignore"):
+        t_low = lam / (W.shape[2] * (1.0 + lam))
+    code[t_low >= PAIR_LP_SAFE_MARGIN] = _FAST_YES
+    unsure = support & ~reliable & (offset - err <= eps[:, None])
+    code[unsure.any(axis=1)] = _AMBIGUOUS
+    code[~np.isfinite(eps)] = _NO_FACET
+    code[(below & above).any(axis=1)] = _FLAT
+    # A trusted supporting hyperplane with the origin outside is a proof on its own.
+    code[eps < -EPSILON_TOL] = _FAST_NO
+    return np.where(np.isfinite(eps), eps, 0.0), code
+
+
+def pair_facets(W: np.ndarray, num_edges: int
+                ) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
+    """The facets of two soft-finger wrench sets, from their structure (for checking).
+
+    Parameters
+    ----------
+    W : (b, 6, 4 m) float64
+        Wrench matrices of two soft-finger contacts as :func:`meshgrasp.wrench_matrix`
+        builds them (``m = num_edges``, ``torsion > 0``, friction > 0); not validated.
+    num_edges : int
+        ``m``.
+
+    Returns
+    -------
+    list of (normals (f, 6), offsets (f,), errors (f,)) per grasp
+        Every candidate that spans 5-D (``kappa >= PAIR_RANK_TOL``) and supports the set:
+        unit outward normals ``a``, offsets ``beta`` with ``a . w <= beta`` for every
+        column, and the error bound of both. A facet found by several face pairs appears
+        once per pair; epsilon trusts only those with ``error <= PAIR_RELIABLE_TOL *
+        scale`` (module docstring).
+    """
+    m = int(num_edges)
+    cols, X, Xo, Q, scale = _frames(W, m)
+    cand = _candidates(cols, X, Xo, Q, m, keep_normals=True)
+    below, above, offset, err, _ = _supporting(cand, scale)
+    n31, n13, n22 = cand.normals
+    b = len(W)
+    A = m + 2
+    gA = np.einsum("bde,bfe->bfd", Q[:, 0, :, :3], cand.face_normals)  # (b, A, 6)
+    lifted22 = (np.einsum("bde,bce->bcd", Q[:, 0, :, 3:], n22[..., :3])
+                + np.repeat(gA, A, axis=1) * n22[..., 3:])
+    normals = np.concatenate([np.einsum("bde,bce->bcd", Q[:, 0, :, 3:], n31),
+                              np.einsum("bde,bce->bcd", Q[:, 1, :, 3:], n13), lifted22], 1)
+    normals = np.where(below[..., None], normals, -normals)
+    keep = below | above
+    return [(normals[i, keep[i]], offset[i, keep[i]], err[i, keep[i]]) for i in range(b)]
+
+
+def _from_wrench(W: np.ndarray, m: int, excluded: np.ndarray
+                 ) -> tuple[np.ndarray, np.ndarray, PairReport]:
+    """Closure and epsilon of a batch ``(b, 6, 4m)``.
+
+    ``excluded (b,) int8``: 0 for rows in the prism model, else ``_MODEL`` or
+    ``_COINCIDENT``; those rows, and every row the fast path cannot settle, go to the
+    general path.
+    """
+    from meshgrasp.closure import decide
+    from meshgrasp.quality import closure_and_epsilon
+
+    b = len(W)
+    closure = np.zeros(b, dtype=bool)
+    eps = np.zeros(b)
+    code = excluded.astype(np.int8)
+    live = np.flatnonzero(excluded == 0)
+    if live.size:
+        eps[live], code[live] = _classify(W[live], m)
+    closure[code == _FAST_YES] = True
+    eps[(code != _FAST_YES) & (code != _BOUNDARY)] = 0.0
+    band = np.flatnonzero(code == _BOUNDARY)
+    if band.size:
+        closure[band] = decide(W[band])
+        eps[band] = np.where(closure[band], np.maximum(eps[band], 0.0), 0.0)
+    rest = np.flatnonzero(code >= _FLAT)
+    if rest.size:
+        closure[rest], eps[rest] = closure_and_epsilon(W[rest])
+    report = PairReport(
+        grasps=b, fast=int(np.sum((code == _FAST_YES) | (code == _FAST_NO))),
+        boundary=int(band.size),
+        fallback={name: int(np.sum(code == value)) for name, value in _REASON_CODES.items()})
+    return closure, eps, report
+
+
+def pair_closure_and_epsilon(points, normals, *, friction, torsion, num_edges: int = 8,
+                             center=None, characteristic_length=1.0,
+                             return_report: bool = False):
+    """Force closure and Ferrari–Canny epsilon of two soft-finger contacts, without qhull.
+
+    The same verdicts and values as ``closure_and_epsilon(wrench_matrix(...))`` (the
+    general path, :mod:`meshgrasp.quality`), from the facets of the wrench set's
+    structure (module docstring); grasps it cannot settle go to the general path.
+
+    Parameters
+    ----------
+    points : (2, 3) or (b, 2, 3) float64, metres
+        The two contacts of each grasp.
+    normals : same shape
+        Inward contact normals; normalized here.
+    friction : float or (2,) or (b, 2) float64
+        Coulomb coefficients ``mu >= 0`` (a grasp with a frictionless contact takes the
+        general path).
+    torsion : float, metres
+        Soft-finger coefficient ``gamma >= 0`` (0 takes the general path).
+    num_edges : int
+        Edges ``m >= 3`` of each linearized cone.
+    center : (3,) or (b, 3) float64, metres, optional
+        Torque reference point; the origin when None.
+    characteristic_length : float or (b,) float64, metres
+        Torques are divided by it.
+    return_report : bool
+        Also return a :class:`PairReport` (where each grasp was decided).
+
+    Returns
+    -------
+    force_closure : bool or (b,) bool
+    epsilon : float or (b,) float64
+        Unsigned, dimensionless (0.0 where not force closure), as
+        :func:`meshgrasp.quality.closure_and_epsilon`.
+    report : PairReport
+        Only with ``return_report=True``.
+
+    Raises
+    ------
+    ValueError
+        As :func:`meshgrasp.wrench_matrix`, or when the contacts are not two spatial ones.
+    """
+    W = wrench_matrix(points, normals, friction=friction, num_edges=num_edges,
+                      torsion=torsion, center=center,
+                      characteristic_length=characteristic_length)
+    pts = np.asarray(points, dtype=np.float64)
+    if pts.shape[-2:] != (2, 3):
+        raise ValueError("points must hold two spatial contacts, shape (2, 3) or "
+                         f"(b, 2, 3), got {pts.shape}")
+    batched = W.ndim == 3
+    Wb = W if batched else W[None]
+    pts = pts.reshape(-1, 2, 3)
+    mu = np.broadcast_to(np.asarray(friction, dtype=np.float64), pts.shape[:2])
+    rho = np.broadcast_to(np.asarray(characteristic_length, dtype=np.float64), (len(pts),))
+    excluded = np.zeros(len(pts), dtype=np.int8)
+    # Two contacts closer than the surface tolerance are one contact (a flat set).
+    excluded[np.linalg.norm(pts[:, 1] - pts[:, 0], axis=1) <= SURFACE_TOL * rho] = _COINCIDENT
+    # Zero torsion or friction collapses a prism: not this module's model.
+    excluded[np.any(mu <= 0, axis=1) | (not float(torsion) > 0)] = _MODEL
+    closure, eps, report = _from_wrench(Wb, int(num_edges), excluded)
+    if report.fast < report.grasps:
+        logger.debug("pair epsilon: %d of %d grasps from the facets, %d with the LP verdict "
+                     "(near the boundary), to qhull: %s", report.fast, report.grasps,
+                     report.boundary, report.fallback)
+    if not batched:
+        closure, eps = bool(closure[0]), float(eps[0])
+    return (closure, eps, report) if return_report else (closure, eps)
