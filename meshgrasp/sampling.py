@@ -32,6 +32,7 @@ import numpy as np
 from meshgrasp._checks import check_int, check_positive
 from meshgrasp.closure import balancing_support
 from meshgrasp.grasps import ContactSets, Grasps
+from meshgrasp.pair_epsilon import pair_closure_and_epsilon
 from meshgrasp.quality import closure_and_epsilon
 from meshgrasp.theorems import li_closure
 from meshgrasp.wrench import wrench_matrix
@@ -273,6 +274,13 @@ def _score(obj: GraspObject, contacts: np.ndarray, normals: np.ndarray, *, frict
     """Force-closure verdicts and epsilon for a batch of contact sets ``(b, k, 3)``."""
     if len(contacts) == 0:
         return np.zeros(0, dtype=bool), np.zeros(0)
+    if contacts.shape[1] == 2:
+        # Two soft fingers: the facets read from the wrench set's structure, the same
+        # verdicts and epsilon as the hull below; it uses that path where it cannot.
+        return pair_closure_and_epsilon(contacts, normals, friction=friction,
+                                        num_edges=num_edges, torsion=torsion,
+                                        center=obj.center_of_mass,
+                                        characteristic_length=obj.characteristic_length)
     w = wrench_matrix(contacts, normals, friction=friction, num_edges=num_edges,
                       torsion=torsion, center=obj.center_of_mass,
                       characteristic_length=obj.characteristic_length)

@@ -214,7 +214,9 @@ def test_scores_equal_the_statics_on_their_own_wrench_matrices(objects, sampled,
                       torsion=default_torsion(GRIPPER, 0.5), center=obj.center_of_mass,
                       characteristic_length=obj.characteristic_length)
     np.testing.assert_array_equal(g.force_closure, is_force_closure(w))
-    np.testing.assert_array_equal(g.epsilon, epsilon_quality(w))
+    # two soft fingers are scored from their facets (pair_epsilon), not qhull: equal to
+    # rounding, not bit for bit
+    np.testing.assert_allclose(g.epsilon, epsilon_quality(w), rtol=1e-9, atol=0.0)
     assert g.force_closure.any()
 
 
@@ -225,7 +227,7 @@ def test_explicit_torsion_and_edges_are_used(box):
                       center=box.center_of_mass,
                       characteristic_length=box.characteristic_length)
     assert w.shape == (10, 6, 16)
-    np.testing.assert_array_equal(g.epsilon, epsilon_quality(w))
+    np.testing.assert_allclose(g.epsilon, epsilon_quality(w), rtol=1e-9, atol=0.0)
 
 
 def test_default_torsion_follows_the_uniform_patch_formula():
