@@ -163,6 +163,9 @@ def _frames(W: np.ndarray, m: int):
         The same for the origin.
     Q : (b, 2, 6, 6) float64
         Orthonormal bases, the first three columns spanning the prism's directions.
+    frame : (b, 2, 4, 6) float64
+        ``(c_i - c_other, e1, e2, e3)`` of contact ``i``: its columns are
+        ``c_i + cos(phi_j) e1 + sin(phi_j) e2 +/- e3``.
     scale : (b,) float64
         The largest coordinate norm: the error bounds' unit.
     """
@@ -176,11 +179,13 @@ def _frames(W: np.ndarray, m: int):
     e2 = (2.0 / m) * np.einsum("j,bijd->bid", np.sin(phi), top)  # mu L t2
     e3 = 0.5 * (V[:, :, 0] - V[:, :, 1]).mean(axis=2)  # t_i
     Q, _ = np.linalg.qr(np.stack([e1, e2, e3], axis=-1), mode="complete")  # (b, 2, 6, 6)
-    X = np.einsum("bikd,bide->bike", cols[:, None] - c[:, :, None], Q)
+    # (c_other - c_i, e1, e2, e3) of each contact, for the other's coordinates
+    frame = np.stack([c - c[:, ::-1], e1, e2, e3], axis=2)  # (b, 2, 4, 6)
+    X = np.matmul(cols[:, None] - c[:, :, None], Q)
     Xo = -np.einsum("bid,bide->bie", c, Q)
     scale = np.maximum(np.linalg.norm(X, axis=-1).max(axis=(1, 2)),
                        np.linalg.norm(Xo, axis=-1).max(axis=1))
-    return cols, X, Xo, Q, scale
+    return cols, X, Xo, Q, frame, scale
 
 
 @dataclasses.dataclass
@@ -202,38 +207,60 @@ class _Candidates:
     face_normals: np.ndarray | None  # (b, m + 2, 3) g_A, in P_1's prism coordinates
 
 
-def _candidates(cols: np.ndarray, X: np.ndarray, Xo: np.ndarray, Q: np.ndarray, m: int,
-                keep_normals: bool) -> _Candidates:
+def _polygon_extremes(alpha: np.ndarray, beta: np.ndarray, m: int):
+    """``max_j`` and ``min_j`` of ``alpha cos(phi_j) + beta sin(phi_j)``, ``phi_j = 2 pi j / m``.
+
+    The largest is at the vertex nearest the direction ``atan2(beta, alpha)``, the
+    smallest at the one nearest the opposite direction: O(1) per candidate, not O(m).
+    """
+    phi = 2.0 * np.pi * np.arange(m) / m
+    cos, sin = np.cos(phi), np.sin(phi)
+    turns = np.arctan2(beta, alpha) * (m / (2.0 * np.pi))
+    hi = np.rint(turns).astype(np.intp) % m
+    lo = np.rint(turns + 0.5 * m).astype(np.intp) % m
+    return alpha * cos[hi] + beta * sin[hi], alpha * cos[lo] + beta * sin[lo]
+
+
+def _candidates(cols: np.ndarray, X: np.ndarray, Xo: np.ndarray, Q: np.ndarray,
+                frame: np.ndarray, m: int, keep_normals: bool) -> _Candidates:
     b = X.shape[0]
     edges, faces = _prism_faces(m)
     tiny = np.finfo(np.float64).tiny
     s_max, s_min, offset, kappa, normals = [], [], [], [], []
 
-    def finish(length, lengths, s_other, own_max, own_min, off_raw, unit=None):
-        """Normalize by the cross product's norm; the own prism's columns give own_*."""
+    def finish(length, lengths, affine, own_max, own_min, off_raw, unit=None):
+        """Support values from the other prism's affine parameters ``(..., 4)``
+        (centre, the polygon's two axes, the torsion half-segment) and the own prism's
+        extremes; everything divided by the cross product's norm."""
         inv = 1.0 / np.maximum(length, tiny)
+        hi, lo = _polygon_extremes(affine[..., 1], affine[..., 2], m)
+        twist = np.abs(affine[..., 3])
         kappa.append((length / np.maximum(lengths, tiny)).reshape(b, -1))
-        s_max.append((np.maximum(s_other.max(axis=-1), own_max) * inv).reshape(b, -1))
-        s_min.append((np.minimum(s_other.min(axis=-1), own_min) * inv).reshape(b, -1))
+        s_max.append((np.maximum(affine[..., 0] + hi + twist, own_max) * inv).reshape(b, -1))
+        s_min.append((np.minimum(affine[..., 0] + lo - twist, own_min) * inv).reshape(b, -1))
         offset.append((-off_raw * inv).reshape(b, -1))
         normals.append(None if unit is None else unit * inv[..., None])
 
     # Cross products take one factor from the local coordinates (error ~ eps * |w - c|)
     # and the others as projected differences of columns (error ~ eps * their length),
-    # so short edges and thin torsion segments keep their relative accuracy.
+    # so short edges and thin torsion segments keep their relative accuracy. The other
+    # prism's columns are c + cos(phi_j) e1 + sin(phi_j) e2 +/- e3: a linear function's
+    # extremes over them come from its values on (c - c_i, e1, e2, e3), ``frame``.
     radius = np.linalg.norm(X, axis=-1)  # (b, 2, 4m): |w - c_i|
     halves = (slice(0, 2 * m), slice(2 * m, 4 * m))
+    # the other prism's frame in contact i's coordinates, (b, 2, 4, 6)
+    other_frame = np.matmul(frame[:, ::-1], Q)
     # (3, 1) and (1, 3): all of P_i (on the hyperplane: s = 0 there), an edge of the
     # other prism, in P_i's 3-D quotient.
     for i in (0, 1):
         other = halves[1 - i]
         q = X[:, i, other, 3:]  # (b, 2m, 3)
         diff = cols[:, other][:, edges[:, 1]] - cols[:, other][:, edges[:, 0]]  # (b, 3m, 6)
-        z = np.cross(q[:, edges[:, 0]], np.einsum("bcd,bde->bce", diff, Q[:, i, :, 3:]))
+        z = np.cross(q[:, edges[:, 0]], np.matmul(diff, Q[:, i, :, 3:]))
         finish(np.linalg.norm(z, axis=-1),
                radius[:, i, other][:, edges[:, 0]] * np.linalg.norm(diff, axis=-1),
-               np.matmul(z, np.swapaxes(q, 1, 2)), 0.0, 0.0,
-               np.einsum("bcd,bd->bc", z, Xo[:, i, 3:]), z if keep_normals else None)
+               np.matmul(z, np.swapaxes(other_frame[:, i, :, 3:], 1, 2)), 0.0, 0.0,
+               np.matmul(z, Xo[:, i, 3:, None])[..., 0], z if keep_normals else None)
 
     # (2, 2): a 2-face A of P_1 and a 2-face B of P_2, in A's 4-D quotient with
     # coordinates (across P_1 ; along A's in-prism outward normal g_A, from A). The 4-D
@@ -244,39 +271,42 @@ def _candidates(cols: np.ndarray, X: np.ndarray, Xo: np.ndarray, Q: np.ndarray, 
         return np.stack([v[:, faces[:, 1]] - v[:, faces[:, 0]],
                          v[:, faces[:, 2]] - v[:, faces[:, 0]]], axis=2)  # (b, F, 2, 6)
 
-    steps1 = np.einsum("bfkd,bde->bfke", face_steps(cols[:, halves[0]]), Q[:, 0, :, :3])
+    steps1 = np.matmul(face_steps(cols[:, halves[0]]), Q[:, None, 0, :, :3])  # (b, A, 2, 3)
     g = np.cross(steps1[:, :, 0], steps1[:, :, 1])  # (b, A, 3)
     g /= np.linalg.norm(g, axis=-1, keepdims=True)
     ra = X[:, 0, faces[:, 0], :3]  # a vertex of each face, prism coordinates
     g *= np.where(np.einsum("bfd,bfd->bf", g, ra) < 0, -1.0, 1.0)[..., None]  # outward
     h = np.einsum("bfd,bfd->bf", g, ra)
-    along = np.einsum("bfd,bkd->bfk", g, X[:, 0, :, :3]) - h[..., None]  # (b, A, 4m)
+    along = np.matmul(g, np.swapaxes(X[:, 0, :, :3], 1, 2)) - h[..., None]  # (b, A, 4m)
     diff2 = face_steps(cols[:, halves[1]])  # (b, B, 2, 6)
-    local2 = np.einsum("bfkd,bde->bfke", diff2, Q[:, 0])  # (b, B, 2, 6)
+    local2 = np.matmul(diff2, Q[:, None, 0])  # (b, B, 2, 6)
     xp = X[:, 0, 2 * m + faces[:, 0], 3:]  # (b, B, 3)
     yp, zp = local2[:, :, 0, 3:], local2[:, :, 1, 3:]
     c1, c2, c3 = np.cross(yp, zp), np.cross(zp, xp), np.cross(xp, yp)  # (b, B, 3)
     zeta_a = -np.einsum("bfd,bfd->bf", xp, c1)[:, None, :]  # (b, 1, B)
     xa = along[:, :, 2 * m + faces[:, 0]]  # (b, A, B)
-    ya = np.einsum("bad,bfd->baf", g, local2[:, :, 0, :3])
-    za = np.einsum("bad,bfd->baf", g, local2[:, :, 1, :3])
+    ya_za = np.matmul(g[:, None], np.swapaxes(local2[..., :3], 2, 3))  # (b, B, A, 2)
+    ya, za = np.swapaxes(ya_za[..., 0], 1, 2), np.swapaxes(ya_za[..., 1], 1, 2)
     zeta_p = (xa[..., None] * c1[:, None] + ya[..., None] * c2[:, None]
               + za[..., None] * c3[:, None])  # (b, A, B, 3)
     length = np.sqrt(np.einsum("...d,...d->...", zeta_p, zeta_p) + zeta_a * zeta_a)
-    q2 = X[:, 0, halves[1], 3:]  # (b, 2m, 3) P_2 across P_1
-    s_other = (np.matmul(zeta_p, np.swapaxes(q2, 1, 2)[:, None])
-               + zeta_a[..., None] * along[:, :, None, halves[1]])  # (b, A, B, 2m)
+    # P_2's frame across P_1 and along each A: (b, 4, 3) and (b, A, 4)
+    f_perp = other_frame[:, 0, :, 3:]
+    f_along = np.matmul(g, np.swapaxes(other_frame[:, 0, :, :3], 1, 2))
+    f_along[..., 0] -= h
+    affine = (np.matmul(zeta_p.reshape(b, -1, 3), np.swapaxes(f_perp, 1, 2)).reshape(
+        zeta_p.shape[:-1] + (4,)) + zeta_a[..., None] * f_along[:, :, None, :])  # (b, A, B, 4)
     # P_1's columns lie across A at zero and along it at along <= 0 (0 on A).
     own = zeta_a * along[:, :, : 2 * m].min(axis=-1)[..., None]  # (b, A, B)
     along_o = np.einsum("bfd,bd->bf", g, Xo[:, 0, :3]) - h  # (b, A)
-    off_raw = (np.einsum("nabd,nd->nab", zeta_p, Xo[:, 0, 3:])
+    off_raw = (np.matmul(zeta_p, Xo[:, None, 0, 3:, None])[..., 0]
                + zeta_a * along_o[..., None])
     lengths = (radius[:, 0, 2 * m + faces[:, 0]]
                * np.prod(np.linalg.norm(diff2, axis=-1), axis=-1))[:, None, :]
     unit = (np.concatenate([zeta_p, np.broadcast_to(zeta_a[..., None], zeta_p.shape[:-1]
                                                     + (1,))], axis=-1).reshape(b, -1, 4)
             if keep_normals else None)
-    finish(length, lengths, s_other, np.maximum(own, 0.0), np.minimum(own, 0.0), off_raw)
+    finish(length, lengths, affine, np.maximum(own, 0.0), np.minimum(own, 0.0), off_raw)
     if keep_normals:
         normals[-1] = unit / np.maximum(length.reshape(b, -1), tiny)[..., None]
     return _Candidates(np.concatenate(s_max, 1), np.concatenate(s_min, 1),
@@ -319,8 +349,8 @@ def _supporting(cand: _Candidates, scale: np.ndarray):
 
 
 def _classify_chunk(W: np.ndarray, m: int) -> tuple[np.ndarray, np.ndarray]:
-    cols, X, Xo, Q, scale = _frames(W, m)
-    cand = _candidates(cols, X, Xo, Q, m, keep_normals=False)
+    cols, X, Xo, Q, frame, scale = _frames(W, m)
+    cand = _candidates(cols, X, Xo, Q, frame, m, keep_normals=False)
     below, above, offset, err, reliable = _supporting(cand, scale)
     support = below | above
     eps = np.where(support & reliable, offset, np.inf).min(axis=1)
@@ -363,8 +393,8 @@ def pair_facets(W: np.ndarray, num_edges: int
         scale`` (module docstring).
     """
     m = int(num_edges)
-    cols, X, Xo, Q, scale = _frames(W, m)
-    cand = _candidates(cols, X, Xo, Q, m, keep_normals=True)
+    cols, X, Xo, Q, frame, scale = _frames(W, m)
+    cand = _candidates(cols, X, Xo, Q, frame, m, keep_normals=True)
     below, above, offset, err, _ = _supporting(cand, scale)
     n31, n13, n22 = cand.normals
     b = len(W)
