@@ -16,7 +16,16 @@ Then: a batch of 1,000 grasps through is_force_closure vs linprog per grasp (tar
 faster per grasp), and wrench_matrix for 10,000 two-contact soft-finger grasps vs their
 closure tests (target: under 5%).
 
-Run: ``python benchmarks/statics.py [--quick] [--markdown PATH]``. Prints a table and
+Two soft fingers from the wrench set's structure (:mod:`meshgrasp.pair_epsilon`): per
+``m`` in 4, 8, 16, a batch of pairs through ``pair_closure_and_epsilon`` vs one bare
+``ConvexHull`` per pair and vs ``closure_and_epsilon`` (the general path), in the same run
+(target: 10x faster than one qhull call per pair); then the agreement run, ``--pairs``
+random and antipodal pairs (boxes with exactly and nearly antiparallel normals, spheres,
+random pairs, and the sampler's pairs on the bundled mug and torus; m from 4 to 16,
+friction 0.1-1.5, gamma > 0) against ``closure_and_epsilon``: verdicts identical and
+epsilon equal to 1e-9 relative (target).
+
+Run: ``python benchmarks/statics.py [--quick] [--pairs N] [--pairs-only] [--markdown PATH]``. Prints a table and
 writes JSON to ``benchmarks/results/statics.json``.
 """
 
@@ -37,7 +46,8 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from meshgrasp.closure import decide, is_force_closure  # noqa: E402
-from meshgrasp.quality import epsilon_quality  # noqa: E402
+from meshgrasp.pair_epsilon import pair_closure_and_epsilon  # noqa: E402
+from meshgrasp.quality import closure_and_epsilon, epsilon_quality  # noqa: E402
 from meshgrasp.wrench import wrench_matrix  # noqa: E402
 
 TORSION = 0.005  # soft-finger gamma, metres
@@ -268,13 +278,132 @@ def run_assembly(rng, args):
                 closure_fraction=float(np.mean(verdict)))
 
 
+# ------------------------------------------------------------ two soft fingers
+
+def _mesh_pairs(count):
+    """The antipodal sampler's contact pairs on the bundled mug and torus (object frame
+    about the centre of mass), with each object's characteristic length."""
+    from meshgrasp.grippers import ParallelJawGripper
+    from meshgrasp.objects import load_object
+    from meshgrasp.sampling import sample_antipodal_grasps
+
+    out = []
+    for name in ("mug", "torus"):
+        obj = load_object(ROOT / "assets" / f"{name}.obj")
+        g = sample_antipodal_grasps(obj, ParallelJawGripper(), count, rng=0)
+        _, first = np.unique(g.contacts.reshape(len(g), -1), axis=0, return_index=True)
+        out.append((g.contacts[first] - obj.center_of_mass, g.normals[first],
+                    float(obj.characteristic_length)))
+    return out
+
+
+def _pair_batch(rng, kind, count, meshes):
+    """``count`` soft pairs of one kind: (points, normals, characteristic length)."""
+    if kind in ("box", "box-tilted"):
+        p, n = _soft_pairs(rng, "box", count)
+        if kind == "box-tilted":
+            n[:, 1] += 10.0 ** rng.uniform(-6, -2, (count, 1)) * rng.normal(size=(count, 3))
+        return p, n, _length("box")
+    if kind == "sphere":
+        p, n = _soft_pairs(rng, "sphere", count)
+        return p, n, _length("sphere")
+    if kind == "random":
+        p = 0.05 * rng.normal(size=(count, 2, 3))
+        return p, -p + 0.03 * rng.normal(size=p.shape), 0.05
+    p_all, n_all, rho = meshes[int(rng.integers(len(meshes)))]
+    pick = rng.integers(0, len(p_all), count)
+    return p_all[pick], n_all[pick], rho
+
+
+PAIR_KINDS = ("box", "box-tilted", "sphere", "random", "mesh")
+
+
+def run_pair_speed(rng, args, meshes):
+    """Per m: the batched pair path vs one qhull call per pair, same pairs, same run."""
+    out = []
+    for m in (4, 8, 16):
+        ps, ns, rhos = zip(*(_pair_batch(rng, kind, args.pair_batch // len(PAIR_KINDS),
+                                         meshes) for kind in PAIR_KINDS), strict=True)
+        p, n = np.concatenate(ps), np.concatenate(ns)
+        rho = np.concatenate([np.full(len(q), r) for q, r in zip(ps, rhos, strict=True)])
+        mu = rng.uniform(0.1, 1.5, (len(p), 2))
+        kw = dict(friction=mu, num_edges=m, torsion=TORSION, characteristic_length=rho)
+        W = wrench_matrix(p, n, **kw)
+        sub = rng.choice(len(W), size=min(args.pair_baseline, len(W)), replace=False)
+        t_pair = t_hull = t_general = np.inf
+        for _ in range(args.repeats):  # interleaved, best of: load hits both alike
+            (c1, e1, report), t = timed(lambda: pair_closure_and_epsilon(
+                p, n, return_report=True, **kw))
+            t_pair = min(t_pair, t / len(W))
+            t_hull = min(t_hull, timed(lambda: [bare_hull(w) for w in W[sub]])[1] / len(sub))
+            (c0, e0), t = timed(closure_and_epsilon, W[sub])
+            t_general = min(t_general, t / len(sub))
+        out.append(dict(num_edges=m, pairs=len(W), baseline_pairs=len(sub),
+                        pair_ms=1e3 * t_pair, hull_ms=1e3 * t_hull, general_ms=1e3 * t_general,
+                        speedup_vs_hull=t_hull / t_pair, speedup_vs_general=t_general / t_pair,
+                        fast_fraction=report.fast / report.grasps,
+                        closure_fraction=float(np.mean(c1)),
+                        agree=bool(np.array_equal(c0, c1[sub])
+                                   and np.allclose(e0, e1[sub], rtol=1e-9, atol=0.0))))
+    return out
+
+
+def run_pair_agreement(rng, args, meshes):
+    """``args.pairs`` pairs in batches of mixed kind and m vs closure_and_epsilon."""
+    total = mismatches = fallbacks = boundary = closure = 0
+    worst_rel = worst_abs = 0.0
+    small = 0  # closure grasps with epsilon below 1e-6
+    per_kind = {k: 0 for k in PAIR_KINDS}
+    t_pair = t_general = 0.0
+    while total < args.pairs:
+        kind = PAIR_KINDS[int(rng.integers(len(PAIR_KINDS)))]
+        m = int(rng.integers(4, 17))
+        count = min(200, args.pairs - total)
+        p, n, rho = _pair_batch(rng, kind, count, meshes)
+        mu = rng.uniform(0.1, 1.5, (count, 2))
+        gamma = float(rng.uniform(1e-4, 2e-2))
+        kw = dict(friction=mu, num_edges=m, torsion=gamma, characteristic_length=rho)
+        t0 = time.perf_counter()
+        c1, e1, report = pair_closure_and_epsilon(p, n, return_report=True, **kw)
+        t1 = time.perf_counter()
+        c0, e0 = closure_and_epsilon(wrench_matrix(p, n, **kw))
+        t2 = time.perf_counter()
+        t_pair, t_general = t_pair + t1 - t0, t_general + t2 - t1
+        mismatches += int(np.sum(c0 != c1))
+        both = (e0 > 0) & (c0 == c1)
+        diff = np.abs(e1 - e0)
+        if both.any():
+            worst_rel = max(worst_rel, float((diff[both] / e0[both]).max()))
+        worst_abs = max(worst_abs, float(diff.max()))
+        mismatches += int(np.sum((e0 == 0) != (e1 == 0)))
+        small += int(np.sum(c0 & (e0 < 1e-6)))
+        fallbacks += sum(report.fallback.values())
+        boundary += report.boundary
+        closure += int(c0.sum())
+        per_kind[kind] += count
+        total += count
+    return dict(pairs=total, closure=closure, verdict_mismatches=mismatches,
+                max_rel_diff=worst_rel, max_abs_diff=worst_abs, tiny_epsilon=small,
+                fallbacks=fallbacks, boundary=boundary, per_kind=per_kind,
+                pair_s=t_pair, general_s=t_general)
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--quick", action="store_true", help="small run (a smoke test)")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--markdown", type=Path, default=None,
                     help="also write the summary as Markdown to this path")
+    ap.add_argument("--pairs", type=int, default=None,
+                    help="pairs in the two-soft-finger agreement run (default 100,000; "
+                         "2,000 with --quick)")
+    ap.add_argument("--pairs-only", action="store_true",
+                    help="run only the two-soft-finger sections")
     args = ap.parse_args(argv)
+    if args.pairs is None:
+        args.pairs = 2000 if args.quick else 100_000
+    args.pair_batch = 500 if args.quick else 2000
+    args.pair_baseline = 50 if args.quick else 200
     args.per_class = 4 if args.quick else 15
     args.repeats = 2 if args.quick else 3
     args.facet_qp = 1 if args.quick else 2
@@ -287,6 +416,75 @@ def main(argv=None):
     epsilon_quality(warm)
     textbook_linprog(warm)
 
+    rows, batch, assembly, summary, targets = [], [], {}, {}, {}
+    if not args.pairs_only:
+        rows, batch, assembly, summary, targets = run_suite(rng, args)
+    pairs = run_pairs(rng, args)
+    summary.update(pairs["summary"])
+    targets.update(pairs["targets"])
+    for name, ok in targets.items():
+        print(f"[{'met' if ok else 'MISSED'}] {name}")
+    if args.quick:
+        print("(--quick: a smoke test with fewer grasps per row, a 200-grasp batch, 2,000 "
+              "assembly pairs and 2,000 agreement pairs; the targets are judged on the full "
+              "run)")
+
+    machine = dict(platform=platform.platform(), processor=platform.processor(),
+                   python=platform.python_version(), cpus=os.cpu_count(),
+                   numpy=np.__version__)
+    result = dict(quick=args.quick, seed=args.seed, machine=machine, rows=rows, batch=batch,
+                  assembly=assembly, pair_speed=pairs["speed"],
+                  pair_agreement=pairs["agreement"], summary=summary,
+                  targets={k: bool(v) for k, v in targets.items()})
+    out = ROOT / "benchmarks" / "results"
+    out.mkdir(parents=True, exist_ok=True)
+    name = "statics_pairs.json" if args.pairs_only else "statics.json"
+    (out / name).write_text(json.dumps(result, indent=1))
+    if args.markdown:
+        args.markdown.write_text(to_markdown(result))
+    return 0
+
+
+def run_pairs(rng, args):
+    """The two-soft-finger sections: speed per m, then the agreement run."""
+    meshes = _mesh_pairs(40 if args.quick else 150)
+    pair_closure_and_epsilon(*_pair_batch(rng, "sphere", 4, meshes)[:2], friction=0.5,
+                             torsion=TORSION)  # warm-up
+    print()
+    print("two soft fingers, batched pair path vs one qhull call per pair (ms per pair):")
+    speed = run_pair_speed(rng, args, meshes)
+    for r in speed:
+        print(f"  m={r['num_edges']:>2}: pair {r['pair_ms']:.4f} ({r['pairs']} pairs), bare "
+              f"ConvexHull {r['hull_ms']:.3f}, closure_and_epsilon {r['general_ms']:.3f} "
+              f"({r['baseline_pairs']} pairs) = {r['speedup_vs_hull']:.0f}x / "
+              f"{r['speedup_vs_general']:.0f}x; fast path {r['fast_fraction']:.1%}, "
+              f"agree: {r['agree']}", flush=True)
+    t0 = time.perf_counter()
+    agree = run_pair_agreement(rng, args, meshes)
+    print(f"agreement over {agree['pairs']} pairs ({agree['closure']} closure; "
+          f"{agree['fallbacks']} to qhull, {agree['boundary']} with the LP verdict) in "
+          f"{time.perf_counter() - t0:.0f} s: {agree['verdict_mismatches']} verdict "
+          f"mismatches, epsilon max relative difference {agree['max_rel_diff']:.1e} "
+          f"(max absolute {agree['max_abs_diff']:.1e}; {agree['tiny_epsilon']} closure grasps "
+          f"with epsilon < 1e-6); pair path {agree['pair_s']:.1f} s vs general path "
+          f"{agree['general_s']:.1f} s = {agree['general_s'] / agree['pair_s']:.0f}x")
+    summary = {"pair_speedup_vs_hull": [r["speedup_vs_hull"] for r in speed],
+               "pair_speedup_vs_general": [r["speedup_vs_general"] for r in speed],
+               "pair_agreement_pairs": agree["pairs"],
+               "pair_verdict_mismatches": agree["verdict_mismatches"],
+               "pair_max_rel_diff": agree["max_rel_diff"]}
+    targets = {
+        "two soft fingers >= 10x faster than one qhull call per pair (batched, every m)":
+            all(r["speedup_vs_hull"] >= 10.0 for r in speed),
+        f"two soft fingers equal closure_and_epsilon on {agree['pairs']:,} pairs "
+        "(verdicts identical, epsilon to 1e-9 relative)":
+            agree["verdict_mismatches"] == 0 and agree["max_rel_diff"] <= 1e-9,
+    }
+    return dict(speed=speed, agreement=agree, summary=summary, targets=targets)
+
+
+def run_suite(rng, args):
+    """The general statics suite (rows, batched closure, wrench assembly)."""
     rows = []
     header = (f"{'object':7}{'contacts':>9}{'edges':>6}{'K':>4} | {'hull ms':>8}{'eps ms':>8}"
               f"{'ratio':>7} | {'hull ms':>8}{'eps ms':>8}{'speedup':>8} | {'QP ms':>9}"
@@ -351,49 +549,45 @@ def main(argv=None):
     print()
     print("medians over the suite:", json.dumps({k: v for k, v in summary.items()
                                                   if not isinstance(v, list)}, indent=1))
-    for name, ok in targets.items():
-        print(f"[{'met' if ok else 'MISSED'}] {name}")
-    if args.quick:
-        print("(--quick: a smoke test with fewer grasps per row, a 200-grasp batch and 2,000 "
-              "assembly pairs; the targets are judged on the full run)")
-
-    machine = dict(platform=platform.platform(), processor=platform.processor(),
-                   python=platform.python_version(), cpus=os.cpu_count(),
-                   numpy=np.__version__)
-    result = dict(quick=args.quick, seed=args.seed, machine=machine, rows=rows, batch=batch,
-                  assembly=assembly, summary=summary,
-                  targets={k: bool(v) for k, v in targets.items()})
-    out = ROOT / "benchmarks" / "results"
-    out.mkdir(parents=True, exist_ok=True)
-    (out / "statics.json").write_text(json.dumps(result, indent=1))
-    if args.markdown:
-        args.markdown.write_text(to_markdown(result))
-    return 0
+    return rows, batch, assembly, summary, targets
 
 
 def to_markdown(result):
     s = result["summary"]
+    m = result["machine"]
+    flags = (" --quick" if result["quick"] else "") + (" --pairs-only" if not result["rows"]
+                                                        else "")
     lines = ["# Statics benchmark results", "",
-             f"Measured with `python benchmarks/statics.py{' --quick' if result['quick'] else ''}`"
-             f" on {result['machine']['platform']}, {result['machine']['cpus']} CPUs, Python "
-             f"{result['machine']['python']}, numpy {result['machine']['numpy']} (shared, noisy "
+             f"Measured with `python benchmarks/statics.py{flags}` on {m['platform']}, "
+             f"{m['cpus']} CPUs, Python {m['python']}, numpy {m['numpy']} (shared, noisy "
              "machine: ratios matter, not absolute times).", "",
              "| target | measured | status |", "|---|---|---|"]
-    meas = [
-        f"{s['eps_over_hull_closure_median']:.2f}x",
-        f"{s['hull_over_eps_non_closure_median']:.1f}x faster",
-        f"{s['facet_qp_speedup_median']:.0f}x (min {s['facet_qp_speedup_min']:.0f}x)",
-        f"{s['facet_qp_max_rel_diff']:.1e}",
-        f"{s['closure_speedup_median']:.1f}x (min {s['closure_speedup_min']:.1f}x)",
-        ", ".join(f"{v:.1f}x" for v in s["batched_speedup"]),
-        f"{100 * s['assembly_over_closure']:.1f}%",
-    ]
-    for (name, ok), m in zip(result["targets"].items(), meas, strict=True):
-        lines.append(f"| {name} | {m} | {'met' if ok else '**MISSED**'} |")
-    lines += ["", "Per row (times per grasp, ms):", "",
-              "| object | contacts | edges | K | hull (closure) | eps (closure) | ratio | "
-              "hull (non) | eps (non) | speedup | facet-QP | speedup | rel diff | linprog | "
-              "closure | speedup |", "|" + "---|" * 16]
+    meas = []
+    if result["rows"]:
+        meas += [
+            f"{s['eps_over_hull_closure_median']:.2f}x",
+            f"{s['hull_over_eps_non_closure_median']:.1f}x faster",
+            f"{s['facet_qp_speedup_median']:.0f}x (min {s['facet_qp_speedup_min']:.0f}x)",
+            f"{s['facet_qp_max_rel_diff']:.1e}",
+            f"{s['closure_speedup_median']:.1f}x (min {s['closure_speedup_min']:.1f}x)",
+            ", ".join(f"{v:.1f}x" for v in s["batched_speedup"]),
+            f"{100 * s['assembly_over_closure']:.1f}%",
+        ]
+    meas += [", ".join(f"{v:.0f}x" for v in s["pair_speedup_vs_hull"]) + " (m = 4, 8, 16)",
+             f"{s['pair_verdict_mismatches']} mismatches, {s['pair_max_rel_diff']:.1e}"]
+    for (name, ok), val in zip(result["targets"].items(), meas, strict=True):
+        lines.append(f"| {name} | {val} | {'met' if ok else '**MISSED**'} |")
+    if result["rows"]:
+        lines += _suite_markdown(result)
+    lines += _pairs_markdown(result)
+    return "\n".join(lines)
+
+
+def _suite_markdown(result):
+    lines = ["", "Per row (times per grasp, ms):", "",
+             "| object | contacts | edges | K | hull (closure) | eps (closure) | ratio | "
+             "hull (non) | eps (non) | speedup | facet-QP | speedup | rel diff | linprog | "
+             "closure | speedup |", "|" + "---|" * 16]
     for r in result["rows"]:
         lines.append(
             f"| {r['object']} | {r['contacts']} | {r['num_edges']} | {r['columns']} | "
@@ -412,8 +606,33 @@ def to_markdown(result):
     lines.append(f"- Wrench assembly for {a['grasps']} two-contact soft-finger grasps: "
                  f"{1e3 * a['assembly_s']:.1f} ms vs {1e3 * a['closure_s']:.0f} ms for their "
                  f"closure tests ({100 * a['ratio']:.1f}%).")
-    lines.append("")
-    return "\n".join(lines)
+    return lines
+
+
+def _pairs_markdown(result):
+    lines = ["", "## Two soft fingers from the wrench set's structure (pair_epsilon)", "",
+             "Batched `pair_closure_and_epsilon` vs one bare `ConvexHull` per pair and vs "
+             "`closure_and_epsilon` (closure decided first, then qhull), the same pairs (a "
+             "fifth each of box, box with nearly antiparallel normals, sphere, random and "
+             "mesh pairs), best of the interleaved repeats; ms per pair:", "",
+             "| m | pairs | pair path | bare ConvexHull | closure_and_epsilon | vs hull | "
+             "vs general path | fast path | agree |", "|---:|---:|---:|---:|---:|---:|---:|---:|---|"]
+    for r in result["pair_speed"]:
+        lines.append(f"| {r['num_edges']} | {r['pairs']} | {r['pair_ms']:.4f} | "
+                     f"{r['hull_ms']:.3f} | {r['general_ms']:.3f} | "
+                     f"{r['speedup_vs_hull']:.0f}x | {r['speedup_vs_general']:.0f}x | "
+                     f"{r['fast_fraction']:.1%} | {r['agree']} |")
+    a = result["pair_agreement"]
+    kinds = ", ".join(f"{k} {v:,}" for k, v in a["per_kind"].items())
+    lines += ["", f"Agreement with `closure_and_epsilon` over {a['pairs']:,} pairs ({kinds}; "
+              f"m from 4 to 16, friction 0.1-1.5, gamma 1e-4-2e-2 m): {a['closure']:,} "
+              f"closure, {a['verdict_mismatches']} verdict mismatches, epsilon max relative "
+              f"difference {a['max_rel_diff']:.1e} (max absolute {a['max_abs_diff']:.1e}; "
+              f"{a['tiny_epsilon']} closure grasps with epsilon below 1e-6). "
+              f"{a['fallbacks']} pairs went to qhull, {a['boundary']} took the LP verdict "
+              f"near the boundary. Total time {a['pair_s']:.1f} s vs {a['general_s']:.1f} s "
+              f"({a['general_s'] / a['pair_s']:.0f}x).", ""]
+    return lines
 
 
 if __name__ == "__main__":
