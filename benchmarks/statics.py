@@ -25,8 +25,9 @@ random pairs, and the sampler's pairs on the bundled mug and torus; m from 4 to 
 friction 0.1-1.5, gamma > 0) against ``closure_and_epsilon``: verdicts identical and
 epsilon equal to 1e-9 relative (target).
 
-Run: ``python benchmarks/statics.py [--quick] [--pairs N] [--pairs-only] [--markdown PATH]``. Prints a table and
-writes JSON to ``benchmarks/results/statics.json``.
+Run: ``python benchmarks/statics.py [--quick] [--pairs N] [--pairs-only] [--markdown PATH]``.
+Prints a table and writes JSON to ``benchmarks/results/statics.json`` (``statics_pairs.json``
+with ``--pairs-only``).
 """
 
 from __future__ import annotations
@@ -38,6 +39,7 @@ import platform
 import statistics
 import sys
 import time
+from functools import partial
 from pathlib import Path
 
 import numpy as np
@@ -132,6 +134,11 @@ def bare_hull(W):
         return ConvexHull(W.T)
     except QhullError:
         return None
+
+
+def map_hulls(Ws):
+    """One bare ConvexHull per wrench matrix."""
+    return [bare_hull(W) for W in Ws]
 
 
 def textbook_linprog(W):
@@ -332,10 +339,10 @@ def run_pair_speed(rng, args, meshes):
         sub = rng.choice(len(W), size=min(args.pair_baseline, len(W)), replace=False)
         t_pair = t_hull = t_general = np.inf
         for _ in range(args.repeats):  # interleaved, best of: load hits both alike
-            (c1, e1, report), t = timed(lambda: pair_closure_and_epsilon(
-                p, n, return_report=True, **kw))
+            (c1, e1, report), t = timed(partial(pair_closure_and_epsilon, p, n,
+                                                return_report=True, **kw))
             t_pair = min(t_pair, t / len(W))
-            t_hull = min(t_hull, timed(lambda: [bare_hull(w) for w in W[sub]])[1] / len(sub))
+            t_hull = min(t_hull, timed(partial(map_hulls, W[sub]))[1] / len(sub))
             (c0, e0), t = timed(closure_and_epsilon, W[sub])
             t_general = min(t_general, t / len(sub))
         out.append(dict(num_edges=m, pairs=len(W), baseline_pairs=len(sub),
@@ -616,7 +623,8 @@ def _pairs_markdown(result):
              "fifth each of box, box with nearly antiparallel normals, sphere, random and "
              "mesh pairs), best of the interleaved repeats; ms per pair:", "",
              "| m | pairs | pair path | bare ConvexHull | closure_and_epsilon | vs hull | "
-             "vs general path | fast path | agree |", "|---:|---:|---:|---:|---:|---:|---:|---:|---|"]
+             "vs general path | fast path | agree |",
+             "|---:|---:|---:|---:|---:|---:|---:|---:|---|"]
     for r in result["pair_speed"]:
         lines.append(f"| {r['num_edges']} | {r['pairs']} | {r['pair_ms']:.4f} | "
                      f"{r['hull_ms']:.3f} | {r['general_ms']:.3f} | "

@@ -38,13 +38,13 @@ Each cross product takes one factor from local coordinates and the others as pro
 differences of columns, so short cone edges and thin torsion segments keep their relative
 accuracy. A candidate's conditioning ``kappa`` is the cross product's norm over the
 product of its factors' lengths (a product of sines), and its offset and support values
-carry the error bound ``err = PAIR_ERROR_FACTOR * eps_machine * scale / kappa`` (``scale``:
+carry the error bound ``err = FACET_ERROR_FACTOR * eps_machine * scale / kappa`` (``scale``:
 the largest local coordinate; the factor is about 4x the worst error measured against
-exact rational arithmetic). A candidate with ``kappa < PAIR_RANK_TOL`` spans only 4-D
+exact rational arithmetic). A candidate with ``kappa < FACET_RANK_TOL`` spans only 4-D
 within rounding (parallel torsion axes make ``m^2`` side-side pairs so on every antipodal
 grasp between parallel faces): it is no facet and is dropped. A candidate supports the set
 when every column is on one side to within ``err``; epsilon is the smallest offset among
-the supporting candidates with ``err <= PAIR_RELIABLE_TOL * scale`` (trusted ones). Then
+the supporting candidates with ``err <= FACET_RELIABLE_TOL * scale`` (trusted ones). Then
 
 * a trusted facet with the origin more than ``EPSILON_TOL`` outside proves non-closure
   (epsilon 0);
@@ -54,65 +54,32 @@ the supporting candidates with ``err <= PAIR_RELIABLE_TOL * scale`` (trusted one
   (``quality.closure_and_epsilon``);
 * otherwise the inscribed ball of radius epsilon proves an LP margin
   ``t* >= lam / (K (1 + lam))``, ``lam = epsilon / |mean column|``: at or above
-  ``PAIR_LP_SAFE_MARGIN`` the grasp is closure; below it :func:`meshgrasp.closure.decide`
+  ``FACET_LP_SAFE_MARGIN`` the grasp is closure; below it :func:`meshgrasp.closure.decide`
   gives the verdict, as on the general path, and epsilon is the facet answer where it
   says closure.
 
 Inputs outside the model (``torsion = 0``, a frictionless contact, coincident contacts)
-go to qhull too. Every grasp that leaves the fast path is counted (:class:`PairReport`)
-and logged at debug level, by reason.
+go to qhull too. Every grasp that leaves the fast path is counted
+(:class:`~meshgrasp.facet_epsilon.FacetReport`) and logged at debug level, by reason;
+:mod:`meshgrasp.facet_epsilon` holds these decisions.
 """
 
 from __future__ import annotations
 
 import dataclasses
-import logging
 
 import numpy as np
 
-from meshgrasp.tolerances import (
-    EPSILON_TOL,
-    PAIR_ERROR_FACTOR,
-    PAIR_LP_SAFE_MARGIN,
-    PAIR_RANK_TOL,
-    PAIR_RELIABLE_TOL,
-    SURFACE_TOL,
-)
+from meshgrasp import facet_epsilon as fe
+from meshgrasp.facet_epsilon import polygon_extremes
+from meshgrasp.tolerances import SURFACE_TOL
 from meshgrasp.wrench import wrench_matrix
 
-__all__ = ["pair_closure_and_epsilon", "pair_facets", "PairReport"]
+__all__ = ["pair_closure_and_epsilon", "pair_facets"]
 
-logger = logging.getLogger(__name__)
+# Grasps x candidates per chunk: keeps the working arrays in cache.
+_CHUNK_ENTRIES = 1 << 17
 
-_EPS = float(np.finfo(np.float64).eps)
-# Candidate grasps x candidates x columns entries per chunk of the batched support test.
-_CHUNK_ENTRIES = 1 << 21
-
-
-
-@dataclasses.dataclass(frozen=True)
-class PairReport:
-    """Where the grasps of one :func:`pair_closure_and_epsilon` call were decided.
-
-    Attributes
-    ----------
-    grasps : int
-    fast : int
-        Verdict and epsilon from the facets alone.
-    boundary : int
-        Epsilon from the facets, verdict from :func:`meshgrasp.closure.decide` (the facet
-        answer was too close to zero to imply it).
-    fallback : dict of str to int
-        Grasps sent to qhull, by reason: ``model`` (torsion 0 or a frictionless contact),
-        ``coincident`` contacts, ``flat`` (all columns on one candidate hyperplane),
-        ``no_facet`` (no well-conditioned facet), ``ambiguous`` (a poorly conditioned
-        candidate might be the nearest facet).
-    """
-
-    grasps: int
-    fast: int
-    boundary: int
-    fallback: dict[str, int]
 
 
 # --------------------------------------------------------------------- combinatorics
@@ -130,21 +97,6 @@ def _prism_faces(m: int) -> tuple[np.ndarray, np.ndarray]:
     cap = np.array([0, m // 3, (2 * m) // 3])
     faces = np.concatenate([cap[None], m + cap[None], np.stack([j, k, m + j], 1)])
     return edges, faces
-
-
-def _cross4(x: np.ndarray, y: np.ndarray, z: np.ndarray) -> np.ndarray:
-    """Generalized cross product of three 4-vectors (``(..., 4)`` each): orthogonal to all."""
-    p01 = x[..., 0] * y[..., 1] - x[..., 1] * y[..., 0]
-    p02 = x[..., 0] * y[..., 2] - x[..., 2] * y[..., 0]
-    p03 = x[..., 0] * y[..., 3] - x[..., 3] * y[..., 0]
-    p12 = x[..., 1] * y[..., 2] - x[..., 2] * y[..., 1]
-    p13 = x[..., 1] * y[..., 3] - x[..., 3] * y[..., 1]
-    p23 = x[..., 2] * y[..., 3] - x[..., 3] * y[..., 2]
-    z0, z1, z2, z3 = z[..., 0], z[..., 1], z[..., 2], z[..., 3]
-    return np.stack([z1 * p23 - z2 * p13 + z3 * p12,
-                     -(z0 * p23 - z2 * p03 + z3 * p02),
-                     z0 * p13 - z1 * p03 + z3 * p01,
-                     -(z0 * p12 - z1 * p02 + z2 * p01)], axis=-1)
 
 
 # ------------------------------------------------------------------------- geometry
@@ -207,20 +159,6 @@ class _Candidates:
     face_normals: np.ndarray | None  # (b, m + 2, 3) g_A, in P_1's prism coordinates
 
 
-def _polygon_extremes(alpha: np.ndarray, beta: np.ndarray, m: int):
-    """``max_j`` and ``min_j`` of ``alpha cos(phi_j) + beta sin(phi_j)``, ``phi_j = 2 pi j / m``.
-
-    The largest is at the vertex nearest the direction ``atan2(beta, alpha)``, the
-    smallest at the one nearest the opposite direction: O(1) per candidate, not O(m).
-    """
-    phi = 2.0 * np.pi * np.arange(m) / m
-    cos, sin = np.cos(phi), np.sin(phi)
-    turns = np.arctan2(beta, alpha) * (m / (2.0 * np.pi))
-    hi = np.rint(turns).astype(np.intp) % m
-    lo = np.rint(turns + 0.5 * m).astype(np.intp) % m
-    return alpha * cos[hi] + beta * sin[hi], alpha * cos[lo] + beta * sin[lo]
-
-
 def _candidates(cols: np.ndarray, X: np.ndarray, Xo: np.ndarray, Q: np.ndarray,
                 frame: np.ndarray, m: int, keep_normals: bool) -> _Candidates:
     b = X.shape[0]
@@ -233,7 +171,7 @@ def _candidates(cols: np.ndarray, X: np.ndarray, Xo: np.ndarray, Q: np.ndarray,
         (centre, the polygon's two axes, the torsion half-segment) and the own prism's
         extremes; everything divided by the cross product's norm."""
         inv = 1.0 / np.maximum(length, tiny)
-        hi, lo = _polygon_extremes(affine[..., 1], affine[..., 2], m)
+        hi, lo = polygon_extremes(affine[..., 1], affine[..., 2], m)
         twist = np.abs(affine[..., 3])
         kappa.append((length / np.maximum(lengths, tiny)).reshape(b, -1))
         s_max.append((np.maximum(affine[..., 0] + hi + twist, own_max) * inv).reshape(b, -1))
@@ -316,59 +254,20 @@ def _candidates(cols: np.ndarray, X: np.ndarray, Xo: np.ndarray, Q: np.ndarray,
 
 # ------------------------------------------------------------------------ decisions
 
-# Per-grasp outcome codes; those from _FLAT on go to the general path.
-_FAST_YES, _FAST_NO, _BOUNDARY, _FLAT, _NO_FACET, _AMBIGUOUS, _MODEL, _COINCIDENT = range(1, 9)
-_REASON_CODES = {"model": _MODEL, "coincident": _COINCIDENT, "flat": _FLAT,
-                 "no_facet": _NO_FACET, "ambiguous": _AMBIGUOUS}
-
-
 def _classify(W: np.ndarray, m: int) -> tuple[np.ndarray, np.ndarray]:
-    """Facet answer ``(b,)`` (the smallest well-conditioned facet offset, signed) and an
-    outcome code ``(b,)`` per grasp, for a batch ``(b, 6, 4m)`` of two-soft-contact sets."""
-    b, _, K = W.shape
+    """Facet answer ``(b,)`` and outcome code ``(b,)`` (:func:`facet_epsilon.answer`) for
+    a batch ``(b, 6, 4m)`` of two-soft-contact sets, in chunks."""
+    b = len(W)
     eps = np.zeros(b)
     code = np.zeros(b, dtype=np.int8)
-    n_cand = 6 * m + (m + 2) ** 2
-    step = max(1, _CHUNK_ENTRIES // (n_cand * K))
+    step = max(1, _CHUNK_ENTRIES // (6 * m + (m + 2) ** 2))
     for lo in range(0, b, step):
         sl = slice(lo, min(b, lo + step))
-        eps[sl], code[sl] = _classify_chunk(W[sl], m)
+        cols, X, Xo, Q, frame, scale = _frames(W[sl], m)
+        cand = _candidates(cols, X, Xo, Q, frame, m, keep_normals=False)
+        eps[sl], code[sl] = fe.answer(W[sl], *fe.supporting(cand.s_max, cand.s_min,
+                                                            cand.offset, cand.kappa, scale))
     return eps, code
-
-
-def _supporting(cand: _Candidates, scale: np.ndarray):
-    """Orientation, error bounds and support flags of every candidate, ``(b, C)`` each."""
-    tiny = np.finfo(np.float64).tiny
-    err = PAIR_ERROR_FACTOR * _EPS * scale[:, None] / np.maximum(cand.kappa, tiny)
-    usable = cand.kappa >= PAIR_RANK_TOL
-    below = usable & (cand.s_max <= err)  # every column on the side s <= 0
-    above = usable & (cand.s_min >= -err)  # every column on the side s >= 0
-    offset = np.where(below, cand.offset, -cand.offset)  # origin's distance, inner side +
-    reliable = err <= PAIR_RELIABLE_TOL * scale[:, None]
-    return below, above, offset, err, reliable
-
-
-def _classify_chunk(W: np.ndarray, m: int) -> tuple[np.ndarray, np.ndarray]:
-    cols, X, Xo, Q, frame, scale = _frames(W, m)
-    cand = _candidates(cols, X, Xo, Q, frame, m, keep_normals=False)
-    below, above, offset, err, reliable = _supporting(cand, scale)
-    support = below | above
-    eps = np.where(support & reliable, offset, np.inf).min(axis=1)
-    code = np.full(len(W), _BOUNDARY, dtype=np.int8)
-    # LP margin implied by the inscribed ball (module docstring of closure): a convex
-    # combination of the columns equal to -lam * mean with lam = eps / |mean| gives weights
-    # >= lam / (K (1 + lam)), so t* is at least that.
-    lam = np.maximum(eps, 0.0) / np.linalg.norm(W.mean(axis=2), axis=1)
-    with np.errstate(invalid="ignore"):
-        t_low = lam / (W.shape[2] * (1.0 + lam))
-    code[t_low >= PAIR_LP_SAFE_MARGIN] = _FAST_YES
-    unsure = support & ~reliable & (offset - err <= eps[:, None])
-    code[unsure.any(axis=1)] = _AMBIGUOUS
-    code[~np.isfinite(eps)] = _NO_FACET
-    code[(below & above).any(axis=1)] = _FLAT
-    # A trusted supporting hyperplane with the origin outside is a proof on its own.
-    code[eps < -EPSILON_TOL] = _FAST_NO
-    return np.where(np.isfinite(eps), eps, 0.0), code
 
 
 def pair_facets(W: np.ndarray, num_edges: int
@@ -386,16 +285,17 @@ def pair_facets(W: np.ndarray, num_edges: int
     Returns
     -------
     list of (normals (f, 6), offsets (f,), errors (f,)) per grasp
-        Every candidate that spans 5-D (``kappa >= PAIR_RANK_TOL``) and supports the set:
+        Every candidate that spans 5-D (``kappa >= FACET_RANK_TOL``) and supports the set:
         unit outward normals ``a``, offsets ``beta`` with ``a . w <= beta`` for every
         column, and the error bound of both. A facet found by several face pairs appears
-        once per pair; epsilon trusts only those with ``error <= PAIR_RELIABLE_TOL *
+        once per pair; epsilon trusts only those with ``error <= FACET_RELIABLE_TOL *
         scale`` (module docstring).
     """
     m = int(num_edges)
     cols, X, Xo, Q, frame, scale = _frames(W, m)
     cand = _candidates(cols, X, Xo, Q, frame, m, keep_normals=True)
-    below, above, offset, err, _ = _supporting(cand, scale)
+    below, above, offset, err, _ = fe.supporting(cand.s_max, cand.s_min, cand.offset,
+                                                 cand.kappa, scale)
     n31, n13, n22 = cand.normals
     b = len(W)
     A = m + 2
@@ -407,40 +307,6 @@ def pair_facets(W: np.ndarray, num_edges: int
     normals = np.where(below[..., None], normals, -normals)
     keep = below | above
     return [(normals[i, keep[i]], offset[i, keep[i]], err[i, keep[i]]) for i in range(b)]
-
-
-def _from_wrench(W: np.ndarray, m: int, excluded: np.ndarray
-                 ) -> tuple[np.ndarray, np.ndarray, PairReport]:
-    """Closure and epsilon of a batch ``(b, 6, 4m)``.
-
-    ``excluded (b,) int8``: 0 for rows in the prism model, else ``_MODEL`` or
-    ``_COINCIDENT``; those rows, and every row the fast path cannot settle, go to the
-    general path.
-    """
-    from meshgrasp.closure import decide
-    from meshgrasp.quality import closure_and_epsilon
-
-    b = len(W)
-    closure = np.zeros(b, dtype=bool)
-    eps = np.zeros(b)
-    code = excluded.astype(np.int8)
-    live = np.flatnonzero(excluded == 0)
-    if live.size:
-        eps[live], code[live] = _classify(W[live], m)
-    closure[code == _FAST_YES] = True
-    eps[(code != _FAST_YES) & (code != _BOUNDARY)] = 0.0
-    band = np.flatnonzero(code == _BOUNDARY)
-    if band.size:
-        closure[band] = decide(W[band])
-        eps[band] = np.where(closure[band], np.maximum(eps[band], 0.0), 0.0)
-    rest = np.flatnonzero(code >= _FLAT)
-    if rest.size:
-        closure[rest], eps[rest] = closure_and_epsilon(W[rest])
-    report = PairReport(
-        grasps=b, fast=int(np.sum((code == _FAST_YES) | (code == _FAST_NO))),
-        boundary=int(band.size),
-        fallback={name: int(np.sum(code == value)) for name, value in _REASON_CODES.items()})
-    return closure, eps, report
 
 
 def pair_closure_and_epsilon(points, normals, *, friction, torsion, num_edges: int = 8,
@@ -470,7 +336,8 @@ def pair_closure_and_epsilon(points, normals, *, friction, torsion, num_edges: i
     characteristic_length : float or (b,) float64, metres
         Torques are divided by it.
     return_report : bool
-        Also return a :class:`PairReport` (where each grasp was decided).
+        Also return a :class:`~meshgrasp.facet_epsilon.FacetReport` (where each grasp
+        was decided).
 
     Returns
     -------
@@ -478,7 +345,7 @@ def pair_closure_and_epsilon(points, normals, *, friction, torsion, num_edges: i
     epsilon : float or (b,) float64
         Unsigned, dimensionless (0.0 where not force closure), as
         :func:`meshgrasp.quality.closure_and_epsilon`.
-    report : PairReport
+    report : FacetReport
         Only with ``return_report=True``.
 
     Raises
@@ -498,16 +365,16 @@ def pair_closure_and_epsilon(points, normals, *, friction, torsion, num_edges: i
     pts = pts.reshape(-1, 2, 3)
     mu = np.broadcast_to(np.asarray(friction, dtype=np.float64), pts.shape[:2])
     rho = np.broadcast_to(np.asarray(characteristic_length, dtype=np.float64), (len(pts),))
-    excluded = np.zeros(len(pts), dtype=np.int8)
+    code = np.zeros(len(pts), dtype=np.int8)
     # Two contacts closer than the surface tolerance are one contact (a flat set).
-    excluded[np.linalg.norm(pts[:, 1] - pts[:, 0], axis=1) <= SURFACE_TOL * rho] = _COINCIDENT
+    code[np.linalg.norm(pts[:, 1] - pts[:, 0], axis=1) <= SURFACE_TOL * rho] = fe.COINCIDENT
     # Zero torsion or friction collapses a prism: not this module's model.
-    excluded[np.any(mu <= 0, axis=1) | (not float(torsion) > 0)] = _MODEL
-    closure, eps, report = _from_wrench(Wb, int(num_edges), excluded)
-    if report.fast < report.grasps:
-        logger.debug("pair epsilon: %d of %d grasps from the facets, %d with the LP verdict "
-                     "(near the boundary), to qhull: %s", report.fast, report.grasps,
-                     report.boundary, report.fallback)
+    code[np.any(mu <= 0, axis=1) | (not float(torsion) > 0)] = fe.MODEL
+    eps = np.zeros(len(pts))
+    live = np.flatnonzero(code == 0)
+    if live.size:
+        eps[live], code[live] = _classify(Wb[live], int(num_edges))
+    closure, eps, report = fe.resolve(Wb, eps, code, "two soft fingers")
     if not batched:
         closure, eps = bool(closure[0]), float(eps[0])
     return (closure, eps, report) if return_report else (closure, eps)

@@ -22,24 +22,24 @@ CLOSURE_MARGIN = 1e-9
 #: count as passing through the origin: the origin is on the hull boundary, not inside.
 EPSILON_TOL = 1e-9
 
-#: (added by paireps) A two-soft-finger facet candidate (pair_epsilon) whose cross product
-#: is below this, relative to the cube (square) of the coordinate scale, spans only 4-D
-#: within rounding: not a facet. Parallel torsion axes make m^2 of them so at ~1e-16.
-PAIR_RANK_TOL = 1e-12
+#: (added by paireps) A facet candidate of the structure paths (pair_epsilon) whose
+#: conditioning (cross product over the product of its factors' lengths) is below this
+#: spans only 4-D within rounding: not a facet. Parallel torsion axes make m^2 so at ~1e-16.
+FACET_RANK_TOL = 1e-12
 
 #: (added by paireps) A candidate's error bound is this many machine epsilons times the
 #: coordinate scale over its conditioning (calibrated against qhull in the tests).
-PAIR_ERROR_FACTOR = 32.0
+FACET_ERROR_FACTOR = 32.0
 
 #: (added by paireps) Candidates whose error bound is above this (relative to the
 #: coordinate scale) are not trusted for the answer; one that might undercut it sends the
 #: grasp to qhull.
-PAIR_RELIABLE_TOL = 1e-11
+FACET_RELIABLE_TOL = 1e-11
 
 #: (added by paireps) The fast path states closure itself only when the inscribed ball
 #: proves an LP margin t* of at least this (1000x CLOSURE_MARGIN, 10x the solvers'
 #: feasibility tolerance); nearer the boundary closure.decide gives the verdict.
-PAIR_LP_SAFE_MARGIN = 1e-6
+FACET_LP_SAFE_MARGIN = 1e-6
 
 #: Pivots below this magnitude are zero in the chapter's reduced row echelon form.
 RREF_PIVOT_TOL = 1e-10

@@ -12,7 +12,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from scipy.spatial import ConvexHull
 
-from meshgrasp import pair_epsilon, sampling
+from meshgrasp import facet_epsilon, pair_epsilon, sampling
 from meshgrasp.closure import decide
 from meshgrasp.grippers import ParallelJawGripper
 from meshgrasp.objects import load_object
@@ -191,7 +191,7 @@ def _report(p, n, **kw):
 def test_coincident_contacts_fall_back_and_are_logged(caplog):
     p = np.array([[[0.01, 0.0, 0.0], [0.01, 0.0, 0.0]], [[0.0, 0.0, 0.0], [0.03, 0.0, 0.0]]])
     n = np.array([[[1.0, 0.0, 0.0], [-1.0, 0.0, 0.0]], [[1.0, 0.0, 0.0], [-1.0, 0.0, 0.0]]])
-    with caplog.at_level(logging.DEBUG, logger="meshgrasp.pair_epsilon"):
+    with caplog.at_level(logging.DEBUG, logger="meshgrasp.facet_epsilon"):
         report = _report(p, n)
     assert report.fallback["coincident"] == 1 and report.fast == 1
     assert "coincident" in caplog.text
@@ -259,7 +259,7 @@ def test_grasps_at_the_closure_boundary_take_the_lp_verdict():
 
 def test_untrusted_candidates_send_grasps_to_qhull(monkeypatch):
     # With no candidate trusted, every grasp must come from the general path, unchanged.
-    monkeypatch.setattr(pair_epsilon, "PAIR_RELIABLE_TOL", 0.0)
+    monkeypatch.setattr(facet_epsilon, "FACET_RELIABLE_TOL", 0.0)
     p, n = _sphere_pairs(np.random.default_rng(6), 10)
     report = _report(p, n)
     assert report.fallback["no_facet"] == 10

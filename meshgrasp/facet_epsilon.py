@@ -1,0 +1,180 @@
+"""Epsilon from a list of candidate facets: the decisions the structure paths share.
+
+:mod:`meshgrasp.pair_epsilon` (two soft fingers) and :mod:`meshgrasp.triple_epsilon` (three
+point contacts) list every hyperplane that can be a facet of their wrench set's hull, each
+with its support values over the columns and a conditioning ``kappa``. This module turns
+those into a verdict and epsilon per grasp, or sends the grasp to the general path
+(:func:`meshgrasp.quality.closure_and_epsilon`); see ``pair_epsilon``'s docstring for the
+rules and the tolerances (``FACET_*`` in :mod:`meshgrasp.tolerances`).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import logging
+
+import numpy as np
+
+from meshgrasp.tolerances import (
+    EPSILON_TOL,
+    FACET_ERROR_FACTOR,
+    FACET_LP_SAFE_MARGIN,
+    FACET_RANK_TOL,
+    FACET_RELIABLE_TOL,
+)
+
+__all__ = ["FacetReport"]
+
+logger = logging.getLogger(__name__)
+
+_EPS = float(np.finfo(np.float64).eps)
+_TINY = float(np.finfo(np.float64).tiny)
+
+# Per-grasp outcome codes (0: not decided yet); those from FLAT on go to the general path.
+FAST_YES, FAST_NO, BOUNDARY, FLAT, NO_FACET, AMBIGUOUS, MODEL, COINCIDENT = range(1, 9)
+_REASONS = {"model": MODEL, "coincident": COINCIDENT, "flat": FLAT, "no_facet": NO_FACET,
+            "ambiguous": AMBIGUOUS}
+
+
+@dataclasses.dataclass(frozen=True)
+class FacetReport:
+    """Where the grasps of one structure-path call were decided.
+
+    Attributes
+    ----------
+    grasps : int
+    fast : int
+        Verdict and epsilon from the facets alone.
+    boundary : int
+        Epsilon from the facets, verdict from :func:`meshgrasp.closure.decide` (the facet
+        answer was too close to zero to imply it).
+    fallback : dict of str to int
+        Grasps sent to the general path (qhull), by reason: ``model`` (outside the
+        structure's model, e.g. torsion 0 or a frictionless contact), ``coincident``
+        contacts, ``flat`` (all columns on one candidate hyperplane), ``no_facet`` (no
+        trusted facet), ``ambiguous`` (an untrusted candidate might be the nearest facet).
+    """
+
+    grasps: int
+    fast: int
+    boundary: int
+    fallback: dict[str, int]
+
+
+def cross4(x: np.ndarray, y: np.ndarray, z: np.ndarray) -> np.ndarray:
+    """Generalized cross product of three 4-vectors (``(..., 4)`` each): orthogonal to all."""
+    p01 = x[..., 0] * y[..., 1] - x[..., 1] * y[..., 0]
+    p02 = x[..., 0] * y[..., 2] - x[..., 2] * y[..., 0]
+    p03 = x[..., 0] * y[..., 3] - x[..., 3] * y[..., 0]
+    p12 = x[..., 1] * y[..., 2] - x[..., 2] * y[..., 1]
+    p13 = x[..., 1] * y[..., 3] - x[..., 3] * y[..., 1]
+    p23 = x[..., 2] * y[..., 3] - x[..., 3] * y[..., 2]
+    z0, z1, z2, z3 = z[..., 0], z[..., 1], z[..., 2], z[..., 3]
+    return np.stack([z1 * p23 - z2 * p13 + z3 * p12,
+                     -(z0 * p23 - z2 * p03 + z3 * p02),
+                     z0 * p13 - z1 * p03 + z3 * p01,
+                     -(z0 * p12 - z1 * p02 + z2 * p01)], axis=-1)
+
+
+def polygon_extremes(alpha: np.ndarray, beta: np.ndarray, m: int):
+    """``max_j`` and ``min_j`` of ``alpha cos(phi_j) + beta sin(phi_j)``, ``phi_j = 2 pi j / m``.
+
+    The largest is at the vertex nearest the direction ``atan2(beta, alpha)``, the
+    smallest at the one nearest the opposite direction: O(1) per candidate, not O(m).
+    """
+    phi = 2.0 * np.pi * np.arange(m) / m
+    cos, sin = np.cos(phi), np.sin(phi)
+    turns = np.arctan2(beta, alpha) * (m / (2.0 * np.pi))
+    hi = np.rint(turns).astype(np.intp) % m
+    lo = np.rint(turns + 0.5 * m).astype(np.intp) % m
+    return alpha * cos[hi] + beta * sin[hi], alpha * cos[lo] + beta * sin[lo]
+
+
+def supporting(s_max, s_min, offset, kappa, scale):
+    """Orientation, error bounds and support flags of every candidate, ``(b, C)`` each.
+
+    Parameters
+    ----------
+    s_max, s_min : (b, C) float64
+        Largest / smallest signed distance of a column from each candidate hyperplane,
+        with its normal as computed.
+    offset : (b, C) float64
+        The origin's distance, positive on the side ``s <= 0``.
+    kappa : (b, C) float64
+        Conditioning of each candidate's normal.
+    scale : (b,) float64
+        The coordinates' scale.
+
+    Returns
+    -------
+    below, above : (b, C) bool
+        Every column on the side ``s <= 0`` / ``s >= 0`` to within the error bound (and
+        ``kappa >= FACET_RANK_TOL``).
+    offset : (b, C) float64
+        The origin's distance from the hyperplane, positive on the columns' side (for
+        ``below``, else flipped).
+    err : (b, C) float64
+        Error bound of ``s`` and ``offset``.
+    reliable : (b, C) bool
+        ``err <= FACET_RELIABLE_TOL * scale``: trusted for the answer.
+    """
+    err = FACET_ERROR_FACTOR * _EPS * scale[:, None] / np.maximum(kappa, _TINY)
+    usable = kappa >= FACET_RANK_TOL
+    below = usable & (s_max <= err)
+    above = usable & (s_min >= -err)
+    offset = np.where(below, offset, -offset)
+    reliable = err <= FACET_RELIABLE_TOL * scale[:, None]
+    return below, above, offset, err, reliable
+
+
+def answer(W, below, above, offset, err, reliable) -> tuple[np.ndarray, np.ndarray]:
+    """Facet answer ``(b,)`` (the smallest trusted facet offset, signed) and an outcome code
+    ``(b,)`` per grasp of the batch ``W (b, d, K)``, from :func:`supporting`'s flags."""
+    support = below | above
+    eps = np.where(support & reliable, offset, np.inf).min(axis=1)
+    code = np.full(len(W), BOUNDARY, dtype=np.int8)
+    # LP margin implied by the inscribed ball (closure's module docstring): a convex
+    # combination of the columns equal to -lam * mean with lam = eps / |mean| gives weights
+    # >= lam / (K (1 + lam)), so t* is at least that.
+    lam = np.maximum(eps, 0.0) / np.linalg.norm(W.mean(axis=2), axis=1)
+    with np.errstate(invalid="ignore"):
+        t_low = lam / (W.shape[2] * (1.0 + lam))
+    code[t_low >= FACET_LP_SAFE_MARGIN] = FAST_YES
+    unsure = support & ~reliable & (offset - err <= eps[:, None])
+    code[unsure.any(axis=1)] = AMBIGUOUS
+    code[~np.isfinite(eps)] = NO_FACET
+    code[(below & above).any(axis=1)] = FLAT
+    # A trusted supporting hyperplane with the origin outside is a proof on its own.
+    code[eps < -EPSILON_TOL] = FAST_NO
+    return np.where(np.isfinite(eps), eps, 0.0), code
+
+
+def resolve(W: np.ndarray, eps: np.ndarray, code: np.ndarray, what: str
+            ) -> tuple[np.ndarray, np.ndarray, FacetReport]:
+    """Verdicts and epsilon of a batch ``W (b, d, K)`` from :func:`answer`'s outcome.
+
+    Rows near the boundary take :func:`meshgrasp.closure.decide`'s verdict; rows coded
+    ``FLAT`` and above (``MODEL`` and ``COINCIDENT`` set by the caller) go to
+    :func:`meshgrasp.quality.closure_and_epsilon`. Logs the tally at debug level.
+    """
+    from meshgrasp.closure import decide
+    from meshgrasp.quality import closure_and_epsilon
+
+    closure = code == FAST_YES
+    eps = np.where(closure | (code == BOUNDARY), eps, 0.0)
+    band = np.flatnonzero(code == BOUNDARY)
+    if band.size:
+        closure[band] = decide(W[band])
+        eps[band] = np.where(closure[band], np.maximum(eps[band], 0.0), 0.0)
+    rest = np.flatnonzero(code >= FLAT)
+    if rest.size:
+        closure[rest], eps[rest] = closure_and_epsilon(W[rest])
+    report = FacetReport(grasps=len(W), fast=int(np.sum((code == FAST_YES) | (code == FAST_NO))),
+                         boundary=int(band.size),
+                         fallback={name: int(np.sum(code == value))
+                                   for name, value in _REASONS.items()})
+    if report.fast < report.grasps:
+        logger.debug("%s: %d of %d grasps from the facets, %d with the LP verdict (near the "
+                     "boundary), to qhull: %s", what, report.fast, report.grasps,
+                     report.boundary, report.fallback)
+    return closure, eps, report
