@@ -28,12 +28,12 @@ __all__ = ["FacetReport"]
 logger = logging.getLogger(__name__)
 
 _EPS = float(np.finfo(np.float64).eps)
-_TINY = float(np.finfo(np.float64).tiny)
+TINY = float(np.finfo(np.float64).tiny)
 
 # Per-grasp outcome codes (0: not decided yet); those from FLAT on go to the general path.
-FAST_YES, FAST_NO, BOUNDARY, FLAT, NO_FACET, AMBIGUOUS, MODEL, COINCIDENT = range(1, 9)
-_REASONS = {"model": MODEL, "coincident": COINCIDENT, "flat": FLAT, "no_facet": NO_FACET,
-            "ambiguous": AMBIGUOUS}
+FAST_YES, FAST_NO, BOUNDARY, FLAT, NO_FACET, AMBIGUOUS, MODEL, COINCIDENT, PLANES = range(1, 10)
+_REASONS = {"model": MODEL, "coincident": COINCIDENT, "planes": PLANES, "flat": FLAT,
+            "no_facet": NO_FACET, "ambiguous": AMBIGUOUS}
 
 
 @dataclasses.dataclass(frozen=True)
@@ -51,7 +51,8 @@ class FacetReport:
     fallback : dict of str to int
         Grasps sent to the general path (qhull), by reason: ``model`` (outside the
         structure's model, e.g. torsion 0 or a frictionless contact), ``coincident``
-        contacts, ``flat`` (all columns on one candidate hyperplane), ``no_facet`` (no
+        contacts, ``planes`` (three contacts whose cone planes do not span ``R^6``),
+        ``flat`` (all columns on one candidate hyperplane), ``no_facet`` (no
         trusted facet), ``ambiguous`` (an untrusted candidate might be the nearest facet).
     """
 
@@ -118,7 +119,7 @@ def supporting(s_max, s_min, offset, kappa, scale):
     reliable : (b, C) bool
         ``err <= FACET_RELIABLE_TOL * scale``: trusted for the answer.
     """
-    err = FACET_ERROR_FACTOR * _EPS * scale[:, None] / np.maximum(kappa, _TINY)
+    err = FACET_ERROR_FACTOR * _EPS * scale[:, None] / np.maximum(kappa, TINY)
     usable = kappa >= FACET_RANK_TOL
     below = usable & (s_max <= err)
     above = usable & (s_min >= -err)
