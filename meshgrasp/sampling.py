@@ -35,6 +35,7 @@ from meshgrasp.grasps import ContactSets, Grasps
 from meshgrasp.pair_epsilon import pair_closure_and_epsilon
 from meshgrasp.quality import closure_and_epsilon
 from meshgrasp.theorems import li_closure
+from meshgrasp.triple_epsilon import triple_closure_and_epsilon
 from meshgrasp.wrench import wrench_matrix
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -274,13 +275,18 @@ def _score(obj: GraspObject, contacts: np.ndarray, normals: np.ndarray, *, frict
     """Force-closure verdicts and epsilon for a batch of contact sets ``(b, k, 3)``."""
     if len(contacts) == 0:
         return np.zeros(0, dtype=bool), np.zeros(0)
+    # Two soft fingers, three point contacts: the facets read from the wrench set's
+    # structure, the same verdicts and epsilon as the hull below (which they use where
+    # they cannot settle a grasp).
     if contacts.shape[1] == 2:
-        # Two soft fingers: the facets read from the wrench set's structure, the same
-        # verdicts and epsilon as the hull below; it uses that path where it cannot.
         return pair_closure_and_epsilon(contacts, normals, friction=friction,
                                         num_edges=num_edges, torsion=torsion,
                                         center=obj.center_of_mass,
                                         characteristic_length=obj.characteristic_length)
+    if contacts.shape[1] == 3 and torsion == 0:
+        return triple_closure_and_epsilon(contacts, normals, friction=friction,
+                                          num_edges=num_edges, center=obj.center_of_mass,
+                                          characteristic_length=obj.characteristic_length)
     w = wrench_matrix(contacts, normals, friction=friction, num_edges=num_edges,
                       torsion=torsion, center=obj.center_of_mass,
                       characteristic_length=obj.characteristic_length)
@@ -635,7 +641,9 @@ def sample_contact_sets(obj: GraspObject, num_contacts: int, count: int, *, fric
     (form closure), padded to ``num_contacts`` with greedy picks (``_vertex_sets``).
 
     Sets are then scored with the same wrench matrix, LP closure test and epsilon as
-    everything else. For three frictional point contacts, Li et al.'s theorem
+    everything else (three point contacts through :mod:`meshgrasp.triple_epsilon`, which
+    gives the same verdicts and epsilon without a hull). For three frictional point
+    contacts, Li et al.'s theorem
     (:func:`meshgrasp.theorems.li_closure`, about the true cones) is a fast path: a set it
     finds not closure is not closure with the inscribed pyramids either, so it gets
     ``False`` and epsilon 0 without an LP or a hull; the others are scored as usual. The

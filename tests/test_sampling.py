@@ -363,7 +363,8 @@ def test_three_contact_li_fast_path_agrees_with_the_lp(objects, name, monkeypatc
     w = wrench_matrix(fast.contacts, fast.normals, friction=0.4, num_edges=8,
                       center=obj.center_of_mass, characteristic_length=obj.characteristic_length)
     np.testing.assert_array_equal(fast.force_closure, is_force_closure(w))
-    np.testing.assert_array_equal(fast.epsilon, epsilon_quality(w))
+    # scored from the facets (triple_epsilon), not qhull: equal to rounding
+    np.testing.assert_allclose(fast.epsilon, epsilon_quality(w), rtol=1e-9, atol=0.0)
     # the theorem really rejected sets (the fast path did work) and never a closure one
     li = theorems.li_closure(fast.contacts, fast.normals, friction=0.4)
     assert (~li).any() and not (fast.force_closure & ~li).any()
