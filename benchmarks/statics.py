@@ -23,7 +23,8 @@ Two soft fingers from the wrench set's structure (:mod:`meshgrasp.pair_epsilon`)
 random and antipodal pairs (boxes with exactly and nearly antiparallel normals, spheres,
 random pairs, and the sampler's pairs on the bundled mug and torus; m from 4 to 16,
 friction 0.1-1.5, gamma > 0) against ``closure_and_epsilon``: verdicts identical and
-epsilon equal to 1e-9 relative (target).
+epsilon equal to 1e-9 relative (target). Three point contacts
+(:mod:`meshgrasp.triple_epsilon`) the same way, on sphere sets (no target: measured).
 
 Run: ``python benchmarks/statics.py [--quick] [--pairs N] [--pairs-only] [--markdown PATH]``.
 Prints a table and writes JSON to ``benchmarks/results/statics.json`` (``statics_pairs.json``
@@ -50,6 +51,7 @@ sys.path.insert(0, str(ROOT))
 from meshgrasp.closure import decide, is_force_closure  # noqa: E402
 from meshgrasp.pair_epsilon import pair_closure_and_epsilon  # noqa: E402
 from meshgrasp.quality import closure_and_epsilon, epsilon_quality  # noqa: E402
+from meshgrasp.triple_epsilon import triple_closure_and_epsilon  # noqa: E402
 from meshgrasp.wrench import wrench_matrix  # noqa: E402
 
 TORSION = 0.005  # soft-finger gamma, metres
@@ -355,6 +357,35 @@ def run_pair_speed(rng, args, meshes):
     return out
 
 
+def run_triple_speed(rng, args):
+    """Three point contacts on the sphere (the box's often have parallel planes, which go
+    to qhull): the batched triple path vs one qhull call per grasp, per m."""
+    out = []
+    for m in (4, 8, 16):
+        count = args.pair_batch // 4
+        p, n = _sphere_surface(rng, (count, 3))
+        mu = rng.uniform(0.3, 1.0, (count, 3))
+        kw = dict(friction=mu, num_edges=m, characteristic_length=_length("sphere"))
+        W = wrench_matrix(p, n, **kw)
+        sub = rng.choice(count, size=min(args.pair_baseline, count), replace=False)
+        t_fast = t_hull = t_general = np.inf
+        for _ in range(args.repeats):
+            (c1, e1, report), t = timed(partial(triple_closure_and_epsilon, p, n,
+                                                return_report=True, **kw))
+            t_fast = min(t_fast, t / count)
+            t_hull = min(t_hull, timed(partial(map_hulls, W[sub]))[1] / len(sub))
+            (c0, e0), t = timed(closure_and_epsilon, W[sub])
+            t_general = min(t_general, t / len(sub))
+        out.append(dict(num_edges=m, grasps=count, baseline_grasps=len(sub),
+                        triple_ms=1e3 * t_fast, hull_ms=1e3 * t_hull, general_ms=1e3 * t_general,
+                        speedup_vs_hull=t_hull / t_fast, speedup_vs_general=t_general / t_fast,
+                        fast_fraction=report.fast / report.grasps,
+                        closure_fraction=float(np.mean(c1)),
+                        agree=bool(np.array_equal(c0, c1[sub])
+                                   and np.allclose(e0, e1[sub], rtol=1e-9, atol=0.0))))
+    return out
+
+
 def run_pair_agreement(rng, args, meshes):
     """``args.pairs`` pairs in batches of mixed kind and m vs closure_and_epsilon."""
     total = mismatches = fallbacks = boundary = closure = 0
@@ -440,7 +471,7 @@ def main(argv=None):
                    python=platform.python_version(), cpus=os.cpu_count(),
                    numpy=np.__version__)
     result = dict(quick=args.quick, seed=args.seed, machine=machine, rows=rows, batch=batch,
-                  assembly=assembly, pair_speed=pairs["speed"],
+                  assembly=assembly, pair_speed=pairs["speed"], triple_speed=pairs["triple"],
                   pair_agreement=pairs["agreement"], summary=summary,
                   targets={k: bool(v) for k, v in targets.items()})
     out = ROOT / "benchmarks" / "results"
@@ -466,6 +497,14 @@ def run_pairs(rng, args):
               f"({r['baseline_pairs']} pairs) = {r['speedup_vs_hull']:.0f}x / "
               f"{r['speedup_vs_general']:.0f}x; fast path {r['fast_fraction']:.1%}, "
               f"agree: {r['agree']}", flush=True)
+    print("three point contacts (sphere), batched triple path vs one qhull call per grasp:")
+    triple = run_triple_speed(rng, args)
+    for r in triple:
+        print(f"  m={r['num_edges']:>2}: triple {r['triple_ms']:.4f} ({r['grasps']} grasps), "
+              f"bare ConvexHull {r['hull_ms']:.3f}, closure_and_epsilon {r['general_ms']:.3f} "
+              f"= {r['speedup_vs_hull']:.1f}x / {r['speedup_vs_general']:.1f}x; fast path "
+              f"{r['fast_fraction']:.1%}, closure {r['closure_fraction']:.0%}, agree: "
+              f"{r['agree']}", flush=True)
     t0 = time.perf_counter()
     agree = run_pair_agreement(rng, args, meshes)
     print(f"agreement over {agree['pairs']} pairs ({agree['closure']} closure; "
@@ -487,7 +526,8 @@ def run_pairs(rng, args):
         "(verdicts identical, epsilon to 1e-9 relative)":
             agree["verdict_mismatches"] == 0 and agree["max_rel_diff"] <= 1e-9,
     }
-    return dict(speed=speed, agreement=agree, summary=summary, targets=targets)
+    summary["triple_speedup_vs_hull"] = [r["speedup_vs_hull"] for r in triple]
+    return dict(speed=speed, agreement=agree, triple=triple, summary=summary, targets=targets)
 
 
 def run_suite(rng, args):
@@ -630,6 +670,16 @@ def _pairs_markdown(result):
                      f"{r['hull_ms']:.3f} | {r['general_ms']:.3f} | "
                      f"{r['speedup_vs_hull']:.0f}x | {r['speedup_vs_general']:.0f}x | "
                      f"{r['fast_fraction']:.1%} | {r['agree']} |")
+    lines += ["", "Three point contacts (`triple_closure_and_epsilon`, sphere sets; no target: "
+              "the issue asked whether it beats qhull), ms per grasp:", "",
+              "| m | grasps | triple path | bare ConvexHull | closure_and_epsilon | vs hull | "
+              "vs general path | fast path | closure | agree |",
+              "|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|"]
+    for r in result["triple_speed"]:
+        lines.append(f"| {r['num_edges']} | {r['grasps']} | {r['triple_ms']:.4f} | "
+                     f"{r['hull_ms']:.3f} | {r['general_ms']:.3f} | "
+                     f"{r['speedup_vs_hull']:.1f}x | {r['speedup_vs_general']:.1f}x | "
+                     f"{r['fast_fraction']:.1%} | {r['closure_fraction']:.0%} | {r['agree']} |")
     a = result["pair_agreement"]
     kinds = ", ".join(f"{k} {v:,}" for k, v in a["per_kind"].items())
     lines += ["", f"Agreement with `closure_and_epsilon` over {a['pairs']:,} pairs ({kinds}; "
