@@ -13,6 +13,7 @@ from hypothesis import strategies as st
 
 from meshgrasp.objects import load_object
 from meshgrasp.repair import repair_mesh
+from meshgrasp.tolerances import UNION_SLIVER_TOL
 
 
 def _box(extents=(0.1, 0.2, 0.3), centre=(0.0, 0.0, 0.0)) -> trimesh.Trimesh:
@@ -159,10 +160,23 @@ def test_any_two_overlapping_boxes_unite_to_their_union(ext_a, ext_b, frac):
     hi = np.minimum(ext_a / 2, cen_b + ext_b / 2)
     union = np.prod(ext_a) + np.prod(ext_b) - np.prod(np.clip(hi - lo, 0, None))
     assert obj.watertight and obj.mesh.body_count == 1
-    assert obj.mesh.volume == pytest.approx(union, rel=1e-9)
+    # a union with slivers is simplified, moving its surfaces by at most
+    # UNION_SLIVER_TOL of its extent (boxes 6e-9 m out of line have such slivers)
+    moved = UNION_SLIVER_TOL * float(np.ptp(obj.mesh.vertices, axis=0).max())
+    assert abs(obj.mesh.volume - union) <= 1e-9 * union + moved * obj.mesh.area
     c = obj.mesh.triangles_center
-    assert not _strictly_inside_box(c, ext_a, np.zeros(3), 1e-9).any()
-    assert not _strictly_inside_box(c, ext_b, cen_b, 1e-9).any()
+    assert not _strictly_inside_box(c, ext_a, np.zeros(3), max(1e-9, moved)).any()
+    assert not _strictly_inside_box(c, ext_b, cen_b, max(1e-9, moved)).any()
+
+
+def test_boxes_a_hair_out_of_line_unite_within_the_sliver_tolerance():
+    """Found by hypothesis: equal boxes 5.6e-9 m apart in z leave a sliver the union
+    simplification removes; the result is their union to within that tolerance."""
+    ext = np.full(3, 0.0625)
+    cen_b = np.array([0.0, 0.0, 5.58793545e-09])
+    obj = load_object(trimesh.util.concatenate([_box(ext), _box(ext, cen_b)]))
+    assert obj.watertight and obj.mesh.body_count == 1
+    assert obj.mesh.volume == pytest.approx(0.0625**3, rel=1e-6)
 
 
 def test_repairs_name_what_was_changed():
