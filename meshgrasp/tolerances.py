@@ -112,3 +112,7 @@ CLEAN_BODY_MIN_VOLUME = 1e-9
 #: fraction of the largest are zero when reading the support of an LP vertex: dual simplex
 #: leaves exact zeros up to round-off (closure.balancing_support).
 VERTEX_SUPPORT_TOL = 1e-9
+
+#: (added by quality) linf_epsilon's default stop: the L-infinity bracket is exact when
+#: ``upper - lower <= LINF_EXACT_RTOL * upper`` (qhull's facet offsets carry ~1e-14 error).
+LINF_EXACT_RTOL = 1e-9
