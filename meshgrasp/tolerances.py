@@ -116,3 +116,8 @@ VERTEX_SUPPORT_TOL = 1e-9
 #: (added by quality) linf_epsilon's default stop: the L-infinity bracket is exact when
 #: ``upper - lower <= LINF_EXACT_RTOL * upper`` (qhull's facet offsets carry ~1e-14 error).
 LINF_EXACT_RTOL = 1e-9
+
+#: (added by quality) wrench_resistance reports alpha below this fraction of
+#: ``max_force / |w_k|`` (one finger's limit over the task) as 0: Clarabel's interior point
+#: approaches an optimum of 0 only to its own tolerance.
+RESISTANCE_ZERO_TOL = 1e-7

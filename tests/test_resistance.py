@@ -1,0 +1,112 @@
+"""wrench_resistance: the frictionless squeeze, proportionality, SOCP >= LP, validation."""
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from meshgrasp.resistance import default_directions, wrench_resistance
+
+RADIUS = 0.03
+MASS, G = 0.5, 9.81
+SQUEEZE = np.array([[RADIUS, 0, 0], [-RADIUS, 0, 0]])  # two fingers on a sphere, axis x
+INWARD = -SQUEEZE / RADIUS
+
+
+@pytest.mark.parametrize("method", ["lp", "socp"])
+def test_frictionless_squeeze_holds_nothing_across_the_axis(method):
+    # a frictionless finger pushes along its normal only, and both normals lie on the x
+    # axis: no force along y or z can be balanced
+    for d in ([0, 0, 1], [0, 1, 0], [1, 0, 1]):
+        got = wrench_resistance(SQUEEZE, INWARD, friction=0.0, max_force=10.0, mass=MASS,
+                                directions=[d], method=method)
+        assert got == 0.0
+    assert wrench_resistance(SQUEEZE, INWARD, friction=0.0, max_force=10.0, mass=MASS,
+                             method=method) == 0.0  # the default set has such directions
+
+
+@pytest.mark.parametrize("method", ["lp", "socp"])
+def test_frictionless_squeeze_along_the_axis_is_carried_by_the_lower_finger(method):
+    # weight along -x: the finger at -x pushes +x with f = alpha m g <= max_force, the
+    # other pushes 0, so alpha = max_force / (m g) exactly, for either sign
+    got = wrench_resistance(SQUEEZE, INWARD, friction=0.0, max_force=10.0, mass=MASS,
+                            directions=[[1, 0, 0], [-1, 0, 0]], method=method)
+    assert got == pytest.approx(10.0 / (MASS * G), rel=1e-6)
+
+
+@pytest.mark.parametrize("method", ["lp", "socp"])
+def test_friction_lets_the_squeeze_hold_its_weight_across_the_axis(method):
+    # weight along z: each finger's friction is at most mu f_n <= mu max_force, so
+    # alpha m g = 2 mu max_force; on the pyramid (8 edges, one along +-z) the same
+    got = wrench_resistance(SQUEEZE, INWARD, friction=0.5, max_force=10.0, mass=MASS,
+                            directions=[[0, 0, -1]], method=method)
+    assert got == pytest.approx(2 * 0.5 * 10.0 / (MASS * G), rel=1e-6)
+
+
+def test_grows_in_proportion_to_max_force_and_falls_with_mass():
+    rng = np.random.default_rng(2)
+    p = rng.normal(size=(3, 3))
+    p = RADIUS * p / np.linalg.norm(p, axis=1, keepdims=True)
+    base = wrench_resistance(p, -p, friction=0.6, max_force=5.0, mass=MASS, torsion=0.005)
+    assert base > 0
+    doubled = wrench_resistance(p, -p, friction=0.6, max_force=10.0, mass=MASS, torsion=0.005)
+    heavier = wrench_resistance(p, -p, friction=0.6, max_force=5.0, mass=2 * MASS,
+                                torsion=0.005)
+    assert doubled == pytest.approx(2 * base, rel=1e-9)
+    assert heavier == pytest.approx(base / 2, rel=1e-9)
+
+
+@settings(max_examples=10, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), contacts=st.integers(2, 4),
+       torsion=st.sampled_from([0.0, 0.004]))
+def test_socp_is_never_below_the_lp(seed, contacts, torsion):
+    rng = np.random.default_rng(seed)
+    p = rng.normal(size=(contacts, 3))
+    p = RADIUS * p / np.linalg.norm(p, axis=1, keepdims=True)
+    normals = -p / RADIUS + 0.3 * rng.normal(size=p.shape)
+    kw = dict(friction=rng.uniform(0.2, 1.0, contacts), max_force=10.0, mass=MASS,
+              torsion=torsion)
+    lp = wrench_resistance(p, normals, **kw, method="lp")
+    socp = wrench_resistance(p, normals, **kw, method="socp")
+    assert socp >= lp * (1 - 1e-6) - 1e-9
+
+
+def test_batched_equals_one_by_one_and_task_wrenches():
+    rng = np.random.default_rng(5)
+    p = rng.normal(size=(4, 2, 3))
+    p = RADIUS * p / np.linalg.norm(p, axis=-1, keepdims=True)
+    got = wrench_resistance(p, -p, friction=0.5, max_force=10.0, mass=MASS, torsion=0.004)
+    for k in range(4):
+        one = wrench_resistance(p[k], -p[k], friction=0.5, max_force=10.0, mass=MASS,
+                                torsion=0.004)
+        assert got[k] == pytest.approx(one, rel=1e-9)
+    # a weight given as task wrenches is the same problem
+    tasks = np.zeros((26, 6))
+    tasks[:, :3] = MASS * G * default_directions()
+    again = wrench_resistance(p, -p, friction=0.5, max_force=10.0, wrenches=tasks,
+                              torsion=0.004)
+    np.testing.assert_allclose(again, got, rtol=1e-9)
+
+
+def test_default_directions_are_26_unit_vectors_axes_first():
+    d = default_directions()
+    assert d.shape == (26, 3)
+    np.testing.assert_allclose(np.linalg.norm(d, axis=1), 1.0)
+    assert np.all(np.abs(d[:6]).max(axis=1) == 1.0)
+
+
+def test_bad_input_names_the_parameter():
+    kw = dict(friction=0.5, max_force=10.0, mass=MASS)
+    with pytest.raises(ValueError, match="max_force"):
+        wrench_resistance(SQUEEZE, INWARD, **{**kw, "max_force": 0.0})
+    with pytest.raises(ValueError, match="mass"):
+        wrench_resistance(SQUEEZE, INWARD, friction=0.5, max_force=10.0)
+    with pytest.raises(ValueError, match="directions"):
+        wrench_resistance(SQUEEZE, INWARD, **kw, directions=[[0, 0, 0]])
+    with pytest.raises(ValueError, match="not both"):
+        wrench_resistance(SQUEEZE, INWARD, **kw, directions=[[0, 0, 1]],
+                          wrenches=np.ones((1, 6)))
+    with pytest.raises(ValueError, match="method"):
+        wrench_resistance(SQUEEZE, INWARD, **kw, method="qp")
+    with pytest.raises(ValueError, match="friction"):
+        wrench_resistance(SQUEEZE, INWARD, **{**kw, "friction": -1.0})
