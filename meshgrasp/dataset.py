@@ -215,6 +215,16 @@ def _generate_object(task: _Task, start: float) -> dict:
                                      params["grasps_per_object"], friction=spec.friction,
                                      rng=rng, **options)
     seconds["sampling"] = time.perf_counter() - t
+    extra = None
+    if params.get("metrics"):  # generate --metrics: columns added to the staged file
+        from meshgrasp.metric_columns import metric_columns, write_metric_columns
+
+        t = time.perf_counter()
+        extra = metric_columns(obj, gripper, grasps, tuple(params["metrics"]),
+                               friction=spec.friction, density=params.get("density"),
+                               torsion=options.get("torsion"),
+                               num_edges=options.get("num_edges"), rng=rng)
+        seconds["metrics"] = time.perf_counter() - t
     t = time.perf_counter()
     if params.get("physics"):  # label a hidden copy, then rename: no file without labels
         from meshgrasp.physics_labels import simulate_and_label
@@ -230,9 +240,22 @@ def _generate_object(task: _Task, start: float) -> dict:
                 staging, obj, gripper, grasps, protocol=params["physics"],
                 seed=params["seed"], key=spec.key, friction=spec.friction)
             seconds["physics"] = time.perf_counter() - t
+            if extra is not None:
+                write_metric_columns(staging, *extra)
             os.replace(staging, out)
         finally:
             staging.unlink(missing_ok=True)
+    elif extra is not None:  # no file without its metric columns
+        out = pathlib.Path(task.out_path)
+        staging = out.with_name(f".{out.name}.metrics.h5")
+        try:
+            write_grasp_file(staging, grasps, obj=obj, gripper=gripper,
+                             params=_file_params(spec, params))
+            write_metric_columns(staging, *extra)
+            os.replace(staging, out)
+        finally:
+            staging.unlink(missing_ok=True)
+        seconds["write"] = time.perf_counter() - t
     else:
         write_grasp_file(task.out_path, grasps, obj=obj, gripper=gripper,
                          params=_file_params(spec, params))
@@ -443,7 +466,7 @@ def generate(objects: Any, out_dir: str | os.PathLike, *, grasps_per_object: int
              overwrite: bool = False, max_tasks_per_child: int | None = 100,
              progress: bool = True, mesh_root: str | os.PathLike | None = None,
              density: float | None = None,
-             physics: str | None = None) -> DatasetSummary:
+             physics: str | None = None, metrics: Any = None) -> DatasetSummary:
     """Sample and score grasps on every object and write a dataset folder.
 
     Parameters
@@ -503,6 +526,9 @@ def generate(objects: Any, out_dir: str | os.PathLike, *, grasps_per_object: int
     physics : str, optional
         A protocol of :func:`meshgrasp.physics.simulate_grasps` (``"shake"``, ...): label
         every grasp in MuJoCo as well (:mod:`meshgrasp.physics_labels`; antipodal only).
+    metrics : str or sequence of str, optional
+        Extra quality columns, any of ``"robust"``, ``"resistance"``, ``"linf"`` (or one
+        comma-separated string): :mod:`meshgrasp.metric_columns` (antipodal only).
 
     Returns
     -------
@@ -556,6 +582,14 @@ def generate(objects: Any, out_dir: str | os.PathLike, *, grasps_per_object: int
               "contacts_per_set": contacts_per_set if sampler == "contacts" else None}
     if density is not None:
         params["density"] = density
+    if metrics is not None:  # only then a key: older datasets keep matching
+        from meshgrasp.metric_columns import check_metrics
+
+        chosen = check_metrics(metrics)
+        if chosen and sampler != "antipodal":
+            raise ValueError("metrics need sampler='antipodal' (jaw grasps)")
+        if chosen:
+            params["metrics"] = list(chosen)
     if physics is not None:  # only then a key: older datasets keep matching
         from meshgrasp.physics_protocols import PROTOCOLS
         from meshgrasp.physics_scene import import_mujoco
@@ -984,6 +1018,10 @@ def load(out_dir: str | os.PathLike) -> dict[str, Any]:
         if isinstance(g, Grasps):
             cols["pose"], cols["width"] = g.poses, g.widths
             cols["tcp_offset"] = g.tcp_offsets
+        if manifest["params"].get("metrics"):
+            from meshgrasp.metric_columns import read_metric_columns
+
+            cols.update(read_metric_columns(path))
         for name, col in cols.items():
             parts.setdefault(name, []).append(col)
     if not parts:  # nothing finished yet (or every object failed): no rows, same columns
@@ -1050,6 +1088,10 @@ def _empty_table(params: dict) -> dict[str, Any]:
     if jaw:
         table["pose"], table["width"] = np.zeros((0, 4, 4)), np.zeros(0)
         table["tcp_offset"] = np.zeros(0)
+    if params.get("metrics"):
+        from meshgrasp.metric_columns import COLUMNS
+
+        table.update({c: np.zeros(0) for m in params["metrics"] for c in COLUMNS[m]})
     return table
 
 

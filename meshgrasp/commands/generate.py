@@ -131,6 +131,11 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
                    help="regenerate everything, even if DIR holds grasps made with other "
                    "parameters")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--metrics", default=None, metavar="LIST",
+                   help="extra quality columns, comma-separated: robust (probability of "
+                   "force closure under pose/friction noise), resistance (multiples of the "
+                   "weight held with bounded finger forces), linf (L-infinity epsilon); "
+                   "see docs/quality.md")
     p.add_argument("--physics", action="store_true",
                    help="also label every grasp in MuJoCo (pip install 'meshgrasp[physics]';"
                    " see `meshgrasp simulate --help`)")
@@ -181,7 +186,8 @@ def run(args: argparse.Namespace) -> int:
                        density=args.density,
                        decompose=args.decompose, timeout=args.timeout,
                        overwrite=args.overwrite, progress=not args.no_progress,
-                       physics=args.protocol if args.physics else None)
+                       physics=args.protocol if args.physics else None,
+                       metrics=args.metrics)
     print(summary.table())
     print(f"dataset: {summary.out_dir}")
     if summary.failures:

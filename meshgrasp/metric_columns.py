@@ -1,0 +1,190 @@
+"""Extra quality columns of a dataset: ``generate --metrics robust,resistance,linf``.
+
+Each metric adds arrays under ``grasps/qualities/`` of every grasp file (one value per
+grasp), and :func:`meshgrasp.dataset.load` / ``export`` carry them as table columns:
+
+=====================================  ==================================================
+``robust_force_closure``  (n,) float   probability of force closure under Dex-Net's noise
+                                       (:func:`meshgrasp.robust.robust_quality`, 25
+                                       samples, contacts re-found by closing the jaws)
+``robust_epsilon``        (n,) float   mean epsilon over those samples
+``robust_epsilon_q10``    (n,) float   their 10 % quantile
+``resistance``            (n,) float   multiples of the object's weight resisted in all
+                                       26 default directions with each normal force at
+                                       most ``RESISTANCE_MAX_FORCE`` (LP on the pyramids,
+                                       :func:`meshgrasp.resistance.wrench_resistance`)
+``linf_epsilon``          (n,) float   L-infinity epsilon, exact
+                                       (:func:`meshgrasp.linf.linf_epsilon`)
+=====================================  ==================================================
+
+The group ``grasps/qualities`` carries the attribute ``metric_params`` (JSON: the metrics,
+samples, noise, friction, max force, density used). Antipodal (jaw) grasps only; the
+resistance needs the object's mass: its volume (watertight meshes; else its convex hull's)
+times the run's ``density`` (default :data:`DEFAULT_DENSITY`).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import os
+import pathlib
+import shutil
+from typing import Any
+
+import numpy as np
+
+__all__ = ["METRICS", "COLUMNS", "RESISTANCE_MAX_FORCE", "DEFAULT_DENSITY", "check_metrics",
+           "metric_columns", "write_metric_columns", "read_metric_columns"]
+
+#: Accepted metric names, in column order.
+METRICS = ("robust", "resistance", "linf")
+
+#: The columns each metric writes.
+COLUMNS = {"robust": ("robust_force_closure", "robust_epsilon", "robust_epsilon_q10"),
+           "resistance": ("resistance",), "linf": ("linf_epsilon",)}
+
+#: Normal force limit per finger, newtons: the Franka hand's continuous grasping force
+#: (Franka Emika, "Panda datasheet": 70 N continuous, 140 N maximum).
+RESISTANCE_MAX_FORCE = 70.0
+
+#: Object density when the run gives none, kg/m^3 (water).
+DEFAULT_DENSITY = 1000.0
+
+#: Perturbations per grasp for the robust columns (Dex-Net 2.0's 25).
+ROBUST_SAMPLES = 25
+
+
+def check_metrics(metrics: Any) -> tuple[str, ...]:
+    """``metrics`` (a comma-separated string or names) as a tuple in :data:`METRICS` order.
+
+    Raises
+    ------
+    ValueError
+        An unknown name (the message lists the known ones).
+    """
+    names = metrics.split(",") if isinstance(metrics, str) else list(metrics)
+    names = [str(n).strip() for n in names if str(n).strip()]
+    unknown = sorted(set(names) - set(METRICS))
+    if unknown:
+        raise ValueError(f"metrics: unknown {', '.join(unknown)}; choose from "
+                         f"{', '.join(METRICS)}")
+    return tuple(m for m in METRICS if m in names)
+
+
+def _mass(obj: Any, density: float) -> float:
+    mesh = obj.mesh
+    volume = float(mesh.volume) if mesh.is_watertight else float(mesh.convex_hull.volume)
+    return volume * density
+
+
+def metric_columns(obj: Any, gripper: Any, grasps: Any, metrics: tuple[str, ...], *,
+                   friction: float, density: float | None = None,
+                   torsion: float | None = None, num_edges: int | None = None,
+                   rng: Any = None) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
+    """Compute the columns of ``metrics`` for jaw grasps on one object.
+
+    Parameters
+    ----------
+    obj : GraspObject
+    gripper : ParallelJawGripper
+    grasps : Grasps
+    metrics : tuple of str
+        From :func:`check_metrics`.
+    friction : float
+        The run's friction coefficient.
+    density : float, kg/m^3, optional
+        For the resistance's mass; default :data:`DEFAULT_DENSITY`.
+    torsion : float, metres, optional
+        The sampler's soft-finger coefficient; default
+        :func:`meshgrasp.sampling.default_torsion`.
+    num_edges : int, optional
+        The sampler's cone edges; default 8.
+    rng : numpy.random.Generator or int or None
+        For the robust samples.
+
+    Returns
+    -------
+    columns : dict of str to (n,) float64
+    params : dict
+        JSON-able settings (stored as ``metric_params``).
+    """
+    from meshgrasp.sampling import default_torsion
+
+    n = len(grasps)
+    torsion = default_torsion(gripper, friction) if torsion is None else float(torsion)
+    edges = 8 if num_edges is None else int(num_edges)
+    cols: dict[str, np.ndarray] = {}
+    params: dict[str, Any] = {"metrics": list(metrics), "friction": friction,
+                              "torsion": torsion, "num_edges": edges}
+    if "robust" in metrics:
+        from meshgrasp.robust import DEXNET_NOISE, robust_quality
+
+        r = robust_quality(obj, gripper, grasps.poses, samples=ROBUST_SAMPLES,
+                           friction=friction, torsion=torsion, num_edges=edges, rng=rng)
+        cols["robust_force_closure"] = r.force_closure
+        cols["robust_epsilon"] = r.epsilon_mean
+        cols["robust_epsilon_q10"] = r.epsilon_quantile
+        params["robust"] = {"samples": ROBUST_SAMPLES,
+                            "noise": dataclasses.asdict(DEXNET_NOISE)}
+    if "resistance" in metrics:
+        from meshgrasp.resistance import wrench_resistance
+
+        rho = DEFAULT_DENSITY if density is None else float(density)
+        mass = _mass(obj, rho)
+        cols["resistance"] = (wrench_resistance(
+            grasps.contacts, grasps.normals, friction=friction, torsion=torsion,
+            max_force=RESISTANCE_MAX_FORCE, mass=mass, center=obj.center_of_mass,
+            num_edges=edges)
+            if n else np.zeros(0))
+        params["resistance"] = {"max_force": RESISTANCE_MAX_FORCE, "density": rho,
+                                "mass": mass, "directions": 26, "method": "lp"}
+    if "linf" in metrics:
+        from meshgrasp.linf import linf_epsilon
+        from meshgrasp.wrench import wrench_matrix
+
+        if n:
+            W = wrench_matrix(grasps.contacts, grasps.normals, friction=friction,
+                              num_edges=edges, torsion=torsion, center=obj.center_of_mass,
+                              characteristic_length=obj.characteristic_length)
+            cols["linf_epsilon"] = linf_epsilon(W, 2).value
+        else:
+            cols["linf_epsilon"] = np.zeros(0)
+        params["linf"] = {"contacts": 2}
+    return cols, params
+
+
+def write_metric_columns(path: str | os.PathLike, columns: dict[str, np.ndarray],
+                         params: dict[str, Any]) -> pathlib.Path:
+    """Add (or replace) ``columns`` under ``grasps/qualities`` of the grasp file ``path``.
+
+    Written to a copy that replaces the file atomically.
+    """
+    import h5py
+
+    from meshgrasp.graspfile import atomic_path
+
+    path = pathlib.Path(path)
+    with atomic_path(path, fsync=True) as tmp:
+        shutil.copyfile(path, tmp)
+        with h5py.File(tmp, "r+") as f:
+            q = f["grasps/qualities"]
+            n = len(q["epsilon"])
+            for name, col in columns.items():
+                if len(col) != n:
+                    raise ValueError(f"column {name} has {len(col)} rows, {path} {n} grasps")
+                if name in q:
+                    del q[name]
+                q.create_dataset(name, data=np.asarray(col, dtype=np.float64))
+            q.attrs["metric_params"] = json.dumps(params, sort_keys=True)
+    return path
+
+
+def read_metric_columns(path: str | os.PathLike) -> dict[str, np.ndarray]:
+    """The metric columns stored in the grasp file ``path`` (empty when it has none)."""
+    import h5py
+
+    names = [c for m in METRICS for c in COLUMNS[m]]
+    with h5py.File(path, "r") as f:
+        q = f["grasps/qualities"]
+        return {name: q[name][()] for name in names if name in q}
