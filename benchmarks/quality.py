@@ -1,0 +1,314 @@
+"""Benchmark of the qualities beyond epsilon against their baselines, in one process.
+
+* Robust quality: probability of force closure at 25 samples with contacts re-found by
+  closing the jaws (``robust_quality(..., epsilon=False)``), grasps per second on one
+  core (target: >= 100), against a brute-force reference written here: one sample at a
+  time, the open gripper checked by fcl, the two closing rays cast by trimesh from the
+  perturbed pads, one ``scipy.optimize.linprog`` closure LP per sample. The same draws go
+  to both (sample verdicts must agree), and independent draws (400 per grasp) must agree
+  within the binomial 95 % interval.
+* Resistance: ``wrench_resistance`` (LP, 26 directions, batched) vs one
+  ``scipy.optimize.linprog`` per grasp holding all 26 directions (target: <= 0.2 ms per
+  grasp); values must agree to 1e-6 relative. The SOCP is timed too.
+* L-infinity epsilon: ``linf_epsilon`` vs the direct Minkowski hull (GraspIt!'s
+  construction, ``linf_epsilon_direct``): exact for 2 soft / 3 point contacts, a 1 %
+  bracket for 4-5 (targets: 5 ms; 10x faster than the direct hull).
+
+Objects: PyBullet's random_urdfs meshes where pybullet is installed (``pip install
+pybullet``), else trimesh primitives. The machine is shared: read the ratios.
+
+Run: ``python benchmarks/quality.py [--quick] [--markdown PATH]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import platform
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+import trimesh  # noqa: E402
+
+from meshgrasp.closure import is_force_closure  # noqa: E402
+from meshgrasp.grippers import ParallelJawGripper  # noqa: E402
+from meshgrasp.linf import linf_epsilon, linf_epsilon_direct  # noqa: E402
+from meshgrasp.objects import load_object  # noqa: E402
+from meshgrasp.resistance import default_directions, wrench_resistance  # noqa: E402
+from meshgrasp.robust import DEXNET_NOISE, perturbed_poses, robust_quality  # noqa: E402
+from meshgrasp.sampling import default_torsion, sample_antipodal_grasps  # noqa: E402
+from meshgrasp.wrench import wrench_matrix  # noqa: E402
+
+FRICTION = 0.5
+SAMPLES = 25
+
+
+def _objects(count: int) -> list:
+    try:
+        import pybullet_data
+
+        base = Path(pybullet_data.getDataPath()) / "random_urdfs"
+        files = sorted(base.glob("*/*.obj"))[:count]
+        return [load_object(f, scale=0.015) for f in files]
+    except ImportError:
+        return [load_object(trimesh.creation.box(extents=(0.04, 0.05, 0.06))),
+                load_object(trimesh.creation.cylinder(radius=0.025, height=0.07,
+                                                      sections=32)),
+                load_object(trimesh.creation.icosphere(subdivisions=3, radius=0.03))][:count]
+
+
+# ----------------------------------------------------------------------- robust
+
+def _brute_force(obj, gripper, poses, mus, torsion):
+    """Per sample: fcl check, two trimesh rays, one linprog closure LP."""
+    from scipy.optimize import linprog
+
+    body = gripper.body()
+    half = gripper.max_width / 2
+    out = np.zeros(len(poses), dtype=bool)
+    for s, (pose, mu) in enumerate(zip(poses, mus, strict=True)):
+        if obj.collision.in_collision(body, pose[None])[0]:
+            continue
+        centre = pose[:3, :3] @ np.array([0.0, 0.0, gripper.tcp_offset]) + pose[:3, 3]
+        x = pose[:3, 0]
+        points, normals = [], []
+        for sign in (-1.0, 1.0):  # finger at -x closes along +x, and the reverse
+            origin = centre + sign * half * x
+            direction = -sign * x
+            loc, _, tri = obj.mesh.ray.intersects_location(origin[None], direction[None],
+                                                          multiple_hits=True)
+            if len(loc) == 0:
+                break
+            t = (loc - origin) @ direction
+            ok = (t >= -1e-9) & (t <= 2 * half)
+            if not ok.any():
+                break
+            k = np.flatnonzero(ok)[np.argmin(t[ok])]
+            n = obj.mesh.face_normals[tri[k]]
+            points.append(loc[k])
+            normals.append(-n if n @ direction < 0 else n)
+        if len(points) < 2:
+            continue
+        W = wrench_matrix(np.array(points), np.array(normals), friction=mu, num_edges=8,
+                          torsion=torsion, center=obj.center_of_mass,
+                          characteristic_length=obj.characteristic_length)
+        K = W.shape[1]
+        # max t: W x = 0, sum x = 1, x >= t  (variables x, t)
+        A_eq = np.block([[W, np.zeros((6, 1))], [np.ones((1, K)), np.zeros((1, 1))]])
+        b_eq = np.r_[np.zeros(6), 1.0]
+        A_ub = np.hstack([-np.eye(K), np.ones((K, 1))])
+        res = linprog(np.r_[np.zeros(K), -1.0], A_ub=A_ub, b_ub=np.zeros(K), A_eq=A_eq,
+                      b_eq=b_eq, bounds=[(None, None)] * (K + 1), method="highs")
+        out[s] = res.status == 0 and -res.fun > 1e-9 and np.linalg.matrix_rank(W) == 6
+    return out
+
+
+def bench_robust(objects, grasps_per_object: int, reference_grasps: int, ref_samples: int):
+    gripper = ParallelJawGripper()
+    torsion = default_torsion(gripper, FRICTION)
+    rows = []
+    for k, obj in enumerate(objects):
+        grasps = sample_antipodal_grasps(obj, gripper, grasps_per_object, friction=FRICTION,
+                                         rng=k)
+        if len(grasps) == 0:
+            continue
+        robust_quality(obj, gripper, grasps.poses[:2], samples=2, epsilon=False, rng=0)  # warm
+        t = time.perf_counter()
+        fast = robust_quality(obj, gripper, grasps.poses, samples=SAMPLES, epsilon=False,
+                              rng=1)
+        t_fast = time.perf_counter() - t
+        # same draws: per-sample verdicts of the fast path and the brute force
+        sub = grasps.poses[:reference_grasps]
+        moved, mus, _ = perturbed_poses(sub, tcp_offset=gripper.tcp_offset,
+                                        center_of_mass=obj.center_of_mass, friction=FRICTION,
+                                        samples=SAMPLES, noise=DEXNET_NOISE, rng=2)
+        t = time.perf_counter()
+        brute = _brute_force(obj, gripper, moved.reshape(-1, 4, 4), mus.reshape(-1), torsion)
+        t_brute = (time.perf_counter() - t) / len(sub)
+        same = robust_quality(obj, gripper, sub, samples=SAMPLES, epsilon=False, rng=2)
+        p_brute = brute.reshape(len(sub), SAMPLES).mean(axis=1)
+        agree_same = float(np.mean(np.abs(same.force_closure - p_brute) < 1e-12))
+        # independent draws, many samples: within the binomial interval
+        a = robust_quality(obj, gripper, sub, samples=ref_samples, epsilon=False, rng=3)
+        moved, mus, _ = perturbed_poses(sub, tcp_offset=gripper.tcp_offset,
+                                        center_of_mass=obj.center_of_mass, friction=FRICTION,
+                                        samples=ref_samples, noise=DEXNET_NOISE, rng=4)
+        b = _brute_force(obj, gripper, moved.reshape(-1, 4, 4), mus.reshape(-1),
+                         torsion).reshape(len(sub), ref_samples).mean(axis=1)
+        pa = a.force_closure
+        half = 1.96 * np.sqrt((pa * (1 - pa) + b * (1 - b)) / ref_samples)
+        inside = float(np.mean(np.abs(pa - b) <= np.maximum(half, 1.0 / ref_samples)))
+        rows.append({"object": obj.name, "faces": len(obj.mesh.faces), "grasps": len(grasps),
+                     "grasps_per_s": len(grasps) / t_fast,
+                     "brute_ms_per_grasp": 1e3 * t_brute,
+                     "ratio": t_brute / (t_fast / len(grasps)),
+                     "same_draws_equal": agree_same, "independent_within_ci": inside,
+                     "mean_pfc": float(fast.force_closure.mean())})
+    return rows
+
+
+# ------------------------------------------------------------------- resistance
+
+def _linprog_resistance(W, contacts, tasks, fmax):
+    """One linprog per grasp: max alpha with one force set per direction."""
+    from scipy import sparse
+    from scipy.optimize import linprog
+
+    d, K = W.shape
+    g = K // contacts
+    m = len(tasks)
+    eq = sparse.hstack([sparse.block_diag([W] * m), sparse.csr_matrix(tasks.reshape(-1, 1))])
+    sums = np.zeros((contacts, K))
+    sums[np.repeat(np.arange(contacts), g), np.arange(K)] = 1.0
+    ub = sparse.hstack([sparse.block_diag([sums] * m), sparse.csr_matrix((contacts * m, 1))])
+    c = np.zeros(K * m + 1)
+    c[-1] = -1.0
+    res = linprog(c, A_ub=ub, b_ub=np.full(contacts * m, fmax), A_eq=eq,
+                  b_eq=np.zeros(d * m), bounds=[(0, None)] * (K * m + 1), method="highs")
+    return -res.fun if res.status == 0 else 0.0
+
+
+def bench_resistance(objects, count: int):
+    gripper = ParallelJawGripper()
+    torsion = default_torsion(gripper, FRICTION)
+    contacts, normals, centers = [], [], []
+    for k, obj in enumerate(objects):
+        g = sample_antipodal_grasps(obj, gripper, math.ceil(count / len(objects)),
+                                    friction=FRICTION, rng=10 + k)
+        contacts.append(g.contacts)
+        normals.append(g.normals)
+        centers.append(np.broadcast_to(obj.center_of_mass, (len(g), 3)))
+    P, N, C = (np.concatenate(x)[:count] for x in (contacts, normals, centers))
+    mass, fmax = 0.2, 70.0
+    kw = dict(friction=FRICTION, torsion=torsion, max_force=fmax, mass=mass, center=C)
+    wrench_resistance(P[:4], N[:4], **{**kw, "center": C[:4]})  # warm
+    t = time.perf_counter()
+    ours = wrench_resistance(P, N, **kw)
+    t_ours = (time.perf_counter() - t) / len(P)
+    tasks = np.zeros((26, 6))
+    tasks[:, :3] = mass * 9.81 * default_directions()
+    W = wrench_matrix(P, N, friction=FRICTION, num_edges=8, torsion=torsion, center=C,
+                      characteristic_length=1.0)
+    nb = min(len(P), 100)
+    t = time.perf_counter()
+    base = np.array([_linprog_resistance(W[i], 2, tasks, fmax) for i in range(nb)])
+    t_base = (time.perf_counter() - t) / nb
+    err = float(np.max(np.abs(base - ours[:nb]) / np.maximum(1e-12, np.abs(base))))
+    err_abs = float(np.max(np.abs(base - ours[:nb])))
+    ns = min(len(P), 50)
+    t = time.perf_counter()
+    socp = wrench_resistance(P[:ns], N[:ns], **{**kw, "center": C[:ns]}, method="socp")
+    t_socp = (time.perf_counter() - t) / ns
+    return {"grasps": len(P), "ms_per_grasp": 1e3 * t_ours, "linprog_ms": 1e3 * t_base,
+            "ratio": t_base / t_ours, "max_rel_diff": err if err_abs > 1e-9 else 0.0,
+            "socp_ms_per_grasp": 1e3 * t_socp,
+            "socp_ge_lp": bool(np.all(socp >= ours[:ns] * (1 - 1e-6) - 1e-9)),
+            "nonzero": float(np.mean(ours > 0))}
+
+
+# ------------------------------------------------------------------------- linf
+
+def _grasp(rng, n, torsion, edges):
+    while True:
+        p = rng.normal(size=(n, 3))
+        p = 0.05 * p / np.linalg.norm(p, axis=1, keepdims=True)
+        W = wrench_matrix(p, -p / 0.05 + 0.3 * rng.normal(size=p.shape),
+                          friction=rng.uniform(0.3, 1.0), num_edges=edges, torsion=torsion,
+                          characteristic_length=0.05)
+        if is_force_closure(W):
+            return W
+
+
+def bench_linf(quick: bool):
+    cases = [("2 soft", 2, 0.01, 8, 1e-9, True), ("3 point", 3, 0.0, 8, 1e-9, True),
+             ("4 point", 4, 0.0, 4, 0.01, True), ("5 point", 5, 0.0, 4, 0.01, True),
+             ("4 point", 4, 0.0, 8, 0.01, not quick), ("5 point", 5, 0.0, 8, 0.01, False)]
+    rows = []
+    rng = np.random.default_rng(0)
+    for name, n, torsion, edges, rtol, direct in cases:
+        grasps = [_grasp(rng, n, torsion, edges) for _ in range(3 if quick else 5)]
+        linf_epsilon(grasps[0], n, rtol=rtol)  # warm
+        times, gaps, errs, dtimes = [], [], [], []
+        for W in grasps:
+            t = time.perf_counter()
+            r = linf_epsilon(W, n, rtol=rtol)
+            times.append(time.perf_counter() - t)
+            gaps.append(float(r.gap[0]))
+            if direct:
+                t = time.perf_counter()
+                ref = linf_epsilon_direct(W, n)[0]
+                dtimes.append(time.perf_counter() - t)
+                inside = r.lower[0] <= ref * (1 + 1e-9) and r.upper[0] >= ref * (1 - 1e-9)
+                errs.append(0.0 if inside else abs(r.lower[0] - ref) / ref)
+            if direct and len(dtimes) >= (1 if edges == 8 and n >= 4 else 5):
+                direct = False
+        rows.append({"case": f"{name}, {edges} edges", "points": (edges * (2 if torsion else 1)
+                                                                  + 1) ** n,
+                     "rtol": rtol, "ms": 1e3 * float(np.median(times)),
+                     "max_gap": max(gaps),
+                     "direct_ms": 1e3 * float(np.median(dtimes)) if dtimes else float("nan"),
+                     "ratio": (float(np.median(dtimes)) / float(np.median(times))
+                               if dtimes else float("nan")),
+                     "outside_bracket": max(errs) if errs else float("nan")})
+    return rows
+
+
+# ------------------------------------------------------------------------- main
+
+def _markdown(robust, resistance, linf, quick: bool) -> str:
+    lines = ["# Quality benchmark (benchmarks/quality.py)", "",
+             f"{platform.processor() or platform.machine()}, {os.cpu_count()} cores, shared "
+             "with other jobs (load average "
+             f"{os.getloadavg()[0]:.1f}): absolute times are inflated, read the ratios."
+             f"{' Quick run.' if quick else ''}", "",
+             "## Robust quality (probability of force closure, 25 samples, jaws re-closed)", "",
+             "| object | faces | grasps | grasps/s (1 core) | brute force ms/grasp | ratio "
+             "| same draws equal | independent within 95% CI | mean PFC |",
+             "|---|---|---|---|---|---|---|---|---|"]
+    for r in robust:
+        lines.append(f"| {r['object']} | {r['faces']} | {r['grasps']} | "
+                     f"{r['grasps_per_s']:.0f} | {r['brute_ms_per_grasp']:.1f} | "
+                     f"{r['ratio']:.0f}x | {r['same_draws_equal']:.2f} | "
+                     f"{r['independent_within_ci']:.2f} | {r['mean_pfc']:.2f} |")
+    r = resistance
+    lines += ["", "## Resistance (LP, 26 directions, batched) vs one linprog per grasp", "",
+              "| grasps | ms/grasp | linprog ms/grasp | ratio | max rel. diff | SOCP ms/grasp "
+              "| SOCP >= LP | nonzero |", "|---|---|---|---|---|---|---|---|",
+              f"| {r['grasps']} | {r['ms_per_grasp']:.3f} | {r['linprog_ms']:.2f} | "
+              f"{r['ratio']:.1f}x | {r['max_rel_diff']:.1e} | {r['socp_ms_per_grasp']:.2f} | "
+              f"{r['socp_ge_lp']} | {r['nonzero']:.2f} |",
+              "", "## L-infinity epsilon vs the direct Minkowski hull", "",
+              "| case | direct points | rtol | ms (median) | max gap | direct ms | ratio | "
+              "outside bracket |", "|---|---|---|---|---|---|---|---|"]
+    for r in linf:
+        lines.append(f"| {r['case']} | {r['points']} | {r['rtol']:g} | {r['ms']:.1f} | "
+                     f"{r['max_gap']:.1e} | {r['direct_ms']:.0f} | {r['ratio']:.0f}x | "
+                     f"{r['outside_bracket']:.1e} |")
+    return "\n".join(lines) + "\n"
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true")
+    parser.add_argument("--markdown", default=None, metavar="PATH")
+    args = parser.parse_args()
+    objects = _objects(2 if args.quick else 4)
+    robust = bench_robust(objects, 60 if args.quick else 200, 3 if args.quick else 5,
+                          100 if args.quick else 400)
+    resistance = bench_resistance(objects, 200 if args.quick else 1000)
+    linf = bench_linf(args.quick)
+    text = _markdown(robust, resistance, linf, args.quick)
+    print(text)
+    if args.markdown:
+        Path(args.markdown).write_text(text)
+
+
+if __name__ == "__main__":
+    main()
