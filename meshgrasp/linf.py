@@ -17,8 +17,8 @@ The method (no Minkowski hull). ``S`` is never built. Its support function is ch
 
 and its maximiser ``s(u)`` (a vertex of ``S`` for generic ``u``) is the sum of each
 contact's best generator (or 0). We keep an inner polytope ``P = conv(V)`` with ``V`` a set
-of points of ``S`` (first ``{0} U W``, the L1 set, plus the support points at its facet
-normals), and
+of points of ``S`` (first the support points at the ``2 d`` axis directions, then those at
+its facet normals), and
 
 * lower bound: ``P`` lies inside ``S``, so the ball of ``P``, ``min_f b_f`` over its facets
   ``a_f . x <= b_f`` (``|a_f| = 1``, read from qhull's equations), lies in ``S``;
@@ -163,8 +163,15 @@ def _hull(points: np.ndarray):
 def _bracket_one(W: np.ndarray, contacts: int, rtol: float, max_rounds: int,
                  per_round: int) -> tuple[float, float, int]:
     d = W.shape[0]
-    pts = np.vstack([np.zeros((1, d)), W.T])
-    hull = _hull(pts)
+    # start small: S's support points at the 2d axis directions (a full-dimensional inner
+    # polytope about the origin for a closure grasp); the L1 set's 2-4x larger hull is
+    # slower to refine. Flat or refused: the L1 set {0} U W.
+    _, pts = _support(np.vstack([np.eye(d), -np.eye(d)]), W, contacts)
+    pts = np.unique(pts, axis=0)
+    hull = _hull(pts) if len(pts) > d else None
+    if hull is None:
+        pts = np.vstack([np.zeros((1, d)), W.T, pts])
+        hull = _hull(pts)
     if hull is None:
         logger.warning("qhull could not build the L1 hull of a force-closure wrench set "
                        "(shape %s); L-infinity epsilon is NaN", W.shape)
@@ -198,11 +205,12 @@ def _bracket_one(W: np.ndarray, contacts: int, rtol: float, max_rounds: int,
             break
         hull = grown
         rounds += 1
-    return max(0.0, lower), max(0.0, upper), rounds
+    # lower above upper is qhull's round-off (~1e-16) on an exact answer
+    return max(0.0, min(lower, upper)), max(0.0, upper), rounds
 
 
 def linf_epsilon(W, contacts: int, *, rtol: float = LINF_EXACT_RTOL, max_rounds: int = 200,
-                 per_round: int = 64) -> LinfEpsilon:
+                 per_round: int = 16) -> LinfEpsilon:
     """L-infinity epsilon (each contact's normal force at most 1) of a grasp or a batch.
 
     See the module docstring for the set, the method and the bounds it relies on.
