@@ -13,11 +13,14 @@
 * L-infinity epsilon: ``linf_epsilon`` vs the direct Minkowski hull (GraspIt!'s
   construction, ``linf_epsilon_direct``): exact for 2 soft / 3 point contacts, a 1 %
   bracket for 4-5 (targets: 5 ms; 10x faster than the direct hull).
+* ``--physics``: the ROC AUC of each metric (force closure, epsilon, robust PFC and
+  epsilon, resistance, L-infinity epsilon) against MuJoCo's shake label over the same
+  grasps (``meshgrasp.physics.simulate_grasps``).
 
 Objects: PyBullet's random_urdfs meshes where pybullet is installed (``pip install
 pybullet``), else trimesh primitives. The machine is shared: read the ratios.
 
-Run: ``python benchmarks/quality.py [--quick] [--markdown PATH]``.
+Run: ``python benchmarks/quality.py [--quick] [--physics] [--markdown PATH]``.
 """
 
 from __future__ import annotations
@@ -260,9 +263,64 @@ def bench_linf(quick: bool):
     return rows
 
 
+# ---------------------------------------------------------------- physics AUC
+
+def _auc(score: np.ndarray, label: np.ndarray) -> float:
+    """ROC AUC (Mann-Whitney U with average ranks for ties); NaN with one class only."""
+    from scipy.stats import rankdata
+
+    pos, neg = int(label.sum()), int((~label).sum())
+    if pos == 0 or neg == 0:
+        return float("nan")
+    ranks = rankdata(score)
+    return float((ranks[label].sum() - pos * (pos + 1) / 2) / (pos * neg))
+
+
+def _convex_objects() -> list:
+    """Convex primitives: MuJoCo collides with convex parts, so these need no CoACD."""
+    return [load_object(trimesh.creation.box(extents=(0.04, 0.05, 0.08))),
+            load_object(trimesh.creation.cylinder(radius=0.03, height=0.09, sections=32)),
+            load_object(trimesh.creation.icosphere(subdivisions=3, radius=0.035)),
+            load_object(trimesh.creation.capsule(height=0.06, radius=0.02, count=[16, 16])),
+            load_object(trimesh.creation.cone(radius=0.035, height=0.07, sections=32))]
+
+
+def bench_physics_auc(objects, per_object: int):
+    """Which metric predicts MuJoCo's shake label best, over the same grasps."""
+    from meshgrasp.physics import FORCE_LIMIT, MASS, simulate_grasps
+
+    gripper = ParallelJawGripper()
+    torsion = default_torsion(gripper, FRICTION)
+    scores: dict[str, list] = {k: [] for k in ("force_closure", "epsilon", "robust_pfc",
+                                                "robust_epsilon", "resistance_lp",
+                                                "linf_epsilon")}
+    held = []
+    for k, obj in enumerate(objects):
+        g = sample_antipodal_grasps(obj, gripper, per_object, friction=FRICTION, rng=20 + k)
+        if len(g) == 0:
+            continue
+        held.append(simulate_grasps(obj, gripper, g, protocol="shake", friction=FRICTION,
+                                    rng=k).held)
+        r = robust_quality(obj, gripper, g, samples=SAMPLES, friction=FRICTION, rng=k)
+        W = wrench_matrix(g.contacts, g.normals, friction=FRICTION, num_edges=8,
+                          torsion=torsion, center=obj.center_of_mass,
+                          characteristic_length=obj.characteristic_length)
+        scores["force_closure"].append(g.force_closure.astype(float))
+        scores["epsilon"].append(g.epsilon)
+        scores["robust_pfc"].append(r.force_closure)
+        scores["robust_epsilon"].append(r.epsilon_mean)
+        scores["resistance_lp"].append(wrench_resistance(
+            g.contacts, g.normals, friction=FRICTION, torsion=torsion, max_force=FORCE_LIMIT,
+            mass=MASS, center=obj.center_of_mass))
+        scores["linf_epsilon"].append(linf_epsilon(W, 2).value)
+    label = np.concatenate(held)
+    return {"grasps": len(label), "held": float(label.mean()),
+            "auc": {k: _auc(np.concatenate(v), label) for k, v in scores.items()}}
+
+
 # ------------------------------------------------------------------------- main
 
-def _markdown(robust, resistance, linf, quick: bool) -> str:
+def _markdown(robust, resistance, linf, quick: bool, physics=None) -> str:
     lines = ["# Quality benchmark (benchmarks/quality.py)", "",
              f"{platform.processor() or platform.machine()}, {os.cpu_count()} cores, shared "
              "with other jobs (load average "
@@ -291,6 +349,11 @@ def _markdown(robust, resistance, linf, quick: bool) -> str:
         lines.append(f"| {r['case']} | {r['points']} | {r['rtol']:g} | {r['ms']:.1f} | "
                      f"{r['max_gap']:.1e} | {r['direct_ms']:.0f} | {r['ratio']:.0f}x | "
                      f"{r['outside_bracket']:.1e} |")
+    if physics is not None:
+        lines += ["", "## Which metric predicts the physics label (MuJoCo shake, ROC AUC)", "",
+                  f"{physics['grasps']} sampled grasps, {100 * physics['held']:.0f} % held.",
+                  "", "| metric | ROC AUC |", "|---|---|"]
+        lines += [f"| {k} | {v:.3f} |" for k, v in physics["auc"].items()]
     return "\n".join(lines) + "\n"
 
 
@@ -298,13 +361,18 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true")
     parser.add_argument("--markdown", default=None, metavar="PATH")
+    parser.add_argument("--physics", action="store_true",
+                        help="also the ROC AUC of each metric against MuJoCo's shake label "
+                        "(pip install 'meshgrasp[physics]')")
     args = parser.parse_args()
     objects = _objects(2 if args.quick else 4)
     robust = bench_robust(objects, 60 if args.quick else 200, 3 if args.quick else 5,
                           100 if args.quick else 400)
     resistance = bench_resistance(objects, 200 if args.quick else 1000)
     linf = bench_linf(args.quick)
-    text = _markdown(robust, resistance, linf, args.quick)
+    physics = (bench_physics_auc(_convex_objects(), 20 if args.quick else 60)
+               if args.physics else None)
+    text = _markdown(robust, resistance, linf, args.quick, physics)
     print(text)
     if args.markdown:
         Path(args.markdown).write_text(text)
