@@ -152,7 +152,7 @@ def perturbed_poses(poses, *, tcp_offset: float, center_of_mass, friction: float
 
     Parameters
     ----------
-    poses : (n, 4, 4) float64
+    poses : (n, 4, 4) or (4, 4) float64
         Object-from-gripper-base transforms, metres.
     tcp_offset : float, metres
         Base origin to grasp centre along ``+z``.
@@ -172,7 +172,27 @@ def perturbed_poses(poses, *, tcp_offset: float, center_of_mass, friction: float
         Perturbed coefficients, >= 0.
     object_motion : (n, samples, 4, 4) float64
         The object motion ``T_obj`` drawn (for references that move the mesh instead).
+
+    Raises
+    ------
+    ValueError
+        Naming the parameter: poses that are not rigid transforms, ``samples < 1``,
+        negative ``friction`` or ``tcp_offset``, a ``center_of_mass`` not of shape (3,).
     """
+    from meshgrasp._checks import as_float_array
+    from meshgrasp.jaws import as_poses
+
+    poses = as_poses(poses)
+    samples = check_int("samples", samples, minimum=1)
+    friction = check_positive("friction", friction, allow_zero=True)
+    tcp_offset = check_positive("tcp_offset", tcp_offset, allow_zero=True, unit="metres")
+    center_of_mass = as_float_array("center_of_mass", center_of_mass, ndim=(1,), last=(3,))
+    return _draw(poses, tcp_offset, center_of_mass, friction, samples, noise, rng)
+
+
+def _draw(poses: np.ndarray, tcp_offset: float, center_of_mass: np.ndarray, friction: float,
+          samples: int, noise: PoseNoise, rng) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`perturbed_poses` on validated input."""
     gen = np.random.default_rng(rng)
     n = len(poses)
     shape = (n, samples, 3)
@@ -281,9 +301,8 @@ def robust_quality(obj: GraspObject, gripper: ParallelJawGripper, grasps: Any, *
         "torsion", torsion, allow_zero=True, unit="metres")
     poses = as_poses(grasps.poses if isinstance(grasps, Grasps) else grasps, "grasps")
     n = len(poses)
-    moved, mus, _ = perturbed_poses(poses, tcp_offset=float(gripper.tcp_offset),
-                                    center_of_mass=obj.center_of_mass, friction=mu,
-                                    samples=S, noise=noise, rng=rng)
+    moved, mus, _ = _draw(poses, float(gripper.tcp_offset), obj.center_of_mass, mu, S, noise,
+                          rng)
     flat = moved.reshape(n * S, 4, 4)
     closed = close_jaws(obj, gripper, flat, pad="point")
     ok = np.flatnonzero(closed.contact)
