@@ -210,7 +210,7 @@ def _bracket_one(W: np.ndarray, contacts: int, rtol: float, max_rounds: int,
 
 
 def linf_epsilon(W, contacts: int, *, rtol: float = LINF_EXACT_RTOL, max_rounds: int = 200,
-                 per_round: int = 16) -> LinfEpsilon:
+                 per_round: int = 8) -> LinfEpsilon:
     """L-infinity epsilon (each contact's normal force at most 1) of a grasp or a batch.
 
     See the module docstring for the set, the method and the bounds it relies on.
