@@ -137,8 +137,10 @@ def answer(W, below, above, offset, err, reliable) -> tuple[np.ndarray, np.ndarr
     # LP margin implied by the inscribed ball (closure's module docstring): a convex
     # combination of the columns equal to -lam * mean with lam = eps / |mean| gives weights
     # >= lam / (K (1 + lam)), so t* is at least that.
-    lam = np.maximum(eps, 0.0) / np.linalg.norm(W.mean(axis=2), axis=1)
-    with np.errstate(invalid="ignore"):
+    # a zero mean column (a symmetric grasp through the reference point) gives lam = inf
+    # and t_low = NaN: no fast verdict, the grasp takes the LP below
+    with np.errstate(divide="ignore", invalid="ignore"):
+        lam = np.maximum(eps, 0.0) / np.linalg.norm(W.mean(axis=2), axis=1)
         t_low = lam / (W.shape[2] * (1.0 + lam))
     code[t_low >= FACET_LP_SAFE_MARGIN] = FAST_YES
     unsure = support & ~reliable & (offset - err <= eps[:, None])

@@ -115,3 +115,25 @@ def test_bad_input_names_the_parameter(box):
         PoseNoise(friction=-0.1)
     with pytest.raises(ValueError, match="grasps"):
         robust_quality(box, GRIPPER, np.ones((1, 4, 4)))
+
+
+
+def test_noise_free_samples_score_the_nominal_grasp_as_the_hull_path(box):
+    # exact antipodal contacts have a zero mean wrench column; the fast pair scorer once
+    # divided by its norm (a RuntimeWarning, an error here) on such batches
+    from meshgrasp.jaws import close_jaws
+    from meshgrasp.quality import closure_and_epsilon
+    from meshgrasp.sampling import default_torsion
+    from meshgrasp.wrench import wrench_matrix
+
+    poses = np.concatenate([_pose_at(BOX[2] / 2 - 0.001, from_above=True), _pose_at(0.0)])
+    got = robust_quality(box, GRIPPER, poses, samples=5, noise=DEXNET_NOISE.scaled(0.0),
+                         rng=0)
+    c = close_jaws(box, GRIPPER, poses, pad="point")
+    W = wrench_matrix(c.first_touch, c.first_normals, friction=0.5, num_edges=8,
+                      torsion=default_torsion(GRIPPER, 0.5), center=box.center_of_mass,
+                      characteristic_length=box.characteristic_length)
+    closure, eps = closure_and_epsilon(W)
+    np.testing.assert_array_equal(got.force_closure, closure.astype(float))
+    np.testing.assert_allclose(got.epsilon_mean, eps, rtol=1e-9)
+    np.testing.assert_allclose(got.epsilon_stderr, 0.0, atol=1e-15)
