@@ -216,30 +216,24 @@ def _draw(poses: np.ndarray, tcp_offset: float, center_of_mass: np.ndarray, fric
 def _pair_scores(points: np.ndarray, normals: np.ndarray, friction: np.ndarray, *,
                  torsion: float, num_edges: int, center: np.ndarray, length: float,
                  epsilon: bool) -> tuple[np.ndarray, np.ndarray]:
-    """Closure and epsilon of two soft contacts per row: the one place to swap the scorer.
+    """Closure and epsilon of two soft contacts per row, as the sampler scores them.
 
-    Uses the exact two-contact epsilon (:mod:`meshgrasp.pair_epsilon`) where installed,
-    else the general hull path; closure alone is the batched closure test.
+    Epsilon: the exact two-contact path (:func:`meshgrasp.pair_epsilon.
+    pair_closure_and_epsilon`, no hull; it hands frictionless or torsion-free grasps to
+    the general hull path itself). Closure alone: the batched closure test.
     """
     from meshgrasp.closure import decide
-    from meshgrasp.quality import closure_and_epsilon
+    from meshgrasp.pair_epsilon import pair_closure_and_epsilon
     from meshgrasp.wrench import wrench_matrix
 
     if len(points) == 0:
         return np.zeros(0, dtype=bool), np.zeros(0)
     if epsilon:
-        try:
-            from meshgrasp.pair_epsilon import pair_closure_and_epsilon
-        except ImportError:
-            pair_closure_and_epsilon = None
-        if pair_closure_and_epsilon is not None and torsion > 0:
-            return pair_closure_and_epsilon(points, normals, friction=friction,
-                                            torsion=torsion, num_edges=num_edges,
-                                            center=center, characteristic_length=length)
+        return pair_closure_and_epsilon(points, normals, friction=friction, torsion=torsion,
+                                        num_edges=num_edges, center=center,
+                                        characteristic_length=length)
     W = wrench_matrix(points, normals, friction=friction, num_edges=num_edges,
                       torsion=torsion, center=center, characteristic_length=length)
-    if epsilon:
-        return closure_and_epsilon(W)
     return decide(W), np.zeros(len(points))
 
 
