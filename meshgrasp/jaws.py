@@ -18,9 +18,19 @@ placed there would touch:
    its pad points. The fingers close independently (the object or the arm complies), as
    Dex-Net's and GraspNet's closing does.
 3. **Patches.** The contact patch of a finger is every pad point whose hit lies within
-   ``patch_tolerance`` of that finger's first touch: the pad is compliant by about that
-   much (default :data:`PAD_COMPLIANCE`, half a millimetre of rubber), so a pad closing
-   flat on a face or on a thin wall touches along the whole overlap, not at one point.
+   ``patch_tolerance`` of that finger's first touch, so a pad closing flat on a face or
+   on a thin wall touches along the whole overlap, not at one point. The default,
+   :data:`PATCH_TOLERANCE` (4 mm), is the pad *settled* against the surface, not the pad
+   at first touch: squeezed at the Franka hand's 70 N the object (or the pad) turns until
+   the pad lies flat on it, and a 46 mm pad that settles through about 5 degrees closes a
+   gap of 46 mm * sin(5 deg) = 4.0 mm across its length. Measured against MuJoCo labels
+   (``benchmarks/physics_results.md``, 37 objects, 592 grasps, friction 0.5) whole pads
+   at 4 mm agree with *held* on 0.90 of the grasps (precision 0.95, recall 0.94), the
+   single closing line (``pad="point"``) on 0.83, and whole pads at first touch
+   (:data:`PAD_COMPLIANCE`, 0.5 mm: only the rubber's compression) on 0.36, with recall
+   0.28: that strict patch misses the contact the settled pad makes, so it calls most
+   grasps that hold failures. Pass ``patch_tolerance=PAD_COMPLIANCE`` for the strict,
+   first-touch model (a rigid part that cannot turn in the hand).
 4. **Width and contact.** The width at contact is the opening minus both fingers'
    travel. A pose has contact when both fingers touch before the gripper is closed to
    ``min_width``; a finger that closes on nothing (no hit within the opening) leaves the
@@ -66,13 +76,19 @@ if TYPE_CHECKING:  # pragma: no cover
     from meshgrasp.grippers import ParallelJawGripper
     from meshgrasp.objects import GraspObject
 
-__all__ = ["PAD_COMPLIANCE", "PAD_SPACING", "PadGrid", "JawClosure", "pad_grid", "close_jaws",
-           "tcp_offset", "as_poses"]
+__all__ = ["PAD_COMPLIANCE", "PATCH_TOLERANCE", "PAD_SPACING", "PadGrid", "JawClosure",
+           "pad_grid", "close_jaws", "tcp_offset", "as_poses"]
+
+#: Strict (first-touch) patch tolerance, metres: about how far a rubber fingertip pad
+#: compresses under a grasping force (a few newtons on 1-2 mm of rubber). The patch of a
+#: pad that does not turn; the default until physics showed it misses settled contact.
+PAD_COMPLIANCE = 5e-4
 
 #: Default patch tolerance, metres: pad points whose hit lies within this distance of the
-#: finger's first touch are in contact. About how far a rubber fingertip pad compresses
-#: under a grasping force (a few newtons on 1-2 mm of rubber); far above float64 round-off.
-PAD_COMPLIANCE = 5e-4
+#: finger's first touch are in contact. The pad settled flat: a 46 mm pad turning through
+#: about 5 degrees, 46 mm * sin(5 deg) = 4.0 mm; the most accurate tolerance against
+#: MuJoCo labels (module docstring, step 3; ``benchmarks/physics_results.md``).
+PATCH_TOLERANCE = 4e-3
 
 #: Default distance between neighbouring pad sample points, metres (the grid's resolution:
 #: 8 x 17 points on the Franka hand's 21 x 46 mm finger pad).
@@ -274,7 +290,8 @@ def as_poses(poses: object, name: str = "poses") -> np.ndarray:
 
 def close_jaws(obj: GraspObject, gripper: ParallelJawGripper, poses: object, *,
                pad: str | tuple[float, float] = "finger", pad_spacing: float = PAD_SPACING,
-               patch_tolerance: float = PAD_COMPLIANCE) -> JawClosure:
+               patch_tolerance: float = PATCH_TOLERANCE,
+               settled_normals: str = "facet") -> JawClosure:
     """Close the gripper's jaws on the object from each pose.
 
     Parameters
@@ -292,7 +309,16 @@ def close_jaws(obj: GraspObject, gripper: ParallelJawGripper, poses: object, *,
     pad_spacing : float, metres
         Pad grid resolution (> 0).
     patch_tolerance : float, metres
-        Pad points within this distance of a finger's first touch form its patch (>= 0).
+        Pad points within this distance of a finger's first touch form its patch (>= 0);
+        default :data:`PATCH_TOLERANCE` (the settled pad), :data:`PAD_COMPLIANCE` for the
+        strict first-touch patch.
+    settled_normals : {"facet", "pad"}
+        Contact normal at patch points the pad reaches only by settling (hit farther than
+        :data:`PAD_COMPLIANCE` beyond the first touch): ``"facet"`` (default) the hit
+        facet's, as the pad that turned onto it presses it; ``"pad"`` the closing
+        direction, the optimistic bound where the object turns flush on both pads (a
+        wedge then needs no friction: :mod:`meshgrasp.negatives` uses it only to reject
+        candidates that might hold).
 
     Returns
     -------
@@ -300,16 +326,23 @@ def close_jaws(obj: GraspObject, gripper: ParallelJawGripper, poses: object, *,
     """
     poses = as_poses(poses)
     tol = check_positive("patch_tolerance", patch_tolerance, allow_zero=True, unit="metres")
+    if settled_normals not in ("facet", "pad"):
+        raise ValueError(f"settled_normals must be 'facet' or 'pad', got {settled_normals!r}")
     grid = pad_grid(gripper, pad_spacing, pad)
     n, g = len(poses), len(grid)
     collides = (np.asarray(obj.collision.in_collision(gripper.body(), poses), dtype=bool)
                 if n else np.zeros(0, dtype=bool))
     free = np.flatnonzero(~collides)
-    dist, normals, hits = _cast_pads(obj, grid, poses[free])
+    dist, normals, facets, hits = _cast_pads(obj, grid, poses[free])
     first = dist.min(axis=2)  # (m, 2)
     widths_free = grid.span - first.sum(axis=1)
     touched = np.isfinite(first).all(axis=1) & (widths_free >= grid.min_width)
     patch_free = touched[:, None, None] & (dist <= first[..., None] + tol)
+    # A point the pad reaches only by settling (beyond the rubber's compression) is one
+    # the pad turned onto: it presses that facet, so the normal is the facet's.
+    if settled_normals == "facet":
+        settled = (dist > first[..., None] + PAD_COMPLIANCE)[..., None]
+        normals = np.where(settled, facets, normals)
 
     out_contact = np.zeros(n, dtype=bool)
     out_contact[free] = touched
@@ -348,8 +381,8 @@ def close_jaws(obj: GraspObject, gripper: ParallelJawGripper, poses: object, *,
                       patch_normals=patch_normals, patch_corners=corners, grid=grid)
 
 
-def _cast_pads(obj: GraspObject, grid: PadGrid,
-               poses: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def _cast_pads(obj: GraspObject, grid: PadGrid, poses: np.ndarray
+               ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Cast every pad ray of every pose in one call.
 
     Returns
@@ -359,6 +392,8 @@ def _cast_pads(obj: GraspObject, grid: PadGrid,
     normals : (m, 2, g, 3) float64
         Contact normal (unit, into the object; the pad's closing direction except at
         border points whose facet recedes into the pad: the facet's, facing the finger).
+    facets : (m, 2, g, 3) float64
+        The hit facet's normal, unit, facing the finger (zero where no hit).
     points : (m, 2, g, 3) float64, metres
         The hits, recomputed in float64 on the hit facet's plane (embree is float32).
     """
@@ -367,9 +402,10 @@ def _cast_pads(obj: GraspObject, grid: PadGrid,
     m, g = len(poses), len(grid)
     dist = np.full((m, 2, g), np.inf)
     normals = np.zeros((m, 2, g, 3))
+    facets = np.zeros((m, 2, g, 3))
     points = np.zeros((m, 2, g, 3))
     if m == 0:
-        return dist, normals, points
+        return dist, normals, facets, points
     rot, trans = poses[:, :3, :3], poses[:, :3, 3]
     rot_t = np.transpose(rot, (0, 2, 1))
     # (m, 2g, 3) = pad points @ R^T + t; the directions are +-x: R's first column
@@ -386,7 +422,7 @@ def _cast_pads(obj: GraspObject, grid: PadGrid,
     tri = np.asarray(tri, dtype=np.int64)
     ray = np.asarray(ray, dtype=np.int64)
     if len(tri) == 0:
-        return dist, normals, points
+        return dist, normals, facets, points
     out = mesh.face_normals[tri]
     o, d = flat_o[ray], flat_d[ray]
     along = np.einsum("ij,ij->i", d, out)
@@ -408,5 +444,6 @@ def _cast_pads(obj: GraspObject, grid: PadGrid,
     nrm = np.where(use_facet[:, None], facing, d)
     dist[pose_i, finger, point] = t
     normals[pose_i, finger, point] = nrm
+    facets[pose_i, finger, point] = facing
     points[pose_i, finger, point] = o + t[:, None] * d
-    return dist, normals, points
+    return dist, normals, facets, points

@@ -53,7 +53,7 @@ import numpy as np
 
 from meshgrasp._checks import check_int, check_positive
 from meshgrasp.closure import is_force_closure
-from meshgrasp.jaws import PAD_COMPLIANCE, PAD_SPACING, JawClosure, as_poses, close_jaws
+from meshgrasp.jaws import PAD_SPACING, PATCH_TOLERANCE, JawClosure, as_poses, close_jaws
 from meshgrasp.quality import epsilon_quality
 from meshgrasp.wrench import wrench_matrix
 
@@ -216,7 +216,8 @@ def evaluate_poses(obj: GraspObject, gripper: ParallelJawGripper, poses: object,
                    friction_grid: Sequence[float] = GRASPNET_FRICTIONS,
                    epsilon: bool = True, pad: str | tuple[float, float] = "finger",
                    pad_spacing: float = PAD_SPACING,
-                   patch_tolerance: float = PAD_COMPLIANCE) -> PoseEvaluation:
+                   patch_tolerance: float = PATCH_TOLERANCE,
+                   settled_normals: str = "facet") -> PoseEvaluation:
     """Close the jaws on the object from each pose and score the contact patches.
 
     Parameters
@@ -247,6 +248,8 @@ def evaluate_poses(obj: GraspObject, gripper: ParallelJawGripper, poses: object,
         model of the antipodal sampler, Dex-Net and GraspNet.
     pad_spacing, patch_tolerance : float, metres
         See :func:`meshgrasp.jaws.close_jaws`.
+    settled_normals : {"facet", "pad"}
+        See :func:`meshgrasp.jaws.close_jaws`.
 
     Returns
     -------
@@ -262,7 +265,8 @@ def evaluate_poses(obj: GraspObject, gripper: ParallelJawGripper, poses: object,
         raise ValueError("friction_grid must hold at least one coefficient")
     run = functools.partial(_evaluate, obj, gripper, mu=mu, torsion=torsion,
                             num_edges=num_edges, grid=grid, epsilon=epsilon, pad=pad,
-                            pad_spacing=pad_spacing, patch_tolerance=patch_tolerance)
+                            pad_spacing=pad_spacing, patch_tolerance=patch_tolerance,
+                            settled_normals=settled_normals)
     if len(poses) <= _CHUNK:
         return run(poses)
     return _concatenate([run(poses[i:i + _CHUNK]) for i in range(0, len(poses), _CHUNK)])
@@ -286,10 +290,10 @@ def _concatenate(parts: list) -> Any:
 def _evaluate(obj: GraspObject, gripper: ParallelJawGripper, poses: np.ndarray, *,
               mu: float, torsion: float | None, num_edges: int, grid: tuple[float, ...],
               epsilon: bool, pad: str | tuple[float, float], pad_spacing: float,
-              patch_tolerance: float) -> PoseEvaluation:
+              patch_tolerance: float, settled_normals: str) -> PoseEvaluation:
     """:func:`evaluate_poses` on validated arguments, one chunk of poses."""
     jaws = close_jaws(obj, gripper, poses, pad=pad, pad_spacing=pad_spacing,
-                      patch_tolerance=patch_tolerance)
+                      patch_tolerance=patch_tolerance, settled_normals=settled_normals)
     n = len(poses)
     rows = np.flatnonzero(jaws.contact)
     center = np.asarray(obj.center_of_mass, dtype=np.float64)

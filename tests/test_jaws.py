@@ -11,7 +11,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from meshgrasp.grippers import ParallelJawGripper
-from meshgrasp.jaws import PAD_COMPLIANCE, as_poses, close_jaws, pad_grid
+from meshgrasp.jaws import PAD_COMPLIANCE, PATCH_TOLERANCE, as_poses, close_jaws, pad_grid
 from meshgrasp.objects import load_object
 from meshgrasp.poseeval import GRASPNET_FRICTIONS, evaluate_poses
 from meshgrasp.sampling import sample_antipodal_grasps
@@ -146,12 +146,15 @@ def test_a_pose_that_closes_on_nothing_reports_no_contact(box):
     assert result.success_rates() == dict.fromkeys(GRASPNET_FRICTIONS, 0.0)
 
 
+@pytest.mark.parametrize("tolerance", [PATCH_TOLERANCE, PAD_COMPLIANCE])
 @pytest.mark.parametrize("tan_half", [0.3, 0.5, 0.7, 0.9, 1.1, 1.3])
-def test_min_friction_of_a_wedge_is_its_half_angle_tangent_to_the_grid(tan_half):
+def test_min_friction_of_a_wedge_is_its_half_angle_tangent_to_the_grid(tan_half, tolerance):
     # apex 15 mm below the fingertips: the fingertips touch the inclined faces first
     obj = load_object(wedge(tan_half, apex_z=TIP - 0.015))
-    result = evaluate_poses(obj, GRIPPER, np.eye(4))
+    result = evaluate_poses(obj, GRIPPER, np.eye(4), patch_tolerance=tolerance)
     assert result.contact[0] and not result.collides[0]
+    if tolerance == PATCH_TOLERANCE:  # the settled patch reaches rows above the fingertip
+        assert (result.jaws.patch_sizes[0] > GRID.shape[0]).all()
     assert result.widths[0] == pytest.approx(2 * 0.015 * tan_half, abs=1e-9)
     above = [mu for mu in GRASPNET_FRICTIONS if mu > tan_half]
     assert result.min_friction[0] == (above[0] if above else math.inf)
@@ -159,6 +162,35 @@ def test_min_friction_of_a_wedge_is_its_half_angle_tangent_to_the_grid(tan_half)
     # from the closing axis
     n = result.jaws.patch_normals[0, 0, 0]
     assert math.degrees(math.acos(n[0])) == pytest.approx(math.degrees(math.atan(tan_half)))
+
+
+def test_settled_patch_points_press_the_facet_they_reach():
+    # a wedge: rows above the fingertip are reached only by settling; they lie on the
+    # inclined face, so their normal is the face's, not the pad's
+    obj = load_object(wedge(0.3, apex_z=TIP - 0.015))
+    result = close_jaws(obj, GRIPPER, np.eye(4))
+    tilt = np.degrees(np.arccos(np.abs(result.patch_normals[0, :, :, 0])))
+    np.testing.assert_allclose(tilt, math.degrees(math.atan(0.3)), atol=1e-9)
+    # the optimistic bound (the object turned flush on the pads) takes the pad's normal
+    # there, and the wedge needs no friction beyond the grid's smallest coefficient
+    flush = evaluate_poses(obj, GRIPPER, np.eye(4), settled_normals="pad", epsilon=False)
+    assert flush.min_friction[0] == GRASPNET_FRICTIONS[0]
+    assert evaluate_poses(obj, GRIPPER, np.eye(4), epsilon=False).min_friction[0] == 0.4
+
+
+@pytest.mark.parametrize("axis", [(0.0, 0.0, 1.0), (0.0, 1.0, 1.0)])
+def test_a_face_tilted_against_the_pads_is_closure_once_they_settle(axis):
+    # a box turned 10 degrees against the pads (about the approach axis: across the
+    # 21 mm pad width, 3.6 mm; about an oblique axis: pad corners first): the strict
+    # first-touch patch needs more friction than 0.5, the settled default does not
+    obj = load_object(trimesh.creation.box(extents=[0.05, 0.06, 0.03]))
+    turn = trimesh.transformations.rotation_matrix(math.radians(10.0), axis)
+    pose = np.linalg.inv(turn) @ translation(0.0, 0.0, -(TIP + BASE) / 2)
+    settled = evaluate_poses(obj, GRIPPER, pose, epsilon=False)
+    strict = evaluate_poses(obj, GRIPPER, pose, epsilon=False, patch_tolerance=PAD_COMPLIANCE)
+    assert settled.contact[0] and not settled.collides[0]
+    assert settled.force_closure[0] and not strict.force_closure[0]
+    assert settled.min_friction[0] < strict.min_friction[0]
 
 
 # ------------------------------------------------------------------------ consistency
@@ -243,6 +275,7 @@ def test_bad_poses_are_named(box, poses, message):
     ({"num_edges": 2}, "num_edges must be"), ({"friction_grid": []}, "friction_grid"),
     ({"pad": "palm"}, "pad must be"), ({"pad_spacing": 0.0}, "pad_spacing"),
     ({"patch_tolerance": -1e-3}, "patch_tolerance"),
+    ({"settled_normals": "mesh"}, "settled_normals must be"),
 ])
 def test_bad_parameters_are_named(box, kwargs, message):
     with pytest.raises(ValueError, match=message):
