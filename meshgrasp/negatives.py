@@ -15,9 +15,17 @@ its candidates:
    pads) and the patches scored (:func:`meshgrasp.poseeval.evaluate_poses`).
 
 A candidate is kept as a negative when its open gripper is collision-free, both fingers
-touch, and it is **not** force closure at the sampler's friction and torsion, both with
-its contact patches and with two soft fingers at its first-touch points (the sampler's
-contact model): whichever of the two a reader re-scores it with, it fails. Negatives are
+touch, and it is **not** force closure at the sampler's friction and torsion under each
+of four contact models: the settled patches (the default ``patch_tolerance``,
+:data:`meshgrasp.jaws.PATCH_TOLERANCE`, 4 mm), the same patches with the pad's normal at
+the settled points (``settled_normals="pad"``: the object turned flush on both pads, the
+optimistic bound), the strict first-touch patches (:data:`meshgrasp.jaws.PAD_COMPLIANCE`,
+0.5 mm) and two soft fingers at its first-touch points (the sampler's contact model):
+whichever a reader re-scores it with, it fails. The settled models are the ones that
+matter for training: a candidate that fails only at first touch often holds once the
+pads settle (in MuJoCo 64 % of the negatives filtered at first touch only held, 25 % of
+those filtered as here, ``benchmarks/physics_results.md``), and its "fail" label would be
+wrong. Negatives are
 labelled like the sampler's own failures: ``force_closure`` False, ``epsilon`` 0, their
 first-touch points and normals as ``contacts`` and ``normals``, and the width at contact.
 """
@@ -31,7 +39,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from meshgrasp.grasps import Grasps
-from meshgrasp.jaws import pad_grid, tcp_offset
+from meshgrasp.jaws import PAD_COMPLIANCE, pad_grid, tcp_offset
 
 if TYPE_CHECKING:  # pragma: no cover
     from meshgrasp.grippers import ParallelJawGripper
@@ -121,7 +129,13 @@ def sample_negative_grasps(obj: GraspObject, gripper: ParallelJawGripper, count:
         poses = normal_approach_poses(obj, gripper, b, rng)
         result = evaluate_poses(obj, gripper, poses, friction=friction, torsion=torsion,
                                 num_edges=num_edges, epsilon=False)
-        cand = np.flatnonzero(result.scored & ~result.force_closure)
+        cand = np.flatnonzero(result.scored & ~result.force_closure)  # settled patches
+        for other in ({"patch_tolerance": PAD_COMPLIANCE}, {"settled_normals": "pad"}):
+            if len(cand):
+                again = evaluate_poses(obj, gripper, poses[cand], friction=friction,
+                                       torsion=torsion, num_edges=num_edges, epsilon=False,
+                                       **other)
+                cand = cand[again.scored & ~again.force_closure]
         if len(cand):
             closure_point, _ = _score(obj, result.contacts[cand], result.normals[cand],
                                       friction=friction, num_edges=num_edges, torsion=torsion)

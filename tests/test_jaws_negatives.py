@@ -11,7 +11,7 @@ import trimesh
 from meshgrasp.cli import main
 from meshgrasp.dataset import load
 from meshgrasp.grippers import ParallelJawGripper
-from meshgrasp.jaws import pad_grid
+from meshgrasp.jaws import PAD_COMPLIANCE, PATCH_TOLERANCE, pad_grid
 from meshgrasp.negatives import normal_approach_poses, sample_negative_grasps
 from meshgrasp.objects import load_object
 from meshgrasp.poseeval import evaluate_poses
@@ -41,14 +41,17 @@ def test_negatives_are_at_least_the_fraction_asked_for(mixed):
     assert not grasps.force_closure[-12:].any() and (grasps.epsilon[-12:] == 0).all()
 
 
-def test_negatives_are_collision_free_and_fail_under_both_contact_models(mug, mixed):
+def test_negatives_are_collision_free_and_fail_under_every_contact_model(mug, mixed):
     grasps, _ = mixed
     neg = grasps[np.arange(28, 40)]
     assert not mug.collision.in_collision(GRIPPER.body(), neg.poses).any()
     gamma = default_torsion(GRIPPER, 0.5)
-    again = evaluate_poses(mug, GRIPPER, neg.poses, friction=0.5, torsion=gamma)
-    assert again.scored.all() and not again.force_closure.any()
-    np.testing.assert_allclose(again.widths, neg.widths)
+    # the settled patches (the default, what holds in physics) and the strict ones
+    for tolerance in (PATCH_TOLERANCE, PAD_COMPLIANCE):
+        again = evaluate_poses(mug, GRIPPER, neg.poses, friction=0.5, torsion=gamma,
+                               patch_tolerance=tolerance)
+        assert again.scored.all() and not again.force_closure.any()
+        np.testing.assert_allclose(again.widths, neg.widths)
     closure, eps = _score(mug, neg.contacts, neg.normals, friction=0.5, num_edges=8,
                           torsion=gamma)
     assert not closure.any() and (eps == 0).all()
@@ -56,6 +59,21 @@ def test_negatives_are_collision_free_and_fail_under_both_contact_models(mug, mi
     _, dist, _ = trimesh.proximity.closest_point(mug.mesh, neg.contacts.reshape(-1, 3))
     assert dist.max() < SURFACE_TOL * mug.characteristic_length
     assert (neg.widths <= GRIPPER.max_width).all() and (neg.widths > 0).all()
+
+
+def test_candidates_that_close_only_once_the_pads_settle_are_not_negatives(mug):
+    # among the raw candidates some fail at first touch but are closure settled: those
+    # hold in physics, and none of them may come back as a negative
+    rng = np.random.default_rng(7)
+    poses = normal_approach_poses(mug, GRIPPER, 400, rng)
+    settled = evaluate_poses(mug, GRIPPER, poses, epsilon=False)
+    strict = evaluate_poses(mug, GRIPPER, poses, epsilon=False, patch_tolerance=PAD_COMPLIANCE)
+    assert (settled.force_closure & strict.scored & ~strict.force_closure).any()
+    neg = sample_negative_grasps(mug, GRIPPER, 30, friction=0.5,
+                                 torsion=default_torsion(GRIPPER, 0.5), num_edges=8,
+                                 rng=np.random.default_rng(7))
+    assert len(neg) == 30
+    assert not evaluate_poses(mug, GRIPPER, neg.poses, epsilon=False).force_closure.any()
 
 
 def test_candidate_poses_approach_along_the_normal_at_any_roll(mug):
