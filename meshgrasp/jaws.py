@@ -24,13 +24,15 @@ placed there would touch:
    at first touch: squeezed at the Franka hand's 70 N the object (or the pad) turns until
    the pad lies flat on it, and a 46 mm pad that settles through about 5 degrees closes a
    gap of 46 mm * sin(5 deg) = 4.0 mm across its length. Measured against MuJoCo labels
-   (``benchmarks/physics_results.md``, 37 objects, 592 grasps, friction 0.5) whole pads
-   at 4 mm agree with *held* on 0.90 of the grasps (precision 0.95, recall 0.94), the
-   single closing line (``pad="point"``) on 0.83, and whole pads at first touch
-   (:data:`PAD_COMPLIANCE`, 0.5 mm: only the rubber's compression) on 0.36, with recall
-   0.28: that strict patch misses the contact the settled pad makes, so it calls most
-   grasps that hold failures. Pass ``patch_tolerance=PAD_COMPLIANCE`` for the strict,
-   first-touch model (a rigid part that cannot turn in the hand).
+   (``benchmarks/physics.py --poseeval-only``, 37 objects, 592 sampler grasps and
+   first-touch negatives, friction 0.5; ``docs/evaluate.md``) whole pads at 4 mm agreed
+   with *held* on 0.90 of the grasps (precision 0.95, recall 0.94), the single closing
+   line (``pad="point"``) on 0.83, and whole pads at first touch (:data:`PAD_COMPLIANCE`,
+   0.5 mm: only the rubber's compression) on 0.36, with recall 0.28: that strict patch
+   misses the contact the settled pad makes and calls most grasps that hold failures. On
+   592 unfiltered candidate poses the default (with the facet normals below) is right on
+   0.68 of them, the strict patch on 0.51. Pass ``patch_tolerance=PAD_COMPLIANCE`` for
+   the strict, first-touch model (a part that cannot turn in the hand).
 4. **Width and contact.** The width at contact is the opening minus both fingers'
    travel. A pose has contact when both fingers touch before the gripper is closed to
    ``min_width``; a finger that closes on nothing (no hit within the opening) leaves the
@@ -43,7 +45,13 @@ pad's normal, the closing direction. At a point on the pad's *border* (its first
 row or column) whose hit facet recedes from the pad towards the pad's interior, the pad's
 edge presses on that facet, and the contact normal is the facet's (oriented to face the
 finger). This is what makes a wedge squeezed by the fingertips need ``mu > tan(alpha)``
-while a box edge pressed into the middle of a pad needs no friction to be squeezed.
+while a box edge pressed into the middle of a pad needs no friction to be squeezed. A
+patch point the pad reaches only by settling (its hit more than :data:`PAD_COMPLIANCE`
+beyond the first touch) is one the pad turned onto, so it presses that facet: its normal
+is the facet's (``settled_normals="facet"``, the default). That keeps the wedge's
+``mu > tan(alpha)`` at the settled tolerance: a rigid pad cannot lie flat on both faces of
+a wedge at once. ``settled_normals="pad"`` is the optimistic bound (the object turned
+flush on both pads).
 
 Each patch is summarised by up to four *extreme points*: the patch points farthest along
 the pad's four diagonal directions (``+-y +-z``), the corners of a rectangular patch and

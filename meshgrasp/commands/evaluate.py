@@ -30,7 +30,7 @@ Options given on the command line override the file. Without FILE, the bundled e
 Poses (--poses FILE --mesh MESH): each gripper pose (object-from-gripper, the gripper's
 base frame: +z approaches, x closes, metres) is closed on the mesh: the fully open gripper
 is checked for collision (flagged, not scored), each finger's pad closes along x until it
-touches, the pad points within the patch tolerance of the first touch form its contact
+touches, the pad points within 4 mm of the first touch (the pad settled) form its contact
 patch, and the patches are scored: force closure and epsilon at --friction (default 0.5),
 and the smallest friction coefficient of GraspNet's grid 0.2, 0.4, ..., 1.2 at which the
 grasp is force closure. Prints the success rate at each grid coefficient (of all poses:
