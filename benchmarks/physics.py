@@ -15,9 +15,10 @@ Run:  python benchmarks/physics.py [--grasps 40] [--pybullet 30] [--quick]
 4. Pose evaluation vs physics: the sampler's grasps plus ACRONYM-style negatives
    (``negatives=0.3``) re-evaluated from their poses by
    :func:`meshgrasp.poseeval.evaluate_poses` with the point model (``pad="point"``) and
-   the patch model (whole pads, the default) at several patch tolerances, each verdict at
-   mu 0.5 read as a prediction of *held*, per object and overall, by grasp source and by
-   how far the pads are tilted against the surface. ``--poseeval-only`` runs this section
+   the patch model (whole pads) at several patch tolerances (4 mm, the default), each
+   verdict at mu 0.5 read as a prediction of *held*, per object and overall, by grasp
+   source and by how far the pads are tilted against the surface, and on unfiltered
+   ACRONYM-style candidates (no model chose them). ``--poseeval-only`` runs this section
    alone and replaces it in the results file, keeping the other sections.
 
 Writes benchmarks/physics_results.md and benchmarks/physics_plot.png. Objects are
@@ -40,7 +41,8 @@ ROOT = pathlib.Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from meshgrasp.grippers import ParallelJawGripper  # noqa: E402
-from meshgrasp.jaws import PAD_COMPLIANCE  # noqa: E402
+from meshgrasp.jaws import PAD_COMPLIANCE, PATCH_TOLERANCE  # noqa: E402
+from meshgrasp.negatives import normal_approach_poses  # noqa: E402
 from meshgrasp.objects import load_object  # noqa: E402
 from meshgrasp.physics import SimOptions, simulate_grasps  # noqa: E402
 from meshgrasp.poseeval import evaluate_poses  # noqa: E402
@@ -51,7 +53,7 @@ from sampling import pybullet_objects  # noqa: E402
 
 GOAL = 40.0  # grasps per second per core, issue 11
 PATCH_TOLERANCES = (0.0005, 0.001, 0.002, 0.004, 0.008)  # metres, the patch model's sweep
-SETTLED_TOLERANCE = 0.004  # a 46 mm pad tilted 5 degrees: 46 mm * sin(5 deg) = 4.0 mm
+SETTLED_TOLERANCE = PATCH_TOLERANCE  # the default: 46 mm pad tilted 5 deg, 46 * sin(5) = 4 mm
 POSE_NEGATIVES = 0.3  # share of ACRONYM-style negatives among the pose-evaluation grasps
 TILT_BINS = (0.0, 2.0, 5.0, 15.0, 90.0)  # degrees between the closing axis and the normal
 POSE_MARK = ("<!-- poseeval -->", "<!-- /poseeval -->")
@@ -144,6 +146,7 @@ def pose_agreement(files: dict[str, pathlib.Path], gripper: ParallelJawGripper,
     rows: list[dict] = []
     pooled: dict[str, list] = {k: [] for k in ("held", "negative", "tilt", "sampler",
                                                *models)}
+    unfiltered: dict[str, list] = {k: [] for k in ("held", *models)}
     for i, (name, path) in enumerate(files.items()):
         obj = _load(path)
         if obj is None:
@@ -167,11 +170,22 @@ def pose_agreement(files: dict[str, pathlib.Path], gripper: ParallelJawGripper,
         pooled["negative"].append(negative)
         pooled["tilt"].append(_tilt_degrees(grasps))
         rows.append(row)
+        # Unfiltered ACRONYM-style candidates (collision-free, both pads touch, no closure
+        # filter): no model chose them, so they compare the models without selection bias.
+        cand = normal_approach_poses(obj, gripper, 8 * count, np.random.default_rng(100 + i))
+        cand = cand[evaluate_poses(obj, gripper, cand, epsilon=False).scored][:count]
+        if len(cand):
+            unfiltered["held"].append(simulate_grasps(obj, gripper, cand, rng=0).held)
+            for model, kwargs in models.items():
+                unfiltered[model].append(evaluate_poses(
+                    obj, gripper, cand, friction=0.5, epsilon=False, **kwargs).force_closure)
         print(f"poses {name:26s} {len(grasps):3d} grasps ({row['negatives']} negatives) held "
               f"{row['held']:.2f} accuracy point {row['point']['accuracy']:.2f} patch "
               f"{row[_patch(PAD_COMPLIANCE)]['accuracy']:.2f} patch 4 mm "
               f"{row[_patch(SETTLED_TOLERANCE)]['accuracy']:.2f}", flush=True)
-    return rows, {k: np.concatenate(v) for k, v in pooled.items()}
+    out = {k: np.concatenate(v) for k, v in pooled.items()}
+    out.update({f"unfiltered {k}": np.concatenate(v) for k, v in unfiltered.items()})
+    return rows, out
 
 
 def _patch(tolerance: float) -> str:
@@ -186,16 +200,23 @@ def _pose_section(rows: list[dict], pooled: dict[str, np.ndarray], count: int) -
              f"object {count} grasps from the antipodal sampler, {POSE_NEGATIVES:.0%} of them "
              "(rounded up) ACRONYM-style negatives (`negatives=0.3`: approach along a "
              "surface normal, jaws closed until they touch, kept when not force closure "
-             "with either model at first touch), so both labels occur. Each grasp "
+             "with the settled 4 mm patches, their optimistic pad-normal bound, the strict "
+             "0.5 mm patches or two soft fingers at first touch), so both labels occur. "
+             "Each grasp "
              "simulated (shake, the defaults above) and re-evaluated from its pose with "
              "`evaluate_poses(..., friction=0.5)`: **point** = `pad=\"point\"` (the "
              "closing line through the grasp centre: the sampler's, Dex-Net's and "
-             "GraspNet's model), **patch 0.5 mm** = whole pads with the default "
-             "`patch_tolerance` (pad points within 0.5 mm of the first touch), **patch 4 "
-             "mm** = whole pads with `patch_tolerance=0.004` (the pad settled flat over a "
-             "tilt of up to 5 degrees across its 46 mm). Force closure read as a "
+             "GraspNet's model), **patch 0.5 mm** = whole pads with the strict "
+             "`patch_tolerance=PAD_COMPLIANCE` (pad points within 0.5 mm of the first "
+             "touch), **patch 4 mm** = whole pads with the default `patch_tolerance` "
+             "(`PATCH_TOLERANCE`: the pad settled flat over a tilt of up to 5 degrees "
+             "across its 46 mm). Force closure read as a "
              "prediction of *held*: accuracy / precision / recall ('-' where undefined: no "
-             "predicted or no held grasp).", "",
+             "predicted or no held grasp). Because the negatives are chosen to fail the "
+             "default (patch 4 mm), its errors on them are exactly the held negatives; the "
+             "unfiltered candidates at the end compare the models without that bias. The "
+             "run that chose the 4 mm default (negatives filtered at first touch only) is "
+             "in docs/evaluate.md.", "",
              "| object | grasps | negatives | held | " + " | ".join(
                  f"{m} {k}" for m in shown for k in ("acc", "prec", "rec")) + " |",
              "|---|---|---|---|" + "---|" * 9]
@@ -251,6 +272,21 @@ def _pose_section(rows: list[dict], pooled: dict[str, np.ndarray], count: int) -
         lines.append(f"| {1000 * t:g} mm | {_fmt(a['fc'])} | {_fmt(a['accuracy'])} | "
                      f"{_fmt(_balanced(a, fc, held))} | {_fmt(a['precision'])} | "
                      f"{_fmt(a['recall'])} | {_fmt(n['fc'])} | {_fmt(n['accuracy'])} |")
+    u_held = pooled["unfiltered held"]
+    lines += ["", f"Unfiltered ACRONYM-style candidates: per object up to {count} poses drawn "
+              "as the negatives are (approach along a surface normal) and kept only when "
+              "the open gripper is collision-free and both pads touch, with no closure "
+              "filter, so no contact model chose them: the fair comparison of the models "
+              f"on poses from anywhere ({len(u_held)} poses, held "
+              f"{_fmt(float(u_held.mean()))}):", "",
+              "| model | closure | accuracy | balanced accuracy | precision | recall |",
+              "|---|---|---|---|---|---|"]
+    for m in ("point", *(_patch(t) for t in PATCH_TOLERANCES)):
+        fc = pooled[f"unfiltered {m}"]
+        a = agreement(fc, u_held)
+        lines.append(f"| {m} | {_fmt(a['fc'])} | {_fmt(a['accuracy'])} | "
+                     f"{_fmt(_balanced(a, fc, u_held))} | {_fmt(a['precision'])} | "
+                     f"{_fmt(a['recall'])} |")
     lines += ["", POSE_MARK[1]]
     return lines
 
