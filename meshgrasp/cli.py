@@ -10,6 +10,7 @@ from __future__ import annotations
 import argparse
 import importlib
 import logging
+import os
 import re
 import sys
 from collections.abc import Sequence
@@ -112,6 +113,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         with sigterm_raises():
             return int(args._run(args) or 0)
+    except BrokenPipeError:
+        # The reader went away (`meshgrasp ... | head`): not an error of the command, whose
+        # files are written; stdout goes to devnull so the exit flush does not fail again.
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 0
     except (ValueError, OSError) as exc:
         # Bad input, or an input or output the system refuses (missing, unreadable,
         # unwritable, a full disk): the user's to fix: one clear line, no traceback.

@@ -169,3 +169,19 @@ def test_the_readme_states_every_exit_status_the_commands_use():
     stated = {int(code) for row in re.findall(r"^\| ([\d, ]+) \|", section, re.M)
               for code in row.split(",")}
     assert stated == {0, 1, 2, 3, EXIT_SIGINT, EXIT_SIGTERM}
+
+
+def test_a_closed_pipe_is_not_reported_as_bad_input():
+    """`meshgrasp evaluate | head -c 1`: the reader leaves early; the command exits 0
+    without an error line (it used to say 'error: Broken pipe' and exit 2)."""
+    code = ("import sys, meshgrasp.cli as c\n"
+            "class Closed:\n"
+            "    def write(self, s): raise BrokenPipeError(32, 'Broken pipe')\n"
+            "    def flush(self): pass\n"
+            "    def fileno(self): return sys.__stdout__.fileno()\n"
+            "sys.stdout = Closed()\n"
+            "sys.exit(c.main(['evaluate']))\n")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          timeout=120)
+    assert done.returncode == 0
+    assert "error" not in done.stderr
