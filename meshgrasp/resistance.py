@@ -19,7 +19,7 @@ Two cone models:
 
 * ``method="lp"``: the linearized pyramids of :mod:`meshgrasp.wrench` (inscribed; edge
   ``d_j`` has unit normal component, so contact ``i``'s normal force is the sum of its
-  edge weights), one HiGHS LP per direction, warm-started from the previous direction;
+  edge weights), one HiGHS LP per grasp holding every direction with a shared ``alpha``;
 * ``method="socp"``: the true cones, ``||f_t|| <= mu f_n`` and ``|tau| <= gamma f_n``
   (the soft-finger model of :mod:`meshgrasp.closure_exact`), one Clarabel SOCP per grasp
   holding every direction.
@@ -39,7 +39,7 @@ from __future__ import annotations
 import numpy as np
 
 from meshgrasp._checks import as_float_array, check_int, check_positive
-from meshgrasp.tolerances import RESISTANCE_BASIS_TOL, RESISTANCE_ZERO_TOL
+from meshgrasp.tolerances import RESISTANCE_ZERO_TOL
 from meshgrasp.wrench import tangent_basis, validate_contacts, wrench_matrix
 
 __all__ = ["wrench_resistance", "default_directions", "METHODS"]
@@ -86,88 +86,45 @@ def _task_wrenches(directions, wrenches, mass, gravity) -> np.ndarray:
 
 
 def _lp_one(W: np.ndarray, contacts: int, tasks: np.ndarray, fmax: float) -> float:
-    """min over tasks of the LP optimum; columns of ``W`` are SI generators.
+    """The LP optimum over all tasks at once; columns of ``W`` are SI generators.
 
-    Solved in the scaled form ``min s  s.t.  W y = -w_k,  sum_{j in i} y_ij <= fmax s,
-    y >= 0`` (``y = lambda / alpha``, ``s = 1 / alpha``), where the task is only the
-    right-hand side: one model per grasp, each task a bound change that the dual simplex
-    warm-starts from the previous basis. Infeasible: the task is outside the wrench cone,
-    ``alpha_k = 0``.
+    One LP with a shared ``t``: ``max t  s.t.  W y_k + t w_k = 0,  sum_{j in i} y_kj <=
+    fmax,  y_k >= 0`` for every task ``k``. Each task's feasible set holds ``t = 0`` and
+    shrinks the forces in proportion below its own optimum ``alpha_k``, so the optimum is
+    ``min_k alpha_k`` (0 when a task is outside the wrench cone). One HiGHS solve per grasp
+    instead of one per task: about half the time of the per-task dual simplex with basis
+    reuse, whose bases rarely carried over between the 26 default directions.
     """
     from meshgrasp.closure import _highs
 
     d, K = W.shape
     g = K // contacts
-    nc, nr = K + 1, d + contacts
-    A = np.zeros((nr, nc))
-    A[:d, :K] = W
-    A[d + np.repeat(np.arange(contacts), g), np.arange(K)] = 1.0  # normal force of contact i
-    A[d:, K] = -fmax
-    lo_row = np.r_[-tasks[0], np.full(contacts, -np.inf)]
-    up_row = np.r_[-tasks[0], np.zeros(contacts)]
+    m = len(tasks)
+    nc, nr = m * K + 1, m * (d + contacts)
+    # column-major: y_kj holds W[:, j] in task k's equilibrium rows and a 1 in its contact's
+    # normal-force row; t holds the tasks in every equilibrium row
+    j = np.arange(K)
+    eq_rows = np.arange(m)[:, None, None] * d + np.arange(d)[None, None, :]  # (m, 1, d)
+    cap_rows = m * d + np.arange(m)[:, None] * contacts + (j // g)[None, :]  # (m, K)
+    index = np.concatenate([np.broadcast_to(eq_rows, (m, K, d)), cap_rows[..., None]],
+                           axis=-1).reshape(-1)
+    value = np.broadcast_to(np.concatenate([W.T, np.ones((K, 1))], axis=1),
+                            (m, K, d + 1)).reshape(-1)
+    index = np.concatenate([index, np.arange(m * d)]).astype(np.int32)
+    value = np.concatenate([value, tasks.reshape(-1)])
+    start = np.r_[np.arange(0, m * K * (d + 1) + 1, d + 1), m * K * (d + 1) + m * d]
     cost = np.zeros(nc)
-    cost[K] = 1.0
+    cost[-1] = -1.0
+    lo_row = np.r_[np.zeros(m * d), np.full(m * contacts, -np.inf)]
+    up_row = np.r_[np.zeros(m * d), np.full(m * contacts, fmax)]
     h = _highs()
-    h.passModel(nc, nr, nr * nc, 1, 1, 0.0, cost, np.zeros(nc), np.full(nc, np.inf),
-                lo_row, up_row, np.arange(0, nr * nc + 1, nr, dtype=np.int32),
-                np.tile(np.arange(nr, dtype=np.int32), nc), A.T.ravel(),
+    h.passModel(nc, nr, len(value), 1, 1, 0.0, cost, np.zeros(nc), np.full(nc, np.inf),
+                lo_row, up_row, start.astype(np.int32), index, value,
                 np.zeros(nc, dtype=np.int32))
-    rows = np.arange(d, dtype=np.int32)
-    worst = 0.0  # the largest s = 1 / alpha met
-    pending = list(range(len(tasks)))
-    first = True
-    while pending:
-        k = pending.pop(0)
-        if not first:  # only the equality right-hand side changes
-            h.changeRowsBounds(d, rows, -tasks[k], -tasks[k])
-        first = False
-        h.run()
-        status = h.getModelStatus().name
-        if status != "kOptimal":  # infeasible: outside the wrench cone (or a solver failure)
-            return 0.0
-        worst = max(worst, float(h.getInfo().objective_function_value))
-        if pending:
-            done, values = _same_basis(h, A, d, K, tasks[pending])
-            worst = max([worst, *values[done]])
-            pending = [p for p, ok in zip(pending, done, strict=True) if not ok]
-    return 1.0 / worst if worst > 0 else 0.0
-
-
-def _same_basis(h, A: np.ndarray, d: int, K: int,
-                tasks: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Tasks whose optimum the last optimal basis already gives, and those optima.
-
-    Only the right-hand side differs between tasks, so the optimal basis stays dual
-    feasible; where it is also primal feasible for a task (basic values within their
-    bounds) it is optimal there, and ``s = c_B B^-1 b`` is that task's optimum: LP
-    sensitivity analysis, with no further simplex iteration.
-    """
-    from highspy._core import HighsBasisStatus
-
-    nr, nc = A.shape
-    basis = h.getBasis()
-    basic = HighsBasisStatus.kBasic
-    cols = [j for j, st in enumerate(basis.col_status) if st == basic]
-    brow = [r for r, st in enumerate(basis.row_status) if st == basic]
-    none = np.zeros(len(tasks), dtype=bool), np.zeros(len(tasks))
-    if len(cols) + len(brow) != nr:
-        return none
-    B = np.hstack([A[:, cols], -np.eye(nr)[:, brow]])  # A x - r = 0 over the basic variables
-    rhs = np.zeros((nr, len(tasks)))
-    eq_nonbasic = [r for r in range(d) if r not in brow]
-    rhs[eq_nonbasic] = -tasks[:, eq_nonbasic].T  # nonbasic rows sit at their bound
-    try:
-        Z = np.linalg.solve(B, rhs)
-    except np.linalg.LinAlgError:
-        return none
-    tol = RESISTANCE_BASIS_TOL * max(1.0, float(np.abs(tasks).max()))
-    ok = np.all(Z[:len(cols)] >= -tol, axis=0)  # basic weights and s stay >= 0
-    for i, r in enumerate(brow):
-        val = Z[len(cols) + i]
-        ok &= (np.abs(val + tasks[:, r]) <= tol) if r < d else (val <= tol)
-    s_row = cols.index(K) if K in cols else None
-    values = Z[s_row] if s_row is not None else np.zeros(len(tasks))
-    return ok, values
+    h.run()
+    if h.getModelStatus().name != "kOptimal":  # a solver failure: never overstate
+        return 0.0
+    return max(0.0, float(np.asarray(h.getSolution().col_value)[-1]))
 
 
 def _socp_one(points: np.ndarray, normals: np.ndarray, mu: np.ndarray, gamma: float,

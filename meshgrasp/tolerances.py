@@ -121,8 +121,3 @@ LINF_EXACT_RTOL = 1e-9
 #: ``max_force / |w_k|`` (one finger's limit over the task) as 0: Clarabel's interior point
 #: approaches an optimum of 0 only to its own tolerance.
 RESISTANCE_ZERO_TOL = 1e-7
-
-#: (added by quality) wrench_resistance reuses an optimal LP basis for another direction
-#: when the basic values stay within their bounds to this (relative to the task wrench);
-#: the dual simplex's own primal feasibility tolerance is 1e-7.
-RESISTANCE_BASIS_TOL = 1e-9

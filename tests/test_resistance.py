@@ -110,3 +110,47 @@ def test_bad_input_names_the_parameter():
         wrench_resistance(SQUEEZE, INWARD, **kw, method="qp")
     with pytest.raises(ValueError, match="friction"):
         wrench_resistance(SQUEEZE, INWARD, **{**kw, "friction": -1.0})
+
+
+def _per_direction_reference(p, normals, friction, torsion, fmax, tasks):
+    """min over tasks of one scipy linprog per task: max alpha, W y + alpha w_k = 0."""
+    from scipy.optimize import linprog
+
+    from meshgrasp.wrench import wrench_matrix
+
+    W = wrench_matrix(p, normals, friction=friction, num_edges=8, torsion=torsion,
+                      characteristic_length=1.0)
+    d, K = W.shape
+    n = len(p)
+    sums = np.zeros((n, K + 1))
+    sums[np.repeat(np.arange(n), K // n), np.arange(K)] = 1.0
+    best = np.inf
+    for w in tasks:
+        c = np.zeros(K + 1)
+        c[-1] = -1.0
+        res = linprog(c, A_ub=sums, b_ub=np.full(n, fmax), A_eq=np.c_[W, w],
+                      b_eq=np.zeros(d), bounds=[(0, None)] * (K + 1), method="highs")
+        assert res.status == 0
+        best = min(best, -res.fun)
+    return best
+
+
+@settings(max_examples=15, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), contacts=st.integers(2, 4),
+       torsion=st.sampled_from([0.0, 0.004]), antipodal=st.booleans())
+def test_shared_alpha_lp_equals_the_minimum_of_per_direction_lps(seed, contacts, torsion,
+                                                                   antipodal):
+    rng = np.random.default_rng(seed)
+    p = rng.normal(size=(contacts, 3))
+    p = RADIUS * p / np.linalg.norm(p, axis=1, keepdims=True)
+    if antipodal:  # the sampler's case: two nearly opposite fingers
+        p[1] = -p[0] + 0.002 * rng.normal(size=3)
+    normals = -p / RADIUS + 0.2 * rng.normal(size=p.shape)
+    mu = rng.uniform(0.1, 1.0, contacts)
+    dirs = rng.normal(size=(int(rng.integers(1, 30)), 3))
+    got = wrench_resistance(p, normals, friction=mu, max_force=10.0, mass=MASS,
+                            torsion=torsion, directions=dirs)
+    tasks = np.zeros((len(dirs), 6))
+    tasks[:, :3] = MASS * G * dirs / np.linalg.norm(dirs, axis=1, keepdims=True)
+    ref = _per_direction_reference(p, normals, mu, torsion, 10.0, tasks)
+    assert got == pytest.approx(ref, rel=1e-6, abs=1e-9)
