@@ -149,15 +149,26 @@ def support_function(W, contacts: int, directions) -> np.ndarray:
     return _support(U, Wb[0], n)[0]
 
 
-def _hull(points: np.ndarray):
+def _hull(points: np.ndarray, incremental: bool = False):
     from scipy.spatial import ConvexHull, QhullError
 
     for options in (None, "Q12"):
         try:
-            return ConvexHull(points, qhull_options=options)
+            return ConvexHull(points, qhull_options=options, incremental=incremental)
         except (QhullError, ValueError):
             continue
     return None
+
+
+def _grow(hull, pts: np.ndarray, new: np.ndarray):
+    """``hull`` with ``new`` added: in place when qhull allows, else rebuilt; None if refused."""
+    from scipy.spatial import QhullError
+
+    try:
+        hull.add_points(new)
+        return hull
+    except (QhullError, ValueError, RuntimeError):
+        return _hull(pts, incremental=True)
 
 
 def _bracket_one(W: np.ndarray, contacts: int, rtol: float, max_rounds: int,
@@ -168,10 +179,10 @@ def _bracket_one(W: np.ndarray, contacts: int, rtol: float, max_rounds: int,
     # slower to refine. Flat or refused: the L1 set {0} U W.
     _, pts = _support(np.vstack([np.eye(d), -np.eye(d)]), W, contacts)
     pts = np.unique(pts, axis=0)
-    hull = _hull(pts) if len(pts) > d else None
+    hull = _hull(pts, incremental=True) if len(pts) > d else None
     if hull is None:
         pts = np.vstack([np.zeros((1, d)), W.T, pts])
-        hull = _hull(pts)
+        hull = _hull(pts, incremental=True)
     if hull is None:
         logger.warning("qhull could not build the L1 hull of a force-closure wrench set "
                        "(shape %s); L-infinity epsilon is NaN", W.shape)
@@ -198,7 +209,7 @@ def _bracket_one(W: np.ndarray, contacts: int, rtol: float, max_rounds: int,
         order = np.argsort(offsets[live][poke])[:per_round]
         new = np.unique(s[poke][order], axis=0)
         pts = np.vstack([pts, new])
-        grown = _hull(pts)
+        grown = _grow(hull, pts, new)
         if grown is None:
             logger.warning("qhull refused the refined inner polytope (%d points); keeping "
                            "the last certified bracket", len(pts))
