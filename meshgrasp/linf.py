@@ -18,7 +18,7 @@ The method (no Minkowski hull). ``S`` is never built. Its support function is ch
 and its maximiser ``s(u)`` (a vertex of ``S`` for generic ``u``) is the sum of each
 contact's best generator (or 0). We keep an inner polytope ``P = conv(V)`` with ``V`` a set
 of points of ``S`` (first the support points at the ``2 d`` axis directions, then those at
-its facet normals), and
+its facet normals, added to qhull incrementally rather than rebuilding the hull), and
 
 * lower bound: ``P`` lies inside ``S``, so the ball of ``P``, ``min_f b_f`` over its facets
   ``a_f . x <= b_f`` (``|a_f| = 1``, read from qhull's equations), lies in ``S``;
