@@ -1,7 +1,10 @@
 """meshgrasp: analytic grasp sampling and evaluation on triangle meshes.
 
-The public names below are imported lazily, on first use, so ``import meshgrasp`` stays
-cheap and has no side effects (no trimesh, fcl, rerun or coacd import until needed).
+The public API is declared once, in ``_EXPORTS`` below: ``__all__`` and the lazy loader
+derive from it, and ``tests/test_package.py`` checks that the ``TYPE_CHECKING`` imports
+(what type checkers and IDEs read) list the same names from the same modules. Names are
+imported on first use, so ``import meshgrasp`` stays cheap and has no side effects (no
+trimesh, fcl, rerun or coacd import until needed).
 """
 
 from __future__ import annotations
@@ -11,8 +14,8 @@ from typing import TYPE_CHECKING, Any
 
 __version__ = "0.1.0"
 
-# public name -> module that defines it
-_EXPORTS = {
+#: public name -> module that defines it: the one list of meshgrasp's public API
+_EXPORTS: dict[str, str] = {
     "wrench_matrix": "meshgrasp.wrench",
     "is_force_closure": "meshgrasp.closure",
     "is_force_closure_exact": "meshgrasp.closure_exact",
@@ -31,38 +34,26 @@ _EXPORTS = {
     "read_poses": "meshgrasp.posefiles",
 }
 
-__all__ = [
-    "ContactSets",
-    "GraspObject",
-    "Grasps",
-    "ParallelJawGripper",
-    "__version__",
-    "close_jaws",
-    "epsilon_quality",
-    "evaluate_poses",
-    "is_force_closure",
-    "is_force_closure_exact",
-    "load_object",
-    "read_poses",
-    "sample_antipodal_grasps",
-    "sample_contact_sets",
-    "sample_contacts",
-    "volume_quality",
-    "wrench_matrix",
-]
+__all__ = sorted(["__version__", *_EXPORTS])
 
-if TYPE_CHECKING:  # pragma: no cover
-    from meshgrasp.closure import is_force_closure
-    from meshgrasp.closure_exact import is_force_closure_exact
-    from meshgrasp.grasps import ContactSets, Grasps
-    from meshgrasp.grippers import ParallelJawGripper
-    from meshgrasp.jaws import close_jaws
-    from meshgrasp.objects import GraspObject, load_object
-    from meshgrasp.poseeval import evaluate_poses
-    from meshgrasp.posefiles import read_poses
-    from meshgrasp.quality import epsilon_quality, volume_quality
-    from meshgrasp.sampling import sample_antipodal_grasps, sample_contact_sets, sample_contacts
-    from meshgrasp.wrench import wrench_matrix
+if TYPE_CHECKING:  # pragma: no cover; kept equal to _EXPORTS by tests/test_package.py
+    # "name as name": an explicit re-export, for type checkers and linters
+    from meshgrasp.closure import is_force_closure as is_force_closure
+    from meshgrasp.closure_exact import is_force_closure_exact as is_force_closure_exact
+    from meshgrasp.grasps import ContactSets as ContactSets
+    from meshgrasp.grasps import Grasps as Grasps
+    from meshgrasp.grippers import ParallelJawGripper as ParallelJawGripper
+    from meshgrasp.jaws import close_jaws as close_jaws
+    from meshgrasp.objects import GraspObject as GraspObject
+    from meshgrasp.objects import load_object as load_object
+    from meshgrasp.poseeval import evaluate_poses as evaluate_poses
+    from meshgrasp.posefiles import read_poses as read_poses
+    from meshgrasp.quality import epsilon_quality as epsilon_quality
+    from meshgrasp.quality import volume_quality as volume_quality
+    from meshgrasp.sampling import sample_antipodal_grasps as sample_antipodal_grasps
+    from meshgrasp.sampling import sample_contact_sets as sample_contact_sets
+    from meshgrasp.sampling import sample_contacts as sample_contacts
+    from meshgrasp.wrench import wrench_matrix as wrench_matrix
 
 
 def __getattr__(name: str) -> Any:

@@ -1,5 +1,7 @@
 """The package itself: cheap import, every public name resolves, containers behave."""
 
+import ast
+import inspect
 import subprocess
 import sys
 
@@ -21,6 +23,18 @@ def test_import_loads_no_heavy_dependency():
 @pytest.mark.parametrize("name", [n for n in meshgrasp.__all__ if n != "__version__"])
 def test_every_public_name_resolves(name):
     assert getattr(meshgrasp, name) is not None
+
+
+def test_public_api_is_declared_once():
+    """``__all__`` derives from ``_EXPORTS`` and the TYPE_CHECKING imports name the same."""
+    assert meshgrasp.__all__ == sorted(["__version__", *meshgrasp._EXPORTS])
+    tree = ast.parse(inspect.getsource(meshgrasp))
+    block = next(node for node in tree.body
+                 if isinstance(node, ast.If) and ast.unparse(node.test) == "TYPE_CHECKING")
+    imports = [(alias, node.module) for node in block.body
+               if isinstance(node, ast.ImportFrom) for alias in node.names]
+    assert all(alias.asname == alias.name for alias, _ in imports)  # explicit re-exports
+    assert {alias.name: module for alias, module in imports} == meshgrasp._EXPORTS
 
 
 def test_unknown_name_raises_attribute_error():
