@@ -130,6 +130,7 @@ def _form_closure(W):
     return True
 
 
+@pytest.mark.slow
 def test_form_closure_equals_force_closure_for_frictionless_contacts():
     rng = np.random.default_rng(23)
     planar = wrench_matrix(rng.normal(size=(120, 5, 2)), rng.normal(size=(120, 5, 2)))

@@ -26,6 +26,7 @@ def test_every_command_has_help(name, capsys):
     assert len(capsys.readouterr().out) > 200
 
 
+@pytest.mark.slow
 def test_python_dash_m_runs_the_cli():
     out = subprocess.run([sys.executable, "-m", "meshgrasp", "--version"],
                          capture_output=True, text=True, check=True)

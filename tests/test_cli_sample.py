@@ -82,7 +82,7 @@ def test_missing_mesh_exits_2(tmp_path, capsys):
 
 
 def test_rrd_option_saves_a_recording(box_file, tmp_path, capsys):
-    rr = pytest.importorskip("rerun")
+    import rerun as rr
     rrd = tmp_path / "box.rrd"
     assert main(["sample", str(box_file), "--count", "5", "--rrd", str(rrd)]) == 0
     assert rrd.is_file() and rrd.stat().st_size > 0

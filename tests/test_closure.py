@@ -35,6 +35,7 @@ def test_simple_planar_sets_from_fig_3_5():
     assert is_force_closure([[1, 0, -1], [0, 1, -1]])
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("method", METHODS)
 def test_methods_agree_with_textbook_linprog_on_random_grasps(method):
     rng = np.random.default_rng(10)

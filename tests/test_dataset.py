@@ -134,6 +134,7 @@ def test_object_seeds_depend_on_seed_and_key_only():
 
 
 # --------------------------------------------------------------------------- generation
+@pytest.mark.slow
 def test_broken_objects_land_in_failures_while_the_rest_complete(reference):
     out, summary = reference
     assert summary.done == len(GOOD) and summary.failed == 2
@@ -149,6 +150,7 @@ def test_broken_objects_land_in_failures_while_the_rest_complete(reference):
     assert "numpy" in manifest["versions"] and "h5py" in manifest["versions"]
 
 
+@pytest.mark.slow
 def test_files_read_back_with_h5py_in_acronyms_layout(reference, objects):
     out, _ = reference
     with h5py.File(out / "grasps" / "box.h5", "r") as f:
@@ -167,6 +169,7 @@ def test_files_read_back_with_h5py_in_acronyms_layout(reference, objects):
         assert f["gripper/type"][()].decode() == "ParallelJawGripper"
 
 
+@pytest.mark.slow
 def test_two_workers_write_identical_files(reference, objects, tmp_path):
     out, _ = reference
     summary = dataset.generate(objects, tmp_path / "d2", grasps_per_object=GRASPS, workers=2,
@@ -175,6 +178,7 @@ def test_two_workers_write_identical_files(reference, objects, tmp_path):
     assert _files(tmp_path / "d2") == _files(out)
 
 
+@pytest.mark.slow
 def test_resume_skips_finished_objects_and_retries_failed_ones(reference, tmp_path, objects):
     out = tmp_path / "d"
     first = dataset.generate([objects / "box.obj", objects / "empty.obj"], out,
@@ -189,6 +193,7 @@ def test_resume_skips_finished_objects_and_retries_failed_ones(reference, tmp_pa
     assert _files(out) == _files(reference[0])
 
 
+@pytest.mark.slow
 def test_killed_run_resumes_to_the_same_result(reference, objects, tmp_path):
     out = tmp_path / "killed"
     # A last object (keys run in order) big enough to be in flight when the first is done.
@@ -411,6 +416,7 @@ def _collect(tasks, fn, workers=2):
     return {r["key"]: r for r in results}, len(results)
 
 
+@pytest.mark.slow
 def test_a_worker_that_dies_fails_only_its_object():
     results, count = _collect(_tasks("abcdef"), _crash_on_c)
     assert count == 6
@@ -418,6 +424,7 @@ def test_a_worker_that_dies_fails_only_its_object():
     assert results["c"]["status"] == "crashed" and results["c"]["error_type"] == "WorkerCrash"
 
 
+@pytest.mark.slow
 def test_objects_in_flight_when_a_worker_is_killed_are_retried(tmp_path):
     tasks = [dataclasses.replace(t, out_path=str(tmp_path / "m")) for t in _tasks("abcd")]
     results, count = _collect(tasks, _killed_once)
@@ -425,6 +432,7 @@ def test_objects_in_flight_when_a_worker_is_killed_are_retried(tmp_path):
     assert (tmp_path / "m.b").exists()  # it did die once
 
 
+@pytest.mark.slow
 def test_timeout_in_python_code_stops_the_object_not_the_run():
     t0 = time.monotonic()
     results, _ = _collect(_tasks(["a", "slow", "b"], timeout=1.0), _sleep_forever)
@@ -433,6 +441,7 @@ def test_timeout_in_python_code_stops_the_object_not_the_run():
     assert results["a"]["status"] == results["b"]["status"] == "done"
 
 
+@pytest.mark.slow
 def test_timeout_backstop_kills_a_worker_deaf_to_signals():
     results, _ = _collect(_tasks(["slow", "a", "b", "c"], timeout=0.5), _sleep_deaf)
     assert results["slow"]["status"] == "timeout"
@@ -440,6 +449,7 @@ def test_timeout_backstop_kills_a_worker_deaf_to_signals():
     assert all(results[k]["status"] == "done" for k in "abc")
 
 
+@pytest.mark.slow
 def test_a_slow_worker_start_does_not_time_out_innocent_tasks():
     # A task's clock starts when a worker starts it: workers that take longer to start
     # (spawn, imports, warm-up: seconds on a loaded machine) than the parent's backstop
@@ -456,6 +466,7 @@ def test_a_slow_worker_start_does_not_time_out_innocent_tasks():
 
 
 # ---------------------------------------------------------------------- load, export
+@pytest.mark.slow
 def test_load_and_parquet_export_round_trip_every_grasp(reference, tmp_path):
     import pyarrow.parquet as pq
 

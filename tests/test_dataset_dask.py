@@ -22,6 +22,7 @@ import trimesh
 from meshgrasp import dataset, executors, objectsets
 
 distributed = pytest.importorskip("distributed")
+pytestmark = pytest.mark.slow  # a real Dask cluster: seconds to start and stop
 
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 TESTS = os.path.dirname(os.path.abspath(__file__))

@@ -142,6 +142,7 @@ def test_parquet_metadata_names_frame_units_gripper_and_mesh_root(data, tmp_path
     assert table.schema.field("pair").type == pa.int64()
 
 
+@pytest.mark.slow
 def test_duckdb_reads_poses_as_16_element_arrays_and_runs_the_help_examples(data, tmp_path,
                                                                            capsys):
     duckdb = pytest.importorskip("duckdb")

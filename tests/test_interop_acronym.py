@@ -178,7 +178,7 @@ def test_the_default_fork_marker_is_acronyms_franka_marker():
 
 
 def test_fork_markers_are_logged_at_the_poses(tmp_path):
-    rr = pytest.importorskip("rerun")
+    import rerun as rr
     from scipy.spatial.transform import Rotation
 
     from meshgrasp import viz

@@ -74,6 +74,7 @@ def wedge(tan_half_angle: float, apex_z: float, height: float = 0.03,
 
 
 # ------------------------------------------------------------------------ must show
+@pytest.mark.slow
 @settings(max_examples=40, deadline=None)
 @given(dy=st.floats(-BOX[1] / 2, BOX[1] / 2), dz=st.floats(-BOX[2] / 2, DZ_MAX))
 def test_pads_closing_flat_on_a_box_face_are_closure_at_any_offset(box, dy, dz):
@@ -194,11 +195,7 @@ def test_a_face_tilted_against_the_pads_is_closure_once_they_settle(axis):
 
 
 # ------------------------------------------------------------------------ consistency
-@pytest.fixture(scope="module")
-def mug():
-    return load_object("assets/mug.obj")
-
-
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["box", "cylinder", "mug", "t_shape"])
 def test_sampler_grasps_get_the_sampler_labels_on_its_own_closing_line(name):
     obj = load_object(f"assets/{name}.obj")
@@ -213,6 +210,7 @@ def test_sampler_grasps_get_the_sampler_labels_on_its_own_closing_line(name):
     np.testing.assert_allclose(result.epsilon, grasps.epsilon, rtol=1e-6, atol=1e-12)
 
 
+@pytest.mark.slow
 def test_sampler_grasps_on_a_sphere_agree_with_whole_pads():
     # pads are tangent to a sphere: the whole-pad patches are the sampler's contacts' line
     obj = load_object(trimesh.creation.icosphere(subdivisions=4, radius=0.03))
@@ -222,6 +220,7 @@ def test_sampler_grasps_on_a_sphere_agree_with_whole_pads():
 
 
 # ------------------------------------------------------------------------ invariants
+@pytest.mark.slow
 def test_batched_equals_one_by_one(mug):
     grasps = sample_antipodal_grasps(mug, GRIPPER, 24, rng=5)
     poses = np.concatenate([grasps.poses, [translation(0, 0, 0), translation(0, 0, -1)]])
@@ -236,6 +235,7 @@ def test_batched_equals_one_by_one(mug):
         np.testing.assert_array_equal(one.jaws.patch[0], batch.jaws.patch[i])
 
 
+@pytest.mark.slow
 def test_min_friction_is_where_closure_starts(mug):
     grasps = sample_antipodal_grasps(mug, GRIPPER, 40, rng=2)
     result = evaluate_poses(mug, GRIPPER, grasps.poses, epsilon=False)
@@ -286,6 +286,7 @@ def test_as_poses_takes_one_pose():
     assert as_poses(np.eye(4)).shape == (1, 4, 4)
 
 
+@pytest.mark.slow
 def test_chunked_evaluation_equals_one_batch(mug, monkeypatch):
     from meshgrasp import poseeval
 
@@ -317,6 +318,7 @@ def _moved(obj, grasps, move):
     return evaluate_poses(load_object(mesh), GRIPPER, move @ grasps.poses)
 
 
+@pytest.mark.slow
 def test_verdicts_do_not_depend_on_where_the_object_is(mug):
     grasps = sample_antipodal_grasps(mug, GRIPPER, 30, negatives=0.3, rng=8)
     here = evaluate_poses(mug, GRIPPER, grasps.poses)

@@ -23,11 +23,6 @@ ASSETS = ["box", "cylinder", "mug", "torus", "l_bracket", "t_shape"]
 
 
 @pytest.fixture(scope="module")
-def mug():
-    return load_object("assets/mug.obj")
-
-
-@pytest.fixture(scope="module")
 def mixed(mug):
     return sample_antipodal_grasps(mug, GRIPPER, 40, negatives=0.3, rng=11,
                                    return_stats=True)
@@ -131,6 +126,7 @@ def test_bad_negatives_fraction_is_named(mug, value):
         sample_antipodal_grasps(mug, GRIPPER, 5, negatives=value, rng=0)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ASSETS)
 def test_sample_negatives_flag_gives_a_quarter_of_negatives(name, capsys):
     assert main(["sample", f"assets/{name}.obj", "--count", "40", "--negatives", "0.3",

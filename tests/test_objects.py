@@ -170,6 +170,7 @@ def test_bad_source_type_and_options_raise():
         load_object(_box(), decompose_options={"seed": 1})
 
 
+@pytest.mark.slow
 def test_broken_meshes_never_reach_native_code(tmp_path):
     """With decompose=True (CoACD aborts on such input), each raises ValueError in a child
     process that then exits normally."""

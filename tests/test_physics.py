@@ -7,6 +7,7 @@ import pytest
 import trimesh
 
 pytest.importorskip("mujoco")
+pytestmark = pytest.mark.slow  # MuJoCo trials
 
 from meshgrasp.grippers import ParallelJawGripper  # noqa: E402
 from meshgrasp.objects import load_object  # noqa: E402

@@ -10,6 +10,7 @@ import pytest
 import trimesh
 
 pytest.importorskip("mujoco")
+pytestmark = pytest.mark.slow  # MuJoCo trials
 
 from meshgrasp.cli import main  # noqa: E402
 from meshgrasp.dataset import generate  # noqa: E402

@@ -8,6 +8,7 @@ import rerun as rr
 import trimesh
 
 pytest.importorskip("mujoco")
+pytestmark = pytest.mark.slow  # MuJoCo trials
 
 from meshgrasp import viz  # noqa: E402
 from meshgrasp.grippers import ParallelJawGripper  # noqa: E402

@@ -133,6 +133,7 @@ def test_disjoint_bodies_are_kept_apart():
     np.testing.assert_allclose(obj.center_of_mass, [0.05, 0.0, 0.0], atol=1e-12)
 
 
+@pytest.mark.slow
 def test_vhacd_style_file_of_overlapping_hulls_is_united(tmp_path):
     """An OBJ with one object per convex hull (VHACD, PyBullet's random_urdfs)."""
     scene = trimesh.Scene()

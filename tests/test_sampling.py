@@ -11,7 +11,7 @@ import trimesh
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from meshgrasp import sampling
+from meshgrasp import sampling, theorems
 from meshgrasp.closure import is_force_closure
 from meshgrasp.grasps import ContactSets, Grasps
 from meshgrasp.grippers import ParallelJawGripper
@@ -206,6 +206,7 @@ def test_same_seed_same_grasps(cylinder):
     assert not np.array_equal(a.contacts, c.contacts)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["box", "sphere", "cylinder"])
 def test_scores_equal_the_statics_on_their_own_wrench_matrices(objects, sampled, name):
     obj = objects[name]
@@ -310,6 +311,7 @@ def test_bad_contact_count_raises(box):
 
 
 # ---------------------------------------------------------------------- contact sets
+@pytest.mark.slow
 def test_frictionless_seven_contact_sets_on_a_box_reach_form_closure(box):
     sets = sample_contact_sets(box, 7, 30, friction=0.0, rng=0)
     assert isinstance(sets, ContactSets) and len(sets) == 30
@@ -354,9 +356,9 @@ def test_contact_sets_are_seeded(box):
     assert not np.array_equal(a.contacts, c.contacts)  # the seed is really used
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["box", "cylinder"])
 def test_three_contact_li_fast_path_agrees_with_the_lp(objects, name, monkeypatch):
-    theorems = pytest.importorskip("meshgrasp.theorems")
     obj = objects[name]
     fast = sample_contact_sets(obj, 3, 60, friction=0.4, rng=3)
     assert fast.force_closure.any() and not fast.force_closure.all()
@@ -387,6 +389,7 @@ def test_contact_set_bad_parameters_raise(box, kwargs, name):
         sample_contact_sets(box, k, count, **args)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("tcp", [0.0, 0.05])
 def test_the_tcp_offset_moves_the_poses_and_nothing_else(objects, sampled, tcp):
     # the same hand described from another base origin: the same grasps, same seed

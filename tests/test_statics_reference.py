@@ -292,6 +292,7 @@ def test_planar_edges_are_n_plus_then_minus_mu_t_with_scalar_moment():
 
 # ------------------------------------------------------------- closure and epsilon
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", sorted(FAMILIES))
 def test_closure_and_epsilon_agree_with_the_reference(name, capfd):
     count, seed = FAMILIES[name]
@@ -324,6 +325,7 @@ def test_closure_and_epsilon_agree_with_the_reference(name, capfd):
     assert out == "" and err == ""
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["collinear_hard", "coplanar_inplane", "duplicate"])
 def test_nearly_degenerate_families_agree_with_the_reference(name, capfd):
     # Degenerate families moved off degeneracy by 1e-9 .. 1e-6: full rank but badly
@@ -351,6 +353,7 @@ def test_nearly_degenerate_families_agree_with_the_reference(name, capfd):
 EXPECTED_NEVER_CLOSURE = ["all_same_or_two_hard", "collinear_hard", "one_face"]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", EXPECTED_NEVER_CLOSURE)
 def test_degenerate_families_are_never_closure_by_any_test(name, capfd):
     count, seed = FAMILIES[name]
@@ -366,6 +369,7 @@ def test_degenerate_families_are_never_closure_by_any_test(name, capfd):
     assert out == "" and err == ""
 
 
+@pytest.mark.slow
 def test_batches_mixing_degenerate_members_equal_one_by_one(capfd):
     rng = np.random.default_rng(40)
     for k, families in ((3, ("point3", "coplanar_inplane")), (4, ("point4", "collinear_hard",
@@ -555,6 +559,7 @@ def _boundary_set(rng, d, delta):
     return np.c_[B, -B[:, :d - 1].sum(axis=1) - delta * B[:, d - 1]]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("d", [3, 6])
 def test_no_closure_claimed_on_or_just_outside_the_boundary(d, capfd):
     rng = np.random.default_rng(46)
@@ -588,6 +593,7 @@ def test_nguyen_boundary_line_on_or_outside_the_cone_edge_is_not_closure():
         assert is_force_closure(W)
 
 
+@pytest.mark.slow
 def test_closure_and_epsilon_match_reference_at_64_edges():
     rng = np.random.default_rng(47)
     seen = set()
@@ -610,6 +616,7 @@ def test_closure_and_epsilon_match_reference_at_64_edges():
     assert epsilon_quality(W) == pytest.approx(ref_epsilon(W), rel=EPS_RTOL)
 
 
+@pytest.mark.slow
 def test_rref_method_agrees_on_frictionless_closures_with_tiny_friction():
     # Regression: the rref method pivoted left to right, took two nearly identical edges of
     # one mu = 1e-6 cone as basis columns, got |S| ~ 1e6 and a null vector too lopsided to

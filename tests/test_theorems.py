@@ -52,6 +52,7 @@ def _three_contacts(rng, b):
     return p, n, rng.uniform(0.1, 1.2, size=(b, 3))
 
 
+@pytest.mark.slow
 def test_li_agrees_with_exact_cone_test_away_from_the_boundary():
     rng = np.random.default_rng(31)
     p, n, mu = _three_contacts(rng, 1200)
@@ -64,6 +65,7 @@ def test_li_agrees_with_exact_cone_test_away_from_the_boundary():
     np.testing.assert_array_equal(theorem[clear], (s > EXACT_CONE_MARGIN)[clear])
 
 
+@pytest.mark.slow
 def test_li_against_lp_at_high_num_edges():
     rng = np.random.default_rng(32)
     p, n, mu = _three_contacts(rng, 1000)
@@ -92,6 +94,7 @@ def _two_soft(rng, b):
     return p, n, rng.uniform(0.1, 1.0, size=(b, 2))
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("gamma", [0.02, 0.4])
 def test_two_soft_finger_decided_verdicts_match_exact_and_lp(gamma):
     rng = np.random.default_rng(33)

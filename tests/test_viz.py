@@ -10,16 +10,15 @@ import sys
 
 import numpy as np
 import pytest
+import rerun as rr
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-rr = pytest.importorskip("rerun")
-
-from meshgrasp import viz  # noqa: E402
-from meshgrasp.cli import main  # noqa: E402
-from meshgrasp.grasps import ContactSets, Grasps  # noqa: E402
-from meshgrasp.grippers import ParallelJawGripper, base_poses, fork_marker  # noqa: E402
-from meshgrasp.objects import load_object  # noqa: E402
+from meshgrasp import viz
+from meshgrasp.cli import main
+from meshgrasp.grasps import ContactSets, Grasps
+from meshgrasp.grippers import ParallelJawGripper, base_poses, fork_marker
+from meshgrasp.objects import load_object
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 BOX = ROOT / "assets" / "box.obj"  # 6 x 4 x 10 cm, centred at the origin
@@ -519,6 +518,7 @@ def test_view_spawn_without_display_says_so_and_fails(monkeypatch, capsys):
     assert "no display" in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_python_m_meshgrasp_view_saves_in_a_subprocess(tmp_path):
     env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}
     env["PYTHONPATH"] = str(ROOT) + os.pathsep + env.get("PYTHONPATH", "")
@@ -530,6 +530,7 @@ def test_python_m_meshgrasp_view_saves_in_a_subprocess(tmp_path):
     assert out.is_file() and "/world/object/mesh" in read_rrd(out)
 
 
+@pytest.mark.slow
 def test_view_connect_streams_to_a_running_proxy(tmp_path, monkeypatch, capsys):
     import shutil
     import socket
