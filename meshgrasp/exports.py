@@ -74,6 +74,21 @@ def graspnet_array(poses: Any, tcp_offsets: Any, widths: Any, scores: Any, *,
     (n, 17) float64
         ``[score, width, height, depth, rotation (9, row-major), translation (3),
         object_id]`` (module docstring).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from meshgrasp import ParallelJawGripper
+    >>> from meshgrasp.exports import graspnet_array
+    >>> g = ParallelJawGripper()
+    >>> rows = graspnet_array(np.eye(4)[None], [g.tcp_offset], [0.04], [0.9],
+    ...                       depth=g.contact_depth, height=g.finger_width, object_id=3)
+    >>> rows.shape
+    (1, 17)
+    >>> rows[0, :4]  # score, width, height, depth
+    array([0.9   , 0.04  , 0.021 , 0.0088])
+    >>> rows[0, 13:]  # the grasp centre (metres) and the object id
+    array([0.    , 0.    , 0.1034, 3.    ])
     """
     from meshgrasp.grippers import tcp_poses
 

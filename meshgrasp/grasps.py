@@ -81,6 +81,21 @@ class Grasps(_Columns):
     tcp_offsets : (n,) float64, metres
         The gripper's ``tcp_offset`` for each grasp: base origin to grasp centre along the
         pose's ``+z`` (one value per row, so grasps of different grippers concatenate).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from meshgrasp import Grasps
+    >>> g = Grasps(poses=np.tile(np.eye(4), (3, 1, 1)), widths=np.full(3, 0.04),
+    ...            contacts=np.zeros((3, 2, 3)), normals=np.zeros((3, 2, 3)),
+    ...            force_closure=np.array([True, False, True]),
+    ...            epsilon=np.array([0.2, 0.0, 0.3]), tcp_offsets=np.full(3, 0.1034))
+    >>> len(g), len(g[g.force_closure])
+    (3, 2)
+    >>> g.sorted_best_first().epsilon
+    array([0.3, 0.2, 0. ])
+    >>> g.tcp_poses[0, :3, 3]  # the grasp centre, tcp_offset along the approach axis
+    array([0.    , 0.    , 0.1034])
     """
 
     poses: np.ndarray
@@ -121,6 +136,16 @@ class ContactSets(_Columns):
         Verdict of the force-closure test under the set's contact model.
     epsilon : (n,) float64
         Ferrari–Canny epsilon quality (0 when not force closure).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from meshgrasp import ContactSets
+    >>> sets = ContactSets.empty(3)
+    >>> len(sets), sets.contacts.shape
+    (0, (0, 3, 3))
+    >>> ContactSets.concatenate([sets, sets]) == sets
+    True
     """
 
     contacts: np.ndarray

@@ -115,6 +115,15 @@ class ParallelJawGripper:
     -----
     A gripper built by :meth:`from_mesh` keeps its meshes instead of the finger and palm
     boxes for :meth:`mesh` and :meth:`body`; :meth:`boxes` then returns their bounding boxes.
+
+    Examples
+    --------
+    >>> from meshgrasp import ParallelJawGripper
+    >>> g = ParallelJawGripper()
+    >>> g.max_width, g.tcp_offset
+    (0.08, 0.1034)
+    >>> ParallelJawGripper(max_width=0.05).max_width
+    0.05
     """
 
     max_width: float = 0.08
@@ -349,6 +358,14 @@ def fork_marker(gripper: ParallelJawGripper) -> np.ndarray:
     (4, 2, 3) float64, metres
         Segments (stem, crossbar, -x finger, +x finger), each from its first point to its
         second.
+
+    Examples
+    --------
+    >>> from meshgrasp.grippers import ParallelJawGripper, fork_marker
+    >>> fork_marker(ParallelJawGripper()).shape
+    (4, 2, 3)
+    >>> round(float(fork_marker(ParallelJawGripper())[3, 1, 2]), 4)  # +x fingertip, metres
+    0.1122
     """
     extents, transforms = gripper.boxes()
     tip = gripper.tcp_offset + gripper.contact_depth
@@ -403,6 +420,16 @@ def gripper_from_spec(spec: str | dict[str, Any] | None) -> ParallelJawGripper:
     """A gripper from a preset name, a JSON string, a JSON file path, or a dict.
 
     ``None`` gives the default (``"panda"``).
+
+    Examples
+    --------
+    >>> from meshgrasp.grippers import gripper_from_spec
+    >>> gripper_from_spec("robotiq-2f85").max_width
+    0.085
+    >>> gripper_from_spec('{"max_width": 0.06}').max_width
+    0.06
+    >>> gripper_from_spec(None) == gripper_from_spec("panda")
+    True
     """
     import json
     import pathlib
@@ -456,6 +483,13 @@ def tcp_poses(poses: Any, tcp_offset: Any) -> np.ndarray:
     -------
     (n, 4, 4) or (4, 4) float64
         Object-from-TCP transforms (the shape of ``poses``).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from meshgrasp.grippers import tcp_poses
+    >>> tcp_poses(np.eye(4), 0.1)[:3, 3]  # the grasp centre, 0.1 m along the approach axis
+    array([0. , 0. , 0.1])
     """
     p = np.asarray(poses, dtype=np.float64)
     if p.shape[-2:] != (4, 4) or p.ndim not in (2, 3):
@@ -480,6 +514,14 @@ def base_poses(tcp: Any, tcp_offset: Any) -> np.ndarray:
     Returns
     -------
     (n, 4, 4) or (4, 4) float64
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from meshgrasp.grippers import base_poses, tcp_poses
+    >>> pose = np.eye(4)
+    >>> np.allclose(base_poses(tcp_poses(pose, 0.1034), 0.1034), pose)
+    True
     """
     off = np.asarray(tcp_offset, dtype=np.float64)
     if not np.isfinite(off).all():

@@ -149,6 +149,13 @@ def tcp_offset(gripper: ParallelJawGripper) -> float:
 
     The one place the jaws read the base-to-TCP conversion: ``gripper.tcp_offset``
     (:func:`meshgrasp.grippers.tcp_poses` applies the same offset to poses).
+
+    Examples
+    --------
+    >>> from meshgrasp import ParallelJawGripper
+    >>> from meshgrasp.jaws import tcp_offset
+    >>> tcp_offset(ParallelJawGripper())
+    0.1034
     """
     return float(gripper.tcp_offset)
 
@@ -174,6 +181,14 @@ def pad_grid(gripper: ParallelJawGripper, spacing: float = PAD_SPACING,
     Returns
     -------
     PadGrid
+
+    Examples
+    --------
+    >>> from meshgrasp import ParallelJawGripper
+    >>> from meshgrasp.jaws import pad_grid
+    >>> grid = pad_grid(ParallelJawGripper())
+    >>> grid.shape, len(grid)  # rows along the pad's length, columns across its width
+    ((8, 17), 136)
     """
     spacing = check_positive("pad_spacing", spacing, unit="metres")
     extents, transforms = gripper.boxes(gripper.max_width)
@@ -279,6 +294,17 @@ def as_poses(poses: object, name: str = "poses") -> np.ndarray:
     ValueError
         Naming ``name``: not finite, a wrong shape, a last row other than ``0 0 0 1``, or
         a rotation that is not orthonormal with determinant +1.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from meshgrasp.jaws import as_poses
+    >>> as_poses(np.eye(4)).shape
+    (1, 4, 4)
+    >>> as_poses(np.diag([1.0, 1.0, -1.0, 1.0]))
+    Traceback (most recent call last):
+    ...
+    ValueError: poses must be rigid transforms (orthonormal rotation, det +1); ...
     """
     arr = as_float_array(name, poses, ndim=(2, 3))
     if arr.ndim == 2:
@@ -331,6 +357,20 @@ def close_jaws(obj: GraspObject, gripper: ParallelJawGripper, poses: object, *,
     Returns
     -------
     JawClosure
+
+    Examples
+    --------
+    A 5 cm wide box, the grasp centre at its centre, the jaws closing along ``x``:
+
+    >>> import numpy as np
+    >>> import trimesh
+    >>> from meshgrasp import ParallelJawGripper, close_jaws, load_object
+    >>> from meshgrasp.grippers import base_poses
+    >>> box = load_object(trimesh.creation.box(extents=(0.05, 0.06, 0.06)))
+    >>> gripper = ParallelJawGripper()
+    >>> jaws = close_jaws(box, gripper, base_poses(np.eye(4), gripper.tcp_offset))
+    >>> jaws.collides, jaws.contact, jaws.widths
+    (array([False]), array([ True]), array([0.05]))
     """
     poses = as_poses(poses)
     tol = check_positive("patch_tolerance", patch_tolerance, allow_zero=True, unit="metres")

@@ -51,7 +51,18 @@ logger = logging.getLogger(__name__)
 
 
 def check_fraction(name: str, value: object) -> float:
-    """``value`` as a float in ``[0, 1]``, else ``ValueError`` naming ``name``."""
+    """``value`` as a float in ``[0, 1]``, else ``ValueError`` naming ``name``.
+
+    Examples
+    --------
+    >>> from meshgrasp.negatives import check_fraction
+    >>> check_fraction("negatives", 0.25)
+    0.25
+    >>> check_fraction("negatives", 2)
+    Traceback (most recent call last):
+    ...
+    ValueError: negatives must be a fraction in [0, 1], got 2
+    """
     from meshgrasp._checks import check_positive
 
     v = check_positive(name, value, allow_zero=True)  # type: ignore[arg-type]
@@ -66,6 +77,17 @@ def normal_approach_poses(obj: GraspObject, gripper: ParallelJawGripper, count: 
 
     Poses are object-from-gripper in the frame of ``gripper.boxes()`` (the base frame),
     metres.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import trimesh
+    >>> from meshgrasp import ParallelJawGripper, load_object
+    >>> from meshgrasp.negatives import normal_approach_poses
+    >>> box = load_object(trimesh.creation.box(extents=(0.05, 0.06, 0.06)))
+    >>> poses = normal_approach_poses(box, ParallelJawGripper(), 4, np.random.default_rng(0))
+    >>> poses.shape, bool(np.allclose(np.linalg.det(poses[:, :3, :3]), 1.0))
+    ((4, 4, 4), True)
     """
     from meshgrasp.sampling import _perpendicular, _sample_surface
 
@@ -113,6 +135,19 @@ def sample_negative_grasps(obj: GraspObject, gripper: ParallelJawGripper, count:
     -------
     Grasps
         ``force_closure`` False and ``epsilon`` 0 throughout.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import trimesh
+    >>> from meshgrasp import ParallelJawGripper, load_object
+    >>> from meshgrasp.negatives import sample_negative_grasps
+    >>> box = load_object(trimesh.creation.box(extents=(0.05, 0.06, 0.06)))
+    >>> negatives = sample_negative_grasps(box, ParallelJawGripper(), 5, friction=0.5,
+    ...                                    torsion=0.005, num_edges=8,
+    ...                                    rng=np.random.default_rng(0))
+    >>> len(negatives), bool(negatives.force_closure.any())
+    (5, False)
     """
     from meshgrasp.poseeval import evaluate_poses
     from meshgrasp.sampling import _score

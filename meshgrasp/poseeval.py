@@ -194,6 +194,23 @@ def patch_wrenches(points: np.ndarray, normals: np.ndarray, corners: np.ndarray,
         patch's ``2 m`` soft-finger generators twice (with ``torsion = 0`` its ``m`` hard
         edges four times), so every grasp has the same column count. Repeated columns
         change neither closure nor the hull.
+
+    Examples
+    --------
+    Two single-point patches facing each other across a 5 cm object: soft fingers, force
+    closure.
+
+    >>> import numpy as np
+    >>> from meshgrasp import is_force_closure
+    >>> from meshgrasp.poseeval import patch_wrenches
+    >>> points = np.zeros((1, 2, 4, 3))
+    >>> points[0, 0, :, 0], points[0, 1, :, 0] = -0.025, 0.025
+    >>> normals = np.zeros((1, 2, 4, 3))
+    >>> normals[0, 0, :, 0], normals[0, 1, :, 0] = 1.0, -1.0
+    >>> W = patch_wrenches(points, normals, np.ones((1, 2), int), friction=0.5, torsion=0.005,
+    ...                    num_edges=8, center=np.zeros(3), characteristic_length=0.05)
+    >>> W.shape, is_force_closure(W)
+    ((1, 6, 64), array([ True]))
     """
     b = len(points)
     mu = np.asarray(friction, dtype=np.float64).reshape(-1)
@@ -254,6 +271,23 @@ def evaluate_poses(obj: GraspObject, gripper: ParallelJawGripper, poses: object,
     Returns
     -------
     PoseEvaluation
+
+    Examples
+    --------
+    A 5 cm wide box, the grasp centre at its centre, the jaws closing along ``x``: the flat
+    pads hold it from the smallest coefficient of GraspNet's grid, 0.2.
+
+    >>> import numpy as np
+    >>> import trimesh
+    >>> from meshgrasp import ParallelJawGripper, evaluate_poses, load_object
+    >>> from meshgrasp.grippers import base_poses
+    >>> box = load_object(trimesh.creation.box(extents=(0.05, 0.06, 0.06)))
+    >>> gripper = ParallelJawGripper()
+    >>> result = evaluate_poses(box, gripper, base_poses(np.eye(4), gripper.tcp_offset))
+    >>> result.collides, result.force_closure, result.min_friction
+    (array([False]), array([ True]), array([0.2]))
+    >>> round(float(result.epsilon[0]), 3)
+    0.206
     """
     poses = as_poses(poses)
     mu = check_positive("friction", friction)
@@ -400,6 +434,19 @@ def average_precision(scores: object, min_friction: object, *,
         ``AP_mu`` for each coefficient, in ``[0, 1]``.
     ap : float
         Their mean.
+
+    Examples
+    --------
+    Three poses ranked by score; the best holds at 0.2, the next is unscored (NaN), the
+    last holds from 0.6:
+
+    >>> import numpy as np
+    >>> from meshgrasp.poseeval import average_precision
+    >>> per_mu, ap = average_precision([0.9, 0.5, 0.1], [0.2, np.nan, 0.6], top_k=3)
+    >>> per_mu.round(3)
+    array([0.611, 0.611, 0.722, 0.722, 0.722, 0.722])
+    >>> round(ap, 3)
+    0.685
     """
     top_k = check_int("top_k", top_k, minimum=1)
     s = np.asarray(scores, dtype=np.float64)

@@ -108,6 +108,21 @@ def poses_from_graspnet(array: object, gripper: ParallelJawGripper) -> np.ndarra
     Returns
     -------
     (n, 4, 4) float64
+
+    Examples
+    --------
+    One GraspNet row written by :func:`meshgrasp.exports.graspnet_array` reads back as its
+    pose:
+
+    >>> import numpy as np
+    >>> from meshgrasp import ParallelJawGripper
+    >>> from meshgrasp.exports import graspnet_array
+    >>> from meshgrasp.posefiles import poses_from_graspnet
+    >>> g = ParallelJawGripper()
+    >>> rows = graspnet_array(np.eye(4)[None], [g.tcp_offset], [0.04], [0.9],
+    ...                       depth=g.contact_depth, height=g.finger_width, object_id=3)
+    >>> np.allclose(poses_from_graspnet(rows, g), np.eye(4))
+    True
     """
     from meshgrasp.jaws import pad_grid
 
@@ -161,6 +176,19 @@ def read_poses(path: str | os.PathLike, *, gripper: ParallelJawGripper | None = 
         No such file.
     ValueError
         The file is not one of the formats, or its arrays have the wrong shapes.
+
+    Examples
+    --------
+    >>> import pathlib
+    >>> import tempfile
+    >>> import numpy as np
+    >>> from meshgrasp import read_poses
+    >>> with tempfile.TemporaryDirectory() as folder:
+    ...     path = pathlib.Path(folder) / "poses.npy"
+    ...     np.save(path, np.tile(np.eye(4), (5, 1, 1)))
+    ...     poses = read_poses(path)
+    >>> poses.format, len(poses), poses.scores is None
+    ('poses-npy', 5, True)
     """
     p = pathlib.Path(path)
     if not p.is_file():
