@@ -48,6 +48,10 @@ from typing import Any
 
 import numpy as np
 
+from meshgrasp.graspfile import atomic_path, read_grasp_file
+from meshgrasp.grasps import Grasps
+from meshgrasp.grippers import ParallelJawGripper, tcp_poses
+
 __all__ = ["export_graspgen", "export_graspnet", "graspnet_array", "GRASPNET_FROM_BASE"]
 
 #: Base-from-GraspNet rotation: GraspNet's x (approach) is our z, its y (closing) our x.
@@ -90,8 +94,6 @@ def graspnet_array(poses: Any, tcp_offsets: Any, widths: Any, scores: Any, *,
     >>> rows[0, 13:]  # the grasp centre (metres) and the object id
     array([0.    , 0.    , 0.1034, 3.    ])
     """
-    from meshgrasp.grippers import tcp_poses
-
     p = np.asarray(poses, dtype=np.float64).reshape(-1, 4, 4)
     n = len(p)
     centred = tcp_poses(p, tcp_offsets)
@@ -110,8 +112,6 @@ def _objects(out_dir: Any, only_closure: bool,
              min_epsilon: float | None) -> list[tuple[str, Any, np.ndarray]]:
     """``(key, GraspFile, kept rows)`` of each finished jaw-grasp object, by key."""
     from meshgrasp.dataset import _finished_files, filter_rows
-    from meshgrasp.graspfile import read_grasp_file
-    from meshgrasp.grasps import Grasps
 
     out = []
     _, finished = _finished_files(pathlib.Path(out_dir))
@@ -141,8 +141,6 @@ def _prepare(dest: Any) -> pathlib.Path:
 
 
 def _write_text(path: pathlib.Path, text: str) -> None:
-    from meshgrasp.graspfile import atomic_path
-
     with atomic_path(path) as tmp, open(tmp, "w") as fh:
         fh.write(text)
 
@@ -210,9 +208,6 @@ def export_graspnet(out_dir: str | os.PathLike, dest: str | os.PathLike, *,
         The ``.npy`` files written, one per finished object, in key order (object id =
         position in this list).
     """
-    from meshgrasp.graspfile import atomic_path
-    from meshgrasp.grippers import ParallelJawGripper
-
     folder = _prepare(dest)
     written, ids = [], []
     for object_id, (key, gf, rows) in enumerate(_objects(out_dir, only_closure,

@@ -12,6 +12,10 @@ from typing import Any, Self
 
 import numpy as np
 
+from meshgrasp import grippers
+
+__all__ = ["ContactSets", "Grasps"]
+
 
 class _Columns:
     """Shared behaviour: every dataclass field is an array with one row per grasp."""
@@ -110,9 +114,7 @@ class Grasps(_Columns):
     def tcp_poses(self) -> np.ndarray:
         """(n, 4, 4) float64: object-from-TCP frames, ``poses @ translate(0, 0, tcp_offset)``
         (origin midway between the contacts; see :func:`meshgrasp.grippers.tcp_poses`)."""
-        from meshgrasp.grippers import tcp_poses
-
-        return tcp_poses(self.poses, self.tcp_offsets)
+        return grippers.tcp_poses(self.poses, self.tcp_offsets)
 
     @classmethod
     def empty(cls) -> Grasps:

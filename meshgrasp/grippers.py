@@ -53,12 +53,16 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from meshgrasp import collision
 from meshgrasp._checks import check_positive
 
 if TYPE_CHECKING:  # pragma: no cover
     import trimesh
 
     from meshgrasp.collision import GripperBody
+
+__all__ = ["PRESETS", "ParallelJawGripper", "base_poses", "fork_marker", "gripper_from_spec",
+           "tcp_poses"]
 
 _BOX_FIELDS = ("max_width", "min_width", "finger_length", "finger_width", "finger_thickness",
                "contact_depth", "palm_length", "palm_width", "palm_depth", "tcp_offset")
@@ -125,7 +129,6 @@ class ParallelJawGripper:
     >>> ParallelJawGripper(max_width=0.05).max_width
     0.05
     """
-
     max_width: float = 0.08
     min_width: float = 0.0
     finger_length: float = 0.0462
@@ -235,8 +238,6 @@ class ParallelJawGripper:
 
     def body(self, width: float | None = None) -> GripperBody:
         """The fcl-ready rigid body at opening ``width`` (fully open when None)."""
-        from meshgrasp import collision
-
         if self._meshes is None:
             extents, transforms = self.boxes(width)
             return collision.body_from_boxes(extents, transforms)

@@ -38,8 +38,10 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from meshgrasp._checks import check_positive
 from meshgrasp.grasps import Grasps
 from meshgrasp.jaws import PAD_COMPLIANCE, pad_grid, tcp_offset
+from meshgrasp.poseeval import evaluate_poses
 
 if TYPE_CHECKING:  # pragma: no cover
     from meshgrasp.grippers import ParallelJawGripper
@@ -63,8 +65,6 @@ def check_fraction(name: str, value: object) -> float:
     ...
     ValueError: negatives must be a fraction in [0, 1], got 2
     """
-    from meshgrasp._checks import check_positive
-
     v = check_positive(name, value, allow_zero=True)  # type: ignore[arg-type]
     if v > 1.0:
         raise ValueError(f"{name} must be a fraction in [0, 1], got {value!r}")
@@ -149,7 +149,6 @@ def sample_negative_grasps(obj: GraspObject, gripper: ParallelJawGripper, count:
     >>> len(negatives), bool(negatives.force_closure.any())
     (5, False)
     """
-    from meshgrasp.poseeval import evaluate_poses
     from meshgrasp.sampling import _score
 
     if count <= 0:

@@ -27,19 +27,19 @@ from __future__ import annotations
 import dataclasses
 import logging
 from collections.abc import Callable
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 
+from meshgrasp._checks import check_positive
+from meshgrasp.grasps import Grasps
+from meshgrasp.grippers import ParallelJawGripper
+from meshgrasp.objects import GraspObject
 from meshgrasp.physics_protocols import PROTOCOLS, Protocol, make_protocol
-from meshgrasp.physics_scene import Scene, SimOptions, build_scene, import_mujoco
+from meshgrasp.physics_scene import CLOSING_SPEED, Scene, SimOptions, build_scene, import_mujoco
 
-if TYPE_CHECKING:  # pragma: no cover
-    from meshgrasp.grasps import Grasps
-    from meshgrasp.grippers import ParallelJawGripper
-    from meshgrasp.objects import GraspObject
-
-__all__ = ["PhysicsResults", "SimOptions", "simulate_grasps", "PROTOCOLS", "FORCE_LIMIT"]
+__all__ = ["FORCE_LIMIT", "MASS", "POSE_NOISE", "PROTOCOLS", "PhysicsResults", "SimOptions",
+           "Trajectory", "replay_grasp", "simulate_grasps"]
 
 logger = logging.getLogger(__name__)
 
@@ -306,11 +306,6 @@ def _check_inputs(obj: Any, gripper: Any, grasps: Any, protocol: str, friction: 
                   mass: float, force_limit: float, pose_noise: Any,
                   options: SimOptions | None) -> tuple[np.ndarray, tuple[float, float],
                                                        SimOptions]:
-    from meshgrasp._checks import check_positive
-    from meshgrasp.grasps import Grasps
-    from meshgrasp.grippers import ParallelJawGripper
-    from meshgrasp.objects import GraspObject
-
     if not isinstance(obj, GraspObject):
         raise ValueError(f"obj must be a GraspObject (meshgrasp.load_object), got "
                          f"{type(obj).__name__}")
@@ -430,8 +425,6 @@ def make_trial(obj: GraspObject, gripper: ParallelJawGripper, *, protocol: str,
     scene = build_scene(obj, gripper, friction=friction, mass=mass, force_limit=force_limit,
                         options=options)
     stroke = (gripper.max_width - gripper.min_width) / 2
-    from meshgrasp.physics_scene import CLOSING_SPEED
-
     close_time = stroke / CLOSING_SPEED + CLOSE_SETTLE
     return _Trial(scene, make_protocol(protocol, options.timestep), _tcp_offset(gripper),
                   close_time)

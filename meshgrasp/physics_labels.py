@@ -23,15 +23,26 @@ with the same settings (what makes ``meshgrasp simulate`` resumable).
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import os
 import pathlib
 import shutil
+import time
 from typing import Any
 
 import numpy as np
 
+from meshgrasp import physics
+from meshgrasp.graspfile import atomic_path, read_grasp_file
+from meshgrasp.grasps import Grasps
+from meshgrasp.grippers import ParallelJawGripper
+from meshgrasp.objects import load_object
 from meshgrasp.physics import PhysicsResults
+from meshgrasp.physics_scene import SimOptions
+
+__all__ = ["COLUMNS", "LABEL", "label_grasp_file", "label_params", "read_physics_labels",
+           "simulate_and_label", "write_physics_labels"]
 
 LABEL = "grasps/qualities/flex/object_in_gripper"
 COLUMNS = ("held", "drift", "rotation", "time_of_loss", "contacts")
@@ -50,8 +61,6 @@ def write_physics_labels(path: str | os.PathLike, results: PhysicsResults,
         JSON-able settings stored as the ``physics_params`` attribute.
     """
     import h5py
-
-    from meshgrasp.graspfile import atomic_path
 
     path = pathlib.Path(path)
     text = json.dumps(params, sort_keys=True)
@@ -140,14 +149,7 @@ def label_grasp_file(path: str | os.PathLike, *, protocol: str = "shake",
     dict
         ``status`` (``"done"`` or ``"skipped"``), ``num_grasps``, ``num_held``, ``seconds``.
     """
-    import time
-
-    from meshgrasp import physics
     from meshgrasp.dataset import object_seed
-    from meshgrasp.graspfile import read_grasp_file
-    from meshgrasp.grasps import Grasps
-    from meshgrasp.grippers import ParallelJawGripper
-    from meshgrasp.objects import load_object
 
     start = time.perf_counter()
     path = pathlib.Path(path)
@@ -185,11 +187,6 @@ def label_grasp_file(path: str | os.PathLike, *, protocol: str = "shake",
 def label_params(*, protocol: str, seed: int, key: str, friction: float,
                  mass: float | None = None, force_limit: float | None = None) -> dict:
     """The settings stored with a file's labels (defaults filled in, JSON types)."""
-    import dataclasses
-
-    from meshgrasp import physics
-    from meshgrasp.physics_scene import SimOptions
-
     params = {"protocol": protocol, "seed": int(seed), "key": key, "friction": float(friction),
               "mass": physics.MASS if mass is None else float(mass),
               "force_limit": physics.FORCE_LIMIT if force_limit is None else float(force_limit),
@@ -202,7 +199,6 @@ def simulate_and_label(path: str | os.PathLike, obj: Any, gripper: Any, grasps: 
                        protocol: str, seed: int, key: str, friction: float) -> int:
     """Simulate ``grasps`` of a loaded object and store the labels in ``path`` (as
     :func:`label_grasp_file` would, same settings); returns the number held."""
-    from meshgrasp import physics
     from meshgrasp.dataset import object_seed
 
     params = label_params(protocol=protocol, seed=seed, key=key, friction=friction)

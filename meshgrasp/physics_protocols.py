@@ -41,6 +41,8 @@ import dataclasses
 
 import numpy as np
 
+__all__ = ["PROTOCOLS", "Protocol", "Segment", "make_protocol", "shake", "six_directions", "tug"]
+
 PROTOCOLS = ("shake", "tug", "six-directions")
 
 

@@ -33,11 +33,16 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from meshgrasp._checks import check_positive
+
 if TYPE_CHECKING:  # pragma: no cover
     import trimesh
 
     from meshgrasp.grippers import ParallelJawGripper
     from meshgrasp.objects import GraspObject
+
+__all__ = ["CLOSING_SPEED", "Scene", "SimOptions", "build_scene", "import_mujoco",
+           "mass_properties", "scene_xml"]
 
 INSTALL_HINT = "the physics check needs MuJoCo: pip install 'meshgrasp[physics]'"
 
@@ -107,8 +112,6 @@ class SimOptions:
     multiccd: bool = True
 
     def __post_init__(self) -> None:
-        from meshgrasp._checks import check_positive
-
         check_positive("timestep", self.timestep, unit="seconds")
         check_positive("impratio", self.impratio)
         check_positive("torsional_friction", self.torsional_friction, allow_zero=True,

@@ -23,6 +23,8 @@ if TYPE_CHECKING:  # pragma: no cover
     from meshgrasp.objects import GraspObject
     from meshgrasp.physics import PhysicsResults, Trajectory
 
+__all__ = ["log_physics_labels", "log_trial", "physics_colors"]
+
 SIM_TIMELINE = "sim_time"
 HELD_COLOR = (40, 170, 70, 255)
 LOST_COLOR = (210, 50, 40, 255)

@@ -39,14 +39,12 @@ import dataclasses
 import json
 import os
 import pathlib
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 
-from meshgrasp.jaws import as_poses
-
-if TYPE_CHECKING:  # pragma: no cover
-    from meshgrasp.grippers import ParallelJawGripper
+from meshgrasp.grippers import ParallelJawGripper
+from meshgrasp.jaws import as_poses, pad_grid
 
 __all__ = ["PoseFile", "read_poses", "poses_from_graspnet", "GRASPNET_AXES"]
 
@@ -81,7 +79,6 @@ class PoseFile:
     gripper : dict or None
         The gripper's ``to_dict()`` when the file stores it.
     """
-
     poses: np.ndarray
     scores: np.ndarray | None = None
     labels: np.ndarray | None = None
@@ -124,8 +121,6 @@ def poses_from_graspnet(array: object, gripper: ParallelJawGripper) -> np.ndarra
     >>> np.allclose(poses_from_graspnet(rows, g), np.eye(4))
     True
     """
-    from meshgrasp.jaws import pad_grid
-
     a = np.asarray(array, dtype=np.float64)
     if a.ndim != 2 or a.shape[1] != 17:
         raise ValueError(f"GraspNet grasps must have shape (n, 17), got {a.shape}")
@@ -274,8 +269,6 @@ def _read_json(p: pathlib.Path) -> PoseFile:
 
 def _graspnet(a: np.ndarray, gripper: ParallelJawGripper | None, object_id: int | None,
               fmt: str) -> PoseFile:
-    from meshgrasp.grippers import ParallelJawGripper
-
     if object_id is not None:
         a = a[a[:, 16] == object_id]
         if len(a) == 0:
