@@ -51,6 +51,7 @@ def test_parts_are_convex_and_fill_the_concave_mesh(l_shape, tmp_path):
     assert not any(p.contains(notch)[0] for p in parts)
 
 
+@pytest.mark.slow
 def test_same_seed_same_parts(l_shape):
     one = dec.decompose(l_shape, cache_dir=False, seed=3, **FAST)
     two = dec.decompose(l_shape, cache_dir=False, seed=3, **FAST)
@@ -77,6 +78,7 @@ def test_second_call_reads_the_cache_without_running_coacd(l_shape, tmp_path, mo
     assert not list(tmp_path.glob("*.tmp"))  # written atomically, no leftovers
 
 
+@pytest.mark.slow
 def test_changed_parameters_or_mesh_miss_the_cache(l_shape, tmp_path, count_runs):
     dec.decompose(l_shape, cache_dir=tmp_path, **FAST)
     dec.decompose(l_shape, cache_dir=tmp_path, **FAST)
@@ -108,6 +110,7 @@ def test_environment_variable_moves_the_cache(l_shape, tmp_path, monkeypatch):
     assert dec.default_cache_dir() == tmp_path / "xdg" / "meshgrasp" / "coacd"
 
 
+@pytest.mark.slow
 def test_damaged_cache_file_is_recomputed(l_shape, tmp_path, count_runs, caplog):
     dec.decompose(l_shape, cache_dir=tmp_path, **FAST)
     (path,) = tmp_path.glob("*.npz")
@@ -250,6 +253,7 @@ def test_sample_reports_an_abort_with_exit_2_and_our_message(tmp_path, monkeypat
                           "(try without --decompose)")
 
 
+@pytest.mark.slow
 def test_generate_records_the_abort_for_that_object_alone(tmp_path, monkeypatch):
     import json
 
@@ -321,6 +325,7 @@ def sound_cache(l_shape, tmp_path_factory):
     return parts, path
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("corrupt", [
     _corrupt_counts, _corrupt_count_lengths, _corrupt_index_into_the_next_part,
     _corrupt_index_out_of_range, _corrupt_negative_index, _corrupt_nan_vertex,
@@ -351,6 +356,7 @@ def test_corrupt_cache_file_is_recomputed_and_replaced(corrupt, l_shape, sound_c
     assert [p.name for p in tmp_path.iterdir()] == [path.name]  # no temporary leftovers
 
 
+@pytest.mark.slow
 def test_a_time_limit_stops_coacd_and_its_child(tmp_path, monkeypatch):
     """In-process CoACD could not be interrupted (the alarm waited for the native call);
     in a child process the wait is, and the child is killed and reaped."""

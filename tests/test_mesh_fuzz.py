@@ -216,6 +216,7 @@ def _check_loaded(obj, seed: int) -> None:
         np.testing.assert_allclose(np.linalg.norm(grasps.normals, axis=2), 1.0, rtol=1e-9)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(("base", "seed", "damage"), CASES,
                          ids=[f"{b}-{s}-{'+'.join(d) or 'clean'}" for b, s, d in CASES])
 def test_degenerate_mesh_loads_and_samples_or_raises_a_clear_value_error(base, seed, damage):
@@ -236,6 +237,7 @@ def test_degenerate_mesh_loads_and_samples_or_raises_a_clear_value_error(base, s
                                    atol=1e-6 * obj.characteristic_length)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("ext", ["obj", "stl", "ply", "off"])
 def test_degenerate_mesh_files_load_or_raise_a_clear_value_error(tmp_path, ext):
     """The same contract through the file readers: each format stores the damage its own
@@ -260,6 +262,7 @@ DECOMPOSE_CASES = [("box", 1, ("duplicate_faces",)), ("sphere", 1, ("flip_windin
                    ("l_shape", 0, ("jitter",)), ("sphere", 1, ("tiny",))]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(("base", "seed", "damage"), DECOMPOSE_CASES,
                          ids=[f"{b}-{s}-{'+'.join(d) or 'clean'}"
                               for b, s, d in DECOMPOSE_CASES])
