@@ -386,6 +386,25 @@ def simulate_grasps(obj: GraspObject, gripper: ParallelJawGripper,
         Bad parameters, or an object without convex parts of positive volume.
     ImportError
         When ``mujoco`` is not installed (``pip install 'meshgrasp[physics]'``).
+
+    Examples
+    --------
+    A 4 x 6 x 10 cm box gripped from above across its 4 cm sides, 3 cm below its top,
+    survives the shake (needs ``meshgrasp[physics]``):
+
+    >>> import numpy as np
+    >>> import trimesh
+    >>> from meshgrasp import ParallelJawGripper, load_object
+    >>> from meshgrasp.grippers import base_poses
+    >>> from meshgrasp.physics import simulate_grasps
+    >>> box = load_object(trimesh.creation.box(extents=(0.04, 0.06, 0.1)))
+    >>> gripper = ParallelJawGripper()
+    >>> tcp = np.eye(4)
+    >>> tcp[:3, :3] = np.diag([1.0, -1.0, -1.0])  # approach along -z, close along x
+    >>> tcp[2, 3] = 0.02
+    >>> result = simulate_grasps(box, gripper, base_poses(tcp, gripper.tcp_offset), rng=0)
+    >>> result.held, result.protocol
+    (array([ True]), 'shake')
     """
     poses, noise, options = _check_inputs(obj, gripper, grasps, protocol, friction, mass,
                                           force_limit, pose_noise, options)

@@ -160,7 +160,17 @@ def six_directions(dt: float, k: float = 1.0) -> Protocol:
 
 
 def make_protocol(name: str, dt: float) -> Protocol:
-    """The protocol called ``name`` sampled at time step ``dt`` (seconds)."""
+    """The protocol called ``name`` sampled at time step ``dt`` (seconds).
+
+    Examples
+    --------
+    >>> from meshgrasp.physics_protocols import make_protocol
+    >>> shake = make_protocol("shake", 0.002)
+    >>> shake.name, len(shake.segments), shake.segments[0].translation.shape
+    ('shake', 1, (925, 3))
+    >>> len(make_protocol("six-directions", 0.002).segments)
+    6
+    """
     if name == "shake":
         return shake(dt)
     if name == "tug":

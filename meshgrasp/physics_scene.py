@@ -174,6 +174,19 @@ def mass_properties(obj: GraspObject, mass: float) -> tuple[np.ndarray, np.ndarr
     -------
     center_of_mass : (3,) float64, metres, object frame
     inertia : (3, 3) float64, kg m^2, about the centre of mass, object-frame axes
+
+    Examples
+    --------
+    A solid 4 x 6 x 10 cm box of 0.24 kg: centre of mass at its centre, inertia
+    ``m (b^2 + c^2) / 12`` about each axis.
+
+    >>> import trimesh
+    >>> from meshgrasp import load_object
+    >>> from meshgrasp.physics_scene import mass_properties
+    >>> box = load_object(trimesh.creation.box(extents=(0.04, 0.06, 0.1)))
+    >>> com, inertia = mass_properties(box, 0.24)
+    >>> com.round(6) + 0.0, inertia.diagonal().round(7)
+    (array([0., 0., 0.]), array([0.000272, 0.000232, 0.000104]))
     """
     mesh = obj.mesh
     if obj.watertight and mesh.volume > 0:

@@ -266,6 +266,13 @@ def default_torsion(gripper: ParallelJawGripper, friction: float) -> float:
     models for sliding manipulation", IJRR 1996), so ``gamma = (2/3) * mu * a``. The patch
     radius is taken as ``PATCH_RADIUS_FRACTION * finger_width`` (a quarter of the pad width:
     5.25 mm for the default 21 mm pad, giving gamma = 1.75 mm at mu = 0.5).
+
+    Examples
+    --------
+    >>> from meshgrasp import ParallelJawGripper
+    >>> from meshgrasp.sampling import default_torsion
+    >>> round(default_torsion(ParallelJawGripper(), 0.5), 5)  # metres
+    0.00175
     """
     return (2.0 / 3.0) * friction * PATCH_RADIUS_FRACTION * gripper.finger_width
 
@@ -317,6 +324,16 @@ def sample_contacts(obj: GraspObject, count: int, *,
         triangles the points lie on (not interpolated vertex normals): they are the exact
         normals of the surface being grasped, flat within each face, and agree with the
         normals of the ray hits used by the antipodal sampler.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import trimesh
+    >>> from meshgrasp import load_object, sample_contacts
+    >>> box = load_object(trimesh.creation.box(extents=(0.05, 0.04, 0.1)))
+    >>> points, normals = sample_contacts(box, 5, rng=0)
+    >>> points.shape, bool(np.allclose(np.linalg.norm(normals, axis=1), 1.0))
+    ((5, 3), True)
     """
     count = check_int("count", count, minimum=0)
     gen = np.random.default_rng(rng)
@@ -408,6 +425,17 @@ def sample_antipodal_grasps(obj: GraspObject, gripper: ParallelJawGripper, count
         their width the opening at contact.
     stats : SamplingStats
         Only with ``return_stats=True``.
+
+    Examples
+    --------
+    >>> import trimesh
+    >>> from meshgrasp import ParallelJawGripper, load_object, sample_antipodal_grasps
+    >>> box = load_object(trimesh.creation.box(extents=(0.05, 0.04, 0.1)))
+    >>> grasps = sample_antipodal_grasps(box, ParallelJawGripper(), 10, rng=0)
+    >>> len(grasps), bool(grasps.force_closure.all()), bool((grasps.widths <= 0.08).all())
+    (10, True, True)
+    >>> grasps.poses.shape
+    (10, 4, 4)
     """
     count = check_int("count", count, minimum=1)
     mu = check_positive("friction", friction)
@@ -648,6 +676,15 @@ def sample_contact_sets(obj: GraspObject, num_contacts: int, count: int, *, fric
     finds not closure is not closure with the inscribed pyramids either, so it gets
     ``False`` and epsilon 0 without an LP or a hull; the others are scored as usual. The
     verdicts are therefore identical to the LP's.
+
+    Examples
+    --------
+    >>> import trimesh
+    >>> from meshgrasp import load_object, sample_contact_sets
+    >>> box = load_object(trimesh.creation.box(extents=(0.05, 0.04, 0.1)))
+    >>> sets = sample_contact_sets(box, 3, 5, friction=0.5, rng=0)
+    >>> len(sets), sets.contacts.shape
+    (5, (5, 3, 3))
     """
     num_contacts = check_int("num_contacts", num_contacts, minimum=1)
     count = check_int("count", count, minimum=1)
