@@ -195,6 +195,7 @@ def test_clean_mesh_takes_the_fast_path_with_the_full_repairs_result(monkeypatch
     assert got.is_winding_consistent == fresh.is_winding_consistent
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", sorted(NOT_CLEAN))
 def test_mesh_that_needs_repair_takes_the_full_path(monkeypatch, name):
     mesh = NOT_CLEAN[name]()
@@ -209,6 +210,7 @@ def test_mesh_that_needs_repair_takes_the_full_path(monkeypatch, name):
     np.testing.assert_array_equal(got.faces, expected.faces)
 
 
+@pytest.mark.slow
 def test_expected_repairs_of_the_meshes_that_are_not_clean(monkeypatch):
     """The full path changes the NOT_CLEAN meshes (the fast path was right to step aside)
     but for those it only has to look at: an open box stays open, and two bodies sharing
@@ -249,6 +251,7 @@ def test_fast_path_mass_properties_match_trimesh():
 
 
 
+@pytest.mark.slow
 @settings(max_examples=25, deadline=None)
 @given(seed=st.integers(0, 2**31 - 1), scale=st.floats(1e-3, 1e3),
        count=st.integers(1, 4), spacing=st.floats(0.05, 0.3))
