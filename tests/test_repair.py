@@ -330,12 +330,12 @@ def test_open_non_convex_piece_falls_back_to_removing_internal_faces(caplog):
 
 
 def test_failed_union_removes_internal_faces_with_a_warning(monkeypatch, caplog):
-    import meshgrasp.repair as repair
+    import meshgrasp._union as union
 
     def fail(pieces):
         raise RuntimeError("simulated manifold failure")
 
-    monkeypatch.setattr(repair, "_manifold_union", fail)
+    monkeypatch.setattr(union, "_manifold_union", fail)
     a = _box((0.1, 0.04, 0.04))
     b = _box((0.04, 0.1, 0.04), (0.03, 0.03, 0.0))
     with caplog.at_level(logging.WARNING, logger="meshgrasp"):
