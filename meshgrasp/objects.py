@@ -17,10 +17,14 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from meshgrasp._checks import check_positive
+from meshgrasp.collision import ObjectCollision
+from meshgrasp.decompose import decompose as run_decompose
+from meshgrasp.grippers import ParallelJawGripper
+from meshgrasp.repair import _repair_mesh, check_face_sizes
+
 if TYPE_CHECKING:  # pragma: no cover
     import trimesh
-
-    from meshgrasp.collision import ObjectCollision
 
 logger = logging.getLogger(__name__)
 
@@ -97,8 +101,6 @@ class GraspObject:
     @functools.cached_property
     def collision(self) -> ObjectCollision:
         """python-fcl geometry of the object (see above)."""
-        from meshgrasp.collision import ObjectCollision
-
         if self.watertight:
             return ObjectCollision(self.mesh, (), solid="contains")
         return ObjectCollision(self.mesh, self.parts, solid="parts")
@@ -163,8 +165,6 @@ def load_object(source: Any, *, scale: float = 1.0, decompose: bool = False,
     parallel-jaw gripper of opening ``gripper_width`` gets a logged warning naming the
     scale to use (:func:`size_hint`).
     """
-    from meshgrasp._checks import check_positive
-
     scale = check_positive("scale", scale)
     if gripper_width is not None:
         gripper_width = check_positive("gripper_width", gripper_width, unit="metres")
@@ -175,8 +175,6 @@ def load_object(source: Any, *, scale: float = 1.0, decompose: bool = False,
         raise ValueError("decompose_options given but decompose=False")
     vertices, faces, src, default_name = _read_source(source)
     vertices, faces = _validate(vertices, faces, scale=scale)
-    from meshgrasp.repair import _repair_mesh
-
     mesh, repairs, clean = _repair_mesh(vertices * scale if scale != 1.0 else vertices, faces)
     if clean is not None:  # the fast path found the volume and centre of mass already
         watertight, com, method = True, clean.center_of_mass, "volume"
@@ -200,8 +198,6 @@ def load_object(source: Any, *, scale: float = 1.0, decompose: bool = False,
         logger.warning("mesh %s is %s", default_name, hint)
     decomposition = None
     if decompose:
-        from meshgrasp.decompose import decompose as run_decompose
-
         decomposition = run_decompose(mesh, cache_dir=cache_dir, **(decompose_options or {}))
     return GraspObject(mesh=mesh, center_of_mass=com, characteristic_length=length,
                        scale=scale, source=src,
@@ -228,8 +224,6 @@ _WIDTH_CORNERS = 256
 
 
 def _default_gripper_width() -> float:
-    from meshgrasp.grippers import ParallelJawGripper
-
     return float(ParallelJawGripper().max_width)
 
 
@@ -463,8 +457,6 @@ def _validate(vertices: np.ndarray, faces: np.ndarray,
     if not 0.5 * float(cross.sum()) > 0:
         raise ValueError(f"the mesh has no surface area (all {len(faces)} faces are "
                          "degenerate)")
-    from meshgrasp.repair import check_face_sizes
-
     size = float(np.ptp(vertices[used], axis=0).max()) * scale
     with np.errstate(over="ignore", under="ignore"):
         check_face_sizes(cross * scale**2, size, f"after scale={scale:g}")
