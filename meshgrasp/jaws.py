@@ -11,7 +11,7 @@ placed there would touch:
    ``z`` from the finger base to the fingertip. From every pad point a ray is cast along
    the closing axis towards the other finger (finger 0 at ``-x`` moves along ``+x``,
    finger 1 along ``-x``), all rays of all poses in one call of the sampler's ray engine
-   (embree through trimesh, see :func:`meshgrasp.sampling.ray_engine_name`). A box finger
+   (embree through trimesh, see :func:`meshgrasp._surface.ray_engine_name`). A box finger
    sweeps exactly its pad face, so the rays cover the swept volume up to the grid's
    resolution. A ray's hit is kept when it lies within the opening (before the other
    finger's open pad). Each finger stops at its first touch: the smallest hit distance of
@@ -78,6 +78,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from meshgrasp._checks import as_float_array, check_positive
+from meshgrasp._surface import _ray_intersector
 from meshgrasp.tolerances import POSE_ORTHONORMAL_TOL
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -445,8 +446,6 @@ def _cast_pads(obj: GraspObject, grid: PadGrid, poses: np.ndarray
     points : (m, 2, g, 3) float64, metres
         The hits, recomputed in float64 on the hit facet's plane (embree is float32).
     """
-    from meshgrasp.sampling import _ray_intersector
-
     m, g = len(poses), len(grid)
     dist = np.full((m, 2, g), np.inf)
     normals = np.zeros((m, 2, g, 3))

@@ -39,6 +39,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from meshgrasp._checks import check_positive
+from meshgrasp._surface import _perpendicular, _sample_surface
 from meshgrasp.grasps import Grasps
 from meshgrasp.jaws import PAD_COMPLIANCE, pad_grid, tcp_offset
 from meshgrasp.poseeval import evaluate_poses
@@ -89,8 +90,6 @@ def normal_approach_poses(obj: GraspObject, gripper: ParallelJawGripper, count: 
     >>> poses.shape, bool(np.allclose(np.linalg.det(poses[:, :3, :3]), 1.0))
     ((4, 4, 4), True)
     """
-    from meshgrasp.sampling import _perpendicular, _sample_surface
-
     grid = pad_grid(gripper)
     length = grid.tip - float(grid.uv[:, 1].min())
     p, n, _ = _sample_surface(obj.mesh, count, rng)

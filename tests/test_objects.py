@@ -291,7 +291,7 @@ def test_a_finely_tessellated_micrometre_mesh_is_refused_clearly():
 
 @pytest.mark.parametrize("size", [1e-9, 1e-6, 1.0, 1e6, 1e9])
 def test_sampler_face_normals_are_unit_at_any_scale(size):
-    from meshgrasp.sampling import _face_normals
+    from meshgrasp._surface import _face_normals
 
     rng = np.random.default_rng(0)
     mesh = trimesh.Trimesh(rng.normal(size=(30, 3)) * size,

@@ -11,7 +11,7 @@ import trimesh
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from meshgrasp import sampling, theorems
+from meshgrasp import _surface, sampling, theorems
 from meshgrasp.closure import is_force_closure
 from meshgrasp.grasps import ContactSets, Grasps
 from meshgrasp.grippers import ParallelJawGripper
@@ -270,7 +270,7 @@ def test_pure_numpy_ray_engine_gives_the_same_grasps(box, monkeypatch):
 
     fast = sample_antipodal_grasps(box, GRIPPER, 10, rng=4)
     slow_engine = RayMeshIntersector(box.mesh)
-    monkeypatch.setattr(sampling, "_ray_intersector", lambda mesh: slow_engine)
+    monkeypatch.setattr(_surface, "_ray_intersector", lambda mesh: slow_engine)
     assert sampling.ray_engine_name(box.mesh) == "ray_triangle"
     slow = sample_antipodal_grasps(box, GRIPPER, 10, rng=4)
     np.testing.assert_allclose(slow.contacts, fast.contacts, atol=1e-9)

@@ -1,0 +1,141 @@
+"""Surface points and rays on a triangle mesh: what the samplers and the jaws share.
+
+Private to meshgrasp: area-weighted surface samples with inward face normals, directions in
+a cone, and exit rays cast through trimesh's intersector (embree when embreex is
+importable). Used by :mod:`meshgrasp.sampling`, :mod:`meshgrasp.jaws` and
+:mod:`meshgrasp.negatives`.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+if TYPE_CHECKING:  # pragma: no cover
+    import trimesh
+
+
+# ---------------------------------------------------------------------------- helpers
+def _perpendicular(v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Two unit vectors ``u, w`` with ``(u, w, v)`` right-handed, for unit rows ``v (n, 3)``.
+
+    A deterministic function of ``v`` (picks the world axis least aligned with it).
+    """
+    axis = np.zeros_like(v)
+    axis[np.arange(len(v)), np.argmin(np.abs(v), axis=1)] = 1.0
+    u = np.cross(axis, v)
+    u /= np.linalg.norm(u, axis=1, keepdims=True)
+    w = np.cross(v, u)
+    return u, w
+
+
+def _face_normals(mesh: trimesh.Trimesh, faces: np.ndarray) -> np.ndarray:
+    """Outward unit normals ``(k, 3)`` of the faces with indices ``faces (k,)``.
+
+    Computed scale-free: trimesh zeroes a face normal whose edge cross product is below
+    1e-13 (triangles under ~5e-14 m^2, as on micrometre meshes), so the edges are divided
+    by their largest component before the cross product here. A zero-area face gives NaN
+    (it is never sampled, its weight being zero, and a NaN ray hit counts as no exit).
+    """
+    tri = np.asarray(mesh.triangles[faces], dtype=np.float64)
+    e1 = tri[:, 1] - tri[:, 0]
+    e2 = tri[:, 2] - tri[:, 0]
+    size = np.maximum(np.abs(e1).max(axis=1), np.abs(e2).max(axis=1))[:, None]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        cross = np.cross(e1 / size, e2 / size)
+        return cross / np.linalg.norm(cross, axis=1, keepdims=True)
+
+
+def _sample_surface(mesh: trimesh.Trimesh, count: int,
+                    rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Area-weighted surface points ``(count, 3)`` metres, inward unit face normals
+    ``(count, 3)`` and face indices ``(count,)``."""
+    areas = mesh.area_faces
+    cdf = np.cumsum(areas)
+    faces = np.searchsorted(cdf, rng.random(count) * cdf[-1], side="right")
+    faces = np.minimum(faces, len(areas) - 1)
+    uv = rng.random((count, 2))
+    flip = uv.sum(axis=1) > 1.0
+    uv[flip] = 1.0 - uv[flip]
+    tri = mesh.triangles[faces]
+    points = tri[:, 0] + uv[:, :1] * (tri[:, 1] - tri[:, 0]) + uv[:, 1:] * (tri[:, 2] - tri[:, 0])
+    normals = -_face_normals(mesh, faces)
+    return points, normals, faces
+
+
+def _cone_directions(normals: np.ndarray, half_angle: float, per: int,
+                     rng: np.random.Generator) -> np.ndarray:
+    """``(n, per, 3)`` unit directions, ``per`` per normal of ``normals (n, 3)``, uniform in
+    solid angle within the cone of ``half_angle`` radians about it."""
+    n = len(normals)
+    cos_t = 1.0 - rng.random((n, per)) * (1.0 - math.cos(half_angle))
+    sin_t = np.sqrt(np.maximum(0.0, 1.0 - cos_t**2))
+    phi = rng.random((n, per)) * (2.0 * math.pi)
+    u, w = _perpendicular(normals)
+    return (cos_t[..., None] * normals[:, None, :]
+            + (sin_t * np.cos(phi))[..., None] * u[:, None, :]
+            + (sin_t * np.sin(phi))[..., None] * w[:, None, :])
+
+
+def _ray_intersector(mesh: trimesh.Trimesh) -> Any:
+    """trimesh's ray intersector of ``mesh``: embree (``ray_pyembree``) when embreex is
+    importable, else the pure-numpy ``ray_triangle`` (about 1000x slower). Cached on the
+    mesh, so the acceleration structure is built once per object."""
+    return mesh.ray
+
+
+def ray_engine_name(mesh: trimesh.Trimesh) -> str:
+    """Name of the trimesh ray module used for ``mesh`` (``ray_pyembree`` or ``ray_triangle``)."""
+    return type(_ray_intersector(mesh)).__module__.rsplit(".", 1)[-1]
+
+
+def _cast_exit_rays(mesh: trimesh.Trimesh, origins: np.ndarray, directions: np.ndarray,
+                    min_distance: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """First hit of each ray and whether the ray leaves the object there.
+
+    Returns
+    -------
+    ok : (r,) bool
+        The ray hit a face from inside (an exit), beyond ``min_distance``.
+    points : (r, 3) float64
+        The hit, recomputed in float64 on the hit face's plane (embree works in float32).
+    normals : (r, 3) float64
+        Inward unit normal of the hit face.
+    """
+    r = len(origins)
+    ok = np.zeros(r, dtype=bool)
+    points = np.zeros((r, 3))
+    normals = np.zeros((r, 3))
+    intersector = _ray_intersector(mesh)
+    # trimesh's numpy engine counts the starting face just behind the origin as the first
+    # hit (its tolerance): take every hit and keep the nearest exit beyond min_distance.
+    every = type(intersector).__module__.endswith("ray_triangle")
+    tri, ray, _ = intersector.intersects_id(
+        origins, directions, multiple_hits=every, return_locations=True)
+    if len(tri) == 0:
+        return ok, points, normals
+    tri = np.asarray(tri, dtype=np.int64)
+    ray = np.asarray(ray, dtype=np.int64)
+    out = _face_normals(mesh, tri)
+    d = directions[ray]
+    o = origins[ray]
+    along = np.einsum("ij,ij->i", d, out)
+    exiting = along > 0.0
+    v0 = mesh.triangles[tri, 0]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = np.einsum("ij,ij->i", v0 - o, out) / along
+    good = exiting & np.isfinite(t) & (t > min_distance)
+    if every:
+        hits = np.flatnonzero(good)
+        hits = hits[np.lexsort((t[hits], ray[hits]))]
+        first = np.ones(len(hits), dtype=bool)
+        first[1:] = ray[hits][1:] != ray[hits][:-1]
+        good = np.zeros_like(good)
+        good[hits[first]] = True
+    ray, t, out, d, o = ray[good], t[good], out[good], d[good], o[good]
+    ok[ray] = True
+    points[ray] = o + t[:, None] * d
+    normals[ray] = -out
+    return ok, points, normals
