@@ -21,10 +21,12 @@ Statics (wrench matrices, closure, epsilon) come from :mod:`meshgrasp.wrench`,
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import logging
 import math
 import time
+from collections.abc import Iterator
 from typing import TYPE_CHECKING, Any, Literal, overload
 
 import numpy as np
@@ -180,6 +182,98 @@ def _score(obj: GraspObject, contacts: np.ndarray, normals: np.ndarray, *, frict
                       torsion=torsion, center=obj.center_of_mass,
                       characteristic_length=obj.characteristic_length)
     return closure_and_epsilon(w)
+
+
+class _StageTimer:
+    """Wall seconds per named stage, summed over the rounds (``SamplingStats.seconds``)."""
+
+    def __init__(self, stages: tuple[str, ...]) -> None:
+        self.seconds = dict.fromkeys(stages, 0.0)
+        self._start = time.perf_counter()
+
+    @contextlib.contextmanager
+    def __call__(self, stage: str) -> Iterator[None]:
+        t = time.perf_counter()
+        try:
+            yield
+        finally:
+            self.seconds[stage] = self.seconds.get(stage, 0.0) + time.perf_counter() - t
+
+    def total(self) -> float:
+        """Seconds since the timer was made."""
+        return time.perf_counter() - self._start
+
+
+@dataclasses.dataclass(frozen=True)
+class _Pairs:
+    """Antipodal contact pairs of one round, one per surface point that has one."""
+
+    p1: np.ndarray  # (m, 3) metres: first contacts (the surface samples)
+    p2: np.ndarray  # (m, 3) metres: second contacts (the ray exits)
+    n1: np.ndarray  # (m, 3) inward unit normals at p1
+    n2: np.ndarray  # (m, 3) inward unit normals at p2
+    width: np.ndarray  # (m,) metres
+    roll: np.ndarray  # (m,) radians: the first approach angle about the closing axis
+
+
+def _antipodal_pairs(p1: np.ndarray, n1: np.ndarray, roll: np.ndarray,
+                     hits: tuple[np.ndarray, np.ndarray, np.ndarray],
+                     gripper: ParallelJawGripper, mu: float, rays_per_sample: int) -> _Pairs:
+    """The pairs whose width fits the opening and whose axis lies in both friction cones:
+    per surface point ``p1 (b, 3)``, the valid ray (of ``hits``, ``rays_per_sample`` per
+    point) deepest inside the second cone."""
+    ok, p2, n2 = hits
+    b = len(p1)
+    cos_cone = 1.0 / math.sqrt(1.0 + mu * mu)
+    p1r = np.repeat(p1, rays_per_sample, axis=0)
+    n1r = np.repeat(n1, rays_per_sample, axis=0)
+    axis = p2 - p1r
+    width = np.linalg.norm(axis, axis=1)
+    axis /= np.where(width > 0, width, 1.0)[:, None]
+    in1 = np.einsum("ij,ij->i", axis, n1r)
+    in2 = -np.einsum("ij,ij->i", axis, n2)
+    valid = (ok & (width >= gripper.min_width) & (width <= gripper.max_width)
+             & (width > 0) & (in1 >= cos_cone) & (in2 >= cos_cone))
+    score = np.where(valid, in2, -np.inf).reshape(b, rays_per_sample)
+    best = np.argmax(score, axis=1)
+    has = np.isfinite(score[np.arange(b), best])
+    pick = np.flatnonzero(has) * rays_per_sample + best[has]
+    return _Pairs(p1r[pick], p2[pick], n1r[pick], n2[pick], width[pick], roll[has])
+
+
+def _approach_poses(pairs: _Pairs, approach_angles: int, tcp_offset: float) -> np.ndarray:
+    """``(m * approach_angles, 4, 4)`` poses: each pair's approaches, evenly spaced about its
+    closing axis from its ``roll``."""
+    angles = (pairs.roll[:, None]
+              + (2.0 * math.pi / approach_angles) * np.arange(approach_angles)[None, :])
+    return _poses(pairs.p1, pairs.p2, angles, tcp_offset).reshape(-1, 4, 4)
+
+
+def _scored_grasps(obj: GraspObject, pairs: _Pairs, poses: np.ndarray, free: np.ndarray,
+                   need: int, *, approach_angles: int, friction: float, num_edges: int,
+                   torsion: float, tcp_offset: float) -> tuple[Grasps, int]:
+    """The first ``need`` collision-free poses as scored grasps, and the number of pairs
+    scored. The score depends on the contacts only, not the approach: each pair is scored
+    once for all its free approaches."""
+    m = len(pairs.width)
+    free_pair = free.reshape(m, approach_angles)
+    pose_pair = np.repeat(np.arange(m), approach_angles)[free]
+    scored = np.flatnonzero(free_pair.any(axis=1))
+    keep_pose = np.flatnonzero(free)
+    if len(keep_pose) > need:
+        keep_pose = keep_pose[:need]
+        pose_pair = pose_pair[:need]
+        scored = np.unique(pose_pair)
+    contacts = np.stack([pairs.p1[scored], pairs.p2[scored]], axis=1)
+    normals = np.stack([pairs.n1[scored], pairs.n2[scored]], axis=1)
+    closure, eps = _score(obj, contacts, normals, friction=friction, num_edges=num_edges,
+                          torsion=torsion)
+    slot = np.searchsorted(scored, pose_pair)
+    grasps = Grasps(poses=poses[keep_pose], widths=pairs.width[pose_pair],
+                    contacts=contacts[slot], normals=normals[slot],
+                    force_closure=closure[slot], epsilon=eps[slot],
+                    tcp_offsets=np.full(len(keep_pose), tcp_offset))
+    return grasps, len(scored)
 
 
 # ---------------------------------------------------------------------------- public
@@ -338,98 +432,50 @@ def sample_antipodal_grasps(obj: GraspObject, gripper: ParallelJawGripper, count
     mesh = obj.mesh
     engine = ray_engine_name(mesh)
     logger.info("antipodal sampling on %s: ray engine %s", obj.name, engine)
-    size = float(obj.characteristic_length)
-    offset = _RAY_OFFSET * size
-    cos_cone = 1.0 / math.sqrt(1.0 + mu * mu)
-    half_angle = math.atan(mu)
+    offset = _RAY_OFFSET * float(obj.characteristic_length)
     body = gripper.body()
-    seconds = dict.fromkeys(("sample", "rays", "pairs", "collision", "scoring"), 0.0)
+    timer = _StageTimer(("sample", "rays", "pairs", "collision", "scoring"))
     n_samples = n_pairs = n_candidates = n_free = n_closure = n_scored = rounds = 0
     kept: list[Grasps] = []
     found = 0
-    t_start = time.perf_counter()
     antipodal = count - num_negatives  # the rest come from the negatives' source below
     while found < antipodal and n_samples < max_samples:
         rounds += 1
         b = min(batch_size, max_samples - n_samples)
         n_samples += b
-        t0 = time.perf_counter()
-        p1, n1, _ = _sample_surface(mesh, b, gen)
-        dirs = _cone_directions(n1, half_angle, rays_per_sample, gen)
-        offsets = gen.random(b) * (2.0 * math.pi)
-        t1 = time.perf_counter()
-        origins = np.repeat(p1 + offset * n1, rays_per_sample, axis=0)
-        ok, p2, n2 = _cast_exit_rays(mesh, origins, dirs.reshape(-1, 3), 2.0 * offset)
-        t2 = time.perf_counter()
-
-        p1r = np.repeat(p1, rays_per_sample, axis=0)
-        n1r = np.repeat(n1, rays_per_sample, axis=0)
-        axis = p2 - p1r
-        width = np.linalg.norm(axis, axis=1)
-        axis /= np.where(width > 0, width, 1.0)[:, None]
-        in1 = np.einsum("ij,ij->i", axis, n1r)
-        in2 = -np.einsum("ij,ij->i", axis, n2)
-        valid = (ok & (width >= gripper.min_width) & (width <= gripper.max_width)
-                 & (width > 0) & (in1 >= cos_cone) & (in2 >= cos_cone))
-        # One pair per surface point: the valid ray deepest inside the second cone.
-        score = np.where(valid, in2, -np.inf).reshape(b, rays_per_sample)
-        best = np.argmax(score, axis=1)
-        has = np.isfinite(score[np.arange(b), best])
-        pick = np.flatnonzero(has) * rays_per_sample + best[has]
-        pair_p1, pair_p2 = p1r[pick], p2[pick]
-        pair_n1, pair_n2 = n1r[pick], n2[pick]
-        pair_w = width[pick]
-        m = len(pick)
-        n_pairs += m
-        angles = (offsets[has][:, None]
-                  + (2.0 * math.pi / approach_angles) * np.arange(approach_angles)[None, :])
-        poses = _poses(pair_p1, pair_p2, angles, gripper.tcp_offset).reshape(-1, 4, 4)
+        with timer("sample"):
+            p1, n1, _ = _sample_surface(mesh, b, gen)
+            dirs = _cone_directions(n1, math.atan(mu), rays_per_sample, gen)
+            roll = gen.random(b) * (2.0 * math.pi)
+        with timer("rays"):
+            origins = np.repeat(p1 + offset * n1, rays_per_sample, axis=0)
+            hits = _cast_exit_rays(mesh, origins, dirs.reshape(-1, 3), 2.0 * offset)
+        with timer("pairs"):
+            pairs = _antipodal_pairs(p1, n1, roll, hits, gripper, mu, rays_per_sample)
+            poses = _approach_poses(pairs, approach_angles, gripper.tcp_offset)
+        n_pairs += len(pairs.width)
         n_candidates += len(poses)
-        t3 = time.perf_counter()
-
-        collides = np.asarray(obj.collision.in_collision(body, poses), dtype=bool)
-        free = ~collides
+        with timer("collision"):
+            free = ~np.asarray(obj.collision.in_collision(body, poses), dtype=bool)
         n_free += int(free.sum())
-        t4 = time.perf_counter()
-
-        free_pair = free.reshape(m, approach_angles)
-        pose_pair = np.repeat(np.arange(m), approach_angles)[free]
-        # The score depends on the contacts only, not the approach: score each pair once.
-        scored = np.flatnonzero(free_pair.any(axis=1))
-        keep_pose = np.flatnonzero(free)
-        need = antipodal - found
-        if len(keep_pose) > need:
-            keep_pose = keep_pose[:need]
-            pose_pair = pose_pair[:need]
-            scored = np.unique(pose_pair)
-        contacts = np.stack([pair_p1[scored], pair_p2[scored]], axis=1)
-        normals = np.stack([pair_n1[scored], pair_n2[scored]], axis=1)
-        closure, eps = _score(obj, contacts, normals, friction=mu, num_edges=num_edges,
-                              torsion=gamma)
-        n_scored += len(scored)
-        slot = np.searchsorted(scored, pose_pair)
-        grasps = Grasps(poses=poses[keep_pose], widths=pair_w[pose_pair],
-                        contacts=contacts[slot], normals=normals[slot],
-                        force_closure=closure[slot], epsilon=eps[slot],
-                        tcp_offsets=np.full(len(keep_pose), gripper.tcp_offset))
+        with timer("scoring"):
+            grasps, scored = _scored_grasps(obj, pairs, poses, free, antipodal - found,
+                                            approach_angles=approach_angles, friction=mu,
+                                            num_edges=num_edges, torsion=gamma,
+                                            tcp_offset=gripper.tcp_offset)
+        n_scored += scored
         n_closure += int(grasps.force_closure.sum())
         kept.append(grasps)
         found += len(grasps)
-        t5 = time.perf_counter()
-        seconds["sample"] += t1 - t0
-        seconds["rays"] += t2 - t1
-        seconds["pairs"] += t3 - t2
-        seconds["collision"] += t4 - t3
-        seconds["scoring"] += t5 - t4
+    seconds = timer.seconds
     if num_negatives:
         from meshgrasp.negatives import sample_negative_grasps
 
-        t5 = time.perf_counter()
-        negative = sample_negative_grasps(obj, gripper, num_negatives, friction=mu,
-                                          torsion=gamma, num_edges=num_edges, rng=gen)
+        with timer("negatives"):
+            negative = sample_negative_grasps(obj, gripper, num_negatives, friction=mu,
+                                              torsion=gamma, num_edges=num_edges, rng=gen)
         kept.append(negative)
-        seconds["negatives"] = time.perf_counter() - t5
-    seconds["total"] = time.perf_counter() - t_start
+    seconds["total"] = timer.total()
     result = Grasps.concatenate(kept) if kept else Grasps.empty()
     if len(result) < count:
         logger.warning("found %d of %d grasps after %d surface samples (max_samples)",
