@@ -14,7 +14,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.spatial.transform import Rotation
 
-from meshgrasp.objects import load_object, narrowest_width, size_hint
+from meshgrasp.objects import load_object
+from meshgrasp.sizes import narrowest_width, size_hint
 
 
 def _warnings(caplog, mesh, **kwargs):
