@@ -147,6 +147,14 @@ def body_from_boxes(extents: Any, transforms: Any) -> GripperBody:
     Returns
     -------
     GripperBody
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from meshgrasp.collision import body_from_boxes
+    >>> body = body_from_boxes([[0.02, 0.02, 0.02]], np.eye(4)[None])  # one 2 cm cube
+    >>> len(body.pieces)
+    1
     """
     ext = as_float_array("extents", extents, ndim=(2,), last=(3,))
     tfs = as_float_array("transforms", transforms, ndim=(3,))
@@ -187,6 +195,13 @@ def body_from_mesh(mesh: Any, *, convex: bool | None = None) -> GripperBody:
     Returns
     -------
     GripperBody
+
+    Examples
+    --------
+    >>> import trimesh
+    >>> from meshgrasp.collision import body_from_mesh
+    >>> len(body_from_mesh(trimesh.creation.icosphere(radius=0.01)).pieces)
+    1
     """
     import trimesh
 
@@ -251,6 +266,21 @@ class ObjectCollision:
     -----
     Not thread-safe: queries move the body's fcl objects. Use one instance per thread.
     The fcl geometry is built by the first :meth:`in_collision`, not here.
+
+    Examples
+    --------
+    A 2 cm cube inside a 10 cm box collides (a body within the solid counts); 50 cm away it
+    does not:
+
+    >>> import numpy as np
+    >>> import trimesh
+    >>> from meshgrasp.collision import ObjectCollision, body_from_boxes
+    >>> box = ObjectCollision(trimesh.creation.box(extents=(0.1, 0.1, 0.1)))
+    >>> cube = body_from_boxes([[0.02, 0.02, 0.02]], np.eye(4)[None])
+    >>> away = np.eye(4)
+    >>> away[0, 3] = 0.5
+    >>> box.in_collision(cube, np.stack([np.eye(4), away]))
+    array([ True, False])
     """
 
     def __init__(self, mesh: Any, parts: Sequence[Any] = (), *, solid: str = "auto"):

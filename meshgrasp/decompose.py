@@ -79,7 +79,15 @@ DEFAULTS: dict[str, Any] = {
 
 
 def default_cache_dir() -> pathlib.Path:
-    """The cache folder used when no ``cache_dir`` is given (see the module docstring)."""
+    """The cache folder used when no ``cache_dir`` is given (see the module docstring).
+
+    Examples
+    --------
+    >>> import pathlib
+    >>> from meshgrasp.decompose import default_cache_dir
+    >>> isinstance(default_cache_dir(), pathlib.Path)
+    True
+    """
     env = os.environ.get("MESHGRASP_CACHE_DIR")
     if env:
         return pathlib.Path(env).expanduser()
@@ -99,7 +107,19 @@ def coacd_version() -> str:
 
 
 def cache_key(vertices: np.ndarray, faces: np.ndarray, params: dict[str, Any]) -> str:
-    """SHA-256 hex digest of the mesh content, the parameters and the CoACD version."""
+    """SHA-256 hex digest of the mesh content, the parameters and the CoACD version.
+
+    Examples
+    --------
+    The key changes with the parameters (and with the mesh and the CoACD version):
+
+    >>> import trimesh
+    >>> from meshgrasp.decompose import cache_key
+    >>> box = trimesh.creation.box(extents=(0.05, 0.04, 0.1))
+    >>> key = cache_key(box.vertices, box.faces, {"seed": 0})
+    >>> len(key), key == cache_key(box.vertices, box.faces, {"seed": 1})
+    (64, False)
+    """
     h = hashlib.sha256()
     h.update(f"meshgrasp-coacd-{_CACHE_FORMAT}-{coacd_version()}\n".encode())
     h.update(json.dumps(params, sort_keys=True).encode())
