@@ -73,6 +73,7 @@ def _batch(seed, b, n, m, soft):
     return W * 10.0 ** rng.integers(-3, 4, size=b)[:, None, None]
 
 
+@pytest.mark.slow
 @settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(seed=st.integers(0, 2**32 - 1), b=st.integers(1, 200), n=st.integers(3, 5),
        m=st.sampled_from([3, 4, 8]), soft=st.booleans(), method=st.sampled_from(METHODS))

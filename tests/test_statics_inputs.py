@@ -157,6 +157,7 @@ def test_exact_and_theorem_verdicts_survive_extreme_object_scales():
         assert li_closure(scale * tri, inward, friction=0.5)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("scale", [1e-300, 1e-9, 1e100, 1e200, 1e300])
 def test_a_scaled_batch_scales_every_score(scale):
     # W * 1e100 gave NaN epsilon for some grasps and NaN volume for most; from 1e200 on,
