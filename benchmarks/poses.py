@@ -37,13 +37,13 @@ import trimesh  # noqa: E402
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from meshgrasp.closure import is_force_closure  # noqa: E402
 from meshgrasp.grippers import ParallelJawGripper  # noqa: E402
 from meshgrasp.jaws import close_jaws  # noqa: E402
 from meshgrasp.negatives import normal_approach_poses  # noqa: E402
 from meshgrasp.objects import load_object  # noqa: E402
 from meshgrasp.poseeval import GRASPNET_FRICTIONS, evaluate_poses, patch_wrenches  # noqa: E402
 from meshgrasp.sampling import default_torsion, sample_antipodal_grasps  # noqa: E402
+from meshgrasp.statics.closure import is_force_closure  # noqa: E402
 
 
 def objects(quick: bool) -> dict[str, object]:

@@ -48,11 +48,11 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from meshgrasp.closure import decide, is_force_closure  # noqa: E402
 from meshgrasp.pair_epsilon import pair_closure_and_epsilon  # noqa: E402
-from meshgrasp.quality import closure_and_epsilon, epsilon_quality  # noqa: E402
+from meshgrasp.statics.closure import decide, is_force_closure  # noqa: E402
+from meshgrasp.statics.quality import closure_and_epsilon, epsilon_quality  # noqa: E402
+from meshgrasp.statics.wrench import wrench_matrix  # noqa: E402
 from meshgrasp.triple_epsilon import triple_closure_and_epsilon  # noqa: E402
-from meshgrasp.wrench import wrench_matrix  # noqa: E402
 
 TORSION = 0.005  # soft-finger gamma, metres
 BOX_HALF = np.array([0.05, 0.03, 0.02])  # metres

@@ -9,18 +9,19 @@ trimesh, fcl, rerun or coacd import until needed).
 
 from __future__ import annotations
 
-import importlib
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
+
+from meshgrasp._lazy import attach
 
 __version__ = "0.1.0"
 
 #: public name -> module that defines it: the one list of meshgrasp's public API
 _EXPORTS: dict[str, str] = {
-    "wrench_matrix": "meshgrasp.wrench",
-    "is_force_closure": "meshgrasp.closure",
-    "is_force_closure_exact": "meshgrasp.closure_exact",
-    "epsilon_quality": "meshgrasp.quality",
-    "volume_quality": "meshgrasp.quality",
+    "wrench_matrix": "meshgrasp.statics.wrench",
+    "is_force_closure": "meshgrasp.statics.closure",
+    "is_force_closure_exact": "meshgrasp.statics.closure_exact",
+    "epsilon_quality": "meshgrasp.statics.quality",
+    "volume_quality": "meshgrasp.statics.quality",
     "load_object": "meshgrasp.objects",
     "GraspObject": "meshgrasp.objects",
     "sample_contacts": "meshgrasp.sampling",
@@ -38,8 +39,6 @@ __all__ = sorted(["__version__", *_EXPORTS])
 
 if TYPE_CHECKING:  # pragma: no cover; kept equal to _EXPORTS by tests/test_package.py
     # "name as name": an explicit re-export, for type checkers and linters
-    from meshgrasp.closure import is_force_closure as is_force_closure
-    from meshgrasp.closure_exact import is_force_closure_exact as is_force_closure_exact
     from meshgrasp.grasps import ContactSets as ContactSets
     from meshgrasp.grasps import Grasps as Grasps
     from meshgrasp.grippers import ParallelJawGripper as ParallelJawGripper
@@ -48,22 +47,14 @@ if TYPE_CHECKING:  # pragma: no cover; kept equal to _EXPORTS by tests/test_pack
     from meshgrasp.objects import load_object as load_object
     from meshgrasp.poseeval import evaluate_poses as evaluate_poses
     from meshgrasp.posefiles import read_poses as read_poses
-    from meshgrasp.quality import epsilon_quality as epsilon_quality
-    from meshgrasp.quality import volume_quality as volume_quality
     from meshgrasp.sampling import sample_antipodal_grasps as sample_antipodal_grasps
     from meshgrasp.sampling import sample_contact_sets as sample_contact_sets
     from meshgrasp.sampling import sample_contacts as sample_contacts
-    from meshgrasp.wrench import wrench_matrix as wrench_matrix
+    from meshgrasp.statics.closure import is_force_closure as is_force_closure
+    from meshgrasp.statics.closure_exact import is_force_closure_exact as is_force_closure_exact
+    from meshgrasp.statics.quality import epsilon_quality as epsilon_quality
+    from meshgrasp.statics.quality import volume_quality as volume_quality
+    from meshgrasp.statics.wrench import wrench_matrix as wrench_matrix
 
 
-def __getattr__(name: str) -> Any:
-    module = _EXPORTS.get(name)
-    if module is None:
-        raise AttributeError(f"module 'meshgrasp' has no attribute {name!r}")
-    value = getattr(importlib.import_module(module), name)
-    globals()[name] = value
-    return value
-
-
-def __dir__() -> list[str]:
-    return __all__
+__getattr__, __dir__ = attach(globals(), _EXPORTS)

@@ -4,7 +4,7 @@
 point contacts) list every hyperplane that can be a facet of their wrench set's hull, each
 with its support values over the columns and a conditioning ``kappa``. This module turns
 those into a verdict and epsilon per grasp, or sends the grasp to the general path
-(:func:`meshgrasp.quality.closure_and_epsilon`); see ``pair_epsilon``'s docstring for the
+(:func:`meshgrasp.statics.quality.closure_and_epsilon`); see ``pair_epsilon``'s docstring for the
 rules and the tolerances (``FACET_*`` in :mod:`meshgrasp.tolerances`).
 """
 
@@ -46,7 +46,7 @@ class FacetReport:
     fast : int
         Verdict and epsilon from the facets alone.
     boundary : int
-        Epsilon from the facets, verdict from :func:`meshgrasp.closure.decide` (the facet
+        Epsilon from the facets, verdict from :func:`meshgrasp.statics.closure.decide` (the facet
         answer was too close to zero to imply it).
     fallback : dict of str to int
         Grasps sent to the general path (qhull), by reason: ``model`` (outside the
@@ -156,12 +156,12 @@ def resolve(W: np.ndarray, eps: np.ndarray, code: np.ndarray, what: str
             ) -> tuple[np.ndarray, np.ndarray, FacetReport]:
     """Verdicts and epsilon of a batch ``W (b, d, K)`` from :func:`answer`'s outcome.
 
-    Rows near the boundary take :func:`meshgrasp.closure.decide`'s verdict; rows coded
+    Rows near the boundary take :func:`meshgrasp.statics.closure.decide`'s verdict; rows coded
     ``FLAT`` and above (``MODEL`` and ``COINCIDENT`` set by the caller) go to
-    :func:`meshgrasp.quality.closure_and_epsilon`. Logs the tally at debug level.
+    :func:`meshgrasp.statics.quality.closure_and_epsilon`. Logs the tally at debug level.
     """
-    from meshgrasp.closure import decide
-    from meshgrasp.quality import closure_and_epsilon
+    from meshgrasp.statics.closure import decide
+    from meshgrasp.statics.quality import closure_and_epsilon
 
     closure = code == FAST_YES
     eps = np.where(closure | (code == BOUNDARY), eps, 0.0)

@@ -1,7 +1,7 @@
 """L-infinity epsilon: the largest ball in the Minkowski sum of per-contact wrench sets.
 
 The set. Contact ``i`` with linearized-cone generators ``w_i1 .. w_ig`` (the columns of a
-wrench matrix that belong to it, unit normal force each, see :mod:`meshgrasp.wrench`) can
+wrench matrix that belong to it, unit normal force each, see :mod:`meshgrasp.statics.wrench`) can
 apply any wrench of ``A_i = conv({0} U {w_i1 .. w_ig})``: a force in its (linearized)
 cone with normal component at most 1, each contact bounded on its own. The grasp wrench
 set is the Minkowski sum ``S = A_1 + ... + A_n``, and the L-infinity epsilon is the radius
@@ -43,7 +43,7 @@ epsilon for a closure grasp, whose hull holds the origin, is the ball of ``L``):
 * The origin is interior to ``S`` exactly when it is interior to ``conv(W)`` (force
   closure): the cone spanned by ``S`` is the cone spanned by ``W``. So a grasp that is not
   force closure scores 0, like the L1 epsilon, and is decided by
-  :func:`meshgrasp.closure.decide` before any hull.
+  :func:`meshgrasp.statics.closure.decide` before any hull.
 """
 
 from __future__ import annotations
@@ -55,7 +55,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from meshgrasp._checks import check_int, check_positive
-from meshgrasp.closure import as_wrench_batch, decide
+from meshgrasp.statics.closure import as_wrench_batch, decide
 from meshgrasp.tolerances import LINF_EXACT_RTOL
 
 __all__ = ["LinfEpsilon", "linf_epsilon", "linf_epsilon_direct", "support_function"]

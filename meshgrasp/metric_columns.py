@@ -141,7 +141,7 @@ def metric_columns(obj: Any, gripper: Any, grasps: Any, metrics: tuple[str, ...]
                                 "mass": mass, "directions": 26, "method": "lp"}
     if "linf" in metrics:
         from meshgrasp.linf import linf_epsilon
-        from meshgrasp.wrench import wrench_matrix
+        from meshgrasp.statics.wrench import wrench_matrix
 
         if n:
             W = wrench_matrix(grasps.contacts, grasps.normals, friction=friction,

@@ -1,13 +1,13 @@
 """Exact Ferrari–Canny epsilon of two soft-finger contacts, read from the wrench set's structure.
 
-The general path (:func:`meshgrasp.quality.closure_and_epsilon`) builds the 6-D convex hull
+The general path (:func:`meshgrasp.statics.quality.closure_and_epsilon`) builds the 6-D convex hull
 of the ``4 m`` wrench columns with qhull, about 2-5 ms per grasp at ``m = 8``. Two soft
 fingers are not a general point cloud, and their hull's facets can be listed directly.
 
 Structure
 ---------
 Contact ``i``'s ``2 m`` columns are ``a_ij +/- t_i`` with ``a_ij = [d_j ; r_i x d_j / rho]``
-and ``t_i = [0 ; gamma n_i / rho]`` (:mod:`meshgrasp.wrench`). The ``d_j`` are the vertices
+and ``t_i = [0 ; gamma n_i / rho]`` (:mod:`meshgrasp.statics.wrench`). The ``d_j`` are the vertices
 of a regular m-gon and ``d -> [d ; r_i x d / rho]`` is linear, so contact ``i``'s set
 ``P_i`` is a prism (m-gon x segment) spanning a 3-D affine subspace of ``R^6``. A facet
 ``F`` of ``conv(P_1 u P_2)`` meets each prism in a face, and ``dim F = 5`` needs
@@ -54,7 +54,7 @@ the supporting candidates with ``err <= FACET_RELIABLE_TOL * scale`` (trusted on
   (``quality.closure_and_epsilon``);
 * otherwise the inscribed ball of radius epsilon proves an LP margin
   ``t* >= lam / (K (1 + lam))``, ``lam = epsilon / |mean column|``: at or above
-  ``FACET_LP_SAFE_MARGIN`` the grasp is closure; below it :func:`meshgrasp.closure.decide`
+  ``FACET_LP_SAFE_MARGIN`` the grasp is closure; below it :func:`meshgrasp.statics.closure.decide`
   gives the verdict, as on the general path, and epsilon is the facet answer where it
   says closure.
 
@@ -72,8 +72,8 @@ import numpy as np
 
 from meshgrasp import facet_epsilon as fe
 from meshgrasp.facet_epsilon import polygon_extremes
+from meshgrasp.statics.wrench import wrench_matrix
 from meshgrasp.tolerances import SURFACE_TOL
-from meshgrasp.wrench import wrench_matrix
 
 __all__ = ["pair_closure_and_epsilon", "pair_facets"]
 
@@ -315,7 +315,7 @@ def pair_closure_and_epsilon(points, normals, *, friction, torsion, num_edges: i
     """Force closure and Ferrari–Canny epsilon of two soft-finger contacts, without qhull.
 
     The same verdicts and values as ``closure_and_epsilon(wrench_matrix(...))`` (the
-    general path, :mod:`meshgrasp.quality`), from the facets of the wrench set's
+    general path, :mod:`meshgrasp.statics.quality`), from the facets of the wrench set's
     structure (module docstring); grasps it cannot settle go to the general path.
 
     Parameters
@@ -344,7 +344,7 @@ def pair_closure_and_epsilon(points, normals, *, friction, torsion, num_edges: i
     force_closure : bool or (b,) bool
     epsilon : float or (b,) float64
         Unsigned, dimensionless (0.0 where not force closure), as
-        :func:`meshgrasp.quality.closure_and_epsilon`.
+        :func:`meshgrasp.statics.quality.closure_and_epsilon`.
     report : FacetReport
         Only with ``return_report=True``.
 

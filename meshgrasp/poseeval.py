@@ -52,10 +52,10 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from meshgrasp._checks import check_int, check_positive
-from meshgrasp.closure import is_force_closure
 from meshgrasp.jaws import PAD_SPACING, PATCH_TOLERANCE, JawClosure, as_poses, close_jaws
-from meshgrasp.quality import epsilon_quality
-from meshgrasp.wrench import wrench_matrix
+from meshgrasp.statics.closure import is_force_closure
+from meshgrasp.statics.quality import epsilon_quality
+from meshgrasp.statics.wrench import wrench_matrix
 
 if TYPE_CHECKING:  # pragma: no cover
     from meshgrasp.grippers import ParallelJawGripper

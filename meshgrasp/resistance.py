@@ -17,11 +17,11 @@ which solve a QP per external wrench; here the answer is a number, not a pass/fa
 
 Two cone models:
 
-* ``method="lp"``: the linearized pyramids of :mod:`meshgrasp.wrench` (inscribed; edge
+* ``method="lp"``: the linearized pyramids of :mod:`meshgrasp.statics.wrench` (inscribed; edge
   ``d_j`` has unit normal component, so contact ``i``'s normal force is the sum of its
   edge weights), one HiGHS LP per grasp holding every direction with a shared ``alpha``;
 * ``method="socp"``: the true cones, ``||f_t|| <= mu f_n`` and ``|tau| <= gamma f_n``
-  (the soft-finger model of :mod:`meshgrasp.closure_exact`), one Clarabel SOCP per grasp
+  (the soft-finger model of :mod:`meshgrasp.statics.closure_exact`), one Clarabel SOCP per grasp
   holding every direction.
 
 The pyramid lies inside the cone, so the SOCP value is never below the LP value (a test
@@ -39,8 +39,8 @@ from __future__ import annotations
 import numpy as np
 
 from meshgrasp._checks import as_float_array, check_int, check_positive
+from meshgrasp.statics.wrench import tangent_basis, validate_contacts, wrench_matrix
 from meshgrasp.tolerances import RESISTANCE_ZERO_TOL
-from meshgrasp.wrench import tangent_basis, validate_contacts, wrench_matrix
 
 __all__ = ["wrench_resistance", "default_directions", "METHODS"]
 
@@ -95,7 +95,7 @@ def _lp_one(W: np.ndarray, contacts: int, tasks: np.ndarray, fmax: float) -> flo
     instead of one per task: about half the time of the per-task dual simplex with basis
     reuse, whose bases rarely carried over between the 26 default directions.
     """
-    from meshgrasp.closure import _highs
+    from meshgrasp.statics.closure import _highs
 
     d, K = W.shape
     g = K // contacts

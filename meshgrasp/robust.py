@@ -222,9 +222,9 @@ def _pair_scores(points: np.ndarray, normals: np.ndarray, friction: np.ndarray, 
     pair_closure_and_epsilon`, no hull; it hands frictionless or torsion-free grasps to
     the general hull path itself). Closure alone: the batched closure test.
     """
-    from meshgrasp.closure import decide
     from meshgrasp.pair_epsilon import pair_closure_and_epsilon
-    from meshgrasp.wrench import wrench_matrix
+    from meshgrasp.statics.closure import decide
+    from meshgrasp.statics.wrench import wrench_matrix
 
     if len(points) == 0:
         return np.zeros(0, dtype=bool), np.zeros(0)

@@ -14,8 +14,8 @@ parameters and a random generator (same seed, same output):
   7+ frictionless contacts), chosen so that random sets are likely to close, scored and
   returned best first.
 
-Statics (wrench matrices, closure, epsilon) come from :mod:`meshgrasp.wrench`,
-:mod:`meshgrasp.closure` and :mod:`meshgrasp.quality`; collision from the object's
+Statics (wrench matrices, closure, epsilon) come from :mod:`meshgrasp.statics.wrench`,
+:mod:`meshgrasp.statics.closure` and :mod:`meshgrasp.statics.quality`; collision from the object's
 :class:`~meshgrasp.collision.ObjectCollision`.
 """
 
@@ -39,13 +39,13 @@ from meshgrasp._surface import (
     _sample_surface,
     ray_engine_name,
 )
-from meshgrasp.closure import balancing_support
 from meshgrasp.grasps import ContactSets, Grasps
 from meshgrasp.pair_epsilon import pair_closure_and_epsilon
-from meshgrasp.quality import closure_and_epsilon
-from meshgrasp.theorems import li_closure
+from meshgrasp.statics.closure import balancing_support
+from meshgrasp.statics.quality import closure_and_epsilon
+from meshgrasp.statics.theorems import li_closure
+from meshgrasp.statics.wrench import wrench_matrix
 from meshgrasp.triple_epsilon import triple_closure_and_epsilon
-from meshgrasp.wrench import wrench_matrix
 
 if TYPE_CHECKING:  # pragma: no cover
 
@@ -536,7 +536,7 @@ def _vertex_sets(points: np.ndarray, normals: np.ndarray, k: int, center: np.nda
                  length: float, greedy: np.ndarray, rng: np.random.Generator) -> np.ndarray:
     """Frictionless sets from random vertices of each pool's balance polytope.
 
-    The contacts of a balancing support (:func:`meshgrasp.closure.balancing_support`) of
+    The contacts of a balancing support (:func:`meshgrasp.statics.closure.balancing_support`) of
     the pool's frictionless wrenches are form closure by themselves; the support is padded
     to ``k`` with the greedy picks. A pool with no balancing subset keeps its greedy set.
     Flat faces make low-rank supports common (two opposite contacts on one line), hence
@@ -600,7 +600,7 @@ def sample_contact_sets(obj: GraspObject, num_contacts: int, count: int, *, fric
     everything else (three point contacts through :mod:`meshgrasp.triple_epsilon`, which
     gives the same verdicts and epsilon without a hull). For three frictional point
     contacts, Li et al.'s theorem
-    (:func:`meshgrasp.theorems.li_closure`, about the true cones) is a fast path: a set it
+    (:func:`meshgrasp.statics.theorems.li_closure`, about the true cones) is a fast path: a set it
     finds not closure is not closure with the inscribed pyramids either, so it gets
     ``False`` and epsilon 0 without an LP or a hull; the others are scored as usual. The
     verdicts are therefore identical to the LP's.

@@ -7,7 +7,7 @@ are listed from the wrench set's structure and the decisions are
 Structure
 ---------
 Contact ``k``'s ``m`` columns are ``c_k + cos(phi_j) E1_k + sin(phi_j) E2_k``
-(:mod:`meshgrasp.wrench`; ``c_k = [n_k ; r_k x n_k / rho]``, ``E1_k, E2_k`` the images of
+(:mod:`meshgrasp.statics.wrench`; ``c_k = [n_k ; r_k x n_k / rho]``, ``E1_k, E2_k`` the images of
 ``mu t1, mu t2``): a regular m-gon ``P_k`` in a 2-D affine plane of ``R^6``. When the three
 planes' directions span ``R^6`` (the matrix ``B = [E1_1 E2_1 E1_2 E2_2 E1_3 E2_3]`` is
 invertible), a hyperplane is a covector ``nu`` with one 2-D block ``nu_k`` per contact in
@@ -41,8 +41,8 @@ import numpy as np
 
 from meshgrasp import facet_epsilon as fe
 from meshgrasp.facet_epsilon import cross4, polygon_extremes
+from meshgrasp.statics.wrench import wrench_matrix
 from meshgrasp.tolerances import RANK_TOL, SURFACE_TOL
-from meshgrasp.wrench import wrench_matrix
 
 __all__ = ["triple_closure_and_epsilon", "triple_facets"]
 

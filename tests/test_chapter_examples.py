@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 from scipy.optimize import linprog
 
-from meshgrasp.closure import METHODS, decide, is_force_closure, reduced_row_echelon
-from meshgrasp.wrench import wrench_matrix
+from meshgrasp.statics.closure import METHODS, decide, is_force_closure, reduced_row_echelon
+from meshgrasp.statics.wrench import wrench_matrix
 
 
 def _rectangle(l1, l2, l3, l4, w=3.0, h=2.0):

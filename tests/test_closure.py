@@ -4,10 +4,16 @@ import numpy as np
 import pytest
 from scipy.optimize import linprog
 
-from meshgrasp.closure import METHODS, balancing_support, closure_margin, decide, is_force_closure
-from meshgrasp.closure_exact import is_force_closure_exact
+from meshgrasp.statics.closure import (
+    METHODS,
+    balancing_support,
+    closure_margin,
+    decide,
+    is_force_closure,
+)
+from meshgrasp.statics.closure_exact import is_force_closure_exact
+from meshgrasp.statics.wrench import wrench_matrix
 from meshgrasp.tolerances import CLOSURE_MARGIN
-from meshgrasp.wrench import wrench_matrix
 
 
 def _random_grasps(rng, b, n, *, torsion=0.0, num_edges=6, noise=0.4):

@@ -10,9 +10,13 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from meshgrasp.closure import closure_margin, is_force_closure
-from meshgrasp.closure_exact import FALLBACK_EDGES, exact_cone_margin, is_force_closure_exact
-from meshgrasp.wrench import wrench_matrix
+from meshgrasp.statics.closure import closure_margin, is_force_closure
+from meshgrasp.statics.closure_exact import (
+    FALLBACK_EDGES,
+    exact_cone_margin,
+    is_force_closure_exact,
+)
+from meshgrasp.statics.wrench import wrench_matrix
 
 LENGTHS = (1e-3, 0.01, 0.05, 1.0, 100.0)
 
@@ -116,7 +120,7 @@ def test_exact_closure_with_tiny_friction_needs_no_division_by_it(mu):
 def test_an_uncertified_socp_falls_back_to_the_inscribed_pyramids(monkeypatch):
     # Where the SOCP's forces prove nothing (here: forced), a certified LP optimum on the
     # inscribed pyramids is the proof; a grasp that is not closure gets none.
-    import meshgrasp.closure_exact as exact
+    import meshgrasp.statics.closure_exact as exact
 
     monkeypatch.setattr(exact, "_socp_margin", lambda *args: (-np.inf, 0.0))
     (p, n), = _near_line_closures(1)

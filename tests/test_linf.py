@@ -5,11 +5,11 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from meshgrasp.closure import is_force_closure
 from meshgrasp.linf import linf_epsilon, linf_epsilon_direct, support_function
-from meshgrasp.quality import epsilon_quality
+from meshgrasp.statics.closure import is_force_closure
+from meshgrasp.statics.quality import epsilon_quality
+from meshgrasp.statics.wrench import wrench_matrix
 from meshgrasp.tolerances import LINF_EXACT_RTOL
-from meshgrasp.wrench import wrench_matrix
 
 
 def _closure_grasp(rng, n, *, torsion=0.0, num_edges=4, friction=0.5):

@@ -1,6 +1,7 @@
 """The package itself: cheap import, every public name resolves, containers behave."""
 
 import ast
+import importlib
 import inspect
 import subprocess
 import sys
@@ -9,6 +10,7 @@ import numpy as np
 import pytest
 
 import meshgrasp
+import meshgrasp.statics
 from meshgrasp.grasps import ContactSets, Grasps
 
 
@@ -25,16 +27,30 @@ def test_every_public_name_resolves(name):
     assert getattr(meshgrasp, name) is not None
 
 
-def test_public_api_is_declared_once():
+@pytest.mark.parametrize("package", [meshgrasp, meshgrasp.statics], ids=lambda p: p.__name__)
+def test_public_api_is_declared_once(package):
     """``__all__`` derives from ``_EXPORTS`` and the TYPE_CHECKING imports name the same."""
-    assert meshgrasp.__all__ == sorted(["__version__", *meshgrasp._EXPORTS])
-    tree = ast.parse(inspect.getsource(meshgrasp))
+    extra = ["__version__"] if package is meshgrasp else []
+    assert package.__all__ == sorted([*extra, *package._EXPORTS])
+    tree = ast.parse(inspect.getsource(package))
     block = next(node for node in tree.body
                  if isinstance(node, ast.If) and ast.unparse(node.test) == "TYPE_CHECKING")
     imports = [(alias, node.module) for node in block.body
                if isinstance(node, ast.ImportFrom) for alias in node.names]
     assert all(alias.asname == alias.name for alias, _ in imports)  # explicit re-exports
-    assert {alias.name: module for alias, module in imports} == meshgrasp._EXPORTS
+    assert {alias.name: module for alias, module in imports} == package._EXPORTS
+
+
+def test_statics_api_is_the_union_of_its_modules_all():
+    modules = {m for m in meshgrasp.statics._EXPORTS.values()}
+    union = {name: m for m in sorted(modules) for name in importlib.import_module(m).__all__}
+    assert union == meshgrasp.statics._EXPORTS
+
+
+@pytest.mark.parametrize("name", meshgrasp.statics.__all__)
+def test_every_statics_name_resolves(name):
+    assert getattr(meshgrasp.statics, name) is getattr(
+        importlib.import_module(meshgrasp.statics._EXPORTS[name]), name)
 
 
 def test_unknown_name_raises_attribute_error():

@@ -13,13 +13,13 @@ from hypothesis import strategies as st
 from scipy.spatial import ConvexHull
 
 from meshgrasp import facet_epsilon, pair_epsilon, sampling
-from meshgrasp.closure import decide
 from meshgrasp.grippers import ParallelJawGripper
 from meshgrasp.objects import load_object
 from meshgrasp.pair_epsilon import pair_closure_and_epsilon, pair_facets
-from meshgrasp.quality import closure_and_epsilon
 from meshgrasp.sampling import sample_antipodal_grasps
-from meshgrasp.wrench import wrench_matrix
+from meshgrasp.statics.closure import decide
+from meshgrasp.statics.quality import closure_and_epsilon
+from meshgrasp.statics.wrench import wrench_matrix
 
 ASSETS = pathlib.Path(__file__).resolve().parents[1] / "assets"
 BOX_HALF = np.array([0.03, 0.02, 0.05])

@@ -7,10 +7,10 @@ import numpy as np
 import pytest
 from scipy.spatial import ConvexHull
 
-from meshgrasp import quality
-from meshgrasp.closure import is_force_closure
-from meshgrasp.quality import epsilon_quality, hull_distance, volume_quality
-from meshgrasp.wrench import wrench_matrix
+from meshgrasp.statics import quality
+from meshgrasp.statics.closure import is_force_closure
+from meshgrasp.statics.quality import epsilon_quality, hull_distance, volume_quality
+from meshgrasp.statics.wrench import wrench_matrix
 
 
 def _cross_polytope(d):
@@ -106,7 +106,7 @@ def test_degenerate_sets_score_zero_silently(capfd):
 
 def test_hull_failure_on_a_closure_grasp_is_nan_and_logged(monkeypatch, caplog):
     monkeypatch.setattr(quality, "_hull", lambda points: None)
-    with caplog.at_level(logging.WARNING, logger="meshgrasp.quality"):
+    with caplog.at_level(logging.WARNING, logger="meshgrasp.statics.quality"):
         assert np.isnan(epsilon_quality(_cross_polytope(3)))
     assert "qhull" in caplog.text
 
@@ -147,12 +147,12 @@ def test_qhull_failures_are_caught_silently(capfd):
 
 
 def test_volume_is_nan_not_zero_when_qhull_refuses_a_full_rank_set(monkeypatch, caplog):
-    from meshgrasp import quality
+    from meshgrasp.statics import quality
 
     W = np.random.default_rng(0).normal(size=(6, 20))
     assert quality.volume_quality(W) > 0
     monkeypatch.setattr(quality, "_hull", lambda points: None)
-    with caplog.at_level("WARNING", logger="meshgrasp.quality"):
+    with caplog.at_level("WARNING", logger="meshgrasp.statics.quality"):
         assert np.isnan(quality.volume_quality(W))
     assert "volume is NaN" in caplog.text
 

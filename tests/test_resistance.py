@@ -116,7 +116,7 @@ def _per_direction_reference(p, normals, friction, torsion, fmax, tasks):
     """min over tasks of one scipy linprog per task: max alpha, W y + alpha w_k = 0."""
     from scipy.optimize import linprog
 
-    from meshgrasp.wrench import wrench_matrix
+    from meshgrasp.statics.wrench import wrench_matrix
 
     W = wrench_matrix(p, normals, friction=friction, num_edges=8, torsion=torsion,
                       characteristic_length=1.0)

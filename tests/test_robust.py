@@ -122,9 +122,9 @@ def test_noise_free_samples_score_the_nominal_grasp_as_the_hull_path(box):
     # exact antipodal contacts have a zero mean wrench column; the fast pair scorer once
     # divided by its norm (a RuntimeWarning, an error here) on such batches
     from meshgrasp.jaws import close_jaws
-    from meshgrasp.quality import closure_and_epsilon
     from meshgrasp.sampling import default_torsion
-    from meshgrasp.wrench import wrench_matrix
+    from meshgrasp.statics.quality import closure_and_epsilon
+    from meshgrasp.statics.wrench import wrench_matrix
 
     poses = np.concatenate([_pose_at(BOX[2] / 2 - 0.001, from_above=True), _pose_at(0.0)])
     got = robust_quality(box, GRIPPER, poses, samples=5, noise=DEXNET_NOISE.scaled(0.0),

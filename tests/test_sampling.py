@@ -11,12 +11,10 @@ import trimesh
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from meshgrasp import _surface, sampling, theorems
-from meshgrasp.closure import is_force_closure
+from meshgrasp import _surface, sampling
 from meshgrasp.grasps import ContactSets, Grasps
 from meshgrasp.grippers import ParallelJawGripper
 from meshgrasp.objects import load_object
-from meshgrasp.quality import epsilon_quality
 from meshgrasp.sampling import (
     SamplingStats,
     default_torsion,
@@ -24,8 +22,11 @@ from meshgrasp.sampling import (
     sample_contact_sets,
     sample_contacts,
 )
+from meshgrasp.statics import theorems
+from meshgrasp.statics.closure import is_force_closure
+from meshgrasp.statics.quality import epsilon_quality
+from meshgrasp.statics.wrench import wrench_matrix
 from meshgrasp.tolerances import SURFACE_TOL
-from meshgrasp.wrench import wrench_matrix
 
 BOX_EXTENTS = np.array([0.06, 0.04, 0.1])
 SPHERE_RADIUS = 0.03

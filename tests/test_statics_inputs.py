@@ -4,11 +4,16 @@ parameter (issue 8, statics validation)."""
 import numpy as np
 import pytest
 
-from meshgrasp.closure import METHODS, closure_margin, is_force_closure
-from meshgrasp.closure_exact import exact_cone_margin, is_force_closure_exact
-from meshgrasp.quality import closure_and_epsilon, epsilon_quality, hull_distance, volume_quality
-from meshgrasp.theorems import li_closure, nguyen_closure
-from meshgrasp.wrench import wrench_matrix
+from meshgrasp.statics.closure import METHODS, closure_margin, is_force_closure
+from meshgrasp.statics.closure_exact import exact_cone_margin, is_force_closure_exact
+from meshgrasp.statics.quality import (
+    closure_and_epsilon,
+    epsilon_quality,
+    hull_distance,
+    volume_quality,
+)
+from meshgrasp.statics.theorems import li_closure, nguyen_closure
+from meshgrasp.statics.wrench import wrench_matrix
 
 
 def _closure_grasp():

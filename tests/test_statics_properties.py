@@ -4,10 +4,10 @@ import numpy as np
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
-from meshgrasp.closure import METHODS, closure_margin, decide, is_force_closure
-from meshgrasp.closure_exact import exact_cone_margin, is_force_closure_exact
-from meshgrasp.quality import epsilon_quality
-from meshgrasp.wrench import wrench_matrix
+from meshgrasp.statics.closure import METHODS, closure_margin, decide, is_force_closure
+from meshgrasp.statics.closure_exact import exact_cone_margin, is_force_closure_exact
+from meshgrasp.statics.quality import epsilon_quality
+from meshgrasp.statics.wrench import wrench_matrix
 
 SETTINGS = settings(max_examples=25, deadline=None,
                     suppress_health_check=[HealthCheck.too_slow])

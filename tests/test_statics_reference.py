@@ -18,11 +18,11 @@ import pytest
 from scipy.optimize import linprog
 from scipy.spatial import ConvexHull
 
-from meshgrasp.closure import METHODS, is_force_closure
-from meshgrasp.closure_exact import exact_cone_margin, is_force_closure_exact
-from meshgrasp.quality import epsilon_quality, volume_quality
+from meshgrasp.statics.closure import METHODS, is_force_closure
+from meshgrasp.statics.closure_exact import exact_cone_margin, is_force_closure_exact
+from meshgrasp.statics.quality import epsilon_quality, volume_quality
+from meshgrasp.statics.wrench import tangent_basis, wrench_matrix
 from meshgrasp.tolerances import EXACT_CONE_MARGIN
-from meshgrasp.wrench import tangent_basis, wrench_matrix
 
 # Reference safety margins: "yes" needs t* > REF_YES and a rank ratio above REF_RANK;
 # "no" needs t* < -REF_NO, a rank ratio below 1e-12, or K <= d.

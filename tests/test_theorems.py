@@ -3,16 +3,16 @@
 import numpy as np
 import pytest
 
-from meshgrasp.closure import decide
-from meshgrasp.closure_exact import exact_cone_margin
-from meshgrasp.theorems import (
+from meshgrasp.statics.closure import decide
+from meshgrasp.statics.closure_exact import exact_cone_margin
+from meshgrasp.statics.theorems import (
     inside_pyramid,
     li_closure,
     nguyen_closure,
     two_soft_finger_closure,
 )
+from meshgrasp.statics.wrench import cone_edges, wrench_matrix
 from meshgrasp.tolerances import EXACT_CONE_MARGIN
-from meshgrasp.wrench import cone_edges, wrench_matrix
 
 
 def test_nguyen_agrees_with_planar_lp_on_thousands_of_random_grasps():

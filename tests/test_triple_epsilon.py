@@ -12,10 +12,10 @@ from scipy.spatial import ConvexHull
 
 from meshgrasp import sampling, triple_epsilon
 from meshgrasp.objects import load_object
-from meshgrasp.quality import closure_and_epsilon
 from meshgrasp.sampling import sample_contact_sets
+from meshgrasp.statics.quality import closure_and_epsilon
+from meshgrasp.statics.wrench import wrench_matrix
 from meshgrasp.triple_epsilon import triple_closure_and_epsilon, triple_facets
-from meshgrasp.wrench import wrench_matrix
 
 ASSETS = pathlib.Path(__file__).resolve().parents[1] / "assets"
 RHO = 0.05

@@ -383,7 +383,7 @@ def test_cone_mesh_is_the_true_cone_outside_the_surface(mu, normal):
     e = edges[:, 0] - p[0]
     np.testing.assert_allclose(e @ -n, 0.05, atol=1e-12)  # inscribed: on the rim circle
     np.testing.assert_allclose(np.linalg.norm(e - np.outer(e @ -n, -n), axis=1), mu * 0.05)
-    from meshgrasp.wrench import cone_edges  # the very edges the wrench matrix uses
+    from meshgrasp.statics.wrench import cone_edges  # the very edges the wrench matrix uses
 
     np.testing.assert_allclose(-e / 0.05, cone_edges(n[None], np.array([mu]), 6)[0],
                                atol=1e-12)

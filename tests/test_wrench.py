@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from meshgrasp.wrench import cone_edges, tangent_basis, wrench_matrix
+from meshgrasp.statics.wrench import cone_edges, tangent_basis, wrench_matrix
 
 
 def test_planar_two_contact_matches_eq_3_36():

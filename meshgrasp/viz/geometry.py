@@ -10,8 +10,8 @@ from typing import Any
 import numpy as np
 
 from meshgrasp.grippers import fork_marker
-from meshgrasp.wrench import cone_edges as edge_directions
-from meshgrasp.wrench import tangent_basis
+from meshgrasp.statics.wrench import cone_edges as edge_directions
+from meshgrasp.statics.wrench import tangent_basis
 
 __all__ = [
     "cone_meshes", "cone_edge_segments", "quaternions_xyzw", "gripper_boxes",
@@ -66,7 +66,7 @@ def cone_edge_segments(points: np.ndarray, normals: np.ndarray, friction: float,
                        height: float, num_edges: int) -> np.ndarray:
     """Line segments along the linearized cone edges, (k * num_edges, 2, 3), metres.
 
-    Segments to draw along the edge DIRECTIONS of :func:`meshgrasp.wrench.cone_edges`:
+    Segments to draw along the edge DIRECTIONS of :func:`meshgrasp.statics.wrench.cone_edges`:
     edge j, ``d_j = n + mu (cos(2 pi j/m) t1 + sin(2 pi j/m) t2)`` (the edges the wrench
     matrix uses), is drawn from ``p - height * d_j`` (on the true cone's rim: the pyramid is
     inscribed) to the contact ``p``.

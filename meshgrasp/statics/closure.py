@@ -35,7 +35,7 @@ gets the same verdict alone and in a batch of any size, whichever candidates wer
 actually computed. Batches of at least ``_LARGE_BATCH`` grasps try all projections and
 refutations vectorised before any LP; smaller ones go to the LP sooner, since numpy's
 per-call overhead dominates there (see :func:`decide`). The theorems of
-:mod:`meshgrasp.theorems` are NOT used here: they take contact geometry, not ``W``.
+:mod:`meshgrasp.statics.theorems` are NOT used here: they take contact geometry, not ``W``.
 """
 
 from __future__ import annotations
@@ -686,7 +686,7 @@ def _decide_one(spec: _Spectrum, method: str) -> bool:
 def decide(Wb: np.ndarray, method: str = "lp", *, certificates: bool = True) -> np.ndarray:
     """Force-closure verdicts for a validated batch ``(b, d, K)`` (no input checks).
 
-    Used by :mod:`meshgrasp.quality`; users call :func:`is_force_closure`.
+    Used by :mod:`meshgrasp.statics.quality`; users call :func:`is_force_closure`.
 
     With ``certificates``, a full-rank grasp is closure exactly when one of a fixed list of
     candidates certifies ``t* > CLOSURE_MARGIN`` (:meth:`_Spectrum.certifies`): the
@@ -813,7 +813,7 @@ def certified_lp_margin(W: np.ndarray) -> float:
     The t-LP's optimum (HiGHS, on the orthonormal rows of ``W``'s SVD), checked like every
     closure certificate here (rank, residual, rounding): a positive value proves that the
     columns positively span ``R^d``, whatever its size. ``-inf`` where nothing is proven.
-    Used by :mod:`meshgrasp.closure_exact`, whose pyramids are inscribed in its cones.
+    Used by :mod:`meshgrasp.statics.closure_exact`, whose pyramids are inscribed in its cones.
     """
     top = np.abs(W).max(initial=0.0)
     Wb = unit_scale(W[None])[0] if not 2.0**-256 < top < 2.0**256 else W[None]

@@ -6,7 +6,7 @@ grasp it is read at once from the hull's facet equations: qhull gives every face
 ``a . w + b = 0`` with unit outward ``a``, so the distance from the origin to the facet
 hyperplane is ``-b`` and epsilon is ``min(-b)`` — never one optimisation per facet.
 
-Closure is decided FIRST, by :mod:`meshgrasp.closure` (cheap certificates, then an LP only
+Closure is decided FIRST, by :mod:`meshgrasp.statics.closure` (cheap certificates, then an LP only
 where needed), so a grasp that is not force closure never builds a hull. Degenerate sets
 (rank < d) are not force closure: 0.0, silently. A hull that qhull cannot build for a
 closure grasp (it should not happen: closure implies a full-dimensional hull) is NaN with
@@ -18,7 +18,7 @@ test checks the residuals); options that rescale the input (``QbB``, ``Qbb`` wit
 change the offsets and are not used.
 
 Every function works on ``W`` scaled per grasp by a power of two to unit size
-(:func:`meshgrasp.closure.unit_scale`, exact) and scales its answer back, so ``c W`` has
+(:func:`meshgrasp.statics.closure.unit_scale`, exact) and scales its answer back, so ``c W`` has
 ``c`` times the epsilon and distance of ``W`` (``c^d`` its volume) for any ``c > 0``,
 from 1e-300 to 1e300 (W * 1e100 gave NaN before). One-row ``W`` (``d = 1``) has the
 interval ``[min, max]`` as its hull, without qhull.
@@ -31,7 +31,7 @@ import logging
 import numpy as np
 
 from meshgrasp._checks import check_bool
-from meshgrasp.closure import as_wrench_batch, decide, unit_scale
+from meshgrasp.statics.closure import as_wrench_batch, decide, unit_scale
 from meshgrasp.tolerances import EPSILON_TOL, RANK_TOL
 
 __all__ = ["epsilon_quality", "volume_quality", "hull_distance", "closure_and_epsilon"]

@@ -51,9 +51,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from meshgrasp.closure import certified_lp_margin
+from meshgrasp.statics.closure import certified_lp_margin
+from meshgrasp.statics.wrench import tangent_basis, validate_contacts, wrench_matrix
 from meshgrasp.tolerances import EXACT_CONE_MARGIN, EXACT_REFUTED_MARGIN, RANK_TOL
-from meshgrasp.wrench import tangent_basis, validate_contacts, wrench_matrix
 
 __all__ = ["is_force_closure_exact", "exact_cone_margin", "FALLBACK_EDGES"]
 
@@ -177,7 +177,7 @@ def _certified_margin(f: np.ndarray, active: np.ndarray, Ga: np.ndarray, sv: np.
     The active components are projected onto ``null(Ga)`` and scaled to unit size; they
     are then within ``delta`` (2-norm) of an exact null vector, ``delta`` the residual
     plus its rounding error bound over a lower bound on ``s_min`` (as in
-    :meth:`meshgrasp.closure._Spectrum.certifies`). So each contact keeps
+    :meth:`meshgrasp.statics.closure._Spectrum.certifies`). So each contact keeps
     ``f_n - max(||u||, |v|) - 2 delta`` of margin, and the total normal force is at most
     ``sum f_n + sqrt(k) delta``.
     """
@@ -299,7 +299,7 @@ def is_force_closure_exact(points, normals, *, friction, torsion=0.0, center=Non
     """
     pts = np.asarray(points)
     if pts.ndim >= 1 and pts.shape[-1] == 2:
-        from meshgrasp.closure import is_force_closure
+        from meshgrasp.statics.closure import is_force_closure
 
         W = wrench_matrix(points, normals, friction=friction, torsion=torsion, center=center,
                           characteristic_length=characteristic_length)

@@ -21,8 +21,8 @@ from __future__ import annotations
 import numpy as np
 
 from meshgrasp._checks import check_int, check_positive
+from meshgrasp.statics.wrench import tangent_basis, validate_contacts
 from meshgrasp.tolerances import RANK_TOL
-from meshgrasp.wrench import tangent_basis, validate_contacts
 
 __all__ = ["nguyen_closure", "li_closure", "two_soft_finger_closure", "inside_cone",
            "inside_pyramid"]
@@ -63,7 +63,7 @@ def inside_cone(v: np.ndarray, n: np.ndarray, mu: np.ndarray) -> np.ndarray:
 def inside_pyramid(v: np.ndarray, n: np.ndarray, mu: np.ndarray, num_edges: int
                    ) -> np.ndarray:
     """True where ``v (..., 3)`` is strictly inside the linearized pyramid of
-    :func:`meshgrasp.wrench.cone_edges` (same tangents, ``num_edges`` edges).
+    :func:`meshgrasp.statics.wrench.cone_edges` (same tangents, ``num_edges`` edges).
 
     The pyramid's section at unit normal component is a regular polygon inscribed in the
     circle of radius ``mu``; its facets lie at distance ``mu cos(pi / m)`` along the
@@ -134,8 +134,8 @@ def li_closure(points, normals, *, friction):
     -------
     bool or (b,) bool
     """
-    from meshgrasp.closure import decide
-    from meshgrasp.wrench import wrench_matrix
+    from meshgrasp.statics.closure import decide
+    from meshgrasp.statics.wrench import wrench_matrix
 
     pts, nrm, mu, batched = _contacts(points, normals, friction, 3, 3)
     b = pts.shape[0]

@@ -1,0 +1,50 @@
+"""Lazy public names for meshgrasp's packages (private).
+
+A package lists its public API once, as ``name -> defining module``; :func:`attach` gives
+it the module-level ``__getattr__`` and ``__dir__`` that import each name on first use, so
+importing the package imports none of its modules (no trimesh, scipy or solver import
+until a name is used).
+"""
+
+from __future__ import annotations
+
+import importlib
+from collections.abc import Callable
+from typing import Any
+
+__all__ = ["attach"]
+
+
+def attach(namespace: dict[str, Any], exports: dict[str, str]
+           ) -> tuple[Callable[[str], Any], Callable[[], list[str]]]:
+    """``(__getattr__, __dir__)`` of the package whose ``globals()`` is ``namespace``.
+
+    Parameters
+    ----------
+    namespace : dict
+        The package's ``globals()``: a name, once imported, is stored there, and its
+        ``__all__`` (when set) is what ``dir()`` shows.
+    exports : dict of str to str
+        Public name -> the module defining it.
+
+    Examples
+    --------
+    >>> namespace = {"__name__": "pkg", "__all__": ["sqrt"]}
+    >>> getattr_, dir_ = attach(namespace, {"sqrt": "math"})
+    >>> getattr_("sqrt")(4.0), dir_(), "sqrt" in namespace
+    (2.0, ['sqrt'], True)
+    """
+    package = namespace["__name__"]
+
+    def __getattr__(name: str) -> Any:
+        module = exports.get(name)
+        if module is None:
+            raise AttributeError(f"module {package!r} has no attribute {name!r}")
+        value = getattr(importlib.import_module(module), name)
+        namespace[name] = value  # later lookups find it without __getattr__
+        return value
+
+    def __dir__() -> list[str]:
+        return list(namespace.get("__all__", sorted(exports)))
+
+    return __getattr__, __dir__

@@ -1,0 +1,71 @@
+"""meshgrasp.statics: the mesh-free grasp statics of chapter 3, on plain arrays.
+
+Wrench matrices of contact models (:mod:`~meshgrasp.statics.wrench`), force closure on
+linearized cones (:mod:`~meshgrasp.statics.closure`) and on the true Coulomb cones
+(:mod:`~meshgrasp.statics.closure_exact`), the analytic closure theorems
+(:mod:`~meshgrasp.statics.theorems`) and grasp quality (:mod:`~meshgrasp.statics.quality`).
+They take contact points and normals (metres, normals INTO the object) or wrench matrices
+and import no mesh, collision, viewer or file package: ``import meshgrasp.statics`` and
+computing W, closure, epsilon and exact closure load numpy, scipy, HiGHS and Clarabel only.
+
+The API is the union of the modules' ``__all__``, listed once in ``_EXPORTS`` below and
+imported on first use; ``tests/test_package.py`` keeps the ``TYPE_CHECKING`` re-exports
+equal to it.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+from meshgrasp._lazy import attach
+
+#: public name -> module that defines it: the one list of meshgrasp.statics' API
+_EXPORTS: dict[str, str] = {
+    "wrench_matrix": "meshgrasp.statics.wrench",
+    "tangent_basis": "meshgrasp.statics.wrench",
+    "cone_edges": "meshgrasp.statics.wrench",
+    "is_force_closure": "meshgrasp.statics.closure",
+    "closure_margin": "meshgrasp.statics.closure",
+    "reduced_row_echelon": "meshgrasp.statics.closure",
+    "balancing_support": "meshgrasp.statics.closure",
+    "METHODS": "meshgrasp.statics.closure",
+    "is_force_closure_exact": "meshgrasp.statics.closure_exact",
+    "exact_cone_margin": "meshgrasp.statics.closure_exact",
+    "FALLBACK_EDGES": "meshgrasp.statics.closure_exact",
+    "nguyen_closure": "meshgrasp.statics.theorems",
+    "li_closure": "meshgrasp.statics.theorems",
+    "two_soft_finger_closure": "meshgrasp.statics.theorems",
+    "inside_cone": "meshgrasp.statics.theorems",
+    "inside_pyramid": "meshgrasp.statics.theorems",
+    "epsilon_quality": "meshgrasp.statics.quality",
+    "volume_quality": "meshgrasp.statics.quality",
+    "hull_distance": "meshgrasp.statics.quality",
+    "closure_and_epsilon": "meshgrasp.statics.quality",
+}
+
+__all__ = sorted(_EXPORTS)
+
+if TYPE_CHECKING:  # pragma: no cover; kept equal to _EXPORTS by tests/test_package.py
+    # "name as name": an explicit re-export, for type checkers and linters
+    from meshgrasp.statics.closure import METHODS as METHODS
+    from meshgrasp.statics.closure import balancing_support as balancing_support
+    from meshgrasp.statics.closure import closure_margin as closure_margin
+    from meshgrasp.statics.closure import is_force_closure as is_force_closure
+    from meshgrasp.statics.closure import reduced_row_echelon as reduced_row_echelon
+    from meshgrasp.statics.closure_exact import FALLBACK_EDGES as FALLBACK_EDGES
+    from meshgrasp.statics.closure_exact import exact_cone_margin as exact_cone_margin
+    from meshgrasp.statics.closure_exact import is_force_closure_exact as is_force_closure_exact
+    from meshgrasp.statics.quality import closure_and_epsilon as closure_and_epsilon
+    from meshgrasp.statics.quality import epsilon_quality as epsilon_quality
+    from meshgrasp.statics.quality import hull_distance as hull_distance
+    from meshgrasp.statics.quality import volume_quality as volume_quality
+    from meshgrasp.statics.theorems import inside_cone as inside_cone
+    from meshgrasp.statics.theorems import inside_pyramid as inside_pyramid
+    from meshgrasp.statics.theorems import li_closure as li_closure
+    from meshgrasp.statics.theorems import nguyen_closure as nguyen_closure
+    from meshgrasp.statics.theorems import two_soft_finger_closure as two_soft_finger_closure
+    from meshgrasp.statics.wrench import cone_edges as cone_edges
+    from meshgrasp.statics.wrench import tangent_basis as tangent_basis
+    from meshgrasp.statics.wrench import wrench_matrix as wrench_matrix
+
+__getattr__, __dir__ = attach(globals(), _EXPORTS)
