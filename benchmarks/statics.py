@@ -49,7 +49,8 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from meshgrasp.pair_epsilon import pair_closure_and_epsilon  # noqa: E402
-from meshgrasp.statics.closure import decide, is_force_closure  # noqa: E402
+from meshgrasp.statics._certify import decide  # noqa: E402
+from meshgrasp.statics.closure import is_force_closure  # noqa: E402
 from meshgrasp.statics.quality import closure_and_epsilon, epsilon_quality  # noqa: E402
 from meshgrasp.statics.wrench import wrench_matrix  # noqa: E402
 from meshgrasp.triple_epsilon import triple_closure_and_epsilon  # noqa: E402

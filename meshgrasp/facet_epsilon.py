@@ -46,7 +46,7 @@ class FacetReport:
     fast : int
         Verdict and epsilon from the facets alone.
     boundary : int
-        Epsilon from the facets, verdict from :func:`meshgrasp.statics.closure.decide` (the facet
+        Epsilon from the facets, verdict from :func:`meshgrasp.statics._certify.decide` (the facet
         answer was too close to zero to imply it).
     fallback : dict of str to int
         Grasps sent to the general path (qhull), by reason: ``model`` (outside the
@@ -156,11 +156,11 @@ def resolve(W: np.ndarray, eps: np.ndarray, code: np.ndarray, what: str
             ) -> tuple[np.ndarray, np.ndarray, FacetReport]:
     """Verdicts and epsilon of a batch ``W (b, d, K)`` from :func:`answer`'s outcome.
 
-    Rows near the boundary take :func:`meshgrasp.statics.closure.decide`'s verdict; rows coded
+    Rows near the boundary take :func:`meshgrasp.statics._certify.decide`'s verdict; rows coded
     ``FLAT`` and above (``MODEL`` and ``COINCIDENT`` set by the caller) go to
     :func:`meshgrasp.statics.quality.closure_and_epsilon`. Logs the tally at debug level.
     """
-    from meshgrasp.statics.closure import decide
+    from meshgrasp.statics._certify import decide
     from meshgrasp.statics.quality import closure_and_epsilon
 
     closure = code == FAST_YES

@@ -43,7 +43,7 @@ epsilon for a closure grasp, whose hull holds the origin, is the ball of ``L``):
 * The origin is interior to ``S`` exactly when it is interior to ``conv(W)`` (force
   closure): the cone spanned by ``S`` is the cone spanned by ``W``. So a grasp that is not
   force closure scores 0, like the L1 epsilon, and is decided by
-  :func:`meshgrasp.statics.closure.decide` before any hull.
+  :func:`meshgrasp.statics._certify.decide` before any hull.
 """
 
 from __future__ import annotations
@@ -55,7 +55,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from meshgrasp._checks import check_int, check_positive
-from meshgrasp.statics.closure import as_wrench_batch, decide
+from meshgrasp.statics._certify import as_wrench_batch, decide
 from meshgrasp.tolerances import LINF_EXACT_RTOL
 
 __all__ = ["LinfEpsilon", "linf_epsilon", "linf_epsilon_direct", "support_function"]

@@ -54,7 +54,7 @@ the supporting candidates with ``err <= FACET_RELIABLE_TOL * scale`` (trusted on
   (``quality.closure_and_epsilon``);
 * otherwise the inscribed ball of radius epsilon proves an LP margin
   ``t* >= lam / (K (1 + lam))``, ``lam = epsilon / |mean column|``: at or above
-  ``FACET_LP_SAFE_MARGIN`` the grasp is closure; below it :func:`meshgrasp.statics.closure.decide`
+  ``FACET_LP_SAFE_MARGIN`` the grasp is closure; below it :func:`meshgrasp.statics._certify.decide`
   gives the verdict, as on the general path, and epsilon is the facet answer where it
   says closure.
 

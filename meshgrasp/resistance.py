@@ -95,7 +95,7 @@ def _lp_one(W: np.ndarray, contacts: int, tasks: np.ndarray, fmax: float) -> flo
     instead of one per task: about half the time of the per-task dual simplex with basis
     reuse, whose bases rarely carried over between the 26 default directions.
     """
-    from meshgrasp.statics.closure import _highs
+    from meshgrasp.statics._lp import _highs
 
     d, K = W.shape
     g = K // contacts

@@ -223,7 +223,7 @@ def _pair_scores(points: np.ndarray, normals: np.ndarray, friction: np.ndarray, 
     the general hull path itself). Closure alone: the batched closure test.
     """
     from meshgrasp.pair_epsilon import pair_closure_and_epsilon
-    from meshgrasp.statics.closure import decide
+    from meshgrasp.statics._certify import decide
     from meshgrasp.statics.wrench import wrench_matrix
 
     if len(points) == 0:

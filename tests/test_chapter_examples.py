@@ -4,7 +4,8 @@ import numpy as np
 import pytest
 from scipy.optimize import linprog
 
-from meshgrasp.statics.closure import METHODS, decide, is_force_closure, reduced_row_echelon
+from meshgrasp.statics._certify import decide
+from meshgrasp.statics.closure import METHODS, is_force_closure, reduced_row_echelon
 from meshgrasp.statics.wrench import wrench_matrix
 
 

@@ -4,13 +4,8 @@ import numpy as np
 import pytest
 from scipy.optimize import linprog
 
-from meshgrasp.statics.closure import (
-    METHODS,
-    balancing_support,
-    closure_margin,
-    decide,
-    is_force_closure,
-)
+from meshgrasp.statics._certify import decide
+from meshgrasp.statics.closure import METHODS, balancing_support, closure_margin, is_force_closure
 from meshgrasp.statics.closure_exact import is_force_closure_exact
 from meshgrasp.statics.wrench import wrench_matrix
 from meshgrasp.tolerances import CLOSURE_MARGIN

@@ -17,7 +17,7 @@ from meshgrasp.grippers import ParallelJawGripper
 from meshgrasp.objects import load_object
 from meshgrasp.pair_epsilon import pair_closure_and_epsilon, pair_facets
 from meshgrasp.sampling import sample_antipodal_grasps
-from meshgrasp.statics.closure import decide
+from meshgrasp.statics._certify import decide
 from meshgrasp.statics.quality import closure_and_epsilon
 from meshgrasp.statics.wrench import wrench_matrix
 

@@ -10,7 +10,8 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from meshgrasp.statics.closure import _LARGE_BATCH, METHODS, decide, is_force_closure
+from meshgrasp.statics._certify import _LARGE_BATCH, decide
+from meshgrasp.statics.closure import METHODS, is_force_closure
 from meshgrasp.statics.quality import closure_and_epsilon, epsilon_quality
 from meshgrasp.statics.wrench import wrench_matrix
 
@@ -137,7 +138,7 @@ def test_contact_sets_on_a_flat_one_sided_quad_are_never_closure():
 
 
 def _issue_spectrum():
-    from meshgrasp.statics.closure import _Spectrum
+    from meshgrasp.statics._certify import _Spectrum
 
     p = np.array([[0.05, -0.05, 0.0], [-0.01, -0.02, 0.0], [-0.01, 0.04, 0.0]])
     W = wrench_matrix(p, np.tile([0.0, 0.0, -1.0], (3, 1)), friction=0.8, num_edges=8,
@@ -160,7 +161,7 @@ def test_certificate_never_accepts_round_off_as_a_null_vector():
 
 
 def test_refutation_needs_a_proof_not_a_zero_direction():
-    from meshgrasp.statics.closure import _refutes, _Spectrum
+    from meshgrasp.statics._certify import _refutes, _Spectrum
 
     # closure grasp: columns +-e1, +-e2 of R^2 plus one more
     spec = _Spectrum(np.array([[[1.0, -1.0, 0.0, 0.0, 1.0], [0.0, 0.0, 1.0, -1.0, 1.0]]]))
@@ -173,7 +174,7 @@ def test_refutation_needs_a_proof_not_a_zero_direction():
 
 
 def test_projection_candidates_are_bitwise_the_same_in_any_batch():
-    from meshgrasp.statics.closure import _closure_certificate, _Spectrum
+    from meshgrasp.statics._certify import _closure_certificate, _Spectrum
 
     W = _batch(7, 50, 4, 4, False)
     whole = _Spectrum(W)

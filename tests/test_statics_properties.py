@@ -4,7 +4,8 @@ import numpy as np
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
-from meshgrasp.statics.closure import METHODS, closure_margin, decide, is_force_closure
+from meshgrasp.statics._certify import decide
+from meshgrasp.statics.closure import METHODS, closure_margin, is_force_closure
 from meshgrasp.statics.closure_exact import exact_cone_margin, is_force_closure_exact
 from meshgrasp.statics.quality import epsilon_quality
 from meshgrasp.statics.wrench import wrench_matrix

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from meshgrasp.statics.closure import decide
+from meshgrasp.statics._certify import decide
 from meshgrasp.statics.closure_exact import exact_cone_margin
 from meshgrasp.statics.theorems import (
     inside_pyramid,

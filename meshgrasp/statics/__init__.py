@@ -10,7 +10,9 @@ computing W, closure, epsilon and exact closure load numpy, scipy, HiGHS and Cla
 
 The API is the union of the modules' ``__all__``, listed once in ``_EXPORTS`` below and
 imported on first use; ``tests/test_package.py`` keeps the ``TYPE_CHECKING`` re-exports
-equal to it.
+equal to it. The private helpers the modules share are ``_lp`` (the t-problem's
+solvers: HiGHS, Clarabel, the chapter's RREF) and ``_certify`` (certified verdicts on
+batches, and the input handling of wrench matrices).
 """
 
 from __future__ import annotations

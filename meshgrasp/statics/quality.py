@@ -18,7 +18,7 @@ test checks the residuals); options that rescale the input (``QbB``, ``Qbb`` wit
 change the offsets and are not used.
 
 Every function works on ``W`` scaled per grasp by a power of two to unit size
-(:func:`meshgrasp.statics.closure.unit_scale`, exact) and scales its answer back, so ``c W`` has
+(:func:`meshgrasp.statics._certify.unit_scale`, exact) and scales its answer back, so ``c W`` has
 ``c`` times the epsilon and distance of ``W`` (``c^d`` its volume) for any ``c > 0``,
 from 1e-300 to 1e300 (W * 1e100 gave NaN before). One-row ``W`` (``d = 1``) has the
 interval ``[min, max]`` as its hull, without qhull.
@@ -31,7 +31,7 @@ import logging
 import numpy as np
 
 from meshgrasp._checks import check_bool
-from meshgrasp.statics.closure import as_wrench_batch, decide, unit_scale
+from meshgrasp.statics._certify import as_wrench_batch, decide, unit_scale
 from meshgrasp.tolerances import EPSILON_TOL, RANK_TOL
 
 __all__ = ["epsilon_quality", "volume_quality", "hull_distance", "closure_and_epsilon"]

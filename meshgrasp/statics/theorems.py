@@ -134,7 +134,7 @@ def li_closure(points, normals, *, friction):
     -------
     bool or (b,) bool
     """
-    from meshgrasp.statics.closure import decide
+    from meshgrasp.statics._certify import decide
     from meshgrasp.statics.wrench import wrench_matrix
 
     pts, nrm, mu, batched = _contacts(points, normals, friction, 3, 3)
