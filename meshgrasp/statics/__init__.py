@@ -26,6 +26,7 @@ _EXPORTS: dict[str, str] = {
     "wrench_matrix": "meshgrasp.statics.wrench",
     "tangent_basis": "meshgrasp.statics.wrench",
     "cone_edges": "meshgrasp.statics.wrench",
+    "validate_contacts": "meshgrasp.statics.wrench",
     "is_force_closure": "meshgrasp.statics.closure",
     "closure_margin": "meshgrasp.statics.closure",
     "reduced_row_echelon": "meshgrasp.statics.closure",
@@ -68,6 +69,7 @@ if TYPE_CHECKING:  # pragma: no cover; kept equal to _EXPORTS by tests/test_pack
     from meshgrasp.statics.theorems import two_soft_finger_closure as two_soft_finger_closure
     from meshgrasp.statics.wrench import cone_edges as cone_edges
     from meshgrasp.statics.wrench import tangent_basis as tangent_basis
+    from meshgrasp.statics.wrench import validate_contacts as validate_contacts
     from meshgrasp.statics.wrench import wrench_matrix as wrench_matrix
 
 __getattr__, __dir__ = attach(globals(), _EXPORTS)

@@ -17,7 +17,7 @@ import math
 import numpy as np
 
 from meshgrasp._checks import as_float_array
-from meshgrasp.statics._lp import _solve, _solve_highs_t_dual
+from meshgrasp.statics._lp import _solve, _solve_highs_t, _solve_highs_t_dual
 from meshgrasp.tolerances import CLOSURE_MARGIN, RANK_TOL
 
 # Iterations of the cheap certificates (an LP costs ~0.2 ms per grasp). The projections
@@ -482,3 +482,22 @@ def decide(Wb: np.ndarray, method: str = "lp", *, certificates: bool = True) -> 
                                        _PROJECTION_STEPS - _LAZY_PROJECTION_STEPS, state[rest])
         verdict[todo[rest[more]]] = True
     return verdict
+
+
+def certified_lp_margin(W: np.ndarray) -> float:
+    """A proven lower bound on the LP optimum ``t*`` of one validated ``W (d, K)``.
+
+    The t-LP's optimum (HiGHS, on the orthonormal rows of ``W``'s SVD), checked like every
+    closure certificate here (rank, residual, rounding): a positive value proves that the
+    columns positively span ``R^d``, whatever its size. ``-inf`` where nothing is proven.
+    Used by :mod:`meshgrasp.statics.closure_exact`, whose pyramids are inscribed in its cones.
+    """
+    top = np.abs(W).max(initial=0.0)
+    Wb = unit_scale(W[None])[0] if not 2.0**-256 < top < 2.0**256 else W[None]
+    spec = _Spectrum(Wb)
+    if not spec.full[0]:
+        return -np.inf
+    x = _solve_highs_t(spec.Vt[0])
+    if x is None or not np.all(np.isfinite(x)):
+        return -np.inf
+    return float(spec.certified_t(x[None])[0])

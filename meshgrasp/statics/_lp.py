@@ -27,10 +27,14 @@ def _highs():
     h = getattr(_local, "highs", None)
     if h is None:
         # highspy.Highs() enables callbacks, which prints the HiGHS banner before any
-        # option can be set; the core class is silent once output_flag is off.
-        from highspy._core import _Highs
+        # option can be set; the core class (private in highspy 1.7 to 1.16) is silent once
+        # output_flag is off. A highspy without it gets the public class and one banner.
+        try:
+            from highspy._core import _Highs as HighsClass
+        except ImportError:  # pragma: no cover - depends on the highspy version
+            from highspy import Highs as HighsClass
 
-        h = _Highs()
+        h = HighsClass()
         h.setOptionValue("output_flag", False)
         h.setOptionValue("presolve", "off")  # tiny dense LPs: presolve costs more than it saves
         h.setOptionValue("solver", "simplex")

@@ -43,7 +43,7 @@ from __future__ import annotations
 import numpy as np
 
 from meshgrasp.statics._certify import _Spectrum, as_wrench_batch, decide, unit_scale
-from meshgrasp.statics._lp import _solve, _solve_highs_t, reduced_row_echelon
+from meshgrasp.statics._lp import _solve, reduced_row_echelon
 from meshgrasp.tolerances import VERTEX_SUPPORT_TOL
 
 __all__ = ["is_force_closure", "closure_margin", "reduced_row_echelon", "balancing_support",
@@ -109,25 +109,6 @@ def closure_margin(W) -> float | np.ndarray:
         if x is not None:
             out[i] = x.min() / x.sum()
     return out if batched else float(out[0])
-
-
-def certified_lp_margin(W: np.ndarray) -> float:
-    """A proven lower bound on the LP optimum ``t*`` of one validated ``W (d, K)``.
-
-    The t-LP's optimum (HiGHS, on the orthonormal rows of ``W``'s SVD), checked like every
-    closure certificate here (rank, residual, rounding): a positive value proves that the
-    columns positively span ``R^d``, whatever its size. ``-inf`` where nothing is proven.
-    Used by :mod:`meshgrasp.statics.closure_exact`, whose pyramids are inscribed in its cones.
-    """
-    top = np.abs(W).max(initial=0.0)
-    Wb = unit_scale(W[None])[0] if not 2.0**-256 < top < 2.0**256 else W[None]
-    spec = _Spectrum(Wb)
-    if not spec.full[0]:
-        return -np.inf
-    x = _solve_highs_t(spec.Vt[0])
-    if x is None or not np.all(np.isfinite(x)):
-        return -np.inf
-    return float(spec.certified_t(x[None])[0])
 
 
 def balancing_support(W: np.ndarray, rng: np.random.Generator, *, max_size: int,

@@ -51,7 +51,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from meshgrasp.statics.closure import certified_lp_margin
+from meshgrasp.statics._certify import certified_lp_margin
+from meshgrasp.statics.closure import is_force_closure
 from meshgrasp.statics.wrench import tangent_basis, validate_contacts, wrench_matrix
 from meshgrasp.tolerances import EXACT_CONE_MARGIN, EXACT_REFUTED_MARGIN, RANK_TOL
 
@@ -299,8 +300,6 @@ def is_force_closure_exact(points, normals, *, friction, torsion=0.0, center=Non
     """
     pts = np.asarray(points)
     if pts.ndim >= 1 and pts.shape[-1] == 2:
-        from meshgrasp.statics.closure import is_force_closure
-
         W = wrench_matrix(points, normals, friction=friction, torsion=torsion, center=center,
                           characteristic_length=characteristic_length)
         return is_force_closure(W)

@@ -21,7 +21,8 @@ from __future__ import annotations
 import numpy as np
 
 from meshgrasp._checks import check_int, check_positive
-from meshgrasp.statics.wrench import tangent_basis, validate_contacts
+from meshgrasp.statics._certify import decide
+from meshgrasp.statics.wrench import tangent_basis, validate_contacts, wrench_matrix
 from meshgrasp.tolerances import RANK_TOL
 
 __all__ = ["nguyen_closure", "li_closure", "two_soft_finger_closure", "inside_cone",
@@ -134,9 +135,6 @@ def li_closure(points, normals, *, friction):
     -------
     bool or (b,) bool
     """
-    from meshgrasp.statics._certify import decide
-    from meshgrasp.statics.wrench import wrench_matrix
-
     pts, nrm, mu, batched = _contacts(points, normals, friction, 3, 3)
     b = pts.shape[0]
     u = pts[:, 1] - pts[:, 0]

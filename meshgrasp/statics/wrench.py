@@ -37,7 +37,7 @@ import numpy as np
 from meshgrasp._checks import as_float_array, check_int, check_positive
 from meshgrasp.tolerances import NORMAL_ZERO_TOL
 
-__all__ = ["wrench_matrix", "tangent_basis", "cone_edges"]
+__all__ = ["wrench_matrix", "tangent_basis", "cone_edges", "validate_contacts"]
 
 
 def tangent_basis(normals: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
