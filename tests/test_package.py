@@ -109,3 +109,23 @@ def test_columns_of_unequal_length_are_rejected():
 def test_empty_containers_have_zero_rows_and_right_shapes():
     assert len(Grasps.empty()) == 0 and Grasps.empty().poses.shape == (0, 4, 4)
     assert ContactSets.empty(4).contacts.shape == (0, 4, 3)
+
+
+def test_statics_load_no_mesh_collision_viewer_file_or_decomposition_package():
+    """Computing W, closure, epsilon and exact closure needs numpy, scipy and the solvers."""
+    code = """
+import sys
+import numpy as np
+import meshgrasp.statics as st
+p = np.array([[0.03, 0.0, 0.0], [-0.03, 0.0, 0.0]])
+n = np.array([[-1.0, 0.0, 0.0], [1.0, 0.0, 0.0]])
+W = st.wrench_matrix(p, n, friction=0.5, torsion=0.002, num_edges=8)
+assert st.is_force_closure(W) and st.epsilon_quality(W) > 0
+assert st.is_force_closure_exact(p, n, friction=0.5, torsion=0.002)
+st.closure_and_epsilon(W[None])
+heavy = {"trimesh", "fcl", "rerun", "h5py", "coacd", "mujoco", "embreex", "manifold3d"}
+print(sorted(heavy & {m.split(".")[0] for m in sys.modules}))
+"""
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True)
+    assert out.stdout.strip() == "[]"
