@@ -28,7 +28,7 @@ def as_float_array(name: str, value: object, *, ndim: Sequence[int] | None = Non
     last : sequence of int, optional
         Allowed sizes of the last axis.
     """
-    if np.iscomplexobj(value):  # np.asarray(..., float64) would drop the imaginary part
+    if np.iscomplexobj(value):  # type: ignore[arg-type]  # anything numpy reads  # np.asarray(..., float64) would drop the imaginary part
         raise ValueError(f"{name} must be real, got complex values")
     try:
         arr = np.asarray(value, dtype=np.float64)

@@ -37,7 +37,7 @@ from meshgrasp.tolerances import POSE_ORTHONORMAL_TOL
 logger = logging.getLogger(__name__)
 
 
-def _fcl():
+def _fcl() -> Any:
     import fcl
 
     return fcl

@@ -321,7 +321,7 @@ def _validate(vertices: np.ndarray, faces: np.ndarray,
                          f"[{faces.min()}, {faces.max()}]")
     used = np.zeros(len(vertices), dtype=bool)
     used[faces] = True  # a mask, not np.unique: no sort of every index
-    finite = np.isfinite(vertices).all(axis=1)
+    finite = np.asarray(np.isfinite(vertices).all(axis=1))
     if not finite[used].all():
         raise ValueError(f"the mesh has {int((used & ~finite).sum())} vertices with NaN or "
                          "infinite coordinates")

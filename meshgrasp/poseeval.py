@@ -214,8 +214,8 @@ def patch_wrenches(points: np.ndarray, normals: np.ndarray, corners: np.ndarray,
     """
     b = len(points)
     mu = np.asarray(friction, dtype=np.float64).reshape(-1)
-    common = dict(num_edges=num_edges, center=center,
-                  characteristic_length=characteristic_length)
+    common: dict[str, Any] = dict(num_edges=num_edges, center=center,
+                                  characteristic_length=characteristic_length)
     hard = wrench_matrix(points.reshape(b, 8, 3), normals.reshape(b, 8, 3),
                          friction=np.broadcast_to(mu[:, None], (b, 8)), torsion=0.0,
                          **common).reshape(b, 6, 2, 4 * num_edges)

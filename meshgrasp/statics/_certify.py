@@ -101,6 +101,8 @@ class _Spectrum:
     """
 
     __slots__ = ("W", "full", "U", "s", "Vt", "inv_smin", "delta_floor", "_WT", "_col_abs")
+    _WT: np.ndarray | None
+    _col_abs: np.ndarray | None
 
     def __init__(self, W: np.ndarray):
         b, d, K = W.shape
@@ -262,7 +264,7 @@ def _lift(xp: np.ndarray) -> np.ndarray:
     return np.maximum(xp / np.maximum(scale, _TINY), 0.3 / xp.shape[-1])
 
 
-def _refutation_bound(a: np.ndarray, top: np.ndarray, col_abs: np.ndarray, d: int
+def _refutation_bound(a: np.ndarray, top: float | np.ndarray, col_abs: np.ndarray, d: int
                       ) -> np.ndarray:
     """True where the computed ``a = c . W (..., K)`` (``top = max|c|``) proves
     ``t* <= CLOSURE_MARGIN / 2`` (:func:`_refutes`)."""

@@ -14,6 +14,7 @@ A candidate proves nothing by itself: :mod:`meshgrasp.statics._certify` checks i
 from __future__ import annotations
 
 import threading
+from typing import Any
 
 import numpy as np
 
@@ -22,7 +23,7 @@ from meshgrasp.tolerances import RREF_PIVOT_TOL
 _local = threading.local()
 
 
-def _highs():
+def _highs() -> Any:
     """One silent HiGHS instance per thread, reused for every LP."""
     h = getattr(_local, "highs", None)
     if h is None:

@@ -45,6 +45,7 @@ import numpy as np
 from meshgrasp.statics._certify import _Spectrum, as_wrench_batch, decide, unit_scale
 from meshgrasp.statics._lp import _solve, reduced_row_echelon
 from meshgrasp.tolerances import VERTEX_SUPPORT_TOL
+from meshgrasp.typed import ArrayLike, BoolOrArray, FloatOrArray
 
 __all__ = ["is_force_closure", "closure_margin", "reduced_row_echelon", "balancing_support",
            "METHODS"]
@@ -53,7 +54,7 @@ __all__ = ["is_force_closure", "closure_margin", "reduced_row_echelon", "balanci
 METHODS = ("lp", "clarabel", "rref")
 
 
-def is_force_closure(W, *, method: str = "lp"):
+def is_force_closure(W: ArrayLike, *, method: str = "lp") -> BoolOrArray:
     """Decide force closure of a grasp from its wrench matrix.
 
     Parameters
@@ -86,7 +87,7 @@ def is_force_closure(W, *, method: str = "lp"):
     return verdict if batched else bool(verdict[0])
 
 
-def closure_margin(W) -> float | np.ndarray:
+def closure_margin(W: ArrayLike) -> FloatOrArray:
     """The LP optimum ``t*`` (module docstring): > 0 inside, <= 0 outside closure.
 
     A measure of how far the grasp is from the closure boundary in the LP's own scale

@@ -55,6 +55,7 @@ from meshgrasp.statics._certify import certified_lp_margin
 from meshgrasp.statics.closure import is_force_closure
 from meshgrasp.statics.wrench import tangent_basis, validate_contacts, wrench_matrix
 from meshgrasp.tolerances import EXACT_CONE_MARGIN, EXACT_REFUTED_MARGIN, RANK_TOL
+from meshgrasp.typed import ArrayLike, BoolOrArray, FloatOrArray
 
 __all__ = ["is_force_closure_exact", "exact_cone_margin", "FALLBACK_EDGES"]
 
@@ -147,7 +148,7 @@ def _socp_margin(r: np.ndarray, n: np.ndarray, mu: np.ndarray, gamma: float
     rows(nonneg)
     cones.append(clarabel.NonnegativeConeT(len(nonneg)))
     # Second-order cones: (f_n - s, u_1, u_2).
-    for i in np.flatnonzero(mu > 0):
+    for i in np.flatnonzero(mu > 0).tolist():
         rows([[(int(fn[i]), -1.0), (S, 1.0)], [(int(col[i, 1]), -1.0)],
               [(int(col[i, 2]), -1.0)]])
         cones.append(clarabel.SecondOrderConeT(3))
@@ -233,8 +234,9 @@ def _margin_one(pts: np.ndarray, nrm: np.ndarray, mu: np.ndarray, gamma: float) 
     return max(s, _pyramid_margin(r, nrm, mu, g))
 
 
-def exact_cone_margin(points, normals, *, friction, torsion=0.0, center=None,
-                      characteristic_length=1.0):
+def exact_cone_margin(points: ArrayLike, normals: ArrayLike, *, friction: ArrayLike,
+                      torsion: float = 0.0, center: ArrayLike | None = None,
+                      characteristic_length: ArrayLike = 1.0) -> FloatOrArray:
     """A certified lower bound on the SOCP optimum ``s*`` (module docstring).
 
     Parameters
@@ -266,8 +268,9 @@ def exact_cone_margin(points, normals, *, friction, torsion=0.0, center=None,
     return out if batched else float(out[0])
 
 
-def is_force_closure_exact(points, normals, *, friction, torsion=0.0, center=None,
-                           characteristic_length=1.0):
+def is_force_closure_exact(points: ArrayLike, normals: ArrayLike, *, friction: ArrayLike,
+                           torsion: float = 0.0, center: ArrayLike | None = None,
+                           characteristic_length: ArrayLike = 1.0) -> BoolOrArray:
     """Force closure with the true Coulomb (and soft-finger) cones.
 
     Parameters

@@ -27,19 +27,24 @@ interval ``[min, max]`` as its hull, without qhull.
 from __future__ import annotations
 
 import logging
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from meshgrasp._checks import check_bool
 from meshgrasp.statics._certify import as_wrench_batch, decide, unit_scale
 from meshgrasp.tolerances import EPSILON_TOL, RANK_TOL
+from meshgrasp.typed import ArrayLike, FloatOrArray
+
+if TYPE_CHECKING:  # pragma: no cover
+    from scipy.spatial import ConvexHull
 
 __all__ = ["epsilon_quality", "volume_quality", "hull_distance", "closure_and_epsilon"]
 
 logger = logging.getLogger(__name__)
 
 
-def _hull(points: np.ndarray):
+def _hull(points: np.ndarray) -> ConvexHull | None:
     """scipy ConvexHull of ``points (K, d)``, or None when qhull refuses (never prints).
 
     A refusal is retried once with ``Q12``: finely linearized cones (two soft fingers at
@@ -92,7 +97,7 @@ def _distance(W: np.ndarray) -> float:
     return float(np.linalg.norm(W @ (y / y.sum())))
 
 
-def hull_distance(W) -> float:
+def hull_distance(W: ArrayLike) -> float:
     """Euclidean distance from the origin to conv(columns of ``W (d, K)``).
 
     One exact method: the nearest point of the cone of lifted columns ``(w_j, 1)`` to
@@ -138,7 +143,7 @@ def _closure_and_epsilon(Ws: np.ndarray, exponent: np.ndarray) -> tuple[np.ndarr
     return closure, out
 
 
-def closure_and_epsilon(W) -> tuple[np.ndarray, np.ndarray]:
+def closure_and_epsilon(W: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
     """Force-closure verdicts and epsilon of a batch, deciding closure once.
 
     Scorers that need both call this instead of :func:`meshgrasp.is_force_closure` then
@@ -159,7 +164,7 @@ def closure_and_epsilon(W) -> tuple[np.ndarray, np.ndarray]:
     return _closure_and_epsilon(*unit_scale(Wb))
 
 
-def epsilon_quality(W, *, signed: bool = False):
+def epsilon_quality(W: ArrayLike, *, signed: bool = False) -> FloatOrArray:
     """Ferrari–Canny epsilon (L1) of a grasp or a batch.
 
     Parameters
@@ -195,7 +200,7 @@ def epsilon_quality(W, *, signed: bool = False):
     return out if batched else float(out[0])
 
 
-def volume_quality(W):
+def volume_quality(W: ArrayLike) -> FloatOrArray:
     """Volume of conv(columns of W), in (dimensionless wrench units)^d.
 
     Parameters

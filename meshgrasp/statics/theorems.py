@@ -24,12 +24,14 @@ from meshgrasp._checks import check_int, check_positive
 from meshgrasp.statics._certify import decide
 from meshgrasp.statics.wrench import tangent_basis, validate_contacts, wrench_matrix
 from meshgrasp.tolerances import RANK_TOL
+from meshgrasp.typed import ArrayLike, BoolOrArray, FloatArray
 
 __all__ = ["nguyen_closure", "li_closure", "two_soft_finger_closure", "inside_cone",
            "inside_pyramid"]
 
 
-def _contacts(points, normals, friction, n: int, dim: int):
+def _contacts(points: ArrayLike, normals: ArrayLike, friction: ArrayLike, n: int, dim: int
+              ) -> tuple[FloatArray, FloatArray, FloatArray, bool]:
     """Validated ``(b, n, dim)`` points, unit normals, ``(b, n)`` friction, and batched."""
     pts, nrm, mu, *_ = validate_contacts(points, normals, friction, 3, 0.0, None, 1.0)
     if pts.shape[-1] != dim:
@@ -80,7 +82,8 @@ def inside_pyramid(v: np.ndarray, n: np.ndarray, mu: np.ndarray, num_edges: int
     return (vn > 0) & np.all(reach < bound, axis=-1)
 
 
-def nguyen_closure(points, normals, *, friction):
+def nguyen_closure(points: ArrayLike, normals: ArrayLike, *, friction: ArrayLike
+                   ) -> BoolOrArray:
     """Nguyen's theorem: two planar contacts with friction are in force closure iff the
     segment between them lies strictly inside both friction cones.
 
@@ -110,7 +113,7 @@ def nguyen_closure(points, normals, *, friction):
     return out if batched else bool(out[0])
 
 
-def li_closure(points, normals, *, friction):
+def li_closure(points: ArrayLike, normals: ArrayLike, *, friction: ArrayLike) -> BoolOrArray:
     """Li et al.'s theorem for three spatial contacts with friction (TRUE cones).
 
     The grasp is force closure iff the contacts are not collinear, each friction cone
@@ -169,7 +172,9 @@ def li_closure(points, normals, *, friction):
     return out if batched else bool(out[0])
 
 
-def two_soft_finger_closure(points, normals, *, friction, torsion, num_edges=None):
+def two_soft_finger_closure(points: ArrayLike, normals: ArrayLike, *, friction: ArrayLike,
+                            torsion: float, num_edges: int | None = None
+                            ) -> tuple[BoolOrArray, BoolOrArray]:
     """Two soft-finger contacts: the line test, with what it does and does not decide.
 
     Sufficient: with ``torsion > 0``, if the segment between the contacts lies strictly
@@ -213,10 +218,10 @@ def two_soft_finger_closure(points, normals, *, friction, torsion, num_edges=Non
     n1, n2, mu1, mu2 = nrm[:, 0], nrm[:, 1], mu[:, 0], mu[:, 1]
 
     if num_edges is None:
-        def inside(v, n, m):
+        def inside(v: np.ndarray, n: np.ndarray, m: np.ndarray) -> np.ndarray:
             return inside_cone(v, n, m)
     else:
-        def inside(v, n, m):
+        def inside(v: np.ndarray, n: np.ndarray, m: np.ndarray) -> np.ndarray:
             return inside_pyramid(v, n, m, num_edges)
     proven = ((inside(e, n1, mu1) & inside(-e, n2, mu2))
               | (inside(-e, n1, mu1) & inside(e, n2, mu2)))
@@ -225,7 +230,7 @@ def two_soft_finger_closure(points, normals, *, friction, torsion, num_edges=Non
     # Converse: angular miss of each cone by the line, for both orientations.
     alpha1, alpha2 = np.arctan(mu1), np.arctan(mu2)
 
-    def miss(v, n, alpha):
+    def miss(v: np.ndarray, n: np.ndarray, alpha: np.ndarray) -> np.ndarray:
         return np.arccos(np.clip(np.einsum("bd,bd->b", v, n), -1.0, 1.0)) - alpha
 
     ratio = 2.0 * gamma / np.where(ok, dist, 1.0)

@@ -36,6 +36,7 @@ import numpy as np
 
 from meshgrasp._checks import as_float_array, check_int, check_positive
 from meshgrasp.tolerances import NORMAL_ZERO_TOL
+from meshgrasp.typed import ArrayLike, FloatArray
 
 __all__ = ["wrench_matrix", "tangent_basis", "cone_edges", "validate_contacts"]
 
@@ -89,8 +90,11 @@ def cone_edges(normals: np.ndarray, friction: np.ndarray, num_edges: int) -> np.
     return normals[..., None, :] + mu * tangential
 
 
-def validate_contacts(points, normals, friction, num_edges, torsion, center,
-                      characteristic_length):
+def validate_contacts(points: ArrayLike, normals: ArrayLike, friction: ArrayLike,
+                      num_edges: int, torsion: float, center: ArrayLike | None,
+                      characteristic_length: ArrayLike
+                      ) -> tuple[FloatArray, FloatArray, FloatArray, int, float, FloatArray,
+                                 FloatArray]:
     """Check the contact arguments of the statics entry points; normals come back unit.
 
     Parameters
@@ -186,8 +190,9 @@ def validate_contacts(points, normals, friction, num_edges, torsion, center,
     return pts, nrm, mu, m, gamma, c, rho
 
 
-def wrench_matrix(points, normals, *, friction=0.0, num_edges=8, torsion=0.0, center=None,
-                  characteristic_length=1.0) -> np.ndarray:
+def wrench_matrix(points: ArrayLike, normals: ArrayLike, *, friction: ArrayLike = 0.0,
+                  num_edges: int = 8, torsion: float = 0.0, center: ArrayLike | None = None,
+                  characteristic_length: ArrayLike = 1.0) -> FloatArray:
     """Wrench matrix of a grasp (or a batch of grasps): columns are contact wrenches.
 
     Parameters
