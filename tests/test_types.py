@@ -1,0 +1,15 @@
+"""The statics' public functions are typed: ``mypy --disallow-untyped-defs`` is clean."""
+
+import pathlib
+
+import pytest
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+
+
+@pytest.mark.slow
+def test_mypy_disallow_untyped_defs_is_clean_on_the_statics():
+    api = pytest.importorskip("mypy.api")
+    out, err, status = api.run(["--disallow-untyped-defs", "--no-incremental",
+                                "--cache-dir", "/dev/null", str(ROOT / "meshgrasp" / "statics")])
+    assert status == 0, out + err
