@@ -168,6 +168,15 @@ def reduced_row_echelon(A: np.ndarray, *, tol: float = RREF_PIVOT_TOL,
     pivots : list of int
         Pivot column of each nonzero row, in order (increasing unless
         ``column_pivoting``).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from meshgrasp.statics import reduced_row_echelon
+    >>> R, pivots = reduced_row_echelon(np.array([[1.0, 2.0, 3.0], [2.0, 4.0, 7.0]]))
+    >>> R + 0.0, pivots
+    (array([[1., 2., 0.],
+           [0., 0., 1.]]), [0, 2])
     """
     R = np.array(A, dtype=np.float64, copy=True)
     m, n = R.shape

@@ -79,6 +79,20 @@ def is_force_closure(W: ArrayLike, *, method: str = "lp") -> BoolOrArray:
     ------
     ValueError
         ``W`` not 2- or 3-dimensional, complex or not finite; unknown ``method``.
+
+    Examples
+    --------
+    Three fingertips on a 10 cm cube, friction 0.5: closure; without friction, three
+    contacts cannot close a 3-D object:
+
+    >>> import numpy as np
+    >>> from meshgrasp.statics import is_force_closure, wrench_matrix
+    >>> points = np.array([[-0.05, 0, 0], [0.05, 0.02, 0], [0.05, -0.02, 0]])
+    >>> normals = np.array([[1.0, 0, 0], [-1, 0, 0], [-1, 0, 0]])
+    >>> is_force_closure(wrench_matrix(points, normals, friction=0.5))
+    True
+    >>> is_force_closure(wrench_matrix(points, normals, friction=0.0))
+    False
     """
     if method not in METHODS:
         raise ValueError(f"method must be one of {METHODS}, got {method!r}")
@@ -101,6 +115,17 @@ def closure_margin(W: ArrayLike) -> FloatOrArray:
     Returns
     -------
     float or (b,) float64
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from meshgrasp.statics import closure_margin, wrench_matrix
+    >>> points = np.array([[-0.05, 0, 0], [0.05, 0.02, 0], [0.05, -0.02, 0]])
+    >>> normals = np.array([[1.0, 0, 0], [-1, 0, 0], [-1, 0, 0]])
+    >>> W = wrench_matrix(points, normals, friction=0.5, num_edges=8,
+    ...                   center=np.zeros(3), characteristic_length=0.0866)
+    >>> round(closure_margin(W), 5)  # t* of the module docstring: > 0 is closure
+    0.03125
     """
     Wb, batched = as_wrench_batch(W)
     spec = _Spectrum(unit_scale(Wb)[0])
@@ -138,6 +163,17 @@ def balancing_support(W: np.ndarray, rng: np.random.Generator, *, max_size: int,
     (s,) int or None
         Column indices of the support, or None when the polytope is empty (no subset
         balances) or no drawn vertex qualified.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from meshgrasp.statics import balancing_support, is_force_closure, wrench_matrix
+    >>> points = np.array([[-0.05, 0, 0], [0.05, 0.02, 0], [0.05, -0.02, 0]])
+    >>> normals = np.array([[1.0, 0, 0], [-1, 0, 0], [-1, 0, 0]])
+    >>> W = wrench_matrix(points, normals, friction=0.5)
+    >>> support = balancing_support(W, np.random.default_rng(0), max_size=7)
+    >>> len(support) <= 7, is_force_closure(W[:, support])
+    (True, True)
     """
     from scipy.optimize import linprog
 

@@ -256,6 +256,17 @@ def exact_cone_margin(points: ArrayLike, normals: ArrayLike, *, friction: ArrayL
     ------
     ValueError
         As :func:`is_force_closure_exact`, or planar (n, 2) contacts.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from meshgrasp.statics import exact_cone_margin
+    >>> points = np.array([[-0.05, 0, 0], [0.05, 0.02, 0], [0.05, -0.02, 0]])
+    >>> normals = np.array([[1.0, 0, 0], [-1, 0, 0], [-1, 0, 0]])
+    >>> margin = exact_cone_margin(points, normals, friction=0.5, center=np.zeros(3),
+    ...                            characteristic_length=0.0866)
+    >>> round(margin, 3)  # > 0: closure with the true cones
+    0.25
     """
     pts, nrm, mu, _, gamma, _, _ = validate_contacts(
         points, normals, friction, 8, torsion, center, characteristic_length)
@@ -300,6 +311,16 @@ def is_force_closure_exact(points: ArrayLike, normals: ArrayLike, *, friction: A
     ------
     ValueError
         As :func:`meshgrasp.wrench_matrix`, naming the parameter.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from meshgrasp.statics import is_force_closure_exact
+    >>> points = np.array([[-0.05, 0, 0], [0.05, 0.02, 0], [0.05, -0.02, 0]])
+    >>> normals = np.array([[1.0, 0, 0], [-1, 0, 0], [-1, 0, 0]])
+    >>> is_force_closure_exact(points, normals, friction=0.5, center=np.zeros(3),
+    ...                        characteristic_length=0.0866)
+    True
     """
     pts = np.asarray(points)
     if pts.ndim >= 1 and pts.shape[-1] == 2:

@@ -126,6 +126,15 @@ def hull_distance(W: ArrayLike) -> float:
     ------
     ValueError
         ``W`` not 2-dimensional or not finite.
+
+    Examples
+    --------
+    The columns ``(1, 1)`` and ``(1, 2)``: the hull's nearest point to the origin is ``(1, 1)``:
+
+    >>> import numpy as np
+    >>> from meshgrasp.statics import hull_distance
+    >>> round(hull_distance(np.array([[1.0, 1.0], [1.0, 2.0]])), 4)
+    1.4142
     """
     Wb, batched = as_wrench_batch(W)
     if batched:
@@ -159,6 +168,18 @@ def closure_and_epsilon(W: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
     force_closure : (b,) bool
     epsilon : (b,) float64
         As :func:`epsilon_quality` (unsigned).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from meshgrasp.statics import closure_and_epsilon, wrench_matrix
+    >>> points = np.array([[-0.05, 0, 0], [0.05, 0.02, 0], [0.05, -0.02, 0]])
+    >>> normals = np.array([[1.0, 0, 0], [-1, 0, 0], [-1, 0, 0]])
+    >>> W = wrench_matrix(points, normals, friction=0.5, num_edges=8,
+    ...                   center=np.zeros(3), characteristic_length=0.0866)
+    >>> closure, epsilon = closure_and_epsilon(np.stack([W, 2.0 * W]))
+    >>> closure, epsilon.round(4)
+    (array([ True,  True]), array([0.0574, 0.1148]))
     """
     Wb, _ = as_wrench_batch(W)
     return _closure_and_epsilon(*unit_scale(Wb))
@@ -188,6 +209,22 @@ def epsilon_quality(W: ArrayLike, *, signed: bool = False) -> FloatOrArray:
     ------
     ValueError
         ``W`` not 2- or 3-dimensional, complex or not finite; ``signed`` not a bool.
+
+    Examples
+    --------
+    Three fingertips on a 10 cm cube (friction 0.5, eight cone edges); ``signed=True`` gives
+    minus the distance to the hull for a grasp that is not closure:
+
+    >>> import numpy as np
+    >>> from meshgrasp.statics import epsilon_quality, wrench_matrix
+    >>> points = np.array([[-0.05, 0, 0], [0.05, 0.02, 0], [0.05, -0.02, 0]])
+    >>> normals = np.array([[1.0, 0, 0], [-1, 0, 0], [-1, 0, 0]])
+    >>> W = wrench_matrix(points, normals, friction=0.5, num_edges=8,
+    ...                   center=np.zeros(3), characteristic_length=0.0866)
+    >>> round(epsilon_quality(W), 4)
+    0.0574
+    >>> round(epsilon_quality(np.array([[1.0, 1.0], [1.0, 2.0]]), signed=True), 4)
+    -1.4142
     """
     signed = check_bool("signed", signed)
     Wb, batched = as_wrench_batch(W)
@@ -213,6 +250,13 @@ def volume_quality(W: ArrayLike) -> FloatOrArray:
         0.0 for a flat (rank-deficient) set, whether or not it is force closure; NaN
         (logged) only if qhull fails on a full-dimensional set. For ``d = 1`` the length
         of the interval. Scales with ``W``: as ``c^d``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from meshgrasp.statics import volume_quality
+    >>> round(volume_quality(np.array([[1.0, -1.0, 0.0], [0.0, 0.0, 1.0]])), 4)  # a triangle
+    1.0
     """
     Wb, batched = as_wrench_batch(W)
     Ws, exponent = unit_scale(Wb)

@@ -59,6 +59,14 @@ def inside_cone(v: np.ndarray, n: np.ndarray, mu: np.ndarray) -> np.ndarray:
 
     ``angle(v, n) < atan(mu)``, i.e. ``v . n > cos(atan(mu)) = 1 / sqrt(1 + mu^2)``.
     Shapes broadcast: ``v, n (..., d)``, ``mu (...)``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from meshgrasp.statics import inside_cone
+    >>> v = np.array([[0.1, 0.0, 1.0], [1.0, 0.0, 0.1]])  # inside, far outside
+    >>> inside_cone(v, np.array([0.0, 0.0, 1.0]), np.array(0.5))
+    array([ True, False])
     """
     return np.einsum("...d,...d->...", v, n) > 1.0 / np.sqrt(1.0 + mu * mu)
 
@@ -71,6 +79,14 @@ def inside_pyramid(v: np.ndarray, n: np.ndarray, mu: np.ndarray, num_edges: int
     The pyramid's section at unit normal component is a regular polygon inscribed in the
     circle of radius ``mu``; its facets lie at distance ``mu cos(pi / m)`` along the
     directions ``2 pi (k + 1/2) / m``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from meshgrasp.statics import inside_pyramid
+    >>> v = np.array([[0.3, 0.0, 1.0], [0.3, 0.3, 1.0]])  # inside; past a facet
+    >>> inside_pyramid(v, np.array([0.0, 0.0, 1.0]), np.array(0.5), 4)
+    array([ True, False])
     """
     t1, t2 = tangent_basis(n)
     vn = np.einsum("...d,...d->...", v, n)
@@ -104,6 +120,16 @@ def nguyen_closure(points: ArrayLike, normals: ArrayLike, *, friction: ArrayLike
     Returns
     -------
     bool or (b,) bool
+
+    Examples
+    --------
+    Two planar contacts facing each other across a 10 cm object, friction 0.5:
+
+    >>> import numpy as np
+    >>> from meshgrasp.statics import nguyen_closure
+    >>> nguyen_closure(np.array([[-0.05, 0.0], [0.05, 0.0]]), np.array([[1.0, 0.0], [-1.0, 0.0]]),
+    ...                friction=0.5)
+    True
     """
     pts, nrm, mu, batched = _contacts(points, normals, friction, 2, 2)
     e, _, ok = _line(pts)
@@ -137,6 +163,15 @@ def li_closure(points: ArrayLike, normals: ArrayLike, *, friction: ArrayLike) ->
     Returns
     -------
     bool or (b,) bool
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from meshgrasp.statics import li_closure
+    >>> points = np.array([[-0.05, 0, 0], [0.05, 0.02, 0], [0.05, -0.02, 0]])
+    >>> normals = np.array([[1.0, 0, 0], [-1, 0, 0], [-1, 0, 0]])
+    >>> li_closure(points, normals, friction=0.5)
+    True
     """
     pts, nrm, mu, batched = _contacts(points, normals, friction, 3, 3)
     b = pts.shape[0]
@@ -209,6 +244,15 @@ def two_soft_finger_closure(points: ArrayLike, normals: ArrayLike, *, friction: 
         True where force closure is proven.
     decided : bool or (b,) bool
         True where the verdict is proven either way; ``closure`` is False where undecided.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from meshgrasp.statics import two_soft_finger_closure
+    >>> points = np.array([[0.03, 0.0, 0.0], [-0.03, 0.0, 0.0]])
+    >>> normals = np.array([[-1.0, 0.0, 0.0], [1.0, 0.0, 0.0]])
+    >>> two_soft_finger_closure(points, normals, friction=0.5, torsion=0.002)  # (closure, decided)
+    (True, True)
     """
     pts, nrm, mu, batched = _contacts(points, normals, friction, 2, 3)
     gamma = check_positive("torsion", torsion, allow_zero=True)

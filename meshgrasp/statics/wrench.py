@@ -55,6 +55,14 @@ def tangent_basis(normals: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     Returns
     -------
     t1, t2 : (..., 3) float64
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from meshgrasp.statics import tangent_basis
+    >>> t1, t2 = tangent_basis(np.array([0.0, 0.0, 1.0]))
+    >>> np.cross(t1, t2) + 0.0  # (t1, t2, n) is right-handed
+    array([0., 0., 1.])
     """
     nx, ny, nz = normals[..., 0], normals[..., 1], normals[..., 2]
     sign = np.where(nz >= 0.0, 1.0, -1.0)
@@ -81,6 +89,16 @@ def cone_edges(normals: np.ndarray, friction: np.ndarray, num_edges: int) -> np.
     -------
     (..., m, 3) float64
         ``d_j = n + mu (cos(2 pi j / m) t1 + sin(2 pi j / m) t2)``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from meshgrasp.statics import cone_edges
+    >>> cone_edges(np.array([0.0, 0.0, 1.0]), np.array(0.5), 4).round(3) + 0.0
+    array([[ 0.5,  0. ,  1. ],
+           [ 0. ,  0.5,  1. ],
+           [-0.5,  0. ,  1. ],
+           [ 0. , -0.5,  1. ]])
     """
     t1, t2 = tangent_basis(normals)
     phi = 2.0 * np.pi * np.arange(num_edges) / num_edges
@@ -118,6 +136,16 @@ def validate_contacts(points: ArrayLike, normals: ArrayLike, friction: ArrayLike
     ------
     ValueError
         Naming the parameter, as listed in :func:`wrench_matrix`.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from meshgrasp.statics import validate_contacts
+    >>> points = np.zeros((2, 3))
+    >>> normals = np.array([[2.0, 0.0, 0.0], [-3.0, 0.0, 0.0]])
+    >>> validate_contacts(points, normals, 0.5, 8, 0.0, None, 1.0)[1]  # unit normals
+    array([[ 1.,  0.,  0.],
+           [-1.,  0.,  0.]])
     """
     pts = as_float_array("points", points, ndim=(2, 3), last=(2, 3))
     nrm = as_float_array("normals", normals, ndim=(2, 3), last=(2, 3))
@@ -229,6 +257,22 @@ def wrench_matrix(points: ArrayLike, normals: ArrayLike, *, friction: ArrayLike 
         ``characteristic_length <= 0`` or subnormal, or so small for the lever arms that
         torques would overflow. Normals of any other length are fine: they are
         normalised scale-free.
+
+    Examples
+    --------
+    Three fingertips on a 10 cm cube (normals point INTO the object), eight cone edges each:
+
+    >>> import numpy as np
+    >>> from meshgrasp.statics import wrench_matrix
+    >>> points = np.array([[-0.05, 0, 0], [0.05, 0.02, 0], [0.05, -0.02, 0]])
+    >>> normals = np.array([[1.0, 0, 0], [-1, 0, 0], [-1, 0, 0]])
+    >>> W = wrench_matrix(points, normals, friction=0.5, num_edges=8,
+    ...                   center=np.zeros(3), characteristic_length=0.0866)
+    >>> W.shape
+    (6, 24)
+    >>> wrench_matrix(np.stack([points, points]), np.stack([normals, normals]),
+    ...               friction=0.5).shape  # a batch of two grasps
+    (2, 6, 24)
     """
     pts, nrm, mu, m, gamma, c, rho = validate_contacts(
         points, normals, friction, num_edges, torsion, center, characteristic_length)
