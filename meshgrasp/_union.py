@@ -13,6 +13,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from meshgrasp import tolerances
 from meshgrasp._seams import _merged
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -231,9 +232,9 @@ def _probe_points(mesh: trimesh.Trimesh) -> tuple[np.ndarray, np.ndarray]:
 
 def _near_faces(solids: list[_Solid], step: float) -> str:
     """How the pieces' faces meet: ``"slits"`` when a face lies more than a hair
-    (``1e-9 * step``) outside the other pieces but within ``step`` of one, facing it (the
-    wall of a slit, internal once the pieces are united); ``"contact"`` when faces only
-    touch or cross other pieces; ``"apart"`` otherwise.
+    (``tolerances.SLIT_PROBE_MARGIN * step``) outside the other pieces but within ``step``
+    of one, facing it (the wall of a slit, internal once the pieces are united);
+    ``"contact"`` when faces only touch or cross other pieces; ``"apart"`` otherwise.
 
     Probed at four points of each face (its centroid and the midpoints between the centroid
     and each corner), ``step`` (metres) along the outward normal.
@@ -251,7 +252,8 @@ def _near_faces(solids: list[_Solid], step: float) -> str:
         if not facing.any():
             continue
         result = "contact"
-        if not _inside_solids(points[facing], others, margin=1e-9 * step).all():
+        margin = tolerances.SLIT_PROBE_MARGIN * step
+        if not _inside_solids(points[facing], others, margin=margin).all():
             return "slits"
     return result
 
@@ -404,7 +406,8 @@ def _manifold_union(pieces: list[trimesh.Trimesh]) -> trimesh.Trimesh:
     if len(united.faces) == 0 or not united.is_watertight:
         raise RuntimeError("the union is not a closed mesh")
     volumes = [s.volume() for s in solids]
-    if not max(volumes) * (1 - 1e-6) <= out.volume() <= sum(volumes) * (1 + 1e-6):
+    slack = tolerances.UNION_VOLUME_SLACK
+    if not max(volumes) * (1 - slack) <= out.volume() <= sum(volumes) * (1 + slack):
         raise RuntimeError(f"the union's volume {out.volume():.3g} is outside "
                            f"[{max(volumes):.3g}, {sum(volumes):.3g}]")
     united = _without_cavities(united)

@@ -53,7 +53,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from meshgrasp import collision
+from meshgrasp import collision, tolerances
 from meshgrasp._checks import check_positive
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -280,17 +280,18 @@ class ParallelJawGripper:
         display and JSON; :meth:`mesh` and :meth:`body` use the meshes themselves.
         """
         fv, ff = _mesh_arrays("finger", finger)
-        if fv[:, 0].min() < -1e-9:
+        if fv[:, 0].min() < -tolerances.GRIPPER_MESH_SLACK:
             raise ValueError("finger must lie on the x >= 0 side of the plane x = 0 (its pad "
                              f"face at x = 0), got min x = {fv[:, 0].min():.6g}")
         lo, hi = fv.min(axis=0), fv.max(axis=0)
-        size = np.maximum(hi - lo, 1e-9)
+        size = np.maximum(hi - lo, tolerances.GRIPPER_MESH_SLACK)
         pv = pf = None
         psize = size
         if palm is not None:
             pva, pfa = _mesh_arrays("palm", palm)
             pv, pf = _as_tuples(pva), _as_tuples(pfa)
-            psize = np.maximum(pva.max(axis=0) - pva.min(axis=0), 1e-9)
+            psize = np.maximum(pva.max(axis=0) - pva.min(axis=0),
+                               tolerances.GRIPPER_MESH_SLACK)
         tcp = check_positive("tcp_offset", tcp_offset, unit="metres", allow_zero=True)
         return cls(max_width=max_width, min_width=min_width,
                    finger_length=float(size[2]), finger_width=float(size[1]),
