@@ -243,6 +243,7 @@ def _alive(pid):
         return False
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(not os.path.isdir("/proc/self"), reason="reads /proc")
 @pytest.mark.parametrize("how, status, said", [
     ("kill", 143, "terminated (SIGTERM)"),  # kill PID: SIGTERM to the main process only
@@ -296,6 +297,7 @@ def test_sigterm_stops_the_run_like_ctrl_c_and_leaves_no_process_behind(referenc
     assert files == _files(reference[0])
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(not os.path.isdir("/proc/self"), reason="reads /proc")
 def test_ctrl_c_while_a_pool_worker_warms_up_prints_no_traceback_of_its_own(tmp_path):
     code = ("import functools, time\nfrom meshgrasp import executors\ntry:\n"
