@@ -111,7 +111,7 @@ def graspnet_array(poses: Any, tcp_offsets: Any, widths: Any, scores: Any, *,
 def _objects(out_dir: Any, only_closure: bool,
              min_epsilon: float | None) -> list[tuple[str, Any, np.ndarray]]:
     """``(key, GraspFile, kept rows)`` of each finished jaw-grasp object, by key."""
-    from meshgrasp.dataset import _finished_files, filter_rows
+    from meshgrasp._dataset_tables import _finished_files, filter_rows
 
     out = []
     _, finished = _finished_files(pathlib.Path(out_dir))

@@ -250,8 +250,8 @@ def update_manifest(folder: str | os.PathLike) -> dict[str, Any]:
     """
     import h5py
 
-    from meshgrasp.dataset import _SUCCESS_ANALYTIC as ANALYTIC
-    from meshgrasp.dataset import FINISHED, _atomic_path, _now, _read_manifest
+    from meshgrasp._dataset_folder import _SUCCESS_ANALYTIC as ANALYTIC
+    from meshgrasp._dataset_folder import FINISHED, _atomic_path, _now, _read_manifest
 
     folder = pathlib.Path(folder)
     manifest = _read_manifest(folder)

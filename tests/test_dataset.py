@@ -21,6 +21,7 @@ import pytest
 import trimesh
 
 from meshgrasp import dataset, executors, objectsets
+from meshgrasp._dataset_worker import _as_result, _run_object, _Task
 from meshgrasp.graspfile import read_grasp_file
 
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -377,8 +378,8 @@ def test_progress_bar_on_stderr_shows_objects_done_grasps_per_second_and_eta(tmp
 
 # ------------------------------------------------------------- crashes and timeouts
 def _tasks(keys, timeout=None):
-    return [dataset._Task(spec=objectsets.ObjectSpec(key=k, file=k, scale=1.0, friction=0.5),
-                          params={}, out_path="", timeout=timeout) for k in keys]
+    return [_Task(spec=objectsets.ObjectSpec(key=k, file=k, scale=1.0, friction=0.5),
+                  params={}, out_path="", timeout=timeout) for k in keys]
 
 
 def _crash_on_c(task, start):
@@ -412,8 +413,8 @@ def _killed_once(task, start):
 def _collect(tasks, fn, workers=2):
     """Run ``fn`` as the objects' work on a process pool: {key: result}, result count."""
     results = []
-    executors.run_tasks(tasks, functools.partial(dataset._run_object, work=fn),
-                        on_result=lambda task, r: results.append(dataset._as_result(task, r)),
+    executors.run_tasks(tasks, functools.partial(_run_object, work=fn),
+                        on_result=lambda task, r: results.append(_as_result(task, r)),
                         executor="process", workers=workers, timeout=tasks[0].timeout)
     return {r["key"]: r for r in results}, len(results)
 

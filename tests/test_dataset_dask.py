@@ -20,6 +20,7 @@ import pytest
 import trimesh
 
 from meshgrasp import dataset, executors, objectsets
+from meshgrasp._dataset_worker import _as_result, _run_object, _Task
 
 distributed = pytest.importorskip("distributed")
 pytestmark = pytest.mark.slow  # a real Dask cluster: seconds to start and stop
@@ -167,8 +168,8 @@ def _timed(task, start):
 
 
 def _tasks(keys, timeout=None):
-    return [dataset._Task(spec=objectsets.ObjectSpec(key=k, file=k, scale=1.0, friction=0.5),
-                          params={}, out_path="", timeout=timeout) for k in keys]
+    return [_Task(spec=objectsets.ObjectSpec(key=k, file=k, scale=1.0, friction=0.5),
+                  params={}, out_path="", timeout=timeout) for k in keys]
 
 
 def _most_at_once(results):
@@ -199,7 +200,7 @@ def test_tasks_follow_the_cluster_from_no_worker_to_two(workers, caplog):
     grower.start()
     with caplog.at_level(logging.INFO, logger="meshgrasp.executors"):
         executors.run_tasks(_tasks([f"t{i:02d}" for i in range(24)]),
-                            functools.partial(dataset._run_object, work=_timed),
+                            functools.partial(_run_object, work=_timed),
                             on_result=lambda task, r: results.append(r), executor="dask",
                             scheduler=workers.address, on_workers=heard.append)
     grower.join()
@@ -238,8 +239,8 @@ def test_a_dask_worker_that_dies_fails_only_its_object(workers):
     workers.start_worker(), workers.start_worker()  # their nannies restart them
     workers.wait_for_workers(2)
     results = []
-    executors.run_tasks(_tasks("abcde"), functools.partial(dataset._run_object, work=_exit_on_c),
-                        on_result=lambda task, r: results.append(dataset._as_result(task, r)),
+    executors.run_tasks(_tasks("abcde"), functools.partial(_run_object, work=_exit_on_c),
+                        on_result=lambda task, r: results.append(_as_result(task, r)),
                         executor="dask", scheduler=workers.address)
     by_key = {r["key"]: r for r in results}
     assert len(results) == 5

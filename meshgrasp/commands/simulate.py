@@ -103,7 +103,7 @@ def run(args: argparse.Namespace) -> int:
     """Label the files and print a summary; 0 when every file succeeded, else 1."""
     from meshgrasp import executors
     from meshgrasp._checks import check_int, check_positive
-    from meshgrasp.dataset import _folder_lock
+    from meshgrasp._dataset_folder import _folder_lock
     from meshgrasp.physics_labels import dataset_folder, update_manifest
 
     workers = check_int("workers", args.workers, minimum=1)

@@ -1,0 +1,133 @@
+"""A dataset folder's format, manifest and lock (private to :mod:`meshgrasp.dataset`):
+the folder layout is described there.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import datetime
+import json
+import os
+import pathlib
+import sys
+from collections.abc import Iterator
+
+FORMAT = "meshgrasp-dataset/1"
+
+
+#: What ``pose`` / ``grasps/transforms`` map, written into exported tables.
+FRAME = ("object-from-gripper-base 4x4 (row-major in tables): +z approach, x closing, "
+         "y = z cross x; the grasp centre at tcp_offset along +z (ACRONYM/GraspGen)")
+
+
+UNITS = ("metres, kg; epsilon dimensionless (unit total normal force, torques divided by "
+         "the object's characteristic length)")
+
+
+# graspfile.SUCCESS_ANALYTIC (graspfile imports numpy: not at module level here)
+_SUCCESS_ANALYTIC = "analytic:force_closure"
+
+
+MANIFEST_INTERVAL = 2.0  # seconds between manifest rewrites while a run goes on
+
+
+FINISHED = ("done", "no_grasps")  # statuses of an object whose grasp file exists
+
+
+# ----------------------------------------------------------------------------- manifest
+@contextlib.contextmanager
+def _atomic_path(path: pathlib.Path) -> Iterator[str]:
+    """A temporary file name beside ``path``, renamed to ``path`` when the block ends
+    without an error (and deleted when it fails), so a file that exists is whole; its
+    folder is created if missing."""
+    from meshgrasp.graspfile import atomic_path  # imports numpy: not at module level
+
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with atomic_path(path) as tmp:  # the normal mode of a new file, not mkstemp's 0600
+        yield tmp
+
+
+def _versions() -> dict[str, str]:
+    from importlib import metadata
+
+    from meshgrasp import __version__
+
+    out = {"python": sys.version.split()[0], "meshgrasp": __version__}
+    for dist in ("numpy", "scipy", "trimesh", "python-fcl", "h5py", "coacd", "manifold3d",
+                 "embreex", "highspy", "clarabel"):
+        try:
+            out[dist] = metadata.version(dist)
+        except metadata.PackageNotFoundError:
+            pass
+    return out
+
+
+def _now() -> str:
+    return datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds")
+
+
+def _read_manifest(out_dir: pathlib.Path) -> dict | None:
+    path = out_dir / "manifest.json"
+    if not path.is_file():
+        return None
+    try:
+        data = json.loads(path.read_text())
+    except json.JSONDecodeError as exc:
+        raise ValueError(f"{path} is not valid JSON ({exc}); move it away to start over") \
+            from exc
+    if data.get("format") != FORMAT:
+        raise ValueError(f"{path} is not a meshgrasp dataset manifest")
+    return data
+
+
+def _stored(path: pathlib.Path) -> tuple[dict, int]:
+    """The parameters a grasp file was made with and how many grasps it holds."""
+    import h5py
+
+    with h5py.File(path, "r") as f:
+        raw = f["meta/params"][()]
+        count = len(f["grasps/qualities/epsilon"])
+    return json.loads(raw.decode() if isinstance(raw, bytes) else raw), count
+
+
+def _differences(old: dict, new: dict) -> list[str]:
+    keys = sorted(set(old) | set(new))
+    return [f"{k}: {old.get(k)!r} -> {new.get(k)!r}" for k in keys if old.get(k) != new.get(k)]
+
+
+@contextlib.contextmanager
+def _folder_lock(out: pathlib.Path) -> Iterator[None]:
+    """One run per dataset folder: ``DIR/.lock`` holds the running process's id."""
+    lock = out / ".lock"
+    for _ in range(2):
+        try:
+            fd = os.open(lock, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o666)
+        except FileExistsError:
+            try:
+                pid = int(lock.read_text().strip() or 0)
+            except (OSError, ValueError):
+                pid = 0
+            if pid and _alive(pid):
+                raise ValueError(f"{out} is in use by another generate run (process {pid}); "
+                                 f"if it is gone, delete {lock}") from None
+            lock.unlink(missing_ok=True)  # left by a killed run
+            continue
+        with os.fdopen(fd, "w") as fh:
+            fh.write(str(os.getpid()))
+        break
+    else:
+        raise ValueError(f"could not lock {out}; delete {lock} if no run uses the folder")
+    try:
+        yield
+    finally:
+        lock.unlink(missing_ok=True)
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
