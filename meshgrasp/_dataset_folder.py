@@ -82,12 +82,9 @@ def _read_manifest(out_dir: pathlib.Path) -> dict | None:
 
 def _stored(path: pathlib.Path) -> tuple[dict, int]:
     """The parameters a grasp file was made with and how many grasps it holds."""
-    import h5py
+    from meshgrasp.graspfile import read_params  # imports numpy: not at module level
 
-    with h5py.File(path, "r") as f:
-        raw = f["meta/params"][()]
-        count = len(f["grasps/qualities/epsilon"])
-    return json.loads(raw.decode() if isinstance(raw, bytes) else raw), count
+    return read_params(path)
 
 
 def _differences(old: dict, new: dict) -> list[str]:

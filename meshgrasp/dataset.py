@@ -289,20 +289,14 @@ def _check_sampler_options(sampler: str, options: dict | None) -> dict:
 def _check_friction(sampler: str, friction: Any, contacts_per_set: int,
                     sampler_options: dict) -> float:
     """``friction`` as a float, checked against the sampler's rules: the antipodal sampler
-    needs friction cones (> 0); the contacts sampler takes 0 (frictionless fixtures) with
-    at least 7 contacts, else at least 3 (2 with torsion), as
-    :func:`meshgrasp.sampling.sample_contact_sets` requires."""
+    needs friction cones (> 0); the contacts sampler's rule is
+    :func:`meshgrasp.sampling.check_contacts_per_set`."""
     from meshgrasp._checks import check_positive
+    from meshgrasp.sampling import check_contacts_per_set  # imports numpy: not at the top
 
     if sampler == "antipodal":
         return check_positive("friction", friction)
     mu = check_positive("friction", friction, allow_zero=True)
-    if mu == 0.0 and contacts_per_set < 7:
-        raise ValueError(f"contacts_per_set must be >= 7 for frictionless contacts "
-                         f"(friction=0): fewer can never be in form closure, "
-                         f"got {contacts_per_set}")
     torsion = sampler_options.get("torsion") or 0.0
-    if mu > 0.0 and contacts_per_set < (2 if torsion > 0 else 3):
-        raise ValueError(f"contacts_per_set must be >= 3 for point contacts with friction "
-                         f"(>= 2 with torsion > 0), got {contacts_per_set}")
+    check_contacts_per_set(contacts_per_set, mu, torsion, name="contacts_per_set")
     return mu

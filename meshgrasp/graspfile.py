@@ -67,7 +67,7 @@ import numpy as np
 from meshgrasp.grasps import ContactSets, Grasps
 
 __all__ = ["GraspFile", "write_grasp_file", "read_grasp_file", "read_qualities",
-           "SUCCESS_ANALYTIC"]
+           "read_params", "SUCCESS_ANALYTIC"]
 
 #: ``source`` of ``grasps/qualities/flex/object_in_gripper`` when it holds force closure.
 SUCCESS_ANALYTIC = "analytic:force_closure"
@@ -456,3 +456,31 @@ def read_qualities(path: str | os.PathLike) -> tuple[dict[str, np.ndarray], dict
 
         q.visititems(visit)
     return columns, sources
+
+
+def read_params(path: str | os.PathLike) -> tuple[dict, int]:
+    """The generation parameters a grasp file was written with (``meta/params``, as
+    stored) and how many grasps it holds, without reading the grasps.
+
+    Examples
+    --------
+    >>> import pathlib, tempfile
+    >>> import trimesh
+    >>> from meshgrasp import ParallelJawGripper, load_object, sample_antipodal_grasps
+    >>> from meshgrasp.graspfile import read_params, write_grasp_file
+    >>> box = load_object(trimesh.creation.box(extents=(0.05, 0.04, 0.1)))
+    >>> grasps = sample_antipodal_grasps(box, ParallelJawGripper(), 5, rng=0)
+    >>> with tempfile.TemporaryDirectory() as folder:
+    ...     path = pathlib.Path(folder) / "box.h5"
+    ...     _ = write_grasp_file(path, grasps, obj=box, gripper=ParallelJawGripper(),
+    ...                          params={"seed": 0})
+    ...     params, count = read_params(path)
+    >>> params["seed"], count
+    (0, 5)
+    """
+    import h5py
+
+    with h5py.File(path, "r") as f:
+        params = json.loads(_text(f["meta/params"][()]))
+        count = len(f["grasps/qualities/epsilon"])
+    return params, count

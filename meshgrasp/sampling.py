@@ -553,6 +553,30 @@ def _vertex_sets(points: np.ndarray, normals: np.ndarray, k: int, center: np.nda
     return out
 
 
+def check_contacts_per_set(num_contacts: int, friction: float, torsion: float, *,
+                           name: str = "num_contacts") -> None:
+    """The contact count :func:`sample_contact_sets` accepts for ``friction`` and
+    ``torsion``, else ``ValueError`` naming ``name``: frictionless contacts (0) need at least
+    7 (fewer can never be in form closure in 3-D); with friction, at least 3 (2 with
+    torsion > 0).
+
+    Examples
+    --------
+    >>> from meshgrasp.sampling import check_contacts_per_set
+    >>> check_contacts_per_set(3, 0.5, 0.0)
+    >>> check_contacts_per_set(3, 0.0, 0.0)
+    Traceback (most recent call last):
+    ...
+    ValueError: num_contacts must be >= 7 for frictionless contacts (friction=0): ...
+    """
+    if friction == 0.0 and num_contacts < 7:
+        raise ValueError(f"{name} must be >= 7 for frictionless contacts (friction=0): "
+                         f"fewer can never be in form closure, got {num_contacts}")
+    if friction > 0.0 and num_contacts < (2 if torsion > 0 else 3):
+        raise ValueError(f"{name} must be >= 3 for point contacts with friction "
+                         f"(>= 2 with torsion > 0), got {num_contacts}")
+
+
 def sample_contact_sets(obj: GraspObject, num_contacts: int, count: int, *, friction: float,
                         num_edges: int = 8, torsion: float = 0.0, pool_factor: int = 4,
                         rng: np.random.Generator | int | None = None) -> ContactSets:
@@ -620,12 +644,7 @@ def sample_contact_sets(obj: GraspObject, num_contacts: int, count: int, *, fric
     num_edges = check_int("num_edges", num_edges, minimum=3)
     gamma = check_positive("torsion", torsion, allow_zero=True)
     pool_factor = check_int("pool_factor", pool_factor, minimum=1)
-    if mu == 0.0 and num_contacts < 7:
-        raise ValueError(f"num_contacts must be >= 7 for frictionless contacts (friction=0): "
-                         f"fewer can never be in form closure, got {num_contacts}")
-    if mu > 0.0 and num_contacts < (2 if gamma > 0 else 3):
-        raise ValueError(f"num_contacts must be >= 3 for point contacts with friction "
-                         f"(>= 2 with torsion > 0), got {num_contacts}")
+    check_contacts_per_set(num_contacts, mu, gamma)
     gen = np.random.default_rng(rng)
     m = pool_factor * num_contacts  # pool_factor >= 1, so m >= num_contacts
     center = np.asarray(obj.center_of_mass)
