@@ -26,7 +26,7 @@ _EXPORTS: dict[str, str] = {
     "GraspObject": "meshgrasp.objects",
     "sample_contacts": "meshgrasp.sampling",
     "sample_antipodal_grasps": "meshgrasp.sampling",
-    "sample_contact_sets": "meshgrasp.sampling",
+    "sample_contact_sets": "meshgrasp.contact_sets",
     "ParallelJawGripper": "meshgrasp.grippers",
     "Grasps": "meshgrasp.grasps",
     "ContactSets": "meshgrasp.grasps",
@@ -39,6 +39,7 @@ __all__ = sorted(["__version__", *_EXPORTS])
 
 if TYPE_CHECKING:  # pragma: no cover; kept equal to _EXPORTS by tests/test_package.py
     # "name as name": an explicit re-export, for type checkers and linters
+    from meshgrasp.contact_sets import sample_contact_sets as sample_contact_sets
     from meshgrasp.grasps import ContactSets as ContactSets
     from meshgrasp.grasps import Grasps as Grasps
     from meshgrasp.grippers import ParallelJawGripper as ParallelJawGripper
@@ -48,7 +49,6 @@ if TYPE_CHECKING:  # pragma: no cover; kept equal to _EXPORTS by tests/test_pack
     from meshgrasp.poseeval import evaluate_poses as evaluate_poses
     from meshgrasp.posefiles import read_poses as read_poses
     from meshgrasp.sampling import sample_antipodal_grasps as sample_antipodal_grasps
-    from meshgrasp.sampling import sample_contact_sets as sample_contact_sets
     from meshgrasp.sampling import sample_contacts as sample_contacts
     from meshgrasp.statics.closure import is_force_closure as is_force_closure
     from meshgrasp.statics.closure_exact import is_force_closure_exact as is_force_closure_exact

@@ -136,7 +136,7 @@ def _generate_object(task: _Task, start: float) -> dict:
         grasps, sampling_stats = sampled
         stats = sampling_stats.to_dict()
     else:
-        from meshgrasp.sampling import sample_contact_sets
+        from meshgrasp.contact_sets import sample_contact_sets
 
         gripper = None
         grasps = sample_contact_sets(obj, params["contacts_per_set"],

@@ -270,7 +270,8 @@ def _check_sampler_options(sampler: str, options: dict | None) -> dict:
     import inspect
 
     from meshgrasp._checks import check_int, check_positive
-    from meshgrasp.sampling import sample_antipodal_grasps, sample_contact_sets
+    from meshgrasp.contact_sets import sample_contact_sets
+    from meshgrasp.sampling import sample_antipodal_grasps
 
     options = dict(options or {})
     function = sample_antipodal_grasps if sampler == "antipodal" else sample_contact_sets
@@ -290,9 +291,9 @@ def _check_friction(sampler: str, friction: Any, contacts_per_set: int,
                     sampler_options: dict) -> float:
     """``friction`` as a float, checked against the sampler's rules: the antipodal sampler
     needs friction cones (> 0); the contacts sampler's rule is
-    :func:`meshgrasp.sampling.check_contacts_per_set`."""
+    :func:`meshgrasp.contact_sets.check_contacts_per_set`."""
     from meshgrasp._checks import check_positive
-    from meshgrasp.sampling import check_contacts_per_set  # imports numpy: not at the top
+    from meshgrasp.contact_sets import check_contacts_per_set  # imports numpy: not at the top
 
     if sampler == "antipodal":
         return check_positive("friction", friction)

@@ -11,7 +11,8 @@ import trimesh
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from meshgrasp import _surface, sampling
+from meshgrasp import _surface, contact_sets, sampling
+from meshgrasp.contact_sets import sample_contact_sets
 from meshgrasp.grasps import ContactSets, Grasps
 from meshgrasp.grippers import ParallelJawGripper
 from meshgrasp.objects import load_object
@@ -19,7 +20,6 @@ from meshgrasp.sampling import (
     SamplingStats,
     default_torsion,
     sample_antipodal_grasps,
-    sample_contact_sets,
     sample_contacts,
 )
 from meshgrasp.statics import theorems
@@ -372,7 +372,7 @@ def test_three_contact_li_fast_path_agrees_with_the_lp(objects, name, monkeypatc
     li = theorems.li_closure(fast.contacts, fast.normals, friction=0.4)
     assert (~li).any() and not (fast.force_closure & ~li).any()
     # and without the theorem the sampler gives the same sets and scores
-    monkeypatch.setattr(sampling, "_li_candidates", lambda *a: None)
+    monkeypatch.setattr(contact_sets, "_li_candidates", lambda *a: None)
     assert sample_contact_sets(obj, 3, 60, friction=0.4, rng=3) == fast
 
 

@@ -124,8 +124,8 @@ def test_contact_sets_on_a_flat_one_sided_quad_are_never_closure():
 
     import trimesh
 
+    from meshgrasp.contact_sets import sample_contact_sets
     from meshgrasp.objects import load_object
-    from meshgrasp.sampling import sample_contact_sets
 
     quad = trimesh.Trimesh(vertices=[[-1.0, -1, 0], [1, -1, 0], [1, 1, 0], [-1, 1, 0]],
                            faces=[[0, 1, 2], [0, 2, 3]], process=False)

@@ -11,8 +11,8 @@ from hypothesis import strategies as st
 from scipy.spatial import ConvexHull
 
 from meshgrasp import sampling, triple_epsilon
+from meshgrasp.contact_sets import sample_contact_sets
 from meshgrasp.objects import load_object
-from meshgrasp.sampling import sample_contact_sets
 from meshgrasp.statics.quality import closure_and_epsilon
 from meshgrasp.statics.wrench import wrench_matrix
 from meshgrasp.triple_epsilon import triple_closure_and_epsilon, triple_facets
