@@ -16,7 +16,7 @@ Then: a batch of 1,000 grasps through is_force_closure vs linprog per grasp (tar
 faster per grasp), and wrench_matrix for 10,000 two-contact soft-finger grasps vs their
 closure tests (target: under 5%).
 
-Two soft fingers from the wrench set's structure (:mod:`meshgrasp.pair_epsilon`): per
+Two soft fingers from the wrench set's structure (:mod:`meshgrasp.statics.pair_epsilon`): per
 ``m`` in 4, 8, 16, a batch of pairs through ``pair_closure_and_epsilon`` vs one bare
 ``ConvexHull`` per pair and vs ``closure_and_epsilon`` (the general path), in the same run
 (target: 10x faster than one qhull call per pair); then the agreement run, ``--pairs``
@@ -24,7 +24,7 @@ random and antipodal pairs (boxes with exactly and nearly antiparallel normals, 
 random pairs, and the sampler's pairs on the bundled mug and torus; m from 4 to 16,
 friction 0.1-1.5, gamma > 0) against ``closure_and_epsilon``: verdicts identical and
 epsilon equal to 1e-9 relative (target). Three point contacts
-(:mod:`meshgrasp.triple_epsilon`) the same way, on sphere sets (no target: measured).
+(:mod:`meshgrasp.statics.triple_epsilon`) the same way, on sphere sets (no target: measured).
 
 Run: ``python benchmarks/statics.py [--quick] [--pairs N] [--pairs-only] [--markdown PATH]``.
 Prints a table and writes JSON to ``benchmarks/results/statics.json`` (``statics_pairs.json``
@@ -48,12 +48,12 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from meshgrasp.pair_epsilon import pair_closure_and_epsilon  # noqa: E402
 from meshgrasp.statics._certify import decide  # noqa: E402
 from meshgrasp.statics.closure import is_force_closure  # noqa: E402
+from meshgrasp.statics.pair_epsilon import pair_closure_and_epsilon  # noqa: E402
 from meshgrasp.statics.quality import closure_and_epsilon, epsilon_quality  # noqa: E402
+from meshgrasp.statics.triple_epsilon import triple_closure_and_epsilon  # noqa: E402
 from meshgrasp.statics.wrench import wrench_matrix  # noqa: E402
-from meshgrasp.triple_epsilon import triple_closure_and_epsilon  # noqa: E402
 
 TORSION = 0.005  # soft-finger gamma, metres
 BOX_HALF = np.array([0.05, 0.03, 0.02])  # metres

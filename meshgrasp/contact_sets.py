@@ -157,7 +157,7 @@ def sample_contact_sets(obj: GraspObject, num_contacts: int, count: int, *, fric
     (form closure), padded to ``num_contacts`` with greedy picks (``_vertex_sets``).
 
     Sets are then scored with the same wrench matrix, LP closure test and epsilon as
-    everything else (three point contacts through :mod:`meshgrasp.triple_epsilon`, which
+    everything else (three point contacts through :mod:`meshgrasp.statics.triple_epsilon`, which
     gives the same verdicts and epsilon without a hull). For three frictional point
     contacts, Li et al.'s theorem
     (:func:`meshgrasp.statics.theorems.li_closure`, about the true cones) is a fast path: a set it

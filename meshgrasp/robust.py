@@ -218,12 +218,12 @@ def _pair_scores(points: np.ndarray, normals: np.ndarray, friction: np.ndarray, 
                  epsilon: bool) -> tuple[np.ndarray, np.ndarray]:
     """Closure and epsilon of two soft contacts per row, as the sampler scores them.
 
-    Epsilon: the exact two-contact path (:func:`meshgrasp.pair_epsilon.
+    Epsilon: the exact two-contact path (:func:`meshgrasp.statics.pair_epsilon.
     pair_closure_and_epsilon`, no hull; it hands frictionless or torsion-free grasps to
     the general hull path itself). Closure alone: the batched closure test.
     """
-    from meshgrasp.pair_epsilon import pair_closure_and_epsilon
     from meshgrasp.statics._certify import decide
+    from meshgrasp.statics.pair_epsilon import pair_closure_and_epsilon
     from meshgrasp.statics.wrench import wrench_matrix
 
     if len(points) == 0:

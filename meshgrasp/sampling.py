@@ -38,10 +38,10 @@ from meshgrasp._surface import (
     ray_engine_name,
 )
 from meshgrasp.grasps import Grasps
-from meshgrasp.pair_epsilon import pair_closure_and_epsilon
+from meshgrasp.statics.pair_epsilon import pair_closure_and_epsilon
 from meshgrasp.statics.quality import closure_and_epsilon
+from meshgrasp.statics.triple_epsilon import triple_closure_and_epsilon
 from meshgrasp.statics.wrench import wrench_matrix
-from meshgrasp.triple_epsilon import triple_closure_and_epsilon
 
 if TYPE_CHECKING:  # pragma: no cover
 

@@ -12,12 +12,14 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from scipy.spatial import ConvexHull
 
-from meshgrasp import facet_epsilon, pair_epsilon, sampling
+from meshgrasp import sampling
 from meshgrasp.grippers import ParallelJawGripper
 from meshgrasp.objects import load_object
-from meshgrasp.pair_epsilon import pair_closure_and_epsilon, pair_facets
 from meshgrasp.sampling import sample_antipodal_grasps
+from meshgrasp.statics import _facets as facet_epsilon
+from meshgrasp.statics import pair_epsilon
 from meshgrasp.statics._certify import decide
+from meshgrasp.statics.pair_epsilon import pair_closure_and_epsilon, pair_facets
 from meshgrasp.statics.quality import closure_and_epsilon
 from meshgrasp.statics.wrench import wrench_matrix
 
@@ -191,7 +193,7 @@ def _report(p, n, **kw):
 def test_coincident_contacts_fall_back_and_are_logged(caplog):
     p = np.array([[[0.01, 0.0, 0.0], [0.01, 0.0, 0.0]], [[0.0, 0.0, 0.0], [0.03, 0.0, 0.0]]])
     n = np.array([[[1.0, 0.0, 0.0], [-1.0, 0.0, 0.0]], [[1.0, 0.0, 0.0], [-1.0, 0.0, 0.0]]])
-    with caplog.at_level(logging.DEBUG, logger="meshgrasp.facet_epsilon"):
+    with caplog.at_level(logging.DEBUG, logger="meshgrasp.statics._facets"):
         report = _report(p, n)
     assert report.fallback["coincident"] == 1 and report.fast == 1
     assert "coincident" in caplog.text

@@ -10,12 +10,13 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from scipy.spatial import ConvexHull
 
-from meshgrasp import sampling, triple_epsilon
+from meshgrasp import sampling
 from meshgrasp.contact_sets import sample_contact_sets
 from meshgrasp.objects import load_object
+from meshgrasp.statics import triple_epsilon
 from meshgrasp.statics.quality import closure_and_epsilon
+from meshgrasp.statics.triple_epsilon import triple_closure_and_epsilon, triple_facets
 from meshgrasp.statics.wrench import wrench_matrix
-from meshgrasp.triple_epsilon import triple_closure_and_epsilon, triple_facets
 
 ASSETS = pathlib.Path(__file__).resolve().parents[1] / "assets"
 RHO = 0.05

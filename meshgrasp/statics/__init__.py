@@ -3,7 +3,9 @@
 Wrench matrices of contact models (:mod:`~meshgrasp.statics.wrench`), force closure on
 linearized cones (:mod:`~meshgrasp.statics.closure`) and on the true Coulomb cones
 (:mod:`~meshgrasp.statics.closure_exact`), the analytic closure theorems
-(:mod:`~meshgrasp.statics.theorems`) and grasp quality (:mod:`~meshgrasp.statics.quality`).
+(:mod:`~meshgrasp.statics.theorems`), grasp quality (:mod:`~meshgrasp.statics.quality`)
+and its exact structure paths for two soft fingers and three point contacts
+(:mod:`~meshgrasp.statics.pair_epsilon`, :mod:`~meshgrasp.statics.triple_epsilon`).
 They take contact points and normals (metres, normals INTO the object) or wrench matrices
 and import no mesh, collision, viewer or file package: ``import meshgrasp.statics`` and
 computing W, closure, epsilon and exact closure load numpy, scipy, HiGHS and Clarabel only.
@@ -11,8 +13,9 @@ computing W, closure, epsilon and exact closure load numpy, scipy, HiGHS and Cla
 The API is the union of the modules' ``__all__``, listed once in ``_EXPORTS`` below and
 imported on first use; ``tests/test_package.py`` keeps the ``TYPE_CHECKING`` re-exports
 equal to it. The private helpers the modules share are ``_lp`` (the t-problem's
-solvers: HiGHS, Clarabel, the chapter's RREF) and ``_certify`` (certified verdicts on
-batches, and the input handling of wrench matrices).
+solvers: HiGHS, Clarabel, the chapter's RREF), ``_certify`` (certified verdicts on
+batches, and the input handling of wrench matrices) and ``_facets`` (the decisions the
+structure paths share).
 """
 
 from __future__ import annotations
@@ -44,6 +47,10 @@ _EXPORTS: dict[str, str] = {
     "volume_quality": "meshgrasp.statics.quality",
     "hull_distance": "meshgrasp.statics.quality",
     "closure_and_epsilon": "meshgrasp.statics.quality",
+    "pair_closure_and_epsilon": "meshgrasp.statics.pair_epsilon",
+    "pair_facets": "meshgrasp.statics.pair_epsilon",
+    "triple_closure_and_epsilon": "meshgrasp.statics.triple_epsilon",
+    "triple_facets": "meshgrasp.statics.triple_epsilon",
 }
 
 __all__ = sorted(_EXPORTS)
@@ -58,6 +65,8 @@ if TYPE_CHECKING:  # pragma: no cover; kept equal to _EXPORTS by tests/test_pack
     from meshgrasp.statics.closure_exact import FALLBACK_EDGES as FALLBACK_EDGES
     from meshgrasp.statics.closure_exact import exact_cone_margin as exact_cone_margin
     from meshgrasp.statics.closure_exact import is_force_closure_exact as is_force_closure_exact
+    from meshgrasp.statics.pair_epsilon import pair_closure_and_epsilon as pair_closure_and_epsilon
+    from meshgrasp.statics.pair_epsilon import pair_facets as pair_facets
     from meshgrasp.statics.quality import closure_and_epsilon as closure_and_epsilon
     from meshgrasp.statics.quality import epsilon_quality as epsilon_quality
     from meshgrasp.statics.quality import hull_distance as hull_distance
@@ -67,6 +76,10 @@ if TYPE_CHECKING:  # pragma: no cover; kept equal to _EXPORTS by tests/test_pack
     from meshgrasp.statics.theorems import li_closure as li_closure
     from meshgrasp.statics.theorems import nguyen_closure as nguyen_closure
     from meshgrasp.statics.theorems import two_soft_finger_closure as two_soft_finger_closure
+    from meshgrasp.statics.triple_epsilon import (
+        triple_closure_and_epsilon as triple_closure_and_epsilon,
+    )
+    from meshgrasp.statics.triple_epsilon import triple_facets as triple_facets
     from meshgrasp.statics.wrench import cone_edges as cone_edges
     from meshgrasp.statics.wrench import tangent_basis as tangent_basis
     from meshgrasp.statics.wrench import validate_contacts as validate_contacts

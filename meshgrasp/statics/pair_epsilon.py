@@ -60,8 +60,8 @@ the supporting candidates with ``err <= FACET_RELIABLE_TOL * scale`` (trusted on
 
 Inputs outside the model (``torsion = 0``, a frictionless contact, coincident contacts)
 go to qhull too. Every grasp that leaves the fast path is counted
-(:class:`~meshgrasp.facet_epsilon.FacetReport`) and logged at debug level, by reason;
-:mod:`meshgrasp.facet_epsilon` holds these decisions.
+(:class:`~meshgrasp.statics._facets.FacetReport`) and logged at debug level, by reason;
+:mod:`meshgrasp.statics._facets` holds these decisions.
 """
 
 from __future__ import annotations
@@ -70,8 +70,8 @@ import dataclasses
 
 import numpy as np
 
-from meshgrasp import facet_epsilon as fe
-from meshgrasp.facet_epsilon import polygon_extremes
+from meshgrasp.statics import _facets as fe
+from meshgrasp.statics._facets import polygon_extremes
 from meshgrasp.statics.wrench import wrench_matrix
 from meshgrasp.tolerances import SURFACE_TOL
 
@@ -255,8 +255,9 @@ def _candidates(cols: np.ndarray, X: np.ndarray, Xo: np.ndarray, Q: np.ndarray,
 # ------------------------------------------------------------------------ decisions
 
 def _classify(W: np.ndarray, m: int) -> tuple[np.ndarray, np.ndarray]:
-    """Facet answer ``(b,)`` and outcome code ``(b,)`` (:func:`facet_epsilon.answer`) for
-    a batch ``(b, 6, 4m)`` of two-soft-contact sets, in chunks."""
+    """Facet answer ``(b,)`` and outcome code ``(b,)``
+    (:func:`meshgrasp.statics._facets.answer`) for a batch ``(b, 6, 4m)`` of two-soft-contact
+    sets, in chunks."""
     b = len(W)
     eps = np.zeros(b)
     code = np.zeros(b, dtype=np.int8)
@@ -336,7 +337,7 @@ def pair_closure_and_epsilon(points, normals, *, friction, torsion, num_edges: i
     characteristic_length : float or (b,) float64, metres
         Torques are divided by it.
     return_report : bool
-        Also return a :class:`~meshgrasp.facet_epsilon.FacetReport` (where each grasp
+        Also return a :class:`~meshgrasp.statics._facets.FacetReport` (where each grasp
         was decided).
 
     Returns

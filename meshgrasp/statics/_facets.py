@@ -1,11 +1,13 @@
-"""Epsilon from a list of candidate facets: the decisions the structure paths share.
+"""Epsilon from a list of candidate facets: the decisions the structure paths share
+(private to :mod:`meshgrasp.statics`).
 
-:mod:`meshgrasp.pair_epsilon` (two soft fingers) and :mod:`meshgrasp.triple_epsilon` (three
-point contacts) list every hyperplane that can be a facet of their wrench set's hull, each
-with its support values over the columns and a conditioning ``kappa``. This module turns
-those into a verdict and epsilon per grasp, or sends the grasp to the general path
-(:func:`meshgrasp.statics.quality.closure_and_epsilon`); see ``pair_epsilon``'s docstring for the
-rules and the tolerances (``FACET_*`` in :mod:`meshgrasp.tolerances`).
+:mod:`meshgrasp.statics.pair_epsilon` (two soft fingers) and
+:mod:`meshgrasp.statics.triple_epsilon` (three point contacts) list every hyperplane that
+can be a facet of their wrench set's hull, each with its support values over the columns
+and a conditioning ``kappa``. This module turns those into a verdict and epsilon per grasp,
+or sends the grasp to the general path
+(:func:`meshgrasp.statics.quality.closure_and_epsilon`); see ``pair_epsilon``'s docstring
+for the rules and the tolerances (``FACET_*`` in :mod:`meshgrasp.tolerances`).
 """
 
 from __future__ import annotations
@@ -15,6 +17,8 @@ import logging
 
 import numpy as np
 
+from meshgrasp.statics._certify import decide
+from meshgrasp.statics.quality import closure_and_epsilon
 from meshgrasp.tolerances import (
     EPSILON_TOL,
     FACET_ERROR_FACTOR,
@@ -160,9 +164,6 @@ def resolve(W: np.ndarray, eps: np.ndarray, code: np.ndarray, what: str
     ``FLAT`` and above (``MODEL`` and ``COINCIDENT`` set by the caller) go to
     :func:`meshgrasp.statics.quality.closure_and_epsilon`. Logs the tally at debug level.
     """
-    from meshgrasp.statics._certify import decide
-    from meshgrasp.statics.quality import closure_and_epsilon
-
     closure = code == FAST_YES
     eps = np.where(closure | (code == BOUNDARY), eps, 0.0)
     band = np.flatnonzero(code == BOUNDARY)

@@ -1,8 +1,8 @@
 """Exact Ferrari–Canny epsilon of three point contacts with friction, from their structure.
 
-The three-contact counterpart of :mod:`meshgrasp.pair_epsilon`: no 6-D hull, the facets
+The three-contact counterpart of :mod:`meshgrasp.statics.pair_epsilon`: no 6-D hull, the facets
 are listed from the wrench set's structure and the decisions are
-:mod:`meshgrasp.facet_epsilon`'s.
+:mod:`meshgrasp.statics._facets`'s.
 
 Structure
 ---------
@@ -26,7 +26,7 @@ edge's outward normal) or a vertex (``nu_k`` in the vertex's normal cone). A fac
 (Larger face sets span the same hyperplanes, as for two contacts.) For ``m = 8`` that is
 899 candidates; each one's support over the ``3 m`` columns is read from its blocks (a
 polygon's extremes under a linear function, O(1)), and epsilon, the verdicts and every
-fallback follow :mod:`meshgrasp.pair_epsilon`'s rules. A candidate's conditioning is its
+fallback follow :mod:`meshgrasp.statics.pair_epsilon`'s rules. A candidate's conditioning is its
 cross product's norm over the product of its rows' norms, divided by ``B``'s condition
 number (every quantity is computed in ``B``'s coordinates).
 
@@ -39,8 +39,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from meshgrasp import facet_epsilon as fe
-from meshgrasp.facet_epsilon import cross4, polygon_extremes
+from meshgrasp.statics import _facets as fe
+from meshgrasp.statics._facets import cross4, polygon_extremes
 from meshgrasp.statics.wrench import wrench_matrix
 from meshgrasp.tolerances import RANK_TOL, SURFACE_TOL
 
@@ -212,7 +212,7 @@ def triple_facets(W: np.ndarray, num_edges: int
     Returns
     -------
     list of (normals (f, 6), offsets (f,), errors (f,)) per grasp
-        As :func:`meshgrasp.pair_epsilon.pair_facets`.
+        As :func:`meshgrasp.statics.pair_epsilon.pair_facets`.
     """
     m = int(num_edges)
     Binv, C, cond, scale = _basis(W, m)
@@ -249,7 +249,7 @@ def triple_closure_and_epsilon(points, normals, *, friction, num_edges: int = 8,
     characteristic_length : float or (b,) float64, metres
         Torques are divided by it.
     return_report : bool
-        Also return a :class:`~meshgrasp.facet_epsilon.FacetReport`.
+        Also return a :class:`~meshgrasp.statics._facets.FacetReport`.
 
     Returns
     -------
