@@ -123,6 +123,7 @@ def test_facets_are_qhulls_facets(kind, m):
 kinds = st.sampled_from(["box", "box-tilted", "sphere", "random", "mesh"])
 
 
+@pytest.mark.slow
 @settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(seed=st.integers(0, 2**32 - 1), kind=kinds, m=st.integers(4, 16),
        gamma=st.floats(1e-4, 2e-2))

@@ -93,6 +93,7 @@ def test_facets_are_qhulls_facets(kind, m):
         assert np.all((normals @ Wi - offsets[:, None]).max(axis=1) <= errors)
 
 
+@pytest.mark.slow
 @settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(seed=st.integers(0, 2**32 - 1), kind=st.sampled_from(["sphere", "box", "random",
                                                              "mesh"]),
