@@ -81,7 +81,8 @@ def cross4(x: np.ndarray, y: np.ndarray, z: np.ndarray) -> np.ndarray:
                      -(z0 * p12 - z1 * p02 + z2 * p01)], axis=-1)
 
 
-def polygon_extremes(alpha: np.ndarray, beta: np.ndarray, m: int):
+def polygon_extremes(alpha: np.ndarray, beta: np.ndarray, m: int
+                     ) -> tuple[np.ndarray, np.ndarray]:
     """``max_j`` and ``min_j`` of ``alpha cos(phi_j) + beta sin(phi_j)``, ``phi_j = 2 pi j / m``.
 
     The largest is at the vertex nearest the direction ``atan2(beta, alpha)``, the
@@ -95,7 +96,8 @@ def polygon_extremes(alpha: np.ndarray, beta: np.ndarray, m: int):
     return alpha * cos[hi] + beta * sin[hi], alpha * cos[lo] + beta * sin[lo]
 
 
-def supporting(s_max, s_min, offset, kappa, scale):
+def supporting(s_max: np.ndarray, s_min: np.ndarray, offset: np.ndarray, kappa: np.ndarray,
+               scale: np.ndarray) -> tuple[np.ndarray, ...]:
     """Orientation, error bounds and support flags of every candidate, ``(b, C)`` each.
 
     Parameters
@@ -132,7 +134,8 @@ def supporting(s_max, s_min, offset, kappa, scale):
     return below, above, offset, err, reliable
 
 
-def answer(W, below, above, offset, err, reliable) -> tuple[np.ndarray, np.ndarray]:
+def answer(W: np.ndarray, below: np.ndarray, above: np.ndarray, offset: np.ndarray,
+           err: np.ndarray, reliable: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Facet answer ``(b,)`` (the smallest trusted facet offset, signed) and an outcome code
     ``(b,)`` per grasp of the batch ``W (b, d, K)``, from :func:`supporting`'s flags."""
     support = below | above

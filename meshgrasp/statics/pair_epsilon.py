@@ -67,6 +67,7 @@ go to qhull too. Every grasp that leaves the fast path is counted
 from __future__ import annotations
 
 import dataclasses
+from typing import Any
 
 import numpy as np
 
@@ -74,6 +75,7 @@ from meshgrasp.statics import _facets as fe
 from meshgrasp.statics._facets import polygon_extremes
 from meshgrasp.statics.wrench import wrench_matrix
 from meshgrasp.tolerances import SURFACE_TOL
+from meshgrasp.typed import ArrayLike
 
 __all__ = ["pair_closure_and_epsilon", "pair_facets"]
 
@@ -101,7 +103,7 @@ def _prism_faces(m: int) -> tuple[np.ndarray, np.ndarray]:
 
 # ------------------------------------------------------------------------- geometry
 
-def _frames(W: np.ndarray, m: int):
+def _frames(W: np.ndarray, m: int) -> tuple[Any, ...]:
     """Per-contact orthonormal frames and the local coordinates of every column.
 
     Returns
@@ -166,7 +168,9 @@ def _candidates(cols: np.ndarray, X: np.ndarray, Xo: np.ndarray, Q: np.ndarray,
     tiny = np.finfo(np.float64).tiny
     s_max, s_min, offset, kappa, normals = [], [], [], [], []
 
-    def finish(length, lengths, affine, own_max, own_min, off_raw, unit=None):
+    def finish(length: np.ndarray, lengths: np.ndarray, affine: np.ndarray,
+               own_max: np.ndarray | float, own_min: np.ndarray | float, off_raw: np.ndarray,
+               unit: np.ndarray | None = None) -> None:
         """Support values from the other prism's affine parameters ``(..., 4)``
         (centre, the polygon's two axes, the torsion half-segment) and the own prism's
         extremes; everything divided by the cross product's norm."""
@@ -205,7 +209,8 @@ def _candidates(cols: np.ndarray, X: np.ndarray, Xo: np.ndarray, Q: np.ndarray,
     # cross product of (x, y, z) = (B's first vertex, B's two edges) splits into parts
     # that do not depend on A: zeta = (x_a C1 + y_a C2 + z_a C3 ; -det(x_p, y_p, z_p))
     # with C1 = y_p x z_p, C2 = z_p x x_p, C3 = x_p x y_p.
-    def face_steps(v):  # (b, 2m, 6) -> the two spanning differences of each 2-face
+    # (b, 2m, 6) -> the two spanning differences of each 2-face
+    def face_steps(v: np.ndarray) -> np.ndarray:
         return np.stack([v[:, faces[:, 1]] - v[:, faces[:, 0]],
                          v[:, faces[:, 2]] - v[:, faces[:, 0]]], axis=2)  # (b, F, 2, 6)
 
@@ -300,6 +305,7 @@ def pair_facets(W: np.ndarray, num_edges: int
     n31, n13, n22 = cand.normals
     b = len(W)
     A = m + 2
+    assert cand.face_normals is not None  # keep_normals=True
     gA = np.einsum("bde,bfe->bfd", Q[:, 0, :, :3], cand.face_normals)  # (b, A, 6)
     lifted22 = (np.einsum("bde,bce->bcd", Q[:, 0, :, 3:], n22[..., :3])
                 + np.repeat(gA, A, axis=1) * n22[..., 3:])
@@ -310,9 +316,11 @@ def pair_facets(W: np.ndarray, num_edges: int
     return [(normals[i, keep[i]], offset[i, keep[i]], err[i, keep[i]]) for i in range(b)]
 
 
-def pair_closure_and_epsilon(points, normals, *, friction, torsion, num_edges: int = 8,
-                             center=None, characteristic_length=1.0,
-                             return_report: bool = False):
+def pair_closure_and_epsilon(points: ArrayLike, normals: ArrayLike, *, friction: ArrayLike,
+                             torsion: float, num_edges: int = 8,
+                             center: ArrayLike | None = None,
+                             characteristic_length: ArrayLike = 1.0,
+                             return_report: bool = False) -> tuple[Any, ...]:
     """Force closure and Ferrari–Canny epsilon of two soft-finger contacts, without qhull.
 
     The same verdicts and values as ``closure_and_epsilon(wrench_matrix(...))`` (the
@@ -376,6 +384,5 @@ def pair_closure_and_epsilon(points, normals, *, friction, torsion, num_edges: i
     if live.size:
         eps[live], code[live] = _classify(Wb[live], int(num_edges))
     closure, eps, report = fe.resolve(Wb, eps, code, "two soft fingers")
-    if not batched:
-        closure, eps = bool(closure[0]), float(eps[0])
-    return (closure, eps, report) if return_report else (closure, eps)
+    out: tuple[Any, ...] = (closure, eps) if batched else (bool(closure[0]), float(eps[0]))
+    return (*out, report) if return_report else out

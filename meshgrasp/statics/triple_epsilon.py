@@ -37,12 +37,15 @@ span ``R^6`` (``planes``; three parallel normals, as on parallel faces of a box)
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 from meshgrasp.statics import _facets as fe
 from meshgrasp.statics._facets import cross4, polygon_extremes
 from meshgrasp.statics.wrench import wrench_matrix
 from meshgrasp.tolerances import RANK_TOL, SURFACE_TOL
+from meshgrasp.typed import ArrayLike
 
 __all__ = ["triple_closure_and_epsilon", "triple_facets"]
 
@@ -56,7 +59,7 @@ def _count(m: int) -> int:
     return m ** 3 + 6 * m * m + 3
 
 
-def _basis(W: np.ndarray, m: int):
+def _basis(W: np.ndarray, m: int) -> tuple[Any, ...]:
     """Polygon frames of a batch ``(b, 6, 3m)``.
 
     Returns
@@ -88,7 +91,8 @@ def _basis(W: np.ndarray, m: int):
     return Binv, C, cond, scale
 
 
-def _candidates(Binv, C, cond, m: int, keep_normals: bool = False):
+def _candidates(Binv: np.ndarray, C: np.ndarray, cond: np.ndarray, m: int,
+                keep_normals: bool = False) -> tuple[Any, ...]:
     """Every candidate's support values, offset and conditioning, ``(b, C)`` each, and its
     Euclidean normal ``(b, C, 6)`` when ``keep_normals`` (else None).
 
@@ -106,14 +110,16 @@ def _candidates(Binv, C, cond, m: int, keep_normals: bool = False):
     low = -1.0 if m % 2 else -h  # min_i o_j . v_i
     G = np.matmul(C, o.T)  # (b, 3, 3, m): G[k, l, j] = o_j . C_k[l]
     ones = np.ones((b, 1))
-    out = {key: [] for key in ("nu", "beta", "kappa", "hi", "lo", "size")}
+    out: dict[str, list[np.ndarray]] = {key: [] for key in ("nu", "beta", "kappa", "hi", "lo",
+                                                           "size")}
 
-    def edge_range(lam):
+    def edge_range(lam: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Largest and smallest ``nu . u - beta`` over an edge's polygon."""
         span = lam * (low - h)
         return np.maximum(span, 0.0), np.minimum(span, 0.0)
 
-    def add(rows, null, nu, hi, lo, nu_size):
+    def add(rows: list[np.ndarray], null: np.ndarray, nu: np.ndarray, hi: np.ndarray,
+            lo: np.ndarray, nu_size: np.ndarray) -> None:
         norms = np.prod([np.linalg.norm(r, axis=-1) for r in rows], axis=0)
         out["kappa"].append(np.linalg.norm(null, axis=-1) / np.maximum(norms, fe.TINY))
         out["beta"].append(null[..., -1])
@@ -180,7 +186,7 @@ def _candidates(Binv, C, cond, m: int, keep_normals: bool = False):
             a / length[..., None] if keep_normals else None)
 
 
-def _classify(W: np.ndarray, m: int, code: np.ndarray):
+def _classify(W: np.ndarray, m: int, code: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Facet answer and outcome code per grasp of ``W (b, 6, 3m)``, in chunks; rows whose
     planes do not span ``R^6`` get ``PLANES``."""
     b = len(W)
@@ -224,9 +230,10 @@ def triple_facets(W: np.ndarray, num_edges: int
     return [(normals[i, keep[i]], offset[i, keep[i]], err[i, keep[i]]) for i in range(len(W))]
 
 
-def triple_closure_and_epsilon(points, normals, *, friction, num_edges: int = 8,
-                               center=None, characteristic_length=1.0,
-                               return_report: bool = False):
+def triple_closure_and_epsilon(points: ArrayLike, normals: ArrayLike, *, friction: ArrayLike,
+                               num_edges: int = 8, center: ArrayLike | None = None,
+                               characteristic_length: ArrayLike = 1.0,
+                               return_report: bool = False) -> tuple[Any, ...]:
     """Force closure and Ferrari–Canny epsilon of three point contacts, without qhull.
 
     The same verdicts and values as ``closure_and_epsilon(wrench_matrix(...))`` (torsion
@@ -284,6 +291,5 @@ def triple_closure_and_epsilon(points, normals, *, friction, num_edges: int = 8,
     if live.size:
         eps[live], code[live] = _classify(Wb[live], int(num_edges), code[live])
     closure, eps, report = fe.resolve(Wb, eps, code, "three point contacts")
-    if not batched:
-        closure, eps = bool(closure[0]), float(eps[0])
-    return (closure, eps, report) if return_report else (closure, eps)
+    out: tuple[Any, ...] = (closure, eps) if batched else (bool(closure[0]), float(eps[0]))
+    return (*out, report) if return_report else out
