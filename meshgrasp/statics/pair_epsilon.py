@@ -296,6 +296,17 @@ def pair_facets(W: np.ndarray, num_edges: int
         column, and the error bound of both. A facet found by several face pairs appears
         once per pair; epsilon trusts only those with ``error <= FACET_RELIABLE_TOL *
         scale`` (module docstring).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from meshgrasp.statics import pair_facets, wrench_matrix
+    >>> points = np.array([[0.03, 0.0, 0.0], [-0.03, 0.0, 0.0]])
+    >>> normals = np.array([[-1.0, 0.0, 0.0], [1.0, 0.0, 0.0]])
+    >>> W = wrench_matrix(points, normals, friction=0.5, torsion=0.002, characteristic_length=0.03)
+    >>> (unit_normals, offsets, errors), = pair_facets(W[None], 8)
+    >>> round(float(offsets.min()), 6)  # the nearest facet: epsilon
+    0.066667
     """
     m = int(num_edges)
     cols, X, Xo, Q, frame, scale = _frames(W, m)
@@ -361,6 +372,21 @@ def pair_closure_and_epsilon(points: ArrayLike, normals: ArrayLike, *, friction:
     ------
     ValueError
         As :func:`meshgrasp.wrench_matrix`, or when the contacts are not two spatial ones.
+
+    Examples
+    --------
+    Two soft fingers facing each other across a 6 cm object: the same verdict and epsilon as
+    the hull of the full wrench set, without qhull:
+
+    >>> import numpy as np
+    >>> from meshgrasp.statics import epsilon_quality, pair_closure_and_epsilon, wrench_matrix
+    >>> points = np.array([[0.03, 0.0, 0.0], [-0.03, 0.0, 0.0]])
+    >>> normals = np.array([[-1.0, 0.0, 0.0], [1.0, 0.0, 0.0]])
+    >>> closure, eps = pair_closure_and_epsilon(points, normals, friction=0.5, torsion=0.002,
+    ...                                         characteristic_length=0.03)
+    >>> W = wrench_matrix(points, normals, friction=0.5, torsion=0.002, characteristic_length=0.03)
+    >>> closure, round(eps, 6), round(epsilon_quality(W), 6)
+    (True, 0.066667, 0.066667)
     """
     W = wrench_matrix(points, normals, friction=friction, num_edges=num_edges,
                       torsion=torsion, center=center,

@@ -219,6 +219,18 @@ def triple_facets(W: np.ndarray, num_edges: int
     -------
     list of (normals (f, 6), offsets (f,), errors (f,)) per grasp
         As :func:`meshgrasp.statics.pair_epsilon.pair_facets`.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from meshgrasp.statics import triple_facets, wrench_matrix
+    >>> points = np.array([[-0.05, 0.01, 0.0], [0.05, 0.02, 0.01], [0.0, -0.05, 0.02]])
+    >>> normals = np.array([[1.0, 0.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
+    >>> W = wrench_matrix(points, normals, friction=0.5, center=np.zeros(3),
+    ...                   characteristic_length=0.0866)
+    >>> (unit_normals, offsets, errors), = triple_facets(W[None], 8)
+    >>> round(float(offsets.min()), 4)  # the nearest facet: epsilon
+    0.0532
     """
     m = int(num_edges)
     Binv, C, cond, scale = _basis(W, m)
@@ -270,6 +282,18 @@ def triple_closure_and_epsilon(points: ArrayLike, normals: ArrayLike, *, frictio
     ------
     ValueError
         As :func:`meshgrasp.wrench_matrix`, or when the contacts are not three spatial ones.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from meshgrasp.statics import epsilon_quality, triple_closure_and_epsilon, wrench_matrix
+    >>> points = np.array([[-0.05, 0.01, 0.0], [0.05, 0.02, 0.01], [0.0, -0.05, 0.02]])
+    >>> normals = np.array([[1.0, 0.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
+    >>> kw = dict(center=np.zeros(3), characteristic_length=0.0866)
+    >>> closure, eps = triple_closure_and_epsilon(points, normals, friction=0.5, **kw)
+    >>> W = wrench_matrix(points, normals, friction=0.5, **kw)
+    >>> closure, round(eps, 4), round(epsilon_quality(W), 4)
+    (True, 0.0532, 0.0532)
     """
     W = wrench_matrix(points, normals, friction=friction, num_edges=num_edges,
                       center=center, characteristic_length=characteristic_length)
