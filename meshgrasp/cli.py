@@ -18,6 +18,8 @@ from collections.abc import Sequence
 from meshgrasp import __version__
 from meshgrasp.termination import EXIT_SIGINT, EXIT_SIGTERM, Terminated, sigterm_raises
 
+__all__ = ["COMMANDS", "DESCRIPTION", "build_parser", "cli_words", "main"]
+
 COMMANDS = ("evaluate", "sample", "view", "generate", "export", "simulate")
 
 DESCRIPTION = """\

@@ -34,6 +34,8 @@ import numpy as np
 from meshgrasp._checks import as_float_array
 from meshgrasp.tolerances import POSE_ORTHONORMAL_TOL
 
+__all__ = ["BodyPiece", "GripperBody", "body_from_boxes", "body_from_mesh", "ObjectCollision"]
+
 logger = logging.getLogger(__name__)
 
 

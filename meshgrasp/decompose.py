@@ -54,6 +54,9 @@ import numpy as np
 
 from meshgrasp._checks import check_int, check_positive
 
+__all__ = ["DEFAULTS", "default_cache_dir", "coacd_version", "cache_key", "decompose",
+           "DecompositionError"]
+
 logger = logging.getLogger(__name__)
 
 #: Bump when the cache file layout changes.

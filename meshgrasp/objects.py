@@ -26,6 +26,8 @@ from meshgrasp.sizes import size_hint
 if TYPE_CHECKING:  # pragma: no cover
     import trimesh
 
+__all__ = ["GraspObject", "load_object"]
+
 logger = logging.getLogger(__name__)
 
 

@@ -78,6 +78,8 @@ from meshgrasp._union import _boxes_overlap, _probe_step, _unite_bodies
 if TYPE_CHECKING:  # pragma: no cover
     import trimesh
 
+__all__ = ["repair_mesh", "check_face_sizes"]
+
 def repair_mesh(vertices: np.ndarray,
                 faces: np.ndarray) -> tuple[trimesh.Trimesh, tuple[str, ...]]:
     """Merge seams, drop degenerate faces, unite overlapping pieces, fix the winding.

@@ -48,6 +48,9 @@ if TYPE_CHECKING:  # pragma: no cover
     from meshgrasp.grippers import ParallelJawGripper
     from meshgrasp.objects import GraspObject
 
+__all__ = ["PATCH_RADIUS_FRACTION", "SamplingStats", "default_torsion", "sample_contacts",
+           "sample_antipodal_grasps"]
+
 logger = logging.getLogger(__name__)
 
 #: Ray origins start this far inside the surface (relative to the characteristic length) so

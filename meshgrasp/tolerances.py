@@ -8,6 +8,13 @@ relative to unit-scale columns; the mesh tolerances say what they are relative t
 
 import numpy as np
 
+__all__ = ["RANK_TOL", "CLOSURE_MARGIN", "EPSILON_TOL", "FACET_RANK_TOL", "FACET_ERROR_FACTOR",
+           "FACET_RELIABLE_TOL", "FACET_LP_SAFE_MARGIN", "RREF_PIVOT_TOL", "EXACT_CONE_MARGIN",
+           "EXACT_REFUTED_MARGIN", "SURFACE_TOL", "NORMAL_ZERO_TOL", "POSE_ORTHONORMAL_TOL",
+           "CONVEX_PIECE_TOL", "OPEN_PIECE_MIN_COVERAGE", "NORMALLESS_AREA_MAX",
+           "INTERNAL_FACE_PROBE", "UNION_SLIVER_TOL", "CLEAN_BODY_MIN_VOLUME",
+           "VERTEX_SUPPORT_TOL", "GRIPPER_MESH_SLACK", "SLIT_PROBE_MARGIN", "UNION_VOLUME_SLACK"]
+
 #: Singular values below ``RANK_TOL * largest singular value`` count as zero when deciding
 #: the rank of a wrench matrix (rank < wrench dimension: not force closure). Relative, so
 #: W and c W get the same verdict.

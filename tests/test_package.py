@@ -129,3 +129,24 @@ print(sorted(heavy & {m.split(".")[0] for m in sys.modules}))
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          check=True)
     assert out.stdout.strip() == "[]"
+
+
+def _library_modules():
+    import pkgutil
+
+    for info in pkgutil.walk_packages(meshgrasp.__path__, "meshgrasp."):
+        last = info.name.rsplit(".", 1)[-1]
+        if not last.startswith("_") and ".commands" not in info.name:
+            yield info.name
+
+
+@pytest.mark.parametrize("name", sorted(_library_modules()))
+def test_every_public_module_declares_its_names(name):
+    module = importlib.import_module(name)
+    assert isinstance(module.__all__, list | tuple)
+    assert [n for n in module.__all__ if not hasattr(module, n)] == []
+
+
+@pytest.mark.parametrize("name", sorted(meshgrasp._EXPORTS))
+def test_every_top_level_name_is_public_in_its_module(name):
+    assert name in importlib.import_module(meshgrasp._EXPORTS[name]).__all__
