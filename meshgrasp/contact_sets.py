@@ -11,9 +11,9 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from meshgrasp._checks import check_int, check_positive
+from meshgrasp._scoring import _score
 from meshgrasp._surface import _sample_surface
 from meshgrasp.grasps import ContactSets
-from meshgrasp.sampling import _score
 from meshgrasp.statics.closure import balancing_support
 from meshgrasp.statics.theorems import li_closure
 from meshgrasp.statics.wrench import wrench_matrix

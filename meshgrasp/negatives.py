@@ -39,6 +39,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from meshgrasp._checks import check_positive
+from meshgrasp._scoring import _score
 from meshgrasp._surface import _perpendicular, _sample_surface
 from meshgrasp.grasps import Grasps
 from meshgrasp.jaws import PAD_COMPLIANCE, pad_grid, tcp_offset
@@ -148,7 +149,6 @@ def sample_negative_grasps(obj: GraspObject, gripper: ParallelJawGripper, count:
     >>> len(negatives), bool(negatives.force_closure.any())
     (5, False)
     """
-    from meshgrasp.sampling import _score
 
     if count <= 0:
         return Grasps.empty()

@@ -52,6 +52,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from meshgrasp._checks import check_int, check_positive
+from meshgrasp._scoring import default_torsion
 from meshgrasp.jaws import PAD_SPACING, PATCH_TOLERANCE, JawClosure, as_poses, close_jaws
 from meshgrasp.statics.closure import is_force_closure
 from meshgrasp.statics.quality import epsilon_quality
@@ -158,7 +159,6 @@ class PoseEvaluation:
 
 
 def _torsion_for(gripper: ParallelJawGripper, torsion: float | None, mu: float) -> float:
-    from meshgrasp.sampling import default_torsion
 
     return default_torsion(gripper, mu) if torsion is None else torsion
 

@@ -30,6 +30,7 @@ from typing import TYPE_CHECKING, Any, Literal, overload
 import numpy as np
 
 from meshgrasp._checks import check_int, check_positive
+from meshgrasp._scoring import PATCH_RADIUS_FRACTION, _score, default_torsion
 from meshgrasp._surface import (
     _cast_exit_rays,
     _cone_directions,
@@ -38,10 +39,7 @@ from meshgrasp._surface import (
     ray_engine_name,
 )
 from meshgrasp.grasps import Grasps
-from meshgrasp.statics.pair_epsilon import pair_closure_and_epsilon
-from meshgrasp.statics.quality import closure_and_epsilon
-from meshgrasp.statics.triple_epsilon import triple_closure_and_epsilon
-from meshgrasp.statics.wrench import wrench_matrix
+from meshgrasp.negatives import check_fraction, sample_negative_grasps
 
 if TYPE_CHECKING:  # pragma: no cover
 
@@ -56,10 +54,6 @@ logger = logging.getLogger(__name__)
 #: Ray origins start this far inside the surface (relative to the characteristic length) so
 #: that float32 ray engines (embree) never report the starting face itself.
 _RAY_OFFSET = 1e-5
-
-#: Radius of the assumed pad contact patch, as a fraction of the finger (pad) width, for the
-#: default torsion (see :func:`default_torsion`).
-PATCH_RADIUS_FRACTION = 0.25
 
 @dataclasses.dataclass(frozen=True)
 class SamplingStats:
@@ -135,48 +129,6 @@ def _poses(p1: np.ndarray, p2: np.ndarray, angles: np.ndarray,
     poses[..., :3, 3] = ((p1 + p2) / 2)[:, None, :] - tcp_offset * z
     poses[..., 3, 3] = 1.0
     return poses
-
-
-def default_torsion(gripper: ParallelJawGripper, friction: float) -> float:
-    """Default torsional coefficient gamma (metres) of a soft finger pad.
-
-    A circular patch of radius ``a`` under uniform pressure resists a twisting moment of at
-    most ``(2/3) * mu * a * f_n`` before it slips (Howe & Cutkosky, "Practical force-motion
-    models for sliding manipulation", IJRR 1996), so ``gamma = (2/3) * mu * a``. The patch
-    radius is taken as ``PATCH_RADIUS_FRACTION * finger_width`` (a quarter of the pad width:
-    5.25 mm for the default 21 mm pad, giving gamma = 1.75 mm at mu = 0.5).
-
-    Examples
-    --------
-    >>> from meshgrasp import ParallelJawGripper
-    >>> from meshgrasp.sampling import default_torsion
-    >>> round(default_torsion(ParallelJawGripper(), 0.5), 5)  # metres
-    0.00175
-    """
-    return (2.0 / 3.0) * friction * PATCH_RADIUS_FRACTION * gripper.finger_width
-
-
-def _score(obj: GraspObject, contacts: np.ndarray, normals: np.ndarray, *, friction: float,
-           num_edges: int, torsion: float) -> tuple[np.ndarray, np.ndarray]:
-    """Force-closure verdicts and epsilon for a batch of contact sets ``(b, k, 3)``."""
-    if len(contacts) == 0:
-        return np.zeros(0, dtype=bool), np.zeros(0)
-    # Two soft fingers, three point contacts: the facets read from the wrench set's
-    # structure, the same verdicts and epsilon as the hull below (which they use where
-    # they cannot settle a grasp).
-    if contacts.shape[1] == 2:
-        return pair_closure_and_epsilon(contacts, normals, friction=friction,
-                                        num_edges=num_edges, torsion=torsion,
-                                        center=obj.center_of_mass,
-                                        characteristic_length=obj.characteristic_length)
-    if contacts.shape[1] == 3 and torsion == 0:
-        return triple_closure_and_epsilon(contacts, normals, friction=friction,
-                                          num_edges=num_edges, center=obj.center_of_mass,
-                                          characteristic_length=obj.characteristic_length)
-    w = wrench_matrix(contacts, normals, friction=friction, num_edges=num_edges,
-                      torsion=torsion, center=obj.center_of_mass,
-                      characteristic_length=obj.characteristic_length)
-    return closure_and_epsilon(w)
 
 
 class _StageTimer:
@@ -410,7 +362,6 @@ def sample_antipodal_grasps(obj: GraspObject, gripper: ParallelJawGripper, count
     """
     count = check_int("count", count, minimum=1)
     mu = check_positive("friction", friction)
-    from meshgrasp.negatives import check_fraction
 
     num_negatives = math.ceil(check_fraction("negatives", negatives) * count)
     num_edges = check_int("num_edges", num_edges, minimum=3)
@@ -464,7 +415,6 @@ def sample_antipodal_grasps(obj: GraspObject, gripper: ParallelJawGripper, count
         found += len(grasps)
     seconds = timer.seconds
     if num_negatives:
-        from meshgrasp.negatives import sample_negative_grasps
 
         with timer("negatives"):
             negative = sample_negative_grasps(obj, gripper, num_negatives, friction=mu,

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 import trimesh
 
+from meshgrasp._scoring import _score
 from meshgrasp.cli import main
 from meshgrasp.dataset import load
 from meshgrasp.grippers import ParallelJawGripper
@@ -15,7 +16,7 @@ from meshgrasp.jaws import PAD_COMPLIANCE, PATCH_TOLERANCE, pad_grid
 from meshgrasp.negatives import normal_approach_poses, sample_negative_grasps
 from meshgrasp.objects import load_object
 from meshgrasp.poseeval import evaluate_poses
-from meshgrasp.sampling import _score, default_torsion, sample_antipodal_grasps
+from meshgrasp.sampling import default_torsion, sample_antipodal_grasps
 from meshgrasp.tolerances import SURFACE_TOL
 
 GRIPPER = ParallelJawGripper()

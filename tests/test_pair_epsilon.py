@@ -12,7 +12,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from scipy.spatial import ConvexHull
 
-from meshgrasp import sampling
+from meshgrasp import _scoring, sampling
 from meshgrasp.grippers import ParallelJawGripper
 from meshgrasp.objects import load_object
 from meshgrasp.sampling import sample_antipodal_grasps
@@ -297,7 +297,7 @@ def test_antipodal_scoring_uses_the_pair_path(monkeypatch):
         calls.append(len(args[0]))
         return real(*args, **kwargs)
 
-    monkeypatch.setattr(sampling, "pair_closure_and_epsilon", spy)
+    monkeypatch.setattr(_scoring, "pair_closure_and_epsilon", spy)
     grasps = sample_antipodal_grasps(obj, ParallelJawGripper(), 30, rng=0)
     assert calls and sum(calls) >= 1
     W = wrench_matrix(grasps.contacts, grasps.normals, friction=0.5, num_edges=8,

@@ -10,7 +10,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from scipy.spatial import ConvexHull
 
-from meshgrasp import sampling
+from meshgrasp import _scoring
 from meshgrasp.contact_sets import sample_contact_sets
 from meshgrasp.objects import load_object
 from meshgrasp.statics import triple_epsilon
@@ -167,7 +167,7 @@ def test_three_contact_sets_are_scored_by_the_triple_path(monkeypatch):
         calls.append(len(args[0]))
         return real(*args, **kwargs)
 
-    monkeypatch.setattr(sampling, "triple_closure_and_epsilon", spy)
+    monkeypatch.setattr(_scoring, "triple_closure_and_epsilon", spy)
     sets = sample_contact_sets(obj, 3, 40, friction=0.6, rng=5)
     assert calls
     W = wrench_matrix(sets.contacts, sets.normals, friction=0.6, num_edges=8,
