@@ -150,3 +150,37 @@ def test_every_public_module_declares_its_names(name):
 @pytest.mark.parametrize("name", sorted(meshgrasp._EXPORTS))
 def test_every_top_level_name_is_public_in_its_module(name):
     assert name in importlib.import_module(meshgrasp._EXPORTS[name]).__all__
+
+
+def test_the_package_imports_itself_without_a_cycle():
+    """Module-level imports between meshgrasp's modules form no cycle (a late import is
+    never needed to break one)."""
+    import pathlib
+
+    root = pathlib.Path(meshgrasp.__file__).parent
+    graph: dict[str, set[str]] = {}
+    for path in root.rglob("*.py"):
+        parts = path.relative_to(root.parent).with_suffix("").parts
+        name = ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+        deps = set()
+        for node in ast.parse(path.read_text()).body:  # TYPE_CHECKING blocks excluded
+            if isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+                deps |= {node.module, *(f"{node.module}.{a.name}" for a in node.names)}
+            elif isinstance(node, ast.Import):
+                deps |= {a.name for a in node.names}
+        graph[name] = deps
+    graph = {m: {d for d in deps if d in graph and d != m and not d.startswith(m + ".")}
+             for m, deps in graph.items()}
+    state: dict[str, int] = {}
+
+    def visit(m: str, path: list[str]) -> None:
+        state[m] = 1
+        for d in sorted(graph[m]):
+            assert state.get(d) != 1, " -> ".join([*path[path.index(d):], d])
+            if d not in state:
+                visit(d, [*path, d])
+        state[m] = 2
+
+    for m in sorted(graph):
+        if m not in state:
+            visit(m, [m])
