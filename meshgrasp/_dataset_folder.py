@@ -12,6 +12,8 @@ import pathlib
 import sys
 from collections.abc import Iterator
 
+from meshgrasp import __version__
+
 FORMAT = "meshgrasp-dataset/1"
 
 
@@ -50,7 +52,6 @@ def _atomic_path(path: pathlib.Path) -> Iterator[str]:
 def _versions() -> dict[str, str]:
     from importlib import metadata
 
-    from meshgrasp import __version__
 
     out = {"python": sys.version.split()[0], "meshgrasp": __version__}
     for dist in ("numpy", "scipy", "trimesh", "python-fcl", "h5py", "coacd", "manifold3d",

@@ -61,13 +61,11 @@ def _hull(points: np.ndarray) -> tuple[trimesh.Trimesh, np.ndarray] | None:
 def _solid_piece(piece: trimesh.Trimesh) -> _Solid | None:
     """The solid a piece bounds, or None when it bounds none.
 
-    A convex piece (every vertex and face centroid within ``CONVEX_PIECE_TOL`` of its
+    A convex piece (every vertex and face centroid within ``tolerances.CONVEX_PIECE_TOL`` of its
     hull's boundary) is replaced by its hull, closed or not, if its area covers
-    ``OPEN_PIECE_MIN_COVERAGE`` of the hull's; a closed non-convex piece is kept exact;
+    ``tolerances.OPEN_PIECE_MIN_COVERAGE`` of the hull's; a closed non-convex piece is kept exact;
     an open non-convex piece bounds nothing.
     """
-    from meshgrasp.tolerances import CONVEX_PIECE_TOL, OPEN_PIECE_MIN_COVERAGE
-
     vertices = np.asarray(piece.vertices, dtype=np.float64)
     found = _hull(vertices)
     if found is not None:
@@ -76,9 +74,9 @@ def _solid_piece(piece: trimesh.Trimesh) -> _Solid | None:
         # how deep inside the hull each point lies (0 on its boundary)
         depth = -(points @ planes[:, :3].T + planes[:, 3]).max(axis=1)
         size = float(np.ptp(hull.vertices, axis=0).max())
-        if depth.max() <= CONVEX_PIECE_TOL * size:
+        if depth.max() <= tolerances.CONVEX_PIECE_TOL * size:
             closed = bool(piece.is_watertight)
-            if closed or piece.area >= OPEN_PIECE_MIN_COVERAGE * hull.area:
+            if closed or piece.area >= tolerances.OPEN_PIECE_MIN_COVERAGE * hull.area:
                 return _Solid(hull, planes, not closed)
     if piece.is_watertight and abs(piece.volume) > 0:
         if piece.volume < 0:
@@ -213,10 +211,8 @@ def _inside_solids(points: np.ndarray, solids: list[_Solid],
 
 
 def _probe_step(mesh: trimesh.Trimesh) -> float:
-    """``INTERNAL_FACE_PROBE`` times the mesh's largest extent, metres."""
-    from meshgrasp.tolerances import INTERNAL_FACE_PROBE
-
-    return INTERNAL_FACE_PROBE * float(np.ptp(mesh.vertices, axis=0).max())
+    """``tolerances.INTERNAL_FACE_PROBE`` times the mesh's largest extent, metres."""
+    return tolerances.INTERNAL_FACE_PROBE * float(np.ptp(mesh.vertices, axis=0).max())
 
 
 def _probe_points(mesh: trimesh.Trimesh) -> tuple[np.ndarray, np.ndarray]:
@@ -261,7 +257,7 @@ def _near_faces(solids: list[_Solid], step: float) -> str:
 def _internal_faces(mesh: trimesh.Trimesh, solids: list[_Solid]) -> np.ndarray:
     """(f,) bool: faces of ``mesh`` with solid on both sides somewhere (internal walls).
 
-    Probed ``INTERNAL_FACE_PROBE`` (relative to the mesh's largest extent) on either side
+    Probed ``tolerances.INTERNAL_FACE_PROBE`` (relative to the mesh's largest extent) on either side
     of four points of each face (its centroid and the midpoints between the centroid and
     each corner) along the face normal, so the winding does not matter and a face only
     partly inside is found too.
@@ -460,8 +456,6 @@ def _without_slivers(united: trimesh.Trimesh) -> trimesh.Trimesh:
     import trimesh
     from trimesh.constants import tol
 
-    from meshgrasp.tolerances import UNION_SLIVER_TOL
-
     solid = manifold3d.Manifold(manifold3d.Mesh64(
         vert_properties=np.ascontiguousarray(united.vertices, dtype=np.float64),
         tri_verts=np.ascontiguousarray(united.faces, dtype=np.uint64)))
@@ -469,7 +463,8 @@ def _without_slivers(united: trimesh.Trimesh) -> trimesh.Trimesh:
         return united
     extent = float(np.ptp(united.vertices, axis=0).max())
     for factor in (0.01, 0.1, 1.0):
-        out = solid.simplify(max(tol.merge, factor * UNION_SLIVER_TOL * extent)).to_mesh64()
+        step = max(tol.merge, factor * tolerances.UNION_SLIVER_TOL * extent)
+        out = solid.simplify(step).to_mesh64()
         mesh = trimesh.Trimesh(np.array(out.vert_properties[:, :3], dtype=np.float64),
                                np.array(out.tri_verts, dtype=np.int64), process=False)
         if len(mesh.faces) == 0 or not mesh.is_watertight:

@@ -48,6 +48,7 @@ from typing import Any
 
 import numpy as np
 
+from meshgrasp._dataset_tables import _finished_files, filter_rows
 from meshgrasp.graspfile import atomic_path, read_grasp_file
 from meshgrasp.grasps import Grasps
 from meshgrasp.grippers import ParallelJawGripper, tcp_poses
@@ -111,8 +112,6 @@ def graspnet_array(poses: Any, tcp_offsets: Any, widths: Any, scores: Any, *,
 def _objects(out_dir: Any, only_closure: bool,
              min_epsilon: float | None) -> list[tuple[str, Any, np.ndarray]]:
     """``(key, GraspFile, kept rows)`` of each finished jaw-grasp object, by key."""
-    from meshgrasp._dataset_tables import _finished_files, filter_rows
-
     out = []
     _, finished = _finished_files(pathlib.Path(out_dir))
     for key, path in sorted(finished):

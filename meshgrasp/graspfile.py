@@ -64,6 +64,7 @@ from typing import Any
 
 import numpy as np
 
+from meshgrasp import __version__
 from meshgrasp.grasps import ContactSets, Grasps
 
 __all__ = ["GraspFile", "write_grasp_file", "read_grasp_file", "read_qualities",
@@ -95,7 +96,6 @@ class GraspFile:
     success_source : str or None
         Its ``source`` attribute (``"analytic:force_closure"`` or ``"mujoco:<protocol>"``).
     """
-
     grasps: Grasps | ContactSets
     object_info: dict
     gripper: dict
@@ -136,8 +136,6 @@ def _with_tcp_offset(gripper: dict, grasps: Grasps) -> dict:
 
 def _write(f: Any, grasps: Grasps | ContactSets, obj: Any, gripper: dict,
            params: dict, success: tuple[np.ndarray, str] | None) -> None:
-    from meshgrasp import __version__
-
     g = f.create_group("grasps")
     if isinstance(grasps, Grasps):
         g.attrs["kind"] = "parallel_jaw"

@@ -34,6 +34,9 @@ from typing import Any
 import numpy as np
 
 from meshgrasp import physics
+from meshgrasp._dataset_folder import _SUCCESS_ANALYTIC as ANALYTIC
+from meshgrasp._dataset_folder import FINISHED, _atomic_path, _now, _read_manifest
+from meshgrasp.dataset import mesh_roots, object_seed
 from meshgrasp.graspfile import atomic_path, read_grasp_file
 from meshgrasp.grasps import Grasps
 from meshgrasp.grippers import ParallelJawGripper
@@ -101,8 +104,6 @@ def _object_path(stored: str, grasp_file: pathlib.Path, mesh_root: Any) -> pathl
     """Where the object's mesh is: absolute, or relative to ``mesh_root``, the mesh root of
     the dataset the file is in (:func:`meshgrasp.dataset.mesh_roots`), the grasp file's
     folder, or the working directory."""
-    from meshgrasp.dataset import mesh_roots
-
     p = pathlib.Path(stored)
     if p.is_absolute():
         return p
@@ -149,8 +150,6 @@ def label_grasp_file(path: str | os.PathLike, *, protocol: str = "shake",
     dict
         ``status`` (``"done"`` or ``"skipped"``), ``num_grasps``, ``num_held``, ``seconds``.
     """
-    from meshgrasp.dataset import object_seed
-
     start = time.perf_counter()
     path = pathlib.Path(path)
     content = read_grasp_file(path)
@@ -199,8 +198,6 @@ def simulate_and_label(path: str | os.PathLike, obj: Any, gripper: Any, grasps: 
                        protocol: str, seed: int, key: str, friction: float) -> int:
     """Simulate ``grasps`` of a loaded object and store the labels in ``path`` (as
     :func:`label_grasp_file` would, same settings); returns the number held."""
-    from meshgrasp.dataset import object_seed
-
     params = label_params(protocol=protocol, seed=seed, key=key, friction=friction)
     results = physics.simulate_grasps(obj, gripper, grasps, protocol=protocol,
                                       friction=friction, mass=params["mass"],
@@ -250,8 +247,6 @@ def update_manifest(folder: str | os.PathLike) -> dict[str, Any]:
     """
     import h5py
 
-    from meshgrasp._dataset_folder import _SUCCESS_ANALYTIC as ANALYTIC
-    from meshgrasp._dataset_folder import FINISHED, _atomic_path, _now, _read_manifest
 
     folder = pathlib.Path(folder)
     manifest = _read_manifest(folder)

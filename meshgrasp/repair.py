@@ -72,6 +72,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from meshgrasp import tolerances
 from meshgrasp._seams import _FACE_BLOCK, _merged
 from meshgrasp._union import _boxes_overlap, _probe_step, _unite_bodies
 
@@ -157,15 +158,13 @@ def _clean_solid(mesh: trimesh.Trimesh, several_bodies: bool) -> _CleanSolid | N
     True when every face has three distinct corners, every directed edge appears once and
     its reverse once (closed, 2-manifold at edges, consistently wound: trimesh's
     ``is_watertight`` and ``is_winding_consistent``), every body connected across edges
-    has a volume above ``CLEAN_BODY_MIN_VOLUME`` times its largest extent cubed (outward,
+    has a volume above ``tolerances.CLEAN_BODY_MIN_VOLUME`` times its largest extent cubed (outward,
     and not by round-off), and, for several bodies, ``several_bodies`` (step 1 changed
     nothing, so the source's pieces are these bodies) and no two bodies' bounding boxes
     within the probe width of each other (no union to do). A duplicate face cannot pass:
     with its twin it would be a closed body of zero volume. Seeds trimesh's cached
     ``is_watertight`` and ``is_winding_consistent`` of ``mesh`` when true.
     """
-    from meshgrasp.tolerances import CLEAN_BODY_MIN_VOLUME
-
     vertices = np.asarray(mesh.vertices, dtype=np.float64)
     faces = np.asarray(mesh.faces, dtype=np.int64)
     if len(faces) < 4 or np.any((faces[:, 0] == faces[:, 1]) | (faces[:, 1] == faces[:, 2])
@@ -189,7 +188,7 @@ def _clean_solid(mesh: trimesh.Trimesh, several_bodies: bool) -> _CleanSolid | N
         volume6 += np.bincount(labels[block], weights=det, minlength=count)
         moment += det @ tri.sum(axis=1)  # its centroid is (a + b + c) / 4
     extent = np.ptp(bounds, axis=1).max(axis=1)
-    if not np.all(volume6 / 6.0 > CLEAN_BODY_MIN_VOLUME * extent**3):
+    if not np.all(volume6 / 6.0 > tolerances.CLEAN_BODY_MIN_VOLUME * extent**3):
         return None
     if count > 1 and _boxes_overlap(bounds, _probe_step(mesh)):
         return None
@@ -263,11 +262,9 @@ def check_face_sizes(cross: np.ndarray, size: float, when: str) -> None:
     """
     from trimesh.constants import tol
 
-    from meshgrasp.tolerances import NORMALLESS_AREA_MAX
-
     normalless = (cross > 0) & (cross <= tol.zero)
     share = float(cross[normalless].sum() / cross.sum())
-    if share > NORMALLESS_AREA_MAX:
+    if share > tolerances.NORMALLESS_AREA_MAX:
         raise ValueError(
             f"the mesh's triangles are too small: {int(normalless.sum())} of its {len(cross)} "
             f"faces ({100 * share:.3g} % of its area) are under {0.5 * tol.zero:.2g} m^2 "
