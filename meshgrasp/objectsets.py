@@ -39,11 +39,12 @@ from typing import Any
 
 # No numpy here: a spawned dataset worker imports this module before it limits its threads.
 
-__all__ = ["ObjectSpec", "resolve_objects", "MESH_SUFFIXES", "MANIFEST_SUFFIXES"]
+__all__ = ["ObjectSpec", "resolve_objects", "key_file_stem", "MESH_SUFFIXES", "MANIFEST_SUFFIXES"]
 
 logger = logging.getLogger(__name__)
 
-MESH_SUFFIXES = (".obj", ".stl", ".ply", ".off", ".glb", ".gltf")
+#: The mesh files meshgrasp reads (trimesh's loaders), in folders, globs and ``view``.
+MESH_SUFFIXES = (".obj", ".stl", ".ply", ".off", ".glb", ".gltf", ".dae", ".3mf")
 MANIFEST_SUFFIXES = (".json", ".csv", ".txt")
 
 
@@ -83,7 +84,19 @@ class ObjectSpec:
     @property
     def output_name(self) -> str:
         """File name of its grasp file in a dataset's ``grasps/`` folder."""
-        return self.key.replace("/", "__") + ".h5"
+        return key_file_stem(self.key) + ".h5"
+
+
+def key_file_stem(key: str) -> str:
+    """The file stem of object ``key``'s grasp file: ``"/"`` becomes ``"__"``.
+
+    Examples
+    --------
+    >>> from meshgrasp.objectsets import key_file_stem
+    >>> key_file_stem("kitchen/mug")
+    'kitchen__mug'
+    """
+    return key.replace("/", "__")
 
 
 def _is_glob(text: str) -> bool:

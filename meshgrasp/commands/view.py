@@ -10,6 +10,7 @@ from pathlib import Path
 from typing import Any, NamedTuple
 
 from meshgrasp.commands.sample import DEFAULT_COUNT
+from meshgrasp.objectsets import MESH_SUFFIXES, key_file_stem
 
 HELP = "look at grasps in rerun: a mesh (sampled now), a grasp file or a dataset folder"
 
@@ -63,7 +64,6 @@ class _Loaded(NamedTuple):
     sources: dict[str, str] | None = None
 
 
-MESH_SUFFIXES = {".obj", ".stl", ".ply", ".off", ".glb", ".gltf", ".dae", ".3mf"}
 GRASP_FILE_SUFFIXES = {".h5", ".hdf5"}
 
 
@@ -232,7 +232,7 @@ def _dataset_grasp_file(folder: Path, name: str) -> Path:
     entries = dataset_objects(folder)
     if not entries:
         raise ValueError(f"source: the dataset {folder} has no finished objects")
-    stem = name.replace("/", "__")  # a dataset key names its file so
+    stem = key_file_stem(name)
     for key, f in entries:
         if name in (key, f.stem) or f.stem in (stem, f"{stem}_grasps"):
             return f
