@@ -112,17 +112,12 @@ def _quantiles(values: Any) -> dict[str, float]:
 
 
 def _write(path: Path, grasps: Any, obj: Any, gripper: Any, params: dict[str, Any]) -> Path:
-    import numpy as np
-
-    from meshgrasp.graspfile import atomic_path, write_grasp_file
+    from meshgrasp.graspfile import write_grasp_file
+    from meshgrasp.graspnpz import write_grasp_npz
 
     path.parent.mkdir(parents=True, exist_ok=True)  # checked writable before sampling
     if path.suffix.lower() == ".npz":
-        with atomic_path(path) as tmp, open(tmp, "wb") as fh:  # a file object: no ".npz" added
-            np.savez(fh, **{f.name: getattr(grasps, f.name)
-                            for f in dataclasses.fields(grasps)},
-                     gripper=json.dumps(gripper.to_dict()), params=json.dumps(params))
-        return path
+        return write_grasp_npz(path, grasps, gripper=gripper, params=params)
     return write_grasp_file(path, grasps, obj=obj, gripper=gripper, params=params)
 
 

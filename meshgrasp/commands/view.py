@@ -186,35 +186,13 @@ def _from_grasp_file(path: Path, args: argparse.Namespace) -> _Loaded:
 
 
 def _from_npz(path: Path, args: argparse.Namespace) -> _Loaded:
-    import dataclasses
-    import json
-
-    import numpy as np
-
-    from meshgrasp.grasps import Grasps
-    from meshgrasp.grippers import ParallelJawGripper
+    from meshgrasp.graspnpz import read_grasp_npz
     from meshgrasp.objects import load_object
 
     if args.mesh is None:
         raise ValueError(f"source: {path} (.npz) stores no mesh path; give the object's mesh "
                          "with --mesh FILE")
-    with np.load(path) as data:
-        names = [f.name for f in dataclasses.fields(Grasps)]
-        columns = {n: data[n] for n in names if n in data}
-        # archives written before the base frame hold centred poses (offset 0)
-        old = "tcp_offsets" not in columns and "poses" in columns
-        if old:
-            columns["tcp_offsets"] = np.zeros(len(columns["poses"]))
-        missing = [n for n in names if n not in columns]
-        if missing:
-            raise ValueError(f"source: {path} lacks the Grasps arrays {missing}")
-        grasps = Grasps(**columns)
-        gripper_json = str(data["gripper"]) if "gripper" in data else "{}"
-        params = json.loads(str(data["params"])) if "params" in data else {}
-    geometry = json.loads(gripper_json) or {}
-    if old:
-        geometry.setdefault("tcp_offset", 0.0)
-    gripper = ParallelJawGripper.from_dict(geometry)
+    grasps, gripper, params = read_grasp_npz(path, name="source")
     obj = load_object(args.mesh, scale=float(params.get("scale", 1.0)))
     friction = args.friction if args.friction is not None else params.get("friction")
     summary: dict[str, Any] = {"grasp archive": str(path)}
