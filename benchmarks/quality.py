@@ -41,12 +41,12 @@ sys.path.insert(0, str(ROOT))
 import trimesh  # noqa: E402
 
 from meshgrasp.grippers import ParallelJawGripper  # noqa: E402
-from meshgrasp.linf import linf_epsilon, linf_epsilon_direct  # noqa: E402
 from meshgrasp.objects import load_object  # noqa: E402
-from meshgrasp.resistance import default_directions, wrench_resistance  # noqa: E402
 from meshgrasp.robust import DEXNET_NOISE, perturbed_poses, robust_quality  # noqa: E402
 from meshgrasp.sampling import default_torsion, sample_antipodal_grasps  # noqa: E402
 from meshgrasp.statics.closure import is_force_closure  # noqa: E402
+from meshgrasp.statics.linf import linf_epsilon, linf_epsilon_direct  # noqa: E402
+from meshgrasp.statics.resistance import default_directions, wrench_resistance  # noqa: E402
 from meshgrasp.statics.wrench import wrench_matrix  # noqa: E402
 
 FRICTION = 0.5

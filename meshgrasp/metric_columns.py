@@ -12,9 +12,9 @@ grasp), and :func:`meshgrasp.dataset.load` / ``export`` carry them as table colu
 ``resistance``            (n,) float   multiples of the object's weight resisted in all
                                        26 default directions with each normal force at
                                        most ``RESISTANCE_MAX_FORCE`` (LP on the pyramids,
-                                       :func:`meshgrasp.resistance.wrench_resistance`)
+                                       :func:`meshgrasp.statics.resistance.wrench_resistance`)
 ``linf_epsilon``          (n,) float   L-infinity epsilon, exact
-                                       (:func:`meshgrasp.linf.linf_epsilon`)
+                                       (:func:`meshgrasp.statics.linf.linf_epsilon`)
 =====================================  ==================================================
 
 The group ``grasps/qualities`` carries the attribute ``metric_params`` (JSON: the metrics,
@@ -128,7 +128,7 @@ def metric_columns(obj: Any, gripper: Any, grasps: Any, metrics: tuple[str, ...]
         params["robust"] = {"samples": ROBUST_SAMPLES,
                             "noise": dataclasses.asdict(DEXNET_NOISE)}
     if "resistance" in metrics:
-        from meshgrasp.resistance import wrench_resistance
+        from meshgrasp.statics.resistance import wrench_resistance
 
         rho = DEFAULT_DENSITY if density is None else float(density)
         mass = _mass(obj, rho)
@@ -140,7 +140,7 @@ def metric_columns(obj: Any, gripper: Any, grasps: Any, metrics: tuple[str, ...]
         params["resistance"] = {"max_force": RESISTANCE_MAX_FORCE, "density": rho,
                                 "mass": mass, "directions": 26, "method": "lp"}
     if "linf" in metrics:
-        from meshgrasp.linf import linf_epsilon
+        from meshgrasp.statics.linf import linf_epsilon
         from meshgrasp.statics.wrench import wrench_matrix
 
         if n:

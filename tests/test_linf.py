@@ -5,8 +5,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from meshgrasp.linf import linf_epsilon, linf_epsilon_direct, support_function
 from meshgrasp.statics.closure import is_force_closure
+from meshgrasp.statics.linf import linf_epsilon, linf_epsilon_direct, support_function
 from meshgrasp.statics.quality import epsilon_quality
 from meshgrasp.statics.wrench import wrench_matrix
 from meshgrasp.tolerances import LINF_EXACT_RTOL

@@ -42,9 +42,15 @@ def test_public_api_is_declared_once(package):
 
 
 def test_statics_api_is_the_union_of_its_modules_all():
-    modules = {m for m in meshgrasp.statics._EXPORTS.values()}
-    union = {name: m for m in sorted(modules) for name in importlib.import_module(m).__all__}
-    assert union == meshgrasp.statics._EXPORTS
+    """Every name a statics module makes public is exported, by that module (METHODS, of
+    closure and of resistance, is closure's)."""
+    modules = sorted(set(meshgrasp.statics._EXPORTS.values()))
+    for m in modules:
+        for name in importlib.import_module(m).__all__:
+            assert name in meshgrasp.statics._EXPORTS, (m, name)
+    for name, m in meshgrasp.statics._EXPORTS.items():
+        assert name in importlib.import_module(m).__all__, (m, name)
+    assert meshgrasp.statics._EXPORTS["METHODS"] == "meshgrasp.statics.closure"
 
 
 @pytest.mark.parametrize("name", meshgrasp.statics.__all__)

@@ -5,7 +5,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from meshgrasp.resistance import default_directions, wrench_resistance
+from meshgrasp.statics.resistance import default_directions, wrench_resistance
 
 RADIUS = 0.03
 MASS, G = 0.5, 9.81

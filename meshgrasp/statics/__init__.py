@@ -5,12 +5,15 @@ linearized cones (:mod:`~meshgrasp.statics.closure`) and on the true Coulomb con
 (:mod:`~meshgrasp.statics.closure_exact`), the analytic closure theorems
 (:mod:`~meshgrasp.statics.theorems`), grasp quality (:mod:`~meshgrasp.statics.quality`)
 and its exact structure paths for two soft fingers and three point contacts
-(:mod:`~meshgrasp.statics.pair_epsilon`, :mod:`~meshgrasp.statics.triple_epsilon`).
+(:mod:`~meshgrasp.statics.pair_epsilon`, :mod:`~meshgrasp.statics.triple_epsilon`), the
+L-infinity epsilon (:mod:`~meshgrasp.statics.linf`) and the resistance to task wrenches
+(:mod:`~meshgrasp.statics.resistance`).
 They take contact points and normals (metres, normals INTO the object) or wrench matrices
 and import no mesh, collision, viewer or file package: ``import meshgrasp.statics`` and
 computing W, closure, epsilon and exact closure load numpy, scipy, HiGHS and Clarabel only.
 
-The API is the union of the modules' ``__all__``, listed once in ``_EXPORTS`` below and
+The API is the union of the modules' ``__all__`` (``METHODS`` is closure's; resistance
+has its own, ``meshgrasp.statics.resistance.METHODS``), listed once in ``_EXPORTS`` below and
 imported on first use; ``tests/test_package.py`` keeps the ``TYPE_CHECKING`` re-exports
 equal to it. The private helpers the modules share are ``_lp`` (the t-problem's
 solvers: HiGHS, Clarabel, the chapter's RREF), ``_certify`` (certified verdicts on
@@ -48,6 +51,12 @@ _EXPORTS: dict[str, str] = {
     "hull_distance": "meshgrasp.statics.quality",
     "closure_and_epsilon": "meshgrasp.statics.quality",
     "pair_closure_and_epsilon": "meshgrasp.statics.pair_epsilon",
+    "LinfEpsilon": "meshgrasp.statics.linf",
+    "linf_epsilon": "meshgrasp.statics.linf",
+    "linf_epsilon_direct": "meshgrasp.statics.linf",
+    "support_function": "meshgrasp.statics.linf",
+    "wrench_resistance": "meshgrasp.statics.resistance",
+    "default_directions": "meshgrasp.statics.resistance",
     "pair_facets": "meshgrasp.statics.pair_epsilon",
     "triple_closure_and_epsilon": "meshgrasp.statics.triple_epsilon",
     "triple_facets": "meshgrasp.statics.triple_epsilon",
@@ -65,12 +74,18 @@ if TYPE_CHECKING:  # pragma: no cover; kept equal to _EXPORTS by tests/test_pack
     from meshgrasp.statics.closure_exact import FALLBACK_EDGES as FALLBACK_EDGES
     from meshgrasp.statics.closure_exact import exact_cone_margin as exact_cone_margin
     from meshgrasp.statics.closure_exact import is_force_closure_exact as is_force_closure_exact
+    from meshgrasp.statics.linf import LinfEpsilon as LinfEpsilon
+    from meshgrasp.statics.linf import linf_epsilon as linf_epsilon
+    from meshgrasp.statics.linf import linf_epsilon_direct as linf_epsilon_direct
+    from meshgrasp.statics.linf import support_function as support_function
     from meshgrasp.statics.pair_epsilon import pair_closure_and_epsilon as pair_closure_and_epsilon
     from meshgrasp.statics.pair_epsilon import pair_facets as pair_facets
     from meshgrasp.statics.quality import closure_and_epsilon as closure_and_epsilon
     from meshgrasp.statics.quality import epsilon_quality as epsilon_quality
     from meshgrasp.statics.quality import hull_distance as hull_distance
     from meshgrasp.statics.quality import volume_quality as volume_quality
+    from meshgrasp.statics.resistance import default_directions as default_directions
+    from meshgrasp.statics.resistance import wrench_resistance as wrench_resistance
     from meshgrasp.statics.theorems import inside_cone as inside_cone
     from meshgrasp.statics.theorems import inside_pyramid as inside_pyramid
     from meshgrasp.statics.theorems import li_closure as li_closure

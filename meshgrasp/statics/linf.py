@@ -51,12 +51,14 @@ from __future__ import annotations
 import itertools
 import logging
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
 from meshgrasp._checks import check_int, check_positive
 from meshgrasp.statics._certify import as_wrench_batch, decide
 from meshgrasp.tolerances import LINF_EXACT_RTOL
+from meshgrasp.typed import ArrayLike
 
 __all__ = ["LinfEpsilon", "linf_epsilon", "linf_epsilon_direct", "support_function"]
 
@@ -121,7 +123,7 @@ def _support(U: np.ndarray, W: np.ndarray, contacts: int) -> tuple[np.ndarray, n
     return h, points
 
 
-def support_function(W, contacts: int, directions) -> np.ndarray:
+def support_function(W: ArrayLike, contacts: int, directions: ArrayLike) -> np.ndarray:
     """Support function ``h_S(u)`` of the Minkowski sum of per-contact wrench sets.
 
     Parameters
@@ -149,7 +151,7 @@ def support_function(W, contacts: int, directions) -> np.ndarray:
     return _support(U, Wb[0], n)[0]
 
 
-def _hull(points: np.ndarray, incremental: bool = False):
+def _hull(points: np.ndarray, incremental: bool = False) -> Any:
     from scipy.spatial import ConvexHull, QhullError
 
     for options in (None, "Q12"):
@@ -160,7 +162,7 @@ def _hull(points: np.ndarray, incremental: bool = False):
     return None
 
 
-def _grow(hull, pts: np.ndarray, new: np.ndarray):
+def _grow(hull: Any, pts: np.ndarray, new: np.ndarray) -> Any:
     """``hull`` with ``new`` added: in place when qhull allows, else rebuilt; None if refused."""
     from scipy.spatial import QhullError
 
@@ -220,8 +222,8 @@ def _bracket_one(W: np.ndarray, contacts: int, rtol: float, max_rounds: int,
     return max(0.0, min(lower, upper)), max(0.0, upper), rounds
 
 
-def linf_epsilon(W, contacts: int, *, rtol: float = LINF_EXACT_RTOL, max_rounds: int = 200,
-                 per_round: int = 8) -> LinfEpsilon:
+def linf_epsilon(W: ArrayLike, contacts: int, *, rtol: float = LINF_EXACT_RTOL,
+                 max_rounds: int = 200, per_round: int = 8) -> LinfEpsilon:
     """L-infinity epsilon (each contact's normal force at most 1) of a grasp or a batch.
 
     See the module docstring for the set, the method and the bounds it relies on.
@@ -272,7 +274,7 @@ def linf_epsilon(W, contacts: int, *, rtol: float = LINF_EXACT_RTOL, max_rounds:
     return LinfEpsilon(lower=lower, upper=upper, rounds=rounds)
 
 
-def linf_epsilon_direct(W, contacts: int) -> np.ndarray:
+def linf_epsilon_direct(W: ArrayLike, contacts: int) -> np.ndarray:
     """The reference: the ball of the explicit Minkowski hull (GraspIt!'s construction).
 
     All ``(g + 1)^n`` sums of one point of each ``{0} U W_i``, reduced to the hull's

@@ -36,11 +36,14 @@ direction set has such a direction (the default set does).
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 from meshgrasp._checks import as_float_array, check_int, check_positive
 from meshgrasp.statics.wrench import tangent_basis, validate_contacts, wrench_matrix
 from meshgrasp.tolerances import RESISTANCE_ZERO_TOL
+from meshgrasp.typed import ArrayLike
 
 __all__ = ["wrench_resistance", "default_directions", "METHODS"]
 
@@ -63,7 +66,8 @@ def default_directions() -> np.ndarray:
     return grid / np.linalg.norm(grid, axis=1, keepdims=True)
 
 
-def _task_wrenches(directions, wrenches, mass, gravity) -> np.ndarray:
+def _task_wrenches(directions: Any, wrenches: Any, mass: float | None, gravity: float
+                   ) -> np.ndarray:
     if wrenches is not None:
         if directions is not None:
             raise ValueError("give directions (weights) or wrenches (task wrenches), not both")
@@ -138,7 +142,7 @@ def _socp_one(points: np.ndarray, normals: np.ndarray, mu: np.ndarray, gamma: fl
     basis = np.stack([normals, t1, t2], axis=1)  # (n, 3, 3): rows n, t1, t2
     r = points - center
     # grasp map columns of contact i: (f_n, f_t1, f_t2, tau) -> wrench
-    G = np.zeros((n, 4, 6))
+    G: np.ndarray = np.zeros((n, 4, 6))
     G[:, :3, :3] = basis
     G[:, :3, 3:] = np.cross(r[:, None, :], basis)
     G[:, 3, 3:] = normals
@@ -146,10 +150,14 @@ def _socp_one(points: np.ndarray, normals: np.ndarray, mu: np.ndarray, gamma: fl
     m = len(tasks)
     nv = 4 * n * m + 1  # forces per task, then alpha
     a_col = nv - 1
-    rows, cols, vals, b, cones = [], [], [], [], []
+    rows: list[np.ndarray] = []
+    cols: list[np.ndarray] = []
+    vals: list[np.ndarray] = []
+    b: list[Any] = []
+    cones: list[Any] = []
     row = 0
 
-    def put(rr, cc, vv):
+    def put(rr: Any, cc: Any, vv: Any) -> None:
         rows.append(np.asarray(rr, dtype=np.int64).ravel())
         cols.append(np.asarray(cc, dtype=np.int64).ravel())
         vals.append(np.asarray(vv, dtype=np.float64).ravel())
@@ -215,10 +223,11 @@ def _socp_one(points: np.ndarray, normals: np.ndarray, mu: np.ndarray, gamma: fl
     return max(0.0, float(np.asarray(sol.x)[a_col]))
 
 
-def wrench_resistance(points, normals, *, friction, max_force: float, mass: float | None = None,
-                      torsion: float = 0.0, gravity: float = 9.81, directions=None,
-                      wrenches=None, center=None, num_edges: int = 8,
-                      method: str = "lp"):
+def wrench_resistance(points: ArrayLike, normals: ArrayLike, *, friction: ArrayLike,
+                      max_force: float, mass: float | None = None, torsion: float = 0.0,
+                      gravity: float = 9.81, directions: ArrayLike | None = None,
+                      wrenches: ArrayLike | None = None, center: ArrayLike | None = None,
+                      num_edges: int = 8, method: str = "lp") -> Any:
     """Largest multiple of the weight (or task wrenches) resisted with bounded finger forces.
 
     See the module docstring for the problem and the two cone models.
