@@ -16,13 +16,13 @@ import sys
 import threading
 import time
 
+import distributed
 import pytest
 import trimesh
 
 from meshgrasp import dataset, executors, objectsets
 from meshgrasp._dataset_worker import _as_result, _run_object, _Task
 
-distributed = pytest.importorskip("distributed")
 pytestmark = pytest.mark.slow  # a real Dask cluster: seconds to start and stop
 
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))

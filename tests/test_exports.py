@@ -145,7 +145,7 @@ def test_parquet_metadata_names_frame_units_gripper_and_mesh_root(data, tmp_path
 @pytest.mark.slow
 def test_duckdb_reads_poses_as_16_element_arrays_and_runs_the_help_examples(data, tmp_path,
                                                                            capsys):
-    duckdb = pytest.importorskip("duckdb")
+    import duckdb
     path = dataset.export_parquet(data / "data", tmp_path / "grasps.parquet")
     rows = duckdb.sql(f"SELECT pose::DOUBLE[16] AS pose, typeof(pose::DOUBLE[16]) "
                       f"FROM '{path}'").fetchall()

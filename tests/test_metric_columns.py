@@ -42,7 +42,7 @@ def test_files_hold_the_metric_columns_in_range(generated):
 
 
 def test_export_carries_the_columns_to_parquet(generated, tmp_path):
-    pq = pytest.importorskip("pyarrow.parquet")
+    import pyarrow.parquet as pq
     path = dataset.export_parquet(generated, tmp_path / "g.parquet")
     t = pq.read_table(path)
     table = dataset.load(generated)

@@ -2,11 +2,11 @@
 
 from __future__ import annotations
 
+import mujoco  # noqa: F401  (the physics extra; CI installs it)
 import numpy as np
 import pytest
 import trimesh
 
-pytest.importorskip("mujoco")
 pytestmark = pytest.mark.slow  # MuJoCo trials
 
 from meshgrasp.grippers import ParallelJawGripper  # noqa: E402

@@ -5,11 +5,11 @@ from __future__ import annotations
 import json
 
 import h5py
+import mujoco  # noqa: F401  (the physics extra; CI installs it)
 import numpy as np
 import pytest
 import trimesh
 
-pytest.importorskip("mujoco")
 pytestmark = pytest.mark.slow  # MuJoCo trials
 
 from meshgrasp.cli import main  # noqa: E402

@@ -2,12 +2,12 @@
 
 from __future__ import annotations
 
+import mujoco  # noqa: F401  (the physics extra; CI installs it)
 import numpy as np
 import pytest
 import rerun as rr
 import trimesh
 
-pytest.importorskip("mujoco")
 pytestmark = pytest.mark.slow  # MuJoCo trials
 
 from meshgrasp import viz  # noqa: E402

@@ -9,7 +9,7 @@ ROOT = pathlib.Path(__file__).resolve().parents[1]
 
 @pytest.mark.slow
 def test_mypy_disallow_untyped_defs_is_clean_on_the_statics():
-    api = pytest.importorskip("mypy.api")
+    from mypy import api
     out, err, status = api.run(["--disallow-untyped-defs", "--no-incremental",
                                 "--cache-dir", "/dev/null", str(ROOT / "meshgrasp" / "statics")])
     assert status == 0, out + err

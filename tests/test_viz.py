@@ -414,7 +414,7 @@ def test_colormap_is_viridis_and_bins_are_monotone():
     np.testing.assert_array_equal(bins, [0, 4, 8, 15, -1])
     colours = viz.epsilon_colors([0.2, 0.0], [True, False])
     np.testing.assert_array_equal(colours[1], viz.FAILURE_COLOR)
-    mpl = pytest.importorskip("matplotlib")
+    import matplotlib as mpl
     t = np.linspace(0, 1, 33)
     np.testing.assert_allclose(viz.colormap(t)[:, :3] / 255,
                                mpl.colormaps["viridis"](t)[:, :3], atol=0.02)

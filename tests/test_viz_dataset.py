@@ -11,8 +11,6 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-rr = pytest.importorskip("rerun")
-
 from meshgrasp import dataset, viz  # noqa: E402
 from meshgrasp.cli import main  # noqa: E402
 from meshgrasp.graspfile import read_qualities, write_grasp_file  # noqa: E402
