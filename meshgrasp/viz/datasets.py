@@ -54,7 +54,7 @@ from meshgrasp.viz.geometry import (
 )
 from meshgrasp.viz.recording import rerun_sdk, stream
 from meshgrasp.viz.scales import ColorScale, best_first_order, color_scale
-from meshgrasp.viz.scene import EYE_DIRECTION, EYE_DISTANCE, legend_view
+from meshgrasp.viz.scene import EYE_DIRECTION, EYE_DISTANCE, legend_view, time_panel
 from meshgrasp.viz.writers import log_legend
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -332,4 +332,4 @@ def dataset_blueprint(num_objects: int, legend: str | None = None) -> rrb.Bluepr
             column_shares=[3, 1]),
         rrb.BlueprintPanel(state="collapsed"),
         rrb.SelectionPanel(state="collapsed"),
-        rrb.TimePanel(timeline=OBJECT_TIMELINE, state="collapsed", play_state="paused"))
+        time_panel(rrb, OBJECT_TIMELINE))

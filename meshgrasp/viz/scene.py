@@ -181,7 +181,16 @@ def default_blueprint(center: Any = None, radius: float | None = None, *,
         rrb.Horizontal(view3d, rrb.Vertical(*side, row_shares=shares), column_shares=[3, 1]),
         rrb.BlueprintPanel(state="collapsed"),
         rrb.SelectionPanel(state="collapsed"),
-        rrb.TimePanel(timeline=timeline, state="collapsed", play_state="paused"))
+        time_panel(rrb, timeline))
+
+
+def time_panel(rrb: Any, timeline: str) -> Any:
+    """The collapsed time panel on ``timeline``, paused where this rerun can say so
+    (``TimePanel(play_state=...)`` exists from 0.38 up to 0.45; 0.46 dropped it)."""
+    try:
+        return rrb.TimePanel(timeline=timeline, state="collapsed", play_state="paused")
+    except TypeError:
+        return rrb.TimePanel(timeline=timeline, state="collapsed")
 
 
 def legend_view(name: str) -> Any:
