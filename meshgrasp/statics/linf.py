@@ -18,7 +18,7 @@ The method (no Minkowski hull). ``S`` is never built. Its support function is ch
 and its maximiser ``s(u)`` (a vertex of ``S`` for generic ``u``) is the sum of each
 contact's best generator (or 0). We keep an inner polytope ``P = conv(V)`` with ``V`` a set
 of points of ``S`` (first the support points at the ``2 d`` axis directions, then those at
-its facet normals, added to qhull incrementally rather than rebuilding the hull), and
+its facet normals, the hull rebuilt each round), and
 
 * lower bound: ``P`` lies inside ``S``, so the ball of ``P``, ``min_f b_f`` over its facets
   ``a_f . x <= b_f`` (``|a_f| = 1``, read from qhull's equations), lies in ``S``;
@@ -151,26 +151,15 @@ def support_function(W: ArrayLike, contacts: int, directions: ArrayLike) -> np.n
     return _support(U, Wb[0], n)[0]
 
 
-def _hull(points: np.ndarray, incremental: bool = False) -> Any:
+def _hull(points: np.ndarray) -> Any:
     from scipy.spatial import ConvexHull, QhullError
 
     for options in (None, "Q12"):
         try:
-            return ConvexHull(points, qhull_options=options, incremental=incremental)
+            return ConvexHull(points, qhull_options=options)
         except (QhullError, ValueError):
             continue
     return None
-
-
-def _grow(hull: Any, pts: np.ndarray, new: np.ndarray) -> Any:
-    """``hull`` with ``new`` added: in place when qhull allows, else rebuilt; None if refused."""
-    from scipy.spatial import QhullError
-
-    try:
-        hull.add_points(new)
-        return hull
-    except (QhullError, ValueError, RuntimeError):
-        return _hull(pts, incremental=True)
 
 
 def _bracket_one(W: np.ndarray, contacts: int, rtol: float, max_rounds: int,
@@ -181,10 +170,10 @@ def _bracket_one(W: np.ndarray, contacts: int, rtol: float, max_rounds: int,
     # slower to refine. Flat or refused: the L1 set {0} U W.
     _, pts = _support(np.vstack([np.eye(d), -np.eye(d)]), W, contacts)
     pts = np.unique(pts, axis=0)
-    hull = _hull(pts, incremental=True) if len(pts) > d else None
+    hull = _hull(pts) if len(pts) > d else None
     if hull is None:
         pts = np.vstack([np.zeros((1, d)), W.T, pts])
-        hull = _hull(pts, incremental=True)
+        hull = _hull(pts)
     if hull is None:
         logger.warning("qhull could not build the L1 hull of a force-closure wrench set "
                        "(shape %s); L-infinity epsilon is NaN", W.shape)
@@ -211,7 +200,9 @@ def _bracket_one(W: np.ndarray, contacts: int, rtol: float, max_rounds: int,
         order = np.argsort(offsets[live][poke])[:per_round]
         new = np.unique(s[poke][order], axis=0)
         pts = np.vstack([pts, new])
-        grown = _grow(hull, pts, new)
+        # rebuilt, not ConvexHull.add_points: on some inputs incremental qhull ends the
+        # whole process with its topology error (exit status 7) instead of raising
+        grown = _hull(pts)
         if grown is None:
             logger.warning("qhull refused the refined inner polytope (%d points); keeping "
                            "the last certified bracket", len(pts))
