@@ -51,6 +51,11 @@ def build_parser() -> argparse.ArgumentParser:
         module = importlib.import_module(f"meshgrasp.commands.{name}")
         command_parser = module.add_parser(sub)
         command_parser.set_defaults(_run=module.run, _parser=command_parser)
+        # -v after the command too (`meshgrasp view x.h5 -v`); SUPPRESS keeps one given
+        # before the command when none follows it
+        command_parser.add_argument("-v", "--verbose", action="count",
+                                    default=argparse.SUPPRESS,
+                                    help="more log output (-v: info, -vv: debug)")
     return parser
 
 

@@ -186,3 +186,11 @@ def test_a_closed_pipe_is_not_reported_as_bad_input():
                           timeout=120)
     assert done.returncode == 0
     assert "error" not in done.stderr
+
+
+@pytest.mark.parametrize("argv, level", [(["-v", "evaluate"], 1), (["evaluate", "-v"], 1),
+                                         (["evaluate", "-vv"], 2), (["evaluate"], 0)])
+def test_verbose_is_taken_before_or_after_the_command(argv, level):
+    from meshgrasp.cli import build_parser
+
+    assert build_parser().parse_args(argv).verbose == level
