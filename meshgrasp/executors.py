@@ -61,9 +61,9 @@ from __future__ import annotations
 import concurrent.futures as cf
 import contextlib
 import dataclasses
+import functools
 import itertools
 import logging
-import math
 import multiprocessing
 import os
 import signal
@@ -73,6 +73,7 @@ from collections import deque
 from collections.abc import Callable, Iterator, Sequence
 from typing import Any
 
+from meshgrasp._dask_cluster import DaskWatch, NoWorkerError, dask_client, quiet_distributed
 from meshgrasp.termination import sigterm_raises
 
 # No numpy here: a spawned worker imports this module before it limits its threads.
@@ -104,10 +105,6 @@ class TaskFailure:
     status: str
     error_type: str
     message: str
-
-
-class NoWorkerError(ConnectionError):
-    """No Dask worker was connected to the scheduler for longer than the run's timeout."""
 
 
 class TaskTimeout(BaseException):
@@ -220,98 +217,6 @@ def _kill_pool(pool: cf.Executor) -> None:
             proc.join(timeout=5)
 
 
-def _dask_client(scheduler: Any, workers: int) -> tuple[Any, list[Any]]:
-    """A distributed Client for ``scheduler`` and what to close afterwards."""
-    try:
-        import distributed
-    except ImportError as exc:  # pragma: no cover - depends on the environment
-        raise ImportError("executor='dask' needs Dask distributed: "
-                          "pip install 'meshgrasp[dask]'") from exc
-    if isinstance(scheduler, distributed.Client):
-        return scheduler, []
-    if scheduler is None:
-        # The scheduler always serves HTTP: on a random port, not 8787 (maybe taken).
-        cluster = distributed.LocalCluster(n_workers=workers, threads_per_worker=1,
-                                           processes=True, dashboard_address=":0")
-        client = distributed.Client(cluster)
-        return client, [client, cluster]
-    client = distributed.Client(scheduler)
-    return client, [client]
-
-
-@contextlib.contextmanager
-def _quiet_distributed() -> Iterator[None]:
-    """``distributed``'s INFO messages (dozens per local cluster) silenced in the block,
-    unless the root logger is at DEBUG; its level is restored afterwards."""
-    with contextlib.suppress(ImportError):
-        import distributed  # noqa: F401 - its import sets its loggers' levels: first
-    log = logging.getLogger("distributed")
-    if logging.getLogger().getEffectiveLevel() <= logging.DEBUG:
-        yield
-        return
-    old = log.level
-    log.setLevel(max(old, logging.WARNING))
-    try:
-        yield
-    finally:
-        log.setLevel(old)
-
-
-class _DaskWatch:
-    """Follows a Dask cluster: the threads of its connected workers (how many tasks to keep
-    in flight), said once when the last worker goes and when one is back."""
-
-    POLL = 1.0  # seconds between polls of the scheduler
-
-    def __init__(self, client: Any, timeout: float | None,
-                 on_workers: Callable[[int], None] | None) -> None:
-        self.client, self.timeout, self.on_workers = client, timeout, on_workers
-        self.address = getattr(client.scheduler, "address", "?")
-        self.workers: int | None = None
-        self.threads = 0
-        self.polled = -math.inf
-        self.alone_since: float | None = None
-        dashboard = None
-        with contextlib.suppress(Exception):  # no dashboard (bokeh missing, disabled)
-            dashboard = client.dashboard_link
-        logger.info("Dask scheduler %s%s", self.address,
-                    f", dashboard {dashboard}" if dashboard else "")
-
-    def slots(self, now: float) -> int:
-        """Tasks to keep in flight now (0 while no worker is connected)."""
-        if now - self.polled >= self.POLL:
-            self.polled = now
-            nthreads = self.client.nthreads()
-            self._seen(len(nthreads), sum(nthreads.values()), now)
-        if (self.workers == 0 and self.timeout is not None and self.alone_since is not None
-                and now - self.alone_since > self.timeout):
-            raise NoWorkerError(
-                f"no Dask worker has been connected to {self.address} for "
-                f"{now - self.alone_since:.0f} s (timeout={self.timeout:g}); stopped, the "
-                "finished tasks are kept")
-        return self.threads
-
-    def _seen(self, workers: int, threads: int, now: float) -> None:
-        previous, self.workers, self.threads = self.workers, workers, threads
-        if workers == previous:
-            return
-        if workers == 0:
-            self.alone_since = now
-            logger.warning("no worker is connected to the Dask scheduler at %s; waiting for "
-                           "one%s", self.address,
-                           "" if self.timeout is None else
-                           f" (at most {self.timeout:g} s, the timeout)")
-        elif previous == 0:
-            self.alone_since = None
-            logger.warning("%d Dask worker%s connected again; going on", workers,
-                           "s" if workers > 1 else "")
-        else:
-            logger.info("Dask cluster: %d worker%s, %d threads", workers,
-                        "s" if workers > 1 else "", threads)
-        if self.on_workers is not None:
-            self.on_workers(workers)
-
-
 def _backstop_after(timeout: float) -> float:
     """Seconds after a task starts at which the parent gives up on it."""
     return timeout + max(5.0, timeout / 2)
@@ -392,133 +297,178 @@ def run_tasks(tasks: Sequence[Any], fn: Callable[[Any], Any], *,
     """
     if executor not in EXECUTORS:
         raise ValueError(f"executor must be one of {EXECUTORS}, got {executor!r}")
-    quiet = _quiet_distributed() if executor == "dask" else contextlib.nullcontext()
+    quiet = quiet_distributed() if executor == "dask" else contextlib.nullcontext()
     with sigterm_raises(), quiet:
-        _run_tasks(tasks, fn, on_result=on_result, executor=executor, workers=workers,
-                   scheduler=scheduler, max_tasks_per_child=max_tasks_per_child,
-                   timeout=timeout, warmup=warmup, on_workers=on_workers)
-
-
-def _run_tasks(tasks: Sequence[Any], fn: Callable[[Any], Any], *,
-               on_result: Callable[[Any, Any], None], executor: str, workers: int,
-               scheduler: Any, max_tasks_per_child: int | None, timeout: float | None,
-               warmup: Callable[[], Any] | None,
-               on_workers: Callable[[int], None] | None) -> None:
-    queue: deque[Any] = deque(tasks)
-    suspects: deque[Any] = deque()  # in flight when a worker died: retried one by one
-    closers: list[Any] = []
-    starts: Any = None  # the pipe on which pool workers post the tasks they start
-    watch: _DaskWatch | None = None
-    if executor == "dask":
-        client, closers = _dask_client(scheduler, workers)
-        watch = _DaskWatch(client, timeout, on_workers)
-        slots = 0  # from the watch, every time round
-
-        def make() -> cf.Executor:
-            return client.get_executor()
-    elif executor == "process":
-        slots = workers
-        # One pipe for the whole run: a new pool's workers inherit it too, and posts from a
-        # killed pool name tasks that are no longer in flight.
-        starts, started = multiprocessing.get_context("spawn").Pipe(duplex=False)
-        closers = [started, starts]
-
-        def make() -> cf.Executor:
-            return _process_pool(workers, max_tasks_per_child, warmup, started)
-    else:
-        slots = 1
-
-        def make() -> cf.Executor:
-            return _SerialExecutor()
-
-    if watch is None and on_workers is not None:
-        on_workers(slots)
-    backstop = None if timeout is None else _backstop_after(timeout)
-    pool = make()
-    inflight: dict[cf.Future, _Flight] = {}
-    task_ids = itertools.count()
-
-    def submit(task: Any, isolated: bool) -> None:
-        now = time.monotonic()
-        task_id = next(task_ids)
-        if starts is None:  # Dask, serial: no start report, the clock runs from now
-            fut, started_at = pool.submit(fn, task), now
+        if executor == "dask":
+            backend = _dask_backend(scheduler, workers, timeout, on_workers)
+        elif executor == "process":
+            backend = _process_backend(workers, max_tasks_per_child, warmup)
         else:
-            fut, started_at = pool.submit(_run_reporting_start, task_id, fn, task), None
-        inflight[fut] = _Flight(task, task_id, isolated, now, started_at)
+            backend = _Backend(make=_SerialExecutor, slots=1)
+        if backend.watch is None and on_workers is not None:
+            on_workers(backend.slots)
+        run = _Run(tasks, fn, backend, on_result, timeout)
+        try:
+            run.loop()
+        finally:
+            run.close()
 
-    try:
-        while queue or suspects or inflight:
-            if watch is not None:
-                now = time.monotonic()
-                slots = watch.slots(now)
-                for flight in inflight.values():
-                    if slots == 0:
-                        flight.started = None  # no worker to run it: its clock stops
-                    elif flight.started is None:
-                        flight.started = now
-            if suspects:
-                if not inflight:
-                    submit(suspects.popleft(), True)
-            else:
-                while queue and len(inflight) < slots:
-                    submit(queue.popleft(), False)
-            if not inflight:  # a cluster with no worker: wait for one
+
+@dataclasses.dataclass
+class _Backend:
+    """One executor kind: how to make its pool, and what the run loop needs of it."""
+
+    make: Callable[[], cf.Executor]
+    slots: int  # tasks kept in flight (Dask: the watch's count, every time round)
+    starts: Any = None  # process pool: the pipe on which workers post the tasks they start
+    watch: DaskWatch | None = None  # Dask: follows the cluster
+    killable: bool = False  # process pool: a task past its backstop is stopped by a kill
+    closers: list[Any] = dataclasses.field(default_factory=list)
+
+
+def _process_backend(workers: int, max_tasks_per_child: int | None,
+                     warmup: Callable[[], Any] | None) -> _Backend:
+    # One pipe for the whole run: a new pool's workers inherit it too, and posts from a
+    # killed pool name tasks that are no longer in flight.
+    starts, started = multiprocessing.get_context("spawn").Pipe(duplex=False)
+    return _Backend(make=functools.partial(_process_pool, workers, max_tasks_per_child,
+                                           warmup, started),
+                    slots=workers, starts=starts, killable=True, closers=[started, starts])
+
+
+def _dask_backend(scheduler: Any, workers: int, timeout: float | None,
+                  on_workers: Callable[[int], None] | None) -> _Backend:
+    client, closers = dask_client(scheduler, workers)
+    return _Backend(make=client.get_executor, slots=0,
+                    watch=DaskWatch(client, timeout, on_workers), closers=closers)
+
+
+class _Run:
+    """One run's state: tasks queued, suspects (in flight when a worker died: retried one
+    by one), tasks in flight and the pool they run on."""
+
+    def __init__(self, tasks: Sequence[Any], fn: Callable[[Any], Any], backend: _Backend,
+                 on_result: Callable[[Any, Any], None], timeout: float | None) -> None:
+        self.fn, self.backend, self.on_result, self.timeout = fn, backend, on_result, timeout
+        self.backstop = None if timeout is None else _backstop_after(timeout)
+        self.queue: deque[Any] = deque(tasks)
+        self.suspects: deque[Any] = deque()
+        self.inflight: dict[cf.Future, _Flight] = {}
+        self.task_ids = itertools.count()
+        self.pool = backend.make()
+
+    def loop(self) -> None:
+        """Submit, collect and police tasks until every task has its outcome."""
+        slots = self.backend.slots
+        while self.queue or self.suspects or self.inflight:
+            if self.backend.watch is not None:
+                slots = self.follow_cluster(self.backend.watch)
+            self.fill(slots)
+            if not self.inflight:  # a cluster with no worker: wait for one
                 time.sleep(0.5)
                 continue
-            done, _ = cf.wait(list(inflight), timeout=0.5, return_when=cf.FIRST_COMPLETED)
-            broken = killed = False
-            for fut in done:
-                flight = inflight.pop(fut)
-                task = flight.task
-                try:
-                    outcome = fut.result()
-                except cf.process.BrokenProcessPool:
-                    broken = True
-                    if not flight.isolated:
-                        suspects.append(task)
-                        continue
-                    outcome = TaskFailure("crashed", "WorkerCrash", _CRASHED_ALONE)
-                except cf.CancelledError:  # cancelled outside this loop (e.g. by Dask)
-                    queue.appendleft(task)
-                    continue
-                except Exception as exc:  # noqa: BLE001 - e.g. dask's KilledWorker
-                    if type(exc).__name__ == "KilledWorker":
-                        outcome = TaskFailure("crashed", "WorkerCrash", str(exc) or repr(exc))
-                    else:
-                        outcome = TaskFailure("failed", type(exc).__name__,
-                                              str(exc) or repr(exc))
-                on_result(task, outcome)
-            if starts is not None:
-                _read_starts(starts, list(inflight.values()))
-            now = time.monotonic()
-            for fut, flight in list(inflight.items()):
-                if (backstop is None or flight.started is None or fut.done()
-                        or now - flight.started < backstop):
-                    continue  # a future done since the wait is handled next time round
-                del inflight[fut]
-                on_result(flight.task, TaskFailure(
-                    "timeout", "TimeoutError", f"took more than {timeout:g} s (worker killed)"))
-                if executor == "process":
-                    killed = True
-                else:
-                    fut.cancel()
+            done, _ = cf.wait(list(self.inflight), timeout=0.5,
+                              return_when=cf.FIRST_COMPLETED)
+            broken = self.collect(done)
+            if self.backend.starts is not None:
+                _read_starts(self.backend.starts, list(self.inflight.values()))
+            killed = self.expire()
             if broken or killed:
-                # The pool is gone. After a crash, whoever was in flight is a suspect and
-                # is retried alone; after a timeout kill the others are innocent.
-                others = [flight.task for flight in inflight.values()]
-                if broken:
-                    suspects.extend(others)
+                self.replace_pool(broken)
+
+    def follow_cluster(self, watch: DaskWatch) -> int:
+        """Dask: the tasks to keep in flight now; the clocks of the tasks in flight stop
+        while no worker is connected and start again when one is."""
+        now = time.monotonic()
+        slots = watch.slots(now)
+        for flight in self.inflight.values():
+            if slots == 0:
+                flight.started = None  # no worker to run it: its clock stops
+            elif flight.started is None:
+                flight.started = now
+        return slots
+
+    def submit(self, task: Any, isolated: bool) -> None:
+        now = time.monotonic()
+        task_id = next(self.task_ids)
+        if self.backend.starts is None:  # Dask, serial: no start report, the clock runs
+            fut, started_at = self.pool.submit(self.fn, task), now
+        else:
+            fut, started_at = self.pool.submit(_run_reporting_start, task_id, self.fn,
+                                               task), None
+        self.inflight[fut] = _Flight(task, task_id, isolated, now, started_at)
+
+    def fill(self, slots: int) -> None:
+        """A suspect runs alone; otherwise queued tasks fill the free slots."""
+        if self.suspects:
+            if not self.inflight:
+                self.submit(self.suspects.popleft(), True)
+        else:
+            while self.queue and len(self.inflight) < slots:
+                self.submit(self.queue.popleft(), False)
+
+    def collect(self, done: set[cf.Future]) -> bool:
+        """Hand out the outcomes of the ``done`` futures; whether the pool broke."""
+        broken = False
+        for fut in done:
+            flight = self.inflight.pop(fut)
+            task = flight.task
+            try:
+                outcome = fut.result()
+            except cf.process.BrokenProcessPool:
+                broken = True
+                if not flight.isolated:
+                    self.suspects.append(task)
+                    continue
+                outcome = TaskFailure("crashed", "WorkerCrash", _CRASHED_ALONE)
+            except cf.CancelledError:  # cancelled outside this loop (e.g. by Dask)
+                self.queue.appendleft(task)
+                continue
+            except Exception as exc:  # noqa: BLE001 - e.g. dask's KilledWorker
+                if type(exc).__name__ == "KilledWorker":
+                    outcome = TaskFailure("crashed", "WorkerCrash", str(exc) or repr(exc))
                 else:
-                    queue.extendleft(reversed(others))
-                inflight.clear()
-                _kill_pool(pool)
-                pool = make()
-    finally:
-        if executor == "process":
-            if inflight:
-                _kill_pool(pool)
+                    outcome = TaskFailure("failed", type(exc).__name__, str(exc) or repr(exc))
+            self.on_result(task, outcome)
+        return broken
+
+    def expire(self) -> bool:
+        """Give up on the tasks past their backstop; whether the pool must be killed."""
+        killed = False
+        now = time.monotonic()
+        for fut, flight in list(self.inflight.items()):
+            if (self.backstop is None or flight.started is None or fut.done()
+                    or now - flight.started < self.backstop):
+                continue  # a future done since the wait is handled next time round
+            del self.inflight[fut]
+            self.on_result(flight.task, TaskFailure(
+                "timeout", "TimeoutError",
+                f"took more than {self.timeout:g} s (worker killed)"))
+            if self.backend.killable:
+                killed = True
             else:
-                pool.shutdown(wait=True)
-        for c in closers:
+                fut.cancel()
+        return killed
+
+    def replace_pool(self, broken: bool) -> None:
+        """A new pool for a broken or killed one. After a crash, whoever was in flight is a
+        suspect and is retried alone; after a timeout kill the others are innocent."""
+        others = [flight.task for flight in self.inflight.values()]
+        if broken:
+            self.suspects.extend(others)
+        else:
+            self.queue.extendleft(reversed(others))
+        self.inflight.clear()
+        _kill_pool(self.pool)
+        self.pool = self.backend.make()
+
+    def close(self) -> None:
+        """Stop the pool (killed when tasks are still in flight) and close what the
+        backend opened."""
+        if self.backend.killable:
+            if self.inflight:
+                _kill_pool(self.pool)
+            else:
+                self.pool.shutdown(wait=True)
+        for c in self.backend.closers:
             c.close()
