@@ -40,20 +40,22 @@ EYE_DIRECTION = np.array([0.55, -0.7, 0.45])
 
 
 def summary_markdown(grasps: Grasps | ContactSets, summary: Mapping[str, Any] | None = None, *,
-                     drawn: int | None = None, best: bool = False,
+                     max_grasps: int | None = None, best: bool = False,
                      scale: ColorScale | None = None) -> str:
     """The summary panel's markdown: the colour legend, parameters, counts, epsilon
-    quantiles."""
+    quantiles; ``max_grasps`` and ``best`` as :func:`log_grasp_scene` drew them (None:
+    all)."""
     eps = np.asarray(grasps.epsilon, dtype=np.float64)
     fc = np.asarray(grasps.force_closure, dtype=bool)
     if scale is None:
         scale = color_scale("epsilon", epsilon=eps, force_closure=fc)
     lines = ["# meshgrasp grasps", "", f"**Colour**: {scale.legend()}.", ""]
     n = len(grasps)
+    drawn = len(drawn_indices(n, max_grasps, best=best))
     lines += ["## Counts", "", f"- grasps: {n}",
               f"- force closure: {int(fc.sum())} ({100.0 * fc.mean() if n else 0.0:.1f} %)",
               f"- not force closure: {int(n - fc.sum())}"]
-    if drawn is not None and drawn < n:
+    if drawn < n:
         which = "the best" if best else "spread over the ranking (best, worst, between):"
         lines.append(f"- drawn together: {which} {drawn} (the `grasp` timeline has all)")
     lines.append("")
@@ -79,7 +81,7 @@ def _fmt(value: Any) -> str:
 
 
 def log_scores(grasps: Grasps | ContactSets, summary: Mapping[str, Any] | None = None, *,
-               recording: rr.RecordingStream | None = None, drawn: int | None = None,
+               recording: rr.RecordingStream | None = None, max_grasps: int | None = None,
                best: bool = False, scale: ColorScale | None = None,
                entity: str = "scores", summary_entity: str = "summary") -> None:
     """Log epsilon (and the colour metric) over the ``grasp`` timeline, and the summary.
@@ -92,8 +94,8 @@ def log_scores(grasps: Grasps | ContactSets, summary: Mapping[str, Any] | None =
     summary : mapping, optional
         Parameters to list in the summary panel (object, sampler settings, ...).
     recording : rerun.RecordingStream, optional
-    drawn : int, optional
-        How many grasps the 3D view draws together (noted in the summary).
+    max_grasps : int, optional
+        How many grasps the 3D view draws together (noted in the summary; None: all).
     best : bool
         Whether those are the best ones (else spread over the ranking).
     scale : ColorScale, optional
@@ -121,7 +123,7 @@ def log_scores(grasps: Grasps | ContactSets, summary: Mapping[str, Any] | None =
         rec.send_columns(path, indexes=index,
                          columns=rerun.Scalars.columns(scalars=scale.values[order]))
     rec.log(summary_entity, rerun.TextDocument(
-        summary_markdown(grasps, summary, drawn=drawn, best=best, scale=scale),
+        summary_markdown(grasps, summary, max_grasps=max_grasps, best=best, scale=scale),
         media_type=rerun.MediaType.MARKDOWN), static=True)
 
 
@@ -310,6 +312,6 @@ def log_grasp_scene(obj: GraspObject, grasps: Grasps | ContactSets, gripper: Any
         log_grasps(grasps, gripper, scale=scale, friction=friction, length=length,
                    max_grasps=max_grasps, best=best, recording=rec)
     log_legend(scale, recording=rec)
-    log_scores(grasps, info, recording=rec, drawn=drawn, best=best, scale=scale)
+    log_scores(grasps, info, recording=rec, max_grasps=max_grasps, best=best, scale=scale)
     if drawn < n:
         logger.info("drawing %d of %d grasps together", drawn, n)
