@@ -33,6 +33,7 @@ _EXPORTS: dict[str, str] = {
     "evaluate_poses": "meshgrasp.poseeval",
     "close_jaws": "meshgrasp.jaws",
     "read_poses": "meshgrasp.posefiles",
+    "GenerateOptions": "meshgrasp.dataset",
 }
 
 __all__ = sorted(["__version__", *_EXPORTS])
@@ -40,6 +41,7 @@ __all__ = sorted(["__version__", *_EXPORTS])
 if TYPE_CHECKING:  # pragma: no cover; kept equal to _EXPORTS by tests/test_package.py
     # "name as name": an explicit re-export, for type checkers and linters
     from meshgrasp.contact_sets import sample_contact_sets as sample_contact_sets
+    from meshgrasp.dataset import GenerateOptions as GenerateOptions
     from meshgrasp.grasps import ContactSets as ContactSets
     from meshgrasp.grasps import Grasps as Grasps
     from meshgrasp.grippers import ParallelJawGripper as ParallelJawGripper

@@ -36,6 +36,22 @@ MANIFEST_INTERVAL = 2.0  # seconds between manifest rewrites while a run goes on
 FINISHED = ("done", "no_grasps")  # statuses of an object whose grasp file exists
 
 
+#: Parameters stored under another name by earlier versions: old key -> today's. Stored
+#: parameters are read under today's names (an older dataset still resumes and loads) and
+#: written under them.
+RENAMED_PARAMS = {"contacts_per_set": "contacts"}
+
+
+def current_params(params: dict) -> dict:
+    """Stored generation parameters under today's names (:data:`RENAMED_PARAMS`), as a new
+    dict."""
+    out = dict(params)
+    for old, new in RENAMED_PARAMS.items():
+        if old in out and new not in out:
+            out[new] = out.pop(old)
+    return out
+
+
 # ----------------------------------------------------------------------------- manifest
 @contextlib.contextmanager
 def _atomic_path(path: pathlib.Path) -> Iterator[str]:
@@ -78,14 +94,18 @@ def _read_manifest(out_dir: pathlib.Path) -> dict | None:
             from exc
     if data.get("format") != FORMAT:
         raise ValueError(f"{path} is not a meshgrasp dataset manifest")
+    if isinstance(data.get("params"), dict):
+        data["params"] = current_params(data["params"])
     return data
 
 
 def _stored(path: pathlib.Path) -> tuple[dict, int]:
-    """The parameters a grasp file was made with and how many grasps it holds."""
+    """The parameters a grasp file was made with (under today's names) and how many grasps
+    it holds."""
     from meshgrasp.graspfile import read_params  # imports numpy: not at module level
 
-    return read_params(path)
+    params, count = read_params(path)
+    return current_params(params), count
 
 
 def _differences(old: dict, new: dict) -> list[str]:

@@ -28,6 +28,7 @@ from meshgrasp._dataset_folder import (
     _stored,
     _versions,
 )
+from meshgrasp._dataset_options import GenerateOptions
 from meshgrasp._dataset_worker import _as_result, _file_params, _run_object, _Task, _warm_up
 from meshgrasp.objectsets import ObjectSpec
 
@@ -232,15 +233,14 @@ class _Tally:
                               dataset_grasps=totals[0], dataset_force_closure=totals[1])
 
 
-def _generate_locked(specs: list[ObjectSpec], out: pathlib.Path, params: dict, *,
-                     workers: int, executor: str, scheduler: Any, timeout: float | None,
-                     overwrite: bool, max_tasks_per_child: int | None,
-                     progress: bool) -> DatasetSummary:
+def _generate_locked(specs: list[ObjectSpec], out: pathlib.Path,
+                     options: GenerateOptions) -> DatasetSummary:
+    params, executor, timeout = options.params(), options.executor, options.timeout
     for stale in (out / "grasps").glob(".*.tmp"):  # left by a killed run: never finished
         stale.unlink(missing_ok=True)
     old = _read_manifest(out)
     failures_path = out / "failures.jsonl"
-    if overwrite:
+    if options.overwrite:
         old = None
         failures_path.unlink(missing_ok=True)
         for spec in specs:
@@ -263,7 +263,7 @@ def _generate_locked(specs: list[ObjectSpec], out: pathlib.Path, params: dict, *
                 "created": (old or {}).get("created", _now()), "updated": _now(),
                 "versions": _versions(),
                 # workers: the pool's size, or the most Dask workers connected at once
-                "run": {"workers": workers if executor != "dask" else 0,
+                "run": {"workers": options.workers if executor != "dask" else 0,
                         "executor": executor, "timeout": timeout, "started": _now()},
                 "objects": []}
     last_write = [0.0]
@@ -282,7 +282,7 @@ def _generate_locked(specs: list[ObjectSpec], out: pathlib.Path, params: dict, *
     write_manifest()
     tally = _Tally()
     started = time.perf_counter()
-    bar = _progress_bar(len(specs), skipped, progress)
+    bar = _progress_bar(len(specs), skipped, options.progress)
     if skipped:
         logger.info("%d of %d objects already done in %s", skipped, len(specs), out)
 
@@ -324,9 +324,9 @@ def _generate_locked(specs: list[ObjectSpec], out: pathlib.Path, params: dict, *
         # Log lines (a lost cluster, a bad object) go above the bar, not through it.
         with _logging_above(bar):
             executors.run_tasks(tasks, _run_object, on_result=on_result, executor=executor,
-                                workers=workers, scheduler=scheduler,
-                                max_tasks_per_child=max_tasks_per_child, timeout=timeout,
-                                warmup=_warm_up, on_workers=on_workers)
+                                workers=options.workers, scheduler=options.scheduler,
+                                max_tasks_per_child=options.max_tasks_per_child,
+                                timeout=timeout, warmup=_warm_up, on_workers=on_workers)
     finally:
         write_manifest()
         if bar is not None:

@@ -156,7 +156,7 @@ def _empty_table(params: dict) -> dict[str, Any]:
     import numpy as np
 
     jaw = params["sampler"] == "antipodal"
-    k = 2 if jaw else int(params["contacts_per_set"])
+    k = 2 if jaw else int(params["contacts"])
     table = {"object": np.array([], dtype=str), "grasp": np.arange(0),
              "pair": np.arange(0), "scale": np.zeros(0), "friction": np.zeros(0),
              "force_closure": np.zeros(0, dtype=bool),

@@ -139,7 +139,7 @@ def _generate_object(task: _Task, start: float) -> dict:
         from meshgrasp.contact_sets import sample_contact_sets
 
         gripper = None
-        grasps = sample_contact_sets(obj, params["contacts_per_set"],
+        grasps = sample_contact_sets(obj, params["contacts"],
                                      params["grasps_per_object"], friction=spec.friction,
                                      rng=rng, **options)
     seconds["sampling"] = time.perf_counter() - t

@@ -70,7 +70,7 @@ def cli_words(message: str, parser: argparse.ArgumentParser, args: argparse.Name
     message a name may mean something else, e.g. a manifest's own friction); and in
     ``name=value``. A name whose option was left at a default of None is not replaced:
     the value came from elsewhere (a file). ``aliases`` maps library names to the
-    command's option destinations where they differ (``contacts_per_set`` -> ``contacts``).
+    command's option destinations where they differ (``out_dir`` -> ``out``).
     """
     names: dict[str, tuple[str, bool]] = {}  # library name -> (shown as, is a flag)
     for action in parser._actions:

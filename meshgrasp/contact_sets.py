@@ -21,7 +21,7 @@ from meshgrasp.statics.wrench import wrench_matrix
 if TYPE_CHECKING:  # pragma: no cover
     from meshgrasp.objects import GraspObject
 
-__all__ = ["check_contacts_per_set", "sample_contact_sets"]
+__all__ = ["check_contact_count", "sample_contact_sets"]
 
 
 #: Random vertices tried per pool by the frictionless contact-set sampler.
@@ -89,8 +89,8 @@ def _vertex_sets(points: np.ndarray, normals: np.ndarray, k: int, center: np.nda
     return out
 
 
-def check_contacts_per_set(num_contacts: int, friction: float, torsion: float, *,
-                           name: str = "num_contacts") -> None:
+def check_contact_count(contacts: int, friction: float, torsion: float, *,
+                        name: str = "contacts") -> None:
     """The contact count :func:`sample_contact_sets` accepts for ``friction`` and
     ``torsion``, else ``ValueError`` naming ``name``: frictionless contacts (0) need at least
     7 (fewer can never be in form closure in 3-D); with friction, at least 3 (2 with
@@ -98,22 +98,22 @@ def check_contacts_per_set(num_contacts: int, friction: float, torsion: float, *
 
     Examples
     --------
-    >>> from meshgrasp.contact_sets import check_contacts_per_set
-    >>> check_contacts_per_set(3, 0.5, 0.0)
-    >>> check_contacts_per_set(3, 0.0, 0.0)
+    >>> from meshgrasp.contact_sets import check_contact_count
+    >>> check_contact_count(3, 0.5, 0.0)
+    >>> check_contact_count(3, 0.0, 0.0)
     Traceback (most recent call last):
     ...
-    ValueError: num_contacts must be >= 7 for frictionless contacts (friction=0): ...
+    ValueError: contacts must be >= 7 for frictionless contacts (friction=0): ...
     """
-    if friction == 0.0 and num_contacts < 7:
+    if friction == 0.0 and contacts < 7:
         raise ValueError(f"{name} must be >= 7 for frictionless contacts (friction=0): "
-                         f"fewer can never be in form closure, got {num_contacts}")
-    if friction > 0.0 and num_contacts < (2 if torsion > 0 else 3):
+                         f"fewer can never be in form closure, got {contacts}")
+    if friction > 0.0 and contacts < (2 if torsion > 0 else 3):
         raise ValueError(f"{name} must be >= 3 for point contacts with friction "
-                         f"(>= 2 with torsion > 0), got {num_contacts}")
+                         f"(>= 2 with torsion > 0), got {contacts}")
 
 
-def sample_contact_sets(obj: GraspObject, num_contacts: int, count: int, *, friction: float,
+def sample_contact_sets(obj: GraspObject, contacts: int, count: int, *, friction: float,
                         num_edges: int = 8, torsion: float = 0.0, pool_factor: int = 4,
                         rng: np.random.Generator | int | None = None) -> ContactSets:
     """Random n-finger contact sets, scored, best first.
@@ -122,7 +122,7 @@ def sample_contact_sets(obj: GraspObject, num_contacts: int, count: int, *, fric
     ----------
     obj : GraspObject
         The object.
-    num_contacts : int
+    contacts : int
         Contacts per set: with friction > 0, fingertip grasps (3-5 typical; >= 3, or >= 2
         with torsion > 0); with ``friction=0`` frictionless fixtures, >= 7 (fewer
         frictionless contacts can never be in form closure in 3-D).
@@ -136,7 +136,7 @@ def sample_contact_sets(obj: GraspObject, num_contacts: int, count: int, *, fric
     torsion : float, metres
         Soft-finger torsional coefficient (>= 0; 0: point contacts).
     pool_factor : int
-        Each set is chosen from ``pool_factor * num_contacts`` random surface contacts.
+        Each set is chosen from ``pool_factor * contacts`` random surface contacts.
     rng : numpy.random.Generator or int or None
         Random generator or seed.
 
@@ -144,7 +144,7 @@ def sample_contact_sets(obj: GraspObject, num_contacts: int, count: int, *, fric
     -----
     Uniformly random contact sets rarely close (all contacts on one side of the object,
     normals that do not oppose). Each set is drawn instead from its own pool of
-    ``pool_factor * num_contacts`` area-weighted surface contacts: the first is random,
+    ``pool_factor * contacts`` area-weighted surface contacts: the first is random,
     each next one is the pool contact whose unit frictionless wrench
     ``[n ; (p - c) x n / rho]`` best cancels the sum of those chosen so far, with a small
     random jitter (see ``_greedy_opposing``): wrenches that sum to zero balance with equal
@@ -154,7 +154,7 @@ def sample_contact_sets(obj: GraspObject, num_contacts: int, count: int, *, fric
     possible, by the support of a random vertex of the pool's balance polytope
     ``{x >= 0 : U x = 0, sum(x) = 1}`` (an LP, HiGHS dual simplex): at most 7 contacts
     that balance with strictly positive forces, kept when they span the wrench space
-    (form closure), padded to ``num_contacts`` with greedy picks (``_vertex_sets``).
+    (form closure), padded to ``contacts`` with greedy picks (``_vertex_sets``).
 
     Sets are then scored with the same wrench matrix, LP closure test and epsilon as
     everything else (three point contacts through :mod:`meshgrasp.statics.triple_epsilon`, which
@@ -174,34 +174,34 @@ def sample_contact_sets(obj: GraspObject, num_contacts: int, count: int, *, fric
     >>> len(sets), sets.contacts.shape
     (5, (5, 3, 3))
     """
-    num_contacts = check_int("num_contacts", num_contacts, minimum=1)
+    contacts = check_int("contacts", contacts, minimum=1)
     count = check_int("count", count, minimum=1)
     mu = check_positive("friction", friction, allow_zero=True)
     num_edges = check_int("num_edges", num_edges, minimum=3)
     gamma = check_positive("torsion", torsion, allow_zero=True)
     pool_factor = check_int("pool_factor", pool_factor, minimum=1)
-    check_contacts_per_set(num_contacts, mu, gamma)
+    check_contact_count(contacts, mu, gamma)
     gen = np.random.default_rng(rng)
-    m = pool_factor * num_contacts  # pool_factor >= 1, so m >= num_contacts
+    m = pool_factor * contacts  # pool_factor >= 1, so m >= contacts
     center = np.asarray(obj.center_of_mass)
     length = float(obj.characteristic_length)
     pts, nrm, _ = _sample_surface(obj.mesh, count * m, gen)
     pts, nrm = pts.reshape(count, m, 3), nrm.reshape(count, m, 3)
-    idx = _greedy_opposing(pts, nrm, num_contacts, center, length, gen)
+    idx = _greedy_opposing(pts, nrm, contacts, center, length, gen)
     if mu == 0.0:
-        idx = _vertex_sets(pts, nrm, num_contacts, center, length, idx, gen)
+        idx = _vertex_sets(pts, nrm, contacts, center, length, idx, gen)
     rows = np.arange(count)[:, None]
-    contacts, normals = pts[rows, idx], nrm[rows, idx]
+    points, normals = pts[rows, idx], nrm[rows, idx]
 
     todo: np.ndarray | None = None  # None: every set goes to the LP
-    if num_contacts == 3 and mu > 0 and gamma == 0:
-        todo = _li_candidates(contacts, normals, mu)
+    if contacts == 3 and mu > 0 and gamma == 0:
+        todo = _li_candidates(points, normals, mu)
     if todo is None:
-        closure, eps = _score(obj, contacts, normals, friction=mu, num_edges=num_edges,
+        closure, eps = _score(obj, points, normals, friction=mu, num_edges=num_edges,
                               torsion=gamma)
     else:
         closure, eps = np.zeros(count, dtype=bool), np.zeros(count)
-        closure[todo], eps[todo] = _score(obj, contacts[todo], normals[todo], friction=mu,
+        closure[todo], eps[todo] = _score(obj, points[todo], normals[todo], friction=mu,
                                           num_edges=num_edges, torsion=gamma)
-    sets = ContactSets(contacts=contacts, normals=normals, force_closure=closure, epsilon=eps)
+    sets = ContactSets(contacts=points, normals=normals, force_closure=closure, epsilon=eps)
     return sets.sorted_best_first()

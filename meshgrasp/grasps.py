@@ -156,8 +156,7 @@ class ContactSets(_Columns):
     epsilon: np.ndarray
 
     @classmethod
-    def empty(cls, num_contacts: int) -> ContactSets:
-        """A container with no sets of ``num_contacts`` contacts."""
-        return cls(contacts=np.zeros((0, num_contacts, 3)),
-                   normals=np.zeros((0, num_contacts, 3)),
+    def empty(cls, contacts: int) -> ContactSets:
+        """A container with no sets of ``contacts`` contacts."""
+        return cls(contacts=np.zeros((0, contacts, 3)), normals=np.zeros((0, contacts, 3)),
                    force_closure=np.zeros(0, dtype=bool), epsilon=np.zeros(0))

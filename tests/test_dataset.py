@@ -515,10 +515,10 @@ def test_cli_generate_and_export(tmp_path, objects, capsys):
     ({"friction": 0}, "friction must be finite and > 0, got 0"),
     ({"friction": -1.0}, "friction must be finite and > 0, got -1.0"),
     ({"sampler": "contacts", "friction": -1.0}, "friction must be finite and >= 0, got -1.0"),
-    ({"sampler": "contacts", "friction": 0, "contacts_per_set": 6},
-     "contacts_per_set must be >= 7 for frictionless contacts"),
-    ({"sampler": "contacts", "contacts_per_set": 2},
-     r"contacts_per_set must be >= 3 for point contacts with friction"),
+    ({"sampler": "contacts", "friction": 0, "contacts": 6},
+     "contacts must be >= 7 for frictionless contacts"),
+    ({"sampler": "contacts", "contacts": 2},
+     r"contacts must be >= 3 for point contacts with friction"),
     ({"grasps_per_object": 0}, "grasps_per_object must be >= 1, got 0"),
     ({"workers": 0}, "workers must be >= 1, got 0"),
     ({"scale": 0.0}, "scale must be finite and > 0, got 0.0"),
@@ -537,7 +537,7 @@ def test_bad_parameters_are_refused_before_any_work(tmp_path, objects, kwargs, m
 def test_frictionless_contact_sets_with_seven_contacts_are_accepted(tmp_path, objects):
     # The contacts sampler's own rule: friction 0 is a frictionless fixture of >= 7 contacts.
     summary = dataset.generate(objects / "nan.obj", tmp_path / "d", sampler="contacts",
-                               friction=0.0, contacts_per_set=7, executor="serial",
+                               friction=0.0, contacts=7, executor="serial",
                                progress=False)
     assert summary.failed == 1  # at load (NaN vertices): the parameters were accepted
     assert "friction" not in summary.failures[0]["message"]
@@ -631,7 +631,7 @@ def test_a_dataset_with_no_finished_object_loads_and_exports_empty(tmp_path, obj
     import pyarrow.parquet as pq
 
     out = tmp_path / "failed"
-    dataset.generate(objects / "nan.obj", out, sampler="contacts", contacts_per_set=4,
+    dataset.generate(objects / "nan.obj", out, sampler="contacts", contacts=4,
                      executor="serial", progress=False)
     table = dataset.load(out)
     assert table["contacts"].shape == (0, 4, 3) and "pose" not in table

@@ -327,7 +327,7 @@ def test_frictionless_seven_contact_sets_on_a_box_reach_form_closure(box):
 
 
 def test_six_frictionless_contacts_are_refused(box):
-    with pytest.raises(ValueError, match="num_contacts"):
+    with pytest.raises(ValueError, match="^contacts must be >= 7 for frictionless"):
         sample_contact_sets(box, 6, 10, friction=0.0)
 
 
@@ -377,15 +377,15 @@ def test_three_contact_li_fast_path_agrees_with_the_lp(objects, name, monkeypatc
 
 
 @pytest.mark.parametrize("kwargs, name", [
-    ({"num_contacts": 2, "friction": 0.5}, "num_contacts"),
-    ({"num_contacts": 3, "friction": -1.0}, "friction"),
-    ({"num_contacts": 3, "friction": 0.5, "count": 0}, "count"),
-    ({"num_contacts": 3, "friction": 0.5, "torsion": -1.0}, "torsion"),
-    ({"num_contacts": 3, "friction": 0.5, "num_edges": 1}, "num_edges"),
+    ({"contacts": 2, "friction": 0.5}, "^contacts must be >= 3"),
+    ({"contacts": 3, "friction": -1.0}, "friction"),
+    ({"contacts": 3, "friction": 0.5, "count": 0}, "count"),
+    ({"contacts": 3, "friction": 0.5, "torsion": -1.0}, "torsion"),
+    ({"contacts": 3, "friction": 0.5, "num_edges": 1}, "num_edges"),
 ])
 def test_contact_set_bad_parameters_raise(box, kwargs, name):
     args = {"count": 5, **kwargs}
-    k, count = args.pop("num_contacts"), args.pop("count")
+    k, count = args.pop("contacts"), args.pop("count")
     with pytest.raises(ValueError, match=name):
         sample_contact_sets(box, k, count, **args)
 

@@ -11,7 +11,7 @@ RESUME_HINT = "run the same command again to resume (finished objects are kept)"
 
 # Library parameter names -> this command's option destinations, for error messages
 # (meshgrasp.cli.cli_words).
-CLI_NAMES = {"contacts_per_set": "contacts", "out_dir": "out"}
+CLI_NAMES = {"out_dir": "out"}
 
 HELP = "sample and score grasps on every object of a set: one HDF5 file per object"
 
@@ -179,7 +179,7 @@ def run(args: argparse.Namespace) -> int:
             raise ValueError("--negatives needs --sampler antipodal")
         options["negatives"] = check_fraction("negatives", args.negatives)
     summary = generate(args.objects, args.out, grasps_per_object=args.grasps_per_object,
-                       sampler=args.sampler, contacts_per_set=args.contacts, gripper=gripper,
+                       sampler=args.sampler, contacts=args.contacts, gripper=gripper,
                        workers=args.workers, executor=args.executor, scheduler=args.scheduler,
                        seed=args.seed, scale=args.scale, friction=args.friction,
                        sampler_options=options or None, mesh_root=args.mesh_root,

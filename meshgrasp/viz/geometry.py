@@ -243,9 +243,9 @@ def set_links(contacts: np.ndarray) -> np.ndarray:
     return np.stack([centre, c], axis=2).reshape(n * k, 2, 3)
 
 
-def links_per_set(num_contacts: int) -> int:
-    """How many strips :func:`set_links` gives per set of ``num_contacts`` contacts."""
-    return 1 if num_contacts <= 3 else num_contacts
+def links_per_set(contacts: int) -> int:
+    """How many strips :func:`set_links` gives per set of ``contacts`` contacts."""
+    return 1 if contacts <= 3 else contacts
 
 
 def bounding_sphere(points: np.ndarray) -> tuple[np.ndarray, float]:
