@@ -198,7 +198,11 @@ class GenerateOptions:
         Keys appear only where they matter (``density``, ``metrics``, ``physics`` when
         set), so that datasets made before an option existed keep matching.
         """
-        gripper = self.gripper.to_dict() if self.gripper is not None else None
+        from meshgrasp.grippers import ParallelJawGripper
+
+        # a dict given became a ParallelJawGripper when the options were checked
+        gripper = (self.gripper.to_dict() if isinstance(self.gripper, ParallelJawGripper)
+                   else None)
         params: dict[str, Any] = {
             "sampler": self.sampler, "grasps_per_object": self.grasps_per_object,
             "seed": self.seed, "gripper": gripper, "decompose": bool(self.decompose),
@@ -243,6 +247,9 @@ def _gripper(sampler: str, gripper: Any) -> ParallelJawGripper | None:
         return ParallelJawGripper()
     if isinstance(gripper, dict):
         return ParallelJawGripper.from_dict(gripper)
+    if not isinstance(gripper, ParallelJawGripper):
+        raise ValueError(f"gripper must be a ParallelJawGripper or a dict, got "
+                         f"{type(gripper).__name__}")
     return gripper
 
 

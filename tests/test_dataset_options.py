@@ -56,6 +56,9 @@ def test_options_are_frozen_and_checking_them_again_changes_nothing(objects):
     with pytest.raises(dataclasses.FrozenInstanceError):
         options.seed = 1  # type: ignore[misc]
     assert GenerateOptions(sampler="contacts", gripper={"max_width": 0.1}).gripper is None
+    with pytest.raises(ValueError, match="^gripper must be a ParallelJawGripper or a dict, "
+                                         "got str$"):
+        GenerateOptions(gripper="panda")
 
 
 def test_the_output_parameters_name_contacts_only_for_contact_sets():
