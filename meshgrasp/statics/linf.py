@@ -11,7 +11,13 @@ of the largest origin-centred ball inside ``S``. This is the set of Ferrari and 
 the direct construction sums one point of each ``{0} U W_i``, ``(g + 1)^n`` points, and
 takes their hull (:func:`linf_epsilon_direct`, the reference).
 
-The method (no Minkowski hull). ``S`` is never built. Its support function is cheap,
+The method for two soft fingers or three point contacts: projection. ``S`` is the image of
+the product of the contacts' sets (each written as inequalities in its own coordinates by
+one small qhull call) under the grasp map, and Fourier–Motzkin elimination of the
+internal forces writes ``S`` itself as inequalities ``a . w <= b``; the ball's radius is
+``min b / |a|``, exact (:mod:`meshgrasp.statics._minkowski`). ``rounds`` is 0 for these.
+
+The method otherwise (no Minkowski hull). ``S`` is never built. Its support function is cheap,
 
     h(u) = max_{s in S} u . s = sum_i max(0, max_j u . w_ij),
 
@@ -56,6 +62,7 @@ from typing import Any
 import numpy as np
 
 from meshgrasp._checks import check_int, check_positive
+from meshgrasp.statics import _minkowski
 from meshgrasp.statics._certify import as_wrench_batch, decide
 from meshgrasp.tolerances import LINF_EXACT_RTOL
 from meshgrasp.typed import ArrayLike
@@ -259,10 +266,43 @@ def linf_epsilon(W: ArrayLike, contacts: int, *, rtol: float = LINF_EXACT_RTOL,
     b = Wb.shape[0]
     lower, upper = np.zeros(b), np.zeros(b)
     rounds = np.zeros(b, dtype=np.int64)
-    closure = decide(Wb)
-    for i in np.flatnonzero(closure):
-        lower[i], upper[i], rounds[i] = _bracket_one(Wb[i], n, tol, rounds_max, per)
+    closure = np.flatnonzero(decide(Wb))
+    exact = _projected(Wb, n, closure)
+    for i in closure.tolist():
+        if i in exact:
+            lower[i] = upper[i] = exact[i]
+        else:
+            lower[i], upper[i], rounds[i] = _bracket_one(Wb[i], n, tol, rounds_max, per)
     return LinfEpsilon(lower=lower, upper=upper, rounds=rounds)
+
+
+def _projected(Wb: np.ndarray, contacts: int, index: np.ndarray) -> dict[int, float]:
+    """Exact epsilon by projection for the grasps it handles (few internal forces)."""
+    dim, K = Wb.shape[1:]
+    g = K // contacts
+    groups: dict[tuple[int, int], list[tuple[int, tuple[np.ndarray, np.ndarray, np.ndarray]]]]
+    groups = {}
+    for i in index:
+        parts = [_minkowski.local_rows(Wb[i][:, c * g:(c + 1) * g]) for c in range(contacts)]
+        if any(p is None for p in parts):
+            continue
+        G, C, d = _minkowski.product_rows(parts)  # type: ignore[arg-type]
+        k = G.shape[1] - dim
+        if k < 0 or k > _minkowski.MAX_INTERNAL or (
+                k == _minkowski.MAX_INTERNAL and len(d) > _minkowski.MAX_ROWS_THREE):
+            continue
+        groups.setdefault((G.shape[1], len(d)), []).append((int(i), (G, C, d)))
+    out: dict[int, float] = {}
+    for items in groups.values():
+        G = np.stack([it[1][0] for it in items])
+        C = np.stack([it[1][1] for it in items])
+        d = np.stack([it[1][2] for it in items])
+        A, rhs, live, full = _minkowski.project(G, C, d)
+        eps = _minkowski.inradius(A, rhs, live)
+        for (i, _), e, f in zip(items, eps, full, strict=True):
+            if f and np.isfinite(e):  # otherwise the hull method decides
+                out[i] = max(0.0, float(e))
+    return out
 
 
 def linf_epsilon_direct(W: ArrayLike, contacts: int) -> np.ndarray:

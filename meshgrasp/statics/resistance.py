@@ -19,7 +19,10 @@ Two cone models:
 
 * ``method="lp"``: the linearized pyramids of :mod:`meshgrasp.statics.wrench` (inscribed; edge
   ``d_j`` has unit normal component, so contact ``i``'s normal force is the sum of its
-  edge weights), one HiGHS LP per grasp holding every direction with a shared ``alpha``;
+  edge weights). For two spatial contacts the bounded grasp wrench set is written as
+  inequalities once per grasp by projection (:mod:`meshgrasp.statics._minkowski`, exact,
+  no solver) and each direction's ``alpha_k`` is where the ray ``-t w_k`` leaves it; other
+  grasps get one HiGHS LP each, holding every direction with a shared ``alpha``;
 * ``method="socp"``: the true cones, ``||f_t|| <= mu f_n`` and ``|tau| <= gamma f_n``
   (the soft-finger model of :mod:`meshgrasp.statics.closure_exact`), one Clarabel SOCP per grasp
   holding every direction.
@@ -41,6 +44,7 @@ from typing import Any
 import numpy as np
 
 from meshgrasp._checks import as_float_array, check_int, check_positive
+from meshgrasp.statics import _minkowski
 from meshgrasp.statics.wrench import tangent_basis, validate_contacts, wrench_matrix
 from meshgrasp.tolerances import RESISTANCE_ZERO_TOL
 from meshgrasp.typed import ArrayLike
@@ -129,6 +133,22 @@ def _lp_one(W: np.ndarray, contacts: int, tasks: np.ndarray, fmax: float) -> flo
     if h.getModelStatus().name != "kOptimal":  # a solver failure: never overstate
         return 0.0
     return max(0.0, float(np.asarray(h.getSolution().col_value)[-1]))
+
+
+def _lp_projection(points: np.ndarray, normals: np.ndarray, mu: np.ndarray, edges: int,
+                   gamma: float, center: np.ndarray, tasks: np.ndarray
+                   ) -> tuple[np.ndarray, np.ndarray]:
+    """Two contacts: ``min_k alpha_k`` per grasp at unit ``max_force``, and where it holds.
+
+    The pyramids (normal force at most 1) times the torsion interval, mapped by the grasp
+    map, are projected to inequalities of the grasp wrench set; ``alpha_k`` is the exit of
+    the ray ``-t w_k``. Exact where the grasp map has full rank (``full``).
+    """
+    C, d = _minkowski.pyramid_rows(mu, edges, gamma)
+    C, d = _minkowski.block_rows(C, d)
+    G = _minkowski.contact_maps(points, normals, center)
+    A, rhs, live, full = _minkowski.project(G, C, d)
+    return _minkowski.first_exit(A, rhs, live, -tasks), full
 
 
 def _socp_one(points: np.ndarray, normals: np.ndarray, mu: np.ndarray, gamma: float,
@@ -287,10 +307,17 @@ def wrench_resistance(points: ArrayLike, normals: ArrayLike, *, friction: ArrayL
     cb = np.broadcast_to(c, (b, 3))
     out = np.zeros(b)
     if method == "lp":
-        W = wrench_matrix(pts, nrm, friction=mu, num_edges=m, torsion=gamma, center=cb,
-                          characteristic_length=1.0)
-        for i in range(b):
-            out[i] = _lp_one(W[i], n, tasks, fmax)
+        rest = np.arange(b)
+        if n == 2:
+            projected, full = _lp_projection(pts, nrm, mu, m, gamma, cb, tasks)
+            full &= np.isfinite(projected)  # unbounded cannot happen: the LP decides then
+            out[full] = fmax * projected[full]
+            rest = np.flatnonzero(~full)
+        if rest.size:
+            W = wrench_matrix(pts[rest], nrm[rest], friction=mu[rest], num_edges=m,
+                              torsion=gamma, center=cb[rest], characteristic_length=1.0)
+            for j, i in enumerate(rest.tolist()):
+                out[i] = _lp_one(W[j], n, tasks, fmax)
     else:
         for i in range(b):
             out[i] = _socp_one(pts[i], nrm[i], mu[i], gamma, cb[i], tasks, fmax)
