@@ -7,12 +7,15 @@
   perturbed pads, one ``scipy.optimize.linprog`` closure LP per sample. The same draws go
   to both (sample verdicts must agree), and independent draws (400 per grasp) must agree
   within the binomial 95 % interval.
-* Resistance: ``wrench_resistance`` (LP, 26 directions, batched) vs one
+* Resistance: ``wrench_resistance`` (LP, 26 directions, batched; two contacts go through
+  the exact projection of :mod:`meshgrasp.statics._minkowski`) vs one
   ``scipy.optimize.linprog`` per grasp holding all 26 directions (target: <= 0.2 ms per
-  grasp); values must agree to 1e-6 relative. The SOCP is timed too.
+  grasp), and vs the previous method, one HiGHS LP per grasp; values must agree to 1e-6
+  relative. The SOCP is timed too.
 * L-infinity epsilon: ``linf_epsilon`` vs the direct Minkowski hull (GraspIt!'s
-  construction, ``linf_epsilon_direct``): exact for 2 soft / 3 point contacts, a 1 %
-  bracket for 4-5 (targets: 5 ms; 10x faster than the direct hull).
+  construction, ``linf_epsilon_direct``): exact for 2 soft / 3 point contacts (by
+  projection; the hull refinement it replaced is timed beside it), a 1 % bracket for 4-5
+  (targets: 5 ms; 10x faster than the direct hull).
 * ``--physics``: the ROC AUC of each metric (force closure, epsilon, robust PFC and
   epsilon, resistance, L-infinity epsilon) against MuJoCo's shake label over the same
   grasps (``meshgrasp.physics.simulate_grasps``).
@@ -45,9 +48,10 @@ from meshgrasp.objects import load_object  # noqa: E402
 from meshgrasp.robust import DEXNET_NOISE, perturbed_poses, robust_quality  # noqa: E402
 from meshgrasp.sampling import default_torsion, sample_antipodal_grasps  # noqa: E402
 from meshgrasp.statics.closure import is_force_closure  # noqa: E402
-from meshgrasp.statics.linf import linf_epsilon, linf_epsilon_direct  # noqa: E402
-from meshgrasp.statics.resistance import default_directions, wrench_resistance  # noqa: E402
+from meshgrasp.statics.linf import _bracket_one, linf_epsilon, linf_epsilon_direct  # noqa: E402
+from meshgrasp.statics.resistance import _lp_one, default_directions, wrench_resistance  # noqa: E402
 from meshgrasp.statics.wrench import wrench_matrix  # noqa: E402
+from meshgrasp.tolerances import RESISTANCE_ZERO_TOL  # noqa: E402
 
 FRICTION = 0.5
 SAMPLES = 25
@@ -199,6 +203,12 @@ def bench_resistance(objects, count: int):
     tasks[:, :3] = mass * 9.81 * default_directions()
     W = wrench_matrix(P, N, friction=FRICTION, num_edges=8, torsion=torsion, center=C,
                       characteristic_length=1.0)
+    # the previous method, in the same process: one HiGHS LP per grasp, shared alpha
+    t = time.perf_counter()
+    highs = np.array([_lp_one(W[i], 2, tasks, fmax) for i in range(len(P))])
+    t_highs = (time.perf_counter() - t) / len(P)
+    highs[highs < RESISTANCE_ZERO_TOL * fmax / float(np.linalg.norm(tasks, axis=1).min())] = 0
+    err_highs = float(np.max(np.abs(highs - ours) / np.maximum(1e-9, np.abs(highs))))
     nb = min(len(P), 100)
     t = time.perf_counter()
     base = np.array([_linprog_resistance(W[i], 2, tasks, fmax) for i in range(nb)])
@@ -210,7 +220,8 @@ def bench_resistance(objects, count: int):
     socp = wrench_resistance(P[:ns], N[:ns], **{**kw, "center": C[:ns]}, method="socp")
     t_socp = (time.perf_counter() - t) / ns
     return {"grasps": len(P), "ms_per_grasp": 1e3 * t_ours, "linprog_ms": 1e3 * t_base,
-            "ratio": t_base / t_ours, "max_rel_diff": err if err_abs > 1e-9 else 0.0,
+            "ratio": t_base / t_ours, "highs_ms": 1e3 * t_highs, "highs_ratio": t_highs / t_ours,
+            "highs_rel_diff": err_highs, "max_rel_diff": err if err_abs > 1e-9 else 0.0,
             "socp_ms_per_grasp": 1e3 * t_socp,
             "socp_ge_lp": bool(np.all(socp >= ours[:ns] * (1 - 1e-6) - 1e-9)),
             "nonzero": float(np.mean(ours > 0))}
@@ -236,25 +247,36 @@ def bench_linf(quick: bool):
     rows = []
     rng = np.random.default_rng(0)
     for name, n, torsion, edges, rtol, direct in cases:
-        grasps = [_grasp(rng, n, torsion, edges) for _ in range(3 if quick else 5)]
+        grasps = [_grasp(rng, n, torsion, edges) for _ in range(3 if quick else 20)]
         linf_epsilon(grasps[0], n, rtol=rtol)  # warm
-        times, gaps, errs, dtimes = [], [], [], []
+        times, gaps, errs, dtimes, rtimes = [], [], [], [], []
         for W in grasps:
             t = time.perf_counter()
             r = linf_epsilon(W, n, rtol=rtol)
             times.append(time.perf_counter() - t)
             gaps.append(float(r.gap[0]))
+            if r.rounds[0] == 0:  # projected: time the hull refinement it replaced
+                t = time.perf_counter()
+                lo, _, _ = _bracket_one(W, n, rtol, 200, 8)
+                rtimes.append(time.perf_counter() - t)
+                errs.append(abs(lo - r.lower[0]) / max(r.lower[0], 1e-300))
             if direct:
                 t = time.perf_counter()
                 ref = linf_epsilon_direct(W, n)[0]
                 dtimes.append(time.perf_counter() - t)
                 inside = r.lower[0] <= ref * (1 + 1e-9) and r.upper[0] >= ref * (1 - 1e-9)
                 errs.append(0.0 if inside else abs(r.lower[0] - ref) / ref)
-            if direct and len(dtimes) >= (1 if edges == 8 and n >= 4 else 5):
+            if direct and len(dtimes) >= (1 if edges == 8 and n >= 4 else 3):
                 direct = False
+        batch = np.stack(grasps)
+        t = time.perf_counter()
+        linf_epsilon(batch, n, rtol=rtol)
+        t_batch = (time.perf_counter() - t) / len(grasps)
         rows.append({"case": f"{name}, {edges} edges", "points": (edges * (2 if torsion else 1)
                                                                   + 1) ** n,
                      "rtol": rtol, "ms": 1e3 * float(np.median(times)),
+                     "batch_ms": 1e3 * t_batch,
+                     "refine_ms": 1e3 * float(np.median(rtimes)) if rtimes else float("nan"),
                      "max_gap": max(gaps),
                      "direct_ms": 1e3 * float(np.median(dtimes)) if dtimes else float("nan"),
                      "ratio": (float(np.median(dtimes)) / float(np.median(times))
@@ -337,16 +359,20 @@ def _markdown(robust, resistance, linf, quick: bool, physics=None) -> str:
                      f"{r['independent_within_ci']:.2f} | {r['mean_pfc']:.2f} |")
     r = resistance
     lines += ["", "## Resistance (LP, 26 directions, batched) vs one linprog per grasp", "",
-              "| grasps | ms/grasp | linprog ms/grasp | ratio | max rel. diff | SOCP ms/grasp "
-              "| SOCP >= LP | nonzero |", "|---|---|---|---|---|---|---|---|",
+              "| grasps | ms/grasp | linprog ms/grasp | ratio | max rel. diff | HiGHS LP "
+              "ms/grasp (previous) | ratio | rel. diff | SOCP ms/grasp | SOCP >= LP | nonzero |",
+              "|---|---|---|---|---|---|---|---|---|---|---|",
               f"| {r['grasps']} | {r['ms_per_grasp']:.3f} | {r['linprog_ms']:.2f} | "
-              f"{r['ratio']:.1f}x | {r['max_rel_diff']:.1e} | {r['socp_ms_per_grasp']:.2f} | "
-              f"{r['socp_ge_lp']} | {r['nonzero']:.2f} |",
+              f"{r['ratio']:.0f}x | {r['max_rel_diff']:.1e} | {r['highs_ms']:.2f} | "
+              f"{r['highs_ratio']:.0f}x | {r['highs_rel_diff']:.1e} | "
+              f"{r['socp_ms_per_grasp']:.2f} | {r['socp_ge_lp']} | {r['nonzero']:.2f} |",
               "", "## L-infinity epsilon vs the direct Minkowski hull", "",
-              "| case | direct points | rtol | ms (median) | max gap | direct ms | ratio | "
-              "outside bracket |", "|---|---|---|---|---|---|---|---|"]
+              "| case | direct points | rtol | ms (median, one call) | ms/grasp (batch) "
+              "| hull refinement ms | max gap | direct ms | ratio | outside bracket |",
+              "|---|---|---|---|---|---|---|---|---|---|"]
     for r in linf:
-        lines.append(f"| {r['case']} | {r['points']} | {r['rtol']:g} | {r['ms']:.1f} | "
+        lines.append(f"| {r['case']} | {r['points']} | {r['rtol']:g} | {r['ms']:.2f} | "
+                     f"{r['batch_ms']:.2f} | {r['refine_ms']:.1f} | "
                      f"{r['max_gap']:.1e} | {r['direct_ms']:.0f} | {r['ratio']:.0f}x | "
                      f"{r['outside_bracket']:.1e} |")
     if physics is not None:

@@ -161,3 +161,39 @@ def test_more_internal_forces_than_handled_are_refused():
     G = np.zeros((1, 6, 10))
     with pytest.raises(ValueError, match="4 internal forces"):
         _minkowski.project(G, np.zeros((1, 8, 10)), np.zeros((1, 8)))
+
+
+@pytest.mark.parametrize(("dim", "torsion", "friction"),
+                         [(3, 0.0, 0.5), (3, 0.0, 0.0), (6, 0.0, 0.5), (6, 0.004, 0.5),
+                          (6, 0.004, 0.0), (6, 0.0, 0.0), (6, 0.004, (0.0, 0.6))])
+def test_wrench_matrices_are_recognised_exactly_and_others_are_not(dim, torsion, friction):
+    rng = np.random.default_rng(dim)
+    p, nrm = _contacts(rng, 2)
+    if dim == 3:
+        p, nrm = p[:, :2], nrm[:, :2]
+    W = wrench_matrix(p, nrm, friction=np.broadcast_to(friction, (2,)), num_edges=5,
+                      torsion=torsion, characteristic_length=RADIUS)
+    G, C, d, fits = _minkowski.fit_standard(W[None], 2)
+    assert fits[0]
+    # the recognised sets map onto the generators: every column is G y for a vertex y
+    g = W.shape[1] // 2
+    A, b, live, full = _minkowski.project(G, C, d)
+    if full[0]:
+        a, r = A[0][live[0]], b[0][live[0]]
+        assert np.all(W.T @ a.T <= r + 1e-12)
+    shuffled = W[:, np.r_[rng.permutation(g), g + rng.permutation(g)]]
+    if g >= 3 and not np.allclose(shuffled, W):
+        out = _minkowski.fit_standard(shuffled[None], 2)
+        assert out is None or not out[3][0]
+
+
+def test_columns_in_another_order_take_the_hull_rows_and_agree():
+    rng = np.random.default_rng(8)
+    W = _closure_W(rng, 2, 0.005, 6)
+    g = W.shape[1] // 2
+    shuffled = W[:, np.r_[rng.permutation(g), g + rng.permutation(g)]]
+    fitted = _minkowski.fit_standard(shuffled[None], 2)
+    assert fitted is None or not fitted[3][0]
+    got = linf_epsilon(shuffled, 2)
+    assert got.rounds[0] == 0
+    assert got.value[0] == pytest.approx(linf_epsilon_direct(W, 2)[0], rel=1e-9)

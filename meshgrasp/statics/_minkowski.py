@@ -268,7 +268,10 @@ def project(G: np.ndarray, C: np.ndarray, d: np.ndarray
     """
     b, dim, D = G.shape
     k = D - dim
-    if k > MAX_INTERNAL or k < 0 or (k == MAX_INTERNAL and C.shape[1] > MAX_ROWS_THREE):
+    if k < 0:  # fewer coordinates than wrench dimensions: G cannot have full rank
+        return ([np.zeros((b, 0, dim))], [np.zeros((b, 0))], [np.zeros((b, 0), dtype=bool)],
+                np.zeros(b, dtype=bool))
+    if k > MAX_INTERNAL or (k == MAX_INTERNAL and C.shape[1] > MAX_ROWS_THREE):
         raise ValueError(f"{k} internal forces and {C.shape[1]} rows: projection handles "
                          f"at most {MAX_INTERNAL} internal forces ({MAX_ROWS_THREE} rows "
                          "for three)")
@@ -402,3 +405,72 @@ def product_rows(parts: list[tuple[np.ndarray, np.ndarray, np.ndarray]]
         r += len(rows)
         c += basis.shape[1]
     return G, C, d
+
+
+def _standard_patterns(dim: int, g: int) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
+    """Generator patterns of :func:`meshgrasp.wrench_matrix` with ``g`` columns a contact.
+
+    Each is ``(Y, C, d)``: the generators of a standard contact set in its coordinates
+    (``Y``, ``(k, g)``; unit friction and torsion, the real ones go into the map) and that
+    set's unit rows ``C y <= d``. A contact's columns ``Wc`` follow a pattern when
+    ``Wc = M Y`` for some ``M`` (``M = Wc Y^+``, checked by the residual).
+    """
+    out = []
+    if g == 1:
+        out.append((np.ones((1, 1)), np.array([[1.0], [-1.0]]), np.array([1.0, 0.0])))
+    if g == 2:  # frictionless with torsion (f, tau), or planar n +- mu t (f, t)
+        C, d = pyramid_rows(np.array(0.0), 3, 1.0)
+        keep = [3, 4, 5, 6]  # f <= 1, f >= 0, +-tau <= f
+        out.append((np.array([[1.0, 1.0], [1.0, -1.0]]), C[keep][:, [0, 3]], d[keep]))
+    if dim == 6:
+        for m, soft in ((g, False), (g // 2, True)):
+            if m < 3 or (soft and g % 2):
+                continue
+            phi = 2.0 * np.pi * np.arange(m) / m
+            Y = np.stack([np.ones(m), np.cos(phi), np.sin(phi)])
+            C, d = pyramid_rows(np.array(1.0), m, 1.0 if soft else 0.0)
+            if soft:
+                Y = np.hstack([np.vstack([Y, np.ones(m)]), np.vstack([Y, -np.ones(m)])])
+                out.append((Y, C, d))
+            else:
+                out.append((Y, C[:m + 2, :3], d[:m + 2]))
+    return out
+
+
+def fit_standard(W: np.ndarray, contacts: int
+                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None:
+    """Recognise wrench matrices built by :func:`meshgrasp.wrench_matrix`, exactly.
+
+    Parameters
+    ----------
+    W : (b, dim, K) float64
+        Contact-major wrench matrices, ``g = K / contacts`` columns a contact.
+
+    Returns
+    -------
+    G : (b, dim, contacts * k) float64
+        The map from the product of standard sets to wrenches.
+    C : (b, J, contacts * k) float64
+    d : (b, J) float64
+        Rows of the product of standard sets (:func:`block_rows`).
+    fits : (b,) bool
+        Grasps whose every contact's columns are ``M Y`` to round-off.
+    None
+        When no pattern of ``g`` columns fits any grasp.
+    """
+    b, dim, K = W.shape
+    g = K // contacts
+    Wc = W.reshape(b, dim, contacts, g).transpose(0, 2, 1, 3)  # (b, n, dim, g)
+    scale = np.abs(W).max(axis=(1, 2)) + np.finfo(float).tiny
+    for Y, C0, d0 in _standard_patterns(dim, g):
+        M = Wc @ np.linalg.pinv(Y)  # (b, n, dim, k)
+        resid = np.abs(M @ Y - Wc).max(axis=(1, 2, 3))
+        fits = resid <= 1e-12 * scale
+        if not fits.any():
+            continue
+        k = Y.shape[0]
+        G = M.transpose(0, 2, 1, 3).reshape(b, dim, contacts * k)
+        C, d = block_rows(np.broadcast_to(C0, (b, contacts) + C0.shape),
+                          np.broadcast_to(d0, (b, contacts) + d0.shape))
+        return G, C, d, fits
+    return None

@@ -277,12 +277,32 @@ def linf_epsilon(W: ArrayLike, contacts: int, *, rtol: float = LINF_EXACT_RTOL,
 
 
 def _projected(Wb: np.ndarray, contacts: int, index: np.ndarray) -> dict[int, float]:
-    """Exact epsilon by projection for the grasps it handles (few internal forces)."""
+    """Exact epsilon by projection for the grasps it handles (few internal forces).
+
+    Wrench matrices built by :func:`meshgrasp.wrench_matrix` are recognised (checked to
+    round-off) and need no hull; others get each contact's set from one small qhull call.
+    """
     dim, K = Wb.shape[1:]
     g = K // contacts
+    out: dict[int, float] = {}
+    if index.size == 0:
+        return out
+    fitted = _minkowski.fit_standard(Wb[index], contacts)
+    rest = index
+    if fitted is not None:
+        G, C, d, fits = fitted
+        k = G.shape[2] - dim
+        if 0 <= k <= _minkowski.MAX_INTERNAL and (k < _minkowski.MAX_INTERNAL
+                                                 or C.shape[1] <= _minkowski.MAX_ROWS_THREE):
+            A, rhs, live, full = _minkowski.project(G[fits], C[fits], d[fits])
+            eps = _minkowski.inradius(A, rhs, live)
+            for i, e, f in zip(index[fits].tolist(), eps, full, strict=True):
+                if f and np.isfinite(e):  # otherwise the hull method decides
+                    out[i] = max(0.0, float(e))
+            rest = index[~fits]
     groups: dict[tuple[int, int], list[tuple[int, tuple[np.ndarray, np.ndarray, np.ndarray]]]]
     groups = {}
-    for i in index:
+    for i in rest.tolist():
         parts = [_minkowski.local_rows(Wb[i][:, c * g:(c + 1) * g]) for c in range(contacts)]
         if any(p is None for p in parts):
             continue
@@ -291,8 +311,7 @@ def _projected(Wb: np.ndarray, contacts: int, index: np.ndarray) -> dict[int, fl
         if k < 0 or k > _minkowski.MAX_INTERNAL or (
                 k == _minkowski.MAX_INTERNAL and len(d) > _minkowski.MAX_ROWS_THREE):
             continue
-        groups.setdefault((G.shape[1], len(d)), []).append((int(i), (G, C, d)))
-    out: dict[int, float] = {}
+        groups.setdefault((G.shape[1], len(d)), []).append((i, (G, C, d)))
     for items in groups.values():
         G = np.stack([it[1][0] for it in items])
         C = np.stack([it[1][1] for it in items])
@@ -300,7 +319,7 @@ def _projected(Wb: np.ndarray, contacts: int, index: np.ndarray) -> dict[int, fl
         A, rhs, live, full = _minkowski.project(G, C, d)
         eps = _minkowski.inradius(A, rhs, live)
         for (i, _), e, f in zip(items, eps, full, strict=True):
-            if f and np.isfinite(e):  # otherwise the hull method decides
+            if f and np.isfinite(e):
                 out[i] = max(0.0, float(e))
     return out
 
