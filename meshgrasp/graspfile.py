@@ -185,12 +185,12 @@ def _write_mass(o: Any, obj: Any, density: float | None) -> None:
     """ACRONYM's ``object/volume``, ``density``, ``mass``, ``inertia`` where they exist."""
     mesh = getattr(obj, "mesh", None)
     watertight = bool(getattr(obj, "watertight", False)) and mesh is not None
-    if watertight:
+    if watertight and mesh is not None:
         o["volume"] = float(mesh.volume)
     if density is None:
         return
     o["density"] = float(density)
-    if watertight:
+    if watertight and mesh is not None:
         o["mass"] = float(mesh.volume) * float(density)
         # trimesh's moment_inertia is for unit density, about the centre of mass
         o["inertia"] = np.asarray(mesh.moment_inertia, dtype=np.float64) * float(density)
@@ -247,16 +247,16 @@ def write_grasp_file(path: str | os.PathLike, grasps: Grasps | ContactSets, *, o
     path = pathlib.Path(path)
     params = dict(params or {})
     gripper_info = _gripper_dict(gripper)
-    labels = None
+    labels: tuple[np.ndarray, str] | None = None
     if success is not None:
-        labels = np.asarray(success)
-        if labels.shape != (len(grasps),) or labels.dtype.kind not in "bi":
+        flags = np.asarray(success)
+        if flags.shape != (len(grasps),) or flags.dtype.kind not in "bi":
             raise ValueError(f"success must be ({len(grasps)},) bool, got "
-                             f"{labels.dtype} {labels.shape}")
+                             f"{flags.dtype} {flags.shape}")
         if not success_source or not isinstance(success_source, str):
             raise ValueError("success_source must name the label's source (for example "
                              f"'mujoco:shake'), got {success_source!r}")
-        labels = (labels.astype(bool), success_source)
+        labels = (flags.astype(bool), success_source)
     elif success_source is not None:
         raise ValueError("success_source given without success")
     if isinstance(grasps, Grasps):
