@@ -114,24 +114,26 @@ def _differences(old: dict, new: dict) -> list[str]:
 
 
 @contextlib.contextmanager
-def _folder_lock(out: pathlib.Path) -> Iterator[None]:
-    """One run per dataset folder: ``DIR/.lock`` holds the running process's id."""
+def _folder_lock(out: pathlib.Path, command: str = "generate") -> Iterator[None]:
+    """One run per dataset folder: ``DIR/.lock`` holds the running process's id and the
+    command that runs (``generate`` or ``simulate``), named in the refusal."""
     lock = out / ".lock"
     for _ in range(2):
         try:
             fd = os.open(lock, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o666)
         except FileExistsError:
             try:
-                pid = int(lock.read_text().strip() or 0)
+                first, _, holder = lock.read_text().strip().partition("\n")
+                pid = int(first or 0)
             except (OSError, ValueError):
-                pid = 0
+                pid, holder = 0, ""
             if pid and _alive(pid):
-                raise ValueError(f"{out} is in use by another generate run (process {pid}); "
-                                 f"if it is gone, delete {lock}") from None
+                raise ValueError(f"{out} is in use by another {holder.strip() or 'meshgrasp'} "
+                                 f"run (process {pid}); if it is gone, delete {lock}") from None
             lock.unlink(missing_ok=True)  # left by a killed run
             continue
         with os.fdopen(fd, "w") as fh:
-            fh.write(str(os.getpid()))
+            fh.write(f"{os.getpid()}\n{command}")
         break
     else:
         raise ValueError(f"could not lock {out}; delete {lock} if no run uses the folder")

@@ -341,8 +341,12 @@ def test_resume_with_other_parameters_is_refused_unless_overwrite(tmp_path, obje
 def test_a_folder_in_use_is_refused_and_a_stale_lock_taken_over(tmp_path, objects):
     out = tmp_path / "d"
     out.mkdir()
-    (out / ".lock").write_text(str(os.getpid()))  # alive: this process
-    with pytest.raises(ValueError, match="in use by another generate run"):
+    (out / ".lock").write_text(str(os.getpid()))  # alive: this process, an older lock
+    with pytest.raises(ValueError, match="in use by another meshgrasp run"):
+        dataset.generate(objects / "box.obj", out, grasps_per_object=2, executor="serial",
+                         progress=False)
+    (out / ".lock").write_text(f"{os.getpid()}\nsimulate")  # `meshgrasp simulate` holds it
+    with pytest.raises(ValueError, match="in use by another simulate run"):
         dataset.generate(objects / "box.obj", out, grasps_per_object=2, executor="serial",
                          progress=False)
     dead = subprocess.Popen([sys.executable, "-c", "pass"])
@@ -672,3 +676,13 @@ def test_a_resumed_run_with_nothing_left_reports_the_dataset_not_zeros(tmp_path,
     text = again.table()
     assert _row(text, "force closure").startswith("n/a")
     assert _row(text, "grasps per second").startswith("n/a")
+
+
+def test_the_lock_names_the_command_that_holds_the_folder(tmp_path):
+    from meshgrasp._dataset_folder import _folder_lock
+
+    with _folder_lock(tmp_path, "simulate"):
+        assert (tmp_path / ".lock").read_text() == f"{os.getpid()}\nsimulate"
+        with pytest.raises(ValueError, match="another simulate run"), _folder_lock(tmp_path):
+            pass
+    assert not (tmp_path / ".lock").exists()

@@ -166,9 +166,9 @@ def test_simulate_refuses_a_dataset_a_running_generate_holds(objects, tmp_path, 
     out = tmp_path / "data"
     generate([objects / "box.obj"], out, grasps_per_object=2, executor="serial",
              progress=False)
-    (out / ".lock").write_text(str(os.getpid()))  # a live process holds the folder
+    (out / ".lock").write_text(f"{os.getpid()}\ngenerate")  # a live generate holds it
     assert main(["simulate", str(out)]) == 2
-    assert "in use" in capsys.readouterr().err
+    assert "in use by another generate run" in capsys.readouterr().err
     assert read_physics_labels(out / "grasps" / "box.h5") is None
     assert _manifest(out)["object_in_gripper"] == "analytic:force_closure"
 

@@ -133,7 +133,7 @@ def run(args: argparse.Namespace) -> int:
 
     executor = "serial" if workers == 1 else "process"
     folder = dataset_folder(args.source)
-    with _folder_lock(folder) if folder is not None else contextlib.nullcontext():
+    with _folder_lock(folder, "simulate") if folder is not None else contextlib.nullcontext():
         executors.run_tasks(tasks, _label, on_result=on_result, executor=executor,
                             workers=workers)
         if folder is not None:
