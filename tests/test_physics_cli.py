@@ -102,6 +102,27 @@ def test_view_replay_logs_the_trial_and_the_labelled_crowd(objects, tmp_path):
                  "--save", str(rrd)]) == 2
 
 
+def test_view_replay_reports_a_failed_simulation_as_its_own(objects, tmp_path, capsys,
+                                                            monkeypatch):
+    import meshgrasp.physics
+
+    out = tmp_path / "data"
+    generate([objects / "box.obj"], out, grasps_per_object=2, executor="serial",
+             progress=False)
+
+    def broken(*args, **kwargs):
+        raise RuntimeError("mj_step: simulation unstable")
+
+    monkeypatch.setattr(meshgrasp.physics, "replay_grasp", broken)
+    rrd = tmp_path / "replay.rrd"
+    assert main(["view", str(out / "grasps" / "box.h5"), "--replay", "0",
+                 "--save", str(rrd)]) == 1
+    err = capsys.readouterr().err
+    assert "--replay: the simulation of grasp 0 failed: mj_step" in err
+    assert "viewer" not in err
+    assert not rrd.exists()
+
+
 def _manifest(out):
     return json.loads((out / "manifest.json").read_text())
 

@@ -286,18 +286,28 @@ def _fresh_path(path: Path) -> Path:
     return fresh
 
 
-def _log_physics(args: argparse.Namespace, obj: Any, grasps: Any, gripper: Any,
-                 friction: float, rec: Any) -> None:
-    """Replay grasp ``--replay`` in MuJoCo; colour the crowd by stored physics labels."""
+def _replay(args: argparse.Namespace, loaded: _Loaded) -> tuple[Any, Any]:
+    """Simulate grasp ``--replay`` in MuJoCo, before any recording is open: an error of
+    the simulation is its own, not the viewer's."""
     from meshgrasp.physics import replay_grasp
-    from meshgrasp.physics_viz import log_physics_labels, log_trial
 
+    grasps = loaded.grasps
     if not -len(grasps) <= args.replay < len(grasps):
         raise ValueError(f"--replay: grasp index {args.replay} is out of range for "
                          f"{len(grasps)} grasps")
-    result, trajectory = replay_grasp(obj, gripper, grasps.poses[args.replay],
-                                      friction=friction)
-    log_trial(obj, gripper, trajectory, result, recording=rec)
+    friction = 0.5 if loaded.friction is None else loaded.friction
+    return replay_grasp(loaded.obj, loaded.gripper, grasps.poses[args.replay],
+                        friction=friction)
+
+
+def _log_physics(args: argparse.Namespace, loaded: _Loaded, replayed: tuple[Any, Any],
+                 rec: Any) -> None:
+    """Log the replayed trial; colour the crowd by stored physics labels."""
+    from meshgrasp.physics_viz import log_physics_labels, log_trial
+
+    result, trajectory = replayed
+    grasps = loaded.grasps
+    log_trial(loaded.obj, loaded.gripper, trajectory, result, recording=rec)
     if args.source.suffix == ".h5":
         from meshgrasp.physics_labels import read_physics_labels
 
@@ -346,6 +356,14 @@ def run(args: argparse.Namespace) -> int:
         return 1
 
     loaded = None if whole else _load(args)
+    replayed = None
+    if loaded is not None and args.replay is not None:
+        try:
+            replayed = _replay(args, loaded)
+        except RuntimeError as exc:  # MuJoCo's own errors: no recording is opened
+            print(f"meshgrasp view: --replay: the simulation of grasp {args.replay} "
+                  f"failed: {exc}", file=sys.stderr)
+            return 1
     if save is not None:
         Path(save).parent.mkdir(parents=True, exist_ok=True)  # checked writable above
     try:
@@ -371,9 +389,8 @@ def run(args: argparse.Namespace) -> int:
                                     max_grasps=args.max_grasps, best=args.best,
                                     color_by=args.color_by, metrics=loaded.metrics,
                                     metric_sources=loaded.sources, recording=rec)
-                if args.replay is not None:
-                    _log_physics(args, loaded.obj, loaded.grasps, loaded.gripper,
-                                 0.5 if loaded.friction is None else loaded.friction, rec)
+                if replayed is not None:
+                    _log_physics(args, loaded, replayed, rec)
     except RuntimeError as exc:
         print(f"meshgrasp view: the recording did not reach the viewer: {exc}",
               file=sys.stderr)
