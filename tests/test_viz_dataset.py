@@ -206,6 +206,41 @@ def test_view_dataset_skips_an_unreadable_object_and_logs_the_rest(data_dir, tmp
     assert len(column(read_rrd(out)["/summary"], "TextDocument:text")) == 2
 
 
+def test_view_dataset_finds_moved_meshes_under_mesh_root(tmp_path, monkeypatch, capsys):
+    import shutil
+
+    headless(monkeypatch)
+    meshes = tmp_path / "meshes"
+    meshes.mkdir()
+    for name in ("box.obj", "torus.obj"):
+        shutil.copy(ASSETS / name, meshes / name)
+    data = tmp_path / "data"
+    dataset.generate(meshes, data, grasps_per_object=5, executor="serial", progress=False)
+    moved = tmp_path / "elsewhere"
+    meshes.rename(moved)  # the dataset's stored mesh root no longer exists
+    out = tmp_path / "all.rrd"
+    assert main(["view", str(data), "--save", str(out)]) == 1
+    captured = capsys.readouterr()
+    assert "none of the 2 objects" in captured.err and "--mesh-root DIR" in captured.err
+    out2 = tmp_path / "all2.rrd"
+    assert main(["view", str(data), "--save", str(out2), "--mesh-root", str(moved)]) == 0
+    assert "2 objects" in capsys.readouterr().out
+    assert len(column(read_rrd(out2)["/summary"], "TextDocument:text")) == 2
+    sheet = tmp_path / "sheet.png"
+    assert main(["view", str(data), "--sheet", str(sheet), "--mesh-root", str(moved)]) == 0
+    assert "contact sheet of 2 objects" in capsys.readouterr().out
+    # one object, by its key, with the root; --mesh (one object's file) with a whole dataset
+    # is refused by name
+    assert main(["view", str(data), "--object", "box", "--save", str(tmp_path / "b.rrd"),
+                 "--mesh-root", str(moved)]) == 0
+    capsys.readouterr()
+    assert main(["view", str(data), "--mesh", str(moved / "box.obj"), "--save",
+                 str(tmp_path / "c.rrd")]) == 2
+    assert "--mesh-root DIR" in capsys.readouterr().err
+    assert main(["view", str(data), "--mesh-root", str(tmp_path / "nope"), "--save",
+                 str(tmp_path / "d.rrd")]) == 2
+
+
 def test_view_dataset_sheet_writes_a_png_grid(data_dir, tmp_path, monkeypatch, capsys):
     from PIL import Image
 

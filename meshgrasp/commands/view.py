@@ -98,8 +98,11 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
                    help="dataset folder: the object to show (its key, file stem or "
                         "object name)")
     p.add_argument("--mesh", type=Path, default=None, metavar="FILE",
-                   help="grasp file or dataset: the object's mesh, when the stored path "
-                        "does not resolve here")
+                   help="grasp file, .npz or one dataset object: the object's mesh, when "
+                        "the stored path does not resolve here")
+    p.add_argument("--mesh-root", type=Path, default=None, metavar="DIR",
+                   help="grasp file or dataset: the folder the stored object paths are "
+                        "relative to (a dataset moved without its meshes)")
     p.add_argument("--replay", type=int, default=None, metavar="INDEX",
                    help="also simulate grasp INDEX in MuJoCo (shake protocol) and log the "
                    "trial on the sim_time timeline (pip install 'meshgrasp[physics]')")
@@ -171,7 +174,7 @@ def _from_grasp_file(path: Path, args: argparse.Namespace) -> _Loaded:
 
     gf = read_grasp_file(path)
     info = gf.object_info
-    mesh = find_mesh(info.get("file", ""), path, args.mesh)
+    mesh = find_mesh(info.get("file", ""), path, args.mesh, mesh_root=args.mesh_root)
     obj = load_object(mesh, scale=float(info.get("scale", 1.0)),
                       name=info.get("name") or None)
     gripper = gripper_of(gf.gripper)
@@ -260,6 +263,12 @@ def _validate(args: argparse.Namespace) -> None:
         from meshgrasp.outputs import check_output_file
 
         check_output_file("save", args.save)
+    if args.mesh is not None and args.source.is_dir() and args.object is None:
+        raise ValueError("mesh: --mesh is one object's mesh; for a whole dataset give the "
+                         "folder its object paths are relative to with --mesh-root DIR, or "
+                         "pick one object with --object NAME")
+    if args.mesh_root is not None and not args.mesh_root.is_dir():
+        raise ValueError(f"mesh_root: no such folder: {args.mesh_root}")
     if args.replay is not None and args.source.is_dir() and args.object is None:
         raise ValueError("replay: a grasp index is of one object; give --object NAME")
     if args.sheet is not None:
@@ -321,7 +330,7 @@ def _sheet(args: argparse.Namespace) -> int:
 
     args.sheet.parent.mkdir(parents=True, exist_ok=True)  # checked writable above
     result = contact_sheet(args.source, args.sheet, max_grasps=args.max_grasps,
-                           best=args.best, color_by=args.color_by)
+                           best=args.best, color_by=args.color_by, mesh_root=args.mesh_root)
     for key, error in result["skipped"]:
         print(f"meshgrasp view: skipped {key}: {error}", file=sys.stderr)
     print(f"saved a contact sheet of {result['objects']} objects to {args.sheet}")
@@ -382,7 +391,8 @@ def run(args: argparse.Namespace) -> int:
                 from meshgrasp.viz.datasets import log_dataset
 
                 result = log_dataset(args.source, max_grasps=args.max_grasps,
-                                     best=args.best, color_by=args.color_by, recording=rec)
+                                     best=args.best, color_by=args.color_by, recording=rec,
+                                     mesh_root=args.mesh_root)
             else:
                 viz.log_grasp_scene(loaded.obj, loaded.grasps, loaded.gripper,
                                     summary=loaded.summary, friction=loaded.friction,
@@ -398,6 +408,10 @@ def run(args: argparse.Namespace) -> int:
     if loaded is None:
         for key, error in result["skipped"]:
             print(f"meshgrasp view: skipped {key}: {error}", file=sys.stderr)
+        if result["objects"] == 0:
+            print(f"meshgrasp view: none of the {len(result['skipped'])} objects of "
+                  f"{args.source} could be read (see above)", file=sys.stderr)
+            return 1
         what = (f"{result['objects']} objects of {args.source} on the object timeline "
                 f"({result['seconds_per_object'] * 1e3:.1f} ms per object)")
     else:

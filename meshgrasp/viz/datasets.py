@@ -95,10 +95,12 @@ class DatasetObject:
 
 
 def find_mesh(stored: str, grasp_file: str | os.PathLike,
-              override: str | os.PathLike | None = None) -> pathlib.Path:
+              override: str | os.PathLike | None = None, *,
+              mesh_root: str | os.PathLike | None = None) -> pathlib.Path:
     """The mesh of a grasp file: ``override`` when given, else its stored path resolved
-    against the dataset's mesh roots (:func:`meshgrasp.dataset.mesh_roots`; a dataset's
-    files live at ``DIR/grasps/KEY.h5``), as given, or beside the file.
+    against ``mesh_root`` (when given), the dataset's mesh roots
+    (:func:`meshgrasp.dataset.mesh_roots`; a dataset's files live at
+    ``DIR/grasps/KEY.h5``), as given, or beside the file.
 
     Raises
     ------
@@ -111,13 +113,16 @@ def find_mesh(stored: str, grasp_file: str | os.PathLike,
     candidates: list[pathlib.Path] = []
     if stored:
         p = pathlib.Path(stored)
+        if mesh_root is not None:
+            candidates.append(pathlib.Path(mesh_root) / p)
         candidates += [r / p for r in mesh_roots(grasp_file.parent.parent)]
         candidates += [p, grasp_file.parent / p, grasp_file.parent / p.name]
     for c in candidates:
         if c.is_file():
             return c
     raise FileNotFoundError(f"the object mesh of {grasp_file} ({stored or 'not stored'}) is "
-                            "not found from here; pass it with --mesh FILE")
+                            "not found from here; pass it with --mesh FILE, or the folder "
+                            "the stored paths are relative to with --mesh-root DIR")
 
 
 def gripper_of(stored: dict[str, Any]) -> ParallelJawGripper | None:
@@ -132,7 +137,8 @@ def gripper_of(stored: dict[str, Any]) -> ParallelJawGripper | None:
 
 
 def read_object(key: str, path: str | os.PathLike, *, color_by: str = "epsilon",
-                mesh: str | os.PathLike | None = None) -> DatasetObject:
+                mesh: str | os.PathLike | None = None,
+                mesh_root: str | os.PathLike | None = None) -> DatasetObject:
     """Read one dataset object for drawing: its grasps, gripper, mesh and colour scale.
 
     The mesh is read with trimesh as stored (no repair, no convex decomposition: fast),
@@ -148,7 +154,7 @@ def read_object(key: str, path: str | os.PathLike, *, color_by: str = "epsilon",
     scale = color_scale(color_by, epsilon=gf.grasps.epsilon,
                         force_closure=gf.grasps.force_closure, metrics=metrics,
                         sources=sources).take(order)
-    mesh_path = find_mesh(gf.object_info.get("file", ""), path, mesh)
+    mesh_path = find_mesh(gf.object_info.get("file", ""), path, mesh, mesh_root=mesh_root)
     m = trimesh.load(mesh_path, force="mesh", process=False)
     if not isinstance(m, trimesh.Trimesh):
         raise ValueError(f"object {key}: {mesh_path} holds no triangle mesh")
@@ -186,7 +192,8 @@ def _drawn_points(obj: DatasetObject, pick: np.ndarray
 
 def log_dataset(folder: str | os.PathLike, *, max_grasps: int | None = 50, best: bool = False,
                 color_by: str = "epsilon", recording: rr.RecordingStream | None = None,
-                blueprint: bool = True) -> dict[str, Any]:
+                blueprint: bool = True, mesh_root: str | os.PathLike | None = None
+                ) -> dict[str, Any]:
     """Log every object of a dataset on the ``object`` timeline (see the module docstring).
 
     An object that cannot be read (a missing mesh, a broken file) is skipped with a
@@ -206,6 +213,9 @@ def log_dataset(folder: str | os.PathLike, *, max_grasps: int | None = 50, best:
     recording : rerun.RecordingStream, optional
     blueprint : bool
         Send :func:`dataset_blueprint`.
+    mesh_root : path-like, optional
+        The folder the files' object paths are relative to, when the dataset's own mesh
+        roots do not resolve here (a dataset moved without its meshes).
 
     Returns
     -------
@@ -227,7 +237,7 @@ def log_dataset(folder: str | os.PathLike, *, max_grasps: int | None = 50, best:
     title = ""
     for i, (key, path) in enumerate(entries):
         try:
-            obj = read_object(key, path, color_by=color_by)
+            obj = read_object(key, path, color_by=color_by, mesh_root=mesh_root)
         except (OSError, ValueError, KeyError) as exc:
             logger.warning("skipping %s: %s", key, exc)
             skipped.append((key, f"{type(exc).__name__}: {exc}"))

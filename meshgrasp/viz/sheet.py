@@ -130,7 +130,8 @@ def _draw(ax: Any, obj: DatasetObject, max_grasps: int | None, best: bool) -> No
 def contact_sheet(folder: str | os.PathLike, path: str | os.PathLike, *,
                   max_grasps: int | None = 30, best: bool = False, color_by: str = "epsilon",
                   max_objects: int | None = 48, columns: int | None = None,
-                  cell_inches: float = 2.4, dpi: int = 110) -> dict[str, Any]:
+                  cell_inches: float = 2.4, dpi: int = 110,
+                  mesh_root: str | os.PathLike | None = None) -> dict[str, Any]:
     """Render a grid of a dataset's objects with their forks to a PNG file.
 
     Parameters
@@ -153,6 +154,9 @@ def contact_sheet(folder: str | os.PathLike, path: str | os.PathLike, *,
         Side of one thumbnail, inches.
     dpi : int
         Pixels per inch.
+    mesh_root : path-like, optional
+        The folder the files' object paths are relative to, when the dataset's own mesh
+        roots do not resolve here.
 
     Returns
     -------
@@ -182,7 +186,7 @@ def contact_sheet(folder: str | os.PathLike, path: str | os.PathLike, *,
     objects, skipped = [], []
     for key, file in entries:
         try:
-            objects.append(read_object(key, file, color_by=color_by))
+            objects.append(read_object(key, file, color_by=color_by, mesh_root=mesh_root))
         except (OSError, ValueError, KeyError) as exc:
             skipped.append((key, f"{type(exc).__name__}: {exc}"))
     if not objects:
