@@ -1,24 +1,8 @@
 """Parallel-jaw gripper geometry: finger and palm boxes (or user meshes) in the BASE frame.
 
-Pose convention (every module reads it from here)
--------------------------------------------------
-A grasp pose is the 4x4 transform **object-from-gripper-base**: it maps points given in
-the gripper's base frame into the object frame, as ACRONYM (Eppner et al., 2021) and
-GraspGen (Murali et al., 2025) store their grasps. In the base frame:
-
-- ``+z`` is the **approach** direction: the hand moves along ``+z`` towards the object; the
-  fingers point along ``+z`` and the palm sits behind them (smaller ``z``).
-- ``x`` is the **closing** axis: the two fingers sit at ``x = -w/2`` and ``x = +w/2`` (their
-  inner faces, ``w`` the opening) and close towards ``x = 0``.
-- ``y = z x x`` completes a right-handed frame (the finger pads' width lies along ``y``).
-- The **origin is the gripper's base** (for the Franka hand, its flange, ``panda_hand``).
-  The **grasp centre** (tool centre point, TCP) lies at ``(0, 0, tcp_offset)``: midway
-  between the two inner finger faces, ``contact_depth`` behind the fingertips. A sampled
-  grasp puts its two contacts at ``(-w/2, 0, tcp_offset)`` (contact 0) and
-  ``(+w/2, 0, tcp_offset)`` (contact 1).
-
-The centred (TCP) frame is ``pose @ translate(0, 0, tcp_offset)``: :func:`tcp_poses` and
-:func:`base_poses` convert (``Grasps.tcp_poses`` applies it to sampled grasps).
+Pose convention: :mod:`meshgrasp.poseframes` (object-from-BASE poses, ``+z`` approach,
+``x`` closing, the grasp centre at ``(0, 0, tcp_offset)``); its :func:`tcp_poses` and
+:func:`base_poses` are re-exported here.
 
 Box geometry at opening ``w`` (all boxes axis-aligned in the base frame)::
 
@@ -49,12 +33,16 @@ The default dimensions are the Franka Emika Panda hand as ACRONYM models it:
 from __future__ import annotations
 
 import dataclasses
+import difflib
+import json
+import pathlib
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from meshgrasp import collision, tolerances
 from meshgrasp._checks import check_positive
+from meshgrasp.poseframes import base_poses, tcp_poses
 
 if TYPE_CHECKING:  # pragma: no cover
     import trimesh
@@ -88,7 +76,7 @@ class _MeshGeometry:
 class ParallelJawGripper:
     """A two-finger parallel-jaw gripper described by boxes (or meshes) in its base frame.
 
-    See the module docstring for the pose convention: ``+z`` approaches, ``x`` closes, the
+    See :mod:`meshgrasp.poseframes` for the pose convention: ``+z`` approaches, ``x`` closes, the
     origin is the gripper's base, the grasp centre between the finger pads lies at
     ``(0, 0, tcp_offset)``, poses are object-from-base. The defaults are the Franka hand
     as ACRONYM models it (module docstring).
@@ -383,8 +371,6 @@ def fork_marker(gripper: ParallelJawGripper) -> np.ndarray:
 
 def _unknown_keys_message(unknown: list[str], known: tuple[str, ...]) -> str:
     """``unknown gripper parameters: ...`` with the near match of each, and what is known."""
-    import difflib
-
     hints = []
     for key in unknown:
         near = difflib.get_close_matches(key, known, n=1, cutoff=0.6)
@@ -433,9 +419,6 @@ def gripper_from_spec(spec: str | dict[str, Any] | None) -> ParallelJawGripper:
     >>> gripper_from_spec(None) == gripper_from_spec("panda")
     True
     """
-    import json
-    import pathlib
-
     if spec is None:
         return ParallelJawGripper()
     if isinstance(spec, dict):
@@ -446,8 +429,6 @@ def gripper_from_spec(spec: str | dict[str, Any] | None) -> ParallelJawGripper:
     if not text.startswith("{"):
         path = pathlib.Path(text)
         if not path.is_file():
-            import difflib
-
             near = difflib.get_close_matches(text, list(PRESETS), n=1, cutoff=0.6)
             raise ValueError(f"gripper must be a preset ({', '.join(PRESETS)}), a JSON object "
                              f"or a JSON file, got {spec!r}"
@@ -459,73 +440,3 @@ def gripper_from_spec(spec: str | dict[str, Any] | None) -> ParallelJawGripper:
         raise ValueError(f"gripper is not valid JSON: {exc}") from exc
     return ParallelJawGripper.from_dict(d)
 
-
-def _offsets(tcp_offset: Any, n: int) -> np.ndarray:
-    off = np.asarray(tcp_offset, dtype=np.float64)
-    if off.ndim > 1 or (off.ndim == 1 and len(off) != n) or not np.isfinite(off).all():
-        raise ValueError(f"tcp_offset must be a finite float or an ({n},) array, got shape "
-                         f"{off.shape}")
-    return np.broadcast_to(off, (n,))
-
-
-def tcp_poses(poses: Any, tcp_offset: Any) -> np.ndarray:
-    """Object-from-TCP (centred) frames of object-from-base ``poses``.
-
-    ``tcp = pose @ translate(0, 0, tcp_offset)``: same rotation, origin moved by
-    ``tcp_offset`` along the pose's ``+z`` (approach) axis, to the grasp centre.
-
-    Parameters
-    ----------
-    poses : (n, 4, 4) or (4, 4) float64
-        Object-from-base transforms, metres.
-    tcp_offset : float or (n,) float64, metres
-        The gripper's ``tcp_offset`` (one per pose, or one for all).
-
-    Returns
-    -------
-    (n, 4, 4) or (4, 4) float64
-        Object-from-TCP transforms (the shape of ``poses``).
-
-    Examples
-    --------
-    >>> import numpy as np
-    >>> from meshgrasp.grippers import tcp_poses
-    >>> tcp_poses(np.eye(4), 0.1)[:3, 3]  # the grasp centre, 0.1 m along the approach axis
-    array([0. , 0. , 0.1])
-    """
-    p = np.asarray(poses, dtype=np.float64)
-    if p.shape[-2:] != (4, 4) or p.ndim not in (2, 3):
-        raise ValueError(f"poses must have shape (n, 4, 4) or (4, 4), got {p.shape}")
-    flat = p.reshape(-1, 4, 4)
-    off = _offsets(tcp_offset, len(flat))
-    out = flat.copy()
-    out[:, :3, 3] += off[:, None] * flat[:, :3, 2]
-    return out.reshape(p.shape)
-
-
-def base_poses(tcp: Any, tcp_offset: Any) -> np.ndarray:
-    """Object-from-base transforms of object-from-TCP frames ``tcp`` (inverse of
-    :func:`tcp_poses`): ``base = tcp @ translate(0, 0, -tcp_offset)``.
-
-    Parameters
-    ----------
-    tcp : (n, 4, 4) or (4, 4) float64
-        Object-from-TCP transforms, metres.
-    tcp_offset : float or (n,) float64, metres
-
-    Returns
-    -------
-    (n, 4, 4) or (4, 4) float64
-
-    Examples
-    --------
-    >>> import numpy as np
-    >>> from meshgrasp.grippers import base_poses, tcp_poses
-    >>> pose = np.eye(4)
-    >>> np.allclose(base_poses(tcp_poses(pose, 0.1034), 0.1034), pose)
-    True
-    """
-    off = np.asarray(tcp_offset, dtype=np.float64)
-    if not np.isfinite(off).all():
-        raise ValueError("tcp_offset must be finite")
-    return tcp_poses(tcp, -off)
