@@ -17,7 +17,8 @@ has its own, ``meshgrasp.statics.resistance.METHODS``), listed once in ``_EXPORT
 imported on first use; ``tests/test_package.py`` keeps the ``TYPE_CHECKING`` re-exports
 equal to it. The private helpers the modules share are ``_lp`` (the t-problem's
 solvers: HiGHS, Clarabel, the chapter's RREF), ``_certify`` (certified verdicts on
-batches, and the input handling of wrench matrices) and ``_facets`` (the decisions the
+batches, and the input handling of wrench matrices), ``_spectrum`` (the SVD and rounding
+bounds that check every closure certificate) and ``_facets`` (the decisions the
 structure paths share).
 """
 

@@ -42,8 +42,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from meshgrasp.statics._certify import _Spectrum, as_wrench_batch, decide, unit_scale
+from meshgrasp.statics._certify import as_wrench_batch, decide, unit_scale
 from meshgrasp.statics._lp import _solve, reduced_row_echelon
+from meshgrasp.statics._spectrum import _Spectrum
 from meshgrasp.tolerances import VERTEX_SUPPORT_TOL
 from meshgrasp.typed import ArrayLike, BoolOrArray, FloatOrArray
 

@@ -179,7 +179,7 @@ def _certified_margin(f: np.ndarray, active: np.ndarray, Ga: np.ndarray, sv: np.
     The active components are projected onto ``null(Ga)`` and scaled to unit size; they
     are then within ``delta`` (2-norm) of an exact null vector, ``delta`` the residual
     plus its rounding error bound over a lower bound on ``s_min`` (as in
-    :meth:`meshgrasp.statics._certify._Spectrum.certifies`). So each contact keeps
+    :meth:`meshgrasp.statics._spectrum._Spectrum.certifies`). So each contact keeps
     ``f_n - max(||u||, |v|) - 2 delta`` of margin, and the total normal force is at most
     ``sum f_n + sqrt(k) delta``.
     """
