@@ -34,6 +34,13 @@ from typing import Any
 
 import numpy as np
 
+from meshgrasp.graspfile import atomic_path
+from meshgrasp.robust import DEXNET_NOISE, robust_quality
+from meshgrasp.sampling import default_torsion
+from meshgrasp.statics.linf import linf_epsilon
+from meshgrasp.statics.resistance import wrench_resistance
+from meshgrasp.statics.wrench import wrench_matrix
+
 __all__ = ["METRICS", "COLUMNS", "RESISTANCE_MAX_FORCE", "DEFAULT_DENSITY", "check_metrics",
            "metric_columns", "write_metric_columns", "read_metric_columns"]
 
@@ -109,8 +116,6 @@ def metric_columns(obj: Any, gripper: Any, grasps: Any, metrics: tuple[str, ...]
     params : dict
         JSON-able settings (stored as ``metric_params``).
     """
-    from meshgrasp.sampling import default_torsion
-
     n = len(grasps)
     torsion = default_torsion(gripper, friction) if torsion is None else float(torsion)
     edges = 8 if num_edges is None else int(num_edges)
@@ -118,8 +123,6 @@ def metric_columns(obj: Any, gripper: Any, grasps: Any, metrics: tuple[str, ...]
     params: dict[str, Any] = {"metrics": list(metrics), "friction": friction,
                               "torsion": torsion, "num_edges": edges}
     if "robust" in metrics:
-        from meshgrasp.robust import DEXNET_NOISE, robust_quality
-
         r = robust_quality(obj, gripper, grasps.poses, samples=ROBUST_SAMPLES,
                            friction=friction, torsion=torsion, num_edges=edges, rng=rng)
         cols["robust_force_closure"] = r.force_closure
@@ -128,8 +131,6 @@ def metric_columns(obj: Any, gripper: Any, grasps: Any, metrics: tuple[str, ...]
         params["robust"] = {"samples": ROBUST_SAMPLES,
                             "noise": dataclasses.asdict(DEXNET_NOISE)}
     if "resistance" in metrics:
-        from meshgrasp.statics.resistance import wrench_resistance
-
         rho = DEFAULT_DENSITY if density is None else float(density)
         mass = _mass(obj, rho)
         cols["resistance"] = (wrench_resistance(
@@ -140,9 +141,6 @@ def metric_columns(obj: Any, gripper: Any, grasps: Any, metrics: tuple[str, ...]
         params["resistance"] = {"max_force": RESISTANCE_MAX_FORCE, "density": rho,
                                 "mass": mass, "directions": 26, "method": "lp"}
     if "linf" in metrics:
-        from meshgrasp.statics.linf import linf_epsilon
-        from meshgrasp.statics.wrench import wrench_matrix
-
         if n:
             W = wrench_matrix(grasps.contacts, grasps.normals, friction=friction,
                               num_edges=edges, torsion=torsion, center=obj.center_of_mass,
@@ -161,8 +159,6 @@ def write_metric_columns(path: str | os.PathLike, columns: dict[str, np.ndarray]
     Written to a copy that replaces the file atomically.
     """
     import h5py
-
-    from meshgrasp.graspfile import atomic_path
 
     path = pathlib.Path(path)
     with atomic_path(path, fsync=True) as tmp:

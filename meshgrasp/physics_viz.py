@@ -15,6 +15,10 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from meshgrasp.viz.colors import OBJECT_COLOR
+from meshgrasp.viz.recording import rerun_sdk, stream
+from meshgrasp.viz.writers import mesh3d
+
 if TYPE_CHECKING:  # pragma: no cover
     import rerun as rr
 
@@ -63,10 +67,6 @@ def log_trial(obj: GraspObject, gripper: ParallelJawGripper, trajectory: Traject
     entity : str
         Root entity; children ``object`` (mesh, moved per frame) and ``hand`` (boxes).
     """
-    from meshgrasp.viz.colors import OBJECT_COLOR
-    from meshgrasp.viz.recording import rerun_sdk, stream
-    from meshgrasp.viz.writers import mesh3d
-
     rerun = rerun_sdk()
     rec = stream(recording)
     rec.log(f"{entity}/object/mesh", mesh3d(rerun, obj.mesh, OBJECT_COLOR), static=True)
@@ -102,8 +102,6 @@ def log_physics_labels(grasps: Grasps, results: PhysicsResults, *,
     recording : rerun.RecordingStream, optional
     entity : str
     """
-    from meshgrasp.viz.recording import rerun_sdk, stream
-
     if len(grasps) != len(results):
         raise ValueError(f"results has {len(results)} rows for {len(grasps)} grasps")
     rerun = rerun_sdk()
