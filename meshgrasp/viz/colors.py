@@ -98,6 +98,13 @@ def colormap(t: Any) -> np.ndarray:
     Returns
     -------
     (n, 4) uint8 RGBA
+
+    Examples
+    --------
+    >>> from meshgrasp.viz.colors import colormap
+    >>> colormap([0.0, 1.0])  # viridis' purple and yellow ends
+    array([[ 68,   1,  84, 255],
+           [253, 231,  37, 255]], dtype=uint8)
     """
     t = np.clip(np.asarray(t, dtype=np.float64), 0.0, 1.0)
     x = np.linspace(0.0, 1.0, len(VIRIDIS))
@@ -117,6 +124,16 @@ def epsilon_bins(epsilon: Any, force_closure: Any, *,
     epsilon_max : float, optional
         Epsilon that maps to the top of the colormap; default the largest epsilon among the
         force-closure grasps (1 when there is none).
+
+    Returns
+    -------
+    (n,) int64
+
+    Examples
+    --------
+    >>> from meshgrasp.viz.colors import epsilon_bins
+    >>> epsilon_bins([0.0, 0.05, 0.1], [False, True, True])  # -1: not force closure
+    array([-1,  8, 15])
     """
     eps = np.asarray(epsilon, dtype=np.float64)
     fc = np.asarray(force_closure, dtype=bool)
@@ -129,7 +146,14 @@ def epsilon_bins(epsilon: Any, force_closure: Any, *,
 
 
 def bin_colors() -> np.ndarray:
-    """(NUM_BINS, 4) uint8: the colour of each epsilon bin (the colormap at its centre)."""
+    """(NUM_BINS, 4) uint8: the colour of each epsilon bin (the colormap at its centre).
+
+    Examples
+    --------
+    >>> from meshgrasp.viz.colors import NUM_BINS, bin_colors
+    >>> bin_colors().shape == (NUM_BINS, 4)
+    True
+    """
     return colormap((np.arange(NUM_BINS) + 0.5) / NUM_BINS)
 
 
@@ -143,6 +167,13 @@ def epsilon_colors(epsilon: Any, force_closure: Any, *,
     force_closure : (n,) bool
     epsilon_max : float, optional
         As for :func:`epsilon_bins`.
+
+    Examples
+    --------
+    >>> from meshgrasp.viz.colors import epsilon_colors
+    >>> epsilon_colors([0.0, 0.1], [False, True])  # red failure, the top bin's yellow
+    array([[214,  39,  40, 255],
+           [234, 229,  31, 255]], dtype=uint8)
     """
     bins = epsilon_bins(epsilon, force_closure, epsilon_max=epsilon_max)
     return color_table()[bins]
@@ -150,7 +181,15 @@ def epsilon_colors(epsilon: Any, force_closure: Any, *,
 
 def color_table() -> np.ndarray:
     """(NUM_BINS + 3, 4) uint8: the bins' colours, then success green, missing grey and
-    failure red, so that bin -3, -2 and -1 pick the last three rows."""
+    failure red, so that bin -3, -2 and -1 pick the last three rows.
+
+    Examples
+    --------
+    >>> from meshgrasp.viz.colors import FAILURE_COLOR, NUM_BINS, color_table
+    >>> table = color_table()
+    >>> table.shape == (NUM_BINS + 3, 4), tuple(table[-1].tolist()) == FAILURE_COLOR
+    (True, True)
+    """
     return np.vstack([bin_colors(), np.asarray([SUCCESS_COLOR, MISSING_COLOR, FAILURE_COLOR],
                                                dtype=np.uint8)])
 
@@ -159,6 +198,13 @@ def crowd_alpha(drawn: int) -> int:
     """Opacity of the crowd's forks for ``drawn`` grasps drawn together:
     :data:`CROWD_ALPHA` up to :data:`CROWD_FEW` grasps, then falling as
     ``1 / sqrt(drawn)`` (a crowd twice as dense is about as bright), never below
-    :data:`CROWD_MIN_ALPHA`."""
+    :data:`CROWD_MIN_ALPHA`.
+
+    Examples
+    --------
+    >>> from meshgrasp.viz.colors import crowd_alpha
+    >>> crowd_alpha(10), crowd_alpha(120), crowd_alpha(10_000)
+    (255, 128, 70)
+    """
     scale = np.sqrt(CROWD_FEW / max(int(drawn), CROWD_FEW))
     return int(max(CROWD_MIN_ALPHA, round(CROWD_ALPHA * scale)))

@@ -36,7 +36,14 @@ _BIN_SUCCESS, _BIN_MISSING, _BIN_FAILURE = -3, -2, -1
 
 def best_first_order(epsilon: Any) -> np.ndarray:
     """(n,) int: indices that sort grasps best first (epsilon largest first, stable), as
-    :meth:`meshgrasp.Grasps.sorted_best_first` does."""
+    :meth:`meshgrasp.Grasps.sorted_best_first` does.
+
+    Examples
+    --------
+    >>> from meshgrasp.viz.scales import best_first_order
+    >>> best_first_order([0.02, 0.0, 0.05, 0.02])  # ties keep their order
+    array([2, 0, 3, 1])
+    """
     return np.argsort(-np.asarray(epsilon, dtype=np.float64), kind="stable")
 
 
@@ -60,6 +67,18 @@ class ColorScale:
         What red means, for the legend (empty when no grasp can be red).
     source : str
         Where the values come from (e.g. ``mujoco:shake``), for the legend; may be empty.
+
+    Examples
+    --------
+    >>> from meshgrasp.viz.scales import color_scale
+    >>> scale = color_scale("epsilon", epsilon=[0.0, 0.02, 0.04],
+    ...                     force_closure=[False, True, True])
+    >>> scale.bins()  # -1: red
+    array([-1,  8, 15])
+    >>> scale.take([1, 2]).hi  # a subset keeps the range of all grasps
+    0.04
+    >>> scale.colorbar().shape
+    (12, 256, 3)
     """
 
     name: str
@@ -170,6 +189,18 @@ def color_scale(name: str, *, epsilon: Any, force_closure: Any,
     ValueError
         An unknown metric (the message lists those available), or a column whose length
         is not the number of grasps.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from meshgrasp.viz.scales import color_scale
+    >>> eps, fc = [0.0, 0.02, 0.04], [False, True, True]
+    >>> color_scale("epsilon", epsilon=eps, force_closure=fc).legend()
+    'epsilon: purple 0 to yellow 0.04, over all 3 grasps; red: not force closure (1)'
+    >>> held = color_scale("held", epsilon=eps, force_closure=fc,
+    ...                    metrics={"held": np.array([True, False, True])})
+    >>> held.binary, held.legend()
+    (True, 'held: green yes (2 of 3); red: no (1)')
     """
     eps = np.asarray(epsilon, dtype=np.float64)
     fc = np.asarray(force_closure, dtype=bool)
