@@ -100,7 +100,14 @@ def default_cache_dir() -> pathlib.Path:
 
 
 def coacd_version() -> str:
-    """The installed CoACD version ("unknown" when its metadata is missing)."""
+    """The installed CoACD version ("unknown" when its metadata is missing).
+
+    Examples
+    --------
+    >>> from meshgrasp.decompose import coacd_version
+    >>> isinstance(coacd_version(), str)
+    True
+    """
     from importlib import metadata
 
     try:
@@ -176,6 +183,26 @@ extrude, extrude_margin, apx_mode
     DecompositionError
         (a ``ValueError``) When CoACD aborts, raises or gives no parts:
         ``convex decomposition failed: ... (try without --decompose)``.
+
+    Examples
+    --------
+    A box is convex: one part, the box itself. The second call reads the cache file the
+    first one wrote (CoACD does not run again):
+
+    >>> import pathlib, tempfile
+    >>> import trimesh
+    >>> from meshgrasp.decompose import decompose
+    >>> box = trimesh.creation.box(extents=(0.05, 0.04, 0.1))
+    >>> with tempfile.TemporaryDirectory() as cache:
+    ...     parts = decompose(box, cache_dir=cache)
+    ...     again = decompose(box, cache_dir=cache)
+    ...     files = [p.suffix for p in pathlib.Path(cache).iterdir()]
+    >>> len(parts), parts[0].is_convex, files
+    (1, True, ['.npz'])
+    >>> round(float(parts[0].volume), 6)  # m^3: 0.05 x 0.04 x 0.1
+    0.0002
+    >>> bool((again[0].vertices == parts[0].vertices).all())
+    True
     """
     import trimesh
 
@@ -234,6 +261,12 @@ class DecompositionError(ValueError):
 
     A ``ValueError``: the mesh is one CoACD cannot decompose, and the command line prints
     the message as one line (exit status 2); ``generate`` records it for that object.
+
+    Examples
+    --------
+    >>> from meshgrasp.decompose import DecompositionError
+    >>> issubclass(DecompositionError, ValueError)
+    True
     """
 
 
