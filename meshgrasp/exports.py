@@ -162,6 +162,26 @@ def export_graspgen(out_dir: str | os.PathLike, dest: str | os.PathLike, *,
     -------
     list of pathlib.Path
         The files written, one per finished object, in key order.
+
+    Examples
+    --------
+    A one-object dataset (a box, 10 grasps) in GraspGen's format:
+
+    >>> import json, pathlib, tempfile
+    >>> import trimesh
+    >>> from meshgrasp.dataset import generate
+    >>> from meshgrasp.exports import export_graspgen
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     root = pathlib.Path(tmp)
+    ...     _ = trimesh.creation.box(extents=(0.05, 0.04, 0.1)).export(root / "box.obj")
+    ...     _ = generate(root / "box.obj", root / "data", grasps_per_object=10, seed=0,
+    ...                  executor="serial", progress=False)
+    ...     files = export_graspgen(root / "data", root / "graspgen")
+    ...     doc = json.loads(files[0].read_text())
+    >>> [f.name for f in files], doc["object"]
+    (['box.json'], {'file': 'box.obj', 'scale': 1.0})
+    >>> sorted(doc["grasps"]), len(doc["grasps"]["transforms"])
+    (['contact_locations', 'object_in_gripper', 'transforms'], 10)
     """
     folder = _prepare(dest)
     written = []
@@ -206,6 +226,28 @@ def export_graspnet(out_dir: str | os.PathLike, dest: str | os.PathLike, *,
     list of pathlib.Path
         The ``.npy`` files written, one per finished object, in key order (object id =
         position in this list).
+
+    Examples
+    --------
+    A one-object dataset (a box, 10 grasps) in GraspNet's format:
+
+    >>> import json, pathlib, tempfile
+    >>> import numpy as np
+    >>> import trimesh
+    >>> from meshgrasp.dataset import generate
+    >>> from meshgrasp.exports import export_graspnet
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     root = pathlib.Path(tmp)
+    ...     _ = trimesh.creation.box(extents=(0.05, 0.04, 0.1)).export(root / "box.obj")
+    ...     _ = generate(root / "box.obj", root / "data", grasps_per_object=10, seed=0,
+    ...                  executor="serial", progress=False)
+    ...     files = export_graspnet(root / "data", root / "graspnet")
+    ...     rows = np.load(files[0])
+    ...     ids = json.loads((root / "graspnet" / "objects.json").read_text())["objects"]
+    >>> [f.name for f in files], rows.shape
+    (['box.npy'], (10, 17))
+    >>> ids[0]["object_id"], ids[0]["key"], float(rows[0, 16])  # the last column: object id
+    (0, 'box', 0.0)
     """
     folder = _prepare(dest)
     written, ids = [], []
