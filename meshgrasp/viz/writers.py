@@ -43,7 +43,17 @@ LEGEND_BAR = (256, 14)
 
 
 def mesh3d(rerun: Any, mesh: trimesh.Trimesh, color: Any = None) -> Any:
-    """A ``rerun.Mesh3D`` of a trimesh (float32 vertices and normals, one albedo)."""
+    """A ``rerun.Mesh3D`` of a trimesh (float32 vertices and normals, one albedo).
+
+    Examples
+    --------
+    >>> import rerun as rr
+    >>> import trimesh
+    >>> from meshgrasp.viz.writers import mesh3d
+    >>> m = mesh3d(rr, trimesh.creation.box(extents=(0.05, 0.04, 0.1)), (190, 190, 200, 255))
+    >>> type(m).__name__, len(m.vertex_positions), len(m.triangle_indices)
+    ('Mesh3D', 8, 12)
+    """
     return rerun.Mesh3D(vertex_positions=np.asarray(mesh.vertices, dtype=np.float32),
                         triangle_indices=np.asarray(mesh.faces, dtype=np.uint32),
                         vertex_normals=np.asarray(mesh.vertex_normals, dtype=np.float32),
@@ -51,7 +61,22 @@ def mesh3d(rerun: Any, mesh: trimesh.Trimesh, color: Any = None) -> Any:
 
 
 def log_world(*, recording: rr.RecordingStream | None = None, entity: str = "world") -> None:
-    """Declare the world frame once: right-handed, metres, ``+z`` up (static)."""
+    """Declare the world frame once: right-handed, metres, ``+z`` up (static).
+
+    Examples
+    --------
+    >>> import pathlib, tempfile
+    >>> import rerun as rr
+    >>> from meshgrasp.viz import log_world, open_recording
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     path = pathlib.Path(tmp) / "world.rrd"
+    ...     with open_recording(save=path) as rec:
+    ...         log_world(recording=rec)
+    ...     chunks = rr.chunk.RrdReader(path).stream().collect().stream()
+    ...     paths = sorted({str(c.entity_path) for c in chunks})
+    >>> [p for p in paths if p.startswith("/world")]
+    ['/world']
+    """
     rerun = rerun_sdk()
     stream(recording).log(entity, rerun.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
 
@@ -69,6 +94,24 @@ def log_object(obj: GraspObject, *, recording: rr.RecordingStream | None = None,
         Root entity path; children are ``mesh``, ``parts/part_NNN``, ``center_of_mass``.
     color : (4,) uint8 RGBA
         The mesh's colour (see-through when its alpha is below 255).
+
+    Examples
+    --------
+    >>> import pathlib, tempfile
+    >>> import rerun as rr
+    >>> import trimesh
+    >>> from meshgrasp import load_object
+    >>> from meshgrasp.viz import log_object, open_recording
+    >>> box = load_object(trimesh.creation.box(extents=(0.05, 0.04, 0.1)))
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     path = pathlib.Path(tmp) / "box.rrd"
+    ...     with open_recording(save=path) as rec:
+    ...         log_object(box, recording=rec)
+    ...     chunks = rr.chunk.RrdReader(path).stream().collect().stream()
+    ...     paths = sorted({str(c.entity_path) for c in chunks})
+    >>> [p for p in paths if p.startswith("/world")]  # doctest: +NORMALIZE_WHITESPACE
+    ['/world/object', '/world/object/center_of_mass', '/world/object/mesh',
+     '/world/object/parts/part_000']
     """
     rerun = rerun_sdk()
     rec = stream(recording)
@@ -105,6 +148,25 @@ def log_contacts(points: Any, normals: Any, *, friction: float | None = None,
         Arrow length and cone height.
     recording : rerun.RecordingStream, optional
     entity : str
+
+    Examples
+    --------
+    Two opposite contacts on a 5 cm box, with their friction cones and the cones' 8 edges:
+
+    >>> import pathlib, tempfile
+    >>> import rerun as rr
+    >>> from meshgrasp.viz import log_contacts, open_recording
+    >>> points = [[0.025, 0.0, 0.0], [-0.025, 0.0, 0.0]]
+    >>> normals = [[-1.0, 0.0, 0.0], [1.0, 0.0, 0.0]]  # into the object
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     path = pathlib.Path(tmp) / "contacts.rrd"
+    ...     with open_recording(save=path) as rec:
+    ...         log_contacts(points, normals, friction=0.5, num_edges=8, recording=rec)
+    ...     chunks = rr.chunk.RrdReader(path).stream().collect().stream()
+    ...     paths = sorted({str(c.entity_path) for c in chunks})
+    >>> [p for p in paths if p.startswith("/world")]  # doctest: +NORMALIZE_WHITESPACE
+    ['/world/contacts/cone_edges', '/world/contacts/cones', '/world/contacts/normals',
+     '/world/contacts/points']
     """
     p = as_float_array("points", points, ndim=(2,), last=(3,))
     n = as_float_array("normals", normals, ndim=(2,), last=(3,))
@@ -146,7 +208,18 @@ def _log_contact_geometry(rerun: Any, rec: Any, entity: str, p: np.ndarray, n: n
 
 def check_grasps(grasps: Any, *, sets: bool = False) -> None:
     """Raise ``ValueError`` unless ``grasps`` is a Grasps (or, with ``sets``, a
-    ContactSets)."""
+    ContactSets).
+
+    Examples
+    --------
+    >>> from meshgrasp import Grasps
+    >>> from meshgrasp.viz.writers import check_grasps
+    >>> check_grasps(Grasps.empty())
+    >>> check_grasps([])
+    Traceback (most recent call last):
+    ...
+    ValueError: grasps must be a meshgrasp.Grasps, got list
+    """
     kinds = (Grasps, ContactSets) if sets else (Grasps,)
     if not isinstance(grasps, kinds):
         names = " or ".join(f"meshgrasp.{k.__name__}" for k in kinds)
@@ -172,6 +245,25 @@ def log_fork_markers(poses: Any, gripper: Any, *, colors: Any = None,
         Line width, UI points.
     recording : rr.RecordingStream, optional
     entity : str
+
+    Examples
+    --------
+    >>> import pathlib, tempfile
+    >>> import numpy as np
+    >>> import rerun as rr
+    >>> from meshgrasp import ParallelJawGripper
+    >>> from meshgrasp.viz import log_fork_markers, open_recording
+    >>> poses = np.stack([np.eye(4), np.eye(4)])
+    >>> poses[1, :3, 3] = (0.0, 0.1, 0.0)  # a second fork 10 cm along y
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     path = pathlib.Path(tmp) / "forks.rrd"
+    ...     with open_recording(save=path) as rec:
+    ...         log_fork_markers(poses, ParallelJawGripper(), recording=rec)
+    ...     store = rr.chunk.RrdReader(path).stream().collect()
+    ...     (chunk,) = [c for c in store.stream() if str(c.entity_path) == "/world/markers"]
+    ...     strips = chunk.to_record_batch().column("LineStrips3D:strips").to_pylist()[0]
+    >>> len(strips)  # two strips per pose: the stem, and the fingers with the crossbar
+    4
     """
     rerun = rerun_sdk()
     rec = stream(recording)
@@ -193,7 +285,23 @@ def log_fork_markers(poses: Any, gripper: Any, *, colors: Any = None,
 def log_selected_contacts(rerun: Any, rec: Any, base: str, index: list[Any],
                            contacts: np.ndarray, normals: np.ndarray, *,
                            friction: float | None, length: float) -> None:
-    """Grasp i's k contacts, normals and cones as row i of columns on the grasp timeline."""
+    """Grasp i's k contacts, normals and cones as row i of columns on the grasp timeline.
+
+    Examples
+    --------
+    Used by the writers of jaw grasps and contact sets; ``rerun`` is the module and ``rec``
+    a stream:
+
+    >>> import numpy as np
+    >>> import rerun as rr
+    >>> from meshgrasp.viz import open_recording
+    >>> from meshgrasp.viz.writers import log_selected_contacts
+    >>> contacts = np.array([[[0.025, 0.0, 0.0], [-0.025, 0.0, 0.0]]])  # one grasp, 2 contacts
+    >>> with open_recording() as rec:  # in memory
+    ...     log_selected_contacts(rr, rec, "world/selected_contacts",
+    ...                           [rr.TimeColumn("grasp", sequence=[0])], contacts,
+    ...                           -contacts / 0.025, friction=0.5, length=0.02)
+    """
     count, k = contacts.shape[:2]
     p = contacts.reshape(-1, 3)
     n = normals.reshape(-1, 3)
@@ -235,6 +343,22 @@ def log_legend(scale: ColorScale, *, recording: rr.RecordingStream | None = None
     recording : rr.RecordingStream, optional
     entity : str
     static : bool
+
+    Examples
+    --------
+    >>> import pathlib, tempfile
+    >>> import rerun as rr
+    >>> from meshgrasp.viz import color_scale, log_legend, open_recording
+    >>> scale = color_scale("epsilon", epsilon=[0.0, 0.02, 0.04],
+    ...                     force_closure=[False, True, True])
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     path = pathlib.Path(tmp) / "legend.rrd"
+    ...     with open_recording(save=path) as rec:
+    ...         log_legend(scale, recording=rec)
+    ...     chunks = rr.chunk.RrdReader(path).stream().collect().stream()
+    ...     paths = sorted({str(c.entity_path) for c in chunks})
+    >>> [p for p in paths if p.startswith("/legend")]
+    ['/legend/bar', '/legend/labels', '/legend/text']
     """
     rerun = rerun_sdk()
     rec = stream(recording)
