@@ -44,7 +44,21 @@ def summary_markdown(grasps: Grasps | ContactSets, summary: Mapping[str, Any] | 
                      scale: ColorScale | None = None) -> str:
     """The summary panel's markdown: the colour legend, parameters, counts, epsilon
     quantiles; ``max_grasps`` and ``best`` as :func:`log_grasp_scene` drew them (None:
-    all)."""
+    all).
+
+    Examples
+    --------
+    >>> import trimesh
+    >>> from meshgrasp import ParallelJawGripper, load_object, sample_antipodal_grasps
+    >>> from meshgrasp.viz import summary_markdown
+    >>> box = load_object(trimesh.creation.box(extents=(0.05, 0.04, 0.1)))
+    >>> grasps = sample_antipodal_grasps(box, ParallelJawGripper(), 5, rng=0)
+    >>> text = summary_markdown(grasps, {"friction": 0.5})
+    >>> print(text.splitlines()[0])
+    # meshgrasp grasps
+    >>> "- grasps: 5" in text, "| friction | 0.5 |" in text
+    (True, True)
+    """
     eps = np.asarray(grasps.epsilon, dtype=np.float64)
     fc = np.asarray(grasps.force_closure, dtype=bool)
     if scale is None:
@@ -101,6 +115,24 @@ def log_scores(grasps: Grasps | ContactSets, summary: Mapping[str, Any] | None =
     scale : ColorScale, optional
         The colour metric, in the order of ``grasps``; plotted as ``scores/<name>`` too
         when it is neither epsilon nor a yes/no metric, and named in the summary.
+
+    Examples
+    --------
+    >>> import pathlib, tempfile
+    >>> import rerun as rr
+    >>> import trimesh
+    >>> from meshgrasp import ParallelJawGripper, load_object, sample_antipodal_grasps
+    >>> from meshgrasp.viz import log_scores, open_recording
+    >>> box = load_object(trimesh.creation.box(extents=(0.05, 0.04, 0.1)))
+    >>> grasps = sample_antipodal_grasps(box, ParallelJawGripper(), 5, rng=0)
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     path = pathlib.Path(tmp) / "scores.rrd"
+    ...     with open_recording(save=path) as rec:
+    ...         log_scores(grasps, {"friction": 0.5}, recording=rec)
+    ...     chunks = rr.chunk.RrdReader(path).stream().collect().stream()
+    ...     paths = sorted({str(c.entity_path) for c in chunks})
+    >>> [p for p in paths if p.startswith(("/scores", "/summary"))]
+    ['/scores/epsilon', '/summary']
     """
     check_grasps(grasps, sets=True)
     rerun = rerun_sdk()
@@ -150,6 +182,14 @@ def default_blueprint(center: Any = None, radius: float | None = None, *,
         The timeline the time panel shows (``object`` for a whole dataset).
 
     The convex parts start hidden (toggle ``world/object/parts`` in the blueprint panel).
+
+    Examples
+    --------
+    >>> from meshgrasp.viz import default_blueprint
+    >>> bp = default_blueprint((0.0, 0.0, 0.0), 0.1, num_grasps=5, epsilon_max=0.03,
+    ...                        legend="epsilon")
+    >>> type(bp).__name__
+    'Blueprint'
     """
     import rerun.blueprint as rrb
 
@@ -197,7 +237,14 @@ def time_panel(rrb: Any, timeline: str) -> Any:
 
 def legend_view(name: str) -> Any:
     """The legend panel: the colour bar (:data:`~meshgrasp.viz.writers.LEGEND_BAR` pixels
-    at ``legend/bar``) with room for its labels above and below, titled ``name``."""
+    at ``legend/bar``) with room for its labels above and below, titled ``name``.
+
+    Examples
+    --------
+    >>> from meshgrasp.viz.scene import legend_view
+    >>> type(legend_view("epsilon")).__name__
+    'Spatial2DView'
+    """
     import rerun.blueprint as rrb
 
     w, h = LEGEND_BAR
@@ -217,6 +264,18 @@ def scene_frame(obj: GraspObject, grasps: Grasps | ContactSets, gripper: Any = N
     -------
     center : (3,) float64, metres
     radius : float, metres
+
+    Examples
+    --------
+    Without grasps, the sphere around the box's corners:
+
+    >>> import trimesh
+    >>> from meshgrasp import Grasps, load_object
+    >>> from meshgrasp.viz import scene_frame
+    >>> box = load_object(trimesh.creation.box(extents=(0.06, 0.08, 0.1)))
+    >>> center, radius = scene_frame(box, Grasps.empty())
+    >>> center.round(6).tolist(), round(radius, 6)  # metres: half the box's diagonal
+    ([0.0, 0.0, 0.0], 0.070711)
     """
     points = [np.asarray(obj.mesh.vertices, dtype=np.float64)]
     if isinstance(grasps, Grasps) and gripper is not None and len(grasps):
@@ -272,6 +331,31 @@ def log_grasp_scene(obj: GraspObject, grasps: Grasps | ContactSets, gripper: Any
     recording : rerun.RecordingStream, optional
     blueprint : bool
         Send :func:`default_blueprint` (made the default and active one).
+
+    Examples
+    --------
+    Everything of one object in one call (world, object, grasps, legend, scores, summary,
+    and the default blueprint), here to a file read back:
+
+    >>> import pathlib, tempfile
+    >>> import rerun as rr
+    >>> import trimesh
+    >>> from meshgrasp import ParallelJawGripper, load_object, sample_antipodal_grasps
+    >>> from meshgrasp.viz import log_grasp_scene, open_recording
+    >>> box = load_object(trimesh.creation.box(extents=(0.05, 0.04, 0.1)))
+    >>> gripper = ParallelJawGripper()
+    >>> grasps = sample_antipodal_grasps(box, gripper, 5, rng=0)
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     path = pathlib.Path(tmp) / "scene.rrd"
+    ...     with open_recording(save=path) as rec:
+    ...         log_grasp_scene(box, grasps, gripper, friction=0.5, recording=rec)
+    ...     reader = rr.chunk.RrdReader(path)
+    ...     paths = {str(c.entity_path) for c in reader.stream().collect().stream()}
+    ...     blueprints = len(reader.blueprints())
+    >>> {"/world/object/mesh", "/world/grasps/forks", "/legend/text", "/summary"} <= paths
+    True
+    >>> blueprints
+    1
     """
     check_grasps(grasps, sets=True)
     sets = isinstance(grasps, ContactSets)
