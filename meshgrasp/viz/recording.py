@@ -28,11 +28,25 @@ GRASP_TIMELINE = "grasp"
 
 
 class ViewerUnavailableError(RuntimeError):
-    """No viewer can be spawned here (no display, or no ``rerun`` executable)."""
+    """No viewer can be spawned here (no display, or no ``rerun`` executable).
+
+    Examples
+    --------
+    >>> from meshgrasp.viz import ViewerUnavailableError
+    >>> issubclass(ViewerUnavailableError, RuntimeError)
+    True
+    """
 
 
 def rerun_sdk() -> Any:
-    """The ``rerun`` module (imported on first use: it is heavy)."""
+    """The ``rerun`` module (imported on first use: it is heavy).
+
+    Examples
+    --------
+    >>> from meshgrasp.viz.recording import rerun_sdk
+    >>> rerun_sdk().__name__
+    'rerun'
+    """
     try:
         import rerun
     except ImportError as exc:  # pragma: no cover - rerun-sdk is a dependency
@@ -41,7 +55,14 @@ def rerun_sdk() -> Any:
 
 
 def has_display() -> bool:
-    """Whether a viewer window could open here (a display on Linux; always elsewhere)."""
+    """Whether a viewer window could open here (a display on Linux; always elsewhere).
+
+    Examples
+    --------
+    >>> from meshgrasp.viz import has_display
+    >>> isinstance(has_display(), bool)
+    True
+    """
     if sys.platform.startswith("linux"):
         return bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
     return True
@@ -62,6 +83,20 @@ class OpenRecording:
     stream : rerun.RecordingStream
     flush_timeout : float, seconds
         How long leaving the ``with`` block waits for the data to go out.
+
+    Examples
+    --------
+    >>> import pathlib, tempfile
+    >>> from meshgrasp.viz import log_world, open_recording
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     path = pathlib.Path(tmp) / "x.rrd"
+    ...     rec = open_recording(save=path)
+    ...     log_world(recording=rec)  # outside a with block it stands for its stream
+    ...     with rec:  # flushes and disconnects at the end
+    ...         pass
+    ...     written = path.stat().st_size > 0
+    >>> written
+    True
     """
 
     def __init__(self, stream: rr.RecordingStream, flush_timeout: float = 30.0) -> None:
@@ -123,6 +158,21 @@ def open_recording(*, save: str | os.PathLike[str] | None = None, spawn: bool = 
     ViewerUnavailableError
         ``spawn=True`` where no viewer window can open (no display) or no ``rerun``
         executable is found. Checked before spawning, so it never hangs.
+
+    Examples
+    --------
+    >>> import pathlib, tempfile
+    >>> import rerun as rr
+    >>> from meshgrasp.viz import log_world, open_recording
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     path = pathlib.Path(tmp) / "x.rrd"
+    ...     with open_recording(save=path, application_id="docs") as rec:
+    ...         log_world(recording=rec)
+    ...     (recording,) = rr.chunk.RrdReader(path).recordings()
+    >>> open_recording(save="x.rrd", spawn=True)
+    Traceback (most recent call last):
+    ...
+    ValueError: give at most one of save, spawn and connect, got ['save', 'spawn']
     """
     chosen = [name for name, v in (("save", save), ("spawn", spawn), ("connect", connect))
               if v not in (None, False)]
@@ -151,7 +201,17 @@ def open_recording(*, save: str | os.PathLike[str] | None = None, spawn: bool = 
 
 def check_connect_url(connect: str) -> None:
     """Raise ``ValueError`` unless ``connect`` is a rerun URL (``rerun://``, ``rerun+http://``
-    or ``rerun+https://``)."""
+    or ``rerun+https://``).
+
+    Examples
+    --------
+    >>> from meshgrasp.viz import check_connect_url
+    >>> check_connect_url("rerun+http://127.0.0.1:9876/proxy")
+    >>> check_connect_url("127.0.0.1:9876")
+    Traceback (most recent call last):
+    ...
+    ValueError: connect must be a rerun URL such as ... got '127.0.0.1:9876'
+    """
     if not str(connect).startswith(("rerun://", "rerun+http://", "rerun+https://")):
         raise ValueError("connect must be a rerun URL such as "
                          f"rerun+http://127.0.0.1:9876/proxy, got {connect!r}")
@@ -159,7 +219,21 @@ def check_connect_url(connect: str) -> None:
 
 def check_can_spawn() -> None:
     """Raise :class:`ViewerUnavailableError` unless a viewer could be spawned here (a
-    display, and a ``rerun`` executable on PATH)."""
+    display, and a ``rerun`` executable on PATH).
+
+    Examples
+    --------
+    Decide before spawning (here or on a machine without a display):
+
+    >>> from meshgrasp.viz import ViewerUnavailableError, check_can_spawn
+    >>> try:
+    ...     check_can_spawn()
+    ...     where = "spawn"
+    ... except ViewerUnavailableError:
+    ...     where = "save"  # no display or no rerun executable: save a file instead
+    >>> where in ("spawn", "save")
+    True
+    """
     import shutil
 
     if not has_display():
@@ -178,7 +252,17 @@ def check_can_spawn() -> None:
 
 def stream(recording: rr.RecordingStream | OpenRecording | None) -> Any:
     """The stream of ``recording`` (a stream or an :class:`OpenRecording`), or rerun's
-    global recording when None (an error when there is none)."""
+    global recording when None (an error when there is none).
+
+    Examples
+    --------
+    >>> from meshgrasp.viz import open_recording
+    >>> from meshgrasp.viz.recording import stream
+    >>> rec = open_recording()  # in memory
+    >>> stream(rec) is rec.stream
+    True
+    >>> rec.disconnect()
+    """
     if isinstance(recording, OpenRecording):
         return recording.stream
     if recording is not None:
