@@ -46,6 +46,17 @@ def cone_meshes(points: np.ndarray, normals: np.ndarray, friction: float, height
     -------
     vertices : (k * (segments + 1), 3) float64, metres
     triangles : (k * segments, 3) uint32
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from meshgrasp.viz.geometry import cone_meshes
+    >>> vertices, triangles = cone_meshes(np.array([[0.025, 0.0, 0.0]]),
+    ...                                   np.array([[-1.0, 0.0, 0.0]]), 0.5, 0.02)
+    >>> vertices.shape, triangles.shape  # the apex and a rim of 24
+    ((25, 3), (24, 3))
+    >>> vertices[0].tolist(), bool(np.allclose(vertices[1:, 0], 0.045))  # rim outside
+    ([0.025, 0.0, 0.0], True)
     """
     k = len(points)
     # the statics code's own tangent basis: drawn pyramid edges are the wrench matrix's
@@ -83,6 +94,15 @@ def cone_edge_segments(points: np.ndarray, normals: np.ndarray, friction: float,
         Length scale of the drawn edges (the true cone's height).
     num_edges : int
         Edges m of each linearized cone (>= 3).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from meshgrasp.viz.geometry import cone_edge_segments
+    >>> seg = cone_edge_segments(np.array([[0.025, 0.0, 0.0]]), np.array([[-1.0, 0.0, 0.0]]),
+    ...                          0.5, 0.02, 8)
+    >>> seg.shape, bool(np.allclose(seg[:, 1], [0.025, 0.0, 0.0]))  # all end at the contact
+    ((8, 2, 3), True)
     """
     d = edge_directions(normals, np.full(len(normals), friction), num_edges)
     start = points[:, None, :] - height * d
@@ -91,6 +111,16 @@ def cone_edge_segments(points: np.ndarray, normals: np.ndarray, friction: float,
 
 
 def quaternions_xyzw(rotations: np.ndarray) -> np.ndarray:
+    """Unit quaternions ``(n, 4)``, ``x, y, z, w`` (rerun's order), of rotation matrices
+    ``(n, 3, 3)``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from meshgrasp.viz.geometry import quaternions_xyzw
+    >>> quaternions_xyzw(np.eye(3)[None])
+    array([[0., 0., 0., 1.]])
+    """
     from scipy.spatial.transform import Rotation
 
     return Rotation.from_matrix(rotations).as_quat()  # scipy's order is xyzw, as rerun's
@@ -117,6 +147,16 @@ def gripper_boxes(gripper: Any, widths: Any) -> tuple[np.ndarray, np.ndarray] | 
     extents : (m, 3) float64, metres
     transforms : (n, m, 4, 4) float64
         Gripper-from-box transforms of each grasp's boxes.
+
+    Examples
+    --------
+    >>> from meshgrasp import ParallelJawGripper
+    >>> from meshgrasp.viz.geometry import gripper_boxes
+    >>> extents, transforms = gripper_boxes(ParallelJawGripper(), [0.04])
+    >>> extents.shape, transforms.shape
+    ((3, 3), (1, 3, 4, 4))
+    >>> transforms[0, :, 0, 3].round(5).tolist()  # box centres in x: fingers closed to 4 cm
+    [-0.03325, 0.03325, 0.0]
     """
     boxes = getattr(gripper, "boxes", None)
     lo, hi = getattr(gripper, "min_width", None), getattr(gripper, "max_width", None)
@@ -144,6 +184,14 @@ def contact_axes(contacts: np.ndarray, overhang: float) -> np.ndarray:
     Returns
     -------
     (n, 2, 3) float64, metres
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from meshgrasp.viz.geometry import contact_axes
+    >>> contact_axes(np.array([[[0.025, 0.0, 0.0], [-0.025, 0.0, 0.0]]]), 0.01)
+    array([[[ 0.035,  0.   ,  0.   ],
+            [-0.035,  0.   ,  0.   ]]])
     """
     c = np.asarray(contacts, dtype=np.float64)
     axis = c[:, 1] - c[:, 0]
@@ -174,6 +222,19 @@ def fork_points(gripper: Any, widths: Any) -> tuple[np.ndarray, np.ndarray]:
         like ``forks``: strips of one length go to rerun as one array, fast).
     forks : (n, 4, 3) float64, metres
         One strip: -x fingertip, -x finger base, +x finger base, +x fingertip.
+
+    Examples
+    --------
+    >>> from meshgrasp import ParallelJawGripper
+    >>> from meshgrasp.viz.geometry import fork_points
+    >>> stems, forks = fork_points(ParallelJawGripper(), [0.04])
+    >>> stems.shape, forks.shape
+    ((1, 4, 3), (1, 4, 3))
+    >>> forks[0].round(4)  # fingertip, finger base, finger base, fingertip
+    array([[-0.02  ,  0.    ,  0.1122],
+           [-0.02  ,  0.    ,  0.066 ],
+           [ 0.02  ,  0.    ,  0.066 ],
+           [ 0.02  ,  0.    ,  0.1122]])
     """
     seg = fork_marker(gripper)
     palm_top, tip = float(seg[0, 1, 2]), float(seg[2, 1, 2])
@@ -188,13 +249,32 @@ def fork_points(gripper: Any, widths: Any) -> tuple[np.ndarray, np.ndarray]:
 
 
 def fork_strips(stems: np.ndarray, forks: np.ndarray) -> np.ndarray:
-    """(2n, 4, 3): each grasp's stem then its fork, interleaved, as one strip array."""
+    """(2n, 4, 3): each grasp's stem then its fork, interleaved, as one strip array.
+
+    Examples
+    --------
+    >>> from meshgrasp import ParallelJawGripper
+    >>> from meshgrasp.viz.geometry import fork_points, fork_strips
+    >>> fork_strips(*fork_points(ParallelJawGripper(), [0.04, 0.06])).shape
+    (4, 4, 3)
+    """
     return np.stack([stems, forks], axis=1).reshape(-1, 4, 3)
 
 
 def posed(poses: np.ndarray, points: np.ndarray) -> np.ndarray:
     """Points given per pose in its local frame, (n, k, 3), moved by ``poses`` (n, 4, 4)
-    to the object frame."""
+    to the object frame.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from meshgrasp.viz.geometry import posed
+    >>> pose = np.eye(4)[None]
+    >>> pose[0, :3, 3] = (0.0, 0.0, 0.1)
+    >>> posed(pose, np.zeros((1, 2, 3)))
+    array([[[0. , 0. , 0.1],
+            [0. , 0. , 0.1]]])
+    """
     return np.einsum("nij,nkj->nki", poses[:, :3, :3], points) + poses[:, None, :3, 3]
 
 
@@ -208,6 +288,14 @@ def drawn_indices(count: int, max_grasps: int | None, *, best: bool = False) -> 
     Returns
     -------
     (m,) int64, increasing
+
+    Examples
+    --------
+    >>> from meshgrasp.viz.geometry import drawn_indices
+    >>> drawn_indices(10, 4)  # spread: the best, the worst and two between
+    array([0, 3, 6, 9])
+    >>> drawn_indices(10, 4, best=True), drawn_indices(3, None)
+    (array([0, 1, 2, 3]), array([0, 1, 2]))
     """
     if max_grasps is None or max_grasps >= count:
         return np.arange(count)
@@ -232,6 +320,15 @@ def set_links(contacts: np.ndarray) -> np.ndarray:
     (m, p, 3) float64, metres
         ``m = n`` strips of ``p = 2`` (k = 2) or ``4`` (k = 3) points, else ``m = n k``
         strips of 2 points, set by set.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from meshgrasp.viz.geometry import set_links
+    >>> set_links(np.zeros((2, 3, 3))).shape  # closed triangles: 4 points each
+    (2, 4, 3)
+    >>> set_links(np.zeros((2, 5, 3))).shape  # stars: 5 segments per set
+    (10, 2, 3)
     """
     c = np.asarray(contacts, dtype=np.float64)
     n, k = c.shape[:2]
@@ -244,12 +341,27 @@ def set_links(contacts: np.ndarray) -> np.ndarray:
 
 
 def links_per_set(contacts: int) -> int:
-    """How many strips :func:`set_links` gives per set of ``contacts`` contacts."""
+    """How many strips :func:`set_links` gives per set of ``contacts`` contacts.
+
+    Examples
+    --------
+    >>> from meshgrasp.viz.geometry import links_per_set
+    >>> links_per_set(3), links_per_set(5)
+    (1, 5)
+    """
     return 1 if contacts <= 3 else contacts
 
 
 def bounding_sphere(points: np.ndarray) -> tuple[np.ndarray, float]:
-    """Centre (of the bounding box) and radius of a sphere holding ``points`` (m, 3)."""
+    """Centre (of the bounding box) and radius of a sphere holding ``points`` (m, 3).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from meshgrasp.viz.geometry import bounding_sphere
+    >>> bounding_sphere(np.array([[0.0, 0.0, 0.0], [0.1, 0.0, 0.0]]))
+    (array([0.05, 0.  , 0.  ]), 0.05)
+    """
     p = np.asarray(points, dtype=np.float64).reshape(-1, 3)
     lo, hi = p.min(axis=0), p.max(axis=0)
     c = 0.5 * (lo + hi)
