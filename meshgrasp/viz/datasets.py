@@ -85,6 +85,21 @@ class DatasetObject:
     gripper : ParallelJawGripper or None
     scale : ColorScale
         The colour metric over all of its grasps, in the order of ``grasps``.
+
+    Examples
+    --------
+    >>> import pathlib, tempfile
+    >>> import trimesh
+    >>> from meshgrasp.dataset import generate
+    >>> from meshgrasp.viz.datasets import dataset_objects, read_object
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     root = pathlib.Path(tmp)
+    ...     _ = trimesh.creation.box(extents=(0.05, 0.04, 0.1)).export(root / "box.obj")
+    ...     _ = generate(root / "box.obj", root / "data", grasps_per_object=10, seed=0,
+    ...                  executor="serial", progress=False)
+    ...     obj = read_object(*dataset_objects(root / "data")[0])
+    >>> obj.key, len(obj.grasps), obj.scale.name, obj.gripper.max_width
+    ('box', 10, 'epsilon', 0.08)
     """
 
     key: str
@@ -106,6 +121,22 @@ def find_mesh(stored: str, grasp_file: str | os.PathLike,
     ------
     FileNotFoundError
         When none of those is a file (the message says to pass the mesh).
+
+    Examples
+    --------
+    >>> import pathlib, tempfile
+    >>> from meshgrasp.viz.datasets import find_mesh
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     root = pathlib.Path(tmp)
+    ...     (root / "box.obj").touch()
+    ...     found = find_mesh("box.obj", root / "box.h5")  # beside the grasp file
+    ...     same = found == root / "box.obj"
+    >>> same
+    True
+    >>> find_mesh("gone.obj", "/nowhere/grasps/gone.h5")
+    Traceback (most recent call last):
+    ...
+    FileNotFoundError: the object mesh of /nowhere/grasps/gone.h5 (gone.obj) is not found ...
     """
     if override is not None:
         return pathlib.Path(override)
@@ -126,7 +157,16 @@ def find_mesh(stored: str, grasp_file: str | os.PathLike,
 
 
 def gripper_of(stored: dict[str, Any]) -> ParallelJawGripper | None:
-    """The gripper stored in a grasp file (``GraspFile.gripper``), None for contact sets."""
+    """The gripper stored in a grasp file (``GraspFile.gripper``), None for contact sets.
+
+    Examples
+    --------
+    >>> from meshgrasp.viz.datasets import gripper_of
+    >>> gripper_of({"type": "none"}) is None  # contact sets
+    True
+    >>> gripper_of({"type": "parallel_jaw", "max_width": 0.085, "tcp_offset": 0.13}).max_width
+    0.085
+    """
     if stored.get("type") == "none":
         return None
     geometry = stored.get("geometry") or {}
@@ -143,6 +183,24 @@ def read_object(key: str, path: str | os.PathLike, *, color_by: str = "epsilon",
 
     The mesh is read with trimesh as stored (no repair, no convex decomposition: fast),
     scaled to metres by the file's ``object/scale``.
+
+    Examples
+    --------
+    >>> import pathlib, tempfile
+    >>> import trimesh
+    >>> from meshgrasp.dataset import generate
+    >>> from meshgrasp.viz.datasets import dataset_objects, read_object
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     root = pathlib.Path(tmp)
+    ...     _ = trimesh.creation.box(extents=(0.05, 0.04, 0.1)).export(root / "box.obj")
+    ...     _ = generate(root / "box.obj", root / "data", grasps_per_object=10, seed=0,
+    ...                  executor="serial", progress=False)
+    ...     (key, path), = dataset_objects(root / "data")
+    ...     obj = read_object(key, path, color_by="force_closure")
+    >>> obj.scale.binary, bool((obj.grasps.epsilon[:-1] >= obj.grasps.epsilon[1:]).all())
+    (True, True)
+    >>> obj.mesh.extents.round(3).tolist()  # metres
+    [0.05, 0.04, 0.1]
     """
     import trimesh
 
@@ -165,7 +223,25 @@ def read_object(key: str, path: str | os.PathLike, *, color_by: str = "epsilon",
 def dataset_objects(folder: str | os.PathLike) -> list[tuple[str, pathlib.Path]]:
     """``(key, grasp file)`` of every finished object of a dataset folder, in key order
     (:func:`meshgrasp.dataset.grasp_files`); a folder without a manifest, of grasp files
-    copied together, gives its ``.h5`` files (keys: their stems), in name order."""
+    copied together, gives its ``.h5`` files (keys: their stems), in name order.
+
+    Examples
+    --------
+    >>> import pathlib, tempfile
+    >>> import trimesh
+    >>> from meshgrasp.dataset import generate
+    >>> from meshgrasp.viz.datasets import dataset_objects
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     root = pathlib.Path(tmp)
+    ...     for name, size in (("tall", 0.1), ("flat", 0.03)):
+    ...         box = trimesh.creation.box(extents=(0.05, 0.04, size))
+    ...         _ = box.export(root / f"{name}.obj")
+    ...     _ = generate([root / "tall.obj", root / "flat.obj"], root / "data",
+    ...                  grasps_per_object=5, seed=0, executor="serial", progress=False)
+    ...     found = [(key, path.name) for key, path in dataset_objects(root / "data")]
+    >>> found
+    [('flat', 'flat.h5'), ('tall', 'tall.h5')]
+    """
     folder = pathlib.Path(folder)
     if (folder / "manifest.json").is_file():
         return grasp_files(folder)
@@ -222,6 +298,28 @@ def log_dataset(folder: str | os.PathLike, *, max_grasps: int | None = 50, best:
     dict
         ``objects`` (logged), ``skipped`` (list of ``(key, error)``), ``seconds`` (total)
         and ``seconds_per_object``.
+
+    Examples
+    --------
+    >>> import pathlib, tempfile
+    >>> import rerun as rr
+    >>> import trimesh
+    >>> from meshgrasp.dataset import generate
+    >>> from meshgrasp.viz import open_recording
+    >>> from meshgrasp.viz.datasets import log_dataset
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     root = pathlib.Path(tmp)
+    ...     _ = trimesh.creation.box(extents=(0.05, 0.04, 0.1)).export(root / "box.obj")
+    ...     _ = generate(root / "box.obj", root / "data", grasps_per_object=10, seed=0,
+    ...                  executor="serial", progress=False)
+    ...     with open_recording(save=root / "data.rrd") as rec:
+    ...         done = log_dataset(root / "data", recording=rec)
+    ...     chunks = rr.chunk.RrdReader(root / "data.rrd").stream().collect().stream()
+    ...     paths = {str(c.entity_path) for c in chunks}
+    >>> done["objects"], done["skipped"]
+    (1, [])
+    >>> {"/world/scene/object/mesh", "/world/scene/grasps/forks", "/summary"} <= paths
+    True
     """
     rerun = rerun_sdk()
     rec = stream(recording)
@@ -319,7 +417,14 @@ def _log_one(rerun: Any, rec: Any, obj: DatasetObject, *, max_grasps: int | None
 def dataset_blueprint(num_objects: int, legend: str | None = None) -> rrb.Blueprint:
     """The dataset layout: the 3D view (every object scaled to the unit sphere); the
     legend (titled ``legend``; none when None), the summary and the per-object scores;
-    the time panel on the ``object`` timeline."""
+    the time panel on the ``object`` timeline.
+
+    Examples
+    --------
+    >>> from meshgrasp.viz.datasets import dataset_blueprint
+    >>> type(dataset_blueprint(3, legend="epsilon")).__name__
+    'Blueprint'
+    """
     import rerun.blueprint as rrb
 
     rerun = rerun_sdk()
