@@ -61,6 +61,15 @@ def cluster_vertices(vertices: np.ndarray, faces: np.ndarray, cells: int
     -------
     vertices : (v', 3) float64
     faces : (f', 3) int64
+
+    Examples
+    --------
+    >>> import trimesh
+    >>> from meshgrasp.viz.sheet import cluster_vertices
+    >>> sphere = trimesh.creation.icosphere(subdivisions=3, radius=0.05)
+    >>> vertices, faces = cluster_vertices(sphere.vertices, sphere.faces, 8)
+    >>> len(sphere.faces), len(faces)
+    (1280, 450)
     """
     v = np.asarray(vertices, dtype=np.float64)
     f = np.asarray(faces, dtype=np.int64)
@@ -162,6 +171,22 @@ def contact_sheet(folder: str | os.PathLike, path: str | os.PathLike, *,
     -------
     dict
         ``path``, ``objects`` (drawn) and ``skipped`` (list of ``(key, error)``).
+
+    Examples
+    --------
+    >>> import pathlib, tempfile
+    >>> import trimesh
+    >>> from meshgrasp.dataset import generate
+    >>> from meshgrasp.viz.sheet import contact_sheet
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     root = pathlib.Path(tmp)
+    ...     _ = trimesh.creation.box(extents=(0.05, 0.04, 0.1)).export(root / "box.obj")
+    ...     _ = generate(root / "box.obj", root / "data", grasps_per_object=10, seed=0,
+    ...                  executor="serial", progress=False)
+    ...     done = contact_sheet(root / "data", root / "sheet.png", dpi=40)
+    ...     png = (root / "sheet.png").read_bytes()[:8]
+    >>> done["objects"], done["skipped"], png[1:4] == b"PNG"
+    (1, [], True)
     """
     try:
         from matplotlib.backends.backend_agg import FigureCanvasAgg
