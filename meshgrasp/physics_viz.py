@@ -36,7 +36,15 @@ GRIPPER_COLOR = (90, 90, 110, 255)
 
 
 def physics_colors(held: Any) -> np.ndarray:
-    """(n, 4) uint8 RGBA: green where held, red where lost."""
+    """(n, 4) uint8 RGBA: green where held, red where lost.
+
+    Examples
+    --------
+    >>> from meshgrasp.physics_viz import physics_colors
+    >>> physics_colors([True, False])
+    array([[ 40, 170,  70, 255],
+           [210,  50,  40, 255]], dtype=uint8)
+    """
     held = np.asarray(held, dtype=bool)
     return np.where(held[:, None], np.array(HELD_COLOR, np.uint8),
                     np.array(LOST_COLOR, np.uint8)).astype(np.uint8)
@@ -66,6 +74,34 @@ def log_trial(obj: GraspObject, gripper: ParallelJawGripper, trajectory: Traject
         Default: the global recording.
     entity : str
         Root entity; children ``object`` (mesh, moved per frame) and ``hand`` (boxes).
+
+    Examples
+    --------
+    A two-frame trajectory written by hand (:func:`meshgrasp.physics.replay_grasp` records
+    real ones), read back from the file:
+
+    >>> import pathlib, tempfile
+    >>> import numpy as np
+    >>> import rerun as rr
+    >>> import trimesh
+    >>> from meshgrasp import ParallelJawGripper, load_object
+    >>> from meshgrasp.physics import Trajectory
+    >>> from meshgrasp.physics_viz import log_trial
+    >>> from meshgrasp.viz import open_recording
+    >>> box = load_object(trimesh.creation.box(extents=(0.05, 0.04, 0.1)))
+    >>> hand = np.eye(4)
+    >>> hand[2, 3] = -0.1034  # the grasp centre at the box's centre
+    >>> trial = Trajectory(times=[0.0, 0.5], object_poses=[np.eye(4)] * 2,
+    ...                    hand_poses=[hand] * 2, opening=[0.08, 0.05])
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     path = pathlib.Path(tmp) / "trial.rrd"
+    ...     with open_recording(save=path) as rec:
+    ...         log_trial(box, ParallelJawGripper(), trial, recording=rec)
+    ...     chunks = rr.chunk.RrdReader(path).stream().collect().stream()
+    ...     paths = sorted({str(c.entity_path) for c in chunks})
+    >>> [p for p in paths if p.startswith("/world")]  # doctest: +NORMALIZE_WHITESPACE
+    ['/world/trial/hand', '/world/trial/hand/boxes', '/world/trial/object',
+     '/world/trial/object/mesh']
     """
     rerun = rerun_sdk()
     rec = stream(recording)
@@ -101,6 +137,34 @@ def log_physics_labels(grasps: Grasps, results: PhysicsResults, *,
         One row per grasp (:func:`meshgrasp.physics.simulate_grasps`).
     recording : rerun.RecordingStream, optional
     entity : str
+
+    Examples
+    --------
+    Two grasps with hand-written labels (:func:`meshgrasp.physics.simulate_grasps` gives
+    real ones):
+
+    >>> import pathlib, tempfile
+    >>> import numpy as np
+    >>> import rerun as rr
+    >>> import trimesh
+    >>> from meshgrasp import ParallelJawGripper, load_object, sample_antipodal_grasps
+    >>> from meshgrasp.physics import PhysicsResults
+    >>> from meshgrasp.physics_viz import log_physics_labels
+    >>> from meshgrasp.viz import open_recording
+    >>> box = load_object(trimesh.creation.box(extents=(0.05, 0.04, 0.1)))
+    >>> grasps = sample_antipodal_grasps(box, ParallelJawGripper(), 2, rng=0)
+    >>> nan = np.full(2, np.nan)
+    >>> labels = PhysicsResults(held=np.array([True, False]), drift=nan, rotation=nan,
+    ...                         time_of_loss=nan, contacts=np.zeros((2, 2), dtype=np.int64),
+    ...                         protocol="shake")
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     path = pathlib.Path(tmp) / "labels.rrd"
+    ...     with open_recording(save=path) as rec:
+    ...         log_physics_labels(grasps, labels, recording=rec)
+    ...     chunks = rr.chunk.RrdReader(path).stream().collect().stream()
+    ...     paths = sorted({str(c.entity_path) for c in chunks})
+    >>> [p for p in paths if p.startswith("/world")]
+    ['/world/physics/axes', '/world/physics/centres', '/world/physics/summary']
     """
     if len(grasps) != len(results):
         raise ValueError(f"results has {len(results)} rows for {len(grasps)} grasps")
