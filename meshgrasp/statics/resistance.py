@@ -31,6 +31,11 @@ The pyramid lies inside the cone, so the SOCP value is never below the LP value 
 checks it). Both problems are homogeneous in the forces: ``alpha`` is proportional to
 ``max_force`` and inversely proportional to ``mass * gravity``.
 
+The weight acts at ``center``: contacts at (or about) the centre of mass need no torque to
+hold it, so their ``alpha`` is set by the force limit and the cones alone and can be large
+(two frictional fingers pinching at the centre of mass hold many times the weight), as
+statics says; contacts far from it must also balance the weight's torque and hold less.
+
 A frictionless contact pushes along its normal only; two frictionless fingers squeezing a
 sphere resist a weight along the squeeze axis (the lower finger carries it, up to
 ``max_force``) but no weight with a component across it: ``alpha = 0`` as soon as the
