@@ -155,6 +155,7 @@ def _generate_object(task: _Task, start: float) -> dict:
         seconds["metrics"] = time.perf_counter() - t
     t = time.perf_counter()
     if params.get("physics"):  # label a hidden copy, then rename: no file without labels
+        # late: a cycle (physics_labels imports meshgrasp.dataset) and only when simulating
         from meshgrasp.physics_labels import simulate_and_label
 
         out = pathlib.Path(task.out_path)

@@ -159,8 +159,8 @@ def test_every_top_level_name_is_public_in_its_module(name):
 
 
 def test_the_package_imports_itself_without_a_cycle():
-    """Module-level imports between meshgrasp's modules form no cycle (a late import is
-    never needed to break one)."""
+    """Module-level imports between meshgrasp's modules form no cycle (the one late import
+    that would close one, of physics_labels by the dataset run, says so where it stands)."""
     import pathlib
 
     root = pathlib.Path(meshgrasp.__file__).parent

@@ -50,6 +50,7 @@ import numpy as np
 
 from meshgrasp._checks import as_float_array, check_int, check_positive
 from meshgrasp.statics import _minkowski
+from meshgrasp.statics._lp import _highs
 from meshgrasp.statics.wrench import tangent_basis, validate_contacts, wrench_matrix
 from meshgrasp.tolerances import RESISTANCE_ZERO_TOL
 from meshgrasp.typed import ArrayLike
@@ -108,8 +109,6 @@ def _lp_one(W: np.ndarray, contacts: int, tasks: np.ndarray, fmax: float) -> flo
     instead of one per task: about half the time of the per-task dual simplex with basis
     reuse, whose bases rarely carried over between the 26 default directions.
     """
-    from meshgrasp.statics._lp import _highs
-
     d, K = W.shape
     g = K // contacts
     m = len(tasks)
