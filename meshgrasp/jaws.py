@@ -326,7 +326,7 @@ def as_poses(poses: object, name: str = "poses") -> np.ndarray:
 def close_jaws(obj: GraspObject, gripper: ParallelJawGripper, poses: object, *,
                pad: str | tuple[float, float] = "finger", pad_spacing: float = PAD_SPACING,
                patch_tolerance: float = PATCH_TOLERANCE,
-               settled_normals: str = "facet") -> JawClosure:
+               settled_normals: str = "facet", check_collision: bool = True) -> JawClosure:
     """Close the gripper's jaws on the object from each pose.
 
     Parameters
@@ -354,6 +354,11 @@ def close_jaws(obj: GraspObject, gripper: ParallelJawGripper, poses: object, *,
         direction, the optimistic bound where the object turns flush on both pads (a
         wedge then needs no friction: :mod:`meshgrasp.negatives` uses it only to reject
         candidates that might hold).
+    check_collision : bool
+        Check the open gripper against the object first (default). False closes the jaws
+        from every pose, as point fingers that pass through the object would (``collides``
+        is then all False): Dex-Net's closing, which checks no gripper geometry
+        (:func:`meshgrasp.robust.robust_quality` with ``collisions="score"``).
 
     Returns
     -------
@@ -380,7 +385,7 @@ def close_jaws(obj: GraspObject, gripper: ParallelJawGripper, poses: object, *,
     grid = pad_grid(gripper, pad_spacing, pad)
     n, g = len(poses), len(grid)
     collides = (np.asarray(obj.collision.in_collision(gripper.body(), poses), dtype=bool)
-                if n else np.zeros(0, dtype=bool))
+                if n and check_collision else np.zeros(n, dtype=bool))
     free = np.flatnonzero(~collides)
     dist, normals, facets, hits = _cast_pads(obj, grid, poses[free])
     first = dist.min(axis=2)  # (m, 2)

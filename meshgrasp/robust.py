@@ -15,11 +15,26 @@ fingers, :func:`meshgrasp.sampling.default_torsion`). Moving the object by ``T``
 same as moving the gripper by ``T^-1`` relative to it, so the mesh never moves: each
 sample is the pose ``T_obj^-1 @ tcp @ T_grip @ translate(0, 0, -tcp_offset)``.
 
-A sample counts as failed when the open gripper collides with the object there or the
-jaws close on nothing; its epsilon is 0. The results are the probability of force closure
-(Dex-Net's "probability of force closure", PFC) with its binomial standard error, the
-mean epsilon (Dex-Net's robust Ferrari–Canny) with its standard error, and a low quantile
-of epsilon (10 % by default).
+A sample counts as failed when the jaws close on nothing; its epsilon is 0. A sample whose
+*open* gripper collides with the object is handled by ``collisions`` (:data:`COLLISIONS`):
+
+* ``"fail"`` (the default): a failure, epsilon 0. A real hand that hits the object on the
+  way in does not make the planned grasp.
+* ``"score"``: the jaws are closed from that pose anyway (the closing rays without the
+  collision check, :func:`meshgrasp.jaws.close_jaws` with ``check_collision=False``) and
+  the contacts they find are scored. This is what Dex-Net's robust metrics compute: they
+  close two point fingers along the grasp axis from each perturbed grasp and check no
+  gripper body (its optional ``check_approach`` tests the two fingertips' approach lines,
+  not the hand; the nominal grasp's collision is a separate filter). Compare with
+  Dex-Net's numbers under this option.
+* ``"skip"``: the sample is left out, and the statistics are over the others
+  (:attr:`RobustQuality.scored` counts them; NaN where every sample collides): the
+  quality *given* that the hand gets there.
+
+The results are the probability of force closure (Dex-Net's "probability of force
+closure", PFC) with its binomial standard error, the mean epsilon (Dex-Net's robust
+Ferrari–Canny) with its standard error, and a low quantile of epsilon (10 % by default),
+with the share of samples whose open gripper collided in every mode.
 
 Noise model (:data:`DEXNET_NOISE`): Dex-Net 2.0 as published (Mahler et al., "Dex-Net 2.0:
 Deep Learning to Plan Robust Grasps with Synthetic Point Clouds and Analytic Grasp
@@ -44,7 +59,12 @@ if TYPE_CHECKING:  # pragma: no cover
     from meshgrasp.grippers import ParallelJawGripper
     from meshgrasp.objects import GraspObject
 
-__all__ = ["PoseNoise", "DEXNET_NOISE", "RobustQuality", "robust_quality", "perturbed_poses"]
+__all__ = ["PoseNoise", "DEXNET_NOISE", "COLLISIONS", "RobustQuality", "robust_quality",
+           "perturbed_poses"]
+
+#: What ``robust_quality(collisions=...)`` does with a sample whose open gripper collides
+#: (see the module docstring): a failure, scored anyway (Dex-Net), or left out.
+COLLISIONS = ("fail", "score", "skip")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -92,19 +112,29 @@ class RobustQuality:
     Attributes
     ----------
     force_closure : (n,) float64
-        Fraction of the samples that are force closure (probability of force closure).
+        Fraction of the scored samples that are force closure (probability of force
+        closure); NaN where none is scored (``collisions="skip"``, every sample collides).
     force_closure_stderr : (n,) float64
-        Its binomial standard error, ``sqrt(p (1 - p) / samples)``.
+        Its binomial standard error, ``sqrt(p (1 - p) / scored)``.
     epsilon_mean : (n,) float64
-        Mean epsilon over the samples (0 for failed samples); NaN when ``epsilon=False``.
+        Mean epsilon over the scored samples (0 for failed samples); NaN when
+        ``epsilon=False``.
     epsilon_stderr : (n,) float64
-        Standard error of that mean (sample standard deviation over ``sqrt(samples)``).
+        Standard error of that mean (sample standard deviation over ``sqrt(scored)``).
     epsilon_quantile : (n,) float64
-        The ``quantile`` (default 10 %) of epsilon over the samples.
+        The ``quantile`` (default 10 %) of epsilon over the scored samples.
     contact_lost : (n,) float64
-        Fraction of the samples where the open gripper collided or the jaws closed on
-        nothing.
+        Fraction of the scored samples that failed for want of contact: the jaws closed on
+        nothing or (``collisions="fail"``) the open gripper collided.
+    collided : (n,) float64
+        Fraction of all samples whose open gripper collided with the object, whatever
+        ``collisions`` did with them.
+    scored : (n,) int64
+        Samples in the statistics: ``samples``, less the colliding ones with
+        ``collisions="skip"``.
     samples : int
+    collisions : str
+        The ``collisions`` mode used.
     """
 
     force_closure: np.ndarray
@@ -113,7 +143,10 @@ class RobustQuality:
     epsilon_stderr: np.ndarray
     epsilon_quantile: np.ndarray
     contact_lost: np.ndarray
+    collided: np.ndarray
+    scored: np.ndarray
     samples: int
+    collisions: str = "fail"
 
     def __len__(self) -> int:
         return len(self.force_closure)
@@ -240,10 +273,11 @@ def _pair_scores(points: np.ndarray, normals: np.ndarray, friction: np.ndarray, 
 def robust_quality(obj: GraspObject, gripper: ParallelJawGripper, grasps: Any, *,
                    samples: int = 25, noise: PoseNoise = DEXNET_NOISE, friction: float = 0.5,
                    torsion: float | None = None, num_edges: int = 8, epsilon: bool = True,
-                   quantile: float = 0.1, rng=None) -> RobustQuality:
+                   quantile: float = 0.1, collisions: str = "fail", rng=None) -> RobustQuality:
     """Probability of force closure and robust epsilon of parallel-jaw grasps.
 
-    See the module docstring for the perturbations, the re-closing and the noise model.
+    See the module docstring for the perturbations, the re-closing, the collision modes
+    and the noise model.
 
     Parameters
     ----------
@@ -267,8 +301,12 @@ def robust_quality(obj: GraspObject, gripper: ParallelJawGripper, grasps: Any, *
         Score epsilon too (False: force closure only, faster).
     quantile : float
         The low quantile of epsilon reported, in [0, 1].
+    collisions : {"fail", "score", "skip"}
+        A sample whose open gripper collides with the object: a failure (default), scored
+        from the contacts the closing jaws find anyway (Dex-Net's robust metrics, which
+        check no gripper body), or left out of the statistics.
     rng : numpy.random.Generator or int or None
-        Same seed, same values.
+        Same seed, same values (the draws do not depend on ``collisions``).
 
     Returns
     -------
@@ -278,7 +316,8 @@ def robust_quality(obj: GraspObject, gripper: ParallelJawGripper, grasps: Any, *
     ------
     ValueError
         Naming the parameter: ``samples < 1``, negative ``friction`` or ``torsion``,
-        ``quantile`` outside [0, 1], poses that are not rigid transforms.
+        ``quantile`` outside [0, 1], ``collisions`` not in :data:`COLLISIONS`, poses that
+        are not rigid transforms.
     """
     from meshgrasp.grasps import Grasps
     from meshgrasp.jaws import as_poses, close_jaws
@@ -291,6 +330,9 @@ def robust_quality(obj: GraspObject, gripper: ParallelJawGripper, grasps: Any, *
         raise ValueError(f"quantile must be in [0, 1], got {quantile!r}")
     if not isinstance(noise, PoseNoise):
         raise ValueError(f"noise must be a PoseNoise, got {type(noise).__name__}")
+    if collisions not in COLLISIONS:
+        raise ValueError(f"collisions must be one of {', '.join(COLLISIONS)}, "
+                         f"got {collisions!r}")
     gamma = default_torsion(gripper, mu) if torsion is None else check_positive(
         "torsion", torsion, allow_zero=True, unit="metres")
     poses = as_poses(grasps.poses if isinstance(grasps, Grasps) else grasps, "grasps")
@@ -299,24 +341,57 @@ def robust_quality(obj: GraspObject, gripper: ParallelJawGripper, grasps: Any, *
                           rng)
     flat = moved.reshape(n * S, 4, 4)
     closed = close_jaws(obj, gripper, flat, pad="point")
-    ok = np.flatnonzero(closed.contact)
+    collided = closed.collides
+    touch, normals, contact = closed.first_touch, closed.first_normals, closed.contact
+    if collisions == "score" and collided.any():
+        # close the colliding samples again without the check; the others are unchanged
+        again = close_jaws(obj, gripper, flat[collided], pad="point", check_collision=False)
+        touch, normals, contact = touch.copy(), normals.copy(), contact.copy()
+        touch[collided], normals[collided] = again.first_touch, again.first_normals
+        contact[collided] = again.contact
+    ok = np.flatnonzero(contact)
     closure = np.zeros(n * S, dtype=bool)
     eps = np.zeros(n * S)
     fmu = np.repeat(mus.reshape(-1)[ok, None], 2, axis=1)
     closure[ok], eps[ok] = _pair_scores(
-        closed.first_touch[ok], closed.first_normals[ok], fmu, torsion=gamma,
-        num_edges=num_edges, center=obj.center_of_mass,
-        length=obj.characteristic_length, epsilon=epsilon)
-    closure = closure.reshape(n, S)
-    eps = eps.reshape(n, S)
-    p = closure.mean(axis=1)
-    if epsilon:
+        touch[ok], normals[ok], fmu, torsion=gamma, num_edges=num_edges,
+        center=obj.center_of_mass, length=obj.characteristic_length, epsilon=epsilon)
+    keep = (~collided if collisions == "skip" else np.ones(n * S, dtype=bool)).reshape(n, S)
+    return _statistics(closure.reshape(n, S), eps.reshape(n, S),
+                       (~contact).reshape(n, S), keep, collided.reshape(n, S),
+                       epsilon=epsilon, quantile=q, collisions=collisions)
+
+
+def _statistics(closure: np.ndarray, eps: np.ndarray, lost: np.ndarray, keep: np.ndarray,
+                collided: np.ndarray, *, epsilon: bool, quantile: float,
+                collisions: str) -> RobustQuality:
+    """Per-grasp statistics over the samples where ``keep`` (all (n, S) arrays)."""
+    n, S = closure.shape
+    k = keep.sum(axis=1)
+    some = k > 0
+    kk = np.maximum(k, 1)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        p = np.where(some, (closure & keep).sum(axis=1) / kk, np.nan)
+        p_err = np.sqrt(p * (1 - p) / kk)
+        lost_share = np.where(some, (lost & keep).sum(axis=1) / kk, np.nan)
+    e_mean = e_err = e_q = np.full(n, np.nan)
+    if epsilon and keep.all():  # every sample scored: plain statistics
         e_mean = eps.mean(axis=1)
         e_err = eps.std(axis=1, ddof=1) / np.sqrt(S) if S > 1 else np.zeros(n)
-        e_q = np.quantile(eps, q, axis=1) if n else np.zeros(0)
-    else:
-        e_mean = e_err = e_q = np.full(n, np.nan)
-    lost = (~closed.contact).reshape(n, S).mean(axis=1)
-    return RobustQuality(force_closure=p, force_closure_stderr=np.sqrt(p * (1 - p) / S),
-                         epsilon_mean=e_mean, epsilon_stderr=e_err, epsilon_quantile=e_q,
-                         contact_lost=lost, samples=S)
+        e_q = np.quantile(eps, quantile, axis=1) if n else np.zeros(0)
+    elif epsilon:
+        e = np.where(keep, eps, np.nan)
+        e_mean, e_err, e_q = np.full(n, np.nan), np.full(n, np.nan), np.full(n, np.nan)
+        if some.any():  # nan-aware statistics only over rows with a sample (no warnings)
+            rows = e[some]
+            e_mean[some] = np.nanmean(rows, axis=1)
+            e_q[some] = np.nanquantile(rows, quantile, axis=1)
+            many = k[some] > 1
+            sd = np.zeros(len(rows))
+            if many.any():
+                sd[many] = np.nanstd(rows[many], axis=1, ddof=1)
+            e_err[some] = sd / np.sqrt(k[some])
+    return RobustQuality(force_closure=p, force_closure_stderr=p_err, epsilon_mean=e_mean,
+                         epsilon_stderr=e_err, epsilon_quantile=e_q, contact_lost=lost_share,
+                         collided=collided.mean(axis=1) if S else np.zeros(n),
+                         scored=k.astype(np.int64), samples=S, collisions=collisions)

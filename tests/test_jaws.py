@@ -136,6 +136,20 @@ def test_a_pose_whose_open_gripper_collides_is_flagged_not_scored(box):
     assert result.force_closure[0]
 
 
+def test_without_the_collision_check_the_jaws_close_from_a_colliding_pose(box):
+    # the palm's top face 4 cm inside the box, the pads across the box's upper 4 cm
+    deep, clear = translation(0.0, 0.0, BOX[2] / 2 - BASE - 0.04), box_pose(0.0, -0.01)
+    poses = np.stack([clear, deep])
+    checked = close_jaws(box, GRIPPER, poses)
+    unchecked = close_jaws(box, GRIPPER, poses, check_collision=False)
+    np.testing.assert_array_equal(checked.collides, [False, True])
+    assert not unchecked.collides.any()
+    np.testing.assert_array_equal(unchecked.contact, [True, True])
+    assert unchecked.widths[1] == pytest.approx(BOX[0])
+    for name in ("widths", "travel", "first_touch", "first_normals", "patch_points"):
+        np.testing.assert_array_equal(getattr(unchecked, name)[0], getattr(checked, name)[0])
+
+
 def test_a_pose_that_closes_on_nothing_reports_no_contact(box):
     poses = np.stack([translation(0.0, 0.0, -1.0),  # the object is 1 m ahead
                       box_pose(BOX[1] / 2 + PAD_HALF_WIDTH + 0.005, -0.02)])  # beside it

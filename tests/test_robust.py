@@ -137,3 +137,74 @@ def test_noise_free_samples_score_the_nominal_grasp_as_the_hull_path(box):
     np.testing.assert_array_equal(got.force_closure, closure.astype(float))
     np.testing.assert_allclose(got.epsilon_mean, eps, rtol=1e-9)
     np.testing.assert_allclose(got.epsilon_stderr, 0.0, atol=1e-15)
+
+
+# grasp centre 75 mm above the palm's top face: at z = 0.024 the palm clears the box's
+# bottom (z = -0.05) by 1 mm, so about half of the perturbed poses (10 mm object and
+# 5 mm gripper translation) push it into the box while the jaws still close across it
+PALM_CLEAR = 0.024
+PALM_IN = 0.035  # the palm 9 mm inside the box: the open gripper always collides
+
+
+def test_colliding_samples_fail_by_default_and_are_scored_or_left_out_on_request(box):
+    pose = _pose_at(PALM_CLEAR)
+    fail = robust_quality(box, GRIPPER, pose, samples=100, rng=5)
+    score = robust_quality(box, GRIPPER, pose, samples=100, rng=5, collisions="score")
+    skip = robust_quality(box, GRIPPER, pose, samples=100, rng=5, collisions="skip")
+    collided = fail.collided[0]
+    assert 0.25 < collided < 0.75
+    np.testing.assert_array_equal(score.collided, fail.collided)  # the same draws
+    np.testing.assert_array_equal(skip.collided, fail.collided)
+    # the jaws close across the box whether or not the palm touches it
+    assert fail.force_closure[0] == pytest.approx(1.0 - collided)
+    assert fail.contact_lost[0] == pytest.approx(collided)
+    assert score.force_closure[0] == 1.0 and score.contact_lost[0] == 0.0
+    assert skip.force_closure[0] == 1.0
+    assert fail.scored[0] == score.scored[0] == 100
+    assert skip.scored[0] == round(100 * (1.0 - collided))
+    assert skip.force_closure_stderr[0] == 0.0
+    assert score.epsilon_mean[0] > fail.epsilon_mean[0]
+
+
+def test_collision_modes_agree_where_no_sample_collides(box):
+    pose = _pose_at(0.0)
+    fail = robust_quality(box, GRIPPER, pose, samples=30, rng=6)
+    assert fail.collided[0] == 0.0
+    for mode in ("score", "skip"):
+        other = robust_quality(box, GRIPPER, pose, samples=30, rng=6, collisions=mode)
+        for name in ("force_closure", "force_closure_stderr", "epsilon_mean",
+                     "epsilon_stderr", "epsilon_quantile", "contact_lost", "scored"):
+            np.testing.assert_array_equal(getattr(other, name), getattr(fail, name))
+
+
+def test_every_sample_colliding_leaves_nothing_to_score_under_skip(box):
+    exact = DEXNET_NOISE.scaled(0.0)
+    poses = np.concatenate([_pose_at(PALM_IN), _pose_at(0.0)])
+    fail = robust_quality(box, GRIPPER, poses, samples=4, noise=exact, rng=0)
+    score = robust_quality(box, GRIPPER, poses, samples=4, noise=exact, rng=0,
+                           collisions="score")
+    skip = robust_quality(box, GRIPPER, poses, samples=4, noise=exact, rng=0,
+                          collisions="skip")
+    np.testing.assert_array_equal(fail.collided, [1.0, 0.0])
+    assert fail.force_closure[0] == 0.0 and fail.epsilon_mean[0] == 0.0
+    assert score.force_closure[0] == 1.0 and score.epsilon_mean[0] > 0.0
+    np.testing.assert_array_equal(skip.scored, [0, 4])
+    for name in ("force_closure", "epsilon_mean", "epsilon_quantile", "contact_lost"):
+        assert np.isnan(getattr(skip, name)[0])
+        assert getattr(skip, name)[1] == getattr(fail, name)[1]
+
+
+@pytest.mark.parametrize("mode", ["score", "skip"])
+def test_same_seed_same_values_under_each_collision_mode(box, mode):
+    poses = np.concatenate([_pose_at(PALM_CLEAR), _pose_at(0.0)])
+    a = robust_quality(box, GRIPPER, poses, samples=20, rng=9, collisions=mode)
+    b = robust_quality(box, GRIPPER, poses, samples=20, rng=9, collisions=mode)
+    for name in ("force_closure", "epsilon_mean", "epsilon_quantile", "contact_lost",
+                 "collided", "scored"):
+        np.testing.assert_array_equal(getattr(a, name), getattr(b, name))
+    assert a.collisions == mode
+
+
+def test_an_unknown_collision_mode_is_refused(box):
+    with pytest.raises(ValueError, match="collisions must be one of fail, score, skip"):
+        robust_quality(box, GRIPPER, _pose_at(0.0), collisions="ignore")
