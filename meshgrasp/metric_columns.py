@@ -17,10 +17,18 @@ grasp), and :func:`meshgrasp.dataset.load` / ``export`` carry them as table colu
                                        (:func:`meshgrasp.statics.linf.linf_epsilon`)
 =====================================  ==================================================
 
+``robust:score`` and ``robust:skip`` write the same robust columns with
+``robust_quality(collisions="score")`` (a perturbed pose whose open gripper collides is
+scored from the contacts the jaws close on anyway: Dex-Net's robust metrics, which check
+no hand; use it to compare with Dex-Net) or ``collisions="skip"`` (left out: the quality
+given that the hand gets there; NaN where every sample collides). Plain ``robust`` counts
+such a sample as a failure, as before the option existed, and its files are unchanged.
+
 The group ``grasps/qualities`` carries the attribute ``metric_params`` (JSON: the metrics,
-samples, noise, friction, max force, density used). Antipodal (jaw) grasps only; the
-resistance needs the object's mass: its volume (watertight meshes; else its convex hull's)
-times the run's ``density`` (default :data:`DEFAULT_DENSITY`).
+samples, noise, friction, max force, density used; ``collisions`` under ``robust`` when it
+is not ``"fail"``). Antipodal (jaw) grasps only; the resistance needs the object's mass:
+its volume (watertight meshes; else its convex hull's) times the run's ``density``
+(default :data:`DEFAULT_DENSITY`).
 """
 
 from __future__ import annotations
@@ -41,15 +49,43 @@ from meshgrasp.statics.linf import linf_epsilon
 from meshgrasp.statics.resistance import wrench_resistance
 from meshgrasp.statics.wrench import wrench_matrix
 
-__all__ = ["METRICS", "COLUMNS", "RESISTANCE_MAX_FORCE", "DEFAULT_DENSITY", "check_metrics",
-           "metric_columns", "write_metric_columns", "read_metric_columns"]
+__all__ = ["METRICS", "ROBUST_MODES", "COLUMNS", "RESISTANCE_MAX_FORCE", "DEFAULT_DENSITY",
+           "check_metrics", "metric_columns", "write_metric_columns", "read_metric_columns"]
 
 #: Accepted metric names, in column order.
 METRICS = ("robust", "resistance", "linf")
 
+#: ``robust:MODE``: the robust columns with ``robust_quality(collisions=MODE)``.
+ROBUST_MODES = ("score", "skip")
+
+
+class _Columns(dict):
+    """``COLUMNS[name]``; a metric with its option (``"robust:score"``) has its metric's."""
+
+    def __missing__(self, key: str) -> tuple[str, ...]:
+        return self[_metric_name(key)]
+
+
 #: The columns each metric writes.
-COLUMNS = {"robust": ("robust_force_closure", "robust_epsilon", "robust_epsilon_q10"),
-           "resistance": ("resistance",), "linf": ("linf_epsilon",)}
+COLUMNS = _Columns({"robust": ("robust_force_closure", "robust_epsilon", "robust_epsilon_q10"),
+                    "resistance": ("resistance",), "linf": ("linf_epsilon",)})
+
+
+def _metric_name(spec: str) -> str:
+    """The metric of a checked name: ``"robust:score"`` -> ``"robust"``."""
+    name, _, mode = spec.partition(":")
+    if name == "robust" and mode in ROBUST_MODES:
+        return name
+    raise KeyError(spec)
+
+
+def _robust_collisions(metrics: tuple[str, ...]) -> str:
+    """The ``collisions`` mode of the robust metric among checked ``metrics``."""
+    for m in metrics:
+        if m.startswith("robust:"):
+            return m.partition(":")[2]
+    return "fail"
+
 
 #: Normal force limit per finger, newtons: the Franka hand's continuous grasping force
 #: (Franka Emika, "Panda datasheet": 70 N continuous, 140 N maximum).
@@ -65,18 +101,28 @@ ROBUST_SAMPLES = 25
 def check_metrics(metrics: Any) -> tuple[str, ...]:
     """``metrics`` (a comma-separated string or names) as a tuple in :data:`METRICS` order.
 
+    ``robust:score`` and ``robust:skip`` (see the module docstring) stand in the robust
+    metric's place, kept as given.
+
     Raises
     ------
     ValueError
-        An unknown name (the message lists the known ones).
+        An unknown name (the message lists the known ones), or the robust metric twice.
     """
     names = metrics.split(",") if isinstance(metrics, str) else list(metrics)
     names = [str(n).strip() for n in names if str(n).strip()]
-    unknown = sorted(set(names) - set(METRICS))
+    known = set(METRICS) | {f"robust:{m}" for m in ROBUST_MODES}
+    unknown = sorted(set(names) - known)
     if unknown:
         raise ValueError(f"metrics: unknown {', '.join(unknown)}; choose from "
-                         f"{', '.join(METRICS)}")
-    return tuple(m for m in METRICS if m in names)
+                         f"{', '.join(METRICS)} (robust:score or robust:skip for the "
+                         "robust collision modes)")
+    robust = sorted({n for n in names if n.split(":")[0] == "robust"})
+    if len(robust) > 1:
+        raise ValueError(f"metrics: {' and '.join(robust)} write the same columns; "
+                         "choose one")
+    return tuple(next(n for n in names if n.split(":")[0] == m) for m in METRICS
+                 if any(n.split(":")[0] == m for n in names))
 
 
 def _mass(obj: Any, density: float) -> float:
@@ -122,14 +168,18 @@ def metric_columns(obj: Any, gripper: Any, grasps: Any, metrics: tuple[str, ...]
     cols: dict[str, np.ndarray] = {}
     params: dict[str, Any] = {"metrics": list(metrics), "friction": friction,
                               "torsion": torsion, "num_edges": edges}
-    if "robust" in metrics:
+    if any(m.split(":")[0] == "robust" for m in metrics):
+        collisions = _robust_collisions(metrics)
         r = robust_quality(obj, gripper, grasps.poses, samples=ROBUST_SAMPLES,
-                           friction=friction, torsion=torsion, num_edges=edges, rng=rng)
+                           friction=friction, torsion=torsion, num_edges=edges,
+                           collisions=collisions, rng=rng)
         cols["robust_force_closure"] = r.force_closure
         cols["robust_epsilon"] = r.epsilon_mean
         cols["robust_epsilon_q10"] = r.epsilon_quantile
         params["robust"] = {"samples": ROBUST_SAMPLES,
                             "noise": dataclasses.asdict(DEXNET_NOISE)}
+        if collisions != "fail":  # only then a key: files of plain "robust" are unchanged
+            params["robust"]["collisions"] = collisions
     if "resistance" in metrics:
         rho = DEFAULT_DENSITY if density is None else float(density)
         mass = _mass(obj, rho)

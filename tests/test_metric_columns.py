@@ -63,3 +63,37 @@ def test_cli_takes_metrics_and_refuses_unknown_names(tmp_path, capsys):
     with pytest.raises(ValueError, match="antipodal"):
         dataset.generate(tmp_path / "box.obj", tmp_path / "e", sampler="contacts",
                          metrics=["linf"], progress=False)
+
+
+def test_robust_collision_modes_are_metric_options_recorded_in_the_files(tmp_path):
+    import json
+
+    import h5py
+
+    assert check_metrics("linf, robust:score") == ("robust:score", "linf")
+    assert COLUMNS["robust:skip"] == COLUMNS["robust"]
+    with pytest.raises(ValueError, match="robust:score and robust:skip"):
+        check_metrics("robust:score,robust:skip")
+    with pytest.raises(ValueError, match="unknown robust:bogus"):
+        check_metrics("robust:bogus")
+    # on a small box some of Dex-Net's perturbed poses put the open hand into it
+    trimesh.creation.box(extents=(0.03, 0.03, 0.035)).export(tmp_path / "box.obj")
+    got = {}
+    for spec in ("robust", "robust:score", "robust:skip"):
+        out = tmp_path / spec.replace(":", "_")
+        dataset.generate(tmp_path / "box.obj", out, grasps_per_object=8, seed=4,
+                         executor="serial", progress=False, metrics=spec)
+        (path,) = sorted((out / "grasps").glob("*.h5"))
+        with h5py.File(path, "r") as f:
+            params = json.loads(f["grasps/qualities"].attrs["metric_params"])
+        assert params["metrics"] == [spec]
+        assert params["robust"].get("collisions") == (None if spec == "robust"
+                                                      else spec.split(":")[1])
+        got[spec] = dataset.load(out)
+    for spec in ("robust:score", "robust:skip"):  # the same grasps, other robust columns
+        np.testing.assert_array_equal(got[spec]["epsilon"], got["robust"]["epsilon"])
+        assert not np.array_equal(got[spec]["robust_force_closure"],
+                                  got["robust"]["robust_force_closure"])
+    with pytest.raises(ValueError, match="parameters"):  # a resumed run keeps its mode
+        dataset.generate(tmp_path / "box.obj", tmp_path / "robust", grasps_per_object=8,
+                         seed=4, executor="serial", progress=False, metrics="robust:score")

@@ -133,7 +133,9 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--metrics", default=None, metavar="LIST",
                    help="extra quality columns, comma-separated: robust (probability of "
-                   "force closure under pose/friction noise), resistance (multiples of the "
+                   "force closure under pose/friction noise; a perturbed pose whose open "
+                   "gripper collides fails; robust:score scores it anyway, as Dex-Net does, "
+                   "robust:skip leaves it out), resistance (multiples of the "
                    "weight held with bounded finger forces), linf (L-infinity epsilon); "
                    "see docs/quality.md")
     p.add_argument("--physics", action="store_true",
