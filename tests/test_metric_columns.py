@@ -81,8 +81,13 @@ def test_robust_collision_modes_are_metric_options_recorded_in_the_files(tmp_pat
     got = {}
     for spec in ("robust", "robust:score", "robust:skip"):
         out = tmp_path / spec.replace(":", "_")
-        dataset.generate(tmp_path / "box.obj", out, grasps_per_object=8, seed=4,
-                         executor="serial", progress=False, metrics=spec)
+        if spec == "robust:skip":  # the command line passes the option through
+            assert main(["generate", str(tmp_path / "box.obj"), "--out", str(out),
+                         "--grasps-per-object", "8", "--seed", "4", "--executor", "serial",
+                         "--no-progress", "--metrics", spec]) == 0
+        else:
+            dataset.generate(tmp_path / "box.obj", out, grasps_per_object=8, seed=4,
+                             executor="serial", progress=False, metrics=spec)
         (path,) = sorted((out / "grasps").glob("*.h5"))
         with h5py.File(path, "r") as f:
             params = json.loads(f["grasps/qualities"].attrs["metric_params"])
