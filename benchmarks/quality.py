@@ -16,14 +16,19 @@
   construction, ``linf_epsilon_direct``): exact for 2 soft / 3 point contacts (by
   projection; the hull refinement it replaced is timed beside it), a 1 % bracket for 4-5
   (targets: 5 ms; 10x faster than the direct hull).
-* ``--physics``: the ROC AUC of each metric (force closure, epsilon, robust PFC and
-  epsilon, resistance, L-infinity epsilon) against MuJoCo's shake label over the same
-  grasps (``meshgrasp.physics.simulate_grasps``).
+* ``--physics`` (or ``--physics-only``): the ROC AUC of each metric (force closure,
+  epsilon, robust PFC and epsilon under each ``collisions`` mode, resistance, L-infinity
+  epsilon, the pad-patch closure and minimum friction of ``evaluate_poses``) against
+  MuJoCo's shake label over the same grasps (``meshgrasp.physics.simulate_grasps``), on
+  the non-convex bundled assets and PyBullet objects (CoACD, cached) or, with
+  ``--physics-set convex``, five convex primitives; object-clustered bootstrap intervals.
 
 Objects: PyBullet's random_urdfs meshes where pybullet is installed (``pip install
 pybullet``), else trimesh primitives. The machine is shared: read the ratios.
 
-Run: ``python benchmarks/quality.py [--quick] [--physics] [--markdown PATH]``.
+Run: ``python benchmarks/quality.py [--quick] [--physics] [--markdown PATH]``;
+``python benchmarks/quality.py --physics-only --markdown benchmarks/quality_results.md``
+replaces only the physics section of the results file.
 """
 
 from __future__ import annotations
@@ -287,6 +292,14 @@ def bench_linf(quick: bool):
 
 # ---------------------------------------------------------------- physics AUC
 
+def _physics_mark(kind: str) -> tuple[str, str]:
+    """The comments around one object set's physics section in the results file."""
+    return f"<!-- physics-auc {kind} -->", f"<!-- /physics-auc {kind} -->"
+NEGATIVES = 0.3  # share of ACRONYM-style negatives among the grasps of each object
+NONCONVEX = 0.9  # an object is non-convex below this mesh volume / hull volume
+BOOTSTRAP = 2000  # resamples of the objects for the 95 % intervals
+
+
 def _auc(score: np.ndarray, label: np.ndarray) -> float:
     """ROC AUC (Mann-Whitney U with average ranks for ties); NaN with one class only."""
     from scipy.stats import rankdata
@@ -300,44 +313,197 @@ def _auc(score: np.ndarray, label: np.ndarray) -> float:
 
 def _convex_objects() -> list:
     """Convex primitives: MuJoCo collides with convex parts, so these need no CoACD."""
-    return [load_object(trimesh.creation.box(extents=(0.04, 0.05, 0.08))),
-            load_object(trimesh.creation.cylinder(radius=0.03, height=0.09, sections=32)),
-            load_object(trimesh.creation.icosphere(subdivisions=3, radius=0.035)),
-            load_object(trimesh.creation.capsule(height=0.06, radius=0.02, count=[16, 16])),
-            load_object(trimesh.creation.cone(radius=0.035, height=0.07, sections=32))]
+    return [("box", load_object(trimesh.creation.box(extents=(0.04, 0.05, 0.08)))),
+            ("cylinder", load_object(trimesh.creation.cylinder(radius=0.03, height=0.09,
+                                                               sections=32))),
+            ("sphere", load_object(trimesh.creation.icosphere(subdivisions=3, radius=0.035))),
+            ("capsule", load_object(trimesh.creation.capsule(height=0.06, radius=0.02,
+                                                             count=[16, 16]))),
+            ("cone", load_object(trimesh.creation.cone(radius=0.035, height=0.07,
+                                                       sections=32)))]
 
 
-def bench_physics_auc(objects, per_object: int):
-    """Which metric predicts MuJoCo's shake label best, over the same grasps."""
-    from meshgrasp.physics import FORCE_LIMIT, MASS, simulate_grasps
+def _decompose_in_child(path: str) -> None:
+    load_object(path, decompose=True)  # fills the CoACD cache
 
-    gripper = ParallelJawGripper()
-    torsion = default_torsion(gripper, FRICTION)
-    scores: dict[str, list] = {k: [] for k in ("force_closure", "epsilon", "robust_pfc",
-                                                "robust_epsilon", "resistance_lp",
-                                                "linf_epsilon")}
-    held = []
-    for k, obj in enumerate(objects):
-        g = sample_antipodal_grasps(obj, gripper, per_object, friction=FRICTION, rng=20 + k)
-        if len(g) == 0:
+
+def _nonconvex_objects(folder: Path, pybullet: int) -> tuple[list, list[str]]:
+    """The bundled assets and the first ``pybullet`` random_urdfs objects whose volume is
+    under :data:`NONCONVEX` of their hull's, decomposed with CoACD (cached on disk; the
+    first run takes minutes per object), as benchmarks/physics.py loads them (the same
+    files, so the same cache entries). Returns ``[(name, object)]`` and the skipped names.
+    """
+    import multiprocessing
+
+    sys.path.insert(0, str(ROOT / "benchmarks"))
+    from sampling import pybullet_objects
+
+    files = {f"assets/{p.stem}": p for p in sorted((ROOT / "assets").glob("*.obj"))}
+    files.update(pybullet_objects(folder, pybullet))
+    objects, skipped = [], []
+    for name, path in files.items():
+        mesh = trimesh.load(path, force="mesh")
+        if mesh.volume >= NONCONVEX * mesh.convex_hull.volume:
             continue
-        held.append(simulate_grasps(obj, gripper, g, protocol="shake", friction=FRICTION,
-                                    rng=k).held)
-        r = robust_quality(obj, gripper, g, samples=SAMPLES, friction=FRICTION, rng=k)
-        W = wrench_matrix(g.contacts, g.normals, friction=FRICTION, num_edges=8,
-                          torsion=torsion, center=obj.center_of_mass,
-                          characteristic_length=obj.characteristic_length)
-        scores["force_closure"].append(g.force_closure.astype(float))
-        scores["epsilon"].append(g.epsilon)
-        scores["robust_pfc"].append(r.force_closure)
-        scores["robust_epsilon"].append(r.epsilon_mean)
-        scores["resistance_lp"].append(wrench_resistance(
-            g.contacts, g.normals, friction=FRICTION, torsion=torsion, max_force=FORCE_LIMIT,
-            mass=MASS, center=obj.center_of_mass))
-        scores["linf_epsilon"].append(linf_epsilon(W, 2).value)
-    label = np.concatenate(held)
-    return {"grasps": len(label), "held": float(label.mean()),
-            "auc": {k: _auc(np.concatenate(v), label) for k, v in scores.items()}}
+        # CoACD can abort the process: decompose in a child first, which fills the cache
+        child = multiprocessing.get_context("spawn").Process(target=_decompose_in_child,
+                                                             args=(str(path),))
+        child.start()
+        child.join()
+        if child.exitcode != 0:
+            skipped.append(name)
+            continue
+        objects.append((name, load_object(path, decompose=True)))
+    return objects, skipped
+
+
+def _physics_scores(name: str, obj, gripper, per_object: int, seed: int) -> dict:
+    """One object's grasps (antipodal, then negatives), their MuJoCo label and metrics."""
+    from meshgrasp.physics import FORCE_LIMIT, MASS, simulate_grasps
+    from meshgrasp.poseeval import evaluate_poses
+
+    torsion = default_torsion(gripper, FRICTION)
+    g, stats = sample_antipodal_grasps(obj, gripper, per_object, friction=FRICTION,
+                                       negatives=NEGATIVES, rng=seed, return_stats=True)
+    out: dict = {"name": name, "n": len(g), "negative": np.arange(len(g)) >= len(g) -
+                 stats.negatives}
+    if len(g) == 0:
+        return out
+    out["held"] = simulate_grasps(obj, gripper, g, protocol="shake", friction=FRICTION,
+                                  rng=seed).held
+    W = wrench_matrix(g.contacts, g.normals, friction=FRICTION, num_edges=8,
+                      torsion=torsion, center=obj.center_of_mass,
+                      characteristic_length=obj.characteristic_length)
+    scores = {"force_closure": g.force_closure.astype(float), "epsilon": g.epsilon}
+    for mode, suffix in (("fail", ""), ("score", "_score"), ("skip", "_skip")):
+        r = robust_quality(obj, gripper, g, samples=SAMPLES, friction=FRICTION,
+                           collisions=mode, rng=seed)
+        # skip: NaN where every sample collides (the hand never gets there): lowest
+        scores[f"robust_pfc{suffix}"] = np.nan_to_num(r.force_closure, nan=-1.0)
+        scores[f"robust_epsilon{suffix}"] = np.nan_to_num(r.epsilon_mean, nan=-1.0)
+        if mode == "fail":
+            scores["robust_epsilon_q10"] = r.epsilon_quantile
+            out["collided"] = r.collided
+    scores["resistance_lp"] = wrench_resistance(
+        g.contacts, g.normals, friction=FRICTION, torsion=torsion, max_force=FORCE_LIMIT,
+        mass=MASS, center=obj.center_of_mass)
+    scores["linf_epsilon"] = linf_epsilon(W, 2).value
+    pe = evaluate_poses(obj, gripper, g.poses, friction=FRICTION, epsilon=False)
+    scores["patch_closure"] = pe.force_closure.astype(float)
+    # the lower the friction a grasp needs, the better: a score is its negative
+    scores["patch_min_friction"] = -np.nan_to_num(pe.min_friction, nan=np.inf)
+    out["scores"] = scores
+    return out
+
+
+def _cluster_bootstrap(rows: list, keys: list[str], select, rng) -> dict:
+    """AUC per metric over the pooled grasps ``select(row)`` with a 95 % interval from
+    resampling the objects (grasps of one object are not independent), and the
+    interval of each metric's AUC minus the best one's on the same resamples."""
+    parts = [(np.asarray(r["held"])[select(r)], {k: r["scores"][k][select(r)] for k in keys})
+             for r in rows if "held" in r]
+
+    def aucs(idx):
+        label = np.concatenate([parts[i][0] for i in idx])
+        return np.array([_auc(np.concatenate([parts[i][1][k] for i in idx]), label)
+                         for k in keys])
+
+    point = aucs(range(len(parts)))
+    boot = np.array([aucs(rng.integers(0, len(parts), len(parts)))
+                     for _ in range(BOOTSTRAP)])
+    if not np.isfinite(point).any():  # one label only: nothing to rank
+        best = 0
+        point[:] = np.nan
+    else:
+        best = int(np.nanargmax(point))
+    diff = boot - boot[:, [best]]
+    label = np.concatenate([p[0] for p in parts])
+    per_object = []
+    for k in keys:
+        v = [_auc(p[1][k], p[0]) for p in parts]
+        per_object.append(float(np.nanmean(v)) if np.isfinite(v).any() else float("nan"))
+    return {"grasps": len(label), "objects": len(parts), "held": float(label.mean()),
+            "both_classes": int(sum(0 < p[0].mean() < 1 for p in parts)),
+            "best": keys[best], "auc": dict(zip(keys, point, strict=True)),
+            "low": dict(zip(keys, np.nanpercentile(boot, 2.5, axis=0), strict=True)),
+            "high": dict(zip(keys, np.nanpercentile(boot, 97.5, axis=0), strict=True)),
+            "diff_low": dict(zip(keys, np.nanpercentile(diff, 2.5, axis=0), strict=True)),
+            "diff_high": dict(zip(keys, np.nanpercentile(diff, 97.5, axis=0), strict=True)),
+            "per_object": dict(zip(keys, per_object, strict=True))}
+
+
+def bench_physics_auc(objects: list, per_object: int, seed: int = 20) -> dict:
+    """Which metric predicts MuJoCo's shake label best, over the same grasps.
+
+    ``objects`` is ``[(name, GraspObject)]``. Per object ``per_object`` grasps, of which
+    ``ceil(NEGATIVES * per_object)`` are ACRONYM-style negatives; the AUC is reported over
+    the antipodal grasps alone (what the sampler keeps) and over all of them.
+    """
+    gripper = ParallelJawGripper()
+    rows = []
+    for k, (name, obj) in enumerate(objects):
+        t = time.perf_counter()
+        rows.append(_physics_scores(name, obj, gripper, per_object, seed + k))
+        r = rows[-1]
+        held = float(np.mean(r["held"])) if "held" in r else float("nan")
+        print(f"physics-auc {name:16s} {r['n']:4d} grasps, held {held:.2f}, "
+              f"{time.perf_counter() - t:.1f} s", flush=True)
+    keys = list(next(r["scores"] for r in rows if "scores" in r))
+    rng = np.random.default_rng(0)
+    return {"rows": rows, "keys": keys, "per_object_count": per_object,
+            "antipodal": _cluster_bootstrap(rows, keys, lambda r: ~r["negative"], rng),
+            "all": _cluster_bootstrap(rows, keys, lambda r: np.ones(r["n"], bool), rng)}
+
+
+def _physics_markdown(physics: dict, command: str) -> str:
+    """The physics section, between :func:`_physics_mark` (replaced in place by a rerun)."""
+    a, b = physics["antipodal"], physics["all"]
+    rows = physics["rows"]
+    collided = np.concatenate([r["collided"][~r["negative"]] for r in rows if "held" in r])
+    mark = _physics_mark(physics["set"])
+    lines = [mark[0], f"## Which metric predicts the physics label ({physics['set']} "
+             "objects, MuJoCo shake, ROC AUC)", "", f"`{command}`. {physics['summary']}", "",
+             f"Antipodal grasps: {a['grasps']} on {a['objects']} objects, "
+             f"{100 * a['held']:.1f} % held ({a['both_classes']} objects have both "
+             f"labels). With the negatives: {b['grasps']} grasps, {100 * b['held']:.1f} % "
+             f"held. Under Dex-Net's noise {100 * collided.mean():.0f} % of the antipodal "
+             "grasps' perturbed samples put the open hand into the object.", "",
+             "| metric | AUC, antipodal | 95 % CI | minus best, 95 % CI | mean per object "
+             "| AUC, with negatives | 95 % CI | minus best, 95 % CI |",
+             "|---|---|---|---|---|---|---|---|"]
+    for k in physics["keys"]:
+        cells = [k]
+        for s, extra in ((a, True), (b, False)):
+            best = " **(best)**" if k == s["best"] else ""
+            cells += [f"{s['auc'][k]:.3f}{best}", f"{s['low'][k]:.3f}-{s['high'][k]:.3f}",
+                      "-" if k == s["best"] else
+                      f"{s['diff_low'][k]:+.3f} to {s['diff_high'][k]:+.3f}"]
+            if extra:
+                cells.append(f"{s['per_object'][k]:.3f}")
+        lines.append("| " + " | ".join(cells) + " |")
+    lines += ["", "Per object (antipodal grasps):", "",
+              "| object | grasps | held | collided samples |", "|---|---|---|---|"]
+    for r in rows:
+        if "held" not in r:
+            lines.append(f"| {r['name']} | 0 | - | - |")
+            continue
+        m = ~r["negative"]
+        lines.append(f"| {r['name']} | {int(m.sum())} | {np.mean(r['held'][m]):.2f} | "
+                     f"{np.mean(r['collided'][m]):.2f} |")
+    lines.append(mark[1])
+    return "\n".join(lines) + "\n"
+
+
+def _replace_section(path: Path, text: str, mark: tuple[str, str]) -> None:
+    """Write ``text`` over the marked section of ``path`` (appended when it has none)."""
+    old = path.read_text() if path.exists() else ""
+    if mark[0] in old and mark[1] in old:
+        head, rest = old.split(mark[0], 1)
+        tail = rest.split(mark[1], 1)[1].lstrip("\n")
+        new = head + text + ("\n" + tail if tail else "")
+    else:
+        new = old.rstrip("\n") + "\n\n" + text if old else text
+    path.write_text(new)
 
 
 # ------------------------------------------------------------------------- main
@@ -376,11 +542,53 @@ def _markdown(robust, resistance, linf, quick: bool, physics=None) -> str:
                      f"{r['max_gap']:.1e} | {r['direct_ms']:.0f} | {r['ratio']:.0f}x | "
                      f"{r['outside_bracket']:.1e} |")
     if physics is not None:
-        lines += ["", "## Which metric predicts the physics label (MuJoCo shake, ROC AUC)", "",
-                  f"{physics['grasps']} sampled grasps, {100 * physics['held']:.0f} % held.",
-                  "", "| metric | ROC AUC |", "|---|---|"]
-        lines += [f"| {k} | {v:.3f} |" for k, v in physics["auc"].items()]
+        lines += ["", _physics_markdown(physics, physics["command"]).rstrip("\n")]
     return "\n".join(lines) + "\n"
+
+
+def _physics(args) -> dict:
+    """Run :func:`bench_physics_auc` on the chosen set; the summary line for the table."""
+    import tempfile
+
+    t, c = time.perf_counter(), time.process_time()
+    with tempfile.TemporaryDirectory() as tmp:
+        if args.physics_set == "convex":
+            objects, skipped = _convex_objects(), []
+            kind = "five convex primitives (box, cylinder, sphere, capsule, cone)"
+        else:
+            objects, skipped = _nonconvex_objects(Path(tmp), args.pybullet)
+            kind = (f"the non-convex objects (volume under {NONCONVEX:g} of the hull's) among "
+                    f"the bundled assets and the first {args.pybullet} of PyBullet's "
+                    "random_urdfs (scale 0.015), decomposed with CoACD for MuJoCo")
+        physics = bench_physics_auc(objects, args.physics_grasps)
+    neg = math.ceil(NEGATIVES * args.physics_grasps)
+    physics["summary"] = (
+        f"Objects: {kind}"
+        + (f"; skipped (CoACD failed): {', '.join(skipped)}" if skipped else "")
+        + f". Per object {args.physics_grasps} grasps from the antipodal sampler (default "
+        f"Franka gripper, friction {FRICTION}), the last {neg} of them ACRONYM-style "
+        f"negatives (`negatives={NEGATIVES}`); each simulated with MuJoCo's shake protocol "
+        "(`simulate_grasps` defaults: 70 N per finger, 0.2 kg) and scored by every metric "
+        f"(robust: {SAMPLES} samples of Dex-Net's noise, `collisions` fail / score / skip; "
+        "resistance: 70 N, 0.2 kg, 26 directions; patch: `evaluate_poses`, whole pads at "
+        "the 4 mm default; patch_min_friction ranked by its negative). AUC: pooled over "
+        "the objects' grasps, ties at average rank; 95 % intervals from "
+        f"{BOOTSTRAP} resamples of the objects (clustered: grasps of one object are not "
+        "independent); 'minus best' is each metric's AUC minus the best one's on the same "
+        "resamples (an interval that excludes 0 is a real difference); 'mean per object' "
+        "averages the AUC of the objects that have both labels. "
+        f"{time.perf_counter() - t:.0f} s wall, {time.process_time() - c:.0f} s CPU in "
+        f"this process (load average {os.getloadavg()[0]:.1f} on "
+        f"{os.cpu_count()} shared cores).")
+    physics["set"] = args.physics_set
+    physics["command"] = ("python benchmarks/quality.py --physics-only --markdown "
+                          "benchmarks/quality_results.md"
+                          + ("" if args.physics_set == "nonconvex" else
+                             f" --physics-set {args.physics_set}")
+                          + ("" if args.physics_grasps == 200 else
+                             f" --physics-grasps {args.physics_grasps}")
+                          + ("" if args.pybullet == 30 else f" --pybullet {args.pybullet}"))
+    return physics
 
 
 def main() -> None:
@@ -389,15 +597,29 @@ def main() -> None:
     parser.add_argument("--markdown", default=None, metavar="PATH")
     parser.add_argument("--physics", action="store_true",
                         help="also the ROC AUC of each metric against MuJoCo's shake label "
-                        "(pip install 'meshgrasp[physics]')")
+                        "(pip install 'meshgrasp[physics,objectsets]')")
+    parser.add_argument("--physics-only", action="store_true",
+                        help="only the ROC AUC table; with --markdown it replaces that "
+                        "section of the file and keeps the others")
+    parser.add_argument("--physics-set", choices=("nonconvex", "convex"), default="nonconvex")
+    parser.add_argument("--physics-grasps", type=int, default=200,
+                        help="grasps per object, 30 %% of them negatives (default 200)")
+    parser.add_argument("--pybullet", type=int, default=30,
+                        help="PyBullet random_urdfs objects considered (default 30)")
     args = parser.parse_args()
+    if args.physics_only:
+        physics = _physics(args)
+        text = _physics_markdown(physics, physics["command"])
+        print(text)
+        if args.markdown:
+            _replace_section(Path(args.markdown), text, _physics_mark(args.physics_set))
+        return
     objects = _objects(2 if args.quick else 4)
     robust = bench_robust(objects, 60 if args.quick else 200, 3 if args.quick else 5,
                           100 if args.quick else 400)
     resistance = bench_resistance(objects, 200 if args.quick else 1000)
     linf = bench_linf(args.quick)
-    physics = (bench_physics_auc(_convex_objects(), 20 if args.quick else 60)
-               if args.physics else None)
+    physics = _physics(args) if args.physics else None
     text = _markdown(robust, resistance, linf, args.quick, physics)
     print(text)
     if args.markdown:
