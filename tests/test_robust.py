@@ -208,3 +208,23 @@ def test_same_seed_same_values_under_each_collision_mode(box, mode):
 def test_an_unknown_collision_mode_is_refused(box):
     with pytest.raises(ValueError, match="collisions must be one of fail, score, skip"):
         robust_quality(box, GRIPPER, _pose_at(0.0), collisions="ignore")
+
+
+def test_collision_modes_bound_each_other_on_a_real_mesh(mug):
+    # a colliding sample adds 0 under "fail", 0 or 1 (its epsilon or 0) under "score" and
+    # nothing under "skip"; the other samples are the same in all three
+    from meshgrasp.sampling import sample_antipodal_grasps
+
+    gripper = ParallelJawGripper()
+    grasps = sample_antipodal_grasps(mug, gripper, 30, rng=0)
+    fail, score, skip = (robust_quality(mug, gripper, grasps, samples=25, rng=11,
+                                        collisions=mode) for mode in ("fail", "score", "skip"))
+    assert fail.collided.mean() > 0.1
+    assert np.all(score.force_closure >= fail.force_closure)
+    assert np.all(score.epsilon_mean >= fail.epsilon_mean - 1e-15)
+    np.testing.assert_array_equal(skip.scored, np.round(25 * (1 - fail.collided)))
+    some = skip.scored > 0
+    np.testing.assert_allclose(skip.force_closure[some] * skip.scored[some],
+                               fail.force_closure[some] * 25, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(skip.epsilon_mean[some] * skip.scored[some],
+                               fail.epsilon_mean[some] * 25, rtol=1e-12, atol=1e-15)
