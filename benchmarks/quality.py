@@ -39,6 +39,7 @@ import os
 import platform
 import sys
 import time
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -411,24 +412,27 @@ def _cluster_bootstrap(rows: list, keys: list[str], select, rng) -> dict:
     point = aucs(range(len(parts)))
     boot = np.array([aucs(rng.integers(0, len(parts), len(parts)))
                      for _ in range(BOOTSTRAP)])
-    if not np.isfinite(point).any():  # one label only: nothing to rank
-        best = 0
-        point[:] = np.nan
-    else:
-        best = int(np.nanargmax(point))
-    diff = boot - boot[:, [best]]
+    best = int(np.nanargmax(point)) if np.isfinite(point).any() else None
+    # one label only: nothing to rank, no best and no differences
+    diff = boot - boot[:, [best]] if best is not None else np.full_like(boot, np.nan)
     label = np.concatenate([p[0] for p in parts])
+    with warnings.catch_warnings():  # a metric with no ranked resample is NaN, as meant
+        warnings.simplefilter("ignore", RuntimeWarning)
+        low, high = np.nanpercentile(boot, 2.5, axis=0), np.nanpercentile(boot, 97.5, axis=0)
+        d_low = np.nanpercentile(diff, 2.5, axis=0)
+        d_high = np.nanpercentile(diff, 97.5, axis=0)
     per_object = []
     for k in keys:
         v = [_auc(p[1][k], p[0]) for p in parts]
         per_object.append(float(np.nanmean(v)) if np.isfinite(v).any() else float("nan"))
     return {"grasps": len(label), "objects": len(parts), "held": float(label.mean()),
             "both_classes": int(sum(0 < p[0].mean() < 1 for p in parts)),
-            "best": keys[best], "auc": dict(zip(keys, point, strict=True)),
-            "low": dict(zip(keys, np.nanpercentile(boot, 2.5, axis=0), strict=True)),
-            "high": dict(zip(keys, np.nanpercentile(boot, 97.5, axis=0), strict=True)),
-            "diff_low": dict(zip(keys, np.nanpercentile(diff, 2.5, axis=0), strict=True)),
-            "diff_high": dict(zip(keys, np.nanpercentile(diff, 97.5, axis=0), strict=True)),
+            "best": keys[best] if best is not None else None,
+            "auc": dict(zip(keys, point, strict=True)),
+            "low": dict(zip(keys, low, strict=True)),
+            "high": dict(zip(keys, high, strict=True)),
+            "diff_low": dict(zip(keys, d_low, strict=True)),
+            "diff_high": dict(zip(keys, d_high, strict=True)),
             "per_object": dict(zip(keys, per_object, strict=True))}
 
 
