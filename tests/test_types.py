@@ -1,4 +1,5 @@
-"""The statics' public functions are typed: ``mypy --disallow-untyped-defs`` is clean."""
+"""Type checks: the whole package is clean under mypy, and the statics under
+``mypy --disallow-untyped-defs``."""
 
 import pathlib
 
@@ -12,4 +13,12 @@ def test_mypy_disallow_untyped_defs_is_clean_on_the_statics():
     from mypy import api
     out, err, status = api.run(["--disallow-untyped-defs", "--no-incremental",
                                 "--cache-dir", "/dev/null", str(ROOT / "meshgrasp" / "statics")])
+    assert status == 0, out + err
+
+
+@pytest.mark.slow
+def test_mypy_is_clean_on_the_whole_package():
+    from mypy import api
+    out, err, status = api.run(["--no-incremental", "--cache-dir", "/dev/null",
+                                str(ROOT / "meshgrasp")])
     assert status == 0, out + err
