@@ -33,6 +33,7 @@ _EXPORTS: dict[str, str] = {
     "evaluate_poses": "meshgrasp.poseeval",
     "close_jaws": "meshgrasp.jaws",
     "read_poses": "meshgrasp.posefiles",
+    "generate": "meshgrasp.dataset",
     "GenerateOptions": "meshgrasp.dataset",
 }
 
@@ -42,6 +43,7 @@ if TYPE_CHECKING:  # pragma: no cover; kept equal to _EXPORTS by tests/test_pack
     # "name as name": an explicit re-export, for type checkers and linters
     from meshgrasp.contact_sets import sample_contact_sets as sample_contact_sets
     from meshgrasp.dataset import GenerateOptions as GenerateOptions
+    from meshgrasp.dataset import generate as generate
     from meshgrasp.grasps import ContactSets as ContactSets
     from meshgrasp.grasps import Grasps as Grasps
     from meshgrasp.grippers import ParallelJawGripper as ParallelJawGripper
