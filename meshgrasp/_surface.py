@@ -81,14 +81,62 @@ def _cone_directions(normals: np.ndarray, half_angle: float, per: int,
 
 def _ray_intersector(mesh: trimesh.Trimesh) -> Any:
     """trimesh's ray intersector of ``mesh``: embree (``ray_pyembree``) when embreex is
-    importable, else the pure-numpy ``ray_triangle`` (about 1000x slower). Cached on the
-    mesh, so the acceleration structure is built once per object."""
+    importable (x86_64 wheels only), else the pure-numpy ``ray_triangle`` (the same hits,
+    about 1000x slower). Cached on the mesh, so the acceleration structure is built once
+    per object."""
     return mesh.ray
 
 
 def ray_engine_name(mesh: trimesh.Trimesh) -> str:
     """Name of the trimesh ray module used for ``mesh`` (``ray_pyembree`` or ``ray_triangle``)."""
     return type(_ray_intersector(mesh)).__module__.rsplit(".", 1)[-1]
+
+
+def _first_hits(mesh: trimesh.Trimesh, origins: np.ndarray, directions: np.ndarray
+                ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The first face each ray meets ahead of its origin, whichever trimesh engine runs.
+
+    Embree reports the first hit with ``t > 0`` (in float32). trimesh's numpy engine, asked
+    for one hit, returns the nearest with ``t > -1e-6`` metres (its absolute tolerance),
+    which on a ray started just inside the surface is the starting face behind it: so every
+    hit is taken from it and the nearest with ``t >= 0`` (float64) kept, which is embree's
+    answer up to float32 round-off. Nothing else (back faces, exits) is decided here.
+
+    Parameters
+    ----------
+    mesh : trimesh.Trimesh
+    origins : (r, 3) float64, metres
+    directions : (r, 3) float64, unit
+
+    Returns
+    -------
+    tri, ray : (h,) int64
+        Hit face and ray indices, at most one hit per ray.
+    t : (h,) float64, metres
+        Distance along the ray, recomputed in float64 on the hit face's plane (not finite
+        for a face edge-on to the ray; a hair below 0 for an embree hit at the origin).
+    out : (h, 3) float64
+        Outward unit normal of the hit face (:func:`_face_normals`).
+    """
+    intersector = _ray_intersector(mesh)
+    every = type(intersector).__module__.endswith("ray_triangle")
+    tri, ray = intersector.intersects_id(origins, directions, multiple_hits=every,
+                                         return_locations=False)[:2]
+    tri = np.asarray(tri, dtype=np.int64)
+    ray = np.asarray(ray, dtype=np.int64)
+    out = _face_normals(mesh, tri)
+    d = directions[ray]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = (np.einsum("ij,ij->i", mesh.triangles[tri, 0] - origins[ray], out)
+             / np.einsum("ij,ij->i", d, out))
+    if every and len(tri):
+        ahead = np.flatnonzero(np.isfinite(t) & (t >= 0.0))
+        ahead = ahead[np.lexsort((tri[ahead], t[ahead], ray[ahead]))]
+        first = np.ones(len(ahead), dtype=bool)
+        first[1:] = ray[ahead][1:] != ray[ahead][:-1]
+        keep = ahead[first]
+        tri, ray, t, out = tri[keep], ray[keep], t[keep], out[keep]
+    return tri, ray, t, out
 
 
 def _cast_exit_rays(mesh: trimesh.Trimesh, origins: np.ndarray, directions: np.ndarray,
@@ -98,7 +146,9 @@ def _cast_exit_rays(mesh: trimesh.Trimesh, origins: np.ndarray, directions: np.n
     Returns
     -------
     ok : (r,) bool
-        The ray hit a face from inside (an exit), beyond ``min_distance``.
+        The ray's first hit (:func:`_first_hits`) is a face seen from inside (an exit),
+        beyond ``min_distance``. A first hit that enters (inner or overlapping faces) or
+        lies nearer is no exit: a later face would not be the object's surface.
     points : (r, 3) float64
         The hit, recomputed in float64 on the hit face's plane (embree works in float32).
     normals : (r, 3) float64
@@ -108,34 +158,14 @@ def _cast_exit_rays(mesh: trimesh.Trimesh, origins: np.ndarray, directions: np.n
     ok = np.zeros(r, dtype=bool)
     points = np.zeros((r, 3))
     normals = np.zeros((r, 3))
-    intersector = _ray_intersector(mesh)
-    # trimesh's numpy engine counts the starting face just behind the origin as the first
-    # hit (its tolerance): take every hit and keep the nearest exit beyond min_distance.
-    every = type(intersector).__module__.endswith("ray_triangle")
-    tri, ray, _ = intersector.intersects_id(
-        origins, directions, multiple_hits=every, return_locations=True)
+    tri, ray, t, out = _first_hits(mesh, origins, directions)
     if len(tri) == 0:
         return ok, points, normals
-    tri = np.asarray(tri, dtype=np.int64)
-    ray = np.asarray(ray, dtype=np.int64)
-    out = _face_normals(mesh, tri)
     d = directions[ray]
-    o = origins[ray]
-    along = np.einsum("ij,ij->i", d, out)
-    exiting = along > 0.0
-    v0 = mesh.triangles[tri, 0]
-    with np.errstate(divide="ignore", invalid="ignore"):
-        t = np.einsum("ij,ij->i", v0 - o, out) / along
+    exiting = np.einsum("ij,ij->i", d, out) > 0.0
     good = exiting & np.isfinite(t) & (t > min_distance)
-    if every:
-        hits = np.flatnonzero(good)
-        hits = hits[np.lexsort((t[hits], ray[hits]))]
-        first = np.ones(len(hits), dtype=bool)
-        first[1:] = ray[hits][1:] != ray[hits][:-1]
-        good = np.zeros_like(good)
-        good[hits[first]] = True
-    ray, t, out, d, o = ray[good], t[good], out[good], d[good], o[good]
+    ray, t, out, d = ray[good], t[good], out[good], d[good]
     ok[ray] = True
-    points[ray] = o + t[:, None] * d
+    points[ray] = origins[ray] + t[:, None] * d
     normals[ray] = -out
     return ok, points, normals

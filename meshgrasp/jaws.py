@@ -11,7 +11,8 @@ placed there would touch:
    ``z`` from the finger base to the fingertip. From every pad point a ray is cast along
    the closing axis towards the other finger (finger 0 at ``-x`` moves along ``+x``,
    finger 1 along ``-x``), all rays of all poses in one call of the sampler's ray engine
-   (embree through trimesh, see :func:`meshgrasp._surface.ray_engine_name`). A box finger
+   (embree through trimesh, else trimesh's numpy engine with the same first hits; see
+   :func:`meshgrasp._surface.ray_engine_name`). A box finger
    sweeps exactly its pad face, so the rays cover the swept volume up to the grid's
    resolution. A ray's hit is kept when it lies within the opening (before the other
    finger's open pad). Each finger stops at its first touch: the smallest hit distance of
@@ -78,7 +79,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from meshgrasp._checks import as_float_array, check_positive
-from meshgrasp._surface import _ray_intersector
+from meshgrasp._surface import _first_hits
 from meshgrasp.tolerances import POSE_ORTHONORMAL_TOL
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -468,18 +469,11 @@ def _cast_pads(obj: GraspObject, grid: PadGrid, poses: np.ndarray
     d_grid[:, 0] = x_axis[:, None, :]
     d_grid[:, 1] = -x_axis[:, None, :]
     flat_d = d_grid.reshape(-1, 3)
-    mesh = obj.mesh
-    tri, ray = _ray_intersector(mesh).intersects_id(flat_o, flat_d, multiple_hits=False,
-                                                    return_locations=False)
-    tri = np.asarray(tri, dtype=np.int64)
-    ray = np.asarray(ray, dtype=np.int64)
+    tri, ray, t, out = _first_hits(obj.mesh, flat_o, flat_d)
     if len(tri) == 0:
         return dist, normals, facets, points
-    out = mesh.face_normals[tri]
     o, d = flat_o[ray], flat_d[ray]
     along = np.einsum("ij,ij->i", d, out)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        t = np.einsum("ij,ij->i", mesh.triangles[tri, 0] - o, out) / along
     # A facet edge-on to the ray is never the touching feature; a hit past the other
     # finger's open pad is outside the gripper. A hit a hair behind the pad (float64
     # recompute of a float32 hit) is the pad touching: the open gripper would collide.

@@ -1,0 +1,143 @@
+"""The library gives the same answers with trimesh's numpy ray engine as with embree.
+
+embreex (embree) has wheels for x86_64 only; on an arm64 Mac or Linux aarch64 trimesh falls
+back to its pure-numpy ``ray_triangle`` engine. These tests force that engine on this
+machine (``numpy_engine``) and compare it with embree on the same seeds. Tolerance: the
+hits are recomputed in float64 on the hit face, so contacts agree to 1e-9 m; a ray through
+an edge or vertex may go either way in embree's float32, so counts may differ by 1 % (they
+agree exactly on these seeds). The comparisons skip where embreex is not installed; the
+analytic ones run on either engine.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import pathlib
+
+import numpy as np
+import pytest
+import trimesh
+from scipy.spatial.transform import Rotation
+from trimesh.ray.ray_triangle import RayMeshIntersector
+
+from meshgrasp import _surface
+from meshgrasp.grippers import ParallelJawGripper
+from meshgrasp.jaws import close_jaws
+from meshgrasp.objects import GraspObject, load_object
+from meshgrasp.poseeval import evaluate_poses
+from meshgrasp.sampling import sample_antipodal_grasps
+
+ASSETS = pathlib.Path(__file__).resolve().parents[1] / "assets"
+GRIPPER = ParallelJawGripper()
+HAS_EMBREE = importlib.util.find_spec("embreex") is not None
+needs_embree = pytest.mark.skipif(not HAS_EMBREE, reason="embreex not installed")
+COUNT_TOLERANCE = 0.01  # a ray through an edge may go either way in float32
+CONTACT_TOLERANCE = 1e-9  # metres: both engines' hits are recomputed in float64
+
+
+def numpy_engine(obj_or_mesh):
+    """Force trimesh's pure-numpy engine (what arm64 gets) on an object or a mesh."""
+    mesh = obj_or_mesh.mesh if isinstance(obj_or_mesh, GraspObject) else obj_or_mesh
+    mesh.ray = RayMeshIntersector(mesh)
+    assert _surface.ray_engine_name(mesh) == "ray_triangle"
+    return obj_or_mesh
+
+
+@pytest.fixture(scope="module", params=["mug", "torus"])
+def engines(request) -> tuple[GraspObject, GraspObject]:
+    """The same asset loaded twice: with the default engine and with the numpy engine."""
+    path = ASSETS / f"{request.param}.obj"
+    return load_object(path), numpy_engine(load_object(path))
+
+
+def assert_counts_close(a: int, b: int) -> None:
+    assert abs(a - b) <= COUNT_TOLERANCE * max(a, b), (a, b)
+
+
+@needs_embree
+def test_both_engines_sample_the_same_grasps_and_negatives(engines):
+    fast, slow = engines
+    assert _surface.ray_engine_name(fast.mesh) == "ray_pyembree"
+    kwargs = dict(negatives=0.25, rng=3, max_samples=600, return_stats=True)
+    g_fast, s_fast = sample_antipodal_grasps(fast, GRIPPER, 12, **kwargs)
+    g_slow, s_slow = sample_antipodal_grasps(slow, GRIPPER, 12, **kwargs)
+    assert s_slow.ray_engine == "ray_triangle"
+    assert s_fast.antipodal_pairs > 0.5 * s_fast.surface_samples  # sampling did work
+    for name in ("antipodal_pairs", "collision_free", "force_closure", "returned",
+                 "negatives"):
+        assert_counts_close(getattr(s_fast, name), getattr(s_slow, name))
+    if len(g_fast) == len(g_slow):
+        np.testing.assert_allclose(g_slow.contacts, g_fast.contacts, atol=CONTACT_TOLERANCE)
+        np.testing.assert_array_equal(g_slow.force_closure, g_fast.force_closure)
+
+
+@needs_embree
+def test_both_engines_close_the_jaws_the_same(engines):
+    fast, slow = engines
+    grasps = sample_antipodal_grasps(fast, GRIPPER, 8, rng=0, max_samples=400)
+    rng = np.random.default_rng(1)
+    poses = np.repeat(grasps.poses, 3, axis=0)  # perturbed: misses, touches, collisions
+    poses[:, :3, :3] = poses[:, :3, :3] @ Rotation.from_rotvec(
+        rng.normal(scale=0.2, size=(len(poses), 3))).as_matrix()
+    poses[:, :3, 3] += rng.normal(scale=0.1 * fast.characteristic_length,
+                                  size=(len(poses), 3))
+    a, b = close_jaws(fast, GRIPPER, poses), close_jaws(slow, GRIPPER, poses)
+    assert a.contact.any() and not a.contact.all()
+    np.testing.assert_array_equal(b.collides, a.collides)
+    np.testing.assert_array_equal(b.contact, a.contact)
+    np.testing.assert_allclose(b.widths[a.contact], a.widths[a.contact],
+                               atol=CONTACT_TOLERANCE)
+    np.testing.assert_array_equal(b.patch_sizes, a.patch_sizes)
+    ea, eb = (evaluate_poses(o, GRIPPER, poses, epsilon=False) for o in (fast, slow))
+    np.testing.assert_array_equal(eb.force_closure, ea.force_closure)
+    np.testing.assert_array_equal(eb.min_friction, ea.min_friction)
+
+
+# -------------------------------------------------------- either engine: analytic answers
+@pytest.fixture(params=["default", "numpy"])
+def engine(request):
+    """Mesh transform applied before casting: the default engine, or the numpy one."""
+    if request.param == "default":
+        return lambda mesh: mesh
+    return numpy_engine
+
+
+def test_every_ray_from_inside_a_convex_mesh_exits_once(engine):
+    # A closed convex surface: each interior ray leaves through exactly one face, so every
+    # ray started just inside the surface is an exit, on the surface and beyond the start.
+    mesh = engine(trimesh.creation.icosphere(subdivisions=2, radius=0.04))
+    rng = np.random.default_rng(0)
+    p, n, _ = _surface._sample_surface(mesh, 200, rng)
+    d = _surface._cone_directions(n, np.arctan(0.5), 2, rng).reshape(-1, 3)
+    ok, hits, normals = _surface._cast_exit_rays(mesh, np.repeat(p + 1e-7 * n, 2, axis=0),
+                                                 d, 2e-7)
+    assert ok.all()
+    _, distance, _ = trimesh.proximity.closest_point(mesh, hits)
+    assert distance.max() < 1e-9
+    assert np.all(np.einsum("ij,ij->i", normals, d) < 0.0)  # inward normal at the exit
+
+
+def test_a_first_hit_that_enters_is_no_exit(engine):
+    # Two overlapping boxes, not united: a ray from inside the first meets the second's
+    # entry face before the first's exit face, which lies inside solid material. The
+    # numpy engine once returned that inner face as the second contact.
+    a = trimesh.creation.box(extents=(0.04, 0.04, 0.04))
+    b = trimesh.creation.box(extents=(0.04, 0.02, 0.02))
+    b.apply_translation((0.03, 0.0, 0.0))
+    mesh = engine(trimesh.util.concatenate([a, b]))
+    origins = np.array([[-0.02 + 1e-7, 0.0, 0.0], [-0.02 + 1e-7, 0.015, 0.0]])
+    ok, hits, _ = _surface._cast_exit_rays(mesh, origins, np.array([[1.0, 0, 0]] * 2), 2e-7)
+    np.testing.assert_array_equal(ok, [False, True])  # the second ray misses box b
+    np.testing.assert_allclose(hits[1], [0.02, 0.015, 0.0], atol=1e-12)
+
+
+def test_the_face_just_behind_a_ray_origin_is_not_its_first_hit(engine):
+    # trimesh's numpy engine counts faces up to 1e-6 m behind the origin as hits (and, for
+    # one hit per ray, returns the nearest of them): the first hit must lie ahead.
+    mesh = engine(trimesh.creation.box(extents=(0.05, 0.04, 0.03)))
+    origins = np.array([[-0.025 + 5e-7, 0.001, 0.002], [0.025 - 5e-7, 0.003, -0.001]])
+    directions = np.array([[1.0, 0.0, 0.0], [-1.0, 0.0, 0.0]])
+    tri, ray, t, out = _surface._first_hits(mesh, origins, directions)
+    np.testing.assert_array_equal(ray, [0, 1])
+    np.testing.assert_allclose(t, 0.05 - 5e-7, atol=1e-12)
+    np.testing.assert_allclose(out, directions, atol=1e-12)  # the far faces, seen from inside
