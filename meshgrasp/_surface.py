@@ -2,8 +2,8 @@
 
 Private to meshgrasp: area-weighted surface samples with inward face normals, directions in
 a cone, and exit rays cast through trimesh's intersector (embree when embreex is
-importable). Used by :mod:`meshgrasp.sampling`, :mod:`meshgrasp.jaws` and
-:mod:`meshgrasp.negatives`.
+importable, else trimesh's numpy engine, with the same first hits). Used by
+:mod:`meshgrasp.sampling`, :mod:`meshgrasp.jaws` and :mod:`meshgrasp.negatives`.
 """
 
 from __future__ import annotations
@@ -12,6 +12,8 @@ import math
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
+
+from meshgrasp.tolerances import RAY_ORIGIN_TOL
 
 if TYPE_CHECKING:  # pragma: no cover
     import trimesh
@@ -96,11 +98,13 @@ def _first_hits(mesh: trimesh.Trimesh, origins: np.ndarray, directions: np.ndarr
                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """The first face each ray meets ahead of its origin, whichever trimesh engine runs.
 
-    Embree reports the first hit with ``t > 0`` (in float32). trimesh's numpy engine, asked
-    for one hit, returns the nearest with ``t > -1e-6`` metres (its absolute tolerance),
-    which on a ray started just inside the surface is the starting face behind it: so every
-    hit is taken from it and the nearest with ``t >= 0`` (float64) kept, which is embree's
-    answer up to float32 round-off. Nothing else (back faces, exits) is decided here.
+    Embree reports the first hit with ``t > 0`` in float32 (so a face within float32
+    round-off behind the origin may come first). trimesh's numpy engine, asked for one hit,
+    returns the nearest with ``t > -1e-6`` metres (its absolute tolerance), which on a ray
+    started just inside the surface is the starting face behind it: so every hit is taken
+    from it and the nearest at ``t >= 0`` kept (``t`` in float64, within
+    ``tolerances.RAY_ORIGIN_TOL`` of the origin counting as 0), which is embree's answer up
+    to float32 round-off. Nothing else (back faces, exits) is decided here.
 
     Parameters
     ----------
@@ -130,7 +134,9 @@ def _first_hits(mesh: trimesh.Trimesh, origins: np.ndarray, directions: np.ndarr
         t = (np.einsum("ij,ij->i", mesh.triangles[tri, 0] - origins[ray], out)
              / np.einsum("ij,ij->i", d, out))
     if every and len(tri):
-        ahead = np.flatnonzero(np.isfinite(t) & (t >= 0.0))
+        at_origin = RAY_ORIGIN_TOL * max(float(np.abs(origins).max()),
+                                         float(np.abs(mesh.bounds).max()))
+        ahead = np.flatnonzero(np.isfinite(t) & (t >= -at_origin))
         ahead = ahead[np.lexsort((tri[ahead], t[ahead], ray[ahead]))]
         first = np.ones(len(ahead), dtype=bool)
         first[1:] = ray[ahead][1:] != ray[ahead][:-1]

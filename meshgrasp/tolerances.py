@@ -67,6 +67,11 @@ EXACT_REFUTED_MARGIN = 1e-5
 #: characteristic length.
 SURFACE_TOL = 1e-6
 
+#: A hit of trimesh's numpy ray engine this far behind the ray's origin (relative to the
+#: largest coordinate) is at the origin: the float64 round-off of its recomputed distance.
+#: Farther behind it is dropped (that engine reports faces up to 1e-6 m behind).
+RAY_ORIGIN_TOL = 1e-12
+
 #: Normals whose largest component is below this are zero (invalid input). Normals are
 #: normalised scale-free (largest component first), so any normal float length works;
 #: this only refuses zero and subnormal vectors, whose direction is not accurate.

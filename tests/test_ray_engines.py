@@ -17,6 +17,8 @@ import pathlib
 import numpy as np
 import pytest
 import trimesh
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 from scipy.spatial.transform import Rotation
 from trimesh.ray.ray_triangle import RayMeshIntersector
 
@@ -141,3 +143,46 @@ def test_the_face_just_behind_a_ray_origin_is_not_its_first_hit(engine):
     np.testing.assert_array_equal(ray, [0, 1])
     np.testing.assert_allclose(t, 0.05 - 5e-7, atol=1e-12)
     np.testing.assert_allclose(out, directions, atol=1e-12)  # the far faces, seen from inside
+
+
+@settings(max_examples=20, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(seed=st.integers(0, 2**32 - 1), depth=st.floats(1e-7, 1e-3))
+def test_property_first_hit_in_a_box_is_the_slab_exit(engine, seed, depth):
+    # From inside a box, the first face a ray meets is where it leaves the slabs:
+    # t = min over axes of (bound - origin) / direction. Origins as near the faces as
+    # ``depth`` metres, 50 float32 steps at 0.025 m and more (the sampler's rays start
+    # 1e-5 characteristic lengths inside; nearer, embree may report the face behind).
+    half = np.array([0.025, 0.02, 0.015])
+    mesh = engine(trimesh.creation.box(extents=2 * half))
+    rng = np.random.default_rng(seed)
+    origins = rng.uniform(-half, half, size=(40, 3))
+    axis = rng.integers(0, 3, size=40)
+    side = rng.choice([-1.0, 1.0], size=40)
+    origins[np.arange(40), axis] = side * (half[axis] - depth)  # just inside a face
+    directions = rng.normal(size=(40, 3))
+    directions /= np.linalg.norm(directions, axis=1, keepdims=True)
+    with np.errstate(divide="ignore"):
+        slab = np.where(directions > 0, half - origins, -half - origins) / directions
+    expected = np.nanmin(np.where(slab >= 0, slab, np.inf), axis=1)
+    tri, ray, t, out = _surface._first_hits(mesh, origins, directions)
+    np.testing.assert_array_equal(ray, np.arange(40))
+    np.testing.assert_allclose(t, expected, rtol=0, atol=1e-9)
+    assert np.all(np.einsum("ij,ij->i", out, directions) > 0)  # every first hit exits
+
+
+def test_a_pad_resting_on_a_face_touches_it_on_the_numpy_engine():
+    # A ray whose origin lies on a face (a pad touching it): the face is its first hit at
+    # t = 0, whichever sign the float64 round-off of t takes. (Embree's float32 reports it
+    # or the next face, depending on the rounding of each ray; the open gripper touching
+    # the object is a collision there, decided by fcl.)
+    mesh = trimesh.creation.box(extents=(0.05, 0.04, 0.03))
+    rng = np.random.default_rng(0)
+    rot = Rotation.random(random_state=1).as_matrix()
+    mesh.apply_transform(np.block([[rot, np.zeros((3, 1))], [np.zeros((1, 3)), 1.0]]))
+    numpy_engine(mesh)
+    on_face = np.column_stack([np.full(100, -0.025), rng.uniform(-0.019, 0.019, 100),
+                               rng.uniform(-0.014, 0.014, 100)]) @ rot.T
+    tri, ray, t, out = _surface._first_hits(mesh, on_face, np.tile(rot[:, 0], (100, 1)))
+    np.testing.assert_array_equal(ray, np.arange(100))
+    np.testing.assert_allclose(t, 0.0, atol=1e-15)
+    np.testing.assert_allclose(out, np.tile(-rot[:, 0], (100, 1)), atol=1e-12)
