@@ -12,6 +12,7 @@ analytic ones run on either engine.
 from __future__ import annotations
 
 import importlib.util
+import json
 import pathlib
 
 import numpy as np
@@ -23,6 +24,7 @@ from scipy.spatial.transform import Rotation
 from trimesh.ray.ray_triangle import RayMeshIntersector
 
 from meshgrasp import _surface
+from meshgrasp.cli import main
 from meshgrasp.grippers import ParallelJawGripper
 from meshgrasp.jaws import close_jaws
 from meshgrasp.objects import GraspObject, load_object
@@ -93,6 +95,22 @@ def test_both_engines_close_the_jaws_the_same(engines):
     ea, eb = (evaluate_poses(o, GRIPPER, poses, epsilon=False) for o in (fast, slow))
     np.testing.assert_array_equal(eb.force_closure, ea.force_closure)
     np.testing.assert_array_equal(eb.min_friction, ea.min_friction)
+
+
+@needs_embree
+def test_the_quick_start_without_embree_prints_the_same_summary(monkeypatch, capsys):
+    # As on an arm64 Mac: every mesh trimesh makes (load, repair, rays) gets the numpy engine.
+    args = ["sample", str(ASSETS / "mug.obj"), "--count", "40", "--json"]
+    assert main(args) == 0
+    fast = json.loads(capsys.readouterr().out)
+    monkeypatch.setattr(trimesh.ray, "has_embree", False)
+    assert main(args) == 0
+    slow = json.loads(capsys.readouterr().out)
+    assert (fast["ray_engine"], slow["ray_engine"]) == ("ray_pyembree", "ray_triangle")
+    for name, count in fast["counts"].items():
+        assert_counts_close(count, slow["counts"][name])
+    for name, value in fast["epsilon"].items():
+        assert slow["epsilon"][name] == pytest.approx(value, rel=1e-6, abs=1e-12)
 
 
 # -------------------------------------------------------- either engine: analytic answers
