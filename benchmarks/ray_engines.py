@@ -1,0 +1,132 @@
+"""Ray casting without embree: trimesh's numpy engine against embree, same rays, same answers.
+
+embreex has wheels for x86_64 only; on an arm64 Mac or Linux aarch64 trimesh casts rays with
+its pure-numpy ``ray_triangle`` engine. Both run here in the same process on the same rays:
+
+* ``exit rays``: 10,000 of the sampler's rays (from just inside the surface, in the friction
+  cone) on a 5,120-face icosphere, through ``meshgrasp._surface._cast_exit_rays``;
+* ``quick start``: ``sample_antipodal_grasps`` on the bundled mug, 200 grasps, seed 0 (what
+  ``meshgrasp sample assets/mug.obj`` runs): its ``rays`` stage and the whole call;
+* ``close_jaws``: the jaws closed from those 200 poses (272 pad rays per pose).
+
+Each row gives both times, the ratio (numpy / embree) and whether the answers agree (the
+same exits and points to 1e-9 m; the same grasps; the same contacts and widths).
+
+  python benchmarks/ray_engines.py --markdown benchmarks/ray_engines_results.md
+"""
+
+from __future__ import annotations
+
+import os
+
+for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")  # one core: before numpy is imported
+
+import argparse  # noqa: E402
+import pathlib  # noqa: E402
+import platform  # noqa: E402
+import sys  # noqa: E402
+import time  # noqa: E402
+
+import numpy as np  # noqa: E402
+import trimesh  # noqa: E402
+from trimesh.ray.ray_triangle import RayMeshIntersector  # noqa: E402
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from meshgrasp import (  # noqa: E402
+    ParallelJawGripper,
+    _surface,
+    load_object,
+    sample_antipodal_grasps,
+)
+from meshgrasp.jaws import close_jaws  # noqa: E402
+
+
+def timed(fn):
+    t0 = time.perf_counter()
+    out = fn()
+    return out, time.perf_counter() - t0
+
+
+def bench_exit_rays(rays: int) -> dict:
+    fast = trimesh.creation.icosphere(subdivisions=4, radius=0.04)
+    slow = fast.copy()
+    slow.ray = RayMeshIntersector(slow)
+    rng = np.random.default_rng(0)
+    per = 4
+    p, n, _ = _surface._sample_surface(fast, rays // per, rng)
+    d = _surface._cone_directions(n, np.arctan(0.5), per, rng).reshape(-1, 3)
+    offset = 1e-5 * 0.04  # the sampler's start depth for a 4 cm object
+    o = np.repeat(p + offset * n, per, axis=0)
+    _surface._cast_exit_rays(fast, o[:10], d[:10], 2 * offset)  # build embree's BVH
+    a, t_fast = timed(lambda: _surface._cast_exit_rays(fast, o, d, 2 * offset))
+    b, t_slow = timed(lambda: _surface._cast_exit_rays(slow, o, d, 2 * offset))
+    agree = bool(np.array_equal(a[0], b[0]) and np.allclose(a[1], b[1], atol=1e-9))
+    return {"work": f"{len(o):,} exit rays, {len(fast.faces):,}-face icosphere",
+            "embree": t_fast, "numpy": t_slow, "agree": agree,
+            "note": f"{int(a[0].sum()):,} exits"}
+
+
+def bench_quick_start(count: int) -> list[dict]:
+    gripper = ParallelJawGripper()
+    path = ROOT / "assets" / "mug.obj"
+    fast, slow = load_object(path), load_object(path)
+    slow.mesh.ray = RayMeshIntersector(slow.mesh)
+    sample_antipodal_grasps(fast, gripper, 5, rng=1)  # warm: embree's BVH, fcl
+    (ga, sa), t_fast = timed(lambda: sample_antipodal_grasps(fast, gripper, count, rng=0,
+                                                             return_stats=True))
+    (gb, sb), t_slow = timed(lambda: sample_antipodal_grasps(slow, gripper, count, rng=0,
+                                                             return_stats=True))
+    same = len(ga) == len(gb) and np.allclose(ga.contacts, gb.contacts, atol=1e-9)
+    rows = [{"work": f"quick start (mug, {count} grasps, {sa.rays_cast:,} rays): rays stage",
+             "embree": sa.seconds["rays"], "numpy": sb.seconds["rays"], "agree": same,
+             "note": f"pairs {sa.antipodal_pairs}/{sb.antipodal_pairs}, force closure "
+                     f"{sa.force_closure}/{sb.force_closure}"},
+            {"work": "quick start: the whole sampler call", "embree": t_fast,
+             "numpy": t_slow, "agree": same, "note": ""}]
+    ja, t_fast = timed(lambda: close_jaws(fast, gripper, ga.poses))
+    jb, t_slow = timed(lambda: close_jaws(slow, gripper, ga.poses))
+    both = ja.contact & jb.contact
+    agree = bool(np.array_equal(ja.contact, jb.contact)
+                 and np.array_equal(ja.collides, jb.collides)
+                 and np.allclose(ja.widths[both], jb.widths[both], atol=1e-9))
+    rows.append({"work": f"close_jaws, {len(ga.poses)} poses on the mug", "embree": t_fast,
+                 "numpy": t_slow, "agree": agree,
+                 "note": f"{int(ja.contact.sum())} in contact"})
+    return rows
+
+
+def markdown(rows: list[dict]) -> str:
+    head = (f"# Ray engines: trimesh's numpy engine vs embree\n\n"
+            f"Measured {time.strftime('%Y-%m-%d %H:%M')} on {platform.machine()} (Python "
+            f"{platform.python_version()}, trimesh {trimesh.__version__}; 2 cores shared "
+            f"with other jobs, BLAS pinned to 1 thread), both engines in one process on the "
+            f"same rays. `python benchmarks/ray_engines.py`.\n\n"
+            "| work | embree s | numpy engine s | ratio | same answers | |\n"
+            "|---|---|---|---|---|---|\n")
+    body = "".join(f"| {r['work']} | {r['embree']:.4f} | {r['numpy']:.3f} | "
+                   f"{r['numpy'] / r['embree']:.0f}x | {'yes' if r['agree'] else 'NO'} | "
+                   f"{r['note']} |\n" for r in rows)
+    return head + body
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--rays", type=int, default=10_000)
+    parser.add_argument("--count", type=int, default=200)
+    parser.add_argument("--markdown", type=pathlib.Path)
+    args = parser.parse_args()
+    if _surface.ray_engine_name(trimesh.creation.box()) != "ray_pyembree":
+        sys.exit("embreex is not installed here: nothing to compare the numpy engine with")
+    rows = [bench_exit_rays(args.rays), *bench_quick_start(args.count)]
+    text = markdown(rows)
+    print(text)
+    if args.markdown:
+        args.markdown.write_text(text)
+
+
+if __name__ == "__main__":
+    main()
