@@ -172,6 +172,7 @@ def test_the_readme_states_every_exit_status_the_commands_use():
     assert stated == {0, 1, 2, 3, EXIT_SIGINT, EXIT_SIGTERM}
 
 
+@pytest.mark.slow  # a subprocess through a real pipe
 def test_a_closed_pipe_is_not_reported_as_bad_input():
     """`meshgrasp evaluate | head -c 1`: the reader leaves early; the command exits 0
     without an error line (it used to say 'error: Broken pipe' and exit 2)."""

@@ -616,10 +616,13 @@ def test_an_object_without_grasps_is_finished_with_a_status_of_its_own(tmp_path,
 
 
 def test_export_of_a_dataset_without_grasps_writes_the_columns_and_no_rows(
-        tmp_path, objects, reference, capsys):
+        tmp_path, objects, capsys):
     import pyarrow.parquet as pq
 
-    full = pq.read_schema(dataset.export_parquet(reference[0], tmp_path / "full.parquet"))
+    some = tmp_path / "some"
+    dataset.generate(objects / "box.obj", some, grasps_per_object=GRASPS, seed=7,
+                     executor="serial", progress=False)
+    full = pq.read_schema(dataset.export_parquet(some, tmp_path / "full.parquet"))
     out = _empty_dataset(tmp_path, objects)
     table = dataset.load(out)
     assert table["pose"].shape == (0, 4, 4) and table["contacts"].shape == (0, 2, 3)

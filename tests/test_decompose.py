@@ -220,6 +220,7 @@ def _raw_union(mesh):
                            np.array(out.tri_verts, dtype=np.int64), process=False)
 
 
+@pytest.mark.slow  # CoACD in a child process that aborts
 def test_a_closed_mesh_with_slivers_that_aborts_coacd_is_a_decomposition_error():
     """A valid closed mesh on which CoACD's triangle intersection asserts (SIGABRT), as
     on PyBullet's teddy2_VHACD_CHs.obj at scale 0.1 before repair removed the slivers."""

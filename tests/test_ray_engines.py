@@ -59,6 +59,7 @@ def assert_counts_close(a: int, b: int) -> None:
 
 
 @needs_embree
+@pytest.mark.slow
 def test_both_engines_sample_the_same_grasps_and_negatives(engines):
     fast, slow = engines
     assert _surface.ray_engine_name(fast.mesh) == "ray_pyembree"
@@ -76,6 +77,7 @@ def test_both_engines_sample_the_same_grasps_and_negatives(engines):
 
 
 @needs_embree
+@pytest.mark.slow
 def test_both_engines_close_the_jaws_the_same(engines):
     fast, slow = engines
     grasps = sample_antipodal_grasps(fast, GRIPPER, 8, rng=0, max_samples=400)
@@ -98,6 +100,7 @@ def test_both_engines_close_the_jaws_the_same(engines):
 
 
 @needs_embree
+@pytest.mark.slow
 def test_the_quick_start_without_embree_prints_the_same_summary(monkeypatch, capsys):
     # As on an arm64 Mac: every mesh trimesh makes (load, repair, rays) gets the numpy engine.
     args = ["sample", str(ASSETS / "mug.obj"), "--count", "40", "--json"]

@@ -19,6 +19,9 @@ NEGATIVES = 0.3
 LABEL = "grasps/qualities/flex/object_in_gripper"
 
 
+pytestmark = pytest.mark.slow  # end to end: generate, export, read back
+
+
 @pytest.fixture(scope="module")
 def recipe(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("recipe")

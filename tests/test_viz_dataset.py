@@ -206,6 +206,7 @@ def test_view_dataset_skips_an_unreadable_object_and_logs_the_rest(data_dir, tmp
     assert len(column(read_rrd(out)["/summary"], "TextDocument:text")) == 2
 
 
+@pytest.mark.slow
 def test_view_dataset_finds_moved_meshes_under_mesh_root(tmp_path, monkeypatch, capsys):
     import shutil
 
@@ -241,6 +242,7 @@ def test_view_dataset_finds_moved_meshes_under_mesh_root(tmp_path, monkeypatch, 
                  str(tmp_path / "d.rrd")]) == 2
 
 
+@pytest.mark.slow  # matplotlib renders the sheet
 def test_view_dataset_sheet_writes_a_png_grid(data_dir, tmp_path, monkeypatch, capsys):
     from PIL import Image
 
