@@ -284,3 +284,14 @@ def test_view_max_grasps_all_and_best_pick_what_is_drawn(tmp_path, monkeypatch, 
     assert "/world/grasps/forks" not in data and "/world/selected" in data
     assert main(["view", str(path), "--max-grasps", "many", "--save", str(out)]) == 2
     assert "--max-grasps must be a count or 'all', got 'many'" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("bad", [-1, 2.5, "all"])
+def test_dataset_views_refuse_a_bad_max_grasps_by_name(data_dir, tmp_path, bad):
+    from meshgrasp.viz.datasets import log_dataset
+    from meshgrasp.viz.sheet import contact_sheet
+
+    with pytest.raises(ValueError, match="max_grasps"):
+        log_dataset(data_dir, max_grasps=bad, recording=None)
+    with pytest.raises(ValueError, match="max_grasps"):
+        contact_sheet(data_dir, tmp_path / "s.png", max_grasps=bad)

@@ -32,6 +32,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from meshgrasp._checks import check_int
 from meshgrasp.dataset import grasp_files, mesh_roots
 from meshgrasp.graspfile import read_grasp_file, read_qualities
 from meshgrasp.grasps import ContactSets, Grasps
@@ -321,6 +322,8 @@ def log_dataset(folder: str | os.PathLike, *, max_grasps: int | None = 50, best:
     >>> {"/world/scene/object/mesh", "/world/scene/grasps/forks", "/summary"} <= paths
     True
     """
+    if max_grasps is not None:
+        max_grasps = check_int("max_grasps", max_grasps, minimum=0)
     rerun = rerun_sdk()
     rec = stream(recording)
     t0 = time.perf_counter()

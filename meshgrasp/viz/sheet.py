@@ -201,6 +201,8 @@ def contact_sheet(folder: str | os.PathLike, path: str | os.PathLike, *,
         raise ValueError(f"path: folder {str(path.parent)!r} does not exist")
     if max_objects is not None:
         max_objects = check_int("max_objects", max_objects, minimum=1)
+    if max_grasps is not None:
+        max_grasps = check_int("max_grasps", max_grasps, minimum=0)
     if columns is not None:
         columns = check_int("columns", columns, minimum=1)
     cell_inches = check_positive("cell_inches", cell_inches)
