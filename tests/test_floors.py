@@ -7,14 +7,47 @@ import tomllib
 ROOT = pathlib.Path(__file__).parents[1]
 
 
+#: The platform of the floor run (.ci/floors): requirements whose markers exclude it (the
+#: Apple-silicon embreex) are not pinned there.
+FLOOR_RUN = {"sys_platform": "linux", "platform_machine": "x86_64", "platform_release": "6.1.0",
+             "python_version": "3.11", "python_full_version": "3.11.7",
+             "platform_system": "Linux", "os_name": "posix", "implementation_name": "cpython",
+             "platform_python_implementation": "CPython"}
+
+
 def _floors(requirements):
-    """``{name: version}`` of each ``name>=version`` requirement (extras and markers off)."""
+    """``{name: version}`` of each ``name>=version`` requirement that applies to the floor
+    run's platform (extras off)."""
+    from packaging.requirements import Requirement
+
     out = {}
     for req in requirements:
+        marker = Requirement(req).marker
+        if marker is not None and not marker.evaluate(FLOOR_RUN):
+            continue
         m = re.match(r"^([A-Za-z0-9_.-]+)(?:\[[^\]]*\])?>=([^;,\s]+)", req)
         if m:
             out[m.group(1).lower()] = m.group(2)
     return out
+
+
+def test_apple_silicon_gets_embreex_from_its_first_arm64_wheels_on_macos_13():
+    from packaging.requirements import Requirement
+
+    project = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]
+    embree = [Requirement(r) for r in project["dependencies"] if r.startswith("embreex")]
+
+    def wanted(**platform):
+        env = {**FLOOR_RUN, **platform}
+        return [str(r.specifier) for r in embree if r.marker.evaluate(env)]
+
+    assert wanted() == [">=2.17.7.post5"]
+    mac = dict(sys_platform="darwin", platform_system="Darwin", platform_machine="arm64")
+    assert wanted(**mac, platform_release="23.4.0") == [">=4.4.0"]  # macOS 14
+    assert wanted(**mac, platform_release="21.6.0") == []  # macOS 12: no wheel
+    assert wanted(platform_machine="aarch64") == []  # Linux aarch64: no wheel
+    assert wanted(sys_platform="darwin", platform_machine="x86_64",
+                  platform_release="21.6.0") == [">=2.17.7.post5"]
 
 
 def test_every_floor_is_pinned_in_the_floor_run():
