@@ -87,7 +87,8 @@ class LinfEpsilon:
     upper : (b,) float64
         The smallest support value ``h(u)`` met (a proven upper bound).
     rounds : (b,) int64
-        Refinement rounds used (0 for grasps that are not force closure).
+        Refinement rounds used (0 for grasps that are not force closure and for those
+        answered exactly by projection, where ``lower == upper``).
     """
 
     lower: np.ndarray
@@ -236,7 +237,8 @@ def linf_epsilon(W: ArrayLike, contacts: int, *, rtol: float = LINF_EXACT_RTOL,
     rtol : float
         Stop when ``upper - lower <= rtol * upper``. The default (``LINF_EXACT_RTOL``)
         gives the exact value up to round-off; ``0.01`` a certified 1 % bracket, much
-        sooner for 4 or more contacts.
+        sooner for 4 or more contacts. Grasps with at most three internal forces (two
+        soft fingers, three point contacts) are exact by projection whatever ``rtol``.
     max_rounds : int
         Refinement rounds at most per grasp; the returned bracket is certified whatever
         the number of rounds.
