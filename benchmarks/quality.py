@@ -26,7 +26,8 @@
 Objects: PyBullet's random_urdfs meshes where pybullet is installed (``pip install
 pybullet``), else trimesh primitives. The machine is shared: read the ratios.
 
-Run: ``python benchmarks/quality.py [--quick] [--physics] [--markdown PATH]``;
+Run: ``python benchmarks/quality.py [--quick] [--physics] [--markdown PATH]`` (each table
+replaces its marked section of PATH; notes written around the markers stay);
 ``python benchmarks/quality.py --physics-only --markdown benchmarks/quality_results.md``
 replaces only the physics section of the results file.
 """
@@ -512,42 +513,58 @@ def _replace_section(path: Path, text: str, mark: tuple[str, str]) -> None:
 
 # ------------------------------------------------------------------------- main
 
-def _markdown(robust, resistance, linf, quick: bool, physics=None) -> str:
-    lines = ["# Quality benchmark (benchmarks/quality.py)", "",
-             f"{platform.processor() or platform.machine()}, {os.cpu_count()} cores, shared "
-             "with other jobs (load average "
-             f"{os.getloadavg()[0]:.1f}): absolute times are inflated, read the ratios."
-             f"{' Quick run.' if quick else ''}", "",
-             "## Robust quality (probability of force closure, 25 samples, jaws re-closed)", "",
-             "| object | faces | grasps | grasps/s (1 core) | brute force ms/grasp | ratio "
-             "| same draws equal | independent within 95% CI | mean PFC |",
-             "|---|---|---|---|---|---|---|---|---|"]
+def _mark(name: str) -> tuple[str, str]:
+    return f"<!-- quality {name} -->", f"<!-- /quality {name} -->"
+
+
+def _sections(robust, resistance, linf, quick: bool) -> list[tuple[str, str]]:
+    """``(name, markdown)`` of each generated table, between its markers: a rerun with
+    ``--markdown`` replaces them and keeps the notes written around them."""
+    head = ["# Quality benchmark (benchmarks/quality.py)", "",
+            f"{platform.processor() or platform.machine()}, {os.cpu_count()} cores, shared "
+            "with other jobs (load average "
+            f"{os.getloadavg()[0]:.1f}): absolute times are inflated, read the ratios."
+            f"{' Quick run.' if quick else ''}"]
+    rob = ["## Robust quality (probability of force closure, 25 samples, jaws re-closed)", "",
+           "| object | faces | grasps | grasps/s (1 core) | brute force ms/grasp | ratio "
+           "| same draws equal | independent within 95% CI | mean PFC |",
+           "|---|---|---|---|---|---|---|---|---|"]
     for r in robust:
-        lines.append(f"| {r['object']} | {r['faces']} | {r['grasps']} | "
-                     f"{r['grasps_per_s']:.0f} | {r['brute_ms_per_grasp']:.1f} | "
-                     f"{r['ratio']:.0f}x | {r['same_draws_equal']:.2f} | "
-                     f"{r['independent_within_ci']:.2f} | {r['mean_pfc']:.2f} |")
+        rob.append(f"| {r['object']} | {r['faces']} | {r['grasps']} | "
+                   f"{r['grasps_per_s']:.0f} | {r['brute_ms_per_grasp']:.1f} | "
+                   f"{r['ratio']:.0f}x | {r['same_draws_equal']:.2f} | "
+                   f"{r['independent_within_ci']:.2f} | {r['mean_pfc']:.2f} |")
     r = resistance
-    lines += ["", "## Resistance (LP, 26 directions, batched) vs one linprog per grasp", "",
-              "| grasps | ms/grasp | linprog ms/grasp | ratio | max rel. diff | HiGHS LP "
-              "ms/grasp (previous) | ratio | rel. diff | SOCP ms/grasp | SOCP >= LP | nonzero |",
-              "|---|---|---|---|---|---|---|---|---|---|---|",
-              f"| {r['grasps']} | {r['ms_per_grasp']:.3f} | {r['linprog_ms']:.2f} | "
-              f"{r['ratio']:.0f}x | {r['max_rel_diff']:.1e} | {r['highs_ms']:.2f} | "
-              f"{r['highs_ratio']:.0f}x | {r['highs_rel_diff']:.1e} | "
-              f"{r['socp_ms_per_grasp']:.2f} | {r['socp_ge_lp']} | {r['nonzero']:.2f} |",
-              "", "## L-infinity epsilon vs the direct Minkowski hull", "",
-              "| case | direct points | rtol | ms (median, one call) | ms/grasp (batch) "
-              "| hull refinement ms | max gap | direct ms | ratio | outside bracket |",
-              "|---|---|---|---|---|---|---|---|---|---|"]
+    res = ["## Resistance (LP, 26 directions, batched) vs one linprog per grasp", "",
+           "| grasps | ms/grasp | linprog ms/grasp | ratio | max rel. diff | HiGHS LP "
+           "ms/grasp (previous) | ratio | rel. diff | SOCP ms/grasp | SOCP >= LP | nonzero |",
+           "|---|---|---|---|---|---|---|---|---|---|---|",
+           f"| {r['grasps']} | {r['ms_per_grasp']:.3f} | {r['linprog_ms']:.2f} | "
+           f"{r['ratio']:.0f}x | {r['max_rel_diff']:.1e} | {r['highs_ms']:.2f} | "
+           f"{r['highs_ratio']:.0f}x | {r['highs_rel_diff']:.1e} | "
+           f"{r['socp_ms_per_grasp']:.2f} | {r['socp_ge_lp']} | {r['nonzero']:.2f} |"]
+    lin = ["## L-infinity epsilon vs the direct Minkowski hull", "",
+           "| case | direct points | rtol | ms (median, one call) | ms/grasp (batch) "
+           "| hull refinement ms | max gap | direct ms | ratio | outside bracket |",
+           "|---|---|---|---|---|---|---|---|---|---|"]
     for r in linf:
-        lines.append(f"| {r['case']} | {r['points']} | {r['rtol']:g} | {r['ms']:.2f} | "
-                     f"{r['batch_ms']:.2f} | {r['refine_ms']:.1f} | "
-                     f"{r['max_gap']:.1e} | {r['direct_ms']:.0f} | {r['ratio']:.0f}x | "
-                     f"{r['outside_bracket']:.1e} |")
+        lin.append(f"| {r['case']} | {r['points']} | {r['rtol']:g} | {r['ms']:.2f} | "
+                   f"{r['batch_ms']:.2f} | {r['refine_ms']:.1f} | "
+                   f"{r['max_gap']:.1e} | {r['direct_ms']:.0f} | {r['ratio']:.0f}x | "
+                   f"{r['outside_bracket']:.1e} |")
+    out = []
+    for name, lines in (("header", head), ("robust", rob), ("resistance", res),
+                        ("linf", lin)):
+        start, end = _mark(name)
+        out.append((name, "\n".join([start, *lines, end]) + "\n"))
+    return out
+
+
+def _markdown(robust, resistance, linf, quick: bool, physics=None) -> str:
+    parts = [text for _, text in _sections(robust, resistance, linf, quick)]
     if physics is not None:
-        lines += ["", _physics_markdown(physics, physics["command"]).rstrip("\n")]
-    return "\n".join(lines) + "\n"
+        parts.append(_physics_markdown(physics, physics["command"]))
+    return "\n".join(parts)
 
 
 def _physics(args) -> dict:
@@ -626,8 +643,13 @@ def main() -> None:
     physics = _physics(args) if args.physics else None
     text = _markdown(robust, resistance, linf, args.quick, physics)
     print(text)
-    if args.markdown:
-        Path(args.markdown).write_text(text)
+    if args.markdown:  # each table replaces its marked section; the notes around stay
+        path = Path(args.markdown)
+        for name, section in _sections(robust, resistance, linf, args.quick):
+            _replace_section(path, section, _mark(name))
+        if physics is not None:
+            _replace_section(path, _physics_markdown(physics, physics["command"]),
+                             _physics_mark(args.physics_set))
 
 
 if __name__ == "__main__":
