@@ -116,8 +116,9 @@ def load_object(source: Any, *, scale: float = 1.0, decompose: bool = False,
     Parameters
     ----------
     source : str, os.PathLike, trimesh.Trimesh or trimesh.Scene
-        A mesh file in any format trimesh reads (OBJ, STL, PLY, OFF, GLB, ...; a scene is
-        concatenated into one mesh), or an in-memory mesh (never modified: it is copied).
+        A mesh file in any format trimesh reads (OBJ, STL, PLY, OFF, GLB/glTF, COLLADA
+        .dae, 3MF, ...; a scene is concatenated into one mesh), or an in-memory mesh
+        (never modified: it is copied).
     scale : float
         Factor from the source's units to metres, applied to the vertices at load.
     decompose : bool

@@ -247,6 +247,7 @@ def resolve_objects(objects: str | os.PathLike | Iterable[str | os.PathLike], *,
             other = seen.setdefault(getattr(spec, attr), spec.file)
             if other != spec.file:
                 raise ValueError(f"objects: {other} and {spec.file} share the {attr} "
-                                 f"{getattr(spec, attr)!r}; give them keys in a manifest")
+                                 f"{getattr(spec, attr)!r}; give each its own key (the key "
+                                 "column of a manifest)")
     unique = {s.key: s for s in specs}
     return sorted(unique.values(), key=lambda s: s.key)

@@ -110,12 +110,20 @@ def test_scene_is_concatenated_with_its_transforms():
     np.testing.assert_allclose(obj.center_of_mass, [0.05, 0.0, 0.0], atol=1e-12)
 
 
-@pytest.mark.parametrize("ext", ["obj", "stl", "ply", "off", "glb"])
+@pytest.mark.parametrize("ext", ["obj", "stl", "ply", "off", "glb", "gltf", "dae", "3mf"])
 def test_every_format_trimesh_reads_loads(tmp_path, ext):
+    from meshgrasp.objectsets import MESH_SUFFIXES
+
+    assert f".{ext}" in MESH_SUFFIXES  # what a folder of objects picks up
     path = tmp_path / f"thing.{ext}"
-    _box().export(path)
+    if ext == "gltf":  # a .gltf beside its buffer files (trimesh's path export leaks a handle)
+        for name, data in _box().export(file_type="gltf").items():
+            (tmp_path / ("thing.gltf" if name == "model.gltf" else name)).write_bytes(data)
+    else:
+        _box().export(path)
     obj = load_object(path)
-    assert obj.mesh.volume == pytest.approx(0.1 * 0.2 * 0.3)
+    # COLLADA stores float32 vertices
+    assert obj.mesh.volume == pytest.approx(0.1 * 0.2 * 0.3, rel=1e-6)
     assert obj.source == str(path) and obj.name == "thing"
     assert load_object(path, name="other").name == "other"
 
