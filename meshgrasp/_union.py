@@ -78,11 +78,15 @@ def _solid_piece(piece: trimesh.Trimesh) -> _Solid | None:
             closed = bool(piece.is_watertight)
             if closed or piece.area >= tolerances.OPEN_PIECE_MIN_COVERAGE * hull.area:
                 return _Solid(hull, planes, not closed)
-    if piece.is_watertight and abs(piece.volume) > 0:
-        if piece.volume < 0:
-            piece = piece.copy()
-            piece.invert()
-        return _Solid(piece, None, False)
+    if piece.is_watertight:
+        # trimesh's mass properties divide by the volume, which is 0 for a flat piece
+        with np.errstate(invalid="ignore", divide="ignore"):
+            volume = float(piece.volume)
+        if volume != 0.0:
+            if volume < 0:
+                piece = piece.copy()
+                piece.invert()
+            return _Solid(piece, None, False)
     return None
 
 

@@ -143,9 +143,12 @@ def _repair_mesh(vertices: np.ndarray, faces: np.ndarray
             mesh.update_faces(unique)
     mesh.remove_unreferenced_vertices()
     before = mesh.faces.copy()
-    trimesh.repair.fix_normals(mesh, multibody=True)
-    if mesh.is_watertight and mesh.volume < 0:
-        mesh.invert()
+    # trimesh's mass properties (which fix_normals and volume read) divide by the volume,
+    # 0 for a flat closed body: no warning, the sign test below does the right thing
+    with np.errstate(invalid="ignore", divide="ignore"):
+        trimesh.repair.fix_normals(mesh, multibody=True)
+        if mesh.is_watertight and mesh.volume < 0:
+            mesh.invert()
     if mesh.faces.shape != before.shape or not np.array_equal(mesh.faces, before):
         repairs.append("fixed_winding")
     return mesh, tuple(repairs), None

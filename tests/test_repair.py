@@ -479,3 +479,17 @@ def test_a_union_that_leaves_faces_too_small_for_trimesh_is_refused_clearly():
     mesh, repairs = repair_mesh(100 * np.vstack([a.vertices, b.vertices]),
                                 np.vstack([a.faces, b.faces + len(a.vertices)]))
     assert mesh.is_watertight and "united_pieces" in repairs
+
+
+def test_a_flat_closed_piece_beside_a_solid_loads_without_numpy_warnings():
+    # a tetrahedron flattened into a plane is closed with volume 0: trimesh's mass
+    # properties divide by it (found on pybullet_data's kiva pod and mini cheetah meshes);
+    # the test run turns that warning into an error
+    box = trimesh.creation.box((0.04, 0.04, 0.04))
+    v = np.array([[0.1, 0.0, 0.0], [0.12, 0.0, 0.0], [0.11, 0.02, 0.0], [0.11, 0.007, 0.0]])
+    flat = trimesh.Trimesh(v, [[0, 1, 2], [0, 3, 1], [1, 3, 2], [0, 2, 3]], process=False)
+    assert flat.is_watertight
+    obj = load_object(trimesh.util.concatenate([box, flat]))
+    assert obj.mesh.volume == pytest.approx(0.04 ** 3, rel=1e-9)
+    alone = load_object(flat)  # no volume: a surface centroid, no warning
+    assert np.isfinite(alone.center_of_mass).all()
