@@ -312,9 +312,8 @@ def _remove_internal_faces(pieces: list[trimesh.Trimesh], solids: list[_Solid | 
     mesh.merge_vertices()
     mesh.update_faces(mesh.nondegenerate_faces())
     mesh.remove_unreferenced_vertices()
-    logger.warning("could not unite the mesh's overlapping pieces (%s); cut away the parts "
-                   "of faces inside other pieces instead (the mesh is open where pieces "
-                   "meet)", reason)
+    logger.warning("could not unite the mesh's pieces (%s); cut away the parts of faces "
+                   "inside other pieces instead (the mesh is open where pieces meet)", reason)
     repairs.append("removed_internal_faces")
     return mesh
 
