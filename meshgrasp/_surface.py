@@ -83,9 +83,9 @@ def _cone_directions(normals: np.ndarray, half_angle: float, per: int,
 
 def _ray_intersector(mesh: trimesh.Trimesh) -> Any:
     """trimesh's ray intersector of ``mesh``: embree (``ray_pyembree``) when embreex is
-    importable (x86_64 wheels only), else the pure-numpy ``ray_triangle`` (the same first
-    hits through :func:`_first_hits`, 100 to 1000 times slower). Cached on the mesh, so the
-    acceleration structure is built once per object."""
+    importable (wheels for x86_64, and for Apple silicon on macOS 13+), else the pure-numpy
+    ``ray_triangle`` (the same first hits through :func:`_first_hits`, 100 to 1000 times
+    slower). Cached on the mesh, so the acceleration structure is built once per object."""
     return mesh.ray
 
 
