@@ -71,7 +71,7 @@ def _versions() -> dict[str, str]:
 
     out = {"python": sys.version.split()[0], "meshgrasp": __version__}
     for dist in ("numpy", "scipy", "trimesh", "python-fcl", "h5py", "coacd", "manifold3d",
-                 "embreex", "highspy", "clarabel"):
+                 "embreex", "pyemblite", "highspy", "clarabel"):
         try:
             out[dist] = metadata.version(dist)
         except metadata.PackageNotFoundError:

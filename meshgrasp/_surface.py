@@ -1,14 +1,18 @@
 """Surface points and rays on a triangle mesh: what the samplers and the jaws share.
 
 Private to meshgrasp: area-weighted surface samples with inward face normals, directions in
-a cone, and exit rays cast through trimesh's intersector (embree when embreex is
-importable, else trimesh's numpy engine, with the same first hits). Used by
-:mod:`meshgrasp.sampling`, :mod:`meshgrasp.jaws` and :mod:`meshgrasp.negatives`.
+a cone, and exit rays. Rays go to embree: through trimesh where embreex is installed
+(x86_64, Apple silicon on macOS 13+), else through pyemblite (its own Embree 4 build, with
+wheels for Linux aarch64 and older Apple-silicon macOS), else trimesh's numpy engine; all
+three give the same first hits (:func:`_first_hits`). Used by :mod:`meshgrasp.sampling`,
+:mod:`meshgrasp.jaws` and :mod:`meshgrasp.negatives`.
 """
 
 from __future__ import annotations
 
+import importlib.util
 import math
+import weakref
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -84,13 +88,50 @@ def _cone_directions(normals: np.ndarray, half_angle: float, per: int,
 def _ray_intersector(mesh: trimesh.Trimesh) -> Any:
     """trimesh's ray intersector of ``mesh``: embree (``ray_pyembree``) when embreex is
     importable (wheels for x86_64, and for Apple silicon on macOS 13+), else the pure-numpy
-    ``ray_triangle`` (the same first hits through :func:`_first_hits`, 100 to 1000 times
-    slower). Cached on the mesh, so the acceleration structure is built once per object."""
+    ``ray_triangle``. Cached on the mesh, so the acceleration structure is built once per
+    object."""
     return mesh.ray
 
 
+#: Use pyemblite where trimesh has only its numpy engine (tests switch it off to check
+#: the numpy engine itself).
+USE_PYEMBLITE = importlib.util.find_spec("pyemblite") is not None
+
+# pyemblite scenes by mesh: built once per mesh and its content (trimesh's hash, cached
+# until the mesh changes), dropped with it; a scene cannot be pickled, so it is not stored
+# on the mesh, which may travel to a worker
+_SCENES: dict[int, tuple[weakref.ref, int, Any]] = {}
+
+
+def _emblite_scene(mesh: trimesh.Trimesh) -> Any | None:
+    """A pyemblite scene of ``mesh``'s triangles when trimesh would use its numpy engine
+    and pyemblite is installed; None otherwise."""
+    if not USE_PYEMBLITE or not _is_numpy_engine(_ray_intersector(mesh)):
+        return None
+    key, content = id(mesh), hash(mesh)
+    cached = _SCENES.get(key)
+    if cached is not None and cached[0]() is mesh and cached[1] == content:
+        return cached[2]
+    from pyemblite import rtcore_scene
+    from pyemblite.mesh_construction import TriangleMesh
+
+    scene = rtcore_scene.EmbreeScene()
+    TriangleMesh(scene=scene, vertices=np.ascontiguousarray(mesh.triangles, dtype=np.float32))
+    if cached is None:
+        weakref.finalize(mesh, _SCENES.pop, key, None)
+    _SCENES[key] = (weakref.ref(mesh), content, scene)
+    return scene
+
+
+def _is_numpy_engine(intersector: Any) -> bool:
+    return type(intersector).__module__.endswith("ray_triangle")
+
+
 def ray_engine_name(mesh: trimesh.Trimesh) -> str:
-    """Name of the trimesh ray module used for ``mesh`` (``ray_pyembree`` or ``ray_triangle``)."""
+    """The ray engine used for ``mesh``: ``ray_pyembree`` (embreex through trimesh),
+    ``pyemblite`` or ``ray_triangle`` (trimesh's numpy engine)."""
+    if _emblite_scene(mesh) is not None:
+        return "pyemblite"
     return type(_ray_intersector(mesh)).__module__.rsplit(".", 1)[-1]
 
 
@@ -98,8 +139,9 @@ def _first_hits(mesh: trimesh.Trimesh, origins: np.ndarray, directions: np.ndarr
                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """The first face each ray meets ahead of its origin, whichever trimesh engine runs.
 
-    Embree reports the first hit with ``t > 0`` in float32 (so a face within float32
-    round-off behind the origin may come first). trimesh's numpy engine, asked for one hit,
+    Embree (through embreex or pyemblite) reports the first hit with ``t > 0`` in float32
+    (so a face within float32 round-off behind the origin may come first). trimesh's numpy
+    engine, asked for one hit,
     returns the nearest with ``t > -1e-6`` metres (its absolute tolerance), which on a ray
     started just inside the surface is the starting face behind it: so every hit is taken
     from it and the nearest at ``t >= 0`` kept (``t`` in float64, within
@@ -122,12 +164,21 @@ def _first_hits(mesh: trimesh.Trimesh, origins: np.ndarray, directions: np.ndarr
     out : (h, 3) float64
         Outward unit normal of the hit face (:func:`_face_normals`).
     """
-    intersector = _ray_intersector(mesh)
-    every = type(intersector).__module__.endswith("ray_triangle")
-    tri, ray = intersector.intersects_id(origins, directions, multiple_hits=every,
-                                         return_locations=False)[:2]
-    tri = np.asarray(tri, dtype=np.int64)
-    ray = np.asarray(ray, dtype=np.int64)
+    scene = _emblite_scene(mesh)
+    every = False
+    if scene is not None:  # embree's first hit with t > 0, as through embreex
+        hit = scene.run(np.ascontiguousarray(origins, dtype=np.float32),
+                        np.ascontiguousarray(directions, dtype=np.float32), output=1)
+        prim = np.asarray(hit["primID"], dtype=np.int64)
+        ray = np.flatnonzero(np.asarray(hit["geomID"]) != -1)
+        tri = prim[ray]
+    else:
+        intersector = _ray_intersector(mesh)
+        every = _is_numpy_engine(intersector)
+        tri, ray = intersector.intersects_id(origins, directions, multiple_hits=every,
+                                             return_locations=False)[:2]
+        tri = np.asarray(tri, dtype=np.int64)
+        ray = np.asarray(ray, dtype=np.int64)
     out = _face_normals(mesh, tri)
     d = directions[ray]
     with np.errstate(divide="ignore", invalid="ignore"):

@@ -11,8 +11,8 @@ placed there would touch:
    ``z`` from the finger base to the fingertip. From every pad point a ray is cast along
    the closing axis towards the other finger (finger 0 at ``-x`` moves along ``+x``,
    finger 1 along ``-x``), all rays of all poses in one call of the sampler's ray engine
-   (embree through trimesh, else trimesh's numpy engine with the same first hits; see
-   :func:`meshgrasp._surface.ray_engine_name`). A box finger
+   (embree through embreex or pyemblite, else trimesh's numpy engine, with the same first
+   hits; see :func:`meshgrasp._surface.ray_engine_name`). A box finger
    sweeps exactly its pad face, so the rays cover the swept volume up to the grid's
    resolution. A ray's hit is kept when it lies within the opening (before the other
    finger's open pad). Each finger stops at its first touch: the smallest hit distance of

@@ -84,8 +84,9 @@ class SamplingStats:
         Wall time per stage: ``sample`` (surface points and ray directions), ``rays``,
         ``pairs`` (filters and poses), ``collision``, ``scoring``, ``total``.
     ray_engine : str
-        The trimesh ray intersector used (``ray_pyembree`` when embreex is importable,
-        else ``ray_triangle``).
+        The ray engine used (:func:`meshgrasp._surface.ray_engine_name`): ``ray_pyembree``
+        (embreex through trimesh), ``pyemblite`` or ``ray_triangle`` (trimesh's numpy
+        engine).
     negatives : int
         Returned grasps drawn by the negatives' source (``negatives=``; 0 without it).
     """

@@ -31,23 +31,25 @@ def _floors(requirements):
     return out
 
 
-def test_apple_silicon_gets_embreex_from_its_first_arm64_wheels_on_macos_13():
+def test_every_platform_with_a_wheel_gets_one_embree_binding():
     from packaging.requirements import Requirement
 
     project = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]
-    embree = [Requirement(r) for r in project["dependencies"] if r.startswith("embreex")]
+    engines = [Requirement(r) for r in project["dependencies"]
+               if r.startswith(("embreex", "pyemblite"))]
 
     def wanted(**platform):
         env = {**FLOOR_RUN, **platform}
-        return [str(r.specifier) for r in embree if r.marker.evaluate(env)]
+        return [f"{r.name}{r.specifier}" for r in engines if r.marker.evaluate(env)]
 
-    assert wanted() == [">=2.17.7.post5"]
+    # one embree binding on every platform that has a wheel of either
+    assert wanted() == ["embreex>=2.17.7.post5"]
     mac = dict(sys_platform="darwin", platform_system="Darwin", platform_machine="arm64")
-    assert wanted(**mac, platform_release="23.4.0") == [">=4.4.0"]  # macOS 14
-    assert wanted(**mac, platform_release="21.6.0") == []  # macOS 12: no wheel
-    assert wanted(platform_machine="aarch64") == []  # Linux aarch64: no wheel
+    assert wanted(**mac, platform_release="23.4.0") == ["embreex>=4.4.0"]  # macOS 14
+    assert wanted(**mac, platform_release="21.6.0") == ["pyemblite>=0.2.9"]  # macOS 12
+    assert wanted(platform_machine="aarch64") == ["pyemblite>=0.2.9"]  # Linux aarch64
     assert wanted(sys_platform="darwin", platform_machine="x86_64",
-                  platform_release="21.6.0") == [">=2.17.7.post5"]
+                  platform_release="21.6.0") == ["embreex>=2.17.7.post5"]
 
 
 def test_every_floor_is_pinned_in_the_floor_run():

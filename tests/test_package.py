@@ -129,7 +129,7 @@ W = st.wrench_matrix(p, n, friction=0.5, torsion=0.002, num_edges=8)
 assert st.is_force_closure(W) and st.epsilon_quality(W) > 0
 assert st.is_force_closure_exact(p, n, friction=0.5, torsion=0.002)
 st.closure_and_epsilon(W[None])
-heavy = {"trimesh", "fcl", "rerun", "h5py", "coacd", "mujoco", "embreex", "manifold3d"}
+heavy = {"trimesh", "fcl", "rerun", "h5py", "coacd", "mujoco", "embreex", "pyemblite", "manifold3d"}
 print(sorted(heavy & {m.split(".")[0] for m in sys.modules}))
 """
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,

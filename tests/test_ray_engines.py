@@ -1,8 +1,10 @@
-"""The library gives the same answers with trimesh's numpy ray engine as with embree.
+"""The library gives the same answers with every ray engine: embree through trimesh
+(embreex), embree through pyemblite, and trimesh's numpy engine.
 
-embreex (embree) has wheels for x86_64 only; on an arm64 Mac or Linux aarch64 trimesh falls
-back to its pure-numpy ``ray_triangle`` engine. These tests force that engine on this
-machine (``numpy_engine``) and compare it with embree on the same seeds. Tolerance: the
+embreex has wheels for x86_64 and for Apple silicon on macOS 13+; elsewhere (Linux aarch64)
+the library casts through pyemblite where it is installed, else through trimesh's
+pure-numpy ``ray_triangle`` engine. These tests force those engines on this machine
+(``force_engine``) and compare them with embreex on the same seeds. Tolerance: the
 hits are recomputed in float64 on the hit face, so contacts agree to 1e-9 m; a ray through
 an edge or vertex may go either way in embree's float32, so counts may differ by 1 % (they
 agree exactly on these seeds). The comparisons skip where embreex is not installed; the
@@ -35,23 +37,39 @@ ASSETS = pathlib.Path(__file__).resolve().parents[1] / "assets"
 GRIPPER = ParallelJawGripper()
 HAS_EMBREE = importlib.util.find_spec("embreex") is not None
 needs_embree = pytest.mark.skipif(not HAS_EMBREE, reason="embreex not installed")
+HAS_EMBLITE = importlib.util.find_spec("pyemblite") is not None
+# the test extra installs pyemblite on Linux x86_64, so CI runs these
+needs_emblite = pytest.mark.skipif(not HAS_EMBLITE, reason="pyemblite not installed (the "
+                                   "test extra installs it on Linux x86_64)")
+SLOW_ENGINES = ["numpy", pytest.param("pyemblite", marks=needs_emblite)]
 COUNT_TOLERANCE = 0.01  # a ray through an edge may go either way in float32
 CONTACT_TOLERANCE = 1e-9  # metres: both engines' hits are recomputed in float64
 
 
-def numpy_engine(obj_or_mesh):
-    """Force trimesh's pure-numpy engine (what arm64 gets) on an object or a mesh."""
+def force_engine(obj_or_mesh, kind, monkeypatch):
+    """Give an object or a mesh what a machine without embreex has: trimesh's numpy engine,
+    with the library's rays through pyemblite (``kind="pyemblite"``) or not (``"numpy"``).
+    Meshes with embreex are not affected by the switch."""
     mesh = obj_or_mesh.mesh if isinstance(obj_or_mesh, GraspObject) else obj_or_mesh
     mesh.ray = RayMeshIntersector(mesh)
-    assert _surface.ray_engine_name(mesh) == "ray_triangle"
+    monkeypatch.setattr(_surface, "USE_PYEMBLITE", kind == "pyemblite")
+    assert _surface.ray_engine_name(mesh) == ("pyemblite" if kind == "pyemblite"
+                                              else "ray_triangle")
     return obj_or_mesh
 
 
 @pytest.fixture(scope="module", params=["mug", "torus"])
-def engines(request) -> tuple[GraspObject, GraspObject]:
-    """The same asset loaded twice: with the default engine and with the numpy engine."""
+def assets(request) -> tuple[GraspObject, GraspObject]:
+    """The same asset loaded twice: one to keep embreex, one to force another engine on."""
     path = ASSETS / f"{request.param}.obj"
-    return load_object(path), numpy_engine(load_object(path))
+    return load_object(path), load_object(path)
+
+
+@pytest.fixture(params=SLOW_ENGINES)
+def engines(request, assets, monkeypatch) -> tuple[GraspObject, GraspObject]:
+    """An asset with embreex, and the same asset on the numpy engine or pyemblite."""
+    fast, slow = assets
+    return fast, force_engine(slow, request.param, monkeypatch)
 
 
 def assert_counts_close(a: int, b: int) -> None:
@@ -66,7 +84,7 @@ def test_both_engines_sample_the_same_grasps_and_negatives(engines):
     kwargs = dict(negatives=0.25, rng=3, max_samples=600, return_stats=True)
     g_fast, s_fast = sample_antipodal_grasps(fast, GRIPPER, 12, **kwargs)
     g_slow, s_slow = sample_antipodal_grasps(slow, GRIPPER, 12, **kwargs)
-    assert s_slow.ray_engine == "ray_triangle"
+    assert s_slow.ray_engine in ("ray_triangle", "pyemblite")
     assert s_fast.antipodal_pairs > 0.5 * s_fast.surface_samples  # sampling did work
     for name in ("antipodal_pairs", "collision_free", "force_closure", "returned",
                  "negatives"):
@@ -101,15 +119,19 @@ def test_both_engines_close_the_jaws_the_same(engines):
 
 @needs_embree
 @pytest.mark.slow
-def test_the_quick_start_without_embree_prints_the_same_summary(monkeypatch, capsys):
-    # As on an arm64 Mac: every mesh trimesh makes (load, repair, rays) gets the numpy engine.
+@pytest.mark.parametrize("kind", SLOW_ENGINES)
+def test_the_quick_start_without_embree_prints_the_same_summary(monkeypatch, capsys, kind):
+    # As on Linux aarch64: every mesh trimesh makes (load, repair, rays) gets the numpy
+    # engine; the library's own rays go through pyemblite where it is installed.
     args = ["sample", str(ASSETS / "mug.obj"), "--count", "40", "--json"]
     assert main(args) == 0
     fast = json.loads(capsys.readouterr().out)
     monkeypatch.setattr(trimesh.ray, "has_embree", False)
+    monkeypatch.setattr(_surface, "USE_PYEMBLITE", kind == "pyemblite")
     assert main(args) == 0
     slow = json.loads(capsys.readouterr().out)
-    assert (fast["ray_engine"], slow["ray_engine"]) == ("ray_pyembree", "ray_triangle")
+    assert fast["ray_engine"] == "ray_pyembree"
+    assert slow["ray_engine"] == ("pyemblite" if kind == "pyemblite" else "ray_triangle")
     for name, count in fast["counts"].items():
         assert_counts_close(count, slow["counts"][name])
     for name, value in fast["epsilon"].items():
@@ -117,12 +139,13 @@ def test_the_quick_start_without_embree_prints_the_same_summary(monkeypatch, cap
 
 
 # -------------------------------------------------------- either engine: analytic answers
-@pytest.fixture(params=["default", "numpy"])
-def engine(request):
-    """Mesh transform applied before casting: the default engine, or the numpy one."""
+@pytest.fixture(params=["default", *SLOW_ENGINES])
+def engine(request, monkeypatch):
+    """Mesh transform applied before casting: the default engine, the numpy one, or
+    pyemblite."""
     if request.param == "default":
         return lambda mesh: mesh
-    return numpy_engine
+    return lambda mesh: force_engine(mesh, request.param, monkeypatch)
 
 
 def test_every_ray_from_inside_a_convex_mesh_exits_once(engine):
@@ -191,7 +214,7 @@ def test_property_first_hit_in_a_box_is_the_slab_exit(engine, seed, depth):
     assert np.all(np.einsum("ij,ij->i", out, directions) > 0)  # every first hit exits
 
 
-def test_a_pad_resting_on_a_face_touches_it_on_the_numpy_engine():
+def test_a_pad_resting_on_a_face_touches_it_on_the_numpy_engine(monkeypatch):
     # A ray whose origin lies on a face (a pad touching it): the face is its first hit at
     # t = 0, whichever sign the float64 round-off of t takes. (Embree's float32 reports it
     # or the next face, depending on the rounding of each ray; the open gripper touching
@@ -200,10 +223,24 @@ def test_a_pad_resting_on_a_face_touches_it_on_the_numpy_engine():
     rng = np.random.default_rng(0)
     rot = Rotation.random(random_state=1).as_matrix()
     mesh.apply_transform(np.block([[rot, np.zeros((3, 1))], [np.zeros((1, 3)), 1.0]]))
-    numpy_engine(mesh)
+    force_engine(mesh, "numpy", monkeypatch)
     on_face = np.column_stack([np.full(100, -0.025), rng.uniform(-0.019, 0.019, 100),
                                rng.uniform(-0.014, 0.014, 100)]) @ rot.T
     tri, ray, t, out = _surface._first_hits(mesh, on_face, np.tile(rot[:, 0], (100, 1)))
     np.testing.assert_array_equal(ray, np.arange(100))
     np.testing.assert_allclose(t, 0.0, atol=1e-15)
     np.testing.assert_allclose(out, np.tile(-rot[:, 0], (100, 1)), atol=1e-12)
+
+
+@needs_emblite
+def test_pyemblite_scenes_follow_their_mesh_and_stay_off_it(monkeypatch):
+    import pickle
+
+    mesh = force_engine(trimesh.creation.box(extents=(0.04, 0.04, 0.04)), "pyemblite",
+                        monkeypatch)
+    origin, ahead = np.zeros((1, 3)), np.array([[1.0, 0.0, 0.0]])
+    assert _surface._first_hits(mesh, origin, ahead)[2] == pytest.approx([0.02])
+    mesh.apply_translation((0.01, 0.0, 0.0))  # the scene is rebuilt for the moved mesh
+    assert _surface._first_hits(mesh, origin, ahead)[2] == pytest.approx([0.03])
+    again = pickle.loads(pickle.dumps(mesh))  # nothing unpicklable was put on the mesh
+    assert len(again.faces) == len(mesh.faces)

@@ -272,6 +272,7 @@ def test_pure_numpy_ray_engine_gives_the_same_grasps(box, monkeypatch):
     fast = sample_antipodal_grasps(box, GRIPPER, 10, rng=4)
     slow_engine = RayMeshIntersector(box.mesh)
     monkeypatch.setattr(_surface, "_ray_intersector", lambda mesh: slow_engine)
+    monkeypatch.setattr(_surface, "USE_PYEMBLITE", False)  # the numpy engine itself
     assert sampling.ray_engine_name(box.mesh) == "ray_triangle"
     slow = sample_antipodal_grasps(box, GRIPPER, 10, rng=4)
     np.testing.assert_allclose(slow.contacts, fast.contacts, atol=1e-9)
