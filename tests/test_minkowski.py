@@ -102,7 +102,7 @@ def test_ray_exits_lie_on_the_boundary():
     W = _closure_W(rng, 2, 0.005, 8)
     A, b, live, _ = _rows(W, 2)
     V = rng.normal(size=(6, 6))
-    t = _minkowski.ray_exits(A, b, live, V)[0]
+    t = np.array([_minkowski.first_exit(A, b, live, v[None])[0] for v in V])
     assert np.all(np.isfinite(t)) and np.all(t > 0)
     for tk, v in zip(t, V, strict=True):
         assert _in_set(W, 2, (1 - 1e-6) * tk * v)

@@ -15,7 +15,8 @@ Redundant rows are valid inequalities too, so
 
 * the largest origin-centred ball in ``S`` has radius ``min_r b_r / |a_r|`` (a ball lies
   in a half-space exactly when its radius is at most the offset), and
-* the ray ``t v`` leaves ``S`` at ``t = min {b_r / (a_r . v) : a_r . v > 0}``,
+* the ray ``t v`` leaves ``S`` at ``t = min {b_r / (a_r . v) : a_r . v > 0}``
+  (:func:`first_exit`),
 
 exactly, with no hull and no LP. Each elimination multiplies the row count by about a
 quarter of itself (less with Chernikov's rule, below), so this is for ``k <= 3``: two soft
@@ -303,40 +304,19 @@ def inradius(A: list[np.ndarray], b: list[np.ndarray], live: list[np.ndarray]) -
     return np.concatenate(out) if out else np.zeros(0)
 
 
-def ray_exits(A: list[np.ndarray], b: list[np.ndarray], live: list[np.ndarray],
-              V: np.ndarray) -> np.ndarray:
-    """Where each ray ``t v_k`` (``t >= 0``) leaves each set.
+def first_exit(A: list[np.ndarray], b: list[np.ndarray], live: list[np.ndarray],
+               V: np.ndarray) -> np.ndarray:
+    """Where the first of the rays ``t v_k`` (``t >= 0``) leaves each set.
+
+    A ray leaves at ``min {b_r / (a_r . v_k) : a_r . v_k > 0}``, and
+    ``min_k min_r b_r / (a_r . v_k) = min_r b_r / max_k a_r . v_k``, so each row needs only
+    its largest projection (over rows with ``max_k a_r . v_k > 0``; a projection below
+    round-off of a unit row never bounds a ray).
 
     Parameters
     ----------
     V : (K, dim) float64
         Ray directions (the same for every grasp).
-
-    Returns
-    -------
-    (b, K) float64
-        ``min {b_r / (a_r . v_k) : a_r . v_k > 0}``, ``inf`` where no row bounds the ray.
-    """
-    out = []
-    tol = 1e-12 * np.linalg.norm(V, axis=1)
-    for Ab, bb, lb in zip(A, b, live, strict=True):
-        av = Ab @ V.T
-        # exit = 1 / max_r (a_r . v / b_r); a_r . v below round-off of a unit row never
-        # bounds the ray, and 0 * inf = NaN, which fmax skips
-        av = np.where(lb[..., None] & (av > tol), av, 0.0)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            # every b is >= 0 in exact arithmetic: a round-off negative is a 0
-            rate = np.fmax.reduce(av * (1.0 / np.maximum(bb, 0.0))[..., None], axis=1)
-            out.append(1.0 / np.nan_to_num(rate, nan=0.0))
-    return np.concatenate(out) if out else np.zeros((0, len(V)))
-
-
-def first_exit(A: list[np.ndarray], b: list[np.ndarray], live: list[np.ndarray],
-               V: np.ndarray) -> np.ndarray:
-    """``min_k`` of :func:`ray_exits`: the first of the rays ``t v_k`` to leave each set.
-
-    ``min_k min_r b_r / (a_r . v_k) = min_r b_r / max_k a_r . v_k``, so each row needs only
-    its largest projection (over rows with ``max_k a_r . v_k > 0``).
 
     Returns
     -------
@@ -349,6 +329,8 @@ def first_exit(A: list[np.ndarray], b: list[np.ndarray], live: list[np.ndarray],
         top = (Ab @ V.T).max(axis=-1)
         top = np.where(lb & (top > tol), top, 0.0)
         with np.errstate(divide="ignore", invalid="ignore"):
+            # 1 / exit; every b is >= 0 in exact arithmetic (a round-off negative is a 0),
+            # and 0 / 0 = NaN, which fmax skips
             rate = np.fmax.reduce(top / np.maximum(bb, 0.0), axis=1)
             out.append(1.0 / np.nan_to_num(rate, nan=0.0))
     return np.concatenate(out) if out else np.zeros(0)
