@@ -9,7 +9,7 @@ from __future__ import annotations
 import dataclasses
 import logging
 from collections.abc import Iterator
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -467,7 +467,7 @@ def _without_slivers(united: trimesh.Trimesh) -> trimesh.Trimesh:
     extent = float(np.ptp(united.vertices, axis=0).max())
     for factor in (0.01, 0.1, 1.0):
         step = max(tol.merge, factor * tolerances.UNION_SLIVER_TOL * extent)
-        out = solid.simplify(step).to_mesh64()
+        out = _precise_to(solid, step / extent).simplify(step).to_mesh64()
         mesh = trimesh.Trimesh(np.array(out.vert_properties[:, :3], dtype=np.float64),
                                np.array(out.tri_verts, dtype=np.int64), process=False)
         if len(mesh.faces) == 0 or not mesh.is_watertight:
@@ -476,3 +476,15 @@ def _without_slivers(united: trimesh.Trimesh) -> trimesh.Trimesh:
         if not _has_slivers(mesh):
             break
     return united
+
+
+def _precise_to(solid: Any, relative: float) -> Any:
+    """``solid`` with manifold3d's relative precision set to ``relative`` (of its extent).
+
+    manifold3d 4 gives a manifold read from ``Mesh64`` the finest precision and bounds
+    ``simplify``'s tolerance below by it only: edges whose collapse moves the surface by
+    less than the tolerance but more than the precision are kept, slivers included. Before
+    4 (no ``with_precision``) ``simplify`` itself collapsed them.
+    """
+    with_precision = getattr(solid, "with_precision", None)
+    return solid if with_precision is None else with_precision(relative)
