@@ -55,10 +55,23 @@ def test_every_platform_with_a_wheel_gets_one_embree_binding():
 def test_every_floor_is_pinned_in_the_floor_run():
     project = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]
     extras = project["optional-dependencies"]
-    declared = _floors(project["dependencies"] + extras["dask"] + extras["parquet"])
+    declared = _floors(project["dependencies"] + extras["dask"] + extras["parquet"]
+                       + extras["physics"])
     pinned = {}
     for line in (ROOT / ".ci" / "floors.txt").read_text().splitlines():
         m = re.match(r"^([A-Za-z0-9_.-]+)(?:\[[^\]]*\])?==(\S+)$", line.split("#")[0].strip())
         if m:
             pinned[m.group(1).lower()] = m.group(2)
     assert declared and {k: pinned.get(k) for k in declared} == declared
+
+
+def test_the_floor_run_installs_every_extra_that_ci_installs():
+    """A floor run without an extra CI installs stops at collection (the physics tests
+    once did: the floor venv had no mujoco)."""
+
+    def extras(script):
+        found = re.findall(r"-e '\.\[([a-z,]+)\]'", (ROOT / ".ci" / script).read_text())
+        assert len(found) == 1, script
+        return set(found[0].split(","))
+
+    assert extras("run") <= extras("floors")
