@@ -53,18 +53,21 @@ does not record creation times by default).
 
 from __future__ import annotations
 
-import contextlib
 import dataclasses
 import json
 import os
 import pathlib
-import secrets
-from collections.abc import Iterator
 from typing import Any
 
 import numpy as np
 
 from meshgrasp import __version__
+from meshgrasp._files import (
+    atomic_path,  # noqa: F401 - its old home; callers import it here
+    hdf5_image,
+    write_bytes,
+)
+from meshgrasp._strict_json import dumps as json_dumps
 from meshgrasp.grasps import ContactSets, Grasps
 
 __all__ = ["GraspFile", "write_grasp_file", "read_grasp_file", "read_qualities",
@@ -174,10 +177,10 @@ def _write(f: Any, grasps: Grasps | ContactSets, obj: Any, gripper: dict,
         gr["max_width"] = gripper["max_width"]
     if "tcp_offset" in gripper:
         gr["tcp_offset"] = gripper["tcp_offset"]
-    gr["geometry"] = json.dumps(gripper.get("geometry", {}), sort_keys=True)
+    gr["geometry"] = json_dumps(gripper.get("geometry", {}), sort_keys=True)
 
     m = f.create_group("meta")
-    m["params"] = json.dumps(params, sort_keys=True, default=_json_default)
+    m["params"] = json_dumps(params, sort_keys=True, default=_json_default)
     m["meshgrasp_version"] = __version__
 
 
@@ -240,8 +243,6 @@ def write_grasp_file(path: str | os.PathLike, grasps: Grasps | ContactSets, *, o
     pathlib.Path
         ``path``, which exists only once the file is complete.
     """
-    import h5py
-
     if not isinstance(grasps, Grasps | ContactSets):
         raise ValueError(f"grasps must be Grasps or ContactSets, got {type(grasps).__name__}")
     path = pathlib.Path(path)
@@ -261,87 +262,69 @@ def write_grasp_file(path: str | os.PathLike, grasps: Grasps | ContactSets, *, o
         raise ValueError("success_source given without success")
     if isinstance(grasps, Grasps):
         gripper_info = _with_tcp_offset(gripper_info, grasps)
-    json.dumps(params, default=_json_default)  # fail before touching the disk
-    with atomic_path(path, fsync=True) as tmp:
-        with h5py.File(tmp, "w") as f:
-            _write(f, grasps, obj, gripper_info, params, labels)
-    return path
-
-
-def _new_temp_file(path: pathlib.Path) -> str:
-    """Create an empty, uniquely named hidden file ``.NAME.XXXXXXXX.tmp`` beside ``path``.
-
-    It is created with mode ``0o666`` so that the kernel applies the umask (or the folder's
-    default ACL) as for any new file: ``tempfile.mkstemp`` makes 0600 files, which the
-    rename would keep, and reading the umask means setting it (``os.umask``), which races
-    other threads of the process.
-    """
-    for _ in range(100):
-        tmp = path.parent / f".{path.name}.{secrets.token_hex(4)}.tmp"
-        try:
-            os.close(os.open(tmp, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o666))
-        except FileExistsError:
-            continue
-        except OSError as exc:  # the error names the destination, not our temporary name
-            raise _cannot_write(path, exc) from None
-        return str(tmp)
-    raise FileExistsError(f"could not create a temporary file beside {path}")
-
-
-def _cannot_write(path: pathlib.Path, exc: OSError) -> OSError:
-    """``exc`` (same class and errno) with a message about ``path`` itself."""
-    folder = path.parent if str(path.parent) else pathlib.Path(".")
-    if isinstance(exc, FileNotFoundError):
-        why = f"the folder {folder} does not exist"
-    elif isinstance(exc, NotADirectoryError):
-        why = f"{folder} is not a folder"
-    elif isinstance(exc, PermissionError):
-        why = f"no permission to write in the folder {folder}"
-    else:
-        why = exc.strerror or str(exc)
-    error = type(exc)(f"cannot write {path}: {why}")
-    error.errno = exc.errno
-    return error
-
-
-@contextlib.contextmanager
-def atomic_path(path: str | os.PathLike, *, fsync: bool = False) -> Iterator[str]:
-    """A temporary file name beside ``path`` (an existing empty file), renamed to ``path``
-    when the block ends without an error and deleted when it fails, so a file that exists
-    is whole. The file has the normal mode of a new file (``0o666`` less the umask).
-
-    Parameters
-    ----------
-    path : path-like
-        The destination; its folder must exist.
-    fsync : bool
-        Flush the file to disk before the rename makes it visible.
-
-    Raises
-    ------
-    OSError
-        The folder is missing or cannot be written (the message names ``path``, not the
-        temporary name).
-    """
-    path = pathlib.Path(path)
-    tmp = _new_temp_file(path)
-    try:
-        yield tmp
-        if fsync:
-            with open(tmp, "rb+") as fh:
-                os.fsync(fh.fileno())
-        try:
-            os.replace(tmp, path)
-        except OSError as exc:  # e.g. path is a folder
-            raise _cannot_write(path, exc) from None
-    except BaseException:
-        with contextlib.suppress(OSError):
-            os.unlink(tmp)
-        raise
+    json_dumps(params, default=_json_default)  # fail before building the file
+    # Built in memory, then written in one go: a full disk is one OSError, not h5py's
+    # cascade of tracebacks, and no partial file is left.
+    with hdf5_image() as (f, image):
+        _write(f, grasps, obj, gripper_info, params, labels)
+    return write_bytes(path, image.getvalue())
 
 
 def _text(value: Any) -> str:
     return value.decode("utf-8") if isinstance(value, bytes) else str(value)
+
+
+def _open_h5(path: str | os.PathLike) -> Any:
+    """``path`` opened read-only by h5py; a missing file or one that is not HDF5 (a
+    truncated or foreign file) raises an error that names it."""
+    import h5py
+
+    path = pathlib.Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"no grasp file at {path}")
+    try:
+        return h5py.File(path, "r")
+    except OSError as exc:  # h5py's "Unable to synchronously open file (...)"
+        raise ValueError(f"{path} is not a readable HDF5 grasp file ({_h5_reason(exc)})") \
+            from None
+
+
+def _h5_reason(exc: BaseException) -> str:
+    """h5py's message without its ``Unable to synchronously ...`` preamble."""
+    text = str(exc)
+    start, end = text.rfind("("), text.rfind(")")
+    return text[start + 1:end] if 0 <= start < end else text
+
+
+def _dataset(f: Any, key: str, path: pathlib.Path) -> Any:
+    """The value of the dataset ``key`` of ``f``, or a ValueError naming the file and the
+    missing entry."""
+    import h5py
+
+    item = f.get(key)
+    if not isinstance(item, h5py.Dataset):
+        what = "is a group, not a dataset" if item is not None else "is missing"
+        raise ValueError(f"{path} is not a complete meshgrasp grasp file: {key} {what}")
+    return item[()]
+
+
+def _json_entry(f: Any, key: str, path: pathlib.Path) -> Any:
+    try:
+        return json.loads(_text(_dataset(f, key, path)))
+    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+        raise ValueError(f"{path}: {key} is not valid JSON ({exc})") from None
+
+
+def _column(f: Any, key: str, path: pathlib.Path, shape: tuple[int | None, ...]) -> np.ndarray:
+    """A numeric per-grasp dataset with the given shape (None: any size)."""
+    value = np.asarray(_dataset(f, key, path))
+    if value.ndim != len(shape) or any(s is not None and v != s
+                                       for v, s in zip(value.shape, shape, strict=True)):
+        shown = "(" + ", ".join("k" if s is None else str(s) for s in shape) + ")"
+        raise ValueError(f"{path}: {key} must have shape {shown}, got {value.shape}")
+    if value.dtype.kind not in "biuf":
+        raise ValueError(f"{path}: {key} must be numeric, got {value.dtype}")
+    return value
 
 
 def read_grasp_file(path: str | os.PathLike) -> GraspFile:
@@ -363,57 +346,84 @@ def read_grasp_file(path: str | os.PathLike) -> GraspFile:
     FileNotFoundError
         When ``path`` does not exist.
     ValueError
-        When the file lacks the ``grasps`` group or its qualities.
+        Naming ``path``: not an HDF5 file (truncated, or another format), an entry of the
+        layout missing or of the wrong shape, poses that are not rigid transforms or
+        widths that are not finite or outside ``[0, max_width]``
+        (:func:`meshgrasp.poseframes.check_poses`, naming the pose's index).
     """
-    import h5py
-
     path = pathlib.Path(path)
-    if not path.is_file():
-        raise FileNotFoundError(f"no grasp file at {path}")
-    with h5py.File(path, "r") as f:
-        if "grasps/qualities/epsilon" not in f or "grasps/contacts" not in f:
-            raise ValueError(f"{path} is not a meshgrasp grasp file (no grasps/qualities)")
-        g = f["grasps"]
-        kind = _text(g.attrs.get("kind", "parallel_jaw"))
-        common = {"contacts": g["contacts"][()], "normals": g["normals"][()],
-                  "force_closure": g["qualities/force_closure"][()].astype(bool),
-                  "epsilon": g["qualities/epsilon"][()]}
-        # files written before the base frame hold centred poses: offset 0
-        tcp = float(f["gripper/tcp_offset"][()]) if "gripper/tcp_offset" in f else 0.0
-        if kind == "parallel_jaw":
-            poses = g["transforms"][()]
-            grasps: Grasps | ContactSets = Grasps(
-                poses=poses, widths=g["widths"][()], **common,
-                tcp_offsets=np.full(len(poses), tcp))
-        else:
-            grasps = ContactSets(**common)
-        o = f["object"]
-        info = {"file": _text(o["file"][()]), "scale": float(o["scale"][()]),
-                "center_of_mass": o["com"][()],
-                "characteristic_length": float(o["characteristic_length"][()]),
-                "name": _text(o["name"][()]), "watertight": bool(o["watertight"][()])}
-        if "friction" in o:
-            info["friction"] = float(o["friction"][()])
-        for name in ("volume", "density", "mass"):
-            if name in o:
-                info[name] = float(o[name][()])
-        if "inertia" in o:
-            info["inertia"] = o["inertia"][()]
-        success = source = None
-        if "qualities/flex/object_in_gripper" in g:
-            flex = g["qualities/flex/object_in_gripper"]
-            success = flex[()].astype(bool)
-            source = _text(flex.attrs.get("source", ""))
-        gr = f["gripper"]
-        gripper = {"type": _text(gr["type"][()]),
-                   "geometry": json.loads(_text(gr["geometry"][()]))}
-        if "max_width" in gr:
-            gripper["max_width"] = float(gr["max_width"][()])
-        if kind == "parallel_jaw":
-            gripper["tcp_offset"] = tcp
-            gripper["geometry"].setdefault("tcp_offset", tcp)
-        params = json.loads(_text(f["meta/params"][()]))
-        params["meshgrasp_version"] = _text(f["meta/meshgrasp_version"][()])
+    with _open_h5(path) as f:
+        try:
+            return _read_open(f, path)
+        except (KeyError, TypeError, OSError, RuntimeError) as exc:  # h5py on a damaged file
+            raise ValueError(f"{path} is a damaged grasp file ({_h5_reason(exc)})") from None
+
+
+def _read_open(f: Any, path: pathlib.Path) -> GraspFile:
+    from meshgrasp.poseframes import check_poses, check_widths
+
+    if "grasps/qualities/epsilon" not in f or "grasps/contacts" not in f:
+        raise ValueError(f"{path} is not a meshgrasp grasp file (no grasps/qualities)")
+    g = f["grasps"]
+    kind = _text(g.attrs.get("kind", "parallel_jaw"))
+    epsilon = _column(f, "grasps/qualities/epsilon", path, (None,))
+    n = len(epsilon)
+    contacts = _column(f, "grasps/contacts", path, (n, None, 3))
+    k = contacts.shape[1]
+    common = {"contacts": contacts,
+              "normals": _column(f, "grasps/normals", path, (n, k, 3)),
+              "force_closure": _column(f, "grasps/qualities/force_closure", path,
+                                       (n,)).astype(bool),
+              "epsilon": epsilon}
+    gr = f.get("gripper")
+    if gr is None:
+        raise ValueError(f"{path} is not a complete meshgrasp grasp file: gripper is missing")
+    max_width = (float(_dataset(f, "gripper/max_width", path)) if "max_width" in gr
+                 else None)
+    # files written before the base frame hold centred poses: offset 0
+    tcp = float(_dataset(f, "gripper/tcp_offset", path)) if "tcp_offset" in gr else 0.0
+    if kind == "parallel_jaw":
+        poses = check_poses(_dataset(f, "grasps/transforms", path),
+                            f"{path}: grasps/transforms")
+        if len(poses) != n:
+            raise ValueError(f"{path}: grasps/transforms holds {len(poses)} poses for {n} "
+                             "grasps")
+        widths = check_widths(_dataset(f, "grasps/widths", path), n,
+                              f"{path}: grasps/widths", max_width)
+        grasps: Grasps | ContactSets = Grasps(poses=poses, widths=widths, **common,
+                                              tcp_offsets=np.full(n, tcp))
+    else:
+        grasps = ContactSets(**common)
+    info = {"file": _text(_dataset(f, "object/file", path)),
+            "scale": float(_dataset(f, "object/scale", path)),
+            "center_of_mass": _column(f, "object/com", path, (3,)),
+            "characteristic_length": float(_dataset(f, "object/characteristic_length",
+                                                    path)),
+            "name": _text(_dataset(f, "object/name", path)),
+            "watertight": bool(_dataset(f, "object/watertight", path))}
+    for name in ("friction", "volume", "density", "mass"):
+        if f"object/{name}" in f:
+            info[name] = float(_dataset(f, f"object/{name}", path))
+    if "object/inertia" in f:
+        info["inertia"] = _column(f, "object/inertia", path, (3, 3))
+    success = source = None
+    if "qualities/flex/object_in_gripper" in g:
+        success = _column(f, "grasps/qualities/flex/object_in_gripper", path,
+                          (n,)).astype(bool)
+        source = _text(g["qualities/flex/object_in_gripper"].attrs.get("source", ""))
+    geometry = _json_entry(f, "gripper/geometry", path)
+    if not isinstance(geometry, dict):
+        raise ValueError(f"{path}: gripper/geometry must be a JSON object")
+    gripper = {"type": _text(_dataset(f, "gripper/type", path)), "geometry": geometry}
+    if max_width is not None:
+        gripper["max_width"] = max_width
+    if kind == "parallel_jaw":
+        gripper["tcp_offset"] = tcp
+        gripper["geometry"].setdefault("tcp_offset", tcp)
+    params = _json_entry(f, "meta/params", path)
+    if not isinstance(params, dict):
+        raise ValueError(f"{path}: meta/params must be a JSON object")
+    params["meshgrasp_version"] = _text(_dataset(f, "meta/meshgrasp_version", path))
     return GraspFile(grasps=grasps, object_info=info, gripper=gripper, params=params,
                      success=success, success_source=source)
 
@@ -435,12 +445,18 @@ def read_qualities(path: str | os.PathLike) -> tuple[dict[str, np.ndarray], dict
         one-dimensional datasets of one value per grasp.
     sources : dict of str to str
         The ``source`` attribute of the columns that have one.
+
+    Raises
+    ------
+    ValueError
+        Naming ``path``: not an HDF5 file, or no ``grasps/qualities/epsilon``.
     """
     import h5py
 
+    path = pathlib.Path(path)
     columns: dict[str, np.ndarray] = {}
     sources: dict[str, str] = {}
-    with h5py.File(path, "r") as f:
+    with _open_h5(path) as f:
         if "grasps/qualities/epsilon" not in f:
             raise ValueError(f"{path} is not a meshgrasp grasp file (no grasps/qualities)")
         q = f["grasps/qualities"]
@@ -452,13 +468,24 @@ def read_qualities(path: str | os.PathLike) -> tuple[dict[str, np.ndarray], dict
                 if "source" in item.attrs:
                     sources[name] = _text(item.attrs["source"])
 
-        q.visititems(visit)
+        try:
+            q.visititems(visit)
+        except (KeyError, TypeError, OSError, RuntimeError) as exc:
+            raise ValueError(f"{path} is a damaged grasp file ({_h5_reason(exc)})") from None
     return columns, sources
 
 
 def read_params(path: str | os.PathLike) -> tuple[dict, int]:
     """The generation parameters a grasp file was written with (``meta/params``, as
     stored) and how many grasps it holds, without reading the grasps.
+
+    Raises
+    ------
+    FileNotFoundError
+        No file at ``path``.
+    ValueError
+        Naming ``path``: not an HDF5 file (truncated, or another format), or without
+        ``meta/params`` or ``grasps/qualities/epsilon``.
 
     Examples
     --------
@@ -476,9 +503,13 @@ def read_params(path: str | os.PathLike) -> tuple[dict, int]:
     >>> params["seed"], count
     (0, 5)
     """
-    import h5py
-
-    with h5py.File(path, "r") as f:
-        params = json.loads(_text(f["meta/params"][()]))
-        count = len(f["grasps/qualities/epsilon"])
+    path = pathlib.Path(path)
+    with _open_h5(path) as f:
+        try:
+            params = _json_entry(f, "meta/params", path)
+            count = len(_dataset(f, "grasps/qualities/epsilon", path))
+        except (KeyError, TypeError, OSError, RuntimeError) as exc:
+            raise ValueError(f"{path} is a damaged grasp file ({_h5_reason(exc)})") from None
+    if not isinstance(params, dict):
+        raise ValueError(f"{path}: meta/params must be a JSON object")
     return params, count
