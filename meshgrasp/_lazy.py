@@ -3,12 +3,15 @@
 A package lists its public API once, as ``name -> defining module``; :func:`attach` gives
 it the module-level ``__getattr__`` and ``__dir__`` that import each name on first use, so
 importing the package imports none of its modules (no trimesh, scipy or solver import
-until a name is used).
+until a name is used). A submodule is reached the same way: ``meshgrasp.dataset.load``
+works after a plain ``import meshgrasp``, importing ``meshgrasp.dataset`` on that first
+access.
 """
 
 from __future__ import annotations
 
 import importlib
+import importlib.util
 from collections.abc import Callable
 from typing import Any
 
@@ -25,7 +28,9 @@ def attach(namespace: dict[str, Any], exports: dict[str, str]
         The package's ``globals()``: a name, once imported, is stored there, and its
         ``__all__`` (when set) is what ``dir()`` shows.
     exports : dict of str to str
-        Public name -> the module defining it.
+        Public name -> the module defining it. A name that is not listed but is a
+        submodule of the package (``namespace["__name__"] + "." + name``) is imported and
+        returned as that module; anything else raises ``AttributeError``.
 
     Examples
     --------
@@ -33,13 +38,21 @@ def attach(namespace: dict[str, Any], exports: dict[str, str]
     >>> getattr_, dir_ = attach(namespace, {"sqrt": "math"})
     >>> getattr_("sqrt")(4.0), dir_(), "sqrt" in namespace
     (2.0, ['sqrt'], True)
+    >>> getattr_, _ = attach({"__name__": "xml"}, {})
+    >>> getattr_("dom").__name__                      # a submodule, imported on access
+    'xml.dom'
     """
     package = namespace["__name__"]
 
     def __getattr__(name: str) -> Any:
         module = exports.get(name)
         if module is None:
-            raise AttributeError(f"module {package!r} has no attribute {name!r}")
+            submodule = f"{package}.{name}"
+            if name.startswith("__") or importlib.util.find_spec(submodule) is None:
+                raise AttributeError(f"module {package!r} has no attribute {name!r}")
+            value = importlib.import_module(submodule)  # stores itself in namespace too
+            namespace[name] = value
+            return value
         value = getattr(importlib.import_module(module), name)
         namespace[name] = value  # later lookups find it without __getattr__
         return value
