@@ -54,6 +54,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from meshgrasp._checks import check_int, check_positive
+from meshgrasp.typed import ArrayLike, Seed
 
 if TYPE_CHECKING:  # pragma: no cover
     from meshgrasp.grippers import ParallelJawGripper
@@ -178,9 +179,9 @@ def _inverse(T: np.ndarray) -> np.ndarray:
     return _rigid(rt, -np.einsum("...ij,...j->...i", rt, T[..., :3, 3]))
 
 
-def perturbed_poses(poses, *, tcp_offset: float, center_of_mass, friction: float,
-                    samples: int, noise: PoseNoise = DEXNET_NOISE,
-                    rng=None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def perturbed_poses(poses: ArrayLike, *, tcp_offset: float, center_of_mass: ArrayLike,
+                    friction: float, samples: int, noise: PoseNoise = DEXNET_NOISE,
+                    rng: Seed = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Draw the perturbed gripper poses and friction coefficients of every sample.
 
     Parameters
@@ -224,7 +225,7 @@ def perturbed_poses(poses, *, tcp_offset: float, center_of_mass, friction: float
 
 
 def _draw(poses: np.ndarray, tcp_offset: float, center_of_mass: np.ndarray, friction: float,
-          samples: int, noise: PoseNoise, rng) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+          samples: int, noise: PoseNoise, rng: Seed) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """:func:`perturbed_poses` on validated input."""
     gen = np.random.default_rng(rng)
     n = len(poses)
@@ -273,7 +274,8 @@ def _pair_scores(points: np.ndarray, normals: np.ndarray, friction: np.ndarray, 
 def robust_quality(obj: GraspObject, gripper: ParallelJawGripper, grasps: Any, *,
                    samples: int = 25, noise: PoseNoise = DEXNET_NOISE, friction: float = 0.5,
                    torsion: float | None = None, num_edges: int = 8, epsilon: bool = True,
-                   quantile: float = 0.1, collisions: str = "fail", rng=None) -> RobustQuality:
+                   quantile: float = 0.1, collisions: str = "fail",
+                   rng: Seed = None) -> RobustQuality:
     """Probability of force closure and robust epsilon of parallel-jaw grasps.
 
     See the module docstring for the perturbations, the re-closing, the collision modes
