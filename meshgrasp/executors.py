@@ -10,7 +10,9 @@ Executors
 context, ``max_tasks_per_child`` tasks per worker process and ``OMP_NUM_THREADS=1`` (also
 OpenBLAS and MKL) in every worker, so OpenMP code (CoACD) and BLAS do not oversubscribe the
 cores; an optional ``warmup`` function runs once per worker, before its first task, so
-import time is not charged to a task or its timeout.
+import time is not charged to a task or its timeout. A worker ends when the process that
+started it does, even when that one is killed outright (``kill -9``): it runs no task and
+writes no file for a run that is gone (:mod:`meshgrasp._lifeline`).
 ``"dask"``: ``distributed.Client(scheduler).get_executor()`` (``pip install
 meshgrasp[dask]``); ``scheduler`` is an address (``"tcp://host:8786"``), a ``Client`` or a
 cluster object, or None for a local cluster of ``workers`` single-threaded processes.
@@ -73,6 +75,7 @@ from collections import deque
 from collections.abc import Callable, Iterator, Sequence
 from typing import Any
 
+from meshgrasp._lifeline import die_with_parent
 from meshgrasp._dask_cluster import DaskWatch, NoWorkerError, dask_client, quiet_distributed
 from meshgrasp.termination import sigterm_raises
 
@@ -155,8 +158,12 @@ def prepare_worker() -> bool:
 _started_pipe: list[Any] = []
 
 
-def _init_worker(warmup: Callable[[], Any] | None, started: Any = None) -> None:
-    """Process-pool initializer: one OpenMP/BLAS thread, the start pipe, then ``warmup``."""
+def _init_worker(warmup: Callable[[], Any] | None, started: Any = None,
+                 parent_pid: int | None = None) -> None:
+    """Process-pool initializer: end with the parent (``parent_pid``), one OpenMP/BLAS
+    thread, the start pipe, then ``warmup``."""
+    if parent_pid is not None:
+        die_with_parent(parent_pid)
     # Ctrl-C reaches the whole process group: the parent stops the run and kills its
     # workers, so a worker must not print a KeyboardInterrupt traceback of its own.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
@@ -200,7 +207,8 @@ def _process_pool(workers: int, max_tasks_per_child: int | None,
                   warmup: Callable[[], Any] | None, started: Any) -> cf.Executor:
     return cf.ProcessPoolExecutor(max_workers=workers,
                                   mp_context=multiprocessing.get_context("spawn"),
-                                  initializer=_init_worker, initargs=(warmup, started),
+                                  initializer=_init_worker,
+                                  initargs=(warmup, started, os.getpid()),
                                   max_tasks_per_child=max_tasks_per_child)
 
 

@@ -1,0 +1,66 @@
+"""Processes end with the run: a process pool's workers (and multiprocessing's resource
+tracker) do not outlive a parent killed with SIGKILL."""
+
+from __future__ import annotations
+
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+
+psutil = pytest.importorskip("psutil")
+
+# The parent runs two tasks that would sleep for a minute each on a pool of two workers.
+_PARENT = """\
+import time
+from meshgrasp.executors import run_tasks
+run_tasks([60.0, 60.0], time.sleep, on_result=print, workers=2, executor="process")
+"""
+
+
+def _descendants_when_running(proc, count: int, wait: float = 60.0) -> list:
+    """The descendants of ``proc`` once there are ``count`` and both workers are in a
+    task (their initializers have run)."""
+    deadline = time.monotonic() + wait
+    while time.monotonic() < deadline:
+        kids = proc.children(recursive=True)
+        if len(kids) >= count:
+            time.sleep(2.0)  # the initializers run before the tasks start sleeping
+            return proc.children(recursive=True)
+        time.sleep(0.1)
+    raise AssertionError(f"the pool did not start {count} processes in {wait:g} s")
+
+
+def _alive(processes: list) -> list:
+    alive = []
+    for p in processes:
+        try:
+            if p.is_running() and p.status() != psutil.STATUS_ZOMBIE:
+                alive.append(p)
+        except psutil.NoSuchProcess:
+            pass
+    return alive
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(sys.platform == "win32", reason="POSIX signals")
+def test_pool_workers_and_resource_tracker_end_within_5_s_of_a_sigkilled_parent():
+    parent = subprocess.Popen([sys.executable, "-c", _PARENT], stdout=subprocess.DEVNULL,
+                              stderr=subprocess.DEVNULL)
+    kids: list = []
+    try:
+        kids = _descendants_when_running(psutil.Process(parent.pid), 3)  # 2 + tracker
+        parent.send_signal(signal.SIGKILL)
+        parent.wait(timeout=10)
+        deadline = time.monotonic() + 5.0
+        while _alive(kids) and time.monotonic() < deadline:
+            time.sleep(0.1)
+        left = _alive(kids)
+        assert not left, [p.cmdline() for p in left]
+    finally:
+        if parent.poll() is None:
+            parent.kill()
+        for p in _alive(kids):  # only when the test failed: leave nothing behind
+            p.kill()
