@@ -37,6 +37,7 @@ from meshgrasp.grippers import ParallelJawGripper
 from meshgrasp.objects import GraspObject
 from meshgrasp.physics_protocols import PROTOCOLS, Protocol, make_protocol
 from meshgrasp.physics_scene import CLOSING_SPEED, Scene, SimOptions, build_scene, import_mujoco
+from meshgrasp.poseframes import check_poses, check_widths
 
 __all__ = ["FORCE_LIMIT", "MASS", "POSE_NOISE", "PROTOCOLS", "PhysicsResults", "SimOptions",
            "Trajectory", "replay_grasp", "simulate_grasps"]
@@ -311,15 +312,11 @@ def _check_inputs(obj: Any, gripper: Any, grasps: Any, protocol: str, friction: 
                          f"{type(obj).__name__}")
     if not isinstance(gripper, ParallelJawGripper):
         raise ValueError(f"gripper must be a ParallelJawGripper, got {type(gripper).__name__}")
-    if isinstance(grasps, Grasps):
-        poses = np.asarray(grasps.poses, dtype=np.float64)
+    if isinstance(grasps, Grasps):  # rigid poses and openings, named by pose index
+        poses = check_poses(grasps.poses, "grasps.poses")
+        check_widths(grasps.widths, len(poses), "grasps.widths", gripper.max_width)
     else:
-        poses = np.asarray(grasps, dtype=np.float64)
-    if poses.ndim == 2:
-        poses = poses[None]
-    if poses.ndim != 3 or poses.shape[1:] != (4, 4) or not np.isfinite(poses).all():
-        raise ValueError(f"grasps must be Grasps or (n, 4, 4) finite poses, got shape "
-                         f"{poses.shape}")
+        poses = check_poses(grasps, "grasps")
     if protocol not in PROTOCOLS:
         raise ValueError(f"protocol must be one of {PROTOCOLS}, got {protocol!r}")
     check_positive("friction", friction)

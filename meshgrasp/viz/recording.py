@@ -76,13 +76,20 @@ class OpenRecording:
     ``RuntimeError``, instead of losing data silently) and disconnects it, also when the
     block raised (then a failing flush does not hide the first error). Outside a ``with``
     block it stands for its stream: the ``log_*`` writers take it as ``recording=`` and
-    other attributes (``flush``, ``disconnect``, ``log``, ...) are the stream's.
+    other attributes (``flush``, ``log``, ...) are the stream's.
+
+    A recording saved to a file is held in memory and written, atomically, when it is
+    disconnected (the end of the ``with`` block, also after an error: what was logged is
+    kept, or :meth:`disconnect`): a full disk is one ``OSError`` naming the file, and no
+    partial or temporary file is left.
 
     Attributes
     ----------
     stream : rerun.RecordingStream
     flush_timeout : float, seconds
         How long leaving the ``with`` block waits for the data to go out.
+    save : pathlib.Path or None
+        The file written at :meth:`disconnect`.
 
     Examples
     --------
@@ -99,25 +106,45 @@ class OpenRecording:
     True
     """
 
-    def __init__(self, stream: rr.RecordingStream, flush_timeout: float = 30.0) -> None:
+    def __init__(self, stream: rr.RecordingStream, flush_timeout: float = 30.0, *,
+                 save: pathlib.Path | None = None, memory: Any = None) -> None:
         self.stream = stream
         self.flush_timeout = flush_timeout
+        self.save = save
+        self._memory = memory  # rerun's MemoryRecording when saving to a file
 
     def __enter__(self) -> rr.RecordingStream:
         return self.stream
 
     def __exit__(self, exc_type: Any, exc: Any, tb: Any) -> None:
+        if exc_type is None:
+            self.disconnect()
+            return
+        try:  # keep what was logged before the error
+            self.disconnect()
+        except (RuntimeError, OSError) as error:  # the block's own error is the one to see
+            logger.warning("could not flush the recording after an error: %s", error)
+
+    def disconnect(self) -> None:
+        """Flush, disconnect the stream and write the saved file (atomically).
+
+        Raises
+        ------
+        RuntimeError
+            rerun's: the data did not go out (a viewer that cannot be reached).
+        OSError
+            The file cannot be written (a full disk); nothing is left behind.
+        """
         try:
-            if exc_type is None:
-                self.stream.flush(timeout_sec=self.flush_timeout)
-            else:
-                try:
-                    self.stream.flush(timeout_sec=self.flush_timeout)
-                except RuntimeError:  # the block's own error is the one to see
-                    logger.warning("could not flush the recording after an error",
-                                   exc_info=True)
+            self.stream.flush(timeout_sec=self.flush_timeout)
+            data = None if self._memory is None else self._memory.drain_as_bytes()
         finally:
+            self._memory = None
             self.stream.disconnect()
+        if data is not None and self.save is not None:
+            from meshgrasp._files import write_bytes
+
+            write_bytes(self.save, data)
 
     def __getattr__(self, name: str) -> Any:
         return getattr(self.stream, name)
@@ -153,8 +180,9 @@ def open_recording(*, save: str | os.PathLike[str] | None = None, spawn: bool = 
     Raises
     ------
     ValueError
-        More than one destination, a malformed ``connect`` URL, or a ``save`` folder that
-        does not exist.
+        More than one destination, a malformed ``connect`` URL, or a ``save`` that cannot
+        be written (its folder does not exist or is not writable, it is a folder or a
+        device).
     ViewerUnavailableError
         ``spawn=True`` where no viewer window can open (no display) or no ``rerun``
         executable is found. Checked before spawning, so it never hangs.
@@ -185,14 +213,17 @@ def open_recording(*, save: str | os.PathLike[str] | None = None, spawn: bool = 
     flush_timeout = check_positive("flush_timeout", flush_timeout, unit="seconds")
     path = None
     if save is not None:
+        from meshgrasp.outputs import check_output_file
+
         path = pathlib.Path(save)
         if not path.parent.is_dir():
             raise ValueError(f"save: folder {str(path.parent)!r} does not exist")
+        check_output_file("save", path)  # a folder, a device, an unwritable folder
     rerun = rerun_sdk()
     rec = rerun.RecordingStream(application_id, recording_id=recording_id)
-    if path is not None:
-        rec.save(path)
-    elif spawn:
+    if path is not None:  # in memory, written atomically at the end (OpenRecording)
+        return OpenRecording(rec, flush_timeout, save=path, memory=rec.memory_recording())
+    if spawn:
         rec.spawn()
     elif connect is not None:
         rec.connect_grpc(str(connect))
