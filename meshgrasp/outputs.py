@@ -27,7 +27,7 @@ import stat
 from collections.abc import Iterable, Mapping
 
 __all__ = ["check_output_file", "check_output_folder", "check_distinct_outputs",
-           "is_dataset_file"]
+           "is_dataset_file", "spec_file"]
 
 #: A dataset folder's own files (besides everything under ``grasps/``): nothing is
 #: ever written over them but by ``generate`` and ``simulate``.
@@ -53,7 +53,8 @@ def _probe(folder: pathlib.Path) -> str | None:
     except OSError as exc:
         if exc.errno in (errno.ENOSPC, errno.EDQUOT):
             return f"no space left in the folder {folder}"
-        return f"the folder {folder} is not writable ({exc.strerror or exc})"
+        return (f"the folder {folder} is not writable (creating a file in it fails: "
+                f"{exc.strerror or exc})")
     with contextlib.suppress(OSError):
         os.unlink(probe)
     return None
@@ -192,6 +193,18 @@ def check_distinct_outputs(outputs: Mapping[str, str | os.PathLike | None]) -> N
         path = pathlib.Path(given)
         for other, earlier in seen:
             if _same_file(path, earlier):
-                raise ValueError(f"{name}: cannot write {path}: {other} writes it too; "
-                                 "give each output its own file")
+                raise ValueError(f"{name}: cannot write {path}; {other} is the same file "
+                                 "(give each output its own file)")
         seen.append((name, path))
+
+
+def spec_file(spec: str | os.PathLike | None) -> pathlib.Path | None:
+    """The file an option such as ``--gripper SPEC`` names, when SPEC is an existing file
+    (not a preset name or inline JSON), else None: an input no output may replace."""
+    if spec is None:
+        return None
+    with contextlib.suppress(OSError, ValueError):  # a long inline JSON: ENAMETOOLONG
+        path = pathlib.Path(spec)
+        if path.is_file():
+            return path
+    return None

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import json
 import sys
 import time
 from pathlib import Path
@@ -153,16 +152,21 @@ def run(args: argparse.Namespace) -> int:
     import numpy as np
 
     from meshgrasp._checks import check_int
+    from meshgrasp._strict_json import dumps as json_dumps
     from meshgrasp.grippers import gripper_from_spec
     from meshgrasp.objects import load_object
-    from meshgrasp.outputs import check_output_file
+    from meshgrasp.outputs import check_distinct_outputs, check_output_file, spec_file
     from meshgrasp.sampling import default_torsion, sample_antipodal_grasps
 
     if not args.mesh.is_file():
         raise FileNotFoundError(f"MESH: no such file: {args.mesh}")
-    for name in ("out", "rrd"):  # before sampling: a result that cannot be written is lost
+    # Before sampling: a result that cannot be written is lost. No output replaces an
+    # input or the other output.
+    check_distinct_outputs({"out": args.out, "rrd": args.rrd})
+    inputs = {"MESH": args.mesh, "gripper": spec_file(args.gripper)}
+    for name in ("out", "rrd"):
         if getattr(args, name) is not None:
-            check_output_file(name, getattr(args, name))
+            check_output_file(name, getattr(args, name), inputs=inputs)
     check_int("seed", args.seed, minimum=0)  # numpy's own message names no parameter
     gripper = gripper_from_spec(args.gripper)
     if args.max_width is not None:
@@ -206,7 +210,7 @@ def run(args: argparse.Namespace) -> int:
     seconds["total"] = time.perf_counter() - t0
     if args.rrd is not None:
         summary["rrd"] = str(_record(args.rrd, obj, grasps, gripper, params, args.friction))
-    print(json.dumps(summary, indent=2, default=str) if args.json else summary_text(summary))
+    print(json_dumps(summary, indent=2, default=str) if args.json else summary_text(summary))
     if not len(grasps):
         print(f"meshgrasp sample: no grasps found on {obj.name} (exit status 3): "
               f"{stats.antipodal_pairs} antipodal pairs fit the gripper's opening "
