@@ -78,9 +78,9 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from meshgrasp._checks import as_float_array, check_positive
+from meshgrasp._checks import check_positive
 from meshgrasp._surface import _first_hits
-from meshgrasp.tolerances import POSE_ORTHONORMAL_TOL
+from meshgrasp.poseframes import check_poses
 
 if TYPE_CHECKING:  # pragma: no cover
     from meshgrasp.grippers import ParallelJawGripper
@@ -289,13 +289,14 @@ class JawClosure:
 
 
 def as_poses(poses: object, name: str = "poses") -> np.ndarray:
-    """``poses`` as ``(n, 4, 4)`` float64 rigid transforms (a single ``(4, 4)`` gives n=1).
+    """``poses`` as ``(n, 4, 4)`` float64 rigid transforms (a single ``(4, 4)`` gives n=1):
+    :func:`meshgrasp.poseframes.check_poses`.
 
     Raises
     ------
     ValueError
-        Naming ``name``: not finite, a wrong shape, a last row other than ``0 0 0 1``, or
-        a rotation that is not orthonormal with determinant +1.
+        Naming ``name`` and the first bad pose: not finite, a wrong shape, a last row
+        other than ``0 0 0 1``, or a rotation that is not orthonormal with determinant +1.
 
     Examples
     --------
@@ -306,22 +307,9 @@ def as_poses(poses: object, name: str = "poses") -> np.ndarray:
     >>> as_poses(np.diag([1.0, 1.0, -1.0, 1.0]))
     Traceback (most recent call last):
     ...
-    ValueError: poses must be rigid transforms (orthonormal rotation, det +1); ...
+    ValueError: poses must be rigid transforms: pose 0: rotation is a reflection ...
     """
-    arr = as_float_array(name, poses, ndim=(2, 3))
-    if arr.ndim == 2:
-        arr = arr[None]
-    if arr.shape[1:] != (4, 4):
-        raise ValueError(f"{name} must have shape (n, 4, 4), got {arr.shape}")
-    if len(arr) and not np.allclose(arr[:, 3], [0.0, 0.0, 0.0, 1.0], rtol=0,
-                                    atol=POSE_ORTHONORMAL_TOL):
-        raise ValueError(f"{name} must be homogeneous transforms with last row 0 0 0 1")
-    rot = arr[:, :3, :3]
-    err = np.abs(np.einsum("nji,njk->nik", rot, rot) - np.eye(3)).max(initial=0.0)
-    if err > POSE_ORTHONORMAL_TOL or np.any(np.linalg.det(rot) < 0):
-        raise ValueError(f"{name} must be rigid transforms (orthonormal rotation, det +1); "
-                         f"largest deviation of R^T R from I is {err:.3g}")
-    return arr
+    return check_poses(poses, name)
 
 
 def close_jaws(obj: GraspObject, gripper: ParallelJawGripper, poses: object, *,

@@ -39,12 +39,14 @@ import dataclasses
 import json
 import os
 import pathlib
+import zipfile
 from typing import Any
 
 import numpy as np
 
 from meshgrasp.grippers import ParallelJawGripper
 from meshgrasp.jaws import as_poses, pad_grid
+from meshgrasp.poseframes import check_poses
 
 __all__ = ["PoseFile", "read_poses", "poses_from_graspnet", "GRASPNET_AXES"]
 
@@ -213,26 +215,35 @@ def _read_h5(p: pathlib.Path) -> PoseFile:
     except OSError as exc:
         raise ValueError(f"poses: {p} is not a readable HDF5 file ({exc})") from exc
     with f:
-        if "grasps/transforms" not in f:
-            raise ValueError(f"poses: {p} has no grasps/transforms dataset (not an ACRONYM "
-                             "or meshgrasp grasp file)")
-        poses = as_poses(f["grasps/transforms"][()], "grasps/transforms")
-        n = len(poses)
-        labels = label_name = None
-        for key in ("grasps/qualities/flex/object_in_gripper",
-                    "grasps/qualities/force_closure"):
-            if key in f:
-                labels, label_name = _vector(key, f[key][()], n, bool), key
-                break
-        scores = None
-        for key in ("grasps/scores", "grasps/confidence"):
-            if key in f:
-                scores = _vector(key, f[key][()], n, np.float64)
-                break
-        obj_file = _text(f["object/file"][()]) if "object/file" in f else None
-        scale = float(f["object/scale"][()]) if "object/scale" in f else None
-        grip = (json.loads(_text(f["gripper/geometry"][()])) if "gripper/geometry" in f
-                else None)
+        try:
+            return _read_open_h5(f, p)
+        except (KeyError, TypeError, OSError, RuntimeError) as exc:  # h5py on a damaged file
+            raise ValueError(f"poses: {p} is a damaged HDF5 file ({exc})") from None
+
+
+def _read_open_h5(f: Any, p: pathlib.Path) -> PoseFile:
+    import h5py
+
+    if not isinstance(f.get("grasps/transforms"), h5py.Dataset):
+        raise ValueError(f"poses: {p} has no grasps/transforms dataset (not an ACRONYM "
+                         "or meshgrasp grasp file)")
+    poses = check_poses(f["grasps/transforms"][()], f"poses: {p}: grasps/transforms")
+    n = len(poses)
+    labels = label_name = None
+    for key in ("grasps/qualities/flex/object_in_gripper",
+                "grasps/qualities/force_closure"):
+        if key in f:
+            labels, label_name = _vector(key, f[key][()], n, bool), key
+            break
+    scores = None
+    for key in ("grasps/scores", "grasps/confidence"):
+        if key in f:
+            scores = _vector(key, f[key][()], n, np.float64)
+            break
+    obj_file = _text(f["object/file"][()]) if "object/file" in f else None
+    scale = float(f["object/scale"][()]) if "object/scale" in f else None
+    grip = (_json_text(_text(f["gripper/geometry"][()]), f"poses: {p}: gripper/geometry")
+            if "gripper/geometry" in f else None)
     return PoseFile(poses=poses, scores=scores, labels=labels, label_name=label_name,
                     format="acronym-h5", object_file=obj_file, object_scale=scale,
                     gripper=grip or None)
@@ -240,6 +251,17 @@ def _read_h5(p: pathlib.Path) -> PoseFile:
 
 def _text(value: Any) -> str:
     return value.decode() if isinstance(value, bytes) else str(value)
+
+
+def _json_text(text: str, name: str) -> dict | None:
+    """A stored gripper's JSON object (None when empty), or a ValueError naming ``name``."""
+    try:
+        value = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise ValueError(f"{name} is not valid JSON ({exc})") from None
+    if value and not isinstance(value, dict):
+        raise ValueError(f"{name} must be a JSON object, got {type(value).__name__}")
+    return value or None
 
 
 def _read_json(p: pathlib.Path) -> PoseFile:
@@ -254,7 +276,7 @@ def _read_json(p: pathlib.Path) -> PoseFile:
         raise ValueError(f"poses: {p} is not a GraspGen grasp file: it needs "
                          f"grasps.transforms{hint}")
     g = d["grasps"]
-    poses = as_poses(g["transforms"], "grasps.transforms")
+    poses = check_poses(g["transforms"], f"poses: {p}: grasps.transforms")
     n = len(poses)
     labels = (_vector("grasps.object_in_gripper", g["object_in_gripper"], n, bool)
               if "object_in_gripper" in g else None)
@@ -281,12 +303,12 @@ def _read_npy(p: pathlib.Path, gripper: ParallelJawGripper | None,
               object_id: int | None) -> PoseFile:
     try:
         a = np.load(p, allow_pickle=False)
-    except ValueError as exc:
+    except (ValueError, EOFError, zipfile.BadZipFile) as exc:
         raise ValueError(f"poses: {p} is not a plain numpy array ({exc})") from exc
     if a.ndim == 2 and a.shape[1] == 17:
         return _graspnet(a, gripper, object_id, "graspnet-npy")
     if a.shape[-2:] == (4, 4):
-        return PoseFile(poses=as_poses(a), format="poses-npy")
+        return PoseFile(poses=check_poses(a, f"poses: {p}"), format="poses-npy")
     raise ValueError(f"poses: {p} must hold GraspNet grasps (n, 17) or poses (n, 4, 4), got "
                      f"shape {a.shape}")
 
@@ -295,7 +317,7 @@ def _read_npz(p: pathlib.Path, gripper: ParallelJawGripper | None,
               object_id: int | None) -> PoseFile:
     try:
         z = np.load(p, allow_pickle=False)
-    except ValueError as exc:
+    except (ValueError, EOFError, zipfile.BadZipFile) as exc:
         raise ValueError(f"poses: {p} is not a numpy .npz archive ({exc})") from exc
     with z:
         if "grasp_group_array" in z:
@@ -305,11 +327,12 @@ def _read_npz(p: pathlib.Path, gripper: ParallelJawGripper | None,
         if key is None:
             raise ValueError(f"poses: {p} has no 'poses' or 'transforms' array (keys: "
                              f"{', '.join(z.files)})")
-        poses = as_poses(value, key)
+        poses = check_poses(value, f"poses: {p}: {key}")
         n = len(poses)
         skey, svalue = _first(z, _SCORE_KEYS)
         lkey, lvalue = _first(z, _LABEL_KEYS)
-        grip = json.loads(str(z["gripper"])) if "gripper" in z else None
+        grip = (_json_text(str(z["gripper"]), f"poses: {p}: gripper") if "gripper" in z
+                else None)
         return PoseFile(poses=poses,
                         scores=None if skey is None else _vector(skey, svalue, n, np.float64),
                         labels=None if lkey is None else _vector(lkey, lvalue, n, bool),

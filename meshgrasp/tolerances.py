@@ -11,7 +11,7 @@ import numpy as np
 __all__ = ["RANK_TOL", "CLOSURE_MARGIN", "EPSILON_TOL", "FACET_RANK_TOL", "FACET_ERROR_FACTOR",
            "FACET_RELIABLE_TOL", "FACET_LP_SAFE_MARGIN", "RREF_PIVOT_TOL", "EXACT_CONE_MARGIN",
            "EXACT_REFUTED_MARGIN", "SURFACE_TOL", "NORMAL_ZERO_TOL", "POSE_ORTHONORMAL_TOL",
-           "CONVEX_PIECE_TOL", "OPEN_PIECE_MIN_COVERAGE", "NORMALLESS_AREA_MAX",
+           "WIDTH_SLACK", "CONVEX_PIECE_TOL", "OPEN_PIECE_MIN_COVERAGE", "NORMALLESS_AREA_MAX",
            "INTERNAL_FACE_PROBE", "UNION_SLIVER_TOL", "CLEAN_BODY_MIN_VOLUME",
            "VERTEX_SUPPORT_TOL", "GRIPPER_MESH_SLACK", "SLIT_PROBE_MARGIN", "UNION_VOLUME_SLACK"]
 
@@ -80,6 +80,11 @@ NORMAL_ZERO_TOL = float(np.finfo(np.float64).tiny)
 #: A pose's rotation counts as orthonormal when every entry
 #: of ``R^T R - I`` is below this; collision checks invert poses by transposing.
 POSE_ORTHONORMAL_TOL = 1e-6
+
+#: A jaw opening read or given with poses may lie this far (metres) below 0 or beyond
+#: the gripper's ``max_width`` (float64 round-off of a width written in metres); farther
+#: is refused (:func:`meshgrasp.poseframes.check_widths`).
+WIDTH_SLACK = 1e-9
 
 #: A mesh piece counts as convex when every vertex and face centroid
 #: lies within this distance of its convex hull's boundary, relative to the piece's largest
