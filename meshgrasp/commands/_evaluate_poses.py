@@ -3,12 +3,14 @@
 from __future__ import annotations
 
 import argparse
-import json
+import io
 import pathlib
 import time
 from typing import Any
 
 import numpy as np
+
+from meshgrasp._strict_json import dumps as json_dumps
 
 
 def _mesh_path(args: argparse.Namespace, object_file: str | None) -> pathlib.Path:
@@ -108,6 +110,22 @@ def table(s: dict[str, Any]) -> str:
     return "\n".join(lines)
 
 
+def _write_results(path: pathlib.Path, result: Any) -> pathlib.Path:
+    """The per-pose columns of ``result`` as an ``.npz`` archive at ``path`` exactly (numpy
+    would add ``.npz`` to another name), written atomically; its folder is created."""
+    from meshgrasp._files import write_bytes
+
+    buffer = io.BytesIO()
+    np.savez(buffer, poses=result.poses, collides=result.collides,
+             contact=result.contact, widths=result.widths, contacts=result.contacts,
+             normals=result.normals, force_closure=result.force_closure,
+             epsilon=result.epsilon, min_friction=result.min_friction,
+             friction_grid=np.asarray(result.friction_grid),
+             patch_sizes=result.jaws.patch_sizes)
+    path.parent.mkdir(parents=True, exist_ok=True)  # checked writable before the work
+    return write_bytes(path, buffer.getvalue())
+
+
 def run_poses(args: argparse.Namespace) -> int:
     """Evaluate the poses of ``args.poses`` on ``args.mesh``; print the table."""
     from meshgrasp._checks import check_int, check_positive
@@ -118,6 +136,11 @@ def run_poses(args: argparse.Namespace) -> int:
 
     top_k = check_int("top_k", args.top_k, minimum=1)
     friction = check_positive("friction", 0.5 if args.friction is None else args.friction)
+    if args.out is not None:  # before the work: a result that cannot be written is lost
+        from meshgrasp.outputs import check_output_file, spec_file
+
+        check_output_file("out", args.out, inputs={
+            "--poses": args.poses, "--mesh": args.mesh, "--gripper": spec_file(args.gripper)})
     t0 = time.perf_counter()
     given = None if args.gripper is None else gripper_from_spec(args.gripper)
     # GraspNet arrays are placed with the given gripper (or the default); the other
@@ -145,15 +168,9 @@ def run_poses(args: argparse.Namespace) -> int:
              max_width=gripper.max_width, pad=args.pad, pad_points=len(result.jaws.grid),
              seconds={"read": t1 - t0, "load": t2 - t1, "evaluate": t3 - t2})
     if args.out is not None:
-        np.savez(args.out, poses=result.poses, collides=result.collides,
-                 contact=result.contact, widths=result.widths, contacts=result.contacts,
-                 normals=result.normals, force_closure=result.force_closure,
-                 epsilon=result.epsilon, min_friction=result.min_friction,
-                 friction_grid=np.asarray(result.friction_grid),
-                 patch_sizes=result.jaws.patch_sizes)
-        s["out"] = str(args.out)
+        s["out"] = str(_write_results(args.out, result))
     if args.json:
-        print(json.dumps(s, indent=2))
+        print(json_dumps(s, indent=2))
     else:
         print(table(s))
     return 0

@@ -154,7 +154,9 @@ def run(args: argparse.Namespace) -> int:
         result["force_closure_exact_cones"] = bool(is_force_closure_exact(
             points, normals, friction=options["friction"], torsion=options["torsion"], **frame))
     if args.json:
-        print(json.dumps(result, indent=2))
+        from meshgrasp._strict_json import dumps as json_dumps
+
+        print(json_dumps(result, indent=2))
         return 0
     if "description" in grasp:
         print(grasp["description"])

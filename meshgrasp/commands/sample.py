@@ -163,7 +163,7 @@ def run(args: argparse.Namespace) -> int:
     # Before sampling: a result that cannot be written is lost. No output replaces an
     # input or the other output.
     check_distinct_outputs({"out": args.out, "rrd": args.rrd})
-    inputs = {"MESH": args.mesh, "gripper": spec_file(args.gripper)}
+    inputs = {"MESH": args.mesh, "--gripper": spec_file(args.gripper)}
     for name in ("out", "rrd"):
         if getattr(args, name) is not None:
             check_output_file(name, getattr(args, name), inputs=inputs)
