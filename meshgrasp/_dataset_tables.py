@@ -5,13 +5,14 @@
 
 from __future__ import annotations
 
-import json
 import math
 import os
 import pathlib
 from typing import Any
 
-from meshgrasp._dataset_folder import _SUCCESS_ANALYTIC, FRAME, UNITS, _atomic_path, _read_manifest
+from meshgrasp._dataset_folder import _SUCCESS_ANALYTIC, FRAME, UNITS, _read_manifest
+from meshgrasp._files import write_bytes
+from meshgrasp._strict_json import dumps as json_dumps
 from meshgrasp.outputs import check_output_file
 
 
@@ -207,7 +208,8 @@ def export_parquet(out_dir: str | os.PathLike, path: str | os.PathLike, *,
     except ImportError as exc:  # pragma: no cover - depends on the environment
         raise ImportError("export_parquet needs pyarrow: pip install 'meshgrasp[parquet]'") \
             from exc
-    path = check_output_file("path", path)  # before the dataset is read
+    # before the dataset is read; never over one of the dataset's own files
+    path = check_output_file("path", path, datasets=[out_dir])
     table = filter_rows(load(out_dir), only_closure=only_closure, min_epsilon=min_epsilon)
     n = len(table["epsilon"])
     arrays = {}
@@ -223,14 +225,15 @@ def export_parquet(out_dir: str | os.PathLike, path: str | os.PathLike, *,
     manifest = _read_manifest(pathlib.Path(out_dir)) or {}
     params = manifest.get("params", {})
     metadata = {"meshgrasp:frame": FRAME, "meshgrasp:units": UNITS,
-                "meshgrasp:gripper": json.dumps(params.get("gripper"), sort_keys=True),
+                "meshgrasp:gripper": json_dumps(params.get("gripper"), sort_keys=True),
                 "meshgrasp:mesh_root": str(manifest.get("mesh_root", "")),
                 "meshgrasp:object_in_gripper": str(manifest.get("object_in_gripper",
                                                                 _SUCCESS_ANALYTIC)),
-                "meshgrasp:params": json.dumps(params, sort_keys=True)}
-    with _atomic_path(path) as tmp:
-        pq.write_table(pa.table(arrays).replace_schema_metadata(metadata), tmp)
-    return path
+                "meshgrasp:params": json_dumps(params, sort_keys=True)}
+    sink = pa.BufferOutputStream()  # in memory, then one atomic write: a full disk
+    pq.write_table(pa.table(arrays).replace_schema_metadata(metadata), sink)  # is 1 line
+    path.parent.mkdir(parents=True, exist_ok=True)
+    return write_bytes(path, sink.getvalue().to_pybytes())
 
 
 def mesh_roots(out_dir: str | os.PathLike) -> list[pathlib.Path]:

@@ -41,7 +41,7 @@ permutation, det +1), so the two frames are the same hand.
 
 from __future__ import annotations
 
-import json
+import io
 import os
 import pathlib
 from typing import Any
@@ -49,9 +49,12 @@ from typing import Any
 import numpy as np
 
 from meshgrasp._dataset_tables import _finished_files, filter_rows
-from meshgrasp.graspfile import atomic_path, read_grasp_file
+from meshgrasp._files import write_bytes
+from meshgrasp._strict_json import dumps as json_dumps
+from meshgrasp.graspfile import read_grasp_file
 from meshgrasp.grasps import Grasps
 from meshgrasp.grippers import ParallelJawGripper, tcp_poses
+from meshgrasp.outputs import check_output_file, check_output_folder
 
 __all__ = ["export_graspgen", "export_graspnet", "graspnet_array", "GRASPNET_FROM_BASE"]
 
@@ -131,22 +134,30 @@ def _file_name(key: str, suffix: str) -> str:
     return key.replace("/", "__") + suffix
 
 
-def _prepare(dest: Any) -> pathlib.Path:
-    folder = pathlib.Path(dest)
-    if folder.exists() and not folder.is_dir():
-        raise ValueError(f"the export destination must be a folder, got the file {dest}")
+def _prepare(out_dir: Any, dest: Any, suffix: str, extra: tuple[str, ...] = (), *,
+             name: str = "dest") -> pathlib.Path:
+    """The export folder ``dest``, created, once it and every file the export will write
+    in it are checked: writable, and none of them one of the dataset's own files (an
+    export into the dataset folder must not replace ``manifest.json`` or a grasp file)."""
+    folder = check_output_folder(name, dest, datasets=[out_dir])
+    _, finished = _finished_files(pathlib.Path(out_dir))
+    names = [_file_name(key, suffix) for key, _ in finished] + list(extra)
+    for file_name in names:
+        check_output_file(name, folder / file_name, datasets=[out_dir])
+    clash = sorted({n for n in names if names.count(n) > 1})
+    if clash:  # "a/b" and "a__b" both become a__b
+        raise ValueError(f"{name}: two objects would be written to {folder / clash[0]}")
     folder.mkdir(parents=True, exist_ok=True)
     return folder
 
 
 def _write_text(path: pathlib.Path, text: str) -> None:
-    with atomic_path(path) as tmp, open(tmp, "w") as fh:
-        fh.write(text)
+    write_bytes(path, text.encode("utf-8"))
 
 
 def export_graspgen(out_dir: str | os.PathLike, dest: str | os.PathLike, *,
-                    only_closure: bool = False,
-                    min_epsilon: float | None = None) -> list[pathlib.Path]:
+                    only_closure: bool = False, min_epsilon: float | None = None,
+                    name: str = "dest") -> list[pathlib.Path]:
     """Write GraspGen's per-object grasp JSON files (module docstring) into ``dest``.
 
     Parameters
@@ -154,9 +165,12 @@ def export_graspgen(out_dir: str | os.PathLike, dest: str | os.PathLike, *,
     out_dir : path-like
         A dataset folder (:func:`meshgrasp.dataset.generate`).
     dest : path-like
-        Output folder (created if missing).
+        Output folder (created if missing); it may be the dataset folder itself, but no
+        file written may be one of the dataset's own (checked before anything is written).
     only_closure, min_epsilon
         Grasp filters.
+    name : str
+        What to call ``dest`` in error messages.
 
     Returns
     -------
@@ -183,7 +197,7 @@ def export_graspgen(out_dir: str | os.PathLike, dest: str | os.PathLike, *,
     >>> sorted(doc["grasps"]), len(doc["grasps"]["transforms"])
     (['contact_locations', 'object_in_gripper', 'transforms'], 10)
     """
-    folder = _prepare(dest)
+    folder = _prepare(out_dir, dest, ".json", name=name)
     written = []
     for key, gf, rows in _objects(out_dir, only_closure, min_epsilon):
         g = gf.grasps[rows]
@@ -202,14 +216,14 @@ def export_graspgen(out_dir: str | os.PathLike, dest: str | os.PathLike, *,
                              "widths": g.widths.tolist(),
                              "gripper": gf.gripper.get("geometry", {})}}
         path = folder / _file_name(key, ".json")
-        _write_text(path, json.dumps(doc))
+        _write_text(path, json_dumps(doc))
         written.append(path)
     return written
 
 
 def export_graspnet(out_dir: str | os.PathLike, dest: str | os.PathLike, *,
-                    only_closure: bool = False,
-                    min_epsilon: float | None = None) -> list[pathlib.Path]:
+                    only_closure: bool = False, min_epsilon: float | None = None,
+                    name: str = "dest") -> list[pathlib.Path]:
     """Write GraspNet's ``(n, 17)`` grasp arrays (module docstring) into ``dest``.
 
     Parameters
@@ -220,6 +234,8 @@ def export_graspnet(out_dir: str | os.PathLike, dest: str | os.PathLike, *,
         Output folder (created if missing); also gets ``objects.json`` (object ids).
     only_closure, min_epsilon
         Grasp filters.
+    name : str
+        What to call ``dest`` in error messages.
 
     Returns
     -------
@@ -249,7 +265,7 @@ def export_graspnet(out_dir: str | os.PathLike, dest: str | os.PathLike, *,
     >>> ids[0]["object_id"], ids[0]["key"], float(rows[0, 16])  # the last column: object id
     (0, 'box', 0.0)
     """
-    folder = _prepare(dest)
+    folder = _prepare(out_dir, dest, ".npy", ("objects.json",), name=name)
     written, ids = [], []
     for object_id, (key, gf, rows) in enumerate(_objects(out_dir, only_closure,
                                                          min_epsilon)):
@@ -259,12 +275,13 @@ def export_graspnet(out_dir: str | os.PathLike, dest: str | os.PathLike, *,
                              depth=gripper.contact_depth, height=gripper.finger_width,
                              object_id=object_id)
         path = folder / _file_name(key, ".npy")
-        with atomic_path(path) as tmp, open(tmp, "wb") as fh:
-            np.save(fh, arr)
+        buffer = io.BytesIO()
+        np.save(buffer, arr)
+        write_bytes(path, buffer.getvalue())
         written.append(path)
         ids.append({"object_id": object_id, "key": key, "file": gf.object_info["file"],
                     "scale": float(gf.object_info["scale"]), "grasps": path.name})
-    _write_text(folder / "objects.json", json.dumps({
+    _write_text(folder / "objects.json", json_dumps({
         "format": "graspnet-1billion grasp arrays (n, 17): score, width, height, depth, "
                   "rotation (9), translation (3), object_id; approach along x, width "
                   "along y", "score": "epsilon", "objects": ids}, indent=1))

@@ -79,6 +79,15 @@ def run(args: argparse.Namespace) -> int:
         raise ValueError("give at least one of --parquet FILE, --graspgen DIR, "
                          "--graspnet DIR")
     filters = {"only_closure": args.only_closure, "min_epsilon": args.min_epsilon}
+    # Every output before any is written; none over the dataset's own files (each export
+    # checks its file names too, before writing).
+    from meshgrasp.outputs import check_output_file, check_output_folder
+
+    if args.parquet is not None:
+        check_output_file("parquet", args.parquet, datasets=[args.dir])
+    for name in ("graspgen", "graspnet"):
+        if getattr(args, name) is not None:
+            check_output_folder(name, getattr(args, name), datasets=[args.dir])
     if args.parquet is not None:
         import pyarrow.parquet as pq
 
@@ -92,11 +101,11 @@ def run(args: argparse.Namespace) -> int:
     if args.graspgen is not None:
         from meshgrasp.exports import export_graspgen
 
-        files = export_graspgen(args.dir, args.graspgen, **filters)
+        files = export_graspgen(args.dir, args.graspgen, **filters, name="graspgen")
         print(f"wrote {len(files)} GraspGen files to {args.graspgen}")
     if args.graspnet is not None:
         from meshgrasp.exports import export_graspnet
 
-        files = export_graspnet(args.dir, args.graspnet, **filters)
+        files = export_graspnet(args.dir, args.graspnet, **filters, name="graspnet")
         print(f"wrote {len(files)} GraspNet arrays to {args.graspnet}")
     return 0
