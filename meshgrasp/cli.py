@@ -12,11 +12,12 @@ import importlib
 import logging
 import os
 import re
+import signal
 import sys
 from collections.abc import Sequence
 
 from meshgrasp import __version__
-from meshgrasp.termination import EXIT_SIGINT, EXIT_SIGTERM, Terminated, sigterm_raises
+from meshgrasp.termination import EXIT_SIGINT, EXIT_SIGTERM, Terminated, command_signals
 
 __all__ = ["COMMANDS", "DESCRIPTION", "build_parser", "cli_words", "main"]
 
@@ -117,8 +118,16 @@ def main(argv: Sequence[str] | None = None) -> int:
     # A resumable command says how to go on after Ctrl-C or kill.
     resume = getattr(importlib.import_module(f"meshgrasp.commands.{args.command}"),
                      "RESUME_HINT", "")
+
+    def stopped(terminated: bool) -> str:
+        return (f"meshgrasp {args.command}: "
+                f"{'terminated (SIGTERM)' if terminated else 'interrupted'}"
+                f"{'; ' + resume if resume else ''}")
+
     try:
-        with sigterm_raises():
+        # SIGINT and SIGTERM end the command within seconds even inside a long native
+        # call (a watchdog prints the same line as below and exits 128 + signum).
+        with command_signals(lambda signum: stopped(signum == signal.SIGTERM)):
             return int(args._run(args) or 0)
     except BrokenPipeError:
         # The reader went away (`meshgrasp ... | head`): not an error of the command, whose
@@ -136,6 +145,5 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 2
     except KeyboardInterrupt as exc:
         terminated = isinstance(exc, Terminated)
-        print(f"meshgrasp {args.command}: {'terminated (SIGTERM)' if terminated else 'interrupted'}"
-              f"{'; ' + resume if resume else ''}", file=sys.stderr)
+        print(stopped(terminated), file=sys.stderr)
         return EXIT_SIGTERM if terminated else EXIT_SIGINT
