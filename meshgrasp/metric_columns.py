@@ -34,15 +34,14 @@ its volume (watertight meshes; else its convex hull's) times the run's ``density
 from __future__ import annotations
 
 import dataclasses
-import json
 import os
 import pathlib
-import shutil
 from typing import Any
 
 import numpy as np
 
-from meshgrasp.graspfile import atomic_path
+from meshgrasp._files import edit_hdf5
+from meshgrasp._strict_json import dumps as json_dumps
 from meshgrasp.robust import DEXNET_NOISE, robust_quality
 from meshgrasp.sampling import default_torsion
 from meshgrasp.statics.linf import linf_epsilon
@@ -206,23 +205,20 @@ def write_metric_columns(path: str | os.PathLike, columns: dict[str, np.ndarray]
                          params: dict[str, Any]) -> pathlib.Path:
     """Add (or replace) ``columns`` under ``grasps/qualities`` of the grasp file ``path``.
 
-    Written to a copy that replaces the file atomically.
+    Changed in memory and written back in one atomic write (a full disk is one OSError,
+    the file untouched).
     """
-    import h5py
-
     path = pathlib.Path(path)
-    with atomic_path(path, fsync=True) as tmp:
-        shutil.copyfile(path, tmp)
-        with h5py.File(tmp, "r+") as f:
-            q = f["grasps/qualities"]
-            n = len(q["epsilon"])
-            for name, col in columns.items():
-                if len(col) != n:
-                    raise ValueError(f"column {name} has {len(col)} rows, {path} {n} grasps")
-                if name in q:
-                    del q[name]
-                q.create_dataset(name, data=np.asarray(col, dtype=np.float64))
-            q.attrs["metric_params"] = json.dumps(params, sort_keys=True)
+    with edit_hdf5(path) as f:
+        q = f["grasps/qualities"]
+        n = len(q["epsilon"])
+        for name, col in columns.items():
+            if len(col) != n:
+                raise ValueError(f"column {name} has {len(col)} rows, {path} {n} grasps")
+            if name in q:
+                del q[name]
+            q.create_dataset(name, data=np.asarray(col, dtype=np.float64))
+        q.attrs["metric_params"] = json_dumps(params, sort_keys=True)
     return path
 
 
