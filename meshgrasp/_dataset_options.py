@@ -72,6 +72,12 @@ class GenerateOptions:
     physics : str, optional
         A protocol of :func:`meshgrasp.physics.simulate_grasps` (``"shake"``, ...): label
         every grasp in MuJoCo as well (:mod:`meshgrasp.physics_labels`; antipodal only).
+        A non-convex object is simulated as its convex parts (its decomposition, else
+        CoACD's with the default options: :func:`meshgrasp.physics.simulation_object`).
+    physics_hull : bool
+        With ``physics``: simulate non-convex objects as their convex hull instead (a
+        warning names how much of the hull each fills); stored in the parameters only
+        when True.
     metrics : str or sequence of str, optional
         Extra quality columns, any of ``"robust"``, ``"resistance"``, ``"linf"`` (or one
         comma-separated string): :mod:`meshgrasp.metric_columns` (antipodal only); stored
@@ -124,6 +130,7 @@ class GenerateOptions:
     decompose_options: dict | None = None
     density: float | None = None
     physics: str | None = None
+    physics_hull: bool = False
     metrics: str | Sequence[str] | None = None
     mesh_root: str | os.PathLike | None = None
     # How the run goes (no file changes with them)
@@ -184,6 +191,11 @@ class GenerateOptions:
             if self.sampler != "antipodal":
                 raise ValueError("physics needs sampler='antipodal' (jaw grasps)")
             import_mujoco()
+        if not isinstance(self.physics_hull, bool):
+            raise ValueError(f"physics_hull must be True or False, got {self.physics_hull!r}")
+        if self.physics_hull and self.physics is None:
+            raise ValueError("physics_hull is about the physics check: give physics too "
+                             "(--hull needs --physics)")
         if self.mesh_root is not None:
             root = pathlib.Path(self.mesh_root)
             if not root.is_dir():
@@ -216,6 +228,8 @@ class GenerateOptions:
         if self.physics is not None:
             params["physics"] = self.physics
             params["success_source"] = f"mujoco:{self.physics}"  # the manifest's label
+            if self.physics_hull:
+                params["physics_hull"] = True
         # Round-trip through JSON so comparisons with stored params see the same types.
         return json.loads(json.dumps(params))
 

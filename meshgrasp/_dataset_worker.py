@@ -156,7 +156,7 @@ def _generate_object(task: _Task, start: float) -> dict:
     t = time.perf_counter()
     if params.get("physics"):  # label a hidden copy, then rename: no file without labels
         # late: a cycle (physics_labels imports meshgrasp.dataset) and only when simulating
-        from meshgrasp.physics_labels import simulate_and_label
+        from meshgrasp.physics_labels import physics_decompose_options, simulate_and_label
 
         out = pathlib.Path(task.out_path)
         staging = out.with_name(f".{out.name}.physics.h5")
@@ -167,7 +167,9 @@ def _generate_object(task: _Task, start: float) -> dict:
             t = time.perf_counter()
             stats["num_held"] = simulate_and_label(
                 staging, obj, gripper, grasps, protocol=params["physics"],
-                seed=params["seed"], key=spec.key, friction=spec.friction)
+                seed=params["seed"], key=spec.key, friction=spec.friction,
+                hull=bool(params.get("physics_hull", False)),
+                decompose_options=physics_decompose_options(params))
             seconds["physics"] = time.perf_counter() - t
             if extra is not None:
                 write_metric_columns(staging, *extra)

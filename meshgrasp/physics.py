@@ -20,6 +20,11 @@ Defaults
   translation (standard deviation 0.5 mm per axis) and rotation (0.5 deg per axis) drawn
   from ``rng``, so a label that hinges on a sub-millimetre placement shows up as unstable
   across seeds instead of being hidden. Pass ``pose_noise=(0, 0)`` for exact poses.
+- ``decompose = True``: a non-convex object collides as its convex parts (the object's
+  own CoACD decomposition, else one made here through the disk cache of
+  :mod:`meshgrasp.decompose`), never silently as its convex hull
+  (:func:`simulation_object`). ``decompose=False`` simulates the hull and warns with the
+  fraction of it the mesh fills.
 """
 
 from __future__ import annotations
@@ -40,7 +45,7 @@ from meshgrasp.physics_scene import CLOSING_SPEED, Scene, SimOptions, build_scen
 from meshgrasp.poseframes import check_poses, check_widths
 
 __all__ = ["FORCE_LIMIT", "MASS", "POSE_NOISE", "PROTOCOLS", "PhysicsResults", "SimOptions",
-           "Trajectory", "replay_grasp", "simulate_grasps"]
+           "Trajectory", "hull_fill", "replay_grasp", "simulate_grasps", "simulation_object"]
 
 logger = logging.getLogger(__name__)
 
@@ -55,6 +60,9 @@ POSE_NOISE = (0.0005, np.radians(0.5))
 CLOSE_SETTLE = 0.1
 #: Seconds between the checks for a lost object (and frames of a recorded trial).
 CHECK_INTERVAL = 0.02
+#: A closed mesh filling at least this fraction of its convex hull is convex (round-off
+#: of the two volumes); any other mesh is simulated as its convex parts.
+CONVEX_FILL = 1.0 - 1e-6
 
 
 def _tcp_offset(gripper: ParallelJawGripper) -> float:
@@ -343,13 +351,16 @@ def simulate_grasps(obj: GraspObject, gripper: ParallelJawGripper,
                     pose_noise: tuple[float, float] = POSE_NOISE,
                     rng: int | np.random.Generator | None = None,
                     options: SimOptions | None = None,
-                    progress: Callable[[int], None] | None = None) -> PhysicsResults:
+                    progress: Callable[[int], None] | None = None,
+                    decompose: bool = True, decompose_options: dict[str, Any] | None = None,
+                    cache_dir: Any = None) -> PhysicsResults:
     """Simulate each grasp in MuJoCo and report whether the object stays in the hand.
 
     Parameters
     ----------
     obj : GraspObject
-        The object (its convex parts are its collision geometry).
+        The object; its collision geometry is :func:`simulation_object`'s (convex parts
+        of a non-convex mesh).
     gripper : ParallelJawGripper
         The gripper (its collision boxes at full opening; mesh grippers use their
         bounding boxes).
@@ -372,6 +383,10 @@ def simulate_grasps(obj: GraspObject, gripper: ParallelJawGripper,
         Time step, solver and contact settings (defaults: :class:`SimOptions`).
     progress : callable, optional
         Called with the number of grasps finished after each grasp.
+    decompose, decompose_options, cache_dir
+        How a non-convex object gets its convex parts (:func:`simulation_object`):
+        by default its own decomposition, else CoACD's (cached); ``decompose=False``
+        simulates the convex hull, with a warning.
 
     Returns
     -------
@@ -380,7 +395,8 @@ def simulate_grasps(obj: GraspObject, gripper: ParallelJawGripper,
     Raises
     ------
     ValueError
-        Bad parameters, or an object without convex parts of positive volume.
+        Bad parameters, an object without convex parts of positive volume, or one CoACD
+        cannot decompose (:class:`meshgrasp.decompose.DecompositionError`).
     ImportError
         When ``mujoco`` is not installed (``pip install 'meshgrasp[physics]'``).
 
@@ -405,7 +421,8 @@ def simulate_grasps(obj: GraspObject, gripper: ParallelJawGripper,
     """
     poses, noise, options = _check_inputs(obj, gripper, grasps, protocol, friction, mass,
                                           force_limit, pose_noise, options)
-    _warn_if_hull_only(obj)
+    obj = simulation_object(obj, decompose=decompose, decompose_options=decompose_options,
+                            cache_dir=cache_dir)
     generator = np.random.default_rng(rng)
     trial = make_trial(obj, gripper, protocol=protocol, friction=friction, mass=mass,
                        force_limit=force_limit, options=options)
@@ -424,14 +441,120 @@ def simulate_grasps(obj: GraspObject, gripper: ParallelJawGripper,
                           contacts=contacts, protocol=protocol)
 
 
-def _warn_if_hull_only(obj: GraspObject) -> None:
-    """A non-convex object whose only part is its hull collides as the hull: say so."""
-    if len(obj.parts) == 1 and obj.watertight and obj.mesh.volume > 0:
-        ratio = obj.mesh.volume / obj.parts[0].volume
-        if ratio < 0.9:
-            logger.warning("object %s fills only %.0f%% of its convex hull, its only convex "
-                           "part: grasps into its cavities start inside the hull and fail; "
-                           "load it with decompose=True (--decompose)", obj.name, 100 * ratio)
+def hull_fill(obj: GraspObject) -> float | None:
+    """The fraction of its convex hull that the object fills: mesh volume / hull volume.
+
+    Returns
+    -------
+    float or None
+        In (0, 1] (1 for a convex mesh); None when the mesh encloses no volume (open) or
+        its hull is flat.
+
+    Examples
+    --------
+    >>> import trimesh
+    >>> from meshgrasp import load_object
+    >>> from meshgrasp.physics import hull_fill
+    >>> round(hull_fill(load_object(trimesh.creation.box(extents=(0.04, 0.06, 0.1)))), 6)
+    1.0
+    >>> ring = trimesh.creation.annulus(r_min=0.02, r_max=0.03, height=0.03, sections=16)
+    >>> round(hull_fill(load_object(ring)), 3)  # (3^2 - 2^2) / 3^2
+    0.556
+    """
+    if not (obj.watertight and obj.mesh.volume > 0):
+        return None
+    hull = _hull(obj)
+    if hull is None:
+        return None
+    return float(min(obj.mesh.volume / hull.volume, 1.0))
+
+
+def _hull(obj: GraspObject) -> Any:
+    """The object's convex hull (None when it is flat)."""
+    if obj.decomposition is None:
+        return obj.parts[0] if obj.parts else None  # the parts are the hull
+    from meshgrasp.objects import _hull_parts
+
+    parts = _hull_parts(obj.mesh)
+    return parts[0] if parts else None
+
+
+def simulation_object(obj: GraspObject, *, decompose: bool = True,
+                      decompose_options: dict[str, Any] | None = None,
+                      cache_dir: Any = None) -> GraspObject:
+    """The object as a trial collides with it: convex parts whenever the mesh is not convex.
+
+    Every path that simulates (:func:`simulate_grasps`, :func:`replay_grasp`,
+    ``meshgrasp simulate``, ``generate --physics``, ``view --replay``) goes through here,
+    so one object gets the same collision geometry, and the same labels, whichever path.
+
+    Parameters
+    ----------
+    obj : GraspObject
+    decompose : bool
+        True (default): an object decomposed at load (``load_object(decompose=True)``)
+        keeps its parts; a convex one (closed, filling its hull: :data:`CONVEX_FILL`)
+        collides as itself (its hull); a flat one is left as it is (it has no parts, and
+        the scene refuses it); any other (concave, or open) is decomposed with
+        CoACD (:func:`meshgrasp.decompose.decompose`, cached on disk, so the second path
+        to ask for the same object reads the parts back). False: the convex hull, with a
+        warning that names the fraction of the hull the mesh fills
+        (:func:`hull_fill`) when it is not convex.
+    decompose_options : dict, optional
+        Keyword arguments of :func:`meshgrasp.decompose.decompose` for an object not
+        decomposed yet (grasp files pass the options they were generated with).
+    cache_dir : path-like, False or None
+        The decomposition cache (:func:`meshgrasp.decompose.decompose`).
+
+    Returns
+    -------
+    GraspObject
+        ``obj`` itself, or a copy whose ``decomposition`` is set (or cleared, for the hull).
+
+    Raises
+    ------
+    ValueError
+        When CoACD cannot decompose the mesh (the message suggests the hull instead).
+
+    Examples
+    --------
+    A box is convex: it collides as itself, and nothing is decomposed.
+
+    >>> import trimesh
+    >>> from meshgrasp import load_object
+    >>> from meshgrasp.physics import simulation_object
+    >>> box = load_object(trimesh.creation.box(extents=(0.04, 0.06, 0.1)))
+    >>> simulation_object(box) is box
+    True
+    """
+    if not isinstance(decompose, bool | np.bool_):
+        raise ValueError(f"decompose must be True or False, got {decompose!r}")
+    if decompose_options is not None and not isinstance(decompose_options, dict):
+        raise ValueError("decompose_options must be a dict of keyword arguments, got "
+                         f"{type(decompose_options).__name__}")
+    fill = hull_fill(obj)
+    convex = fill is not None and fill >= CONVEX_FILL
+    if not decompose:
+        if not convex:
+            filled = (f"fills {100 * fill:.0f}% of its convex hull" if fill is not None
+                      else "is open, so how much of its convex hull it fills is unknown")
+            logger.warning("object %s %s and is simulated as that hull (decompose=False, "
+                           "--hull): grasps into its cavities start inside the hull and "
+                           "fail; leave decomposition on to simulate its convex parts",
+                           obj.name, filled)
+        return obj if obj.decomposition is None else dataclasses.replace(
+            obj, decomposition=None)
+    if obj.decomposition is not None or convex or _hull(obj) is None:
+        return obj  # a flat mesh has no parts to make: the scene refuses it by name
+    from meshgrasp.decompose import decompose as run_decompose
+
+    try:
+        parts = run_decompose(obj.mesh, cache_dir=cache_dir, **(decompose_options or {}))
+    except ValueError as exc:
+        raise ValueError(f"object {obj.name}: {exc}; to simulate its convex hull instead, "
+                         "pass decompose=False (--hull)") from exc
+    logger.info("object %s: simulated as %d convex parts (CoACD)", obj.name, len(parts))
+    return dataclasses.replace(obj, decomposition=tuple(parts))
 
 
 def make_trial(obj: GraspObject, gripper: ParallelJawGripper, *, protocol: str,
@@ -449,16 +572,22 @@ def make_trial(obj: GraspObject, gripper: ParallelJawGripper, *, protocol: str,
 def replay_grasp(obj: GraspObject, gripper: ParallelJawGripper, pose: np.ndarray, *,
                  protocol: str = "shake", friction: float = 0.5, mass: float = MASS,
                  force_limit: float = FORCE_LIMIT,
-                 options: SimOptions | None = None) -> tuple[PhysicsResults, Trajectory]:
+                 options: SimOptions | None = None, decompose: bool = True,
+                 decompose_options: dict[str, Any] | None = None,
+                 cache_dir: Any = None) -> tuple[PhysicsResults, Trajectory]:
     """Simulate one grasp at its exact pose (no noise) and record the trial.
 
-    Returns the one-row result and the :class:`Trajectory` (a frame every
-    ``CHECK_INTERVAL`` seconds), e.g. for :func:`meshgrasp.physics_viz.log_trial`.
+    The parameters are :func:`simulate_grasps`'s (the same collision geometry:
+    :func:`simulation_object`). Returns the one-row result and the :class:`Trajectory`
+    (a frame every ``CHECK_INTERVAL`` seconds), e.g. for
+    :func:`meshgrasp.physics_viz.log_trial`.
     """
     poses, _, options = _check_inputs(obj, gripper, pose, protocol, friction, mass,
                                       force_limit, (0.0, 0.0), options)
     if len(poses) != 1:
         raise ValueError(f"pose must be one (4, 4) pose, got shape {poses.shape}")
+    obj = simulation_object(obj, decompose=decompose, decompose_options=decompose_options,
+                            cache_dir=cache_dir)
     trial = make_trial(obj, gripper, protocol=protocol, friction=friction, mass=mass,
                        force_limit=force_limit, options=options)
     trajectory = Trajectory()

@@ -5,15 +5,23 @@ Layout added to a grasp file (:mod:`meshgrasp.graspfile`) by :func:`write_physic
 =============================================  ==========================================
 ``grasps/qualities/flex/object_in_gripper``    (n,) int64, 1 = held; where ACRONYM's
                                                loader reads its FleX label; attr
-                                               ``source`` = ``"mujoco:<protocol>"``
+                                               ``source`` = ``"mujoco:<protocol>"``;
+                                               only where it is absent or meshgrasp's
+                                               (has a ``source``): FleX's stays
 ``grasps/qualities/physics_held``              (n,) bool
 ``grasps/qualities/physics_drift``             (n,) float64, metres
 ``grasps/qualities/physics_rotation``          (n,) float64, radians
 ``grasps/qualities/physics_time_of_loss``      (n,) float64, seconds (NaN: held)
 ``grasps/qualities/physics_contacts``          (n, 2) int64, per finger at the end
 ``grasps/qualities`` attr ``physics_params``   JSON of the settings (protocol, friction,
-                                               mass, force limit, noise, seed, solver)
+                                               mass, force limit, noise, seed, solver,
+                                               convex parts or hull)
 =============================================  ==========================================
+
+Files of both layouts are labelled: meshgrasp's own grasp files and ACRONYM's
+(``grasps/transforms``, ``object/file``, ``object/scale``, ``gripper/type``, FleX labels
+under ``grasps/qualities/flex/``). An ACRONYM file keeps every FleX column as it is; the
+MuJoCo labels go beside them as ``grasps/qualities/physics_*``.
 
 The file is rewritten atomically (a copy beside it gets the labels, then replaces it), so an
 interrupted run leaves each file either with its old contents or with all the new labels.
@@ -25,6 +33,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import logging
 import os
 import pathlib
 import shutil
@@ -39,13 +48,16 @@ from meshgrasp._dataset_folder import FINISHED, _atomic_path, _now, _read_manife
 from meshgrasp.dataset import mesh_roots, object_seed
 from meshgrasp.graspfile import atomic_path, read_grasp_file
 from meshgrasp.grasps import Grasps
-from meshgrasp.grippers import ParallelJawGripper
+from meshgrasp.grippers import ParallelJawGripper, gripper_from_spec
 from meshgrasp.objects import load_object
 from meshgrasp.physics import PhysicsResults
 from meshgrasp.physics_scene import SimOptions
 
-__all__ = ["COLUMNS", "LABEL", "label_grasp_file", "label_params", "read_physics_labels",
-           "simulate_and_label", "write_physics_labels"]
+__all__ = ["COLUMNS", "LABEL", "grasp_file_layout", "label_grasp_file", "label_params",
+           "physics_decompose_options", "read_physics_labels", "simulate_and_label",
+           "write_physics_labels"]
+
+logger = logging.getLogger(__name__)
 
 LABEL = "grasps/qualities/flex/object_in_gripper"
 COLUMNS = ("held", "drift", "rotation", "time_of_loss", "contacts")
@@ -62,6 +74,12 @@ def write_physics_labels(path: str | os.PathLike, results: PhysicsResults,
     results : PhysicsResults
     params : dict
         JSON-able settings stored as the ``physics_params`` attribute.
+
+    Notes
+    -----
+    ``flex/object_in_gripper`` is written only where it is absent or was written by
+    meshgrasp (it has a ``source`` attribute): a label without one is ACRONYM's FleX
+    label, and it stays, as does everything else under ``flex/``.
     """
     import h5py
 
@@ -70,16 +88,20 @@ def write_physics_labels(path: str | os.PathLike, results: PhysicsResults,
     with atomic_path(path, fsync=True) as tmp:
         shutil.copyfile(path, tmp)
         with h5py.File(tmp, "r+") as f:
-            n = len(f["grasps/qualities/epsilon"])
+            n = len(f["grasps/qualities/epsilon"] if "grasps/qualities/epsilon" in f
+                    else f["grasps/transforms"])
             if n != len(results):
                 raise ValueError(f"results has {len(results)} rows but {path} holds {n} "
                                  "grasps")
-            q = f["grasps/qualities"]
-            for name in [LABEL, *(f"grasps/qualities/physics_{c}" for c in COLUMNS)]:
+            q = f.require_group("grasps/qualities")
+            for name in (f"grasps/qualities/physics_{c}" for c in COLUMNS):
                 if name in f:
                     del f[name]
-            label = f.create_dataset(LABEL, data=results.held.astype(np.int64))
-            label.attrs["source"] = results.source
+            if LABEL not in f or "source" in f[LABEL].attrs:  # never FleX's own label
+                if LABEL in f:
+                    del f[LABEL]
+                label = f.create_dataset(LABEL, data=results.held.astype(np.int64))
+                label.attrs["source"] = results.source
             for column in COLUMNS:
                 q.create_dataset(f"physics_{column}", data=getattr(results, column))
             q.attrs["physics_params"] = text
@@ -88,9 +110,9 @@ def write_physics_labels(path: str | os.PathLike, results: PhysicsResults,
 
 def read_physics_labels(path: str | os.PathLike) -> tuple[PhysicsResults, dict] | None:
     """The physics labels stored in ``path`` and their settings, or None when it has none."""
-    import h5py
-
-    with h5py.File(path, "r") as f:
+    with _open_h5(path) as f:
+        if "grasps/qualities" not in f:
+            return None
         q = f["grasps/qualities"]
         if "physics_held" not in q or "physics_params" not in q.attrs:
             return None
@@ -98,6 +120,64 @@ def read_physics_labels(path: str | os.PathLike) -> tuple[PhysicsResults, dict] 
         columns = {c: q[f"physics_{c}"][()] for c in COLUMNS}
     columns["held"] = columns["held"].astype(bool)
     return PhysicsResults(protocol=params.get("protocol", ""), **columns), params
+
+
+def _open_h5(path: str | os.PathLike) -> Any:
+    """``h5py.File(path, "r")``; a file HDF5 cannot open is a ValueError naming it."""
+    import h5py
+
+    try:
+        return h5py.File(path, "r")
+    except OSError as exc:
+        raise ValueError(f"{path} is not a readable HDF5 file ({exc})") from None
+
+
+def grasp_file_layout(path: str | os.PathLike) -> str:
+    """``"meshgrasp"`` for a meshgrasp grasp file, ``"acronym"`` for one of ACRONYM's.
+
+    Raises
+    ------
+    ValueError
+        When ``path`` is not an HDF5 file, or holds neither layout (naming the file).
+    """
+    with _open_h5(path) as f:
+        if "grasps/qualities/epsilon" in f and "grasps/contacts" in f:
+            return "meshgrasp"
+        if "grasps/transforms" in f and "object/file" in f:
+            return "acronym"
+    raise ValueError(f"{path} is neither a meshgrasp nor an ACRONYM grasp file (it needs "
+                     "grasps/transforms and object/file)")
+
+
+def physics_decompose_options(params: dict[str, Any]) -> dict[str, Any]:
+    """The CoACD options a grasp file's object is simulated with: those it was generated
+    with (``meta/params``, when it was decomposed), else the defaults (``{}``)."""
+    if params.get("decompose"):
+        return dict(params.get("decompose_options") or {})
+    return {}
+
+
+def _read_acronym(path: pathlib.Path) -> dict[str, Any]:
+    """Poses, object and gripper of an ACRONYM grasp file (ACRONYM's transforms are
+    object-from-gripper-base, the Franka hand's ``panda`` frame: ours)."""
+    from meshgrasp.posefiles import read_poses
+
+    pose_file = read_poses(path)
+    with _open_h5(path) as f:
+        kind = f["gripper/type"][()] if "gripper/type" in f else b"panda"
+        friction = float(f["object/friction"][()]) if "object/friction" in f else None
+    kind = kind.decode() if isinstance(kind, bytes) else str(kind)
+    if pose_file.gripper:
+        gripper = ParallelJawGripper.from_dict(pose_file.gripper)
+    else:
+        try:
+            gripper = gripper_from_spec(kind)
+        except ValueError as exc:
+            raise ValueError(f"{path}: gripper/type {kind!r} is not a gripper meshgrasp "
+                             f"knows ({exc})") from None
+    return {"poses": pose_file.poses, "file": pose_file.object_file or "",
+            "scale": 1.0 if pose_file.object_scale is None else pose_file.object_scale,
+            "friction": friction, "gripper": gripper}
 
 
 def _object_path(stored: str, grasp_file: pathlib.Path, mesh_root: Any) -> pathlib.Path:
@@ -122,13 +202,15 @@ def _object_path(stored: str, grasp_file: pathlib.Path, mesh_root: Any) -> pathl
 def label_grasp_file(path: str | os.PathLike, *, protocol: str = "shake",
                      seed: int = 0, key: str | None = None, mass: float | None = None,
                      force_limit: float | None = None, friction: float | None = None,
-                     mesh_root: Any = None, overwrite: bool = False) -> dict[str, Any]:
+                     mesh_root: Any = None, overwrite: bool = False,
+                     hull: bool = False) -> dict[str, Any]:
     """Simulate every grasp of one grasp file and store the labels in it.
 
     Parameters
     ----------
     path : path-like
-        The grasp file (parallel-jaw grasps).
+        The grasp file (parallel-jaw grasps): meshgrasp's, or ACRONYM's (its FleX labels
+        stay; see :func:`write_physics_labels`).
     protocol : str
         :func:`meshgrasp.physics.simulate_grasps`'s protocol.
     seed : int
@@ -144,6 +226,10 @@ def label_grasp_file(path: str | os.PathLike, *, protocol: str = "shake",
         Folder that relative object paths in the file are relative to.
     overwrite : bool
         Simulate again even when the file holds labels made with the same settings.
+    hull : bool
+        Simulate a non-convex object as its convex hull (with a warning) instead of its
+        convex parts (:func:`meshgrasp.physics.simulation_object`; the parts are the
+        CoACD options the file was generated with, else the defaults).
 
     Returns
     -------
@@ -152,57 +238,86 @@ def label_grasp_file(path: str | os.PathLike, *, protocol: str = "shake",
     """
     start = time.perf_counter()
     path = pathlib.Path(path)
-    content = read_grasp_file(path)
-    if not isinstance(content.grasps, Grasps):
-        raise ValueError(f"{path} holds contact sets; the physics check needs jaw grasps")
+    if grasp_file_layout(path) == "acronym":
+        acronym = _read_acronym(path)
+        grasps: Any = acronym["poses"]
+        info: dict[str, Any] = {"file": acronym["file"], "scale": acronym["scale"],
+                                "name": None}
+        if acronym["friction"] is not None:
+            info["friction"] = acronym["friction"]
+        stored: dict[str, Any] = {}
+        gripper = acronym["gripper"]
+    else:
+        content = read_grasp_file(path)
+        if not isinstance(content.grasps, Grasps):
+            raise ValueError(f"{path} holds contact sets; the physics check needs jaw "
+                             "grasps")
+        grasps, info, stored = content.grasps, content.object_info, content.params
+        gripper = ParallelJawGripper.from_dict(content.gripper["geometry"])
     key = path.stem if key is None else key
-    info = content.object_info
     if friction is None:
         friction = float(info.get("friction", 0.5))
+    options = physics_decompose_options(stored)
     params = label_params(protocol=protocol, seed=seed, key=key, friction=friction,
-                          mass=mass, force_limit=force_limit)
+                          mass=mass, force_limit=force_limit, hull=hull,
+                          decompose_options=options)
     existing = read_physics_labels(path)
     if existing is not None and existing[1] == json.loads(json.dumps(params)) and not overwrite:
-        return {"status": "skipped", "num_grasps": len(content.grasps),
+        return {"status": "skipped", "num_grasps": len(grasps),
                 "num_held": int(existing[0].held.sum()),
                 "seconds": time.perf_counter() - start}
-    stored = content.params
     if not info["file"]:
         raise ValueError(f"{path} names no object file (an in-memory mesh); cannot simulate")
     obj = load_object(_object_path(info["file"], path, mesh_root), scale=info["scale"],
                       decompose=bool(stored.get("decompose", False)),
                       decompose_options=stored.get("decompose_options") or None,
                       name=info.get("name"))
-    gripper = ParallelJawGripper.from_dict(content.gripper["geometry"])
     rng = np.random.default_rng(object_seed(int(seed), key))
-    results = physics.simulate_grasps(obj, gripper, content.grasps, protocol=protocol,
+    results = physics.simulate_grasps(obj, gripper, grasps, protocol=protocol,
                                       friction=friction, mass=params["mass"],
-                                      force_limit=params["force_limit"], rng=rng)
+                                      force_limit=params["force_limit"], rng=rng,
+                                      decompose=not hull, decompose_options=options or None)
     write_physics_labels(path, results, params)
     return {"status": "done", "num_grasps": len(results), "num_held": int(results.held.sum()),
             "seconds": time.perf_counter() - start}
 
 
 def label_params(*, protocol: str, seed: int, key: str, friction: float,
-                 mass: float | None = None, force_limit: float | None = None) -> dict:
-    """The settings stored with a file's labels (defaults filled in, JSON types)."""
+                 mass: float | None = None, force_limit: float | None = None,
+                 hull: bool = False, decompose_options: dict | None = None) -> dict:
+    """The settings stored with a file's labels (defaults filled in, JSON types).
+
+    ``collision`` says what the object collided as: ``"convex parts"`` (with the CoACD
+    ``decompose_options`` used where the mesh is not convex) or ``"hull"``; labels made
+    before it existed (on the hull, for every object) are simulated again on resume.
+    """
     params = {"protocol": protocol, "seed": int(seed), "key": key, "friction": float(friction),
               "mass": physics.MASS if mass is None else float(mass),
               "force_limit": physics.FORCE_LIMIT if force_limit is None else float(force_limit),
               "pose_noise": [float(v) for v in physics.POSE_NOISE],
-              "options": dataclasses.asdict(SimOptions())}
+              "options": dataclasses.asdict(SimOptions()),
+              "collision": "hull" if hull else "convex parts"}
+    if not hull:
+        params["decompose_options"] = dict(decompose_options or {})
     return json.loads(json.dumps(params))
 
 
 def simulate_and_label(path: str | os.PathLike, obj: Any, gripper: Any, grasps: Any, *,
-                       protocol: str, seed: int, key: str, friction: float) -> int:
+                       protocol: str, seed: int, key: str, friction: float,
+                       hull: bool = False,
+                       decompose_options: dict | None = None) -> int:
     """Simulate ``grasps`` of a loaded object and store the labels in ``path`` (as
-    :func:`label_grasp_file` would, same settings); returns the number held."""
-    params = label_params(protocol=protocol, seed=seed, key=key, friction=friction)
+    :func:`label_grasp_file` would, same settings: ``decompose_options`` are
+    :func:`physics_decompose_options` of the generation parameters); returns the number
+    held."""
+    params = label_params(protocol=protocol, seed=seed, key=key, friction=friction,
+                          hull=hull, decompose_options=decompose_options)
     results = physics.simulate_grasps(obj, gripper, grasps, protocol=protocol,
                                       friction=friction, mass=params["mass"],
                                       force_limit=params["force_limit"],
-                                      rng=np.random.default_rng(object_seed(seed, key)))
+                                      rng=np.random.default_rng(object_seed(seed, key)),
+                                      decompose=not hull,
+                                      decompose_options=decompose_options or None)
     write_physics_labels(path, results, params)
     return int(results.held.sum())
 
@@ -258,11 +373,17 @@ def update_manifest(folder: str | os.PathLike) -> dict[str, Any]:
         if entry.get("status") not in FINISHED or not entry.get("output") \
                 or not path.is_file():
             continue
-        with h5py.File(path, "r") as f:
-            source = str(f[LABEL].attrs.get("source", ANALYTIC)) if LABEL in f else ANALYTIC
-            held = f["grasps/qualities/physics_held"][()] \
-                if "grasps/qualities/physics_held" in f else None
-            empty = len(f["grasps/qualities/epsilon"]) == 0
+        try:
+            with h5py.File(path, "r") as f:
+                source = (str(f[LABEL].attrs.get("source", ANALYTIC)) if LABEL in f
+                          else ANALYTIC)
+                held = f["grasps/qualities/physics_held"][()] \
+                    if "grasps/qualities/physics_held" in f else None
+                empty = len(f["grasps/qualities/epsilon"]) == 0
+        except (OSError, KeyError) as exc:  # a corrupt file: simulate reports it failed
+            logger.warning("%s: not a readable grasp file (%s); its manifest entry is left "
+                           "as it was", path, exc)
+            continue
         entry["object_in_gripper"] = source
         if held is not None:
             entry["num_held"] = int(np.count_nonzero(held))

@@ -175,8 +175,9 @@ def test_flat_object_is_refused():
         simulate_grasps(flat, GRIPPER, _top_down())
 
 
-def test_non_convex_object_without_parts_gets_a_warning(caplog):
+def test_non_convex_object_simulated_as_its_hull_gets_a_warning_with_the_fill(caplog):
     ring = load_object(trimesh.creation.annulus(r_min=0.02, r_max=0.03, height=0.02))
     with caplog.at_level("WARNING", logger="meshgrasp.physics"):
-        simulate_grasps(ring, GRIPPER, _top_down(x=0.3))
-    assert "decompose=True" in caplog.text
+        simulate_grasps(ring, GRIPPER, _top_down(x=0.3), decompose=False)
+    assert "fills 56% of its convex hull" in caplog.text  # (3^2 - 2^2) / 3^2
+    assert "decompose=False" in caplog.text

@@ -143,6 +143,10 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
                    " see `meshgrasp simulate --help`)")
     p.add_argument("--protocol", choices=("shake", "tug", "six-directions"), default="shake",
                    help="physics protocol with --physics (default: shake)")
+    p.add_argument("--hull", action="store_true",
+                   help="with --physics: simulate non-convex objects as their convex hull "
+                   "(warns with how much of it each fills) instead of their convex parts "
+                   "(CoACD, cached; the default)")
     return p
 
 
@@ -189,6 +193,7 @@ def run(args: argparse.Namespace) -> int:
                        decompose=args.decompose, timeout=args.timeout,
                        overwrite=args.overwrite, progress=not args.no_progress,
                        physics=args.protocol if args.physics else None,
+                       physics_hull=bool(args.hull),
                        metrics=args.metrics)
     print(summary.table())
     print(f"dataset: {summary.out_dir}")

@@ -16,17 +16,29 @@ Simulate every grasp of a dataset folder (DIR/grasps/**/*.h5) or of one grasp fi
 MuJoCo (pip install 'meshgrasp[physics]') and add the labels to each file, beside the
 analytic scores:
 
-  grasps/qualities/flex/object_in_gripper   1 = held (where ACRONYM's loader reads it),
-                                            attr source = "mujoco:<protocol>"
   grasps/qualities/physics_{held,drift,rotation,time_of_loss,contacts}
+  grasps/qualities/flex/object_in_gripper   1 = held (where ACRONYM's loader reads it),
+                                            attr source = "mujoco:<protocol>"; never
+                                            over a label meshgrasp did not write
+
+ACRONYM's own grasp files are labelled too (their object/file is found under
+--mesh-root): their FleX labels under grasps/qualities/flex/ stay as they are, and
+ACRONYM's loader goes on reading those; the MuJoCo labels are the physics_* columns.
+
+A non-convex object is simulated as its convex parts: the CoACD parts the file was
+generated with (generate --decompose), else CoACD's with the default options, cached
+on disk (the first run on an object takes seconds). --hull simulates the convex hull
+instead and warns with how much of it the mesh fills (a mug fills a quarter of it:
+grasps into its cavity start inside the hull and fail).
 
 Each file is rewritten atomically. Run the same command again to resume: files that
 already hold labels made with the same settings are skipped. When the files belong to a
 dataset folder, its manifest.json is then rewritten atomically too: object_in_gripper
 names the labels' source ("mujoco:<protocol>", or "mixed" while some files hold other
 labels), per object as well, with each object's num_held; the folder is locked against a
-generate run meanwhile. A file whose object cannot be loaded or simulated is reported and
-the others go on (exit status 1).
+generate run meanwhile. A file that cannot be read (a corrupt .h5) or whose object
+cannot be loaded or simulated is reported by name and the others go on; the exit status
+is then 1.
 
 Protocols (docs/physics.md): shake (ACRONYM: close, lift, shake), tug (GraspDataGen:
 tugs along the hand's axes), six-directions (DexGraspBench: a push of m g along +-x, +-y,
@@ -36,6 +48,7 @@ Examples:
   meshgrasp generate assets/ --out data/ --grasps-per-object 50
   meshgrasp simulate data/ --workers 2
   meshgrasp simulate data/grasps/mug.h5 --protocol six-directions
+  meshgrasp simulate acronym/grasps/ --mesh-root acronym/    # ACRONYM's files
 """
 
 
@@ -61,6 +74,10 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
                    help="folder that relative object paths in the files are relative to")
     p.add_argument("--overwrite", action="store_true",
                    help="simulate again even where labels with the same settings exist")
+    p.add_argument("--hull", action="store_true",
+                   help="simulate non-convex objects as their convex hull (warns with how "
+                   "much of it each fills) instead of their convex parts (CoACD, cached; "
+                   "the default)")
     return p
 
 
@@ -80,8 +97,11 @@ def _label(task: _Task) -> dict:
     try:
         return {"key": task.key, **label_grasp_file(task.path, key=task.key, **task.options)}
     except Exception as exc:
+        message = str(exc) or repr(exc)
+        if task.path not in message:  # name the file (h5py's own errors name none)
+            message = f"{task.path}: {message}"
         return {"key": task.key, "status": "failed", "error_type": type(exc).__name__,
-                "message": str(exc) or repr(exc), "traceback": traceback.format_exc(limit=-3)}
+                "message": message, "traceback": traceback.format_exc(limit=-3)}
 
 
 def find_grasp_files(source: Any) -> list[tuple[pathlib.Path, str]]:
@@ -118,14 +138,15 @@ def run(args: argparse.Namespace) -> int:
     files = find_grasp_files(args.source)
     options = {"protocol": args.protocol, "seed": seed, "mass": args.mass,
                "force_limit": args.force_limit, "mesh_root": args.mesh_root,
-               "overwrite": bool(args.overwrite)}
+               "overwrite": bool(args.overwrite), "hull": bool(args.hull)}
     tasks = [_Task(str(path), key, options) for path, key in files]
     results: list[dict] = []
 
     def on_result(task: _Task, outcome: Any) -> None:
         if isinstance(outcome, executors.TaskFailure):
             outcome = {"key": task.key, "status": outcome.status,
-                       "error_type": outcome.error_type, "message": outcome.message}
+                       "error_type": outcome.error_type,
+                       "message": f"{task.path}: {outcome.message}"}
         results.append(outcome)
         if outcome["status"] not in ("done", "skipped"):
             print(f"{task.key}: {outcome['status']}: {outcome.get('error_type')}: "

@@ -105,7 +105,11 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
                         "relative to (a dataset moved without its meshes)")
     p.add_argument("--replay", type=int, default=None, metavar="INDEX",
                    help="also simulate grasp INDEX in MuJoCo (shake protocol) and log the "
-                   "trial on the sim_time timeline (pip install 'meshgrasp[physics]')")
+                   "trial on the sim_time timeline (pip install 'meshgrasp[physics]'); a "
+                   "non-convex object collides as its convex parts, as in simulate")
+    p.add_argument("--hull", action="store_true",
+                   help="with --replay: simulate a non-convex object as its convex hull "
+                   "(warns with how much of it the mesh fills) instead of its convex parts")
     sampling = p.add_argument_group("sampling (when SOURCE is a mesh)")
     sampling.add_argument("--count", type=int, default=DEFAULT_COUNT, metavar="N",
                           help=f"grasps to sample (default {DEFAULT_COUNT}, as sample "
@@ -271,6 +275,8 @@ def _validate(args: argparse.Namespace) -> None:
         raise ValueError(f"mesh_root: no such folder: {args.mesh_root}")
     if args.replay is not None and args.source.is_dir() and args.object is None:
         raise ValueError("replay: a grasp index is of one object; give --object NAME")
+    if args.hull and args.replay is None:
+        raise ValueError("hull: --hull is about the simulation: give --replay INDEX too")
     if args.sheet is not None:
         if not args.source.is_dir() or args.object is not None:
             raise ValueError("sheet: a contact sheet is of a whole dataset folder (no "
@@ -306,7 +312,23 @@ def _replay(args: argparse.Namespace, loaded: _Loaded) -> tuple[Any, Any]:
                          f"{len(grasps)} grasps")
     friction = 0.5 if loaded.friction is None else loaded.friction
     return replay_grasp(loaded.obj, loaded.gripper, grasps.poses[args.replay],
-                        friction=friction)
+                        friction=friction, decompose=not args.hull,
+                        decompose_options=_replay_decompose_options(args) or None)
+
+
+def _replay_decompose_options(args: argparse.Namespace) -> dict[str, Any]:
+    """The CoACD options ``simulate`` would use on the replayed object: those its grasp
+    file was generated with (when decomposed), else the defaults; the same parts, from
+    the same cache, so the replay collides with what the labels were made with."""
+    source: Path = args.source
+    if source.is_dir():
+        source = _dataset_grasp_file(source, args.object)
+    elif source.suffix.lower() not in GRASP_FILE_SUFFIXES:  # a mesh or an .npz
+        return {}
+    from meshgrasp.graspfile import read_params
+    from meshgrasp.physics_labels import physics_decompose_options
+
+    return physics_decompose_options(read_params(source)[0])
 
 
 def _log_physics(args: argparse.Namespace, loaded: _Loaded, replayed: tuple[Any, Any],
