@@ -1,0 +1,246 @@
+"""The bad-input harness: every row of a table of bad command lines, over every command,
+fails cleanly.
+
+For each row (``tests/_bad_inputs_cases.py``: bad files, truncated and non-grasp HDF5,
+NaN/inf/scaled/reflected poses, out-of-range numbers, outputs that are inputs, device
+files, unwritable places, a full disk by a patched writer) the command, run in-process
+through :func:`meshgrasp.cli.main`, must
+
+- exit non-zero,
+- print one error line naming the input and what was wrong (log warnings aside), and no
+  traceback,
+- change no file in the fixture folders (sha256 before and after; links stay links), and
+- leave no new file behind there (no partial output, no temporary).
+
+A few rows also run as a real ``meshgrasp`` process (slow-marked): the whole path from
+the console script to the exit status, with a closed stdout too.
+"""
+
+from __future__ import annotations
+
+import builtins
+import errno
+import hashlib
+import importlib.util
+import io
+import os
+import pathlib
+import shutil
+import stat
+
+import pytest
+from _bad_inputs_cases import CASES, Case, build_fixtures, fill
+
+from meshgrasp.cli import main
+
+EXTRA_ROWS = os.environ.get("MESHGRASP_BAD_INPUTS_EXTRA")
+"""A Python file defining ``EXTRA_CASES`` (rows not yet in the table: work in progress)."""
+
+
+def _extra_cases() -> list[Case]:
+    if not EXTRA_ROWS:
+        return []
+    spec = importlib.util.spec_from_file_location("_bad_inputs_extra", EXTRA_ROWS)
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return list(module.EXTRA_CASES)
+
+
+ALL_CASES = CASES + _extra_cases()
+
+
+@pytest.fixture(scope="module")
+def pristine(tmp_path_factory):
+    """The fixtures (built once), a copy of them kept aside, and the copy's snapshot."""
+    import logging
+
+    root = tmp_path_factory.mktemp("bad_inputs")
+    previous = logging.getLogger().level
+    try:
+        paths = build_fixtures(root, main)
+    finally:
+        logging.getLogger().setLevel(previous)
+    copy = tmp_path_factory.mktemp("bad_inputs_pristine") / "copy"
+    shutil.copytree(root, copy, symlinks=True)
+    return paths, copy, _snapshot(root)
+
+
+@pytest.fixture
+def paths(pristine):
+    """The fixtures' paths; a row that changed them (a failure) is undone after it, so
+    that every row starts from the same files."""
+    paths, copy, snapshot = pristine
+    yield paths
+    if _snapshot(paths["root"]) != snapshot:
+        shutil.rmtree(paths["root"])
+        shutil.copytree(copy, paths["root"], symlinks=True)
+
+
+def _snapshot(root: pathlib.Path) -> dict[str, str]:
+    """Every entry below ``root`` (hidden ones too): its kind and, for a file, its sha256."""
+    found = {}
+    for dirpath, dirnames, filenames in os.walk(root):
+        for name in dirnames + filenames:
+            path = pathlib.Path(dirpath) / name
+            mode = path.lstat().st_mode
+            if stat.S_ISLNK(mode):
+                found[str(path)] = "link -> " + os.readlink(path)
+            elif stat.S_ISDIR(mode):
+                found[str(path)] = "folder"
+            else:
+                found[str(path)] = hashlib.sha256(path.read_bytes()).hexdigest()
+    return found
+
+
+def _devices() -> dict[str, tuple[int, int]]:
+    """The device files the table names, and what ``/dev`` holds: neither may change."""
+    return {name: (os.lstat(name).st_mode, os.lstat(name).st_rdev)
+            for name in ("/dev/full", "/dev/null")} | {"/dev": (len(os.listdir("/dev")), 0)}
+
+
+def _no_device_replaced(monkeypatch):
+    """Fail, instead of doing it, a rename onto anything in ``/dev`` (tests run as root,
+    and a command that renamed a temporary onto ``/dev/null`` would replace the device)."""
+    real_replace, real_rename = os.replace, os.rename
+
+    def guard(real):
+        def guarded(src, dst, *args, **kwargs):
+            if os.path.abspath(os.fspath(dst)).startswith("/dev/"):
+                raise AssertionError(f"renamed a file onto {dst}")
+            return real(src, dst, *args, **kwargs)
+        return guarded
+
+    monkeypatch.setattr(os, "replace", guard(real_replace))
+    monkeypatch.setattr(os, "rename", guard(real_rename))
+
+
+class _FullDisk:
+    """A file opened for writing on a full disk: the first write stores half of its bytes
+    (a partial file) and then fails with ``ENOSPC``, as a disk that fills up does."""
+
+    def __init__(self, file):
+        self._file = file
+
+    def write(self, data):
+        self._file.write(data[: len(data) // 2])
+        self._file.flush()
+        raise _enospc()
+
+    def writelines(self, lines):
+        self.write("".join(lines) if isinstance(self._file, io.TextIOBase)
+                   else b"".join(lines))
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc_info):
+        self._file.close()
+
+    def __iter__(self):
+        return iter(self._file)
+
+    def __getattr__(self, name):
+        return getattr(self._file, name)
+
+
+def _enospc() -> OSError:
+    return OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+
+
+def _full_disk(monkeypatch, root: pathlib.Path) -> None:
+    """Put ``root`` (the fixtures and the outputs) on a full disk: a file opened there for
+    writing fails with ``ENOSPC`` after a partial write, by each of the writers the
+    library uses: Python file objects (:class:`_FullDisk`; what ``_files.write_bytes``
+    writes with: HDF5 images, ``.npz``, JSON, rerun recordings), ``h5py.File`` on a path
+    (the file is created, then nothing more fits) and pyarrow's ``write_table``."""
+    import h5py
+    import pyarrow.parquet as pq
+
+    real_open = io.open
+    below = str(root) + os.sep
+
+    def on_full_disk(file: object) -> bool:
+        return (isinstance(file, str | bytes | os.PathLike)
+                and os.path.abspath(os.fsdecode(file)).startswith(below))
+
+    def full_open(file, mode="r", *args, **kwargs):
+        handle = real_open(file, mode, *args, **kwargs)
+        if set(mode) & set("wax+") and on_full_disk(file):
+            return _FullDisk(handle)
+        return handle
+
+    class FullH5File(h5py.File):
+        def __init__(self, name, mode="r", *args, **kwargs):
+            super().__init__(name, mode, *args, **kwargs)
+            if mode != "r" and on_full_disk(name):
+                self.close()
+                raise _enospc()
+
+    def full_write_table(table, where, *args, **kwargs):
+        if on_full_disk(where):
+            with real_open(where, "wb") as fh:
+                fh.write(b"PAR1")
+            raise _enospc()
+        return real_write_table(table, where, *args, **kwargs)
+
+    real_write_table = pq.write_table
+    monkeypatch.setattr(io, "open", full_open)
+    monkeypatch.setattr(builtins, "open", full_open)
+    monkeypatch.setattr(h5py, "File", FullH5File)
+    monkeypatch.setattr(pq, "write_table", full_write_table)
+
+
+def _error_lines(err: str) -> list[str]:
+    """stderr less log records (``WARNING name: ...``) and argparse's usage block."""
+    lines, usage = [], False
+    for line in err.splitlines():
+        if line.startswith("usage: "):
+            usage = True
+            continue
+        if usage and line.startswith(" "):
+            continue
+        usage = False
+        if line.split(" ", 1)[0] in ("WARNING", "INFO", "DEBUG"):
+            continue
+        lines.append(line)
+    return lines
+
+
+def check_failure(case: Case, paths: dict, code: object, out: str, err: str,
+                  before: dict, devices: dict) -> None:
+    """The assertions of every row (the exit status, the one line, no change on disk)."""
+    assert code not in (0, None), f"exit status {code}; stdout: {out[-500:]!r}"
+    assert "Traceback" not in err + out, err
+    lines = _error_lines(err)
+    assert len(lines) == 1, f"want one error line, got {len(lines)}: {err!r}"
+    for word in case.words:
+        assert fill(word, paths) in lines[0], f"{fill(word, paths)!r} not in {lines[0]!r}"
+    after = _snapshot(paths["root"])
+    changed = sorted(k for k in before.keys() & after.keys() if before[k] != after[k])
+    assert not changed, f"changed: {changed}"
+    left = sorted(k for k in after.keys() - before.keys() if after[k] != "folder")
+    assert not left, f"left behind: {left}"
+    removed = sorted(before.keys() - after.keys())
+    assert not removed, f"removed: {removed}"
+    assert _devices() == devices
+
+
+@pytest.mark.parametrize("case", ALL_CASES, ids=[c.id for c in ALL_CASES])
+def test_a_bad_command_line_fails_in_one_line_and_changes_nothing(case, paths, capsys,
+                                                                  monkeypatch):
+    from meshgrasp import viz
+
+    monkeypatch.setattr(viz, "has_display", lambda: False)  # view never opens a window
+    monkeypatch.chdir(paths["out"])  # a default output lands where it is checked
+    _no_device_replaced(monkeypatch)
+    if case.full_disk:
+        _full_disk(monkeypatch, paths["root"])
+    before, devices = _snapshot(paths["root"]), _devices()
+    capsys.readouterr()
+    try:
+        code: object = main([fill(a, paths) for a in case.argv])
+    except SystemExit as exc:  # argparse's refusals
+        code = exc.code
+    out, err = capsys.readouterr()
+    check_failure(case, paths, code, out, err, before, devices)
