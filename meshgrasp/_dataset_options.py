@@ -16,6 +16,7 @@ from collections.abc import Sequence
 from typing import TYPE_CHECKING, Any
 
 from meshgrasp import executors
+from meshgrasp._strict_json import dumps as json_dumps
 
 if TYPE_CHECKING:  # pragma: no cover
     from meshgrasp.grippers import ParallelJawGripper
@@ -231,7 +232,7 @@ class GenerateOptions:
             if self.physics_hull:
                 params["physics_hull"] = True
         # Round-trip through JSON so comparisons with stored params see the same types.
-        return json.loads(json.dumps(params))
+        return json.loads(json_dumps(params))
 
 
 def check_friction(options: GenerateOptions, friction: Any) -> float:

@@ -43,7 +43,6 @@ warning, recomputed and replaced.
 from __future__ import annotations
 
 import hashlib
-import json
 import logging
 import os
 import pathlib
@@ -53,6 +52,7 @@ from typing import Any
 import numpy as np
 
 from meshgrasp._checks import check_int, check_positive
+from meshgrasp._strict_json import dumps as json_dumps
 
 __all__ = ["DEFAULTS", "default_cache_dir", "coacd_version", "cache_key", "decompose",
            "DecompositionError"]
@@ -132,7 +132,7 @@ def cache_key(vertices: np.ndarray, faces: np.ndarray, params: dict[str, Any]) -
     """
     h = hashlib.sha256()
     h.update(f"meshgrasp-coacd-{_CACHE_FORMAT}-{coacd_version()}\n".encode())
-    h.update(json.dumps(params, sort_keys=True).encode())
+    h.update(json_dumps(params, sort_keys=True).encode())
     h.update(np.ascontiguousarray(vertices, dtype="<f8").tobytes())
     h.update(np.ascontiguousarray(faces, dtype="<i8").tobytes())
     return h.hexdigest()
@@ -296,7 +296,7 @@ def _run_coacd(vertices: np.ndarray, faces: np.ndarray,
         np.savez(pathlib.Path(folder) / "input.npz",
                  vertices=np.ascontiguousarray(vertices, dtype=np.float64),
                  faces=np.ascontiguousarray(faces, dtype=np.int64),
-                 params=np.array(json.dumps(params)))
+                 params=np.array(json_dumps(params)))
         # -P: the script's own folder (meshgrasp/) must not shadow top-level modules
         done = subprocess.run([sys.executable, "-P", str(_CHILD_SCRIPT), folder],
                               stdin=subprocess.DEVNULL, capture_output=True, env=env,

@@ -10,6 +10,7 @@ base frame hold centred poses and no ``tcp_offsets``; they read with offset 0.
 from __future__ import annotations
 
 import dataclasses
+import io
 import json
 import os
 import pathlib
@@ -17,7 +18,8 @@ from typing import Any
 
 import numpy as np
 
-from meshgrasp.graspfile import atomic_path
+from meshgrasp._files import write_bytes
+from meshgrasp._strict_json import dumps as json_dumps
 from meshgrasp.grasps import Grasps
 from meshgrasp.grippers import ParallelJawGripper
 
@@ -40,11 +42,10 @@ def write_grasp_npz(path: str | os.PathLike, grasps: Grasps, *, gripper: Paralle
     >>> len(grasps), gripper == ParallelJawGripper(), params
     (0, True, {'seed': 0})
     """
-    path = pathlib.Path(path)
-    with atomic_path(path) as tmp, open(tmp, "wb") as fh:  # a file object: no ".npz" added
-        np.savez(fh, **{f.name: getattr(grasps, f.name) for f in dataclasses.fields(grasps)},
-                 gripper=json.dumps(gripper.to_dict()), params=json.dumps(params))
-    return path
+    buffer = io.BytesIO()  # a file object: no ".npz" added; one atomic write of the bytes
+    np.savez(buffer, **{f.name: getattr(grasps, f.name) for f in dataclasses.fields(grasps)},
+             gripper=json_dumps(gripper.to_dict()), params=json_dumps(params))
+    return write_bytes(path, buffer.getvalue())
 
 
 def read_grasp_npz(path: str | os.PathLike, *, name: str = "path"

@@ -36,7 +36,6 @@ import json
 import logging
 import os
 import pathlib
-import shutil
 import time
 from typing import Any
 
@@ -45,8 +44,10 @@ import numpy as np
 from meshgrasp import physics
 from meshgrasp._dataset_folder import _SUCCESS_ANALYTIC as ANALYTIC
 from meshgrasp._dataset_folder import FINISHED, _atomic_path, _now, _read_manifest
+from meshgrasp._files import edit_hdf5
+from meshgrasp._strict_json import dumps as json_dumps
 from meshgrasp.dataset import mesh_roots, object_seed
-from meshgrasp.graspfile import atomic_path, read_grasp_file
+from meshgrasp.graspfile import read_grasp_file
 from meshgrasp.grasps import Grasps
 from meshgrasp.grippers import ParallelJawGripper, gripper_from_spec
 from meshgrasp.objects import load_object
@@ -78,33 +79,32 @@ def write_physics_labels(path: str | os.PathLike, results: PhysicsResults,
     Notes
     -----
     ``flex/object_in_gripper`` is written only where it is absent or was written by
-    meshgrasp (it has a ``source`` attribute): a label without one is ACRONYM's FleX
-    label, and it stays, as does everything else under ``flex/``.
+    meshgrasp (it has a ``source`` attribute, or the file is a meshgrasp grasp file): in
+    an ACRONYM file it is FleX's label, and it stays, as does everything else under
+    ``flex/``.
     """
-    import h5py
-
     path = pathlib.Path(path)
-    text = json.dumps(params, sort_keys=True)
-    with atomic_path(path, fsync=True) as tmp:
-        shutil.copyfile(path, tmp)
-        with h5py.File(tmp, "r+") as f:
-            n = len(f["grasps/qualities/epsilon"] if "grasps/qualities/epsilon" in f
-                    else f["grasps/transforms"])
-            if n != len(results):
-                raise ValueError(f"results has {len(results)} rows but {path} holds {n} "
-                                 "grasps")
-            q = f.require_group("grasps/qualities")
-            for name in (f"grasps/qualities/physics_{c}" for c in COLUMNS):
-                if name in f:
-                    del f[name]
-            if LABEL not in f or "source" in f[LABEL].attrs:  # never FleX's own label
-                if LABEL in f:
-                    del f[LABEL]
-                label = f.create_dataset(LABEL, data=results.held.astype(np.int64))
-                label.attrs["source"] = results.source
-            for column in COLUMNS:
-                q.create_dataset(f"physics_{column}", data=getattr(results, column))
-            q.attrs["physics_params"] = text
+    text = json_dumps(params, sort_keys=True)
+    with edit_hdf5(path) as f:  # in memory, one atomic write: a full disk is one OSError
+        n = len(f["grasps/qualities/epsilon"] if "grasps/qualities/epsilon" in f
+                else f["grasps/transforms"])
+        if n != len(results):
+            raise ValueError(f"results has {len(results)} rows but {path} holds {n} "
+                             "grasps")
+        q = f.require_group("grasps/qualities")
+        for name in (f"grasps/qualities/physics_{c}" for c in COLUMNS):
+            if name in f:
+                del f[name]
+        # never FleX's own label: ours carry a source (or sit in a meshgrasp file, whose
+        # flex label meshgrasp wrote, with or without one)
+        if LABEL not in f or "source" in f[LABEL].attrs or "meta/meshgrasp_version" in f:
+            if LABEL in f:
+                del f[LABEL]
+            label = f.create_dataset(LABEL, data=results.held.astype(np.int64))
+            label.attrs["source"] = results.source
+        for column in COLUMNS:
+            q.create_dataset(f"physics_{column}", data=getattr(results, column))
+        q.attrs["physics_params"] = text
     return path
 
 
@@ -262,7 +262,7 @@ def label_grasp_file(path: str | os.PathLike, *, protocol: str = "shake",
                           mass=mass, force_limit=force_limit, hull=hull,
                           decompose_options=options)
     existing = read_physics_labels(path)
-    if existing is not None and existing[1] == json.loads(json.dumps(params)) and not overwrite:
+    if existing is not None and existing[1] == json.loads(json_dumps(params)) and not overwrite:
         return {"status": "skipped", "num_grasps": len(grasps),
                 "num_held": int(existing[0].held.sum()),
                 "seconds": time.perf_counter() - start}
@@ -299,7 +299,7 @@ def label_params(*, protocol: str, seed: int, key: str, friction: float,
               "collision": "hull" if hull else "convex parts"}
     if not hull:
         params["decompose_options"] = dict(decompose_options or {})
-    return json.loads(json.dumps(params))
+    return json.loads(json_dumps(params))
 
 
 def simulate_and_label(path: str | os.PathLike, obj: Any, gripper: Any, grasps: Any, *,
@@ -395,5 +395,5 @@ def update_manifest(folder: str | os.PathLike) -> dict[str, Any]:
         manifest["object_in_gripper"] = sources.pop() if len(sources) == 1 else "mixed"
     manifest["updated"] = _now()
     with _atomic_path(folder / "manifest.json") as tmp:
-        pathlib.Path(tmp).write_text(json.dumps(manifest, indent=1) + "\n")
+        pathlib.Path(tmp).write_text(json_dumps(manifest, indent=1) + "\n")
     return manifest
