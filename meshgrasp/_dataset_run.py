@@ -7,7 +7,6 @@ from __future__ import annotations
 
 import contextlib
 import dataclasses
-import json
 import logging
 import os
 import pathlib
@@ -30,6 +29,7 @@ from meshgrasp._dataset_folder import (
 )
 from meshgrasp._dataset_options import GenerateOptions
 from meshgrasp._dataset_worker import _as_result, _file_params, _run_object, _Task, _warm_up
+from meshgrasp._strict_json import dumps as json_dumps
 from meshgrasp.objectsets import ObjectSpec
 
 logger = logging.getLogger("meshgrasp.dataset")
@@ -276,7 +276,7 @@ def _generate_locked(specs: list[ObjectSpec], out: pathlib.Path,
         manifest["updated"] = _now()
         manifest["objects"] = [entries[k] for k in sorted(entries)]
         with _atomic_path(out / "manifest.json") as tmp:
-            pathlib.Path(tmp).write_text(json.dumps(manifest, indent=1) + "\n")
+            pathlib.Path(tmp).write_text(json_dumps(manifest, indent=1) + "\n")
         last_write[0] = time.monotonic()
 
     write_manifest()
@@ -296,7 +296,7 @@ def _generate_locked(specs: list[ObjectSpec], out: pathlib.Path,
                       "error_type": result["error_type"], "message": result["message"],
                       "time": _now()}
             with open(failures_path, "a") as fh:
-                fh.write(json.dumps(record) + "\n")
+                fh.write(json_dumps(record) + "\n")
             logger.warning("%s %s: %s: %s", key, status, result["error_type"],
                            result["message"])
         tally.add(result, record)
