@@ -7,7 +7,8 @@ reuses the compiled model (:mod:`meshgrasp.physics` resets it per grasp).
 Bodies (world frame = the object's frame at the start of a trial)
 -----------------------------------------------------------------
 - ``object``: a free body whose geoms are the object's convex parts
-  (:attr:`meshgrasp.GraspObject.parts`: CoACD parts, or the convex hull); its mass is the
+  (:attr:`meshgrasp.GraspObject.parts` of :func:`meshgrasp.physics.simulation_object`'s
+  object: CoACD parts of a non-convex mesh, the mesh itself when convex); its mass is the
   given ``mass`` and its inertia the mesh's (of the watertight surface, else of the union of
   the parts) at the density that gives that mass.
 - ``target``: a mocap body (kinematic, no geoms) that the protocol moves along its path.
