@@ -11,6 +11,7 @@ right enough for thumbnails; large meshes are reduced by vertex clustering first
 
 from __future__ import annotations
 
+import io
 import math
 import os
 import pathlib
@@ -19,6 +20,7 @@ from typing import Any
 import numpy as np
 
 from meshgrasp._checks import check_int, check_positive
+from meshgrasp._files import write_bytes
 from meshgrasp.grasps import Grasps
 from meshgrasp.viz.colors import OBJECT_COLOR
 from meshgrasp.viz.datasets import DatasetObject, dataset_objects, read_object
@@ -235,5 +237,7 @@ def contact_sheet(folder: str | os.PathLike, path: str | os.PathLike, *,
     fig.text(0.01, bottom * 0.55, f"Forks per object: {drawn}. Colour: "
              f"{objects[0].scale.key_text()},", fontsize=7)
     fig.text(0.01, bottom * 0.15, "over each object's grasps.", fontsize=7)
-    fig.savefig(path, dpi=dpi, facecolor="white")
+    buffer = io.BytesIO()  # in memory, then one atomic write: no partial PNG
+    fig.savefig(buffer, format="png", dpi=dpi, facecolor="white")
+    write_bytes(path, buffer.getvalue())
     return {"path": path, "objects": len(objects), "skipped": skipped}
