@@ -152,6 +152,29 @@ def test_writing_labels_into_an_acronym_file_keeps_every_flex_column(tmp_path):
         np.testing.assert_array_equal(f["grasps/qualities/physics_held"][()], held)
 
 
+def test_a_meshgrasp_file_whose_label_has_no_source_gets_ours(tmp_path):
+    from meshgrasp.graspfile import write_grasp_file
+    from meshgrasp.grippers import ParallelJawGripper
+    from meshgrasp.sampling import sample_antipodal_grasps
+
+    box = load_object(trimesh.creation.box(extents=(0.04, 0.05, 0.06)))
+    gripper = ParallelJawGripper()
+    grasps = sample_antipodal_grasps(box, gripper, 3, rng=0)
+    path = tmp_path / "box.h5"
+    write_grasp_file(path, grasps, obj=box, gripper=gripper)
+    with h5py.File(path, "r+") as f:  # as files written before labels had a source
+        del f[LABEL].attrs["source"]
+    assert grasp_file_layout(path) == "meshgrasp"
+    held = np.array([False, True, False])
+    results = PhysicsResults(held=held, drift=np.zeros(3), rotation=np.zeros(3),
+                             time_of_loss=np.full(3, np.nan),
+                             contacts=np.ones((3, 2), dtype=np.int64), protocol="tug")
+    write_physics_labels(path, results, {"protocol": "tug"})
+    with h5py.File(path, "r") as f:
+        np.testing.assert_array_equal(f[LABEL][()], held.astype(np.int64))
+        assert f[LABEL].attrs["source"] == "mujoco:tug"
+
+
 def test_a_file_of_neither_layout_or_not_hdf5_is_refused_by_name(tmp_path):
     junk = tmp_path / "junk.h5"
     junk.write_bytes(b"\x89HDF not really")
@@ -173,6 +196,10 @@ def test_hull_options_without_a_simulation_are_refused(tmp_path, capsys):
     assert main(["view", str(tmp_path / "box.obj"), "--hull",
                  "--save", str(tmp_path / "x.rrd")]) == 2
     assert "--hull is about the simulation: give --replay" in capsys.readouterr().err
+    with pytest.raises(SystemExit) as exit_:  # simulate: one or the other
+        main(["simulate", str(tmp_path), "--decompose", "--hull"])
+    assert exit_.value.code == 2
+    assert "--hull: not allowed with argument --decompose" in capsys.readouterr().err
 
 
 # ---------------------------------------------------------------- MuJoCo trials
@@ -220,6 +247,8 @@ def test_one_concave_object_gets_the_same_labels_through_every_entry_point(
     assert main(["simulate", str(tmp_path / "b"), "--seed", "5"]) == 0
     simulated, params_b = read_physics_labels(grasp_file)
     assert params_b == params and geoms == [parts, parts]
+    assert main(["simulate", str(tmp_path / "b"), "--seed", "5", "--decompose"]) == 0
+    assert geoms == [parts, parts]  # --decompose is the default: the labels are current
     # 3. the library
     content = read_grasp_file(grasp_file)
     api = physics.simulate_grasps(load_object(meshes / "ring.obj"), ParallelJawGripper(),

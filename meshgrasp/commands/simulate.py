@@ -74,10 +74,13 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
                    help="folder that relative object paths in the files are relative to")
     p.add_argument("--overwrite", action="store_true",
                    help="simulate again even where labels with the same settings exist")
-    p.add_argument("--hull", action="store_true",
-                   help="simulate non-convex objects as their convex hull (warns with how "
-                   "much of it each fills) instead of their convex parts (CoACD, cached; "
-                   "the default)")
+    collision = p.add_mutually_exclusive_group()
+    collision.add_argument("--decompose", action="store_true",
+                           help="simulate non-convex objects as their convex parts (the "
+                           "file's CoACD parts, else CoACD's, cached): the default")
+    collision.add_argument("--hull", action="store_true",
+                           help="simulate non-convex objects as their convex hull (warns "
+                           "with how much of it each fills) instead of their convex parts")
     return p
 
 
