@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from scipy.spatial import ConvexHull
 
-from meshgrasp.statics import quality
+from meshgrasp.statics import _hull, quality
 from meshgrasp.statics.closure import is_force_closure
 from meshgrasp.statics.quality import epsilon_quality, hull_distance, volume_quality
 from meshgrasp.statics.wrench import wrench_matrix
@@ -74,13 +74,13 @@ def test_hull_equations_are_in_input_coordinates():
 
 def test_non_closure_grasps_never_build_a_hull(monkeypatch):
     calls = []
-    real = quality._hull
+    real = quality.facets
 
     def counting(points):
         calls.append(points.shape)
         return real(points)
 
-    monkeypatch.setattr(quality, "_hull", counting)
+    monkeypatch.setattr(quality, "facets", counting)
     rng = np.random.default_rng(42)
     p = rng.normal(size=(40, 3, 3))
     W = wrench_matrix(p, -p + 0.5 * rng.normal(size=p.shape), friction=0.5, num_edges=4)
@@ -104,8 +104,10 @@ def test_degenerate_sets_score_zero_silently(capfd):
     assert out == "" and err == ""
 
 
-def test_hull_failure_on_a_closure_grasp_is_nan_and_logged(monkeypatch, caplog):
-    monkeypatch.setattr(quality, "_hull", lambda points: None)
+def test_no_facets_at_all_on_a_closure_grasp_is_nan_and_logged(monkeypatch, caplog):
+    # every method of _hull.facets failing (qhull refusing alone is answered: see
+    # tests/test_statics_hull.py) is NaN with a warning, never a silent 0
+    monkeypatch.setattr(quality, "facets", lambda points: None)
     with caplog.at_level(logging.WARNING, logger="meshgrasp.statics.quality"):
         assert np.isnan(epsilon_quality(_cross_polytope(3)))
     assert "qhull" in caplog.text
@@ -141,7 +143,8 @@ def test_bad_wrench_matrix_raises(func):
 def test_qhull_failures_are_caught_silently(capfd):
     flat = np.zeros((12, 6))
     flat[:, :3] = np.random.default_rng(45).normal(size=(12, 3))
-    assert quality._hull(flat) is None  # QH6154-style flat input: no exception
+    assert _hull.qhull(flat) is None  # QH6154-style flat input: no exception
+    assert _hull.facets(flat) is None
     out, err = capfd.readouterr()
     assert out == "" and err == ""
 
@@ -151,7 +154,7 @@ def test_volume_is_nan_not_zero_when_qhull_refuses_a_full_rank_set(monkeypatch, 
 
     W = np.random.default_rng(0).normal(size=(6, 20))
     assert quality.volume_quality(W) > 0
-    monkeypatch.setattr(quality, "_hull", lambda points: None)
+    monkeypatch.setattr(quality, "qhull", lambda points, joggle=False: None)
     with caplog.at_level("WARNING", logger="meshgrasp.statics.quality"):
         assert np.isnan(quality.volume_quality(W))
     assert "volume is NaN" in caplog.text

@@ -97,15 +97,26 @@ def ref_verdict(W):
 
 
 def ref_epsilon(W):
-    """min(-offset) over the facets of a triangulated hull; a joggled hull (QJ, offsets
-    perturbed ~1e-8 relative) where qhull refuses the exact one."""
+    """min(-offset) over the facets of a triangulated hull. Where qhull refuses the exact
+    one, a joggled hull (QJ): its own offsets are off by the joggle (5e-6 relative on the
+    64-edge pair below), so each of its lowest facets is refitted through the columns
+    within 1e-7 of it (the smallest singular vector) and scored by its support value
+    max_k a . w_k, an upper bound that is exact for a true facet's normal."""
     from scipy.spatial import QhullError
 
     try:
         hull = ConvexHull(W.T, qhull_options="Qt")
     except QhullError:
         hull = ConvexHull(W.T, qhull_options="QJ")
-    return float(-hull.equations[:, -1].max())
+    else:
+        return float(-hull.equations[:, -1].max())
+    best = np.inf
+    for f in np.argsort(hull.equations[:, -1])[::-1][:32]:
+        a = hull.equations[f, :-1]
+        on = W.T[a @ W >= (a @ W).max() - 1e-7]
+        n = np.linalg.svd(on - on.mean(axis=0))[2][-1]
+        best = min(best, (a @ W).max(), (n @ W).max() if n @ a > 0 else (-n @ W).max())
+    return float(best)
 
 
 # ------------------------------------------------------------------------- families

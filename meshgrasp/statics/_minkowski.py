@@ -34,6 +34,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from meshgrasp.statics._hull import facets
 from meshgrasp.statics.wrench import tangent_basis
 
 __all__: list[str] = []
@@ -353,10 +354,8 @@ def local_rows(Wc: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray] | No
         a triangulated facet merged).
     d : (J,) float64
     None
-        When qhull refuses the set (too thin to triangulate).
+        When the set is too thin to triangulate (:func:`meshgrasp.statics._hull.facets`).
     """
-    from scipy.spatial import ConvexHull, QhullError
-
     U, s, _ = np.linalg.svd(Wc, full_matrices=False)
     k = int((s > _RANK_TOL * max(float(s[0]), np.finfo(float).tiny)).sum())
     basis = U[:, :k]
@@ -365,11 +364,10 @@ def local_rows(Wc: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray] | No
     Y = np.vstack([np.zeros((1, k)), Wc.T @ basis])
     if k == 1:
         return basis, np.array([[1.0], [-1.0]]), np.array([Y.max(), -Y.min()])
-    try:
-        eq = ConvexHull(Y).equations
-    except (QhullError, ValueError):
+    found = facets(Y)
+    if found is None:
         return None
-    eq = np.unique(np.round(eq, 12), axis=0)
+    eq = np.unique(np.round(np.hstack([found.normals, -found.offsets[:, None]]), 12), axis=0)
     return basis, eq[:, :k], np.maximum(-eq[:, k], 0.0)
 
 

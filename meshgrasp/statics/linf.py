@@ -27,7 +27,9 @@ of points of ``S`` (first the support points at the ``2 d`` axis directions, the
 its facet normals, the hull rebuilt each round), and
 
 * lower bound: ``P`` lies inside ``S``, so the ball of ``P``, ``min_f b_f`` over its facets
-  ``a_f . x <= b_f`` (``|a_f| = 1``, read from qhull's equations), lies in ``S``;
+  ``a_f . x <= b_f`` (``|a_f| = 1``, from :func:`meshgrasp.statics._hull.facets`: qhull's
+  equations, or where qhull refuses a joggled hull's normals with support-value offsets,
+  or the qhull-free polar method), lies in ``S``;
 * upper bound: for any unit ``u``, the ball of ``S`` lies in ``{x : u . x <= h(u)}``, so
   ``eps <= h(u)``; we take the minimum of ``h`` over every facet normal evaluated.
 
@@ -57,13 +59,13 @@ from __future__ import annotations
 import itertools
 import logging
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 
 from meshgrasp._checks import check_int, check_positive
 from meshgrasp.statics import _minkowski
 from meshgrasp.statics._certify import as_wrench_batch, decide
+from meshgrasp.statics._hull import facets, qhull
 from meshgrasp.tolerances import LINF_EXACT_RTOL
 from meshgrasp.typed import ArrayLike
 
@@ -159,17 +161,6 @@ def support_function(W: ArrayLike, contacts: int, directions: ArrayLike) -> np.n
     return _support(U, Wb[0], n)[0]
 
 
-def _hull(points: np.ndarray) -> Any:
-    from scipy.spatial import ConvexHull, QhullError
-
-    for options in (None, "Q12"):
-        try:
-            return ConvexHull(points, qhull_options=options)
-        except (QhullError, ValueError):
-            continue
-    return None
-
-
 def _bracket_one(W: np.ndarray, contacts: int, rtol: float, max_rounds: int,
                  per_round: int) -> tuple[float, float, int]:
     d = W.shape[0]
@@ -178,26 +169,25 @@ def _bracket_one(W: np.ndarray, contacts: int, rtol: float, max_rounds: int,
     # slower to refine. Flat or refused: the L1 set {0} U W.
     _, pts = _support(np.vstack([np.eye(d), -np.eye(d)]), W, contacts)
     pts = np.unique(pts, axis=0)
-    hull = _hull(pts) if len(pts) > d else None
+    hull = facets(pts) if len(pts) > d else None
     if hull is None:
         pts = np.vstack([np.zeros((1, d)), W.T, pts])
-        hull = _hull(pts)
+        hull = facets(pts)
     if hull is None:
-        logger.warning("qhull could not build the L1 hull of a force-closure wrench set "
-                       "(shape %s); L-infinity epsilon is NaN", W.shape)
+        logger.warning("no hull of the L1 set of a force-closure wrench set (shape %s), "
+                       "with or without qhull; L-infinity epsilon is NaN", W.shape)
         return float("nan"), float("nan"), 0
     upper = np.inf
     lower = 0.0
     rounds = 0
     while True:
-        eq = hull.equations
-        offsets = -eq[:, -1]
+        normals, offsets = hull.normals, hull.offsets
         lower = float(offsets.min())
         live = np.flatnonzero(offsets < upper)
         if live.size == 0:  # the lowest facet sits at the upper bound: exact
             lower = min(lower, upper)
             break
-        h, s = _support(eq[live, :d], W, contacts)
+        h, s = _support(normals[live], W, contacts)
         upper = min(upper, float(h.min()))
         if upper - lower <= rtol * upper or rounds >= max_rounds:
             break
@@ -210,9 +200,9 @@ def _bracket_one(W: np.ndarray, contacts: int, rtol: float, max_rounds: int,
         pts = np.vstack([pts, new])
         # rebuilt, not ConvexHull.add_points: on some inputs incremental qhull ends the
         # whole process with its topology error (exit status 7) instead of raising
-        grown = _hull(pts)
+        grown = facets(pts)
         if grown is None:
-            logger.warning("qhull refused the refined inner polytope (%d points); keeping "
+            logger.warning("no hull of the refined inner polytope (%d points); keeping "
                            "the last certified bracket", len(pts))
             break
         hull = grown
@@ -250,8 +240,8 @@ def linf_epsilon(W: ArrayLike, contacts: int, *, rtol: float = LINF_EXACT_RTOL,
     LinfEpsilon
         ``lower``, ``upper`` (``(b,)``, or ``(1,)`` for one grasp) and ``rounds``;
         ``.value`` is the certified ``lower``. Grasps that are not force closure (rank
-        deficient, flat, duplicate contacts) get 0 and 0. NaN only if qhull refuses the
-        L1 hull of a closure grasp (logged).
+        deficient, flat, duplicate contacts) get 0 and 0. Never NaN for a closure grasp
+        whatever qhull does (:mod:`meshgrasp.statics._hull`'s fallbacks).
 
     Raises
     ------
@@ -342,7 +332,8 @@ def linf_epsilon_direct(W: ArrayLike, contacts: int) -> np.ndarray:
     Returns
     -------
     (b,) float64
-        The radius (0 for grasps that are not force closure; NaN if qhull refuses).
+        The radius (0 for grasps that are not force closure), through
+        :func:`meshgrasp.statics._hull.facets` like every hull of the statics.
 
     Raises
     ------
@@ -363,9 +354,9 @@ def linf_epsilon_direct(W: ArrayLike, contacts: int) -> np.ndarray:
                 raise ValueError(f"the direct Minkowski sum would hold more than "
                                  f"{_DIRECT_MAX_POINTS} points; use linf_epsilon")
             pts = (pts[:, None, :] + extra[None, :, :]).reshape(-1, d)
-            hull = _hull(pts)
-            if hull is not None:  # keep the vertices only (flat partial sums keep all)
-                pts = pts[hull.vertices]
-        hull = _hull(pts)
-        out[i] = np.nan if hull is None else max(0.0, float(-hull.equations[:, -1].max()))
+            partial = qhull(pts)
+            if partial is not None:  # keep the vertices only (flat partial sums keep all)
+                pts = pts[partial.vertices]
+        found = facets(pts)
+        out[i] = np.nan if found is None else max(0.0, float(found.offsets.min()))
     return out

@@ -9,13 +9,16 @@ hyperplane is ``-b`` and epsilon is ``min(-b)`` — never one optimisation per f
 Closure is decided FIRST, by :mod:`meshgrasp.statics.closure` (cheap certificates, then an LP only
 where needed), so a grasp that is not force closure never builds a hull. Degenerate sets
 (rank < d) are not force closure: 0.0, silently. A hull that qhull cannot build for a
-closure grasp (it should not happen: closure implies a full-dimensional hull) is NaN with
-a logged warning, never a silent 0.
+closure grasp is retried without qhull (it cannot happen: closure implies a
+full-dimensional hull); NaN, with a logged warning, would be a bug, never a silent 0.
 
-Qhull options: scipy's defaults (``Qx Qt`` in 6-D), retried once with ``Q12`` when qhull
-refuses (see :func:`_hull`). Their facet equations are in the input coordinates (a
-test checks the residuals); options that rescale the input (``QbB``, ``Qbb`` with ``Qt``)
-change the offsets and are not used.
+Hulls come from :func:`meshgrasp.statics._hull.facets`: scipy's defaults (``Qx Qt`` in 6-D),
+then ``Q12``, each checked (finite facets, no column outside); then a joggled hull
+(``QJ``) whose offsets are recomputed as support values ``max_k a . w_k`` over the real
+columns; then, with no qhull at all, the polar's vertices by double description. So the
+epsilon of a closure grasp does not depend on qhull's build or the CPU. Facet equations
+are in the input coordinates (a test checks the residuals); options that rescale the
+input (``QbB``, ``Qbb`` with ``Qt``) change the offsets and are not used.
 
 Every function works on ``W`` scaled per grasp by a power of two to unit size
 (:func:`meshgrasp.statics._certify.unit_scale`, exact) and scales its answer back, so ``c W`` has
@@ -27,51 +30,30 @@ interval ``[min, max]`` as its hull, without qhull.
 from __future__ import annotations
 
 import logging
-from typing import TYPE_CHECKING
 
 import numpy as np
 
 from meshgrasp._checks import check_bool
 from meshgrasp.statics._certify import as_wrench_batch, decide, unit_scale
+from meshgrasp.statics._hull import facets, qhull
 from meshgrasp.tolerances import EPSILON_TOL, RANK_TOL
 from meshgrasp.typed import ArrayLike, FloatOrArray
-
-if TYPE_CHECKING:  # pragma: no cover
-    from scipy.spatial import ConvexHull
 
 __all__ = ["epsilon_quality", "volume_quality", "hull_distance", "closure_and_epsilon"]
 
 logger = logging.getLogger(__name__)
 
 
-def _hull(points: np.ndarray) -> ConvexHull | None:
-    """scipy ConvexHull of ``points (K, d)``, or None when qhull refuses (never prints).
-
-    A refusal is retried once with ``Q12``: finely linearized cones (two soft fingers at
-    64 edges, 256 points in 6-D) can trip qhull's QH6271 "wide merge due to dupridge"
-    topology check on a full-dimensional closure hull; ``Q12`` allows the merge and the
-    offsets agree with a joggled (``QJ``) hull to 1e-7. Flat input still fails (QH6154).
-    """
-    from scipy.spatial import ConvexHull, QhullError
-
-    for options in (None, "Q12"):
-        try:
-            return ConvexHull(points, qhull_options=options)
-        except (QhullError, ValueError):
-            continue
-    return None
-
-
 def _hull_epsilon(W: np.ndarray) -> float:
     """Epsilon of one force-closure ``W (d, K)`` at unit scale (:func:`unit_scale`)."""
     if W.shape[0] == 1:  # qhull has no 1-D hulls: conv(W) is the interval [min, max]
         return float(min(W.max(), -W.min()))
-    hull = _hull(W.T)
-    if hull is None:
-        logger.warning("qhull could not build the hull of a force-closure wrench set "
-                       "(shape %s); epsilon is NaN", W.shape)
+    found = facets(W.T)
+    if found is None:  # closure implies a full-dimensional hull: should not happen
+        logger.warning("no hull of a force-closure wrench set (shape %s), with or without "
+                       "qhull; epsilon is NaN", W.shape)
         return float("nan")
-    return float(max(0.0, -hull.equations[:, -1].max()))
+    return float(max(0.0, found.offsets.min()))
 
 
 def _distance(W: np.ndarray) -> float:
@@ -202,8 +184,10 @@ def epsilon_quality(W: ArrayLike, *, signed: bool = False) -> FloatOrArray:
     -------
     float or (b,) float64
         The radius of the largest origin-centred ball inside the hull for force-closure
-        grasps, else 0.0 (or the signed distance). Scales with ``W``. NaN only if qhull
-        fails on a closure grasp (logged).
+        grasps, else 0.0 (or the signed distance). Scales with ``W``. Never NaN for a
+        closure grasp: where qhull refuses the hull, a joggled hull re-evaluated on the
+        real columns or the qhull-free polar method answers
+        (:mod:`meshgrasp.statics._hull`).
 
     Raises
     ------
@@ -248,7 +232,8 @@ def volume_quality(W: ArrayLike) -> FloatOrArray:
     -------
     float or (b,) float64
         0.0 for a flat (rank-deficient) set, whether or not it is force closure; NaN
-        (logged) only if qhull fails on a full-dimensional set. For ``d = 1`` the length
+        (logged) only if qhull refuses a full-dimensional set with its defaults, ``Q12``
+        and ``QJ`` (the joggled volume is within ~1e-11 relative). For ``d = 1`` the length
         of the interval. Scales with ``W``: as ``c^d``.
 
     Examples
@@ -269,7 +254,7 @@ def volume_quality(W: ArrayLike) -> FloatOrArray:
             if d == 1:
                 out[i] = np.ldexp(Ws[i].max() - Ws[i].min(), exponent[i])
                 continue
-            hull = _hull(Ws[i].T)
+            hull = qhull(Ws[i].T, joggle=True)
             if hull is None:
                 # a full-dimensional set whose hull qhull refuses: say so, never a silent 0
                 logger.warning("qhull could not build the hull of a full-rank wrench set "
