@@ -272,6 +272,9 @@ def test_one_concave_object_gets_the_same_labels_through_every_entry_point(
     assert geoms[-1] == 1
     assert "fills 56% of its convex hull" in caplog.text
     assert read_physics_labels(grasp_file)[1]["collision"] == "hull"
+    assert main(["view", str(grasp_file), "--replay", "0", "--hull",
+                 "--save", str(tmp_path / "h.rrd")]) == 0
+    assert geoms[-1] == 1
 
 
 @pytest.mark.slow  # MuJoCo trials
