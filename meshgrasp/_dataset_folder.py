@@ -88,12 +88,25 @@ def _read_manifest(out_dir: pathlib.Path) -> dict | None:
     if not path.is_file():
         return None
     try:
-        data = json.loads(path.read_text())
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except UnicodeDecodeError:
+        raise ValueError(f"{path} is not a meshgrasp dataset manifest (not UTF-8 text: "
+                         "another file was written over it); move it away to start over") \
+            from None
     except json.JSONDecodeError as exc:
         raise ValueError(f"{path} is not valid JSON ({exc}); move it away to start over") \
-            from exc
+            from None
+    if not isinstance(data, dict):
+        raise ValueError(f"{path} is not a meshgrasp dataset manifest (it holds a JSON "
+                         f"{type(data).__name__}, not an object); move it away to start over")
     if data.get("format") != FORMAT:
         raise ValueError(f"{path} is not a meshgrasp dataset manifest")
+    objects = data.setdefault("objects", [])
+    if not isinstance(objects, list) or not all(
+            isinstance(e, dict) and isinstance(e.get("key"), str)
+            and isinstance(e.get("output"), str) for e in objects):
+        raise ValueError(f"{path} is damaged: its objects must be a list of entries with a "
+                         "key and an output; move it away to start over")
     if isinstance(data.get("params"), dict):
         data["params"] = current_params(data["params"])
     return data

@@ -73,6 +73,10 @@ class DatasetSummary:
     warned : int
         Objects generated with warnings (e.g. an open mesh); the messages are in their
         manifest entries.
+    warnings : tuple of (str, str)
+        ``(key, first warning)`` of each of this run's objects with warnings (a size hint:
+        not in metres, wider than the gripper opens), which :meth:`table` shows beside
+        the objects without grasps.
     dataset_grasps, dataset_force_closure : int or None
         Grasps, and of those in force closure, in the files of every finished object of
         the set (this run's and earlier runs'); None when the manifest lacks an earlier
@@ -94,6 +98,7 @@ class DatasetSummary:
     warned: int = 0
     no_grasps: int = 0
     no_grasp_keys: tuple = ()
+    warnings: tuple = ()
     dataset_grasps: int | None = None
     dataset_force_closure: int | None = None
 
@@ -128,10 +133,17 @@ class DatasetSummary:
                                "n/a (no grasps)"))]
         width = max(len(r[0]) for r in rows)
         lines = [f"{name:<{width}}  {value}" for name, value in rows]
-        lines += [f"  no grasps: {key}" for key in self.no_grasp_keys[:20]]
+        why = dict(self.warnings)
+        lines += [f"  no grasps: {key}" + (f": {why[key]}" if key in why else "")
+                  for key in self.no_grasp_keys[:20]]
         if len(self.no_grasp_keys) > 20:
             lines.append(f"  ... and {len(self.no_grasp_keys) - 20} more without grasps "
-                         "(status no_grasps in manifest.json)")
+                         "(status no_grasps and their warnings in manifest.json)")
+        warned = [(k, m) for k, m in self.warnings if k not in set(self.no_grasp_keys)]
+        lines += [f"  warning: {key}: {message}" for key, message in warned[:20]]
+        if len(warned) > 20:
+            lines.append(f"  ... and {len(warned) - 20} more objects with warnings (their "
+                         "entries in manifest.json)")
         lines += [f"  {f['status']}: {f['key']}: {f['error_type']}: {f['message']}"
                   for f in self.failures[:20]]
         if len(self.failures) > 20:
@@ -148,9 +160,10 @@ def _plan(specs: list[ObjectSpec], out: pathlib.Path, params: dict, entries: dic
     """Manifest entries of ``specs`` and the tasks still to run.
 
     An object whose grasp file exists is finished, "done" or "no_grasps" (``ValueError``
-    when a file was made with other parameters); the others are pending. ``entries`` (from
-    an earlier manifest) keep the records of finished objects. Returns the entries, the
-    tasks and the count finished.
+    when a file was made with other parameters); the others are pending, as is one whose
+    file cannot be read (not HDF5, truncated: removed with a warning naming it).
+    ``entries`` (from an earlier manifest) keep the records of finished objects. Returns
+    the entries, the tasks and the count finished.
     """
     planned: dict[str, dict] = dict(entries)
     tasks: list[_Task] = []
@@ -160,12 +173,19 @@ def _plan(specs: list[ObjectSpec], out: pathlib.Path, params: dict, entries: dic
         entry = {"key": spec.key, "file": spec.file, "mesh_file": spec.mesh_file,
                  "scale": spec.scale,
                  "friction": spec.friction, "output": f"grasps/{spec.output_name}"}
+        stored_params: dict = {}
+        count = 0
+        if path.exists():
+            try:
+                stored_params, count = _stored(path)
+            except ValueError as exc:  # not HDF5, truncated, damaged: never finished
+                logger.warning("%s; removed it: %s will be generated again", exc, spec.key)
+                path.unlink()
         if not path.exists():
             planned[spec.key] = {**entry, "status": "pending"}
             tasks.append(_Task(spec=spec, params=params, out_path=str(path), timeout=timeout))
             continue
         expected = _file_params(spec, params)
-        stored_params, count = _stored(path)
         stored = {k: v for k, v in stored_params.items() if k in expected}
         if stored != expected:
             mismatched.append(f"{spec.key} ({'; '.join(_differences(stored, expected))})")
@@ -193,6 +213,7 @@ class _Tally:
     def __init__(self) -> None:
         self.counts = {"done": 0, "no_grasps": 0, "failed": 0, "timeout": 0, "crashed": 0}
         self.no_grasp_keys: list[str] = []
+        self.warnings: list[tuple[str, str]] = []
         self.grasps = self.force_closure = self.warned = 0
         self.stage_seconds: dict[str, float] = {}
         self.failures: list[dict] = []
@@ -208,6 +229,8 @@ class _Tally:
         self.grasps += result["num_grasps"]
         self.force_closure += result["num_force_closure"]
         self.warned += bool(result.get("warnings"))
+        if result.get("warnings"):
+            self.warnings.append((result["key"], str(result["warnings"][0])))
         sampler_seconds = (result.get("sampler_stats") or {}).get("seconds", {})
         stages = {**result["seconds"], **{f"sampling/{k}": v for k, v in
                                            sampler_seconds.items() if k != "total"}}
@@ -230,6 +253,7 @@ class _Tally:
                               grasps=self.grasps, force_closure=self.force_closure,
                               seconds=seconds, stage_seconds=self.stage_seconds,
                               failures=tuple(self.failures), warned=self.warned,
+                              warnings=tuple(self.warnings),
                               dataset_grasps=totals[0], dataset_force_closure=totals[1])
 
 

@@ -414,12 +414,13 @@ def _read_open(f: Any, path: pathlib.Path) -> GraspFile:
     geometry = _json_entry(f, "gripper/geometry", path)
     if not isinstance(geometry, dict):
         raise ValueError(f"{path}: gripper/geometry must be a JSON object")
-    gripper = {"type": _text(_dataset(f, "gripper/type", path)), "geometry": geometry}
+    gripper: dict[str, Any] = {"type": _text(_dataset(f, "gripper/type", path)),
+                               "geometry": geometry}
     if max_width is not None:
         gripper["max_width"] = max_width
     if kind == "parallel_jaw":
         gripper["tcp_offset"] = tcp
-        gripper["geometry"].setdefault("tcp_offset", tcp)
+        geometry.setdefault("tcp_offset", tcp)
     params = _json_entry(f, "meta/params", path)
     if not isinstance(params, dict):
         raise ValueError(f"{path}: meta/params must be a JSON object")

@@ -433,10 +433,21 @@ def gripper_from_spec(spec: str | dict[str, Any] | None) -> ParallelJawGripper:
             raise ValueError(f"gripper must be a preset ({', '.join(PRESETS)}), a JSON object "
                              f"or a JSON file, got {spec!r}"
                              + (f" (did you mean {near[0]!r}?)" if near else ""))
-        text = path.read_text()
+        try:
+            text = path.read_text(encoding="utf-8")
+        except UnicodeDecodeError:  # an HDF5 or mesh file given by mistake
+            raise ValueError(f"gripper: {path} is not a JSON file (it is not UTF-8 text); "
+                             f"give a preset ({', '.join(PRESETS)}), a JSON object or a JSON "
+                             "file") from None
+        where = f"the file {path}"
+    else:
+        where = "the JSON object"
     try:
         d = json.loads(text)
     except json.JSONDecodeError as exc:
-        raise ValueError(f"gripper is not valid JSON: {exc}") from exc
+        raise ValueError(f"gripper: {where} is not valid JSON ({exc})") from None
+    if not isinstance(d, dict):
+        raise ValueError(f"gripper: {where} must hold a JSON object of gripper dimensions, "
+                         f"got {type(d).__name__}")
     return ParallelJawGripper.from_dict(d)
 

@@ -29,6 +29,7 @@ from __future__ import annotations
 import csv
 import dataclasses
 import glob
+import io
 import json
 import logging
 import math
@@ -134,12 +135,24 @@ def _number(name: str, value: Any, where: str = "") -> float | None:
     return v
 
 
+def _text(path: pathlib.Path) -> str:
+    """An object manifest's text, or a ValueError naming it when it is not UTF-8."""
+    try:
+        return path.read_text(encoding="utf-8")
+    except UnicodeDecodeError:
+        raise ValueError(f"{path}: an object manifest must be UTF-8 text (is it a mesh or "
+                         "grasp file?)") from None
+
+
 def _manifest_entries(path: pathlib.Path) -> list[tuple[str, dict[str, Any]]]:
     """``(where, entry)`` for each entry ``{"file", "scale"?, "friction"?, "key"?}`` of an
     object manifest file; ``where`` names it as a person counts (module docstring)."""
     suffix = path.suffix.lower()
     if suffix == ".json":
-        data = json.loads(path.read_text())
+        try:
+            data = json.loads(_text(path))
+        except json.JSONDecodeError as exc:
+            raise ValueError(f"{path} is not valid JSON ({exc})") from None
         if isinstance(data, dict):
             data = data.get("objects")
         if not isinstance(data, list):
@@ -148,7 +161,7 @@ def _manifest_entries(path: pathlib.Path) -> list[tuple[str, dict[str, Any]]]:
         entries = [(f"{path} entry {i}", {"file": e} if isinstance(e, str) else e)
                    for i, e in enumerate(data, start=1)]
     elif suffix == ".csv":
-        with open(path, newline="") as fh:
+        with io.StringIO(_text(path), newline="") as fh:
             reader = csv.DictReader(fh)
             if reader.fieldnames is None or "file" not in reader.fieldnames:
                 raise ValueError(f"{path}: a CSV object manifest needs a header row with a "
@@ -156,7 +169,7 @@ def _manifest_entries(path: pathlib.Path) -> list[tuple[str, dict[str, Any]]]:
             # Row numbers as a spreadsheet shows them: the header is row 1.
             entries = [(f"{path} row {i}", dict(row)) for i, row in enumerate(reader, start=2)]
     else:
-        lines = (ln.split("#", 1)[0].strip() for ln in path.read_text().splitlines())
+        lines = (ln.split("#", 1)[0].strip() for ln in _text(path).splitlines())
         entries = [(f"{path} line {i}", {"file": ln})
                    for i, ln in enumerate(lines, start=1) if ln]
     for where, e in entries:

@@ -611,7 +611,10 @@ def test_an_object_without_grasps_is_finished_with_a_status_of_its_own(tmp_path,
                  "--grasps-per-object", "1", "--executor", "serial", "--no-progress"]) == 3
     captured = capsys.readouterr()
     assert _row(captured.out, "no grasps") == "1" and _row(captured.out, "generated") == "0"
-    assert "  no grasps: big" in captured.out.splitlines()
+    # the summary says why: the object's size hint
+    assert any(line.startswith("  no grasps: big: mesh big is 0.3 m across") and
+               "wider than the gripper's 0.08 m opening" in line
+               for line in captured.out.splitlines())
     assert "no object of the set has any grasp" in captured.err
 
 

@@ -100,10 +100,48 @@ def _read_grasp(path: Path | None) -> dict[str, Any]:
         return json.loads(text)
     if not path.is_file():
         raise FileNotFoundError(f"file: no such grasp file: {path}")
+    hint = ("; a file of gripper poses goes with --poses FILE --mesh MESH"
+            if path.suffix.lower() in POSE_SUFFIXES else "")
     try:
-        return json.loads(path.read_text())
+        grasp = json.loads(path.read_text(encoding="utf-8"))
+    except UnicodeDecodeError:
+        raise ValueError(f"file: {path} is not a JSON grasp file (it is not UTF-8 text)"
+                         f"{hint}") from None
     except json.JSONDecodeError as exc:
-        raise ValueError(f"file: {path} is not valid JSON ({exc})") from exc
+        raise ValueError(f"file: {path} is not valid JSON ({exc}){hint}") from None
+    if not isinstance(grasp, dict):
+        raise ValueError(f"file: {path} must hold a JSON object with points and normals, got "
+                         f"a {type(grasp).__name__}{hint}")
+    return grasp
+
+
+#: Suffixes of the pose files `--poses` reads (an error reading one as FILE points there).
+POSE_SUFFIXES = (".h5", ".hdf5", ".npy", ".npz")
+
+
+def _is_number(value: Any, integer: bool = False) -> bool:
+    return (isinstance(value, int | float) and not isinstance(value, bool)
+            and (not integer or float(value).is_integer()))
+
+
+def _file_value(grasp: dict[str, Any], key: str, default: Any, *, per_contact: bool = False,
+                integer: bool = False, vector: bool = False) -> Any:
+    """The grasp file's entry ``key`` (``default`` when absent), refused by name unless it
+    is a number (``integer``: a whole one), or with ``per_contact`` a list of one number
+    per contact, or with ``vector`` null or a list of numbers; the statics check ranges
+    and lengths."""
+    value = grasp.get(key, default)
+    numbers = isinstance(value, list) and len(value) > 0 and all(map(_is_number, value))
+    if vector:
+        if value is None or numbers:
+            return value
+        want = "null or a list of coordinates (metres)"
+    elif _is_number(value, integer) or (per_contact and numbers):
+        return int(value) if integer else value
+    else:
+        want = ("a whole number" if integer else "a number") + (
+            " or a list of one number per contact" if per_contact else "")
+    raise ValueError(f"file: the grasp's {key} must be {want}, got {value!r}")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -132,12 +170,14 @@ def run(args: argparse.Namespace) -> int:
         if key not in grasp:
             raise ValueError(f"file: the grasp needs a {key!r} entry")
     options = {
-        "friction": grasp.get("friction", 0.0) if args.friction is None else args.friction,
-        "torsion": grasp.get("torsion", 0.0) if args.torsion is None else args.torsion,
-        "num_edges": grasp.get("num_edges", 8) if args.num_edges is None else args.num_edges,
+        "friction": _file_value(grasp, "friction", 0.0, per_contact=True)
+        if args.friction is None else args.friction,
+        "torsion": _file_value(grasp, "torsion", 0.0) if args.torsion is None else args.torsion,
+        "num_edges": _file_value(grasp, "num_edges", 8, integer=True)
+        if args.num_edges is None else args.num_edges,
     }
-    frame = {"center": grasp.get("center"),
-             "characteristic_length": grasp.get("characteristic_length", 1.0)}
+    frame = {"center": _file_value(grasp, "center", None, vector=True),
+             "characteristic_length": _file_value(grasp, "characteristic_length", 1.0)}
     points, normals = np.asarray(grasp["points"], float), np.asarray(grasp["normals"], float)
     W = wrench_matrix(points, normals, **options, **frame)
     closure = bool(is_force_closure(W))
@@ -150,7 +190,7 @@ def run(args: argparse.Namespace) -> int:
         "volume": float(volume_quality(W)),
         **options,
     }
-    if points.shape[-1] == 3 and options["friction"] > 0:
+    if points.shape[-1] == 3 and np.any(np.asarray(options["friction"]) > 0):
         result["force_closure_exact_cones"] = bool(is_force_closure_exact(
             points, normals, friction=options["friction"], torsion=options["torsion"], **frame))
     if args.json:
