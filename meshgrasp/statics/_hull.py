@@ -56,8 +56,8 @@ _POLISH_TOLS = (1e-9, 1e-7, 1e-5)
 #: Relative tolerance of the double-description method's sign tests (unit-scale points).
 _DD_TOL = 1e-10
 
-#: Candidate ray pairs tested for adjacency at once (memory: chunk x rays floats).
-_DD_CHUNK = 4096
+#: Entries of the double description's largest temporary matrix (float32: 16 MiB).
+_DD_BUDGET = 1 << 22
 
 #: Extreme rays the double-description method keeps at most before giving up (memory).
 _DD_MAX_RAYS = 200_000
@@ -262,26 +262,19 @@ def _polar_vertices(X: np.ndarray) -> np.ndarray | None:
             continue
         ip, im = np.flatnonzero(plus), np.flatnonzero(minus)
         Td = tight[:, done].astype(np.float32)  # counts below 2^24 are exact in float32
-        count = Td[ip] @ Td[im].T  # (|plus|, |minus|): rows tight at both
-        pi, mi = np.nonzero(count >= D - 2)
-        new_rays, new_tight = [], []
-        for lo in range(0, pi.size, _DD_CHUNK):
-            a, b = ip[pi[lo:lo + _DD_CHUNK]], im[mi[lo:lo + _DD_CHUNK]]
-            common = Td[a] * Td[b]  # (c, rows added)
-            # a third ray tight on all of `common` means a and b are not adjacent
-            held = (common @ Td.T) >= common.sum(axis=1, keepdims=True)
-            held[np.arange(a.size), a] = False
-            held[np.arange(a.size), b] = False
-            adj = ~held.any(axis=1)
-            a, b, common = a[adj], b[adj], common[adj]
-            r = v[a, None] * R[b] - v[b, None] * R[a]
-            norm = np.linalg.norm(r, axis=1)
-            ok = norm > 0
-            new_rays.append(r[ok] / norm[ok, None])
-            t = np.zeros((int(ok.sum()), K), dtype=bool)
-            t[:, done] = common[ok] > 0
-            t[:, k] = True
-            new_tight.append(t)
+        new_rays: list[np.ndarray] = []
+        new_tight: list[np.ndarray] = []
+        step = max(1, _DD_BUDGET // im.size)
+        pairs = max(1, _DD_BUDGET // len(R))
+        for lo in range(0, ip.size, step):  # (step, |minus|) counts at a time
+            count = Td[ip[lo:lo + step]] @ Td[im].T  # rows tight at both rays
+            pi, mi = np.nonzero(count >= D - 2)
+            for at in range(0, pi.size, pairs):  # (pairs, rays) subset tests at a time
+                a = ip[lo + pi[at:at + pairs]]
+                b = im[mi[at:at + pairs]]
+                r, t = _joined(R, Td, v, a, b, K, done, k)
+                new_rays.append(r)
+                new_tight.append(t)
         keep = ~minus
         R = np.vstack([R[keep], *new_rays])
         tight = np.vstack([tight[keep], *new_tight])
@@ -293,3 +286,25 @@ def _polar_vertices(X: np.ndarray) -> np.ndarray | None:
     if not np.all(t > _DD_TOL):
         return None  # an unbounded polar: the origin was not interior
     return R[:, 1:] / t[:, None]
+
+
+def _joined(R: np.ndarray, Td: np.ndarray, v: np.ndarray, a: np.ndarray, b: np.ndarray,
+            K: int, done: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray]:
+    """New rays (unit) and tight sets from the adjacent pairs among ``(a, b)``.
+
+    ``a`` on the inner side of the new row ``k`` (``v > 0``), ``b`` outside; adjacent when
+    no third ray is tight on every row that both are tight on.
+    """
+    common = Td[a] * Td[b]  # (c, rows added)
+    held = (common @ Td.T) >= common.sum(axis=1, keepdims=True)
+    held[np.arange(a.size), a] = False
+    held[np.arange(a.size), b] = False
+    adj = ~held.any(axis=1)
+    a, b, common = a[adj], b[adj], common[adj]
+    r = v[a, None] * R[b] - v[b, None] * R[a]
+    norm = np.linalg.norm(r, axis=1)
+    ok = norm > 0
+    t = np.zeros((int(ok.sum()), K), dtype=bool)
+    t[:, done] = common[ok] > 0
+    t[:, k] = True
+    return r[ok] / norm[ok, None], t
