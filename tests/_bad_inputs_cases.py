@@ -24,7 +24,7 @@ import shutil
 
 import numpy as np
 
-__all__ = ["Case", "CASES", "build_fixtures", "fill", "row"]
+__all__ = ["Case", "CASES", "PROCESS_ONLY_CASES", "build_fixtures", "fill", "row"]
 
 # A 1x1 PNG (signature, IHDR, IDAT, IEND): an image, not a mesh, whatever its suffix.
 PNG_BYTES = bytes.fromhex(
@@ -363,3 +363,7 @@ CASES: list[Case] = [
     row("simulate-full-disk-h5", "simulate {grasps}", "g.h5", full_disk=True),
     row("simulate-protocol-unknown", "simulate {ds} --protocol bogus", "--protocol"),
 ]
+
+#: Rows run only as a process, under a time and memory limit (``tests/test_bad_inputs.py``:
+#: ``PROCESS_SECONDS``, ``PROCESS_MEMORY``): sizes that must be refused before any work.
+PROCESS_ONLY_CASES: list[Case] = []

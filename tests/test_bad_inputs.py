@@ -27,27 +27,30 @@ import os
 import pathlib
 import shutil
 import stat
+import subprocess
+import sys
 
 import pytest
-from _bad_inputs_cases import CASES, Case, build_fixtures, fill
+from _bad_inputs_cases import CASES, PROCESS_ONLY_CASES, Case, build_fixtures, fill
 
 from meshgrasp.cli import main
 
 EXTRA_ROWS = os.environ.get("MESHGRASP_BAD_INPUTS_EXTRA")
-"""A Python file defining ``EXTRA_CASES`` (rows not yet in the table: work in progress)."""
+"""A Python file of rows not yet in the table (work in progress): ``EXTRA_CASES``, and
+optionally ``EXTRA_PROCESS_CASES`` and ``EXTRA_CLOSED_STDOUT_IDS``."""
 
 
-def _extra_cases() -> list[Case]:
+def _extra(name: str) -> list:
     if not EXTRA_ROWS:
         return []
     spec = importlib.util.spec_from_file_location("_bad_inputs_extra", EXTRA_ROWS)
     assert spec is not None and spec.loader is not None
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
-    return list(module.EXTRA_CASES)
+    return list(getattr(module, name, []))
 
 
-ALL_CASES = CASES + _extra_cases()
+ALL_CASES = CASES + _extra("EXTRA_CASES")
 
 
 @pytest.fixture(scope="module")
@@ -244,3 +247,56 @@ def test_a_bad_command_line_fails_in_one_line_and_changes_nothing(case, paths, c
         code = exc.code
     out, err = capsys.readouterr()
     check_failure(case, paths, code, out, err, before, devices)
+
+
+# ----------------------------------------------------------------------- as a process
+#: Rows of the table run again as a real ``meshgrasp`` process (one or two per command):
+#: the console script's whole path to the exit status, warnings and all.
+PROCESS_IDS = ("sample-out-link-dev-null", "sample-count-not-int", "evaluate-poses-scaled",
+               "generate-out-proc", "view-truncated-h5", "export-parquet-folder",
+               "simulate-nan-width")
+#: Of those, the rows also run with a closed stdout (the reader of a pipe went away).
+CLOSED_STDOUT_IDS = ("evaluate-poses-scaled", "view-truncated-h5")
+PROCESS_SECONDS = 60
+"""A process row still running after this long has failed (sizes must be refused up
+front, not worked on)."""
+PROCESS_MEMORY = 4 << 30
+"""Address-space limit of a process row, bytes: a size beyond what the machine can do
+must be refused, not allocated."""
+
+
+PROCESS_CASES = [(c, "pipe") for c in ALL_CASES if c.id in PROCESS_IDS] + [
+    (c, "closed") for c in ALL_CASES
+    if c.id in CLOSED_STDOUT_IDS + tuple(_extra("EXTRA_CLOSED_STDOUT_IDS"))] + [
+    (c, "pipe") for c in PROCESS_ONLY_CASES + _extra("EXTRA_PROCESS_CASES")]
+
+
+def _limit_memory() -> None:  # runs in the child, before meshgrasp starts
+    import resource
+
+    resource.setrlimit(resource.RLIMIT_AS, (PROCESS_MEMORY, PROCESS_MEMORY))
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("case, stdout", PROCESS_CASES,
+                         ids=[f"{c.id}-{s}-stdout" for c, s in PROCESS_CASES])
+def test_a_bad_command_line_fails_the_same_way_as_a_process(case, stdout, paths):
+    assert not case.full_disk, "a full disk is a patch: in-process rows only"
+    argv = [sys.executable, "-m", "meshgrasp", *(fill(a, paths) for a in case.argv)]
+    before, devices = _snapshot(paths["root"]), _devices()
+    closed = None
+    if stdout == "closed":
+        read_end, closed = os.pipe()
+        os.close(read_end)  # every write to stdout fails (EPIPE)
+    try:
+        proc = subprocess.run(argv, cwd=paths["out"], stdin=subprocess.DEVNULL,
+                              stdout=closed if closed is not None else subprocess.PIPE,
+                              stderr=subprocess.PIPE, text=True, timeout=PROCESS_SECONDS,
+                              preexec_fn=_limit_memory)
+    except subprocess.TimeoutExpired:
+        pytest.fail(f"still running after {PROCESS_SECONDS} s: {' '.join(argv[3:])}")
+    finally:
+        if closed is not None:
+            os.close(closed)
+    check_failure(case, paths, proc.returncode, proc.stdout or "", proc.stderr, before,
+                  devices)
