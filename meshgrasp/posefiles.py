@@ -302,9 +302,13 @@ def _graspnet(a: np.ndarray, gripper: ParallelJawGripper | None, object_id: int 
 def _read_npy(p: pathlib.Path, gripper: ParallelJawGripper | None,
               object_id: int | None) -> PoseFile:
     try:
-        a = np.load(p, allow_pickle=False)
+        with open(p, "rb") as fh:  # numpy leaves a file it cannot read open
+            a = np.load(fh, allow_pickle=False)
     except (ValueError, EOFError, zipfile.BadZipFile) as exc:
-        raise ValueError(f"poses: {p} is not a plain numpy array ({exc})") from exc
+        raise ValueError(f"poses: {p} is not a plain numpy array ({exc})") from None
+    if not isinstance(a, np.ndarray):
+        raise ValueError(f"poses: {p} is an .npz archive, not a plain numpy array (name it "
+                         ".npz)")
     if a.ndim == 2 and a.shape[1] == 17:
         return _graspnet(a, gripper, object_id, "graspnet-npy")
     if a.shape[-2:] == (4, 4):
@@ -315,25 +319,34 @@ def _read_npy(p: pathlib.Path, gripper: ParallelJawGripper | None,
 
 def _read_npz(p: pathlib.Path, gripper: ParallelJawGripper | None,
               object_id: int | None) -> PoseFile:
-    try:
-        z = np.load(p, allow_pickle=False)
-    except (ValueError, EOFError, zipfile.BadZipFile) as exc:
-        raise ValueError(f"poses: {p} is not a numpy .npz archive ({exc})") from exc
-    with z:
-        if "grasp_group_array" in z:
-            return _graspnet(np.asarray(z["grasp_group_array"]), gripper, object_id,
-                             "graspnet-npz")
-        key, value = _first(z, ("poses", "transforms"))
-        if key is None:
-            raise ValueError(f"poses: {p} has no 'poses' or 'transforms' array (keys: "
-                             f"{', '.join(z.files)})")
-        poses = check_poses(value, f"poses: {p}: {key}")
-        n = len(poses)
-        skey, svalue = _first(z, _SCORE_KEYS)
-        lkey, lvalue = _first(z, _LABEL_KEYS)
-        grip = (_json_text(str(z["gripper"]), f"poses: {p}: gripper") if "gripper" in z
-                else None)
-        return PoseFile(poses=poses,
-                        scores=None if skey is None else _vector(skey, svalue, n, np.float64),
-                        labels=None if lkey is None else _vector(lkey, lvalue, n, bool),
-                        label_name=lkey, format="npz", gripper=grip)
+    with open(p, "rb") as fh:  # numpy leaves a file it cannot read open
+        try:
+            z = np.load(fh, allow_pickle=False)
+        except (ValueError, EOFError, zipfile.BadZipFile) as exc:
+            raise ValueError(f"poses: {p} is not a numpy .npz archive ({exc})") from None
+        if not isinstance(z, np.lib.npyio.NpzFile):
+            raise ValueError(f"poses: {p} is a single numpy array, not an .npz archive "
+                             "(name it .npy)")
+        with z:
+            return _npz_poses(p, z, gripper, object_id)
+
+
+def _npz_poses(p: pathlib.Path, z: Any, gripper: ParallelJawGripper | None,
+               object_id: int | None) -> PoseFile:
+    if "grasp_group_array" in z:
+        return _graspnet(np.asarray(z["grasp_group_array"]), gripper, object_id,
+                         "graspnet-npz")
+    key, value = _first(z, ("poses", "transforms"))
+    if key is None:
+        raise ValueError(f"poses: {p} has no 'poses' or 'transforms' array (keys: "
+                         f"{', '.join(z.files)})")
+    poses = check_poses(value, f"poses: {p}: {key}")
+    n = len(poses)
+    skey, svalue = _first(z, _SCORE_KEYS)
+    lkey, lvalue = _first(z, _LABEL_KEYS)
+    grip = (_json_text(str(z["gripper"]), f"poses: {p}: gripper") if "gripper" in z
+            else None)
+    return PoseFile(poses=poses,
+                    scores=None if skey is None else _vector(skey, svalue, n, np.float64),
+                    labels=None if lkey is None else _vector(lkey, lvalue, n, bool),
+                    label_name=lkey, format="npz", gripper=grip)

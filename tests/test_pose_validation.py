@@ -225,3 +225,48 @@ def test_evaluate_and_view_refuse_scaled_poses_by_index(files, capsys, command):
     assert main(argv) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "pose 3: rotation is not orthonormal (scaled by 2)" in err
+
+
+def _archive(folder, change: str):
+    from meshgrasp.graspnpz import write_grasp_npz
+
+    poses, widths = _poses(), np.full(5, 0.04)
+    if change == "nan widths":
+        widths[4] = np.nan
+    elif change != "good":
+        poses = _broken(change)
+    grasps = _grasps(np.tile(np.eye(4), (5, 1, 1)), widths)
+    path = folder / f"{change.replace(' ', '_')}.npz"
+    write_grasp_npz(path, grasps, gripper=GRIPPER, params={"seed": 0})
+    with np.load(path) as data:
+        arrays = dict(data)
+    arrays["poses"] = poses
+    np.savez(path, **arrays)
+    return path
+
+
+@pytest.mark.parametrize("change, words", [
+    ("scaled", "poses must be rigid transforms: pose 3: rotation is not orthonormal "
+               "(scaled by 2)"),
+    ("reflected", "poses must be rigid transforms: pose 3: rotation is a reflection"),
+    ("nan widths", "widths must be finite: pose 4 has nan"),
+])
+def test_grasp_archive_reader_names_the_archive_and_the_pose(tmp_path, change, words):
+    from meshgrasp.graspnpz import read_grasp_npz
+
+    path = _archive(tmp_path, change)
+    with pytest.raises(ValueError) as info:
+        read_grasp_npz(path, name="source")
+    assert str(info.value).startswith(f"source: {path}: {words}")
+    grasps, _, _ = read_grasp_npz(_archive(tmp_path, "good"))
+    np.testing.assert_array_equal(grasps.poses, _poses())
+
+
+def test_view_of_a_damaged_archive_is_one_line_naming_it(files, tmp_path, capsys):
+    _, mesh, _ = files
+    path = tmp_path / "x.npz"
+    path.write_bytes(b"PK\x03\x04" + bytes(100))
+    assert main(["view", str(path), "--mesh", str(mesh), "--save",
+                 str(tmp_path / "x.rrd")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and f"{path} is not a numpy .npz archive" in err
