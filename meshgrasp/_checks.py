@@ -28,12 +28,16 @@ def as_float_array(name: str, value: object, *, ndim: Sequence[int] | None = Non
     last : sequence of int, optional
         Allowed sizes of the last axis.
     """
-    if np.iscomplexobj(value):  # type: ignore[arg-type]  # anything numpy reads  # np.asarray(..., float64) would drop the imaginary part
-        raise ValueError(f"{name} must be real, got complex values")
-    try:
-        arr = np.asarray(value, dtype=np.float64)
+    try:  # np.asarray(..., float64) would drop the imaginary part
+        complex_values = np.iscomplexobj(value)  # type: ignore[arg-type]  # anything numpy reads
+        arr = None if complex_values else np.asarray(value, dtype=np.float64)
     except (TypeError, ValueError) as exc:
+        if "inhomogeneous" in str(exc):  # nested sequences of unequal lengths
+            raise ValueError(f"{name} must be a rectangular array: its rows have unequal "
+                             f"lengths (a ragged {type(value).__name__})") from exc
         raise ValueError(f"{name} must be a numeric array, got {type(value).__name__}") from exc
+    if arr is None:
+        raise ValueError(f"{name} must be real, got complex values")
     if ndim is not None and arr.ndim not in ndim:
         raise ValueError(f"{name} must have {' or '.join(map(str, ndim))} dimensions, "
                          f"got shape {arr.shape}")
@@ -72,10 +76,13 @@ def check_bool(name: str, value: object) -> bool:
     return bool(value)
 
 
-def check_int(name: str, value: object, *, minimum: int) -> int:
-    """Return ``value`` as an int, raising ``ValueError`` unless it is an integer >= minimum."""
+def check_int(name: str, value: object, *, minimum: int, maximum: int | None = None) -> int:
+    """Return ``value`` as an int, raising ``ValueError`` unless it is an integer >= minimum
+    (and <= ``maximum`` when given: one of :mod:`meshgrasp.limits`)."""
     if isinstance(value, bool) or not isinstance(value, int | np.integer):
         raise ValueError(f"{name} must be an integer, got {value!r}")
     if value < minimum:
         raise ValueError(f"{name} must be >= {minimum}, got {value}")
+    if maximum is not None and value > maximum:
+        raise ValueError(f"{name} must be <= {maximum:,} (meshgrasp.limits), got {value:,}")
     return int(value)

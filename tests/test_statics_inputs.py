@@ -179,3 +179,76 @@ def test_a_scaled_batch_scales_every_score(scale):
     with np.errstate(over="ignore", under="ignore"):
         expected = vol * np.float64(scale) ** 6
     np.testing.assert_allclose(volume_quality(scale * W), expected, rtol=1e-9)
+
+
+# ------------------------------------------------ empty and ragged batches (issue 24)
+
+def _empty_calls():
+    from meshgrasp.statics import (
+        closure_and_epsilon,
+        linf_epsilon,
+        linf_epsilon_direct,
+        pair_closure_and_epsilon,
+        triple_closure_and_epsilon,
+        two_soft_finger_closure,
+        volume_quality,
+        wrench_resistance,
+    )
+
+    def contacts(n, d=3):
+        return np.zeros((0, n, d)), np.zeros((0, n, d))
+
+    W = np.zeros((0, 6, 16))
+    return {
+        "is_force_closure": lambda: is_force_closure(W),
+        "closure_margin": lambda: closure_margin(W),
+        "epsilon_quality": lambda: epsilon_quality(W),
+        "epsilon_quality_signed": lambda: epsilon_quality(W, signed=True),
+        "closure_and_epsilon": lambda: closure_and_epsilon(W)[1],
+        "volume_quality": lambda: volume_quality(W),
+        "linf_epsilon": lambda: linf_epsilon(W, 2).lower,
+        "linf_epsilon_direct": lambda: linf_epsilon_direct(W, 2),
+        "is_force_closure_exact": lambda: is_force_closure_exact(*contacts(3), friction=0.5),
+        "exact_cone_margin": lambda: exact_cone_margin(*contacts(3), friction=0.5),
+        "pair_closure_and_epsilon": lambda: pair_closure_and_epsilon(
+            *contacts(2), friction=0.5, torsion=0.01)[1],
+        "triple_closure_and_epsilon": lambda: triple_closure_and_epsilon(
+            *contacts(3), friction=0.5)[1],
+        "two_soft_finger_closure": lambda: two_soft_finger_closure(
+            *contacts(2), friction=0.5, torsion=0.01)[0],
+        "nguyen_closure": lambda: nguyen_closure(*contacts(2, 2), friction=0.5),
+        "li_closure": lambda: li_closure(*contacts(3), friction=0.5),
+        "wrench_resistance": lambda: wrench_resistance(*contacts(2), friction=0.5,
+                                                       max_force=1.0, mass=1.0),
+    }
+
+
+@pytest.mark.parametrize("name", sorted(_empty_calls()))
+def test_empty_batches_give_empty_results(name):
+    out = np.asarray(_empty_calls()[name]())
+    assert out.shape == (0,)
+
+
+def test_wrench_matrix_of_an_empty_batch_has_the_columns_of_a_full_one():
+    # the columns follow num_edges, friction and torsion, as for any batch
+    for kw, K in ((dict(friction=0.5), 3 * 8), (dict(friction=0.5, torsion=0.01), 3 * 16),
+                  (dict(), 3)):
+        W = wrench_matrix(np.zeros((0, 3, 3)), np.zeros((0, 3, 3)), **kw)
+        assert W.shape == (0, 6, K)
+        full = wrench_matrix(np.ones((1, 3, 3)), np.ones((1, 3, 3)), **kw)
+        assert full.shape[1:] == W.shape[1:]
+
+
+@pytest.mark.parametrize("call, name", [
+    (lambda rag: wrench_matrix(rag, rag, friction=0.5), "points"),
+    (lambda rag: wrench_matrix(np.zeros((2, 3)), np.eye(3)[:2], friction=[[0.5], [0.5, 0.2]]),
+     "friction"),
+    (lambda rag: is_force_closure_exact(rag, rag, friction=0.5), "points"),
+    (lambda rag: is_force_closure([[1.0, 2.0], [3.0]]), "W"),
+    (lambda rag: epsilon_quality([[1.0, 2.0], [3.0]]), "W"),
+])
+def test_ragged_input_is_refused_by_name(call, name):
+    rag = [[[0.0, 0.0, 0.0], [1.0, 0.0, 0.0]], [[0.0, 0.0, 0.0]]]
+    with pytest.raises(ValueError, match=rf"^{name} must be a rectangular array") as info:
+        call(rag)
+    assert "inhomogeneous" not in str(info.value)

@@ -51,6 +51,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from meshgrasp._checks import as_float_array
 from meshgrasp.statics._certify import certified_lp_margin
 from meshgrasp.statics.closure import is_force_closure
 from meshgrasp.statics.wrench import tangent_basis, validate_contacts, wrench_matrix
@@ -322,7 +323,7 @@ def is_force_closure_exact(points: ArrayLike, normals: ArrayLike, *, friction: A
     ...                        characteristic_length=0.0866)
     True
     """
-    pts = np.asarray(points)
+    pts = as_float_array("points", points)  # ragged input: our message, naming points
     if pts.ndim >= 1 and pts.shape[-1] == 2:
         W = wrench_matrix(points, normals, friction=friction, torsion=torsion, center=center,
                           characteristic_length=characteristic_length)

@@ -154,7 +154,7 @@ def support_function(W: ArrayLike, contacts: int, directions: ArrayLike) -> np.n
     if batched:
         raise ValueError(f"W must be one (d, K) wrench matrix here, got shape {Wb.shape}")
     n = check_int("contacts", contacts, minimum=1)
-    _split(Wb[0], n)
+    _split(Wb, n)  # (b, d, K): an empty batch has columns too
     U = np.atleast_2d(np.asarray(directions, dtype=np.float64))
     if U.shape[-1] != Wb.shape[1] or U.ndim != 2:
         raise ValueError(f"directions must have shape (m, {Wb.shape[1]}), got {U.shape}")
@@ -251,7 +251,7 @@ def linf_epsilon(W: ArrayLike, contacts: int, *, rtol: float = LINF_EXACT_RTOL,
     """
     Wb, _ = as_wrench_batch(W)
     n = check_int("contacts", contacts, minimum=1)
-    _split(Wb[0], n)
+    _split(Wb, n)  # (b, d, K): an empty batch has columns too
     tol = check_positive("rtol", rtol, allow_zero=True)
     rounds_max = check_int("max_rounds", max_rounds, minimum=0)
     per = check_int("per_round", per_round, minimum=1)
@@ -342,7 +342,7 @@ def linf_epsilon_direct(W: ArrayLike, contacts: int) -> np.ndarray:
     """
     Wb, _ = as_wrench_batch(W)
     n = check_int("contacts", contacts, minimum=1)
-    g = _split(Wb[0], n)
+    g = _split(Wb, n)
     d = Wb.shape[1]
     closure = decide(Wb)
     out = np.zeros(Wb.shape[0])

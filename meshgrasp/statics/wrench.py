@@ -202,17 +202,19 @@ def validate_contacts(points: ArrayLike, normals: ArrayLike, friction: ArrayLike
         raise ValueError(f"characteristic_length must be a scalar or one per grasp (b,), "
                          f"got shape {rho.shape} for points {pts.shape}")
     # Torques must not overflow: a cheap bound first, the exact lever arms only if it fails.
-    reach = float(np.abs(pts).max()) + float(np.abs(c).max())
-    scale = (1.0 + float(mu.max(initial=0.0))) / float(rho.min())
-    if not reach * scale + gamma / float(rho.min()) < 1e300:
+    # initial=: an empty batch (0, n, d) has no lever arm and no length to reduce
+    reach = float(np.abs(pts).max(initial=0.0)) + float(np.abs(c).max(initial=0.0))
+    rho_min = float(rho.min(initial=np.inf))
+    scale = (1.0 + float(mu.max(initial=0.0))) / rho_min
+    if not reach * scale + gamma / rho_min < 1e300:
         with np.errstate(over="ignore", invalid="ignore"):
             lever = np.abs(pts - (c[:, None, :] if c.ndim == 2 else c)).max(axis=-1)
             arm = lever / (rho[:, None] if rho.ndim == 1 else rho)
         if not np.all(np.isfinite(lever)):
             raise ValueError("points and center must not be so far apart that their "
                              "difference overflows")
-        if not np.all(arm * (1.0 + float(mu.max(initial=0.0))) + gamma / rho.min() < 1e300):
-            raise ValueError(f"characteristic_length {float(rho.min())!r} is too small for "
+        if not np.all(arm * (1.0 + float(mu.max(initial=0.0))) + gamma / rho_min < 1e300):
+            raise ValueError(f"characteristic_length {rho_min!r} is too small for "
                              f"these lever arms (up to {float(lever.max()):.3g} m): torques "
                              f"overflow")
     return pts, nrm, mu, m, gamma, c, rho
@@ -285,7 +287,8 @@ def wrench_matrix(points: ArrayLike, normals: ArrayLike, *, friction: ArrayLike 
     b, n, dim = pts.shape
     rho = np.broadcast_to(rho, (b,))[:, None, None]
     r = pts - c[:, None, :]  # (b, n, dim) lever arms
-    frictionless = not np.any(mu > 0)
+    # an empty batch has no coefficient to look at: the columns follow the friction given
+    frictionless = not np.any(mu > 0 if mu.size else np.asarray(friction, float) > 0)
 
     # Each wrench row is built as a (b, n, g) array written straight into the output, so
     # the result is contiguous without a transposing copy.
