@@ -45,7 +45,7 @@ from typing import Any
 import numpy as np
 
 from meshgrasp.grippers import ParallelJawGripper
-from meshgrasp.jaws import as_poses, pad_grid
+from meshgrasp.jaws import pad_grid
 from meshgrasp.poseframes import check_poses
 
 __all__ = ["PoseFile", "read_poses", "poses_from_graspnet", "GRASPNET_AXES"]
@@ -94,7 +94,8 @@ class PoseFile:
         return len(self.poses)
 
 
-def poses_from_graspnet(array: object, gripper: ParallelJawGripper) -> np.ndarray:
+def poses_from_graspnet(array: object, gripper: ParallelJawGripper, *,
+                        name: str = "GraspNet grasps") -> np.ndarray:
     """Base-frame poses ``(n, 4, 4)`` of GraspNet-1Billion grasp rows ``(n, 17)``.
 
     Parameters
@@ -103,6 +104,9 @@ def poses_from_graspnet(array: object, gripper: ParallelJawGripper) -> np.ndarra
         GraspNet grasp arrays (module docstring), in the object's frame, metres.
     gripper : ParallelJawGripper
         The gripper placed at each grasp: its fingertips go where GraspNet's are.
+    name : str
+        What the rows are, in errors (a file and its key): a rotation that is not one
+        names the row (:func:`meshgrasp.poseframes.check_poses`).
 
     Returns
     -------
@@ -125,14 +129,14 @@ def poses_from_graspnet(array: object, gripper: ParallelJawGripper) -> np.ndarra
     """
     a = np.asarray(array, dtype=np.float64)
     if a.ndim != 2 or a.shape[1] != 17:
-        raise ValueError(f"GraspNet grasps must have shape (n, 17), got {a.shape}")
+        raise ValueError(f"{name} must have shape (n, 17), got {a.shape}")
     rot = a[:, 4:13].reshape(-1, 3, 3)
     tip = pad_grid(gripper).tip
     out = np.zeros((len(a), 4, 4))
     out[:, :3, :3] = rot @ GRASPNET_AXES
     out[:, :3, 3] = a[:, 13:16] + (a[:, 3] - tip)[:, None] * rot[:, :, 0]
     out[:, 3, 3] = 1.0
-    return as_poses(out, "GraspNet rotation")
+    return check_poses(out, name)
 
 
 def _vector(name: str, value: Any, n: int, dtype: Any) -> np.ndarray:
@@ -290,12 +294,12 @@ def _read_json(p: pathlib.Path) -> PoseFile:
 
 
 def _graspnet(a: np.ndarray, gripper: ParallelJawGripper | None, object_id: int | None,
-              fmt: str) -> PoseFile:
+              fmt: str, name: str) -> PoseFile:
     if object_id is not None:
         a = a[a[:, 16] == object_id]
         if len(a) == 0:
             raise ValueError(f"object_id: no grasps of object {object_id} in the file")
-    poses = poses_from_graspnet(a, gripper or ParallelJawGripper())
+    poses = poses_from_graspnet(a, gripper or ParallelJawGripper(), name=name)
     return PoseFile(poses=poses, scores=a[:, 0].astype(np.float64), format=fmt)
 
 
@@ -310,7 +314,7 @@ def _read_npy(p: pathlib.Path, gripper: ParallelJawGripper | None,
         raise ValueError(f"poses: {p} is an .npz archive, not a plain numpy array (name it "
                          ".npz)")
     if a.ndim == 2 and a.shape[1] == 17:
-        return _graspnet(a, gripper, object_id, "graspnet-npy")
+        return _graspnet(a, gripper, object_id, "graspnet-npy", f"poses: {p}")
     if a.shape[-2:] == (4, 4):
         return PoseFile(poses=check_poses(a, f"poses: {p}"), format="poses-npy")
     raise ValueError(f"poses: {p} must hold GraspNet grasps (n, 17) or poses (n, 4, 4), got "
@@ -335,7 +339,7 @@ def _npz_poses(p: pathlib.Path, z: Any, gripper: ParallelJawGripper | None,
                object_id: int | None) -> PoseFile:
     if "grasp_group_array" in z:
         return _graspnet(np.asarray(z["grasp_group_array"]), gripper, object_id,
-                         "graspnet-npz")
+                         "graspnet-npz", f"poses: {p}: grasp_group_array")
     key, value = _first(z, ("poses", "transforms"))
     if key is None:
         raise ValueError(f"poses: {p} has no 'poses' or 'transforms' array (keys: "

@@ -270,3 +270,14 @@ def test_view_of_a_damaged_archive_is_one_line_naming_it(files, tmp_path, capsys
                  str(tmp_path / "x.rrd")]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and f"{path} is not a numpy .npz archive" in err
+
+
+def test_graspnet_rows_with_a_scaled_rotation_are_named_by_file_and_row(tmp_path):
+    rows = np.zeros((3, 17))
+    rows[:, 4:13] = np.eye(3).ravel()
+    rows[1, 4:13] *= 3.0
+    path = tmp_path / "graspnet.npy"
+    np.save(path, rows)
+    with pytest.raises(ValueError, match=rf"^poses: {path} must be rigid transforms: pose 1: "
+                                         r"rotation is not orthonormal \(scaled by 3\)"):
+        read_poses(path)
