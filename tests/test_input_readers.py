@@ -8,6 +8,7 @@ import json
 import logging
 import pathlib
 
+import h5py
 import numpy as np
 import pytest
 import trimesh
@@ -229,3 +230,15 @@ def test_generate_summary_gives_the_size_hint_of_an_object_without_grasps(tmp_pa
                  "--grasps-per-object", "2", "--executor", "serial"]) == 3
     out = capsys.readouterr().out
     assert "  no grasps: r000: mesh r000 is 100 m across" in out and "--scale 0.001" in out
+
+
+def test_view_finds_an_object_by_its_stored_name_past_a_damaged_file(mesh_folder, tmp_path):
+    from meshgrasp.commands.view import _dataset_grasp_file
+
+    ds = tmp_path / "ds"
+    generate(mesh_folder, ds, grasps_per_object=2, seed=0, executor="serial", progress=False)
+    (ds / "grasps" / "a.h5").write_bytes(PNG)
+    with h5py.File(ds / "grasps" / "b.h5", "r+") as f:
+        del f["object/name"]
+        f["object/name"] = "second box"
+    assert _dataset_grasp_file(ds, "second box") == ds / "grasps" / "b.h5"

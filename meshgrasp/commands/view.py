@@ -222,7 +222,11 @@ def _dataset_grasp_file(folder: Path, name: str) -> Path:
         if name in (key, f.stem) or f.stem in (stem, f"{stem}_grasps"):
             return f
     for _, f in entries:  # slower: the name stored in the file
-        if read_grasp_file(f).object_info.get("name") == name:
+        try:
+            stored = read_grasp_file(f).object_info.get("name")
+        except ValueError:  # a damaged file is not the one asked for
+            continue
+        if stored == name:
             return f
     keys = ", ".join(k for k, _ in entries[:10])
     raise ValueError(f"object: no object named {name!r} in {folder} (have: {keys}"
