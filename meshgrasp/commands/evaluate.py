@@ -19,7 +19,8 @@ the true Coulomb cones), and measure its Ferrari-Canny epsilon.
 The grasp is a JSON file with:
   points                 (n, 3) contact points, metres (or (n, 2) for a planar grasp)
   normals                (n, 3) unit normals pointing INTO the object
-  friction               Coulomb coefficient mu (0: frictionless contacts)
+  friction               Coulomb coefficient mu (0: frictionless contacts), or a list
+                         of one per contact
   torsion                soft-finger torsional coefficient gamma, metres (0: point contact)
   num_edges              edges of each linearized friction cone
   center                 reference point for torques (the centre of mass), metres

@@ -13,7 +13,9 @@ HELP = "export a dataset folder: one Parquet table, GraspGen JSON or GraspNet ar
 DESCRIPTION = """\
 Export the grasps of a dataset folder (made by `meshgrasp generate`). One flag per format;
 give one or more. Only finished objects are exported (failed or unfinished ones have no
-file), so a dataset can be exported while `meshgrasp generate` still runs on it.
+file), so a dataset can be exported while `meshgrasp generate` still runs on it. A grasp
+file that cannot be read (truncated, damaged) stops the export with an error naming it;
+`meshgrasp generate` run again on the folder makes that object anew.
 
 --parquet FILE    one table, one row per grasp, for pyarrow, pandas, polars or DuckDB
                   (needs pyarrow: pip install 'meshgrasp[parquet]'). Columns: object (the
