@@ -82,7 +82,15 @@ def _same_file(a: pathlib.Path, b: pathlib.Path) -> bool:
 def is_dataset_file(folder: str | os.PathLike, path: str | os.PathLike) -> bool:
     """Whether ``path`` is one of the dataset folder ``folder``'s own files (its
     ``manifest.json``, ``failures.jsonl``, lock, or anything under ``grasps/``), also
-    through another spelling or a link."""
+    through another spelling or a link.
+
+    Examples
+    --------
+    >>> from meshgrasp.outputs import is_dataset_file
+    >>> is_dataset_file("data", "data/manifest.json"), is_dataset_file("data", "data/x.parquet")
+    (True, False)
+    >>> is_dataset_file("data", "data/./grasps/mug.h5")
+    True"""
     base = pathlib.Path(os.path.realpath(folder))
     where = pathlib.Path(os.path.realpath(path))
     try:
@@ -131,6 +139,19 @@ def check_output_file(name: str, path: str | os.PathLike, *, inputs: Inputs | No
     ValueError
         ``path`` is a folder, a device, FIFO or socket, an input or a dataset's file, or
         its folder cannot be created or written (probed by creating and deleting a file).
+
+    Examples
+    --------
+    >>> import pathlib, tempfile
+    >>> from meshgrasp.outputs import check_output_file
+    >>> with tempfile.TemporaryDirectory() as folder:
+    ...     mesh = pathlib.Path(folder) / "mug.obj"
+    ...     _ = mesh.write_text("v 0 0 0")
+    ...     ok = check_output_file("out", pathlib.Path(folder) / "new" / "mug.h5")
+    ...     check_output_file("out", mesh, inputs={"MESH": mesh})
+    Traceback (most recent call last):
+    ...
+    ValueError: out: cannot write .../mug.obj: it is the input MESH (no command ...)
     """
     path = pathlib.Path(path)
     if path.is_dir():
@@ -185,6 +206,15 @@ def check_distinct_outputs(outputs: Mapping[str, str | os.PathLike | None]) -> N
     ------
     ValueError
         Naming the second of two parameters that give one file.
+
+    Examples
+    --------
+    >>> from meshgrasp.outputs import check_distinct_outputs
+    >>> check_distinct_outputs({"out": "o/a.h5", "rrd": "o/b.rrd", "json": None})
+    >>> check_distinct_outputs({"out": "o/a.h5", "rrd": "o/./a.h5"})
+    Traceback (most recent call last):
+    ...
+    ValueError: rrd: cannot write o/a.h5; out is the same file (give each output its own file)
     """
     seen: list[tuple[str, pathlib.Path]] = []
     for name, given in outputs.items():
@@ -200,7 +230,13 @@ def check_distinct_outputs(outputs: Mapping[str, str | os.PathLike | None]) -> N
 
 def spec_file(spec: str | os.PathLike | None) -> pathlib.Path | None:
     """The file an option such as ``--gripper SPEC`` names, when SPEC is an existing file
-    (not a preset name or inline JSON), else None: an input no output may replace."""
+    (not a preset name or inline JSON), else None: an input no output may replace.
+
+    Examples
+    --------
+    >>> from meshgrasp.outputs import spec_file
+    >>> spec_file("panda"), spec_file('{"max_width": 0.05}'), spec_file(None)
+    (None, None, None)"""
     if spec is None:
         return None
     with contextlib.suppress(OSError, ValueError):  # a long inline JSON: ENAMETOOLONG

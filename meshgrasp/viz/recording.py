@@ -10,6 +10,8 @@ import sys
 from typing import TYPE_CHECKING, Any
 
 from meshgrasp._checks import check_positive
+from meshgrasp._files import write_bytes
+from meshgrasp.outputs import check_output_file
 
 if TYPE_CHECKING:  # pragma: no cover
     import rerun as rr
@@ -142,8 +144,6 @@ class OpenRecording:
             self._memory = None
             self.stream.disconnect()
         if data is not None and self.save is not None:
-            from meshgrasp._files import write_bytes
-
             write_bytes(self.save, data)
 
     def __getattr__(self, name: str) -> Any:
@@ -213,8 +213,6 @@ def open_recording(*, save: str | os.PathLike[str] | None = None, spawn: bool = 
     flush_timeout = check_positive("flush_timeout", flush_timeout, unit="seconds")
     path = None
     if save is not None:
-        from meshgrasp.outputs import check_output_file
-
         path = pathlib.Path(save)
         if not path.parent.is_dir():
             raise ValueError(f"save: folder {str(path.parent)!r} does not exist")
