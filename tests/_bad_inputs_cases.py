@@ -4,8 +4,9 @@
 name: a small box mesh and a second object, a real grasp file sampled on the box, a small
 dataset generated over both objects, broken files (a truncated and a non-grasp HDF5, text
 named ``.h5``, a PNG named ``.obj``, a JSON manifest holding a list), pose files with NaN,
-inf, scaled, reflected and zero rotations and NaN widths (ACRONYM layout ``.h5`` and
-``(n, 4, 4)`` ``.npy``), and symbolic links to the device files ``/dev/full`` and
+inf, scaled, reflected and zero rotations and NaN widths (ACRONYM layout ``.h5``,
+``(n, 4, 4)`` ``.npy``, ``.npz``, GraspGen ``.json``), a dataset with one truncated grasp
+file, and symbolic links to the device files ``/dev/full`` and
 ``/dev/null`` (a link, not the device itself: a command that replaces the link instead of
 refusing it replaces only the link, which the harness sees).
 
@@ -167,6 +168,29 @@ def build_fixtures(root: pathlib.Path, run) -> dict[str, pathlib.Path]:
         p[f"npy_{edit}"] = inputs / f"poses_{edit}.npy"
         np.save(p[f"npy_{edit}"], t)
 
+    # GraspGen .json and .npz poses, one scaled or NaN
+    p["graspgen_scaled"] = inputs / "graspgen_scaled.json"
+    spoilt = transforms.copy()
+    spoilt[1, :3, :3] *= 1.5
+    p["graspgen_scaled"].write_text(json.dumps({
+        "object": {"file": str(p["box"]), "scale": 1.0},
+        "grasps": {"transforms": spoilt.tolist(),
+                   "object_in_gripper": [True] * len(spoilt)}}))
+    p["npz_nan"] = inputs / "poses_nan.npz"
+    spoilt = transforms.copy()
+    spoilt[2, 2, 3] = np.nan
+    np.savez(p["npz_nan"], poses=spoilt)
+    # a grasp for `evaluate FILE` whose friction is a string
+    p["friction_text"] = inputs / "friction_text.json"
+    p["friction_text"].write_text(json.dumps({
+        "points": [[-0.05, 0, 0], [0.05, 0.02, 0], [0.05, -0.02, 0]],
+        "normals": [[1, 0, 0], [-1, 0, 0], [-1, 0, 0]], "friction": "0.5"}))
+    # a dataset with one damaged grasp file
+    p["ds_damaged"] = root / "ds_damaged"
+    shutil.copytree(p["ds"], p["ds_damaged"])
+    damaged = p["ds_damaged"] / "grasps" / "cyl.h5"
+    damaged.write_bytes(damaged.read_bytes()[:100])
+
     p["dev_full"] = out / "full_link"
     os.symlink("/dev/full", p["dev_full"])
     p["dev_null"] = out / "null_link"
@@ -266,6 +290,9 @@ CASES: list[Case] = [
         full_disk=True),
     row("evaluate-out-is-the-npz-poses", "evaluate --poses {npz} --mesh {box} --out {npz}",
         "--out"),
+    row("evaluate-graspgen-scaled", "evaluate --poses {graspgen_scaled}", "graspgen_scaled.json"),
+    row("evaluate-npz-nan", "evaluate --poses {npz_nan} --mesh {box}", "poses_nan.npz"),
+    row("evaluate-friction-text", "evaluate {friction_text}", "friction"),
     # ------------------------------------------------------------------------ generate
     row("generate-missing-object", "generate {inputs}/nope.obj --out {out}/d --executor serial "
         "--no-progress", "nope.obj"),
@@ -295,6 +322,10 @@ CASES: list[Case] = [
         "--executor serial --no-progress", "full", full_disk=True),
     row("generate-out-link-dev-null", "generate {box} --out {dev_null} --executor serial "
         "--no-progress", "--out"),
+    row("generate-list-manifest", "generate {box} --out {inputs}/list_manifest --executor serial "
+        "--no-progress", "manifest.json"),
+    row("generate-objects-broken-json", "generate {bad_json} --out {out}/d --executor serial "
+        "--no-progress", "bad.json"),
     # ---------------------------------------------------------------------------- view
     row("view-png-named-obj", "view {png_obj} --save {out}/v.rrd", "image.obj"),
     row("view-truncated-h5", "view {truncated} --save {out}/v.rrd", "truncated.h5"),
@@ -327,6 +358,8 @@ CASES: list[Case] = [
     row("view-replay-out-of-range", "view {grasps} --replay 999 --save {out}/v.rrd", "--replay"),
     row("view-sheet-not-png", "view {ds} --sheet {out}/sheet.txt", "--sheet"),
     row("view-sheet-is-the-manifest", "view {ds} --sheet {ds_manifest}", "--sheet"),
+    row("view-damaged-dataset-object", "view {ds_damaged} --object cyl --save {out}/v.rrd",
+        "cyl.h5"),
     # -------------------------------------------------------------------------- export
     row("export-parquet-is-the-manifest", "export {ds} --parquet {ds_manifest}", "--parquet"),
     row("export-parquet-is-a-grasp-file", "export {ds} --parquet {ds_grasps}", "--parquet"),
@@ -345,6 +378,9 @@ CASES: list[Case] = [
     row("export-graspnet-full-disk", "export {ds} --graspnet {out}/gn", "gn", full_disk=True),
     row("export-graspgen-is-a-file", "export {ds} --graspgen {box}", "box.obj", "folder"),
     row("export-graspgen-proc", "export {ds} --graspgen /proc/gg", "--graspgen", "/proc"),
+    row("export-list-manifest", "export {inputs}/list_manifest --parquet {out}/x.parquet",
+        "manifest.json"),
+    row("export-damaged-dataset", "export {ds_damaged} --parquet {out}/x.parquet", "cyl.h5"),
     # ------------------------------------------------------------------------ simulate
     row("simulate-truncated-h5", "simulate {truncated}", "truncated.h5"),
     row("simulate-not-grasp-h5", "simulate {not_grasp}", "not_grasp.h5"),
@@ -362,8 +398,18 @@ CASES: list[Case] = [
     row("simulate-seed-negative", "simulate {grasps} --seed -1", "--seed"),
     row("simulate-full-disk-h5", "simulate {grasps}", "g.h5", full_disk=True),
     row("simulate-protocol-unknown", "simulate {ds} --protocol bogus", "--protocol"),
+    row("simulate-graspgen-json", "simulate {graspgen_scaled}", "graspgen_scaled.json"),
 ]
 
 #: Rows run only as a process, under a time and memory limit (``tests/test_bad_inputs.py``:
 #: ``PROCESS_SECONDS``, ``PROCESS_MEMORY``): sizes that must be refused before any work.
-PROCESS_ONLY_CASES: list[Case] = []
+PROCESS_ONLY_CASES: list[Case] = [
+    row("sample-approach-angles-100000", "sample {box} --approach-angles 100000 --count 5",
+        "--approach-angles"),
+    row("sample-num-edges-100000", "sample {box} --num-edges 100000", "--num-edges"),
+    row("sample-num-edges-5000", "sample {box} --count 5 --num-edges 5000", "--num-edges"),
+    row("evaluate-num-edges-20000", "evaluate --num-edges 20000", "--num-edges"),
+    row("generate-grasps-1e9", "generate {box} --out {out}/d --grasps-per-object 1000000000 "
+        "--executor serial --no-progress", "--grasps-per-object"),
+    row("view-count-1e9", "view {box} --count 1000000000 --save {out}/v.rrd", "--count"),
+]

@@ -294,7 +294,8 @@ def test_a_bad_command_line_fails_the_same_way_as_a_process(case, stdout, paths)
                               stderr=subprocess.PIPE, text=True, timeout=PROCESS_SECONDS,
                               preexec_fn=_limit_memory)
     except subprocess.TimeoutExpired:
-        pytest.fail(f"still running after {PROCESS_SECONDS} s: {' '.join(argv[3:])}")
+        pytest.fail(f"still running after {PROCESS_SECONDS} s: {' '.join(argv[3:])}",
+                    pytrace=False)
     finally:
         if closed is not None:
             os.close(closed)
