@@ -275,6 +275,11 @@ def test_one_concave_object_gets_the_same_labels_through_every_entry_point(
     assert main(["view", str(grasp_file), "--replay", "0", "--hull",
                  "--save", str(tmp_path / "h.rrd")]) == 0
     assert geoms[-1] == 1
+    generate([meshes], tmp_path / "c", physics="shake", physics_hull=True, **common)
+    assert geoms[-1] == 1
+    on_hull = read_physics_labels(tmp_path / "c" / "grasps" / "ring.h5")
+    assert on_hull[1] == read_physics_labels(grasp_file)[1]  # as simulate --hull made them
+    np.testing.assert_array_equal(on_hull[0].held, read_physics_labels(grasp_file)[0].held)
 
 
 @pytest.mark.slow  # MuJoCo trials
