@@ -45,9 +45,10 @@ written here (every entry a dataset unless marked attr):
 ===================================  =============================================
 
 Contact sets (n-finger grasps, no gripper pose) have no ``transforms`` or ``widths``.
-Files are written to a temporary name in the same folder and renamed when complete
-(``os.replace``), so a file that exists is whole; it gets the mode of any new file
-(``0o666`` less the umask). Files written from the same inputs are byte-identical (h5py
+Files are built in memory and written to a temporary name in the same folder, renamed
+when complete (``os.replace``; :mod:`meshgrasp._files`), so a file that exists is whole and
+a full disk is one ``OSError`` that leaves nothing behind; a file gets the mode of any new
+file (``0o666`` less the umask). Files written from the same inputs are byte-identical (h5py
 does not record creation times by default).
 """
 
