@@ -281,3 +281,20 @@ def test_graspnet_rows_with_a_scaled_rotation_are_named_by_file_and_row(tmp_path
     with pytest.raises(ValueError, match=rf"^poses: {path} must be rigid transforms: pose 1: "
                                          r"rotation is not orthonormal \(scaled by 3\)"):
         read_poses(path)
+
+
+@pytest.mark.parametrize("change, words", [
+    ("scaled", "grasps/transforms must be rigid transforms: pose 3: rotation is not "
+               "orthonormal (scaled by 2)"),
+    ("nan widths", "grasps/widths must be finite: pose 2 has nan"),
+])
+def test_simulate_reports_a_file_of_non_rigid_poses_or_nan_widths_by_name(
+        files, capsys, change, words):
+    pytest.importorskip("mujoco")
+    path = _broken_file(files, change)
+    before = path.read_bytes()
+    assert main(["simulate", str(path)]) == 1
+    captured = capsys.readouterr()
+    assert f"{path}: {words}" in captured.err and "Traceback" not in captured.err
+    assert "0 simulated, 0 skipped, 1 failed" in captured.out
+    assert path.read_bytes() == before
