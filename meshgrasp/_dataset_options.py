@@ -149,11 +149,14 @@ class GenerateOptions:
         def put(name: str, value: Any) -> None:
             object.__setattr__(self, name, value)  # frozen: the checked value, once
 
+        from meshgrasp.limits import MAX_CONTACTS, MAX_GRASPS, MAX_WORKERS
+
         put("grasps_per_object", check_int("grasps_per_object", self.grasps_per_object,
-                                           minimum=1))
-        put("workers", check_int("workers", self.workers, minimum=1))
+                                           minimum=1, maximum=MAX_GRASPS))
+        put("workers", check_int("workers", self.workers, minimum=1, maximum=MAX_WORKERS))
         put("seed", check_int("seed", self.seed, minimum=0))
-        put("contacts", check_int("contacts", self.contacts, minimum=1))
+        put("contacts", check_int("contacts", self.contacts, minimum=1,
+                                  maximum=MAX_CONTACTS))
         if self.sampler not in SAMPLERS:
             raise ValueError(f"sampler must be one of {SAMPLERS}, got {self.sampler!r}")
         if self.executor not in executors.EXECUTORS:
@@ -172,7 +175,8 @@ class GenerateOptions:
             put("density", check_positive("density", self.density))
         # The sampler's rules, checked here once: a bad value must stop the run before it
         # starts, not fail on every object.
-        put("sampler_options", _check_sampler_options(self.sampler, self.sampler_options))
+        put("sampler_options", _check_sampler_options(self.sampler, self.sampler_options,
+                                                      self.grasps_per_object, self.contacts))
         put("friction", check_friction(self, self.friction))
         put("decompose_options", dict(self.decompose_options or {}))
         put("gripper", _gripper(self.sampler, self.gripper))
@@ -268,14 +272,16 @@ def _gripper(sampler: str, gripper: Any) -> ParallelJawGripper | None:
     return gripper
 
 
-def _check_sampler_options(sampler: str, options: dict | None) -> dict:
-    """``options`` checked against the sampler's signature (names; ``num_edges`` and
-    ``torsion`` values), as a new dict."""
+def _check_sampler_options(sampler: str, options: dict | None, count: int,
+                           contacts: int) -> dict:
+    """``options`` checked against the sampler's signature (names; the sizes, with
+    ``count`` grasps and ``contacts`` per set, against :mod:`meshgrasp.limits`; ``torsion``
+    values), as a new dict."""
     import inspect
 
-    from meshgrasp._checks import check_int, check_positive
-    from meshgrasp.contact_sets import sample_contact_sets
-    from meshgrasp.sampling import sample_antipodal_grasps
+    from meshgrasp._checks import check_positive
+    from meshgrasp.contact_sets import check_contact_set_sizes, sample_contact_sets
+    from meshgrasp.sampling import check_antipodal_sizes, sample_antipodal_grasps
 
     options = dict(options or {})
     function = sample_antipodal_grasps if sampler == "antipodal" else sample_contact_sets
@@ -284,8 +290,14 @@ def _check_sampler_options(sampler: str, options: dict | None) -> dict:
     if unknown:
         raise ValueError(f"sampler_options: {', '.join(map(repr, unknown))} not accepted by "
                          f"the {sampler} sampler (accepted: {', '.join(sorted(allowed))})")
-    if "num_edges" in options:
-        check_int("num_edges", options["num_edges"], minimum=3)
+    defaults = {name: p.default for name, p in inspect.signature(function).parameters.items()}
+    sizes = {name: options.get(name, defaults[name]) for name in defaults
+             if name in ("num_edges", "approach_angles", "rays_per_sample", "max_samples",
+                         "batch_size", "pool_factor")}
+    if sampler == "antipodal":
+        check_antipodal_sizes(count, **sizes)
+    else:
+        check_contact_set_sizes(contacts, count, **sizes)
     if options.get("torsion") is not None:
         check_positive("torsion", options["torsion"], allow_zero=sampler == "contacts")
     return options

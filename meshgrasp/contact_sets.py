@@ -11,6 +11,14 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from meshgrasp._checks import check_int, check_positive
+from meshgrasp.limits import (
+    MAX_CONTACTS,
+    MAX_GRASPS,
+    MAX_NUM_EDGES,
+    MAX_POINTS,
+    MAX_POOL_FACTOR,
+    check_at_most,
+)
 from meshgrasp._scoring import _score
 from meshgrasp._surface import _sample_surface
 from meshgrasp.grasps import ContactSets
@@ -21,7 +29,7 @@ from meshgrasp.statics.wrench import wrench_matrix
 if TYPE_CHECKING:  # pragma: no cover
     from meshgrasp.objects import GraspObject
 
-__all__ = ["check_contact_count", "sample_contact_sets"]
+__all__ = ["check_contact_count", "check_contact_set_sizes", "sample_contact_sets"]
 
 
 #: Random vertices tried per pool by the frictionless contact-set sampler.
@@ -113,6 +121,21 @@ def check_contact_count(contacts: int, friction: float, torsion: float, *,
                          f"(>= 2 with torsion > 0), got {contacts}")
 
 
+def check_contact_set_sizes(contacts: int, count: int, *, num_edges: int,
+                            pool_factor: int) -> tuple[int, int, int, int]:
+    """The sizes of :func:`sample_contact_sets`, checked against their lower bounds and
+    :mod:`meshgrasp.limits` (``ValueError`` naming the parameter): ``(contacts, count,
+    num_edges, pool_factor)``. :class:`meshgrasp.dataset.GenerateOptions` checks a run's
+    options with it before the run starts."""
+    contacts = check_int("contacts", contacts, minimum=1, maximum=MAX_CONTACTS)
+    count = check_int("count", count, minimum=1, maximum=MAX_GRASPS)
+    num_edges = check_int("num_edges", num_edges, minimum=3, maximum=MAX_NUM_EDGES)
+    pool_factor = check_int("pool_factor", pool_factor, minimum=1, maximum=MAX_POOL_FACTOR)
+    check_at_most("count * contacts * pool_factor", count * contacts * pool_factor,
+                  MAX_POINTS, what="surface points drawn")
+    return contacts, count, num_edges, pool_factor
+
+
 def sample_contact_sets(obj: GraspObject, contacts: int, count: int, *, friction: float,
                         num_edges: int = 8, torsion: float = 0.0, pool_factor: int = 4,
                         rng: np.random.Generator | int | None = None) -> ContactSets:
@@ -125,18 +148,20 @@ def sample_contact_sets(obj: GraspObject, contacts: int, count: int, *, friction
     contacts : int
         Contacts per set: with friction > 0, fingertip grasps (3-5 typical; >= 3, or >= 2
         with torsion > 0); with ``friction=0`` frictionless fixtures, >= 7 (fewer
-        frictionless contacts can never be in form closure in 3-D).
+        frictionless contacts can never be in form closure in 3-D); at most 64.
     count : int
-        Number of sets sampled, scored and returned (>= 1): the result holds exactly
-        ``count`` sets, closure or not, sorted by epsilon, largest first.
+        Number of sets sampled, scored and returned (>= 1, <= 100,000): the result holds
+        exactly ``count`` sets, closure or not, sorted by epsilon, largest first.
     friction : float
         Coulomb coefficient, >= 0 (0: frictionless point contacts, form closure).
     num_edges : int
-        Edges per linearized friction cone (>= 3).
+        Edges per linearized friction cone (>= 3, <= 256).
     torsion : float, metres
         Soft-finger torsional coefficient (>= 0; 0: point contacts).
     pool_factor : int
-        Each set is chosen from ``pool_factor * contacts`` random surface contacts.
+        Each set is chosen from ``pool_factor * contacts`` random surface contacts
+        (1 to 64; ``count * contacts * pool_factor`` at most 10 million: the bounds of
+        :mod:`meshgrasp.limits`).
     rng : numpy.random.Generator or int or None
         Random generator or seed.
 
@@ -174,12 +199,10 @@ def sample_contact_sets(obj: GraspObject, contacts: int, count: int, *, friction
     >>> len(sets), sets.contacts.shape
     (5, (5, 3, 3))
     """
-    contacts = check_int("contacts", contacts, minimum=1)
-    count = check_int("count", count, minimum=1)
+    contacts, count, num_edges, pool_factor = check_contact_set_sizes(
+        contacts, count, num_edges=num_edges, pool_factor=pool_factor)
     mu = check_positive("friction", friction, allow_zero=True)
-    num_edges = check_int("num_edges", num_edges, minimum=3)
     gamma = check_positive("torsion", torsion, allow_zero=True)
-    pool_factor = check_int("pool_factor", pool_factor, minimum=1)
     check_contact_count(contacts, mu, gamma)
     gen = np.random.default_rng(rng)
     m = pool_factor * contacts  # pool_factor >= 1, so m >= contacts

@@ -75,8 +75,9 @@ from collections import deque
 from collections.abc import Callable, Iterator, Sequence
 from typing import Any
 
-from meshgrasp._lifeline import die_with_parent
 from meshgrasp._dask_cluster import DaskWatch, NoWorkerError, dask_client, quiet_distributed
+from meshgrasp._lifeline import die_with_parent
+from meshgrasp.limits import MAX_WORKERS
 from meshgrasp.termination import sigterm_raises
 
 # No numpy here: a spawned worker imports this module before it limits its threads.
@@ -278,7 +279,8 @@ def run_tasks(tasks: Sequence[Any], fn: Callable[[Any], Any], *,
     executor : {"process", "dask", "serial"}
         Where tasks run (module docstring).
     workers : int
-        Worker processes (process pool; local Dask cluster size).
+        Worker processes (process pool; local Dask cluster size), 1 to
+        :data:`meshgrasp.limits.MAX_WORKERS` (256).
     scheduler : str, distributed.Client, cluster or None
         Dask only: the scheduler to use; None starts a local cluster.
     max_tasks_per_child : int or None
@@ -305,6 +307,10 @@ def run_tasks(tasks: Sequence[Any], fn: Callable[[Any], Any], *,
     """
     if executor not in EXECUTORS:
         raise ValueError(f"executor must be one of {EXECUTORS}, got {executor!r}")
+    if (isinstance(workers, bool) or not isinstance(workers, int)
+            or not 1 <= workers <= MAX_WORKERS):
+        raise ValueError(f"workers must be an integer from 1 to {MAX_WORKERS}, "
+                         f"got {workers!r}")
     quiet = quiet_distributed() if executor == "dask" else contextlib.nullcontext()
     with sigterm_raises(), quiet:
         if executor == "dask":

@@ -38,11 +38,12 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from meshgrasp._checks import check_positive
+from meshgrasp._checks import check_int, check_positive
 from meshgrasp._scoring import _score
 from meshgrasp._surface import _perpendicular, _sample_surface
 from meshgrasp.grasps import Grasps
 from meshgrasp.jaws import PAD_COMPLIANCE, pad_grid, tcp_offset
+from meshgrasp.limits import MAX_GRASPS, MAX_NUM_EDGES, MAX_SAMPLES
 from meshgrasp.poseeval import evaluate_poses
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -118,18 +119,19 @@ def sample_negative_grasps(obj: GraspObject, gripper: ParallelJawGripper, count:
     obj : GraspObject
     gripper : ParallelJawGripper
     count : int
-        Negatives wanted (>= 0).
+        Negatives wanted (>= 0, <= :data:`meshgrasp.limits.MAX_GRASPS`).
     friction : float
         Coulomb coefficient they must fail at (> 0).
     torsion : float, metres
         Soft-finger torsion of the sampler (single-point patches and the two-contact
         check).
     num_edges : int
-        Cone edges.
+        Cone edges (3 to 256).
     rng : numpy.random.Generator
     max_candidates : int, optional
-        Most candidate poses drawn; default ``max(2000, 200 * count)``. Fewer negatives
-        than ``count`` are returned (with a logged warning) when they run out.
+        Most candidate poses drawn (<= 100 million); default ``max(2000, 200 * count)``.
+        Fewer negatives than ``count`` are returned (with a logged warning) when they run
+        out.
 
     Returns
     -------
@@ -149,8 +151,12 @@ def sample_negative_grasps(obj: GraspObject, gripper: ParallelJawGripper, count:
     >>> len(negatives), bool(negatives.force_closure.any())
     (5, False)
     """
-
-    if count <= 0:
+    count = check_int("count", count, minimum=0, maximum=MAX_GRASPS)
+    num_edges = check_int("num_edges", num_edges, minimum=3, maximum=MAX_NUM_EDGES)
+    if max_candidates is not None:
+        max_candidates = check_int("max_candidates", max_candidates, minimum=1,
+                                   maximum=MAX_SAMPLES)
+    if count == 0:
         return Grasps.empty()
     budget = max(2000, 200 * count) if max_candidates is None else max_candidates
     batch = int(np.clip(4 * count, 64, 2048))

@@ -39,6 +39,18 @@ from meshgrasp._surface import (
     ray_engine_name,
 )
 from meshgrasp.grasps import Grasps
+from meshgrasp.limits import (
+    MAX_APPROACH_ANGLES,
+    MAX_BATCH_SIZE,
+    MAX_GRASPS,
+    MAX_NUM_EDGES,
+    MAX_POINTS,
+    MAX_RAYS_PER_SAMPLE,
+    MAX_ROUND_POSES,
+    MAX_ROUND_RAYS,
+    MAX_SAMPLES,
+    check_at_most,
+)
 from meshgrasp.negatives import check_fraction, sample_negative_grasps
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -46,8 +58,8 @@ if TYPE_CHECKING:  # pragma: no cover
     from meshgrasp.grippers import ParallelJawGripper
     from meshgrasp.objects import GraspObject
 
-__all__ = ["PATCH_RADIUS_FRACTION", "SamplingStats", "default_torsion", "sample_contacts",
-           "sample_antipodal_grasps"]
+__all__ = ["PATCH_RADIUS_FRACTION", "SamplingStats", "check_antipodal_sizes",
+           "default_torsion", "sample_contacts", "sample_antipodal_grasps"]
 
 logger = logging.getLogger(__name__)
 
@@ -224,6 +236,34 @@ def _scored_grasps(obj: GraspObject, pairs: _Pairs, poses: np.ndarray, free: np.
     return grasps, len(scored)
 
 
+def check_antipodal_sizes(count: int, *, num_edges: int, approach_angles: int,
+                          rays_per_sample: int, max_samples: int | None,
+                          batch_size: int | None) -> tuple[int, int, int, int, int, int]:
+    """The sizes of :func:`sample_antipodal_grasps`, checked against their lower bounds and
+    :mod:`meshgrasp.limits` (``ValueError`` naming the parameter), with the defaults of
+    ``max_samples`` and ``batch_size`` filled in: ``(count, num_edges, approach_angles,
+    rays_per_sample, max_samples, batch_size)``. :class:`meshgrasp.dataset.GenerateOptions`
+    checks a run's sampler options with it before the run starts."""
+    count = check_int("count", count, minimum=1, maximum=MAX_GRASPS)
+    num_edges = check_int("num_edges", num_edges, minimum=3, maximum=MAX_NUM_EDGES)
+    approach_angles = check_int("approach_angles", approach_angles, minimum=1,
+                                maximum=MAX_APPROACH_ANGLES)
+    rays_per_sample = check_int("rays_per_sample", rays_per_sample, minimum=1,
+                                maximum=MAX_RAYS_PER_SAMPLE)
+    max_samples = (max(2000, 200 * count) if max_samples is None
+                   else check_int("max_samples", max_samples, minimum=1, maximum=MAX_SAMPLES))
+    batch_size = (int(np.clip(4 * count, 256, 4096)) if batch_size is None
+                  else check_int("batch_size", batch_size, minimum=1, maximum=MAX_BATCH_SIZE))
+    # What one round holds: its poses and its rays.
+    check_at_most("batch_size * approach_angles", batch_size * approach_angles,
+                  MAX_ROUND_POSES, what="gripper poses per sampling round; fewer "
+                  "approach_angles or a smaller batch_size")
+    check_at_most("batch_size * rays_per_sample", batch_size * rays_per_sample,
+                  MAX_ROUND_RAYS, what="rays per sampling round; fewer rays_per_sample or "
+                  "a smaller batch_size")
+    return count, num_edges, approach_angles, rays_per_sample, max_samples, batch_size
+
+
 # ---------------------------------------------------------------------------- public
 def sample_contacts(obj: GraspObject, count: int, *,
                     rng: np.random.Generator | int | None = None
@@ -235,7 +275,7 @@ def sample_contacts(obj: GraspObject, count: int, *,
     obj : GraspObject
         The object (its ``mesh`` is sampled).
     count : int
-        Number of points, >= 0.
+        Number of points, >= 0 and <= :data:`meshgrasp.limits.MAX_POINTS` (10 million).
     rng : numpy.random.Generator or int or None
         Random generator or seed.
 
@@ -259,7 +299,7 @@ def sample_contacts(obj: GraspObject, count: int, *,
     >>> points.shape, bool(np.allclose(np.linalg.norm(normals, axis=1), 1.0))
     ((5, 3), True)
     """
-    count = check_int("count", count, minimum=0)
+    count = check_int("count", count, minimum=0, maximum=MAX_POINTS)
     gen = np.random.default_rng(rng)
     points, normals, _ = _sample_surface(obj.mesh, count, gen)
     return points, normals
@@ -304,7 +344,9 @@ def sample_antipodal_grasps(obj: GraspObject, gripper: ParallelJawGripper, count
         contact 0 to contact 1, ``z`` approaches, the grasp centre ``tcp_offset`` along
         ``+z`` from the base origin lies midway between the contacts).
     count : int
-        Number of **collision-free, scored grasps wanted** (>= 1). Sampling proceeds in
+        Number of **collision-free, scored grasps wanted** (>= 1, at most
+        :data:`meshgrasp.limits.MAX_GRASPS`, 100,000: sample again with another seed for
+        more). Sampling proceeds in
         rounds of surface points until ``count`` grasps are found or ``max_samples``
         surface points were drawn; fewer may be returned (see the stats). Grasps are
         returned in sampling order, not sorted (use ``Grasps.sorted_best_first``).
@@ -315,18 +357,22 @@ def sample_antipodal_grasps(obj: GraspObject, gripper: ParallelJawGripper, count
         uses :func:`default_torsion` (``(2/3) * mu * finger_width / 4``, 1.75 mm for the
         default gripper at mu = 0.5).
     num_edges : int
-        Edges of each linearized friction cone (>= 3).
+        Edges of each linearized friction cone (>= 3, <= 256).
     approach_angles : int
-        Gripper orientations about each contact axis (>= 1), equally spaced, starting at a
-        random angle per pair.
+        Gripper orientations about each contact axis (>= 1, <= 360), equally spaced,
+        starting at a random angle per pair.
     rays_per_sample : int
-        Rays cast inside the friction cone of each surface point (>= 1); the valid ray
+        Rays cast inside the friction cone of each surface point (>= 1, <= 256); the valid ray
         whose exit lies deepest inside the second cone is kept (one pair per point).
     max_samples : int, optional
-        Most surface points to draw; default ``max(2000, 200 * count)``.
+        Most surface points to draw (<= 100 million); default ``max(2000, 200 * count)``.
     batch_size : int, optional
-        Surface points per round; default ``clip(4 * count, 256, 4096)``. Results depend
-        on it (it fixes the order of random draws); keep it for reproducibility.
+        Surface points per round (<= 65,536); default ``clip(4 * count, 256, 4096)``.
+        Results depend on it (it fixes the order of random draws); keep it for
+        reproducibility. One round holds at most :data:`meshgrasp.limits.MAX_ROUND_POSES`
+        poses (``batch_size * approach_angles``) and
+        :data:`meshgrasp.limits.MAX_ROUND_RAYS` rays (``batch_size * rays_per_sample``):
+        the bounds of :mod:`meshgrasp.limits` keep a call's memory bounded.
     negatives : float
         Fraction of the returned grasps, in ``[0, 1]``, that are at least negatives:
         ``ceil(negatives * count)`` of the ``count`` grasps are collision-free poses that
@@ -361,19 +407,15 @@ def sample_antipodal_grasps(obj: GraspObject, gripper: ParallelJawGripper, count
     >>> grasps.poses.shape
     (10, 4, 4)
     """
-    count = check_int("count", count, minimum=1)
+    count, num_edges, approach_angles, rays_per_sample, max_samples, batch_size = (
+        check_antipodal_sizes(count, num_edges=num_edges, approach_angles=approach_angles,
+                              rays_per_sample=rays_per_sample, max_samples=max_samples,
+                              batch_size=batch_size))
     mu = check_positive("friction", friction)
 
     num_negatives = math.ceil(check_fraction("negatives", negatives) * count)
-    num_edges = check_int("num_edges", num_edges, minimum=3)
-    approach_angles = check_int("approach_angles", approach_angles, minimum=1)
-    rays_per_sample = check_int("rays_per_sample", rays_per_sample, minimum=1)
     gamma = default_torsion(gripper, mu) if torsion is None else check_positive("torsion",
                                                                                 torsion)
-    max_samples = (max(2000, 200 * count) if max_samples is None
-                   else check_int("max_samples", max_samples, minimum=1))
-    batch_size = (int(np.clip(4 * count, 256, 4096)) if batch_size is None
-                  else check_int("batch_size", batch_size, minimum=1))
     gen = np.random.default_rng(rng)
 
     mesh = obj.mesh

@@ -64,7 +64,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
                    help="override gamma, metres (>= 0); with --poses the torsion of "
                         "single-point patches (default (2/3)*mu*finger_width/4 at each mu)")
     p.add_argument("--num-edges", type=int, default=None, metavar="EDGES",
-                   help="override cone edges (>= 3; default 8)")
+                   help="override cone edges (3 to 256; default 8)")
     p.add_argument("--json", action="store_true", help="print the result as JSON")
     g = p.add_argument_group("poses on a mesh")
     g.add_argument("--poses", type=Path, default=None, metavar="FILE",

@@ -77,14 +77,14 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
                    "it exists)")
     p.add_argument("--grasps-per-object", type=int, default=DEFAULT_COUNT, metavar="N",
                    help="collision-free grasps wanted per object (antipodal; fewer when an "
-                   f"object has fewer) or contact sets per object (default: {DEFAULT_COUNT},"
-                   " as sample --count and view --count)")
+                   f"object has fewer) or contact sets per object, 1 to 100,000 (default: "
+                   f"{DEFAULT_COUNT}, as sample --count and view --count)")
     p.add_argument("--sampler", choices=("antipodal", "contacts"), default="antipodal",
                    help="antipodal: parallel-jaw grasps; contacts: n-finger contact sets "
                    "(default: antipodal)")
     p.add_argument("--contacts", type=int, default=3, metavar="CONTACTS",
-                   help="contacts per set with --sampler contacts (default: 3; >= 7 with "
-                   "--friction 0, frictionless fixtures)")
+                   help="contacts per set with --sampler contacts, at most 64 (default: 3; "
+                   ">= 7 with --friction 0, frictionless fixtures)")
     p.add_argument("--gripper", default=None, metavar="SPEC",
                    help="gripper preset name, JSON object or JSON file (default: panda)")
     p.add_argument("--max-width", type=float, default=None, metavar="METRES",
@@ -93,10 +93,10 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
                    help="soft-finger torsional coefficient gamma, metres (default: "
                    "(2/3)*MU*finger_width/4 for antipodal grasps, 0 for contact sets)")
     p.add_argument("--num-edges", type=int, default=None, metavar="EDGES",
-                   help="edges of each linearized friction cone (default 8)")
+                   help="edges of each linearized friction cone, 3 to 256 (default 8)")
     p.add_argument("--approach-angles", type=int, default=None, metavar="ANGLES",
-                   help="gripper orientations tried about each contact axis (antipodal; "
-                   "default 8)")
+                   help="gripper orientations tried about each contact axis, 1 to 360 "
+                   "(antipodal; default 8)")
     p.add_argument("--mesh-root", default=None, metavar="ROOT",
                    help="folder the files' object/file paths are relative to (ACRONYM's "
                    "mesh_root_dir; default: the folder the objects were found under)")
@@ -104,7 +104,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
                    help="object density, kg/m^3: stores object/density, mass and inertia "
                    "(ACRONYM's keys) with each file (default: none stored)")
     p.add_argument("--workers", type=int, default=1, metavar="WORKERS",
-                   help="worker processes (default: 1)")
+                   help="worker processes, 1 to 256 (default: 1)")
     p.add_argument("--executor", choices=("process", "dask", "serial"), default="process",
                    help="process: a local process pool; dask: a Dask cluster (pip install "
                    "'meshgrasp[dask]'); serial: in this process (default: process)")

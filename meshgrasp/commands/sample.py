@@ -63,9 +63,9 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
     p.add_argument("mesh", type=Path, metavar="MESH",
                    help="mesh file (OBJ, STL, PLY, OFF, GLB, ...), metres unless --scale")
     p.add_argument("--count", type=int, default=DEFAULT_COUNT, metavar="N",
-                   help=f"collision-free grasps wanted (default {DEFAULT_COUNT}, as view "
-                        "--count and generate --grasps-per-object); sampling stops when "
-                        "found or after max(2000, 200*N) surface points")
+                   help=f"collision-free grasps wanted, 1 to 100,000 (default {DEFAULT_COUNT}, "
+                        "as view --count and generate --grasps-per-object); sampling stops "
+                        "when found or after max(2000, 200*N) surface points")
     p.add_argument("--gripper", default=None, metavar="SPEC",
                    help="gripper: a preset (panda [default], robotiq-2f85), a JSON object "
                         "of ParallelJawGripper fields (metres), or a JSON file")
@@ -77,9 +77,10 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
                    help="soft-finger torsional coefficient gamma, metres (default: "
                         "(2/3)*MU*finger_width/4, 1.75 mm for the panda at MU 0.5)")
     p.add_argument("--num-edges", type=int, default=8, metavar="EDGES",
-                   help="edges of each linearized friction cone (default 8)")
+                   help="edges of each linearized friction cone, 3 to 256 (default 8)")
     p.add_argument("--approach-angles", type=int, default=8, metavar="ANGLES",
-                   help="gripper orientations tried about each contact axis (default 8)")
+                   help="gripper orientations tried about each contact axis, 1 to 360 "
+                        "(default 8)")
     p.add_argument("--negatives", type=float, default=0.0, metavar="FRACTION",
                    help="at least this fraction of the returned grasps are negatives: "
                         "collision-free poses that fail (approach along the surface normal, "

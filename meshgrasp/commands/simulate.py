@@ -63,7 +63,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
     p.add_argument("--protocol", choices=PROTOCOLS, default="shake",
                    help="what happens after the fingers close (default: shake)")
     p.add_argument("--workers", type=int, default=1, metavar="WORKERS",
-                   help="worker processes (default: 1)")
+                   help="worker processes, 1 to 256 (default: 1)")
     p.add_argument("--seed", type=int, default=0, metavar="SEED",
                    help="global seed of the pose noise (default: 0)")
     p.add_argument("--mass", type=float, default=None, metavar="KG",
@@ -129,7 +129,9 @@ def run(args: argparse.Namespace) -> int:
     from meshgrasp._dataset_folder import _folder_lock
     from meshgrasp.physics_labels import dataset_folder, update_manifest
 
-    workers = check_int("workers", args.workers, minimum=1)
+    from meshgrasp.limits import MAX_WORKERS
+
+    workers = check_int("workers", args.workers, minimum=1, maximum=MAX_WORKERS)
     seed = check_int("seed", args.seed, minimum=0)
     if args.mass is not None:
         check_positive("mass", args.mass, unit="kg")

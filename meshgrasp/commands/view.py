@@ -112,8 +112,8 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
                    "(warns with how much of it the mesh fills) instead of its convex parts")
     sampling = p.add_argument_group("sampling (when SOURCE is a mesh)")
     sampling.add_argument("--count", type=int, default=DEFAULT_COUNT, metavar="N",
-                          help=f"grasps to sample (default {DEFAULT_COUNT}, as sample "
-                               "--count and generate --grasps-per-object)")
+                          help=f"grasps to sample, 1 to 100,000 (default {DEFAULT_COUNT}, "
+                               "as sample --count and generate --grasps-per-object)")
     sampling.add_argument("--friction", type=float, default=None, metavar="MU",
                           help="Coulomb friction (default 0.5, or the file's); also sizes "
                                "the drawn friction cones")

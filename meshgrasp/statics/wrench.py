@@ -35,6 +35,7 @@ from __future__ import annotations
 import numpy as np
 
 from meshgrasp._checks import as_float_array, check_int, check_positive
+from meshgrasp.limits import MAX_NUM_EDGES
 from meshgrasp.tolerances import NORMAL_ZERO_TOL
 from meshgrasp.typed import ArrayLike, FloatArray
 
@@ -178,7 +179,7 @@ def validate_contacts(points: ArrayLike, normals: ArrayLike, friction: ArrayLike
         raise ValueError(f"friction must be finite and >= 0, got {float(mu.min())!r}")
     mu = np.broadcast_to(mu, lead)
 
-    m = check_int("num_edges", num_edges, minimum=3)
+    m = check_int("num_edges", num_edges, minimum=3, maximum=MAX_NUM_EDGES)
     gamma = check_positive("torsion", torsion, allow_zero=True)
     if dim == 2 and gamma > 0:
         raise ValueError("torsion must be 0 for planar (n, 2) contacts: the soft-finger "
@@ -234,7 +235,8 @@ def wrench_matrix(points: ArrayLike, normals: ArrayLike, *, friction: ArrayLike 
     friction : float or (n,) or (b, n) float64
         Coulomb coefficient ``mu >= 0`` per contact. All zero: the frictionless model.
     num_edges : int
-        Edges ``m >= 3`` of each linearized spatial cone (planar cones have two edges and
+        Edges ``m >= 3`` of each linearized spatial cone, at most
+        :data:`meshgrasp.limits.MAX_NUM_EDGES` (256; planar cones have two edges and
         ignore it).
     torsion : float, metres
         Soft-finger torsional coefficient ``gamma >= 0`` (``|tau_n| <= gamma f_n``);
