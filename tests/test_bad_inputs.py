@@ -10,10 +10,21 @@ through :func:`meshgrasp.cli.main`, must
 - print one error line naming the input and what was wrong (log warnings aside), and no
   traceback,
 - change no file in the fixture folders (sha256 before and after; links stay links), and
-- leave no new file behind there (no partial output, no temporary).
+- leave no new file behind there (no partial output, no temporary; a new empty folder
+  is allowed), and replace no device (a rename onto ``/dev`` fails the row instead of
+  happening: the tests may run as root).
 
+A row that changed the fixtures is undone after it, so rows do not depend on each other.
 A few rows also run as a real ``meshgrasp`` process (slow-marked): the whole path from
-the console script to the exit status, with a closed stdout too.
+the console script to the exit status, warnings included, with a closed stdout too, and
+sizes that must be refused before any work run only that way, under a time and a memory
+limit.
+
+A new row is one line in the table (a fixture it needs goes in ``build_fixtures``).
+Rows that do not pass yet can be tried without touching the table:
+``MESHGRASP_BAD_INPUTS_EXTRA=/tmp/rows.py pytest tests/test_bad_inputs.py`` with
+``EXTRA_CASES = [row(...), ...]`` in ``/tmp/rows.py`` (``from _bad_inputs_cases import
+row``).
 """
 
 from __future__ import annotations
@@ -96,10 +107,13 @@ def _snapshot(root: pathlib.Path) -> dict[str, str]:
     return found
 
 
-def _devices() -> dict[str, tuple[int, int]]:
-    """The device files the table names, and what ``/dev`` holds: neither may change."""
-    return {name: (os.lstat(name).st_mode, os.lstat(name).st_rdev)
-            for name in ("/dev/full", "/dev/null")} | {"/dev": (len(os.listdir("/dev")), 0)}
+def _devices() -> dict[str, object]:
+    """The device files the table names and the hidden files in ``/dev`` (a temporary
+    beside ``/dev/null``): neither may change."""
+    found: dict[str, object] = {name: (os.lstat(name).st_mode, os.lstat(name).st_rdev)
+                                for name in ("/dev/full", "/dev/null")}
+    found["/dev/.*"] = sorted(name for name in os.listdir("/dev") if name.startswith("."))
+    return found
 
 
 def _no_device_replaced(monkeypatch):
@@ -230,7 +244,7 @@ def check_failure(case: Case, paths: dict, code: object, out: str, err: str,
 
 
 @pytest.mark.parametrize("case", ALL_CASES, ids=[c.id for c in ALL_CASES])
-def test_a_bad_command_line_fails_in_one_line_and_changes_nothing(case, paths, capsys,
+def test_a_bad_command_line_fails_in_one_line_and_changes_nothing(case, paths, capfd,
                                                                   monkeypatch):
     from meshgrasp import viz
 
@@ -240,12 +254,12 @@ def test_a_bad_command_line_fails_in_one_line_and_changes_nothing(case, paths, c
     if case.full_disk:
         _full_disk(monkeypatch, paths["root"])
     before, devices = _snapshot(paths["root"]), _devices()
-    capsys.readouterr()
+    capfd.readouterr()
     try:
         code: object = main([fill(a, paths) for a in case.argv])
     except SystemExit as exc:  # argparse's refusals
         code = exc.code
-    out, err = capsys.readouterr()
+    out, err = capfd.readouterr()  # the file descriptors: C libraries' output too
     check_failure(case, paths, code, out, err, before, devices)
 
 
