@@ -245,7 +245,8 @@ def _read_open_h5(f: Any, p: pathlib.Path) -> PoseFile:
             scores = _vector(key, f[key][()], n, np.float64)
             break
     obj_file = _text(f["object/file"][()]) if "object/file" in f else None
-    scale = float(f["object/scale"][()]) if "object/scale" in f else None
+    scale = (_scale(f["object/scale"][()], f"poses: {p}: object/scale") if "object/scale" in f
+             else None)
     grip = (_json_text(_text(f["gripper/geometry"][()]), f"poses: {p}: gripper/geometry")
             if "gripper/geometry" in f else None)
     return PoseFile(poses=poses, scores=scores, labels=labels, label_name=label_name,
@@ -255,6 +256,21 @@ def _read_open_h5(f: Any, p: pathlib.Path) -> PoseFile:
 
 def _text(value: Any) -> str:
     return value.decode() if isinstance(value, bytes) else str(value)
+
+
+def _scale(value: Any, name: str) -> float:
+    """A stored object scale: a finite number > 0, else a ValueError naming ``name``."""
+    number = np.asarray(value)
+    if number.shape != () or number.dtype.kind not in "iuf" or not np.isfinite(number) \
+            or number <= 0:
+        raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
+    return float(number)
+
+
+def _file(value: Any, p: pathlib.Path) -> str | None:
+    if value is not None and not isinstance(value, str):
+        raise ValueError(f"poses: {p}: object.file must be a path (a string), got {value!r}")
+    return value
 
 
 def _json_text(text: str, name: str) -> dict | None:
@@ -289,8 +305,9 @@ def _read_json(p: pathlib.Path) -> PoseFile:
     o: dict[str, Any] = d["object"] if isinstance(d.get("object"), dict) else {}
     return PoseFile(poses=poses, scores=scores, labels=labels,
                     label_name="grasps.object_in_gripper" if labels is not None else None,
-                    format="graspgen-json", object_file=o.get("file"),
-                    object_scale=None if o.get("scale") is None else float(o["scale"]))
+                    format="graspgen-json", object_file=_file(o.get("file"), p),
+                    object_scale=None if o.get("scale") is None
+                    else _scale(o["scale"], f"poses: {p}: object.scale"))
 
 
 def _graspnet(a: np.ndarray, gripper: ParallelJawGripper | None, object_id: int | None,

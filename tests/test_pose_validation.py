@@ -298,3 +298,20 @@ def test_simulate_reports_a_file_of_non_rigid_poses_or_nan_widths_by_name(
     assert f"{path}: {words}" in captured.err and "Traceback" not in captured.err
     assert "0 simulated, 0 skipped, 1 failed" in captured.out
     assert path.read_bytes() == before
+
+
+@pytest.mark.parametrize("obj, words", [
+    ({"file": "mug.obj", "scale": "0.01"}, "object.scale must be a finite number > 0, got "
+                                           "'0.01'"),
+    ({"file": "mug.obj", "scale": -1.0}, "object.scale must be a finite number > 0, got -1.0"),
+    ({"file": 3, "scale": 1.0}, "object.file must be a path (a string), got 3"),
+])
+def test_graspgen_json_with_a_bad_object_entry_is_named(tmp_path, obj, words):
+    import json
+
+    path = tmp_path / "g.json"
+    path.write_text(json.dumps({"object": obj,
+                                "grasps": {"transforms": _poses().tolist()}}))
+    with pytest.raises(ValueError) as info:
+        read_poses(path)
+    assert str(info.value) == f"poses: {path}: {words}"
