@@ -100,8 +100,19 @@ def is_dataset_file(folder: str | os.PathLike, path: str | os.PathLike) -> bool:
     return bool(rel.parts) and (rel.parts[0] == "grasps" or str(rel) in DATASET_FILES)
 
 
+def _enclosing_datasets(path: pathlib.Path) -> list[pathlib.Path]:
+    """The dataset folders (a ``manifest.json`` beside a ``grasps/`` folder) that
+    ``path`` would be one of the own files of: its folder or the one above."""
+    found = []
+    for folder in pathlib.Path(os.path.realpath(path)).parents[:2]:
+        if (folder / "manifest.json").is_file() and (folder / "grasps").is_dir():
+            found.append(folder)
+    return found
+
+
 def _check_not_input(name: str, path: pathlib.Path, inputs: Inputs | None,
                      datasets: Iterable[str | os.PathLike] = ()) -> None:
+    datasets = [*datasets, *_enclosing_datasets(path)]  # also those no option named
     for input_name, given in (inputs or {}).items():
         if given is not None and _same_file(path, pathlib.Path(given)):
             raise ValueError(f"{name}: cannot write {path}: it is the input {input_name} "

@@ -133,6 +133,19 @@ def test_export_graspgen_into_the_dataset_never_replaces_its_manifest(dataset, c
     assert _snapshot(dataset) == before
 
 
+@pytest.mark.parametrize("command", ["sample", "evaluate"])
+def test_no_command_writes_over_a_dataset_file_it_was_not_given(work, dataset, capsys,
+                                                               command, no_sampling,
+                                                               no_pose_work):
+    before = _snapshot(dataset)
+    head = (["sample", str(work / "box.obj")] if command == "sample"
+            else ["evaluate", "--poses", str(work / "box.h5")])
+    for target in (dataset / "grasps" / "box.h5", dataset / "manifest.json"):
+        assert main([*head, "--out", str(target)]) == 2
+        assert _one_line(capsys).endswith(f"it is one of the dataset {dataset}'s own files\n")
+    assert _snapshot(dataset) == before
+
+
 def test_export_beside_the_dataset_files_still_works(dataset, capsys, tmp_path):
     out = tmp_path / "g.parquet"
     before = _snapshot(dataset)
