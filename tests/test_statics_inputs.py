@@ -252,3 +252,40 @@ def test_ragged_input_is_refused_by_name(call, name):
     with pytest.raises(ValueError, match=rf"^{name} must be a rectangular array") as info:
         call(rag)
     assert "inhomogeneous" not in str(info.value)
+
+
+# ----------------------------------------------- friction and torsion bounds (issue 24)
+
+def test_readme_grasps_stay_closure_up_to_the_friction_bound():
+    from meshgrasp.statics.wrench import MAX_FRICTION
+
+    three = (np.array([[-0.05, 0, 0], [0.05, 0.02, 0], [0.05, -0.02, 0]]),
+             np.array([[1.0, 0, 0], [-1, 0, 0], [-1, 0, 0]]), 0.0)
+    soft = (np.array([[0.0, 0.03, 0], [0.0, -0.03, 0]]),
+            np.array([[0.0, -1.0, 0], [0.0, 1.0, 0]]), 0.002)
+    kw = dict(center=np.zeros(3), characteristic_length=0.0866)
+    for points, normals, gamma in (three, soft):
+        for mu in (0.5, 10.0, MAX_FRICTION):
+            W = wrench_matrix(points, normals, friction=mu, torsion=gamma, **kw)
+            assert is_force_closure(W)
+            assert is_force_closure_exact(points, normals, friction=mu, torsion=gamma, **kw)
+            assert epsilon_quality(W) > 0
+
+
+@pytest.mark.parametrize("mu", [1.0001e3, 1e10, 1e300])
+def test_friction_above_the_bound_is_refused_by_name(mu):
+    points, normals = np.zeros((2, 3)), np.array([[1.0, 0, 0], [-1, 0, 0]])
+    with pytest.raises(ValueError, match=r"^friction must be at most 1000"):
+        wrench_matrix(points, normals, friction=mu, characteristic_length=0.0866)
+    with pytest.raises(ValueError, match=r"^friction must be at most 1000"):
+        is_force_closure_exact(points, normals, friction=[0.5, mu])
+
+
+@pytest.mark.parametrize("gamma", [86.7, 1e10, 1e300])
+def test_torsion_above_the_bound_is_refused_by_name(gamma):
+    points, normals = np.zeros((2, 3)), np.array([[1.0, 0, 0], [-1, 0, 0]])
+    with pytest.raises(ValueError, match=r"^torsion must be at most 1000 x "
+                                         r"characteristic_length .*86\.6 m here"):
+        wrench_matrix(points, normals, friction=0.5, torsion=gamma,
+                      characteristic_length=0.0866)
+    wrench_matrix(points, normals, friction=0.5, torsion=86.5, characteristic_length=0.0866)

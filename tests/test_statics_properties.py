@@ -135,3 +135,30 @@ def test_batched_equals_one_by_one(seed, b, n, mu):
     np.testing.assert_allclose(epsilon_quality(W), [epsilon_quality(w) for w in W])
     one = [is_force_closure_exact(p[k], normals[k], friction=mu) for k in range(b)]
     assert one == list(is_force_closure_exact(p, normals, friction=mu))
+
+
+# ------------------------------------------- closure is monotone in friction (issue 24)
+
+def _monotone(verdicts):
+    """True when no False follows a True (closure at mu implies closure above it)."""
+    v = np.asarray(verdicts, dtype=bool)
+    return not v.any() or bool(v[int(np.argmax(v)):].all())
+
+
+@settings(max_examples=20, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(seed=seeds, n=st.integers(2, 4), log_mu=st.floats(-3.0, 3.0), soft=st.booleans(),
+       noise=st.sampled_from([0.3, 0.8]))
+def test_closure_is_monotone_in_friction_up_to_the_bound(seed, n, log_mu, soft, noise):
+    from meshgrasp.statics.wrench import MAX_FRICTION
+
+    p, normals = _contacts(seed, n, noise=noise)
+    gamma = 0.002 if soft else 0.0
+    # from mu up to the bound itself, geometric steps
+    mus = np.geomspace(10.0**log_mu, MAX_FRICTION, 9)
+    kw = dict(torsion=gamma, center=np.zeros(3), characteristic_length=0.0866)
+    W = wrench_matrix(np.broadcast_to(p, (9, n, 3)), np.broadcast_to(normals, (9, n, 3)),
+                      friction=np.repeat(mus[:, None], n, axis=1), num_edges=8, **kw)
+    linear = is_force_closure(W)
+    exact = [is_force_closure_exact(p, normals, friction=mu, **kw) for mu in mus]
+    assert _monotone(linear), (mus, linear)
+    assert _monotone(exact), (mus, exact)

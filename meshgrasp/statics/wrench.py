@@ -35,11 +35,22 @@ from __future__ import annotations
 import numpy as np
 
 from meshgrasp._checks import as_float_array, check_int, check_positive
-from meshgrasp.limits import MAX_NUM_EDGES
 from meshgrasp.tolerances import NORMAL_ZERO_TOL
 from meshgrasp.typed import ArrayLike, FloatArray
 
 __all__ = ["wrench_matrix", "tangent_basis", "cone_edges", "validate_contacts"]
+
+
+#: Largest Coulomb coefficient accepted. Closure is monotone in friction, and the
+#: certified verdicts are right up to here (a property test checks 1e-3 to this bound,
+#: linearized and exact); far above it the normal part of each cone edge drops below
+#: the certificates' resolution and closure turned False (1e8-1e10). No physical
+#: coefficient comes near it.
+MAX_FRICTION = 1e3
+
+#: Largest ``torsion / characteristic_length`` accepted, for the same reason (torsion
+#: about 1e8 times the length lost closure).
+MAX_TORSION_RATIO = 1e3
 
 
 def tangent_basis(normals: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -177,9 +188,12 @@ def validate_contacts(points: ArrayLike, normals: ArrayLike, friction: ArrayLike
                          f"got shape {mu.shape}")
     if np.any(mu < 0):
         raise ValueError(f"friction must be finite and >= 0, got {float(mu.min())!r}")
+    if np.any(mu > MAX_FRICTION):
+        raise ValueError(f"friction must be at most {MAX_FRICTION:g} (MAX_FRICTION: closure "
+                         f"is certified up to it), got {float(mu.max())!r}")
     mu = np.broadcast_to(mu, lead)
 
-    m = check_int("num_edges", num_edges, minimum=3, maximum=MAX_NUM_EDGES)
+    m = check_int("num_edges", num_edges, minimum=3)
     gamma = check_positive("torsion", torsion, allow_zero=True)
     if dim == 2 and gamma > 0:
         raise ValueError("torsion must be 0 for planar (n, 2) contacts: the soft-finger "
@@ -202,6 +216,11 @@ def validate_contacts(points: ArrayLike, normals: ArrayLike, friction: ArrayLike
     if rho.ndim == 1 and (pts.ndim != 3 or rho.shape[0] != pts.shape[0]):
         raise ValueError(f"characteristic_length must be a scalar or one per grasp (b,), "
                          f"got shape {rho.shape} for points {pts.shape}")
+    if gamma > MAX_TORSION_RATIO * float(rho.min(initial=np.inf)):
+        raise ValueError(f"torsion must be at most {MAX_TORSION_RATIO:g} x "
+                         f"characteristic_length (MAX_TORSION_RATIO: closure is certified up "
+                         f"to it; {MAX_TORSION_RATIO * float(rho.min()):.6g} m here), got "
+                         f"{gamma!r}")
     # Torques must not overflow: a cheap bound first, the exact lever arms only if it fails.
     # initial=: an empty batch (0, n, d) has no lever arm and no length to reduce
     reach = float(np.abs(pts).max(initial=0.0)) + float(np.abs(c).max(initial=0.0))
@@ -233,14 +252,14 @@ def wrench_matrix(points: ArrayLike, normals: ArrayLike, *, friction: ArrayLike 
     normals : same shape as ``points``
         Contact normals pointing INTO the object; normalized here.
     friction : float or (n,) or (b, n) float64
-        Coulomb coefficient ``mu >= 0`` per contact. All zero: the frictionless model.
+        Coulomb coefficient ``0 <= mu <=`` :data:`MAX_FRICTION` (1e3) per contact. All
+        zero: the frictionless model.
     num_edges : int
-        Edges ``m >= 3`` of each linearized spatial cone, at most
-        :data:`meshgrasp.limits.MAX_NUM_EDGES` (256; planar cones have two edges and
+        Edges ``m >= 3`` of each linearized spatial cone (planar cones have two edges and
         ignore it).
     torsion : float, metres
-        Soft-finger torsional coefficient ``gamma >= 0`` (``|tau_n| <= gamma f_n``);
-        spatial only.
+        Soft-finger torsional coefficient ``gamma >= 0`` (``|tau_n| <= gamma f_n``), at
+        most :data:`MAX_TORSION_RATIO` (1e3) times ``characteristic_length``; spatial only.
     center : (d,) or (b, d) float64, metres, optional
         Reference point for torques; ``None`` means the origin.
     characteristic_length : float or (b,) float64, metres
@@ -257,7 +276,8 @@ def wrench_matrix(points: ArrayLike, normals: ArrayLike, *, friction: ArrayLike 
     ValueError
         Naming the parameter: non-finite, complex or mis-shaped ``points``/``normals``/
         ``center``, a zero (or subnormal) normal, negative ``friction``, ``num_edges < 3``,
-        negative ``torsion`` (or ``torsion > 0`` with planar contacts),
+        ``friction`` above ``MAX_FRICTION``, negative ``torsion`` (or ``torsion > 0``
+        with planar contacts, or above ``MAX_TORSION_RATIO * characteristic_length``),
         ``characteristic_length <= 0`` or subnormal, or so small for the lever arms that
         torques would overflow. Normals of any other length are fine: they are
         normalised scale-free.
