@@ -250,8 +250,12 @@ def test_proc_is_refused_before_any_work(work, capsys, no_sampling, no_pose_work
         assert re.fullmatch(rf"meshgrasp \w+: error: {argv[-2]}: cannot write {argv[-1]}: "
                             r"the folder /proc is not writable \(creating a file in it "
                             r"fails: .+\)\n", line), line
-    assert main(["generate", mesh, "--out", "/proc/ds", "--executor", "serial",
-                 "--no-progress"]) == 2
+
+
+@pytest.mark.skipif(not (LINUX and os.path.isdir("/proc/self")), reason="Linux /proc")
+def test_generate_refuses_proc_in_one_line(work, capsys):
+    assert main(["generate", str(work / "box.obj"), "--out", "/proc/ds", "--executor",
+                 "serial", "--no-progress"]) == 2
     assert _one_line(capsys).startswith("meshgrasp generate: error: --out: cannot write in "
                                         "/proc/ds: the folder /proc is not writable")
 
