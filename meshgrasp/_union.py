@@ -39,13 +39,11 @@ def _hull(points: np.ndarray) -> tuple[trimesh.Trimesh, np.ndarray] | None:
     """Convex hull of points as an outward closed mesh and its (m, 4) facet planes
     ``n . x + d <= 0``; None when the points span no volume."""
     import trimesh
-    from scipy.spatial import ConvexHull
 
-    try:
-        hull = ConvexHull(points)
-    except Exception:  # qhull raises on flat or too few points
-        return None
-    if not hull.volume > 0:
+    from meshgrasp.statics._hull import qhull
+
+    hull = qhull(points)  # checked; None on flat or too few points (never raises)
+    if hull is None or not hull.volume > 0:
         return None
     planes = np.asarray(hull.equations, dtype=np.float64)
     simplices = np.array(hull.simplices, dtype=np.int64)

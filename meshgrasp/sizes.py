@@ -152,19 +152,21 @@ def narrowest_width(vertices: np.ndarray) -> float:
     >>> round(narrowest_width(trimesh.creation.box(extents=(0.05, 0.04, 0.1)).vertices), 6)
     0.04
     """
-    from scipy.spatial import ConvexHull
+    from meshgrasp.statics._hull import facets, qhull
 
     points = np.asarray(vertices, dtype=np.float64)
     if len(points) > _WIDTH_POINTS:
         keep = np.concatenate([np.linspace(0, len(points) - 1, _WIDTH_POINTS).astype(np.int64),
                                points.argmin(axis=0), points.argmax(axis=0)])
         points = points[np.unique(keep)]
-    try:
-        corners = points[ConvexHull(points).vertices]
-        if len(corners) > _WIDTH_CORNERS:
-            corners = corners[np.linspace(0, len(corners) - 1, _WIDTH_CORNERS).astype(np.int64)]
-        differences = (corners[:, None, :] - corners[None, :, :]).reshape(-1, 3)
-        offsets = ConvexHull(differences).equations[:, 3]  # n . x + d <= 0, |n| = 1
-    except Exception:  # qhull refuses flat (or too few) points
+    # the statics' checked hulls (meshgrasp.statics._hull): a refusal by qhull's topology
+    # checks falls back (all points: their differences have the same hull); flat is 0
+    hull = qhull(points) if len(points) > 3 and np.all(np.isfinite(points)) else None
+    corners = points if hull is None else points[hull.vertices]
+    if len(corners) > _WIDTH_CORNERS:
+        corners = corners[np.linspace(0, len(corners) - 1, _WIDTH_CORNERS).astype(np.int64)]
+    differences = (corners[:, None, :] - corners[None, :, :]).reshape(-1, 3)
+    found = facets(np.unique(differences, axis=0)) if len(corners) > 3 else None
+    if found is None:  # flat (or too few) points
         return 0.0
-    return max(0.0, float(-offsets.max()))
+    return max(0.0, float(found.offsets.min()))

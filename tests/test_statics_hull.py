@@ -176,3 +176,16 @@ def test_near_duplicate_contacts_give_the_two_contact_epsilon(caplog):
     assert eps == pytest.approx(0.02118, abs=5e-6)
     two = epsilon_quality(wrench_matrix(points[:2], normals[:2], friction=mu[:2], **kw))
     assert eps == pytest.approx(two, rel=1e-6)
+
+
+def test_narrowest_width_uses_the_checked_hull_and_survives_qhull_refusing(monkeypatch):
+    # meshgrasp.sizes goes through the same helper: with qhull refusing, the width was 0
+    import trimesh
+
+    from meshgrasp.sizes import narrowest_width
+
+    box = trimesh.creation.box(extents=(0.05, 0.04, 0.1)).vertices
+    assert narrowest_width(box) == pytest.approx(0.04, abs=1e-12)
+    _refuse_all(monkeypatch)
+    assert narrowest_width(box) == pytest.approx(0.04, abs=1e-12)
+    assert narrowest_width(np.c_[box[:, :2], np.zeros(len(box))]) == 0.0  # flat

@@ -1,8 +1,10 @@
-"""The one place the statics build convex hulls, private to :mod:`meshgrasp.statics`.
+"""The one place meshgrasp builds convex hulls with qhull (numpy and scipy only).
 
 Every hull the statics read goes through :func:`facets` (the facet hyperplanes of a point
 set: epsilon, the L-infinity bracket, the per-contact sets of the projection) or
-:func:`qhull` (scipy's ``ConvexHull`` itself, where its volume or vertices are needed).
+:func:`qhull` (scipy's ``ConvexHull`` itself, where its volume or vertices are needed), and
+so do :func:`meshgrasp.sizes.narrowest_width` and the union's hull planes
+(``meshgrasp._union``); trimesh's own ``convex_hull`` (objects, collision) is trimesh's.
 No answer depends on one qhull build passing its topology checks:
 
 1. scipy's defaults (``Qx Qt`` in 6-D), then ``Q12`` (finely linearized cones trip the
