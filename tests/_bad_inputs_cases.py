@@ -180,6 +180,17 @@ def build_fixtures(root: pathlib.Path, run) -> dict[str, pathlib.Path]:
     spoilt = transforms.copy()
     spoilt[2, 2, 3] = np.nan
     np.savez(p["npz_nan"], poses=spoilt)
+    # GraspNet (n, 17) grasps, one with a NaN width; text named .npy and .npz
+    graspnet = np.zeros((3, 17))
+    graspnet[:, 1] = 0.04
+    graspnet[:, 4:13] = np.eye(3).ravel()
+    graspnet[1, 1] = np.nan
+    p["graspnet_nan"] = inputs / "graspnet_nan.npy"
+    np.save(p["graspnet_nan"], graspnet)
+    p["text_npy"] = inputs / "text.npy"
+    p["text_npy"].write_text("not an array\n")
+    p["text_npz"] = inputs / "text.npz"
+    p["text_npz"].write_text("not an archive\n")
     # a grasp for `evaluate FILE` whose friction is a string
     p["friction_text"] = inputs / "friction_text.json"
     p["friction_text"].write_text(json.dumps({
@@ -252,6 +263,12 @@ CASES: list[Case] = [
         full_disk=True),
     row("sample-full-disk-rrd", "sample {box} --count 5 --rrd {out}/full.rrd", "full.rrd",
         full_disk=True),
+    row("sample-friction-1e300", "sample {box} --friction 1e300 --count 5", "--friction"),
+    row("sample-friction-1e10", "sample {box} --friction 1e10 --count 5", "--friction"),
+    row("sample-torsion-1e300", "sample {box} --torsion 1e300 --count 5", "--torsion"),
+    row("sample-out-dataset-manifest", "sample {box} --count 5 --out {ds_manifest}", "--out"),
+    row("sample-gripper-negative-width", 'sample {box} --gripper {{"max_width":-1}}', "max_width"),
+    row("sample-gripper-unknown-field", 'sample {box} --gripper {{"bogus":1}}', "gripper", "bogus"),
     # ------------------------------------------------------------------------ evaluate
     row("evaluate-not-grasp-h5", "evaluate {not_grasp}", "not_grasp.h5"),
     row("evaluate-text-h5", "evaluate {text_h5}", "text.h5"),
@@ -293,6 +310,13 @@ CASES: list[Case] = [
     row("evaluate-graspgen-scaled", "evaluate --poses {graspgen_scaled}", "graspgen_scaled.json"),
     row("evaluate-npz-nan", "evaluate --poses {npz_nan} --mesh {box}", "poses_nan.npz"),
     row("evaluate-friction-text", "evaluate {friction_text}", "friction"),
+    row("evaluate-friction-1e300", "evaluate --friction 1e300", "--friction"),
+    row("evaluate-torsion-1e300", "evaluate --torsion 1e300", "--torsion"),
+    row("evaluate-poses-missing", "evaluate --poses {inputs}/nope.npy --mesh {box}", "nope.npy"),
+    row("evaluate-poses-text-npy", "evaluate --poses {text_npy} --mesh {box}", "text.npy"),
+    row("evaluate-poses-text-npz", "evaluate --poses {text_npz} --mesh {box}", "text.npz"),
+    row("evaluate-poses-gripper-negative", 'evaluate --poses {grasps} --gripper {{"max_width":-1}}',
+        "max_width"),
     # ------------------------------------------------------------------------ generate
     row("generate-missing-object", "generate {inputs}/nope.obj --out {out}/d --executor serial "
         "--no-progress", "nope.obj"),
@@ -326,6 +350,8 @@ CASES: list[Case] = [
         "--no-progress", "manifest.json"),
     row("generate-objects-broken-json", "generate {bad_json} --out {out}/d --executor serial "
         "--no-progress", "bad.json"),
+    row("generate-gripper-not-grasp-h5", "generate {box} --out {out}/d --gripper {not_grasp} "
+        "--executor serial --no-progress", "--gripper"),
     # ---------------------------------------------------------------------------- view
     row("view-png-named-obj", "view {png_obj} --save {out}/v.rrd", "image.obj"),
     row("view-truncated-h5", "view {truncated} --save {out}/v.rrd", "truncated.h5"),
@@ -360,6 +386,13 @@ CASES: list[Case] = [
     row("view-sheet-is-the-manifest", "view {ds} --sheet {ds_manifest}", "--sheet"),
     row("view-damaged-dataset-object", "view {ds_damaged} --object cyl --save {out}/v.rrd",
         "cyl.h5"),
+    row("view-mesh-png", "view {grasps} --mesh {png_obj} --save {out}/v.rrd", "image.obj"),
+    row("view-mesh-root-missing", "view {grasps} --mesh-root /nonexistent --save {out}/v.rrd",
+        "--mesh-root"),
+    row("view-gripper-not-grasp-h5", "view {box} --gripper {not_grasp} --save {out}/v.rrd",
+        "--gripper"),
+    row("view-friction-nan", "view {box} --friction nan --save {out}/v.rrd", "--friction"),
+    row("view-spawn-headless", "view {grasps} --spawn", "cannot spawn", "display"),
     # -------------------------------------------------------------------------- export
     row("export-parquet-is-the-manifest", "export {ds} --parquet {ds_manifest}", "--parquet"),
     row("export-parquet-is-a-grasp-file", "export {ds} --parquet {ds_grasps}", "--parquet"),
@@ -381,6 +414,8 @@ CASES: list[Case] = [
     row("export-list-manifest", "export {inputs}/list_manifest --parquet {out}/x.parquet",
         "manifest.json"),
     row("export-damaged-dataset", "export {ds_damaged} --parquet {out}/x.parquet", "cyl.h5"),
+    row("export-min-epsilon-negative", "export {ds} --parquet {out}/x.parquet --min-epsilon -1",
+        "--min-epsilon"),
     # ------------------------------------------------------------------------ simulate
     row("simulate-truncated-h5", "simulate {truncated}", "truncated.h5"),
     row("simulate-not-grasp-h5", "simulate {not_grasp}", "not_grasp.h5"),
