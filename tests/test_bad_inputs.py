@@ -44,7 +44,7 @@ import sys
 import pytest
 from _bad_inputs_cases import CASES, PROCESS_ONLY_CASES, Case, build_fixtures, fill
 
-from meshgrasp.cli import main
+from meshgrasp.cli import COMMANDS, main
 
 EXTRA_ROWS = os.environ.get("MESHGRASP_BAD_INPUTS_EXTRA")
 """A Python file of rows not yet in the table (work in progress): ``EXTRA_CASES``, and
@@ -241,6 +241,15 @@ def check_failure(case: Case, paths: dict, code: object, out: str, err: str,
     removed = sorted(before.keys() - after.keys())
     assert not removed, f"removed: {removed}"
     assert _devices() == devices
+
+
+def test_the_table_covers_every_command_with_unique_ids_and_a_full_disk():
+    rows = CASES + PROCESS_ONLY_CASES
+    assert {c.argv[0] for c in rows} == set(COMMANDS)
+    assert {c.argv[0] for c in rows if c.full_disk} == set(COMMANDS)
+    ids = [c.id for c in rows]
+    assert len(ids) == len(set(ids)), sorted(i for i in ids if ids.count(i) > 1)
+    assert all(c.words for c in rows), "a row must say what its message names"
 
 
 @pytest.mark.parametrize("case", ALL_CASES, ids=[c.id for c in ALL_CASES])
