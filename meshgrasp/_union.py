@@ -42,7 +42,7 @@ def _hull(points: np.ndarray) -> tuple[trimesh.Trimesh, np.ndarray] | None:
 
     from meshgrasp.statics._hull import qhull
 
-    hull = qhull(points)  # checked; None on flat or too few points (never raises)
+    hull = qhull(points, every=True)  # checked; None on flat or too few points (never raises)
     if hull is None or not hull.volume > 0:
         return None
     planes = np.asarray(hull.equations, dtype=np.float64)

@@ -22,8 +22,8 @@ No answer depends on one qhull build passing its topology checks:
    Prodon, "Double description method revisited", 1996) with the combinatorial
    adjacency test. Offsets are again the support values over the real points.
 
-The fallbacks run only on a refusal, so the common path costs one qhull call and one
-``(F, d) x (d, K)`` check.
+The fallbacks run only on a refusal, so the common path costs one qhull call and a
+``(64, d) x (d, K)`` check of its lowest facets (all ``F`` where every facet is read).
 """
 
 from __future__ import annotations
@@ -44,6 +44,9 @@ logger = logging.getLogger(__name__)
 #: A qhull facet that leaves an input point more than this (relative to the points'
 #: largest coordinate) outside is a refusal: the hull missed a column.
 HULL_MISS_TOL = 1e-9
+
+#: Facets of lowest offset checked against every point when not all are (``every``).
+_CHECKED_FACETS = 64
 
 #: Smallest singular value of a full-dimensional point set, relative to its largest.
 _FLAT_TOL = 1e-12
@@ -86,22 +89,32 @@ class Facets:
     method: str
 
 
-def _misses(eq: np.ndarray, points: np.ndarray) -> bool:
-    """True when qhull's equations ``eq (F, d + 1)`` are not a hull of ``points (K, d)``."""
+def _misses(eq: np.ndarray, points: np.ndarray, every: bool) -> bool:
+    """True when qhull's equations ``eq (F, d + 1)`` are not a hull of ``points (K, d)``.
+
+    Every equation must be finite. The support check (no point outside a facet) covers the
+    :data:`_CHECKED_FACETS` facets of lowest offset, or all of them with ``every``: the
+    values read from a hull are its lowest offsets (epsilon, widths, the L-infinity lower
+    bound), and a hull that missed points lies inside the true one, so once its lowest
+    facet supports every point, that offset is the true minimum.
+    """
     if eq.size == 0 or not np.all(np.isfinite(eq)):
         return True
+    if not every and len(eq) > _CHECKED_FACETS:
+        eq = eq[np.argpartition(eq[:, -1], -_CHECKED_FACETS)[-_CHECKED_FACETS:]]
     scale = max(float(np.abs(points).max(initial=0.0)), np.finfo(float).tiny)
-    # one (F, d) x (d, K) product: every point on the inner side of every facet
-    worst = float((eq[:, :-1] @ points.T + eq[:, -1:]).max())
+    worst = float(((eq[:, :-1] @ points.T).max(axis=1) + eq[:, -1]).max())
     return worst > HULL_MISS_TOL * scale
 
 
-def qhull(points: np.ndarray, *, joggle: bool = False) -> ConvexHull | None:
+def qhull(points: np.ndarray, *, joggle: bool = False, every: bool = False
+          ) -> ConvexHull | None:
     """scipy ConvexHull of ``points (K, d)``, checked; None when every option refuses.
 
     Options tried: scipy's defaults, then ``Q12``, then (``joggle``) ``QJ``. A hull with
-    a non-finite equation or one that leaves a point outside (:data:`HULL_MISS_TOL`)
-    counts as a refusal. Never raises and never prints.
+    a non-finite equation or one that leaves a point outside (:data:`HULL_MISS_TOL`) of
+    its lowest facets (of every facet with ``every``: :func:`_misses`) counts as a
+    refusal. Never raises and never prints.
     """
     from scipy.spatial import ConvexHull
 
@@ -113,7 +126,7 @@ def qhull(points: np.ndarray, *, joggle: bool = False) -> ConvexHull | None:
             logger.debug("qhull (%s) refused %s points: %s", option or "defaults",
                          points.shape, str(exc).splitlines()[0] if str(exc) else exc)
             continue
-        if option != "QJ" and _misses(hull.equations, points):
+        if option != "QJ" and _misses(hull.equations, points, every):
             logger.debug("qhull (%s) returned a hull that misses a point of %s",
                          option or "defaults", points.shape)
             continue
@@ -121,13 +134,16 @@ def qhull(points: np.ndarray, *, joggle: bool = False) -> ConvexHull | None:
     return None
 
 
-def facets(points: np.ndarray) -> Facets | None:
+def facets(points: np.ndarray, *, every: bool = False) -> Facets | None:
     """Facet half-spaces of conv(``points (K, d)``), whatever qhull does.
 
     Parameters
     ----------
     points : (K, d) float64
         A full-dimensional point set (``d >= 2``), finite.
+    every : bool
+        Check every qhull facet against every point (where all facets are read as
+        inequalities), not only the lowest ones (where the smallest offset is read).
 
     Returns
     -------
@@ -136,7 +152,7 @@ def facets(points: np.ndarray) -> Facets | None:
     """
     from scipy.spatial import ConvexHull
 
-    hull = qhull(points)
+    hull = qhull(points, every=every)
     if hull is not None:
         eq = hull.equations
         return Facets(eq[:, :-1], -eq[:, -1], "qhull")

@@ -364,7 +364,7 @@ def local_rows(Wc: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray] | No
     Y = np.vstack([np.zeros((1, k)), Wc.T @ basis])
     if k == 1:
         return basis, np.array([[1.0], [-1.0]]), np.array([Y.max(), -Y.min()])
-    found = facets(Y)
+    found = facets(Y, every=True)  # every row is read
     if found is None:
         return None
     eq = np.unique(np.round(np.hstack([found.normals, -found.offsets[:, None]]), 12), axis=0)
