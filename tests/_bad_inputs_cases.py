@@ -317,6 +317,9 @@ CASES: list[Case] = [
     row("evaluate-poses-text-npz", "evaluate --poses {text_npz} --mesh {box}", "text.npz"),
     row("evaluate-poses-gripper-negative", 'evaluate --poses {grasps} --gripper {{"max_width":-1}}',
         "max_width"),
+    row("evaluate-poses-folder", "evaluate --poses {ds} --mesh {box}", "--poses"),
+    row("evaluate-poses-scale-nan", "evaluate --poses {grasps} --mesh {box} --scale nan",
+        "--scale"),
     # ------------------------------------------------------------------------ generate
     row("generate-missing-object", "generate {inputs}/nope.obj --out {out}/d --executor serial "
         "--no-progress", "nope.obj"),
@@ -352,6 +355,11 @@ CASES: list[Case] = [
         "--no-progress", "bad.json"),
     row("generate-gripper-not-grasp-h5", "generate {box} --out {out}/d --gripper {not_grasp} "
         "--executor serial --no-progress", "--gripper"),
+    row("generate-objects-list-manifest", "generate {list_manifest} --out {out}/d "
+        "--executor serial "
+        "--no-progress", "manifest.json"),
+    row("generate-objects-glob-matches-nothing", "generate {inputs}/*.nothing --out {out}/d "
+        "--executor serial --no-progress", "*.nothing"),
     # ---------------------------------------------------------------------------- view
     row("view-png-named-obj", "view {png_obj} --save {out}/v.rrd", "image.obj"),
     row("view-truncated-h5", "view {truncated} --save {out}/v.rrd", "truncated.h5"),
@@ -393,6 +401,7 @@ CASES: list[Case] = [
         "--gripper"),
     row("view-friction-nan", "view {box} --friction nan --save {out}/v.rrd", "--friction"),
     row("view-spawn-headless", "view {grasps} --spawn", "cannot spawn", "display"),
+    row("view-sheet-proc", "view {ds} --sheet /proc/x.png", "--sheet", "/proc"),
     # -------------------------------------------------------------------------- export
     row("export-parquet-is-the-manifest", "export {ds} --parquet {ds_manifest}", "--parquet"),
     row("export-parquet-is-a-grasp-file", "export {ds} --parquet {ds_grasps}", "--parquet"),
@@ -434,6 +443,7 @@ CASES: list[Case] = [
     row("simulate-full-disk-h5", "simulate {grasps}", "g.h5", full_disk=True),
     row("simulate-protocol-unknown", "simulate {ds} --protocol bogus", "--protocol"),
     row("simulate-graspgen-json", "simulate {graspgen_scaled}", "graspgen_scaled.json"),
+    row("simulate-force-limit-inf", "simulate {grasps} --force-limit inf", "--force-limit"),
 ]
 
 #: Rows run only as a process, under a time and memory limit (``tests/test_bad_inputs.py``:
