@@ -21,7 +21,8 @@ from __future__ import annotations
 
 __all__ = ["MAX_GRASPS", "MAX_POINTS", "MAX_NUM_EDGES", "MAX_APPROACH_ANGLES",
            "MAX_RAYS_PER_SAMPLE", "MAX_BATCH_SIZE", "MAX_ROUND_POSES", "MAX_ROUND_RAYS",
-           "MAX_SAMPLES", "MAX_CONTACTS", "MAX_POOL_FACTOR", "MAX_WORKERS", "check_at_most"]
+           "MAX_SAMPLES", "MAX_CONTACTS", "MAX_POOL_FACTOR", "MAX_WORKERS", "MAX_EXTENT_RATIO",
+           "MAX_SCENE_BODIES", "check_at_most"]
 
 #: Grasps (or contact sets) one sampler call returns: ``count``, ``grasps_per_object``.
 #: Each is scored with its own convex hull; 100,000 take minutes to an hour.
@@ -49,7 +50,7 @@ MAX_BATCH_SIZE = 65_536
 
 #: Gripper poses one sampling round holds, ``batch_size * approach_angles`` (each pose
 #: costs about 0.4 kB with its collision query): the default rounds of 4,096 points at 360
-#: angles, about 0.6 GB.
+#: angles, about 1.4 GB in all on the mug (measured).
 MAX_ROUND_POSES = 4096 * 360
 
 #: Rays one sampling round casts, ``batch_size * rays_per_sample``.
@@ -66,6 +67,16 @@ MAX_POOL_FACTOR = 64
 
 #: Worker processes of one run (a process pool or a local Dask cluster).
 MAX_WORKERS = 256
+
+#: A mesh more than this many times the gripper's opening across (8 m for the default
+#: gripper) and of more than :data:`MAX_SCENE_BODIES` separate bodies is a scene, not an
+#: object: :func:`meshgrasp.load_object` refuses it before uniting its bodies, which
+#: would take very long (PyBullet's samurai_monastry.obj, 24,617 bodies over 125 m: past
+#: 400 s).
+MAX_EXTENT_RATIO = 100
+
+#: See :data:`MAX_EXTENT_RATIO`.
+MAX_SCENE_BODIES = 256
 
 
 def check_at_most(name: str, value: int, bound: int, *, what: str = "") -> int:

@@ -18,6 +18,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from meshgrasp._checks import check_positive
+from meshgrasp._scene_check import check_not_a_scene
 from meshgrasp.collision import ObjectCollision
 from meshgrasp.decompose import decompose as run_decompose
 from meshgrasp.repair import _repair_mesh, check_face_sizes
@@ -150,8 +151,11 @@ def load_object(source: Any, *, scale: float = 1.0, decompose: bool = False,
         library (manifold, CoACD, fcl) sees the mesh. Also when trimesh's absolute
         tolerances cannot handle it at ``scale`` (coordinates beyond ~1e10 m; triangles
         under 5e-14 m^2, which trimesh gives no normal, over more than
-        ``tolerances.NORMALLESS_AREA_MAX`` of the area), and when CoACD fails on it
-        (:class:`meshgrasp.decompose.DecompositionError`).
+        ``tolerances.NORMALLESS_AREA_MAX`` of the area), when CoACD fails on it
+        (:class:`meshgrasp.decompose.DecompositionError`), and, before the repair, for a
+        scene: more than 100 times the gripper's opening across and of more than 256
+        bodies (:data:`meshgrasp.limits.MAX_EXTENT_RATIO`; uniting them would take very
+        long).
 
     Notes
     -----
@@ -196,6 +200,8 @@ def load_object(source: Any, *, scale: float = 1.0, decompose: bool = False,
         raise ValueError("decompose_options given but decompose=False")
     vertices, faces, src, default_name = _read_source(source)
     vertices, faces = _validate(vertices, faces, scale=scale)
+    check_not_a_scene(vertices * scale, faces, name=default_name, scale=scale,
+                      gripper_width=gripper_width)
     mesh, repairs, clean = _repair_mesh(vertices * scale if scale != 1.0 else vertices, faces)
     if clean is not None:  # the fast path found the volume and centre of mass already
         watertight, com, method = True, clean.center_of_mass, "volume"

@@ -295,3 +295,51 @@ def test_property_fast_path_equals_full_repair(seed, scale, count, spacing):
                                    atol=1e-12 * size)
     else:  # bodies closer than the spacing they need apart
         assert count > 1 and spacing < 0.15
+
+
+def _scene(sites: int, spread: float) -> trimesh.Trimesh:
+    """Two overlapping 0.5 m boxes at each of ``sites`` random places ``spread`` metres
+    wide: a scene of ``2 * sites`` bodies that the repair would unite one by one."""
+    rng = np.random.default_rng(0)
+    boxes = []
+    for corner in rng.uniform(0.0, spread, size=(sites, 3)):
+        for shift in (0.0, 0.3):
+            box = trimesh.creation.box(extents=(0.5, 0.5, 0.5))
+            box.apply_translation(corner + shift)
+            boxes.append(box)
+    return trimesh.util.concatenate(boxes)
+
+
+def test_a_scene_far_larger_than_the_gripper_is_refused_before_the_repair(monkeypatch):
+    import meshgrasp.objects as objects
+
+    repairs = _counting(monkeypatch, objects, "_repair_mesh")
+    with pytest.raises(ValueError, match=r"is 10\d\.\d m across at scale=1 \(1,2\d\d times the "
+                       r"gripper's 0\.08 m opening\) and has 600 separate bodies: a scene"):
+        load_object(_scene(300, 100.0))
+    assert repairs == []  # answered up front: uniting 600 bodies takes minutes
+
+
+def test_sample_refuses_a_scene_in_one_line(tmp_path, capsys):
+    from meshgrasp.cli import main
+
+    path = tmp_path / "scene.obj"
+    _scene(300, 100.0).export(path)
+    assert main(["sample", str(path), "--count", "5"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "has 600 separate bodies: a scene" in err, err
+
+
+def test_one_large_body_or_many_small_bodies_in_an_object_are_no_scene(caplog):
+    from meshgrasp._scene_check import check_not_a_scene
+
+    big = trimesh.creation.box(extents=(100.0, 100.0, 100.0))  # a model in other units
+    assert load_object(big).watertight
+    assert "an unusual size" in caplog.text  # the size warning, as before
+    many = _scene(300, 2.0)  # 600 bodies within 3 m: under 100 times a 0.08 m opening
+    check_not_a_scene(many.vertices, many.faces, gripper_width=0.08, name="s", scale=1.0)
+    soup = _scene(300, 100.0)  # a triangle soup (STL) is no more bodies than its pieces
+    soup = trimesh.Trimesh(soup.triangles.reshape(-1, 3),
+                           np.arange(3 * len(soup.faces)).reshape(-1, 3), process=False)
+    with pytest.raises(ValueError, match="has 600 separate bodies"):
+        check_not_a_scene(soup.vertices, soup.faces, gripper_width=0.08, name="s", scale=1.0)
