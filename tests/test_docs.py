@@ -1,0 +1,111 @@
+"""The docs run: every shell and Python block of README.md and docs/*.md, in order, each
+document in a fresh folder, and what they print is what the docs show
+(tests/_docs_runner.py states the rules and the markers)."""
+
+import re
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+from _docs_runner import SHELL, Block, output_mismatch, parse, run_document
+
+ROOT = Path(__file__).resolve().parents[1]
+DOCS = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
+#: languages shown but not run: data formats
+ILLUSTRATIONS = ("json",)
+
+
+def _blocks(path: Path) -> list[Block]:
+    return parse(path.read_text(), path.name)
+
+
+@pytest.mark.parametrize("path", DOCS, ids=lambda p: p.name)
+def test_every_code_block_runs_or_says_why_not(path):
+    for block in _blocks(path):
+        assert block.lang in (*SHELL, "python", "", "text", *ILLUSTRATIONS), block.name
+        if block.skip is not None:
+            assert len(block.skip) > 5, f"{block.name}: say why it is skipped"
+
+
+def test_skipped_blocks_are_few():
+    skipped = [b.name for path in DOCS for b in _blocks(path) if b.skip is not None]
+    ran = [b.name for path in DOCS for b in _blocks(path) if b.runs]
+    assert len(skipped) <= len(ran) // 2, skipped
+
+
+def test_output_block_after_a_code_block_is_its_output():
+    text = ("```bash\necho 1\n```\n\n```\n1\n```\n\nprose\n\n```\nalone\n```\n\n"
+            "<!-- docs-test: skip (opens a viewer) -->\n```bash\nrerun\n```\n\n"
+            "<!-- docs-test: output of echo 2 -->\n```text\n2\n```\n")
+    echo, alone, viewer, output_of = parse(text, "t.md")
+    assert echo.expected is not None and echo.expected.code == "1\n" and echo.runs
+    assert alone.lang == "" and alone.expected is None and not alone.runs
+    assert viewer.skip == "opens a viewer" and not viewer.runs and viewer.line == 17
+    assert output_of.command == "echo 2" and output_of.runs
+    assert output_of.expected is not None and output_of.expected.code == "2\n"
+
+
+@pytest.mark.parametrize("text, message", [
+    ("<!-- docs-test: skip -->\n```bash\nrerun\n```\n", "needs a reason"),
+    ("<!-- docs-test: skip (why) -->\n\nprose\n```bash\nx\n```\n", "no block under it"),
+    ("<!-- docs-test: skip (why) -->\n", "no block under it"),
+    ("<!-- docs-test: output of echo 1 -->\n```bash\necho 1\n```\n", "before an output"),
+    ("```bash\necho 1\n", "never closed"),
+])
+def test_bad_markers_are_refused_naming_the_line(text, message):
+    with pytest.raises(ValueError, match=rf"t\.md:1: .*{message}|{message}"):
+        parse(text, "t.md")
+
+
+def test_output_rule_skips_timings_matches_ellipsis_and_keeps_order():
+    shown = "a  1 2\nseconds load 0.5\nwrote .../x.h5\nc 3\n"
+    assert output_mismatch(shown, "a 1   2\nb\nwrote /tmp/q/x.h5\nc 3\nseconds 9\n") is None
+    assert "c 3" in output_mismatch(shown, "a 1 2\nwrote /x.h5\nc 4\n")
+    assert "a 1 2" in output_mismatch(shown, "c 3\nwrote /x.h5\na 1 2\n")  # order
+    assert output_mismatch(shown, "a 1 2\nwrote /x.h5\nc 3 \n") is None
+
+
+def test_runner_reports_a_failing_block_and_a_wrong_number(tmp_path):
+    doc = tmp_path / "t.md"
+    doc.write_text("```python\nx = 2\n```\n\n```python\nprint(x + 1)\n```\n\n```\n4\n```\n"
+                   "\n```bash\nfalse\necho never\n```\n")
+    folder = tmp_path / "run"
+    folder.mkdir()
+    problems = run_document(doc, folder, Path(sys.executable).parent, timeout=60)
+    assert len(problems) == 2
+    assert problems[0].startswith("t.md:10: output of t.md:6") and "\n    3" in problems[0]
+    assert problems[1].startswith("t.md:14 (bash) failed")
+
+
+def _dotted_names() -> list[str]:
+    names: set[str] = set()
+    for path in DOCS:
+        names |= set(re.findall(r"\bmeshgrasp(?:\.[A-Za-z_]\w*)+", path.read_text()))
+    return sorted(names)
+
+
+def test_every_documented_dotted_name_resolves_after_a_plain_import():
+    names = _dotted_names()
+    assert "meshgrasp.dataset.load" in names and "meshgrasp.graspfile.read_qualities" in names
+    code = ("import functools, sys, meshgrasp\n"
+            "bad = []\n"
+            "for name in sys.argv[1:]:\n"
+            "    try:\n"
+            "        functools.reduce(getattr, name.split('.')[1:], meshgrasp)\n"
+            "    except Exception as e:  # AttributeError, or an import that fails\n"
+            "        bad.append(f'{name}: {e}')\n"
+            "print('\\n'.join(bad))\n")
+    out = subprocess.run([sys.executable, "-c", code, *names], capture_output=True,
+                         text=True, check=True)
+    assert out.stdout.strip() == ""
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("path", [p for p in DOCS if any(b.runs for b in _blocks(p))],
+                         ids=lambda p: p.name)
+def test_document_runs_in_order_and_prints_what_it_shows(path, tmp_path):
+    shutil.copytree(ROOT / "assets", tmp_path / "assets")
+    problems = run_document(path, tmp_path, Path(sys.executable).parent)
+    assert not problems, "\n\n".join(problems)
