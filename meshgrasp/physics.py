@@ -36,6 +36,7 @@ from typing import Any
 
 import numpy as np
 
+from meshgrasp import physics_batch
 from meshgrasp._checks import check_positive
 from meshgrasp.grasps import Grasps
 from meshgrasp.grippers import ParallelJawGripper
@@ -392,6 +393,13 @@ def simulate_grasps(obj: GraspObject, gripper: ParallelJawGripper,
     -------
     PhysicsResults
 
+    Notes
+    -----
+    One scene is compiled per call and every grasp is a state of it; the trials are rolled
+    out ``physics_batch.BATCH`` at a time by ``mujoco.rollout`` and each stops once its
+    outcome is settled (:mod:`meshgrasp.physics_batch`); a MuJoCo without
+    ``mujoco.rollout`` steps them one by one from Python, with the same labels.
+
     Raises
     ------
     ValueError
@@ -419,6 +427,24 @@ def simulate_grasps(obj: GraspObject, gripper: ParallelJawGripper,
     >>> result.held, result.protocol
     (array([ True]), 'shake')
     """
+    return _simulate_grasps(obj, gripper, grasps, protocol=protocol, friction=friction,
+                            mass=mass, force_limit=force_limit, pose_noise=pose_noise,
+                            rng=rng, options=options, progress=progress,
+                            decompose=decompose, decompose_options=decompose_options,
+                            cache_dir=cache_dir, fast=True)
+
+
+def _simulate_grasps(obj: GraspObject, gripper: ParallelJawGripper,
+                     grasps: Grasps | np.ndarray, *, protocol: str, friction: float,
+                     mass: float, force_limit: float, pose_noise: tuple[float, float],
+                     rng: int | np.random.Generator | None, options: SimOptions | None,
+                     progress: Callable[[int], None] | None, decompose: bool,
+                     decompose_options: dict[str, Any] | None, cache_dir: Any,
+                     fast: bool) -> PhysicsResults:
+    """:func:`simulate_grasps` with a choice of path: ``fast`` rolls the trials out in
+    batches (:mod:`meshgrasp.physics_batch`, when the installed MuJoCo has
+    ``mujoco.rollout``), else each trial is stepped from Python (the plain loop, which
+    ``benchmarks/physics.py`` keeps as the reference of the fast path's labels)."""
     poses, noise, options = _check_inputs(obj, gripper, grasps, protocol, friction, mass,
                                           force_limit, pose_noise, options)
     obj = simulation_object(obj, decompose=decompose, decompose_options=decompose_options,
@@ -427,12 +453,17 @@ def simulate_grasps(obj: GraspObject, gripper: ParallelJawGripper,
     trial = make_trial(obj, gripper, protocol=protocol, friction=friction, mass=mass,
                        force_limit=force_limit, options=options)
     n = len(poses)
+    noisy = _noisy_poses(poses, noise, generator) if n and max(noise) > 0 else poses
+    if fast and n and physics_batch.available():
+        held, drift, rotation, loss, contacts = physics_batch.run_batched(trial, noisy,
+                                                                          progress)
+        return PhysicsResults(held=held, drift=drift, rotation=rotation, time_of_loss=loss,
+                              contacts=contacts, protocol=protocol)
     held = np.zeros(n, dtype=bool)
     drift = np.full(n, np.nan)
     rotation = np.full(n, np.nan)
     loss = np.full(n, np.nan)
     contacts = np.zeros((n, 2), dtype=np.int64)
-    noisy = _noisy_poses(poses, noise, generator) if n and max(noise) > 0 else poses
     for i in range(n):
         held[i], drift[i], rotation[i], loss[i], contacts[i] = trial.run(noisy[i])
         if progress is not None:
