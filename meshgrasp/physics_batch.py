@@ -170,24 +170,39 @@ def _place_states(trial: _Trial, layout: _Layout, hands: np.ndarray) -> np.ndarr
 def _controls(trial: _Trial, layout: _Layout, hands: np.ndarray, seg: Any,
               start: int, stop: int) -> np.ndarray:
     """Controls (b, stop - start, ncontrol) of steps ``start:stop`` of segment ``seg``
-    (the mocap path about each grasp centre and the load, as ``_Trial.run`` sets them)."""
-    from meshgrasp.physics import _quat_wxyz, _rotvecs_to_matrices
+    (the mocap path about each grasp centre and the load, as ``_Trial.run`` sets them:
+    the hand turned by the step's rotation about the grasp centre, then shifted)."""
+    from meshgrasp.physics import _quat_wxyz
 
     b, s = len(hands), stop - start
     control = np.zeros((b, s, layout.ncontrol))
     control[:, :, :len(layout.ctrl)] = layout.ctrl
     control[:, :, layout.xfrc:layout.xfrc + 3] = seg.load[start:stop] * trial.weight
-    steps = _rotvecs_to_matrices(seg.rotation[start:stop])  # (s, 3, 3), hand frame
-    for i, hand in enumerate(hands):
-        rot = hand[:3, :3]
-        tcp = rot @ trial.tcp
-        rots = rot @ steps @ rot.T
-        shift = seg.translation[start:stop] @ rot.T if seg.hand_frame else \
-            seg.translation[start:stop]
-        control[i, :, layout.mocap_pos:layout.mocap_pos + 3] = (
-            hand[:3, 3] + tcp + shift - np.einsum("sij,j->si", rots, tcp))
-        control[i, :, layout.mocap_quat:layout.mocap_quat + 4] = _quat_wxyz(rots @ rot)
+    rot = hands[:, :3, :3]  # (b, 3, 3) world-from-hand at the closed grasp
+    tcp = rot @ trial.tcp  # (b, 3) base to grasp centre, world frame
+    turn = _rotvec_quats(seg.rotation[start:stop])  # (s, 4), hand frame
+    # rot R_s rot^T (rot tcp) = rot R_s tcp: the centre's offset after the turn.
+    turned = np.einsum("bij,sj->bsi", rot, _rotate(turn, trial.tcp))
+    shift = seg.translation[start:stop]
+    shift = np.einsum("bij,sj->bsi", rot, shift) if seg.hand_frame else shift[None]
+    control[:, :, layout.mocap_pos:layout.mocap_pos + 3] = (
+        (hands[:, :3, 3] + tcp)[:, None] + shift - turned)
+    control[:, :, layout.mocap_quat:layout.mocap_quat + 4] = _quat_mul(
+        _quat_wxyz(rot)[:, None], turn[None])  # rot R_s rot^T rot = rot R_s
     return control
+
+
+def _rotvec_quats(v: np.ndarray) -> np.ndarray:
+    """Unit quaternions (s, 4), w x y z, of rotation vectors (s, 3)."""
+    angle = np.linalg.norm(v, axis=-1)
+    half = angle / 2
+    scale = np.where(angle > 1e-12, np.sin(half) / np.where(angle > 1e-12, angle, 1.0), 0.5)
+    return np.concatenate([np.cos(half)[:, None], v * scale[:, None]], axis=-1)
+
+
+def _rotate(q: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """Vector ``v`` (3,) rotated by each quaternion (s, 4): (s, 3)."""
+    return np.einsum("sij,j->si", _quat_matrix(q), v)
 
 
 def _still(layout: _Layout, hands: np.ndarray, steps: int) -> np.ndarray:
