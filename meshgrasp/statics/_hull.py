@@ -102,7 +102,7 @@ def _misses(eq: np.ndarray, points: np.ndarray, every: bool) -> bool:
         return True
     if not every and len(eq) > _CHECKED_FACETS:
         eq = eq[np.argpartition(eq[:, -1], -_CHECKED_FACETS)[-_CHECKED_FACETS:]]
-    scale = max(float(np.abs(points).max(initial=0.0)), np.finfo(float).tiny)
+    scale = max(float(np.abs(points).max(initial=0.0)), float(np.finfo(float).tiny))
     worst = float(((eq[:, :-1] @ points.T).max(axis=1) + eq[:, -1]).max())
     return worst > HULL_MISS_TOL * scale
 
@@ -199,7 +199,7 @@ def _polish(a: np.ndarray, b: np.ndarray, points: np.ndarray) -> None:
     lower. Every value is still ``max_k a . p_k`` of a unit ``a``, so still honest.
     """
     K, d = points.shape
-    scale = max(float(np.abs(points).max(initial=0.0)), np.finfo(float).tiny)
+    scale = max(float(np.abs(points).max(initial=0.0)), float(np.finfo(float).tiny))
     lowest = np.argsort(b)[:_POLISH_FACETS]
     for f in lowest:
         gap = b[f] - points @ a[f]

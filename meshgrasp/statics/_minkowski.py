@@ -357,7 +357,7 @@ def local_rows(Wc: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray] | No
         When the set is too thin to triangulate (:func:`meshgrasp.statics._hull.facets`).
     """
     U, s, _ = np.linalg.svd(Wc, full_matrices=False)
-    k = int((s > _RANK_TOL * max(float(s[0]), np.finfo(float).tiny)).sum())
+    k = int((s > _RANK_TOL * max(float(s[0]), float(np.finfo(float).tiny))).sum())
     basis = U[:, :k]
     if k == 0:
         return basis, np.zeros((0, 0)), np.zeros(0)

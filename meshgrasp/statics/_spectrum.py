@@ -88,10 +88,9 @@ class _Spectrum:
         # gamma_K || sum_j |W_ij| || <= gamma_K sqrt(K) ||W||_F (||W||_F from s, with room
         # for its own error), underflow in the product, and sqrt(d tiny) for the squares
         # of a residual below ~1e-154, which underflow.
-        self.delta_floor = (_dot_error(K) * math.sqrt(K) * (1.0 + slack) * frob
-                            + math.sqrt(d * _TINY) + K * _TINY)
-        if b == 1:
-            self.delta_floor = np.array([self.delta_floor])
+        delta = (_dot_error(K) * math.sqrt(K) * (1.0 + slack) * frob
+                 + math.sqrt(d * _TINY) + K * _TINY)
+        self.delta_floor = np.atleast_1d(np.asarray(delta, dtype=np.float64))
 
     def take(self, idx: np.ndarray, names: tuple[str, ...] = __slots__) -> _Spectrum:
         """The grasps ``idx``; only the attributes ``names`` are copied (the rest None)."""
