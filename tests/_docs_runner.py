@@ -20,16 +20,24 @@ between) is what that block prints, and is checked with :func:`output_mismatch`:
    (paths, host names);
 3. the shown lines must appear in the output in the same order; the output may have
    other lines between them (a document may show part of what a command prints).
+
+In a Python block, an expression statement whose last line ends in a comment that starts
+with ``True``, ``False`` or a number (``mg.epsilon_quality(W)  # 0.0574``) shows its value:
+it must be that boolean, or round to that number at the decimals shown
+(:func:`value_mismatch`).
 """
 
 from __future__ import annotations
 
+import ast
+import io
 import json
 import os
 import re
 import subprocess
 import sys
 import tempfile
+import tokenize
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -40,6 +48,7 @@ MARKER = re.compile(r"^<!--\s*docs-test:\s*(?P<what>skip|output of)\s*(?P<arg>.*
 FENCE = re.compile(r"^```(?P<lang>[\w+-]*)\s*$")
 #: lines of output that are not compared (rule 1)
 UNCHECKED_PREFIXES = ("seconds",)
+SHOWN_VALUE = re.compile(r"#\s*(?P<value>True|False|[-+]?\d+(?:\.\d+)?(?:e[-+]?\d+)?)(?![\w.])")
 
 
 @dataclass
@@ -154,18 +163,58 @@ def output_mismatch(expected: str, actual: str) -> str | None:
     return None
 
 
+def shown_values(code: str) -> dict[int, str]:
+    """Line (1-based, in ``code``) of each top-level expression statement -> the value its
+    trailing comment shows (see the module docstring)."""
+    comments = {tok.start[0]: tok.string
+                for tok in tokenize.generate_tokens(io.StringIO(code).readline)
+                if tok.type == tokenize.COMMENT}
+    shown = {}
+    for node in ast.parse(code).body:
+        m = SHOWN_VALUE.match(comments.get(node.end_lineno or 0, ""))
+        if isinstance(node, ast.Expr) and m:
+            shown[node.lineno] = m["value"]
+    return shown
+
+
+def value_mismatch(shown: str, value: object) -> str | None:
+    """None when ``value`` is what the comment shows: the same boolean, or a number that
+    rounds to ``shown`` at its decimals (0.0574: within 0.00005)."""
+    if shown in ("True", "False"):
+        ok = isinstance(value, bool) and value == (shown == "True")
+    elif isinstance(value, bool) or not isinstance(value, int | float):
+        ok = False
+    else:
+        mantissa = shown.lower().split("e")[0]
+        decimals = len(mantissa.split(".")[1]) if "." in mantissa else 0
+        exponent = int(shown.lower().split("e")[1]) if "e" in shown.lower() else 0
+        ok = abs(value - float(shown)) <= 0.5 * 10.0 ** (exponent - decimals) * (1 + 1e-9)
+    return None if ok else f"shows {shown}, the value is {value!r}"
+
+
 _DRIVER = r"""
-import contextlib, io, json, sys, traceback
+import ast, contextlib, io, json, sys, traceback
 namespace = {"__name__": "__main__"}
 reply = sys.stdout
+def plain(value):
+    if hasattr(value, "item") and getattr(value, "size", 0) == 1:
+        value = value.item()  # a numpy scalar or one-element array
+    return value if isinstance(value, (bool, int, float)) else repr(value)
+
 for request in sys.stdin:
     block = json.loads(request)
     printed = io.StringIO()
-    result = {"ok": True}
+    result = {"ok": True, "values": {}}
+    shown = {int(k): v for k, v in block["shown"].items()}
     try:
-        code = compile("\n" * (block["line"] - 1) + block["code"], block["doc"], "exec")
+        tree = ast.parse("\n" * (block["line"] - 1) + block["code"], block["doc"])
         with contextlib.redirect_stdout(printed):
-            exec(code, namespace)
+            for node in tree.body:
+                if node.lineno - block["line"] + 1 in shown:
+                    expr = compile(ast.Expression(node.value), block["doc"], "eval")
+                    result["values"][node.lineno] = plain(eval(expr, namespace))
+                else:
+                    exec(compile(ast.Module([node], []), block["doc"], "exec"), namespace)
     except BaseException:
         result = {"ok": False, "error": traceback.format_exc()}
     result["stdout"] = printed.getvalue()
@@ -200,26 +249,27 @@ class DocRun:
             return False, f"{out}\n(stopped after {self.timeout:.0f} s)"
         return proc.returncode == 0, proc.stdout
 
-    def python(self, block: Block) -> tuple[bool, str]:
+    def python(self, block: Block) -> tuple[bool, str, dict[int, object]]:
         """Run a Python block in the document's interpreter; (succeeded, what it printed
-        or the traceback)."""
+        or the traceback, the values of the lines that show one, by document line)."""
         if self._python is None:
             self._python = subprocess.Popen(
                 [sys.executable, "-c", _DRIVER], cwd=self.folder, env=self.env, text=True,
                 stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=self._stderr)
         assert self._python.stdin is not None and self._python.stdout is not None
         self._python.stdin.write(json.dumps(
-            {"doc": block.doc, "line": block.line, "code": block.code}) + "\n")
+            {"doc": block.doc, "line": block.line, "code": block.code,
+             "shown": shown_values(block.code)}) + "\n")
         self._python.stdin.flush()
         reply = self._python.stdout.readline()
         if not reply:
             self._python.wait()
             self._stderr.seek(0)
-            return False, "the interpreter died:\n" + self._stderr.read()[-4000:]
+            return False, "the interpreter died:\n" + self._stderr.read()[-4000:], {}
         result = json.loads(reply)
         if result["ok"]:
-            return True, result["stdout"]
-        return False, result["stdout"] + result["error"]
+            return True, result["stdout"], {int(k): v for k, v in result["values"].items()}
+        return False, result["stdout"] + result["error"], {}
 
     def close(self) -> None:
         if self._python is not None:
@@ -247,16 +297,22 @@ def run_document(path: Path, folder: Path, bin_dir: Path, timeout: float = 300.0
         for block in blocks:
             if not block.runs:
                 continue
+            values: dict[int, object] = {}
             if block.command is not None:
                 ok, out = run.shell(block.command)
             elif block.lang in SHELL:
                 ok, out = run.shell(block.code)
             else:
-                ok, out = run.python(block)
+                ok, out, values = run.python(block)
             if not ok:
                 problems.append(f"{block.name} ({block.lang or 'output'}) failed:\n"
                                 f"{block.command or block.code}\n{out[-6000:]}")
                 break
+            shown = shown_values(block.code) if block.lang in PYTHON else {}
+            for line, value in values.items():
+                wrong = value_mismatch(shown[line - block.line + 1], value)
+                if wrong:
+                    problems.append(f"{block.doc}:{line}: {wrong}")
             if block.expected is not None:
                 wrong = output_mismatch(block.expected.code, out)
                 if wrong:

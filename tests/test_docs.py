@@ -9,7 +9,15 @@ import sys
 from pathlib import Path
 
 import pytest
-from _docs_runner import SHELL, Block, output_mismatch, parse, run_document
+from _docs_runner import (
+    SHELL,
+    Block,
+    output_mismatch,
+    parse,
+    run_document,
+    shown_values,
+    value_mismatch,
+)
 
 ROOT = Path(__file__).resolve().parents[1]
 DOCS = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
@@ -65,6 +73,27 @@ def test_output_rule_skips_timings_matches_ellipsis_and_keeps_order():
     assert "c 3" in output_mismatch(shown, "a 1 2\nwrote /x.h5\nc 4\n")
     assert "a 1 2" in output_mismatch(shown, "c 3\nwrote /x.h5\na 1 2\n")  # order
     assert output_mismatch(shown, "a 1 2\nwrote /x.h5\nc 3 \n") is None
+
+
+def test_a_comment_shows_the_value_of_its_expression_statement():
+    code = ("x = 1  # 2\nf(x)        # True   (a note)\ng(1,\n  2)  # -0.0574 (why)\n"
+            "h()  # (10, 4, 4)\nk()  # 3 cones\n")
+    assert shown_values(code) == {2: "True", 3: "-0.0574", 6: "3"}
+    assert value_mismatch("0.0574", 0.05741) is None
+    assert value_mismatch("0.0574", 0.05746) is not None
+    assert value_mismatch("True", True) is None and value_mismatch("True", 1) is not None
+    assert value_mismatch("3", 3.4) is None and value_mismatch("3", "3") is not None
+    assert value_mismatch("1e-3", 0.00104) is None and value_mismatch("1e-3", 0.0016)
+
+
+def test_runner_checks_shown_values(tmp_path):
+    doc = tmp_path / "t.md"
+    doc.write_text("```python\nimport numpy as np\nnp.float64(0.25)   # 0.25\n"
+                   "np.bool_(True)  # False\nprint('after')\n```\n\n```\nafter\n```\n")
+    folder = tmp_path / "run"
+    folder.mkdir()
+    problems = run_document(doc, folder, Path(sys.executable).parent, timeout=60)
+    assert problems == ["t.md:4: shows False, the value is True"]
 
 
 def test_runner_reports_a_failing_block_and_a_wrong_number(tmp_path):
