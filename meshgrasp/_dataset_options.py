@@ -79,6 +79,11 @@ class GenerateOptions:
         With ``physics``: simulate non-convex objects as their convex hull instead (a
         warning names how much of the hull each fills); stored in the parameters only
         when True.
+    physics_trials : int
+        With ``physics``: trials per grasp, each with its own pose-noise draw, 1 to 100
+        (:func:`meshgrasp.physics_labels.simulate_trials`): the label is the first, the
+        ``physics_held_fraction`` column the share that held; stored in the parameters
+        only when more than 1.
     metrics : str or sequence of str, optional
         Extra quality columns, any of ``"robust"``, ``"resistance"``, ``"linf"`` (or one
         comma-separated string): :mod:`meshgrasp.metric_columns` (antipodal only); stored
@@ -132,6 +137,7 @@ class GenerateOptions:
     density: float | None = None
     physics: str | None = None
     physics_hull: bool = False
+    physics_trials: int = 1
     metrics: str | Sequence[str] | None = None
     mesh_root: str | os.PathLike | None = None
     # How the run goes (no file changes with them)
@@ -201,6 +207,15 @@ class GenerateOptions:
         if self.physics_hull and self.physics is None:
             raise ValueError("physics_hull is about the physics check: give physics too "
                              "(--hull needs --physics)")
+        from meshgrasp.physics_protocols import MAX_TRIALS
+
+        if isinstance(self.physics_trials, bool) or not isinstance(self.physics_trials, int) \
+                or not 1 <= self.physics_trials <= MAX_TRIALS:
+            raise ValueError(f"physics_trials must be an int from 1 to {MAX_TRIALS}, got "
+                             f"{self.physics_trials!r}")
+        if self.physics_trials > 1 and self.physics is None:
+            raise ValueError("physics_trials is about the physics check: give physics too "
+                             "(--physics-trials needs --physics)")
         if self.mesh_root is not None:
             root = pathlib.Path(self.mesh_root)
             if not root.is_dir():
@@ -235,6 +250,8 @@ class GenerateOptions:
             params["success_source"] = f"mujoco:{self.physics}"  # the manifest's label
             if self.physics_hull:
                 params["physics_hull"] = True
+            if self.physics_trials > 1:
+                params["physics_trials"] = self.physics_trials
         # Round-trip through JSON so comparisons with stored params see the same types.
         return json.loads(json_dumps(params))
 

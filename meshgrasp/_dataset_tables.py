@@ -60,6 +60,12 @@ def load(out_dir: str | os.PathLike) -> dict[str, Any]:
         physics check ran), ``epsilon`` (N,) float, ``contacts`` (N, k, 3), ``normals``
         (N, k, 3) and, for jaw grasps, ``pose`` (N, 4, 4) (object from gripper BASE;
         ``tcp_offset`` (N,) along its +z to the grasp centre) and ``width`` (N,), metres.
+        Where a physics check ran (``generate --physics``, ``simulate``), its columns too
+        (:mod:`meshgrasp.physics_labels`): ``physics_held`` (N,) bool (the verdict),
+        ``physics_held_fraction`` (N,) float (the share of the trials that held),
+        ``physics_drift`` (N,) m, ``physics_rotation`` (N,) rad,
+        ``physics_time_of_loss`` (N,) s and ``physics_contacts`` (N, 2) int; rows of a
+        file that holds no physics labels have held False, NaN and contacts -1.
         A dataset with no grasps yet (no finished object, or none with grasps) gives the
         same columns with N = 0.
 
@@ -83,7 +89,10 @@ def load(out_dir: str | os.PathLike) -> dict[str, Any]:
     out = pathlib.Path(out_dir)
     parts: dict[str, list[np.ndarray]] = {}
     manifest, finished = _finished_files(out)
-    for key, path in finished:
+    physics = [_physics_columns(path) for _, path in finished]
+    simulated = bool(manifest["params"].get("physics")) or any(c is not None
+                                                               for c in physics)
+    for (key, path), phys in zip(finished, physics, strict=True):
         gf = read_grasp_file(path)
         g, n = gf.grasps, len(gf.grasps)
         success = g.force_closure if gf.success is None else gf.success
@@ -100,13 +109,48 @@ def load(out_dir: str | os.PathLike) -> dict[str, Any]:
             from meshgrasp.metric_columns import read_metric_columns
 
             cols.update(read_metric_columns(path))
+        if simulated:
+            cols.update(phys if phys is not None and len(phys["physics_held"]) == n
+                        else _no_physics(n))
         for name, col in cols.items():
             parts.setdefault(name, []).append(col)
     if not parts:  # nothing finished yet (or every object failed): no rows, same columns
-        return _empty_table(manifest["params"])
+        table = _empty_table(manifest["params"])
+        return {**table, **_no_physics(0)} if simulated else table
     table = {name: np.concatenate(cols) for name, cols in parts.items()}
     table["object"] = table["object"].astype(str)
     return table
+
+
+#: The physics columns of :func:`load` (``grasps/qualities/<name>`` in a grasp file).
+PHYSICS_COLUMNS = ("physics_held", "physics_held_fraction", "physics_drift",
+                   "physics_rotation", "physics_time_of_loss", "physics_contacts")
+
+
+def _physics_columns(path: pathlib.Path) -> dict[str, Any] | None:
+    """The physics columns of one grasp file, or None when it holds no physics labels;
+    ``physics_held_fraction`` of labels written before it existed is the verdict."""
+    import h5py
+    import numpy as np
+
+    with h5py.File(path, "r") as f:
+        q = f.get("grasps/qualities")
+        if q is None or "physics_held" not in q:
+            return None
+        cols = {c: q[c][()] for c in PHYSICS_COLUMNS if c in q}
+    cols["physics_held"] = np.asarray(cols["physics_held"], dtype=bool)
+    cols.setdefault("physics_held_fraction", cols["physics_held"].astype(np.float64))
+    n = len(cols["physics_held"])
+    return {c: cols.get(c, _no_physics(n)[c]) for c in PHYSICS_COLUMNS}
+
+
+def _no_physics(n: int) -> dict[str, Any]:
+    """Physics columns of ``n`` rows without labels: held False, NaN, contacts -1."""
+    import numpy as np
+
+    return {"physics_held": np.zeros(n, dtype=bool),
+            **{c: np.full(n, np.nan) for c in PHYSICS_COLUMNS[1:5]},
+            "physics_contacts": np.full((n, 2), -1, dtype=np.int64)}
 
 
 def contact_pair_ids(contacts: Any) -> Any:
@@ -179,7 +223,8 @@ def export_parquet(out_dir: str | os.PathLike, path: str | os.PathLike, *,
     """Write every grasp of a dataset to one Parquet file (for pandas, polars, DuckDB).
 
     Columns are those of :func:`load`; ``pose`` (row-major 4 x 4), ``contacts`` and
-    ``normals`` (k x 3, row-major) are fixed-size lists of float64 (``pose`` has 16;
+    ``normals`` (k x 3, row-major) and ``physics_contacts`` (2) are fixed-size lists of
+    float64 (``pose`` has 16;
     DuckDB reads them as ``DOUBLE[16]`` arrays). The file's key-value metadata holds
     ``meshgrasp:frame`` (what ``pose`` maps), ``meshgrasp:units``, ``meshgrasp:gripper``
     (JSON), ``meshgrasp:mesh_root`` (the folder the meshes were found under),

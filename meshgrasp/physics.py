@@ -95,6 +95,10 @@ class PhysicsResults:
         end of the trial (of the last segment).
     protocol : str
         The protocol's name.
+    held_fraction : (n,) float64 in [0, 1], optional
+        The share of several trials of each grasp (other pose-noise draws) that held,
+        where they were run (:func:`meshgrasp.physics_labels.simulate_trials`); None for
+        one trial, whose fraction is ``held`` as 0 or 1 (:attr:`fraction`).
     """
 
     held: np.ndarray
@@ -103,9 +107,17 @@ class PhysicsResults:
     time_of_loss: np.ndarray
     contacts: np.ndarray
     protocol: str
+    held_fraction: np.ndarray | None = None
 
     def __len__(self) -> int:
         return len(self.held)
+
+    @property
+    def fraction(self) -> np.ndarray:
+        """(n,) float64: ``held_fraction``, or ``held`` as 0.0 / 1.0 after one trial."""
+        if self.held_fraction is None:
+            return self.held.astype(np.float64)
+        return np.asarray(self.held_fraction, dtype=np.float64)
 
     @property
     def source(self) -> str:

@@ -8,14 +8,17 @@ Layout added to a grasp file (:mod:`meshgrasp.graspfile`) by :func:`write_physic
                                                ``source`` = ``"mujoco:<protocol>"``;
                                                only where it is absent or meshgrasp's
                                                (has a ``source``): FleX's stays
-``grasps/qualities/physics_held``              (n,) bool
+``grasps/qualities/physics_held``              (n,) bool: the verdict (the first trial)
+``grasps/qualities/physics_held_fraction``     (n,) float64 in [0, 1]: the share of the
+                                               ``trials`` (pose-noise draws) that held;
+                                               the verdict as 0 / 1 after one trial
 ``grasps/qualities/physics_drift``             (n,) float64, metres
 ``grasps/qualities/physics_rotation``          (n,) float64, radians
 ``grasps/qualities/physics_time_of_loss``      (n,) float64, seconds (NaN: held)
 ``grasps/qualities/physics_contacts``          (n, 2) int64, per finger at the end
 ``grasps/qualities`` attr ``physics_params``   JSON of the settings (protocol, friction,
                                                mass, force limit, noise, seed, solver,
-                                               convex parts or hull)
+                                               convex parts or hull, trials when > 1)
 =============================================  ==========================================
 
 Files of both layouts are labelled: meshgrasp's own grasp files and ACRONYM's
@@ -52,16 +55,17 @@ from meshgrasp.grasps import Grasps
 from meshgrasp.grippers import ParallelJawGripper, gripper_from_spec
 from meshgrasp.objects import load_object
 from meshgrasp.physics import PhysicsResults
+from meshgrasp.physics_protocols import MAX_TRIALS
 from meshgrasp.physics_scene import SimOptions
 
-__all__ = ["COLUMNS", "LABEL", "grasp_file_layout", "label_grasp_file", "label_params",
-           "physics_decompose_options", "read_physics_labels", "simulate_and_label",
-           "write_physics_labels"]
+__all__ = ["COLUMNS", "LABEL", "MAX_TRIALS", "grasp_file_layout", "label_grasp_file",
+           "label_params", "physics_decompose_options", "read_physics_labels",
+           "simulate_and_label", "simulate_trials", "write_physics_labels"]
 
 logger = logging.getLogger(__name__)
 
 LABEL = "grasps/qualities/flex/object_in_gripper"
-COLUMNS = ("held", "drift", "rotation", "time_of_loss", "contacts")
+COLUMNS = ("held", "held_fraction", "drift", "rotation", "time_of_loss", "contacts")
 
 
 def write_physics_labels(path: str | os.PathLike, results: PhysicsResults,
@@ -103,7 +107,9 @@ def write_physics_labels(path: str | os.PathLike, results: PhysicsResults,
             label = f.create_dataset(LABEL, data=results.held.astype(np.int64))
             label.attrs["source"] = results.source
         for column in COLUMNS:
-            q.create_dataset(f"physics_{column}", data=getattr(results, column))
+            data = results.fraction if column == "held_fraction" else getattr(results,
+                                                                               column)
+            q.create_dataset(f"physics_{column}", data=data)
         q.attrs["physics_params"] = text
     return path
 
@@ -117,8 +123,10 @@ def read_physics_labels(path: str | os.PathLike) -> tuple[PhysicsResults, dict] 
         if "physics_held" not in q or "physics_params" not in q.attrs:
             return None
         params = json.loads(q.attrs["physics_params"])
-        columns = {c: q[f"physics_{c}"][()] for c in COLUMNS}
+        columns = {c: q[f"physics_{c}"][()] for c in COLUMNS if f"physics_{c}" in q}
     columns["held"] = columns["held"].astype(bool)
+    if "held_fraction" in columns:  # labels written before it existed: one trial
+        columns["held_fraction"] = columns["held_fraction"].astype(np.float64)
     return PhysicsResults(protocol=params.get("protocol", ""), **columns), params
 
 
@@ -203,7 +211,7 @@ def label_grasp_file(path: str | os.PathLike, *, protocol: str = "shake",
                      seed: int = 0, key: str | None = None, mass: float | None = None,
                      force_limit: float | None = None, friction: float | None = None,
                      mesh_root: Any = None, overwrite: bool = False,
-                     hull: bool = False) -> dict[str, Any]:
+                     hull: bool = False, trials: int = 1) -> dict[str, Any]:
     """Simulate every grasp of one grasp file and store the labels in it.
 
     Parameters
@@ -230,6 +238,9 @@ def label_grasp_file(path: str | os.PathLike, *, protocol: str = "shake",
         Simulate a non-convex object as its convex hull (with a warning) instead of its
         convex parts (:func:`meshgrasp.physics.simulation_object`; the parts are the
         CoACD options the file was generated with, else the defaults).
+    trials : int
+        Trials per grasp, 1 to :data:`MAX_TRIALS` (:func:`simulate_trials`): the verdict is
+        the first, ``physics_held_fraction`` the share of them that held.
 
     Returns
     -------
@@ -260,7 +271,7 @@ def label_grasp_file(path: str | os.PathLike, *, protocol: str = "shake",
     options = physics_decompose_options(stored)
     params = label_params(protocol=protocol, seed=seed, key=key, friction=friction,
                           mass=mass, force_limit=force_limit, hull=hull,
-                          decompose_options=options)
+                          decompose_options=options, trials=trials)
     existing = read_physics_labels(path)
     if existing is not None and existing[1] == json.loads(json_dumps(params)) and not overwrite:
         return {"status": "skipped", "num_grasps": len(grasps),
@@ -273,10 +284,10 @@ def label_grasp_file(path: str | os.PathLike, *, protocol: str = "shake",
                       decompose_options=stored.get("decompose_options") or None,
                       name=info.get("name"))
     rng = np.random.default_rng(object_seed(int(seed), key))
-    results = physics.simulate_grasps(obj, gripper, grasps, protocol=protocol,
-                                      friction=friction, mass=params["mass"],
-                                      force_limit=params["force_limit"], rng=rng,
-                                      decompose=not hull, decompose_options=options or None)
+    results = simulate_trials(obj, gripper, grasps, trials=trials, protocol=protocol,
+                              friction=friction, mass=params["mass"],
+                              force_limit=params["force_limit"], rng=rng,
+                              decompose=not hull, decompose_options=options or None)
     write_physics_labels(path, results, params)
     return {"status": "done", "num_grasps": len(results), "num_held": int(results.held.sum()),
             "seconds": time.perf_counter() - start}
@@ -284,13 +295,17 @@ def label_grasp_file(path: str | os.PathLike, *, protocol: str = "shake",
 
 def label_params(*, protocol: str, seed: int, key: str, friction: float,
                  mass: float | None = None, force_limit: float | None = None,
-                 hull: bool = False, decompose_options: dict | None = None) -> dict:
+                 hull: bool = False, decompose_options: dict | None = None,
+                 trials: int = 1) -> dict:
     """The settings stored with a file's labels (defaults filled in, JSON types).
 
     ``collision`` says what the object collided as: ``"convex parts"`` (with the CoACD
     ``decompose_options`` used where the mesh is not convex) or ``"hull"``; labels made
     before it existed (on the hull, for every object) are simulated again on resume.
+    ``trials`` is stored only when it is more than one (labels of one trial, made before
+    it existed, stay current).
     """
+    trials = check_trials(trials)
     params = {"protocol": protocol, "seed": int(seed), "key": key, "friction": float(friction),
               "mass": physics.MASS if mass is None else float(mass),
               "force_limit": physics.FORCE_LIMIT if force_limit is None else float(force_limit),
@@ -299,25 +314,78 @@ def label_params(*, protocol: str, seed: int, key: str, friction: float,
               "collision": "hull" if hull else "convex parts"}
     if not hull:
         params["decompose_options"] = dict(decompose_options or {})
+    if trials > 1:
+        params["trials"] = trials
     return json.loads(json_dumps(params))
+
+
+def check_trials(trials: Any) -> int:
+    """``trials`` as an int from 1 to :data:`MAX_TRIALS`, else a ValueError naming it."""
+    if isinstance(trials, bool) or not isinstance(trials, int | np.integer) \
+            or not 1 <= trials <= MAX_TRIALS:
+        raise ValueError(f"trials must be an int from 1 to {MAX_TRIALS}, got {trials!r}")
+    return int(trials)
+
+
+def simulate_trials(obj: Any, gripper: Any, grasps: Any, *, trials: int = 1,
+                    rng: Any = None, **kwargs: Any) -> PhysicsResults:
+    """:func:`meshgrasp.physics.simulate_grasps` run ``trials`` times per grasp, each trial
+    with its own pose-noise draw, in one batch.
+
+    Parameters
+    ----------
+    obj, gripper, grasps
+        As :func:`meshgrasp.physics.simulate_grasps` (``grasps``: (n,) of them).
+    trials : int
+        Trials per grasp, 1 to :data:`MAX_TRIALS`.
+    rng : int, numpy.random.Generator or None
+        The pose noise's seed or generator. The first trial of each grasp gets exactly
+        the draw a single :func:`~meshgrasp.physics.simulate_grasps` call with this
+        ``rng`` gives it (a generator fills its draws in order), so its verdict is the
+        one-trial label.
+    **kwargs
+        The other keywords of :func:`~meshgrasp.physics.simulate_grasps`.
+
+    Returns
+    -------
+    PhysicsResults
+        The first trial's columns (the verdict), with ``held_fraction`` (n,) the share of
+        the ``trials`` that held when ``trials > 1``.
+    """
+    trials = check_trials(trials)
+    if trials == 1:
+        return physics.simulate_grasps(obj, gripper, grasps, rng=rng, **kwargs)
+    poses = grasps.poses if isinstance(grasps, Grasps) else np.asarray(grasps)
+    if poses.ndim == 2:
+        poses = poses[None]
+    n = len(poses)
+    every = physics.simulate_grasps(obj, gripper, np.tile(poses, (trials, 1, 1)), rng=rng,
+                                    **kwargs)
+    first = slice(0, n)
+    held = every.held.reshape(trials, n)
+    return PhysicsResults(held=every.held[first], drift=every.drift[first],
+                          rotation=every.rotation[first],
+                          time_of_loss=every.time_of_loss[first],
+                          contacts=every.contacts[first], protocol=every.protocol,
+                          held_fraction=held.mean(axis=0))
 
 
 def simulate_and_label(path: str | os.PathLike, obj: Any, gripper: Any, grasps: Any, *,
                        protocol: str, seed: int, key: str, friction: float,
                        hull: bool = False,
-                       decompose_options: dict | None = None) -> int:
+                       decompose_options: dict | None = None, trials: int = 1) -> int:
     """Simulate ``grasps`` of a loaded object and store the labels in ``path`` (as
     :func:`label_grasp_file` would, same settings: ``decompose_options`` are
     :func:`physics_decompose_options` of the generation parameters); returns the number
     held."""
     params = label_params(protocol=protocol, seed=seed, key=key, friction=friction,
-                          hull=hull, decompose_options=decompose_options)
-    results = physics.simulate_grasps(obj, gripper, grasps, protocol=protocol,
-                                      friction=friction, mass=params["mass"],
-                                      force_limit=params["force_limit"],
-                                      rng=np.random.default_rng(object_seed(seed, key)),
-                                      decompose=not hull,
-                                      decompose_options=decompose_options or None)
+                          hull=hull, decompose_options=decompose_options, trials=trials)
+    results = simulate_trials(obj, gripper, grasps, trials=trials, protocol=protocol,
+                              friction=friction, mass=params["mass"],
+                              force_limit=params["force_limit"],
+                              rng=np.random.default_rng(object_seed(seed, key)),
+                              decompose=not hull,
+                              decompose_options=decompose_options or None)
     write_physics_labels(path, results, params)
     return int(results.held.sum())
 

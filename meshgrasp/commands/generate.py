@@ -143,6 +143,10 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
                    " see `meshgrasp simulate --help`)")
     p.add_argument("--protocol", choices=("shake", "tug", "six-directions"), default="shake",
                    help="physics protocol with --physics (default: shake)")
+    p.add_argument("--physics-trials", type=int, default=1, metavar="K",
+                   help="with --physics: trials per grasp, each with its own pose noise, 1 "
+                   "to 100 (default: 1); the label is the first, physics_held_fraction the "
+                   "share that held")
     p.add_argument("--hull", action="store_true",
                    help="with --physics: simulate non-convex objects as their convex hull "
                    "(warns with how much of it each fills) instead of their convex parts "
@@ -194,6 +198,7 @@ def run(args: argparse.Namespace) -> int:
                        overwrite=args.overwrite, progress=not args.no_progress,
                        physics=args.protocol if args.physics else None,
                        physics_hull=bool(args.hull),
+                       physics_trials=args.physics_trials,
                        metrics=args.metrics)
     print(summary.table())
     print(f"dataset: {summary.out_dir}")

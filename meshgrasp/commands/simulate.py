@@ -16,7 +16,7 @@ Simulate every grasp of a dataset folder (DIR/grasps/**/*.h5) or of one grasp fi
 MuJoCo (pip install 'meshgrasp[physics]') and add the labels to each file, beside the
 analytic scores:
 
-  grasps/qualities/physics_{held,drift,rotation,time_of_loss,contacts}
+  grasps/qualities/physics_{held,held_fraction,drift,rotation,time_of_loss,contacts}
   grasps/qualities/flex/object_in_gripper   1 = held (where ACRONYM's loader reads it),
                                             attr source = "mujoco:<protocol>"; never
                                             over a label meshgrasp did not write
@@ -30,6 +30,11 @@ generated with (generate --decompose), else CoACD's with the default options, ca
 on disk (the first run on an object takes seconds). --hull simulates the convex hull
 instead and warns with how much of it the mesh fills (a mug fills a quarter of it:
 grasps into its cavity start inside the hull and fail).
+
+--trials K runs K trials of each grasp, each with its own pose-noise draw: the label
+(physics_held) is the first, whose draw is the one a single trial gets, and
+physics_held_fraction the share of the K that held (a soft label for training; 0 or 1
+with one trial). dataset load() and export --parquet read both.
 
 Each file is rewritten atomically. Run the same command again to resume: files that
 already hold labels made with the same settings are skipped. When the files belong to a
@@ -48,6 +53,7 @@ Examples:
   meshgrasp generate assets/ --out data/ --grasps-per-object 50
   meshgrasp simulate data/ --workers 2
   meshgrasp simulate data/grasps/mug.h5 --protocol six-directions
+  meshgrasp simulate data/ --trials 5                      # soft labels over 5 draws
   meshgrasp simulate acronym/grasps/ --mesh-root acronym/    # ACRONYM's files
 """
 
@@ -62,6 +68,9 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
                    help="a dataset folder (from generate) or one grasp file (.h5)")
     p.add_argument("--protocol", choices=PROTOCOLS, default="shake",
                    help="what happens after the fingers close (default: shake)")
+    p.add_argument("--trials", type=int, default=1, metavar="K",
+                   help="trials per grasp, each with its own pose noise, 1 to 100 (default: "
+                   "1); the label is the first, physics_held_fraction the share that held")
     p.add_argument("--workers", type=int, default=1, metavar="WORKERS",
                    help="worker processes, 1 to 256 (default: 1)")
     p.add_argument("--seed", type=int, default=0, metavar="SEED",
@@ -127,7 +136,7 @@ def run(args: argparse.Namespace) -> int:
     from meshgrasp import executors
     from meshgrasp._checks import check_int, check_positive
     from meshgrasp._dataset_folder import _folder_lock
-    from meshgrasp.physics_labels import dataset_folder, update_manifest
+    from meshgrasp.physics_labels import check_trials, dataset_folder, update_manifest
 
     from meshgrasp.limits import MAX_WORKERS
 
@@ -143,7 +152,8 @@ def run(args: argparse.Namespace) -> int:
     files = find_grasp_files(args.source)
     options = {"protocol": args.protocol, "seed": seed, "mass": args.mass,
                "force_limit": args.force_limit, "mesh_root": args.mesh_root,
-               "overwrite": bool(args.overwrite), "hull": bool(args.hull)}
+               "overwrite": bool(args.overwrite), "hull": bool(args.hull),
+               "trials": check_trials(args.trials)}
     tasks = [_Task(str(path), key, options) for path, key in files]
     results: list[dict] = []
 
