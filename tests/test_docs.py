@@ -37,10 +37,19 @@ def test_every_code_block_runs_or_says_why_not(path):
             assert len(block.skip) > 5, f"{block.name}: say why it is skipped"
 
 
-def test_skipped_blocks_are_few():
-    skipped = [b.name for path in DOCS for b in _blocks(path) if b.skip is not None]
-    ran = [b.name for path in DOCS for b in _blocks(path) if b.runs]
-    assert len(skipped) <= len(ran) // 2, skipped
+#: every block that does not run in CI, by document and reason: a new one is added here
+SKIPPED = [
+    ("README.md", "installs into a new virtualenv and runs the whole suite: CI does both"),
+    ("README.md", "installs the bench and objectsets extras; the benchmarks run for minutes"),
+    ("physics.md", "needs ACRONYM's grasp files and ShapeNet meshes, not in this repository"),
+    ("viewing.md", "opens a viewer window, needs a display or a running viewer"),
+    ("viewing.md", "installs a system package; the headless viewer renders for seconds"),
+]
+
+
+def test_the_skipped_blocks_are_the_listed_few():
+    skipped = [(b.doc, b.skip) for path in DOCS for b in _blocks(path) if b.skip is not None]
+    assert skipped == SKIPPED
 
 
 def test_output_block_after_a_code_block_is_its_output():
