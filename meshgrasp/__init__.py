@@ -4,7 +4,9 @@ The public API is declared once, in ``_EXPORTS`` below: ``__all__`` and the lazy
 derive from it, and ``tests/test_package.py`` checks that the ``TYPE_CHECKING`` imports
 (what type checkers and IDEs read) list the same names from the same modules. Names are
 imported on first use, so ``import meshgrasp`` stays cheap and has no side effects (no
-trimesh, fcl, rerun or coacd import until needed).
+trimesh, fcl, rerun or coacd import until needed). Submodules are reached the same way:
+``meshgrasp.dataset.load`` and ``meshgrasp.graspfile.read_qualities`` work after a plain
+``import meshgrasp``.
 """
 
 from __future__ import annotations
