@@ -35,19 +35,83 @@ def dask_client(scheduler: Any, workers: int) -> tuple[Any, list[Any]]:
     if isinstance(scheduler, distributed.Client):
         return scheduler, []
     if scheduler is None:
-        # The scheduler always serves HTTP: on a random port, not 8787 (maybe taken).
-        cluster = distributed.LocalCluster(n_workers=workers, threads_per_worker=1,
-                                           processes=True, dashboard_address=":0")
-        client = distributed.Client(cluster)
+        client, cluster = _local_cluster(distributed, workers)
         return client, [client, cluster]
     client = distributed.Client(scheduler)
     return client, [client]
 
 
+def _local_cluster(distributed: Any, workers: int) -> tuple[Any, Any]:
+    """A local cluster of ``workers`` single-threaded processes and its client, whose
+    worker processes ignore SIGINT.
+
+    Ctrl-C reaches the whole process group: this process stops the run and closes the
+    cluster, so a worker must not also stop on its own, with KeyboardInterrupt and
+    CancelledError tracebacks from its event loop. An ignored signal stays ignored across
+    exec (and Python then installs no KeyboardInterrupt handler, nor does asyncio's
+    runner), so SIGINT is ignored here while the worker processes are spawned: the
+    cluster starts in a helper thread, and this (main) thread restores its handler as soon
+    as the ``workers`` processes exist, long before they have imported and connected. A
+    Ctrl-C after that stops the start (the cluster is closed again); one in the moment of
+    spawning is lost. Off the main thread the cluster starts as is.
+    """
+    import multiprocessing
+    import signal
+    import threading
+    import time
+
+    def start() -> tuple[Any, Any]:
+        # The scheduler always serves HTTP: on a random port, not 8787 (maybe taken).
+        cluster = distributed.LocalCluster(n_workers=workers, threads_per_worker=1,
+                                           processes=True, dashboard_address=":0")
+        try:
+            return distributed.Client(cluster), cluster
+        except BaseException:
+            cluster.close()
+            raise
+
+    if threading.current_thread() is not threading.main_thread():
+        return start()
+    result: list[Any] = []
+
+    def run() -> None:
+        try:
+            result.append(start())
+        except BaseException as exc:  # noqa: BLE001 - handed to the main thread
+            result.append(exc)
+
+    before = {p.pid for p in multiprocessing.active_children()}
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    starter = threading.Thread(target=run, name="meshgrasp-dask-start", daemon=True)
+    try:
+        starter.start()
+        while starter.is_alive() and len(
+                {p.pid for p in multiprocessing.active_children()} - before) < workers:
+            time.sleep(0.01)
+    finally:
+        signal.signal(signal.SIGINT, previous)
+    try:
+        while starter.is_alive():
+            starter.join(0.1)
+    except BaseException:  # Ctrl-C while the workers connect: close what was started
+        starter.join()
+        if result and not isinstance(result[0], BaseException):
+            for item in result[0]:
+                with contextlib.suppress(Exception):
+                    item.close()
+        raise
+    if isinstance(result[0], BaseException):
+        raise result[0]
+    return result[0]
+
+
 @contextlib.contextmanager
-def quiet_distributed() -> Iterator[None]:
-    """``distributed``'s INFO messages (dozens per local cluster) silenced in the block,
-    unless the root logger is at DEBUG; its level is restored afterwards."""
+def quiet_distributed(level: int = logging.WARNING) -> Iterator[None]:
+    """``distributed``'s messages below ``level`` (INFO: dozens per local cluster)
+    silenced in the block, unless the root logger is at DEBUG; its level is restored
+    afterwards. ``logging.ERROR`` while a run stopped by Ctrl-C closes its cluster: the
+    workers are stopped mid-task on purpose, and their nannies' warnings about it
+    ("still alive after 4.0 seconds, killing") are no news."""
     with contextlib.suppress(ImportError):
         import distributed  # noqa: F401 - its import sets its loggers' levels: first
     log = logging.getLogger("distributed")
@@ -55,7 +119,7 @@ def quiet_distributed() -> Iterator[None]:
         yield
         return
     old = log.level
-    log.setLevel(max(old, logging.WARNING))
+    log.setLevel(max(old, level))
     try:
         yield
     finally:

@@ -30,7 +30,9 @@ a worker connects again, or raises :class:`NoWorkerError` once no worker has bee
 connected for ``timeout`` seconds (when a timeout is set). The scheduler's address and
 dashboard link are logged once (INFO); ``distributed``'s own INFO messages are silenced
 while the run goes on (shown at DEBUG level, ``meshgrasp -vv``). ``on_workers`` hears the
-number of connected workers whenever it changes.
+number of connected workers whenever it changes. A local cluster's worker processes
+ignore SIGINT: Ctrl-C reaches the whole process group, and this process stops the run and
+closes the cluster, with no traceback and no warning from the workers or their nannies.
 
 Crashes and timeouts
 --------------------
@@ -153,6 +155,14 @@ def prepare_worker() -> bool:
     for var in THREAD_VARS:
         os.environ.setdefault(var, "1")
     return True
+
+
+def _dask_task(fn: Callable[[Any], Any], task: Any) -> Any:
+    """On a Dask worker: ``fn(task)``. A run stopped by Ctrl-C cancels its tasks on
+    purpose, so the worker's warning about each ("Async instruction ... ended with
+    CancelledError") is silenced first."""
+    logging.getLogger("distributed.worker.state_machine").setLevel(logging.ERROR)
+    return fn(task)
 
 
 # In a pool worker: where tasks report that they start (set by the pool initializer).
@@ -322,10 +332,14 @@ def run_tasks(tasks: Sequence[Any], fn: Callable[[Any], Any], *,
         if backend.watch is None and on_workers is not None:
             on_workers(backend.slots)
         run = _Run(tasks, fn, backend, on_result, timeout)
+        stopped = True  # by Ctrl-C, SIGTERM or an error: the cluster's workers mid-task
         try:
             run.loop()
+            stopped = False
         finally:
-            run.close()
+            with (quiet_distributed(logging.ERROR) if stopped and executor == "dask"
+                  else contextlib.nullcontext()):
+                run.close()
 
 
 @dataclasses.dataclass
@@ -405,7 +419,9 @@ class _Run:
     def submit(self, task: Any, isolated: bool) -> None:
         now = time.monotonic()
         task_id = next(self.task_ids)
-        if self.backend.starts is None:  # Dask, serial: no start report, the clock runs
+        if self.backend.watch is not None:  # Dask: no start report, the clock runs
+            fut, started_at = self.pool.submit(_dask_task, self.fn, task), now
+        elif self.backend.starts is None:  # serial: the same
             fut, started_at = self.pool.submit(self.fn, task), now
         else:
             fut, started_at = self.pool.submit(_run_reporting_start, task_id, self.fn,

@@ -64,3 +64,44 @@ def test_pool_workers_and_resource_tracker_end_within_5_s_of_a_sigkilled_parent(
             parent.kill()
         for p in _alive(kids):  # only when the test failed: leave nothing behind
             p.kill()
+
+
+# Two tasks that would sleep for half a minute on a local Dask cluster of two workers.
+_DASK_PARENT = """\
+import time
+from meshgrasp.executors import run_tasks
+try:
+    run_tasks([30.0, 30.0], time.sleep, on_result=print, workers=2, executor="dask")
+except KeyboardInterrupt:
+    print("stopped", flush=True)
+"""
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(sys.platform == "win32", reason="POSIX signals")
+@pytest.mark.parametrize("when", ["starting", "running"])
+def test_ctrl_c_to_a_local_dask_run_prints_no_traceback_anywhere(tmp_path, when):
+    pytest.importorskip("distributed")
+    import os
+
+    with open(tmp_path / "stderr", "w") as err:
+        parent = subprocess.Popen([sys.executable, "-c", _DASK_PARENT], stderr=err,
+                                  stdout=subprocess.PIPE, text=True, start_new_session=True)
+    try:
+        proc = psutil.Process(parent.pid)
+        deadline = time.monotonic() + 60
+        while (len([p for p in proc.children(recursive=True) if "spawn_main" in
+                    " ".join(p.cmdline())]) < 2 and time.monotonic() < deadline):
+            time.sleep(0.05)
+        # "starting": the worker processes exist and are still importing and connecting;
+        # "running": they are in their tasks
+        time.sleep(0.5 if when == "starting" else 8.0)
+        os.killpg(parent.pid, signal.SIGINT)  # what a terminal's Ctrl-C does
+        out, _ = parent.communicate(timeout=60)
+    finally:
+        if parent.poll() is None:
+            os.killpg(parent.pid, signal.SIGKILL)
+    stderr = (tmp_path / "stderr").read_text()
+    assert out.strip() == "stopped"
+    for word in ("Traceback", "KeyboardInterrupt", "CancelledError"):
+        assert word not in stderr, stderr
