@@ -2,6 +2,16 @@
 
 Run:  python benchmarks/physics.py [--grasps 40] [--pybullet 30] [--quick]
       python benchmarks/physics.py --poseeval-only [--pose-grasps 16]   (section 4 only)
+      python benchmarks/physics.py --speed-only [--acronym DIR]          (section 0 only)
+
+0. Batched vs plain trials: on the bundled assets (and ACRONYM's example mug, with its own
+   poses, when ``--acronym`` names a folder holding ACRONYM's ``grasps/`` and ``meshes/``)
+   the shake labels of the same grasps at the same settings from the batched path
+   (``mujoco.rollout``, :mod:`meshgrasp.physics_batch`) and from the plain per-step loop
+   it replaced (``physics._simulate_grasps(fast=False)``), in one process: both rates in
+   grasps per CPU second, their ratio, the share of labels that agree, and the share of
+   the batched path's CPU time spent inside MuJoCo's rollout. ``--speed-only`` runs this
+   section alone and replaces it in the results file.
 
 1. Speed: shake-protocol trials per CPU second (per core: one process, one thread) on the
    bundled assets and the first ``--pybullet`` of PyBullet's random_urdfs objects (when
@@ -44,6 +54,7 @@ from meshgrasp.grippers import ParallelJawGripper  # noqa: E402
 from meshgrasp.jaws import PAD_COMPLIANCE, PATCH_TOLERANCE  # noqa: E402
 from meshgrasp.negatives import normal_approach_poses  # noqa: E402
 from meshgrasp.objects import load_object  # noqa: E402
+from meshgrasp import physics, physics_batch  # noqa: E402
 from meshgrasp.physics import SimOptions, simulate_grasps  # noqa: E402
 from meshgrasp.poseeval import evaluate_poses  # noqa: E402
 from meshgrasp.sampling import sample_antipodal_grasps  # noqa: E402
@@ -57,6 +68,8 @@ SETTLED_TOLERANCE = PATCH_TOLERANCE  # the default: 46 mm pad tilted 5 deg, 46 *
 POSE_NEGATIVES = 0.3  # share of ACRONYM-style negatives among the pose-evaluation grasps
 TILT_BINS = (0.0, 2.0, 5.0, 15.0, 90.0)  # degrees between the closing axis and the normal
 POSE_MARK = ("<!-- poseeval -->", "<!-- /poseeval -->")
+SPEED_MARK = ("<!-- speed -->", "<!-- /speed -->")
+SPEED_GOAL = 200.0  # shake grasps per CPU second, issue 23
 VARIANTS = {  # label-stability study: each changes one setting from the default
     "seed 1": ({}, 1),
     "seed 2": ({}, 2),
@@ -291,20 +304,136 @@ def _pose_section(rows: list[dict], pooled: dict[str, np.ndarray], count: int) -
     return lines
 
 
-def _splice_pose_section(section: list[str]) -> None:
-    """Replace (or insert before the plot) the pose-evaluation section of the results."""
+def _acronym_mug(folder: pathlib.Path):
+    """ACRONYM's example mug (object, gripper, its 2,000 poses) from ``folder`` (holding
+    ACRONYM's ``grasps/`` and ``meshes/``), or None when it is not there."""
+    from meshgrasp.physics_labels import _read_acronym
+
+    files = sorted((folder / "grasps").glob("Mug_*.h5"))
+    if not files:
+        return None
+    info = _read_acronym(files[0])
+    obj = load_object(folder / info["file"], scale=info["scale"], decompose=True)
+    return obj, info["gripper"], info["poses"]
+
+
+def speed_comparison(files: dict[str, pathlib.Path], gripper: ParallelJawGripper,
+                     count: int, acronym: pathlib.Path | None,
+                     acronym_count: int) -> list[dict]:
+    """Section 0: per object, the shake labels of the same grasps from the batched path
+    and the plain loop (same settings, same seed), with both CPU times and the batched
+    path's time inside ``mujoco.rollout``."""
+    cases = []
+    for i, (name, path) in enumerate(files.items()):
+        obj = _load(path)
+        if obj is None:
+            continue
+        grasps = sample_antipodal_grasps(obj, gripper, count, rng=i)
+        if len(grasps):
+            cases.append((name, obj, gripper, grasps))
+    if acronym is not None:
+        mug = _acronym_mug(acronym)
+        if mug is None:
+            print(f"--acronym {acronym}: no grasps/Mug_*.h5 there; ACRONYM's mug skipped")
+        else:
+            cases.append(("ACRONYM mug (its poses)", mug[0], mug[1], mug[2][:acronym_count]))
+    inside = [0.0]
+    real = physics_batch._Roller.__call__
+
+    def timed(self, initial, control):
+        c = time.process_time()
+        out = real(self, initial, control)
+        inside[0] += time.process_time() - c
+        return out
+
+    rows = []
+    physics_batch._Roller.__call__ = timed  # type: ignore[method-assign]
+    try:
+        for name, obj, grip, grasps in cases:
+            row = {"name": name, "n": len(grasps)}
+            simulate_grasps(obj, grip, grasps[:1], rng=0)  # compile caches, imports
+            for fast in (False, True):
+                inside[0] = 0.0
+                c = time.process_time()
+                res = physics._simulate_grasps(
+                    obj, grip, grasps, protocol="shake", friction=0.5, mass=physics.MASS,
+                    force_limit=physics.FORCE_LIMIT, pose_noise=physics.POSE_NOISE, rng=0,
+                    options=None, progress=None, decompose=True, decompose_options=None,
+                    cache_dir=None, fast=fast)
+                row["fast" if fast else "plain"] = (time.process_time() - c, res.held)
+            row["inside"] = inside[0]
+            rows.append(row)
+            (tp, hp), (tf, hf) = row["plain"], row["fast"]
+            print(f"speed {name:26s} {len(grasps):4d} grasps plain {len(grasps) / tp:6.1f}/s "
+                  f"batched {len(grasps) / tf:6.1f}/s ratio {tp / tf:.2f} labels agree "
+                  f"{(hp == hf).mean():.3f} (held {hp.mean():.2f} / {hf.mean():.2f})",
+                  flush=True)
+    finally:
+        physics_batch._Roller.__call__ = real  # type: ignore[method-assign]
+    return rows
+
+
+def _speed_section(rows: list[dict], args) -> list[str]:
+    def rate(rs, key):
+        return sum(r["n"] for r in rs) / sum(r[key][0] for r in rs)
+
+    assets = [r for r in rows if r["name"].startswith("assets/")]
+    lines = [SPEED_MARK[0], "## Batched trials vs the plain loop (shake)", "",
+             f"`python benchmarks/physics.py --speed-only --grasps {args.grasps}"
+             + (" --acronym DIR" if args.acronym else "") + "` (MuJoCo "
+             f"{__import__('mujoco').__version__}, one process, one thread, CPU seconds on "
+             "a shared 2-core machine that other jobs loaded). Per object the same "
+             f"grasps ({args.grasps} from the antipodal sampler; on ACRONYM's mug its own "
+             f"first {args.acronym_grasps} poses) simulated at the defaults (shake, 70 N, "
+             "0.2 kg, pose noise 0.5 mm / 0.5 deg, seed 0) by the batched path "
+             "(`mujoco.rollout`, 64 trials per call, 0.25 s chunks, a trial stops once "
+             "settled) and by the plain per-step loop it replaced, one after the other. "
+             "'in rollout': the share of the batched path's CPU time spent inside "
+             "`mujoco.rollout` (MuJoCo's own stepping). The sections after this one come "
+             "from the last full run (`python benchmarks/physics.py`); where it predates the "
+             "batched path, its labels are the plain loop's, which the batched path "
+             "reproduces (the agreement column).", "",
+             "| object | grasps | plain grasps/s | batched grasps/s | ratio | labels agree "
+             "| held (plain / batched) | in rollout |", "|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        (tp, hp), (tf, hf) = r["plain"], r["fast"]
+        lines.append(f"| {r['name']} | {r['n']} | {r['n'] / tp:.1f} | {r['n'] / tf:.1f} | "
+                     f"{tp / tf:.2f} | {100 * (hp == hf).mean():.1f} % | {hp.mean():.2f} / "
+                     f"{hf.mean():.2f} | {100 * r['inside'] / tf:.0f} % |")
+    for label, rs in (("**bundled assets**", assets), ("**all**", rows)):
+        if not rs:
+            continue
+        agree = np.concatenate([r["plain"][1] == r["fast"][1] for r in rs]).mean()
+        inside = sum(r["inside"] for r in rs) / sum(r["fast"][0] for r in rs)
+        lines.append(f"| {label} | {sum(r['n'] for r in rs)} | {rate(rs, 'plain'):.1f} | "
+                     f"{rate(rs, 'fast'):.1f} | {rate(rs, 'fast') / rate(rs, 'plain'):.2f} |"
+                     f" {100 * agree:.1f} % | | {100 * inside:.0f} % |")
+    lines += ["", SPEED_MARK[1]]
+    return lines
+
+
+def _splice(section: list[str], marks: tuple[str, str]) -> None:
+    """Replace (or insert before the plot) the section between ``marks`` in the results."""
     path = ROOT / "benchmarks" / "physics_results.md"
     text = path.read_text() if path.exists() else ""
     block = "\n".join(section)
-    if POSE_MARK[0] in text and POSE_MARK[1] in text:
-        head, rest = text.split(POSE_MARK[0], 1)
-        text = head + block + rest.split(POSE_MARK[1], 1)[1]
+    if marks[0] in text and marks[1] in text:
+        head, rest = text.split(marks[0], 1)
+        text = head + block + rest.split(marks[1], 1)[1]
+    elif marks is SPEED_MARK and "## Speed" in text:
+        head, tail = text.split("## Speed", 1)
+        text = head + block + "\n\n## Speed" + tail
     elif "![agreement and stability]" in text:
         head, tail = text.split("![agreement and stability]", 1)
         text = head + block + "\n\n![agreement and stability]" + tail
     else:
         text = text + "\n" + block + "\n"
     path.write_text(text)
+
+
+def _splice_pose_section(section: list[str]) -> None:
+    """Replace (or insert before the plot) the pose-evaluation section of the results."""
+    _splice(section, POSE_MARK)
 
 
 def main() -> None:
@@ -317,8 +446,20 @@ def main() -> None:
                     help="grasps per object for the pose-evaluation section")
     ap.add_argument("--poseeval-only", action="store_true",
                     help="run only the pose-evaluation section and replace it in the results")
+    ap.add_argument("--speed-only", action="store_true",
+                    help="run only the batched-vs-plain section and replace it in the results")
+    ap.add_argument("--acronym", type=pathlib.Path, default=None,
+                    help="folder with ACRONYM's grasps/ and meshes/ (its example mug)")
+    ap.add_argument("--acronym-grasps", type=int, default=200,
+                    help="ACRONYM mug poses in the speed section")
     args = ap.parse_args()
     gripper = ParallelJawGripper()
+    if args.speed_only:
+        files = {f"assets/{p.stem}": p for p in sorted((ROOT / "assets").glob("*.obj"))}
+        rows = speed_comparison(files, gripper, args.grasps, args.acronym,
+                                args.acronym_grasps)
+        _splice(_speed_section(rows, args), SPEED_MARK)
+        return
     if args.poseeval_only:
         with tempfile.TemporaryDirectory() as tmp:
             files = _objects(pathlib.Path(tmp), args.pybullet, args.quick)
@@ -394,6 +535,9 @@ def main() -> None:
     _write(rows, overall, rate, analytic_rate, protocol_rates, stability, len(base), args,
            skipped, weak)
     _splice_pose_section(_pose_section(pose_rows, pooled, args.pose_grasps))
+    assets = {k: v for k, v in files.items() if k.startswith("assets/")}
+    _splice(_speed_section(speed_comparison(assets, gripper, args.grasps, args.acronym,
+                                            args.acronym_grasps), args), SPEED_MARK)
     _plot(rows, sims, stability)
 
 
