@@ -11,6 +11,9 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from meshgrasp._checks import check_int, check_positive
+from meshgrasp._scoring import _score
+from meshgrasp._surface import _sample_surface
+from meshgrasp.grasps import ContactSets
 from meshgrasp.limits import (
     MAX_CONTACTS,
     MAX_GRASPS,
@@ -19,9 +22,6 @@ from meshgrasp.limits import (
     MAX_POOL_FACTOR,
     check_at_most,
 )
-from meshgrasp._scoring import _score
-from meshgrasp._surface import _sample_surface
-from meshgrasp.grasps import ContactSets
 from meshgrasp.statics.closure import balancing_support
 from meshgrasp.statics.theorems import li_closure
 from meshgrasp.statics.wrench import wrench_matrix

@@ -136,9 +136,8 @@ def run(args: argparse.Namespace) -> int:
     from meshgrasp import executors
     from meshgrasp._checks import check_int, check_positive
     from meshgrasp._dataset_folder import _folder_lock
-    from meshgrasp.physics_labels import check_trials, dataset_folder, update_manifest
-
     from meshgrasp.limits import MAX_WORKERS
+    from meshgrasp.physics_labels import check_trials, dataset_folder, update_manifest
 
     workers = check_int("workers", args.workers, minimum=1, maximum=MAX_WORKERS)
     seed = check_int("seed", args.seed, minimum=0)
