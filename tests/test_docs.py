@@ -118,15 +118,21 @@ def test_runner_reports_a_failing_block_and_a_wrong_number(tmp_path):
 
 
 def _dotted_names() -> list[str]:
+    """``meshgrasp.x.y`` names of the docs, and ``viz.x.y`` (after ``from meshgrasp import
+    viz``) as ``meshgrasp.viz.x.y``; file names (``benchmarks/viz.py``) left out."""
     names: set[str] = set()
     for path in DOCS:
-        names |= set(re.findall(r"\bmeshgrasp(?:\.[A-Za-z_]\w*)+", path.read_text()))
+        text = path.read_text()
+        names |= set(re.findall(r"\bmeshgrasp(?:\.[A-Za-z_]\w*)+", text))
+        names |= {f"meshgrasp.{n}" for n in re.findall(r"(?<![\w./])viz(?:\.[A-Za-z_]\w*)+", text)
+                  if not n.endswith(".py")}
     return sorted(names)
 
 
 def test_every_documented_dotted_name_resolves_after_a_plain_import():
     names = _dotted_names()
     assert "meshgrasp.dataset.load" in names and "meshgrasp.graspfile.read_qualities" in names
+    assert "meshgrasp.viz.sheet.contact_sheet" in names
     code = ("import functools, sys, meshgrasp\n"
             "bad = []\n"
             "for name in sys.argv[1:]:\n"

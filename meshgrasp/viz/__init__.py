@@ -63,6 +63,7 @@ than many objects) is a faint outline. The default camera frames the object and 
 forks.
 """
 
+from meshgrasp._lazy import attach
 from meshgrasp.viz.colors import (
     AXIS_WIDTH,
     CONE_COLOR,
@@ -131,3 +132,8 @@ __all__ = [
     "log_object", "log_scores", "log_world", "open_recording", "scene_frame", "set_links",
     "summary_markdown",
 ]
+
+# the modules imported above are attributes already; the others (datasets, sheet: rerun
+# datasets and matplotlib) are imported on first access, so viz.sheet.contact_sheet works
+# after `from meshgrasp import viz`
+__getattr__ = attach(globals(), {})[0]
