@@ -44,7 +44,7 @@ from pathlib import Path
 SHELL = ("bash", "sh", "shell")
 PYTHON = ("python", "py")
 OUTPUT = ("", "text")
-MARKER = re.compile(r"^<!--\s*docs-test:\s*(?P<what>skip|output of)\s*(?P<arg>.*?)\s*-->\s*$")
+MARKER = re.compile(r"^<!--\s*docs-test:\s*(?P<what>skip|output of)\b\s*(?P<arg>.*?)\s*-->\s*$")
 FENCE = re.compile(r"^```(?P<lang>[\w+-]*)\s*$")
 #: lines of output that are not compared (rule 1)
 UNCHECKED_PREFIXES = ("seconds",)
@@ -92,6 +92,9 @@ def parse(text: str, doc: str) -> list[Block]:
         line = lines[i]
         m = MARKER.match(line.strip())
         fence = FENCE.match(line)
+        if not m and re.match(r"<!--\s*docs-test", line.strip()):
+            raise ValueError(f"{doc}:{i + 1}: unknown docs-test marker {line.strip()!r} "
+                             "(skip (why), or output of CMD)")
         if m:
             if marker is not None:
                 raise ValueError(f"{doc}:{marker[0]}: docs-test marker with no block under it")

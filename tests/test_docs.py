@@ -70,6 +70,7 @@ def test_output_block_after_a_code_block_is_its_output():
     ("<!-- docs-test: skip (why) -->\n", "no block under it"),
     ("<!-- docs-test: output of echo 1 -->\n```bash\necho 1\n```\n", "before an output"),
     ("```bash\necho 1\n", "never closed"),
+    ("<!-- docs-test: skipp (why) -->\n```bash\nx\n```\n", "unknown docs-test marker"),
 ])
 def test_bad_markers_are_refused_naming_the_line(text, message):
     with pytest.raises(ValueError, match=rf"t\.md:1: .*{message}|{message}"):
