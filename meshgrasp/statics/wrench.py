@@ -35,6 +35,7 @@ from __future__ import annotations
 import numpy as np
 
 from meshgrasp._checks import as_float_array, check_int, check_positive
+from meshgrasp.limits import MAX_NUM_EDGES
 from meshgrasp.tolerances import NORMAL_ZERO_TOL
 from meshgrasp.typed import ArrayLike, FloatArray
 
@@ -193,7 +194,7 @@ def validate_contacts(points: ArrayLike, normals: ArrayLike, friction: ArrayLike
                          f"is certified up to it), got {float(mu.max())!r}")
     mu = np.broadcast_to(mu, lead)
 
-    m = check_int("num_edges", num_edges, minimum=3)
+    m = check_int("num_edges", num_edges, minimum=3, maximum=MAX_NUM_EDGES)
     gamma = check_positive("torsion", torsion, allow_zero=True)
     if dim == 2 and gamma > 0:
         raise ValueError("torsion must be 0 for planar (n, 2) contacts: the soft-finger "
@@ -255,7 +256,8 @@ def wrench_matrix(points: ArrayLike, normals: ArrayLike, *, friction: ArrayLike 
         Coulomb coefficient ``0 <= mu <=`` :data:`MAX_FRICTION` (1e3) per contact. All
         zero: the frictionless model.
     num_edges : int
-        Edges ``m >= 3`` of each linearized spatial cone (planar cones have two edges and
+        Edges ``m >= 3`` of each linearized spatial cone, at most
+        :data:`meshgrasp.limits.MAX_NUM_EDGES` (256; planar cones have two edges and
         ignore it).
     torsion : float, metres
         Soft-finger torsional coefficient ``gamma >= 0`` (``|tau_n| <= gamma f_n``), at
@@ -275,7 +277,8 @@ def wrench_matrix(points: ArrayLike, normals: ArrayLike, *, friction: ArrayLike 
     ------
     ValueError
         Naming the parameter: non-finite, complex or mis-shaped ``points``/``normals``/
-        ``center``, a zero (or subnormal) normal, negative ``friction``, ``num_edges < 3``,
+        ``center``, a zero (or subnormal) normal, negative ``friction``, ``num_edges < 3``
+        or above the bound,
         ``friction`` above ``MAX_FRICTION``, negative ``torsion`` (or ``torsion > 0``
         with planar contacts, or above ``MAX_TORSION_RATIO * characteristic_length``),
         ``characteristic_length <= 0`` or subnormal, or so small for the lever arms that
