@@ -93,10 +93,14 @@ def test_command_signals_raise_in_python_code_and_restore_the_handlers():
 def test_a_second_signal_while_unwinding_is_ignored():
     from meshgrasp.termination import command_signals
 
-    with pytest.raises(KeyboardInterrupt), command_signals(str, grace=5.0):
+    cleaned = []
+    with pytest.raises(KeyboardInterrupt) as info, command_signals(str, grace=5.0):
         try:
             os.kill(os.getpid(), signal.SIGINT)
             signal.sigtimedwait([], 0)
         finally:  # the cleanup runs to its end
             os.kill(os.getpid(), signal.SIGTERM)
             signal.sigtimedwait([], 0)
+            cleaned.append(True)
+    assert type(info.value) is KeyboardInterrupt  # the first signal's, not a Terminated
+    assert cleaned == [True]
