@@ -84,6 +84,10 @@ class GenerateOptions:
         (:func:`meshgrasp.physics_labels.simulate_trials`): the label is the first, the
         ``physics_held_fraction`` column the share that held; stored in the parameters
         only when more than 1.
+    physics_also : sequence of str or str, optional
+        With ``physics``: other protocols (or one comma-separated string) run
+        ``physics_trials`` times each as well, counting in ``physics_held_fraction``
+        only; stored as a tuple, in the parameters only when given.
     metrics : str or sequence of str, optional
         Extra quality columns, any of ``"robust"``, ``"resistance"``, ``"linf"`` (or one
         comma-separated string): :mod:`meshgrasp.metric_columns` (antipodal only); stored
@@ -138,6 +142,7 @@ class GenerateOptions:
     physics: str | None = None
     physics_hull: bool = False
     physics_trials: int = 1
+    physics_also: Any = None
     metrics: str | Sequence[str] | None = None
     mesh_root: str | os.PathLike | None = None
     # How the run goes (no file changes with them)
@@ -216,6 +221,16 @@ class GenerateOptions:
         if self.physics_trials > 1 and self.physics is None:
             raise ValueError("physics_trials is about the physics check: give physics too "
                              "(--physics-trials needs --physics)")
+        if self.physics_also is not None:
+            if self.physics is None:
+                raise ValueError("physics_also is about the physics check: give physics "
+                                 "too (--physics-also needs --physics)")
+            from meshgrasp.physics_labels import check_also
+
+            try:
+                put("physics_also", check_also(self.physics_also, self.physics) or None)
+            except ValueError as exc:
+                raise ValueError(f"physics_{exc}") from None
         if self.mesh_root is not None:
             root = pathlib.Path(self.mesh_root)
             if not root.is_dir():
@@ -252,6 +267,8 @@ class GenerateOptions:
                 params["physics_hull"] = True
             if self.physics_trials > 1:
                 params["physics_trials"] = self.physics_trials
+            if self.physics_also:
+                params["physics_also"] = list(self.physics_also)
         # Round-trip through JSON so comparisons with stored params see the same types.
         return json.loads(json_dumps(params))
 

@@ -170,7 +170,8 @@ def _generate_object(task: _Task, start: float) -> dict:
                 seed=params["seed"], key=spec.key, friction=spec.friction,
                 hull=bool(params.get("physics_hull", False)),
                 decompose_options=physics_decompose_options(params),
-                trials=int(params.get("physics_trials", 1)))
+                trials=int(params.get("physics_trials", 1)),
+                also=tuple(params.get("physics_also") or ()))
             seconds["physics"] = time.perf_counter() - t
             if extra is not None:
                 write_metric_columns(staging, *extra)

@@ -211,7 +211,8 @@ def label_grasp_file(path: str | os.PathLike, *, protocol: str = "shake",
                      seed: int = 0, key: str | None = None, mass: float | None = None,
                      force_limit: float | None = None, friction: float | None = None,
                      mesh_root: Any = None, overwrite: bool = False,
-                     hull: bool = False, trials: int = 1) -> dict[str, Any]:
+                     hull: bool = False, trials: int = 1,
+                     also: Any = ()) -> dict[str, Any]:
     """Simulate every grasp of one grasp file and store the labels in it.
 
     Parameters
@@ -241,6 +242,9 @@ def label_grasp_file(path: str | os.PathLike, *, protocol: str = "shake",
     trials : int
         Trials per grasp, 1 to :data:`MAX_TRIALS` (:func:`simulate_trials`): the verdict is
         the first, ``physics_held_fraction`` the share of them that held.
+    also : sequence of str or str
+        Other protocols whose trials count in ``physics_held_fraction`` only
+        (:func:`simulate_trials`).
 
     Returns
     -------
@@ -271,7 +275,7 @@ def label_grasp_file(path: str | os.PathLike, *, protocol: str = "shake",
     options = physics_decompose_options(stored)
     params = label_params(protocol=protocol, seed=seed, key=key, friction=friction,
                           mass=mass, force_limit=force_limit, hull=hull,
-                          decompose_options=options, trials=trials)
+                          decompose_options=options, trials=trials, also=also)
     existing = read_physics_labels(path)
     if existing is not None and existing[1] == json.loads(json_dumps(params)) and not overwrite:
         return {"status": "skipped", "num_grasps": len(grasps),
@@ -284,8 +288,8 @@ def label_grasp_file(path: str | os.PathLike, *, protocol: str = "shake",
                       decompose_options=stored.get("decompose_options") or None,
                       name=info.get("name"))
     rng = np.random.default_rng(object_seed(int(seed), key))
-    results = simulate_trials(obj, gripper, grasps, trials=trials, protocol=protocol,
-                              friction=friction, mass=params["mass"],
+    results = simulate_trials(obj, gripper, grasps, trials=trials, also=also,
+                              protocol=protocol, friction=friction, mass=params["mass"],
                               force_limit=params["force_limit"], rng=rng,
                               decompose=not hull, decompose_options=options or None)
     write_physics_labels(path, results, params)
@@ -296,16 +300,17 @@ def label_grasp_file(path: str | os.PathLike, *, protocol: str = "shake",
 def label_params(*, protocol: str, seed: int, key: str, friction: float,
                  mass: float | None = None, force_limit: float | None = None,
                  hull: bool = False, decompose_options: dict | None = None,
-                 trials: int = 1) -> dict:
+                 trials: int = 1, also: Any = ()) -> dict:
     """The settings stored with a file's labels (defaults filled in, JSON types).
 
     ``collision`` says what the object collided as: ``"convex parts"`` (with the CoACD
     ``decompose_options`` used where the mesh is not convex) or ``"hull"``; labels made
     before it existed (on the hull, for every object) are simulated again on resume.
-    ``trials`` is stored only when it is more than one (labels of one trial, made before
-    it existed, stay current).
+    ``trials`` is stored only when it is more than one and ``also`` only when it names a
+    protocol (labels of one trial, made before they existed, stay current).
     """
     trials = check_trials(trials)
+    also = check_also(also, protocol)
     params = {"protocol": protocol, "seed": int(seed), "key": key, "friction": float(friction),
               "mass": physics.MASS if mass is None else float(mass),
               "force_limit": physics.FORCE_LIMIT if force_limit is None else float(force_limit),
@@ -316,6 +321,8 @@ def label_params(*, protocol: str, seed: int, key: str, friction: float,
         params["decompose_options"] = dict(decompose_options or {})
     if trials > 1:
         params["trials"] = trials
+    if also:
+        params["also"] = list(also)
     return json.loads(json_dumps(params))
 
 
@@ -327,17 +334,47 @@ def check_trials(trials: Any) -> int:
     return int(trials)
 
 
+def check_also(also: Any, protocol: str) -> tuple[str, ...]:
+    """``also`` (protocols whose trials count in the held fraction only) as a tuple of
+    distinct protocols other than ``protocol``, else a ValueError naming it."""
+    from meshgrasp.physics_protocols import PROTOCOLS
+
+    if also is None:
+        return ()
+    if isinstance(also, str):
+        also = tuple(p.strip() for p in also.split(",") if p.strip())
+    try:
+        also = tuple(also)
+    except TypeError:
+        raise ValueError(f"also must be protocols from {PROTOCOLS}, got {also!r}") from None
+    for p in also:
+        if p not in PROTOCOLS or p == protocol:
+            raise ValueError(f"also must be protocols from {PROTOCOLS} other than the "
+                             f"label's {protocol!r}, got {p!r}")
+    if len(set(also)) != len(also):
+        raise ValueError(f"also names a protocol twice: {also!r}")
+    return also
+
+
 def simulate_trials(obj: Any, gripper: Any, grasps: Any, *, trials: int = 1,
-                    rng: Any = None, **kwargs: Any) -> PhysicsResults:
+                    also: Any = (), protocol: str = "shake", rng: Any = None,
+                    **kwargs: Any) -> PhysicsResults:
     """:func:`meshgrasp.physics.simulate_grasps` run ``trials`` times per grasp, each trial
-    with its own pose-noise draw, in one batch.
+    with its own pose-noise draw, in one batch; and as many times with each protocol of
+    ``also``, whose trials count in the held fraction only.
 
     Parameters
     ----------
     obj, gripper, grasps
         As :func:`meshgrasp.physics.simulate_grasps` (``grasps``: (n,) of them).
     trials : int
-        Trials per grasp, 1 to :data:`MAX_TRIALS`.
+        Trials per grasp and protocol, 1 to :data:`MAX_TRIALS`.
+    also : sequence of str or str
+        Other protocols (or one comma-separated string) run ``trials`` times each after
+        ``protocol``'s trials, from the same generator: where the protocols disagree, the
+        fraction shows it; the verdict stays ``protocol``'s.
+    protocol : str
+        The verdict's protocol.
     rng : int, numpy.random.Generator or None
         The pose noise's seed or generator. The first trial of each grasp gets exactly
         the draw a single :func:`~meshgrasp.physics.simulate_grasps` call with this
@@ -350,37 +387,48 @@ def simulate_trials(obj: Any, gripper: Any, grasps: Any, *, trials: int = 1,
     -------
     PhysicsResults
         The first trial's columns (the verdict), with ``held_fraction`` (n,) the share of
-        the ``trials`` that held when ``trials > 1``.
+        all the trials (``trials`` times one plus the protocols of ``also``) that held
+        when there are more than one.
     """
     trials = check_trials(trials)
-    if trials == 1:
-        return physics.simulate_grasps(obj, gripper, grasps, rng=rng, **kwargs)
+    also = check_also(also, protocol)
+    if trials == 1 and not also:
+        return physics.simulate_grasps(obj, gripper, grasps, protocol=protocol, rng=rng,
+                                       **kwargs)
     poses = grasps.poses if isinstance(grasps, Grasps) else np.asarray(grasps)
     if poses.ndim == 2:
         poses = poses[None]
     n = len(poses)
-    every = physics.simulate_grasps(obj, gripper, np.tile(poses, (trials, 1, 1)), rng=rng,
+    generator = np.random.default_rng(rng)  # one stream: the verdict's draws come first
+    tiled = np.tile(poses, (trials, 1, 1))
+    every = physics.simulate_grasps(obj, gripper, tiled, protocol=protocol, rng=generator,
                                     **kwargs)
+    held = [every.held.reshape(trials, n)]
+    for other in also:
+        held.append(physics.simulate_grasps(obj, gripper, tiled, protocol=other,
+                                            rng=generator, **kwargs).held.reshape(trials, n))
     first = slice(0, n)
-    held = every.held.reshape(trials, n)
     return PhysicsResults(held=every.held[first], drift=every.drift[first],
                           rotation=every.rotation[first],
                           time_of_loss=every.time_of_loss[first],
                           contacts=every.contacts[first], protocol=every.protocol,
-                          held_fraction=held.mean(axis=0))
+                          held_fraction=np.concatenate(held).mean(axis=0))
 
 
 def simulate_and_label(path: str | os.PathLike, obj: Any, gripper: Any, grasps: Any, *,
                        protocol: str, seed: int, key: str, friction: float,
                        hull: bool = False,
-                       decompose_options: dict | None = None, trials: int = 1) -> int:
+                       decompose_options: dict | None = None, trials: int = 1,
+                       also: Any = ()) -> int:
     """Simulate ``grasps`` of a loaded object and store the labels in ``path`` (as
     :func:`label_grasp_file` would, same settings: ``decompose_options`` are
     :func:`physics_decompose_options` of the generation parameters); returns the number
     held."""
     params = label_params(protocol=protocol, seed=seed, key=key, friction=friction,
-                          hull=hull, decompose_options=decompose_options, trials=trials)
-    results = simulate_trials(obj, gripper, grasps, trials=trials, protocol=protocol,
+                          hull=hull, decompose_options=decompose_options, trials=trials,
+                          also=also)
+    results = simulate_trials(obj, gripper, grasps, trials=trials, also=also,
+                              protocol=protocol,
                               friction=friction, mass=params["mass"],
                               force_limit=params["force_limit"],
                               rng=np.random.default_rng(object_seed(seed, key)),

@@ -59,6 +59,43 @@ def test_the_fraction_is_the_share_of_trials_held_and_the_verdict_the_first(monk
     np.testing.assert_allclose(r.drift, [0.0, 1.0])  # the first trial's columns
 
 
+def test_other_protocols_count_in_the_fraction_and_not_in_the_verdict(monkeypatch):
+    calls = []
+    outcomes = {"shake": [True, True, True, True], "tug": [False, True, False, True]}
+
+    def fake(obj, gripper, poses, protocol="shake", rng=None, **kw):
+        calls.append((protocol, len(poses)))
+        return _fake_results(outcomes[protocol])
+
+    monkeypatch.setattr(physics, "simulate_grasps", fake)
+    r = simulate_trials(None, GRIPPER, np.stack([np.eye(4)] * 2), trials=2, also="tug",
+                        protocol="shake", rng=0)
+    assert calls == [("shake", 4), ("tug", 4)]
+    assert r.held.tolist() == [True, True]  # shake's first trial
+    np.testing.assert_allclose(r.held_fraction, [0.5, 1.0])  # 2 + 0 of 4, 2 + 2 of 4
+
+
+@pytest.mark.parametrize("also, message", [
+    ("spin", "'spin'"), ("shake", "other than the label's 'shake'"),
+    ("tug,tug", "names a protocol twice")])
+def test_bad_other_protocols_are_refused_by_name(also, message):
+    with pytest.raises(ValueError, match=message):
+        physics_labels.check_also(also, "shake")
+    with pytest.raises(ValueError, match="physics_also"):
+        GenerateOptions(physics="shake", physics_also=also)
+
+
+def test_other_protocols_are_stored_only_when_given():
+    assert "also" not in physics_labels.label_params(protocol="shake", seed=0, key="k",
+                                                     friction=0.5)
+    assert physics_labels.label_params(protocol="shake", seed=0, key="k", friction=0.5,
+                                       also=("tug",))["also"] == ["tug"]
+    options = GenerateOptions(physics="shake", physics_also="tug, six-directions")
+    assert options.params()["physics_also"] == ["tug", "six-directions"]
+    with pytest.raises(ValueError, match="--physics-also needs --physics"):
+        GenerateOptions(physics_also="tug")
+
+
 def test_the_first_of_several_trials_is_the_one_trial_label(box):
     poses = np.stack([_top_down(0.03), _top_down(0.049)])  # the second barely on the box
     kw = dict(friction=0.3, pose_noise=(0.002, np.radians(2)), rng=7)
@@ -67,7 +104,8 @@ def test_the_first_of_several_trials_is_the_one_trial_label(box):
     assert three.held.tolist() == one.held.tolist()
     np.testing.assert_allclose(three.drift, one.drift, equal_nan=True)
     assert one.held_fraction is None and one.fraction.tolist() == one.held.astype(float).tolist()
-    assert set(np.round(3 * three.held_fraction)) <= {0, 1, 2, 3}
+    thirds = 3 * three.held_fraction
+    np.testing.assert_allclose(thirds, np.round(thirds), atol=1e-12)
 
 
 @pytest.mark.parametrize("bad", [0, 101, 2.0, True, "3"])
@@ -131,9 +169,12 @@ def test_generate_and_simulate_write_the_fraction_and_load_and_parquet_read_it(t
     generate([tmp_path / "box.obj", tmp_path / "can.obj"], out, grasps_per_object=3,
              executor="serial", progress=False, physics="shake", physics_trials=2)
     assert main(["simulate", str(out / "grasps" / "can.h5"), "--trials", "3",
-                 "--overwrite"]) == 0
+                 "--also", "tug"]) == 0
     can, can_params = read_physics_labels(out / "grasps" / "can.h5")
-    assert can_params["trials"] == 3 and set(3 * can.held_fraction) <= {0, 1, 2, 3}
+    assert can_params["trials"] == 3 and can_params["also"] == ["tug"]
+    sixths = 6 * can.held_fraction  # of 3 shake and 3 tug trials
+    np.testing.assert_allclose(sixths, np.round(sixths), atol=1e-12)
+    assert ((0 <= sixths) & (sixths <= 6)).all()
     table = load(out)
     assert table["physics_held"].tolist() == table["object_in_gripper"].tolist()
     np.testing.assert_allclose(table["physics_held_fraction"],

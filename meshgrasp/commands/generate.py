@@ -147,6 +147,9 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
                    help="with --physics: trials per grasp, each with its own pose noise, 1 "
                    "to 100 (default: 1); the label is the first, physics_held_fraction the "
                    "share that held")
+    p.add_argument("--physics-also", default=None, metavar="PROTOCOLS",
+                   help="with --physics: other protocols (comma-separated) run as many "
+                   "times: they count in physics_held_fraction, not in the label")
     p.add_argument("--hull", action="store_true",
                    help="with --physics: simulate non-convex objects as their convex hull "
                    "(warns with how much of it each fills) instead of their convex parts "
@@ -199,6 +202,7 @@ def run(args: argparse.Namespace) -> int:
                        physics=args.protocol if args.physics else None,
                        physics_hull=bool(args.hull),
                        physics_trials=args.physics_trials,
+                       physics_also=args.physics_also,
                        metrics=args.metrics)
     print(summary.table())
     print(f"dataset: {summary.out_dir}")

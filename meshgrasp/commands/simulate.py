@@ -34,7 +34,9 @@ grasps into its cavity start inside the hull and fail).
 --trials K runs K trials of each grasp, each with its own pose-noise draw: the label
 (physics_held) is the first, whose draw is the one a single trial gets, and
 physics_held_fraction the share of the K that held (a soft label for training; 0 or 1
-with one trial). dataset load() and export --parquet read both.
+with one trial). --also tug,six-directions runs those protocols as many times more,
+counting in the fraction only, so it shows where the protocols disagree as well.
+dataset load() and export --parquet read both.
 
 Each file is rewritten atomically. Run the same command again to resume: files that
 already hold labels made with the same settings are skipped. When the files belong to a
@@ -71,6 +73,9 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
     p.add_argument("--trials", type=int, default=1, metavar="K",
                    help="trials per grasp, each with its own pose noise, 1 to 100 (default: "
                    "1); the label is the first, physics_held_fraction the share that held")
+    p.add_argument("--also", default=None, metavar="PROTOCOLS",
+                   help="other protocols (comma-separated) run --trials times each too: they "
+                   "count in physics_held_fraction, not in the label")
     p.add_argument("--workers", type=int, default=1, metavar="WORKERS",
                    help="worker processes, 1 to 256 (default: 1)")
     p.add_argument("--seed", type=int, default=0, metavar="SEED",
@@ -137,7 +142,12 @@ def run(args: argparse.Namespace) -> int:
     from meshgrasp._checks import check_int, check_positive
     from meshgrasp._dataset_folder import _folder_lock
     from meshgrasp.limits import MAX_WORKERS
-    from meshgrasp.physics_labels import check_trials, dataset_folder, update_manifest
+    from meshgrasp.physics_labels import (
+        check_also,
+        check_trials,
+        dataset_folder,
+        update_manifest,
+    )
 
     workers = check_int("workers", args.workers, minimum=1, maximum=MAX_WORKERS)
     seed = check_int("seed", args.seed, minimum=0)
@@ -152,7 +162,8 @@ def run(args: argparse.Namespace) -> int:
     options = {"protocol": args.protocol, "seed": seed, "mass": args.mass,
                "force_limit": args.force_limit, "mesh_root": args.mesh_root,
                "overwrite": bool(args.overwrite), "hull": bool(args.hull),
-               "trials": check_trials(args.trials)}
+               "trials": check_trials(args.trials),
+               "also": check_also(args.also, args.protocol)}
     tasks = [_Task(str(path), key, options) for path, key in files]
     results: list[dict] = []
 
