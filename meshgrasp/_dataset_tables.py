@@ -89,11 +89,13 @@ def load(out_dir: str | os.PathLike) -> dict[str, Any]:
     out = pathlib.Path(out_dir)
     parts: dict[str, list[np.ndarray]] = {}
     manifest, finished = _finished_files(out)
-    physics = [_physics_columns(path) for _, path in finished]
-    simulated = bool(manifest["params"].get("physics")) or any(c is not None
-                                                               for c in physics)
-    for (key, path), phys in zip(finished, physics, strict=True):
+    files = []  # each file read (naming it when it cannot be) before its physics columns
+    for key, path in finished:
         gf = read_grasp_file(path)
+        files.append((key, path, gf, _physics_columns(path)))
+    simulated = bool(manifest["params"].get("physics")) or any(
+        phys is not None for *_, phys in files)
+    for key, path, gf, phys in files:
         g, n = gf.grasps, len(gf.grasps)
         success = g.force_closure if gf.success is None else gf.success
         cols = {"object": np.full(n, key, dtype=object), "grasp": np.arange(n),

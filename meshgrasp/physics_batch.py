@@ -23,7 +23,6 @@ Needs ``mujoco.rollout`` taking ``control_spec`` (newer than the ``mujoco>=3.0``
 from __future__ import annotations
 
 import inspect
-import logging
 from collections.abc import Callable
 from typing import TYPE_CHECKING, Any
 
@@ -36,9 +35,7 @@ if TYPE_CHECKING:  # pragma: no cover
 
 __all__ = ["BATCH", "CHUNK", "available", "run_batched"]
 
-logger = logging.getLogger(__name__)
-
-#: Trials rolled out per call (memory: about 40 float64 per trial per step).
+#: Trials rolled out per call (memory: about 40 float64 per trial per step of a chunk).
 BATCH = 64
 #: Seconds of simulated time per rollout chunk, after which settled trials stop.
 CHUNK = 0.25
