@@ -6,11 +6,14 @@ from __future__ import annotations
 
 import contextlib
 import datetime
+import hashlib
 import json
 import os
 import pathlib
+import struct
 import sys
 from collections.abc import Iterator
+from typing import Any
 
 from meshgrasp import __version__
 
@@ -164,3 +167,37 @@ def _alive(pid: int) -> bool:
     except PermissionError:
         return True
     return True
+
+
+def object_seed(seed: int, key: str) -> Any:
+    """The ``numpy.random.SeedSequence`` of object ``key`` under the global ``seed``."""
+    import numpy as np
+
+    words = struct.unpack("<4I", hashlib.sha256(key.encode("utf-8")).digest()[:16])
+    return np.random.SeedSequence([int(seed), *words])
+
+
+def mesh_roots(out_dir: str | os.PathLike) -> list[pathlib.Path]:
+    """Folders to find a dataset's meshes under (``object/file`` is relative to them).
+
+    The manifest's ``mesh_root_relative`` resolved against ``out_dir`` first (a dataset
+    moved together with its meshes), then its absolute ``mesh_root``; those that exist.
+    Empty when ``out_dir`` has no manifest or the manifest records no mesh root.
+    """
+    out = pathlib.Path(out_dir)
+    try:
+        manifest = _read_manifest(out)
+    except ValueError:
+        return []
+    if manifest is None:
+        return []
+    roots = []
+    if manifest.get("mesh_root_relative"):
+        roots.append((out / manifest["mesh_root_relative"]).resolve())
+    if manifest.get("mesh_root"):
+        roots.append(pathlib.Path(manifest["mesh_root"]))
+    seen: list[pathlib.Path] = []
+    for r in roots:
+        if r.is_dir() and r not in seen:
+            seen.append(r)
+    return seen

@@ -358,7 +358,7 @@ def _generate_locked(specs: list[ObjectSpec], out: pathlib.Path,
     if old is not None and old.get("object_in_gripper") not in (
             None, manifest["object_in_gripper"]):
         # `meshgrasp simulate` relabelled files this run kept: name each file's source
-        # (late: physics_labels imports meshgrasp.dataset, which imports this module)
+        # (late: physics_labels imports numpy and MuJoCo's scene; only when needed)
         from meshgrasp.physics_labels import update_manifest
 
         update_manifest(out)

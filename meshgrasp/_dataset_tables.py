@@ -1,6 +1,5 @@
 """A dataset folder as one table (private to :mod:`meshgrasp.dataset`, which exports
-:func:`load`, :func:`export_parquet`, :func:`filter_rows`, :func:`contact_pair_ids` and
-:func:`mesh_roots`).
+:func:`load`, :func:`export_parquet`, :func:`filter_rows` and :func:`contact_pair_ids`).
 """
 
 from __future__ import annotations
@@ -281,29 +280,3 @@ def export_parquet(out_dir: str | os.PathLike, path: str | os.PathLike, *,
     pq.write_table(pa.table(arrays).replace_schema_metadata(metadata), sink)  # is 1 line
     path.parent.mkdir(parents=True, exist_ok=True)
     return write_bytes(path, sink.getvalue().to_pybytes())
-
-
-def mesh_roots(out_dir: str | os.PathLike) -> list[pathlib.Path]:
-    """Folders to find a dataset's meshes under (``object/file`` is relative to them).
-
-    The manifest's ``mesh_root_relative`` resolved against ``out_dir`` first (a dataset
-    moved together with its meshes), then its absolute ``mesh_root``; those that exist.
-    Empty when ``out_dir`` has no manifest or the manifest records no mesh root.
-    """
-    out = pathlib.Path(out_dir)
-    try:
-        manifest = _read_manifest(out)
-    except ValueError:
-        return []
-    if manifest is None:
-        return []
-    roots = []
-    if manifest.get("mesh_root_relative"):
-        roots.append((out / manifest["mesh_root_relative"]).resolve())
-    if manifest.get("mesh_root"):
-        roots.append(pathlib.Path(manifest["mesh_root"]))
-    seen: list[pathlib.Path] = []
-    for r in roots:
-        if r.is_dir() and r not in seen:
-            seen.append(r)
-    return seen

@@ -9,11 +9,9 @@ this module first and must set its thread-count variables
 from __future__ import annotations
 
 import dataclasses
-import hashlib
 import logging
 import os
 import pathlib
-import struct
 import threading
 import time
 import traceback
@@ -21,17 +19,10 @@ from collections.abc import Callable
 from typing import Any
 
 from meshgrasp import executors
+from meshgrasp._dataset_folder import object_seed
 from meshgrasp.objectsets import ObjectSpec
 
 logger = logging.getLogger("meshgrasp.dataset")
-
-
-def object_seed(seed: int, key: str) -> Any:
-    """The ``numpy.random.SeedSequence`` of object ``key`` under the global ``seed``."""
-    import numpy as np
-
-    words = struct.unpack("<4I", hashlib.sha256(key.encode("utf-8")).digest()[:16])
-    return np.random.SeedSequence([int(seed), *words])
 
 
 # ------------------------------------------------------------------------------ worker
@@ -155,7 +146,7 @@ def _generate_object(task: _Task, start: float) -> dict:
         seconds["metrics"] = time.perf_counter() - t
     t = time.perf_counter()
     if params.get("physics"):  # label a hidden copy, then rename: no file without labels
-        # late: a cycle (physics_labels imports meshgrasp.dataset) and only when simulating
+        # late: only when simulating (physics_labels imports numpy and MuJoCo's scene)
         from meshgrasp.physics_labels import physics_decompose_options, simulate_and_label
 
         out = pathlib.Path(task.out_path)

@@ -60,7 +60,13 @@ import os
 import pathlib
 from typing import Any
 
-from meshgrasp._dataset_folder import FORMAT, RENAMED_PARAMS, _folder_lock
+from meshgrasp._dataset_folder import (
+    FORMAT,
+    RENAMED_PARAMS,
+    _folder_lock,
+    mesh_roots,
+    object_seed,
+)
 from meshgrasp._dataset_options import SAMPLERS, GenerateOptions, check_friction
 from meshgrasp._dataset_run import DatasetSummary, _generate_locked
 from meshgrasp._dataset_tables import (
@@ -69,9 +75,7 @@ from meshgrasp._dataset_tables import (
     filter_rows,
     grasp_files,
     load,
-    mesh_roots,
 )
-from meshgrasp._dataset_worker import object_seed
 from meshgrasp.objectsets import ObjectSpec, resolve_objects
 from meshgrasp.outputs import check_output_folder
 

@@ -42,7 +42,14 @@ from meshgrasp.grasps import Grasps
 from meshgrasp.grippers import ParallelJawGripper
 from meshgrasp.objects import GraspObject
 from meshgrasp.physics_protocols import PROTOCOLS, Protocol, make_protocol
-from meshgrasp.physics_scene import CLOSING_SPEED, Scene, SimOptions, build_scene, import_mujoco
+from meshgrasp.physics_scene import (
+    CLOSING_SPEED,
+    Scene,
+    SimOptions,
+    build_scene,
+    import_mujoco,
+    quat_wxyz,
+)
 from meshgrasp.poseframes import check_poses, check_widths
 
 __all__ = ["FORCE_LIMIT", "MASS", "POSE_NOISE", "PROTOCOLS", "PhysicsResults", "SimOptions",
@@ -146,14 +153,6 @@ class Trajectory:
     opening: list[float] = dataclasses.field(default_factory=list)
 
 
-def _quat_wxyz(r: np.ndarray) -> np.ndarray:
-    """MuJoCo quaternions (w, x, y, z) of rotation matrices (..., 3, 3)."""
-    from scipy.spatial.transform import Rotation
-
-    q = Rotation.from_matrix(r).as_quat()
-    return np.concatenate([q[..., 3:], q[..., :3]], axis=-1)
-
-
 def _rotvecs_to_matrices(v: np.ndarray) -> np.ndarray:
     from scipy.spatial.transform import Rotation
 
@@ -193,7 +192,7 @@ class _Trial:
         m, d, s = self.model, self.data, self.scene
         self.mj.mj_resetData(m, d)
         d.qpos[s.object_qpos:s.object_qpos + 7] = (0, 0, 0, 1, 0, 0, 0)
-        q = _quat_wxyz(hand[:3, :3])
+        q = quat_wxyz(hand[:3, :3])
         d.qpos[s.hand_qpos:s.hand_qpos + 3] = hand[:3, 3]
         d.qpos[s.hand_qpos + 3:s.hand_qpos + 7] = q
         d.mocap_pos[0] = hand[:3, 3]
@@ -271,7 +270,7 @@ class _Trial:
             rots = hand_rot @ _rotvecs_to_matrices(seg.rotation) @ hand_rot.T
             shift = seg.translation @ hand_rot.T if seg.hand_frame else seg.translation
             positions = centre + shift - np.einsum("sij,j->si", rots, hand_rot @ self.tcp)
-            quats = _quat_wxyz(rots @ hand_rot)
+            quats = quat_wxyz(rots @ hand_rot)
             loads = seg.load * weight
             xfrc = d.xfrc_applied[s.object_body]
             lost_here = False

@@ -28,7 +28,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from meshgrasp.physics_scene import import_mujoco
+from meshgrasp.physics_scene import import_mujoco, quat_wxyz
 
 if TYPE_CHECKING:  # pragma: no cover
     from meshgrasp.physics import _Trial
@@ -169,8 +169,6 @@ def _controls(trial: _Trial, layout: _Layout, hands: np.ndarray, seg: Any,
     """Controls (b, stop - start, ncontrol) of steps ``start:stop`` of segment ``seg``
     (the mocap path about each grasp centre and the load, as ``_Trial.run`` sets them:
     the hand turned by the step's rotation about the grasp centre, then shifted)."""
-    from meshgrasp.physics import _quat_wxyz
-
     b, s = len(hands), stop - start
     control = np.zeros((b, s, layout.ncontrol))
     control[:, :, :len(layout.ctrl)] = layout.ctrl
@@ -185,7 +183,7 @@ def _controls(trial: _Trial, layout: _Layout, hands: np.ndarray, seg: Any,
     control[:, :, layout.mocap_pos:layout.mocap_pos + 3] = (
         (hands[:, :3, 3] + tcp)[:, None] + shift - turned)
     control[:, :, layout.mocap_quat:layout.mocap_quat + 4] = _quat_mul(
-        _quat_wxyz(rot)[:, None], turn[None])  # rot R_s rot^T rot = rot R_s
+        quat_wxyz(rot)[:, None], turn[None])  # rot R_s rot^T rot = rot R_s
     return control
 
 
@@ -204,12 +202,10 @@ def _rotate(q: np.ndarray, v: np.ndarray) -> np.ndarray:
 
 def _still(layout: _Layout, hands: np.ndarray, steps: int) -> np.ndarray:
     """Controls (b, steps, ncontrol) holding each hand at its pose, fingers closing."""
-    from meshgrasp.physics import _quat_wxyz
-
     control = np.zeros((len(hands), steps, layout.ncontrol))
     control[:, :, :len(layout.ctrl)] = layout.ctrl
     control[:, :, layout.mocap_pos:layout.mocap_pos + 3] = hands[:, None, :3, 3]
-    control[:, :, layout.mocap_quat:layout.mocap_quat + 4] = _quat_wxyz(
+    control[:, :, layout.mocap_quat:layout.mocap_quat + 4] = quat_wxyz(
         hands[:, :3, :3])[:, None]
     return control
 

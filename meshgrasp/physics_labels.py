@@ -46,10 +46,16 @@ import numpy as np
 
 from meshgrasp import physics
 from meshgrasp._dataset_folder import _SUCCESS_ANALYTIC as ANALYTIC
-from meshgrasp._dataset_folder import FINISHED, _atomic_path, _now, _read_manifest
+from meshgrasp._dataset_folder import (
+    FINISHED,
+    _atomic_path,
+    _now,
+    _read_manifest,
+    mesh_roots,
+    object_seed,
+)
 from meshgrasp._files import edit_hdf5
 from meshgrasp._strict_json import dumps as json_dumps
-from meshgrasp.dataset import mesh_roots, object_seed
 from meshgrasp.graspfile import read_grasp_file
 from meshgrasp.grasps import Grasps
 from meshgrasp.grippers import ParallelJawGripper, gripper_from_spec

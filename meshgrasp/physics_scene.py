@@ -43,7 +43,7 @@ if TYPE_CHECKING:  # pragma: no cover
     from meshgrasp.objects import GraspObject
 
 __all__ = ["CLOSING_SPEED", "Scene", "SimOptions", "build_scene", "import_mujoco",
-           "mass_properties", "scene_xml"]
+           "mass_properties", "quat_wxyz", "scene_xml"]
 
 INSTALL_HINT = "the physics check needs MuJoCo: pip install 'meshgrasp[physics]'"
 
@@ -75,6 +75,14 @@ def import_mujoco() -> Any:
     except ImportError as exc:  # pragma: no cover - CI installs the extra
         raise ImportError(INSTALL_HINT) from exc
     return mujoco
+
+
+def quat_wxyz(r: np.ndarray) -> np.ndarray:
+    """MuJoCo quaternions (w, x, y, z), shape (..., 4), of rotation matrices (..., 3, 3)."""
+    from scipy.spatial.transform import Rotation
+
+    q = Rotation.from_matrix(r).as_quat()
+    return np.concatenate([q[..., 3:], q[..., :3]], axis=-1)
 
 
 @dataclasses.dataclass(frozen=True)

@@ -158,9 +158,31 @@ def test_every_top_level_name_is_public_in_its_module(name):
     assert name in importlib.import_module(meshgrasp._EXPORTS[name]).__all__
 
 
-def test_the_package_imports_itself_without_a_cycle():
-    """Module-level imports between meshgrasp's modules form no cycle (the one late import
-    that would close one, of physics_labels by the dataset run, says so where it stands)."""
+def _every_import(tree: ast.AST) -> list[ast.Import | ast.ImportFrom]:
+    """Every import statement of a module, in function bodies too, but not those under
+    ``if TYPE_CHECKING:`` (its ``else:`` branch counts)."""
+    found: list[ast.Import | ast.ImportFrom] = []
+
+    def walk(node: ast.AST) -> None:
+        for child in ast.iter_child_nodes(node):
+            if isinstance(child, ast.If) and ast.unparse(child.test) in (
+                    "TYPE_CHECKING", "typing.TYPE_CHECKING"):
+                for other in child.orelse:
+                    visit(other)
+                continue
+            visit(child)
+
+    def visit(node: ast.AST) -> None:
+        if isinstance(node, ast.Import | ast.ImportFrom):
+            found.append(node)
+        walk(node)
+
+    walk(tree)
+    return found
+
+
+def _import_graph() -> dict[str, set[str]]:
+    """meshgrasp's modules and the meshgrasp modules each imports (any import statement)."""
     import pathlib
 
     root = pathlib.Path(meshgrasp.__file__).parent
@@ -169,14 +191,35 @@ def test_the_package_imports_itself_without_a_cycle():
         parts = path.relative_to(root.parent).with_suffix("").parts
         name = ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
         deps = set()
-        for node in ast.parse(path.read_text()).body:  # TYPE_CHECKING blocks excluded
+        for node in _every_import(ast.parse(path.read_text())):
             if isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
                 deps |= {node.module, *(f"{node.module}.{a.name}" for a in node.names)}
             elif isinstance(node, ast.Import):
                 deps |= {a.name for a in node.names}
         graph[name] = deps
-    graph = {m: {d for d in deps if d in graph and d != m and not d.startswith(m + ".")}
-             for m, deps in graph.items()}
+    return {m: {d for d in deps if d in graph and d != m and not d.startswith(m + ".")}
+            for m, deps in graph.items()}
+
+
+def test_every_import_is_found_in_function_bodies_but_not_under_type_checking():
+    tree = ast.parse("import a\n"
+                     "if TYPE_CHECKING:\n    import b\nelse:\n    import c\n"
+                     "def f():\n    from d import x\n"
+                     "    class K:\n        import e\n")
+    names = [n.module if isinstance(n, ast.ImportFrom) else n.names[0].name
+             for n in _every_import(tree)]
+    assert names == ["a", "c", "d", "e"]
+
+
+def test_the_late_import_of_the_dataset_worker_is_in_the_graph():
+    """The graph counts late imports: the worker imports physics_labels in a function."""
+    assert "meshgrasp.physics_labels" in _import_graph()["meshgrasp._dataset_worker"]
+
+
+def test_the_package_imports_itself_without_a_cycle():
+    """Imports between meshgrasp's modules form no cycle, late imports (in function bodies)
+    counted too; only those under ``if TYPE_CHECKING:`` are left out."""
+    graph = _import_graph()
     state: dict[str, int] = {}
 
     def visit(m: str, path: list[str]) -> None:
