@@ -449,6 +449,7 @@ CASES: list[Case] = [
 #: Rows run only as a process, under a time and memory limit (``tests/test_bad_inputs.py``:
 #: ``PROCESS_SECONDS``, ``PROCESS_MEMORY``): sizes that must be refused before any work.
 PROCESS_ONLY_CASES: list[Case] = [
+    row("sample-count-1e9", "sample {box} --count 1000000000", "--count"),
     row("sample-approach-angles-100000", "sample {box} --approach-angles 100000 --count 5",
         "--approach-angles"),
     row("sample-num-edges-100000", "sample {box} --num-edges 100000", "--num-edges"),
