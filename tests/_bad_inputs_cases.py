@@ -133,6 +133,13 @@ def build_fixtures(root: pathlib.Path, run) -> dict[str, pathlib.Path]:
     assert run(["sample", str(p["box"]), "--count", "5", "--out", str(p["npz"])]) == 0
     assert run(["generate", str(p["box"]), str(p["cyl"]), "--out", str(p["ds"]),
                 "--grasps-per-object", "5", "--executor", "serial", "--no-progress"]) == 0
+    # a dataset whose one object is keyed "manifest" (its GraspGen file: manifest.json)
+    p["keyed"] = inputs / "keyed" / "manifest.obj"
+    p["keyed"].parent.mkdir()
+    shutil.copyfile(p["box"], p["keyed"])
+    p["ds_keyed"] = root / "ds_keyed"
+    assert run(["generate", str(p["keyed"]), "--out", str(p["ds_keyed"]),
+                "--grasps-per-object", "3", "--executor", "serial", "--no-progress"]) == 0
     p["ds_manifest"] = p["ds"] / "manifest.json"
     p["ds_grasps"] = p["ds"] / "grasps" / "box.h5"
 
@@ -416,6 +423,8 @@ CASES: list[Case] = [
     row("export-no-output", "export {ds}", "--parquet"),
     row("export-full-disk-parquet", "export {ds} --parquet {out}/full.parquet", "full.parquet",
         full_disk=True),
+    row("export-graspgen-object-keyed-manifest", "export {ds_keyed} --graspgen {ds_keyed}",
+        "--graspgen", "manifest.json"),
     row("export-graspgen-full-disk", "export {ds} --graspgen {out}/gg", "gg", full_disk=True),
     row("export-graspnet-full-disk", "export {ds} --graspnet {out}/gn", "gn", full_disk=True),
     row("export-graspgen-is-a-file", "export {ds} --graspgen {box}", "box.obj", "folder"),
