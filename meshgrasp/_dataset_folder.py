@@ -201,3 +201,180 @@ def mesh_roots(out_dir: str | os.PathLike) -> list[pathlib.Path]:
         if r.is_dir() and r not in seen:
             seen.append(r)
     return seen
+
+
+# ------------------------------------------------------------- grasp files and meshes
+#: Suffixes of grasp files (HDF5), compared in lower case.
+GRASP_FILE_SUFFIXES = (".h5", ".hdf5")
+
+
+def finished_files(out_dir: str | os.PathLike) -> tuple[dict, list[tuple[str, pathlib.Path]]]:
+    """The manifest of the dataset ``out_dir`` and ``(key, grasp file)`` of its finished
+    objects (those whose file exists), in the manifest's order.
+
+    Raises
+    ------
+    FileNotFoundError
+        When ``out_dir`` holds no dataset (no manifest.json).
+    ValueError
+        When its manifest is not a meshgrasp dataset manifest.
+    """
+    out = pathlib.Path(out_dir)
+    manifest = _read_manifest(out)
+    if manifest is None:
+        raise FileNotFoundError(f"{out} holds no dataset (no manifest.json)")
+    found = []
+    for entry in manifest["objects"]:
+        path = out / entry["output"]
+        if path.is_file():  # files are atomic: one that exists is finished
+            found.append((entry["key"], path))
+    return manifest, found
+
+
+def list_grasp_files(dataset: str | os.PathLike) -> list[tuple[str, pathlib.Path]]:
+    """``(key, grasp file)`` of every grasp file of ``dataset``, sorted by key.
+
+    The rules, by what ``dataset`` is:
+
+    - a file: that file, keyed by its stem (whatever its suffix: the reader judges it);
+    - a dataset folder (it holds ``manifest.json``): its finished objects, keyed as in
+      the manifest (:func:`finished_files`);
+    - any other folder, of grasp files copied together: every ``.h5`` / ``.hdf5`` file
+      (any case) under its ``grasps/`` folder when it has one, else under the folder
+      itself, at any depth, hidden files (a name starting with ``.``) left out; keyed by
+      the path below that folder without its suffix (``a/b.h5`` is ``a/b``).
+
+    Parameters
+    ----------
+    dataset : path-like
+        A grasp file, a dataset folder or a folder of grasp files.
+
+    Returns
+    -------
+    list of (str, pathlib.Path)
+        Empty when a folder holds no grasp file.
+
+    Raises
+    ------
+    FileNotFoundError
+        When ``dataset`` is neither a file nor a folder.
+    ValueError
+        When a dataset folder's manifest is damaged.
+
+    Examples
+    --------
+    >>> import pathlib, tempfile
+    >>> from meshgrasp.dataset import list_grasp_files
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     root = pathlib.Path(tmp)
+    ...     for name in ("grasps/b.h5", "grasps/a/c.HDF5", "grasps/.hidden.h5", "notes.txt"):
+    ...         (root / name).parent.mkdir(parents=True, exist_ok=True)
+    ...         (root / name).touch()
+    ...     found = [(key, path.name) for key, path in list_grasp_files(root)]
+    >>> found
+    [('a/c', 'c.HDF5'), ('b', 'b.h5')]
+    """
+    src = pathlib.Path(dataset)
+    if src.is_file():
+        return [(src.stem, src)]
+    if not src.is_dir():
+        raise FileNotFoundError(f"no dataset folder or grasp file at {src}")
+    if (src / "manifest.json").is_file():
+        return sorted(finished_files(src)[1], key=lambda entry: entry[0])
+    root = src / "grasps" if (src / "grasps").is_dir() else src
+    files = [p for p in root.rglob("*")
+             if p.suffix.lower() in GRASP_FILE_SUFFIXES and not p.name.startswith(".")
+             and p.is_file()]
+    return sorted(((p.relative_to(root).with_suffix("").as_posix(), p) for p in files),
+                  key=lambda entry: entry[0])
+
+
+def dataset_of(path: str | os.PathLike) -> pathlib.Path | None:
+    """The dataset folder ``path`` (a folder or a file) lies in: the nearest folder, itself
+    or above it, that holds ``manifest.json``; None when there is none."""
+    p = pathlib.Path(path).resolve()
+    for folder in (p, *p.parents) if p.is_dir() else p.parents:
+        if (folder / "manifest.json").is_file():
+            return folder
+    return None
+
+
+def resolve_mesh(stored: str | os.PathLike, grasp_file: str | os.PathLike | None = None, *,
+                 mesh_root: str | os.PathLike | None = None) -> pathlib.Path:
+    """The mesh file that a grasp file names (its stored ``object/file``).
+
+    Search order, the first candidate that is a file wins:
+
+    1. ``stored`` itself, when it is absolute;
+    2. ``mesh_root / stored``, when ``mesh_root`` is given;
+    3. ``root / stored`` for each mesh root (:func:`mesh_roots`) of the dataset that
+       ``grasp_file`` lies in (the nearest folder above it with ``manifest.json``);
+    4. ``stored`` beside ``grasp_file``;
+    5. ``stored`` relative to the working directory;
+    6. the stored file's name beside ``grasp_file`` (meshes copied flat with the files).
+
+    Steps 2 to 5 apply to a relative ``stored`` only, steps 3, 4 and 6 only with a
+    ``grasp_file``.
+
+    Parameters
+    ----------
+    stored : str or path-like
+        The path the file stores (relative to its dataset's mesh root, or absolute).
+    grasp_file : path-like, optional
+        The grasp (or pose) file that stores it.
+    mesh_root : path-like, optional
+        The folder stored paths are relative to (a dataset moved without its meshes).
+
+    Returns
+    -------
+    pathlib.Path
+
+    Raises
+    ------
+    FileNotFoundError
+        When no candidate is a file, or nothing is stored: the message names the grasp
+        file, the stored path and every candidate tried.
+
+    Examples
+    --------
+    >>> import pathlib, tempfile
+    >>> from meshgrasp.dataset import resolve_mesh
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     root = pathlib.Path(tmp)
+    ...     (root / "box.obj").touch()
+    ...     same = resolve_mesh("box.obj", root / "box.h5") == root / "box.obj"
+    >>> same
+    True
+    >>> resolve_mesh("gone.obj", "/nowhere/grasps/gone.h5")
+    Traceback (most recent call last):
+    ...
+    FileNotFoundError: the object mesh of /nowhere/grasps/gone.h5 (gone.obj) is not found ...
+    """
+    where = f"of {grasp_file} " if grasp_file is not None else ""
+    hint = ("give the folder the stored paths are relative to with --mesh-root DIR "
+            "(mesh_root in Python), or the mesh with --mesh FILE where the command has it")
+    if not str(stored or ""):
+        raise FileNotFoundError(f"the object mesh {where}is not stored in it; {hint}")
+    p = pathlib.Path(stored)
+    candidates: list[pathlib.Path] = []
+    if p.is_absolute():
+        candidates.append(p)
+    else:
+        if mesh_root is not None:
+            candidates.append(pathlib.Path(mesh_root) / p)
+        if grasp_file is not None:
+            folder = dataset_of(grasp_file)
+            if folder is not None:
+                candidates += [r / p for r in mesh_roots(folder)]
+            candidates.append(pathlib.Path(grasp_file).parent / p)
+        candidates.append(p)
+    if grasp_file is not None:
+        candidates.append(pathlib.Path(grasp_file).parent / p.name)
+    tried: list[pathlib.Path] = []
+    for c in candidates:
+        if c.is_file():
+            return c
+        if c not in tried:
+            tried.append(c)
+    raise FileNotFoundError(f"the object mesh {where}({stored}) is not found (tried "
+                            f"{', '.join(map(str, tried))}); {hint}")

@@ -9,26 +9,19 @@ import os
 import pathlib
 from typing import Any
 
-from meshgrasp._dataset_folder import _SUCCESS_ANALYTIC, FRAME, UNITS, _read_manifest
+from meshgrasp._dataset_folder import (
+    _SUCCESS_ANALYTIC,
+    FRAME,
+    UNITS,
+    _read_manifest,
+    finished_files,
+)
 from meshgrasp._files import write_bytes
 from meshgrasp._strict_json import dumps as json_dumps
 from meshgrasp.outputs import check_output_file
 
 
 # -------------------------------------------------------------------------------- load
-def _finished_files(out_dir: pathlib.Path) -> tuple[dict, list[tuple[str, pathlib.Path]]]:
-    """The dataset's manifest and ``(key, grasp file)`` of its finished objects."""
-    manifest = _read_manifest(out_dir)
-    if manifest is None:
-        raise FileNotFoundError(f"{out_dir} holds no dataset (no manifest.json)")
-    found = []
-    for entry in manifest["objects"]:
-        path = out_dir / entry["output"]
-        if path.is_file():  # files are atomic: one that exists is finished
-            found.append((entry["key"], path))
-    return manifest, found
-
-
 def grasp_files(out_dir: str | os.PathLike) -> list[tuple[str, pathlib.Path]]:
     """``(key, grasp file)`` of a dataset's finished objects, in the manifest's (key) order.
 
@@ -37,7 +30,7 @@ def grasp_files(out_dir: str | os.PathLike) -> list[tuple[str, pathlib.Path]]:
     FileNotFoundError
         When ``out_dir`` holds no dataset (no manifest.json).
     """
-    return _finished_files(pathlib.Path(out_dir))[1]
+    return finished_files(out_dir)[1]
 
 
 def load(out_dir: str | os.PathLike) -> dict[str, Any]:
@@ -87,7 +80,7 @@ def load(out_dir: str | os.PathLike) -> dict[str, Any]:
 
     out = pathlib.Path(out_dir)
     parts: dict[str, list[np.ndarray]] = {}
-    manifest, finished = _finished_files(out)
+    manifest, finished = finished_files(out)
     files = []  # each file read (naming it when it cannot be) before its physics columns
     for key, path in finished:
         gf = read_grasp_file(path)

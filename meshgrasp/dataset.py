@@ -23,6 +23,13 @@ Dataset folder
     DIR/.lock              while a run goes on (one run per folder; a stale lock left by
                            a killed run is taken over)
 
+Grasp files and their meshes
+----------------------------
+:func:`list_grasp_files` lists the grasp files of a dataset folder, a folder of grasp
+files or one file, and :func:`resolve_mesh` finds the mesh a grasp file names (its search
+order is documented there); every command (``view``, ``evaluate``, ``simulate``) uses
+these two.
+
 Reproducibility
 ---------------
 Object KEY's generator is ``numpy.random.default_rng(SeedSequence([seed, *w]))`` with ``w``
@@ -64,8 +71,10 @@ from meshgrasp._dataset_folder import (
     FORMAT,
     RENAMED_PARAMS,
     _folder_lock,
+    list_grasp_files,
     mesh_roots,
     object_seed,
+    resolve_mesh,
 )
 from meshgrasp._dataset_options import SAMPLERS, GenerateOptions, check_friction
 from meshgrasp._dataset_run import DatasetSummary, _generate_locked
@@ -81,7 +90,8 @@ from meshgrasp.outputs import check_output_folder
 
 __all__ = ["FORMAT", "SAMPLERS", "ObjectSpec", "GenerateOptions", "DatasetSummary",
            "resolve_objects", "object_seed", "generate", "load", "export_parquet",
-           "filter_rows", "contact_pair_ids", "mesh_roots", "grasp_files"]
+           "filter_rows", "contact_pair_ids", "mesh_roots", "grasp_files", "list_grasp_files",
+           "resolve_mesh"]
 
 # ---------------------------------------------------------------------------- generate
 def generate(objects: Any, out_dir: str | os.PathLike, *,

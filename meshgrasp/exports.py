@@ -48,7 +48,8 @@ from typing import Any
 
 import numpy as np
 
-from meshgrasp._dataset_tables import _finished_files, filter_rows
+from meshgrasp._dataset_folder import finished_files
+from meshgrasp._dataset_tables import filter_rows
 from meshgrasp._files import write_bytes
 from meshgrasp._strict_json import dumps as json_dumps
 from meshgrasp.graspfile import read_grasp_file
@@ -116,7 +117,7 @@ def _objects(out_dir: Any, only_closure: bool,
              min_epsilon: float | None) -> list[tuple[str, Any, np.ndarray]]:
     """``(key, GraspFile, kept rows)`` of each finished jaw-grasp object, by key."""
     out = []
-    _, finished = _finished_files(pathlib.Path(out_dir))
+    _, finished = finished_files(out_dir)
     for key, path in sorted(finished):
         gf = read_grasp_file(path)
         if not isinstance(gf.grasps, Grasps):
@@ -140,7 +141,7 @@ def _prepare(out_dir: Any, dest: Any, suffix: str, extra: tuple[str, ...] = (), 
     in it are checked: writable, and none of them one of the dataset's own files (an
     export into the dataset folder must not replace ``manifest.json`` or a grasp file)."""
     folder = check_output_folder(name, dest, datasets=[out_dir])
-    _, finished = _finished_files(pathlib.Path(out_dir))
+    _, finished = finished_files(out_dir)
     names = [_file_name(key, suffix) for key, _ in finished] + list(extra)
     for file_name in names:
         check_output_file(name, folder / file_name, datasets=[out_dir])

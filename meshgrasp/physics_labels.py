@@ -51,8 +51,8 @@ from meshgrasp._dataset_folder import (
     _atomic_path,
     _now,
     _read_manifest,
-    mesh_roots,
     object_seed,
+    resolve_mesh,
 )
 from meshgrasp._files import edit_hdf5
 from meshgrasp._strict_json import dumps as json_dumps
@@ -194,25 +194,6 @@ def _read_acronym(path: pathlib.Path) -> dict[str, Any]:
             "friction": friction, "gripper": gripper}
 
 
-def _object_path(stored: str, grasp_file: pathlib.Path, mesh_root: Any) -> pathlib.Path:
-    """Where the object's mesh is: absolute, or relative to ``mesh_root``, the mesh root of
-    the dataset the file is in (:func:`meshgrasp.dataset.mesh_roots`), the grasp file's
-    folder, or the working directory."""
-    p = pathlib.Path(stored)
-    if p.is_absolute():
-        return p
-    roots = [pathlib.Path(mesh_root)] if mesh_root is not None else []
-    for folder in grasp_file.resolve().parents:
-        if (folder / "manifest.json").is_file():
-            roots += mesh_roots(folder)
-            break
-    roots += [grasp_file.parent, pathlib.Path.cwd()]
-    for root in roots:
-        if (root / p).is_file():
-            return root / p
-    return p
-
-
 def label_grasp_file(path: str | os.PathLike, *, protocol: str = "shake",
                      seed: int = 0, key: str | None = None, mass: float | None = None,
                      force_limit: float | None = None, friction: float | None = None,
@@ -238,7 +219,8 @@ def label_grasp_file(path: str | os.PathLike, *, protocol: str = "shake",
     friction : float, optional
         Default: the file's ``object/friction``, else 0.5.
     mesh_root : path-like, optional
-        Folder that relative object paths in the file are relative to.
+        Folder that relative object paths in the file are relative to (the search order
+        of :func:`meshgrasp.dataset.resolve_mesh`).
     overwrite : bool
         Simulate again even when the file holds labels made with the same settings.
     hull : bool
@@ -289,7 +271,8 @@ def label_grasp_file(path: str | os.PathLike, *, protocol: str = "shake",
                 "seconds": time.perf_counter() - start}
     if not info["file"]:
         raise ValueError(f"{path} names no object file (an in-memory mesh); cannot simulate")
-    obj = load_object(_object_path(info["file"], path, mesh_root), scale=info["scale"],
+    obj = load_object(resolve_mesh(info["file"], path, mesh_root=mesh_root),
+                      scale=info["scale"],
                       decompose=bool(stored.get("decompose", False)),
                       decompose_options=stored.get("decompose_options") or None,
                       name=info.get("name"))

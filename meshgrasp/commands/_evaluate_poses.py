@@ -14,23 +14,18 @@ from meshgrasp._strict_json import dumps as json_dumps
 
 
 def _mesh_path(args: argparse.Namespace, object_file: str | None) -> pathlib.Path:
-    """``--mesh``, else the file the poses name: as stored, under ``--mesh-root``, next to
-    the pose file, or under the mesh roots of the dataset the pose file belongs to
-    (``DIR/grasps/KEY.h5`` with ``DIR/manifest.json``)."""
+    """``--mesh``, else the file the poses name, found by
+    :func:`meshgrasp.dataset.resolve_mesh` (under ``--mesh-root``, the pose file's dataset's
+    mesh roots, beside the pose file, the working directory)."""
     if args.mesh is not None:
         if not args.mesh.is_file():
             raise FileNotFoundError(f"--mesh: no such file: {args.mesh}")
         return args.mesh
-    if object_file:
-        from meshgrasp.dataset import mesh_roots
+    if not object_file:
+        raise ValueError("--mesh: give the object's mesh")
+    from meshgrasp.dataset import resolve_mesh
 
-        roots = [args.mesh_root] if args.mesh_root is not None else []
-        roots += [args.poses.parent, *mesh_roots(args.poses.parent.parent)]
-        for candidate in (pathlib.Path(object_file), *(r / object_file for r in roots)):
-            if candidate.is_file():
-                return candidate
-    named = f" (the file names {object_file!r}, not found)" if object_file else ""
-    raise ValueError(f"--mesh: give the object's mesh{named}")
+    return resolve_mesh(object_file, args.poses, mesh_root=args.mesh_root)
 
 
 def summary(result: Any, pose_file: Any, *, top_k: int) -> dict[str, Any]:

@@ -5,7 +5,6 @@ from __future__ import annotations
 import argparse
 import contextlib
 import dataclasses
-import pathlib
 import sys
 from typing import Any
 
@@ -121,21 +120,6 @@ def _label(task: _Task) -> dict:
                 "message": message, "traceback": traceback.format_exc(limit=-3)}
 
 
-def find_grasp_files(source: Any) -> list[tuple[pathlib.Path, str]]:
-    """``(file, key)`` of a grasp file, or of every ``.h5`` under a dataset's ``grasps/``
-    folder (else under the folder itself); keys are the paths below it without suffix."""
-    src = pathlib.Path(source)
-    if src.is_file():
-        return [(src, src.stem)]
-    if not src.is_dir():
-        raise FileNotFoundError(f"no dataset folder or grasp file at {src}")
-    root = src / "grasps" if (src / "grasps").is_dir() else src
-    files = sorted(p for p in root.rglob("*.h5") if not p.name.startswith("."))
-    if not files:
-        raise ValueError(f"source: no grasp files (.h5) under {root}")
-    return [(p, p.relative_to(root).with_suffix("").as_posix()) for p in files]
-
-
 def run(args: argparse.Namespace) -> int:
     """Label the files and print a summary; 0 when every file succeeded, else 1."""
     from meshgrasp import executors
@@ -158,13 +142,17 @@ def run(args: argparse.Namespace) -> int:
     from meshgrasp.physics_scene import import_mujoco
 
     import_mujoco()  # the install hint before any work
-    files = find_grasp_files(args.source)
+    from meshgrasp.dataset import list_grasp_files
+
+    files = list_grasp_files(args.source)
+    if not files:
+        raise ValueError(f"source: no grasp files (.h5, .hdf5) under {args.source}")
     options = {"protocol": args.protocol, "seed": seed, "mass": args.mass,
                "force_limit": args.force_limit, "mesh_root": args.mesh_root,
                "overwrite": bool(args.overwrite), "hull": bool(args.hull),
                "trials": check_trials(args.trials),
                "also": check_also(args.also, args.protocol)}
-    tasks = [_Task(str(path), key, options) for path, key in files]
+    tasks = [_Task(str(path), key, options) for key, path in files]
     results: list[dict] = []
 
     def on_result(task: _Task, outcome: Any) -> None:

@@ -172,13 +172,15 @@ def _from_mesh(args: argparse.Namespace) -> _Loaded:
 
 
 def _from_grasp_file(path: Path, args: argparse.Namespace) -> _Loaded:
+    from meshgrasp.dataset import resolve_mesh
     from meshgrasp.graspfile import read_grasp_file, read_qualities
     from meshgrasp.objects import load_object
-    from meshgrasp.viz.datasets import find_mesh, gripper_of
+    from meshgrasp.viz.datasets import gripper_of
 
     gf = read_grasp_file(path)
     info = gf.object_info
-    mesh = find_mesh(info.get("file", ""), path, args.mesh, mesh_root=args.mesh_root)
+    mesh = args.mesh if args.mesh is not None else resolve_mesh(
+        info.get("file", ""), path, mesh_root=args.mesh_root)
     obj = load_object(mesh, scale=float(info.get("scale", 1.0)),
                       name=info.get("name") or None)
     gripper = gripper_of(gf.gripper)
@@ -211,10 +213,10 @@ def _from_npz(path: Path, args: argparse.Namespace) -> _Loaded:
 def _dataset_grasp_file(folder: Path, name: str) -> Path:
     """The grasp file of the object ``name`` of a dataset folder (its key, file stem or
     stored object name)."""
+    from meshgrasp.dataset import list_grasp_files
     from meshgrasp.graspfile import read_grasp_file
-    from meshgrasp.viz.datasets import dataset_objects
 
-    entries = dataset_objects(folder)
+    entries = list_grasp_files(folder)
     if not entries:
         raise ValueError(f"source: the dataset {folder} has no finished objects")
     stem = key_file_stem(name)

@@ -33,7 +33,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from meshgrasp._checks import check_int
-from meshgrasp.dataset import grasp_files, mesh_roots
+from meshgrasp.dataset import list_grasp_files, resolve_mesh
 from meshgrasp.graspfile import read_grasp_file, read_qualities
 from meshgrasp.grasps import ContactSets, Grasps
 from meshgrasp.grippers import ParallelJawGripper
@@ -113,15 +113,13 @@ class DatasetObject:
 def find_mesh(stored: str, grasp_file: str | os.PathLike,
               override: str | os.PathLike | None = None, *,
               mesh_root: str | os.PathLike | None = None) -> pathlib.Path:
-    """The mesh of a grasp file: ``override`` when given, else its stored path resolved
-    against ``mesh_root`` (when given), the dataset's mesh roots
-    (:func:`meshgrasp.dataset.mesh_roots`; a dataset's files live at
-    ``DIR/grasps/KEY.h5``), as given, or beside the file.
+    """The mesh of a grasp file: ``override`` when given, else its stored path resolved by
+    :func:`meshgrasp.dataset.resolve_mesh` (its search order, its error).
 
     Raises
     ------
     FileNotFoundError
-        When none of those is a file (the message says to pass the mesh).
+        When no candidate is a file (the message names them and says to pass the mesh).
 
     Examples
     --------
@@ -134,27 +132,10 @@ def find_mesh(stored: str, grasp_file: str | os.PathLike,
     ...     same = found == root / "box.obj"
     >>> same
     True
-    >>> find_mesh("gone.obj", "/nowhere/grasps/gone.h5")
-    Traceback (most recent call last):
-    ...
-    FileNotFoundError: the object mesh of /nowhere/grasps/gone.h5 (gone.obj) is not found ...
     """
     if override is not None:
         return pathlib.Path(override)
-    grasp_file = pathlib.Path(grasp_file)
-    candidates: list[pathlib.Path] = []
-    if stored:
-        p = pathlib.Path(stored)
-        if mesh_root is not None:
-            candidates.append(pathlib.Path(mesh_root) / p)
-        candidates += [r / p for r in mesh_roots(grasp_file.parent.parent)]
-        candidates += [p, grasp_file.parent / p, grasp_file.parent / p.name]
-    for c in candidates:
-        if c.is_file():
-            return c
-    raise FileNotFoundError(f"the object mesh of {grasp_file} ({stored or 'not stored'}) is "
-                            "not found from here; pass it with --mesh FILE, or the folder "
-                            "the stored paths are relative to with --mesh-root DIR")
+    return resolve_mesh(stored, grasp_file, mesh_root=mesh_root)
 
 
 def gripper_of(stored: dict[str, Any]) -> ParallelJawGripper | None:
@@ -213,7 +194,8 @@ def read_object(key: str, path: str | os.PathLike, *, color_by: str = "epsilon",
     scale = color_scale(color_by, epsilon=gf.grasps.epsilon,
                         force_closure=gf.grasps.force_closure, metrics=metrics,
                         sources=sources).take(order)
-    mesh_path = find_mesh(gf.object_info.get("file", ""), path, mesh, mesh_root=mesh_root)
+    mesh_path = pathlib.Path(mesh) if mesh is not None else resolve_mesh(
+        gf.object_info.get("file", ""), path, mesh_root=mesh_root)
     m = trimesh.load(mesh_path, force="mesh", process=False)
     if not isinstance(m, trimesh.Trimesh):
         raise ValueError(f"object {key}: {mesh_path} holds no triangle mesh")
@@ -222,9 +204,9 @@ def read_object(key: str, path: str | os.PathLike, *, color_by: str = "epsilon",
 
 
 def dataset_objects(folder: str | os.PathLike) -> list[tuple[str, pathlib.Path]]:
-    """``(key, grasp file)`` of every finished object of a dataset folder, in key order
-    (:func:`meshgrasp.dataset.grasp_files`); a folder without a manifest, of grasp files
-    copied together, gives its ``.h5`` files (keys: their stems), in name order.
+    """``(key, grasp file)`` of every finished object of a dataset folder, in key order;
+    a folder without a manifest, of grasp files copied together, gives its ``.h5`` files:
+    :func:`meshgrasp.dataset.list_grasp_files` (its rules).
 
     Examples
     --------
@@ -243,11 +225,7 @@ def dataset_objects(folder: str | os.PathLike) -> list[tuple[str, pathlib.Path]]
     >>> found
     [('flat', 'flat.h5'), ('tall', 'tall.h5')]
     """
-    folder = pathlib.Path(folder)
-    if (folder / "manifest.json").is_file():
-        return grasp_files(folder)
-    files = sorted(p for p in folder.rglob("*") if p.suffix.lower() in (".h5", ".hdf5"))
-    return [(p.stem, p) for p in files]
+    return list_grasp_files(folder)
 
 
 def _drawn_points(obj: DatasetObject, pick: np.ndarray
