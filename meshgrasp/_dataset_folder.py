@@ -130,7 +130,7 @@ def _differences(old: dict, new: dict) -> list[str]:
 
 
 @contextlib.contextmanager
-def _folder_lock(out: pathlib.Path, command: str = "generate") -> Iterator[None]:
+def folder_lock(out: pathlib.Path, command: str = "generate") -> Iterator[None]:
     """One run per dataset folder: ``DIR/.lock`` holds the running process's id and the
     command that runs (``generate`` or ``simulate``), named in the refusal."""
     lock = out / ".lock"

@@ -28,7 +28,8 @@ Grasp files and their meshes
 :func:`list_grasp_files` lists the grasp files of a dataset folder, a folder of grasp
 files or one file, and :func:`resolve_mesh` finds the mesh a grasp file names (its search
 order is documented there); every command (``view``, ``evaluate``, ``simulate``) uses
-these two.
+these two. :func:`simulate_dataset` adds physics labels to every grasp file of a dataset
+(``meshgrasp simulate``).
 
 Reproducibility
 ---------------
@@ -70,7 +71,7 @@ from typing import Any
 from meshgrasp._dataset_folder import (
     FORMAT,
     RENAMED_PARAMS,
-    _folder_lock,
+    folder_lock,
     list_grasp_files,
     mesh_roots,
     object_seed,
@@ -78,6 +79,7 @@ from meshgrasp._dataset_folder import (
 )
 from meshgrasp._dataset_options import SAMPLERS, GenerateOptions, check_friction
 from meshgrasp._dataset_run import DatasetSummary, _generate_locked
+from meshgrasp._dataset_simulate import SimulationSummary, simulate_dataset
 from meshgrasp._dataset_tables import (
     contact_pair_ids,
     export_parquet,
@@ -91,7 +93,7 @@ from meshgrasp.outputs import check_output_folder
 __all__ = ["FORMAT", "SAMPLERS", "ObjectSpec", "GenerateOptions", "DatasetSummary",
            "resolve_objects", "object_seed", "generate", "load", "export_parquet",
            "filter_rows", "contact_pair_ids", "mesh_roots", "grasp_files", "list_grasp_files",
-           "resolve_mesh"]
+           "resolve_mesh", "simulate_dataset", "SimulationSummary"]
 
 # ---------------------------------------------------------------------------- generate
 def generate(objects: Any, out_dir: str | os.PathLike, *,
@@ -149,7 +151,7 @@ def generate(objects: Any, out_dir: str | os.PathLike, *,
     out = check_output_folder("out_dir", out_dir).absolute()
     grasp_dir = out / "grasps"
     grasp_dir.mkdir(parents=True, exist_ok=True)
-    with _folder_lock(out):
+    with folder_lock(out):
         return _generate_locked(specs, out, options)
 
 

@@ -685,10 +685,10 @@ def test_a_resumed_run_with_nothing_left_reports_the_dataset_not_zeros(tmp_path,
 
 
 def test_the_lock_names_the_command_that_holds_the_folder(tmp_path):
-    from meshgrasp._dataset_folder import _folder_lock
+    from meshgrasp._dataset_folder import folder_lock
 
-    with _folder_lock(tmp_path, "simulate"):
+    with folder_lock(tmp_path, "simulate"):
         assert (tmp_path / ".lock").read_text() == f"{os.getpid()}\nsimulate"
-        with pytest.raises(ValueError, match="another simulate run"), _folder_lock(tmp_path):
+        with pytest.raises(ValueError, match="another simulate run"), folder_lock(tmp_path):
             pass
     assert not (tmp_path / ".lock").exists()

@@ -164,7 +164,7 @@ def test_every_command_resolves_meshes_with_resolve_mesh(command, module, data, 
 @pytest.mark.parametrize("command, module", [
     (["view", "{data}", "--object", "box", "--save", "{out}"], "meshgrasp.dataset"),
     (["view", "{data}", "--save", "{out}"], "meshgrasp.viz.datasets"),
-    (["simulate", "{data}"], "meshgrasp.dataset"),
+    (["simulate", "{data}"], "meshgrasp._dataset_simulate"),
 ])
 def test_every_command_lists_grasp_files_with_list_grasp_files(command, module, data,
                                                               tmp_path, monkeypatch, capsys):

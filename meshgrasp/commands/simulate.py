@@ -3,16 +3,14 @@
 from __future__ import annotations
 
 import argparse
-import contextlib
-import dataclasses
 import sys
-from typing import Any
 
 HELP = "simulate grasps in MuJoCo and add held/slipped labels to grasp files"
 
 DESCRIPTION = """\
-Simulate every grasp of a dataset folder (DIR/grasps/**/*.h5) or of one grasp file in
-MuJoCo (pip install 'meshgrasp[physics]') and add the labels to each file, beside the
+Simulate every grasp of a dataset folder (its finished objects), of a folder of grasp
+files (every .h5 under it) or of one grasp file in MuJoCo
+(pip install 'meshgrasp[physics]') and add the labels to each file, beside the
 analytic scores:
 
   grasps/qualities/physics_{held,held_fraction,drift,rotation,time_of_loss,contacts}
@@ -97,90 +95,21 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
     return p
 
 
-@dataclasses.dataclass(frozen=True)
-class _Task:
-    path: str
-    key: str
-    options: dict
-
-
-def _label(task: _Task) -> dict:
-    """Label one file; failures are returned as values (a broken object never stops a run)."""
-    import traceback
-
-    from meshgrasp.physics_labels import label_grasp_file
-
-    try:
-        return {"key": task.key, **label_grasp_file(task.path, key=task.key, **task.options)}
-    except Exception as exc:
-        message = str(exc) or repr(exc)
-        if task.path not in message:  # name the file (h5py's own errors name none)
-            message = f"{task.path}: {message}"
-        return {"key": task.key, "status": "failed", "error_type": type(exc).__name__,
-                "message": message, "traceback": traceback.format_exc(limit=-3)}
-
-
 def run(args: argparse.Namespace) -> int:
     """Label the files and print a summary; 0 when every file succeeded, else 1."""
-    from meshgrasp import executors
-    from meshgrasp._checks import check_int, check_positive
-    from meshgrasp._dataset_folder import _folder_lock
-    from meshgrasp.limits import MAX_WORKERS
-    from meshgrasp.physics_labels import (
-        check_also,
-        check_trials,
-        dataset_folder,
-        update_manifest,
-    )
+    from meshgrasp.dataset import simulate_dataset
 
-    workers = check_int("workers", args.workers, minimum=1, maximum=MAX_WORKERS)
-    seed = check_int("seed", args.seed, minimum=0)
-    if args.mass is not None:
-        check_positive("mass", args.mass, unit="kg")
-    if args.force_limit is not None:
-        check_positive("force_limit", args.force_limit, unit="N")
-    from meshgrasp.physics_scene import import_mujoco
+    def report(failure: dict) -> None:
+        print(f"{failure['key']}: {failure['status']}: {failure['error_type']}: "
+              f"{failure['message']}", file=sys.stderr)
 
-    import_mujoco()  # the install hint before any work
-    from meshgrasp.dataset import list_grasp_files
-
-    files = list_grasp_files(args.source)
-    if not files:
-        raise ValueError(f"source: no grasp files (.h5, .hdf5) under {args.source}")
-    options = {"protocol": args.protocol, "seed": seed, "mass": args.mass,
-               "force_limit": args.force_limit, "mesh_root": args.mesh_root,
-               "overwrite": bool(args.overwrite), "hull": bool(args.hull),
-               "trials": check_trials(args.trials),
-               "also": check_also(args.also, args.protocol)}
-    tasks = [_Task(str(path), key, options) for key, path in files]
-    results: list[dict] = []
-
-    def on_result(task: _Task, outcome: Any) -> None:
-        if isinstance(outcome, executors.TaskFailure):
-            outcome = {"key": task.key, "status": outcome.status,
-                       "error_type": outcome.error_type,
-                       "message": f"{task.path}: {outcome.message}"}
-        results.append(outcome)
-        if outcome["status"] not in ("done", "skipped"):
-            print(f"{task.key}: {outcome['status']}: {outcome.get('error_type')}: "
-                  f"{outcome.get('message')}", file=sys.stderr)
-
-    executor = "serial" if workers == 1 else "process"
-    folder = dataset_folder(args.source)
-    with _folder_lock(folder, "simulate") if folder is not None else contextlib.nullcontext():
-        executors.run_tasks(tasks, _label, on_result=on_result, executor=executor,
-                            workers=workers)
-        if folder is not None:
-            update_manifest(folder)
-    done = [r for r in results if r["status"] == "done"]
-    skipped = [r for r in results if r["status"] == "skipped"]
-    failed = [r for r in results if r["status"] not in ("done", "skipped")]
-    grasps = sum(r["num_grasps"] for r in done + skipped)
-    held = sum(r["num_held"] for r in done + skipped)
-    seconds = sum(r["seconds"] for r in done)
-    simulated = sum(r["num_grasps"] for r in done)
-    rate = f"{simulated / seconds:.1f} grasps/s" if seconds > 0 else "-"
-    print(f"files: {len(done)} simulated, {len(skipped)} skipped, {len(failed)} failed; "
-          f"grasps: {grasps}, held: {held} ({100 * held / max(grasps, 1):.0f}%); "
-          f"protocol {args.protocol}; {rate}")
-    return 0 if not failed else 1
+    s = simulate_dataset(args.source, protocol=args.protocol, trials=args.trials,
+                         also=args.also, workers=args.workers, seed=args.seed,
+                         mass=args.mass, force_limit=args.force_limit,
+                         mesh_root=args.mesh_root, overwrite=bool(args.overwrite),
+                         hull=bool(args.hull), on_failure=report)
+    rate = f"{s.rate:.1f} grasps/s" if s.rate is not None else "-"
+    print(f"files: {len(s.labelled)} simulated, {len(s.skipped)} skipped, "
+          f"{len(s.failures)} failed; grasps: {s.grasps}, held: {s.held} "
+          f"({100 * s.held / max(s.grasps, 1):.0f}%); protocol {s.protocol}; {rate}")
+    return 0 if s.ok else 1

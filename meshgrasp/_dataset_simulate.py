@@ -1,0 +1,217 @@
+"""Physics labels for a whole dataset (private; exported by :mod:`meshgrasp.dataset`):
+what ``meshgrasp simulate`` runs.
+
+Every grasp file of a source (:func:`meshgrasp.dataset.list_grasp_files`) is labelled by
+:func:`meshgrasp.physics_labels.label_grasp_file` on an executor; a file that fails is
+recorded as a value and the others go on. When the files belong to a dataset folder, the
+folder is locked against a ``generate`` run meanwhile and its manifest records the labels'
+source afterwards (:func:`meshgrasp.physics_labels.update_manifest`).
+
+``physics_labels`` (numpy, MuJoCo's scene) is imported inside the functions: a spawned
+worker imports this module to find :func:`_label` and sets its thread counts before numpy
+loads (:func:`meshgrasp.executors.prepare_worker`).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import dataclasses
+import os
+import pathlib
+from collections.abc import Callable
+from typing import Any
+
+from meshgrasp import executors
+from meshgrasp._dataset_folder import folder_lock, list_grasp_files
+
+
+@dataclasses.dataclass(frozen=True)
+class SimulationSummary:
+    """What a :func:`simulate_dataset` run did.
+
+    Attributes
+    ----------
+    source : pathlib.Path
+        The dataset folder, folder of grasp files or grasp file labelled.
+    folder : pathlib.Path or None
+        The dataset folder whose manifest was updated (None: the files belong to none).
+    protocol : str
+        The verdict's protocol.
+    labelled : tuple of pathlib.Path
+        Files that got new labels in this run.
+    skipped : tuple of pathlib.Path
+        Files that already held labels made with the same settings.
+    failures : tuple of dict
+        One per file that failed: ``key``, ``file``, ``status`` (``"failed"``,
+        ``"timeout"``, ``"crashed"``), ``error_type``, ``message`` (naming the file).
+    grasps : int
+        Grasps in the labelled and skipped files.
+    held : int
+        Of those, grasps held (the verdict).
+    simulated : int
+        Grasps simulated in this run (those of the labelled files).
+    seconds : float
+        Seconds spent labelling, summed over the labelled files.
+    """
+
+    source: pathlib.Path
+    folder: pathlib.Path | None
+    protocol: str
+    labelled: tuple[pathlib.Path, ...]
+    skipped: tuple[pathlib.Path, ...]
+    failures: tuple[dict[str, Any], ...]
+    grasps: int
+    held: int
+    simulated: int
+    seconds: float
+
+    @property
+    def ok(self) -> bool:
+        """True when no file failed."""
+        return not self.failures
+
+    @property
+    def rate(self) -> float | None:
+        """Grasps simulated per second of labelling, None when nothing was simulated."""
+        return self.simulated / self.seconds if self.seconds > 0 else None
+
+
+@dataclasses.dataclass(frozen=True)
+class _Task:
+    path: str
+    key: str
+    options: dict
+
+
+def _label(task: _Task) -> dict:
+    """Label one file; failures are returned as values (a broken object never stops a run)."""
+    import traceback
+
+    from meshgrasp.physics_labels import label_grasp_file
+
+    try:
+        return {"key": task.key, **label_grasp_file(task.path, key=task.key, **task.options)}
+    except Exception as exc:
+        message = str(exc) or repr(exc)
+        if task.path not in message:  # name the file (h5py's own errors name none)
+            message = f"{task.path}: {message}"
+        return {"key": task.key, "status": "failed", "error_type": type(exc).__name__,
+                "message": message, "traceback": traceback.format_exc(limit=-3)}
+
+
+def simulate_dataset(source: str | os.PathLike, *, protocol: str = "shake", trials: int = 1,
+                     also: Any = None, workers: int = 1, seed: int = 0,
+                     mass: float | None = None, force_limit: float | None = None,
+                     mesh_root: str | os.PathLike | None = None, overwrite: bool = False,
+                     hull: bool = False,
+                     on_failure: Callable[[dict[str, Any]], None] | None = None,
+                     ) -> SimulationSummary:
+    """Simulate every grasp of a dataset (or of one grasp file) in MuJoCo and store the
+    labels in its files: what ``meshgrasp simulate`` does.
+
+    Parameters
+    ----------
+    source : path-like
+        A dataset folder, a folder of grasp files or one grasp file
+        (:func:`meshgrasp.dataset.list_grasp_files`; each file's generator derives from
+        ``seed`` and its key).
+    protocol : str
+        The verdict's protocol (:data:`meshgrasp.physics.PROTOCOLS`).
+    trials : int
+        Trials per grasp, 1 to :data:`meshgrasp.physics_labels.MAX_TRIALS`.
+    also : sequence of str or str, optional
+        Other protocols whose trials count in ``physics_held_fraction`` only.
+    workers : int
+        Worker processes, 1 to :data:`meshgrasp.limits.MAX_WORKERS` (1: in this process).
+    seed : int
+        Global seed of the pose noise, >= 0.
+    mass, force_limit : float, optional
+        Object mass (kg) and squeezing force per finger (N), > 0; defaults of
+        :func:`meshgrasp.physics.simulate_grasps`.
+    mesh_root : path-like, optional
+        The folder the files' object paths are relative to
+        (:func:`meshgrasp.dataset.resolve_mesh`).
+    overwrite : bool
+        Simulate again even where labels made with the same settings exist.
+    hull : bool
+        Simulate non-convex objects as their convex hull instead of their convex parts.
+    on_failure : callable, optional
+        Called with each failure (a dict as in ``failures``) as it happens.
+
+    Returns
+    -------
+    SimulationSummary
+
+    Raises
+    ------
+    ValueError
+        Bad parameters, no grasp file in ``source``, or its dataset folder in use by
+        another run.
+    FileNotFoundError
+        When ``source`` is neither a file nor a folder.
+    ImportError
+        When MuJoCo is not installed (with the install hint).
+
+    Examples
+    --------
+    >>> from meshgrasp.dataset import simulate_dataset
+    >>> simulate_dataset("/nowhere/data", workers=0)
+    Traceback (most recent call last):
+    ...
+    ValueError: workers must be ...
+    """
+    from meshgrasp._checks import check_int, check_positive
+    from meshgrasp.limits import MAX_WORKERS
+    from meshgrasp.physics_labels import check_also, check_trials, dataset_folder, update_manifest
+    from meshgrasp.physics_scene import import_mujoco
+
+    workers = check_int("workers", workers, minimum=1, maximum=MAX_WORKERS)
+    seed = check_int("seed", seed, minimum=0)
+    if mass is not None:
+        check_positive("mass", mass, unit="kg")
+    if force_limit is not None:
+        check_positive("force_limit", force_limit, unit="N")
+    import_mujoco()  # the install hint before any work
+    files = list_grasp_files(source)
+    if not files:
+        raise ValueError(f"source: no grasp files (.h5, .hdf5) under {source}")
+    options = {"protocol": protocol, "seed": seed, "mass": mass, "force_limit": force_limit,
+               "mesh_root": mesh_root, "overwrite": bool(overwrite), "hull": bool(hull),
+               "trials": check_trials(trials), "also": check_also(also, protocol)}
+    tasks = [_Task(str(path), key, options) for key, path in files]
+    results: list[tuple[_Task, dict]] = []
+
+    def on_result(task: _Task, outcome: Any) -> None:
+        if isinstance(outcome, executors.TaskFailure):
+            outcome = {"key": task.key, "status": outcome.status,
+                       "error_type": outcome.error_type,
+                       "message": f"{task.path}: {outcome.message}"}
+        results.append((task, outcome))
+        if outcome["status"] not in ("done", "skipped") and on_failure is not None:
+            on_failure(_failure(task, outcome))
+
+    folder = dataset_folder(source)
+    with folder_lock(folder, "simulate") if folder is not None else contextlib.nullcontext():
+        executors.run_tasks(tasks, _label, on_result=on_result,
+                            executor="serial" if workers == 1 else "process",
+                            workers=workers)
+        if folder is not None:
+            update_manifest(folder)
+    done = [r for _, r in results if r["status"] == "done"]
+    kept = [r for _, r in results if r["status"] == "skipped"]
+    return SimulationSummary(
+        source=pathlib.Path(source), folder=folder, protocol=protocol,
+        labelled=tuple(pathlib.Path(t.path) for t, r in results if r["status"] == "done"),
+        skipped=tuple(pathlib.Path(t.path) for t, r in results if r["status"] == "skipped"),
+        failures=tuple(_failure(t, r) for t, r in results
+                       if r["status"] not in ("done", "skipped")),
+        grasps=sum(r["num_grasps"] for r in done + kept),
+        held=sum(r["num_held"] for r in done + kept),
+        simulated=sum(r["num_grasps"] for r in done),
+        seconds=float(sum(r["seconds"] for r in done)))
+
+
+def _failure(task: _Task, outcome: dict) -> dict[str, Any]:
+    """A failed file's record: key, file, status, error_type, message."""
+    return {"key": task.key, "file": task.path, "status": outcome["status"],
+            "error_type": outcome.get("error_type"), "message": outcome.get("message")}
