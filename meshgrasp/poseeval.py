@@ -45,7 +45,10 @@ from __future__ import annotations
 
 import dataclasses
 import functools
+import io
 import logging
+import os
+import pathlib
 from collections.abc import Callable, Sequence
 from typing import TYPE_CHECKING, Any
 
@@ -156,6 +159,87 @@ class PoseEvaluation:
         n = max(len(self), 1)
         return {float(mu): float(ok[:, j].sum()) / n
                 for j, mu in enumerate(self.friction_grid)}
+
+    def summary(self, *, scores: object = None, labels: object = None,
+                label_name: str | None = None,
+                top_k: int = GRASPNET_TOP_K) -> dict[str, Any]:
+        """The JSON-able summary of the evaluation (what ``meshgrasp evaluate --poses``
+        prints).
+
+        Parameters
+        ----------
+        scores : (n,) float64, optional
+            The poses' own confidences: adds ``average_precision``
+            (:func:`average_precision`, over ``friction_grid``).
+        labels : (n,) bool, optional
+            The poses' own success labels: adds ``labels`` (how often force closure
+            agrees with them), under ``label_name``.
+        top_k : int
+            Ranks of the average precision (>= 1).
+
+        Returns
+        -------
+        dict
+            ``poses``, ``collides``, ``no_contact``, ``scored``, ``friction``,
+            ``force_closure`` (counts), ``success_rate`` (per coefficient, as text),
+            ``epsilon_closure`` (min, median, max of the finite epsilons of closure
+            poses, when there are some), and ``average_precision`` / ``labels`` when
+            given.
+        """
+        n = len(self)
+        out: dict[str, Any] = {
+            "poses": n, "collides": int(self.collides.sum()),
+            "no_contact": int((~self.collides & ~self.contact).sum()),
+            "scored": int(self.scored.sum()),
+            "friction": self.friction,
+            "force_closure": int(self.force_closure.sum()),
+            "success_rate": {f"{mu:g}": rate for mu, rate in self.success_rates().items()},
+        }
+        eps = self.epsilon[self.force_closure]
+        eps = eps[np.isfinite(eps)]
+        if len(eps):
+            out["epsilon_closure"] = dict(zip(("min", "median", "max"),
+                                              map(float, np.quantile(eps, [0, 0.5, 1])),
+                                              strict=True))
+        if scores is not None:
+            per, ap = average_precision(scores, self.min_friction,
+                                        friction_grid=self.friction_grid, top_k=top_k)
+            out["average_precision"] = {"top_k": top_k, "mean": ap,
+                                        **{f"{mu:g}": float(v)
+                                           for mu, v in zip(self.friction_grid, per,
+                                                            strict=True)}}
+        if labels is not None:
+            lab = np.asarray(labels, dtype=bool)
+            closure = self.force_closure
+            out["labels"] = {"source": label_name, "positive": int(lab.sum()),
+                             "agreement": float(np.mean(lab == closure)) if n
+                             else float("nan"),
+                             "closure_of_positives": float(closure[lab].mean())
+                             if lab.any() else float("nan"),
+                             "closure_of_negatives": float(closure[~lab].mean())
+                             if (~lab).any() else float("nan")}
+        return out
+
+    def save(self, path: str | os.PathLike) -> pathlib.Path:
+        """Write the per-pose columns as an ``.npz`` archive at ``path`` exactly (numpy
+        would add ``.npz`` to another name), atomically; its folder is created.
+
+        The archive holds ``poses``, ``collides``, ``contact``, ``widths``, ``contacts``,
+        ``normals``, ``force_closure``, ``epsilon``, ``min_friction``, ``friction_grid``
+        and ``patch_sizes`` (the jaws' patch sizes); returns the path written.
+        """
+        from meshgrasp._files import write_bytes
+
+        buffer = io.BytesIO()
+        np.savez(buffer, poses=self.poses, collides=self.collides,
+                 contact=self.contact, widths=self.widths, contacts=self.contacts,
+                 normals=self.normals, force_closure=self.force_closure,
+                 epsilon=self.epsilon, min_friction=self.min_friction,
+                 friction_grid=np.asarray(self.friction_grid),
+                 patch_sizes=self.jaws.patch_sizes)
+        out = pathlib.Path(path)
+        out.parent.mkdir(parents=True, exist_ok=True)
+        return write_bytes(out, buffer.getvalue())
 
 
 def _torsion_for(gripper: ParallelJawGripper, torsion: float | None, mu: float) -> float:

@@ -228,3 +228,27 @@ def test_evaluate_poses_finds_a_dataset_files_mesh_through_its_mesh_root(tmp_pat
     assert main(["evaluate", "--poses", str(elsewhere), "--mesh-root", str(meshes),
                  "--json", "--no-epsilon"]) == 0
     assert json.loads(capsys.readouterr().out)["poses"] == 10
+
+
+def test_pose_evaluation_summary_and_save_from_python(box_mesh, tmp_path):
+    """What `evaluate --poses` prints and writes, from the library: one good pose and one
+    that closes on nothing."""
+    from meshgrasp.objects import load_object
+    from meshgrasp.poseeval import evaluate_poses
+
+    result = evaluate_poses(load_object(box_mesh), GRIPPER,
+                            np.stack([good_pose(), translation(0.0, 0.0, 1.0)]))
+    s = result.summary(scores=[0.9, 0.1], labels=[True, True], label_name="mine", top_k=2)
+    assert (s["poses"], s["collides"], s["no_contact"], s["scored"], s["force_closure"]) \
+        == (2, 0, 1, 1, 1)
+    assert s["success_rate"]["0.2"] == 0.5 and s["average_precision"]["0.2"] == 0.75
+    assert s["labels"] == {"source": "mine", "positive": 2, "agreement": 0.5,
+                           "closure_of_positives": 0.5,
+                           "closure_of_negatives": s["labels"]["closure_of_negatives"]}
+    assert np.isnan(s["labels"]["closure_of_negatives"])
+    assert "average_precision" not in result.summary()
+    path = result.save(tmp_path / "deep" / "results.data")
+    assert path == tmp_path / "deep" / "results.data"
+    with np.load(path) as archive:
+        np.testing.assert_array_equal(archive["force_closure"], result.force_closure)
+        assert set(archive.files) >= {"poses", "min_friction", "friction_grid"}

@@ -233,3 +233,44 @@ def test_the_package_imports_itself_without_a_cycle():
     for m in sorted(graph):
         if m not in state:
             visit(m, [m])
+
+
+#: Command modules that still import numpy for more than formatting (issue 20: to move
+#: into the library); the test fails when one more starts, and when one of these stops.
+_COMMANDS_WITH_NUMPY = {"meshgrasp.commands.evaluate", "meshgrasp.commands.sample"}
+
+
+def _command_modules() -> dict[str, ast.AST]:
+    import pathlib
+
+    folder = pathlib.Path(meshgrasp.__file__).parent / "commands"
+    return {f"meshgrasp.commands.{p.stem}": ast.parse(p.read_text())
+            for p in sorted(folder.glob("*.py")) if p.stem != "__init__"}
+
+
+def _imported(tree: ast.AST) -> list[tuple[str, str | None]]:
+    """``(module, name)`` of every import of a module (``name`` None for ``import m``)."""
+    out: list[tuple[str, str | None]] = []
+    for node in _every_import(tree):
+        if isinstance(node, ast.Import):
+            out += [(a.name, None) for a in node.names]
+        elif node.module:
+            out += [(node.module, a.name) for a in node.names]
+    return out
+
+
+def test_commands_hold_no_library_logic():
+    """commands/ parse, call the library and print: they read no HDF5 themselves
+    (no h5py), take no private name from a library module, and, but for the modules
+    still listed, import no numpy."""
+    with_numpy = set()
+    for name, tree in _command_modules().items():
+        for module, imported in _imported(tree):
+            top = module.split(".")[0]
+            assert top != "h5py", f"{name} imports h5py"
+            if top == "numpy":
+                with_numpy.add(name)
+            if module.startswith("meshgrasp.") and not module.startswith(
+                    "meshgrasp.commands") and imported is not None:
+                assert not imported.startswith("_"), f"{name} imports {module}.{imported}"
+    assert with_numpy == _COMMANDS_WITH_NUMPY

@@ -3,12 +3,9 @@
 from __future__ import annotations
 
 import argparse
-import io
 import pathlib
 import time
 from typing import Any
-
-import numpy as np
 
 from meshgrasp._strict_json import dumps as json_dumps
 
@@ -26,45 +23,6 @@ def _mesh_path(args: argparse.Namespace, object_file: str | None) -> pathlib.Pat
     from meshgrasp.dataset import resolve_mesh
 
     return resolve_mesh(object_file, args.poses, mesh_root=args.mesh_root)
-
-
-def summary(result: Any, pose_file: Any, *, top_k: int) -> dict[str, Any]:
-    """The JSON-able summary of a :class:`~meshgrasp.poseeval.PoseEvaluation`."""
-    from meshgrasp.poseeval import average_precision
-
-    n = len(result)
-    rates = result.success_rates()
-    out: dict[str, Any] = {
-        "poses": n, "collides": int(result.collides.sum()),
-        "no_contact": int((~result.collides & ~result.contact).sum()),
-        "scored": int(result.scored.sum()),
-        "friction": result.friction,
-        "force_closure": int(result.force_closure.sum()),
-        "success_rate": {f"{mu:g}": rate for mu, rate in rates.items()},
-    }
-    eps = result.epsilon[result.force_closure]
-    eps = eps[np.isfinite(eps)]
-    if len(eps):
-        out["epsilon_closure"] = dict(zip(("min", "median", "max"),
-                                          map(float, np.quantile(eps, [0, 0.5, 1])),
-                                          strict=True))
-    if pose_file.scores is not None:
-        per, ap = average_precision(pose_file.scores, result.min_friction,
-                                    friction_grid=result.friction_grid, top_k=top_k)
-        out["average_precision"] = {"top_k": top_k, "mean": ap,
-                                    **{f"{mu:g}": float(v)
-                                       for mu, v in zip(result.friction_grid, per,
-                                                        strict=True)}}
-    if pose_file.labels is not None:
-        labels = pose_file.labels
-        out["labels"] = {"source": pose_file.label_name, "positive": int(labels.sum()),
-                         "agreement": float(np.mean(labels == result.force_closure)) if n
-                         else float("nan"),
-                         "closure_of_positives": float(result.force_closure[labels].mean())
-                         if labels.any() else float("nan"),
-                         "closure_of_negatives": float(result.force_closure[~labels].mean())
-                         if (~labels).any() else float("nan")}
-    return out
 
 
 def table(s: dict[str, Any]) -> str:
@@ -105,22 +63,6 @@ def table(s: dict[str, Any]) -> str:
     return "\n".join(lines)
 
 
-def _write_results(path: pathlib.Path, result: Any) -> pathlib.Path:
-    """The per-pose columns of ``result`` as an ``.npz`` archive at ``path`` exactly (numpy
-    would add ``.npz`` to another name), written atomically; its folder is created."""
-    from meshgrasp._files import write_bytes
-
-    buffer = io.BytesIO()
-    np.savez(buffer, poses=result.poses, collides=result.collides,
-             contact=result.contact, widths=result.widths, contacts=result.contacts,
-             normals=result.normals, force_closure=result.force_closure,
-             epsilon=result.epsilon, min_friction=result.min_friction,
-             friction_grid=np.asarray(result.friction_grid),
-             patch_sizes=result.jaws.patch_sizes)
-    path.parent.mkdir(parents=True, exist_ok=True)  # checked writable before the work
-    return write_bytes(path, buffer.getvalue())
-
-
 def run_poses(args: argparse.Namespace) -> int:
     """Evaluate the poses of ``args.poses`` on ``args.mesh``; print the table."""
     from meshgrasp._checks import check_int, check_positive
@@ -159,13 +101,14 @@ def run_poses(args: argparse.Namespace) -> int:
                             num_edges=8 if args.num_edges is None else args.num_edges,
                             epsilon=not args.no_epsilon, pad=args.pad)
     t3 = time.perf_counter()
-    s = summary(result, pose_file, top_k=top_k)
+    s = result.summary(scores=pose_file.scores, labels=pose_file.labels,
+                       label_name=pose_file.label_name, top_k=top_k)
     s.update(file=str(args.poses), format=pose_file.format, object=obj.name,
              faces=int(len(obj.mesh.faces)), scale=float(scale), mesh=str(mesh),
              max_width=gripper.max_width, pad=args.pad, pad_points=len(result.jaws.grid),
              seconds={"read": t1 - t0, "load": t2 - t1, "evaluate": t3 - t2})
     if args.out is not None:
-        s["out"] = str(_write_results(args.out, result))
+        s["out"] = str(result.save(args.out))  # checked writable before the work
     if args.json:
         print(json_dumps(s, indent=2))
     else:
