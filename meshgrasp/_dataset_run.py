@@ -358,8 +358,8 @@ def _generate_locked(specs: list[ObjectSpec], out: pathlib.Path,
     if old is not None and old.get("object_in_gripper") not in (
             None, manifest["object_in_gripper"]):
         # `meshgrasp simulate` relabelled files this run kept: name each file's source
-        # (late: physics_labels imports numpy and MuJoCo's scene; only when needed)
-        from meshgrasp.physics_labels import update_manifest
+        # (late: it reads the files with h5py; only when needed)
+        from meshgrasp._dataset_simulate import update_manifest
 
         update_manifest(out)
     finished = [entries[s.key] for s in specs if entries[s.key].get("status") in FINISHED]

@@ -5,7 +5,7 @@ Every grasp file of a source (:func:`meshgrasp.dataset.list_grasp_files`) is lab
 :func:`meshgrasp.physics_labels.label_grasp_file` on an executor; a file that fails is
 recorded as a value and the others go on. When the files belong to a dataset folder, the
 folder is locked against a ``generate`` run meanwhile and its manifest records the labels'
-source afterwards (:func:`meshgrasp.physics_labels.update_manifest`).
+source afterwards (:func:`update_manifest`).
 
 ``physics_labels`` (numpy, MuJoCo's scene) is imported inside the functions: a spawned
 worker imports this module to find :func:`_label` and sets its thread counts before numpy
@@ -16,13 +16,25 @@ from __future__ import annotations
 
 import contextlib
 import dataclasses
+import logging
 import os
 import pathlib
 from collections.abc import Callable
 from typing import Any
 
 from meshgrasp import executors
-from meshgrasp._dataset_folder import folder_lock, list_grasp_files
+from meshgrasp._dataset_folder import _SUCCESS_ANALYTIC as ANALYTIC
+from meshgrasp._dataset_folder import (
+    FINISHED,
+    _atomic_path,
+    _now,
+    _read_manifest,
+    folder_lock,
+    list_grasp_files,
+)
+from meshgrasp._strict_json import dumps as json_dumps
+
+logger = logging.getLogger("meshgrasp.dataset")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -162,7 +174,7 @@ def simulate_dataset(source: str | os.PathLike, *, protocol: str = "shake", tria
     """
     from meshgrasp._checks import check_int, check_positive
     from meshgrasp.limits import MAX_WORKERS
-    from meshgrasp.physics_labels import check_also, check_trials, dataset_folder, update_manifest
+    from meshgrasp.physics_labels import check_also, check_trials
     from meshgrasp.physics_scene import import_mujoco
 
     workers = check_int("workers", workers, minimum=1, maximum=MAX_WORKERS)
@@ -215,3 +227,82 @@ def _failure(task: _Task, outcome: dict) -> dict[str, Any]:
     """A failed file's record: key, file, status, error_type, message."""
     return {"key": task.key, "file": task.path, "status": outcome["status"],
             "error_type": outcome.get("error_type"), "message": outcome.get("message")}
+
+
+def dataset_folder(source: str | os.PathLike) -> pathlib.Path | None:
+    """The dataset folder (the one holding ``manifest.json``) that ``source``, a dataset
+    folder or a grasp file under its ``grasps/`` folder, belongs to; None otherwise."""
+    src = pathlib.Path(source).resolve()
+    if src.is_dir():
+        return src if (src / "manifest.json").is_file() else None
+    for folder in src.parents:
+        if folder.name == "grasps" and (folder.parent / "manifest.json").is_file():
+            return folder.parent
+    return None
+
+
+def update_manifest(folder: str | os.PathLike) -> dict[str, Any]:
+    """Record in ``DIR/manifest.json`` where each finished object's success label comes from.
+
+    Each finished object's entry gets ``object_in_gripper`` (its file's label source:
+    ``"mujoco:<protocol>"`` or ``"analytic:force_closure"``) and, when the file holds
+    physics labels, ``num_held``; the manifest's own ``object_in_gripper`` becomes the one
+    source they share, or ``"mixed"`` when they differ (some files not simulated, or
+    simulated with different protocols); files without grasps do not count. The manifest
+    is rewritten atomically; the generation parameters (``params``) are left as they are,
+    so ``generate`` still resumes.
+
+    Parameters
+    ----------
+    folder : path-like
+        A dataset folder (from :func:`meshgrasp.dataset.generate`).
+
+    Returns
+    -------
+    dict
+        The manifest written.
+
+    Raises
+    ------
+    FileNotFoundError
+        When ``folder`` holds no ``manifest.json``.
+    """
+    import h5py
+    import numpy as np
+
+    from meshgrasp.physics_labels import LABEL
+
+    folder = pathlib.Path(folder)
+    manifest = _read_manifest(folder)
+    if manifest is None:
+        raise FileNotFoundError(f"{folder} holds no dataset (no manifest.json)")
+    sources = set()
+    for entry in manifest.get("objects", []):
+        path = folder / str(entry.get("output", ""))
+        if entry.get("status") not in FINISHED or not entry.get("output") \
+                or not path.is_file():
+            continue
+        try:
+            with h5py.File(path, "r") as f:
+                source = (str(f[LABEL].attrs.get("source", ANALYTIC)) if LABEL in f
+                          else ANALYTIC)
+                held = f["grasps/qualities/physics_held"][()] \
+                    if "grasps/qualities/physics_held" in f else None
+                empty = len(f["grasps/qualities/epsilon"]) == 0
+        except (OSError, KeyError) as exc:  # a corrupt file: simulate reports it failed
+            logger.warning("%s: not a readable grasp file (%s); its manifest entry is left "
+                           "as it was", path, exc)
+            continue
+        entry["object_in_gripper"] = source
+        if held is not None:
+            entry["num_held"] = int(np.count_nonzero(held))
+        else:
+            entry.pop("num_held", None)
+        if not empty:  # a file without grasps has no labels to disagree with
+            sources.add(source)
+    if sources:
+        manifest["object_in_gripper"] = sources.pop() if len(sources) == 1 else "mixed"
+    manifest["updated"] = _now()
+    with _atomic_path(folder / "manifest.json") as tmp:
+        pathlib.Path(tmp).write_text(json_dumps(manifest, indent=1) + "\n")
+    return manifest

@@ -36,7 +36,6 @@ from __future__ import annotations
 
 import dataclasses
 import json
-import logging
 import os
 import pathlib
 import time
@@ -45,15 +44,7 @@ from typing import Any
 import numpy as np
 
 from meshgrasp import physics
-from meshgrasp._dataset_folder import _SUCCESS_ANALYTIC as ANALYTIC
-from meshgrasp._dataset_folder import (
-    FINISHED,
-    _atomic_path,
-    _now,
-    _read_manifest,
-    object_seed,
-    resolve_mesh,
-)
+from meshgrasp._dataset_folder import object_seed, resolve_mesh
 from meshgrasp._files import edit_hdf5
 from meshgrasp._strict_json import dumps as json_dumps
 from meshgrasp.graspfile import read_grasp_file
@@ -68,7 +59,6 @@ __all__ = ["COLUMNS", "LABEL", "MAX_TRIALS", "grasp_file_layout", "label_grasp_f
            "label_params", "physics_decompose_options", "read_physics_labels",
            "simulate_and_label", "simulate_trials", "write_physics_labels"]
 
-logger = logging.getLogger(__name__)
 
 LABEL = "grasps/qualities/flex/object_in_gripper"
 COLUMNS = ("held", "held_fraction", "drift", "rotation", "time_of_loss", "contacts")
@@ -425,80 +415,3 @@ def simulate_and_label(path: str | os.PathLike, obj: Any, gripper: Any, grasps: 
                               decompose_options=decompose_options or None)
     write_physics_labels(path, results, params)
     return int(results.held.sum())
-
-
-def dataset_folder(source: str | os.PathLike) -> pathlib.Path | None:
-    """The dataset folder (the one holding ``manifest.json``) that ``source``, a dataset
-    folder or a grasp file under its ``grasps/`` folder, belongs to; None otherwise."""
-    src = pathlib.Path(source).resolve()
-    if src.is_dir():
-        return src if (src / "manifest.json").is_file() else None
-    for folder in src.parents:
-        if folder.name == "grasps" and (folder.parent / "manifest.json").is_file():
-            return folder.parent
-    return None
-
-
-def update_manifest(folder: str | os.PathLike) -> dict[str, Any]:
-    """Record in ``DIR/manifest.json`` where each finished object's success label comes from.
-
-    Each finished object's entry gets ``object_in_gripper`` (its file's label source:
-    ``"mujoco:<protocol>"`` or ``"analytic:force_closure"``) and, when the file holds
-    physics labels, ``num_held``; the manifest's own ``object_in_gripper`` becomes the one
-    source they share, or ``"mixed"`` when they differ (some files not simulated, or
-    simulated with different protocols); files without grasps do not count. The manifest
-    is rewritten atomically; the generation parameters (``params``) are left as they are,
-    so ``generate`` still resumes.
-
-    Parameters
-    ----------
-    folder : path-like
-        A dataset folder (from :func:`meshgrasp.dataset.generate`).
-
-    Returns
-    -------
-    dict
-        The manifest written.
-
-    Raises
-    ------
-    FileNotFoundError
-        When ``folder`` holds no ``manifest.json``.
-    """
-    import h5py
-
-
-    folder = pathlib.Path(folder)
-    manifest = _read_manifest(folder)
-    if manifest is None:
-        raise FileNotFoundError(f"{folder} holds no dataset (no manifest.json)")
-    sources = set()
-    for entry in manifest.get("objects", []):
-        path = folder / str(entry.get("output", ""))
-        if entry.get("status") not in FINISHED or not entry.get("output") \
-                or not path.is_file():
-            continue
-        try:
-            with h5py.File(path, "r") as f:
-                source = (str(f[LABEL].attrs.get("source", ANALYTIC)) if LABEL in f
-                          else ANALYTIC)
-                held = f["grasps/qualities/physics_held"][()] \
-                    if "grasps/qualities/physics_held" in f else None
-                empty = len(f["grasps/qualities/epsilon"]) == 0
-        except (OSError, KeyError) as exc:  # a corrupt file: simulate reports it failed
-            logger.warning("%s: not a readable grasp file (%s); its manifest entry is left "
-                           "as it was", path, exc)
-            continue
-        entry["object_in_gripper"] = source
-        if held is not None:
-            entry["num_held"] = int(np.count_nonzero(held))
-        else:
-            entry.pop("num_held", None)
-        if not empty:  # a file without grasps has no labels to disagree with
-            sources.add(source)
-    if sources:
-        manifest["object_in_gripper"] = sources.pop() if len(sources) == 1 else "mixed"
-    manifest["updated"] = _now()
-    with _atomic_path(folder / "manifest.json") as tmp:
-        pathlib.Path(tmp).write_text(json_dumps(manifest, indent=1) + "\n")
-    return manifest

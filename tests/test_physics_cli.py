@@ -164,7 +164,7 @@ def test_simulating_one_file_of_a_dataset_makes_its_manifest_mixed(objects, tmp_
 
 def test_a_failed_manifest_write_leaves_the_old_manifest_whole(objects, tmp_path,
                                                                  monkeypatch):
-    from meshgrasp import physics_labels
+    from meshgrasp import _dataset_simulate, physics_labels
 
     out = tmp_path / "data"
     generate([objects / "box.obj"], out, grasps_per_object=2, executor="serial",
@@ -176,7 +176,7 @@ def test_a_failed_manifest_write_leaves_the_old_manifest_whole(objects, tmp_path
 
     monkeypatch.setattr(physics_labels.json, "dumps", broken_dumps)
     with pytest.raises(OSError, match="disk full"):
-        physics_labels.update_manifest(out)
+        _dataset_simulate.update_manifest(out)
     assert (out / "manifest.json").read_text() == old
     assert sorted(p.name for p in out.iterdir()) == ["grasps", "manifest.json"]
 
