@@ -50,11 +50,11 @@ from scipy.stats import rankdata
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from meshgrasp import physics, physics_batch  # noqa: E402
 from meshgrasp.grippers import ParallelJawGripper  # noqa: E402
 from meshgrasp.jaws import PAD_COMPLIANCE, PATCH_TOLERANCE  # noqa: E402
 from meshgrasp.negatives import normal_approach_poses  # noqa: E402
 from meshgrasp.objects import load_object  # noqa: E402
-from meshgrasp import physics, physics_batch  # noqa: E402
 from meshgrasp.physics import SimOptions, simulate_grasps  # noqa: E402
 from meshgrasp.poseeval import evaluate_poses  # noqa: E402
 from meshgrasp.sampling import sample_antipodal_grasps  # noqa: E402

@@ -56,7 +56,8 @@ from meshgrasp.robust import DEXNET_NOISE, perturbed_poses, robust_quality  # no
 from meshgrasp.sampling import default_torsion, sample_antipodal_grasps  # noqa: E402
 from meshgrasp.statics.closure import is_force_closure  # noqa: E402
 from meshgrasp.statics.linf import _bracket_one, linf_epsilon, linf_epsilon_direct  # noqa: E402
-from meshgrasp.statics.resistance import _lp_one, default_directions, wrench_resistance  # noqa: E402
+from meshgrasp.statics.resistance import _lp_one as one_lp  # noqa: E402
+from meshgrasp.statics.resistance import default_directions, wrench_resistance  # noqa: E402
 from meshgrasp.statics.wrench import wrench_matrix  # noqa: E402
 from meshgrasp.tolerances import RESISTANCE_ZERO_TOL  # noqa: E402
 
@@ -212,7 +213,7 @@ def bench_resistance(objects, count: int):
                       characteristic_length=1.0)
     # the previous method, in the same process: one HiGHS LP per grasp, shared alpha
     t = time.perf_counter()
-    highs = np.array([_lp_one(W[i], 2, tasks, fmax) for i in range(len(P))])
+    highs = np.array([one_lp(W[i], 2, tasks, fmax) for i in range(len(P))])
     t_highs = (time.perf_counter() - t) / len(P)
     highs[highs < RESISTANCE_ZERO_TOL * fmax / float(np.linalg.norm(tasks, axis=1).min())] = 0
     err_highs = float(np.max(np.abs(highs - ours) / np.maximum(1e-9, np.abs(highs))))

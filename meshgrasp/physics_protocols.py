@@ -41,7 +41,8 @@ import dataclasses
 
 import numpy as np
 
-__all__ = ["MAX_TRIALS", "PROTOCOLS", "Protocol", "Segment", "make_protocol", "shake", "six_directions", "tug"]
+__all__ = ["MAX_TRIALS", "PROTOCOLS", "Protocol", "Segment", "make_protocol", "shake",
+           "six_directions", "tug"]
 
 PROTOCOLS = ("shake", "tug", "six-directions")
 #: Most trials per grasp (``simulate --trials``, ``generate --physics-trials``): each is a
