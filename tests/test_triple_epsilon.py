@@ -176,3 +176,29 @@ def test_three_contact_sets_are_scored_by_the_triple_path(monkeypatch):
     np.testing.assert_array_equal(sets.force_closure, c0)
     np.testing.assert_allclose(sets.epsilon, e0, rtol=REL)
     assert c0.any()
+
+
+@pytest.mark.parametrize("module", ["pair", "triple"])
+def test_chunk_size_does_not_change_any_answer(monkeypatch, module):
+    # One grasp per chunk against the default chunks, planes-refused rows included: the
+    # chunked facet loop (_facets.classify_in_chunks) must fill every row of the batch.
+    from meshgrasp.statics import pair_epsilon
+
+    rng = np.random.default_rng(7)
+    p, n = _random_sets(rng, 40)
+    p[3] = [[-0.02, 0.0, -0.05], [0.02, 0.01, -0.05], [0.0, -0.01, 0.05]]  # planes refused
+    n[3] = [[0.0, 0.0, 1.0], [0.0, 0.0, 1.0], [0.0, 0.0, -1.0]]
+    if module == "pair":
+        mod, call = pair_epsilon, pair_epsilon.pair_closure_and_epsilon
+        p, n, kw = p[:, :2], n[:, :2], {"torsion": 0.002}
+    else:
+        mod, call, kw = triple_epsilon, triple_closure_and_epsilon, {}
+    whole = call(p, n, friction=0.6, num_edges=6, characteristic_length=RHO,
+                 return_report=True, **kw)
+    monkeypatch.setattr(mod, "_CHUNK_ENTRIES", 1)
+    single = call(p, n, friction=0.6, num_edges=6, characteristic_length=RHO,
+                  return_report=True, **kw)
+    np.testing.assert_array_equal(single[0], whole[0])
+    np.testing.assert_array_equal(single[1], whole[1])
+    assert single[2] == whole[2] and whole[2].fast > 0
+    assert module == "pair" or whole[2].fallback["planes"] == 1

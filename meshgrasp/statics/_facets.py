@@ -14,18 +14,23 @@ from __future__ import annotations
 
 import dataclasses
 import logging
+from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 
 from meshgrasp.statics._certify import decide
 from meshgrasp.statics.quality import closure_and_epsilon
+from meshgrasp.statics.wrench import wrench_matrix
 from meshgrasp.tolerances import (
     EPSILON_TOL,
     FACET_ERROR_FACTOR,
     FACET_LP_SAFE_MARGIN,
     FACET_RANK_TOL,
     FACET_RELIABLE_TOL,
+    SURFACE_TOL,
 )
+from meshgrasp.typed import ArrayLike
 
 __all__ = ["FacetReport"]
 
@@ -185,3 +190,114 @@ def resolve(W: np.ndarray, eps: np.ndarray, code: np.ndarray, what: str
                      "boundary), to qhull: %s", what, report.fast, report.grasps,
                      report.boundary, report.fallback)
     return closure, eps, report
+
+
+# The candidates of one chunk ``W (c, d, K)``: s_max, s_min, offset, kappa ``(c, C)``, the
+# coordinates' scale ``(c,)`` and the rows that go to the general path as ``PLANES``
+# (``(c,)`` bool, or None for none).
+Candidates = Callable[[np.ndarray], tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray,
+                                          np.ndarray, "np.ndarray | None"]]
+
+
+def classify_in_chunks(W: np.ndarray, step: int, candidates: Candidates
+                       ) -> tuple[np.ndarray, np.ndarray]:
+    """Facet answer ``(b,)`` and outcome code ``(b,)`` (:func:`answer`) for a batch
+    ``W (b, d, K)``, ``step`` grasps at a time (the candidates of a chunk are the memory).
+
+    Parameters
+    ----------
+    W : (b, d, K) float64
+        Wrench matrices.
+    step : int
+        Grasps per chunk, ``>= 1``.
+    candidates : callable
+        ``candidates(W[chunk])`` returns ``(s_max, s_min, offset, kappa, scale, planes)``
+        as :func:`supporting` takes them, and a ``(c,)`` bool mask (or None) of the rows
+        coded ``PLANES`` whatever their answer.
+    """
+    b = len(W)
+    eps = np.zeros(b)
+    code = np.zeros(b, dtype=np.int8)
+    for lo in range(0, b, step):
+        sl = slice(lo, min(b, lo + step))
+        s_max, s_min, offset, kappa, scale, planes = candidates(W[sl])
+        eps[sl], code[sl] = answer(W[sl], *supporting(s_max, s_min, offset, kappa, scale))
+        if planes is not None:
+            code[sl][planes] = PLANES
+    return eps, code
+
+
+def facet_lists(normals: np.ndarray, below: np.ndarray, above: np.ndarray,
+                offset: np.ndarray, err: np.ndarray
+                ) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
+    """Per grasp, the supporting candidates as ``(unit outward normals (f, d), offsets (f,),
+    errors (f,))``, from the normals as computed ``(b, C, d)`` and :func:`supporting`'s
+    ``below, above, offset, err`` ``(b, C)``."""
+    normals = np.where(below[..., None], normals, -normals)
+    keep = below | above
+    return [(normals[i, keep[i]], offset[i, keep[i]], err[i, keep[i]])
+            for i in range(len(normals))]
+
+
+def structure_path(points: ArrayLike, normals: ArrayLike, *, contacts: int, what: str,
+                   friction: ArrayLike, num_edges: int, characteristic_length: ArrayLike,
+                   center: ArrayLike | None, torsion: float, return_report: bool,
+                   classify: Callable[[np.ndarray, int], tuple[np.ndarray, np.ndarray]]
+                   ) -> tuple[Any, ...]:
+    """The public call of a structure path: wrench matrices, the grasps outside its model,
+    the facets of the others, resolution.
+
+    Parameters
+    ----------
+    points, normals : (k, 3) or (b, k, 3) float64
+        The contacts (metres) and their inward normals, ``k = contacts``.
+    contacts : int
+        ``k``, 2 or 3.
+    what : str
+        The contacts in words (``"two soft fingers"``), for the log.
+    friction, num_edges, characteristic_length, center, torsion
+        As :func:`meshgrasp.wrench_matrix`. A grasp with a frictionless contact, or any with
+        ``torsion`` 0 when ``contacts`` is 2, is ``MODEL``; two contacts within
+        ``SURFACE_TOL * characteristic_length`` of each other are ``COINCIDENT``.
+    return_report : bool
+        Also return the :class:`FacetReport`.
+    classify : callable
+        ``classify(W (n, 6, K), num_edges)`` returns the facet answer and code
+        (:func:`classify_in_chunks`) of the grasps in the model.
+
+    Returns
+    -------
+    force_closure, epsilon[, report]
+        Scalars for one grasp, ``(b,)`` arrays for a batch.
+
+    Raises
+    ------
+    ValueError
+        As :func:`meshgrasp.wrench_matrix`, or when ``points`` are not ``k`` spatial contacts.
+    """
+    W = wrench_matrix(points, normals, friction=friction, num_edges=num_edges,
+                      torsion=torsion, center=center,
+                      characteristic_length=characteristic_length)
+    pts = np.asarray(points, dtype=np.float64)
+    if pts.shape[-2:] != (contacts, 3):
+        raise ValueError(f"points must hold {what.split()[0]} spatial contacts, shape "
+                         f"({contacts}, 3) or (b, {contacts}, 3), got {pts.shape}")
+    batched = W.ndim == 3
+    Wb = W if batched else W[None]
+    pts = pts.reshape(-1, contacts, 3)
+    mu = np.broadcast_to(np.asarray(friction, dtype=np.float64), pts.shape[:2])
+    rho = np.broadcast_to(np.asarray(characteristic_length, dtype=np.float64), (len(pts),))
+    code = np.zeros(len(pts), dtype=np.int8)
+    first, second = np.triu_indices(contacts, 1)
+    gaps = np.linalg.norm(pts[:, second] - pts[:, first], axis=-1).min(axis=1)
+    code[gaps <= SURFACE_TOL * rho] = COINCIDENT  # two contacts in one place: a flat set
+    # A frictionless contact collapses a cone (a polygon to a point), zero torsion a
+    # soft finger's prism: outside the structures' models.
+    code[np.any(mu <= 0, axis=1) | (contacts == 2 and not float(torsion) > 0)] = MODEL
+    eps = np.zeros(len(pts))
+    live = np.flatnonzero(code == 0)
+    if live.size:
+        eps[live], code[live] = classify(Wb[live], int(num_edges))
+    closure, eps, report = resolve(Wb, eps, code, what)
+    out: tuple[Any, ...] = (closure, eps) if batched else (bool(closure[0]), float(eps[0]))
+    return (*out, report) if return_report else out

@@ -73,8 +73,6 @@ import numpy as np
 
 from meshgrasp.statics import _facets as fe
 from meshgrasp.statics._facets import polygon_extremes
-from meshgrasp.statics.wrench import wrench_matrix
-from meshgrasp.tolerances import SURFACE_TOL
 from meshgrasp.typed import ArrayLike
 
 __all__ = ["pair_closure_and_epsilon", "pair_facets"]
@@ -263,17 +261,12 @@ def _classify(W: np.ndarray, m: int) -> tuple[np.ndarray, np.ndarray]:
     """Facet answer ``(b,)`` and outcome code ``(b,)``
     (:func:`meshgrasp.statics._facets.answer`) for a batch ``(b, 6, 4m)`` of two-soft-contact
     sets, in chunks."""
-    b = len(W)
-    eps = np.zeros(b)
-    code = np.zeros(b, dtype=np.int8)
-    step = max(1, _CHUNK_ENTRIES // (6 * m + (m + 2) ** 2))
-    for lo in range(0, b, step):
-        sl = slice(lo, min(b, lo + step))
-        cols, X, Xo, Q, frame, scale = _frames(W[sl], m)
+    def chunk(Wc: np.ndarray) -> tuple[Any, ...]:
+        cols, X, Xo, Q, frame, scale = _frames(Wc, m)
         cand = _candidates(cols, X, Xo, Q, frame, m, keep_normals=False)
-        eps[sl], code[sl] = fe.answer(W[sl], *fe.supporting(cand.s_max, cand.s_min,
-                                                            cand.offset, cand.kappa, scale))
-    return eps, code
+        return cand.s_max, cand.s_min, cand.offset, cand.kappa, scale, None
+
+    return fe.classify_in_chunks(W, max(1, _CHUNK_ENTRIES // (6 * m + (m + 2) ** 2)), chunk)
 
 
 def pair_facets(W: np.ndarray, num_edges: int
@@ -314,7 +307,6 @@ def pair_facets(W: np.ndarray, num_edges: int
     below, above, offset, err, _ = fe.supporting(cand.s_max, cand.s_min, cand.offset,
                                                  cand.kappa, scale)
     n31, n13, n22 = cand.normals
-    b = len(W)
     A = m + 2
     assert cand.face_normals is not None  # keep_normals=True
     gA = np.einsum("bde,bfe->bfd", Q[:, 0, :, :3], cand.face_normals)  # (b, A, 6)
@@ -322,9 +314,7 @@ def pair_facets(W: np.ndarray, num_edges: int
                 + np.repeat(gA, A, axis=1) * n22[..., 3:])
     normals = np.concatenate([np.einsum("bde,bce->bcd", Q[:, 0, :, 3:], n31),
                               np.einsum("bde,bce->bcd", Q[:, 1, :, 3:], n13), lifted22], 1)
-    normals = np.where(below[..., None], normals, -normals)
-    keep = below | above
-    return [(normals[i, keep[i]], offset[i, keep[i]], err[i, keep[i]]) for i in range(b)]
+    return fe.facet_lists(normals, below, above, offset, err)
 
 
 def pair_closure_and_epsilon(points: ArrayLike, normals: ArrayLike, *, friction: ArrayLike,
@@ -388,27 +378,7 @@ def pair_closure_and_epsilon(points: ArrayLike, normals: ArrayLike, *, friction:
     >>> closure, round(eps, 6), round(epsilon_quality(W), 6)
     (True, 0.066667, 0.066667)
     """
-    W = wrench_matrix(points, normals, friction=friction, num_edges=num_edges,
-                      torsion=torsion, center=center,
-                      characteristic_length=characteristic_length)
-    pts = np.asarray(points, dtype=np.float64)
-    if pts.shape[-2:] != (2, 3):
-        raise ValueError("points must hold two spatial contacts, shape (2, 3) or "
-                         f"(b, 2, 3), got {pts.shape}")
-    batched = W.ndim == 3
-    Wb = W if batched else W[None]
-    pts = pts.reshape(-1, 2, 3)
-    mu = np.broadcast_to(np.asarray(friction, dtype=np.float64), pts.shape[:2])
-    rho = np.broadcast_to(np.asarray(characteristic_length, dtype=np.float64), (len(pts),))
-    code = np.zeros(len(pts), dtype=np.int8)
-    # Two contacts closer than the surface tolerance are one contact (a flat set).
-    code[np.linalg.norm(pts[:, 1] - pts[:, 0], axis=1) <= SURFACE_TOL * rho] = fe.COINCIDENT
-    # Zero torsion or friction collapses a prism: not this module's model.
-    code[np.any(mu <= 0, axis=1) | (not float(torsion) > 0)] = fe.MODEL
-    eps = np.zeros(len(pts))
-    live = np.flatnonzero(code == 0)
-    if live.size:
-        eps[live], code[live] = _classify(Wb[live], int(num_edges))
-    closure, eps, report = fe.resolve(Wb, eps, code, "two soft fingers")
-    out: tuple[Any, ...] = (closure, eps) if batched else (bool(closure[0]), float(eps[0]))
-    return (*out, report) if return_report else out
+    return fe.structure_path(points, normals, contacts=2, what="two soft fingers",
+                             friction=friction, num_edges=num_edges,
+                             characteristic_length=characteristic_length, center=center,
+                             torsion=torsion, return_report=return_report, classify=_classify)

@@ -43,8 +43,7 @@ import numpy as np
 
 from meshgrasp.statics import _facets as fe
 from meshgrasp.statics._facets import cross4, polygon_extremes
-from meshgrasp.statics.wrench import wrench_matrix
-from meshgrasp.tolerances import RANK_TOL, SURFACE_TOL
+from meshgrasp.tolerances import RANK_TOL
 from meshgrasp.typed import ArrayLike
 
 __all__ = ["triple_closure_and_epsilon", "triple_facets"]
@@ -186,20 +185,15 @@ def _candidates(Binv: np.ndarray, C: np.ndarray, cond: np.ndarray, m: int,
             a / length[..., None] if keep_normals else None)
 
 
-def _classify(W: np.ndarray, m: int, code: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def _classify(W: np.ndarray, m: int) -> tuple[np.ndarray, np.ndarray]:
     """Facet answer and outcome code per grasp of ``W (b, 6, 3m)``, in chunks; rows whose
     planes do not span ``R^6`` get ``PLANES``."""
-    b = len(W)
-    eps = np.zeros(b)
-    step = max(1, _CHUNK_ENTRIES // _count(m))
-    for lo in range(0, b, step):
-        sl = slice(lo, min(b, lo + step))
-        Binv, C, cond, scale = _basis(W[sl], m)
+    def chunk(Wc: np.ndarray) -> tuple[Any, ...]:
+        Binv, C, cond, scale = _basis(Wc, m)
         s_max, s_min, offset, kappa, _ = _candidates(Binv, C, cond, m)
-        eps[sl], code[sl] = fe.answer(W[sl], *fe.supporting(s_max, s_min, offset, kappa,
-                                                            np.ones_like(scale)))
-        code[sl][~np.isfinite(cond)] = fe.PLANES
-    return eps, code
+        return s_max, s_min, offset, kappa, np.ones_like(scale), ~np.isfinite(cond)
+
+    return fe.classify_in_chunks(W, max(1, _CHUNK_ENTRIES // _count(m)), chunk)
 
 
 def triple_facets(W: np.ndarray, num_edges: int
@@ -237,9 +231,7 @@ def triple_facets(W: np.ndarray, num_edges: int
     s_max, s_min, offset, kappa, normals = _candidates(Binv, C, cond, m, keep_normals=True)
     below, above, offset, err, _ = fe.supporting(s_max, s_min, offset, kappa,
                                                  np.ones_like(scale))
-    normals = np.where(below[..., None], normals, -normals)
-    keep = below | above
-    return [(normals[i, keep[i]], offset[i, keep[i]], err[i, keep[i]]) for i in range(len(W))]
+    return fe.facet_lists(normals, below, above, offset, err)
 
 
 def triple_closure_and_epsilon(points: ArrayLike, normals: ArrayLike, *, friction: ArrayLike,
@@ -295,25 +287,7 @@ def triple_closure_and_epsilon(points: ArrayLike, normals: ArrayLike, *, frictio
     >>> closure, round(eps, 4), round(epsilon_quality(W), 4)
     (True, 0.0532, 0.0532)
     """
-    W = wrench_matrix(points, normals, friction=friction, num_edges=num_edges,
-                      center=center, characteristic_length=characteristic_length)
-    pts = np.asarray(points, dtype=np.float64)
-    if pts.shape[-2:] != (3, 3):
-        raise ValueError("points must hold three spatial contacts, shape (3, 3) or "
-                         f"(b, 3, 3), got {pts.shape}")
-    batched = W.ndim == 3
-    Wb = W if batched else W[None]
-    pts = pts.reshape(-1, 3, 3)
-    mu = np.broadcast_to(np.asarray(friction, dtype=np.float64), pts.shape[:2])
-    rho = np.broadcast_to(np.asarray(characteristic_length, dtype=np.float64), (len(pts),))
-    code = np.zeros(len(pts), dtype=np.int8)
-    gaps = np.linalg.norm(pts[:, [1, 2, 2]] - pts[:, [0, 0, 1]], axis=-1).min(axis=1)
-    code[gaps <= SURFACE_TOL * rho] = fe.COINCIDENT  # two contacts in one place
-    code[np.any(mu <= 0, axis=1)] = fe.MODEL  # a polygon collapses to a point
-    eps = np.zeros(len(pts))
-    live = np.flatnonzero(code == 0)
-    if live.size:
-        eps[live], code[live] = _classify(Wb[live], int(num_edges), code[live])
-    closure, eps, report = fe.resolve(Wb, eps, code, "three point contacts")
-    out: tuple[Any, ...] = (closure, eps) if batched else (bool(closure[0]), float(eps[0]))
-    return (*out, report) if return_report else out
+    return fe.structure_path(points, normals, contacts=3, what="three point contacts",
+                             friction=friction, num_edges=num_edges,
+                             characteristic_length=characteristic_length, center=center,
+                             torsion=0.0, return_report=return_report, classify=_classify)
