@@ -29,7 +29,7 @@ Analytic grasp sampling and evaluation on triangle meshes.
 Typical use:
   meshgrasp evaluate                         score the bundled example grasp
   meshgrasp sample assets/mug.obj            sample and score parallel-jaw grasps
-  meshgrasp view assets/mug.obj --save mug.rrd
+  meshgrasp view assets/mug.obj --rrd mug.rrd
                                              look at them in rerun
   meshgrasp generate assets/ --out data/     a dataset over an object set
   meshgrasp export data/ --parquet all.parquet
@@ -75,12 +75,17 @@ def cli_words(message: str, parser: argparse.ArgumentParser, args: argparse.Name
     """
     names: dict[str, tuple[str, bool]] = {}  # library name -> (shown as, is a flag)
     for action in parser._actions:
-        if action.dest in ("help", "_run", "_parser") or action.dest == argparse.SUPPRESS:
+        if (action.dest in ("help", "_run", "_parser") or action.dest == argparse.SUPPRESS
+                or action.help == argparse.SUPPRESS):  # a hidden old spelling
             continue
         if action.option_strings:
             if getattr(args, action.dest, None) is None:
                 continue
-            shown = max(action.option_strings, key=len)
+            # as typed where an old spelling was (commands/_options.py), else the option's
+            # own (first long) spelling: generate's grasps_per_object is --count
+            shown = getattr(args, "spelled", {}).get(action.dest) or next(
+                (o for o in action.option_strings if o.startswith("--")),
+                action.option_strings[0])
         else:
             shown = action.metavar if isinstance(action.metavar, str) else action.dest.upper()
         names[action.dest] = (shown, action.nargs == 0)

@@ -1,5 +1,6 @@
 """The command line: help for every command, the evaluate command, clear errors."""
 
+import argparse
 import json
 import subprocess
 import sys
@@ -90,6 +91,8 @@ FRICTION_ANTIPODAL = "--friction must be finite and > 0, got "
      "be in form closure, got 3"),
     (["sample", "MESH", "--count", "0"], "--count must be >= 1, got 0"),
     (["view", "MESH", "--count", "0"], "--count must be >= 1, got 0"),
+    (["generate", "MESH", "--count", "0"], "--count must be >= 1, got 0"),
+    # the old spelling, a hidden alias, is named as typed
     (["generate", "MESH", "--grasps-per-object", "0"],
      "--grasps-per-object must be >= 1, got 0"),
     (["sample", "MESH", "--num-edges", "2"], "--num-edges must be >= 3, got 2"),
@@ -125,7 +128,9 @@ def test_bad_values_are_one_line_naming_the_parameter_and_value(mesh, tmp_path, 
 
 
 def _options(parser):
-    return [a for a in parser._actions if a.option_strings and a.nargs != 0]
+    # hidden old spellings (help SUPPRESS) share their option's placeholder
+    return [a for a in parser._actions
+            if a.option_strings and a.nargs != 0 and a.help != argparse.SUPPRESS]
 
 
 @pytest.mark.parametrize("name", COMMANDS)
@@ -150,12 +155,12 @@ def test_export_help_examples_say_what_they_need(capsys):
 
 def test_generate_says_to_pass_the_option_not_a_python_keyword(mesh, tmp_path, capsys):
     argv = ["generate", mesh, "--out", str(tmp_path / "d"), "--executor", "serial",
-            "--no-progress", "--grasps-per-object"]
+            "--no-progress", "--count"]
     assert main([*argv, "2"]) == 0
     capsys.readouterr()
     assert main([*argv, "3"]) == 2
     err = capsys.readouterr().err
-    assert "(--grasps-per-object: 2 -> 3); pass --overwrite to regenerate it" in err, err
+    assert "(--count: 2 -> 3); pass --overwrite to regenerate it" in err, err
     assert "=True" not in err and "grasps_per_object" not in err
 
 

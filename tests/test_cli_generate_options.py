@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import argparse
 import json
 import pathlib
 import shutil
@@ -16,7 +17,7 @@ ROOT = pathlib.Path(__file__).resolve().parents[1]
 
 def _defaults(command: str) -> dict:
     sub = next(a for a in build_parser()._actions if a.dest == "command").choices[command]
-    return {a.dest: a.default for a in sub._actions}
+    return {a.dest: a.default for a in sub._actions if a.help != argparse.SUPPRESS}
 
 
 def test_sample_view_and_generate_default_to_the_same_count():

@@ -144,6 +144,6 @@ def test_view_without_a_flag_never_replaces_an_earlier_recording(grasp_file, tmp
 
 def test_view_refuses_an_unwritable_save_before_loading(grasp_file, a_file, capsys):
     target = a_file / "x.rrd"
-    assert main(["view", str(grasp_file), "--save", str(target)]) == 2
-    assert _one_line(capsys) == (f"meshgrasp view: error: --save: cannot write {target}: "
+    assert main(["view", str(grasp_file), "--rrd", str(target)]) == 2
+    assert _one_line(capsys) == (f"meshgrasp view: error: --rrd: cannot write {target}: "
                                  f"{a_file} is a file, not a folder\n")

@@ -139,7 +139,7 @@ def test_every_command_refuses_sizes_beyond_the_bounds_in_one_line(argv, said, t
 @pytest.mark.parametrize("command, option, bound", [
     ("sample", "--count", limits.MAX_GRASPS), ("sample", "--num-edges", limits.MAX_NUM_EDGES),
     ("sample", "--approach-angles", limits.MAX_APPROACH_ANGLES),
-    ("generate", "--grasps-per-object", limits.MAX_GRASPS),
+    ("generate", "--count", limits.MAX_GRASPS),
     ("generate", "--workers", limits.MAX_WORKERS), ("generate", "--contacts", limits.MAX_CONTACTS),
     ("evaluate", "--num-edges", limits.MAX_NUM_EDGES), ("view", "--count", limits.MAX_GRASPS),
     ("simulate", "--workers", limits.MAX_WORKERS),

@@ -72,7 +72,7 @@ def run_poses(args: argparse.Namespace) -> int:
     from meshgrasp.posefiles import read_poses
 
     top_k = check_int("top_k", args.top_k, minimum=1)
-    if args.mesh_root is not None and not args.mesh_root.is_dir():
+    if args.mesh_root is not None and not pathlib.Path(args.mesh_root).is_dir():
         raise ValueError(f"mesh_root: no such folder: {args.mesh_root}")
     friction = check_positive("friction", 0.5 if args.friction is None else args.friction)
     if args.out is not None:  # before the work: a result that cannot be written is lost

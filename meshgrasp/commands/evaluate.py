@@ -9,6 +9,8 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
+from meshgrasp.commands import _options
+
 HELP = ("score one grasp (contacts and normals in a JSON file), or a file of gripper poses "
         "on a mesh (--poses FILE --mesh MESH): closure, epsilon, GraspNet's friction metric")
 
@@ -57,28 +59,17 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
                               formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("file", nargs="?", type=Path, default=None,
                    help="grasp JSON file (default: the bundled example)")
-    p.add_argument("--friction", type=float, default=None, metavar="MU",
-                   help="override mu (>= 0); with --poses the coefficient of the closure "
-                        "and epsilon columns (> 0, default 0.5)")
-    p.add_argument("--torsion", type=float, default=None, metavar="GAMMA",
-                   help="override gamma, metres (>= 0); with --poses the torsion of "
-                        "single-point patches (default (2/3)*mu*finger_width/4 at each mu)")
-    p.add_argument("--num-edges", type=int, default=None, metavar="EDGES",
-                   help="override cone edges (3 to 256; default 8)")
-    p.add_argument("--json", action="store_true", help="print the result as JSON")
+    _options.add(p, "--friction")
+    _options.add(p, "--torsion")
+    _options.add(p, "--num-edges")
+    _options.add(p, "--json")
     g = p.add_argument_group("poses on a mesh")
     g.add_argument("--poses", type=Path, default=None, metavar="FILE",
                    help="a file of gripper poses (.h5, .json, .npy, .npz; see above)")
-    g.add_argument("--mesh", type=Path, default=None, metavar="MESH",
-                   help="the object's mesh (default: the file the poses name, if it exists)")
-    g.add_argument("--mesh-root", type=Path, default=None, metavar="DIR",
-                   help="folder the file's relative object/file is under (default: the "
-                        "pose file's folder, or its dataset's mesh root)")
-    g.add_argument("--scale", type=float, default=None, metavar="FACTOR",
-                   help="mesh units to metres (default: the file's object scale, else 1)")
-    g.add_argument("--gripper", default=None, metavar="SPEC",
-                   help="gripper preset, JSON object or JSON file (default: the file's "
-                        "gripper, else panda)")
+    _options.add(g, "--mesh")
+    _options.add(g, "--mesh-root")
+    _options.add(g, "--scale")
+    _options.add(g, "--gripper")
     g.add_argument("--pad", choices=("finger", "point"), default="finger",
                    help="finger: each finger's whole inner face closes (default); point: "
                         "one closing line through the grasp centre (Dex-Net, GraspNet and "

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from meshgrasp.commands.sample import DEFAULT_COUNT
+from meshgrasp.commands import _options
 
 RESUME_HINT = "run the same command again to resume (finished objects are kept)"
 
@@ -59,7 +59,7 @@ out or crashed its worker, 3 when none failed but no object has a grasp (see the
 "Exit codes").
 
 Examples:
-  meshgrasp generate assets/ --out data/ --grasps-per-object 200 --workers 2
+  meshgrasp generate assets/ --out data/ --count 200 --workers 2
   meshgrasp generate objects.csv --out data/ --friction 0.4 --timeout 120
   meshgrasp generate 'meshes/**/*.obj' --out data/ --scale 0.001      (meshes in mm)
   meshgrasp generate assets/ --out /shared/data/ --executor dask --scheduler tcp://head:8786
@@ -75,53 +75,29 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
                    help="mesh files, folders, glob patterns or manifest files")
     p.add_argument("--out", required=True, metavar="DIR", help="dataset folder (resumed if "
                    "it exists)")
-    p.add_argument("--grasps-per-object", type=int, default=DEFAULT_COUNT, metavar="N",
-                   help="collision-free grasps wanted per object (antipodal; fewer when an "
-                   f"object has fewer) or contact sets per object, 1 to 100,000 (default: "
-                   f"{DEFAULT_COUNT}, as sample --count and view --count)")
-    p.add_argument("--sampler", choices=("antipodal", "contacts"), default="antipodal",
-                   help="antipodal: parallel-jaw grasps; contacts: n-finger contact sets "
-                   "(default: antipodal)")
+    _options.add(p, "--count", dest="grasps_per_object")
+    _options.add(p, "--sampler")
     p.add_argument("--contacts", type=int, default=3, metavar="CONTACTS",
                    help="contacts per set with --sampler contacts, at most 64 (default: 3; "
                    ">= 7 with --friction 0, frictionless fixtures)")
-    p.add_argument("--gripper", default=None, metavar="SPEC",
-                   help="gripper preset name, JSON object or JSON file (default: panda)")
-    p.add_argument("--max-width", type=float, default=None, metavar="METRES",
-                   help="override the gripper's largest opening, metres (antipodal)")
-    p.add_argument("--torsion", type=float, default=None, metavar="GAMMA",
-                   help="soft-finger torsional coefficient gamma, metres (default: "
-                   "(2/3)*MU*finger_width/4 for antipodal grasps, 0 for contact sets)")
-    p.add_argument("--num-edges", type=int, default=None, metavar="EDGES",
-                   help="edges of each linearized friction cone, 3 to 256 (default 8)")
-    p.add_argument("--approach-angles", type=int, default=None, metavar="ANGLES",
-                   help="gripper orientations tried about each contact axis, 1 to 360 "
-                   "(antipodal; default 8)")
-    p.add_argument("--mesh-root", default=None, metavar="ROOT",
-                   help="folder the files' object/file paths are relative to (ACRONYM's "
-                   "mesh_root_dir; default: the folder the objects were found under)")
+    _options.add(p, "--gripper")
+    _options.add(p, "--max-width")
+    _options.add(p, "--torsion")
+    _options.add(p, "--num-edges")
+    _options.add(p, "--approach-angles")
+    _options.add(p, "--mesh-root")
     p.add_argument("--density", type=float, default=None, metavar="KG_M3",
                    help="object density, kg/m^3: stores object/density, mass and inertia "
                    "(ACRONYM's keys) with each file (default: none stored)")
-    p.add_argument("--workers", type=int, default=1, metavar="WORKERS",
-                   help="worker processes, 1 to 256 (default: 1)")
-    p.add_argument("--executor", choices=("process", "dask", "serial"), default="process",
-                   help="process: a local process pool; dask: a Dask cluster (pip install "
-                   "'meshgrasp[dask]'); serial: in this process (default: process)")
+    _options.add(p, "--workers")
+    _options.add(p, "--executor")
     p.add_argument("--scheduler", default=None, metavar="ADDRESS",
                    help="Dask scheduler address, e.g. tcp://host:8786 (default: a local "
                    "cluster of --workers processes)")
-    p.add_argument("--seed", type=int, default=0, metavar="SEED",
-                   help="global seed (default: 0)")
-    p.add_argument("--scale", type=float, default=None, metavar="FACTOR",
-                   help="source units to metres, e.g. 0.001 for millimetres (default: 1)")
-    p.add_argument("--friction", type=float, default=0.5, metavar="MU",
-                   help="Coulomb friction coefficient, > 0 (0 only with --sampler contacts"
-                   " and --contacts 7 or more) (default: 0.5)")
-    p.add_argument("--negatives", type=float, default=0.0, metavar="FRACTION",
-                   help="antipodal sampler: at least this fraction of each object's grasps "
-                   "are collision-free poses that fail, drawn ACRONYM-style and labelled "
-                   "like the rest (default: 0)")
+    _options.add(p, "--seed")
+    _options.add(p, "--scale")
+    _options.add(p, "--friction")
+    _options.add(p, "--negatives")
     p.add_argument("--decompose", action="store_true",
                    help="convex decomposition with CoACD at load (cached on disk)")
     p.add_argument("--timeout", type=float, default=None, metavar="SECONDS",
@@ -141,8 +117,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
     p.add_argument("--physics", action="store_true",
                    help="also label every grasp in MuJoCo (pip install 'meshgrasp[physics]';"
                    " see `meshgrasp simulate --help`)")
-    p.add_argument("--protocol", choices=("shake", "tug", "six-directions"), default="shake",
-                   help="physics protocol with --physics (default: shake)")
+    _options.add(p, "--protocol")
     p.add_argument("--physics-trials", type=int, default=1, metavar="K",
                    help="with --physics: trials per grasp, each with its own pose noise, 1 "
                    "to 100 (default: 1); the label is the first, physics_held_fraction the "
@@ -150,10 +125,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
     p.add_argument("--physics-also", default=None, metavar="PROTOCOLS",
                    help="with --physics: other protocols (comma-separated) run as many "
                    "times: they count in physics_held_fraction, not in the label")
-    p.add_argument("--hull", action="store_true",
-                   help="with --physics: simulate non-convex objects as their convex hull "
-                   "(warns with how much of it each fills) instead of their convex parts "
-                   "(CoACD, cached; the default)")
+    _options.add(p, "--hull")
     return p
 
 
@@ -167,6 +139,7 @@ def run(args: argparse.Namespace) -> int:
         logging.getLogger("meshgrasp.executors").setLevel(
             min(logging.INFO, logging.getLogger().getEffectiveLevel()))
 
+    _options.fill_fallbacks(args, "friction")  # object files record none
     gripper = None
     jaw_only = {"--max-width": args.max_width, "--approach-angles": args.approach_angles}
     if args.sampler != "antipodal":

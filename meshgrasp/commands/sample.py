@@ -9,9 +9,10 @@ import time
 from pathlib import Path
 from typing import Any
 
-#: Grasps wanted by default, the same for ``sample --count``, ``view --count`` and
-#: ``generate --grasps-per-object``.
-DEFAULT_COUNT = 200
+from meshgrasp.commands import _options
+
+#: Grasps wanted by default, the same for every command's ``--count``
+DEFAULT_COUNT = _options.DEFAULT_COUNT
 
 # Library parameter names -> this command's option destinations, for error messages
 # (meshgrasp.cli.cli_words).
@@ -62,42 +63,23 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
                               formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("mesh", type=Path, metavar="MESH",
                    help="mesh file (OBJ, STL, PLY, OFF, GLB, ...), metres unless --scale")
-    p.add_argument("--count", type=int, default=DEFAULT_COUNT, metavar="N",
-                   help=f"collision-free grasps wanted, 1 to 100,000 (default {DEFAULT_COUNT}, "
-                        "as view --count and generate --grasps-per-object); sampling stops "
-                        "when found or after max(2000, 200*N) surface points")
-    p.add_argument("--gripper", default=None, metavar="SPEC",
-                   help="gripper: a preset (panda [default], robotiq-2f85), a JSON object "
-                        "of ParallelJawGripper fields (metres), or a JSON file")
-    p.add_argument("--max-width", type=float, default=None, metavar="METRES",
-                   help="override the gripper's largest opening, metres")
-    p.add_argument("--friction", type=float, default=0.5, metavar="MU",
-                   help="Coulomb friction coefficient (default 0.5)")
-    p.add_argument("--torsion", type=float, default=None, metavar="GAMMA",
-                   help="soft-finger torsional coefficient gamma, metres (default: "
-                        "(2/3)*MU*finger_width/4, 1.75 mm for the panda at MU 0.5)")
-    p.add_argument("--num-edges", type=int, default=8, metavar="EDGES",
-                   help="edges of each linearized friction cone, 3 to 256 (default 8)")
-    p.add_argument("--approach-angles", type=int, default=8, metavar="ANGLES",
-                   help="gripper orientations tried about each contact axis, 1 to 360 "
-                        "(default 8)")
-    p.add_argument("--negatives", type=float, default=0.0, metavar="FRACTION",
-                   help="at least this fraction of the returned grasps are negatives: "
-                        "collision-free poses that fail (approach along the surface normal, "
-                        "random roll and standoff, jaws closed on the mesh), labelled like "
-                        "the rest (default 0)")
-    p.add_argument("--seed", type=int, default=0, metavar="SEED",
-                   help="random seed: the same seed gives the same grasps (default 0)")
-    p.add_argument("--scale", type=float, default=1.0, metavar="FACTOR",
-                   help="factor from the mesh's units to metres (default 1)")
+    _options.add(p, "--count")
+    _options.add(p, "--gripper")
+    _options.add(p, "--max-width")
+    _options.add(p, "--friction")
+    _options.add(p, "--torsion")
+    _options.add(p, "--num-edges")
+    _options.add(p, "--approach-angles")
+    _options.add(p, "--negatives")
+    _options.add(p, "--seed")
+    _options.add(p, "--scale")
     p.add_argument("--decompose", action="store_true",
                    help="convex decomposition with CoACD (cached on disk): tighter solid "
                         "checks for open meshes")
     p.add_argument("--out", type=Path, default=None, metavar="FILE",
                    help="write the grasps, best first (.h5 HDF5, or .npz)")
-    p.add_argument("--rrd", type=Path, default=None, metavar="FILE.rrd",
-                   help="also save a rerun recording of the object and its grasps")
-    p.add_argument("--json", action="store_true", help="print the summary as JSON")
+    _options.add(p, "--rrd")
+    _options.add(p, "--json")
     return p
 
 
@@ -161,6 +143,8 @@ def run(args: argparse.Namespace) -> int:
 
     if not args.mesh.is_file():
         raise FileNotFoundError(f"MESH: no such file: {args.mesh}")
+    # a bare mesh records no friction, cone edges or scale: the shared fallbacks
+    _options.fill_fallbacks(args, "friction", "num_edges", "approach_angles", "scale")
     # Before sampling: a result that cannot be written is lost. No output replaces an
     # input or the other output.
     check_distinct_outputs({"out": args.out, "rrd": args.rrd})

@@ -5,6 +5,8 @@ from __future__ import annotations
 import argparse
 import sys
 
+from meshgrasp.commands import _options
+
 HELP = "simulate grasps in MuJoCo and add held/slipped labels to grasp files"
 
 DESCRIPTION = """\
@@ -49,7 +51,7 @@ tugs along the hand's axes), six-directions (DexGraspBench: a push of m g along 
 +-z of the object).
 
 Examples:
-  meshgrasp generate assets/ --out data/ --grasps-per-object 50
+  meshgrasp generate assets/ --out data/ --count 50
   meshgrasp simulate data/ --workers 2
   meshgrasp simulate data/grasps/mug.h5 --protocol six-directions
   meshgrasp simulate data/ --trials 5                      # soft labels over 5 draws
@@ -59,39 +61,31 @@ Examples:
 
 def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     """Register ``simulate`` and its options."""
-    from meshgrasp.physics_protocols import PROTOCOLS
-
     p = subparsers.add_parser("simulate", help=HELP, description=DESCRIPTION,
                               formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("source", metavar="DATASET_OR_GRASPFILE",
                    help="a dataset folder (from generate) or one grasp file (.h5)")
-    p.add_argument("--protocol", choices=PROTOCOLS, default="shake",
-                   help="what happens after the fingers close (default: shake)")
+    _options.add(p, "--protocol")
     p.add_argument("--trials", type=int, default=1, metavar="K",
                    help="trials per grasp, each with its own pose noise, 1 to 100 (default: "
                    "1); the label is the first, physics_held_fraction the share that held")
     p.add_argument("--also", default=None, metavar="PROTOCOLS",
                    help="other protocols (comma-separated) run --trials times each too: they "
                    "count in physics_held_fraction, not in the label")
-    p.add_argument("--workers", type=int, default=1, metavar="WORKERS",
-                   help="worker processes, 1 to 256 (default: 1)")
-    p.add_argument("--seed", type=int, default=0, metavar="SEED",
-                   help="global seed of the pose noise (default: 0)")
+    _options.add(p, "--workers")
+    _options.add(p, "--seed")
     p.add_argument("--mass", type=float, default=None, metavar="KG",
                    help="object mass in kg (default: 0.2)")
     p.add_argument("--force-limit", type=float, default=None, metavar="N",
                    help="squeezing force per finger in N (default: 70, Franka hand)")
-    p.add_argument("--mesh-root", default=None, metavar="DIR",
-                   help="folder that relative object paths in the files are relative to")
+    _options.add(p, "--mesh-root")
     p.add_argument("--overwrite", action="store_true",
                    help="simulate again even where labels with the same settings exist")
     collision = p.add_mutually_exclusive_group()
     collision.add_argument("--decompose", action="store_true",
                            help="simulate non-convex objects as their convex parts (the "
                            "file's CoACD parts, else CoACD's, cached): the default")
-    collision.add_argument("--hull", action="store_true",
-                           help="simulate non-convex objects as their convex hull (warns "
-                           "with how much of it each fills) instead of their convex parts")
+    _options.add(collision, "--hull")
     return p
 
 

@@ -9,7 +9,7 @@ import sys
 from pathlib import Path
 from typing import Any, NamedTuple
 
-from meshgrasp.commands.sample import DEFAULT_COUNT
+from meshgrasp.commands import _options
 from meshgrasp.objectsets import MESH_SUFFIXES, key_file_stem
 
 HELP = "look at grasps in rerun: a mesh (sampled now), a grasp file or a dataset folder"
@@ -31,12 +31,12 @@ SOURCE is one of
   a grasp archive (.npz)               written by `meshgrasp sample --out X.npz`; it
                                        stores no mesh path: give --mesh FILE
   a dataset folder                     written by `meshgrasp generate`: every object on
-                                       an `object` timeline (--save ALL.rrd), a contact
+                                       an `object` timeline (--rrd ALL.rrd), a contact
                                        sheet (--sheet SHEET.png), or one object
                                        (--object NAME)
 
 Where the recording goes:
-  --save FILE.rrd      write a file; open it later with `rerun FILE.rrd`
+  --rrd FILE.rrd       write a file; open it later with `rerun FILE.rrd`
   --spawn              start a viewer window (needs a display)
   --connect URL        stream to a running viewer (start one with `rerun`; its URL is
                        rerun+http://127.0.0.1:9876/proxy by default)
@@ -44,10 +44,10 @@ With none of these, a viewer is spawned when there is a display; otherwise the
 recording is saved to SOURCE_STEM.rrd in the current folder, and the path is printed.
 
 Examples:
-  meshgrasp view assets/mug.obj --save mug.rrd && rerun mug.rrd
+  meshgrasp view assets/mug.obj --rrd mug.rrd && rerun mug.rrd
   meshgrasp view mug_grasps.h5 --max-grasps 20 --best --spawn
-  meshgrasp view mug_grasps.h5 --color-by physics_held --save mug.rrd
-  meshgrasp view data/ --save all.rrd          # every object, on the object timeline
+  meshgrasp view mug_grasps.h5 --color-by physics_held --rrd mug.rrd
+  meshgrasp view data/ --rrd all.rrd          # every object, on the object timeline
   meshgrasp view data/ --sheet sheet.png       # a contact sheet, headless
   meshgrasp view data/ --object mug --connect rerun+http://127.0.0.1:9876/proxy
 """
@@ -74,8 +74,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
     p.add_argument("source", type=Path, metavar="SOURCE",
                    help="mesh file, grasp file (.h5) or dataset folder")
     out = p.add_mutually_exclusive_group()
-    out.add_argument("--save", type=Path, metavar="FILE.rrd", default=None,
-                     help="write the recording to this file")
+    _options.add(out, "--rrd", dest="save")
     out.add_argument("--spawn", action="store_true", help="open a viewer window")
     out.add_argument("--connect", metavar="URL", default=None,
                      help="stream to a running viewer, e.g. rerun+http://127.0.0.1:9876/proxy")
@@ -97,33 +96,19 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
     p.add_argument("--object", default=None, metavar="NAME",
                    help="dataset folder: the object to show (its key, file stem or "
                         "object name)")
-    p.add_argument("--mesh", type=Path, default=None, metavar="FILE",
-                   help="grasp file, .npz or one dataset object: the object's mesh, when "
-                        "the stored path does not resolve here")
-    p.add_argument("--mesh-root", type=Path, default=None, metavar="DIR",
-                   help="grasp file or dataset: the folder the stored object paths are "
-                        "relative to (a dataset moved without its meshes)")
+    _options.add(p, "--mesh")
+    _options.add(p, "--mesh-root")
     p.add_argument("--replay", type=int, default=None, metavar="INDEX",
                    help="also simulate grasp INDEX in MuJoCo (shake protocol) and log the "
                    "trial on the sim_time timeline (pip install 'meshgrasp[physics]'); a "
                    "non-convex object collides as its convex parts, as in simulate")
-    p.add_argument("--hull", action="store_true",
-                   help="with --replay: simulate a non-convex object as its convex hull "
-                   "(warns with how much of it the mesh fills) instead of its convex parts")
+    _options.add(p, "--hull")
     sampling = p.add_argument_group("sampling (when SOURCE is a mesh)")
-    sampling.add_argument("--count", type=int, default=DEFAULT_COUNT, metavar="N",
-                          help=f"grasps to sample, 1 to 100,000 (default {DEFAULT_COUNT}, "
-                               "as sample --count and generate --grasps-per-object)")
-    sampling.add_argument("--friction", type=float, default=None, metavar="MU",
-                          help="Coulomb friction (default 0.5, or the file's); also sizes "
-                               "the drawn friction cones")
-    sampling.add_argument("--seed", type=int, default=0, metavar="SEED",
-                          help="random seed (default 0)")
-    sampling.add_argument("--scale", type=float, default=1.0, metavar="FACTOR",
-                          help="mesh units to metres (default 1)")
-    sampling.add_argument("--gripper", default=None, metavar="SPEC",
-                          help="gripper preset (panda, robotiq-2f85), JSON object or JSON "
-                               "file (default panda)")
+    _options.add(sampling, "--count")
+    _options.add(sampling, "--friction")
+    _options.add(sampling, "--seed")
+    _options.add(sampling, "--scale")
+    _options.add(sampling, "--gripper")
     return p
 
 
@@ -277,7 +262,7 @@ def _validate(args: argparse.Namespace) -> None:
         raise ValueError("mesh: --mesh is one object's mesh; for a whole dataset give the "
                          "folder its object paths are relative to with --mesh-root DIR, or "
                          "pick one object with --object NAME")
-    if args.mesh_root is not None and not args.mesh_root.is_dir():
+    if args.mesh_root is not None and not Path(args.mesh_root).is_dir():
         raise ValueError(f"mesh_root: no such folder: {args.mesh_root}")
     if args.replay is not None and args.source.is_dir() and args.object is None:
         raise ValueError("replay: a grasp index is of one object; give --object NAME")
@@ -298,7 +283,7 @@ def _validate(args: argparse.Namespace) -> None:
 
 def _fresh_path(path: Path) -> Path:
     """``path``, or ``STEM-2.rrd``, ``STEM-3.rrd``, ... if it exists: a recording saved
-    without --save never replaces an earlier one."""
+    without --rrd never replaces an earlier one."""
     n = 2
     fresh = path
     while fresh.exists():
@@ -373,6 +358,7 @@ def run(args: argparse.Namespace) -> int:
     """Load or sample the grasps, log them to rerun, and report where they went."""
     from meshgrasp import viz
 
+    _options.fill_fallbacks(args, "scale")  # only a mesh SOURCE takes it: it records none
     _validate(args)
     if args.sheet is not None:
         return _sheet(args)
