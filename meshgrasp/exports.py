@@ -56,11 +56,14 @@ from meshgrasp.graspfile import read_grasp_file
 from meshgrasp.grasps import Grasps
 from meshgrasp.grippers import ParallelJawGripper, tcp_poses
 from meshgrasp.outputs import check_output_file, check_output_folder
+from meshgrasp.posefiles import GRASPNET_AXES
 
 __all__ = ["export_graspgen", "export_graspnet", "graspnet_array", "GRASPNET_FROM_BASE"]
 
-#: Base-from-GraspNet rotation: GraspNet's x (approach) is our z, its y (closing) our x.
-GRASPNET_FROM_BASE = np.array([[0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [1.0, 0.0, 0.0]])
+#: Base-from-GraspNet rotation: GraspNet's x (approach) is our z, its y (closing) our x;
+#: the inverse (transpose) of :data:`meshgrasp.posefiles.GRASPNET_AXES`. Read-only.
+GRASPNET_FROM_BASE = GRASPNET_AXES.T.copy()
+GRASPNET_FROM_BASE.setflags(write=False)
 
 
 def graspnet_array(poses: Any, tcp_offsets: Any, widths: Any, scores: Any, *,

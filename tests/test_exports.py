@@ -15,7 +15,7 @@ import pytest
 
 from meshgrasp import dataset
 from meshgrasp.cli import main
-from meshgrasp.exports import GRASPNET_FROM_BASE, export_graspgen, export_graspnet
+from meshgrasp.exports import GRASPNET_FROM_BASE, export_graspgen, export_graspnet, graspnet_array
 from meshgrasp.graspfile import read_grasp_file
 from meshgrasp.grippers import ParallelJawGripper
 
@@ -98,6 +98,22 @@ def test_graspnet_arrays_have_17_floats_in_graspnets_frame(data, tmp_path):
         np.testing.assert_allclose(local[:, :, 2], 0.0, atol=1e-9)
         np.testing.assert_allclose(local[:, 1, 1], width / 2, atol=1e-9)
     assert np.allclose(GRASPNET_FROM_BASE @ GRASPNET_FROM_BASE.T, np.eye(3))
+
+
+def test_graspnet_rotation_is_written_once_and_reads_back_what_export_writes():
+    from meshgrasp.posefiles import GRASPNET_AXES, poses_from_graspnet
+
+    np.testing.assert_array_equal(GRASPNET_FROM_BASE, GRASPNET_AXES.T)
+    assert not GRASPNET_FROM_BASE.flags.writeable and not GRASPNET_AXES.flags.writeable
+    rng = np.random.default_rng(3)
+    q, _ = np.linalg.qr(rng.normal(size=(3, 3)))
+    ours = q * np.sign(np.linalg.det(q))  # a proper rotation
+    pose = np.eye(4)
+    pose[:3, :3], pose[:3, 3] = ours, [0.1, -0.2, 0.3]
+    g = ParallelJawGripper()
+    rows = graspnet_array(pose[None], [g.tcp_offset], [0.04], [0.9],
+                          depth=g.contact_depth, height=g.finger_width, object_id=3)
+    np.testing.assert_allclose(poses_from_graspnet(rows, g)[0], pose, atol=1e-12)
 
 
 def test_filters_keep_closure_and_large_epsilon_only(data, tmp_path):
