@@ -3,6 +3,7 @@
 import ast
 import importlib
 import inspect
+import pathlib
 import subprocess
 import sys
 
@@ -27,11 +28,66 @@ def test_every_public_name_resolves(name):
     assert getattr(meshgrasp, name) is not None
 
 
-@pytest.mark.parametrize("package", [meshgrasp, meshgrasp.statics], ids=lambda p: p.__name__)
-def test_public_api_is_declared_once(package):
+@pytest.mark.parametrize("package", ["meshgrasp", "meshgrasp.viz"])
+def test_public_api_is_listed_once_in_the_stub(package):
+    """The ``__init__.pyi`` stub is the list: ``_EXPORTS`` is read from it, ``__all__``
+    derives from it, and ``__init__.py`` holds no second copy (no TYPE_CHECKING block)."""
+    from meshgrasp._lazy import stub_exports
+
+    module = importlib.import_module(package)
+    stub = pathlib.Path(module.__file__).with_suffix(".pyi")
+    tree = ast.parse(stub.read_text())
+    listed = {alias.name: node.module for node in tree.body
+              if isinstance(node, ast.ImportFrom) and node.module != "typing"
+              for alias in node.names}
+    assert module._EXPORTS == listed == stub_exports(module.__file__)
+    extra = ["__version__"] if package == "meshgrasp" else []
+    assert module.__all__ == sorted([*extra, *listed])
+    source = ast.parse(inspect.getsource(module))
+    assert not [n for n in ast.walk(source) if isinstance(n, ast.If)
+                and "TYPE_CHECKING" in ast.unparse(n.test)]
+    for name, where in listed.items():
+        assert getattr(module, name) is getattr(importlib.import_module(where), name)
+
+
+def test_every_stub_ships_with_its_package():
+    import tomllib
+
+    root = pathlib.Path(meshgrasp.__file__).parent
+    data = tomllib.loads((root.parent / "pyproject.toml").read_text())
+    shipped = data["tool"]["setuptools"]["package-data"]
+    stubs = sorted(root.rglob("__init__.pyi"))
+    assert len(stubs) >= 2
+    for stub in stubs:
+        package = ".".join(stub.parent.relative_to(root.parent).parts)
+        assert "__init__.pyi" in shipped.get(package, []), package
+
+
+def test_stub_exports_refuses_a_stub_import_that_is_not_a_reexport(tmp_path):
+    from meshgrasp._lazy import stub_exports
+
+    (tmp_path / "__init__.pyi").write_text("from meshgrasp.grasps import Grasps as G\n")
+    with pytest.raises(ValueError, match="not an explicit re-export"):
+        stub_exports(tmp_path / "__init__.py")
+
+
+def test_viz_is_lazy_and_lists_every_public_name():
+    code = ("import sys; from meshgrasp import viz; "
+            "heavy = {'rerun', 'matplotlib', 'trimesh', 'scipy', 'h5py'}; "
+            "print(sorted(heavy & {m.split('.')[0] for m in sys.modules}))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "[]"
+    import meshgrasp.viz as viz
+
+    assert {"log_dataset", "contact_sheet", "read_object", "log_grasp_scene",
+            "open_recording", "VIRIDIS"} <= set(viz.__all__)
+    assert viz.sheet.contact_sheet is viz.contact_sheet  # submodules still reachable
+
+
+def test_statics_api_is_declared_once():
     """``__all__`` derives from ``_EXPORTS`` and the TYPE_CHECKING imports name the same."""
-    extra = ["__version__"] if package is meshgrasp else []
-    assert package.__all__ == sorted([*extra, *package._EXPORTS])
+    package = meshgrasp.statics
+    assert package.__all__ == sorted(package._EXPORTS)
     tree = ast.parse(inspect.getsource(package))
     block = next(node for node in tree.body
                  if isinstance(node, ast.If) and ast.unparse(node.test) == "TYPE_CHECKING")
@@ -274,3 +330,22 @@ def test_commands_hold_no_library_logic():
                     "meshgrasp.commands") and imported is not None:
                 assert not imported.startswith("_"), f"{name} imports {module}.{imported}"
     assert with_numpy == _COMMANDS_WITH_NUMPY
+
+
+#: meshgrasp.__all__ before the stub (issue 20): every one of these names must keep working
+_KEPT = ["ContactSets", "GenerateOptions", "GraspObject", "Grasps", "ParallelJawGripper",
+         "__version__", "close_jaws", "epsilon_quality", "evaluate_poses", "generate",
+         "is_force_closure", "is_force_closure_exact", "load_object", "read_poses",
+         "sample_antipodal_grasps", "sample_contact_sets", "sample_contacts",
+         "volume_quality", "wrench_matrix"]
+
+
+def test_the_names_users_have_keep_working_after_a_plain_import():
+    code = ("import meshgrasp; "
+            f"assert all(getattr(meshgrasp, n) is not None for n in {_KEPT!r}); "
+            "assert all(getattr(meshgrasp.statics, n) is not None "
+            "for n in meshgrasp.statics.__all__); "
+            "assert callable(meshgrasp.physics.simulate_grasps); "
+            "assert callable(meshgrasp.dataset.load) and callable(meshgrasp.viz.log_dataset)")
+    subprocess.run([sys.executable, "-c", code], check=True)
+    assert set(_KEPT) <= set(meshgrasp.__all__)

@@ -63,77 +63,13 @@ than many objects) is a faint outline. The default camera frames the object and 
 forks.
 """
 
-from meshgrasp._lazy import attach
-from meshgrasp.viz.colors import (
-    AXIS_WIDTH,
-    CONE_COLOR,
-    CONTACT_COLOR,
-    CROWD_ALPHA,
-    CROWD_FEW,
-    CROWD_MIN_ALPHA,
-    EDGE_COLOR,
-    FAILURE_COLOR,
-    NUM_BINS,
-    OBJECT_COLOR,
-    SELECTED_ALPHA,
-    SELECTED_PALM_ALPHA,
-    VIRIDIS,
-    bin_colors,
-    colormap,
-    crowd_alpha,
-    epsilon_bins,
-    epsilon_colors,
-)
-from meshgrasp.viz.contact_sets import log_contact_sets
-from meshgrasp.viz.geometry import (
-    cone_edge_segments,
-    cone_meshes,
-    contact_axes,
-    drawn_indices,
-    fork_points,
-    gripper_boxes,
-    set_links,
-)
-from meshgrasp.viz.jaw_grasps import log_grasps
-from meshgrasp.viz.recording import (
-    GRASP_TIMELINE,
-    OpenRecording,
-    ViewerUnavailableError,
-    check_can_spawn,
-    check_connect_url,
-    has_display,
-    open_recording,
-)
-from meshgrasp.viz.scales import ColorScale, color_scale
-from meshgrasp.viz.scene import (
-    default_blueprint,
-    log_grasp_scene,
-    log_scores,
-    scene_frame,
-    summary_markdown,
-)
-from meshgrasp.viz.writers import (
-    log_contacts,
-    log_fork_markers,
-    log_legend,
-    log_object,
-    log_world,
-)
+from meshgrasp._lazy import attach, stub_exports
 
-__all__ = [
-    "AXIS_WIDTH", "CONE_COLOR", "CONTACT_COLOR", "CROWD_ALPHA", "CROWD_FEW",
-    "CROWD_MIN_ALPHA", "ColorScale", "EDGE_COLOR", "FAILURE_COLOR", "GRASP_TIMELINE",
-    "NUM_BINS", "OBJECT_COLOR", "OpenRecording", "SELECTED_ALPHA", "SELECTED_PALM_ALPHA",
-    "VIRIDIS", "ViewerUnavailableError", "bin_colors", "check_can_spawn",
-    "check_connect_url", "color_scale", "colormap", "cone_edge_segments", "cone_meshes",
-    "contact_axes", "crowd_alpha", "default_blueprint", "drawn_indices", "epsilon_bins",
-    "epsilon_colors", "fork_points", "gripper_boxes", "has_display", "log_contact_sets",
-    "log_contacts", "log_fork_markers", "log_grasp_scene", "log_grasps", "log_legend",
-    "log_object", "log_scores", "log_world", "open_recording", "scene_frame", "set_links",
-    "summary_markdown",
-]
+#: public name -> module that defines it, as listed in __init__.pyi: imported on first
+#: use, so `from meshgrasp import viz` imports no rerun or matplotlib; a submodule
+#: (viz.sheet, viz.colors, ...) is imported on first access too
+_EXPORTS: dict[str, str] = stub_exports(__file__)
 
-# the modules imported above are attributes already; the others (datasets, sheet: rerun
-# datasets and matplotlib) are imported on first access, so viz.sheet.contact_sheet works
-# after `from meshgrasp import viz`
-__getattr__ = attach(globals(), {})[0]
+__all__ = sorted(_EXPORTS)
+
+__getattr__, __dir__ = attach(globals(), _EXPORTS)

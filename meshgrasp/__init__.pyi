@@ -1,0 +1,29 @@
+# The public API of meshgrasp, listed once: type checkers and IDEs read these imports, and
+# meshgrasp/__init__.py's lazy loader reads the same lines (meshgrasp._lazy.stub_exports).
+# "from MODULE import NAME as NAME" only: an explicit re-export per public name.
+from typing import Any
+
+from meshgrasp.contact_sets import sample_contact_sets as sample_contact_sets
+from meshgrasp.dataset import GenerateOptions as GenerateOptions
+from meshgrasp.dataset import generate as generate
+from meshgrasp.grasps import ContactSets as ContactSets
+from meshgrasp.grasps import Grasps as Grasps
+from meshgrasp.grippers import ParallelJawGripper as ParallelJawGripper
+from meshgrasp.jaws import close_jaws as close_jaws
+from meshgrasp.objects import GraspObject as GraspObject
+from meshgrasp.objects import load_object as load_object
+from meshgrasp.poseeval import evaluate_poses as evaluate_poses
+from meshgrasp.posefiles import read_poses as read_poses
+from meshgrasp.sampling import sample_antipodal_grasps as sample_antipodal_grasps
+from meshgrasp.sampling import sample_contacts as sample_contacts
+from meshgrasp.statics.closure import is_force_closure as is_force_closure
+from meshgrasp.statics.closure_exact import is_force_closure_exact as is_force_closure_exact
+from meshgrasp.statics.quality import epsilon_quality as epsilon_quality
+from meshgrasp.statics.quality import volume_quality as volume_quality
+from meshgrasp.statics.wrench import wrench_matrix as wrench_matrix
+
+__version__: str
+__all__: list[str]
+
+def __getattr__(name: str) -> Any: ...  # a submodule, imported on first access
+def __dir__() -> list[str]: ...
