@@ -281,11 +281,35 @@ def test_friction_above_the_bound_is_refused_by_name(mu):
         is_force_closure_exact(points, normals, friction=[0.5, mu])
 
 
-@pytest.mark.parametrize("gamma", [86.7, 1e10, 1e300])
+@pytest.mark.parametrize("gamma", [86_601.0, 1e10, 1e300])
 def test_torsion_above_the_bound_is_refused_by_name(gamma):
     points, normals = np.zeros((2, 3)), np.array([[1.0, 0, 0], [-1, 0, 0]])
-    with pytest.raises(ValueError, match=r"^torsion must be at most 1000 x "
-                                         r"characteristic_length .*86\.6 m here"):
+    with pytest.raises(ValueError, match=r"^torsion must be at most 1,000,000 x "
+                                         r"characteristic_length .*86600 m here"):
         wrench_matrix(points, normals, friction=0.5, torsion=gamma,
                       characteristic_length=0.0866)
-    wrench_matrix(points, normals, friction=0.5, torsion=86.5, characteristic_length=0.0866)
+    wrench_matrix(points, normals, friction=0.5, torsion=86_599.0, characteristic_length=0.0866)
+
+
+def test_two_soft_fingers_stay_closure_up_to_the_torsion_bound():
+    """The README's two soft fingers (+-0.03 m) keep closure, exact and linearized, from
+    the pad torsion to MAX_TORSION_RATIO x the characteristic length."""
+    from meshgrasp.statics.wrench import MAX_FRICTION, MAX_TORSION_RATIO
+
+    points = np.array([[0.0, 0.03, 0], [0.0, -0.03, 0]])
+    normals = np.array([[0.0, -1.0, 0], [0.0, 1.0, 0]])
+    kw = dict(center=np.zeros(3), characteristic_length=0.0866)
+    for gamma in (0.002, 1.0, 1e3, 0.9999 * MAX_TORSION_RATIO * 0.0866):
+        for mu in (0.5, MAX_FRICTION):
+            W = wrench_matrix(points, normals, friction=mu, torsion=gamma, **kw)
+            assert is_force_closure(W)
+            assert is_force_closure_exact(points, normals, friction=mu, torsion=gamma, **kw)
+            assert epsilon_quality(W) > 0
+
+
+def test_the_pad_torsion_on_a_micrometre_object_is_accepted():
+    """A mesh in the wrong units, micrometres across, still samples with the gripper's
+    default torsion (the mesh fuzz found it refused at a bound of 1e3)."""
+    wrench_matrix(np.array([[0.0, 7e-7, 0], [0.0, -7e-7, 0]]),
+                  np.array([[0.0, -1.0, 0], [0.0, 1.0, 0]]), friction=0.5, torsion=0.00175,
+                  characteristic_length=1.417e-6)

@@ -50,8 +50,10 @@ __all__ = ["wrench_matrix", "tangent_basis", "cone_edges", "validate_contacts"]
 MAX_FRICTION = 1e3
 
 #: Largest ``torsion / characteristic_length`` accepted, for the same reason (torsion
-#: about 1e8 times the length lost closure).
-MAX_TORSION_RATIO = 1e3
+#: about 1e8 times the length lost closure). 1e6, not lower: the samplers give every
+#: object the gripper's pad torsion (1.75 mm), and a mesh in the wrong units may be
+#: micrometres across.
+MAX_TORSION_RATIO = 1e6
 
 
 def tangent_basis(normals: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -218,7 +220,7 @@ def validate_contacts(points: ArrayLike, normals: ArrayLike, friction: ArrayLike
         raise ValueError(f"characteristic_length must be a scalar or one per grasp (b,), "
                          f"got shape {rho.shape} for points {pts.shape}")
     if gamma > MAX_TORSION_RATIO * float(rho.min(initial=np.inf)):
-        raise ValueError(f"torsion must be at most {MAX_TORSION_RATIO:g} x "
+        raise ValueError(f"torsion must be at most {MAX_TORSION_RATIO:,.0f} x "
                          f"characteristic_length (MAX_TORSION_RATIO: closure is certified up "
                          f"to it; {MAX_TORSION_RATIO * float(rho.min()):.6g} m here), got "
                          f"{gamma!r}")
@@ -261,7 +263,7 @@ def wrench_matrix(points: ArrayLike, normals: ArrayLike, *, friction: ArrayLike 
         ignore it).
     torsion : float, metres
         Soft-finger torsional coefficient ``gamma >= 0`` (``|tau_n| <= gamma f_n``), at
-        most :data:`MAX_TORSION_RATIO` (1e3) times ``characteristic_length``; spatial only.
+        most :data:`MAX_TORSION_RATIO` (1e6) times ``characteristic_length``; spatial only.
     center : (d,) or (b, d) float64, metres, optional
         Reference point for torques; ``None`` means the origin.
     characteristic_length : float or (b,) float64, metres
