@@ -276,6 +276,7 @@ CASES: list[Case] = [
     row("sample-out-dataset-manifest", "sample {box} --count 5 --out {ds_manifest}", "--out"),
     row("sample-gripper-negative-width", 'sample {box} --gripper {{"max_width":-1}}', "max_width"),
     row("sample-gripper-unknown-field", 'sample {box} --gripper {{"bogus":1}}', "gripper", "bogus"),
+    row("sample-empty-obj", "sample {empty_obj}", "empty.obj"),
     # ------------------------------------------------------------------------ evaluate
     row("evaluate-not-grasp-h5", "evaluate {not_grasp}", "not_grasp.h5"),
     row("evaluate-text-h5", "evaluate {text_h5}", "text.h5"),
@@ -409,6 +410,10 @@ CASES: list[Case] = [
     row("view-friction-nan", "view {box} --friction nan --save {out}/v.rrd", "--friction"),
     row("view-spawn-headless", "view {grasps} --spawn", "cannot spawn", "display"),
     row("view-sheet-proc", "view {ds} --sheet /proc/x.png", "--sheet", "/proc"),
+    row("view-list-manifest", "view {inputs}/list_manifest --save {out}/v.rrd",
+        "manifest.json"),
+    row("view-color-by-unknown", "view {grasps} --color-by bogus --save {out}/v.rrd",
+        "--color-by"),
     # -------------------------------------------------------------------------- export
     row("export-parquet-is-the-manifest", "export {ds} --parquet {ds_manifest}", "--parquet"),
     row("export-parquet-is-a-grasp-file", "export {ds} --parquet {ds_grasps}", "--parquet"),

@@ -437,13 +437,16 @@ def test_open_recording_refuses_bad_destinations(monkeypatch):
         viz.open_recording(spawn=True)
 
 
-def test_open_recording_flushes_at_the_end_of_its_block_even_after_an_error(box, tmp_path):
+def test_open_recording_writes_no_file_when_its_block_raised(box, tmp_path):
     path = tmp_path / "partial.rrd"
     with pytest.raises(KeyError, match="boom"):
         with viz.open_recording(save=path) as rec:
             viz.log_object(box, recording=rec)
             raise KeyError("boom")
-    assert "/world/object/mesh" in read_rrd(path)  # what was logged before is kept
+    assert list(tmp_path.iterdir()) == []  # no recording, no temporary
+    with viz.open_recording(save=path) as rec:  # the same block, not raising: written
+        viz.log_object(box, recording=rec)
+    assert "/world/object/mesh" in read_rrd(path)
     with pytest.raises(ValueError, match="flush_timeout"):
         viz.open_recording(flush_timeout=0)
     with pytest.raises(ValueError, match="save: folder"):

@@ -223,6 +223,7 @@ def test_view_dataset_finds_moved_meshes_under_mesh_root(tmp_path, monkeypatch, 
     assert main(["view", str(data), "--save", str(out)]) == 1
     captured = capsys.readouterr()
     assert "none of the 2 objects" in captured.err and "--mesh-root DIR" in captured.err
+    assert not out.exists()  # a failed view writes no recording
     out2 = tmp_path / "all2.rrd"
     assert main(["view", str(data), "--save", str(out2), "--mesh-root", str(moved)]) == 0
     assert "2 objects" in capsys.readouterr().out

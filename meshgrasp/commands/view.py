@@ -67,6 +67,11 @@ class _Loaded(NamedTuple):
 GRASP_FILE_SUFFIXES = {".h5", ".hdf5"}
 
 
+class _NothingLogged(Exception):
+    """No object of a dataset could be read: leaving the recording's block by it writes
+    no file."""
+
+
 def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     """Register ``view`` and its options."""
     p = subparsers.add_parser("view", help=HELP, description=DESCRIPTION,
@@ -387,6 +392,12 @@ def run(args: argparse.Namespace) -> int:
             print(f"meshgrasp view: --replay: the simulation of grasp {args.replay} "
                   f"failed: {exc}", file=sys.stderr)
             return 1
+    # The colour metric is known once the grasps are: an unknown one is refused before
+    # any recording is open (a dataset's objects are read, and checked, one by one).
+    scale = None if loaded is None else viz.color_scale(
+        args.color_by, epsilon=loaded.grasps.epsilon,
+        force_closure=loaded.grasps.force_closure, metrics=loaded.metrics,
+        sources=loaded.sources)
     if save is not None:
         Path(save).parent.mkdir(parents=True, exist_ok=True)  # checked writable above
     try:
@@ -407,14 +418,22 @@ def run(args: argparse.Namespace) -> int:
                 result = log_dataset(args.source, max_grasps=args.max_grasps,
                                      best=args.best, color_by=args.color_by, recording=rec,
                                      mesh_root=args.mesh_root)
+                if result["objects"] == 0:
+                    raise _NothingLogged  # the block raised: no recording file is written
             else:
+                assert scale is not None  # computed above for every loaded object
                 viz.log_grasp_scene(loaded.obj, loaded.grasps, loaded.gripper,
                                     summary=loaded.summary, friction=loaded.friction,
                                     max_grasps=args.max_grasps, best=args.best,
-                                    color_by=args.color_by, metrics=loaded.metrics,
-                                    metric_sources=loaded.sources, recording=rec)
+                                    color_by=scale, recording=rec)
                 if replayed is not None:
                     _log_physics(args, loaded, replayed, rec)
+    except _NothingLogged:
+        for key, error in result["skipped"]:
+            print(f"meshgrasp view: skipped {key}: {error}", file=sys.stderr)
+        print(f"meshgrasp view: none of the {len(result['skipped'])} objects of "
+              f"{args.source} could be read (see above)", file=sys.stderr)
+        return 1
     except RuntimeError as exc:
         print(f"meshgrasp view: the recording did not reach the viewer: {exc}",
               file=sys.stderr)
@@ -422,10 +441,6 @@ def run(args: argparse.Namespace) -> int:
     if loaded is None:
         for key, error in result["skipped"]:
             print(f"meshgrasp view: skipped {key}: {error}", file=sys.stderr)
-        if result["objects"] == 0:
-            print(f"meshgrasp view: none of the {len(result['skipped'])} objects of "
-                  f"{args.source} could be read (see above)", file=sys.stderr)
-            return 1
         what = (f"{result['objects']} objects of {args.source} on the object timeline "
                 f"({result['seconds_per_object'] * 1e3:.1f} ms per object)")
     else:

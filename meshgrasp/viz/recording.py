@@ -81,9 +81,11 @@ class OpenRecording:
     other attributes (``flush``, ``log``, ...) are the stream's.
 
     A recording saved to a file is held in memory and written, atomically, when it is
-    disconnected (the end of the ``with`` block, also after an error: what was logged is
-    kept, or :meth:`disconnect`): a full disk is one ``OSError`` naming the file, and no
-    partial or temporary file is left.
+    disconnected (the end of a ``with`` block that did not raise, or :meth:`disconnect`):
+    a full disk is one ``OSError`` naming the file, and no partial or temporary file is
+    left. A block that raised writes no file at all (a failed command leaves nothing
+    behind; what was logged is dropped); a spawned or connected viewer keeps what it was
+    sent.
 
     Attributes
     ----------
@@ -122,13 +124,19 @@ class OpenRecording:
         if exc_type is None:
             self.disconnect()
             return
-        try:  # keep what was logged before the error
-            self.disconnect()
+        try:  # the viewer gets what was logged; a file is not written after an error
+            self.disconnect(write=False)
         except (RuntimeError, OSError) as error:  # the block's own error is the one to see
             logger.warning("could not flush the recording after an error: %s", error)
 
-    def disconnect(self) -> None:
+    def disconnect(self, *, write: bool = True) -> None:
         """Flush, disconnect the stream and write the saved file (atomically).
+
+        Parameters
+        ----------
+        write : bool
+            Write the saved file (``save``); False drops what was logged to it (the end
+            of a ``with`` block that raised).
 
         Raises
         ------
@@ -143,7 +151,7 @@ class OpenRecording:
         finally:
             self._memory = None
             self.stream.disconnect()
-        if data is not None and self.save is not None:
+        if write and data is not None and self.save is not None:
             write_bytes(self.save, data)
 
     def __getattr__(self, name: str) -> Any:
