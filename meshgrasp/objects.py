@@ -10,9 +10,11 @@ watertight (benchmarks/load.py).
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import functools
 import logging
+from collections.abc import Iterator
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -147,8 +149,9 @@ def load_object(source: Any, *, scale: float = 1.0, decompose: bool = False,
         When ``source`` is a path that does not exist.
     ValueError
         When the file cannot be read as a mesh, or the mesh is empty, has non-finite
-        vertices, out-of-range face indices, or no surface area. Checked before any native
-        library (manifold, CoACD, fcl) sees the mesh. Also when trimesh's absolute
+        vertices, out-of-range face indices, or no surface area (for a file, the message
+        starts with its path). Checked before any native library (manifold, CoACD, fcl)
+        sees the mesh. Also when trimesh's absolute
         tolerances cannot handle it at ``scale`` (coordinates beyond ~1e10 m; triangles
         under 5e-14 m^2, which trimesh gives no normal, over more than
         ``tolerances.NORMALLESS_AREA_MAX`` of the area), when CoACD fails on it
@@ -199,10 +202,13 @@ def load_object(source: Any, *, scale: float = 1.0, decompose: bool = False,
     if decompose_options and not decompose:
         raise ValueError("decompose_options given but decompose=False")
     vertices, faces, src, default_name = _read_source(source)
-    vertices, faces = _validate(vertices, faces, scale=scale)
+    with _naming_the_file(src):
+        vertices, faces = _validate(vertices, faces, scale=scale)
     check_not_a_scene(vertices * scale, faces, name=default_name, scale=scale,
                       gripper_width=gripper_width)
-    mesh, repairs, clean = _repair_mesh(vertices * scale if scale != 1.0 else vertices, faces)
+    with _naming_the_file(src):
+        mesh, repairs, clean = _repair_mesh(vertices * scale if scale != 1.0 else vertices,
+                                            faces)
     if clean is not None:  # the fast path found the volume and centre of mass already
         watertight, com, method = True, clean.center_of_mass, "volume"
     elif (watertight := bool(mesh.is_watertight)) and mesh.volume > 0:
@@ -231,6 +237,18 @@ def load_object(source: Any, *, scale: float = 1.0, decompose: bool = False,
                        name=name if name is not None else default_name,
                        watertight=watertight, center_of_mass_method=method,
                        repairs=repairs, decomposition=decomposition)
+
+
+@contextlib.contextmanager
+def _naming_the_file(path: str | None) -> Iterator[None]:
+    """A ValueError about a mesh read from ``path`` names the file first (the checks
+    speak of "the mesh"; a command line may have loaded several)."""
+    try:
+        yield
+    except ValueError as exc:
+        if path is None:
+            raise
+        raise ValueError(f"mesh file {path!r}: {exc}") from exc
 
 
 def _read_source(source: Any) -> tuple[np.ndarray, np.ndarray, str | None, str]:

@@ -239,6 +239,26 @@ def test_zero_area_file_raises(tmp_path):
         load_object(path)
 
 
+@pytest.mark.parametrize("name, text, why", [
+    ("empty.obj", "", "the mesh is empty: 0 vertices, 0 faces"),
+    ("nan.obj", "v 0 0 0\nv 1 0 0\nv nan 1 0\nf 1 2 3\n", "NaN"),
+    ("flat.obj", "v 0 0 0\nv 1 0 0\nv 2 0 0\nf 1 2 3\n", "no surface area"),
+])
+def test_a_bad_mesh_file_is_named_in_the_error(tmp_path, name, text, why):
+    path = tmp_path / name
+    path.write_text(text)
+    with pytest.raises(ValueError) as caught:
+        load_object(path)
+    assert str(caught.value).startswith(f"mesh file {str(path)!r}: ")
+    assert why in str(caught.value)
+
+
+def test_a_bad_in_memory_mesh_names_no_file():
+    with pytest.raises(ValueError, match="^the mesh is empty: 0 vertices, 0 faces$"):
+        load_object(trimesh.Trimesh(np.zeros((0, 3)), np.zeros((0, 3), dtype=np.int64),
+                                    process=False))
+
+
 def test_a_mesh_in_millimetres_warns_with_the_scale_to_use(caplog):
     cube_mm = trimesh.creation.box(extents=(50.0, 50.0, 50.0))
     with caplog.at_level("WARNING", logger="meshgrasp"):
