@@ -157,8 +157,8 @@ def simulate_dataset(source: str | os.PathLike, *, protocol: str = "shake", tria
     Raises
     ------
     ValueError
-        Bad parameters, no grasp file in ``source``, or its dataset folder in use by
-        another run.
+        Bad parameters (``mesh_root`` not a folder too), no grasp file in ``source``, or
+        its dataset folder in use by another run.
     FileNotFoundError
         When ``source`` is neither a file nor a folder.
     ImportError
@@ -183,6 +183,9 @@ def simulate_dataset(source: str | os.PathLike, *, protocol: str = "shake", tria
         check_positive("mass", mass, unit="kg")
     if force_limit is not None:
         check_positive("force_limit", force_limit, unit="N")
+    if mesh_root is not None and not pathlib.Path(mesh_root).is_dir():
+        # as evaluate --poses and view refuse it: a typo would else be searched silently
+        raise ValueError(f"mesh_root: no such folder: {mesh_root}")
     import_mujoco()  # the install hint before any work
     files = list_grasp_files(source)
     if not files:

@@ -458,6 +458,8 @@ CASES: list[Case] = [
     row("simulate-protocol-unknown", "simulate {ds} --protocol bogus", "--protocol"),
     row("simulate-graspgen-json", "simulate {graspgen_scaled}", "graspgen_scaled.json"),
     row("simulate-force-limit-inf", "simulate {grasps} --force-limit inf", "--force-limit"),
+    row("simulate-mesh-root-missing", "simulate {grasps} --mesh-root /nonexistent",
+        "--mesh-root"),
 ]
 
 #: Rows run only as a process, under a time and memory limit (``tests/test_bad_inputs.py``:

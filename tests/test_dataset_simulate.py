@@ -6,6 +6,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import pathlib
+import re
 
 import pytest
 import trimesh
@@ -62,6 +63,20 @@ def test_simulate_dataset_checks_its_parameters_by_name(tmp_path):
         dataset.simulate_dataset(tmp_path, force_limit=-1.0)
     with pytest.raises(ValueError, match="source: no grasp files"):
         dataset.simulate_dataset(tmp_path)
+
+
+def test_simulate_dataset_refuses_a_mesh_root_that_is_no_folder(tmp_path, capsys):
+    missing = tmp_path / "nope"
+    want = f"^mesh_root: no such folder: {re.escape(str(missing))}$"
+    with pytest.raises(ValueError, match=want):
+        dataset.simulate_dataset(tmp_path, mesh_root=missing)
+    (tmp_path / "file").write_text("")
+    with pytest.raises(ValueError, match="mesh_root: no such folder"):
+        dataset.simulate_dataset(tmp_path, mesh_root=tmp_path / "file")
+    # the command says it in its words, as evaluate --poses and view do
+    assert main(["simulate", str(tmp_path), "--mesh-root", str(missing)]) == 2
+    assert capsys.readouterr().err == (
+        f"meshgrasp simulate: error: --mesh-root: no such folder: {missing}\n")
 
 
 @pytest.mark.slow  # MuJoCo trials
