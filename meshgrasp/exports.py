@@ -41,6 +41,7 @@ permutation, det +1), so the two frames are the same hand.
 
 from __future__ import annotations
 
+import contextlib
 import io
 import os
 import pathlib
@@ -58,7 +59,12 @@ from meshgrasp.grippers import ParallelJawGripper, tcp_poses
 from meshgrasp.outputs import check_output_file, check_output_folder
 from meshgrasp.posefiles import GRASPNET_AXES
 
-__all__ = ["export_graspgen", "export_graspnet", "graspnet_array", "GRASPNET_FROM_BASE"]
+__all__ = ["export_graspgen", "export_graspnet", "graspnet_array", "GRASPNET_FROM_BASE",
+           "export_files", "check_export_outputs"]
+
+#: Per format: the suffix of its per-object files and the files it writes besides them.
+FORMATS: dict[str, tuple[str, tuple[str, ...]]] = {
+    "graspgen": (".json", ()), "graspnet": (".npy", ("objects.json",))}
 
 #: Base-from-GraspNet rotation: GraspNet's x (approach) is our z, its y (closing) our x;
 #: the inverse (transpose) of :data:`meshgrasp.posefiles.GRASPNET_AXES`. Read-only.
@@ -138,19 +144,146 @@ def _file_name(key: str, suffix: str) -> str:
     return key.replace("/", "__") + suffix
 
 
-def _prepare(out_dir: Any, dest: Any, suffix: str, extra: tuple[str, ...] = (), *,
-             name: str = "dest") -> pathlib.Path:
+def export_files(out_dir: str | os.PathLike, dest: str | os.PathLike,
+                 export: str) -> list[pathlib.Path]:
+    """Every file :func:`export_graspgen` or :func:`export_graspnet` writes into ``dest``
+    (one per finished object, then the format's own: GraspNet's ``objects.json``).
+
+    Parameters
+    ----------
+    out_dir : path-like
+        A dataset folder.
+    dest : path-like
+        The export folder.
+    export : {"graspgen", "graspnet"}
+        The format.
+
+    Returns
+    -------
+    list of pathlib.Path
+        In the order they are written (two objects may map to one name: "a/b" and
+        "a__b"; the export refuses that).
+
+    Examples
+    --------
+    >>> import pathlib, tempfile
+    >>> import trimesh
+    >>> from meshgrasp.dataset import generate
+    >>> from meshgrasp.exports import export_files
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     root = pathlib.Path(tmp)
+    ...     _ = trimesh.creation.box(extents=(0.05, 0.04, 0.1)).export(root / "box.obj")
+    ...     _ = generate(root / "box.obj", root / "data", grasps_per_object=5, seed=0,
+    ...                  executor="serial", progress=False)
+    ...     files = export_files(root / "data", root / "gn", "graspnet")
+    >>> [f.name for f in files]
+    ['box.npy', 'objects.json']
+    """
+    if export not in FORMATS:
+        raise ValueError(f"export must be one of {', '.join(FORMATS)}, got {export!r}")
+    suffix, extra = FORMATS[export]
+    folder = pathlib.Path(dest)
+    _, finished = finished_files(out_dir)
+    return [folder / _file_name(key, suffix) for key, _ in finished] + [
+        folder / n for n in extra]
+
+
+def _same_path(a: pathlib.Path, b: pathlib.Path) -> bool:
+    """Whether ``a`` and ``b`` name one file or folder (links followed; either may not
+    exist)."""
+    with contextlib.suppress(OSError):
+        return os.path.samefile(a, b)
+    return os.path.realpath(a) == os.path.realpath(b)
+
+
+def _inside(path: pathlib.Path, folder: pathlib.Path) -> bool:
+    """Whether ``path`` lies below ``folder`` (links followed; either may not exist)."""
+    return pathlib.Path(os.path.realpath(folder)) in pathlib.Path(
+        os.path.realpath(path)).parents
+
+
+def check_export_outputs(out_dir: str | os.PathLike, *,
+                         parquet: str | os.PathLike | None = None,
+                         graspgen: str | os.PathLike | None = None,
+                         graspnet: str | os.PathLike | None = None) -> None:
+    """Refuse, before anything is written, exports of ``out_dir`` that cannot all be
+    written: each output unwritable or one of the dataset's own files
+    (:func:`meshgrasp.outputs.check_output_file`, ``check_output_folder``), or two of
+    them over one path: a file that another export also writes (``--parquet
+    GN/objects.json`` beside ``--graspnet GN``), or a file where another export needs a
+    folder. Two exports may share a folder (their file names differ by suffix).
+
+    Parameters
+    ----------
+    out_dir : path-like
+        A dataset folder.
+    parquet : path-like, optional
+        The Parquet file (:func:`meshgrasp.dataset.export_parquet`).
+    graspgen, graspnet : path-like, optional
+        The export folders (:func:`export_graspgen`, :func:`export_graspnet`).
+
+    Raises
+    ------
+    ValueError
+        Naming the output (``parquet``, ``graspgen`` or ``graspnet``) that cannot be
+        written, and the other output it collides with.
+
+    Examples
+    --------
+    >>> import pathlib, tempfile
+    >>> import trimesh
+    >>> from meshgrasp.dataset import generate
+    >>> from meshgrasp.exports import check_export_outputs
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     root = pathlib.Path(tmp)
+    ...     _ = trimesh.creation.box(extents=(0.05, 0.04, 0.1)).export(root / "box.obj")
+    ...     _ = generate(root / "box.obj", root / "data", grasps_per_object=5, seed=0,
+    ...                  executor="serial", progress=False)
+    ...     check_export_outputs(root / "data", graspgen=root / "x", graspnet=root / "x")
+    ...     try:
+    ...         check_export_outputs(root / "data", graspnet=root / "gn",
+    ...                              parquet=root / "gn" / "objects.json")
+    ...     except ValueError as exc:
+    ...         print(str(exc).replace(str(root), "ROOT").split(" (")[0])
+    parquet: cannot write ROOT/gn/objects.json; graspnet is writing that file too
+    """
+    # (option, path, is a folder), the folders' files first: a clash names the later
+    claims: list[tuple[str, pathlib.Path, bool]] = []
+    for name, dest in (("graspgen", graspgen), ("graspnet", graspnet)):
+        if dest is not None:
+            folder = check_output_folder(name, dest, datasets=[out_dir])
+            claims.append((name, folder, True))
+            claims += [(name, f, False) for f in export_files(out_dir, folder, name)]
+    if parquet is not None:
+        claims.append(("parquet", check_output_file("parquet", parquet, datasets=[out_dir]),
+                       False))
+    for i, (name, path, is_folder) in enumerate(claims):
+        for other, earlier, earlier_folder in claims[:i]:
+            if other == name or (is_folder and earlier_folder):
+                continue
+            if _same_path(path, earlier):
+                raise ValueError(f"{name}: cannot write {path}; {other} is writing that "
+                                 f"{'folder' if earlier_folder else 'file'} too (give "
+                                 "each output its own file)")
+            if _inside(earlier, path) and not is_folder:
+                raise ValueError(f"{name}: cannot write {path}; {other} is writing "
+                                 f"{earlier} inside it (give each output its own file)")
+            if _inside(path, earlier) and not earlier_folder:
+                raise ValueError(f"{name}: cannot write {path}; {other} is writing the "
+                                 f"file {earlier} there (give each output its own file)")
+
+
+def _prepare(out_dir: Any, dest: Any, export: str, *, name: str = "dest") -> pathlib.Path:
     """The export folder ``dest``, created, once it and every file the export will write
     in it are checked: writable, and none of them one of the dataset's own files (an
     export into the dataset folder must not replace ``manifest.json`` or a grasp file)."""
     folder = check_output_folder(name, dest, datasets=[out_dir])
-    _, finished = finished_files(out_dir)
-    names = [_file_name(key, suffix) for key, _ in finished] + list(extra)
-    for file_name in names:
-        check_output_file(name, folder / file_name, datasets=[out_dir])
-    clash = sorted({n for n in names if names.count(n) > 1})
+    files = export_files(out_dir, folder, export)
+    for path in files:
+        check_output_file(name, path, datasets=[out_dir])
+    clash = sorted({f for f in files if files.count(f) > 1})
     if clash:  # "a/b" and "a__b" both become a__b
-        raise ValueError(f"{name}: two objects would be written to {folder / clash[0]}")
+        raise ValueError(f"{name}: two objects would be written to {clash[0]}")
     folder.mkdir(parents=True, exist_ok=True)
     return folder
 
@@ -201,7 +334,7 @@ def export_graspgen(out_dir: str | os.PathLike, dest: str | os.PathLike, *,
     >>> sorted(doc["grasps"]), len(doc["grasps"]["transforms"])
     (['contact_locations', 'object_in_gripper', 'transforms'], 10)
     """
-    folder = _prepare(out_dir, dest, ".json", name=name)
+    folder = _prepare(out_dir, dest, "graspgen", name=name)
     written = []
     for key, gf, rows in _objects(out_dir, only_closure, min_epsilon):
         g = gf.grasps[rows]
@@ -269,7 +402,7 @@ def export_graspnet(out_dir: str | os.PathLike, dest: str | os.PathLike, *,
     >>> ids[0]["object_id"], ids[0]["key"], float(rows[0, 16])  # the last column: object id
     (0, 'box', 0.0)
     """
-    folder = _prepare(out_dir, dest, ".npy", ("objects.json",), name=name)
+    folder = _prepare(out_dir, dest, "graspnet", name=name)
     written, ids = [], []
     for object_id, (key, gf, rows) in enumerate(_objects(out_dir, only_closure,
                                                          min_epsilon)):

@@ -437,6 +437,9 @@ CASES: list[Case] = [
     row("export-list-manifest", "export {inputs}/list_manifest --parquet {out}/x.parquet",
         "manifest.json"),
     row("export-damaged-dataset", "export {ds_damaged} --parquet {out}/x.parquet", "cyl.h5"),
+    row("export-parquet-is-graspnet-objects",
+        "export {ds} --graspnet {out}/gn --parquet {out}/gn/objects.json", "--parquet",
+        "--graspnet"),
     row("export-min-epsilon-negative", "export {ds} --parquet {out}/x.parquet --min-epsilon -1",
         "--min-epsilon"),
     # ------------------------------------------------------------------------ simulate

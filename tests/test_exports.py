@@ -15,7 +15,14 @@ import pytest
 
 from meshgrasp import dataset
 from meshgrasp.cli import main
-from meshgrasp.exports import GRASPNET_FROM_BASE, export_graspgen, export_graspnet, graspnet_array
+from meshgrasp.exports import (
+    GRASPNET_FROM_BASE,
+    check_export_outputs,
+    export_files,
+    export_graspgen,
+    export_graspnet,
+    graspnet_array,
+)
 from meshgrasp.graspfile import read_grasp_file
 from meshgrasp.grippers import ParallelJawGripper
 
@@ -191,3 +198,38 @@ def test_cli_export_writes_every_format_and_needs_one(data, tmp_path, capsys):
     assert "2 GraspGen files" in text and "2 GraspNet arrays" in text
     assert main(["export", str(out)]) != 0
     assert "--parquet" in capsys.readouterr().err
+
+
+def test_export_files_are_the_files_each_export_writes(data, tmp_path):
+    out = data / "data"
+    for name, export in (("graspgen", export_graspgen), ("graspnet", export_graspnet)):
+        folder = tmp_path / name
+        export(out, folder)
+        assert sorted(export_files(out, folder, name)) == sorted(folder.iterdir())
+    with pytest.raises(ValueError, match="export must be one of graspgen, graspnet"):
+        export_files(out, tmp_path, "parquet")
+
+
+@pytest.mark.parametrize("outputs, blamed, other", [
+    ({"graspnet": "gn", "parquet": "gn/objects.json"}, "parquet", "graspnet"),
+    ({"graspgen": "gg", "parquet": "gg/box.json"}, "parquet", "graspgen"),
+    ({"graspnet": "gn", "parquet": "gn"}, "parquet", "graspnet"),  # a file for the folder
+    ({"graspgen": "p/gg", "parquet": "p"}, "parquet", "graspgen"),  # a file above it
+    ({"graspgen": "x", "graspnet": "x/mug.json"}, "graspnet", "graspgen"),
+])
+def test_exports_over_one_path_are_refused_before_anything_is_written(
+        data, tmp_path, capsys, outputs, blamed, other):
+    args = ["export", str(data / "data")]
+    for name, where in outputs.items():
+        args += [f"--{name}", str(tmp_path / where)]
+    assert main(args) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and f"--{blamed}: cannot write" in err, err
+    assert f"--{other} is writing" in err, err
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_exports_sharing_a_folder_are_allowed(data, tmp_path):
+    check_export_outputs(data / "data", graspgen=tmp_path / "x", graspnet=tmp_path / "x",
+                         parquet=tmp_path / "x" / "grasps.parquet")
+    assert list(tmp_path.iterdir()) == []  # the check writes nothing

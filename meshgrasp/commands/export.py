@@ -81,15 +81,12 @@ def run(args: argparse.Namespace) -> int:
         raise ValueError("give at least one of --parquet FILE, --graspgen DIR, "
                          "--graspnet DIR")
     filters = {"only_closure": args.only_closure, "min_epsilon": args.min_epsilon}
-    # Every output before any is written; none over the dataset's own files (each export
-    # checks its file names too, before writing).
-    from meshgrasp.outputs import check_output_file, check_output_folder
+    # Every output before any is written: none over the dataset's own files nor over a
+    # file another export writes (each export checks its file names again, before writing).
+    from meshgrasp.exports import check_export_outputs
 
-    if args.parquet is not None:
-        check_output_file("parquet", args.parquet, datasets=[args.dir])
-    for name in ("graspgen", "graspnet"):
-        if getattr(args, name) is not None:
-            check_output_folder(name, getattr(args, name), datasets=[args.dir])
+    check_export_outputs(args.dir, parquet=args.parquet, graspgen=args.graspgen,
+                         graspnet=args.graspnet)
     if args.parquet is not None:
         import pyarrow.parquet as pq
 
