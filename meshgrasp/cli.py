@@ -8,6 +8,7 @@ the heavy parts of the library inside ``run`` so that ``meshgrasp --help`` is in
 from __future__ import annotations
 
 import argparse
+import contextlib
 import importlib
 import logging
 import os
@@ -15,6 +16,7 @@ import re
 import signal
 import sys
 from collections.abc import Sequence
+from typing import Any, TextIO
 
 from meshgrasp import __version__
 from meshgrasp.termination import EXIT_SIGINT, EXIT_SIGTERM, Terminated, command_signals
@@ -129,16 +131,16 @@ def main(argv: Sequence[str] | None = None) -> int:
                 f"{'terminated (SIGTERM)' if terminated else 'interrupted'}"
                 f"{'; ' + resume if resume else ''}")
 
+    # The reader of stdout may go away (`meshgrasp ... | head`): the command runs on, its
+    # output dropped, and exits with its own status (a failed one non-zero, as ever).
+    stdout = _ClosedPipeStdout.install()
     try:
         # SIGINT and SIGTERM end the command within seconds even inside a long native
         # call (a watchdog prints the same line as below and exits 128 + signum).
         with command_signals(lambda signum: stopped(signum == signal.SIGTERM)):
-            return int(args._run(args) or 0)
-    except BrokenPipeError:
-        # The reader went away (`meshgrasp ... | head`): not an error of the command, whose
-        # files are written; stdout goes to devnull so the exit flush does not fail again.
-        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
-        return 0
+            status = int(args._run(args) or 0)
+            stdout.flush()  # a closed pipe shows here, not in the interpreter's exit flush
+            return status
     except (ValueError, OSError) as exc:
         # Bad input, or an input or output the system refuses (missing, unreadable,
         # unwritable, a full disk): the user's to fix: one clear line, no traceback.
@@ -152,3 +154,67 @@ def main(argv: Sequence[str] | None = None) -> int:
         terminated = isinstance(exc, Terminated)
         print(stopped(terminated), file=sys.stderr)
         return EXIT_SIGTERM if terminated else EXIT_SIGINT
+    finally:
+        stdout.uninstall()
+
+
+class _ClosedPipeStdout:
+    """``sys.stdout`` while a command runs: a closed pipe loses the output, not the status.
+
+    The first write or flush that fails with :class:`BrokenPipeError` (the reader went
+    away) drops what is printed from then on, and, for the interpreter's own stdout,
+    points its file descriptor at ``os.devnull`` so that the exit flush of what is still
+    buffered does not fail again. The command is not interrupted: it writes its files and
+    returns its exit status (0 when it succeeded, as ``| head`` users expect; non-zero when
+    it failed, which the old "exit 0 on a broken pipe" hid). Any other error of stdout
+    (``> /dev/full``) is raised, so the command reports it (status 2), and what is still
+    buffered is then dropped the same way: the exit flush does not report it again.
+    """
+
+    def __init__(self, stream: TextIO | None) -> None:
+        self._stream = stream
+        self.lost = stream is None  # no stdout at all (its descriptor closed at start)
+
+    @classmethod
+    def install(cls) -> _ClosedPipeStdout:
+        """Wrap the current ``sys.stdout`` (restored by :meth:`uninstall`)."""
+        guard = cls(sys.stdout)
+        sys.stdout = guard  # type: ignore[assignment]
+        return guard
+
+    def uninstall(self) -> None:
+        """Flush what is left (a closed pipe dropped) and restore the wrapped stream."""
+        try:
+            self.flush()
+        except (OSError, ValueError):  # reported (main's flush, > /dev/full), or closed:
+            self._lose("unwritable")  # the rest dropped, so the exit flush cannot fail
+        if sys.stdout is self:
+            sys.stdout = self._stream
+
+    def write(self, text: str) -> int:
+        if not self.lost:
+            try:
+                return self._stream.write(text)  # type: ignore[union-attr]
+            except BrokenPipeError:
+                self._lose("closed (broken pipe)")
+        return len(text)
+
+    def flush(self) -> None:
+        if not self.lost:
+            try:
+                self._stream.flush()  # type: ignore[union-attr]
+            except BrokenPipeError:
+                self._lose("closed (broken pipe)")
+
+    def _lose(self, why: str) -> None:
+        self.lost = True
+        logging.getLogger(__name__).debug("stdout %s: output dropped", why)
+        if self._stream is sys.__stdout__ and self._stream is not None:
+            with contextlib.suppress(OSError, ValueError):  # no descriptor: nothing to do
+                fd = self._stream.fileno()
+                devnull = os.open(os.devnull, os.O_WRONLY)
+                os.dup2(devnull, fd)
+                os.close(devnull)
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self._stream, name)

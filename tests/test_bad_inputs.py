@@ -279,7 +279,7 @@ PROCESS_IDS = ("sample-out-link-dev-null", "sample-count-not-int", "evaluate-pos
                "generate-out-proc", "view-truncated-h5", "export-parquet-folder",
                "simulate-nan-width")
 #: Of those, the rows also run with a closed stdout (the reader of a pipe went away).
-CLOSED_STDOUT_IDS = ("evaluate-poses-scaled", "view-truncated-h5")
+CLOSED_STDOUT_IDS = ("evaluate-poses-scaled", "view-truncated-h5", "simulate-nan-width")
 PROCESS_SECONDS = 60
 """A process row still running after this long has failed (sizes must be refused up
 front, not worked on)."""

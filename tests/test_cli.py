@@ -200,3 +200,65 @@ def test_verbose_is_taken_before_or_after_the_command(argv, level):
     from meshgrasp.cli import build_parser
 
     assert build_parser().parse_args(argv).verbose == level
+
+
+class _ClosedPipe:
+    """A stdout whose reader went away: every write fails (an unbuffered pipe), or only
+    the flush does (a block-buffered one, where the error shows at the flush)."""
+
+    def __init__(self, fails_at: str):
+        self.fails_at, self.buffered, self.flushes = fails_at, [], 0
+
+    def write(self, text):
+        if self.fails_at == "write":
+            raise BrokenPipeError(32, "Broken pipe")
+        self.buffered.append(text)
+        return len(text)
+
+    def flush(self):
+        self.flushes += 1
+        if self.buffered:
+            raise BrokenPipeError(32, "Broken pipe")
+
+
+@pytest.mark.parametrize("fails_at", ["write", "flush"])
+def test_a_command_that_failed_exits_non_zero_when_stdout_is_closed(tmp_path, capsys,
+                                                                     monkeypatch, fails_at):
+    import trimesh
+
+    from meshgrasp.graspfile import read_grasp_file
+
+    big = tmp_path / "big.obj"  # wider than the gripper opens: no grasps, exit 3
+    trimesh.creation.box(extents=[0.3, 0.3, 0.3]).export(big)
+    out = tmp_path / "big.h5"
+    closed = _ClosedPipe(fails_at)
+    monkeypatch.setattr(sys, "stdout", closed)
+    assert main(["sample", str(big), "--count", "5", "--out", str(out)]) == 3
+    assert sys.stdout is closed  # restored after the command
+    # flushed by main, not left to fail in the interpreter's exit flush (status 120)
+    assert closed.flushes or fails_at == "write"
+    err = capsys.readouterr().err
+    assert "no grasps found on big (exit status 3)" in err and "error" not in err
+    assert len(read_grasp_file(out).grasps) == 0  # the command ran to its end
+
+
+@pytest.mark.parametrize("fails_at", ["write", "flush"])
+def test_a_command_that_succeeded_exits_0_when_stdout_is_closed(capsys, monkeypatch,
+                                                                 fails_at):
+    closed = _ClosedPipe(fails_at)
+    monkeypatch.setattr(sys, "stdout", closed)
+    assert main(["evaluate"]) == 0
+    assert sys.stdout is closed
+    assert closed.flushes or fails_at == "write"
+    assert capsys.readouterr().err == ""
+
+
+def test_a_broken_pipe_that_is_not_stdout_is_an_error(monkeypatch, capsys):
+    from meshgrasp.commands import evaluate
+
+    def lost_connection(args):
+        raise BrokenPipeError(32, "Broken pipe")
+
+    monkeypatch.setattr(evaluate, "run", lost_connection)
+    assert main(["evaluate"]) == 2
+    assert capsys.readouterr().err == "meshgrasp evaluate: error: [Errno 32] Broken pipe\n"
