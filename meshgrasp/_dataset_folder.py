@@ -16,6 +16,7 @@ from collections.abc import Iterator
 from typing import Any
 
 from meshgrasp import __version__
+from meshgrasp._files import atomic_path
 
 FORMAT = "meshgrasp-dataset/1"
 
@@ -61,8 +62,6 @@ def _atomic_path(path: pathlib.Path) -> Iterator[str]:
     """A temporary file name beside ``path``, renamed to ``path`` when the block ends
     without an error (and deleted when it fails), so a file that exists is whole; its
     folder is created if missing."""
-    from meshgrasp.graspfile import atomic_path  # imports numpy: not at module level
-
     path.parent.mkdir(parents=True, exist_ok=True)
     with atomic_path(path) as tmp:  # the normal mode of a new file, not mkstemp's 0600
         yield tmp
@@ -70,7 +69,6 @@ def _atomic_path(path: pathlib.Path) -> Iterator[str]:
 
 def _versions() -> dict[str, str]:
     from importlib import metadata
-
 
     out = {"python": sys.version.split()[0], "meshgrasp": __version__}
     for dist in ("numpy", "scipy", "trimesh", "python-fcl", "h5py", "coacd", "manifold3d",

@@ -25,3 +25,14 @@ ASSETS = pathlib.Path(__file__).resolve().parents[1] / "assets"
 def mug() -> GraspObject:
     """``assets/mug.obj``: a non-convex mug with a handle."""
     return load_object(ASSETS / "mug.obj")
+
+
+@pytest.fixture
+def no_sampling(monkeypatch):
+    """Sampling fails the test: a command's refusal of its outputs must come first."""
+    import meshgrasp.sampling
+
+    def refuse(*args, **kwargs):
+        raise AssertionError("sampled before checking the outputs")
+
+    monkeypatch.setattr(meshgrasp.sampling, "sample_antipodal_grasps", refuse)

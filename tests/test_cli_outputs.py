@@ -31,17 +31,6 @@ def grasp_file(box_file, tmp_path_factory):
 
 
 @pytest.fixture
-def no_sampling(monkeypatch):
-    """Sampling fails the test: the refusal must come first."""
-    import meshgrasp.sampling
-
-    def refuse(*args, **kwargs):
-        raise AssertionError("sampled before checking the output")
-
-    monkeypatch.setattr(meshgrasp.sampling, "sample_antipodal_grasps", refuse)
-
-
-@pytest.fixture
 def a_file(tmp_path):
     path = tmp_path / "a_file"
     path.write_text("not a folder")

@@ -54,17 +54,6 @@ def _one_line(capsys) -> str:
 
 
 @pytest.fixture
-def no_sampling(monkeypatch):
-    """Sampling fails the test: the refusal must come first."""
-    import meshgrasp.sampling
-
-    def refuse(*args, **kwargs):
-        raise AssertionError("sampled before checking the outputs")
-
-    monkeypatch.setattr(meshgrasp.sampling, "sample_antipodal_grasps", refuse)
-
-
-@pytest.fixture
 def no_pose_work(monkeypatch):
     """Reading poses fails the test: ``evaluate --out`` must be checked first."""
     import meshgrasp.posefiles
