@@ -8,4 +8,4 @@ import importlib.util
 
 collect_ignore = []
 if importlib.util.find_spec("mujoco") is None:
-    collect_ignore.append("meshgrasp/physics.py")
+    collect_ignore.append("meshgrasp/physics/simulate.py")

@@ -40,7 +40,7 @@ sys.path.insert(0, str(ROOT))
 
 import trimesh  # noqa: E402
 
-from meshgrasp.objects import load_object  # noqa: E402
+from meshgrasp.mesh.objects import load_object  # noqa: E402
 
 # (name, constructor): tori of 2 * major * minor faces (14 cm across, 4 cm thick), and the
 # icospheres the issue measured (20 * 4**k faces; 7 cm across, within the default
@@ -103,7 +103,7 @@ def measure(name: str, path: str, repeat: int, deferred: bool) -> dict:
     row["faces"] = len(obj.mesh.faces)
     row["arrays_mb"] = (obj.mesh.vertices.nbytes + obj.mesh.faces.nbytes) / 2**20
     if deferred:
-        from meshgrasp.grippers import ParallelJawGripper
+        from meshgrasp.gripper.parallel_jaw import ParallelJawGripper
 
         t = time.perf_counter()
         _ = obj.parts

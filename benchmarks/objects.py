@@ -135,7 +135,7 @@ def negatives_markdown(setname: str, args: argparse.Namespace, run: dict,
              + f" --grasps-per-object {args.grasps_per_object} --negatives {args.negatives}`"
              f" ({time.strftime('%Y-%m-%d')}). A negative is a grasp whose label is not "
              "force closure, from either source; 'from the negatives source' counts the "
-             "ACRONYM-style candidates (`meshgrasp.negatives`).", ""]
+             "ACRONYM-style candidates (`meshgrasp.sampling.negatives`).", ""]
     if len(frac):
         lines += [f"- {len(rows)} objects, {sum(r['grasps'] for r in rows)} grasps; negative "
                   f"fraction per object min / median / max: {frac.min():.1%} / "

@@ -7,7 +7,7 @@ Run:  python benchmarks/physics.py [--grasps 40] [--pybullet 30] [--quick]
 0. Batched vs plain trials: on the bundled assets (and ACRONYM's example mug, with its own
    poses, when ``--acronym`` names a folder holding ACRONYM's ``grasps/`` and ``meshes/``)
    the shake labels of the same grasps at the same settings from the batched path
-   (``mujoco.rollout``, :mod:`meshgrasp.physics_batch`) and from the plain per-step loop
+   (``mujoco.rollout``, :mod:`meshgrasp.physics.batch`) and from the plain per-step loop
    it replaced (``physics._simulate_grasps(fast=False)``), in one process: both rates in
    grasps per CPU second, their ratio, the share of labels that agree, and the share of
    the batched path's CPU time spent inside MuJoCo's rollout. ``--speed-only`` runs this
@@ -24,7 +24,7 @@ Run:  python benchmarks/physics.py [--grasps 40] [--pybullet 30] [--quick]
    against a four times finer one.
 4. Pose evaluation vs physics: the sampler's grasps plus ACRONYM-style negatives
    (``negatives=0.3``) re-evaluated from their poses by
-   :func:`meshgrasp.poseeval.evaluate_poses` with the point model (``pad="point"``) and
+   :func:`meshgrasp.evaluate.poses.evaluate_poses` with the point model (``pad="point"``) and
    the patch model (whole pads) at several patch tolerances (4 mm, the default), each
    verdict at mu 0.5 read as a prediction of *held*, per object and overall, by grasp
    source and by how far the pads are tilted against the surface, and on unfiltered
@@ -50,14 +50,15 @@ from scipy.stats import rankdata
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from meshgrasp import physics, physics_batch  # noqa: E402
-from meshgrasp.grippers import ParallelJawGripper  # noqa: E402
-from meshgrasp.jaws import PAD_COMPLIANCE, PATCH_TOLERANCE  # noqa: E402
-from meshgrasp.negatives import normal_approach_poses  # noqa: E402
-from meshgrasp.objects import load_object  # noqa: E402
-from meshgrasp.physics import SimOptions, simulate_grasps  # noqa: E402
-from meshgrasp.poseeval import evaluate_poses  # noqa: E402
-from meshgrasp.sampling import sample_antipodal_grasps  # noqa: E402
+from meshgrasp.evaluate.poses import evaluate_poses  # noqa: E402
+from meshgrasp.gripper.jaws import PAD_COMPLIANCE, PATCH_TOLERANCE  # noqa: E402
+from meshgrasp.gripper.parallel_jaw import ParallelJawGripper  # noqa: E402
+from meshgrasp.mesh.objects import load_object  # noqa: E402
+from meshgrasp.physics import batch as physics_batch  # noqa: E402
+from meshgrasp.physics import simulate as physics  # noqa: E402
+from meshgrasp.physics.simulate import SimOptions, simulate_grasps  # noqa: E402
+from meshgrasp.sampling.antipodal import sample_antipodal_grasps  # noqa: E402
+from meshgrasp.sampling.negatives import normal_approach_poses  # noqa: E402
 
 sys.path.insert(0, str(ROOT / "benchmarks"))
 from sampling import pybullet_objects  # noqa: E402
@@ -307,7 +308,7 @@ def _pose_section(rows: list[dict], pooled: dict[str, np.ndarray], count: int) -
 def _acronym_mug(folder: pathlib.Path):
     """ACRONYM's example mug (object, gripper, its 2,000 poses) from ``folder`` (holding
     ACRONYM's ``grasps/`` and ``meshes/``), or None when it is not there."""
-    from meshgrasp.physics_labels import _read_acronym
+    from meshgrasp.dataset.physics_labels import _read_acronym
 
     files = sorted((folder / "grasps").glob("Mug_*.h5"))
     if not files:

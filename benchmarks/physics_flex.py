@@ -28,10 +28,10 @@ import numpy as np
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from meshgrasp.objects import load_object  # noqa: E402
-from meshgrasp.physics import simulate_grasps  # noqa: E402
-from meshgrasp.physics_labels import _read_acronym  # noqa: E402
-from meshgrasp.physics_protocols import PROTOCOLS  # noqa: E402
+from meshgrasp.dataset.physics_labels import _read_acronym  # noqa: E402
+from meshgrasp.mesh.objects import load_object  # noqa: E402
+from meshgrasp.physics.protocols import PROTOCOLS  # noqa: E402
+from meshgrasp.physics.simulate import simulate_grasps  # noqa: E402
 
 
 def kappa(pred: np.ndarray, truth: np.ndarray) -> float:

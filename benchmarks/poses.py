@@ -37,12 +37,12 @@ import trimesh  # noqa: E402
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from meshgrasp.grippers import ParallelJawGripper  # noqa: E402
-from meshgrasp.jaws import close_jaws  # noqa: E402
-from meshgrasp.negatives import normal_approach_poses  # noqa: E402
-from meshgrasp.objects import load_object  # noqa: E402
-from meshgrasp.poseeval import GRASPNET_FRICTIONS, evaluate_poses, patch_wrenches  # noqa: E402
-from meshgrasp.sampling import default_torsion, sample_antipodal_grasps  # noqa: E402
+from meshgrasp.evaluate.poses import GRASPNET_FRICTIONS, evaluate_poses, patch_wrenches  # noqa: E402
+from meshgrasp.gripper.jaws import close_jaws  # noqa: E402
+from meshgrasp.gripper.parallel_jaw import ParallelJawGripper  # noqa: E402
+from meshgrasp.mesh.objects import load_object  # noqa: E402
+from meshgrasp.sampling.antipodal import default_torsion, sample_antipodal_grasps  # noqa: E402
+from meshgrasp.sampling.negatives import normal_approach_poses  # noqa: E402
 from meshgrasp.statics.closure import is_force_closure  # noqa: E402
 
 

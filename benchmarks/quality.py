@@ -19,7 +19,7 @@
 * ``--physics`` (or ``--physics-only``): the ROC AUC of each metric (force closure,
   epsilon, robust PFC and epsilon under each ``collisions`` mode, resistance, L-infinity
   epsilon, the pad-patch closure and minimum friction of ``evaluate_poses``) against
-  MuJoCo's shake label over the same grasps (``meshgrasp.physics.simulate_grasps``), on
+  MuJoCo's shake label over the same grasps (``meshgrasp.physics.simulate.simulate_grasps``), on
   the non-convex bundled assets and PyBullet objects (CoACD, cached) or, with
   ``--physics-set convex``, five convex primitives; object-clustered bootstrap intervals.
 
@@ -50,10 +50,10 @@ sys.path.insert(0, str(ROOT))
 
 import trimesh  # noqa: E402
 
-from meshgrasp.grippers import ParallelJawGripper  # noqa: E402
-from meshgrasp.objects import load_object  # noqa: E402
-from meshgrasp.robust import DEXNET_NOISE, perturbed_poses, robust_quality  # noqa: E402
-from meshgrasp.sampling import default_torsion, sample_antipodal_grasps  # noqa: E402
+from meshgrasp.evaluate.robust import DEXNET_NOISE, perturbed_poses, robust_quality  # noqa: E402
+from meshgrasp.gripper.parallel_jaw import ParallelJawGripper  # noqa: E402
+from meshgrasp.mesh.objects import load_object  # noqa: E402
+from meshgrasp.sampling.antipodal import default_torsion, sample_antipodal_grasps  # noqa: E402
 from meshgrasp.statics.closure import is_force_closure  # noqa: E402
 from meshgrasp.statics.linf import _bracket_one, linf_epsilon, linf_epsilon_direct  # noqa: E402
 from meshgrasp.statics.resistance import _lp_one as one_lp  # noqa: E402
@@ -362,8 +362,8 @@ def _nonconvex_objects(folder: Path, pybullet: int) -> tuple[list, list[str]]:
 
 def _physics_scores(name: str, obj, gripper, per_object: int, seed: int) -> dict:
     """One object's grasps (antipodal, then negatives), their MuJoCo label and metrics."""
-    from meshgrasp.physics import FORCE_LIMIT, MASS, simulate_grasps
-    from meshgrasp.poseeval import evaluate_poses
+    from meshgrasp.evaluate.poses import evaluate_poses
+    from meshgrasp.physics.simulate import FORCE_LIMIT, MASS, simulate_grasps
 
     torsion = default_torsion(gripper, FRICTION)
     g, stats = sample_antipodal_grasps(obj, gripper, per_object, friction=FRICTION,

@@ -7,7 +7,7 @@ trimesh's pure-numpy ``ray_triangle`` engine. All three run here in the same pro
 same rays (pyemblite where installed):
 
 * ``exit rays``: 10,000 of the sampler's rays (from just inside the surface, in the friction
-  cone) on a 5,120-face icosphere, through ``meshgrasp._surface._cast_exit_rays``;
+  cone) on a 5,120-face icosphere, through ``meshgrasp.mesh.surface.cast_exit_rays``;
 * ``quick start``: ``sample_antipodal_grasps`` on the bundled mug, 200 grasps, seed 0 (what
   ``meshgrasp sample assets/mug.obj`` runs): its ``rays`` stage and the whole call;
 * ``close_jaws``: the jaws closed from those 200 poses (272 pad rays per pose).
@@ -39,13 +39,9 @@ from trimesh.ray.ray_triangle import RayMeshIntersector  # noqa: E402
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from meshgrasp import (  # noqa: E402
-    ParallelJawGripper,
-    _surface,
-    load_object,
-    sample_antipodal_grasps,
-)
-from meshgrasp.jaws import close_jaws  # noqa: E402
+from meshgrasp import ParallelJawGripper, load_object, sample_antipodal_grasps  # noqa: E402
+from meshgrasp.gripper.jaws import close_jaws  # noqa: E402
+from meshgrasp.mesh import surface as _surface  # noqa: E402
 
 
 def timed(fn, engine: str = "embree"):
@@ -70,18 +66,18 @@ def bench_exit_rays(rays: int) -> dict:
     slow, lite = _forced(fast.copy()), _forced(fast.copy())
     rng = np.random.default_rng(0)
     per = 4
-    p, n, _ = _surface._sample_surface(fast, rays // per, rng)
-    d = _surface._cone_directions(n, np.arctan(0.5), per, rng).reshape(-1, 3)
+    p, n, _ = _surface.sample_surface(fast, rays // per, rng)
+    d = _surface.cone_directions(n, np.arctan(0.5), per, rng).reshape(-1, 3)
     offset = 1e-5 * 0.04  # the sampler's start depth for a 4 cm object
     o = np.repeat(p + offset * n, per, axis=0)
-    _surface._cast_exit_rays(fast, o[:10], d[:10], 2 * offset)  # build embree's BVH
-    a, t_fast = timed(lambda: _surface._cast_exit_rays(fast, o, d, 2 * offset))
-    b, t_slow = timed(lambda: _surface._cast_exit_rays(slow, o, d, 2 * offset), "numpy")
+    _surface.cast_exit_rays(fast, o[:10], d[:10], 2 * offset)  # build embree's BVH
+    a, t_fast = timed(lambda: _surface.cast_exit_rays(fast, o, d, 2 * offset))
+    b, t_slow = timed(lambda: _surface.cast_exit_rays(slow, o, d, 2 * offset), "numpy")
     agree = bool(np.array_equal(a[0], b[0]) and np.allclose(a[1], b[1], atol=1e-9))
     t_lite = float("nan")
     if HAS_EMBLITE:
-        _surface._cast_exit_rays(lite, o[:10], d[:10], 2 * offset)  # build its scene
-        c, t_lite = timed(lambda: _surface._cast_exit_rays(lite, o, d, 2 * offset),
+        _surface.cast_exit_rays(lite, o[:10], d[:10], 2 * offset)  # build its scene
+        c, t_lite = timed(lambda: _surface.cast_exit_rays(lite, o, d, 2 * offset),
                           "pyemblite")
         agree &= bool(np.array_equal(a[0], c[0]) and np.allclose(a[1], c[1], atol=1e-9))
     return {"work": f"{len(o):,} exit rays, {len(fast.faces):,}-face icosphere",

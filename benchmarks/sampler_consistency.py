@@ -3,10 +3,10 @@
 Run:  python benchmarks/sampler_consistency.py [--grasps 200]
 
 Per bundled asset, ``--grasps`` antipodal grasps (seed 0, default Franka gripper, mu 0.5)
-re-evaluated from their poses by :func:`meshgrasp.poseeval.evaluate_poses` with the point
+re-evaluated from their poses by :func:`meshgrasp.evaluate.poses.evaluate_poses` with the point
 model (``pad="point"``, the sampler's own contact model), whole pads at the default
-``patch_tolerance`` (:data:`meshgrasp.jaws.PATCH_TOLERANCE`, the settled pad) and whole pads
-at the strict first-touch :data:`meshgrasp.jaws.PAD_COMPLIANCE`. Agreement is the share of
+``patch_tolerance`` (:data:`meshgrasp.gripper.jaws.PATCH_TOLERANCE`, the settled pad) and whole pads
+at the strict first-touch :data:`meshgrasp.gripper.jaws.PAD_COMPLIANCE`. Agreement is the share of
 grasps whose force-closure verdict equals the sampler's label; the last columns restrict it
 to poses whose closing axis is within 5 degrees of both sampled normals. Writes
 benchmarks/sampler_consistency_results.md.
@@ -23,11 +23,11 @@ import numpy as np
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from meshgrasp.grippers import ParallelJawGripper  # noqa: E402
-from meshgrasp.jaws import PAD_COMPLIANCE, PATCH_TOLERANCE  # noqa: E402
-from meshgrasp.objects import load_object  # noqa: E402
-from meshgrasp.poseeval import evaluate_poses  # noqa: E402
-from meshgrasp.sampling import sample_antipodal_grasps  # noqa: E402
+from meshgrasp.evaluate.poses import evaluate_poses  # noqa: E402
+from meshgrasp.gripper.jaws import PAD_COMPLIANCE, PATCH_TOLERANCE  # noqa: E402
+from meshgrasp.gripper.parallel_jaw import ParallelJawGripper  # noqa: E402
+from meshgrasp.mesh.objects import load_object  # noqa: E402
+from meshgrasp.sampling.antipodal import sample_antipodal_grasps  # noqa: E402
 
 ASSETS = ("box", "cylinder", "sphere", "mug", "torus", "l_bracket", "t_shape")
 FLUSH_DEGREES = 5.0

@@ -41,9 +41,10 @@ import trimesh  # noqa: E402
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from meshgrasp import _surface, sampling  # noqa: E402
-from meshgrasp.grippers import ParallelJawGripper  # noqa: E402
-from meshgrasp.objects import load_object  # noqa: E402
+from meshgrasp.gripper.parallel_jaw import ParallelJawGripper  # noqa: E402
+from meshgrasp.mesh import surface as _surface  # noqa: E402
+from meshgrasp.mesh.objects import load_object  # noqa: E402
+from meshgrasp.sampling import antipodal as sampling  # noqa: E402
 
 RESULTS = ROOT / "benchmarks" / "results"
 STAGES = ("sample", "rays", "pairs", "collision", "scoring")
@@ -96,10 +97,10 @@ def pybullet_objects(folder: pathlib.Path, count: int) -> dict[str, pathlib.Path
 
 def candidate_poses(obj, gripper, count: int, rng: np.random.Generator) -> np.ndarray:
     """The sampler's candidate poses (every approach angle, before the collision filter)."""
-    p1, n1, _ = _surface._sample_surface(obj.mesh, count, rng)
-    dirs = _surface._cone_directions(n1, np.arctan(0.5), 1, rng)[:, 0]
+    p1, n1, _ = _surface.sample_surface(obj.mesh, count, rng)
+    dirs = _surface.cone_directions(n1, np.arctan(0.5), 1, rng)[:, 0]
     offset = sampling._RAY_OFFSET * obj.characteristic_length  # as the sampler does
-    ok, p2, _ = _surface._cast_exit_rays(obj.mesh, p1 + offset * n1, dirs, 2.0 * offset)
+    ok, p2, _ = _surface.cast_exit_rays(obj.mesh, p1 + offset * n1, dirs, 2.0 * offset)
     width = np.linalg.norm(p2 - p1, axis=1)
     keep = ok & (width > 0) & (width <= gripper.max_width)
     angles = rng.random((int(keep.sum()), 1)) * 2 * np.pi + np.arange(8) * (np.pi / 4)

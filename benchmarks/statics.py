@@ -293,9 +293,9 @@ def run_assembly(rng, args):
 def _mesh_pairs(count):
     """The antipodal sampler's contact pairs on the bundled mug and torus (object frame
     about the centre of mass), with each object's characteristic length."""
-    from meshgrasp.grippers import ParallelJawGripper
-    from meshgrasp.objects import load_object
-    from meshgrasp.sampling import sample_antipodal_grasps
+    from meshgrasp.gripper.parallel_jaw import ParallelJawGripper
+    from meshgrasp.mesh.objects import load_object
+    from meshgrasp.sampling.antipodal import sample_antipodal_grasps
 
     out = []
     for name in ("mug", "torus"):

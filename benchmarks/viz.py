@@ -101,9 +101,9 @@ def synthetic_dataset(folder: pathlib.Path, count: int, grasps: int = 200) -> li
     """A dataset folder of ``count`` objects: the bundled meshes cycled, each with
     ``grasps`` synthetic grasps about its centre, written as grasp files with a manifest."""
     from meshgrasp.dataset import FORMAT
-    from meshgrasp.graspfile import write_grasp_file
-    from meshgrasp.grippers import ParallelJawGripper
-    from meshgrasp.objects import load_object
+    from meshgrasp.formats.graspfile import write_grasp_file
+    from meshgrasp.gripper.parallel_jaw import ParallelJawGripper
+    from meshgrasp.mesh.objects import load_object
 
     rng = np.random.default_rng(1)
     meshes = sorted((ROOT / "assets").glob("*.obj"))
@@ -126,8 +126,8 @@ def dataset_timing(count: int, baseline: int) -> dict[str, float]:
     """Seconds per object: log_dataset over ``count`` objects vs one log_grasp_scene
     recording per object over the first ``baseline`` (load_object, sample-free)."""
     from meshgrasp import viz
-    from meshgrasp.graspfile import read_grasp_file
-    from meshgrasp.objects import load_object
+    from meshgrasp.formats.graspfile import read_grasp_file
+    from meshgrasp.mesh.objects import load_object
     from meshgrasp.viz.datasets import find_mesh, gripper_of, log_dataset
 
     with tempfile.TemporaryDirectory() as tmp:
@@ -172,7 +172,7 @@ def main() -> None:
     import rerun as rr
     import trimesh
 
-    from meshgrasp.grippers import ParallelJawGripper
+    from meshgrasp.gripper.parallel_jaw import ParallelJawGripper
 
     rng = np.random.default_rng(0)
     gripper = ParallelJawGripper()

@@ -19,10 +19,10 @@ import rerun as rr
 import rerun.blueprint as rrb
 
 from meshgrasp import viz
-from meshgrasp.graspfile import write_grasp_file
-from meshgrasp.grippers import ParallelJawGripper
-from meshgrasp.objects import load_object
-from meshgrasp.sampling import sample_antipodal_grasps
+from meshgrasp.formats.graspfile import write_grasp_file
+from meshgrasp.gripper.parallel_jaw import ParallelJawGripper
+from meshgrasp.mesh.objects import load_object
+from meshgrasp.sampling.antipodal import sample_antipodal_grasps
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 

@@ -5,7 +5,7 @@ and IDEs read, and what the lazy loader reads (:func:`meshgrasp._lazy.stub_expor
 ``__all__`` derives from it. Names are imported on first use, so ``import meshgrasp``
 stays cheap and has no side effects (no trimesh, fcl, rerun or coacd import until needed).
 Submodules are reached the same way: ``meshgrasp.dataset.load`` and
-``meshgrasp.graspfile.read_qualities`` work after a plain ``import meshgrasp``.
+``meshgrasp.formats.graspfile.read_qualities`` work after a plain ``import meshgrasp``.
 """
 
 from __future__ import annotations

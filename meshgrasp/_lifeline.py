@@ -1,5 +1,5 @@
 """A worker process ends when its parent does (private; used by the process pool's
-initializer in :mod:`meshgrasp.executors`).
+initializer in :mod:`meshgrasp.dataset.executors`).
 
 A process pool's workers are separate processes: when the parent is killed outright
 (``kill -9``, the OOM killer) nothing tells them, and they would go on running tasks and
@@ -27,7 +27,7 @@ import sys
 import threading
 import time
 
-logger = logging.getLogger("meshgrasp.executors")
+logger = logging.getLogger("meshgrasp.dataset.executors")
 
 __all__ = ["POLL_SECONDS", "die_with_parent"]
 

@@ -12,7 +12,7 @@ from typing import Any, Self
 
 import numpy as np
 
-from meshgrasp import grippers
+from meshgrasp import frames
 
 __all__ = ["ContactSets", "Grasps"]
 
@@ -71,7 +71,7 @@ class Grasps(_Columns):
     poses : (n, 4, 4) float64
         Object-from-gripper-BASE transforms, metres, as ACRONYM and GraspGen store them
         (``+z`` approach, ``x`` closing; the convention is documented in
-        :mod:`meshgrasp.grippers`). The grasp centre is at ``tcp_offsets`` along ``+z``.
+        :mod:`meshgrasp.gripper.parallel_jaw`). The grasp centre is at ``tcp_offsets`` along ``+z``.
     widths : (n,) float64, metres
         Distance between the two contacts along the closing axis.
     contacts : (n, 2, 3) float64, metres
@@ -113,8 +113,8 @@ class Grasps(_Columns):
     @property
     def tcp_poses(self) -> np.ndarray:
         """(n, 4, 4) float64: object-from-TCP frames, ``poses @ translate(0, 0, tcp_offset)``
-        (origin midway between the contacts; see :func:`meshgrasp.grippers.tcp_poses`)."""
-        return grippers.tcp_poses(self.poses, self.tcp_offsets)
+        (origin midway between the contacts; see :func:`meshgrasp.frames.tcp_poses`)."""
+        return frames.tcp_poses(self.poses, self.tcp_offsets)
 
     @classmethod
     def empty(cls) -> Grasps:

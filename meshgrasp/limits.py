@@ -5,9 +5,9 @@ time of one convex hull); a larger value is refused up front with a ``ValueError
 names the parameter (the option, on the command line) and the bound, instead of running
 out of memory or running for days. Every public entry point that takes the size checks it
 (:func:`meshgrasp.sample_antipodal_grasps`, :func:`meshgrasp.sample_contact_sets`,
-:func:`meshgrasp.sample_contacts`, :func:`meshgrasp.negatives.sample_negative_grasps`,
+:func:`meshgrasp.sample_contacts`, :func:`meshgrasp.sampling.negatives.sample_negative_grasps`,
 :func:`meshgrasp.statics.wrench.wrench_matrix` and everything built on it,
-:class:`meshgrasp.dataset.GenerateOptions`, :func:`meshgrasp.executors.run_tasks`), and so
+:class:`meshgrasp.dataset.GenerateOptions`, :func:`meshgrasp.dataset.executors.run_tasks`), and so
 does every command.
 
 For more grasps than :data:`MAX_GRASPS` of one object, sample several times with other

@@ -6,7 +6,7 @@ tracker are left running and the run's records are not written. Within
 :func:`sigterm_raises` SIGTERM raises :class:`Terminated` in the main thread instead, a
 ``KeyboardInterrupt``: whatever cleans up after Ctrl-C cleans up after ``kill`` too. The
 ``meshgrasp`` command line holds it for the whole command (exit status 143, 128 + 15, as
-a shell reports a process ended by SIGTERM); :func:`meshgrasp.executors.run_tasks` holds it
+a shell reports a process ended by SIGTERM); :func:`meshgrasp.dataset.executors.run_tasks` holds it
 while it runs, for library users.
 
 The command line holds :func:`command_signals` instead, which adds SIGINT to the same

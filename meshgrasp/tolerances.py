@@ -83,7 +83,7 @@ POSE_ORTHONORMAL_TOL = 1e-6
 
 #: A jaw opening read or given with poses may lie this far (metres) below 0 or beyond
 #: the gripper's ``max_width`` (float64 round-off of a width written in metres); farther
-#: is refused (:func:`meshgrasp.poseframes.check_widths`).
+#: is refused (:func:`meshgrasp.frames.check_widths`).
 WIDTH_SLACK = 1e-9
 
 #: A mesh piece counts as convex when every vertex and face centroid

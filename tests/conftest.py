@@ -13,7 +13,7 @@ import pathlib
 import pytest
 from hypothesis import settings
 
-from meshgrasp.objects import GraspObject, load_object
+from meshgrasp.mesh.objects import GraspObject, load_object
 
 settings.register_profile("meshgrasp", database=None, deadline=None)
 settings.load_profile("meshgrasp")
@@ -30,9 +30,9 @@ def mug() -> GraspObject:
 @pytest.fixture
 def no_sampling(monkeypatch):
     """Sampling fails the test: a command's refusal of its outputs must come first."""
-    import meshgrasp.sampling
+    import meshgrasp.sampling.antipodal
 
     def refuse(*args, **kwargs):
         raise AssertionError("sampled before checking the outputs")
 
-    monkeypatch.setattr(meshgrasp.sampling, "sample_antipodal_grasps", refuse)
+    monkeypatch.setattr(meshgrasp.sampling.antipodal, "sample_antipodal_grasps", refuse)

@@ -132,7 +132,8 @@ def _dotted_names() -> list[str]:
 
 def test_every_documented_dotted_name_resolves_after_a_plain_import():
     names = _dotted_names()
-    assert "meshgrasp.dataset.load" in names and "meshgrasp.graspfile.read_qualities" in names
+    assert "meshgrasp.dataset.load" in names
+    assert "meshgrasp.formats.read_qualities" in names
     assert "meshgrasp.viz.sheet.contact_sheet" in names
     code = ("import functools, sys, meshgrasp\n"
             "bad = []\n"

@@ -16,9 +16,9 @@ import trimesh
 from meshgrasp import wrench_matrix
 from meshgrasp.cli import main
 from meshgrasp.dataset import DatasetSummary, generate
-from meshgrasp.graspfile import read_grasp_file, read_params, read_qualities
-from meshgrasp.grippers import gripper_from_spec
-from meshgrasp.objectsets import resolve_objects
+from meshgrasp.dataset.objectsets import resolve_objects
+from meshgrasp.formats.graspfile import read_grasp_file, read_params, read_qualities
+from meshgrasp.gripper.parallel_jaw import gripper_from_spec
 
 PNG = b"\x89PNG\r\n\x1a\n" + bytes(range(256))  # what a not-a-grasp binary file starts with
 

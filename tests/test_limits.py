@@ -9,13 +9,17 @@ import trimesh
 
 from meshgrasp import limits
 from meshgrasp.cli import build_parser, main
-from meshgrasp.contact_sets import check_contact_set_sizes, sample_contact_sets
 from meshgrasp.dataset import GenerateOptions
-from meshgrasp.executors import run_tasks
-from meshgrasp.grippers import ParallelJawGripper
-from meshgrasp.negatives import sample_negative_grasps
-from meshgrasp.objects import load_object
-from meshgrasp.sampling import check_antipodal_sizes, sample_antipodal_grasps, sample_contacts
+from meshgrasp.dataset.executors import run_tasks
+from meshgrasp.gripper.parallel_jaw import ParallelJawGripper
+from meshgrasp.mesh.objects import load_object
+from meshgrasp.sampling.antipodal import (
+    check_antipodal_sizes,
+    sample_antipodal_grasps,
+    sample_contacts,
+)
+from meshgrasp.sampling.contact_sets import check_contact_set_sizes, sample_contact_sets
+from meshgrasp.sampling.negatives import sample_negative_grasps
 from meshgrasp.statics.wrench import wrench_matrix
 
 

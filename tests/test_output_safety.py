@@ -56,12 +56,12 @@ def _one_line(capsys) -> str:
 @pytest.fixture
 def no_pose_work(monkeypatch):
     """Reading poses fails the test: ``evaluate --out`` must be checked first."""
-    import meshgrasp.posefiles
+    import meshgrasp.formats.posefiles
 
     def refuse(*args, **kwargs):
         raise AssertionError("read the poses before checking --out")
 
-    monkeypatch.setattr(meshgrasp.posefiles, "read_poses", refuse)
+    monkeypatch.setattr(meshgrasp.formats.posefiles, "read_poses", refuse)
 
 
 @pytest.fixture
@@ -332,7 +332,7 @@ def test_generate_and_export_on_a_full_disk_leave_no_partial_file(work, dataset,
 
 
 def test_a_failed_grasp_file_edit_leaves_the_file_as_it_was(work, tmp_path, full_disk):
-    from meshgrasp.metric_columns import write_metric_columns
+    from meshgrasp.dataset.metric_columns import write_metric_columns
 
     path = tmp_path / "box.h5"
     path.write_bytes((work / "box.h5").read_bytes())
@@ -402,7 +402,7 @@ def test_sample_and_evaluate_json_are_strict(work, capsys):
 
 def test_stored_params_are_strict_json(tmp_path):
     from meshgrasp import ParallelJawGripper, load_object
-    from meshgrasp.graspfile import read_params, write_grasp_file
+    from meshgrasp.formats.graspfile import read_params, write_grasp_file
     from meshgrasp.grasps import Grasps
 
     box = load_object(trimesh.creation.box(extents=(0.05, 0.04, 0.1)))

@@ -269,7 +269,7 @@ def test_every_import_is_found_in_function_bodies_but_not_under_type_checking():
 
 def test_the_late_import_of_the_dataset_worker_is_in_the_graph():
     """The graph counts late imports: the worker imports physics_labels in a function."""
-    assert "meshgrasp.physics_labels" in _import_graph()["meshgrasp._dataset_worker"]
+    assert "meshgrasp.dataset.physics_labels" in _import_graph()["meshgrasp.dataset._worker"]
 
 
 def test_the_package_imports_itself_without_a_cycle():
@@ -345,7 +345,7 @@ def test_the_names_users_have_keep_working_after_a_plain_import():
             f"assert all(getattr(meshgrasp, n) is not None for n in {_KEPT!r}); "
             "assert all(getattr(meshgrasp.statics, n) is not None "
             "for n in meshgrasp.statics.__all__); "
-            "assert callable(meshgrasp.physics.simulate_grasps); "
+            "assert callable(meshgrasp.physics.simulate.simulate_grasps); "
             "assert callable(meshgrasp.dataset.load) and callable(meshgrasp.viz.log_dataset)")
     subprocess.run([sys.executable, "-c", code], check=True)
     assert set(_KEPT) <= set(meshgrasp.__all__)

@@ -10,11 +10,11 @@ import trimesh
 
 from meshgrasp import ParallelJawGripper, load_object
 from meshgrasp.cli import main
-from meshgrasp.graspfile import read_grasp_file, write_grasp_file
+from meshgrasp.evaluate.poses import evaluate_poses
+from meshgrasp.formats.graspfile import read_grasp_file, write_grasp_file
+from meshgrasp.formats.posefiles import read_poses
+from meshgrasp.frames import check_poses, check_widths
 from meshgrasp.grasps import Grasps
-from meshgrasp.poseeval import evaluate_poses
-from meshgrasp.posefiles import read_poses
-from meshgrasp.poseframes import check_poses, check_widths
 from meshgrasp.tolerances import POSE_ORTHONORMAL_TOL, WIDTH_SLACK
 
 GRIPPER = ParallelJawGripper()
@@ -129,7 +129,7 @@ def _grasps(poses: np.ndarray, widths: np.ndarray | None = None) -> Grasps:
 
 
 def test_simulate_grasps_refuses_scaled_rotations_and_nan_widths_before_simulating(box):
-    from meshgrasp.physics import simulate_grasps
+    from meshgrasp.physics.simulate import simulate_grasps
 
     with pytest.raises(ValueError, match=r"^grasps must be rigid transforms: pose 3: "
                                          r"rotation is not orthonormal \(scaled by 2\)"):
@@ -228,7 +228,7 @@ def test_evaluate_and_view_refuse_scaled_poses_by_index(files, capsys, command):
 
 
 def _archive(folder, change: str):
-    from meshgrasp.graspnpz import write_grasp_npz
+    from meshgrasp.formats.graspnpz import write_grasp_npz
 
     poses, widths = _poses(), np.full(5, 0.04)
     if change == "nan widths":
@@ -252,7 +252,7 @@ def _archive(folder, change: str):
     ("nan widths", "widths must be finite: pose 4 has nan"),
 ])
 def test_grasp_archive_reader_names_the_archive_and_the_pose(tmp_path, change, words):
-    from meshgrasp.graspnpz import read_grasp_npz
+    from meshgrasp.formats.graspnpz import read_grasp_npz
 
     path = _archive(tmp_path, change)
     with pytest.raises(ValueError) as info:

@@ -15,7 +15,7 @@ psutil = pytest.importorskip("psutil")
 # The parent runs two tasks that would sleep for a minute each on a pool of two workers.
 _PARENT = """\
 import time
-from meshgrasp.executors import run_tasks
+from meshgrasp.dataset.executors import run_tasks
 run_tasks([60.0, 60.0], time.sleep, on_result=print, workers=2, executor="process")
 """
 
@@ -69,7 +69,7 @@ def test_pool_workers_and_resource_tracker_end_within_5_s_of_a_sigkilled_parent(
 # Two tasks that would sleep for half a minute on a local Dask cluster of two workers.
 _DASK_PARENT = """\
 import time
-from meshgrasp.executors import run_tasks
+from meshgrasp.dataset.executors import run_tasks
 try:
     run_tasks([30.0, 30.0], time.sleep, on_result=print, workers=2, executor="dask")
 except KeyboardInterrupt:

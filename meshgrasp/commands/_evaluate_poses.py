@@ -66,10 +66,10 @@ def table(s: dict[str, Any]) -> str:
 def run_poses(args: argparse.Namespace) -> int:
     """Evaluate the poses of ``args.poses`` on ``args.mesh``; print the table."""
     from meshgrasp._checks import check_int, check_positive
-    from meshgrasp.grippers import ParallelJawGripper, gripper_from_spec
-    from meshgrasp.objects import load_object
-    from meshgrasp.poseeval import evaluate_poses
-    from meshgrasp.posefiles import read_poses
+    from meshgrasp.evaluate.poses import evaluate_poses
+    from meshgrasp.formats.posefiles import read_poses
+    from meshgrasp.gripper.parallel_jaw import ParallelJawGripper, gripper_from_spec
+    from meshgrasp.mesh.objects import load_object
 
     top_k = check_int("top_k", args.top_k, minimum=1)
     if args.mesh_root is not None and not pathlib.Path(args.mesh_root).is_dir():

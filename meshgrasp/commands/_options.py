@@ -3,8 +3,8 @@
 An option that two or more commands take is declared here, in :data:`SHARED`, and added
 to a command's parser with :func:`add`: the same spelling means the same thing, with the
 same type, default and help, in every command. Choices come from the library's own
-constants (:data:`~meshgrasp._dataset_options.SAMPLERS`,
-:data:`~meshgrasp.executors.EXECUTORS`, :data:`~meshgrasp.physics_protocols.PROTOCOLS`).
+constants (:data:`~meshgrasp.dataset.options.SAMPLERS`,
+:data:`~meshgrasp.dataset.executors.EXECUTORS`, :data:`~meshgrasp.physics.protocols.PROTOCOLS`).
 
 Where an input records a value of its own (a grasp or pose file's friction or object
 scale, a manifest's per-object scale), the shared default is ``None``: "the input's value,
@@ -21,9 +21,9 @@ import argparse
 from pathlib import Path
 from typing import Any
 
-from meshgrasp._dataset_options import SAMPLERS
-from meshgrasp.executors import EXECUTORS
-from meshgrasp.physics_protocols import PROTOCOLS
+from meshgrasp.dataset.executors import EXECUTORS
+from meshgrasp.dataset.options import SAMPLERS
+from meshgrasp.physics.protocols import PROTOCOLS
 
 __all__ = ["ALIASES", "DEFAULT_COUNT", "FALLBACKS", "NOT_SHARED", "SHARED", "add", "fill_fallbacks"]
 

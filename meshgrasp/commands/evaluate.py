@@ -1,5 +1,5 @@
 """``meshgrasp evaluate``: score one grasp given as contact points and normals, or a file of
-gripper poses closed on a mesh (:func:`meshgrasp.poseeval.evaluate_poses`)."""
+gripper poses closed on a mesh (:func:`meshgrasp.evaluate.poses.evaluate_poses`)."""
 
 from __future__ import annotations
 

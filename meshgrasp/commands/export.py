@@ -83,7 +83,7 @@ def run(args: argparse.Namespace) -> int:
     filters = {"only_closure": args.only_closure, "min_epsilon": args.min_epsilon}
     # Every output before any is written: none over the dataset's own files nor over a
     # file another export writes (each export checks its file names again, before writing).
-    from meshgrasp.exports import check_export_outputs
+    from meshgrasp.dataset.exports import check_export_outputs
 
     check_export_outputs(args.dir, parquet=args.parquet, graspgen=args.graspgen,
                          graspnet=args.graspnet)
@@ -98,12 +98,12 @@ def run(args: argparse.Namespace) -> int:
                 else "")
         print(f"wrote {meta.num_rows} grasps to {path}{note}")
     if args.graspgen is not None:
-        from meshgrasp.exports import export_graspgen
+        from meshgrasp.dataset.exports import export_graspgen
 
         files = export_graspgen(args.dir, args.graspgen, **filters, name="graspgen")
         print(f"wrote {len(files)} GraspGen files to {args.graspgen}")
     if args.graspnet is not None:
-        from meshgrasp.exports import export_graspnet
+        from meshgrasp.dataset.exports import export_graspnet
 
         files = export_graspnet(args.dir, args.graspnet, **filters, name="graspnet")
         print(f"wrote {len(files)} GraspNet arrays to {args.graspnet}")

@@ -136,7 +136,7 @@ def run(args: argparse.Namespace) -> int:
     from meshgrasp.dataset import generate
 
     if args.executor == "dask":  # the scheduler, its dashboard link and the cluster's size
-        logging.getLogger("meshgrasp.executors").setLevel(
+        logging.getLogger("meshgrasp.dataset.executors").setLevel(
             min(logging.INFO, logging.getLogger().getEffectiveLevel()))
 
     _options.fill_fallbacks(args, "friction")  # object files record none
@@ -149,7 +149,7 @@ def run(args: argparse.Namespace) -> int:
     elif args.gripper is not None or args.max_width is not None:
         import dataclasses
 
-        from meshgrasp.grippers import gripper_from_spec
+        from meshgrasp.gripper.parallel_jaw import gripper_from_spec
 
         gripper = gripper_from_spec(args.gripper)
         if args.max_width is not None:
@@ -159,7 +159,7 @@ def run(args: argparse.Namespace) -> int:
                                                ("approach_angles", args.approach_angles))
                if value is not None}
     if args.negatives:  # 0 keeps the parameters (and resumed datasets) as before
-        from meshgrasp.negatives import check_fraction
+        from meshgrasp.sampling.negatives import check_fraction
 
         if args.sampler != "antipodal":
             raise ValueError("--negatives needs --sampler antipodal")

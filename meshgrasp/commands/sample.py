@@ -43,7 +43,7 @@ candidates tried (poses), collision-free, force closure, epsilon quantiles and s
 per stage (load, the sampler's stages and its total, write, and the total of them all).
 With --out the grasps are written best first to an HDF5 file in ACRONYM's layout
 (grasps/transforms, grasps/qualities/..., object/, gripper/, meta/); read it with
-meshgrasp.graspfile.read_grasp_file. A name ending in .npz writes a plain numpy archive
+meshgrasp.formats.graspfile.read_grasp_file. A name ending in .npz writes a plain numpy archive
 instead (arrays named like the Grasps fields).
 
 Exit status 0 when grasps were found, 3 when none were (the summary and any --out file
@@ -94,8 +94,8 @@ def _quantiles(values: Any) -> dict[str, float]:
 
 
 def _write(path: Path, grasps: Any, obj: Any, gripper: Any, params: dict[str, Any]) -> Path:
-    from meshgrasp.graspfile import write_grasp_file
-    from meshgrasp.graspnpz import write_grasp_npz
+    from meshgrasp.formats.graspfile import write_grasp_file
+    from meshgrasp.formats.graspnpz import write_grasp_npz
 
     path.parent.mkdir(parents=True, exist_ok=True)  # checked writable before sampling
     if path.suffix.lower() == ".npz":
@@ -136,10 +136,10 @@ def run(args: argparse.Namespace) -> int:
 
     from meshgrasp._checks import check_int
     from meshgrasp._strict_json import dumps as json_dumps
-    from meshgrasp.grippers import gripper_from_spec
-    from meshgrasp.objects import load_object
+    from meshgrasp.gripper.parallel_jaw import gripper_from_spec
+    from meshgrasp.mesh.objects import load_object
     from meshgrasp.outputs import check_distinct_outputs, check_output_file, spec_file
-    from meshgrasp.sampling import default_torsion, sample_antipodal_grasps
+    from meshgrasp.sampling.antipodal import default_torsion, sample_antipodal_grasps
 
     if not args.mesh.is_file():
         raise FileNotFoundError(f"MESH: no such file: {args.mesh}")

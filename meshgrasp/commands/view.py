@@ -10,7 +10,7 @@ from pathlib import Path
 from typing import Any, NamedTuple
 
 from meshgrasp.commands import _options
-from meshgrasp.objectsets import MESH_SUFFIXES, key_file_stem
+from meshgrasp.dataset.objectsets import MESH_SUFFIXES, key_file_stem
 
 HELP = "look at grasps in rerun: a mesh (sampled now), a grasp file or a dataset folder"
 
@@ -145,9 +145,9 @@ def _check_can_spawn_or_none(spawn: bool) -> str | None:
 
 
 def _from_mesh(args: argparse.Namespace) -> _Loaded:
-    from meshgrasp.grippers import gripper_from_spec
-    from meshgrasp.objects import load_object
-    from meshgrasp.sampling import sample_antipodal_grasps
+    from meshgrasp.gripper.parallel_jaw import gripper_from_spec
+    from meshgrasp.mesh.objects import load_object
+    from meshgrasp.sampling.antipodal import sample_antipodal_grasps
 
     friction = 0.5 if args.friction is None else args.friction
     obj = load_object(args.source, scale=args.scale)
@@ -163,8 +163,8 @@ def _from_mesh(args: argparse.Namespace) -> _Loaded:
 
 def _from_grasp_file(path: Path, args: argparse.Namespace) -> _Loaded:
     from meshgrasp.dataset import resolve_mesh
-    from meshgrasp.graspfile import read_grasp_file, read_qualities
-    from meshgrasp.objects import load_object
+    from meshgrasp.formats.graspfile import read_grasp_file, read_qualities
+    from meshgrasp.mesh.objects import load_object
     from meshgrasp.viz.datasets import gripper_of
 
     gf = read_grasp_file(path)
@@ -185,8 +185,8 @@ def _from_grasp_file(path: Path, args: argparse.Namespace) -> _Loaded:
 
 
 def _from_npz(path: Path, args: argparse.Namespace) -> _Loaded:
-    from meshgrasp.graspnpz import read_grasp_npz
-    from meshgrasp.objects import load_object
+    from meshgrasp.formats.graspnpz import read_grasp_npz
+    from meshgrasp.mesh.objects import load_object
 
     if args.mesh is None:
         raise ValueError(f"source: {path} (.npz) stores no mesh path; give the object's mesh "
@@ -204,7 +204,7 @@ def _dataset_grasp_file(folder: Path, name: str) -> Path:
     """The grasp file of the object ``name`` of a dataset folder (its key, file stem or
     stored object name)."""
     from meshgrasp.dataset import list_grasp_files
-    from meshgrasp.graspfile import read_grasp_file
+    from meshgrasp.formats.graspfile import read_grasp_file
 
     entries = list_grasp_files(folder)
     if not entries:
@@ -300,7 +300,7 @@ def _fresh_path(path: Path) -> Path:
 def _replay(args: argparse.Namespace, loaded: _Loaded) -> tuple[Any, Any]:
     """Simulate grasp ``--replay`` in MuJoCo, before any recording is open: an error of
     the simulation is its own, not the viewer's."""
-    from meshgrasp.physics import replay_grasp
+    from meshgrasp.physics.simulate import replay_grasp
 
     grasps = loaded.grasps
     if not -len(grasps) <= args.replay < len(grasps):
@@ -321,8 +321,8 @@ def _replay_decompose_options(args: argparse.Namespace) -> dict[str, Any]:
         source = _dataset_grasp_file(source, args.object)
     elif source.suffix.lower() not in GRASP_FILE_SUFFIXES:  # a mesh or an .npz
         return {}
-    from meshgrasp.graspfile import read_params
-    from meshgrasp.physics_labels import physics_decompose_options
+    from meshgrasp.dataset.physics_labels import physics_decompose_options
+    from meshgrasp.formats.graspfile import read_params
 
     return physics_decompose_options(read_params(source)[0])
 
@@ -330,13 +330,13 @@ def _replay_decompose_options(args: argparse.Namespace) -> dict[str, Any]:
 def _log_physics(args: argparse.Namespace, loaded: _Loaded, replayed: tuple[Any, Any],
                  rec: Any) -> None:
     """Log the replayed trial; colour the crowd by stored physics labels."""
-    from meshgrasp.physics_viz import log_physics_labels, log_trial
+    from meshgrasp.viz.physics_replay import log_physics_labels, log_trial
 
     result, trajectory = replayed
     grasps = loaded.grasps
     log_trial(loaded.obj, loaded.gripper, trajectory, result, recording=rec)
     if args.source.suffix == ".h5":
-        from meshgrasp.physics_labels import read_physics_labels
+        from meshgrasp.dataset.physics_labels import read_physics_labels
 
         stored = read_physics_labels(args.source)
         if stored is not None and len(stored[0]) == len(grasps):

@@ -34,7 +34,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from meshgrasp.statics._hull import facets
+from meshgrasp.statics.hull import facets
 from meshgrasp.statics.wrench import tangent_basis
 
 __all__: list[str] = []
@@ -354,7 +354,7 @@ def local_rows(Wc: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray] | No
         a triangulated facet merged).
     d : (J,) float64
     None
-        When the set is too thin to triangulate (:func:`meshgrasp.statics._hull.facets`).
+        When the set is too thin to triangulate (:func:`meshgrasp.statics.hull.facets`).
     """
     U, s, _ = np.linalg.svd(Wc, full_matrices=False)
     k = int((s > _RANK_TOL * max(float(s[0]), float(np.finfo(float).tiny))).sum())

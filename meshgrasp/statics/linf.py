@@ -27,7 +27,7 @@ of points of ``S`` (first the support points at the ``2 d`` axis directions, the
 its facet normals, the hull rebuilt each round), and
 
 * lower bound: ``P`` lies inside ``S``, so the ball of ``P``, ``min_f b_f`` over its facets
-  ``a_f . x <= b_f`` (``|a_f| = 1``, from :func:`meshgrasp.statics._hull.facets`: qhull's
+  ``a_f . x <= b_f`` (``|a_f| = 1``, from :func:`meshgrasp.statics.hull.facets`: qhull's
   equations, or where qhull refuses a joggled hull's normals with support-value offsets,
   or the qhull-free polar method), lies in ``S``;
 * upper bound: for any unit ``u``, the ball of ``S`` lies in ``{x : u . x <= h(u)}``, so
@@ -65,7 +65,7 @@ import numpy as np
 from meshgrasp._checks import check_int, check_positive
 from meshgrasp.statics import _minkowski
 from meshgrasp.statics._certify import as_wrench_batch, decide
-from meshgrasp.statics._hull import facets, qhull
+from meshgrasp.statics.hull import facets, qhull
 from meshgrasp.tolerances import LINF_EXACT_RTOL
 from meshgrasp.typed import ArrayLike
 
@@ -241,7 +241,7 @@ def linf_epsilon(W: ArrayLike, contacts: int, *, rtol: float = LINF_EXACT_RTOL,
         ``lower``, ``upper`` (``(b,)``, or ``(1,)`` for one grasp) and ``rounds``;
         ``.value`` is the certified ``lower``. Grasps that are not force closure (rank
         deficient, flat, duplicate contacts) get 0 and 0. Never NaN for a closure grasp
-        whatever qhull does (:mod:`meshgrasp.statics._hull`'s fallbacks).
+        whatever qhull does (:mod:`meshgrasp.statics.hull`'s fallbacks).
 
     Raises
     ------
@@ -333,7 +333,7 @@ def linf_epsilon_direct(W: ArrayLike, contacts: int) -> np.ndarray:
     -------
     (b,) float64
         The radius (0 for grasps that are not force closure), through
-        :func:`meshgrasp.statics._hull.facets` like every hull of the statics.
+        :func:`meshgrasp.statics.hull.facets` like every hull of the statics.
 
     Raises
     ------

@@ -20,7 +20,7 @@ of a regular m-gon and ``d -> [d ; r_i x d / rho]`` is linear, so contact ``i``'
 quotient by ``P_1``'s directions maps the 2-face to a polygon or segment in a plane with
 ``P_1``'s image point, and one of its edges already spans the facet with ``P_1``; a
 ``(3, 3)`` facet would make the whole set flat. For ``m = 8`` that is 148 of the 169
-candidates; ``tests/test_pair_epsilon.py`` checks the facet sets against qhull.) A
+candidates; ``tests/statics/test_pair_epsilon.py`` checks the facet sets against qhull.) A
 candidate is a facet exactly when its face pair spans 5-D and every column lies on one
 side. Epsilon is the smallest facet offset when the origin is strictly inside.
 

@@ -12,7 +12,7 @@ where needed), so a grasp that is not force closure never builds a hull. Degener
 closure grasp is retried without qhull (it cannot happen: closure implies a
 full-dimensional hull); NaN, with a logged warning, would be a bug, never a silent 0.
 
-Hulls come from :func:`meshgrasp.statics._hull.facets`: scipy's defaults (``Qx Qt`` in 6-D),
+Hulls come from :func:`meshgrasp.statics.hull.facets`: scipy's defaults (``Qx Qt`` in 6-D),
 then ``Q12``, each checked (finite facets, no column outside); then a joggled hull
 (``QJ``) whose offsets are recomputed as support values ``max_k a . w_k`` over the real
 columns; then, with no qhull at all, the polar's vertices by double description. So the
@@ -35,7 +35,7 @@ import numpy as np
 
 from meshgrasp._checks import check_bool
 from meshgrasp.statics._certify import as_wrench_batch, decide, unit_scale
-from meshgrasp.statics._hull import facets, qhull
+from meshgrasp.statics.hull import facets, qhull
 from meshgrasp.tolerances import EPSILON_TOL, RANK_TOL
 from meshgrasp.typed import ArrayLike, FloatOrArray
 
@@ -187,7 +187,7 @@ def epsilon_quality(W: ArrayLike, *, signed: bool = False) -> FloatOrArray:
         grasps, else 0.0 (or the signed distance). Scales with ``W``. Never NaN for a
         closure grasp: where qhull refuses the hull, a joggled hull re-evaluated on the
         real columns or the qhull-free polar method answers
-        (:mod:`meshgrasp.statics._hull`).
+        (:mod:`meshgrasp.statics.hull`).
 
     Raises
     ------

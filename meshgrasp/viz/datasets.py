@@ -34,9 +34,9 @@ import numpy as np
 
 from meshgrasp._checks import check_int
 from meshgrasp.dataset import list_grasp_files, resolve_mesh
-from meshgrasp.graspfile import read_grasp_file, read_qualities
+from meshgrasp.formats.graspfile import read_grasp_file, read_qualities
 from meshgrasp.grasps import ContactSets, Grasps
-from meshgrasp.grippers import ParallelJawGripper
+from meshgrasp.gripper.parallel_jaw import ParallelJawGripper
 from meshgrasp.viz.colors import (
     FORK_WIDTH,
     LINK_WIDTH,

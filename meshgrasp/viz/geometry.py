@@ -9,7 +9,7 @@ from typing import Any
 
 import numpy as np
 
-from meshgrasp.grippers import fork_marker
+from meshgrasp.gripper.parallel_jaw import fork_marker
 from meshgrasp.statics.wrench import cone_edges as edge_directions
 from meshgrasp.statics.wrench import tangent_basis
 
@@ -131,10 +131,11 @@ def gripper_boxes(gripper: Any, widths: Any) -> tuple[np.ndarray, np.ndarray] | 
     """The boxes a gripper is made of, closed to each grasp's width, or None when the
     gripper is not made of boxes.
 
-    A :class:`~meshgrasp.grippers.ParallelJawGripper` with the default box geometry gives
-    its own ``boxes(w)`` (finger at -x, finger at +x, palm) at ``w = width`` clipped to its
-    opening range. One built with ``from_mesh`` gives None (its ``boxes()`` are only the
-    bounding boxes of its meshes, not its geometry): it is drawn as its mesh, fully open.
+    A :class:`~meshgrasp.gripper.parallel_jaw.ParallelJawGripper` with the default box
+    geometry gives its own ``boxes(w)`` (finger at -x, finger at +x, palm) at ``w = width``
+    clipped to its opening range. One built with ``from_mesh`` gives None (its ``boxes()``
+    are only the bounding boxes of its meshes, not its geometry): it is drawn as its mesh,
+    fully open.
     So does a duck-typed gripper with ``mesh()`` only.
 
     Parameters
@@ -204,7 +205,7 @@ def contact_axes(contacts: np.ndarray, overhang: float) -> np.ndarray:
 def fork_points(gripper: Any, widths: Any) -> tuple[np.ndarray, np.ndarray]:
     """The fork marker of each grasp in the gripper's base frame, closed to its width.
 
-    ACRONYM's and GraspGen's line fork (:func:`meshgrasp.grippers.fork_marker`: a stem
+    ACRONYM's and GraspGen's line fork (:func:`meshgrasp.gripper.parallel_jaw.fork_marker`: a stem
     from the base origin to the top of the palm, a crossbar there, two fingers up to the
     fingertips), in the gripper's own dimensions, but with its fingers at the grasp's
     width, ``x = +-w/2``: they pass through the two contacts (at ``z = tcp_offset``).

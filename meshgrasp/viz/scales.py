@@ -178,7 +178,7 @@ def color_scale(name: str, *, epsilon: Any, force_closure: Any,
     epsilon : (n,) float
     force_closure : (n,) bool
     metrics : mapping of str to (n,) array, optional
-        Stored per-grasp columns (:func:`meshgrasp.graspfile.read_qualities`).
+        Stored per-grasp columns (:func:`meshgrasp.formats.graspfile.read_qualities`).
     sources : mapping of str to str, optional
         Where a column comes from (its ``source`` attribute), shown in the legend.
     epsilon_max : float, optional

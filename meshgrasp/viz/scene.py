@@ -22,7 +22,7 @@ if TYPE_CHECKING:  # pragma: no cover
     import rerun as rr
     import rerun.blueprint as rrb
 
-    from meshgrasp.objects import GraspObject
+    from meshgrasp.mesh.objects import GraspObject
 
 __all__ = [
     "EYE_DISTANCE", "EYE_DIRECTION", "summary_markdown", "log_scores", "default_blueprint",
@@ -321,7 +321,7 @@ def log_grasp_scene(obj: GraspObject, grasps: Grasps | ContactSets, gripper: Any
         a key of ``metrics`` (:func:`~meshgrasp.viz.scales.color_scale`), over all grasps;
         or a ready scale, one value per grasp in the order of ``grasps``.
     metrics : mapping of str to (n,) array, optional
-        Stored per-grasp columns (:func:`meshgrasp.graspfile.read_qualities`), in the
+        Stored per-grasp columns (:func:`meshgrasp.formats.graspfile.read_qualities`), in the
         order of ``grasps``.
     metric_sources : mapping of str to str, optional
         The columns' ``source`` attributes (shown in the legend).

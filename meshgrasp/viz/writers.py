@@ -14,7 +14,7 @@ import numpy as np
 
 from meshgrasp._checks import as_float_array, check_int, check_positive
 from meshgrasp.grasps import ContactSets, Grasps
-from meshgrasp.grippers import fork_marker
+from meshgrasp.gripper.parallel_jaw import fork_marker
 from meshgrasp.viz.colors import (
     AXIS_WIDTH,
     CONE_COLOR,
@@ -31,7 +31,7 @@ if TYPE_CHECKING:  # pragma: no cover
     import rerun as rr
     import trimesh
 
-    from meshgrasp.objects import GraspObject
+    from meshgrasp.mesh.objects import GraspObject
 
 __all__ = [
     "LEGEND_BAR", "check_grasps", "mesh3d", "log_world", "log_object", "log_contacts",
@@ -230,7 +230,7 @@ def check_grasps(grasps: Any, *, sets: bool = False) -> None:
 def log_fork_markers(poses: Any, gripper: Any, *, colors: Any = None,
                      width: float = AXIS_WIDTH, recording: rr.RecordingStream | None = None,
                      entity: str = "world/markers") -> None:
-    """Log ACRONYM-style fork markers (:func:`meshgrasp.grippers.fork_marker`) at
+    """Log ACRONYM-style fork markers (:func:`meshgrasp.gripper.parallel_jaw.fork_marker`) at
     object-from-gripper-base ``poses``: one ``LineStrips3D`` batch, 2 strips per pose
     (the stem, and the crossbar with both fingers as one U), static.
 

@@ -1,0 +1,91 @@
+"""Step 1 of :mod:`meshgrasp.mesh.repair`: one surface from a triangle soup (seams merged, no
+degenerate or repeated faces). Private: shared by the repair pipeline and the union of
+pieces (:mod:`meshgrasp.mesh._union`).
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+if TYPE_CHECKING:  # pragma: no cover
+    import trimesh
+
+#: Faces per block in per-face passes over large meshes (bounds the (block, 3, 3)
+#: temporaries to a few MB).
+_FACE_BLOCK = 1 << 16
+
+
+def _merged(vertices: np.ndarray, faces: np.ndarray,
+            repairs: list[str] | None = None) -> trimesh.Trimesh:
+    """Geometry only, vertices merged by position (so UV seams close), no degenerate or
+    repeated faces (module docstring, step 1)."""
+    import trimesh
+
+    mesh = trimesh.Trimesh(vertices, faces, process=False)
+    count = len(mesh.vertices)
+    mesh.merge_vertices(merge_tex=True, merge_norm=True)
+    if repairs is not None and len(mesh.vertices) < count:
+        repairs.append("merged_vertices")
+    keep = _nondegenerate(mesh)
+    if not keep.all():
+        # A sliver thinner than trimesh's merge tolerance whose corners stayed apart is
+        # still part of the surface: dropping it would open a closed mesh (a union of
+        # pieces a hair out of line has such slivers, and loading it again opened it).
+        f = np.asarray(mesh.faces)
+        collapsed = (f[:, 0] == f[:, 1]) | (f[:, 1] == f[:, 2]) | (f[:, 2] == f[:, 0])
+        if (~keep & ~collapsed).any() and trimesh.Trimesh(
+                mesh.vertices, f[~collapsed], process=False).is_watertight:
+            keep = ~collapsed
+    if not keep.all():
+        if repairs is not None:
+            repairs.append("dropped_degenerate_faces")
+        mesh.update_faces(keep)
+    # A repeated face (same vertices, either winding) gives its edges three or four faces,
+    # which splits one body into many "pieces" that bound no solid.
+    if not mesh.unique_faces().all():
+        if repairs is not None:
+            repairs.append("dropped_duplicate_faces")
+        mesh.update_faces(_once(np.asarray(mesh.faces)))
+    mesh.remove_unreferenced_vertices()
+    if len(mesh.faces) == 0:
+        from trimesh.constants import tol
+
+        size = float(np.ptp(vertices[np.unique(faces)], axis=0).max())
+        raise ValueError("the mesh has no surface area after merging duplicate vertices "
+                         f"(trimesh merges vertices closer than {tol.merge:g} m and drops "
+                         f"faces thinner than that; the mesh is {size:.3g} m across)")
+    return mesh
+
+
+def _once(faces: np.ndarray) -> np.ndarray:
+    """(f,) bool: the faces to keep of ``faces (f, 3)`` with repeated faces (the same three
+    vertices, either winding). One copy of each is kept, and it goes too when one of its
+    edges has two other faces besides it: then the copies were the wall between two
+    closed bodies that share it (which is inside their union), or the fin left where a
+    sliver's vertices were merged, not a face of the surface."""
+    key = np.sort(faces, axis=1)
+    _, first, inverse, counts = np.unique(key, axis=0, return_index=True,
+                                          return_inverse=True, return_counts=True)
+    keep = np.zeros(len(faces), dtype=bool)
+    keep[first] = True
+    repeated = counts[inverse.ravel()] > 1
+    kept = np.flatnonzero(keep)
+    edges = np.sort(faces[kept][:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2), axis=1)
+    _, edge_of, edge_count = np.unique(edges, axis=0, return_inverse=True, return_counts=True)
+    crowded = (edge_count[edge_of.ravel()].reshape(-1, 3) > 2).any(axis=1)
+    keep[kept[crowded & repeated[kept]]] = False
+    return keep
+
+
+def _nondegenerate(mesh: trimesh.Trimesh) -> np.ndarray:
+    """(f,) bool: ``mesh.nondegenerate_faces()``, computed in blocks of faces so that no
+    (f, 3, 3) array of triangles is made or cached (a large scan's would be twice its size)."""
+    from trimesh.constants import tol
+    from trimesh.triangles import nondegenerate
+
+    vertices = np.asarray(mesh.vertices, dtype=np.float64)
+    faces = np.asarray(mesh.faces, dtype=np.int64)
+    return np.concatenate([nondegenerate(vertices[faces[i:i + _FACE_BLOCK]], height=tol.merge)
+                           for i in range(0, len(faces), _FACE_BLOCK)] or [np.zeros(0, bool)])

@@ -1,0 +1,128 @@
+"""``meshgrasp sample`` on primitives written to temporary files."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+import trimesh
+
+from meshgrasp.cli import main
+
+
+@pytest.fixture(scope="module")
+def box_file(tmp_path_factory):
+    path = tmp_path_factory.mktemp("meshes") / "box.obj"
+    trimesh.creation.box(extents=[0.05, 0.04, 0.1]).export(path)
+    return path
+
+
+def test_sample_prints_its_summary_and_writes_an_hdf5_file(box_file, tmp_path, capsys):
+    from meshgrasp.formats.graspfile import read_grasp_file
+
+    out = tmp_path / "box.h5"
+    assert main(["sample", str(box_file), "--count", "20", "--seed", "1",
+                 "--out", str(out)]) == 0
+    text = capsys.readouterr().out
+    for words in ("candidates tried", "collision-free", "force closure", "epsilon",
+                  "median", "seconds", "collision", "scoring", str(out)):
+        assert words in text
+    f = read_grasp_file(out)
+    assert len(f.grasps) == 20
+    assert np.all(np.diff(f.grasps.epsilon) <= 0)  # written best first
+    assert f.gripper["max_width"] == pytest.approx(0.08)
+    assert f.params["seed"] == 1 and f.params["friction"] == 0.5
+
+
+def test_json_summary_counts_and_same_seed_same_file(box_file, tmp_path, capsys):
+    a, b = tmp_path / "a.npz", tmp_path / "b.npz"
+    args = ["sample", str(box_file), "--count", "15", "--friction", "0.4", "--num-edges",
+            "6", "--torsion", "0.002", "--max-width", "0.07", "--json"]
+    assert main(args + ["--out", str(a)]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    counts = summary["counts"]
+    assert counts["returned"] == 15
+    assert counts["candidates"] >= counts["collision_free"] >= counts["returned"]
+    assert summary["torsion"] == 0.002 and summary["gripper"]["max_width"] == 0.07
+    assert set(summary["epsilon"]) == {"min", "q25", "median", "q75", "max"}
+    assert main(args + ["--out", str(b)]) == 0
+    with np.load(a) as fa, np.load(b) as fb:
+        np.testing.assert_array_equal(fa["poses"], fb["poses"])
+        assert fa["widths"].max() <= 0.07
+        assert json.loads(str(fa["gripper"]))["max_width"] == 0.07
+
+
+def test_gripper_option_takes_presets_and_json(box_file, capsys):
+    assert main(["sample", str(box_file), "--count", "5", "--gripper", "robotiq-2f85",
+                 "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["gripper"]["max_width"] == 0.085
+    assert main(["sample", str(box_file), "--count", "5", "--gripper",
+                 '{"max_width": 0.06}', "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["gripper"]["max_width"] == 0.06
+
+
+@pytest.mark.parametrize("extra, name", [
+    (["--friction", "0"], "--friction"),
+    (["--count", "0"], "--count"),
+    (["--num-edges", "2"], "--num-edges"),
+    (["--max-width", "-1"], "--max-width"),
+    (["--gripper", "nope"], "--gripper"),
+    (["--scale", "0"], "--scale"),
+])
+def test_bad_options_exit_2_naming_them(box_file, capsys, extra, name):
+    assert main(["sample", str(box_file), *extra]) == 2
+    err = capsys.readouterr().err
+    assert f"error: {name} " in err  # the option, as it was typed
+
+
+def test_missing_mesh_exits_2(tmp_path, capsys):
+    assert main(["sample", str(tmp_path / "none.obj")]) == 2
+    assert "no such file" in capsys.readouterr().err
+
+
+def test_rrd_option_saves_a_recording(box_file, tmp_path, capsys):
+    import rerun as rr
+    rrd = tmp_path / "box.rrd"
+    assert main(["sample", str(box_file), "--count", "5", "--rrd", str(rrd)]) == 0
+    assert rrd.is_file() and rrd.stat().st_size > 0
+    assert str(rrd) in capsys.readouterr().out
+    # A recording of this object and its grasps, not just some bytes.
+    entities = {c.entity_path for c in rr.chunk.RrdReader(rrd).stream().collect().stream()}
+    assert {"/world/object/mesh", "/world/grasps/forks", "/world/selected",
+            "/scores/epsilon"} <= entities
+
+
+def test_help_teaches_units_defaults_and_an_example(capsys):
+    with pytest.raises(SystemExit):
+        main(["sample", "--help"])
+    text = capsys.readouterr().out
+    for words in ("metres", "default 0.5", "Example", "--count", "approaches", "seed"):
+        assert words in text
+
+
+def test_summary_names_the_characteristic_length_extents_and_what_each_total_covers(
+        box_file, capsys):
+    assert main(["sample", str(box_file), "--count", "3", "--json"]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["extents"] == pytest.approx([0.05, 0.04, 0.1])
+    seconds = summary["seconds"]
+    assert {"load", "sampler_total", "total"} <= set(seconds)
+    assert seconds["total"] >= seconds["load"] + seconds["sampler_total"]
+    assert main(["sample", str(box_file), "--count", "3"]) == 0
+    text = capsys.readouterr().out
+    rho = f"{summary['characteristic_length']:.3g}"
+    assert f"characteristic length {rho} m, extents 0.05 x 0.04 x 0.1 m)" in text
+    assert " size " not in text
+    assert "sampler total" in text and "load" in text
+
+
+def test_no_grasps_found_exits_3_and_still_writes_the_file(tmp_path, capsys):
+    from meshgrasp.formats.graspfile import read_grasp_file
+
+    big = tmp_path / "big.obj"  # wider than the gripper opens, every way
+    trimesh.creation.box(extents=[0.3, 0.3, 0.3]).export(big)
+    out = tmp_path / "big.h5"
+    assert main(["sample", str(big), "--count", "5", "--out", str(out)]) == 3
+    assert "no grasps found on big (exit status 3)" in capsys.readouterr().err
+    assert len(read_grasp_file(out).grasps) == 0

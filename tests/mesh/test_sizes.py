@@ -1,0 +1,170 @@
+"""The size warning: the scale that brings an object into a parallel-jaw gripper's range
+(largest extent 0.005-0.5 m, narrowest width within the opening), and objects wider than
+the opening in every direction."""
+
+from __future__ import annotations
+
+import json
+import re
+
+import numpy as np
+import pytest
+import trimesh
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from scipy.spatial.transform import Rotation
+
+from meshgrasp.mesh.objects import load_object
+from meshgrasp.mesh.sizes import narrowest_width, size_hint
+
+
+def _warnings(caplog, mesh, **kwargs):
+    caplog.clear()
+    with caplog.at_level("WARNING", logger="meshgrasp"):
+        load_object(mesh, **kwargs)
+    return caplog.text
+
+
+def _box(extents):
+    return trimesh.creation.box(extents=extents)
+
+
+def test_a_1_mm_box_is_scaled_up_by_ten():
+    hint = size_hint(_box((0.001, 0.001, 0.001)).vertices)
+    assert "unusual size" in hint and "--scale 10)" in hint
+    assert "wider" not in hint  # 100 would make it a 10 cm cube, too wide for 8 cm
+
+
+def test_an_8_m_object_gets_centimetres_not_millimetres(caplog):
+    """PyBullet's random_urdfs are 8 m in their files (0.015 in their URDFs): 0.01 makes
+    this one 8 cm, 0.001 would make it 8 mm."""
+    text = _warnings(caplog, _box((8.0, 6.0, 4.0)))
+    assert "if its units are centimetres, load it with scale=0.01 (--scale 0.01)" in text
+    assert "--scale 0.001" not in text
+    assert "wider than the gripper's 0.08 m opening in every direction" in text
+    assert "narrowest width 4 m" in text
+
+
+def test_a_1_5_m_object_gets_a_hint(caplog):
+    """1-2 m objects (PyBullet's duck, cube, table) had none: inches make this 3.8 cm."""
+    text = _warnings(caplog, _box((1.5, 1.2, 1.0)))
+    assert "unusual size" in text and "inches" in text and "(--scale 0.0254)" in text
+
+
+def test_a_30_cm_cube_is_wider_than_the_opening_everywhere(caplog):
+    text = _warnings(caplog, _box((0.3, 0.3, 0.3)))
+    assert "wider than the gripper's 0.08 m opening in every direction" in text
+    assert "--scale" not in text  # 30 cm is a plausible size in metres
+    assert _warnings(caplog, _box((0.3, 0.3, 0.3)), gripper_width=0.4) == ""
+
+
+def test_a_30_cm_long_box_thin_enough_to_grasp_gets_no_warning(caplog):
+    assert _warnings(caplog, _box((0.3, 0.06, 0.04))) == ""
+
+
+def test_a_5_cm_box_gets_no_warning(caplog):
+    assert _warnings(caplog, _box((0.05, 0.05, 0.05))) == ""
+
+
+def test_a_tilted_plate_fits_though_its_axis_box_does_not(caplog):
+    """Its bounding box is 12 cm in every axis; across the plate it is 1 cm."""
+    plate = _box((0.1, 0.1, 0.01))
+    plate.apply_transform(trimesh.transformations.rotation_matrix(np.pi / 4, [1, 1, 0]))
+    assert np.all(plate.extents > 0.08)
+    assert narrowest_width(plate.vertices) == pytest.approx(0.01)
+    assert _warnings(caplog, plate) == ""
+
+
+def test_the_gripper_width_decides_what_is_too_wide():
+    cube = _box((0.09, 0.09, 0.09)).vertices
+    assert "wider than the gripper's 0.08 m opening" in size_hint(cube)
+    assert size_hint(cube, gripper_width=0.1) is None
+    assert "0.05 m opening" in size_hint(_box((0.06, 0.06, 0.06)).vertices,
+                                         gripper_width=0.05)
+
+
+def test_the_suggested_scale_replaces_the_given_one(caplog):
+    text = _warnings(caplog, _box((8.0, 6.0, 4.0)), scale=0.5)
+    assert "4 m across after scale=0.5" in text and "(--scale 0.01)" in text
+
+
+def test_bad_gripper_width_raises():
+    with pytest.raises(ValueError, match="gripper_width"):
+        load_object(_box((0.05, 0.05, 0.05)), gripper_width=-1.0)
+
+
+@settings(max_examples=60, deadline=None)
+@given(extents=st.tuples(*[st.floats(-4.0, 4.0)] * 3), seed=st.integers(0, 1000))
+def test_property_loading_with_the_suggested_scale_fits_the_gripper(extents, seed):
+    """Whatever the box (1e-4 to 1e4 m per side, any orientation), the suggested scale
+    gives an object in range: loading it with that scale warns no more."""
+    box = _box(10.0 ** np.asarray(extents))
+    box.apply_transform(np.vstack([np.column_stack([
+        Rotation.random(random_state=seed).as_matrix(), np.zeros(3)]), [0, 0, 0, 1]]))
+    hint = size_hint(box.vertices)
+    if hint is None or "--scale" not in hint:
+        return
+    factor = float(re.search(r"\(--scale ([^)]+)\)", hint).group(1))
+    assert factor in (0.001, 0.01, 0.0254, 10.0, 100.0, 1000.0) \
+        or np.log10(factor) == pytest.approx(round(np.log10(factor)))
+    assert size_hint(box.vertices * factor, scale=factor) is None
+
+
+def test_narrowest_width_of_known_shapes():
+    rng = np.random.default_rng(0)
+    box = _box((0.1, 0.2, 0.03))
+    box.apply_transform(trimesh.transformations.random_rotation_matrix(rng.random(3)))
+    assert narrowest_width(box.vertices) == pytest.approx(0.03)
+    cyl = trimesh.creation.cylinder(radius=0.05, height=0.3, sections=64)
+    # a 64-gon: across two flat sides, 2 r cos(pi / 64)
+    assert narrowest_width(cyl.vertices) == pytest.approx(0.1 * np.cos(np.pi / 64))
+    # a large sphere goes through the subsets: a lower bound, within a few per cent
+    sphere = trimesh.creation.icosphere(subdivisions=6, radius=0.05)
+    assert len(sphere.vertices) > 4096
+    assert 0.095 <= narrowest_width(sphere.vertices) <= 0.1
+    # a regular tetrahedron: the narrowest slab rests on two opposite edges (a / sqrt 2),
+    # not on a facet (a sqrt(2/3))
+    tet = np.array([[1, 1, 1], [1, -1, -1], [-1, 1, -1], [-1, -1, 1]], dtype=float)
+    assert narrowest_width(tet) == pytest.approx(2.0)
+    # a flat double wedge: 2 h between its two edges; across its facets about 4 h
+    h = 0.01
+    wedge = np.array([[1, 0, h], [-1, 0, h], [0, 1, -h], [0, -1, -h]])
+    assert narrowest_width(wedge) == pytest.approx(2 * h)
+    assert narrowest_width(np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [1, 1, 0.0]])) == 0.0
+
+
+def test_sample_command_checks_against_its_gripper(monkeypatch, tmp_path):
+    """`meshgrasp sample --max-width` reaches the size warning."""
+    import meshgrasp.mesh.objects as objects
+    from meshgrasp.cli import main
+
+    seen = {}
+
+    class Stop(Exception):
+        pass
+
+    def spy(*args, **kwargs):
+        seen.update(kwargs)
+        raise Stop
+
+    monkeypatch.setattr(objects, "load_object", spy)
+    path = tmp_path / "cube.obj"
+    _box((0.09, 0.09, 0.09)).export(path)
+    with pytest.raises(Stop):
+        main(["sample", str(path), "--max-width", "0.12"])
+    assert seen["gripper_width"] == pytest.approx(0.12)
+
+
+def test_generate_checks_against_its_gripper(tmp_path):
+    """A 9 cm cube is too wide for the default 8 cm opening, not for this 12 cm one: no
+    size warning in the manifest."""
+    from meshgrasp import dataset
+    from meshgrasp.gripper.parallel_jaw import ParallelJawGripper
+
+    path = tmp_path / "cube.obj"
+    _box((0.09, 0.09, 0.09)).export(path)
+    out = tmp_path / "out"
+    dataset.generate(path, out, grasps_per_object=2, executor="serial", progress=False,
+                     gripper=ParallelJawGripper(max_width=0.12))
+    entry = json.loads((out / "manifest.json").read_text())["objects"][0]
+    assert entry["status"] == "done" and not entry.get("warnings")

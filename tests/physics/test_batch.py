@@ -1,0 +1,93 @@
+"""The batched physics path (mujoco.rollout) against the plain per-step loop."""
+
+from __future__ import annotations
+
+import mujoco  # noqa: F401  (the physics extra; CI installs it)
+import numpy as np
+import pytest
+import trimesh
+
+from meshgrasp.gripper.parallel_jaw import ParallelJawGripper
+from meshgrasp.mesh.objects import load_object
+from meshgrasp.physics import batch as physics_batch
+from meshgrasp.physics import simulate as physics
+
+GRIPPER = ParallelJawGripper()
+EXACT = (0.0, 0.0)
+
+
+def _top_down(x: float = 0.0, z: float = 0.03) -> np.ndarray:
+    """Approach along -z, close along x, grasp centre at (x, 0, z); the base pose."""
+    pose = np.eye(4)
+    pose[:3, :3] = np.diag([1.0, -1.0, -1.0])
+    pose[:3, 3] = (x, 0.0, z)
+    pose[:3, 3] -= pose[:3, 2] * GRIPPER.tcp_offset
+    return pose
+
+
+@pytest.fixture(scope="module")
+def box():
+    """A 4 x 6 x 10 cm box."""
+    return load_object(trimesh.creation.box(extents=(0.04, 0.06, 0.1)))
+
+
+def _run(obj, poses, fast, **kw):
+    args = dict(protocol="shake", friction=0.5, mass=physics.MASS,
+                force_limit=physics.FORCE_LIMIT, pose_noise=EXACT, rng=0, options=None,
+                progress=None, decompose=True, decompose_options=None, cache_dir=None)
+    args.update(kw)
+    return physics._simulate_grasps(obj, GRIPPER, poses, fast=fast, **args)
+
+
+def test_the_installed_mujoco_has_rollout_with_controls():
+    assert physics_batch.available()
+
+
+@pytest.mark.parametrize("protocol", ["shake", "six-directions"])
+def test_batched_trials_match_the_plain_loop_held_slipped_and_empty(box, protocol):
+    # held (friction 1), slipped (friction 0.01 below), closed on nothing (20 cm aside)
+    poses = np.stack([_top_down(), _top_down(z=0.045), _top_down(x=0.2)])
+    for friction in (1.0, 0.01):
+        plain = _run(box, poses, False, protocol=protocol, friction=friction)
+        fast = _run(box, poses, True, protocol=protocol, friction=friction)
+        assert fast.held.tolist() == plain.held.tolist()
+        assert fast.contacts.tolist() == plain.contacts.tolist()
+        np.testing.assert_allclose(fast.time_of_loss, plain.time_of_loss, atol=1e-9)
+        np.testing.assert_allclose(fast.drift, plain.drift, atol=1e-4)
+        np.testing.assert_allclose(fast.rotation, plain.rotation, atol=1e-3)
+    assert plain.held.tolist() == [False, False, False]  # friction 0.01: all lost
+    assert (plain.contacts[2] == 0).all()
+
+
+def test_a_slipping_grasp_stops_at_its_loss_not_at_the_protocol_end(box, monkeypatch):
+    steps = []
+    real = physics_batch._Roller.__call__
+
+    def counting(self, initial, control):
+        steps.append(control.shape[1])
+        return real(self, initial, control)
+
+    monkeypatch.setattr(physics_batch._Roller, "__call__", counting)
+    lost = _run(box, _top_down()[None], True, friction=0.01)
+    assert lost.held.tolist() == [False]
+    protocol = physics.make_protocol("shake", 0.004)
+    close = -(-int(round(0.367 / 0.004)) // 5) * 5
+    assert sum(steps) < close + len(protocol.segments[0]) // 2
+
+
+def test_batches_and_progress_cover_every_grasp(box, monkeypatch):
+    monkeypatch.setattr(physics_batch, "BATCH", 2)
+    seen = []
+    poses = np.stack([_top_down(), _top_down(z=0.045), _top_down(x=0.2)])
+    r = physics.simulate_grasps(box, GRIPPER, poses, friction=1.0, pose_noise=EXACT,
+                                rng=0, progress=seen.append)
+    assert seen == [2, 3]
+    assert r.held.tolist() == [True, True, False]
+
+
+def test_without_rollout_the_plain_loop_gives_the_labels(box, monkeypatch):
+    monkeypatch.setattr(physics_batch, "available", lambda: False)
+    monkeypatch.setattr(physics_batch, "run_batched", None)  # would fail if called
+    r = physics.simulate_grasps(box, GRIPPER, _top_down(), friction=1.0, pose_noise=EXACT,
+                                rng=0)
+    assert r.held.tolist() == [True]
