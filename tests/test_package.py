@@ -349,3 +349,101 @@ def test_the_names_users_have_keep_working_after_a_plain_import():
             "assert callable(meshgrasp.dataset.load) and callable(meshgrasp.viz.log_dataset)")
     subprocess.run([sys.executable, "-c", code], check=True)
     assert set(_KEPT) <= set(meshgrasp.__all__)
+
+
+# ---------------------------------------------------------------------------- the house
+#: The folders, lowest first: a module imports only from its own folder's layer or a lower
+#: one. "" is the package root (the shared base: checks, files, frames, grasps, limits,
+#: tolerances, ...); cli.py and __main__.py sit with commands/ at the top.
+LAYERS = ("", "statics", "mesh", "gripper", "evaluate", "sampling", "formats", "physics",
+          "dataset", "scene", "viz", "commands")
+
+#: The root's private modules are the package's shared base, open to every folder.
+SHARED_PRIVATE = ("_checks", "_files", "_lazy", "_lifeline", "_strict_json")
+
+
+def _package_root():
+    import pathlib
+
+    return pathlib.Path(meshgrasp.__file__).parent
+
+
+def _folder_of(module: str) -> str:
+    """The folder (a LAYERS entry) of a dotted meshgrasp module name."""
+    parts = module.split(".")
+    if len(parts) > 1 and (_package_root() / parts[1]).is_dir():
+        return parts[1]
+    return "commands" if parts[1:2] in (["cli"], ["__main__"]) else ""
+
+
+def _module_of(dotted: str) -> str | None:
+    """The longest prefix of ``dotted`` that is a meshgrasp module (the rest is a name)."""
+    parts = dotted.split(".")
+    base = _package_root().parent
+    while parts:
+        path = base.joinpath(*parts)
+        if path.with_suffix(".py").exists() or (path / "__init__.py").exists():
+            return ".".join(parts)
+        parts = parts[:-1]
+    return None
+
+
+def _imports_by_module():
+    """(importing module, path:line, imported dotted name) for every meshgrasp import of
+    every module, late imports included, ``if TYPE_CHECKING:`` left out."""
+    root = _package_root()
+    for path in sorted(root.rglob("*.py")):
+        parts = path.relative_to(root.parent).with_suffix("").parts
+        module = ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+        for node in _every_import(ast.parse(path.read_text())):
+            if isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+                names = [f"{node.module}.{a.name}" for a in node.names]
+            elif isinstance(node, ast.Import):
+                names = [a.name for a in node.names]
+            else:
+                continue
+            for name in names:
+                if name.split(".")[0] == "meshgrasp":
+                    yield module, f"{path.relative_to(root.parent)}:{node.lineno}", name
+
+
+def test_no_module_imports_a_private_name_of_another_folder():
+    """A folder's ``_private`` modules and names are its own; other folders reach its
+    public names only (the root's shared private base excepted)."""
+    found = []
+    for module, where, name in _imports_by_module():
+        if _folder_of(_module_of(name) or name) == _folder_of(module):
+            continue
+        private = [p for p in name.split(".")[1:] if p.startswith("_") and not p.startswith("__")]
+        if private and not (_folder_of(name) == "" and private == [name.split(".")[1]]
+                            and private[0] in SHARED_PRIVATE):
+            found.append(f"{where}: {name}")
+    assert found == []
+
+
+def test_imports_run_down_the_layers():
+    """No module imports from a folder above its own (late imports counted)."""
+    found = []
+    for module, where, name in _imports_by_module():
+        target = _module_of(name)
+        if target is None:
+            continue
+        if LAYERS.index(_folder_of(target)) > LAYERS.index(_folder_of(module)):
+            found.append(f"{where}: {module} -> {target}")
+    assert found == []
+
+
+def test_every_folder_of_the_package_has_its_layer():
+    folders = {p.name for p in _package_root().iterdir()
+               if (p / "__init__.py").exists() and p.name != "data"}
+    assert folders <= set(LAYERS)
+
+
+def test_the_house_checks_see_a_private_import_and_an_upward_one():
+    """The checks above find what they look for (a rule that cannot fail is no rule)."""
+    assert _folder_of("meshgrasp.mesh.objects") == "mesh"
+    assert _folder_of("meshgrasp.cli") == "commands" and _folder_of("meshgrasp.frames") == ""
+    assert _module_of("meshgrasp.mesh.surface.first_hits") == "meshgrasp.mesh.surface"
+    assert LAYERS.index("mesh") < LAYERS.index("gripper")
+    found = [n for _, _, n in _imports_by_module() if n.startswith("meshgrasp.statics._")]
+    assert found and all(_folder_of(n) == "statics" for n in found)

@@ -256,7 +256,7 @@ def _pair_scores(points: np.ndarray, normals: np.ndarray, friction: np.ndarray, 
     pair_closure_and_epsilon`, no hull; it hands frictionless or torsion-free grasps to
     the general hull path itself). Closure alone: the batched closure test.
     """
-    from meshgrasp.statics._certify import decide
+    from meshgrasp.statics.closure import is_force_closure
     from meshgrasp.statics.pair_epsilon import pair_closure_and_epsilon
     from meshgrasp.statics.wrench import wrench_matrix
 
@@ -268,7 +268,7 @@ def _pair_scores(points: np.ndarray, normals: np.ndarray, friction: np.ndarray, 
                                         characteristic_length=length)
     W = wrench_matrix(points, normals, friction=friction, num_edges=num_edges,
                       torsion=torsion, center=center, characteristic_length=length)
-    return decide(W), np.zeros(len(points))
+    return np.asarray(is_force_closure(W), dtype=bool), np.zeros(len(points))
 
 
 def robust_quality(obj: GraspObject, gripper: ParallelJawGripper, grasps: Any, *,
@@ -321,9 +321,9 @@ def robust_quality(obj: GraspObject, gripper: ParallelJawGripper, grasps: Any, *
         ``quantile`` outside [0, 1], ``collisions`` not in :data:`COLLISIONS`, poses that
         are not rigid transforms.
     """
+    from meshgrasp.evaluate.scoring import default_torsion
     from meshgrasp.grasps import Grasps
     from meshgrasp.gripper.jaws import as_poses, close_jaws
-    from meshgrasp.sampling.antipodal import default_torsion
 
     S = check_int("samples", samples, minimum=1)
     mu = check_positive("friction", friction, allow_zero=True)

@@ -18,10 +18,12 @@ from meshgrasp.mesh.objects import load_object as load_object
 from meshgrasp.mesh.repair import check_face_sizes as check_face_sizes
 from meshgrasp.mesh.repair import repair_mesh as repair_mesh
 from meshgrasp.mesh.repair import repair_with_findings as repair_with_findings
+from meshgrasp.mesh.sizes import DEFAULT_GRIPPER_WIDTH as DEFAULT_GRIPPER_WIDTH
 from meshgrasp.mesh.sizes import narrowest_width as narrowest_width
 from meshgrasp.mesh.sizes import size_hint as size_hint
 from meshgrasp.mesh.surface import cast_exit_rays as cast_exit_rays
 from meshgrasp.mesh.surface import cone_directions as cone_directions
+from meshgrasp.mesh.surface import first_faces as first_faces
 from meshgrasp.mesh.surface import first_hits as first_hits
 from meshgrasp.mesh.surface import perpendicular as perpendicular
 from meshgrasp.mesh.surface import ray_engine_name as ray_engine_name

@@ -55,9 +55,9 @@ def check_not_a_scene(vertices: np.ndarray, faces: np.ndarray, *,
         The scale it was loaded at, for the message.
     """
     if gripper_width is None:
-        from meshgrasp.gripper.parallel_jaw import ParallelJawGripper
+        from meshgrasp.mesh.sizes import DEFAULT_GRIPPER_WIDTH
 
-        gripper_width = float(ParallelJawGripper().max_width)
+        gripper_width = DEFAULT_GRIPPER_WIDTH
     extent = float(np.ptp(vertices, axis=0).max()) if len(vertices) else 0.0
     if extent <= MAX_EXTENT_RATIO * gripper_width:
         return

@@ -10,9 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from meshgrasp.gripper.parallel_jaw import ParallelJawGripper
-
-__all__ = ["narrowest_width", "size_hint"]
+__all__ = ["DEFAULT_GRIPPER_WIDTH", "narrowest_width", "size_hint"]
 
 
 # What a parallel-jaw gripper can hold (the rule the size hint applies): an object whose
@@ -40,8 +38,15 @@ _WIDTH_POINTS = 4096
 _WIDTH_CORNERS = 256
 
 
+#: metres: the default gripper's largest opening (the Panda hand's 8 cm stroke), what the
+#: size checks compare an object with when no gripper is named. The mesh layer sits below
+#: the gripper, so it holds the number; tests/mesh/test_sizes.py keeps it equal to
+#: ``ParallelJawGripper().max_width``.
+DEFAULT_GRIPPER_WIDTH = 0.08
+
+
 def _default_gripper_width() -> float:
-    return float(ParallelJawGripper().max_width)
+    return DEFAULT_GRIPPER_WIDTH
 
 
 def size_hint(vertices: np.ndarray, *, scale: float = 1.0,

@@ -168,3 +168,11 @@ def test_generate_checks_against_its_gripper(tmp_path):
                      gripper=ParallelJawGripper(max_width=0.12))
     entry = json.loads((out / "manifest.json").read_text())["objects"][0]
     assert entry["status"] == "done" and not entry.get("warnings")
+
+
+def test_the_mesh_layers_default_gripper_width_is_the_default_grippers():
+    """The mesh layer holds the default opening itself (it sits below the gripper)."""
+    from meshgrasp.gripper.parallel_jaw import ParallelJawGripper
+    from meshgrasp.mesh.sizes import DEFAULT_GRIPPER_WIDTH
+
+    assert DEFAULT_GRIPPER_WIDTH == ParallelJawGripper().max_width
