@@ -4,7 +4,8 @@
 (:mod:`meshgrasp.dataset.objectsets`) on an executor
 (:mod:`meshgrasp.dataset.executors`) and writes one HDF5 file per object in ACRONYM's
 layout (:mod:`meshgrasp.formats.graspfile`); :func:`load` and
-:func:`export_parquet` turn a dataset folder into one table.
+:func:`export_parquet` turn a dataset folder into one table; :func:`example_dataset`
+writes a tiny one (boxes, a few grasps each) for examples and quick tries.
 
 Dataset folder
 --------------
@@ -71,6 +72,7 @@ from typing import Any
 
 from meshgrasp._lazy import attach
 from meshgrasp.dataset._run import DatasetSummary, _generate_locked
+from meshgrasp.dataset.example import example_dataset
 from meshgrasp.dataset.folder import (
     FORMAT,
     RENAMED_PARAMS,
@@ -95,7 +97,7 @@ from meshgrasp.outputs import check_output_folder
 __all__ = ["FORMAT", "SAMPLERS", "ObjectSpec", "GenerateOptions", "DatasetSummary",
            "resolve_objects", "object_seed", "generate", "load", "export_parquet",
            "filter_rows", "contact_pair_ids", "mesh_roots", "grasp_files", "list_grasp_files",
-           "resolve_mesh", "simulate_dataset", "SimulationSummary"]
+           "resolve_mesh", "simulate_dataset", "SimulationSummary", "example_dataset"]
 
 #: the submodules (meshgrasp.dataset.exports, ...) on first access after `import meshgrasp`
 __getattr__, __dir__ = attach(globals(), {})

@@ -167,14 +167,11 @@ def export_files(out_dir: str | os.PathLike, dest: str | os.PathLike,
     Examples
     --------
     >>> import pathlib, tempfile
-    >>> import trimesh
-    >>> from meshgrasp.dataset import generate
+    >>> from meshgrasp.dataset import example_dataset
     >>> from meshgrasp.dataset.exports import export_files
     >>> with tempfile.TemporaryDirectory() as tmp:
     ...     root = pathlib.Path(tmp)
-    ...     _ = trimesh.creation.box(extents=(0.05, 0.04, 0.1)).export(root / "box.obj")
-    ...     _ = generate(root / "box.obj", root / "data", grasps_per_object=5, seed=0,
-    ...                  executor="serial", progress=False)
+    ...     _ = example_dataset(root / "data", count=5)
     ...     files = export_files(root / "data", root / "gn", "graspnet")
     >>> [f.name for f in files]
     ['box.npy', 'objects.json']
@@ -231,14 +228,11 @@ def check_export_outputs(out_dir: str | os.PathLike, *,
     Examples
     --------
     >>> import pathlib, tempfile
-    >>> import trimesh
-    >>> from meshgrasp.dataset import generate
+    >>> from meshgrasp.dataset import example_dataset
     >>> from meshgrasp.dataset.exports import check_export_outputs
     >>> with tempfile.TemporaryDirectory() as tmp:
     ...     root = pathlib.Path(tmp)
-    ...     _ = trimesh.creation.box(extents=(0.05, 0.04, 0.1)).export(root / "box.obj")
-    ...     _ = generate(root / "box.obj", root / "data", grasps_per_object=5, seed=0,
-    ...                  executor="serial", progress=False)
+    ...     _ = example_dataset(root / "data", count=5)
     ...     check_export_outputs(root / "data", graspgen=root / "x", graspnet=root / "x")
     ...     try:
     ...         check_export_outputs(root / "data", graspnet=root / "gn",
@@ -319,14 +313,11 @@ def export_graspgen(out_dir: str | os.PathLike, dest: str | os.PathLike, *,
     A one-object dataset (a box, 10 grasps) in GraspGen's format:
 
     >>> import json, pathlib, tempfile
-    >>> import trimesh
-    >>> from meshgrasp.dataset import generate
+    >>> from meshgrasp.dataset import example_dataset
     >>> from meshgrasp.dataset.exports import export_graspgen
     >>> with tempfile.TemporaryDirectory() as tmp:
     ...     root = pathlib.Path(tmp)
-    ...     _ = trimesh.creation.box(extents=(0.05, 0.04, 0.1)).export(root / "box.obj")
-    ...     _ = generate(root / "box.obj", root / "data", grasps_per_object=10, seed=0,
-    ...                  executor="serial", progress=False)
+    ...     _ = example_dataset(root / "data", count=10)
     ...     files = export_graspgen(root / "data", root / "graspgen")
     ...     doc = json.loads(files[0].read_text())
     >>> [f.name for f in files], doc["object"]
@@ -386,14 +377,11 @@ def export_graspnet(out_dir: str | os.PathLike, dest: str | os.PathLike, *,
 
     >>> import json, pathlib, tempfile
     >>> import numpy as np
-    >>> import trimesh
-    >>> from meshgrasp.dataset import generate
+    >>> from meshgrasp.dataset import example_dataset
     >>> from meshgrasp.dataset.exports import export_graspnet
     >>> with tempfile.TemporaryDirectory() as tmp:
     ...     root = pathlib.Path(tmp)
-    ...     _ = trimesh.creation.box(extents=(0.05, 0.04, 0.1)).export(root / "box.obj")
-    ...     _ = generate(root / "box.obj", root / "data", grasps_per_object=10, seed=0,
-    ...                  executor="serial", progress=False)
+    ...     _ = example_dataset(root / "data", count=10)
     ...     files = export_graspnet(root / "data", root / "graspnet")
     ...     rows = np.load(files[0])
     ...     ids = json.loads((root / "graspnet" / "objects.json").read_text())["objects"]

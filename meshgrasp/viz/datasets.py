@@ -90,14 +90,11 @@ class DatasetObject:
     Examples
     --------
     >>> import pathlib, tempfile
-    >>> import trimesh
-    >>> from meshgrasp.dataset import generate
+    >>> from meshgrasp.dataset import example_dataset
     >>> from meshgrasp.viz.datasets import dataset_objects, read_object
     >>> with tempfile.TemporaryDirectory() as tmp:
     ...     root = pathlib.Path(tmp)
-    ...     _ = trimesh.creation.box(extents=(0.05, 0.04, 0.1)).export(root / "box.obj")
-    ...     _ = generate(root / "box.obj", root / "data", grasps_per_object=10, seed=0,
-    ...                  executor="serial", progress=False)
+    ...     _ = example_dataset(root / "data", count=10)
     ...     obj = read_object(*dataset_objects(root / "data")[0])
     >>> obj.key, len(obj.grasps), obj.scale.name, obj.gripper.max_width
     ('box', 10, 'epsilon', 0.08)
@@ -169,14 +166,11 @@ def read_object(key: str, path: str | os.PathLike, *, color_by: str = "epsilon",
     Examples
     --------
     >>> import pathlib, tempfile
-    >>> import trimesh
-    >>> from meshgrasp.dataset import generate
+    >>> from meshgrasp.dataset import example_dataset
     >>> from meshgrasp.viz.datasets import dataset_objects, read_object
     >>> with tempfile.TemporaryDirectory() as tmp:
     ...     root = pathlib.Path(tmp)
-    ...     _ = trimesh.creation.box(extents=(0.05, 0.04, 0.1)).export(root / "box.obj")
-    ...     _ = generate(root / "box.obj", root / "data", grasps_per_object=10, seed=0,
-    ...                  executor="serial", progress=False)
+    ...     _ = example_dataset(root / "data", count=10)
     ...     (key, path), = dataset_objects(root / "data")
     ...     obj = read_object(key, path, color_by="force_closure")
     >>> obj.scale.binary, bool((obj.grasps.epsilon[:-1] >= obj.grasps.epsilon[1:]).all())
@@ -211,16 +205,12 @@ def dataset_objects(folder: str | os.PathLike) -> list[tuple[str, pathlib.Path]]
     Examples
     --------
     >>> import pathlib, tempfile
-    >>> import trimesh
-    >>> from meshgrasp.dataset import generate
+    >>> from meshgrasp.dataset import example_dataset
     >>> from meshgrasp.viz.datasets import dataset_objects
     >>> with tempfile.TemporaryDirectory() as tmp:
     ...     root = pathlib.Path(tmp)
-    ...     for name, size in (("tall", 0.1), ("flat", 0.03)):
-    ...         box = trimesh.creation.box(extents=(0.05, 0.04, size))
-    ...         _ = box.export(root / f"{name}.obj")
-    ...     _ = generate([root / "tall.obj", root / "flat.obj"], root / "data",
-    ...                  grasps_per_object=5, seed=0, executor="serial", progress=False)
+    ...     boxes = {"tall": (0.05, 0.04, 0.1), "flat": (0.05, 0.04, 0.03)}
+    ...     _ = example_dataset(root / "data", boxes=boxes)
     ...     found = [(key, path.name) for key, path in dataset_objects(root / "data")]
     >>> found
     [('flat', 'flat.h5'), ('tall', 'tall.h5')]
@@ -282,15 +272,12 @@ def log_dataset(folder: str | os.PathLike, *, max_grasps: int | None = 50, best:
     --------
     >>> import pathlib, tempfile
     >>> import rerun as rr
-    >>> import trimesh
-    >>> from meshgrasp.dataset import generate
+    >>> from meshgrasp.dataset import example_dataset
     >>> from meshgrasp.viz import open_recording
     >>> from meshgrasp.viz.datasets import log_dataset
     >>> with tempfile.TemporaryDirectory() as tmp:
     ...     root = pathlib.Path(tmp)
-    ...     _ = trimesh.creation.box(extents=(0.05, 0.04, 0.1)).export(root / "box.obj")
-    ...     _ = generate(root / "box.obj", root / "data", grasps_per_object=10, seed=0,
-    ...                  executor="serial", progress=False)
+    ...     _ = example_dataset(root / "data", count=10)
     ...     with open_recording(save=root / "data.rrd") as rec:
     ...         done = log_dataset(root / "data", recording=rec)
     ...     chunks = rr.chunk.RrdReader(root / "data.rrd").stream().collect().stream()

@@ -177,14 +177,11 @@ def contact_sheet(folder: str | os.PathLike, path: str | os.PathLike, *,
     Examples
     --------
     >>> import pathlib, tempfile
-    >>> import trimesh
-    >>> from meshgrasp.dataset import generate
+    >>> from meshgrasp.dataset import example_dataset
     >>> from meshgrasp.viz.sheet import contact_sheet
     >>> with tempfile.TemporaryDirectory() as tmp:
     ...     root = pathlib.Path(tmp)
-    ...     _ = trimesh.creation.box(extents=(0.05, 0.04, 0.1)).export(root / "box.obj")
-    ...     _ = generate(root / "box.obj", root / "data", grasps_per_object=10, seed=0,
-    ...                  executor="serial", progress=False)
+    ...     _ = example_dataset(root / "data", count=10)
     ...     done = contact_sheet(root / "data", root / "sheet.png", dpi=40)
     ...     png = (root / "sheet.png").read_bytes()[:8]
     >>> done["objects"], done["skipped"], png[1:4] == b"PNG"
