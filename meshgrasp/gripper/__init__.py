@@ -1,7 +1,7 @@
 """meshgrasp.gripper, one concept of the package.
 
-The gripper: ParallelJawGripper and its presets, its geometry and closing the jaws
-onto a surface (pads, contact patches).
+The gripper: ParallelJawGripper, its description files and presets, its MuJoCo model,
+its geometry and closing the jaws onto a surface (pads, contact patches).
 
 The public names are listed once, in ``__init__.pyi`` beside this file, and imported on
 first use (no heavy import at ``import meshgrasp.gripper``).

@@ -2,6 +2,7 @@
 # __init__.py's lazy loader reads the same lines (meshgrasp._lazy.stub_exports).
 from typing import Any
 
+from meshgrasp.gripper.description import load_description as load_description
 from meshgrasp.gripper.jaws import PAD_COMPLIANCE as PAD_COMPLIANCE
 from meshgrasp.gripper.jaws import PAD_SPACING as PAD_SPACING
 from meshgrasp.gripper.jaws import PATCH_TOLERANCE as PATCH_TOLERANCE
@@ -12,6 +13,8 @@ from meshgrasp.gripper.jaws import close_jaws as close_jaws
 from meshgrasp.gripper.jaws import pad_grid as pad_grid
 from meshgrasp.gripper.jaws import tcp_offset as tcp_offset
 from meshgrasp.gripper.parallel_jaw import PRESETS as PRESETS
+from meshgrasp.gripper.parallel_jaw import Link as Link
+from meshgrasp.gripper.parallel_jaw import MujocoModel as MujocoModel
 from meshgrasp.gripper.parallel_jaw import ParallelJawGripper as ParallelJawGripper
 from meshgrasp.gripper.parallel_jaw import base_poses as base_poses
 from meshgrasp.gripper.parallel_jaw import fork_marker as fork_marker

@@ -43,6 +43,7 @@ import numpy as np
 from meshgrasp import tolerances
 from meshgrasp._checks import check_positive
 from meshgrasp.frames import base_poses, tcp_poses
+from meshgrasp.gripper.description import PRESET_FILES, load_description, preset
 from meshgrasp.mesh import collision
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -50,17 +51,101 @@ if TYPE_CHECKING:  # pragma: no cover
 
     from meshgrasp.mesh.collision import GripperBody
 
-__all__ = ["PRESETS", "ParallelJawGripper", "base_poses", "fork_marker", "gripper_from_spec",
-           "tcp_poses"]
+__all__ = ["PRESETS", "Link", "MujocoModel", "ParallelJawGripper", "base_poses", "fork_marker",
+           "gripper_from_spec", "tcp_poses"]
 
 _BOX_FIELDS = ("max_width", "min_width", "finger_length", "finger_width", "finger_thickness",
                "contact_depth", "palm_length", "palm_width", "palm_depth", "tcp_offset")
+#: Fields a gripper description adds (:mod:`meshgrasp.gripper.description`).
+_DESCRIPTION_FIELDS = ("palm_gap", "links", "name", "force_limit", "mujoco")
 
 
 def _translation(x: float, y: float, z: float) -> np.ndarray:
     t = np.eye(4)
     t[:3, 3] = (x, y, z)
     return t
+
+
+@dataclasses.dataclass(frozen=True)
+class Link:
+    """A box of the open hand beyond the pads and the palm (a knuckle, a linkage bar).
+
+    Given for the ``+x`` side of the fully open hand in the base frame; the ``-x`` side
+    is its mirror image in ``x``.
+
+    Attributes
+    ----------
+    name : str
+    size : (3,) float, metres
+        Full side lengths along the box's own axes.
+    center : (3,) float, metres
+        Box centre, base frame, hand fully open.
+    ry_deg : float, degrees
+        Rotation of the box about the base frame's ``y`` axis (a planar linkage bar leans
+        in the ``x z`` plane); its ``z`` axis is ``(sin, 0, cos)`` of the angle.
+    moves : bool
+        Moves with its finger (a distal link: shifted along ``x`` as the pad closes) or
+        stays with the palm (a proximal link on a fixed pivot).
+    """
+
+    name: str
+    size: tuple[float, float, float]
+    center: tuple[float, float, float]
+    ry_deg: float = 0.0
+    moves: bool = False
+
+    def transform(self, shift: float = 0.0, mirror: bool = False) -> np.ndarray:
+        """Base-from-box transform: ``(4, 4)``, the ``+x`` box moved ``shift`` metres
+        along ``-x`` (towards the centre), or its mirror image in ``x``."""
+        a = np.radians(self.ry_deg)
+        t = np.eye(4)
+        t[:3, :3] = [[np.cos(a), 0.0, np.sin(a)], [0.0, 1.0, 0.0],
+                     [-np.sin(a), 0.0, np.cos(a)]]
+        t[:3, 3] = (self.center[0] - shift, self.center[1], self.center[2])
+        if mirror:
+            m = np.diag([-1.0, 1.0, 1.0])
+            # M R M keeps a rotation about y (with the angle negated), M t mirrors x
+            t[:3, :3] = m @ t[:3, :3] @ m
+            t[0, 3] = -t[0, 3]
+        return t
+
+    def to_dict(self) -> dict[str, Any]:
+        """The link as a description file writes it."""
+        return {"name": self.name, "size": list(self.size), "center": list(self.center),
+                "ry_deg": self.ry_deg, "moves": self.moves}
+
+
+@dataclasses.dataclass(frozen=True)
+class MujocoModel:
+    """Where a gripper's MuJoCo model is and which of its elements close it.
+
+    Attributes
+    ----------
+    mjcf : str
+        The MJCF file: absolute, or a file name in ``meshgrasp/data/grippers``
+        (:func:`meshgrasp.gripper.description.data_dir`).
+    joints : (str, str)
+        The slide joints of the ``-x`` and ``+x`` fingers (positive = closing).
+    pads : (str, str)
+        The geoms of the two pads (``-x`` finger's, then ``+x`` finger's).
+    """
+
+    mjcf: str
+    joints: tuple[str, str] = ("slide_left", "slide_right")
+    pads: tuple[str, str] = ("finger_left", "finger_right")
+
+    def path(self) -> pathlib.Path:
+        """The MJCF file (a bare name is looked up in the bundled models)."""
+        p = pathlib.Path(self.mjcf)
+        if p.is_absolute():
+            return p
+        from meshgrasp.gripper.description import data_dir
+
+        return data_dir() / p
+
+    def to_dict(self) -> dict[str, Any]:
+        """The model as a description file writes it."""
+        return {"mjcf": self.mjcf, "joints": list(self.joints), "pads": list(self.pads)}
 
 
 @dataclasses.dataclass(frozen=True)
@@ -103,6 +188,19 @@ class ParallelJawGripper:
     tcp_offset : float, metres
         Distance along ``+z`` from the base frame's origin to the grasp centre (TCP),
         >= 0 (0: the base frame is the centred frame). Default 0.1034.
+    palm_gap : float, metres
+        Space along ``z`` between the finger bases and the palm's top, bridged by
+        ``links`` (a linkage hand's knuckles). Default 0.
+    links : tuple of Link
+        The open hand's other boxes (:class:`Link`). Default none.
+    name : str, optional
+        The hand's name (a preset's: ``"robotiq-2f85"``); recorded in files.
+    force_limit : float, optional, N
+        Grasp force per finger; physics uses it when no force limit is given. None: the
+        physics default (70 N, the Franka hand's).
+    mujoco : MujocoModel, optional
+        The hand's MuJoCo model; None: physics builds one from the boxes
+        (:func:`meshgrasp.gripper.mjcf.hand_mjcf`).
 
     Notes
     -----
@@ -128,6 +226,11 @@ class ParallelJawGripper:
     palm_width: float = 0.0633
     palm_depth: float = 0.0919
     tcp_offset: float = 0.1034
+    palm_gap: float = 0.0
+    links: tuple[Link, ...] = ()
+    name: str | None = None
+    force_limit: float | None = None
+    mujoco: MujocoModel | None = None
     _meshes: _MeshGeometry | None = dataclasses.field(default=None, repr=False)
 
     def __post_init__(self) -> None:
@@ -141,6 +244,20 @@ class ParallelJawGripper:
         if self.contact_depth > self.finger_length:
             raise ValueError(f"contact_depth must be <= finger_length, got contact_depth="
                              f"{self.contact_depth} and finger_length={self.finger_length}")
+        object.__setattr__(self, "palm_gap", check_positive("palm_gap", self.palm_gap,
+                                                            unit="metres", allow_zero=True))
+        links = tuple(self.links)
+        if not all(isinstance(link, Link) for link in links):
+            raise ValueError("links must be Link boxes (meshgrasp.gripper.Link)")
+        if links and self._meshes is not None:
+            raise ValueError("links are boxes of a box gripper; a mesh gripper's meshes "
+                             "hold its whole hand")
+        object.__setattr__(self, "links", links)
+        if self.force_limit is not None:
+            object.__setattr__(self, "force_limit",
+                               check_positive("force_limit", self.force_limit, unit="N"))
+        if self.mujoco is not None and not isinstance(self.mujoco, MujocoModel):
+            raise ValueError(f"mujoco must be a MujocoModel, got {type(self.mujoco).__name__}")
 
     @property
     def has_meshes(self) -> bool:
@@ -176,6 +293,18 @@ class ParallelJawGripper:
             return self._mesh_boxes(w)
         return self._box_geometry(w)
 
+    def _link_geometry(self, w: float) -> tuple[np.ndarray, np.ndarray]:
+        """The links' boxes at opening ``w``: ``(2k, 3)`` extents and ``(2k, 4, 4)``
+        transforms, each link's ``-x`` copy, then its ``+x`` one."""
+        extents, transforms = [], []
+        shift = (self.max_width - w) / 2
+        for link in self.links:
+            s = shift if link.moves else 0.0
+            extents += [link.size, link.size]
+            transforms += [link.transform(s, mirror=True), link.transform(s)]
+        return np.asarray(extents, dtype=np.float64).reshape(-1, 3), \
+            np.asarray(transforms, dtype=np.float64).reshape(-1, 4, 4)
+
     def _box_geometry(self, w: float) -> tuple[np.ndarray, np.ndarray]:
         """:meth:`boxes` of the default box geometry at a validated opening ``w``."""
         t, fl = self.finger_thickness, self.finger_length
@@ -185,9 +314,15 @@ class ParallelJawGripper:
         extents = np.array([[t, self.finger_width, fl],
                             [t, self.finger_width, fl],
                             [self.palm_length, self.palm_width, self.palm_depth]])
+        palm_z = (base_z - self.palm_depth / 2 if self.palm_gap == 0.0
+                  else base_z - self.palm_gap - self.palm_depth / 2)
         transforms = np.stack([_translation(-(w / 2 + t / 2), 0.0, finger_z),
                                _translation(+(w / 2 + t / 2), 0.0, finger_z),
-                               _translation(0.0, 0.0, base_z - self.palm_depth / 2)])
+                               _translation(0.0, 0.0, palm_z)])
+        if self.links:
+            link_extents, link_transforms = self._link_geometry(w)
+            extents = np.concatenate([extents, link_extents])
+            transforms = np.concatenate([transforms, link_transforms])
         return extents, transforms
 
     def parts(self, width: float | None = None) -> list[trimesh.Trimesh]:
@@ -294,6 +429,18 @@ class ParallelJawGripper:
         """A JSON-able description (``type``, the sizes, and the meshes when present)."""
         d: dict[str, Any] = {"type": "parallel_jaw"}
         d.update({name: getattr(self, name) for name in _BOX_FIELDS})
+        # The fields a description adds, only where set: the default hand's dict (and
+        # every file written before descriptions) stays as it was.
+        if self.palm_gap:
+            d["palm_gap"] = self.palm_gap
+        if self.links:
+            d["links"] = [link.to_dict() for link in self.links]
+        if self.name is not None:
+            d["name"] = self.name
+        if self.force_limit is not None:
+            d["force_limit"] = self.force_limit
+        if self.mujoco is not None:
+            d["mujoco"] = self.mujoco.to_dict()
         if self._meshes is not None:
             g = self._meshes
             d["finger_mesh"] = {"vertices": [list(v) for v in g.finger_vertices],
@@ -314,9 +461,18 @@ class ParallelJawGripper:
             raise ValueError(f"type must be 'parallel_jaw', got {kind!r}")
         finger = d.pop("finger_mesh", None)
         palm = d.pop("palm_mesh", None)
-        unknown = set(d) - set(_BOX_FIELDS)
+        unknown = set(d) - set(_BOX_FIELDS) - set(_DESCRIPTION_FIELDS)
         if unknown:
-            raise ValueError(_unknown_keys_message(sorted(unknown), _BOX_FIELDS))
+            raise ValueError(_unknown_keys_message(sorted(unknown),
+                                                   _BOX_FIELDS + _DESCRIPTION_FIELDS))
+        if "links" in d:
+            from meshgrasp.gripper.description import parse_links
+
+            d["links"] = parse_links("links", d["links"])
+        if d.get("mujoco") is not None:
+            from meshgrasp.gripper.description import parse_mujoco
+
+            d["mujoco"] = parse_mujoco("mujoco", d["mujoco"], None)
         if finger is None:
             if palm is not None:
                 raise ValueError("palm_mesh given without finger_mesh")
@@ -393,22 +549,17 @@ def _mesh_arrays(name: str, mesh: Any) -> tuple[np.ndarray, np.ndarray]:
     return v, f
 
 
-#: Named presets for the CLI's ``--gripper`` option.
-PRESETS: dict[str, dict[str, Any]] = {
-    "panda": {},  # the defaults (Franka Emika Panda hand, see the module docstring)
-    # Robotiq 2F-85 datasheet: 85 mm stroke; pads ~22 mm wide. TCP: GraspGen's
-    # robotiq_2f_85.yaml puts the pad contact points 0.1303 m along +z from the base.
-    "robotiq-2f85": {
-        "max_width": 0.085, "finger_length": 0.04, "finger_width": 0.022,
-        "finger_thickness": 0.012, "contact_depth": 0.015, "palm_length": 0.15,
-        "palm_width": 0.07, "palm_depth": 0.08, "tcp_offset": 0.1303},
-}
+#: Named presets for the CLI's ``--gripper`` option: name -> description file in
+#: ``meshgrasp/data/grippers`` (:mod:`meshgrasp.gripper.description`, ``docs/grippers.md``).
+PRESETS: dict[str, str] = dict(PRESET_FILES)
 
 
 def gripper_from_spec(spec: str | dict[str, Any] | None) -> ParallelJawGripper:
     """A gripper from a preset name, a JSON string, a JSON file path, or a dict.
 
-    ``None`` gives the default (``"panda"``).
+    The JSON is a gripper description (a ``format`` key: ``docs/grippers.md``) or the
+    flat fields of :meth:`ParallelJawGripper.to_dict`. ``None`` gives the default
+    :class:`ParallelJawGripper` (the ``"panda"`` preset's hand, without its name).
 
     Examples
     --------
@@ -417,16 +568,18 @@ def gripper_from_spec(spec: str | dict[str, Any] | None) -> ParallelJawGripper:
     0.085
     >>> gripper_from_spec('{"max_width": 0.06}').max_width
     0.06
-    >>> gripper_from_spec(None) == gripper_from_spec("panda")
+    >>> from meshgrasp.gripper.description import same_geometry
+    >>> same_geometry(gripper_from_spec(None), gripper_from_spec("panda"))
     True
     """
     if spec is None:
         return ParallelJawGripper()
     if isinstance(spec, dict):
-        return ParallelJawGripper.from_dict(spec)
+        return _from_json_object(spec, None)
     text = str(spec).strip()
     if text in PRESETS:
-        return ParallelJawGripper(**PRESETS[text])
+        return preset(text)
+    folder = None
     if not text.startswith("{"):
         path = pathlib.Path(text)
         if not path.is_file():
@@ -441,6 +594,7 @@ def gripper_from_spec(spec: str | dict[str, Any] | None) -> ParallelJawGripper:
                              f"give a preset ({', '.join(PRESETS)}), a JSON object or a JSON "
                              "file") from None
         where = f"the file {path}"
+        folder = path.resolve().parent
     else:
         where = "the JSON object"
     try:
@@ -450,5 +604,14 @@ def gripper_from_spec(spec: str | dict[str, Any] | None) -> ParallelJawGripper:
     if not isinstance(d, dict):
         raise ValueError(f"gripper: {where} must hold a JSON object of gripper dimensions, "
                          f"got {type(d).__name__}")
+    return _from_json_object(d, folder, where)
+
+
+def _from_json_object(d: dict[str, Any], folder: pathlib.Path | None,
+                      where: str = "the JSON object") -> ParallelJawGripper:
+    """A description (it names its ``format``) or :meth:`ParallelJawGripper.to_dict`'s
+    flat fields."""
+    if "format" in d:
+        return load_description(d, base=folder, where=f"gripper: {where}")
     return ParallelJawGripper.from_dict(d)
 

@@ -35,6 +35,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from meshgrasp._checks import check_positive
+from meshgrasp.gripper.mjcf import read_hand
 
 if TYPE_CHECKING:  # pragma: no cover
     import trimesh
@@ -260,27 +261,24 @@ def scene_xml(obj: GraspObject, gripper: ParallelJawGripper, *, friction: float,
         ET.SubElement(body, "geom", name=f"object_part{i}", type="mesh", mesh=f"part{i}",
                       contype="1", conaffinity="2", condim="4", friction=fr)
     ET.SubElement(world, "body", name="target", mocap="true")
-    hand = ET.SubElement(world, "body", name="hand")
-    ET.SubElement(hand, "freejoint", name="hand_free")
-    ET.SubElement(hand, "inertial", pos="0 0 0", mass=f"{HAND_MASS:.9g}",
-                  diaginertia="0.003 0.003 0.003")
-    extents, transforms = gripper.boxes(gripper.max_width)
-    ET.SubElement(hand, "geom", name="palm", type="box", size=_fmt(extents[2] / 2),
-                  pos=_fmt(transforms[2][:3, 3]), contype="2", conaffinity="1", condim="4",
-                  friction=fr)
+    # The hand: the gripper's own MJCF, else one written from its boxes (the same for a
+    # box gripper: meshgrasp.gripper.mjcf), with the scene's free joint, finger drives and
+    # contact attributes.
+    model = read_hand(gripper, hand_mass=HAND_MASS, finger_mass=FINGER_MASS)
+    asset.extend(model.assets)
+    world.append(model.hand)
+    model.hand.insert(0, ET.Element("freejoint", name="hand_free"))
+    for geom in model.geoms:
+        for key, value in (("contype", "2"), ("conaffinity", "1"), ("condim", "4"),
+                           ("friction", fr)):
+            geom.set(key, value)
     stroke = (gripper.max_width - gripper.min_width) / 2
     damping = force_limit / CLOSING_SPEED
-    for k, (name, axis) in enumerate((("left", "1 0 0"), ("right", "-1 0 0"))):
-        finger = ET.SubElement(hand, "body", name=f"finger_{name}",
-                               pos=_fmt(transforms[k][:3, 3]))
-        ET.SubElement(finger, "joint", name=f"slide_{name}", type="slide", axis=axis,
-                      range=f"0 {stroke:.9g}", limited="true", damping=f"{damping:.9g}",
-                      armature=f"{FINGER_ARMATURE:.9g}")
-        ET.SubElement(finger, "inertial", pos="0 0 0", mass=f"{FINGER_MASS:.9g}",
-                      diaginertia="1e-5 1e-5 1e-5")
-        ET.SubElement(finger, "geom", name=f"finger_{name}", type="box",
-                      size=_fmt(extents[k] / 2), contype="2", conaffinity="1", condim="4",
-                      friction=fr)
+    for joint in model.joints:
+        for key, value in (("range", f"0 {stroke:.9g}"), ("limited", "true"),
+                           ("damping", f"{damping:.9g}"),
+                           ("armature", f"{FINGER_ARMATURE:.9g}")):
+            joint.set(key, value)
     equality = ET.SubElement(root, "equality")
     ET.SubElement(equality, "weld", body1="target", body2="hand", solref="0.01 1")
     ET.SubElement(equality, "joint", joint1="slide_left", joint2="slide_right",

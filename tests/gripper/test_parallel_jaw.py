@@ -197,8 +197,10 @@ def coll_in(mesh: trimesh.Trimesh, g: ParallelJawGripper, pose: np.ndarray) -> b
 
 def test_gripper_from_spec_accepts_presets_json_and_files(tmp_path):
     assert gripper_from_spec(None) == ParallelJawGripper()
-    assert gripper_from_spec("panda") == ParallelJawGripper()
-    assert gripper_from_spec("robotiq-2f85").max_width == PRESETS["robotiq-2f85"]["max_width"]
+    panda = gripper_from_spec("panda")  # the default hand, with its name and MuJoCo model
+    assert panda.boxes()[0].tolist() == ParallelJawGripper().boxes()[0].tolist()
+    assert panda.name == "panda" and set(PRESETS) == {"panda", "robotiq-2f85", "robotiq-2f140"}
+    assert gripper_from_spec("robotiq-2f85").max_width == 0.085
     assert gripper_from_spec('{"max_width": 0.05}').max_width == 0.05
     path = tmp_path / "g.json"
     path.write_text(json.dumps(ParallelJawGripper(max_width=0.07).to_dict()))
