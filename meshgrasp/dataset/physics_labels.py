@@ -252,8 +252,8 @@ def label_grasp_file(path: str | os.PathLike, *, protocol: str = "shake",
         friction = float(info.get("friction", 0.5))
     options = physics_decompose_options(stored)
     params = label_params(protocol=protocol, seed=seed, key=key, friction=friction,
-                          mass=mass, force_limit=force_limit, hull=hull,
-                          decompose_options=options, trials=trials, also=also)
+                          mass=mass, force_limit=physics.gripper_force(gripper, force_limit),
+                          hull=hull, decompose_options=options, trials=trials, also=also)
     existing = read_physics_labels(path)
     if existing is not None and existing[1] == json.loads(json_dumps(params)) and not overwrite:
         return {"status": "skipped", "num_grasps": len(grasps),
@@ -404,8 +404,8 @@ def simulate_and_label(path: str | os.PathLike, obj: Any, gripper: Any, grasps: 
     :func:`physics_decompose_options` of the generation parameters); returns the number
     held."""
     params = label_params(protocol=protocol, seed=seed, key=key, friction=friction,
-                          hull=hull, decompose_options=decompose_options, trials=trials,
-                          also=also)
+                          hull=hull, force_limit=physics.gripper_force(gripper, None),
+                          decompose_options=decompose_options, trials=trials, also=also)
     results = simulate_trials(obj, gripper, grasps, trials=trials, also=also,
                               protocol=protocol,
                               friction=friction, mass=params["mass"],

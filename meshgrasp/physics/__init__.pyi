@@ -10,6 +10,7 @@ from meshgrasp.physics.protocols import MAX_TRIALS as MAX_TRIALS
 from meshgrasp.physics.protocols import PROTOCOLS as PROTOCOLS
 from meshgrasp.physics.protocols import Protocol as Protocol
 from meshgrasp.physics.protocols import Segment as Segment
+from meshgrasp.physics.protocols import acronym as acronym
 from meshgrasp.physics.protocols import make_protocol as make_protocol
 from meshgrasp.physics.protocols import shake as shake
 from meshgrasp.physics.protocols import six_directions as six_directions

@@ -33,6 +33,23 @@ Protocols
     applied to the object along each of +-x, +-y, +-z of the object frame in turn, each
     trial starting again from the closed grasp; 0.5 s each (DexGraspBench waits 2 s: a
     held object settles within 0.2 s). Thresholds DexGraspBench's: 5 cm, 15 deg.
+``acronym``
+    ACRONYM's FleX evaluation as its paper describes it (Eppner, Mousavian, Fox, ICRA
+    2021, Sec. III-B), each choice from there except the numbers it does not give: the
+    gripper floats free of any arm and is moved as a position-controlled body; the
+    fingers close at a limited speed until they press with the force limit or close fully
+    (the scene's closing, :mod:`meshgrasp.physics.scene`); no gravity and no lift (a
+    free-floating object is shaken instead); the shake is a motion up and down along the
+    approach direction, then a rotation about an axis parallel to the fingers' prismatic
+    joints (the hand's ``x``, through the grasp centre); success is the object still in
+    contact with both fingers at the end, with no drift or rotation threshold. Its mass
+    and friction are the object's own where the caller has them (ACRONYM's files store
+    ``object/mass`` at ``object/density`` 150 kg/m^3 and ``object/friction`` 1.0:
+    ``benchmarks/physics_flex.py`` and ``meshgrasp simulate`` on those files pass them).
+    Our numbers (ACRONYM publishes none): amplitudes of 1 cm along the approach and 0.25
+    rad about the closing axis, each two smooth cycles in 0.5 s (4 Hz under a ``sin^2``
+    envelope: peaks 8.7 mm and 0.22 rad, 6.6 m/s^2 and 166 rad/s^2), then 0.1 s still;
+    1.1 s after closing.
 """
 
 from __future__ import annotations
@@ -41,10 +58,10 @@ import dataclasses
 
 import numpy as np
 
-__all__ = ["MAX_TRIALS", "PROTOCOLS", "Protocol", "Segment", "make_protocol", "shake",
-           "six_directions", "tug"]
+__all__ = ["MAX_TRIALS", "PROTOCOLS", "Protocol", "Segment", "acronym", "make_protocol",
+           "shake", "six_directions", "tug"]
 
-PROTOCOLS = ("shake", "tug", "six-directions")
+PROTOCOLS = ("shake", "tug", "six-directions", "acronym")
 #: Most trials per grasp (``simulate --trials``, ``generate --physics-trials``): each is a
 #: full simulation of every grasp.
 MAX_TRIALS = 100
@@ -163,6 +180,20 @@ def six_directions(dt: float, k: float = 1.0) -> Protocol:
                     max_rotation=np.radians(15))
 
 
+def acronym(dt: float) -> Protocol:
+    """ACRONYM's shake of a floating object, held if both fingers touch it at the end
+    (see the module docstring)."""
+    t = _steps(0.5, dt)
+    wave = _shake_wave(t, 0.5, 2)
+    n = len(t)
+    zero = np.zeros((n, 3))
+    parts = [(np.outer(0.01 * wave, [0.0, 0.0, 1.0]), zero, zero),  # along the approach
+             (zero, np.outer(0.25 * wave, [1.0, 0.0, 0.0]), zero)]  # about the closing axis
+    parts.append(_still(len(_steps(0.1, dt)), np.zeros(3), np.zeros(3)))
+    return Protocol("acronym", (_stack(parts, hand_frame=True),), max_drift=np.inf,
+                    max_rotation=np.inf)
+
+
 def make_protocol(name: str, dt: float) -> Protocol:
     """The protocol called ``name`` sampled at time step ``dt`` (seconds).
 
@@ -181,4 +212,6 @@ def make_protocol(name: str, dt: float) -> Protocol:
         return tug(dt)
     if name == "six-directions":
         return six_directions(dt)
+    if name == "acronym":
+        return acronym(dt)
     raise ValueError(f"protocol must be one of {PROTOCOLS}, got {name!r}")

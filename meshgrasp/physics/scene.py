@@ -6,7 +6,8 @@ reuses the compiled model (:mod:`meshgrasp.physics.simulate` resets it per grasp
 
 Bodies (world frame = the object's frame at the start of a trial)
 -----------------------------------------------------------------
-- ``object``: a free body whose geoms are the object's convex parts
+- ``object``: a free body, its frame at the object's centre of mass (axes those of the
+  object's frame), whose geoms are the object's convex parts
   (:attr:`meshgrasp.GraspObject.parts` of :func:`meshgrasp.physics.simulate.simulation_object`'s
   object: CoACD parts of a non-convex mesh, the mesh itself when convex); its mass is the
   given ``mass`` and its inertia the mesh's (of the watertight surface, else of the union of
@@ -245,16 +246,20 @@ def scene_xml(obj: GraspObject, gripper: ParallelJawGripper, *, friction: float,
     default.set("solref", _fmt(CONTACT_SOLREF))
     default.set("solimp", _fmt(CONTACT_SOLIMP))
     asset = ET.SubElement(root, "asset")
+    # The object's body frame sits at its centre of mass (the parts shifted by -com): a
+    # free body whose frame lies far from its mass (a mesh modelled metres from its
+    # origin, as ACRONYM's table is, 3 m) turns about that far origin numerically, and the
+    # first contact threw such an object away (issue 23: 857 of the table's 2,000 grasps).
     for i, part in enumerate(parts):
-        ET.SubElement(asset, "mesh", name=f"part{i}", vertex=_fmt(part.vertices),
+        ET.SubElement(asset, "mesh", name=f"part{i}", vertex=_fmt(part.vertices - com),
                       face=" ".join(str(int(v)) for v in np.ravel(part.faces)))
     fr = f"{friction:.9g} {options.torsional_friction:.9g} 0"
     world = ET.SubElement(root, "worldbody")
     # contype/conaffinity: object 1/2, gripper 2/1 -> only object-gripper pairs collide.
-    body = ET.SubElement(world, "body", name="object")
+    body = ET.SubElement(world, "body", name="object", pos=_fmt(com))
     ET.SubElement(body, "freejoint", name="object_free")
     ixx, iyy, izz = np.diag(inertia)
-    ET.SubElement(body, "inertial", pos=_fmt(com), mass=f"{mass:.9g}",
+    ET.SubElement(body, "inertial", pos="0 0 0", mass=f"{mass:.9g}",
                   fullinertia=_fmt([ixx, iyy, izz, inertia[0, 1], inertia[0, 2],
                                     inertia[1, 2]]))
     for i in range(len(parts)):

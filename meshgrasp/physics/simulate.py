@@ -191,7 +191,7 @@ class _Trial:
     def _place(self, hand: np.ndarray) -> None:
         m, d, s = self.model, self.data, self.scene
         self.mj.mj_resetData(m, d)
-        d.qpos[s.object_qpos:s.object_qpos + 7] = (0, 0, 0, 1, 0, 0, 0)
+        d.qpos[s.object_qpos:s.object_qpos + 7] = (*s.center_of_mass, 1, 0, 0, 0)
         q = quat_wxyz(hand[:3, :3])
         d.qpos[s.hand_qpos:s.hand_qpos + 3] = hand[:3, 3]
         d.qpos[s.hand_qpos + 3:s.hand_qpos + 7] = q
@@ -232,7 +232,10 @@ class _Trial:
             return
         d, s = self.data, self.scene
         trajectory.times.append(float(d.time))
-        trajectory.object_poses.append(self._pose(s.object_body))
+        # The body's frame is at the centre of mass: back to the object's own frame.
+        pose = self._pose(s.object_body)
+        pose[:3, 3] -= pose[:3, :3] @ s.center_of_mass
+        trajectory.object_poses.append(pose)
         trajectory.hand_poses.append(self._pose(s.hand_body))
         q = d.qpos[s.finger_qpos]
         trajectory.opening.append(float(s.open_width - q.sum()))
@@ -359,7 +362,7 @@ def _check_inputs(obj: Any, gripper: Any, grasps: Any, protocol: str, friction: 
 def simulate_grasps(obj: GraspObject, gripper: ParallelJawGripper,
                     grasps: Grasps | np.ndarray, *, protocol: str = "shake",
                     friction: float = 0.5, mass: float = MASS,
-                    force_limit: float = FORCE_LIMIT,
+                    force_limit: float | None = None,
                     pose_noise: tuple[float, float] = POSE_NOISE,
                     rng: int | np.random.Generator | None = None,
                     options: SimOptions | None = None,
@@ -378,14 +381,15 @@ def simulate_grasps(obj: GraspObject, gripper: ParallelJawGripper,
         bounding boxes).
     grasps : Grasps or (n, 4, 4) float64
         Grasp poses, object-from-gripper (the frame of ``Grasps.poses``).
-    protocol : {"shake", "tug", "six-directions"}
+    protocol : {"shake", "tug", "six-directions", "acronym"}
         What happens after closing (:mod:`meshgrasp.physics.protocols`).
     friction : float
         Coulomb friction coefficient between the fingers (and palm) and the object, > 0.
     mass : float, kg
         The object's mass; its inertia is the mesh's at the density that gives it.
-    force_limit : float, N
-        Squeezing force of each finger (default 70 N, the Franka hand's continuous force).
+    force_limit : float, N, optional
+        Squeezing force of each finger; default the gripper's ``force_limit`` (its
+        description's), else 70 N, the Franka hand's continuous force.
     pose_noise : (float, float)
         Standard deviations of the per-axis translation (metres) and rotation (radians)
         added to each pose, drawn from ``rng``.
@@ -438,6 +442,7 @@ def simulate_grasps(obj: GraspObject, gripper: ParallelJawGripper,
     >>> result.held, result.protocol
     (array([ True]), 'shake')
     """
+    force_limit = gripper_force(gripper, force_limit)
     return _simulate_grasps(obj, gripper, grasps, protocol=protocol, friction=friction,
                             mass=mass, force_limit=force_limit, pose_noise=pose_noise,
                             rng=rng, options=options, progress=progress,
@@ -611,9 +616,18 @@ def make_trial(obj: GraspObject, gripper: ParallelJawGripper, *, protocol: str,
                   close_time)
 
 
+def gripper_force(gripper: Any, force_limit: float | None) -> float:
+    """The squeezing force of a trial, N: ``force_limit`` when given, else the gripper's
+    own (its description's ``force_limit``), else :data:`FORCE_LIMIT`."""
+    if force_limit is not None:
+        return force_limit
+    own = getattr(gripper, "force_limit", None)
+    return FORCE_LIMIT if own is None else float(own)
+
+
 def replay_grasp(obj: GraspObject, gripper: ParallelJawGripper, pose: np.ndarray, *,
                  protocol: str = "shake", friction: float = 0.5, mass: float = MASS,
-                 force_limit: float = FORCE_LIMIT,
+                 force_limit: float | None = None,
                  options: SimOptions | None = None, decompose: bool = True,
                  decompose_options: dict[str, Any] | None = None,
                  cache_dir: Any = None) -> tuple[PhysicsResults, Trajectory]:
@@ -624,6 +638,7 @@ def replay_grasp(obj: GraspObject, gripper: ParallelJawGripper, pose: np.ndarray
     (a frame every ``CHECK_INTERVAL`` seconds), e.g. for
     :func:`meshgrasp.viz.physics_replay.log_trial`.
     """
+    force_limit = gripper_force(gripper, force_limit)
     poses, _, options = _check_inputs(obj, gripper, pose, protocol, friction, mass,
                                       force_limit, (0.0, 0.0), options)
     if len(poses) != 1:

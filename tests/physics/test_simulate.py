@@ -130,6 +130,61 @@ def test_replay_records_the_object_in_the_hand(box):
     assert obj[-1, 2, 3] == pytest.approx(0.05, abs=0.005)  # and the box with it
 
 
+@pytest.fixture(scope="module")
+def far_box():
+    """The 4 x 6 x 10 cm box modelled 3 m from its mesh origin (as ACRONYM's table is)."""
+    mesh = trimesh.creation.box(extents=(0.04, 0.06, 0.1)).apply_translation(FAR)
+    return load_object(mesh)
+
+
+FAR = np.array([3.0, 1.2, 0.0])
+
+
+@pytest.mark.parametrize("protocol", PROTOCOLS)
+def test_object_modelled_far_from_its_origin_is_held_as_at_its_origin(box, far_box,
+                                                                      protocol):
+    # a body turning about an origin 3 m from its mass threw the box away under shake
+    # (drift 1 m, no finger touching at the end) before the body frame sat at the mass
+    near = simulate_grasps(box, GRIPPER, _top_down(z=0.03), protocol=protocol, friction=1.0,
+                           rng=0)
+    far = simulate_grasps(far_box, GRIPPER, _top_down(*(FAR + [0.0, 0.0, 0.03])),
+                          protocol=protocol, friction=1.0, rng=0)
+    assert far.held.tolist() == near.held.tolist() == [True]
+    assert far.drift[0] == pytest.approx(near.drift[0], abs=5e-4)
+    assert far.rotation[0] == pytest.approx(near.rotation[0], abs=np.radians(0.5))
+
+
+def test_replay_of_an_object_far_from_its_origin_records_the_object_frame(far_box):
+    _, trajectory = replay_grasp(far_box, GRIPPER, _top_down(*(FAR + [0.0, 0.0, 0.03])))
+    obj = np.asarray(trajectory.object_poses)
+    np.testing.assert_allclose(obj[0], np.eye(4), atol=1e-9)  # the world is its frame
+    assert obj[-1, 2, 3] == pytest.approx(0.05, abs=0.005)  # lifted 5 cm with the hand
+    np.testing.assert_allclose(obj[-1, :2, 3], 0.0, atol=0.005)
+
+
+def test_acronym_protocol_shakes_along_the_approach_then_about_the_closing_axis():
+    pr = make_protocol("acronym", 0.004)
+    (seg,) = pr.segments
+    assert seg.hand_frame and not seg.load.any()  # no gravity, no load
+    moving = np.abs(seg.translation).max(axis=0)
+    # amplitudes 1 cm and 0.25 rad under a smooth envelope: peaks of 0.87 of them
+    assert moving[:2].tolist() == [0.0, 0.0] and moving[2] == pytest.approx(0.0087, rel=0.02)
+    turning = np.abs(seg.rotation).max(axis=0)
+    assert turning[1:].tolist() == [0.0, 0.0] and turning[0] == pytest.approx(0.217, rel=0.02)
+    # the translation ends before the rotation starts, then the hand rests
+    last_move = np.flatnonzero(np.abs(seg.translation[:, 2]) > 1e-9).max()
+    first_turn = np.flatnonzero(np.abs(seg.rotation[:, 0]) > 1e-9).min()
+    assert last_move < first_turn
+    assert not seg.rotation[-25:].any() and not seg.translation[-25:].any()
+    # held means both fingers still touch: no drift or rotation threshold
+    assert pr.max_drift == np.inf and pr.max_rotation == np.inf
+
+
+def test_acronym_protocol_fails_a_grasp_whose_fingers_miss(box):
+    r = simulate_grasps(box, GRIPPER, _top_down(x=0.3, z=0.03), protocol="acronym", rng=0)
+    assert r.held.tolist() == [False] and r.contacts.tolist() == [[0, 0]]
+
+
 def test_mass_properties_of_a_box_match_the_formula(box):
     com, inertia = mass_properties(box, 0.6)
     np.testing.assert_allclose(com, 0.0, atol=1e-12)
