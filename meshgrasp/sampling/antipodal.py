@@ -56,6 +56,7 @@ from meshgrasp.sampling.negatives import check_fraction, sample_negative_grasps
 if TYPE_CHECKING:  # pragma: no cover
 
     from meshgrasp.gripper.parallel_jaw import ParallelJawGripper
+    from meshgrasp.mesh.collision import GripperBody, ObjectCollision
     from meshgrasp.mesh.objects import GraspObject
 
 __all__ = ["PATCH_RADIUS_FRACTION", "SamplingStats", "check_antipodal_sizes",
@@ -80,9 +81,9 @@ class SamplingStats:
     antipodal_pairs : int
         Contact pairs whose width fits the opening and whose axis lies in both cones.
     candidates : int
-        Gripper poses tried (``approach_angles`` per antipodal pair): "candidates tried".
+        Gripper poses made (``approach_angles`` per antipodal pair): "candidates tried".
     collision_free : int
-        Poses where the fully open gripper does not touch the object.
+        Checked poses where the fully open gripper does not touch the object.
     scored_pairs : int
         Contact pairs scored (wrench matrix, closure, epsilon): each pair is scored once
         for all its collision-free approach angles.
@@ -101,6 +102,11 @@ class SamplingStats:
         engine).
     negatives : int
         Returned grasps drawn by the negatives' source (``negatives=``; 0 without it).
+    collision_checked : int
+        Poses checked for collision. Poses are checked in order, a block at a time, only
+        until a round has the free poses it still needs (:func:`_collision_free`): the
+        grasps kept are the first free poses in order either way, so the unchecked rest
+        changes nothing but this count and ``collision_free``.
     """
 
     surface_samples: int
@@ -115,6 +121,7 @@ class SamplingStats:
     seconds: dict[str, float]
     ray_engine: str
     negatives: int = 0
+    collision_checked: int = 0
 
     def to_dict(self) -> dict[str, Any]:
         """A JSON-able copy."""
@@ -207,6 +214,50 @@ def _approach_poses(pairs: _Pairs, approach_angles: int, tcp_offset: float) -> n
     angles = (pairs.roll[:, None]
               + (2.0 * math.pi / approach_angles) * np.arange(approach_angles)[None, :])
     return _poses(pairs.p1, pairs.p2, angles, tcp_offset).reshape(-1, 4, 4)
+
+
+#: Check every candidate's collision in one call, as before lazy checking (the "before"
+#: path of ``benchmarks/throughput.py``; same grasps, more fcl calls). Not an option.
+_CHECK_ALL = False
+
+#: Fewest poses checked per collision block (per-call overhead: the AABB tests and the
+#: ray-parity test of ``solid="contains"`` run once per block).
+_MIN_BLOCK = 64
+
+
+def _collision_free(collision: ObjectCollision, body: GripperBody, poses: np.ndarray,
+                    need: int) -> tuple[np.ndarray, int]:
+    """Which of ``poses (n, 4, 4)`` are collision-free, checked in order until ``need``
+    free poses are known.
+
+    The sampler keeps the first ``need`` free poses in order (:func:`_scored_grasps`), so
+    the poses after them need no check: blocks are checked in order, each sized from the
+    free fraction seen so far, until ``need`` free poses are found or every pose is
+    checked. Poses left unchecked are returned as not free; the kept grasps are the same
+    as with every pose checked (``_CHECK_ALL``; tested).
+
+    Returns
+    -------
+    free : (n,) bool
+        True for checked, collision-free poses.
+    checked : int
+        Poses checked (a prefix of ``poses``).
+    """
+    n = len(poses)
+    if _CHECK_ALL or n == 0:
+        return ~np.asarray(collision.in_collision(body, poses), dtype=bool), n
+    free = np.zeros(n, dtype=bool)
+    checked = found = 0
+    while checked < n and found < need:
+        # free fraction so far, with one free and one colliding pose assumed (a prior)
+        rate = (found + 1) / (checked + 2)
+        block = max(_MIN_BLOCK, math.ceil(1.25 * (need - found) / rate))
+        end = min(n, checked + block)
+        free[checked:end] = ~np.asarray(collision.in_collision(body, poses[checked:end]),
+                                        dtype=bool)
+        found += int(free[checked:end].sum())
+        checked = end
+    return free, checked
 
 
 def _scored_grasps(obj: GraspObject, pairs: _Pairs, poses: np.ndarray, free: np.ndarray,
@@ -424,7 +475,8 @@ def sample_antipodal_grasps(obj: GraspObject, gripper: ParallelJawGripper, count
     offset = _RAY_OFFSET * float(obj.characteristic_length)
     body = gripper.body()
     timer = _StageTimer(("sample", "rays", "pairs", "collision", "scoring"))
-    n_samples = n_pairs = n_candidates = n_free = n_closure = n_scored = rounds = 0
+    n_samples = n_pairs = n_candidates = n_free = n_checked = n_closure = n_scored = 0
+    rounds = 0
     kept: list[Grasps] = []
     found = 0
     antipodal = count - num_negatives  # the rest come from the negatives' source below
@@ -445,8 +497,9 @@ def sample_antipodal_grasps(obj: GraspObject, gripper: ParallelJawGripper, count
         n_pairs += len(pairs.width)
         n_candidates += len(poses)
         with timer("collision"):
-            free = ~np.asarray(obj.collision.in_collision(body, poses), dtype=bool)
+            free, checked = _collision_free(obj.collision, body, poses, antipodal - found)
         n_free += int(free.sum())
+        n_checked += checked
         with timer("scoring"):
             grasps, scored = _scored_grasps(obj, pairs, poses, free, antipodal - found,
                                             approach_angles=approach_angles, friction=mu,
@@ -476,5 +529,6 @@ def sample_antipodal_grasps(obj: GraspObject, gripper: ParallelJawGripper, count
                           force_closure=n_closure,
                           returned=len(result), rounds=rounds, seconds=seconds,
                           ray_engine=engine,
-                          negatives=len(negative) if num_negatives else 0)
+                          negatives=len(negative) if num_negatives else 0,
+                          collision_checked=n_checked)
     return result, stats
