@@ -170,6 +170,7 @@ def _read_acronym(path: pathlib.Path) -> dict[str, Any]:
     with _open_h5(path) as f:
         kind = f["gripper/type"][()] if "gripper/type" in f else b"panda"
         friction = float(f["object/friction"][()]) if "object/friction" in f else None
+        mass = float(f["object/mass"][()]) if "object/mass" in f else None
     kind = kind.decode() if isinstance(kind, bytes) else str(kind)
     if pose_file.gripper:
         gripper = ParallelJawGripper.from_dict(pose_file.gripper)
@@ -181,7 +182,7 @@ def _read_acronym(path: pathlib.Path) -> dict[str, Any]:
                              f"knows ({exc})") from None
     return {"poses": pose_file.poses, "file": pose_file.object_file or "",
             "scale": 1.0 if pose_file.object_scale is None else pose_file.object_scale,
-            "friction": friction, "gripper": gripper}
+            "friction": friction, "mass": mass, "gripper": gripper}
 
 
 def label_grasp_file(path: str | os.PathLike, *, protocol: str = "shake",
@@ -238,6 +239,8 @@ def label_grasp_file(path: str | os.PathLike, *, protocol: str = "shake",
                                 "name": None}
         if acronym["friction"] is not None:
             info["friction"] = acronym["friction"]
+        if mass is None and acronym["mass"] is not None:
+            mass = acronym["mass"]  # the file's own object/mass (ACRONYM: 150 kg/m^3)
         stored: dict[str, Any] = {}
         gripper = acronym["gripper"]
     else:

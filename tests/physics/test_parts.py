@@ -310,6 +310,7 @@ def test_simulate_labels_an_acronym_file_beside_its_flex_labels(tmp_path, capsys
     results, params = read_physics_labels(path)
     assert results.held.all()  # a box squeezed across its faces with friction 1
     assert params["friction"] == 1.0 and params["key"] == "box"  # ACRONYM's object/friction
+    assert params["mass"] == 0.1  # and its object/mass
     assert main(["simulate", str(path), "--mesh-root", str(root)]) == 0
     assert "0 simulated, 1 skipped" in capsys.readouterr().out  # resumes
 
