@@ -1,7 +1,8 @@
 """The command line's shared options, each declared once (docs/glossary.md).
 
 An option that two or more commands take is declared here, in :data:`SHARED`, and added
-to a command's parser with :func:`add`: the same spelling means the same thing, with the
+to a command's parser with :func:`add` (several at once, e.g. the :data:`SAMPLING` group
+that ``sample`` and ``generate`` share): the same spelling means the same thing, with the
 same type, default and help, in every command. Choices come from the library's own
 constants (:data:`~meshgrasp.dataset.options.SAMPLERS`,
 :data:`~meshgrasp.dataset.executors.EXECUTORS`, :data:`~meshgrasp.physics.protocols.PROTOCOLS`).
@@ -25,7 +26,8 @@ from meshgrasp.dataset.executors import EXECUTORS
 from meshgrasp.dataset.options import SAMPLERS
 from meshgrasp.physics.protocols import PROTOCOLS
 
-__all__ = ["ALIASES", "DEFAULT_COUNT", "FALLBACKS", "NOT_SHARED", "SHARED", "add", "fill_fallbacks"]
+__all__ = ["ALIASES", "DEFAULT_COUNT", "FALLBACKS", "NOT_SHARED", "SAMPLING", "SHARED", "add",
+           "fill_fallbacks"]
 
 #: grasps per object when --count is not given (sample, view, generate)
 DEFAULT_COUNT = 200
@@ -47,9 +49,10 @@ SHARED: dict[str, dict[str, Any]] = {
         help="write a rerun recording of the object and its grasps to this file"),
     "--gripper": dict(
         default=None, metavar="SPEC",
-        help="gripper: a preset (panda [default], robotiq-2f85), a JSON object of "
-             "ParallelJawGripper fields (metres) or a JSON file; a grasp or pose file's "
-             "own gripper when it records one"),
+        help="gripper: a preset (panda [default], robotiq-2f85, robotiq-2f140), a "
+             "gripper description file (docs/grippers.md), or a JSON object or file of "
+             "ParallelJawGripper fields (metres); a grasp or pose file's own gripper when "
+             "it records one"),
     "--max-width": dict(
         type=float, default=None, metavar="METRES",
         help="override the gripper's largest opening, metres (parallel-jaw grasps)"),
@@ -107,6 +110,7 @@ SHARED: dict[str, dict[str, Any]] = {
              "collides as its convex hull (warns with how much of it the mesh fills) "
              "instead of its convex parts (CoACD, cached; the default)"),
     "--json": dict(action="store_true", help="print the result as JSON"),
+    "--no-progress": dict(action="store_true", help="no progress bar"),
     "--sampler": dict(
         choices=SAMPLERS, default=SAMPLERS[0],
         help="antipodal: parallel-jaw grasps; contacts: n-finger contact sets "
@@ -116,6 +120,12 @@ SHARED: dict[str, dict[str, Any]] = {
         help="process: a local process pool; dask: a Dask cluster (pip install "
              "'meshgrasp[dask]'); serial: in this process (default process)"),
 }
+
+#: The options of a grasp-sampling run (the parameters its grasp files record), in
+#: ``--help`` order: ``sample`` and ``generate`` take all of them, after ``--count``.
+SAMPLING: tuple[str, ...] = ("--gripper", "--max-width", "--friction", "--torsion",
+                             "--num-edges", "--approach-angles", "--negatives", "--seed",
+                             "--scale")
 
 #: option -> old spellings that still parse (hidden from --help); glossary says why
 ALIASES: dict[str, tuple[str, ...]] = {"--count": ("--grasps-per-object",),
@@ -142,28 +152,47 @@ class _OldSpelling(argparse.Action):
         namespace.spelled = {**getattr(namespace, "spelled", {}), self.dest: option_string}
 
 
-def add(parser: argparse.ArgumentParser | argparse._ArgumentGroup, option: str, *,
-        dest: str | None = None) -> argparse.Action:
-    """Add the shared ``option`` (and its hidden old spellings) to ``parser``.
+def add(parser: argparse.ArgumentParser | argparse._ArgumentGroup, *options: str,
+        dest: str | None = None) -> list[argparse.Action]:
+    """Add the shared ``options`` (and their hidden old spellings) to ``parser``, in order.
 
     Parameters
     ----------
     parser : argparse.ArgumentParser or argument group
-        Where the option goes (a group keeps ``--help``'s sections and exclusions).
-    option : str
-        A key of :data:`SHARED`, e.g. ``"--friction"``.
+        Where the options go (a group keeps ``--help``'s sections and exclusions).
+    *options : str
+        Keys of :data:`SHARED`, e.g. ``"--friction"``, or a group such as
+        ``*SAMPLING``; at least one.
     dest : str, optional
-        The attribute it parses to, where a command's code names it otherwise
-        (``generate``'s ``--count`` is ``grasps_per_object``); default argparse's.
+        The attribute a single option parses to, where a command's code names it
+        otherwise (``generate``'s ``--count`` is ``grasps_per_object``); default
+        argparse's. Only with one option.
 
     Returns
     -------
-    argparse.Action
-        The option's action.
+    list of argparse.Action
+        The options' actions, in the order given.
+
+    Raises
+    ------
+    ValueError
+        No option, an option that is not in :data:`SHARED`, or ``dest`` with several.
     """
-    if option not in SHARED:
-        raise ValueError(f"option: {option!r} is not a shared option "
-                         f"(one of {', '.join(sorted(SHARED))})")
+    if not options:
+        raise ValueError("options: name at least one shared option")
+    if dest is not None and len(options) != 1:
+        raise ValueError(f"dest: {dest!r} names one option's attribute, got "
+                         f"{len(options)} options")
+    for option in options:
+        if option not in SHARED:
+            raise ValueError(f"option: {option!r} is not a shared option "
+                             f"(one of {', '.join(sorted(SHARED))})")
+    return [_add_one(parser, option, dest) for option in options]
+
+
+def _add_one(parser: argparse.ArgumentParser | argparse._ArgumentGroup, option: str,
+             dest: str | None) -> argparse.Action:
+    """Add one checked shared ``option`` and its hidden old spellings."""
     keywords: dict[str, Any] = dict(SHARED[option])
     if dest is not None:
         keywords["dest"] = dest

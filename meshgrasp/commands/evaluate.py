@@ -59,17 +59,14 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
                               formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("file", nargs="?", type=Path, default=None,
                    help="grasp JSON file (default: the bundled example)")
-    _options.add(p, "--friction")
-    _options.add(p, "--torsion")
-    _options.add(p, "--num-edges")
-    _options.add(p, "--json")
+    _options.add(p, "--friction", "--torsion", "--num-edges", "--json")
     g = p.add_argument_group("poses on a mesh")
     g.add_argument("--poses", type=Path, default=None, metavar="FILE",
                    help="a file of gripper poses (.h5, .json, .npy, .npz; see above)")
-    _options.add(g, "--mesh")
-    _options.add(g, "--mesh-root")
-    _options.add(g, "--scale")
-    _options.add(g, "--gripper")
+    _options.add(g, "--mesh", "--mesh-root", "--scale", "--gripper")
+    g.add_argument("--other-gripper", action="store_true",
+                   help="evaluate a file's poses with --gripper even where the file records "
+                        "another hand (refused otherwise: the poses place that hand's TCP)")
     g.add_argument("--pad", choices=("finger", "point"), default="finger",
                    help="finger: each finger's whole inner face closes (default); point: "
                         "one closing line through the grasp centre (Dex-Net, GraspNet and "

@@ -80,24 +80,14 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
     p.add_argument("--contacts", type=int, default=3, metavar="CONTACTS",
                    help="contacts per set with --sampler contacts, at most 64 (default: 3; "
                    ">= 7 with --friction 0, frictionless fixtures)")
-    _options.add(p, "--gripper")
-    _options.add(p, "--max-width")
-    _options.add(p, "--torsion")
-    _options.add(p, "--num-edges")
-    _options.add(p, "--approach-angles")
-    _options.add(p, "--mesh-root")
+    _options.add(p, *_options.SAMPLING, "--mesh-root")
     p.add_argument("--density", type=float, default=None, metavar="KG_M3",
                    help="object density, kg/m^3: stores object/density, mass and inertia "
                    "(ACRONYM's keys) with each file (default: none stored)")
-    _options.add(p, "--workers")
-    _options.add(p, "--executor")
+    _options.add(p, "--workers", "--executor")
     p.add_argument("--scheduler", default=None, metavar="ADDRESS",
                    help="Dask scheduler address, e.g. tcp://host:8786 (default: a local "
                    "cluster of --workers processes)")
-    _options.add(p, "--seed")
-    _options.add(p, "--scale")
-    _options.add(p, "--friction")
-    _options.add(p, "--negatives")
     p.add_argument("--decompose", action="store_true",
                    help="convex decomposition with CoACD at load (cached on disk)")
     p.add_argument("--timeout", type=float, default=None, metavar="SECONDS",
@@ -106,7 +96,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
     p.add_argument("--overwrite", action="store_true",
                    help="regenerate everything, even if DIR holds grasps made with other "
                    "parameters")
-    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    _options.add(p, "--no-progress")
     p.add_argument("--metrics", default=None, metavar="LIST",
                    help="extra quality columns, comma-separated: robust (probability of "
                    "force closure under pose/friction noise; a perturbed pose whose open "

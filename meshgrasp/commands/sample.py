@@ -63,23 +63,13 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
                               formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("mesh", type=Path, metavar="MESH",
                    help="mesh file (OBJ, STL, PLY, OFF, GLB, ...), metres unless --scale")
-    _options.add(p, "--count")
-    _options.add(p, "--gripper")
-    _options.add(p, "--max-width")
-    _options.add(p, "--friction")
-    _options.add(p, "--torsion")
-    _options.add(p, "--num-edges")
-    _options.add(p, "--approach-angles")
-    _options.add(p, "--negatives")
-    _options.add(p, "--seed")
-    _options.add(p, "--scale")
+    _options.add(p, "--count", *_options.SAMPLING)
     p.add_argument("--decompose", action="store_true",
                    help="convex decomposition with CoACD (cached on disk): tighter solid "
                         "checks for open meshes")
     p.add_argument("--out", type=Path, default=None, metavar="FILE",
                    help="write the grasps, best first (.h5 HDF5, or .npz)")
-    _options.add(p, "--rrd")
-    _options.add(p, "--json")
+    _options.add(p, "--rrd", "--json")
     return p
 
 

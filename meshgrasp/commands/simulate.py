@@ -72,8 +72,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
     p.add_argument("--also", default=None, metavar="PROTOCOLS",
                    help="other protocols (comma-separated) run --trials times each too: they "
                    "count in physics_held_fraction, not in the label")
-    _options.add(p, "--workers")
-    _options.add(p, "--seed")
+    _options.add(p, "--workers", "--seed")
     p.add_argument("--mass", type=float, default=None, metavar="KG",
                    help="object mass in kg (default: 0.2)")
     p.add_argument("--force-limit", type=float, default=None, metavar="N",

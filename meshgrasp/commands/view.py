@@ -101,19 +101,14 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
     p.add_argument("--object", default=None, metavar="NAME",
                    help="dataset folder: the object to show (its key, file stem or "
                         "object name)")
-    _options.add(p, "--mesh")
-    _options.add(p, "--mesh-root")
+    _options.add(p, "--mesh", "--mesh-root")
     p.add_argument("--replay", type=int, default=None, metavar="INDEX",
                    help="also simulate grasp INDEX in MuJoCo (shake protocol) and log the "
                    "trial on the sim_time timeline (pip install 'meshgrasp[physics]'); a "
                    "non-convex object collides as its convex parts, as in simulate")
     _options.add(p, "--hull")
     sampling = p.add_argument_group("sampling (when SOURCE is a mesh)")
-    _options.add(sampling, "--count")
-    _options.add(sampling, "--friction")
-    _options.add(sampling, "--seed")
-    _options.add(sampling, "--scale")
-    _options.add(sampling, "--gripper")
+    _options.add(sampling, "--count", "--friction", "--seed", "--scale", "--gripper")
     return p
 
 

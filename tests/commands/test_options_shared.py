@@ -131,3 +131,30 @@ def test_view_messages_name_the_recording_option_as_typed(spelling):
 def test_add_refuses_an_option_that_is_not_shared():
     with pytest.raises(ValueError, match="option: '--nope' is not a shared option"):
         _options.add(argparse.ArgumentParser(), "--nope")
+
+
+def test_add_adds_several_options_in_order_with_their_old_spellings():
+    parser = argparse.ArgumentParser()
+    actions = _options.add(parser, "--count", "--friction", "--rrd")
+    assert [a.option_strings for a in actions] == [["--count"], ["--friction"], ["--rrd"]]
+    args = parser.parse_args(["--grasps-per-object", "7", "--save", "x.rrd"])
+    assert (args.count, args.friction, str(args.rrd)) == (7, None, "x.rrd")
+
+
+@pytest.mark.parametrize(("options", "dest", "message"), [
+    ((), None, "options: name at least one shared option"),
+    (("--count", "--seed"), "n", "dest: 'n' names one option's attribute, got 2 options"),
+    (("--seed", "--nope"), None, "option: '--nope' is not a shared option"),
+])
+def test_add_refuses_no_option_a_dest_for_several_and_adds_nothing_then(options, dest,
+                                                                        message):
+    parser = argparse.ArgumentParser()
+    with pytest.raises(ValueError, match=message):
+        _options.add(parser, *options, dest=dest)
+    assert _visible(parser) == {"--help": parser._actions[0]}
+
+
+def test_sample_and_generate_take_every_sampling_option():
+    parsers = _subparsers()
+    for command in ("sample", "generate"):
+        assert set(_options.SAMPLING) <= set(_visible(parsers[command])), command
