@@ -24,7 +24,7 @@ if TYPE_CHECKING:  # pragma: no cover
     import trimesh
 
 
-__all__ = ["cast_exit_rays", "cone_directions", "first_hits", "perpendicular",
+__all__ = ["cast_exit_rays", "cone_directions", "first_faces", "first_hits", "perpendicular",
            "ray_engine_name", "sample_surface"]
 
 
@@ -231,3 +231,66 @@ def cast_exit_rays(mesh: trimesh.Trimesh, origins: np.ndarray, directions: np.nd
     points[ray] = origins[ray] + t[:, None] * d
     normals[ray] = -out
     return ok, points, normals
+
+
+# embreex scenes of first_faces, as _SCENES: by mesh and content, dropped with the mesh
+_EMBREEX_SCENES: dict[int, tuple[weakref.ref, int, Any]] = {}
+
+
+def _embreex_scene(mesh: trimesh.Trimesh) -> Any:
+    """An embreex scene of ``mesh``'s triangles (float32, the mesh's own coordinates),
+    built once per mesh and content as :func:`_emblite_scene` builds pyemblite's."""
+    key, content = id(mesh), hash(mesh)
+    cached = _EMBREEX_SCENES.get(key)
+    if cached is not None and cached[0]() is mesh and cached[1] == content:
+        return cached[2]
+    from embreex import rtcore_scene
+    from embreex.mesh_construction import TriangleMesh
+
+    scene = rtcore_scene.EmbreeScene()
+    TriangleMesh(scene=scene, vertices=np.ascontiguousarray(mesh.triangles, dtype=np.float32))
+    if cached is None:
+        weakref.finalize(mesh, _EMBREEX_SCENES.pop, key, None)
+    _EMBREEX_SCENES[key] = (weakref.ref(mesh), content, scene)
+    return scene
+
+
+def first_faces(mesh: trimesh.Trimesh, origins: np.ndarray, directions: np.ndarray
+                ) -> np.ndarray:
+    """The face each ray meets first ahead of its origin, -1 where it meets none: one
+    embree call for a whole batch (a camera image's rays).
+
+    The engine of :func:`ray_engine_name`, with embree called on its own scene of the
+    mesh (embreex's, the library trimesh's ``ray_pyembree`` wraps, or pyemblite's), built
+    once per mesh: trimesh's wrapper copies, re-normalises and rescales every batch, two
+    thirds of the time of a 640 x 480 image (``benchmarks/scenes.py``). Embree decides in
+    float32 (a ray through an edge that two faces share meets either); distances are the
+    caller's to recompute in float64 on the face's plane. Without embree, the first hits
+    of :func:`first_hits` through trimesh's numpy engine.
+
+    Parameters
+    ----------
+    mesh : trimesh.Trimesh
+    origins : (r, 3) float, metres
+    directions : (r, 3) float, unit
+
+    Returns
+    -------
+    (r,) int64
+        Face index, or -1.
+    """
+    if not _is_numpy_engine(_ray_intersector(mesh)):
+        hit = _embreex_scene(mesh).run(np.ascontiguousarray(origins, dtype=np.float32),
+                                       np.ascontiguousarray(directions, dtype=np.float32))
+        return np.asarray(hit, dtype=np.int64)
+    scene = _emblite_scene(mesh)
+    if scene is not None:
+        found = scene.run(np.ascontiguousarray(origins, dtype=np.float32),
+                          np.ascontiguousarray(directions, dtype=np.float32), output=1)
+        return np.where(np.asarray(found["geomID"]) != -1,
+                        np.asarray(found["primID"], dtype=np.int64), -1)
+    tri, ray, _, _ = first_hits(mesh, np.asarray(origins, dtype=np.float64),
+                                np.asarray(directions, dtype=np.float64))
+    faces = np.full(len(origins), -1, dtype=np.int64)
+    faces[ray] = tri
+    return faces
