@@ -1,6 +1,7 @@
 """The package itself: cheap import, every public name resolves, containers behave."""
 
 import ast
+import functools
 import importlib
 import inspect
 import pathlib
@@ -237,6 +238,7 @@ def _every_import(tree: ast.AST) -> list[ast.Import | ast.ImportFrom]:
     return found
 
 
+@functools.cache
 def _import_graph() -> dict[str, set[str]]:
     """meshgrasp's modules and the meshgrasp modules each imports (any import statement)."""
     import pathlib
@@ -376,6 +378,7 @@ def _folder_of(module: str) -> str:
     return "commands" if parts[1:2] in (["cli"], ["__main__"]) else ""
 
 
+@functools.cache
 def _module_of(dotted: str) -> str | None:
     """The longest prefix of ``dotted`` that is a meshgrasp module (the rest is a name)."""
     parts = dotted.split(".")
@@ -388,9 +391,14 @@ def _module_of(dotted: str) -> str | None:
     return None
 
 
-def _imports_by_module():
+@functools.cache
+def _imports_by_module() -> tuple[tuple[str, str, str], ...]:
     """(importing module, path:line, imported dotted name) for every meshgrasp import of
     every module, late imports included, ``if TYPE_CHECKING:`` left out."""
+    return tuple(_walk_imports())
+
+
+def _walk_imports():
     root = _package_root()
     for path in sorted(root.rglob("*.py")):
         parts = path.relative_to(root.parent).with_suffix("").parts
