@@ -171,8 +171,8 @@ def export_files(out_dir: str | os.PathLike, dest: str | os.PathLike,
     >>> from meshgrasp.dataset.exports import export_files
     >>> with tempfile.TemporaryDirectory() as tmp:
     ...     root = pathlib.Path(tmp)
-    ...     _ = example_dataset(root / "data", count=5)
-    ...     files = export_files(root / "data", root / "gn", "graspnet")
+    ...     data = example_dataset(root / "data", count=5)
+    ...     files = export_files(data, root / "gn", "graspnet")
     >>> [f.name for f in files]
     ['box.npy', 'objects.json']
     """
@@ -232,10 +232,10 @@ def check_export_outputs(out_dir: str | os.PathLike, *,
     >>> from meshgrasp.dataset.exports import check_export_outputs
     >>> with tempfile.TemporaryDirectory() as tmp:
     ...     root = pathlib.Path(tmp)
-    ...     _ = example_dataset(root / "data", count=5)
-    ...     check_export_outputs(root / "data", graspgen=root / "x", graspnet=root / "x")
+    ...     data = example_dataset(root / "data", count=5)
+    ...     check_export_outputs(data, graspgen=root / "x", graspnet=root / "x")
     ...     try:
-    ...         check_export_outputs(root / "data", graspnet=root / "gn",
+    ...         check_export_outputs(data, graspnet=root / "gn",
     ...                              parquet=root / "gn" / "objects.json")
     ...     except ValueError as exc:
     ...         print(str(exc).replace(str(root), "ROOT").split(" (")[0])
@@ -317,8 +317,8 @@ def export_graspgen(out_dir: str | os.PathLike, dest: str | os.PathLike, *,
     >>> from meshgrasp.dataset.exports import export_graspgen
     >>> with tempfile.TemporaryDirectory() as tmp:
     ...     root = pathlib.Path(tmp)
-    ...     _ = example_dataset(root / "data", count=10)
-    ...     files = export_graspgen(root / "data", root / "graspgen")
+    ...     data = example_dataset(root / "data", count=10)
+    ...     files = export_graspgen(data, root / "graspgen")
     ...     doc = json.loads(files[0].read_text())
     >>> [f.name for f in files], doc["object"]
     (['box.json'], {'file': 'box.obj', 'scale': 1.0})
@@ -381,8 +381,8 @@ def export_graspnet(out_dir: str | os.PathLike, dest: str | os.PathLike, *,
     >>> from meshgrasp.dataset.exports import export_graspnet
     >>> with tempfile.TemporaryDirectory() as tmp:
     ...     root = pathlib.Path(tmp)
-    ...     _ = example_dataset(root / "data", count=10)
-    ...     files = export_graspnet(root / "data", root / "graspnet")
+    ...     data = example_dataset(root / "data", count=10)
+    ...     files = export_graspnet(data, root / "graspnet")
     ...     rows = np.load(files[0])
     ...     ids = json.loads((root / "graspnet" / "objects.json").read_text())["objects"]
     >>> [f.name for f in files], rows.shape

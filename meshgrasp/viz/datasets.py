@@ -89,13 +89,12 @@ class DatasetObject:
 
     Examples
     --------
-    >>> import pathlib, tempfile
+    >>> import tempfile
     >>> from meshgrasp.dataset import example_dataset
     >>> from meshgrasp.viz.datasets import dataset_objects, read_object
     >>> with tempfile.TemporaryDirectory() as tmp:
-    ...     root = pathlib.Path(tmp)
-    ...     _ = example_dataset(root / "data", count=10)
-    ...     obj = read_object(*dataset_objects(root / "data")[0])
+    ...     data = example_dataset(tmp, count=10)
+    ...     obj = read_object(*dataset_objects(data)[0])
     >>> obj.key, len(obj.grasps), obj.scale.name, obj.gripper.max_width
     ('box', 10, 'epsilon', 0.08)
     """
@@ -165,13 +164,12 @@ def read_object(key: str, path: str | os.PathLike, *, color_by: str = "epsilon",
 
     Examples
     --------
-    >>> import pathlib, tempfile
+    >>> import tempfile
     >>> from meshgrasp.dataset import example_dataset
     >>> from meshgrasp.viz.datasets import dataset_objects, read_object
     >>> with tempfile.TemporaryDirectory() as tmp:
-    ...     root = pathlib.Path(tmp)
-    ...     _ = example_dataset(root / "data", count=10)
-    ...     (key, path), = dataset_objects(root / "data")
+    ...     data = example_dataset(tmp, count=10)
+    ...     (key, path), = dataset_objects(data)
     ...     obj = read_object(key, path, color_by="force_closure")
     >>> obj.scale.binary, bool((obj.grasps.epsilon[:-1] >= obj.grasps.epsilon[1:]).all())
     (True, True)
@@ -204,14 +202,13 @@ def dataset_objects(folder: str | os.PathLike) -> list[tuple[str, pathlib.Path]]
 
     Examples
     --------
-    >>> import pathlib, tempfile
+    >>> import tempfile
     >>> from meshgrasp.dataset import example_dataset
     >>> from meshgrasp.viz.datasets import dataset_objects
     >>> with tempfile.TemporaryDirectory() as tmp:
-    ...     root = pathlib.Path(tmp)
     ...     boxes = {"tall": (0.05, 0.04, 0.1), "flat": (0.05, 0.04, 0.03)}
-    ...     _ = example_dataset(root / "data", boxes=boxes)
-    ...     found = [(key, path.name) for key, path in dataset_objects(root / "data")]
+    ...     data = example_dataset(tmp, boxes=boxes)
+    ...     found = [(key, path.name) for key, path in dataset_objects(data)]
     >>> found
     [('flat', 'flat.h5'), ('tall', 'tall.h5')]
     """
@@ -277,9 +274,9 @@ def log_dataset(folder: str | os.PathLike, *, max_grasps: int | None = 50, best:
     >>> from meshgrasp.viz.datasets import log_dataset
     >>> with tempfile.TemporaryDirectory() as tmp:
     ...     root = pathlib.Path(tmp)
-    ...     _ = example_dataset(root / "data", count=10)
+    ...     data = example_dataset(root / "data", count=10)
     ...     with open_recording(save=root / "data.rrd") as rec:
-    ...         done = log_dataset(root / "data", recording=rec)
+    ...         done = log_dataset(data, recording=rec)
     ...     chunks = rr.chunk.RrdReader(root / "data.rrd").stream().collect().stream()
     ...     paths = {str(c.entity_path) for c in chunks}
     >>> done["objects"], done["skipped"]

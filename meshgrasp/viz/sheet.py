@@ -181,8 +181,8 @@ def contact_sheet(folder: str | os.PathLike, path: str | os.PathLike, *,
     >>> from meshgrasp.viz.sheet import contact_sheet
     >>> with tempfile.TemporaryDirectory() as tmp:
     ...     root = pathlib.Path(tmp)
-    ...     _ = example_dataset(root / "data", count=10)
-    ...     done = contact_sheet(root / "data", root / "sheet.png", dpi=40)
+    ...     data = example_dataset(root / "data", count=10)
+    ...     done = contact_sheet(data, root / "sheet.png", dpi=40)
     ...     png = (root / "sheet.png").read_bytes()[:8]
     >>> done["objects"], done["skipped"], png[1:4] == b"PNG"
     (1, [], True)
