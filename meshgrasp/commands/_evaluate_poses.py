@@ -68,6 +68,7 @@ def run_poses(args: argparse.Namespace) -> int:
     from meshgrasp._checks import check_int, check_positive
     from meshgrasp.evaluate.poses import evaluate_poses
     from meshgrasp.formats.posefiles import read_poses
+    from meshgrasp.gripper.description import check_same_gripper
     from meshgrasp.gripper.parallel_jaw import ParallelJawGripper, gripper_from_spec
     from meshgrasp.mesh.objects import load_object
 
@@ -86,6 +87,10 @@ def run_poses(args: argparse.Namespace) -> int:
     # formats may store their own gripper, used unless --gripper overrides it.
     pose_file = read_poses(args.poses, gripper=given, object_id=args.object_id)
     if given is not None:
+        if pose_file.gripper:  # poses made for another hand place its TCP, not this one's
+            check_same_gripper(ParallelJawGripper.from_dict(pose_file.gripper), given,
+                               where=str(args.poses),
+                               allow=bool(getattr(args, "other_gripper", False)))
         gripper = given
     elif pose_file.gripper:
         gripper = ParallelJawGripper.from_dict(pose_file.gripper)

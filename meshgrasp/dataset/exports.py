@@ -9,6 +9,7 @@ GraspGen (Murali et al., 2025; github.com/NVlabs/GraspGen, docs/GRASP_DATASET_FO
 ``OUT/KEY.json`` per object (``"/"`` in KEY becomes ``"__"``)::
 
     {"object": {"file": <mesh path relative to the mesh root>, "scale": <float>},
+     "gripper": {"name": GraspGen's name of the hand: franka_panda, robotiq_2f_85, ...},
      "grasps": {"transforms": (n, 4, 4) object-from-gripper-BASE (as our files),
                 "object_in_gripper": (n,) bool, the success label,
                 "contact_locations": (n, 2, 3) the two contacts, metres, object frame},
@@ -56,6 +57,7 @@ from meshgrasp.dataset.tables import filter_rows
 from meshgrasp.formats.graspfile import read_grasp_file
 from meshgrasp.formats.posefiles import GRASPNET_AXES
 from meshgrasp.grasps import Grasps
+from meshgrasp.gripper.description import graspgen_name
 from meshgrasp.gripper.parallel_jaw import ParallelJawGripper, tcp_poses
 from meshgrasp.outputs import check_output_file, check_output_folder
 
@@ -324,14 +326,18 @@ def export_graspgen(out_dir: str | os.PathLike, dest: str | os.PathLike, *,
     (['box.json'], {'file': 'box.obj', 'scale': 1.0})
     >>> sorted(doc["grasps"]), len(doc["grasps"]["transforms"])
     (['contact_locations', 'object_in_gripper', 'transforms'], 10)
+    >>> doc["gripper"]  # GraspGen's name of the hand (the default: the Franka's)
+    {'name': 'franka_panda'}
     """
     folder = _prepare(out_dir, dest, "graspgen", name=name)
     written = []
     for key, gf, rows in _objects(out_dir, only_closure, min_epsilon):
         g = gf.grasps[rows]
         success = (g.force_closure if gf.success is None else gf.success[rows]).astype(bool)
+        hand = ParallelJawGripper.from_dict(gf.gripper.get("geometry") or {})
         doc = {"object": {"file": gf.object_info["file"],
                           "scale": float(gf.object_info["scale"])},
+               "gripper": {"name": graspgen_name(hand)},
                "grasps": {"transforms": g.poses.tolist(),
                           "object_in_gripper": success.tolist(),
                           "contact_locations": g.contacts.tolist()},
