@@ -36,3 +36,67 @@ def no_sampling(monkeypatch):
         raise AssertionError("sampled before checking the outputs")
 
     monkeypatch.setattr(meshgrasp.sampling.antipodal, "sample_antipodal_grasps", refuse)
+
+
+def write_pybullet_urdf(folder: pathlib.Path, stem: str, asset: str, *, scale: float = 0.015,
+                        mass: float = 0.1, inertia: str = 'ixx="1" ixy="0" ixz="0" iyy="1" '
+                        'iyz="0" izz="0"', inertial_origin: str = 'xyz="0 0 0" rpy="0 0 0"'
+                        ) -> pathlib.Path:
+    """``folder/STEM/STEM.urdf`` and its mesh ``STEM.obj`` in PyBullet's random_urdfs
+    layout: the bundled ``asset`` divided by ``scale``, so that the URDF's mesh scale brings
+    it back to its size in metres; by default PyBullet's mass (0.1 kg) and its impossible
+    inertia (``ixx = iyy = 1, izz = 0``)."""
+    import trimesh
+
+    (folder / stem).mkdir(parents=True, exist_ok=True)
+    mesh = trimesh.load(ASSETS / asset, process=False)
+    trimesh.Trimesh(mesh.vertices / scale, mesh.faces, process=False).export(
+        folder / stem / f"{stem}.obj")
+    geometry = f'<geometry><mesh filename="{stem}.obj" scale="{scale} {scale} {scale}"/></geometry>'
+    path = folder / stem / f"{stem}.urdf"
+    path.write_text(f"""<?xml version="0.0" ?>
+<robot name="blob{stem}">
+  <link name="random_obj_{stem}">
+    <inertial>
+      <origin {inertial_origin}/>
+      <mass value="{mass}"/>
+      <inertia {inertia}/>
+    </inertial>
+    <visual><origin rpy="0 0 0" xyz="0 0 0"/>{geometry}</visual>
+    <collision><origin rpy="0 0 0" xyz="0 0 0"/>{geometry}</collision>
+  </link>
+</robot>
+""")
+    return path
+
+
+@pytest.fixture(scope="session")
+def pybullet_urdfs(tmp_path_factory) -> pathlib.Path:
+    """A folder in PyBullet's ``random_urdfs/NNN/NNN.urdf`` layout: ``000`` is
+    ``assets/box.obj`` with PyBullet's impossible inertia, ``001`` is
+    ``assets/l_bracket.obj`` at 0.3 kg with a possible inertia that is not the mesh's at
+    uniform density (1.2 times it: mass nearer the rim), stated in its principal axes
+    (``<inertial><origin rpy>``), and its centre of mass 2 mm from the volume centroid
+    along +x."""
+    import numpy as np
+    import trimesh
+    from scipy.spatial.transform import Rotation
+
+    folder = tmp_path_factory.mktemp("random_urdfs")
+    write_pybullet_urdf(folder, "000", "box.obj")
+    bracket = trimesh.load(ASSETS / "l_bracket.obj")
+    moments, rotation = np.linalg.eigh(1.2 * bracket.moment_inertia * 0.3 / bracket.volume)
+    if np.linalg.det(rotation) < 0:
+        rotation[:, 2] *= -1
+    rpy = Rotation.from_matrix(rotation).as_euler("xyz")  # URDF's fixed-axis roll, pitch, yaw
+
+    def numbers(values) -> str:
+        return " ".join(repr(float(v)) for v in values)
+
+    i = [repr(float(m)) for m in moments]
+    write_pybullet_urdf(
+        folder, "001", "l_bracket.obj", mass=0.3,
+        inertia=f'ixx="{i[0]}" ixy="0" ixz="0" iyy="{i[1]}" iyz="0" izz="{i[2]}"',
+        inertial_origin=f'xyz="{numbers(bracket.center_mass + (0.002, 0, 0))}" '
+                        f'rpy="{numbers(rpy)}"')
+    return folder

@@ -14,6 +14,8 @@ import contextlib
 import dataclasses
 import functools
 import logging
+import os
+import pathlib
 from collections.abc import Iterator
 from typing import TYPE_CHECKING, Any
 
@@ -23,6 +25,13 @@ from meshgrasp._checks import check_positive
 from meshgrasp.mesh._scene_check import check_not_a_scene
 from meshgrasp.mesh.collision import ObjectCollision
 from meshgrasp.mesh.decompose import decompose as run_decompose
+from meshgrasp.mesh.description import (
+    Described,
+    ObjectDescription,
+    described_mass_properties,
+    is_description,
+    read_description,
+)
 from meshgrasp.mesh.repair import check_face_sizes, repair_with_findings
 from meshgrasp.mesh.sizes import size_hint
 
@@ -44,7 +53,8 @@ class GraspObject:
         The repaired outer surface, metres, object frame (merged seams, consistent
         outward winding, overlapping pieces united).
     center_of_mass : (3,) float64, metres
-        Volume centroid for a watertight mesh, area centroid of the surface otherwise.
+        Volume centroid for a watertight mesh, area centroid of the surface otherwise; the
+        centre of mass a description file states, when its inertia is used (``inertia``).
     characteristic_length : float, metres
         Largest distance from ``center_of_mass`` to a mesh vertex (GraspIt!'s convention);
         torques in wrench matrices are divided by it.
@@ -66,8 +76,8 @@ class GraspObject:
     watertight : bool
         Whether ``mesh`` is a closed manifold; False means the centre of mass is the
         surface (area) centroid.
-    center_of_mass_method : {"volume", "surface"}
-        How ``center_of_mass`` was computed.
+    center_of_mass_method : {"volume", "surface", "file"}
+        How ``center_of_mass`` was computed (``"file"``: stated by the description file).
     repairs : tuple of str
         What load_object changed, in order (see :mod:`meshgrasp.mesh.repair`):
         ``"merged_vertices"`` (seams), ``"dropped_degenerate_faces"``,
@@ -82,6 +92,17 @@ class GraspObject:
     decomposition : tuple of trimesh.Trimesh or None
         The CoACD parts when the object was decomposed (``load_object(decompose=True)``),
         else None (the parts are then the convex hull).
+    description : ObjectDescription or None
+        What the URDF or MJCF file the object was read from says
+        (:mod:`meshgrasp.mesh.description`: the file, link, geometry used, mesh files and
+        their scales); None for a mesh file or an in-memory mesh.
+    mass : float or None, kg
+        The mass the description states (the physics check's default mass); None without.
+    inertia : (3, 3) float64 or None, kg m^2
+        The inertia the description states, about ``center_of_mass``, object-frame axes,
+        when it is physically possible for the mesh
+        (:func:`meshgrasp.mesh.description.inertia_problem`); None otherwise (the physics
+        check then takes the mesh's at ``mass``).
     """
 
     mesh: trimesh.Trimesh
@@ -95,6 +116,9 @@ class GraspObject:
     repairs: tuple[str, ...] = ()
     decomposition: tuple[trimesh.Trimesh, ...] | None = dataclasses.field(default=None,
                                                                            repr=False)
+    description: ObjectDescription | None = dataclasses.field(default=None, repr=False)
+    mass: float | None = None
+    inertia: np.ndarray | None = dataclasses.field(default=None, repr=False)
 
     @functools.cached_property
     def parts(self) -> tuple[trimesh.Trimesh, ...]:
@@ -120,10 +144,15 @@ def load_object(source: Any, *, scale: float = 1.0, decompose: bool = False,
     ----------
     source : str, os.PathLike, trimesh.Trimesh or trimesh.Scene
         A mesh file in any format trimesh reads (OBJ, STL, PLY, OFF, GLB/glTF, COLLADA
-        .dae, 3MF, ...; a scene is concatenated into one mesh), or an in-memory mesh
+        .dae, 3MF, ...; a scene is concatenated into one mesh), a robot description
+        file (``.urdf``, or a simple MJCF model as ``.xml``/``.mjcf``: its collision mesh
+        at the file's mesh scale and origins, its mass and inertia;
+        :func:`meshgrasp.mesh.description.read_description`), or an in-memory mesh
         (never modified: it is copied).
     scale : float
-        Factor from the source's units to metres, applied to the vertices at load.
+        Factor from the source's units to metres, applied to the vertices at load. A
+        description file is in metres already (its mesh scales applied): ``scale``
+        multiplies the result, and the stated centre of mass and inertia with it.
     decompose : bool
         Decompose into convex parts with CoACD (:func:`meshgrasp.mesh.decompose.decompose`,
         cached on disk); otherwise the convex hull is the single part.
@@ -201,7 +230,13 @@ def load_object(source: Any, *, scale: float = 1.0, decompose: bool = False,
                          f"{type(decompose_options).__name__}")
     if decompose_options and not decompose:
         raise ValueError("decompose_options given but decompose=False")
-    vertices, faces, src, default_name = _read_source(source)
+    described = _described(source)
+    src: str | None
+    if described is not None:
+        vertices, faces = described.vertices, described.faces
+        src, default_name = os.fspath(source), pathlib.Path(source).stem
+    else:
+        vertices, faces, src, default_name = _read_source(source)
     with _naming_the_file(src):
         vertices, faces = _validate(vertices, faces, scale=scale)
     check_not_a_scene(vertices * scale, faces, name=default_name, scale=scale,
@@ -225,6 +260,12 @@ def load_object(source: Any, *, scale: float = 1.0, decompose: bool = False,
         watertight = False
         com = _surface_centroid(mesh)
         method = "surface"
+    mass = inertia = None
+    if described is not None:
+        mass, stated_com, inertia = described_mass_properties(described.description,
+                                                              mesh.vertices, scale)
+        if stated_com is not None:
+            com, method = stated_com, "file"
     length = float(np.max(np.linalg.norm(mesh.vertices - com, axis=1)))
     hint = size_hint(mesh.vertices, scale=scale, gripper_width=gripper_width)
     if hint is not None:
@@ -236,7 +277,18 @@ def load_object(source: Any, *, scale: float = 1.0, decompose: bool = False,
                        scale=scale, source=src,
                        name=name if name is not None else default_name,
                        watertight=watertight, center_of_mass_method=method,
-                       repairs=repairs, decomposition=decomposition)
+                       repairs=repairs, decomposition=decomposition,
+                       description=None if described is None else described.description,
+                       mass=mass, inertia=inertia)
+
+
+def _described(source: Any) -> Described | None:
+    """The description file ``source`` names, read (None: ``source`` is no description)."""
+    if not isinstance(source, str | os.PathLike) or not is_description(source):
+        return None
+    if not pathlib.Path(source).is_file():
+        raise FileNotFoundError(f"description file not found: {str(source)!r}")
+    return read_description(source)
 
 
 @contextlib.contextmanager
@@ -253,9 +305,6 @@ def _naming_the_file(path: str | None) -> Iterator[None]:
 
 def _read_source(source: Any) -> tuple[np.ndarray, np.ndarray, str | None, str]:
     """Raw (vertices, faces) of the source, unprocessed, plus its path and name."""
-    import os
-    import pathlib
-
     import trimesh
 
     if isinstance(source, trimesh.Trimesh):
