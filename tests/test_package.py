@@ -295,7 +295,7 @@ def test_the_package_imports_itself_without_a_cycle():
 
 #: Command modules that still import numpy for more than formatting (issue 20: to move
 #: into the library); the test fails when one more starts, and when one of these stops.
-_COMMANDS_WITH_NUMPY = {"meshgrasp.commands.evaluate", "meshgrasp.commands.sample"}
+_COMMANDS_WITH_NUMPY = {"meshgrasp.commands.sample"}
 
 
 def _command_modules() -> dict[str, ast.AST]:

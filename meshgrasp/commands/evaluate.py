@@ -144,15 +144,7 @@ def run(args: argparse.Namespace) -> int:
     for name in ("mesh", "mesh_root", "scale", "gripper", "object_id", "out"):
         if getattr(args, name) is not None:
             raise ValueError(f"--{name.replace('_', '-')} needs --poses")
-    import numpy as np
-
-    from meshgrasp import (
-        epsilon_quality,
-        is_force_closure,
-        is_force_closure_exact,
-        volume_quality,
-        wrench_matrix,
-    )
+    from meshgrasp.evaluate.contacts import contact_report
 
     grasp = _read_grasp(args.file)
     for key in ("points", "normals"):
@@ -165,23 +157,11 @@ def run(args: argparse.Namespace) -> int:
         "num_edges": _file_value(grasp, "num_edges", 8, integer=True)
         if args.num_edges is None else args.num_edges,
     }
-    frame = {"center": _file_value(grasp, "center", None, vector=True),
-             "characteristic_length": _file_value(grasp, "characteristic_length", 1.0)}
-    points, normals = np.asarray(grasp["points"], float), np.asarray(grasp["normals"], float)
-    W = wrench_matrix(points, normals, **options, **frame)
-    closure = bool(is_force_closure(W))
-    result = {
-        "contacts": len(points),
-        "wrench_matrix_shape": list(W.shape),
-        "force_closure": closure,
-        "epsilon": float(epsilon_quality(W)),
-        "signed_epsilon": float(epsilon_quality(W, signed=True)),
-        "volume": float(volume_quality(W)),
-        **options,
-    }
-    if points.shape[-1] == 3 and np.any(np.asarray(options["friction"]) > 0):
-        result["force_closure_exact_cones"] = bool(is_force_closure_exact(
-            points, normals, friction=options["friction"], torsion=options["torsion"], **frame))
+    result = contact_report(grasp["points"], grasp["normals"], **options,
+                            center=_file_value(grasp, "center", None, vector=True),
+                            characteristic_length=_file_value(
+                                grasp, "characteristic_length", 1.0))
+    closure = result["force_closure"]
     if args.json:
         from meshgrasp._strict_json import dumps as json_dumps
 
@@ -192,7 +172,8 @@ def run(args: argparse.Namespace) -> int:
     print(f"contacts:              {result['contacts']} "
           f"(mu={options['friction']}, gamma={options['torsion']}, "
           f"{options['num_edges']} cone edges)")
-    print(f"wrench matrix:         {W.shape[0]} x {W.shape[1]}")
+    rows, columns = result["wrench_matrix_shape"]
+    print(f"wrench matrix:         {rows} x {columns}")
     print(f"force closure:         {'yes' if closure else 'no'}")
     if "force_closure_exact_cones" in result:
         print(f"  with true cones:     {'yes' if result['force_closure_exact_cones'] else 'no'}")

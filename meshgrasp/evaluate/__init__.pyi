@@ -2,6 +2,7 @@
 # __init__.py's lazy loader reads the same lines (meshgrasp._lazy.stub_exports).
 from typing import Any
 
+from meshgrasp.evaluate.contacts import contact_report as contact_report
 from meshgrasp.evaluate.poses import GRASPNET_FRICTIONS as GRASPNET_FRICTIONS
 from meshgrasp.evaluate.poses import GRASPNET_TOP_K as GRASPNET_TOP_K
 from meshgrasp.evaluate.poses import PoseEvaluation as PoseEvaluation
