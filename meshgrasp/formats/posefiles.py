@@ -52,7 +52,7 @@ __all__ = ["PoseFile", "read_poses", "poses_from_graspnet", "GRASPNET_AXES"]
 
 #: Columns: our gripper axes x (closing), y, z (approach) in GraspNet's gripper frame
 #: (GraspNet's x approaches, its y closes). The one statement of GraspNet's rotation:
-#: ``exports.GRASPNET_FROM_BASE`` is its transpose. Read-only.
+#: the GraspNet export writes with its transpose. Read-only.
 GRASPNET_AXES = np.array([[0.0, 0.0, 1.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
 GRASPNET_AXES.setflags(write=False)
 
