@@ -23,7 +23,7 @@ from meshgrasp.termination import EXIT_SIGINT, EXIT_SIGTERM, Terminated, command
 
 __all__ = ["COMMANDS", "DESCRIPTION", "build_parser", "cli_words", "main"]
 
-COMMANDS = ("evaluate", "sample", "view", "generate", "export", "simulate")
+COMMANDS = ("evaluate", "sample", "view", "generate", "export", "simulate", "scene")
 
 DESCRIPTION = """\
 Analytic grasp sampling and evaluation on triangle meshes.

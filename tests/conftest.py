@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import pathlib
 
+import numpy as np
 import pytest
 from hypothesis import settings
 
@@ -36,6 +37,40 @@ def no_sampling(monkeypatch):
         raise AssertionError("sampled before checking the outputs")
 
     monkeypatch.setattr(meshgrasp.sampling.antipodal, "sample_antipodal_grasps", refuse)
+
+
+@pytest.fixture(scope="session")
+def bundled_objects() -> dict[str, GraspObject]:
+    """Every bundled object (``assets/*.obj``), by file stem."""
+    return {p.stem: load_object(p) for p in sorted(ASSETS.glob("*.obj"))}
+
+
+@pytest.fixture(scope="session")
+def blobs() -> dict[str, GraspObject]:
+    """Three objects like PyBullet's ``random_urdfs`` (a few overlapping random convex
+    lumps, 3 to 8 cm across, as one mesh of several bodies), seeded."""
+    import trimesh
+
+    rng = np.random.default_rng(7)
+    out = {}
+    for i in range(3):
+        lumps = []
+        for _ in range(int(rng.integers(2, 5))):
+            points = rng.normal(size=(12, 3)) * rng.uniform(0.008, 0.015, size=3)
+            lump = trimesh.convex.convex_hull(points + rng.normal(scale=0.008, size=3))
+            lumps.append(lump)
+        out[f"blob{i}"] = load_object(trimesh.util.concatenate(lumps))
+    return out
+
+
+@pytest.fixture(scope="session")
+def scene_objects(bundled_objects, blobs):
+    """The bundled objects that rest (all but the sphere; the torus left out for time)
+    and the blobs, ready to place (``meshgrasp.scene.layout.SceneObject``), by key."""
+    from meshgrasp.scene.layout import SceneObject
+
+    chosen = {k: o for k, o in bundled_objects.items() if k not in ("sphere", "torus")}
+    return {k: SceneObject.prepare(k, o) for k, o in {**chosen, **blobs}.items()}
 
 
 def write_pybullet_urdf(folder: pathlib.Path, stem: str, asset: str, *, scale: float = 0.015,

@@ -26,8 +26,8 @@ from meshgrasp.dataset.executors import EXECUTORS
 from meshgrasp.dataset.options import SAMPLERS
 from meshgrasp.physics.protocols import PROTOCOLS
 
-__all__ = ["ALIASES", "DEFAULT_COUNT", "FALLBACKS", "NOT_SHARED", "SAMPLING", "SHARED", "add",
-           "fill_fallbacks"]
+__all__ = ["ALIASES", "DEFAULT_COUNT", "FALLBACKS", "NOT_SHARED", "OWN_MEANING", "SAMPLING",
+           "SHARED", "add", "fill_fallbacks"]
 
 #: grasps per object when --count is not given (sample, view, generate)
 DEFAULT_COUNT = 200
@@ -139,6 +139,13 @@ NOT_SHARED: dict[str, str] = {
                    "(generate), labels made with the same settings (simulate)",
     "--decompose": "CoACD at load for the solid checks (sample, generate); the physics "
                    "collision as convex parts, the default, against --hull (simulate)",
+}
+
+
+#: (command, option) -> why that command's shared-name option means something else
+OWN_MEANING: dict[tuple[str, str], str] = {
+    ("scene", "--count"): "scenes to make (the issue's `scene --count N`), not grasps per "
+                          "object; scene's --grasps-per-object is that",
 }
 
 

@@ -1,14 +1,20 @@
 """Object sets: mesh files, folders, globs and manifest files resolved into keyed objects.
 
 ``objects`` items (mixed freely) are mesh files, folders (every mesh file below them,
-recursively: .obj .stl .ply .off .glb .gltf), glob patterns (``"meshes/**/*.obj"``), or
-manifest files:
+recursively: .obj .stl .ply .off .glb .gltf .dae .3mf, and .urdf robot descriptions),
+glob patterns (``"meshes/**/*.obj"``), or manifest files:
 
 - ``.json``: a list (or ``{"objects": [...]}``) of paths or of objects
   ``{"file": PATH, "scale": S, "friction": MU, "key": NAME}`` (all but ``file`` optional);
 - ``.csv``: a header row with a ``file`` column and optional ``scale``, ``friction``,
   ``key`` columns (empty cells take the defaults);
 - ``.txt``: one path per line, ``#`` comments and blank lines ignored.
+
+A ``.urdf`` file is an object (:mod:`meshgrasp.mesh.description`: its mesh at the URDF's
+scale, its mass): the mesh files a folder's or glob's URDFs use are theirs, not objects of
+their own, so a folder of PyBullet's ``random_urdfs`` (``NNN/NNN.urdf`` beside
+``NNN/NNN.obj``) is one object per URDF, keyed ``NNN/NNN``. A simple MJCF model (``.xml``,
+``.mjcf``) is an object when named as a file or in a manifest.
 
 Relative paths in a manifest are relative to the manifest's folder. A per-object scale or
 friction wins over the ``scale``/``friction`` arguments, which apply to every other object.
@@ -44,8 +50,9 @@ __all__ = ["ObjectSpec", "resolve_objects", "key_file_stem", "MESH_SUFFIXES", "M
 
 logger = logging.getLogger(__name__)
 
-#: The mesh files meshgrasp reads (trimesh's loaders), in folders, globs and ``view``.
-MESH_SUFFIXES = (".obj", ".stl", ".ply", ".off", ".glb", ".gltf", ".dae", ".3mf")
+#: The object files meshgrasp reads in folders, globs and ``view``: trimesh's mesh formats
+#: and URDF descriptions (:data:`meshgrasp.mesh.description.FOLDER_DESCRIPTION_SUFFIXES`).
+MESH_SUFFIXES = (".obj", ".stl", ".ply", ".off", ".glb", ".gltf", ".dae", ".3mf", ".urdf")
 MANIFEST_SUFFIXES = (".json", ".csv", ".txt")
 
 
@@ -178,6 +185,20 @@ def _manifest_entries(path: pathlib.Path) -> list[tuple[str, dict[str, Any]]]:
     return entries
 
 
+def _without_described_meshes(found: list[pathlib.Path]) -> list[pathlib.Path]:
+    """``found`` less the mesh files that its URDF files use (they are those objects')."""
+    descriptions = [p for p in found if p.suffix.lower() == ".urdf"]
+    if not descriptions:
+        return found
+    # here, not at the top: reading a URDF imports numpy (yourdfpy), which a spawned
+    # worker must not before it limits its threads
+    from meshgrasp.mesh.description import described_mesh_files
+
+    used = {os.path.normcase(f) for p in descriptions for f in described_mesh_files(p)}
+    return [p for p in found
+            if p.suffix.lower() == ".urdf" or os.path.normcase(str(p.resolve())) not in used]
+
+
 def _found(item: str) -> list[tuple[pathlib.Path, str, float | None, float | None,
                                     pathlib.Path]]:
     """``(path, key, scale or None, friction or None, root)`` for one ``objects`` item."""
@@ -189,6 +210,7 @@ def _found(item: str) -> list[tuple[pathlib.Path, str, float | None, float | Non
                        and pathlib.Path(p).is_file())
         if not found:
             raise ValueError(f"objects: the pattern {item!r} matches no mesh file")
+        found = _without_described_meshes(found)
         return [(p, _key_of(p, root), None, None, root) for p in found]
     if path.is_dir():
         found = sorted(p for p in path.rglob("*")
@@ -196,6 +218,7 @@ def _found(item: str) -> list[tuple[pathlib.Path, str, float | None, float | Non
         if not found:
             raise ValueError(f"objects: the folder {item!r} holds no mesh file "
                              f"({', '.join(MESH_SUFFIXES)})")
+        found = _without_described_meshes(found)
         return [(p, _key_of(p, path), None, None, path) for p in found]
     if not path.exists():
         raise FileNotFoundError(f"objects: no such file or folder: {item}")

@@ -206,7 +206,8 @@ def label_grasp_file(path: str | os.PathLike, *, protocol: str = "shake",
     key : str, optional
         The object's key (default: the file's stem).
     mass, force_limit : float, optional
-        Defaults of :func:`meshgrasp.physics.simulate.simulate_grasps`.
+        Defaults of :func:`meshgrasp.physics.simulate.simulate_grasps` (the mass: the one
+        the object's description file states, a URDF or MJCF, else 0.2 kg).
     friction : float, optional
         Default: the file's ``object/friction``, else 0.5.
     mesh_root : path-like, optional
@@ -253,6 +254,8 @@ def label_grasp_file(path: str | os.PathLike, *, protocol: str = "shake",
     key = path.stem if key is None else key
     if friction is None:
         friction = float(info.get("friction", 0.5))
+    if mass is None:
+        mass = _stated_mass(info["file"], path, mesh_root)
     options = physics_decompose_options(stored)
     params = label_params(protocol=protocol, seed=seed, key=key, friction=friction,
                           mass=mass, force_limit=physics.gripper_force(gripper, force_limit),
@@ -277,6 +280,19 @@ def label_grasp_file(path: str | os.PathLike, *, protocol: str = "shake",
     write_physics_labels(path, results, params)
     return {"status": "done", "num_grasps": len(results), "num_held": int(results.held.sum()),
             "seconds": time.perf_counter() - start}
+
+
+def _stated_mass(stored: str, grasp_file: pathlib.Path, mesh_root: Any) -> float | None:
+    """The mass the object's description file (URDF, MJCF) states; None for a mesh file,
+    one stating none, or one not found here (loading the object then says so)."""
+    from meshgrasp.mesh.description import description_of, is_description
+
+    if not stored or not is_description(stored):
+        return None
+    try:
+        return description_of(resolve_mesh(stored, grasp_file, mesh_root=mesh_root)).mass
+    except (OSError, ValueError):
+        return None
 
 
 def label_params(*, protocol: str, seed: int, key: str, friction: float,
@@ -407,7 +423,8 @@ def simulate_and_label(path: str | os.PathLike, obj: Any, gripper: Any, grasps: 
     :func:`physics_decompose_options` of the generation parameters); returns the number
     held."""
     params = label_params(protocol=protocol, seed=seed, key=key, friction=friction,
-                          hull=hull, force_limit=physics.gripper_force(gripper, None),
+                          mass=getattr(obj, "mass", None), hull=hull,
+                          force_limit=physics.gripper_force(gripper, None),
                           decompose_options=decompose_options, trials=trials, also=also)
     results = simulate_trials(obj, gripper, grasps, trials=trials, also=also,
                               protocol=protocol,

@@ -31,9 +31,16 @@ written here (every entry a dataset unless marked attr):
 ``object/friction``                  float (only when the params hold ``friction``)
 ``object/volume``                    float, m^3 (watertight meshes only)
 ``object/density``                   float, kg/m^3 (only when the params hold ``density``)
-``object/mass``                      float, kg (volume x density)
+``object/mass``                      float, kg (volume x density; without a density,
+                                     the mass a URDF/MJCF object's file states)
 ``object/inertia``                   (3, 3) float64, kg m^2, about ``object/com``, axes of
-                                     the object frame (density given, watertight)
+                                     the object frame (density given, watertight; or the
+                                     file's stated inertia, else the mesh's at its mass)
+``object/description``               str, JSON: what a URDF/MJCF object's file says
+                                     (``format``, ``body``, ``geometry``, ``mesh_files``
+                                     relative to it, ``mesh_scales``, ``mass``,
+                                     ``inertia``: ``"file"`` or ``"mesh"``); ``object/file``
+                                     is then the description file
 ``object/watertight``                bool
 ``gripper/type``                     str (``"none"`` for contact sets)
 ``gripper/max_width``                float, metres (jaw grippers)
@@ -89,7 +96,8 @@ class GraspFile:
     object_info : dict
         ``file``, ``scale``, ``center_of_mass`` ((3,) array), ``characteristic_length``,
         ``name``, ``watertight`` and, when stored, ``friction``, ``volume``, ``density``,
-        ``mass`` and ``inertia`` ((3, 3) array).
+        ``mass``, ``inertia`` ((3, 3) array) and ``description`` (a dict: a URDF or MJCF
+        object's record).
     gripper : dict
         ``type``, ``max_width`` and ``tcp_offset`` (jaw grippers) and ``geometry`` (the
         gripper's ``to_dict()``).
@@ -191,13 +199,41 @@ def _write_mass(o: Any, obj: Any, density: float | None) -> None:
     watertight = bool(getattr(obj, "watertight", False)) and mesh is not None
     if watertight and mesh is not None:
         o["volume"] = float(mesh.volume)
+    description = getattr(obj, "description", None)
+    if description is not None:
+        o["description"] = json_dumps(_description_record(obj), sort_keys=True)
     if density is None:
+        stated = getattr(obj, "mass", None)
+        if stated is not None:  # a description file's (URDF, MJCF)
+            o["mass"] = float(stated)
+            if obj.inertia is not None:
+                o["inertia"] = np.asarray(obj.inertia, dtype=np.float64)
+            elif watertight and mesh is not None and mesh.volume > 0:
+                o["inertia"] = (np.asarray(mesh.moment_inertia, dtype=np.float64)
+                                * float(stated) / float(mesh.volume))
         return
     o["density"] = float(density)
     if watertight and mesh is not None:
         o["mass"] = float(mesh.volume) * float(density)
         # trimesh's moment_inertia is for unit density, about the centre of mass
         o["inertia"] = np.asarray(mesh.moment_inertia, dtype=np.float64) * float(density)
+
+
+def _description_record(obj: Any) -> dict[str, Any]:
+    """``object/description``: a URDF or MJCF object's file, as the file says it."""
+    description = obj.description
+    folder = pathlib.Path(description.file).parent
+    files = []
+    for file in description.mesh_files:
+        try:
+            files.append(pathlib.Path(file).relative_to(folder).as_posix())
+        except ValueError:  # a mesh outside the description's folder: as resolved
+            files.append(str(file))
+    return {"format": description.format, "body": description.body,
+            "geometry": description.geometry, "mesh_files": files,
+            "mesh_scales": [list(s.scale) for s in description.shapes if s.kind == "mesh"],
+            "mass": description.mass,
+            "inertia": "file" if obj.inertia is not None else "mesh"}
 
 
 def _json_default(value: Any) -> Any:
@@ -407,6 +443,8 @@ def _read_open(f: Any, path: pathlib.Path) -> GraspFile:
             info[name] = float(_dataset(f, f"object/{name}", path))
     if "object/inertia" in f:
         info["inertia"] = _column(f, "object/inertia", path, (3, 3))
+    if "object/description" in f:
+        info["description"] = _json_entry(f, "object/description", path)
     success = source = None
     if "qualities/flex/object_in_gripper" in g:
         success = _column(f, "grasps/qualities/flex/object_in_gripper", path,

@@ -178,8 +178,11 @@ class Scene:
 def mass_properties(obj: GraspObject, mass: float) -> tuple[np.ndarray, np.ndarray]:
     """Centre of mass and inertia tensor of ``obj`` at total ``mass``.
 
-    The watertight surface gives them when it encloses a volume; otherwise the union of the
-    convex parts does (their overlaps counted twice: CoACD parts barely overlap).
+    An object read from a description file that states a possible inertia
+    (:attr:`meshgrasp.GraspObject.inertia`) has that inertia, scaled to ``mass``, about its
+    stated centre of mass. Otherwise the watertight surface gives them when it encloses a
+    volume, else the union of the convex parts does (their overlaps counted twice: CoACD
+    parts barely overlap).
 
     Returns
     -------
@@ -199,6 +202,9 @@ def mass_properties(obj: GraspObject, mass: float) -> tuple[np.ndarray, np.ndarr
     >>> com.round(6) + 0.0, inertia.diagonal().round(7)
     (array([0., 0., 0.]), array([0.000272, 0.000232, 0.000104]))
     """
+    if obj.inertia is not None and obj.mass:  # the description file's (URDF, MJCF)
+        return (np.array(obj.center_of_mass, dtype=np.float64),
+                np.asarray(obj.inertia, dtype=np.float64) * (mass / obj.mass))
     mesh = obj.mesh
     if obj.watertight and mesh.volume > 0:
         density = mass / mesh.volume

@@ -14,7 +14,8 @@ Defaults
 --------
 - ``force_limit = 70 N`` per finger: the Franka hand's continuous grasp force
   (Franka Emika datasheet: 70 N continuous, 140 N maximum).
-- ``mass = 0.2 kg``: the object's mass (its density follows from the mesh volume).
+- ``mass = 0.2 kg``: the object's mass (its density follows from the mesh volume), unless
+  its description file (URDF, MJCF: :attr:`meshgrasp.GraspObject.mass`) states one.
 - ``friction = 0.5``: Coulomb coefficient at the finger pads (the analytic default).
 - ``pose_noise = (0.0005, 0.5 deg)``: each trial's grasp pose is perturbed by a random
   translation (standard deviation 0.5 mm per axis) and rotation (0.5 deg per axis) drawn
@@ -53,7 +54,8 @@ from meshgrasp.physics.scene import (
 )
 
 __all__ = ["FORCE_LIMIT", "MASS", "POSE_NOISE", "PROTOCOLS", "PhysicsResults", "SimOptions",
-           "Trajectory", "hull_fill", "replay_grasp", "simulate_grasps", "simulation_object"]
+           "Trajectory", "hull_fill", "object_mass", "replay_grasp", "simulate_grasps",
+           "simulation_object"]
 
 logger = logging.getLogger(__name__)
 
@@ -361,7 +363,7 @@ def _check_inputs(obj: Any, gripper: Any, grasps: Any, protocol: str, friction: 
 
 def simulate_grasps(obj: GraspObject, gripper: ParallelJawGripper,
                     grasps: Grasps | np.ndarray, *, protocol: str = "shake",
-                    friction: float = 0.5, mass: float = MASS,
+                    friction: float = 0.5, mass: float | None = None,
                     force_limit: float | None = None,
                     pose_noise: tuple[float, float] = POSE_NOISE,
                     rng: int | np.random.Generator | None = None,
@@ -385,8 +387,10 @@ def simulate_grasps(obj: GraspObject, gripper: ParallelJawGripper,
         What happens after closing (:mod:`meshgrasp.physics.protocols`).
     friction : float
         Coulomb friction coefficient between the fingers (and palm) and the object, > 0.
-    mass : float, kg
-        The object's mass; its inertia is the mesh's at the density that gives it.
+    mass : float, kg, optional
+        The object's mass (default :func:`object_mass`: the description file's, else
+        :data:`MASS`); its inertia is the file's scaled to it, else the mesh's at the
+        density that gives it (:func:`meshgrasp.physics.scene.mass_properties`).
     force_limit : float, N, optional
         Squeezing force of each finger; default the gripper's ``force_limit`` (its
         description's), else 70 N, the Franka hand's continuous force.
@@ -444,8 +448,8 @@ def simulate_grasps(obj: GraspObject, gripper: ParallelJawGripper,
     """
     force_limit = gripper_force(gripper, force_limit)
     return _simulate_grasps(obj, gripper, grasps, protocol=protocol, friction=friction,
-                            mass=mass, force_limit=force_limit, pose_noise=pose_noise,
-                            rng=rng, options=options, progress=progress,
+                            mass=object_mass(obj, mass), force_limit=force_limit,
+                            pose_noise=pose_noise, rng=rng, options=options, progress=progress,
                             decompose=decompose, decompose_options=decompose_options,
                             cache_dir=cache_dir, fast=True)
 
@@ -616,6 +620,24 @@ def make_trial(obj: GraspObject, gripper: ParallelJawGripper, *, protocol: str,
                   close_time)
 
 
+def object_mass(obj: Any, mass: float | None = None) -> float:
+    """The mass a trial gives ``obj``, kg: ``mass`` when given, else the mass its
+    description file states (:attr:`meshgrasp.GraspObject.mass`), else :data:`MASS`.
+
+    Examples
+    --------
+    >>> import trimesh
+    >>> from meshgrasp import load_object
+    >>> from meshgrasp.physics.simulate import object_mass
+    >>> object_mass(load_object(trimesh.creation.box(extents=(0.04, 0.06, 0.1))))
+    0.2
+    """
+    if mass is not None:
+        return mass
+    stated = getattr(obj, "mass", None)
+    return MASS if stated is None else float(stated)
+
+
 def gripper_force(gripper: Any, force_limit: float | None) -> float:
     """The squeezing force of a trial, N: ``force_limit`` when given, else the gripper's
     own (its description's ``force_limit``), else :data:`FORCE_LIMIT`."""
@@ -626,8 +648,8 @@ def gripper_force(gripper: Any, force_limit: float | None) -> float:
 
 
 def replay_grasp(obj: GraspObject, gripper: ParallelJawGripper, pose: np.ndarray, *,
-                 protocol: str = "shake", friction: float = 0.5, mass: float = MASS,
-                 force_limit: float | None = None,
+                 protocol: str = "shake", friction: float = 0.5,
+                 mass: float | None = None, force_limit: float | None = None,
                  options: SimOptions | None = None, decompose: bool = True,
                  decompose_options: dict[str, Any] | None = None,
                  cache_dir: Any = None) -> tuple[PhysicsResults, Trajectory]:
@@ -638,6 +660,7 @@ def replay_grasp(obj: GraspObject, gripper: ParallelJawGripper, pose: np.ndarray
     (a frame every ``CHECK_INTERVAL`` seconds), e.g. for
     :func:`meshgrasp.viz.physics_replay.log_trial`.
     """
+    mass = object_mass(obj, mass)
     force_limit = gripper_force(gripper, force_limit)
     poses, _, options = _check_inputs(obj, gripper, pose, protocol, friction, mass,
                                       force_limit, (0.0, 0.0), options)

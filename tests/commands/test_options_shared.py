@@ -28,7 +28,7 @@ def test_each_shared_option_has_one_default_type_help_and_choices_in_every_comma
     declared: dict[str, tuple] = {}
     for command, parser in _subparsers().items():
         for option, action in _visible(parser).items():
-            if option not in _options.SHARED:
+            if option not in _options.SHARED or (command, option) in _options.OWN_MEANING:
                 continue
             seen.setdefault(option, []).append(command)
             this = (action.default, action.type, action.help, action.choices, action.nargs)

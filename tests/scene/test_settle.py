@@ -1,0 +1,54 @@
+"""meshgrasp.scene.settle: placed objects stay at rest in MuJoCo (the physics extra)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import trimesh
+
+from meshgrasp import load_object
+from meshgrasp.scene.layout import SceneObject, arrange_scene
+from meshgrasp.scene.placement import stable_placements
+from meshgrasp.scene.settle import MAX_SETTLE_SHIFT, MAX_SETTLE_TURN, settle
+
+mujoco = pytest.importorskip("mujoco")  # the physics extra; CI installs it
+
+pytestmark = pytest.mark.slow  # MuJoCo
+
+
+def test_every_placement_of_the_bundled_and_pybullet_like_objects_stays_at_rest(
+        bundled_objects, blobs):
+    checked = 0
+    for name, obj in {**bundled_objects, **blobs}.items():
+        transforms = stable_placements(obj).transforms
+        for tf in transforms:
+            shift, turn = settle([obj], tf[None])
+            assert shift[0] < MAX_SETTLE_SHIFT, (name, shift)
+            assert turn[0] < MAX_SETTLE_TURN, (name, turn)
+            checked += 1
+    assert checked > 20
+
+
+def test_a_pose_balanced_on_an_edge_does_not_stay(bundled_objects):
+    # the control: a resting pose the tipping-angle rule drops falls over in MuJoCo
+    mug = bundled_objects["mug"]
+    everything = stable_placements(mug, min_probability=0.0, min_tipping_angle=0.0)
+    worst = everything.transforms[int(np.argmin(everything.tipping_angles))]
+    shift, turn = settle([mug], worst[None])
+    assert shift[0] > MAX_SETTLE_SHIFT or turn[0] > MAX_SETTLE_TURN
+
+
+def test_a_whole_scene_settles_on_the_table(bundled_objects, blobs):
+    items = [SceneObject.prepare(k, o) for k, o in {**bundled_objects, **blobs}.items()]
+    scene = arrange_scene(items, 6, rng=3)
+    objects = [items[i].obj for i in scene.objects]
+    shifts, turns = settle(objects, scene.transforms, support_top=scene.support.top)
+    assert np.all(shifts < MAX_SETTLE_SHIFT) and np.all(turns < MAX_SETTLE_TURN)
+
+
+def test_bad_arguments_are_refused_by_name():
+    box = load_object(trimesh.creation.box(extents=(0.05, 0.05, 0.05)))
+    with pytest.raises(ValueError, match="transforms"):
+        settle([box], np.eye(4)[None].repeat(2, axis=0))
+    with pytest.raises(ValueError, match="duration"):
+        settle([box], np.eye(4)[None], duration=0.0)
