@@ -30,6 +30,11 @@ SOURCE is one of
   a grasp file (.h5)                   written by `meshgrasp sample --out`
   a grasp archive (.npz)               written by `meshgrasp sample --out X.npz`; it
                                        stores no mesh path: give --mesh FILE
+  a scene file (scenes/NNNNNN.h5)      written by `meshgrasp scene`: the table, the
+                                       objects, the kept grasps (green: success, red:
+                                       not), each camera's frustum, depth, segmentation
+                                       and point cloud (--mesh-root: where its objects'
+                                       meshes are)
   a dataset folder                     written by `meshgrasp generate`: every object on
                                        an `object` timeline (--rrd ALL.rrd), a contact
                                        sheet (--sheet SHEET.png), or one object
@@ -378,7 +383,13 @@ def run(args: argparse.Namespace) -> int:
         print(f"meshgrasp view: {problem}", file=sys.stderr)
         return 1
 
-    loaded = None if whole else _load(args)
+    scene_file = (not args.source.is_dir() and args.source.suffix.lower()
+                  in GRASP_FILE_SUFFIXES and viz.scene_view.is_scene_file(args.source))
+    if scene_file and args.replay is not None:
+        print("meshgrasp view: --replay takes a grasp file, a mesh or a dataset object, "
+              "not a scene file", file=sys.stderr)
+        return 1
+    loaded = None if whole or scene_file else _load(args)
     replayed = None
     if loaded is not None and args.replay is not None:
         try:
@@ -407,7 +418,10 @@ def run(args: argparse.Namespace) -> int:
         # A viewer that cannot be reached shows up at the end of the block (its flush):
         # say so instead of losing data.
         with recording as rec:
-            if loaded is None:
+            if scene_file:
+                counts = viz.scene_view.log_scene_file(args.source, mesh_root=args.mesh_root,
+                                                       recording=rec)
+            elif loaded is None:
                 from meshgrasp.viz.datasets import log_dataset
 
                 result = log_dataset(args.source, max_grasps=args.max_grasps,
@@ -433,7 +447,10 @@ def run(args: argparse.Namespace) -> int:
         print(f"meshgrasp view: the recording did not reach the viewer: {exc}",
               file=sys.stderr)
         return 1
-    if loaded is None:
+    if scene_file:
+        what = (f"scene {args.source.stem}: {counts['objects']} objects, "
+                f"{counts['grasps']} grasps, {counts['views']} views")
+    elif loaded is None:
         for key, error in result["skipped"]:
             print(f"meshgrasp view: skipped {key}: {error}", file=sys.stderr)
         what = (f"{result['objects']} objects of {args.source} on the object timeline "

@@ -46,6 +46,8 @@ from meshgrasp.viz.scene import log_grasp_scene as log_grasp_scene
 from meshgrasp.viz.scene import log_scores as log_scores
 from meshgrasp.viz.scene import scene_frame as scene_frame
 from meshgrasp.viz.scene import summary_markdown as summary_markdown
+from meshgrasp.viz.scene_view import log_scene as log_scene
+from meshgrasp.viz.scene_view import log_scene_file as log_scene_file
 from meshgrasp.viz.sheet import contact_sheet as contact_sheet
 from meshgrasp.viz.writers import log_contacts as log_contacts
 from meshgrasp.viz.writers import log_fork_markers as log_fork_markers
