@@ -102,10 +102,28 @@ def _ray_intersector(mesh: trimesh.Trimesh) -> Any:
 #: the numpy engine itself).
 USE_PYEMBLITE = importlib.util.find_spec("pyemblite") is not None
 
-# pyemblite scenes by mesh: built once per mesh and its content (trimesh's hash, cached
-# until the mesh changes), dropped with it; a scene cannot be pickled, so it is not stored
-# on the mesh, which may travel to a worker
-_SCENES: dict[int, tuple[weakref.ref, int, Any]] = {}
+# embree scenes by library ("pyemblite", "embreex") and mesh: built once per mesh and its
+# content (trimesh's hash, cached until the mesh changes), dropped with it; a scene cannot
+# be pickled, so it is not stored on the mesh, which may travel to a worker
+_SCENES: dict[tuple[str, int], tuple[weakref.ref, int, Any]] = {}
+
+
+def _cached_scene(library: str, mesh: trimesh.Trimesh) -> Any:
+    """An embree scene of ``mesh``'s triangles (float32, the mesh's own coordinates) from
+    ``library`` ("pyemblite" or "embreex": the same API), built once per mesh and content."""
+    key, content = (library, id(mesh)), hash(mesh)
+    cached = _SCENES.get(key)
+    if cached is not None and cached[0]() is mesh and cached[1] == content:
+        return cached[2]
+    rtcore_scene = importlib.import_module(f"{library}.rtcore_scene")
+    construction = importlib.import_module(f"{library}.mesh_construction")
+    scene = rtcore_scene.EmbreeScene()
+    construction.TriangleMesh(scene=scene,
+                              vertices=np.ascontiguousarray(mesh.triangles, dtype=np.float32))
+    if cached is None:
+        weakref.finalize(mesh, _SCENES.pop, key, None)
+    _SCENES[key] = (weakref.ref(mesh), content, scene)
+    return scene
 
 
 def _emblite_scene(mesh: trimesh.Trimesh) -> Any | None:
@@ -113,19 +131,7 @@ def _emblite_scene(mesh: trimesh.Trimesh) -> Any | None:
     and pyemblite is installed; None otherwise."""
     if not USE_PYEMBLITE or not _is_numpy_engine(_ray_intersector(mesh)):
         return None
-    key, content = id(mesh), hash(mesh)
-    cached = _SCENES.get(key)
-    if cached is not None and cached[0]() is mesh and cached[1] == content:
-        return cached[2]
-    from pyemblite import rtcore_scene
-    from pyemblite.mesh_construction import TriangleMesh
-
-    scene = rtcore_scene.EmbreeScene()
-    TriangleMesh(scene=scene, vertices=np.ascontiguousarray(mesh.triangles, dtype=np.float32))
-    if cached is None:
-        weakref.finalize(mesh, _SCENES.pop, key, None)
-    _SCENES[key] = (weakref.ref(mesh), content, scene)
-    return scene
+    return _cached_scene("pyemblite", mesh)
 
 
 def _is_numpy_engine(intersector: Any) -> bool:
@@ -233,28 +239,6 @@ def cast_exit_rays(mesh: trimesh.Trimesh, origins: np.ndarray, directions: np.nd
     return ok, points, normals
 
 
-# embreex scenes of first_faces, as _SCENES: by mesh and content, dropped with the mesh
-_EMBREEX_SCENES: dict[int, tuple[weakref.ref, int, Any]] = {}
-
-
-def _embreex_scene(mesh: trimesh.Trimesh) -> Any:
-    """An embreex scene of ``mesh``'s triangles (float32, the mesh's own coordinates),
-    built once per mesh and content as :func:`_emblite_scene` builds pyemblite's."""
-    key, content = id(mesh), hash(mesh)
-    cached = _EMBREEX_SCENES.get(key)
-    if cached is not None and cached[0]() is mesh and cached[1] == content:
-        return cached[2]
-    from embreex import rtcore_scene
-    from embreex.mesh_construction import TriangleMesh
-
-    scene = rtcore_scene.EmbreeScene()
-    TriangleMesh(scene=scene, vertices=np.ascontiguousarray(mesh.triangles, dtype=np.float32))
-    if cached is None:
-        weakref.finalize(mesh, _EMBREEX_SCENES.pop, key, None)
-    _EMBREEX_SCENES[key] = (weakref.ref(mesh), content, scene)
-    return scene
-
-
 def first_faces(mesh: trimesh.Trimesh, origins: np.ndarray, directions: np.ndarray
                 ) -> np.ndarray:
     """The face each ray meets first ahead of its origin, -1 where it meets none: one
@@ -280,8 +264,9 @@ def first_faces(mesh: trimesh.Trimesh, origins: np.ndarray, directions: np.ndarr
         Face index, or -1.
     """
     if not _is_numpy_engine(_ray_intersector(mesh)):
-        hit = _embreex_scene(mesh).run(np.ascontiguousarray(origins, dtype=np.float32),
-                                       np.ascontiguousarray(directions, dtype=np.float32))
+        scene = _cached_scene("embreex", mesh)
+        hit = scene.run(np.ascontiguousarray(origins, dtype=np.float32),
+                        np.ascontiguousarray(directions, dtype=np.float32))
         return np.asarray(hit, dtype=np.int64)
     scene = _emblite_scene(mesh)
     if scene is not None:

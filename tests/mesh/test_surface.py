@@ -244,3 +244,22 @@ def test_pyemblite_scenes_follow_their_mesh_and_stay_off_it(monkeypatch):
     assert _surface.first_hits(mesh, origin, ahead)[2] == pytest.approx([0.03])
     again = pickle.loads(pickle.dumps(mesh))  # nothing unpicklable was put on the mesh
     assert len(again.faces) == len(mesh.faces)
+
+
+@pytest.mark.parametrize("library", ["pyemblite", "embreex"])
+def test_embree_scenes_are_built_once_per_library_and_mesh_content_and_dropped_with_it(
+        library):
+    import gc
+
+    pytest.importorskip(library)
+    mesh = trimesh.creation.box(extents=(0.04, 0.04, 0.04))
+    first = _surface._cached_scene(library, mesh)
+    assert _surface._cached_scene(library, mesh) is first
+    key = (library, id(mesh))
+    assert _surface._SCENES[key][2] is first
+    mesh.apply_translation((0.01, 0.0, 0.0))  # new content: a new scene
+    moved = _surface._cached_scene(library, mesh)
+    assert moved is not first and _surface._cached_scene(library, mesh) is moved
+    del mesh, first, moved
+    gc.collect()
+    assert key not in _surface._SCENES
