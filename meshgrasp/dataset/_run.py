@@ -81,6 +81,11 @@ class DatasetSummary:
         Grasps, and of those in force closure, in the files of every finished object of
         the set (this run's and earlier runs'); None when the manifest lacks an earlier
         object's counts.
+    startup_seconds : float or None
+        Wall seconds from the run's start until its first object began in a worker: the
+        workers' start, imports and warm-up, paid once per run (and again per
+        ``max_tasks_per_child`` objects), not per object; part of ``seconds``. None when
+        no object ran.
     """
 
     out_dir: pathlib.Path
@@ -101,6 +106,7 @@ class DatasetSummary:
     warnings: tuple = ()
     dataset_grasps: int | None = None
     dataset_force_closure: int | None = None
+    startup_seconds: float | None = None
 
     @property
     def grasps_per_second(self) -> float:
@@ -122,7 +128,9 @@ class DatasetSummary:
                 ("grasps written", f"{self.grasps}"),
                 ("force closure", _percent(self.force_closure, self.grasps,
                                            "n/a (no grasps written in this run)")),
-                ("wall time", f"{self.seconds:.1f} s"),
+                ("wall time", f"{self.seconds:.1f} s"
+                 + (f" (start-up {self.startup_seconds:.1f} s)"
+                    if self.startup_seconds is not None else "")),
                 ("grasps per second", f"{self.grasps_per_second:.1f}"
                  if self.done or self.no_grasps
                  else "n/a (no object generated in this run)")]
@@ -204,7 +212,8 @@ def _updated_entry(entry: dict, result: dict) -> dict:
     stale = ("error_type", "message", "warnings", "num_grasps", "num_force_closure",
              "sampler_stats", "seconds")
     kept = {k: v for k, v in entry.items() if k not in stale}
-    return {**kept, **{k: v for k, v in result.items() if k not in ("key", "traceback")}}
+    return {**kept, **{k: v for k, v in result.items()
+                       if k not in ("key", "traceback", "started")}}
 
 
 class _Tally:
@@ -217,10 +226,15 @@ class _Tally:
         self.grasps = self.force_closure = self.warned = 0
         self.stage_seconds: dict[str, float] = {}
         self.failures: list[dict] = []
+        self.first_start: float | None = None  # time.time() the first object began
 
     def add(self, result: dict, record: dict | None) -> None:
         """Count ``result``; ``record`` is its failure record (None when done)."""
         self.counts[result["status"]] += 1
+        if "started" in result:
+            began = float(result["started"])
+            self.first_start = began if self.first_start is None else min(self.first_start,
+                                                                            began)
         if record is not None:
             self.failures.append(record)
             return
@@ -238,10 +252,13 @@ class _Tally:
             self.stage_seconds[stage] = self.stage_seconds.get(stage, 0.0) + s
 
     def summary(self, out: pathlib.Path, objects: int, skipped: int, seconds: float,
-                finished: list[dict]) -> DatasetSummary:
+                finished: list[dict], started_at: float | None = None) -> DatasetSummary:
         """The run's summary; ``finished`` are the manifest entries of the set's finished
-        objects (their counts give the dataset totals)."""
+        objects (their counts give the dataset totals); ``started_at`` is the run's
+        ``time.time()`` at its start (for ``startup_seconds``)."""
         c = self.counts
+        startup = (None if started_at is None or self.first_start is None
+                   else max(0.0, self.first_start - started_at))
         totals: list[int | None] = [None, None]
         if all("num_grasps" in e and "num_force_closure" in e for e in finished):
             totals = [sum(e["num_grasps"] for e in finished),
@@ -254,7 +271,8 @@ class _Tally:
                               seconds=seconds, stage_seconds=self.stage_seconds,
                               failures=tuple(self.failures), warned=self.warned,
                               warnings=tuple(self.warnings),
-                              dataset_grasps=totals[0], dataset_force_closure=totals[1])
+                              dataset_grasps=totals[0], dataset_force_closure=totals[1],
+                              startup_seconds=startup)
 
 
 def _generate_locked(specs: list[ObjectSpec], out: pathlib.Path,
@@ -277,6 +295,13 @@ def _generate_locked(specs: list[ObjectSpec], out: pathlib.Path,
     entries, tasks, skipped = _plan(specs, out, params,
                                     {e["key"]: e for e in (old or {}).get("objects", [])},
                                     timeout)
+    # Files written on this machine are not flushed one by one (the flush was a third of
+    # the writer's time per file): the run syncs them once, at its end. Dask workers may
+    # write on other machines (and a system without os.sync has no such flush), so there
+    # each file is flushed as before.
+    local = executor != "dask" and hasattr(os, "sync")
+    if local:
+        tasks = [dataclasses.replace(task, fsync=False) for task in tasks]
 
     mesh_root = pathlib.Path(specs[0].root)
     manifest = {"format": FORMAT, "params": params, "seed": params["seed"],
@@ -306,6 +331,7 @@ def _generate_locked(specs: list[ObjectSpec], out: pathlib.Path,
     write_manifest()
     tally = _Tally()
     started = time.perf_counter()
+    started_at = time.time()
     bar = _progress_bar(len(specs), skipped, options.progress)
     if skipped:
         logger.info("%d of %d objects already done in %s", skipped, len(specs), out)
@@ -352,6 +378,8 @@ def _generate_locked(specs: list[ObjectSpec], out: pathlib.Path,
                                 max_tasks_per_child=options.max_tasks_per_child,
                                 timeout=timeout, warmup=_warm_up, on_workers=on_workers)
     finally:
+        if local:
+            os.sync()  # the grasp files written unflushed, before the manifest says so
         write_manifest()
         if bar is not None:
             bar.close()
@@ -363,7 +391,8 @@ def _generate_locked(specs: list[ObjectSpec], out: pathlib.Path,
 
         update_manifest(out)
     finished = [entries[s.key] for s in specs if entries[s.key].get("status") in FINISHED]
-    return tally.summary(out, len(specs), skipped, time.perf_counter() - started, finished)
+    return tally.summary(out, len(specs), skipped, time.perf_counter() - started, finished,
+                         started_at)
 
 
 def _logging_above(bar: Any) -> Any:

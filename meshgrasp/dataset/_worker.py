@@ -32,6 +32,9 @@ class _Task:
     params: dict  # generate's output parameters; with the object's, what its file records
     out_path: str
     timeout: float | None
+    # flush each grasp file to disk before its rename (False: the run syncs once at its
+    # end; see ``_run._generate_locked``)
+    fsync: bool = True
 
 
 def _warm_up() -> None:
@@ -66,6 +69,7 @@ def _run_object(task: _Task, work: Callable[[_Task, float], dict] | None = None)
         package_logger.addHandler(logging.NullHandler())
     collector = _Collector()
     package_logger.addHandler(collector)
+    started = time.time()  # the run's start-up ends when its first object begins
     start = time.perf_counter()
     try:
         with executors.time_limit(task.timeout):
@@ -81,6 +85,7 @@ def _run_object(task: _Task, work: Callable[[_Task, float], dict] | None = None)
         package_logger.removeHandler(collector)
     if collector.messages:
         result["warnings"] = collector.messages[:20]
+    result["started"] = started
     return result
 
 
@@ -153,7 +158,7 @@ def _generate_object(task: _Task, start: float) -> dict:
         staging = out.with_name(f".{out.name}.physics.h5")
         try:
             write_grasp_file(staging, grasps, obj=obj, gripper=gripper,
-                             params=_file_params(spec, params))
+                             params=_file_params(spec, params), fsync=task.fsync)
             seconds["write"] = time.perf_counter() - t
             t = time.perf_counter()
             stats["num_held"] = simulate_and_label(
@@ -174,7 +179,7 @@ def _generate_object(task: _Task, start: float) -> dict:
         staging = out.with_name(f".{out.name}.metrics.h5")
         try:
             write_grasp_file(staging, grasps, obj=obj, gripper=gripper,
-                             params=_file_params(spec, params))
+                             params=_file_params(spec, params), fsync=task.fsync)
             write_metric_columns(staging, *extra)
             os.replace(staging, out)
         finally:
@@ -182,7 +187,7 @@ def _generate_object(task: _Task, start: float) -> dict:
         seconds["write"] = time.perf_counter() - t
     else:
         write_grasp_file(task.out_path, grasps, obj=obj, gripper=gripper,
-                         params=_file_params(spec, params))
+                         params=_file_params(spec, params), fsync=task.fsync)
         seconds["write"] = time.perf_counter() - t
     seconds["total"] = time.perf_counter() - start
     # No grasp is a finished object (its file is written and resumes as done), but a
