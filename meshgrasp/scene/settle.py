@@ -36,6 +36,11 @@ MAX_SETTLE_SHIFT = 0.002
 MAX_SETTLE_TURN = 2.0
 #: Time step of the check, seconds (MuJoCo's default).
 SETTLE_TIMESTEP = 0.002
+#: Contact softness (MuJoCo ``solref``, ``solimp``): a time constant of twice the step (the
+#: stability floor) and an impedance near 1 keep an object from sinking into the support
+#: (MuJoCo's default, 0.02 s, lets a 2-degree facet sink by a millimetre and roll off).
+CONTACT_SOLREF = (2 * SETTLE_TIMESTEP, 1.0)
+CONTACT_SOLIMP = (0.95, 0.99, 0.001)
 #: Density of an object without a mass, kg/m^3 (wood, plastics).
 DEFAULT_DENSITY = 500.0
 
@@ -50,6 +55,9 @@ def _scene_xml(objects: Sequence[GraspObject], transforms: np.ndarray, support_t
     ET.SubElement(root, "compiler", angle="radian", inertiafromgeom="false")
     ET.SubElement(root, "option", timestep=f"{SETTLE_TIMESTEP:.9g}", gravity="0 0 -9.81",
                   cone="elliptic")
+    default = ET.SubElement(ET.SubElement(root, "default"), "geom")
+    default.set("solref", _fmt(CONTACT_SOLREF))
+    default.set("solimp", _fmt(CONTACT_SOLIMP))
     asset = ET.SubElement(root, "asset")
     world = ET.SubElement(root, "worldbody")
     fr = f"{friction:.9g} 0.005 0.0001"

@@ -29,13 +29,14 @@ def test_every_placement_of_the_bundled_and_pybullet_like_objects_stays_at_rest(
     assert checked > 20
 
 
-def test_a_pose_balanced_on_an_edge_does_not_stay(bundled_objects):
-    # the control: a resting pose the tipping-angle rule drops falls over in MuJoCo
-    mug = bundled_objects["mug"]
-    everything = stable_placements(mug, min_probability=0.0, min_tipping_angle=0.0)
-    worst = everything.transforms[int(np.argmin(everything.tipping_angles))]
-    shift, turn = settle([mug], worst[None])
-    assert shift[0] > MAX_SETTLE_SHIFT or turn[0] > MAX_SETTLE_TURN
+def test_a_box_let_go_on_one_edge_falls_over():
+    # the control: the check sees motion (a 4 x 6 x 10 cm box turned 30 degrees about
+    # x, resting on one edge with its centre of mass beside it)
+    box = load_object(trimesh.creation.box(extents=(0.04, 0.06, 0.1)))
+    tilted = trimesh.transformations.rotation_matrix(np.radians(30.0), [1, 0, 0])
+    tilted[2, 3] = -trimesh.transform_points(box.mesh.vertices, tilted)[:, 2].min()
+    shift, turn = settle([box], tilted[None])
+    assert shift[0] > MAX_SETTLE_SHIFT and turn[0] > 10.0
 
 
 def test_a_whole_scene_settles_on_the_table(bundled_objects, blobs):
