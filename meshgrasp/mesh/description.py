@@ -227,17 +227,33 @@ def description_of(path: str | os.PathLike) -> ObjectDescription:
 
 
 def described_mesh_files(path: str | os.PathLike) -> tuple[str, ...]:
-    """The mesh files (absolute paths) a description file's object uses.
+    """Every mesh file (absolute paths) a description file names, visual ones included.
 
     An object set lists a folder's ``.urdf`` files as objects and these files as theirs,
-    not as objects of their own. A file that cannot be read as a description names none
-    (it fails alone, with its reason, when its object is loaded).
+    not as objects of their own (PyBullet's duck draws ``duck.obj`` and collides with
+    ``duck_vhacd.obj``: neither is an object beside ``duck_vhacd.urdf``). Read from the XML
+    alone; a file that cannot be read names none (it fails alone, with its reason, when
+    its object is loaded).
     """
+    path = pathlib.Path(path)
     try:
-        return description_of(path).mesh_files
-    except (ValueError, OSError) as exc:
+        root = ET.parse(path).getroot()
+    except (ET.ParseError, OSError) as exc:
         logger.debug("%s: no mesh files listed (%s)", path, exc)
         return ()
+    if root.tag == "robot":
+        from meshgrasp.mesh.urdf import resolve_filename
+
+        names = [m.get("filename") for m in root.iter("mesh")]
+        files = [resolve_filename(n, path.absolute()) for n in names if n]
+    elif root.tag == "mujoco":
+        from meshgrasp.mesh.mjcf import mesh_folder
+
+        folder = mesh_folder(root, path)
+        files = [str(folder / str(m.get("file"))) for m in root.iter("mesh") if m.get("file")]
+    else:
+        return ()
+    return tuple(dict.fromkeys(str(pathlib.Path(f).resolve()) for f in files))
 
 
 def check_scale(values: Any, where: str) -> tuple[float, float, float]:

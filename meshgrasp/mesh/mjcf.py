@@ -29,7 +29,7 @@ from typing import Any
 
 from meshgrasp.mesh.description import DescribedShape, ObjectDescription, check_scale
 
-__all__ = ["read"]
+__all__ = ["mesh_folder", "read"]
 
 _ORIENTATIONS_REFUSED = ("axisangle", "xyaxes", "zaxis")
 
@@ -104,14 +104,19 @@ def _transform(element: ET.Element, compiler: ET.Element | None,
     return tuple(tuple(float(v) for v in row) for row in matrix)
 
 
+def mesh_folder(root: ET.Element, path: pathlib.Path) -> pathlib.Path:
+    """The folder the mesh assets of model ``root`` (read from ``path``) are relative to:
+    ``<compiler meshdir>``, else ``assetdir``, else the model's own folder."""
+    folder = path.absolute().parent
+    compiler = root.find("compiler")
+    sub = None if compiler is None else (compiler.get("meshdir") or compiler.get("assetdir"))
+    return folder / sub if sub else folder
+
+
 def _mesh_assets(root: ET.Element, compiler: ET.Element | None,
                  path: pathlib.Path) -> dict[str, tuple[str, tuple[float, float, float]]]:
     """``{name: (absolute file, scale)}`` of the model's ``<mesh>`` assets."""
-    folder = path.parent
-    if compiler is not None:
-        sub = compiler.get("meshdir") or compiler.get("assetdir")
-        if sub:
-            folder = folder / sub
+    folder = mesh_folder(root, path)
     assets = {}
     for asset in root.iter("asset"):
         for mesh in asset.iter("mesh"):

@@ -37,6 +37,7 @@ from meshgrasp.viz.recording import OpenRecording as OpenRecording
 from meshgrasp.viz.recording import ViewerUnavailableError as ViewerUnavailableError
 from meshgrasp.viz.recording import check_can_spawn as check_can_spawn
 from meshgrasp.viz.recording import check_connect_url as check_connect_url
+from meshgrasp.viz.recording import entity_paths as entity_paths
 from meshgrasp.viz.recording import has_display as has_display
 from meshgrasp.viz.recording import open_recording as open_recording
 from meshgrasp.viz.scales import ColorScale as ColorScale

@@ -45,19 +45,17 @@ def log_contact_sets(sets: ContactSets, *, scale: ColorScale | None = None,
     Examples
     --------
     >>> import pathlib, tempfile
-    >>> import rerun as rr
     >>> import trimesh
     >>> from meshgrasp import load_object, sample_contact_sets
-    >>> from meshgrasp.viz import log_contact_sets, open_recording
+    >>> from meshgrasp.viz import entity_paths, log_contact_sets, open_recording
     >>> box = load_object(trimesh.creation.box(extents=(0.05, 0.04, 0.1)))
     >>> sets = sample_contact_sets(box, 3, 4, friction=0.5, rng=0)  # 4 sets of 3 contacts
     >>> with tempfile.TemporaryDirectory() as tmp:
     ...     path = pathlib.Path(tmp) / "sets.rrd"
     ...     with open_recording(save=path) as rec:
     ...         log_contact_sets(sets, recording=rec)
-    ...     chunks = rr.chunk.RrdReader(path).stream().collect().stream()
-    ...     paths = sorted({str(c.entity_path) for c in chunks})
-    >>> [p for p in paths if p.startswith("/world/contact_sets")]
+    ...     found = entity_paths(path, "/world/contact_sets")
+    >>> found
     ['/world/contact_sets/links', '/world/contact_sets/points']
     """
     if not isinstance(sets, ContactSets):

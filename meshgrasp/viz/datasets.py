@@ -268,17 +268,15 @@ def log_dataset(folder: str | os.PathLike, *, max_grasps: int | None = 50, best:
     Examples
     --------
     >>> import pathlib, tempfile
-    >>> import rerun as rr
     >>> from meshgrasp.dataset import example_dataset
-    >>> from meshgrasp.viz import open_recording
+    >>> from meshgrasp.viz import entity_paths, open_recording
     >>> from meshgrasp.viz.datasets import log_dataset
     >>> with tempfile.TemporaryDirectory() as tmp:
     ...     root = pathlib.Path(tmp)
     ...     data = example_dataset(root / "data", count=10)
     ...     with open_recording(save=root / "data.rrd") as rec:
     ...         done = log_dataset(data, recording=rec)
-    ...     chunks = rr.chunk.RrdReader(root / "data.rrd").stream().collect().stream()
-    ...     paths = {str(c.entity_path) for c in chunks}
+    ...     paths = set(entity_paths(root / "data.rrd"))
     >>> done["objects"], done["skipped"]
     (1, [])
     >>> {"/world/scene/object/mesh", "/world/scene/grasps/forks", "/summary"} <= paths

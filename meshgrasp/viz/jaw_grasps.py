@@ -89,10 +89,9 @@ def log_grasps(grasps: Grasps, gripper: Any, *, scale: ColorScale | None = None,
     Five grasps on a box: the crowd of forks and the step-through, read back from the file:
 
     >>> import pathlib, tempfile
-    >>> import rerun as rr
     >>> import trimesh
     >>> from meshgrasp import ParallelJawGripper, load_object, sample_antipodal_grasps
-    >>> from meshgrasp.viz import log_grasps, open_recording
+    >>> from meshgrasp.viz import entity_paths, log_grasps, open_recording
     >>> box = load_object(trimesh.creation.box(extents=(0.05, 0.04, 0.1)))
     >>> gripper = ParallelJawGripper()
     >>> grasps = sample_antipodal_grasps(box, gripper, 5, rng=0)
@@ -100,9 +99,9 @@ def log_grasps(grasps: Grasps, gripper: Any, *, scale: ColorScale | None = None,
     ...     path = pathlib.Path(tmp) / "grasps.rrd"
     ...     with open_recording(save=path) as rec:
     ...         log_grasps(grasps, gripper, friction=0.5, recording=rec)
-    ...     chunks = rr.chunk.RrdReader(path).stream().collect().stream()
-    ...     paths = sorted({str(c.entity_path) for c in chunks})
-    >>> [p for p in paths if p.startswith("/world/grasps")]
+    ...     paths = entity_paths(path)
+    ...     found = entity_paths(path, "/world/grasps")
+    >>> found
     ['/world/grasps/contacts', '/world/grasps/forks']
     >>> "/world/selected/fingers" in paths and "/world/selected_contacts/cones" in paths
     True

@@ -82,12 +82,11 @@ def log_trial(obj: GraspObject, gripper: ParallelJawGripper, trajectory: Traject
 
     >>> import pathlib, tempfile
     >>> import numpy as np
-    >>> import rerun as rr
     >>> import trimesh
     >>> from meshgrasp import ParallelJawGripper, load_object
     >>> from meshgrasp.physics.simulate import Trajectory
     >>> from meshgrasp.viz.physics_replay import log_trial
-    >>> from meshgrasp.viz import open_recording
+    >>> from meshgrasp.viz import entity_paths, open_recording
     >>> box = load_object(trimesh.creation.box(extents=(0.05, 0.04, 0.1)))
     >>> hand = np.eye(4)
     >>> hand[2, 3] = -0.1034  # the grasp centre at the box's centre
@@ -97,9 +96,8 @@ def log_trial(obj: GraspObject, gripper: ParallelJawGripper, trajectory: Traject
     ...     path = pathlib.Path(tmp) / "trial.rrd"
     ...     with open_recording(save=path) as rec:
     ...         log_trial(box, ParallelJawGripper(), trial, recording=rec)
-    ...     chunks = rr.chunk.RrdReader(path).stream().collect().stream()
-    ...     paths = sorted({str(c.entity_path) for c in chunks})
-    >>> [p for p in paths if p.startswith("/world")]  # doctest: +NORMALIZE_WHITESPACE
+    ...     found = entity_paths(path, "/world")
+    >>> found  # doctest: +NORMALIZE_WHITESPACE
     ['/world/trial/hand', '/world/trial/hand/boxes', '/world/trial/object',
      '/world/trial/object/mesh']
     """
@@ -145,12 +143,11 @@ def log_physics_labels(grasps: Grasps, results: PhysicsResults, *,
 
     >>> import pathlib, tempfile
     >>> import numpy as np
-    >>> import rerun as rr
     >>> import trimesh
     >>> from meshgrasp import ParallelJawGripper, load_object, sample_antipodal_grasps
     >>> from meshgrasp.physics.simulate import PhysicsResults
     >>> from meshgrasp.viz.physics_replay import log_physics_labels
-    >>> from meshgrasp.viz import open_recording
+    >>> from meshgrasp.viz import entity_paths, open_recording
     >>> box = load_object(trimesh.creation.box(extents=(0.05, 0.04, 0.1)))
     >>> grasps = sample_antipodal_grasps(box, ParallelJawGripper(), 2, rng=0)
     >>> nan = np.full(2, np.nan)
@@ -161,9 +158,8 @@ def log_physics_labels(grasps: Grasps, results: PhysicsResults, *,
     ...     path = pathlib.Path(tmp) / "labels.rrd"
     ...     with open_recording(save=path) as rec:
     ...         log_physics_labels(grasps, labels, recording=rec)
-    ...     chunks = rr.chunk.RrdReader(path).stream().collect().stream()
-    ...     paths = sorted({str(c.entity_path) for c in chunks})
-    >>> [p for p in paths if p.startswith("/world")]
+    ...     found = entity_paths(path, "/world")
+    >>> found
     ['/world/physics/axes', '/world/physics/centres', '/world/physics/summary']
     """
     if len(grasps) != len(results):

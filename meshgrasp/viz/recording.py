@@ -21,7 +21,7 @@ logger = logging.getLogger(__name__)
 __all__ = [
     "OpenRecording",
     "GRASP_TIMELINE", "ViewerUnavailableError", "rerun_sdk", "has_display", "open_recording",
-    "stream",
+    "stream", "entity_paths",
 ]
 
 
@@ -312,3 +312,45 @@ def stream(recording: rr.RecordingStream | OpenRecording | None) -> Any:
     return rec
 
 
+def entity_paths(path: str | os.PathLike, prefix: str = "/") -> list[str]:
+    """The entity paths a recording file (``.rrd``) holds data at, sorted: what a
+    ``save=`` recording got (blueprints left out).
+
+    Parameters
+    ----------
+    path : path-like
+        The recording file.
+    prefix : str
+        Only the paths equal to it or below it (``"/world/grasps"`` or
+        ``"/world/grasps/"`` gives ``/world/grasps`` and ``/world/grasps/forks``, not
+        ``/world/grasps2``); default every path.
+
+    Returns
+    -------
+    list of str
+
+    Raises
+    ------
+    FileNotFoundError
+        ``path`` is no file.
+
+    Examples
+    --------
+    >>> import pathlib, tempfile
+    >>> from meshgrasp.viz import entity_paths, log_world, open_recording
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     path = pathlib.Path(tmp) / "x.rrd"
+    ...     with open_recording(save=path) as rec:
+    ...         log_world(recording=rec)
+    ...     found = entity_paths(path, "/world")
+    >>> found
+    ['/world']
+    """
+    path = pathlib.Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"path: no such recording file: {path}")
+    rerun = rerun_sdk()
+    chunks = rerun.chunk.RrdReader(path).stream().collect().stream()
+    found = {str(c.entity_path) for c in chunks}
+    root = prefix.rstrip("/")
+    return sorted(p for p in found if p == root or p.startswith(root + "/"))

@@ -119,18 +119,16 @@ def log_scores(grasps: Grasps | ContactSets, summary: Mapping[str, Any] | None =
     Examples
     --------
     >>> import pathlib, tempfile
-    >>> import rerun as rr
     >>> import trimesh
     >>> from meshgrasp import ParallelJawGripper, load_object, sample_antipodal_grasps
-    >>> from meshgrasp.viz import log_scores, open_recording
+    >>> from meshgrasp.viz import entity_paths, log_scores, open_recording
     >>> box = load_object(trimesh.creation.box(extents=(0.05, 0.04, 0.1)))
     >>> grasps = sample_antipodal_grasps(box, ParallelJawGripper(), 5, rng=0)
     >>> with tempfile.TemporaryDirectory() as tmp:
     ...     path = pathlib.Path(tmp) / "scores.rrd"
     ...     with open_recording(save=path) as rec:
     ...         log_scores(grasps, {"friction": 0.5}, recording=rec)
-    ...     chunks = rr.chunk.RrdReader(path).stream().collect().stream()
-    ...     paths = sorted({str(c.entity_path) for c in chunks})
+    ...     paths = entity_paths(path)
     >>> [p for p in paths if p.startswith(("/scores", "/summary"))]
     ['/scores/epsilon', '/summary']
     """
@@ -341,7 +339,7 @@ def log_grasp_scene(obj: GraspObject, grasps: Grasps | ContactSets, gripper: Any
     >>> import rerun as rr
     >>> import trimesh
     >>> from meshgrasp import ParallelJawGripper, load_object, sample_antipodal_grasps
-    >>> from meshgrasp.viz import log_grasp_scene, open_recording
+    >>> from meshgrasp.viz import entity_paths, log_grasp_scene, open_recording
     >>> box = load_object(trimesh.creation.box(extents=(0.05, 0.04, 0.1)))
     >>> gripper = ParallelJawGripper()
     >>> grasps = sample_antipodal_grasps(box, gripper, 5, rng=0)
@@ -349,9 +347,8 @@ def log_grasp_scene(obj: GraspObject, grasps: Grasps | ContactSets, gripper: Any
     ...     path = pathlib.Path(tmp) / "scene.rrd"
     ...     with open_recording(save=path) as rec:
     ...         log_grasp_scene(box, grasps, gripper, friction=0.5, recording=rec)
-    ...     reader = rr.chunk.RrdReader(path)
-    ...     paths = {str(c.entity_path) for c in reader.stream().collect().stream()}
-    ...     blueprints = len(reader.blueprints())
+    ...     paths = set(entity_paths(path))
+    ...     blueprints = len(rr.chunk.RrdReader(path).blueprints())
     >>> {"/world/object/mesh", "/world/grasps/forks", "/legend/text", "/summary"} <= paths
     True
     >>> blueprints

@@ -66,15 +66,13 @@ def log_world(*, recording: rr.RecordingStream | None = None, entity: str = "wor
     Examples
     --------
     >>> import pathlib, tempfile
-    >>> import rerun as rr
-    >>> from meshgrasp.viz import log_world, open_recording
+    >>> from meshgrasp.viz import entity_paths, log_world, open_recording
     >>> with tempfile.TemporaryDirectory() as tmp:
     ...     path = pathlib.Path(tmp) / "world.rrd"
     ...     with open_recording(save=path) as rec:
     ...         log_world(recording=rec)
-    ...     chunks = rr.chunk.RrdReader(path).stream().collect().stream()
-    ...     paths = sorted({str(c.entity_path) for c in chunks})
-    >>> [p for p in paths if p.startswith("/world")]
+    ...     found = entity_paths(path, "/world")
+    >>> found
     ['/world']
     """
     rerun = rerun_sdk()
@@ -98,18 +96,16 @@ def log_object(obj: GraspObject, *, recording: rr.RecordingStream | None = None,
     Examples
     --------
     >>> import pathlib, tempfile
-    >>> import rerun as rr
     >>> import trimesh
     >>> from meshgrasp import load_object
-    >>> from meshgrasp.viz import log_object, open_recording
+    >>> from meshgrasp.viz import entity_paths, log_object, open_recording
     >>> box = load_object(trimesh.creation.box(extents=(0.05, 0.04, 0.1)))
     >>> with tempfile.TemporaryDirectory() as tmp:
     ...     path = pathlib.Path(tmp) / "box.rrd"
     ...     with open_recording(save=path) as rec:
     ...         log_object(box, recording=rec)
-    ...     chunks = rr.chunk.RrdReader(path).stream().collect().stream()
-    ...     paths = sorted({str(c.entity_path) for c in chunks})
-    >>> [p for p in paths if p.startswith("/world")]  # doctest: +NORMALIZE_WHITESPACE
+    ...     found = entity_paths(path, "/world")
+    >>> found  # doctest: +NORMALIZE_WHITESPACE
     ['/world/object', '/world/object/center_of_mass', '/world/object/mesh',
      '/world/object/parts/part_000']
     """
@@ -154,17 +150,15 @@ def log_contacts(points: Any, normals: Any, *, friction: float | None = None,
     Two opposite contacts on a 5 cm box, with their friction cones and the cones' 8 edges:
 
     >>> import pathlib, tempfile
-    >>> import rerun as rr
-    >>> from meshgrasp.viz import log_contacts, open_recording
+    >>> from meshgrasp.viz import entity_paths, log_contacts, open_recording
     >>> points = [[0.025, 0.0, 0.0], [-0.025, 0.0, 0.0]]
     >>> normals = [[-1.0, 0.0, 0.0], [1.0, 0.0, 0.0]]  # into the object
     >>> with tempfile.TemporaryDirectory() as tmp:
     ...     path = pathlib.Path(tmp) / "contacts.rrd"
     ...     with open_recording(save=path) as rec:
     ...         log_contacts(points, normals, friction=0.5, num_edges=8, recording=rec)
-    ...     chunks = rr.chunk.RrdReader(path).stream().collect().stream()
-    ...     paths = sorted({str(c.entity_path) for c in chunks})
-    >>> [p for p in paths if p.startswith("/world")]  # doctest: +NORMALIZE_WHITESPACE
+    ...     found = entity_paths(path, "/world")
+    >>> found  # doctest: +NORMALIZE_WHITESPACE
     ['/world/contacts/cone_edges', '/world/contacts/cones', '/world/contacts/normals',
      '/world/contacts/points']
     """
@@ -347,17 +341,15 @@ def log_legend(scale: ColorScale, *, recording: rr.RecordingStream | None = None
     Examples
     --------
     >>> import pathlib, tempfile
-    >>> import rerun as rr
-    >>> from meshgrasp.viz import color_scale, log_legend, open_recording
+    >>> from meshgrasp.viz import color_scale, entity_paths, log_legend, open_recording
     >>> scale = color_scale("epsilon", epsilon=[0.0, 0.02, 0.04],
     ...                     force_closure=[False, True, True])
     >>> with tempfile.TemporaryDirectory() as tmp:
     ...     path = pathlib.Path(tmp) / "legend.rrd"
     ...     with open_recording(save=path) as rec:
     ...         log_legend(scale, recording=rec)
-    ...     chunks = rr.chunk.RrdReader(path).stream().collect().stream()
-    ...     paths = sorted({str(c.entity_path) for c in chunks})
-    >>> [p for p in paths if p.startswith("/legend")]
+    ...     found = entity_paths(path, "/legend")
+    >>> found
     ['/legend/bar', '/legend/labels', '/legend/text']
     """
     rerun = rerun_sdk()

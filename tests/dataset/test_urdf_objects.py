@@ -33,6 +33,19 @@ def test_a_mesh_no_urdf_uses_is_still_an_object(pybullet_urdfs, tmp_path):
     assert [s.key for s in resolve_objects(folder)] == ["000/000", "loose"]
 
 
+def test_the_visual_mesh_of_a_urdf_is_not_an_object_either(tmp_path):
+    import trimesh
+
+    trimesh.creation.box(extents=(0.05, 0.05, 0.05)).export(tmp_path / "duck.obj")
+    trimesh.creation.box(extents=(0.05, 0.05, 0.05)).export(tmp_path / "duck_vhacd.obj")
+    (tmp_path / "duck.urdf").write_text(
+        '<robot name="duck"><link name="duck">'
+        '<visual><geometry><mesh filename="duck.obj"/></geometry></visual>'
+        '<collision><geometry><mesh filename="duck_vhacd.obj"/></geometry></collision>'
+        '</link></robot>')
+    assert [s.key for s in resolve_objects(tmp_path)] == ["duck"]
+
+
 @pytest.mark.slow  # generate, then MuJoCo trials through `meshgrasp simulate`
 def test_generate_over_urdfs_records_the_file_and_simulate_uses_its_mass(pybullet_urdfs,
                                                                         tmp_path, caplog):

@@ -401,6 +401,22 @@ def test_open_recording_writes_no_file_when_its_block_raised(box, tmp_path):
         viz.open_recording(save=tmp_path / "missing" / "x.rrd")
 
 
+def test_entity_paths_lists_what_a_file_holds_at_and_below_a_prefix(box, tmp_path):
+    path = tmp_path / "box.rrd"
+    with viz.open_recording(save=path) as rec:
+        viz.log_object(box, recording=rec)
+        rr.log("/world/object2", rr.Points3D([[0.0, 0.0, 0.0]]), recording=rec)
+    everything = viz.entity_paths(path)
+    assert everything == sorted(str(p) for p in read_rrd(path))
+    below = viz.entity_paths(path, "/world/object")
+    assert below[0] == "/world/object" and "/world/object/mesh" in below
+    assert "/world/object2" not in below and "/world/object2" in everything
+    assert viz.entity_paths(path, "/world/object/") == below
+    assert viz.entity_paths(path, "/nothing") == []
+    with pytest.raises(FileNotFoundError, match="path: no such recording file"):
+        viz.entity_paths(tmp_path / "missing.rrd")
+
+
 def test_log_functions_validate_their_inputs(box, gripper):
     rec = viz.open_recording()
     with pytest.raises(ValueError, match="grasps must be"):
