@@ -24,7 +24,8 @@ import rerun as rr
 import rerun.blueprint as rrb
 
 from meshgrasp import viz
-from meshgrasp.gripper.description import PRESET_FILES, preset
+from meshgrasp.gripper.description import PRESET_FILES
+from meshgrasp.gripper.parallel_jaw import preset
 from meshgrasp.mesh.objects import load_object
 from meshgrasp.sampling.antipodal import sample_antipodal_grasps
 from meshgrasp.viz.geometry import (

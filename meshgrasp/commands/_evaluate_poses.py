@@ -68,7 +68,7 @@ def run_poses(args: argparse.Namespace) -> int:
     from meshgrasp._checks import check_int, check_positive
     from meshgrasp.evaluate.poses import evaluate_poses
     from meshgrasp.formats.posefiles import read_poses
-    from meshgrasp.gripper.description import check_same_gripper
+    from meshgrasp.gripper.identity import check_same_gripper
     from meshgrasp.gripper.parallel_jaw import ParallelJawGripper, gripper_from_spec
     from meshgrasp.mesh.objects import load_object
 

@@ -57,7 +57,7 @@ from meshgrasp.dataset.tables import filter_rows
 from meshgrasp.formats.graspfile import read_grasp_file
 from meshgrasp.formats.posefiles import GRASPNET_AXES
 from meshgrasp.grasps import Grasps
-from meshgrasp.gripper.description import graspgen_name
+from meshgrasp.gripper.identity import graspgen_name
 from meshgrasp.gripper.parallel_jaw import ParallelJawGripper, tcp_poses
 from meshgrasp.outputs import check_output_file, check_output_folder
 

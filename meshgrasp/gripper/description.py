@@ -18,24 +18,28 @@ object-from-base):
 - ``mujoco``: the hand's MuJoCo model for physics (an MJCF file, its two finger slide
   joints and its two pad geoms).
 
-:func:`load_description` builds the :class:`~meshgrasp.gripper.ParallelJawGripper`;
-:func:`preset` the bundled hands (``meshgrasp/data/grippers/*.json``).
+:func:`description_fields` reads one (the fields of a
+:class:`~meshgrasp.gripper.ParallelJawGripper`);
+:func:`meshgrasp.gripper.parallel_jaw.load_description` builds the gripper and
+:func:`meshgrasp.gripper.parallel_jaw.preset` the bundled hands
+(``meshgrasp/data/grippers/*.json``); :mod:`meshgrasp.gripper.identity` tells hands apart.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import difflib
 import json
 import math
 import pathlib
 from typing import Any
 
+import numpy as np
+
 from meshgrasp._checks import check_positive
 
-__all__ = ["DESCRIPTION_FORMAT", "GRASPGEN_NAMES", "PRESET_FILES", "data_dir",
-           "check_same_gripper", "graspgen_name", "gripper_label", "load_description",
-           "parse_links", "parse_mujoco", "preset",
-           "same_geometry"]
+__all__ = ["DESCRIPTION_FORMAT", "GRASPGEN_NAMES", "PRESET_FILES", "Link", "MujocoModel",
+           "data_dir", "description_fields", "parse_links", "parse_mujoco"]
 
 #: The ``format`` a description file names (the version of this module's reader).
 DESCRIPTION_FORMAT = "meshgrasp-gripper/1"
@@ -63,6 +67,85 @@ _LINK_KEYS = ("name", "size", "center", "ry_deg", "moves")
 def data_dir() -> pathlib.Path:
     """The folder of the bundled description files and MJCF models."""
     return pathlib.Path(__file__).resolve().parent.parent / "data" / "grippers"
+
+
+@dataclasses.dataclass(frozen=True)
+class Link:
+    """A box of the open hand beyond the pads and the palm (a knuckle, a linkage bar).
+
+    Given for the ``+x`` side of the fully open hand in the base frame; the ``-x`` side
+    is its mirror image in ``x``.
+
+    Attributes
+    ----------
+    name : str
+    size : (3,) float, metres
+        Full side lengths along the box's own axes.
+    center : (3,) float, metres
+        Box centre, base frame, hand fully open.
+    ry_deg : float, degrees
+        Rotation of the box about the base frame's ``y`` axis (a planar linkage bar leans
+        in the ``x z`` plane); its ``z`` axis is ``(sin, 0, cos)`` of the angle.
+    moves : bool
+        Moves with its finger (a distal link: shifted along ``x`` as the pad closes) or
+        stays with the palm (a proximal link on a fixed pivot).
+    """
+
+    name: str
+    size: tuple[float, float, float]
+    center: tuple[float, float, float]
+    ry_deg: float = 0.0
+    moves: bool = False
+
+    def transform(self, shift: float = 0.0, mirror: bool = False) -> np.ndarray:
+        """Base-from-box transform: ``(4, 4)``, the ``+x`` box moved ``shift`` metres
+        along ``-x`` (towards the centre), or its mirror image in ``x``."""
+        a = np.radians(self.ry_deg)
+        t = np.eye(4)
+        t[:3, :3] = [[np.cos(a), 0.0, np.sin(a)], [0.0, 1.0, 0.0],
+                     [-np.sin(a), 0.0, np.cos(a)]]
+        t[:3, 3] = (self.center[0] - shift, self.center[1], self.center[2])
+        if mirror:
+            m = np.diag([-1.0, 1.0, 1.0])
+            # M R M keeps a rotation about y (with the angle negated), M t mirrors x
+            t[:3, :3] = m @ t[:3, :3] @ m
+            t[0, 3] = -t[0, 3]
+        return t
+
+    def to_dict(self) -> dict[str, Any]:
+        """The link as a description file writes it."""
+        return {"name": self.name, "size": list(self.size), "center": list(self.center),
+                "ry_deg": self.ry_deg, "moves": self.moves}
+
+
+@dataclasses.dataclass(frozen=True)
+class MujocoModel:
+    """Where a gripper's MuJoCo model is and which of its elements close it.
+
+    Attributes
+    ----------
+    mjcf : str
+        The MJCF file: absolute, or a file name in ``meshgrasp/data/grippers``
+        (:func:`data_dir`).
+    joints : (str, str)
+        The slide joints of the ``-x`` and ``+x`` fingers (positive = closing).
+    pads : (str, str)
+        The geoms of the two pads (``-x`` finger's, then ``+x`` finger's).
+    """
+
+    mjcf: str
+    joints: tuple[str, str] = ("slide_left", "slide_right")
+    pads: tuple[str, str] = ("finger_left", "finger_right")
+
+    def path(self) -> pathlib.Path:
+        """The MJCF file (a bare name is looked up in the bundled models)."""
+        p = pathlib.Path(self.mjcf)
+        return p if p.is_absolute() else data_dir() / p
+
+    def to_dict(self) -> dict[str, Any]:
+        """The model as a description file writes it."""
+        return {"mjcf": self.mjcf, "joints": list(self.joints), "pads": list(self.pads)}
+
 
 
 def _keys(where: str, d: Any, known: tuple[str, ...], required: tuple[str, ...] = ()
@@ -93,9 +176,8 @@ def _vector3(where: str, value: Any) -> tuple[float, float, float]:
     return float(value[0]), float(value[1]), float(value[2])
 
 
-def parse_links(where: str, value: Any) -> tuple[Any, ...]:
-    from meshgrasp.gripper.parallel_jaw import Link
-
+def parse_links(where: str, value: Any) -> tuple[Link, ...]:
+    """The ``links`` of a description (a list of boxes), validated."""
     if not isinstance(value, list):
         raise ValueError(f"{where} must be a list of boxes, got {type(value).__name__}")
     out = []
@@ -120,9 +202,9 @@ def parse_links(where: str, value: Any) -> tuple[Any, ...]:
     return tuple(out)
 
 
-def parse_mujoco(where: str, value: Any, base: pathlib.Path | None) -> Any:
-    from meshgrasp.gripper.parallel_jaw import MujocoModel
-
+def parse_mujoco(where: str, value: Any, base: pathlib.Path | None) -> MujocoModel | None:
+    """The ``mujoco`` section of a description, validated; a relative ``mjcf`` found in
+    ``base`` becomes absolute (a bundled model keeps its bare name)."""
     if value is None:
         return None
     d = _keys(where, value, _SECTION_KEYS["mujoco"], ("mjcf",))
@@ -145,10 +227,12 @@ def parse_mujoco(where: str, value: Any, base: pathlib.Path | None) -> Any:
     return MujocoModel(mjcf=mjcf, joints=names["joints"], pads=names["pads"])
 
 
-def load_description(source: str | pathlib.Path | dict[str, Any], *,
-                     base: str | pathlib.Path | None = None,
-                     where: str | None = None) -> Any:
-    """The gripper a description file (or its parsed JSON object) describes.
+def description_fields(source: str | pathlib.Path | dict[str, Any], *,
+                       base: str | pathlib.Path | None = None,
+                       where: str | None = None) -> tuple[dict[str, Any], str]:
+    """The :class:`~meshgrasp.gripper.ParallelJawGripper` fields a description file (or
+    its parsed JSON object) gives, validated
+    (:func:`meshgrasp.gripper.parallel_jaw.load_description` builds the gripper).
 
     Parameters
     ----------
@@ -163,7 +247,10 @@ def load_description(source: str | pathlib.Path | dict[str, Any], *,
 
     Returns
     -------
-    ParallelJawGripper
+    fields : dict
+        Keyword arguments of ``ParallelJawGripper``.
+    where : str
+        What messages call the description.
 
     Raises
     ------
@@ -172,13 +259,11 @@ def load_description(source: str | pathlib.Path | dict[str, Any], *,
 
     Examples
     --------
-    >>> from meshgrasp.gripper.description import data_dir, load_description
-    >>> g = load_description(data_dir() / "robotiq_2f85.json")
-    >>> g.name, g.max_width, g.tcp_offset, g.force_limit
+    >>> from meshgrasp.gripper.description import data_dir, description_fields
+    >>> fields, _ = description_fields(data_dir() / "robotiq_2f85.json")
+    >>> fields["name"], fields["max_width"], fields["tcp_offset"], fields["force_limit"]
     ('robotiq-2f85', 0.085, 0.1303, 235.0)
     """
-    from meshgrasp.gripper.parallel_jaw import ParallelJawGripper
-
     if isinstance(source, dict):
         d, where = source, where or "gripper description"
         folder = None if base is None else pathlib.Path(base)
@@ -222,109 +307,7 @@ def load_description(source: str | pathlib.Path | dict[str, Any], *,
     missing = [k for k, v in fields.items() if v is None]
     if missing:
         raise ValueError(f"{where}: missing {', '.join(missing)}")
-    try:
-        return ParallelJawGripper(**fields, links=parse_links(f"{where}: links",
-                                                         d.get("links", [])),
-                                  name=name, force_limit=force,
-                                  mujoco=parse_mujoco(f"{where}: mujoco", d.get("mujoco"),
-                                                 folder))
-    except (TypeError, ValueError) as exc:
-        if str(exc).startswith(where):
-            raise
-        raise ValueError(f"{where}: {exc}") from None
-
-
-def preset(name: str) -> Any:
-    """The bundled gripper ``name`` (a key of :data:`PRESET_FILES`).
-
-    Examples
-    --------
-    >>> from meshgrasp.gripper.description import preset
-    >>> preset("robotiq-2f140").max_width
-    0.1286
-    """
-    if name not in PRESET_FILES:
-        near = difflib.get_close_matches(str(name), list(PRESET_FILES), n=1, cutoff=0.6)
-        raise ValueError(f"gripper preset must be one of {', '.join(PRESET_FILES)}, got "
-                         f"{name!r}" + (f" (did you mean {near[0]!r}?)" if near else ""))
-    return load_description(data_dir() / PRESET_FILES[name])
-
-
-def same_geometry(a: Any, b: Any) -> bool:
-    """Whether two grippers have the same hand: every size, link and the opening (their
-    names, force limits and MuJoCo models aside)."""
-    strip = ("name", "force_limit", "mujoco")
-    da = {k: v for k, v in a.to_dict().items() if k not in strip}
-    db = {k: v for k, v in b.to_dict().items() if k not in strip}
-    return da == db
-
-
-def _preset_of(gripper: Any) -> str | None:
-    """The preset with the hand of ``gripper`` (its name first), None when none has it."""
-    name = getattr(gripper, "name", None)
-    if name in PRESET_FILES:
-        return str(name)
-    return next((key for key in PRESET_FILES if same_geometry(gripper, preset(key))), None)
-
-
-def gripper_label(gripper: Any) -> str:
-    """What messages call a gripper: its name, else the preset with its hand, else
-    ``"a custom hand (max_width W m)"``.
-
-    Examples
-    --------
-    >>> from meshgrasp import ParallelJawGripper
-    >>> from meshgrasp.gripper.description import gripper_label
-    >>> gripper_label(ParallelJawGripper()), gripper_label(ParallelJawGripper(max_width=0.05))
-    ('panda', 'a custom hand (max_width 0.05 m)')
-    """
-    name = getattr(gripper, "name", None)
-    if name:
-        return str(name)
-    return _preset_of(gripper) or f"a custom hand (max_width {gripper.max_width:g} m)"
-
-
-def graspgen_name(gripper: Any) -> str:
-    """The name GraspGen gives ``gripper`` (``franka_panda``, ``robotiq_2f_85``,
-    ``robotiq_2f_140``): a preset's, or the preset with the same hand; otherwise the
-    gripper's own name, else ``"custom"``.
-
-    Examples
-    --------
-    >>> from meshgrasp import ParallelJawGripper
-    >>> from meshgrasp.gripper.description import graspgen_name, preset
-    >>> graspgen_name(ParallelJawGripper()), graspgen_name(preset("robotiq-2f85"))
-    ('franka_panda', 'robotiq_2f_85')
-    """
-    key = _preset_of(gripper)
-    if key is not None:
-        return GRASPGEN_NAMES[key]
-    return getattr(gripper, "name", None) or "custom"
-
-
-def check_same_gripper(recorded: Any, given: Any, *, where: str,
-                       allow: bool = False) -> None:
-    """Refuse to evaluate grasps made for one hand with another.
-
-    Parameters
-    ----------
-    recorded : ParallelJawGripper or None
-        The gripper a file records (None: it records none, nothing to check).
-    given : ParallelJawGripper
-        The gripper asked for.
-    where : str
-        The file, for the message.
-    allow : bool
-        Accept a different hand (the command's ``--other-gripper``).
-
-    Raises
-    ------
-    ValueError
-        The two hands differ and ``allow`` is False.
-    """
-    if recorded is None or allow or same_geometry(recorded, given):
-        return
-    raise ValueError(f"gripper: {where} was made for {gripper_label(recorded)}, not for "
-                     f"{gripper_label(given)}; its poses are the other hand's (TCP offset "
-                     f"{recorded.tcp_offset:g} m vs {given.tcp_offset:g} m); pass "
-                     "--other-gripper to evaluate them with this gripper anyway")
+    fields.update(links=parse_links(f"{where}: links", d.get("links", [])), name=name,
+                  force_limit=force,
+                  mujoco=parse_mujoco(f"{where}: mujoco", d.get("mujoco"), folder))
+    return fields, where

@@ -43,7 +43,15 @@ import numpy as np
 from meshgrasp import tolerances
 from meshgrasp._checks import check_positive
 from meshgrasp.frames import base_poses, tcp_poses
-from meshgrasp.gripper.description import PRESET_FILES, load_description, preset
+from meshgrasp.gripper.description import (
+    PRESET_FILES,
+    Link,
+    MujocoModel,
+    data_dir,
+    description_fields,
+    parse_links,
+    parse_mujoco,
+)
 from meshgrasp.mesh import collision
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -52,7 +60,7 @@ if TYPE_CHECKING:  # pragma: no cover
     from meshgrasp.mesh.collision import GripperBody
 
 __all__ = ["PRESETS", "Link", "MujocoModel", "ParallelJawGripper", "base_poses", "fork_marker",
-           "gripper_from_spec", "tcp_poses"]
+           "gripper_from_spec", "load_description", "preset", "tcp_poses"]
 
 _BOX_FIELDS = ("max_width", "min_width", "finger_length", "finger_width", "finger_thickness",
                "contact_depth", "palm_length", "palm_width", "palm_depth", "tcp_offset")
@@ -64,88 +72,6 @@ def _translation(x: float, y: float, z: float) -> np.ndarray:
     t = np.eye(4)
     t[:3, 3] = (x, y, z)
     return t
-
-
-@dataclasses.dataclass(frozen=True)
-class Link:
-    """A box of the open hand beyond the pads and the palm (a knuckle, a linkage bar).
-
-    Given for the ``+x`` side of the fully open hand in the base frame; the ``-x`` side
-    is its mirror image in ``x``.
-
-    Attributes
-    ----------
-    name : str
-    size : (3,) float, metres
-        Full side lengths along the box's own axes.
-    center : (3,) float, metres
-        Box centre, base frame, hand fully open.
-    ry_deg : float, degrees
-        Rotation of the box about the base frame's ``y`` axis (a planar linkage bar leans
-        in the ``x z`` plane); its ``z`` axis is ``(sin, 0, cos)`` of the angle.
-    moves : bool
-        Moves with its finger (a distal link: shifted along ``x`` as the pad closes) or
-        stays with the palm (a proximal link on a fixed pivot).
-    """
-
-    name: str
-    size: tuple[float, float, float]
-    center: tuple[float, float, float]
-    ry_deg: float = 0.0
-    moves: bool = False
-
-    def transform(self, shift: float = 0.0, mirror: bool = False) -> np.ndarray:
-        """Base-from-box transform: ``(4, 4)``, the ``+x`` box moved ``shift`` metres
-        along ``-x`` (towards the centre), or its mirror image in ``x``."""
-        a = np.radians(self.ry_deg)
-        t = np.eye(4)
-        t[:3, :3] = [[np.cos(a), 0.0, np.sin(a)], [0.0, 1.0, 0.0],
-                     [-np.sin(a), 0.0, np.cos(a)]]
-        t[:3, 3] = (self.center[0] - shift, self.center[1], self.center[2])
-        if mirror:
-            m = np.diag([-1.0, 1.0, 1.0])
-            # M R M keeps a rotation about y (with the angle negated), M t mirrors x
-            t[:3, :3] = m @ t[:3, :3] @ m
-            t[0, 3] = -t[0, 3]
-        return t
-
-    def to_dict(self) -> dict[str, Any]:
-        """The link as a description file writes it."""
-        return {"name": self.name, "size": list(self.size), "center": list(self.center),
-                "ry_deg": self.ry_deg, "moves": self.moves}
-
-
-@dataclasses.dataclass(frozen=True)
-class MujocoModel:
-    """Where a gripper's MuJoCo model is and which of its elements close it.
-
-    Attributes
-    ----------
-    mjcf : str
-        The MJCF file: absolute, or a file name in ``meshgrasp/data/grippers``
-        (:func:`meshgrasp.gripper.description.data_dir`).
-    joints : (str, str)
-        The slide joints of the ``-x`` and ``+x`` fingers (positive = closing).
-    pads : (str, str)
-        The geoms of the two pads (``-x`` finger's, then ``+x`` finger's).
-    """
-
-    mjcf: str
-    joints: tuple[str, str] = ("slide_left", "slide_right")
-    pads: tuple[str, str] = ("finger_left", "finger_right")
-
-    def path(self) -> pathlib.Path:
-        """The MJCF file (a bare name is looked up in the bundled models)."""
-        p = pathlib.Path(self.mjcf)
-        if p.is_absolute():
-            return p
-        from meshgrasp.gripper.description import data_dir
-
-        return data_dir() / p
-
-    def to_dict(self) -> dict[str, Any]:
-        """The model as a description file writes it."""
-        return {"mjcf": self.mjcf, "joints": list(self.joints), "pads": list(self.pads)}
 
 
 @dataclasses.dataclass(frozen=True)
@@ -466,12 +392,8 @@ class ParallelJawGripper:
             raise ValueError(_unknown_keys_message(sorted(unknown),
                                                    _BOX_FIELDS + _DESCRIPTION_FIELDS))
         if "links" in d:
-            from meshgrasp.gripper.description import parse_links
-
             d["links"] = parse_links("links", d["links"])
         if d.get("mujoco") is not None:
-            from meshgrasp.gripper.description import parse_mujoco
-
             d["mujoco"] = parse_mujoco("mujoco", d["mujoco"], None)
         if finger is None:
             if palm is not None:
@@ -549,6 +471,53 @@ def _mesh_arrays(name: str, mesh: Any) -> tuple[np.ndarray, np.ndarray]:
     return v, f
 
 
+def load_description(source: str | pathlib.Path | dict[str, Any], *,
+                     base: str | pathlib.Path | None = None,
+                     where: str | None = None) -> ParallelJawGripper:
+    """The gripper a description file (or its parsed JSON object) describes
+    (:mod:`meshgrasp.gripper.description`, ``docs/grippers.md``).
+
+    Parameters
+    ----------
+    source, base, where
+        As :func:`meshgrasp.gripper.description.description_fields`.
+
+    Raises
+    ------
+    ValueError
+        Naming the description and the key that is missing, unknown or wrong.
+
+    Examples
+    --------
+    >>> from meshgrasp.gripper.description import data_dir
+    >>> from meshgrasp.gripper.parallel_jaw import load_description
+    >>> g = load_description(data_dir() / "robotiq_2f85.json")
+    >>> g.name, g.max_width, g.tcp_offset, g.force_limit
+    ('robotiq-2f85', 0.085, 0.1303, 235.0)
+    """
+    fields, where = description_fields(source, base=base, where=where)
+    try:
+        return ParallelJawGripper(**fields)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"{where}: {exc}") from None
+
+
+def preset(name: str) -> ParallelJawGripper:
+    """The bundled gripper ``name`` (a key of :data:`PRESET_FILES`).
+
+    Examples
+    --------
+    >>> from meshgrasp.gripper.parallel_jaw import preset
+    >>> preset("robotiq-2f140").max_width
+    0.1286
+    """
+    if name not in PRESET_FILES:
+        near = difflib.get_close_matches(str(name), list(PRESET_FILES), n=1, cutoff=0.6)
+        raise ValueError(f"gripper preset must be one of {', '.join(PRESET_FILES)}, got "
+                         f"{name!r}" + (f" (did you mean {near[0]!r}?)" if near else ""))
+    return load_description(data_dir() / PRESET_FILES[name])
+
+
 #: Named presets for the CLI's ``--gripper`` option: name -> description file in
 #: ``meshgrasp/data/grippers`` (:mod:`meshgrasp.gripper.description`, ``docs/grippers.md``).
 PRESETS: dict[str, str] = dict(PRESET_FILES)
@@ -568,7 +537,7 @@ def gripper_from_spec(spec: str | dict[str, Any] | None) -> ParallelJawGripper:
     0.085
     >>> gripper_from_spec('{"max_width": 0.06}').max_width
     0.06
-    >>> from meshgrasp.gripper.description import same_geometry
+    >>> from meshgrasp.gripper.identity import same_geometry
     >>> same_geometry(gripper_from_spec(None), gripper_from_spec("panda"))
     True
     """

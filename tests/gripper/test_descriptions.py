@@ -9,16 +9,10 @@ import pytest
 import trimesh
 from scipy.spatial.transform import Rotation
 
-from meshgrasp.gripper.description import (
-    PRESET_FILES,
-    check_same_gripper,
-    data_dir,
-    graspgen_name,
-    preset,
-    same_geometry,
-)
+from meshgrasp.gripper.description import PRESET_FILES, data_dir
+from meshgrasp.gripper.identity import check_same_gripper, graspgen_name, same_geometry
 from meshgrasp.gripper.mjcf import hand_mjcf, read_hand
-from meshgrasp.gripper.parallel_jaw import ParallelJawGripper, gripper_from_spec
+from meshgrasp.gripper.parallel_jaw import ParallelJawGripper, gripper_from_spec, preset
 from meshgrasp.mesh.objects import load_object
 
 PRESETS = list(PRESET_FILES)

@@ -9,8 +9,8 @@ import trimesh
 
 pytestmark = pytest.mark.slow  # MuJoCo trials
 
-from meshgrasp.gripper.description import PRESET_FILES, preset  # noqa: E402
-from meshgrasp.gripper.parallel_jaw import ParallelJawGripper, base_poses  # noqa: E402
+from meshgrasp.gripper.description import PRESET_FILES  # noqa: E402
+from meshgrasp.gripper.parallel_jaw import ParallelJawGripper, base_poses, preset  # noqa: E402
 from meshgrasp.mesh.objects import load_object  # noqa: E402
 from meshgrasp.physics.scene import build_scene, scene_xml  # noqa: E402
 from meshgrasp.physics.simulate import SimOptions, simulate_grasps  # noqa: E402
