@@ -13,6 +13,8 @@ from meshgrasp.mesh.decompose import cache_key as cache_key
 from meshgrasp.mesh.decompose import coacd_version as coacd_version
 from meshgrasp.mesh.decompose import decompose as decompose
 from meshgrasp.mesh.decompose import default_cache_dir as default_cache_dir
+from meshgrasp.mesh.description import ObjectDescription as ObjectDescription
+from meshgrasp.mesh.description import read_description as read_description
 from meshgrasp.mesh.objects import GraspObject as GraspObject
 from meshgrasp.mesh.objects import load_object as load_object
 from meshgrasp.mesh.repair import check_face_sizes as check_face_sizes

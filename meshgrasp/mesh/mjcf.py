@@ -27,7 +27,7 @@ import pathlib
 import xml.etree.ElementTree as ET
 from typing import Any
 
-from meshgrasp.mesh.description import DescribedShape, ObjectDescription, check_scale
+from meshgrasp.mesh._described import DescribedShape, ObjectDescription, check_scale
 
 __all__ = ["mesh_folder", "read"]
 

@@ -24,7 +24,7 @@ import pathlib
 import re
 from typing import Any
 
-from meshgrasp.mesh.description import DescribedShape, ObjectDescription, check_scale
+from meshgrasp.mesh._described import DescribedShape, ObjectDescription, check_scale
 
 __all__ = ["read", "resolve_filename"]
 

@@ -29,6 +29,7 @@ from meshgrasp.physics.simulate import POSE_NOISE as POSE_NOISE
 from meshgrasp.physics.simulate import PhysicsResults as PhysicsResults
 from meshgrasp.physics.simulate import Trajectory as Trajectory
 from meshgrasp.physics.simulate import hull_fill as hull_fill
+from meshgrasp.physics.simulate import object_mass as object_mass
 from meshgrasp.physics.simulate import replay_grasp as replay_grasp
 from meshgrasp.physics.simulate import simulate_grasps as simulate_grasps
 from meshgrasp.physics.simulate import simulation_object as simulation_object
