@@ -74,7 +74,8 @@ OBJECT_TIMELINE = "object"
 
 @dataclasses.dataclass(frozen=True, eq=False)
 class DatasetObject:
-    """One object of a dataset, read for drawing.
+    """One object of a dataset, read for drawing (:func:`read_object`; its example reads
+    one).
 
     Attributes
     ----------
@@ -86,17 +87,6 @@ class DatasetObject:
     gripper : ParallelJawGripper or None
     scale : ColorScale
         The colour metric over all of its grasps, in the order of ``grasps``.
-
-    Examples
-    --------
-    >>> import tempfile
-    >>> from meshgrasp.dataset import example_dataset
-    >>> from meshgrasp.viz.datasets import dataset_objects, read_object
-    >>> with tempfile.TemporaryDirectory() as tmp:
-    ...     data = example_dataset(tmp, count=10)
-    ...     obj = read_object(*dataset_objects(data)[0])
-    >>> obj.key, len(obj.grasps), obj.scale.name, obj.gripper.max_width
-    ('box', 10, 'epsilon', 0.08)
     """
 
     key: str
@@ -170,9 +160,12 @@ def read_object(key: str, path: str | os.PathLike, *, color_by: str = "epsilon",
     >>> with tempfile.TemporaryDirectory() as tmp:
     ...     data = example_dataset(tmp, count=10)
     ...     (key, path), = dataset_objects(data)
-    ...     obj = read_object(key, path, color_by="force_closure")
-    >>> obj.scale.binary, bool((obj.grasps.epsilon[:-1] >= obj.grasps.epsilon[1:]).all())
-    (True, True)
+    ...     obj = read_object(key, path)
+    ...     binary = read_object(key, path, color_by="force_closure").scale.binary
+    >>> obj.key, len(obj.grasps), obj.scale.name, obj.gripper.max_width, binary
+    ('box', 10, 'epsilon', 0.08, True)
+    >>> bool((obj.grasps.epsilon[:-1] >= obj.grasps.epsilon[1:]).all())  # best first
+    True
     >>> obj.mesh.extents.round(3).tolist()  # metres
     [0.05, 0.04, 0.1]
     """

@@ -336,15 +336,18 @@ def entity_paths(path: str | os.PathLike, prefix: str = "/") -> list[str]:
 
     Examples
     --------
+    A world frame and one contact, then the paths below ``/world/contacts``:
+
     >>> import pathlib, tempfile
-    >>> from meshgrasp.viz import entity_paths, log_world, open_recording
+    >>> from meshgrasp.viz import entity_paths, log_contacts, log_world, open_recording
     >>> with tempfile.TemporaryDirectory() as tmp:
-    ...     path = pathlib.Path(tmp) / "x.rrd"
-    ...     with open_recording(save=path) as rec:
+    ...     saved = pathlib.Path(tmp) / "contact.rrd"
+    ...     with open_recording(save=saved) as rec:
     ...         log_world(recording=rec)
-    ...     found = entity_paths(path, "/world")
-    >>> found
-    ['/world']
+    ...         log_contacts([[0.0, 0.0, 0.0]], [[0.0, 0.0, 1.0]], recording=rec)
+    ...     every, contacts = entity_paths(saved), entity_paths(saved, "/world/contacts")
+    >>> "/world" in every, contacts
+    (True, ['/world/contacts/normals', '/world/contacts/points'])
     """
     path = pathlib.Path(path)
     if not path.is_file():
