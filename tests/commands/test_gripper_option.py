@@ -35,14 +35,11 @@ def test_poses_made_for_one_hand_are_refused_for_another_unless_asked(box, tmp_p
 @pytest.mark.slow
 @pytest.mark.parametrize("spec", ["robotiq-2f85", "my_gripper.json"])
 def test_generate_simulate_view_export_with_a_gripper(spec, tmp_path, capsys):
-    """generate assets/ --gripper SPEC, then simulate, view and export its dataset."""
+    """generate assets/ --gripper SPEC, then simulate, view and export its dataset (the
+    hand, its links and its force limit recorded and used at every step)."""
     import pathlib
 
     assets = pathlib.Path(__file__).resolve().parents[2] / "assets"
-    meshes = tmp_path / "meshes"
-    meshes.mkdir()
-    for name in ("box.obj", "cylinder.obj"):
-        (meshes / name).write_bytes((assets / name).read_bytes())
     if spec.endswith(".json"):
         d = json.loads((data_dir() / "robotiq_2f140.json").read_text())
         d.update(name="mine", force_limit=90.0)
@@ -51,7 +48,7 @@ def test_generate_simulate_view_export_with_a_gripper(spec, tmp_path, capsys):
         pathlib.Path(spec).write_text(json.dumps(d))
     want = "robotiq-2f85" if spec == "robotiq-2f85" else "mine"
     data = tmp_path / "data"
-    assert main(["generate", str(meshes), "--out", str(data), "--gripper", spec,
+    assert main(["generate", str(assets), "--out", str(data), "--gripper", spec,
                  "--count", "4", "--executor", "serial"]) == 0
     with h5py.File(data / "grasps" / "box.h5", "r") as f:
         geometry = json.loads(f["gripper/geometry"][()])
@@ -61,6 +58,7 @@ def test_generate_simulate_view_export_with_a_gripper(spec, tmp_path, capsys):
     assert main(["simulate", str(data), "--protocol", "tug"]) == 0
     results, params = read_physics_labels(data / "grasps" / "box.h5")
     assert len(results) == 4
+    assert "7 simulated" in capsys.readouterr().out  # every object of assets/
     assert params["force_limit"] == (235.0 if want == "robotiq-2f85" else 90.0)
     rrd = tmp_path / "box.rrd"
     assert main(["view", str(data / "grasps" / "box.h5"), "--rrd", str(rrd)]) == 0
