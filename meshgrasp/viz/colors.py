@@ -163,9 +163,7 @@ def epsilon_colors(epsilon: Any, force_closure: Any, *,
 
     Parameters
     ----------
-    epsilon : (n,) float
-    force_closure : (n,) bool
-    epsilon_max : float, optional
+    epsilon, force_closure, epsilon_max
         As for :func:`epsilon_bins`.
 
     Examples
