@@ -254,9 +254,8 @@ def first_faces(mesh: trimesh.Trimesh, origins: np.ndarray, directions: np.ndarr
 
     Parameters
     ----------
-    mesh : trimesh.Trimesh
-    origins : (r, 3) float, metres
-    directions : (r, 3) float, unit
+    mesh, origins, directions
+        As for :func:`first_hits` (any float dtype: embree casts in float32).
 
     Returns
     -------
