@@ -132,8 +132,9 @@ def gripper_boxes(gripper: Any, widths: Any) -> tuple[np.ndarray, np.ndarray] | 
     gripper is not made of boxes.
 
     A :class:`~meshgrasp.gripper.parallel_jaw.ParallelJawGripper` with the default box
-    geometry gives its own ``boxes(w)`` (finger at -x, finger at +x, palm) at ``w = width``
-    clipped to its opening range. One built with ``from_mesh`` gives None (its ``boxes()``
+    geometry gives its own ``boxes(w)`` (finger at -x, finger at +x, palm, then both sides
+    of each link: the hand's own shape, the boxes fcl checks) at ``w = width`` clipped to
+    its opening range. One built with ``from_mesh`` gives None (its ``boxes()``
     are only the bounding boxes of its meshes, not its geometry): it is drawn as its mesh,
     fully open.
     So does a duck-typed gripper with ``mesh()`` only.
