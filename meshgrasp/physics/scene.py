@@ -1,8 +1,9 @@
 """The MuJoCo scene of a grasp trial: an object's convex parts and a parallel-jaw gripper.
 
 The scene is written as MJCF (MuJoCo's XML) here, from the object's convex parts and the
-gripper's collision boxes, and compiled once per object; every grasp of the object then
-reuses the compiled model (:mod:`meshgrasp.physics.simulate` resets it per grasp).
+gripper's hand model (its description's own MJCF, else one written from its boxes:
+:func:`meshgrasp.gripper.mjcf.read_hand`), and compiled once per object; every grasp of
+the object then reuses the compiled model (:mod:`meshgrasp.physics.simulate` resets it per grasp).
 
 Bodies (world frame = the object's frame at the start of a trial)
 -----------------------------------------------------------------
@@ -13,13 +14,15 @@ Bodies (world frame = the object's frame at the start of a trial)
   given ``mass`` and its inertia the mesh's (of the watertight surface, else of the union of
   the parts) at the density that gives that mass.
 - ``target``: a mocap body (kinematic, no geoms) that the protocol moves along its path.
-- ``hand``: a free body (the palm box) welded to ``target``; being dynamic, it has real
-  velocities, so friction at the finger pads sees the hand's motion.
-- ``finger_left`` / ``finger_right``: children of ``hand`` on slide joints along the
-  closing axis, coupled by an equality constraint (they move symmetrically, as the Franka
-  hand's do) and each driven by a position actuator whose force is clamped to
-  ``force_limit``: the target is fully closed, so a finger on the object pushes with
-  exactly ``force_limit`` newtons.
+- ``hand``: a free body (the palm box and the hand's fixed links) welded to ``target``;
+  being dynamic, it has real velocities, so friction at the finger pads sees the hand's
+  motion.
+- ``finger_left`` / ``finger_right``: children of ``hand`` (the pads, and the links that
+  move with them) on slide joints along the closing axis, their range the stroke,
+  coupled by an equality constraint (they move symmetrically, as the Franka hand's do)
+  and each driven by a position actuator whose force is clamped to ``force_limit``: the
+  target is fully closed, so a finger on the object pushes with exactly ``force_limit``
+  newtons.
 
 The scene has no gravity: the protocols apply the object's weight (or other loads) as an
 external force at its centre of mass, in whatever direction they need, and the gripper
