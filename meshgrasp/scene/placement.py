@@ -16,8 +16,9 @@ keeps those that are really at rest:
 
 An object with no such pose (a sphere: 1280 facets of probability 0.001 each; a mesh
 finer still) has no placement: :func:`stable_placements` returns an empty
-:class:`Placements` and the scene generator leaves the object out of its scenes, with a
-warning and a count in the manifest (it is never placed half-balanced).
+:class:`Placements` (and logs it, INFO) and the scene generator leaves the object out of
+its scenes, with one warning and the object listed in the manifest (it is never placed
+half-balanced).
 
 Frame of a placement: ``transforms[i]`` maps the object frame to the plane frame, with
 the lowest point of the object on ``z = 0`` and its centre of mass on the ``z`` axis
@@ -192,7 +193,7 @@ def stable_placements(obj: GraspObject, *, min_probability: float = MIN_PROBABIL
         kept_p.append(float(prob))
         kept_a.append(angle)
     if not kept_t:
-        logger.warning("%s has no stable placement (no resting pose of probability >= %g "
+        logger.info("%s has no stable placement (no resting pose of probability >= %g "
                        "with a tipping angle >= %g degrees): it rolls", obj.name, p_min,
                        angle_min)
         return Placements(np.zeros((0, 4, 4)), np.zeros(0), np.zeros(0))

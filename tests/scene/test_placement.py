@@ -77,7 +77,7 @@ def test_a_sphere_has_no_stable_placement_and_says_so(caplog):
     # 320 facets, each holding it with probability 1/320 (assets/sphere.obj has 1,280:
     # the same answer, checked in test_settle and test_generate)
     sphere = load_object(trimesh.creation.icosphere(subdivisions=2, radius=0.03))
-    with caplog.at_level(logging.WARNING, logger="meshgrasp.scene.placement"):
+    with caplog.at_level(logging.INFO, logger="meshgrasp.scene.placement"):
         placements = stable_placements(sphere)
     assert len(placements) == 0
     assert placements.transforms.shape == (0, 4, 4)
