@@ -301,7 +301,8 @@ def export_graspgen(out_dir: str | os.PathLike, dest: str | os.PathLike, *,
         Output folder (created if missing); it may be the dataset folder itself, but no
         file written may be one of the dataset's own (checked before anything is written).
     only_closure, min_epsilon
-        Grasp filters.
+        Grasp filters, as :func:`meshgrasp.dataset.filter_rows`: force-closure grasps
+        only; grasps with ``epsilon >= min_epsilon`` only.
     name : str
         What to call ``dest`` in error messages.
 
@@ -362,14 +363,8 @@ def export_graspnet(out_dir: str | os.PathLike, dest: str | os.PathLike, *,
 
     Parameters
     ----------
-    out_dir : path-like
-        A dataset folder (:func:`meshgrasp.dataset.generate`).
-    dest : path-like
-        Output folder (created if missing); also gets ``objects.json`` (object ids).
-    only_closure, min_epsilon
-        Grasp filters.
-    name : str
-        What to call ``dest`` in error messages.
+    out_dir, dest, only_closure, min_epsilon, name
+        As for :func:`export_graspgen`; ``dest`` also gets ``objects.json`` (object ids).
 
     Returns
     -------
