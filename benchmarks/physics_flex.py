@@ -6,12 +6,15 @@ Run:  python benchmarks/physics_flex.py --acronym DIR [--grasps 2000] [--bootstr
 ships them under ``data/examples/`` (a mug and a table, 2,000 Franka grasps each, labelled
 in FleX: ``grasps/qualities/flex/object_in_gripper``). Nothing is fitted to those labels:
 each protocol runs at meshgrasp's defaults (friction 0.5, 0.2 kg, 70 N, pose noise, seed
-0), and shake once more with the file's own ``object/mass`` and ``object/friction``.
+0), and shake and acronym once more with the file's own ``object/mass`` and
+``object/friction``. The choices tried while writing the ``acronym`` protocol were looked
+at on the even grasps only; the odd ones are the held-out half.
 
 Per object and protocol: the share held, and our label read as a prediction of FleX's:
 accuracy with a bootstrap 95 % interval (grasps resampled), precision, recall, Cohen's
 kappa, and the constant baseline (always "success": FleX's success rate); then how often
-our protocols agree with each other. Writes benchmarks/physics_flex_results.md.
+our protocols agree with each other, and the share held by jaw width at contact. Writes
+benchmarks/physics_flex_results.md.
 """
 
 from __future__ import annotations
@@ -29,6 +32,7 @@ ROOT = pathlib.Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from meshgrasp.dataset.physics_labels import _read_acronym  # noqa: E402
+from meshgrasp.gripper.jaws import close_jaws  # noqa: E402
 from meshgrasp.mesh.objects import load_object  # noqa: E402
 from meshgrasp.physics.protocols import PROTOCOLS  # noqa: E402
 from meshgrasp.physics.simulate import simulate_grasps  # noqa: E402
@@ -56,6 +60,10 @@ def scores(pred: np.ndarray, truth: np.ndarray, rng: np.random.Generator,
             "kappa": kappa(pred, truth)}
 
 
+#: Jaw widths at contact (m) of the per-width table: where the protocols part from FleX.
+WIDTH_BINS = (0.0, 0.02, 0.03, 0.04, 0.05, 0.06, 0.07, 0.08)
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--acronym", type=pathlib.Path, required=True,
@@ -67,7 +75,7 @@ def main() -> None:
     if not files:
         sys.exit(f"--acronym {args.acronym}: no grasps/*.h5 there")
     rng = np.random.default_rng(0)
-    rows, agreement = [], []
+    rows, agreement, widths = [], [], []
     for path in files:
         name = path.name.split("_")[0].lower()
         info = _read_acronym(path)
@@ -77,28 +85,39 @@ def main() -> None:
             friction = float(f["object/friction"][()])
         poses = info["poses"][:args.grasps]
         obj = load_object(args.acronym / info["file"], scale=info["scale"], decompose=True)
+        own = f"file's mass {mass:.3g} kg and friction {friction:g}"
         runs = {p: {"protocol": p} for p in PROTOCOLS}
-        runs[f"shake, file's mass {mass:.3g} kg and friction {friction:g}"] = {
-            "protocol": "shake", "mass": mass, "friction": friction}
+        runs[f"shake, {own}"] = {"protocol": "shake", "mass": mass, "friction": friction}
+        runs[f"acronym, {own}"] = {"protocol": "acronym", "mass": mass, "friction": friction}
         held = {}
         for label, kw in runs.items():
             c = time.process_time()
             held[label] = simulate_grasps(obj, info["gripper"], poses, rng=0, **kw).held
             rate = len(poses) / (time.process_time() - c)
+            # The odd grasps were never looked at while the protocol was chosen.
+            odd = np.arange(len(poses)) % 2 == 1
             row = {"object": name, "n": len(poses), "flex": float(flex.mean()),
-                   "protocol": label, "rate": rate, **scores(held[label], flex, rng,
-                                                             args.bootstrap)}
+                   "protocol": label, "rate": rate,
+                   "held_out": float((held[label][odd] == flex[odd]).mean()),
+                   **scores(held[label], flex, rng, args.bootstrap)}
             rows.append(row)
             print(f"{name:6s} {label:40s} held {row['held']:.3f} accuracy {row['accuracy']:.3f}"
-                  f" [{row['lo']:.3f}, {row['hi']:.3f}] precision {row['precision']:.2f} "
-                  f"recall {row['recall']:.2f} kappa {row['kappa']:.2f} (always success "
-                  f"{row['flex']:.3f}; {rate:.0f} grasps/s)", flush=True)
+                  f" [{row['lo']:.3f}, {row['hi']:.3f}] held-out {row['held_out']:.3f} "
+                  f"precision {row['precision']:.2f} recall {row['recall']:.2f} kappa "
+                  f"{row['kappa']:.2f} (always success {row['flex']:.3f}; {rate:.0f} "
+                  "grasps/s)", flush=True)
         for a, b in itertools.combinations(PROTOCOLS, 2):
             agreement.append((name, a, b, float((held[a] == held[b]).mean())))
-    _write(rows, agreement, args)
+        width = close_jaws(obj, info["gripper"], poses).widths
+        for lo, hi in itertools.pairwise(WIDTH_BINS):
+            sel = (width >= lo) & (width < hi)
+            if sel.any():
+                widths.append((name, lo, hi, int(sel.sum()), float(flex[sel].mean()),
+                               [float(held[p][sel].mean()) for p in PROTOCOLS]))
+    _write(rows, agreement, widths, args)
 
 
-def _write(rows: list[dict], agreement: list[tuple], args) -> None:
+def _write(rows: list[dict], agreement: list[tuple], widths: list[tuple], args) -> None:
     import mujoco
 
     lines = ["# MuJoCo labels vs ACRONYM's FleX labels", "",
@@ -106,21 +125,33 @@ def _write(rows: list[dict], agreement: list[tuple], args) -> None:
              f"--bootstrap {args.bootstrap}` (MuJoCo {mujoco.__version__}). ACRONYM's two "
              "example objects (NVlabs/acronym `data/examples/`), their own poses and FleX "
              "labels; each protocol at meshgrasp's defaults (friction 0.5, 0.2 kg, 70 N, "
-             "pose noise 0.5 mm / 0.5 deg, seed 0, convex parts by CoACD), and shake with "
-             "the file's `object/mass` and `object/friction`. Nothing is fitted to the "
-             "labels. Our *held* read as a prediction of FleX's success: accuracy (95 % "
+             "pose noise 0.5 mm / 0.5 deg, seed 0, convex parts by CoACD), and shake and "
+             "acronym with the file's `object/mass` and `object/friction`. Nothing is fitted "
+             "to the labels; the protocol choices tried while writing `acronym` were "
+             "looked at on the even grasps only, and *held-out* is the accuracy on the odd "
+             "ones. Our *held* read as a prediction of FleX's success: accuracy (95 % "
              "bootstrap interval over grasps), precision, recall, Cohen's kappa; 'always "
-             "success' is the accuracy of the constant baseline (FleX's success rate).", "",
-             "| object | grasps | protocol | held | accuracy [95 %] | precision | recall | "
-             "kappa | always success |", "|---|---|---|---|---|---|---|---|---|"]
+             "success' is the accuracy of the constant baseline (FleX's success rate); "
+             "grasps per CPU second of each run.", "",
+             "| object | grasps | protocol | held | accuracy [95 %] | held-out | precision "
+             "| recall | kappa | always success | grasps/s |",
+             "|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         lines.append(f"| {r['object']} | {r['n']} | {r['protocol']} | {100 * r['held']:.1f} %"
                      f" | {100 * r['accuracy']:.1f} % [{100 * r['lo']:.1f}, "
-                     f"{100 * r['hi']:.1f}] | {r['precision']:.2f} | {r['recall']:.2f} | "
-                     f"{r['kappa']:.2f} | {100 * r['flex']:.1f} % |")
+                     f"{100 * r['hi']:.1f}] | {100 * r['held_out']:.1f} % | "
+                     f"{r['precision']:.2f} | {r['recall']:.2f} | {r['kappa']:.2f} | "
+                     f"{100 * r['flex']:.1f} % | {r['rate']:.0f} |")
     lines += ["", "Our protocols against each other (share of grasps with the same label):",
               "", "| object | protocols | agree |", "|---|---|---|"]
     lines += [f"| {o} | {a} / {b} | {100 * v:.1f} % |" for o, a, b, v in agreement]
+    lines += ["", "Held by jaw width at contact (`close_jaws`; grasps that collide or touch "
+              "nothing are left out):", "",
+              "| object | width (mm) | grasps | FleX | " + " | ".join(PROTOCOLS) + " |",
+              "|---|---|---|---|" + "---|" * len(PROTOCOLS)]
+    lines += [f"| {o} | {1000 * lo:.0f}-{1000 * hi:.0f} | {n} | {100 * f:.0f} % | "
+              + " | ".join(f"{100 * v:.0f} %" for v in ours) + " |"
+              for o, lo, hi, n, f, ours in widths]
     lines.append("")
     (ROOT / "benchmarks" / "physics_flex_results.md").write_text("\n".join(lines))
 

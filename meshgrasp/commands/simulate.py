@@ -48,7 +48,9 @@ is then 1.
 
 Protocols (docs/physics.md): shake (ACRONYM: close, lift, shake), tug (GraspDataGen:
 tugs along the hand's axes), six-directions (DexGraspBench: a push of m g along +-x, +-y,
-+-z of the object).
++-z of the object), acronym (ACRONYM's FleX trial as its paper describes it: no gravity, a
+shake along the approach and about the closing axis, held while both fingers touch; on
+ACRONYM's files with their own mass and friction).
 
 Examples:
   meshgrasp generate assets/ --out data/ --count 50
