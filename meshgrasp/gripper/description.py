@@ -82,7 +82,9 @@ class Link:
     size : (3,) float, metres
         Full side lengths along the box's own axes.
     center : (3,) float, metres
-        Box centre, base frame, hand fully open.
+        Box centre in the base frame; for a link that ``moves``, its ``x`` is measured from
+        its pad's inner face (which lies at ``x = w/2`` at opening ``w``), so that it rides
+        with the pad at any opening (a ``--max-width`` too).
     ry_deg : float, degrees
         Rotation of the box about the base frame's ``y`` axis (a planar linkage bar leans
         in the ``x z`` plane); its ``z`` axis is ``(sin, 0, cos)`` of the angle.
@@ -97,14 +99,14 @@ class Link:
     ry_deg: float = 0.0
     moves: bool = False
 
-    def transform(self, shift: float = 0.0, mirror: bool = False) -> np.ndarray:
-        """Base-from-box transform: ``(4, 4)``, the ``+x`` box moved ``shift`` metres
-        along ``-x`` (towards the centre), or its mirror image in ``x``."""
+    def transform(self, offset: float = 0.0, mirror: bool = False) -> np.ndarray:
+        """Base-from-box transform: ``(4, 4)``, the ``+x`` box moved ``offset`` metres
+        along ``+x`` (a moving link: by half the opening), or its mirror image in ``x``."""
         a = np.radians(self.ry_deg)
         t = np.eye(4)
         t[:3, :3] = [[np.cos(a), 0.0, np.sin(a)], [0.0, 1.0, 0.0],
                      [-np.sin(a), 0.0, np.cos(a)]]
-        t[:3, 3] = (self.center[0] - shift, self.center[1], self.center[2])
+        t[:3, 3] = (self.center[0] + offset, self.center[1], self.center[2])
         if mirror:
             m = np.diag([-1.0, 1.0, 1.0])
             # M R M keeps a rotation about y (with the angle negated), M t mirrors x

@@ -223,11 +223,10 @@ class ParallelJawGripper:
         """The links' boxes at opening ``w``: ``(2k, 3)`` extents and ``(2k, 4, 4)``
         transforms, each link's ``-x`` copy, then its ``+x`` one."""
         extents, transforms = [], []
-        shift = (self.max_width - w) / 2
         for link in self.links:
-            s = shift if link.moves else 0.0
+            offset = w / 2 if link.moves else 0.0  # a moving link's x is from its pad
             extents += [link.size, link.size]
-            transforms += [link.transform(s, mirror=True), link.transform(s)]
+            transforms += [link.transform(offset, mirror=True), link.transform(offset)]
         return np.asarray(extents, dtype=np.float64).reshape(-1, 3), \
             np.asarray(transforms, dtype=np.float64).reshape(-1, 4, 4)
 

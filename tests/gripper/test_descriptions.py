@@ -199,3 +199,19 @@ def test_sampled_widths_lie_within_the_opening_and_contacts_on_the_pads(name):
     assert np.all(np.abs(local[:, 1]) <= g.finger_width / 2 + 1e-9)
     assert np.all((local[:, 2] >= tip - g.finger_length - 1e-9) & (local[:, 2] <= tip + 1e-9))
     assert np.all(np.abs(local[:, 0]) <= g.max_width / 2 + 1e-9)
+
+
+@pytest.mark.parametrize("name", ["robotiq-2f85", "robotiq-2f140"])
+def test_moving_links_ride_with_their_pads_under_a_smaller_max_width(name):
+    import dataclasses
+
+    g = preset(name)
+    narrow = dataclasses.replace(g, max_width=0.05)  # what --max-width does
+    for hand in (g, narrow):
+        extents, transforms = hand.boxes()
+        pad_face = transforms[1, 0, 3] - extents[1, 0] / 2
+        assert pad_face == pytest.approx(hand.max_width / 2)
+        for i, link in enumerate(hand.links):
+            x = transforms[4 + 2 * i, 0, 3]
+            assert x == pytest.approx(pad_face + link.center[0] if link.moves
+                                      else link.center[0])
