@@ -298,7 +298,7 @@ def _prepared(job: _Job, index: int) -> tuple[SceneObject, ObjectGrasps]:
 def _support_collision(support: Support) -> ObjectCollision:
     key = (support.kind, support.extents)
     if key not in _SUPPORTS:
-        _SUPPORTS[key] = ObjectCollision(support.mesh(), solid="contains")
+        _SUPPORTS[key] = support.collision()
     return _SUPPORTS[key]
 
 

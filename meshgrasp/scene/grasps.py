@@ -189,8 +189,7 @@ def filter_scene_grasps(scene: Scene, objects: Sequence[SceneObject],
                              f"{max_approach_angle!r}")
     n = len(scene)
     removed = {reason: np.zeros(n, dtype=np.int64) for reason in REASONS}
-    table = (ObjectCollision(scene.support.mesh(), solid="contains")
-             if support_collision is None else support_collision)
+    table = scene.support.collision() if support_collision is None else support_collision
     body = gripper.body()
     rows: list[tuple[int, np.ndarray, np.ndarray]] = []  # (scene object, kept rows, poses)
     for i, (index, tf) in enumerate(zip(scene.objects, scene.transforms, strict=True)):

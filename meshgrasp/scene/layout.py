@@ -104,6 +104,12 @@ class Support:
         slab.apply_translation((0.0, 0.0, -0.5))
         return slab
 
+    def collision(self) -> ObjectCollision:
+        """The support's fcl geometry: a box is convex, so it is its own one convex part
+        and fcl's solid-against-solid test is exact (``solid="parts"``: no ray parity)."""
+        mesh = self.mesh()
+        return ObjectCollision(mesh, (mesh,), solid="parts")
+
     def to_dict(self) -> dict[str, Any]:
         """``{"kind", "extents", "top"}``, JSON-able."""
         return {"kind": self.kind, "extents": list(self.extents), "top": self.top}
