@@ -34,6 +34,7 @@ from __future__ import annotations
 
 import dataclasses
 import difflib
+import functools
 import json
 import pathlib
 from typing import TYPE_CHECKING, Any
@@ -501,8 +502,10 @@ def load_description(source: str | pathlib.Path | dict[str, Any], *,
         raise ValueError(f"{where}: {exc}") from None
 
 
+@functools.cache
 def preset(name: str) -> ParallelJawGripper:
-    """The bundled gripper ``name`` (a key of :data:`PRESET_FILES`).
+    """The bundled gripper ``name`` (a key of :data:`PRESET_FILES`), read once (the
+    gripper is immutable).
 
     Examples
     --------
