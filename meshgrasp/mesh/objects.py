@@ -268,6 +268,12 @@ def load_object(source: Any, *, scale: float = 1.0, decompose: bool = False,
             com, method = stated_com, "file"
     length = float(np.max(np.linalg.norm(mesh.vertices - com, axis=1)))
     hint = size_hint(mesh.vertices, scale=scale, gripper_width=gripper_width)
+    if hint is not None and described is not None:
+        # a scale it names multiplies the file's own (the one to check first)
+        stated = described.description.mesh_scale
+        hint += (f" (scale multiplies the mesh scale {' '.join(f'{v:g}' for v in stated)} "
+                 f"that {pathlib.Path(src or '').name} states)" if stated is not None else
+                 f" (the size {pathlib.Path(src or '').name} gives it)")
     if hint is not None:
         logger.warning("mesh %s is %s", default_name, hint)
     decomposition = None

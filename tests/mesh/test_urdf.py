@@ -41,6 +41,15 @@ def test_the_mesh_alone_gets_the_inch_guess_that_the_urdf_scale_replaces(pybulle
     assert "scale=" in caplog.text  # 6.7 m across: the size hint speaks
 
 
+def test_a_size_warning_names_the_scale_the_urdf_states(tmp_path, caplog):
+    trimesh.load(ASSETS / "box.obj").export(tmp_path / "box.obj")
+    path = _urdf(tmp_path / "huge.urdf", """<link name="a"><collision><geometry>
+      <mesh filename="box.obj" scale="10 10 10"/></geometry></collision></link>""")
+    with caplog.at_level(logging.WARNING):
+        load_object(path)
+    assert "scale multiplies the mesh scale 10 10 10 that huge.urdf states" in caplog.text
+
+
 def test_impossible_stated_inertia_gives_way_to_the_mesh_at_the_stated_mass(pybullet_urdfs):
     obj = load_object(pybullet_urdfs / "000" / "000.urdf")
     assert obj.mass == pytest.approx(0.1)
