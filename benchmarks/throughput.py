@@ -1,0 +1,379 @@
+"""Throughput (issue 25): each stage before and after, in one run, as ratios.
+
+* ``collision``: the antipodal sampler's collision stage. Before: every candidate pose of a
+  round checked (``sampling.antipodal._CHECK_ALL``); after: poses checked in order, a block
+  at a time, until the round has the free poses it still needs. Same grasps (compared byte
+  for byte here); poses checked, collision seconds, sampler seconds.
+* ``write``: one grasp file of ``--count`` grasps. Before: flushed to disk before its rename
+  (``write_grasp_file(fsync=True)``, the default); after: not flushed (what ``generate``
+  does, syncing once at the end of its run). Same bytes; milliseconds per file, and how
+  much of it the HDF5 image itself is.
+* ``start-up``: one worker process started, imported and warmed up (what a run pays once
+  per worker, shown in its summary as "start-up").
+* ``run``: ``generate`` over the objects, in this process (serial executor): before (both
+  old paths) and after; then ``--workers 2`` (process pool, after), byte-identical to the
+  one-worker run. Grasps per wall second.
+* ``epsilon``: ``evaluate_poses`` with epsilon, poses per CPU second, on the mug (half
+  sampler grasps, half ACRONYM-style candidates) and on ACRONYM's mug grasps
+  (``--acronym DIR`` holding its ``grasps/`` and ``meshes/``). The patch statics are
+  unchanged: reported against the goal (1,000 poses per CPU second), no ratio.
+* ``patches``: the four extreme points a patch is summarised by, against every pad point
+  of the patch (hard contacts at each, the same cone edges): epsilon of both column sets
+  per closure pose, relative difference, split by flat patches (one shared normal per
+  finger, every patch point in the extremes' hull: exact by the outline argument) and the
+  rest (curved patches, or flat ones whose outline has more corners than the extremes:
+  the summary's approximation, measured).
+
+  python benchmarks/throughput.py --quick
+  python benchmarks/throughput.py --objects DIR --scale 0.01 --acronym ACRONYM \\
+      --markdown benchmarks/throughput_results.md
+
+``DIR`` for the issue's run: PyBullet's random_urdfs 7, 19, 33, ..., 990 (their ``.obj``
+files in one folder), scale 0.01, 200 grasps each.
+"""
+
+from __future__ import annotations
+
+import os
+
+for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")  # one core: before numpy is imported
+
+import argparse  # noqa: E402
+import contextlib  # noqa: E402
+import pathlib  # noqa: E402
+import platform  # noqa: E402
+import subprocess  # noqa: E402
+import sys  # noqa: E402
+import tempfile  # noqa: E402
+import time  # noqa: E402
+
+import numpy as np  # noqa: E402
+
+ROOT = pathlib.Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))
+
+from meshgrasp import dataset  # noqa: E402
+from meshgrasp._files import hdf5_image  # noqa: E402
+from meshgrasp.evaluate.poses import evaluate_poses  # noqa: E402
+from meshgrasp.formats import graspfile  # noqa: E402
+from meshgrasp.gripper import jaws as jaws_module  # noqa: E402
+from meshgrasp.gripper.parallel_jaw import ParallelJawGripper  # noqa: E402
+from meshgrasp.mesh.objects import load_object  # noqa: E402
+from meshgrasp.sampling import antipodal  # noqa: E402
+from meshgrasp.sampling.negatives import normal_approach_poses  # noqa: E402
+from meshgrasp.statics.quality import epsilon_quality  # noqa: E402
+from meshgrasp.statics.wrench import wrench_matrix  # noqa: E402
+
+GRASP_FIELDS = ("poses", "widths", "contacts", "normals", "force_closure", "epsilon")
+
+
+@contextlib.contextmanager
+def before():
+    """The old paths: every candidate's collision checked; every grasp file flushed (a
+    run flushes per file where the system has no ``os.sync``)."""
+    sync = getattr(os, "sync", None)
+    antipodal._CHECK_ALL = True
+    if sync is not None:
+        del os.sync
+    try:
+        yield
+    finally:
+        antipodal._CHECK_ALL = False
+        if sync is not None:
+            os.sync = sync
+
+
+def timed(fn, *args, **kwargs):
+    c0, t0 = time.process_time(), time.perf_counter()
+    out = fn(*args, **kwargs)
+    return out, time.perf_counter() - t0, time.process_time() - c0
+
+
+def object_files(folder: pathlib.Path | None, quick: bool) -> list[pathlib.Path]:
+    if folder is None:
+        files = sorted((ROOT / "assets").glob("*.obj"))
+        return files[:3] if quick else files
+    files = sorted(p for p in folder.iterdir() if p.suffix.lower() == ".obj")
+    return files[:6] if quick else files
+
+
+# ------------------------------------------------------------------------------ stages
+def collision_stage(files, scale, count, gripper) -> dict:
+    rows = []
+    for path in files:
+        out = {}
+        for name, context in (("before", before), ("after", contextlib.nullcontext)):
+            obj = load_object(path, scale=scale)  # a fresh object: its BVH built in the stage
+            with context():
+                grasps, stats = antipodal.sample_antipodal_grasps(
+                    obj, gripper, count, rng=np.random.default_rng(1), return_stats=True)
+            out[name] = (grasps, stats)
+        (g0, s0), (g1, s1) = out["before"], out["after"]
+        rows.append({"object": path.stem,
+                     "same": all(getattr(g0, f).tobytes() == getattr(g1, f).tobytes()
+                                 for f in GRASP_FIELDS),
+                     "checked": (s0.collision_checked, s1.collision_checked),
+                     "collision": (s0.seconds["collision"], s1.seconds["collision"]),
+                     "sampler": (s0.seconds["total"], s1.seconds["total"])})
+    return {"rows": rows, **{k: tuple(sum(r[k][i] for r in rows) for i in (0, 1))
+                             for k in ("checked", "collision", "sampler")},
+            "same": all(r["same"] for r in rows)}
+
+
+def write_stage(files, scale, count, gripper, repeats: int) -> dict:
+    obj = load_object(files[0], scale=scale)
+    grasps = antipodal.sample_antipodal_grasps(obj, gripper, count, rng=1)
+    params = {"sampler": "antipodal", "seed": 0, "gripper": gripper.to_dict()}
+    with tempfile.TemporaryDirectory() as tmp:
+        paths = {k: pathlib.Path(tmp) / f"{k}.h5" for k in ("before", "after")}
+        seconds = {}
+        for name, fsync in (("before", True), ("after", False)) * 2:  # second pass counts
+            t0 = time.perf_counter()
+            for _ in range(repeats):
+                graspfile.write_grasp_file(paths[name], grasps, obj=obj, gripper=gripper,
+                                           params=params, fsync=fsync)
+            seconds[name] = (time.perf_counter() - t0) / repeats
+        same = paths["before"].read_bytes() == paths["after"].read_bytes()
+        info = graspfile._with_tcp_offset(graspfile._gripper_dict(gripper), grasps)
+        t0 = time.perf_counter()
+        for _ in range(repeats):
+            with hdf5_image() as (f, _image):
+                graspfile._write(f, grasps, obj, info, params, None)
+        image = (time.perf_counter() - t0) / repeats
+    return {"before": seconds["before"], "after": seconds["after"], "image": image,
+            "same": same, "grasps": len(grasps)}
+
+
+def startup_stage() -> dict:
+    code = ("import time; t = time.perf_counter(); "
+            "from meshgrasp.dataset._worker import _warm_up; "
+            "import trimesh, meshgrasp.formats.graspfile, meshgrasp.mesh.objects; "
+            "i = time.perf_counter(); _warm_up(); w = time.perf_counter(); "
+            "print(i - t, w - i, time.process_time())")
+    t0 = time.perf_counter()
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True, cwd=ROOT, env={**os.environ, "PYTHONPATH": str(ROOT)})
+    wall = time.perf_counter() - t0
+    imports, warm, cpu = map(float, out.stdout.split())
+    return {"wall": wall, "imports": imports, "warm_up": warm, "cpu": cpu}
+
+
+def run_stage(files, scale, count) -> dict:
+    with tempfile.TemporaryDirectory() as tmp:
+        folder = pathlib.Path(tmp) / "objects"
+        folder.mkdir()
+        for p in files:
+            (folder / p.name).symlink_to(p.resolve())
+        common = dict(grasps_per_object=count, seed=0, scale=scale, progress=False)
+        summaries, trees = {}, {}
+        for name, context, extra in (
+                ("before", before, dict(executor="serial")),
+                ("after", contextlib.nullcontext, dict(executor="serial")),
+                ("after, --workers 2", contextlib.nullcontext,
+                 dict(executor="process", workers=2))):
+            out = pathlib.Path(tmp) / name.replace(" ", "").replace(",", "-")
+            with context():
+                summaries[name] = dataset.generate(folder, out, **common, **extra)
+            trees[name] = {p.name: p.read_bytes() for p in sorted((out / "grasps").glob("*"))}
+        same = len({tuple(sorted(t.items())) for t in trees.values()}) == 1
+    return {"summaries": summaries, "same": same}
+
+
+def pose_mix(obj, gripper, n: int, seed: int) -> np.ndarray:
+    rng = np.random.default_rng(seed)
+    grasps = antipodal.sample_antipodal_grasps(obj, gripper, n // 2, rng=rng)
+    return np.concatenate([grasps.poses,
+                           normal_approach_poses(obj, gripper, n - len(grasps), rng)])
+
+
+def epsilon_cases(quick: bool, acronym: pathlib.Path | None) -> list:
+    gripper = ParallelJawGripper()
+    mug = load_object(ROOT / "assets" / "mug.obj", name="mug")
+    cases = [("mug (mixed poses)", mug, gripper, pose_mix(mug, gripper, 100 if quick else 400,
+                                                         seed=1))]
+    if acronym is not None:
+        from meshgrasp.dataset.physics_labels import _read_acronym
+
+        files = sorted((acronym / "grasps").glob("Mug_*.h5"))
+        if files:
+            info = _read_acronym(files[0])
+            obj = load_object(acronym / info["file"], scale=info["scale"], name="acronym mug")
+            poses = info["poses"][: 100 if quick else 500]
+            cases.append(("ACRONYM mug (its poses)", obj, info["gripper"], poses))
+    return cases
+
+
+def epsilon_stage(cases) -> list[dict]:
+    rows = []
+    for name, obj, gripper, poses in cases:
+        evaluate_poses(obj, gripper, poses[:16], epsilon=False)  # warm: embree, fcl
+        res, _, cpu0 = timed(evaluate_poses, obj, gripper, poses, epsilon=False)
+        res_eps, _, cpu1 = timed(evaluate_poses, obj, gripper, poses)
+        rows.append({"case": name, "poses": len(poses),
+                     "closure": int(res.force_closure.sum()),
+                     "no_epsilon": len(poses) / cpu0, "epsilon": len(poses) / cpu1,
+                     "per_hull_ms": 1e3 * max(cpu1 - cpu0, 0.0)
+                     / max(int(res.force_closure.sum()), 1),
+                     "result": res_eps})
+    return rows
+
+
+def _all_point_columns(obj, gripper, pose, closure, mu: float):
+    """Columns of hard contacts at every pad point of both patches (the jaws' own rays and
+    normals, :func:`meshgrasp.gripper.jaws.close_jaws`'s steps), the extremes' columns,
+    and whether the patch is flat (one shared normal per finger, every patch point in the
+    extremes' hull)."""
+    grid = closure.grid
+    dist, normals, facets, hits = jaws_module._cast_pads(obj, grid, pose[None])
+    first = dist.min(axis=2)
+    settled = (dist > first[..., None] + jaws_module.PAD_COMPLIANCE)[..., None]
+    normals = np.where(settled, facets, normals)
+    mask = closure.patch[0]
+    points = [hits[0, f][mask[f]] for f in (0, 1)]
+    nrm = [normals[0, f][mask[f]] for f in (0, 1)]
+    common = dict(friction=mu, num_edges=8, center=obj.center_of_mass,
+                  characteristic_length=obj.characteristic_length, torsion=0.0)
+    cols = np.concatenate([wrench_matrix(p, n, **common) for p, n in zip(points, nrm,
+                                                                          strict=True)],
+                          axis=1)
+    ext = closure.patch_points[0]
+    flat = True
+    for f in (0, 1):
+        shared = np.abs(nrm[f] - nrm[f][0]).max() < 1e-12
+        corners = np.unique(ext[f], axis=0)
+        flat &= shared and _inside(points[f], corners)
+    return cols, flat
+
+
+def _inside(points: np.ndarray, corners: np.ndarray, tol: float = 1e-9) -> bool:
+    """Every point in the convex hull of ``corners`` (a point, a segment or a polygon),
+    within ``tol`` metres."""
+    from scipy.optimize import nnls
+
+    A = np.vstack([corners.T, np.ones(len(corners))])
+    for p in points:
+        lam, residual = nnls(A, np.r_[p, 1.0])
+        if residual > tol:
+            return False
+    return True
+
+
+def patch_stage(cases, per_case: int) -> list[dict]:
+    rows = []
+    for (name, obj, gripper, poses), result in cases:
+        closure = np.flatnonzero(result.force_closure
+                                 & (result.jaws.patch_corners >= 2).all(axis=1))[:per_case]
+        flat_err, curved_err, seconds = [], [], []
+        for i in closure:
+            one = jaws_module.close_jaws(obj, gripper, poses[i])
+            cols, flat = _all_point_columns(obj, gripper, poses[i], one, result.friction)
+            t0 = time.perf_counter()
+            eps_all = float(epsilon_quality(np.unique(cols, axis=1)))
+            seconds.append(time.perf_counter() - t0)
+            err = (eps_all - result.epsilon[i]) / eps_all
+            (flat_err if flat else curved_err).append(err)
+        rows.append({"case": name, "compared": len(closure), "flat": np.array(flat_err),
+                     "curved": np.array(curved_err), "hull_seconds": float(np.mean(seconds))
+                     if seconds else float("nan")})
+    return rows
+
+
+# ------------------------------------------------------------------------------ report
+def _ratio(before: float, after: float) -> str:
+    return f"{before / after:.1f}x" if after > 0 else "n/a"
+
+
+def report(col, wr, st, run, eps, patches, args) -> list[str]:
+    lines = ["# Throughput, stage by stage (benchmarks/throughput.py)", "",
+             f"{platform.machine()}, {os.cpu_count()} cores shared with other work (the "
+             f"ratios are what matter; the absolute rates follow the machine's load), Python "
+             f"{platform.python_version()}, one BLAS thread; objects: "
+             f"{args.objects or 'assets/*.obj'} (scale {args.scale}), {args.count} grasps "
+             "each.", "",
+             "| stage | before | after | ratio | same output |", "|---|---|---|---|---|",
+             f"| collision: poses checked | {col['checked'][0]:,} | {col['checked'][1]:,} | "
+             f"{_ratio(*col['checked'])} | {col['same']} (grasps, bytes) |",
+             f"| collision: seconds | {col['collision'][0]:.2f} | {col['collision'][1]:.2f} | "
+             f"{_ratio(*col['collision'])} | |",
+             f"| sampler: seconds | {col['sampler'][0]:.2f} | {col['sampler'][1]:.2f} | "
+             f"{_ratio(*col['sampler'])} | |",
+             f"| write: ms per file ({wr['grasps']} grasps; HDF5 image {1e3 * wr['image']:.1f}"
+             f" ms) | {1e3 * wr['before']:.1f} | {1e3 * wr['after']:.1f} | "
+             f"{_ratio(wr['before'], wr['after'])} | {wr['same']} (bytes) |"]
+    s = run["summaries"]
+    b, a, w2 = s["before"], s["after"], s["after, --workers 2"]
+    lines += [f"| run (serial, this process): grasps per wall second | "
+              f"{b.grasps_per_second:.0f} | {a.grasps_per_second:.0f} | "
+              f"{_ratio(1 / max(b.grasps_per_second, 1e-9), 1 / max(a.grasps_per_second, 1e-9))}"
+              " | "
+              f"{run['same']} (files, bytes) |",
+              f"| run, --workers 2 (after): grasps per wall second | | "
+              f"{w2.grasps_per_second:.0f} (wall {w2.seconds:.1f} s, start-up "
+              f"{w2.startup_seconds or 0:.1f} s) | | {run['same']} |", "",
+              f"Start-up of one worker process: {st['wall']:.2f} s wall ({st['imports']:.2f} s "
+              f"imports, {st['warm_up']:.2f} s warm-up, {st['cpu']:.2f} s CPU): paid once "
+              "per worker and run, shown in the run's summary.", "",
+              "## Pose evaluation with epsilon (unchanged: measured against the goal of "
+              "1,000 poses per CPU second)", "",
+              "| poses | n | closure | poses/CPU-s, no epsilon | poses/CPU-s, epsilon | "
+              "ms per closure hull |", "|---|---|---|---|---|---|"]
+    for r in eps:
+        lines.append(f"| {r['case']} | {r['poses']} | {r['closure']} | {r['no_epsilon']:.0f} "
+                     f"| {r['epsilon']:.0f} | {r['per_hull_ms']:.1f} |")
+    lines += ["", "## Patch summary: extreme points against every pad point of the patch", "",
+              "Relative difference (epsilon of all pad points - epsilon of the extremes) / "
+              "epsilon of all pad points, per closure pose with two line or area patches.", "",
+              "| poses | compared | flat (exact) | max rel. diff. | curved / other | "
+              "median | max | hull of all points, s |", "|---|---|---|---|---|---|---|---|"]
+    for r in patches:
+        f, c = r["flat"], r["curved"]
+        lines.append(f"| {r['case']} | {r['compared']} | {len(f)} | "
+                     f"{np.abs(f).max() if len(f) else float('nan'):.2g} | {len(c)} | "
+                     f"{np.median(c) if len(c) else float('nan'):.3g} | "
+                     f"{c.max() if len(c) else float('nan'):.3g} | {r['hull_seconds']:.2f} |")
+    return lines
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--objects", type=pathlib.Path, default=None,
+                        help="folder of .obj files (default: the bundled assets)")
+    parser.add_argument("--scale", type=float, default=1.0)
+    parser.add_argument("--count", type=int, default=200, help="grasps per object")
+    parser.add_argument("--acronym", type=pathlib.Path, default=None,
+                        help="folder with ACRONYM's grasps/ and meshes/")
+    parser.add_argument("--patch-poses", type=int, default=10,
+                        help="closure poses per case compared against all pad points")
+    parser.add_argument("--quick", action="store_true")
+    parser.add_argument("--markdown", type=pathlib.Path, default=None)
+    args = parser.parse_args()
+    files = object_files(args.objects, args.quick)
+    gripper = ParallelJawGripper()
+    load_object(files[0], scale=args.scale)  # warm: imports, embree
+    col = collision_stage(files, args.scale, args.count, gripper)
+    print(f"collision: checked {col['checked']}, seconds {col['collision']}, "
+          f"same {col['same']}", flush=True)
+    wr = write_stage(files, args.scale, args.count, gripper, 5 if args.quick else 20)
+    print(f"write: {wr}", flush=True)
+    st = startup_stage()
+    print(f"start-up: {st}", flush=True)
+    run = run_stage(files, args.scale, args.count)
+    print({k: (v.grasps_per_second, v.seconds, v.startup_seconds)
+           for k, v in run["summaries"].items()}, "same", run["same"], flush=True)
+    cases = epsilon_cases(args.quick, args.acronym)
+    eps = epsilon_stage(cases)
+    for r in eps:
+        print({k: v for k, v in r.items() if k != "result"}, flush=True)
+    patches = patch_stage([(c, r["result"]) for c, r in zip(cases, eps, strict=True)],
+                          2 if args.quick else args.patch_poses)
+    lines = report(col, wr, st, run, eps, patches, args)
+    print("\n".join(lines))
+    if args.markdown:
+        args.markdown.write_text("\n".join(lines) + "\n")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
