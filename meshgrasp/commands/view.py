@@ -11,6 +11,7 @@ from typing import Any, NamedTuple
 
 from meshgrasp.commands import _options
 from meshgrasp.dataset.objectsets import MESH_SUFFIXES, key_file_stem
+from meshgrasp.mesh.description import DESCRIPTION_SUFFIXES
 
 HELP = "look at grasps in rerun: a mesh (sampled now), a grasp file or a dataset folder"
 
@@ -234,9 +235,10 @@ def _load(args: argparse.Namespace) -> _Loaded:
         return _from_grasp_file(source, args)
     if suffix == ".npz":
         return _from_npz(source, args)
-    if suffix in MESH_SUFFIXES:
+    objects = sorted(set(MESH_SUFFIXES) | set(DESCRIPTION_SUFFIXES))
+    if suffix in objects:  # a mesh, or a URDF / MJCF object (meshgrasp.mesh.description)
         return _from_mesh(args)
-    raise ValueError(f"source: {source} is neither a mesh ({', '.join(sorted(MESH_SUFFIXES))})"
+    raise ValueError(f"source: {source} is neither a mesh ({', '.join(objects)})"
                      ", a grasp file (.h5, .npz) nor a dataset folder")
 
 

@@ -1,4 +1,5 @@
-"""``meshgrasp sample`` and ``view`` on a URDF object: the URDF's mesh at its scale."""
+"""``meshgrasp sample`` and ``view`` on URDF (and MJCF) objects: the file's mesh at its
+scale."""
 
 from __future__ import annotations
 
@@ -38,3 +39,8 @@ def test_view_saves_a_urdf_object_and_its_grasp_file(pybullet_urdfs, tmp_path):
     assert main(["view", str(out), "--save", str(tmp_path / "grasps.rrd")]) == 0
     assert (tmp_path / "urdf.rrd").stat().st_size > 0
     assert (tmp_path / "grasps.rrd").stat().st_size > 0
+    mjcf = tmp_path / "brick.xml"  # an MJCF object too
+    mjcf.write_text('<mujoco><worldbody><body name="brick"><geom type="box" '
+                    'size="0.02 0.03 0.05"/></body></worldbody></mujoco>')
+    assert main(["view", str(mjcf), "--save", str(tmp_path / "mjcf.rrd")]) == 0
+    assert (tmp_path / "mjcf.rrd").stat().st_size > 0
