@@ -92,6 +92,9 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
                    help="grasps sampled per object without --grasps (default 200)")
     p.add_argument("--max-approach-angle", type=float, default=None, metavar="DEGREES",
                    help="keep only grasps approaching within this angle of straight down")
+    p.add_argument("--settle", action="store_true",
+                   help="keep only the resting poses a MuJoCo drop-and-settle check holds "
+                        "(< 2 mm and 2 degrees over 1 s; pip install 'meshgrasp[physics]')")
     p.add_argument("--support", choices=("table", "plane"), default="table",
                    help="what the objects rest on (default table)")
     p.add_argument("--table", type=_extents, default=(1.0, 1.2, 0.6), metavar="X,Y,Z",
@@ -115,7 +118,8 @@ def run(args: argparse.Namespace) -> int:
     summary = generate_scenes(
         args.objects, args.out, count=args.count, objects_per_scene=args.objects_per_scene,
         views=args.views, grasps=args.grasps, grasps_per_object=args.grasps_per_object,
-        max_approach_angle=args.max_approach_angle, support=args.support,
+        max_approach_angle=args.max_approach_angle, settle=bool(args.settle),
+        support=args.support,
         table=args.table, gripper=args.gripper, scale=args.scale, seed=args.seed,
         workers=args.workers, executor=args.executor, overwrite=bool(args.overwrite),
         progress=not args.no_progress)

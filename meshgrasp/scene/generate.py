@@ -51,7 +51,7 @@ from typing import Any
 import numpy as np
 
 from meshgrasp import __version__
-from meshgrasp._checks import check_int, check_positive
+from meshgrasp._checks import check_bool, check_int, check_positive
 from meshgrasp._files import write_bytes
 from meshgrasp._strict_json import dumps as json_dumps
 from meshgrasp.dataset import executors
@@ -126,6 +126,9 @@ class SceneOptions:
         The table's extents (a plane: its first two are the placement area).
     max_approach_angle : float or None, degrees
         Keep grasps approaching within this angle of straight down.
+    settle : bool
+        Keep only the placements the MuJoCo drop-and-settle check holds at rest (the
+        ``physics`` extra; :meth:`~meshgrasp.scene.layout.SceneObject.prepare`).
     noise : dict or None
         :class:`~meshgrasp.scene.noise.DepthNoise` fields; None: exact depth.
     workers, executor, scheduler, timeout
@@ -147,6 +150,7 @@ class SceneOptions:
     support: str = "table"
     table: tuple[float, float, float] = TABLE_EXTENTS
     max_approach_angle: float | None = None
+    settle: bool = False
     noise: dict | None = None
     workers: int = 1
     executor: str = "process"
@@ -180,6 +184,7 @@ class SceneOptions:
                 0.0 <= float(self.max_approach_angle) <= 180.0):
             raise ValueError("max_approach_angle must be in [0, 180] degrees, got "
                              f"{self.max_approach_angle!r}")
+        check_bool("settle", self.settle)
         if self.noise is not None:
             DepthNoise(**self.noise)
         gripper_from_spec(self.gripper)
@@ -202,7 +207,7 @@ class SceneOptions:
                 "gripper": gripper_from_spec(self.gripper).to_dict(),
                 "friction": self.friction, "scale": self.scale, "support": self.support,
                 "table": list(self.table), "max_approach_angle": self.max_approach_angle,
-                "noise": self.noise}
+                "settle": self.settle, "noise": self.noise}
 
 
 @dataclasses.dataclass(frozen=True)
@@ -276,10 +281,10 @@ def _prepared(job: _Job, index: int) -> tuple[SceneObject, ObjectGrasps]:
     spec = job.specs[index]
     o = job.options
     key = (spec.key, spec.file, spec.scale, o.seed, o.grasps, o.grasps_per_object,
-           json.dumps(o.params()["gripper"], sort_keys=True), o.friction)
+           json.dumps(o.params()["gripper"], sort_keys=True), o.friction, o.settle)
     if key not in _CACHE:
         obj = load_object(spec.file, scale=spec.scale)
-        item = SceneObject.prepare(spec.key, obj)
+        item = SceneObject.prepare(spec.key, obj, settle=o.settle)
         gripper = gripper_from_spec(o.gripper)
         if o.grasps is None:
             grasps = ObjectGrasps.sample(obj, gripper, o.grasps_per_object,

@@ -34,6 +34,8 @@ import numpy as np
 from meshgrasp._checks import as_float_array, check_int
 from meshgrasp.mesh.collision import GripperBody, ObjectCollision, body_from_mesh
 from meshgrasp.scene.placement import Placements, stable_placements
+from meshgrasp.scene.settle import MAX_SETTLE_SHIFT, MAX_SETTLE_TURN
+from meshgrasp.scene.settle import settle as settle_placed
 
 if TYPE_CHECKING:  # pragma: no cover
     import trimesh
@@ -134,9 +136,26 @@ class SceneObject:
     placements: Placements
 
     @classmethod
-    def prepare(cls, key: str, obj: GraspObject, **placement_options: Any) -> SceneObject:
-        """The object with its :func:`stable_placements` (options passed on)."""
-        return cls(key, obj, stable_placements(obj, **placement_options))
+    def prepare(cls, key: str, obj: GraspObject, *, settle: bool = False,
+                **placement_options: Any) -> SceneObject:
+        """The object with its :func:`stable_placements` (options passed on).
+
+        With ``settle=True`` (the ``physics`` extra), only the placements that the MuJoCo
+        drop-and-settle check holds at rest are kept (:mod:`meshgrasp.scene.settle`: less
+        than 2 mm and 2 degrees over one second).
+        """
+        placements = stable_placements(obj, **placement_options)
+        if settle and len(placements):
+            moved = [settle_placed([obj], tf[None]) for tf in placements.transforms]
+            keep = np.array([shift[0] < MAX_SETTLE_SHIFT and turn[0] < MAX_SETTLE_TURN
+                             for shift, turn in moved])
+            if not keep.all():
+                logger.info("%s: %d of %d placements did not stay at rest in MuJoCo", key,
+                            int((~keep).sum()), len(keep))
+            placements = Placements(placements.transforms[keep],
+                                    placements.probabilities[keep],
+                                    placements.tipping_angles[keep])
+        return cls(key, obj, placements)
 
     @functools.cached_property
     def body(self) -> GripperBody:

@@ -17,8 +17,8 @@ ASSETS = pathlib.Path(__file__).resolve().parents[2] / "assets"
 OBJECTS = [ASSETS / "box.obj", ASSETS / "t_shape.obj", ASSETS / "l_bracket.obj"]
 QUICK = {"grasps_per_object": 10, "views": 0, "objects_per_scene": (2, 3),
          "executor": "serial", "progress": False}
-#: the end-to-end runs: views rendered, and a sphere in the set
-FULL = {**QUICK, "views": 1}
+#: the end-to-end runs: views rendered, placements settled in MuJoCo, a sphere in the set
+FULL = {**QUICK, "views": 1, "settle": True}
 
 
 def _files(folder: pathlib.Path) -> dict[str, bytes]:
@@ -99,7 +99,7 @@ def test_rendered_scenes_are_byte_identical_over_one_and_two_worker_processes(tm
     summary = generate_scenes(objects, serial, count=3, seed=3, **FULL)
     assert summary.unplaceable == ("sphere",)
     manifest = json.loads((serial / "manifest.json").read_text())
-    assert manifest["unplaceable"] == ["sphere"]
+    assert manifest["unplaceable"] == ["sphere"] and manifest["params"]["settle"] is True
     scene = read_scene_h5(serial / "scenes" / "000000.h5")
     assert "sphere" not in scene.scene.keys
     assert len(scene.views) == 1 and scene.views[0].depth.shape == (480, 640)
@@ -121,6 +121,30 @@ def test_the_command_makes_scenes_and_prints_the_summary(tmp_path, capsys):
     printed = capsys.readouterr().out
     assert "1 of 1 done" in printed and "removed: approach" in printed
     assert (tmp_path / "s" / "scene_contacts" / "000000.npz").is_file()
+    manifest = json.loads((tmp_path / "s" / "manifest.json").read_text())
+    assert manifest["params"]["max_approach_angle"] == 90
+
+
+def test_grasps_are_read_from_a_folder_of_grasp_files_by_key(tmp_path, bundled_objects, caplog):
+    from meshgrasp import ParallelJawGripper, sample_antipodal_grasps
+    from meshgrasp.formats.graspfile import write_grasp_file
+
+    folder = tmp_path / "grasps"
+    folder.mkdir()
+    box = bundled_objects["box"]
+    sampled = sample_antipodal_grasps(box, ParallelJawGripper(), 12, friction=0.5, rng=1)
+    write_grasp_file(folder / "box.h5", sampled, obj=box, gripper=ParallelJawGripper())
+    with caplog.at_level("WARNING", logger="meshgrasp.scene.generate"):
+        generate_scenes([ASSETS / "box.obj", ASSETS / "t_shape.obj"], tmp_path / "s",
+                        count=1, seed=0, grasps=str(folder), **{**QUICK,
+                                                                "objects_per_scene": (2, 2)})
+    assert "no grasp file for object t_shape" in caplog.text
+    scene = read_scene_h5(tmp_path / "s" / "scenes" / "000000.h5")
+    on_box = scene.grasps.object_index == scene.scene.keys.index("box")
+    assert on_box.all()  # t_shape has none
+    kept = scene.grasps.source_index
+    i = scene.scene.keys.index("box")
+    assert np.allclose(scene.grasps.poses, scene.scene.transforms[i] @ sampled.poses[kept])
 
 
 def test_the_command_refuses_a_bad_range_by_name(tmp_path, capsys):

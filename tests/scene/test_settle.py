@@ -8,7 +8,7 @@ import trimesh
 
 from meshgrasp import load_object
 from meshgrasp.scene.layout import SceneObject, arrange_scene
-from meshgrasp.scene.placement import stable_placements
+from meshgrasp.scene.placement import Placements, stable_placements
 from meshgrasp.scene.settle import MAX_SETTLE_SHIFT, MAX_SETTLE_TURN, settle
 
 mujoco = pytest.importorskip("mujoco")  # the physics extra; CI installs it
@@ -53,3 +53,26 @@ def test_bad_arguments_are_refused_by_name():
         settle([box], np.eye(4)[None].repeat(2, axis=0))
     with pytest.raises(ValueError, match="duration"):
         settle([box], np.eye(4)[None], duration=0.0)
+
+
+def test_prepare_with_settle_keeps_only_what_stays(monkeypatch, scene_objects):
+    mug = scene_objects["mug"]
+    checked = SceneObject.prepare("mug", mug.obj, settle=True)
+    assert np.array_equal(checked.placements.transforms, mug.placements.transforms)
+    # a pose that falls is dropped: the box let go on one edge among its placements
+    box = load_object(trimesh.creation.box(extents=(0.04, 0.06, 0.1)))
+    tilted = trimesh.transformations.rotation_matrix(np.radians(30.0), [1, 0, 0])
+    tilted[2, 3] = -trimesh.transform_points(box.mesh.vertices, tilted)[:, 2].min()
+    import meshgrasp.scene.layout as layout
+
+    real = layout.stable_placements
+
+    def with_a_bad_pose(obj, **kwargs):
+        p = real(obj, **kwargs)
+        return Placements(np.concatenate([p.transforms, tilted[None]]),
+                          np.append(p.probabilities, 0.01), np.append(p.tipping_angles, 5.0))
+
+    monkeypatch.setattr(layout, "stable_placements", with_a_bad_pose)
+    kept = SceneObject.prepare("box", box, settle=True)
+    assert len(kept.placements) == 6
+    assert np.array_equal(kept.placements.transforms, real(box).transforms)
