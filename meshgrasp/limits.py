@@ -78,6 +78,15 @@ MAX_EXTENT_RATIO = 100
 #: See :data:`MAX_EXTENT_RATIO`.
 MAX_SCENE_BODIES = 256
 
+#: Scenes of one scene run (``meshgrasp scene --count``).
+MAX_SCENES = 1_000_000
+
+#: Camera views per scene (``--views``): four 640 x 480 views are about 5 MB of images.
+MAX_VIEWS = 64
+
+#: Objects per scene (``--objects-per-scene``).
+MAX_OBJECTS_PER_SCENE = 50
+
 
 def check_at_most(name: str, value: int, bound: int, *, what: str = "") -> int:
     """Return ``value``, raising ``ValueError`` when it is larger than ``bound``.

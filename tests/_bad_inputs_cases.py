@@ -442,6 +442,25 @@ CASES: list[Case] = [
         "--graspnet"),
     row("export-min-epsilon-negative", "export {ds} --parquet {out}/x.parquet --min-epsilon -1",
         "--min-epsilon"),
+    # --------------------------------------------------------------------------- scene
+    row("scene-missing-object", "scene {inputs}/nope.obj --out {out}/s --executor serial "
+        "--no-progress", "nope.obj"),
+    row("scene-count-0", "scene {box} --out {out}/s --count 0", "--count"),
+    row("scene-count-2e6", "scene {box} --out {out}/s --count 2000000", "--count"),
+    row("scene-objects-reversed", "scene {box} --out {out}/s --objects-per-scene 5..2",
+        "--objects-per-scene"),
+    row("scene-objects-not-a-range", "scene {box} --out {out}/s --objects-per-scene three",
+        "--objects-per-scene"),
+    row("scene-views-65", "scene {box} --out {out}/s --views 65", "--views"),
+    row("scene-table-zero", "scene {box} --out {out}/s --table 1,0,1", "--table"),
+    row("scene-approach-200", "scene {box} --out {out}/s --max-approach-angle 200",
+        "--max-approach-angle"),
+    row("scene-grasps-missing", "scene {box} --out {out}/s --grasps {inputs}/nope",
+        "--grasps", "nope"),
+    row("scene-out-is-a-file", "scene {box} --out {box} --executor serial --no-progress",
+        "--out"),
+    row("scene-full-disk", "scene {box} --out {out}/full --count 1 --views 0 "
+        "--grasps-per-object 5 --executor serial --no-progress", "full", full_disk=True),
     # ------------------------------------------------------------------------ simulate
     row("simulate-truncated-h5", "simulate {truncated}", "truncated.h5"),
     row("simulate-not-grasp-h5", "simulate {not_grasp}", "not_grasp.h5"),

@@ -42,12 +42,9 @@ Examples:
   meshgrasp scene assets/ --out scenes/ --grasps data/ --max-approach-angle 60
 """
 
-# Library parameter names -> this command's options, for error messages (cli_words).
-CLI_NAMES = {"count": "--count", "objects_per_scene": "--objects-per-scene",
-             "views": "--views", "out_dir": "--out", "grasps": "--grasps",
-             "grasps_per_object": "--grasps-per-object",
-             "max_approach_angle": "--max-approach-angle", "support": "--support",
-             "table": "--table", "workers": "--workers", "seed": "--seed"}
+# Library parameter names -> this command's option destinations, where they differ, for
+# error messages (meshgrasp.cli.cli_words).
+CLI_NAMES = {"out_dir": "out"}
 
 
 def _range(text: str) -> tuple[int, int]:

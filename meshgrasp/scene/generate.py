@@ -42,6 +42,7 @@ import dataclasses
 import functools
 import json
 import logging
+import math
 import os
 import pathlib
 import sys
@@ -58,7 +59,7 @@ from meshgrasp.dataset import executors
 from meshgrasp.dataset.folder import folder_lock, list_grasp_files, object_seed
 from meshgrasp.dataset.objectsets import ObjectSpec, resolve_objects
 from meshgrasp.gripper.parallel_jaw import gripper_from_spec
-from meshgrasp.limits import MAX_WORKERS
+from meshgrasp.limits import MAX_OBJECTS_PER_SCENE, MAX_SCENES, MAX_VIEWS, MAX_WORKERS
 from meshgrasp.mesh.collision import ObjectCollision
 from meshgrasp.mesh.objects import load_object
 from meshgrasp.outputs import check_output_folder
@@ -81,15 +82,9 @@ from meshgrasp.scene.render import (
     visible_contacts,
 )
 
-__all__ = ["SceneOptions", "SceneSummary", "generate_scenes", "scene_name", "MAX_SCENES",
-           "MAX_VIEWS", "MAX_OBJECTS_PER_SCENE"]
+__all__ = ["SceneOptions", "SceneSummary", "generate_scenes", "scene_name"]
 
 logger = logging.getLogger(__name__)
-
-#: Upper bounds (refused above, as :mod:`meshgrasp.limits` does for grasps).
-MAX_SCENES = 1_000_000
-MAX_VIEWS = 64
-MAX_OBJECTS_PER_SCENE = 50
 
 
 def scene_name(index: int) -> str:
@@ -179,6 +174,13 @@ class SceneOptions:
         check_positive("friction", self.friction)
         if self.support not in ("table", "plane"):
             raise ValueError(f"support must be 'table' or 'plane', got {self.support!r}")
+        table = tuple(self.table)
+        if (len(table) != 3 or not all(isinstance(v, int | float) and math.isfinite(v)
+                                       for v in table)
+                or min(table[:2] if self.support == "plane" else table) <= 0):
+            raise ValueError(f"table must be three finite sizes in metres, > 0 (a plane: "
+                             f"its first two), got {self.table!r}")
+        object.__setattr__(self, "table", tuple(float(v) for v in table))
         self.make_support()
         if self.max_approach_angle is not None and not (
                 0.0 <= float(self.max_approach_angle) <= 180.0):
@@ -407,7 +409,11 @@ def generate_scenes(objects: Any, out_dir: str | os.PathLike, *,
     specs = [dataclasses.replace(s, root=str(root.absolute())) for s in specs]
     grasp_files: dict[str, str] = {}
     if options.grasps is not None:
-        grasp_files = {k: str(p.absolute()) for k, p in list_grasp_files(options.grasps)}
+        try:
+            listed = list_grasp_files(options.grasps)
+        except FileNotFoundError as exc:
+            raise ValueError(f"grasps: {exc}") from None
+        grasp_files = {k: str(p.absolute()) for k, p in listed}
         if not grasp_files:
             raise ValueError(f"grasps: no grasp files in {options.grasps}")
     out = check_output_folder("out_dir", out_dir).absolute()
@@ -463,6 +469,7 @@ def _generate_locked(specs: list[ObjectSpec], grasp_files: dict[str, str], out: 
         write_bytes(manifest_path, (json_dumps(manifest, indent=1) + "\n").encode(),
                     fsync=False)
 
+    write_manifest(force=True)  # before any work: an unwritable folder or a full disk
     bar = _progress_bar(options.count, skipped, options.progress)
 
     def on_result(index: int, outcome: Any) -> None:
