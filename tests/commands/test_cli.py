@@ -107,8 +107,8 @@ FRICTION_ANTIPODAL = "--friction must be finite and > 0, got "
     (["generate", "MESH", "--scheduler", "tcp://127.0.0.1:1"],
      "--scheduler is only used with --executor dask"),
     (["sample", "MESH", "--gripper", "pandas"],
-     "--gripper must be a preset (panda, robotiq-2f85), a JSON object or a JSON file, got "
-     "'pandas' (did you mean 'panda'?)"),
+     "--gripper must be a preset (panda, robotiq-2f85, robotiq-2f140), a JSON object or a "
+     "JSON file, got 'pandas' (did you mean 'panda'?)"),
     (["sample", "MESH", "--gripper", '{"max_widht": 0.05}'],
      "unknown gripper parameters: 'max_widht' (did you mean 'max_width'?); known: "),
 ])
