@@ -135,14 +135,18 @@ def _contacts_at(trial: _Trial, layout: _Layout, state: np.ndarray) -> np.ndarra
 
 
 class _Roller:
-    """``mujoco.rollout`` on the trial's model with one reused MjData (no threads)."""
+    """``mujoco.rollout`` on the trial's model with reused MjData: one, or one per thread
+    (``mujoco.rollout`` then runs the trials of a call on that many threads; each trial
+    is rolled out on one thread from its own initial state, so the states do not depend
+    on the threads)."""
 
-    def __init__(self, trial: _Trial, layout: _Layout) -> None:
+    def __init__(self, trial: _Trial, layout: _Layout, threads: int = 1) -> None:
         from mujoco import rollout
 
         self.rollout = rollout.rollout
         self.model = trial.model
-        self.data = trial.mj.MjData(trial.model)
+        self.data: Any = (trial.mj.MjData(trial.model) if threads == 1 else
+                          [trial.mj.MjData(trial.model) for _ in range(threads)])
         self.layout = layout
 
     def __call__(self, initial: np.ndarray, control: np.ndarray) -> np.ndarray:
@@ -277,14 +281,16 @@ def _run_one_batch(trial: _Trial, layout: _Layout, roller: _Roller,
 
 
 def run_batched(trial: _Trial, hands: np.ndarray,
-                progress: Callable[[int], None] | None = None
+                progress: Callable[[int], None] | None = None, threads: int = 1
                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Outcomes of the grasps at world-from-hand poses ``hands`` (n, 4, 4), ``BATCH`` at a
     time: held (n,), drift (n,), rotation (n,), time of loss (n,), contacts (n, 2), as
-    :meth:`meshgrasp.physics.simulate._Trial.run` gives them one by one."""
+    :meth:`meshgrasp.physics.simulate._Trial.run` gives them one by one; ``threads``
+    (validated by the caller) is how many threads ``mujoco.rollout`` spreads each batch
+    over (the same outcomes on any number)."""
     n = len(hands)
     layout = _Layout(trial)
-    roller = _Roller(trial, layout)
+    roller = _Roller(trial, layout, threads)
     held = np.zeros(n, dtype=bool)
     drift = np.full(n, np.nan)
     rotation = np.full(n, np.nan)

@@ -187,8 +187,9 @@ def acronym(dt: float) -> Protocol:
     wave = _shake_wave(t, 0.5, 2)
     n = len(t)
     zero = np.zeros((n, 3))
-    parts = [(np.outer(0.01 * wave, [0.0, 0.0, 1.0]), zero, zero),  # along the approach
-             (zero, np.outer(0.25 * wave, [1.0, 0.0, 0.0]), zero)]  # about the closing axis
+    parts: list[tuple[np.ndarray, ...]] = [
+        (np.outer(0.01 * wave, [0.0, 0.0, 1.0]), zero, zero),  # along the approach
+        (zero, np.outer(0.25 * wave, [1.0, 0.0, 0.0]), zero)]  # about the closing axis
     parts.append(_still(len(_steps(0.1, dt)), np.zeros(3), np.zeros(3)))
     return Protocol("acronym", (_stack(parts, hand_frame=True),), max_drift=np.inf,
                     max_rotation=np.inf)

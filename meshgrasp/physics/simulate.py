@@ -370,7 +370,7 @@ def simulate_grasps(obj: GraspObject, gripper: ParallelJawGripper,
                     options: SimOptions | None = None,
                     progress: Callable[[int], None] | None = None,
                     decompose: bool = True, decompose_options: dict[str, Any] | None = None,
-                    cache_dir: Any = None) -> PhysicsResults:
+                    cache_dir: Any = None, threads: int = 1) -> PhysicsResults:
     """Simulate each grasp in MuJoCo and report whether the object stays in the hand.
 
     Parameters
@@ -407,6 +407,10 @@ def simulate_grasps(obj: GraspObject, gripper: ParallelJawGripper,
         How a non-convex object gets its convex parts (:func:`simulation_object`):
         by default its own decomposition, else CoACD's (cached); ``decompose=False``
         simulates the convex hull, with a warning.
+    threads : int
+        Threads ``mujoco.rollout`` runs the trials on (default 1); the results are the
+        same on any number, the wall time shorter where the cores are free (the CPU time
+        is not).
 
     Returns
     -------
@@ -451,7 +455,7 @@ def simulate_grasps(obj: GraspObject, gripper: ParallelJawGripper,
                             mass=object_mass(obj, mass), force_limit=force_limit,
                             pose_noise=pose_noise, rng=rng, options=options, progress=progress,
                             decompose=decompose, decompose_options=decompose_options,
-                            cache_dir=cache_dir, fast=True)
+                            cache_dir=cache_dir, fast=True, threads=threads)
 
 
 def _simulate_grasps(obj: GraspObject, gripper: ParallelJawGripper,
@@ -460,13 +464,15 @@ def _simulate_grasps(obj: GraspObject, gripper: ParallelJawGripper,
                      rng: int | np.random.Generator | None, options: SimOptions | None,
                      progress: Callable[[int], None] | None, decompose: bool,
                      decompose_options: dict[str, Any] | None, cache_dir: Any,
-                     fast: bool) -> PhysicsResults:
+                     fast: bool, threads: int = 1) -> PhysicsResults:
     """:func:`simulate_grasps` with a choice of path: ``fast`` rolls the trials out in
     batches (:mod:`meshgrasp.physics.batch`, when the installed MuJoCo has
     ``mujoco.rollout``), else each trial is stepped from Python (the plain loop, which
     ``benchmarks/physics.py`` keeps as the reference of the fast path's labels)."""
     poses, noise, options = _check_inputs(obj, gripper, grasps, protocol, friction, mass,
                                           force_limit, pose_noise, options)
+    if isinstance(threads, bool) or not isinstance(threads, int | np.integer) or threads < 1:
+        raise ValueError(f"threads must be an int >= 1, got {threads!r}")
     obj = simulation_object(obj, decompose=decompose, decompose_options=decompose_options,
                             cache_dir=cache_dir)
     generator = np.random.default_rng(rng)
@@ -475,8 +481,8 @@ def _simulate_grasps(obj: GraspObject, gripper: ParallelJawGripper,
     n = len(poses)
     noisy = _noisy_poses(poses, noise, generator) if n and max(noise) > 0 else poses
     if fast and n and physics_batch.available():
-        held, drift, rotation, loss, contacts = physics_batch.run_batched(trial, noisy,
-                                                                          progress)
+        held, drift, rotation, loss, contacts = physics_batch.run_batched(
+            trial, noisy, progress, threads=int(threads))
         return PhysicsResults(held=held, drift=drift, rotation=rotation, time_of_loss=loss,
                               contacts=contacts, protocol=protocol)
     held = np.zeros(n, dtype=bool)

@@ -43,7 +43,7 @@ def test_the_installed_mujoco_has_rollout_with_controls():
     assert physics_batch.available()
 
 
-@pytest.mark.parametrize("protocol", ["shake", "six-directions"])
+@pytest.mark.parametrize("protocol", ["shake", "six-directions", "acronym"])
 def test_batched_trials_match_the_plain_loop_held_slipped_and_empty(box, protocol):
     # held (friction 1), slipped (friction 0.01 below), closed on nothing (20 cm aside)
     poses = np.stack([_top_down(), _top_down(z=0.045), _top_down(x=0.2)])
@@ -55,8 +55,23 @@ def test_batched_trials_match_the_plain_loop_held_slipped_and_empty(box, protoco
         np.testing.assert_allclose(fast.time_of_loss, plain.time_of_loss, atol=1e-9)
         np.testing.assert_allclose(fast.drift, plain.drift, atol=1e-4)
         np.testing.assert_allclose(fast.rotation, plain.rotation, atol=1e-3)
-    assert plain.held.tolist() == [False, False, False]  # friction 0.01: all lost
+    if protocol != "acronym":  # (acronym's floating box feels no weight: it stays)
+        assert plain.held.tolist() == [False, False, False]  # friction 0.01: all lost
     assert (plain.contacts[2] == 0).all()
+
+
+def test_trials_on_two_threads_give_the_outcomes_of_one(box):
+    poses = np.stack([_top_down(), _top_down(z=0.045), _top_down(x=0.2), _top_down(z=0.02)])
+    one = physics.simulate_grasps(box, GRIPPER, poses, friction=0.3, rng=4)
+    two = physics.simulate_grasps(box, GRIPPER, poses, friction=0.3, rng=4, threads=2)
+    for name in ("held", "drift", "rotation", "time_of_loss", "contacts"):
+        np.testing.assert_array_equal(getattr(two, name), getattr(one, name))
+
+
+@pytest.mark.parametrize("threads", [0, 1.5, True, "2"])
+def test_bad_thread_counts_are_named(box, threads):
+    with pytest.raises(ValueError, match="threads must be an int >= 1"):
+        physics.simulate_grasps(box, GRIPPER, _top_down(), threads=threads)
 
 
 def test_a_slipping_grasp_stops_at_its_loss_not_at_the_protocol_end(box, monkeypatch):
