@@ -103,7 +103,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
     _options.add(p, "--executor")
     p.add_argument("--overwrite", action="store_true",
                    help="make every scene again when the folder holds other parameters")
-    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    _options.add(p, "--no-progress")
     return p
 
 
