@@ -34,6 +34,8 @@ Contact-GraspNet keeps every grasp it stores as a positive; its training reads
 ``objects/files``, ``scales``,       as ``obj_paths``, ``obj_scales``, ``obj_transforms``
 ``transforms``
 ``objects/skipped``                  int: objects drawn that found no free spot
+``objects/mesh_root``                str: the folder ``objects/files`` are relative to
+                                     (absolute; ``""`` when not given)
 ``grasps/transforms``, ``contacts``  as ``grasp_transforms``, ``scene_contact_points``
 ``grasps/widths``                    (m,) float64, metres
 ``grasps/object_index``              (m,) int64: scene object of each grasp (sorted)
@@ -114,6 +116,8 @@ class SceneFile:
     gripper : dict
         The gripper's ``to_dict()``.
     params : dict
+    mesh_root : pathlib.Path or None
+        The folder ``files`` are relative to, as stored, when it exists here.
     """
 
     scene: Scene
@@ -124,6 +128,7 @@ class SceneFile:
     visible: np.ndarray
     gripper: dict
     params: dict
+    mesh_root: pathlib.Path | None = None
 
 
 def _strings(values: Sequence[str]) -> np.ndarray:
@@ -189,7 +194,8 @@ def write_scene_contacts(path: str | os.PathLike, scene: Scene, files: Sequence[
 def write_scene_h5(path: str | os.PathLike, scene: Scene, files: Sequence[str],
                    scales: Sequence[float], grasps: SceneGrasps, *,
                    views: Sequence[Any] = (), visible: Any = None,
-                   gripper: dict | None = None, params: dict | None = None) -> pathlib.Path:
+                   gripper: dict | None = None, params: dict | None = None,
+                   mesh_root: str | os.PathLike | None = None) -> pathlib.Path:
     """Write our HDF5 file of one scene (module docstring).
 
     Parameters
@@ -202,6 +208,8 @@ def write_scene_h5(path: str | os.PathLike, scene: Scene, files: Sequence[str],
         The gripper's ``to_dict()``.
     params : dict, optional
         The scene's parameters (JSON-able).
+    mesh_root : path-like, optional
+        The folder ``files`` are relative to (stored absolute).
 
     Returns
     -------
@@ -225,6 +233,7 @@ def write_scene_h5(path: str | os.PathLike, scene: Scene, files: Sequence[str],
         o["scales"] = np.asarray(scales, dtype=np.float64).reshape(-1)
         o["transforms"] = np.asarray(scene.transforms, dtype=np.float64).reshape(-1, 4, 4)
         o["skipped"] = int(scene.skipped)
+        o["mesh_root"] = "" if mesh_root is None else str(pathlib.Path(mesh_root).absolute())
         g = f.create_group("grasps")
         g["transforms"] = grasps.poses
         g["contacts"] = grasps.contacts
@@ -320,8 +329,11 @@ def _read_open(f: Any) -> SceneFile:
         for i, pose in enumerate(v["poses"][()]):
             views.append(View(Camera(pose, intrinsics), v["depth"][i],
                               v["segmentation"][i], noise[i]))
+    root = _text(o["mesh_root"][()]) if "mesh_root" in o else ""
     return SceneFile(scene=scene, files=tuple(_text(x) for x in o["files"][()]),
                      scales=o["scales"][()], grasps=grasps, views=tuple(views),
                      visible=v["visible"][()],
                      gripper=json.loads(_text(f["gripper/geometry"][()])),
-                     params=json.loads(_text(f["meta/params"][()])))
+                     params=json.loads(_text(f["meta/params"][()])),
+                     mesh_root=pathlib.Path(root) if root and pathlib.Path(root).is_dir()
+                     else None)

@@ -272,6 +272,7 @@ class _Job:
     options: SceneOptions
     scenes_dir: str
     contacts_dir: str
+    mesh_root: str
 
 
 # Per worker process: prepared objects and their grasps, by key (built on first use).
@@ -346,7 +347,8 @@ def _make_scene(job: _Job, index: int) -> dict[str, Any]:
     write_scene_contacts(pathlib.Path(job.contacts_dir) / f"{name}.npz", scene, files,
                          scales, grasps, views)
     write_scene_h5(pathlib.Path(job.scenes_dir) / f"{name}.h5", scene, files, scales, grasps,
-                   views=views, visible=visible, gripper=gripper.to_dict(), params=params)
+                   views=views, visible=visible, gripper=gripper.to_dict(), params=params,
+                   mesh_root=job.mesh_root)
     return {"objects": len(scene), "skipped": scene.skipped, "grasps": len(grasps),
             "removed": {r: int(grasps.removed[r].sum()) for r in REASONS},
             "unplaceable": sorted({items[i].key for i in range(len(items))
@@ -450,7 +452,8 @@ def _generate_locked(specs: list[ObjectSpec], grasp_files: dict[str, str], out: 
     todo = [i for i in range(options.count)
             if not (scenes_dir / f"{scene_name(i)}.h5").is_file()]
     skipped = options.count - len(todo)
-    job = _Job(tuple(specs), grasp_files, options, str(scenes_dir), str(contacts_dir))
+    job = _Job(tuple(specs), grasp_files, options, str(scenes_dir), str(contacts_dir),
+               str(root.absolute()))
     totals = {"objects": 0, "grasps": 0, "failed": 0}
     removed = dict.fromkeys(REASONS, 0)
     unplaceable: set[str] = set(old.get("unplaceable", [])) if old else set()

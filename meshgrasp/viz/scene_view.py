@@ -254,7 +254,8 @@ def log_scene_file(path: str | os.PathLike, *, mesh_root: str | os.PathLike | No
 
     stored = read_scene_h5(path)
     scene = stored.scene
-    meshes = [load_object(resolve_mesh(name, path, mesh_root=mesh_root),
+    root = mesh_root if mesh_root is not None else stored.mesh_root  # as the run stored it
+    meshes = [load_object(resolve_mesh(name, path, mesh_root=root),
                           scale=float(scale)).mesh
               for name, scale in zip(stored.files, stored.scales, strict=True)]
     grasps = stored.grasps

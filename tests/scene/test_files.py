@@ -37,7 +37,8 @@ def written(tmp_path_factory, scene_objects):
     visible = np.zeros((1, len(kept), 2), dtype=bool)
     visible[0, ::3, 0] = True
     h5 = write_scene_h5(folder / "000000.h5", scene, files, [1.0] * 3, kept, views=[view],
-                        visible=visible, gripper=GRIPPER.to_dict(), params={"seed": 4})
+                        visible=visible, gripper=GRIPPER.to_dict(), params={"seed": 4},
+                        mesh_root=folder)
     return folder, npz, h5, scene, kept, view, items
 
 
@@ -96,6 +97,7 @@ def test_our_hdf5_file_reads_back(written):
     assert back.views[0].camera.intrinsics == view.camera.intrinsics
     assert back.visible[0, ::3, 0].all() and not back.visible[0, 1::3].any()
     assert back.gripper == GRIPPER.to_dict() and back.params == {"seed": 4}
+    assert back.mesh_root == h5.parent  # where the files' obj paths are relative to
     assert np.array_equal(back.views[0].points(), view.points())  # pc_cam, bit for bit
 
 
