@@ -432,14 +432,14 @@ def _generate_locked(specs: list[ObjectSpec], grasp_files: dict[str, str], out: 
     params = dict(options.params(), objects=[[s.key, s.mesh_file, s.scale] for s in specs],
                   mesh_root=str(root.absolute()))
     old = _manifest(manifest_path)
-    if old is not None and old.get("params") != params:
-        if not options.overwrite:
-            diff = sorted(k for k in set(params) | set(old.get("params", {}))
-                          if params.get(k) != old.get("params", {}).get(k))
-            raise ValueError(f"out_dir: {out} holds scenes made with other parameters "
-                             f"({', '.join(diff)}); pass overwrite=True (--overwrite) to "
-                             "make them again")
-        old = None
+    if options.overwrite:
+        old = None  # every scene made again
+    elif old is not None and old.get("params") != params:
+        diff = sorted(k for k in set(params) | set(old.get("params", {}))
+                      if params.get(k) != old.get("params", {}).get(k))
+        raise ValueError(f"out_dir: {out} holds scenes made with other parameters "
+                         f"({', '.join(diff)}); pass overwrite=True (--overwrite) to make "
+                         "them again")
     if old is None:
         for folder in (scenes_dir, contacts_dir):
             if folder.is_dir():

@@ -77,6 +77,8 @@ def test_other_parameters_are_refused_unless_overwrite(made, tmp_path):
         generate_scenes(OBJECTS, folder, count=1, seed=5, **QUICK)
     summary = generate_scenes(OBJECTS, folder, count=1, seed=5, overwrite=True, **QUICK)
     assert summary.done == 1 and summary.skipped == 0
+    again = generate_scenes(OBJECTS, folder, count=1, seed=5, overwrite=True, **QUICK)
+    assert again.skipped == 0  # overwrite makes every scene again
 
 
 @pytest.mark.parametrize(("kwargs", "match"), [
