@@ -246,8 +246,8 @@ def first_faces(mesh: trimesh.Trimesh, origins: np.ndarray, directions: np.ndarr
 
     The engine of :func:`ray_engine_name`, with embree called on its own scene of the
     mesh (embreex's, the library trimesh's ``ray_pyembree`` wraps, or pyemblite's), built
-    once per mesh: trimesh's wrapper copies, re-normalises and rescales every batch, two
-    thirds of the time of a 640 x 480 image (``benchmarks/scenes.py``). Embree decides in
+    once per mesh: trimesh's wrapper copies, re-normalises and rescales every batch, about
+    half its time on a 640 x 480 image's rays (``benchmarks/scenes.py``). Embree decides in
     float32 (a ray through an edge that two faces share meets either); distances are the
     caller's to recompute in float64 on the face's plane. Without embree, the first hits
     of :func:`first_hits` through trimesh's numpy engine.

@@ -95,9 +95,8 @@ class Intrinsics:
         check_positive("fy", self.fy, unit="pixels")
         for name in ("cx", "cy"):
             value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int | float | np.floating
-                                                         | np.integer) or not math.isfinite(
-                    value):
+            numeric = isinstance(value, int | float | np.integer | np.floating)
+            if isinstance(value, bool) or not numeric or not math.isfinite(value):
                 raise ValueError(f"{name} must be a finite number of pixels, got {value!r}")
 
     @classmethod
