@@ -304,6 +304,9 @@ def label_params(*, protocol: str, seed: int, key: str, friction: float,
     ``collision`` says what the object collided as: ``"convex parts"`` (with the CoACD
     ``decompose_options`` used where the mesh is not convex) or ``"hull"``; labels made
     before it existed (on the hull, for every object) are simulated again on resume.
+    ``object_frame`` (``"centre of mass"``) marks labels simulated with the object's body
+    frame at its centre of mass; those made before (at the mesh origin, which threw an
+    object modelled far from it away) are simulated again on resume too.
     ``trials`` is stored only when it is more than one and ``also`` only when it names a
     protocol (labels of one trial, made before they existed, stay current).
     """
@@ -314,7 +317,8 @@ def label_params(*, protocol: str, seed: int, key: str, friction: float,
               "force_limit": physics.FORCE_LIMIT if force_limit is None else float(force_limit),
               "pose_noise": [float(v) for v in physics.POSE_NOISE],
               "options": dataclasses.asdict(SimOptions()),
-              "collision": "hull" if hull else "convex parts"}
+              "collision": "hull" if hull else "convex parts",
+              "object_frame": "centre of mass"}
     if not hull:
         params["decompose_options"] = dict(decompose_options or {})
     if trials > 1:

@@ -313,6 +313,14 @@ def test_simulate_labels_an_acronym_file_beside_its_flex_labels(tmp_path, capsys
     assert params["mass"] == 0.1  # and its object/mass
     assert main(["simulate", str(path), "--mesh-root", str(root)]) == 0
     assert "0 simulated, 1 skipped" in capsys.readouterr().out  # resumes
+    # labels made before the object's frame sat at its centre of mass are made again
+    with h5py.File(path, "r+") as f:
+        old = json.loads(f["grasps/qualities"].attrs["physics_params"])
+        del old["object_frame"]
+        f["grasps/qualities"].attrs["physics_params"] = json.dumps(old)
+    assert main(["simulate", str(path), "--mesh-root", str(root)]) == 0
+    assert "1 simulated, 0 skipped" in capsys.readouterr().out
+    assert read_physics_labels(path)[1]["object_frame"] == "centre of mass"
 
 
 @pytest.mark.slow  # MuJoCo trials
