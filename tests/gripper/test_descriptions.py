@@ -215,3 +215,14 @@ def test_moving_links_ride_with_their_pads_under_a_smaller_max_width(name):
             x = transforms[4 + 2 * i, 0, 3]
             assert x == pytest.approx(pad_face + link.center[0] if link.moves
                                       else link.center[0])
+
+
+def test_the_format_example_in_the_docs_is_a_valid_description():
+    import pathlib
+    import re
+
+    doc = (pathlib.Path(__file__).resolve().parents[2] / "docs" / "grippers.md").read_text()
+    example = re.search(r"```json\n(.*?)```", doc, re.S).group(1)
+    g = gripper_from_spec(example)
+    assert g.name == "my-gripper" and [link.moves for link in g.links] == [False, True]
+    assert g.palm_gap == 0.02 and g.force_limit == 80.0 and g.mujoco.mjcf == "my_gripper.xml"
