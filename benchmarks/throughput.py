@@ -187,11 +187,31 @@ def pose_mix(obj, gripper, n: int, seed: int) -> np.ndarray:
                            normal_approach_poses(obj, gripper, n - len(grasps), rng)])
 
 
+def aligned_box_poses(gripper, n: int, seed: int) -> np.ndarray:
+    """Jaws closing along a box's x, the pads' edges along its y and z (a quarter turn
+    about x at random), the grasp centre up to 2 cm off centre: flat patches whose
+    outline is a rectangle of the pad grid (the outline argument's exact case)."""
+    from meshgrasp.frames import base_poses
+
+    rng = np.random.default_rng(seed)
+    tcp = np.tile(np.eye(4), (n, 1, 1))
+    turns = rng.integers(0, 4, n) * (np.pi / 2)
+    c, s = np.cos(turns), np.sin(turns)
+    tcp[:, 1, 1], tcp[:, 1, 2], tcp[:, 2, 1], tcp[:, 2, 2] = c, -s, s, c
+    tcp[:, 1:3, 3] = rng.uniform(-0.02, 0.02, size=(n, 2))
+    return base_poses(tcp, gripper.tcp_offset)
+
+
 def epsilon_cases(quick: bool, acronym: pathlib.Path | None) -> list:
+    import trimesh
+
     gripper = ParallelJawGripper()
     mug = load_object(ROOT / "assets" / "mug.obj", name="mug")
+    box = load_object(trimesh.creation.box(extents=(0.05, 0.06, 0.07)), name="box")
     cases = [("mug (mixed poses)", mug, gripper, pose_mix(mug, gripper, 100 if quick else 400,
-                                                         seed=1))]
+                                                         seed=1)),
+             ("box, pads aligned with its faces", box, gripper,
+              aligned_box_poses(gripper, 50 if quick else 200, seed=1))]
     if acronym is not None:
         from meshgrasp.dataset.physics_labels import _read_acronym
 

@@ -25,6 +25,26 @@ A patch is summarised by its extreme points (up to four per pad, see
   area, ``(2/3) * mu * a``), so a single-point patch is scored exactly as the antipodal
   sampler scores its contacts.
 
+When the extreme points are exact (the outline argument)
+--------------------------------------------------------
+For a fixed cone edge ``d_j`` the wrench column ``[d_j ; (p - c) x d_j / rho]`` is affine
+in the contact point ``p``, so a patch point that is a convex combination of the extremes
+*and has their normal* (hence their cone edges) has columns that are the same convex
+combinations of theirs. The extremes' columns then have the hull of every pad point's
+columns: the same closure, epsilon and minimum friction as the whole patch, exactly, when
+
+1. every point of the patch has **one shared normal**, that of its extremes, and
+2. every patch point lies in the extremes' convex hull,
+
+as on a flat face whose patch is a rectangle of the pad grid or a segment
+(``tests/evaluate/test_patch_outline.py``: the conditions on 10,000 poses, epsilon equal
+to the all-points hull to 1e-9 relative). Condition 1 fails on a curved patch (normals
+differ across it: facet normals at border and settled points); condition 2 on a flat
+patch whose outline has corners the four diagonal extremes miss (a face turned on the
+pad, a face's corner inside the pad). There the extremes' hull is inside the patch's, so
+closure stays conservative and epsilon is at most the whole patch's: an approximation,
+measured in ``benchmarks/throughput.py`` (``benchmarks/throughput_results.md``).
+
 Why not one soft contact per patch: a soft finger at the patch centre resists neither a
 tilt about the pad's plane axes (which a flat patch resists by its normal pressure) nor a
 torsion larger than its fixed gamma; two soft fingers on opposite pads are closure only
