@@ -230,7 +230,12 @@ def test_visible_contacts_refuse_ids_of_another_shape(view):
 
 
 # ---------------------------------------------------------------------------- engines
-def test_the_numpy_ray_engine_renders_the_same_view(monkeypatch):
+@pytest.mark.parametrize("engine", ["ray_triangle", "pyemblite"])
+def test_every_ray_engine_renders_the_same_view(monkeypatch, engine):
+    """trimesh's numpy engine and pyemblite (where embreex is missing) render what
+    embreex does."""
+    if engine == "pyemblite":
+        pytest.importorskip("pyemblite")
     meshes, poses = boxes()
     ids = [SUPPORT_ID, FIRST_OBJECT_ID, FIRST_OBJECT_ID + 1]
     small = Intrinsics.from_fov(40, 30, 45.0)
@@ -238,8 +243,8 @@ def test_the_numpy_ray_engine_renders_the_same_view(monkeypatch):
     fast = render_view(RenderScene(meshes, ids, poses), camera)
     slow_scene = RenderScene(meshes, ids, poses)
     slow_scene.mesh.ray = RayMeshIntersector(slow_scene.mesh)
-    monkeypatch.setattr(surface, "USE_PYEMBLITE", False)
-    assert surface.ray_engine_name(slow_scene.mesh) == "ray_triangle"
+    monkeypatch.setattr(surface, "USE_PYEMBLITE", engine == "pyemblite")
+    assert surface.ray_engine_name(slow_scene.mesh) == engine
     slow = render_view(slow_scene, camera)
     np.testing.assert_array_equal(slow.segmentation, fast.segmentation)
     np.testing.assert_allclose(slow.depth, fast.depth, atol=1e-7, rtol=0)
