@@ -34,8 +34,8 @@ SOURCE is one of
   a scene file (scenes/NNNNNN.h5)      written by `meshgrasp scene`: the table, the
                                        objects, the kept grasps (green: success, red:
                                        not), each camera's frustum, depth, segmentation
-                                       and point cloud (--mesh-root: where its objects'
-                                       meshes are)
+                                       and point cloud (--mesh-root DIR: its meshes
+                                       under DIR, not where the scene file says)
   a dataset folder                     written by `meshgrasp generate`: every object on
                                        an `object` timeline (--rrd ALL.rrd), a contact
                                        sheet (--sheet SHEET.png), or one object
