@@ -1,5 +1,4 @@
-"""Scenes: how fast meshgrasp renders what a camera sees (and, in a later section, how fast
-it makes whole scenes).
+"""Scenes: how fast meshgrasp renders what a camera sees, and how fast it makes whole scenes.
 
 Section ``views``: views per second of a 640 x 480 depth image plus instance segmentation
 (:func:`meshgrasp.scene.render.render_view`, one batched embree cast per view through
@@ -10,6 +9,10 @@ and, for reference, through ``intersects_first`` of trimesh's embree wrapper
 (``ray_pyembree``, what ``mesh.ray`` is with embreex). The scene: a 0.8 x 0.6 m table and
 the five bundled objects of ``assets/`` standing on it; cameras from
 :func:`meshgrasp.scene.camera.hemisphere_cameras` (seed 0). Goal: >= 20 views/s/core.
+
+Section ``scenes``: scenes per second of :func:`meshgrasp.scene.generate.generate_scenes`
+for 5-object scenes with 4 views and 200 grasps per object filtered in each scene, serial
+and on a pool of 2 worker processes, wall and CPU time. Goal: >= 5 scenes/s on 2 cores.
 
 Each section is a function returning its markdown (``SECTIONS``, in order); ``main`` runs
 those asked for and writes them, one after another, to ``--markdown``.
@@ -140,9 +143,78 @@ def bench_views(views: int = 40, stride: int = 16, chunk: int = 4096) -> str:
     return head + body + foot
 
 
+#: The objects of the ``scenes`` section (the sphere never rests: left out).
+SCENE_ASSETS = ["mug", "box", "cylinder", "torus", "t_shape", "l_bracket"]
+
+
+def _cpu_seconds() -> float:
+    """CPU seconds of this process and of its finished children (pool workers)."""
+    import resource
+
+    children = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return time.process_time() + children.ru_utime + children.ru_stime
+
+
+def bench_scenes(scenes: int = 20, workers: int = 2) -> str:
+    """The ``scenes`` section: whole scenes per second, 5 objects, 4 views, the grasps of
+    a 200-per-object dataset filtered in each scene, both files written; serial in this
+    process and on a pool of ``workers`` processes. Rates per CPU second (this process and
+    its workers together) stand beside wall time, as the views section does: the machine
+    is shared."""
+    import tempfile
+
+    from meshgrasp.dataset import generate
+    from meshgrasp.scene.generate import generate_scenes
+
+    objects = [ROOT / "assets" / f"{name}.obj" for name in SCENE_ASSETS]
+    rows = []
+    with tempfile.TemporaryDirectory() as folder:
+        data = pathlib.Path(folder) / "grasps"
+        generate(objects, data, grasps_per_object=200, executor="serial", progress=False)
+        for executor, count in (("serial", 1), ("process", workers)):
+            out = pathlib.Path(folder) / f"scenes-{executor}"
+            wall, cpu = time.perf_counter(), _cpu_seconds()
+            summary = generate_scenes(objects, out, count=scenes, objects_per_scene=(5, 5),
+                                      views=4, grasps=str(data), executor=executor,
+                                      workers=count, progress=False)
+            rows.append((executor, count, time.perf_counter() - wall, _cpu_seconds() - cpu,
+                         summary))
+        same = all((pathlib.Path(folder) / "scenes-serial" / sub / p.name).read_bytes()
+                   == p.read_bytes()
+                   for sub in ("scenes", "scene_contacts")
+                   for p in (pathlib.Path(folder) / "scenes-process" / sub).iterdir())
+    load = os.getloadavg()[0]
+    head = ("## Scenes: 5 objects, 4 views, 200 grasps per object filtered\n\n"
+            f"Measured {time.strftime('%Y-%m-%d %H:%M')} on {platform.machine()} (load "
+            f"average {load:.1f} at the end on the 2 shared cores): `generate_scenes` of "
+            f"{scenes} scenes over {len(SCENE_ASSETS)} assets ({', '.join(SCENE_ASSETS)}), "
+            "5 objects a scene, 4 views of 640 x 480, each object's 200 grasps read from a "
+            "dataset (made first, not timed) and filtered against the table and the other "
+            "objects, both files written; from the call to its return, loading the objects, "
+            "their placements and a pool's start-up included. CPU seconds are this "
+            "process's and its workers' together. "
+            "`python benchmarks/scenes.py --section scenes`.\n\n"
+            "| executor | workers | wall s | scenes / wall s | CPU s | scenes / CPU s | "
+            "grasps kept / scene | removed by the table, by objects / scene |\n"
+            "|---|---|---|---|---|---|---|---|\n")
+    body = "".join(
+        f"| {ex} | {n} | {w:.1f} | {scenes / w:.2f} | {c:.1f} | {scenes / c:.2f} | "
+        f"{sm.grasps / scenes:.0f} | {sm.removed['support'] / scenes:.0f}, "
+        f"{sm.removed['objects'] / scenes:.0f} |\n" for ex, n, w, c, sm in rows)
+    per_cpu = scenes / rows[-1][3]
+    two = workers * per_cpu
+    foot = (f"\nOn {workers} cores of their own the pool run's CPU time gives "
+            f"{two:.2f} scenes/s ({workers} x {per_cpu:.2f} per CPU second); measured "
+            f"here, on cores shared with other work, {scenes / rows[-1][2]:.2f}. Goal "
+            f">= 5 scenes/s on 2 cores: {'met' if two >= 5 else 'NOT met'}. The pool's "
+            f"files are byte-identical to the serial run's: {'yes' if same else 'NO'}.\n")
+    return head + body + foot
+
+
 #: The sections, in order: (name, function returning its markdown).
 SECTIONS: list[tuple[str, Callable[[argparse.Namespace], str]]] = [
     ("views", lambda args: bench_views(args.views, args.stride, args.chunk)),
+    ("scenes", lambda args: bench_scenes(args.scenes, args.workers)),
 ]
 
 
@@ -155,6 +227,10 @@ def main() -> None:
                              "(a whole view takes minutes)")
     parser.add_argument("--chunk", type=int, default=4096,
                         help="rays per call of the numpy engine's intersects_first")
+    parser.add_argument("--scenes", type=int, default=120,
+                        help="scenes made per run (section scenes)")
+    parser.add_argument("--workers", type=int, default=2,
+                        help="worker processes of the pool run (section scenes)")
     parser.add_argument("--section", action="append", choices=[n for n, _ in SECTIONS],
                         help="run only these sections (default: all)")
     parser.add_argument("--markdown", type=pathlib.Path)

@@ -102,7 +102,8 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
     _options.add(p, "--workers")
     _options.add(p, "--executor")
     p.add_argument("--overwrite", action="store_true",
-                   help="make every scene again when the folder holds other parameters")
+                   help="make every scene again (also when the folder holds scenes made "
+                        "with other parameters)")
     _options.add(p, "--no-progress")
     return p
 
