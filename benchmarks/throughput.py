@@ -4,14 +4,14 @@
   round checked (``sampling.antipodal._CHECK_ALL``); after: poses checked in order, a block
   at a time, until the round has the free poses it still needs. Same grasps (compared byte
   for byte here); poses checked, collision seconds, sampler seconds.
-* ``write``: one grasp file of ``--count`` grasps. Before: flushed to disk before its rename
-  (``write_grasp_file(fsync=True)``, the default); after: not flushed (what ``generate``
-  does, syncing once at the end of its run). Same bytes; milliseconds per file, and how
-  much of it the HDF5 image itself is.
+* ``write``: one grasp file of ``--count`` grasps (``write_grasp_file``), and its parts: the
+  HDF5 image built in memory, and the atomic write of its bytes with and without the flush
+  to disk. Measured only: the writer is unchanged (the flush is what makes a full disk
+  one error that leaves nothing behind, ``tests/test_output_safety.py``).
 * ``start-up``: one worker process started, imported and warmed up (what a run pays once
   per worker, shown in its summary as "start-up").
-* ``run``: ``generate`` over the objects, in this process (serial executor): before (both
-  old paths) and after; then ``--workers 2`` (process pool, after), byte-identical to the
+* ``run``: ``generate`` over the objects, in this process (serial executor): before (the
+  old collision stage) and after; then ``--workers 2`` (process pool, after), byte-identical to the
   one-worker run. Grasps per wall second.
 * ``epsilon``: ``evaluate_poses`` with epsilon, poses per CPU second, on the mug (half
   sampler grasps, half ACRONYM-style candidates) and on ACRONYM's mug grasps
@@ -70,18 +70,12 @@ GRASP_FIELDS = ("poses", "widths", "contacts", "normals", "force_closure", "epsi
 
 @contextlib.contextmanager
 def before():
-    """The old paths: every candidate's collision checked; every grasp file flushed (a
-    run flushes per file where the system has no ``os.sync``)."""
-    sync = getattr(os, "sync", None)
+    """The old path: every candidate's collision checked."""
     antipodal._CHECK_ALL = True
-    if sync is not None:
-        del os.sync
     try:
         yield
     finally:
         antipodal._CHECK_ALL = False
-        if sync is not None:
-            os.sync = sync
 
 
 def timed(fn, *args, **kwargs):
@@ -122,27 +116,36 @@ def collision_stage(files, scale, count, gripper) -> dict:
 
 
 def write_stage(files, scale, count, gripper, repeats: int) -> dict:
+    from meshgrasp._files import write_bytes
+
     obj = load_object(files[0], scale=scale)
     grasps = antipodal.sample_antipodal_grasps(obj, gripper, count, rng=1)
     params = {"sampler": "antipodal", "seed": 0, "gripper": gripper.to_dict()}
-    with tempfile.TemporaryDirectory() as tmp:
-        paths = {k: pathlib.Path(tmp) / f"{k}.h5" for k in ("before", "after")}
-        seconds = {}
-        for name, fsync in (("before", True), ("after", False)) * 2:  # second pass counts
-            t0 = time.perf_counter()
-            for _ in range(repeats):
-                graspfile.write_grasp_file(paths[name], grasps, obj=obj, gripper=gripper,
-                                           params=params, fsync=fsync)
-            seconds[name] = (time.perf_counter() - t0) / repeats
-        same = paths["before"].read_bytes() == paths["after"].read_bytes()
-        info = graspfile._with_tcp_offset(graspfile._gripper_dict(gripper), grasps)
+    info = graspfile._with_tcp_offset(graspfile._gripper_dict(gripper), grasps)
+
+    def per_file(fn) -> float:
+        fn()
         t0 = time.perf_counter()
         for _ in range(repeats):
-            with hdf5_image() as (f, _image):
+            fn()
+        return (time.perf_counter() - t0) / repeats
+
+    with tempfile.TemporaryDirectory() as tmp:
+        path = pathlib.Path(tmp) / "g.h5"
+        total = per_file(lambda: graspfile.write_grasp_file(path, grasps, obj=obj,
+                                                            gripper=gripper, params=params))
+
+        def image() -> bytes:
+            with hdf5_image() as (f, buffer):
                 graspfile._write(f, grasps, obj, info, params, None)
-        image = (time.perf_counter() - t0) / repeats
-    return {"before": seconds["before"], "after": seconds["after"], "image": image,
-            "same": same, "grasps": len(grasps)}
+            return buffer.getvalue()
+
+        data = image()
+        build = per_file(image)
+        flushed = per_file(lambda: write_bytes(path, data))
+        unflushed = per_file(lambda: write_bytes(path, data, fsync=False))
+    return {"total": total, "image": build, "write": flushed, "unflushed": unflushed,
+            "bytes": len(data), "grasps": len(grasps)}
 
 
 def startup_stage() -> dict:
@@ -318,12 +321,14 @@ def report(col, wr, st, run, eps, patches, args) -> list[str]:
              f"{_ratio(*col['collision'])} | |",
              f"| sampler: seconds | {col['sampler'][0]:.2f} | {col['sampler'][1]:.2f} | "
              f"{_ratio(*col['sampler'])} | |",
-             f"| write: ms per file ({wr['grasps']} grasps; HDF5 image {1e3 * wr['image']:.1f}"
-             f" ms) | {1e3 * wr['before']:.1f} | {1e3 * wr['after']:.1f} | "
-             f"{_ratio(wr['before'], wr['after'])} | {wr['same']} (bytes) |"]
+             f"| write: ms per file ({wr['grasps']} grasps, {wr['bytes'] / 1e3:.0f} kB) | "
+             f"{1e3 * wr['total']:.1f} | {1e3 * wr['total']:.1f} (unchanged) | 1.0x | |"]
     s = run["summaries"]
     b, a, w2 = s["before"], s["after"], s["after, --workers 2"]
-    lines += [f"| run (serial, this process): grasps per wall second | "
+    lines += [f"| write, of which the HDF5 image | {1e3 * wr['image']:.1f} | | | |",
+              f"| write, of which the bytes (flushed / not flushed) | {1e3 * wr['write']:.1f} / "
+              f"{1e3 * wr['unflushed']:.1f} | | | |",
+              f"| run (serial, this process): grasps per wall second | "
               f"{b.grasps_per_second:.0f} | {a.grasps_per_second:.0f} | "
               f"{_ratio(1 / max(b.grasps_per_second, 1e-9), 1 / max(a.grasps_per_second, 1e-9))}"
               " | "

@@ -295,13 +295,6 @@ def _generate_locked(specs: list[ObjectSpec], out: pathlib.Path,
     entries, tasks, skipped = _plan(specs, out, params,
                                     {e["key"]: e for e in (old or {}).get("objects", [])},
                                     timeout)
-    # Files written on this machine are not flushed one by one (the flush was a third of
-    # the writer's time per file): the run syncs them once, at its end. Dask workers may
-    # write on other machines (and a system without os.sync has no such flush), so there
-    # each file is flushed as before.
-    local = executor != "dask" and hasattr(os, "sync")
-    if local:
-        tasks = [dataclasses.replace(task, fsync=False) for task in tasks]
 
     mesh_root = pathlib.Path(specs[0].root)
     manifest = {"format": FORMAT, "params": params, "seed": params["seed"],
@@ -378,8 +371,6 @@ def _generate_locked(specs: list[ObjectSpec], out: pathlib.Path,
                                 max_tasks_per_child=options.max_tasks_per_child,
                                 timeout=timeout, warmup=_warm_up, on_workers=on_workers)
     finally:
-        if local:
-            os.sync()  # the grasp files written unflushed, before the manifest says so
         write_manifest()
         if bar is not None:
             bar.close()

@@ -32,9 +32,6 @@ class _Task:
     params: dict  # generate's output parameters; with the object's, what its file records
     out_path: str
     timeout: float | None
-    # flush each grasp file to disk before its rename (False: the run syncs once at its
-    # end; see ``_run._generate_locked``)
-    fsync: bool = True
 
 
 def _warm_up() -> None:
@@ -158,7 +155,7 @@ def _generate_object(task: _Task, start: float) -> dict:
         staging = out.with_name(f".{out.name}.physics.h5")
         try:
             write_grasp_file(staging, grasps, obj=obj, gripper=gripper,
-                             params=_file_params(spec, params), fsync=task.fsync)
+                             params=_file_params(spec, params))
             seconds["write"] = time.perf_counter() - t
             t = time.perf_counter()
             stats["num_held"] = simulate_and_label(
@@ -179,7 +176,7 @@ def _generate_object(task: _Task, start: float) -> dict:
         staging = out.with_name(f".{out.name}.metrics.h5")
         try:
             write_grasp_file(staging, grasps, obj=obj, gripper=gripper,
-                             params=_file_params(spec, params), fsync=task.fsync)
+                             params=_file_params(spec, params))
             write_metric_columns(staging, *extra)
             os.replace(staging, out)
         finally:
@@ -187,7 +184,7 @@ def _generate_object(task: _Task, start: float) -> dict:
         seconds["write"] = time.perf_counter() - t
     else:
         write_grasp_file(task.out_path, grasps, obj=obj, gripper=gripper,
-                         params=_file_params(spec, params), fsync=task.fsync)
+                         params=_file_params(spec, params))
         seconds["write"] = time.perf_counter() - t
     seconds["total"] = time.perf_counter() - start
     # No grasp is a finished object (its file is written and resumes as done), but a

@@ -70,7 +70,6 @@ from typing import Any
 import numpy as np
 
 from meshgrasp import __version__
-from meshgrasp._checks import check_bool
 from meshgrasp._files import (
     atomic_path,  # noqa: F401 - its old home; callers import it here
     hdf5_image,
@@ -249,8 +248,8 @@ def _json_default(value: Any) -> Any:
 
 def write_grasp_file(path: str | os.PathLike, grasps: Grasps | ContactSets, *, obj: Any,
                      gripper: Any = None, params: dict | None = None,
-                     success: Any = None, success_source: str | None = None,
-                     fsync: bool = True) -> pathlib.Path:
+                     success: Any = None, success_source: str | None = None
+                     ) -> pathlib.Path:
     """Write one object's grasps to an HDF5 file in ACRONYM's layout, atomically.
 
     Parameters
@@ -275,12 +274,6 @@ def write_grasp_file(path: str | os.PathLike, grasps: Grasps | ContactSets, *, o
     success_source : str, optional
         What ``success`` is, stored as the label's ``source`` attribute: required with
         ``success`` (e.g. ``"mujoco:shake"``); default :data:`SUCCESS_ANALYTIC`.
-    fsync : bool
-        Flush the file to disk before it is renamed into place (default), so that it is
-        whole after a power loss too. :func:`meshgrasp.dataset.generate` passes False
-        and syncs once when its run ends: the flush cost a third of the writer's time
-        per file (``benchmarks/throughput.py``), and a resumed run reads every file it
-        finds and makes a damaged one again.
 
     Returns
     -------
@@ -290,7 +283,6 @@ def write_grasp_file(path: str | os.PathLike, grasps: Grasps | ContactSets, *, o
     if not isinstance(grasps, Grasps | ContactSets):
         raise ValueError(f"grasps must be Grasps or ContactSets, got {type(grasps).__name__}")
     path = pathlib.Path(path)
-    fsync = check_bool("fsync", fsync)
     params = dict(params or {})
     gripper_info = _gripper_dict(gripper)
     labels: tuple[np.ndarray, str] | None = None
@@ -312,7 +304,7 @@ def write_grasp_file(path: str | os.PathLike, grasps: Grasps | ContactSets, *, o
     # cascade of tracebacks, and no partial file is left.
     with hdf5_image() as (f, image):
         _write(f, grasps, obj, gripper_info, params, labels)
-    return write_bytes(path, image.getvalue(), fsync=fsync)
+    return write_bytes(path, image.getvalue())
 
 
 def _text(value: Any) -> str:
