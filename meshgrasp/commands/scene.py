@@ -31,6 +31,8 @@ Output folder:
                                   scene_contact_points, obj_grasp_idcs)
   OUT/scenes/NNNNNN.h5            ours: labels, removal counts per reason, views (depth,
                                   segmentation, camera poses; pc_cam is depth back-projected)
+  OUT/views/NNNNNN_VV.npz         with --view-files: each view as Contact-GraspNet's
+                                  inference reads one (depth, K, segmap, camera_pose, pc_cam)
   OUT/manifest.json               parameters, per-scene counts, objects that never rest
 
 An object with no stable resting pose (a sphere) is left out and named. The same
@@ -89,6 +91,9 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
                    help="grasps sampled per object without --grasps (default 200)")
     p.add_argument("--max-approach-angle", type=float, default=None, metavar="DEGREES",
                    help="keep only grasps approaching within this angle of straight down")
+    p.add_argument("--view-files", action="store_true",
+                   help="also write each view as OUT/views/NNNNNN_VV.npz for Contact-GraspNet's "
+                        "inference (depth, K, segmap, camera_pose, pc_cam; ~5 MB a view)")
     p.add_argument("--settle", action="store_true",
                    help="keep only the resting poses a MuJoCo drop-and-settle check holds "
                         "(< 2 mm and 2 degrees over 1 s; pip install 'meshgrasp[physics]')")
@@ -117,6 +122,7 @@ def run(args: argparse.Namespace) -> int:
         args.objects, args.out, count=args.count, objects_per_scene=args.objects_per_scene,
         views=args.views, grasps=args.grasps, grasps_per_object=args.grasps_per_object,
         max_approach_angle=args.max_approach_angle, settle=bool(args.settle),
+        view_files=bool(args.view_files),
         support=args.support,
         table=args.table, gripper=args.gripper, scale=args.scale, seed=args.seed,
         workers=args.workers, executor=args.executor, overwrite=bool(args.overwrite),

@@ -7,10 +7,12 @@ from meshgrasp.scene.camera import ELEVATION_RANGE as ELEVATION_RANGE
 from meshgrasp.scene.camera import REALSENSE_D435 as REALSENSE_D435
 from meshgrasp.scene.camera import Camera as Camera
 from meshgrasp.scene.camera import Intrinsics as Intrinsics
+from meshgrasp.scene.camera import PixelRays as PixelRays
 from meshgrasp.scene.camera import depth_to_points as depth_to_points
 from meshgrasp.scene.camera import hemisphere_cameras as hemisphere_cameras
 from meshgrasp.scene.camera import look_at as look_at
 from meshgrasp.scene.camera import opengl_pose as opengl_pose
+from meshgrasp.scene.camera import pixel_rays as pixel_rays
 from meshgrasp.scene.camera import project as project
 from meshgrasp.scene.camera import world_to_camera as world_to_camera
 from meshgrasp.scene.files import CGN_KEYS as CGN_KEYS
@@ -18,9 +20,7 @@ from meshgrasp.scene.files import SceneFile as SceneFile
 from meshgrasp.scene.files import read_scene_h5 as read_scene_h5
 from meshgrasp.scene.files import write_scene_contacts as write_scene_contacts
 from meshgrasp.scene.files import write_scene_h5 as write_scene_h5
-from meshgrasp.scene.generate import MAX_OBJECTS_PER_SCENE as MAX_OBJECTS_PER_SCENE
-from meshgrasp.scene.generate import MAX_SCENES as MAX_SCENES
-from meshgrasp.scene.generate import MAX_VIEWS as MAX_VIEWS
+from meshgrasp.scene.files import write_view_npz as write_view_npz
 from meshgrasp.scene.generate import SceneOptions as SceneOptions
 from meshgrasp.scene.generate import SceneSummary as SceneSummary
 from meshgrasp.scene.generate import generate_scenes as generate_scenes

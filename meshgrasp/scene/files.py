@@ -60,6 +60,19 @@ Contact-GraspNet keeps every grasp it stores as a positive; its training reads
 ``meta/meshgrasp_version``           str
 ===================================  ========================================================
 
+``views/NNNNNN_VV.npz`` (only when asked: ``meshgrasp scene --view-files``): view VV of
+scene NNNNNN in the layout of Contact-GraspNet's inference inputs (its
+``data.load_available_input_data`` reads ``depth``, ``K`` and ``segmap``):
+
+=================  ====================================================================
+``depth``          (h, w) float32 z-depth, metres, 0: nothing seen
+``K``              (3, 3) float64 intrinsic matrix
+``segmap``         (h, w) uint16: object i is i + 1, the table and the background 0 (its
+                   convention; ours is ``views/segmentation``)
+``camera_pose``    (4, 4) float64 world-from-camera, OpenGL axes (its ``camera_pose``)
+``pc_cam``         (p, 3) float32: the point cloud in the camera frame, OpenCV axes
+=================  ====================================================================
+
 Files written from the same inputs are byte-identical.
 
 A view's point cloud in the camera frame (Contact-GraspNet's ``pc_cam``) is not stored: it
@@ -87,9 +100,9 @@ from meshgrasp._strict_json import dumps as json_dumps
 from meshgrasp.scene.camera import Camera, Intrinsics, opengl_pose
 from meshgrasp.scene.grasps import REASONS, SceneGrasps
 from meshgrasp.scene.layout import Scene, Support
-from meshgrasp.scene.render import View
+from meshgrasp.scene.render import FIRST_OBJECT_ID, View
 
-__all__ = ["SceneFile", "write_scene_contacts", "write_scene_h5",
+__all__ = ["SceneFile", "write_scene_contacts", "write_scene_h5", "write_view_npz",
            "read_scene_h5", "CGN_KEYS"]
 
 #: The keys Contact-GraspNet's loader and scene writer use.
@@ -186,6 +199,32 @@ def write_scene_contacts(path: str | os.PathLike, scene: Scene, files: Sequence[
     }
     if views:
         arrays["K"] = views[0].camera.intrinsics.matrix
+    buffer = io.BytesIO()
+    np.savez(buffer, **arrays)  # type: ignore[arg-type]
+    return write_bytes(path, buffer.getvalue())
+
+
+def write_view_npz(path: str | os.PathLike, view: Any) -> pathlib.Path:
+    """Write one view in the layout of Contact-GraspNet's inference inputs (module
+    docstring), atomically.
+
+    Parameters
+    ----------
+    path : path-like
+        The ``.npz`` file (its folder must exist).
+    view : meshgrasp.scene.render.View
+
+    Returns
+    -------
+    pathlib.Path
+        ``path``.
+    """
+    seg = np.asarray(view.segmentation)
+    segmap = np.where(seg >= FIRST_OBJECT_ID, seg - (FIRST_OBJECT_ID - 1), 0).astype(np.uint16)
+    arrays = {"depth": np.asarray(view.depth, dtype=np.float32),
+              "K": view.camera.intrinsics.matrix, "segmap": segmap,
+              "camera_pose": opengl_pose(view.camera.pose),
+              "pc_cam": np.asarray(view.points(), dtype=np.float32).reshape(-1, 3)}
     buffer = io.BytesIO()
     np.savez(buffer, **arrays)  # type: ignore[arg-type]
     return write_bytes(path, buffer.getvalue())

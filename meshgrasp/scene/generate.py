@@ -8,6 +8,8 @@ scene folder::
                                  each scene's status and counts (rewritten atomically)
     DIR/scene_contacts/NNNNNN.npz  Contact-GraspNet's scene_contacts layout
     DIR/scenes/NNNNNN.h5         ours: grasps, removal counts, views (meshgrasp.scene.files)
+    DIR/views/NNNNNN_VV.npz      with view_files: each view in Contact-GraspNet's inference
+                                 layout (depth, K, segmap, camera_pose, pc_cam)
     DIR/failures.jsonl           one JSON line per failed scene
     DIR/.lock                    while a run goes on
 
@@ -64,7 +66,7 @@ from meshgrasp.mesh.collision import ObjectCollision
 from meshgrasp.mesh.objects import load_object
 from meshgrasp.outputs import check_output_folder
 from meshgrasp.scene.camera import hemisphere_cameras
-from meshgrasp.scene.files import write_scene_contacts, write_scene_h5
+from meshgrasp.scene.files import write_scene_contacts, write_scene_h5, write_view_npz
 from meshgrasp.scene.grasps import REASONS, ObjectGrasps, filter_scene_grasps
 from meshgrasp.scene.layout import (
     TABLE_EXTENTS,
@@ -121,6 +123,9 @@ class SceneOptions:
         The table's extents (a plane: its first two are the placement area).
     max_approach_angle : float or None, degrees
         Keep grasps approaching within this angle of straight down.
+    view_files : bool
+        Also write each view as ``views/NNNNNN_VV.npz`` in Contact-GraspNet's inference
+        layout (:func:`~meshgrasp.scene.files.write_view_npz`; about 5 MB a view).
     settle : bool
         Keep only the placements the MuJoCo drop-and-settle check holds at rest (the
         ``physics`` extra; :meth:`~meshgrasp.scene.layout.SceneObject.prepare`).
@@ -146,6 +151,7 @@ class SceneOptions:
     table: tuple[float, float, float] = TABLE_EXTENTS
     max_approach_angle: float | None = None
     settle: bool = False
+    view_files: bool = False
     noise: dict | None = None
     workers: int = 1
     executor: str = "process"
@@ -187,6 +193,7 @@ class SceneOptions:
             raise ValueError("max_approach_angle must be in [0, 180] degrees, got "
                              f"{self.max_approach_angle!r}")
         check_bool("settle", self.settle)
+        check_bool("view_files", self.view_files)
         if self.noise is not None:
             DepthNoise(**self.noise)
         gripper_from_spec(self.gripper)
@@ -209,7 +216,7 @@ class SceneOptions:
                 "gripper": gripper_from_spec(self.gripper).to_dict(),
                 "friction": self.friction, "scale": self.scale, "support": self.support,
                 "table": list(self.table), "max_approach_angle": self.max_approach_angle,
-                "settle": self.settle, "noise": self.noise}
+                "settle": self.settle, "view_files": self.view_files, "noise": self.noise}
 
 
 @dataclasses.dataclass(frozen=True)
@@ -273,6 +280,7 @@ class _Job:
     scenes_dir: str
     contacts_dir: str
     mesh_root: str
+    views_dir: str
 
 
 # Per worker process: prepared objects and their grasps, by key (built on first use).
@@ -346,6 +354,9 @@ def _make_scene(job: _Job, index: int) -> dict[str, Any]:
     params = dict(o.params(), scene=index)
     write_scene_contacts(pathlib.Path(job.contacts_dir) / f"{name}.npz", scene, files,
                          scales, grasps, views)
+    if o.view_files:
+        for k, view in enumerate(views):
+            write_view_npz(pathlib.Path(job.views_dir) / f"{name}_{k:02d}.npz", view)
     write_scene_h5(pathlib.Path(job.scenes_dir) / f"{name}.h5", scene, files, scales, grasps,
                    views=views, visible=visible, gripper=gripper.to_dict(), params=params,
                    mesh_root=job.mesh_root)
@@ -427,7 +438,7 @@ def generate_scenes(objects: Any, out_dir: str | os.PathLike, *,
 def _generate_locked(specs: list[ObjectSpec], grasp_files: dict[str, str], out: pathlib.Path,
                      options: SceneOptions, root: pathlib.Path,
                      started: float) -> SceneSummary:
-    scenes_dir, contacts_dir = out / "scenes", out / "scene_contacts"
+    scenes_dir, contacts_dir, views_dir = out / "scenes", out / "scene_contacts", out / "views"
     manifest_path = out / "manifest.json"
     params = dict(options.params(), objects=[[s.key, s.mesh_file, s.scale] for s in specs],
                   mesh_root=str(root.absolute()))
@@ -441,19 +452,21 @@ def _generate_locked(specs: list[ObjectSpec], grasp_files: dict[str, str], out: 
                          f"({', '.join(diff)}); pass overwrite=True (--overwrite) to make "
                          "them again")
     if old is None:
-        for folder in (scenes_dir, contacts_dir):
+        for folder in (scenes_dir, contacts_dir, views_dir):
             if folder.is_dir():
                 for p in folder.iterdir():
                     if p.suffix in (".h5", ".npz"):
                         p.unlink()
     scenes_dir.mkdir(exist_ok=True)
     contacts_dir.mkdir(exist_ok=True)
+    if options.view_files:
+        views_dir.mkdir(exist_ok=True)
     entries: dict[str, dict] = dict(old.get("scenes", {})) if old else {}
     todo = [i for i in range(options.count)
             if not (scenes_dir / f"{scene_name(i)}.h5").is_file()]
     skipped = options.count - len(todo)
     job = _Job(tuple(specs), grasp_files, options, str(scenes_dir), str(contacts_dir),
-               str(root.absolute()))
+               str(root.absolute()), str(views_dir))
     totals = {"objects": 0, "grasps": 0, "failed": 0}
     removed = dict.fromkeys(REASONS, 0)
     unplaceable: set[str] = set(old.get("unplaceable", [])) if old else set()

@@ -11,7 +11,12 @@ import pytest
 
 from meshgrasp import ParallelJawGripper
 from meshgrasp.scene.camera import Camera, look_at, opengl_pose
-from meshgrasp.scene.files import read_scene_h5, write_scene_contacts, write_scene_h5
+from meshgrasp.scene.files import (
+    read_scene_h5,
+    write_scene_contacts,
+    write_scene_h5,
+    write_view_npz,
+)
 from meshgrasp.scene.grasps import ObjectGrasps, filter_scene_grasps
 from meshgrasp.scene.layout import arrange_scene
 from meshgrasp.scene.render import FIRST_OBJECT_ID, SUPPORT_ID, RenderScene, render_view
@@ -123,3 +128,27 @@ def test_visible_must_match_the_views_and_grasps(written, tmp_path):
         write_scene_h5(tmp_path / "x.h5", scene, ["a"] * 3, [1.0] * 3, kept, views=[view],
                        visible=np.zeros((2, 1, 2), dtype=bool))
     assert not (tmp_path / "x.h5").exists()
+
+
+def test_a_view_file_loads_with_the_calls_of_contact_graspnets_inference(written, tmp_path):
+    _, _, _, scene, _, view, _ = written
+    path = write_view_npz(tmp_path / "000000_00.npz", view)
+    # contact_graspnet/data.py: load_available_input_data(p)
+    data = np.load(str(path), allow_pickle=True)
+    keys = data.files
+    assert "depth" in keys and "K" in keys and "segmap" in keys
+    depth = data["depth"]
+    cam_K = data["K"].reshape(3, 3)
+    segmap = data["segmap"]
+    # its depth2pc: the pixels with depth > 0, back-projected through K
+    mask = np.where(depth > 0)
+    x, y, z = mask[1], mask[0], depth[mask[0], mask[1]]
+    pc = np.vstack(((x - cam_K[0, 2]) * z / cam_K[0, 0],
+                    (y - cam_K[1, 2]) * z / cam_K[1, 1], z)).T
+    assert np.allclose(pc, data["pc_cam"], atol=1e-6)
+    # its labels: object i is i + 1, table and background 0
+    assert set(np.unique(segmap).tolist()) <= set(range(len(scene) + 1))
+    objects = view.segmentation >= FIRST_OBJECT_ID
+    assert np.array_equal(segmap[objects], view.segmentation[objects] - 1)
+    assert not segmap[~objects].any()
+    assert np.array_equal(data["camera_pose"], opengl_pose(view.camera.pose))

@@ -18,12 +18,13 @@ OBJECTS = [ASSETS / "box.obj", ASSETS / "t_shape.obj", ASSETS / "l_bracket.obj"]
 QUICK = {"grasps_per_object": 10, "views": 0, "objects_per_scene": (2, 3),
          "executor": "serial", "progress": False}
 #: the end-to-end runs: views rendered, placements settled in MuJoCo, a sphere in the set
-FULL = {**QUICK, "views": 1, "settle": True}
+FULL = {**QUICK, "views": 1, "settle": True, "view_files": True}
 
 
 def _files(folder: pathlib.Path) -> dict[str, bytes]:
     return {str(p.relative_to(folder)): p.read_bytes()
-            for sub in ("scenes", "scene_contacts") for p in sorted((folder / sub).iterdir())}
+            for sub in ("scenes", "scene_contacts", "views") if (folder / sub).is_dir()
+            for p in sorted((folder / sub).iterdir())}
 
 
 @pytest.fixture(scope="module")
@@ -108,6 +109,8 @@ def test_rendered_scenes_are_byte_identical_over_one_and_two_worker_processes(tm
     ids = set(np.unique(scene.views[0].segmentation).tolist())
     assert ids <= {0, 1, *range(2, 2 + len(scene.scene))} and len(ids) >= 3
     assert scene.visible.shape == (1, len(scene.grasps), 2)
+    assert sorted(p.name for p in (serial / "views").iterdir()) == [
+        "000000_00.npz", "000001_00.npz", "000002_00.npz"]
     pool = tmp_path / "pool"
     generate_scenes(objects, pool, count=3, seed=3, **{**FULL, "executor": "process"},
                     workers=2)
