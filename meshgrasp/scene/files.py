@@ -34,6 +34,8 @@ Contact-GraspNet keeps every grasp it stores as a positive; its training reads
 ``objects/files``, ``scales``,       as ``obj_paths``, ``obj_scales``, ``obj_transforms``
 ``transforms``
 ``objects/skipped``                  int: objects drawn that found no free spot
+``objects/success_source``           (n,) str: what each object's success label is
+                                     (``analytic:force_closure``, ``mujoco:<protocol>``, ...)
 ``objects/mesh_root``                str: the folder ``objects/files`` are relative to
                                      (absolute; ``""`` when not given)
 ``grasps/transforms``, ``contacts``  as ``grasp_transforms``, ``scene_contact_points``
@@ -129,6 +131,8 @@ class SceneFile:
     gripper : dict
         The gripper's ``to_dict()``.
     params : dict
+    sources : tuple of str
+        What each placed object's success label is.
     mesh_root : pathlib.Path or None
         The folder ``files`` are relative to, as stored, when it exists here.
     """
@@ -141,6 +145,7 @@ class SceneFile:
     visible: np.ndarray
     gripper: dict
     params: dict
+    sources: tuple[str, ...] = ()
     mesh_root: pathlib.Path | None = None
 
 
@@ -234,7 +239,8 @@ def write_scene_h5(path: str | os.PathLike, scene: Scene, files: Sequence[str],
                    scales: Sequence[float], grasps: SceneGrasps, *,
                    views: Sequence[Any] = (), visible: Any = None,
                    gripper: dict | None = None, params: dict | None = None,
-                   mesh_root: str | os.PathLike | None = None) -> pathlib.Path:
+                   mesh_root: str | os.PathLike | None = None,
+                   sources: Sequence[str] | None = None) -> pathlib.Path:
     """Write our HDF5 file of one scene (module docstring).
 
     Parameters
@@ -249,6 +255,9 @@ def write_scene_h5(path: str | os.PathLike, scene: Scene, files: Sequence[str],
         The scene's parameters (JSON-able).
     mesh_root : path-like, optional
         The folder ``files`` are relative to (stored absolute).
+    sources : sequence of str, optional
+        What each placed object's success label is (:attr:`ObjectGrasps.source
+        <meshgrasp.scene.grasps.ObjectGrasps.source>`); default ``""`` each.
 
     Returns
     -------
@@ -273,6 +282,7 @@ def write_scene_h5(path: str | os.PathLike, scene: Scene, files: Sequence[str],
         o["transforms"] = np.asarray(scene.transforms, dtype=np.float64).reshape(-1, 4, 4)
         o["skipped"] = int(scene.skipped)
         o["mesh_root"] = "" if mesh_root is None else str(pathlib.Path(mesh_root).absolute())
+        o["success_source"] = _bytes([""] * len(scene) if sources is None else sources)
         g = f.create_group("grasps")
         g["transforms"] = grasps.poses
         g["contacts"] = grasps.contacts
@@ -374,5 +384,7 @@ def _read_open(f: Any) -> SceneFile:
                      visible=v["visible"][()],
                      gripper=json.loads(_text(f["gripper/geometry"][()])),
                      params=json.loads(_text(f["meta/params"][()])),
+                     sources=tuple(_text(x) for x in o["success_source"][()])
+                     if "success_source" in o else (),
                      mesh_root=pathlib.Path(root) if root and pathlib.Path(root).is_dir()
                      else None)

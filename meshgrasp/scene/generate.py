@@ -359,7 +359,8 @@ def _make_scene(job: _Job, index: int) -> dict[str, Any]:
             write_view_npz(pathlib.Path(job.views_dir) / f"{name}_{k:02d}.npz", view)
     write_scene_h5(pathlib.Path(job.scenes_dir) / f"{name}.h5", scene, files, scales, grasps,
                    views=views, visible=visible, gripper=gripper.to_dict(), params=params,
-                   mesh_root=job.mesh_root)
+                   mesh_root=job.mesh_root,
+                   sources=[prepared[i][1].source for i in scene.objects])
     return {"objects": len(scene), "skipped": scene.skipped, "grasps": len(grasps),
             "removed": {r: int(grasps.removed[r].sum()) for r in REASONS},
             "unplaceable": sorted({items[i].key for i in range(len(items))

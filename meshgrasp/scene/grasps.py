@@ -33,7 +33,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from meshgrasp.formats.graspfile import read_grasp_file
+from meshgrasp.formats.graspfile import SUCCESS_ANALYTIC, read_grasp_file
 from meshgrasp.formats.posefiles import read_poses
 from meshgrasp.grasps import Grasps
 from meshgrasp.gripper.jaws import close_jaws
@@ -68,6 +68,10 @@ class ObjectGrasps:
         The success label (force closure, or the physics check's label when it ran).
     epsilon : (k,) float64
         Ferrari-Canny epsilon (NaN where the source has none).
+    source : str
+        What ``success`` is: ``"analytic:force_closure"``, the physics check's
+        ``"mujoco:<protocol>"`` (a grasp file's ``object_in_gripper`` source), or the key an
+        ACRONYM file's label was read from.
     """
 
     poses: np.ndarray
@@ -75,6 +79,7 @@ class ObjectGrasps:
     widths: np.ndarray
     success: np.ndarray
     epsilon: np.ndarray
+    source: str = SUCCESS_ANALYTIC
 
     def __len__(self) -> int:
         return len(self.poses)
@@ -104,14 +109,16 @@ class ObjectGrasps:
             g = gf.grasps
             success = g.force_closure if gf.success is None else gf.success
             return cls(g.poses, g.contacts, g.widths, np.asarray(success, dtype=bool),
-                       g.epsilon)
+                       g.epsilon, gf.success_source or SUCCESS_ANALYTIC)
         poses = read_poses(path, gripper=gripper)
         closed = close_jaws(obj, gripper, poses.poses, pad="point", check_collision=False)
         keep = np.asarray(closed.contact, dtype=bool)
         labels = (np.ones(len(poses), dtype=bool) if poses.labels is None
                   else np.asarray(poses.labels, dtype=bool))
         return cls(poses.poses[keep], closed.first_touch[keep], closed.widths[keep],
-                   labels[keep], np.full(int(keep.sum()), np.nan))
+                   labels[keep], np.full(int(keep.sum()), np.nan),
+                   f"file:{poses.label_name}" if poses.label_name else "none: all kept as "
+                   "successes")
 
 
 @dataclasses.dataclass(frozen=True, eq=False)

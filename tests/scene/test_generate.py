@@ -147,6 +147,7 @@ def test_grasps_are_read_from_a_folder_of_grasp_files_by_key(tmp_path, bundled_o
     scene = read_scene_h5(tmp_path / "s" / "scenes" / "000000.h5")
     on_box = scene.grasps.object_index == scene.scene.keys.index("box")
     assert on_box.all()  # t_shape has none
+    assert scene.sources[scene.scene.keys.index("box")] == "analytic:force_closure"
     kept = scene.grasps.source_index
     i = scene.scene.keys.index("box")
     assert np.allclose(scene.grasps.poses, scene.scene.transforms[i] @ sampled.poses[kept])

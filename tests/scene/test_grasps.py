@@ -122,6 +122,7 @@ def test_grasps_from_our_grasp_file_and_from_acronym_poses(tmp_path, bundled_obj
     read = ObjectGrasps.from_file(ours, box, GRIPPER)
     assert np.array_equal(read.poses, sampled.poses)
     assert np.array_equal(read.contacts, sampled.contacts)
+    assert read.source == "analytic:force_closure"
     # ACRONYM's layout: transforms and a FleX label, no contacts
     import h5py
 
@@ -136,6 +137,7 @@ def test_grasps_from_our_grasp_file_and_from_acronym_poses(tmp_path, bundled_obj
     # the jaws closed from each pose meet the box where the sampler's contacts were
     assert np.abs(closed.contacts - sampled.contacts).max() < 1e-3
     assert closed.success.all() and np.isnan(closed.epsilon).all()
+    assert closed.source == "file:grasps/qualities/flex/object_in_gripper"
 
 
 def test_one_entry_of_grasps_per_object_is_required(setup):
