@@ -158,3 +158,13 @@ def test_the_command_refuses_a_bad_range_by_name(tmp_path, capsys):
         main(["scene", str(ASSETS / "box.obj"), "--out", str(tmp_path / "s"),
               "--objects-per-scene", "three"])
     assert "--objects-per-scene" in capsys.readouterr().err
+
+
+@pytest.mark.slow  # a local Dask cluster
+def test_a_dask_cluster_writes_the_same_bytes_as_this_process(made, tmp_path):
+    pytest.importorskip("distributed")
+    out, _ = made
+    folder = tmp_path / "dask"
+    generate_scenes(OBJECTS, folder, count=2, seed=3, **{**QUICK, "executor": "dask"},
+                    workers=1)
+    assert _files(folder) == _files(out)
