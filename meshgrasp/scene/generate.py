@@ -292,7 +292,7 @@ def _prepared(job: _Job, index: int) -> tuple[SceneObject, ObjectGrasps]:
     spec = job.specs[index]
     o = job.options
     key = (spec.key, spec.file, spec.scale, o.seed, o.grasps, o.grasps_per_object,
-           json.dumps(o.params()["gripper"], sort_keys=True), o.friction, o.settle)
+           json_dumps(o.params()["gripper"], sort_keys=True), o.friction, o.settle)
     if key not in _CACHE:
         obj = load_object(spec.file, scale=spec.scale)
         item = SceneObject.prepare(spec.key, obj, settle=o.settle)
