@@ -14,7 +14,7 @@ from meshgrasp.statics.wrench import cone_edges as edge_directions
 from meshgrasp.statics.wrench import tangent_basis
 
 __all__ = [
-    "cone_meshes", "cone_edge_segments", "quaternions_xyzw", "gripper_boxes",
+    "cone_meshes", "cone_edge_segments", "quaternions_xyzw", "gripper_boxes", "box_edges",
     "contact_axes", "fork_points", "fork_strips", "posed", "drawn_indices", "set_links",
     "links_per_set", "bounding_sphere",
 ]
@@ -172,6 +172,45 @@ def gripper_boxes(gripper: Any, widths: Any) -> tuple[np.ndarray, np.ndarray] | 
     s = ((w - lo) / (hi - lo))[:, None, None, None]
     transforms = (1.0 - s) * np.asarray(t_lo)[None] + s * np.asarray(t_hi)[None]
     return np.asarray(extents, dtype=np.float64), transforms
+
+
+#: The 12 edges of a box as pairs of corner indices; corner k is at ``(+-1, +-1, +-1)``
+#: half sizes with bit 2, 1, 0 of ``k`` choosing the sign of x, y, z.
+_BOX_EDGES = np.array([(a, a | bit) for bit in (1, 2, 4) for a in range(8) if not a & bit])
+
+
+def box_edges(extents: np.ndarray, transforms: np.ndarray) -> np.ndarray:
+    """The 12 edges of each box, as segments: a box's outline, cheap to draw.
+
+    Parameters
+    ----------
+    extents : (m, 3) float, metres
+        Side lengths of each box along its own axes.
+    transforms : (..., m, 4, 4) float
+        Frame-from-box transforms (the leading axes, e.g. one per grasp, are kept).
+
+    Returns
+    -------
+    (..., m, 12, 2, 3) float64, metres
+        Both ends of every edge, in the transforms' frame.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from meshgrasp.viz.geometry import box_edges
+    >>> edges = box_edges(np.array([[0.02, 0.04, 0.06]]), np.eye(4)[None])
+    >>> edges.shape
+    (1, 12, 2, 3)
+    >>> np.linalg.norm(edges[0, :, 1] - edges[0, :, 0], axis=1).round(3).tolist()
+    [0.06, 0.06, 0.06, 0.06, 0.04, 0.04, 0.04, 0.04, 0.02, 0.02, 0.02, 0.02]
+    """
+    half = 0.5 * np.asarray(extents, dtype=np.float64)
+    t = np.asarray(transforms, dtype=np.float64)
+    bits = (np.arange(8)[:, None] >> np.array([2, 1, 0])[None, :]) & 1
+    signs = 2.0 * bits - 1.0  # (8, 3)
+    corners = signs[None] * half[:, None, :]  # (m, 8, 3), box frame
+    world = np.einsum("...mij,mkj->...mki", t[..., :3, :3], corners) + t[..., None, :3, 3]
+    return world[..., _BOX_EDGES, :]
 
 
 def contact_axes(contacts: np.ndarray, overhang: float) -> np.ndarray:

@@ -1,4 +1,9 @@
-"""A contact sheet: a grid of a dataset's objects with their forks, as one PNG, headless.
+"""A contact sheet: a grid of a dataset's objects with their grasps, as one PNG, headless.
+
+Each jaw grasp is drawn in its gripper's own shape, the gripper its grasp file records:
+the outlines (12 edges each) of the boxes fcl checks, closed to the grasp's width (pads,
+palm and links: :func:`hand_outlines`); a gripper built from meshes, whose boxes are not
+its shape, is drawn as its fork. Contact sets are drawn as their linked contacts.
 
 Rendered with matplotlib's 3-D axes on its Agg canvas (no display, no GPU, no viewer
 process; matplotlib is in the ``bench`` and ``test`` extras: ``pip install
@@ -26,13 +31,15 @@ from meshgrasp.viz.colors import OBJECT_COLOR
 from meshgrasp.viz.datasets import DatasetObject, dataset_objects, read_object
 from meshgrasp.viz.geometry import (
     bounding_sphere,
+    box_edges,
     drawn_indices,
     fork_points,
+    gripper_boxes,
     posed,
     set_links,
 )
 
-__all__ = ["cluster_vertices", "contact_sheet"]
+__all__ = ["cluster_vertices", "contact_sheet", "hand_outlines"]
 
 #: Faces above which a thumbnail's mesh is reduced by vertex clustering.
 SHEET_MAX_FACES = 4000
@@ -42,6 +49,13 @@ SHEET_ZOOM = 1.5
 
 #: Elevation and azimuth of the thumbnails' camera, degrees (the rerun view's direction).
 _ELEVATION, _AZIMUTH = 25.0, -52.0
+
+#: Line widths of the thumbnails' pads and of the rest of the hand (palm, links), points.
+PAD_LINE_WIDTH, HAND_LINE_WIDTH = 0.6, 0.3
+
+#: Opacity of the rest of the hand's outlines (the pads are opaque): a crowd of hands
+#: larger than the object stays readable.
+HAND_ALPHA = 0.3
 
 #: Light direction for the thumbnails' flat shading (unit vector, object frame).
 _LIGHT = np.array([0.4, -0.5, 0.77]) / np.linalg.norm([0.4, -0.5, 0.77])
@@ -90,6 +104,49 @@ def cluster_vertices(vertices: np.ndarray, faces: np.ndarray, cells: int
     return merged, g[np.sort(first)]
 
 
+def hand_outlines(gripper: Any, poses: np.ndarray, widths: np.ndarray
+                  ) -> tuple[np.ndarray, np.ndarray] | None:
+    """The outline of each grasp's hand in the object frame, as a sheet draws it.
+
+    The edges of the gripper's boxes (:func:`~meshgrasp.viz.geometry.gripper_boxes`: the
+    two fingers, whose inner faces are the pads, the palm, then both sides of each link)
+    closed to each grasp's width and moved by its pose.
+
+    Parameters
+    ----------
+    gripper : ParallelJawGripper
+    poses : (n, 4, 4) float
+        Object-from-base poses.
+    widths : (n,) float, metres
+
+    Returns
+    -------
+    segments : (n * m * 12, 2, 3) float64, metres
+        Grasp by grasp, box by box, 12 edges per box; None for a gripper that is not made
+        of boxes (one built from meshes).
+    pads : (n * m * 12,) bool
+        Whether a segment is a finger's (the first two boxes of each grasp).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from meshgrasp.gripper import preset
+    >>> from meshgrasp.viz.sheet import hand_outlines
+    >>> segments, pads = hand_outlines(preset("robotiq-2f140"), np.eye(4)[None], [0.05])
+    >>> segments.shape, int(pads.sum())  # 11 boxes: 2 fingers, palm, 4 links on each side
+    ((132, 2, 3), 24)
+    """
+    boxes = gripper_boxes(gripper, widths)
+    if boxes is None:
+        return None
+    extents, transforms = boxes
+    n, m = transforms.shape[:2]
+    edges = box_edges(extents, transforms).reshape(n, m * 24, 3)  # base frame
+    segments = posed(np.asarray(poses, dtype=np.float64), edges).reshape(-1, 2, 3)
+    pads = np.tile(np.repeat(np.arange(m) < 2, 12), n)
+    return segments, pads
+
+
 def _shaded(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
     """(f, 4) float RGBA of each face: the object colour, flat Lambert shading, two-sided."""
     tri = vertices[faces]
@@ -110,8 +167,17 @@ def _draw(ax: Any, obj: DatasetObject, max_grasps: int | None, best: bool) -> No
     g = obj.grasps
     pick = drawn_indices(len(g), max_grasps, best=best)
     colors = obj.scale.colors()[pick] / 255.0
+    line_widths: Any = PAD_LINE_WIDTH
+    hands = None
     if isinstance(g, Grasps) and obj.gripper is not None:
         p = np.asarray(g.poses, dtype=np.float64)[pick]
+        hands = hand_outlines(obj.gripper, p, g.widths[pick])
+    if hands is not None:
+        segments, pads = hands
+        seg_colors = np.repeat(colors, len(pads) // max(len(pick), 1), axis=0)
+        seg_colors[~pads, 3] = HAND_ALPHA
+        line_widths = np.where(pads, PAD_LINE_WIDTH, HAND_LINE_WIDTH)
+    elif isinstance(g, Grasps) and obj.gripper is not None:
         stems, forks = fork_points(obj.gripper, g.widths[pick])
         s, k = posed(p, stems), posed(p, forks)
         segments = np.concatenate([s[:, [0, -1]], k[:, 0:2], k[:, 1:3], k[:, 2:4]], axis=0)
@@ -121,12 +187,13 @@ def _draw(ax: Any, obj: DatasetObject, max_grasps: int | None, best: bool) -> No
         segments = np.concatenate([links[:, j:j + 2] for j in range(links.shape[1] - 1)])
         per = len(links) // max(len(pick), 1)
         seg_colors = np.tile(np.repeat(colors, per, axis=0), (links.shape[1] - 1, 1))
-    # Framed on the object (the forks reach past it and are cut at the cell's edge): a
+    # Framed on the object (the hands reach past it and are cut at the cell's edge): a
     # thumbnail is read by its object first.
     centre, radius = bounding_sphere(v)
     ax.add_collection3d(Poly3DCollection(v[f], facecolors=_shaded(v, f), linewidths=0))
     if len(segments):
-        ax.add_collection3d(Line3DCollection(segments, colors=seg_colors, linewidths=0.6))
+        ax.add_collection3d(Line3DCollection(segments, colors=seg_colors,
+                                                   linewidths=line_widths))
     r = SHEET_ZOOM * (radius if radius > 0 else 1.0)
     for c, setter in zip(centre, (ax.set_xlim, ax.set_ylim, ax.set_zlim), strict=True):
         setter(c - r, c + r)
@@ -143,7 +210,10 @@ def contact_sheet(folder: str | os.PathLike, path: str | os.PathLike, *,
                   max_objects: int | None = 48, columns: int | None = None,
                   cell_inches: float = 2.4, dpi: int = 110,
                   mesh_root: str | os.PathLike | None = None) -> dict[str, Any]:
-    """Render a grid of a dataset's objects with their forks to a PNG file.
+    """Render a grid of a dataset's objects with their grasps to a PNG file.
+
+    Each grasp is drawn as the outline of its gripper's hand (:func:`hand_outlines`), the
+    gripper its grasp file records, closed to the grasp's width; see the module docstring.
 
     Parameters
     ----------
@@ -152,7 +222,7 @@ def contact_sheet(folder: str | os.PathLike, path: str | os.PathLike, *,
     path : path-like
         The ``.png`` to write (its folder must exist).
     max_grasps : int, optional
-        Forks per object (all when None), spread over its ranking unless ``best``.
+        Grasps drawn per object (all when None), spread over its ranking unless ``best``.
     best : bool
         Draw each object's best ``max_grasps``.
     color_by : str
@@ -231,7 +301,7 @@ def contact_sheet(folder: str | os.PathLike, path: str | os.PathLike, *,
         _draw(ax, obj, max_grasps, best)
     drawn = "all" if max_grasps is None else (f"best {max_grasps}" if best else
                                               f"{max_grasps} spread over the ranking")
-    fig.text(0.01, bottom * 0.55, f"Forks per object: {drawn}. Colour: "
+    fig.text(0.01, bottom * 0.55, f"Grasps per object: {drawn}. Colour: "
              f"{objects[0].scale.key_text()},", fontsize=7)
     fig.text(0.01, bottom * 0.15, "over each object's grasps.", fontsize=7)
     buffer = io.BytesIO()  # in memory, then one atomic write: no partial PNG

@@ -1,0 +1,102 @@
+"""The contact sheet draws each grasp in its gripper's own shape: the outlines of the boxes
+of the gripper its grasp file records (pads, palm, links), closed to the grasp's width."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import trimesh
+from _rerun import BOX
+
+from meshgrasp.formats.graspfile import write_grasp_file
+from meshgrasp.gripper import preset
+from meshgrasp.gripper.parallel_jaw import ParallelJawGripper
+from meshgrasp.mesh.objects import load_object
+from meshgrasp.sampling.antipodal import sample_antipodal_grasps
+from meshgrasp.viz.datasets import read_object
+from meshgrasp.viz.geometry import box_edges
+from meshgrasp.viz.sheet import contact_sheet, hand_outlines
+
+
+def _random_poses(rng: np.random.Generator, n: int) -> np.ndarray:
+    from scipy.spatial.transform import Rotation
+
+    poses = np.tile(np.eye(4), (n, 1, 1))
+    poses[:, :3, :3] = Rotation.random(n, random_state=rng).as_matrix()
+    poses[:, :3, 3] = rng.uniform(-0.2, 0.2, (n, 3))
+    return poses
+
+
+def test_box_edges_are_the_twelve_edges_of_each_box():
+    rng = np.random.default_rng(0)
+    extents = rng.uniform(0.01, 0.1, (3, 3))
+    transforms = _random_poses(rng, 3)
+    edges = box_edges(extents, transforms)
+    assert edges.shape == (3, 12, 2, 3)
+    for e, t, seg in zip(extents, transforms, edges, strict=True):
+        corners = trimesh.creation.box(extents=e, transform=t).vertices
+        ends = seg.reshape(-1, 3)
+        # every end is a corner, every corner ends three edges
+        d = np.linalg.norm(ends[:, None] - corners[None], axis=2)
+        assert d.min(axis=1).max() < 1e-12
+        np.testing.assert_array_equal(np.bincount(d.argmin(axis=1), minlength=8), 3)
+        # four edges along each of the box's own axes, each as long as that side
+        direction = (seg[:, 1] - seg[:, 0]) @ t[:3, :3]  # in the box's frame
+        np.testing.assert_allclose(np.sort(np.abs(direction).max(axis=1)),
+                                   np.sort(np.repeat(e, 4)), atol=1e-12)
+
+
+@pytest.mark.parametrize("name", ["panda", "robotiq-2f85", "robotiq-2f140"])
+def test_hand_outlines_are_the_grippers_boxes_closed_and_posed(name):
+    gripper = preset(name)
+    rng = np.random.default_rng(1)
+    poses = _random_poses(rng, 4)
+    widths = rng.uniform(gripper.min_width, gripper.max_width, 4)
+    segments, pads = hand_outlines(gripper, poses, widths)
+    m = len(gripper.boxes()[0])
+    assert m == 3 + 2 * len(gripper.links)  # fingers, palm and both sides of every link
+    assert segments.shape == (4 * m * 12, 2, 3) and pads.shape == (4 * m * 12,)
+    drawn = segments.reshape(4, m, 12, 2, 3)
+    for i in range(4):
+        extents, transforms = gripper.boxes(widths[i])  # the boxes fcl checks at width i
+        expected = box_edges(extents, poses[i] @ transforms)
+        np.testing.assert_allclose(drawn[i], expected, atol=1e-12)
+    fingers = np.broadcast_to(np.arange(m)[None, :, None] < 2, (4, m, 12))
+    np.testing.assert_array_equal(pads.reshape(4, m, 12), fingers)
+
+
+def test_hand_outlines_of_a_mesh_gripper_are_none():
+    finger = trimesh.creation.box(extents=(0.01, 0.02, 0.04))
+    finger.apply_translation((0.005, 0.0, 0.1))
+    gripper = ParallelJawGripper.from_mesh(finger, max_width=0.08, tcp_offset=0.1)
+    assert hand_outlines(gripper, np.eye(4)[None], [0.04]) is None
+
+
+@pytest.mark.slow  # matplotlib renders the sheet
+def test_contact_sheet_draws_the_hand_the_grasp_file_records(tmp_path, monkeypatch):
+    import mpl_toolkits.mplot3d.art3d as art3d
+
+    drawn: list[np.ndarray] = []
+
+    class Recorded(art3d.Line3DCollection):
+        def __init__(self, segments, *args, **kwargs):
+            if len(segments):  # the axes make empty ones of their own
+                drawn.append(np.asarray(segments, dtype=np.float64))
+            super().__init__(segments, *args, **kwargs)
+
+    monkeypatch.setattr(art3d, "Line3DCollection", Recorded)
+    gripper = preset("robotiq-2f140")
+    obj = load_object(BOX)
+    grasps = sample_antipodal_grasps(obj, gripper, 4, rng=0)
+    folder = tmp_path / "data"
+    folder.mkdir()
+    path = write_grasp_file(folder / "box.h5", grasps, obj=obj, gripper=gripper)
+    done = contact_sheet(folder, tmp_path / "sheet.png", max_grasps=None, dpi=20)
+    assert done["objects"] == 1 and done["skipped"] == []
+    assert len(drawn) == 1
+    stored = read_object("box", path).grasps  # best first, as the sheet draws them
+    expected, _ = hand_outlines(gripper, stored.poses, stored.widths)
+    assert drawn[0].shape == (len(grasps) * 11 * 12, 2, 3)  # 11 boxes per 2F-140 hand
+    np.testing.assert_allclose(drawn[0], expected, atol=1e-9)
+    panda, _ = hand_outlines(ParallelJawGripper(), stored.poses, stored.widths)
+    assert len(panda) != len(drawn[0])  # not the default hand
