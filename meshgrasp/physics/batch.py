@@ -127,10 +127,12 @@ def _angles(r: np.ndarray) -> np.ndarray:
 
 
 def _contacts_at(trial: _Trial, layout: _Layout, state: np.ndarray) -> np.ndarray:
-    """Finger contacts (2,) of the scene at ``state`` (MuJoCo's collision pass)."""
+    """Finger contacts (2,) of the scene at ``state`` (MuJoCo's collision pass: the
+    contacts depend only on the geoms' poses, so kinematics, then collision)."""
     mj, m, d = trial.mj, trial.model, trial.data
     mj.mj_setState(m, d, state, layout.state_spec)
-    mj.mj_fwdPosition(m, d)
+    mj.mj_kinematics(m, d)
+    mj.mj_collision(m, d)
     return trial._contacts()
 
 
@@ -160,11 +162,20 @@ class _Roller:
 
 
 def _place_states(trial: _Trial, layout: _Layout, hands: np.ndarray) -> np.ndarray:
-    """Initial states (b, nstate) of the grasps at world-from-hand poses ``hands``."""
-    out = np.empty((len(hands), layout.nstate))
-    for i, hand in enumerate(hands):
-        trial._place(hand)
-        trial.mj.mj_getState(trial.model, trial.data, out[i], layout.state_spec)
+    """Initial states (b, nstate) of the grasps at world-from-hand poses ``hands``: those
+    :meth:`meshgrasp.physics.simulate._Trial._place` gives, written into the reset state
+    for the whole batch at once (placing sets only positions in the state, and
+    ``mj_forward`` changes none of the state's fields)."""
+    mj, m, s = trial.mj, trial.model, trial.scene
+    mj.mj_resetData(m, trial.data)
+    reset = np.empty(layout.nstate)
+    mj.mj_getState(m, trial.data, reset, layout.state_spec)
+    out = np.tile(reset, (len(hands), 1))
+    o, h = layout.object, layout.hand
+    out[:, o:o + 3] = s.center_of_mass
+    out[:, o + 3:o + 7] = (1.0, 0.0, 0.0, 0.0)
+    out[:, h:h + 3] = hands[:, :3, 3]
+    out[:, h + 3:h + 7] = quat_wxyz(hands[:, :3, :3])
     return out
 
 

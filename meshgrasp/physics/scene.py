@@ -227,7 +227,9 @@ def mass_properties(obj: GraspObject, mass: float) -> tuple[np.ndarray, np.ndarr
 
 
 def _fmt(values: Any) -> str:
-    return " ".join(f"{float(v):.9g}" for v in np.ravel(values))
+    """Numbers as MJCF text, 9 significant digits each (``tolist`` gives Python floats:
+    the same text as formatting each ``float(v)``, without a NumPy scalar per value)."""
+    return " ".join(map("{:.9g}".format, np.ravel(values).astype(np.float64).tolist()))
 
 
 def _convex_parts(obj: GraspObject) -> list[trimesh.Trimesh]:
@@ -261,7 +263,7 @@ def scene_xml(obj: GraspObject, gripper: ParallelJawGripper, *, friction: float,
     # first contact threw such an object away (issue 23: 857 of the table's 2,000 grasps).
     for i, part in enumerate(parts):
         ET.SubElement(asset, "mesh", name=f"part{i}", vertex=_fmt(part.vertices - com),
-                      face=" ".join(str(int(v)) for v in np.ravel(part.faces)))
+                      face=" ".join(map(str, np.ravel(part.faces).astype(np.int64).tolist())))
     fr = f"{friction:.9g} {options.torsional_friction:.9g} 0"
     world = ET.SubElement(root, "worldbody")
     # contype/conaffinity: object 1/2, gripper 2/1 -> only object-gripper pairs collide.

@@ -188,6 +188,10 @@ class _Trial:
         self.close_steps = max(1, int(round(close_time / self.dt)))
         self.check = max(1, int(round(CHECK_INTERVAL / self.dt)))
         self.weight = scene.mass * 9.81
+        # Per geom id: 0 object, 1 left finger, 2 right finger, 3 anything else.
+        self._geom_role = np.full(self.model.ngeom, 3, dtype=np.int64)
+        self._geom_role[scene.object_geoms] = 0
+        self._geom_role[scene.finger_geoms] = (1, 2)
 
     # -------------------------------------------------------------- state helpers
     def _place(self, hand: np.ndarray) -> None:
@@ -211,16 +215,15 @@ class _Trial:
         return p, rh.T @ ro
 
     def _contacts(self) -> np.ndarray:
-        d, s = self.data, self.scene
+        d = self.data
         n = d.ncon
         counts = np.zeros(2, dtype=np.int64)
         if n == 0:
             return counts
-        g1 = np.asarray(d.contact.geom1[:n])
-        g2 = np.asarray(d.contact.geom2[:n])
-        on_object = np.isin(g1, s.object_geoms) | np.isin(g2, s.object_geoms)
-        for k, geom in enumerate(s.finger_geoms):
-            counts[k] = int(np.count_nonzero(on_object & ((g1 == geom) | (g2 == geom))))
+        r1 = self._geom_role[d.contact.geom1[:n]]
+        r2 = self._geom_role[d.contact.geom2[:n]]
+        finger = np.where(r1 == 0, r2, np.where(r2 == 0, r1, 3))  # the object's partner
+        counts[:] = np.bincount(finger, minlength=4)[1:3]
         return counts
 
     def _pose(self, body: int) -> np.ndarray:

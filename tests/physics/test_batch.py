@@ -106,3 +106,44 @@ def test_without_rollout_the_plain_loop_gives_the_labels(box, monkeypatch):
     r = physics.simulate_grasps(box, GRIPPER, _top_down(), friction=1.0, pose_noise=EXACT,
                                 rng=0)
     assert r.held.tolist() == [True]
+
+
+def _trial(obj):
+    return physics.make_trial(obj, GRIPPER, protocol="shake", friction=0.5,
+                              mass=physics.MASS, force_limit=physics.FORCE_LIMIT,
+                              options=physics.SimOptions())
+
+
+def test_batch_placement_writes_the_states_placing_one_by_one_gives(box):
+    trial = _trial(box)
+    layout = physics_batch._Layout(trial)
+    rng = np.random.default_rng(3)
+    hands = np.stack([_top_down(x=x, z=z) for x, z in rng.uniform(-0.01, 0.04, (5, 2))])
+    hands = physics._noisy_poses(hands, (0.002, 0.1), rng)  # arbitrary rotations too
+    one_by_one = np.empty((len(hands), layout.nstate))
+    for i, hand in enumerate(hands):
+        trial._place(hand)
+        mujoco.mj_getState(trial.model, trial.data, one_by_one[i], layout.state_spec)
+    assert np.array_equal(physics_batch._place_states(trial, layout, hands), one_by_one)
+
+
+def test_finger_contact_counts_match_a_count_of_mujocos_contact_list(box):
+    trial = _trial(box)
+    layout = physics_batch._Layout(trial)
+    hands = np.stack([_top_down(), _top_down(x=0.2)])  # on the box, and 20 cm aside
+    roller = physics_batch._Roller(trial, layout)
+    traj = roller(physics_batch._place_states(trial, layout, hands),
+                  physics_batch._still(layout, hands, 60))
+    seen = []
+    for state in traj[:, -1]:
+        counts = physics_batch._contacts_at(trial, layout, state).tolist()
+        mujoco.mj_setState(trial.model, trial.data, state, layout.state_spec)
+        mujoco.mj_forward(trial.model, trial.data)
+        d, s = trial.data, trial.scene
+        parts = set(s.object_geoms.tolist())
+        pairs = [{int(d.contact.geom1[k]), int(d.contact.geom2[k])} for k in range(d.ncon)]
+        expected = [sum(1 for pair in pairs if int(f) in pair and pair - {int(f)} <= parts)
+                    for f in s.finger_geoms]
+        assert counts == expected
+        seen.append(counts)
+    assert min(seen[0]) > 0 and seen[1] == [0, 0]

@@ -236,3 +236,12 @@ def test_non_convex_object_simulated_as_its_hull_gets_a_warning_with_the_fill(ca
         simulate_grasps(ring, GRIPPER, _top_down(x=0.3), decompose=False)
     assert "fills 56% of its convex hull" in caplog.text  # (3^2 - 2^2) / 3^2
     assert "decompose=False" in caplog.text
+
+
+def test_scene_numbers_are_each_values_nine_digit_text():
+    from meshgrasp.physics.scene import _fmt
+
+    values = np.array([[0.1, -2.5e-7, 123456789.123], [1e-300, -0.0, 3.0]])
+    assert _fmt(values) == " ".join(f"{float(v):.9g}" for v in values.ravel())
+    assert _fmt((0.008, 1)) == "0.008 1"
+    assert _fmt(np.float32(0.1)) == f"{float(np.float32(0.1)):.9g}"
