@@ -1,21 +1,36 @@
-"""The contact sheet draws each grasp in its gripper's own shape: the outlines of the boxes
-of the gripper its grasp file records (pads, palm, links), closed to the grasp's width."""
+"""Each grasp drawn in its gripper's own shape, the gripper its grasp file records: the
+contact sheet's box outlines (pads, palm, links) and the rerun step-through's boxes, closed
+to the grasp's width."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 import trimesh
-from _rerun import BOX
+from _rerun import BOX, column, headless, read_rrd
 
+from meshgrasp.cli import main
 from meshgrasp.formats.graspfile import write_grasp_file
 from meshgrasp.gripper import preset
 from meshgrasp.gripper.parallel_jaw import ParallelJawGripper
 from meshgrasp.mesh.objects import load_object
 from meshgrasp.sampling.antipodal import sample_antipodal_grasps
 from meshgrasp.viz.datasets import read_object
-from meshgrasp.viz.geometry import box_edges
+from meshgrasp.viz.geometry import box_edges, quaternions_xyzw
 from meshgrasp.viz.sheet import contact_sheet, hand_outlines
+
+
+@pytest.fixture(scope="module")
+def grasps_2f140(tmp_path_factory):
+    """A grasp file of 4 grasps on the box sampled for the Robotiq 2F-140, in a folder of
+    its own (a dataset of copied grasp files), and the gripper."""
+    gripper = preset("robotiq-2f140")
+    obj = load_object(BOX)
+    grasps = sample_antipodal_grasps(obj, gripper, 4, rng=0)
+    folder = tmp_path_factory.mktemp("hands") / "data"
+    folder.mkdir()
+    path = write_grasp_file(folder / "box.h5", grasps, obj=obj, gripper=gripper)
+    return path, gripper
 
 
 def _random_poses(rng: np.random.Generator, n: int) -> np.ndarray:
@@ -73,7 +88,8 @@ def test_hand_outlines_of_a_mesh_gripper_are_none():
 
 
 @pytest.mark.slow  # matplotlib renders the sheet
-def test_contact_sheet_draws_the_hand_the_grasp_file_records(tmp_path, monkeypatch):
+def test_contact_sheet_draws_the_hand_the_grasp_file_records(grasps_2f140, tmp_path,
+                                                             monkeypatch):
     import mpl_toolkits.mplot3d.art3d as art3d
 
     drawn: list[np.ndarray] = []
@@ -85,18 +101,41 @@ def test_contact_sheet_draws_the_hand_the_grasp_file_records(tmp_path, monkeypat
             super().__init__(segments, *args, **kwargs)
 
     monkeypatch.setattr(art3d, "Line3DCollection", Recorded)
-    gripper = preset("robotiq-2f140")
-    obj = load_object(BOX)
-    grasps = sample_antipodal_grasps(obj, gripper, 4, rng=0)
-    folder = tmp_path / "data"
-    folder.mkdir()
-    path = write_grasp_file(folder / "box.h5", grasps, obj=obj, gripper=gripper)
-    done = contact_sheet(folder, tmp_path / "sheet.png", max_grasps=None, dpi=20)
+    path, gripper = grasps_2f140
+    done = contact_sheet(path.parent, tmp_path / "sheet.png", max_grasps=None, dpi=20)
     assert done["objects"] == 1 and done["skipped"] == []
     assert len(drawn) == 1
     stored = read_object("box", path).grasps  # best first, as the sheet draws them
     expected, _ = hand_outlines(gripper, stored.poses, stored.widths)
-    assert drawn[0].shape == (len(grasps) * 11 * 12, 2, 3)  # 11 boxes per 2F-140 hand
+    assert drawn[0].shape == (len(stored) * 11 * 12, 2, 3)  # 11 boxes per 2F-140 hand
     np.testing.assert_allclose(drawn[0], expected, atol=1e-9)
     panda, _ = hand_outlines(ParallelJawGripper(), stored.poses, stored.widths)
     assert len(panda) != len(drawn[0])  # not the default hand
+
+
+def test_view_steps_through_the_hand_the_grasp_file_records(grasps_2f140, tmp_path,
+                                                            monkeypatch):
+    """`meshgrasp view` of a 2F-140 grasp file: the selected grasp's fingers are its two
+    finger boxes and its palm entity the palm and both sides of its four links, each box
+    at its size and lean, closed to that grasp's width."""
+    headless(monkeypatch)
+    path, gripper = grasps_2f140
+    out = tmp_path / "box.rrd"
+    assert main(["view", str(path), "--rrd", str(out)]) == 0
+    data = read_rrd(out)
+    stored = read_object("box", path).grasps
+    extents, open_hand = gripper.boxes()
+    assert len(extents) == 11
+    for entity, sel in (("/world/selected/fingers", slice(0, 2)),
+                        ("/world/selected/palm", slice(2, None))):
+        batches = data[entity]
+        np.testing.assert_allclose(column(batches, "Boxes3D:half_sizes")[0],
+                                   0.5 * extents[sel], atol=1e-6)
+        np.testing.assert_allclose(column(batches, "Boxes3D:quaternions")[0],
+                                   quaternions_xyzw(open_hand[sel, :3, :3]), atol=1e-6)
+        rows = [np.asarray(r) for r in column(batches, "Boxes3D:centers")]
+        assert len(rows) == len(stored)
+        expected = [gripper.boxes(w)[1][sel, :3, 3] for w in stored.widths]
+        for r in rows:  # each grasp's boxes at its own width
+            assert any(np.allclose(r, e, atol=1e-6) for e in expected)
+        assert not np.allclose(rows[0], open_hand[sel, :3, 3])  # closed, not open
