@@ -71,6 +71,11 @@ TILT_BINS = (0.0, 2.0, 5.0, 15.0, 90.0)  # degrees between the closing axis and 
 POSE_MARK = ("<!-- poseeval -->", "<!-- /poseeval -->")
 SPEED_MARK = ("<!-- speed -->", "<!-- /speed -->")
 SPEED_GOAL = 200.0  # shake grasps per CPU second, issue 23
+OPT_IN = {  # faster settings that change labels: measured in the speed section, opt-in only
+    "multiccd off": {"multiccd": False},
+    "time step 6 ms": {"timestep": 0.006},
+    "time step 8 ms": {"timestep": 0.008},
+}
 VARIANTS = {  # label-stability study: each changes one setting from the default
     "seed 1": ({}, 1),
     "seed 2": ({}, 2),
@@ -363,6 +368,12 @@ def speed_comparison(files: dict[str, pathlib.Path], gripper: ParallelJawGripper
                     cache_dir=None, fast=fast)
                 row["fast" if fast else "plain"] = (time.process_time() - c, res.held)
             row["inside"] = inside[0]
+            row["opt"] = {}
+            for label, changes in OPT_IN.items():
+                c = time.process_time()
+                res = simulate_grasps(obj, grip, grasps, rng=0,
+                                      options=dataclasses.replace(SimOptions(), **changes))
+                row["opt"][label] = (time.process_time() - c, res.held)
             rows.append(row)
             (tp, hp), (tf, hf) = row["plain"], row["fast"]
             print(f"speed {name:26s} {len(grasps):4d} grasps plain {len(grasps) / tp:6.1f}/s "
@@ -409,6 +420,25 @@ def _speed_section(rows: list[dict], args) -> list[str]:
         lines.append(f"| {label} | {sum(r['n'] for r in rs)} | {rate(rs, 'plain'):.1f} | "
                      f"{rate(rs, 'fast'):.1f} | {rate(rs, 'fast') / rate(rs, 'plain'):.2f} |"
                      f" {100 * agree:.1f} % | | {100 * inside:.0f} % |")
+    lines += ["", "Settings that are faster but change labels (opt-in only, through "
+              "`SimOptions`; each run batched on the same grasps in the same process): "
+              "grasps per CPU second, the ratio to the default batched run, and the share "
+              "of its labels they keep.", "",
+              "| setting | " + " | ".join(f"{g} grasps/s | ratio | labels kept"
+                                          for g in ("assets", "ACRONYM mug")) + " |",
+              "|---|" + "---|" * 6]
+    mug = [r for r in rows if not r["name"].startswith("assets/")]
+    for label in OPT_IN:
+        cells = []
+        for rs in (assets, mug):
+            if not rs:
+                cells.append("- | - | -")
+                continue
+            t = sum(r["opt"][label][0] for r in rs)
+            kept = np.concatenate([r["opt"][label][1] == r["fast"][1] for r in rs]).mean()
+            cells.append(f"{sum(r['n'] for r in rs) / t:.1f} | "
+                         f"{sum(r['fast'][0] for r in rs) / t:.2f} | {100 * kept:.1f} %")
+        lines.append(f"| {label} | " + " | ".join(cells) + " |")
     lines += ["", SPEED_MARK[1]]
     return lines
 
