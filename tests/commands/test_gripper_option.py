@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 
 import h5py
+import numpy as np
 import pytest
 import trimesh
 
@@ -60,6 +61,16 @@ def test_generate_simulate_view_export_with_a_gripper(spec, tmp_path, capsys):
     assert len(results) == 4
     assert "7 simulated" in capsys.readouterr().out  # every object of assets/
     assert params["force_limit"] == (235.0 if want == "robotiq-2f85" else 90.0)
+    # evaluate --poses: the file's own hand, so none of its sampled poses collides and
+    # every one closes on the box
+    scores = tmp_path / "box_scores.npz"
+    assert main(["evaluate", "--poses", str(data / "grasps" / "box.h5"), "--no-epsilon",
+                 "--out", str(scores)]) == 0
+    with np.load(scores) as ev:
+        assert len(ev["collides"]) == 4 and not ev["collides"].any() and ev["contact"].all()
+        # a pad tilted on the face touches at its edge, at or before the sampled contacts
+        assert np.all(ev["widths"] >= widths - 1e-6)
+        assert np.all(ev["widths"] <= geometry["max_width"])
     rrd = tmp_path / "box.rrd"
     assert main(["view", str(data / "grasps" / "box.h5"), "--rrd", str(rrd)]) == 0
     assert rrd.stat().st_size > 0
