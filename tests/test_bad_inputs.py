@@ -44,6 +44,7 @@ import sys
 import pytest
 from _bad_inputs_cases import CASES, PROCESS_ONLY_CASES, Case, build_fixtures, fill
 
+from meshgrasp import cli
 from meshgrasp.cli import COMMANDS, main
 
 EXTRA_ROWS = os.environ.get("MESHGRASP_BAD_INPUTS_EXTRA")
@@ -80,6 +81,14 @@ def pristine(tmp_path_factory):
     return paths, copy, _snapshot(root)
 
 
+@pytest.fixture(scope="module")
+def parser():
+    """:func:`meshgrasp.cli.build_parser`'s parser, built once for the table: parsing
+    keeps no state in it (a row's refusal is the same from a fresh one) and building it
+    is most of an in-process row's time."""
+    return cli.build_parser()
+
+
 @pytest.fixture
 def paths(pristine):
     """The fixtures' paths; a row that changed them (a failure) is undone after it, so
@@ -94,16 +103,17 @@ def paths(pristine):
 def _snapshot(root: pathlib.Path) -> dict[str, str]:
     """Every entry below ``root`` (hidden ones too): its kind and, for a file, its sha256."""
     found = {}
-    for dirpath, dirnames, filenames in os.walk(root):
+    for dirpath, dirnames, filenames in os.walk(root):  # os.path: twice pathlib's speed
         for name in dirnames + filenames:
-            path = pathlib.Path(dirpath) / name
-            mode = path.lstat().st_mode
+            path = os.path.join(dirpath, name)
+            mode = os.lstat(path).st_mode
             if stat.S_ISLNK(mode):
-                found[str(path)] = "link -> " + os.readlink(path)
+                found[path] = "link -> " + os.readlink(path)
             elif stat.S_ISDIR(mode):
-                found[str(path)] = "folder"
+                found[path] = "folder"
             else:
-                found[str(path)] = hashlib.sha256(path.read_bytes()).hexdigest()
+                with open(path, "rb") as file:
+                    found[path] = hashlib.sha256(file.read()).hexdigest()
     return found
 
 
@@ -253,16 +263,18 @@ def test_the_table_covers_every_command_with_unique_ids_and_a_full_disk():
 
 
 @pytest.mark.parametrize("case", ALL_CASES, ids=[c.id for c in ALL_CASES])
-def test_a_bad_command_line_fails_in_one_line_and_changes_nothing(case, paths, capfd,
-                                                                  monkeypatch):
+def test_a_bad_command_line_fails_in_one_line_and_changes_nothing(case, paths, pristine,
+                                                                  parser, capfd, monkeypatch):
     from meshgrasp import viz
 
     monkeypatch.setattr(viz, "has_display", lambda: False)  # view never opens a window
+    monkeypatch.setattr(cli, "build_parser", lambda: parser)
     monkeypatch.chdir(paths["out"])  # a default output lands where it is checked
     _no_device_replaced(monkeypatch)
     if case.full_disk:
         _full_disk(monkeypatch, paths["root"])
-    before, devices = _snapshot(paths["root"]), _devices()
+    # every row starts from the pristine files (``paths`` puts back what a row changed)
+    before, devices = pristine[2], _devices()
     capfd.readouterr()
     try:
         code: object = main([fill(a, paths) for a in case.argv])
