@@ -209,11 +209,12 @@ class ParallelJawGripper:
         Returns
         -------
         extents : (m, 3) float64, metres
-            Box side lengths along the box's own x, y, z (m = 3: finger at -x, finger at
-            +x, palm).
+            Box side lengths along the box's own x, y, z: finger at -x, finger at +x,
+            palm, then the ``-x`` and ``+x`` copies of each of :attr:`links` (m = 3 +
+            2 len(links)).
         transforms : (m, 4, 4) float64
-            Base-from-box transforms (box centres; rotation identity for the default
-            boxes).
+            Base-from-box transforms (box centres; rotation identity but for a link's
+            lean ``ry_deg``).
         """
         w = self.check_width(width)
         if self._meshes is not None:
