@@ -239,17 +239,25 @@ def _every_import(tree: ast.AST) -> list[ast.Import | ast.ImportFrom]:
 
 
 @functools.cache
+def _parsed_imports() -> tuple[tuple[pathlib.Path, str, list], ...]:
+    """(path, dotted module name, :func:`_every_import` of it) for every module of
+    meshgrasp, sorted by path: the package parsed once for all the house tests."""
+    root = _package_root()
+    found = []
+    for path in sorted(root.rglob("*.py")):
+        parts = path.relative_to(root.parent).with_suffix("").parts
+        module = ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+        found.append((path, module, _every_import(ast.parse(path.read_text()))))
+    return tuple(found)
+
+
+@functools.cache
 def _import_graph() -> dict[str, set[str]]:
     """meshgrasp's modules and the meshgrasp modules each imports (any import statement)."""
-    import pathlib
-
-    root = pathlib.Path(meshgrasp.__file__).parent
     graph: dict[str, set[str]] = {}
-    for path in root.rglob("*.py"):
-        parts = path.relative_to(root.parent).with_suffix("").parts
-        name = ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+    for _, name, nodes in _parsed_imports():
         deps = set()
-        for node in _every_import(ast.parse(path.read_text())):
+        for node in nodes:
             if isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
                 deps |= {node.module, *(f"{node.module}.{a.name}" for a in node.names)}
             elif isinstance(node, ast.Import):
@@ -364,9 +372,7 @@ LAYERS = ("", "statics", "mesh", "gripper", "evaluate", "sampling", "formats", "
 SHARED_PRIVATE = ("_checks", "_files", "_lazy", "_lifeline", "_strict_json")
 
 
-def _package_root():
-    import pathlib
-
+def _package_root() -> pathlib.Path:
     return pathlib.Path(meshgrasp.__file__).parent
 
 
@@ -400,10 +406,8 @@ def _imports_by_module() -> tuple[tuple[str, str, str], ...]:
 
 def _walk_imports():
     root = _package_root()
-    for path in sorted(root.rglob("*.py")):
-        parts = path.relative_to(root.parent).with_suffix("").parts
-        module = ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
-        for node in _every_import(ast.parse(path.read_text())):
+    for path, module, nodes in _parsed_imports():
+        for node in nodes:
             if isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
                 names = [f"{node.module}.{a.name}" for a in node.names]
             elif isinstance(node, ast.Import):
