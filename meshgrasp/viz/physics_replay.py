@@ -118,8 +118,10 @@ def log_trial(obj: GraspObject, gripper: ParallelJawGripper, trajectory: Traject
         width = float(np.clip(trajectory.opening[k], gripper.min_width, gripper.max_width))
         extents, transforms = gripper.boxes(width)
         color = end_color if k == frames - 1 else GRIPPER_COLOR
+        # a link's box leans (its ry_deg): each box at its own rotation, not axis-aligned
         rec.log(f"{entity}/hand/boxes",
                 rerun.Boxes3D(centers=transforms[:, :3, 3], sizes=extents,
+                              quaternions=_quat_xyzw(transforms[:, :3, :3]),
                               colors=[color] * len(extents), fill_mode="solid"))
 
 

@@ -139,3 +139,33 @@ def test_view_steps_through_the_hand_the_grasp_file_records(grasps_2f140, tmp_pa
         for r in rows:  # each grasp's boxes at its own width
             assert any(np.allclose(r, e, atol=1e-6) for e in expected)
         assert not np.allclose(rows[0], open_hand[sel, :3, 3])  # closed, not open
+
+
+def test_physics_replay_draws_each_hand_box_at_its_lean_and_opening(tmp_path):
+    """The replayed trial's hand is the gripper's boxes at each frame's opening, the 2F-85's
+    leaning links rotated as fcl and the step-through have them (not axis-aligned)."""
+    from meshgrasp.physics.simulate import Trajectory
+    from meshgrasp.viz import open_recording
+    from meshgrasp.viz.physics_replay import log_trial
+
+    gripper = preset("robotiq-2f85")
+    hand = np.eye(4)
+    hand[2, 3] = -gripper.tcp_offset
+    openings = [gripper.max_width, 0.04]
+    trial = Trajectory(times=[0.0, 0.5], object_poses=[np.eye(4)] * 2,
+                       hand_poses=[hand] * 2, opening=openings)
+    out = tmp_path / "trial.rrd"
+    with open_recording(save=out) as rec:
+        log_trial(load_object(BOX), gripper, trial, recording=rec)
+    batches = read_rrd(out)["/world/trial/hand/boxes"]
+    quaternions = [np.asarray(q) for q in column(batches, "Boxes3D:quaternions")]
+    centres = [np.asarray(c) for c in column(batches, "Boxes3D:centers")]
+    assert len(quaternions) == len(centres) == 2
+    for width, q, c in zip(openings, quaternions, centres, strict=True):
+        extents, transforms = gripper.boxes(width)
+        assert len(q) == len(extents) == 3 + 2 * len(gripper.links)
+        expected = quaternions_xyzw(transforms[:, :3, :3])
+        same = np.isclose(np.abs(np.sum(q * expected, axis=1)), 1.0, atol=1e-6)  # q ~ -q
+        assert same.all()
+        np.testing.assert_allclose(c, transforms[:, :3, 3], atol=1e-6)
+    assert not np.allclose(np.abs(quaternions[0][:, 3]), 1.0)  # some boxes lean
