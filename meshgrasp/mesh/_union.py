@@ -7,6 +7,7 @@ Private: used by the repair pipeline only.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import logging
 from collections.abc import Iterator
 from typing import TYPE_CHECKING, Any
@@ -48,11 +49,20 @@ def _hull(points: np.ndarray) -> tuple[trimesh.Trimesh, np.ndarray] | None:
     planes = np.asarray(hull.equations, dtype=np.float64)
     simplices = np.array(hull.simplices, dtype=np.int64)
     tri = points[simplices]
-    cross = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+    a, b = tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]
+    # a x b written out (np.cross's own arithmetic, without its per-call axis handling)
+    cross = np.stack([a[:, 1] * b[:, 2] - a[:, 2] * b[:, 1],
+                      a[:, 2] * b[:, 0] - a[:, 0] * b[:, 2],
+                      a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]], axis=1)
     flip = np.einsum("ij,ij->i", cross, planes[:, :3]) < 0  # qhull's order is arbitrary
     simplices[flip] = simplices[flip][:, ::-1]
-    used, inverse = np.unique(simplices, return_inverse=True)
-    mesh = trimesh.Trimesh(points[used], inverse.reshape(-1, 3), process=False)
+    # the used points in increasing order and the faces renumbered over them (np.unique's
+    # result, without its sort)
+    used_mask = np.zeros(len(points), dtype=bool)
+    used_mask[simplices] = True
+    used = np.flatnonzero(used_mask)
+    number = np.cumsum(used_mask) - 1
+    mesh = trimesh.Trimesh(points[used], number[simplices], process=False)
     return mesh, planes
 
 
@@ -65,18 +75,19 @@ def _solid_piece(piece: trimesh.Trimesh) -> _Solid | None:
     an open non-convex piece bounds nothing.
     """
     vertices = np.asarray(piece.vertices, dtype=np.float64)
+    faces = np.asarray(piece.faces, dtype=np.int64)
+    closed = _watertight(faces, len(vertices))  # trimesh's is_watertight, without its caches
     found = _hull(vertices)
     if found is not None:
         hull, planes = found
-        points = np.vstack([vertices, piece.triangles_center])
+        points = np.vstack([vertices, vertices[faces].mean(axis=1)])  # and face centroids
         # how deep inside the hull each point lies (0 on its boundary)
         depth = -(points @ planes[:, :3].T + planes[:, 3]).max(axis=1)
         size = float(np.ptp(hull.vertices, axis=0).max())
         if depth.max() <= tolerances.CONVEX_PIECE_TOL * size:
-            closed = bool(piece.is_watertight)
             if closed or piece.area >= tolerances.OPEN_PIECE_MIN_COVERAGE * hull.area:
                 return _Solid(hull, planes, not closed)
-    if piece.is_watertight:
+    if closed:
         # trimesh's mass properties divide by the volume, which is 0 for a flat piece
         with np.errstate(invalid="ignore", divide="ignore"):
             volume = float(piece.volume)
@@ -93,21 +104,30 @@ def _grown(solid: _Solid, step: float) -> _Solid:
     ``1.26 * step``: the hull of its vertices plus a small icosahedron (a Minkowski sum,
     so sharp corners do not shoot out as they would if the facets were moved). A
     non-convex solid is returned unchanged."""
-    import trimesh
-
     if solid.planes is None:
         return solid
-    ico = trimesh.creation.icosahedron()
-    directions = ico.vertices / np.linalg.norm(ico.vertices, axis=1, keepdims=True)
-    # the icosahedron's inradius over its circumradius (0.795): its support in any direction
-    inradius = float(np.abs(np.einsum("ij,ij->i", ico.face_normals,
-                                      directions[ico.faces[:, 0]])).min())
+    directions, inradius = _icosahedron()
     points = (solid.mesh.vertices[:, None, :]
               + (step / inradius) * directions[None]).reshape(-1, 3)
     found = _hull(points)
     if found is None:
         return solid
     return _Solid(found[0], found[1], solid.closed_by_hull)
+
+
+@functools.lru_cache(maxsize=1)
+def _icosahedron() -> tuple[np.ndarray, float]:
+    """The unit icosahedron's (12, 3) vertex directions (read-only) and its inradius over
+    its circumradius (0.795: its support in any direction), made once per process."""
+    import trimesh
+
+    ico = trimesh.creation.icosahedron()
+    directions = ico.vertices / np.linalg.norm(ico.vertices, axis=1, keepdims=True)
+    inradius = float(np.abs(np.einsum("ij,ij->i", ico.face_normals,
+                                      directions[ico.faces[:, 0]])).min())
+    directions = np.array(directions, dtype=np.float64)
+    directions.flags.writeable = False
+    return directions, inradius
 
 
 def _unite_bodies(mesh: trimesh.Trimesh, vertices: np.ndarray, faces: np.ndarray,
@@ -400,7 +420,7 @@ def _manifold_union(pieces: list[trimesh.Trimesh]) -> trimesh.Trimesh:
     out_mesh = out.to_mesh64()
     united = trimesh.Trimesh(np.array(out_mesh.vert_properties[:, :3], dtype=np.float64),
                              np.array(out_mesh.tri_verts, dtype=np.int64), process=False)
-    if len(united.faces) == 0 or not united.is_watertight:
+    if not _watertight(np.asarray(united.faces), len(united.vertices)):
         raise RuntimeError("the union is not a closed mesh")
     volumes = [s.volume() for s in solids]
     slack = tolerances.UNION_VOLUME_SLACK
@@ -411,6 +431,18 @@ def _manifold_union(pieces: list[trimesh.Trimesh]) -> trimesh.Trimesh:
     if _has_slivers(united):
         united = _without_slivers(united)
     return united
+
+
+def _watertight(faces: np.ndarray, count: int) -> bool:
+    """trimesh's ``is_watertight`` of a mesh with ``faces (f, 3)`` over ``count`` vertices,
+    without building its edge caches: some face, and every undirected edge (a face's
+    corner pair, collapsed ones included) in exactly two faces."""
+    if len(faces) == 0:
+        return False
+    edges = faces[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2).astype(np.int64)
+    key = np.sort(edges.min(axis=1) * count + edges.max(axis=1))
+    # every key exactly twice: the sorted keys pair up, and no pair equals the next
+    return bool(np.array_equal(key[0::2], key[1::2]) and not np.any(key[1:-1:2] == key[2::2]))
 
 
 def _without_cavities(united: trimesh.Trimesh) -> trimesh.Trimesh:
@@ -468,7 +500,7 @@ def _without_slivers(united: trimesh.Trimesh) -> trimesh.Trimesh:
         out = _precise_to(solid, step / extent).simplify(step).to_mesh64()
         mesh = trimesh.Trimesh(np.array(out.vert_properties[:, :3], dtype=np.float64),
                                np.array(out.tri_verts, dtype=np.int64), process=False)
-        if len(mesh.faces) == 0 or not mesh.is_watertight:
+        if not _watertight(np.asarray(mesh.faces), len(mesh.vertices)):
             break
         united = mesh
         if not _has_slivers(mesh):

@@ -145,10 +145,12 @@ def repair_with_findings(vertices: np.ndarray, faces: np.ndarray
     before = mesh.faces.copy()
     # trimesh's mass properties (which fix_normals and volume read) divide by the volume,
     # 0 for a flat closed body: no warning, the sign test below does the right thing
-    with np.errstate(invalid="ignore", divide="ignore"):
-        trimesh.repair.fix_normals(mesh, multibody=True)
-        if mesh.is_watertight and mesh.volume < 0:
-            mesh.invert()
+    # a union's output mostly is wound outward already: then the fix would change nothing
+    if not _wound_outward(mesh):
+        with np.errstate(invalid="ignore", divide="ignore"):
+            trimesh.repair.fix_normals(mesh, multibody=True)
+            if mesh.is_watertight and mesh.volume < 0:
+                mesh.invert()
     if mesh.faces.shape != before.shape or not np.array_equal(mesh.faces, before):
         repairs.append("fixed_winding")
     return mesh, tuple(repairs), None
@@ -181,6 +183,24 @@ def _clean_solid(mesh: trimesh.Trimesh, several_bodies: bool) -> _CleanSolid | N
         return None
     bounds = _body_bounds(vertices, faces, labels, count)
     origin = 0.5 * (vertices.min(axis=0) + vertices.max(axis=0))  # keeps round-off small
+    volume6, moment = _body_volumes6(vertices, faces, labels, count, origin)
+    if not _clearly_outward(volume6, bounds):
+        return None
+    if count > 1 and _boxes_overlap(bounds, _probe_step(mesh)):
+        return None
+    total = float(volume6.sum())
+    mesh._cache["is_watertight"] = True  # what trimesh would find, found already
+    mesh._cache["is_winding_consistent"] = True
+    return _CleanSolid(volume=total / 6.0, center_of_mass=origin + moment / (4.0 * total),
+                       bodies=int(count))
+
+
+def _body_volumes6(vertices: np.ndarray, faces: np.ndarray, labels: np.ndarray, count: int,
+                   origin: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(count,) six times each body's signed volume, m^3, and the (3,) sum over all faces of
+    six times each tetrahedron (``origin``, a, b, c)'s volume times its corners' sum (the
+    first moment, up to a factor 4), both about ``origin`` (metres; near the middle keeps
+    round-off small)."""
     volume6 = np.zeros(count)
     moment = np.zeros(3)
     for start in range(0, len(faces), _FACE_BLOCK):
@@ -190,16 +210,44 @@ def _clean_solid(mesh: trimesh.Trimesh, several_bodies: bool) -> _CleanSolid | N
         det = np.einsum("ij,ij->i", tri[:, 0], np.cross(tri[:, 1], tri[:, 2]))
         volume6 += np.bincount(labels[block], weights=det, minlength=count)
         moment += det @ tri.sum(axis=1)  # its centroid is (a + b + c) / 4
+    return volume6, moment
+
+
+def _clearly_outward(volume6: np.ndarray, bounds: np.ndarray) -> bool:
+    """Whether every body's volume (``volume6 / 6``, m^3) is above
+    ``tolerances.CLEAN_BODY_MIN_VOLUME`` times its largest extent (``bounds (k, 2, 3)``)
+    cubed: outward, and not by round-off."""
     extent = np.ptp(bounds, axis=1).max(axis=1)
-    if not np.all(volume6 / 6.0 > tolerances.CLEAN_BODY_MIN_VOLUME * extent**3):
-        return None
-    if count > 1 and _boxes_overlap(bounds, _probe_step(mesh)):
-        return None
-    total = float(volume6.sum())
+    return bool(np.all(volume6 / 6.0 > tolerances.CLEAN_BODY_MIN_VOLUME * extent**3))
+
+
+def _wound_outward(mesh: trimesh.Trimesh) -> bool:
+    """Whether ``trimesh.repair.fix_normals(mesh, multibody=True)`` and the inversion test
+    after it would leave ``mesh`` as it is, found without them (step 7's known result).
+
+    True when every face has three distinct corners, every directed edge appears once and
+    its reverse once (so trimesh finds the mesh watertight and consistently wound: its
+    winding fix returns at once) and every body connected across edges (trimesh's
+    ``face_adjacency`` components, the bodies its inversion fix flips) is clearly outward
+    (:func:`_clearly_outward`), so none is flipped and the whole has a positive volume.
+    Seeds trimesh's cached ``is_watertight`` and ``is_winding_consistent`` when true.
+    """
+    vertices = np.asarray(mesh.vertices, dtype=np.float64)
+    faces = np.asarray(mesh.faces, dtype=np.int64)
+    if len(faces) < 4 or np.any((faces[:, 0] == faces[:, 1]) | (faces[:, 1] == faces[:, 2])
+                                | (faces[:, 2] == faces[:, 0])):
+        return False
+    found = _edge_bodies(faces, len(vertices))
+    if found is None:
+        return False
+    count, labels = found
+    origin = 0.5 * (vertices.min(axis=0) + vertices.max(axis=0))
+    volume6, _ = _body_volumes6(vertices, faces, labels, count, origin)
+    if not _clearly_outward(volume6, _body_bounds(vertices, faces, labels, count)):
+        return False
     mesh._cache["is_watertight"] = True  # what trimesh would find, found already
     mesh._cache["is_winding_consistent"] = True
-    return _CleanSolid(volume=total / 6.0, center_of_mass=origin + moment / (4.0 * total),
-                       bodies=int(count))
+    return True
 
 
 def _edge_bodies(faces: np.ndarray, count: int) -> tuple[int, np.ndarray] | None:

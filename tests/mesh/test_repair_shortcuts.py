@@ -1,0 +1,109 @@
+"""The load stage's shortcuts (issue 25) find what the trimesh calls they replace find.
+
+Each shortcut skips or re-implements one step of the repair of a VHACD piece soup; the
+grasp files of a run must stay byte for byte the same, so each is checked against the
+step it stands in for.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import trimesh
+
+import meshgrasp.mesh._union as union
+from meshgrasp.mesh.repair import _wound_outward, repair_mesh
+
+
+def _variants(mesh: trimesh.Trimesh, rng: np.random.Generator):
+    """Faces of ``mesh`` and of broken copies: a face missing, repeated, reversed in a
+    second copy, or with a collapsed corner."""
+    faces = np.asarray(mesh.faces, dtype=np.int64)
+    yield faces
+    yield faces[rng.permutation(len(faces))[:-1]]
+    yield np.vstack([faces, faces[:1]])
+    yield np.vstack([faces, faces[:3, ::-1]])
+    collapsed = faces.copy()
+    collapsed[rng.integers(len(faces)), 1] = collapsed[rng.integers(len(faces)), 0]
+    yield collapsed
+    yield faces[:0]
+
+
+@pytest.mark.parametrize("shape", ["box", "sphere", "two_boxes"])
+def test_watertight_agrees_with_trimesh(shape):
+    meshes = {"box": trimesh.creation.box(), "sphere": trimesh.creation.icosphere(1),
+              "two_boxes": trimesh.util.concatenate([
+                  trimesh.creation.box(), trimesh.creation.box().apply_translation([2, 0, 0])])}
+    mesh = meshes[shape]
+    found = []
+    for faces in _variants(mesh, np.random.default_rng(3)):
+        # trimesh calls a mesh without faces watertight; every caller asked for some face
+        expected = len(faces) > 0 and trimesh.Trimesh(mesh.vertices, faces,
+                                                      process=False).is_watertight
+        assert union._watertight(faces, len(mesh.vertices)) is expected
+        found.append(expected)
+    assert found[0] and not all(found)  # both answers were checked
+
+
+def test_wound_outward_only_where_fix_normals_changes_nothing():
+    box = trimesh.creation.box()
+    inverted = box.copy()
+    inverted.invert()
+    two = trimesh.util.concatenate([box, inverted.copy().apply_translation([3, 0, 0])])
+    flipped_one = box.copy()
+    faces = np.array(flipped_one.faces)
+    faces[0] = faces[0, ::-1]
+    flipped_one = trimesh.Trimesh(box.vertices, faces, process=False)
+    cases = {"outward": (box, True), "inverted": (inverted, False),
+             "one body inverted": (two, False), "one face flipped": (flipped_one, False),
+             "open": (trimesh.Trimesh(box.vertices, box.faces[:-1], process=False), False)}
+    for name, (mesh, expected) in cases.items():
+        mesh = trimesh.Trimesh(mesh.vertices, mesh.faces, process=False)
+        fixed = mesh.copy()
+        trimesh.repair.fix_normals(fixed, multibody=True)
+        unchanged = np.array_equal(fixed.faces, mesh.faces)
+        assert _wound_outward(mesh) is expected, name
+        if expected:
+            assert unchanged, name
+
+
+def test_hull_mesh_numbers_the_used_points_in_increasing_order():
+    rng = np.random.default_rng(5)
+    points = rng.normal(size=(60, 3))
+    mesh, planes = union._hull(points)
+    from scipy.spatial import ConvexHull
+
+    used = np.unique(ConvexHull(points).simplices)
+    np.testing.assert_array_equal(mesh.vertices, points[used])
+    assert mesh.is_watertight and mesh.volume > 0  # outward
+    # every face lies on one of the facet planes (n . x + d = 0)
+    dist = np.abs(mesh.triangles_center @ planes[:, :3].T + planes[:, 3]).min(axis=1)
+    assert dist.max() < 1e-12
+
+
+def test_grown_solid_uses_one_icosahedron_per_process():
+    union._icosahedron.cache_clear()
+    box = trimesh.creation.box()
+    solid = union._solid_piece(box)
+    assert solid is not None and solid.planes is not None
+    a = union._grown(solid, 0.01)
+    b = union._grown(solid, 0.01)
+    assert union._icosahedron.cache_info().misses == 1
+    np.testing.assert_array_equal(a.mesh.vertices, b.mesh.vertices)
+    # grown by at least the step and at most 1.26 times it in every direction
+    extents = a.mesh.extents
+    assert np.all(extents >= box.extents + 0.02 - 1e-12)
+    assert np.all(extents <= box.extents + 2 * 1.26 * 0.01)
+
+
+def test_united_pieces_skip_the_winding_fix(monkeypatch):
+    """Two overlapping boxes: the union is wound outward, fix_normals is not called, and
+    the repair reports no winding fix."""
+    calls = []
+    monkeypatch.setattr(trimesh.repair, "fix_normals", lambda *a, **k: calls.append(a))
+    pieces = trimesh.util.concatenate([trimesh.creation.box(),
+                                       trimesh.creation.box().apply_translation([0.5, 0, 0])])
+    mesh, repairs = repair_mesh(pieces.vertices, pieces.faces)
+    assert "united_pieces" in repairs and "fixed_winding" not in repairs
+    assert calls == []
+    assert mesh.is_watertight and mesh.volume == pytest.approx(1.5)
