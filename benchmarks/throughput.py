@@ -8,6 +8,12 @@
   HDF5 image built in memory, and the atomic write of its bytes with and without the flush
   to disk. Measured only: the writer is unchanged (the flush is what makes a full disk
   one error that leaves nothing behind, ``tests/test_output_safety.py``).
+* ``load``: ``load_object`` over the objects (reading, repairing: for VHACD piece soups
+  mostly uniting the pieces), CPU milliseconds per object in a fresh process (one BLAS
+  thread, best of 3 rounds), and a digest of every loaded mesh. ``--baseline DIR`` (a
+  folder holding another version's ``meshgrasp`` package, e.g. ``git archive COMMIT
+  meshgrasp | tar -x -C DIR``) measures that version too, the two alternated, as before
+  and after: the same digest is the same meshes, byte for byte.
 * ``start-up``: one worker process started, imported and warmed up (what a run pays once
   per worker, shown in its summary as "start-up").
 * ``run``: ``generate`` over the objects, in this process (serial executor): before (the
@@ -162,6 +168,45 @@ def startup_stage() -> dict:
     return {"wall": wall, "imports": imports, "warm_up": warm, "cpu": cpu}
 
 
+_LOAD_CODE = """
+import hashlib, sys, time
+sys.path.insert(0, sys.argv[1])
+from meshgrasp.mesh.objects import load_object
+files, scale = sys.argv[3:], float(sys.argv[2])
+load_object(files[0], scale=scale)  # imports, embree
+digest, best = hashlib.sha256(), float("inf")
+for rounds in range(3):
+    t = time.process_time()
+    objects = [load_object(f, scale=scale) for f in files]
+    best = min(best, time.process_time() - t)
+for obj in objects:
+    digest.update(obj.mesh.vertices.tobytes())
+    digest.update(obj.mesh.faces.tobytes())
+print(best / len(files), digest.hexdigest())
+"""
+
+
+def load_stage(files, scale, baseline: pathlib.Path | None, repeats: int = 2) -> dict:
+    """CPU seconds per object of ``load_object`` (best of 3 rounds in a fresh process) for
+    this checkout and, with ``baseline``, for the ``meshgrasp`` package under that folder,
+    alternated ``repeats`` times (the best of each kept); the meshes' digests."""
+    env = {**os.environ, "OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1",
+           "MKL_NUM_THREADS": "1"}
+    roots = {"after": ROOT} | ({"before": baseline.resolve()} if baseline else {})
+    seconds = {name: float("inf") for name in roots}
+    digests: dict[str, set] = {name: set() for name in roots}
+    for _ in range(repeats):
+        for name, root in roots.items():
+            out = subprocess.run([sys.executable, "-c", _LOAD_CODE, str(root), str(scale),
+                                  *map(str, files)], capture_output=True, text=True,
+                                 check=True, cwd=tempfile.gettempdir(), env=env)
+            per_object, digest = out.stdout.split()
+            seconds[name] = min(seconds[name], float(per_object))
+            digests[name].add(digest)
+    return {"seconds": seconds,
+            "same": len(set().union(*digests.values())) == 1 if baseline else None}
+
+
 def run_stage(files, scale, count) -> dict:
     with tempfile.TemporaryDirectory() as tmp:
         folder = pathlib.Path(tmp) / "objects"
@@ -307,7 +352,16 @@ def _ratio(before: float, after: float) -> str:
     return f"{before / after:.1f}x" if after > 0 else "n/a"
 
 
-def report(col, wr, st, run, eps, patches, args) -> list[str]:
+def _load_row(ld: dict) -> str:
+    after = 1e3 * ld["seconds"]["after"]
+    if "before" not in ld["seconds"]:
+        return f"| load: CPU ms per object | | {after:.1f} | | |"
+    before = 1e3 * ld["seconds"]["before"]
+    return (f"| load: CPU ms per object | {before:.1f} | {after:.1f} | "
+            f"{_ratio(before, after)} | {ld['same']} (meshes, bytes) |")
+
+
+def report(col, ld, wr, st, run, eps, patches, args) -> list[str]:
     lines = ["# Throughput, stage by stage (benchmarks/throughput.py)", "",
              f"{platform.machine()}, {os.cpu_count()} cores shared with other work (the "
              f"ratios are what matter; the absolute rates follow the machine's load), Python "
@@ -321,6 +375,7 @@ def report(col, wr, st, run, eps, patches, args) -> list[str]:
              f"{_ratio(*col['collision'])} | |",
              f"| sampler: seconds | {col['sampler'][0]:.2f} | {col['sampler'][1]:.2f} | "
              f"{_ratio(*col['sampler'])} | |",
+             _load_row(ld),
              f"| write: ms per file ({wr['grasps']} grasps, {wr['bytes'] / 1e3:.0f} kB) | "
              f"{1e3 * wr['total']:.1f} | {1e3 * wr['total']:.1f} (unchanged) | 1.0x | |"]
     s = run["summaries"]
@@ -371,6 +426,9 @@ def main() -> int:
                         help="folder with ACRONYM's grasps/ and meshes/")
     parser.add_argument("--patch-poses", type=int, default=10,
                         help="closure poses per case compared against all pad points")
+    parser.add_argument("--baseline", type=pathlib.Path, default=None,
+                        help="folder holding another version's meshgrasp package: its "
+                             "load stage is measured too, as before")
     parser.add_argument("--quick", action="store_true")
     parser.add_argument("--markdown", type=pathlib.Path, default=None)
     args = parser.parse_args()
@@ -380,6 +438,8 @@ def main() -> int:
     col = collision_stage(files, args.scale, args.count, gripper)
     print(f"collision: checked {col['checked']}, seconds {col['collision']}, "
           f"same {col['same']}", flush=True)
+    ld = load_stage(files, args.scale, args.baseline)
+    print(f"load: {ld}", flush=True)
     wr = write_stage(files, args.scale, args.count, gripper, 5 if args.quick else 20)
     print(f"write: {wr}", flush=True)
     st = startup_stage()
@@ -393,7 +453,7 @@ def main() -> int:
         print({k: v for k, v in r.items() if k != "result"}, flush=True)
     patches = patch_stage([(c, r["result"]) for c, r in zip(cases, eps, strict=True)],
                           2 if args.quick else args.patch_poses)
-    lines = report(col, wr, st, run, eps, patches, args)
+    lines = report(col, ld, wr, st, run, eps, patches, args)
     print("\n".join(lines))
     if args.markdown:
         args.markdown.write_text("\n".join(lines) + "\n")
