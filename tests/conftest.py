@@ -12,12 +12,22 @@ import pathlib
 
 import numpy as np
 import pytest
-from hypothesis import settings
 
 from meshgrasp.mesh.objects import GraspObject, load_object
 
-settings.register_profile("meshgrasp", database=None, deadline=None)
-settings.load_profile("meshgrasp")
+
+@pytest.hookimpl(tryfirst=True)  # before Hypothesis' plugin: --hypothesis-profile wins
+def pytest_configure(config):
+    """Load the Hypothesis profile where tests run: the process of a plain run, or each
+    pytest-xdist worker; the xdist controller runs none and so never imports Hypothesis
+    (with no bytecode cache, importing and assertion-rewriting it costs seconds)."""
+    if getattr(config.option, "numprocesses", None) and not hasattr(config, "workerinput"):
+        return
+    from hypothesis import settings
+
+    settings.register_profile("meshgrasp", database=None, deadline=None)
+    settings.load_profile("meshgrasp")
+
 
 ASSETS = pathlib.Path(__file__).resolve().parents[1] / "assets"
 
