@@ -23,6 +23,14 @@ def pytest_configure(config):
     (with no bytecode cache, importing and assertion-rewriting it costs seconds)."""
     if getattr(config.option, "numprocesses", None) and not hasattr(config, "workerinput"):
         return
+    import signal
+
+    # A suite started in the background of a non-interactive shell (`pytest &`, nohup)
+    # inherits SIGINT ignored, and so would every command the tests start and then stop
+    # with Ctrl-C: give the run Python's own SIGINT handler, so its children start with
+    # the default disposition, as they do from a terminal.
+    if signal.getsignal(signal.SIGINT) is signal.SIG_IGN:
+        signal.signal(signal.SIGINT, signal.default_int_handler)
     from hypothesis import settings
 
     settings.register_profile("meshgrasp", database=None, deadline=None)

@@ -302,7 +302,7 @@ def test_sigterm_stops_the_run_like_ctrl_c_and_leaves_no_process_behind(referenc
 @pytest.mark.slow
 @pytest.mark.skipif(not os.path.isdir("/proc/self"), reason="reads /proc")
 def test_ctrl_c_while_a_pool_worker_warms_up_prints_no_traceback_of_its_own(tmp_path):
-    code = ("import functools, time\nfrom meshgrasp import executors\ntry:\n"
+    code = ("import functools, time\nfrom meshgrasp.dataset import executors\ntry:\n"
             "    executors.run_tasks([1], abs, on_result=print, workers=1,\n"
             "                        warmup=functools.partial(time.sleep, 60))\n"
             "except KeyboardInterrupt:\n    print('stopped')\n")
