@@ -419,30 +419,41 @@ def _walk_imports():
                     yield module, f"{path.relative_to(root.parent)}:{node.lineno}", name
 
 
-def test_no_module_imports_a_private_name_of_another_folder():
-    """A folder's ``_private`` modules and names are its own; other folders reach its
-    public names only (the root's shared private base excepted)."""
+def _private_crossings(rows) -> list[str]:
+    """The rows (module, where, imported name) that take a ``_private`` module or name of
+    another folder (the root's shared private base excepted)."""
     found = []
-    for module, where, name in _imports_by_module():
+    for module, where, name in rows:
         if _folder_of(_module_of(name) or name) == _folder_of(module):
             continue
         private = [p for p in name.split(".")[1:] if p.startswith("_") and not p.startswith("__")]
         if private and not (_folder_of(name) == "" and private == [name.split(".")[1]]
                             and private[0] in SHARED_PRIVATE):
             found.append(f"{where}: {name}")
-    assert found == []
+    return found
 
 
-def test_imports_run_down_the_layers():
-    """No module imports from a folder above its own (late imports counted)."""
+def _upward_imports(rows) -> list[str]:
+    """The rows (module, where, imported name) that import from a higher layer."""
     found = []
-    for module, where, name in _imports_by_module():
+    for module, where, name in rows:
         target = _module_of(name)
         if target is None:
             continue
         if LAYERS.index(_folder_of(target)) > LAYERS.index(_folder_of(module)):
             found.append(f"{where}: {module} -> {target}")
-    assert found == []
+    return found
+
+
+def test_no_module_imports_a_private_name_of_another_folder():
+    """A folder's ``_private`` modules and names are its own; other folders reach its
+    public names only (the root's shared private base excepted)."""
+    assert _private_crossings(_imports_by_module()) == []
+
+
+def test_imports_run_down_the_layers():
+    """No module imports from a folder above its own (late imports counted)."""
+    assert _upward_imports(_imports_by_module()) == []
 
 
 def test_every_folder_of_the_package_has_its_layer():
@@ -453,9 +464,20 @@ def test_every_folder_of_the_package_has_its_layer():
 
 def test_the_house_checks_see_a_private_import_and_an_upward_one():
     """The checks above find what they look for (a rule that cannot fail is no rule)."""
-    assert _folder_of("meshgrasp.mesh.objects") == "mesh"
-    assert _folder_of("meshgrasp.cli") == "commands" and _folder_of("meshgrasp.frames") == ""
-    assert _module_of("meshgrasp.mesh.surface.first_hits") == "meshgrasp.mesh.surface"
-    assert LAYERS.index("mesh") < LAYERS.index("gripper")
-    found = [n for _, _, n in _imports_by_module() if n.startswith("meshgrasp.statics._")]
-    assert found and all(_folder_of(n) == "statics" for n in found)
+    rows = [
+        # a private name of another folder, and one of another folder's private modules
+        ("meshgrasp.sampling.antipodal", "a:1", "meshgrasp.mesh.surface._cached_scene"),
+        ("meshgrasp.evaluate.robust", "b:1", "meshgrasp.statics._certify.decide"),
+        # the gripper layer sits above the mesh layer; commands sit above everything
+        ("meshgrasp.mesh.sizes", "c:1", "meshgrasp.gripper.parallel_jaw.ParallelJawGripper"),
+        ("meshgrasp.frames", "d:1", "meshgrasp.cli.main"),
+        # allowed: inside one folder, the root's shared private base, downward
+        ("meshgrasp.statics.closure", "e:1", "meshgrasp.statics._lp._solve"),
+        ("meshgrasp.mesh.objects", "f:1", "meshgrasp._checks.check_positive"),
+        ("meshgrasp.gripper.jaws", "g:1", "meshgrasp.mesh.surface.first_hits"),
+    ]
+    assert _private_crossings(rows) == ["a:1: meshgrasp.mesh.surface._cached_scene",
+                                        "b:1: meshgrasp.statics._certify.decide"]
+    assert _upward_imports(rows) == [
+        "c:1: meshgrasp.mesh.sizes -> meshgrasp.gripper.parallel_jaw",
+        "d:1: meshgrasp.frames -> meshgrasp.cli"]

@@ -1,4 +1,4 @@
-"""One pose validator (poseframes.check_poses / check_widths) at every entry point that
+"""One pose validator (frames.check_poses / check_widths) at every entry point that
 takes poses: the library calls, the grasp and pose files the commands read."""
 
 from __future__ import annotations

@@ -45,10 +45,6 @@ _WIDTH_CORNERS = 256
 DEFAULT_GRIPPER_WIDTH = 0.08
 
 
-def _default_gripper_width() -> float:
-    return DEFAULT_GRIPPER_WIDTH
-
-
 def size_hint(vertices: np.ndarray, *, scale: float = 1.0,
               gripper_width: float | None = None) -> str | None:
     """Why an object's size looks wrong for a parallel-jaw gripper, and the scale to use.
@@ -87,7 +83,7 @@ def size_hint(vertices: np.ndarray, *, scale: float = 1.0,
     >>> "scale=0.001" in hint
     True
     """
-    opening = _default_gripper_width() if gripper_width is None else float(gripper_width)
+    opening = DEFAULT_GRIPPER_WIDTH if gripper_width is None else float(gripper_width)
     vertices = np.asarray(vertices, dtype=np.float64)
     extents = np.ptp(vertices, axis=0)
     size = float(extents.max())
