@@ -20,6 +20,31 @@ epsilon of a closure grasp does not depend on qhull's build or the CPU. Facet eq
 are in the input coordinates (a test checks the residuals); options that rescale the
 input (``QbB``, ``Qbb`` with ``Qt``) change the offsets and are not used.
 
+Growing subsets (``method="subsets"``)
+-------------------------------------
+A linearized grasp's hull is nearly round: 64 columns of two patch contacts give about
+4,000 facets (25-37 ms of qhull) and about 80 of them lie within 1.2 epsilon of the
+origin. :func:`closure_and_epsilon` and :func:`epsilon_quality` with ``method="subsets"``
+find the same epsilon from hulls of subsets of the columns:
+
+* Any subset ``S`` has ``conv(S)`` inside ``conv(W)``; when the origin is inside
+  ``conv(S)``, the ball of radius ``eps(S)`` (its lowest facet offset) is inside both, so
+  ``eps(S) <= eps(W)``.
+* When that lowest facet of ``conv(S)`` also supports every column of ``W`` (none lies
+  more than ``SUBSET_SUPPORT_TOL`` of ``W``'s scale outside it), it is a supporting
+  hyperplane of ``conv(W)`` at distance ``eps(S)`` from the origin, so
+  ``eps(W) <= eps(S)``: the two are equal, and no other facet of ``conv(W)`` is needed.
+* Otherwise the columns farthest outside the lowest facets of ``conv(S)`` (each is not in
+  ``S``) join ``S`` and the hull is built again. ``S`` starts as the columns extreme
+  along each principal axis of the columns, both ways.
+
+So the answer is the lowest facet offset of a hull qhull built and checked (as for every
+facet), certified on all of ``W``; a grasp whose subsets qhull refuses, or that needs more
+than ``_SUBSET_ROUNDS`` rounds, takes the full hull. On the patch grasps of
+``benchmarks/throughput.py`` the certificate holds at 21-28 of 64 columns after about 5
+rounds, 4-6x less qhull time, the same epsilon to 1e-12 relative
+(``tests/statics/test_subset_epsilon.py``).
+
 Every function works on ``W`` scaled per grasp by a power of two to unit size
 (:func:`meshgrasp.statics._certify.unit_scale`, exact) and scales its answer back, so ``c W`` has
 ``c`` times the epsilon and distance of ``W`` (``c^d`` its volume) for any ``c > 0``,
@@ -43,6 +68,21 @@ __all__ = ["epsilon_quality", "volume_quality", "hull_distance", "closure_and_ep
 
 logger = logging.getLogger(__name__)
 
+#: ``method="subsets"``: a column more than this (relative to ``W``'s largest entry)
+#: outside the lowest facet of a subset's hull refutes the certificate.
+SUBSET_SUPPORT_TOL = 1e-12
+
+#: Lowest facets of a subset's hull whose farthest outside columns join the subset.
+_SUBSET_FACETS = 8
+
+#: Rounds of growing subsets before the full hull.
+_SUBSET_ROUNDS = 16
+
+#: Sets of at most this many columns per row take the full hull at once.
+_SUBSET_MIN_COLUMNS = 4
+
+_METHODS = ("hull", "subsets")
+
 
 def _hull_epsilon(W: np.ndarray) -> float:
     """Epsilon of one force-closure ``W (d, K)`` at unit scale (:func:`unit_scale`)."""
@@ -54,6 +94,42 @@ def _hull_epsilon(W: np.ndarray) -> float:
                        "qhull; epsilon is NaN", W.shape)
         return float("nan")
     return float(max(0.0, found.offsets.min()))
+
+
+def _subset_epsilon(W: np.ndarray) -> float:
+    """:func:`_hull_epsilon` of one force-closure ``W (d, K)`` from hulls of growing column
+    subsets (the module docstring's certificate); the full hull where it does not hold."""
+    d, K = W.shape
+    if d < 2 or K <= _SUBSET_MIN_COLUMNS * d:
+        return _hull_epsilon(W)
+    cols = W.T
+    tol = SUBSET_SUPPORT_TOL * float(np.abs(W).max())
+    chosen = np.zeros(K, dtype=bool)
+    # the columns extreme along each principal axis of the set, both ways
+    axes = np.linalg.svd(W - W.mean(axis=1, keepdims=True), full_matrices=False)[0]
+    along = axes.T @ W
+    chosen[np.argmax(along, axis=1)] = True
+    chosen[np.argmin(along, axis=1)] = True
+    for _ in range(_SUBSET_ROUNDS):
+        if chosen.sum() <= d:
+            break
+        hull = qhull(cols[chosen])
+        if hull is None:  # a flat or refused subset: the full hull decides
+            break
+        eq = hull.equations
+        low = np.argsort(eq[:, -1])[::-1][:_SUBSET_FACETS]  # lowest offsets first
+        support = eq[low, :-1] @ W  # (f, K)
+        excess = support.max(axis=1) + eq[low, -1]
+        if excess[0] <= tol:
+            return float(max(0.0, -eq[low[0], -1]))
+        new = np.argmax(support[excess > tol], axis=1)
+        new = new[~chosen[new]]
+        if new.size == 0:  # cannot happen: qhull's facets contain S
+            break
+        chosen[new] = True
+    logger.debug("growing subsets did not certify epsilon of a wrench set (shape %s); "
+                 "full hull", W.shape)
+    return _hull_epsilon(np.unique(W, axis=1))
 
 
 def _distance(W: np.ndarray) -> float:
@@ -125,16 +201,25 @@ def hull_distance(W: ArrayLike) -> float:
     return float(np.ldexp(_distance(Ws[0]), exponent[0]))
 
 
-def _closure_and_epsilon(Ws: np.ndarray, exponent: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def _closure_and_epsilon(Ws: np.ndarray, exponent: np.ndarray, method: str = "hull"
+                         ) -> tuple[np.ndarray, np.ndarray]:
     """:func:`closure_and_epsilon` of a unit-scaled batch (``ldexp(Ws, exponent)`` is W)."""
     closure = decide(Ws)
     out = np.zeros(Ws.shape[0])
+    one = _subset_epsilon if method == "subsets" else _hull_epsilon
     for i in np.flatnonzero(closure):
-        out[i] = np.ldexp(_hull_epsilon(Ws[i]), exponent[i])
+        out[i] = np.ldexp(one(Ws[i]), exponent[i])
     return closure, out
 
 
-def closure_and_epsilon(W: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
+def _check_method(method: object) -> str:
+    if method not in _METHODS:
+        raise ValueError(f"method must be one of {', '.join(map(repr, _METHODS))}, got "
+                         f"{method!r}")
+    return str(method)
+
+
+def closure_and_epsilon(W: ArrayLike, *, method: str = "hull") -> tuple[np.ndarray, np.ndarray]:
     """Force-closure verdicts and epsilon of a batch, deciding closure once.
 
     Scorers that need both call this instead of :func:`meshgrasp.is_force_closure` then
@@ -144,6 +229,10 @@ def closure_and_epsilon(W: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
     ----------
     W : (b, d, K) float64
         A batch of wrench matrices.
+    method : {"hull", "subsets"}
+        How epsilon is read: from every facet of the hull, or from hulls of growing
+        column subsets, certified on every column (the module docstring; the same
+        number, faster for many columns).
 
     Returns
     -------
@@ -163,11 +252,13 @@ def closure_and_epsilon(W: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
     >>> closure, epsilon.round(4)
     (array([ True,  True]), array([0.0574, 0.1148]))
     """
+    method = _check_method(method)
     Wb, _ = as_wrench_batch(W)
-    return _closure_and_epsilon(*unit_scale(Wb))
+    return _closure_and_epsilon(*unit_scale(Wb), method)
 
 
-def epsilon_quality(W: ArrayLike, *, signed: bool = False) -> FloatOrArray:
+def epsilon_quality(W: ArrayLike, *, signed: bool = False, method: str = "hull"
+                    ) -> FloatOrArray:
     """Ferrari–Canny epsilon (L1) of a grasp or a batch.
 
     Parameters
@@ -179,6 +270,9 @@ def epsilon_quality(W: ArrayLike, *, signed: bool = False) -> FloatOrArray:
         from the origin to conv(W) (:func:`hull_distance`; a continuous score for near
         misses; 0 exactly when the origin is on the hull, within ``EPSILON_TOL`` of W's
         scale; ``-inf`` for a W with no columns).
+    method : {"hull", "subsets"}
+        As :func:`closure_and_epsilon`: every facet, or growing subsets certified on
+        every column (the same number).
 
     Returns
     -------
@@ -192,7 +286,8 @@ def epsilon_quality(W: ArrayLike, *, signed: bool = False) -> FloatOrArray:
     Raises
     ------
     ValueError
-        ``W`` not 2- or 3-dimensional, complex or not finite; ``signed`` not a bool.
+        ``W`` not 2- or 3-dimensional, complex or not finite; ``signed`` not a bool;
+        ``method`` not one of the two.
 
     Examples
     --------
@@ -211,9 +306,10 @@ def epsilon_quality(W: ArrayLike, *, signed: bool = False) -> FloatOrArray:
     -1.4142
     """
     signed = check_bool("signed", signed)
+    method = _check_method(method)
     Wb, batched = as_wrench_batch(W)
     Ws, exponent = unit_scale(Wb)
-    closure, out = _closure_and_epsilon(Ws, exponent)
+    closure, out = _closure_and_epsilon(Ws, exponent, method)
     if signed:
         for i in np.flatnonzero(~closure):
             dist = _distance(Ws[i])
