@@ -7,14 +7,25 @@ writing files for a run that no longer exists, holding multiprocessing's resourc
 open too (it exits once every process that shares its pipe is gone). Two ways out, both
 armed by :func:`die_with_parent`:
 
-- Linux: ``prctl(PR_SET_PDEATHSIG, SIGKILL)`` through ctypes: the kernel kills the worker
-  the moment its parent ends, even inside native code that never returns to Python.
+- Linux: ``prctl(PR_SET_PDEATHSIG, SIGKILL)`` through ctypes
+  (:func:`kernel_death_signal`): the kernel kills the worker the moment its parent ends,
+  even inside native code that never returns to Python.
 - Everywhere (and on Linux too, should the kernel's signal come from a thread that is
   not the one that ends): a daemon thread polls ``os.getppid()`` every
   :data:`POLL_SECONDS` and exits the process with status 1 once the parent it was started
-  by is no longer its parent (a process whose parent ends is re-parented).
+  by is no longer its parent (a process whose parent ends is re-parented), or once a
+  ``sentinel`` given to it is readable (multiprocessing's sentinel of the process that
+  asked for this one, when that is not its parent: a forkserver's workers).
 
-No numpy here: imported by spawned workers before they limit their threads.
+A process pool that forks its workers from a forkserver (Linux) adds a link: the workers'
+parent is the server, not the run's process. The server is started with
+:data:`FORKSERVER_ENV` in its environment and imports :mod:`meshgrasp._forkserver` first,
+which runs :func:`forkserver_setup`: the kernel kills the server when the run's process
+ends, and the kernel kills the workers when the server ends; each worker's watchdog also
+watches the run's process itself (multiprocessing's sentinel of it).
+
+No numpy here: imported by spawned workers and the forkserver before they limit their
+threads.
 """
 
 from __future__ import annotations
@@ -29,17 +40,22 @@ import time
 
 logger = logging.getLogger("meshgrasp.dataset.executors")
 
-__all__ = ["POLL_SECONDS", "die_with_parent"]
+__all__ = ["POLL_SECONDS", "FORKSERVER_ENV", "die_with_parent",
+           "kernel_death_signal", "forkserver_setup"]
 
 #: Seconds between two looks at the parent by the portable watchdog thread.
 POLL_SECONDS = 0.5
 
+#: The environment variable that makes a forkserver this run's: JSON ``[pid, death signal
+#: wanted, sys.path]`` of the process that started it (:func:`forkserver_setup`).
+FORKSERVER_ENV = "MESHGRASP_FORKSERVER_PARENT"
+
 _PR_SET_PDEATHSIG = 1  # linux/prctl.h
 
 
-def _kernel_death_signal() -> bool:
-    """Linux: ask the kernel to SIGKILL this process when its parent ends; whether it
-    took."""
+def kernel_death_signal() -> bool:
+    """Linux: ask the kernel to SIGKILL this process when its parent ends (when the thread
+    that started it ends); whether it took. No thread is started."""
     if not sys.platform.startswith("linux"):
         return False
     try:
@@ -51,15 +67,21 @@ def _kernel_death_signal() -> bool:
         return False
 
 
-def _watch(parent_pid: int) -> None:
+def _watch(parent_pid: int, sentinel: int | None) -> None:
+    from multiprocessing.connection import wait
+
     while True:
         if os.getppid() != parent_pid:
             logger.debug("the parent process %d is gone: this worker exits", parent_pid)
             os._exit(1)  # no cleanup: nobody is waiting for this worker's results
-        time.sleep(POLL_SECONDS)
+        if sentinel is None:
+            time.sleep(POLL_SECONDS)
+        elif wait([sentinel], timeout=POLL_SECONDS):
+            logger.debug("the process that started this worker is gone: it exits")
+            os._exit(1)
 
 
-def die_with_parent(parent_pid: int) -> None:
+def die_with_parent(parent_pid: int, *, sentinel: int | None = None) -> None:
     """End this process when the process ``parent_pid`` (its parent) ends.
 
     Parameters
@@ -67,10 +89,53 @@ def die_with_parent(parent_pid: int) -> None:
     parent_pid : int
         The parent's process id, as the parent saw it (``os.getpid()`` there) when it
         started this process: if it has already gone by now, this process exits at once.
+    sentinel : int, optional
+        A file descriptor that becomes readable when another process ends (for a
+        forkserver's worker, ``multiprocessing.parent_process().sentinel``: the process that
+        asked the server for it): this process ends with that one too (the watchdog
+        thread; the kernel's signal follows the parent only).
     """
-    _kernel_death_signal()
+    kernel_death_signal()
     if os.getppid() != parent_pid:  # the parent ended before the kernel was asked
         os._exit(1)
     with contextlib.suppress(RuntimeError):  # interpreter shutting down: nothing to watch
-        threading.Thread(target=_watch, args=(parent_pid,), name="meshgrasp-lifeline",
-                         daemon=True).start()
+        threading.Thread(target=_watch, args=(parent_pid, sentinel),
+                         name="meshgrasp-lifeline", daemon=True).start()
+
+
+def forkserver_setup() -> None:
+    """In a forkserver started with :data:`FORKSERVER_ENV`, before it preloads anything.
+
+    Does nothing where the variable is absent or names a process other than this one's
+    parent (anywhere but the server). In the server: the starting process's ``sys.path``
+    (Python 3.11's forkserver does not take it), a ``meshgrasp`` found elsewhere on the
+    way here dropped, so that the modules preloaded next are the ones that process would
+    import; SIGINT ignored, as the server itself does
+    later, so its workers start with it ignored (Ctrl-C reaches the whole process group:
+    the run's process stops the run); and, when asked, the kernel's SIGKILL when that
+    process ends. No thread: the server forks its workers from one thread.
+    """
+    import json
+
+    raw = os.environ.pop(FORKSERVER_ENV, None)
+    if raw is None:
+        return
+    try:
+        parent, die, path = json.loads(raw)
+    except (ValueError, TypeError):
+        return
+    if parent != os.getppid():
+        return
+    here = getattr(sys.modules.get("meshgrasp"), "__file__", None)
+    sys.path[:] = [str(p) for p in path]
+    import importlib.util
+
+    spec = importlib.util.find_spec("meshgrasp")
+    if spec is not None and spec.origin != here:  # another meshgrasp than the run's
+        for name in [m for m in sys.modules if m == "meshgrasp" or m.startswith("meshgrasp.")]:
+            del sys.modules[name]
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    if die:
+        kernel_death_signal()
+        if os.getppid() != parent:  # it ended before the kernel was asked
+            os._exit(1)

@@ -72,7 +72,9 @@ from typing import Any
 
 from meshgrasp._lazy import attach
 from meshgrasp.dataset._run import DatasetSummary, _generate_locked
+from meshgrasp.dataset._worker import WORKER_MODULES
 from meshgrasp.dataset.example import example_dataset
+from meshgrasp.dataset.executors import start_forkserver
 from meshgrasp.dataset.folder import (
     FORMAT,
     RENAMED_PARAMS,
@@ -138,6 +140,8 @@ def generate(objects: Any, out_dir: str | os.PathLike, *,
         parameters.
     """
     options = _options(options, keywords)
+    if options.executor == "process":  # its imports overlap the objects' resolution
+        start_forkserver(WORKER_MODULES)
     specs = resolve_objects(objects, scale=options.scale, friction=options.friction)
     if not specs:
         raise ValueError("objects: no objects given")

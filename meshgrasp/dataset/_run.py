@@ -16,7 +16,14 @@ from typing import Any
 
 from meshgrasp._strict_json import dumps as json_dumps
 from meshgrasp.dataset import executors
-from meshgrasp.dataset._worker import _as_result, _file_params, _run_object, _Task, _warm_up
+from meshgrasp.dataset._worker import (
+    WORKER_MODULES,
+    _as_result,
+    _file_params,
+    _run_object,
+    _Task,
+    _warm_up,
+)
 from meshgrasp.dataset.folder import (
     _SUCCESS_ANALYTIC,
     FINISHED,
@@ -369,7 +376,8 @@ def _generate_locked(specs: list[ObjectSpec], out: pathlib.Path,
             executors.run_tasks(tasks, _run_object, on_result=on_result, executor=executor,
                                 workers=options.workers, scheduler=options.scheduler,
                                 max_tasks_per_child=options.max_tasks_per_child,
-                                timeout=timeout, warmup=_warm_up, on_workers=on_workers)
+                                timeout=timeout, warmup=_warm_up, on_workers=on_workers,
+                                preload=WORKER_MODULES)
     finally:
         write_manifest()
         if bar is not None:

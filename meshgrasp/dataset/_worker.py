@@ -1,9 +1,9 @@
 """The per-object work of :func:`meshgrasp.dataset.generate` (private): load, sample,
 score and write one object in a worker; a failure is returned as a value, never raised.
 
-numpy and the meshing stack are imported inside the functions: a spawned worker imports
-this module first and must set its thread-count variables
-(:func:`meshgrasp.dataset.executors.prepare_worker`) before numpy/OpenMP start.
+numpy and the meshing stack are imported inside the functions, on first use: a worker
+starts with one OpenMP/BLAS thread (:mod:`meshgrasp.dataset.executors`), and a forkserver
+imports :data:`WORKER_MODULES` once for all workers.
 """
 
 from __future__ import annotations
@@ -32,6 +32,13 @@ class _Task:
     params: dict  # generate's output parameters; with the object's, what its file records
     out_path: str
     timeout: float | None
+
+
+#: What every worker imports (loading, sampling, scoring, writing): the process pool's
+#: forkserver imports them once for all of a run's workers (``executors.start_forkserver``).
+WORKER_MODULES = ("trimesh", "h5py", "fcl", "scipy.spatial", "meshgrasp.dataset._worker",
+                  "meshgrasp.formats.graspfile", "meshgrasp.gripper.parallel_jaw",
+                  "meshgrasp.mesh.objects", "meshgrasp.sampling.antipodal")
 
 
 def _warm_up() -> None:

@@ -6,13 +6,26 @@ the function's return value, or a :class:`TaskFailure` when the task never retur
 
 Executors
 ---------
-``"process"`` (default): ``concurrent.futures.ProcessPoolExecutor`` with the ``spawn``
-context, ``max_tasks_per_child`` tasks per worker process and ``OMP_NUM_THREADS=1`` (also
-OpenBLAS and MKL) in every worker, so OpenMP code (CoACD) and BLAS do not oversubscribe the
-cores; an optional ``warmup`` function runs once per worker, before its first task, so
-import time is not charged to a task or its timeout. A worker ends when the process that
-started it does, even when that one is killed outright (``kill -9``): it runs no task and
-writes no file for a run that is gone (:mod:`meshgrasp._lifeline`).
+``"process"`` (default): ``concurrent.futures.ProcessPoolExecutor`` with
+``max_tasks_per_child`` tasks per worker process and ``OMP_NUM_THREADS=1`` (also OpenBLAS
+and MKL) in every worker from its start, so OpenMP code (CoACD) and BLAS do not
+oversubscribe the cores; an optional ``warmup`` function runs once per worker, before its
+first task, so import time is not charged to a task or its timeout. A worker ends when the
+process that started it does, even when that one is killed outright (``kill -9``): it runs
+no task and writes no file for a run that is gone (:mod:`meshgrasp._lifeline`).
+
+Workers start from a **forkserver** on Linux (:data:`START_METHOD`): one fresh
+single-threaded server process, started once per process (:func:`start_forkserver`),
+imports the modules a run names in ``preload`` once, and forks each worker (and each
+replacement after ``max_tasks_per_child`` tasks or a crash) from that state in
+milliseconds; a spawned worker imports them again, a second or more each. The isolation is
+a spawned worker's: nothing of the run's process is inherited (no threads, no open files,
+no state), a worker that dies takes only itself down. The server dies with the run's
+process (the kernel's death signal, when started from the main thread), and the workers
+with the server and, through their watchdog, with the run's process. The forkserver, its
+preload list and its environment are Python's, one per process: a forkserver that other
+code of the process started first is used as it is. Elsewhere (macOS, Windows) workers are
+spawned.
 ``"dask"``: ``distributed.Client(scheduler).get_executor()`` (``pip install
 meshgrasp[dask]``); ``scheduler`` is an address (``"tcp://host:8786"``), a ``Client`` or a
 cluster object, or None for a local cluster of ``workers`` single-threaded processes.
@@ -67,17 +80,19 @@ import contextlib
 import dataclasses
 import functools
 import itertools
+import json
 import logging
 import multiprocessing
 import os
 import signal
+import sys
 import threading
 import time
 from collections import deque
 from collections.abc import Callable, Iterator, Sequence
 from typing import Any
 
-from meshgrasp._lifeline import die_with_parent
+from meshgrasp._lifeline import FORKSERVER_ENV, die_with_parent
 from meshgrasp.dataset._dask_cluster import DaskWatch, NoWorkerError, dask_client, quiet_distributed
 from meshgrasp.limits import MAX_WORKERS
 from meshgrasp.termination import sigterm_raises
@@ -86,11 +101,75 @@ from meshgrasp.termination import sigterm_raises
 
 logger = logging.getLogger(__name__)
 
-__all__ = ["EXECUTORS", "TaskFailure", "TaskTimeout", "NoWorkerError", "run_tasks",
-           "time_limit", "prepare_worker"]
+__all__ = ["EXECUTORS", "START_METHOD", "THREAD_VARS", "TaskFailure", "TaskTimeout",
+           "NoWorkerError", "run_tasks", "start_forkserver", "time_limit", "prepare_worker"]
 
 EXECUTORS = ("process", "dask", "serial")
+#: The thread-count variables every pool worker has at "1" from its start.
 THREAD_VARS = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
+
+#: How the process pool starts its workers: ``"forkserver"`` on Linux, ``"spawn"``
+#: elsewhere (module docstring).
+START_METHOD = ("forkserver" if sys.platform.startswith("linux")
+                and "forkserver" in multiprocessing.get_all_start_methods() else "spawn")
+
+#: The module the forkserver imports first (:func:`meshgrasp._lifeline.forkserver_setup`).
+_FORKSERVER_SETUP = "meshgrasp._forkserver"
+
+# One process at a time changes the environment its children start with.
+_environment_lock = threading.Lock()
+
+
+@contextlib.contextmanager
+def _child_environment(extra: dict[str, str]) -> Iterator[None]:
+    """The environment of the processes started in the block: one OpenMP/BLAS thread and
+    ``extra``; this process's own is put back after (under a lock)."""
+    values = {**{var: "1" for var in THREAD_VARS}, **extra}
+    with _environment_lock:
+        saved = {var: os.environ.get(var) for var in values}
+        os.environ.update(values)
+        try:
+            yield
+        finally:
+            for var, value in saved.items():
+                if value is None:
+                    os.environ.pop(var, None)
+                else:
+                    os.environ[var] = value
+
+
+def start_forkserver(preload: Sequence[str] = ()) -> bool:
+    """Start the process pool's forkserver now, so its imports overlap this process's work.
+
+    Returns at once: the server imports ``preload`` in the background, and the first
+    worker asked of it waits until it has. Nothing happens where the pool spawns its
+    workers (:data:`START_METHOD`) or when the server runs already (its preload list is
+    fixed when it starts). :func:`run_tasks` calls it too.
+
+    Parameters
+    ----------
+    preload : sequence of str
+        Modules the server imports (an ``ImportError`` is ignored): what every worker
+        imports anyway, e.g. ``("trimesh", "h5py")``. numpy's and OpenMP's thread counts
+        are set before any of them (one each).
+
+    Returns
+    -------
+    bool
+        Whether the pool forks its workers from a forkserver.
+    """
+    if START_METHOD != "forkserver":
+        return False
+    from multiprocessing import forkserver
+
+    forkserver.set_forkserver_preload([_FORKSERVER_SETUP, *preload])
+    # The kernel's death signal follows the thread that starts the server: asked for only
+    # from the main thread, which outlives every run.
+    main = threading.current_thread() is threading.main_thread()
+    marker = json.dumps([os.getpid(), main, [str(p) for p in sys.path]])
+    with _child_environment({FORKSERVER_ENV: marker}):
+        forkserver.ensure_running()
+    return True
 
 
 @dataclasses.dataclass(frozen=True)
@@ -170,11 +249,17 @@ _started_pipe: list[Any] = []
 
 
 def _init_worker(warmup: Callable[[], Any] | None, started: Any = None,
-                 parent_pid: int | None = None) -> None:
-    """Process-pool initializer: end with the parent (``parent_pid``), one OpenMP/BLAS
-    thread, the start pipe, then ``warmup``."""
+                 parent_pid: int | None = None, method: str = "spawn") -> None:
+    """Process-pool initializer: end with the run's process (``parent_pid``; started by
+    ``method``), one OpenMP/BLAS thread, the start pipe, then ``warmup``."""
     if parent_pid is not None:
-        die_with_parent(parent_pid)
+        run = multiprocessing.parent_process()
+        if method == "forkserver" and run is not None and run.sentinel is not None:
+            # forked by the server (which ends with the run's process): end with the
+            # server, and with the run's process through its sentinel
+            die_with_parent(os.getppid(), sentinel=run.sentinel)
+        else:
+            die_with_parent(parent_pid)
     # Ctrl-C reaches the whole process group: the parent stops the run and kills its
     # workers, so a worker must not print a KeyboardInterrupt traceback of its own.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
@@ -214,12 +299,33 @@ def _run_reporting_start(task_id: int, fn: Callable[[Any], Any], task: Any) -> A
     return fn(task)
 
 
+class _OneThreadSpawnProcess(multiprocessing.context.SpawnProcess):
+    """A spawned process that starts with one OpenMP/BLAS thread (its first imports,
+    numpy's among them, run before any code of ours)."""
+
+    @staticmethod
+    def _Popen(process_obj: Any) -> Any:  # noqa: N802 - multiprocessing's name
+        with _child_environment({}):
+            return multiprocessing.context.SpawnProcess._Popen(process_obj)
+
+
+class _OneThreadSpawnContext(multiprocessing.context.SpawnContext):
+    Process = _OneThreadSpawnProcess
+
+
+def _pool_context() -> Any:
+    """The start method's context: the forkserver's (started with one thread by
+    :func:`start_forkserver`) or spawn's."""
+    if START_METHOD == "forkserver":
+        return multiprocessing.get_context("forkserver")
+    return _OneThreadSpawnContext()
+
+
 def _process_pool(workers: int, max_tasks_per_child: int | None,
                   warmup: Callable[[], Any] | None, started: Any) -> cf.Executor:
-    return cf.ProcessPoolExecutor(max_workers=workers,
-                                  mp_context=multiprocessing.get_context("spawn"),
+    return cf.ProcessPoolExecutor(max_workers=workers, mp_context=_pool_context(),
                                   initializer=_init_worker,
-                                  initargs=(warmup, started, os.getpid()),
+                                  initargs=(warmup, started, os.getpid(), START_METHOD),
                                   max_tasks_per_child=max_tasks_per_child)
 
 
@@ -273,7 +379,8 @@ def run_tasks(tasks: Sequence[Any], fn: Callable[[Any], Any], *,
               on_result: Callable[[Any, Any], None], executor: str = "process",
               workers: int = 1, scheduler: Any = None, max_tasks_per_child: int | None = None,
               timeout: float | None = None, warmup: Callable[[], Any] | None = None,
-              on_workers: Callable[[int], None] | None = None) -> None:
+              on_workers: Callable[[int], None] | None = None,
+              preload: Sequence[str] = ()) -> None:
     """Run ``fn(task)`` for every task; call ``on_result(task, outcome)`` once per task.
 
     Parameters
@@ -303,6 +410,10 @@ def run_tasks(tasks: Sequence[Any], fn: Callable[[Any], Any], *,
         Called in this thread with the number of workers: once at the start for the
         process pool (``workers``) and serial (1) executors; with Dask, whenever the
         number of connected workers changes (module docstring).
+    preload : sequence of str
+        Process pool: modules its forkserver imports once for all workers
+        (:func:`start_forkserver`; ignored where workers are spawned, or when the server
+        runs already).
 
     Raises
     ------
@@ -326,6 +437,7 @@ def run_tasks(tasks: Sequence[Any], fn: Callable[[Any], Any], *,
         if executor == "dask":
             backend = _dask_backend(scheduler, workers, timeout, on_workers)
         elif executor == "process":
+            start_forkserver(preload)
             backend = _process_backend(workers, max_tasks_per_child, warmup)
         else:
             backend = _Backend(make=_SerialExecutor, slots=1)
@@ -358,7 +470,7 @@ def _process_backend(workers: int, max_tasks_per_child: int | None,
                      warmup: Callable[[], Any] | None) -> _Backend:
     # One pipe for the whole run: a new pool's workers inherit it too, and posts from a
     # killed pool name tasks that are no longer in flight.
-    starts, started = multiprocessing.get_context("spawn").Pipe(duplex=False)
+    starts, started = _pool_context().Pipe(duplex=False)
     return _Backend(make=functools.partial(_process_pool, workers, max_tasks_per_child,
                                            warmup, started),
                     slots=workers, starts=starts, killable=True, closers=[started, starts])

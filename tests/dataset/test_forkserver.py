@@ -1,0 +1,118 @@
+"""The process pool's start: a forkserver that imports the workers' modules once (Linux),
+one OpenMP/BLAS thread in every worker whichever way it starts, and the server's set-up,
+which does nothing outside the server."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+
+import pytest
+
+from meshgrasp import _lifeline
+from meshgrasp.dataset import executors
+
+linux_only = pytest.mark.skipif(not sys.platform.startswith("linux"),
+                                reason="the forkserver and /proc are Linux's here")
+
+# A run's process in a fresh interpreter (its environment without thread-count variables):
+# each task reports its worker's OpenBLAS threads, environment, process ids and whether a
+# module it never imports itself is loaded. argv: start method, preload module.
+_RUN = """\
+import ctypes, json, os, sys
+
+def blas_threads():
+    import numpy  # noqa: F401 - loads OpenBLAS
+    with open("/proc/self/maps") as fh:
+        libs = sorted({l.split()[-1] for l in fh if "openblas" in l.lower() and ".so" in l})
+    for lib in libs:
+        dll = ctypes.CDLL(lib)
+        for name in ("openblas_get_num_threads", "scipy_openblas_get_num_threads64_",
+                     "openblas_get_num_threads64_"):
+            if hasattr(dll, name):
+                return int(getattr(dll, name)())
+    return None
+
+def report(task):
+    return {"blas": blas_threads(), "omp": os.environ.get("OMP_NUM_THREADS"),
+            "pid": os.getpid(), "ppid": os.getppid(),
+            "preloaded": sys.argv[2] in sys.modules if len(sys.argv) > 2 else None}
+
+if __name__ == "__main__":
+    from meshgrasp.dataset import executors
+    if sys.argv[1] == "here":
+        print(json.dumps([report(0)]))
+        raise SystemExit
+    executors.START_METHOD = sys.argv[1]
+    out = {}
+    executors.run_tasks([0, 1, 2], report, on_result=out.__setitem__, workers=2,
+                        max_tasks_per_child=1, preload=[sys.argv[2]])
+    print(json.dumps([out[k] for k in sorted(out)] + [{"run": os.getpid()}]))
+"""
+
+# Imported by nothing of meshgrasp, numpy or the test run: preloaded or not.
+_PROBE = "xml.dom.minidom"
+
+
+def _run(tmp_path, method: str) -> list[dict]:
+    script = tmp_path / "run.py"
+    script.write_text(_RUN)
+    env = {k: v for k, v in os.environ.items() if k not in executors.THREAD_VARS}
+    out = subprocess.run([sys.executable, str(script), method, _PROBE], env=env,
+                         capture_output=True, text=True, check=True, timeout=120)
+    return json.loads(out.stdout)
+
+
+@pytest.mark.slow
+@linux_only
+@pytest.mark.parametrize("method", ["forkserver", "spawn"])
+def test_every_pool_worker_has_one_blas_and_openmp_thread_from_its_start(tmp_path, method):
+    if (os.cpu_count() or 1) < 2:
+        pytest.skip("OpenBLAS uses one thread on one core anyway")
+    here = _run(tmp_path, "here")[0]
+    assert here["blas"] is not None and here["blas"] > 1  # what a worker would have
+    workers = _run(tmp_path, method)[:3]
+    assert [w["blas"] for w in workers] == [1, 1, 1]
+    assert [w["omp"] for w in workers] == ["1", "1", "1"]
+
+
+@pytest.mark.slow
+@linux_only
+def test_forkserver_workers_and_their_replacements_fork_from_one_preloaded_server(tmp_path):
+    *workers, run = _run(tmp_path, "forkserver")
+    # one task per worker (max_tasks_per_child=1): three workers, one parent, not the run
+    assert len({w["pid"] for w in workers}) == 3
+    servers = {w["ppid"] for w in workers}
+    assert len(servers) == 1 and run["run"] not in servers
+    assert all(w["preloaded"] for w in workers)
+    spawned = _run(tmp_path, "spawn")
+    assert not any(w["preloaded"] for w in spawned[:3])  # the probe does tell
+
+
+def test_forkserver_setup_does_nothing_outside_a_server_it_was_meant_for(monkeypatch):
+    handler = signal.getsignal(signal.SIGINT)
+    path = list(sys.path)
+    monkeypatch.delenv(_lifeline.FORKSERVER_ENV, raising=False)
+    _lifeline.forkserver_setup()
+    # this process's parent is not the one named: not its server
+    monkeypatch.setenv(_lifeline.FORKSERVER_ENV,
+                       json.dumps([os.getppid() + 1, True, ["/nowhere"]]))
+    _lifeline.forkserver_setup()
+    assert _lifeline.FORKSERVER_ENV not in os.environ  # read once, not passed on
+    monkeypatch.setenv(_lifeline.FORKSERVER_ENV, "not json")
+    _lifeline.forkserver_setup()
+    assert signal.getsignal(signal.SIGINT) == handler
+    assert sys.path == path
+
+
+def test_start_forkserver_leaves_this_process_environment_as_it_was(monkeypatch):
+    monkeypatch.setenv("OMP_NUM_THREADS", "3")
+    monkeypatch.delenv("OPENBLAS_NUM_THREADS", raising=False)
+    before = dict(os.environ)
+    with executors._child_environment({_lifeline.FORKSERVER_ENV: "x"}):
+        assert os.environ["OMP_NUM_THREADS"] == os.environ["OPENBLAS_NUM_THREADS"] == "1"
+        assert os.environ[_lifeline.FORKSERVER_ENV] == "x"
+    assert dict(os.environ) == before
