@@ -45,6 +45,20 @@ pad, a face's corner inside the pad). There the extremes' hull is inside the pat
 closure stays conservative and epsilon is at most the whole patch's: an approximation,
 measured in ``benchmarks/throughput.py`` (``benchmarks/throughput_results.md``).
 
+Epsilon without every facet
+---------------------------
+A closure pose's 64 columns (two patches of four extreme points, eight cone edges each)
+have a hull of about 4,000 facets, 25-37 ms of qhull. Epsilon is read instead from hulls
+of growing subsets of the columns (:func:`meshgrasp.statics.closure_and_epsilon` with
+``method="subsets"``, its module docstring): a subset's hull lies inside the whole
+hull, so its inradius is at most the whole one's; when every column lies behind the
+subset hull's lowest facet, that facet supports the whole hull too, so the two inradii
+are equal. The number is the whole hull's epsilon, certified, not an estimate (about 24
+of the 64 columns and 5 rounds of qhull per closure pose;
+``benchmarks/throughput_results.md``). Flat and curved patches are treated
+alike: the number is the epsilon of the extremes' columns either way, exactly the whole
+patch's on a flat patch (the outline argument above), from below on a curved one.
+
 Why not one soft contact per patch: a soft finger at the patch centre resists neither a
 tilt about the pad's plane axes (which a flat patch resists by its normal pressure) nor a
 torsion larger than its fixed gamma; two soft fingers on opposite pads are closure only
@@ -78,7 +92,7 @@ from meshgrasp._checks import check_int, check_positive
 from meshgrasp.evaluate.scoring import default_torsion
 from meshgrasp.gripper.jaws import PAD_SPACING, PATCH_TOLERANCE, JawClosure, as_poses, close_jaws
 from meshgrasp.statics.closure import is_force_closure
-from meshgrasp.statics.quality import epsilon_quality
+from meshgrasp.statics.quality import closure_and_epsilon
 from meshgrasp.statics.wrench import wrench_matrix
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -97,6 +111,12 @@ GRASPNET_FRICTIONS = (0.2, 0.4, 0.6, 0.8, 1.0, 1.2)
 
 #: GraspNet-1Billion's precision is averaged over the top 1 ... 50 grasps.
 GRASPNET_TOP_K = 50
+
+#: How epsilon is read from the patch columns (:func:`meshgrasp.statics.closure_and_epsilon`):
+#: ``"subsets"``, the lowest facet of hulls of growing column subsets certified on every
+#: column, the same number as ``"hull"`` (every facet) 3-5x faster; the benchmark sets
+#: ``"hull"`` for its "before".
+_EPSILON_METHOD = "subsets"
 
 #: Poses closed and scored at once: bounds the memory of the pad rays (about 30 MB per
 #: chunk for the Franka hand's 136 pad points per finger).
@@ -361,8 +381,8 @@ def evaluate_poses(obj: GraspObject, gripper: ParallelJawGripper, poses: object,
     friction_grid : sequence of float
         Coefficients for ``min_friction``, > 0 (sorted here); GraspNet's by default.
     epsilon : bool
-        Compute the Ferrari-Canny epsilon of closure grasps (one hull each, the costly
-        part); False leaves ``epsilon`` NaN.
+        Compute the Ferrari-Canny epsilon of closure grasps (hulls of column subsets,
+        certified: the module docstring; the costly part); False leaves ``epsilon`` NaN.
     pad : "finger", "point" or (width, length)
         The pad region (:func:`meshgrasp.gripper.jaws.pad_grid`): the finger's whole inner face,
         or ``"point"``: the single closing line through the grasp centre, the contact
@@ -463,9 +483,11 @@ def _evaluate(obj: GraspObject, gripper: ParallelJawGripper, poses: np.ndarray, 
     eps = np.full(n, np.nan)
     if epsilon and m:
         eps[rows] = 0.0
-        for k in np.flatnonzero(closure):
-            W = wrenches(np.array([k]), mu)[0]
-            eps[rows[k]] = epsilon_quality(np.unique(W, axis=1))
+        held = np.flatnonzero(closure)
+        if held.size:
+            # growing column subsets, certified on every column: the full hull's epsilon
+            _, eps[rows[held]] = closure_and_epsilon(wrenches(held, mu),
+                                                     method=_EPSILON_METHOD)
     min_friction = np.full(n, np.nan)
     min_friction[rows] = min_mu
     return PoseEvaluation(poses=poses, collides=jaws.collides, contact=jaws.contact,
