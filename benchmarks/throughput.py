@@ -20,9 +20,13 @@
   old collision stage) and after; then ``--workers 2`` (process pool, after), byte-identical to the
   one-worker run. Grasps per wall second.
 * ``epsilon``: ``evaluate_poses`` with epsilon, poses per CPU second, on the mug (half
-  sampler grasps, half ACRONYM-style candidates) and on ACRONYM's mug grasps
-  (``--acronym DIR`` holding its ``grasps/`` and ``meshes/``). The patch statics are
-  unchanged: reported against the goal (1,000 poses per CPU second), no ratio.
+  sampler grasps, half ACRONYM-style candidates), a box with pads aligned with its faces
+  (flat patches) and on ACRONYM's mug grasps (``--acronym DIR`` holding its ``grasps/``
+  and ``meshes/``). Before: epsilon from every facet of each closure pose's hull
+  (``method="hull"``); after: from hulls of growing column subsets, certified on every
+  column (``method="subsets"``, :mod:`meshgrasp.statics.quality`), alternated with
+  the run without epsilon; the largest relative difference of the two epsilons and
+  whether the verdicts agree. Against the goal of 1,000 poses per CPU second.
 * ``patches``: the four extreme points a patch is summarised by, against every pad point
   of the patch (hard contacts at each, the same cone edges): epsilon of both column sets
   per closure pose, relative difference, split by flat patches (one shared normal per
@@ -61,6 +65,7 @@ sys.path.insert(0, str(ROOT))
 
 from meshgrasp import dataset  # noqa: E402
 from meshgrasp._files import hdf5_image  # noqa: E402
+from meshgrasp.evaluate import poses as poses_module  # noqa: E402
 from meshgrasp.evaluate.poses import evaluate_poses  # noqa: E402
 from meshgrasp.formats import graspfile  # noqa: E402
 from meshgrasp.gripper import jaws as jaws_module  # noqa: E402
@@ -272,18 +277,47 @@ def epsilon_cases(quick: bool, acronym: pathlib.Path | None) -> list:
     return cases
 
 
-def epsilon_stage(cases) -> list[dict]:
+@contextlib.contextmanager
+def epsilon_method(method: str):
+    """evaluate_poses' epsilon read with ``method``: "hull" (every facet, before) or
+    "subsets" (certified column subsets, after)."""
+    saved = poses_module._EPSILON_METHOD
+    poses_module._EPSILON_METHOD = method
+    try:
+        yield
+    finally:
+        poses_module._EPSILON_METHOD = saved
+
+
+def epsilon_stage(cases, repeats: int = 2) -> list[dict]:
+    """Poses per CPU second without epsilon, with it before (every facet) and after
+    (certified subsets), the three alternated ``repeats`` times (best of each), and the
+    largest relative difference of the two epsilons."""
     rows = []
     for name, obj, gripper, poses in cases:
         evaluate_poses(obj, gripper, poses[:16], epsilon=False)  # warm: embree, fcl
-        res, _, cpu0 = timed(evaluate_poses, obj, gripper, poses, epsilon=False)
-        res_eps, _, cpu1 = timed(evaluate_poses, obj, gripper, poses)
-        rows.append({"case": name, "poses": len(poses),
-                     "closure": int(res.force_closure.sum()),
-                     "no_epsilon": len(poses) / cpu0, "epsilon": len(poses) / cpu1,
-                     "per_hull_ms": 1e3 * max(cpu1 - cpu0, 0.0)
-                     / max(int(res.force_closure.sum()), 1),
-                     "result": res_eps})
+        cpu = {"none": [], "hull": [], "subsets": []}
+        out = {}
+        for _ in range(repeats):
+            out["none"], _, c = timed(evaluate_poses, obj, gripper, poses, epsilon=False)
+            cpu["none"].append(c)
+            for method in ("hull", "subsets"):
+                with epsilon_method(method):
+                    out[method], _, c = timed(evaluate_poses, obj, gripper, poses)
+                cpu[method].append(c)
+        best = {k: min(v) for k, v in cpu.items()}
+        closure = int(out["none"].force_closure.sum())
+        held = out["hull"].force_closure
+        e0, e1 = out["hull"].epsilon[held], out["subsets"].epsilon[held]
+        rows.append({"case": name, "poses": len(poses), "closure": closure,
+                     "no_epsilon": len(poses) / best["none"],
+                     "before": len(poses) / best["hull"],
+                     "epsilon": len(poses) / best["subsets"],
+                     "hull_ms": {k: 1e3 * max(best[k] - best["none"], 0.0) / max(closure, 1)
+                                 for k in ("hull", "subsets")},
+                     "same_closure": bool(np.array_equal(held, out["subsets"].force_closure)),
+                     "max_rel": float(np.max(np.abs(e1 - e0) / e0)) if held.any() else 0.0,
+                     "result": out["subsets"]})
     return rows
 
 
@@ -394,13 +428,24 @@ def report(col, ld, wr, st, run, eps, patches, args) -> list[str]:
               f"Start-up of one worker process: {st['wall']:.2f} s wall ({st['imports']:.2f} s "
               f"imports, {st['warm_up']:.2f} s warm-up, {st['cpu']:.2f} s CPU): paid once "
               "per worker and run, shown in the run's summary.", "",
-              "## Pose evaluation with epsilon (unchanged: measured against the goal of "
-              "1,000 poses per CPU second)", "",
-              "| poses | n | closure | poses/CPU-s, no epsilon | poses/CPU-s, epsilon | "
-              "ms per closure hull |", "|---|---|---|---|---|---|"]
+              *pose_lines(eps, patches)]
+    return lines
+
+
+def pose_lines(eps, patches) -> list[str]:
+    """The report's pose sections: epsilon before and after, the patch summary."""
+    lines = ["## Pose evaluation with epsilon (goal: 1,000 poses per CPU second)", "",
+             "Before: epsilon from every facet of each closure pose's hull; after: from "
+             "hulls of growing column subsets, certified on every column (the same number).",
+             "", "| poses | n | closure | poses/CPU-s, no epsilon | poses/CPU-s, epsilon "
+             "before | after | ratio | ms per closure pose, before / after | max rel. diff. "
+             "| same closure |", "|---|---|---|---|---|---|---|---|---|---|"]
     for r in eps:
+        ms = r["hull_ms"]
         lines.append(f"| {r['case']} | {r['poses']} | {r['closure']} | {r['no_epsilon']:.0f} "
-                     f"| {r['epsilon']:.0f} | {r['per_hull_ms']:.1f} |")
+                     f"| {r['before']:.0f} | {r['epsilon']:.0f} | "
+                     f"{_ratio(1 / r['before'], 1 / r['epsilon'])} | {ms['hull']:.1f} / "
+                     f"{ms['subsets']:.1f} | {r['max_rel']:.1g} | {r['same_closure']} |")
     lines += ["", "## Patch summary: extreme points against every pad point of the patch", "",
               "Relative difference (epsilon of all pad points - epsilon of the extremes) / "
               "epsilon of all pad points, per closure pose with two line or area patches.", "",
