@@ -14,11 +14,17 @@
   folder holding another version's ``meshgrasp`` package, e.g. ``git archive COMMIT
   meshgrasp | tar -x -C DIR``) measures that version too, the two alternated, as before
   and after: the same digest is the same meshes, byte for byte.
-* ``start-up``: one worker process started, imported and warmed up (what a run pays once
-  per worker, shown in its summary as "start-up").
+* ``start-up``: a two-worker pool's start in a fresh process, the start methods
+  alternated: seconds until its first task starts and until the last of 4 (one task per
+  worker, so two replacements start too). Before: spawned workers (``--baseline``'s
+  package when given), each importing trimesh & co. itself; after: workers forked from a
+  forkserver that imported them once (``dataset.executors``).
 * ``run``: ``generate`` over the objects, in this process (serial executor): before (the
-  old collision stage) and after; then ``--workers 2`` (process pool, after), byte-identical to the
-  one-worker run. Grasps per wall second.
+  old collision stage) and after. Then the issue's command, ``meshgrasp generate ...
+  --workers 2``, in fresh processes, before (``--baseline``'s package, else this checkout
+  with spawned workers) and after alternated ``--pool-repeats`` times: grasps per wall
+  second of the whole command (interpreter start to exit) and of the summary's run (its
+  wall time, with and without its start-up), the files byte-identical to the serial run's.
 * ``epsilon``: ``evaluate_poses`` with epsilon, poses per CPU second, on the mug (half
   sampler grasps, half ACRONYM-style candidates), a box with pads aligned with its faces
   (flat patches) and on ACRONYM's mug grasps (``--acronym DIR`` holding its ``grasps/``
@@ -159,18 +165,41 @@ def write_stage(files, scale, count, gripper, repeats: int) -> dict:
             "bytes": len(data), "grasps": len(grasps)}
 
 
-def startup_stage() -> dict:
-    code = ("import time; t = time.perf_counter(); "
-            "from meshgrasp.dataset._worker import _warm_up; "
-            "import trimesh, meshgrasp.formats.graspfile, meshgrasp.mesh.objects; "
-            "i = time.perf_counter(); _warm_up(); w = time.perf_counter(); "
-            "print(i - t, w - i, time.process_time())")
-    t0 = time.perf_counter()
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                         check=True, cwd=ROOT, env={**os.environ, "PYTHONPATH": str(ROOT)})
-    wall = time.perf_counter() - t0
-    imports, warm, cpu = map(float, out.stdout.split())
-    return {"wall": wall, "imports": imports, "warm_up": warm, "cpu": cpu}
+_STARTUP_CODE = """
+import operator, sys, time
+t0 = time.time()
+sys.path.insert(0, sys.argv[1])
+from meshgrasp.dataset import _worker, executors
+if hasattr(executors, "START_METHOD"):
+    executors.START_METHOD = sys.argv[2]
+extra = {"preload": _worker.WORKER_MODULES} if hasattr(_worker, "WORKER_MODULES") else {}
+starts = []
+executors.run_tasks([time.time] * 4, operator.call,
+                    on_result=lambda task, started: starts.append(started),
+                    workers=2, warmup=_worker._warm_up, max_tasks_per_child=1, **extra)
+print(min(starts) - t0, max(starts) - t0)
+"""
+
+
+def startup_stage(baseline: pathlib.Path | None, repeats: int = 3) -> dict:
+    """Seconds from a fresh process's start until a two-worker pool's first task starts,
+    and until the last of 4 (one task per worker: two replacements), median of
+    ``repeats``, alternated: before spawned (``baseline``'s package when given), after
+    forked from the preloading forkserver."""
+    env = {**os.environ, "OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1",
+           "MKL_NUM_THREADS": "1"}
+    roots = {"before": (baseline.resolve() if baseline else ROOT, "spawn"),
+             "after": (ROOT, "forkserver")}
+    seen: dict[str, list] = {name: [] for name in roots}
+    for _ in range(repeats):
+        for name, (root, method) in roots.items():
+            out = subprocess.run([sys.executable, "-c", _STARTUP_CODE, str(root), method],
+                                 capture_output=True, text=True, check=True,
+                                 cwd=tempfile.gettempdir(), env=env)
+            seen[name].append(tuple(map(float, out.stdout.split())))
+    return {name: {"first": float(np.median([r[0] for r in rows])),
+                   "last": float(np.median([r[1] for r in rows]))}
+            for name, rows in seen.items()}
 
 
 _LOAD_CODE = """
@@ -212,25 +241,72 @@ def load_stage(files, scale, baseline: pathlib.Path | None, repeats: int = 2) ->
             "same": len(set().union(*digests.values())) == 1 if baseline else None}
 
 
-def run_stage(files, scale, count) -> dict:
+def _tree(out: pathlib.Path) -> tuple:
+    return tuple((p.name, p.read_bytes()) for p in sorted((out / "grasps").glob("*")))
+
+
+def run_stage(files, scale, count, baseline: pathlib.Path | None, repeats: int) -> dict:
+    """The serial runs in this process (old and new collision stage), then the issue's
+    command with ``--workers 2`` in fresh processes, before and after alternated."""
     with tempfile.TemporaryDirectory() as tmp:
         folder = pathlib.Path(tmp) / "objects"
         folder.mkdir()
         for p in files:
             (folder / p.name).symlink_to(p.resolve())
         common = dict(grasps_per_object=count, seed=0, scale=scale, progress=False)
-        summaries, trees = {}, {}
-        for name, context, extra in (
-                ("before", before, dict(executor="serial")),
-                ("after", contextlib.nullcontext, dict(executor="serial")),
-                ("after, --workers 2", contextlib.nullcontext,
-                 dict(executor="process", workers=2))):
-            out = pathlib.Path(tmp) / name.replace(" ", "").replace(",", "-")
+        summaries, trees = {}, set()
+        for name, context in (("before", before), ("after", contextlib.nullcontext)):
+            out = pathlib.Path(tmp) / name
             with context():
-                summaries[name] = dataset.generate(folder, out, **common, **extra)
-            trees[name] = {p.name: p.read_bytes() for p in sorted((out / "grasps").glob("*"))}
-        same = len({tuple(sorted(t.items())) for t in trees.values()}) == 1
-    return {"summaries": summaries, "same": same}
+                summaries[name] = dataset.generate(folder, out, **common, executor="serial")
+            trees.add(_tree(out))
+        pool = pool_runs(folder, pathlib.Path(tmp), scale, count, baseline, repeats, trees)
+    return {"summaries": summaries, "same": len(trees) == 1, "pool": pool}
+
+
+_SPAWN_CLI = ("import sys; from meshgrasp.dataset import executors; "
+              "executors.START_METHOD = 'spawn'; from meshgrasp.cli import main; "
+              "sys.exit(main(sys.argv[1:]))")
+
+
+def _summary_numbers(text: str) -> dict:
+    """The summary table's wall time, start-up and grasps written."""
+    import re
+
+    wall = re.search(r"wall time +([\d.]+) s(?: \(start-up ([\d.]+) s\))?", text)
+    grasps = re.search(r"grasps written +(\d+)", text)
+    if wall is None or grasps is None:
+        raise RuntimeError(f"no summary in the command's output: {text[-500:]}")
+    return {"wall": float(wall[1]), "startup": float(wall[2] or 0.0),
+            "grasps": int(grasps[1])}
+
+
+def pool_runs(folder, tmp, scale, count, baseline, repeats: int, trees: set) -> dict:
+    """``meshgrasp generate FOLDER --workers 2`` in fresh processes, before and after
+    alternated ``repeats`` times: per run the command's own wall seconds and the summary's
+    numbers; every run's files added to ``trees``."""
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
+    args = ["generate", str(folder), "--scale", str(scale), "--count", str(count),
+            "--workers", "2", "--no-progress"]
+    if baseline is not None:
+        before_cmd = [sys.executable, "-m", "meshgrasp"]
+        before_env = {**env, "PYTHONPATH": str(baseline.resolve())}
+    else:
+        before_cmd, before_env = [sys.executable, "-c", _SPAWN_CLI], env
+    runs: dict[str, list] = {"before": [], "after": []}
+    for i in range(repeats):
+        for name, cmd, run_env in (("before", before_cmd, before_env),
+                                   ("after", [sys.executable, "-m", "meshgrasp"], env)):
+            out = tmp / f"pool-{name}-{i}"
+            t0 = time.perf_counter()
+            done = subprocess.run([*cmd, *args, "--out", str(out)], capture_output=True,
+                                  text=True, check=True, cwd=tempfile.gettempdir(),
+                                  env=run_env)
+            numbers = _summary_numbers(done.stdout + done.stderr)
+            runs[name].append({**numbers, "command": time.perf_counter() - t0,
+                               "load": os.getloadavg()[0]})
+            trees.add(_tree(out))
+    return runs
 
 
 def pose_mix(obj, gripper, n: int, seed: int) -> np.ndarray:
@@ -395,6 +471,31 @@ def _load_row(ld: dict) -> str:
             f"{_ratio(before, after)} | {ld['same']} (meshes, bytes) |")
 
 
+def _pool_rows(pool: dict, same: bool) -> list[str]:
+    """The ``--workers 2`` rows: medians over the runs, the range in brackets."""
+    def stat(name: str, fn) -> tuple[float, str]:
+        values = [fn(r) for r in pool[name]]
+        return float(np.median(values)), f"{min(values):,.0f}-{max(values):,.0f}"
+
+    rows = []
+    for label, fn in (
+            ("whole command (interpreter start to exit)", lambda r: r["grasps"] / r["command"]),
+            ("summary's wall time", lambda r: r["grasps"] / r["wall"]),
+            ("summary's wall time less its start-up",
+             lambda r: r["grasps"] / max(r["wall"] - r["startup"], 1e-9))):
+        (b, b_range), (a, a_range) = stat("before", fn), stat("after", fn)
+        rows.append(f"| run, --workers 2, {label}: grasps per wall second | {b:,.0f} "
+                    f"({b_range}) | {a:,.0f} ({a_range}) | {_ratio(1 / b, 1 / a)} | "
+                    f"{same} |")
+    b, a = (float(np.median([r["startup"] for r in pool[n]])) for n in ("before", "after"))
+    rows.append(f"| run, --workers 2: the summary's start-up, s (median) | {b:.1f} | "
+                f"{a:.1f} | {_ratio(b, a)} | |")
+    loads = [r["load"] for runs in pool.values() for r in runs]
+    rows.append(f"| run, --workers 2: load average during the runs | "
+                f"{min(loads):.1f}-{max(loads):.1f} | | | |")
+    return rows
+
+
 def report(col, ld, wr, st, run, eps, patches, args) -> list[str]:
     lines = ["# Throughput, stage by stage (benchmarks/throughput.py)", "",
              f"{platform.machine()}, {os.cpu_count()} cores shared with other work (the "
@@ -413,7 +514,7 @@ def report(col, ld, wr, st, run, eps, patches, args) -> list[str]:
              f"| write: ms per file ({wr['grasps']} grasps, {wr['bytes'] / 1e3:.0f} kB) | "
              f"{1e3 * wr['total']:.1f} | {1e3 * wr['total']:.1f} (unchanged) | 1.0x | |"]
     s = run["summaries"]
-    b, a, w2 = s["before"], s["after"], s["after, --workers 2"]
+    b, a = s["before"], s["after"]
     lines += [f"| write, of which the HDF5 image | {1e3 * wr['image']:.1f} | | | |",
               f"| write, of which the bytes (flushed / not flushed) | {1e3 * wr['write']:.1f} / "
               f"{1e3 * wr['unflushed']:.1f} | | | |",
@@ -422,12 +523,13 @@ def report(col, ld, wr, st, run, eps, patches, args) -> list[str]:
               f"{_ratio(1 / max(b.grasps_per_second, 1e-9), 1 / max(a.grasps_per_second, 1e-9))}"
               " | "
               f"{run['same']} (files, bytes) |",
-              f"| run, --workers 2 (after): grasps per wall second | | "
-              f"{w2.grasps_per_second:.0f} (wall {w2.seconds:.1f} s, start-up "
-              f"{w2.startup_seconds or 0:.1f} s) | | {run['same']} |", "",
-              f"Start-up of one worker process: {st['wall']:.2f} s wall ({st['imports']:.2f} s "
-              f"imports, {st['warm_up']:.2f} s warm-up, {st['cpu']:.2f} s CPU): paid once "
-              "per worker and run, shown in the run's summary.", "",
+              *_pool_rows(run["pool"], run["same"]),
+              f"| start-up: first task of a 2-worker pool, s from process start | "
+              f"{st['before']['first']:.2f} | {st['after']['first']:.2f} | "
+              f"{_ratio(st['before']['first'], st['after']['first'])} | |",
+              f"| start-up: 4th task (two replacement workers), s | "
+              f"{st['before']['last']:.2f} | {st['after']['last']:.2f} | "
+              f"{_ratio(st['before']['last'], st['after']['last'])} | |", "",
               *pose_lines(eps, patches)]
     return lines
 
@@ -473,7 +575,10 @@ def main() -> int:
                         help="closure poses per case compared against all pad points")
     parser.add_argument("--baseline", type=pathlib.Path, default=None,
                         help="folder holding another version's meshgrasp package: its "
-                             "load stage is measured too, as before")
+                             "load stage, pool start-up and --workers 2 run are measured "
+                             "too, as before")
+    parser.add_argument("--pool-repeats", type=int, default=3,
+                        help="--workers 2 runs of each version, alternated")
     parser.add_argument("--quick", action="store_true")
     parser.add_argument("--markdown", type=pathlib.Path, default=None)
     args = parser.parse_args()
@@ -487,11 +592,12 @@ def main() -> int:
     print(f"load: {ld}", flush=True)
     wr = write_stage(files, args.scale, args.count, gripper, 5 if args.quick else 20)
     print(f"write: {wr}", flush=True)
-    st = startup_stage()
+    st = startup_stage(args.baseline)
     print(f"start-up: {st}", flush=True)
-    run = run_stage(files, args.scale, args.count)
+    run = run_stage(files, args.scale, args.count, args.baseline, args.pool_repeats)
     print({k: (v.grasps_per_second, v.seconds, v.startup_seconds)
-           for k, v in run["summaries"].items()}, "same", run["same"], flush=True)
+           for k, v in run["summaries"].items()}, run["pool"], "same", run["same"],
+          flush=True)
     cases = epsilon_cases(args.quick, args.acronym)
     eps = epsilon_stage(cases)
     for r in eps:
