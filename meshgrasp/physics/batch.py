@@ -1,7 +1,8 @@
 """Many grasp trials per call: the batched path of :func:`~meshgrasp.physics.simulate_grasps`.
 
 One compiled scene per object serves all its grasps; a grasp is only a state (the hand's
-free-joint and mocap pose, the object at the origin, the fingers open). The trials of a
+free-joint and mocap pose, the object at the origin, the fingers at their start:
+:meth:`meshgrasp.physics.simulate._Trial.closing`). The trials of a
 batch are rolled out together by ``mujoco.rollout`` (MuJoCo's C loop: no Python work per
 time step), in *chunks* of simulated time; after each chunk the object's pose relative to
 the hand is read from the returned states, and a trial whose outcome is settled (the
@@ -88,6 +89,8 @@ class _Layout:
         qpos = int(mj.mj_stateSize(m, int(st.mjSTATE_TIME)))  # time, then qpos
         self.hand = qpos + s.hand_qpos
         self.object = qpos + s.object_qpos
+        self.fingers = qpos + np.asarray(s.finger_qpos)
+        self.qvel = qpos + m.nq
         self.control_spec = int(st.mjSTATE_CTRL | st.mjSTATE_XFRC_APPLIED
                                 | st.mjSTATE_MOCAP_POS | st.mjSTATE_MOCAP_QUAT)
         self.ncontrol = int(mj.mj_stateSize(m, self.control_spec))
@@ -161,8 +164,10 @@ class _Roller:
         return np.concatenate([initial[:, None], out], axis=1)
 
 
-def _place_states(trial: _Trial, layout: _Layout, hands: np.ndarray) -> np.ndarray:
-    """Initial states (b, nstate) of the grasps at world-from-hand poses ``hands``: those
+def _place_states(trial: _Trial, layout: _Layout, hands: np.ndarray,
+                  travel: np.ndarray | None = None) -> np.ndarray:
+    """Initial states (b, nstate) of the grasps at world-from-hand poses ``hands``, each
+    finger ``travel`` (b,) metres closed (default fully open): those
     :meth:`meshgrasp.physics.simulate._Trial._place` gives, written into the reset state
     for the whole batch at once (placing sets only positions in the state, and
     ``mj_forward`` changes none of the state's fields)."""
@@ -176,6 +181,8 @@ def _place_states(trial: _Trial, layout: _Layout, hands: np.ndarray) -> np.ndarr
     out[:, o + 3:o + 7] = (1.0, 0.0, 0.0, 0.0)
     out[:, h:h + 3] = hands[:, :3, 3]
     out[:, h + 3:h + 7] = quat_wxyz(hands[:, :3, :3])
+    if travel is not None:
+        out[:, layout.fingers] = np.asarray(travel, dtype=np.float64)[:, None]
     return out
 
 
@@ -230,23 +237,36 @@ def _run_one_batch(trial: _Trial, layout: _Layout, roller: _Roller,
     """The outcomes of the grasps at world-from-hand poses ``hands`` (b, 4, 4)."""
     out = _Batch(len(hands))
     check, dt, pr = trial.check, trial.dt, trial.protocol
-    # Closing: the loop steps ``check`` at a time until ``close_steps`` are covered.
-    n_close = -(-trial.close_steps // check) * check
-    closing = roller(_place_states(trial, layout, hands), _still(layout, hands, n_close))
-    closed = closing[:, -1]
+    # Closing: each grasp from its own start (``trial.closing``), ``check`` steps at a
+    # time as the loop steps them, until it is at rest or has closed for its limit; a
+    # trial's history is the same whatever other grasps share its batch.
+    begin, limit = (np.array(v) for v in zip(*(trial.closing(hand) for hand in hands),
+                                             strict=True))
+    closed = _place_states(trial, layout, hands, begin)
+    before = np.empty_like(closed)  # the state before the last closing step
+    n_close = np.zeros(len(hands), dtype=np.int64)
+    active = np.arange(len(hands))
+    while len(active):  # ``check`` steps at a time (all at once from fully open)
+        n = int(limit[0]) if trial.start == "open" else check
+        traj = roller(closed[active], _still(layout, hands[active], n))
+        n_close[active] += n
+        closed[active], before[active] = traj[:, -1], traj[:, -2]
+        done = (n_close[active] >= limit[active]) | trial.at_rest(
+            traj[:, -1, layout.qvel:layout.qvel + trial.model.nv])
+        active = active[~done]
     elapsed = n_close * dt
-    ref_p, ref_r = _relative(layout, closing[:, -2])  # the loop reads the pre-step pose
+    ref_p, ref_r = _relative(layout, before)  # the loop reads the pre-step pose
     live = []
     for i in range(len(hands)):
-        out.contacts[i] = _contacts_at(trial, layout, closing[i, -2])
+        out.contacts[i] = _contacts_at(trial, layout, before[i])
         if (out.contacts[i] == 0).any():  # a finger closed on nothing
-            out.loss[i] = elapsed
+            out.loss[i] = elapsed[i]
         else:
             live.append(i)
     worst_d = np.zeros(len(hands))
     worst_r = np.zeros(len(hands))
     active = np.array(live, dtype=np.int64)
-    last_state = {}  # grasp -> the state its final contacts are counted at
+    last_state: dict[Any, np.ndarray] = {}  # grasp -> where its final contacts are counted
     chunk = max(check, int(round(CHUNK / dt)) // check * check)
     for seg in pr.segments:
         if not len(active):
@@ -270,7 +290,7 @@ def _run_one_batch(trial: _Trial, layout: _Layout, roller: _Roller,
                     k = int(np.argmax(bad[j]))
                     worst_d[g] = max(worst_d[g], drift[j, k])
                     worst_r[g] = max(worst_r[g], angle[j, k])
-                    out.loss[g] = elapsed + ks[k] * dt
+                    out.loss[g] = elapsed[g] + ks[k] * dt
                     last_state[g] = traj[j, ks[k] - start - 1]
                 else:
                     keep.append(j)
@@ -281,13 +301,13 @@ def _run_one_batch(trial: _Trial, layout: _Layout, roller: _Roller,
             keep_idx = np.array(keep, dtype=np.int64)
             active, state = active[keep_idx], traj[keep_idx, -1]
             start = stop
-        elapsed += len(seg) * dt
-    for g in live:
-        out.contacts[g] = _contacts_at(trial, layout, last_state[g])
-        out.drift[g], out.rotation[g] = worst_d[g], worst_r[g]
-        out.held[g] = bool(np.isnan(out.loss[g]) and (out.contacts[g] > 0).all())
-        if not out.held[g] and np.isnan(out.loss[g]):
-            out.loss[g] = elapsed
+        elapsed = elapsed + len(seg) * dt
+    for i in live:
+        out.contacts[i] = _contacts_at(trial, layout, last_state[i])
+        out.drift[i], out.rotation[i] = worst_d[i], worst_r[i]
+        out.held[i] = bool(np.isnan(out.loss[i]) and (out.contacts[i] > 0).all())
+        if not out.held[i] and np.isnan(out.loss[i]):
+            out.loss[i] = elapsed[i]
     return out
 
 

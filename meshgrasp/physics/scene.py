@@ -115,6 +115,11 @@ class SimOptions:
     multiccd : bool
         Several contact points per convex pair (a flat pad on a flat face gets a patch,
         which resists rotation about the contact normal); otherwise one point.
+    start : {"contact", "open"}
+        Where the fingers start closing: ``"contact"`` (default) 2 mm before the first
+        finger touches the object (the pose's closure on the convex parts), closing
+        until the grasp has settled; ``"open"`` fully open, closing for the whole stroke
+        (the trials before issue 23: the same labels on >= 98 % of grasps, at more steps).
     """
 
     timestep: float = 0.004
@@ -124,8 +129,11 @@ class SimOptions:
     impratio: float = 10.0
     torsional_friction: float = 0.002
     multiccd: bool = True
+    start: str = "contact"
 
     def __post_init__(self) -> None:
+        if self.start not in ("contact", "open"):
+            raise ValueError(f"start must be 'contact' or 'open', got {self.start!r}")
         check_positive("timestep", self.timestep, unit="seconds")
         check_positive("impratio", self.impratio)
         check_positive("torsional_friction", self.torsional_friction, allow_zero=True,

@@ -1,8 +1,9 @@
 """Physics check of parallel-jaw grasps in MuJoCo: does the closing gripper hold the object?
 
-:func:`simulate_grasps` runs one trial per grasp: the gripper is placed at the grasp pose,
-fully open, around the floating object; its coupled fingers close with a force limit; then a
-protocol (:mod:`meshgrasp.physics.protocols`: ``shake``, ``tug``, ``six-directions``)
+:func:`simulate_grasps` runs one trial per grasp: the gripper is placed at the grasp pose
+around the floating object, its fingers 2 mm outside the width at which the first of them
+touches (``SimOptions.start``; fully open with ``"open"``); its coupled fingers close with a
+force limit until the grasp is at rest; then a protocol (:mod:`meshgrasp.physics.protocols`: ``shake``, ``tug``, ``six-directions``)
 moves the hand and loads the object. The result says per grasp whether the object stayed
 in the hand, how far it drifted and turned relative to the hand, when it was lost, and how
 many contacts each finger had at the end. The scene is :mod:`meshgrasp.physics.scene`.
@@ -70,6 +71,24 @@ POSE_NOISE = (0.0005, np.radians(0.5))
 CLOSE_SETTLE = 0.1
 #: Seconds between the checks for a lost object (and frames of a recorded trial).
 CHECK_INTERVAL = 0.02
+#: Gap (m) left before the first finger touches when a trial starts at the contact width
+#: (``SimOptions.start="contact"``): the finger reaches its closing speed within about a
+#: millisecond (the drive's time constant, armature / damping), so it touches at the speed
+#: it has when closing from fully open.
+START_CLEARANCE = 0.002
+#: Distance (m) at which a finger counts as touching while its travel is computed.
+TOUCH_TOLERANCE = 1e-4
+#: Most conservative-advancement steps per finger and part (the travel then reached is
+#: a lower bound).
+TOUCH_ITERATIONS = 30
+#: A closing grasp is at rest (closed: ``SimOptions.start="contact"``) when the fingers
+#: and the object's centre of mass move slower than this (m/s: at most 1.5 mm in the
+#: 0.3 s of settling the whole stroke's closing would still add, against the protocols'
+#: 2 cm drift threshold) ...
+REST_SPEED = 5e-3
+#: ... and the object turns slower than this (rad/s: under 1 deg in those 0.3 s, against
+#: the 15 deg threshold).
+REST_SPIN = 5e-2
 #: A closed mesh filling at least this fraction of its convex hull is convex (round-off
 #: of the two volumes); any other mesh is simulated as its convex parts.
 CONVEX_FILL = 1.0 - 1e-6
@@ -176,7 +195,7 @@ class _Trial:
     """Runs trials on one compiled scene (one MjData reused)."""
 
     def __init__(self, scene: Scene, protocol: Protocol, tcp_offset: float,
-                 close_time: float) -> None:
+                 stroke: float, start: str = "contact") -> None:
         mujoco = import_mujoco()
         self.mj = mujoco
         self.scene = scene
@@ -185,8 +204,25 @@ class _Trial:
         self.protocol = protocol
         self.tcp = np.array([0.0, 0.0, tcp_offset])
         self.dt = float(self.model.opt.timestep)
-        self.close_steps = max(1, int(round(close_time / self.dt)))
+        self.stroke = float(stroke)
+        self.start = start
         self.check = max(1, int(round(CHECK_INTERVAL / self.dt)))
+        #: Steps of closing from fully open (``start="open"``): the whole stroke, settled.
+        self.close_steps = self._round_up(stroke / CLOSING_SPEED + CLOSE_SETTLE)
+        # The geoms that move with each finger (its body and the bodies below it).
+        m = self.model
+        self._finger_geoms = []
+        for adr in scene.finger_qpos:
+            joint = int(np.flatnonzero(m.jnt_qposadr == adr)[0])
+            below = {int(m.jnt_bodyid[joint])}
+            for b in range(m.nbody):  # parents come before their children
+                if int(m.body_parentid[b]) in below:
+                    below.add(b)
+            self._finger_geoms.append(np.flatnonzero(np.isin(m.geom_bodyid, list(below))))
+        self._finger_joints = [int(np.flatnonzero(m.jnt_qposadr == adr)[0])
+                               for adr in scene.finger_qpos]
+        self._finger_dofs = np.array([int(m.jnt_dofadr[j]) for j in self._finger_joints])
+        self._object_dof = int(m.jnt_dofadr[m.body_jntadr[scene.object_body]])
         self.weight = scene.mass * 9.81
         # Per geom id: 0 object, 1 left finger, 2 right finger, 3 anything else.
         self._geom_role = np.full(self.model.ngeom, 3, dtype=np.int64)
@@ -194,17 +230,100 @@ class _Trial:
         self._geom_role[scene.finger_geoms] = (1, 2)
 
     # -------------------------------------------------------------- state helpers
-    def _place(self, hand: np.ndarray) -> None:
+    def _round_up(self, seconds: float) -> int:
+        """Steps covering ``seconds``, rounded up to a whole number of checks."""
+        steps = max(1, int(round(seconds / self.dt)))
+        return -(-steps // self.check) * self.check
+
+    def _place(self, hand: np.ndarray, travel: float = 0.0) -> None:
+        """The reset state at world-from-hand ``hand``, each finger ``travel`` metres
+        closed from fully open."""
         m, d, s = self.model, self.data, self.scene
         self.mj.mj_resetData(m, d)
         d.qpos[s.object_qpos:s.object_qpos + 7] = (*s.center_of_mass, 1, 0, 0, 0)
         q = quat_wxyz(hand[:3, :3])
         d.qpos[s.hand_qpos:s.hand_qpos + 3] = hand[:3, 3]
         d.qpos[s.hand_qpos + 3:s.hand_qpos + 7] = q
+        d.qpos[s.finger_qpos] = travel
         d.mocap_pos[0] = hand[:3, 3]
         d.mocap_quat[0] = q
         d.ctrl[:] = self.model.actuator_ctrlrange[:, 1]  # fully closed: push to the limit
         self.mj.mj_forward(m, d)
+
+    def touch_travel(self, hand: np.ndarray) -> float:
+        """How far (m) the fingers close from fully open before the first of them
+        touches the object at rest, the gripper at world-from-hand ``hand``: the pose's
+        closure on the convex parts the trial collides with (``stroke`` when neither
+        touches anything); 0 when a finger overlaps the object fully open.
+
+        Conservative advancement of each finger geom against each convex part along its
+        closing axis ``u``: with ``d`` the distance between the two and ``n`` the unit
+        vector between their nearest points, the finger cannot touch that part before it
+        has moved ``d / (u . n)`` (the part lies beyond the plane through its nearest
+        point normal to ``n``), so it moves by that until within ``TOUCH_TOLERANCE``;
+        ``u . n <= 0``: the part is not in the finger's way. Pairs farther apart than the
+        best travel so far are skipped (the distance bounds the travel from below).
+        Always a lower bound of the true travel (after ``TOUCH_ITERATIONS`` steps of one
+        pair, the travel reached).
+        """
+        mj, m, d, s = self.mj, self.model, self.data, self.scene
+        self._place(hand)
+        fromto = np.empty(6)
+        pairs = []
+        for adr, joint, geoms in zip(s.finger_qpos, self._finger_joints, self._finger_geoms,
+                                     strict=True):
+            u = d.xaxis[joint].copy()  # world closing direction (positive travel closes)
+            pairs += [(mj.mj_geomDistance(m, d, int(g), int(p), self.stroke, None),
+                       int(adr), u, int(g), int(p)) for g in geoms for p in s.object_geoms]
+        best = self.stroke
+        for dist, adr, u, g, p in sorted(pairs, key=lambda row: row[0]):
+            if dist >= best:
+                break
+            at = 0.0
+            for _ in range(TOUCH_ITERATIONS):
+                d.qpos[adr] = at
+                mj.mj_kinematics(m, d)
+                dist = mj.mj_geomDistance(m, d, g, p, self.stroke, fromto)
+                if dist <= TOUCH_TOLERANCE:
+                    break
+                approach = float(u @ (fromto[3:] - fromto[:3])) / dist
+                if approach <= 1e-9:  # not in the finger's way
+                    at = best
+                    break
+                at = min(at + dist / approach, best)
+                if at >= best:
+                    break
+            best = min(best, at)
+            d.qpos[adr] = 0.0
+        return max(best, 0.0)
+
+    def closing(self, hand: np.ndarray) -> tuple[float, int]:
+        """Where the fingers start (travel from fully open, m) and the most steps they
+        close for, for the grasp at world-from-hand ``hand``.
+
+        ``start="contact"`` (the default): :data:`START_CLEARANCE` before the first
+        finger touches (:meth:`touch_travel`); ``start="open"``: fully open. Either way
+        at most what is left of the stroke at the closing speed plus
+        :data:`CLOSE_SETTLE` (whole checks); with ``"contact"`` closing ends earlier,
+        at the first check where the grasp is at rest (:meth:`at_rest`).
+        """
+        if self.start == "open":
+            return 0.0, self.close_steps
+        begin = max(0.0, self.touch_travel(hand) - START_CLEARANCE)
+        return begin, self._round_up((self.stroke - begin) / CLOSING_SPEED + CLOSE_SETTLE)
+
+    def at_rest(self, qvel: np.ndarray) -> np.ndarray:
+        """Whether grasps with joint velocities ``qvel`` (..., nv) are at rest: both
+        fingers slower than :data:`REST_SPEED` and the object's centre of mass too, and
+        the object turning slower than :data:`REST_SPIN` (``start="open"``: never, its
+        closing runs the whole stroke)."""
+        qvel = np.asarray(qvel)
+        if self.start == "open":
+            return np.zeros(qvel.shape[:-1], dtype=bool)
+        o = self._object_dof
+        return ((np.abs(qvel[..., self._finger_dofs]) < REST_SPEED).all(axis=-1)
+                & (np.linalg.norm(qvel[..., o:o + 3], axis=-1) < REST_SPEED)
+                & (np.linalg.norm(qvel[..., o + 3:o + 6], axis=-1) < REST_SPIN))
 
     def _relative(self) -> tuple[np.ndarray, np.ndarray]:
         """Object centre of mass (3,) and rotation (3, 3) in the hand frame."""
@@ -253,11 +372,14 @@ class _Trial:
         rotation, time of loss, contacts (2,)."""
         m, d, s = self.model, self.data, self.scene
         mj = self.mj
-        self._place(hand)
+        begin, close_steps = self.closing(hand)
+        self._place(hand, begin)
         self._record(trajectory)
-        for _ in range(0, self.close_steps, self.check):
+        for _ in range(0, close_steps, self.check):
             mj.mj_step(m, d, nstep=self.check)
             self._record(trajectory)
+            if self.at_rest(d.qvel):
+                break
         contacts = self._contacts()
         if (contacts == 0).any():  # a finger closed on nothing
             return False, np.nan, np.nan, float(d.time), contacts
@@ -624,9 +746,8 @@ def make_trial(obj: GraspObject, gripper: ParallelJawGripper, *, protocol: str,
     scene = build_scene(obj, gripper, friction=friction, mass=mass, force_limit=force_limit,
                         options=options)
     stroke = (gripper.max_width - gripper.min_width) / 2
-    close_time = stroke / CLOSING_SPEED + CLOSE_SETTLE
     return _Trial(scene, make_protocol(protocol, options.timestep), _tcp_offset(gripper),
-                  close_time)
+                  stroke, options.start)
 
 
 def object_mass(obj: Any, mass: float | None = None) -> float:

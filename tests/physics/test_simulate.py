@@ -11,6 +11,7 @@ pytestmark = pytest.mark.slow  # MuJoCo trials
 
 from meshgrasp.gripper.parallel_jaw import ParallelJawGripper  # noqa: E402
 from meshgrasp.mesh.objects import load_object  # noqa: E402
+from meshgrasp.physics import simulate as physics  # noqa: E402
 from meshgrasp.physics.protocols import PROTOCOLS, make_protocol  # noqa: E402
 from meshgrasp.physics.scene import mass_properties  # noqa: E402
 from meshgrasp.physics.simulate import (  # noqa: E402
@@ -122,7 +123,8 @@ def test_replay_records_the_object_in_the_hand(box):
     times = np.asarray(trajectory.times)
     assert len(times) > 50 and (np.diff(times) > 0).all()
     opening = np.asarray(trajectory.opening)
-    assert opening[0] == pytest.approx(GRIPPER.max_width)
+    # the fingers start 2 mm outside the box on each side (SimOptions.start="contact")
+    assert opening[0] == pytest.approx(0.04 + 2 * physics.START_CLEARANCE, abs=1e-4)
     assert opening[-1] == pytest.approx(0.04, abs=0.002)  # closed on the 4 cm box
     hand = np.asarray(trajectory.hand_poses)
     assert hand[-1, 2, 3] - hand[0, 2, 3] == pytest.approx(0.05, abs=0.005)  # lifted 5 cm
@@ -222,6 +224,8 @@ def test_bad_poses_and_options_are_named(box):
         SimOptions(solver="Euler")
     with pytest.raises(ValueError, match="timestep"):
         SimOptions(timestep=0.0)
+    with pytest.raises(ValueError, match="start must be 'contact' or 'open'"):
+        SimOptions(start="closed")
 
 
 def test_flat_object_is_refused():

@@ -1,0 +1,138 @@
+"""Trials start at the contact width (SimOptions.start="contact") with the labels of the
+full-stroke closing from fully open (start="open", the trials before issue 23)."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import mujoco
+import numpy as np
+import pytest
+import trimesh
+
+from meshgrasp.gripper.parallel_jaw import ParallelJawGripper
+from meshgrasp.mesh.objects import load_object
+from meshgrasp.physics import batch as physics_batch
+from meshgrasp.physics import simulate as physics
+
+GRIPPER = ParallelJawGripper()
+EXACT = (0.0, 0.0)
+OPEN = physics.SimOptions(start="open")
+
+
+def _top_down(x: float = 0.0, z: float = 0.03, yaw: float = 0.0) -> np.ndarray:
+    """Approach along -z, close along x turned by ``yaw`` about z, grasp centre at
+    (x, 0, z); the base pose."""
+    c, s = np.cos(yaw), np.sin(yaw)
+    pose = np.eye(4)
+    pose[:3, :3] = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]]) @ np.diag(
+        [1.0, -1.0, -1.0])
+    pose[:3, 3] = (x, 0.0, z)
+    pose[:3, 3] -= pose[:3, 2] * GRIPPER.tcp_offset
+    return pose
+
+
+@pytest.fixture(scope="module")
+def box():
+    """A 4 x 6 x 10 cm box."""
+    return load_object(trimesh.creation.box(extents=(0.04, 0.06, 0.1)))
+
+
+@pytest.fixture(scope="module")
+def trial(box):
+    return physics.make_trial(box, GRIPPER, protocol="shake", friction=0.5,
+                              mass=physics.MASS, force_limit=physics.FORCE_LIMIT,
+                              options=physics.SimOptions())
+
+
+@pytest.mark.parametrize(("x", "yaw", "travel"), [
+    (0.0, 0.0, 0.02),  # across the 4 cm sides, centred: each finger 2 cm from its side
+    (0.005, 0.0, 0.015),  # 5 mm off centre: the nearer finger touches 5 mm sooner
+    (0.0, np.pi / 2, 0.01),  # across the 6 cm sides: 1 cm of the 4 cm stroke
+    (0.2, 0.0, 0.04),  # 20 cm aside: nothing in the way, the whole stroke
+])
+def test_touch_travel_is_the_closure_of_the_pose(trial, x, yaw, travel):
+    assert trial.touch_travel(_top_down(x=x, yaw=yaw)) == pytest.approx(travel, abs=2e-4)
+
+
+def test_a_part_beside_the_fingers_path_does_not_stop_them(box):
+    # A slab 0.5 mm beside the left pad (21 mm wide along y), along its whole path: near,
+    # but not in the way; the finger passes it and touches the box's side at 2 cm.
+    slab = trimesh.creation.box(extents=(0.025, 0.01, 0.035)).apply_translation(
+        (-0.0375, 0.016, 0.0425))
+    parts = (box.mesh, slab)
+    obj = dataclasses.replace(load_object(trimesh.util.concatenate(parts)),
+                              decomposition=parts)
+    trial = physics.make_trial(obj, GRIPPER, protocol="shake", friction=0.5,
+                               mass=physics.MASS, force_limit=physics.FORCE_LIMIT,
+                               options=physics.SimOptions())
+    pose = _top_down()
+    slab_geom = int(trial.scene.object_geoms[1])
+    trial._place(pose)
+    gap = mujoco.mj_geomDistance(trial.model, trial.data, int(trial.scene.finger_geoms[0]),
+                                 slab_geom, 1.0, None)
+    assert gap == pytest.approx(0.0005, abs=1e-5)
+    assert trial.touch_travel(pose) == pytest.approx(0.02, abs=2e-4)
+
+
+def test_a_trial_starts_2_mm_before_the_first_touch(trial):
+    begin, limit = trial.closing(_top_down(x=0.005))
+    assert begin == pytest.approx(0.015 - physics.START_CLEARANCE, abs=2e-4)
+    layout = physics_batch._Layout(trial)
+    state = physics_batch._place_states(trial, layout, _top_down(x=0.005)[None],
+                                        np.array([begin]))[0]
+    assert state[layout.fingers].tolist() == [begin, begin]
+    # the most it closes for: what is left of the stroke at the closing speed, settled
+    left = (GRIPPER.max_width / 2 - begin) / physics.CLOSING_SPEED + physics.CLOSE_SETTLE
+    assert limit == -(-round(left / 0.004) // 5) * 5
+    assert trial.closing(_top_down(x=0.2))[0] == pytest.approx(0.04 - 0.002, abs=2e-4)
+
+
+def test_the_open_start_closes_the_whole_stroke_from_fully_open(box):
+    trial = physics.make_trial(box, GRIPPER, protocol="shake", friction=0.5,
+                               mass=physics.MASS, force_limit=physics.FORCE_LIMIT,
+                               options=OPEN)
+    assert trial.closing(_top_down()) == (0.0, 95)  # (4 cm / 0.15 m/s + 0.1 s) / 4 ms
+    assert not trial.at_rest(np.zeros(trial.model.nv))
+
+
+def test_closing_ends_at_rest_well_before_the_full_stroke(box, monkeypatch):
+    steps = []
+    real = physics_batch._Roller.__call__
+
+    def counting(self, initial, control):
+        steps.append(control.shape[1])
+        return real(self, initial, control)
+
+    monkeypatch.setattr(physics_batch._Roller, "__call__", counting)
+    physics.simulate_grasps(box, GRIPPER, _top_down(), friction=0.01, pose_noise=EXACT)
+    closing = steps[:steps.index(next(s for s in steps if s > 5))]  # checks of 5 steps
+    assert 0 < sum(closing) < 95 // 2
+
+
+@pytest.mark.parametrize("protocol", ["shake", "six-directions"])
+def test_labels_of_a_fixed_set_equal_the_open_starts(box, protocol):
+    # held, slipping (a weak grip high on the box), held off centre, closed on nothing
+    poses = np.stack([_top_down(), _top_down(z=0.045), _top_down(x=0.01, yaw=0.3),
+                      _top_down(x=0.2)])
+    for friction in (1.0, 0.1):
+        new = physics.simulate_grasps(box, GRIPPER, poses, protocol=protocol,
+                                      friction=friction, rng=0)
+        old = physics.simulate_grasps(box, GRIPPER, poses, protocol=protocol,
+                                      friction=friction, rng=0, options=OPEN)
+        assert new.held.tolist() == old.held.tolist()
+        assert new.contacts.tolist() == old.contacts.tolist()
+        np.testing.assert_allclose(new.drift, old.drift, atol=1e-3)
+
+
+def test_contact_start_trials_match_the_plain_loop(box):
+    poses = np.stack([_top_down(), _top_down(x=0.008, yaw=0.2), _top_down(x=0.2)])
+    args = dict(protocol="shake", friction=0.5, mass=physics.MASS,
+                force_limit=physics.FORCE_LIMIT, pose_noise=physics.POSE_NOISE, rng=1,
+                options=None, progress=None, decompose=True, decompose_options=None,
+                cache_dir=None)
+    plain = physics._simulate_grasps(box, GRIPPER, poses, fast=False, **args)
+    fast = physics._simulate_grasps(box, GRIPPER, poses, fast=True, **args)
+    assert fast.held.tolist() == plain.held.tolist()
+    np.testing.assert_allclose(fast.time_of_loss, plain.time_of_loss, atol=1e-9)
+    np.testing.assert_allclose(fast.drift, plain.drift, atol=1e-4)
