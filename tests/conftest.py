@@ -9,11 +9,12 @@ per-example deadline (the machines running the suite are shared and their timing
 from __future__ import annotations
 
 import pathlib
+from typing import TYPE_CHECKING
 
-import numpy as np
 import pytest
 
-from meshgrasp.mesh.objects import GraspObject, load_object
+if TYPE_CHECKING:  # the fixtures import the library: the xdist controller never needs it
+    from meshgrasp.mesh.objects import GraspObject
 
 
 @pytest.hookimpl(tryfirst=True)  # before Hypothesis' plugin: --hypothesis-profile wins
@@ -43,7 +44,19 @@ ASSETS = pathlib.Path(__file__).resolve().parents[1] / "assets"
 @pytest.fixture(scope="session")
 def mug() -> GraspObject:
     """``assets/mug.obj``: a non-convex mug with a handle."""
+    from meshgrasp.mesh.objects import load_object
+
     return load_object(ASSETS / "mug.obj")
+
+
+@pytest.fixture(scope="session")
+def box_file(tmp_path_factory) -> pathlib.Path:
+    """A 5 x 4 x 10 cm box (``trimesh.creation.box``) written as an OBJ file."""
+    import trimesh
+
+    path = tmp_path_factory.mktemp("meshes") / "box.obj"
+    trimesh.creation.box(extents=[0.05, 0.04, 0.1]).export(path)
+    return path
 
 
 @pytest.fixture
@@ -60,6 +73,8 @@ def no_sampling(monkeypatch):
 @pytest.fixture(scope="session")
 def bundled_objects() -> dict[str, GraspObject]:
     """Every bundled object (``assets/*.obj``), by file stem."""
+    from meshgrasp.mesh.objects import load_object
+
     return {p.stem: load_object(p) for p in sorted(ASSETS.glob("*.obj"))}
 
 
@@ -67,7 +82,10 @@ def bundled_objects() -> dict[str, GraspObject]:
 def blobs() -> dict[str, GraspObject]:
     """Three objects like PyBullet's ``random_urdfs`` (a few overlapping random convex
     lumps, 3 to 8 cm across, as one mesh of several bodies), seeded."""
+    import numpy as np
     import trimesh
+
+    from meshgrasp.mesh.objects import load_object
 
     rng = np.random.default_rng(7)
     out = {}
@@ -91,7 +109,7 @@ def scene_objects(bundled_objects, blobs):
     return {k: SceneObject.prepare(k, o) for k, o in {**chosen, **blobs}.items()}
 
 
-def write_pybullet_urdf(folder: pathlib.Path, stem: str, asset: str, *, scale: float = 0.015,
+def _write_pybullet_urdf(folder: pathlib.Path, stem: str, asset: str, *, scale: float = 0.015,
                         mass: float = 0.1, inertia: str = 'ixx="1" ixy="0" ixz="0" iyy="1" '
                         'iyz="0" izz="0"', inertial_origin: str = 'xyz="0 0 0" rpy="0 0 0"'
                         ) -> pathlib.Path:
@@ -124,6 +142,14 @@ def write_pybullet_urdf(folder: pathlib.Path, stem: str, asset: str, *, scale: f
 
 
 @pytest.fixture(scope="session")
+def pybullet_urdf_writer():
+    """The writer of one object in PyBullet's layout, ``writer(folder, stem, asset, *,
+    scale=0.015, mass=0.1, inertia=..., inertial_origin=...) -> folder/STEM/STEM.urdf``
+    (see :func:`_write_pybullet_urdf`), for tests that build folders of their own."""
+    return _write_pybullet_urdf
+
+
+@pytest.fixture(scope="session")
 def pybullet_urdfs(tmp_path_factory) -> pathlib.Path:
     """A folder in PyBullet's ``random_urdfs/NNN/NNN.urdf`` layout: ``000`` is
     ``assets/box.obj`` with PyBullet's impossible inertia, ``001`` is
@@ -136,7 +162,7 @@ def pybullet_urdfs(tmp_path_factory) -> pathlib.Path:
     from scipy.spatial.transform import Rotation
 
     folder = tmp_path_factory.mktemp("random_urdfs")
-    write_pybullet_urdf(folder, "000", "box.obj")
+    _write_pybullet_urdf(folder, "000", "box.obj")
     bracket = trimesh.load(ASSETS / "l_bracket.obj")
     moments, rotation = np.linalg.eigh(1.2 * bracket.moment_inertia * 0.3 / bracket.volume)
     if np.linalg.det(rotation) < 0:
@@ -147,7 +173,7 @@ def pybullet_urdfs(tmp_path_factory) -> pathlib.Path:
         return " ".join(repr(float(v)) for v in values)
 
     i = [repr(float(m)) for m in moments]
-    write_pybullet_urdf(
+    _write_pybullet_urdf(
         folder, "001", "l_bracket.obj", mass=0.3,
         inertia=f'ixx="{i[0]}" ixy="0" ixz="0" iyy="{i[1]}" iyz="0" izz="{i[2]}"',
         inertial_origin=f'xyz="{numbers(bracket.center_mass + (0.002, 0, 0))}" '

@@ -66,12 +66,8 @@ def test_evaluate_missing_file_is_a_clear_error(tmp_path, capsys):
 
 
 @pytest.fixture(scope="module")
-def mesh(tmp_path_factory):
-    import trimesh
-
-    path = tmp_path_factory.mktemp("cli") / "box.obj"
-    trimesh.creation.box(extents=[0.05, 0.04, 0.1]).export(path)
-    return str(path)
+def mesh(box_file):
+    return str(box_file)
 
 
 FRICTION_ANTIPODAL = "--friction must be finite and > 0, got "

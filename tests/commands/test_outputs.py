@@ -11,16 +11,8 @@ import shlex
 import stat
 
 import pytest
-import trimesh
 
 from meshgrasp.cli import main
-
-
-@pytest.fixture(scope="module")
-def box_file(tmp_path_factory):
-    path = tmp_path_factory.mktemp("meshes") / "box.obj"
-    trimesh.creation.box(extents=[0.05, 0.04, 0.1]).export(path)
-    return path
 
 
 @pytest.fixture(scope="module")

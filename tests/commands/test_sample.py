@@ -11,13 +11,6 @@ import trimesh
 from meshgrasp.cli import main
 
 
-@pytest.fixture(scope="module")
-def box_file(tmp_path_factory):
-    path = tmp_path_factory.mktemp("meshes") / "box.obj"
-    trimesh.creation.box(extents=[0.05, 0.04, 0.1]).export(path)
-    return path
-
-
 def test_sample_prints_its_summary_and_writes_an_hdf5_file(box_file, tmp_path, capsys):
     from meshgrasp.formats.graspfile import read_grasp_file
 

@@ -10,7 +10,6 @@ import pathlib
 import pytest
 import trimesh
 
-from conftest import write_pybullet_urdf
 from meshgrasp.dataset import generate
 from meshgrasp.formats.graspfile import read_grasp_file
 
@@ -24,10 +23,11 @@ TEN = [("box.obj", 0.015, 0.1), ("cylinder.obj", 0.015, 0.2), ("mug.obj", 0.01, 
 
 
 @pytest.mark.slow  # generate over ten objects
-def test_ten_urdfs_generate_at_their_stated_sizes_and_masses(tmp_path, caplog):
+def test_ten_urdfs_generate_at_their_stated_sizes_and_masses(tmp_path, caplog,
+                                                              pybullet_urdf_writer):
     folder = tmp_path / "random_urdfs"
     for i, (asset, scale, mass) in enumerate(TEN):
-        write_pybullet_urdf(folder, f"{i:03d}", asset, scale=scale, mass=mass)
+        pybullet_urdf_writer(folder, f"{i:03d}", asset, scale=scale, mass=mass)
     out = tmp_path / "data"
     with caplog.at_level(logging.WARNING):
         summary = generate([folder], out, grasps_per_object=2, executor="serial",
