@@ -116,3 +116,57 @@ def test_start_forkserver_leaves_this_process_environment_as_it_was(monkeypatch)
         assert os.environ["OMP_NUM_THREADS"] == os.environ["OPENBLAS_NUM_THREADS"] == "1"
         assert os.environ[_lifeline.FORKSERVER_ENV] == "x"
     assert dict(os.environ) == before
+
+
+# The run's process: one task that sleeps in native code holding the GIL (a PyDLL call:
+# the worker's watchdog thread cannot run), its worker's pid printed first.
+_HUNG = """\
+import ctypes, os, sys
+
+def hang(task):
+    print(os.getpid(), flush=True)
+    ctypes.PyDLL(None).sleep(60)
+
+if __name__ == "__main__":
+    from meshgrasp.dataset import executors
+    executors.run_tasks([0], hang, on_result=print, workers=1)
+"""
+
+
+@pytest.mark.slow
+@linux_only
+def test_a_worker_hung_in_native_code_holding_the_gil_dies_with_a_sigkilled_run(tmp_path):
+    """Only the kernel can end it: the run's death kills the forkserver, whose death
+    kills the worker."""
+    import time
+
+    script = tmp_path / "hung.py"
+    script.write_text(_HUNG)
+    run = subprocess.Popen([sys.executable, str(script)], stdout=subprocess.PIPE, text=True,
+                           start_new_session=True)
+    worker = None
+    try:
+        worker = int(run.stdout.readline())
+        time.sleep(0.5)  # in the native call now
+        run.kill()
+        run.wait(timeout=10)
+        deadline = time.monotonic() + 5.0
+        while _running(worker) and time.monotonic() < deadline:
+            time.sleep(0.05)
+        assert not _running(worker)
+    finally:
+        if run.poll() is None:
+            run.kill()
+            run.wait()
+        run.stdout.close()
+        if worker is not None and _running(worker):
+            os.kill(worker, signal.SIGKILL)  # only when the test failed
+
+
+def _running(pid: int) -> bool:
+    """Whether ``pid`` runs (a zombie, dead but not reaped, does not)."""
+    try:
+        with open(f"/proc/{pid}/stat") as fh:
+            return fh.read().rsplit(")", 1)[1].split()[0] != "Z"
+    except OSError:
+        return False
