@@ -97,7 +97,8 @@ from meshgrasp.dataset._dask_cluster import DaskWatch, NoWorkerError, dask_clien
 from meshgrasp.limits import MAX_WORKERS
 from meshgrasp.termination import sigterm_raises
 
-# No numpy here: a spawned worker imports this module before it limits its threads.
+# A worker's thread counts are set in its environment before it starts (_child_environment):
+# whatever it imports first, numpy's OpenBLAS reads them.
 
 logger = logging.getLogger(__name__)
 
