@@ -293,20 +293,55 @@ def pool_runs(folder, tmp, scale, count, baseline, repeats: int, trees: set) -> 
         before_env = {**env, "PYTHONPATH": str(baseline.resolve())}
     else:
         before_cmd, before_env = [sys.executable, "-c", _SPAWN_CLI], env
+    reaper = _subreaper()
     runs: dict[str, list] = {"before": [], "after": []}
     for i in range(repeats):
         for name, cmd, run_env in (("before", before_cmd, before_env),
                                    ("after", [sys.executable, "-m", "meshgrasp"], env)):
             out = tmp / f"pool-{name}-{i}"
+            cpu0 = _children_cpu()
             t0 = time.perf_counter()
             done = subprocess.run([*cmd, *args, "--out", str(out)], capture_output=True,
                                   text=True, check=True, cwd=tempfile.gettempdir(),
                                   env=run_env)
+            wall = time.perf_counter() - t0
+            _reap_orphans()
             numbers = _summary_numbers(done.stdout + done.stderr)
-            runs[name].append({**numbers, "command": time.perf_counter() - t0,
+            runs[name].append({**numbers, "command": wall,
+                               "cpu": _children_cpu() - cpu0 if reaper else float("nan"),
                                "load": os.getloadavg()[0]})
             trees.add(_tree(out))
     return runs
+
+
+def _subreaper() -> bool:
+    """Linux: make this process the reaper of its orphaned descendants (a forkserver
+    outlives the command that started it by moments), so their CPU time is counted."""
+    if not sys.platform.startswith("linux"):
+        return False
+    import ctypes
+
+    return ctypes.CDLL(None, use_errno=True).prctl(36, 1, 0, 0, 0) == 0  # SET_CHILD_SUBREAPER
+
+
+def _reap_orphans(wait: float = 10.0) -> None:
+    """Wait for every descendant left (a forkserver, its last workers) to end."""
+    deadline = time.monotonic() + wait
+    while time.monotonic() < deadline:
+        try:
+            pid, _ = os.waitpid(-1, os.WNOHANG)
+        except ChildProcessError:
+            return
+        if pid == 0:
+            time.sleep(0.02)
+
+
+def _children_cpu() -> float:
+    """CPU seconds (user + system) of the ended processes this one has reaped."""
+    import resource
+
+    usage = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return usage.ru_utime + usage.ru_stime
 
 
 def pose_mix(obj, gripper, n: int, seed: int) -> np.ndarray:
@@ -487,6 +522,14 @@ def _pool_rows(pool: dict, same: bool) -> list[str]:
         rows.append(f"| run, --workers 2, {label}: grasps per wall second | {b:,.0f} "
                     f"({b_range}) | {a:,.0f} ({a_range}) | {_ratio(1 / b, 1 / a)} | "
                     f"{same} |")
+    (b, b_range), (a, a_range) = (stat(n, lambda r: r["cpu"]) for n in ("before", "after"))
+    rows.append(f"| run, --workers 2: CPU seconds of all its processes (median) | "
+                f"{b:.1f} | {a:.1f} | {_ratio(b, a)} | |")
+    (b, b_range), (a, a_range) = (stat(n, lambda r: r["grasps"] / r["cpu"] * 2) for n in
+                                  ("before", "after"))
+    rows.append(f"| run, --workers 2: grasps per second if its CPU seconds were spread over "
+                f"two idle cores (2 x grasps / CPU s) | {b:,.0f} | {a:,.0f} | "
+                f"{_ratio(1 / b, 1 / a)} | |")
     b, a = (float(np.median([r["startup"] for r in pool[n]])) for n in ("before", "after"))
     rows.append(f"| run, --workers 2: the summary's start-up, s (median) | {b:.1f} | "
                 f"{a:.1f} | {_ratio(b, a)} | |")
