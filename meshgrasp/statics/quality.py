@@ -40,10 +40,12 @@ find the same epsilon from hulls of subsets of the columns:
 
 So the answer is the lowest facet offset of a hull qhull built and checked (as for every
 facet), certified on all of ``W``; a grasp whose subsets qhull refuses, or that needs more
-than ``_SUBSET_ROUNDS`` rounds, takes the full hull. On the patch grasps of
-``benchmarks/throughput.py`` the certificate holds at 21-28 of 64 columns after about 5
-rounds, 4-6x less qhull time, the same epsilon to 1e-12 relative
-(``tests/statics/test_subset_epsilon.py``).
+than ``_SUBSET_ROUNDS`` rounds, takes the full hull. On the closure poses of
+``benchmarks/poses_epsilon.py`` (two patches, 64 columns) the certificate holds at 24-26
+columns on average after about 5 qhull calls: 6.5-8.7 ms per grasp instead of 24-30 ms,
+the same epsilon to 7e-14 relative (``tests/statics/test_subset_epsilon.py``). What is
+left is qhull itself (about 5 us per facet in 6-D): a subset hull that contains the
+inscribed ball needs about 24 columns, about 550 facets.
 
 Every function works on ``W`` scaled per grasp by a power of two to unit size
 (:func:`meshgrasp.statics._certify.unit_scale`, exact) and scales its answer back, so ``c W`` has

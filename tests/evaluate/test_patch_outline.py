@@ -23,7 +23,7 @@ from meshgrasp.gripper.jaws import pad_grid
 from meshgrasp.gripper.parallel_jaw import ParallelJawGripper
 from meshgrasp.mesh.objects import load_object
 from meshgrasp.mesh.surface import first_hits
-from meshgrasp.statics.quality import epsilon_quality, volume_quality
+from meshgrasp.statics.quality import closure_and_epsilon, epsilon_quality, volume_quality
 from meshgrasp.statics.wrench import wrench_matrix
 
 GRIPPER = ParallelJawGripper()
@@ -128,6 +128,25 @@ def test_flat_patches_extremes_stand_for_the_patch_on_10000_poses(box):
     # point's hull (about a second each) on 5 of them
     assert check_outline(box, aligned_poses(10_000, seed=1), hulls=0) > 5_000
     assert check_outline(box, aligned_poses(8, seed=2), hulls=5) >= 5
+
+
+@pytest.mark.slow
+def test_flat_patch_epsilon_is_the_full_hulls_on_10000_poses(box):
+    # evaluate_poses reads epsilon from hulls of growing column subsets, certified
+    # (statics.quality, method="subsets"); on these flat patches the extremes' columns have
+    # every pad point's hull (the outline conditions, above), so epsilon is the whole
+    # patch's exactly when it is the full hull's of the extremes' columns: every closure
+    # pose of 10,000
+    res = evaluate_poses(box, GRIPPER, aligned_poses(10_000, seed=1), friction=MU)
+    held = np.flatnonzero(res.force_closure)
+    assert len(held) > 5_000 and (res.jaws.patch_corners[held] >= 2).all()
+    W = patch_wrenches(res.jaws.patch_points[held], res.jaws.patch_normals[held],
+                       res.jaws.patch_corners[held], friction=MU, torsion=0.0, num_edges=8,
+                       center=box.center_of_mass,
+                       characteristic_length=box.characteristic_length)
+    closure, every = closure_and_epsilon(W, method="hull")
+    assert closure.all()
+    np.testing.assert_allclose(res.epsilon[held], every, rtol=1e-9)
 
 
 @pytest.mark.slow
