@@ -1,12 +1,13 @@
 """Trial protocols of the physics check: what happens after the fingers close.
 
 Every protocol starts the same way: the gripper is placed at the grasp pose, its fingers
-2 mm outside the first touch (``SimOptions.start``; fully open with ``"open"``), with the
-object floating (no gravity, no table), and its fingers close with the force limit
-(:mod:`meshgrasp.physics.scene`) until the grasp is at rest. The object's pose in the hand frame right after
-closing is the reference; a protocol then moves the hand (a mocap path) and loads the
-object (an external force at its centre of mass, in multiples of its weight ``m g``), in
-one or several *segments* (each segment restarts from the closed state).
+2 mm outside the first touch (``SimOptions.start``; fully open with ``"open"``), with
+the object floating (no gravity, no table), and its fingers close with the force limit
+(:mod:`meshgrasp.physics.scene`) until the grasp is at rest. The object's pose in the
+hand frame right after closing is the reference; a protocol then moves the hand (a mocap
+path) and loads the object (an external force at its centre of mass, in multiples of its
+weight ``m g``), in one or several *segments* (each segment restarts from the closed
+state).
 
 A grasp is **held** when, at the end of every segment, both fingers touch the object and
 the object's centre of mass moved less than ``max_drift`` and it turned less than

@@ -1,12 +1,13 @@
 """Physics check of parallel-jaw grasps in MuJoCo: does the closing gripper hold the object?
 
-:func:`simulate_grasps` runs one trial per grasp: the gripper is placed at the grasp pose
-around the floating object, its fingers 2 mm outside the width at which the first of them
-touches (``SimOptions.start``; fully open with ``"open"``); its coupled fingers close with a
-force limit until the grasp is at rest; then a protocol (:mod:`meshgrasp.physics.protocols`: ``shake``, ``tug``, ``six-directions``)
-moves the hand and loads the object. The result says per grasp whether the object stayed
-in the hand, how far it drifted and turned relative to the hand, when it was lost, and how
-many contacts each finger had at the end. The scene is :mod:`meshgrasp.physics.scene`.
+:func:`simulate_grasps` runs one trial per grasp: the gripper is placed at the grasp
+pose around the floating object, its fingers 2 mm outside the width at which the first
+of them touches (``SimOptions.start``; fully open with ``"open"``); its coupled fingers
+close with a force limit until the grasp is at rest; then a protocol
+(:mod:`meshgrasp.physics.protocols`: ``shake``, ``tug``, ``six-directions``) moves the
+hand and loads the object. The result says per grasp whether the object stayed in the
+hand, how far it drifted and turned relative to the hand, when it was lost, and how many
+contacts each finger had at the end. The scene is :mod:`meshgrasp.physics.scene`.
 
 Needs the optional ``mujoco`` package: ``pip install 'meshgrasp[physics]'``. See
 docs/physics.md for the protocols, the defaults and the label-stability study.
@@ -267,7 +268,14 @@ class _Trial:
         pair, the travel reached).
         """
         mj, m, d, s = self.mj, self.model, self.data, self.scene
-        self._place(hand)
+        # Only the geoms' poses matter: positions and kinematics (no mj_forward).
+        d.qpos[:] = m.qpos0
+        d.qpos[s.object_qpos:s.object_qpos + 7] = (*s.center_of_mass, 1, 0, 0, 0)
+        d.qpos[s.hand_qpos:s.hand_qpos + 3] = hand[:3, 3]
+        quat = np.empty(4)
+        mj.mju_mat2Quat(quat, np.ascontiguousarray(hand[:3, :3], dtype=np.float64).ravel())
+        d.qpos[s.hand_qpos + 3:s.hand_qpos + 7] = quat
+        mj.mj_kinematics(m, d)
         fromto = np.empty(6)
         pairs = []
         for adr, joint, geoms in zip(s.finger_qpos, self._finger_joints, self._finger_geoms,
