@@ -21,8 +21,11 @@ if TYPE_CHECKING:  # the fixtures import the library: the xdist controller never
 def pytest_configure(config):
     """Load the Hypothesis profile where tests run: the process of a plain run, or each
     pytest-xdist worker; the xdist controller runs none and so never imports Hypothesis
-    (with no bytecode cache, importing and assertion-rewriting it costs seconds)."""
-    if getattr(config.option, "numprocesses", None) and not hasattr(config, "workerinput"):
+    (with no bytecode cache, importing and assertion-rewriting it costs seconds), unless
+    ``--hypothesis-profile`` asks it to load a profile there too."""
+    controller = getattr(config.option, "numprocesses", None) and not hasattr(
+        config, "workerinput")
+    if controller and not getattr(config.option, "hypothesis_profile", None):
         return
     import signal
 
