@@ -16,7 +16,6 @@ import sys
 import threading
 import time
 
-import distributed
 import pytest
 import trimesh
 
@@ -58,6 +57,8 @@ class Cluster:
             time.sleep(0.05)
         time.sleep(0.1)  # the file is written whole, but not atomically
         self.address = json.loads(file.read_text())["address"]
+        import distributed  # here: the module is slow only, the quick run collects it too
+
         self.client = distributed.Client(self.address, timeout=30)
 
     def _start(self, cmd, name):
