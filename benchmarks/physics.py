@@ -55,7 +55,6 @@ from meshgrasp.gripper.jaws import PAD_COMPLIANCE, PATCH_TOLERANCE  # noqa: E402
 from meshgrasp.gripper.parallel_jaw import ParallelJawGripper  # noqa: E402
 from meshgrasp.mesh.objects import load_object  # noqa: E402
 from meshgrasp.physics import batch as physics_batch  # noqa: E402
-from meshgrasp.physics import simulate as physics  # noqa: E402
 from meshgrasp.physics.simulate import SimOptions, simulate_grasps  # noqa: E402
 from meshgrasp.sampling.antipodal import sample_antipodal_grasps  # noqa: E402
 from meshgrasp.sampling.negatives import normal_approach_poses  # noqa: E402
@@ -320,16 +319,37 @@ def _acronym_mug(folder: pathlib.Path):
         return None
     info = _read_acronym(files[0])
     obj = load_object(folder / info["file"], scale=info["scale"], decompose=True)
-    return obj, info["gripper"], info["poses"]
+    return obj, info["gripper"], info["poses"], folder / info["file"], info["scale"]
+
+
+OLD = {"start": "open"}  # the trials before issue 23's contact start: the code before, bit for bit
+
+
+def _count_steps(counter: dict[str, float]):
+    """A ``_Roller.__call__`` that adds the CPU time inside ``mujoco.rollout`` and the
+    steps it ran (trials x steps) to ``counter``."""
+    real = physics_batch._Roller.__call__
+
+    def timed(self, initial, control):
+        c = time.process_time()
+        out = real(self, initial, control)
+        counter["inside"] += time.process_time() - c
+        counter["steps"] += control.shape[0] * control.shape[1]
+        return out
+    return real, timed
 
 
 def speed_comparison(files: dict[str, pathlib.Path], gripper: ParallelJawGripper,
                      count: int, acronym: pathlib.Path | None,
-                     acronym_count: int) -> list[dict]:
-    """Section 0: per object, the shake labels of the same grasps from the batched path
-    and the plain loop (same settings, same seed), with both CPU times and the batched
-    path's time inside ``mujoco.rollout``."""
-    cases = []
+                     acronym_count: int, rounds: int = 2,
+                     baseline: pathlib.Path | None = None) -> list[dict]:
+    """Section 0: per object, the shake labels of the same grasps at the same settings
+    from the trials before issue 23 (``SimOptions(start="open")``: fully open, the whole
+    stroke's closing) and from the default (the contact start), alternated ``rounds``
+    times in one process, with their CPU times, the time inside ``mujoco.rollout`` and
+    the steps rolled out; then the opt-in settings against the default, once each; with
+    ``baseline`` (a copy of the package before the change), :func:`baseline_check`."""
+    cases, specs = [], []
     for i, (name, path) in enumerate(files.items()):
         obj = _load(path)
         if obj is None:
@@ -337,108 +357,177 @@ def speed_comparison(files: dict[str, pathlib.Path], gripper: ParallelJawGripper
         grasps = sample_antipodal_grasps(obj, gripper, count, rng=i)
         if len(grasps):
             cases.append((name, obj, gripper, grasps))
+            specs.append((path, 1.0, gripper, grasps))
     if acronym is not None:
         mug = _acronym_mug(acronym)
         if mug is None:
             print(f"--acronym {acronym}: no grasps/Mug_*.h5 there; ACRONYM's mug skipped")
         else:
             cases.append(("ACRONYM mug (its poses)", mug[0], mug[1], mug[2][:acronym_count]))
-    inside = [0.0]
-    real = physics_batch._Roller.__call__
-
-    def timed(self, initial, control):
-        c = time.process_time()
-        out = real(self, initial, control)
-        inside[0] += time.process_time() - c
-        return out
-
+            specs.append((*mug[3:], mug[1], mug[2][:acronym_count]))
+    counter = {"inside": 0.0, "steps": 0.0}
+    real, timed = _count_steps(counter)
     rows = []
     physics_batch._Roller.__call__ = timed  # type: ignore[method-assign]
     try:
         for name, obj, grip, grasps in cases:
-            row = {"name": name, "n": len(grasps)}
+            row = {"name": name, "n": len(grasps), "opt": {}}
             simulate_grasps(obj, grip, grasps[:1], rng=0)  # compile caches, imports
-            for fast in (False, True):
-                inside[0] = 0.0
-                c = time.process_time()
-                res = physics._simulate_grasps(
-                    obj, grip, grasps, protocol="shake", friction=0.5, mass=physics.MASS,
-                    force_limit=physics.FORCE_LIMIT, pose_noise=physics.POSE_NOISE, rng=0,
-                    options=None, progress=None, decompose=True, decompose_options=None,
-                    cache_dir=None, fast=fast)
-                row["fast" if fast else "plain"] = (time.process_time() - c, res.held)
-            row["inside"] = inside[0]
-            row["opt"] = {}
+            for key in ("old", "new"):
+                row[key] = {"cpu": 0.0, "inside": 0.0, "steps": 0.0}
+            for _ in range(rounds):
+                for key, changes in (("old", OLD), ("new", {})):
+                    counter.update(inside=0.0, steps=0.0)
+                    c = time.process_time()
+                    res = simulate_grasps(obj, grip, grasps, rng=0,
+                                          options=dataclasses.replace(SimOptions(), **changes))
+                    r = row[key]
+                    r["cpu"] += time.process_time() - c
+                    r["inside"] += counter["inside"]
+                    r["steps"] += counter["steps"] / rounds
+                    r["held"] = res.held
+                    r["table"] = np.concatenate(
+                        [res.held[:, None], res.time_of_loss[:, None], res.contacts,
+                         res.drift[:, None]], axis=1)
+            for key in ("old", "new"):  # means over the rounds
+                row[key]["cpu"] /= rounds
+                row[key]["inside"] /= rounds
             for label, changes in OPT_IN.items():
                 c = time.process_time()
                 res = simulate_grasps(obj, grip, grasps, rng=0,
                                       options=dataclasses.replace(SimOptions(), **changes))
                 row["opt"][label] = (time.process_time() - c, res.held)
             rows.append(row)
-            (tp, hp), (tf, hf) = row["plain"], row["fast"]
-            print(f"speed {name:26s} {len(grasps):4d} grasps plain {len(grasps) / tp:6.1f}/s "
-                  f"batched {len(grasps) / tf:6.1f}/s ratio {tp / tf:.2f} labels agree "
-                  f"{(hp == hf).mean():.3f} (held {hp.mean():.2f} / {hf.mean():.2f})",
+            old, new = row["old"], row["new"]
+            print(f"speed {name:26s} {len(grasps):4d} grasps before {_rate(row, 'old'):6.1f}/s "
+                  f"now {_rate(row, 'new'):6.1f}/s ratio {old['cpu'] / new['cpu']:.2f} labels "
+                  f"kept {(old['held'] == new['held']).mean():.3f} steps/trial "
+                  f"{old['steps'] / len(grasps):.0f} -> {new['steps'] / len(grasps):.0f}",
                   flush=True)
     finally:
         physics_batch._Roller.__call__ = real  # type: ignore[method-assign]
+    if baseline is not None:
+        baseline_check(rows, specs, baseline)
     return rows
 
 
+_BASELINE_CHILD = """
+import pathlib, sys
+import numpy as np
+sys.path.insert(0, sys.argv[1])
+import meshgrasp
+from meshgrasp.mesh.objects import load_object
+from meshgrasp.physics.simulate import simulate_grasps
+cases = np.load(sys.argv[2], allow_pickle=True)["cases"]
+out = {}
+for i, (path, scale, gripper, poses) in enumerate(cases):
+    obj = load_object(path, scale=scale, decompose=True)
+    r = simulate_grasps(obj, gripper, poses, rng=0)
+    out[str(i)] = np.concatenate([r.held[:, None], r.time_of_loss[:, None], r.contacts,
+                                  r.drift[:, None]], axis=1)
+np.savez(sys.argv[3], package=meshgrasp.__file__, **out)
+"""
+
+
+def baseline_check(rows: list[dict], cases: list[tuple], baseline: pathlib.Path) -> None:
+    """Whether ``start="open"`` is the code before: the package under ``baseline`` (a
+    copy of the tree before the change) simulates the same grasps in a child process;
+    its held, times of loss, contacts and drift must equal the open start's."""
+    import subprocess
+
+    with tempfile.TemporaryDirectory() as tmp:
+        spec = pathlib.Path(tmp) / "cases.npz"
+        table = np.empty(len(cases), dtype=object)
+        table[:] = [(str(path), scale, grip, np.asarray(getattr(g, "poses", g)))
+                    for path, scale, grip, g in cases]
+        np.savez(spec, cases=table)
+        result = pathlib.Path(tmp) / "out.npz"
+        subprocess.run([sys.executable, "-c", _BASELINE_CHILD, str(baseline.resolve()),
+                        str(spec), str(result)], check=True)
+        got = np.load(result)
+        for i, row in enumerate(rows):
+            mine = row["old"]["table"]
+            row["baseline_same"] = bool(np.array_equal(got[str(i)], mine, equal_nan=True))
+            verdict = "equals" if row["baseline_same"] else "DIFFERS FROM"
+            print(f"baseline {row['name']}: the open start {verdict} {got['package']} "
+                  "(held, time of loss, contacts, drift)", flush=True)
+
+
+def _rate(row: dict, key: str) -> float:
+    """Grasps per CPU second of ``row``'s run ``key`` (its mean over the rounds)."""
+    return row["n"] / row[key]["cpu"]
+
+
 def _speed_section(rows: list[dict], args) -> list[str]:
+    def total(rs, key, field):
+        return sum(r[key][field] for r in rs)
+
     def rate(rs, key):
-        return sum(r["n"] for r in rs) / sum(r[key][0] for r in rs)
+        return sum(r["n"] for r in rs) / total(rs, key, "cpu")
 
     assets = [r for r in rows if r["name"].startswith("assets/")]
-    lines = [SPEED_MARK[0], "## Batched trials vs the plain loop (shake)", "",
-             f"`python benchmarks/physics.py --speed-only --grasps {args.grasps}"
+    lines = [SPEED_MARK[0], "## Shake trials before and after the contact start (issue 23)",
+             "", f"`python benchmarks/physics.py --speed-only --grasps {args.grasps}"
              + (" --acronym DIR" if args.acronym else "") + "` (MuJoCo "
              f"{__import__('mujoco').__version__}, one process, one thread, CPU seconds on "
              "a shared 2-core machine that other jobs loaded). Per object the same "
              f"grasps ({args.grasps} from the antipodal sampler; on ACRONYM's mug its own "
              f"first {args.acronym_grasps} poses) simulated at the defaults (shake, 70 N, "
-             "0.2 kg, pose noise 0.5 mm / 0.5 deg, seed 0) by the batched path "
-             "(`mujoco.rollout`, 64 trials per call, 0.25 s chunks, a trial stops once "
-             "settled) and by the plain per-step loop it replaced, one after the other. "
-             "'in rollout': the share of the batched path's CPU time spent inside "
-             "`mujoco.rollout` (MuJoCo's own stepping). The sections after this one come "
-             "from the last full run (`python benchmarks/physics.py`); where it predates the "
-             "batched path, its labels are the plain loop's, which the batched path "
-             "reproduces (the agreement column).", "",
-             "| object | grasps | plain grasps/s | batched grasps/s | ratio | labels agree "
-             "| held (plain / batched) | in rollout |", "|---|---|---|---|---|---|---|---|"]
+             "0.2 kg, pose noise 0.5 mm / 0.5 deg, seed 0) **before**: the fingers fully "
+             "open, closing for the whole stroke plus 0.1 s (`SimOptions(start=\"open\")`, "
+             "the code before the change: see `--baseline` below), and **now**: the default, the "
+             "fingers 2 mm before the first touch, closing until the grasp is at rest; "
+             f"alternated, {args.rounds} rounds each. 'labels kept': the share of *held* "
+             "unchanged. 'steps': MuJoCo steps rolled out per trial. 'in rollout': the "
+             "share of the CPU time spent inside `mujoco.rollout` (MuJoCo's own stepping), "
+             "and its microseconds per step. The sections after this one come from the "
+             "last full run (`python benchmarks/physics.py`).", "",
+             "| object | grasps | before grasps/s | now grasps/s | ratio | labels kept | "
+             "held (before / now) | steps (before / now) | in rollout | us per step |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
+
+    def cells(rs):
+        n = sum(r["n"] for r in rs)
+        kept = np.concatenate([r["old"]["held"] == r["new"]["held"] for r in rs]).mean()
+        held = [np.concatenate([r[k]["held"] for r in rs]).mean() for k in ("old", "new")]
+        steps = [total(rs, k, "steps") / n for k in ("old", "new")]
+        inside = total(rs, "new", "inside") / total(rs, "new", "cpu")
+        per_step = 1e6 * total(rs, "new", "inside") / total(rs, "new", "steps")
+        return (f"{n} | {rate(rs, 'old'):.1f} | {rate(rs, 'new'):.1f} | "
+                f"{rate(rs, 'new') / rate(rs, 'old'):.2f} | {100 * kept:.1f} % | "
+                f"{held[0]:.2f} / {held[1]:.2f} | {steps[0]:.0f} / {steps[1]:.0f} | "
+                f"{100 * inside:.0f} % | {per_step:.1f} |")
     for r in rows:
-        (tp, hp), (tf, hf) = r["plain"], r["fast"]
-        lines.append(f"| {r['name']} | {r['n']} | {r['n'] / tp:.1f} | {r['n'] / tf:.1f} | "
-                     f"{tp / tf:.2f} | {100 * (hp == hf).mean():.1f} % | {hp.mean():.2f} / "
-                     f"{hf.mean():.2f} | {100 * r['inside'] / tf:.0f} % |")
+        lines.append(f"| {r['name']} | " + cells([r]))
     for label, rs in (("**bundled assets**", assets), ("**all**", rows)):
-        if not rs:
-            continue
-        agree = np.concatenate([r["plain"][1] == r["fast"][1] for r in rs]).mean()
-        inside = sum(r["inside"] for r in rs) / sum(r["fast"][0] for r in rs)
-        lines.append(f"| {label} | {sum(r['n'] for r in rs)} | {rate(rs, 'plain'):.1f} | "
-                     f"{rate(rs, 'fast'):.1f} | {rate(rs, 'fast') / rate(rs, 'plain'):.2f} |"
-                     f" {100 * agree:.1f} % | | {100 * inside:.0f} % |")
+        if rs:
+            lines.append(f"| {label} | " + cells(rs))
+    checked = [r for r in rows if "baseline_same" in r]
+    if checked:
+        same = sum(r["n"] for r in checked if r["baseline_same"])
+        lines += ["", f"`--baseline DIR` (the package before the change, run in a child "
+                  f"process on the same poses): the open start gave its held, times of loss, "
+                  f"contacts and drift exactly on {same} of {sum(r['n'] for r in checked)} "
+                  "grasps (objects compared whole)."]
     lines += ["", "Settings that are faster but change labels (opt-in only, through "
-              "`SimOptions`; each run batched on the same grasps in the same process): "
-              "grasps per CPU second, the ratio to the default batched run, and the share "
-              "of its labels they keep.", "",
+              "`SimOptions`; each run once on the same grasps in the same process, after "
+              "the default): grasps per CPU second, the ratio to the default's rate, and "
+              "the share of the default's labels they keep.", "",
               "| setting | " + " | ".join(f"{g} grasps/s | ratio | labels kept"
                                           for g in ("assets", "ACRONYM mug")) + " |",
               "|---|" + "---|" * 6]
     mug = [r for r in rows if not r["name"].startswith("assets/")]
     for label in OPT_IN:
-        cells = []
+        out = []
         for rs in (assets, mug):
             if not rs:
-                cells.append("- | - | -")
+                out.append("- | - | -")
                 continue
             t = sum(r["opt"][label][0] for r in rs)
-            kept = np.concatenate([r["opt"][label][1] == r["fast"][1] for r in rs]).mean()
-            cells.append(f"{sum(r['n'] for r in rs) / t:.1f} | "
-                         f"{sum(r['fast'][0] for r in rs) / t:.2f} | {100 * kept:.1f} %")
-        lines.append(f"| {label} | " + " | ".join(cells) + " |")
+            kept = np.concatenate([r["opt"][label][1] == r["new"]["held"] for r in rs]).mean()
+            out.append(f"{sum(r['n'] for r in rs) / t:.1f} | "
+                       f"{total(rs, 'new', 'cpu') / t:.2f} | {100 * kept:.1f} %")
+        lines.append(f"| {label} | " + " | ".join(out) + " |")
     lines += ["", SPEED_MARK[1]]
     return lines
 
@@ -483,12 +572,17 @@ def main() -> None:
                     help="folder with ACRONYM's grasps/ and meshes/ (its example mug)")
     ap.add_argument("--acronym-grasps", type=int, default=200,
                     help="ACRONYM mug poses in the speed section")
+    ap.add_argument("--rounds", type=int, default=2,
+                    help="alternated rounds of the speed section's before/now runs")
+    ap.add_argument("--baseline", type=pathlib.Path, default=None,
+                    help="a copy of the package before the contact start (e.g. git archive "
+                         "of its commit): checks that start='open' gives its labels")
     args = ap.parse_args()
     gripper = ParallelJawGripper()
     if args.speed_only:
         files = {f"assets/{p.stem}": p for p in sorted((ROOT / "assets").glob("*.obj"))}
         rows = speed_comparison(files, gripper, args.grasps, args.acronym,
-                                args.acronym_grasps)
+                                args.acronym_grasps, args.rounds, args.baseline)
         _splice(_speed_section(rows, args), SPEED_MARK)
         return
     if args.poseeval_only:
@@ -568,7 +662,9 @@ def main() -> None:
     _splice_pose_section(_pose_section(pose_rows, pooled, args.pose_grasps))
     assets = {k: v for k, v in files.items() if k.startswith("assets/")}
     _splice(_speed_section(speed_comparison(assets, gripper, args.grasps, args.acronym,
-                                            args.acronym_grasps), args), SPEED_MARK)
+                                            args.acronym_grasps, args.rounds,
+                                            args.baseline), args),
+            SPEED_MARK)
     _plot(rows, sims, stability)
 
 

@@ -6,7 +6,9 @@ free-joint and mocap pose, the object at the origin, the fingers at their start:
 batch are rolled out together by ``mujoco.rollout`` (MuJoCo's C loop: no Python work per
 time step), in *chunks* of simulated time; after each chunk the object's pose relative to
 the hand is read from the returned states, and a trial whose outcome is settled (the
-fingers closed on nothing, or the object passed a threshold) is not rolled out further.
+fingers closed on nothing, or the object passed a threshold, or it is at rest after the
+protocol's last motion) is not rolled out further; the closing and the last stillness are
+rolled out a check at a time, so that a trial at rest stops there.
 
 It reproduces the plain loop of :class:`meshgrasp.physics.simulate._Trial` step for step: the same
 controls before every step, the same checks every ``CHECK_INTERVAL`` seconds and at the
@@ -265,16 +267,22 @@ def _run_one_batch(trial: _Trial, layout: _Layout, roller: _Roller,
             live.append(i)
     worst_d = np.zeros(len(hands))
     worst_r = np.zeros(len(hands))
-    active = np.array(live, dtype=np.int64)
+    alive = np.array(live, dtype=np.int64)  # not lost yet
     last_state: dict[Any, np.ndarray] = {}  # grasp -> where its final contacts are counted
     chunk = max(check, int(round(CHUNK / dt)) // check * check)
-    for seg in pr.segments:
-        if not len(active):
+    nv = trial.model.nv
+    for seg, tail in zip(pr.segments, trial.tails, strict=True):
+        if not len(alive):
             break
+        active = alive
         state = closed[active]  # every segment starts from the closed grasp
         start = 0
         while start < len(seg) and len(active):
             stop = min(len(seg), start + chunk)
+            if tail is not None and trial.start != "open" and stop > tail + check:
+                # the last stillness is rolled out a check at a time, so that a trial
+                # at rest stops there
+                stop = min(len(seg), max(tail + check, start + check))
             traj = roller(state, _controls(trial, layout, hands[active], seg, start, stop))
             # Checked after steps k (1-based, global in the segment) that are multiples of
             # ``check`` or the segment's last, at the state before that step.
@@ -284,13 +292,28 @@ def _run_one_batch(trial: _Trial, layout: _Layout, roller: _Roller,
             drift = np.linalg.norm(p - ref_p[active, None], axis=-1)
             angle = _angles(np.einsum("bji,bkjl->bkil", ref_r[active], r))
             bad = (drift > pr.max_drift) | (angle > pr.max_rotation)
-            keep = []
+            # At rest after the last motion, one check into it: the segment ends there
+            # (the state after the check's step, as the loop reads MuJoCo's velocities).
+            may_rest = np.array([trial.rests_from(int(k), tail) for k in ks])
+            rest = np.zeros_like(bad)
+            if may_rest.any():
+                rest[:, may_rest] = trial.at_rest(
+                    traj[:, ks[may_rest] - start, layout.qvel:layout.qvel + nv], hand=True)
+            keep, lost = [], []
             for j, g in enumerate(active):
-                if bad[j].any():
-                    k = int(np.argmax(bad[j]))
+                first_bad = int(np.argmax(bad[j])) if bad[j].any() else len(ks)
+                first_rest = int(np.argmax(rest[j])) if rest[j].any() else len(ks)
+                if first_bad < len(ks) and first_bad <= first_rest:
+                    k = first_bad
                     worst_d[g] = max(worst_d[g], drift[j, k])
                     worst_r[g] = max(worst_r[g], angle[j, k])
                     out.loss[g] = elapsed[g] + ks[k] * dt
+                    last_state[g] = traj[j, ks[k] - start - 1]
+                    lost.append(g)
+                elif first_rest < len(ks):  # the segment ends at rest
+                    k = first_rest
+                    worst_d[g] = max(worst_d[g], drift[j, k])
+                    worst_r[g] = max(worst_r[g], angle[j, k])
                     last_state[g] = traj[j, ks[k] - start - 1]
                 else:
                     keep.append(j)
@@ -300,6 +323,7 @@ def _run_one_batch(trial: _Trial, layout: _Layout, roller: _Roller,
                         last_state[g] = traj[j, -2]
             keep_idx = np.array(keep, dtype=np.int64)
             active, state = active[keep_idx], traj[keep_idx, -1]
+            alive = alive[~np.isin(alive, lost)]
             start = stop
         elapsed = elapsed + len(seg) * dt
     for i in live:

@@ -116,10 +116,12 @@ class SimOptions:
         Several contact points per convex pair (a flat pad on a flat face gets a patch,
         which resists rotation about the contact normal); otherwise one point.
     start : {"contact", "open"}
-        Where the fingers start closing: ``"contact"`` (default) 2 mm before the first
-        finger touches the object (the pose's closure on the convex parts), closing
-        until the grasp has settled; ``"open"`` fully open, closing for the whole stroke
-        (the trials before issue 23: the same labels on >= 98 % of grasps, at more steps).
+        ``"contact"`` (default): the fingers start 2 mm before the first of them touches
+        the object (the pose's closure on the convex parts), close until the grasp is at
+        rest, and a trial at rest one check into the protocol's last stillness ends
+        there; ``"open"``: fully open, closing for the whole stroke plus 0.1 s, every
+        step run (the trials before issue 23, bit for bit: ``benchmarks/physics.py``
+        compares the two, 100 % of labels kept).
     """
 
     timestep: float = 0.004

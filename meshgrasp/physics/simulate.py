@@ -224,6 +224,10 @@ class _Trial:
                                for adr in scene.finger_qpos]
         self._finger_dofs = np.array([int(m.jnt_dofadr[j]) for j in self._finger_joints])
         self._object_dof = int(m.jnt_dofadr[m.body_jntadr[scene.object_body]])
+        self._hand_dof = int(m.jnt_dofadr[m.body_jntadr[scene.hand_body]])
+        #: Per segment, the step after which its controls no longer change (None: no
+        #: motion before a stillness, or none).
+        self.tails = [still_tail(seg) for seg in protocol.segments]
         self.weight = scene.mass * 9.81
         # Per geom id: 0 object, 1 left finger, 2 right finger, 3 anything else.
         self._geom_role = np.full(self.model.ngeom, 3, dtype=np.int64)
@@ -320,18 +324,25 @@ class _Trial:
         begin = max(0.0, self.touch_travel(hand) - START_CLEARANCE)
         return begin, self._round_up((self.stroke - begin) / CLOSING_SPEED + CLOSE_SETTLE)
 
-    def at_rest(self, qvel: np.ndarray) -> np.ndarray:
+    def at_rest(self, qvel: np.ndarray, hand: bool = False) -> np.ndarray:
         """Whether grasps with joint velocities ``qvel`` (..., nv) are at rest: both
         fingers slower than :data:`REST_SPEED` and the object's centre of mass too, and
-        the object turning slower than :data:`REST_SPIN` (``start="open"``: never, its
-        closing runs the whole stroke)."""
+        the object turning slower than :data:`REST_SPIN`; with ``hand``, the hand too
+        (``start="open"``: never, the trials before issue 23 ran every step)."""
         qvel = np.asarray(qvel)
         if self.start == "open":
             return np.zeros(qvel.shape[:-1], dtype=bool)
-        o = self._object_dof
-        return ((np.abs(qvel[..., self._finger_dofs]) < REST_SPEED).all(axis=-1)
-                & (np.linalg.norm(qvel[..., o:o + 3], axis=-1) < REST_SPEED)
-                & (np.linalg.norm(qvel[..., o + 3:o + 6], axis=-1) < REST_SPIN))
+        rest = (np.abs(qvel[..., self._finger_dofs]) < REST_SPEED).all(axis=-1)
+        for o in (self._object_dof, self._hand_dof) if hand else (self._object_dof,):
+            rest &= ((np.linalg.norm(qvel[..., o:o + 3], axis=-1) < REST_SPEED)
+                     & (np.linalg.norm(qvel[..., o + 3:o + 6], axis=-1) < REST_SPIN))
+        return rest
+
+    def rests_from(self, k: int, tail: int | None) -> bool:
+        """Whether step ``k`` (1-based) of a segment whose controls stop changing after
+        step ``tail`` (:func:`still_tail`) is a check where a trial at rest may end the
+        segment: one check interval into that last stillness."""
+        return tail is not None and k >= tail + self.check
 
     def _relative(self) -> tuple[np.ndarray, np.ndarray]:
         """Object centre of mass (3,) and rotation (3, 3) in the hand frame."""
@@ -412,6 +423,7 @@ class _Trial:
             loads = seg.load * weight
             xfrc = d.xfrc_applied[s.object_body]
             lost_here = False
+            tail = self.tails[index]
             for step in range(len(seg)):
                 d.mocap_pos[0] = positions[step]
                 d.mocap_quat[0] = quats[step]
@@ -428,6 +440,8 @@ class _Trial:
                         loss = elapsed + (step + 1) * self.dt if np.isnan(loss) else loss
                         lost_here = True
                         break
+                    if self.rests_from(step + 1, tail) and self.at_rest(d.qvel, hand=True):
+                        break  # at rest after the last motion: the rest changes nothing
             if not lost_here:
                 p, r = self._relative()
                 worst_drift = max(worst_drift, float(np.linalg.norm(p - p_ref)))
@@ -441,6 +455,18 @@ class _Trial:
         if not held and np.isnan(loss):
             loss = elapsed
         return held, worst_drift, worst_rot, loss, contacts
+
+
+def still_tail(seg: Any) -> int | None:
+    """The number of steps of segment ``seg`` before its controls (hand path and load)
+    stop changing: every later step repeats its last; None when that is the whole
+    segment (no motion before the stillness: six-directions' constant loads) or only
+    its last step."""
+    rows = np.concatenate([seg.translation, seg.rotation, seg.load], axis=1)
+    same = (rows == rows[-1]).all(axis=1)
+    changed = np.flatnonzero(~same)
+    tail = int(changed[-1]) + 1 if len(changed) else 0
+    return tail if 0 < tail < len(rows) - 1 else None
 
 
 def _angle(r: np.ndarray) -> float:

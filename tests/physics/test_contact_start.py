@@ -136,3 +136,33 @@ def test_contact_start_trials_match_the_plain_loop(box):
     assert fast.held.tolist() == plain.held.tolist()
     np.testing.assert_allclose(fast.time_of_loss, plain.time_of_loss, atol=1e-9)
     np.testing.assert_allclose(fast.drift, plain.drift, atol=1e-4)
+
+
+@pytest.mark.parametrize(("protocol", "still"), [
+    ("shake", 25), ("tug", 25), ("acronym", 25), ("six-directions", None)])
+def test_the_last_stillness_of_each_protocol(protocol, still):
+    # shake, tug and acronym end with 0.1 s still (25 steps of 4 ms); six-directions'
+    # loads are constant from the first step: no motion before, so never cut short
+    for seg in physics.make_protocol(protocol, 0.004).segments:
+        tail = physics.still_tail(seg)
+        assert tail == (None if still is None else len(seg) - still)
+
+
+def test_a_held_trial_ends_at_rest_in_the_last_stillness(box, monkeypatch):
+    steps = []
+    real = physics_batch._Roller.__call__
+
+    def counting(self, initial, control):
+        steps.append(control.shape[1])
+        return real(self, initial, control)
+
+    monkeypatch.setattr(physics_batch._Roller, "__call__", counting)
+    held = physics.simulate_grasps(box, GRIPPER, _top_down(), friction=1.0, pose_noise=EXACT)
+    assert held.held.tolist() == [True]
+    protocol = physics.make_protocol("shake", 0.004).segments[0]
+    closing = steps[:steps.index(next(s for s in steps if s > 5))]
+    assert sum(steps) - sum(closing) < len(protocol)  # stopped inside the last 25 steps
+    old = physics.simulate_grasps(box, GRIPPER, _top_down(), friction=1.0,
+                                  pose_noise=EXACT, options=OPEN)
+    np.testing.assert_allclose(held.drift, old.drift, atol=5e-4)
+    assert held.contacts.tolist() == old.contacts.tolist()
