@@ -168,9 +168,28 @@ def start_forkserver(preload: Sequence[str] = ()) -> bool:
     # from the main thread, which outlives every run.
     main = threading.current_thread() is threading.main_thread()
     marker = json.dumps([os.getpid(), main, [str(p) for p in sys.path]])
-    with _child_environment({FORKSERVER_ENV: marker}):
+    with _child_environment({FORKSERVER_ENV: marker}), _sigint_ignored_by_children(main):
         forkserver.ensure_running()
     return True
+
+
+@contextlib.contextmanager
+def _sigint_ignored_by_children(main: bool) -> Iterator[None]:
+    """Processes started in the block (from the main thread) start with SIGINT ignored
+    (an ignored signal stays ignored across exec): a Ctrl-C while the server starts
+    Python is no traceback of its own. This process blocks SIGINT meanwhile, so one that
+    arrives waits (Linux keeps a blocked signal pending, ignored or not) and is handled
+    once its handler is back."""
+    if not main:
+        yield
+        return
+    blocked = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+    handler = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, handler)
+        signal.pthread_sigmask(signal.SIG_SETMASK, blocked)
 
 
 @dataclasses.dataclass(frozen=True)

@@ -170,3 +170,15 @@ def _running(pid: int) -> bool:
             return fh.read().rsplit(")", 1)[1].split()[0] != "Z"
     except OSError:
         return False
+
+
+@pytest.mark.skipif(sys.platform == "win32", reason="POSIX signals")
+def test_the_forkserver_starts_python_with_sigint_ignored_and_this_process_keeps_its_handler():
+    """A Ctrl-C while the server starts Python is no traceback of its own."""
+    code = "import signal; print(signal.getsignal(signal.SIGINT) == signal.SIG_IGN)"
+    handler = signal.getsignal(signal.SIGINT)
+    with executors._sigint_ignored_by_children(True):
+        child = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    plain = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert (child.stdout.strip(), plain.stdout.strip()) == ("True", "False")
+    assert signal.getsignal(signal.SIGINT) == handler
