@@ -21,7 +21,7 @@ are in the input coordinates (a test checks the residuals); options that rescale
 input (``QbB``, ``Qbb`` with ``Qt``) change the offsets and are not used.
 
 Growing subsets (``method="subsets"``)
--------------------------------------
+--------------------------------------
 A linearized grasp's hull is nearly round: 64 columns of two patch contacts give about
 4,000 facets (25-37 ms of qhull) and about 80 of them lie within 1.2 epsilon of the
 origin. :func:`closure_and_epsilon` and :func:`epsilon_quality` with ``method="subsets"``
