@@ -47,8 +47,9 @@ from meshgrasp._files import edit_hdf5
 from meshgrasp._strict_json import dumps as json_dumps
 from meshgrasp.dataset.folder import object_seed, resolve_mesh
 from meshgrasp.formats.graspfile import read_grasp_file
+from meshgrasp.formats.posefiles import read_acronym
 from meshgrasp.grasps import Grasps
-from meshgrasp.gripper.parallel_jaw import ParallelJawGripper, gripper_from_spec
+from meshgrasp.gripper.parallel_jaw import ParallelJawGripper
 from meshgrasp.mesh.objects import load_object
 from meshgrasp.physics import simulate as physics
 from meshgrasp.physics.protocols import MAX_TRIALS
@@ -161,30 +162,6 @@ def physics_decompose_options(params: dict[str, Any]) -> dict[str, Any]:
     return {}
 
 
-def _read_acronym(path: pathlib.Path) -> dict[str, Any]:
-    """Poses, object and gripper of an ACRONYM grasp file (ACRONYM's transforms are
-    object-from-gripper-base, the Franka hand's ``panda`` frame: ours)."""
-    from meshgrasp.formats.posefiles import read_poses
-
-    pose_file = read_poses(path)
-    with _open_h5(path) as f:
-        kind = f["gripper/type"][()] if "gripper/type" in f else b"panda"
-        friction = float(f["object/friction"][()]) if "object/friction" in f else None
-        mass = float(f["object/mass"][()]) if "object/mass" in f else None
-    kind = kind.decode() if isinstance(kind, bytes) else str(kind)
-    if pose_file.gripper:
-        gripper = ParallelJawGripper.from_dict(pose_file.gripper)
-    else:
-        try:
-            gripper = gripper_from_spec(kind)
-        except ValueError as exc:
-            raise ValueError(f"{path}: gripper/type {kind!r} is not a gripper meshgrasp "
-                             f"knows ({exc})") from None
-    return {"poses": pose_file.poses, "file": pose_file.object_file or "",
-            "scale": 1.0 if pose_file.object_scale is None else pose_file.object_scale,
-            "friction": friction, "mass": mass, "gripper": gripper}
-
-
 def label_grasp_file(path: str | os.PathLike, *, protocol: str = "shake",
                      seed: int = 0, key: str | None = None, mass: float | None = None,
                      force_limit: float | None = None, friction: float | None = None,
@@ -234,7 +211,7 @@ def label_grasp_file(path: str | os.PathLike, *, protocol: str = "shake",
     start = time.perf_counter()
     path = pathlib.Path(path)
     if grasp_file_layout(path) == "acronym":
-        acronym = _read_acronym(path)
+        acronym = read_acronym(path)
         grasps: Any = acronym["poses"]
         info: dict[str, Any] = {"file": acronym["file"], "scale": acronym["scale"],
                                 "name": None}

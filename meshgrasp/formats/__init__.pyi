@@ -13,6 +13,7 @@ from meshgrasp.formats.graspnpz import write_grasp_npz as write_grasp_npz
 from meshgrasp.formats.posefiles import GRASPNET_AXES as GRASPNET_AXES
 from meshgrasp.formats.posefiles import PoseFile as PoseFile
 from meshgrasp.formats.posefiles import poses_from_graspnet as poses_from_graspnet
+from meshgrasp.formats.posefiles import read_acronym as read_acronym
 from meshgrasp.formats.posefiles import read_poses as read_poses
 
 __all__: list[str]

@@ -46,9 +46,9 @@ import numpy as np
 
 from meshgrasp.frames import check_poses
 from meshgrasp.gripper.jaws import pad_grid
-from meshgrasp.gripper.parallel_jaw import ParallelJawGripper
+from meshgrasp.gripper.parallel_jaw import ParallelJawGripper, gripper_from_spec
 
-__all__ = ["PoseFile", "read_poses", "poses_from_graspnet", "GRASPNET_AXES"]
+__all__ = ["PoseFile", "read_poses", "read_acronym", "poses_from_graspnet", "GRASPNET_AXES"]
 
 #: Columns: our gripper axes x (closing), y, z (approach) in GraspNet's gripper frame
 #: (GraspNet's x approaches, its y closes). The one statement of GraspNet's rotation:
@@ -212,6 +212,78 @@ def read_poses(path: str | os.PathLike, *, gripper: ParallelJawGripper | None = 
     if object_id is not None and result.format not in ("graspnet-npy", "graspnet-npz"):
         raise ValueError("object_id only applies to GraspNet arrays")
     return result
+
+
+def read_acronym(path: str | os.PathLike) -> dict[str, Any]:
+    """The poses, object and gripper of an ACRONYM grasp file (or a meshgrasp one).
+
+    ACRONYM's transforms are object-from-gripper-base poses of the Franka hand's ``panda``
+    frame, the frame :func:`read_poses` returns.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The ``.h5`` file.
+
+    Returns
+    -------
+    dict
+        ``poses`` ``(n, 4, 4)`` float64 (metres); ``file``, the object's mesh file as the
+        file names it (``""`` when it names none); ``scale``, the mesh's scale (1.0 when
+        unstated); ``friction`` and ``mass`` (kg), the file's ``object/friction`` and
+        ``object/mass`` or None; ``gripper``, a :class:`ParallelJawGripper`: the file's
+        ``gripper/geometry``, else the preset its ``gripper/type`` names (``panda`` when
+        it names none).
+
+    Raises
+    ------
+    FileNotFoundError
+        No such file.
+    ValueError
+        Not a readable grasp file, or its ``gripper/type`` is no gripper meshgrasp knows.
+
+    Examples
+    --------
+    >>> import pathlib
+    >>> import tempfile
+    >>> import h5py
+    >>> import numpy as np
+    >>> from meshgrasp.formats.posefiles import read_acronym
+    >>> with tempfile.TemporaryDirectory() as folder:
+    ...     path = pathlib.Path(folder) / "Mug_1_0.02.h5"
+    ...     with h5py.File(path, "w") as f:
+    ...         f["grasps/transforms"] = np.tile(np.eye(4), (3, 1, 1))
+    ...         f["object/file"] = "meshes/Mug/1.obj"
+    ...         f["object/scale"] = 0.02
+    ...         f["object/mass"] = 0.25
+    ...         f["gripper/type"] = "panda"
+    ...     info = read_acronym(path)
+    >>> info["poses"].shape, info["file"], info["scale"], info["mass"], info["friction"]
+    ((3, 4, 4), 'meshes/Mug/1.obj', 0.02, 0.25, None)
+    >>> info["gripper"].max_width
+    0.08
+    """
+    import h5py
+
+    pose_file = read_poses(path)
+    if pose_file.format != "acronym-h5":
+        raise ValueError(f"{path}: not an ACRONYM or meshgrasp grasp file (.h5)")
+    with h5py.File(path, "r") as f:
+        kind = f["gripper/type"][()] if "gripper/type" in f else b"panda"
+        friction = float(f["object/friction"][()]) if "object/friction" in f else None
+        mass = float(f["object/mass"][()]) if "object/mass" in f else None
+    kind = _text(kind)
+    if pose_file.gripper:
+        gripper = ParallelJawGripper.from_dict(pose_file.gripper)
+    else:
+        try:
+            gripper = gripper_from_spec(kind)
+        except ValueError as exc:
+            raise ValueError(f"{path}: gripper/type {kind!r} is not a gripper meshgrasp "
+                             f"knows ({exc})") from None
+    return {"poses": pose_file.poses, "file": pose_file.object_file or "",
+            "scale": 1.0 if pose_file.object_scale is None else pose_file.object_scale,
+            "friction": friction, "mass": mass, "gripper": gripper}
 
 
 def _read_h5(p: pathlib.Path) -> PoseFile:
