@@ -31,7 +31,7 @@ import numpy as np
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from meshgrasp.dataset.physics_labels import _read_acronym  # noqa: E402
+from meshgrasp.formats.posefiles import read_acronym  # noqa: E402
 from meshgrasp.gripper.jaws import close_jaws  # noqa: E402
 from meshgrasp.mesh.objects import load_object  # noqa: E402
 from meshgrasp.physics.protocols import PROTOCOLS  # noqa: E402
@@ -78,7 +78,7 @@ def main() -> None:
     rows, agreement, widths = [], [], []
     for path in files:
         name = path.name.split("_")[0].lower()
-        info = _read_acronym(path)
+        info = read_acronym(path)
         with h5py.File(path, "r") as f:
             flex = f["grasps/qualities/flex/object_in_gripper"][()][:args.grasps] > 0
             mass = float(f["object/mass"][()])

@@ -377,11 +377,11 @@ def epsilon_cases(quick: bool, acronym: pathlib.Path | None) -> list:
              ("box, pads aligned with its faces", box, gripper,
               aligned_box_poses(gripper, 50 if quick else 200, seed=1))]
     if acronym is not None:
-        from meshgrasp.dataset.physics_labels import _read_acronym
+        from meshgrasp.formats.posefiles import read_acronym
 
         files = sorted((acronym / "grasps").glob("Mug_*.h5"))
         if files:
-            info = _read_acronym(files[0])
+            info = read_acronym(files[0])
             obj = load_object(acronym / info["file"], scale=info["scale"], name="acronym mug")
             poses = info["poses"][: 100 if quick else 500]
             cases.append(("ACRONYM mug (its poses)", obj, info["gripper"], poses))
