@@ -4,14 +4,18 @@ Run:  python benchmarks/physics.py [--grasps 40] [--pybullet 30] [--quick]
       python benchmarks/physics.py --poseeval-only [--pose-grasps 16]   (section 4 only)
       python benchmarks/physics.py --speed-only [--acronym DIR]          (section 0 only)
 
-0. Batched vs plain trials: on the bundled assets (and ACRONYM's example mug, with its own
-   poses, when ``--acronym`` names a folder holding ACRONYM's ``grasps/`` and ``meshes/``)
-   the shake labels of the same grasps at the same settings from the batched path
-   (``mujoco.rollout``, :mod:`meshgrasp.physics.batch`) and from the plain per-step loop
-   it replaced (``physics._simulate_grasps(fast=False)``), in one process: both rates in
-   grasps per CPU second, their ratio, the share of labels that agree, and the share of
-   the batched path's CPU time spent inside MuJoCo's rollout. ``--speed-only`` runs this
-   section alone and replaces it in the results file.
+0. Before and after issue 23's contact start: on the bundled assets (and ACRONYM's
+   example mug, with its own poses, when ``--acronym`` names a folder holding ACRONYM's
+   ``grasps/`` and ``meshes/``) the shake labels of the same grasps at the same settings
+   from the trials before (``SimOptions(start="open")``: fully open, the whole stroke's
+   closing, every step) and now (the default: the fingers 2 mm before the first touch,
+   closing until at rest, a held trial ending at rest in the last stillness), alternated
+   ``--rounds`` times in one process: both rates in grasps per CPU second (the fastest
+   round), their ratio, the share of labels kept, the steps per trial, the share of the
+   CPU time inside MuJoCo's rollout and its microseconds per step; ``--baseline DIR``
+   (a copy of the package before the change) checks in a child process that the open
+   start is that code, exactly. ``--speed-only`` runs this section alone and replaces it
+   in the results file.
 
 1. Speed: shake-protocol trials per CPU second (per core: one process, one thread) on the
    bundled assets and the first ``--pybullet`` of PyBullet's random_urdfs objects (when
@@ -312,12 +316,12 @@ def _pose_section(rows: list[dict], pooled: dict[str, np.ndarray], count: int) -
 def _acronym_mug(folder: pathlib.Path):
     """ACRONYM's example mug (object, gripper, its 2,000 poses) from ``folder`` (holding
     ACRONYM's ``grasps/`` and ``meshes/``), or None when it is not there."""
-    from meshgrasp.dataset.physics_labels import _read_acronym
+    from meshgrasp.formats.posefiles import read_acronym
 
     files = sorted((folder / "grasps").glob("Mug_*.h5"))
     if not files:
         return None
-    info = _read_acronym(files[0])
+    info = read_acronym(files[0])
     obj = load_object(folder / info["file"], scale=info["scale"], decompose=True)
     return obj, info["gripper"], info["poses"], folder / info["file"], info["scale"]
 
@@ -346,9 +350,10 @@ def speed_comparison(files: dict[str, pathlib.Path], gripper: ParallelJawGripper
     """Section 0: per object, the shake labels of the same grasps at the same settings
     from the trials before issue 23 (``SimOptions(start="open")``: fully open, the whole
     stroke's closing) and from the default (the contact start), alternated ``rounds``
-    times in one process, with their CPU times, the time inside ``mujoco.rollout`` and
-    the steps rolled out; then the opt-in settings against the default, once each; with
-    ``baseline`` (a copy of the package before the change), :func:`baseline_check`."""
+    times in one process, with their CPU times (the fastest round of each), the time
+    inside ``mujoco.rollout`` and the steps rolled out; then the opt-in settings against
+    the default, once each; with ``baseline`` (a copy of the package before the change),
+    :func:`baseline_check`."""
     cases, specs = [], []
     for i, (name, path) in enumerate(files.items()):
         obj = _load(path)
@@ -374,24 +379,22 @@ def speed_comparison(files: dict[str, pathlib.Path], gripper: ParallelJawGripper
             row = {"name": name, "n": len(grasps), "opt": {}}
             simulate_grasps(obj, grip, grasps[:1], rng=0)  # compile caches, imports
             for key in ("old", "new"):
-                row[key] = {"cpu": 0.0, "inside": 0.0, "steps": 0.0}
+                row[key] = {"cpu": np.inf, "inside": 0.0, "steps": 0.0}
             for _ in range(rounds):
                 for key, changes in (("old", OLD), ("new", {})):
                     counter.update(inside=0.0, steps=0.0)
                     c = time.process_time()
                     res = simulate_grasps(obj, grip, grasps, rng=0,
                                           options=dataclasses.replace(SimOptions(), **changes))
+                    cpu = time.process_time() - c
                     r = row[key]
-                    r["cpu"] += time.process_time() - c
-                    r["inside"] += counter["inside"]
-                    r["steps"] += counter["steps"] / rounds
+                    if cpu < r["cpu"]:  # the round least slowed by the other jobs
+                        r["cpu"], r["inside"] = cpu, counter["inside"]
+                    r["steps"] = counter["steps"]
                     r["held"] = res.held
                     r["table"] = np.concatenate(
                         [res.held[:, None], res.time_of_loss[:, None], res.contacts,
                          res.drift[:, None]], axis=1)
-            for key in ("old", "new"):  # means over the rounds
-                row[key]["cpu"] /= rounds
-                row[key]["inside"] /= rounds
             for label, changes in OPT_IN.items():
                 c = time.process_time()
                 res = simulate_grasps(obj, grip, grasps, rng=0,
@@ -454,7 +457,7 @@ def baseline_check(rows: list[dict], cases: list[tuple], baseline: pathlib.Path)
 
 
 def _rate(row: dict, key: str) -> float:
-    """Grasps per CPU second of ``row``'s run ``key`` (its mean over the rounds)."""
+    """Grasps per CPU second of ``row``'s run ``key`` (its fastest round)."""
     return row["n"] / row[key]["cpu"]
 
 
@@ -477,7 +480,8 @@ def _speed_section(rows: list[dict], args) -> list[str]:
              "open, closing for the whole stroke plus 0.1 s (`SimOptions(start=\"open\")`, "
              "the code before the change: see `--baseline` below), and **now**: the default, the "
              "fingers 2 mm before the first touch, closing until the grasp is at rest; "
-             f"alternated, {args.rounds} rounds each. 'labels kept': the share of *held* "
+             f"alternated, {args.rounds} rounds each, the fastest round of each counted "
+             "(the one least slowed by the other jobs). 'labels kept': the share of *held* "
              "unchanged. 'steps': MuJoCo steps rolled out per trial. 'in rollout': the "
              "share of the CPU time spent inside `mujoco.rollout` (MuJoCo's own stepping), "
              "and its microseconds per step. The sections after this one come from the "
@@ -572,7 +576,7 @@ def main() -> None:
                     help="folder with ACRONYM's grasps/ and meshes/ (its example mug)")
     ap.add_argument("--acronym-grasps", type=int, default=200,
                     help="ACRONYM mug poses in the speed section")
-    ap.add_argument("--rounds", type=int, default=2,
+    ap.add_argument("--rounds", type=int, default=3,
                     help="alternated rounds of the speed section's before/now runs")
     ap.add_argument("--baseline", type=pathlib.Path, default=None,
                     help="a copy of the package before the contact start (e.g. git archive "
