@@ -6,6 +6,8 @@ Validate once, at the public entry point; internal code trusts its arrays.
 
 from __future__ import annotations
 
+import os
+import pathlib
 from collections.abc import Sequence
 
 import numpy as np
@@ -86,3 +88,13 @@ def check_int(name: str, value: object, *, minimum: int, maximum: int | None = N
     if maximum is not None and value > maximum:
         raise ValueError(f"{name} must be <= {maximum:,} (meshgrasp.limits), got {value:,}")
     return int(value)
+
+
+def check_folder(name: str, value: str | os.PathLike) -> pathlib.Path:
+    """Return ``value`` as a path, raising ``ValueError`` (``"NAME: no such folder: VALUE"``)
+    unless it is an existing folder: a mis-typed root (``mesh_root``) would else be searched
+    silently and every file under it reported missing one by one."""
+    path = pathlib.Path(value)
+    if not path.is_dir():
+        raise ValueError(f"{name}: no such folder: {value}")
+    return path

@@ -65,7 +65,7 @@ def table(s: dict[str, Any]) -> str:
 
 def run_poses(args: argparse.Namespace) -> int:
     """Evaluate the poses of ``args.poses`` on ``args.mesh``; print the table."""
-    from meshgrasp._checks import check_int, check_positive
+    from meshgrasp._checks import check_folder, check_int, check_positive
     from meshgrasp.evaluate.poses import evaluate_poses
     from meshgrasp.formats.posefiles import read_poses
     from meshgrasp.gripper.identity import check_same_gripper
@@ -73,8 +73,8 @@ def run_poses(args: argparse.Namespace) -> int:
     from meshgrasp.mesh.objects import load_object
 
     top_k = check_int("top_k", args.top_k, minimum=1)
-    if args.mesh_root is not None and not pathlib.Path(args.mesh_root).is_dir():
-        raise ValueError(f"mesh_root: no such folder: {args.mesh_root}")
+    if args.mesh_root is not None:
+        check_folder("mesh_root", args.mesh_root)
     friction = check_positive("friction", 0.5 if args.friction is None else args.friction)
     if args.out is not None:  # before the work: a result that cannot be written is lost
         from meshgrasp.outputs import check_output_file, spec_file

@@ -245,7 +245,7 @@ def _load(args: argparse.Namespace) -> _Loaded:
 def _validate(args: argparse.Namespace) -> None:
     """Refuse bad options before any slow work, in the library's words (the parameter and
     the value: the sampler and the loader say the same)."""
-    from meshgrasp._checks import check_int, check_positive
+    from meshgrasp._checks import check_folder, check_int, check_positive
 
     args.max_grasps = _max_grasps(args.max_grasps)
     if not args.source.exists():
@@ -269,8 +269,8 @@ def _validate(args: argparse.Namespace) -> None:
         raise ValueError("mesh: --mesh is one object's mesh; for a whole dataset give the "
                          "folder its object paths are relative to with --mesh-root DIR, or "
                          "pick one object with --object NAME")
-    if args.mesh_root is not None and not Path(args.mesh_root).is_dir():
-        raise ValueError(f"mesh_root: no such folder: {args.mesh_root}")
+    if args.mesh_root is not None:
+        check_folder("mesh_root", args.mesh_root)
     if args.replay is not None and args.source.is_dir() and args.object is None:
         raise ValueError("replay: a grasp index is of one object; give --object NAME")
     if args.hull and args.replay is None:

@@ -11,7 +11,6 @@ from __future__ import annotations
 import dataclasses
 import json
 import os
-import pathlib
 from collections.abc import Sequence
 from typing import TYPE_CHECKING, Any
 
@@ -156,7 +155,7 @@ class GenerateOptions:
     progress: bool = True
 
     def __post_init__(self) -> None:
-        from meshgrasp._checks import check_int, check_positive
+        from meshgrasp._checks import check_folder, check_int, check_positive
 
         def put(name: str, value: Any) -> None:
             object.__setattr__(self, name, value)  # frozen: the checked value, once
@@ -233,11 +232,7 @@ class GenerateOptions:
             except ValueError as exc:
                 raise ValueError(f"physics_{exc}") from None
         if self.mesh_root is not None:
-            root = pathlib.Path(self.mesh_root)
-            if not root.is_dir():
-                raise ValueError(f"mesh_root must be an existing folder, got "
-                                 f"{self.mesh_root!r}")
-            put("mesh_root", root.resolve())
+            put("mesh_root", check_folder("mesh_root", self.mesh_root).resolve())
 
     def params(self) -> dict[str, Any]:
         """The parameters that decide what the files hold, as the manifest and every grasp

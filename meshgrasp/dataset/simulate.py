@@ -174,7 +174,7 @@ def simulate_dataset(source: str | os.PathLike, *, protocol: str = "shake", tria
     ...
     ValueError: workers must be ...
     """
-    from meshgrasp._checks import check_int, check_positive
+    from meshgrasp._checks import check_folder, check_int, check_positive
     from meshgrasp.dataset.physics_labels import check_also, check_trials
     from meshgrasp.limits import MAX_WORKERS
     from meshgrasp.physics.scene import import_mujoco
@@ -185,9 +185,8 @@ def simulate_dataset(source: str | os.PathLike, *, protocol: str = "shake", tria
         check_positive("mass", mass, unit="kg")
     if force_limit is not None:
         check_positive("force_limit", force_limit, unit="N")
-    if mesh_root is not None and not pathlib.Path(mesh_root).is_dir():
-        # as evaluate --poses and view refuse it: a typo would else be searched silently
-        raise ValueError(f"mesh_root: no such folder: {mesh_root}")
+    if mesh_root is not None:
+        check_folder("mesh_root", mesh_root)
     import_mujoco()  # the install hint before any work
     files = list_grasp_files(source)
     if not files:

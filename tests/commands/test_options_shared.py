@@ -158,3 +158,20 @@ def test_sample_and_generate_take_every_sampling_option():
     parsers = _subparsers()
     for command in ("sample", "generate"):
         assert set(_options.SAMPLING) <= set(_visible(parsers[command])), command
+
+
+@pytest.mark.parametrize("command", [
+    "generate {box} --out {tmp}/d", "evaluate --poses {poses}", "view {poses} --save {tmp}/v.rrd",
+    "simulate {tmp}/grasps.h5"])
+def test_every_command_refuses_a_missing_mesh_root_in_the_same_words(command, box_file,
+                                                                     tmp_path, capsys):
+    import numpy as np
+
+    from meshgrasp.cli import main
+
+    poses = tmp_path / "p.npy"
+    np.save(poses, np.eye(4)[None])
+    missing = tmp_path / "nonexistent"
+    argv = command.format(box=box_file, tmp=tmp_path, poses=poses).split()
+    assert main([*argv, "--mesh-root", str(missing)]) == 2
+    assert capsys.readouterr().err.endswith(f"error: --mesh-root: no such folder: {missing}\n")
