@@ -80,7 +80,6 @@ import contextlib
 import dataclasses
 import functools
 import itertools
-import json
 import logging
 import multiprocessing
 import os
@@ -93,6 +92,7 @@ from collections.abc import Callable, Iterator, Sequence
 from typing import Any
 
 from meshgrasp._lifeline import FORKSERVER_ENV, die_with_parent
+from meshgrasp._strict_json import dumps as json_dumps
 from meshgrasp.dataset._dask_cluster import DaskWatch, NoWorkerError, dask_client, quiet_distributed
 from meshgrasp.limits import MAX_WORKERS
 from meshgrasp.termination import sigterm_raises
@@ -167,7 +167,7 @@ def start_forkserver(preload: Sequence[str] = ()) -> bool:
     # The kernel's death signal follows the thread that starts the server: asked for only
     # from the main thread, which outlives every run.
     main = threading.current_thread() is threading.main_thread()
-    marker = json.dumps([os.getpid(), main, [str(p) for p in sys.path]])
+    marker = json_dumps([os.getpid(), main, [str(p) for p in sys.path]])
     with _child_environment({FORKSERVER_ENV: marker}), _sigint_ignored_by_children(main):
         forkserver.ensure_running()
     return True
