@@ -29,7 +29,8 @@ import stat
 from collections.abc import Iterator
 from typing import Any
 
-__all__ = ["atomic_path", "write_bytes", "hdf5_image", "edit_hdf5", "cannot_write"]
+__all__ = ["atomic_path", "write_bytes", "hdf5_image", "edit_hdf5", "open_hdf5", "hdf5_reason",
+           "cannot_write"]
 
 #: errnos of a write that failed for want of room or of a working device
 _WRITE_ERRNOS = frozenset({errno.ENOSPC, errno.EDQUOT, errno.EFBIG, errno.EIO,
@@ -190,6 +191,26 @@ def hdf5_image() -> Iterator[tuple[Any, io.BytesIO]]:
     buffer = io.BytesIO()
     with h5py.File(buffer, "w") as f:
         yield f, buffer
+
+
+def open_hdf5(path: str | os.PathLike, *, kind: str = "file", prefix: str = "") -> Any:
+    """``path`` opened read-only by h5py; a file h5py cannot open (truncated, foreign)
+    raises ``ValueError("PREFIX PATH is not a readable HDF5 KIND (h5py's reason)")``, e.g.
+    ``kind="grasp file"``, ``prefix="poses: "``: the one wording of every reader."""
+    import h5py
+
+    try:
+        return h5py.File(path, "r")
+    except OSError as exc:  # h5py's "Unable to synchronously open file (...)"
+        raise ValueError(f"{prefix}{path} is not a readable HDF5 {kind} "
+                         f"({hdf5_reason(exc)})") from None
+
+
+def hdf5_reason(exc: BaseException) -> str:
+    """h5py's message without its ``Unable to synchronously ...`` preamble."""
+    text = str(exc)
+    start, end = text.rfind("("), text.rfind(")")
+    return text[start + 1:end] if 0 <= start < end else text
 
 
 @contextlib.contextmanager

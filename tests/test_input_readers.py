@@ -176,6 +176,25 @@ def test_grasp_file_readers_name_a_file_that_is_not_hdf5(tmp_path, reader, conte
     assert words in str(info.value)
 
 
+
+@pytest.mark.parametrize("reader, prefix", [
+    ("meshgrasp.formats.posefiles:read_poses", "poses: "),
+    ("meshgrasp.formats.posefiles:read_acronym", "poses: "),
+    ("meshgrasp.scene.files:read_scene_h5", "scene: "),
+    ("meshgrasp.dataset.physics_labels:grasp_file_layout", ""),
+])
+def test_every_hdf5_reader_names_a_file_that_is_not_hdf5_in_the_same_words(tmp_path, reader,
+                                                                           prefix):
+    import importlib
+
+    module, name = reader.split(":")
+    path = tmp_path / "x.h5"
+    path.write_bytes(PNG)
+    with pytest.raises(ValueError) as info:
+        getattr(importlib.import_module(module), name)(path)
+    assert str(info.value) == (f"{prefix}{path} is not a readable HDF5 file (file signature "
+                               "not found)")
+
 def test_resume_regenerates_a_damaged_grasp_file_and_says_so_export_names_it(
         mesh_folder, tmp_path, capsys, caplog):
     ds = tmp_path / "ds"

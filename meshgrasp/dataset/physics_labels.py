@@ -43,7 +43,7 @@ from typing import Any
 
 import numpy as np
 
-from meshgrasp._files import edit_hdf5
+from meshgrasp._files import edit_hdf5, open_hdf5
 from meshgrasp._strict_json import dumps as json_dumps
 from meshgrasp.dataset.folder import object_seed, resolve_mesh
 from meshgrasp.formats.graspfile import read_grasp_file
@@ -129,12 +129,7 @@ def read_physics_labels(path: str | os.PathLike) -> tuple[PhysicsResults, dict] 
 
 def _open_h5(path: str | os.PathLike) -> Any:
     """``h5py.File(path, "r")``; a file HDF5 cannot open is a ValueError naming it."""
-    import h5py
-
-    try:
-        return h5py.File(path, "r")
-    except OSError as exc:
-        raise ValueError(f"{path} is not a readable HDF5 file ({exc})") from None
+    return open_hdf5(path)
 
 
 def grasp_file_layout(path: str | os.PathLike) -> str:

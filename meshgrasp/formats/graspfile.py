@@ -73,6 +73,8 @@ from meshgrasp import __version__
 from meshgrasp._files import (
     atomic_path,  # noqa: F401 - its old home; callers import it here
     hdf5_image,
+    hdf5_reason,
+    open_hdf5,
     write_bytes,
 )
 from meshgrasp._strict_json import dumps as json_dumps
@@ -314,23 +316,10 @@ def _text(value: Any) -> str:
 def _open_h5(path: str | os.PathLike) -> Any:
     """``path`` opened read-only by h5py; a missing file or one that is not HDF5 (a
     truncated or foreign file) raises an error that names it."""
-    import h5py
-
     path = pathlib.Path(path)
     if not path.is_file():
         raise FileNotFoundError(f"no grasp file at {path}")
-    try:
-        return h5py.File(path, "r")
-    except OSError as exc:  # h5py's "Unable to synchronously open file (...)"
-        raise ValueError(f"{path} is not a readable HDF5 grasp file ({_h5_reason(exc)})") \
-            from None
-
-
-def _h5_reason(exc: BaseException) -> str:
-    """h5py's message without its ``Unable to synchronously ...`` preamble."""
-    text = str(exc)
-    start, end = text.rfind("("), text.rfind(")")
-    return text[start + 1:end] if 0 <= start < end else text
+    return open_hdf5(path, kind="grasp file")
 
 
 def _dataset(f: Any, key: str, path: pathlib.Path) -> Any:
@@ -393,7 +382,7 @@ def read_grasp_file(path: str | os.PathLike) -> GraspFile:
         try:
             return _read_open(f, path)
         except (KeyError, TypeError, OSError, RuntimeError) as exc:  # h5py on a damaged file
-            raise ValueError(f"{path} is a damaged grasp file ({_h5_reason(exc)})") from None
+            raise ValueError(f"{path} is a damaged grasp file ({hdf5_reason(exc)})") from None
 
 
 def _read_open(f: Any, path: pathlib.Path) -> GraspFile:
@@ -511,7 +500,7 @@ def read_qualities(path: str | os.PathLike) -> tuple[dict[str, np.ndarray], dict
         try:
             q.visititems(visit)
         except (KeyError, TypeError, OSError, RuntimeError) as exc:
-            raise ValueError(f"{path} is a damaged grasp file ({_h5_reason(exc)})") from None
+            raise ValueError(f"{path} is a damaged grasp file ({hdf5_reason(exc)})") from None
     return columns, sources
 
 
@@ -549,7 +538,7 @@ def read_params(path: str | os.PathLike) -> tuple[dict, int]:
             params = _json_entry(f, "meta/params", path)
             count = len(_dataset(f, "grasps/qualities/epsilon", path))
         except (KeyError, TypeError, OSError, RuntimeError) as exc:
-            raise ValueError(f"{path} is a damaged grasp file ({_h5_reason(exc)})") from None
+            raise ValueError(f"{path} is a damaged grasp file ({hdf5_reason(exc)})") from None
     if not isinstance(params, dict):
         raise ValueError(f"{path}: meta/params must be a JSON object")
     return params, count

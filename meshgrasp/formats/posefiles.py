@@ -44,6 +44,7 @@ from typing import Any
 
 import numpy as np
 
+from meshgrasp._files import open_hdf5
 from meshgrasp.frames import check_poses
 from meshgrasp.gripper.jaws import pad_grid
 from meshgrasp.gripper.parallel_jaw import ParallelJawGripper, gripper_from_spec
@@ -263,12 +264,10 @@ def read_acronym(path: str | os.PathLike) -> dict[str, Any]:
     >>> info["gripper"].max_width
     0.08
     """
-    import h5py
-
     pose_file = read_poses(path)
     if pose_file.format != "acronym-h5":
         raise ValueError(f"{path}: not an ACRONYM or meshgrasp grasp file (.h5)")
-    with h5py.File(path, "r") as f:
+    with open_hdf5(path) as f:
         kind = f["gripper/type"][()] if "gripper/type" in f else b"panda"
         friction = float(f["object/friction"][()]) if "object/friction" in f else None
         mass = float(f["object/mass"][()]) if "object/mass" in f else None
@@ -287,13 +286,7 @@ def read_acronym(path: str | os.PathLike) -> dict[str, Any]:
 
 
 def _read_h5(p: pathlib.Path) -> PoseFile:
-    import h5py
-
-    try:
-        f = h5py.File(p, "r")
-    except OSError as exc:
-        raise ValueError(f"poses: {p} is not a readable HDF5 file ({exc})") from exc
-    with f:
+    with open_hdf5(p, prefix="poses: ") as f:
         try:
             return _read_open_h5(f, p)
         except (KeyError, TypeError, OSError, RuntimeError) as exc:  # h5py on a damaged file

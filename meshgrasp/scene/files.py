@@ -97,7 +97,7 @@ from typing import Any
 import numpy as np
 
 from meshgrasp import __version__
-from meshgrasp._files import hdf5_image, write_bytes
+from meshgrasp._files import hdf5_image, open_hdf5, write_bytes
 from meshgrasp._strict_json import dumps as json_dumps
 from meshgrasp.scene.camera import Camera, Intrinsics, opengl_pose
 from meshgrasp.scene.grasps import REASONS, SceneGrasps
@@ -337,16 +337,10 @@ def read_scene_h5(path: str | os.PathLike) -> SceneFile:
     ValueError
         Not a scene file (not HDF5, or a key is missing), naming the file.
     """
-    import h5py
-
     p = pathlib.Path(path)
     if not p.is_file():
         raise FileNotFoundError(f"scene: no such file: {p}")
-    try:
-        f = h5py.File(p, "r")
-    except OSError as exc:
-        raise ValueError(f"scene: {p} is not an HDF5 file ({exc})") from None
-    with f:
+    with open_hdf5(p, prefix="scene: ") as f:
         try:
             return _read_open(f)
         except KeyError as exc:
