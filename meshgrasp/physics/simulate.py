@@ -55,9 +55,9 @@ from meshgrasp.physics.scene import (
     quat_wxyz,
 )
 
-__all__ = ["FORCE_LIMIT", "MASS", "POSE_NOISE", "PROTOCOLS", "PhysicsResults", "SimOptions",
-           "Trajectory", "hull_fill", "object_mass", "replay_grasp", "simulate_grasps",
-           "simulation_object"]
+__all__ = ["FORCE_LIMIT", "MASS", "POSE_NOISE", "PROTOCOLS", "START_CLEARANCE",
+           "PhysicsResults", "SimOptions", "Trajectory", "hull_fill", "object_mass",
+           "replay_grasp", "simulate_grasps", "simulation_object", "still_tail"]
 
 logger = logging.getLogger(__name__)
 

@@ -13,7 +13,11 @@ pytestmark = pytest.mark.slow  # MuJoCo trials
 from meshgrasp import viz  # noqa: E402
 from meshgrasp.gripper.parallel_jaw import ParallelJawGripper  # noqa: E402
 from meshgrasp.mesh.objects import load_object  # noqa: E402
-from meshgrasp.physics.simulate import replay_grasp, simulate_grasps  # noqa: E402
+from meshgrasp.physics.simulate import (  # noqa: E402
+    START_CLEARANCE,
+    replay_grasp,
+    simulate_grasps,
+)
 from meshgrasp.sampling.antipodal import sample_antipodal_grasps  # noqa: E402
 from meshgrasp.viz.physics_replay import (  # noqa: E402
     HELD_COLOR,
@@ -66,9 +70,9 @@ def test_replayed_trial_logs_object_and_hand_over_sim_time(box, tmp_path):
     assert len(sizes) == frames
     centres = _column(entities["/world/trial/hand/boxes"], "Boxes3D:centers")
     first, last = np.asarray(centres[0]), np.asarray(centres[-1])  # (3 boxes, 3)
-    # the fingers closed from the full opening onto the 4 cm box
-    assert first[1, 0] - first[0, 0] == pytest.approx(GRIPPER.max_width
-                                                      + GRIPPER.finger_thickness, abs=1e-6)
+    # the fingers closed from 2 mm outside each side (the trial's start) onto the 4 cm box
+    assert first[1, 0] - first[0, 0] == pytest.approx(0.04 + 2 * START_CLEARANCE
+                                                      + GRIPPER.finger_thickness, abs=1e-4)
     assert last[1, 0] - last[0, 0] == pytest.approx(0.04 + GRIPPER.finger_thickness,
                                                     abs=0.002)
     assert "/world/trial/object/mesh" in entities
