@@ -170,15 +170,10 @@ def _clean_solid(mesh: trimesh.Trimesh, several_bodies: bool) -> _CleanSolid | N
     with its twin it would be a closed body of zero volume. Seeds trimesh's cached
     ``is_watertight`` and ``is_winding_consistent`` of ``mesh`` when true.
     """
-    vertices = np.asarray(mesh.vertices, dtype=np.float64)
-    faces = np.asarray(mesh.faces, dtype=np.int64)
-    if len(faces) < 4 or np.any((faces[:, 0] == faces[:, 1]) | (faces[:, 1] == faces[:, 2])
-                                | (faces[:, 2] == faces[:, 0])):
-        return None
-    found = _edge_bodies(faces, len(vertices))
+    found = _closed_bodies(mesh)
     if found is None:
         return None
-    count, labels = found
+    vertices, faces, count, labels = found
     if count > 1 and not several_bodies:
         return None
     bounds = _body_bounds(vertices, faces, labels, count)
@@ -232,15 +227,10 @@ def _wound_outward(mesh: trimesh.Trimesh) -> bool:
     (:func:`_clearly_outward`), so none is flipped and the whole has a positive volume.
     Seeds trimesh's cached ``is_watertight`` and ``is_winding_consistent`` when true.
     """
-    vertices = np.asarray(mesh.vertices, dtype=np.float64)
-    faces = np.asarray(mesh.faces, dtype=np.int64)
-    if len(faces) < 4 or np.any((faces[:, 0] == faces[:, 1]) | (faces[:, 1] == faces[:, 2])
-                                | (faces[:, 2] == faces[:, 0])):
-        return False
-    found = _edge_bodies(faces, len(vertices))
+    found = _closed_bodies(mesh)
     if found is None:
         return False
-    count, labels = found
+    vertices, faces, count, labels = found
     origin = 0.5 * (vertices.min(axis=0) + vertices.max(axis=0))
     volume6, _ = _body_volumes6(vertices, faces, labels, count, origin)
     if not _clearly_outward(volume6, _body_bounds(vertices, faces, labels, count)):
@@ -248,6 +238,24 @@ def _wound_outward(mesh: trimesh.Trimesh) -> bool:
     mesh._cache["is_watertight"] = True  # what trimesh would find, found already
     mesh._cache["is_winding_consistent"] = True
     return True
+
+
+def _closed_bodies(mesh: trimesh.Trimesh
+                   ) -> tuple[np.ndarray, np.ndarray, int, np.ndarray] | None:
+    """The common start of the fast path's tests (:func:`_clean_solid`,
+    :func:`_wound_outward`): ``(vertices (n, 3) float64, faces (f, 3) int64, number of
+    bodies, (f,) body of each face)``, or None unless there are four faces or more, each
+    with three distinct corners, and every directed edge appears once and its reverse once
+    (:func:`_edge_bodies`)."""
+    vertices = np.asarray(mesh.vertices, dtype=np.float64)
+    faces = np.asarray(mesh.faces, dtype=np.int64)
+    if len(faces) < 4 or np.any((faces[:, 0] == faces[:, 1]) | (faces[:, 1] == faces[:, 2])
+                                | (faces[:, 2] == faces[:, 0])):
+        return None
+    found = _edge_bodies(faces, len(vertices))
+    if found is None:
+        return None
+    return (vertices, faces, *found)
 
 
 def _edge_bodies(faces: np.ndarray, count: int) -> tuple[int, np.ndarray] | None:
