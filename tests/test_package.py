@@ -217,11 +217,14 @@ def test_every_top_level_name_is_public_in_its_module(name):
 
 def _every_import(tree: ast.AST) -> list[ast.Import | ast.ImportFrom]:
     """Every import statement of a module, in function bodies too, but not those under
-    ``if TYPE_CHECKING:`` (its ``else:`` branch counts)."""
+    ``if TYPE_CHECKING:`` (its ``else:`` branch counts). Only statements are walked (an
+    import is one, and no expression holds a statement): a tenth of the nodes."""
     found: list[ast.Import | ast.ImportFrom] = []
 
     def walk(node: ast.AST) -> None:
         for child in ast.iter_child_nodes(node):
+            if not isinstance(child, ast.stmt | ast.excepthandler | ast.match_case):
+                continue
             if isinstance(child, ast.If) and ast.unparse(child.test) in (
                     "TYPE_CHECKING", "typing.TYPE_CHECKING"):
                 for other in child.orelse:
