@@ -35,6 +35,7 @@ from meshgrasp.formats.posefiles import read_acronym  # noqa: E402
 from meshgrasp.gripper.jaws import close_jaws  # noqa: E402
 from meshgrasp.mesh.objects import load_object  # noqa: E402
 from meshgrasp.physics.protocols import PROTOCOLS  # noqa: E402
+from meshgrasp.physics.scene import SimOptions  # noqa: E402
 from meshgrasp.physics.simulate import simulate_grasps  # noqa: E402
 
 
@@ -125,7 +126,8 @@ def _write(rows: list[dict], agreement: list[tuple], widths: list[tuple], args) 
              f"--bootstrap {args.bootstrap}` (MuJoCo {mujoco.__version__}). ACRONYM's two "
              "example objects (NVlabs/acronym `data/examples/`), their own poses and FleX "
              "labels; each protocol at meshgrasp's defaults (friction 0.5, 0.2 kg, 70 N, "
-             "pose noise 0.5 mm / 0.5 deg, seed 0, convex parts by CoACD), and shake and "
+             "pose noise 0.5 mm / 0.5 deg, seed 0, convex parts by CoACD, trials started as "
+             f"`SimOptions(start={SimOptions().start!r})` starts them), and shake and "
              "acronym with the file's `object/mass` and `object/friction`. Nothing is fitted "
              "to the labels; the protocol choices tried while writing `acronym` were "
              "looked at on the even grasps only, and *held-out* is the accuracy on the odd "
