@@ -135,6 +135,9 @@ def forkserver_setup() -> None:
         for name in [m for m in sys.modules if m == "meshgrasp" or m.startswith("meshgrasp.")]:
             del sys.modules[name]
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    # the run's process started this server with SIGINT blocked (a Ctrl-C meanwhile is
+    # pending here): ignored now, so unblocking drops it
+    signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
     if die:
         kernel_death_signal()
         if os.getppid() != parent:  # it ended before the kernel was asked

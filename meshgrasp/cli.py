@@ -118,8 +118,14 @@ def cli_words(message: str, parser: argparse.ArgumentParser, args: argparse.Name
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``meshgrasp`` console script; returns the exit status."""
-    parser = build_parser()
-    args = parser.parse_args(argv)
+    try:
+        # builds every command's parser, which imports their option modules (numpy among
+        # them): a Ctrl-C in that second of a cold start is one line too, no traceback
+        parser = build_parser()
+        args = parser.parse_args(argv)
+    except KeyboardInterrupt:
+        print("meshgrasp: interrupted", file=sys.stderr)
+        return EXIT_SIGINT
     level = [logging.WARNING, logging.INFO, logging.DEBUG][min(args.verbose, 2)]
     logging.basicConfig(level=level, format="%(levelname)s %(name)s: %(message)s")
     # A resumable command says how to go on after Ctrl-C or kill.

@@ -161,34 +161,39 @@ def start_forkserver(preload: Sequence[str] = ()) -> bool:
     """
     if START_METHOD != "forkserver":
         return False
-    from multiprocessing import forkserver
+    from multiprocessing import forkserver, resource_tracker
 
     forkserver.set_forkserver_preload([_FORKSERVER_SETUP, *preload])
     # The kernel's death signal follows the thread that starts the server: asked for only
     # from the main thread, which outlives every run.
     main = threading.current_thread() is threading.main_thread()
     marker = json_dumps([os.getpid(), main, [str(p) for p in sys.path]])
-    with _child_environment({FORKSERVER_ENV: marker}), _sigint_ignored_by_children(main):
+    # the server's start starts the resource tracker first, and that start unblocks SIGINT
+    # (CPython blocks it likewise for the tracker): started before the block
+    resource_tracker.ensure_running()
+    with _child_environment({FORKSERVER_ENV: marker}), _sigint_blocked_for_children(main):
         forkserver.ensure_running()
     return True
 
 
 @contextlib.contextmanager
-def _sigint_ignored_by_children(main: bool) -> Iterator[None]:
-    """Processes started in the block (from the main thread) start with SIGINT ignored
-    (an ignored signal stays ignored across exec): a Ctrl-C while the server starts
-    Python is no traceback of its own. This process blocks SIGINT meanwhile, so one that
-    arrives waits (Linux keeps a blocked signal pending, ignored or not) and is handled
-    once its handler is back."""
+def _sigint_blocked_for_children(main: bool) -> Iterator[None]:
+    """Processes started in the block (from the main thread) start with SIGINT blocked:
+    the signal mask, unlike a handler, survives exec, and Python does not unblock it, so a
+    Ctrl-C while the server starts Python stays pending there (no traceback of its own)
+    until :func:`meshgrasp._lifeline.forkserver_setup` ignores and unblocks it.
+
+    Only this thread's mask changes, never the process's SIGINT handler: a Ctrl-C that
+    arrives meanwhile is taken by another thread of this process (the signal watchdog, a
+    progress bar's monitor) or waits until the block ends, and stops the run either way.
+    (Ignoring SIGINT here instead would drop it when another thread received it.)"""
     if not main:
         yield
         return
     blocked = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
-    handler = signal.signal(signal.SIGINT, signal.SIG_IGN)
     try:
         yield
     finally:
-        signal.signal(signal.SIGINT, handler)
         signal.pthread_sigmask(signal.SIG_SETMASK, blocked)
 
 

@@ -34,6 +34,16 @@ def test_python_dash_m_runs_the_cli():
     assert out.stdout.startswith("meshgrasp ")
 
 
+def test_ctrl_c_while_the_parsers_are_built_is_one_line(monkeypatch, capsys):
+    # a cold start spends its first second importing the commands' option modules
+    def interrupted():
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr("meshgrasp.cli.build_parser", interrupted)
+    assert main(["evaluate"]) == 130
+    assert capsys.readouterr().err == "meshgrasp: interrupted\n"
+
+
 def test_evaluate_bundled_example_is_force_closure(capsys):
     assert main(["evaluate", "--json"]) == 0
     result = json.loads(capsys.readouterr().out)

@@ -9,6 +9,8 @@ import os
 import signal
 import subprocess
 import sys
+import threading
+import time
 
 import pytest
 
@@ -173,12 +175,32 @@ def _running(pid: int) -> bool:
 
 
 @pytest.mark.skipif(sys.platform == "win32", reason="POSIX signals")
-def test_the_forkserver_starts_python_with_sigint_ignored_and_this_process_keeps_its_handler():
-    """A Ctrl-C while the server starts Python is no traceback of its own."""
-    code = "import signal; print(signal.getsignal(signal.SIGINT) == signal.SIG_IGN)"
+def test_the_forkserver_starts_python_with_sigint_blocked_and_this_process_keeps_its_handler():
+    """A Ctrl-C while the server starts Python waits for it to ignore SIGINT: no traceback."""
+    code = ("import signal; print(signal.SIGINT in signal.pthread_sigmask(signal.SIG_BLOCK, []),"
+            " signal.getsignal(signal.SIGINT) == signal.SIG_IGN)")
     handler = signal.getsignal(signal.SIGINT)
-    with executors._sigint_ignored_by_children(True):
+    mask = signal.pthread_sigmask(signal.SIG_BLOCK, [])
+    with executors._sigint_blocked_for_children(True):
         child = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     plain = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
-    assert (child.stdout.strip(), plain.stdout.strip()) == ("True", "False")
+    assert (child.stdout.split(), plain.stdout.split()) == (["True", "False"], ["False", "False"])
     assert signal.getsignal(signal.SIGINT) == handler
+    assert signal.pthread_sigmask(signal.SIG_BLOCK, []) == mask
+
+
+@pytest.mark.skipif(sys.platform == "win32", reason="POSIX signals")
+def test_a_ctrl_c_while_the_forkserver_starts_still_stops_the_run():
+    # the signal reaches the process while its main thread blocks SIGINT: the kernel gives
+    # it to another thread (here a sleeping one), whose handler must still be Python's
+    # (ignoring SIGINT for the server's sake dropped it: a run went on to its end)
+    other = threading.Thread(target=time.sleep, args=(1.0,))
+    other.start()
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            with executors._sigint_blocked_for_children(True):
+                os.kill(os.getpid(), signal.SIGINT)
+                time.sleep(0.3)
+            time.sleep(0.3)  # a signal left pending for this thread arrives at the block's end
+    finally:
+        other.join()
