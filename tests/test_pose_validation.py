@@ -290,7 +290,6 @@ def test_graspnet_rows_with_a_scaled_rotation_are_named_by_file_and_row(tmp_path
 ])
 def test_simulate_reports_a_file_of_non_rigid_poses_or_nan_widths_by_name(
         files, capsys, change, words):
-    pytest.importorskip("mujoco")
     path = _broken_file(files, change)
     before = path.read_bytes()
     assert main(["simulate", str(path)]) == 1

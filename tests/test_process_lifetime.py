@@ -8,9 +8,8 @@ import subprocess
 import sys
 import time
 
+import psutil  # the test extra
 import pytest
-
-psutil = pytest.importorskip("psutil")
 
 # The parent runs two tasks that would sleep for a minute each on a pool of two workers.
 _PARENT = """\
@@ -81,7 +80,6 @@ except KeyboardInterrupt:
 @pytest.mark.skipif(sys.platform == "win32", reason="POSIX signals")
 @pytest.mark.parametrize("when", ["starting", "running"])
 def test_ctrl_c_to_a_local_dask_run_prints_no_traceback_anywhere(tmp_path, when):
-    pytest.importorskip("distributed")
     import os
 
     with open(tmp_path / "stderr", "w") as err:

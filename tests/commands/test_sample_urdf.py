@@ -30,7 +30,6 @@ def test_sample_a_urdf_uses_its_scale_without_a_size_warning(pybullet_urdfs, tmp
 
 @pytest.mark.slow  # two rerun recordings
 def test_view_saves_a_urdf_object_and_its_grasp_file(pybullet_urdfs, tmp_path):
-    pytest.importorskip("rerun")
     urdf = pybullet_urdfs / "001" / "001.urdf"
     out = tmp_path / "bracket.h5"
     assert main(["sample", str(urdf), "--count", "3", "--out", str(out)]) == 0

@@ -155,7 +155,7 @@ def test_load_has_no_physics_columns_without_a_physics_check(tmp_path):
 
 @pytest.mark.slow  # MuJoCo trials through generate, simulate, load and the Parquet export
 def test_generate_and_simulate_write_the_fraction_and_load_and_parquet_read_it(tmp_path):
-    pq = pytest.importorskip("pyarrow.parquet")
+    import pyarrow.parquet as pq  # the test extra
     trimesh.creation.box(extents=(0.04, 0.05, 0.06)).export(tmp_path / "box.obj")
     trimesh.creation.cylinder(radius=0.02, height=0.08, sections=24).export(
         tmp_path / "can.obj")

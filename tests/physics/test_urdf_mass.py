@@ -9,8 +9,6 @@ import pytest
 from meshgrasp.gripper.parallel_jaw import ParallelJawGripper
 from meshgrasp.mesh.objects import load_object
 
-pytest.importorskip("mujoco")
-
 
 @pytest.fixture
 def scenes(monkeypatch):

@@ -162,7 +162,6 @@ def test_the_command_refuses_a_bad_range_by_name(tmp_path, capsys):
 
 @pytest.mark.slow  # a local Dask cluster
 def test_a_dask_cluster_writes_the_same_bytes_as_this_process(made, tmp_path):
-    pytest.importorskip("distributed")
     out, _ = made
     folder = tmp_path / "dask"
     generate_scenes(OBJECTS, folder, count=2, seed=3, **{**QUICK, "executor": "dask"},

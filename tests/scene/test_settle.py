@@ -11,8 +11,6 @@ from meshgrasp.scene.layout import SceneObject, arrange_scene
 from meshgrasp.scene.placement import Placements, stable_placements
 from meshgrasp.scene.settle import MAX_SETTLE_SHIFT, MAX_SETTLE_TURN, settle
 
-mujoco = pytest.importorskip("mujoco")  # the physics extra; CI installs it
-
 pytestmark = pytest.mark.slow  # MuJoCo
 
 
