@@ -131,19 +131,24 @@ def test_flat_patches_extremes_stand_for_the_patch_on_10000_poses(box):
 
 
 @pytest.mark.slow
-def test_flat_patch_epsilon_is_the_full_hulls_on_10000_poses(box):
+@pytest.mark.parametrize(("poses", "edges"), [(10_000, 4), (300, 8)])
+def test_flat_patch_epsilon_is_the_full_hulls_on_10000_poses(box, poses, edges):
     # evaluate_poses reads epsilon from hulls of growing column subsets, certified
     # (statics.quality, method="subsets"); on these flat patches the extremes' columns have
     # every pad point's hull (the outline conditions, above), so epsilon is the whole
     # patch's exactly when it is the full hull's of the extremes' columns: every closure
-    # pose of 10,000
-    res = evaluate_poses(box, GRIPPER, aligned_poses(10_000, seed=1), friction=MU)
+    # pose of 10,000 at 4 cone edges (32 columns a pose, past the subsets' 24: the same
+    # certificate; the full hulls of 8 edges, 64 columns, cost 30 ms a pose, so 8 edges
+    # are checked on 300)
+    res = evaluate_poses(box, GRIPPER, aligned_poses(poses, seed=1), friction=MU,
+                         num_edges=edges)
     held = np.flatnonzero(res.force_closure)
-    assert len(held) > 5_000 and (res.jaws.patch_corners[held] >= 2).all()
+    assert len(held) > poses // 2 and (res.jaws.patch_corners[held] >= 2).all()
     W = patch_wrenches(res.jaws.patch_points[held], res.jaws.patch_normals[held],
-                       res.jaws.patch_corners[held], friction=MU, torsion=0.0, num_edges=8,
-                       center=box.center_of_mass,
+                       res.jaws.patch_corners[held], friction=MU, torsion=0.0,
+                       num_edges=edges, center=box.center_of_mass,
                        characteristic_length=box.characteristic_length)
+    assert W.shape[2] == 8 * edges > 4 * 6  # the subsets' path, not one hull at once
     closure, every = closure_and_epsilon(W, method="hull")
     assert closure.all()
     np.testing.assert_allclose(res.epsilon[held], every, rtol=1e-9)
