@@ -182,3 +182,41 @@ def pybullet_urdfs(tmp_path_factory) -> pathlib.Path:
         inertial_origin=f'xyz="{numbers(bracket.center_mass + (0.002, 0, 0))}" '
                         f'rpy="{numbers(rpy)}"')
     return folder
+
+
+@pytest.fixture(scope="session")
+def top_down():
+    """``pose(x=0, z=0.03, yaw=0) -> (4, 4)``: the default gripper's base pose approaching
+    along -z and closing along x turned by ``yaw`` (rad) about z, grasp centre (x, 0, z) m."""
+    import numpy as np
+
+    from meshgrasp.gripper.parallel_jaw import ParallelJawGripper
+
+    offset = ParallelJawGripper().tcp_offset
+
+    def pose(x: float = 0.0, z: float = 0.03, yaw: float = 0.0):
+        c, s = np.cos(yaw), np.sin(yaw)
+        out = np.eye(4)
+        out[:3, :3] = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]]) @ np.diag(
+            [1.0, -1.0, -1.0])
+        out[:3, 3] = (x, 0.0, z)
+        out[:3, 3] -= out[:3, 2] * offset
+        return out
+
+    return pose
+
+
+@pytest.fixture
+def rollout_steps(monkeypatch):
+    """The steps of every ``mujoco.rollout`` call the physics check makes, in order."""
+    from meshgrasp.physics import batch
+
+    steps: list[int] = []
+    real = batch._Roller.__call__
+
+    def counting(self, initial, control):
+        steps.append(control.shape[1])
+        return real(self, initial, control)
+
+    monkeypatch.setattr(batch._Roller, "__call__", counting)
+    return steps

@@ -16,15 +16,6 @@ GRIPPER = ParallelJawGripper()
 EXACT = (0.0, 0.0)
 
 
-def _top_down(x: float = 0.0, z: float = 0.03) -> np.ndarray:
-    """Approach along -z, close along x, grasp centre at (x, 0, z); the base pose."""
-    pose = np.eye(4)
-    pose[:3, :3] = np.diag([1.0, -1.0, -1.0])
-    pose[:3, 3] = (x, 0.0, z)
-    pose[:3, 3] -= pose[:3, 2] * GRIPPER.tcp_offset
-    return pose
-
-
 @pytest.fixture(scope="module")
 def box():
     """A 4 x 6 x 10 cm box."""
@@ -44,9 +35,9 @@ def test_the_installed_mujoco_has_rollout_with_controls():
 
 
 @pytest.mark.parametrize("protocol", ["shake", "six-directions", "acronym"])
-def test_batched_trials_match_the_plain_loop_held_slipped_and_empty(box, protocol):
+def test_batched_trials_match_the_plain_loop_held_slipped_and_empty(box, protocol, top_down):
     # held (friction 1), slipped (friction 0.01 below), closed on nothing (20 cm aside)
-    poses = np.stack([_top_down(), _top_down(z=0.045), _top_down(x=0.2)])
+    poses = np.stack([top_down(), top_down(z=0.045), top_down(x=0.2)])
     for friction in (1.0, 0.01):
         plain = _run(box, poses, False, protocol=protocol, friction=friction)
         fast = _run(box, poses, True, protocol=protocol, friction=friction)
@@ -60,8 +51,8 @@ def test_batched_trials_match_the_plain_loop_held_slipped_and_empty(box, protoco
     assert (plain.contacts[2] == 0).all()
 
 
-def test_trials_on_two_threads_give_the_outcomes_of_one(box):
-    poses = np.stack([_top_down(), _top_down(z=0.045), _top_down(x=0.2), _top_down(z=0.02)])
+def test_trials_on_two_threads_give_the_outcomes_of_one(box, top_down):
+    poses = np.stack([top_down(), top_down(z=0.045), top_down(x=0.2), top_down(z=0.02)])
     one = physics.simulate_grasps(box, GRIPPER, poses, friction=0.3, rng=4)
     two = physics.simulate_grasps(box, GRIPPER, poses, friction=0.3, rng=4, threads=2)
     for name in ("held", "drift", "rotation", "time_of_loss", "contacts"):
@@ -69,41 +60,34 @@ def test_trials_on_two_threads_give_the_outcomes_of_one(box):
 
 
 @pytest.mark.parametrize("threads", [0, 1.5, True, "2"])
-def test_bad_thread_counts_are_named(box, threads):
+def test_bad_thread_counts_are_named(box, threads, top_down):
     with pytest.raises(ValueError, match="threads must be an int >= 1"):
-        physics.simulate_grasps(box, GRIPPER, _top_down(), threads=threads)
+        physics.simulate_grasps(box, GRIPPER, top_down(), threads=threads)
 
 
-def test_a_slipping_grasp_stops_at_its_loss_not_at_the_protocol_end(box, monkeypatch):
-    steps = []
-    real = physics_batch._Roller.__call__
-
-    def counting(self, initial, control):
-        steps.append(control.shape[1])
-        return real(self, initial, control)
-
-    monkeypatch.setattr(physics_batch._Roller, "__call__", counting)
-    lost = _run(box, _top_down()[None], True, friction=0.01)
+def test_a_slipping_grasp_stops_at_its_loss_not_at_the_protocol_end(box, top_down, rollout_steps):
+    steps = rollout_steps
+    lost = _run(box, top_down()[None], True, friction=0.01)
     assert lost.held.tolist() == [False]
     protocol = physics.make_protocol("shake", 0.004)
     close = -(-int(round(0.367 / 0.004)) // 5) * 5
     assert sum(steps) < close + len(protocol.segments[0]) // 2
 
 
-def test_batches_and_progress_cover_every_grasp(box, monkeypatch):
+def test_batches_and_progress_cover_every_grasp(box, monkeypatch, top_down):
     monkeypatch.setattr(physics_batch, "BATCH", 2)
     seen = []
-    poses = np.stack([_top_down(), _top_down(z=0.045), _top_down(x=0.2)])
+    poses = np.stack([top_down(), top_down(z=0.045), top_down(x=0.2)])
     r = physics.simulate_grasps(box, GRIPPER, poses, friction=1.0, pose_noise=EXACT,
                                 rng=0, progress=seen.append)
     assert seen == [2, 3]
     assert r.held.tolist() == [True, True, False]
 
 
-def test_without_rollout_the_plain_loop_gives_the_labels(box, monkeypatch):
+def test_without_rollout_the_plain_loop_gives_the_labels(box, monkeypatch, top_down):
     monkeypatch.setattr(physics_batch, "available", lambda: False)
     monkeypatch.setattr(physics_batch, "run_batched", None)  # would fail if called
-    r = physics.simulate_grasps(box, GRIPPER, _top_down(), friction=1.0, pose_noise=EXACT,
+    r = physics.simulate_grasps(box, GRIPPER, top_down(), friction=1.0, pose_noise=EXACT,
                                 rng=0)
     assert r.held.tolist() == [True]
 
@@ -114,11 +98,11 @@ def _trial(obj):
                               options=physics.SimOptions())
 
 
-def test_batch_placement_writes_the_states_placing_one_by_one_gives(box):
+def test_batch_placement_writes_the_states_placing_one_by_one_gives(box, top_down):
     trial = _trial(box)
     layout = physics_batch._Layout(trial)
     rng = np.random.default_rng(3)
-    hands = np.stack([_top_down(x=x, z=z) for x, z in rng.uniform(-0.01, 0.04, (5, 2))])
+    hands = np.stack([top_down(x=x, z=z) for x, z in rng.uniform(-0.01, 0.04, (5, 2))])
     hands = physics._noisy_poses(hands, (0.002, 0.1), rng)  # arbitrary rotations too
     one_by_one = np.empty((len(hands), layout.nstate))
     for i, hand in enumerate(hands):
@@ -127,10 +111,10 @@ def test_batch_placement_writes_the_states_placing_one_by_one_gives(box):
     assert np.array_equal(physics_batch._place_states(trial, layout, hands), one_by_one)
 
 
-def test_finger_contact_counts_match_a_count_of_mujocos_contact_list(box):
+def test_finger_contact_counts_match_a_count_of_mujocos_contact_list(box, top_down):
     trial = _trial(box)
     layout = physics_batch._Layout(trial)
-    hands = np.stack([_top_down(), _top_down(x=0.2)])  # on the box, and 20 cm aside
+    hands = np.stack([top_down(), top_down(x=0.2)])  # on the box, and 20 cm aside
     roller = physics_batch._Roller(trial, layout)
     traj = roller(physics_batch._place_states(trial, layout, hands),
                   physics_batch._still(layout, hands, 60))

@@ -20,18 +20,6 @@ EXACT = (0.0, 0.0)
 OPEN = physics.SimOptions(start="open")
 
 
-def _top_down(x: float = 0.0, z: float = 0.03, yaw: float = 0.0) -> np.ndarray:
-    """Approach along -z, close along x turned by ``yaw`` about z, grasp centre at
-    (x, 0, z); the base pose."""
-    c, s = np.cos(yaw), np.sin(yaw)
-    pose = np.eye(4)
-    pose[:3, :3] = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]]) @ np.diag(
-        [1.0, -1.0, -1.0])
-    pose[:3, 3] = (x, 0.0, z)
-    pose[:3, 3] -= pose[:3, 2] * GRIPPER.tcp_offset
-    return pose
-
-
 @pytest.fixture(scope="module")
 def box():
     """A 4 x 6 x 10 cm box."""
@@ -51,11 +39,11 @@ def trial(box):
     (0.0, np.pi / 2, 0.01),  # across the 6 cm sides: 1 cm of the 4 cm stroke
     (0.2, 0.0, 0.04),  # 20 cm aside: nothing in the way, the whole stroke
 ])
-def test_touch_travel_is_the_closure_of_the_pose(trial, x, yaw, travel):
-    assert trial.touch_travel(_top_down(x=x, yaw=yaw)) == pytest.approx(travel, abs=2e-4)
+def test_touch_travel_is_the_closure_of_the_pose(trial, x, yaw, travel, top_down):
+    assert trial.touch_travel(top_down(x=x, yaw=yaw)) == pytest.approx(travel, abs=2e-4)
 
 
-def test_a_part_beside_the_fingers_path_does_not_stop_them(box):
+def test_a_part_beside_the_fingers_path_does_not_stop_them(box, top_down):
     # A slab 0.5 mm beside the left pad (21 mm wide along y), along its whole path: near,
     # but not in the way; the finger passes it and touches the box's side at 2 cm.
     slab = trimesh.creation.box(extents=(0.025, 0.01, 0.035)).apply_translation(
@@ -66,7 +54,7 @@ def test_a_part_beside_the_fingers_path_does_not_stop_them(box):
     trial = physics.make_trial(obj, GRIPPER, protocol="shake", friction=0.5,
                                mass=physics.MASS, force_limit=physics.FORCE_LIMIT,
                                options=physics.SimOptions())
-    pose = _top_down()
+    pose = top_down()
     slab_geom = int(trial.scene.object_geoms[1])
     trial._place(pose)
     gap = mujoco.mj_geomDistance(trial.model, trial.data, int(trial.scene.finger_geoms[0]),
@@ -75,46 +63,39 @@ def test_a_part_beside_the_fingers_path_does_not_stop_them(box):
     assert trial.touch_travel(pose) == pytest.approx(0.02, abs=2e-4)
 
 
-def test_a_trial_starts_2_mm_before_the_first_touch(trial):
-    begin, limit = trial.closing(_top_down(x=0.005))
+def test_a_trial_starts_2_mm_before_the_first_touch(trial, top_down):
+    begin, limit = trial.closing(top_down(x=0.005))
     assert begin == pytest.approx(0.015 - physics.START_CLEARANCE, abs=2e-4)
     layout = physics_batch._Layout(trial)
-    state = physics_batch._place_states(trial, layout, _top_down(x=0.005)[None],
+    state = physics_batch._place_states(trial, layout, top_down(x=0.005)[None],
                                         np.array([begin]))[0]
     assert state[layout.fingers].tolist() == [begin, begin]
     # the most it closes for: what is left of the stroke at the closing speed, settled
     left = (GRIPPER.max_width / 2 - begin) / physics.CLOSING_SPEED + physics.CLOSE_SETTLE
     assert limit == -(-round(left / 0.004) // 5) * 5
-    assert trial.closing(_top_down(x=0.2))[0] == pytest.approx(0.04 - 0.002, abs=2e-4)
+    assert trial.closing(top_down(x=0.2))[0] == pytest.approx(0.04 - 0.002, abs=2e-4)
 
 
-def test_the_open_start_closes_the_whole_stroke_from_fully_open(box):
+def test_the_open_start_closes_the_whole_stroke_from_fully_open(box, top_down):
     trial = physics.make_trial(box, GRIPPER, protocol="shake", friction=0.5,
                                mass=physics.MASS, force_limit=physics.FORCE_LIMIT,
                                options=OPEN)
-    assert trial.closing(_top_down()) == (0.0, 95)  # (4 cm / 0.15 m/s + 0.1 s) / 4 ms
+    assert trial.closing(top_down()) == (0.0, 95)  # (4 cm / 0.15 m/s + 0.1 s) / 4 ms
     assert not trial.at_rest(np.zeros(trial.model.nv))
 
 
-def test_closing_ends_at_rest_well_before_the_full_stroke(box, monkeypatch):
-    steps = []
-    real = physics_batch._Roller.__call__
-
-    def counting(self, initial, control):
-        steps.append(control.shape[1])
-        return real(self, initial, control)
-
-    monkeypatch.setattr(physics_batch._Roller, "__call__", counting)
-    physics.simulate_grasps(box, GRIPPER, _top_down(), friction=0.01, pose_noise=EXACT)
+def test_closing_ends_at_rest_well_before_the_full_stroke(box, top_down, rollout_steps):
+    steps = rollout_steps
+    physics.simulate_grasps(box, GRIPPER, top_down(), friction=0.01, pose_noise=EXACT)
     closing = steps[:steps.index(next(s for s in steps if s > 5))]  # checks of 5 steps
     assert 0 < sum(closing) < 95 // 2
 
 
 @pytest.mark.parametrize("protocol", ["shake", "six-directions"])
-def test_labels_of_a_fixed_set_equal_the_open_starts(box, protocol):
+def test_labels_of_a_fixed_set_equal_the_open_starts(box, protocol, top_down):
     # held, slipping (a weak grip high on the box), held off centre, closed on nothing
-    poses = np.stack([_top_down(), _top_down(z=0.045), _top_down(x=0.01, yaw=0.3),
-                      _top_down(x=0.2)])
+    poses = np.stack([top_down(), top_down(z=0.045), top_down(x=0.01, yaw=0.3),
+                      top_down(x=0.2)])
     for friction in (1.0, 0.1):
         new = physics.simulate_grasps(box, GRIPPER, poses, protocol=protocol,
                                       friction=friction, rng=0)
@@ -125,8 +106,8 @@ def test_labels_of_a_fixed_set_equal_the_open_starts(box, protocol):
         np.testing.assert_allclose(new.drift, old.drift, atol=1e-3)
 
 
-def test_contact_start_trials_match_the_plain_loop(box):
-    poses = np.stack([_top_down(), _top_down(x=0.008, yaw=0.2), _top_down(x=0.2)])
+def test_contact_start_trials_match_the_plain_loop(box, top_down):
+    poses = np.stack([top_down(), top_down(x=0.008, yaw=0.2), top_down(x=0.2)])
     args = dict(protocol="shake", friction=0.5, mass=physics.MASS,
                 force_limit=physics.FORCE_LIMIT, pose_noise=physics.POSE_NOISE, rng=1,
                 options=None, progress=None, decompose=True, decompose_options=None,
@@ -148,21 +129,14 @@ def test_the_last_stillness_of_each_protocol(protocol, still):
         assert tail == (None if still is None else len(seg) - still)
 
 
-def test_a_held_trial_ends_at_rest_in_the_last_stillness(box, monkeypatch):
-    steps = []
-    real = physics_batch._Roller.__call__
-
-    def counting(self, initial, control):
-        steps.append(control.shape[1])
-        return real(self, initial, control)
-
-    monkeypatch.setattr(physics_batch._Roller, "__call__", counting)
-    held = physics.simulate_grasps(box, GRIPPER, _top_down(), friction=1.0, pose_noise=EXACT)
+def test_a_held_trial_ends_at_rest_in_the_last_stillness(box, top_down, rollout_steps):
+    steps = rollout_steps
+    held = physics.simulate_grasps(box, GRIPPER, top_down(), friction=1.0, pose_noise=EXACT)
     assert held.held.tolist() == [True]
     protocol = physics.make_protocol("shake", 0.004).segments[0]
     closing = steps[:steps.index(next(s for s in steps if s > 5))]
     assert sum(steps) - sum(closing) < len(protocol)  # stopped inside the last 25 steps
-    old = physics.simulate_grasps(box, GRIPPER, _top_down(), friction=1.0,
+    old = physics.simulate_grasps(box, GRIPPER, top_down(), friction=1.0,
                                   pose_noise=EXACT, options=OPEN)
     np.testing.assert_allclose(held.drift, old.drift, atol=5e-4)
     assert held.contacts.tolist() == old.contacts.tolist()
