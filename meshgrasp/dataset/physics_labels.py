@@ -113,7 +113,7 @@ def write_physics_labels(path: str | os.PathLike, results: PhysicsResults,
 
 def read_physics_labels(path: str | os.PathLike) -> tuple[PhysicsResults, dict] | None:
     """The physics labels stored in ``path`` and their settings, or None when it has none."""
-    with _open_h5(path) as f:
+    with open_hdf5(path) as f:
         if "grasps/qualities" not in f:
             return None
         q = f["grasps/qualities"]
@@ -127,11 +127,6 @@ def read_physics_labels(path: str | os.PathLike) -> tuple[PhysicsResults, dict] 
     return PhysicsResults(protocol=params.get("protocol", ""), **columns), params
 
 
-def _open_h5(path: str | os.PathLike) -> Any:
-    """``h5py.File(path, "r")``; a file HDF5 cannot open is a ValueError naming it."""
-    return open_hdf5(path)
-
-
 def grasp_file_layout(path: str | os.PathLike) -> str:
     """``"meshgrasp"`` for a meshgrasp grasp file, ``"acronym"`` for one of ACRONYM's.
 
@@ -140,7 +135,7 @@ def grasp_file_layout(path: str | os.PathLike) -> str:
     ValueError
         When ``path`` is not an HDF5 file, or holds neither layout (naming the file).
     """
-    with _open_h5(path) as f:
+    with open_hdf5(path) as f:
         if "grasps/qualities/epsilon" in f and "grasps/contacts" in f:
             return "meshgrasp"
         if "grasps/transforms" in f and "object/file" in f:

@@ -114,7 +114,8 @@ GRASPNET_TOP_K = 50
 
 #: How epsilon is read from the patch columns (:func:`meshgrasp.statics.closure_and_epsilon`):
 #: ``"subsets"``, the lowest facet of hulls of growing column subsets certified on every
-#: column, the same number as ``"hull"`` (every facet) 3-5x faster; the benchmark sets
+#: column, the same number as ``"hull"`` (every facet), 2.8-4.3x faster per closure pose
+#: (``benchmarks/throughput_results.md``); the benchmark sets
 #: ``"hull"`` for its "before".
 _EPSILON_METHOD = "subsets"
 

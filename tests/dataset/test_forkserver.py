@@ -110,7 +110,7 @@ def test_forkserver_setup_does_nothing_outside_a_server_it_was_meant_for(monkeyp
     assert sys.path == path
 
 
-def test_start_forkserver_leaves_this_process_environment_as_it_was(monkeypatch):
+def test_the_environment_a_server_starts_with_is_put_back_after(monkeypatch):
     monkeypatch.setenv("OMP_NUM_THREADS", "3")
     monkeypatch.delenv("OPENBLAS_NUM_THREADS", raising=False)
     before = dict(os.environ)
