@@ -264,13 +264,19 @@ def read_acronym(path: str | os.PathLike) -> dict[str, Any]:
     >>> info["gripper"].max_width
     0.08
     """
-    pose_file = read_poses(path)
-    if pose_file.format != "acronym-h5":
+    p = pathlib.Path(path)
+    if not p.is_file():
+        raise FileNotFoundError(f"poses: no such file: {p}")
+    if p.suffix.lower() not in (".h5", ".hdf5"):
         raise ValueError(f"{path}: not an ACRONYM or meshgrasp grasp file (.h5)")
-    with open_hdf5(path) as f:
-        kind = f["gripper/type"][()] if "gripper/type" in f else b"panda"
-        friction = float(f["object/friction"][()]) if "object/friction" in f else None
-        mass = float(f["object/mass"][()]) if "object/mass" in f else None
+    with open_hdf5(p, prefix="poses: ") as f:  # one open for the poses and the object
+        try:
+            pose_file = _read_open_h5(f, p)
+            kind = f["gripper/type"][()] if "gripper/type" in f else b"panda"
+            friction = float(f["object/friction"][()]) if "object/friction" in f else None
+            mass = float(f["object/mass"][()]) if "object/mass" in f else None
+        except (KeyError, TypeError, OSError, RuntimeError) as exc:  # h5py, damaged file
+            raise ValueError(f"poses: {p} is a damaged HDF5 file ({exc})") from None
     kind = _text(kind)
     if pose_file.gripper:
         gripper = ParallelJawGripper.from_dict(pose_file.gripper)
