@@ -101,6 +101,23 @@ def _cat(*meshes):
     return trimesh.util.concatenate(list(meshes))
 
 
+def _boxes(extents, centres) -> trimesh.Trimesh:
+    """Boxes of ``extents`` (metres) at each of the (k, 3) ``centres``: the vertices and
+    faces of ``_cat`` of k translated ``_box`` meshes (the same arrays), built in one step
+    (building 600 trimesh boxes took 0.25 s)."""
+    box = trimesh.creation.box(extents)
+    centres = np.asarray(centres, dtype=float).reshape(-1, 3)
+    vertices = (box.vertices[None] + centres[:, None]).reshape(-1, 3)
+    faces = box.faces[None] + len(box.vertices) * np.arange(len(centres))[:, None, None]
+    return trimesh.Trimesh(vertices, faces.reshape(-1, 3), process=False)
+
+
+def _grid(count):
+    """(count, 3) centres 1 cm apart in rows of 20 (metres)."""
+    i = np.arange(count)
+    return np.stack([0.01 * (i % 20), 0.01 * (i // 20), np.zeros(count)], axis=1)
+
+
 def _sphere(radius=0.03, centre=(0.0, 0.0, 0.0), subdivisions=2):
     m = trimesh.creation.icosphere(subdivisions=subdivisions, radius=radius)
     m.apply_translation(centre)
@@ -136,8 +153,7 @@ CLEAN = {
     "torus": _torus,
     "sphere": lambda: _sphere(subdivisions=3),
     "two spheres apart": lambda: _cat(_sphere(), _sphere(centre=(0.1, 0.0, 0.0))),
-    "300 small boxes apart": lambda: _cat(*[_box((0.004,) * 3, (0.01 * (i % 20), 0.01 * (i // 20),
-                                                                0.0)) for i in range(300)]),
+    "300 small boxes apart": lambda: _boxes((0.004,) * 3, _grid(300)),
     "far from the origin": lambda: _box(centre=(1e3, -2e3, 5e2)),
 }
 NOT_CLEAN = {
@@ -151,9 +167,8 @@ NOT_CLEAN = {
     "pinched at a vertex": _pinched,
     "seams of two bodies": lambda: _unmerged(_cat(_box(), _box(centre=(0.1, 0.0, 0.0)))),
     "flipped faces": lambda: _flip_some(_sphere(subdivisions=3)),
-    "300 boxes, the last two overlapping": lambda: _cat(*[
-        _box((0.004,) * 3, (0.01 * (i % 20), 0.01 * (i // 20), 0.0)) for i in range(299)],
-        _box((0.004,) * 3, (0.18 + 0.002, 0.14, 0.0))),
+    "300 boxes, the last two overlapping": lambda: _boxes(
+        (0.004,) * 3, np.vstack([_grid(299), [(0.18 + 0.002, 0.14, 0.0)]])),
 }
 
 
@@ -176,7 +191,9 @@ def _full_repair(monkeypatch, mesh):
         return repair.repair_mesh(np.array(mesh.vertices), np.array(mesh.faces))
 
 
-@pytest.mark.parametrize("name", sorted(CLEAN))
+@pytest.mark.parametrize("name", [  # 300 bodies: the full repair builds each one's hull
+    pytest.param(name, marks=pytest.mark.slow) if name.startswith("300") else name
+    for name in sorted(CLEAN)])
 def test_clean_mesh_takes_the_fast_path_with_the_full_repairs_result(monkeypatch, name):
     mesh = CLEAN[name]()
     expected, expected_repairs = _full_repair(monkeypatch, mesh)
@@ -241,6 +258,21 @@ def test_clean_mesh_load_runs_no_repair_step_and_no_trimesh_mass_properties(monk
         "merge_vertices": 1, "_edge_bodies": 1, "convex_hull": 0, "_bvh": 0}
 
 
+def test_bodies_past_one_overlap_block_are_told_apart_by_the_fast_path():
+    """300 bodies, past the 256 rows at a time that the bounding-box overlap test compares:
+    boxes apart take the fast path with the boxes' own volume and centre of mass (each
+    body's own box is left out of every block), and the last two overlapping do not (the
+    quick sibling of the slow 300-box cases above, which also run the full repair)."""
+    centres = _grid(300)
+    mesh = _boxes((0.004,) * 3, centres)
+    _, repairs, clean = repair.repair_with_findings(np.array(mesh.vertices), np.array(mesh.faces))
+    assert clean is not None and repairs == () and clean.bodies == 300
+    assert clean.volume == pytest.approx(300 * 0.004**3, rel=1e-12)
+    np.testing.assert_allclose(clean.center_of_mass, centres.mean(axis=0), rtol=0, atol=1e-15)
+    overlapping = NOT_CLEAN["300 boxes, the last two overlapping"]()
+    assert repair._clean_solid(overlapping, several_bodies=True) is None  # no 2 s union
+
+
 def test_fast_path_mass_properties_match_trimesh():
     mesh = _cat(_torus(), _sphere(centre=(0.2, 0.05, 0.0)))
     obj = load_object(mesh)
@@ -300,14 +332,8 @@ def test_property_fast_path_equals_full_repair(seed, scale, count, spacing):
 def _scene(sites: int, spread: float) -> trimesh.Trimesh:
     """Two overlapping 0.5 m boxes at each of ``sites`` random places ``spread`` metres
     wide: a scene of ``2 * sites`` bodies that the repair would unite one by one."""
-    rng = np.random.default_rng(0)
-    boxes = []
-    for corner in rng.uniform(0.0, spread, size=(sites, 3)):
-        for shift in (0.0, 0.3):
-            box = trimesh.creation.box(extents=(0.5, 0.5, 0.5))
-            box.apply_translation(corner + shift)
-            boxes.append(box)
-    return trimesh.util.concatenate(boxes)
+    corners = np.random.default_rng(0).uniform(0.0, spread, size=(sites, 3))
+    return _boxes((0.5, 0.5, 0.5), np.stack([corners, corners + 0.3], axis=1))
 
 
 def test_a_scene_far_larger_than_the_gripper_is_refused_before_the_repair(monkeypatch):
