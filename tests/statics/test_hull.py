@@ -44,14 +44,15 @@ def _three_fingers(mu=0.5):
                          characteristic_length=0.0866)
 
 
-def _random_closures(seed, contacts, count, torsion=0.0):
+def _random_closures(seed, contacts, count, torsion=0.0, num_edges=6):
     rng = np.random.default_rng(seed)
     out = []
     while len(out) < count:
         p = rng.normal(size=(contacts, 3))
         p /= np.linalg.norm(p, axis=1, keepdims=True)
-        W = wrench_matrix(p, -p + 0.4 * rng.normal(size=p.shape), friction=0.6, num_edges=6,
-                          torsion=torsion, center=np.zeros(3), characteristic_length=1.0)
+        W = wrench_matrix(p, -p + 0.4 * rng.normal(size=p.shape), friction=0.6,
+                          num_edges=num_edges, torsion=torsion, center=np.zeros(3),
+                          characteristic_length=1.0)
         if is_force_closure(W):
             out.append(W)
     return out
@@ -125,8 +126,9 @@ def test_flat_sets_have_no_facets_on_any_path(monkeypatch, capfd):
 @pytest.mark.parametrize("contacts, torsion", [(2, 0.02), (4, 0.0)])
 def test_linf_epsilon_matches_with_every_qhull_call_refused(monkeypatch, contacts, torsion):
     # two soft fingers: the projection path (per-contact sets from _hull when W is not
-    # recognised as wrench_matrix's); four point contacts: the bracket's inner polytopes
-    grasps = _random_closures(64 + contacts, contacts, 2, torsion=torsion)
+    # recognised as wrench_matrix's); four point contacts: the bracket's inner polytopes,
+    # rebuilt by the polar method every round (4 cone edges: 5 rounds, 6 edges cost 6x)
+    grasps = _random_closures(64 + contacts, contacts, 2, torsion=torsion, num_edges=4)
     # columns reversed within each contact: not wrench_matrix's pattern, so the projection
     # path builds each contact's set from its columns
     g = grasps[0].shape[1] // contacts
