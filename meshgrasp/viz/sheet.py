@@ -246,23 +246,18 @@ def contact_sheet(folder: str | os.PathLike, path: str | os.PathLike, *,
 
     Examples
     --------
-    >>> import pathlib, tempfile
-    >>> from meshgrasp.dataset import example_dataset
+    ``contact_sheet(data, "sheet.png")`` on the folder that
+    :func:`~meshgrasp.dataset.example_dataset` writes returns ``{"path": ..., "objects": 1,
+    "skipped": []}`` (drawn by ``test_the_contact_sheet_of_the_example_dataset_is_a_png``,
+    a slow test: matplotlib takes half a second to import). Every argument is checked
+    before a file is read or matplotlib imported:
+
     >>> from meshgrasp.viz.sheet import contact_sheet
-    >>> with tempfile.TemporaryDirectory() as tmp:
-    ...     root = pathlib.Path(tmp)
-    ...     data = example_dataset(root / "data", count=10)
-    ...     done = contact_sheet(data, root / "sheet.png", dpi=40)
-    ...     png = (root / "sheet.png").read_bytes()[:8]
-    >>> done["objects"], done["skipped"], png[1:4] == b"PNG"
-    (1, [], True)
+    >>> contact_sheet("data", "sheet.jpg")
+    Traceback (most recent call last):
+    ...
+    ValueError: path must name a .png file, got 'sheet.jpg'
     """
-    try:
-        from matplotlib.backends.backend_agg import FigureCanvasAgg
-        from matplotlib.figure import Figure
-    except ImportError as exc:  # pragma: no cover - matplotlib is in the extras
-        raise ImportError("the contact sheet needs matplotlib: pip install "
-                          "'meshgrasp[sheet]'") from exc
     path = pathlib.Path(path)
     if path.suffix.lower() != ".png":
         raise ValueError(f"path must name a .png file, got {str(path)!r}")
@@ -287,6 +282,12 @@ def contact_sheet(folder: str | os.PathLike, path: str | os.PathLike, *,
             skipped.append((key, f"{type(exc).__name__}: {exc}"))
     if not objects:
         raise ValueError(f"source: no object of {folder} could be read ({skipped[0][1]})")
+    try:  # after every check: a refusal needs no matplotlib (0.5 s to import)
+        from matplotlib.backends.backend_agg import FigureCanvasAgg
+        from matplotlib.figure import Figure
+    except ImportError as exc:  # pragma: no cover - matplotlib is in the extras
+        raise ImportError("the contact sheet needs matplotlib: pip install "
+                          "'meshgrasp[sheet]'") from exc
     cols = columns or min(8, math.ceil(math.sqrt(len(objects))))
     rows = math.ceil(len(objects) / cols)
     legend = 0.45

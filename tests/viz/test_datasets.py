@@ -260,6 +260,34 @@ def test_view_dataset_sheet_writes_a_png_grid(data_dir, tmp_path, monkeypatch, c
     assert main(["view", str(BOX), "--sheet", str(sheet)]) == 2  # a dataset only
 
 
+@pytest.mark.slow  # matplotlib renders the sheet (its import alone is 0.5 s)
+def test_the_contact_sheet_of_the_example_dataset_is_a_png(tmp_path):
+    from meshgrasp.dataset import example_dataset
+    from meshgrasp.viz.sheet import contact_sheet
+
+    data = example_dataset(tmp_path / "data", count=10)
+    done = contact_sheet(data, tmp_path / "sheet.png", dpi=40)
+    assert done == {"path": tmp_path / "sheet.png", "objects": 1, "skipped": []}
+    assert (tmp_path / "sheet.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_a_contact_sheet_refusal_needs_no_matplotlib(data_dir, tmp_path, monkeypatch):
+    import sys
+
+    from meshgrasp.viz.sheet import contact_sheet
+
+    for name in ("matplotlib.figure", "matplotlib.backends.backend_agg"):
+        monkeypatch.setitem(sys.modules, name, None)  # importing it raises ImportError
+    with pytest.raises(ValueError, match="must name a .png file"):
+        contact_sheet(data_dir, tmp_path / "s.jpg")
+    with pytest.raises(ValueError, match="max_objects"):
+        contact_sheet(data_dir, tmp_path / "s.png", max_objects=0)
+    with pytest.raises(ValueError, match="has no finished objects"):
+        contact_sheet(tmp_path, tmp_path / "s.png")
+    with pytest.raises(ImportError, match=r"needs matplotlib: pip install 'meshgrasp\[sheet\]'"):
+        contact_sheet(data_dir, tmp_path / "s.png", max_objects=1)
+
+
 def test_vertex_clustering_reduces_a_mesh_and_keeps_its_extent():
     import trimesh
 

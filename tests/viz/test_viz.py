@@ -362,6 +362,10 @@ def test_colormap_is_viridis_and_bins_are_monotone():
     np.testing.assert_array_equal(bins, [0, 4, 8, 15, -1])
     colours = viz.epsilon_colors([0.2, 0.0], [True, False])
     np.testing.assert_array_equal(colours[1], viz.FAILURE_COLOR)
+
+
+@pytest.mark.slow  # imports matplotlib (0.2 s), which nothing else in the quick run needs
+def test_colormap_is_matplotlibs_viridis():
     import matplotlib as mpl
     t = np.linspace(0, 1, 33)
     np.testing.assert_allclose(viz.colormap(t)[:, :3] / 255,
