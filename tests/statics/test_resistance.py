@@ -135,11 +135,8 @@ def _per_direction_reference(p, normals, friction, torsion, fmax, tasks):
     return best
 
 
-@settings(max_examples=15, deadline=None)
-@given(seed=st.integers(0, 2**32 - 1), contacts=st.integers(2, 4),
-       torsion=st.sampled_from([0.0, 0.004]), antipodal=st.booleans())
-def test_shared_alpha_lp_equals_the_minimum_of_per_direction_lps(seed, contacts, torsion,
-                                                                   antipodal):
+def _check_shared_alpha(seed, contacts, torsion, antipodal):
+    """The shared-alpha LP's value against one scipy LP per direction, for one draw."""
     rng = np.random.default_rng(seed)
     p = rng.normal(size=(contacts, 3))
     p = RADIUS * p / np.linalg.norm(p, axis=1, keepdims=True)
@@ -154,3 +151,22 @@ def test_shared_alpha_lp_equals_the_minimum_of_per_direction_lps(seed, contacts,
     tasks[:, :3] = MASS * G * dirs / np.linalg.norm(dirs, axis=1, keepdims=True)
     ref = _per_direction_reference(p, normals, mu, torsion, 10.0, tasks)
     assert got == pytest.approx(ref, rel=1e-6, abs=1e-9)
+    return got
+
+
+@pytest.mark.slow  # one scipy LP per direction, up to 29 a draw: 0.7 s for the 15 draws
+@settings(max_examples=15, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), contacts=st.integers(2, 4),
+       torsion=st.sampled_from([0.0, 0.004]), antipodal=st.booleans())
+def test_shared_alpha_lp_equals_the_minimum_of_per_direction_lps(seed, contacts, torsion,
+                                                                   antipodal):
+    _check_shared_alpha(seed, contacts, torsion, antipodal)
+
+
+@pytest.mark.parametrize(("seed", "contacts", "torsion", "antipodal"),
+                         [(100, 2, 0.004, True), (102, 3, 0.0, False)])
+def test_shared_alpha_lp_equals_the_per_direction_lps_on_grasps_that_resist(
+        seed, contacts, torsion, antipodal):
+    # the quick run's draws: two soft fingers nearly opposite (4 directions) and three
+    # point contacts (20 directions), both resisting (most random draws score 0)
+    assert _check_shared_alpha(seed, contacts, torsion, antipodal) > 0
