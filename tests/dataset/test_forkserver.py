@@ -194,13 +194,15 @@ def test_a_ctrl_c_while_the_forkserver_starts_still_stops_the_run():
     # the signal reaches the process while its main thread blocks SIGINT: the kernel gives
     # it to another thread (here a sleeping one), whose handler must still be Python's
     # (ignoring SIGINT for the server's sake dropped it: a run went on to its end)
-    other = threading.Thread(target=time.sleep, args=(0.5,))
+    # (timing cannot hide the bug: an ignored SIGINT is dropped when sent, whichever thread
+    # would have taken it)
+    other = threading.Thread(target=time.sleep, args=(0.2,))
     other.start()
     try:
         with pytest.raises(KeyboardInterrupt):
             with executors._sigint_blocked_for_children(True):
                 os.kill(os.getpid(), signal.SIGINT)
-                time.sleep(0.2)
-            time.sleep(0.2)  # a signal left pending for this thread arrives at the block's end
+                time.sleep(0.05)
+            time.sleep(0.05)  # a signal left pending for this thread arrives at the block's end
     finally:
         other.join()
