@@ -41,17 +41,27 @@ def _rows(W, n):
     return _minkowski.project(G[None], C[None], d[None])
 
 
-@settings(max_examples=25, deadline=None)
-@given(seed=st.integers(0, 2**32 - 1), case=st.sampled_from([(2, 0.005), (3, 0.0)]),
-       edges=st.integers(3, 8))
-def test_projection_equals_the_hull_refinement(seed, case, edges):
-    n, torsion = case
+def _check_projection_against_refinement(seed, n, torsion, edges):
     W = _closure_W(np.random.default_rng(seed), n, torsion, edges)
     got = linf_epsilon(W, n)
     assert got.rounds[0] == 0  # the projection answered
     lower, upper, _ = _bracket_one(W, n, 1e-10, 400, 8)
     assert got.value[0] == pytest.approx(lower, rel=1e-8)
     assert got.value[0] == pytest.approx(upper, rel=1e-8)
+
+
+@pytest.mark.slow  # the reference refines a hull to 1e-10: 15-30 ms a draw
+@settings(max_examples=25, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), case=st.sampled_from([(2, 0.005), (3, 0.0)]),
+       edges=st.integers(3, 8))
+def test_projection_equals_the_hull_refinement(seed, case, edges):
+    _check_projection_against_refinement(seed, *case, edges)
+
+
+@pytest.mark.parametrize(("n", "torsion", "edges"), [(2, 0.005, 8), (3, 0.0, 6)])
+def test_projection_equals_the_hull_refinement_on_one_grasp_of_each_kind(n, torsion, edges):
+    # two soft fingers and three point contacts: the two kinds the projection answers
+    _check_projection_against_refinement(0, n, torsion, edges)
 
 
 def test_planar_two_contacts_equal_the_direct_minkowski_hull():
