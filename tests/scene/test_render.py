@@ -55,6 +55,12 @@ def view(scene, tilted):
     return render_view(scene, tilted)
 
 
+@pytest.fixture(scope="module")
+def thumbnail(tilted) -> Camera:
+    """The tilted camera at 80 x 60 pixels: enough for what the noise's seeding does."""
+    return Camera(tilted.pose, Intrinsics.from_fov(80, 60, 42.5))
+
+
 def plane_depth(camera: Camera, height: float) -> tuple[np.ndarray, np.ndarray]:
     """Analytic z-depth ``(h, w)`` of the plane ``z = height`` through every pixel centre
     and the world point each pixel's ray meets it at ``(h, w, 3)``."""
@@ -69,7 +75,8 @@ def plane_depth(camera: Camera, height: float) -> tuple[np.ndarray, np.ndarray]:
 # ---------------------------------------------------------------------------- depth
 def test_depth_of_a_box_face_seen_head_on_is_its_distance():
     box = trimesh.creation.box(extents=(0.3, 0.3, 0.3))
-    camera = Camera(look_at([0.0, 0.0, 0.85], [0.0, 0.0, 0.0], up=[0.0, 1.0, 0.0]))
+    camera = Camera(look_at([0.0, 0.0, 0.85], [0.0, 0.0, 0.0], up=[0.0, 1.0, 0.0]),
+                    Intrinsics.from_fov(320, 240))  # the face fills 130 x 130 pixels
     view = render_view(RenderScene([box], [FIRST_OBJECT_ID]), camera)
     seen = view.segmentation == FIRST_OBJECT_ID
     assert seen.sum() > 10_000
@@ -154,23 +161,26 @@ def test_world_points_lie_on_the_surfaces_seen(view, tilted):
 
 
 # ---------------------------------------------------------------------------- noise
-def test_noise_is_off_by_default(view, scene, tilted):
-    again = render_view(scene, tilted, rng=5)
+def test_noise_is_off_by_default(view, scene, thumbnail):
     assert view.noise is None
-    np.testing.assert_array_equal(again.depth, view.depth)
+    clean = render_view(scene, thumbnail)
+    again = render_view(scene, thumbnail, rng=5)
+    assert again.noise is None and (clean.depth > 0).sum() > 1000
+    np.testing.assert_array_equal(again.depth, clean.depth)
 
 
-def test_noise_is_seeded_and_its_parameters_recorded(scene, tilted):
+def test_noise_is_seeded_and_its_parameters_recorded(scene, thumbnail):
     noise = DepthNoise(sigma=0.002, edge_dropout=0.3)
-    a, b, c = (render_view(scene, tilted, noise=noise, rng=seed) for seed in (1, 1, 2))
+    a, b, c = (render_view(scene, thumbnail, noise=noise, rng=seed) for seed in (1, 1, 2))
     np.testing.assert_array_equal(a.depth, b.depth)
     assert not np.array_equal(a.depth, c.depth)
     assert a.noise == {"sigma": 0.002, "sigma_quadratic": 0.0, "edge_threshold": 0.01,
                        "edge_dropout": 0.3}
 
 
-def test_render_views_draw_every_views_noise_from_one_seed(scene, tilted):
-    cams = [tilted, Camera(look_at([-0.5, 0.4, 0.7], [0.0, 0.0, 0.0]))]
+def test_render_views_draw_every_views_noise_from_one_seed(scene, thumbnail):
+    cams = [thumbnail, Camera(look_at([-0.5, 0.4, 0.7], [0.0, 0.0, 0.0]),
+                              thumbnail.intrinsics)]
     first = render_views(scene, cams, noise=DepthNoise(), rng=7)
     second = render_views(scene, cams, noise=DepthNoise(), rng=7)
     for a, b in zip(first, second, strict=True):
