@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 import trimesh
 
-from meshgrasp.mesh import decompose as dec
+import meshgrasp.mesh.decompose as dec  # the module: `from meshgrasp.mesh` gives the function
 from meshgrasp.mesh.objects import load_object
 
 # The fastest settings that still split the L-shape: keeps these tests to a few seconds.
@@ -25,6 +25,16 @@ def l_shape() -> trimesh.Trimesh:
     return load_object(trimesh.util.concatenate([a, b])).mesh
 
 
+@pytest.fixture(scope="module")
+def sound_cache(l_shape, tmp_path_factory):
+    """The L's parts and the sound cache file they were written to: the module's one
+    CoACD run (a child process, 0.3 CPU s) that the quick tests share."""
+    folder = tmp_path_factory.mktemp("sound_cache")
+    parts = dec.decompose(l_shape, cache_dir=folder, **FAST)
+    (path,) = folder.glob("*.npz")
+    return parts, path
+
+
 @pytest.fixture()
 def count_runs(monkeypatch):
     """Count CoACD runs (each starts a child process; still running it)."""
@@ -39,8 +49,22 @@ def count_runs(monkeypatch):
     return calls
 
 
-def test_parts_are_convex_and_fill_the_concave_mesh(l_shape, tmp_path):
-    parts = dec.decompose(l_shape, cache_dir=tmp_path, **FAST)
+@pytest.fixture()
+def stub_runs(monkeypatch, sound_cache):
+    """Count CoACD runs, each answered with the L's parts of :func:`sound_cache` (no child
+    process): for the tests of what is done with CoACD's parts, not of CoACD."""
+    calls = []
+
+    def stub(vertices, faces, params):
+        calls.append(params)
+        return [(p.vertices.copy(), p.faces.copy()) for p in sound_cache[0]]
+
+    monkeypatch.setattr(dec, "_run_coacd", stub)
+    return calls
+
+
+def test_parts_are_convex_and_fill_the_concave_mesh(l_shape, sound_cache):
+    parts = sound_cache[0]  # dec.decompose(l_shape, cache_dir=..., **FAST)
     assert len(parts) >= 2
     assert all(p.is_convex and p.is_watertight for p in parts)
     total = sum(p.volume for p in parts)
@@ -61,21 +85,22 @@ def test_same_seed_same_parts(l_shape):
         np.testing.assert_array_equal(a.faces, b.faces)
 
 
-def test_second_call_reads_the_cache_without_running_coacd(l_shape, tmp_path, monkeypatch):
+def test_second_call_reads_the_cache_without_running_coacd(l_shape, sound_cache,
+                                                           monkeypatch):
     # "much faster" is shown by the cause, not a timing: CoACD does not run at all
-    first = dec.decompose(l_shape, cache_dir=tmp_path)
+    first, path = sound_cache  # the first call, which ran CoACD and wrote the cache
+    folder = path.parent
 
     def must_not_run(*args, **kwargs):
         raise AssertionError("CoACD ran although the result was cached")
 
     monkeypatch.setattr(dec, "_run_coacd", must_not_run)
-    second = dec.decompose(l_shape, cache_dir=tmp_path)
+    second = dec.decompose(l_shape, cache_dir=folder, **FAST)
     assert len(first) == len(second)
     for a, b in zip(first, second, strict=True):
         np.testing.assert_array_equal(a.vertices, b.vertices)
         np.testing.assert_array_equal(a.faces, b.faces)
-    assert len(list(tmp_path.glob("*.npz"))) == 1
-    assert not list(tmp_path.glob("*.tmp"))  # written atomically, no leftovers
+    assert list(folder.iterdir()) == [path]  # written atomically, no leftovers
 
 
 @pytest.mark.slow
@@ -100,11 +125,11 @@ def test_cache_key_depends_on_coacd_version(l_shape, monkeypatch):
     assert dec.cache_key(l_shape.vertices, l_shape.faces, params) != key
 
 
-def test_environment_variable_moves_the_cache(l_shape, tmp_path, monkeypatch):
+def test_environment_variable_moves_the_cache(l_shape, tmp_path, monkeypatch, stub_runs):
     monkeypatch.setenv("MESHGRASP_CACHE_DIR", str(tmp_path / "env"))
     assert dec.default_cache_dir() == tmp_path / "env"
     dec.decompose(l_shape, **FAST)
-    assert len(list((tmp_path / "env").glob("*.npz"))) == 1
+    assert len(list((tmp_path / "env").glob("*.npz"))) == 1 and len(stub_runs) == 1
     monkeypatch.delenv("MESHGRASP_CACHE_DIR")
     monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "xdg"))
     assert dec.default_cache_dir() == tmp_path / "xdg" / "meshgrasp" / "coacd"
@@ -121,11 +146,13 @@ def test_damaged_cache_file_is_recomputed(l_shape, tmp_path, count_runs, caplog)
     assert any("unreadable" in r.getMessage() for r in caplog.records)
 
 
-def test_load_object_decompose_uses_the_parts_and_the_cache(l_shape, tmp_path, count_runs):
+def test_load_object_decompose_uses_the_parts_and_the_cache(l_shape, sound_cache, tmp_path,
+                                                           stub_runs):
     obj = load_object(l_shape, decompose=True, cache_dir=tmp_path, decompose_options=FAST)
-    assert len(obj.parts) >= 2 and all(p.is_convex for p in obj.parts)
+    assert len(obj.parts) == len(sound_cache[0]) >= 2 and all(p.is_convex for p in obj.parts)
+    assert stub_runs == [{**dec.DEFAULTS, **FAST, "seed": 0}]
     again = load_object(l_shape, decompose=True, cache_dir=tmp_path, decompose_options=FAST)
-    assert len(again.parts) == len(obj.parts) and len(count_runs) == 1
+    assert len(again.parts) == len(obj.parts) and len(stub_runs) == 1
 
 
 def test_invalid_input_raises_before_coacd(tmp_path):
@@ -148,18 +175,23 @@ def test_invalid_input_raises_before_coacd(tmp_path):
 
 def _aborting_child(tmp_path, max_faces=-1):
     """A stand-in for the CoACD child script that really aborts (SIGABRT) when the mesh
-    has more than ``max_faces`` faces, and runs the real child otherwise."""
+    has more than ``max_faces`` faces, and runs the real child otherwise; with
+    ``max_faces=-1`` it aborts at once, without importing numpy (0.2 s of its 0.23 s)."""
     script = tmp_path / "aborting_child.py"
+    abort = ("sys.stderr.write(\"python: mesh.cpp:12: void f(): Assertion `x' failed.\\n\")\n"
+             "sys.stderr.flush()\n"
+             "os.abort()\n")
+    if max_faces < 0:
+        script.write_text("import os, sys\n" + abort)
+        return script
     script.write_text(
         "import os, runpy, sys\n"
         "import numpy as np\n"
         "with np.load(os.path.join(sys.argv[1], 'input.npz')) as data:\n"
         "    faces = len(data['faces'])\n"
         f"if faces > {max_faces}:\n"
-        "    sys.stderr.write(\"python: mesh.cpp:12: void f(): Assertion `x' failed.\\n\")\n"
-        "    sys.stderr.flush()\n"
-        "    os.abort()\n"
-        f"runpy.run_path({str(dec._CHILD_SCRIPT)!r}, run_name='__main__')\n")
+        + "".join("    " + line + "\n" for line in abort.splitlines())
+        + f"runpy.run_path({str(dec._CHILD_SCRIPT)!r}, run_name='__main__')\n")
     return script
 
 
@@ -315,15 +347,6 @@ def _corrupt_missing_key(d):
 
 def _corrupt_shape(d):
     d["vertices"] = d["vertices"][:, :2]
-
-
-@pytest.fixture(scope="module")
-def sound_cache(l_shape, tmp_path_factory):
-    """The L's parts and the sound cache file they were written to (computed once)."""
-    folder = tmp_path_factory.mktemp("sound_cache")
-    parts = dec.decompose(l_shape, cache_dir=folder, **FAST)
-    (path,) = folder.glob("*.npz")
-    return parts, path
 
 
 @pytest.mark.slow
