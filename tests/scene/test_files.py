@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from meshgrasp import ParallelJawGripper
-from meshgrasp.scene.camera import Camera, look_at, opengl_pose
+from meshgrasp.scene.camera import Camera, Intrinsics, look_at, opengl_pose
 from meshgrasp.scene.files import (
     read_scene_h5,
     write_scene_contacts,
@@ -35,7 +35,8 @@ def written(tmp_path_factory, scene_objects):
     meshes = [scene.support.mesh()] + [items[i].obj.mesh for i in scene.objects]
     render = RenderScene(meshes, [SUPPORT_ID] + [FIRST_OBJECT_ID + i for i in range(3)],
                          np.concatenate([np.eye(4)[None], scene.transforms]))
-    view = render_view(render, Camera(look_at([0.6, 0.2, 1.0], [0, 0, 0.3])))
+    view = render_view(render, Camera(look_at([0.6, 0.2, 1.0], [0, 0, 0.3]),
+                                      Intrinsics.from_fov(160, 120)))
     (folder / "scene_contacts").mkdir()
     npz = write_scene_contacts(folder / "scene_contacts" / "000000.npz", scene, files,
                                [1.0] * 3, kept, [view])
