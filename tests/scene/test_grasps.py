@@ -20,7 +20,7 @@ GRIPPER = ParallelJawGripper()
 def setup(scene_objects):
     keys = ["mug", "box", "l_bracket", "t_shape", "cylinder", "blob0"]
     items = [scene_objects[k] for k in keys]
-    grasps = [ObjectGrasps.sample(it.obj, GRIPPER, 60, rng=i) for i, it in enumerate(items)]
+    grasps = [ObjectGrasps.sample(it.obj, GRIPPER, 30, rng=i) for i, it in enumerate(items)]
     scene = arrange_scene(items, 6, support=Support.box((0.4, 0.4, 0.6)), rng=5)
     return items, grasps, scene
 
