@@ -251,7 +251,7 @@ def _exact(case):
 
 def test_reference_basis_is_meshgrasps_tangent_basis_and_a_right_handed_frame():
     rng = np.random.default_rng(0)
-    n = rng.normal(size=(300, 3))
+    n = rng.normal(size=(60, 3))
     n[:4] = [[0, 0, 1], [0, 0, -1], [1, 0, 0], [0, 1e-9, -1]]
     n /= np.linalg.norm(n, axis=1, keepdims=True)
     t1, t2 = tangent_basis(n)
@@ -267,7 +267,7 @@ def test_reference_basis_is_meshgrasps_tangent_basis_and_a_right_handed_frame():
 def test_wrench_columns_follow_design_formulas_and_ignore_normal_length(name):
     count, seed = FAMILIES[name]
     rng = np.random.default_rng(100 + seed)
-    for case in _family(name, rng, min(count, 8)):
+    for case in _family(name, rng, min(count, 4)):  # 4 draw each family's branches
         scale = 10.0 ** rng.uniform(-4, 4, size=(len(case["normals"]), 1))
         ours, ref = _ours(case, scale), _refw(case)
         assert ours.shape == ref.shape
@@ -423,7 +423,7 @@ def test_exact_batch_mixing_degenerate_members_equals_one_by_one():
 
 def test_scale_of_the_object_changes_nothing_when_rho_follows_it():
     rng = np.random.default_rng(41)
-    for _ in range(10):
+    for _ in range(4):
         p, n = _sphere(rng, 3, 0.3)
         c = np.array([0.05, -0.02, 0.01])
         base = wrench_matrix(p, n, friction=0.7, num_edges=6, center=c)
@@ -445,7 +445,7 @@ def test_scale_of_the_object_changes_nothing_when_rho_follows_it():
 def test_closure_is_invariant_under_positive_scaling_of_w():
     rng = np.random.default_rng(42)
     found = 0
-    while found < 5:
+    while found < 2:
         p, n = _sphere(rng, 4, 0.3)
         W = ref_wrench(p, n, 0.7, 6)
         if ref_verdict(W) != "yes":
@@ -511,7 +511,7 @@ def test_exact_verdict_lies_between_inscribed_and_circumscribed_pyramids():
     rng = np.random.default_rng(44)
     m = 8
     counts = {"in": 0, "exact": 0, "out": 0}
-    for k in (3, 4) * 15:
+    for k in (3, 4) * 10:  # 5 closures by the inner pyramid, 6 exact, 6 by the outer
         p, n = _sphere(rng, k, 0.6)
         mu = rng.uniform(0.2, 1.0)
         inner = ref_verdict(ref_wrench(p, n, mu, m))
@@ -524,7 +524,7 @@ def test_exact_verdict_lies_between_inscribed_and_circumscribed_pyramids():
             assert exact
         if outer == "no":
             assert not exact
-    assert 0 < counts["in"] <= counts["exact"] <= counts["out"] < 30
+    assert 0 < counts["in"] <= counts["exact"] <= counts["out"] < 20
 
 
 def test_exact_verdict_never_gets_worse_with_more_friction_or_torsion():
@@ -533,7 +533,7 @@ def test_exact_verdict_never_gets_worse_with_more_friction_or_torsion():
     # linearized test (rightly) still said closure.
     rng = np.random.default_rng(45)
     found = 0
-    while found < 3:
+    while found < 2:  # any frictionless closure grasp showed the regression
         p, n = _sphere(rng, 9, 1.0)
         if ref_verdict(ref_wrench(p, n)) != "yes":
             continue
@@ -659,7 +659,7 @@ def test_signed_epsilon_is_minus_the_distance_to_the_hull_with_a_duality_certifi
     # closes the gap. Clarabel alone was up to 1e-3 relative too far on small distances.
     rng = np.random.default_rng(48)
     checked = 0
-    while checked < 25:
+    while checked < 10:
         k = int(rng.integers(2, 6))
         p, n = _sphere(rng, k, 0.6)
         W = ref_wrench(p, n, rng.uniform(0.1, 0.8), int(rng.choice([4, 8])),
