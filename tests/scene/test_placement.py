@@ -90,9 +90,9 @@ def test_sampling_follows_the_probabilities():
     box = load_object(trimesh.creation.box(extents=(0.04, 0.06, 0.1)))
     placements = stable_placements(box)
     rng = np.random.default_rng(0)
-    heights = [round(float(trimesh.transform_points(box.mesh.vertices,
-                                                    placements.sample(rng))[:, 2].max()), 3)
-               for _ in range(2000)]
+    v = np.asarray(box.mesh.vertices)
+    heights = [round(float((v @ tf[2, :3] + tf[2, 3]).max()), 3)  # top of the posed box
+               for tf in (placements.sample(rng) for _ in range(2000))]
     share = np.mean(np.array(heights) == 0.04)
     assert share == pytest.approx(0.562, abs=0.04)  # 2 x 0.281
 
