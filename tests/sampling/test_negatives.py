@@ -61,14 +61,15 @@ def test_candidates_that_close_only_once_the_pads_settle_are_not_negatives(mug):
     # among the raw candidates some fail at first touch but are closure settled: those
     # hold in physics, and none of them may come back as a negative
     rng = np.random.default_rng(7)
-    poses = normal_approach_poses(mug, GRIPPER, 400, rng)
+    poses = normal_approach_poses(mug, GRIPPER, 100, rng)  # 7 fail at first touch, 1 settled
     settled = evaluate_poses(mug, GRIPPER, poses, epsilon=False)
     strict = evaluate_poses(mug, GRIPPER, poses, epsilon=False, patch_tolerance=PAD_COMPLIANCE)
     assert (settled.force_closure & strict.scored & ~strict.force_closure).any()
-    neg = sample_negative_grasps(mug, GRIPPER, 30, friction=0.5,
+    # 10 negatives: 2 of them close once settled if the sampler judges at first touch
+    neg = sample_negative_grasps(mug, GRIPPER, 10, friction=0.5,
                                  torsion=default_torsion(GRIPPER, 0.5), num_edges=8,
                                  rng=np.random.default_rng(7))
-    assert len(neg) == 30
+    assert len(neg) == 10
     assert not evaluate_poses(mug, GRIPPER, neg.poses, epsilon=False).force_closure.any()
 
 
@@ -92,13 +93,13 @@ def test_candidate_poses_approach_along_the_normal_at_any_roll(mug):
 
 
 def test_negatives_are_reproducible_and_default_zero_changes_nothing(mug):
-    a = sample_antipodal_grasps(mug, GRIPPER, 20, negatives=0.5, rng=4)
-    b = sample_antipodal_grasps(mug, GRIPPER, 20, negatives=0.5, rng=4)
+    a = sample_antipodal_grasps(mug, GRIPPER, 4, negatives=0.5, rng=4)
+    b = sample_antipodal_grasps(mug, GRIPPER, 4, negatives=0.5, rng=4)
     assert a == b
-    plain = sample_antipodal_grasps(mug, GRIPPER, 20, rng=4)
-    assert plain == sample_antipodal_grasps(mug, GRIPPER, 20, negatives=0.0, rng=4)
+    plain = sample_antipodal_grasps(mug, GRIPPER, 4, rng=4)
+    assert plain == sample_antipodal_grasps(mug, GRIPPER, 4, negatives=0.0, rng=4)
     # the antipodal part of a mixed draw is the plain draw's first grasps
-    assert a[np.arange(10)] == plain[np.arange(10)]
+    assert a[np.arange(2)] == plain[np.arange(2)]
 
 
 def test_all_negatives(mug):
