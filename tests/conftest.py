@@ -220,3 +220,23 @@ def rollout_steps(monkeypatch):
 
     monkeypatch.setattr(batch._Roller, "__call__", counting)
     return steps
+
+
+@pytest.fixture(scope="session")
+def cli_parser():
+    """:func:`meshgrasp.cli.build_parser`'s parser, built once for the session: parsing
+    keeps no state in it (a refusal is the same from a fresh one)."""
+    from meshgrasp import cli
+
+    return cli.build_parser()
+
+
+@pytest.fixture
+def one_parser(cli_parser, monkeypatch):
+    """:func:`meshgrasp.cli.main` parses with :func:`cli_parser` instead of building every
+    command's parser again (about 6 ms a call, most of a quick in-process command's time).
+    Not for a test that patches a command module's ``run``: the parser holds the one it was
+    built with."""
+    from meshgrasp import cli
+
+    monkeypatch.setattr(cli, "build_parser", lambda: cli_parser)

@@ -40,11 +40,11 @@ import shutil
 import stat
 import subprocess
 import sys
+import time
 
 import pytest
 from _bad_inputs_cases import CASES, PROCESS_ONLY_CASES, Case, build_fixtures, fill
 
-from meshgrasp import cli
 from meshgrasp.cli import COMMANDS, main
 
 EXTRA_ROWS = os.environ.get("MESHGRASP_BAD_INPUTS_EXTRA")
@@ -81,14 +81,6 @@ def pristine(tmp_path_factory):
     return paths, copy, _snapshot(root)
 
 
-@pytest.fixture(scope="module")
-def parser():
-    """:func:`meshgrasp.cli.build_parser`'s parser, built once for the table: parsing
-    keeps no state in it (a row's refusal is the same from a fresh one) and building it
-    is most of an in-process row's time."""
-    return cli.build_parser()
-
-
 @pytest.fixture
 def paths(pristine):
     """The fixtures' paths; a row that changed them (a failure) is undone after it, so
@@ -106,15 +98,37 @@ def _snapshot(root: pathlib.Path) -> dict[str, str]:
     for dirpath, dirnames, filenames in os.walk(root):  # os.path: twice pathlib's speed
         for name in dirnames + filenames:
             path = os.path.join(dirpath, name)
-            mode = os.lstat(path).st_mode
-            if stat.S_ISLNK(mode):
+            status = os.lstat(path)
+            if stat.S_ISLNK(status.st_mode):
                 found[path] = "link -> " + os.readlink(path)
-            elif stat.S_ISDIR(mode):
+            elif stat.S_ISDIR(status.st_mode):
                 found[path] = "folder"
             else:
-                with open(path, "rb") as file:
-                    found[path] = hashlib.sha256(file.read()).hexdigest()
+                found[path] = _sha256(path, status)
     return found
+
+
+_HASHED: dict[tuple, str] = {}
+"""sha256 of the files :func:`_snapshot` read, by path, inode, size, mtime and ctime."""
+
+
+def _sha256(path: str, status: os.stat_result) -> str:
+    """The file's sha256, read again only if it may have changed since it was last read.
+
+    Every change of a file's bytes sets its ctime to the time of the change, and no call
+    sets a ctime back: a file with the inode, size, mtime and ctime it had when it was
+    read holds the same bytes, provided its ctime was already in the past then (a change
+    within the file system clock's tick of the read could keep the ctime). So only hashes
+    of files last changed over 0.1 s before the read are kept.
+    """
+    key = (path, status.st_ino, status.st_size, status.st_mtime_ns, status.st_ctime_ns)
+    if key in _HASHED:
+        return _HASHED[key]
+    with open(path, "rb") as file:
+        digest = hashlib.sha256(file.read()).hexdigest()
+    if status.st_ctime_ns < time.time_ns() - 100_000_000:
+        _HASHED[key] = digest
+    return digest
 
 
 def _devices() -> dict[str, object]:
@@ -264,11 +278,11 @@ def test_the_table_covers_every_command_with_unique_ids_and_a_full_disk():
 
 @pytest.mark.parametrize("case", ALL_CASES, ids=[c.id for c in ALL_CASES])
 def test_a_bad_command_line_fails_in_one_line_and_changes_nothing(case, paths, pristine,
-                                                                  parser, capfd, monkeypatch):
+                                                                  one_parser, capfd,
+                                                                  monkeypatch):
     from meshgrasp import viz
 
     monkeypatch.setattr(viz, "has_display", lambda: False)  # view never opens a window
-    monkeypatch.setattr(cli, "build_parser", lambda: parser)
     monkeypatch.chdir(paths["out"])  # a default output lands where it is checked
     _no_device_replaced(monkeypatch)
     if case.full_disk:
