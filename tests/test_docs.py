@@ -130,11 +130,28 @@ def _dotted_names() -> list[str]:
     return sorted(names)
 
 
-def test_every_documented_dotted_name_resolves_after_a_plain_import():
+def test_every_documented_dotted_name_exists():
+    """In this process (the quick run's check; a fresh interpreter's is below, slow)."""
+    import functools
+
+    import meshgrasp
+
     names = _dotted_names()
     assert "meshgrasp.dataset.load" in names
     assert "meshgrasp.formats.read_qualities" in names
     assert "meshgrasp.viz.sheet.contact_sheet" in names
+    bad = []
+    for name in names:
+        try:
+            functools.reduce(getattr, name.split(".")[1:], meshgrasp)
+        except AttributeError as exc:
+            bad.append(f"{name}: {exc}")
+    assert bad == []
+
+
+@pytest.mark.slow
+def test_every_documented_dotted_name_resolves_after_a_plain_import():
+    names = _dotted_names()
     code = ("import functools, sys, meshgrasp\n"
             "bad = []\n"
             "for name in sys.argv[1:]:\n"

@@ -174,6 +174,34 @@ def test_empty_containers_have_zero_rows_and_right_shapes():
     assert ContactSets.empty(4).contacts.shape == (0, 4, 3)
 
 
+#: What the statics never need: the mesh, collision, viewer, file and decomposition packages.
+_NOT_FOR_STATICS = {"trimesh", "fcl", "rerun", "h5py", "coacd", "mujoco", "embreex",
+                    "pyemblite", "manifold3d"}
+
+
+def test_statics_import_no_mesh_collision_viewer_file_or_decomposition_package():
+    """The quick run's check, from the import statements (late ones too): the modules that
+    importing meshgrasp.statics can reach import none of those (a fresh interpreter that
+    computes with them is the slow test below)."""
+    graph = _import_graph()
+    outside = {name: {alias.name if isinstance(node, ast.Import) else node.module
+                      for node in nodes if isinstance(node, ast.Import)
+                      or (node.module and node.level == 0) for alias in node.names}
+               for _, name, nodes in _parsed_imports()}
+    todo = [m for m in graph if m == "meshgrasp.statics" or m.startswith("meshgrasp.statics.")]
+    reached: set[str] = set()
+    while todo:
+        module = todo.pop()
+        if module not in reached:
+            reached.add(module)
+            parents = [".".join(module.split(".")[:i]) for i in range(1, module.count(".") + 1)]
+            todo += [*graph[module], *parents]
+    packages = {n.split(".")[0] for m in reached for n in outside[m]}
+    assert {"meshgrasp.statics.closure", "meshgrasp"} <= reached and "scipy" in packages
+    assert packages & _NOT_FOR_STATICS == set()
+
+
+@pytest.mark.slow
 def test_statics_load_no_mesh_collision_viewer_file_or_decomposition_package():
     """Computing W, closure, epsilon and exact closure needs numpy, scipy and the solvers."""
     code = """
@@ -353,6 +381,13 @@ _KEPT = ["ContactSets", "GenerateOptions", "GraspObject", "Grasps", "ParallelJaw
          "volume_quality", "wrench_matrix"]
 
 
+def test_the_names_users_have_are_still_public():
+    """The quick run's check (a fresh interpreter's, below, is slow)."""
+    assert set(_KEPT) <= set(meshgrasp.__all__)
+    assert all(getattr(meshgrasp, n) is not None for n in _KEPT)
+
+
+@pytest.mark.slow
 def test_the_names_users_have_keep_working_after_a_plain_import():
     code = ("import meshgrasp; "
             f"assert all(getattr(meshgrasp, n) is not None for n in {_KEPT!r}); "
