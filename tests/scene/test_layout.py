@@ -26,12 +26,25 @@ def items(scene_objects):
     return list(scene_objects.values())
 
 
+_MODELS: dict[int, fcl.BVHModel] = {}  # by id(mesh): the scene objects live all session
+
+
 def _fcl_object(mesh: trimesh.Trimesh, tf: np.ndarray) -> fcl.CollisionObject:
-    model = fcl.BVHModel()
-    model.beginModel(len(mesh.vertices), len(mesh.faces))
-    model.addSubModel(np.asarray(mesh.vertices), np.asarray(mesh.faces, dtype=np.int32))
-    model.endModel()
+    model = _MODELS.get(id(mesh))
+    if model is None:
+        model = fcl.BVHModel()
+        model.beginModel(len(mesh.vertices), len(mesh.faces))
+        model.addSubModel(np.asarray(mesh.vertices), np.asarray(mesh.faces, dtype=np.int32))
+        model.endModel()
+        _MODELS[id(mesh)] = model
     return fcl.CollisionObject(model, fcl.Transform(tf[:3, :3], tf[:3, 3]))
+
+
+def _contains(mesh: trimesh.Trimesh, tf: np.ndarray, point: np.ndarray) -> bool:
+    """Whether the mesh posed by ``tf`` holds the world ``point`` (ray parity in the
+    mesh's own frame, where its ray structure is cached)."""
+    local = (point - tf[:3, 3]) @ tf[:3, :3]
+    return bool(mesh.contains(local[None]).any())
 
 
 def _interpenetrate(a: trimesh.Trimesh, ta: np.ndarray, b: trimesh.Trimesh,
@@ -39,9 +52,9 @@ def _interpenetrate(a: trimesh.Trimesh, ta: np.ndarray, b: trimesh.Trimesh,
     """Surfaces touch (fcl directly), or one lies inside the other (ray parity)."""
     if fcl.collide(_fcl_object(a, ta), _fcl_object(b, tb), fcl.CollisionRequest()) > 0:
         return True
-    pa = a.copy().apply_transform(ta)
-    pb = b.copy().apply_transform(tb)
-    return bool(pa.contains(pb.vertices[:1]).any() or pb.contains(pa.vertices[:1]).any())
+    va = ta[:3, :3] @ a.vertices[0] + ta[:3, 3]
+    vb = tb[:3, :3] @ b.vertices[0] + tb[:3, 3]
+    return _contains(a, ta, vb) or _contains(b, tb, va)
 
 
 def test_no_two_objects_of_a_scene_interpenetrate(items):
