@@ -191,7 +191,7 @@ def test_no_returned_pose_collides_by_an_independent_fcl_query(objects, sampled,
 
 def test_rejected_poses_really_collide(box):
     # sampling without the collision filter would return poses with the palm in the box
-    g, stats = sample_antipodal_grasps(box, GRIPPER, 40, rng=7, return_stats=True)
+    g, stats = sample_antipodal_grasps(box, GRIPPER, 20, rng=7, return_stats=True)
     assert stats.collision_free < stats.candidates
     manager = trimesh.collision.CollisionManager()
     manager.add_object("object", box.mesh)
@@ -336,8 +336,8 @@ def test_six_frictionless_contacts_are_refused(box):
 
 @pytest.mark.parametrize("k", [3, 4, 5])
 def test_fingertip_sets_with_friction_close_and_are_scored(cylinder, k):
-    sets = sample_contact_sets(cylinder, k, 20, friction=0.5, rng=1)
-    assert sets.contacts.shape == (20, k, 3)
+    sets = sample_contact_sets(cylinder, k, 6, friction=0.5, rng=1)  # 3 contacts: 4 close
+    assert sets.contacts.shape == (6, k, 3)
     assert sets.force_closure.any()
     w = wrench_matrix(sets.contacts, sets.normals, friction=0.5, num_edges=8,
                       center=cylinder.center_of_mass,

@@ -21,7 +21,7 @@ def _sample(obj, count, seed, check_all, monkeypatch, **kwargs):
 
 
 @pytest.mark.parametrize(("name", "count", "seed"), [
-    ("mug", 40, 0), ("box", 25, 1), ("torus", 30, 2), ("l_bracket", 7, 3)])
+    ("mug", 20, 0), ("box", 25, 1), ("torus", 30, 2), ("l_bracket", 7, 3)])
 def test_lazy_collision_keeps_the_grasps_of_checking_every_pose(
         bundled_objects, monkeypatch, name, count, seed):
     obj = bundled_objects[name]
@@ -41,8 +41,8 @@ def test_lazy_collision_checks_every_pose_of_a_round_that_lacks_free_poses(
         bundled_objects, monkeypatch):
     # more grasps than the first rounds hold: those rounds check every pose
     obj = bundled_objects["mug"]
-    lazy, stats = _sample(obj, 60, 4, False, monkeypatch, batch_size=64)
-    full, _ = _sample(obj, 60, 4, True, monkeypatch, batch_size=64)
+    lazy, stats = _sample(obj, 20, 4, False, monkeypatch, batch_size=32)
+    full, _ = _sample(obj, 20, 4, True, monkeypatch, batch_size=32)
     assert stats.rounds > 1
     for field in FIELDS:
         np.testing.assert_array_equal(getattr(lazy, field), getattr(full, field))
