@@ -89,15 +89,29 @@ def test_batched_verdict_equals_one_by_one_for_every_method(seed, b, n, m, soft,
     np.testing.assert_array_equal(decide(other, method)[:k], single[:k])
 
 
-@settings(max_examples=6, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(seed=st.integers(0, 2**32 - 1), b=st.integers(1, 120), n=st.integers(3, 4))
-def test_batched_epsilon_equals_one_by_one(seed, b, n):
+def _check_batched_epsilon(seed, b, n):
     W = _batch(seed, b, n, 4, False)
     closure, eps = closure_and_epsilon(W)
     np.testing.assert_array_equal(closure, [is_force_closure(w) for w in W])
     np.testing.assert_array_equal(eps, [epsilon_quality(w) for w in W])
     np.testing.assert_array_equal(epsilon_quality(W), eps)
     assert not np.isnan(eps).any()
+    return closure
+
+
+@pytest.mark.slow  # every grasp also alone: 2 ms each, up to 120 a draw
+@settings(max_examples=6, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(seed=st.integers(0, 2**32 - 1), b=st.integers(1, 120), n=st.integers(3, 4))
+def test_batched_epsilon_equals_one_by_one(seed, b, n):
+    _check_batched_epsilon(seed, b, n)
+
+
+@pytest.mark.parametrize(("seed", "b"), [(1, 40), (2, 20)])
+def test_batched_epsilon_equals_one_by_one_in_a_large_and_a_small_batch(seed, b):
+    # four contacts of every kind, 40 (vectorised certificates) and 20 (lazy) a batch,
+    # closure and not
+    closure = _check_batched_epsilon(seed, b, 4)
+    assert closure.any() and not closure.all()
 
 
 @pytest.mark.parametrize("b", [1, 2, 31, 32, 33, 64, 200])
