@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import contextlib
 import datetime
+import functools
 import hashlib
 import json
 import os
@@ -71,6 +72,15 @@ def _atomic_path(path: pathlib.Path) -> Iterator[str]:
 
 
 def _versions() -> dict[str, str]:
+    """The versions a manifest records: Python, meshgrasp and the installed dependencies
+    (a new dict each call; the lookups are made once per process)."""
+    return dict(_installed_versions())
+
+
+@functools.cache
+def _installed_versions() -> tuple[tuple[str, str], ...]:
+    # once: each lookup parses a METADATA file (the 11 took 40 ms, a third of a one-box
+    # dataset run), and what is installed does not change under a running process
     from importlib import metadata
 
     out = {"python": sys.version.split()[0], "meshgrasp": __version__}
@@ -80,7 +90,7 @@ def _versions() -> dict[str, str]:
             out[dist] = metadata.version(dist)
         except metadata.PackageNotFoundError:
             pass
-    return out
+    return tuple(out.items())
 
 
 def _now() -> str:

@@ -176,3 +176,27 @@ def test_every_command_lists_grasp_files_with_list_grasp_files(command, module, 
     assert main([w.format(**words) for w in command]) == 2
     assert [str(c[0]) for c in spy.calls] == [str(data)]
     assert "the shared one was called" in capsys.readouterr().err
+
+
+def test_the_manifest_versions_are_looked_up_once_per_process(monkeypatch):
+    from importlib import metadata
+
+    from meshgrasp.dataset import folder
+
+    real = metadata.version
+    looked_up: list[str] = []
+
+    def counting(dist: str) -> str:
+        looked_up.append(dist)
+        return real(dist)
+
+    monkeypatch.setattr(metadata, "version", counting)
+    folder._installed_versions.cache_clear()
+    try:
+        first = folder._versions()
+        first["numpy"] = "changed by a caller"
+        second = folder._versions()
+    finally:
+        folder._installed_versions.cache_clear()
+    assert second["numpy"] == real("numpy") and second["meshgrasp"]
+    assert len(looked_up) == len(set(looked_up)) == 11  # each distribution once
