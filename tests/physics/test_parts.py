@@ -1,10 +1,11 @@
 """Physics on convex parts, never silently on the hull; ACRONYM files; corrupt files.
 
-A ring (an annulus, 128 triangles: CoACD takes about a second and a half, and the cache
-of each test's own folder makes the later entry points read the parts back) is the
-concave object. ACRONYM-layout files are written here with h5py the way ACRONYM's files
-are laid out (``grasps/transforms``, ``grasps/qualities/flex/*``, ``object/file``,
-``object/scale``, ``object/friction``, ``gripper/type``).
+A ring (an annulus, 128 triangles: CoACD takes about a second, and the cache of each
+test's own folder makes the later entry points read the parts back) is the concave object;
+the quick tests answer CoACD with the convex hulls of the ring's two halves.
+ACRONYM-layout files are written here with h5py the way ACRONYM's files are laid out
+(``grasps/transforms``, ``grasps/qualities/flex/*``, ``object/file``, ``object/scale``,
+``object/friction``, ``gripper/type``).
 """
 
 from __future__ import annotations
@@ -30,17 +31,40 @@ def _ring() -> trimesh.Trimesh:
     return trimesh.creation.annulus(r_min=0.02, r_max=0.03, height=0.03, sections=16)
 
 
-@pytest.fixture(scope="module")
-def module_cache(tmp_path_factory):
-    return tmp_path_factory.mktemp("coacd-cache")
-
-
 @pytest.fixture()
-def cache(module_cache, monkeypatch):
-    """This module's own CoACD cache (the ring is decomposed once), as the default folder
-    (inherited by any child process)."""
-    monkeypatch.setenv("MESHGRASP_CACHE_DIR", str(module_cache))
-    return module_cache
+def cache(tmp_path, monkeypatch):
+    """The test's own CoACD cache, as the default folder (inherited by any child process)."""
+    folder = tmp_path / "coacd-cache"
+    monkeypatch.setenv("MESHGRASP_CACHE_DIR", str(folder))
+    return folder
+
+
+def _count_coacd(monkeypatch, real: bool) -> list:
+    """Count CoACD's runs: the real one (a child process, about 1 CPU s on the ring) or,
+    with ``real`` False, a stand-in whose parts are the convex hulls of the mesh's two
+    halves (x <= 0 and x >= 0)."""
+    import meshgrasp.mesh.decompose as decompose
+
+    calls = []
+    run_coacd = decompose._run_coacd
+
+    def counted(vertices, faces, params):
+        calls.append(params)
+        if real:
+            return run_coacd(vertices, faces, params)
+        halves = (vertices[:, 0] <= 0.0, vertices[:, 0] >= 0.0)
+        return [(h.vertices, h.faces) for h in map(trimesh.convex.convex_hull,
+                                                    (vertices[s] for s in halves))]
+
+    monkeypatch.setattr(decompose, "_run_coacd", counted)
+    return calls
+
+
+@pytest.fixture(params=[pytest.param("real", marks=pytest.mark.slow), "stand-in"])
+def coacd_runs(request, monkeypatch):
+    """CoACD's runs, counted: the real CoACD (slow) and the stand-in of
+    :func:`_count_coacd`."""
+    return _count_coacd(monkeypatch, real=request.param == "real")
 
 
 def _acronym_file(path, transforms, *, mesh="meshes/box.obj", flex=None):
@@ -87,17 +111,20 @@ def test_a_convex_object_collides_as_itself_and_is_not_decomposed(monkeypatch):
     assert simulation_object(box, decompose=False) is box
 
 
-def test_a_concave_object_gets_coacd_parts_from_the_cache_by_default(cache):
+def test_a_concave_object_gets_coacd_parts_from_the_cache_by_default(cache, coacd_runs):
     ring = load_object(_ring())
     parts = simulation_object(ring).parts
     assert len(parts) > 1 and all(p.is_convex for p in parts)
     assert len(list(cache.glob("*.npz"))) == 1  # cached: the next entry point reads it
     again = simulation_object(load_object(_ring())).parts
     assert [p.vertices.tolist() for p in again] == [p.vertices.tolist() for p in parts]
+    assert len(coacd_runs) == 1
 
 
-def test_opting_out_gives_the_hull_and_warns_with_the_fill(cache, caplog):
+def test_opting_out_gives_the_hull_and_warns_with_the_fill(cache, monkeypatch, caplog):
+    coacd_runs = _count_coacd(monkeypatch, real=False)
     ring = load_object(_ring(), decompose=True)
+    assert len(coacd_runs) == 1 and len(ring.parts) == 2
     with caplog.at_level(logging.WARNING, logger="meshgrasp.physics.simulate"):
         hull = simulation_object(ring, decompose=False)
     assert hull.decomposition is None and len(hull.parts) == 1
