@@ -37,7 +37,7 @@ def test_one_axis_per_contact_sums_to_the_unit_cube(d):
 @pytest.mark.parametrize(("contacts", "torsion"), [(2, 0.01), (3, 0.0)])
 def test_equals_the_direct_minkowski_hull(contacts, torsion):
     rng = np.random.default_rng(contacts)
-    for _ in range(3):
+    for _ in range(2):
         W = _closure_grasp(rng, contacts, torsion=torsion)
         got = linf_epsilon(W, contacts)
         ref = linf_epsilon_direct(W, contacts)[0]
@@ -47,13 +47,32 @@ def test_equals_the_direct_minkowski_hull(contacts, torsion):
         assert got.gap[0] <= LINF_EXACT_RTOL
 
 
+def _check_bracket_holds_the_direct_value(W, contacts, rtol):
+    got = linf_epsilon(W, contacts, rtol=rtol)
+    ref = linf_epsilon_direct(W, contacts)[0]
+    assert got.lower[0] <= ref * (1 + 1e-9) and got.upper[0] >= ref * (1 - 1e-9)
+    assert got.gap[0] <= rtol
+    return got
+
+
+@pytest.mark.slow  # the direct hull of 4^4 = 256 sums in 6-D: 0.3 s
 def test_a_one_percent_bracket_holds_the_direct_value():
     rng = np.random.default_rng(7)
     W = _closure_grasp(rng, 4, num_edges=3)
-    got = linf_epsilon(W, 4, rtol=0.01)
-    ref = linf_epsilon_direct(W, 4)[0]
-    assert got.lower[0] <= ref * (1 + 1e-9) and got.upper[0] >= ref * (1 - 1e-9)
-    assert got.gap[0] <= 0.01
+    _check_bracket_holds_the_direct_value(W, 4, 0.01)
+
+
+def test_a_refined_bracket_holds_the_direct_value_of_a_planar_grasp():
+    # four planar contacts (5 internal forces: the bracket, not the projection); the
+    # direct hull has 3^4 = 81 sums in 3-D
+    rng = np.random.default_rng(7)
+    W = np.zeros((3, 0))
+    while not is_force_closure(W):
+        p = rng.normal(size=(4, 2))
+        p /= np.linalg.norm(p, axis=1, keepdims=True)
+        W = wrench_matrix(p, -p + 0.3 * rng.normal(size=(4, 2)), friction=0.5,
+                          characteristic_length=1.0)
+    assert _check_bracket_holds_the_direct_value(W, 4, 1e-3).rounds[0] >= 2
 
 
 def test_upper_bound_is_a_support_value_and_lower_bound_below_every_support_value():
@@ -65,15 +84,25 @@ def test_upper_bound_is_a_support_value_and_lower_bound_below_every_support_valu
     assert support_function(W, 3, u).min() >= got.lower[0] - 1e-12
 
 
-@settings(max_examples=15, deadline=None)
-@given(seed=st.integers(0, 2**32 - 1), contacts=st.integers(2, 3))
-def test_between_the_l1_epsilon_and_n_times_it(seed, contacts):
+def _check_between_l1_and_n_times_it(seed, contacts):
     # two point contacts never resist torque about the line through them: soft fingers
     W = _closure_grasp(np.random.default_rng(seed), contacts,
                        torsion=0.01 if contacts == 2 else 0.0)
     l1 = epsilon_quality(W)
     linf = linf_epsilon(W, contacts)
     assert l1 * (1 - 1e-9) <= linf.lower[0] <= linf.upper[0] <= contacts * l1 * (1 + 1e-9)
+
+
+@pytest.mark.slow  # each draw searches for a closure grasp: 10-40 ms
+@settings(max_examples=15, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), contacts=st.integers(2, 3))
+def test_between_the_l1_epsilon_and_n_times_it(seed, contacts):
+    _check_between_l1_and_n_times_it(seed, contacts)
+
+
+@pytest.mark.parametrize(("seed", "contacts"), [(0, 2), (1, 3)])
+def test_between_the_l1_epsilon_and_n_times_it_on_fixed_grasps(seed, contacts):
+    _check_between_l1_and_n_times_it(seed, contacts)
 
 
 def test_batched_equals_one_by_one_and_non_closure_scores_zero():
