@@ -89,11 +89,12 @@ class RenderScene:
     Examples
     --------
     >>> import numpy as np, trimesh
-    >>> from meshgrasp.scene.camera import Camera, look_at
+    >>> from meshgrasp.scene.camera import Camera, Intrinsics, look_at
     >>> from meshgrasp.scene.render import RenderScene, render_view
     >>> box = trimesh.creation.box(extents=(0.2, 0.2, 0.2))
     >>> scene = RenderScene([box], [2])
-    >>> view = render_view(scene, Camera(look_at([0, 0, 1.0], [0, 0, 0], up=[0, 1, 0])))
+    >>> small = Intrinsics.from_fov(64, 48)  # a thumbnail: the default is 640 x 480
+    >>> view = render_view(scene, Camera(look_at([0, 0, 1.0], [0, 0, 0], up=[0, 1, 0]), small))
     >>> round(float(view.depth.max()), 6), np.unique(view.segmentation).tolist()
     (0.9, [0, 2])
     """
@@ -284,11 +285,12 @@ def visible_contacts(contacts: Any, view: View, *, tolerance: float = VISIBLE_DE
     Examples
     --------
     >>> import numpy as np, trimesh
-    >>> from meshgrasp.scene.camera import Camera, look_at
+    >>> from meshgrasp.scene.camera import Camera, Intrinsics, look_at
     >>> from meshgrasp.scene.render import RenderScene, render_view, visible_contacts
     >>> box = trimesh.creation.box(extents=(0.2, 0.2, 0.2))
     >>> view = render_view(RenderScene([box], [2]),
-    ...                    Camera(look_at([0, 0, 1.0], [0, 0, 0], up=[0, 1, 0])))
+    ...                    Camera(look_at([0, 0, 1.0], [0, 0, 0], up=[0, 1, 0]),
+    ...                           Intrinsics.from_fov(64, 48)))
     >>> visible_contacts([[[0, 0, 0.1], [0, 0, -0.1]]], view).tolist()  # top, bottom
     [[True, False]]
     """

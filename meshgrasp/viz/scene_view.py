@@ -152,7 +152,7 @@ def log_scene(support: trimesh.Trimesh | None, objects: Sequence[trimesh.Trimesh
     --------
     >>> import pathlib, tempfile
     >>> import numpy as np, rerun as rr, trimesh
-    >>> from meshgrasp.scene.camera import hemisphere_cameras
+    >>> from meshgrasp.scene.camera import Intrinsics, hemisphere_cameras
     >>> from meshgrasp.scene.render import RenderScene, render_views
     >>> from meshgrasp.viz import open_recording
     >>> from meshgrasp.viz.scene_view import log_scene
@@ -161,7 +161,8 @@ def log_scene(support: trimesh.Trimesh | None, objects: Sequence[trimesh.Trimesh
     >>> box = trimesh.creation.box(extents=(0.05, 0.05, 0.1))
     >>> poses = np.eye(4)[None].copy(); poses[0, 2, 3] = 0.05
     >>> scene = RenderScene([table, box], [1, 2], [np.eye(4), poses[0]])
-    >>> views = render_views(scene, hemisphere_cameras(2, rng=0))
+    >>> cameras = hemisphere_cameras(2, intrinsics=Intrinsics.from_fov(64, 48), rng=0)
+    >>> views = render_views(scene, cameras)
     >>> with tempfile.TemporaryDirectory() as tmp:
     ...     path = pathlib.Path(tmp) / "scene.rrd"
     ...     with open_recording(save=path) as rec:
