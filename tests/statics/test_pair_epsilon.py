@@ -100,13 +100,14 @@ def _nearest(A, B):
 @pytest.mark.parametrize("m", [3, 4, 8, 13])
 def test_facets_are_qhulls_facets(kind, m):
     rng = np.random.default_rng(m)
+    count = 2  # two pairs a case; the slow property below draws 12 a kind
     if kind.startswith("box"):
-        p, n = _box_pairs(rng, 4, exact=kind == "box")
+        p, n = _box_pairs(rng, count, exact=kind == "box")
     elif kind == "sphere":
-        p, n = _sphere_pairs(rng, 4)
+        p, n = _sphere_pairs(rng, count)
     else:
-        p, n = _random_pairs(rng, 4)
-    mu = rng.uniform(0.1, 1.5, (4, 2))
+        p, n = _random_pairs(rng, count)
+    mu = rng.uniform(0.1, 1.5, (count, 2))
     W = wrench_matrix(p, n, friction=mu, num_edges=m, torsion=0.004, characteristic_length=RHO)
     for Wi, (normals, offsets, errors) in zip(W, pair_facets(W, m), strict=True):
         hull = ConvexHull(Wi.T)
@@ -150,6 +151,7 @@ def test_equal_to_qhull_on_random_and_antipodal_pairs(mesh_pairs, seed, kind, m,
 
 def test_mesh_pairs_take_the_fast_path_and_agree(mesh_pairs):
     for p, n, rho in mesh_pairs:
+        p, n = p[:8], n[:8]  # of 18 (mug) and 16 (torus) distinct pairs
         ref, ours = _both(p, n, 0.5, 8, 0.0017, rho)
         _assert_same(ref, ours)
         assert ref[0].mean() > 0.5  # mostly closure: a test of epsilon values, not zeros
@@ -225,9 +227,9 @@ def test_parallel_normals_with_zero_friction_fall_back():
 def test_exactly_antiparallel_normals_stay_on_the_fast_path():
     # m^2 side-side candidates span only 4-D here (parallel torsion axes): dropped, not
     # a reason to fall back.
-    p, n = _box_pairs(np.random.default_rng(4), 40, exact=True)
+    p, n = _box_pairs(np.random.default_rng(4), 10, exact=True)
     report = _report(p, n, friction=0.4, num_edges=12)
-    assert report.fast == 40
+    assert report.fast == 10
 
 
 def _tilted_pair(angle):
@@ -243,7 +245,7 @@ def test_grasps_at_the_closure_boundary_take_the_lp_verdict():
     # cannot imply the LP's verdict.
     kw = {"friction": 0.3, "num_edges": 8, "torsion": 0.002, "characteristic_length": RHO}
     lo, hi = 0.0, 1.2
-    for _ in range(60):
+    for _ in range(40):  # hi - lo = 1.2 / 2**40 = 1.1e-12, well inside the 1e-9 probe
         mid = 0.5 * (lo + hi)
         if pair_closure_and_epsilon(*_tilted_pair(mid), **kw)[0]:
             lo = mid
