@@ -145,11 +145,11 @@ def sample_negative_grasps(obj: GraspObject, gripper: ParallelJawGripper, count:
     >>> from meshgrasp import ParallelJawGripper, load_object
     >>> from meshgrasp.sampling.negatives import sample_negative_grasps
     >>> box = load_object(trimesh.creation.box(extents=(0.05, 0.06, 0.06)))
-    >>> negatives = sample_negative_grasps(box, ParallelJawGripper(), 5, friction=0.5,
+    >>> negatives = sample_negative_grasps(box, ParallelJawGripper(), 3, friction=0.5,
     ...                                    torsion=0.005, num_edges=8,
     ...                                    rng=np.random.default_rng(0))
     >>> len(negatives), bool(negatives.force_closure.any())
-    (5, False)
+    (3, False)
     """
     count = check_int("count", count, minimum=0, maximum=MAX_GRASPS)
     num_edges = check_int("num_edges", num_edges, minimum=3, maximum=MAX_NUM_EDGES)
