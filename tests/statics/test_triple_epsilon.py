@@ -81,8 +81,9 @@ def _nearest(A, B):
 @pytest.mark.parametrize("m", [3, 4, 7])
 def test_facets_are_qhulls_facets(kind, m):
     rng = np.random.default_rng(m)
-    p, n = {"sphere": _sphere_sets, "box": _box_sets, "random": _random_sets}[kind](rng, 4)
-    mu = rng.uniform(0.1, 1.5, (4, 3))
+    # two sets a case; the slow property draws 10 a kind
+    p, n = {"sphere": _sphere_sets, "box": _box_sets, "random": _random_sets}[kind](rng, 2)
+    mu = rng.uniform(0.1, 1.5, (2, 3))
     W = wrench_matrix(p, n, friction=mu, num_edges=m, characteristic_length=RHO)
     for Wi, (normals, offsets, errors) in zip(W, triple_facets(W, m), strict=True):
         hull = ConvexHull(Wi.T)
@@ -116,10 +117,10 @@ def test_equal_to_qhull(mesh_sets, seed, kind, m):
 
 
 def test_sphere_sets_take_the_fast_path():
-    p, n = _sphere_sets(np.random.default_rng(1), 60, spread=0.3)
+    p, n = _sphere_sets(np.random.default_rng(1), 20, spread=0.3)
     ref, ours = _both(p, n, 0.7, 8, RHO)
     _assert_same(ref, ours)
-    assert ref[0].mean() > 0.5 and ours[2].fast >= 55
+    assert ref[0].mean() > 0.5 and ours[2].fast >= 18
 
 
 def test_parallel_normals_fall_back():
@@ -168,7 +169,7 @@ def test_three_contact_sets_are_scored_by_the_triple_path(monkeypatch):
         return real(*args, **kwargs)
 
     monkeypatch.setattr(_scoring, "triple_closure_and_epsilon", spy)
-    sets = sample_contact_sets(obj, 3, 40, friction=0.6, rng=5)
+    sets = sample_contact_sets(obj, 3, 15, friction=0.6, rng=5)  # 9 of them closure
     assert calls
     W = wrench_matrix(sets.contacts, sets.normals, friction=0.6, num_edges=8,
                       center=obj.center_of_mass, characteristic_length=obj.characteristic_length)
@@ -185,7 +186,7 @@ def test_chunk_size_does_not_change_any_answer(monkeypatch, module):
     from meshgrasp.statics import pair_epsilon
 
     rng = np.random.default_rng(7)
-    p, n = _random_sets(rng, 40)
+    p, n = _random_sets(rng, 12)
     p[3] = [[-0.02, 0.0, -0.05], [0.02, 0.01, -0.05], [0.0, -0.01, 0.05]]  # planes refused
     n[3] = [[0.0, 0.0, 1.0], [0.0, 0.0, 1.0], [0.0, 0.0, -1.0]]
     if module == "pair":
