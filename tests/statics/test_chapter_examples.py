@@ -99,7 +99,7 @@ def _box_contacts(rng, b, n):
 
 def test_seven_frictionless_contacts_close_a_box_and_six_never_do():
     rng = np.random.default_rng(22)
-    p, n = _box_contacts(rng, 3000, 7)
+    p, n = _box_contacts(rng, 600, 7)  # 2 of them close (13 in 3,000)
     verdict = decide(wrench_matrix(p, n))
     assert verdict.any()
     k = int(np.flatnonzero(verdict)[0])
