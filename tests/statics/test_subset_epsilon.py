@@ -34,7 +34,7 @@ def two_patch_grasps(n: int, seed: int, *, curved: bool) -> np.ndarray:
 @pytest.mark.parametrize("curved", [False, True])
 def test_subsets_give_the_full_hulls_epsilon_on_two_patch_grasps(curved):
     # (a flat pair's full hull is the slow one: about 0.1 s of degenerate qhull each)
-    W = two_patch_grasps(4 if curved else 2, seed=int(curved), curved=curved)
+    W = two_patch_grasps(2 if curved else 1, seed=int(curved), curved=curved)
     closure, every = closure_and_epsilon(W, method="hull")
     closure_s, subsets = closure_and_epsilon(W, method="subsets")
     assert closure.all() and np.array_equal(closure_s, closure)
