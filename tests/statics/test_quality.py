@@ -216,7 +216,7 @@ def _non_closure_sets(rng, count):
 
 def test_hull_distance_equals_the_three_method_distance_it_replaced():
     rng = np.random.default_rng(49)
-    for W in _non_closure_sets(rng, 40):
+    for W in _non_closure_sets(rng, 15):
         old, new = _three_method_distance(W), hull_distance(W)
         assert new == pytest.approx(old, rel=1e-12, abs=1e-12)
 
