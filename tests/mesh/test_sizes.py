@@ -118,10 +118,6 @@ def test_narrowest_width_of_known_shapes():
     cyl = trimesh.creation.cylinder(radius=0.05, height=0.3, sections=64)
     # a 64-gon: across two flat sides, 2 r cos(pi / 64)
     assert narrowest_width(cyl.vertices) == pytest.approx(0.1 * np.cos(np.pi / 64))
-    # a large sphere goes through the subsets: a lower bound, within a few per cent
-    sphere = trimesh.creation.icosphere(subdivisions=6, radius=0.05)
-    assert len(sphere.vertices) > 4096
-    assert 0.095 <= narrowest_width(sphere.vertices) <= 0.1
     # a regular tetrahedron: the narrowest slab rests on two opposite edges (a / sqrt 2),
     # not on a facet (a sqrt(2/3))
     tet = np.array([[1, 1, 1], [1, -1, -1], [-1, 1, -1], [-1, -1, 1]], dtype=float)
@@ -131,6 +127,25 @@ def test_narrowest_width_of_known_shapes():
     wedge = np.array([[1, 0, h], [-1, 0, h], [0, 1, -h], [0, -1, -h]])
     assert narrowest_width(wedge) == pytest.approx(2 * h)
     assert narrowest_width(np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [1, 1, 0.0]])) == 0.0
+
+
+@pytest.mark.slow  # the difference body of 256 hull corners: 65,536 points, 0.3 s
+def test_narrowest_width_of_a_large_sphere_is_a_lower_bound_within_a_few_per_cent():
+    sphere = trimesh.creation.icosphere(subdivisions=6, radius=0.05)
+    assert len(sphere.vertices) > 4096
+    assert 0.095 <= narrowest_width(sphere.vertices) <= 0.1
+
+
+def test_narrowest_width_of_a_thinned_set_is_a_lower_bound(monkeypatch):
+    """The thinning of the slow test above with smaller caps (1,024 points, then 64 hull
+    corners): a sphere of 2,562 vertices goes through both, to a lower bound."""
+    import meshgrasp.mesh.sizes as sizes
+
+    monkeypatch.setattr(sizes, "_WIDTH_POINTS", 1024)
+    monkeypatch.setattr(sizes, "_WIDTH_CORNERS", 64)
+    sphere = trimesh.creation.icosphere(subdivisions=4, radius=0.05)
+    assert len(sphere.vertices) > 1024
+    assert 0.09 <= narrowest_width(sphere.vertices) <= 0.1
 
 
 def test_sample_command_checks_against_its_gripper(monkeypatch, tmp_path):
