@@ -235,8 +235,10 @@ def cli_parser():
 def one_parser(cli_parser, monkeypatch):
     """:func:`meshgrasp.cli.main` parses with :func:`cli_parser` instead of building every
     command's parser again (about 6 ms a call, most of a quick in-process command's time).
-    Not for a test that patches a command module's ``run``: the parser holds the one it was
-    built with."""
+    The parser holds each command module's ``run`` as it was when built: a test that
+    patches one puts back the builder this fixture returns (the real one)."""
     from meshgrasp import cli
 
+    real = cli.build_parser
     monkeypatch.setattr(cli, "build_parser", lambda: cli_parser)
+    return real

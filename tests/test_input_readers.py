@@ -20,6 +20,8 @@ from meshgrasp.dataset.objectsets import resolve_objects
 from meshgrasp.formats.graspfile import read_grasp_file, read_params, read_qualities
 from meshgrasp.gripper.parallel_jaw import gripper_from_spec
 
+pytestmark = pytest.mark.usefixtures("one_parser")  # one parser for every main() call
+
 PNG = b"\x89PNG\r\n\x1a\n" + bytes(range(256))  # what a not-a-grasp binary file starts with
 
 GRASP = {"points": [[0.05, 0, 0], [-0.05, 0, 0], [0, 0.05, 0]],

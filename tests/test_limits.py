@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 import trimesh
 
-from meshgrasp import limits
-from meshgrasp.cli import build_parser, main
+from meshgrasp import cli, limits
+from meshgrasp.cli import main
 from meshgrasp.dataset import GenerateOptions
 from meshgrasp.dataset.executors import run_tasks
 from meshgrasp.gripper.parallel_jaw import ParallelJawGripper
@@ -21,6 +21,8 @@ from meshgrasp.sampling.antipodal import (
 from meshgrasp.sampling.contact_sets import check_contact_set_sizes, sample_contact_sets
 from meshgrasp.sampling.negatives import sample_negative_grasps
 from meshgrasp.statics.wrench import wrench_matrix
+
+pytestmark = pytest.mark.usefixtures("one_parser")  # one parser for every main() call
 
 
 @pytest.fixture(scope="module")
@@ -149,6 +151,6 @@ def test_every_command_refuses_sizes_beyond_the_bounds_in_one_line(argv, said, t
     ("simulate", "--workers", limits.MAX_WORKERS),
 ])
 def test_help_states_each_bound(command, option, bound):
-    sub = build_parser()._subparsers._group_actions[0].choices[command]
+    sub = cli.build_parser()._subparsers._group_actions[0].choices[command]
     action = next(a for a in sub._actions if option in a.option_strings)
     assert f"{bound:,}" in action.help or f"{bound}" in action.help, action.help

@@ -30,6 +30,8 @@ import trimesh
 
 from meshgrasp.cli import main
 
+pytestmark = pytest.mark.usefixtures("one_parser")  # one parser for every main() call
+
 LINUX = sys.platform.startswith("linux")
 
 

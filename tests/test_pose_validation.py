@@ -17,6 +17,8 @@ from meshgrasp.frames import check_poses, check_widths
 from meshgrasp.grasps import Grasps
 from meshgrasp.tolerances import POSE_ORTHONORMAL_TOL, WIDTH_SLACK
 
+pytestmark = pytest.mark.usefixtures("one_parser")  # one parser for every main() call
+
 GRIPPER = ParallelJawGripper()
 
 

@@ -9,6 +9,8 @@ import pytest
 
 from meshgrasp.cli import COMMANDS, main
 
+pytestmark = pytest.mark.usefixtures("one_parser")  # one parser for every main() call
+
 
 def test_top_level_help_lists_every_command(capsys):
     with pytest.raises(SystemExit) as exc:
@@ -259,12 +261,14 @@ def test_a_command_that_succeeded_exits_0_when_stdout_is_closed(capsys, monkeypa
     assert capsys.readouterr().err == ""
 
 
-def test_a_broken_pipe_that_is_not_stdout_is_an_error(monkeypatch, capsys):
+def test_a_broken_pipe_that_is_not_stdout_is_an_error(monkeypatch, capsys, one_parser):
+    from meshgrasp import cli
     from meshgrasp.commands import evaluate
 
     def lost_connection(args):
         raise BrokenPipeError(32, "Broken pipe")
 
     monkeypatch.setattr(evaluate, "run", lost_connection)
+    monkeypatch.setattr(cli, "build_parser", one_parser)  # a parser that holds it
     assert main(["evaluate"]) == 2
     assert capsys.readouterr().err == "meshgrasp evaluate: error: [Errno 32] Broken pipe\n"

@@ -10,13 +10,16 @@ import shutil
 import h5py
 import pytest
 
-from meshgrasp.cli import build_parser, main
+from meshgrasp import cli
+from meshgrasp.cli import main
+
+pytestmark = pytest.mark.usefixtures("one_parser")  # one parser for every main() call
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 
 
 def _defaults(command: str) -> dict:
-    sub = next(a for a in build_parser()._actions if a.dest == "command").choices[command]
+    sub = next(a for a in cli.build_parser()._actions if a.dest == "command").choices[command]
     return {a.dest: a.default for a in sub._actions if a.help != argparse.SUPPRESS}
 
 

@@ -13,6 +13,8 @@ from meshgrasp.cli import main
 from meshgrasp.dataset.physics_labels import read_physics_labels
 from meshgrasp.gripper.description import data_dir
 
+pytestmark = pytest.mark.usefixtures("one_parser")  # one parser for every main() call
+
 
 @pytest.fixture()
 def box(tmp_path):

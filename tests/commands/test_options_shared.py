@@ -7,12 +7,15 @@ import inspect
 
 import pytest
 
-from meshgrasp.cli import COMMANDS, build_parser, cli_words
+from meshgrasp import cli
+from meshgrasp.cli import COMMANDS, cli_words
 from meshgrasp.commands import _options
+
+pytestmark = pytest.mark.usefixtures("one_parser")  # cli.build_parser() builds once
 
 
 def _subparsers() -> dict[str, argparse.ArgumentParser]:
-    parser = build_parser()
+    parser = cli.build_parser()
     sub = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
     return {name: sub.choices[name] for name in COMMANDS}
 
@@ -81,19 +84,19 @@ def test_fill_fallbacks_fills_only_what_was_not_given():
 
 @pytest.mark.parametrize("old", ["--grasps-per-object", "--count"])
 def test_generate_count_and_its_old_spelling_parse_alike(old):
-    args = build_parser().parse_args(["generate", "a.obj", "--out", "o", old, "7"])
+    args = cli.build_parser().parse_args(["generate", "a.obj", "--out", "o", old, "7"])
     assert args.grasps_per_object == 7
 
 
 @pytest.mark.parametrize("spelling", ["--save", "--rrd"])
 def test_view_rrd_and_its_old_spelling_parse_alike(spelling):
-    args = build_parser().parse_args(["view", "m.obj", spelling, "m.rrd"])
+    args = cli.build_parser().parse_args(["view", "m.obj", spelling, "m.rrd"])
     assert str(args.save) == "m.rrd"
 
 
 def test_view_old_save_spelling_still_excludes_spawn(capsys):
     with pytest.raises(SystemExit):
-        build_parser().parse_args(["view", "m.obj", "--save", "m.rrd", "--spawn"])
+        cli.build_parser().parse_args(["view", "m.obj", "--save", "m.rrd", "--spawn"])
     assert "not allowed" in capsys.readouterr().err
 
 
@@ -109,13 +112,13 @@ def test_default_count_is_one_value_in_sample_view_and_generate():
     for command, dest in (("sample", "count"), ("view", "count"),
                           ("generate", "grasps_per_object")):
         argv = [command, "x", *(["--out", "o"] if command == "generate" else [])]
-        assert getattr(build_parser().parse_args(argv), dest) == _options.DEFAULT_COUNT
+        assert getattr(cli.build_parser().parse_args(argv), dest) == _options.DEFAULT_COUNT
 
 
 @pytest.mark.parametrize("spelling", ["--count", "--grasps-per-object"])
 def test_library_messages_name_the_option_as_typed(spelling):
     parser = _subparsers()["generate"]
-    args = build_parser().parse_args(["generate", "a.obj", "--out", "o", spelling, "0"])
+    args = cli.build_parser().parse_args(["generate", "a.obj", "--out", "o", spelling, "0"])
     message = cli_words("grasps_per_object must be >= 1, got 0", parser, args)
     assert message == f"{spelling} must be >= 1, got 0"
 
@@ -123,7 +126,7 @@ def test_library_messages_name_the_option_as_typed(spelling):
 @pytest.mark.parametrize("spelling", ["--rrd", "--save"])
 def test_view_messages_name_the_recording_option_as_typed(spelling):
     view = _subparsers()["view"]
-    args = build_parser().parse_args(["view", "m.obj", spelling, "m.txt"])
+    args = cli.build_parser().parse_args(["view", "m.obj", spelling, "m.txt"])
     assert cli_words("save must name an .rrd file", view, args) == (
         f"{spelling} must name an .rrd file")
 

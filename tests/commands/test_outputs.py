@@ -14,6 +14,8 @@ import pytest
 
 from meshgrasp.cli import main
 
+pytestmark = pytest.mark.usefixtures("one_parser")  # one parser for every main() call
+
 
 @pytest.fixture(scope="module")
 def grasp_file(box_file, tmp_path_factory):

@@ -10,6 +10,8 @@ import trimesh
 
 from meshgrasp.cli import main
 
+pytestmark = pytest.mark.usefixtures("one_parser")  # one parser for every main() call
+
 
 def test_sample_prints_its_summary_and_writes_an_hdf5_file(box_file, tmp_path, capsys):
     from meshgrasp.formats.graspfile import read_grasp_file

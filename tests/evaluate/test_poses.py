@@ -16,6 +16,8 @@ from meshgrasp.formats.posefiles import GRASPNET_AXES, poses_from_graspnet, read
 from meshgrasp.gripper.jaws import pad_grid
 from meshgrasp.gripper.parallel_jaw import ParallelJawGripper
 
+pytestmark = pytest.mark.usefixtures("one_parser")  # one parser for every main() call
+
 GRIPPER = ParallelJawGripper()
 GRID = pad_grid(GRIPPER)
 BOX = (0.05, 0.06, 0.06)
