@@ -83,18 +83,33 @@ def _random_contacts(rng, kind, k):
     return p, -p + 0.03 * rng.normal(size=p.shape)
 
 
+def _check_linearized_implies_exact(seed, k, kind, mu, m, gamma, rho):
+    p, n = _random_contacts(np.random.default_rng(seed), kind, k)
+    W = wrench_matrix(p, n, friction=mu, num_edges=m, torsion=gamma,
+                      characteristic_length=rho)
+    closure = is_force_closure(W)
+    if closure:
+        assert is_force_closure_exact(p, n, friction=mu, torsion=gamma,
+                                      characteristic_length=rho)
+    return closure
+
+
+@pytest.mark.slow  # 40 draws, an LP and an SOCP each
 @settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(seed=st.integers(0, 2**32 - 1), k=st.integers(2, 5),
        kind=st.sampled_from(["random", "near_line", "flat", "duplicate"]),
        mu=st.floats(0.0, 1.2), m=st.sampled_from([3, 4, 6, 8, 16]),
        gamma=st.sampled_from([0.0, 1e-4, 5e-3]), rho=st.sampled_from(LENGTHS))
 def test_linearized_closure_implies_exact_closure(seed, k, kind, mu, m, gamma, rho):
-    p, n = _random_contacts(np.random.default_rng(seed), kind, k)
-    W = wrench_matrix(p, n, friction=mu, num_edges=m, torsion=gamma,
-                      characteristic_length=rho)
-    if is_force_closure(W):
-        assert is_force_closure_exact(p, n, friction=mu, torsion=gamma,
-                                      characteristic_length=rho)
+    _check_linearized_implies_exact(seed, k, kind, mu, m, gamma, rho)
+
+
+@pytest.mark.parametrize(("seed", "k", "kind", "m", "gamma", "mu"), [
+    (2, 3, "random", 4, 0.0, 0.8), (0, 5, "near_line", 8, 1e-4, 0.8),
+    (1, 4, "flat", 6, 5e-3, 0.8), (5, 4, "duplicate", 8, 5e-3, 1.0)])
+def test_linearized_closure_implies_exact_closure_on_a_closure_grasp_of_each_kind(
+        seed, k, kind, m, gamma, mu):
+    assert _check_linearized_implies_exact(seed, k, kind, mu, m, gamma, 0.05)
 
 
 def test_fallback_edges_contain_the_common_pyramids():
