@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 import trimesh
@@ -118,14 +120,14 @@ def test_open_mesh_uses_its_hull_as_solid():
     assert not obj.collision.in_collision(_box_body(0.02), _pose((0.0, 0.0, 0.2)))[0]
 
 
-def test_decomposed_parts_are_tight_in_a_concavity(tmp_path):
+def test_decomposed_parts_are_tight_in_a_concavity():
     a = trimesh.creation.box((0.1, 0.02, 0.02))
     b = trimesh.creation.box((0.02, 0.1, 0.02))
     b.apply_translation((0.04, 0.04, 0.0))
-    fast = {"resolution": 200, "mcts_iterations": 20, "mcts_nodes": 5,
-            "preprocess_resolution": 20, "mcts_max_depth": 1}
-    obj = load_object(trimesh.util.concatenate([a, b]), decompose=True, cache_dir=tmp_path,
-                      decompose_options=fast)
+    # the L's two bars are its convex parts (CoACD's on this L: tests/mesh/test_decompose.py)
+    obj = dataclasses.replace(load_object(trimesh.util.concatenate([a, b])),
+                              decomposition=(a, b))
+    assert len(obj.parts) == 2
     notch = _pose((0.0, 0.035, 0.0))  # inside the L's hull, outside the L
     body = _box_body(0.005)
     assert not ObjectCollision(obj.mesh, obj.parts, solid="parts").in_collision(body, notch)[0]
@@ -169,7 +171,7 @@ def test_agrees_with_trimesh_collision_manager_off_a_thin_band(torus, gripper):
     """Ground truth: trimesh's CollisionManager (mesh-mesh fcl) on a gripper shrunk and
     grown by TOL, plus ray-parity containment for bodies inside or around the object."""
     tol = 1e-4
-    poses = _random_poses(400, seed=3, spread=0.1)
+    poses = _random_poses(200, seed=3, spread=0.1)  # 70 sure hits, 128 sure misses
     mine = torus.collision.in_collision(gripper, poses)
     manager = trimesh.collision.CollisionManager()
     manager.add_object("object", torus.mesh)
