@@ -138,11 +138,13 @@ def test_grasps_made_for_one_hand_are_refused_for_another_unless_asked():
     check_same_gripper(panda, robotiq, where="f.h5", allow=True)
 
 
-def _box_distance(points, extent, transform):
-    """Distance from each point (n, 3) to a solid box (0 inside)."""
-    local = (points - transform[:3, 3]) @ transform[:3, :3]
-    excess = np.maximum(np.abs(local) - extent / 2, 0.0)
-    return np.linalg.norm(excess, axis=1)
+def _box_distance(points, extents, transforms):
+    """Distance from each point (n, 3) to the nearest of its solid boxes (0 inside): boxes
+    of ``extents`` (k, 3) placed by its row of ``transforms`` (n, k, 4, 4)."""
+    local = np.einsum("nkj,nkji->nki", points[:, None] - transforms[..., :3, 3],
+                      transforms[..., :3, :3])
+    excess = np.maximum(np.abs(local) - extents / 2, 0.0)
+    return np.linalg.norm(excess, axis=2).min(axis=1)
 
 
 @pytest.mark.parametrize("name", PRESETS)
@@ -163,8 +165,7 @@ def test_open_hand_collision_in_fcl_agrees_with_the_drawn_marker_boxes(name):
     centres = rng.uniform(lo - radius, hi + radius, size=(n, 3))
     poses[:, :3, 3] = -np.einsum("nij,nj->ni", poses[:, :3, :3], centres)  # object-from-hand
     extents, transforms = gripper_boxes(g, np.full(n, g.max_width))
-    dist = np.array([min(_box_distance(centres[i:i + 1], extents[k], transforms[i, k])[0]
-                         for k in range(len(extents))) for i in range(n)])
+    dist = _box_distance(centres, extents, transforms)
     # the icosphere's faces sit up to 0.2 mm inside the sphere: skip the borderline poses
     clear = np.abs(dist - radius) > 5e-4
     collides = sphere.collision.in_collision(g.body(), poses)
