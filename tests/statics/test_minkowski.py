@@ -120,10 +120,7 @@ def test_ray_exits_lie_on_the_boundary():
     assert _minkowski.first_exit(A, b, live, V)[0] == pytest.approx(t.min(), rel=1e-12)
 
 
-@settings(max_examples=30, deadline=None)
-@given(seed=st.integers(0, 2**32 - 1), torsion=st.sampled_from([0.0, 0.003]),
-       friction=st.sampled_from(["zero", "mixed", "random"]), edges=st.integers(3, 10))
-def test_resistance_by_projection_equals_the_highs_lp(seed, torsion, friction, edges):
+def _check_resistance_against_the_lp(seed, torsion, friction, edges):
     rng = np.random.default_rng(seed)
     p, nrm = _contacts(rng, 2)
     mu = {"zero": np.zeros(2), "mixed": np.array([0.0, 0.7]),
@@ -135,6 +132,21 @@ def test_resistance_by_projection_equals_the_highs_lp(seed, torsion, friction, e
                       characteristic_length=1.0)
     ref = _lp_one(W, 2, _task_wrenches(dirs, None, 0.3, 9.81), 20.0)
     assert got == pytest.approx(ref, rel=1e-7, abs=1e-9)
+    return got
+
+
+@pytest.mark.slow  # 30 draws, a HiGHS LP each
+@settings(max_examples=30, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), torsion=st.sampled_from([0.0, 0.003]),
+       friction=st.sampled_from(["zero", "mixed", "random"]), edges=st.integers(3, 10))
+def test_resistance_by_projection_equals_the_highs_lp(seed, torsion, friction, edges):
+    _check_resistance_against_the_lp(seed, torsion, friction, edges)
+
+
+def test_resistance_by_projection_equals_the_highs_lp_on_fixed_grasps():
+    # soft fingers with friction resisting 10 directions; frictionless ones resist none
+    assert _check_resistance_against_the_lp(1, 0.003, "random", 5) > 0
+    assert _check_resistance_against_the_lp(0, 0.0, "zero", 8) == 0.0
 
 
 def test_coincident_contacts_fall_back_to_the_lp():
