@@ -56,10 +56,7 @@ def test_grows_in_proportion_to_max_force_and_falls_with_mass():
     assert heavier == pytest.approx(base / 2, rel=1e-9)
 
 
-@settings(max_examples=10, deadline=None)
-@given(seed=st.integers(0, 2**32 - 1), contacts=st.integers(2, 4),
-       torsion=st.sampled_from([0.0, 0.004]))
-def test_socp_is_never_below_the_lp(seed, contacts, torsion):
+def _check_socp_not_below_lp(seed, contacts, torsion):
     rng = np.random.default_rng(seed)
     p = rng.normal(size=(contacts, 3))
     p = RADIUS * p / np.linalg.norm(p, axis=1, keepdims=True)
@@ -69,6 +66,20 @@ def test_socp_is_never_below_the_lp(seed, contacts, torsion):
     lp = wrench_resistance(p, normals, **kw, method="lp")
     socp = wrench_resistance(p, normals, **kw, method="socp")
     assert socp >= lp * (1 - 1e-6) - 1e-9
+    return lp
+
+
+@pytest.mark.slow  # an LP and an SOCP a draw
+@settings(max_examples=10, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), contacts=st.integers(2, 4),
+       torsion=st.sampled_from([0.0, 0.004]))
+def test_socp_is_never_below_the_lp(seed, contacts, torsion):
+    _check_socp_not_below_lp(seed, contacts, torsion)
+
+
+@pytest.mark.parametrize(("seed", "contacts", "torsion"), [(2, 2, 0.004), (0, 4, 0.0)])
+def test_socp_is_never_below_the_lp_on_grasps_that_resist(seed, contacts, torsion):
+    assert _check_socp_not_below_lp(seed, contacts, torsion) > 0
 
 
 def test_batched_equals_one_by_one_and_task_wrenches():
