@@ -175,8 +175,12 @@ def stable_placements(obj: GraspObject, *, min_probability: float = MIN_PROBABIL
                                unit="degrees")
     com = np.asarray(obj.center_of_mass, dtype=np.float64)
     hull = obj.mesh.convex_hull
+    # trimesh keeps the poses of probability > threshold, copying the hull for each: just
+    # below p_min keeps exactly ours (>= p_min), and a sphere's 1,280 improbable poses cost
+    # no copies (0.74 -> 0.1 s)
+    threshold = float(np.nextafter(p_min, -np.inf)) if p_min > 0 else 0.0
     transforms, probabilities = trimesh.poses.compute_stable_poses(
-        hull, center_mass=com, sigma=0.0, n_samples=1, threshold=0.0)
+        hull, center_mass=com, sigma=0.0, n_samples=1, threshold=threshold)
     kept_t, kept_p, kept_a = [], [], []
     for tf, prob in zip(np.asarray(transforms), np.asarray(probabilities), strict=True):
         if prob < p_min:

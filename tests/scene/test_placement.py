@@ -86,6 +86,16 @@ def test_a_sphere_has_no_stable_placement_and_says_so(caplog):
         placements.sample(np.random.default_rng(0))
 
 
+def test_a_pose_whose_probability_is_exactly_min_probability_is_kept():
+    box = load_object(trimesh.creation.box(extents=(0.04, 0.06, 0.1)))
+    probabilities = stable_placements(box).probabilities
+    least = float(probabilities.min())  # a 4 x 6 face
+    assert len(stable_placements(box, min_probability=least)) == 6
+    above = float(np.nextafter(least, 1))  # the one-ulp-larger threshold drops that face
+    assert len(stable_placements(box, min_probability=above)) == (probabilities > least).sum()
+    assert (probabilities > least).sum() < 6
+
+
 def test_sampling_follows_the_probabilities():
     box = load_object(trimesh.creation.box(extents=(0.04, 0.06, 0.1)))
     placements = stable_placements(box)
