@@ -97,7 +97,7 @@ def _nearest(A, B):
 
 
 @pytest.mark.parametrize("kind", ["box", "box-tilted", "sphere", "random"])
-@pytest.mark.parametrize("m", [3, 4, 8, 13])
+@pytest.mark.parametrize("m", [3, 4, 8, pytest.param(13, marks=pytest.mark.slow)])
 def test_facets_are_qhulls_facets(kind, m):
     rng = np.random.default_rng(m)
     count = 2  # two pairs a case; the slow property below draws 12 a kind
