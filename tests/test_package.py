@@ -5,6 +5,7 @@ import functools
 import importlib
 import inspect
 import pathlib
+import re
 import subprocess
 import sys
 
@@ -269,17 +270,66 @@ def _every_import(tree: ast.AST) -> list[ast.Import | ast.ImportFrom]:
     return found
 
 
-@functools.cache
-def _parsed_imports() -> tuple[tuple[pathlib.Path, str, list], ...]:
-    """(path, dotted module name, :func:`_every_import` of it) for every module of
-    meshgrasp, sorted by path: the package parsed once for all the house tests."""
+#: A line that starts an import statement, or an ``if TYPE_CHECKING:`` block.
+_IMPORT_LINE = re.compile(r"^([ \t]*)(?:(?:import|from)[ \t]|(if[ \t]+(?:typing\.)?"
+                          r"TYPE_CHECKING[ \t]*:[ \t]*(?:#.*)?$))", re.M)
+
+
+def _quick_imports(source: str) -> list[ast.Import | ast.ImportFrom]:
+    """What :func:`_every_import` finds in ``source``, read from the lines that start an
+    import (a tenth of :func:`ast.parse`'s time on the package): each such logical line
+    is parsed alone, and an ``if TYPE_CHECKING:`` block (up to the next line indented as
+    far as its ``if``, where an ``else:`` counts again) is left out. Lines inside strings
+    and statements after a ``;`` or a ``:`` on one line could tell it apart from the
+    parser: the slow test below holds the two equal on the whole package."""
+    lines = source.split("\n")
+    found: list[ast.Import | ast.ImportFrom] = []
+    skip_to = 0  # lines before this index are in an ``if TYPE_CHECKING:`` body
+    for match in _IMPORT_LINE.finditer(source):
+        first = source.count("\n", 0, match.start())
+        if first < skip_to:
+            continue
+        indent = len(match.group(1))
+        if match.group(2):  # the block runs to the next line indented no further
+            end = first + 1
+            while end < len(lines) and (not lines[end].strip()
+                                        or lines[end].lstrip().startswith("#")
+                                        or len(lines[end]) - len(lines[end].lstrip()) > indent):
+                end += 1
+            skip_to = end
+            continue
+        last, text = first, lines[first].strip()
+        while (text.count("(") > text.count(")") or text.endswith("\\")) and last + 1 < len(
+                lines):
+            last += 1
+            text += "\n" + lines[last]
+        try:
+            body = ast.parse(text).body
+        except SyntaxError:  # prose in a string that starts with "from" or "import"
+            continue
+        for node in body:
+            if isinstance(node, ast.Import | ast.ImportFrom):
+                node.lineno += first
+                found.append(node)
+    return found
+
+
+def _modules() -> list[tuple[pathlib.Path, str]]:
+    """(path, dotted module name) of every module of meshgrasp, sorted by path."""
     root = _package_root()
     found = []
     for path in sorted(root.rglob("*.py")):
         parts = path.relative_to(root.parent).with_suffix("").parts
-        module = ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
-        found.append((path, module, _every_import(ast.parse(path.read_text()))))
-    return tuple(found)
+        found.append((path, ".".join(parts[:-1] if parts[-1] == "__init__" else parts)))
+    return found
+
+
+@functools.cache
+def _parsed_imports() -> tuple[tuple[pathlib.Path, str, list], ...]:
+    """(path, dotted module name, :func:`_quick_imports` of it) for every module of
+    meshgrasp, sorted by path: the package read once for all the house tests."""
+    return tuple((path, module, _quick_imports(path.read_text()))
+                 for path, module in _modules())
 
 
 @functools.cache
@@ -298,14 +348,30 @@ def _import_graph() -> dict[str, set[str]]:
             for m, deps in graph.items()}
 
 
-def test_every_import_is_found_in_function_bodies_but_not_under_type_checking():
-    tree = ast.parse("import a\n"
-                     "if TYPE_CHECKING:\n    import b\nelse:\n    import c\n"
-                     "def f():\n    from d import x\n"
-                     "    class K:\n        import e\n")
-    names = [n.module if isinstance(n, ast.ImportFrom) else n.names[0].name
-             for n in _every_import(tree)]
-    assert names == ["a", "c", "d", "e"]
+_SOME_IMPORTS = ("import a\n"
+                 "if TYPE_CHECKING:\n    import b\n\n    # a comment\n    from b import (\n"
+                 "        y,\n    )\nelse:\n    import c\n"
+                 "def f():\n    from d import x\n"
+                 "    if typing.TYPE_CHECKING:  # why\n        import b\n"
+                 "    class K:\n        import e\n")
+
+
+@pytest.mark.parametrize("read", [lambda text: _every_import(ast.parse(text)), _quick_imports],
+                         ids=["parsed", "quick"])
+def test_every_import_is_found_in_function_bodies_but_not_under_type_checking(read):
+    names = [(n.module if isinstance(n, ast.ImportFrom) else n.names[0].name, n.lineno)
+             for n in read(_SOME_IMPORTS)]
+    assert names == [("a", 1), ("c", 10), ("d", 12), ("e", 16)]
+
+
+@pytest.mark.slow
+def test_the_quick_import_reader_finds_what_the_parser_finds_in_every_module():
+    """The house tests read the imports with :func:`_quick_imports`: on every module of
+    the package it finds the statements :func:`ast.parse` and :func:`_every_import` do."""
+    for path, _ in _modules():
+        text = path.read_text()
+        assert [(n.lineno, ast.dump(n)) for n in _quick_imports(text)] == [
+            (n.lineno, ast.dump(n)) for n in _every_import(ast.parse(text))], path
 
 
 def test_the_late_import_of_the_dataset_worker_is_in_the_graph():
@@ -337,18 +403,16 @@ def test_the_package_imports_itself_without_a_cycle():
 _COMMANDS_WITH_NUMPY = {"meshgrasp.commands.sample"}
 
 
-def _command_modules() -> dict[str, ast.AST]:
-    import pathlib
-
-    folder = pathlib.Path(meshgrasp.__file__).parent / "commands"
-    return {f"meshgrasp.commands.{p.stem}": ast.parse(p.read_text())
-            for p in sorted(folder.glob("*.py")) if p.stem != "__init__"}
+def _command_modules() -> dict[str, list[ast.Import | ast.ImportFrom]]:
+    """The import statements of each module of commands/ (not its ``__init__``)."""
+    return {module: nodes for path, module, nodes in _parsed_imports()
+            if path.parent == _package_root() / "commands" and path.stem != "__init__"}
 
 
-def _imported(tree: ast.AST) -> list[tuple[str, str | None]]:
+def _imported(nodes: list[ast.Import | ast.ImportFrom]) -> list[tuple[str, str | None]]:
     """``(module, name)`` of every import of a module (``name`` None for ``import m``)."""
     out: list[tuple[str, str | None]] = []
-    for node in _every_import(tree):
+    for node in nodes:
         if isinstance(node, ast.Import):
             out += [(a.name, None) for a in node.names]
         elif node.module:
@@ -361,8 +425,8 @@ def test_commands_hold_no_library_logic():
     (no h5py), take no private name from a library module, and, but for the modules
     still listed, import no numpy."""
     with_numpy = set()
-    for name, tree in _command_modules().items():
-        for module, imported in _imported(tree):
+    for name, nodes in _command_modules().items():
+        for module, imported in _imported(nodes):
             top = module.split(".")[0]
             assert top != "h5py", f"{name} imports h5py"
             if top == "numpy":
