@@ -38,9 +38,10 @@ def test_box_mass_properties_are_analytic():
 
 
 def test_sphere_and_cylinder_centre_and_length():
-    sphere = load_object(trimesh.creation.icosphere(subdivisions=3, radius=0.05))
+    # 6 cm across: within the opening, no narrowest-width search (0.15 s at 10 cm)
+    sphere = load_object(trimesh.creation.icosphere(subdivisions=3, radius=0.03))
     np.testing.assert_allclose(sphere.center_of_mass, 0.0, atol=1e-9)
-    assert sphere.characteristic_length == pytest.approx(0.05)
+    assert sphere.characteristic_length == pytest.approx(0.03)
     cyl = load_object(trimesh.creation.cylinder(radius=0.03, height=0.1, sections=48))
     np.testing.assert_allclose(cyl.center_of_mass, 0.0, atol=1e-9)
     assert cyl.characteristic_length == pytest.approx(np.hypot(0.03, 0.05))
