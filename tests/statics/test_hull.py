@@ -142,7 +142,11 @@ def test_linf_epsilon_matches_with_every_qhull_call_refused(monkeypatch, contact
     assert np.all(got.lower > 0)
 
 
-def test_pad_patch_epsilon_is_unchanged_with_every_qhull_call_refused(monkeypatch):
+# the default 8 cone edges: 0.5 s in the polar method, so slow; 4 edges: 0.04 s
+@pytest.mark.parametrize(("num_edges", "expected"),
+                         [(4, 0.184), pytest.param(8, 0.206, marks=pytest.mark.slow)])
+def test_pad_patch_epsilon_is_unchanged_with_every_qhull_call_refused(monkeypatch, num_edges,
+                                                                      expected):
     import trimesh
 
     from meshgrasp import ParallelJawGripper, evaluate_poses, load_object
@@ -151,10 +155,10 @@ def test_pad_patch_epsilon_is_unchanged_with_every_qhull_call_refused(monkeypatc
     box = load_object(trimesh.creation.box(extents=(0.05, 0.06, 0.06)))
     gripper = ParallelJawGripper()
     poses = base_poses(np.eye(4), gripper.tcp_offset)
-    ref = evaluate_poses(box, gripper, poses).epsilon
-    assert round(float(ref[0]), 3) == 0.206
+    ref = evaluate_poses(box, gripper, poses, num_edges=num_edges).epsilon
+    assert round(float(ref[0]), 3) == expected  # 0.206: the README's box
     calls = _refuse_all(monkeypatch)
-    got = evaluate_poses(box, gripper, poses).epsilon
+    got = evaluate_poses(box, gripper, poses, num_edges=num_edges).epsilon
     assert calls
     np.testing.assert_allclose(got, ref, rtol=1e-9)
 
