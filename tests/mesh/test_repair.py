@@ -86,7 +86,8 @@ def test_inverted_winding_is_fixed_outward():
 
 
 def test_partly_flipped_faces_are_made_consistent():
-    mesh = trimesh.creation.icosphere(subdivisions=2, radius=0.05)
+    # 80 faces, 6 cm across (within the opening: no narrowest-width search), a third flipped
+    mesh = trimesh.creation.icosphere(subdivisions=1, radius=0.03)
     faces = mesh.faces.copy()
     faces[::3] = faces[::3, ::-1]
     obj = load_object(trimesh.Trimesh(mesh.vertices, faces, process=False))
@@ -150,6 +151,7 @@ def test_vhacd_style_file_of_overlapping_hulls_is_united(tmp_path):
     assert not (np.linalg.norm(c - [-0.05, 0.0, 0.0], axis=1) < 0.029).any()
 
 
+@pytest.mark.slow  # a union in each of its examples (quick: the two-box tests above)
 @settings(max_examples=10, deadline=None)
 @given(ext_a=st.tuples(*[st.floats(0.02, 0.1)] * 3), ext_b=st.tuples(*[st.floats(0.02, 0.1)] * 3),
        frac=st.tuples(*[st.floats(-0.45, 0.45)] * 3))
@@ -346,17 +348,32 @@ def test_failed_union_removes_internal_faces_with_a_warning(monkeypatch, caplog)
     _assert_no_internal_contacts(obj, [_planes(a.vertices), _planes(b.vertices)])
 
 
+def _random_hulls(seed, count, spread=0.03):
+    """``count`` hulls of 12 random points each, 4 cm wide, centres within ``spread`` metres
+    of the origin along each axis."""
+    rng = np.random.default_rng(seed)
+    hulls = []
+    for _ in range(count):
+        centre = rng.uniform(-spread, spread, 3)
+        hulls.append(trimesh.convex.convex_hull(centre + rng.uniform(-0.02, 0.02, (12, 3))))
+    return hulls
+
+
+@pytest.mark.slow  # a union in each of its examples (quick: the three hulls below)
 @settings(max_examples=8, deadline=None)
 @given(seed=st.integers(0, 2**32 - 1), count=st.integers(2, 6))
 def test_random_convex_pieces_leave_no_internal_face(seed, count):
     """VHACD-like input: hulls of random point clouds, overlapping, touching or apart."""
-    rng = np.random.default_rng(seed)
-    hulls = []
-    for _ in range(count):
-        centre = rng.uniform(-0.03, 0.03, 3)
-        hulls.append(trimesh.convex.convex_hull(centre + rng.uniform(-0.02, 0.02, (12, 3))))
+    hulls = _random_hulls(seed, count)
     obj = load_object(trimesh.util.concatenate(hulls))
     assert obj.watertight
+    _assert_no_internal_contacts(obj, [_planes(h.vertices) for h in hulls])
+
+
+def test_three_overlapping_convex_hulls_unite_without_internal_faces():
+    hulls = _random_hulls(0, 3, spread=0.01)
+    obj = load_object(trimesh.util.concatenate(hulls))
+    assert obj.watertight and obj.mesh.body_count == 1 and "united_pieces" in obj.repairs
     _assert_no_internal_contacts(obj, [_planes(h.vertices) for h in hulls])
 
 
