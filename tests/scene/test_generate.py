@@ -55,9 +55,10 @@ def test_the_same_seed_gives_byte_identical_files_and_another_seed_does_not(made
     again = tmp_path / "again"
     generate_scenes(OBJECTS, again, count=2, seed=3, **QUICK)
     assert _files(again) == _files(out)
-    other = tmp_path / "other"
-    generate_scenes(OBJECTS, other, count=2, seed=4, **QUICK)
-    assert _files(other) != _files(out)
+    other = tmp_path / "other"  # one scene is enough to differ
+    generate_scenes(OBJECTS, other, count=1, seed=4, **QUICK)
+    first = {k: v for k, v in _files(out).items() if "000000" in k}
+    assert sorted(_files(other)) == sorted(first) and _files(other) != first
 
 
 def test_a_second_run_resumes_and_keeps_finished_scenes(made, tmp_path):
