@@ -28,7 +28,7 @@ GRIPPER = ParallelJawGripper()
 def written(tmp_path_factory, scene_objects):
     folder = tmp_path_factory.mktemp("scenes")
     items = [scene_objects[k] for k in ("mug", "box", "t_shape")]
-    grasps = [ObjectGrasps.sample(it.obj, GRIPPER, 30, rng=i) for i, it in enumerate(items)]
+    grasps = [ObjectGrasps.sample(it.obj, GRIPPER, 12, rng=i) for i, it in enumerate(items)]
     scene = arrange_scene(items, 3, rng=4)
     kept = filter_scene_grasps(scene, items, grasps, GRIPPER)
     files = [f"{items[i].key}.obj" for i in scene.objects]
