@@ -195,6 +195,7 @@ def _aborting_child(tmp_path, max_faces=-1):
     return script
 
 
+@pytest.mark.slow  # CoACD's child process (numpy and CoACD imports); quick: the stand-in below
 def test_a_real_coacd_abort_is_an_error_not_the_end_of_the_process():
     """CoACD aborts (SIGABRT, a C++ assertion) on NaN vertices: in its child process."""
     box = trimesh.creation.box((0.05, 0.05, 0.05))

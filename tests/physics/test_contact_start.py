@@ -91,7 +91,8 @@ def test_closing_ends_at_rest_well_before_the_full_stroke(box, top_down, rollout
     assert 0 < sum(closing) < 95 // 2
 
 
-@pytest.mark.parametrize("protocol", ["shake", "six-directions"])
+@pytest.mark.parametrize("protocol", [  # the start changes only the closing, which the
+    "shake", pytest.param("six-directions", marks=pytest.mark.slow)])  # protocols share
 def test_labels_of_a_fixed_set_equal_the_open_starts(box, protocol, top_down):
     # held, slipping (a weak grip high on the box), held off centre, closed on nothing
     poses = np.stack([top_down(), top_down(z=0.045), top_down(x=0.01, yaw=0.3),
