@@ -96,6 +96,7 @@ def test_other_protocols_are_stored_only_when_given():
         GenerateOptions(physics_also="tug")
 
 
+@pytest.mark.slow  # MuJoCo rollouts (the verdict-is-the-first-trial rule is quick, faked above)
 def test_the_first_of_several_trials_is_the_one_trial_label(box):
     poses = np.stack([_top_down(0.03), _top_down(0.049)])  # the second barely on the box
     kw = dict(friction=0.3, pose_noise=(0.002, np.radians(2)), rng=7)
