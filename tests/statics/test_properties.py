@@ -134,9 +134,7 @@ def test_epsilon_converges_as_num_edges_grows_on_a_closure_grasp():
     assert _check_epsilon_converges(2, 0.5) > 0
 
 
-@SETTINGS
-@given(seed=seeds, n=st.integers(2, 4), mu=frictions, offset=st.floats(-3, 3))
-def test_planar_epsilon_and_verdict_invariant_under_rigid_motion(seed, n, mu, offset):
+def _check_planar_rigid_motion(seed, n, mu, offset):
     p, normals = _contacts(seed, n, dim=2)
     c = np.array([0.1, -0.2])
     R = _rotation(seed + 1, 2)
@@ -145,11 +143,17 @@ def test_planar_epsilon_and_verdict_invariant_under_rigid_motion(seed, n, mu, of
     after = wrench_matrix(p @ R.T + shift, normals @ R.T, friction=mu, center=R @ c + shift)
     assert is_force_closure(before) == is_force_closure(after)
     np.testing.assert_allclose(epsilon_quality(after), epsilon_quality(before), atol=1e-10)
+    return is_force_closure(before)
 
 
+@pytest.mark.slow
 @SETTINGS
-@given(seed=seeds, n=st.integers(7, 10), offset=st.floats(-3, 3))
-def test_frictionless_epsilon_and_verdict_invariant_under_rigid_motion(seed, n, offset):
+@given(seed=seeds, n=st.integers(2, 4), mu=frictions, offset=st.floats(-3, 3))
+def test_planar_epsilon_and_verdict_invariant_under_rigid_motion(seed, n, mu, offset):
+    _check_planar_rigid_motion(seed, n, mu, offset)
+
+
+def _check_frictionless_rigid_motion(seed, n, offset):
     p, normals = _contacts(seed, n, noise=1.0)
     c = np.array([0.1, -0.2, 0.3])
     R = _rotation(seed + 1, 3)
@@ -158,6 +162,21 @@ def test_frictionless_epsilon_and_verdict_invariant_under_rigid_motion(seed, n, 
     after = wrench_matrix(p @ R.T + shift, normals @ R.T, center=R @ c + shift)
     assert is_force_closure(before) == is_force_closure(after)
     np.testing.assert_allclose(epsilon_quality(after), epsilon_quality(before), atol=1e-10)
+    return is_force_closure(before)
+
+
+@pytest.mark.slow
+@SETTINGS
+@given(seed=seeds, n=st.integers(7, 10), offset=st.floats(-3, 3))
+def test_frictionless_epsilon_and_verdict_invariant_under_rigid_motion(seed, n, offset):
+    _check_frictionless_rigid_motion(seed, n, offset)
+
+
+def test_epsilon_and_verdict_invariant_under_rigid_motion_of_closure_grasps():
+    # three planar frictional contacts and nine frictionless ones, both closure, so the
+    # epsilons compared are not zeros
+    assert _check_planar_rigid_motion(0, 3, 0.5, 1.5)
+    assert _check_frictionless_rigid_motion(11, 9, -2.0)
 
 
 def _check_positive_exactly_when_closure(seed, n, mu, m, soft):
