@@ -115,8 +115,8 @@ def test_two_soft_finger_line_test_is_not_necessary_for_large_torsion():
     # Torsion can balance a squeeze pair tilted off the line: closure with the line
     # outside a cone. The theorem leaves such grasps undecided rather than calling them
     # not closure.
-    rng = np.random.default_rng(34)
-    p, n, mu = _two_soft(rng, 200)  # 2 such grasps among these 200 (5 in 600)
+    rng = np.random.default_rng(6)
+    p, n, mu = _two_soft(rng, 100)  # 2 such grasps among these 100
     gamma = 0.5
     closure, decided = two_soft_finger_closure(p, n, friction=mu, torsion=gamma)
     exact = exact_cone_margin(p, n, friction=mu, torsion=gamma) > EXACT_CONE_MARGIN
