@@ -47,7 +47,12 @@ def scene() -> RenderScene:
 
 @pytest.fixture(scope="module")
 def tilted() -> Camera:
-    return Camera(look_at([0.45, -0.55, 0.6], [0.0, 0.0, 0.0]))
+    """The default RealSense camera at half its resolution (320 x 240: a quarter of the
+    rays), its focal lengths still unequal and its principal point off centre."""
+    k = Intrinsics()
+    half = Intrinsics(k.width // 2, k.height // 2, k.fx / 2, k.fy / 2, (k.cx - 0.5) / 2,
+                      (k.cy - 0.5) / 2)
+    return Camera(look_at([0.45, -0.55, 0.6], [0.0, 0.0, 0.0]), half)
 
 
 @pytest.fixture(scope="module")
@@ -91,7 +96,7 @@ def test_depth_of_the_tilted_table_top_is_the_analytic_depth(view, tilted):
     inside = ((np.abs(hit[..., 0]) < TABLE[0] / 2 - 1e-5)
               & (np.abs(hit[..., 1]) < TABLE[1] / 2 - 1e-5))
     on_top = inside & (view.segmentation == SUPPORT_ID)
-    assert on_top.sum() > 100_000
+    assert on_top.sum() > 25_000  # of 76,800 pixels
     np.testing.assert_allclose(view.depth[on_top], expected[on_top], atol=1e-6, rtol=0)
 
 
@@ -104,7 +109,7 @@ def test_depth_of_a_box_top_is_the_analytic_depth(view, tilted):
               & (np.abs(hit[..., 1] - y) < extents[1] / 2 - 1e-5))
     on_top = inside & (view.segmentation == FIRST_OBJECT_ID)
     assert (on_top == inside).all()  # nothing is in front of it
-    assert on_top.sum() > 500
+    assert on_top.sum() > 125
     np.testing.assert_allclose(view.depth[on_top], expected[on_top], atol=1e-6, rtol=0)
 
 
@@ -118,7 +123,7 @@ def test_segmentation_ids_are_the_meshes_each_pixel_sees(view):
     for index, (mesh, pose) in enumerate(zip(meshes, poses, strict=True)):
         lo, hi = mesh.bounds + pose[:3, 3]
         mine = points[ids == [SUPPORT_ID, FIRST_OBJECT_ID, FIRST_OBJECT_ID + 1][index]]
-        assert len(mine) > 500
+        assert len(mine) > 125
         assert ((mine >= lo - 1e-6) & (mine <= hi + 1e-6)).all()
     assert (view.depth[view.segmentation == BACKGROUND_ID] == 0).all()
 
