@@ -127,7 +127,7 @@ def build_fixtures(root: pathlib.Path, run) -> dict[str, pathlib.Path]:
     p["cyl"] = inputs / "cyl.obj"
     trimesh.creation.cylinder(radius=0.02, height=0.08, sections=24).export(p["cyl"])
     p["grasps"] = inputs / "g.h5"
-    assert run(["sample", str(p["box"]), "--count", "10", "--seed", "1",
+    assert run(["sample", str(p["box"]), "--count", "3", "--seed", "1",
                 "--out", str(p["grasps"])]) == 0
     p["npz"] = inputs / "g.npz"
     assert run(["sample", str(p["box"]), "--count", "5", "--out", str(p["npz"])]) == 0
