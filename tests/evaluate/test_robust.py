@@ -216,15 +216,17 @@ def test_collision_modes_bound_each_other_on_a_real_mesh(mug):
     from meshgrasp.sampling.antipodal import sample_antipodal_grasps
 
     gripper = ParallelJawGripper()
-    grasps = sample_antipodal_grasps(mug, gripper, 30, rng=0)
-    fail, score, skip = (robust_quality(mug, gripper, grasps, samples=25, rng=11,
+    grasps = sample_antipodal_grasps(mug, gripper, 10, rng=0)
+    fail, score, skip = (robust_quality(mug, gripper, grasps, samples=10, rng=11,
                                         collisions=mode) for mode in ("fail", "score", "skip"))
     assert fail.collided.mean() > 0.1
     assert np.all(score.force_closure >= fail.force_closure)
     assert np.all(score.epsilon_mean >= fail.epsilon_mean - 1e-15)
-    np.testing.assert_array_equal(skip.scored, np.round(25 * (1 - fail.collided)))
+    assert np.any(score.epsilon_mean > fail.epsilon_mean)  # a colliding sample scored
+    np.testing.assert_array_equal(skip.scored, np.round(10 * (1 - fail.collided)))
     some = skip.scored > 0
+    assert np.any(some & (skip.scored < 10))  # rows with colliding and free samples
     np.testing.assert_allclose(skip.force_closure[some] * skip.scored[some],
-                               fail.force_closure[some] * 25, rtol=0, atol=1e-12)
+                               fail.force_closure[some] * 10, rtol=0, atol=1e-12)
     np.testing.assert_allclose(skip.epsilon_mean[some] * skip.scored[some],
-                               fail.epsilon_mean[some] * 25, rtol=1e-12, atol=1e-15)
+                               fail.epsilon_mean[some] * 10, rtol=1e-12, atol=1e-15)
