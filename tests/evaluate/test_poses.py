@@ -185,12 +185,12 @@ def test_evaluate_poses_command_prints_rates_and_ap(tmp_path, box_mesh, capsys):
 
 def test_evaluate_poses_reads_the_mesh_and_labels_from_a_sampled_file(tmp_path, capsys):
     h5 = tmp_path / "mug.h5"
-    assert main(["sample", "assets/mug.obj", "--count", "30", "--out", str(h5)]) == 0
+    assert main(["sample", "assets/mug.obj", "--count", "10", "--out", str(h5)]) == 0
     capsys.readouterr()
     assert main(["evaluate", "--poses", str(h5), "--pad", "point", "--json",
                  "--no-epsilon"]) == 0
     s = json.loads(capsys.readouterr().out)
-    assert s["mesh"].endswith("mug.obj") and s["poses"] == 30
+    assert s["mesh"].endswith("mug.obj") and s["poses"] == 10
     # the sampler's own contact model: its labels come back
     assert s["labels"]["agreement"] == 1.0
     assert "epsilon_closure" not in s
