@@ -129,6 +129,7 @@ def test_bad_inputs_raise_clear_errors(tmp_path):
         read_grasp_file(tmp_path / "other.h5")
 
 
+@pytest.mark.slow  # 15 HDF5 files; the examples above round-trip each kind in the quick run
 @settings(max_examples=15, deadline=None)
 @given(n=st.integers(0, 12), k=st.integers(2, 5), seed=st.integers(0, 2**32 - 1),
        jaw=st.booleans())

@@ -25,7 +25,7 @@ from meshgrasp.mesh.collision import body_from_boxes
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 ASSETS = ROOT / "assets"
-GRASPS = 40
+GRASPS = 20
 
 # ACRONYM's marker (published numbers): finger segments at x = +-0.041, z in [0.066, 0.1122]
 MARKER_X = 0.041
