@@ -415,8 +415,10 @@ def test_stored_params_are_strict_json(tmp_path):
 
 def test_no_module_calls_json_dump_but_the_strict_writer():
     package = pathlib.Path(__file__).resolve().parent.parent / "meshgrasp"
-    offenders = [f"{p.relative_to(package)}:{i}"
-                 for p in sorted(package.rglob("*.py")) if p.name != "_strict_json.py"
-                 for i, line in enumerate(p.read_text().splitlines(), 1)
-                 if re.search(r"\bjson\.dumps?\(", line)]
+    call = re.compile(r"\bjson\.dumps?\(")
+    texts = {p: p.read_text() for p in sorted(package.rglob("*.py"))
+             if p.name != "_strict_json.py"}
+    offenders = [f"{p.relative_to(package)}:{i}" for p, text in texts.items()
+                 if call.search(text)  # the lines of only the files that have one
+                 for i, line in enumerate(text.splitlines(), 1) if call.search(line)]
     assert offenders == []
