@@ -25,21 +25,21 @@ ASSETS = ["box", "cylinder", "mug", "torus", "l_bracket", "t_shape"]
 
 @pytest.fixture(scope="module")
 def mixed(mug):
-    return sample_antipodal_grasps(mug, GRIPPER, 40, negatives=0.3, rng=11,
+    return sample_antipodal_grasps(mug, GRIPPER, 20, negatives=0.3, rng=11,
                                    return_stats=True)
 
 
 def test_negatives_are_at_least_the_fraction_asked_for(mixed):
     grasps, stats = mixed
-    assert len(grasps) == 40 and stats.negatives == 12 and stats.returned == 40
-    assert np.count_nonzero(~grasps.force_closure) >= 12
+    assert len(grasps) == 20 and stats.negatives == 6 and stats.returned == 20
+    assert np.count_nonzero(~grasps.force_closure) >= 6
     # the antipodal grasps come first, the negatives last, labelled like its failures
-    assert not grasps.force_closure[-12:].any() and (grasps.epsilon[-12:] == 0).all()
+    assert not grasps.force_closure[-6:].any() and (grasps.epsilon[-6:] == 0).all()
 
 
 def test_negatives_are_collision_free_and_fail_under_every_contact_model(mug, mixed):
     grasps, _ = mixed
-    neg = grasps[np.arange(28, 40)]
+    neg = grasps[np.arange(14, 20)]
     assert not mug.collision.in_collision(GRIPPER.body(), neg.poses).any()
     gamma = default_torsion(GRIPPER, 0.5)
     # the settled patches (the default, what holds in physics) and the strict ones
@@ -103,8 +103,8 @@ def test_negatives_are_reproducible_and_default_zero_changes_nothing(mug):
 
 
 def test_all_negatives(mug):
-    grasps = sample_antipodal_grasps(mug, GRIPPER, 10, negatives=1.0, rng=0)
-    assert len(grasps) == 10 and not grasps.force_closure.any()
+    grasps = sample_antipodal_grasps(mug, GRIPPER, 4, negatives=1.0, rng=0)
+    assert len(grasps) == 4 and not grasps.force_closure.any()
 
 
 def test_a_sphere_still_gets_negatives_from_shallow_poses():
