@@ -59,6 +59,13 @@ def torus():
 
 
 @pytest.fixture(scope="module")
+def coarse_torus():
+    """The torus with a quarter of the faces (576): each moved copy builds its own BVH."""
+    return load_object(trimesh.creation.torus(0.05, 0.02, major_sections=24,
+                                              minor_sections=12))
+
+
+@pytest.fixture(scope="module")
 def gripper():
     return body_from_boxes(EXTENTS, _translations(OFFSETS))
 
@@ -192,13 +199,13 @@ def test_agrees_with_trimesh_collision_manager_off_a_thin_band(torus, gripper):
 @settings(max_examples=8, deadline=None)
 @given(angles=st.tuples(*[st.floats(-np.pi, np.pi)] * 3),
        shift=st.tuples(*[st.floats(-0.5, 0.5)] * 3))
-def test_moving_the_object_and_the_poses_together_changes_nothing(torus, gripper, angles,
-                                                                   shift):
+def test_moving_the_object_and_the_poses_together_changes_nothing(coarse_torus, gripper,
+                                                                   angles, shift):
     moved_frame = _pose(shift, Rotation.from_euler("xyz", angles).as_matrix())
-    moved = torus.mesh.copy()
+    moved = coarse_torus.mesh.copy()
     moved.apply_transform(moved_frame)
     poses = _random_poses(60, seed=5, spread=0.1)
-    expected = torus.collision.in_collision(gripper, poses)
+    expected = coarse_torus.collision.in_collision(gripper, poses)
     got = ObjectCollision(moved, ()).in_collision(gripper, moved_frame @ poses)
     # rounding can flip a pose that grazes the surface; allow one
     assert np.sum(expected != got) <= 1
