@@ -34,7 +34,8 @@ def test_the_installed_mujoco_has_rollout_with_controls():
     assert physics_batch.available()
 
 
-@pytest.mark.parametrize("protocol", ["shake", "six-directions", "acronym"])
+@pytest.mark.parametrize("protocol", [  # six pushes a trial: the longest protocol, 0.2 s
+    "shake", pytest.param("six-directions", marks=pytest.mark.slow), "acronym"])
 def test_batched_trials_match_the_plain_loop_held_slipped_and_empty(box, protocol, top_down):
     # held (friction 1), slipped (friction 0.01 below), closed on nothing (20 cm aside)
     poses = np.stack([top_down(), top_down(z=0.045), top_down(x=0.2)])
