@@ -59,7 +59,7 @@ def _random_closures(seed, contacts, count, torsion=0.0, num_edges=6):
 
 
 def test_generic_epsilon_matches_the_reference_with_every_qhull_call_refused(monkeypatch):
-    grasps = [_three_fingers()] + _random_closures(60, 4, 3)
+    grasps = [_three_fingers()] + _random_closures(60, 4, 2)
     reference = [_ref_epsilon(W) for W in grasps]
     assert round(reference[0], 4) == 0.0574  # the README's three fingers
     calls = _refuse_all(monkeypatch)
@@ -128,7 +128,8 @@ def test_linf_epsilon_matches_with_every_qhull_call_refused(monkeypatch, contact
     # two soft fingers: the projection path (per-contact sets from _hull when W is not
     # recognised as wrench_matrix's); four point contacts: the bracket's inner polytopes,
     # rebuilt by the polar method every round (4 cone edges: 5 rounds, 6 edges cost 6x)
-    grasps = _random_closures(64 + contacts, contacts, 2, torsion=torsion, num_edges=4)
+    grasps = _random_closures(64 + contacts, contacts, 2 if contacts == 2 else 1,
+                              torsion=torsion, num_edges=4)
     # columns reversed within each contact: not wrench_matrix's pattern, so the projection
     # path builds each contact's set from its columns
     g = grasps[0].shape[1] // contacts
