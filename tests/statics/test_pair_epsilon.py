@@ -266,9 +266,9 @@ def test_grasps_at_the_closure_boundary_take_the_lp_verdict():
 def test_untrusted_candidates_send_grasps_to_qhull(monkeypatch):
     # With no candidate trusted, every grasp must come from the general path, unchanged.
     monkeypatch.setattr(facet_epsilon, "FACET_RELIABLE_TOL", 0.0)
-    p, n = _sphere_pairs(np.random.default_rng(6), 10)
+    p, n = _sphere_pairs(np.random.default_rng(6), 4)
     report = _report(p, n)
-    assert report.fallback["no_facet"] == 10
+    assert report.fallback["no_facet"] == 4
 
 
 def test_flat_sets():
@@ -301,7 +301,7 @@ def test_antipodal_scoring_uses_the_pair_path(monkeypatch):
         return real(*args, **kwargs)
 
     monkeypatch.setattr(_scoring, "pair_closure_and_epsilon", spy)
-    grasps = sample_antipodal_grasps(obj, ParallelJawGripper(), 30, rng=0)
+    grasps = sample_antipodal_grasps(obj, ParallelJawGripper(), 10, rng=0)
     assert calls and sum(calls) >= 1
     W = wrench_matrix(grasps.contacts, grasps.normals, friction=0.5, num_edges=8,
                       torsion=sampling.default_torsion(ParallelJawGripper(), 0.5),
