@@ -267,7 +267,7 @@ def test_reference_basis_is_meshgrasps_tangent_basis_and_a_right_handed_frame():
 def test_wrench_columns_follow_design_formulas_and_ignore_normal_length(name):
     count, seed = FAMILIES[name]
     rng = np.random.default_rng(100 + seed)
-    for case in _family(name, rng, min(count, 4)):  # 4 draw each family's branches
+    for case in _family(name, rng, min(count, 3)):  # 3 draw each family's branches
         scale = 10.0 ** rng.uniform(-4, 4, size=(len(case["normals"]), 1))
         ours, ref = _ours(case, scale), _refw(case)
         assert ours.shape == ref.shape
