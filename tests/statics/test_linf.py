@@ -37,8 +37,8 @@ def test_one_axis_per_contact_sums_to_the_unit_cube(d):
 @pytest.mark.parametrize(("contacts", "torsion"), [(2, 0.01), (3, 0.0)])
 def test_equals_the_direct_minkowski_hull(contacts, torsion):
     rng = np.random.default_rng(contacts)
-    for _ in range(2):
-        W = _closure_grasp(rng, contacts, torsion=torsion)
+    for _ in range(2):  # 3 cone edges: direct hulls of 7^2 and 4^3 sums (9^2, 5^3 at 4)
+        W = _closure_grasp(rng, contacts, torsion=torsion, num_edges=3)
         got = linf_epsilon(W, contacts)
         ref = linf_epsilon_direct(W, contacts)[0]
         assert ref > 0
