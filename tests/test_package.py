@@ -4,6 +4,7 @@ import ast
 import functools
 import importlib
 import inspect
+import json
 import pathlib
 import re
 import subprocess
@@ -17,12 +18,23 @@ import meshgrasp.statics
 from meshgrasp.grasps import ContactSets, Grasps
 
 
-def test_import_loads_no_heavy_dependency():
-    code = ("import sys, meshgrasp; "
-            "heavy = {'trimesh', 'fcl', 'rerun', 'coacd', 'clarabel', 'highspy', 'h5py', 'scipy'}; "
-            "print(sorted(heavy & set(sys.modules)))")
+@pytest.fixture(scope="module")
+def fresh_imports() -> dict[str, set[str]]:
+    """The top-level packages a fresh interpreter holds after ``import meshgrasp``
+    (``"meshgrasp"``) and then after ``from meshgrasp import viz`` (``"viz"``): one
+    interpreter for both checks."""
+    code = ("import json, sys\n"
+            "def loaded():\n    return sorted({m.split('.')[0] for m in sys.modules})\n"
+            "import meshgrasp\nafter_import = loaded()\nfrom meshgrasp import viz\n"
+            "print(json.dumps({'meshgrasp': after_import, 'viz': loaded()}))\n")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
-    assert out.stdout.strip() == "[]"
+    return {k: set(v) for k, v in json.loads(out.stdout).items()}
+
+
+def test_import_loads_no_heavy_dependency(fresh_imports):
+    heavy = {"trimesh", "fcl", "rerun", "coacd", "clarabel", "highspy", "h5py", "scipy"}
+    assert "meshgrasp" in fresh_imports["meshgrasp"]
+    assert heavy & fresh_imports["meshgrasp"] == set()
 
 
 @pytest.mark.parametrize("name", [n for n in meshgrasp.__all__ if n != "__version__"])
@@ -73,12 +85,9 @@ def test_stub_exports_refuses_a_stub_import_that_is_not_a_reexport(tmp_path):
         stub_exports(tmp_path / "__init__.py")
 
 
-def test_viz_is_lazy_and_lists_every_public_name():
-    code = ("import sys; from meshgrasp import viz; "
-            "heavy = {'rerun', 'matplotlib', 'trimesh', 'scipy', 'h5py'}; "
-            "print(sorted(heavy & {m.split('.')[0] for m in sys.modules}))")
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
-    assert out.stdout.strip() == "[]"
+def test_viz_is_lazy_and_lists_every_public_name(fresh_imports):
+    heavy = {"rerun", "matplotlib", "trimesh", "scipy", "h5py"}
+    assert heavy & fresh_imports["viz"] == set()
     import meshgrasp.viz as viz
 
     assert {"log_dataset", "contact_sheet", "read_object", "log_grasp_scene",
