@@ -37,7 +37,6 @@ import io
 import os
 import pathlib
 import shutil
-import stat
 import subprocess
 import sys
 import time
@@ -86,8 +85,10 @@ def paths(pristine):
     """The fixtures' paths; a row that changed them (a failure) is undone after it, so
     that every row starts from the same files."""
     paths, copy, snapshot = pristine
+    _LAST.pop(os.fspath(paths["root"]), None)
     yield paths
-    if _snapshot(paths["root"]) != snapshot:
+    after = _LAST.pop(os.fspath(paths["root"]), None) or _snapshot(paths["root"])
+    if after != snapshot:
         shutil.rmtree(paths["root"])
         shutil.copytree(copy, paths["root"], symlinks=True)
 
@@ -95,17 +96,24 @@ def paths(pristine):
 def _snapshot(root: pathlib.Path) -> dict[str, str]:
     """Every entry below ``root`` (hidden ones too): its kind and, for a file, its sha256."""
     found = {}
-    for dirpath, dirnames, filenames in os.walk(root):  # os.path: twice pathlib's speed
-        for name in dirnames + filenames:
-            path = os.path.join(dirpath, name)
-            status = os.lstat(path)
-            if stat.S_ISLNK(status.st_mode):
-                found[path] = "link -> " + os.readlink(path)
-            elif stat.S_ISDIR(status.st_mode):
-                found[path] = "folder"
-            else:
-                found[path] = _sha256(path, status)
+    folders = [os.fspath(root)]
+    while folders:  # os.scandir: the kinds come with the names, half os.walk's time
+        with os.scandir(folders.pop()) as entries:
+            for entry in entries:
+                if entry.is_symlink():
+                    found[entry.path] = "link -> " + os.readlink(entry.path)
+                elif entry.is_dir(follow_symlinks=False):
+                    found[entry.path] = "folder"
+                    folders.append(entry.path)
+                else:
+                    found[entry.path] = _sha256(entry.path, entry.stat(follow_symlinks=False))
     return found
+
+
+_LAST: dict[str, dict[str, str]] = {}
+"""The snapshot :func:`check_failure` took of a row's files, by root: the ``paths``
+fixture compares it with the pristine one after the row instead of taking another (nothing
+writes there in between); a row that failed before its check leaves none."""
 
 
 _HASHED: dict[tuple, str] = {}
@@ -257,7 +265,7 @@ def check_failure(case: Case, paths: dict, code: object, out: str, err: str,
     assert len(lines) == 1, f"want one error line, got {len(lines)}: {err!r}"
     for word in case.words:
         assert fill(word, paths) in lines[0], f"{fill(word, paths)!r} not in {lines[0]!r}"
-    after = _snapshot(paths["root"])
+    after = _LAST[os.fspath(paths["root"])] = _snapshot(paths["root"])
     changed = sorted(k for k in before.keys() & after.keys() if before[k] != after[k])
     assert not changed, f"changed: {changed}"
     left = sorted(k for k in after.keys() - before.keys() if after[k] != "folder")
