@@ -501,7 +501,11 @@ def test_load_and_parquet_export_round_trip_every_grasp(reference, tmp_path):
     assert rows == len(pt["epsilon"])
 
 
+@pytest.mark.slow  # both commands end to end
 def test_cli_generate_and_export(tmp_path, objects, capsys):
+    """(The quick run keeps the generate command's summary and exit status in
+    test_an_object_without_grasps_..., and the export command in tests/dataset/test_exports.py's
+    test_cli_export_writes_every_format_and_needs_one.)"""
     from meshgrasp.cli import main
 
     out = tmp_path / "cli"
