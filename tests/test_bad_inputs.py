@@ -15,6 +15,9 @@ through :func:`meshgrasp.cli.main`, must
   happening: the tests may run as root).
 
 A row that changed the fixtures is undone after it, so rows do not depend on each other.
+The quick run (``-m "not slow"``) takes one row of each option and input (:func:`_rows`:
+another bad value of the same option, or another spoilt copy of a pose file, runs only in
+the slow run).
 A few rows also run as a real ``meshgrasp`` process (slow-marked): the whole path from
 the console script to the exit status, warnings included, with a closed stdout too, and
 sizes that must be refused before any work run only that way, under a time and a memory
@@ -36,6 +39,7 @@ import importlib.util
 import io
 import os
 import pathlib
+import re
 import shutil
 import subprocess
 import sys
@@ -62,6 +66,39 @@ def _extra(name: str) -> list:
 
 
 ALL_CASES = CASES + _extra("EXTRA_CASES")
+
+
+def _shape(case: Case) -> tuple:
+    """A row with its bad values blanked (``--count 0``, ``-5`` and ``2.5`` alike) and its
+    spoilt pose files made one (``{poses_nan}``, ``{poses_inf}``, ... ; ``{npy_*}``)."""
+    words = [re.sub(r"\{(poses|npy)_\w+\}", r"{\1_*}", w)
+             if w.startswith(("--", "{", "/")) else "VALUE" for w in case.argv[1:]]
+    return case.full_disk, case.argv[0], tuple(words)
+
+
+def _rows() -> list:
+    """The table as parameters: the first row of each :func:`_shape` runs in the quick run,
+    the others (another bad value of the same option, another spoilt copy of the same pose
+    file: 33 of 198) in the slow run only. The readers' faults one by one are
+    tests/test_pose_validation.py's; rows not yet in the table always run."""
+    first: dict[tuple, str] = {}
+    for case in CASES:
+        first.setdefault(_shape(case), case.id)
+    quick = set(first.values()) | {c.id for c in ALL_CASES[len(CASES):]}
+    return [pytest.param(c, id=c.id, marks=() if c.id in quick else pytest.mark.slow)
+            for c in ALL_CASES]
+
+
+def test_the_quick_run_takes_one_row_of_each_option_and_input():
+    rows = {p.id: bool(p.marks) for p in _rows()}
+    assert sum(rows.values()) < len(rows) / 4
+    assert not rows["sample-count-0"] and rows["sample-count-negative"]
+    nan = next(c for c in CASES if c.id == "view-nan")  # view's spoilt copies: one quick
+    spoilt = [c.id for c in CASES if _shape(c) == _shape(nan)]
+    assert len(spoilt) > 5 and [i for i in spoilt if not rows[i]] == spoilt[:1]
+    assert not rows["sample-out-proc"] and not rows["sample-out-sys"]  # other places
+    assert not rows["sample-gripper-unknown"] and not rows["sample-gripper-not-grasp-h5"]
+    assert not any(rows[c.id] for c in CASES if c.full_disk)
 
 
 @pytest.fixture(scope="module")
@@ -284,7 +321,7 @@ def test_the_table_covers_every_command_with_unique_ids_and_a_full_disk():
     assert all(c.words for c in rows), "a row must say what its message names"
 
 
-@pytest.mark.parametrize("case", ALL_CASES, ids=[c.id for c in ALL_CASES])
+@pytest.mark.parametrize("case", _rows())
 def test_a_bad_command_line_fails_in_one_line_and_changes_nothing(case, paths, pristine,
                                                                   one_parser, capfd,
                                                                   monkeypatch):
