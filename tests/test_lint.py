@@ -4,9 +4,12 @@ run (the package, tests, benchmarks, the asset and docs scripts)."""
 import pathlib
 import subprocess
 
+import pytest
+
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 
 
+@pytest.mark.slow  # a ruff process over the repository; in the quick loop, run ruff itself
 def test_ruff_is_clean_on_the_repository():
     from ruff.__main__ import find_ruff_bin
 
