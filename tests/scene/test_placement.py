@@ -20,13 +20,22 @@ from meshgrasp.scene.placement import (
 
 def _footprint_contains(mesh: trimesh.Trimesh, center_of_mass: np.ndarray,
                         transform: np.ndarray) -> tuple[float, bool]:
-    """Lowest z of the posed mesh, and whether the centre of mass projects strictly
-    inside the convex hull of the vertices on the plane (Delaunay, not the hull's
-    equations the library uses)."""
+    """Lowest z of the posed mesh, and whether the centre of mass projects inside the
+    convex hull of the vertices on the plane: inside one of the footprint's Delaunay
+    triangles, by the signs of three cross products (not the hull's equations the library
+    uses, nor scipy's find_simplex, whose LAPACK calls cost 0.1 s each on a loaded
+    machine's multi-threaded OpenBLAS)."""
     v = trimesh.transform_points(mesh.vertices, transform)
     c = trimesh.transform_points(center_of_mass[None], transform)[0]
     foot = v[v[:, 2] <= v[:, 2].min() + 1e-6, :2]
-    inside = bool(Delaunay(foot).find_simplex(c[:2]) >= 0)
+    a, b, d = np.moveaxis(foot[Delaunay(foot).simplices], 1, 0)  # (t, 2) corners
+
+    def cross(p, q, r):
+        return (q[:, 0] - p[:, 0]) * (r[1] - p[:, 1]) - (q[:, 1] - p[:, 1]) * (r[0] - p[:, 0])
+
+    s1, s2, s3 = cross(a, b, c), cross(b, d, c), cross(d, a, c)
+    inside = bool((((s1 >= 0) & (s2 >= 0) & (s3 >= 0))
+                   | ((s1 <= 0) & (s2 <= 0) & (s3 <= 0))).any())
     return float(v[:, 2].min()), inside
 
 
