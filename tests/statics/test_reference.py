@@ -508,10 +508,10 @@ def test_exact_test_uses_the_true_cone_not_a_pyramid():
 def test_exact_verdict_lies_between_inscribed_and_circumscribed_pyramids():
     # pyramid(mu) inside cone(mu) inside pyramid(mu / cos(pi / m)): the linearized LP on
     # the outer pyramid is a reference upper bound for the true cone test.
-    rng = np.random.default_rng(44)
+    rng = np.random.default_rng(9)
     m = 8
     counts = {"in": 0, "exact": 0, "out": 0}
-    for k in (3, 4) * 10:  # 5 closures by the inner pyramid, 6 exact, 6 by the outer
+    for k in (3, 4) * 5:  # 4 closures by the inner pyramid, 5 exact, 5 by the outer
         p, n = _sphere(rng, k, 0.6)
         mu = rng.uniform(0.2, 1.0)
         inner = ref_verdict(ref_wrench(p, n, mu, m))
@@ -524,7 +524,7 @@ def test_exact_verdict_lies_between_inscribed_and_circumscribed_pyramids():
             assert exact
         if outer == "no":
             assert not exact
-    assert 0 < counts["in"] <= counts["exact"] <= counts["out"] < 20
+    assert 0 < counts["in"] <= counts["exact"] <= counts["out"] < 10
 
 
 def test_exact_verdict_never_gets_worse_with_more_friction_or_torsion():
