@@ -211,7 +211,7 @@ def test_wrench_matrices_are_recognised_exactly_and_others_are_not(dim, torsion,
 
 def test_columns_in_another_order_take_the_hull_rows_and_agree():
     rng = np.random.default_rng(8)
-    W = _closure_W(rng, 2, 0.005, 6)
+    W = _closure_W(rng, 2, 0.005, 4)  # 8 columns a contact: a direct hull of 81 sums
     g = W.shape[1] // 2
     shuffled = W[:, np.r_[rng.permutation(g), g + rng.permutation(g)]]
     fitted = _minkowski.fit_standard(shuffled[None], 2)
