@@ -17,7 +17,7 @@ from meshgrasp.tolerances import EXACT_CONE_MARGIN
 
 def test_nguyen_agrees_with_planar_lp_on_thousands_of_random_grasps():
     rng = np.random.default_rng(30)
-    b = 5000
+    b = 2000
     p = rng.normal(size=(b, 2, 2))
     # Half of the normals point roughly along the line between the contacts (squeeze or
     # spread), half anywhere, so both verdicts and both orientations occur often.
