@@ -41,6 +41,12 @@ def ref_basis(n):
     return np.array([1.0 + s * x * x * a, s * b, -s * x]), np.array([b, s + y * y * a, -y])
 
 
+def _cross(a, b):
+    """a x b of two 3-vectors, written out (np.cross costs 0.1 ms a call)."""
+    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2],
+                     a[0] * b[1] - a[1] * b[0]])
+
+
 def ref_wrench(points, normals, mu=0.0, m=8, gamma=0.0, c=None, rho=1.0):
     """DESIGN.md's columns, contact by contact, in the documented (contact-major) order."""
     points = np.asarray(points, float)
@@ -66,7 +72,7 @@ def ref_wrench(points, normals, mu=0.0, m=8, gamma=0.0, c=None, rho=1.0):
                   for j in range(m)]
         for sign in ((1.0, -1.0) if gamma > 0 else (0.0,)):
             for d in ds:
-                cols.append(np.r_[d, (np.cross(r, d) + sign * gamma * n) / rho])
+                cols.append(np.concatenate([d, (_cross(r, d) + sign * gamma * n) / rho]))
     return np.array(cols).T
 
 
