@@ -17,6 +17,11 @@ if TYPE_CHECKING:  # the fixtures import the library: the xdist controller never
     from meshgrasp.mesh.objects import GraspObject
 
 
+#: Set to "1" in each xdist worker: dataset.executors.THREAD_VARS (a test keeps them equal;
+#: importing the library here would load NumPy before they are set).
+WORKER_THREAD_VARS = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
+
+
 @pytest.hookimpl(tryfirst=True)  # before Hypothesis' plugin: --hypothesis-profile wins
 def pytest_configure(config):
     """Load the Hypothesis profile where tests run: the process of a plain run, or each
@@ -27,8 +32,16 @@ def pytest_configure(config):
         config, "workerinput")
     if controller and not getattr(config.option, "hypothesis_profile", None):
         return
+    import os
     import signal
 
+    if hasattr(config, "workerinput"):
+        # One BLAS/OpenMP thread per xdist worker (set before NumPy loads OpenBLAS), as the
+        # library's own pool gives its workers (dataset.executors.THREAD_VARS): `-n 2` on two
+        # cores with OpenBLAS' two threads each oversubscribes them, and a small LAPACK
+        # call then spins for ~0.1 s instead of 0.3 ms. A variable the user set is kept.
+        for var in WORKER_THREAD_VARS:
+            os.environ.setdefault(var, "1")
     # A suite started in the background of a non-interactive shell (`pytest &`, nohup)
     # inherits SIGINT ignored, and so would every command the tests start and then stop
     # with Ctrl-C: give the run Python's own SIGINT handler, so its children start with

@@ -1,9 +1,10 @@
 """The suite's own pytest set-up (pyproject's addopts, conftest): the plugins it needs are
-loaded by name, so no installed plugin's distribution is assertion-rewritten, and a named
-Hypothesis profile works under pytest-xdist."""
+loaded by name, so no installed plugin's distribution is assertion-rewritten, a named
+Hypothesis profile works under pytest-xdist, and each xdist worker runs one BLAS thread."""
 
 from __future__ import annotations
 
+import os
 import pathlib
 import subprocess
 import sys
@@ -30,3 +31,12 @@ def test_a_named_hypothesis_profile_works_with_xdist():
                           "tests/statics/test_linf.py"], cwd=ROOT, capture_output=True,
                          text=True, timeout=300)
     assert run.returncode == 0, run.stdout[-2000:] + run.stderr[-2000:]
+
+
+def test_xdist_workers_start_with_the_pool_workers_one_blas_thread(pytestconfig):
+    import conftest
+    from meshgrasp.dataset.executors import THREAD_VARS
+
+    assert conftest.WORKER_THREAD_VARS == THREAD_VARS
+    if hasattr(pytestconfig, "workerinput"):  # set before NumPy loaded, unless the user set it
+        assert all(os.environ.get(var) for var in THREAD_VARS)
