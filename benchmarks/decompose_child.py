@@ -1,6 +1,6 @@
 """What running CoACD in a child process costs: in-process ``coacd.run_coacd`` (the
 baseline, which a native abort takes down with the caller) against
-:func:`meshgrasp.mesh.decompose._run_coacd` (a child process per run), same meshes, same
+:func:`meshgrasp.mesh.convex_parts._run_coacd` (a child process per run), same meshes, same
 parameters, same process, each timed best of ``--repeat``.
 
   python benchmarks/decompose_child.py            # the module's default settings
@@ -21,7 +21,7 @@ import numpy as np
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from meshgrasp.mesh import decompose as dec  # noqa: E402
+from meshgrasp.mesh import convex_parts as dec  # noqa: E402
 from meshgrasp.mesh.objects import load_object  # noqa: E402
 
 FAST = {"resolution": 200, "mcts_iterations": 20, "mcts_nodes": 5,

@@ -6,6 +6,7 @@ import importlib
 import inspect
 import json
 import pathlib
+import pkgutil
 import re
 import subprocess
 import sys
@@ -129,6 +130,22 @@ def test_every_statics_name_resolves(name):
 def test_unknown_name_raises_attribute_error():
     with pytest.raises(AttributeError, match="no_such_thing"):
         meshgrasp.no_such_thing  # noqa: B018
+
+
+def test_no_package_exports_a_name_that_one_of_its_submodules_has():
+    """Importing a submodule binds it on its package: ``meshgrasp.mesh.decompose`` was the
+    function until something imported the module of that name, then the module."""
+    packages = ["meshgrasp", *(m.name for m in pkgutil.walk_packages(
+        meshgrasp.__path__, "meshgrasp.") if m.ispkg)]
+    clashes = []
+    for name in packages:
+        package = importlib.import_module(name)
+        modules = {m.name for m in pkgutil.iter_modules(package.__path__)}
+        clashes += [f"{name}.{n}" for n in sorted(modules & set(getattr(package, "__all__", ())))]
+    assert not clashes
+    for module in ("meshgrasp.mesh.convex_parts", "meshgrasp.scene.settling"):
+        importlib.import_module(module)
+    assert callable(meshgrasp.mesh.decompose) and callable(meshgrasp.scene.settle)
 
 
 def _grasps(n):

@@ -1,7 +1,7 @@
 """Run CoACD once in a child process: ``python -P _coacd_child.py FOLDER``.
 
 CoACD's C++ asserts abort the whole process (SIGABRT) on meshes it cannot handle, so
-:func:`meshgrasp.mesh.decompose.decompose` runs it here, in a process of its own, and reads the
+:func:`meshgrasp.mesh.convex_parts.decompose` runs it here, in a process of its own, and reads the
 exit status. The script imports only numpy and coacd (not meshgrasp, which the child's
 ``sys.path`` may not reach), reads ``FOLDER/input.npz`` (``vertices (n, 3) float64``,
 ``faces (f, 3) int64``, ``params``: a JSON string of ``coacd.run_coacd`` keywords) and

@@ -24,7 +24,7 @@ import numpy as np
 from meshgrasp._checks import check_positive
 from meshgrasp.mesh._scene_check import check_not_a_scene
 from meshgrasp.mesh.collision import ObjectCollision
-from meshgrasp.mesh.decompose import decompose as run_decompose
+from meshgrasp.mesh.convex_parts import decompose as run_decompose
 from meshgrasp.mesh.description import (
     Described,
     ObjectDescription,
@@ -154,12 +154,12 @@ def load_object(source: Any, *, scale: float = 1.0, decompose: bool = False,
         description file is in metres already (its mesh scales applied): ``scale``
         multiplies the result, and the stated centre of mass and inertia with it.
     decompose : bool
-        Decompose into convex parts with CoACD (:func:`meshgrasp.mesh.decompose.decompose`,
+        Decompose into convex parts with CoACD (:func:`meshgrasp.mesh.convex_parts.decompose`,
         cached on disk); otherwise the convex hull is the single part.
     cache_dir : str or os.PathLike, optional
-        Where decompositions are cached (see :func:`meshgrasp.mesh.decompose.decompose`).
+        Where decompositions are cached (see :func:`meshgrasp.mesh.convex_parts.decompose`).
     decompose_options : dict, optional
-        Keyword arguments passed to :func:`meshgrasp.mesh.decompose.decompose` (``seed``,
+        Keyword arguments passed to :func:`meshgrasp.mesh.convex_parts.decompose` (``seed``,
         ``threshold``, ...).
     name : str, optional
         A short name; defaults to the file stem, or ``"mesh"``.
@@ -184,7 +184,7 @@ def load_object(source: Any, *, scale: float = 1.0, decompose: bool = False,
         tolerances cannot handle it at ``scale`` (coordinates beyond ~1e10 m; triangles
         under 5e-14 m^2, which trimesh gives no normal, over more than
         ``tolerances.NORMALLESS_AREA_MAX`` of the area), when CoACD fails on it
-        (:class:`meshgrasp.mesh.decompose.DecompositionError`), and, before the repair, for a
+        (:class:`meshgrasp.mesh.convex_parts.DecompositionError`), and, before the repair, for a
         scene: more than 100 times the gripper's opening across and of more than 256
         bodies (:data:`meshgrasp.limits.MAX_EXTENT_RATIO`; uniting them would take very
         long).

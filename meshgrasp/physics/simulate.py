@@ -25,7 +25,7 @@ Defaults
   across seeds instead of being hidden. Pass ``pose_noise=(0, 0)`` for exact poses.
 - ``decompose = True``: a non-convex object collides as its convex parts (the object's
   own CoACD decomposition, else one made here through the disk cache of
-  :mod:`meshgrasp.mesh.decompose`), never silently as its convex hull
+  :mod:`meshgrasp.mesh.convex_parts`), never silently as its convex hull
   (:func:`simulation_object`). ``decompose=False`` simulates the hull and warns with the
   fraction of it the mesh fills.
 """
@@ -586,7 +586,7 @@ def simulate_grasps(obj: GraspObject, gripper: ParallelJawGripper,
     ------
     ValueError
         Bad parameters, an object without convex parts of positive volume, or one CoACD
-        cannot decompose (:class:`meshgrasp.mesh.decompose.DecompositionError`).
+        cannot decompose (:class:`meshgrasp.mesh.convex_parts.DecompositionError`).
     ImportError
         When ``mujoco`` is not installed (``pip install 'meshgrasp[physics]'``).
 
@@ -712,15 +712,15 @@ def simulation_object(obj: GraspObject, *, decompose: bool = True,
         keeps its parts; a convex one (closed, filling its hull: :data:`CONVEX_FILL`)
         collides as itself (its hull); a flat one is left as it is (it has no parts, and
         the scene refuses it); any other (concave, or open) is decomposed with
-        CoACD (:func:`meshgrasp.mesh.decompose.decompose`, cached on disk, so the second path
+        CoACD (:func:`meshgrasp.mesh.convex_parts.decompose`, cached on disk, so the second path
         to ask for the same object reads the parts back). False: the convex hull, with a
         warning that names the fraction of the hull the mesh fills
         (:func:`hull_fill`) when it is not convex.
     decompose_options : dict, optional
-        Keyword arguments of :func:`meshgrasp.mesh.decompose.decompose` for an object not
+        Keyword arguments of :func:`meshgrasp.mesh.convex_parts.decompose` for an object not
         decomposed yet (grasp files pass the options they were generated with).
     cache_dir : path-like, False or None
-        The decomposition cache (:func:`meshgrasp.mesh.decompose.decompose`).
+        The decomposition cache (:func:`meshgrasp.mesh.convex_parts.decompose`).
 
     Returns
     -------
@@ -762,7 +762,7 @@ def simulation_object(obj: GraspObject, *, decompose: bool = True,
             obj, decomposition=None)
     if obj.decomposition is not None or convex or _hull(obj) is None:
         return obj  # a flat mesh has no parts to make: the scene refuses it by name
-    from meshgrasp.mesh.decompose import decompose as run_decompose
+    from meshgrasp.mesh.convex_parts import decompose as run_decompose
 
     try:
         parts = run_decompose(obj.mesh, cache_dir=cache_dir, **(decompose_options or {}))

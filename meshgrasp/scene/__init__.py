@@ -2,7 +2,7 @@
 
 Tabletop scenes and what a camera sees: stable placements of objects on a support
 (:mod:`~meshgrasp.scene.placement`, the MuJoCo settle check in
-:mod:`~meshgrasp.scene.settle`), scenes of objects that do not interpenetrate
+:mod:`~meshgrasp.scene.settling`), scenes of objects that do not interpenetrate
 (:mod:`~meshgrasp.scene.layout`), the grasps that stay valid in a scene
 (:mod:`~meshgrasp.scene.grasps`), cameras, rendering and depth noise
 (:mod:`~meshgrasp.scene.camera`, :mod:`~meshgrasp.scene.render`,

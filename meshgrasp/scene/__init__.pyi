@@ -54,10 +54,10 @@ from meshgrasp.scene.render import View as View
 from meshgrasp.scene.render import render_view as render_view
 from meshgrasp.scene.render import render_views as render_views
 from meshgrasp.scene.render import visible_contacts as visible_contacts
-from meshgrasp.scene.settle import MAX_SETTLE_SHIFT as MAX_SETTLE_SHIFT
-from meshgrasp.scene.settle import MAX_SETTLE_TURN as MAX_SETTLE_TURN
-from meshgrasp.scene.settle import SETTLE_TIMESTEP as SETTLE_TIMESTEP
-from meshgrasp.scene.settle import settle as settle
+from meshgrasp.scene.settling import MAX_SETTLE_SHIFT as MAX_SETTLE_SHIFT
+from meshgrasp.scene.settling import MAX_SETTLE_TURN as MAX_SETTLE_TURN
+from meshgrasp.scene.settling import SETTLE_TIMESTEP as SETTLE_TIMESTEP
+from meshgrasp.scene.settling import settle as settle
 
 __all__: list[str]
 

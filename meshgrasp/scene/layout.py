@@ -34,8 +34,8 @@ import numpy as np
 from meshgrasp._checks import as_float_array, check_int
 from meshgrasp.mesh.collision import GripperBody, ObjectCollision, body_from_mesh
 from meshgrasp.scene.placement import Placements, stable_placements
-from meshgrasp.scene.settle import MAX_SETTLE_SHIFT, MAX_SETTLE_TURN
-from meshgrasp.scene.settle import settle as settle_placed
+from meshgrasp.scene.settling import MAX_SETTLE_SHIFT, MAX_SETTLE_TURN
+from meshgrasp.scene.settling import settle as settle_placed
 
 if TYPE_CHECKING:  # pragma: no cover
     import trimesh
@@ -141,7 +141,7 @@ class SceneObject:
         """The object with its :func:`stable_placements` (options passed on).
 
         With ``settle=True`` (the ``physics`` extra), only the placements that the MuJoCo
-        drop-and-settle check holds at rest are kept (:mod:`meshgrasp.scene.settle`: less
+        drop-and-settle check holds at rest are kept (:mod:`meshgrasp.scene.settling`: less
         than 2 mm and 2 degrees over one second).
         """
         placements = stable_placements(obj, **placement_options)

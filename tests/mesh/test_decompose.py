@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 import trimesh
 
-import meshgrasp.mesh.decompose as dec  # the module: `from meshgrasp.mesh` gives the function
+import meshgrasp.mesh.convex_parts as dec
 from meshgrasp.mesh.objects import load_object
 
 # The fastest settings that still split the L-shape: keeps these tests to a few seconds.
@@ -140,7 +140,7 @@ def test_damaged_cache_file_is_recomputed(l_shape, tmp_path, count_runs, caplog)
     dec.decompose(l_shape, cache_dir=tmp_path, **FAST)
     (path,) = tmp_path.glob("*.npz")
     path.write_bytes(b"not an npz")
-    with caplog.at_level(logging.WARNING, logger="meshgrasp.mesh.decompose"):
+    with caplog.at_level(logging.WARNING, logger="meshgrasp.mesh.convex_parts"):
         parts = dec.decompose(l_shape, cache_dir=tmp_path, **FAST)
     assert len(parts) >= 2 and len(count_runs) == 2
     assert any("unreadable" in r.getMessage() for r in caplog.records)
@@ -365,7 +365,7 @@ def test_corrupt_cache_file_is_recomputed_and_replaced(corrupt, l_shape, sound_c
     corrupt(arrays)
     with open(path, "wb") as fh:
         np.savez(fh, **arrays)
-    with caplog.at_level(logging.WARNING, logger="meshgrasp.mesh.decompose"):
+    with caplog.at_level(logging.WARNING, logger="meshgrasp.mesh.convex_parts"):
         again = load_object(l_shape, decompose=True, cache_dir=tmp_path,
                             decompose_options=FAST).parts
     assert len(count_runs) == 1
@@ -375,7 +375,7 @@ def test_corrupt_cache_file_is_recomputed_and_replaced(corrupt, l_shape, sound_c
         np.testing.assert_array_equal(a.vertices, b.vertices)
     # the file was replaced by a sound one: the next call reads it, silently
     caplog.clear()
-    with caplog.at_level(logging.WARNING, logger="meshgrasp.mesh.decompose"):
+    with caplog.at_level(logging.WARNING, logger="meshgrasp.mesh.convex_parts"):
         dec.decompose(l_shape, cache_dir=tmp_path, **FAST)
     assert len(count_runs) == 1 and not caplog.records
     assert [p.name for p in tmp_path.iterdir()] == [path.name]  # no temporary leftovers

@@ -43,7 +43,7 @@ def _count_coacd(monkeypatch, real: bool) -> list:
     """Count CoACD's runs: the real one (a child process, about 1 CPU s on the ring) or,
     with ``real`` False, a stand-in whose parts are the convex hulls of the mesh's two
     halves (x <= 0 and x >= 0)."""
-    import meshgrasp.mesh.decompose as decompose
+    import meshgrasp.mesh.convex_parts as decompose
 
     calls = []
     run_coacd = decompose._run_coacd
@@ -100,12 +100,12 @@ def test_hull_fill_is_one_for_convex_meshes_and_the_volume_ratio_otherwise():
 
 
 def test_a_convex_object_collides_as_itself_and_is_not_decomposed(monkeypatch):
-    import meshgrasp.mesh.decompose
+    import meshgrasp.mesh.convex_parts
 
     def never(*args, **kwargs):
         raise AssertionError("CoACD ran on a convex mesh")
 
-    monkeypatch.setattr(meshgrasp.mesh.decompose, "decompose", never)
+    monkeypatch.setattr(meshgrasp.mesh.convex_parts, "decompose", never)
     box = load_object(trimesh.creation.box(extents=(0.04, 0.05, 0.06)))
     assert simulation_object(box) is box
     assert simulation_object(box, decompose=False) is box
@@ -150,12 +150,12 @@ def test_bad_decomposition_arguments_are_named():
 
 
 def test_a_coacd_failure_suggests_the_hull(monkeypatch):
-    import meshgrasp.mesh.decompose
+    import meshgrasp.mesh.convex_parts
 
     def failing(*args, **kwargs):
-        raise meshgrasp.mesh.decompose.DecompositionError("convex decomposition failed: abort")
+        raise meshgrasp.mesh.convex_parts.DecompositionError("convex decomposition failed: abort")
 
-    monkeypatch.setattr(meshgrasp.mesh.decompose, "decompose", failing)
+    monkeypatch.setattr(meshgrasp.mesh.convex_parts, "decompose", failing)
     with pytest.raises(ValueError, match=r"object mesh: convex decomposition failed.*--hull"):
         simulation_object(load_object(_ring()))
 

@@ -1,4 +1,4 @@
-"""meshgrasp.scene.settle: placed objects stay at rest in MuJoCo (the physics extra)."""
+"""meshgrasp.scene.settling: placed objects stay at rest in MuJoCo (the physics extra)."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ import trimesh
 from meshgrasp import load_object
 from meshgrasp.scene.layout import SceneObject, arrange_scene
 from meshgrasp.scene.placement import Placements, stable_placements
-from meshgrasp.scene.settle import MAX_SETTLE_SHIFT, MAX_SETTLE_TURN, settle
+from meshgrasp.scene.settling import MAX_SETTLE_SHIFT, MAX_SETTLE_TURN, settle
 
 pytestmark = pytest.mark.slow  # MuJoCo
 

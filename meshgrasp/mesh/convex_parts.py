@@ -87,7 +87,7 @@ def default_cache_dir() -> pathlib.Path:
     Examples
     --------
     >>> import pathlib
-    >>> from meshgrasp.mesh.decompose import default_cache_dir
+    >>> from meshgrasp.mesh.convex_parts import default_cache_dir
     >>> isinstance(default_cache_dir(), pathlib.Path)
     True
     """
@@ -104,7 +104,7 @@ def coacd_version() -> str:
 
     Examples
     --------
-    >>> from meshgrasp.mesh.decompose import coacd_version
+    >>> from meshgrasp.mesh.convex_parts import coacd_version
     >>> isinstance(coacd_version(), str)
     True
     """
@@ -124,7 +124,7 @@ def cache_key(vertices: np.ndarray, faces: np.ndarray, params: dict[str, Any]) -
     The key changes with the parameters (and with the mesh and the CoACD version):
 
     >>> import trimesh
-    >>> from meshgrasp.mesh.decompose import cache_key
+    >>> from meshgrasp.mesh.convex_parts import cache_key
     >>> box = trimesh.creation.box(extents=(0.05, 0.04, 0.1))
     >>> key = cache_key(box.vertices, box.faces, {"seed": 0})
     >>> len(key), key == cache_key(box.vertices, box.faces, {"seed": 1})
@@ -192,7 +192,7 @@ extrude, extrude_margin, apx_mode
     both on an L-shaped block). A mesh CoACD would abort on is refused here first:
 
     >>> import trimesh
-    >>> from meshgrasp.mesh.decompose import decompose
+    >>> from meshgrasp.mesh.convex_parts import decompose
     >>> decompose(trimesh.Trimesh())
     Traceback (most recent call last):
     ...
@@ -258,7 +258,7 @@ class DecompositionError(ValueError):
 
     Examples
     --------
-    >>> from meshgrasp.mesh.decompose import DecompositionError
+    >>> from meshgrasp.mesh.convex_parts import DecompositionError
     >>> issubclass(DecompositionError, ValueError)
     True
     """
