@@ -186,13 +186,26 @@ extrude, extrude_margin, apx_mode
 
     Examples
     --------
-    ``decompose(mesh, cache_dir=folder)`` runs CoACD once (a child process: 0.3 s and up)
-    and writes ``folder/<cache_key>.npz``; a second call with the same mesh and parameters
-    reads that file, and CoACD does not run again (``tests/mesh/test_decompose.py`` runs
-    both on an L-shaped block). A mesh CoACD would abort on is refused here first:
+    A box is convex: one part, the box itself. The second call reads the cache file the
+    first one wrote (CoACD, in its child process, runs once):
 
+    >>> import pathlib, tempfile
     >>> import trimesh
     >>> from meshgrasp.mesh.convex_parts import decompose
+    >>> box = trimesh.creation.box(extents=(0.05, 0.04, 0.1))
+    >>> with tempfile.TemporaryDirectory() as cache:
+    ...     parts = decompose(box, cache_dir=cache)
+    ...     again = decompose(box, cache_dir=cache)
+    ...     files = [p.suffix for p in pathlib.Path(cache).iterdir()]
+    >>> len(parts), parts[0].is_convex, files
+    (1, True, ['.npz'])
+    >>> round(float(parts[0].volume), 6)  # m^3: 0.05 x 0.04 x 0.1
+    0.0002
+    >>> bool((again[0].vertices == parts[0].vertices).all())
+    True
+
+    A mesh CoACD would abort on is refused before a child starts:
+
     >>> decompose(trimesh.Trimesh())
     Traceback (most recent call last):
     ...
