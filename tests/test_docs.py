@@ -96,27 +96,19 @@ def test_a_comment_shows_the_value_of_its_expression_statement():
     assert value_mismatch("1e-3", 0.00104) is None and value_mismatch("1e-3", 0.0016)
 
 
-def test_runner_checks_shown_values_of_plain_python(tmp_path):
-    """The quick run's check of the runner's values (NumPy's scalars, below, are slow: the
-    import is most of their time)."""
+@pytest.mark.parametrize("code, problem", [
+    ("x = 0.25\nx   # 0.25\nx > 1  # True\n", "t.md:4: shows True, the value is False"),
+    # NumPy's scalars: slow, as NumPy's import in the block's process is most of their time
+    pytest.param("import numpy as np\nnp.float64(0.25)   # 0.25\nnp.bool_(True)  # False\n",
+                 "t.md:4: shows False, the value is True", marks=pytest.mark.slow),
+], ids=["python", "numpy"])
+def test_runner_checks_shown_values(tmp_path, code, problem):
     doc = tmp_path / "t.md"
-    doc.write_text("```python\nx = 0.25\nx   # 0.25\nx > 1  # True\nprint('after')\n```\n\n"
-                   "```\nafter\n```\n")
+    doc.write_text(f"```python\n{code}print('after')\n```\n\n```\nafter\n```\n")
     folder = tmp_path / "run"
     folder.mkdir()
     problems = run_document(doc, folder, Path(sys.executable).parent, timeout=60)
-    assert problems == ["t.md:4: shows True, the value is False"]
-
-
-@pytest.mark.slow
-def test_runner_checks_shown_values(tmp_path):
-    doc = tmp_path / "t.md"
-    doc.write_text("```python\nimport numpy as np\nnp.float64(0.25)   # 0.25\n"
-                   "np.bool_(True)  # False\nprint('after')\n```\n\n```\nafter\n```\n")
-    folder = tmp_path / "run"
-    folder.mkdir()
-    problems = run_document(doc, folder, Path(sys.executable).parent, timeout=60)
-    assert problems == ["t.md:4: shows False, the value is True"]
+    assert problems == [problem]
 
 
 def test_runner_reports_a_failing_block_and_a_wrong_number(tmp_path):
