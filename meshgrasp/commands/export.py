@@ -80,7 +80,11 @@ def run(args: argparse.Namespace) -> int:
     if args.parquet is None and args.graspgen is None and args.graspnet is None:
         raise ValueError("give at least one of --parquet FILE, --graspgen DIR, "
                          "--graspnet DIR")
-    filters = {"only_closure": args.only_closure, "min_epsilon": args.min_epsilon}
+    from meshgrasp.dataset.tables import check_min_epsilon
+
+    # the filter before the dataset is read (check_export_outputs reads its manifest)
+    filters = {"only_closure": args.only_closure,
+               "min_epsilon": check_min_epsilon(args.min_epsilon)}
     # Every output before any is written: none over the dataset's own files nor over a
     # file another export writes (each export checks its file names again, before writing).
     from meshgrasp.dataset.exports import check_export_outputs

@@ -53,7 +53,7 @@ import numpy as np
 from meshgrasp._files import write_bytes
 from meshgrasp._strict_json import dumps as json_dumps
 from meshgrasp.dataset.folder import finished_files
-from meshgrasp.dataset.tables import filter_rows
+from meshgrasp.dataset.tables import _kept_rows, check_min_epsilon
 from meshgrasp.formats.graspfile import read_grasp_file
 from meshgrasp.formats.posefiles import GRASPNET_AXES
 from meshgrasp.grasps import Grasps
@@ -126,7 +126,8 @@ def graspnet_array(poses: Any, tcp_offsets: Any, widths: Any, scores: Any, *,
 
 def _objects(out_dir: Any, only_closure: bool,
              min_epsilon: float | None) -> list[tuple[str, Any, np.ndarray]]:
-    """``(key, GraspFile, kept rows)`` of each finished jaw-grasp object, by key."""
+    """``(key, GraspFile, kept rows)`` of each finished jaw-grasp object, by key
+    (``min_epsilon`` checked by the caller, at its entry)."""
     out = []
     _, finished = finished_files(out_dir)
     for key, path in sorted(finished):
@@ -135,9 +136,8 @@ def _objects(out_dir: Any, only_closure: bool,
             raise ValueError(f"{path} holds contact sets, not parallel-jaw grasps: GraspGen "
                              "and GraspNet exports need gripper poses")
         g = gf.grasps
-        rows = filter_rows({"epsilon": g.epsilon, "force_closure": g.force_closure,
-                            "index": np.arange(len(g))},
-                           only_closure=only_closure, min_epsilon=min_epsilon)["index"]
+        rows = _kept_rows({"epsilon": g.epsilon, "force_closure": g.force_closure,
+                           "index": np.arange(len(g))}, only_closure, min_epsilon)["index"]
         out.append((key, gf, rows))
     return out
 
@@ -330,6 +330,7 @@ def export_graspgen(out_dir: str | os.PathLike, dest: str | os.PathLike, *,
     >>> doc["gripper"]  # GraspGen's name of the hand (the default: the Franka's)
     {'name': 'franka_panda'}
     """
+    min_epsilon = check_min_epsilon(min_epsilon)  # before the dataset is read
     folder = _prepare(out_dir, dest, "graspgen", name=name)
     written = []
     for key, gf, rows in _objects(out_dir, only_closure, min_epsilon):
@@ -391,6 +392,7 @@ def export_graspnet(out_dir: str | os.PathLike, dest: str | os.PathLike, *,
     >>> ids[0]["object_id"], ids[0]["key"], float(rows[0, 16])  # the last column: object id
     (0, 'box', 0.0)
     """
+    min_epsilon = check_min_epsilon(min_epsilon)  # before the dataset is read
     folder = _prepare(out_dir, dest, "graspnet", name=name)
     written, ids = [], []
     for object_id, (key, gf, rows) in enumerate(_objects(out_dir, only_closure,

@@ -20,7 +20,8 @@ from meshgrasp.dataset.folder import (
 )
 from meshgrasp.outputs import check_output_file
 
-__all__ = ["grasp_files", "load", "contact_pair_ids", "filter_rows", "export_parquet"]
+__all__ = ["grasp_files", "load", "contact_pair_ids", "filter_rows", "check_min_epsilon",
+           "export_parquet"]
 
 
 # -------------------------------------------------------------------------------- load
@@ -167,6 +168,22 @@ def contact_pair_ids(contacts: Any) -> Any:
     return rank[inverse.ravel()].astype(np.int64)
 
 
+def check_min_epsilon(min_epsilon: float | None) -> float | None:
+    """``min_epsilon`` of the export filters, checked: ``None`` (no filter) or a finite
+    float >= 0. Every export checks it at its entry, before the dataset is read.
+
+    Raises
+    ------
+    ValueError
+        Naming ``min_epsilon``: not a number, NaN, infinite or negative.
+    """
+    from meshgrasp._checks import check_positive
+
+    if min_epsilon is None:
+        return None
+    return check_positive("min_epsilon", min_epsilon, allow_zero=True)
+
+
 def filter_rows(table: dict[str, Any], *, only_closure: bool = False,
                 min_epsilon: float | None = None) -> dict[str, Any]:
     """The rows of a :func:`load` table that pass the export filters.
@@ -177,18 +194,23 @@ def filter_rows(table: dict[str, Any], *, only_closure: bool = False,
     only_closure : bool
         Keep force-closure grasps only.
     min_epsilon : float, optional
-        Keep grasps with ``epsilon >= min_epsilon`` only (>= 0).
+        Keep grasps with ``epsilon >= min_epsilon`` only (>= 0; checked before the table
+        is looked at, so an empty table refuses a bad value too).
     """
-    import numpy as np
+    return _kept_rows(table, only_closure, check_min_epsilon(min_epsilon))
 
-    from meshgrasp._checks import check_positive
+
+def _kept_rows(table: dict[str, Any], only_closure: bool,
+               min_epsilon: float | None) -> dict[str, Any]:
+    """:func:`filter_rows` with ``min_epsilon`` already checked (the exports check it at
+    their entry, once, and filter object by object)."""
+    import numpy as np
 
     keep = np.ones(len(table["epsilon"]), dtype=bool)
     if only_closure:
         keep &= np.asarray(table["force_closure"], dtype=bool)
     if min_epsilon is not None:
-        keep &= np.asarray(table["epsilon"]) >= check_positive("min_epsilon", min_epsilon,
-                                                                allow_zero=True)
+        keep &= np.asarray(table["epsilon"]) >= min_epsilon
     return {name: col[keep] for name, col in table.items()}
 
 
@@ -243,6 +265,7 @@ def export_parquet(out_dir: str | os.PathLike, path: str | os.PathLike, *,
     pathlib.Path
         ``path``.
     """
+    min_epsilon = check_min_epsilon(min_epsilon)  # before the dataset is read
     try:
         import pyarrow as pa
         import pyarrow.parquet as pq
@@ -251,7 +274,7 @@ def export_parquet(out_dir: str | os.PathLike, path: str | os.PathLike, *,
             from exc
     # before the dataset is read; never over one of the dataset's own files
     path = check_output_file("path", path, datasets=[out_dir])
-    table = filter_rows(load(out_dir), only_closure=only_closure, min_epsilon=min_epsilon)
+    table = _kept_rows(load(out_dir), only_closure, min_epsilon)
     n = len(table["epsilon"])
     arrays = {}
     for name, col in table.items():

@@ -233,3 +233,46 @@ def test_exports_sharing_a_folder_are_allowed(data, tmp_path):
     check_export_outputs(data / "data", graspgen=tmp_path / "x", graspnet=tmp_path / "x",
                          parquet=tmp_path / "x" / "grasps.parquet")
     assert list(tmp_path.iterdir()) == []  # the check writes nothing
+
+
+@pytest.fixture
+def damaged_dataset(tmp_path):
+    """A dataset folder whose manifest is not JSON: any read of it fails."""
+    folder = tmp_path / "damaged"
+    folder.mkdir()
+    (folder / "manifest.json").write_text("[1")
+    return folder
+
+
+@pytest.mark.parametrize("export", ["parquet", "graspgen", "graspnet"])
+@pytest.mark.parametrize("dataset_kind", ["missing", "damaged"])
+@pytest.mark.parametrize("bad", [-1.0, float("nan"), "x"])
+def test_exports_refuse_a_bad_min_epsilon_before_reading_the_dataset(
+        damaged_dataset, tmp_path, export, dataset_kind, bad):
+    source = damaged_dataset if dataset_kind == "damaged" else tmp_path / "nope"
+    out = tmp_path / "out"
+    call = {"parquet": dataset.export_parquet, "graspgen": export_graspgen,
+            "graspnet": export_graspnet}[export]
+    with pytest.raises(ValueError, match=r"^min_epsilon must be"):
+        call(source, out / "x", min_epsilon=bad)
+    assert not out.exists()  # no output folder made either
+
+
+def test_filter_rows_refuses_a_bad_min_epsilon_on_an_empty_table():
+    empty = {"epsilon": np.zeros(0), "force_closure": np.zeros(0, dtype=bool)}
+    with pytest.raises(ValueError, match="min_epsilon must be finite and >= 0, got -1"):
+        dataset.filter_rows(empty, min_epsilon=-1)
+    assert len(dataset.filter_rows(empty, min_epsilon=0.0)["epsilon"]) == 0
+
+
+@pytest.mark.parametrize("output", ["--parquet", "--graspgen", "--graspnet"])
+def test_cli_export_refuses_a_bad_min_epsilon_before_reading_the_dataset(
+        damaged_dataset, tmp_path, capsys, output):
+    out = tmp_path / "out"
+    assert main(["export", str(damaged_dataset), output, str(out / "x"),
+                 "--min-epsilon", "-1"]) == 2
+    err = capsys.readouterr().err
+    assert err == "meshgrasp export: error: --min-epsilon must be finite and >= 0, got -1.0\n"
+    assert not out.exists()
+    assert main(["export", str(damaged_dataset), output, str(out / "x")]) == 2
+    assert "manifest.json is not valid JSON" in capsys.readouterr().err  # it is damaged
