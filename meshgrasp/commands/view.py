@@ -68,6 +68,7 @@ class _Loaded(NamedTuple):
     friction: float | None
     metrics: dict[str, Any] | None = None
     sources: dict[str, str] | None = None
+    scale: Any = None  # the colour scale, when made before the mesh was read
 
 
 GRASP_FILE_SUFFIXES = {".h5", ".hdf5"}
@@ -167,8 +168,14 @@ def _from_grasp_file(path: Path, args: argparse.Namespace) -> _Loaded:
     from meshgrasp.formats.graspfile import read_grasp_file, read_qualities
     from meshgrasp.mesh.objects import load_object
     from meshgrasp.viz.datasets import gripper_of
+    from meshgrasp.viz.scales import color_scale
 
     gf = read_grasp_file(path)
+    # --color-by against the file's columns before its mesh is read (or --replay run)
+    metrics, sources = read_qualities(path)
+    scale = color_scale(args.color_by, epsilon=gf.grasps.epsilon,
+                        force_closure=gf.grasps.force_closure, metrics=metrics,
+                        sources=sources)
     info = gf.object_info
     mesh = args.mesh if args.mesh is not None else resolve_mesh(
         info.get("file", ""), path, mesh_root=args.mesh_root)
@@ -181,8 +188,7 @@ def _from_grasp_file(path: Path, args: argparse.Namespace) -> _Loaded:
     summary: dict[str, Any] = {"grasp file": str(path)}
     summary.update({f"param {k}": v for k, v in sorted(gf.params.items())
                     if isinstance(v, int | float | str | bool)})
-    metrics, sources = read_qualities(path)
-    return _Loaded(obj, gf.grasps, gripper, summary, friction, metrics, sources)
+    return _Loaded(obj, gf.grasps, gripper, summary, friction, metrics, sources, scale)
 
 
 def _from_npz(path: Path, args: argparse.Namespace) -> _Loaded:
@@ -253,6 +259,12 @@ def _validate(args: argparse.Namespace) -> None:
     check_int("count", args.count, minimum=1)
     check_int("seed", args.seed, minimum=0)
     check_positive("scale", args.scale)
+    suffix = args.source.suffix.lower()
+    if not args.source.is_dir() and (suffix == ".npz" or suffix in MESH_SUFFIXES
+                                     or suffix in DESCRIPTION_SUFFIXES):
+        from meshgrasp.viz.scales import color_column
+
+        color_column(args.color_by)  # a mesh or .npz stores no per-grasp columns
     if args.friction is not None:  # sampling and the drawn cones need friction > 0
         check_positive("friction", args.friction)
     if args.connect is not None:
@@ -400,12 +412,15 @@ def run(args: argparse.Namespace) -> int:
             print(f"meshgrasp view: --replay: the simulation of grasp {args.replay} "
                   f"failed: {exc}", file=sys.stderr)
             return 1
-    # The colour metric is known once the grasps are: an unknown one is refused before
-    # any recording is open (a dataset's objects are read, and checked, one by one).
-    scale = None if loaded is None else viz.color_scale(
-        args.color_by, epsilon=loaded.grasps.epsilon,
-        force_closure=loaded.grasps.force_closure, metrics=loaded.metrics,
-        sources=loaded.sources)
+    # The colour scale once the grasps are known (a grasp file's: made, and its metric
+    # checked, before its mesh was read; a mesh's or .npz's metric was checked in
+    # _validate), before any recording is open; a dataset's objects are read, and
+    # checked, one by one.
+    scale = loaded.scale if loaded is not None and loaded.scale is not None else (
+        None if loaded is None else viz.color_scale(
+            args.color_by, epsilon=loaded.grasps.epsilon,
+            force_closure=loaded.grasps.force_closure, metrics=loaded.metrics,
+            sources=loaded.sources))
     if save is not None:
         Path(save).parent.mkdir(parents=True, exist_ok=True)  # checked writable above
     try:

@@ -29,7 +29,7 @@ import numpy as np
 
 from meshgrasp.viz.colors import NUM_BINS, color_table, colormap
 
-__all__ = ["ColorScale", "color_scale", "best_first_order"]
+__all__ = ["ColorScale", "color_scale", "color_column", "best_first_order"]
 
 _BIN_SUCCESS, _BIN_MISSING, _BIN_FAILURE = -3, -2, -1
 
@@ -166,6 +166,65 @@ def _is_yes_no(values: np.ndarray) -> bool:
     return len(finite) > 0 and bool(np.all((finite == 0) | (finite == 1)))
 
 
+def color_column(name: str, metrics: Mapping[str, Any] | None = None,
+                 sources: Mapping[str, str] | None = None) -> str:
+    """The metric that colour name ``name`` means, checked against the columns there are:
+    ``epsilon``, ``force_closure``, a key of ``metrics``, or for ``physics`` the
+    physics labels' column (module docstring). :func:`color_scale` calls it first; a
+    source that stores no per-grasp columns (a mesh sampled now, a ``.npz`` archive) can
+    check its ``name`` with ``metrics=None`` before anything is read or sampled.
+
+    Parameters
+    ----------
+    name : str
+        As for :func:`color_scale`.
+    metrics : mapping of str to array, optional
+        The stored per-grasp columns (only their names are looked at).
+    sources : mapping of str to str, optional
+        Their ``source`` attributes (``physics`` takes ``flex/object_in_gripper`` only
+        from a simulation).
+
+    Returns
+    -------
+    str
+        ``epsilon``, ``force_closure`` or the key of ``metrics`` to colour by.
+
+    Raises
+    ------
+    ValueError
+        Naming ``color_by``: not a string, an unknown metric (the message lists those
+        there are), or ``physics`` without physics labels.
+
+    Examples
+    --------
+    >>> from meshgrasp.viz.scales import color_column
+    >>> color_column("physics", {"physics_held": None})
+    'physics_held'
+    >>> color_column("robust_epsilon")
+    Traceback (most recent call last):
+    ...
+    ValueError: color_by: no metric 'robust_epsilon'; have epsilon, force_closure
+    """
+    if not isinstance(name, str):
+        raise ValueError(f"color_by must be a metric name (a string), got {name!r}")
+    metrics = metrics or {}
+    if name in ("epsilon", "force_closure"):
+        return name
+    if name == "physics":
+        label = "flex/object_in_gripper"
+        if "physics_held" in metrics:
+            return "physics_held"
+        if label in metrics and (sources or {}).get(label, "").startswith("mujoco"):
+            return label
+        raise ValueError("color_by: 'physics' needs physics labels (physics_held, or "
+                         "flex/object_in_gripper from a simulation: run `meshgrasp "
+                         "simulate`); this file has none")
+    if name not in metrics:
+        have = sorted({"epsilon", "force_closure", *metrics})
+        raise ValueError(f"color_by: no metric {name!r}; have {', '.join(have)}")
+    return name
+
+
 def color_scale(name: str, *, epsilon: Any, force_closure: Any,
                 metrics: Mapping[str, Any] | None = None, sources: Mapping[str, str] | None = None,
                 epsilon_max: float | None = None) -> ColorScale:
@@ -202,10 +261,11 @@ def color_scale(name: str, *, epsilon: Any, force_closure: Any,
     >>> held.binary, held.legend()
     (True, 'held: green yes (2 of 3); red: no (1)')
     """
-    eps = np.asarray(epsilon, dtype=np.float64)
-    fc = np.asarray(force_closure, dtype=bool)
     metrics = dict(metrics or {})
     sources = dict(sources or {})
+    name = color_column(name, metrics, sources)
+    eps = np.asarray(epsilon, dtype=np.float64)
+    fc = np.asarray(force_closure, dtype=bool)
     n = len(eps)
     if name == "epsilon":
         top = float(eps[fc].max()) if fc.any() else 0.0
@@ -214,19 +274,6 @@ def color_scale(name: str, *, epsilon: Any, force_closure: Any,
     if name == "force_closure":
         return ColorScale("force_closure", fc.astype(np.float64), 0.0, 1.0, True,
                           np.zeros(n, dtype=bool), "not force closure")
-    if name == "physics":
-        label = "flex/object_in_gripper"
-        if "physics_held" in metrics:
-            name = "physics_held"
-        elif label in metrics and sources.get(label, "").startswith("mujoco"):
-            name = label
-        else:
-            raise ValueError("color_by: 'physics' needs physics labels (physics_held, or "
-                             "flex/object_in_gripper from a simulation: run `meshgrasp "
-                             "simulate`); this file has none")
-    if name not in metrics:
-        have = sorted({"epsilon", "force_closure", *metrics})
-        raise ValueError(f"color_by: no metric {name!r}; have {', '.join(have)}")
     raw = np.asarray(metrics[name])
     if raw.ndim != 1 or len(raw) != n:
         raise ValueError(f"color_by: {name!r} holds shape {raw.shape}, not one value per "

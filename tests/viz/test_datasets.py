@@ -157,6 +157,57 @@ def test_view_color_by_a_stored_column_colours_forks_by_it(tmp_path, monkeypatch
     assert "no metric 'nope'" in capsys.readouterr().err
 
 
+@pytest.mark.parametrize("source", ["bad.obj", "bad.npz", "bad.urdf"])
+@pytest.mark.parametrize("metric, words", [
+    ("nope", "--color-by: no metric 'nope'; have epsilon, force_closure"),
+    ("physics", "--color-by: 'physics' needs physics labels"),
+])
+def test_view_refuses_a_color_by_a_mesh_or_npz_cannot_have_before_reading_it(
+        tmp_path, monkeypatch, capsys, source, metric, words):
+    headless(monkeypatch)
+    damaged = tmp_path / source
+    damaged.write_text("not a mesh, an archive nor a description")
+    argv = ["view", str(damaged), "--save", str(tmp_path / "v.rrd")]
+    if source.endswith(".npz"):
+        argv += ["--mesh", str(damaged.with_suffix(".obj"))]  # missing too
+    assert main([*argv, "--color-by", metric]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and words in err, err
+    assert main(argv) == 2  # the damaged source's own error, without the bad option
+    assert source in capsys.readouterr().err
+    assert sorted(p.name for p in tmp_path.iterdir()) == [source]
+
+
+def test_view_checks_color_by_against_the_grasp_files_columns_before_reading_its_mesh(
+        tmp_path, monkeypatch, box, capsys):
+    headless(monkeypatch)
+    path = write_grasp_file(tmp_path / "box.h5", top_grasps(), obj=box,
+                            gripper=ParallelJawGripper(), params={"friction": 0.5})
+    damaged = tmp_path / "damaged.obj"
+    damaged.write_text("not a mesh")
+    argv = ["view", str(path), "--mesh", str(damaged), "--save", str(tmp_path / "v.rrd")]
+    for extra in ([], ["--replay", "0"]):  # nor simulate a grasp first
+        assert main([*argv, *extra, "--color-by", "nope"]) == 2
+        err = capsys.readouterr().err
+        assert "--color-by: no metric 'nope'; have epsilon, flex/object_in_gripper" in err
+    assert main([*argv, "--color-by", "force_closure"]) == 2
+    assert "damaged.obj" in capsys.readouterr().err  # the mesh is read after the check
+    assert not (tmp_path / "v.rrd").exists()
+
+
+def test_color_column_names_the_metric_a_colour_name_means():
+    assert viz.scales.color_column("epsilon") == "epsilon"
+    assert viz.scales.color_column("physics", {"physics_held": 0}) == "physics_held"
+    label = "flex/object_in_gripper"
+    assert viz.scales.color_column("physics", {label: 0}, {label: "mujoco:shake"}) == label
+    with pytest.raises(ValueError, match="'physics' needs physics labels"):
+        viz.scales.color_column("physics", {label: 0}, {label: "analytic:force_closure"})
+    with pytest.raises(ValueError, match="no metric 'x'; have a, epsilon, force_closure"):
+        viz.scales.color_column("x", {"a": 0})
+    with pytest.raises(ValueError, match="color_by must be a metric name"):
+        viz.scales.color_column(3)  # type: ignore[arg-type]
+
+
 # ---------------------------------------------------------------------------- datasets
 def test_view_dataset_steps_through_every_object_on_the_object_timeline(data_dir, tmp_path,
                                                                          monkeypatch, capsys):
