@@ -38,6 +38,22 @@ _WIDTH_POINTS = 4096
 _WIDTH_CORNERS = 256
 
 
+# The inner polytope that screens the difference body (see _difference_points): the
+# extreme difference along each of this many directions (a Fibonacci sphere) and its
+# negative. A difference deeper inside it than _SCREEN_MARGIN (relative to its largest
+# offset) is interior to the difference body and can be no corner of its hull.
+_SCREEN_DIRECTIONS = 64
+
+
+_SCREEN_MARGIN = 1e-9
+
+
+# The screen works in coordinates where the corners spread about equally in every
+# direction, by a linear map of at most this condition number (so its rounding stays far
+# below the margin).
+_WHITEN_CONDITION = 1e4
+
+
 #: metres: the default gripper's largest opening (the Panda hand's 8 cm stroke), what the
 #: size checks compare an object with when no gripper is named. The mesh layer sits below
 #: the gripper, so it holds the number; tests/mesh/test_sizes.py keeps it equal to
@@ -144,7 +160,11 @@ def narrowest_width(vertices: np.ndarray) -> float:
     a facet, as for a box, or on two edges, as for a tetrahedron). Large sets are thinned
     first, to at most 4,096 points (spread evenly, each axis's extremes kept) and then 256
     hull corners: the hull of a subset lies inside the whole's, so the result is then a
-    lower bound, never more than the true width. 0 for a flat set.
+    lower bound, never more than the true width. 0 for a flat set. Only the differences
+    that can be corners go to qhull (those deep inside a polytope known to lie within the
+    difference body are screened out; see ``_difference_points``): the hull and so the
+    width are the same as from all ``n**2`` of them, to rounding (1e-12 relative at most,
+    most often the same float).
 
     Examples
     --------
@@ -166,8 +186,102 @@ def narrowest_width(vertices: np.ndarray) -> float:
     corners = points if hull is None else points[hull.vertices]
     if len(corners) > _WIDTH_CORNERS:
         corners = corners[np.linspace(0, len(corners) - 1, _WIDTH_CORNERS).astype(np.int64)]
-    differences = (corners[:, None, :] - corners[None, :, :]).reshape(-1, 3)
-    found = facets(np.unique(differences, axis=0)) if len(corners) > 3 else None
+    found = facets(_difference_points(corners)) if len(corners) > 3 else None
     if found is None:  # flat (or too few) points
         return 0.0
     return max(0.0, float(found.offsets.min()))
+
+
+def _difference_points(corners: np.ndarray) -> np.ndarray:
+    """The pairwise differences of ``corners (n, 3)`` that can matter to their hull.
+
+    Every row is one of the ``n**2`` differences ``c_i - c_j`` (the same floats), each
+    once, in lexicographic order (``np.unique``'s). Left out are the rows that lie deeper
+    than a margin inside an inner polytope of the difference body, the hull of its
+    extreme points along a few fixed directions: such a row is no corner and no facet
+    point of the hull, so the hull of what is kept is the hull of all (and dropping
+    more could only shrink it, never widen it). Where that polytope cannot be built (a
+    flat or degenerate set, non-finite values) every difference is kept, so the rows are
+    then exactly ``np.unique`` of all the differences.
+
+    Parameters
+    ----------
+    corners : (n, 3) float64, metres
+        The hull corners.
+
+    Returns
+    -------
+    (m, 3) float64, metres
+        The differences kept, ``m <= n**2``.
+    """
+    full = corners[:, None, :] - corners[None, :, :]  # (n, n, 3); [j, i] = -[i, j]
+    if not np.all(np.isfinite(full)):
+        return np.unique(full.reshape(-1, 3), axis=0)
+    i, j = np.triu_indices(len(corners), 1)
+    upper, lower = full[i, j], full[j, i]  # c_i - c_j and c_j - c_i, i < j
+    whiten = _whitening(corners)
+    inner = None if whiten is None else _inner_polytope(corners @ whiten)
+    if inner is None:
+        rows = np.concatenate([upper, lower, full[:1, 0]])  # every difference and 0
+    else:
+        # in whitened coordinates (a linear map keeps what lies inside what), where the
+        # difference body is about round: the ball of the polytope's inradius screens
+        # most rows at a norm each (a row and its negative alike), the rest are tested
+        # against every facet
+        normals, offsets = inner
+        margin = _SCREEN_MARGIN * float(offsets.max())
+        radius = float(offsets.min()) - margin
+        white = upper @ whiten
+        near = np.flatnonzero(np.einsum("ij,ij->i", white, white) >= radius * radius)
+        along = white[near] @ normals.T  # (rows, F); the lower rows' are its negatives
+        deep = offsets - margin
+        rows = np.concatenate([upper[near[(along >= deep).any(axis=1)]],
+                               lower[near[(-along >= deep).any(axis=1)]]])
+    return _unique_rows(rows)
+
+
+def _whitening(corners: np.ndarray) -> np.ndarray | None:
+    """A (3, 3) map that makes the spread of ``corners (n, 3)`` about equal in every
+    direction (``corners @ W``), its condition number at most ``_WHITEN_CONDITION``;
+    None for a flat or non-finite set."""
+    centred = corners - corners.mean(axis=0)
+    _, spread, axes = np.linalg.svd(centred, full_matrices=False)
+    if len(spread) < 3 or not np.all(np.isfinite(spread)) or not spread[-1] > 0.0:
+        return None
+    spread = np.maximum(spread, spread[0] / _WHITEN_CONDITION)
+    return np.asarray(axes.T / spread, dtype=np.float64)
+
+
+def _inner_polytope(corners: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
+    """Facets ``a . x <= b`` (unit ``a (F, 3)``, ``b (F,)`` > 0) of a polytope inside the
+    difference body of ``corners (n, 3)``: the hull of the differences extreme along
+    ``_SCREEN_DIRECTIONS`` fixed directions and their negatives. None where qhull refuses
+    it or it does not hold the origin well inside."""
+    from meshgrasp.statics.hull import qhull
+
+    k = np.arange(_SCREEN_DIRECTIONS) + 0.5
+    z = 1.0 - 2.0 * k / _SCREEN_DIRECTIONS
+    r = np.sqrt(1.0 - z * z)
+    phi = np.pi * (1.0 + 5.0**0.5) * k
+    directions = np.column_stack([r * np.cos(phi), r * np.sin(phi), z])
+    along = corners @ directions.T  # (n, D)
+    extreme = corners[along.argmax(axis=0)] - corners[along.argmin(axis=0)]
+    points = _unique_rows(np.concatenate([extreme, -extreme]))
+    hull = qhull(points) if len(points) > 3 else None
+    if hull is None:
+        return None
+    normals, offsets = hull.equations[:, :3], -hull.equations[:, 3]
+    if not np.all(np.isfinite(hull.equations)) \
+            or not float(offsets.min()) > 1e3 * _SCREEN_MARGIN * float(offsets.max()):
+        return None  # the origin is not safely inside: screen nothing
+    return normals, offsets
+
+
+def _unique_rows(rows: np.ndarray) -> np.ndarray:
+    """``np.unique(rows, axis=0)`` for finite ``rows (m, 3)``: the same rows in the same
+    (lexicographic) order, by one lexsort instead of a sort of structured records."""
+    order = np.lexsort((rows[:, 2], rows[:, 1], rows[:, 0]))
+    ordered = rows[order]
+    first = np.ones(len(ordered), dtype=bool)
+    first[1:] = (ordered[1:] != ordered[:-1]).any(axis=1)
+    return ordered[first]

@@ -129,7 +129,7 @@ def test_narrowest_width_of_known_shapes():
     assert narrowest_width(np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [1, 1, 0.0]])) == 0.0
 
 
-@pytest.mark.slow  # the difference body of 256 hull corners: 65,536 points, 0.3 s
+@pytest.mark.slow  # a 40,962-vertex icosphere thinned to 4,096 points and 256 corners: 0.2 s
 def test_narrowest_width_of_a_large_sphere_is_a_lower_bound_within_a_few_per_cent():
     sphere = trimesh.creation.icosphere(subdivisions=6, radius=0.05)
     assert len(sphere.vertices) > 4096
@@ -146,6 +146,98 @@ def test_narrowest_width_of_a_thinned_set_is_a_lower_bound(monkeypatch):
     sphere = trimesh.creation.icosphere(subdivisions=4, radius=0.05)
     assert len(sphere.vertices) > 1024
     assert 0.09 <= narrowest_width(sphere.vertices) <= 0.1
+
+
+def _reference_width(points):
+    """The narrowest width as it was computed before the screen: the hull of all n**2
+    differences of the hull's corners, de-duplicated by np.unique (small inputs: no
+    thinning)."""
+    from meshgrasp.statics.hull import facets, qhull
+
+    points = np.asarray(points, dtype=np.float64)
+    hull = qhull(points) if len(points) > 3 else None
+    corners = points if hull is None else points[hull.vertices]
+    differences = (corners[:, None, :] - corners[None, :, :]).reshape(-1, 3)
+    found = facets(np.unique(differences, axis=0)) if len(corners) > 3 else None
+    return 0.0 if found is None else max(0.0, float(found.offsets.min()))
+
+
+def _tilted(mesh, seed):
+    rotation = Rotation.random(random_state=seed).as_matrix()
+    return mesh.vertices @ rotation.T + [0.3, -0.2, 0.1]
+
+
+_WIDTH_CASES = {
+    "box": lambda: _tilted(_box((0.1, 0.2, 0.03)), 1),
+    "axis-aligned box": lambda: _box((0.3, 0.3, 0.3)).vertices,
+    "tetrahedron (edge-edge)": lambda: np.array(
+        [[1, 1, 1], [1, -1, -1], [-1, 1, -1], [-1, -1, 1]], dtype=float),
+    "flat double wedge": lambda: np.array(
+        [[1, 0, 0.01], [-1, 0, 0.01], [0, 1, -0.01], [0, -1, -0.01]]),
+    "flat square": lambda: np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [1, 1, 0.0]]),
+    "flat cloud": lambda: np.column_stack([np.random.default_rng(2).normal(size=(50, 2)),
+                                           np.zeros(50)]),
+    "duplicated box": lambda: np.repeat(_box((0.12, 0.1, 0.09)).vertices, 3, axis=0),
+    "thin plate": lambda: _tilted(_box((0.3, 0.3, 0.002)), 2),
+    "needle": lambda: _tilted(trimesh.creation.cylinder(radius=1e-4, height=0.3,
+                                                        sections=12), 3),
+    "cylinder": lambda: _tilted(trimesh.creation.cylinder(radius=0.05, height=0.3,
+                                                          sections=24), 4),
+    "sphere": lambda: trimesh.creation.icosphere(subdivisions=1, radius=0.07).vertices,
+    "gaussian cloud": lambda: np.random.default_rng(5).normal(size=(200, 3)),
+    "cube cloud, large": lambda: np.random.default_rng(6).random((300, 3)) * 1e3,
+}
+
+
+@pytest.mark.parametrize("case", list(_WIDTH_CASES))
+def test_narrowest_width_equals_the_hull_of_all_differences(case):
+    points = _WIDTH_CASES[case]()
+    expected = _reference_width(points)
+    got = narrowest_width(points)
+    assert got == pytest.approx(expected, rel=1e-12, abs=1e-300)
+    assert got <= expected * (1 + 1e-12)  # never wider than the exact width
+
+
+@settings(max_examples=40, deadline=None)
+@given(grid=st.lists(st.tuples(*[st.integers(-6, 6)] * 3), min_size=4, max_size=40),
+       scale=st.sampled_from([1e-3, 0.1, 7.0]))
+def test_property_narrowest_width_equals_the_hull_of_all_differences(grid, scale):
+    """Points on a small grid (duplicates, coplanar and collinear sets, flat ones)."""
+    points = np.asarray(grid, dtype=np.float64) * scale
+    assert narrowest_width(points) == pytest.approx(_reference_width(points), rel=1e-12,
+                                                     abs=1e-300)
+
+
+def test_unique_rows_are_numpys_unique_rows_in_numpys_order():
+    from meshgrasp.mesh.sizes import _unique_rows
+
+    rng = np.random.default_rng(7)
+    rows = rng.integers(-3, 4, size=(2000, 3)) * 0.25 + rng.integers(0, 2, (2000, 1)) * 1e-17
+    assert np.array_equal(_unique_rows(rows), np.unique(rows, axis=0))
+
+
+def test_the_screen_keeps_every_corner_of_the_difference_body_and_drops_interior_ones():
+    from scipy.spatial import ConvexHull
+
+    from meshgrasp.mesh.sizes import _difference_points
+
+    corners = np.random.default_rng(8).normal(size=(80, 3)) * [0.1, 0.05, 0.01]
+    every = np.unique((corners[:, None, :] - corners[None, :, :]).reshape(-1, 3), axis=0)
+    kept = _difference_points(corners)
+    as_set = {tuple(row) for row in kept.tolist()}
+    assert as_set <= {tuple(row) for row in every.tolist()} and len(as_set) == len(kept)
+    assert np.array_equal(kept, np.unique(kept, axis=0))  # np.unique's order
+    corners_of_all = every[ConvexHull(every).vertices]
+    assert all(tuple(row) in as_set for row in corners_of_all.tolist())
+    assert len(kept) < len(every) / 4  # the screen does drop the interior
+
+
+def test_a_flat_set_keeps_every_difference():
+    from meshgrasp.mesh.sizes import _difference_points
+
+    corners = np.column_stack([np.random.default_rng(9).normal(size=(30, 2)), np.zeros(30)])
+    every = np.unique((corners[:, None, :] - corners[None, :, :]).reshape(-1, 3), axis=0)
+    assert np.array_equal(_difference_points(corners), every)
 
 
 def test_sample_command_checks_against_its_gripper(monkeypatch, tmp_path):
