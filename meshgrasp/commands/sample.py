@@ -129,7 +129,11 @@ def run(args: argparse.Namespace) -> int:
     from meshgrasp.gripper.parallel_jaw import gripper_from_spec
     from meshgrasp.mesh.objects import load_object
     from meshgrasp.outputs import check_distinct_outputs, check_output_file, spec_file
-    from meshgrasp.sampling.antipodal import default_torsion, sample_antipodal_grasps
+    from meshgrasp.sampling.antipodal import (
+        check_antipodal_options,
+        default_torsion,
+        sample_antipodal_grasps,
+    )
 
     if not args.mesh.is_file():
         raise FileNotFoundError(f"MESH: no such file: {args.mesh}")
@@ -143,6 +147,10 @@ def run(args: argparse.Namespace) -> int:
         if getattr(args, name) is not None:
             check_output_file(name, getattr(args, name), inputs=inputs)
     check_int("seed", args.seed, minimum=0)  # numpy's own message names no parameter
+    # the sampler's options before the mesh is read (the sampler checks them again)
+    check_antipodal_options(args.count, friction=args.friction, torsion=args.torsion,
+                            num_edges=args.num_edges, approach_angles=args.approach_angles,
+                            negatives=args.negatives)
     gripper = gripper_from_spec(args.gripper)
     if args.max_width is not None:
         gripper = dataclasses.replace(gripper, max_width=args.max_width)

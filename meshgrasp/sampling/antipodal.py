@@ -60,6 +60,7 @@ if TYPE_CHECKING:  # pragma: no cover
     from meshgrasp.mesh.objects import GraspObject
 
 __all__ = ["PATCH_RADIUS_FRACTION", "SamplingStats", "check_antipodal_sizes",
+           "check_antipodal_options",
            "default_torsion", "sample_contacts", "sample_antipodal_grasps"]
 
 logger = logging.getLogger(__name__)
@@ -315,6 +316,43 @@ def check_antipodal_sizes(count: int, *, num_edges: int, approach_angles: int,
     return count, num_edges, approach_angles, rays_per_sample, max_samples, batch_size
 
 
+def check_antipodal_options(count: int, *, friction: float = 0.5,
+                            torsion: float | None = None, num_edges: int = 8,
+                            approach_angles: int = 8, rays_per_sample: int = 4,
+                            max_samples: int | None = None, batch_size: int | None = None,
+                            negatives: float = 0.0) -> tuple[Any, ...]:
+    """Every option of :func:`sample_antipodal_grasps` but the object, gripper and seed,
+    checked as it checks them (it calls this first), so that a caller can refuse bad
+    options before it loads the object: ``ValueError`` naming the parameter.
+
+    Returns
+    -------
+    tuple
+        ``(count, num_edges, approach_angles, rays_per_sample, max_samples, batch_size,
+        friction, torsion, negatives)``: the sizes as :func:`check_antipodal_sizes`
+        returns them, ``friction`` and ``negatives`` as floats, ``torsion`` a float or
+        None (the gripper's default).
+
+    Examples
+    --------
+    >>> from meshgrasp.sampling.antipodal import check_antipodal_options
+    >>> check_antipodal_options(10, friction=0.5)[6:]
+    (0.5, None, 0.0)
+    >>> check_antipodal_options(10, friction=float("nan"))
+    Traceback (most recent call last):
+    ...
+    ValueError: friction must be finite and > 0, got nan
+    """
+    sizes = check_antipodal_sizes(count, num_edges=num_edges,
+                                  approach_angles=approach_angles,
+                                  rays_per_sample=rays_per_sample, max_samples=max_samples,
+                                  batch_size=batch_size)
+    mu = check_positive("friction", friction)
+    fraction = check_fraction("negatives", negatives)
+    gamma = None if torsion is None else check_positive("torsion", torsion)
+    return (*sizes, mu, gamma, fraction)
+
+
 # ---------------------------------------------------------------------------- public
 def sample_contacts(obj: GraspObject, count: int, *,
                     rng: np.random.Generator | int | None = None
@@ -458,15 +496,14 @@ def sample_antipodal_grasps(obj: GraspObject, gripper: ParallelJawGripper, count
     >>> grasps.poses.shape
     (10, 4, 4)
     """
-    count, num_edges, approach_angles, rays_per_sample, max_samples, batch_size = (
-        check_antipodal_sizes(count, num_edges=num_edges, approach_angles=approach_angles,
-                              rays_per_sample=rays_per_sample, max_samples=max_samples,
-                              batch_size=batch_size))
-    mu = check_positive("friction", friction)
+    (count, num_edges, approach_angles, rays_per_sample, max_samples, batch_size, mu,
+     torsion, negatives) = check_antipodal_options(
+        count, friction=friction, torsion=torsion, num_edges=num_edges,
+        approach_angles=approach_angles, rays_per_sample=rays_per_sample,
+        max_samples=max_samples, batch_size=batch_size, negatives=negatives)
 
-    num_negatives = math.ceil(check_fraction("negatives", negatives) * count)
-    gamma = default_torsion(gripper, mu) if torsion is None else check_positive("torsion",
-                                                                                torsion)
+    num_negatives = math.ceil(negatives * count)
+    gamma = default_torsion(gripper, mu) if torsion is None else torsion
     gen = np.random.default_rng(rng)
 
     mesh = obj.mesh

@@ -71,6 +71,24 @@ def test_bad_options_exit_2_naming_them(box_file, capsys, extra, name):
     assert f"error: {name} " in err  # the option, as it was typed
 
 
+@pytest.mark.parametrize("extra, words", [
+    (["--count", "0"], "--count must be >= 1, got 0"),
+    (["--friction", "nan"], "--friction must be finite and > 0, got nan"),
+    (["--torsion", "-1"], "--torsion must be finite and > 0, got -1.0"),
+    (["--num-edges", "2"], "--num-edges must be >= 3, got 2"),
+    (["--approach-angles", "0"], "--approach-angles must be >= 1, got 0"),
+    (["--negatives", "1.5"], "--negatives must be a fraction in [0, 1], got 1.5"),
+])
+def test_sampler_options_are_refused_before_the_mesh_is_read(tmp_path, capsys, extra,
+                                                             words):
+    damaged = tmp_path / "damaged.obj"
+    damaged.write_text("not a mesh")
+    assert main(["sample", str(damaged), *extra]) == 2
+    assert capsys.readouterr().err == f"meshgrasp sample: error: {words}\n"
+    assert main(["sample", str(damaged)]) == 2  # the mesh's own error without them
+    assert "damaged.obj" in capsys.readouterr().err
+
+
 def test_missing_mesh_exits_2(tmp_path, capsys):
     assert main(["sample", str(tmp_path / "none.obj")]) == 2
     assert "no such file" in capsys.readouterr().err
