@@ -66,7 +66,7 @@ def table(s: dict[str, Any]) -> str:
 def run_poses(args: argparse.Namespace) -> int:
     """Evaluate the poses of ``args.poses`` on ``args.mesh``; print the table."""
     from meshgrasp._checks import check_folder, check_int, check_positive
-    from meshgrasp.evaluate.poses import evaluate_poses
+    from meshgrasp.evaluate.poses import check_pose_options, evaluate_poses
     from meshgrasp.formats.posefiles import read_poses
     from meshgrasp.gripper.identity import check_same_gripper
     from meshgrasp.gripper.parallel_jaw import ParallelJawGripper, gripper_from_spec
@@ -75,7 +75,12 @@ def run_poses(args: argparse.Namespace) -> int:
     top_k = check_int("top_k", args.top_k, minimum=1)
     if args.mesh_root is not None:
         check_folder("mesh_root", args.mesh_root)
-    friction = check_positive("friction", 0.5 if args.friction is None else args.friction)
+    # the scoring options and the scale before the poses or the mesh are read
+    friction, torsion, num_edges, _ = check_pose_options(
+        friction=0.5 if args.friction is None else args.friction, torsion=args.torsion,
+        num_edges=8 if args.num_edges is None else args.num_edges)
+    if args.scale is not None:
+        check_positive("scale", args.scale)
     if args.out is not None:  # before the work: a result that cannot be written is lost
         from meshgrasp.outputs import check_output_file, spec_file
 
@@ -102,8 +107,7 @@ def run_poses(args: argparse.Namespace) -> int:
     obj = load_object(mesh, scale=scale)
     t2 = time.perf_counter()
     result = evaluate_poses(obj, gripper, pose_file.poses, friction=friction,
-                            torsion=args.torsion,
-                            num_edges=8 if args.num_edges is None else args.num_edges,
+                            torsion=torsion, num_edges=num_edges,
                             epsilon=not args.no_epsilon, pad=args.pad)
     t3 = time.perf_counter()
     s = result.summary(scores=pose_file.scores, labels=pose_file.labels,

@@ -100,6 +100,7 @@ if TYPE_CHECKING:  # pragma: no cover
     from meshgrasp.mesh.objects import GraspObject
 
 __all__ = ["GRASPNET_FRICTIONS", "GRASPNET_TOP_K", "PoseEvaluation", "evaluate_poses",
+           "check_pose_options",
            "patch_wrenches", "average_precision"]
 
 logger = logging.getLogger(__name__)
@@ -353,6 +354,39 @@ def patch_wrenches(points: np.ndarray, normals: np.ndarray, corners: np.ndarray,
     return hard.reshape(b, 6, 8 * num_edges)
 
 
+def check_pose_options(*, friction: float = 0.5, torsion: float | None = None,
+                       num_edges: int = 8, friction_grid: Sequence[float] = GRASPNET_FRICTIONS
+                       ) -> tuple[float, float | None, int, tuple[float, ...]]:
+    """The scoring options of :func:`evaluate_poses`, checked as it checks them (it calls
+    this first), so that a caller can refuse bad options before it reads the poses or
+    the mesh: ``ValueError`` naming the parameter.
+
+    Returns
+    -------
+    tuple
+        ``(friction, torsion, num_edges, friction_grid)``: floats (``torsion`` None stays
+        None: the gripper's default), an int, and the grid sorted.
+
+    Examples
+    --------
+    >>> from meshgrasp.evaluate.poses import check_pose_options
+    >>> check_pose_options(friction=0.4, friction_grid=[0.8, 0.2])
+    (0.4, None, 8, (0.2, 0.8))
+    >>> check_pose_options(num_edges=2)
+    Traceback (most recent call last):
+    ...
+    ValueError: num_edges must be >= 3, got 2
+    """
+    mu = check_positive("friction", friction)
+    if torsion is not None:
+        torsion = check_positive("torsion", torsion, allow_zero=True, unit="metres")
+    num_edges = check_int("num_edges", num_edges, minimum=3)
+    grid = tuple(sorted(check_positive("friction_grid", v) for v in friction_grid))
+    if not grid:
+        raise ValueError("friction_grid must hold at least one coefficient")
+    return mu, torsion, num_edges, grid
+
+
 def evaluate_poses(obj: GraspObject, gripper: ParallelJawGripper, poses: object, *,
                    friction: float = 0.5, torsion: float | None = None, num_edges: int = 8,
                    friction_grid: Sequence[float] = GRASPNET_FRICTIONS,
@@ -415,13 +449,8 @@ def evaluate_poses(obj: GraspObject, gripper: ParallelJawGripper, poses: object,
     0.206
     """
     poses = as_poses(poses)
-    mu = check_positive("friction", friction)
-    if torsion is not None:
-        torsion = check_positive("torsion", torsion, allow_zero=True, unit="metres")
-    num_edges = check_int("num_edges", num_edges, minimum=3)
-    grid = tuple(sorted(check_positive("friction_grid", v) for v in friction_grid))
-    if not grid:
-        raise ValueError("friction_grid must hold at least one coefficient")
+    mu, torsion, num_edges, grid = check_pose_options(
+        friction=friction, torsion=torsion, num_edges=num_edges, friction_grid=friction_grid)
     run = functools.partial(_evaluate, obj, gripper, mu=mu, torsion=torsion,
                             num_edges=num_edges, grid=grid, epsilon=epsilon, pad=pad,
                             pad_spacing=pad_spacing, patch_tolerance=patch_tolerance,

@@ -211,6 +211,34 @@ def test_evaluate_poses_errors_are_one_line(tmp_path, args, message, capsys):
     assert message in err and "Traceback" not in err
 
 
+@pytest.mark.parametrize("extra, words", [
+    (["--torsion", "-1"], "--torsion must be finite and >= 0 (metres), got -1.0"),
+    (["--num-edges", "2"], "--num-edges must be >= 3, got 2"),
+    (["--scale", "0"], "--scale must be finite and > 0, got 0.0"),
+    (["--friction", "nan"], "--friction must be finite and > 0, got nan"),
+])
+def test_evaluate_poses_refuses_bad_options_before_reading_the_poses_or_mesh(
+        tmp_path, capsys, extra, words):
+    damaged = tmp_path / "damaged.h5"
+    damaged.write_text("not HDF5")
+    argv = ["evaluate", "--poses", str(damaged), "--mesh", str(tmp_path / "damaged.obj")]
+    (tmp_path / "damaged.obj").write_text("not a mesh")
+    assert main([*argv, *extra]) == 2
+    assert capsys.readouterr().err == f"meshgrasp evaluate: error: {words}\n"
+    assert main(argv) == 2  # the pose file's own error without the bad option
+    assert "damaged.h5" in capsys.readouterr().err
+
+
+def test_check_pose_options_is_what_evaluate_poses_checks(box_mesh):
+    from meshgrasp.evaluate.poses import check_pose_options, evaluate_poses
+    from meshgrasp.mesh.objects import load_object
+
+    with pytest.raises(ValueError, match="friction_grid must hold at least one"):
+        check_pose_options(friction_grid=[])
+    with pytest.raises(ValueError, match="^torsion must be finite and >= 0"):
+        evaluate_poses(load_object(box_mesh), GRIPPER, np.eye(4)[None], torsion=-1.0)
+
+
 def test_evaluate_poses_finds_a_dataset_files_mesh_through_its_mesh_root(tmp_path, capsys):
     meshes = tmp_path / "meshes"
     meshes.mkdir()
