@@ -48,6 +48,11 @@ _SCREEN_DIRECTIONS = 64
 _SCREEN_MARGIN = 1e-9
 
 
+# Fewer corners than this: every difference goes to qhull (the screen's own small hull
+# and tests cost more than the rows they would save).
+_SCREEN_CORNERS = 32
+
+
 # The screen works in coordinates where the corners spread about equally in every
 # direction, by a linear map of at most this condition number (so its rounding stays far
 # below the margin).
@@ -201,8 +206,9 @@ def _difference_points(corners: np.ndarray) -> np.ndarray:
     extreme points along a few fixed directions: such a row is no corner and no facet
     point of the hull, so the hull of what is kept is the hull of all (and dropping
     more could only shrink it, never widen it). Where that polytope cannot be built (a
-    flat or degenerate set, non-finite values) every difference is kept, so the rows are
-    then exactly ``np.unique`` of all the differences.
+    flat or degenerate set, non-finite values), and for fewer than ``_SCREEN_CORNERS``
+    corners, every difference is kept, so the rows are then exactly ``np.unique`` of all
+    the differences.
 
     Parameters
     ----------
@@ -217,26 +223,25 @@ def _difference_points(corners: np.ndarray) -> np.ndarray:
     full = corners[:, None, :] - corners[None, :, :]  # (n, n, 3); [j, i] = -[i, j]
     if not np.all(np.isfinite(full)):
         return np.unique(full.reshape(-1, 3), axis=0)
-    i, j = np.triu_indices(len(corners), 1)
-    upper, lower = full[i, j], full[j, i]  # c_i - c_j and c_j - c_i, i < j
-    whiten = _whitening(corners)
+    whiten = _whitening(corners) if len(corners) >= _SCREEN_CORNERS else None
     inner = None if whiten is None else _inner_polytope(corners @ whiten)
     if inner is None:
-        rows = np.concatenate([upper, lower, full[:1, 0]])  # every difference and 0
-    else:
-        # in whitened coordinates (a linear map keeps what lies inside what), where the
-        # difference body is about round: the ball of the polytope's inradius screens
-        # most rows at a norm each (a row and its negative alike), the rest are tested
-        # against every facet
-        normals, offsets = inner
-        margin = _SCREEN_MARGIN * float(offsets.max())
-        radius = float(offsets.min()) - margin
-        white = upper @ whiten
-        near = np.flatnonzero(np.einsum("ij,ij->i", white, white) >= radius * radius)
-        along = white[near] @ normals.T  # (rows, F); the lower rows' are its negatives
-        deep = offsets - margin
-        rows = np.concatenate([upper[near[(along >= deep).any(axis=1)]],
-                               lower[near[(-along >= deep).any(axis=1)]]])
+        i, j = np.triu_indices(len(corners), 1)  # every difference, each sign, and 0
+        return _unique_rows(np.concatenate([full[i, j], full[j, i], full[:1, 0]]))
+    # in whitened coordinates (a linear map keeps what lies inside what), where the
+    # difference body is about round: the ball of the polytope's inradius screens most
+    # pairs at a norm each (a difference and its negative alike), the rest are tested
+    # against every facet
+    normals, offsets = inner
+    margin = _SCREEN_MARGIN * float(offsets.max())
+    radius = float(offsets.min()) - margin
+    white = corners @ whiten
+    white = white[:, None, :] - white[None, :, :]
+    i, j = np.nonzero(np.triu(np.einsum("ijk,ijk->ij", white, white) >= radius * radius, 1))
+    along = white[i, j] @ normals.T  # (pairs, F); c_j - c_i's are its negatives
+    deep = offsets - margin
+    up, down = (along >= deep).any(axis=1), (-along >= deep).any(axis=1)
+    rows = np.concatenate([full[i[up], j[up]], full[j[down], i[down]]])
     return _unique_rows(rows)
 
 

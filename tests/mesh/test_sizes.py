@@ -189,23 +189,38 @@ _WIDTH_CASES = {
 }
 
 
+@pytest.mark.parametrize("screen_from", [4, None], ids=["screened", "default"])
 @pytest.mark.parametrize("case", list(_WIDTH_CASES))
-def test_narrowest_width_equals_the_hull_of_all_differences(case):
+def test_narrowest_width_equals_the_hull_of_all_differences(case, screen_from, monkeypatch):
+    """With the screen on every set of 4 corners or more, and at its default (small sets
+    then give qhull every difference: the same float)."""
+    import meshgrasp.mesh.sizes as sizes
+
+    if screen_from is not None:
+        monkeypatch.setattr(sizes, "_SCREEN_CORNERS", screen_from)
     points = _WIDTH_CASES[case]()
     expected = _reference_width(points)
     got = narrowest_width(points)
     assert got == pytest.approx(expected, rel=1e-12, abs=1e-300)
     assert got <= expected * (1 + 1e-12)  # never wider than the exact width
+    if screen_from is None and len(points) < sizes._SCREEN_CORNERS:
+        assert got == expected
 
 
 @settings(max_examples=40, deadline=None)
 @given(grid=st.lists(st.tuples(*[st.integers(-6, 6)] * 3), min_size=4, max_size=40),
        scale=st.sampled_from([1e-3, 0.1, 7.0]))
 def test_property_narrowest_width_equals_the_hull_of_all_differences(grid, scale):
-    """Points on a small grid (duplicates, coplanar and collinear sets, flat ones)."""
+    """Points on a small grid (duplicates, coplanar and collinear sets, flat ones), the
+    screen on from 4 corners."""
+    from unittest import mock
+
+    import meshgrasp.mesh.sizes as sizes
+
     points = np.asarray(grid, dtype=np.float64) * scale
-    assert narrowest_width(points) == pytest.approx(_reference_width(points), rel=1e-12,
-                                                     abs=1e-300)
+    with mock.patch.object(sizes, "_SCREEN_CORNERS", 4):
+        got = narrowest_width(points)
+    assert got == pytest.approx(_reference_width(points), rel=1e-12, abs=1e-300)
 
 
 def test_unique_rows_are_numpys_unique_rows_in_numpys_order():
@@ -235,7 +250,7 @@ def test_the_screen_keeps_every_corner_of_the_difference_body_and_drops_interior
 def test_a_flat_set_keeps_every_difference():
     from meshgrasp.mesh.sizes import _difference_points
 
-    corners = np.column_stack([np.random.default_rng(9).normal(size=(30, 2)), np.zeros(30)])
+    corners = np.column_stack([np.random.default_rng(9).normal(size=(40, 2)), np.zeros(40)])
     every = np.unique((corners[:, None, :] - corners[None, :, :]).reshape(-1, 3), axis=0)
     assert np.array_equal(_difference_points(corners), every)
 
