@@ -152,8 +152,8 @@ def _from_mesh(args: argparse.Namespace) -> _Loaded:
     from meshgrasp.sampling.antipodal import sample_antipodal_grasps
 
     friction = 0.5 if args.friction is None else args.friction
+    gripper = gripper_from_spec(args.gripper)  # before the mesh is read
     obj = load_object(args.source, scale=args.scale)
-    gripper = gripper_from_spec(args.gripper)
     grasps, stats = sample_antipodal_grasps(obj, gripper, args.count, friction=friction,
                                             rng=args.seed, return_stats=True)
     summary = {"sampled now": f"count={args.count} seed={args.seed}",

@@ -483,6 +483,23 @@ def test_view_spawn_without_display_says_so_and_fails(monkeypatch, capsys):
     assert "no display" in capsys.readouterr().err
 
 
+@pytest.mark.parametrize("spec, words", [
+    ("nosuch", "--gripper must be a preset"),
+    ('{"bogus": 1}', "unknown gripper parameters: 'bogus'"),
+])
+def test_view_refuses_a_bad_gripper_before_reading_the_mesh(tmp_path, monkeypatch, capsys,
+                                                            spec, words):
+    headless(monkeypatch)
+    damaged = tmp_path / "damaged.obj"
+    damaged.write_text("not a mesh")
+    argv = ["view", str(damaged), "--save", str(tmp_path / "v.rrd")]
+    assert main([*argv, "--gripper", spec]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and words in err, err
+    assert main(argv) == 2  # the mesh's own error without the bad gripper
+    assert "damaged.obj" in capsys.readouterr().err
+
+
 @pytest.mark.slow
 def test_python_m_meshgrasp_view_saves_in_a_subprocess(tmp_path):
     env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}
