@@ -187,13 +187,14 @@ def simulate_dataset(source: str | os.PathLike, *, protocol: str = "shake", tria
         check_positive("force_limit", force_limit, unit="N")
     if mesh_root is not None:
         check_folder("mesh_root", mesh_root)
+    trials, also = check_trials(trials), check_also(also, protocol)  # before any file
     import_mujoco()  # the install hint before any work
     files = list_grasp_files(source)
     if not files:
         raise ValueError(f"source: no grasp files (.h5, .hdf5) under {source}")
     options = {"protocol": protocol, "seed": seed, "mass": mass, "force_limit": force_limit,
                "mesh_root": mesh_root, "overwrite": bool(overwrite), "hull": bool(hull),
-               "trials": check_trials(trials), "also": check_also(also, protocol)}
+               "trials": trials, "also": also}
     tasks = [_Task(str(path), key, options) for key, path in files]
     results: list[tuple[_Task, dict]] = []
 

@@ -65,6 +65,25 @@ def test_simulate_dataset_checks_its_parameters_by_name(tmp_path):
         dataset.simulate_dataset(tmp_path)
 
 
+@pytest.mark.parametrize("options, words", [
+    ({"trials": 0}, "trials must be an int from 1 to 100, got 0"),
+    ({"also": "bogus"}, "also must be protocols from"),
+    ({"also": "shake"}, "also must be protocols"),  # the label's own protocol
+])
+def test_simulate_dataset_refuses_trials_and_also_before_reading_the_dataset(
+        tmp_path, capsys, options, words):
+    damaged = tmp_path / "damaged"
+    damaged.mkdir()
+    (damaged / "manifest.json").write_text("[1")
+    with pytest.raises(ValueError, match="^" + re.escape(words)):
+        dataset.simulate_dataset(damaged, **options)
+    (option, value), = options.items()
+    assert main(["simulate", str(damaged), f"--{option}", str(value)]) == 2
+    assert f"error: --{option} must be" in capsys.readouterr().err
+    with pytest.raises(ValueError, match="manifest.json is not valid JSON"):
+        dataset.simulate_dataset(damaged)  # it is damaged: read, it fails
+
+
 def test_simulate_dataset_refuses_a_mesh_root_that_is_no_folder(tmp_path, capsys):
     missing = tmp_path / "nope"
     want = f"^mesh_root: no such folder: {re.escape(str(missing))}$"
