@@ -230,18 +230,19 @@ def _difference_points(corners: np.ndarray) -> np.ndarray:
         return _unique_rows(np.concatenate([full[i, j], full[j, i], full[:1, 0]]))
     # in whitened coordinates (a linear map keeps what lies inside what), where the
     # difference body is about round: the ball of the polytope's inradius screens most
-    # pairs at a norm each (a difference and its negative alike), the rest are tested
-    # against every facet
+    # pairs at a norm each, the rest are tested against every facet and its opposite
+    # (the polytope is its own negative: a pair is dropped when both its differences
+    # lie deep inside it)
     normals, offsets = inner
     margin = _SCREEN_MARGIN * float(offsets.max())
     radius = float(offsets.min()) - margin
     white = corners @ whiten
     white = white[:, None, :] - white[None, :, :]
     i, j = np.nonzero(np.triu(np.einsum("ijk,ijk->ij", white, white) >= radius * radius, 1))
-    along = white[i, j] @ normals.T  # (pairs, F); c_j - c_i's are its negatives
-    deep = offsets - margin
-    up, down = (along >= deep).any(axis=1), (-along >= deep).any(axis=1)
-    rows = np.concatenate([full[i[up], j[up]], full[j[down], i[down]]])
+    along = np.abs(white[i, j] @ normals.T)  # (pairs, F): c_i - c_j and c_j - c_i
+    keep = (along >= offsets - margin).any(axis=1)
+    i, j = i[keep], j[keep]
+    rows = np.concatenate([full[i, j], full[j, i]])
     return _unique_rows(rows)
 
 
@@ -275,17 +276,18 @@ def _inner_polytope(corners: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None
     hull = qhull(points) if len(points) > 3 else None
     if hull is None:
         return None
-    normals, offsets = hull.equations[:, :3], -hull.equations[:, 3]
-    if not np.all(np.isfinite(hull.equations)) \
+    planes = _unique_rows(hull.equations)  # a facet's triangles share its plane
+    normals, offsets = planes[:, :3], -planes[:, 3]
+    if not np.all(np.isfinite(planes)) \
             or not float(offsets.min()) > 1e3 * _SCREEN_MARGIN * float(offsets.max()):
         return None  # the origin is not safely inside: screen nothing
     return normals, offsets
 
 
 def _unique_rows(rows: np.ndarray) -> np.ndarray:
-    """``np.unique(rows, axis=0)`` for finite ``rows (m, 3)``: the same rows in the same
+    """``np.unique(rows, axis=0)`` for finite ``rows (m, k)``: the same rows in the same
     (lexicographic) order, by one lexsort instead of a sort of structured records."""
-    order = np.lexsort((rows[:, 2], rows[:, 1], rows[:, 0]))
+    order = np.lexsort(rows.T[::-1])
     ordered = rows[order]
     first = np.ones(len(ordered), dtype=bool)
     first[1:] = (ordered[1:] != ordered[:-1]).any(axis=1)
