@@ -17,12 +17,33 @@ from typing import Any
 
 logger = logging.getLogger("meshgrasp.dataset.executors")
 
-__all__ = ["NoWorkerError", "DaskWatch", "dask_client", "quiet_distributed"]
+__all__ = ["NoWorkerError", "DaskWatch", "dask_client", "check_scheduler_address",
+           "quiet_distributed"]
 
 
 class NoWorkerError(ConnectionError):
     """No Dask worker was connected to the scheduler for longer than the run's timeout
     (public as :class:`meshgrasp.dataset.executors.NoWorkerError`)."""
+
+
+def check_scheduler_address(scheduler: Any) -> None:
+    """Refuse a scheduler address without a port (``"bogus"``, ``"tcp://host"``) before
+    the run starts: ``distributed.Client`` refuses it only when it connects, after the
+    dataset folder is made. Only TCP and TLS addresses (a bare ``host:port`` is TCP) are
+    looked at; a Client, a cluster or another protocol's address is left to Dask, as is
+    everything without ``distributed`` installed (the run says how to install it)."""
+    if not isinstance(scheduler, str):
+        return
+    try:
+        from distributed.comm import get_address_host_port, parse_address
+    except ImportError:  # pragma: no cover - depends on the environment
+        return
+    if parse_address(scheduler)[0] not in ("tcp", "tls"):
+        return
+    try:
+        get_address_host_port(scheduler)
+    except ValueError as exc:
+        raise ValueError(f"scheduler: {exc} (give tcp://HOST:PORT)") from None
 
 
 def dask_client(scheduler: Any, workers: int) -> tuple[Any, list[Any]]:

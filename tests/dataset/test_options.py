@@ -61,6 +61,22 @@ def test_options_are_frozen_and_checking_them_again_changes_nothing(objects):
         GenerateOptions(gripper="panda")
 
 
+@pytest.mark.parametrize("address", ["bogus", "tcp://localhost", "tls://10.0.0.1"])
+def test_a_scheduler_address_without_a_port_is_refused_before_the_run(tmp_path, capsys,
+                                                                      address):
+    with pytest.raises(ValueError, match="^scheduler: missing port number in address"):
+        GenerateOptions(executor="dask", scheduler=address)
+    out = tmp_path / "data"
+    assert meshgrasp.cli.main(["generate", str(tmp_path / "nope.obj"), "--out", str(out),
+                               "--executor", "dask", "--scheduler", address,
+                               "--no-progress"]) == 2
+    err = capsys.readouterr().err
+    assert "error: --scheduler: missing port number" in err, err
+    assert not out.exists()  # no dataset folder made (Dask refused it only on connecting)
+    for fine in ("tcp://localhost:8786", "localhost:8786", "inproc://10.0.0.1/1/2"):
+        assert GenerateOptions(executor="dask", scheduler=fine).scheduler == fine
+
+
 def test_the_output_parameters_name_contacts_only_for_contact_sets():
     assert GenerateOptions(sampler="contacts", contacts=4).params()["contacts"] == 4
     assert GenerateOptions(contacts=4).params()["contacts"] is None
