@@ -42,7 +42,7 @@ _WIDTH_CORNERS = 256
 # extreme difference along each of this many directions (a Fibonacci sphere) and its
 # negative. A difference deeper inside it than _SCREEN_MARGIN (relative to its largest
 # offset) is interior to the difference body and can be no corner of its hull.
-_SCREEN_DIRECTIONS = 64
+_SCREEN_DIRECTIONS = 48
 
 
 _SCREEN_MARGIN = 1e-9
@@ -224,32 +224,32 @@ def _difference_points(corners: np.ndarray) -> np.ndarray:
     if not np.all(np.isfinite(full)):
         return np.unique(full.reshape(-1, 3), axis=0)
     whiten = _whitening(corners) if len(corners) >= _SCREEN_CORNERS else None
-    inner = None if whiten is None else _inner_polytope(corners @ whiten)
-    if inner is None:
+    # the screen works on the differences themselves mapped to whitened coordinates
+    # (a linear map keeps what lies inside what; rounding is relative to each difference,
+    # not to the corners' distance from the origin), where the difference body is about
+    # round
+    white = None if whiten is None else full @ whiten
+    inner = None if white is None else _inner_polytope(white, corners @ whiten)
+    if white is None or inner is None:
         i, j = np.triu_indices(len(corners), 1)  # every difference, each sign, and 0
         return _unique_rows(np.concatenate([full[i, j], full[j, i], full[:1, 0]]))
-    # in whitened coordinates (a linear map keeps what lies inside what), where the
-    # difference body is about round: the ball of the polytope's inradius screens most
-    # pairs at a norm each, the rest are tested against every facet and its opposite
-    # (the polytope is its own negative: a pair is dropped when both its differences
-    # lie deep inside it)
+    # the ball of the polytope's inradius screens most pairs at a norm each, the rest
+    # are tested against every facet and its opposite (the polytope is its own negative:
+    # a pair is dropped when both its differences lie deep inside it)
     normals, offsets = inner
     margin = _SCREEN_MARGIN * float(offsets.max())
     radius = float(offsets.min()) - margin
-    white = corners @ whiten
-    white = white[:, None, :] - white[None, :, :]
     i, j = np.nonzero(np.triu(np.einsum("ijk,ijk->ij", white, white) >= radius * radius, 1))
     along = np.abs(white[i, j] @ normals.T)  # (pairs, F): c_i - c_j and c_j - c_i
     keep = (along >= offsets - margin).any(axis=1)
     i, j = i[keep], j[keep]
-    rows = np.concatenate([full[i, j], full[j, i]])
-    return _unique_rows(rows)
+    return _unique_rows(np.concatenate([full[i, j], full[j, i]]))
 
 
 def _whitening(corners: np.ndarray) -> np.ndarray | None:
     """A (3, 3) map that makes the spread of ``corners (n, 3)`` about equal in every
-    direction (``corners @ W``), its condition number at most ``_WHITEN_CONDITION``;
-    None for a flat or non-finite set."""
+    direction (``x @ W``), its condition number at most ``_WHITEN_CONDITION``; None for a
+    flat or non-finite set."""
     centred = corners - corners.mean(axis=0)
     _, spread, axes = np.linalg.svd(centred, full_matrices=False)
     if len(spread) < 3 or not np.all(np.isfinite(spread)) or not spread[-1] > 0.0:
@@ -258,11 +258,13 @@ def _whitening(corners: np.ndarray) -> np.ndarray | None:
     return np.asarray(axes.T / spread, dtype=np.float64)
 
 
-def _inner_polytope(corners: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
+def _inner_polytope(differences: np.ndarray, corners: np.ndarray
+                    ) -> tuple[np.ndarray, np.ndarray] | None:
     """Facets ``a . x <= b`` (unit ``a (F, 3)``, ``b (F,)`` > 0) of a polytope inside the
-    difference body of ``corners (n, 3)``: the hull of the differences extreme along
-    ``_SCREEN_DIRECTIONS`` fixed directions and their negatives. None where qhull refuses
-    it or it does not hold the origin well inside."""
+    hull of ``differences (n, n, 3)`` (``[i, j]``: corner i less corner j): the hull of
+    the differences extreme along ``_SCREEN_DIRECTIONS`` fixed directions over
+    ``corners (n, 3)`` (the same coordinates, any origin), and their negatives. None where
+    qhull refuses it or it does not hold the origin well inside."""
     from meshgrasp.statics.hull import qhull
 
     k = np.arange(_SCREEN_DIRECTIONS) + 0.5
@@ -271,8 +273,9 @@ def _inner_polytope(corners: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None
     phi = np.pi * (1.0 + 5.0**0.5) * k
     directions = np.column_stack([r * np.cos(phi), r * np.sin(phi), z])
     along = corners @ directions.T  # (n, D)
-    extreme = corners[along.argmax(axis=0)] - corners[along.argmin(axis=0)]
-    points = _unique_rows(np.concatenate([extreme, -extreme]))
+    top, bottom = along.argmax(axis=0), along.argmin(axis=0)
+    points = _unique_rows(np.concatenate([differences[top, bottom],
+                                          differences[bottom, top]]))
     hull = qhull(points) if len(points) > 3 else None
     if hull is None:
         return None

@@ -186,6 +186,8 @@ _WIDTH_CASES = {
     "sphere": lambda: trimesh.creation.icosphere(subdivisions=1, radius=0.07).vertices,
     "gaussian cloud": lambda: np.random.default_rng(5).normal(size=(200, 3)),
     "cube cloud, large": lambda: np.random.default_rng(6).random((300, 3)) * 1e3,
+    "10 cm cloud 2 km from the origin": lambda: np.random.default_rng(10).normal(
+        size=(120, 3)) * 0.05 + [1e3, -2e3, 5e2],
 }
 
 
