@@ -177,8 +177,11 @@ def simulate_dataset(source: str | os.PathLike, *, protocol: str = "shake", tria
     from meshgrasp._checks import check_folder, check_int, check_positive
     from meshgrasp.dataset.physics_labels import check_also, check_trials
     from meshgrasp.limits import MAX_WORKERS
+    from meshgrasp.physics.protocols import PROTOCOLS
     from meshgrasp.physics.scene import import_mujoco
 
+    if not isinstance(protocol, str) or protocol not in PROTOCOLS:  # not a failure per file
+        raise ValueError(f"protocol must be one of {PROTOCOLS}, got {protocol!r}")
     workers = check_int("workers", workers, minimum=1, maximum=MAX_WORKERS)
     seed = check_int("seed", seed, minimum=0)
     if mass is not None:

@@ -61,6 +61,9 @@ def test_simulate_dataset_checks_its_parameters_by_name(tmp_path):
         dataset.simulate_dataset(tmp_path, workers=0)
     with pytest.raises(ValueError, match="force_limit must be"):
         dataset.simulate_dataset(tmp_path, force_limit=-1.0)
+    # at the entry, not as a failure of every file (argparse's choices guard the command)
+    with pytest.raises(ValueError, match=r"^protocol must be one of \('shake', "):
+        dataset.simulate_dataset(tmp_path, protocol="bogus")
     with pytest.raises(ValueError, match="source: no grasp files"):
         dataset.simulate_dataset(tmp_path)
 
