@@ -146,6 +146,11 @@ def run(args: argparse.Namespace) -> int:
     for name in ("out", "rrd"):
         if getattr(args, name) is not None:
             check_output_file(name, getattr(args, name), inputs=inputs)
+    # the suffix picks the writer (.npz, else HDF5): another would be HDF5 under its name
+    if args.out is not None and args.out.suffix.lower() not in (".h5", ".hdf5", ".npz"):
+        raise ValueError(f"out must name a .h5, .hdf5 or .npz file, got {str(args.out)!r}")
+    if args.rrd is not None and args.rrd.suffix != ".rrd":
+        raise ValueError(f"rrd must name an .rrd file, got {str(args.rrd)!r}")
     check_int("seed", args.seed, minimum=0)  # numpy's own message names no parameter
     # the sampler's options before the mesh is read (the sampler checks them again)
     check_antipodal_options(args.count, friction=args.friction, torsion=args.torsion,

@@ -89,6 +89,19 @@ def test_sampler_options_are_refused_before_the_mesh_is_read(tmp_path, capsys, e
     assert "damaged.obj" in capsys.readouterr().err
 
 
+@pytest.mark.parametrize("option, name, words", [
+    ("--out", "grasps.json", "--out must name a .h5, .hdf5 or .npz file"),
+    ("--rrd", "view.txt", "--rrd must name an .rrd file"),
+])
+def test_an_output_name_the_writer_does_not_make_is_refused_before_the_mesh_is_read(
+        tmp_path, capsys, option, name, words):
+    damaged = tmp_path / "damaged.obj"
+    damaged.write_text("not a mesh")
+    assert main(["sample", str(damaged), option, str(tmp_path / name)]) == 2
+    assert capsys.readouterr().err.startswith(f"meshgrasp sample: error: {words}, got ")
+    assert not (tmp_path / name).exists()
+
+
 def test_missing_mesh_exits_2(tmp_path, capsys):
     assert main(["sample", str(tmp_path / "none.obj")]) == 2
     assert "no such file" in capsys.readouterr().err
