@@ -13,7 +13,8 @@ __all__ = ["RANK_TOL", "CLOSURE_MARGIN", "EPSILON_TOL", "FACET_RANK_TOL", "FACET
            "EXACT_REFUTED_MARGIN", "SURFACE_TOL", "NORMAL_ZERO_TOL", "POSE_ORTHONORMAL_TOL",
            "WIDTH_SLACK", "CONVEX_PIECE_TOL", "OPEN_PIECE_MIN_COVERAGE", "NORMALLESS_AREA_MAX",
            "INTERNAL_FACE_PROBE", "UNION_SLIVER_TOL", "CLEAN_BODY_MIN_VOLUME",
-           "VERTEX_SUPPORT_TOL", "GRIPPER_MESH_SLACK", "SLIT_PROBE_MARGIN", "UNION_VOLUME_SLACK"]
+           "VERTEX_SUPPORT_TOL", "GRIPPER_MESH_SLACK", "SLIT_PROBE_MARGIN", "UNION_VOLUME_SLACK",
+           "WIDTH_SCREEN_MARGIN"]
 
 #: Singular values below ``RANK_TOL * largest singular value`` count as zero when deciding
 #: the rank of a wrench matrix (rank < wrench dimension: not force closure). Relative, so
@@ -151,3 +152,10 @@ SLIT_PROBE_MARGIN = 1e-9
 #: within this relative slack (manifold3d's double-precision round-off); outside, the union
 #: failed.
 UNION_VOLUME_SLACK = 1e-6
+
+#: narrowest_width leaves out of qhull a pairwise difference only when it lies deeper than
+#: this fraction of the inner polytope's largest offset inside that polytope (built from
+#: extreme differences, in whitened coordinates of condition <= 1e4): far above the
+#: round-off of those coordinates (~1e-12), so no corner or facet point of the difference
+#: body is ever dropped.
+WIDTH_SCREEN_MARGIN = 1e-9

@@ -10,6 +10,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from meshgrasp.tolerances import WIDTH_SCREEN_MARGIN
+
 __all__ = ["DEFAULT_GRIPPER_WIDTH", "narrowest_width", "size_hint"]
 
 
@@ -40,12 +42,10 @@ _WIDTH_CORNERS = 256
 
 # The inner polytope that screens the difference body (see _difference_points): the
 # extreme difference along each of this many directions (a Fibonacci sphere) and its
-# negative. A difference deeper inside it than _SCREEN_MARGIN (relative to its largest
-# offset) is interior to the difference body and can be no corner of its hull.
+# negative. A difference deeper inside it than WIDTH_SCREEN_MARGIN (relative to its
+# largest offset; meshgrasp.tolerances) is interior to the difference body and can be no
+# corner of its hull.
 _SCREEN_DIRECTIONS = 48
-
-
-_SCREEN_MARGIN = 1e-9
 
 
 # Fewer corners than this: every difference goes to qhull (the screen's own small hull
@@ -238,7 +238,7 @@ def _difference_points(corners: np.ndarray) -> np.ndarray:
     # are tested against every facet and its opposite (the polytope is its own negative:
     # a pair is dropped when both its differences lie deep inside it)
     normals, offsets = inner
-    margin = _SCREEN_MARGIN * float(offsets.max())
+    margin = WIDTH_SCREEN_MARGIN * float(offsets.max())
     radius = float(offsets.min()) - margin
     i, j = np.nonzero(np.triu(np.einsum("ijk,ijk->ij", white, white) >= radius * radius, 1))
     along = np.abs(white[i, j] @ normals.T)  # (pairs, F): c_i - c_j and c_j - c_i
@@ -283,7 +283,7 @@ def _inner_polytope(differences: np.ndarray, corners: np.ndarray
     planes = _unique_rows(hull.equations)  # a facet's triangles share its plane
     normals, offsets = planes[:, :3], -planes[:, 3]
     if not np.all(np.isfinite(planes)) \
-            or not float(offsets.min()) > 1e3 * _SCREEN_MARGIN * float(offsets.max()):
+            or not float(offsets.min()) > 1e3 * WIDTH_SCREEN_MARGIN * float(offsets.max()):
         return None  # the origin is not safely inside: screen nothing
     return normals, offsets
 
