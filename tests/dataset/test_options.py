@@ -61,6 +61,7 @@ def test_options_are_frozen_and_checking_them_again_changes_nothing(objects):
         GenerateOptions(gripper="panda")
 
 
+@pytest.mark.slow  # the check is distributed's own address parser: its import is 0.5 s
 @pytest.mark.parametrize("address", ["bogus", "tcp://localhost", "tls://10.0.0.1"])
 def test_a_scheduler_address_without_a_port_is_refused_before_the_run(tmp_path, capsys,
                                                                       address):

@@ -209,7 +209,8 @@ def test_narrowest_width_equals_the_hull_of_all_differences(case, screen_from, m
         assert got == expected
 
 
-@settings(max_examples=40, deadline=None)
+@pytest.mark.slow  # 40 draws, two qhulls of up to 1,600 differences each; the cases above
+@settings(max_examples=40, deadline=None)  # are the quick run's
 @given(grid=st.lists(st.tuples(*[st.integers(-6, 6)] * 3), min_size=4, max_size=40),
        scale=st.sampled_from([1e-3, 0.1, 7.0]))
 def test_property_narrowest_width_equals_the_hull_of_all_differences(grid, scale):
