@@ -80,8 +80,9 @@ def plane_depth(camera: Camera, height: float) -> tuple[np.ndarray, np.ndarray]:
 # ---------------------------------------------------------------------------- depth
 def test_depth_of_a_box_face_seen_head_on_is_its_distance():
     box = trimesh.creation.box(extents=(0.3, 0.3, 0.3))
-    camera = Camera(look_at([0.0, 0.0, 0.85], [0.0, 0.0, 0.0], up=[0.0, 1.0, 0.0]),
-                    Intrinsics.from_fov(320, 240))  # the face fills 130 x 130 pixels
+    # the default RealSense intrinsics: no pixel's ray meets a face diagonal exactly, which
+    # Embree 2 (the embreex floor) may let through to the far face (docs/dependencies.md)
+    camera = Camera(look_at([0.0, 0.0, 0.85], [0.0, 0.0, 0.0], up=[0.0, 1.0, 0.0]))
     view = render_view(RenderScene([box], [FIRST_OBJECT_ID]), camera)
     seen = view.segmentation == FIRST_OBJECT_ID
     assert seen.sum() > 10_000
