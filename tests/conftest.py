@@ -4,7 +4,7 @@ Hypothesis keeps no example database (nothing is written into the checkout) and 
 per-example deadline (the machines running the suite are shared and their timings vary).
 ``pytest -m "not slow"`` is the quick run; the ``slow`` tests are the end-to-end ones
 (process pools, subprocesses, a Dask cluster, MuJoCo, large parameter sweeps) and the
-property tests whose draws each cost a hull or an LP, each beside a quick sibling.
+property tests whose draws each cost a hull or an LP, most beside a quick sibling.
 """
 
 from __future__ import annotations

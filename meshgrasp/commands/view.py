@@ -66,9 +66,7 @@ class _Loaded(NamedTuple):
     gripper: Any
     summary: dict[str, Any]
     friction: float | None
-    metrics: dict[str, Any] | None = None
-    sources: dict[str, str] | None = None
-    scale: Any = None  # the colour scale, when made before the mesh was read
+    scale: Any  # the --color-by scale (a grasp file's made before its mesh is read)
 
 
 GRASP_FILE_SUFFIXES = {".h5", ".hdf5"}
@@ -160,7 +158,16 @@ def _from_mesh(args: argparse.Namespace) -> _Loaded:
                "candidates tried": stats.candidates,
                "collision free": stats.collision_free,
                "sampling seconds": round(stats.seconds.get("total", float("nan")), 3)}
-    return _Loaded(obj, grasps, gripper, summary, friction)
+    return _Loaded(obj, grasps, gripper, summary, friction, _scale(args, grasps))
+
+
+def _scale(args: argparse.Namespace, grasps: Any, metrics: Any = None,
+           sources: Any = None) -> Any:
+    """The ``--color-by`` scale of ``grasps`` (its metric checked against ``metrics``)."""
+    from meshgrasp.viz.scales import color_scale
+
+    return color_scale(args.color_by, epsilon=grasps.epsilon,
+                       force_closure=grasps.force_closure, metrics=metrics, sources=sources)
 
 
 def _from_grasp_file(path: Path, args: argparse.Namespace) -> _Loaded:
@@ -168,14 +175,10 @@ def _from_grasp_file(path: Path, args: argparse.Namespace) -> _Loaded:
     from meshgrasp.formats.graspfile import read_grasp_file, read_qualities
     from meshgrasp.mesh.objects import load_object
     from meshgrasp.viz.datasets import gripper_of
-    from meshgrasp.viz.scales import color_scale
 
     gf = read_grasp_file(path)
     # --color-by against the file's columns before its mesh is read (or --replay run)
-    metrics, sources = read_qualities(path)
-    scale = color_scale(args.color_by, epsilon=gf.grasps.epsilon,
-                        force_closure=gf.grasps.force_closure, metrics=metrics,
-                        sources=sources)
+    scale = _scale(args, gf.grasps, *read_qualities(path))
     info = gf.object_info
     mesh = args.mesh if args.mesh is not None else resolve_mesh(
         info.get("file", ""), path, mesh_root=args.mesh_root)
@@ -188,7 +191,7 @@ def _from_grasp_file(path: Path, args: argparse.Namespace) -> _Loaded:
     summary: dict[str, Any] = {"grasp file": str(path)}
     summary.update({f"param {k}": v for k, v in sorted(gf.params.items())
                     if isinstance(v, int | float | str | bool)})
-    return _Loaded(obj, gf.grasps, gripper, summary, friction, metrics, sources, scale)
+    return _Loaded(obj, gf.grasps, gripper, summary, friction, scale)
 
 
 def _from_npz(path: Path, args: argparse.Namespace) -> _Loaded:
@@ -204,7 +207,7 @@ def _from_npz(path: Path, args: argparse.Namespace) -> _Loaded:
     summary: dict[str, Any] = {"grasp archive": str(path)}
     summary.update({f"param {k}": v for k, v in sorted(params.items())
                     if isinstance(v, int | float | str | bool)})
-    return _Loaded(obj, grasps, gripper, summary, friction)
+    return _Loaded(obj, grasps, gripper, summary, friction, _scale(args, grasps))
 
 
 def _dataset_grasp_file(folder: Path, name: str) -> Path:
@@ -412,15 +415,10 @@ def run(args: argparse.Namespace) -> int:
             print(f"meshgrasp view: --replay: the simulation of grasp {args.replay} "
                   f"failed: {exc}", file=sys.stderr)
             return 1
-    # The colour scale once the grasps are known (a grasp file's: made, and its metric
-    # checked, before its mesh was read; a mesh's or .npz's metric was checked in
-    # _validate), before any recording is open; a dataset's objects are read, and
-    # checked, one by one.
-    scale = loaded.scale if loaded is not None and loaded.scale is not None else (
-        None if loaded is None else viz.color_scale(
-            args.color_by, epsilon=loaded.grasps.epsilon,
-            force_closure=loaded.grasps.force_closure, metrics=loaded.metrics,
-            sources=loaded.sources))
+    # The colour scale came with the grasps, before any recording is open (a mesh's or
+    # .npz's metric was checked in _validate); a dataset's objects are read, and checked,
+    # one by one.
+    scale = None if loaded is None else loaded.scale
     if save is not None:
         Path(save).parent.mkdir(parents=True, exist_ok=True)  # checked writable above
     try:
