@@ -82,10 +82,75 @@ def _once(faces: np.ndarray) -> np.ndarray:
 def _nondegenerate(mesh: trimesh.Trimesh) -> np.ndarray:
     """(f,) bool: ``mesh.nondegenerate_faces()``, computed in blocks of faces so that no
     (f, 3, 3) array of triangles is made or cached (a large scan's would be twice its size)."""
+    return _nondegenerate_triangles(np.asarray(mesh.vertices, dtype=np.float64),
+                                    np.asarray(mesh.faces, dtype=np.int64))
+
+
+def _merged_pieces(vertices: np.ndarray, faces: np.ndarray,
+                   labels: np.ndarray) -> list[trimesh.Trimesh]:
+    """``[_merged(vertices, faces[labels == k]) for k in ...]`` over the pieces with some
+    area, found in one pass: the same meshes, vertex for vertex and face for face.
+
+    ``labels (f,)`` numbers the faces' components over shared vertex indices ``0..k-1``
+    (each used), so no vertex is shared by two pieces: trimesh's merge of one piece (the
+    first vertex of each position rounded to ``tol.merge``'s digits, kept in index order)
+    is the merge of all of them by (piece, position). A piece whose merge would drop a
+    degenerate or repeated face goes through :func:`_merged` itself.
+    """
+    import trimesh
+    from trimesh import util
+    from trimesh.constants import tol
+
+    vertices = np.asarray(vertices, dtype=np.float64)
+    faces = np.asarray(faces, dtype=np.int64)
+    count = int(labels.max()) + 1
+    order = np.argsort(labels, kind="stable")  # each piece's faces in their own order
+    starts = np.searchsorted(labels[order], np.arange(count))
+    tri = vertices[faces]
+    norms = np.linalg.norm(np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]), axis=1)
+    # a sum of lengths is positive exactly when one is (NaN stays NaN either way)
+    has_area = np.add.reduceat(norms[order], starts) > 0
+    # the merge: the first vertex of each (piece, rounded position) stands for the others
+    piece_of = np.full(len(vertices), -1, dtype=np.int64)
+    piece_of[faces] = labels[:, None]
+    used = np.flatnonzero(piece_of >= 0)
+    digits = util.decimal_to_digits(tol.merge)
+    rows = np.column_stack([piece_of[used],
+                            (vertices[used] * (10**digits)).round().astype(np.int64)])
+    _, first, inverse = np.unique(rows, axis=0, return_index=True, return_inverse=True)
+    stands_for = np.zeros(len(vertices), dtype=np.int64)
+    stands_for[used] = used[first[inverse.ravel()]]
+    kept = np.zeros(len(vertices), dtype=bool)
+    kept[used[first]] = True
+    kept_ids = np.flatnonzero(kept)  # increasing
+    kept_order = kept_ids[np.argsort(piece_of[kept_ids], kind="stable")]
+    kept_starts = np.searchsorted(piece_of[kept_order], np.arange(count + 1))
+    local = np.zeros(len(vertices), dtype=np.int64)
+    local[kept_order] = np.arange(len(kept_order)) - kept_starts[piece_of[kept_order]]
+    merged = stands_for[faces]
+    # pieces the merge would leave with a degenerate or a repeated face: the slow way
+    odd = np.zeros(count, dtype=bool)
+    odd[labels[~_nondegenerate_triangles(vertices, merged)]] = True
+    key = np.sort(merged, axis=1)
+    _, seen, times = np.unique(key, axis=0, return_inverse=True, return_counts=True)
+    odd[labels[times[seen.ravel()] > 1]] = True
+    pieces = []
+    bounds = np.append(starts, len(faces))
+    for k in np.flatnonzero(has_area):
+        own = order[bounds[k]:bounds[k + 1]]
+        if odd[k]:
+            pieces.append(_merged(vertices, faces[own]))
+            continue
+        pieces.append(trimesh.Trimesh(vertices[kept_order[kept_starts[k]:kept_starts[k + 1]]],
+                                      local[merged[own]], process=False))
+    return pieces
+
+
+def _nondegenerate_triangles(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
+    """(f,) bool: trimesh's ``nondegenerate`` (height ``tol.merge``) of each face, in blocks
+    of faces (:func:`_nondegenerate`)."""
     from trimesh.constants import tol
     from trimesh.triangles import nondegenerate
 
-    vertices = np.asarray(mesh.vertices, dtype=np.float64)
-    faces = np.asarray(mesh.faces, dtype=np.int64)
     return np.concatenate([nondegenerate(vertices[faces[i:i + _FACE_BLOCK]], height=tol.merge)
                            for i in range(0, len(faces), _FACE_BLOCK)] or [np.zeros(0, bool)])

@@ -15,7 +15,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from meshgrasp import tolerances
-from meshgrasp.mesh._seams import _merged
+from meshgrasp.mesh._seams import _merged_pieces
 
 if TYPE_CHECKING:  # pragma: no cover
     import trimesh
@@ -147,8 +147,7 @@ def _unite_bodies(mesh: trimesh.Trimesh, vertices: np.ndarray, faces: np.ndarray
     def candidates() -> Iterator[list[trimesh.Trimesh]]:
         # Many index components are UV islands of one open surface, not pieces: skip those.
         if 0 < labels.max() < _MAX_PIECES:
-            groups = (faces[labels == k] for k in range(labels.max() + 1))
-            yield [_merged(vertices, f) for f in groups if _has_area(vertices, f)]
+            yield _merged_pieces(vertices, faces, labels)
         yield list(mesh.split(only_watertight=False))
 
     # Pieces closer than this are united: VHACD pieces meant to touch lie a little apart.
@@ -386,12 +385,6 @@ def _index_components(faces: np.ndarray, count: int) -> np.ndarray:
     # renumber the components that have faces as 0..k-1
     _, labels = np.unique(vertex_labels[faces[:, 0]], return_inverse=True)
     return labels.ravel()
-
-
-def _has_area(vertices: np.ndarray, faces: np.ndarray) -> bool:
-    tri = vertices[faces]
-    return bool(np.linalg.norm(np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]),
-                               axis=1).sum() > 0)
 
 
 def _manifold_union(pieces: list[trimesh.Trimesh]) -> trimesh.Trimesh:

@@ -107,3 +107,53 @@ def test_united_pieces_skip_the_winding_fix(monkeypatch):
     assert "united_pieces" in repairs and "fixed_winding" not in repairs
     assert calls == []
     assert mesh.is_watertight and mesh.volume == pytest.approx(1.5)
+
+
+def _soup_of_pieces(rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+    """Vertices and faces of six pieces that keep their own vertices: boxes with UV-split
+    corners (positions repeated), one with a repeated face, one with a sliver face, one
+    without area, and the pieces' vertices interleaved in the array."""
+    parts, offset = [], 0
+    for k in range(6):
+        box = trimesh.creation.box(extents=rng.uniform(0.5, 1.5, 3))
+        v = np.vstack([box.vertices, box.vertices[:3]]) + [2.0 * k, 0, 0]
+        f = np.asarray(box.faces, dtype=np.int64).copy()
+        f[:2][f[:2] < 3] += 8  # two faces use the split copies of corners 0-2
+        if k == 1:
+            f = np.vstack([f, f[4:5, ::-1]])  # a repeated face
+        if k == 2:
+            v = np.vstack([v, v[0] + 1e-10])
+            f = np.vstack([f, [[0, 1, len(v) - 1]]])  # a sliver thinner than tol.merge
+        if k == 3:
+            v = v.copy()
+            v[:] = v[0]  # no area at all
+        parts.append((v, f + offset))
+        offset += len(v)
+    vertices = np.vstack([v for v, _ in parts])
+    faces = np.vstack([f for _, f in parts])
+    shuffle = rng.permutation(len(vertices))  # interleave the pieces' vertices
+    where = np.argsort(shuffle)
+    return vertices[shuffle], where[faces[rng.permutation(len(faces))]]
+
+
+def test_merged_pieces_are_each_piece_merged_alone():
+    from meshgrasp.mesh._seams import _merged, _merged_pieces
+
+    vertices, faces = _soup_of_pieces(np.random.default_rng(11))
+    labels = union._index_components(faces, len(vertices))
+    assert labels.max() == 5
+    expected = []
+    for k in range(labels.max() + 1):
+        f = faces[labels == k]
+        tri = vertices[f]
+        if np.linalg.norm(np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]),
+                          axis=1).sum() > 0:
+            expected.append(_merged(vertices, f))
+    found = _merged_pieces(vertices, faces, labels)
+    assert len(found) == len(expected) == 5
+    for a, b in zip(found, expected, strict=True):
+        assert a.vertices.dtype == b.vertices.dtype and a.faces.dtype == b.faces.dtype
+        np.testing.assert_array_equal(a.vertices, b.vertices)
+        np.testing.assert_array_equal(a.faces, b.faces)
+    # the merge joined the split corners, and the odd pieces lost their odd faces
+    assert sorted(len(m.faces) for m in found) == [12] * 5
