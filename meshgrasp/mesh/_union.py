@@ -27,20 +27,90 @@ logger = logging.getLogger("meshgrasp.mesh.repair")
 _MAX_PIECES = 256
 
 
+@dataclasses.dataclass(frozen=True, eq=False)
+class _Shell:
+    """A triangle surface as arrays, with what the union reads of it computed as trimesh
+    computes it for a ``trimesh.Trimesh`` of the same arrays (the same values, bit for
+    bit), without making one: the union makes two per piece.
+
+    Attributes
+    ----------
+    vertices : (n, 3) float64
+        Positions, metres.
+    faces : (f, 3) int64
+        Triangles as indices into ``vertices``.
+    bounds : (2, 3) float64
+        The box of the vertices the faces use, metres (trimesh's ``bounds``).
+    """
+
+    vertices: np.ndarray
+    faces: np.ndarray
+    bounds: np.ndarray
+
+    @classmethod
+    def of(cls, vertices: np.ndarray, faces: np.ndarray) -> _Shell:
+        """The shell of arrays whose every vertex some face uses (a hull's)."""
+        return cls(vertices, faces, np.array([vertices.min(axis=0), vertices.max(axis=0)]))
+
+    @classmethod
+    def of_mesh(cls, mesh: trimesh.Trimesh) -> _Shell:
+        """The shell of a mesh's vertices and faces, with its bounds."""
+        return cls(np.asarray(mesh.vertices, dtype=np.float64),
+                   np.asarray(mesh.faces, dtype=np.int64), np.asarray(mesh.bounds))
+
+    @functools.cached_property
+    def triangles(self) -> np.ndarray:
+        """(f, 3, 3) float64 corner positions, metres (trimesh's ``triangles``)."""
+        return self.vertices[self.faces]
+
+    @functools.cached_property
+    def _cross(self) -> np.ndarray:
+        from trimesh.triangles import cross
+
+        return np.asarray(cross(self.triangles))
+
+    @functools.cached_property
+    def face_normals(self) -> np.ndarray:
+        """(f, 3) float64 unit normals, zero where a face has none (trimesh's
+        ``face_normals``)."""
+        from trimesh.triangles import normals
+
+        unit, valid = normals(triangles=self.triangles, crosses=self._cross)
+        if valid.all():
+            return np.asarray(unit)
+        padded = np.zeros((len(self.faces), 3), dtype=np.float64)
+        padded[valid] = unit
+        return padded
+
+    @property
+    def area(self) -> float:
+        """Surface area, m^2 (trimesh's ``area``)."""
+        from trimesh.triangles import area
+
+        return float(area(crosses=self._cross).sum())
+
+    def trimesh(self) -> trimesh.Trimesh:
+        """A ``trimesh.Trimesh`` of the arrays (not processed)."""
+        import trimesh
+
+        return trimesh.Trimesh(self.vertices, self.faces, process=False)
+
+
 @dataclasses.dataclass(frozen=True)
 class _Solid:
-    """A closed piece ready for the union: its mesh, and its halfspaces when convex."""
+    """A closed piece ready for the union: its surface, its halfspaces when convex, and
+    the piece itself when not (for its inside test)."""
 
-    mesh: trimesh.Trimesh
+    mesh: _Shell
     planes: np.ndarray | None  # (m, 4) outward unit normals and offsets; None: not convex
     closed_by_hull: bool  # an open piece whose hull stands in for it
+    body: trimesh.Trimesh | None = None  # the piece, when not convex
 
 
-def _hull(points: np.ndarray) -> tuple[trimesh.Trimesh, np.ndarray] | None:
-    """Convex hull of points as an outward closed mesh and its (m, 4) facet planes
-    ``n . x + d <= 0``; None when the points span no volume."""
-    import trimesh
-
+def _hull(points: np.ndarray) -> tuple[_Shell, np.ndarray] | None:
+    """Convex hull of points as an outward closed surface (over the points it uses, in
+    increasing order) and its (m, 4) facet planes ``n . x + d <= 0``; None when the points
+    span no volume."""
     from meshgrasp.statics.hull import qhull
 
     hull = qhull(points, every=True)  # checked; None on flat or too few points (never raises)
@@ -62,8 +132,7 @@ def _hull(points: np.ndarray) -> tuple[trimesh.Trimesh, np.ndarray] | None:
     used_mask[simplices] = True
     used = np.flatnonzero(used_mask)
     number = np.cumsum(used_mask) - 1
-    mesh = trimesh.Trimesh(points[used], number[simplices], process=False)
-    return mesh, planes
+    return _Shell.of(points[used], number[simplices]), planes
 
 
 def _solid_piece(piece: trimesh.Trimesh) -> _Solid | None:
@@ -95,7 +164,7 @@ def _solid_piece(piece: trimesh.Trimesh) -> _Solid | None:
             if volume < 0:
                 piece = piece.copy()
                 piece.invert()
-            return _Solid(piece, None, False)
+            return _Solid(_Shell.of_mesh(piece), None, False, piece)
     return None
 
 
@@ -190,12 +259,13 @@ def _unite_bodies(mesh: trimesh.Trimesh, vertices: np.ndarray, faces: np.ndarray
     if any(s.closed_by_hull for s in solid_list):
         repairs.append("closed_open_pieces")
     repairs.append("united_pieces")
-    logger.info("united %d overlapping pieces into %d bodies", len(solid_list),
-                united.body_count)
+    if logger.isEnabledFor(logging.INFO):  # the count is a graph search: only when read
+        logger.info("united %d overlapping pieces into %d bodies", len(solid_list),
+                    united.body_count)
     return united
 
 
-def _any_overlap(pieces: list[trimesh.Trimesh], slack: float) -> bool:
+def _any_overlap(pieces: list[_Shell], slack: float) -> bool:
     """Whether any two pieces' bounding boxes overlap or lie within ``slack`` (metres)."""
     return _boxes_overlap(np.array([p.bounds for p in pieces]), slack)
 
@@ -226,7 +296,8 @@ def _inside_solids(points: np.ndarray, solids: list[_Solid],
         if s.planes is not None:
             hit = (points[todo] @ s.planes[:, :3].T + s.planes[:, 3]).max(axis=1) < margin
         else:
-            hit = np.asarray(s.mesh.contains(points[todo]), dtype=bool)
+            assert s.body is not None  # a solid that is not convex keeps its piece
+            hit = np.asarray(s.body.contains(points[todo]), dtype=bool)
         inside[todo[hit]] = True
     return inside
 
@@ -236,7 +307,7 @@ def _probe_step(mesh: trimesh.Trimesh) -> float:
     return tolerances.INTERNAL_FACE_PROBE * float(np.ptp(mesh.vertices, axis=0).max())
 
 
-def _probe_points(mesh: trimesh.Trimesh) -> tuple[np.ndarray, np.ndarray]:
+def _probe_points(mesh: trimesh.Trimesh | _Shell) -> tuple[np.ndarray, np.ndarray]:
     """(4 f, 3) probe points, metres, and their faces' unit normals: per face, its centroid
     and the midpoints between the centroid and each corner (so a face only partly facing
     or inside a solid is found too)."""
@@ -316,7 +387,8 @@ def _remove_internal_faces(pieces: list[trimesh.Trimesh], solids: list[_Solid | 
             if solid.planes is not None:
                 vertices, faces = _cut_away_convex(vertices, faces, solid.planes, half)
             else:
-                keep = ~np.asarray(solid.mesh.contains(vertices[faces].mean(axis=1)), bool)
+                assert solid.body is not None  # a solid that is not convex keeps its piece
+                keep = ~np.asarray(solid.body.contains(vertices[faces].mean(axis=1)), bool)
                 faces = faces[keep]
         if len(faces):
             out.append(trimesh.Trimesh(vertices, faces, process=False))
@@ -387,7 +459,7 @@ def _index_components(faces: np.ndarray, count: int) -> np.ndarray:
     return labels.ravel()
 
 
-def _manifold_union(pieces: list[trimesh.Trimesh]) -> trimesh.Trimesh:
+def _manifold_union(pieces: list[_Shell]) -> trimesh.Trimesh:
     """Union of closed, outward meshes with manifold3d in double precision (trimesh's
     engine rounds to float32). Raises RuntimeError when manifold rejects a piece or the
     result is not a closed mesh whose volume lies between the largest piece's and the sum.
@@ -411,19 +483,19 @@ def _manifold_union(pieces: list[trimesh.Trimesh]) -> trimesh.Trimesh:
     if out.status() != manifold3d.Error.NoError:
         raise RuntimeError(f"manifold3d union failed: {out.status()}")
     out_mesh = out.to_mesh64()
-    united = trimesh.Trimesh(np.array(out_mesh.vert_properties[:, :3], dtype=np.float64),
-                             np.array(out_mesh.tri_verts, dtype=np.int64), process=False)
-    if not _watertight(np.asarray(united.faces), len(united.vertices)):
+    vertices = np.array(out_mesh.vert_properties[:, :3], dtype=np.float64)
+    faces = np.array(out_mesh.tri_verts, dtype=np.int64)
+    if not _watertight(faces, len(vertices)):
         raise RuntimeError("the union is not a closed mesh")
     volumes = [s.volume() for s in solids]
     slack = tolerances.UNION_VOLUME_SLACK
     if not max(volumes) * (1 - slack) <= out.volume() <= sum(volumes) * (1 + slack):
         raise RuntimeError(f"the union's volume {out.volume():.3g} is outside "
                            f"[{max(volumes):.3g}, {sum(volumes):.3g}]")
-    united = _without_cavities(united)
-    if _has_slivers(united):
-        united = _without_slivers(united)
-    return united
+    vertices, faces = _without_cavities(vertices, faces)
+    if _has_slivers(vertices, faces):
+        vertices, faces = _without_slivers(vertices, faces)
+    return trimesh.Trimesh(vertices, faces, process=False)
 
 
 def _watertight(faces: np.ndarray, count: int) -> bool:
@@ -438,67 +510,95 @@ def _watertight(faces: np.ndarray, count: int) -> bool:
     return bool(np.array_equal(key[0::2], key[1::2]) and not np.any(key[1:-1:2] == key[2::2]))
 
 
-def _without_cavities(united: trimesh.Trimesh) -> trimesh.Trimesh:
-    """The union without the walls of enclosed cavities (components of negative volume):
-    no finger reaches them, and winding fixes would turn them into solids inside the
-    body. The cavity is filled: the centre of mass is the filled solid's."""
-    import trimesh
+def _edge_components(faces: np.ndarray) -> np.ndarray:
+    """(f,) int: each face's body across shared edges, of a closed surface (every edge in
+    exactly two faces, :func:`_watertight`): the partition trimesh's
+    ``connected_component_labels(face_adjacency)`` finds there."""
+    from scipy.sparse import csr_matrix
+    from scipy.sparse.csgraph import connected_components
 
-    faces = np.asarray(united.faces)
-    labels = trimesh.graph.connected_component_labels(united.face_adjacency,
-                                                      node_count=len(faces))
-    tri = np.asarray(united.triangles)
+    n = len(faces)
+    edges = np.sort(faces[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2), axis=1)
+    order = np.lexsort((edges[:, 1], edges[:, 0]))  # the two uses of each edge side by side
+    a, b = order[0::2] // 3, order[1::2] // 3  # the faces on either side of each edge
+    graph = csr_matrix((np.ones(len(a)), (a, b)), shape=(n, n))
+    return np.asarray(connected_components(graph, directed=False)[1])
+
+
+def _without_cavities(vertices: np.ndarray, faces: np.ndarray
+                      ) -> tuple[np.ndarray, np.ndarray]:
+    """The closed union ``(vertices (n, 3), faces (f, 3) int64)`` without the walls of
+    enclosed cavities (components of negative volume): no finger reaches them, and winding
+    fixes would turn them into solids inside the body. The cavity is filled: the centre of
+    mass is the filled solid's. Unused vertices go, the others keep their order."""
+    labels = _edge_components(faces)
+    tri = vertices[faces]
     signed = np.einsum("ij,ij->i", tri[:, 0], np.cross(tri[:, 1], tri[:, 2])) / 6.0
-    volume = np.bincount(labels, weights=signed)
+    volume = np.bincount(labels, weights=signed)  # each body's faces summed in their order
     if (volume > 0).all():
-        return united
+        return vertices, faces
     logger.info("filled %d enclosed cavities of the union", int((volume <= 0).sum()))
-    mesh = trimesh.Trimesh(united.vertices, faces[volume[labels] > 0], process=False)
-    mesh.remove_unreferenced_vertices()
-    return mesh
+    return _only_used(vertices, faces[volume[labels] > 0])
 
 
-def _has_slivers(mesh: trimesh.Trimesh) -> bool:
+def _only_used(vertices: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The vertices some face uses, in their order, and the faces renumbered over them
+    (trimesh's ``remove_unreferenced_vertices``)."""
+    used = np.zeros(len(vertices), dtype=bool)
+    used[faces] = True
+    if used.all():
+        return vertices, faces
+    number = np.zeros(len(vertices), dtype=np.int64)
+    number[used] = np.arange(int(used.sum()))
+    return vertices[used], number[faces]
+
+
+def _has_slivers(vertices: np.ndarray, faces: np.ndarray) -> bool:
     """Whether some face is a sliver by trimesh's absolute tolerances: a height under
     ``tol.merge`` (trimesh drops it when the mesh is loaded again, opening the surface) or
-    an edge cross product under ``tol.zero`` (trimesh gives it no normal: rays pass)."""
+    an edge cross product under ``tol.zero`` (trimesh gives it no normal: rays pass).
+    Computed as trimesh's ``nondegenerate_faces(height=tol.merge)`` and
+    ``triangles_cross`` compute them."""
     from trimesh.constants import tol
+    from trimesh.triangles import area, cross, nondegenerate
 
-    return bool(not mesh.nondegenerate_faces(height=tol.merge).all()
-                or (np.linalg.norm(mesh.triangles_cross, axis=1) <= tol.zero).any())
+    tri = vertices[faces]
+    crosses = cross(tri)
+    return bool(not nondegenerate(tri, areas=area(crosses=crosses), height=tol.merge).all()
+                or (np.linalg.norm(crosses, axis=1) <= tol.zero).any())
 
 
-def _without_slivers(united: trimesh.Trimesh) -> trimesh.Trimesh:
-    """The union simplified by manifold3d (still a closed manifold, surfaces moved by less
-    than ``tolerances.UNION_SLIVER_TOL`` of the extent, and at least trimesh's
-    ``tol.merge``), which collapses the slivers where nearly coplanar or grown pieces
-    meet; the least simplification that removes them is kept, the union as it was when
-    simplifying opens it.
+def _without_slivers(vertices: np.ndarray, faces: np.ndarray
+                     ) -> tuple[np.ndarray, np.ndarray]:
+    """The union ``(vertices (n, 3), faces (f, 3) int64)`` simplified by manifold3d (still
+    a closed manifold, surfaces moved by less than ``tolerances.UNION_SLIVER_TOL`` of the
+    extent, and at least trimesh's ``tol.merge``), which collapses the slivers where nearly
+    coplanar or grown pieces meet; the least simplification that removes them is kept, the
+    union as it was when simplifying opens it.
 
     The union is read into a fresh manifold: one that remembers the pieces it came from
     keeps the edges between their faces, slivers included.
     """
     import manifold3d
-    import trimesh
     from trimesh.constants import tol
 
     solid = manifold3d.Manifold(manifold3d.Mesh64(
-        vert_properties=np.ascontiguousarray(united.vertices, dtype=np.float64),
-        tri_verts=np.ascontiguousarray(united.faces, dtype=np.uint64)))
+        vert_properties=np.ascontiguousarray(vertices, dtype=np.float64),
+        tri_verts=np.ascontiguousarray(faces, dtype=np.uint64)))
     if solid.status() != manifold3d.Error.NoError:
-        return united
-    extent = float(np.ptp(united.vertices, axis=0).max())
+        return vertices, faces
+    extent = float(np.ptp(vertices, axis=0).max())
     for factor in (0.01, 0.1, 1.0):
         step = max(tol.merge, factor * tolerances.UNION_SLIVER_TOL * extent)
         out = _precise_to(solid, step / extent).simplify(step).to_mesh64()
-        mesh = trimesh.Trimesh(np.array(out.vert_properties[:, :3], dtype=np.float64),
-                               np.array(out.tri_verts, dtype=np.int64), process=False)
-        if not _watertight(np.asarray(mesh.faces), len(mesh.vertices)):
+        v = np.array(out.vert_properties[:, :3], dtype=np.float64)
+        f = np.array(out.tri_verts, dtype=np.int64)
+        if not _watertight(f, len(v)):
             break
-        united = mesh
-        if not _has_slivers(mesh):
+        vertices, faces = v, f
+        if not _has_slivers(v, f):
             break
-    return united
+    return vertices, faces
 
 
 def _precise_to(solid: Any, relative: float) -> Any:

@@ -70,11 +70,12 @@ def test_wound_outward_only_where_fix_normals_changes_nothing():
 def test_hull_mesh_numbers_the_used_points_in_increasing_order():
     rng = np.random.default_rng(5)
     points = rng.normal(size=(60, 3))
-    mesh, planes = union._hull(points)
+    shell, planes = union._hull(points)
     from scipy.spatial import ConvexHull
 
     used = np.unique(ConvexHull(points).simplices)
-    np.testing.assert_array_equal(mesh.vertices, points[used])
+    np.testing.assert_array_equal(shell.vertices, points[used])
+    mesh = shell.trimesh()
     assert mesh.is_watertight and mesh.volume > 0  # outward
     # every face lies on one of the facet planes (n . x + d = 0)
     dist = np.abs(mesh.triangles_center @ planes[:, :3].T + planes[:, 3]).min(axis=1)
@@ -91,7 +92,7 @@ def test_grown_solid_uses_one_icosahedron_per_process():
     assert union._icosahedron.cache_info().misses == 1
     np.testing.assert_array_equal(a.mesh.vertices, b.mesh.vertices)
     # grown by at least the step and at most 1.26 times it in every direction
-    extents = a.mesh.extents
+    extents = np.ptp(a.mesh.bounds, axis=0)
     assert np.all(extents >= box.extents + 0.02 - 1e-12)
     assert np.all(extents <= box.extents + 2 * 1.26 * 0.01)
 
@@ -157,3 +158,23 @@ def test_merged_pieces_are_each_piece_merged_alone():
         np.testing.assert_array_equal(a.faces, b.faces)
     # the merge joined the split corners, and the odd pieces lost their odd faces
     assert sorted(len(m.faces) for m in found) == [12] * 5
+
+
+@pytest.mark.parametrize("shape", ["hull", "sliver"])
+def test_shell_reads_what_trimesh_reads_of_the_same_arrays(shape):
+    rng = np.random.default_rng(7)
+    if shape == "hull":
+        shell, _ = union._hull(rng.normal(size=(40, 3)))
+    else:  # a face without a normal and an unused vertex
+        box = trimesh.creation.box()
+        vertices = np.vstack([box.vertices, [[5.0, 5.0, 5.0]]])
+        faces = np.vstack([box.faces, [[0, 0, 1]]])
+        shell = union._Shell.of_mesh(trimesh.Trimesh(vertices, faces, process=False))
+    mesh = trimesh.Trimesh(shell.vertices, shell.faces, process=False)
+    for name in ("bounds", "triangles", "face_normals"):
+        expected = np.asarray(getattr(mesh, name))
+        found = getattr(shell, name)
+        assert found.dtype == expected.dtype and np.array_equal(found, expected), name
+    assert shell.area == mesh.area
+    if shape == "sliver":
+        assert (shell.bounds[1] < 5.0).all()  # the unused vertex is outside the bounds
