@@ -1,6 +1,7 @@
 """Our MuJoCo labels against ACRONYM's FleX labels on ACRONYM's two example objects.
 
 Run:  python benchmarks/physics_flex.py --acronym DIR [--grasps 2000] [--bootstrap 2000]
+      python benchmarks/physics_flex.py --acronym DIR --hypotheses
 
 ``DIR`` holds ACRONYM's ``grasps/*.h5`` and ``meshes/`` as the NVlabs/acronym repository
 ships them under ``data/examples/`` (a mug and a table, 2,000 Franka grasps each, labelled
@@ -20,6 +21,8 @@ benchmarks/physics_flex_results.md.
 from __future__ import annotations
 
 import argparse
+import contextlib
+import dataclasses
 import itertools
 import pathlib
 import sys
@@ -34,9 +37,10 @@ sys.path.insert(0, str(ROOT))
 from meshgrasp.formats.posefiles import read_acronym  # noqa: E402
 from meshgrasp.gripper.jaws import close_jaws  # noqa: E402
 from meshgrasp.mesh.objects import load_object  # noqa: E402
+from meshgrasp.physics import scene as physics_scene  # noqa: E402
 from meshgrasp.physics.protocols import PROTOCOLS  # noqa: E402
 from meshgrasp.physics.scene import SimOptions  # noqa: E402
-from meshgrasp.physics.simulate import simulate_grasps  # noqa: E402
+from meshgrasp.physics.simulate import make_trial, simulate_grasps  # noqa: E402
 
 
 def kappa(pred: np.ndarray, truth: np.ndarray) -> float:
@@ -71,10 +75,15 @@ def main() -> None:
                     help="folder with ACRONYM's grasps/ and meshes/ (data/examples/)")
     ap.add_argument("--grasps", type=int, default=2000, help="first N grasps per object")
     ap.add_argument("--bootstrap", type=int, default=2000, help="bootstrap rounds")
+    ap.add_argument("--hypotheses", action="store_true",
+                    help="the contact-model study on the even grasps instead (module docstring)")
     args = ap.parse_args()
     files = sorted((args.acronym / "grasps").glob("*.h5"))
     if not files:
         sys.exit(f"--acronym {args.acronym}: no grasps/*.h5 there")
+    if args.hypotheses:
+        hypotheses(files, args)
+        return
     rng = np.random.default_rng(0)
     rows, agreement, widths = [], [], []
     for path in files:
@@ -156,6 +165,130 @@ def _write(rows: list[dict], agreement: list[tuple], widths: list[tuple], args) 
               for o, lo, hi, n, f, ours in widths]
     lines.append("")
     (ROOT / "benchmarks" / "physics_flex_results.md").write_text("\n".join(lines))
+
+
+#: MuJoCo's own default contact softness (``solref``, ``solimp``; MuJoCo's XML reference).
+MUJOCO_SOFTNESS = ((0.02, 1.0), (0.9, 0.95, 0.001))
+
+#: The contact-model changes of ``--hypotheses``: label -> (SimOptions changes, solref,
+#: solimp); None keeps meshgrasp's constant.
+HYPOTHESES = {
+    "defaults": ({}, None, None),
+    "MuJoCo's default softness (solref 0.02 1, solimp 0.9 0.95 0.001)":
+        ({}, *MUJOCO_SOFTNESS),
+    "its solref only (0.02 1)": ({}, MUJOCO_SOFTNESS[0], None),
+    "its solimp only (0.9 0.95 0.001)": ({}, None, MUJOCO_SOFTNESS[1]),
+    "stiffer: solref 0.004 1 (time step 2 ms)": ({"timestep": 0.002}, (0.004, 1.0), None),
+    "no torsional friction (0 m)": ({"torsional_friction": 0.0}, None, None),
+    "torsional friction 0.006 m": ({"torsional_friction": 0.006}, None, None),
+    "one contact point per pair (multiccd off)": ({"multiccd": False}, None, None),
+}
+
+#: Jaw width at contact (m) from which a grasp counts as closing across the mug's body.
+WIDE = 0.07
+
+
+@contextlib.contextmanager
+def softness(solref, solimp):
+    """The scene's contact softness set to ``solref`` / ``solimp`` (None: unchanged)."""
+    saved = physics_scene.CONTACT_SOLREF, physics_scene.CONTACT_SOLIMP
+    physics_scene.CONTACT_SOLREF = saved[0] if solref is None else solref
+    physics_scene.CONTACT_SOLIMP = saved[1] if solimp is None else solimp
+    try:
+        yield
+    finally:
+        physics_scene.CONTACT_SOLREF, physics_scene.CONTACT_SOLIMP = saved
+
+
+def penetration(mass: float, changes: dict) -> float:
+    """Deepest penetration (m) of the fingers into a 5 cm box of ``mass`` kg squeezed at
+    70 N for 0.6 s, at the current softness and ``changes``."""
+    import mujoco
+    import trimesh
+
+    from meshgrasp.gripper.parallel_jaw import ParallelJawGripper
+
+    box = load_object(trimesh.creation.box(extents=(0.05, 0.04, 0.04)), name="box")
+    trial = make_trial(box, ParallelJawGripper(), protocol="acronym", friction=1.0,
+                       mass=mass, force_limit=70.0,
+                       options=dataclasses.replace(SimOptions(), **changes))
+    hand = np.eye(4)
+    hand[2, 3] = -trial.tcp[2]  # the grasp centre at the box's centre, closing along x
+    begin, _ = trial.closing(hand)
+    trial._place(hand, begin)
+    for _ in range(int(round(0.6 / trial.dt))):
+        mujoco.mj_step(trial.model, trial.data)
+    d = trial.data
+    return -min((d.contact[i].dist for i in range(d.ncon)), default=0.0)
+
+
+def hypotheses(files: list[pathlib.Path], args) -> None:
+    """``--hypotheses``: each contact-model change against FleX on the even grasps."""
+    import mujoco
+
+    rows = []
+    for path in files:
+        name = path.name.split("_")[0].lower()
+        info = read_acronym(path)
+        with h5py.File(path, "r") as f:
+            flex = f["grasps/qualities/flex/object_in_gripper"][()][:args.grasps] > 0
+            mass = float(f["object/mass"][()])
+            friction = float(f["object/friction"][()])
+        even = np.arange(len(flex)) % 2 == 0
+        poses, flex = info["poses"][:args.grasps][even], flex[even]
+        obj = load_object(args.acronym / info["file"], scale=info["scale"], decompose=True)
+        wide = close_jaws(obj, info["gripper"], poses).widths >= WIDE
+        runs = {"shake (defaults)": {"protocol": "shake"},
+                "acronym (file's mass and friction)": {"protocol": "acronym", "mass": mass,
+                                                        "friction": friction}}
+        for run, kw in runs.items():
+            for label, (changes, solref, solimp) in HYPOTHESES.items():
+                with softness(solref, solimp):
+                    held = simulate_grasps(obj, info["gripper"], poses, rng=0,
+                                           options=dataclasses.replace(SimOptions(),
+                                                                       **changes), **kw).held
+                row = {"object": name, "n": len(poses), "run": run, "change": label,
+                       "held": float(held.mean()),
+                       "accuracy": float((held == flex).mean()), "kappa": kappa(held, flex),
+                       "wide": int(wide.sum()), "wide_flex": float(flex[wide].mean()),
+                       "wide_held": float(held[wide].mean()),
+                       "wide_agree": float((held[wide] == flex[wide]).mean()),
+                       "wide_chance": float(held[wide].mean() * flex[wide].mean()
+                                            + (1 - held[wide].mean())
+                                            * (1 - flex[wide].mean()))}
+                rows.append(row)
+                print(f"{name:6s} {run:36s} {label:66s} held {row['held']:.3f} accuracy "
+                      f"{row['accuracy']:.3f} kappa {row['kappa']:.2f}; >= 70 mm: held "
+                      f"{row['wide_held']:.2f} (FleX {row['wide_flex']:.2f}) agree "
+                      f"{row['wide_agree']:.2f} (chance {row['wide_chance']:.2f})", flush=True)
+    sink = {}
+    for label, (changes, solref, solimp) in HYPOTHESES.items():
+        with softness(solref, solimp):
+            sink[label] = (penetration(0.013, changes), penetration(0.2, changes))
+    lines = ["# Contact-model hypotheses against ACRONYM's FleX labels", "",
+             f"`python benchmarks/physics_flex.py --acronym DIR --hypotheses` (MuJoCo "
+             f"{mujoco.__version__}; trials as `SimOptions(start={SimOptions().start!r})` "
+             "starts them). The even grasps of ACRONYM's two example objects (the half "
+             "looked at while choosing; nothing is fitted). Each row changes one thing of "
+             "the contact model from meshgrasp's defaults (solref 0.008 1, solimp 0.95 "
+             "0.99 0.001, torsional friction 0.002 m, multiccd on). *>= 70 mm*: the grasps "
+             "whose jaws close at 70 mm or wider (the mug's 7.6 cm body), the share held by "
+             "FleX and by us, our agreement with FleX on them and what two independent "
+             "labelings with those shares would agree on by chance. *Sinks*: how deep a "
+             "finger pushing at 70 N sinks into a 5 cm box of 13 g (the mug's file mass) "
+             "and of 0.2 kg (our default), in mm.", "",
+             "| object | run | change | held | agrees with FleX | kappa | >= 70 mm: "
+             "grasps | FleX holds | we hold | agree (chance) | sinks, 13 g / 0.2 kg |",
+             "|---|---|---|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        s13, s200 = sink[r["change"]]
+        lines.append(f"| {r['object']} | {r['run']} | {r['change']} | {100 * r['held']:.1f} % "
+                     f"| {100 * r['accuracy']:.1f} % | {r['kappa']:.2f} | {r['wide']} | "
+                     f"{100 * r['wide_flex']:.0f} % | {100 * r['wide_held']:.0f} % | "
+                     f"{100 * r['wide_agree']:.0f} % ({100 * r['wide_chance']:.0f} %) | "
+                     f"{1e3 * s13:.2f} / {1e3 * s200:.2f} |")
+    lines.append("")
+    (ROOT / "benchmarks" / "physics_flex_hypotheses.md").write_text("\n".join(lines))
 
 
 if __name__ == "__main__":
