@@ -135,17 +135,19 @@ def _hull(points: np.ndarray) -> tuple[_Shell, np.ndarray] | None:
     return _Shell.of(points[used], number[simplices]), planes
 
 
-def _solid_piece(piece: trimesh.Trimesh) -> _Solid | None:
+def _solid_piece(piece: trimesh.Trimesh, closed: bool | None = None) -> _Solid | None:
     """The solid a piece bounds, or None when it bounds none.
 
     A convex piece (every vertex and face centroid within ``tolerances.CONVEX_PIECE_TOL`` of its
     hull's boundary) is replaced by its hull, closed or not, if its area covers
     ``tolerances.OPEN_PIECE_MIN_COVERAGE`` of the hull's; a closed non-convex piece is kept exact;
-    an open non-convex piece bounds nothing.
+    an open non-convex piece bounds nothing. ``closed``: the piece's :func:`_watertight`,
+    when known (:func:`_closed_each`).
     """
     vertices = np.asarray(piece.vertices, dtype=np.float64)
     faces = np.asarray(piece.faces, dtype=np.int64)
-    closed = _watertight(faces, len(vertices))  # trimesh's is_watertight, without its caches
+    if closed is None:
+        closed = _watertight(faces, len(vertices))  # trimesh's is_watertight, no caches
     found = _hull(vertices)
     if found is not None:
         hull, planes = found
@@ -226,7 +228,8 @@ def _unite_bodies(mesh: trimesh.Trimesh, vertices: np.ndarray, faces: np.ndarray
     for found in candidates():
         if len(found) < 2:
             continue
-        pieces, solids = found, [_solid_piece(p) for p in found]
+        pieces = found
+        solids = [_solid_piece(p, c) for p, c in zip(found, _closed_each(found), strict=True)]
         if all(s is not None for s in solids):
             break
     else:
@@ -485,14 +488,15 @@ def _manifold_union(pieces: list[_Shell]) -> trimesh.Trimesh:
     out_mesh = out.to_mesh64()
     vertices = np.array(out_mesh.vert_properties[:, :3], dtype=np.float64)
     faces = np.array(out_mesh.tri_verts, dtype=np.int64)
-    if not _watertight(faces, len(vertices)):
+    labels = _closed_labels(faces, len(vertices))
+    if labels is None:
         raise RuntimeError("the union is not a closed mesh")
     volumes = [s.volume() for s in solids]
     slack = tolerances.UNION_VOLUME_SLACK
     if not max(volumes) * (1 - slack) <= out.volume() <= sum(volumes) * (1 + slack):
         raise RuntimeError(f"the union's volume {out.volume():.3g} is outside "
                            f"[{max(volumes):.3g}, {sum(volumes):.3g}]")
-    vertices, faces = _without_cavities(vertices, faces)
+    vertices, faces = _without_cavities(vertices, faces, labels)
     if _has_slivers(vertices, faces):
         vertices, faces = _without_slivers(vertices, faces)
     return trimesh.Trimesh(vertices, faces, process=False)
@@ -510,28 +514,57 @@ def _watertight(faces: np.ndarray, count: int) -> bool:
     return bool(np.array_equal(key[0::2], key[1::2]) and not np.any(key[1:-1:2] == key[2::2]))
 
 
-def _edge_components(faces: np.ndarray) -> np.ndarray:
-    """(f,) int: each face's body across shared edges, of a closed surface (every edge in
-    exactly two faces, :func:`_watertight`): the partition trimesh's
-    ``connected_component_labels(face_adjacency)`` finds there."""
-    from scipy.sparse import csr_matrix
+def _closed_each(pieces: list[trimesh.Trimesh]) -> list[bool]:
+    """:func:`_watertight` of each piece, from one sort of all their edges (numbered
+    apart: no two pieces share a vertex index)."""
+    if not pieces:
+        return []
+    counts = np.array([len(p.vertices) for p in pieces], dtype=np.int64)
+    sizes = np.array([len(p.faces) for p in pieces], dtype=np.int64)
+    offsets = np.cumsum(counts) - counts
+    faces = np.vstack([np.asarray(p.faces, dtype=np.int64).reshape(-1, 3) + o
+                       for p, o in zip(pieces, offsets, strict=True)])
+    edges = faces[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2)
+    key = edges.min(axis=1) * int(counts.sum()) + edges.max(axis=1)
+    order = np.argsort(key)
+    key = key[order]
+    owner = np.repeat(np.arange(len(pieces)), 3 * sizes)[order]
+    starts = np.flatnonzero(np.r_[True, key[1:] != key[:-1]])
+    uses = np.diff(np.r_[starts, len(key)])
+    open_ = np.zeros(len(pieces), dtype=bool)
+    open_[owner[starts[uses != 2]]] = True  # some edge not in exactly two faces
+    return [bool(c) for c in (sizes > 0) & ~open_]
+
+
+def _closed_labels(faces: np.ndarray, count: int) -> np.ndarray | None:
+    """(f,) int: each face's body across shared edges when the surface of ``faces (f, 3)``
+    over ``count`` vertices is closed (:func:`_watertight`: every edge in exactly two
+    faces), else None. The partition is trimesh's ``connected_component_labels`` over its
+    ``face_adjacency`` there."""
+    from scipy.sparse import coo_matrix
     from scipy.sparse.csgraph import connected_components
 
+    if len(faces) == 0:
+        return None
+    edges = faces[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2).astype(np.int64)
+    key = edges.min(axis=1) * count + edges.max(axis=1)
+    order = np.argsort(key)
+    key = key[order]
+    if not (np.array_equal(key[0::2], key[1::2]) and not np.any(key[1:-1:2] == key[2::2])):
+        return None
     n = len(faces)
-    edges = np.sort(faces[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2), axis=1)
-    order = np.lexsort((edges[:, 1], edges[:, 0]))  # the two uses of each edge side by side
-    a, b = order[0::2] // 3, order[1::2] // 3  # the faces on either side of each edge
-    graph = csr_matrix((np.ones(len(a)), (a, b)), shape=(n, n))
+    a, b = order[0::2] // 3, order[1::2] // 3  # the two faces of each edge
+    graph = coo_matrix((np.ones(len(a)), (a, b)), shape=(n, n))
     return np.asarray(connected_components(graph, directed=False)[1])
 
 
-def _without_cavities(vertices: np.ndarray, faces: np.ndarray
+def _without_cavities(vertices: np.ndarray, faces: np.ndarray, labels: np.ndarray
                       ) -> tuple[np.ndarray, np.ndarray]:
     """The closed union ``(vertices (n, 3), faces (f, 3) int64)`` without the walls of
-    enclosed cavities (components of negative volume): no finger reaches them, and winding
-    fixes would turn them into solids inside the body. The cavity is filled: the centre of
-    mass is the filled solid's. Unused vertices go, the others keep their order."""
-    labels = _edge_components(faces)
+    enclosed cavities (components of negative volume; ``labels (f,)``: each face's,
+    :func:`_closed_labels`): no finger reaches them, and winding fixes would turn them
+    into solids inside the body. The cavity is filled: the centre of mass is the filled
+    solid's. Unused vertices go, the others keep their order."""
     tri = vertices[faces]
     signed = np.einsum("ij,ij->i", tri[:, 0], np.cross(tri[:, 1], tri[:, 2])) / 6.0
     volume = np.bincount(labels, weights=signed)  # each body's faces summed in their order
@@ -560,12 +593,21 @@ def _has_slivers(vertices: np.ndarray, faces: np.ndarray) -> bool:
     Computed as trimesh's ``nondegenerate_faces(height=tol.merge)`` and
     ``triangles_cross`` compute them."""
     from trimesh.constants import tol
-    from trimesh.triangles import area, cross, nondegenerate
 
     tri = vertices[faces]
-    crosses = cross(tri)
-    return bool(not nondegenerate(tri, areas=area(crosses=crosses), height=tol.merge).all()
-                or (np.linalg.norm(crosses, axis=1) <= tol.zero).any())
+    edge = tri[:, 1:, :] - tri[:, :2, :]  # trimesh's cross: (b - a) x (c - b)
+    crosses = np.cross(edge[:, 0], edge[:, 1])
+    if (np.linalg.norm(crosses, axis=1) <= tol.zero).any():
+        return True
+    # trimesh's extents: the heights over the edges ab and ac, 0 where an edge is
+    # tol.merge or shorter; a face is degenerate where one is not above tol.merge
+    twice_area = (np.sqrt((crosses**2).sum(axis=1)) / 2.0) * 2
+    length_a = ((tri[:, 1] - tri[:, 0]) ** 2).sum(axis=1) ** 0.5
+    length_b = ((tri[:, 2] - tri[:, 0]) ** 2).sum(axis=1) ** 0.5
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ok = ((length_a > tol.merge) & (length_b > tol.merge)
+              & (twice_area / length_a > tol.merge) & (twice_area / length_b > tol.merge))
+    return not bool(ok.all())
 
 
 def _without_slivers(vertices: np.ndarray, faces: np.ndarray

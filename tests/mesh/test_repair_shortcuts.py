@@ -41,8 +41,27 @@ def test_watertight_agrees_with_trimesh(shape):
         expected = len(faces) > 0 and trimesh.Trimesh(mesh.vertices, faces,
                                                       process=False).is_watertight
         assert union._watertight(faces, len(mesh.vertices)) is expected
+        labels = union._closed_labels(faces, len(mesh.vertices))
+        assert (labels is not None) is expected
+        if expected:  # trimesh's bodies across edges, numbered as they may be
+            fresh = trimesh.Trimesh(mesh.vertices, faces, process=False)
+            theirs = trimesh.graph.connected_component_labels(fresh.face_adjacency,
+                                                              node_count=len(faces))
+            pairs = set(zip(labels.tolist(), theirs.tolist(), strict=True))
+            assert len(pairs) == len(set(labels.tolist())) == len(set(theirs.tolist()))
         found.append(expected)
     assert found[0] and not all(found)  # both answers were checked
+
+
+def test_closed_each_is_each_piece_watertight():
+    rng = np.random.default_rng(4)
+    box, sphere = trimesh.creation.box(), trimesh.creation.icosphere(1)
+    pieces = [trimesh.Trimesh(m.vertices, f, process=False)
+              for m in (box, sphere) for f in _variants(m, rng)]
+    expected = [union._watertight(np.asarray(p.faces), len(p.vertices)) for p in pieces]
+    assert union._closed_each(pieces) == expected
+    assert any(expected) and not all(expected)
+    assert union._closed_each([]) == []
 
 
 def test_wound_outward_only_where_fix_normals_changes_nothing():
@@ -178,3 +197,23 @@ def test_shell_reads_what_trimesh_reads_of_the_same_arrays(shape):
     assert shell.area == mesh.area
     if shape == "sliver":
         assert (shell.bounds[1] < 5.0).all()  # the unused vertex is outside the bounds
+
+
+def test_has_slivers_agrees_with_trimesh():
+    """Slivers by trimesh's own calls (``nondegenerate_faces(height=tol.merge)`` and
+    ``triangles_cross``): a clean box, a face lower than tol.merge, a face with an edge
+    shorter than it, and a face too small for a normal."""
+    from trimesh.constants import tol
+
+    box = trimesh.creation.box()
+    cases = {"clean": [], "low": [[0.0, 0, 0], [1, 0, 0], [0.5, 0.3 * tol.merge, 0]],
+             "short edge": [[0.0, 0, 0], [0.3 * tol.merge, 0, 0], [0, 1, 0]],
+             "no normal": [[0.0, 0, 0], [2e-7, 0, 0], [0, 2e-7, 0]]}
+    for name, extra in cases.items():
+        vertices = np.vstack([box.vertices, np.reshape(extra, (-1, 3))])
+        faces = np.vstack([box.faces, [[8, 9, 10]]] if extra else [box.faces])
+        mesh = trimesh.Trimesh(vertices, faces, process=False)
+        expected = bool(not mesh.nondegenerate_faces(height=tol.merge).all()
+                        or (np.linalg.norm(mesh.triangles_cross, axis=1) <= tol.zero).any())
+        assert union._has_slivers(vertices, np.asarray(faces, dtype=np.int64)) is expected, name
+        assert expected is (name != "clean"), name
