@@ -107,6 +107,11 @@ class _Solid:
     body: trimesh.Trimesh | None = None  # the piece, when not convex
 
 
+#: The coordinates after each (cyclically) and the ones after those: a cross product's
+#: index pattern.
+_NEXT, _AFTER = np.array([1, 2, 0]), np.array([2, 0, 1])
+
+
 def _hull(points: np.ndarray) -> tuple[_Shell, np.ndarray] | None:
     """Convex hull of points as an outward closed surface (over the points it uses, in
     increasing order) and its (m, 4) facet planes ``n . x + d <= 0``; None when the points
@@ -117,15 +122,14 @@ def _hull(points: np.ndarray) -> tuple[_Shell, np.ndarray] | None:
     if hull is None or not hull.volume > 0:
         return None
     planes = np.asarray(hull.equations, dtype=np.float64)
-    simplices = np.array(hull.simplices, dtype=np.int64)
+    simplices = np.asarray(hull.simplices, dtype=np.int64)
     tri = points[simplices]
     a, b = tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]
-    # a x b written out (np.cross's own arithmetic, without its per-call axis handling)
-    cross = np.stack([a[:, 1] * b[:, 2] - a[:, 2] * b[:, 1],
-                      a[:, 2] * b[:, 0] - a[:, 0] * b[:, 2],
-                      a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]], axis=1)
+    # a x b written out, component i = a[i+1] b[i+2] - a[i+2] b[i+1] (np.cross's own
+    # arithmetic, without its per-call axis handling)
+    cross = a[:, _NEXT] * b[:, _AFTER] - a[:, _AFTER] * b[:, _NEXT]
     flip = np.einsum("ij,ij->i", cross, planes[:, :3]) < 0  # qhull's order is arbitrary
-    simplices[flip] = simplices[flip][:, ::-1]
+    simplices = np.where(flip[:, None], simplices[:, ::-1], simplices)
     # the used points in increasing order and the faces renumbered over them (np.unique's
     # result, without its sort)
     used_mask = np.zeros(len(points), dtype=bool)

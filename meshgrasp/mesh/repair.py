@@ -74,7 +74,7 @@ import numpy as np
 
 from meshgrasp import tolerances
 from meshgrasp.mesh._seams import _FACE_BLOCK, _merged
-from meshgrasp.mesh._union import _boxes_overlap, _probe_step, _unite_bodies
+from meshgrasp.mesh._union import _boxes_overlap, _probe_step, _unite_bodies, _watertight
 
 if TYPE_CHECKING:  # pragma: no cover
     import trimesh
@@ -131,7 +131,9 @@ def repair_with_findings(vertices: np.ndarray, faces: np.ndarray
     clean = _clean_solid(mesh, several_bodies=not repairs)
     if clean is not None:
         return mesh, tuple(repairs), clean
-    if not (mesh.is_watertight and mesh.body_count == 1):
+    # trimesh's is_watertight, without building its edge caches
+    if not (_watertight(np.asarray(mesh.faces, dtype=np.int64), len(mesh.vertices))
+            and mesh.body_count == 1):
         mesh = _unite_bodies(mesh, vertices, faces, repairs)
         # a union or a cut makes new faces, small ones where pieces meet
         check_face_sizes(np.linalg.norm(mesh.triangles_cross, axis=1),
