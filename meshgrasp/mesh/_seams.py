@@ -87,9 +87,11 @@ def _nondegenerate(mesh: trimesh.Trimesh) -> np.ndarray:
 
 
 def _merged_pieces(vertices: np.ndarray, faces: np.ndarray,
-                   labels: np.ndarray) -> list[trimesh.Trimesh]:
-    """``[_merged(vertices, faces[labels == k]) for k in ...]`` over the pieces with some
-    area, found in one pass: the same meshes, vertex for vertex and face for face.
+                   labels: np.ndarray) -> list[tuple[np.ndarray, np.ndarray]]:
+    """The ``(vertices (n, 3) float64, faces (f, 3) int64)`` of
+    ``[_merged(vertices, faces[labels == k]) for k in ...]`` over the pieces with some
+    area, found in one pass: the same arrays, vertex for vertex and face for face, each
+    vertex used by a face, without a ``trimesh.Trimesh`` per piece.
 
     ``labels (f,)`` numbers the faces' components over shared vertex indices ``0..k-1``
     (each used), so no vertex is shared by two pieces: trimesh's merge of one piece (the
@@ -97,7 +99,6 @@ def _merged_pieces(vertices: np.ndarray, faces: np.ndarray,
     is the merge of all of them by (piece, position). A piece whose merge would drop a
     degenerate or repeated face goes through :func:`_merged` itself.
     """
-    import trimesh
     from trimesh import util
     from trimesh.constants import tol
 
@@ -115,11 +116,14 @@ def _merged_pieces(vertices: np.ndarray, faces: np.ndarray,
     piece_of[faces] = labels[:, None]
     used = np.flatnonzero(piece_of >= 0)
     digits = util.decimal_to_digits(tol.merge)
-    rows = np.column_stack([piece_of[used],
-                            (vertices[used] * (10**digits)).round().astype(np.int64)])
-    _, first, inverse = np.unique(rows, axis=0, return_index=True, return_inverse=True)
+    rounded = (vertices[used] * (10**digits)).round().astype(np.int64)
+    # a stable sort by (piece, x, y, z): each group's first is its lowest index
+    by_row = np.lexsort((rounded[:, 2], rounded[:, 1], rounded[:, 0], piece_of[used]))
+    rows = np.column_stack([piece_of[used], rounded])[by_row]
+    new = np.r_[True, (rows[1:] != rows[:-1]).any(axis=1)]
+    first = by_row[new]  # into used: the first vertex of each group
     stands_for = np.zeros(len(vertices), dtype=np.int64)
-    stands_for[used] = used[first[inverse.ravel()]]
+    stands_for[used[by_row]] = used[first[np.cumsum(new) - 1]]
     kept = np.zeros(len(vertices), dtype=bool)
     kept[used[first]] = True
     kept_ids = np.flatnonzero(kept)  # increasing
@@ -132,17 +136,20 @@ def _merged_pieces(vertices: np.ndarray, faces: np.ndarray,
     odd = np.zeros(count, dtype=bool)
     odd[labels[~_nondegenerate_triangles(vertices, merged)]] = True
     key = np.sort(merged, axis=1)
-    _, seen, times = np.unique(key, axis=0, return_inverse=True, return_counts=True)
-    odd[labels[times[seen.ravel()] > 1]] = True
+    by_face = np.lexsort((key[:, 2], key[:, 1], key[:, 0]))
+    again = (key[by_face[1:]] == key[by_face[:-1]]).all(axis=1)  # a face and the next
+    odd[labels[by_face[1:][again]]] = True  # (a repeat lies in its first's piece)
     pieces = []
     bounds = np.append(starts, len(faces))
     for k in np.flatnonzero(has_area):
         own = order[bounds[k]:bounds[k + 1]]
         if odd[k]:
-            pieces.append(_merged(vertices, faces[own]))
+            mesh = _merged(vertices, faces[own])
+            pieces.append((np.asarray(mesh.vertices, dtype=np.float64),
+                           np.asarray(mesh.faces, dtype=np.int64)))
             continue
-        pieces.append(trimesh.Trimesh(vertices[kept_order[kept_starts[k]:kept_starts[k + 1]]],
-                                      local[merged[own]], process=False))
+        pieces.append((vertices[kept_order[kept_starts[k]:kept_starts[k + 1]]],
+                       local[merged[own]]))
     return pieces
 
 

@@ -139,7 +139,7 @@ def _hull(points: np.ndarray) -> tuple[_Shell, np.ndarray] | None:
     return _Shell.of(points[used], number[simplices]), planes
 
 
-def _solid_piece(piece: trimesh.Trimesh, closed: bool | None = None) -> _Solid | None:
+def _solid_piece(piece: _Shell, closed: bool | None = None) -> _Solid | None:
     """The solid a piece bounds, or None when it bounds none.
 
     A convex piece (every vertex and face centroid within ``tolerances.CONVEX_PIECE_TOL`` of its
@@ -163,14 +163,14 @@ def _solid_piece(piece: trimesh.Trimesh, closed: bool | None = None) -> _Solid |
             if closed or piece.area >= tolerances.OPEN_PIECE_MIN_COVERAGE * hull.area:
                 return _Solid(hull, planes, not closed)
     if closed:
+        body = piece.trimesh()
         # trimesh's mass properties divide by the volume, which is 0 for a flat piece
         with np.errstate(invalid="ignore", divide="ignore"):
-            volume = float(piece.volume)
+            volume = float(body.volume)
         if volume != 0.0:
             if volume < 0:
-                piece = piece.copy()
-                piece.invert()
-            return _Solid(_Shell.of_mesh(piece), None, False, piece)
+                body.invert()
+            return _Solid(_Shell.of_mesh(body), None, False, body)
     return None
 
 
@@ -219,16 +219,16 @@ def _unite_bodies(mesh: trimesh.Trimesh, vertices: np.ndarray, faces: np.ndarray
     """
     labels = _index_components(faces, len(vertices))
 
-    def candidates() -> Iterator[list[trimesh.Trimesh]]:
+    def candidates() -> Iterator[list[_Shell]]:
         # Many index components are UV islands of one open surface, not pieces: skip those.
         if 0 < labels.max() < _MAX_PIECES:
-            yield _merged_pieces(vertices, faces, labels)
-        yield list(mesh.split(only_watertight=False))
+            yield [_Shell.of(v, f) for v, f in _merged_pieces(vertices, faces, labels)]
+        yield [_Shell.of_mesh(p) for p in mesh.split(only_watertight=False)]
 
     # Pieces closer than this are united: VHACD pieces meant to touch lie a little apart.
     step = _probe_step(mesh)
     solids: list[_Solid | None] = []
-    pieces: list[trimesh.Trimesh] = []
+    pieces: list[_Shell] = []
     for found in candidates():
         if len(found) < 2:
             continue
@@ -368,7 +368,7 @@ def _internal_faces(mesh: trimesh.Trimesh, solids: list[_Solid]) -> np.ndarray:
     return np.asarray(both.reshape(-1, 4).any(axis=1), dtype=bool)
 
 
-def _remove_internal_faces(pieces: list[trimesh.Trimesh], solids: list[_Solid | None],
+def _remove_internal_faces(pieces: list[_Shell], solids: list[_Solid | None],
                            step: float, repairs: list[str], reason: str) -> trimesh.Trimesh:
     """The pieces' surfaces without what lies inside another piece's solid, with a warning.
 
@@ -398,12 +398,12 @@ def _remove_internal_faces(pieces: list[trimesh.Trimesh], solids: list[_Solid | 
                 keep = ~np.asarray(solid.body.contains(vertices[faces].mean(axis=1)), bool)
                 faces = faces[keep]
         if len(faces):
-            out.append(trimesh.Trimesh(vertices, faces, process=False))
+            out.append((vertices, faces))
     if not out:  # cannot happen for bounded pieces; keep a surface regardless
-        out = list(pieces)
-    offsets = np.cumsum([0] + [len(m.vertices) for m in out[:-1]])
-    mesh = trimesh.Trimesh(np.vstack([m.vertices for m in out]),
-                           np.vstack([m.faces + o for m, o in zip(out, offsets, strict=True)]),
+        out = [(p.vertices, p.faces) for p in pieces]
+    offsets = np.cumsum([0] + [len(v) for v, _ in out[:-1]])
+    mesh = trimesh.Trimesh(np.vstack([v for v, _ in out]),
+                           np.vstack([f + o for (_, f), o in zip(out, offsets, strict=True)]),
                            process=False)
     mesh.merge_vertices()
     mesh.update_faces(mesh.nondegenerate_faces())
@@ -518,7 +518,7 @@ def _watertight(faces: np.ndarray, count: int) -> bool:
     return bool(np.array_equal(key[0::2], key[1::2]) and not np.any(key[1:-1:2] == key[2::2]))
 
 
-def _closed_each(pieces: list[trimesh.Trimesh]) -> list[bool]:
+def _closed_each(pieces: list[_Shell]) -> list[bool]:
     """:func:`_watertight` of each piece, from one sort of all their edges (numbered
     apart: no two pieces share a vertex index)."""
     if not pieces:

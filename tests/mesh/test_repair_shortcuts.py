@@ -104,7 +104,7 @@ def test_hull_mesh_numbers_the_used_points_in_increasing_order():
 def test_grown_solid_uses_one_icosahedron_per_process():
     union._icosahedron.cache_clear()
     box = trimesh.creation.box()
-    solid = union._solid_piece(box)
+    solid = union._solid_piece(union._Shell.of_mesh(box))
     assert solid is not None and solid.planes is not None
     a = union._grown(solid, 0.01)
     b = union._grown(solid, 0.01)
@@ -171,12 +171,12 @@ def test_merged_pieces_are_each_piece_merged_alone():
             expected.append(_merged(vertices, f))
     found = _merged_pieces(vertices, faces, labels)
     assert len(found) == len(expected) == 5
-    for a, b in zip(found, expected, strict=True):
-        assert a.vertices.dtype == b.vertices.dtype and a.faces.dtype == b.faces.dtype
-        np.testing.assert_array_equal(a.vertices, b.vertices)
-        np.testing.assert_array_equal(a.faces, b.faces)
+    for (v, f), b in zip(found, expected, strict=True):
+        assert v.dtype == b.vertices.dtype and f.dtype == b.faces.dtype
+        np.testing.assert_array_equal(v, b.vertices)
+        np.testing.assert_array_equal(f, b.faces)
     # the merge joined the split corners, and the odd pieces lost their odd faces
-    assert sorted(len(m.faces) for m in found) == [12] * 5
+    assert sorted(len(f) for _, f in found) == [12] * 5
 
 
 @pytest.mark.parametrize("shape", ["hull", "sliver"])
