@@ -349,8 +349,51 @@ class ObjectCollision:
         -----
         Per pose, the object is moved into the body's frame (one fcl transform, however
         many pieces the body has) and each piece whose world AABB meets the object's is
-        tested against the surface BVH; a vectorised AABB test skips the rest.
+        tested against the surface BVH, the largest piece first; a vectorised AABB test
+        skips the rest.
         """
+        body, poses = self._checked(body, poses)
+        return self._hits(body, poses, None)
+
+    def collision_prefix(self, body: GripperBody, poses: Any, free: int) -> np.ndarray:
+        """:meth:`in_collision` of the shortest prefix of ``poses`` that holds ``free``
+        collision-free poses (all of ``poses`` when they hold fewer).
+
+        The poses are checked in order and the check stops at the ``free``-th free pose:
+        each checked pose gets exactly the answer :meth:`in_collision` gives it, so
+        ``collision_prefix(body, poses, k)`` equals ``in_collision(body, poses)[:len(...)]``
+        (tested), at the cost of the prefix only.
+
+        Parameters
+        ----------
+        body, poses
+            As for :meth:`in_collision`.
+        free : int
+            Collision-free poses wanted, >= 0 (0 checks nothing).
+
+        Returns
+        -------
+        (k,) bool
+            True where the pose collides; ``k <= n`` is the number of poses checked.
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> import trimesh
+        >>> from meshgrasp.mesh.collision import ObjectCollision, body_from_boxes
+        >>> box = ObjectCollision(trimesh.creation.box(extents=(0.1, 0.1, 0.1)))
+        >>> cube = body_from_boxes([[0.02, 0.02, 0.02]], np.eye(4)[None])
+        >>> poses = np.tile(np.eye(4), (4, 1, 1))
+        >>> poses[1:, 0, 3] = 0.5  # the last three are 50 cm away: free
+        >>> box.collision_prefix(cube, poses, 2)
+        array([ True, False, False])
+        """
+        if isinstance(free, bool) or not isinstance(free, (int, np.integer)) or free < 0:
+            raise ValueError(f"free must be an int >= 0, got {free!r}")
+        body, poses = self._checked(body, poses)
+        return self._hits(body, poses, int(free))
+
+    def _checked(self, body: Any, poses: Any) -> tuple[GripperBody, np.ndarray]:
         if not isinstance(body, GripperBody):
             raise ValueError(f"body must be a GripperBody, got {type(body).__name__}")
         poses = as_float_array("poses", poses, ndim=(2, 3))
@@ -363,10 +406,20 @@ class ObjectCollision:
         if err > POSE_ORTHONORMAL_TOL or np.any(np.linalg.det(rot) < 0):
             raise ValueError("poses must be rigid transforms (orthonormal rotation, det +1); "
                              f"largest deviation of R^T R from I is {err:.3g}")
+        return body, poses
+
+    def _hits(self, body: GripperBody, poses: np.ndarray, need: int | None) -> np.ndarray:
+        """Collisions of the checked poses: all of them (``need`` None), or the shortest
+        prefix holding ``need`` free poses.
+
+        Poses are run through fcl in order; with ``need``, each time the poses fcl left
+        free since the last solid test are enough, the solid test (``"contains"``) decides
+        them, and the check stops once ``need`` poses are free.
+        """
         n = len(poses)
         hit = np.zeros(n, dtype=bool)
-        if n == 0:
-            return hit
+        if n == 0 or need == 0:
+            return hit[:0] if need == 0 else hit
         fcl = _fcl()
         m = len(body.pieces)
         piece_poses = [poses @ piece.transform for piece in body.pieces]
@@ -392,66 +445,133 @@ class ObjectCollision:
         surface = self._surface
         collide = fcl.collide
         request = self._request
+        result = fcl.CollisionResult()  # one for every call: only the returned count is read
+        # The largest piece first (most often the one that collides): any order gives
+        # the same answer, the first collision found ends the pose.
+        order = sorted(range(m), key=lambda j: -float(np.prod(body.pieces[j].upper
+                                                                - body.pieces[j].lower)))
+        solid = self.solid == "contains"
         # Python lists: cheaper to index in this per-pose loop than numpy scalars.
-        near_rows = near.tolist()
-        for i in np.flatnonzero(near.any(axis=1)).tolist():
-            surface.setRotation(rot_inv[i])
-            surface.setTranslation(trans_inv[i])
-            row = near_rows[i]
-            for j in range(m):
-                if row[j] and collide(pieces[j], surface, request) > 0:
-                    hit[i] = True
-                    break
-            if hit[i] or not use_parts:
+        near_rows: list[list[bool]] = near.tolist()
+        near_any: list[bool] = np.any(near, axis=1).tolist()
+        want = n if need is None else need  # free poses still wanted
+        pending = 0  # poses fcl left free since the last solid test
+        decided = 0  # poses before this one have their final answer
+        for i in range(n):
+            if near_any[i]:
+                surface.setRotation(rot_inv[i])
+                surface.setTranslation(trans_inv[i])
+                row = near_rows[i]
+                for j in order:
+                    if row[j] and collide(pieces[j], surface, request, result) > 0:
+                        hit[i] = True
+                        break
+                if not hit[i] and use_parts:
+                    for k in np.flatnonzero(part_near[i].any(axis=0)):
+                        part = self._parts[k]
+                        part.setRotation(rot_inv[i])
+                        part.setTranslation(trans_inv[i])
+                        if any(part_near[i, j, k] and collide(pieces[j], part, request,
+                                                              result) > 0
+                               for j in range(m)):
+                            hit[i] = True
+                            break
+                result.contacts.clear()
+            if hit[i]:
                 continue
-            for k in np.flatnonzero(part_near[i].any(axis=0)):
-                part = self._parts[k]
-                part.setRotation(rot_inv[i])
-                part.setTranslation(trans_inv[i])
-                if any(part_near[i, j, k] and collide(pieces[j], part, request) > 0
-                       for j in range(m)):
-                    hit[i] = True
-                    break
-        if self.solid == "contains":
-            self._solid_contains(body, piece_poses, hit)
+            pending += 1
+            if need is not None and pending >= want:
+                if solid:
+                    self._solid_contains(body, piece_poses, hit, decided, i + 1)
+                    free = int(np.count_nonzero(~hit[decided:i + 1]))
+                else:
+                    free = pending
+                want -= free
+                pending = 0
+                decided = i + 1
+                if want <= 0:
+                    return hit[:decided]
+        if solid and decided < n:
+            self._solid_contains(body, piece_poses, hit, decided, n)
         return hit
 
     def _solid_contains(self, body: GripperBody, piece_poses: list[np.ndarray],
-                        hit: np.ndarray) -> None:
-        """Mark poses whose pieces (not crossing the surface) are inside or enclose it."""
-        for piece, world in zip(body.pieces, piece_poses, strict=True):
-            todo = np.flatnonzero(~hit)
-            if len(todo) == 0:
-                return
-            w = world[todo]
-            ref = w[:, :3, :3] @ piece.reference + w[:, :3, 3]
-            inside = self.mesh.contains(ref)
-            hit[todo[inside]] = True
-            todo = todo[~inside]
-            if len(todo) == 0:
-                return
-            w = world[todo]
+                        hit: np.ndarray, start: int, stop: int) -> None:
+        """Mark poses ``start:stop`` whose pieces (not crossing the surface) are inside
+        the object or enclose one of its bodies.
+
+        Every piece's reference point goes to one parity test; the poses none of them
+        puts inside get the enclosure test of every piece.
+        """
+        todo = start + np.flatnonzero(~hit[start:stop])
+        if len(todo) == 0:
+            return
+        worlds = [world[todo] for world in piece_poses]
+        refs = [w[:, :3, :3] @ piece.reference + w[:, :3, 3]
+                for piece, w in zip(body.pieces, worlds, strict=True)]
+        inside = self.mesh.contains(np.concatenate(refs)).reshape(len(refs), -1).any(axis=0)
+        hit[todo[inside]] = True
+        keep = np.flatnonzero(~inside)
+        if len(keep) == 0:
+            return
+        todo = todo[keep]
+        enclosed = np.zeros(len(todo), dtype=bool)
+        for piece, world in zip(body.pieces, worlds, strict=True):
+            w = world[keep]
             # object vertices in the piece frame: R^T (v - t)
             local = np.einsum("nji,nkj->nki", w[:, :3, :3],
                               self._body_vertices[None] - w[:, None, :3, 3])
             if piece.halfspaces is not None:
                 a, b = piece.halfspaces[:, :3], piece.halfspaces[:, 3]
-                enclosed = np.all(local @ a.T + b <= 0, axis=2).any(axis=1)
+                enclosed |= np.all(local @ a.T + b <= 0, axis=2).any(axis=1)
             elif piece.mesh is not None and piece.mesh.is_watertight:
                 flat = piece.mesh.contains(local.reshape(-1, 3))
-                enclosed = flat.reshape(len(todo), -1).any(axis=1)
-            else:
-                continue
-            hit[todo[enclosed]] = True
+                enclosed |= flat.reshape(len(todo), -1).any(axis=1)
+        hit[todo[enclosed]] = True
 
 
 def _one_vertex_per_body(mesh: Any) -> np.ndarray:
-    """(b, 3): one vertex of each connected body of ``mesh``."""
+    """(b, 3): one vertex of each connected body of ``mesh`` (faces joined by shared
+    edges): the first vertex of the face that trimesh's face components list first."""
     import trimesh
 
     if len(mesh.faces) == 0:
         return np.zeros((0, 3))
-    groups = trimesh.graph.connected_components(mesh.face_adjacency, nodes=np.arange(
-        len(mesh.faces)), min_len=1)
-    firsts = [mesh.faces[g[0], 0] for g in groups]
-    return np.asarray(mesh.vertices[firsts], dtype=float)
+    labels = _closed_face_labels(mesh)
+    if labels is None:  # some edge not shared by exactly two faces: trimesh's adjacency
+        groups = trimesh.graph.connected_components(mesh.face_adjacency, nodes=np.arange(
+            len(mesh.faces)), min_len=1)
+        firsts = [mesh.faces[g[0], 0] for g in groups]
+        return np.asarray(mesh.vertices[firsts], dtype=float)
+    # trimesh.grouping.group's order (an argsort of the labels): the same face per body
+    order = labels.argsort()
+    ranked = labels[order]
+    starts = np.append(0, np.flatnonzero(ranked[1:] != ranked[:-1]) + 1)
+    return np.asarray(mesh.vertices[mesh.faces[order[starts], 0]], dtype=float)
+
+
+def _closed_face_labels(mesh: Any) -> np.ndarray | None:
+    """Connected-component labels ``(f,)`` of the faces of a mesh whose every edge is
+    shared by exactly two faces (a closed mesh), the labels
+    ``trimesh.graph.connected_component_labels`` gives on ``mesh.face_adjacency``
+    (tested): the adjacency is read from one sort of the edges. None for any other mesh.
+    """
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    # trimesh's edges: face i's (v0, v1), (v1, v2), (v2, v0) at rows 3i, 3i + 1, 3i + 2
+    faces = np.asarray(mesh.faces, dtype=np.int64)
+    turned = faces[:, [1, 2, 0]]
+    key = (np.minimum(faces, turned) * max(1, len(mesh.vertices))
+           + np.maximum(faces, turned)).ravel()
+    order = np.argsort(key, kind="stable")
+    ranked = key[order]
+    if (len(ranked) % 2 or np.any(ranked[0::2] != ranked[1::2])
+            or np.any(ranked[2::2] == ranked[1:-1:2])):
+        return None
+    pairs = (order // 3).reshape(-1, 2)
+    pairs = pairs[pairs[:, 0] != pairs[:, 1]]
+    count = len(mesh.faces)
+    graph = coo_matrix((np.ones(len(pairs), dtype=bool), (pairs[:, 0], pairs[:, 1])),
+                       shape=(count, count))
+    return connected_components(graph, directed=False)[1]
