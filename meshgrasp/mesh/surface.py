@@ -59,6 +59,30 @@ def _face_normals(mesh: trimesh.Trimesh, faces: np.ndarray) -> np.ndarray:
         return cross / np.linalg.norm(cross, axis=1, keepdims=True)
 
 
+# outward unit normals of every face by mesh, as _SCENES caches scenes (below): made
+# once when a call asks for many of a mesh's faces, dropped with the mesh
+_NORMALS: dict[int, tuple[weakref.ref, int, np.ndarray]] = {}
+
+
+def _normals_of(mesh: trimesh.Trimesh, faces: np.ndarray) -> np.ndarray:
+    """:func:`_face_normals` of ``faces (k,)``, the same floats (each row is computed from
+    its own face only; tested), gathered from every face's normal computed once per mesh
+    and content when a call asks for at least a quarter as many faces as the mesh has
+    (the samplers' rounds), else computed for these faces."""
+    key, content = id(mesh), hash(mesh)
+    cached = _NORMALS.get(key)
+    if cached is not None and cached[0]() is mesh and cached[1] == content:
+        return cached[2][faces]
+    count = len(mesh.faces)
+    if 4 * len(faces) < count:
+        return _face_normals(mesh, faces)
+    every = _face_normals(mesh, np.arange(count))
+    if cached is None:
+        weakref.finalize(mesh, _NORMALS.pop, key, None)
+    _NORMALS[key] = (weakref.ref(mesh), content, every)
+    return every[faces]
+
+
 def sample_surface(mesh: trimesh.Trimesh, count: int,
                     rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Area-weighted surface points ``(count, 3)`` metres, inward unit face normals
@@ -72,7 +96,7 @@ def sample_surface(mesh: trimesh.Trimesh, count: int,
     uv[flip] = 1.0 - uv[flip]
     tri = mesh.triangles[faces]
     points = tri[:, 0] + uv[:, :1] * (tri[:, 1] - tri[:, 0]) + uv[:, 1:] * (tri[:, 2] - tri[:, 0])
-    normals = -_face_normals(mesh, faces)
+    normals = -_normals_of(mesh, faces)
     return points, normals, faces
 
 
@@ -190,7 +214,7 @@ def first_hits(mesh: trimesh.Trimesh, origins: np.ndarray, directions: np.ndarra
                                              return_locations=False)[:2]
         tri = np.asarray(tri, dtype=np.int64)
         ray = np.asarray(ray, dtype=np.int64)
-    out = _face_normals(mesh, tri)
+    out = _normals_of(mesh, tri)
     d = directions[ray]
     with np.errstate(divide="ignore", invalid="ignore"):
         t = (np.einsum("ij,ij->i", mesh.triangles[tri, 0] - origins[ray], out)

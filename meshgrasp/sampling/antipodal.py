@@ -24,7 +24,7 @@ import dataclasses
 import logging
 import math
 import time
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from typing import TYPE_CHECKING, Any, Literal, overload
 
 import numpy as np
@@ -227,15 +227,20 @@ _MIN_BLOCK = 64
 
 
 def _collision_free(collision: ObjectCollision, body: GripperBody, poses: np.ndarray,
-                    need: int) -> tuple[np.ndarray, int]:
+                    need: int, make: Callable[[int, int], None] | None = None
+                    ) -> tuple[np.ndarray, int]:
     """Which of ``poses (n, 4, 4)`` are collision-free, checked in order until ``need``
     free poses are known.
 
     The sampler keeps the first ``need`` free poses in order (:func:`_scored_grasps`), so
     the poses after them need no check: blocks are checked in order, each sized from the
-    free fraction seen so far, until ``need`` free poses are found or every pose is
-    checked. Poses left unchecked are returned as not free; the kept grasps are the same
-    as with every pose checked (``_CHECK_ALL``; tested).
+    free fraction seen so far, and the check stops at the ``need``-th free pose
+    (:meth:`~meshgrasp.mesh.collision.ObjectCollision.collision_prefix`) or when every pose
+    is checked. Poses left unchecked are returned as not free; the kept grasps are the
+    same as with every pose checked (``_CHECK_ALL``; tested).
+
+    ``make(start, stop)``, when given, fills ``poses[start:stop]`` before they are
+    checked (the sampler makes only the poses it checks, :func:`_approach_poses`).
 
     Returns
     -------
@@ -246,6 +251,8 @@ def _collision_free(collision: ObjectCollision, body: GripperBody, poses: np.nda
     """
     n = len(poses)
     if _CHECK_ALL or n == 0:
+        if make is not None:
+            make(0, n)
         return ~np.asarray(collision.in_collision(body, poses), dtype=bool), n
     free = np.zeros(n, dtype=bool)
     checked = found = 0
@@ -254,11 +261,33 @@ def _collision_free(collision: ObjectCollision, body: GripperBody, poses: np.nda
         rate = (found + 1) / (checked + 2)
         block = max(_MIN_BLOCK, math.ceil(1.25 * (need - found) / rate))
         end = min(n, checked + block)
-        free[checked:end] = ~np.asarray(collision.in_collision(body, poses[checked:end]),
-                                        dtype=bool)
-        found += int(free[checked:end].sum())
-        checked = end
+        if make is not None:
+            make(checked, end)
+        hit = np.asarray(collision.collision_prefix(body, poses[checked:end], need - found),
+                         dtype=bool)
+        stop = checked + len(hit)
+        free[checked:stop] = ~hit
+        found += len(hit) - int(np.count_nonzero(hit))
+        checked = stop
     return free, checked
+
+
+def _pose_maker(pairs: _Pairs, approach_angles: int, tcp_offset: float,
+                poses: np.ndarray) -> Callable[[int, int], None]:
+    """``make(start, stop)``: fills ``poses[start:stop]`` (of ``(m * approach_angles, 4,
+    4)``) with :func:`_approach_poses` of the pairs they belong to, the same values as
+    making every pose at once (each pose is computed from its own pair only; tested)."""
+    def make(start: int, stop: int) -> None:
+        if stop <= start:
+            return
+        first, last = start // approach_angles, -(-stop // approach_angles)
+        part = _Pairs(*(getattr(pairs, f.name)[first:last]
+                        for f in dataclasses.fields(_Pairs)))
+        made = _approach_poses(part, approach_angles, tcp_offset)
+        offset = first * approach_angles
+        poses[start:stop] = made[start - offset:stop - offset]
+
+    return make
 
 
 def _scored_grasps(obj: GraspObject, pairs: _Pairs, poses: np.ndarray, free: np.ndarray,
@@ -530,11 +559,14 @@ def sample_antipodal_grasps(obj: GraspObject, gripper: ParallelJawGripper, count
             hits = cast_exit_rays(mesh, origins, dirs.reshape(-1, 3), 2.0 * offset)
         with timer("pairs"):
             pairs = _antipodal_pairs(p1, n1, roll, hits, gripper, mu, rays_per_sample)
-            poses = _approach_poses(pairs, approach_angles, gripper.tcp_offset)
+            # made as they are checked (_collision_free): most are never needed
+            poses = np.empty((len(pairs.width) * approach_angles, 4, 4))
+            make = _pose_maker(pairs, approach_angles, gripper.tcp_offset, poses)
         n_pairs += len(pairs.width)
         n_candidates += len(poses)
         with timer("collision"):
-            free, checked = _collision_free(obj.collision, body, poses, antipodal - found)
+            free, checked = _collision_free(obj.collision, body, poses, antipodal - found,
+                                            make)
         n_free += int(free.sum())
         n_checked += checked
         with timer("scoring"):
