@@ -67,6 +67,7 @@ go to qhull too. Every grasp that leaves the fast path is counted
 from __future__ import annotations
 
 import dataclasses
+import functools
 from typing import Any
 
 import numpy as np
@@ -82,8 +83,30 @@ _CHUNK_ENTRIES = 1 << 17
 
 
 
+# ------------------------------------------------------------------ small helpers
+
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``np.cross(a, b)`` of 3-vectors in the last axis, the same floats (each component
+    ``a_i b_j - a_j b_i``, two rounded products and one rounded difference, as numpy
+    computes it; tested) without its per-call overhead (its copies and axis moves)."""
+    out = np.empty(np.broadcast_shapes(a.shape, b.shape))
+    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
+    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
+    np.subtract(a1 * b2, a2 * b1, out=out[..., 0])
+    np.subtract(a2 * b0, a0 * b2, out=out[..., 1])
+    np.subtract(a0 * b1, a1 * b0, out=out[..., 2])
+    return out
+
+
+def _norm(x: np.ndarray, keepdims: bool = False) -> np.ndarray:
+    """``np.linalg.norm(x, axis=-1)`` of a real array, the same floats (numpy's own
+    ``sqrt(add.reduce(x * x))``, which ``np.sum`` calls; tested) without its argument handling."""
+    return np.sqrt(np.sum(x * x, axis=-1, keepdims=keepdims))
+
+
 # --------------------------------------------------------------------- combinatorics
 
+@functools.lru_cache(maxsize=16)
 def _prism_faces(m: int) -> tuple[np.ndarray, np.ndarray]:
     """Edges ``(3m, 2)`` and 2-faces ``(m + 2, 3)`` (three spread vertices each) of a prism.
 
@@ -96,6 +119,7 @@ def _prism_faces(m: int) -> tuple[np.ndarray, np.ndarray]:
                             np.stack([j, m + j], 1)])
     cap = np.array([0, m // 3, (2 * m) // 3])
     faces = np.concatenate([cap[None], m + cap[None], np.stack([j, k, m + j], 1)])
+    edges.flags.writeable = faces.flags.writeable = False  # cached: shared by every call
     return edges, faces
 
 
@@ -135,8 +159,8 @@ def _frames(W: np.ndarray, m: int) -> tuple[Any, ...]:
     frame = np.stack([c - c[:, ::-1], e1, e2, e3], axis=2)  # (b, 2, 4, 6)
     X = np.matmul(cols[:, None] - c[:, :, None], Q)
     Xo = -np.einsum("bid,bide->bie", c, Q)
-    scale = np.maximum(np.linalg.norm(X, axis=-1).max(axis=(1, 2)),
-                       np.linalg.norm(Xo, axis=-1).max(axis=1))
+    scale = np.maximum(_norm(X).max(axis=(1, 2)),
+                       _norm(Xo).max(axis=1))
     return cols, X, Xo, Q, frame, scale
 
 
@@ -186,7 +210,7 @@ def _candidates(cols: np.ndarray, X: np.ndarray, Xo: np.ndarray, Q: np.ndarray,
     # so short edges and thin torsion segments keep their relative accuracy. The other
     # prism's columns are c + cos(phi_j) e1 + sin(phi_j) e2 +/- e3: a linear function's
     # extremes over them come from its values on (c - c_i, e1, e2, e3), ``frame``.
-    radius = np.linalg.norm(X, axis=-1)  # (b, 2, 4m): |w - c_i|
+    radius = _norm(X)  # (b, 2, 4m): |w - c_i|
     halves = (slice(0, 2 * m), slice(2 * m, 4 * m))
     # the other prism's frame in contact i's coordinates, (b, 2, 4, 6)
     other_frame = np.matmul(frame[:, ::-1], Q)
@@ -196,9 +220,9 @@ def _candidates(cols: np.ndarray, X: np.ndarray, Xo: np.ndarray, Q: np.ndarray,
         other = halves[1 - i]
         q = X[:, i, other, 3:]  # (b, 2m, 3)
         diff = cols[:, other][:, edges[:, 1]] - cols[:, other][:, edges[:, 0]]  # (b, 3m, 6)
-        z = np.cross(q[:, edges[:, 0]], np.matmul(diff, Q[:, i, :, 3:]))
-        finish(np.linalg.norm(z, axis=-1),
-               radius[:, i, other][:, edges[:, 0]] * np.linalg.norm(diff, axis=-1),
+        z = _cross(q[:, edges[:, 0]], np.matmul(diff, Q[:, i, :, 3:]))
+        finish(_norm(z),
+               radius[:, i, other][:, edges[:, 0]] * _norm(diff),
                np.matmul(z, np.swapaxes(other_frame[:, i, :, 3:], 1, 2)), 0.0, 0.0,
                np.matmul(z, Xo[:, i, 3:, None])[..., 0], z if keep_normals else None)
 
@@ -213,8 +237,8 @@ def _candidates(cols: np.ndarray, X: np.ndarray, Xo: np.ndarray, Q: np.ndarray,
                          v[:, faces[:, 2]] - v[:, faces[:, 0]]], axis=2)  # (b, F, 2, 6)
 
     steps1 = np.matmul(face_steps(cols[:, halves[0]]), Q[:, None, 0, :, :3])  # (b, A, 2, 3)
-    g = np.cross(steps1[:, :, 0], steps1[:, :, 1])  # (b, A, 3)
-    g /= np.linalg.norm(g, axis=-1, keepdims=True)
+    g = _cross(steps1[:, :, 0], steps1[:, :, 1])  # (b, A, 3)
+    g /= _norm(g, keepdims=True)
     ra = X[:, 0, faces[:, 0], :3]  # a vertex of each face, prism coordinates
     g *= np.where(np.einsum("bfd,bfd->bf", g, ra) < 0, -1.0, 1.0)[..., None]  # outward
     h = np.einsum("bfd,bfd->bf", g, ra)
@@ -223,7 +247,7 @@ def _candidates(cols: np.ndarray, X: np.ndarray, Xo: np.ndarray, Q: np.ndarray,
     local2 = np.matmul(diff2, Q[:, None, 0])  # (b, B, 2, 6)
     xp = X[:, 0, 2 * m + faces[:, 0], 3:]  # (b, B, 3)
     yp, zp = local2[:, :, 0, 3:], local2[:, :, 1, 3:]
-    c1, c2, c3 = np.cross(yp, zp), np.cross(zp, xp), np.cross(xp, yp)  # (b, B, 3)
+    c1, c2, c3 = _cross(yp, zp), _cross(zp, xp), _cross(xp, yp)  # (b, B, 3)
     zeta_a = -np.einsum("bfd,bfd->bf", xp, c1)[:, None, :]  # (b, 1, B)
     xa = along[:, :, 2 * m + faces[:, 0]]  # (b, A, B)
     ya_za = np.matmul(g[:, None], np.swapaxes(local2[..., :3], 2, 3))  # (b, B, A, 2)
@@ -243,7 +267,7 @@ def _candidates(cols: np.ndarray, X: np.ndarray, Xo: np.ndarray, Q: np.ndarray,
     off_raw = (np.matmul(zeta_p, Xo[:, None, 0, 3:, None])[..., 0]
                + zeta_a * along_o[..., None])
     lengths = (radius[:, 0, 2 * m + faces[:, 0]]
-               * np.prod(np.linalg.norm(diff2, axis=-1), axis=-1))[:, None, :]
+               * np.prod(_norm(diff2), axis=-1))[:, None, :]
     unit = (np.concatenate([zeta_p, np.broadcast_to(zeta_a[..., None], zeta_p.shape[:-1]
                                                     + (1,))], axis=-1).reshape(b, -1, 4)
             if keep_normals else None)
