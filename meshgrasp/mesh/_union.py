@@ -89,7 +89,7 @@ class _Shell:
 
         return float(area(crosses=self._cross).sum())
 
-    def trimesh(self) -> trimesh.Trimesh:
+    def to_trimesh(self) -> trimesh.Trimesh:
         """A ``trimesh.Trimesh`` of the arrays (not processed)."""
         import trimesh
 
@@ -163,7 +163,7 @@ def _solid_piece(piece: _Shell, closed: bool | None = None) -> _Solid | None:
             if closed or piece.area >= tolerances.OPEN_PIECE_MIN_COVERAGE * hull.area:
                 return _Solid(hull, planes, not closed)
     if closed:
-        body = piece.trimesh()
+        body = piece.to_trimesh()
         # trimesh's mass properties divide by the volume, which is 0 for a flat piece
         with np.errstate(invalid="ignore", divide="ignore"):
             volume = float(body.volume)

@@ -94,7 +94,7 @@ def test_hull_mesh_numbers_the_used_points_in_increasing_order():
 
     used = np.unique(ConvexHull(points).simplices)
     np.testing.assert_array_equal(shell.vertices, points[used])
-    mesh = shell.trimesh()
+    mesh = shell.to_trimesh()
     assert mesh.is_watertight and mesh.volume > 0  # outward
     # every face lies on one of the facet planes (n . x + d = 0)
     dist = np.abs(mesh.triangles_center @ planes[:, :3].T + planes[:, 3]).min(axis=1)
