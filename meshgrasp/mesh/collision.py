@@ -556,7 +556,7 @@ def _closed_face_labels(mesh: Any) -> np.ndarray | None:
     ``trimesh.graph.connected_component_labels`` gives on ``mesh.face_adjacency``
     (tested): the adjacency is read from one sort of the edges. None for any other mesh.
     """
-    from scipy.sparse import coo_matrix
+    from scipy.sparse import csr_array
     from scipy.sparse.csgraph import connected_components
 
     # trimesh's edges: face i's (v0, v1), (v1, v2), (v2, v0) at rows 3i, 3i + 1, 3i + 2
@@ -572,6 +572,6 @@ def _closed_face_labels(mesh: Any) -> np.ndarray | None:
     pairs = (order // 3).reshape(-1, 2)
     pairs = pairs[pairs[:, 0] != pairs[:, 1]]
     count = len(mesh.faces)
-    graph = coo_matrix((np.ones(len(pairs), dtype=bool), (pairs[:, 0], pairs[:, 1])),
-                       shape=(count, count))
+    # float data: the dtype csgraph works in (a bool matrix is converted first)
+    graph = csr_array((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(count, count))
     return connected_components(graph, directed=False)[1]
