@@ -41,9 +41,38 @@ WORKER_MODULES = ("trimesh", "h5py", "fcl", "scipy.spatial", "meshgrasp.dataset.
                   "meshgrasp.mesh.objects", "meshgrasp.sampling.antipodal")
 
 
+def _one_union_thread() -> None:
+    """Start manifold3d's thread pool (TBB) with one thread in this process.
+
+    TBB sizes its pool once, at the first union, by the CPUs the process may run on. A
+    pool worker (one of as many as there are cores) would get a second thread, which
+    takes about 10 ms of CPU per VHACD object from the other workers for no gain in wall
+    time (the union's output is the same with one thread). So the first union runs here,
+    on one CPU, and the process may use all of them again afterwards. Where the platform
+    has no CPU affinity (macOS, Windows) or the process has one CPU, nothing is done.
+    """
+    if not hasattr(os, "sched_setaffinity"):
+        return
+    cpus = os.sched_getaffinity(0)
+    if len(cpus) < 2:
+        return
+    os.sched_setaffinity(0, {min(cpus)})
+    try:
+        import manifold3d
+
+        cube = manifold3d.Manifold.cube((1.0, 1.0, 1.0))
+        (cube + cube.translate((0.5, 0.0, 0.0))).num_vert()
+    except Exception:  # manifold3d missing or failing: the repair reports it per object
+        logger.debug("no manifold3d union at worker start", exc_info=True)
+    finally:
+        os.sched_setaffinity(0, cpus)
+
+
 def _warm_up() -> None:
-    """Run once per pool worker: the lazy imports of loading, sampling, scoring and
+    """Run once per pool worker: manifold3d's pool with one thread
+    (:func:`_one_union_thread`), then the lazy imports of loading, sampling, scoring and
     writing, so that import time is not charged to the first object or its timeout."""
+    _one_union_thread()
     import trimesh
 
     import meshgrasp.formats.graspfile  # noqa: F401
