@@ -105,9 +105,10 @@ class SamplingStats:
         Returned grasps drawn by the negatives' source (``negatives=``; 0 without it).
     collision_checked : int
         Poses checked for collision. Poses are checked in order, a block at a time, only
-        until a round has the free poses it still needs (:func:`_collision_free`): the
-        grasps kept are the first free poses in order either way, so the unchecked rest
-        changes nothing but this count and ``collision_free``.
+        until a round has the free poses it still needs, stopping at the last of them
+        (:func:`_collision_free`): the grasps kept are the first free poses in order
+        either way, so the unchecked rest changes nothing but this count and
+        ``collision_free``.
     """
 
     surface_samples: int
