@@ -65,6 +65,19 @@ def scores(pred: np.ndarray, truth: np.ndarray, rng: np.random.Generator,
             "kappa": kappa(pred, truth)}
 
 
+def read_labelled(path: pathlib.Path, count: int) -> tuple[str, dict, np.ndarray, float, float]:
+    """One of ACRONYM's labelled files: the object's name, ``read_acronym``'s record with
+    its first ``count`` poses, their FleX success labels ``(n,) bool``, and the file's
+    ``object/mass`` (kg) and ``object/friction``."""
+    info = read_acronym(path)
+    info["poses"] = info["poses"][:count]
+    with h5py.File(path, "r") as f:
+        flex = f["grasps/qualities/flex/object_in_gripper"][()][:count] > 0
+        mass = float(f["object/mass"][()])
+        friction = float(f["object/friction"][()])
+    return path.name.split("_")[0].lower(), info, flex, mass, friction
+
+
 #: Jaw widths at contact (m) of the per-width table: where the protocols part from FleX.
 WIDTH_BINS = (0.0, 0.02, 0.03, 0.04, 0.05, 0.06, 0.07, 0.08)
 
@@ -87,13 +100,8 @@ def main() -> None:
     rng = np.random.default_rng(0)
     rows, agreement, widths = [], [], []
     for path in files:
-        name = path.name.split("_")[0].lower()
-        info = read_acronym(path)
-        with h5py.File(path, "r") as f:
-            flex = f["grasps/qualities/flex/object_in_gripper"][()][:args.grasps] > 0
-            mass = float(f["object/mass"][()])
-            friction = float(f["object/friction"][()])
-        poses = info["poses"][:args.grasps]
+        name, info, flex, mass, friction = read_labelled(path, args.grasps)
+        poses = info["poses"]
         obj = load_object(args.acronym / info["file"], scale=info["scale"], decompose=True)
         own = f"file's mass {mass:.3g} kg and friction {friction:g}"
         runs = {p: {"protocol": p} for p in PROTOCOLS}
@@ -228,14 +236,9 @@ def hypotheses(files: list[pathlib.Path], args) -> None:
 
     rows = []
     for path in files:
-        name = path.name.split("_")[0].lower()
-        info = read_acronym(path)
-        with h5py.File(path, "r") as f:
-            flex = f["grasps/qualities/flex/object_in_gripper"][()][:args.grasps] > 0
-            mass = float(f["object/mass"][()])
-            friction = float(f["object/friction"][()])
+        name, info, flex, mass, friction = read_labelled(path, args.grasps)
         even = np.arange(len(flex)) % 2 == 0
-        poses, flex = info["poses"][:args.grasps][even], flex[even]
+        poses, flex = info["poses"][even], flex[even]
         obj = load_object(args.acronym / info["file"], scale=info["scale"], decompose=True)
         wide = close_jaws(obj, info["gripper"], poses).widths >= WIDE
         runs = {"shake (defaults)": {"protocol": "shake"},

@@ -220,6 +220,23 @@ def top_down():
     return pose
 
 
+@pytest.fixture(scope="session")
+def random_poses():
+    """``poses(n, seed, spread) -> (n, 4, 4)``: uniformly random rotations (seeded) and
+    translations uniform in ``[-spread, spread]`` metres per axis."""
+    import numpy as np
+    from scipy.spatial.transform import Rotation
+
+    def poses(n: int, seed: int, spread: float):
+        rng = np.random.default_rng(seed)
+        out = np.tile(np.eye(4), (n, 1, 1))
+        out[:, :3, :3] = Rotation.random(n, random_state=seed).as_matrix()
+        out[:, :3, 3] = rng.uniform(-spread, spread, (n, 3))
+        return out
+
+    return poses
+
+
 @pytest.fixture
 def rollout_steps(monkeypatch):
     """The steps of every ``mujoco.rollout`` call the physics check makes, in order."""

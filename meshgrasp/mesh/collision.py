@@ -62,11 +62,6 @@ def _convex(mesh: Any) -> Any:
     return fcl.Convex(np.asarray(mesh.vertices, dtype=np.float64), len(faces), flat.tolist())
 
 
-def _set_pose(obj: Any, pose: np.ndarray) -> None:
-    fcl = _fcl()
-    obj.setTransform(fcl.Transform(pose[:3, :3], pose[:3, 3]))
-
-
 @dataclasses.dataclass(frozen=True, eq=False)
 class BodyPiece:
     """One fcl-ready piece of a gripper body.

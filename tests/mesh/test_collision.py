@@ -33,14 +33,6 @@ def _pose(translation=(0.0, 0.0, 0.0), rotation=None):
     return pose
 
 
-def _random_poses(n, seed, spread):
-    rng = np.random.default_rng(seed)
-    poses = np.tile(np.eye(4), (n, 1, 1))
-    poses[:, :3, :3] = Rotation.random(n, random_state=seed).as_matrix()
-    poses[:, :3, 3] = rng.uniform(-spread, spread, (n, 3))
-    return poses
-
-
 def _gripper_mesh(extents, offsets):
     return trimesh.util.concatenate(
         [trimesh.creation.box(e, transform=t) for e, t in zip(extents, _translations(offsets),
@@ -144,11 +136,11 @@ def test_decomposed_parts_are_tight_in_a_concavity():
         body, _pose((0.0, 0.0, 0.0)))[0]
 
 
-def test_body_from_mesh_agrees_with_boxes(torus, gripper):
+def test_body_from_mesh_agrees_with_boxes(torus, gripper, random_poses):
     from_mesh = body_from_mesh(_gripper_mesh(EXTENTS, OFFSETS))
     assert isinstance(from_mesh, GripperBody) and len(from_mesh) == 3
     assert {p.kind for p in from_mesh.pieces} == {"convex"}
-    poses = _random_poses(300, seed=4, spread=0.1)
+    poses = random_poses(300, seed=4, spread=0.1)
     np.testing.assert_array_equal(torus.collision.in_collision(from_mesh, poses),
                                   torus.collision.in_collision(gripper, poses))
 
@@ -166,19 +158,19 @@ def test_non_convex_body_mesh_enclosing_the_object_collides(cube):
 
 # --- batching and an independent check --------------------------------------------------
 
-def test_batched_equals_single_pose_checks(torus, gripper):
-    poses = _random_poses(150, seed=2, spread=0.1)
+def test_batched_equals_single_pose_checks(torus, gripper, random_poses):
+    poses = random_poses(150, seed=2, spread=0.1)
     batched = torus.collision.in_collision(gripper, poses)
     single = np.array([torus.collision.in_collision(gripper, p)[0] for p in poses])
     np.testing.assert_array_equal(batched, single)
     assert 0.1 < batched.mean() < 0.9  # the poses exercise both answers
 
 
-def test_agrees_with_trimesh_collision_manager_off_a_thin_band(torus, gripper):
+def test_agrees_with_trimesh_collision_manager_off_a_thin_band(torus, gripper, random_poses):
     """Ground truth: trimesh's CollisionManager (mesh-mesh fcl) on a gripper shrunk and
     grown by TOL, plus ray-parity containment for bodies inside or around the object."""
     tol = 1e-4
-    poses = _random_poses(200, seed=3, spread=0.1)  # 70 sure hits, 128 sure misses
+    poses = random_poses(200, seed=3, spread=0.1)  # 70 sure hits, 128 sure misses
     mine = torus.collision.in_collision(gripper, poses)
     manager = trimesh.collision.CollisionManager()
     manager.add_object("object", torus.mesh)
@@ -200,11 +192,12 @@ def test_agrees_with_trimesh_collision_manager_off_a_thin_band(torus, gripper):
 @given(angles=st.tuples(*[st.floats(-np.pi, np.pi)] * 3),
        shift=st.tuples(*[st.floats(-0.5, 0.5)] * 3))
 def test_moving_the_object_and_the_poses_together_changes_nothing(coarse_torus, gripper,
-                                                                   angles, shift):
+                                                                   random_poses, angles,
+                                                                   shift):
     moved_frame = _pose(shift, Rotation.from_euler("xyz", angles).as_matrix())
     moved = coarse_torus.mesh.copy()
     moved.apply_transform(moved_frame)
-    poses = _random_poses(60, seed=5, spread=0.1)
+    poses = random_poses(60, seed=5, spread=0.1)
     expected = coarse_torus.collision.in_collision(gripper, poses)
     got = ObjectCollision(moved, ()).in_collision(gripper, moved_frame @ poses)
     # rounding can flip a pose that grazes the surface; allow one
@@ -230,14 +223,14 @@ def test_bad_arguments_raise(cube, gripper):
         body_from_mesh(np.eye(3))
 
 
-def test_objects_and_bodies_survive_pickling(torus, gripper):
+def test_objects_and_bodies_survive_pickling(torus, gripper, random_poses):
     """Worker processes receive objects by pickle; fcl geometry is rebuilt there."""
     import pickle
 
     obj2 = pickle.loads(pickle.dumps(torus))
     body2 = pickle.loads(pickle.dumps(gripper))
     mesh_body = pickle.loads(pickle.dumps(body_from_mesh(_gripper_mesh(EXTENTS, OFFSETS))))
-    poses = _random_poses(100, seed=6, spread=0.1)
+    poses = random_poses(100, seed=6, spread=0.1)
     expected = torus.collision.in_collision(gripper, poses)
     np.testing.assert_array_equal(obj2.collision.in_collision(body2, poses), expected)
     np.testing.assert_array_equal(obj2.collision.in_collision(mesh_body, poses), expected)

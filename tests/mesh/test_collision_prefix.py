@@ -6,7 +6,6 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import trimesh
-from scipy.spatial.transform import Rotation
 
 from meshgrasp.gripper.parallel_jaw import ParallelJawGripper
 from meshgrasp.mesh import collision
@@ -16,19 +15,12 @@ from meshgrasp.mesh.objects import load_object
 GRIPPER = ParallelJawGripper()
 
 
-def _poses(n, seed, spread):
-    rng = np.random.default_rng(seed)
-    poses = np.tile(np.eye(4), (n, 1, 1))
-    poses[:, :3, :3] = Rotation.random(n, random_state=seed).as_matrix()
-    poses[:, :3, 3] = rng.uniform(-spread, spread, (n, 3))
-    return poses
-
-
 @pytest.mark.parametrize("name", ["mug", "torus", "l_bracket"])
-def test_collision_prefix_is_in_collision_up_to_the_needed_free_pose(bundled_objects, name):
+def test_collision_prefix_is_in_collision_up_to_the_needed_free_pose(bundled_objects, name,
+                                                                     random_poses):
     obj = bundled_objects[name]
     body = GRIPPER.body()
-    poses = _poses(120, 3, 0.12)
+    poses = random_poses(120, 3, 0.12)
     truth = obj.collision.in_collision(body, poses)
     free_at = np.flatnonzero(~truth)
     assert 3 < len(free_at) < len(poses)  # some of each, or the test proves nothing
@@ -53,13 +45,13 @@ def test_collision_prefix_goes_on_past_poses_the_solid_test_puts_inside():
     assert box.collision_prefix(cube, poses, 2).tolist() == [True, False, True, False]
 
 
-def test_collision_prefix_on_an_open_mesh_tests_the_parts():
+def test_collision_prefix_on_an_open_mesh_tests_the_parts(random_poses):
     mesh = trimesh.creation.box(extents=(0.1, 0.1, 0.1))
     mesh.update_faces(np.arange(len(mesh.faces)) != 0)  # a hole: not watertight
     obj = load_object(mesh)
     assert obj.collision.solid == "parts"
     body = GRIPPER.body()
-    poses = _poses(80, 4, 0.15)
+    poses = random_poses(80, 4, 0.15)
     truth = obj.collision.in_collision(body, poses)
     hit = obj.collision.collision_prefix(body, poses, 2)
     assert len(hit) == np.flatnonzero(~truth)[1] + 1
