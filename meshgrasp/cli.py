@@ -156,6 +156,16 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"meshgrasp {args.command}: error: "
               f"{cli_words(str(exc), args._parser, args, aliases)}", file=sys.stderr)
         return 2
+    except ImportError as exc:
+        # An optional package the command needs is not installed (mujoco for --physics,
+        # simulate and --settle, distributed for --executor dask, matplotlib for --sheet):
+        # its message names what to pip install. Any other ImportError is a broken
+        # install or a bug, and keeps its traceback.
+        if "pip install" not in str(exc):
+            raise
+        logging.debug("%s failed", args.command, exc_info=True)
+        print(f"meshgrasp {args.command}: error: {exc}", file=sys.stderr)
+        return 2
     except KeyboardInterrupt as exc:
         terminated = isinstance(exc, Terminated)
         print(stopped(terminated), file=sys.stderr)

@@ -128,7 +128,8 @@ class SceneOptions:
         layout (:func:`~meshgrasp.scene.files.write_view_npz`; about 5 MB a view).
     settle : bool
         Keep only the placements the MuJoCo drop-and-settle check holds at rest (the
-        ``physics`` extra; :meth:`~meshgrasp.scene.layout.SceneObject.prepare`).
+        ``physics`` extra, checked here: ImportError naming it when MuJoCo is missing;
+        :meth:`~meshgrasp.scene.layout.SceneObject.prepare`).
     noise : dict or None
         :class:`~meshgrasp.scene.noise.DepthNoise` fields; None: exact depth.
     workers, executor, scheduler, timeout
@@ -193,6 +194,10 @@ class SceneOptions:
             raise ValueError("max_approach_angle must be in [0, 180] degrees, got "
                              f"{self.max_approach_angle!r}")
         check_bool("settle", self.settle)
+        if self.settle:
+            from meshgrasp.physics.scene import import_mujoco
+
+            import_mujoco()  # the settle check needs MuJoCo: say so before any scene
         check_bool("view_files", self.view_files)
         if self.noise is not None:
             DepthNoise(**self.noise)
