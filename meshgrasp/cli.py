@@ -164,7 +164,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         if "pip install" not in str(exc):
             raise
         logging.debug("%s failed", args.command, exc_info=True)
-        print(f"meshgrasp {args.command}: error: {exc}", file=sys.stderr)
+        aliases = getattr(importlib.import_module(f"meshgrasp.commands.{args.command}"),
+                          "CLI_NAMES", None)
+        print(f"meshgrasp {args.command}: error: "
+              f"{cli_words(str(exc), args._parser, args, aliases)}", file=sys.stderr)
         return 2
     except KeyboardInterrupt as exc:
         terminated = isinstance(exc, Terminated)

@@ -18,7 +18,7 @@ from typing import Any
 logger = logging.getLogger("meshgrasp.dataset.executors")
 
 __all__ = ["NoWorkerError", "DaskWatch", "dask_client", "check_scheduler_address",
-           "quiet_distributed"]
+           "import_distributed", "quiet_distributed"]
 
 
 class NoWorkerError(ConnectionError):
@@ -46,13 +46,19 @@ def check_scheduler_address(scheduler: Any) -> None:
         raise ValueError(f"scheduler: {exc} (give tcp://HOST:PORT)") from None
 
 
-def dask_client(scheduler: Any, workers: int) -> tuple[Any, list[Any]]:
-    """A distributed Client for ``scheduler`` and what to close afterwards."""
+def import_distributed() -> Any:
+    """``import distributed`` with an install hint when it is missing (ImportError)."""
     try:
         import distributed
     except ImportError as exc:  # pragma: no cover - depends on the environment
         raise ImportError("executor='dask' needs Dask distributed: "
                           "pip install 'meshgrasp[dask]'") from exc
+    return distributed
+
+
+def dask_client(scheduler: Any, workers: int) -> tuple[Any, list[Any]]:
+    """A distributed Client for ``scheduler`` and what to close afterwards."""
+    distributed = import_distributed()
     if isinstance(scheduler, distributed.Client):
         return scheduler, []
     if scheduler is None:

@@ -175,8 +175,10 @@ class GenerateOptions:
                              f"got {self.executor!r}")
         if self.scheduler is not None and self.executor != "dask":
             raise ValueError("scheduler is only used with executor='dask'")
-        from meshgrasp.dataset._dask_cluster import check_scheduler_address
+        from meshgrasp.dataset._dask_cluster import check_scheduler_address, import_distributed
 
+        if self.executor == "dask":
+            import_distributed()  # the install hint before the dataset folder is made
         check_scheduler_address(self.scheduler)  # a malformed address before any file
         if self.timeout is not None:
             put("timeout", check_positive("timeout", self.timeout))

@@ -31,11 +31,24 @@ def test_a_missing_extra_is_one_line_naming_it(argv, missing, extra, box_file, t
     assert err.count("\n") == 1 and "Traceback" not in err
 
 
-def test_scene_settle_without_mujoco_makes_no_scene(box_file, tmp_path, monkeypatch, capsys):
-    monkeypatch.setitem(sys.modules, "mujoco", None)
-    assert main(["scene", str(box_file), "--out", str(tmp_path / "scenes"), "--settle",
-                 "--no-progress"]) == 2
-    assert not (tmp_path / "scenes" / "manifest.json").exists()
+@pytest.mark.parametrize("argv, missing", [
+    (["scene", "{box}", "--out", "{out}", "--settle", "--no-progress"], "mujoco"),
+    (["generate", "{box}", "--out", "{out}", "--executor", "dask"], "distributed"),
+], ids=["scene-settle", "generate-dask"])
+def test_a_missing_extra_is_found_before_any_output(argv, missing, box_file, tmp_path,
+                                                    monkeypatch, capsys):
+    monkeypatch.setitem(sys.modules, missing, None)
+    out = tmp_path / "out"
+    assert main([a.format(box=box_file, out=out) for a in argv]) == 2
+    assert not out.exists()
+
+
+def test_a_missing_extra_is_said_in_the_command_line_words(box_file, tmp_path, monkeypatch,
+                                                           capsys):
+    monkeypatch.setitem(sys.modules, "distributed", None)
+    assert main(["generate", str(box_file), "--out", str(tmp_path), "--executor", "dask"]) == 2
+    assert capsys.readouterr().err == ("meshgrasp generate: error: --executor dask needs Dask "
+                                       "distributed: pip install 'meshgrasp[dask]'\n")
 
 
 def test_another_import_error_keeps_its_traceback(one_parser, monkeypatch):
