@@ -143,9 +143,10 @@ def _number(name: str, value: Any, where: str = "") -> float | None:
 
 
 def _text(path: pathlib.Path) -> str:
-    """An object manifest's text, or a ValueError naming it when it is not UTF-8."""
+    """An object manifest's text, or a ValueError naming it when it is not UTF-8. A byte
+    order mark in front (Excel's "CSV UTF-8", Windows Notepad) is not part of the text."""
     try:
-        return path.read_text(encoding="utf-8")
+        return path.read_text(encoding="utf-8-sig")
     except UnicodeDecodeError:
         raise ValueError(f"{path}: an object manifest must be UTF-8 text (is it a mesh or "
                          "grasp file?)") from None
