@@ -555,6 +555,9 @@ def gripper_from_spec(spec: str | dict[str, Any] | None) -> ParallelJawGripper:
     if not text.startswith("{"):
         path = pathlib.Path(text)
         if not path.is_file():
+            if path.suffix.lower() == ".json" or len(path.parts) > 1:
+                raise ValueError(f"gripper: no such file: {text} (or give a preset: "
+                                 f"{', '.join(PRESETS)})")
             near = difflib.get_close_matches(text, list(PRESETS), n=1, cutoff=0.6)
             raise ValueError(f"gripper must be a preset ({', '.join(PRESETS)}), a JSON object "
                              f"or a JSON file, got {spec!r}"

@@ -80,3 +80,10 @@ def test_generate_simulate_view_export_with_a_gripper(spec, tmp_path, capsys):
     doc = json.loads((tmp_path / "gg" / "box.json").read_text())
     assert doc["gripper"]["name"] == ("robotiq_2f_85" if want == "robotiq-2f85" else "mine")
     capsys.readouterr()
+
+
+@pytest.mark.parametrize("spec", ["my_gripper.json", "grippers/mine"])
+def test_a_gripper_file_that_is_not_there_is_named_as_missing(spec, box, tmp_path, capsys):
+    assert main(["sample", str(box), "--gripper", str(tmp_path / spec)]) == 2
+    err = capsys.readouterr().err
+    assert f"--gripper: no such file: {tmp_path / spec} (or give a preset: panda," in err
