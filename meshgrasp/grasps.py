@@ -53,6 +53,14 @@ class _Columns:
         names = [f.name for f in dataclasses.fields(cls)]  # type: ignore[arg-type]
         return cls(**{n: np.concatenate([getattr(p, n) for p in parts]) for n in names})
 
+    def __repr__(self) -> str:
+        """One line: how many rows, how many force closure, and each column's shape (the
+        arrays themselves are the attributes; a printed Grasps of 200 was pages long)."""
+        rows = "grasps" if isinstance(self, Grasps) else "sets"
+        closure = int(np.count_nonzero(self.force_closure))  # type: ignore[attr-defined]
+        shapes = ", ".join(f"{name} {col.shape}" for name, col in self._columns().items())
+        return f"{type(self).__name__}({len(self)} {rows}, {closure} force closure; {shapes})"
+
     def __eq__(self, other: object) -> bool:
         if type(other) is not type(self):
             return NotImplemented
@@ -62,7 +70,7 @@ class _Columns:
     __hash__ = None  # type: ignore[assignment]
 
 
-@dataclasses.dataclass(frozen=True, eq=False)
+@dataclasses.dataclass(frozen=True, eq=False, repr=False)
 class Grasps(_Columns):
     """Scored parallel-jaw grasps on one object.
 
@@ -100,6 +108,8 @@ class Grasps(_Columns):
     array([0.3, 0.2, 0. ])
     >>> g.tcp_poses[0, :3, 3]  # the grasp centre, tcp_offset along the approach axis
     array([0.    , 0.    , 0.1034])
+    >>> g[:2]  # doctest: +ELLIPSIS
+    Grasps(2 grasps, 1 force closure; poses (2, 4, 4), widths (2,), ..., tcp_offsets (2,))
     """
 
     poses: np.ndarray
@@ -124,7 +134,7 @@ class Grasps(_Columns):
                    epsilon=np.zeros(0), tcp_offsets=np.zeros(0))
 
 
-@dataclasses.dataclass(frozen=True, eq=False)
+@dataclasses.dataclass(frozen=True, eq=False, repr=False)
 class ContactSets(_Columns):
     """Scored n-finger contact sets on one object.
 

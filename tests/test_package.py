@@ -196,6 +196,17 @@ def test_columns_of_unequal_length_are_rejected():
                     force_closure=np.zeros(3, bool), epsilon=np.zeros(2))
 
 
+def test_a_container_prints_as_one_line_of_counts_and_shapes():
+    g = _grasps(200)  # the dataclass repr printed every array: pages for 200 grasps
+    closure = int(g.force_closure.sum())
+    assert repr(g) == (f"Grasps(200 grasps, {closure} force closure; poses (200, 4, 4), "
+                       "widths (200,), contacts (200, 2, 3), normals (200, 2, 3), "
+                       "force_closure (200,), epsilon (200,), tcp_offsets (200,))")
+    assert repr(ContactSets.empty(3)) == ("ContactSets(0 sets, 0 force closure; contacts "
+                                          "(0, 3, 3), normals (0, 3, 3), force_closure (0,), "
+                                          "epsilon (0,))")
+
+
 def test_empty_containers_have_zero_rows_and_right_shapes():
     assert len(Grasps.empty()) == 0 and Grasps.empty().poses.shape == (0, 4, 4)
     assert ContactSets.empty(4).contacts.shape == (0, 4, 3)
