@@ -385,11 +385,26 @@ def read_grasp_file(path: str | os.PathLike) -> GraspFile:
             raise ValueError(f"{path} is a damaged grasp file ({hdf5_reason(exc)})") from None
 
 
+def _check_scored(f: Any, path: pathlib.Path, needed: tuple[str, ...]) -> None:
+    """A ValueError naming the entries of ``needed`` that the open file ``f`` lacks; a file
+    of poses without them (ACRONYM's own, GraspGen's or another tool's HDF5: FleX labels,
+    no contacts or epsilon) is told where its poses are scored instead."""
+    missing = [name for name in needed if name not in f]
+    if not missing:
+        return
+    hint = ""
+    if "grasps/transforms" in f:
+        hint = ("; it holds gripper poses (grasps/transforms) without meshgrasp's scores, "
+                "as ACRONYM's files do: `meshgrasp evaluate --poses FILE` (--mesh or "
+                "--mesh-root for its mesh) scores them")
+    raise ValueError(f"{path} is not a meshgrasp grasp file (no {' or '.join(missing)})"
+                     f"{hint}")
+
+
 def _read_open(f: Any, path: pathlib.Path) -> GraspFile:
     from meshgrasp.frames import check_poses, check_widths
 
-    if "grasps/qualities/epsilon" not in f or "grasps/contacts" not in f:
-        raise ValueError(f"{path} is not a meshgrasp grasp file (no grasps/qualities)")
+    _check_scored(f, path, ("grasps/qualities/epsilon", "grasps/contacts"))
     g = f["grasps"]
     kind = _text(g.attrs.get("kind", "parallel_jaw"))
     epsilon = _column(f, "grasps/qualities/epsilon", path, (None,))
@@ -486,8 +501,7 @@ def read_qualities(path: str | os.PathLike) -> tuple[dict[str, np.ndarray], dict
     columns: dict[str, np.ndarray] = {}
     sources: dict[str, str] = {}
     with _open_h5(path) as f:
-        if "grasps/qualities/epsilon" not in f:
-            raise ValueError(f"{path} is not a meshgrasp grasp file (no grasps/qualities)")
+        _check_scored(f, path, ("grasps/qualities/epsilon",))
         q = f["grasps/qualities"]
         n = q["epsilon"].shape[0]
 

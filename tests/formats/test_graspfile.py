@@ -166,3 +166,17 @@ def test_atomic_path_removes_its_temporary_when_the_block_fails(tmp_path):
         pathlib.Path(tmp).write_text("half")
         raise RuntimeError("boom")
     assert not list(tmp_path.iterdir())
+
+
+def test_an_acronym_file_is_refused_naming_what_it_lacks_and_where_its_poses_are_scored(
+        tmp_path):
+    path = tmp_path / "acronym.h5"  # ACRONYM's layout: poses and FleX labels, no scores
+    with h5py.File(path, "w") as f:
+        f["grasps/transforms"] = np.tile(np.eye(4), (2, 1, 1))
+        f["grasps/qualities/flex/object_in_gripper"] = np.ones(2)
+    for reader in (read_grasp_file, graspfile.read_qualities):
+        with pytest.raises(ValueError) as info:
+            reader(path)
+        message = str(info.value)
+        assert "no grasps/qualities/epsilon" in message
+        assert "meshgrasp evaluate --poses" in message
