@@ -55,7 +55,8 @@ SHARED: dict[str, dict[str, Any]] = {
              "it records one"),
     "--max-width": dict(
         type=float, default=None, metavar="METRES",
-        help="override the gripper's largest opening, metres (parallel-jaw grasps)"),
+        help="override the gripper's largest opening, metres (parallel-jaw grasps; "
+             "default: the gripper's own)"),
     "--friction": dict(
         type=float, default=None, metavar="MU",
         help="Coulomb friction coefficient mu (default 0.5, or the input file's); "

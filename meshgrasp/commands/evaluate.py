@@ -72,7 +72,8 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
                         "one closing line through the grasp centre (Dex-Net, GraspNet and "
                         "the antipodal sampler's contact model)")
     g.add_argument("--object-id", type=int, default=None, metavar="ID",
-                   help="GraspNet arrays: evaluate the rows of this object id only")
+                   help="GraspNet arrays: evaluate the rows of this object id only (default: "
+                        "every row)")
     g.add_argument("--top-k", type=int, default=50, metavar="K",
                    help="ranks averaged by the average precision (default 50, GraspNet's)")
     g.add_argument("--no-epsilon", action="store_true",

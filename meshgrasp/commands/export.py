@@ -71,7 +71,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
     p.add_argument("--only-closure", action="store_true",
                    help="export force-closure grasps only")
     p.add_argument("--min-epsilon", type=float, default=None, metavar="E",
-                   help="export grasps with epsilon >= E only")
+                   help="export grasps with epsilon >= E only (default: every grasp)")
     return p
 
 

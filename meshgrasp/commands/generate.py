@@ -92,7 +92,8 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
                    help="convex decomposition with CoACD at load (cached on disk)")
     p.add_argument("--timeout", type=float, default=None, metavar="SECONDS",
                    help="time allowed per object; a slower object is recorded as a timeout "
-                   "(with dask, also the longest wait while no worker is connected)")
+                   "(with dask, also the longest wait while no worker is connected; "
+                   "default: no limit)")
     p.add_argument("--overwrite", action="store_true",
                    help="regenerate everything, even if DIR holds grasps made with other "
                    "parameters")

@@ -79,7 +79,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
     p.add_argument("--out", required=True, type=pathlib.Path, metavar="DIR",
                    help="the scene folder (created; resumed when it holds scenes)")
     p.add_argument("--count", type=int, default=10, metavar="N",
-                   help="scenes to make (default 10)")
+                   help="scenes to make, 1 to 1,000,000 (default 10)")
     p.add_argument("--objects-per-scene", type=_range, default=(3, 5), metavar="A..B",
                    help="objects drawn per scene, uniform in A..B (default 3..5)")
     p.add_argument("--views", type=int, default=4, metavar="K",
@@ -90,7 +90,8 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
     p.add_argument("--grasps-per-object", type=int, default=200, metavar="GRASPS",
                    help="grasps sampled per object without --grasps (default 200)")
     p.add_argument("--max-approach-angle", type=float, default=None, metavar="DEGREES",
-                   help="keep only grasps approaching within this angle of straight down")
+                   help="keep only grasps approaching within this angle of straight down, 0 to "
+                        "180 (default: every approach)")
     p.add_argument("--view-files", action="store_true",
                    help="also write each view as OUT/views/NNNNNN_VV.npz for Contact-GraspNet's "
                         "inference (depth, K, segmap, camera_pose, pc_cam; ~5 MB a view)")

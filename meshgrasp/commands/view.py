@@ -82,7 +82,8 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
     p = subparsers.add_parser("view", help=HELP, description=DESCRIPTION,
                               formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("source", type=Path, metavar="SOURCE",
-                   help="mesh file, grasp file (.h5) or dataset folder")
+                   help="mesh file, grasp file (.h5) or archive (.npz), scene file "
+                        "(scenes/NNNNNN.h5) or dataset folder")
     out = p.add_mutually_exclusive_group()
     _options.add(out, "--rrd", dest="save")
     out.add_argument("--spawn", action="store_true", help="open a viewer window")

@@ -29,6 +29,21 @@ def test_every_command_has_help(name, capsys):
     assert len(capsys.readouterr().out) > 200
 
 
+#: numeric options with nothing to default to: an action, not a setting
+_NO_DEFAULT = {("view", "--replay")}
+
+
+def test_every_numeric_option_says_its_default(cli_parser):
+    commands = next(a for a in cli_parser._actions
+                    if isinstance(a, argparse._SubParsersAction)).choices
+    silent = [f"{name} {action.option_strings[-1]}" for name, command in commands.items()
+              for action in command._actions
+              if action.type in (int, float) and action.help != argparse.SUPPRESS
+              and "default" not in (action.help or "")
+              and (name, action.option_strings[-1]) not in _NO_DEFAULT]
+    assert silent == []
+
+
 @pytest.mark.slow
 def test_python_dash_m_runs_the_cli():
     out = subprocess.run([sys.executable, "-m", "meshgrasp", "--version"],
