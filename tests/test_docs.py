@@ -2,7 +2,9 @@
 document in a fresh folder, and what they print is what the docs show
 (tests/_docs_runner.py states the rules and the markers)."""
 
+import argparse
 import re
+import shlex
 import shutil
 import subprocess
 import sys
@@ -121,6 +123,49 @@ def test_runner_reports_a_failing_block_and_a_wrong_number(tmp_path):
     assert len(problems) == 2
     assert problems[0].startswith("t.md:10: output of t.md:6") and "\n    3" in problems[0]
     assert problems[1].startswith("t.md:14 (bash) failed")
+
+
+def _invocations() -> list[tuple[str, str, list[str]]]:
+    """Each ``meshgrasp COMMAND ARGS`` the docs show, in their shell blocks and inline code,
+    as (where, COMMAND, ARGS up to the next ``&&``, ``|``, ``;`` or redirection)."""
+    from meshgrasp.cli import COMMANDS
+
+    found = []
+    for path in DOCS:
+        text = path.read_text()
+        chunks = [(b.name, b.code) for b in _blocks(path) if b.lang in SHELL]
+        chunks += [(path.name, code) for code in re.findall(r"`(meshgrasp [^`]+)`", text)]
+        for where, code in chunks:
+            for line in code.replace("\\\n", " ").splitlines():
+                lexer = shlex.shlex(line, posix=True, punctuation_chars=True)
+                lexer.whitespace_split, lexer.commenters = True, "#"
+                try:
+                    words = list(lexer)
+                except ValueError:  # an unclosed quote in prose: plain words
+                    words = line.split()
+                for i, word in enumerate(words[:-1]):
+                    if word.endswith("meshgrasp") and words[i + 1] in COMMANDS:
+                        rest = words[i + 2:]
+                        stops = [k for k, w in enumerate(rest) if set(w) <= set("&|;<>")]
+                        found.append((where, words[i + 1], rest[:min(stops, default=None)]))
+    return found
+
+
+def test_the_docs_use_only_the_options_each_command_lists(cli_parser):
+    """No hidden alias (``--save``, ``--grasps-per-object`` but in ``scene``) and no option
+    the command does not have: a newcomer copies what the docs show, then reads --help."""
+    commands = next(a for a in cli_parser._actions
+                    if isinstance(a, argparse._SubParsersAction)).choices
+    invocations = _invocations()
+    assert len(invocations) > 50
+    bad = []
+    for where, command, words in invocations:
+        for option in (w.split("=", 1)[0] for w in words if w.startswith("--")):
+            action = commands[command]._option_string_actions.get(option)
+            if action is None or action.help == argparse.SUPPRESS:
+                bad.append(f"{where}: meshgrasp {command} "
+                           f"{'has no' if action is None else 'hides'} {option}")
+    assert bad == []
 
 
 def _dotted_names() -> list[str]:
