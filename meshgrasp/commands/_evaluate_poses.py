@@ -25,6 +25,26 @@ def _mesh_path(args: argparse.Namespace, object_file: str | None) -> pathlib.Pat
     return resolve_mesh(object_file, args.poses, mesh_root=args.mesh_root)
 
 
+def _rated(rate: float | None) -> bool:
+    """Whether there was anything to rate: not NaN, nor the JSON summary's null."""
+    return rate is not None and rate == rate
+
+
+def _percent(rate: float | None) -> str:
+    """``rate`` as a percentage, or ``no poses`` where there was nothing to rate."""
+    return f"{100 * rate:.1f} %" if rate is not None and _rated(rate) else "no poses"
+
+
+def _rates(positives: float | None, negatives: float | None) -> str:
+    """The closure rates of the positive and the negative labels, saying ``no negatives``
+    (``no positives``) for a file whose labels are all positive (negative), not NaN."""
+    first = (f"closure of positives {_percent(positives)}" if _rated(positives)
+             else "no positives")
+    second = (("of negatives " if _rated(positives) else "closure of negatives ")
+              + _percent(negatives)) if _rated(negatives) else "no negatives"
+    return f"{first}, {second}"
+
+
 def table(s: dict[str, Any]) -> str:
     """The human-readable table printed by ``meshgrasp evaluate --poses``."""
     n = max(s["poses"], 1)
@@ -51,9 +71,8 @@ def table(s: dict[str, Any]) -> str:
     if "labels" in s:
         lab = s["labels"]
         lines.append(f"labels        {lab['source']}: {lab['positive']} positive; closure "
-                     f"agrees with the label on {100 * lab['agreement']:.1f} % (closure of "
-                     f"positives {100 * lab['closure_of_positives']:.1f} %, of negatives "
-                     f"{100 * lab['closure_of_negatives']:.1f} %)")
+                     f"agrees with the label on {_percent(lab['agreement'])} "
+                     f"({_rates(lab['closure_of_positives'], lab['closure_of_negatives'])})")
     sec = s["seconds"]
     rate = s["poses"] / sec["evaluate"] if sec["evaluate"] > 0 else float("inf")
     lines.append("seconds       " + "  ".join(f"{k} {v:.3f}" for k, v in sec.items())
