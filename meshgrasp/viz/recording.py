@@ -276,7 +276,7 @@ def check_can_spawn() -> None:
     if not has_display():
         raise ViewerUnavailableError(
             "cannot spawn the rerun viewer: no display ($DISPLAY and $WAYLAND_DISPLAY are "
-            "unset). Save to a file instead (--save FILE.rrd) and open it where there is a "
+            "unset). Save to a file instead (--rrd FILE.rrd) and open it where there is a "
             "screen with `rerun FILE.rrd`, or stream to a viewer elsewhere (--connect URL).")
     if shutil.which("rerun") is None:
         # rerun-sdk's spawn looks on PATH only; a virtualenv's bin folder may not be on it.

@@ -44,6 +44,30 @@ def test_every_numeric_option_says_its_default(cli_parser):
     assert silent == []
 
 
+def test_no_message_or_help_names_a_hidden_alias():
+    """The old spellings parse (ALIASES) but are not what the library tells a user to type."""
+    import io
+    import pathlib
+    import re
+    import tokenize
+
+    from meshgrasp.commands._options import ALIASES
+
+    own = {"commands/scene.py": "--grasps-per-object"}  # scene's own option, not an alias
+    package = pathlib.Path(main.__code__.co_filename).parent
+    named = []
+    for path in sorted(package.rglob("*.py")):
+        if path.name == "_options.py":
+            continue  # where the aliases are declared
+        where = path.relative_to(package).as_posix()
+        hidden = re.compile("|".join(rf"{a}(?![\w-])" for aliases in ALIASES.values()
+                                     for a in aliases if own.get(where) != a))
+        tokens = tokenize.generate_tokens(io.StringIO(path.read_text()).readline)
+        named += [f"{where}:{tok.start[0]}: {tok.string[:60]}"
+                  for tok in tokens if tok.type == tokenize.STRING and hidden.search(tok.string)]
+    assert named == []
+
+
 @pytest.mark.slow
 def test_python_dash_m_runs_the_cli():
     out = subprocess.run([sys.executable, "-m", "meshgrasp", "--version"],
