@@ -168,6 +168,40 @@ def test_the_docs_use_only_the_options_each_command_lists(cli_parser):
     assert bad == []
 
 
+def _anchors(path: Path) -> set[str]:
+    """GitHub's anchors of a markdown file's headings: lower case, punctuation dropped,
+    spaces as hyphens, a repeated heading numbered ``-1``, ``-2``, ...)."""
+    seen: dict[str, int] = {}
+    inside = False
+    for line in path.read_text().splitlines():
+        inside ^= line.startswith("```")
+        heading = re.match(r"#+\s+(.*)$", line)
+        if heading and not inside:
+            slug = re.sub(r"[^\w\- ]", "", heading.group(1).replace("`", "").lower())
+            slug = slug.strip().replace(" ", "-")
+            seen[slug] = seen.get(slug, -1) + 1
+    return {slug if i == 0 else f"{slug}-{i}" for slug, n in seen.items()
+            for i in range(n + 1)}
+
+
+def test_every_relative_link_and_anchor_resolves():
+    bad, links = [], 0
+    for path in DOCS:
+        prose = re.sub(r"```.*?```", "", path.read_text(), flags=re.S)
+        for target in re.findall(r"\]\(([^)\s]+)\)", prose):
+            if re.match(r"[a-z+]+:", target):
+                continue  # a web address
+            links += 1
+            file, _, anchor = target.partition("#")
+            linked = (path.parent / file) if file else path
+            if not linked.exists():
+                bad.append(f"{path.name}: {target}: no such file")
+            elif anchor and linked.suffix == ".md" and anchor not in _anchors(linked):
+                bad.append(f"{path.name}: {target}: no such heading")
+    assert links > 40
+    assert bad == []
+
+
 def _dotted_names() -> list[str]:
     """``meshgrasp.x.y`` names of the docs, and ``viz.x.y`` (after ``from meshgrasp import
     viz``) as ``meshgrasp.viz.x.y``; file names (``benchmarks/viz.py``) left out."""
