@@ -219,7 +219,9 @@ def _dataset_grasp_file(folder: Path, name: str) -> Path:
 
     entries = list_grasp_files(folder)
     if not entries:
-        raise ValueError(f"source: the dataset {folder} has no finished objects")
+        from meshgrasp.viz.datasets import no_objects_error
+
+        raise no_objects_error(folder)
     stem = key_file_stem(name)
     for key, f in entries:
         if name in (key, f.stem) or f.stem in (stem, f"{stem}_grasps"):

@@ -64,7 +64,7 @@ if TYPE_CHECKING:  # pragma: no cover
     import trimesh
 
 __all__ = ["OBJECT_TIMELINE", "DatasetObject", "find_mesh", "gripper_of", "read_object",
-           "dataset_objects", "log_dataset", "dataset_blueprint"]
+           "dataset_objects", "no_objects_error", "log_dataset", "dataset_blueprint"]
 
 logger = logging.getLogger(__name__)
 
@@ -208,6 +208,23 @@ def dataset_objects(folder: str | os.PathLike) -> list[tuple[str, pathlib.Path]]
     return list_grasp_files(folder)
 
 
+def no_objects_error(folder: str | os.PathLike) -> ValueError:
+    """The error for a SOURCE folder without a finished object's grasp file; a folder that
+    is no dataset (no ``manifest.json``: a folder of meshes, say) is told how to make one.
+
+    Examples
+    --------
+    >>> from meshgrasp.viz.datasets import no_objects_error
+    >>> str(no_objects_error("meshes"))  # doctest: +ELLIPSIS
+    'source: meshes has no finished objects: ... meshgrasp generate meshes --out DIR, ...'
+    """
+    if (pathlib.Path(folder) / "manifest.json").is_file():
+        return ValueError(f"source: the dataset {folder} has no finished objects")
+    return ValueError(f"source: {folder} has no finished objects: it holds no manifest.json "
+                      f"and no grasp files (a folder of meshes? make a dataset of them with "
+                      f"meshgrasp generate {folder} --out DIR, or view one mesh)")
+
+
 def _drawn_points(obj: DatasetObject, pick: np.ndarray
                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Strips to draw (forks, or set links), the points to frame, and the contacts."""
@@ -282,7 +299,7 @@ def log_dataset(folder: str | os.PathLike, *, max_grasps: int | None = 50, best:
     t0 = time.perf_counter()
     entries = dataset_objects(folder)
     if not entries:
-        raise ValueError(f"source: the dataset {folder} has no finished objects")
+        raise no_objects_error(folder)
     rec.log("world", rerun.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
     rec.log("world/scene/contact_sets/links", rerun.LineStrips3D.from_fields(
         radii=rerun.Radius.ui_points(LINK_WIDTH)), static=True)

@@ -28,7 +28,7 @@ from meshgrasp._checks import check_int, check_positive
 from meshgrasp._files import write_bytes
 from meshgrasp.grasps import Grasps
 from meshgrasp.viz.colors import OBJECT_COLOR
-from meshgrasp.viz.datasets import DatasetObject, dataset_objects, read_object
+from meshgrasp.viz.datasets import DatasetObject, dataset_objects, no_objects_error, read_object
 from meshgrasp.viz.geometry import (
     bounding_sphere,
     box_edges,
@@ -273,7 +273,7 @@ def contact_sheet(folder: str | os.PathLike, path: str | os.PathLike, *,
     dpi = check_int("dpi", dpi, minimum=10)
     entries = dataset_objects(folder)[:max_objects]
     if not entries:
-        raise ValueError(f"source: the dataset {folder} has no finished objects")
+        raise no_objects_error(folder)
     objects, skipped = [], []
     for key, file in entries:
         try:

@@ -68,6 +68,18 @@ def test_no_message_or_help_names_a_hidden_alias():
     assert named == []
 
 
+@pytest.mark.parametrize("extra", [[], ["--object", "box"], ["--sheet", "{out}/s.png"]],
+                         ids=["dataset", "object", "sheet"])
+def test_view_of_a_folder_of_meshes_says_how_to_make_a_dataset(extra, box_file, tmp_path,
+                                                               capsys):
+    folder = box_file.parent  # meshes only: no manifest.json, no grasp files
+    argv = ["view", str(folder), *(a.format(out=tmp_path) for a in extra)]
+    assert main([*argv, "--rrd", str(tmp_path / "v.rrd")] if not extra else argv) == 2
+    err = capsys.readouterr().err
+    assert "has no finished objects: it holds no manifest.json" in err
+    assert f"meshgrasp generate {folder} --out DIR" in err
+
+
 @pytest.mark.slow
 def test_python_dash_m_runs_the_cli():
     out = subprocess.run([sys.executable, "-m", "meshgrasp", "--version"],
