@@ -135,6 +135,9 @@ def run(args: argparse.Namespace) -> int:
         sample_antipodal_grasps,
     )
 
+    if args.mesh.is_dir():
+        raise ValueError(f"MESH: {args.mesh} is a folder, not a mesh file (for every mesh "
+                         f"in it: meshgrasp generate {args.mesh} --out DIR)")
     if not args.mesh.is_file():
         raise FileNotFoundError(f"MESH: no such file: {args.mesh}")
     # a bare mesh records no friction, cone edges or scale: the shared fallbacks

@@ -107,6 +107,13 @@ def test_missing_mesh_exits_2(tmp_path, capsys):
     assert "no such file" in capsys.readouterr().err
 
 
+def test_a_folder_given_as_the_mesh_is_pointed_to_generate(tmp_path, capsys):
+    assert main(["sample", str(tmp_path)]) == 2
+    assert capsys.readouterr().err == (f"meshgrasp sample: error: MESH: {tmp_path} is a folder, "
+                                       f"not a mesh file (for every mesh in it: meshgrasp "
+                                       f"generate {tmp_path} --out DIR)\n")
+
+
 def test_rrd_option_saves_a_recording(box_file, tmp_path, capsys):
     import rerun as rr
     rrd = tmp_path / "box.rrd"
