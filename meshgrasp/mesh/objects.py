@@ -232,11 +232,12 @@ def load_object(source: Any, *, scale: float = 1.0, decompose: bool = False,
         raise ValueError("decompose_options given but decompose=False")
     described = _described(source)
     src: str | None
+    declared = None  # the units a mesh file states (named by the size warning)
     if described is not None:
         vertices, faces = described.vertices, described.faces
         src, default_name = os.fspath(source), pathlib.Path(source).stem
     else:
-        vertices, faces, src, default_name = _read_source(source)
+        vertices, faces, src, default_name, declared = _read_source(source)
     with _naming_the_file(src):
         vertices, faces = _validate(vertices, faces, scale=scale)
     check_not_a_scene(vertices * scale, faces, name=default_name, scale=scale,
@@ -267,7 +268,8 @@ def load_object(source: Any, *, scale: float = 1.0, decompose: bool = False,
         if stated_com is not None:
             com, method = stated_com, "file"
     length = float(np.max(np.linalg.norm(mesh.vertices - com, axis=1)))
-    hint = size_hint(mesh.vertices, scale=scale, gripper_width=gripper_width)
+    hint = size_hint(mesh.vertices, scale=scale, gripper_width=gripper_width,
+                     declared=declared)
     if hint is not None and described is not None:
         # a scale it names multiplies the file's own (the one to check first)
         stated = described.description.mesh_scale
@@ -309,15 +311,17 @@ def _naming_the_file(path: str | None) -> Iterator[None]:
         raise ValueError(f"mesh file {path!r}: {exc}") from exc
 
 
-def _read_source(source: Any) -> tuple[np.ndarray, np.ndarray, str | None, str]:
-    """Raw (vertices, faces) of the source, unprocessed, plus its path and name."""
+def _read_source(source: Any) -> tuple[np.ndarray, np.ndarray, str | None, str,
+                                       tuple[float, str] | None]:
+    """Raw (vertices, faces) of the source, unprocessed, plus its path, its name and the
+    units its file states (:func:`_declared_units`)."""
     import trimesh
 
     if isinstance(source, trimesh.Trimesh):
         return (np.array(source.vertices, dtype=np.float64),
-                np.array(source.faces, dtype=np.int64), None, "mesh")
+                np.array(source.faces, dtype=np.int64), None, "mesh", None)
     if isinstance(source, trimesh.Scene):
-        return (*_scene_arrays(source), None, "mesh")
+        return (*_scene_arrays(source), None, "mesh", None)
     if not isinstance(source, str | os.PathLike):
         raise ValueError("source must be a path or a trimesh.Trimesh / trimesh.Scene, got "
                          f"{type(source).__name__}")
@@ -344,7 +348,35 @@ def _read_source(source: Any) -> tuple[np.ndarray, np.ndarray, str | None, str]:
         kind = path.suffix.lstrip(".").upper() or "mesh"
         raise ValueError(f"could not read {str(path)!r} as a mesh: no {kind} vertices or "
                          f"faces in it")
-    return vertices, faces, str(path), path.stem
+    return vertices, faces, str(path), path.stem, _declared_units(loaded)
+
+
+def _declared_units(loaded: Any) -> tuple[float, str] | None:
+    """``(metres per unit, name)`` of the units a loaded file states for its coordinates
+    (trimesh's ``units``: COLLADA's ``<unit meter="0.0254" name="inch"/>``, 3MF's
+    ``unit``), or None when it states none, states metres or states what trimesh cannot
+    convert. Named by the size warning, never applied: a mesh is in metres unless
+    ``scale`` says otherwise."""
+    units = getattr(loaded, "units", None)
+    if not isinstance(units, str) or not units.strip():
+        return None
+    from trimesh.units import unit_conversion
+
+    try:
+        factor = float(unit_conversion(units, "meters"))
+    except (ValueError, KeyError, TypeError):
+        return None
+    if not np.isfinite(factor) or factor <= 0 or np.isclose(factor, 1.0, rtol=1e-9):
+        return None
+    name = units.strip()
+    if name.endswith("* meters"):  # trimesh's words for COLLADA's bare factor
+        name = _UNIT_NAMES.get(round(factor, 12), "units")
+    return factor, name
+
+
+# Names for the factors COLLADA states bare (<unit meter="0.0254" name="inch"/> reads as
+# "0.0254 * meters" in trimesh).
+_UNIT_NAMES = {0.001: "millimetres", 0.01: "centimetres", 0.0254: "inches", 0.3048: "feet"}
 
 
 def _load_failure(exc: Exception, suffix: str) -> str:

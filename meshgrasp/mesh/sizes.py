@@ -67,7 +67,8 @@ DEFAULT_GRIPPER_WIDTH = 0.08
 
 
 def size_hint(vertices: np.ndarray, *, scale: float = 1.0,
-              gripper_width: float | None = None) -> str | None:
+              gripper_width: float | None = None,
+              declared: tuple[float, str] | None = None) -> str | None:
     """Why an object's size looks wrong for a parallel-jaw gripper, and the scale to use.
 
     The rule: a parallel-jaw gripper holds an object whose largest extent lies between
@@ -88,6 +89,11 @@ def size_hint(vertices: np.ndarray, *, scale: float = 1.0,
         source's own coordinates).
     gripper_width : float, metres, optional
         The gripper's largest opening; default the default ``ParallelJawGripper``'s.
+    declared : (float, str), optional
+        The units the source file states for its coordinates (COLLADA's ``<unit>``,
+        3MF's ``unit``), as metres per unit and a name. They are not applied at load (a
+        mesh is in metres unless ``scale``); at ``scale`` 1 the hint names them and
+        suggests their factor instead of a guess.
 
     Returns
     -------
@@ -124,6 +130,9 @@ def size_hint(vertices: np.ndarray, *, scale: float = 1.0,
     # the factor applies to the source's own coordinates, whatever scale was given
     factor, unit = _suggested_factor(size / scale, width / scale, opening)
     units = f"if its units are {unit}, " if unit is not None else ""
+    if declared is not None and scale == 1.0:  # what the file says, not a guess
+        factor, name = declared
+        units = f"its file states its units as {name} ({factor:g} m): "
     text += (f", an unusual size for a grasped object (a parallel-jaw gripper holds objects "
              f"{low:g} to {high:g} m across); {units}load it with scale={factor:g} "
              f"(--scale {factor:g})")

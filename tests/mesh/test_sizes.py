@@ -51,6 +51,26 @@ def test_a_1_5_m_object_gets_a_hint(caplog):
     assert "unusual size" in text and "inches" in text and "(--scale 0.0254)" in text
 
 
+def test_the_units_a_collada_file_states_are_named_and_suggested_not_a_guess(tmp_path,
+                                                                             caplog):
+    """PyBullet's racecar cone.dae states <unit meter="0.0254" name="inch"/>; its 6.7
+    units read as 6.7 m, and the guess (centimetres: 6.7 cm, nearer 10 cm than inches'
+    17 cm) was not what the file says."""
+    path = tmp_path / "cone.dae"
+    path.write_bytes(trimesh.exchange.dae.export_collada(_box((2.5, 2.5, 6.7))))
+    text = path.read_text()
+    assert text.count("<asset>") == 1 and "<unit" not in text
+    path.write_text(text.replace("<asset>", '<asset><unit meter="0.0254" name="inch"/>'))
+    warned = _warnings(caplog, path)
+    assert "its file states its units as inches (0.0254 m): load it with scale=0.0254" \
+        in warned
+    assert "--scale 0.01)" not in warned
+    # the guess where the file states nothing, and once a scale is given
+    assert "if its units are centimetres" in size_hint(_box((2.5, 2.5, 6.7)).vertices)
+    assert "states its units" not in size_hint(_box((2.5, 2.5, 6.7)).vertices * 1e-4,
+                                               scale=1e-4, declared=(0.0254, "inches"))
+
+
 def test_a_30_cm_cube_is_wider_than_the_opening_everywhere(caplog):
     text = _warnings(caplog, _box((0.3, 0.3, 0.3)))
     assert "wider than the gripper's 0.08 m opening in every direction" in text
