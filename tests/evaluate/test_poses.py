@@ -1,4 +1,5 @@
-"""Pose files, GraspNet's average precision and ``meshgrasp evaluate --poses``."""
+"""Pose files, GraspNet's average precision, ``meshgrasp evaluate --poses`` and the patch
+columns of :func:`meshgrasp.evaluate.poses.patch_wrenches`."""
 
 from __future__ import annotations
 
@@ -11,10 +12,11 @@ import pytest
 import trimesh
 
 from meshgrasp.cli import main
-from meshgrasp.evaluate.poses import GRASPNET_FRICTIONS, average_precision
+from meshgrasp.evaluate.poses import GRASPNET_FRICTIONS, average_precision, patch_wrenches
 from meshgrasp.formats.posefiles import GRASPNET_AXES, poses_from_graspnet, read_poses
 from meshgrasp.gripper.jaws import pad_grid
 from meshgrasp.gripper.parallel_jaw import ParallelJawGripper
+from meshgrasp.statics.wrench import wrench_matrix
 
 pytestmark = pytest.mark.usefixtures("one_parser")  # one parser for every main() call
 
@@ -282,3 +284,35 @@ def test_pose_evaluation_summary_and_save_from_python(box_mesh, tmp_path):
     with np.load(path) as archive:
         np.testing.assert_array_equal(archive["force_closure"], result.force_closure)
         assert set(archive.files) >= {"poses", "min_friction", "friction_grid"}
+
+
+# ------------------------------------------------------------------ patch columns
+
+@pytest.mark.parametrize("soft", [0, 1])
+def test_a_one_point_patch_is_a_soft_finger_beside_a_hard_area_patch(soft):
+    # The module docstring's model, finger by finger, for a pose whose fingers differ:
+    # the one-point patch is a soft finger (2 m columns, torsion), the other patch's four
+    # extreme points are hard contacts (m edges each), each finger in its own 4 m
+    # columns. Both fingers alike (all soft or all hard) cannot tell the fingers apart.
+    rng = np.random.default_rng(5)
+    m, mu, gamma, length = 6, 0.7, 0.004, 0.05
+    center = rng.normal(scale=0.005, size=3)
+    points, normals = np.zeros((1, 2, 4, 3)), np.zeros((1, 2, 4, 3))
+    for finger, side in ((0, -1.0), (1, 1.0)):  # two curved patches facing each other
+        points[0, finger] = np.c_[np.full(4, side * 0.025), rng.uniform(-0.01, 0.01, (4, 2))]
+        n = np.array([-side, 0.0, 0.0]) + rng.normal(scale=0.1, size=(4, 3))
+        normals[0, finger] = n / np.linalg.norm(n, axis=1, keepdims=True)
+    points[0, soft], normals[0, soft] = points[0, soft, :1], normals[0, soft, :1]
+    corners = np.full((1, 2), 4)
+    corners[0, soft] = 1
+    W = patch_wrenches(points, normals, corners, friction=mu, torsion=gamma, num_edges=m,
+                       center=center, characteristic_length=length)[0]
+    common = dict(friction=mu, num_edges=m, center=center, characteristic_length=length)
+    own = {soft: wrench_matrix(points[0, soft, :1], normals[0, soft, :1], torsion=gamma,
+                               **common),
+           1 - soft: wrench_matrix(points[0, 1 - soft], normals[0, 1 - soft], **common)}
+    assert W.shape == (6, 8 * m)
+    for finger in (0, 1):
+        block = W[:, finger * 4 * m:(finger + 1) * 4 * m]
+        np.testing.assert_allclose(np.unique(block, axis=1), np.unique(own[finger], axis=1),
+                                   rtol=0, atol=1e-15)
