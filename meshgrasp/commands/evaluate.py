@@ -90,8 +90,12 @@ def _read_grasp(path: Path | None) -> dict[str, Any]:
         return json.loads(text)
     if not path.is_file():
         raise FileNotFoundError(f"file: no such grasp file: {path}")
+    from meshgrasp.dataset.objectsets import MESH_SUFFIXES
+
     hint = ("; a file of gripper poses goes with --poses FILE --mesh MESH"
-            if path.suffix.lower() in POSE_SUFFIXES else "")
+            if path.suffix.lower() in POSE_SUFFIXES else
+            "; a mesh goes with --mesh MESH beside --poses FILE, or sample grasps on it: "
+            f"meshgrasp sample {path}" if path.suffix.lower() in MESH_SUFFIXES else "")
     try:
         grasp = json.loads(path.read_text(encoding="utf-8"))
     except UnicodeDecodeError:

@@ -128,6 +128,13 @@ def test_evaluate_missing_file_is_a_clear_error(tmp_path, capsys):
     assert "no such grasp file" in capsys.readouterr().err
 
 
+def test_evaluate_of_a_mesh_says_where_a_mesh_goes(box_file, capsys):
+    assert main(["evaluate", str(box_file)]) == 2
+    assert capsys.readouterr().err.endswith(
+        "; a mesh goes with --mesh MESH beside --poses FILE, or sample grasps on it: "
+        f"meshgrasp sample {box_file}\n")
+
+
 @pytest.fixture(scope="module")
 def mesh(box_file):
     return str(box_file)
