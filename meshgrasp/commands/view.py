@@ -233,9 +233,40 @@ def _dataset_grasp_file(folder: Path, name: str) -> Path:
             continue
         if stored == name:
             return f
+    unfinished = _unfinished(folder, name)
+    if unfinished is not None:
+        raise ValueError(f"object: {name!r} of {folder} has no grasp file: {unfinished}")
     keys = ", ".join(k for k, _ in entries[:10])
     raise ValueError(f"object: no object named {name!r} in {folder} (have: {keys}"
                      f"{', ...' if len(entries) > 10 else ''})")
+
+
+# How a manifest's status of an object without a grasp file reads (meshgrasp.dataset).
+_UNFINISHED = {"failed": "it failed", "timeout": "it timed out",
+               "crashed": "it crashed its worker"}
+
+
+def _unfinished(folder: Path, name: str) -> str | None:
+    """Why the object ``name`` of the dataset ``folder`` has no grasp file, as its manifest
+    records it (failed, timed out, crashed its worker, not done yet), or None when the
+    manifest names no such object."""
+    from meshgrasp.dataset.folder import finished_files
+
+    try:
+        manifest, _ = finished_files(folder)
+    except (FileNotFoundError, ValueError):  # a folder of grasp files; a damaged manifest
+        return None
+    stem = key_file_stem(name)
+    for entry in manifest["objects"]:
+        if name in (entry["key"], Path(entry.get("file", "")).stem) \
+                or key_file_stem(entry["key"]) == stem:
+            status = str(entry.get("status", ""))
+            said = _UNFINISHED.get(status, f"it is not finished (status {status or 'none'})")
+            why = (f" ({entry['error_type']}: {entry['message']})"
+                   if entry.get("message") and entry.get("error_type") else "")
+            return (f"{said}{why}; see {folder / 'failures.jsonl'}, and run meshgrasp "
+                    "generate again on the folder to retry it")
+    return None
 
 
 def _load(args: argparse.Namespace) -> _Loaded:
