@@ -35,8 +35,8 @@ MAX_POINTS = 10_000_000
 
 #: Edges of one linearized friction cone. The closure hull of a grasp has ``contacts *
 #: num_edges`` (soft fingers: twice as many) points in six dimensions and its facets grow
-#: steeply: the example grasp of ``meshgrasp evaluate`` takes about 3 s at 8 edges, 40 s at
-#: 64 and minutes at 256 on a 2-core machine; 100,000 edges would need 298 GiB.
+#: steeply: the example grasp of ``meshgrasp evaluate`` takes 0.02 CPU s at 8 edges, 4 s at
+#: 64, 70 s at 128 and minutes at 256 on a 2-core machine; 100,000 edges would need 298 GiB.
 MAX_NUM_EDGES = 256
 
 #: Gripper orientations about each contact axis (one degree apart at the bound).
