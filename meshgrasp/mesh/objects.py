@@ -333,7 +333,7 @@ def _read_source(source: Any) -> tuple[np.ndarray, np.ndarray, str | None, str,
         loaded = trimesh.load(str(path), process=False)
     except Exception as exc:  # trimesh raises many types on unreadable files
         raise ValueError(f"could not read {str(path)!r} as a mesh: "
-                         f"{_load_failure(exc, path.suffix)}") from exc
+                         f"{_load_failure(exc, path.suffix)}{_misnamed(path)}") from exc
     if isinstance(loaded, trimesh.Scene):
         vertices, faces = _scene_arrays(loaded)
     elif isinstance(loaded, trimesh.Trimesh):
@@ -347,7 +347,7 @@ def _read_source(source: Any) -> tuple[np.ndarray, np.ndarray, str | None, str,
         # (charset_normalizer installed): the same words as a file trimesh refuses
         kind = path.suffix.lstrip(".").upper() or "mesh"
         raise ValueError(f"could not read {str(path)!r} as a mesh: no {kind} vertices or "
-                         f"faces in it")
+                         f"faces in it{_misnamed(path)}")
     return vertices, faces, str(path), path.stem, _declared_units(loaded)
 
 
@@ -377,6 +377,44 @@ def _declared_units(loaded: Any) -> tuple[float, str] | None:
 # Names for the factors COLLADA states bare (<unit meter="0.0254" name="inch"/> reads as
 # "0.0254 * meters" in trimesh).
 _UNIT_NAMES = {0.001: "millimetres", 0.01: "centimetres", 0.0254: "inches", 0.3048: "feet"}
+
+
+def _misnamed(path: pathlib.Path) -> str:
+    """``"; its bytes are a binary STL file: name it x.stl"`` when the file that trimesh
+    could not read under its suffix holds another format (one its first bytes show), else
+    ``""``. trimesh picks the reader by the suffix alone."""
+    try:
+        with open(path, "rb") as fh:
+            head = fh.read(512)
+        size = path.stat().st_size
+    except OSError:
+        return ""
+    text = head.lstrip(b"\xef\xbb\xbf \t\r\n")
+    kind: tuple[str, str] | None = None
+    if head.startswith(b"glTF"):
+        kind = ("a GLB (binary glTF) file", ".glb")
+    elif text.startswith(b"ply"):
+        kind = ("a PLY file", ".ply")
+    elif text.startswith(b"OFF"):
+        kind = ("an OFF file", ".off")
+    elif head.startswith(b"\x89HDF"):
+        kind = ("an HDF5 file (a grasp file? view or evaluate --poses reads those)", "")
+    elif head.startswith((b"\x89PNG", b"\xff\xd8\xff", b"GIF8")):
+        kind = ("an image", "")
+    elif text.startswith(b"solid") and b"facet" in head:
+        kind = ("an ASCII STL file", ".stl")
+    elif len(head) >= 84 and size == 84 + 50 * int.from_bytes(head[80:84], "little"):
+        kind = ("a binary STL file", ".stl")
+    elif b"<COLLADA" in head:
+        kind = ("a COLLADA file", ".dae")
+    elif text.startswith(b"{") and b'"asset"' in head:
+        kind = ("a glTF file", ".gltf")
+    elif any(line.startswith((b"v ", b"f ")) for line in text.splitlines()[:40]):
+        kind = ("an OBJ file", ".obj")
+    if kind is None or (kind[1] and path.suffix.lower() == kind[1]):
+        return ""
+    what, suffix = kind
+    return (f"; its bytes are {what}" + (f": name it {path.stem}{suffix}" if suffix else ""))
 
 
 def _load_failure(exc: Exception, suffix: str) -> str:
