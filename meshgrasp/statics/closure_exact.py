@@ -26,7 +26,9 @@ with their own spread as the length (lever arms within [-1, 1]), and the balance
 ``G f = 0`` is imposed through the orthonormal rows of ``G``'s SVD (the same null
 space), so the solver's absolute tolerances never meet a nearly singular ``G``. Before
 that, contacts within 1e-7 of a common line got verdicts that changed with
-``characteristic_length`` and contradicted the linearized test.
+``characteristic_length`` and contradicted the linearized test. The torsion, in internal
+lengths, is capped at ``MAX_TORSION_RATIO`` (contacts nearer each other than
+``gamma / MAX_TORSION_RATIO``, duplicates): a sub-cone, so a proof with it stands.
 
 The solver's word is not taken: its forces are projected onto ``null(G)`` and the margin
 is recomputed from the projected forces, less a bound on the distance to an exact null
@@ -54,7 +56,12 @@ import numpy as np
 from meshgrasp._checks import as_float_array
 from meshgrasp.statics._certify import certified_lp_margin
 from meshgrasp.statics.closure import is_force_closure
-from meshgrasp.statics.wrench import tangent_basis, validate_contacts, wrench_matrix
+from meshgrasp.statics.wrench import (
+    MAX_TORSION_RATIO,
+    tangent_basis,
+    validate_contacts,
+    wrench_matrix,
+)
 from meshgrasp.tolerances import EXACT_CONE_MARGIN, EXACT_REFUTED_MARGIN, RANK_TOL
 from meshgrasp.typed import ArrayLike, BoolOrArray, FloatOrArray
 
@@ -228,7 +235,11 @@ def _pyramid_margin(r: np.ndarray, n: np.ndarray, mu: np.ndarray, gamma: float) 
 
 def _margin_one(pts: np.ndarray, nrm: np.ndarray, mu: np.ndarray, gamma: float) -> float:
     r, length = _internal_frame(pts)
-    g = gamma / length
+    # The torsion in internal lengths, at most MAX_TORSION_RATIO: contacts nearer each
+    # other than gamma / MAX_TORSION_RATIO (duplicates) took it past wrench_matrix's
+    # bound in the pyramid proof, and a subnormal spread overflowed it. A smaller torsion
+    # bound is a sub-cone, so a margin proven with it is still a lower bound on s*.
+    g = min(gamma / length, MAX_TORSION_RATIO)
     s, solver_s = _socp_margin(r, nrm, mu, g)
     if s > EXACT_CONE_MARGIN or solver_s == -np.inf or solver_s < -EXACT_REFUTED_MARGIN:
         return s

@@ -147,3 +147,19 @@ def test_an_uncertified_socp_falls_back_to_the_inscribed_pyramids(monkeypatch):
     # a solver optimum clearly below zero refutes closure without the second proof
     monkeypatch.setattr(exact, "_socp_margin", lambda *args: (-np.inf, -1.0))
     assert not is_force_closure_exact(p, n, friction=0.8)
+
+
+@pytest.mark.parametrize("gap", [1e-9, 1e-320])
+def test_soft_contacts_nearer_than_the_torsion_over_the_bound_are_an_answer(gap):
+    # The internal frame divides the torsion by the contacts' spread: two soft contacts
+    # a nanometre apart put 0.01 m of torsion at 1e7 internal lengths, past wrench_matrix's
+    # bound for the pyramid proof (a ValueError about a torsion nobody passed), and a
+    # subnormal spread overflowed it (an SVD of inf and NaN). A duplicated contact is not
+    # closure; a pinch across that gap is, linearized, and so exactly too.
+    common = dict(friction=0.5, torsion=0.01, characteristic_length=0.05)
+    points = np.array([[0.0, 0, 0], [gap, 0, 0]])
+    same = np.array([[1.0, 0, 0], [1.0, 0, 0]])
+    assert is_force_closure_exact(points, same, **common) is False
+    pinch = np.array([[1.0, 0, 0], [-1.0, 0, 0]])
+    exact = is_force_closure_exact(points, pinch, **common)  # an answer, not an error
+    assert exact or not is_force_closure(wrench_matrix(points, pinch, **common))
