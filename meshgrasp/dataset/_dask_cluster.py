@@ -64,7 +64,13 @@ def dask_client(scheduler: Any, workers: int) -> tuple[Any, list[Any]]:
     if scheduler is None:
         client, cluster = _local_cluster(distributed, workers)
         return client, [client, cluster]
-    client = distributed.Client(scheduler)
+    try:
+        client = distributed.Client(scheduler)
+    except OSError as exc:  # Dask's "Timed out trying to connect to ..." names no option
+        raise OSError(f"scheduler: could not connect to the Dask scheduler at {scheduler} "
+                      f"({exc}); is one running there? Start it with `dask scheduler` and "
+                      "its workers with `dask worker ADDRESS`, or leave the scheduler "
+                      "out for a local cluster") from None
     return client, [client]
 
 
