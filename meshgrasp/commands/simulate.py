@@ -76,9 +76,12 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
                    "count in physics_held_fraction, not in the label")
     _options.add(p, "--workers", "--seed")
     p.add_argument("--mass", type=float, default=None, metavar="KG",
-                   help="object mass in kg (default: 0.2)")
+                   help="object mass in kg (default: the mass the object's URDF or MJCF "
+                        "file states, or an ACRONYM file's object/mass, else 0.2)")
     p.add_argument("--force-limit", type=float, default=None, metavar="N",
-                   help="squeezing force per finger in N (default: 70, Franka hand)")
+                   help="squeezing force per finger in N (default: the gripper's own "
+                        "force_limit: 70 for panda (the Franka hand), 235 for robotiq-2f85, 125 "
+                        "for robotiq-2f140; else 70)")
     _options.add(p, "--mesh-root")
     p.add_argument("--overwrite", action="store_true",
                    help="simulate again even where labels with the same settings exist")

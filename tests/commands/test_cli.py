@@ -44,6 +44,16 @@ def test_every_numeric_option_says_its_default(cli_parser):
     assert silent == []
 
 
+def test_simulate_help_names_each_presets_force_limit(cli_parser):
+    from meshgrasp.gripper.parallel_jaw import PRESETS, preset
+
+    simulate = next(a for a in cli_parser._actions
+                    if isinstance(a, argparse._SubParsersAction)).choices["simulate"]
+    text = simulate._option_string_actions["--force-limit"].help
+    for name in PRESETS:
+        assert f"{preset(name).force_limit:g} for {name}" in text
+
+
 def test_no_message_or_help_names_a_hidden_alias():
     """The old spellings parse (ALIASES) but are not what the library tells a user to type."""
     import io
