@@ -243,6 +243,11 @@ def check_export_outputs(out_dir: str | os.PathLike, *,
     ...         print(str(exc).replace(str(root), "ROOT").split(" (")[0])
     parquet: cannot write ROOT/gn/objects.json; graspnet is writing that file too
     """
+    for name, dest in (("graspgen", graspgen), ("graspnet", graspnet)):
+        if dest is not None and _contact_sets(out_dir):  # before --parquet is written
+            raise ValueError(f"{name}: {out_dir} holds contact sets (generate --sampler "
+                             "contacts), not parallel-jaw grasps: GraspGen and GraspNet "
+                             "exports need gripper poses (--parquet exports contact sets)")
     # (option, path, is a folder), the folders' files first: a clash names the later
     claims: list[tuple[str, pathlib.Path, bool]] = []
     for name, dest in (("graspgen", graspgen), ("graspnet", graspnet)):
@@ -267,6 +272,17 @@ def check_export_outputs(out_dir: str | os.PathLike, *,
             if _inside(path, earlier) and not earlier_folder:
                 raise ValueError(f"{name}: cannot write {path}; {other} is writing the "
                                  f"file {earlier} there (give each output its own file)")
+
+
+def _contact_sets(out_dir: Any) -> bool:
+    """Whether the dataset ``out_dir`` was generated with ``--sampler contacts``, by its
+    manifest (a folder that holds no dataset is left to the export's own error)."""
+    try:
+        manifest, _ = finished_files(out_dir)
+    except (FileNotFoundError, ValueError):
+        return False
+    params = manifest.get("params")
+    return isinstance(params, dict) and params.get("sampler") == "contacts"
 
 
 def _prepare(out_dir: Any, dest: Any, export: str, *, name: str = "dest") -> pathlib.Path:

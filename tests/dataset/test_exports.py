@@ -229,6 +229,20 @@ def test_exports_over_one_path_are_refused_before_anything_is_written(
     assert list(tmp_path.iterdir()) == []
 
 
+def test_pose_exports_of_contact_sets_are_refused_before_the_parquet_is_written(
+        data, tmp_path, capsys):
+    shutil.copytree(data / "data", tmp_path / "data")
+    manifest = json.loads((tmp_path / "data" / "manifest.json").read_text())
+    manifest["params"]["sampler"] = "contacts"  # what generate --sampler contacts records
+    (tmp_path / "data" / "manifest.json").write_text(json.dumps(manifest))
+    out = tmp_path / "out"
+    assert main(["export", str(tmp_path / "data"), "--parquet", str(out / "all.parquet"),
+                 "--graspnet", str(out / "gn")]) == 2
+    err = capsys.readouterr().err
+    assert "--graspnet: " in err and "holds contact sets (generate --sampler contacts)" in err
+    assert not out.exists()  # the Parquet table, asked first, was not written either
+
+
 def test_exports_sharing_a_folder_are_allowed(data, tmp_path):
     check_export_outputs(data / "data", graspgen=tmp_path / "x", graspnet=tmp_path / "x",
                          parquet=tmp_path / "x" / "grasps.parquet")
