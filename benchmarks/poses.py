@@ -8,7 +8,8 @@ them). Measured on one core (BLAS threads pinned to one):
 * ``evaluate_poses(..., epsilon=False)``: collision, jaw closing, patches, force closure
   at mu = 0.5 and the minimum friction on GraspNet's grid: poses per second (goal
   >= 1,000), by wall and by process CPU time;
-* the same with epsilon (one hull per closure grasp), stated separately;
+* the same with epsilon (hulls of growing column subsets per closure grasp,
+  certified on every column), stated separately;
 * the baseline: a per-pose loop, each pose closed with its own collision and trimesh ray
   query and its minimum friction found by trying the grid's coefficients in turn
   (graspnetAPI's loop), the same patch statics; run here in the same process, its
@@ -138,8 +139,9 @@ def main() -> int:
             "Poses: half the antipodal sampler's grasps, half ACRONYM-style candidates "
             "(approach along the normal, random roll and standoff). *batched*: "
             "`evaluate_poses(epsilon=False)` (collision, closing, patches, closure, "
-            "min friction); *cpu*: the same by process CPU time; *with epsilon*: plus one "
-            "hull per closure grasp; *per-pose loop*: each pose closed with its own "
+            "min friction); *cpu*: the same by process CPU time; *with epsilon*: plus "
+            "epsilon (hulls of growing column subsets per closure grasp); *per-pose "
+            "loop*: each pose closed with its own "
             "collision check and trimesh ray query, the grid tried coefficient by "
             "coefficient (graspnetAPI's loop).", "",
             "| object | faces | collide | scored | closure | batched poses/s | cpu poses/s "
