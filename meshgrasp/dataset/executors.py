@@ -93,7 +93,14 @@ from typing import Any
 
 from meshgrasp._lifeline import FORKSERVER_ENV, die_with_parent
 from meshgrasp._strict_json import dumps as json_dumps
-from meshgrasp.dataset._dask_cluster import DaskWatch, NoWorkerError, dask_client, quiet_distributed
+from meshgrasp.dataset._dask_cluster import (
+    DaskWatch,
+    NoWorkerError,
+    check_scheduler_address,
+    dask_client,
+    import_distributed,
+    quiet_distributed,
+)
 from meshgrasp.limits import MAX_WORKERS
 from meshgrasp.termination import sigterm_raises
 
@@ -103,7 +110,8 @@ from meshgrasp.termination import sigterm_raises
 logger = logging.getLogger(__name__)
 
 __all__ = ["EXECUTORS", "START_METHOD", "THREAD_VARS", "TaskFailure", "TaskTimeout",
-           "NoWorkerError", "run_tasks", "start_forkserver", "time_limit", "prepare_worker"]
+           "NoWorkerError", "check_executor", "run_tasks", "start_forkserver", "time_limit",
+           "prepare_worker"]
 
 EXECUTORS = ("process", "dask", "serial")
 #: The thread-count variables every pool worker has at "1" from its start.
@@ -116,6 +124,31 @@ START_METHOD = ("forkserver" if sys.platform.startswith("linux")
 
 #: The module the forkserver imports first (:func:`meshgrasp._lifeline.forkserver_setup`).
 _FORKSERVER_SETUP = "meshgrasp._forkserver"
+
+def check_executor(executor: str, scheduler: Any = None) -> None:
+    """Check an executor's name and its scheduler before any file is written.
+
+    Parameters
+    ----------
+    executor : {"process", "dask", "serial"}
+    scheduler : str, distributed.Client or None
+        Only with ``"dask"``; a malformed ``tcp://`` address is refused here.
+
+    Raises
+    ------
+    ValueError
+        An unknown executor, a scheduler without Dask, a malformed address.
+    ImportError
+        ``"dask"`` without Dask distributed, with its install hint.
+    """
+    if executor not in EXECUTORS:
+        raise ValueError(f"executor must be one of {EXECUTORS}, got {executor!r}")
+    if scheduler is not None and executor != "dask":
+        raise ValueError("scheduler is only used with executor='dask'")
+    if executor == "dask":
+        import_distributed()  # the install hint before the output folder is made
+    check_scheduler_address(scheduler)
+
 
 # One process at a time changes the environment its children start with.
 _environment_lock = threading.Lock()

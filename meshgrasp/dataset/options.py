@@ -170,16 +170,7 @@ class GenerateOptions:
                                   maximum=MAX_CONTACTS))
         if self.sampler not in SAMPLERS:
             raise ValueError(f"sampler must be one of {SAMPLERS}, got {self.sampler!r}")
-        if self.executor not in executors.EXECUTORS:
-            raise ValueError(f"executor must be one of {executors.EXECUTORS}, "
-                             f"got {self.executor!r}")
-        if self.scheduler is not None and self.executor != "dask":
-            raise ValueError("scheduler is only used with executor='dask'")
-        from meshgrasp.dataset._dask_cluster import check_scheduler_address, import_distributed
-
-        if self.executor == "dask":
-            import_distributed()  # the install hint before the dataset folder is made
-        check_scheduler_address(self.scheduler)  # a malformed address before any file
+        executors.check_executor(self.executor, self.scheduler)
         if self.timeout is not None:
             put("timeout", check_positive("timeout", self.timeout))
         if self.max_tasks_per_child is not None:

@@ -203,9 +203,7 @@ class SceneOptions:
             DepthNoise(**self.noise)
         gripper_from_spec(self.gripper)
         check_int("workers", self.workers, minimum=1, maximum=MAX_WORKERS)
-        if self.executor not in executors.EXECUTORS:
-            raise ValueError(f"executor must be one of {executors.EXECUTORS}, got "
-                             f"{self.executor!r}")
+        executors.check_executor(self.executor, self.scheduler)
 
     def make_support(self) -> Support:
         """The :class:`~meshgrasp.scene.layout.Support` these options describe."""

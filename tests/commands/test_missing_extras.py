@@ -19,7 +19,9 @@ pytestmark = pytest.mark.usefixtures("one_parser")  # one parser for every main(
      "physics"),
     (["generate", "{box}", "--out", "{tmp}/data", "--executor", "dask", "--no-progress"],
      "distributed", "dask"),
-], ids=["generate-physics", "simulate", "scene-settle", "generate-dask"])
+    (["scene", "{box}", "--out", "{tmp}/scenes", "--executor", "dask", "--no-progress"],
+     "distributed", "dask"),
+], ids=["generate-physics", "simulate", "scene-settle", "generate-dask", "scene-dask"])
 def test_a_missing_extra_is_one_line_naming_it(argv, missing, extra, box_file, tmp_path,
                                                monkeypatch, capsys):
     monkeypatch.setitem(sys.modules, missing, None)  # `import NAME` fails, as when absent
@@ -34,7 +36,9 @@ def test_a_missing_extra_is_one_line_naming_it(argv, missing, extra, box_file, t
 @pytest.mark.parametrize("argv, missing", [
     (["scene", "{box}", "--out", "{out}", "--settle", "--no-progress"], "mujoco"),
     (["generate", "{box}", "--out", "{out}", "--executor", "dask"], "distributed"),
-], ids=["scene-settle", "generate-dask"])
+    (["scene", "{box}", "--out", "{out}", "--executor", "dask", "--no-progress"],
+     "distributed"),
+], ids=["scene-settle", "generate-dask", "scene-dask"])
 def test_a_missing_extra_is_found_before_any_output(argv, missing, box_file, tmp_path,
                                                     monkeypatch, capsys):
     monkeypatch.setitem(sys.modules, missing, None)
