@@ -192,6 +192,12 @@ def simulate_dataset(source: str | os.PathLike, *, protocol: str = "shake", tria
         check_folder("mesh_root", mesh_root)
     trials, also = check_trials(trials), check_also(also, protocol)  # before any file
     import_mujoco()  # the install hint before any work
+    from meshgrasp.dataset.objectsets import MESH_SUFFIXES
+
+    src = pathlib.Path(source)
+    if src.suffix.lower() in MESH_SUFFIXES and src.is_file():  # a usage error, not a file's
+        raise ValueError(f"source: {source} is a mesh, not a grasp file: make grasps on it "
+                         f"first (meshgrasp generate {source} --out DIR), then simulate DIR")
     files = list_grasp_files(source)
     if not files:
         raise ValueError(f"source: no grasp files (.h5, .hdf5) under {source}")

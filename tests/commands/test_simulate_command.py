@@ -86,6 +86,12 @@ def test_simulate_refuses_a_missing_source(tmp_path, capsys):
     assert "no dataset folder or grasp file" in capsys.readouterr().err
 
 
+def test_simulate_of_a_mesh_says_to_make_grasps_on_it_first(box_file, capsys):
+    assert main(["simulate", str(box_file)]) == 2
+    err = capsys.readouterr().err
+    assert "is a mesh, not a grasp file" in err and f"meshgrasp generate {box_file}" in err
+
+
 def test_view_replay_logs_the_trial_and_the_labelled_crowd(objects, tmp_path):
     import rerun as rr
 
