@@ -29,7 +29,8 @@ def contact_report(points: Any, normals: Any, *, friction: Any = 0.0, torsion: f
     num_edges : int
         Edges of each linearized friction cone.
     center : (3,) or (2,) float64, metres, optional
-        Torque reference point; default the centroid of the points.
+        Torque reference point (the centre of mass); default the origin, as
+        :func:`meshgrasp.wrench_matrix` takes it.
     characteristic_length : float, metres
         Divides torques so that forces and torques compare.
 
