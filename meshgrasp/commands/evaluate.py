@@ -97,7 +97,7 @@ def _read_grasp(path: Path | None) -> dict[str, Any]:
             "; a mesh goes with --mesh MESH beside --poses FILE, or sample grasps on it: "
             f"meshgrasp sample {path}" if path.suffix.lower() in MESH_SUFFIXES else "")
     try:
-        grasp = json.loads(path.read_text(encoding="utf-8"))
+        grasp = json.loads(path.read_text(encoding="utf-8-sig"))
     except UnicodeDecodeError:
         raise ValueError(f"file: {path} is not a JSON grasp file (it is not UTF-8 text)"
                          f"{hint}") from None

@@ -360,7 +360,7 @@ def _json_text(text: str, name: str) -> dict | None:
 
 def _read_json(p: pathlib.Path) -> PoseFile:
     try:
-        d = json.loads(p.read_text())
+        d = json.loads(p.read_text(encoding="utf-8-sig"))
     except (json.JSONDecodeError, UnicodeDecodeError) as exc:
         raise ValueError(f"poses: {p} is not valid JSON ({exc})") from exc
     if not isinstance(d, dict) or not isinstance(d.get("grasps"), dict) \

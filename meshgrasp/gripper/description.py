@@ -273,7 +273,7 @@ def description_fields(source: str | pathlib.Path | dict[str, Any], *,
         path = pathlib.Path(source)
         where = where or f"gripper description {path}"
         try:
-            d = json.loads(path.read_text(encoding="utf-8"))
+            d = json.loads(path.read_text(encoding="utf-8-sig"))
         except (OSError, UnicodeDecodeError) as exc:
             raise ValueError(f"{where} cannot be read ({exc})") from None
         except json.JSONDecodeError as exc:

@@ -563,7 +563,7 @@ def gripper_from_spec(spec: str | dict[str, Any] | None) -> ParallelJawGripper:
                              f"or a JSON file, got {spec!r}"
                              + (f" (did you mean {near[0]!r}?)" if near else ""))
         try:
-            text = path.read_text(encoding="utf-8")
+            text = path.read_text(encoding="utf-8-sig")
         except UnicodeDecodeError:  # an HDF5 or mesh file given by mistake
             raise ValueError(f"gripper: {path} is not a JSON file (it is not UTF-8 text); "
                              f"give a preset ({', '.join(PRESETS)}), a JSON object or a JSON "
