@@ -387,9 +387,14 @@ def _read_json(p: pathlib.Path) -> PoseFile:
 def _graspnet(a: np.ndarray, gripper: ParallelJawGripper | None, object_id: int | None,
               fmt: str, name: str) -> PoseFile:
     if object_id is not None:
-        a = a[a[:, 16] == object_id]
+        ids = a[:, 16]
+        a = a[ids == object_id]
         if len(a) == 0:
-            raise ValueError(f"object_id: no grasps of object {object_id} in the file")
+            held = np.unique(ids[np.isfinite(ids)])
+            have = ", ".join(f"{v:g}" for v in held[:10]) + (", ..." if len(held) > 10 else "")
+            raise ValueError(f"object_id: no grasps of object {object_id} in "
+                             f"{name.removeprefix('poses: ')} "
+                             f"(its rows' object ids: {have or 'none'})")
     poses = poses_from_graspnet(a, gripper or ParallelJawGripper(), name=name)
     return PoseFile(poses=poses, scores=a[:, 0].astype(np.float64), format=fmt)
 

@@ -108,8 +108,10 @@ def test_read_graspnet_npy_with_scores_and_object_id(tmp_path):
     np.testing.assert_allclose(f.scores, [0.9, 0.1])
     one = read_poses(tmp_path / "g.npy", object_id=4)
     np.testing.assert_allclose(one.scores, [0.1])
-    with pytest.raises(ValueError, match="object_id"):
+    with pytest.raises(ValueError, match="object_id") as info:
         read_poses(tmp_path / "g.npy", object_id=7)
+    # the ids the file holds, to pick from (GraspNet numbers its 88 objects 0 to 87)
+    assert str(info.value).endswith(f"in {tmp_path / 'g.npy'} (its rows' object ids: 3, 4)")
 
 
 def test_read_acronym_h5(tmp_path):
