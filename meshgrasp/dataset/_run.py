@@ -88,6 +88,9 @@ class DatasetSummary:
         Grasps, and of those in force closure, in the files of every finished object of
         the set (this run's and earlier runs'); None when the manifest lacks an earlier
         object's counts.
+    held : int or None
+        Of the grasps written in this run, those the physics check held (``physics``:
+        ``generate --physics``); None without it.
     startup_seconds : float or None
         Wall seconds from the run's start until its first object began in a worker: the
         workers' start, imports and warm-up, paid once per run (and again per
@@ -114,6 +117,7 @@ class DatasetSummary:
     dataset_grasps: int | None = None
     dataset_force_closure: int | None = None
     startup_seconds: float | None = None
+    held: int | None = None
 
     @property
     def grasps_per_second(self) -> float:
@@ -134,8 +138,11 @@ class DatasetSummary:
                 ("with warnings", f"{self.warned}"),
                 ("grasps written", f"{self.grasps}"),
                 ("force closure", _percent(self.force_closure, self.grasps,
-                                           "n/a (no grasps written in this run)")),
-                ("wall time", f"{self.seconds:.1f} s"
+                                           "n/a (no grasps written in this run)"))]
+        if self.held is not None:  # generate --physics
+            rows.append(("physics held", _percent(self.held, self.grasps,
+                                                  "n/a (no grasps written in this run)")))
+        rows += [("wall time", f"{self.seconds:.1f} s"
                  + (f" (start-up {self.startup_seconds:.1f} s)"
                     if self.startup_seconds is not None else "")),
                 ("grasps per second", f"{self.grasps_per_second:.1f}"
@@ -231,6 +238,7 @@ class _Tally:
         self.no_grasp_keys: list[str] = []
         self.warnings: list[tuple[str, str]] = []
         self.grasps = self.force_closure = self.warned = 0
+        self.held: int | None = None  # grasps the physics check held, when it ran
         self.stage_seconds: dict[str, float] = {}
         self.failures: list[dict] = []
         self.first_start: float | None = None  # time.time() the first object began
@@ -249,6 +257,9 @@ class _Tally:
             self.no_grasp_keys.append(result["key"])
         self.grasps += result["num_grasps"]
         self.force_closure += result["num_force_closure"]
+        held = (result.get("sampler_stats") or {}).get("num_held")
+        if held is not None:
+            self.held = (self.held or 0) + int(held)
         self.warned += bool(result.get("warnings"))
         if result.get("warnings"):
             self.warnings.append((result["key"], str(result["warnings"][0])))
@@ -279,7 +290,7 @@ class _Tally:
                               failures=tuple(self.failures), warned=self.warned,
                               warnings=tuple(self.warnings),
                               dataset_grasps=totals[0], dataset_force_closure=totals[1],
-                              startup_seconds=startup)
+                              startup_seconds=startup, held=self.held)
 
 
 def _generate_locked(specs: list[ObjectSpec], out: pathlib.Path,

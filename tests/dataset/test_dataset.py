@@ -675,6 +675,12 @@ def test_summary_says_n_a_for_rates_of_a_run_with_nothing_to_rate():
     assert "dataset grasps" not in ran
 
 
+def test_summary_shows_the_physics_held_share_only_when_the_physics_check_ran():
+    ran = _summary(done=2, skipped=0, grasps=8, force_closure=6, held=2, seconds=2.0).table()
+    assert _row(ran, "physics held") == "25.0%"
+    assert "physics held" not in _summary(done=2, skipped=0, grasps=8, seconds=2.0).table()
+
+
 def test_a_resumed_run_with_nothing_left_reports_the_dataset_not_zeros(tmp_path, objects):
     out = tmp_path / "d"
     first = dataset.generate(objects / "box.obj", out, grasps_per_object=3, executor="serial",

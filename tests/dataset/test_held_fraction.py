@@ -161,9 +161,10 @@ def test_generate_and_simulate_write_the_fraction_and_load_and_parquet_read_it(t
     trimesh.creation.cylinder(radius=0.02, height=0.08, sections=24).export(
         tmp_path / "can.obj")
     out = tmp_path / "data"
-    generate([tmp_path / "box.obj"], out, grasps_per_object=3, executor="serial",
-             progress=False, physics="shake", physics_trials=2)
+    summary = generate([tmp_path / "box.obj"], out, grasps_per_object=3, executor="serial",
+                       progress=False, physics="shake", physics_trials=2)
     results, params = read_physics_labels(out / "grasps" / "box.h5")
+    assert summary.held == int(results.held.sum())  # the summary's "physics held" row
     assert params["trials"] == 2
     assert set(2 * results.held_fraction) <= {0.0, 1.0, 2.0}
     # a second object labelled by simulate, with three trials
