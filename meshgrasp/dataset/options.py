@@ -325,5 +325,5 @@ def _check_sampler_options(sampler: str, options: dict | None, count: int,
     else:
         check_contact_set_sizes(contacts, count, **sizes)
     if options.get("torsion") is not None:
-        check_positive("torsion", options["torsion"], allow_zero=sampler == "contacts")
+        check_positive("torsion", options["torsion"], allow_zero=True)  # 0: point contacts
     return options

@@ -379,7 +379,8 @@ def check_antipodal_options(count: int, *, friction: float = 0.5,
                                   batch_size=batch_size)
     mu = check_positive("friction", friction)
     fraction = check_fraction("negatives", negatives)
-    gamma = None if torsion is None else check_positive("torsion", torsion)
+    gamma = (None if torsion is None
+             else check_positive("torsion", torsion, unit="metres", allow_zero=True))
     return (*sizes, mu, gamma, fraction)
 
 
@@ -472,8 +473,10 @@ def sample_antipodal_grasps(obj: GraspObject, gripper: ParallelJawGripper, count
     friction : float
         Coulomb friction coefficient mu, > 0; the cone half-angle is ``atan(mu)``.
     torsion : float or None, metres
-        Soft-finger torsional coefficient gamma (``|tau_n| <= gamma * f_n``), > 0. None
-        uses :func:`default_torsion` (``(2/3) * mu * finger_width / 4``, 1.75 mm for the
+        Soft-finger torsional coefficient gamma (``|tau_n| <= gamma * f_n``), >= 0; 0 makes
+        the jaws point contacts with friction, and no two of those are force closure (they
+        cannot resist a turn about the line through them; chapter 3). None uses
+        :func:`default_torsion` (``(2/3) * mu * finger_width / 4``, 1.75 mm for the
         default gripper at mu = 0.5).
     num_edges : int
         Edges of each linearized friction cone (>= 3, <= 256).

@@ -234,6 +234,18 @@ def test_explicit_torsion_and_edges_are_used(box):
     np.testing.assert_allclose(g.epsilon, epsilon_quality(w), rtol=1e-9, atol=0.0)
 
 
+def test_zero_torsion_makes_point_contacts_that_no_pair_holds_in_closure(box):
+    # Two point contacts with friction cannot resist a turn about the line through them
+    # (chapter 3): a valid request (evaluate_poses and contact sets take 0 too), no closure.
+    g = sample_antipodal_grasps(box, GRIPPER, 10, torsion=0.0, rng=1)
+    assert len(g) == 10 and not g.force_closure.any()
+    np.testing.assert_array_equal(g.epsilon, 0.0)
+    w = wrench_matrix(g.contacts, g.normals, friction=0.5, num_edges=8, torsion=0.0,
+                      center=box.center_of_mass,
+                      characteristic_length=box.characteristic_length)
+    assert not is_force_closure(w).any()
+
+
 def test_default_torsion_follows_the_uniform_patch_formula():
     # (2/3) mu a with a = finger_width / 4
     assert default_torsion(GRIPPER, 0.5) == pytest.approx(2 / 3 * 0.5 * 0.021 / 4)
@@ -298,7 +310,6 @@ def test_property_grasps_fit_and_touch_the_surface(cylinder, seed, width):
     ({"num_edges": 2}, "num_edges"),
     ({"approach_angles": 0}, "approach_angles"),
     ({"torsion": -0.001}, "torsion"),
-    ({"torsion": 0.0}, "torsion"),
     ({"rays_per_sample": 0}, "rays_per_sample"),
     ({"max_samples": 0}, "max_samples"),
 ])
