@@ -31,7 +31,7 @@ from meshgrasp.viz.geometry import (
 )
 from meshgrasp.viz.recording import GRASP_TIMELINE, rerun_sdk, stream
 from meshgrasp.viz.scales import ColorScale, best_first_order, color_scale
-from meshgrasp.viz.writers import check_grasps, log_selected_contacts, mesh3d
+from meshgrasp.viz.writers import check_grasps, log_selected_contacts
 
 if TYPE_CHECKING:  # pragma: no cover
     import rerun as rr
@@ -152,7 +152,10 @@ def _log_step_through(rerun: Any, rec: Any, entity: str, g: Grasps, gripper: Any
                       poses: np.ndarray, colors: np.ndarray, stems: np.ndarray,
                       forks: np.ndarray, *, friction: float | None, length: float) -> None:
     """Grasp i as row i of columns on the grasp timeline (columns, not a loop). No static
-    colours on these entities: a static component would hide the per-grasp ones."""
+    colours on these entities: a static component would hide the per-grasp ones. Nor a
+    static required component (a box's size, a mesh's vertices): on another timeline
+    (``sim_time``, ``log_tick``) no grasp is selected, and rerun would draw it there at
+    the origin; only styles (radii, fill mode, a box's lean) are static."""
     count = len(g)
     index = [rerun.TimeColumn(GRASP_TIMELINE, sequence=np.arange(count))]
     rec.send_columns(f"{entity}/selected", indexes=index,
@@ -179,16 +182,24 @@ def _log_step_through(rerun: Any, rec: Any, entity: str, g: Grasps, gripper: Any
                 continue
             t = transforms[:, sel]
             rec.log(path, rerun.Boxes3D.from_fields(
-                half_sizes=0.5 * extents[sel],
                 quaternions=quaternions_xyzw(t[0, :, :3, :3]),
                 radii=rerun.Radius.ui_points(width), fill_mode=fill), static=True)
             box_colors = np.repeat(colors, m, axis=0)
             box_colors[:, 3] = alpha
             rec.send_columns(path, indexes=index, columns=rerun.Boxes3D.columns(
+                half_sizes=np.tile(0.5 * extents[sel], (count, 1)),
                 centers=t[:, :, :3, 3].reshape(-1, 3),
                 colors=box_colors).partition(np.full(count, m)))
     else:
-        rec.log(f"{entity}/selected/gripper", mesh3d(rerun, gripper.mesh()), static=True)
+        # the mesh at step 0 of the grasp timeline (latest-at: every step), not static
+        mesh = gripper.mesh()
+        first = [rerun.TimeColumn(GRASP_TIMELINE, sequence=[0])]
+        parts = {"vertex_positions": np.asarray(mesh.vertices, dtype=np.float32),
+                 "vertex_normals": np.asarray(mesh.vertex_normals, dtype=np.float32),
+                 "triangle_indices": np.asarray(mesh.faces, dtype=np.uint32)}
+        rec.send_columns(f"{entity}/selected/gripper", indexes=first, columns=[
+            column for name, values in parts.items()
+            for column in rerun.Mesh3D.columns(**{name: values}).partition([len(values)])])
         selected = colors.copy()
         selected[:, 3] = SELECTED_ALPHA  # see-through enough to show the contacts and cones
         rec.send_columns(f"{entity}/selected/gripper", indexes=index,

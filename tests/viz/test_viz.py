@@ -57,7 +57,7 @@ def scene(box, gripper, tmp_path_factory):
 
 def timeline_rows(batches: list, name: str, timeline: str = "grasp") -> list:
     """Rows of component ``name`` on ``timeline``, sorted by their step."""
-    batches = [b for b in batches if timeline in b.schema.names]
+    batches = [b for b in batches if {timeline, name} <= set(b.schema.names)]
     steps = column(batches, timeline)
     rows = column(batches, name)
     return [rows[j] for j in np.argsort(steps, kind="stable")]
@@ -158,6 +158,37 @@ def test_a_mesh_gripper_crowd_is_forks_and_its_selected_grasp_its_mesh(box, tmp_
     assert colours[-1][:3] == viz.FAILURE_COLOR[:3]
     assert {c[3] for c in colours} == {viz.SELECTED_ALPHA}
 
+
+#: The component each archetype of the step-through cannot be drawn without.
+REQUIRED = ("Boxes3D:half_sizes", "Mesh3D:vertex_positions", "LineStrips3D:strips",
+            "Points3D:positions", "Arrows3D:vectors")
+
+
+@pytest.mark.parametrize("hand", ["boxes", "mesh"])
+def test_the_step_through_draws_nothing_off_the_grasp_timeline(box, gripper, hand, tmp_path):
+    """On another timeline (``sim_time`` of ``view --replay``, rerun's ``log_tick``) no
+    grasp is selected, so nothing of world/selected may be drawn there: a static
+    required component was drawn at the origin (the Franka palm's 20 cm outline and its
+    fingers around the object, in rerun's default colour, a mesh gripper's mesh)."""
+    import trimesh
+
+    hand_gripper = gripper
+    if hand == "mesh":
+        finger = trimesh.creation.box(extents=(0.01, 0.02, 0.04))
+        finger.apply_translation((0.005, 0.0, TCP_OFFSET))
+        hand_gripper = ParallelJawGripper.from_mesh(finger, max_width=0.08,
+                                                    tcp_offset=TCP_OFFSET)
+    path = tmp_path / "steps.rrd"
+    with viz.open_recording(save=path) as rec:
+        viz.log_grasp_scene(box, top_grasps(), hand_gripper, friction=0.5, recording=rec)
+    data = read_rrd(path)
+    selected = [p for p in data if p.startswith(("/world/selected/", "/world/selected_"))]
+    assert len(selected) >= 6
+    for entity in selected:
+        for batch in data[entity]:
+            drawn = [name for name in REQUIRED if name in batch.schema.names]
+            if drawn:  # only ever on the grasp timeline, one row per step or from step 0
+                assert "grasp" in batch.schema.names, (entity, drawn)
 
 def test_epsilon_over_the_grasp_timeline_is_best_first(scene):
     _, data = scene
