@@ -37,8 +37,9 @@ file that cannot be read (truncated, damaged) stops the export with an error nam
 --graspnet DIR    GraspNet-1Billion's (n, 17) grasp arrays (DIR/KEY.npy, read by
                   graspnetAPI.GraspGroup(path)): score (= epsilon), width, height, depth,
                   rotation (9), translation (3), object_id; GraspNet's frame: approach
-                  along x, width along y, origin at the grasp centre, so rotation =
-                  [z, x, y] of our pose and translation = pose origin + tcp_offset * z.
+                  along x, width along y, the jaws closing depth beyond the origin, so
+                  rotation = [z, x, y] of our pose and translation = pose origin +
+                  (tcp_offset - depth) * z (depth = the gripper's contact_depth).
                   DIR/objects.json maps object ids to keys and mesh files.
 
 --only-closure and --min-epsilon E keep only force-closure grasps / grasps with

@@ -26,15 +26,23 @@ GraspNet-1Billion (Fang et al., 2020; github.com/graspnet/graspnetAPI)
 it: ``[score, width, height, depth, rotation (9, row-major), translation (3),
 object_id]``, and ``OUT/objects.json`` maps each ``object_id`` to its key, mesh file and
 scale. GraspNet's gripper frame has the approach along ``x`` and the closing (width)
-along ``y``, its origin at the grasp centre, the fingertips ``depth`` beyond it along
-``x``. From ours (object-from-base ``T``, columns ``x_T, y_T, z_T``, origin ``t_T``)::
+along ``y``; its jaws close on the line ``depth`` beyond its origin along ``x``
+(graspnetAPI's evaluator, ``eval_utils.collision_detection``, scores the grasp whose
+centre is ``translation + depth * x``; its ``RectGrasp.to_grasp_group`` puts the origin
+on the seen surface and the closing line 2 cm beyond). From ours (object-from-base ``T``,
+columns ``x_T, y_T, z_T``, origin ``t_T``)::
 
     rotation    = [z_T, x_T, y_T]          (columns: approach, closing, pad normal)
-    translation = t_T + tcp_offset * z_T   (the grasp centre, midway between contacts)
+    translation = t_T + (tcp_offset - depth) * z_T
+                  (``depth`` short of the grasp centre, midway between the contacts,
+                  so GraspNet's closing line passes through the contacts)
     width       = the distance between the two contacts, metres
-    depth       = the gripper's contact_depth (fingertips beyond the centre), metres
+    depth       = the gripper's contact_depth, metres
     height      = the gripper's finger_width (pad extent along GraspNet's z), metres
     score       = epsilon (Ferrari-Canny, larger is better; 0 when not force closure)
+
+GraspNet's gripper model ends its fingers on the closing line, so its fingertips are at
+the grasp centre, ``contact_depth`` short of our gripper's.
 
 ``rotation = R_T @ P`` with ``P = [[0, 1, 0], [0, 0, 1], [1, 0, 0]]`` (a cyclic
 permutation, det +1), so the two frames are the same hand.
@@ -86,7 +94,8 @@ def graspnet_array(poses: Any, tcp_offsets: Any, widths: Any, scores: Any, *,
     widths : (n,) float64, metres
     scores : (n,) float64
     depth, height : float, metres
-        The gripper's ``contact_depth`` and ``finger_width``.
+        The gripper's ``contact_depth`` and ``finger_width``; the translation lies
+        ``depth`` short of the grasp centre along the approach (module docstring).
     object_id : int
 
     Returns
@@ -107,8 +116,8 @@ def graspnet_array(poses: Any, tcp_offsets: Any, widths: Any, scores: Any, *,
     (1, 17)
     >>> rows[0, :4]  # score, width, height, depth
     array([0.9   , 0.04  , 0.021 , 0.0088])
-    >>> rows[0, 13:]  # the grasp centre (metres) and the object id
-    array([0.    , 0.    , 0.1034, 3.    ])
+    >>> rows[0, 13:]  # depth short of the grasp centre (metres), and the object id
+    array([0.    , 0.    , 0.0946, 3.    ])
     """
     p = np.asarray(poses, dtype=np.float64).reshape(-1, 4, 4)
     n = len(p)
@@ -119,7 +128,7 @@ def graspnet_array(poses: Any, tcp_offsets: Any, widths: Any, scores: Any, *,
     out[:, 2] = height
     out[:, 3] = depth
     out[:, 4:13] = (centred[:, :3, :3] @ GRASPNET_FROM_BASE).reshape(n, 9)
-    out[:, 13:16] = centred[:, :3, 3]
+    out[:, 13:16] = centred[:, :3, 3] - depth * centred[:, :3, 2]
     out[:, 16] = object_id
     return out
 

@@ -24,13 +24,15 @@ and contents:
 GraspNet's frame
 ----------------
 A GraspNet grasp's rotation has the **approach along its x** axis, the **width along y**
-and the height along z; its translation lies ``depth`` behind the fingertips along the
-approach (graspnetAPI's collision model puts the fingers from ``-depth_base`` to
-``depth`` along x). The same grasp in the gripper's base frame: ``R = R_gn P`` with
-``P`` taking our ``x, y, z`` to GraspNet's ``y, z, x``, and the origin placed so that our
-gripper's fingertips (``z = tip``) lie where GraspNet's are:
-``origin = t + (depth - tip) * approach``. The arrays are taken to be in the object's
-frame (GraspNet's own predictions are in the camera frame: transform them first).
+and the height along z; its jaws close on the line ``depth`` beyond its translation along
+the approach: graspnetAPI's evaluator (``eval_utils.collision_detection``) scores the
+grasp centred at ``translation + depth * x``, and its gripper model ends the fingers
+there (from ``-depth_base`` to ``depth`` along x). The same grasp in the gripper's base
+frame: ``R = R_gn P`` with ``P`` taking our ``x, y, z`` to GraspNet's ``y, z, x``, and
+the origin placed so that our grasp centre (``z = tcp_offset``, where our jaws close) is
+GraspNet's: ``origin = t + (depth - tcp_offset) * approach``; our fingertips then reach
+``contact_depth`` beyond GraspNet's. The arrays are taken to be in the object's frame
+(GraspNet's own predictions are in the camera frame: transform them first).
 """
 
 from __future__ import annotations
@@ -46,7 +48,6 @@ import numpy as np
 
 from meshgrasp._files import open_hdf5
 from meshgrasp.frames import check_poses
-from meshgrasp.gripper.jaws import pad_grid
 from meshgrasp.gripper.parallel_jaw import ParallelJawGripper, gripper_from_spec
 
 __all__ = ["PoseFile", "read_poses", "read_acronym", "poses_from_graspnet", "GRASPNET_AXES"]
@@ -107,7 +108,8 @@ def poses_from_graspnet(array: object, gripper: ParallelJawGripper, *,
     array : (n, 17) float
         GraspNet grasp arrays (module docstring), in the object's frame, metres.
     gripper : ParallelJawGripper
-        The gripper placed at each grasp: its fingertips go where GraspNet's are.
+        The gripper placed at each grasp: its grasp centre (``tcp_offset``) goes on
+        GraspNet's closing line, ``depth`` beyond the translation.
     name : str
         What the rows are, in errors (a file and its key): a rotation that is not one
         names the row (:func:`meshgrasp.frames.check_poses`).
@@ -135,10 +137,9 @@ def poses_from_graspnet(array: object, gripper: ParallelJawGripper, *,
     if a.ndim != 2 or a.shape[1] != 17:
         raise ValueError(f"{name} must have shape (n, 17), got {a.shape}")
     rot = a[:, 4:13].reshape(-1, 3, 3)
-    tip = pad_grid(gripper).tip
     out = np.zeros((len(a), 4, 4))
     out[:, :3, :3] = rot @ GRASPNET_AXES
-    out[:, :3, 3] = a[:, 13:16] + (a[:, 3] - tip)[:, None] * rot[:, :, 0]
+    out[:, :3, 3] = a[:, 13:16] + (a[:, 3] - gripper.tcp_offset)[:, None] * rot[:, :, 0]
     out[:, 3, 3] = 1.0
     return check_poses(out, name)
 
@@ -166,7 +167,7 @@ def read_poses(path: str | os.PathLike, *, gripper: ParallelJawGripper | None = 
     path : str or os.PathLike
         The file.
     gripper : ParallelJawGripper, optional
-        Needed for GraspNet arrays (their depth is measured from the fingertips); default
+        Needed for GraspNet arrays (their grasp centre becomes its ``tcp_offset``); default
         the file's own gripper, else ``ParallelJawGripper()``.
     object_id : int, optional
         GraspNet arrays only: keep the rows of this object id.

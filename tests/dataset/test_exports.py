@@ -94,14 +94,17 @@ def test_graspnet_arrays_have_17_floats_in_graspnets_frame(data, tmp_path):
         np.testing.assert_allclose(width, stored.widths)
         assert np.all(depth == gripper.contact_depth) and np.all(height == gripper.finger_width)
         np.testing.assert_allclose(np.linalg.det(rot), 1.0, atol=1e-12)
-        # GraspNet: origin at the grasp centre, width along y, approach along x
-        np.testing.assert_allclose(trans, stored.contacts.mean(axis=1), atol=1e-9)
+        # GraspNet: width along y, approach along x, and the jaws close depth beyond the
+        # translation (graspnetAPI's eval_utils.collision_detection centres its dex-net
+        # grasp at translation + depth * x): that line passes through the contacts
+        centre = trans + depth[:, None] * rot[:, :, 0]
+        np.testing.assert_allclose(centre, stored.contacts.mean(axis=1), atol=1e-9)
         closing = stored.contacts[:, 1] - stored.contacts[:, 0]
         np.testing.assert_allclose(rot[:, :, 1], closing / stored.widths[:, None], atol=1e-9)
         np.testing.assert_allclose(rot[:, :, 0], stored.poses[:, :3, 2], atol=1e-12)
-        # in GraspNet's frame the contacts sit at (0, -+w/2, 0)
+        # in GraspNet's frame the contacts sit at (depth, -+w/2, 0)
         local = np.einsum("nji,nkj->nki", rot, stored.contacts - trans[:, None])
-        np.testing.assert_allclose(local[:, :, 0], 0.0, atol=1e-9)
+        np.testing.assert_allclose(local[:, :, 0], np.stack([depth, depth], 1), atol=1e-9)
         np.testing.assert_allclose(local[:, :, 2], 0.0, atol=1e-9)
         np.testing.assert_allclose(local[:, 1, 1], width / 2, atol=1e-9)
     assert np.allclose(GRASPNET_FROM_BASE @ GRASPNET_FROM_BASE.T, np.eye(3))

@@ -39,11 +39,13 @@ def good_pose() -> np.ndarray:
 def graspnet_row(pose: np.ndarray, score: float, depth: float = 0.02,
                  object_id: int = 0) -> np.ndarray:
     """The GraspNet 17-float row of a base-frame pose, built from GraspNet's definition:
-    approach along its x, width along its y, translation ``depth`` behind the tips."""
+    approach along its x, width along its y, its jaws closing ``depth`` beyond the
+    translation (graspnetAPI's evaluator centres the grasp at ``t + depth * x``), there
+    where ours close (the grasp centre, ``tcp_offset`` along the approach)."""
     approach, closing, height = pose[:3, 2], pose[:3, 0], pose[:3, 1]
     rot = np.column_stack([approach, closing, height])
-    tips = pose[:3, 3] + GRID.tip * approach
-    return np.concatenate([[score, 0.08, 0.02, depth], rot.ravel(), tips - depth * approach,
+    centre = pose[:3, 3] + GRIPPER.tcp_offset * approach
+    return np.concatenate([[score, 0.08, 0.02, depth], rot.ravel(), centre - depth * approach,
                            [object_id]])
 
 
@@ -97,6 +99,27 @@ def test_graspnet_rows_become_base_frame_poses():
     # our x (closing) is GraspNet's y, our z (approach) GraspNet's x
     np.testing.assert_array_equal(GRASPNET_AXES @ [1.0, 0, 0], [0, 1, 0])
     np.testing.assert_array_equal(GRASPNET_AXES @ [0, 0, 1.0], [1, 0, 0])
+
+
+def test_a_graspnet_row_closes_on_the_line_depth_beyond_its_translation():
+    # graspnetAPI's eval_utils.collision_detection scores the dex-net grasp centred at
+    # translation + depth * approach, closing along its y: a row written by hand, its
+    # translation on the box's bottom face, approaching up (+z), closing along x
+    from meshgrasp.evaluate.poses import evaluate_poses
+    from meshgrasp.mesh.objects import load_object
+
+    depth = 0.02
+    rot = np.column_stack([[0.0, 0, 1], [1.0, 0, 0], [0.0, 1, 0]])  # approach, closing
+    row = np.concatenate([[0.9, 0.08, 0.02, depth], rot.ravel(), [0, 0, -BOX[2] / 2],
+                          [0]])
+    pose = poses_from_graspnet(row[None], GRIPPER)
+    obj = load_object(trimesh.creation.box(extents=BOX))
+    ev = evaluate_poses(obj, GRIPPER, pose, pad="point", epsilon=False)
+    assert ev.force_closure[0]
+    closing_line = [-BOX[2] / 2 + depth] * 2
+    np.testing.assert_allclose(ev.contacts[0][:, 2], closing_line, atol=1e-9)
+    np.testing.assert_allclose(np.sort(ev.contacts[0][:, 0]), [-BOX[0] / 2, BOX[0] / 2],
+                               atol=1e-9)
 
 
 def test_read_graspnet_npy_with_scores_and_object_id(tmp_path):
