@@ -7,9 +7,11 @@ Entities (all static):
   (:func:`segmentation_context`: the background, the table, the objects by name).
 - ``world/support``: the table's mesh; ``world/objects/obj_NNN``: each object's pose
   (``Transform3D``) with its mesh at ``.../mesh``.
-- ``world/grasps``: fork markers (:func:`meshgrasp.viz.writers.log_fork_markers`) at the
-  world-from-gripper-base poses, green where the label holds and red where it fails
-  (boolean labels), or along viridis (numeric labels).
+- ``world/grasps``: fork markers at the world-from-gripper-base poses, their fingers
+  closed to each grasp's width (through its contacts, as the object view draws them;
+  :func:`meshgrasp.viz.geometry.fork_points`) or, without widths, the open hand's
+  (:func:`meshgrasp.viz.writers.log_fork_markers`), green where the label holds and red
+  where it fails (boolean labels), or along viridis (numeric labels).
 - ``world/cameras/cam_NNN``: the camera's pose (OpenCV axes, ``Transform3D``);
   ``.../image``: its ``Pinhole`` (the frustum); ``.../image/depth`` its ``DepthImage``
   (metres) and ``.../image/segmentation`` its ``SegmentationImage`` (half see-through
@@ -31,13 +33,14 @@ from meshgrasp._checks import as_float_array, check_int
 from meshgrasp.frames import check_poses
 from meshgrasp.scene.render import BACKGROUND_ID, FIRST_OBJECT_ID, SUPPORT_ID, View
 from meshgrasp.viz.colors import (
+    AXIS_WIDTH,
     FAILURE_COLOR,
     OBJECT_COLOR,
     PART_PALETTE,
     SUCCESS_COLOR,
     colormap,
 )
-from meshgrasp.viz.geometry import bounding_sphere
+from meshgrasp.viz.geometry import bounding_sphere, fork_points, fork_strips, posed
 from meshgrasp.viz.recording import rerun_sdk, stream
 from meshgrasp.viz.scene import EYE_DIRECTION, EYE_DISTANCE, time_panel
 from meshgrasp.viz.writers import log_fork_markers, log_world, mesh3d
@@ -119,9 +122,9 @@ def label_colors(labels: Any) -> np.ndarray:
 
 def log_scene(support: trimesh.Trimesh | None, objects: Sequence[trimesh.Trimesh],
               object_poses: Any, *, views: Sequence[View] = (), grasps: Any = None,
-              labels: Any = None, gripper: Any = None, names: Sequence[str] | None = None,
-              max_points: int = MAX_POINTS, recording: rr.RecordingStream | None = None,
-              blueprint: bool = True) -> None:
+              labels: Any = None, gripper: Any = None, widths: Any = None,
+              names: Sequence[str] | None = None, max_points: int = MAX_POINTS,
+              recording: rr.RecordingStream | None = None, blueprint: bool = True) -> None:
     """Log a scene and what its cameras see (module docstring for the entities).
 
     Parameters
@@ -140,6 +143,9 @@ def log_scene(support: trimesh.Trimesh | None, objects: Sequence[trimesh.Trimesh
         Each grasp's label (default: every grasp green).
     gripper : ParallelJawGripper, optional
         Required with ``grasps``.
+    widths : (n,) array_like, metres, optional
+        Each grasp's opening: its fork's fingers are drawn closed to it (clipped to the
+        gripper's range). None: every fork fully open.
     names : sequence of str, optional
         The objects' names (segmentation labels).
     max_points : int
@@ -204,6 +210,12 @@ def log_scene(support: trimesh.Trimesh | None, objects: Sequence[trimesh.Trimesh
         if labels is not None and np.shape(labels) != (len(grasp_poses),):
             raise ValueError(f"labels must give one label per grasp: {len(grasp_poses)} "
                              f"grasps, labels of shape {np.shape(labels)}")
+        if widths is not None:
+            widths = as_float_array("widths", widths, ndim=(1,))
+            if widths.shape != (len(grasp_poses),):
+                raise ValueError(f"widths must give one width per grasp: "
+                                 f"{len(grasp_poses)} grasps, widths of shape "
+                                 f"{widths.shape}")
     context = segmentation_context(len(objects), names)
 
     if blueprint:
@@ -222,8 +234,15 @@ def log_scene(support: trimesh.Trimesh | None, objects: Sequence[trimesh.Trimesh
     if grasp_poses is not None and len(grasp_poses):
         colors = label_colors(np.ones(len(grasp_poses), dtype=bool) if labels is None
                               else labels)
-        log_fork_markers(grasp_poses, gripper, colors=colors, recording=rec,
-                         entity="world/grasps")
+        if widths is None:
+            log_fork_markers(grasp_poses, gripper, colors=colors, recording=rec,
+                             entity="world/grasps")
+        else:
+            stems, forks = fork_points(gripper, widths)
+            strips = fork_strips(posed(grasp_poses, stems), posed(grasp_poses, forks))
+            rec.log("world/grasps", rerun.LineStrips3D(
+                strips, colors=np.repeat(colors, 2, axis=0),
+                radii=rerun.Radius.ui_points(AXIS_WIDTH)), static=True)
     for k, view in enumerate(views):
         _log_view(rerun, rec, f"world/cameras/cam_{k:03d}", view, max_points)
 
@@ -234,7 +253,8 @@ def log_scene_file(path: str | os.PathLike, *, mesh_root: str | os.PathLike | No
     """:func:`log_scene` of a scene file (``scenes/NNNNNN.h5`` of ``meshgrasp scene``,
     :func:`meshgrasp.scene.files.read_scene_h5`): its support, its objects (their meshes
     found as :func:`meshgrasp.dataset.resolve_mesh` finds a grasp file's, loaded at their
-    stored scale), its kept grasps coloured by their success label, and its views.
+    stored scale), its kept grasps coloured by their success label and closed to their
+    widths, and its views.
 
     Returns
     -------
@@ -264,6 +284,7 @@ def log_scene_file(path: str | os.PathLike, *, mesh_root: str | os.PathLike | No
     log_scene(scene.support.mesh(), meshes, scene.transforms, views=stored.views,
               grasps=grasps.poses if gripper is not None else None,
               labels=np.asarray(grasps.success, dtype=bool), gripper=gripper,
+              widths=grasps.widths if gripper is not None else None,
               names=list(scene.keys), max_points=max_points, recording=recording,
               blueprint=blueprint)
     return {"objects": len(meshes), "grasps": len(grasps.poses), "views": len(stored.views)}

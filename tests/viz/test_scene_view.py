@@ -93,6 +93,30 @@ def test_grasps_are_coloured_by_label_and_the_scene_is_there(logged):
     np.testing.assert_allclose(translation[0], [0.02, -0.03, 0.05], atol=1e-7)
 
 
+def test_grasps_with_widths_are_drawn_closed_on_their_contacts(tmp_path):
+    """Each fork's fingers at +-width/2 of its pose (through the grasp's contacts, at
+    z = tcp_offset between palm and fingertips), as the object view draws them; the open
+    hand's +-41 mm showed a 2 cm grasp 8 cm wide."""
+    table, box, poses = table_and_box()
+    gripper = ParallelJawGripper()
+    widths = np.array([0.05, 0.02])
+    path = tmp_path / "closed.rrd"
+    with open_recording(save=path) as rec:
+        log_scene(table, [box], poses, grasps=top_grasps(), widths=widths,
+                  gripper=gripper, recording=rec)
+    (strips,) = column(read_rrd(path)["/world/grasps"], "LineStrips3D:strips")
+    assert len(strips) == 4  # stem, then fingers and crossbar, per grasp
+    g = top_grasps()
+    for i, u in enumerate(strips[1::2]):
+        local = (np.asarray(u) - g[i, :3, 3]) @ g[i, :3, :3]  # back in the base frame
+        np.testing.assert_allclose(local[:, 0], np.array([-1, -1, 1, 1]) * widths[i] / 2,
+                                   atol=1e-6)
+        assert local[1, 2] < gripper.tcp_offset < local[0, 2]  # contacts between
+    with open_recording() as rec, pytest.raises(ValueError, match="widths"):
+        log_scene(table, [box], poses, grasps=top_grasps(), widths=[0.05],
+                  gripper=gripper, recording=rec)
+
+
 def test_point_clouds_are_thinned_to_max_points(tmp_path):
     table, box, poses = table_and_box()
     scene = RenderScene([table, box], [SUPPORT_ID, FIRST_OBJECT_ID], [np.eye(4), poses[0]])
