@@ -8,7 +8,11 @@ Every scene is written twice, each file atomically (:mod:`meshgrasp._files`):
 
 =========================  ===============================================================
 ``obj_paths``              (n,) str: each placed object's mesh, relative to the mesh root
-``obj_transforms``         (n, 4, 4) float64: world-from-object placements
+``obj_transforms``         (n, 4, 4) float64: world-from-centred-mesh placements, as
+                           Contact-GraspNet's renderer poses each mesh: loaded, scaled,
+                           then moved by minus its vertex mean (``SceneRenderer.
+                           _load_object``); ``objects/transforms @ translate(centre)``
+                           with ``centre`` from :func:`mesh_centre`
 ``obj_scales``             (n,) float64: mesh units to metres
 ``grasp_transforms``       (m, 4, 4) float64: world-from-gripper-BASE poses of the kept
                            grasps (ACRONYM's frame, +z approach, x closing)
@@ -31,8 +35,9 @@ Contact-GraspNet keeps every grasp it stores as a positive; its training reads
 ``support/kind``, ``extents``,       str, (3,) float64, float: the support
 ``top``
 ``objects/keys``                     (n,) str: the placed objects' keys in the object set
-``objects/files``, ``scales``,       as ``obj_paths``, ``obj_scales``, ``obj_transforms``
-``transforms``
+``objects/files``, ``scales``,       as ``obj_paths``, ``obj_scales``; ``transforms``
+``transforms``                       (n, 4, 4) world-from-object (the mesh's own frame,
+                                     scaled: ACRONYM's scene convention)
 ``objects/skipped``                  int: objects drawn that found no free spot
 ``objects/success_source``           (n,) str: what each object's success label is
                                      (``analytic:force_closure``, ``mujoco:<protocol>``, ...)
@@ -105,7 +110,7 @@ from meshgrasp.scene.layout import Scene, Support
 from meshgrasp.scene.render import FIRST_OBJECT_ID, View
 
 __all__ = ["SceneFile", "write_scene_contacts", "write_scene_h5", "write_view_npz",
-           "read_scene_h5", "CGN_KEYS"]
+           "read_scene_h5", "mesh_centre", "CGN_KEYS"]
 
 #: The keys Contact-GraspNet's loader and scene writer use.
 CGN_KEYS = ("obj_paths", "obj_transforms", "obj_scales", "grasp_transforms",
@@ -167,9 +172,32 @@ def _camera_poses(views: Sequence[Any]) -> np.ndarray:
     return np.stack([np.asarray(v.camera.pose, dtype=np.float64) for v in views])
 
 
+def mesh_centre(path: str | os.PathLike, scale: float) -> np.ndarray:
+    """The point Contact-GraspNet's renderer centres a mesh on: the vertex mean of the file
+    as trimesh loads it (its ``SceneRenderer._load_object``), scaled.
+
+    Parameters
+    ----------
+    path : path-like
+        The mesh file.
+    scale : float
+        Mesh units to metres.
+
+    Returns
+    -------
+    (3,) float64, metres, the mesh's frame
+    """
+    import trimesh
+
+    mesh = trimesh.load(os.fspath(path), force="mesh")
+    if not isinstance(mesh, trimesh.Trimesh) or not len(mesh.vertices):
+        raise ValueError(f"mesh_centre: {path} holds no triangle mesh trimesh can load")
+    return np.asarray(mesh.vertices, dtype=np.float64).mean(axis=0) * float(scale)
+
+
 def write_scene_contacts(path: str | os.PathLike, scene: Scene, files: Sequence[str],
                          scales: Sequence[float], grasps: SceneGrasps,
-                         views: Sequence[Any] = ()) -> pathlib.Path:
+                         views: Sequence[Any] = (), *, centres: Any) -> pathlib.Path:
     """Write Contact-GraspNet's ``scene_contacts`` archive of one scene (module docstring).
 
     Parameters
@@ -185,6 +213,10 @@ def write_scene_contacts(path: str | os.PathLike, scene: Scene, files: Sequence[
         The kept grasps.
     views : sequence of meshgrasp.scene.render.View
         The scene's views (their camera poses and intrinsics are stored).
+    centres : (n, 3) float, metres
+        Each placed object's :func:`mesh_centre`, in its own frame: Contact-GraspNet's
+        renderer places the mesh moved by minus it, so ``obj_transforms`` are
+        ``scene.transforms`` moved by it.
 
     Returns
     -------
@@ -192,9 +224,15 @@ def write_scene_contacts(path: str | os.PathLike, scene: Scene, files: Sequence[
         ``path``.
     """
     poses = _camera_poses(views)
+    transforms = np.array(scene.transforms, dtype=np.float64).reshape(-1, 4, 4)
+    shift = np.asarray(centres, dtype=np.float64)
+    if shift.shape != (len(transforms), 3):
+        raise ValueError(f"centres must have shape ({len(transforms)}, 3), one per placed "
+                         f"object, got {shift.shape}")
+    transforms[:, :3, 3] += np.einsum("nij,nj->ni", transforms[:, :3, :3], shift)
     arrays: dict[str, np.ndarray] = {
         "obj_paths": _strings(files),
-        "obj_transforms": np.asarray(scene.transforms, dtype=np.float64).reshape(-1, 4, 4),
+        "obj_transforms": transforms,
         "obj_scales": np.asarray(scales, dtype=np.float64).reshape(-1),
         "grasp_transforms": grasps.poses.astype(np.float64),
         "scene_contact_points": grasps.contacts.astype(np.float64),

@@ -66,7 +66,7 @@ from meshgrasp.mesh.collision import ObjectCollision
 from meshgrasp.mesh.objects import load_object
 from meshgrasp.outputs import check_output_folder
 from meshgrasp.scene.camera import hemisphere_cameras
-from meshgrasp.scene.files import write_scene_contacts, write_scene_h5, write_view_npz
+from meshgrasp.scene.files import mesh_centre, write_scene_contacts, write_scene_h5, write_view_npz
 from meshgrasp.scene.grasps import REASONS, ObjectGrasps, filter_scene_grasps
 from meshgrasp.scene.layout import (
     TABLE_EXTENTS,
@@ -289,6 +289,7 @@ class _Job:
 # Per worker process: prepared objects and their grasps, by key (built on first use).
 _CACHE: dict[tuple, tuple[SceneObject, ObjectGrasps]] = {}
 _SUPPORTS: dict[tuple, ObjectCollision] = {}
+_CENTRES: dict[tuple, np.ndarray] = {}
 
 
 def _prepared(job: _Job, index: int) -> tuple[SceneObject, ObjectGrasps]:
@@ -312,6 +313,18 @@ def _prepared(job: _Job, index: int) -> tuple[SceneObject, ObjectGrasps]:
             grasps = ObjectGrasps.empty()
         _CACHE[key] = (item, grasps)
     return _CACHE[key]
+
+
+def _centre(spec: ObjectSpec, obj: Any) -> np.ndarray:
+    """Where Contact-GraspNet's renderer centres the object's mesh (its vertex mean, as
+    trimesh loads the file; a URDF's, which it cannot load: our mesh's), metres."""
+    key = (spec.file, spec.scale)
+    if key not in _CENTRES:
+        if pathlib.Path(spec.file).suffix.lower() == ".urdf":
+            _CENTRES[key] = np.asarray(obj.mesh.vertices, dtype=np.float64).mean(axis=0)
+        else:
+            _CENTRES[key] = mesh_centre(spec.file, spec.scale)
+    return _CENTRES[key]
 
 
 def _support_collision(support: Support) -> ObjectCollision:
@@ -355,8 +368,9 @@ def _make_scene(job: _Job, index: int) -> dict[str, Any]:
     scales = [s.scale for s in specs]
     name = scene_name(index)
     params = dict(o.params(), scene=index)
+    centres = [_centre(job.specs[drawn[i]], items[i].obj) for i in scene.objects]
     write_scene_contacts(pathlib.Path(job.contacts_dir) / f"{name}.npz", scene, files,
-                         scales, grasps, views)
+                         scales, grasps, views, centres=np.reshape(centres, (-1, 3)))
     if o.view_files:
         for k, view in enumerate(views):
             write_view_npz(pathlib.Path(job.views_dir) / f"{name}_{k:02d}.npz", view)

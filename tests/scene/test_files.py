@@ -5,13 +5,16 @@ from __future__ import annotations
 
 import glob
 import os
+import pathlib
 
 import numpy as np
 import pytest
+import trimesh
 
 from meshgrasp import ParallelJawGripper
 from meshgrasp.scene.camera import Camera, Intrinsics, look_at, opengl_pose
 from meshgrasp.scene.files import (
+    mesh_centre,
     read_scene_h5,
     write_scene_contacts,
     write_scene_h5,
@@ -22,6 +25,7 @@ from meshgrasp.scene.layout import arrange_scene
 from meshgrasp.scene.render import FIRST_OBJECT_ID, SUPPORT_ID, RenderScene, render_view
 
 GRIPPER = ParallelJawGripper()
+ASSETS = pathlib.Path(__file__).resolve().parents[2] / "assets"
 
 
 @pytest.fixture(scope="module")
@@ -38,8 +42,9 @@ def written(tmp_path_factory, scene_objects):
     view = render_view(render, Camera(look_at([0.6, 0.2, 1.0], [0, 0, 0.3]),
                                       Intrinsics.from_fov(160, 120)))
     (folder / "scene_contacts").mkdir()
+    centres = np.stack([mesh_centre(ASSETS / f, 1.0) for f in files])
     npz = write_scene_contacts(folder / "scene_contacts" / "000000.npz", scene, files,
-                               [1.0] * 3, kept, [view])
+                               [1.0] * 3, kept, [view], centres=centres)
     visible = np.zeros((1, len(kept), 2), dtype=bool)
     visible[0, ::3, 0] = True
     h5 = write_scene_h5(folder / "000000.h5", scene, files, [1.0] * 3, kept, views=[view],
@@ -77,10 +82,49 @@ def test_scene_contacts_load_with_the_calls_of_contact_graspnets_loader(written)
     assert npz["obj_grasp_idcs"][-1] == len(kept)
 
 
+def test_contact_graspnets_renderer_places_the_meshes_where_the_contacts_and_depth_are(
+        written):
+    # contact_graspnet/scene_renderer.py: SceneRenderer._load_object loads the mesh,
+    # rescales it and subtracts its vertex mean; change_scene poses it at obj_transforms
+    folder, npz_path, _, _, kept, view, _ = written
+    npz = np.load(npz_path, allow_pickle=False)
+    placed = []
+    for p, t, s in zip(npz["obj_paths"], npz["obj_transforms"], npz["obj_scales"],
+                       strict=True):
+        mesh = trimesh.load(os.path.join(str(ASSETS), str(p)))
+        mesh.apply_scale(float(s))
+        mesh.vertices -= np.mean(mesh.vertices, 0)
+        placed.append(mesh.apply_transform(t))
+    contacts = npz["scene_contact_points"].reshape(-1, 3)
+    off = np.min([np.abs(trimesh.proximity.signed_distance(m, contacts)) for m in placed], 0)
+    assert len(contacts) and off.max() < 1e-6
+    # data.py depth2pc of the view, to the world with center_pc_convert_cam's axes
+    depth, K = view.depth.astype(np.float64), npz["K"]
+    y, x = np.where(depth > 0)
+    z = depth[y, x]
+    pc = np.stack([(x - K[0, 2]) * z / K[0, 0], (y - K[1, 2]) * z / K[1, 1], z], axis=1)
+    cam = npz["camera_poses"][0].copy()
+    cam[:3, 1:3] *= -1
+    world = pc @ cam[:3, :3].T + cam[:3, 3]
+    ids = np.asarray(view.segmentation)[y, x]
+    for i, mesh in enumerate(placed):
+        seen = world[ids == FIRST_OBJECT_ID + i]
+        assert len(seen) > 10
+        assert np.abs(trimesh.proximity.signed_distance(mesh, seen)).max() < 1e-5
+
+
 def test_the_archive_holds_the_scene_exactly(written):
     _, npz_path, _, scene, kept, view, _ = written
     npz = np.load(npz_path, allow_pickle=False)
-    assert np.array_equal(npz["obj_transforms"], scene.transforms)
+    # Contact-GraspNet's obj_transforms: world-from-(mesh minus its vertex mean)
+    centres = np.stack([trimesh.load(ASSETS / str(p)).vertices.mean(axis=0)
+                        for p in npz["obj_paths"]])
+    assert np.abs(centres).max() > 0.01   # the mug and the T are not centred on their origin
+    np.testing.assert_array_equal(npz["obj_transforms"][:, :3, :3],
+                                  scene.transforms[:, :3, :3])
+    moved = scene.transforms[:, :3, 3] + np.einsum("nij,nj->ni", scene.transforms[:, :3, :3],
+                                                   centres)
+    np.testing.assert_allclose(npz["obj_transforms"][:, :3, 3], moved, atol=1e-12)
     assert np.array_equal(npz["grasp_transforms"], kept.poses)
     assert np.array_equal(npz["scene_contact_points"], kept.contacts)
     assert np.array_equal(npz["camera_poses"][0], opengl_pose(view.camera.pose))
