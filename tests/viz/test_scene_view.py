@@ -152,6 +152,7 @@ def test_view_of_a_scene_file_from_the_scene_command_draws_it(tmp_path):
     from _rerun import ROOT
 
     from meshgrasp.cli import main
+    from meshgrasp.scene.files import read_scene_h5
 
     assets = ROOT / "assets"
     out = tmp_path / "scenes"
@@ -167,3 +168,14 @@ def test_view_of_a_scene_file_from_the_scene_command_draws_it(tmp_path):
             "/world/cameras/cam_001/image/depth", "/world/cameras/cam_001/points"} <= set(data)
     (points,) = column(data["/world/cameras/cam_000/points"], "Points3D:positions")
     assert len(points) > 1000
+    # each kept grasp's fork closed to the width the file stores, through its contacts
+    stored = read_scene_h5(out / "scenes" / "000000.h5").grasps
+    (strips,) = column(data["/world/grasps"], "LineStrips3D:strips")
+    assert len(strips) == 2 * len(stored.poses) > 0
+    for pose, width, contacts, u in zip(stored.poses, stored.widths, stored.contacts,
+                                        strips[1::2], strict=True):
+        fingers = (np.asarray(u) - pose[:3, 3]) @ pose[:3, :3]
+        np.testing.assert_allclose(fingers[:, 0], np.array([-1, -1, 1, 1]) * width / 2,
+                                   atol=1e-6)
+        local = (contacts - pose[:3, 3]) @ pose[:3, :3]
+        np.testing.assert_allclose(local[:, 0], fingers[[0, 3], 0], atol=1e-6)
