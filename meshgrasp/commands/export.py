@@ -39,7 +39,8 @@ file that cannot be read (truncated, damaged) stops the export with an error nam
                   rotation (9), translation (3), object_id; GraspNet's frame: approach
                   along x, width along y, the jaws closing depth beyond the origin, so
                   rotation = [z, x, y] of our pose and translation = pose origin +
-                  (tcp_offset - depth) * z (depth = the gripper's contact_depth).
+                  (tcp_offset - depth) * z (depth: its palm at our finger bases,
+                  0.0174 m for the Franka hand; docs/interop.md).
                   DIR/objects.json maps object ids to keys and mesh files.
 
 --only-closure and --min-epsilon E keep only force-closure grasps / grasps with

@@ -37,12 +37,17 @@ columns ``x_T, y_T, z_T``, origin ``t_T``)::
                   (``depth`` short of the grasp centre, midway between the contacts,
                   so GraspNet's closing line passes through the contacts)
     width       = the distance between the two contacts, metres
-    depth       = the gripper's contact_depth, metres
+    depth       = graspnet_depth(gripper): finger_length - contact_depth - 0.02, >= 0
     height      = the gripper's finger_width (pad extent along GraspNet's z), metres
     score       = epsilon (Ferrari-Canny, larger is better; 0 when not force closure)
 
-GraspNet's gripper model ends its fingers on the closing line, so its fingertips are at
-the grasp centre, ``contact_depth`` short of our gripper's.
+graspnetAPI's gripper model (its evaluator's collision boxes) has fingers from
+``GRASPNET_DEPTH_BASE`` (0.02 m) behind the translation to the closing line and its palm
+behind them; with that ``depth`` its palm is at our fingers' base (for the Franka hand
+0.0174 m: the palm 37.4 mm behind the contacts, as the hand's). Its fingertips end on the
+closing line, ``contact_depth`` short of ours, and the inner faces of its fingers are at
+``+-width / 2``: on the contacts, so its evaluator counts points of a flat contact face
+as touching its fingers (widen ``width`` for it).
 
 ``rotation = R_T @ P`` with ``P = [[0, 1, 0], [0, 0, 1], [1, 0, 0]]`` (a cyclic
 permutation, det +1), so the two frames are the same hand.
@@ -69,7 +74,8 @@ from meshgrasp.gripper.identity import graspgen_name
 from meshgrasp.gripper.parallel_jaw import ParallelJawGripper, tcp_poses
 from meshgrasp.outputs import check_output_file, check_output_folder
 
-__all__ = ["export_graspgen", "export_graspnet", "graspnet_array", "GRASPNET_FROM_BASE",
+__all__ = ["export_graspgen", "export_graspnet", "graspnet_array", "graspnet_depth",
+           "GRASPNET_DEPTH_BASE", "GRASPNET_FROM_BASE",
            "export_files", "check_export_outputs"]
 
 #: Per format: the suffix of its per-object files and the files it writes besides them.
@@ -80,6 +86,27 @@ FORMATS: dict[str, tuple[str, tuple[str, ...]]] = {
 #: the inverse (transpose) of :data:`meshgrasp.formats.posefiles.GRASPNET_AXES`. Read-only.
 GRASPNET_FROM_BASE = GRASPNET_AXES.T.copy()
 GRASPNET_FROM_BASE.setflags(write=False)
+
+
+#: graspnetAPI's ``depth_base`` (its ``eval_utils.collision_detection``): its fingers begin
+#: this far behind the grasp's translation, its palm right behind them. Metres.
+GRASPNET_DEPTH_BASE = 0.02
+
+
+def graspnet_depth(gripper: Any) -> float:
+    """The GraspNet ``depth`` the export writes for ``gripper``: its closing line that far
+    beyond the translation puts graspnetAPI's palm at the gripper's finger bases
+    (``finger_length - contact_depth - GRASPNET_DEPTH_BASE``, at least 0), metres.
+
+    Examples
+    --------
+    >>> from meshgrasp import ParallelJawGripper
+    >>> from meshgrasp.dataset.exports import graspnet_depth
+    >>> round(graspnet_depth(ParallelJawGripper()), 6)
+    0.0174
+    """
+    return max(0.0, float(gripper.finger_length - gripper.contact_depth
+                          - GRASPNET_DEPTH_BASE))
 
 
 def graspnet_array(poses: Any, tcp_offsets: Any, widths: Any, scores: Any, *,
@@ -94,7 +121,7 @@ def graspnet_array(poses: Any, tcp_offsets: Any, widths: Any, scores: Any, *,
     widths : (n,) float64, metres
     scores : (n,) float64
     depth, height : float, metres
-        The gripper's ``contact_depth`` and ``finger_width``; the translation lies
+        :func:`graspnet_depth` and the gripper's ``finger_width``; the translation lies
         ``depth`` short of the grasp centre along the approach (module docstring).
     object_id : int
 
@@ -108,16 +135,16 @@ def graspnet_array(poses: Any, tcp_offsets: Any, widths: Any, scores: Any, *,
     --------
     >>> import numpy as np
     >>> from meshgrasp import ParallelJawGripper
-    >>> from meshgrasp.dataset.exports import graspnet_array
+    >>> from meshgrasp.dataset.exports import graspnet_array, graspnet_depth
     >>> g = ParallelJawGripper()
     >>> rows = graspnet_array(np.eye(4)[None], [g.tcp_offset], [0.04], [0.9],
-    ...                       depth=g.contact_depth, height=g.finger_width, object_id=3)
+    ...                       depth=graspnet_depth(g), height=g.finger_width, object_id=3)
     >>> rows.shape
     (1, 17)
     >>> rows[0, :4]  # score, width, height, depth
-    array([0.9   , 0.04  , 0.021 , 0.0088])
+    array([0.9   , 0.04  , 0.021 , 0.0174])
     >>> rows[0, 13:]  # depth short of the grasp centre (metres), and the object id
-    array([0.    , 0.    , 0.0946, 3.    ])
+    array([0.   , 0.   , 0.086, 3.   ])
     """
     p = np.asarray(poses, dtype=np.float64).reshape(-1, 4, 4)
     n = len(p)
@@ -425,7 +452,7 @@ def export_graspnet(out_dir: str | os.PathLike, dest: str | os.PathLike, *,
         g = gf.grasps[rows]
         gripper = ParallelJawGripper.from_dict(gf.gripper.get("geometry") or {})
         arr = graspnet_array(g.poses, g.tcp_offsets, g.widths, g.epsilon,
-                             depth=gripper.contact_depth, height=gripper.finger_width,
+                             depth=graspnet_depth(gripper), height=gripper.finger_width,
                              object_id=object_id)
         path = folder / _file_name(key, ".npy")
         buffer = io.BytesIO()

@@ -22,6 +22,7 @@ from meshgrasp.dataset.exports import (
     export_graspgen,
     export_graspnet,
     graspnet_array,
+    graspnet_depth,
 )
 from meshgrasp.formats.graspfile import read_grasp_file
 from meshgrasp.gripper.parallel_jaw import ParallelJawGripper
@@ -92,7 +93,7 @@ def test_graspnet_arrays_have_17_floats_in_graspnets_frame(data, tmp_path):
         np.testing.assert_array_equal(arr[:, 16], object_id)
         np.testing.assert_array_equal(score, stored.epsilon)
         np.testing.assert_allclose(width, stored.widths)
-        assert np.all(depth == gripper.contact_depth) and np.all(height == gripper.finger_width)
+        assert np.all(depth == graspnet_depth(gripper)) and np.all(height == gripper.finger_width)
         np.testing.assert_allclose(np.linalg.det(rot), 1.0, atol=1e-12)
         # GraspNet: width along y, approach along x, and the jaws close depth beyond the
         # translation (graspnetAPI's eval_utils.collision_detection centres its dex-net
@@ -108,6 +109,36 @@ def test_graspnet_arrays_have_17_floats_in_graspnets_frame(data, tmp_path):
         np.testing.assert_allclose(local[:, :, 2], 0.0, atol=1e-9)
         np.testing.assert_allclose(local[:, 1, 1], width / 2, atol=1e-9)
     assert np.allclose(GRASPNET_FROM_BASE @ GRASPNET_FROM_BASE.T, np.eye(3))
+
+
+def test_graspnets_box_gripper_at_each_exported_row_has_its_palm_at_our_finger_bases(
+        data, tmp_path):
+    # graspnetAPI's eval_utils.collision_detection models the gripper in the grasp's frame
+    # as fingers from x = -depth_base (0.02 m) to x = depth, 0.01 m thick beyond |y| = w/2,
+    # and a bottom (palm) box at x in (-(depth_base + 0.01), -depth_base) between them,
+    # 0.02 m high: a grasp whose object lies there is counted a collision
+    import trimesh
+
+    depth_base, finger, height = 0.02, 0.01, 0.02
+    gripper = ParallelJawGripper()
+    for f in export_graspnet(data / "data", tmp_path / "gn"):
+        arr = np.load(f)
+        stored = _stored(data, f.stem).grasps
+        rot, trans, width = arr[:, 4:13].reshape(-1, 3, 3), arr[:, 13:16], arr[:, 1]
+        # its palm's front face, in our base frame, is our fingers' base
+        palm = trans - depth_base * rot[:, :, 0]
+        inv = np.linalg.inv(stored.poses)
+        z = np.einsum("nj,nj->n", inv[:, 2, :3], palm) + inv[:, 2, 3]
+        np.testing.assert_allclose(
+            z, gripper.tcp_offset + gripper.contact_depth - gripper.finger_length, atol=1e-9)
+        # so no point of the object lies in its palm box: our hand misses the object
+        points, _ = trimesh.sample.sample_surface_even(
+            trimesh.load(data / "meshes" / f"{f.stem}.obj"), 4000, seed=1)
+        target = np.matmul(points[None] - trans[:, None], rot)
+        in_palm = ((np.abs(target[..., 2]) < height / 2)
+                   & (np.abs(target[..., 1]) < width[:, None] / 2 + finger)
+                   & (target[..., 0] > -(depth_base + finger)) & (target[..., 0] < -depth_base))
+        assert not in_palm.any()
 
 
 def test_graspnet_rotation_is_written_once_and_reads_back_what_export_writes():
