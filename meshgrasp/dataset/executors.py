@@ -51,7 +51,11 @@ Crashes and timeouts
 --------------------
 A worker process that dies (a native abort, a segfault, the OOM killer) breaks a process
 pool: the pool is recreated and the tasks that were in flight are retried one at a time in
-a fresh pool, so only the task that kills its worker again fails, as ``"crashed"``. Dask
+a fresh pool, so only the task that kills its worker again fails, as ``"crashed"``. A pool
+that cannot start a worker (its forkserver died, killed or out of memory, as it was asked
+for one; or the pool broke between two submits) is replaced the same way, with the
+forkserver started again; :class:`PoolStartError` ends the run when that happens
+:data:`MAX_POOL_STARTS` times in a row. Dask
 retries a task whose worker died on other workers itself
 (``distributed.scheduler.allowed-failures``) and then raises ``KilledWorker``, also a
 ``"crashed"`` failure. ``timeout`` (seconds per task) is meant to be enforced inside the
@@ -110,8 +114,8 @@ from meshgrasp.termination import sigterm_raises
 logger = logging.getLogger(__name__)
 
 __all__ = ["EXECUTORS", "START_METHOD", "THREAD_VARS", "TaskFailure", "TaskTimeout",
-           "NoWorkerError", "check_executor", "run_tasks", "start_forkserver", "time_limit",
-           "prepare_worker"]
+           "NoWorkerError", "PoolStartError", "check_executor", "run_tasks", "start_forkserver",
+           "time_limit", "prepare_worker"]
 
 EXECUTORS = ("process", "dask", "serial")
 #: The thread-count variables every pool worker has at "1" from its start.
@@ -250,6 +254,12 @@ class TaskFailure:
     message: str
 
 
+class PoolStartError(ChildProcessError):
+    """The process pool could not start a worker :data:`MAX_POOL_STARTS` times in a
+    row (its forkserver died each time it was asked for one): an ``OSError``, which the
+    command line reports in one line."""
+
+
 class TaskTimeout(BaseException):
     """Raised inside a task by :func:`time_limit` (a BaseException: library code that
     catches ``Exception`` must not swallow it)."""
@@ -380,7 +390,10 @@ def _pool_context() -> Any:
 
 
 def _process_pool(workers: int, max_tasks_per_child: int | None,
-                  warmup: Callable[[], Any] | None, started: Any) -> cf.Executor:
+                  warmup: Callable[[], Any] | None, started: Any,
+                  preload: Sequence[str] = ()) -> cf.Executor:
+    # a forkserver that died (killed, out of memory) is started again, with its setup
+    start_forkserver(preload)
     return cf.ProcessPoolExecutor(max_workers=workers, mp_context=_pool_context(),
                                   initializer=_init_worker,
                                   initargs=(warmup, started, os.getpid(), START_METHOD),
@@ -428,6 +441,15 @@ def _read_starts(reader: Any, flights: Sequence[_Flight]) -> None:
             # submission (a wall clock that jumps moves a clock by no more than that).
             flight.started = max(flight.submitted, now - max(0.0, wall - posted))
 
+
+#: Pools in a row that could not start a worker before the run gives up
+#: (:class:`PoolStartError`).
+MAX_POOL_STARTS = 3
+
+#: What a process pool's submit raises when it cannot start a worker: the pool broke
+#: meanwhile (a worker died), or the forkserver that forks the workers died while asked
+#: for one (killed, out of memory: ``EOFError`` from its pipe).
+_SPAWN_ERRORS = (cf.BrokenExecutor, EOFError, ConnectionError)
 
 _CRASHED_ALONE = ("the worker process died while on this task (a native abort, segfault or "
                   "out of memory), also when retried alone")
@@ -496,7 +518,7 @@ def run_tasks(tasks: Sequence[Any], fn: Callable[[Any], Any], *,
             backend = _dask_backend(scheduler, workers, timeout, on_workers)
         elif executor == "process":
             start_forkserver(preload)
-            backend = _process_backend(workers, max_tasks_per_child, warmup)
+            backend = _process_backend(workers, max_tasks_per_child, warmup, preload)
         else:
             backend = _Backend(make=_SerialExecutor, slots=1)
         if backend.watch is None and on_workers is not None:
@@ -525,12 +547,13 @@ class _Backend:
 
 
 def _process_backend(workers: int, max_tasks_per_child: int | None,
-                     warmup: Callable[[], Any] | None) -> _Backend:
+                     warmup: Callable[[], Any] | None, preload: Sequence[str] = ()
+                     ) -> _Backend:
     # One pipe for the whole run: a new pool's workers inherit it too, and posts from a
     # killed pool name tasks that are no longer in flight.
     starts, started = _pool_context().Pipe(duplex=False)
     return _Backend(make=functools.partial(_process_pool, workers, max_tasks_per_child,
-                                           warmup, started),
+                                           warmup, started, preload),
                     slots=workers, starts=starts, killable=True, closers=[started, starts])
 
 
@@ -554,6 +577,7 @@ class _Run:
         self.inflight: dict[cf.Future, _Flight] = {}
         self.task_ids = itertools.count()
         self.pool = backend.make()
+        self.failed_starts = 0  # pools in a row that could not start a worker
 
     def loop(self) -> None:
         """Submit, collect and police tasks until every task has its outcome."""
@@ -561,7 +585,9 @@ class _Run:
         while self.queue or self.suspects or self.inflight:
             if self.backend.watch is not None:
                 slots = self.follow_cluster(self.backend.watch)
-            self.fill(slots)
+            if not self.fill(slots):  # the pool cannot start a worker: a new pool
+                self.replace_pool(True)
+                continue
             if not self.inflight:  # a cluster with no worker: wait for one
                 time.sleep(0.5)
                 continue
@@ -586,7 +612,9 @@ class _Run:
                 flight.started = now
         return slots
 
-    def submit(self, task: Any, isolated: bool) -> None:
+    def submit(self, task: Any, isolated: bool) -> bool:
+        """Put ``task`` in flight; False when a process pool could not start a worker for
+        it (the task is back at the head of its queue)."""
         now = time.monotonic()
         task_id = next(self.task_ids)
         if self.backend.watch is not None:  # Dask: no start report, the clock runs
@@ -594,18 +622,34 @@ class _Run:
         elif self.backend.starts is None:  # serial: the same
             fut, started_at = self.pool.submit(self.fn, task), now
         else:
-            fut, started_at = self.pool.submit(_run_reporting_start, task_id, self.fn,
-                                               task), None
+            try:
+                fut = self.pool.submit(_run_reporting_start, task_id, self.fn, task)
+            except _SPAWN_ERRORS as exc:
+                (self.suspects if isolated else self.queue).appendleft(task)
+                self.failed_starts += 1
+                logger.debug("the process pool could not start a worker", exc_info=True)
+                if self.failed_starts >= MAX_POOL_STARTS:
+                    raise PoolStartError(
+                        f"the process pool could not start a worker {self.failed_starts} "
+                        f"times in a row ({type(exc).__name__}: {exc}; its forkserver "
+                        "died?); finished tasks are kept") from None
+                return False
+            started_at = None
+        self.failed_starts = 0
         self.inflight[fut] = _Flight(task, task_id, isolated, now, started_at)
+        return True
 
-    def fill(self, slots: int) -> None:
-        """A suspect runs alone; otherwise queued tasks fill the free slots."""
+    def fill(self, slots: int) -> bool:
+        """A suspect runs alone; otherwise queued tasks fill the free slots. False when
+        the pool could not start a worker (it must be replaced)."""
         if self.suspects:
             if not self.inflight:
-                self.submit(self.suspects.popleft(), True)
+                return self.submit(self.suspects.popleft(), True)
         else:
             while self.queue and len(self.inflight) < slots:
-                self.submit(self.queue.popleft(), False)
+                if not self.submit(self.queue.popleft(), False):
+                    return False
+        return True
 
     def collect(self, done: set[cf.Future]) -> bool:
         """Hand out the outcomes of the ``done`` futures; whether the pool broke."""
