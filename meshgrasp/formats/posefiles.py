@@ -10,9 +10,11 @@ and contents:
     (ACRONYM's physics label) or ``grasps/qualities/force_closure`` (meshgrasp's); scores
     from ``grasps/scores`` or ``grasps/confidence``; ``object/file``, ``object/scale``,
     and the gripper from ``gripper/geometry`` (JSON) where stored.
-``.json`` (GraspGen)
+``.json`` (GraspGen, and ACRONYM's JSON)
     ``{"object": {"file", "scale"}, "grasps": {"transforms", "object_in_gripper"}}`` with
-    optional ``grasps.scores`` or ``grasps.confidence``.
+    optional ``grasps.scores`` or ``grasps.confidence``; or ACRONYM's
+    ``{"transforms", "quality_flex_object_in_gripper", "object", "object_scale"}`` (what
+    its ``load_grasps`` and ``load_mesh`` read from a ``.json``).
 ``.npy``
     A GraspNet-1Billion grasp array ``(n, 17)`` (``score, width, height, depth, rotation
     (9, row-major), translation (3), object_id``), or poses ``(n, 4, 4)``.
@@ -77,7 +79,8 @@ class PoseFile:
     label_name : str or None
         Where the labels came from (the key).
     format : str
-        ``"acronym-h5"``, ``"graspgen-json"``, ``"graspnet-npy"``, ``"poses-npy"``,
+        ``"acronym-h5"``, ``"acronym-json"``, ``"graspgen-json"``, ``"graspnet-npy"``,
+        ``"poses-npy"``,
         ``"npz"``.
     object_file : str or None
         The mesh the file names (as stored).
@@ -364,6 +367,8 @@ def _read_json(p: pathlib.Path) -> PoseFile:
         d = json.loads(p.read_text(encoding="utf-8-sig"))
     except (json.JSONDecodeError, UnicodeDecodeError) as exc:
         raise ValueError(f"poses: {p} is not valid JSON ({exc})") from exc
+    if isinstance(d, dict) and "grasps" not in d and "transforms" in d:
+        return _read_acronym_json(d, p)
     if not isinstance(d, dict) or not isinstance(d.get("grasps"), dict) \
             or "transforms" not in d["grasps"]:
         hint = (" (a contact-point grasp: give it as `meshgrasp evaluate FILE`)"
@@ -383,6 +388,22 @@ def _read_json(p: pathlib.Path) -> PoseFile:
                     format="graspgen-json", object_file=_file(o.get("file"), p),
                     object_scale=None if o.get("scale") is None
                     else _scale(o["scale"], f"poses: {p}: object.scale"))
+
+
+def _read_acronym_json(d: dict, p: pathlib.Path) -> PoseFile:
+    """ACRONYM's JSON grasp file (its ``load_grasps``: ``transforms``,
+    ``quality_flex_object_in_gripper``; its ``load_mesh``: ``object``, ``object_scale``)."""
+    poses = check_poses(d["transforms"], f"poses: {p}: transforms")
+    key = "quality_flex_object_in_gripper"
+    labels = _vector(key, d[key], len(poses), bool) if key in d else None
+    obj = d.get("object")
+    if obj is not None and not isinstance(obj, str):
+        raise ValueError(f"poses: {p}: object must be a path (a string), got {obj!r}")
+    scale = d.get("object_scale")
+    return PoseFile(poses=poses, labels=labels, label_name=key if labels is not None else None,
+                    format="acronym-json", object_file=obj,
+                    object_scale=None if scale is None
+                    else _scale(scale, f"poses: {p}: object_scale"))
 
 
 def _graspnet(a: np.ndarray, gripper: ParallelJawGripper | None, object_id: int | None,

@@ -151,6 +151,22 @@ def test_read_acronym_h5(tmp_path):
     assert got.object_file == "meshes/Box/abc.obj" and got.object_scale == 0.5
 
 
+def test_read_acronym_json_as_its_load_grasps_and_load_mesh_read_it(tmp_path):
+    # acronym_tools: load_grasps takes transforms and quality_flex_object_in_gripper from a
+    # .json, load_mesh takes object and object_scale
+    poses = np.stack([good_pose(), translation(0, 0, 1.0)])
+    path = tmp_path / "Box_abc_0.5.json"
+    path.write_text(json.dumps({"transforms": poses.tolist(),
+                                "quality_flex_object_in_gripper": [1, 0],
+                                "object": "meshes/Box/abc.obj", "object_scale": 0.5}))
+    got = read_poses(path)
+    assert got.format == "acronym-json" and got.scores is None
+    np.testing.assert_array_equal(got.poses, poses)
+    np.testing.assert_array_equal(got.labels, [True, False])
+    assert got.label_name == "quality_flex_object_in_gripper"
+    assert got.object_file == "meshes/Box/abc.obj" and got.object_scale == 0.5
+
+
 def test_read_graspgen_json(tmp_path):
     path = tmp_path / "graspgen.json"
     path.write_text(json.dumps({
