@@ -37,6 +37,7 @@ import signal
 import sys
 import threading
 import time
+import types
 
 logger = logging.getLogger("meshgrasp.dataset.executors")
 
@@ -103,6 +104,36 @@ def die_with_parent(parent_pid: int, *, sentinel: int | None = None) -> None:
                          name="meshgrasp-lifeline", daemon=True).start()
 
 
+def _pool_gone(exc: BaseException) -> bool:
+    """Whether ``exc`` is a worker's failure to take over the pool that asked for it: the
+    pool's semaphore no longer exists (``FileNotFoundError`` rebuilding it: the pool was
+    shut down, by a Ctrl-C say, while the worker was being forked) or the process that
+    asked for the worker went away while handing it over (``EOFError``), both raised while
+    the worker unpickles what it was sent (``multiprocessing.spawn._main``)."""
+    if not isinstance(exc, (FileNotFoundError, EOFError)):
+        return False
+    tb = exc.__traceback__
+    while tb is not None:
+        code = tb.tb_frame.f_code
+        if code.co_name == "_main" and code.co_filename.endswith(
+                os.path.join("multiprocessing", "spawn.py")):
+            return True
+        tb = tb.tb_next
+    return False
+
+
+def _quiet_when_the_pool_is_gone(kind: type[BaseException], exc: BaseException,
+                                 tb: types.TracebackType | None) -> None:
+    """The forkserver's (and so its workers') ``sys.excepthook``: a worker that starts
+    after its pool was shut down (:func:`_pool_gone`) has nothing to do and ends without
+    a traceback (the run that stopped prints its one line); any other error is printed as
+    ever."""
+    if _pool_gone(exc):
+        logger.debug("a worker started after its pool was shut down: it exits (%s)", exc)
+        return
+    sys.__excepthook__(kind, exc, tb)
+
+
 def forkserver_setup() -> None:
     """In a forkserver started with :data:`FORKSERVER_ENV`, before it preloads anything.
 
@@ -112,8 +143,10 @@ def forkserver_setup() -> None:
     way here dropped, so that the modules preloaded next are the ones that process would
     import; SIGINT ignored, as the server itself does
     later, so its workers start with it ignored (Ctrl-C reaches the whole process group:
-    the run's process stops the run); and, when asked, the kernel's SIGKILL when that
-    process ends. No thread: the server forks its workers from one thread.
+    the run's process stops the run); a worker forked after its pool was shut down
+    (a Ctrl-C while the pool starts) ends without a traceback
+    (:func:`_quiet_when_the_pool_is_gone`); and, when asked, the kernel's SIGKILL when
+    that process ends. No thread: the server forks its workers from one thread.
     """
     import json
 
@@ -134,6 +167,7 @@ def forkserver_setup() -> None:
     if spec is not None and spec.origin != here:  # another meshgrasp than the run's
         for name in [m for m in sys.modules if m == "meshgrasp" or m.startswith("meshgrasp.")]:
             del sys.modules[name]
+    sys.excepthook = _quiet_when_the_pool_is_gone
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     # the run's process started this server with SIGINT blocked (a Ctrl-C meanwhile is
     # pending here): ignored now, so unblocking drops it

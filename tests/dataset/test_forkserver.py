@@ -206,3 +206,52 @@ def test_a_ctrl_c_while_the_forkserver_starts_still_stops_the_run():
             time.sleep(0.05)  # a signal left pending for this thread arrives at the block's end
     finally:
         other.join()
+
+
+class _LockOfAShutPool:
+    """Pickles as a pool's lock whose named semaphore is gone (the pool was shut down):
+    unpickling runs ``multiprocessing.synchronize.SemLock.__setstate__``, which fails."""
+
+    def __reduce__(self):
+        import copyreg
+        from multiprocessing import synchronize
+
+        return (copyreg._reconstructor, (synchronize.Lock, object, None),
+                (0, 1, 1, "/mp-meshgrasp-gone"))
+
+
+def _start_worker(payload: bytes):
+    """``multiprocessing.spawn._main`` on ``payload``, as a forked worker runs it; the
+    exception it raises, as the forkserver hands it to ``sys.excepthook``."""
+    import pickle
+    from multiprocessing import spawn
+
+    read, write = os.pipe()
+    with os.fdopen(write, "wb") as fh:
+        fh.write(payload)
+    try:
+        spawn._main(read, None)
+    except Exception:  # noqa: BLE001 - what the forkserver's child catches
+        return sys.exc_info()
+    raise AssertionError(f"{pickle.loads(payload)!r} started")
+
+
+@linux_only
+@pytest.mark.parametrize("sent", ["the pool's lock, gone", "half of it"])
+def test_a_worker_forked_after_its_pool_shut_down_ends_without_a_traceback(sent, capsys):
+    import pickle
+
+    prep = pickle.dumps({})
+    payload = prep + (pickle.dumps(_LockOfAShutPool()) if "lock" in sent else b"")
+    kind, exc, tb = _start_worker(payload)
+    assert isinstance(exc, FileNotFoundError if "lock" in sent else EOFError)
+    _lifeline._quiet_when_the_pool_is_gone(kind, exc, tb)
+    assert capsys.readouterr().err == ""
+
+
+def test_other_errors_in_a_forkserver_worker_keep_their_traceback(capsys):
+    try:
+        raise FileNotFoundError("no such mesh")  # not while starting a pool's worker
+    except FileNotFoundError:
+        _lifeline._quiet_when_the_pool_is_gone(*sys.exc_info())
+    assert "Traceback" in capsys.readouterr().err
