@@ -74,7 +74,7 @@ def test_bad_options_exit_2_naming_them(box_file, capsys, extra, name):
 @pytest.mark.parametrize("extra, words", [
     (["--count", "0"], "--count must be >= 1, got 0"),
     (["--friction", "nan"], "--friction must be finite and > 0, got nan"),
-    (["--torsion", "-1"], "--torsion must be finite and > 0, got -1.0"),
+    (["--torsion", "-1"], "--torsion must be finite and >= 0 (metres), got -1.0"),
     (["--num-edges", "2"], "--num-edges must be >= 3, got 2"),
     (["--approach-angles", "0"], "--approach-angles must be >= 1, got 0"),
     (["--negatives", "1.5"], "--negatives must be a fraction in [0, 1], got 1.5"),
