@@ -135,6 +135,20 @@ class _Collector(logging.Handler):
             self.messages.append(record.getMessage())
 
 
+def _check_deadline(task: _Task, start: float) -> None:
+    """Raise :class:`~meshgrasp.dataset.executors.TaskTimeout` once the object has taken
+    longer than its timeout (``start``: ``time.perf_counter()`` at its start).
+
+    Called before the object's file is written: :func:`executors.time_limit` stops an
+    object at its deadline only in a process's main thread, and a Dask worker runs tasks
+    in other threads, where a task the run gave up on (``timeout``) cannot be stopped. So
+    an object over its time never writes a file, whatever ran it: a resumed run does not
+    take it for finished, and the dataset is the process pool's.
+    """
+    if task.timeout is not None and time.perf_counter() - start > task.timeout:
+        raise executors.TaskTimeout
+
+
 def _generate_object(task: _Task, start: float) -> dict:
     import numpy as np
 
@@ -182,6 +196,7 @@ def _generate_object(task: _Task, start: float) -> dict:
                                torsion=options.get("torsion"),
                                num_edges=options.get("num_edges"), rng=rng)
         seconds["metrics"] = time.perf_counter() - t
+    _check_deadline(task, start)
     t = time.perf_counter()
     if params.get("physics"):  # label a hidden copy, then rename: no file without labels
         # late: only when simulating (physics_labels imports numpy and MuJoCo's scene)
@@ -204,6 +219,7 @@ def _generate_object(task: _Task, start: float) -> dict:
             seconds["physics"] = time.perf_counter() - t
             if extra is not None:
                 write_metric_columns(staging, *extra)
+            _check_deadline(task, start)  # the simulation may have run past it
             os.replace(staging, out)
         finally:
             staging.unlink(missing_ok=True)

@@ -685,9 +685,10 @@ class _Run:
                     or now - flight.started < self.backstop):
                 continue  # a future done since the wait is handled next time round
             del self.inflight[fut]
+            how = ("worker killed" if self.backend.killable else
+                   "given up on; a running Dask task cannot be stopped")
             self.on_result(flight.task, TaskFailure(
-                "timeout", "TimeoutError",
-                f"took more than {self.timeout:g} s (worker killed)"))
+                "timeout", "TimeoutError", f"took more than {self.timeout:g} s ({how})"))
             if self.backend.killable:
                 killed = True
             else:

@@ -57,3 +57,37 @@ def test_the_worker_start_gives_the_process_back_every_cpu_it_had():
     before = os.sched_getaffinity(0)
     _one_union_thread()
     assert os.sched_getaffinity(0) == before
+
+
+def _box_task(tmp_path, timeout):
+    import trimesh
+
+    from meshgrasp.dataset._worker import _Task
+    from meshgrasp.dataset.objectsets import ObjectSpec
+    from meshgrasp.dataset.options import GenerateOptions
+
+    mesh = tmp_path / "box.obj"
+    trimesh.creation.box(extents=(0.04, 0.03, 0.05)).export(mesh)
+    spec = ObjectSpec(key="box", file=str(mesh), scale=1.0, friction=0.5,
+                      root=str(tmp_path))
+    params = GenerateOptions(grasps_per_object=2, seed=0).params()
+    return _Task(spec=spec, params=params, out_path=str(tmp_path / "box.h5"),
+                 timeout=timeout)
+
+
+@pytest.mark.parametrize("timeout, status", [(1e-9, "timeout"), (None, "done")])
+def test_an_object_past_its_timeout_in_a_worker_thread_writes_no_file(tmp_path, timeout,
+                                                                      status):
+    # A Dask worker runs objects in threads: no SIGALRM there, and the run cannot stop a
+    # task it gave up on; the object must still not write a file after its deadline.
+    import threading
+
+    from meshgrasp.dataset._worker import _run_object
+
+    task = _box_task(tmp_path, timeout)
+    results = []
+    thread = threading.Thread(target=lambda: results.append(_run_object(task)))
+    thread.start()
+    thread.join(60)
+    assert results[0]["status"] == status
+    assert (tmp_path / "box.h5").exists() == (status == "done")
