@@ -98,3 +98,29 @@ def check_folder(name: str, value: str | os.PathLike) -> pathlib.Path:
     if not path.is_dir():
         raise ValueError(f"{name}: no such folder: {value}")
     return path
+
+
+def check_instance(name: str, value: object, cls: type, hint: str = "") -> None:
+    """Raise ``ValueError`` naming ``name`` unless ``value`` is a ``cls``; ``hint`` (e.g.
+    ``"meshgrasp.load_object"``) names where one comes from. A path or a trimesh mesh
+    handed where a loaded object is expected would else fail deep inside with an
+    ``AttributeError``."""
+    if not isinstance(value, cls):
+        where = f" ({hint})" if hint else ""
+        raise ValueError(f"{name} must be a {cls.__name__}{where}, got "
+                         f"{type(value).__name__}")
+
+
+def check_rng(name: str, value: object) -> np.random.Generator:
+    """``numpy.random.default_rng(value)``, raising ``ValueError`` naming ``name`` when it
+    is not a seed numpy takes (None, an int >= 0, a SeedSequence, a Generator or
+    BitGenerator); numpy's own message names no parameter. A bool is refused (``True``
+    would seed 1)."""
+    if isinstance(value, bool | np.bool_):
+        raise ValueError(f"{name} must be None, an int seed >= 0 or a numpy.random.Generator, "
+                         f"got {value!r}")
+    try:
+        return np.random.default_rng(value)  # type: ignore[arg-type]  # checked by numpy
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"{name} must be None, an int seed >= 0 or a numpy.random.Generator, "
+                         f"got {value!r}") from exc

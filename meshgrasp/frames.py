@@ -98,13 +98,14 @@ def check_poses(poses: Any, name: str = "poses") -> np.ndarray:
     ...
     ValueError: poses must be rigid transforms: pose 1: rotation is not orthonormal (scaled by 2)
     """
-    if np.iscomplexobj(poses):
-        raise ValueError(f"{name} must be real, got complex values")
-    try:
-        arr = np.array(poses, dtype=np.float64)
+    try:  # iscomplexobj reads the value as an array too (a Grasps fails there)
+        complex_values = np.iscomplexobj(poses)  # type: ignore[arg-type]  # anything numpy reads
+        arr = None if complex_values else np.array(poses, dtype=np.float64)
     except (TypeError, ValueError):
         raise ValueError(f"{name} must be a numeric (n, 4, 4) array, got "
                          f"{type(poses).__name__}") from None
+    if arr is None:
+        raise ValueError(f"{name} must be real, got complex values")
     if arr.ndim == 2:
         arr = arr[None]
     if arr.ndim != 3 or arr.shape[1:] != (4, 4):

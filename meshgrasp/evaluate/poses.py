@@ -88,7 +88,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from meshgrasp._checks import check_int, check_positive
+from meshgrasp._checks import check_bool, check_instance, check_int, check_positive
 from meshgrasp.evaluate.scoring import default_torsion
 from meshgrasp.gripper.jaws import PAD_SPACING, PATCH_TOLERANCE, JawClosure, as_poses, close_jaws
 from meshgrasp.statics.closure import is_force_closure
@@ -381,6 +381,9 @@ def check_pose_options(*, friction: float = 0.5, torsion: float | None = None,
     if torsion is not None:
         torsion = check_positive("torsion", torsion, allow_zero=True, unit="metres")
     num_edges = check_int("num_edges", num_edges, minimum=3)
+    if isinstance(friction_grid, str) or np.ndim(friction_grid) != 1:
+        raise ValueError(f"friction_grid must be a sequence of coefficients, got "
+                         f"{friction_grid!r}")
     grid = tuple(sorted(check_positive("friction_grid", v) for v in friction_grid))
     if not grid:
         raise ValueError("friction_grid must hold at least one coefficient")
@@ -402,10 +405,11 @@ def evaluate_poses(obj: GraspObject, gripper: ParallelJawGripper, poses: object,
         The object.
     gripper : ParallelJawGripper
         The gripper the poses place.
-    poses : (n, 4, 4) or (4, 4) float64
+    poses : (n, 4, 4) or (4, 4) float64, or Grasps
         Object-from-gripper transforms in the gripper's base frame (``+z`` approaches,
-        ``x`` closes), metres. :func:`meshgrasp.formats.posefiles.read_poses` reads ACRONYM,
-        GraspGen, GraspNet and ``.npz`` files into this form.
+        ``x`` closes), metres; a ``Grasps`` gives its ``poses``.
+        :func:`meshgrasp.formats.posefiles.read_poses` reads ACRONYM, GraspGen, GraspNet
+        and ``.npz`` files into this form.
     friction : float
         Coulomb coefficient of ``force_closure`` and ``epsilon`` (> 0).
     torsion : float or None, metres
@@ -448,9 +452,14 @@ def evaluate_poses(obj: GraspObject, gripper: ParallelJawGripper, poses: object,
     >>> round(float(result.epsilon[0]), 3)
     0.206
     """
+    from meshgrasp.gripper.parallel_jaw import ParallelJawGripper
+    from meshgrasp.mesh.objects import GraspObject
+    check_instance("obj", obj, GraspObject, "meshgrasp.load_object")
+    check_instance("gripper", gripper, ParallelJawGripper)
     poses = as_poses(poses)
     mu, torsion, num_edges, grid = check_pose_options(
         friction=friction, torsion=torsion, num_edges=num_edges, friction_grid=friction_grid)
+    epsilon = check_bool("epsilon", epsilon)
     run = functools.partial(_evaluate, obj, gripper, mu=mu, torsion=torsion,
                             num_edges=num_edges, grid=grid, epsilon=epsilon, pad=pad,
                             pad_spacing=pad_spacing, patch_tolerance=patch_tolerance,

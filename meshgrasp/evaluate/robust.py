@@ -53,7 +53,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from meshgrasp._checks import check_int, check_positive
+from meshgrasp._checks import check_int, check_positive, check_rng
 from meshgrasp.typed import ArrayLike, Seed
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -226,8 +226,8 @@ def perturbed_poses(poses: ArrayLike, *, tcp_offset: float, center_of_mass: Arra
 
 def _draw(poses: np.ndarray, tcp_offset: float, center_of_mass: np.ndarray, friction: float,
           samples: int, noise: PoseNoise, rng: Seed) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """:func:`perturbed_poses` on validated input."""
-    gen = np.random.default_rng(rng)
+    """:func:`perturbed_poses` on validated input (``rng`` is checked here)."""
+    gen = check_rng("rng", rng)
     n = len(poses)
     shape = (n, samples, 3)
     g_t = gen.normal(0.0, 1.0, shape) * noise.gripper_translation

@@ -81,8 +81,9 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from meshgrasp._checks import check_positive
+from meshgrasp._checks import check_instance, check_positive
 from meshgrasp.frames import check_poses
+from meshgrasp.grasps import Grasps
 from meshgrasp.mesh.surface import first_hits
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -292,8 +293,9 @@ class JawClosure:
 
 
 def as_poses(poses: object, name: str = "poses") -> np.ndarray:
-    """``poses`` as ``(n, 4, 4)`` float64 rigid transforms (a single ``(4, 4)`` gives n=1):
-    :func:`meshgrasp.frames.check_poses`.
+    """``poses`` as ``(n, 4, 4)`` float64 rigid transforms (a single ``(4, 4)`` gives n=1;
+    a :class:`~meshgrasp.grasps.Grasps` gives its ``poses``, as
+    :func:`meshgrasp.physics.simulate_grasps` takes it): :func:`meshgrasp.frames.check_poses`.
 
     Raises
     ------
@@ -312,6 +314,8 @@ def as_poses(poses: object, name: str = "poses") -> np.ndarray:
     ...
     ValueError: poses must be rigid transforms: pose 0: rotation is a reflection ...
     """
+    if isinstance(poses, Grasps):
+        return check_poses(poses.poses, f"{name}.poses")
     return check_poses(poses, name)
 
 
@@ -327,9 +331,10 @@ def close_jaws(obj: GraspObject, gripper: ParallelJawGripper, poses: object, *,
         The object (its mesh is ray-cast, its collision geometry checks the open gripper).
     gripper : ParallelJawGripper
         The gripper; its finger boxes give the pads (see :func:`pad_grid`).
-    poses : (n, 4, 4) or (4, 4) float64
+    poses : (n, 4, 4) or (4, 4) float64, or Grasps
         Object-from-gripper transforms, metres, in the frame of ``gripper.boxes()`` (the
-        gripper's base frame: ``+z`` approaches, ``x`` closes).
+        gripper's base frame: ``+z`` approaches, ``x`` closes); a ``Grasps`` gives its
+        ``poses``.
     pad : "finger", "point" or (width, length)
         The pad region (see :func:`pad_grid`); ``"point"`` reduces the jaws to the single
         closing line through the grasp centre.
@@ -370,6 +375,10 @@ def close_jaws(obj: GraspObject, gripper: ParallelJawGripper, poses: object, *,
     >>> jaws.collides, jaws.contact, jaws.widths
     (array([False]), array([ True]), array([0.05]))
     """
+    from meshgrasp.gripper.parallel_jaw import ParallelJawGripper
+    from meshgrasp.mesh.objects import GraspObject
+    check_instance("obj", obj, GraspObject, "meshgrasp.load_object")
+    check_instance("gripper", gripper, ParallelJawGripper)
     poses = as_poses(poses)
     tol = check_positive("patch_tolerance", patch_tolerance, allow_zero=True, unit="metres")
     if settled_normals not in ("facet", "pad"):

@@ -39,7 +39,7 @@ from typing import Any
 
 import numpy as np
 
-from meshgrasp._checks import check_positive
+from meshgrasp._checks import check_positive, check_rng
 from meshgrasp.frames import check_poses, check_widths
 from meshgrasp.grasps import Grasps
 from meshgrasp.gripper.parallel_jaw import ParallelJawGripper
@@ -632,9 +632,9 @@ def _simulate_grasps(obj: GraspObject, gripper: ParallelJawGripper,
                                           force_limit, pose_noise, options)
     if isinstance(threads, bool) or not isinstance(threads, int | np.integer) or threads < 1:
         raise ValueError(f"threads must be an int >= 1, got {threads!r}")
+    generator = check_rng("rng", rng)
     obj = simulation_object(obj, decompose=decompose, decompose_options=decompose_options,
                             cache_dir=cache_dir)
-    generator = np.random.default_rng(rng)
     trial = make_trial(obj, gripper, protocol=protocol, friction=friction, mass=mass,
                        force_limit=force_limit, options=options)
     n = len(poses)

@@ -29,7 +29,7 @@ from typing import TYPE_CHECKING, Any, Literal, overload
 
 import numpy as np
 
-from meshgrasp._checks import check_int, check_positive
+from meshgrasp._checks import check_instance, check_int, check_positive, check_rng
 from meshgrasp.evaluate.scoring import PATCH_RADIUS_FRACTION, default_torsion, score_contacts
 from meshgrasp.grasps import Grasps
 from meshgrasp.limits import (
@@ -419,8 +419,10 @@ def sample_contacts(obj: GraspObject, count: int, *,
     >>> points.shape, bool(np.allclose(np.linalg.norm(normals, axis=1), 1.0))
     ((5, 3), True)
     """
+    from meshgrasp.mesh.objects import GraspObject
+    check_instance("obj", obj, GraspObject, "meshgrasp.load_object")
     count = check_int("count", count, minimum=0, maximum=MAX_POINTS)
-    gen = np.random.default_rng(rng)
+    gen = check_rng("rng", rng)
     points, normals, _ = sample_surface(obj.mesh, count, gen)
     return points, normals
 
@@ -529,6 +531,10 @@ def sample_antipodal_grasps(obj: GraspObject, gripper: ParallelJawGripper, count
     >>> grasps.poses.shape
     (10, 4, 4)
     """
+    from meshgrasp.gripper.parallel_jaw import ParallelJawGripper
+    from meshgrasp.mesh.objects import GraspObject
+    check_instance("obj", obj, GraspObject, "meshgrasp.load_object")
+    check_instance("gripper", gripper, ParallelJawGripper)
     (count, num_edges, approach_angles, rays_per_sample, max_samples, batch_size, mu,
      torsion, negatives) = check_antipodal_options(
         count, friction=friction, torsion=torsion, num_edges=num_edges,
@@ -537,7 +543,7 @@ def sample_antipodal_grasps(obj: GraspObject, gripper: ParallelJawGripper, count
 
     num_negatives = math.ceil(negatives * count)
     gamma = default_torsion(gripper, mu) if torsion is None else torsion
-    gen = np.random.default_rng(rng)
+    gen = check_rng("rng", rng)
 
     mesh = obj.mesh
     engine = ray_engine_name(mesh)

@@ -10,7 +10,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from meshgrasp._checks import check_int, check_positive
+from meshgrasp._checks import check_instance, check_int, check_positive, check_rng
 from meshgrasp.evaluate.scoring import score_contacts
 from meshgrasp.grasps import ContactSets
 from meshgrasp.limits import (
@@ -199,12 +199,14 @@ def sample_contact_sets(obj: GraspObject, contacts: int, count: int, *, friction
     >>> len(sets), sets.contacts.shape
     (5, (5, 3, 3))
     """
+    from meshgrasp.mesh.objects import GraspObject
+    check_instance("obj", obj, GraspObject, "meshgrasp.load_object")
     contacts, count, num_edges, pool_factor = check_contact_set_sizes(
         contacts, count, num_edges=num_edges, pool_factor=pool_factor)
     mu = check_positive("friction", friction, allow_zero=True)
     gamma = check_positive("torsion", torsion, allow_zero=True)
     check_contact_count(contacts, mu, gamma)
-    gen = np.random.default_rng(rng)
+    gen = check_rng("rng", rng)
     m = pool_factor * contacts  # pool_factor >= 1, so m >= contacts
     center = np.asarray(obj.center_of_mass)
     length = float(obj.characteristic_length)
