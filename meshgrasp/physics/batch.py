@@ -245,9 +245,15 @@ def _run_one_batch(trial: _Trial, layout: _Layout, roller: _Roller,
     begin, limit = (np.array(v) for v in zip(*(trial.closing(hand) for hand in hands),
                                              strict=True))
     closed = _place_states(trial, layout, hands, begin)
-    before = np.empty_like(closed)  # the state before the last closing step
+    before = closed.copy()  # the state before the last closing step
     n_close = np.zeros(len(hands), dtype=np.int64)
-    active = np.arange(len(hands))
+    # A gripper that starts inside the object is lost at once (as the loop's
+    # ``_Trial.start_overlap``): its contacts are those at the start, nothing is run.
+    inside = np.zeros(len(hands), dtype=bool)
+    for i in range(len(hands)):
+        out.contacts[i] = _contacts_at(trial, layout, closed[i])
+        inside[i] = trial.start_overlap()
+    active = np.flatnonzero(~inside)
     while len(active):  # ``check`` steps at a time (all at once from fully open)
         n = int(limit[0]) if trial.start == "open" else check
         traj = roller(closed[active], _still(layout, hands[active], n))
@@ -260,6 +266,9 @@ def _run_one_batch(trial: _Trial, layout: _Layout, roller: _Roller,
     ref_p, ref_r = _relative(layout, before)  # the loop reads the pre-step pose
     live = []
     for i in range(len(hands)):
+        if inside[i]:
+            out.loss[i] = 0.0
+            continue
         out.contacts[i] = _contacts_at(trial, layout, before[i])
         if (out.contacts[i] == 0).any():  # a finger closed on nothing
             out.loss[i] = elapsed[i]

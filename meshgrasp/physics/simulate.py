@@ -56,8 +56,9 @@ from meshgrasp.physics.scene import (
 )
 
 __all__ = ["FORCE_LIMIT", "MASS", "POSE_NOISE", "PROTOCOLS", "START_CLEARANCE",
-           "PhysicsResults", "SimOptions", "Trajectory", "hull_fill", "object_mass",
-           "replay_grasp", "simulate_grasps", "simulation_object", "still_tail"]
+           "START_OVERLAP", "PhysicsResults", "SimOptions", "Trajectory", "hull_fill",
+           "object_mass", "replay_grasp", "simulate_grasps", "simulation_object",
+           "still_tail"]
 
 logger = logging.getLogger(__name__)
 
@@ -79,6 +80,12 @@ CHECK_INTERVAL = 0.02
 START_CLEARANCE = 0.002
 #: Distance (m) at which a finger counts as touching while its travel is computed.
 TOUCH_TOLERANCE = 1e-4
+#: Depth (m) past which a gripper part (finger, palm, link) inside the object at the start
+#: of a trial makes the grasp a collision at the start: not held, not simulated
+#: (:meth:`_Trial.start_overlap`). Poses the sampler kept (collision-free on the mesh)
+#: start at most 2.3 mm deep in the convex parts once the pose noise moves them (400
+#: noisy grasps of each bundled asset), so their trials run as before.
+START_OVERLAP = 0.005
 #: Most conservative-advancement steps per finger and part (the travel then reached is
 #: a lower bound).
 TOUCH_ITERATIONS = 30
@@ -113,15 +120,19 @@ class PhysicsResults:
         under the protocol's thresholds at the end of every segment).
     drift : (n,) float64, metres
         Largest displacement of the object's centre of mass relative to the hand, from the
-        closed grasp to the end of a segment (NaN when the fingers closed on nothing).
+        closed grasp to the end of a segment (NaN when the fingers closed on nothing or
+        the gripper started inside the object).
     rotation : (n,) float64, radians
         Largest rotation angle of the object relative to the hand, likewise.
     time_of_loss : (n,) float64, seconds
         Simulated time (from the start of the trial, summed over segments) when a
-        threshold was first passed; NaN when held.
+        threshold was first passed; NaN when held; the end of closing when a finger
+        closed on nothing; 0 when the gripper started inside the object (a finger, the
+        palm or a link deeper than :data:`START_OVERLAP`: the trial is not run).
     contacts : (n, 2) int64
         Contact points between the object and the left (-x) and right (+x) finger at the
-        end of the trial (of the last segment).
+        end of the trial (of the last segment; at the start, for a gripper that started
+        inside the object).
     protocol : str
         The protocol's name.
     held_fraction : (n,) float64 in [0, 1], optional
@@ -352,6 +363,15 @@ class _Trial:
         p = rh.T @ (d.xipos[s.object_body] - d.xpos[s.hand_body])
         return p, rh.T @ ro
 
+    def start_overlap(self) -> bool:
+        """Whether a gripper geom lies deeper than :data:`START_OVERLAP` inside the object
+        in the data's current contacts (after ``mj_forward`` or ``mj_collision`` at a
+        trial's start): the pose collides before the fingers close (the open fingers or
+        the palm in the object), and MuJoCo would push the two apart, not grasp."""
+        d = self.data
+        n = d.ncon
+        return bool(n and (d.contact.dist[:n] < -START_OVERLAP).any())
+
     def _contacts(self) -> np.ndarray:
         d = self.data
         n = d.ncon
@@ -394,6 +414,8 @@ class _Trial:
         begin, close_steps = self.closing(hand)
         self._place(hand, begin)
         self._record(trajectory)
+        if self.start_overlap():  # the gripper starts inside the object: lost at once
+            return False, np.nan, np.nan, float(d.time), self._contacts()
         for _ in range(0, close_steps, self.check):
             mj.mj_step(m, d, nstep=self.check)
             self._record(trajectory)
