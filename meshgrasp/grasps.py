@@ -8,7 +8,7 @@ return new containers over the same columns.
 from __future__ import annotations
 
 import dataclasses
-from typing import Any, Self
+from typing import Any, ClassVar, Self
 
 import numpy as np
 
@@ -20,10 +20,34 @@ __all__ = ["ContactSets", "Grasps"]
 class _Columns:
     """Shared behaviour: every dataclass field is an array with one row per grasp."""
 
+    #: Each column's shape after its row axis (None: any size, the same in every column
+    #: that has one); ``force_closure`` is bool.
+    _row_shapes: ClassVar[dict[str, tuple[int | None, ...]]]
+
     def _columns(self) -> dict[str, np.ndarray]:
         return {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}  # type: ignore[arg-type]
 
     def __post_init__(self) -> None:
+        sizes: set[int] = set()
+        for name, col in self._columns().items():
+            arr = np.asarray(col)
+            if name == "force_closure" and arr.dtype != np.bool_:
+                # 0/1 read as an index array would pick rows 0 and 1, not a mask
+                if arr.size and not np.isin(arr, (0, 1)).all():
+                    raise ValueError(f"force_closure must be bool (or 0/1), got "
+                                     f"{arr.dtype} values other than 0 and 1")
+                arr = arr.astype(bool)
+            want = self._row_shapes[name]
+            if arr.ndim != 1 + len(want) or any(
+                    w is not None and s != w for s, w in zip(arr.shape[1:], want, strict=True)):
+                shape = ", ".join("k" if w is None else str(w) for w in ("n", *want))
+                raise ValueError(f"{name} must have shape ({shape}), got {arr.shape}")
+            sizes.update(s for s, w in zip(arr.shape[1:], want, strict=True) if w is None)
+            if arr is not col:
+                object.__setattr__(self, name, arr)
+        if len(sizes) > 1:
+            raise ValueError(f"contacts and normals must hold the same number of contacts "
+                             f"per row, got {sorted(sizes)}")
         lengths = {name: len(col) for name, col in self._columns().items()}
         if len(set(lengths.values())) > 1:
             raise ValueError(f"all columns must have the same length, got {lengths}")
@@ -38,6 +62,11 @@ class _Columns:
             if not -n <= i < n:
                 raise IndexError(f"grasp index {i} is out of range for {n} grasps")
             index = slice(i % n, i % n + 1)
+        else:  # rows, as numpy picks them (its IndexError for a bad index), one axis only
+            rows = np.arange(len(self))[index]
+            if np.ndim(rows) != 1:
+                raise IndexError(f"a grasp index must pick rows: an int, a slice, or a 1-D "
+                                 f"integer or boolean array; it gave shape {np.shape(rows)}")
         return type(self)(**{name: col[index] for name, col in self._columns().items()})
 
     def sorted_best_first(self) -> Self:
@@ -120,6 +149,10 @@ class Grasps(_Columns):
     epsilon: np.ndarray
     tcp_offsets: np.ndarray
 
+    _row_shapes: ClassVar[dict[str, tuple[int | None, ...]]] = {
+        "poses": (4, 4), "widths": (), "contacts": (2, 3), "normals": (2, 3),
+        "force_closure": (), "epsilon": (), "tcp_offsets": ()}
+
     @property
     def tcp_poses(self) -> np.ndarray:
         """(n, 4, 4) float64: object-from-TCP frames, ``poses @ translate(0, 0, tcp_offset)``
@@ -164,6 +197,9 @@ class ContactSets(_Columns):
     normals: np.ndarray
     force_closure: np.ndarray
     epsilon: np.ndarray
+
+    _row_shapes: ClassVar[dict[str, tuple[int | None, ...]]] = {
+        "contacts": (None, 3), "normals": (None, 3), "force_closure": (), "epsilon": ()}
 
     @classmethod
     def empty(cls, contacts: int) -> ContactSets:
