@@ -23,7 +23,6 @@ from meshgrasp.statics.quality import volume_quality as volume_quality
 from meshgrasp.statics.wrench import wrench_matrix as wrench_matrix
 
 __version__: str
-__all__: list[str]
 
 def __getattr__(name: str) -> Any: ...  # a submodule, imported on first access
 def __dir__() -> list[str]: ...

@@ -34,7 +34,6 @@ from meshgrasp.physics.simulate import replay_grasp as replay_grasp
 from meshgrasp.physics.simulate import simulate_grasps as simulate_grasps
 from meshgrasp.physics.simulate import simulation_object as simulation_object
 
-__all__: list[str]
 
 def __getattr__(name: str) -> Any: ...  # a submodule, imported on first access
 def __dir__() -> list[str]: ...
