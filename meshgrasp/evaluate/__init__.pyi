@@ -18,6 +18,5 @@ from meshgrasp.evaluate.robust import robust_quality as robust_quality
 from meshgrasp.evaluate.scoring import PATCH_RADIUS_FRACTION as PATCH_RADIUS_FRACTION
 from meshgrasp.evaluate.scoring import default_torsion as default_torsion
 
-
 def __getattr__(name: str) -> Any: ...  # a submodule, imported on first access
 def __dir__() -> list[str]: ...

@@ -16,6 +16,5 @@ from meshgrasp.formats.posefiles import poses_from_graspnet as poses_from_graspn
 from meshgrasp.formats.posefiles import read_acronym as read_acronym
 from meshgrasp.formats.posefiles import read_poses as read_poses
 
-
 def __getattr__(name: str) -> Any: ...  # a submodule, imported on first access
 def __dir__() -> list[str]: ...

@@ -22,6 +22,5 @@ from meshgrasp.gripper.parallel_jaw import load_description as load_description
 from meshgrasp.gripper.parallel_jaw import preset as preset
 from meshgrasp.gripper.parallel_jaw import tcp_poses as tcp_poses
 
-
 def __getattr__(name: str) -> Any: ...  # a submodule, imported on first access
 def __dir__() -> list[str]: ...

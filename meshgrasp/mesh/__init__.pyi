@@ -31,6 +31,5 @@ from meshgrasp.mesh.surface import perpendicular as perpendicular
 from meshgrasp.mesh.surface import ray_engine_name as ray_engine_name
 from meshgrasp.mesh.surface import sample_surface as sample_surface
 
-
 def __getattr__(name: str) -> Any: ...  # a submodule, imported on first access
 def __dir__() -> list[str]: ...

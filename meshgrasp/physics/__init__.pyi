@@ -34,6 +34,5 @@ from meshgrasp.physics.simulate import replay_grasp as replay_grasp
 from meshgrasp.physics.simulate import simulate_grasps as simulate_grasps
 from meshgrasp.physics.simulate import simulation_object as simulation_object
 
-
 def __getattr__(name: str) -> Any: ...  # a submodule, imported on first access
 def __dir__() -> list[str]: ...

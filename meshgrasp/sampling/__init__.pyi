@@ -15,6 +15,5 @@ from meshgrasp.sampling.negatives import check_fraction as check_fraction
 from meshgrasp.sampling.negatives import normal_approach_poses as normal_approach_poses
 from meshgrasp.sampling.negatives import sample_negative_grasps as sample_negative_grasps
 
-
 def __getattr__(name: str) -> Any: ...  # a submodule, imported on first access
 def __dir__() -> list[str]: ...

@@ -59,6 +59,5 @@ from meshgrasp.scene.settling import MAX_SETTLE_TURN as MAX_SETTLE_TURN
 from meshgrasp.scene.settling import SETTLE_TIMESTEP as SETTLE_TIMESTEP
 from meshgrasp.scene.settling import settle as settle
 
-
 def __getattr__(name: str) -> Any: ...  # a submodule, imported on first access
 def __dir__() -> list[str]: ...

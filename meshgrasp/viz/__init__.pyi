@@ -56,6 +56,5 @@ from meshgrasp.viz.writers import log_legend as log_legend
 from meshgrasp.viz.writers import log_object as log_object
 from meshgrasp.viz.writers import log_world as log_world
 
-
 def __getattr__(name: str) -> Any: ...  # a submodule, imported on first access
 def __dir__() -> list[str]: ...
