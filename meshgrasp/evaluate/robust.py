@@ -53,7 +53,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from meshgrasp._checks import check_int, check_positive, check_rng
+from meshgrasp._checks import check_bool, check_instance, check_int, check_positive, check_rng
 from meshgrasp.typed import ArrayLike, Seed
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -324,7 +324,12 @@ def robust_quality(obj: GraspObject, gripper: ParallelJawGripper, grasps: Any, *
     from meshgrasp.evaluate.scoring import default_torsion
     from meshgrasp.grasps import Grasps
     from meshgrasp.gripper.jaws import as_poses, close_jaws
+    from meshgrasp.gripper.parallel_jaw import ParallelJawGripper
+    from meshgrasp.mesh.objects import GraspObject
 
+    check_instance("obj", obj, GraspObject, "meshgrasp.load_object")
+    check_instance("gripper", gripper, ParallelJawGripper)
+    epsilon = check_bool("epsilon", epsilon)
     S = check_int("samples", samples, minimum=1)
     mu = check_positive("friction", friction, allow_zero=True)
     q = check_positive("quantile", quantile, allow_zero=True)

@@ -127,7 +127,11 @@ def _gripper_dict(gripper: Any) -> dict:
         return {"type": str(d.get("type", "custom")), "geometry": d,
                 **({"max_width": float(d["max_width"])} if "max_width" in d else {}),
                 **({"tcp_offset": float(d["tcp_offset"])} if "tcp_offset" in d else {})}
-    geometry = gripper.to_dict() if hasattr(gripper, "to_dict") else {}
+    if not hasattr(gripper, "to_dict"):  # a preset's name was stored as type 'str'
+        raise ValueError(f"gripper must be a ParallelJawGripper, a dict or None, got "
+                         f"{type(gripper).__name__} (meshgrasp.gripper.preset(NAME) gives "
+                         f"a preset)")
+    geometry = gripper.to_dict()
     out = {"type": type(gripper).__name__, "geometry": geometry}
     if getattr(gripper, "max_width", None) is not None:
         out["max_width"] = float(gripper.max_width)
@@ -284,6 +288,10 @@ def write_grasp_file(path: str | os.PathLike, grasps: Grasps | ContactSets, *, o
     """
     if not isinstance(grasps, Grasps | ContactSets):
         raise ValueError(f"grasps must be Grasps or ContactSets, got {type(grasps).__name__}")
+    if not all(hasattr(obj, a) for a in ("source", "scale", "center_of_mass",
+                                          "characteristic_length", "name")):
+        raise ValueError(f"obj must be a GraspObject (meshgrasp.load_object), got "
+                         f"{type(obj).__name__}")
     path = pathlib.Path(path)
     params = dict(params or {})
     gripper_info = _gripper_dict(gripper)

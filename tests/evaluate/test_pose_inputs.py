@@ -68,3 +68,15 @@ def test_perturbed_poses_refuses_a_seed_numpy_cannot_take_by_name():
     with pytest.raises(ValueError, match="rng must be None, an int seed >= 0 or a numpy"):
         perturbed_poses(np.eye(4), tcp_offset=0.1, center_of_mass=np.zeros(3),
                         friction=0.5, samples=2, rng=0.5)
+
+
+def test_robust_quality_refuses_a_wrong_object_gripper_or_epsilon_by_name(setup):
+    from meshgrasp.evaluate import robust_quality
+
+    box, gripper, grasps = setup
+    with pytest.raises(ValueError, match="obj must be a GraspObject"):
+        robust_quality("box.obj", gripper, grasps, samples=2, rng=0)
+    with pytest.raises(ValueError, match="gripper must be a ParallelJawGripper, got NoneType"):
+        robust_quality(box, None, grasps, samples=2, rng=0)
+    with pytest.raises(ValueError, match="epsilon must be True or False, got 'no'"):
+        robust_quality(box, gripper, grasps, samples=2, epsilon="no", rng=0)
