@@ -280,7 +280,7 @@ def _run_one_batch(trial: _Trial, layout: _Layout, roller: _Roller,
     last_state: dict[Any, np.ndarray] = {}  # grasp -> where its final contacts are counted
     chunk = max(check, int(round(CHUNK / dt)) // check * check)
     nv = trial.model.nv
-    for seg, tail in zip(pr.segments, trial.tails, strict=True):
+    for index, (seg, tail) in enumerate(zip(pr.segments, trial.tails, strict=True)):
         if not len(alive):
             break
         active = alive
@@ -334,6 +334,10 @@ def _run_one_batch(trial: _Trial, layout: _Layout, roller: _Roller,
             active, state = active[keep_idx], traj[keep_idx, -1]
             alive = alive[~np.isin(alive, lost)]
             start = stop
+        if index < len(pr.segments) - 1:  # a finger off the object at a segment's end
+            off = [g for g in alive if (_contacts_at(trial, layout, last_state[g]) == 0).any()]
+            out.loss[off] = elapsed[off] + len(seg) * dt
+            alive = alive[~np.isin(alive, off)]
         elapsed = elapsed + len(seg) * dt
     for i in live:
         out.contacts[i] = _contacts_at(trial, layout, last_state[i])

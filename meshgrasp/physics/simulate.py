@@ -116,8 +116,8 @@ class PhysicsResults:
     Attributes
     ----------
     held : (n,) bool
-        The object stayed in the hand (both fingers touch it at the end, drift and rotation
-        under the protocol's thresholds at the end of every segment).
+        The object stayed in the hand (both fingers touch it, and its drift and rotation
+        are under the protocol's thresholds, at the end of every segment).
     drift : (n,) float64, metres
         Largest displacement of the object's centre of mass relative to the hand, from the
         closed grasp to the end of a segment (NaN when the fingers closed on nothing or
@@ -468,6 +468,11 @@ class _Trial:
                 p, r = self._relative()
                 worst_drift = max(worst_drift, float(np.linalg.norm(p - p_ref)))
                 worst_rot = max(worst_rot, _angle(r_ref.T @ r))
+                if index < len(pr.segments) - 1 and (self._contacts() == 0).any():
+                    # a finger off the object at a segment's end (a push along the closing
+                    # axis that opened the jaws): lost there, as at the last segment's end
+                    loss = elapsed + len(seg) * self.dt
+                    lost_here = True
             elapsed += len(seg) * self.dt
             xfrc[:] = 0.0
             if lost_here:

@@ -64,11 +64,12 @@ def test_fingers_starting_less_than_the_overlap_limit_inside_are_simulated(top_d
 
 
 @pytest.mark.slow  # MuJoCo trials
-@pytest.mark.parametrize("friction", [0.1, 1.5])
+@pytest.mark.parametrize("friction", [0.1, 0.9])
 def test_a_centred_pinch_holds_above_2_mu_f_and_slips_below_under_six_directions(
         cube, top_down, friction):
     # k m g (k = 1) along the pads' plane against 2 mu F: held at 1.25 times the load,
-    # lost at 0.8 times it (measured flip: between 1.0 and 1.1 at mu 0.05 to 1.5)
+    # lost at 0.8 times it (measured flip: between 1.0 and 1.1 at mu 0.05 to 1.5); at
+    # mu < 1, so that the push along the closing axis stays under the fingers' 2 F
     masses = [2 * friction * F / (ratio * G) for ratio in (1.25, 0.8)]
     held = [simulate_grasps(cube, GRIPPER, top_down(z=0.0), protocol="six-directions",
                             friction=friction, mass=m, pose_noise=EXACT).held[0]
@@ -118,3 +119,24 @@ def test_the_label_is_the_same_wherever_the_object_sits_and_however_it_is_turned
                         pose_noise=EXACT)
     assert a.held.tolist() == b.held.tolist() == [True, True, False, False, False, False]
     np.testing.assert_allclose(a.drift, b.drift, atol=1e-4)
+
+
+@pytest.mark.slow  # MuJoCo trials
+def test_a_push_along_the_closing_axis_past_2_f_opens_the_jaws_and_is_a_loss(cube, top_down):
+    # six-directions at friction 1.5: 2 mu F = 210 N of friction holds a 17 kg box
+    # (167 N) along the pads, but its push along -x beats the two fingers' 2 F = 140 N,
+    # opens the jaws and leaves the right finger off the box at that segment's end; the
+    # trial read held, since each segment restarts closed and the contacts were counted
+    # only at the last segment's end. At 10 kg (98 N) both fingers stay on.
+    fast = simulate_grasps(cube, GRIPPER, top_down(z=0.0), protocol="six-directions",
+                           friction=1.5, mass=17.0, pose_noise=EXACT)
+    loop, _ = replay_grasp(cube, GRIPPER, top_down(z=0.0), protocol="six-directions",
+                           friction=1.5, mass=17.0)
+    for r in (fast, loop):
+        assert r.held.tolist() == [False]
+        assert 0.5 < r.time_of_loss[0] < 1.0  # the end of the first segment (-x)
+        assert r.contacts[0].tolist()[1] == 0
+    np.testing.assert_allclose(fast.time_of_loss, loop.time_of_loss, atol=1e-9)
+    light = simulate_grasps(cube, GRIPPER, top_down(z=0.0), protocol="six-directions",
+                            friction=1.5, mass=10.0, pose_noise=EXACT)
+    assert light.held.tolist() == [True]
