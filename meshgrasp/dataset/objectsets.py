@@ -265,10 +265,16 @@ def resolve_objects(objects: str | os.PathLike | Iterable[str | os.PathLike], *,
         does not raise: it is an object that will fail, see the module docstring).
     ValueError
         A glob or folder matches no mesh, a manifest is malformed, ``scale`` or
-        ``friction`` is out of range, or two objects share a key or an output file.
+        ``friction`` is out of range, two objects share a key or an output file, or an
+        item is not a path (a trimesh mesh, a GraspObject).
     """
     if isinstance(objects, str | os.PathLike):
         objects = [objects]
+    items = list(objects) if isinstance(objects, Iterable) else [objects]
+    for item in items:  # a loaded mesh cannot go to a worker: each reads its own file
+        if not isinstance(item, str | os.PathLike):
+            raise ValueError(f"objects must be mesh files, folders, globs or manifests "
+                             f"(paths), or a list of them, got {type(item).__name__}")
     default_scale = 1.0 if scale is None else _number("scale", scale)
     default_friction = _number("friction", friction)
     if default_scale is None or default_friction is None:
@@ -277,7 +283,7 @@ def resolve_objects(objects: str | os.PathLike | Iterable[str | os.PathLike], *,
                         scale=default_scale if s is None else s,
                         friction=default_friction if f is None else f,
                         root=str(root.resolve()))
-             for item in objects for p, key, s, f, root in _found(os.fspath(item))]
+             for item in items for p, key, s, f, root in _found(os.fspath(item))]
     for attr in ("key", "output_name"):
         seen: dict[str, str] = {}
         for spec in specs:
