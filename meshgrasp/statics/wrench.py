@@ -187,7 +187,8 @@ def validate_contacts(points: ArrayLike, normals: ArrayLike, friction: ArrayLike
 
     mu = as_float_array("friction", friction)
     if mu.ndim > len(lead) or mu.shape != lead[len(lead) - mu.ndim:]:
-        raise ValueError(f"friction must be a scalar or have shape {lead[-1:]} or {lead}, "
+        shapes = " or ".join(dict.fromkeys(map(str, (lead[-1:], lead))))  # one grasp: one
+        raise ValueError(f"friction must be a scalar or have shape {shapes}, "
                          f"got shape {mu.shape}")
     if np.any(mu < 0):
         raise ValueError(f"friction must be finite and >= 0, got {float(mu.min())!r}")

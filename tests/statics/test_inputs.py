@@ -313,3 +313,12 @@ def test_the_pad_torsion_on_a_micrometre_object_is_accepted():
     wrench_matrix(np.array([[0.0, 7e-7, 0], [0.0, -7e-7, 0]]),
                   np.array([[0.0, -1.0, 0], [0.0, 1.0, 0]]), friction=0.5, torsion=0.00175,
                   characteristic_length=1.417e-6)
+
+
+def test_a_friction_of_the_wrong_shape_names_each_shape_it_takes_once():
+    """One grasp takes one shape, (n,): the message said '(3,) or (3,)' (audit A8)."""
+    points, normals = np.zeros((3, 3)), np.tile([0.0, 0, 1], (3, 1))
+    with pytest.raises(ValueError, match=r"have shape \(3,\), got shape \(2,\)$"):
+        wrench_matrix(points, normals, friction=[0.5, 0.5])
+    with pytest.raises(ValueError, match=r"have shape \(3,\) or \(2, 3\), got shape \(2,\)$"):
+        wrench_matrix(np.stack([points] * 2), np.stack([normals] * 2), friction=[0.5, 0.5])
