@@ -123,7 +123,8 @@ def generate(objects: Any, out_dir: str | os.PathLike, *,
         ``grasps_per_object=200``, ``sampler="antipodal"``, ``contacts=3``,
         ``gripper=None``, ``seed=0``, ``scale=None``, ``friction=0.5``,
         ``sampler_options=None``, ``decompose=False``, ``decompose_options=None``,
-        ``density=None``, ``physics=None``, ``metrics=None``, ``mesh_root=None``,
+        ``density=None``, ``physics=None``, ``physics_hull=False``, ``physics_trials=1``,
+        ``physics_also=None``, ``metrics=None``, ``mesh_root=None``,
         ``workers=1``, ``executor="process"``, ``scheduler=None``, ``timeout=None``,
         ``overwrite=False``, ``max_tasks_per_child=100``, ``progress=True``.
 
@@ -138,6 +139,24 @@ def generate(objects: Any, out_dir: str | os.PathLike, *,
     ValueError
         Bad parameters, or (without ``overwrite``) ``out_dir`` holds grasps made with other
         parameters.
+
+    Examples
+    --------
+    A script calls it under ``if __name__ == "__main__":`` (the default executor's workers
+    are processes that import the script first); ``executor="serial"`` runs here:
+
+    >>> import pathlib, tempfile
+    >>> import trimesh
+    >>> from meshgrasp import generate
+    >>> from meshgrasp.dataset import load
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     mesh = pathlib.Path(tmp) / "box.obj"
+    ...     _ = trimesh.creation.box(extents=(0.05, 0.04, 0.1)).export(mesh)
+    ...     summary = generate(mesh, pathlib.Path(tmp) / "data", grasps_per_object=10,
+    ...                        executor="serial", progress=False)
+    ...     columns = load(pathlib.Path(tmp) / "data")
+    >>> summary.done, summary.grasps, columns["pose"].shape, columns["epsilon"].shape
+    (1, 10, (10, 4, 4), (10,))
     """
     options = _options(options, keywords)
     if options.executor == "process":  # its imports overlap the objects' resolution

@@ -103,6 +103,17 @@ class GraspObject:
         when it is physically possible for the mesh
         (:func:`meshgrasp.mesh.description.inertia_problem`); None otherwise (the physics
         check then takes the mesh's at ``mass``).
+
+    Examples
+    --------
+    Made by :func:`meshgrasp.load_object` (which validates and repairs the mesh), not by
+    hand:
+
+    >>> import trimesh
+    >>> from meshgrasp import load_object
+    >>> box = load_object(trimesh.creation.box(extents=(0.05, 0.04, 0.1)))
+    >>> box.name, box.scale, box.center_of_mass.shape, bool(box.mesh.is_watertight)
+    ('mesh', 1.0, (3,), True)
     """
 
     mesh: trimesh.Trimesh
