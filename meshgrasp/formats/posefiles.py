@@ -199,6 +199,10 @@ def read_poses(path: str | os.PathLike, *, gripper: ParallelJawGripper | None = 
     >>> poses.format, len(poses), poses.scores is None
     ('poses-npy', 5, True)
     """
+    if gripper is not None and not isinstance(gripper, ParallelJawGripper):
+        raise ValueError(f"gripper must be a ParallelJawGripper or None, got "
+                         f"{type(gripper).__name__} (meshgrasp.gripper.preset(NAME) gives "
+                         f"a preset)")
     p = pathlib.Path(path)
     if not p.is_file():
         raise FileNotFoundError(f"poses: no such file: {p}")

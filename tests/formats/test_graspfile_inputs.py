@@ -32,3 +32,17 @@ def test_a_gripper_given_by_name_is_refused_and_nothing_is_written(tmp_path, gra
 def test_an_object_that_is_not_loaded_is_refused_by_name(tmp_path, grasps, obj):
     with pytest.raises(ValueError, match="obj must be a GraspObject"):
         write_grasp_file(tmp_path / "g.h5", grasps, obj=obj)
+
+
+def test_read_poses_refuses_a_gripper_given_by_name(tmp_path):
+    """A GraspNet array read with gripper='panda' failed in poses_from_graspnet with
+    "AttributeError: 'str' object has no attribute 'tcp_offset'"."""
+    from meshgrasp import read_poses
+
+    rows = np.zeros((1, 17))
+    rows[0, :4] = 0.5, 0.04, 0.02, 0.02  # score, width, height, depth
+    rows[0, 4:13] = np.eye(3).ravel()
+    np.save(tmp_path / "graspnet.npy", rows)
+    with pytest.raises(ValueError, match="gripper must be a ParallelJawGripper or None, got str"):
+        read_poses(tmp_path / "graspnet.npy", gripper="panda")
+    assert len(read_poses(tmp_path / "graspnet.npy", gripper=preset("panda"))) == 1
