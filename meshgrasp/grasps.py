@@ -85,7 +85,7 @@ class _Columns:
     def __repr__(self) -> str:
         """One line: how many rows, how many force closure, and each column's shape (the
         arrays themselves are the attributes; a printed Grasps of 200 was pages long)."""
-        rows = "grasps" if isinstance(self, Grasps) else "sets"
+        rows = ("grasp" if isinstance(self, Grasps) else "set") + ("" if len(self) == 1 else "s")
         closure = int(np.count_nonzero(self.force_closure))  # type: ignore[attr-defined]
         shapes = ", ".join(f"{name} {col.shape}" for name, col in self._columns().items())
         return f"{type(self).__name__}({len(self)} {rows}, {closure} force closure; {shapes})"

@@ -60,3 +60,12 @@ def test_every_way_of_picking_rows_gives_the_rows_numpy_picks():
                   (), Ellipsis):
         assert np.array_equal(g[index].widths, g.widths[index])
         assert g[index].poses.shape[1:] == (4, 4)
+
+
+def test_one_row_prints_in_the_singular():
+    g = Grasps(**_columns())
+    assert repr(g[0]).startswith("Grasps(1 grasp, 1 force closure; poses (1, 4, 4)")
+    assert repr(g[:2]).startswith("Grasps(2 grasps, 1 force closure;")
+    sets = ContactSets(contacts=np.zeros((1, 3, 3)), normals=np.zeros((1, 3, 3)),
+                       force_closure=np.ones(1, bool), epsilon=np.ones(1))
+    assert repr(sets).startswith("ContactSets(1 set, 1 force closure;")
