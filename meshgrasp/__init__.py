@@ -1,5 +1,12 @@
 """meshgrasp: analytic grasp sampling and evaluation on triangle meshes.
 
+Start with :func:`load_object` (a mesh file or a trimesh mesh, in metres),
+:class:`ParallelJawGripper` and :func:`sample_antipodal_grasps` (a :class:`Grasps`:
+poses, widths, contacts, force closure and epsilon per grasp; README, "From Python");
+:func:`evaluate_poses` scores poses made elsewhere (:func:`read_poses` reads their files),
+:func:`generate` writes a dataset folder, and the statics (:func:`wrench_matrix`,
+:func:`is_force_closure`, :func:`epsilon_quality`) work on plain arrays. Units are SI.
+
 The public API is listed once, in ``__init__.pyi`` beside this file: what type checkers
 and IDEs read, and what the lazy loader reads (:func:`meshgrasp._lazy.stub_exports`);
 ``__all__`` derives from it. Names are imported on first use, so ``import meshgrasp``
