@@ -103,3 +103,20 @@ def test_ctrl_c_to_a_local_dask_run_prints_no_traceback_anywhere(tmp_path, when)
     assert out.strip() == "stopped"
     for word in ("Traceback", "KeyboardInterrupt", "CancelledError"):
         assert word not in stderr, stderr
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(sys.platform == "win32", reason="POSIX signals")
+def test_a_sigkilled_run_leaves_no_resource_tracker_warning_on_the_terminal():
+    # the tracker cleans up the pool's semaphores after a kill -9; its UserWarning about
+    # them ("There appear to be 6 leaked semaphore objects") is noise on the user's terminal
+    parent = subprocess.Popen([sys.executable, "-c", _PARENT], stdout=subprocess.DEVNULL,
+                              stderr=subprocess.PIPE, text=True)
+    try:
+        _descendants_when_running(psutil.Process(parent.pid), 3)
+        parent.send_signal(signal.SIGKILL)
+        err = parent.communicate(timeout=30)[1]  # the end: every holder of stderr is gone
+    finally:
+        if parent.poll() is None:
+            parent.kill()
+    assert "leaked" not in err and "Traceback" not in err, err

@@ -206,11 +206,22 @@ def start_forkserver(preload: Sequence[str] = ()) -> bool:
     main = threading.current_thread() is threading.main_thread()
     marker = json_dumps([os.getpid(), main, [str(p) for p in sys.path]])
     # the server's start starts the resource tracker first, and that start unblocks SIGINT
-    # (CPython blocks it likewise for the tracker): started before the block
-    resource_tracker.ensure_running()
+    # (CPython blocks it likewise for the tracker): started before the block. After a
+    # kill -9 of this process the tracker removes the pools' semaphores, without its
+    # UserWarning about them on the user's terminal.
+    with _child_environment({"PYTHONWARNINGS": _quiet_tracker_warnings()}):
+        resource_tracker.ensure_running()
     with _child_environment({FORKSERVER_ENV: marker}), _sigint_blocked_for_children(main):
         forkserver.ensure_running()
     return True
+
+
+def _quiet_tracker_warnings() -> str:
+    """``PYTHONWARNINGS`` for multiprocessing's resource tracker: this process's, and its
+    warnings about what it cleans up ignored (it cleans up after a run killed outright)."""
+    ours = "ignore::UserWarning:multiprocessing.resource_tracker"
+    theirs = os.environ.get("PYTHONWARNINGS", "")
+    return f"{theirs},{ours}" if theirs else ours
 
 
 @contextlib.contextmanager
