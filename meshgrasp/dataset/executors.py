@@ -55,7 +55,7 @@ a fresh pool, so only the task that kills its worker again fails, as ``"crashed"
 that cannot start a worker (its forkserver died, killed or out of memory, as it was asked
 for one; or the pool broke between two submits) is replaced the same way, with the
 forkserver started again; :class:`PoolStartError` ends the run when that happens
-:data:`MAX_POOL_STARTS` times in a row. Dask
+:data:`MAX_POOL_STARTS` times in a row (waiting a little longer after each). Dask
 retries a task whose worker died on other workers itself
 (``distributed.scheduler.allowed-failures``) and then raises ``KilledWorker``, also a
 ``"crashed"`` failure. ``timeout`` (seconds per task) is meant to be enforced inside the
@@ -455,7 +455,12 @@ def _read_starts(reader: Any, flights: Sequence[_Flight]) -> None:
 
 #: Pools in a row that could not start a worker before the run gives up
 #: (:class:`PoolStartError`).
-MAX_POOL_STARTS = 3
+MAX_POOL_STARTS = 5
+
+#: Seconds waited after the k-th failed start in a row, times k: a forkserver killed a
+#: moment ago may not have ended yet (it refuses connections, and is not restarted, until
+#: it has).
+POOL_START_BACKOFF = 0.25
 
 #: What a process pool's submit raises when it cannot start a worker: the pool broke
 #: meanwhile (a worker died), or the forkserver that forks the workers died while asked
@@ -644,6 +649,7 @@ class _Run:
                         f"the process pool could not start a worker {self.failed_starts} "
                         f"times in a row ({type(exc).__name__}: {exc}; its forkserver "
                         "died?); finished tasks are kept") from None
+                time.sleep(POOL_START_BACKOFF * self.failed_starts)
                 return False
             started_at = None
         self.failed_starts = 0

@@ -42,6 +42,11 @@ def _pools(failing: int, error: BaseException):
     return Pool, made
 
 
+@pytest.fixture(autouse=True)
+def _no_backoff(monkeypatch):
+    monkeypatch.setattr(executors, "POOL_START_BACKOFF", 0.0)
+
+
 def _run(pool, tasks):
     backend = executors._Backend(make=pool, slots=2, starts=_NoStarts(), killable=True)
     outcomes = {}
@@ -59,8 +64,8 @@ def test_a_pool_that_cannot_start_a_worker_is_replaced_and_no_task_is_lost(error
 
 def test_a_pool_that_never_starts_a_worker_ends_the_run_in_one_clear_error():
     pool, made = _pools(10 ** 6, EOFError("unexpected EOF"))
-    with pytest.raises(executors.PoolStartError, match=r"could not start a worker 3 times "
-                                                       r"in a row \(EOFError: unexpected EOF"):
+    with pytest.raises(executors.PoolStartError, match=rf"could not start a worker "
+                       rf"{executors.MAX_POOL_STARTS} times in a row \(EOFError: unexpected EOF"):
         _run(pool, [1, 2])
     assert isinstance(executors.PoolStartError("x"), OSError)  # the CLI's one line, status 2
 
