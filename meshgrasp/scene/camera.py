@@ -42,7 +42,7 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from meshgrasp._checks import as_float_array, check_int, check_positive
+from meshgrasp._checks import as_float_array, check_int, check_positive, check_rng
 from meshgrasp.frames import check_poses
 
 __all__ = ["Intrinsics", "Camera", "REALSENSE_D435", "look_at", "hemisphere_cameras",
@@ -287,7 +287,7 @@ def hemisphere_cameras(count: int, target: Any = (0.0, 0.0, 0.0), *,
         raise ValueError(f"elevation must lie in (0, 90] degrees, got {tuple(elevation)}")
     if not isinstance(intrinsics, Intrinsics):
         raise ValueError(f"intrinsics must be an Intrinsics, got {type(intrinsics).__name__}")
-    rng = np.random.default_rng(rng)
+    rng = check_rng("rng", rng)
     draws = rng.random((count, 3))
     azimuth = 2.0 * math.pi * draws[:, 0]
     s_low, s_high = math.sin(math.radians(low)), math.sin(math.radians(high))

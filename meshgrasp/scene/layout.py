@@ -31,7 +31,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from meshgrasp._checks import as_float_array, check_int
+from meshgrasp._checks import as_float_array, check_int, check_rng
 from meshgrasp.mesh.collision import GripperBody, ObjectCollision, body_from_mesh
 from meshgrasp.scene.placement import Placements, stable_placements
 from meshgrasp.scene.settling import MAX_SETTLE_SHIFT, MAX_SETTLE_TURN
@@ -253,7 +253,7 @@ def place_objects(items: Sequence[SceneObject], *, support: Support | None = Non
     support = Support() if support is None else support
     if not isinstance(support, Support):
         raise ValueError(f"support must be a Support, got {type(support).__name__}")
-    rng = np.random.default_rng(rng)
+    rng = check_rng("rng", rng)
     half = np.asarray(support.extents[:2]) / 2
     placed: list[tuple[int, np.ndarray, np.ndarray]] = []  # (item index, tf, aabb)
     skipped = 0
@@ -322,7 +322,7 @@ def arrange_scene(objects: Sequence[SceneObject], count: int, *, support: Suppor
     (3, ('box', 'box', 'box'), True)
     """
     n = check_int("count", count, minimum=1)
-    rng = np.random.default_rng(rng)
+    rng = check_rng("rng", rng)
     usable = [i for i, o in enumerate(objects) if len(o.placements)]
     if not usable:
         raise ValueError("objects: none has a stable placement (see "

@@ -23,7 +23,7 @@ from typing import Any
 
 import numpy as np
 
-from meshgrasp._checks import check_positive
+from meshgrasp._checks import check_positive, check_rng
 
 __all__ = ["DepthNoise", "apply_depth_noise", "depth_edges"]
 
@@ -100,7 +100,7 @@ def apply_depth_noise(depth: np.ndarray, noise: DepthNoise,
     d = np.asarray(depth)
     if d.ndim != 2:
         raise ValueError(f"depth must be an (h, w) image, got shape {d.shape}")
-    rng = np.random.default_rng(rng)
+    rng = check_rng("rng", rng)
     normal = rng.standard_normal(d.shape)
     uniform = rng.random(d.shape)
     z = d.astype(np.float64)

@@ -34,7 +34,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from meshgrasp._checks import as_float_array, check_positive
+from meshgrasp._checks import as_float_array, check_positive, check_rng
 from meshgrasp.frames import check_poses
 from meshgrasp.mesh.surface import first_faces
 from meshgrasp.scene.camera import Camera, depth_to_points, pixel_rays, project
@@ -222,7 +222,7 @@ def render_views(scene: RenderScene, cameras: Sequence[Camera], *,
             raise ValueError(f"cameras[{i}] must be a Camera, got {type(camera).__name__}")
     if noise is not None and not isinstance(noise, DepthNoise):
         raise ValueError(f"noise must be a DepthNoise or None, got {type(noise).__name__}")
-    generator = np.random.default_rng(rng)
+    generator = check_rng("rng", rng)
     return [_render(scene, camera, noise, generator) for camera in cameras]
 
 

@@ -264,3 +264,23 @@ def test_every_ray_engine_renders_the_same_view(monkeypatch, engine):
     slow = render_view(slow_scene, camera)
     np.testing.assert_array_equal(slow.segmentation, fast.segmentation)
     np.testing.assert_allclose(slow.depth, fast.depth, atol=1e-7, rtol=0)
+
+
+@pytest.mark.parametrize("bad", [0.5, -1, "seed", True])
+def test_every_random_scene_function_refuses_a_seed_numpy_cannot_take_by_name(
+        bad, scene, thumbnail):
+    import trimesh as tm
+
+    from meshgrasp.mesh.objects import load_object
+    from meshgrasp.scene.camera import hemisphere_cameras
+    from meshgrasp.scene.layout import SceneObject, arrange_scene, place_objects
+
+    box = SceneObject.prepare("box", load_object(tm.creation.box(extents=(0.04, 0.06, 0.1))))
+    calls = [lambda: hemisphere_cameras(2, rng=bad),
+             lambda: place_objects([box], rng=bad),
+             lambda: arrange_scene([box], 1, rng=bad),
+             lambda: apply_depth_noise(np.ones((4, 4)), DepthNoise(), rng=bad),
+             lambda: render_views(scene, [thumbnail], noise=DepthNoise(), rng=bad)]
+    for call in calls:
+        with pytest.raises(ValueError, match="^rng must be None, an int seed"):
+            call()
