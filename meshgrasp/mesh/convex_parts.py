@@ -43,6 +43,7 @@ warning, recomputed and replaced.
 from __future__ import annotations
 
 import hashlib
+import io
 import logging
 import os
 import pathlib
@@ -52,6 +53,7 @@ from typing import Any
 import numpy as np
 
 from meshgrasp._checks import check_int, check_positive
+from meshgrasp._files import write_bytes
 from meshgrasp._strict_json import dumps as json_dumps
 
 __all__ = ["DEFAULTS", "default_cache_dir", "coacd_version", "cache_key", "decompose",
@@ -59,8 +61,9 @@ __all__ = ["DEFAULTS", "default_cache_dir", "coacd_version", "cache_key", "decom
 
 logger = logging.getLogger(__name__)
 
-#: Bump when the cache file layout changes.
-_CACHE_FORMAT = 1
+#: Bump when the cache file layout or the key changes (2: the key hashes the arrays'
+#: shapes, so vertex and face bytes cannot run into each other).
+_CACHE_FORMAT = 2
 
 DEFAULTS: dict[str, Any] = {
     "threshold": 0.1,
@@ -130,11 +133,16 @@ def cache_key(vertices: np.ndarray, faces: np.ndarray, params: dict[str, Any]) -
     >>> len(key), key == cache_key(box.vertices, box.faces, {"seed": 1})
     (64, False)
     """
+    vertices = np.ascontiguousarray(vertices, dtype="<f8")
+    faces = np.ascontiguousarray(faces, dtype="<i8")
     h = hashlib.sha256()
     h.update(f"meshgrasp-coacd-{_CACHE_FORMAT}-{coacd_version()}\n".encode())
     h.update(json_dumps(params, sort_keys=True).encode())
-    h.update(np.ascontiguousarray(vertices, dtype="<f8").tobytes())
-    h.update(np.ascontiguousarray(faces, dtype="<i8").tobytes())
+    # the shapes first: without them, one vertex more and one face less (its bytes read as
+    # floats) would hash the same bytes
+    h.update(f"\n{vertices.shape} {faces.shape}\n".encode())
+    h.update(vertices.tobytes())
+    h.update(faces.tobytes())
     return h.hexdigest()
 
 
@@ -412,18 +420,17 @@ def _read_cache(path: pathlib.Path) -> list[tuple[np.ndarray, np.ndarray]] | Non
 
 
 def _write_cache(path: pathlib.Path, parts: list[tuple[np.ndarray, np.ndarray]]) -> None:
+    """Write the parts to ``path`` atomically (:func:`meshgrasp._files.write_bytes`: a
+    hidden temporary file renamed over it, with the mode of a new file, ``0o666`` less the
+    umask, so the other users of a shared cache folder can read it); an unwritable cache
+    (read-only, full, not a folder) is a warning naming the file, not an error."""
+    buffer = io.BytesIO()
+    np.savez(buffer, vertices=np.vstack([v for v, _ in parts]),
+             faces=np.vstack([f for _, f in parts]),
+             vertex_counts=np.array([len(v) for v, _ in parts]),
+             face_counts=np.array([len(f) for _, f in parts]))
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.stem[:16], suffix=".tmp")
-        try:
-            with os.fdopen(fd, "wb") as fh:
-                np.savez(fh, vertices=np.vstack([v for v, _ in parts]),
-                         faces=np.vstack([f for _, f in parts]),
-                         vertex_counts=np.array([len(v) for v, _ in parts]),
-                         face_counts=np.array([len(f) for _, f in parts]))
-            os.replace(tmp, path)
-        except BaseException:
-            os.unlink(tmp)
-            raise
+        write_bytes(path, buffer.getvalue())
     except OSError as exc:  # an unwritable cache costs time, not correctness
         logger.warning("could not write the CoACD cache file %s (%s)", path, exc)

@@ -400,3 +400,37 @@ def test_a_time_limit_stops_coacd_and_its_child(tmp_path, monkeypatch):
     pid = int((tmp_path / "pid").read_text())
     with pytest.raises(ProcessLookupError):
         os.kill(pid, 0)
+
+
+# --- the cache under real use (audit A10) ---------------------------------------------------
+
+def test_two_meshes_whose_bytes_run_together_have_different_keys(l_shape):
+    """The key hashed the vertex bytes and then the face bytes: a mesh with one vertex
+    more (the bytes of the first face, read as floats) and that face less hashed the same
+    bytes, so two different meshes shared a cache entry."""
+    vertices = np.asarray(l_shape.vertices, dtype="<f8")
+    faces = np.asarray(l_shape.faces, dtype="<i8")
+    moved = np.frombuffer(faces[0].tobytes(), dtype="<f8").reshape(1, 3)
+    other_vertices, other_faces = np.vstack([vertices, moved]), faces[1:]
+    joined = vertices.tobytes() + faces.tobytes()
+    assert joined == other_vertices.tobytes() + other_faces.tobytes()
+    params = {"seed": 0}
+    assert (dec.cache_key(vertices, faces, params)
+            != dec.cache_key(other_vertices, other_faces, params))
+
+
+def test_a_cache_file_has_the_mode_of_a_new_file_so_a_shared_cache_is_readable(
+        l_shape, tmp_path, stub_runs):
+    """Cache files were made with tempfile.mkstemp (0600) and renamed: in a cache folder
+    shared by a lab's users, no one but the writer could read an entry (each warned it
+    'corrupt', ran CoACD again and replaced it)."""
+    import os
+    import stat
+
+    old = os.umask(0o022)
+    try:
+        dec.decompose(l_shape, cache_dir=tmp_path, **FAST)
+    finally:
+        os.umask(old)
+    (path,) = tmp_path.iterdir()
+    assert path.suffix == ".npz" and stat.S_IMODE(path.stat().st_mode) == 0o644
