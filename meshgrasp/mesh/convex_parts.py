@@ -174,9 +174,15 @@ def decompose(mesh: Any, *, cache_dir: Any = None, seed: int = 0,
         Cache folder; None for :func:`default_cache_dir`, False to neither read nor write.
     seed : int
         CoACD's random seed: the same seed gives the same parts.
-    threshold, max_convex_hull, preprocess_mode, preprocess_resolution, resolution, \
-mcts_nodes, mcts_iterations, mcts_max_depth, pca, merge, decimate, max_ch_vertex, \
-extrude, extrude_margin, apx_mode
+    max_convex_hull : int
+        At most this many parts (-1: no cap). CoACD reaches it by merging parts, so it
+        needs ``merge=True``: with ``merge=False`` only -1 is accepted (CoACD would ignore
+        the cap; a torus it cuts into 8 parts stayed 8 with a cap of 4).
+    max_ch_vertex : int
+        At most this many vertices per part, **only with** ``decimate=True``; without it
+        CoACD ignores the number (a 642-vertex sphere stays one 642-vertex part).
+    threshold, preprocess_mode, preprocess_resolution, resolution, mcts_nodes, \
+mcts_iterations, mcts_max_depth, pca, merge, decimate, extrude, extrude_margin, apx_mode
         Passed to ``coacd.run_coacd``; defaults favour speed (module docstring).
 
     Returns
@@ -238,6 +244,10 @@ extrude, extrude_margin, apx_mode
         raise ValueError(f"apx_mode must be 'ch' or 'box', got {apx_mode!r}")
     if max_convex_hull != -1:
         check_int("max_convex_hull", max_convex_hull, minimum=1)
+        if not merge:
+            raise ValueError(f"max_convex_hull={max_convex_hull} caps the parts only with "
+                             "merge=True (CoACD merges parts to reach it); with merge=False "
+                             "pass max_convex_hull=-1")
     params = {
         "seed": check_int("seed", seed, minimum=0),
         "threshold": check_positive("threshold", threshold),

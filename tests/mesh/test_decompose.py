@@ -434,3 +434,27 @@ def test_a_cache_file_has_the_mode_of_a_new_file_so_a_shared_cache_is_readable(
         os.umask(old)
     (path,) = tmp_path.iterdir()
     assert path.suffix == ".npz" and stat.S_IMODE(path.stat().st_mode) == 0o644
+
+
+def test_a_cap_on_the_parts_without_merging_is_refused_by_name(l_shape, tmp_path):
+    """CoACD holds max_convex_hull only by merging: with merge=False a torus it cut into 8
+    parts stayed 8 under a cap of 4, silently."""
+    with pytest.raises(ValueError, match=r"max_convex_hull=32 caps the parts only with "
+                                         r"merge=True .* pass max_convex_hull=-1"):
+        dec.decompose(l_shape, cache_dir=tmp_path, merge=False)
+    assert not list(tmp_path.iterdir())  # refused before the cache or CoACD
+
+
+def test_merging_off_without_a_cap_runs(l_shape, tmp_path, stub_runs):
+    dec.decompose(l_shape, cache_dir=tmp_path, merge=False, max_convex_hull=-1, **FAST)
+    assert [(r["merge"], r["max_convex_hull"]) for r in stub_runs] == [(False, -1)]
+
+
+@pytest.mark.slow  # two CoACD runs
+def test_max_ch_vertex_caps_the_parts_vertices_only_with_decimate():
+    """The documented meaning: without decimate=True CoACD ignores max_ch_vertex."""
+    sphere = trimesh.creation.icosphere(3, radius=0.03)  # convex: one part, 642 vertices
+    capped = dec.decompose(sphere, cache_dir=False, decimate=True, max_ch_vertex=32, **FAST)
+    assert [len(p.vertices) <= 32 and p.is_convex for p in capped] == [True]
+    uncapped = dec.decompose(sphere, cache_dir=False, max_ch_vertex=32, **FAST)
+    assert [len(p.vertices) for p in uncapped] == [642]
