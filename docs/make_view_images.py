@@ -6,6 +6,7 @@ waits until the start-up notices are gone, optionally steps a timeline, and save
 reduced to 256 colours (Pillow, fast octree) to stay small.
 
     python docs/make_view_images.py OUT.png REC.rrd [--time grasp=3] [--size 1280x800]
+    python docs/make_view_images.py OUT.png REC.rrd --time sim_time=2.1s   # seconds
 """
 
 from __future__ import annotations
@@ -28,7 +29,7 @@ def _free_port() -> int:
 
 
 def screenshot(recording: pathlib.Path, out: pathlib.Path, *, size: str = "1280x800",
-               time_step: tuple[str, int] | None = None, wait: float = 16.0) -> None:
+               time_step: tuple[str, int | float] | None = None, wait: float = 16.0) -> None:
     """Open ``recording`` in a headless viewer and save what it shows to ``out``."""
     import rerun as rr
     from PIL import Image
@@ -53,7 +54,10 @@ def screenshot(recording: pathlib.Path, out: pathlib.Path, *, size: str = "1280x
         client.open(str(recording.resolve()))
         time.sleep(wait)  # the start-up notices fade out
         if time_step is not None:
-            client.set_time(time_step[0], sequence=time_step[1], play_state="paused")
+            name, value = time_step
+            at = ({"duration": value} if isinstance(value, float)  # seconds (sim_time)
+                  else {"sequence": value})
+            client.set_time(name, **at, play_state="paused")
             time.sleep(3.0)
         raw = out.with_suffix(".raw.png")
         client.save_screenshot(str(raw))
@@ -72,14 +76,16 @@ def main() -> None:
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("out", type=pathlib.Path)
     parser.add_argument("recording", type=pathlib.Path)
-    parser.add_argument("--time", default=None, metavar="TIMELINE=STEP")
+    parser.add_argument("--time", default=None, metavar="TIMELINE=STEP",
+                        help="step a sequence timeline (grasp=3) or, ending in s, a "
+                             "duration timeline to that many seconds (sim_time=2.1s)")
     parser.add_argument("--size", default="1280x800")
     parser.add_argument("--wait", type=float, default=16.0)
     args = parser.parse_args()
     step = None
     if args.time:
         name, value = args.time.split("=")
-        step = (name, int(value))
+        step = (name, float(value[:-1]) if value.endswith("s") else int(value))
     screenshot(args.recording, args.out, size=args.size, time_step=step, wait=args.wait)
 
 

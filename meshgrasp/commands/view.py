@@ -483,7 +483,9 @@ def run(args: argparse.Namespace) -> int:
                 viz.log_grasp_scene(loaded.obj, loaded.grasps, loaded.gripper,
                                     summary=loaded.summary, friction=loaded.friction,
                                     max_grasps=args.max_grasps, best=args.best,
-                                    color_by=scale, recording=rec)
+                                    color_by=scale, recording=rec,
+                                    trial=None if replayed is None else
+                                    f"replayed trial ({replayed[0].protocol})")
                 if replayed is not None:
                     _log_physics(args, loaded, replayed, rec)
     except _NothingLogged:

@@ -27,9 +27,11 @@ if TYPE_CHECKING:  # pragma: no cover
     from meshgrasp.mesh.objects import GraspObject
     from meshgrasp.physics.simulate import PhysicsResults, Trajectory
 
-__all__ = ["log_physics_labels", "log_trial", "physics_colors"]
+__all__ = ["SIM_TIMELINE", "TRIAL", "log_physics_labels", "log_trial", "physics_colors"]
 
 SIM_TIMELINE = "sim_time"
+#: Where :func:`log_trial` logs a trial by default.
+TRIAL = "world/trial"
 HELD_COLOR = (40, 170, 70, 255)
 LOST_COLOR = (210, 50, 40, 255)
 GRIPPER_COLOR = (90, 90, 110, 255)
@@ -59,7 +61,7 @@ def _quat_xyzw(r: np.ndarray) -> np.ndarray:
 def log_trial(obj: GraspObject, gripper: ParallelJawGripper, trajectory: Trajectory,
               result: PhysicsResults | None = None, *,
               recording: rr.RecordingStream | None = None,
-              entity: str = "world/trial") -> None:
+              entity: str = TRIAL) -> None:
     """Log a recorded trial: object and gripper poses over simulated time.
 
     Parameters

@@ -14,6 +14,7 @@ from meshgrasp.viz.colors import FADED_OBJECT_COLOR, OBJECT_COLOR
 from meshgrasp.viz.contact_sets import log_contact_sets
 from meshgrasp.viz.geometry import bounding_sphere, drawn_indices, fork_points, posed
 from meshgrasp.viz.jaw_grasps import log_grasps
+from meshgrasp.viz.physics_replay import SIM_TIMELINE, TRIAL
 from meshgrasp.viz.recording import GRASP_TIMELINE, rerun_sdk, stream
 from meshgrasp.viz.scales import ColorScale, best_first_order, color_scale
 from meshgrasp.viz.writers import LEGEND_BAR, check_grasps, log_legend, log_object, log_world
@@ -159,8 +160,8 @@ def log_scores(grasps: Grasps | ContactSets, summary: Mapping[str, Any] | None =
 
 def default_blueprint(center: Any = None, radius: float | None = None, *,
                       num_grasps: int | None = None, epsilon_max: float | None = None,
-                      legend: str | None = None, timeline: str = GRASP_TIMELINE
-                      ) -> rrb.Blueprint:
+                      legend: str | None = None, timeline: str = GRASP_TIMELINE,
+                      trial: str | None = None) -> rrb.Blueprint:
     """The default layout: the 3D world; the legend, the summary and the plot beside it.
 
     Parameters
@@ -178,6 +179,10 @@ def default_blueprint(center: Any = None, radius: float | None = None, *,
         range. No legend panel when None.
     timeline : str
         The timeline the time panel shows (``object`` for a whole dataset).
+    trial : str, optional
+        Name of a second 3D view beside the grasps, of a replayed physics trial alone
+        (``world/trial``, :func:`~meshgrasp.viz.physics_replay.log_trial`), which the
+        grasps' view then leaves out; the time panel shows its ``sim_time``.
 
     The convex parts start hidden (toggle ``world/object/parts`` in the blueprint panel).
 
@@ -207,8 +212,13 @@ def default_blueprint(center: Any = None, radius: float | None = None, *,
     if epsilon_max is not None and epsilon_max > 0:
         plot["axis_y"] = rrb.ScalarAxis(range=(0.0, 1.05 * float(epsilon_max)))
     hidden = rrb.EntityBehavior(visible=False)
-    view3d = rrb.Spatial3DView(origin="world", name="grasps", eye_controls=eye,
-                               overrides={"world/object/parts": hidden})
+    contents = None if trial is None else ["+ /world/**", f"- /{TRIAL}/**"]
+    views = [rrb.Spatial3DView(origin="world", name="grasps", eye_controls=eye,
+                               overrides={"world/object/parts": hidden}, contents=contents)]
+    if trial is not None:  # the trial alone, where the crowd does not hide it
+        views.append(rrb.Spatial3DView(origin="world", name=trial,  # framed by rerun: the hand too
+                                       contents=[f"+ /{TRIAL}/**"]))
+        timeline = SIM_TIMELINE
     side: list[Any] = []
     shares: list[float] = []
     if legend is not None:
@@ -218,7 +228,8 @@ def default_blueprint(center: Any = None, radius: float | None = None, *,
              rrb.TimeSeriesView(origin="scores", name="scores, best first", **plot)]
     shares += [1.0, 1.0]
     return rrb.Blueprint(
-        rrb.Horizontal(view3d, rrb.Vertical(*side, row_shares=shares), column_shares=[3, 1]),
+        rrb.Horizontal(*views, rrb.Vertical(*side, row_shares=shares),
+                       column_shares=[3] * len(views) + [1]),
         rrb.BlueprintPanel(state="collapsed"),
         rrb.SelectionPanel(state="collapsed"),
         time_panel(rrb, timeline))
@@ -293,7 +304,7 @@ def log_grasp_scene(obj: GraspObject, grasps: Grasps | ContactSets, gripper: Any
                     metric_sources: Mapping[str, str] | None = None,
                     epsilon_max: float | None = None,
                     recording: rr.RecordingStream | None = None,
-                    blueprint: bool = True) -> None:
+                    blueprint: bool = True, trial: str | None = None) -> None:
     """Log everything about one object's grasps, with the default blueprint.
 
     Parameters
@@ -329,6 +340,9 @@ def log_grasp_scene(obj: GraspObject, grasps: Grasps | ContactSets, gripper: Any
     recording : rerun.RecordingStream, optional
     blueprint : bool
         Send :func:`default_blueprint` (made the default and active one).
+    trial : str, optional
+        With ``blueprint``: the name of the blueprint's view of a replayed trial that the
+        caller logs (``default_blueprint(trial=...)``; ``meshgrasp view --replay``).
 
     Examples
     --------
@@ -381,7 +395,7 @@ def log_grasp_scene(obj: GraspObject, grasps: Grasps | ContactSets, gripper: Any
         if top is not None and scale.name != "epsilon" and not scale.binary:
             top = max(top, scale.hi)  # the plot holds the colour metric too
         rec.send_blueprint(default_blueprint(center, radius, num_grasps=n, epsilon_max=top,
-                                             legend=scale.title()),
+                                             legend=scale.title(), trial=trial),
                            make_active=True, make_default=True)
     log_world(recording=rec)
     # Contact sets: the object see-through, so that the contacts behind it show.

@@ -104,6 +104,24 @@ def test_view_replay_logs_the_trial_and_the_labelled_crowd(objects, tmp_path):
     store = rr.chunk.RrdReader(rrd).stream().collect()
     entities = {chunk.entity_path for chunk in store.stream()}
     assert {"/world/trial/object", "/world/trial/hand/boxes", "/world/physics/axes"} <= entities
+    # the layout: the trial in a view of its own beside the grasps (which leave it out),
+    # the time panel on its sim_time
+    reader = rr.chunk.RrdReader(rrd)
+    (blueprint,) = reader.blueprints()
+    names, queries, timelines = {}, {}, []
+    for chunk in reader.stream(store=blueprint).collect().stream():
+        b, path = chunk.to_record_batch(), str(chunk.entity_path)
+        if "ViewBlueprint:display_name" in b.schema.names:
+            names[path] = b.column("ViewBlueprint:display_name").to_pylist()[0][0]
+        if "ViewContents:query" in b.schema.names:
+            queries[path.removesuffix("/ViewContents")] = b.column(
+                "ViewContents:query").to_pylist()[0]
+        if "TimePanelBlueprint:timeline" in b.schema.names:
+            timelines += b.column("TimePanelBlueprint:timeline").to_pylist()[0]
+    views = {name: queries[path] for path, name in names.items()}
+    assert views["replayed trial (shake)"] == ["+ /world/trial/**"]
+    assert views["grasps"] == ["+ /world/**", "- /world/trial/**"]
+    assert timelines == ["sim_time"]
     assert main(["view", str(out / "grasps" / "box.h5"), "--replay", "7",
                  "--save", str(rrd)]) == 2
 
