@@ -212,7 +212,7 @@ def default_blueprint(center: Any = None, radius: float | None = None, *,
     if epsilon_max is not None and epsilon_max > 0:
         plot["axis_y"] = rrb.ScalarAxis(range=(0.0, 1.05 * float(epsilon_max)))
     hidden = rrb.EntityBehavior(visible=False)
-    contents = None if trial is None else ["+ /world/**", f"- /{TRIAL}/**"]
+    contents = "$origin/**" if trial is None else ["+ /world/**", f"- /{TRIAL}/**"]
     views = [rrb.Spatial3DView(origin="world", name="grasps", eye_controls=eye,
                                overrides={"world/object/parts": hidden}, contents=contents)]
     if trial is not None:  # the trial alone, where the crowd does not hide it
