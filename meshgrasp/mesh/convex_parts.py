@@ -195,7 +195,9 @@ mcts_iterations, mcts_max_depth, pca, merge, decimate, extrude, extrude_margin, 
     ValueError
         For an invalid mesh or parameter.
     DecompositionError
-        (a ``ValueError``) When CoACD aborts, raises or gives no parts:
+        (a ``ValueError``) When the mesh is flat (its convex hull has no volume: no
+        parts, as :attr:`meshgrasp.mesh.objects.GraspObject.parts` of a flat mesh), or
+        when CoACD aborts, raises or gives no parts:
         ``convex decomposition failed: ... (try without --decompose)``.
 
     Examples
@@ -275,6 +277,11 @@ mcts_iterations, mcts_max_depth, pca, merge, decimate, extrude, extrude_margin, 
         if cached is not None:
             logger.debug("CoACD cache hit: %s", path)
             return tuple(trimesh.Trimesh(v, f, process=False) for v, f in cached)
+    if _is_flat(mesh):
+        # CoACD's remeshing would give it a slab a voxel thick (1.4 mm for a 5 cm square)
+        raise DecompositionError("convex decomposition failed: the mesh is flat (its convex "
+                                 "hull has no volume), so it has no convex parts (try "
+                                 "without --decompose)")
     raw = _run_coacd(vertices, faces, params)
     if path is not None:
         _write_cache(path, raw)
@@ -293,6 +300,17 @@ class DecompositionError(ValueError):
     >>> issubclass(DecompositionError, ValueError)
     True
     """
+
+
+def _is_flat(mesh: Any) -> bool:
+    """Whether the mesh's convex hull has no volume (the test of
+    :func:`meshgrasp.mesh.objects.hull_parts`, so both paths call the same meshes flat)."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        try:
+            hull = mesh.convex_hull
+            return len(hull.faces) == 0 or not hull.volume > 0
+        except Exception:  # qhull fails on flat input
+            return True
 
 
 #: The script that runs CoACD in a child process (see :func:`_run_coacd`).

@@ -458,3 +458,19 @@ def test_max_ch_vertex_caps_the_parts_vertices_only_with_decimate():
     assert [len(p.vertices) <= 32 and p.is_convex for p in capped] == [True]
     uncapped = dec.decompose(sphere, cache_dir=False, max_ch_vertex=32, **FAST)
     assert [len(p.vertices) for p in uncapped] == [642]
+
+
+def test_a_flat_mesh_is_refused_before_coacd_runs(tmp_path, monkeypatch):
+    """CoACD's remeshing made a flat 5 cm square one part, a slab 1.4 mm thick that
+    collision and physics then used; undecomposed, the same mesh has no parts."""
+    def must_not_run(*args, **kwargs):
+        raise AssertionError("CoACD ran on a flat mesh")
+
+    monkeypatch.setattr(dec, "_run_coacd", must_not_run)
+    square = trimesh.Trimesh([[0, 0, 0], [0.05, 0, 0], [0.05, 0.05, 0], [0, 0.05, 0]],
+                             [[0, 1, 2], [0, 2, 3]])
+    with pytest.raises(dec.DecompositionError,
+                       match=r"^convex decomposition failed: the mesh is flat \(its convex "
+                             r"hull has no volume\), so it has no convex parts"):
+        dec.decompose(square, cache_dir=tmp_path)
+    assert not list(tmp_path.iterdir())
