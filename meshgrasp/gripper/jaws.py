@@ -93,6 +93,10 @@ if TYPE_CHECKING:  # pragma: no cover
 __all__ = ["PAD_COMPLIANCE", "PATCH_TOLERANCE", "PAD_SPACING", "PadGrid", "JawClosure",
            "pad_grid", "close_jaws", "tcp_offset", "as_poses"]
 
+#: Relative round-off (of the opening) within which a closing that reaches ``min_width``
+#: touches at ``min_width``: contact, width ``min_width``.
+WIDTH_ROUND_OFF = 1e-12
+
 #: Strict (first-touch) patch tolerance, metres: about how far a rubber fingertip pad
 #: compresses under a grasping force (a few newtons on 1-2 mm of rubber). The patch of a
 #: pad that does not turn; the default until physics showed it misses settled contact.
@@ -391,7 +395,11 @@ def close_jaws(obj: GraspObject, gripper: ParallelJawGripper, poses: object, *,
     dist, normals, facets, hits = _cast_pads(obj, grid, poses[free])
     first = dist.min(axis=2)  # (m, 2)
     widths_free = grid.span - first.sum(axis=1)
-    touched = np.isfinite(first).all(axis=1) & (widths_free >= grid.min_width)
+    # touching at min_width counts; within round-off of it too (a fingertip that starts
+    # inside the object meets the other on the same facet, width 0 only to round-off)
+    touched = np.isfinite(first).all(axis=1) & (
+        widths_free >= grid.min_width - WIDTH_ROUND_OFF * grid.span)
+    widths_free = np.maximum(widths_free, grid.min_width)
     patch_free = touched[:, None, None] & (dist <= first[..., None] + tol)
     # A point the pad reaches only by settling (beyond the rubber's compression) is one
     # the pad turned onto: it presses that facet, so the normal is the facet's.

@@ -359,3 +359,21 @@ def test_verdicts_do_not_depend_on_where_the_object_is(mug):
     step = np.abs(np.searchsorted(grid, there.min_friction)
                   - np.searchsorted(grid, here.min_friction))
     assert step.max() <= 1
+
+
+def test_a_fingertip_inside_the_object_touches_at_zero_width_whatever_the_round_off(box):
+    # the +x fingertip starts inside the box, the -x one outside: both rays stop on the
+    # box's -x face, at width 0 = min_width in exact arithmetic, and round-off decided
+    # the contact (robust_quality's "score" samples on the cylinder asset: 1 in 10)
+    rng = np.random.default_rng(0)
+    half = GRIPPER.max_width / 2
+    poses = []
+    for x, angle in zip(rng.uniform(-half - BOX[0] / 2 + 0.003, -half + BOX[0] / 2 - 0.003, 64),
+                        rng.uniform(-0.05, 0.05, 64), strict=True):
+        turn = np.eye(4)
+        turn[:2, :2] = [[math.cos(angle), -math.sin(angle)], [math.sin(angle), math.cos(angle)]]
+        poses.append(turn @ translation(x, 0.0, -GRIPPER.tcp_offset))
+    jaws = close_jaws(box, GRIPPER, np.stack(poses), pad="point", check_collision=False)
+    assert jaws.contact.all()
+    np.testing.assert_allclose(jaws.widths, 0.0, atol=1e-12)
+    assert (jaws.widths >= GRIPPER.min_width).all()
