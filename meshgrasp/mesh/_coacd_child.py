@@ -1,4 +1,4 @@
-"""Run CoACD once in a child process: ``python -P _coacd_child.py FOLDER``.
+"""Run CoACD once in a child process: ``python -P _coacd_child.py FOLDER [PARENT_PID]``.
 
 CoACD's C++ asserts abort the whole process (SIGABRT) on meshes it cannot handle, so
 :func:`meshgrasp.mesh.convex_parts.decompose` runs it here, in a process of its own, and reads the
@@ -6,8 +6,12 @@ exit status. The script imports only numpy and coacd (not meshgrasp, which the c
 ``sys.path`` may not reach), reads ``FOLDER/input.npz`` (``vertices (n, 3) float64``,
 ``faces (f, 3) int64``, ``params``: a JSON string of ``coacd.run_coacd`` keywords) and
 writes ``FOLDER/output.npz`` (``vertices``, ``faces``, ``vertex_counts``, ``face_counts``:
-the parts stacked). Exit status 0 on success; 1 with ``ExceptionType: message`` as the
-last line of stderr when Python raised; a negative status (a signal) when CoACD aborted.
+the parts stacked). Given the parent's process id, the child ends when its parent does
+(:func:`meshgrasp._lifeline.die_with_parent`: on Linux the kernel kills it even inside
+CoACD's native code), so a worker killed by a time limit's backstop, the OOM killer or
+``kill -9`` leaves no CoACD running on. Exit status 0 on success; 1 with
+``ExceptionType: message`` as the last line of stderr when Python raised; a negative
+status (a signal) when CoACD aborted.
 """
 
 from __future__ import annotations
@@ -17,7 +21,14 @@ import pathlib
 import sys
 
 
-def main(folder: str) -> int:
+def main(folder: str, parent_pid: str | None = None) -> int:
+    if parent_pid is not None:
+        try:
+            from meshgrasp._lifeline import die_with_parent
+        except ImportError:  # meshgrasp out of reach: the child outlives a killed parent
+            pass
+        else:
+            die_with_parent(int(parent_pid))
     import numpy as np
 
     try:
@@ -47,4 +58,4 @@ def main(folder: str) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main(sys.argv[1]))
+    sys.exit(main(*sys.argv[1:3]))

@@ -341,7 +341,9 @@ def _run_coacd(vertices: np.ndarray, faces: np.ndarray,
                  faces=np.ascontiguousarray(faces, dtype=np.int64),
                  params=np.array(json_dumps(params)))
         # -P: the script's own folder (meshgrasp/) must not shadow top-level modules
-        done = subprocess.run([sys.executable, "-P", str(_CHILD_SCRIPT), folder],
+        # our pid: the child ends when this process does (_coacd_child.py)
+        done = subprocess.run([sys.executable, "-P", str(_CHILD_SCRIPT), folder,
+                               str(os.getpid())],
                               stdin=subprocess.DEVNULL, capture_output=True, env=env,
                               check=False)
         if done.returncode != 0:

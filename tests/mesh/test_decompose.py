@@ -474,3 +474,65 @@ def test_a_flat_mesh_is_refused_before_coacd_runs(tmp_path, monkeypatch):
                              r"hull has no volume\), so it has no convex parts"):
         dec.decompose(square, cache_dir=tmp_path)
     assert not list(tmp_path.iterdir())
+
+
+def _running(pid):
+    """Whether process ``pid`` exists and is not a zombie (a container's init may not reap
+    the orphans it inherits)."""
+    import pathlib
+
+    try:
+        status = pathlib.Path(f"/proc/{pid}/status").read_text()
+    except FileNotFoundError:
+        return False
+    return "\nState:\tZ" not in status
+
+
+@pytest.mark.slow  # a parent Python process that imports meshgrasp and is killed
+@pytest.mark.skipif(not __import__("sys").platform.startswith("linux"), reason="/proc")
+def test_the_coacd_child_ends_when_its_parent_is_killed(tmp_path):
+    """A worker killed (a time limit's backstop, the OOM killer, kill -9) left its CoACD
+    child running on, to its end or, hung, for ever, beside the task's retry."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    fake = tmp_path / "fake"  # a coacd whose run_coacd hangs, found first by the child
+    fake.mkdir()
+    (fake / "coacd.py").write_text(
+        "import os, time\n"
+        "def set_log_level(level): pass\n"
+        "class Mesh:\n"
+        "    def __init__(self, vertices, faces): pass\n"
+        "def run_coacd(mesh, **params):\n"
+        f"    open({str(tmp_path / 'pid.tmp')!r}, 'w').write(str(os.getpid()))\n"
+        f"    os.replace({str(tmp_path / 'pid.tmp')!r}, {str(tmp_path / 'pid')!r})\n"
+        "    time.sleep(60)\n")
+    script = ("import sys\n"
+              f"sys.path.insert(0, {str(fake)!r})\n"
+              "import trimesh\n"
+              "from meshgrasp.mesh.convex_parts import decompose\n"
+              "decompose(trimesh.creation.box((0.04, 0.04, 0.04)), cache_dir=False)\n")
+    # TMPDIR: the killed parent's input folder for the child stays behind, in tmp_path
+    parent = subprocess.Popen([sys.executable, "-c", script], stdin=subprocess.DEVNULL,
+                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                              env={**os.environ, "TMPDIR": str(tmp_path)})
+    try:
+        for _ in range(300):
+            if (tmp_path / "pid").exists() or parent.poll() is not None:
+                break
+            time.sleep(0.1)
+        child = int((tmp_path / "pid").read_text())
+        assert _running(child)
+    finally:
+        parent.send_signal(signal.SIGKILL)
+        parent.wait()
+    for _ in range(50):
+        if not _running(child):
+            break
+        time.sleep(0.1)
+    else:
+        os.kill(child, signal.SIGKILL)
+        pytest.fail("the CoACD child outlived its killed parent")
