@@ -129,6 +129,7 @@ START_METHOD = ("forkserver" if sys.platform.startswith("linux")
 #: The module the forkserver imports first (:func:`meshgrasp._lifeline.forkserver_setup`).
 _FORKSERVER_SETUP = "meshgrasp._forkserver"
 
+
 def check_executor(executor: str, scheduler: Any = None) -> None:
     """Check an executor's name and its scheduler before any file is written.
 

@@ -269,13 +269,11 @@ def test_every_ray_engine_renders_the_same_view(monkeypatch, engine):
 @pytest.mark.parametrize("bad", [0.5, -1, "seed", True])
 def test_every_random_scene_function_refuses_a_seed_numpy_cannot_take_by_name(
         bad, scene, thumbnail):
-    import trimesh as tm
-
     from meshgrasp.mesh.objects import load_object
     from meshgrasp.scene.camera import hemisphere_cameras
     from meshgrasp.scene.layout import SceneObject, arrange_scene, place_objects
 
-    box = SceneObject.prepare("box", load_object(tm.creation.box(extents=(0.04, 0.06, 0.1))))
+    box = SceneObject.prepare("box", load_object(trimesh.creation.box(extents=(0.04, 0.06, 0.1))))
     calls = [lambda: hemisphere_cameras(2, rng=bad),
              lambda: place_objects([box], rng=bad),
              lambda: arrange_scene([box], 1, rng=bad),
